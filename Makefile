@@ -1,0 +1,112 @@
+# SPDX-License-Identifier: MIT
+# SPDX-FileCopyrightText: 2026 droplab contributors
+#
+# droplab: `make deps` installs the Debian packages, `make` builds
+# build/libdroplab.a and the programs, `make test` runs the suite, `make demo`
+# the main job on its embedded defaults, `make bench` the benchmarks,
+# `make sanitize` the suite under AddressSanitizer and UBSan.
+
+# Debian packages the project needs (build, tests, figures, hardware).
+DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
+        portaudio19-dev libcmocka-dev libcairo2-dev libcsv-dev
+PKGS := gsl inih sndfile portaudio-2.0 cairo
+
+BUILD ?= build
+CC ?= cc
+VERSION := $(shell cat VERSION 2>/dev/null || echo 0.0.0)
+GIT_REV := $(shell git rev-parse --short HEAD 2>/dev/null || echo unknown)
+
+WARN := -Wall -Wextra -Wpedantic -Wshadow -Wstrict-prototypes -Wmissing-prototypes \
+        -Wcast-align -Wwrite-strings -Wformat=2 -Wundef -Wnull-dereference \
+        -Wdouble-promotion -Wvla
+ifeq ($(CI),true)
+WARN += -Werror
+endif
+# -ffp-contract=off: no fused multiply-add contraction, so that results are
+# the same on every x86-64 and with every optimisation level (determinism
+# tests hash trajectories).  Never -ffast-math: it breaks NaN checks and clamps.
+OPT ?= -O2 -g
+CFLAGS_ALL = -std=c11 -D_DEFAULT_SOURCE $(OPT) -ffp-contract=off -fno-math-errno $(WARN) \
+             -fopenmp -Icommon -Ifirmware/core -DDROPLAB_VERSION='"$(VERSION)"' \
+             -DDROPLAB_GIT='"$(GIT_REV)"' $(SAN) \
+             $(shell pkg-config --cflags $(PKGS) 2>/dev/null) $(CFLAGS)
+LDLIBS_ALL = $(SAN) -fopenmp $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lcsv -lm $(LDLIBS)
+
+COMMON_SRC := $(wildcard common/*.c)
+HOST_SRC := $(wildcard host/*.c)
+FWCORE_SRC := $(wildcard firmware/core/*.c)
+FW_SRC := $(wildcard firmware/*.c)
+TEST_SRC := $(wildcard tests/test_*.c)
+
+COMMON_OBJ := $(COMMON_SRC:%.c=$(BUILD)/%.o)
+HOST_OBJ := $(HOST_SRC:%.c=$(BUILD)/%.o)
+FWCORE_OBJ := $(FWCORE_SRC:%.c=$(BUILD)/%.o)
+FW_OBJ := $(FW_SRC:%.c=$(BUILD)/%.o)
+TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+
+LIB := $(BUILD)/libdroplab.a
+# The shaker's portable core (firmware/core/) is a library of its own so that
+# tests render it to memory with no audio device.
+FWLIB := $(if $(FWCORE_SRC),$(BUILD)/libshaker.a)
+DROPLAB := $(BUILD)/droplab
+SHAKER := $(if $(FW_SRC),$(BUILD)/shaker)
+
+.PHONY: all deps test demo bench sanitize clean check-deps
+.DEFAULT_GOAL := all
+
+all: $(DROPLAB) $(SHAKER) $(TEST_BIN)
+
+# Installs only what is missing; quick (one dpkg-query) when all is there.
+deps:
+	@missing=$$(for p in $(DEBS); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null \
+	    | grep -q 'install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	    echo "make deps: installing $$missing"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+	    apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+
+$(BUILD)/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -MMD -MP -c $< -o $@
+
+$(LIB): $(COMMON_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(BUILD)/libshaker.a: $(FWCORE_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(DROPLAB): $(HOST_OBJ) $(LIB)
+	$(CC) -o $@ $(HOST_OBJ) $(LIB) $(LDLIBS_ALL)
+
+$(BUILD)/shaker: $(FW_OBJ) $(FWLIB) $(LIB)
+	$(CC) -o $@ $(FW_OBJ) $(FWLIB) $(LIB) $(LDLIBS_ALL)
+
+$(BUILD)/tests/%: tests/%.c $(LIB) $(FWLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -Itests -MMD -MP $< -o $@ $(FWLIB) $(LIB) $(LDLIBS_ALL) -lcmocka
+
+test: deps
+	@$(MAKE) --no-print-directory all
+	@BUILD=$(BUILD) tests/run.sh
+
+demo: deps
+	@$(MAKE) --no-print-directory $(DROPLAB)
+	$(DROPLAB) demo
+
+bench: deps
+	@$(MAKE) --no-print-directory $(DROPLAB)
+	$(DROPLAB) bench
+
+# The suite again, built with AddressSanitizer and UBSan in its own tree.
+sanitize: deps
+	@$(MAKE) --no-print-directory BUILD=build-san OPT='-O1 -g' \
+	    SAN='-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer' all
+	@BUILD=build-san DROPLAB_SANITIZED=1 tests/run.sh
+
+clean:
+	rm -rf build build-san
+
+-include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

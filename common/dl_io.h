@@ -1,0 +1,40 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#ifndef DROPLAB_DL_IO_H
+#define DROPLAB_DL_IO_H
+
+/* Output files that are never half-written: data goes to a temporary file
+ * beside the target, renamed over it only by dl_out_commit().  "-" means
+ * standard output (written directly). */
+
+#include <stdio.h>
+
+#include "dl_error.h"
+#include "dl_params.h"
+
+typedef struct dl_out {
+    FILE *fp;
+    char path[1024];
+    char tmp[1060];
+    int is_stdout;
+} dl_out;
+
+dl_status dl_out_open(dl_out *o, const char *path, dl_err *err);
+/* Flushes, checks for write errors, fsyncs and renames; on failure removes
+ * the temporary file. */
+dl_status dl_out_commit(dl_out *o, dl_err *err);
+/* Discards the temporary file (no-op for stdout or an unopened dl_out). */
+void dl_out_abort(dl_out *o);
+
+/* The '#' lines that open every droplab CSV: program, version, command and
+ * every parameter with its unit, then the derived dimensionless set. */
+void dl_write_header(FILE *fp, const char *what, const dl_params *p);
+
+#ifndef DROPLAB_VERSION
+#define DROPLAB_VERSION "0.0.0"
+#endif
+#ifndef DROPLAB_GIT
+#define DROPLAB_GIT "unknown"
+#endif
+
+#endif

@@ -1,0 +1,247 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#include "dl_params.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define F(sec, key, unit, def, lo, hi, isint, doc)                            \
+    { sec, #key, offsetof(dl_params, key), unit, def, lo, hi, isint, doc }
+
+/* Ranges are the physically meaningful envelope, wide enough for every
+ * experiment in the paper and its classroom version, narrow enough to catch
+ * a unit mistake (a density in kg/m^3, a frequency in kHz). */
+static const dl_field fields[] = {
+    F("bath", frequency_hz, "Hz", 80.0, 1.0, 1000.0, 0, "bath frequency f"),
+    F("bath", threshold_g, "g", 4.29, 0.01, 100.0, 0, "Faraday threshold gamma_F"),
+    F("bath", gamma_ratio, "1", 1.047, 0.0, 2.0, 0, "forcing gamma/gamma_F"),
+    /* 0.5 mm / sqrt(0.047): the paper's A = 0.5 mm at gamma/gamma_F = 1.047 */
+    F("bath", wave_coupling_mm, "mm", 2.3063280200722125, 0.0, 100.0, 0,
+      "wave coupling a: A = a sqrt(gamma/gamma_F - 1)"),
+    F("bath", wavelength_mm, "mm", 4.75, 0.1, 100.0, 0, "Faraday wavelength lambda_F"),
+    F("bath", phase_pi_s, "pi s", 0.5, -1e6, 1e6, 0, "bath phase phi as a time, in units of pi seconds"),
+    F("bath", gravity_mm_s2, "mm/s^2", 9810.0, 1.0, 1e5, 0, "gravity g"),
+    F("oil", density_kg_mm3, "kg/mm^3", 9.5e-7, 1e-8, 1e-4, 0, "oil density rho"),
+    F("oil", surface_tension_kg_s2, "kg/s^2", 0.0206, 1e-4, 1.0, 0, "surface tension sigma"),
+    F("droplet", radius_mm, "mm", 0.28, 0.01, 5.0, 0, "droplet radius R"),
+    F("air", air_viscosity_kg_mm_s, "kg/(mm s)", 1.84e-8, 0.0, 1e-5, 0, "air viscosity mu_a (drag variant)"),
+    F("numerics", dt_TF, "T_F", 0.001, 1e-7, 0.1, 0, "paper-mode search step"),
+    F("numerics", tolerance_Y, "Y", 1e-4, 1e-15, 1.0, 0, "paper-mode bisection tolerance"),
+    F("numerics", max_flight_TF, "T_F", 4.0, 0.01, 1000.0, 0, "longest flight searched"),
+    F("numerics", max_halvings, "1", 10000.0, 1.0, 100000.0, 1, "bisection halvings at most"),
+    F("shaker", level_at_threshold, "full scale", 0.0, 0.0, DL_LEVEL_CEILING, 0,
+      "drive level at the Faraday threshold (0 = not calibrated)"),
+    F("shaker", gain_g_per_level, "g/full scale", 0.0, 0.0, 1000.0, 0,
+      "peak acceleration per unit drive level (0 = not calibrated)"),
+    F("shaker", max_level, "full scale", 0.5, 0.0, DL_LEVEL_CEILING, 0, "largest drive level ever sent"),
+    F("channel", channel_radius_mm, "mm", 66.3, 5.0, 500.0, 0, "centreline radius of the annular channel"),
+    F("channel", channel_width_mm, "mm", 7.5, 0.5, 50.0, 0, "channel width"),
+    F("channel", channel_depth_mm, "mm", 4.6, 0.5, 50.0, 0, "channel depth"),
+    F("channel", dish_diameter_mm, "mm", 158.0, 20.0, 1000.0, 0, "overall dish diameter"),
+};
+#undef F
+
+const dl_field *dl_fields(size_t *count)
+{
+    *count = sizeof fields / sizeof fields[0];
+    return fields;
+}
+
+const dl_field *dl_field_find(const char *section, const char *key)
+{
+    for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++)
+        if ((!section || strcmp(fields[i].section, section) == 0) &&
+            strcmp(fields[i].key, key) == 0)
+            return &fields[i];
+    return NULL;
+}
+
+double *dl_field_ptr(dl_params *p, const dl_field *f)
+{
+    return (double *)(void *)((char *)p + f->offset);
+}
+
+double dl_field_get(const dl_params *p, const dl_field *f)
+{
+    double v;
+    memcpy(&v, (const char *)p + f->offset, sizeof v);
+    return v;
+}
+
+void dl_params_default(dl_params *p)
+{
+    memset(p, 0, sizeof *p);
+    for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++)
+        *dl_field_ptr(p, &fields[i]) = fields[i].def;
+}
+
+static dl_status check_field(const dl_field *f, double v, const char *where,
+                             dl_err *err)
+{
+    if (!isfinite(v) || v < f->min || v > f->max)
+        return dl_fail(err, DL_EINVAL,
+                       "%s[%s] %s = %.10g %s is out of range: allowed %g to %g %s",
+                       where, f->section, f->key, v, f->unit, f->min, f->max, f->unit);
+    if (f->integer && v != floor(v))
+        return dl_fail(err, DL_EINVAL, "%s[%s] %s = %.10g must be a whole number",
+                       where, f->section, f->key, v);
+    return DL_OK;
+}
+
+dl_status dl_params_validate(const dl_params *p, dl_err *err)
+{
+    for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++) {
+        dl_status s = check_field(&fields[i], dl_field_get(p, &fields[i]), "", err);
+        if (s != DL_OK)
+            return s;
+    }
+    if (p->channel_width_mm >= 2.0 * p->channel_radius_mm)
+        return dl_fail(err, DL_EINVAL,
+                       "[channel] channel_width_mm = %g mm must be less than the channel's "
+                       "diameter 2 x channel_radius_mm = %g mm",
+                       p->channel_width_mm, 2.0 * p->channel_radius_mm);
+    if (2.0 * p->channel_radius_mm + p->channel_width_mm >= p->dish_diameter_mm)
+        return dl_fail(err, DL_EINVAL,
+                       "[channel] dish_diameter_mm = %g mm must exceed the channel's outer "
+                       "diameter 2 x channel_radius_mm + channel_width_mm = %g mm",
+                       p->dish_diameter_mm, 2.0 * p->channel_radius_mm + p->channel_width_mm);
+    return DL_OK;
+}
+
+dl_status dl_parse_double(const char *text, double *out)
+{
+    if (!text)
+        return DL_EINVAL;
+    while (*text == ' ' || *text == '\t')
+        text++;
+    if (*text == '\0')
+        return DL_EINVAL;
+    /* strtod honours LC_NUMERIC: droplab never calls setlocale(), so the C
+     * locale's '.' is in force; a decimal comma is rejected, not misread. */
+    char *end = NULL;
+    errno = 0;
+    double v = strtod(text, &end);
+    while (end && (*end == ' ' || *end == '\t' || *end == '\r' || *end == '\n'))
+        end++;
+    if (end == text || (end && *end != '\0') || errno == ERANGE || !isfinite(v))
+        return DL_EINVAL;
+    *out = v;
+    return DL_OK;
+}
+
+dl_status dl_params_set(dl_params *p, const char *section, const char *key,
+                        const char *value, const char *where, dl_err *err)
+{
+    if (!where)
+        where = "";
+    const dl_field *f = dl_field_find(section, key);
+    if (!f) {
+        const dl_field *other = dl_field_find(NULL, key);
+        if (other)
+            return dl_fail(err, DL_EINVAL, "%sunknown key '%s' in section [%s]; it belongs in [%s]",
+                           where, key, section ? section : "", other->section);
+        return dl_fail(err, DL_EINVAL,
+                       "%sunknown key '%s' in section [%s] (droplab params --keys lists them)",
+                       where, key, section ? section : "");
+    }
+    double v;
+    if (dl_parse_double(value, &v) != DL_OK)
+        return dl_fail(err, DL_EINVAL,
+                       "%s[%s] %s: '%s' is not a number (use a '.' decimal point, e.g. %g)",
+                       where, f->section, f->key, value ? value : "", f->def);
+    dl_status s = check_field(f, v, where, err);
+    if (s != DL_OK)
+        return s;
+    *dl_field_ptr(p, f) = v;
+    return DL_OK;
+}
+
+void dl_params_derive(const dl_params *p, dl_derived *d)
+{
+    const double w = 2.0 * M_PI * p->frequency_hz;
+    d->T_F_s = 2.0 / p->frequency_hz;
+    d->Y_mm = p->gravity_mm_s2 / (w * w);
+    double excess = p->gamma_ratio - 1.0;
+    d->A_mm = excess > 0.0 ? p->wave_coupling_mm * sqrt(excess) : 0.0;
+    d->A_star = d->A_mm / d->Y_mm;
+    d->gamma_star = p->threshold_g * p->gamma_ratio;
+    d->R_star = p->radius_mm / d->Y_mm;
+    d->G = 16.0 * M_PI * M_PI;
+    /* phi* = f phi = f * phase_pi_s * pi: reduced once with a long-double pi
+     * (64-bit mantissa) so that frac(40 pi) is right to ~1e-17. */
+    const long double pi_l = 3.141592653589793238462643383279502884L;
+    long double phi = (long double)p->frequency_hz * (long double)p->phase_pi_s * pi_l;
+    long double fr = phi - floorl(phi);
+    d->phi_star_frac = (double)fr;
+    d->vx_mm_s = p->wavelength_mm / d->T_F_s;
+    d->vy_mm_s = d->Y_mm / d->T_F_s;
+    d->Y_over_lambda = d->Y_mm / p->wavelength_mm;
+    /* rho [kg/mm^3] R [mm] u^2 [mm^2/s^2] / sigma [kg/s^2] */
+    d->weber_per_u2 = p->density_kg_mm3 * p->radius_mm / p->surface_tension_kg_s2;
+}
+
+double dl_T_to_s(const dl_params *p, double T) { return T * 2.0 / p->frequency_hz; }
+double dl_s_to_T(const dl_params *p, double s) { return s * p->frequency_hz / 2.0; }
+double dl_x_to_mm(const dl_params *p, double x) { return x * p->wavelength_mm; }
+double dl_mm_to_x(const dl_params *p, double mm) { return mm / p->wavelength_mm; }
+
+static double y_unit(const dl_params *p)
+{
+    const double w = 2.0 * M_PI * p->frequency_hz;
+    return p->gravity_mm_s2 / (w * w);
+}
+double dl_y_to_mm(const dl_params *p, double y) { return y * y_unit(p); }
+double dl_mm_to_y(const dl_params *p, double mm) { return mm / y_unit(p); }
+double dl_vy_to_mm_s(const dl_params *p, double vy)
+{
+    return vy * y_unit(p) * p->frequency_hz / 2.0;
+}
+double dl_mm_s_to_vy(const dl_params *p, double v)
+{
+    return v * 2.0 / (y_unit(p) * p->frequency_hz);
+}
+double dl_vx_to_mm_s(const dl_params *p, double vx)
+{
+    return vx * p->wavelength_mm * p->frequency_hz / 2.0;
+}
+double dl_mm_s_to_vx(const dl_params *p, double v)
+{
+    return v * 2.0 / (p->wavelength_mm * p->frequency_hz);
+}
+
+dl_status dl_drive_level(const dl_params *p, double gamma_ratio, double *level,
+                         dl_err *err)
+{
+    if (!isfinite(gamma_ratio) || gamma_ratio < 0.0 || gamma_ratio > 2.0)
+        return dl_fail(err, DL_EINVAL, "gamma/gamma_F = %g is out of range: allowed 0 to 2",
+                       gamma_ratio);
+    double l;
+    if (p->level_at_threshold > 0.0)
+        l = gamma_ratio * p->level_at_threshold;
+    else if (p->gain_g_per_level > 0.0)
+        l = gamma_ratio * p->threshold_g / p->gain_g_per_level;
+    else
+        return dl_fail(err, DL_EINVAL,
+                       "the shaker is not calibrated: set [shaker] level_at_threshold "
+                       "(from the threshold finder) or gain_g_per_level (from droplab "
+                       "calibrate) in the lab file, or give a drive level directly");
+    double limit = p->max_level < DL_LEVEL_CEILING ? p->max_level : DL_LEVEL_CEILING;
+    if (l > limit)
+        return dl_fail(err, DL_EINVAL,
+                       "gamma/gamma_F = %g needs drive level %.4g, above [shaker] max_level = %g "
+                       "(allowed 0 to %g)",
+                       gamma_ratio, l, p->max_level, limit);
+    *level = l;
+    return DL_OK;
+}
+
+double dl_drive_gamma_ratio(const dl_params *p, double level)
+{
+    if (p->level_at_threshold > 0.0)
+        return level / p->level_at_threshold;
+    if (p->gain_g_per_level > 0.0)
+        return level * p->gain_g_per_level / p->threshold_g;
+    return NAN;
+}

@@ -1,0 +1,130 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#ifndef DROPLAB_DL_PARAMS_H
+#define DROPLAB_DL_PARAMS_H
+
+/* Parameters and units: the one source of truth for the physics that both
+ * the simulator (host/) and the shaker (firmware/) use.  Fill a dl_params
+ * with dl_params_default(), change fields (directly, from a lab file with
+ * dl_lab_load(), or by name with dl_params_set()), then dl_params_validate().
+ *
+ * Physical fields are in mm, s, kg, Hz and g (multiples of gravity) as named;
+ * the dimensionless model of ../shared/spec/model.md is derived from them by
+ * dl_params_derive(). */
+
+#include <stddef.h>
+
+#include "dl_error.h"
+
+typedef struct dl_params {
+    /* [bath] */
+    double frequency_hz;      /* f, bath frequency, Hz; 80 */
+    double threshold_g;       /* gamma_F, Faraday threshold, g; 4.29 */
+    double gamma_ratio;       /* gamma/gamma_F, the forcing knob; 1.047 */
+    double wave_coupling_mm;  /* a, wave amplitude A = a sqrt(gamma/gamma_F - 1), mm; 0.5/sqrt(0.047) */
+    double wavelength_mm;     /* lambda_F, Faraday wavelength, mm; 4.75 */
+    double phase_pi_s;        /* phi/pi: bath phase as a time, in units of pi seconds; 0.5 (phi = pi/2 s) */
+    double gravity_mm_s2;     /* g, gravity, mm/s^2; 9810 */
+    /* [oil] */
+    double density_kg_mm3;        /* rho, oil density, kg/mm^3; 9.5e-7 */
+    double surface_tension_kg_s2; /* sigma, kg/s^2 (= N/m); 0.0206 */
+    /* [droplet] */
+    double radius_mm;             /* R, droplet radius, mm; 0.28 */
+    /* [air] */
+    double air_viscosity_kg_mm_s; /* mu_a, kg/(mm s), drag variant only; 1.84e-8 */
+    /* [numerics] (paper mode: the author's fixed step and bisection) */
+    double dt_TF;             /* search step, Faraday periods; 0.001 */
+    double tolerance_Y;       /* bisection stop |gap| < tol, units of Y; 1e-4 */
+    double max_flight_TF;     /* longest flight searched, Faraday periods; 4 */
+    double max_halvings;      /* bisection halvings at most (integer); 10000 */
+    /* [shaker] calibration and limits */
+    double level_at_threshold; /* drive level (fraction of full scale) at gamma_F; 0 = not calibrated */
+    double gain_g_per_level;   /* peak acceleration per unit drive level, g; 0 = not calibrated */
+    double max_level;          /* the shaker's configured limit, fraction of full scale; 0.5 */
+    /* [channel] the printed dish */
+    double channel_radius_mm;  /* centreline radius of the annular channel, mm; 66.3 */
+    double channel_width_mm;   /* mm; 7.5 */
+    double channel_depth_mm;   /* mm; 4.6 */
+    double dish_diameter_mm;   /* overall diameter, mm; 158 */
+} dl_params;
+
+/* Absolute ceiling of any drive level: max_level may be set lower, never
+ * higher.  Shared so that the firmware and the lab-file check agree. */
+#define DL_LEVEL_CEILING 0.9
+
+/* The registry: every field with its lab-file section and key, unit, default
+ * and allowed closed range.  Parsing, validation, printing and defaults all
+ * read this one table. */
+typedef struct dl_field {
+    const char *section;
+    const char *key;
+    size_t offset;
+    const char *unit;
+    double def;
+    double min;
+    double max;
+    int integer;      /* value must be a whole number */
+    const char *doc;
+} dl_field;
+
+const dl_field *dl_fields(size_t *count);
+const dl_field *dl_field_find(const char *section, const char *key);
+double *dl_field_ptr(dl_params *p, const dl_field *f);
+double dl_field_get(const dl_params *p, const dl_field *f);
+
+void dl_params_default(dl_params *p);
+
+/* Checks every field against its range and the cross-field rules (the
+ * drive at the requested gamma within max_level).  The message names the
+ * section.key, its value and the allowed range. */
+dl_status dl_params_validate(const dl_params *p, dl_err *err);
+
+/* Sets one field from text, as a lab file or the command line gives it.
+ * `where` prefixes the message (e.g. "lab.ini:12: " or "--gamma: "). */
+dl_status dl_params_set(dl_params *p, const char *section, const char *key,
+                        const char *value, const char *where, dl_err *err);
+
+/* Parses a whole-string number in the C locale: "1.5", "2e-3".  No trailing
+ * text, finite only. */
+dl_status dl_parse_double(const char *text, double *out);
+
+/* Derived scales and the dimensionless set of model.md. */
+typedef struct dl_derived {
+    double T_F_s;        /* Faraday period 2/f, s */
+    double Y_mm;         /* vertical scale g/(2 pi f)^2, mm */
+    double A_mm;         /* wave amplitude, mm (0 at or below threshold) */
+    double A_star;       /* A* = A / Y */
+    double gamma_star;   /* gamma* = gamma / g (in g) */
+    double R_star;       /* R* = R / Y */
+    double G;            /* 16 pi^2 */
+    double phi_star_frac;/* frac(f phi), reduced once in long double */
+    double vx_mm_s;      /* horizontal velocity unit lambda_F/T_F, mm/s */
+    double vy_mm_s;      /* vertical velocity unit Y/T_F, mm/s */
+    double Y_over_lambda;/* anisotropy of the scales */
+    double weber_per_u2; /* We = weber_per_u2 * u_n^2 with u_n in mm/s */
+} dl_derived;
+
+void dl_params_derive(const dl_params *p, dl_derived *d);
+
+/* Unit conversions (dimensionless <-> physical) for the given parameters. */
+double dl_T_to_s(const dl_params *p, double T);
+double dl_s_to_T(const dl_params *p, double s);
+double dl_x_to_mm(const dl_params *p, double x);
+double dl_mm_to_x(const dl_params *p, double mm);
+double dl_vx_to_mm_s(const dl_params *p, double vx);
+double dl_mm_s_to_vx(const dl_params *p, double v);
+double dl_y_to_mm(const dl_params *p, double y);
+double dl_vy_to_mm_s(const dl_params *p, double vy);
+double dl_mm_s_to_vy(const dl_params *p, double v);
+double dl_mm_to_y(const dl_params *p, double mm);
+
+/* The drive level (fraction of full scale) for a forcing gamma/gamma_F, from
+ * the calibration: level_at_threshold * ratio, else ratio * gamma_F / gain.
+ * Fails, naming the fields, when the lab file holds no calibration or the
+ * level would exceed max_level. */
+dl_status dl_drive_level(const dl_params *p, double gamma_ratio, double *level,
+                         dl_err *err);
+/* The inverse: gamma/gamma_F driven by a level (NaN if not calibrated). */
+double dl_drive_gamma_ratio(const dl_params *p, double level);
+
+#endif

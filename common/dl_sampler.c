@@ -1,0 +1,40 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#include "dl_sampler.h"
+
+void dl_sampler_init(dl_sampler *s, dl_time T0, double dT, const dl_launch *first_flight)
+{
+    s->T0 = T0;
+    s->dT = dT;
+    s->k = 0;
+    s->flight = *first_flight;
+}
+
+dl_time dl_sampler_time(const dl_sampler *s, long k)
+{
+    /* k dT split into whole periods first, so that sample times stay exact
+     * multiples far into a long run. */
+    double span = (double)k * s->dT;
+    double w = floor(span);
+    dl_time t = s->T0;
+    t.whole += (int64_t)w;
+    return dl_time_add(t, span - w);
+}
+
+void dl_sampler_advance(dl_sampler *s, dl_time until, int inclusive, dl_sample_fn fn, void *user)
+{
+    for (;;) {
+        dl_time T = dl_sampler_time(s, s->k);
+        int c = dl_time_cmp(T, until);
+        if (c > 0 || (c == 0 && !inclusive))
+            return;
+        fn(user, s->k, T, dl_launch_position(&s->flight, T));
+        s->k++;
+    }
+}
+
+void dl_sampler_event(dl_sampler *s, const dl_launch *next, dl_sample_fn fn, void *user)
+{
+    dl_sampler_advance(s, next->T, 0, fn, user);
+    s->flight = *next;
+}

@@ -1,0 +1,34 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#ifndef DROPLAB_DL_SAMPLER_H
+#define DROPLAB_DL_SAMPLER_H
+
+/* Positions sampled at uniform times T0 + k dT from a stream of events:
+ * feed it every event's launch state in order; it reports each sample time
+ * that falls before the event, with x from the flight that covers it. */
+
+#include "dl_sim.h"
+
+typedef void (*dl_sample_fn)(void *user, long k, dl_time T, double x);
+
+typedef struct dl_sampler {
+    dl_time T0;
+    double dT;        /* sample interval, Faraday periods */
+    long k;           /* index of the next sample */
+    dl_launch flight; /* the flight in progress */
+} dl_sampler;
+
+void dl_sampler_init(dl_sampler *s, dl_time T0, double dT, const dl_launch *first_flight);
+
+/* The time of sample k. */
+dl_time dl_sampler_time(const dl_sampler *s, long k);
+
+/* Emits the samples strictly before `until` (inclusive if `inclusive`) on
+ * the current flight. */
+void dl_sampler_advance(dl_sampler *s, dl_time until, int inclusive, dl_sample_fn fn,
+                        void *user);
+
+/* Emits the samples before the event, then follows its launch state. */
+void dl_sampler_event(dl_sampler *s, const dl_launch *next, dl_sample_fn fn, void *user);
+
+#endif

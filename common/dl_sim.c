@@ -1,0 +1,142 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#include "dl_sim.h"
+
+#include <math.h>
+#include <string.h>
+
+static dl_verdict paper_bisect(const dl_model *m, const dl_launch *L, double lo, double hi,
+                               double *t_hit)
+{
+    for (long i = 0; i < m->max_halvings; i++) {
+        double mid = 0.5 * (lo + hi);
+        double h = dl_gap(m, L, mid);
+        if (fabs(h) < m->tol) {
+            *t_hit = mid;
+            return DL_CONTACT_HIT;
+        }
+        /* Once the midpoint stops moving, further halvings repeat it: the
+         * author's loop would run out its halvings and keep this point. */
+        if (mid <= lo || mid >= hi) {
+            *t_hit = mid;
+            return DL_CONTACT_UNCONVERGED;
+        }
+        if (h > 0.0)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    *t_hit = 0.5 * (lo + hi);
+    return DL_CONTACT_UNCONVERGED;
+}
+
+static dl_verdict paper_first_contact(const dl_model *m, const dl_launch *L, double t_from,
+                                      double *t_hit)
+{
+    /* Steps are k dt (not a running sum), as the author's t = 0:dt:4. */
+    long k = lround(t_from / m->dt) + 1;
+    long k_max = (long)floor(m->max_flight / m->dt + 1e-9);
+    for (; k <= k_max; k++) {
+        double t = (double)k * m->dt;
+        if (dl_gap(m, L, t) <= 0.0)
+            return paper_bisect(m, L, t - m->dt, t, t_hit);
+    }
+    return DL_CONTACT_NONE;
+}
+
+const dl_solver dl_solver_paper = {"paper", paper_first_contact, 1};
+
+static const dl_solver *const solvers[] = {&dl_solver_paper};
+
+const dl_solver *dl_solver_find(const char *name)
+{
+    for (size_t i = 0; i < sizeof solvers / sizeof solvers[0]; i++)
+        if (strcmp(solvers[i]->name, name) == 0)
+            return solvers[i];
+    return NULL;
+}
+
+void dl_sim_start(dl_sim *s, const dl_model *m, const dl_solver *solver, double x0, dl_time T0)
+{
+    memset(s, 0, sizeof *s);
+    s->m = m;
+    s->solver = solver ? solver : &dl_solver_paper;
+    s->cur = dl_initial_launch(m, x0, T0);
+    s->phase = DL_PHASE_FIRST;
+    s->t_from = 0.0;
+}
+
+static dl_status search_failed(const dl_sim *s, dl_verdict v, dl_err *err)
+{
+    return dl_fail(err, DL_ENUMERIC,
+                   "%s solver: %s after the launch at T = %.17g, x = %.17g, y = %.17g, "
+                   "vx = %.17g, vy = %.17g",
+                   s->solver->name,
+                   v == DL_CONTACT_NONE ? "no contact within the flight window"
+                                        : "the contact search did not converge",
+                   dl_time_to_double(s->cur.T), s->cur.x, s->cur.y, s->cur.vx, s->cur.vy);
+}
+
+static dl_status do_impact(dl_sim *s, double t_star, int first, dl_event *ev, dl_err *err)
+{
+    dl_impact imp;
+    dl_status st = dl_impact_paper(s->m, &s->cur, t_star, first, &imp, err);
+    if (st != DL_OK)
+        return st;
+    ev->kind = first ? DL_EV_FIRST_IMPACT : DL_EV_IMPACT;
+    ev->state = imp.out;
+    ev->t_flight = t_star;
+    ev->We = imp.We;
+    ev->C_N = imp.C_N;
+    ev->C_T = imp.C_T;
+    ev->shadow_start = imp.shadow;
+    s->cur = imp.out;
+    s->phase = imp.shadow ? DL_PHASE_SHADOW : DL_PHASE_FLIGHT;
+    s->t_from = 0.0;
+    s->impacts++;
+    return DL_OK;
+}
+
+dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
+{
+    const dl_model *m = s->m;
+    memset(ev, 0, sizeof *ev);
+    for (;;) {
+        if (s->phase == DL_PHASE_SHADOW) {
+            /* The author's chattering remedy: one step; on or below the
+             * surface, snap onto it with its vertical rate, keeping vx and
+             * (a quirk of the code) the horizontal position. */
+            const double t = m->dt;
+            if (dl_gap(m, &s->cur, t) <= 0.0) {
+                dl_surf sf;
+                dl_surface(m, s->cur.T.frac + t, s->cur.x + s->cur.vx * t, &sf);
+                dl_launch n = s->cur;
+                n.T = dl_time_add(s->cur.T, t);
+                n.y = sf.psi + m->R;
+                n.vy = sf.psi_T + sf.psi_x * s->cur.vx;
+                if (!isfinite(n.y) || !isfinite(n.vy))
+                    return dl_fail(err, DL_ENUMERIC, "non-finite surface state while shadowing at T = %.17g",
+                                   dl_time_to_double(n.T));
+                ev->kind = DL_EV_SNAP;
+                ev->state = n;
+                ev->t_flight = t;
+                s->cur = n;
+                s->snaps++;
+                return DL_OK;
+            }
+            s->phase = DL_PHASE_FLIGHT;
+            s->t_from = t;
+            continue;
+        }
+        /* No test at t = 0: like the author's code, a start below the
+         * surface is found by the first step, whose bisection then closes
+         * onto t = 0 without meeting the tolerance. */
+        double t_hit;
+        dl_verdict v = s->solver->first_contact(m, &s->cur, s->t_from, &t_hit);
+        if (v == DL_CONTACT_UNCONVERGED && s->solver->accepts_unconverged)
+            s->unconverged++;
+        else if (v != DL_CONTACT_HIT)
+            return search_failed(s, v, err);
+        return do_impact(s, t_hit, s->phase == DL_PHASE_FIRST, ev, err);
+    }
+}

@@ -1,0 +1,115 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#include "cli.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "dl_lab.h"
+
+void cli_error(const char *cmd, const char *fmt, ...)
+{
+    va_list ap;
+    fprintf(stderr, "droplab %s: ", cmd);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+}
+
+int cli_double(const char *cmd, const char *opt, const char *arg, double lo, double hi,
+               double *out)
+{
+    double v;
+    if (dl_parse_double(arg, &v) != DL_OK) {
+        cli_error(cmd, "%s: '%s' is not a number (allowed %g to %g, '.' as decimal point)",
+                  opt, arg ? arg : "", lo, hi);
+        return 1;
+    }
+    if (v < lo || v > hi) {
+        cli_error(cmd, "%s: %g is out of range: allowed %g to %g", opt, v, lo, hi);
+        return 1;
+    }
+    *out = v;
+    return 0;
+}
+
+int cli_long(const char *cmd, const char *opt, const char *arg, long lo, long hi, long *out)
+{
+    char *end = NULL;
+    errno = 0;
+    long v = arg ? strtol(arg, &end, 10) : 0;
+    if (!arg || end == arg || *end != '\0' || errno == ERANGE) {
+        cli_error(cmd, "%s: '%s' is not a whole number (allowed %ld to %ld)", opt,
+                  arg ? arg : "", lo, hi);
+        return 1;
+    }
+    if (v < lo || v > hi) {
+        cli_error(cmd, "%s: %ld is out of range: allowed %ld to %ld", opt, v, lo, hi);
+        return 1;
+    }
+    *out = v;
+    return 0;
+}
+
+int cli_params(const char *cmd, const char *lab, const char *gamma, dl_params *p)
+{
+    dl_err err;
+    dl_params_default(p);
+    if (lab && dl_lab_load(lab, p, &err) != DL_OK) {
+        cli_error(cmd, "%s", err.msg);
+        return 1;
+    }
+    if (gamma && dl_params_set(p, "bath", "gamma_ratio", gamma, "--gamma: ", &err) != DL_OK) {
+        cli_error(cmd, "%s", err.msg);
+        return 1;
+    }
+    if (dl_params_validate(p, &err) != DL_OK) {
+        cli_error(cmd, "%s", err.msg);
+        return 1;
+    }
+    return 0;
+}
+
+const char cli_help_params[] =
+    "  --lab FILE       lab file (INI) overriding any parameter (droplab params --keys)\n"
+    "  --gamma R        forcing gamma/gamma_F (default 1.047; 0 to 2)\n";
+
+void cli_progress_start(cli_progress *pg, const char *label, double total)
+{
+    pg->label = label;
+    pg->total = total > 0.0 ? total : 1.0;
+    pg->active = isatty(STDERR_FILENO) && getenv("DROPLAB_NO_PROGRESS") == NULL;
+    pg->last_permille = -1;
+}
+
+void cli_progress_update(cli_progress *pg, double done)
+{
+    if (!pg->active)
+        return;
+    int pm = (int)(1000.0 * done / pg->total);
+    if (pm > 1000)
+        pm = 1000;
+    if (pm == pg->last_permille)
+        return;
+    pg->last_permille = pm;
+    int width = 40, fill = pm * width / 1000;
+    fprintf(stderr, "\r%-12s [", pg->label);
+    for (int i = 0; i < width; i++)
+        fputc(i < fill ? '#' : '.', stderr);
+    fprintf(stderr, "] %5.1f%%", pm / 10.0);
+    fflush(stderr);
+}
+
+void cli_progress_end(cli_progress *pg)
+{
+    if (pg->active) {
+        cli_progress_update(pg, pg->total);
+        fputc('\n', stderr);
+    }
+    pg->active = 0;
+}

@@ -1,0 +1,55 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#ifndef DROPLAB_HOST_CLI_H
+#define DROPLAB_HOST_CLI_H
+
+/* Helpers shared by the droplab commands: option values checked against
+ * their allowed range with a message naming the option, the lab file and
+ * --gamma applied to the parameters, and a terminal progress bar. */
+
+#include <stdio.h>
+
+#include "dl_params.h"
+
+typedef struct dl_command {
+    const char *name;
+    const char *summary;
+    int (*run)(int argc, char **argv); /* argv[0] is the command's name */
+} dl_command;
+
+/* Every command, in the order `droplab help` lists them. */
+extern const dl_command *const dl_commands[];
+
+/* Prints "droplab CMD: " and the message to stderr. */
+void cli_error(const char *cmd, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+/* Parses a number for option `opt` in [lo, hi]; on failure prints a message
+ * naming the option, the value and the range, and returns nonzero. */
+int cli_double(const char *cmd, const char *opt, const char *arg, double lo, double hi,
+               double *out);
+int cli_long(const char *cmd, const char *opt, const char *arg, long lo, long hi, long *out);
+
+/* Defaults, then the lab file (if lab != NULL), then --gamma (if gamma !=
+ * NULL); validated.  Prints the message and returns nonzero on error. */
+int cli_params(const char *cmd, const char *lab, const char *gamma, dl_params *p);
+
+/* Lists the -- options shared by the simulating commands, for --help. */
+extern const char cli_help_params[];
+
+/* A progress bar on stderr, shown only when stderr is a terminal. */
+typedef struct cli_progress {
+    const char *label;
+    double total;
+    int active;
+    int last_permille;
+} cli_progress;
+
+void cli_progress_start(cli_progress *pg, const char *label, double total);
+void cli_progress_update(cli_progress *pg, double done);
+void cli_progress_end(cli_progress *pg);
+
+#endif

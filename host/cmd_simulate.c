@@ -1,0 +1,213 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "commands.h"
+#include "dl_io.h"
+#include "dl_sampler.h"
+#include "dl_sim.h"
+
+static void help(void)
+{
+    printf("usage: droplab simulate [--gamma R] [--x0 X] [--T-max T] [--lab FILE]\n"
+           "                        [--impacts FILE] [--positions FILE --rate HZ]\n\n"
+           "One trajectory of the paper's model from rest above x0.  Without an output\n"
+           "file it prints a short summary.  FILE may be '-' for standard output.\n\n%s"
+           "  --x0 X           start position, wavelengths (default 0.37)\n"
+           "  --T-max T        length of the run, Faraday periods (default 80; > 0)\n"
+           "  --solver NAME    contact search: paper (default)\n"
+           "  --impacts FILE   CSV, one row per impact: the dimensionless launch state,\n"
+           "                   the same in mm and mm/s, We, C_N, C_T, shadow_start\n"
+           "  --snaps          also write the shadowing snaps as rows (kind = snap)\n"
+           "  --positions FILE CSV of positions sampled in time, in wavelengths and mm\n"
+           "  --rate HZ        sampling rate for --positions (default 30 Hz)\n"
+           "  --help           this text\n",
+           cli_help_params);
+}
+
+typedef struct sim_opts {
+    const char *lab, *gamma, *impacts, *positions, *solver;
+    double x0, T_max, rate;
+    int snaps;
+} sim_opts;
+
+typedef struct pos_ctx {
+    FILE *fp;
+    const dl_params *p;
+    double rate;
+} pos_ctx;
+
+static void emit_position(void *user, long k, dl_time T, double x)
+{
+    pos_ctx *c = user;
+    fprintf(c->fp, "%.9f,%.10f,%.12f,%.9f\n", (double)k / c->rate, dl_time_to_double(T), x,
+            dl_x_to_mm(c->p, x));
+}
+
+static void write_impact(FILE *fp, const dl_params *p, const dl_event *ev)
+{
+    static const char *kinds[] = {"first", "impact", "snap"};
+    const dl_launch *s = &ev->state;
+    double T = dl_time_to_double(s->T);
+    fprintf(fp, "%s,%.10f,%.12f,%.10f,%.12f,%.10f,%.9f,%.9f,%.9f,%.9f,%.10g,%.10g,%.10g,%d\n",
+            kinds[ev->kind], T, s->x, s->y, s->vx, s->vy, dl_T_to_s(p, T), dl_x_to_mm(p, s->x),
+            dl_vx_to_mm_s(p, s->vx), dl_vy_to_mm_s(p, s->vy), ev->We, ev->C_N,
+            ev->C_T, ev->shadow_start);
+}
+
+static int simulate(const sim_opts *o)
+{
+    dl_params p;
+    if (cli_params("simulate", o->lab, o->gamma, &p))
+        return 1;
+    const dl_solver *solver = dl_solver_find(o->solver);
+    if (!solver) {
+        cli_error("simulate", "--solver: unknown solver '%s' (allowed: paper)", o->solver);
+        return 2;
+    }
+    dl_model m;
+    dl_err err;
+    if (dl_model_init(&m, &p, &err) != DL_OK) {
+        cli_error("simulate", "%s", err.msg);
+        return 1;
+    }
+    dl_out imp = {0}, pos = {0};
+    if (o->impacts && dl_out_open(&imp, o->impacts, &err) != DL_OK) {
+        cli_error("simulate", "--impacts %s", err.msg);
+        return 1;
+    }
+    if (o->positions && dl_out_open(&pos, o->positions, &err) != DL_OK) {
+        dl_out_abort(&imp);
+        cli_error("simulate", "--positions %s", err.msg);
+        return 1;
+    }
+    char what[256];
+    snprintf(what, sizeof what, "simulate --x0 %.10g --T-max %.10g --solver %s", o->x0, o->T_max,
+             solver->name);
+    if (imp.fp) {
+        dl_write_header(imp.fp, what, &p);
+        fprintf(imp.fp, "kind,T_TF,x_lambda,y_Y,vx_lambda_per_TF,vy_Y_per_TF,t_s,x_mm,vx_mm_per_s,"
+                        "vy_mm_per_s,We,C_N,C_T,shadow_start\n");
+    }
+    pos_ctx pc = {pos.fp, &p, o->rate};
+    if (pos.fp) {
+        dl_write_header(pos.fp, what, &p);
+        fprintf(pos.fp, "# positions sampled at %.10g Hz; x is along the channel centreline\n",
+                o->rate);
+        fprintf(pos.fp, "t_s,T_TF,x_lambda,x_mm\n");
+    }
+
+    dl_sim s;
+    dl_time T0 = dl_time_make(0.0);
+    dl_sim_start(&s, &m, solver, o->x0, T0);
+    dl_sampler smp;
+    dl_sampler_init(&smp, T0, dl_s_to_T(&p, 1.0 / o->rate), &s.cur);
+    dl_time T_end = dl_time_make(o->T_max);
+    dl_event ev;
+    dl_launch flight = s.cur; /* the flight in progress at the last event kept */
+    long impacts = 0, snaps = 0, shadow_starts = 0;
+    dl_status st;
+    cli_progress pg;
+    cli_progress_start(&pg, "simulate", o->T_max);
+    while ((st = dl_sim_next(&s, &ev, &err)) == DL_OK) {
+        if (dl_time_cmp(ev.state.T, T_end) > 0)
+            break;
+        if (pos.fp)
+            dl_sampler_event(&smp, &ev.state, emit_position, &pc);
+        if (imp.fp && (ev.kind != DL_EV_SNAP || o->snaps))
+            write_impact(imp.fp, &p, &ev);
+        flight = ev.state;
+        shadow_starts += ev.shadow_start;
+        impacts += ev.kind != DL_EV_SNAP;
+        snaps += ev.kind == DL_EV_SNAP;
+        if ((s.impacts & 1023) == 0)
+            cli_progress_update(&pg, dl_time_to_double(ev.state.T));
+    }
+    cli_progress_end(&pg);
+    if (st != DL_OK) {
+        dl_out_abort(&imp);
+        dl_out_abort(&pos);
+        cli_error("simulate", "%s", err.msg);
+        return 1;
+    }
+    if (pos.fp)
+        dl_sampler_advance(&smp, T_end, 1, emit_position, &pc);
+    double x_end = dl_launch_position(&flight, T_end);
+    if ((imp.fp && dl_out_commit(&imp, &err) != DL_OK) ||
+        (pos.fp && dl_out_commit(&pos, &err) != DL_OK)) {
+        dl_out_abort(&imp);
+        dl_out_abort(&pos);
+        cli_error("simulate", "%s", err.msg);
+        return 1;
+    }
+    FILE *sum = (imp.is_stdout || pos.is_stdout) ? stderr : stdout;
+    double seconds = dl_T_to_s(&p, o->T_max);
+    fprintf(sum,
+            "droplet at gamma/gamma_F = %.4f from x0 = %.4f lambda_F, %.6g Faraday periods (%.4g s):\n"
+            "  %ld impacts (%ld of them began shadowing, %ld shadowing snaps)\n"
+            "  moved from %.3f mm to %.3f mm along the channel (%.3f wavelengths net)\n",
+            p.gamma_ratio, o->x0, o->T_max, seconds, impacts, shadow_starts, snaps,
+            dl_x_to_mm(&p, o->x0),
+            dl_x_to_mm(&p, x_end), x_end - o->x0);
+    if (s.unconverged)
+        fprintf(sum, "  note: %ld paper-mode bisection(s) kept their last point (start inside the bath)\n",
+                s.unconverged);
+    return 0;
+}
+
+static int run(int argc, char **argv)
+{
+    static const struct option opts[] = {
+        {"lab", required_argument, 0, 'l'},       {"gamma", required_argument, 0, 'g'},
+        {"x0", required_argument, 0, 'x'},        {"T-max", required_argument, 0, 'T'},
+        {"impacts", required_argument, 0, 'i'},   {"positions", required_argument, 0, 'p'},
+        {"rate", required_argument, 0, 'r'},      {"solver", required_argument, 0, 's'},
+        {"snaps", no_argument, 0, 'S'},           {"help", no_argument, 0, 'h'},
+        {0, 0, 0, 0}};
+    sim_opts o = {.x0 = 0.37, .T_max = 80.0, .rate = 30.0, .solver = "paper"};
+    int c, rate_given = 0;
+    optind = 1;
+    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+        switch (c) {
+        case 'l': o.lab = optarg; break;
+        case 'g': o.gamma = optarg; break;
+        case 'x':
+            if (cli_double("simulate", "--x0", optarg, -1e6, 1e6, &o.x0))
+                return 2;
+            break;
+        case 'T':
+            if (cli_double("simulate", "--T-max", optarg, 1e-9, 1e9, &o.T_max))
+                return 2;
+            break;
+        case 'i': o.impacts = optarg; break;
+        case 'p': o.positions = optarg; break;
+        case 'r':
+            if (cli_double("simulate", "--rate", optarg, 1e-3, 1e6, &o.rate))
+                return 2;
+            rate_given = 1;
+            break;
+        case 's': o.solver = optarg; break;
+        case 'S': o.snaps = 1; break;
+        case 'h': help(); return 0;
+        default: help(); return 2;
+        }
+    }
+    if (optind < argc) {
+        cli_error("simulate", "unexpected argument '%s'", argv[optind]);
+        return 2;
+    }
+    if (rate_given && !o.positions) {
+        cli_error("simulate", "--rate needs --positions FILE");
+        return 2;
+    }
+    if (o.impacts && o.positions && strcmp(o.impacts, o.positions) == 0) {
+        cli_error("simulate", "--impacts and --positions name the same file '%s'", o.impacts);
+        return 2;
+    }
+    return simulate(&o);
+}
+
+const dl_command cmd_simulate = {"simulate", "one trajectory: impacts and sampled positions", run};

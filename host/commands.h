@@ -1,0 +1,14 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#ifndef DROPLAB_HOST_COMMANDS_H
+#define DROPLAB_HOST_COMMANDS_H
+
+/* One dl_command per host/cmd_*.c file; host/main.c lists them. */
+#include "cli.h"
+
+extern const dl_command cmd_demo;
+extern const dl_command cmd_params;
+extern const dl_command cmd_simulate;
+extern const dl_command cmd_bench;
+
+#endif

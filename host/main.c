@@ -1,0 +1,50 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* droplab: the command-line tool over libdroplab. */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "commands.h"
+
+const dl_command *const dl_commands[] = {
+    &cmd_demo,
+    &cmd_params,
+    &cmd_simulate,
+    &cmd_bench,
+    NULL,
+};
+
+static void usage(FILE *fp)
+{
+    fprintf(fp, "usage: droplab COMMAND [OPTIONS]   (droplab COMMAND --help for its options)\n\n"
+                "A bouncing droplet on a vibrated oil bath: simulation, statistics and the\n"
+                "classroom lab of Rahman, Phys. Rev. E 108, 035103 (2023).\n\ncommands:\n");
+    for (int i = 0; dl_commands[i]; i++)
+        fprintf(fp, "  %-10s %s\n", dl_commands[i]->name, dl_commands[i]->summary);
+}
+
+int main(int argc, char **argv)
+{
+    /* No setlocale(): the C locale stays in force, so every number printed
+     * or parsed uses '.' whatever the user's locale. */
+    if (argc < 2) {
+        usage(stderr);
+        return 2;
+    }
+    const char *name = argv[1];
+    if (strcmp(name, "--help") == 0 || strcmp(name, "-h") == 0 || strcmp(name, "help") == 0) {
+        usage(stdout);
+        return 0;
+    }
+    if (strcmp(name, "--version") == 0) {
+        printf("droplab %s (%s)\n", DROPLAB_VERSION, DROPLAB_GIT);
+        return 0;
+    }
+    for (int i = 0; dl_commands[i]; i++)
+        if (strcmp(dl_commands[i]->name, name) == 0)
+            return dl_commands[i]->run(argc - 1, argv + 1);
+    fprintf(stderr, "droplab: unknown command '%s'\n", name);
+    usage(stderr);
+    return 2;
+}

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# SPDX-FileCopyrightText: 2026 droplab contributors
+#
+# Runs every test program ($BUILD/tests/test_*) and every shell test
+# (tests/test_*.sh), each from the repository root, and ends with the line
+# "N passed, N failed".  A test's output is shown only when it fails (or
+# with VERBOSE=1).
+set -u
+cd "$(dirname "$0")/.."
+BUILD=${BUILD:-build}
+export BUILD DROPLAB="$BUILD/droplab" SHAKER="$BUILD/shaker"
+export LC_ALL=C.UTF-8 DROPLAB_NO_PROGRESS=1 JACK_NO_START_SERVER=1
+passed=0 failed=0 failures=()
+log=$(mktemp -d)
+trap 'rm -rf "$log"' EXIT
+for t in "$BUILD"/tests/test_* tests/test_*.sh; do
+    [ -e "$t" ] || continue
+    case "$t" in *.d) continue ;; esac
+    name=$(basename "$t")
+    start=$EPOCHREALTIME
+    if [[ "$t" == *.sh ]]; then cmd=(bash "$t"); else cmd=("$t"); fi
+    if "${cmd[@]}" >"$log/$name.out" 2>&1; then
+        passed=$((passed + 1)) status=ok
+    else
+        failed=$((failed + 1)) status=FAIL failures+=("$name")
+    fi
+    secs=$(awk -v a="$start" -v b="$EPOCHREALTIME" 'BEGIN { printf "%.1f", b - a }')
+    printf '%-4s %-36s %6ss\n' "$status" "$name" "$secs"
+    if [ "$status" = FAIL ] || [ "${VERBOSE:-0}" = 1 ]; then
+        sed 's/^/     | /' "$log/$name.out" | tail -n 60
+    fi
+done
+echo
+[ ${#failures[@]} -gt 0 ] && echo "failed: ${failures[*]}"
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ] && [ "$passed" -gt 0 ]
