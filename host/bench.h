@@ -1,0 +1,28 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#ifndef DROPLAB_HOST_BENCH_H
+#define DROPLAB_HOST_BENCH_H
+
+/* Benchmark suites of `droplab bench`: each lives in its own host/bench_*.c
+ * and is listed in cmd_bench.c.  Benchmarks measure; they never fail on a
+ * time (tests never assert timings). */
+
+#include <stdio.h>
+
+typedef struct bench_opts {
+    int json;         /* one JSON object per suite on stdout instead of a table */
+    int quick;        /* smaller sizes, for a smoke run */
+    const char *out;  /* folder for CSV and figures, or NULL */
+} bench_opts;
+
+typedef struct bench_suite {
+    const char *name;
+    const char *summary;
+    int (*run)(const bench_opts *o);
+} bench_suite;
+
+extern const bench_suite bench_core;
+
+double bench_now_s(void);
+
+#endif
