@@ -29,6 +29,7 @@ dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
     m->tol = p->tolerance_Y;
     m->max_flight = p->max_flight_TF;
     m->max_halvings = (long)p->max_halvings;
+    m->solver_tol = p->solver_tolerance;
     return DL_OK;
 }
 

@@ -29,6 +29,7 @@ typedef struct dl_model {
     double tol;
     double max_flight;
     long max_halvings;
+    double solver_tol; /* impact-time tolerance of the non-paper solvers */
     /* what it was built from, for output headers */
     dl_params params;
     dl_derived derived;

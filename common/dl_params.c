@@ -30,6 +30,8 @@ static const dl_field fields[] = {
     F("numerics", dt_TF, "T_F", 0.001, 1e-7, 0.1, 0, "paper-mode search step"),
     F("numerics", tolerance_Y, "Y", 1e-4, 1e-15, 1.0, 0, "paper-mode bisection tolerance"),
     F("numerics", max_flight_TF, "T_F", 4.0, 0.01, 1000.0, 0, "longest flight searched"),
+    F("numerics", solver_tolerance, "T_F", 1e-10, 1e-14, 1e-2, 0,
+      "tolerance of the non-paper contact solvers on the impact time"),
     F("numerics", max_halvings, "1", 10000.0, 1.0, 100000.0, 1, "bisection halvings at most"),
     F("shaker", level_at_threshold, "full scale", 0.0, 0.0, DL_LEVEL_CEILING, 0,
       "drive level at the Faraday threshold (0 = not calibrated)"),

@@ -36,6 +36,7 @@ typedef struct dl_params {
     double dt_TF;             /* search step, Faraday periods; 0.001 */
     double tolerance_Y;       /* bisection stop |gap| < tol, units of Y; 1e-4 */
     double max_flight_TF;     /* longest flight searched, Faraday periods; 4 */
+    double solver_tolerance;  /* other solvers (--solver): impact-time tolerance, T_F; 1e-10 */
     double max_halvings;      /* bisection halvings at most (integer); 10000 */
     /* [shaker] calibration and limits */
     double level_at_threshold; /* drive level (fraction of full scale) at gamma_F; 0 = not calibrated */

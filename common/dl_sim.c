@@ -3,6 +3,7 @@
 #include "dl_sim.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 static dl_verdict paper_bisect(const dl_model *m, const dl_launch *L, double lo, double hi,
@@ -54,6 +55,14 @@ const dl_solver *dl_solver_find(const char *name)
         if (strcmp(solvers[i]->name, name) == 0)
             return solvers[i];
     return NULL;
+}
+
+void dl_solver_list(char *buf, size_t size)
+{
+    size_t used = 0;
+    buf[0] = '\0';
+    for (size_t i = 0; i < sizeof solvers / sizeof solvers[0] && used < size; i++)
+        used += (size_t)snprintf(buf + used, size - used, "%s%s", i ? ", " : "", solvers[i]->name);
 }
 
 void dl_sim_start(dl_sim *s, const dl_model *m, const dl_solver *solver, double x0, dl_time T0)

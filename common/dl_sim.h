@@ -42,6 +42,8 @@ typedef struct dl_solver {
 extern const dl_solver dl_solver_paper;
 
 const dl_solver *dl_solver_find(const char *name);
+/* The known solver names, comma separated, into buf. */
+void dl_solver_list(char *buf, size_t size);
 
 typedef enum dl_event_kind {
     DL_EV_FIRST_IMPACT, /* the first impact, from rest */

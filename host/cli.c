@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "dl_lab.h"
+#include "dl_sim.h"
 
 void cli_error(const char *cmd, const char *fmt, ...)
 {
@@ -72,6 +73,25 @@ int cli_params(const char *cmd, const char *lab, const char *gamma, dl_params *p
         cli_error(cmd, "%s", err.msg);
         return 1;
     }
+    return 0;
+}
+
+int cli_solver(const char *cmd, const char *name, const char *tol, dl_params *p,
+               const dl_solver **out)
+{
+    dl_err err;
+    const dl_solver *s = dl_solver_find(name ? name : "paper");
+    if (!s) {
+        char list[256];
+        dl_solver_list(list, sizeof list);
+        cli_error(cmd, "--solver: unknown solver '%s' (allowed: %s)", name, list);
+        return 1;
+    }
+    if (tol && dl_params_set(p, "numerics", "solver_tolerance", tol, "--tol: ", &err) != DL_OK) {
+        cli_error(cmd, "%s", err.msg);
+        return 1;
+    }
+    *out = s;
     return 0;
 }
 

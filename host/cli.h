@@ -37,6 +37,12 @@ int cli_long(const char *cmd, const char *opt, const char *arg, long lo, long hi
  * NULL); validated.  Prints the message and returns nonzero on error. */
 int cli_params(const char *cmd, const char *lab, const char *gamma, dl_params *p);
 
+/* --solver NAME and --tol T: finds the solver (the message lists the
+ * known ones) and sets p->solver_tolerance when tol != NULL. */
+struct dl_solver;
+int cli_solver(const char *cmd, const char *name, const char *tol, dl_params *p,
+               const struct dl_solver **out);
+
 /* Lists the -- options shared by the simulating commands, for --help. */
 extern const char cli_help_params[];
 

@@ -19,6 +19,7 @@ static void help(void)
            "  --x0 X           start position, wavelengths (default 0.37)\n"
            "  --T-max T        length of the run, Faraday periods (default 80; > 0)\n"
            "  --solver NAME    contact search: paper (default)\n"
+           "  --tol T          impact-time tolerance of non-paper solvers, T_F\n"
            "  --impacts FILE   CSV, one row per impact: the dimensionless launch state,\n"
            "                   the same in mm and mm/s, We, C_N, C_T, shadow_start\n"
            "  --snaps          also write the shadowing snaps as rows (kind = snap)\n"
@@ -29,7 +30,7 @@ static void help(void)
 }
 
 typedef struct sim_opts {
-    const char *lab, *gamma, *impacts, *positions, *solver;
+    const char *lab, *gamma, *impacts, *positions, *solver, *tol;
     double x0, T_max, rate;
     int snaps;
 } sim_opts;
@@ -63,11 +64,9 @@ static int simulate(const sim_opts *o)
     dl_params p;
     if (cli_params("simulate", o->lab, o->gamma, &p))
         return 1;
-    const dl_solver *solver = dl_solver_find(o->solver);
-    if (!solver) {
-        cli_error("simulate", "--solver: unknown solver '%s' (allowed: paper)", o->solver);
+    const dl_solver *solver;
+    if (cli_solver("simulate", o->solver, o->tol, &p, &solver))
         return 2;
-    }
     dl_model m;
     dl_err err;
     if (dl_model_init(&m, &p, &err) != DL_OK) {
@@ -165,7 +164,7 @@ static int run(int argc, char **argv)
         {"x0", required_argument, 0, 'x'},        {"T-max", required_argument, 0, 'T'},
         {"impacts", required_argument, 0, 'i'},   {"positions", required_argument, 0, 'p'},
         {"rate", required_argument, 0, 'r'},      {"solver", required_argument, 0, 's'},
-        {"snaps", no_argument, 0, 'S'},           {"help", no_argument, 0, 'h'},
+        {"snaps", no_argument, 0, 'S'},           {"tol", required_argument, 0, 't'},           {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
     sim_opts o = {.x0 = 0.37, .T_max = 80.0, .rate = 30.0, .solver = "paper"};
     int c, rate_given = 0;
@@ -190,6 +189,7 @@ static int run(int argc, char **argv)
             rate_given = 1;
             break;
         case 's': o.solver = optarg; break;
+        case 't': o.tol = optarg; break;
         case 'S': o.snaps = 1; break;
         case 'h': help(); return 0;
         default: help(); return 2;
