@@ -7,6 +7,24 @@
 
 #define TWO_PI (2.0 * M_PI)
 
+/* sin and cos of 2 pi u, u in turns: reduced to the nearest quarter turn
+ * (exactly: the remainder is representable), so that the argument given to
+ * sin/cos is at most pi/4 and multiples of a quarter turn give exact zeros
+ * and ones (a node or antinode is exactly flat). */
+static inline void sincos_turns(double u, double *s, double *c)
+{
+    double r = u - floor(u);
+    double q = nearbyint(4.0 * r);
+    double a = TWO_PI * (r - 0.25 * q);
+    double sa = sin(a), ca = cos(a);
+    switch ((int)q & 3) {
+    case 0: *s = sa; *c = ca; break;
+    case 1: *s = ca; *c = -sa; break;
+    case 2: *s = -sa; *c = -ca; break;
+    default: *s = -ca; *c = sa; break;
+    }
+}
+
 dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
 {
     dl_status s = dl_params_validate(p, err);
@@ -35,25 +53,83 @@ dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
 
 void dl_surface(const dl_model *m, double tau, double x, dl_surf *out)
 {
-    /* Reduce every argument to [0, 1) turns before scaling by 2 pi. */
+    /* Every argument in turns, reduced before scaling by 2 pi. */
     double a1 = tau - floor(tau);
-    double a2 = 2.0 * a1 - m->phi;
-    a2 -= floor(a2);
-    double xr = x - floor(x);
-    double c1 = cos(TWO_PI * a1), s1 = sin(TWO_PI * a1);
-    double c2 = cos(TWO_PI * a2), s2 = sin(TWO_PI * a2);
-    double cx = cos(TWO_PI * xr), sx = sin(TWO_PI * xr);
+    double c1, s1, c2, s2, cx, sx;
+    sincos_turns(a1, &s1, &c1);
+    sincos_turns(2.0 * a1 - m->phi, &s2, &c2);
+    sincos_turns(x, &sx, &cx);
     out->psi = m->A * c1 * cx + m->gamma * c2;
     out->psi_x = -TWO_PI * m->A * c1 * sx;
     out->psi_T = -TWO_PI * m->A * s1 * cx - 2.0 * TWO_PI * m->gamma * s2;
 }
 
-double dl_gap(const dl_model *m, const dl_launch *L, double t)
+double dl_gap_surface(const dl_model *m, const dl_launch *L, double t, dl_surf *surf)
 {
     dl_surf s;
     dl_surface(m, L->T.frac + t, L->x + L->vx * t, &s);
+    if (surf)
+        *surf = s;
     double eta = L->y + L->vy * t - 0.5 * m->G * t * t;
     return eta - s.psi - m->R;
+}
+
+double dl_gap(const dl_model *m, const dl_launch *L, double t)
+{
+    return dl_gap_surface(m, L, t, NULL);
+}
+
+static void stepper_sync(dl_stepper *st)
+{
+    const dl_model *m = st->m;
+    double t = (double)st->k * st->dt;
+    double a1 = st->L->T.frac + t;
+    a1 -= floor(a1);
+    sincos_turns(a1, &st->s1, &st->c1);
+    sincos_turns(2.0 * a1 - m->phi, &st->s2, &st->c2);
+    sincos_turns(st->L->x + st->L->vx * t, &st->sx, &st->cx);
+}
+
+void dl_stepper_init(dl_stepper *st, const dl_model *m, const dl_launch *L, double dt, long k)
+{
+    st->m = m;
+    st->L = L;
+    st->dt = dt;
+    st->k = k;
+    sincos_turns(dt, &st->r1s, &st->r1c);
+    sincos_turns(2.0 * dt, &st->r2s, &st->r2c);
+    sincos_turns(L->vx * dt, &st->rxs, &st->rxc);
+    stepper_sync(st);
+}
+
+double dl_stepper_gap(const dl_stepper *st)
+{
+    const dl_model *m = st->m;
+    double t = (double)st->k * st->dt;
+    double eta = st->L->y + st->L->vy * t - 0.5 * m->G * t * t;
+    return eta - (m->A * st->c1 * st->cx + m->gamma * st->c2) - m->R;
+}
+
+void dl_stepper_advance(dl_stepper *st)
+{
+    st->k++;
+    if (st->k % DL_STEPPER_SYNC == 0) {
+        stepper_sync(st);
+        return;
+    }
+    double c, s;
+    c = st->c1 * st->r1c - st->s1 * st->r1s;
+    s = st->s1 * st->r1c + st->c1 * st->r1s;
+    st->c1 = c;
+    st->s1 = s;
+    c = st->c2 * st->r2c - st->s2 * st->r2s;
+    s = st->s2 * st->r2c + st->c2 * st->r2s;
+    st->c2 = c;
+    st->s2 = s;
+    c = st->cx * st->rxc - st->sx * st->rxs;
+    s = st->sx * st->rxc + st->cx * st->rxs;
+    st->cx = c;
+    st->sx = s;
 }
 
 static double clamp(double v, double lo, double hi)
@@ -112,8 +188,17 @@ dl_status dl_impact_paper(const dl_model *m, const dl_launch *L, double t_star,
         u_in = sqrt(Vx * Vx + rel * rel);
     }
     const double alpha_in = theta_in + M_PI - phi_s;
-    const double u_t = -u_in * cos(alpha_in);
-    const double u_n = u_in * sin(alpha_in);
+    double u_t, u_n;
+    if (first) {
+        /* alpha_in = pi/2 - phi_s exactly: sin/cos of phi_s instead of
+         * cos(pi/2 - phi_s), so that a flat spot (phi_s = 0, at nodes and
+         * antinodes) gives u_t = 0 exactly rather than u_in * 6e-17. */
+        u_t = -u_in * sin(phi_s);
+        u_n = u_in * cos(phi_s);
+    } else {
+        u_t = -u_in * cos(alpha_in);
+        u_n = u_in * sin(alpha_in);
+    }
     const double We = m->weber_per_u2 * u_n * u_n;
     if (!(We > 0.0) || !isfinite(We))
         return dl_fail(err, DL_ENUMERIC,

@@ -56,6 +56,31 @@ typedef struct dl_launch {
 
 /* eta - Psi - R* at time t after launch (negative below the surface). */
 double dl_gap(const dl_model *m, const dl_launch *L, double t);
+/* The same, also returning the surface there (may be NULL). */
+double dl_gap_surface(const dl_model *m, const dl_launch *L, double t, dl_surf *surf);
+
+/* The gap at the steps t = k dt of one flight, by rotation recurrences: three
+ * complex multiplications a step instead of six trigonometric calls.  It is
+ * resynchronised with exact evaluations every DL_STEPPER_SYNC steps, so its
+ * error stays below ~1e-12 (in Y); a caller that decides on the sign of a
+ * gap closer to zero than DL_STEPPER_TRUST re-evaluates it with dl_gap(). */
+#define DL_STEPPER_SYNC 64
+#define DL_STEPPER_TRUST 1e-9
+
+typedef struct dl_stepper {
+    const dl_model *m;
+    const dl_launch *L;
+    double dt;
+    long k;               /* current step index */
+    double c1, s1;        /* cos, sin of 2 pi tau */
+    double c2, s2;        /* cos, sin of 2 pi (2 tau - phi) */
+    double cx, sx;        /* cos, sin of 2 pi x */
+    double r1c, r1s, r2c, r2s, rxc, rxs; /* rotations by one step */
+} dl_stepper;
+
+void dl_stepper_init(dl_stepper *st, const dl_model *m, const dl_launch *L, double dt, long k);
+double dl_stepper_gap(const dl_stepper *st);
+void dl_stepper_advance(dl_stepper *st);
 
 /* The author's fits of the restitution coefficients against the Weber
  * number, clamped to C_N in [0.2, 0.35] and C_T in [0.26, 0.8].  We must be

@@ -37,9 +37,14 @@ static dl_verdict paper_first_contact(const dl_model *m, const dl_launch *L, dou
     /* Steps are k dt (not a running sum), as the author's t = 0:dt:4. */
     long k = lround(t_from / m->dt) + 1;
     long k_max = (long)floor(m->max_flight / m->dt + 1e-9);
-    for (; k <= k_max; k++) {
+    dl_stepper st;
+    dl_stepper_init(&st, m, L, m->dt, k);
+    for (; k <= k_max; k++, dl_stepper_advance(&st)) {
         double t = (double)k * m->dt;
-        if (dl_gap(m, L, t) <= 0.0)
+        double g = dl_stepper_gap(&st);
+        if (fabs(g) < DL_STEPPER_TRUST) /* too close to call by recurrence */
+            g = dl_gap(m, L, t);
+        if (g <= 0.0)
             return paper_bisect(m, L, t - m->dt, t, t_hit);
     }
     return DL_CONTACT_NONE;
@@ -116,9 +121,8 @@ dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
              * surface, snap onto it with its vertical rate, keeping vx and
              * (a quirk of the code) the horizontal position. */
             const double t = m->dt;
-            if (dl_gap(m, &s->cur, t) <= 0.0) {
-                dl_surf sf;
-                dl_surface(m, s->cur.T.frac + t, s->cur.x + s->cur.vx * t, &sf);
+            dl_surf sf;
+            if (dl_gap_surface(m, &s->cur, t, &sf) <= 0.0) {
                 dl_launch n = s->cur;
                 n.T = dl_time_add(s->cur.T, t);
                 n.y = sf.psi + m->R;

@@ -1,0 +1,284 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* The paper-mode model: restitution fits, impact law special cases,
+ * shadowing, flight invariants and long-time phase keeping. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "dl_sim.h"
+#include "test_util.h"
+
+static dl_model model_at(double gamma_ratio)
+{
+    dl_params p;
+    dl_params_default(&p);
+    p.gamma_ratio = gamma_ratio;
+    dl_model m;
+    dl_err err;
+    if (dl_model_init(&m, &p, &err) != DL_OK) {
+        print_error("%s\n", err.msg);
+        fail();
+    }
+    return m;
+}
+
+/* The fits evaluated independently at log10 We = L; both clamps reached. */
+static void test_restitution_fits(void **state)
+{
+    (void)state;
+    /* L = 0: the constant terms, inside both clamps. */
+    assert_close(dl_restitution_normal(1.0), 0.219769978437467, 1e-15);
+    assert_close(dl_restitution_tangential(1.0), 0.620909597750850, 1e-15);
+    /* L = -0.5: a point inside both ranges, Horner vs the power form. */
+    double L = -0.5, We = pow(10.0, L);
+    double cn = -0.077877342024652 * L + 0.219769978437467;
+    double ct = -0.004433030858978 * pow(L, 4) - 0.045354932949122 * pow(L, 3) -
+                0.190613483794666 * L * L - 0.394841202070383 * L + 0.620909597750850;
+    assert_true(cn > 0.2 && cn < 0.35 && ct > 0.26 && ct < 0.8);
+    assert_close(dl_restitution_normal(We), cn, 1e-14);
+    assert_close(dl_restitution_tangential(We), ct, 1e-14);
+    /* Large We: C_N and C_T fall to their lower clamps 0.2 and 0.26. */
+    assert_true(dl_restitution_normal(10.0) == 0.2);
+    assert_true(dl_restitution_tangential(10.0) == 0.26);
+    assert_true(dl_restitution_normal(1e6) == 0.2);
+    /* Small We: upper clamps 0.35 and 0.8. */
+    assert_true(dl_restitution_normal(0.01) == 0.35);
+    assert_true(dl_restitution_tangential(0.01) == 0.8);
+    assert_true(dl_restitution_normal(1e-12) == 0.35);
+    /* Undefined Weber numbers give NaN, never a clamped plausible value. */
+    assert_true(isnan(dl_restitution_normal(0.0)));
+    assert_true(isnan(dl_restitution_tangential(-1.0)));
+    assert_true(isnan(dl_restitution_normal(NAN)));
+    assert_true(isnan(dl_restitution_tangential(INFINITY)));
+}
+
+/* x0 = 0.1 at gamma/gamma_F = 1.02 starts 1.4 Y inside the bath: the first
+ * step's bisection closes onto t = 0 (the author's behaviour). */
+static void test_start_below_the_surface(void **state)
+{
+    (void)state;
+    dl_model m = model_at(1.02);
+    dl_launch L0 = dl_initial_launch(&m, 0.1, dl_time_make(0.0));
+    assert_true(dl_gap(&m, &L0, 0.0) < -1.0);
+    dl_sim s;
+    dl_sim_start(&s, &m, &dl_solver_paper, 0.1, dl_time_make(0.0));
+    dl_event ev;
+    dl_err err;
+    assert_ok(dl_sim_next(&s, &ev, &err), err);
+    assert_int_equal(ev.kind, DL_EV_FIRST_IMPACT);
+    assert_true(dl_time_to_double(ev.state.T) < 1e-300);
+    assert_int_equal(s.unconverged, 1);
+    assert_false(ev.shadow_start); /* the first impact never shadows */
+    assert_true(ev.state.vy > 0.0);
+}
+
+/* Over an antinode (x0 = 0) or a node (x0 = 0.25... of cos, but sin(2 pi x) = 0
+ * only at x = 0, 0.5) the surface is flat: u_t = 0 exactly, alpha_out = pi/2,
+ * and the droplet leaves vertically, v_x = 0 exactly. */
+static void test_first_impact_on_a_flat_spot(void **state)
+{
+    (void)state;
+    const double x0s[] = {0.0, 0.5};
+    for (int i = 0; i < 2; i++) {
+        dl_model m = model_at(1.047);
+        dl_launch L = dl_initial_launch(&m, x0s[i], dl_time_make(0.0));
+        dl_impact imp;
+        dl_err err;
+        assert_ok(dl_impact_paper(&m, &L, 0.2, 1, &imp, &err), err);
+        assert_true(imp.u_t == 0.0);
+        assert_true(imp.u_n > 0.0);
+        assert_true(imp.out.vx == 0.0);
+        assert_true(imp.out.x == x0s[i]);
+        /* vertical restitution of the relative speed: v_y = C_N u_n */
+        assert_rel_close(imp.out.vy * m.vy_unit, imp.C_N * imp.u_n, 1e-14);
+    }
+}
+
+/* Away from a flat spot the first impact uses only the vertical relative
+ * speed |v_y - G t - Psi_T| (no convective term). */
+static void test_first_impact_speed(void **state)
+{
+    (void)state;
+    dl_model m = model_at(1.047);
+    dl_launch L = dl_initial_launch(&m, 0.37, dl_time_make(0.0));
+    dl_impact imp;
+    dl_err err;
+    double t = 0.25;
+    assert_ok(dl_impact_paper(&m, &L, t, 1, &imp, &err), err);
+    dl_surf s;
+    dl_surface(&m, t, 0.37, &s);
+    double u_in = fabs(-m.G * t - s.psi_T) * m.vy_unit;
+    assert_rel_close(hypot(imp.u_n, imp.u_t), u_in, 1e-14);
+    assert_rel_close(imp.We, m.weber_per_u2 * imp.u_n * imp.u_n, 1e-14);
+    assert_true(imp.out.y == s.psi + m.R);
+}
+
+/* Non-finite values never propagate: they are reported. */
+static void test_non_finite_is_reported(void **state)
+{
+    (void)state;
+    dl_model m = model_at(1.047);
+    dl_launch L = dl_initial_launch(&m, 0.3, dl_time_make(0.0));
+    L.vy = NAN;
+    dl_impact imp;
+    dl_err err;
+    assert_int_equal(dl_impact_paper(&m, &L, 0.1, 0, &imp, &err), DL_ENUMERIC);
+    assert_contains(err.msg, "We");
+    /* a droplet moving with the surface exactly: u_n = 0, We = 0 */
+    L = dl_initial_launch(&m, 0.0, dl_time_make(0.0));
+    dl_surf s;
+    dl_surface(&m, 0.0, 0.0, &s);
+    L.vy = s.psi_T;
+    assert_int_equal(dl_impact_paper(&m, &L, 0.0, 1, &imp, &err), DL_ENUMERIC);
+    assert_contains(err.msg, "Weber");
+}
+
+/* Shadowing: an impact with v_y < Psi-dot starts it; each following step on
+ * or below the surface snaps onto it at exactly one dt later, with x frozen
+ * and v_y the surface's rate; the first step above ends it, and the next
+ * impact is an ordinary one more than one step after the last snap. */
+static void test_shadowing_entry_and_exit(void **state)
+{
+    (void)state;
+    dl_model m = model_at(1.047);
+    dl_sim s;
+    dl_sim_start(&s, &m, &dl_solver_paper, 0.25, dl_time_make(0.0));
+    dl_err err;
+    dl_event ev, prev;
+    int episodes = 0;
+    memset(&prev, 0, sizeof prev);
+    for (int i = 0; i < 20000 && episodes < 20; i++) {
+        assert_ok(dl_sim_next(&s, &ev, &err), err);
+        if (ev.kind == DL_EV_SNAP) {
+            assert_true(prev.kind == DL_EV_SNAP || prev.shadow_start);
+            assert_close(dl_time_diff(ev.state.T, prev.state.T), m.dt, 1e-12);
+            assert_true(ev.state.x == prev.state.x); /* the author's frozen x */
+            assert_true(ev.state.vx == prev.state.vx);
+            dl_surf sf;
+            dl_surface(&m, prev.state.T.frac + m.dt, prev.state.x + prev.state.vx * m.dt, &sf);
+            assert_close(ev.state.y, sf.psi + m.R, 1e-12);
+            assert_close(ev.state.vy, sf.psi_T + sf.psi_x * prev.state.vx, 1e-12);
+        } else if (prev.kind == DL_EV_SNAP && i > 0) {
+            episodes++;
+            assert_int_equal(ev.kind, DL_EV_IMPACT);
+            assert_true(dl_time_diff(ev.state.T, prev.state.T) > m.dt);
+        }
+        if (ev.shadow_start) {
+            /* v_y below the surface rate (what started it) */
+            assert_int_equal(ev.kind, DL_EV_IMPACT);
+        }
+        prev = ev;
+    }
+    assert_true(episodes >= 20);
+}
+
+/* Invariants over many events: v_x is constant in flight (the impact
+ * point lies on the launch's straight line); no impact is accepted more
+ * than the tolerance below the surface; the surface position is right. */
+static void test_flight_invariants(void **state)
+{
+    (void)state;
+    const double gammas[] = {1.005, 1.02, 1.047};
+    for (int g = 0; g < 3; g++) {
+        dl_model m = model_at(gammas[g]);
+        for (int k = 0; k < 10; k++) {
+            dl_sim s;
+            dl_sim_start(&s, &m, &dl_solver_paper, 0.03 + 0.097 * k, dl_time_make(0.0));
+            dl_launch L = s.cur;
+            dl_err err;
+            dl_event ev;
+            while (dl_time_to_double(L.T) < 60.0) {
+                assert_ok(dl_sim_next(&s, &ev, &err), err);
+                double t = ev.t_flight;
+                assert_close(dl_time_diff(ev.state.T, L.T), t, 1e-12);
+                if (ev.kind != DL_EV_SNAP) {
+                    assert_close(ev.state.x, L.x + L.vx * t, 1e-12 * (1.0 + fabs(L.x)));
+                    double gap = dl_gap(&m, &L, t);
+                    if (s.unconverged == 0)
+                        assert_true(fabs(gap) < m.tol);
+                }
+                L = ev.state;
+            }
+        }
+    }
+}
+
+/* The stepper's recurrences agree with the exact gap along a long flight. */
+static void test_stepper_matches_exact_gap(void **state)
+{
+    (void)state;
+    dl_model m = model_at(1.047);
+    dl_launch L = {dl_time_make(12345.678), 3.21, 10.0, -0.37, 60.0};
+    dl_stepper st;
+    dl_stepper_init(&st, &m, &L, m.dt, 1);
+    double worst = 0.0;
+    for (long k = 1; k <= 4000; k++, dl_stepper_advance(&st))
+        worst = fmax(worst, fabs(dl_stepper_gap(&st) - dl_gap(&m, &L, (double)k * m.dt)));
+    /* DL_STEPPER_TRUST is the bound the paper solver relies on. */
+    assert_true(worst < DL_STEPPER_TRUST * 1e-3);
+}
+
+/* The bath is periodic in T with period 1: a run started a whole number of
+ * periods later (1e6, 1e7) gives the same events, the time split into whole
+ * periods and a fraction keeping every digit. */
+static void test_long_time_shift(void **state)
+{
+    (void)state;
+    dl_model m = model_at(1.047);
+    const int64_t shifts[] = {1000000, 10000000};
+    for (int j = 0; j < 2; j++) {
+        dl_sim a, b;
+        dl_time T0 = dl_time_make(0.0), T1 = T0;
+        T1.whole += shifts[j];
+        dl_sim_start(&a, &m, &dl_solver_paper, 0.37, T0);
+        dl_sim_start(&b, &m, &dl_solver_paper, 0.37, T1);
+        dl_err err;
+        for (int i = 0; i < 3000; i++) {
+            dl_event ea, eb;
+            assert_ok(dl_sim_next(&a, &ea, &err), err);
+            assert_ok(dl_sim_next(&b, &eb, &err), err);
+            assert_int_equal(ea.kind, eb.kind);
+            assert_true(eb.state.T.whole - ea.state.T.whole == shifts[j]);
+            /* identical arithmetic on the fraction: equal to the bit */
+            assert_true(ea.state.T.frac == eb.state.T.frac);
+            assert_true(ea.state.x == eb.state.x);
+            assert_true(ea.state.vy == eb.state.vy);
+        }
+    }
+}
+
+/* A naive double T loses the phase at 1e7: the split time is what keeps it.
+ * (Guards the representation itself: frac stays in [0, 1).) */
+static void test_time_arithmetic(void **state)
+{
+    (void)state;
+    dl_time t = dl_time_make(1e7 + 0.25);
+    assert_true(t.whole == 10000000 && t.frac == 0.25);
+    t = dl_time_add(t, 0.875);
+    assert_true(t.whole == 10000001 && t.frac == 0.125);
+    t = dl_time_add(t, -0.25);
+    assert_true(t.whole == 10000000 && t.frac == 0.875);
+    dl_time u = dl_time_add(t, 1.0 - 0x1p-53);
+    assert_true(u.frac >= 0.0 && u.frac < 1.0);
+    assert_close(dl_time_diff(u, t), 1.0, 2e-16);
+    assert_int_equal(dl_time_cmp(t, u), -1);
+    assert_int_equal(dl_time_cmp(u, t), 1);
+    assert_int_equal(dl_time_cmp(t, t), 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_restitution_fits),
+        cmocka_unit_test(test_start_below_the_surface),
+        cmocka_unit_test(test_first_impact_on_a_flat_spot),
+        cmocka_unit_test(test_first_impact_speed),
+        cmocka_unit_test(test_non_finite_is_reported),
+        cmocka_unit_test(test_shadowing_entry_and_exit),
+        cmocka_unit_test(test_flight_invariants),
+        cmocka_unit_test(test_stepper_matches_exact_gap),
+        cmocka_unit_test(test_long_time_shift),
+        cmocka_unit_test(test_time_arithmetic),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
