@@ -88,9 +88,13 @@ $(BUILD)/tests/%: tests/%.c $(LIB) $(FWLIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -Itests -MMD -MP $< -o $@ $(FWLIB) $(LIB) $(LDLIBS_ALL) -lcmocka
 
+# Under CI the suite runs twice: the normal build, then ASan + UBSan.
 test: deps
 	@$(MAKE) --no-print-directory all
 	@BUILD=$(BUILD) tests/run.sh
+ifeq ($(CI),true)
+	@$(MAKE) --no-print-directory sanitize
+endif
 
 demo: deps
 	@$(MAKE) --no-print-directory $(DROPLAB)

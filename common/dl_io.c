@@ -67,14 +67,26 @@ void dl_out_abort(dl_out *o)
     o->fp = NULL;
 }
 
+const char *dl_format_double(char *buf, size_t size, double v)
+{
+    /* The shortest of %.15g..%.17g that reads back to the same double. */
+    for (int prec = 15; prec <= 17; prec++) {
+        snprintf(buf, size, "%.*g", prec, v);
+        if (strtod(buf, NULL) == v)
+            break;
+    }
+    return buf;
+}
+
 void dl_write_header(FILE *fp, const char *what, const dl_params *p)
 {
     fprintf(fp, "# droplab %s (%s): %s\n", DROPLAB_VERSION, DROPLAB_GIT, what);
     size_t n;
     const dl_field *f = dl_fields(&n);
+    char num[32];
     for (size_t i = 0; i < n; i++)
-        fprintf(fp, "# %s.%s = %.17g %s\n", f[i].section, f[i].key, dl_field_get(p, &f[i]),
-                f[i].unit);
+        fprintf(fp, "# %s.%s = %s %s\n", f[i].section, f[i].key,
+                dl_format_double(num, sizeof num, dl_field_get(p, &f[i])), f[i].unit);
     dl_derived d;
     dl_params_derive(p, &d);
     fprintf(fp, "# derived: A* = %.10g, gamma* = %.10g, R* = %.10g, G = %.10g, frac(phi*) = %.17g, "

@@ -26,6 +26,9 @@ dl_status dl_out_commit(dl_out *o, dl_err *err);
 /* Discards the temporary file (no-op for stdout or an unopened dl_out). */
 void dl_out_abort(dl_out *o);
 
+/* The shortest decimal text (C locale) that reads back as exactly v. */
+const char *dl_format_double(char *buf, size_t size, double v);
+
 /* The '#' lines that open every droplab CSV: program, version, command and
  * every parameter with its unit, then the derived dimensionless set. */
 void dl_write_header(FILE *fp, const char *what, const dl_params *p);

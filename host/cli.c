@@ -22,6 +22,12 @@ void cli_error(const char *cmd, const char *fmt, ...)
     fputc('\n', stderr);
 }
 
+int cli_usage_error(const char *cmd)
+{
+    fprintf(stderr, "droplab %s: see 'droplab %s --help' for the options\n", cmd, cmd);
+    return 2;
+}
+
 int cli_double(const char *cmd, const char *opt, const char *arg, double lo, double hi,
                double *out)
 {

@@ -27,6 +27,9 @@ void cli_error(const char *cmd, const char *fmt, ...)
 #endif
     ;
 
+/* After getopt's own message: points to --help on stderr; returns 2. */
+int cli_usage_error(const char *cmd);
+
 /* Parses a number for option `opt` in [lo, hi]; on failure prints a message
  * naming the option, the value and the range, and returns nonzero. */
 int cli_double(const char *cmd, const char *opt, const char *arg, double lo, double hi,

@@ -51,7 +51,7 @@ static int run(int argc, char **argv)
         case 's': only = optarg; break;
         case 'o': o.out = optarg; break;
         case 'h': help(); return 0;
-        default: help(); return 2;
+        default: return cli_usage_error(argv[0]);
         }
     }
     if (optind < argc) {

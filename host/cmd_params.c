@@ -31,7 +31,7 @@ static int run(int argc, char **argv)
         case 'g': gamma = optarg; break;
         case 'k': keys = 1; break;
         case 'h': help(); return 0;
-        default: help(); return 2;
+        default: return cli_usage_error(argv[0]);
         }
     }
     if (optind < argc) {

@@ -192,7 +192,7 @@ static int run(int argc, char **argv)
         case 't': o.tol = optarg; break;
         case 'S': o.snaps = 1; break;
         case 'h': help(); return 0;
-        default: help(); return 2;
+        default: return cli_usage_error(argv[0]);
         }
     }
     if (optind < argc) {

@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# SPDX-FileCopyrightText: 2026 droplab contributors
+#
+# The droplab command line: outputs, help, and bad input (a clear message
+# naming the file, line and field, a non-zero exit, no file half-written).
+set -u
+D=${DROPLAB:-build/droplab}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0 checks=0
+
+check() { # check NAME CONDITION...
+    local name=$1; shift
+    checks=$((checks + 1))
+    if "$@"; then :; else echo "FAIL: $name"; fails=$((fails + 1)); fi
+}
+# expect_error NAME EXPECTED-TEXT... -- COMMAND...
+expect_error() {
+    local name=$1; shift
+    local needles=()
+    while [ "$1" != -- ]; do needles+=("$1"); shift; done
+    shift
+    checks=$((checks + 1))
+    "$@" >"$tmp/out" 2>"$tmp/err"
+    local rc=$?
+    if [ $rc -eq 0 ]; then echo "FAIL: $name: exit 0"; fails=$((fails + 1)); return; fi
+    for n in "${needles[@]}"; do
+        if ! grep -qF -- "$n" "$tmp/err"; then
+            echo "FAIL: $name: message lacks '$n':"; sed 's/^/    /' "$tmp/err"
+            fails=$((fails + 1)); return
+        fi
+    done
+}
+
+# --help on every command, and the command list
+check "droplab --help" $D --help >/dev/null
+for c in $($D --help | awk '/^commands:/ {on = 1; next} on && NF {print $1}'); do
+    check "$c --help" $D "$c" --help >/dev/null
+done
+check "--version" bash -c "$D --version | grep -q '^droplab [0-9]'"
+expect_error "unknown command" "unknown command 'fly'" -- $D fly
+
+# simulate: impacts and positions
+check "simulate impacts" $D simulate --x0 0.25 --T-max 5 --impacts "$tmp/imp.csv" --positions "$tmp/pos.csv" --rate 100
+check "impacts header has units" grep -q '^kind,T_TF,x_lambda,y_Y,vx_lambda_per_TF,vy_Y_per_TF,t_s,x_mm,vx_mm_per_s,vy_mm_per_s,We,C_N,C_T,shadow_start$' "$tmp/imp.csv"
+check "impacts carry the parameters" grep -q '^# bath.gamma_ratio = 1.047 1$' "$tmp/imp.csv"
+check "impacts carry the version" grep -q '^# droplab [0-9.]* (' "$tmp/imp.csv"
+# the second conformance block: its first rows, as printed
+check "impacts reproduce the author's first rows" bash -c "grep -c '^first,0.2592382813,0.250000000000' '$tmp/imp.csv' | grep -q 1"
+check "positions header" grep -q '^t_s,T_TF,x_lambda,x_mm$' "$tmp/pos.csv"
+# 5 T_F = 0.125 s at 100 Hz: samples at 0, 0.01, ..., 0.12 (13 rows)
+check "positions rows" bash -c "test \$(grep -vc '^#' '$tmp/pos.csv') -eq 14"
+check "no trailing delimiter" bash -c "! grep -q ',\$' '$tmp/imp.csv' '$tmp/pos.csv'"
+check "stdout output" bash -c "$D simulate --T-max 2 --impacts - 2>/dev/null | grep -q '^first,'"
+# '.' decimal point whatever the locale
+check "locale-proof" bash -c "LC_ALL=de_DE.UTF-8 LANG=de_DE.UTF-8 $D simulate --T-max 2 --impacts - 2>/dev/null | grep -q '^first,[0-9]*\.[0-9]*,'"
+check "params prints A*" bash -c "$D params | grep -q 'A\*  *= 12.87777'"
+check "params --gamma" bash -c "$D params --gamma 1.0 | grep -q 'A\*  *= 0$'"
+check "params --keys" bash -c "$D params --keys | grep -q 'gamma_ratio'"
+
+# bad command-line values
+expect_error "negative T-max" "--T-max" "-5" "allowed" -- $D simulate --T-max -5
+expect_error "T-max not a number" "--T-max" "abc" "not a number" -- $D simulate --T-max abc
+expect_error "gamma out of range" "--gamma" "gamma_ratio" "allowed 0 to 2" -- $D simulate --gamma 3
+expect_error "decimal comma" "--gamma" "not a number" -- $D simulate --gamma 1,03
+expect_error "rate without positions" "--rate needs --positions" -- $D simulate --rate 10
+expect_error "unknown solver" "unknown solver 'rk4'" "paper" -- $D simulate --solver rk4
+expect_error "unknown option" "--wobble" "--help" -- $D simulate --wobble
+
+# bad lab files: file, line and field named
+printf '[bath]\ngamma_ratio = 1.03\nwobble = 2\n' >"$tmp/unknown.ini"
+expect_error "lab unknown key" "unknown.ini:3:" "wobble" -- $D simulate --lab "$tmp/unknown.ini"
+printf '[bath]\n\nfrequency_hz = 8O\n' >"$tmp/malformed.ini"
+expect_error "lab malformed number" "malformed.ini:3:" "frequency_hz" "not a number" -- $D params --lab "$tmp/malformed.ini"
+printf '[droplet]\nradius_mm = 50\n' >"$tmp/range.ini"
+expect_error "lab out of range" "range.ini:2:" "radius_mm" "allowed 0.01 to 5" -- $D simulate --lab "$tmp/range.ini"
+expect_error "lab missing" "$tmp/none.ini" "cannot open" -- $D simulate --lab "$tmp/none.ini"
+
+# nothing half-written: a run that fails after opening its outputs leaves
+# the old file intact and no temporary behind
+echo keep >"$tmp/keep.csv"
+printf '[numerics]\nmax_flight_TF = 0.01\n' >"$tmp/short.ini"
+expect_error "failing run" "no contact within the flight window" -- $D simulate --lab "$tmp/short.ini" --impacts "$tmp/keep.csv"
+check "old file intact" grep -qx keep "$tmp/keep.csv"
+check "no temporary left" bash -c "! ls '$tmp' | grep -q '\.tmp\.'"
+expect_error "unwritable output" "$tmp/nodir/x.csv" "cannot create" -- $D simulate --impacts "$tmp/nodir/x.csv"
+
+echo "$((checks - fails)) passed, $fails failed"
+[ $fails -eq 0 ]
