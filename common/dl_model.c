@@ -39,6 +39,7 @@ dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
     m->R = d->R_star;
     m->G = d->G;
     m->phi = d->phi_star_frac;
+    sincos_turns(m->phi, &m->sin_phi, &m->cos_phi);
     m->vx_unit = d->vx_mm_s;
     m->vy_unit = d->vy_mm_s;
     m->Y_over_lambda = d->Y_over_lambda;
@@ -51,17 +52,38 @@ dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
     return DL_OK;
 }
 
-void dl_surface(const dl_model *m, double tau, double x, dl_surf *out)
+/* The surface from sin/cos of 2 pi tau and of 2 pi x.  The second harmonic
+ * 2 pi (2 tau - phi) comes from the double angle and the precomputed phase
+ * rotation: two sincos per evaluation instead of three. */
+static inline void surface_core(const dl_model *m, double s1, double c1, double sx, double cx,
+                                dl_surf *out)
 {
-    /* Every argument in turns, reduced before scaling by 2 pi. */
-    double a1 = tau - floor(tau);
-    double c1, s1, c2, s2, cx, sx;
-    sincos_turns(a1, &s1, &c1);
-    sincos_turns(2.0 * a1 - m->phi, &s2, &c2);
-    sincos_turns(x, &sx, &cx);
+    double c4 = c1 * c1 - s1 * s1, s4 = 2.0 * s1 * c1;
+    double c2 = c4 * m->cos_phi + s4 * m->sin_phi;
+    double s2 = s4 * m->cos_phi - c4 * m->sin_phi;
     out->psi = m->A * c1 * cx + m->gamma * c2;
     out->psi_x = -TWO_PI * m->A * c1 * sx;
     out->psi_T = -TWO_PI * m->A * s1 * cx - 2.0 * TWO_PI * m->gamma * s2;
+}
+
+void dl_surface(const dl_model *m, double tau, double x, dl_surf *out)
+{
+    double c1, s1, cx, sx;
+    sincos_turns(tau, &s1, &c1);
+    sincos_turns(x, &sx, &cx);
+    surface_core(m, s1, c1, sx, cx, out);
+}
+
+void dl_surface_at_x(const dl_model *m, double tau, double sx, double cx, dl_surf *out)
+{
+    double c1, s1;
+    sincos_turns(tau, &s1, &c1);
+    surface_core(m, s1, c1, sx, cx, out);
+}
+
+void dl_sincos_turns(double u, double *s, double *c)
+{
+    sincos_turns(u, s, c);
 }
 
 double dl_gap_surface(const dl_model *m, const dl_launch *L, double t, dl_surf *surf)
@@ -70,7 +92,7 @@ double dl_gap_surface(const dl_model *m, const dl_launch *L, double t, dl_surf *
     dl_surface(m, L->T.frac + t, L->x + L->vx * t, &s);
     if (surf)
         *surf = s;
-    double eta = L->y + L->vy * t - 0.5 * m->G * t * t;
+    double eta = dl_eta(m, L, t);
     return eta - s.psi - m->R;
 }
 
@@ -83,10 +105,10 @@ static void stepper_sync(dl_stepper *st)
 {
     const dl_model *m = st->m;
     double t = (double)st->k * st->dt;
-    double a1 = st->L->T.frac + t;
-    a1 -= floor(a1);
-    sincos_turns(a1, &st->s1, &st->c1);
-    sincos_turns(2.0 * a1 - m->phi, &st->s2, &st->c2);
+    sincos_turns(st->L->T.frac + t, &st->s1, &st->c1);
+    double c4 = st->c1 * st->c1 - st->s1 * st->s1, s4 = 2.0 * st->s1 * st->c1;
+    st->c2 = c4 * m->cos_phi + s4 * m->sin_phi;
+    st->s2 = s4 * m->cos_phi - c4 * m->sin_phi;
     sincos_turns(st->L->x + st->L->vx * t, &st->sx, &st->cx);
 }
 
@@ -106,7 +128,7 @@ double dl_stepper_gap(const dl_stepper *st)
 {
     const dl_model *m = st->m;
     double t = (double)st->k * st->dt;
-    double eta = st->L->y + st->L->vy * t - 0.5 * m->G * t * t;
+    double eta = dl_eta(m, st->L, t);
     return eta - (m->A * st->c1 * st->cx + m->gamma * st->c2) - m->R;
 }
 

@@ -19,6 +19,7 @@ typedef struct dl_model {
     double R;        /* R*, droplet radius (a pure gauge in paper mode) */
     double G;        /* 16 pi^2 */
     double phi;      /* frac(phi*) */
+    double cos_phi, sin_phi; /* of 2 pi phi, for the second harmonic */
     /* scales for the impact law, which works in physical units */
     double vx_unit;  /* lambda_F/T_F, mm/s */
     double vy_unit;  /* Y/T_F, mm/s */
@@ -46,6 +47,11 @@ typedef struct dl_surf {
 } dl_surf;
 
 void dl_surface(const dl_model *m, double tau, double x, dl_surf *out);
+/* The same with sin and cos of 2 pi x given (a point visited repeatedly). */
+void dl_surface_at_x(const dl_model *m, double tau, double sx, double cx, dl_surf *out);
+/* sin and cos of 2 pi u, u in turns, reduced exactly to the nearest quarter
+ * turn (multiples of a quarter turn give exact zeros). */
+void dl_sincos_turns(double u, double *s, double *c);
 
 /* A launch: the state just after an impact (or the start), from which the
  * flight is the parabola xi(t) = x + vx t, eta(t) = y + vy t - G t^2/2. */
@@ -53,6 +59,12 @@ typedef struct dl_launch {
     dl_time T;
     double x, y, vx, vy;
 } dl_launch;
+
+/* Height of the droplet's centre at time t after launch. */
+static inline double dl_eta(const dl_model *m, const dl_launch *L, double t)
+{
+    return L->y + L->vy * t - 0.5 * m->G * t * t;
+}
 
 /* eta - Psi - R* at time t after launch (negative below the surface). */
 double dl_gap(const dl_model *m, const dl_launch *L, double t);

@@ -121,8 +121,16 @@ dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
              * surface, snap onto it with its vertical rate, keeping vx and
              * (a quirk of the code) the horizontal position. */
             const double t = m->dt;
+            /* x is frozen along a chain of snaps: its sin/cos are cached. */
+            const double xe = s->cur.x + s->cur.vx * t;
+            if (!s->shadow_x_valid || xe != s->shadow_x) {
+                dl_sincos_turns(xe, &s->shadow_sx, &s->shadow_cx);
+                s->shadow_x = xe;
+                s->shadow_x_valid = 1;
+            }
             dl_surf sf;
-            if (dl_gap_surface(m, &s->cur, t, &sf) <= 0.0) {
+            dl_surface_at_x(m, s->cur.T.frac + t, s->shadow_sx, s->shadow_cx, &sf);
+            if (dl_eta(m, &s->cur, t) - sf.psi - m->R <= 0.0) {
                 dl_launch n = s->cur;
                 n.T = dl_time_add(s->cur.T, t);
                 n.y = sf.psi + m->R;

@@ -74,6 +74,9 @@ typedef struct dl_sim {
     long impacts;
     long snaps;
     long unconverged; /* paper-mode bisections that kept their last point */
+    /* cache: sin/cos of the frozen x of a shadowing chain */
+    double shadow_x, shadow_sx, shadow_cx;
+    int shadow_x_valid;
 } dl_sim;
 
 /* The paper's start: rest at 1.1 (A* + 1) above x0, at time T0. */
