@@ -1,0 +1,110 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#ifndef DROPLAB_DL_SCENE_H
+#define DROPLAB_DL_SCENE_H
+
+/* Scenes: what a demo, an exercise or a sweep needs, stated in one INI file
+ * (the lab file's parser and sections, plus [scene], [physics], [numerics],
+ * [ensemble] and [outputs]):
+ *
+ *     [scene]
+ *     name = erratic
+ *     description = the paper's erratic regime
+ *     [bath]
+ *     gamma_ratio = 1.047
+ *     [physics]
+ *     law = paper
+ *     [numerics]
+ *     preset = paper
+ *     [ensemble]
+ *     starts = 300
+ *     T_max = 80
+ *     [outputs]
+ *     statistics = velocity, diffusion, regimes
+ *
+ * Built-in scenes are compiled in (dl_scene_builtin()).  Every key is
+ * checked, and so are contradictions (a ring with a non-integer wavelength
+ * count, a histogram with no velocity sampling), with the line named. */
+
+#include "dl_params.h"
+
+typedef enum dl_law_kind { DL_LAW_PAPER, DL_LAW_CLASSIC } dl_law_kind;
+typedef enum dl_shadow_kind {
+    DL_SHADOW_PAPER,  /* the author's remedy, horizontal position frozen */
+    DL_SHADOW_MOVING, /* the same, the droplet keeps moving horizontally */
+    DL_SHADOW_STICK   /* analytic sticking and lift-off (certified solver) */
+} dl_shadow_kind;
+typedef enum dl_offset_kind { DL_OFFSET_VERTICAL, DL_OFFSET_NORMAL } dl_offset_kind;
+typedef enum dl_geometry_kind { DL_GEOMETRY_LINE, DL_GEOMETRY_RING } dl_geometry_kind;
+typedef enum dl_preset_kind {
+    DL_PRESET_NONE,  /* solver and tolerance as given */
+    DL_PRESET_FAST,  /* certified, tolerance 1e-6 */
+    DL_PRESET_PAPER, /* the author's fixed step and bisection */
+    DL_PRESET_EXACT  /* certified, tolerance 1e-12 */
+} dl_preset_kind;
+
+/* Outputs, as a bit set. */
+enum {
+    DL_OUT_TRAJECTORIES = 1u << 0, /* x(t) paths (needs full paths) */
+    DL_OUT_VELOCITY = 1u << 1,     /* velocity samples and their moments */
+    DL_OUT_HISTOGRAM = 1u << 2,    /* velocity histogram and fit (needs velocity) */
+    DL_OUT_DIFFUSION = 1u << 3,    /* d(t) and D (needs displacements) */
+    DL_OUT_REGIMES = 1u << 4,      /* residence times and the regime */
+    DL_OUT_SWEEP = 1u << 5,        /* D against gamma (needs a gamma range) */
+    DL_OUT_IMPACTS = 1u << 6,      /* every impact (one trajectory) */
+    DL_OUT_FIGURES = 1u << 7       /* PNG/SVG of the statistics asked for */
+};
+
+typedef struct dl_scene {
+    char name[64];
+    char description[256];
+    char source[256];        /* the file name, or "built-in" */
+    dl_params params;        /* every physical and numerical parameter */
+    /* [physics] */
+    int wave;                /* 0: no Faraday wave (A* = 0 whatever gamma) */
+    dl_law_kind law;
+    double restitution_normal;     /* constant e_N; < 0: the Weber-number fits */
+    double restitution_tangential; /* constant e_T; < 0: the fits */
+    dl_shadow_kind shadowing;
+    int drag;                /* Stokes drag in flight */
+    dl_offset_kind radius_offset;
+    dl_geometry_kind geometry;
+    double ring_wavelengths; /* N, for a ring: a whole number */
+    /* [numerics] */
+    dl_preset_kind preset;
+    char solver[16];
+    /* [ensemble] */
+    long starts;
+    double T_max;            /* Faraday periods */
+    double x0_first, x0_step;/* x0 = x0_first + k x0_step, k = 0..starts-1, wavelengths */
+    unsigned long seed;
+    double sweep_from, sweep_to, sweep_step; /* gamma/gamma_F range for DL_OUT_SWEEP */
+    /* [outputs] */
+    unsigned outputs;
+    double velocity_rate_hz; /* velocity sampling, 0 = none */
+} dl_scene;
+
+/* Defaults: the paper's physics, paper numerics, one start, no outputs. */
+void dl_scene_default(dl_scene *sc);
+
+dl_status dl_scene_load(const char *path, dl_scene *sc, dl_err *err);
+dl_status dl_scene_load_string(const char *text, const char *name, dl_scene *sc, dl_err *err);
+
+/* The built-in scenes: count, and the INI text and one-line summary of each. */
+typedef struct dl_builtin_scene {
+    const char *name;
+    const char *summary;
+    const char *text;
+} dl_builtin_scene;
+
+const dl_builtin_scene *dl_scene_builtins(size_t *count);
+const dl_builtin_scene *dl_scene_builtin(const char *name);
+/* The scene `droplab run` runs without an argument. */
+#define DL_SCENE_DEFAULT "erratic"
+
+const char *dl_scene_output_name(unsigned bit);
+const char *dl_scene_law_name(dl_law_kind k);
+const char *dl_scene_shadow_name(dl_shadow_kind k);
+const char *dl_scene_preset_name(dl_preset_kind k);
+
+#endif

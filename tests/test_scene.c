@@ -1,0 +1,127 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* Scene files: the built-ins, every key checked, contradictions named. */
+#include <string.h>
+
+#include "dl_scene.h"
+#include "test_util.h"
+
+static void test_builtins_parse(void **state)
+{
+    (void)state;
+    size_t n;
+    const dl_builtin_scene *b = dl_scene_builtins(&n);
+    assert_true(n >= 7);
+    const char *required[] = {"erratic", "confinement", "histogram", "diffusion",
+                              "sweep",   "bouncing-ball", "ring"};
+    for (size_t i = 0; i < sizeof required / sizeof required[0]; i++)
+        assert_non_null(dl_scene_builtin(required[i]));
+    assert_non_null(dl_scene_builtin(DL_SCENE_DEFAULT));
+    for (size_t i = 0; i < n; i++) {
+        dl_scene sc;
+        dl_err err;
+        assert_ok(dl_scene_load_string(b[i].text, b[i].name, &sc, &err), err);
+        assert_string_equal(sc.name, b[i].name);
+    }
+}
+
+static void test_paper_scenes_match_the_spec(void **state)
+{
+    (void)state;
+    dl_scene sc;
+    dl_err err;
+    /* histogram: 299 starts x0 = k/300, k = 1..299, T = 80 */
+    assert_ok(dl_scene_load_string(dl_scene_builtin("histogram")->text, "h", &sc, &err), err);
+    assert_int_equal(sc.starts, 299);
+    assert_close(sc.x0_first, 1.0 / 300.0, 1e-16);
+    assert_close(sc.x0_first + 298 * sc.x0_step, 299.0 / 300.0, 1e-13);
+    assert_true(sc.T_max == 80.0 && sc.params.gamma_ratio == 1.047);
+    /* the ring: 88 wavelengths around the paper's 66.3 mm centreline */
+    assert_ok(dl_scene_load_string(dl_scene_builtin("ring")->text, "r", &sc, &err), err);
+    assert_true(sc.geometry == DL_GEOMETRY_RING && sc.ring_wavelengths == 88.0);
+    assert_close(88.0 * sc.params.wavelength_mm, 2.0 * M_PI * 66.3, 1e-4);
+    /* the bouncing ball: no wave, classic law, constant restitution */
+    assert_ok(dl_scene_load_string(dl_scene_builtin("bouncing-ball")->text, "b", &sc, &err), err);
+    assert_int_equal(sc.wave, 0);
+    assert_true(sc.params.wave_coupling_mm == 0.0);
+    assert_true(sc.law == DL_LAW_CLASSIC && sc.restitution_normal == 0.8);
+}
+
+static void test_lab_sections_inside_a_scene(void **state)
+{
+    (void)state;
+    dl_scene sc;
+    dl_err err;
+    const char *text = "[scene]\nname = mine\n[bath]\ngamma_ratio = 1.02\n[numerics]\n"
+                       "dt_TF = 0.0005\nsolver = certified\nsolver_tolerance = 1e-9\n";
+    assert_ok(dl_scene_load_string(text, "mine.ini", &sc, &err), err);
+    assert_true(sc.params.gamma_ratio == 1.02 && sc.params.dt_TF == 0.0005);
+    assert_string_equal(sc.solver, "certified");
+    assert_true(sc.params.solver_tolerance == 1e-9);
+}
+
+typedef struct bad_scene {
+    const char *text;
+    const char *needles[3];
+} bad_scene;
+
+static void test_bad_scenes_name_the_line(void **state)
+{
+    (void)state;
+    static const bad_scene cases[] = {
+        {"[scene]\nname = x\n[physics]\nwobble = 1\n", {"s.ini:4:", "wobble", "allowed"}},
+        {"[physics]\nlaw = newton\n", {"s.ini:2:", "law", "paper, classic"}},
+        {"[physics]\ngeometry = ring\nring_wavelengths = 87.7\n",
+         {"s.ini:3:", "ring_wavelengths", "whole number"}},
+        {"[physics]\ngeometry = ring\n", {"s.ini:2:", "87.7", "ring_wavelengths = 88"}},
+        {"[physics]\nring_wavelengths = 88\n", {"s.ini:2:", "needs geometry = ring", ""}},
+        {"[physics]\ngeometry = ring\nring_wavelengths = 88\n",
+         {"s.ini:3:", "wavelength_mm = 4.7338089", "channel_radius_mm = 66.5268"}},
+        {"[outputs]\nstatistics = histogram\nvelocity_rate_hz = 0\n",
+         {"s.ini:3:", "velocity sampling", ""}},
+        {"[outputs]\nstatistics = velocity, wobble\n", {"s.ini:2:", "wobble", "histogram"}},
+        {"[numerics]\npreset = paper\nsolver = certified\n", {"s.ini:3:", "contradicts", ""}},
+        {"[physics]\nrestitution_normal = 0.5\nrestitution_tangential = 1\n",
+         {"s.ini:3:", "law = classic", ""}},
+        {"[physics]\nshadowing = stick\n", {"s.ini:2:", "certified", ""}},
+        {"[ensemble]\nstarts = 0\n", {"s.ini:2:", "starts", "allowed 1 to"}},
+        {"[ensemble]\nsweep = 1.047:1.000:0.001\n", {"s.ini:2:", "FROM:TO:STEP", ""}},
+        {"[outputs]\nstatistics = sweep\n", {"s.ini:2:", "sweep = FROM:TO:STEP", ""}},
+        {"[bath]\ngamma_ratio = 9\n", {"s.ini:2:", "gamma_ratio", "allowed 0 to 2"}},
+        {"[outputs]\nstatistics = diffusion\n", {"s.ini:2:", "starts >= 2", ""}},
+        {"name = x\n", {"s.ini:1:", "outside any", ""}},
+        {"[physics]\nthis line is wrong\n", {"s.ini:2:", "not an INI line", ""}},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        dl_scene sc;
+        dl_err err;
+        memset(err.msg, 0, sizeof err.msg);
+        if (dl_scene_load_string(cases[i].text, "s.ini", &sc, &err) != DL_EINVAL) {
+            print_error("case %zu was accepted:\n%s\n", i, cases[i].text);
+            fail();
+        }
+        for (int j = 0; j < 3; j++)
+            assert_contains(err.msg, cases[i].needles[j]);
+    }
+}
+
+static void test_missing_scene_file(void **state)
+{
+    (void)state;
+    dl_scene sc;
+    dl_err err;
+    assert_int_equal(dl_scene_load("/nonexistent/scene.ini", &sc, &err), DL_EIO);
+    assert_contains(err.msg, "/nonexistent/scene.ini");
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_builtins_parse),
+        cmocka_unit_test(test_paper_scenes_match_the_spec),
+        cmocka_unit_test(test_lab_sections_inside_a_scene),
+        cmocka_unit_test(test_bad_scenes_name_the_line),
+        cmocka_unit_test(test_missing_scene_file),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
