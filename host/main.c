@@ -11,6 +11,7 @@ const dl_command *const dl_commands[] = {
     &cmd_demo,
     &cmd_params,
     &cmd_simulate,
+    &cmd_scenes,
     &cmd_bench,
     NULL,
 };
