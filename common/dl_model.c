@@ -61,6 +61,12 @@ static inline void surface_core(const dl_model *m, double s1, double c1, double 
     double c4 = c1 * c1 - s1 * s1, s4 = 2.0 * s1 * c1;
     double c2 = c4 * m->cos_phi + s4 * m->sin_phi;
     double s2 = s4 * m->cos_phi - c4 * m->sin_phi;
+    if (m->A == 0.0) { /* flat bath: the wave terms are exactly zero */
+        out->psi = m->gamma * c2;
+        out->psi_x = 0.0;
+        out->psi_T = -2.0 * TWO_PI * m->gamma * s2;
+        return;
+    }
     out->psi = m->A * c1 * cx + m->gamma * c2;
     out->psi_x = -TWO_PI * m->A * c1 * sx;
     out->psi_T = -TWO_PI * m->A * s1 * cx - 2.0 * TWO_PI * m->gamma * s2;
@@ -68,9 +74,10 @@ static inline void surface_core(const dl_model *m, double s1, double c1, double 
 
 void dl_surface(const dl_model *m, double tau, double x, dl_surf *out)
 {
-    double c1, s1, cx, sx;
+    double c1, s1, cx = 1.0, sx = 0.0;
     sincos_turns(tau, &s1, &c1);
-    sincos_turns(x, &sx, &cx);
+    if (m->A != 0.0)
+        sincos_turns(x, &sx, &cx);
     surface_core(m, s1, c1, sx, cx, out);
 }
 

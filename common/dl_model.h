@@ -31,6 +31,9 @@ typedef struct dl_model {
     double max_flight;
     long max_halvings;
     double solver_tol; /* impact-time tolerance of the non-paper solvers */
+    /* variant: the droplet keeps moving horizontally while shadowing (the
+     * paper freezes x); 0 in paper mode */
+    int shadow_moving;
     /* what it was built from, for output headers */
     dl_params params;
     dl_derived derived;

@@ -133,6 +133,8 @@ dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
             if (dl_eta(m, &s->cur, t) - sf.psi - m->R <= 0.0) {
                 dl_launch n = s->cur;
                 n.T = dl_time_add(s->cur.T, t);
+                if (m->shadow_moving)
+                    n.x = xe; /* variant: the droplet rides on sideways */
                 n.y = sf.psi + m->R;
                 n.vy = sf.psi_T + sf.psi_x * s->cur.vx;
                 if (!isfinite(n.y) || !isfinite(n.vy))
