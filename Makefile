@@ -8,7 +8,7 @@
 
 # Debian packages the project needs (build, tests, figures, hardware).
 DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
-        portaudio19-dev libcmocka-dev libcairo2-dev libcsv-dev
+        portaudio19-dev libcmocka-dev libcairo2-dev libcsv-dev locales
 PKGS := gsl inih sndfile portaudio-2.0 cairo
 
 BUILD ?= build
@@ -57,13 +57,17 @@ SHAKER := $(if $(FW_SRC),$(BUILD)/shaker)
 all: $(DROPLAB) $(SHAKER) $(TEST_BIN)
 
 # Installs only what is missing; quick (one dpkg-query) when all is there.
+# As root apt-get runs directly, otherwise through sudo.
 deps:
 	@missing=$$(for p in $(DEBS); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null \
 	    | grep -q 'install ok installed' || echo $$p; done); \
 	if [ -n "$$missing" ]; then \
-	    echo "make deps: installing $$missing"; \
-	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
-	    apt-get install -y -qq --no-install-recommends $$missing; \
+	    echo "make deps: installing" $$missing; \
+	    if [ "$$(id -u)" -eq 0 ]; then sudo=; \
+	    elif command -v sudo >/dev/null; then sudo=sudo; \
+	    else echo "make deps: not root and no sudo: install as root:" $$missing >&2; exit 1; fi; \
+	    $$sudo apt-get update -qq && $$sudo env DEBIAN_FRONTEND=noninteractive \
+	        apt-get install -y -qq --no-install-recommends $$missing; \
 	fi
 
 $(BUILD)/%.o: %.c
@@ -107,7 +111,7 @@ bench: deps
 # The suite again, built with AddressSanitizer and UBSan in its own tree.
 sanitize: deps
 	@$(MAKE) --no-print-directory BUILD=build-san OPT='-O1 -g' \
-	    SAN='-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer' all
+	    SAN='-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all -fno-omit-frame-pointer' all
 	@BUILD=build-san DROPLAB_SANITIZED=1 tests/run.sh
 
 clean:

@@ -3,9 +3,78 @@
 #include "dl_io.h"
 
 #include <errno.h>
+#include <locale.h>
+#include <pthread.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
+
+/* ---- the C locale, whatever the program's ---------------------------- */
+
+static locale_t c_locale;
+static pthread_once_t c_locale_once = PTHREAD_ONCE_INIT;
+
+static void make_c_locale(void)
+{
+    c_locale = newlocale(LC_ALL_MASK, "C", (locale_t)0);
+}
+
+locale_t dl_c_locale_push(void)
+{
+    pthread_once(&c_locale_once, make_c_locale);
+    return c_locale ? uselocale(c_locale) : (locale_t)0;
+}
+
+void dl_c_locale_pop(locale_t previous)
+{
+    if (previous)
+        uselocale(previous);
+}
+
+/* ---- temporary files removed on SIGINT/SIGTERM ------------------------ */
+
+#define MAX_PENDING 32
+static char pending[MAX_PENDING][1060];
+static volatile sig_atomic_t pending_used[MAX_PENDING];
+
+static void remember(const char *tmp)
+{
+    for (int i = 0; i < MAX_PENDING; i++)
+        if (!pending_used[i]) {
+            snprintf(pending[i], sizeof pending[i], "%s", tmp);
+            pending_used[i] = 1;
+            return;
+        }
+}
+
+static void forget(const char *tmp)
+{
+    for (int i = 0; i < MAX_PENDING; i++)
+        if (pending_used[i] && strcmp(pending[i], tmp) == 0)
+            pending_used[i] = 0;
+}
+
+static void on_signal(int sig)
+{
+    /* unlink() is async-signal-safe; then die of the same signal. */
+    for (int i = 0; i < MAX_PENDING; i++)
+        if (pending_used[i])
+            unlink(pending[i]);
+    signal(sig, SIG_DFL);
+    raise(sig);
+}
+
+void dl_out_cleanup_on_signals(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
 
 dl_status dl_out_open(dl_out *o, const char *path, dl_err *err)
 {
@@ -23,8 +92,14 @@ dl_status dl_out_open(dl_out *o, const char *path, dl_err *err)
     int fd = mkstemp(o->tmp);
     if (fd < 0)
         return dl_fail(err, DL_EIO, "%s: cannot create a file there: %s", path, strerror(errno));
+    /* mkstemp creates 0600; a data file should follow the umask like any other */
+    mode_t mask = umask(0);
+    umask(mask);
+    fchmod(fd, 0666 & ~mask);
+    remember(o->tmp);
     o->fp = fdopen(fd, "w");
     if (!o->fp) {
+        forget(o->tmp);
         close(fd);
         unlink(o->tmp);
         return dl_fail(err, DL_EIO, "%s: %s", path, strerror(errno));
@@ -48,13 +123,16 @@ dl_status dl_out_commit(dl_out *o, dl_err *err)
     o->fp = NULL;
     if (bad) {
         unlink(o->tmp);
+        forget(o->tmp);
         return dl_fail(err, DL_EIO, "%s: write error: %s", o->path, strerror(saved));
     }
     if (rename(o->tmp, o->path) != 0) {
         saved = errno;
         unlink(o->tmp);
+        forget(o->tmp);
         return dl_fail(err, DL_EIO, "%s: cannot rename into place: %s", o->path, strerror(saved));
     }
+    forget(o->tmp);
     return DL_OK;
 }
 
@@ -63,6 +141,7 @@ void dl_out_abort(dl_out *o)
     if (o->fp && !o->is_stdout) {
         fclose(o->fp);
         unlink(o->tmp);
+        forget(o->tmp);
     }
     o->fp = NULL;
 }
@@ -70,26 +149,31 @@ void dl_out_abort(dl_out *o)
 const char *dl_format_double(char *buf, size_t size, double v)
 {
     /* The shortest of %.15g..%.17g that reads back to the same double. */
+    locale_t old = dl_c_locale_push();
     for (int prec = 15; prec <= 17; prec++) {
         snprintf(buf, size, "%.*g", prec, v);
         if (strtod(buf, NULL) == v)
             break;
     }
+    dl_c_locale_pop(old);
     return buf;
 }
 
 void dl_write_header(FILE *fp, const char *what, const dl_params *p)
 {
+    locale_t old = dl_c_locale_push();
     fprintf(fp, "# droplab %s (%s): %s\n", DROPLAB_VERSION, DROPLAB_GIT, what);
     size_t n;
     const dl_field *f = dl_fields(&n);
     char num[32];
     for (size_t i = 0; i < n; i++)
-        fprintf(fp, "# %s.%s = %s %s\n", f[i].section, f[i].key,
-                dl_format_double(num, sizeof num, dl_field_get(p, &f[i])), f[i].unit);
+        fprintf(fp, "# %s.%s = %s%s%s\n", f[i].section, f[i].key,
+                dl_format_double(num, sizeof num, dl_field_get(p, &f[i])),
+                f[i].unit[0] ? " " : "", f[i].unit);
     dl_derived d;
     dl_params_derive(p, &d);
     fprintf(fp, "# derived: A* = %.10g, gamma* = %.10g, R* = %.10g, G = %.10g, frac(phi*) = %.17g, "
                 "T_F = %.10g s, Y = %.10g mm\n",
             d.A_star, d.gamma_star, d.R_star, d.G, d.phi_star_frac, d.T_F_s, d.Y_mm);
+    dl_c_locale_pop(old);
 }

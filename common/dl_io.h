@@ -7,6 +7,7 @@
  * beside the target, renamed over it only by dl_out_commit().  "-" means
  * standard output (written directly). */
 
+#include <locale.h>
 #include <stdio.h>
 
 #include "dl_error.h"
@@ -25,6 +26,15 @@ dl_status dl_out_open(dl_out *o, const char *path, dl_err *err);
 dl_status dl_out_commit(dl_out *o, dl_err *err);
 /* Discards the temporary file (no-op for stdout or an unopened dl_out). */
 void dl_out_abort(dl_out *o);
+
+/* Removes the temporary files of outputs still open when SIGINT or SIGTERM
+ * arrives, then dies of the signal (call once from a program's main). */
+void dl_out_cleanup_on_signals(void);
+
+/* Switches the calling thread to the C locale (for '.' decimal points
+ * whatever setlocale() did); returns what to restore with dl_c_locale_pop. */
+locale_t dl_c_locale_push(void);
+void dl_c_locale_pop(locale_t previous);
 
 /* The shortest decimal text (C locale) that reads back as exactly v. */
 const char *dl_format_double(char *buf, size_t size, double v);

@@ -2,6 +2,7 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_model.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -13,6 +14,10 @@
  * and ones (a node or antinode is exactly flat). */
 static inline void sincos_turns(double u, double *s, double *c)
 {
+    if (!isfinite(u)) { /* keeps the cast below defined; NaN is reported upstream */
+        *s = *c = NAN;
+        return;
+    }
     double r = u - floor(u);
     double q = nearbyint(4.0 * r);
     double a = TWO_PI * (r - 0.25 * q);
@@ -49,6 +54,11 @@ dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
     m->max_flight = p->max_flight_TF;
     m->max_halvings = (long)p->max_halvings;
     m->solver_tol = p->solver_tolerance;
+    /* The recurrences lose at most a few ulps of each sin/cos per step
+     * between resynchronisations; the gap's error is that times the
+     * amplitudes (the parabola terms are exact to rounding in both paths).
+     * 64 ulps a step is a wide margin over the ~1e-13 measured at A* = 13. */
+    m->stepper_trust = (1.0 + m->A + m->gamma) * DL_STEPPER_SYNC * 64.0 * DBL_EPSILON;
     return DL_OK;
 }
 
@@ -212,6 +222,11 @@ dl_status dl_impact_paper(const dl_model *m, const dl_launch *L, double t_star,
         theta_in = -M_PI / 2.0;
         u_in = fabs(vy_in - s.psi_T) * m->vy_unit;
     } else {
+        if (Vx == 0.0 && Vy == 0.0) /* atan2(0, 0): no incoming direction */
+            return dl_fail(err, DL_ENUMERIC,
+                           "zero incoming velocity (atan2(0, 0)) at the impact t = %.17g after "
+                           "T = %.17g, x = %.17g",
+                           t_star, dl_time_to_double(L->T), L->x);
         theta_in = atan2(Vy, Vx);
         double rel = (vy_in - psidot) * m->vy_unit;
         u_in = sqrt(Vx * Vx + rel * rel);

@@ -23,13 +23,14 @@ typedef struct dl_model {
     /* scales for the impact law, which works in physical units */
     double vx_unit;  /* lambda_F/T_F, mm/s */
     double vy_unit;  /* Y/T_F, mm/s */
-    double Y_over_lambda;
-    double weber_per_u2;
+    double Y_over_lambda; /* Y/lambda_F: slopes in physical units, 1 */
+    double weber_per_u2;  /* We per (mm/s)^2 of normal speed: rho R / sigma, s^2/mm^2 */
     /* paper-mode numerics */
-    double dt;
-    double tol;
-    double max_flight;
-    long max_halvings;
+    double dt;          /* search step, T_F */
+    double tol;         /* bisection stop |gap| < tol, Y */
+    double max_flight;  /* longest flight searched, T_F */
+    long max_halvings;  /* bisection halvings at most */
+    double stepper_trust; /* bound on the stepper's gap error, Y */
     double solver_tol; /* impact-time tolerance of the non-paper solvers */
     /* variant: the droplet keeps moving horizontally while shadowing (the
      * paper freezes x); 0 in paper mode */
@@ -59,8 +60,9 @@ void dl_sincos_turns(double u, double *s, double *c);
 /* A launch: the state just after an impact (or the start), from which the
  * flight is the parabola xi(t) = x + vx t, eta(t) = y + vy t - G t^2/2. */
 typedef struct dl_launch {
-    dl_time T;
-    double x, y, vx, vy;
+    dl_time T;       /* launch time, T_F */
+    double x, y;     /* position: lambda_F, Y */
+    double vx, vy;   /* velocity: lambda_F/T_F, Y/T_F */
 } dl_launch;
 
 /* Height of the droplet's centre at time t after launch. */
@@ -77,10 +79,10 @@ double dl_gap_surface(const dl_model *m, const dl_launch *L, double t, dl_surf *
 /* The gap at the steps t = k dt of one flight, by rotation recurrences: three
  * complex multiplications a step instead of six trigonometric calls.  It is
  * resynchronised with exact evaluations every DL_STEPPER_SYNC steps, so its
- * error stays below ~1e-12 (in Y); a caller that decides on the sign of a
- * gap closer to zero than DL_STEPPER_TRUST re-evaluates it with dl_gap(). */
+ * error stays below m->stepper_trust (in Y, scaled with A* + gamma*); a caller
+ * that decides on the sign of a gap closer to zero than that re-evaluates it
+ * with dl_gap(), so that every decision is the exact evaluation's. */
 #define DL_STEPPER_SYNC 64
-#define DL_STEPPER_TRUST 1e-9
 
 typedef struct dl_stepper {
     const dl_model *m;

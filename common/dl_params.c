@@ -2,6 +2,8 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_params.h"
 
+#include "dl_io.h"
+
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -16,7 +18,7 @@
 static const dl_field fields[] = {
     F("bath", frequency_hz, "Hz", 80.0, 1.0, 1000.0, 0, "bath frequency f"),
     F("bath", threshold_g, "g", 4.29, 0.01, 100.0, 0, "Faraday threshold gamma_F"),
-    F("bath", gamma_ratio, "1", 1.047, 0.0, 2.0, 0, "forcing gamma/gamma_F"),
+    F("bath", gamma_ratio, "", 1.047, 0.0, 2.0, 0, "forcing gamma/gamma_F"),
     /* 0.5 mm / sqrt(0.047): the paper's A = 0.5 mm at gamma/gamma_F = 1.047 */
     F("bath", wave_coupling_mm, "mm", 2.3063280200722125, 0.0, 100.0, 0,
       "wave coupling a: A = a sqrt(gamma/gamma_F - 1)"),
@@ -28,11 +30,15 @@ static const dl_field fields[] = {
     F("droplet", radius_mm, "mm", 0.28, 0.01, 5.0, 0, "droplet radius R"),
     F("air", air_viscosity_kg_mm_s, "kg/(mm s)", 1.84e-8, 0.0, 1e-5, 0, "air viscosity mu_a (drag variant)"),
     F("numerics", dt_TF, "T_F", 0.001, 1e-7, 0.1, 0, "paper-mode search step"),
-    F("numerics", tolerance_Y, "Y", 1e-4, 1e-15, 1.0, 0, "paper-mode bisection tolerance"),
+    /* the gap's own rounding is ~1e-14 Y (terms of order 20 Y): a tolerance
+     * must stay clear of it */
+    F("numerics", tolerance_Y, "Y", 1e-4, 1e-12, 1.0, 0, "paper-mode bisection tolerance"),
     F("numerics", max_flight_TF, "T_F", 4.0, 0.01, 1000.0, 0, "longest flight searched"),
     F("numerics", solver_tolerance, "T_F", 1e-10, 1e-14, 1e-2, 0,
       "tolerance of the non-paper contact solvers on the impact time"),
-    F("numerics", max_halvings, "1", 10000.0, 1.0, 100000.0, 1, "bisection halvings at most"),
+    /* 60 halvings take a dt bracket to machine precision; fewer would
+     * end bisections short of any tolerance */
+    F("numerics", max_halvings, "", 10000.0, 60.0, 100000.0, 1, "bisection halvings at most"),
     F("shaker", level_at_threshold, "full scale", 0.0, 0.0, DL_LEVEL_CEILING, 0,
       "drive level at the Faraday threshold (0 = not calibrated)"),
     F("shaker", gain_g_per_level, "g/full scale", 0.0, 0.0, 1000.0, 0,
@@ -84,8 +90,9 @@ static dl_status check_field(const dl_field *f, double v, const char *where,
 {
     if (!isfinite(v) || v < f->min || v > f->max)
         return dl_fail(err, DL_EINVAL,
-                       "%s[%s] %s = %.10g %s is out of range: allowed %g to %g %s",
-                       where, f->section, f->key, v, f->unit, f->min, f->max, f->unit);
+                       "%s[%s] %s = %.10g%s%s is out of range: allowed %g to %g%s%s", where,
+                       f->section, f->key, v, f->unit[0] ? " " : "", f->unit, f->min, f->max,
+                       f->unit[0] ? " " : "", f->unit);
     if (f->integer && v != floor(v))
         return dl_fail(err, DL_EINVAL, "%s[%s] %s = %.10g must be a whole number",
                        where, f->section, f->key, v);
@@ -99,6 +106,11 @@ dl_status dl_params_validate(const dl_params *p, dl_err *err)
         if (s != DL_OK)
             return s;
     }
+    if (p->max_flight_TF / p->dt_TF > 1e7)
+        return dl_fail(err, DL_EINVAL,
+                       "[numerics] max_flight_TF / dt_TF = %g / %g = %.3g steps per flight: "
+                       "allowed at most 1e7 (raise dt_TF or lower max_flight_TF)",
+                       p->max_flight_TF, p->dt_TF, p->max_flight_TF / p->dt_TF);
     if (p->channel_width_mm >= 2.0 * p->channel_radius_mm)
         return dl_fail(err, DL_EINVAL,
                        "[channel] channel_width_mm = %g mm must be less than the channel's "
@@ -120,11 +132,13 @@ dl_status dl_parse_double(const char *text, double *out)
         text++;
     if (*text == '\0')
         return DL_EINVAL;
-    /* strtod honours LC_NUMERIC: droplab never calls setlocale(), so the C
-     * locale's '.' is in force; a decimal comma is rejected, not misread. */
+    /* strtod honours LC_NUMERIC: parse in the C locale whatever the program
+     * set, so that a decimal comma is rejected, never misread. */
     char *end = NULL;
     errno = 0;
+    locale_t old = dl_c_locale_push();
     double v = strtod(text, &end);
+    dl_c_locale_pop(old);
     while (end && (*end == ' ' || *end == '\t' || *end == '\r' || *end == '\n'))
         end++;
     if (end == text || (end && *end != '\0') || errno == ERANGE || !isfinite(v))
@@ -171,12 +185,18 @@ void dl_params_derive(const dl_params *p, dl_derived *d)
     d->gamma_star = p->threshold_g * p->gamma_ratio;
     d->R_star = p->radius_mm / d->Y_mm;
     d->G = 16.0 * M_PI * M_PI;
-    /* phi* = f phi = f * phase_pi_s * pi: reduced once with a long-double pi
-     * (64-bit mantissa) so that frac(40 pi) is right to ~1e-17. */
-    const long double pi_l = 3.141592653589793238462643383279502884L;
-    long double phi = (long double)p->frequency_hz * (long double)p->phase_pi_s * pi_l;
-    long double fr = phi - floorl(phi);
-    d->phi_star_frac = (double)fr;
+    /* phi* = f phi = (f phase_pi_s) pi, reduced once: the products are carried
+     * with their exact rounding errors (fma) and pi as two doubles, so that
+     * frac(40 pi) is right to ~1e-17 without relying on long double (which
+     * is plain double on some targets of the firmware). */
+    const double pi_lo = 1.2246467991473532e-16; /* pi - M_PI */
+    double q = p->frequency_hz * p->phase_pi_s;
+    double q_err = fma(p->frequency_hz, p->phase_pi_s, -q);
+    double prod = q * M_PI;
+    double prod_err = fma(q, M_PI, -prod);
+    double fr = prod - floor(prod); /* exact for |prod| < 2^52 */
+    fr += prod_err + q * pi_lo + q_err * M_PI;
+    d->phi_star_frac = fr - floor(fr);
     d->vx_mm_s = p->wavelength_mm / d->T_F_s;
     d->vy_mm_s = d->Y_mm / d->T_F_s;
     d->Y_over_lambda = d->Y_mm / p->wavelength_mm;

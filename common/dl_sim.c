@@ -42,7 +42,7 @@ static dl_verdict paper_first_contact(const dl_model *m, const dl_launch *L, dou
     for (; k <= k_max; k++, dl_stepper_advance(&st)) {
         double t = (double)k * m->dt;
         double g = dl_stepper_gap(&st);
-        if (fabs(g) < DL_STEPPER_TRUST) /* too close to call by recurrence */
+        if (fabs(g) < m->stepper_trust) /* too close to call by recurrence */
             g = dl_gap(m, L, t);
         if (g <= 0.0)
             return paper_bisect(m, L, t - m->dt, t, t_hit);
@@ -87,7 +87,10 @@ static dl_status search_failed(const dl_sim *s, dl_verdict v, dl_err *err)
                    "vx = %.17g, vy = %.17g",
                    s->solver->name,
                    v == DL_CONTACT_NONE ? "no contact within the flight window"
-                                        : "the contact search did not converge",
+                   : v == DL_CONTACT_UNCONVERGED
+                       ? "the bisection did not reach |gap| < tolerance_Y within max_halvings "
+                         "(raise [numerics] tolerance_Y)"
+                       : "the contact search failed",
                    dl_time_to_double(s->cur.T), s->cur.x, s->cur.y, s->cur.vx, s->cur.vy);
 }
 
@@ -156,10 +159,19 @@ dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
          * onto t = 0 without meeting the tolerance. */
         double t_hit;
         dl_verdict v = s->solver->first_contact(m, &s->cur, s->t_from, &t_hit);
-        if (v == DL_CONTACT_UNCONVERGED && s->solver->accepts_unconverged)
+        /* Paper mode keeps an unconverged bisection only where the author's
+         * code meets one: a start inside the bath.  Anywhere else it means
+         * a tolerance below the gap's rounding: an error, not a guess. */
+        if (v == DL_CONTACT_UNCONVERGED && s->solver->accepts_unconverged &&
+            s->phase == DL_PHASE_FIRST && dl_gap(m, &s->cur, 0.0) < 0.0)
             s->unconverged++;
         else if (v != DL_CONTACT_HIT)
             return search_failed(s, v, err);
+        else if (s->phase != DL_PHASE_FIRST && !(t_hit > 0.0))
+            return dl_fail(err, DL_ENUMERIC,
+                           "%s solver: a contact at t = %g after the launch at T = %.17g: no "
+                           "progress (tolerance below the gap's rounding?)",
+                           s->solver->name, t_hit, dl_time_to_double(s->cur.T));
         return do_impact(s, t_hit, s->phase == DL_PHASE_FIRST, ev, err);
     }
 }

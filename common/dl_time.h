@@ -15,9 +15,16 @@ typedef struct dl_time {
     double frac; /* in [0, 1) */
 } dl_time;
 
+/* T must be finite and below 2^53 periods; otherwise the fraction is NaN
+ * (reported downstream) rather than an undefined cast. */
 static inline dl_time dl_time_make(double T)
 {
     dl_time t;
+    if (!(fabs(T) < 9007199254740992.0)) {
+        t.whole = 0;
+        t.frac = NAN;
+        return t;
+    }
     double w = floor(T);
     t.whole = (int64_t)w;
     t.frac = T - w;
@@ -28,6 +35,10 @@ static inline dl_time dl_time_make(double T)
 static inline dl_time dl_time_add(dl_time t, double dt)
 {
     double f = t.frac + dt;
+    if (!(fabs(f) < 9007199254740992.0)) {
+        t.frac = NAN;
+        return t;
+    }
     double k = floor(f);
     t.whole += (int64_t)k;
     t.frac = f - k;

@@ -6,6 +6,7 @@
 
 #include "cli.h"
 #include "commands.h"
+#include "dl_io.h"
 
 const dl_command *const dl_commands[] = {
     &cmd_demo,
@@ -29,6 +30,7 @@ int main(int argc, char **argv)
 {
     /* No setlocale(): the C locale stays in force, so every number printed
      * or parsed uses '.' whatever the user's locale. */
+    dl_out_cleanup_on_signals();
     if (argc < 2) {
         usage(stderr);
         return 2;

@@ -44,7 +44,7 @@ expect_error "unknown command" "unknown command 'fly'" -- $D fly
 # simulate: impacts and positions
 check "simulate impacts" $D simulate --x0 0.25 --T-max 5 --impacts "$tmp/imp.csv" --positions "$tmp/pos.csv" --rate 100
 check "impacts header has units" grep -q '^kind,T_TF,x_lambda,y_Y,vx_lambda_per_TF,vy_Y_per_TF,t_s,x_mm,vx_mm_per_s,vy_mm_per_s,We,C_N,C_T,shadow_start$' "$tmp/imp.csv"
-check "impacts carry the parameters" grep -q '^# bath.gamma_ratio = 1.047 1$' "$tmp/imp.csv"
+check "impacts carry the parameters" grep -q '^# bath.gamma_ratio = 1.047$' "$tmp/imp.csv"
 check "impacts carry the version" grep -q '^# droplab [0-9.]* (' "$tmp/imp.csv"
 # the second conformance block: its first rows, as printed
 check "impacts reproduce the author's first rows" bash -c "grep -c '^first,0.2592382813,0.250000000000' '$tmp/imp.csv' | grep -q 1"
@@ -53,8 +53,14 @@ check "positions header" grep -q '^t_s,T_TF,x_lambda,x_mm$' "$tmp/pos.csv"
 check "positions rows" bash -c "test \$(grep -vc '^#' '$tmp/pos.csv') -eq 14"
 check "no trailing delimiter" bash -c "! grep -q ',\$' '$tmp/imp.csv' '$tmp/pos.csv'"
 check "stdout output" bash -c "$D simulate --T-max 2 --impacts - 2>/dev/null | grep -q '^first,'"
-# '.' decimal point whatever the locale
-check "locale-proof" bash -c "LC_ALL=de_DE.UTF-8 LANG=de_DE.UTF-8 $D simulate --T-max 2 --impacts - 2>/dev/null | grep -q '^first,[0-9]*\.[0-9]*,'"
+# '.' decimal point whatever the locale: a private de_DE.UTF-8 (decimal
+# comma) built with localedef, so the check is real without root
+if localedef -i de_DE -f UTF-8 "$tmp/de_DE.UTF-8" >/dev/null 2>&1 &&
+   env LOCPATH="$tmp" LC_ALL=de_DE.UTF-8 /usr/bin/printf '%.1f' 1,5 2>/dev/null | grep -q '1,5'; then
+    check "locale-proof" bash -c "LOCPATH=$tmp LC_ALL=de_DE.UTF-8 $D simulate --T-max 2 --impacts - 2>/dev/null | grep -q '^first,[0-9]*\.[0-9]*,[0-9]*\.'"
+else
+    echo "skip: no de_DE.UTF-8 source for localedef (Debian package locales)"
+fi
 check "params prints A*" bash -c "$D params | grep -q 'A\*  *= 12.87777'"
 check "params --gamma" bash -c "$D params --gamma 1.0 | grep -q 'A\*  *= 0$'"
 check "params --keys" bash -c "$D params --keys | grep -q 'gamma_ratio'"

@@ -112,7 +112,7 @@ static void test_set_by_name(void **state)
     assert_int_equal(dl_params_set(&p, "bath", "gamma_ratio", "1e999", "", &err), DL_EINVAL);
     assert_int_equal(dl_params_set(&p, "oil", "gamma_ratio", "1", "", &err), DL_EINVAL);
     assert_contains(err.msg, "belongs in [bath]");
-    assert_int_equal(dl_params_set(&p, "numerics", "max_halvings", "10.5", "", &err), DL_EINVAL);
+    assert_int_equal(dl_params_set(&p, "numerics", "max_halvings", "100.5", "", &err), DL_EINVAL);
     assert_contains(err.msg, "whole number");
     assert_true(p.gamma_ratio == 1.03); /* failures changed nothing */
 }
