@@ -51,6 +51,8 @@ static const dl_field fields[] = {
 };
 #undef F
 
+_Static_assert(sizeof fields / sizeof fields[0] <= DL_MAX_FIELDS, "raise DL_MAX_FIELDS");
+
 const dl_field *dl_fields(size_t *count)
 {
     *count = sizeof fields / sizeof fields[0];

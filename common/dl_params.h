@@ -68,6 +68,9 @@ typedef struct dl_field {
     const char *doc;
 } dl_field;
 
+/* The registry holds at most this many fields (per-field bookkeeping). */
+#define DL_MAX_FIELDS 64
+
 const dl_field *dl_fields(size_t *count);
 const dl_field *dl_field_find(const char *section, const char *key);
 double *dl_field_ptr(dl_params *p, const dl_field *f);

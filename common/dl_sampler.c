@@ -12,8 +12,9 @@ void dl_sampler_init(dl_sampler *s, dl_time T0, double dT, const dl_launch *firs
 
 dl_time dl_sampler_time(const dl_sampler *s, long k)
 {
-    /* k dT split into whole periods first, so that sample times stay exact
-     * multiples far into a long run. */
+    /* k dT split into whole periods first: the fraction keeps its digits far
+     * into a long run (k dT itself rounds to ~1e-16 relative, 2e-9 T_F at
+     * T = 1e7: far below any frame period). */
     double span = (double)k * s->dT;
     double w = floor(span);
     dl_time t = s->T0;

@@ -2,7 +2,8 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_scene.h"
 
-#include <ini.h>
+#include "dl_ini.h"
+
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -77,33 +78,12 @@ void dl_scene_default(dl_scene *sc)
 typedef struct scene_ctx {
     dl_scene sc;
     const char *file;
-    int line;          /* line being parsed (counted by the reader) */
+    int line;          /* line being parsed */
     int failed;
     dl_err err;
     int line_law, line_restitution, line_shadowing, line_drag, line_geometry, line_ring,
         line_solver, line_preset, line_statistics, line_rate, line_sweep;
-    /* the text source */
-    FILE *fp;
-    const char *text;
 } scene_ctx;
-
-static char *reader(char *str, int num, void *stream)
-{
-    scene_ctx *c = stream;
-    c->line++;
-    if (c->fp)
-        return fgets(str, num, c->fp);
-    if (!c->text || *c->text == '\0')
-        return NULL;
-    int i = 0;
-    while (i < num - 1 && c->text[0] != '\0') {
-        str[i++] = *c->text;
-        if (*c->text++ == '\n')
-            break;
-    }
-    str[i] = '\0';
-    return str;
-}
 
 static int fail_at(scene_ctx *c, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
@@ -182,12 +162,18 @@ static int parse_sweep(scene_ctx *c, const char *value)
     return 1;
 }
 
-static int on_key(void *user, const char *section, const char *key, const char *value)
+static int on_key(void *user, int line, int indented, const char *section, const char *key,
+                  const char *value)
 {
     scene_ctx *c = user;
     dl_scene *sc = &c->sc;
     if (c->failed)
         return 0;
+    c->line = line;
+    if (indented)
+        return fail_at(c, "the line is indented, so INI reads it as a continuation of [%s] %s: "
+                          "remove the indentation",
+                       section, key);
     double v;
     int k;
     if (section[0] == '\0')
@@ -470,10 +456,7 @@ dl_status dl_scene_load(const char *path, dl_scene *sc, dl_err *err)
     if (!c)
         return dl_fail(err, DL_ENOMEM, "out of memory");
     ctx_init(c, path);
-    c->fp = fopen(path, "r");
-    int rc = c->fp ? ini_parse_stream(reader, c, on_key, c) : -1;
-    if (c->fp)
-        fclose(c->fp);
+    int rc = dl_ini_parse_file(path, on_key, c);
     dl_status s = finish(c, rc, sc, err);
     free(c);
     return s;
@@ -485,8 +468,7 @@ dl_status dl_scene_load_string(const char *text, const char *name, dl_scene *sc,
     if (!c)
         return dl_fail(err, DL_ENOMEM, "out of memory");
     ctx_init(c, name);
-    c->text = text;
-    int rc = ini_parse_stream(reader, c, on_key, c);
+    int rc = dl_ini_parse_string(text, on_key, c);
     dl_status s = finish(c, rc, sc, err);
     free(c);
     return s;

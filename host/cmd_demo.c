@@ -3,6 +3,7 @@
 #include <getopt.h>
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "commands.h"
 #include "dl_sampler.h"
@@ -33,9 +34,11 @@ static void on_sample(void *user, long k, dl_time T, double x)
 static int run(int argc, char **argv)
 {
     if (argc > 1) {
-        printf("usage: droplab demo\n\nRuns the default scene (gamma/gamma_F = 1.047, paper mode, T = 80)\n"
-               "and prints what a teacher needs to know.\n");
-        return argv[1][0] == '-' && argv[1][1] == '-' && argv[1][2] == 'h' ? 0 : 2;
+        int asked = strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0;
+        fprintf(asked ? stdout : stderr,
+                "usage: droplab demo\n\nRuns the default scene (gamma/gamma_F = 1.047, paper "
+                "mode, T = 80)\nand prints what a teacher needs to know.\n");
+        return asked ? 0 : 2;
     }
     dl_params p;
     dl_params_default(&p);
@@ -55,7 +58,11 @@ static int run(int argc, char **argv)
     dl_event ev;
     long impacts = 0;
     double x_min = x0, x_max = x0;
-    while (dl_sim_next(&s, &ev, &err) == DL_OK || (cli_error("demo", "%s", err.msg), 0)) {
+    for (;;) {
+        if (dl_sim_next(&s, &ev, &err) != DL_OK) {
+            cli_error("demo", "%s", err.msg);
+            return 1;
+        }
         if (dl_time_cmp(ev.state.T, T_end) > 0)
             break;
         dl_sampler_event(&smp, &ev.state, on_sample, &acc);
@@ -63,8 +70,6 @@ static int run(int argc, char **argv)
         x_min = fmin(x_min, ev.state.x);
         x_max = fmax(x_max, ev.state.x);
     }
-    if (dl_time_cmp(ev.state.T, T_end) <= 0)
-        return 1;
     dl_sampler_advance(&smp, T_end, 1, on_sample, &acc);
     double mean = acc.sum / (double)acc.n;
     double sd = sqrt((acc.sum2 - acc.n * mean * mean) / (double)(acc.n - 1));

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include <getopt.h>
+#include <math.h>
 #include <stdio.h>
 
 #include "commands.h"
@@ -53,7 +54,8 @@ static int run(int argc, char **argv)
         return 1;
     dl_derived d;
     dl_params_derive(&p, &d);
-    printf("physical parameters%s%s\n", lab ? " from " : " (paper defaults)", lab ? lab : "");
+    printf("physical parameters (paper defaults%s%s%s)\n", lab ? ", then " : "", lab ? lab : "",
+           gamma ? ", then --gamma" : "");
     const char *sec = "";
     for (size_t i = 0; i < n; i++) {
         if (f[i].section != sec)
@@ -71,9 +73,10 @@ static int run(int argc, char **argv)
            "    gamma*               = %.10g\n"
            "    R*                   = %.10g\n"
            "    G                    = %.10g   (16 pi^2)\n"
+           "    phi* = f phi         = %.17g   (only its fraction matters)\n"
            "    frac(phi*)           = %.17g\n",
            d.T_F_s, d.Y_mm, d.vx_mm_s, d.vy_mm_s, d.A_mm, d.A_star, d.gamma_star, d.R_star,
-           d.G, d.phi_star_frac);
+           d.G, p.frequency_hz * p.phase_pi_s * M_PI, d.phi_star_frac);
     return 0;
 }
 

@@ -84,10 +84,13 @@ static int simulate(const sim_opts *o)
         return 1;
     }
     char what[256];
-    snprintf(what, sizeof what, "simulate --x0 %.10g --T-max %.10g --solver %s", o->x0, o->T_max,
-             solver->name);
+    snprintf(what, sizeof what, "simulate --x0 %.10g --T-max %.10g --solver %s%s%s%s%s", o->x0,
+             o->T_max, solver->name, o->lab ? " --lab " : "", o->lab ? o->lab : "",
+             o->gamma ? " --gamma " : "", o->gamma ? o->gamma : "");
     if (imp.fp) {
         dl_write_header(imp.fp, what, &p);
+        fprintf(imp.fp, "# each row is the launch state just after an impact; We, C_N, C_T are "
+                        "dimensionless; shadow_start is 1 when the impact began shadowing\n");
         fprintf(imp.fp, "kind,T_TF,x_lambda,y_Y,vx_lambda_per_TF,vy_Y_per_TF,t_s,x_mm,vx_mm_per_s,"
                         "vy_mm_per_s,We,C_N,C_T,shadow_start\n");
     }

@@ -148,6 +148,9 @@ static void test_lab_file_errors_name_file_line_and_field(void **state)
         {"gamma_ratio = 1.0\n", {"lab.ini:1:", "outside any [section]", "gamma_ratio"}},
         {"[bath]\nthis is not ini\n", {"lab.ini:2:", "not an INI line", ""}},
         {"[numerics]\ndt_TF = -1\n", {"lab.ini:2:", "dt_TF", "allowed"}},
+        {"[bath]\ngamma_ratio = 1.0\n  frequency_hz = 80\n", {"lab.ini:3:", "indented", "gamma_ratio"}},
+        {"[bath]\ngamma_ratio = 1.0\n\ngamma_ratio = 1.01\n", {"lab.ini:4:", "set twice", "line 2"}},
+        {"[numerics]\ndt_TF = 1e-7\nmax_flight_TF = 10\n", {"lab.ini", "steps per flight", "1e7"}},
         {"[channel]\nchannel_width_mm = 40\nchannel_radius_mm = 10\n",
          {"lab.ini:", "channel_width_mm", "diameter"}},
     };

@@ -91,6 +91,7 @@ static void test_bad_scenes_name_the_line(void **state)
         {"[outputs]\nstatistics = diffusion\n", {"s.ini:2:", "starts >= 2", ""}},
         {"name = x\n", {"s.ini:1:", "outside any", ""}},
         {"[physics]\nthis line is wrong\n", {"s.ini:2:", "not an INI line", ""}},
+        {"[physics]\nlaw = classic\n  drag = on\n", {"s.ini:3:", "indented", "law"}},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         dl_scene sc;
