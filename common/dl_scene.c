@@ -5,6 +5,7 @@
 #include "dl_ini.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -155,18 +156,127 @@ static int parse_sweep(scene_ctx *c, const char *value)
     if (sscanf(value, "%lf:%lf:%lf%c", &a, &b, &s, &tail) != 3 || !(s > 0.0) || b < a ||
         a < 0.0 || b > 2.0)
         return fail_at(c, "[ensemble] sweep = '%s': expected FROM:TO:STEP with 0 <= FROM <= TO "
-                          "<= 2 and STEP > 0 (e.g. 1.000:1.047:0.001)", value);
+                          "<= 2 and STEP > 0 (e.g. 1.000:1.047:0.001)",
+                       value);
     c->sc.sweep_from = a;
     c->sc.sweep_to = b;
     c->sc.sweep_step = s;
     return 1;
 }
 
+/* The scene's own keys: one table drives parsing, messages and the list of
+ * allowed keys. */
+typedef enum key_kind {
+    K_TEXT,    /* char[] of `size` */
+    K_ENUM,    /* int, one of `names` */
+    K_NUMBER,  /* double in [lo, hi] */
+    K_LONG,    /* long, a whole number in [lo, hi] */
+    K_ULONG,   /* unsigned long, a whole number in [lo, hi] */
+    K_OUTPUTS, /* the statistics list */
+    K_FIGURES, /* yes/no, the DL_OUT_FIGURES bit */
+    K_SWEEP    /* FROM:TO:STEP */
+} key_kind;
+
+#define NO_LINE ((size_t)-1)
+#define AT(field) offsetof(dl_scene, field)
+#define LINE(field) offsetof(scene_ctx, field)
+
+typedef struct scene_key {
+    const char *section;
+    const char *key;
+    key_kind kind;
+    size_t offset;        /* into dl_scene */
+    const named *names;   /* K_ENUM */
+    double lo, hi;        /* K_NUMBER, K_LONG, K_ULONG */
+    size_t size;          /* K_TEXT */
+    size_t line;          /* into scene_ctx: where contradictions point, or NO_LINE */
+} scene_key;
+
+static const scene_key scene_keys[] = {
+    {"scene", "name", K_TEXT, AT(name), NULL, 0, 0, sizeof(((dl_scene *)0)->name), NO_LINE},
+    {"scene", "description", K_TEXT, AT(description), NULL, 0, 0,
+     sizeof(((dl_scene *)0)->description), NO_LINE},
+    {"physics", "wave", K_ENUM, AT(wave), onoff_names, 0, 0, 0, NO_LINE},
+    {"physics", "law", K_ENUM, AT(law), law_names, 0, 0, 0, LINE(line_law)},
+    {"physics", "restitution_normal", K_NUMBER, AT(restitution_normal), NULL, 0.0, 1.0, 0,
+     LINE(line_restitution)},
+    {"physics", "restitution_tangential", K_NUMBER, AT(restitution_tangential), NULL, 0.0, 1.0,
+     0, LINE(line_restitution)},
+    {"physics", "shadowing", K_ENUM, AT(shadowing), shadow_names, 0, 0, 0, LINE(line_shadowing)},
+    {"physics", "drag", K_ENUM, AT(drag), onoff_names, 0, 0, 0, LINE(line_drag)},
+    {"physics", "radius_offset", K_ENUM, AT(radius_offset), offset_names, 0, 0, 0, NO_LINE},
+    {"physics", "geometry", K_ENUM, AT(geometry), geometry_names, 0, 0, 0, LINE(line_geometry)},
+    {"physics", "ring_wavelengths", K_NUMBER, AT(ring_wavelengths), NULL, 1.0, 1e5, 0,
+     LINE(line_ring)},
+    {"numerics", "preset", K_ENUM, AT(preset), preset_names, 0, 0, 0, LINE(line_preset)},
+    {"numerics", "solver", K_TEXT, AT(solver), NULL, 0, 0, sizeof(((dl_scene *)0)->solver),
+     LINE(line_solver)},
+    {"ensemble", "starts", K_LONG, AT(starts), NULL, 1.0, 1e6, 0, NO_LINE},
+    {"ensemble", "T_max", K_NUMBER, AT(T_max), NULL, 1e-6, 1e9, 0, NO_LINE},
+    {"ensemble", "x0_first", K_NUMBER, AT(x0_first), NULL, -1e6, 1e6, 0, NO_LINE},
+    {"ensemble", "x0_step", K_NUMBER, AT(x0_step), NULL, -1e3, 1e3, 0, NO_LINE},
+    {"ensemble", "seed", K_ULONG, AT(seed), NULL, 0.0, 4294967295.0, 0, NO_LINE},
+    {"ensemble", "sweep", K_SWEEP, 0, NULL, 0, 0, 0, LINE(line_sweep)},
+    {"outputs", "statistics", K_OUTPUTS, 0, NULL, 0, 0, 0, LINE(line_statistics)},
+    {"outputs", "figures", K_FIGURES, 0, onoff_names, 0, 0, 0, NO_LINE},
+    {"outputs", "velocity_rate_hz", K_NUMBER, AT(velocity_rate_hz), NULL, 0.0, 1e4, 0,
+     LINE(line_rate)},
+};
+
+/* Sections wholly the scene's: an unknown key there is an error here, not
+ * a lab-file key ([numerics] is shared with the lab file). */
+static int scene_section(const char *section)
+{
+    return strcmp(section, "scene") == 0 || strcmp(section, "physics") == 0 ||
+           strcmp(section, "ensemble") == 0 || strcmp(section, "outputs") == 0;
+}
+
+static int set_key(scene_ctx *c, const scene_key *k, const char *value)
+{
+    char *base = (char *)&c->sc + k->offset;
+    double v;
+    int e;
+    if (k->line != NO_LINE)
+        *(int *)(void *)((char *)c + k->line) = c->line;
+    switch (k->kind) {
+    case K_TEXT:
+        snprintf(base, k->size, "%s", value);
+        return 1;
+    case K_ENUM:
+        if (!pick(c, k->names, k->section, k->key, value, &e))
+            return 0;
+        memcpy(base, &e, sizeof e);
+        return 1;
+    case K_NUMBER:
+        return number(c, k->section, k->key, value, k->lo, k->hi, (double *)(void *)base);
+    case K_LONG:
+    case K_ULONG:
+        if (!number(c, k->section, k->key, value, k->lo, k->hi, &v))
+            return 0;
+        if (v != floor(v))
+            return fail_at(c, "[%s] %s = %s must be a whole number", k->section, k->key, value);
+        if (k->kind == K_LONG)
+            *(long *)(void *)base = (long)v;
+        else
+            *(unsigned long *)(void *)base = (unsigned long)v;
+        return 1;
+    case K_OUTPUTS:
+        return parse_outputs(c, value);
+    case K_FIGURES:
+        if (!pick(c, k->names, k->section, k->key, value, &e))
+            return 0;
+        c->sc.outputs = e ? (c->sc.outputs | DL_OUT_FIGURES) : (c->sc.outputs & ~DL_OUT_FIGURES);
+        return 1;
+    case K_SWEEP:
+        return parse_sweep(c, value);
+    }
+    return 0;
+}
+
 static int on_key(void *user, int line, int indented, const char *section, const char *key,
                   const char *value)
 {
     scene_ctx *c = user;
-    dl_scene *sc = &c->sc;
     if (c->failed)
         return 0;
     c->line = line;
@@ -174,130 +284,25 @@ static int on_key(void *user, int line, int indented, const char *section, const
         return fail_at(c, "the line is indented, so INI reads it as a continuation of [%s] %s: "
                           "remove the indentation",
                        section, key);
-    double v;
-    int k;
     if (section[0] == '\0')
         return fail_at(c, "key '%s' is outside any [section]", key);
-    if (strcmp(section, "scene") == 0) {
-        if (strcmp(key, "name") == 0)
-            snprintf(sc->name, sizeof sc->name, "%s", value);
-        else if (strcmp(key, "description") == 0)
-            snprintf(sc->description, sizeof sc->description, "%s", value);
-        else
-            return fail_at(c, "unknown key '%s' in [scene] (allowed: name, description)", key);
-        return 1;
-    }
-    if (strcmp(section, "physics") == 0) {
-        if (strcmp(key, "wave") == 0)
-            return pick(c, onoff_names, section, key, value, &sc->wave);
-        if (strcmp(key, "law") == 0) {
-            c->line_law = c->line;
-            if (!pick(c, law_names, section, key, value, &k))
-                return 0;
-            sc->law = (dl_law_kind)k;
-            return 1;
-        }
-        if (strcmp(key, "restitution_normal") == 0 || strcmp(key, "restitution_tangential") == 0) {
-            c->line_restitution = c->line;
-            if (!number(c, section, key, value, 0.0, 1.0, &v))
-                return 0;
-            *(key[12] == 'n' ? &sc->restitution_normal : &sc->restitution_tangential) = v;
-            return 1;
-        }
-        if (strcmp(key, "shadowing") == 0) {
-            c->line_shadowing = c->line;
-            if (!pick(c, shadow_names, section, key, value, &k))
-                return 0;
-            sc->shadowing = (dl_shadow_kind)k;
-            return 1;
-        }
-        if (strcmp(key, "drag") == 0) {
-            c->line_drag = c->line;
-            return pick(c, onoff_names, section, key, value, &sc->drag);
-        }
-        if (strcmp(key, "radius_offset") == 0) {
-            if (!pick(c, offset_names, section, key, value, &k))
-                return 0;
-            sc->radius_offset = (dl_offset_kind)k;
-            return 1;
-        }
-        if (strcmp(key, "geometry") == 0) {
-            c->line_geometry = c->line;
-            if (!pick(c, geometry_names, section, key, value, &k))
-                return 0;
-            sc->geometry = (dl_geometry_kind)k;
-            return 1;
-        }
-        if (strcmp(key, "ring_wavelengths") == 0) {
-            c->line_ring = c->line;
-            return number(c, section, key, value, 1.0, 1e5, &sc->ring_wavelengths);
-        }
-        return fail_at(c, "unknown key '%s' in [physics] (allowed: wave, law, restitution_normal, "
-                          "restitution_tangential, shadowing, drag, radius_offset, geometry, "
-                          "ring_wavelengths)", key);
-    }
-    if (strcmp(section, "numerics") == 0 && strcmp(key, "preset") == 0) {
-        c->line_preset = c->line;
-        if (!pick(c, preset_names, section, key, value, &k))
-            return 0;
-        sc->preset = (dl_preset_kind)k;
-        return 1;
-    }
-    if (strcmp(section, "numerics") == 0 && strcmp(key, "solver") == 0) {
-        c->line_solver = c->line;
-        snprintf(sc->solver, sizeof sc->solver, "%s", value);
-        return 1;
-    }
-    if (strcmp(section, "ensemble") == 0) {
-        if (strcmp(key, "starts") == 0) {
-            if (!number(c, section, key, value, 1.0, 1e6, &v))
-                return 0;
-            if (v != floor(v))
-                return fail_at(c, "[ensemble] starts = %s must be a whole number", value);
-            sc->starts = (long)v;
-            return 1;
-        }
-        if (strcmp(key, "T_max") == 0)
-            return number(c, section, key, value, 1e-6, 1e9, &sc->T_max);
-        if (strcmp(key, "x0_first") == 0)
-            return number(c, section, key, value, -1e6, 1e6, &sc->x0_first);
-        if (strcmp(key, "x0_step") == 0)
-            return number(c, section, key, value, -1e3, 1e3, &sc->x0_step);
-        if (strcmp(key, "seed") == 0) {
-            if (!number(c, section, key, value, 0.0, 4294967295.0, &v))
-                return 0;
-            sc->seed = (unsigned long)v;
-            return 1;
-        }
-        if (strcmp(key, "sweep") == 0) {
-            c->line_sweep = c->line;
-            return parse_sweep(c, value);
-        }
-        return fail_at(c, "unknown key '%s' in [ensemble] (allowed: starts, T_max, x0_first, "
-                          "x0_step, seed, sweep)", key);
-    }
-    if (strcmp(section, "outputs") == 0) {
-        if (strcmp(key, "statistics") == 0) {
-            c->line_statistics = c->line;
-            return parse_outputs(c, value);
-        }
-        if (strcmp(key, "figures") == 0) {
-            if (!pick(c, onoff_names, section, key, value, &k))
-                return 0;
-            sc->outputs = k ? (sc->outputs | DL_OUT_FIGURES) : (sc->outputs & ~DL_OUT_FIGURES);
-            return 1;
-        }
-        if (strcmp(key, "velocity_rate_hz") == 0) {
-            c->line_rate = c->line;
-            return number(c, section, key, value, 0.0, 1e4, &sc->velocity_rate_hz);
-        }
-        return fail_at(c, "unknown key '%s' in [outputs] (allowed: statistics, figures, "
-                          "velocity_rate_hz)", key);
+    for (size_t i = 0; i < sizeof scene_keys / sizeof scene_keys[0]; i++)
+        if (strcmp(scene_keys[i].section, section) == 0 && strcmp(scene_keys[i].key, key) == 0)
+            return set_key(c, &scene_keys[i], value);
+    if (scene_section(section)) {
+        char allowed[400] = "";
+        size_t used = 0;
+        for (size_t i = 0; i < sizeof scene_keys / sizeof scene_keys[0] && used < sizeof allowed;
+             i++)
+            if (strcmp(scene_keys[i].section, section) == 0)
+                used += (size_t)snprintf(allowed + used, sizeof allowed - used, "%s%s",
+                                         used ? ", " : "", scene_keys[i].key);
+        return fail_at(c, "unknown key '%s' in [%s] (allowed: %s)", key, section, allowed);
     }
     /* Every other section is a lab-file section: the same registry. */
     char where[300];
     snprintf(where, sizeof where, "%s:%d: ", c->file, c->line);
-    if (dl_params_set(&sc->params, section, key, value, where, &c->err) != DL_OK) {
+    if (dl_params_set(&c->sc.params, section, key, value, where, &c->err) != DL_OK) {
         c->failed = 1;
         return 0;
     }

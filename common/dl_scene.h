@@ -62,16 +62,16 @@ typedef struct dl_scene {
     dl_params params;        /* every physical and numerical parameter */
     /* [physics] */
     int wave;                /* 0: no Faraday wave (A* = 0 whatever gamma) */
-    dl_law_kind law;
+    int law;                 /* dl_law_kind */
     double restitution_normal;     /* constant e_N; < 0: the Weber-number fits */
     double restitution_tangential; /* constant e_T; < 0: the fits */
-    dl_shadow_kind shadowing;
+    int shadowing;           /* dl_shadow_kind */
     int drag;                /* Stokes drag in flight */
-    dl_offset_kind radius_offset;
-    dl_geometry_kind geometry;
+    int radius_offset;       /* dl_offset_kind */
+    int geometry;            /* dl_geometry_kind */
     double ring_wavelengths; /* N, for a ring: a whole number */
     /* [numerics] */
-    dl_preset_kind preset;
+    int preset;              /* dl_preset_kind */
     char solver[16];
     /* [ensemble] */
     long starts;
