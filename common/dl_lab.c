@@ -2,9 +2,14 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_lab.h"
 
+#include <errno.h>
 #include <ini.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+
+#include "dl_io.h"
 
 /* inih calls the handler once per key; its line number is only available as
  * ini_parse()'s return value (the line of the first error), so the handler
@@ -77,4 +82,204 @@ dl_status dl_lab_load_string(const char *text, const char *name, dl_params *p, d
     c.work = *p;
     int rc = ini_parse_string(text, on_key, &c);
     return finish(rc, &c, name, p, err);
+}
+
+/* ---- dl_lab_update ------------------------------------------------------- */
+
+#define LAB_MAX_BYTES (1L << 20)
+
+static const char *skip_ws(const char *s, const char *end)
+{
+    while (s < end && (*s == ' ' || *s == '\t'))
+        s++;
+    return s;
+}
+
+/* Section name of a "[name]" line into out (empty if not a section line). */
+static int section_of(const char *s, const char *end, char *out, size_t n)
+{
+    s = skip_ws(s, end);
+    if (s == end || *s != '[')
+        return 0;
+    const char *close = memchr(s, ']', (size_t)(end - s));
+    if (!close)
+        return 0;
+    const char *a = skip_ws(s + 1, close);
+    const char *b = close;
+    while (b > a && (b[-1] == ' ' || b[-1] == '\t'))
+        b--;
+    size_t len = (size_t)(b - a) < n - 1 ? (size_t)(b - a) : n - 1;
+    memcpy(out, a, len);
+    out[len] = '\0';
+    return 1;
+}
+
+/* True when the line is `key = ...` or `key: ...` for this key (inih's two
+ * separators); sets *tail to an inline ';' comment to keep, if any. */
+static int is_key_line(const char *s, const char *end, const char *key, const char **tail)
+{
+    s = skip_ws(s, end);
+    if (s == end || *s == ';' || *s == '#' || *s == '[')
+        return 0;
+    const char *sep = s;
+    while (sep < end && *sep != '=' && *sep != ':')
+        sep++;
+    if (sep == end)
+        return 0;
+    const char *b = sep;
+    while (b > s && (b[-1] == ' ' || b[-1] == '\t'))
+        b--;
+    size_t kl = strlen(key);
+    if ((size_t)(b - s) != kl || memcmp(s, key, kl) != 0)
+        return 0;
+    *tail = NULL;
+    for (const char *q = sep + 1; q < end; q++)
+        if (*q == ';' && (q[-1] == ' ' || q[-1] == '\t')) {
+            *tail = q;
+            break;
+        }
+    return 1;
+}
+
+static char *read_all(const char *path, size_t *len, int *missing, dl_err *err)
+{
+    *missing = 0;
+    FILE *fp = fopen(path, "rb");
+    if (!fp) {
+        if (errno == ENOENT) {
+            *missing = 1;
+            *len = 0;
+            char *empty = malloc(1);
+            if (empty)
+                empty[0] = '\0';
+            return empty;
+        }
+        dl_fail(err, DL_EIO, "%s: cannot open the lab file: %s", path, strerror(errno));
+        return NULL;
+    }
+    char *buf = malloc((size_t)LAB_MAX_BYTES + 1);
+    if (!buf) {
+        fclose(fp);
+        dl_fail(err, DL_ENOMEM, "%s: out of memory", path);
+        return NULL;
+    }
+    size_t n = fread(buf, 1, (size_t)LAB_MAX_BYTES + 1, fp);
+    int bad = ferror(fp);
+    fclose(fp);
+    if (bad || n > (size_t)LAB_MAX_BYTES) {
+        free(buf);
+        dl_fail(err, DL_EIO, bad ? "%s: read error" : "%s: larger than 1 MiB: not a lab file",
+                path);
+        return NULL;
+    }
+    buf[n] = '\0';
+    *len = n;
+    return buf;
+}
+
+dl_status dl_lab_update(const char *path, const char *section, const char *key,
+                        const char *value, dl_err *err)
+{
+    dl_params probe;
+    dl_params_default(&probe);
+    char where[1100];
+    snprintf(where, sizeof where, "%s: ", path);
+    dl_status s = dl_params_set(&probe, section, key, value, where, err);
+    if (s != DL_OK)
+        return s;
+    size_t len;
+    int missing;
+    char *old = read_all(path, &len, &missing, err);
+    if (!old)
+        return missing ? DL_ENOMEM : DL_EIO;
+
+    char *text = NULL;
+    size_t text_len = 0;
+    FILE *mem = open_memstream(&text, &text_len);
+    if (!mem) {
+        free(old);
+        return dl_fail(err, DL_ENOMEM, "%s: out of memory", path);
+    }
+    /* Pass 1: where does the key go if absent (after the last non-blank,
+     * non-comment line of the section's last occurrence)? */
+    const char *end = old + len;
+    const char *insert_after = NULL;
+    int replaced = 0, in_sec = 0;
+    char cur[128];
+    for (const char *l = old; l < end;) {
+        const char *nl = memchr(l, '\n', (size_t)(end - l));
+        const char *le = nl ? nl : end;
+        const char *tail;
+        if (section_of(l, le, cur, sizeof cur)) {
+            in_sec = strcmp(cur, section) == 0;
+            if (in_sec)
+                insert_after = le;
+        } else if (in_sec) {
+            const char *t = skip_ws(l, le);
+            if (t < le && *t != ';' && *t != '#' && *t != '\r')
+                insert_after = le;
+            if (is_key_line(l, le, key, &tail))
+                replaced = 1;
+        }
+        l = nl ? nl + 1 : end;
+    }
+    /* Pass 2: copy, replacing or inserting. */
+    in_sec = 0;
+    for (const char *l = old; l < end;) {
+        const char *nl = memchr(l, '\n', (size_t)(end - l));
+        const char *le = nl ? nl : end;
+        const char *tail = NULL;
+        if (section_of(l, le, cur, sizeof cur))
+            in_sec = strcmp(cur, section) == 0;
+        if (in_sec && replaced && is_key_line(l, le, key, &tail)) {
+            fprintf(mem, "%s = %s", key, value);
+            if (tail) {
+                fputc(' ', mem);
+                fwrite(tail, 1, (size_t)(le - tail), mem);
+            } else if (le > l && le[-1] == '\r') {
+                fputc('\r', mem);
+            }
+        } else {
+            fwrite(l, 1, (size_t)(le - l), mem);
+        }
+        if (nl)
+            fputc('\n', mem);
+        if (!replaced && insert_after == le) {
+            if (!nl)
+                fputc('\n', mem);
+            fprintf(mem, "%s = %s\n", key, value);
+        }
+        l = nl ? nl + 1 : end;
+    }
+    if (!replaced && !insert_after) {
+        if (len > 0 && old[len - 1] != '\n')
+            fputc('\n', mem);
+        fprintf(mem, "%s[%s]\n%s = %s\n", len > 0 ? "\n" : "", section, key, value);
+    }
+    free(old);
+    if (fclose(mem) != 0 || !text) {
+        free(text);
+        return dl_fail(err, DL_ENOMEM, "%s: out of memory", path);
+    }
+    /* The whole new file must load: cross-field rules included. */
+    dl_params check;
+    dl_params_default(&check);
+    s = dl_lab_load_string(text, path, &check, err);
+    if (s != DL_OK) {
+        free(text);
+        return s;
+    }
+    struct stat st;
+    int have_mode = !missing && stat(path, &st) == 0;
+    dl_out o;
+    s = dl_out_open(&o, path, err);
+    if (s != DL_OK) {
+        free(text);
+        return s;
+    }
+    if (have_mode)
+        (void)fchmod(fileno(o.fp), st.st_mode & 07777);
+    fwrite(text, 1, text_len, o.fp);
+    free(text);
+    return dl_out_commit(&o, err);
 }

@@ -25,4 +25,14 @@ dl_status dl_lab_load(const char *path, dl_params *p, dl_err *err);
 dl_status dl_lab_load_string(const char *text, const char *name, dl_params *p,
                              dl_err *err);
 
+/* Sets one key in a lab file in place: `value` is validated through the
+ * registry (and the whole resulting file through dl_lab_load's checks),
+ * then the file is rewritten atomically (temporary file + rename), keeping
+ * every comment and other line as it was.  An existing `key = value` line in
+ * the section is replaced; an absent key is added at the end of its section,
+ * an absent section at the end of the file; a missing file is created.  On
+ * error the file is untouched.  Not thread-safe for one path. */
+dl_status dl_lab_update(const char *path, const char *section, const char *key,
+                        const char *value, dl_err *err);
+
 #endif
