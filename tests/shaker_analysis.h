@@ -29,9 +29,11 @@
 
 /* Fits x[i*stride] = a sin(w t_i) + b cos(w t_i) + c, t_i = t0 + i/fs, and
  * returns amplitude hypot(a, b) and phase atan2(b, a) (of sin(w t + phase)). */
-static int fit_sine(const float *x, size_t n, size_t stride, double f, double fs, double t0,
+static inline int fit_sine(const float *x, size_t n, size_t stride, double f, double fs, double t0,
                     double *amp, double *phase)
 {
+    *amp = NAN;
+    *phase = NAN;
     gsl_matrix *X = gsl_matrix_alloc(n, 3);
     gsl_vector *y = gsl_vector_alloc(n), *c = gsl_vector_alloc(3);
     gsl_matrix *cov = gsl_matrix_alloc(3, 3);
@@ -63,7 +65,7 @@ static int fit_sine(const float *x, size_t n, size_t stride, double f, double fs
  * fundamental: harmonics 2..kmax against the fundamental, read at the exact
  * bins of an FFT (no window needed: whole periods).  n should have only
  * small prime factors (GSL's mixed radix is O(n p)). */
-static double thd_db(const float *x, size_t n, size_t stride, size_t cycles, size_t kmax)
+static inline double thd_db(const float *x, size_t n, size_t stride, size_t cycles, size_t kmax)
 {
     double *d = malloc(n * sizeof *d);
     gsl_fft_real_wavetable *wt = gsl_fft_real_wavetable_alloc(n);
