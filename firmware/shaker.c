@@ -1,0 +1,649 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* shaker: drives a loudspeaker (through a sound card, or into a WAV file)
+ * at the bath frequency with the level that gamma/gamma_F and the lab
+ * file's calibration give.  Three ways to run:
+ *   timed      --duration S with --gamma or --level: ramp up, hold, ramp down;
+ *   console    commands from standard input or --script FILE (help lists them);
+ *   threshold  --find-threshold: sweep the level up slowly, mark the onset of
+ *              Faraday waves (Enter or 'mark'), store it in the lab file. */
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "dl_io.h"
+#include "dl_lab.h"
+#include "dl_params.h"
+#include "shk_cmd.h"
+#include "shk_core.h"
+#include "sink.h"
+
+/* Seconds of signal between two rows of the session log, and the step of
+ * the main loop (signals and logging are looked at this often). */
+#define LOG_EVERY_S 0.1
+#define STEP_S 0.05
+#define DEFAULT_RATE_HZ 48000.0
+#define DEFAULT_RAMP_S 2.0
+#define DEFAULT_SWEEP_S 120.0
+#define STROBE_LEVEL 0.5
+
+static volatile sig_atomic_t got_signal; /* the handler's only business */
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    if (got_signal < 2)
+        got_signal++;
+}
+
+static void msg(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+static void msg(const char *fmt, ...)
+{
+    va_list ap;
+    fputs("shaker: ", stderr);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+}
+
+static void usage(FILE *fp)
+{
+    fprintf(fp,
+            "usage: shaker --device NAME | --wav FILE  [options]\n"
+            "       shaker --list-devices\n\n"
+            "Drives the bath's loudspeaker at f with the level gamma/gamma_F asks for, from\n"
+            "the lab file's calibration ([shaker] level_at_threshold or gain_g_per_level).\n"
+            "Every start, stop and change is ramped; the level never exceeds [shaker] max_level.\n\n"
+            "  --device NAME      sound card output by exact name (see --list-devices); a\n"
+            "                     missing device is an error, never the default speakers\n"
+            "  --wav FILE         write the drive (ramps included) to a WAV file instead\n"
+            "  --lab FILE         lab file: calibration, max_level, frequency\n"
+            "  --gamma R          drive at gamma/gamma_F = R (0 to 2)\n"
+            "  --level L          drive level L directly, fraction of full scale\n"
+            "  --frequency HZ     drive frequency (default: [bath] frequency_hz, 80)\n"
+            "  --duration S       timed run of S seconds, ramps included; without it the\n"
+            "                     console reads commands from standard input\n"
+            "  --ramp S           duration of every ramp (default %g s; %g to %g)\n"
+            "  --max-level L      lower the limit below the lab file's max_level\n"
+            "  --rate HZ          sample rate (default %g)\n"
+            "  --strobe           channel 2: sync/strobe sine at f/2\n"
+            "  --strobe-detune D  channel 2: strobe at f - D Hz (slow motion)\n"
+            "  --session FILE     log time, state, gamma/gamma_F and level as CSV\n"
+            "  --script FILE      read console commands from FILE instead of stdin\n"
+            "  --find-threshold   sweep the level from 0 to max_level over --ramp (default\n"
+            "                     %g s); press Enter (or 'mark') when Faraday waves appear:\n"
+            "                     stores [shaker] level_at_threshold in the --lab file\n"
+            "  --list-devices     list the output devices and exit\n\n"
+            "Ctrl-C or SIGTERM ramps down (at most %g s) and exits; a second one cuts in\n"
+            "%g s.  Exit status: 0 done, 1 device/file error or bad script line, 2 usage.\n\n%s",
+            DEFAULT_RAMP_S, SHK_RAMP_MIN_S, SHK_RAMP_MAX_S, DEFAULT_RATE_HZ, DEFAULT_SWEEP_S,
+            SHK_SIGNAL_RAMP_S, SHK_RAMP_MIN_S, shk_cmd_help);
+}
+
+typedef struct opts {
+    const char *device, *wav, *lab, *gamma, *level, *frequency, *duration, *ramp;
+    const char *max_level, *rate, *strobe_detune, *session, *script;
+    int strobe, find_threshold, list;
+} opts;
+
+static int number(const char *opt, const char *arg, double lo, double hi, double *out)
+{
+    double v;
+    if (dl_parse_double(arg, &v) != DL_OK) {
+        msg("%s: '%s' is not a number (allowed %g to %g, '.' as decimal point)", opt, arg, lo,
+            hi);
+        return 1;
+    }
+    if (v < lo || v > hi) {
+        msg("%s: %g is out of range: allowed %g to %g", opt, v, lo, hi);
+        return 1;
+    }
+    *out = v;
+    return 0;
+}
+
+/* ---- the run ------------------------------------------------------------- */
+
+typedef struct run {
+    shk_ctl ctl;
+    shk_console con;
+    shaker_sink sink;
+    dl_params p;
+    double rate;
+    int channels;
+    /* session log */
+    dl_out log;
+    int logging;
+    double next_log_t;
+    int last_state;
+    /* reports */
+    uint64_t underflows_seen;
+    int faulted;
+    double peak_level;
+} run;
+
+static void log_row(run *r, const char *event)
+{
+    if (!r->logging)
+        return;
+    shk_status s;
+    shk_ctl_status(&r->ctl, &s);
+    /* the event (a console line) quoted, its own quotes made single */
+    char ev[SHK_LINE_MAX + 1];
+    size_t k = 0;
+    for (; event[k] && k < SHK_LINE_MAX; k++)
+        ev[k] = event[k] == '"' ? '\'' : (event[k] == '\r' || event[k] == '\n') ? ' ' : event[k];
+    ev[k] = '\0';
+    fprintf(r->log.fp, "%.6f,%s,%.6g,%.6g,%.6g,%.9g,\"%s\"\n", s.time_s, shk_state_name(s.state),
+            dl_drive_gamma_ratio(&r->p, s.level), s.level, s.target_level, s.frequency_hz, ev);
+}
+
+/* After every step: the log, the underflow and fault reports. */
+static void tick(run *r)
+{
+    shk_status s;
+    shk_ctl_status(&r->ctl, &s);
+    if (s.level > r->peak_level)
+        r->peak_level = s.level;
+    if (s.underflows != r->underflows_seen) {
+        msg("audio underflow (%llu so far) at t = %.3f s: ramped down to a safe state "
+            "(fault; 'reset' to continue)",
+            (unsigned long long)s.underflows, s.time_s);
+        r->underflows_seen = s.underflows;
+        r->faulted = 1;
+    }
+    if (r->logging && ((int)s.state != r->last_state || s.time_s >= r->next_log_t)) {
+        log_row(r, "");
+        r->next_log_t = s.time_s + LOG_EVERY_S;
+        r->last_state = (int)s.state;
+    }
+}
+
+/* Plays `seconds` more (a device plays on its own; a file is rendered),
+ * in steps so that a signal is seen within STEP_S.  Returns nonzero on a
+ * sink error (printed). */
+static int advance(run *r, double seconds)
+{
+    dl_err err;
+    uint64_t end = atomic_load(&r->ctl.frames) + (uint64_t)llround(seconds * r->rate);
+    uint64_t step = (uint64_t)llround(STEP_S * r->rate);
+    for (;;) {
+        uint64_t now = atomic_load(&r->ctl.frames);
+        if (now >= end)
+            return 0;
+        if (got_signal) {
+            if (got_signal > 1)
+                shk_ctl_fault(&r->ctl);
+            else
+                shk_ctl_signal(&r->ctl);
+        }
+        uint64_t to = now + step < end ? now + step : end;
+        if (r->sink.ops->play_until(r->sink.self, to, &err) != DL_OK) {
+            msg("%s", err.msg);
+            return 1;
+        }
+        tick(r);
+        if (!r->sink.ops->active(r->sink.self))
+            return 0;
+    }
+}
+
+/* Stops (ramped) and plays until silent and safe; then the sink may end. */
+static int drain(run *r)
+{
+    if (got_signal > 1)
+        shk_ctl_fault(&r->ctl);
+    else if (got_signal)
+        shk_ctl_signal(&r->ctl);
+    else
+        shk_ctl_stop(&r->ctl);
+    r->sink.ops->finish_on_stop(r->sink.self);
+    double limit = atomic_load(&r->ctl.ramp_s) + 2.0;
+    for (double t = 0.0; t < limit; t += STEP_S) {
+        shk_status s;
+        shk_ctl_status(&r->ctl, &s);
+        if (shk_state_is_safe(s.state) && s.level == 0.0)
+            return 0;
+        if (!r->sink.ops->active(r->sink.self))
+            return 0;
+        if (advance(r, STEP_S))
+            return 1;
+    }
+    msg("the signal did not reach silence in %g s", limit);
+    return 1;
+}
+
+static void meta(run *r, const opts *o)
+{
+    char comment[1024], title[160];
+    shk_status s;
+    shk_ctl_status(&r->ctl, &s);
+    snprintf(title, sizeof title, "droplab shaker drive, f = %.6g Hz, gamma/gamma_F = %.6g",
+             s.frequency_hz, r->con.gamma_ratio);
+    /* key=value pairs, machine-readable by a later comparison */
+    snprintf(comment, sizeof comment,
+             "frequency_hz=%.9g gamma_ratio=%.6g level=%.6g peak_level=%.6g "
+             "threshold_g=%.6g level_at_threshold=%.6g gain_g_per_level=%.6g max_level=%.6g "
+             "ramp_s=%.6g duration_s=%.6f rate_hz=%.0f channels=%d strobe=%s "
+             "strobe_delta_hz=%.6g lab=%s",
+             s.frequency_hz, r->con.gamma_ratio, s.target_level, r->peak_level, r->p.threshold_g,
+             r->p.level_at_threshold, r->p.gain_g_per_level, s.max_level, s.ramp_s, s.time_s,
+             r->rate, r->channels,
+             s.strobe == SHK_STROBE_HALF ? "half" : s.strobe == SHK_STROBE_DETUNE ? "detune" : "off",
+             s.strobe_delta_hz, o->lab ? o->lab : "(defaults)");
+    r->sink.ops->set_meta(r->sink.self, title, comment);
+}
+
+/* ---- console ------------------------------------------------------------- */
+
+/* Line reader over a file descriptor, so that a device keeps logging while
+ * no line arrives (poll with a timeout) and a signal interrupts the wait. */
+typedef struct reader {
+    int fd;
+    char buf[4096];
+    size_t len;
+    int eof;
+} reader;
+
+/* 1: a line in out; 0: none yet (timeout or signal); -1: end of input. */
+static int read_line(reader *rd, char *out, size_t n, int timeout_ms)
+{
+    for (;;) {
+        char *nl = memchr(rd->buf, '\n', rd->len);
+        if (nl || (rd->eof && rd->len)) {
+            size_t l = nl ? (size_t)(nl - rd->buf) : rd->len;
+            size_t c = l < n - 1 ? l : n - 1;
+            memcpy(out, rd->buf, c);
+            out[c] = '\0';
+            /* a longer line arrives truncated, still too long for the parser */
+            size_t used = nl ? l + 1 : l;
+            memmove(rd->buf, rd->buf + used, rd->len - used);
+            rd->len -= used;
+            return 1;
+        }
+        if (rd->eof)
+            return -1;
+        if (rd->len == sizeof rd->buf) {
+            rd->len = 0; /* an absurd line: dropped, reported as too long */
+            memset(out, 'x', n - 1);
+            out[n - 1] = '\0';
+            return 1;
+        }
+        struct pollfd pfd = {rd->fd, POLLIN, 0};
+        int pr = poll(&pfd, 1, timeout_ms);
+        if (pr == 0 || (pr < 0 && errno == EINTR))
+            return 0;
+        ssize_t k = read(rd->fd, rd->buf + rd->len, sizeof rd->buf - rd->len);
+        if (k < 0 && errno == EINTR)
+            return 0;
+        if (k <= 0)
+            rd->eof = 1;
+        else
+            rd->len += (size_t)k;
+    }
+}
+
+static int store_threshold(run *r, const char *lab)
+{
+    shk_status s;
+    shk_ctl_status(&r->ctl, &s);
+    char val[64];
+    snprintf(val, sizeof val, "%.6g", s.level);
+    dl_err err;
+    /* the sweep holds here while the file is written; the ramp down after
+     * it need not be as slow as the sweep */
+    shk_ctl_set_level(&r->ctl, s.level, &err);
+    if (s.ramp_s > DEFAULT_RAMP_S)
+        shk_ctl_set_ramp(&r->ctl, DEFAULT_RAMP_S, &err);
+    if (dl_lab_update(lab, "shaker", "level_at_threshold", val, &err) != DL_OK) {
+        msg("%s", err.msg);
+        return 1;
+    }
+    log_row(r, "mark");
+    printf("marked at t = %.3f s: stored [shaker] level_at_threshold = %s in %s\n", s.time_s,
+           val, lab);
+    return 0;
+}
+
+static int console(run *r, const opts *o)
+{
+    reader rd = {0};
+    rd.fd = STDIN_FILENO;
+    const char *where = "stdin";
+    if (o->script) {
+        FILE *fp = fopen(o->script, "r");
+        if (!fp) {
+            msg("--script %s: %s", o->script, strerror(errno));
+            return 2;
+        }
+        rd.fd = dup(fileno(fp));
+        fclose(fp);
+        where = o->script;
+    }
+    int tty = isatty(rd.fd);
+    int bad = 0, rc = 0, lineno = 0, marked = 0;
+    char line[SHK_LINE_MAX + 8];
+    if (tty)
+        printf("shaker console: 'help' lists the commands\nshaker> "), fflush(stdout);
+    for (;;) {
+        if (got_signal)
+            break;
+        int k = read_line(&rd, line, sizeof line, r->sink.ops->realtime ? 50 : -1);
+        if (k == 0) {
+            tick(r);
+            if (!r->sink.ops->active(r->sink.self)) {
+                msg("the device stopped");
+                rc = 1;
+                break;
+            }
+            continue;
+        }
+        if (k < 0)
+            break;
+        lineno++;
+        shk_reply rep;
+        dl_err err;
+        if (shk_cmd_exec(&r->con, line, &rep, &err) != DL_OK) {
+            msg("%s:%d: %s (nothing changed)", where, lineno, err.msg);
+            bad++;
+        } else {
+            if (rep.text[0])
+                printf("%s\n", rep.text);
+            if (rep.help)
+                fputs(rep.help, stdout);
+            log_row(r, line);
+            if (rep.action == SHK_ACT_QUIT)
+                break;
+            if (rep.action == SHK_ACT_WAIT && advance(r, rep.wait_s)) {
+                rc = 1;
+                break;
+            }
+            if (rep.action == SHK_ACT_MARK) {
+                if (!o->find_threshold) {
+                    printf("mark: only in --find-threshold mode\n");
+                } else {
+                    rc = store_threshold(r, o->lab);
+                    marked = 1;
+                    break;
+                }
+            }
+        }
+        tick(r);
+        if (tty)
+            printf("shaker> ");
+        fflush(stdout);
+    }
+    if (rd.fd != STDIN_FILENO)
+        close(rd.fd);
+    if (o->find_threshold && !marked && rc == 0)
+        printf("no mark: %s unchanged\n", o->lab);
+    if (bad && rc == 0)
+        rc = 1;
+    return rc;
+}
+
+/* ---- main ---------------------------------------------------------------- */
+
+static int parse(int argc, char **argv, opts *o)
+{
+    static const struct option lo[] = {
+        {"device", required_argument, 0, 'd'},   {"wav", required_argument, 0, 'w'},
+        {"lab", required_argument, 0, 'l'},      {"gamma", required_argument, 0, 'g'},
+        {"level", required_argument, 0, 'L'},    {"frequency", required_argument, 0, 'f'},
+        {"duration", required_argument, 0, 't'}, {"ramp", required_argument, 0, 'r'},
+        {"max-level", required_argument, 0, 'm'}, {"rate", required_argument, 0, 'R'},
+        {"strobe", no_argument, 0, 's'},         {"strobe-detune", required_argument, 0, 'D'},
+        {"session", required_argument, 0, 'S'},  {"script", required_argument, 0, 'c'},
+        {"find-threshold", no_argument, 0, 'T'}, {"list-devices", no_argument, 0, 'i'},
+        {"help", no_argument, 0, 'h'},           {"version", no_argument, 0, 'V'},
+        {0, 0, 0, 0}};
+    int c;
+    while ((c = getopt_long(argc, argv, "h", lo, NULL)) != -1) {
+        switch (c) {
+        case 'd': o->device = optarg; break;
+        case 'w': o->wav = optarg; break;
+        case 'l': o->lab = optarg; break;
+        case 'g': o->gamma = optarg; break;
+        case 'L': o->level = optarg; break;
+        case 'f': o->frequency = optarg; break;
+        case 't': o->duration = optarg; break;
+        case 'r': o->ramp = optarg; break;
+        case 'm': o->max_level = optarg; break;
+        case 'R': o->rate = optarg; break;
+        case 's': o->strobe = 1; break;
+        case 'D': o->strobe_detune = optarg; break;
+        case 'S': o->session = optarg; break;
+        case 'c': o->script = optarg; break;
+        case 'T': o->find_threshold = 1; break;
+        case 'i': o->list = 1; break;
+        case 'h': usage(stdout); return 0;
+        case 'V': printf("shaker %s (%s)\n", DROPLAB_VERSION, DROPLAB_GIT); return 0;
+        default: usage(stderr); return 2;
+        }
+    }
+    if (optind < argc) {
+        msg("unexpected argument '%s' (shaker --help)", argv[optind]);
+        return 2;
+    }
+    return -1;
+}
+
+/* Checks the options' combination and fills the run; 0 on success, else
+ * the exit status. */
+static int configure(run *r, const opts *o, double *duration)
+{
+    dl_err err;
+    dl_params_default(&r->p);
+    if (o->lab && !(o->find_threshold && access(o->lab, F_OK) != 0) &&
+        dl_lab_load(o->lab, &r->p, &err) != DL_OK) {
+        msg("%s", err.msg);
+        return 2;
+    }
+    if (o->max_level && dl_params_set(&r->p, "shaker", "max_level", o->max_level,
+                                      "--max-level: ", &err) != DL_OK) {
+        msg("%s", err.msg);
+        return 2;
+    }
+    if (o->frequency && dl_params_set(&r->p, "bath", "frequency_hz", o->frequency,
+                                      "--frequency: ", &err) != DL_OK) {
+        msg("%s", err.msg);
+        return 2;
+    }
+    if (!o->device == !o->wav) {
+        msg(o->device ? "give either --device or --wav, not both"
+                      : "give --device NAME (shaker --list-devices) or --wav FILE: "
+                        "the shaker never plays on a default device");
+        return 2;
+    }
+    if (o->gamma && o->level) {
+        msg("give either --gamma or --level, not both");
+        return 2;
+    }
+    if (o->find_threshold && (o->gamma || o->level || o->duration || !o->lab)) {
+        msg("--find-threshold needs --lab FILE (where the threshold is stored) and takes "
+            "no --gamma, --level or --duration");
+        return 2;
+    }
+    if (o->duration && !o->gamma && !o->level) {
+        msg("--duration needs --gamma R or --level L");
+        return 2;
+    }
+    if (o->strobe && o->strobe_detune) {
+        msg("give either --strobe (f/2) or --strobe-detune D, not both");
+        return 2;
+    }
+    r->rate = DEFAULT_RATE_HZ;
+    if (o->rate && number("--rate", o->rate, SHK_RATE_MIN_HZ, SHK_RATE_MAX_HZ, &r->rate))
+        return 2;
+    double ramp = o->find_threshold ? DEFAULT_SWEEP_S : DEFAULT_RAMP_S;
+    if (o->ramp && number("--ramp", o->ramp, SHK_RAMP_MIN_S, SHK_RAMP_MAX_S, &ramp))
+        return 2;
+    double max_level = r->p.max_level;
+    if (!(max_level > 0.0)) {
+        msg("[shaker] max_level = 0: the shaker may not drive at all");
+        return 2;
+    }
+    if (shk_ctl_init(&r->ctl, r->rate, r->p.frequency_hz, max_level, ramp, &err) != DL_OK) {
+        msg("%s", err.msg);
+        return 2;
+    }
+    shk_console_init(&r->con, &r->ctl, &r->p);
+    r->con.enter_marks = o->find_threshold;
+    r->channels = (o->strobe || o->strobe_detune) ? 2 : 1;
+    if (o->strobe && shk_ctl_set_strobe(&r->ctl, SHK_STROBE_HALF, 0.0, STROBE_LEVEL, &err)) {
+        msg("--strobe: %s", err.msg);
+        return 2;
+    }
+    if (o->strobe_detune) {
+        double d;
+        if (number("--strobe-detune", o->strobe_detune, 1e-6, 1000.0, &d))
+            return 2;
+        if (shk_ctl_set_strobe(&r->ctl, SHK_STROBE_DETUNE, d, STROBE_LEVEL, &err)) {
+            msg("--strobe-detune: %s", err.msg);
+            return 2;
+        }
+    }
+    char line[128];
+    shk_reply rep;
+    if (o->gamma || o->level) {
+        snprintf(line, sizeof line, "%s %s", o->gamma ? "gamma" : "level",
+                 o->gamma ? o->gamma : o->level);
+        if (shk_cmd_exec(&r->con, line, &rep, &err) != DL_OK) {
+            msg("--%s", err.msg);
+            return 2;
+        }
+    }
+    *duration = 0.0;
+    if (o->duration) {
+        if (number("--duration", o->duration, 2.0 * ramp, 86400.0, duration)) {
+            msg("(the duration includes the ramp up and the ramp down of %g s each)", ramp);
+            return 2;
+        }
+        /* the ramp down starts a ramp before the end: the tone lasts the
+         * duration, ramps included, to the frame */
+        shk_ctl_stop_after(&r->ctl, (uint64_t)llround((*duration - ramp) * r->rate));
+    }
+    if (o->find_threshold) {
+        /* the sweep: one ramp from 0 to max_level lasting --ramp */
+        if (shk_ctl_set_level(&r->ctl, max_level, &err) != DL_OK) {
+            msg("%s", err.msg);
+            return 2;
+        }
+        printf("threshold finding: level 0 -> %g over %g s; press Enter (or type 'mark') "
+               "when Faraday waves appear, 'quit' to give up\n",
+               max_level, ramp);
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    /* No setlocale(): '.' decimal points in every number read or written. */
+    opts o = {0};
+    int rc = parse(argc, argv, &o);
+    if (rc >= 0)
+        return rc;
+    dl_err err;
+    if (o.list) {
+        if (sink_pa_list(stdout, &err) != DL_OK) {
+            msg("%s", err.msg);
+            return 1;
+        }
+        return 0;
+    }
+    static run r; /* large (the console's parameter copy): not on the stack */
+    double duration;
+    rc = configure(&r, &o, &duration);
+    if (rc)
+        return rc;
+    r.last_state = -1;
+
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = 0; /* no SA_RESTART: a signal interrupts a waiting poll() */
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+
+    if (o.session) {
+        if (dl_out_open(&r.log, o.session, &err) != DL_OK) {
+            msg("--session: %s", err.msg);
+            return 2;
+        }
+        r.logging = 1;
+        dl_write_header(r.log.fp, "shaker session log", &r.p);
+        fprintf(r.log.fp, "# rate_hz = %.0f, ramp_s = %g, max_level = %g full scale, device = %s\n",
+                r.rate, atomic_load(&r.ctl.ramp_s), atomic_load(&r.ctl.max_level),
+                o.device ? o.device : o.wav);
+        fprintf(r.log.fp,
+                "t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,event\n");
+    }
+    /* a timed run or a sweep starts before the stream opens: no lead-in */
+    if (o.duration || o.find_threshold) {
+        if (shk_ctl_start(&r.ctl, &err) != DL_OK) {
+            msg("%s", err.msg);
+            if (r.logging)
+                dl_out_abort(&r.log);
+            return 2;
+        }
+    }
+    dl_status st = o.wav ? sink_wav_open(&r.sink, o.wav, &r.ctl, r.channels, &err)
+                         : sink_pa_open(&r.sink, o.device, &r.ctl, r.channels, &err);
+    if (st != DL_OK) {
+        msg("%s", err.msg);
+        if (r.logging)
+            dl_out_abort(&r.log);
+        return st == DL_EINVAL ? 2 : 1;
+    }
+    if (o.duration) {
+        /* ends by frame count: stop_after, then the ramp down, then the
+         * sink completes (paComplete on a device) */
+        r.sink.ops->finish_on_stop(r.sink.self);
+        rc = advance(&r, duration + 1.0);
+        if (!rc && got_signal)
+            rc = drain(&r);
+    } else {
+        rc = console(&r, &o);
+        if (drain(&r) && !rc)
+            rc = 1;
+    }
+    shk_status s;
+    shk_ctl_status(&r.ctl, &s);
+    if (!shk_state_is_safe(s.state) || s.level != 0.0) {
+        msg("the signal is not silent at the end (state %s, level %g): aborting",
+            shk_state_name(s.state), s.level);
+        rc = 1;
+    }
+    if (r.faulted || s.state == SHK_FAULT) {
+        if (!rc)
+            rc = 1;
+    }
+    if (got_signal)
+        msg("stopped by a signal after %.3f s: ramped down to silence", s.time_s);
+    log_row(&r, "end");
+    meta(&r, &o);
+    if (rc == 1 && !r.sink.ops->realtime && (r.faulted || !shk_state_is_safe(s.state))) {
+        r.sink.ops->abort(r.sink.self);
+    } else if (r.sink.ops->close(r.sink.self, &err) != DL_OK) {
+        msg("%s", err.msg);
+        rc = 1;
+    }
+    if (r.logging && dl_out_commit(&r.log, &err) != DL_OK) {
+        msg("--session: %s", err.msg);
+        rc = 1;
+    }
+    if (s.limit_hits)
+        msg("note: the limiter clipped %llu samples (the max level was lowered mid-ramp)",
+            (unsigned long long)s.limit_hits);
+    return rc;
+}

@@ -1,0 +1,277 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* PortAudio back-end.  The callback renders and nothing else (no locks,
+ * allocation, I/O); a tone ends by frame count (the core's stop_after)
+ * and the callback returning paComplete, never by sleeping. */
+#include <fcntl.h>
+#include <portaudio.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "sink.h"
+
+typedef struct pa_sink {
+    PaStream *stream;
+    shk_ctl *ctl;
+    shk_dsp dsp;          /* owned by the callback once the stream runs */
+    int channels;
+    atomic_int finish;    /* 1: complete the stream once stopped or faulted */
+    atomic_int completed; /* set by the stream-finished callback */
+    char name[256];
+} pa_sink;
+
+/* ALSA and JACK print dozens of harmless lines on stderr while PortAudio
+ * enumerates devices: hide them around the calls that enumerate or open,
+ * unless SHAKER_AUDIO_DEBUG is set (then the user sees everything). */
+static int quiet_fd = -1;
+
+static void quiet_begin(void)
+{
+    if (getenv("SHAKER_AUDIO_DEBUG"))
+        return;
+    fflush(stderr);
+    int devnull = open("/dev/null", O_WRONLY);
+    if (devnull < 0)
+        return;
+    quiet_fd = dup(STDERR_FILENO);
+    if (quiet_fd >= 0)
+        dup2(devnull, STDERR_FILENO);
+    close(devnull);
+}
+
+static void quiet_end(void)
+{
+    if (quiet_fd < 0)
+        return;
+    fflush(stderr);
+    dup2(quiet_fd, STDERR_FILENO);
+    close(quiet_fd);
+    quiet_fd = -1;
+}
+
+static dl_status pa_start_lib(dl_err *err)
+{
+    /* never start a JACK server as a side effect of listing devices */
+    setenv("JACK_NO_START_SERVER", "1", 0);
+    quiet_begin();
+    PaError e = Pa_Initialize();
+    quiet_end();
+    if (e != paNoError)
+        return dl_fail(err, DL_EIO, "cannot initialise PortAudio: %s", Pa_GetErrorText(e));
+    return DL_OK;
+}
+
+static int callback(const void *input, void *output, unsigned long frames,
+                    const PaStreamCallbackTimeInfo *time_info, PaStreamCallbackFlags flags,
+                    void *user)
+{
+    (void)input;
+    (void)time_info;
+    pa_sink *s = user;
+    if (flags & paOutputUnderflow) {
+        /* a gap reached the speaker: report (main loop) and ramp down */
+        atomic_fetch_add_explicit(&s->ctl->underflows, 1, memory_order_relaxed);
+        shk_ctl_fault(s->ctl);
+    }
+    shk_ctl_render(s->ctl, &s->dsp, output, frames, s->channels, NULL);
+    if (atomic_load_explicit(&s->finish, memory_order_acquire) &&
+        (s->dsp.state == SHK_STOPPED || s->dsp.state == SHK_FAULT))
+        return paComplete;
+    return paContinue;
+}
+
+static void on_finished(void *user)
+{
+    pa_sink *s = user;
+    atomic_store(&s->completed, 1);
+}
+
+static int pa_active(void *self)
+{
+    pa_sink *s = self;
+    return !atomic_load(&s->completed) && Pa_IsStreamActive(s->stream) == 1;
+}
+
+static dl_status pa_play_until(void *self, uint64_t frames, dl_err *err)
+{
+    pa_sink *s = self;
+    while (atomic_load(&s->ctl->frames) < frames) {
+        PaError a = Pa_IsStreamActive(s->stream);
+        if (a < 0)
+            return dl_fail(err, DL_EIO, "device '%s': %s", s->name, Pa_GetErrorText(a));
+        if (a == 0 || atomic_load(&s->completed))
+            return DL_OK;
+        Pa_Sleep(2);
+    }
+    return DL_OK;
+}
+
+static void pa_finish_on_stop(void *self)
+{
+    pa_sink *s = self;
+    atomic_store(&s->finish, 1);
+}
+
+static void pa_set_meta(void *self, const char *title, const char *comment)
+{
+    (void)self;
+    (void)title;
+    (void)comment;
+}
+
+static dl_status pa_close(void *self, dl_err *err)
+{
+    pa_sink *s = self;
+    dl_status st = DL_OK;
+    /* Pa_StopStream lets the queued buffers play (silence by now) */
+    PaError e = Pa_IsStreamStopped(s->stream) == 1 ? paNoError : Pa_StopStream(s->stream);
+    if (e != paNoError)
+        st = dl_fail(err, DL_EIO, "device '%s': cannot stop the stream: %s", s->name,
+                     Pa_GetErrorText(e));
+    e = Pa_CloseStream(s->stream);
+    if (e != paNoError && st == DL_OK)
+        st = dl_fail(err, DL_EIO, "device '%s': cannot close the stream: %s", s->name,
+                     Pa_GetErrorText(e));
+    Pa_Terminate();
+    free(s);
+    return st;
+}
+
+static void pa_abort(void *self)
+{
+    pa_sink *s = self;
+    Pa_AbortStream(s->stream);
+    Pa_CloseStream(s->stream);
+    Pa_Terminate();
+    free(s);
+}
+
+static const sink_ops pa_ops = {"portaudio", 1, pa_play_until, pa_active, pa_finish_on_stop,
+                                pa_set_meta, pa_close, pa_abort};
+
+static void list_names(char *buf, size_t n)
+{
+    buf[0] = '\0';
+    size_t used = 0;
+    int count = Pa_GetDeviceCount();
+    for (int i = 0; i < count; i++) {
+        const PaDeviceInfo *d = Pa_GetDeviceInfo(i);
+        if (!d || d->maxOutputChannels < 1)
+            continue;
+        int w = snprintf(buf + used, n - used, "%s'%s'", used ? ", " : "", d->name);
+        if (w < 0 || (size_t)w >= n - used)
+            break;
+        used += (size_t)w;
+    }
+    if (!used)
+        snprintf(buf, n, "none: no output device found");
+}
+
+dl_status sink_pa_list(FILE *out, dl_err *err)
+{
+    dl_status st = pa_start_lib(err);
+    if (st != DL_OK)
+        return st;
+    int count = Pa_GetDeviceCount();
+    if (count < 0) {
+        st = dl_fail(err, DL_EIO, "cannot list devices: %s", Pa_GetErrorText(count));
+        Pa_Terminate();
+        return st;
+    }
+    int shown = 0;
+    fprintf(out, "%-40s %8s %12s  %s\n", "device (--device NAME)", "channels", "default_Hz",
+            "host API");
+    for (int i = 0; i < count; i++) {
+        const PaDeviceInfo *d = Pa_GetDeviceInfo(i);
+        if (!d || d->maxOutputChannels < 1)
+            continue;
+        const PaHostApiInfo *h = Pa_GetHostApiInfo(d->hostApi);
+        fprintf(out, "%-40s %8d %12.0f  %s\n", d->name, d->maxOutputChannels,
+                d->defaultSampleRate, h ? h->name : "?");
+        shown++;
+    }
+    if (!shown)
+        fprintf(out, "(no output device: no sound card, or none PortAudio can open)\n");
+    Pa_Terminate();
+    return DL_OK;
+}
+
+dl_status sink_pa_open(shaker_sink *sk, const char *device, shk_ctl *ctl, int channels,
+                       dl_err *err)
+{
+    dl_status st = pa_start_lib(err);
+    if (st != DL_OK)
+        return st;
+    char names[512];
+    int count = Pa_GetDeviceCount(), found = -1;
+    for (int i = 0; i < count && found < 0; i++) {
+        const PaDeviceInfo *d = Pa_GetDeviceInfo(i);
+        if (d && d->maxOutputChannels > 0 && strcmp(d->name, device) == 0)
+            found = i;
+    }
+    if (found < 0) {
+        list_names(names, sizeof names);
+        Pa_Terminate();
+        return dl_fail(err, DL_EINVAL,
+                       "--device: no output device named '%s' (never falling back to the "
+                       "default speakers); devices: %s (shaker --list-devices)",
+                       device, names);
+    }
+    const PaDeviceInfo *info = Pa_GetDeviceInfo(found);
+    double rate = atomic_load(&ctl->rate_hz);
+    if (info->maxOutputChannels < channels) {
+        Pa_Terminate();
+        return dl_fail(err, DL_EINVAL, "--device '%s' has %d output channel(s); %d needed%s",
+                       device, info->maxOutputChannels, channels,
+                       channels == 2 ? " for --strobe" : "");
+    }
+    PaStreamParameters op = {0};
+    op.device = found;
+    op.channelCount = channels;
+    op.sampleFormat = paFloat32;
+    op.suggestedLatency = info->defaultHighOutputLatency;
+    quiet_begin();
+    PaError e = Pa_IsFormatSupported(NULL, &op, rate);
+    quiet_end();
+    if (e != paFormatIsSupported) {
+        Pa_Terminate();
+        return dl_fail(err, DL_EINVAL,
+                       "--device '%s' does not accept %.0f Hz with %d channel(s): %s "
+                       "(its default rate is %.0f Hz: try --rate %.0f)",
+                       device, rate, channels, Pa_GetErrorText(e), info->defaultSampleRate,
+                       info->defaultSampleRate);
+    }
+    pa_sink *s = calloc(1, sizeof *s);
+    if (!s) {
+        Pa_Terminate();
+        return dl_fail(err, DL_ENOMEM, "out of memory");
+    }
+    s->ctl = ctl;
+    s->channels = channels;
+    shk_dsp_init(&s->dsp);
+    atomic_init(&s->finish, 0);
+    atomic_init(&s->completed, 0);
+    snprintf(s->name, sizeof s->name, "%s", device);
+    quiet_begin();
+    e = Pa_OpenStream(&s->stream, NULL, &op, rate, paFramesPerBufferUnspecified, paClipOff,
+                      callback, s);
+    if (e == paNoError)
+        e = Pa_SetStreamFinishedCallback(s->stream, on_finished);
+    if (e == paNoError)
+        e = Pa_StartStream(s->stream);
+    quiet_end();
+    if (e != paNoError) {
+        st = dl_fail(err, DL_EIO, "--device '%s': cannot open the stream: %s", device,
+                     Pa_GetErrorText(e));
+        if (s->stream)
+            Pa_CloseStream(s->stream);
+        free(s);
+        Pa_Terminate();
+        return st;
+    }
+    sk->ops = &pa_ops;
+    sk->self = s;
+    return DL_OK;
+}

@@ -1,0 +1,118 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* WAV back-end: renders on the control thread and writes with libsndfile
+ * into a temporary file that close() renames over the target. */
+#include <sndfile.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dl_io.h"
+#include "sink.h"
+
+#define BLOCK 1024
+
+typedef struct wav_sink {
+    dl_out out;
+    SNDFILE *sf;
+    shk_ctl *ctl;
+    shk_dsp dsp;
+    int channels;
+    int finish;
+    float buf[BLOCK * SHK_MAX_CHANNELS];
+} wav_sink;
+
+static dl_status wav_play_until(void *self, uint64_t frames, dl_err *err)
+{
+    wav_sink *w = self;
+    while (w->dsp.frames < frames) {
+        if (w->finish && (w->dsp.state == SHK_STOPPED || w->dsp.state == SHK_FAULT))
+            return DL_OK;
+        uint64_t left = frames - w->dsp.frames;
+        sf_count_t n = left < BLOCK ? (sf_count_t)left : BLOCK;
+        shk_ctl_render(w->ctl, &w->dsp, w->buf, (size_t)n, w->channels, NULL);
+        if (sf_writef_float(w->sf, w->buf, n) != n)
+            return dl_fail(err, DL_EIO, "%s: write error: %s", w->out.path, sf_strerror(w->sf));
+    }
+    return DL_OK;
+}
+
+static int wav_active(void *self)
+{
+    wav_sink *w = self;
+    return !(w->finish && (w->dsp.state == SHK_STOPPED || w->dsp.state == SHK_FAULT));
+}
+
+static void wav_finish_on_stop(void *self) { ((wav_sink *)self)->finish = 1; }
+
+static void wav_set_meta(void *self, const char *title, const char *comment)
+{
+    wav_sink *w = self;
+    /* WAV accepts strings after the data (a LIST chunk written at close),
+     * so the comment can describe the whole run. */
+    sf_set_string(w->sf, SF_STR_TITLE, title);
+    sf_set_string(w->sf, SF_STR_COMMENT, comment);
+    sf_set_string(w->sf, SF_STR_SOFTWARE, "droplab shaker " DROPLAB_VERSION " (" DROPLAB_GIT ")");
+}
+
+static dl_status wav_close(void *self, dl_err *err)
+{
+    wav_sink *w = self;
+    int rc = sf_close(w->sf);
+    w->sf = NULL;
+    dl_status s = DL_OK;
+    if (rc != 0) {
+        s = dl_fail(err, DL_EIO, "%s: %s", w->out.path, sf_error_number(rc));
+        dl_out_abort(&w->out);
+    } else {
+        s = dl_out_commit(&w->out, err);
+    }
+    free(w);
+    return s;
+}
+
+static void wav_abort(void *self)
+{
+    wav_sink *w = self;
+    if (w->sf)
+        sf_close(w->sf);
+    dl_out_abort(&w->out);
+    free(w);
+}
+
+static const sink_ops wav_ops = {"wav", 0, wav_play_until, wav_active, wav_finish_on_stop,
+                                 wav_set_meta, wav_close, wav_abort};
+
+dl_status sink_wav_open(shaker_sink *s, const char *path, shk_ctl *ctl, int channels,
+                        dl_err *err)
+{
+    if (strcmp(path, "-") == 0)
+        return dl_fail(err, DL_EINVAL, "--wav: give a file name (a WAV header needs seeking)");
+    wav_sink *w = calloc(1, sizeof *w);
+    if (!w)
+        return dl_fail(err, DL_ENOMEM, "--wav: out of memory");
+    dl_status st = dl_out_open(&w->out, path, err);
+    if (st != DL_OK) {
+        free(w);
+        return st;
+    }
+    SF_INFO info = {0};
+    info.samplerate = (int)atomic_load(&ctl->rate_hz);
+    info.channels = channels;
+    /* 24-bit PCM: plays on phones and players (float WAV often does not),
+     * quantisation ~ -140 dBFS, far below any distortion of the speaker. */
+    info.format = SF_FORMAT_WAV | SF_FORMAT_PCM_24;
+    w->sf = sf_open_fd(fileno(w->out.fp), SFM_WRITE, &info, 0);
+    if (!w->sf) {
+        st = dl_fail(err, DL_EIO, "%s: cannot write a WAV file: %s", path, sf_strerror(NULL));
+        dl_out_abort(&w->out);
+        free(w);
+        return st;
+    }
+    sf_command(w->sf, SFC_SET_CLIPPING, NULL, SF_TRUE);
+    w->ctl = ctl;
+    w->channels = channels;
+    shk_dsp_init(&w->dsp);
+    s->ops = &wav_ops;
+    s->self = w;
+    return DL_OK;
+}
