@@ -1,0 +1,119 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# SPDX-FileCopyrightText: 2026 droplab contributors
+#
+# The shaker's command line: device errors, bad options and script lines,
+# signals, the session log and the threshold finder's lab-file round trip.
+# No sound card needed: devices come from tests/shaker-asound.conf.
+set -u
+SHAKER=${SHAKER:-build/shaker}
+DROPLAB=${DROPLAB:-build/droplab}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+export ALSA_CONFIG_PATH=tests/shaker-asound.conf CAPTURE_FILE="$tmp/capture.wav"
+fails=0
+check() { # check NAME CONDITION...
+    local name=$1
+    shift
+    if "$@"; then echo "ok   $name"; else echo "FAIL $name"; fails=$((fails + 1)); fi
+}
+has() { grep -q -- "$2" "$1"; }
+
+# A missing device is an error naming it and the devices there are; never
+# a fallback to the default speakers (and no capture file is written).
+"$SHAKER" --device "No Such Card" --level 0.2 --duration 2 --ramp 0.5 >"$tmp/out" 2>"$tmp/err"
+rc=$?
+check "missing device: non-zero exit" test "$rc" -ne 0
+check "missing device: message names it" has "$tmp/err" "no output device named 'No Such Card'"
+check "missing device: lists the real ones" has "$tmp/err" "'capture'"
+check "missing device: nothing played" test ! -e "$tmp/capture.wav"
+check "missing device: no ALSA noise" test "$(wc -l <"$tmp/err")" -eq 1
+
+"$SHAKER" --level 0.2 --duration 2 >"$tmp/out" 2>"$tmp/err"
+check "no device or file: usage error" test $? -eq 2
+check "no device or file: says why" has "$tmp/err" "never plays on a default device"
+
+"$SHAKER" --list-devices >"$tmp/out" 2>"$tmp/err"
+check "list devices" has "$tmp/out" "^capture "
+check "list devices: no ALSA noise" test ! -s "$tmp/err"
+
+# Option values: range and calibration errors, exit 2.
+"$SHAKER" --wav "$tmp/x.wav" --gamma 1.03 --duration 2 --ramp 0.5 2>"$tmp/err"
+check "gamma without calibration refused" test $? -eq 2
+check "gamma without calibration: says so" has "$tmp/err" "not calibrated"
+"$SHAKER" --wav "$tmp/x.wav" --level 0.7 --duration 2 --ramp 0.5 2>"$tmp/err"
+check "level above max_level refused" has "$tmp/err" "out of range: allowed 0 to 0.5"
+"$SHAKER" --wav "$tmp/x.wav" --level 0.2 --duration 1 --ramp 0.5 --max-level 0.95 2>"$tmp/err"
+check "max level above the ceiling refused" has "$tmp/err" "allowed 0 to 0.9"
+"$SHAKER" --wav "$tmp/x.wav" --level 0.2 --duration 0.5 --ramp 0.5 2>"$tmp/err"
+check "duration shorter than the ramps refused" has "$tmp/err" "includes the ramp up and the ramp down"
+"$SHAKER" --wav "$tmp/x.wav" --level 0,2 --duration 2 2>"$tmp/err"
+check "decimal comma refused" has "$tmp/err" "'0,2' is not a number"
+check "no WAV left behind by refused runs" test -z "$(ls "$tmp" | grep 'x.wav')"
+
+# A bad command in a script: a message with file and line, nothing changed,
+# the run goes on, exit status 1 at the end.
+printf 'level 0.2\nlevel 0.7\nstatus\nlevl 0.1\nstatus\nstart\nwait 1\nquit\n' >"$tmp/bad.txt"
+"$SHAKER" --wav "$tmp/bad.wav" --script "$tmp/bad.txt" --ramp 0.2 >"$tmp/out" 2>"$tmp/err"
+check "bad script: exit 1" test $? -eq 1
+check "bad script: file and line" has "$tmp/err" "bad.txt:2: level: level 0.7 is out of range"
+check "bad script: unknown command" has "$tmp/err" "bad.txt:4: unknown command 'levl'"
+check "bad script: level unchanged" test "$(grep -c 'target 0.2,' "$tmp/out")" -eq 2
+check "bad script: the WAV is still written" test -s "$tmp/bad.wav"
+
+# The same script from a pipe, with a session log.
+printf 'level 0.3\nstart\nwait 1.5\nstop\nwait 1\n' |
+    "$SHAKER" --wav "$tmp/pipe.wav" --ramp 0.5 --session "$tmp/s.csv" >"$tmp/out" 2>"$tmp/err"
+check "script from a pipe" test $? -eq 0
+check "session: header with units" has "$tmp/s.csv" "^t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,event$"
+check "session: parameters in # lines" has "$tmp/s.csv" "^# shaker.max_level = 0.5 full scale"
+check "session: ramps logged" has "$tmp/s.csv" ",ramping-up,"
+check "session: level reached" has "$tmp/s.csv" ",running,nan,0.3,0.3,80,"
+check "session: stopped at the end" has "$tmp/s.csv" ',stopped,nan,0,0.3,80,"end"$'
+rows=$(grep -c '^[0-9]' "$tmp/s.csv")
+check "session: a row every 0.1 s ($rows rows for 2.5 s)" test "$rows" -ge 25
+
+# SIGTERM: ramps down (at most 1 s) and exits cleanly, file complete.
+mkfifo "$tmp/fifo"
+"$SHAKER" --wav "$tmp/sig.wav" --ramp 5 --session "$tmp/sig.csv" <"$tmp/fifo" >"$tmp/out" 2>"$tmp/err" &
+pid=$!
+exec 3>"$tmp/fifo"
+printf 'level 0.2\nstart\nwait 6\n' >&3
+for _ in $(seq 100); do grep -q starting "$tmp/out" 2>/dev/null && break; sleep 0.05; done
+sleep 0.2
+kill -TERM "$pid"
+wait "$pid"
+rc=$?
+exec 3>&-
+check "SIGTERM: clean exit" test "$rc" -eq 0
+check "SIGTERM: reported" has "$tmp/err" "stopped by a signal"
+check "SIGTERM: ends stopped" has "$tmp/sig.csv" ',stopped,nan,0,0.2,80,"end"$'
+end=$(grep '"end"$' "$tmp/sig.csv" | cut -d, -f1)
+check "SIGTERM: at most 1 s of ramp down after the 6 s (t_end = $end s)" \
+    awk -v t="$end" 'BEGIN { exit !(t >= 6 && t <= 7.06) }'
+
+# Threshold finding: sweep 0 -> 0.5 over 10 s, mark at 3 s: 0.15 stored in
+# the lab file, its comments kept; the next run drives gamma 1 at 0.15.
+printf '; classroom bath\n[bath]\ngamma_ratio = 1.03 ; today\n\n[shaker]\nmax_level = 0.5\n' >"$tmp/lab.ini"
+cp "$tmp/lab.ini" "$tmp/lab.orig"
+printf 'wait 3\nmark\n' |
+    "$SHAKER" --wav "$tmp/th.wav" --lab "$tmp/lab.ini" --find-threshold --ramp 10 >"$tmp/out" 2>"$tmp/err"
+check "threshold: exit 0" test $? -eq 0
+check "threshold: reported" has "$tmp/out" "stored \[shaker\] level_at_threshold = 0.15"
+check "threshold: stored" has "$tmp/lab.ini" "^level_at_threshold = 0.15$"
+check "threshold: rest of the file kept" \
+    test "$(grep -v level_at_threshold "$tmp/lab.ini")" = "$(cat "$tmp/lab.orig")"
+check "threshold: no temporary file left" test -z "$(ls "$tmp" | grep '\.tmp\.')"
+"$SHAKER" --wav "$tmp/g1.wav" --lab "$tmp/lab.ini" --gamma 1 --duration 2 --ramp 0.5 >"$tmp/out" 2>"$tmp/err"
+check "threshold: drive from the stored calibration" test $? -eq 0
+if [ -x "$DROPLAB" ]; then
+    "$DROPLAB" params --lab "$tmp/lab.ini" >"$tmp/params" 2>&1
+    check "threshold: droplab reads the same lab file" has "$tmp/params" "level_at_threshold *= 0.15 "
+fi
+# no mark: the lab file is left alone
+cp "$tmp/lab.ini" "$tmp/lab.before"
+printf 'wait 1\nquit\n' | "$SHAKER" --wav "$tmp/th2.wav" --lab "$tmp/lab.ini" --find-threshold --ramp 10 >"$tmp/out" 2>&1
+check "threshold: quit without a mark leaves the file" cmp -s "$tmp/lab.ini" "$tmp/lab.before"
+
+echo "$fails failed"
+[ "$fails" -eq 0 ]

@@ -1,0 +1,224 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* The shaker program end to end, run from $SHAKER (default build/shaker):
+ *  - through PortAudio into the ALSA `file` plugin (tests/shaker-asound.conf,
+ *    no sound card): what the device received is 80 Hz at the requested
+ *    level, ramped, of the requested length;
+ *  - into a WAV file: samples equal to the core rendered in memory, and the
+ *    parameters in the metadata strings. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+#include <sndfile.h>
+
+#include "shaker_analysis.h"
+#include "shk_cmd.h"
+#include "shk_core.h"
+
+#define FS 48000.0
+
+static char dir[] = "/tmp/droplab-shaker-e2e-XXXXXX";
+
+static const char *shaker(void)
+{
+    const char *s = getenv("SHAKER");
+    return s && *s ? s : "build/shaker";
+}
+
+static int run(const char *args)
+{
+    char cmd[2048];
+    snprintf(cmd, sizeof cmd, "'%s' %s", shaker(), args);
+    print_message("$ %s\n", cmd);
+    int rc = system(cmd);
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+/* Reads a whole sound file as float frames; *frames and *channels set. */
+static float *slurp(const char *path, sf_count_t *frames, int *channels, SF_INFO *info_out,
+                    SNDFILE **keep)
+{
+    SF_INFO info = {0};
+    SNDFILE *sf = sf_open(path, SFM_READ, &info);
+    if (!sf) {
+        print_error("%s: %s\n", path, sf_strerror(NULL));
+        fail();
+    }
+    float *x = malloc((size_t)info.frames * (size_t)info.channels * sizeof *x);
+    assert_non_null(x);
+    assert_int_equal(sf_readf_float(sf, x, info.frames), info.frames);
+    *frames = info.frames;
+    *channels = info.channels;
+    if (info_out)
+        *info_out = info;
+    if (keep)
+        *keep = sf;
+    else
+        sf_close(sf);
+    return x;
+}
+
+static void test_capture_through_portaudio(void **state)
+{
+    (void)state;
+    char cap[512], args[1024];
+    snprintf(cap, sizeof cap, "%s/capture.wav", dir);
+    setenv("ALSA_CONFIG_PATH", "tests/shaker-asound.conf", 1);
+    setenv("CAPTURE_FILE", cap, 1);
+    const double level = 0.2, ramp = 0.5, dur = 3.0;
+    snprintf(args, sizeof args,
+             "--device capture --level %g --frequency 80 --duration %g --ramp %g", level, dur,
+             ramp);
+    assert_int_equal(run(args), 0);
+    sf_count_t n;
+    int ch;
+    SF_INFO info;
+    float *x = slurp(cap, &n, &ch, &info, NULL);
+    assert_int_equal(info.samplerate, 48000);
+    assert_int_equal(ch, 1);
+    /* stream priming puts silence before the tone, the last buffer after */
+    sf_count_t a = 0, b = n - 1;
+    while (a < n && x[a] == 0.0f)
+        a++;
+    while (b > a && x[b] == 0.0f)
+        b--;
+    sf_count_t len = b - a + 1;
+    print_message("capture: %lld frames, tone %lld frames from frame %lld\n", (long long)n,
+                  (long long)len, (long long)a);
+    /* 3 s = 144000 frames: the first frame is sin(0) = 0 and the last at
+     * level 0, so 143998 are nonzero; 4 frames of slack */
+    assert_true(len >= 144000 - 4 && len <= 144000);
+    const float *t = x + a - 1; /* t[i]: frame i of the tone (t[0] the zero sample) */
+    /* level: a fit over the hold, whole periods */
+    size_t w = 48000;
+    double amp, ph0, ph1;
+    assert_int_equal(fit_sine(t + 30000, w, 1, 80.0, FS, 0.0, &amp, &ph0), 0);
+    CLOSE(1.0, amp / level, 1e-3, "captured amplitude / requested level");
+    /* frequency: phase drift over 1.375 s between two 0.5 s windows of the
+     * hold (0.5 s to 2.5 s), as in the core test; float32 -> S32 is exact
+     * to ~1e-9, far below 1e-6 */
+    assert_int_equal(fit_sine(t + 24000, 24000, 1, 80.0, FS, 24000 / FS, &amp, &ph0), 0);
+    assert_int_equal(fit_sine(t + 90000, 24000, 1, 80.0, FS, 90000 / FS, &amp, &ph1), 0);
+    double rel = remainder(ph1 - ph0, 2.0 * M_PI) / (2.0 * M_PI * 80.0 * 1.375);
+    print_message("captured relative frequency error %.3g\n", rel);
+    CLOSE(0.0, rel, 1e-6, "captured relative frequency error");
+    /* ramps: amplitude of 4-period windows (2400 frames) follows the
+     * linear ramp up and down; a linear ramp over a window biases the fit
+     * by ~(window/ramp)^2/24 of the level, < 1e-3 here */
+    for (int k = 0; k < 10; k++) {
+        size_t c = 1200 + (size_t)k * 2400; /* window centres in the ramp up */
+        assert_int_equal(fit_sine(t + c - 1200, 2400, 1, 80.0, FS, (double)(c - 1200) / FS,
+                                  &amp, &ph0), 0);
+        CLOSE(level * (double)c / (ramp * FS), amp, 2e-3 * level, "amplitude during the ramp up");
+        size_t d = 120000 + c;
+        assert_int_equal(fit_sine(t + d - 1200, 2400, 1, 80.0, FS, (double)(d - 1200) / FS,
+                                  &amp, &ph0), 0);
+        CLOSE(level * (1.0 - (double)c / (ramp * FS)), amp, 2e-3 * level,
+              "amplitude during the ramp down");
+    }
+    /* no click: every step within the sine's slope plus the ramp step */
+    double bound = 2.0 * M_PI * 80.0 / FS * level + shk_max_step(FS) + 1e-6;
+    for (sf_count_t i = 1; i < n; i++)
+        if (fabs((double)x[i] - (double)x[i - 1]) > bound) {
+            print_error("frame %lld: step %.3g > %.3g\n", (long long)i,
+                        fabs((double)x[i] - (double)x[i - 1]), bound);
+            fail();
+        }
+    free(x);
+    unlink(cap);
+}
+
+static void test_wav_roundtrip(void **state)
+{
+    (void)state;
+    char lab[512], wav[512], args[2048];
+    snprintf(lab, sizeof lab, "%s/lab.ini", dir);
+    snprintf(wav, sizeof wav, "%s/drive.wav", dir);
+    FILE *fp = fopen(lab, "w");
+    assert_non_null(fp);
+    fputs("[shaker]\nlevel_at_threshold = 0.2\n", fp);
+    fclose(fp);
+    snprintf(args, sizeof args, "--wav %s --lab %s --gamma 1.03 --duration 2 --ramp 0.5 --strobe",
+             wav, lab);
+    assert_int_equal(run(args), 0);
+    sf_count_t n;
+    int ch;
+    SF_INFO info;
+    SNDFILE *sf;
+    float *x = slurp(wav, &n, &ch, &info, &sf);
+    assert_int_equal(n, 96000); /* 2 s to the frame, ramps included */
+    assert_int_equal(ch, 2);
+    assert_int_equal(info.samplerate, 48000);
+    assert_int_equal(info.format & SF_FORMAT_TYPEMASK, SF_FORMAT_WAV);
+    const char *comment = sf_get_string(sf, SF_STR_COMMENT);
+    const char *title = sf_get_string(sf, SF_STR_TITLE);
+    const char *soft = sf_get_string(sf, SF_STR_SOFTWARE);
+    assert_non_null(comment);
+    assert_non_null(title);
+    assert_non_null(soft);
+    print_message("comment: %s\n", comment);
+    static const char *const want[] = {"frequency_hz=80 ", "gamma_ratio=1.03 ", "level=0.206 ",
+                                       "level_at_threshold=0.2 ", "ramp_s=0.5 ",
+                                       "duration_s=2.000000 ", "strobe=half ", "max_level=0.5 "};
+    for (size_t i = 0; i < sizeof want / sizeof want[0]; i++)
+        if (!strstr(comment, want[i])) {
+            print_error("metadata comment lacks '%s'\n", want[i]);
+            fail();
+        }
+    assert_non_null(strstr(title, "gamma/gamma_F = 1.03"));
+    assert_non_null(strstr(soft, "droplab shaker"));
+    sf_close(sf);
+    /* the same run rendered in memory by the core */
+    shk_ctl c;
+    shk_dsp d;
+    dl_err err;
+    assert_int_equal(shk_ctl_init(&c, FS, 80.0, 0.5, 0.5, &err), DL_OK);
+    assert_int_equal(shk_ctl_set_level(&c, 0.206, &err), DL_OK);
+    assert_int_equal(shk_ctl_set_strobe(&c, SHK_STROBE_HALF, 0.0, 0.5, &err), DL_OK);
+    shk_ctl_stop_after(&c, (uint64_t)(1.5 * FS));
+    assert_int_equal(shk_ctl_start(&c, &err), DL_OK);
+    shk_dsp_init(&d);
+    float *ref = calloc((size_t)n * 2, sizeof *ref);
+    assert_non_null(ref);
+    shk_mem_sink m = {ref, (size_t)n, 0, 2};
+    while (m.frames < m.cap_frames)
+        shk_mem_render(&m, &c, &d, 1000);
+    /* 24-bit PCM: half a step is 2^-24 ~ 6e-8 of full scale */
+    double worst = 0.0;
+    for (size_t i = 0; i < (size_t)n * 2; i++)
+        worst = fmax(worst, fabs((double)x[i] - (double)ref[i]));
+    print_message("WAV vs memory render: largest difference %.3g\n", worst);
+    CLOSE(0.0, worst, 1.5e-7, "WAV samples against the core's memory render");
+    free(ref);
+    free(x);
+    unlink(wav);
+    unlink(lab);
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    return mkdtemp(dir) ? 0 : -1;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    return rmdir(dir);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_capture_through_portaudio),
+        cmocka_unit_test(test_wav_roundtrip),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
