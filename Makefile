@@ -78,8 +78,8 @@ $(BUILD)/libshaker.a: $(FWCORE_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(DROPLAB): $(HOST_OBJ) $(LIB)
-	$(CC) -o $@ $(HOST_OBJ) $(LIB) $(LDLIBS_ALL)
+$(DROPLAB): $(HOST_OBJ) $(FWLIB) $(LIB)
+	$(CC) -o $@ $(HOST_OBJ) $(FWLIB) $(LIB) $(LDLIBS_ALL)
 
 $(BUILD)/shaker: $(FW_OBJ) $(FWLIB) $(LIB)
 	$(CC) -o $@ $(FW_OBJ) $(FWLIB) $(LIB) $(LDLIBS_ALL)

@@ -29,6 +29,16 @@ check "missing device: lists the real ones" has "$tmp/err" "'capture'"
 check "missing device: nothing played" test ! -e "$tmp/capture.wav"
 check "missing device: no ALSA noise" test "$(wc -l <"$tmp/err")" -eq 1
 
+# An unsupported rate is reported with the device's own; that rate works.
+"$SHAKER" --device only44k --level 0.2 --duration 1 --ramp 0.2 >"$tmp/out" 2>"$tmp/err"
+check "unsupported rate: refused" test $? -ne 0
+check "unsupported rate: says which" has "$tmp/err" "does not accept 48000 Hz"
+check "unsupported rate: suggests one" has "$tmp/err" "try --rate 44100"
+check "unsupported rate: nothing played" test ! -e "$tmp/capture.wav"
+"$SHAKER" --device only44k --level 0.2 --duration 1 --ramp 0.2 --rate 44100 >"$tmp/out" 2>"$tmp/err"
+check "device rate: plays" test $? -eq 0 -a -s "$tmp/capture.wav"
+rm -f "$tmp/capture.wav"
+
 "$SHAKER" --level 0.2 --duration 2 >"$tmp/out" 2>"$tmp/err"
 check "no device or file: usage error" test $? -eq 2
 check "no device or file: says why" has "$tmp/err" "never plays on a default device"

@@ -1,0 +1,57 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#include <stdio.h>
+
+#include "bench.h"
+#include "cli.h"
+#include "shk_core.h"
+
+/* The shaker's render cost: a running 80 Hz drive (with the strobe channel
+ * for 2 channels) rendered in buffers of typical callback sizes, as a
+ * fraction of the buffer's real time.  The callback must stay far below 1
+ * on the slowest machine that drives a bath. */
+
+#define RATE 48000.0
+
+static int run(const bench_opts *o)
+{
+    static float buf[4096 * SHK_MAX_CHANNELS];
+    static const size_t sizes[] = {64, 256, 1024, 4096};
+    const double seconds = o->quick ? 2.0 : 60.0;
+    if (!o->json)
+        printf("shaker: render cost per buffer at %g Hz, %g s of signal each\n", RATE, seconds);
+    for (int ch = 1; ch <= 2; ch++) {
+        for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {
+            shk_ctl c;
+            shk_dsp d;
+            dl_err err;
+            if (shk_ctl_init(&c, RATE, 80.0, 0.5, 0.5, &err) != DL_OK ||
+                shk_ctl_set_level(&c, 0.3, &err) != DL_OK ||
+                shk_ctl_set_strobe(&c, SHK_STROBE_HALF, 0.0, 0.5, &err) != DL_OK ||
+                shk_ctl_start(&c, &err) != DL_OK) {
+                cli_error("bench", "%s", err.msg);
+                return 1;
+            }
+            shk_dsp_init(&d);
+            size_t n = sizes[k];
+            long buffers = (long)(seconds * RATE / (double)n);
+            double t0 = bench_now_s();
+            for (long b = 0; b < buffers; b++)
+                shk_ctl_render(&c, &d, buf, n, ch, NULL);
+            double wall = bench_now_s() - t0;
+            double per_buf_us = 1e6 * wall / (double)buffers;
+            double fraction = wall / ((double)buffers * (double)n / RATE);
+            if (o->json)
+                printf("{\"suite\": \"shaker\", \"rate_hz\": %g, \"channels\": %d, "
+                       "\"frames_per_buffer\": %zu, \"buffers\": %ld, \"us_per_buffer\": %.4f, "
+                       "\"fraction_of_real_time\": %.3g}\n",
+                       RATE, ch, n, buffers, per_buf_us, fraction);
+            else
+                printf("  %d ch, %5zu frames/buffer: %9.3f us per buffer, %.3g of real time\n",
+                       ch, n, per_buf_us, fraction);
+        }
+    }
+    return 0;
+}
+
+const bench_suite bench_shaker = {"shaker", "render cost of the shaker's signal core per buffer (issue 5)", run};
