@@ -34,6 +34,7 @@
 #define DEFAULT_RAMP_S 2.0
 #define DEFAULT_SWEEP_S 120.0
 #define STROBE_LEVEL 0.5
+#define SWEEP_REPORT_S 5.0
 
 static volatile sig_atomic_t got_signal; /* the handler's only business */
 
@@ -126,6 +127,8 @@ typedef struct run {
     double next_log_t;
     int last_state;
     /* reports */
+    int sweep;            /* threshold finding: report the level now and then */
+    double next_report_t; /* s */
     uint64_t underflows_seen;
     int faulted;
     double peak_level;
@@ -160,6 +163,17 @@ static void tick(run *r)
             (unsigned long long)s.underflows, s.time_s);
         r->underflows_seen = s.underflows;
         r->faulted = 1;
+    }
+    if (r->sweep && s.time_s >= r->next_report_t && s.state != SHK_IDLE) {
+        double g = dl_drive_gamma_ratio(&r->p, s.level);
+        if (isnan(g))
+            printf("t %6.1f s: level %.4f of full scale\n", s.time_s, s.level);
+        else
+            printf("t %6.1f s: level %.4f of full scale (gamma/gamma_F %.4g by the lab "
+                   "file's present calibration)\n",
+                   s.time_s, s.level, g);
+        fflush(stdout);
+        r->next_report_t = s.time_s + SWEEP_REPORT_S;
     }
     if (r->logging && ((int)s.state != r->last_state || s.time_s >= r->next_log_t)) {
         log_row(r, "");
@@ -498,6 +512,7 @@ static int configure(run *r, const opts *o, double *duration)
     }
     shk_console_init(&r->con, &r->ctl, &r->p);
     r->con.enter_marks = o->find_threshold;
+    r->sweep = o->find_threshold;
     r->channels = (o->strobe || o->strobe_detune) ? 2 : 1;
     if (o->strobe && shk_ctl_set_strobe(&r->ctl, SHK_STROBE_HALF, 0.0, STROBE_LEVEL, &err)) {
         msg("--strobe: %s", err.msg);
@@ -625,6 +640,7 @@ int main(int argc, char **argv)
         rc = 1;
     }
     if (r.faulted || s.state == SHK_FAULT) {
+        msg("ended in the fault state (%s)", r.faulted ? "audio underflow" : "estop");
         if (!rc)
             rc = 1;
     }

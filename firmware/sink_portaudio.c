@@ -219,13 +219,15 @@ dl_status sink_pa_open(shaker_sink *sk, const char *device, shk_ctl *ctl, int ch
                        "default speakers); devices: %s (shaker --list-devices)",
                        device, names);
     }
+    /* copies: the device info is freed by Pa_Terminate() */
     const PaDeviceInfo *info = Pa_GetDeviceInfo(found);
+    const int max_channels = info->maxOutputChannels;
+    const double default_rate = info->defaultSampleRate;
     double rate = atomic_load(&ctl->rate_hz);
-    if (info->maxOutputChannels < channels) {
+    if (max_channels < channels) {
         Pa_Terminate();
         return dl_fail(err, DL_EINVAL, "--device '%s' has %d output channel(s); %d needed%s",
-                       device, info->maxOutputChannels, channels,
-                       channels == 2 ? " for --strobe" : "");
+                       device, max_channels, channels, channels == 2 ? " for --strobe" : "");
     }
     PaStreamParameters op = {0};
     op.device = found;
@@ -236,12 +238,16 @@ dl_status sink_pa_open(shaker_sink *sk, const char *device, shk_ctl *ctl, int ch
     PaError e = Pa_IsFormatSupported(NULL, &op, rate);
     quiet_end();
     if (e != paFormatIsSupported) {
+        char host[256] = "";
+        const PaHostErrorInfo *h = e == paUnanticipatedHostError ? Pa_GetLastHostErrorInfo() : NULL;
+        if (h && h->errorText && h->errorText[0])
+            snprintf(host, sizeof host, " (%s)", h->errorText);
+        dl_fail(err, DL_EINVAL,
+                "--device '%s' does not accept %.0f Hz with %d channel(s): %s%s "
+                "(its default rate is %.0f Hz: try --rate %.0f)",
+                device, rate, channels, Pa_GetErrorText(e), host, default_rate, default_rate);
         Pa_Terminate();
-        return dl_fail(err, DL_EINVAL,
-                       "--device '%s' does not accept %.0f Hz with %d channel(s): %s "
-                       "(its default rate is %.0f Hz: try --rate %.0f)",
-                       device, rate, channels, Pa_GetErrorText(e), info->defaultSampleRate,
-                       info->defaultSampleRate);
+        return DL_EINVAL;
     }
     pa_sink *s = calloc(1, sizeof *s);
     if (!s) {

@@ -91,8 +91,12 @@ static dl_status c_level(cmd_ctx *x, dl_err *err)
         return s;
     }
     x->con->gamma_ratio = dl_drive_gamma_ratio(&x->con->params, level);
-    snprintf(x->r->text, sizeof x->r->text, "drive level %.6g (gamma/gamma_F = %.6g)", level,
-             x->con->gamma_ratio);
+    if (isnan(x->con->gamma_ratio))
+        snprintf(x->r->text, sizeof x->r->text, "drive level %.6g (no calibration: gamma unknown)",
+                 level);
+    else
+        snprintf(x->r->text, sizeof x->r->text, "drive level %.6g (gamma/gamma_F = %.6g)", level,
+                 x->con->gamma_ratio);
     return DL_OK;
 }
 
