@@ -482,6 +482,12 @@ static int configure(run *r, const opts *o, double *duration)
         msg("give either --gamma or --level, not both");
         return 2;
     }
+    /* as droplab simulate --gamma does: the parameters (and so the headers
+     * of the session log) describe the experiment driven */
+    if (o->gamma && dl_params_set(&r->p, "bath", "gamma_ratio", o->gamma, "--gamma: ", &err)) {
+        msg("%s", err.msg);
+        return 2;
+    }
     if (o->find_threshold && (o->gamma || o->level || o->duration || !o->lab)) {
         msg("--find-threshold needs --lab FILE (where the threshold is stored) and takes "
             "no --gamma, --level or --duration");

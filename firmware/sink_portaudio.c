@@ -70,16 +70,12 @@ static int callback(const void *input, void *output, unsigned long frames,
     (void)input;
     (void)time_info;
     pa_sink *s = user;
-    if (flags & paOutputUnderflow) {
-        /* a gap reached the speaker: report (main loop) and ramp down */
-        atomic_fetch_add_explicit(&s->ctl->underflows, 1, memory_order_relaxed);
-        shk_ctl_fault(s->ctl);
-    }
-    shk_ctl_render(s->ctl, &s->dsp, output, frames, s->channels, NULL);
-    if (atomic_load_explicit(&s->finish, memory_order_acquire) &&
-        (s->dsp.state == SHK_STOPPED || s->dsp.state == SHK_FAULT))
-        return paComplete;
-    return paContinue;
+    /* an underflow: a gap reached the speaker; the core latches a fault
+     * (ramp down) and the main loop reports it */
+    int done = shk_device_block(s->ctl, &s->dsp, output, frames, s->channels,
+                                (flags & paOutputUnderflow) != 0,
+                                atomic_load_explicit(&s->finish, memory_order_acquire));
+    return done ? paComplete : paContinue;
 }
 
 static void on_finished(void *user)

@@ -83,6 +83,20 @@ check "session: stopped at the end" has "$tmp/s.csv" ',stopped,nan,0,0.3,80,"end
 rows=$(grep -c '^[0-9]' "$tmp/s.csv")
 check "session: a row every 0.1 s ($rows rows for 2.5 s)" test "$rows" -ge 25
 
+# The same experiment as the simulator: with the same lab file and gamma,
+# the session log's parameter lines equal those of droplab simulate.
+if [ -x "$DROPLAB" ]; then
+    printf '[bath]\nfrequency_hz = 75\n[shaker]\nlevel_at_threshold = 0.2\n' >"$tmp/same.ini"
+    "$SHAKER" --wav "$tmp/same.wav" --lab "$tmp/same.ini" --gamma 1.03 --duration 1 --ramp 0.2 \
+        --session "$tmp/same.csv" 2>"$tmp/err"
+    "$DROPLAB" simulate --lab "$tmp/same.ini" --gamma 1.03 --T-max 1 --impacts "$tmp/sim.csv" 2>>"$tmp/err"
+    grep -E '^# (bath|oil|droplet|air|shaker|channel)\.|^# derived' "$tmp/same.csv" >"$tmp/h1"
+    grep -E '^# (bath|oil|droplet|air|shaker|channel)\.|^# derived' "$tmp/sim.csv" >"$tmp/h2"
+    check "same experiment: parameter lines equal" cmp -s "$tmp/h1" "$tmp/h2"
+    check "same experiment: gamma in them" has "$tmp/h1" "^# bath.gamma_ratio = 1.03 1$"
+    check "same experiment: frequency from the lab file" has "$tmp/same.csv" ',running,1.03,0.206,0.206,75,'
+fi
+
 # SIGTERM: ramps down (at most 1 s) and exits cleanly, file complete.
 mkfifo "$tmp/fifo"
 "$SHAKER" --wav "$tmp/sig.wav" --ramp 5 --session "$tmp/sig.csv" <"$tmp/fifo" >"$tmp/out" 2>"$tmp/err" &

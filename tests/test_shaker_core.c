@@ -386,6 +386,33 @@ static void test_safe_from_every_state(void **state)
     assert_int_equal(atomic_load(&ctl.state), SHK_RUNNING);
 }
 
+/* The device callback's policy: an underflow faults and ramps down within
+ * the fast ramp; the stream completes only when asked and silent. */
+static void test_device_block(void **state)
+{
+    (void)state;
+    setup_run(FS, 80.0, 0.5, 2.0, 0.4);
+    float buf[512];
+    for (int i = 0; i < 400; i++) /* 4.3 s: running */
+        assert_int_equal(shk_device_block(&ctl, &dsp, buf, 512, 1, 0, 0), 0);
+    assert_int_equal(atomic_load(&ctl.state), SHK_RUNNING);
+    assert_int_equal(shk_device_block(&ctl, &dsp, buf, 512, 1, 1, 0), 0);
+    assert_int_equal(atomic_load(&ctl.underflows), 1);
+    assert_int_equal(atomic_load(&ctl.state), SHK_FAULT);
+    size_t n = (size_t)(SHK_RAMP_MIN_S * FS) / 512 + 1;
+    for (size_t i = 0; i < n; i++)
+        shk_device_block(&ctl, &dsp, buf, 512, 1, 0, 0);
+    CLOSE(0.0, atomic_load(&ctl.level), 0.0, "level after an underflow and the fast ramp");
+    for (size_t i = 0; i < 512; i++)
+        assert_true(buf[i] == 0.0f);
+    /* completes only when finishing */
+    assert_int_equal(shk_device_block(&ctl, &dsp, buf, 512, 1, 0, 0), 0);
+    assert_int_equal(shk_device_block(&ctl, &dsp, buf, 512, 1, 0, 1), 1);
+    /* a start-up in idle never completes, even when finishing */
+    setup_run(FS, 80.0, 0.5, 2.0, 0.0);
+    assert_int_equal(shk_device_block(&ctl, &dsp, buf, 512, 1, 0, 1), 0);
+}
+
 static void test_strobe(void **state)
 {
     (void)state;
@@ -424,6 +451,7 @@ int main(void)
         cmocka_unit_test(test_duration_by_frames),
         cmocka_unit_test(test_limit_random),
         cmocka_unit_test(test_safe_from_every_state),
+        cmocka_unit_test(test_device_block),
         cmocka_unit_test(test_strobe),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

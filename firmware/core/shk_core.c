@@ -427,6 +427,17 @@ void shk_ctl_render(shk_ctl *c, shk_dsp *d, float *out, size_t frames, int chann
     atomic_store_explicit(&c->state, d->state, memory_order_release);
 }
 
+int shk_device_block(shk_ctl *c, shk_dsp *d, float *out, size_t frames, int channels,
+                     int underflow, int finish)
+{
+    if (underflow) {
+        atomic_fetch_add_explicit(&c->underflows, 1, memory_order_relaxed);
+        shk_ctl_fault(c);
+    }
+    shk_ctl_render(c, d, out, frames, channels, NULL);
+    return finish && (d->state == SHK_STOPPED || d->state == SHK_FAULT);
+}
+
 size_t shk_mem_render(shk_mem_sink *m, shk_ctl *c, shk_dsp *d, size_t frames)
 {
     size_t room = m->cap_frames - m->frames;

@@ -185,6 +185,14 @@ void shk_ctl_status(shk_ctl *c, shk_status *s);
 void shk_ctl_render(shk_ctl *c, shk_dsp *d, float *out, size_t frames, int channels,
                     float *env);
 
+/* One device buffer, as a sound-card callback handles it: an underflow
+ * (a gap already reached the speaker) is counted and latches a fault, which
+ * ramps down; then the buffer is rendered.  Returns 1 when the stream may
+ * complete: `finish` asked for it and the machine is stopped or faulted.
+ * Real-time safe (atomics only): the whole of a PortAudio callback. */
+int shk_device_block(shk_ctl *c, shk_dsp *d, float *out, size_t frames, int channels,
+                     int underflow, int finish);
+
 /* In-memory sink: renders into a caller-owned buffer (tests, benchmarks).
  * Not thread-safe; never allocates. */
 typedef struct shk_mem_sink {
