@@ -206,8 +206,15 @@ static int advance(run *r, double seconds)
             return 1;
         }
         tick(r);
-        if (!r->sink.ops->active(r->sink.self))
-            return 0;
+        if (!r->sink.ops->active(r->sink.self)) {
+            shk_status s;
+            shk_ctl_status(&r->ctl, &s);
+            if (shk_state_is_safe(s.state))
+                return 0;
+            msg("the %s output ended unexpectedly at t = %.3f s (state %s)", r->sink.ops->name,
+                s.time_s, shk_state_name(s.state));
+            return 1;
+        }
     }
 }
 
@@ -488,6 +495,12 @@ static int configure(run *r, const opts *o, double *duration)
         msg("%s", err.msg);
         return 2;
     }
+    if (o->level) {
+        double l, g;
+        if (dl_parse_double(o->level, &l) == DL_OK && (g = dl_drive_gamma_ratio(&r->p, l)) >= 0.0 &&
+            g <= 2.0)
+            r->p.gamma_ratio = g;
+    }
     if (o->find_threshold && (o->gamma || o->level || o->duration || !o->lab)) {
         msg("--find-threshold needs --lab FILE (where the threshold is stored) and takes "
             "no --gamma, --level or --duration");
@@ -654,7 +667,9 @@ int main(int argc, char **argv)
         msg("stopped by a signal after %.3f s: ramped down to silence", s.time_s);
     log_row(&r, "end");
     meta(&r, &o);
-    if (rc == 1 && !r.sink.ops->realtime && (r.faulted || !shk_state_is_safe(s.state))) {
+    /* an unsafe end: abort (a device may not answer a stop; a file would
+     * hold a signal that does not end in silence) */
+    if (rc == 1 && (!shk_state_is_safe(s.state) || s.level != 0.0)) {
         r.sink.ops->abort(r.sink.self);
     } else if (r.sink.ops->close(r.sink.self, &err) != DL_OK) {
         msg("%s", err.msg);

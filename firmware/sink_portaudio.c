@@ -12,6 +12,10 @@
 
 #include "sink.h"
 
+/* Longest wait for the device to ask for a buffer (real latencies are tens
+ * of ms; Pa_Sleep may oversleep, so this counts generously). */
+#define STALL_MS 3000
+
 typedef struct pa_sink {
     PaStream *stream;
     shk_ctl *ctl;
@@ -93,13 +97,24 @@ static int pa_active(void *self)
 static dl_status pa_play_until(void *self, uint64_t frames, dl_err *err)
 {
     pa_sink *s = self;
-    while (atomic_load(&s->ctl->frames) < frames) {
+    uint64_t last = atomic_load(&s->ctl->frames);
+    int idle_ms = 0;
+    while (last < frames) {
         PaError a = Pa_IsStreamActive(s->stream);
         if (a < 0)
             return dl_fail(err, DL_EIO, "device '%s': %s", s->name, Pa_GetErrorText(a));
         if (a == 0 || atomic_load(&s->completed))
             return DL_OK;
         Pa_Sleep(2);
+        uint64_t now = atomic_load(&s->ctl->frames);
+        /* a stream that says it runs but asks for nothing is a dead device */
+        idle_ms = now == last ? idle_ms + 2 : 0;
+        if (idle_ms > STALL_MS) {
+            shk_ctl_fault(s->ctl);
+            return dl_fail(err, DL_EIO, "device '%s' stalled: no buffer requested for %d ms",
+                           s->name, STALL_MS);
+        }
+        last = now;
     }
     return DL_OK;
 }
