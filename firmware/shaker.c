@@ -469,10 +469,21 @@ static int configure(run *r, const opts *o, double *duration)
         msg("%s", err.msg);
         return 2;
     }
-    if (o->max_level && dl_params_set(&r->p, "shaker", "max_level", o->max_level,
-                                      "--max-level: ", &err) != DL_OK) {
-        msg("%s", err.msg);
-        return 2;
+    if (o->max_level) {
+        /* the lab file's limit is the bench's own: the command line may only
+         * lower it */
+        double lab_max = r->p.max_level, m;
+        if (dl_params_set(&r->p, "shaker", "max_level", o->max_level, "--max-level: ", &err)) {
+            msg("%s", err.msg);
+            return 2;
+        }
+        m = r->p.max_level;
+        if (m > lab_max) {
+            msg("--max-level: %g is above the lab file's [shaker] max_level = %g: it may only "
+                "be lowered here (allowed 0 to %g)",
+                m, lab_max, lab_max);
+            return 2;
+        }
     }
     if (o->frequency && dl_params_set(&r->p, "bath", "frequency_hz", o->frequency,
                                       "--frequency: ", &err) != DL_OK) {
@@ -533,6 +544,7 @@ static int configure(run *r, const opts *o, double *duration)
     r->con.enter_marks = o->find_threshold;
     r->sweep = o->find_threshold;
     r->channels = (o->strobe || o->strobe_detune) ? 2 : 1;
+    r->con.channels = r->channels;
     if (o->strobe && shk_ctl_set_strobe(&r->ctl, SHK_STROBE_HALF, 0.0, STROBE_LEVEL, &err)) {
         msg("--strobe: %s", err.msg);
         return 2;

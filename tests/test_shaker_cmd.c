@@ -150,6 +150,16 @@ static void test_bad_commands(void **state)
             fail();
         }
     }
+    /* strobe on a one-channel output */
+    setup(0.2);
+    con.channels = 1;
+    {
+        shk_reply r1;
+        dl_err e1;
+        assert_int_equal(shk_cmd_exec(&con, "strobe half", &r1, &e1), DL_EINVAL);
+        assert_non_null(strstr(e1.msg, "no second channel"));
+        assert_int_equal(atomic_load(&ctl.strobe), SHK_STROBE_OFF);
+    }
     /* an overlong line */
     setup(0.2);
     char line[400];

@@ -34,6 +34,7 @@ void shk_console_init(shk_console *con, shk_ctl *ctl, const dl_params *params)
     con->params = *params;
     con->gamma_ratio = NAN;
     con->enter_marks = 0;
+    con->channels = 2;
 }
 
 typedef struct cmd_ctx {
@@ -137,6 +138,10 @@ static dl_status c_strobe(cmd_ctx *x, dl_err *err)
     double level = atomic_load(&c->strobe_level);
     const char *a = x->argv[1];
     dl_status s;
+    if (x->con->channels < 2 && strcmp(a, "off") != 0)
+        return dl_fail(err, DL_EINVAL,
+                       "strobe: there is no second channel (start the shaker with --strobe "
+                       "or --strobe-detune D)");
     if (strcmp(a, "off") == 0) {
         s = shk_ctl_set_strobe(c, SHK_STROBE_OFF, 0.0, level, err);
     } else if (strcmp(a, "half") == 0) {

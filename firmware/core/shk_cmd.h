@@ -23,6 +23,7 @@ typedef struct shk_console {
     double gamma_ratio;  /* gamma/gamma_F requested, 1; NaN if the level was given
                             directly and no calibration converts it */
     int enter_marks;     /* 1: an empty line means 'mark' (threshold finding) */
+    int channels;        /* output channels: 'strobe' needs 2; default 2 */
 } shk_console;
 
 typedef enum shk_action {
