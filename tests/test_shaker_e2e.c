@@ -89,6 +89,7 @@ static void test_capture_through_portaudio(void **state)
         a++;
     while (b > a && x[b] == 0.0f)
         b--;
+    assert_true(a >= 1);
     sf_count_t len = b - a + 1;
     print_message("capture: %lld frames, tone %lld frames from frame %lld\n", (long long)n,
                   (long long)len, (long long)a);
@@ -131,6 +132,44 @@ static void test_capture_through_portaudio(void **state)
                         fabs((double)x[i] - (double)x[i - 1]), bound);
             fail();
         }
+    free(x);
+    unlink(cap);
+}
+
+/* The console through a device: commands from a pipe while the stream
+ * runs.  The null device is not paced, so the frames between two commands
+ * are not fixed; 'wait' counts frames, so the tone lasts at least 2 s. */
+static void test_console_through_portaudio(void **state)
+{
+    (void)state;
+    char cap[512], args[2048];
+    snprintf(cap, sizeof cap, "%s/console.wav", dir);
+    setenv("ALSA_CONFIG_PATH", "tests/shaker-asound.conf", 1);
+    setenv("CAPTURE_FILE", cap, 1);
+    snprintf(args, sizeof args,
+             "printf 'level 0.3\\nstart\\nwait 2\\nlevel 0.1\\nwait 1\\nquit\\n' | "
+             "'%s' --device capture --ramp 0.25 > /dev/null",
+             shaker());
+    print_message("$ %s\n", args);
+    int rc = system(args);
+    assert_true(WIFEXITED(rc) && WEXITSTATUS(rc) == 0);
+    sf_count_t n;
+    int ch;
+    float *x = slurp(cap, &n, &ch, NULL, NULL);
+    sf_count_t a = 0, b = n - 1;
+    while (a < n && x[a] == 0.0f)
+        a++;
+    while (b > a && x[b] == 0.0f)
+        b--;
+    print_message("console capture: tone of %lld frames\n", (long long)(b - a + 1));
+    assert_true(b - a + 1 >= (sf_count_t)(3.25 * FS));
+    /* 0.3 after the ramp up, 0.1 at the end of the second wait */
+    double amp, ph;
+    assert_int_equal(fit_sine(x + a + 24000, 24000, 1, 80.0, FS, 0.0, &amp, &ph), 0);
+    CLOSE(0.3, amp, 1e-3 * 0.3, "console: first level");
+    sf_count_t e = b - (sf_count_t)(0.25 * FS) - 24000; /* before the ramp down */
+    assert_int_equal(fit_sine(x + e - 12000, 12000, 1, 80.0, FS, 0.0, &amp, &ph), 0);
+    CLOSE(0.1, amp, 1e-3 * 0.1, "console: second level");
     free(x);
     unlink(cap);
 }
@@ -218,6 +257,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_capture_through_portaudio),
+        cmocka_unit_test(test_console_through_portaudio),
         cmocka_unit_test(test_wav_roundtrip),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
