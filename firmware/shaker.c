@@ -80,9 +80,10 @@ static void usage(FILE *fp)
             "  --strobe-detune D  channel 2: strobe at f - D Hz (slow motion)\n"
             "  --session FILE     log time, state, gamma/gamma_F and level as CSV\n"
             "  --script FILE      read console commands from FILE instead of stdin\n"
-            "  --find-threshold   sweep the level from 0 to max_level over --ramp (default\n"
-            "                     %g s); press Enter (or 'mark') when Faraday waves appear:\n"
-            "                     stores [shaker] level_at_threshold in the --lab file\n"
+            "  --find-threshold   sweep the level from 0 (or from --gamma/--level, reached\n"
+            "                     first) to max_level over --ramp (default %g s); press\n"
+            "                     Enter (or 'mark') when Faraday waves appear: stores\n"
+            "                     [shaker] level_at_threshold in the --lab file\n"
             "  --list-devices     list the output devices and exit\n\n"
             "Ctrl-C or SIGTERM ramps down (at most %g s) and exits; a second one cuts in\n"
             "%g s.  Exit status: 0 done, 1 device/file error or bad script line, 2 usage.\n\n%s",
@@ -128,6 +129,8 @@ typedef struct run {
     int last_state;
     /* reports */
     int sweep;            /* threshold finding: report the level now and then */
+    int sweep_pending;    /* the sweep starts once the start level is reached */
+    double sweep_ramp_s;  /* its duration, s */
     double next_report_t; /* s */
     uint64_t underflows_seen;
     int faulted;
@@ -163,6 +166,15 @@ static void tick(run *r)
             (unsigned long long)s.underflows, s.time_s);
         r->underflows_seen = s.underflows;
         r->faulted = 1;
+    }
+    if (r->sweep_pending && s.state == SHK_RUNNING && s.level == s.target_level) {
+        dl_err err;
+        r->sweep_pending = 0;
+        if (shk_ctl_set_ramp(&r->ctl, r->sweep_ramp_s, &err) == DL_OK &&
+            shk_ctl_set_level(&r->ctl, s.max_level, &err) == DL_OK)
+            printf("t %6.1f s: sweeping from level %.4f\n", s.time_s, s.level);
+        else
+            msg("%s", err.msg);
     }
     if (r->sweep && s.time_s >= r->next_report_t && s.state != SHK_IDLE) {
         double g = dl_drive_gamma_ratio(&r->p, s.level);
@@ -512,9 +524,9 @@ static int configure(run *r, const opts *o, double *duration)
             g <= 2.0)
             r->p.gamma_ratio = g;
     }
-    if (o->find_threshold && (o->gamma || o->level || o->duration || !o->lab)) {
+    if (o->find_threshold && (o->duration || !o->lab)) {
         msg("--find-threshold needs --lab FILE (where the threshold is stored) and takes "
-            "no --gamma, --level or --duration");
+            "no --duration");
         return 2;
     }
     if (o->duration && !o->gamma && !o->level) {
@@ -579,14 +591,25 @@ static int configure(run *r, const opts *o, double *duration)
         shk_ctl_stop_after(&r->ctl, (uint64_t)llround((*duration - ramp) * r->rate));
     }
     if (o->find_threshold) {
-        /* the sweep: one ramp from 0 to max_level lasting --ramp */
-        if (shk_ctl_set_level(&r->ctl, max_level, &err) != DL_OK) {
+        /* the sweep: one ramp to max_level lasting --ramp, from 0 or from
+         * the --gamma/--level given (reached first in DEFAULT_RAMP_S) */
+        double from = atomic_load(&r->ctl.target_level);
+        if (from >= max_level) {
+            msg("--find-threshold: the start level %g is not below the max level %g", from,
+                max_level);
+            return 2;
+        }
+        if (from > 0.0) {
+            r->sweep_pending = 1;
+            r->sweep_ramp_s = ramp;
+            shk_ctl_set_ramp(&r->ctl, ramp < DEFAULT_RAMP_S ? ramp : DEFAULT_RAMP_S, &err);
+        } else if (shk_ctl_set_level(&r->ctl, max_level, &err) != DL_OK) {
             msg("%s", err.msg);
             return 2;
         }
-        printf("threshold finding: level 0 -> %g over %g s; press Enter (or type 'mark') "
+        printf("threshold finding: level %g -> %g over %g s; press Enter (or type 'mark') "
                "when Faraday waves appear, 'quit' to give up\n",
-               max_level, ramp);
+               from, max_level, ramp);
     }
     return 0;
 }

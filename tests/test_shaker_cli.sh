@@ -91,7 +91,7 @@ if [ -x "$DROPLAB" ]; then
     printf '[bath]\nfrequency_hz = 75\n[shaker]\nlevel_at_threshold = 0.2\n' >"$tmp/same.ini"
     "$SHAKER" --wav "$tmp/same.wav" --lab "$tmp/same.ini" --gamma 1.03 --duration 1 --ramp 0.2 \
         --session "$tmp/same.csv" 2>"$tmp/err"
-    "$DROPLAB" simulate --lab "$tmp/same.ini" --gamma 1.03 --T-max 1 --impacts "$tmp/sim.csv" 2>>"$tmp/err"
+    "$DROPLAB" simulate --lab "$tmp/same.ini" --gamma 1.03 --T-max 1 --impacts "$tmp/sim.csv" >/dev/null 2>>"$tmp/err"
     grep -E '^# (bath|oil|droplet|air|shaker|channel)\.|^# derived' "$tmp/same.csv" >"$tmp/h1"
     grep -E '^# (bath|oil|droplet|air|shaker|channel)\.|^# derived' "$tmp/sim.csv" >"$tmp/h2"
     check "same experiment: parameter lines equal" cmp -s "$tmp/h1" "$tmp/h2"
@@ -136,6 +136,12 @@ if [ -x "$DROPLAB" ]; then
     "$DROPLAB" params --lab "$tmp/lab.ini" >"$tmp/params" 2>&1
     check "threshold: droplab reads the same lab file" has "$tmp/params" "level_at_threshold *= 0.15 "
 fi
+# a sweep from a start level: 2 s to reach 0.1, then 0.1 -> 0.5 over 10 s;
+# marked 5 s into it: 0.3
+printf 'wait 7\nmark\n' |
+    "$SHAKER" --wav "$tmp/th3.wav" --lab "$tmp/lab.ini" --find-threshold --level 0.1 --ramp 10 >"$tmp/out" 2>"$tmp/err"
+check "threshold from a start level: stored" has "$tmp/lab.ini" "^level_at_threshold = 0.3$"
+check "threshold from a start level: sweep reported" has "$tmp/out" "sweeping from level 0.1"
 # no mark: the lab file is left alone
 cp "$tmp/lab.ini" "$tmp/lab.before"
 printf 'wait 1\nquit\n' | "$SHAKER" --wav "$tmp/th2.wav" --lab "$tmp/lab.ini" --find-threshold --ramp 10 >"$tmp/out" 2>&1
