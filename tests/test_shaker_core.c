@@ -413,6 +413,16 @@ static void test_device_block(void **state)
     assert_int_equal(shk_device_block(&ctl, &dsp, buf, 512, 1, 0, 1), 0);
 }
 
+/* The callback's atomics must not hide a lock (a libatomic fallback would
+ * break the real-time contract). */
+static void test_atomics_lock_free(void **state)
+{
+    (void)state;
+    assert_true(atomic_is_lock_free(&ctl.target_level));
+    assert_true(atomic_is_lock_free(&ctl.frames));
+    assert_true(atomic_is_lock_free(&ctl.run));
+}
+
 static void test_strobe(void **state)
 {
     (void)state;
@@ -452,6 +462,7 @@ int main(void)
         cmocka_unit_test(test_limit_random),
         cmocka_unit_test(test_safe_from_every_state),
         cmocka_unit_test(test_device_block),
+        cmocka_unit_test(test_atomics_lock_free),
         cmocka_unit_test(test_strobe),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
