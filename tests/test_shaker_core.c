@@ -283,7 +283,10 @@ static void test_limit_random(void **state)
             render(x, m, ch, env);
             for (size_t i = 0; i < m; i++) {
                 double a = fabs((double)x[i * (size_t)ch]);
-                if (a > lim + 1e-7 || (double)env[i] > DL_LEVEL_CEILING) {
+                double a2 = ch == 2 ? fabs((double)x[i * 2 + 1]) : 0.0;
+                /* 1e-7: the float rounding of a sample at the limit */
+                if (a > lim + 1e-7 || (double)env[i] > DL_LEVEL_CEILING ||
+                    a2 > DL_LEVEL_CEILING + 1e-7) {
                     print_error("sequence %d command %d ('%s'): sample %.9g above limit %.9g\n", s,
                                 k, line, a, lim);
                     fail();
