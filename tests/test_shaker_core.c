@@ -258,7 +258,7 @@ static void test_limit_random(void **state)
         shk_console con;
         shk_console_init(&con, &ctl, &p);
         int ch = 1 + (int)gsl_rng_uniform_int(rng, 2);
-        float px = 0.0f, pe = 0.0f;
+        float pe = 0.0f;
         for (int k = 0; k < CMDS; k++) {
             char line[128];
             double u = gsl_rng_uniform(rng);
@@ -298,7 +298,6 @@ static void test_limit_random(void **state)
                     fail();
                 }
                 pe = env[i];
-                (void)px;
             }
             total += (long)m;
         }
