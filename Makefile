@@ -8,7 +8,7 @@
 
 # Debian packages the project needs (build, tests, figures, hardware).
 DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
-        portaudio19-dev libcmocka-dev libcairo2-dev libcsv-dev
+        portaudio19-dev libcmocka-dev libcairo2-dev libcsv-dev openscad
 PKGS := gsl inih sndfile portaudio-2.0 cairo
 
 BUILD ?= build

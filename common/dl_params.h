@@ -47,6 +47,25 @@ typedef struct dl_params {
     double channel_width_mm;   /* mm; 7.5 */
     double channel_depth_mm;   /* mm; 4.6 */
     double dish_diameter_mm;   /* overall diameter, mm; 158 */
+    /* [dish] the rest of the printed dish (common/dl_hardware.h) */
+    double shelf_width_mm;     /* each thin-layer shelf, inside and outside the channel, mm; 3 */
+    double shelf_depth_mm;     /* oil depth over the shelves (fill level), mm; 1 */
+    double floor_thickness_mm; /* plastic under the channel floor, mm; 2 */
+    double rim_height_mm;      /* top of the outer rim above the shelves, mm; 8 */
+    double island_height_mm;   /* top of the centre island above the shelves, mm; 3 */
+    double lid_diameter_mm;    /* transparent cover disc, mm; 150 */
+    double lid_thickness_mm;   /* cover thickness = depth of its seat, mm; 3 */
+    double fit_clearance_mm;   /* printing clearance of every fit, mm; 0.3 */
+    double min_wall_mm;        /* thinnest wall or ledge allowed, mm; 1.2 */
+    /* [speaker] the adapter between the speaker cone and the dish */
+    double dust_cap_diameter_mm; /* dust cap outer diameter at the cone joint, mm; 45 */
+    double dust_cap_height_mm;   /* dome height above the cone joint, mm; 12 */
+    double cone_slope_deg;       /* cone surface angle to the horizontal at the joint, degrees; 30 */
+    double cone_depth_mm;        /* cone joint below the frame's top face, mm; 30 */
+    double frame_clearance_mm;   /* gap from the frame's top face to the dish underside, mm; 6 */
+    double adapter_wall_mm;      /* tube wall and glue-flange thickness, mm; 2.4 */
+    double glue_land_mm;         /* radial width of the glue flange on the cone, mm; 5 */
+    double plate_diameter_mm;    /* adapter's top plate under the dish, mm; 70 */
 } dl_params;
 
 /* Absolute ceiling of any drive level: max_level may be set lower, never

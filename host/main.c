@@ -12,6 +12,7 @@ const dl_command *const dl_commands[] = {
     &cmd_params,
     &cmd_simulate,
     &cmd_bench,
+    &cmd_hardware,
     NULL,
 };
 
