@@ -51,7 +51,7 @@ FWLIB := $(if $(FWCORE_SRC),$(BUILD)/libshaker.a)
 DROPLAB := $(BUILD)/droplab
 SHAKER := $(if $(FW_SRC),$(BUILD)/shaker)
 
-.PHONY: all deps test demo bench sanitize clean check-deps
+.PHONY: all deps test demo bench sanitize clean check-deps stl
 .DEFAULT_GOAL := all
 
 all: $(DROPLAB) $(SHAKER) $(TEST_BIN)
@@ -99,6 +99,20 @@ demo: deps
 bench: deps
 	@$(MAKE) --no-print-directory $(DROPLAB)
 	$(DROPLAB) bench
+
+# The printable parts for a lab file, at print resolution:
+#   make stl [LAB=my-lab.ini] [ADJUST=radius]
+# writes $(BUILD)/hardware/params.scad and dish.stl, adapter.stl beside it.
+HW_MODELS := dish adapter
+stl: deps
+	@$(MAKE) --no-print-directory $(DROPLAB)
+	@mkdir -p $(BUILD)/hardware
+	cp hardware/droplab.scad $(HW_MODELS:%=hardware/%.scad) $(BUILD)/hardware/
+	$(DROPLAB) hardware $(if $(LAB),--lab $(LAB)) --adjust $(or $(ADJUST),none) \
+	    --out $(BUILD)/hardware/params.scad
+	for m in $(HW_MODELS); do \
+	    env -u DISPLAY openscad -o $(BUILD)/hardware/$$m.stl $(BUILD)/hardware/$$m.scad || exit 1; \
+	done
 
 # The suite again, built with AddressSanitizer and UBSan in its own tree.
 sanitize: deps

@@ -32,15 +32,18 @@ static dl_status dish_geometry(const dl_params *p, dl_dish *g, dl_err *err)
     /* Outside the outer shelf the rim needs a ledge for the lid and a wall
      * beside the lid, each at least min_wall_mm. */
     if (g->r_shelf_out + 2.0 * wmin > g->r_dish) {
-        double wmax = 2.0 * (g->r_dish - 2.0 * wmin - p->shelf_width_mm - p->channel_radius_mm);
+        double room = g->r_dish - 2.0 * wmin - p->channel_radius_mm;
+        double wmax = 2.0 * (room - p->shelf_width_mm);
+        double smax = room - 0.5 * p->channel_width_mm;
         return dl_fail(err, DL_EINVAL,
-                       "[channel] channel_width_mm = %g mm is too wide for the dish: the outer "
-                       "shelf ends at radius %g mm, and [channel] dish_diameter_mm = %g mm leaves "
-                       "no rim of 2 x [dish] min_wall_mm = %g mm (lid ledge and wall); allowed "
-                       "channel_width_mm up to %.4g mm with channel_radius_mm = %g mm and "
-                       "shelf_width_mm = %g mm",
-                       p->channel_width_mm, g->r_shelf_out, p->dish_diameter_mm, 2.0 * wmin,
-                       wmax > 0.0 ? wmax : 0.0, p->channel_radius_mm, p->shelf_width_mm);
+                       "[channel] channel_width_mm = %g mm is too wide for the dish: with "
+                       "channel_radius_mm = %g mm and [dish] shelf_width_mm = %g mm the outer "
+                       "shelf ends at radius %g mm, and dish_diameter_mm = %g mm leaves no rim of "
+                       "2 x [dish] min_wall_mm = %g mm (lid ledge and wall); allowed "
+                       "channel_width_mm up to %.4g mm, or shelf_width_mm up to %.4g mm",
+                       p->channel_width_mm, p->channel_radius_mm, p->shelf_width_mm,
+                       g->r_shelf_out, p->dish_diameter_mm, 2.0 * wmin, fmax(wmax, 0.0),
+                       fmax(smax, 0.0));
     }
     double lid_lo = 2.0 * (g->r_shelf_out + wmin - clr), lid_hi = 2.0 * (g->r_dish - wmin - clr);
     if (g->r_lid_seat < g->r_shelf_out + wmin || g->r_lid_seat > g->r_dish - wmin)
@@ -120,7 +123,7 @@ static dl_status adapter_geometry(const dl_params *p, dl_dish *g, dl_err *err)
                        "outside the dish's centre island (radius %.4g mm: [dish] shelf_width_mm "
                        "= %g mm); allowed dust_cap_diameter_mm up to %.4g mm",
                        p->dust_cap_diameter_mm, g->r_screw, g->r_island, p->shelf_width_mm,
-                       2.0 * (g->r_island - g->r_cbore - 0.5 * DL_HW_PILOT_D_MM - clr));
+                       2.0 * (g->r_island - g->r_cbore + 0.5 * DL_HW_PILOT_D_MM - clr));
     g->z_cbore = DL_HW_SCREW_LEN_MM - DL_HW_PLATE_T_MM;
     if (g->z_island < g->z_cbore + DL_HW_HEAD_H_MM)
         return dl_fail(err, DL_EINVAL,
