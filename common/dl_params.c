@@ -40,7 +40,7 @@ static const dl_field fields[] = {
     F("shaker", max_level, "full scale", 0.5, 0.0, DL_LEVEL_CEILING, 0, "largest drive level ever sent"),
     F("channel", channel_radius_mm, "mm", 66.3, 5.0, 500.0, 0, "centreline radius of the annular channel"),
     F("channel", channel_width_mm, "mm", 7.5, 0.5, 50.0, 0, "channel width"),
-    F("channel", channel_depth_mm, "mm", 4.6, 0.5, 50.0, 0, "channel depth"),
+    F("channel", channel_depth_mm, "mm", 4.6, 0.5, 50.0, 0, "channel depth below the shelves"),
     F("channel", dish_diameter_mm, "mm", 158.0, 20.0, 1000.0, 0, "overall dish diameter"),
     /* The printed parts (droplab hardware): the cross-field rules (walls,
      * ledges, screws inside the island...) are in dl_hardware.c. */

@@ -47,7 +47,7 @@
 // lab-file keys, mm unless named
 channel_radius_mm      = 66.3; // [channel] centreline radius of the annular channel, mm
 channel_width_mm       = 7.5; // [channel] channel width, mm
-channel_depth_mm       = 4.6; // [channel] channel depth, mm
+channel_depth_mm       = 4.6; // [channel] channel depth below the shelves, mm
 dish_diameter_mm       = 158; // [channel] overall dish diameter, mm
 shelf_width_mm         = 3; // [dish] width of each thin-layer shelf beside the channel (about 2 capillary lengths), mm
 shelf_depth_mm         = 1; // [dish] oil depth over the shelves (fill level), mm
