@@ -65,9 +65,13 @@ static int run(int argc, char **argv)
         fprintf(msg,
                 "droplab hardware: adjusted the ring to N = %ld wavelengths of lambda_F = %g mm: "
                 "[channel] channel_radius_mm %.10g -> %.10g mm (the original radius holds "
-                "%.4f wavelengths and would need lambda_F = %.6g mm)\n",
+                "%.4f wavelengths and would need lambda_F = %.6g mm); put channel_radius_mm = "
+                "%.10g in the lab file too, so that the model uses the printed ring\n",
                 ring.n, p.wavelength_mm, old, p.channel_radius_mm, ring.wavelengths,
-                ring.wavelength_for_n_mm);
+                ring.wavelength_for_n_mm, p.channel_radius_mm);
+    } else if (adjust_radius) {
+        fprintf(msg, "droplab hardware: the ring already holds N = %ld wavelengths: radius kept\n",
+                ring.n);
     } else if (!ring.whole) {
         fprintf(stderr,
                 "droplab hardware: warning: the channel centreline (channel_radius_mm = %g mm) "

@@ -1109,6 +1109,20 @@ static void same_assignments(const char *path_a, const char *path_b)
     free(sb);
 }
 
+/* The example lab file of hardware/ loads and makes a printable kit. */
+static void test_example_lab(void **state)
+{
+    (void)state;
+    dl_params p;
+    dl_params_default(&p);
+    dl_err err;
+    if (dl_lab_load("hardware/lab-example.ini", &p, &err) != DL_OK)
+        fail_msg("%s", err.msg);
+    dl_dish g;
+    if (dl_hardware_geometry(&p, &g, &err) != DL_OK)
+        fail_msg("hardware/lab-example.ini: %s", err.msg);
+}
+
 static void test_committed_params_up_to_date(void **state)
 {
     (void)state;
@@ -1166,6 +1180,7 @@ static void test_cli(void **state)
     assert_non_null(strstr(log, "N = 88"));
     assert_non_null(strstr(log, "66.3 -> 66.52676621 mm"));
     assert_non_null(strstr(log, "would need lambda_F = 4.73381 mm"));
+    assert_non_null(strstr(log, "put channel_radius_mm = 66.52676621 in the lab file"));
     assert_null(strstr(log, "warning"));
     free(log);
     char *scad = slurp(out);
@@ -1296,6 +1311,7 @@ int main(void)
         cmocka_unit_test(test_stl_bad_input),
         cmocka_unit_test(test_geometry_defaults),
         cmocka_unit_test(test_geometry_refusals),
+        cmocka_unit_test(test_example_lab),
         cmocka_unit_test(test_committed_params_up_to_date),
         cmocka_unit_test(test_cli),
         cmocka_unit_test(test_render_defaults),
