@@ -1,4 +1,4 @@
-// droplab 0.1.0 (11d5c3c): hardware parameters (lab file: none, defaults; --adjust none)
+// droplab 0.1.0 (313d363): hardware parameters (lab file: none, defaults; --adjust none)
 // bath.frequency_hz = 80 Hz
 // bath.threshold_g = 4.29 g
 // bath.gamma_ratio = 1.0469999999999999 1

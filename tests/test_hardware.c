@@ -538,6 +538,39 @@ static double strip_area(double R, double a) { return a * sqrt(R * R - a * a) + 
  * below 1e-5 of the part). */
 #define VOL_REL 1e-4
 
+/* The dish's volume: its profile revolved (Pappus) on fn-gons, less the
+ * screw holes and the finger notch. */
+static double dish_volume(const dl_params *p, int fn)
+{
+    expect e = expected(p);
+    const double prof[][2] = {
+        {0, 0}, {e.rd, 0}, {e.rd, e.zr}, {e.rlid, e.zr}, {e.rlid, e.zl}, {e.rso, e.zl},
+        {e.rso, e.zs}, {e.rco, e.zs}, {e.rco, e.zf}, {e.rci, e.zf}, {e.rci, e.zs}, {e.ris, e.zs},
+        {e.ris, e.zi}, {0, e.zi}};
+    double k = polygon_k(fn);
+    double cr = DL_HW_CLEAR_D_MM / 2;
+    double holes = 3 * k * M_PI * (cr * cr * e.z_cb + e.r_cb * e.r_cb * (e.zi - e.z_cb));
+    double a = DL_HW_NOTCH_W_MM / 2;
+    double notch = (e.zr - e.zl) * (strip_area(e.rd, a) - strip_area(e.rlid, a));
+    double want = k * pappus(prof, (int)(sizeof prof / sizeof prof[0])) - holes - notch;
+    return want;
+}
+
+/* The adapter's volume: its profile revolved, less pilot holes and vents. */
+static double adapter_volume(const dl_params *p, int fn)
+{
+    expect e = expected(p);
+    double z0 = (e.rf - e.rb) * e.ts;
+    const double prof[][2] = {
+        {e.rb, 0}, {e.rf, z0}, {e.rf, e.z_fl}, {e.rt, e.z_gu}, {e.rt, e.zp}, {e.rp, e.zp},
+        {e.rp, e.H}, {0, e.H}, {0, e.zp}, {e.rb, e.zp}};
+    double k = polygon_k(fn), pr = DL_HW_PILOT_D_MM / 2, vr = DL_HW_VENT_D_MM / 2;
+    double holes = 3 * k * M_PI * pr * pr * DL_HW_PLATE_T_MM +
+                   4 * k * M_PI * vr * vr * p->adapter_wall_mm;
+    double want = k * pappus(prof, (int)(sizeof prof / sizeof prof[0])) - holes;
+    return want;
+}
+
 static void check_dish(const mesh *m, const dl_params *p, int fn, report *r)
 {
     expect e = expected(p);
@@ -602,16 +635,7 @@ static void check_dish(const mesh *m, const dl_params *p, int fn, report *r)
 
     size_t open = mesh_open_edges(m);
     rep_true(r, "closed, consistently oriented surface", open == 0);
-    const double prof[][2] = {
-        {0, 0}, {e.rd, 0}, {e.rd, e.zr}, {e.rlid, e.zr}, {e.rlid, e.zl}, {e.rso, e.zl},
-        {e.rso, e.zs}, {e.rco, e.zs}, {e.rco, e.zf}, {e.rci, e.zf}, {e.rci, e.zs}, {e.ris, e.zs},
-        {e.ris, e.zi}, {0, e.zi}};
-    double k = polygon_k(fn);
-    double cr = DL_HW_CLEAR_D_MM / 2;
-    double holes = 3 * k * M_PI * (cr * cr * e.z_cb + e.r_cb * e.r_cb * (e.zi - e.z_cb));
-    double a = DL_HW_NOTCH_W_MM / 2;
-    double notch = (e.zr - e.zl) * (strip_area(e.rd, a) - strip_area(e.rlid, a));
-    double want = k * pappus(prof, (int)(sizeof prof / sizeof prof[0])) - holes - notch;
+    double want = dish_volume(p, fn);
     rep_close(r, "volume, mm^3", mesh_volume(m), want, VOL_REL * want);
 }
 
@@ -666,14 +690,7 @@ static void check_adapter(const mesh *m, const dl_params *p, int fn, report *r)
         rep_close(r, what, n == 4 ? zs[2] - zs[1] : (double)NAN, DL_HW_VENT_D_MM, TOL_MM);
     }
     rep_true(r, "closed, consistently oriented surface", mesh_open_edges(m) == 0);
-    double z0 = (e.rf - e.rb) * e.ts;
-    const double prof[][2] = {
-        {e.rb, 0}, {e.rf, z0}, {e.rf, e.z_fl}, {e.rt, e.z_gu}, {e.rt, e.zp}, {e.rp, e.zp},
-        {e.rp, e.H}, {0, e.H}, {0, e.zp}, {e.rb, e.zp}};
-    double k = polygon_k(fn), pr = DL_HW_PILOT_D_MM / 2, vr = DL_HW_VENT_D_MM / 2;
-    double holes = 3 * k * M_PI * pr * pr * DL_HW_PLATE_T_MM +
-                   4 * k * M_PI * vr * vr * p->adapter_wall_mm;
-    double want = k * pappus(prof, (int)(sizeof prof / sizeof prof[0])) - holes;
+    double want = adapter_volume(p, fn);
     rep_close(r, "volume, mm^3", mesh_volume(m), want, VOL_REL * want);
 }
 
@@ -789,16 +806,17 @@ static void write_params(const char *path, const dl_params *p)
     assert_int_equal(fclose(fp), 0);
 }
 
-/* Renders tmpdir/MODEL.scad to tmpdir/OUT with $fn = TEST_FN and extra -D
+/* Renders tmpdir/MODEL.scad to tmpdir/OUT with $fn = fn_segments and extra -D
  * definitions; fails the test on an error or any OpenSCAD warning (an
  * unknown variable is only a warning there, and would draw a wrong part). */
-static void render(const char *model, const char *out, const char *format, const char *extra)
+static void render(const char *model, const char *out, const char *format, int fn_segments,
+                   const char *extra)
 {
     char scad[512], stl[512], log[512], fn[32];
     snprintf(scad, sizeof scad, "%s/%s.scad", tmpdir, model);
     path_in(stl, sizeof stl, out);
     path_in(log, sizeof log, "openscad.log");
-    snprintf(fn, sizeof fn, "$fn=%d", TEST_FN);
+    snprintf(fn, sizeof fn, "$fn=%d", fn_segments);
     char *argv[12];
     int a = 0;
     argv[a++] = openscad;
@@ -824,7 +842,7 @@ static void render(const char *model, const char *out, const char *format, const
 
 static void stage_models(const dl_params *p)
 {
-    static const char *files[] = {"droplab.scad", "dish.scad", "adapter.scad"};
+    static const char *files[] = {"droplab.scad", "dish.scad", "adapter.scad", "assembly.scad"};
     for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
         char from[256], to[512];
         snprintf(from, sizeof from, "hardware/%s", files[i]);
@@ -1212,8 +1230,8 @@ static void render_and_check(const dl_params *p, const char *label)
 {
     printf("%s\n", label);
     stage_models(p);
-    render("dish", "dish.stl", "asciistl", NULL);
-    render("adapter", "adapter.stl", "binstl", NULL);
+    render("dish", "dish.stl", "asciistl", TEST_FN, NULL);
+    render("adapter", "adapter.stl", "binstl", TEST_FN, NULL);
     mesh m;
     report r = {0};
     load_mesh("dish.stl", &m);
@@ -1260,6 +1278,34 @@ static void test_render_variant(void **state)
     p.channel_radius_mm = ring.radius_for_n_mm;
     assert_int_equal(ring.n, 70);
     render_and_check(&p, "a 120 mm dish, ring of 70 x 4.5 mm, 4-inch speaker, flat cone");
+}
+
+/* The assembly view: the dish on the adapter's plate.  Rendered coarser
+ * ($fn = 48: the union is the slow step) and checked as a whole: height,
+ * one closed surface, and the two parts' volumes added (they touch on the
+ * plate only).  The cover, oil and frame are background objects (%), which
+ * OpenSCAD does not export. */
+#define ASM_FN 48
+static void test_render_assembly(void **state)
+{
+    (void)state;
+    dl_params p;
+    dl_params_default(&p);
+    stage_models(&p);
+    render("assembly", "assembly.stl", "binstl", ASM_FN, NULL);
+    mesh m;
+    load_mesh("assembly.stl", &m);
+    expect e = expected(&p);
+    report r = {0};
+    box b = mesh_box(&m);
+    rep_close(&r, "assembly height (adapter + dish)", b.hi[2] - b.lo[2], e.H + e.zr, TOL_MM);
+    rep_close(&r, "assembly diameter", 2 * b.r_max, p.dish_diameter_mm, TOL_MM);
+    rep_true(&r, "closed, consistently oriented surface", mesh_open_edges(&m) == 0);
+    double want = dish_volume(&p, ASM_FN) + adapter_volume(&p, ASM_FN);
+    rep_close(&r, "volume = dish + adapter, mm^3", mesh_volume(&m), want, VOL_REL * want);
+    mesh_free(&m);
+    if (r.failures)
+        fail_msg("assembly: %d of %d checks failed\n%s", r.failures, r.checks, r.text);
 }
 
 /* Must fail: a part that differs from the lab file (here the channel's
@@ -1316,6 +1362,7 @@ int main(void)
         cmocka_unit_test(test_cli),
         cmocka_unit_test(test_render_defaults),
         cmocka_unit_test(test_render_variant),
+        cmocka_unit_test(test_render_assembly),
         cmocka_unit_test(test_render_broken_part),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
