@@ -111,7 +111,7 @@ stl: deps
 	$(DROPLAB) hardware $(if $(LAB),--lab $(LAB)) --adjust $(or $(ADJUST),none) \
 	    --out $(BUILD)/hardware/params.scad
 	for m in $(HW_MODELS); do \
-	    env -u DISPLAY openscad -o $(BUILD)/hardware/$$m.stl $(BUILD)/hardware/$$m.scad || exit 1; \
+	    env -u DISPLAY openscad -q -o $(BUILD)/hardware/$$m.stl $(BUILD)/hardware/$$m.scad || exit 1; \
 	done
 
 # The suite again, built with AddressSanitizer and UBSan in its own tree.
