@@ -11,5 +11,6 @@ extern const dl_command cmd_params;
 extern const dl_command cmd_simulate;
 extern const dl_command cmd_scenes;
 extern const dl_command cmd_bench;
+extern const dl_command cmd_hardware;
 
 #endif

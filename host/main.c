@@ -14,6 +14,7 @@ const dl_command *const dl_commands[] = {
     &cmd_simulate,
     &cmd_scenes,
     &cmd_bench,
+    &cmd_hardware,
     NULL,
 };
 
