@@ -51,7 +51,7 @@ FWLIB := $(if $(FWCORE_SRC),$(BUILD)/libshaker.a)
 DROPLAB := $(BUILD)/droplab
 SHAKER := $(if $(FW_SRC),$(BUILD)/shaker)
 
-.PHONY: all deps test demo bench sanitize clean check-deps stl
+.PHONY: all deps test demo bench sanitize clean FORCE stl
 .DEFAULT_GOAL := all
 
 all: $(DROPLAB) $(SHAKER) $(TEST_BIN)
@@ -69,6 +69,14 @@ deps:
 	    $$sudo apt-get update -qq && $$sudo env DEBIAN_FRONTEND=noninteractive \
 	        apt-get install -y -qq --no-install-recommends $$missing; \
 	fi
+
+# Objects that print the version are rebuilt when the commit changes.
+REV_USERS := $(shell grep -l 'DROPLAB_GIT\|DROPLAB_VERSION' common/*.c host/*.c firmware/*.c 2>/dev/null)
+$(REV_USERS:%.c=$(BUILD)/%.o) $(TEST_BIN): $(BUILD)/rev.stamp
+$(BUILD)/rev.stamp: FORCE
+	@mkdir -p $(BUILD)
+	@echo '$(VERSION) $(GIT_REV)' | cmp -s - $@ || echo '$(VERSION) $(GIT_REV)' > $@
+FORCE:
 
 $(BUILD)/%.o: %.c
 	@mkdir -p $(dir $@)
