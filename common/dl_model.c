@@ -30,6 +30,9 @@ dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
     m->max_flight = p->max_flight_TF;
     m->max_halvings = (long)p->max_halvings;
     m->solver_tol = p->solver_tolerance;
+    m->law = &dl_law_paper;
+    m->e_normal = -1.0;
+    m->e_tangential = -1.0;
     return DL_OK;
 }
 

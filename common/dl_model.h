@@ -12,6 +12,8 @@
 #include "dl_params.h"
 #include "dl_time.h"
 
+#include <stddef.h>
+
 typedef struct dl_model {
     /* the dimensionless set */
     double A;        /* A*, wave amplitude */
@@ -30,6 +32,12 @@ typedef struct dl_model {
     double max_flight;
     long max_halvings;
     double solver_tol; /* impact-time tolerance of the non-paper solvers */
+    /* collision law (dl_law below); NULL or &dl_law_paper = the author's law */
+    const struct dl_law *law;
+    /* constant restitution coefficients of the classic law, 1; a negative
+     * value (the default, -1) selects the author's Weber-number fits */
+    double e_normal;
+    double e_tangential;
     /* what it was built from, for output headers */
     dl_params params;
     dl_derived derived;
@@ -78,6 +86,35 @@ typedef struct dl_impact {
  * quantity, on any non-finite value or a zero Weber number. */
 dl_status dl_impact_paper(const dl_model *m, const dl_launch *L, double t_star,
                           int first, dl_impact *out, dl_err *err);
+
+/* Collision laws as a const strategy table (GSL style).  `impact` has the
+ * contract of dl_impact_paper: the launch state after a contact at t_star
+ * after launch L, DL_ENUMERIC on any non-finite value. */
+typedef struct dl_law {
+    const char *name;
+    dl_status (*impact)(const dl_model *m, const dl_launch *L, double t_star, int first,
+                        dl_impact *out, dl_err *err);
+} dl_law;
+
+/* The author's law (dl_impact_paper). */
+extern const dl_law dl_law_paper;
+/* The classic bouncing-ball law, in physical units: the droplet velocity
+ * relative to the surface point (which moves vertically at Psi_T) is split
+ * along the surface normal and tangent (slope Psi_x Y/lambda_F); the normal
+ * part is reversed and scaled by e_N, the tangential part scaled by e_T, and
+ * the surface velocity added back.  e_N, e_T are m->e_normal/e_tangential
+ * when >= 0, else the author's fits C_N(We), C_T(We) with We from the
+ * relative normal speed.  Mirror-symmetric in x; the new gap rate is exactly
+ * -e_N times the old one.  `first` has no special form (frame-invariant). */
+extern const dl_law dl_law_classic;
+
+const dl_law *dl_law_find(const char *name);
+/* The known law names, comma separated, into buf. */
+void dl_law_list(char *buf, size_t size);
+
+/* The model's law (m->law, or the paper law when NULL). */
+dl_status dl_model_impact(const dl_model *m, const dl_launch *L, double t_star, int first,
+                          dl_impact *out, dl_err *err);
 
 /* The paper's initial condition: at rest at height 1.1 (A* + 1) above x0. */
 dl_launch dl_initial_launch(const dl_model *m, double x0, dl_time T0);

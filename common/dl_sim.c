@@ -45,9 +45,9 @@ static dl_verdict paper_first_contact(const dl_model *m, const dl_launch *L, dou
     return DL_CONTACT_NONE;
 }
 
-const dl_solver dl_solver_paper = {"paper", paper_first_contact, 1};
+const dl_solver dl_solver_paper = {"paper", paper_first_contact, 1, NULL, NULL};
 
-static const dl_solver *const solvers[] = {&dl_solver_paper};
+static const dl_solver *const solvers[] = {&dl_solver_paper, &dl_solver_certified};
 
 const dl_solver *dl_solver_find(const char *name)
 {
@@ -75,6 +75,17 @@ void dl_sim_start(dl_sim *s, const dl_model *m, const dl_solver *solver, double 
     s->t_from = 0.0;
 }
 
+void dl_sim_start_state(dl_sim *s, const dl_model *m, const dl_solver *solver,
+                        const dl_launch *L)
+{
+    memset(s, 0, sizeof *s);
+    s->m = m;
+    s->solver = solver ? solver : &dl_solver_paper;
+    s->cur = *L;
+    s->phase = DL_PHASE_FLIGHT;
+    s->t_from = 0.0;
+}
+
 static dl_status search_failed(const dl_sim *s, dl_verdict v, dl_err *err)
 {
     return dl_fail(err, DL_ENUMERIC,
@@ -89,7 +100,7 @@ static dl_status search_failed(const dl_sim *s, dl_verdict v, dl_err *err)
 static dl_status do_impact(dl_sim *s, double t_star, int first, dl_event *ev, dl_err *err)
 {
     dl_impact imp;
-    dl_status st = dl_impact_paper(s->m, &s->cur, t_star, first, &imp, err);
+    dl_status st = dl_model_impact(s->m, &s->cur, t_star, first, &imp, err);
     if (st != DL_OK)
         return st;
     ev->kind = first ? DL_EV_FIRST_IMPACT : DL_EV_IMPACT;
@@ -108,6 +119,8 @@ static dl_status do_impact(dl_sim *s, double t_star, int first, dl_event *ev, dl
 
 dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
 {
+    if (s->solver->next)
+        return s->solver->next(s, ev, err);
     const dl_model *m = s->m;
     memset(ev, 0, sizeof *ev);
     for (;;) {

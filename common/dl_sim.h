@@ -15,6 +15,9 @@
 
 #include "dl_model.h"
 
+struct dl_sim;
+struct dl_event;
+
 /* Contact search strategies (GSL-style const tables). */
 typedef enum dl_verdict {
     DL_CONTACT_HIT,    /* a contact at *t_hit */
@@ -32,6 +35,12 @@ typedef struct dl_solver {
     /* Paper mode keeps an unconverged bisection's last point, as the
      * author's code did; other solvers treat it as a failure. */
     int accepts_unconverged;
+    /* The declared depth threshold, Y: no contact whose gap dips deeper than
+     * this below the surface is ever skipped.  NULL: no guarantee (paper). */
+    double (*depth_threshold)(const dl_model *m);
+    /* The solver's own event loop (analytic sticking and lift-off), used by
+     * dl_sim_next instead of the generic one when non-NULL. */
+    dl_status (*next)(struct dl_sim *s, struct dl_event *ev, dl_err *err);
 } dl_solver;
 
 /* The author's numerics: fixed steps of m->dt; at the first step on or below
@@ -41,6 +50,26 @@ typedef struct dl_solver {
  * the bath) keeps its last midpoint, as the author's code did. */
 extern const dl_solver dl_solver_paper;
 
+/* The certified solver (dl_certified.c): the first contact after a launch
+ * with the guarantee that no dip deeper than max(m->solver_tol, 1e-13) Y is
+ * skipped, from a bound on the gap's third derivative along the path (the
+ * flight is a parabola, the surface three sinusoids along it), refined by a
+ * safeguarded Newton iteration that keeps the root bracketed to m->solver_tol
+ * in time.  Its event loop replaces shadowing by analytic sticking: a settling
+ * sequence of impacts is summed as a geometric series, the droplet then rides
+ * the surface (keeping v_x) and lifts off when G + d2Psi/dT2 along its path
+ * turns negative. */
+extern const dl_solver dl_solver_certified;
+
+/* The certified search with explicit settings: the first t in (t_from,
+ * t_from + window] where the gap of L is <= 0, no dip deeper than `depth` (Y)
+ * skipped, refined to `tol` (T_F).  *work counts gap evaluations (may be
+ * NULL).  A launch already deeper than `depth` below the surface is a hit at
+ * t_from. */
+dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_from,
+                                double window, double depth, double tol, double *t_hit,
+                                long *work);
+
 const dl_solver *dl_solver_find(const char *name);
 /* The known solver names, comma separated, into buf. */
 void dl_solver_list(char *buf, size_t size);
@@ -48,7 +77,10 @@ void dl_solver_list(char *buf, size_t size);
 typedef enum dl_event_kind {
     DL_EV_FIRST_IMPACT, /* the first impact, from rest */
     DL_EV_IMPACT,       /* an ordinary impact (a row of the author's output) */
-    DL_EV_SNAP          /* shadowing: placed back onto the surface */
+    DL_EV_SNAP,         /* shadowing: placed back onto the surface */
+    DL_EV_STICK,        /* certified: impacts accumulated, the droplet rides the surface
+                           (also repeated every max_flight while it stays on it) */
+    DL_EV_LIFTOFF       /* certified: the droplet leaves the surface tangentially */
 } dl_event_kind;
 
 typedef struct dl_event {
@@ -62,7 +94,9 @@ typedef struct dl_event {
 typedef enum dl_phase {
     DL_PHASE_FIRST,  /* falling from rest towards the first impact */
     DL_PHASE_FLIGHT, /* flying after an impact (or after shadowing ended) */
-    DL_PHASE_SHADOW  /* shadowing the surface */
+    DL_PHASE_SHADOW, /* shadowing the surface */
+    DL_PHASE_SETTLING, /* certified: the accumulation ends (stick) t_from after cur */
+    DL_PHASE_STUCK   /* certified: riding the surface from cur */
 } dl_phase;
 
 typedef struct dl_sim {
@@ -74,11 +108,19 @@ typedef struct dl_sim {
     long impacts;
     long snaps;
     long unconverged; /* paper-mode bisections that kept their last point */
+    long sticks;      /* certified: accumulations finished analytically */
+    long liftoffs;    /* certified */
+    long work;        /* certified: gap evaluations so far (bounded work per event) */
 } dl_sim;
 
 /* The paper's start: rest at 1.1 (A* + 1) above x0, at time T0. */
 void dl_sim_start(dl_sim *s, const dl_model *m, const dl_solver *solver, double x0,
                   dl_time T0);
+
+/* An explicit launch state: the droplet flies from L (an ordinary flight:
+ * its next contact is an ordinary impact, not the first-impact form). */
+void dl_sim_start_state(dl_sim *s, const dl_model *m, const dl_solver *solver,
+                        const dl_launch *L);
 
 /* Advances to the next event.  DL_ENUMERIC with a message when the search
  * finds no contact within max_flight, fails to converge, or the impact law

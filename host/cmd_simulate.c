@@ -50,7 +50,7 @@ static void emit_position(void *user, long k, dl_time T, double x)
 
 static void write_impact(FILE *fp, const dl_params *p, const dl_event *ev)
 {
-    static const char *kinds[] = {"first", "impact", "snap"};
+    static const char *kinds[] = {"first", "impact", "snap", "stick", "liftoff"};
     const dl_launch *s = &ev->state;
     double T = dl_time_to_double(s->T);
     fprintf(fp, "%s,%.10f,%.12f,%.10f,%.12f,%.10f,%.9f,%.9f,%.9f,%.9f,%.10g,%.10g,%.10g,%d\n",
