@@ -95,6 +95,30 @@ int cli_solver(const char *cmd, const char *name, const char *tol, dl_params *p,
     return 0;
 }
 
+int cli_law(const char *cmd, const char *name, const char *e_normal, const char *e_tangential,
+            dl_model *m)
+{
+    const dl_law *law = dl_law_find(name ? name : "paper");
+    if (!law) {
+        char list[256];
+        dl_law_list(list, sizeof list);
+        cli_error(cmd, "--law: unknown collision law '%s' (allowed: %s)", name, list);
+        return 1;
+    }
+    if ((e_normal || e_tangential) && law != &dl_law_classic) {
+        cli_error(cmd, "--restitution-normal/--restitution-tangential need --law classic "
+                       "(the paper law uses the author's Weber-number fits)");
+        return 1;
+    }
+    m->law = law;
+    if (e_normal && cli_double(cmd, "--restitution-normal", e_normal, 0.0, 1.0, &m->e_normal))
+        return 1;
+    if (e_tangential &&
+        cli_double(cmd, "--restitution-tangential", e_tangential, 0.0, 1.0, &m->e_tangential))
+        return 1;
+    return 0;
+}
+
 const char cli_help_params[] =
     "  --lab FILE       lab file (INI) overriding any parameter (droplab params --keys)\n"
     "  --gamma R        forcing gamma/gamma_F (default 1.047; 0 to 2)\n";

@@ -43,6 +43,14 @@ struct dl_solver;
 int cli_solver(const char *cmd, const char *name, const char *tol, dl_params *p,
                const struct dl_solver **out);
 
+/* --law NAME, --restitution-normal E, --restitution-tangential E (each may
+ * be NULL): sets the model's collision law and constant coefficients (0 to
+ * 1).  Constant coefficients need the classic law.  Call after
+ * dl_model_init.  Prints the message and returns nonzero on error. */
+struct dl_model;
+int cli_law(const char *cmd, const char *name, const char *e_normal, const char *e_tangential,
+            struct dl_model *m);
+
 /* Lists the -- options shared by the simulating commands, for --help. */
 extern const char cli_help_params[];
 

@@ -18,8 +18,16 @@ static void help(void)
            "file it prints a short summary.  FILE may be '-' for standard output.\n\n%s"
            "  --x0 X           start position, wavelengths (default 0.37)\n"
            "  --T-max T        length of the run, Faraday periods (default 80; > 0)\n"
-           "  --solver NAME    contact search: paper (default)\n"
+           "  --solver NAME    contact search: paper (default) or certified\n"
            "  --tol T          impact-time tolerance of non-paper solvers, T_F\n"
+           "  --law NAME       collision law: paper (default) or classic\n"
+           "  --restitution-normal E, --restitution-tangential E\n"
+           "                   constant coefficients of the classic law (0 to 1)\n"
+           "  --T0 T           start time, Faraday periods (default 0)\n"
+           "  --y0 Y, --vx0 V, --vy0 V\n"
+           "                   explicit launch state (Y, lambda_F/T_F, Y/T_F): the droplet\n"
+           "                   flies from (T0, x0, y0) with this velocity and its first\n"
+           "                   contact is an ordinary impact (default: rest at 1.1 (A* + 1))\n"
            "  --impacts FILE   CSV, one row per impact: the dimensionless launch state,\n"
            "                   the same in mm and mm/s, We, C_N, C_T, shadow_start\n"
            "  --snaps          also write the shadowing snaps as rows (kind = snap)\n"
@@ -31,8 +39,10 @@ static void help(void)
 
 typedef struct sim_opts {
     const char *lab, *gamma, *impacts, *positions, *solver, *tol;
+    const char *law, *e_n, *e_t;
     double x0, T_max, rate;
-    int snaps;
+    double T0, y0, vx0, vy0;
+    int snaps, explicit_launch, y0_given;
 } sim_opts;
 
 typedef struct pos_ctx {
@@ -73,6 +83,8 @@ static int simulate(const sim_opts *o)
         cli_error("simulate", "%s", err.msg);
         return 1;
     }
+    if (cli_law("simulate", o->law, o->e_n, o->e_t, &m))
+        return 2;
     dl_out imp = {0}, pos = {0};
     if (o->impacts && dl_out_open(&imp, o->impacts, &err) != DL_OK) {
         cli_error("simulate", "--impacts %s", err.msg);
@@ -83,11 +95,25 @@ static int simulate(const sim_opts *o)
         cli_error("simulate", "--positions %s", err.msg);
         return 1;
     }
+    dl_sim s;
+    dl_time T0 = dl_time_make(o->T0);
+    dl_sim_start(&s, &m, solver, o->x0, T0);
+    if (o->explicit_launch) {
+        dl_launch L = s.cur;
+        if (o->y0_given)
+            L.y = o->y0;
+        L.vx = o->vx0;
+        L.vy = o->vy0;
+        dl_sim_start_state(&s, &m, solver, &L);
+    }
     char what[256];
-    snprintf(what, sizeof what, "simulate --x0 %.10g --T-max %.10g --solver %s", o->x0, o->T_max,
-             solver->name);
+    snprintf(what, sizeof what, "simulate --x0 %.10g --T-max %.10g --solver %s --law %s", o->x0,
+             o->T_max, solver->name, m.law->name);
     if (imp.fp) {
         dl_write_header(imp.fp, what, &p);
+        if ((o->explicit_launch || o->T0 != 0.0))
+            fprintf(imp.fp, "# launch: T0 = %.17g, x0 = %.17g, y0 = %.17g, vx0 = %.17g, vy0 = %.17g\n",
+                    o->T0, s.cur.x, s.cur.y, s.cur.vx, s.cur.vy);
         fprintf(imp.fp, "kind,T_TF,x_lambda,y_Y,vx_lambda_per_TF,vy_Y_per_TF,t_s,x_mm,vx_mm_per_s,"
                         "vy_mm_per_s,We,C_N,C_T,shadow_start\n");
     }
@@ -99,12 +125,9 @@ static int simulate(const sim_opts *o)
         fprintf(pos.fp, "t_s,T_TF,x_lambda,x_mm\n");
     }
 
-    dl_sim s;
-    dl_time T0 = dl_time_make(0.0);
-    dl_sim_start(&s, &m, solver, o->x0, T0);
     dl_sampler smp;
     dl_sampler_init(&smp, T0, dl_s_to_T(&p, 1.0 / o->rate), &s.cur);
-    dl_time T_end = dl_time_make(o->T_max);
+    dl_time T_end = dl_time_make(o->T0 + o->T_max);
     dl_event ev;
     dl_launch flight = s.cur; /* the flight in progress at the last event kept */
     long impacts = 0, snaps = 0, shadow_starts = 0;
@@ -123,7 +146,7 @@ static int simulate(const sim_opts *o)
         impacts += ev.kind != DL_EV_SNAP;
         snaps += ev.kind == DL_EV_SNAP;
         if ((s.impacts & 1023) == 0)
-            cli_progress_update(&pg, dl_time_to_double(ev.state.T));
+            cli_progress_update(&pg, dl_time_to_double(ev.state.T) - o->T0);
     }
     cli_progress_end(&pg);
     if (st != DL_OK) {
@@ -151,6 +174,9 @@ static int simulate(const sim_opts *o)
             p.gamma_ratio, o->x0, o->T_max, seconds, impacts, shadow_starts, snaps,
             dl_x_to_mm(&p, o->x0),
             dl_x_to_mm(&p, x_end), x_end - o->x0);
+    if (s.sticks || s.liftoffs)
+        fprintf(sum, "  %ld stick(s) (settling summed analytically), %ld lift-off(s)\n", s.sticks,
+                s.liftoffs);
     if (s.unconverged)
         fprintf(sum, "  note: %ld paper-mode bisection(s) kept their last point (start inside the bath)\n",
                 s.unconverged);
@@ -164,7 +190,12 @@ static int run(int argc, char **argv)
         {"x0", required_argument, 0, 'x'},        {"T-max", required_argument, 0, 'T'},
         {"impacts", required_argument, 0, 'i'},   {"positions", required_argument, 0, 'p'},
         {"rate", required_argument, 0, 'r'},      {"solver", required_argument, 0, 's'},
-        {"snaps", no_argument, 0, 'S'},           {"tol", required_argument, 0, 't'},           {"help", no_argument, 0, 'h'},
+        {"snaps", no_argument, 0, 'S'},           {"tol", required_argument, 0, 't'},
+        {"law", required_argument, 0, 'L'},       {"restitution-normal", required_argument, 0, 'n'},
+        {"restitution-tangential", required_argument, 0, 'e'},
+        {"T0", required_argument, 0, '0'},        {"y0", required_argument, 0, 'y'},
+        {"vx0", required_argument, 0, 'u'},       {"vy0", required_argument, 0, 'v'},
+        {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
     sim_opts o = {.x0 = 0.37, .T_max = 80.0, .rate = 30.0, .solver = "paper"};
     int c, rate_given = 0;
@@ -191,6 +222,28 @@ static int run(int argc, char **argv)
         case 's': o.solver = optarg; break;
         case 't': o.tol = optarg; break;
         case 'S': o.snaps = 1; break;
+        case 'L': o.law = optarg; break;
+        case 'n': o.e_n = optarg; break;
+        case 'e': o.e_t = optarg; break;
+        case '0':
+            if (cli_double("simulate", "--T0", optarg, 0.0, 1e12, &o.T0))
+                return 2;
+            break;
+        case 'y':
+            if (cli_double("simulate", "--y0", optarg, -1e6, 1e6, &o.y0))
+                return 2;
+            o.explicit_launch = o.y0_given = 1;
+            break;
+        case 'u':
+            if (cli_double("simulate", "--vx0", optarg, -1e3, 1e3, &o.vx0))
+                return 2;
+            o.explicit_launch = 1;
+            break;
+        case 'v':
+            if (cli_double("simulate", "--vy0", optarg, -1e6, 1e6, &o.vy0))
+                return 2;
+            o.explicit_launch = 1;
+            break;
         case 'h': help(); return 0;
         default: help(); return 2;
         }
