@@ -1,0 +1,66 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#ifndef DROPLAB_TESTS_SOLVER_UTIL_H
+#define DROPLAB_TESTS_SOLVER_UTIL_H
+
+/* Helpers shared by the solver tests (static: each test is one program). */
+
+#include <math.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <cmocka.h>
+
+#include "dl_sim.h"
+
+/* A tolerance assertion that prints expected, actual and tolerance. */
+#define ASSERT_CLOSE(what, expected, actual, tol)                                              \
+    do {                                                                                     \
+        double e_ = (expected), a_ = (actual), t_ = (tol);                                   \
+        if (!(fabs(e_ - a_) <= t_))                                                          \
+            fail_msg("%s: expected %.17g, got %.17g (difference %.3g > tolerance %.3g)",     \
+                     (what), e_, a_, fabs(e_ - a_), t_);                                     \
+    } while (0)
+
+/* A model from the defaults with gamma/gamma_F = ratio (A* = 0 at or below 1). */
+static inline void model_ratio(dl_model *m, double ratio, double solver_tol)
+{
+    dl_params p;
+    dl_err err;
+    dl_params_default(&p);
+    p.gamma_ratio = ratio;
+    p.solver_tolerance = solver_tol;
+    if (dl_model_init(m, &p, &err) != DL_OK)
+        fail_msg("model: %s", err.msg);
+}
+
+/* A* = 0 and gamma* = g_star: the bouncing ball on a vibrating plate. */
+static inline void model_ball(dl_model *m, double g_star, double e, double solver_tol)
+{
+    model_ratio(m, g_star / 4.29, solver_tol);
+    m->law = &dl_law_classic;
+    m->e_normal = e;
+    m->e_tangential = e;
+}
+
+static inline void next_ok(dl_sim *s, dl_event *ev)
+{
+    dl_err err;
+    dl_status st = dl_sim_next(s, ev, &err);
+    if (st != DL_OK)
+        fail_msg("dl_sim_next: %s", err.msg);
+}
+
+/* The next impact (skipping stick and lift-off events). */
+static inline void next_impact(dl_sim *s, dl_event *ev)
+{
+    do
+        next_ok(s, ev);
+    while (ev->kind != DL_EV_IMPACT && ev->kind != DL_EV_FIRST_IMPACT);
+}
+
+static inline double T_of(const dl_event *ev) { return dl_time_to_double(ev->state.T); }
+
+#endif

@@ -1,0 +1,284 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* The A* = 0 limit: a ball on a sinusoidally vibrating plate with the
+ * classic law and constant restitution e, against its analytic orbits.
+ *
+ * Plate: s(T) = gamma cos(theta), theta = 2 pi (2T - phi), so omega = 4 pi
+ * and G = omega^2: gamma_s is the classic Gamma.  A period-n orbit (flight of
+ * n plate periods, t_f = n/2) needs v+ = G t_f/2 and a plate velocity
+ * u_s = v+ (1-e)/(1+e) at impact, i.e. sin theta_s = -Gamma_n/gamma with
+ * Gamma_n = pi n (1-e)/(1+e): it exists for gamma >= Gamma_n.  Linearising
+ * the impact map (T_k, v_k) -> (T_k+1, v_k+1) about it gives
+ *     J = [[1, (1+e)/G], [(1+e) a_s, ((1+e) a_s + e G)(1+e)/G - e]],
+ * det J = e^2, tr J = 1 + e^2 + (1+e)^2 a_s/G with a_s = -G gamma cos theta_s:
+ * stable for cos theta_s > 0 up to the period doubling tr J = -(1 + e^2),
+ * gamma_PD = sqrt(Gamma_n^2 + (2 (1+e^2)/(1+e)^2)^2). */
+#include "solver_util.h"
+
+#define E_REST 0.5
+
+typedef struct orbit {
+    double Gamma_n, theta, T_star, v_star, a_over_G, lambda1;
+    int real_eigen;
+} orbit;
+
+static orbit orbit_of(const dl_model *m, int n, double e)
+{
+    orbit o;
+    o.Gamma_n = M_PI * n * (1.0 - e) / (1.0 + e);
+    const double g = m->gamma;
+    o.theta = -asin(o.Gamma_n / g); /* the stable branch: cos theta* > 0 */
+    double T = 0.5 * (m->phi + o.theta / (2.0 * M_PI));
+    while (T < 0.0)
+        T += 0.5;
+    o.T_star = T;
+    o.v_star = 4.0 * M_PI * M_PI * n; /* G t_f / 2 */
+    o.a_over_G = -g * cos(o.theta);
+    const double tr = 1.0 + e * e + (1.0 + e) * (1.0 + e) * o.a_over_G, det = e * e;
+    const double disc = tr * tr - 4.0 * det;
+    o.real_eigen = disc > 0.0;
+    o.lambda1 = o.real_eigen ? (tr < 0.0 ? 0.5 * (tr - sqrt(disc)) : 0.5 * (tr + sqrt(disc)))
+                             : sqrt(det);
+    return o;
+}
+
+static double gamma_pd(int n, double e)
+{
+    const double G1 = M_PI * n * (1.0 - e) / (1.0 + e), q = 2.0 * (1.0 + e * e) / ((1.0 + e) * (1.0 + e));
+    return sqrt(G1 * G1 + q * q);
+}
+
+static void start_on(dl_sim *s, const dl_model *m, const orbit *o, double dv)
+{
+    dl_launch L;
+    L.T = dl_time_make(o->T_star);
+    L.x = 0.3;
+    L.y = m->gamma * cos(o->theta) + m->R;
+    L.vx = 0.0;
+    L.vy = o->v_star + dv;
+    dl_sim_start_state(s, m, &dl_solver_certified, &L);
+}
+
+/* On the orbit the solver repeats it: impact k at T* + k n/2 with v*.  The
+ * orbit is stable, so the solver's errors (tol 1e-12) do not grow: 1e-9. */
+static void check_on_orbit(double g_star, int n)
+{
+    dl_model m;
+    model_ball(&m, g_star, E_REST, 1e-12);
+    orbit o = orbit_of(&m, n, E_REST);
+    dl_sim s;
+    dl_event ev;
+    start_on(&s, &m, &o, 0.0);
+    for (int k = 1; k <= 40; k++) {
+        next_impact(&s, &ev);
+        ASSERT_CLOSE("impact time on the orbit", o.T_star + 0.5 * n * k, T_of(&ev), 1e-9);
+        ASSERT_CLOSE("launch speed on the orbit", o.v_star, ev.state.vy, 1e-9 * o.v_star);
+        assert_true(ev.state.vx == 0.0); /* flat plate: no horizontal kick at all */
+    }
+}
+
+/* The growth of a small perturbation per impact is the Jacobian's dominant
+ * eigenvalue: measured from delta_{k+1}/delta_k after the subdominant one
+ * (|lambda2| = e^2/|lambda1|) has died out; 2 % covers the remaining
+ * transient and the O(delta) nonlinearity (delta ~ 1e-7 v*). */
+static double perturbation_ratio(double g_star, int n, int K, double *d_end, double *d_0)
+{
+    dl_model m;
+    model_ball(&m, g_star, E_REST, 1e-13);
+    orbit o = orbit_of(&m, n, E_REST);
+    dl_sim s;
+    dl_event ev;
+    const double dv = 1e-7 * o.v_star;
+    start_on(&s, &m, &o, dv);
+    double prev = dv, cur = dv;
+    for (int k = 1; k <= K; k++) {
+        next_impact(&s, &ev);
+        prev = cur;
+        cur = ev.state.vy - o.v_star;
+    }
+    *d_end = cur;
+    *d_0 = dv;
+    return cur / prev;
+}
+
+static void test_period1_exists_and_stable(void **state)
+{
+    (void)state;
+    const double G1 = M_PI * (1.0 - E_REST) / (1.0 + E_REST);
+    check_on_orbit(1.03 * G1, 1);      /* just above the existence threshold */
+    check_on_orbit(1.30, 1);           /* mid-range */
+    check_on_orbit(0.97 * gamma_pd(1, E_REST), 1); /* just below period doubling */
+}
+
+static void test_period1_below_existence(void **state)
+{
+    (void)state;
+    /* Below Gamma_1 no plate phase gives the needed velocity: started at the
+     * best one (largest plate velocity) with v*, the flights drift off n/2. */
+    dl_model m;
+    const double G1 = M_PI * (1.0 - E_REST) / (1.0 + E_REST);
+    model_ball(&m, 0.97 * G1, E_REST, 1e-12);
+    orbit o = orbit_of(&m, 1, E_REST);
+    o.theta = -M_PI / 2.0;
+    o.T_star = 0.5 * (m.phi - 0.25) + 0.5;
+    dl_sim s;
+    dl_event ev;
+    start_on(&s, &m, &o, 0.0);
+    double worst = 0.0;
+    for (int k = 0; k < 30; k++) {
+        next_ok(&s, &ev);
+        if (ev.kind != DL_EV_IMPACT)
+            worst = 1.0; /* sticking: certainly off the orbit */
+        else if (fabs(ev.t_flight - 0.5) > worst)
+            worst = fabs(ev.t_flight - 0.5);
+    }
+    if (!(worst > 1e-2))
+        fail_msg("below the existence threshold the flights stayed within %g of 1/2", worst);
+}
+
+static void test_period_doubling_eigenvalue(void **state)
+{
+    (void)state;
+    const double gpd = gamma_pd(1, E_REST);
+    double d_end, d0;
+    dl_model m;
+    /* below: decays at the rate lambda1 (-0.79) */
+    model_ball(&m, 0.97 * gpd, E_REST, 1e-13);
+    orbit o = orbit_of(&m, 1, E_REST);
+    assert_true(o.real_eigen && fabs(o.lambda1) < 1.0);
+    double r = perturbation_ratio(0.97 * gpd, 1, 20, &d_end, &d0);
+    ASSERT_CLOSE("perturbation ratio below gamma_PD", o.lambda1, r, 0.02 * fabs(o.lambda1));
+    assert_true(fabs(d_end) < fabs(d0));
+    /* above: grows at lambda1 (-1.18): the period-1 orbit is lost */
+    model_ball(&m, 1.03 * gpd, E_REST, 1e-13);
+    o = orbit_of(&m, 1, E_REST);
+    assert_true(o.real_eigen && fabs(o.lambda1) > 1.0);
+    r = perturbation_ratio(1.03 * gpd, 1, 20, &d_end, &d0);
+    ASSERT_CLOSE("perturbation ratio above gamma_PD", o.lambda1, r, 0.02 * fabs(o.lambda1));
+    assert_true(fabs(d_end) > 10.0 * fabs(d0));
+}
+
+static void test_period2(void **state)
+{
+    (void)state;
+    const double G2 = 2.0 * M_PI * (1.0 - E_REST) / (1.0 + E_REST);
+    check_on_orbit(1.04 * G2, 2);
+    check_on_orbit(0.98 * gamma_pd(2, E_REST), 2);
+    double d_end, d0;
+    dl_model m;
+    const double g_above = 1.03 * gamma_pd(2, E_REST);
+    model_ball(&m, g_above, E_REST, 1e-13);
+    orbit o = orbit_of(&m, 2, E_REST);
+    double r = perturbation_ratio(g_above, 2, 20, &d_end, &d0);
+    ASSERT_CLOSE("period-2 perturbation ratio above its gamma_PD", o.lambda1, r,
+                 0.02 * fabs(o.lambda1));
+}
+
+/* e = 0: the ball sticks at its first impact and rides the plate until the
+ * plate decelerates faster than G: gamma cos theta = 1 with sin theta < 0
+ * (the contact force G (1 - gamma cos theta) falling through zero). */
+static void test_liftoff_phase(void **state)
+{
+    (void)state;
+    dl_model m;
+    const double g = 1.3;
+    model_ball(&m, g, 0.0, 1e-12);
+    dl_launch L;
+    L.T = dl_time_make(0.5 * (m.phi + 0.5)); /* theta = pi: the plate at rest, lowest */
+    L.x = 0.1;
+    L.y = -g + m.R + 0.01;
+    L.vx = L.vy = 0.0;
+    dl_sim s;
+    dl_event ev;
+    dl_sim_start_state(&s, &m, &dl_solver_certified, &L);
+    const double theta_L = 2.0 * M_PI - acos(1.0 / g);
+    int liftoffs = 0;
+    for (int k = 0; k < 30 && liftoffs < 4; k++) {
+        next_ok(&s, &ev);
+        if (ev.kind != DL_EV_LIFTOFF)
+            continue;
+        liftoffs++;
+        /* phase of the plate at lift-off, turns in [0, 1) */
+        double turns = 2.0 * ev.state.T.frac - m.phi;
+        turns -= floor(turns);
+        /* 1e-9 turns: the lift-off time is refined to 1e-12 T_F */
+        ASSERT_CLOSE("lift-off phase (turns)", theta_L / (2.0 * M_PI), turns, 1e-9);
+        ASSERT_CLOSE("lift-off vertical velocity = plate velocity",
+                     -4.0 * M_PI * g * sin(theta_L), ev.state.vy, 1e-8);
+    }
+    assert_int_equal(liftoffs, 4);
+    assert_true(s.sticks >= 4);
+}
+
+/* A static floor (gamma* = 0): from height h at rest, impact after
+ * t1 = sqrt(2h/G) at v = G t1; the flights 2 e^k v/G sum to 2 e v/(G (1-e)). */
+static void test_accumulation_static(void **state)
+{
+    (void)state;
+    dl_model m;
+    model_ball(&m, 0.0, E_REST, 1e-12);
+    const double h = 10.0, T0 = 0.2;
+    dl_launch L = {dl_time_make(T0), 0.0, m.R + h, 0.0, 0.0};
+    dl_sim s;
+    dl_event ev;
+    dl_sim_start_state(&s, &m, &dl_solver_certified, &L);
+    const double t1 = sqrt(2.0 * h / m.G), v = m.G * t1;
+    const double T_stick = T0 + t1 + 2.0 * E_REST * v / (m.G * (1.0 - E_REST));
+    int impacts = 0;
+    do {
+        next_ok(&s, &ev);
+        impacts += ev.kind == DL_EV_IMPACT;
+        assert_true(impacts < 100);
+    } while (ev.kind != DL_EV_STICK);
+    /* 1e-11: root tolerance 1e-12 on each of the few explicit flights */
+    ASSERT_CLOSE("stick time (geometric series)", T_stick, T_of(&ev), 1e-11);
+    ASSERT_CLOSE("resting on the floor", m.R, ev.state.y, 1e-12);
+    /* the floor never decelerates: the droplet stays, reported each window */
+    next_ok(&s, &ev);
+    assert_int_equal(ev.kind, DL_EV_STICK);
+    ASSERT_CLOSE("still resting one window later", T_stick + m.max_flight, T_of(&ev), 1e-9);
+}
+
+/* On the vibrating plate the series is summed once the rest of it is short
+ * (its error ~ M3 Sigma^2 / a0 is kept below the tolerance): finishing it at
+ * tol 1e-8 and 1e-13 (more explicit bounces) gives the same stick time to
+ * 1e-7, with finite work either way. */
+static double settle_time(double tol, long *impacts)
+{
+    dl_model m;
+    model_ball(&m, 1.3, E_REST, tol);
+    dl_launch L = {dl_time_make(0.5 * (m.phi + 0.5)), 0.2, -1.3 + m.R + 0.01, 0.0, 0.0};
+    dl_sim s;
+    dl_event ev;
+    dl_sim_start_state(&s, &m, &dl_solver_certified, &L);
+    do {
+        next_ok(&s, &ev);
+        assert_true(s.impacts < 500);
+    } while (ev.kind != DL_EV_STICK);
+    *impacts = s.impacts;
+    return T_of(&ev);
+}
+
+static void test_accumulation_vibrating(void **state)
+{
+    (void)state;
+    long n_coarse, n_fine;
+    double a = settle_time(1e-8, &n_coarse), b = settle_time(1e-13, &n_fine);
+    ASSERT_CLOSE("stick time, tol 1e-8 vs 1e-13", b, a, 1e-7);
+    assert_true(n_fine > n_coarse);
+    assert_true(n_coarse >= 3);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_period1_exists_and_stable),
+        cmocka_unit_test(test_period1_below_existence),
+        cmocka_unit_test(test_period_doubling_eigenvalue),
+        cmocka_unit_test(test_period2),
+        cmocka_unit_test(test_liftoff_phase),
+        cmocka_unit_test(test_accumulation_static),
+        cmocka_unit_test(test_accumulation_vibrating),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
