@@ -1,0 +1,485 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* The certified solver and the classic law: invariants at the extremes of
+ * the parameter space, symmetries, long runs, random states, the grazing
+ * set, and paper mode left intact. */
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_roots.h>
+#include <gsl/gsl_rng.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "solver_util.h"
+
+/* ---- paper mode is untouched by the law table and the solver hook ---- */
+
+static void test_paper_vectors(void **state)
+{
+    (void)state;
+    FILE *fp = fopen("tests/model-vectors.txt", "r");
+    assert_non_null(fp);
+    char line[512];
+    dl_model m;
+    dl_sim s;
+    int blocks = 0, rows = 0;
+    while (fgets(line, sizeof line, fp)) {
+        double x0, ratio;
+        int n;
+        if (sscanf(line, "# x0=%lf gamma/gammaF=%lf impacts=%d", &x0, &ratio, &n) == 3) {
+            model_ratio(&m, ratio, 1e-10);
+            dl_sim_start(&s, &m, &dl_solver_paper, x0, dl_time_make(0.0));
+            blocks++;
+            continue;
+        }
+        double T, x, vx, vy;
+        if (line[0] == '#' || sscanf(line, "%lf %lf %lf %lf", &T, &x, &vx, &vy) != 4)
+            continue;
+        dl_event ev;
+        do
+            next_ok(&s, &ev);
+        while (ev.kind == DL_EV_SNAP);
+        /* 1e-6: the conformance requirement (the file has 10 decimals) */
+        ASSERT_CLOSE("paper T", T, T_of(&ev), 1e-6);
+        ASSERT_CLOSE("paper x", x, ev.state.x, 1e-6);
+        ASSERT_CLOSE("paper vx", vx, ev.state.vx, 1e-6);
+        ASSERT_CLOSE("paper vy", vy, ev.state.vy, 1e-6);
+        rows++;
+    }
+    fclose(fp);
+    assert_int_equal(blocks, 5);
+    assert_true(rows > 30);
+}
+
+/* ---- invariants on every event ---- */
+
+/* Runs `n` certified events from s and checks: finite states, time never
+ * decreasing, every impact on the surface, and no contact skipped: the
+ * previous flight's gap, sampled at 2000 points, never dips below the
+ * declared depth (plus 1e-11 for dl_gap's own rounding at |y| ~ 1e3). */
+static void run_checked(dl_sim *s, int n)
+{
+    const dl_model *m = s->m;
+    const double depth = dl_solver_certified.depth_threshold(m);
+    dl_event ev;
+    for (int k = 0; k < n; k++) {
+        const dl_launch prev = s->cur;
+        const dl_phase phase = s->phase;
+        next_ok(s, &ev);
+        const dl_launch *L = &ev.state;
+        assert_true(isfinite(L->x) && isfinite(L->y) && isfinite(L->vx) && isfinite(L->vy) &&
+                    isfinite(L->T.frac));
+        assert_true(dl_time_diff(L->T, prev.T) >= 0.0);
+        if (ev.kind != DL_EV_IMPACT && ev.kind != DL_EV_FIRST_IMPACT)
+            continue;
+        if ((phase != DL_PHASE_FLIGHT && phase != DL_PHASE_FIRST) || ev.t_flight == 0.0)
+            continue; /* a start inside the bath is a contact at once */
+        const double t = ev.t_flight;
+        /* on the surface to the time tolerance: |gap| <= |gap rate| tol
+         * (the rate by a central difference), plus rounding */
+        const double h = dl_gap(m, &prev, t);
+        const double rate = (dl_gap(m, &prev, t + 1e-6) - dl_gap(m, &prev, t - 1e-6)) / 2e-6;
+        if (!(fabs(h) <= 2.0 * fabs(rate) * m->solver_tol + 1e-11))
+            fail_msg("impact %d off the surface: gap %g at t = %.17g (rate %g)", k, h, t, rate);
+        for (int j = 1; j < 2000; j++) {
+            double g = dl_gap(m, &prev, t * j / 2000.0);
+            if (g < -depth - 1e-11)
+                fail_msg("event %d: contact skipped: gap %.3g at t = %.17g before the impact "
+                         "found at t = %.17g (depth %g)",
+                         k, g, t * j / 2000.0, t, depth);
+        }
+    }
+}
+
+static void extremes(double ratio, double coupling_mm, const dl_law *law)
+{
+    dl_params p;
+    dl_err err;
+    dl_params_default(&p);
+    p.gamma_ratio = ratio;
+    if (coupling_mm > 0.0)
+        p.wave_coupling_mm = coupling_mm;
+    dl_model m;
+    assert_int_equal(dl_model_init(&m, &p, &err), DL_OK);
+    m.law = law;
+    static const double x0s[] = {0.0, 0.25, 0.5, 0.37, 0.9};
+    for (size_t i = 0; i < sizeof x0s / sizeof x0s[0]; i++) {
+        dl_sim s;
+        dl_sim_start(&s, &m, &dl_solver_certified, x0s[i], dl_time_make(0.0));
+        run_checked(&s, 120);
+    }
+}
+
+static void test_extremes(void **state)
+{
+    (void)state;
+    /* A* = 13 at gamma/gamma_F = 1.047 */
+    dl_params p;
+    dl_params_default(&p);
+    dl_derived d;
+    dl_params_derive(&p, &d);
+    const double a13 = p.wave_coupling_mm * 13.0 / d.A_star;
+    const double ends[] = {1.0, 4.5 / 4.29}; /* gamma* = 4.29 (A* = 0) and 4.5 (A* = 13.0) */
+    const dl_law *laws[] = {&dl_law_paper, &dl_law_classic};
+    for (int l = 0; l < 2; l++) {
+        extremes(1.047, a13, laws[l]);
+        extremes(ends[0], 0.0, laws[l]);
+        extremes(ends[1], 0.0, laws[l]);
+    }
+}
+
+/* ---- nodes and antinodes ---- */
+
+static void test_antinode_stays(void **state)
+{
+    (void)state;
+    /* At x = 0 (an antinode of cos 2 pi x) the slope Psi_x vanishes exactly,
+     * so a vertical launch gets no horizontal kick under either law. */
+    const dl_law *laws[] = {&dl_law_paper, &dl_law_classic};
+    for (int l = 0; l < 2; l++) {
+        dl_model m;
+        model_ratio(&m, 1.047, 1e-10);
+        m.law = laws[l];
+        dl_sim s;
+        dl_event ev;
+        dl_sim_start(&s, &m, &dl_solver_certified, 0.0, dl_time_make(0.0));
+        for (int k = 0; k < 100; k++) {
+            next_ok(&s, &ev);
+            assert_true(ev.state.x == 0.0);
+            assert_true(ev.state.vx == 0.0);
+        }
+        assert_true(s.impacts > 10);
+    }
+}
+
+static void test_node_moves_mirror(void **state)
+{
+    (void)state;
+    /* At a node (x = 1/4) the slope is largest: the first impact kicks the
+     * droplet sideways, and the mirror node x = -1/4 kicks it the other way
+     * with the same speed. */
+    dl_model m;
+    model_ratio(&m, 1.047, 1e-12);
+    m.law = &dl_law_classic;
+    dl_sim a, b;
+    dl_event ea, eb;
+    dl_sim_start(&a, &m, &dl_solver_certified, 0.25, dl_time_make(0.0));
+    dl_sim_start(&b, &m, &dl_solver_certified, -0.25, dl_time_make(0.0));
+    next_impact(&a, &ea);
+    next_impact(&b, &eb);
+    assert_true(fabs(ea.state.vx) > 1e-3);
+    ASSERT_CLOSE("mirror node: vx", -ea.state.vx, eb.state.vx, 1e-12);
+}
+
+/* ---- symmetries: the same events ---- */
+
+typedef dl_launch (*image_fn)(dl_launch L);
+
+static dl_launch mirror(dl_launch L)
+{
+    L.x = -L.x;
+    L.vx = -L.vx;
+    return L;
+}
+static dl_launch shift1(dl_launch L)
+{
+    L.x += 1.0;
+    return L;
+}
+static dl_launch shift_half(dl_launch L)
+{
+    L.x += 0.5;
+    L.T = dl_time_add(L.T, 0.5);
+    return L;
+}
+
+/* Events of a launch and of its image agree (mapped back) for 25 events.
+ * 1e-8: the images differ by rounding only (1e-16 in x, T), and the
+ * dynamics spread differences by about e per T_F: 25 events last ~10 T_F. */
+static void compare_images(const dl_model *m, const dl_solver *solver, dl_launch L, image_fn img,
+                           int sx)
+{
+    dl_sim a, b;
+    dl_event ea, eb;
+    dl_launch Li = img(L);
+    dl_sim_start_state(&a, m, solver, &L);
+    dl_sim_start_state(&b, m, solver, &Li);
+    for (int k = 0; k < 25; k++) {
+        next_ok(&a, &ea);
+        next_ok(&b, &eb);
+        assert_int_equal(ea.kind, eb.kind);
+        dl_launch back = ea.state;
+        dl_launch want = img(back);
+        if (getenv("VERBOSE_SOLVER"))
+            fprintf(stderr, "%s %s k=%d T=%.17g vy %.17g %.17g\n", solver->name, m->law->name, k,
+                    T_of(&ea), want.vy, eb.state.vy);
+        ASSERT_CLOSE("image T", 0.0, dl_time_diff(eb.state.T, want.T), 1e-8);
+        ASSERT_CLOSE("image x", want.x, eb.state.x, 1e-8);
+        ASSERT_CLOSE("image vx", want.vx, eb.state.vx, 1e-8 * (1.0 + fabs(want.vx)));
+        ASSERT_CLOSE("image vy", want.vy, eb.state.vy, 1e-8 * (1.0 + fabs(want.vy)));
+        (void)sx;
+    }
+}
+
+static void test_symmetries(void **state)
+{
+    (void)state;
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(r, 12345);
+    dl_model m;
+    model_ratio(&m, 1.047, 1e-14);
+    for (int i = 0; i < 6; i++) {
+        dl_launch L;
+        L.T = dl_time_make(gsl_rng_uniform(r));
+        L.x = gsl_rng_uniform(r) - 0.5;
+        L.vx = 0.6 * (gsl_rng_uniform(r) - 0.5);
+        L.vy = 20.0 + 30.0 * gsl_rng_uniform(r);
+        dl_surf sf;
+        dl_surface(&m, L.T.frac, L.x, &sf);
+        L.y = sf.psi + m.R + 0.5;
+        m.law = &dl_law_classic;
+        compare_images(&m, &dl_solver_certified, L, mirror, -1);
+        for (int l = 0; l < 2; l++) {
+            m.law = l ? &dl_law_classic : &dl_law_paper;
+            compare_images(&m, &dl_solver_certified, L, shift1, 1);
+            compare_images(&m, &dl_solver_certified, L, shift_half, 1);
+            compare_images(&m, &dl_solver_paper, L, shift1, 1);
+        }
+    }
+    gsl_rng_free(r);
+}
+
+/* ---- long runs: only the fraction of T enters the arithmetic ---- */
+
+static void test_long_run_phase(void **state)
+{
+    (void)state;
+    dl_model m;
+    model_ratio(&m, 1.047, 1e-12);
+    dl_launch L = {{0, 0.3}, 0.12, 0.0, 0.05, 30.0};
+    dl_surf sf;
+    dl_surface(&m, L.T.frac, L.x, &sf);
+    L.y = sf.psi + m.R + 1.0;
+    dl_launch Lf = L;
+    Lf.T.whole = 10000000; /* T = 1e7 + 0.3 */
+    dl_sim a, b;
+    dl_event ea, eb;
+    dl_sim_start_state(&a, &m, &dl_solver_certified, &L);
+    dl_sim_start_state(&b, &m, &dl_solver_certified, &Lf);
+    for (int k = 0; k < 200; k++) {
+        next_ok(&a, &ea);
+        next_ok(&b, &eb);
+        /* identical arithmetic: identical events, bit for bit */
+        assert_true(eb.state.T.whole - ea.state.T.whole == 10000000);
+        assert_true(eb.state.T.frac == ea.state.T.frac);
+        assert_true(eb.state.x == ea.state.x && eb.state.vy == ea.state.vy);
+    }
+    /* and the period-1 ball orbit started at T = 1e7 keeps its phase over
+     * 4000 impacts (2000 T_F) to 1e-9 turns of the plate */
+    dl_model mb;
+    model_ball(&mb, 1.3, 0.5, 1e-12);
+    const double G1 = M_PI / 3.0, theta = -asin(G1 / 1.3);
+    double Ts = 0.5 * (mb.phi + theta / (2.0 * M_PI));
+    if (Ts < 0.0)
+        Ts += 0.5;
+    dl_launch Lb = {{10000000, Ts}, 0.0, 1.3 * cos(theta) + mb.R, 0.0, 4.0 * M_PI * M_PI};
+    dl_sim_start_state(&a, &mb, &dl_solver_certified, &Lb);
+    for (int k = 1; k <= 4000; k++) {
+        next_impact(&a, &ea);
+        if (k % 500 == 0) {
+            double turns = 2.0 * ea.state.T.frac - mb.phi - theta / (2.0 * M_PI);
+            turns -= floor(turns + 0.5);
+            ASSERT_CLOSE("impact phase after a long run (turns)", 0.0, turns, 1e-9);
+            assert_true(ea.state.T.whole >= 10000000 + k / 2 - 1);
+        }
+    }
+}
+
+/* ---- random states: never NaN, never endless ---- */
+
+static void test_random_states(void **state)
+{
+    (void)state;
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(r, 777);
+    long ok = 0, failed = 0;
+    for (int i = 0; i < 400; i++) {
+        dl_model m;
+        model_ratio(&m, 2.0 * gsl_rng_uniform(r), pow(10.0, -14.0 + 12.0 * gsl_rng_uniform(r)));
+        m.law = gsl_rng_uniform(r) < 0.5 ? &dl_law_paper : &dl_law_classic;
+        if (m.law == &dl_law_classic && gsl_rng_uniform(r) < 0.5) {
+            m.e_normal = gsl_rng_uniform(r);
+            m.e_tangential = gsl_rng_uniform(r);
+        }
+        dl_launch L;
+        L.T.whole = (int64_t)gsl_rng_uniform_int(r, 10000000);
+        L.T.frac = gsl_rng_uniform(r);
+        L.x = 200.0 * (gsl_rng_uniform(r) - 0.5);
+        L.y = 150.0 * gsl_rng_uniform(r) - 50.0;
+        L.vx = 10.0 * (gsl_rng_uniform(r) - 0.5);
+        L.vy = 400.0 * (gsl_rng_uniform(r) - 0.5); /* flights within the 4 T_F window */
+        dl_sim s;
+        dl_sim_start_state(&s, &m, &dl_solver_certified, &L);
+        for (int k = 0; k < 30; k++) {
+            dl_event ev;
+            dl_err err;
+            long w0 = s.work;
+            dl_status st = dl_sim_next(&s, &ev, &err);
+            /* bounded work per event: one search and one refinement at most
+             * (the caps of dl_certified.c: 2e5 steps, 200 iterations) */
+            assert_true(s.work - w0 <= 200000 + 400);
+            if (st != DL_OK) {
+                if (getenv("VERBOSE_SOLVER"))
+                    fprintf(stderr, "%s\n", err.msg);
+                assert_int_equal(st, DL_ENUMERIC);
+                assert_true(strlen(err.msg) > 10);
+                failed++;
+                break;
+            }
+            assert_true(isfinite(ev.state.x) && isfinite(ev.state.y) && isfinite(ev.state.vx) &&
+                        isfinite(ev.state.vy) && isfinite(ev.state.T.frac));
+            ok++;
+        }
+    }
+    gsl_rng_free(r);
+    /* most random states simply bounce; a few end with a clear error */
+    assert_true(ok > 400 * 20);
+    (void)failed;
+}
+
+/* ---- the grazing set ---- */
+
+/* Psi along the path X = x + vx t and its time derivatives, from the product
+ * form of model.md (independent of the solver's three-sinusoid form). */
+static void path_derivs(const dl_model *m, double tau, double x, double vx, double d[3])
+{
+    const double w = 2.0 * M_PI, c1 = cos(w * tau), s1 = sin(w * tau), cx = cos(w * x),
+                 sx = sin(w * x), a2 = w * (2.0 * tau - m->phi), c2 = cos(a2), s2 = sin(a2);
+    const double psi = m->A * c1 * cx + m->gamma * c2;
+    const double pT = -w * m->A * s1 * cx - 2.0 * w * m->gamma * s2;
+    const double px = -w * m->A * c1 * sx;
+    const double pTT = -w * w * m->A * c1 * cx - 4.0 * w * w * m->gamma * c2;
+    const double pTx = w * w * m->A * s1 * sx;
+    const double pxx = -w * w * m->A * c1 * cx;
+    d[0] = psi;
+    d[1] = pT + vx * px;
+    d[2] = pTT + 2.0 * vx * pTx + vx * vx * pxx;
+}
+
+typedef struct gctx {
+    const dl_model *m;
+    const dl_launch *L;
+} gctx;
+
+static double gap_fn(double t, void *p)
+{
+    const gctx *c = p;
+    return dl_gap(c->m, c->L, t);
+}
+
+/* A launch whose gap has a minimum of -dip at t_g, with no earlier contact;
+ * *t_ref is its first root (GSL Brent on dl_gap), *slope |h'| there. */
+static int grazing_launch(gsl_rng *r, dl_model *m, double dip, dl_launch *L, double *t_ref,
+                          double *slope)
+{
+    for (int attempt = 0; attempt < 1000; attempt++) {
+        m->A = 13.0 * gsl_rng_uniform(r);
+        m->gamma = 4.29 + 0.21 * gsl_rng_uniform(r);
+        L->T = dl_time_make(gsl_rng_uniform(r));
+        L->x = gsl_rng_uniform(r);
+        L->vx = gsl_rng_uniform(r) - 0.5;
+        const double tg = 0.05 + 0.5 * gsl_rng_uniform(r);
+        double d[3];
+        path_derivs(m, L->T.frac + tg, L->x + L->vx * tg, L->vx, d);
+        const double curv = -m->G - d[2];
+        if (curv < 5.0)
+            continue; /* not a clear minimum of the gap */
+        L->vy = d[1] + m->G * tg;
+        L->y = d[0] + m->R - dip - L->vy * tg + 0.5 * m->G * tg * tg;
+        double lo = tg - 3.0 * sqrt(2.0 * dip / curv);
+        if (lo <= 0.0 || dl_gap(m, L, lo) <= 0.0)
+            continue;
+        int clear = 1;
+        for (int j = 0; j <= 4000 && clear; j++) {
+            const double t = lo * j / 4000.0, g = dl_gap(m, L, t);
+            clear = g > 0.0 && (t > tg - 0.05 || g > 1e-3);
+        }
+        if (!clear)
+            continue;
+        gctx c = {m, L};
+        gsl_function F = {gap_fn, &c};
+        gsl_root_fsolver *s = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
+        gsl_root_fsolver_set(s, &F, lo, tg);
+        int st = GSL_CONTINUE;
+        for (int it = 0; it < 200 && st == GSL_CONTINUE; it++) {
+            gsl_root_fsolver_iterate(s);
+            st = gsl_root_test_interval(gsl_root_fsolver_x_lower(s), gsl_root_fsolver_x_upper(s),
+                                        1e-15, 0.0);
+        }
+        *t_ref = gsl_root_fsolver_root(s);
+        gsl_root_fsolver_free(s);
+        *slope = sqrt(2.0 * dip * curv);
+        return 1;
+    }
+    return 0;
+}
+
+static void test_grazing_set(void **state)
+{
+    (void)state;
+    gsl_set_error_handler_off();
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(r, 2026);
+    dl_model m;
+    model_ratio(&m, 1.047, 1e-12);
+    const double tols[] = {1e-6, 1e-9, 1e-12};
+    long paper_missed = 0, shallow = 0;
+    for (int e = -12; e <= -2; e++) {
+        for (int i = 0; i < 30; i++) {
+            const double dip = 2.0 * pow(10.0, e) * (1.0 + gsl_rng_uniform(r));
+            dl_launch L;
+            double t_ref = 0.0, slope = 1.0;
+            assert_true(grazing_launch(r, &m, dip, &L, &t_ref, &slope));
+            for (int k = 0; k < 3; k++) {
+                const double depth = tols[k] > 1e-13 ? tols[k] : 1e-13;
+                double t;
+                dl_verdict v = dl_certified_contact(&m, &L, 0.0, 4.0, depth, tols[k], &t, NULL);
+                if (dip <= depth)
+                    continue; /* may be skipped by contract */
+                if (v != DL_CONTACT_HIT || fabs(t - t_ref) > 1e-3)
+                    fail_msg("certified (tol %g) skipped a dip of %.3g: verdict %d, t = %.17g, "
+                             "contact at %.17g", tols[k], dip, (int)v, t, t_ref);
+                /* the reference itself is uncertain by dl_gap's rounding
+                 * (~1e-14 Y) over the slope at the root */
+                const double allow = tols[k] + 2e-14 / slope;
+                ASSERT_CLOSE("certified contact time vs the reference", t_ref, t, allow);
+            }
+            /* paper mode at dt = 1e-3: its misses are counted (a miss is a
+             * contact found far from the dip, later) */
+            double tp;
+            m.dt = 1e-3;
+            dl_verdict vp = dl_solver_paper.first_contact(&m, &L, 0.0, &tp);
+            if (vp == DL_CONTACT_NONE || fabs(tp - t_ref) > 1e-2)
+                paper_missed++;
+            shallow += dip < 1e-6;
+        }
+    }
+    gsl_rng_free(r);
+    /* the harness detects misses: paper mode skips most dips below 1e-6 Y
+     * (a dip of depth d lasts ~2 sqrt(2 d / h'') << 1e-3) */
+    assert_true(paper_missed > shallow / 2);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_paper_vectors),
+        cmocka_unit_test(test_extremes),
+        cmocka_unit_test(test_antinode_stays),
+        cmocka_unit_test(test_node_moves_mirror),
+        cmocka_unit_test(test_symmetries),
+        cmocka_unit_test(test_long_run_phase),
+        cmocka_unit_test(test_random_states),
+        cmocka_unit_test(test_grazing_set),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
