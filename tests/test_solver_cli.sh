@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# SPDX-FileCopyrightText: 2026 droplab contributors
+#
+# droplab simulate with --solver certified, --law classic, constant
+# restitution and an explicit launch state: a bouncing ball started on its
+# period-1 orbit stays on it; bad values are refused with a message naming
+# the option and the allowed range.
+set -u
+DROPLAB=${DROPLAB:-build/droplab}
+fails=0
+fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+
+# must_fail EXPECTED_TEXT ARGS...: exit status 2 and the text on stderr
+must_fail() {
+    local want=$1; shift
+    local err rc
+    err=$("$DROPLAB" simulate "$@" 2>&1 >/dev/null); rc=$?
+    [ "$rc" -eq 2 ] || fail "simulate $* exited $rc (want 2)"
+    grep -qF -- "$want" <<<"$err" || fail "simulate $*: message lacks '$want': $err"
+}
+must_fail "allowed: paper, classic" --law bogus
+must_fail "allowed: paper, certified" --solver bogus
+must_fail "--restitution-normal: 1.5 is out of range: allowed 0 to 1" \
+    --law classic --restitution-normal 1.5
+must_fail "need --law classic" --restitution-tangential 0.5
+must_fail "--vy0: 'fast' is not a number" --vy0 fast
+must_fail "--T0: -1 is out of range" --T0 -1
+
+# The period-1 orbit at gamma* = 1.3, e = 0.5 (A* = 0 below the Faraday
+# threshold): impact phase sin(theta) = -Gamma_1/gamma with Gamma_1 = pi/3,
+# launch speed 4 pi^2, flight 1/2 T_F (see tests/test_solver_ball.c).
+read -r T0 y0 vy0 ratio <<<"$(awk 'BEGIN {
+    pi = atan2(0, -1); g = 1.3; G1 = pi / 3; s = G1 / g;
+    th = -atan2(s, sqrt(1 - s * s));
+    phi = 0.66370614359172954;                  # frac(40 pi)
+    T = 0.5 * (phi + th / (2 * pi)); if (T < 0) T += 0.5;
+    Y = 9810 / (2 * pi * 80) ^ 2; R = 0.28 / Y;
+    printf "%.17g %.17g %.17g %.17g\n", T, g * cos(th) + R, 4 * pi * pi, g / 4.29 }')"
+out=$("$DROPLAB" simulate --solver certified --tol 1e-12 --law classic \
+    --restitution-normal 0.5 --restitution-tangential 0.5 --gamma "$ratio" \
+    --T0 "$T0" --y0 "$y0" --vy0 "$vy0" --x0 0.3 --T-max 10 --impacts - 2>/dev/null)
+rc=$?
+[ "$rc" -eq 0 ] || fail "orbit run exited $rc"
+grep -q '^# launch: T0 = ' <<<"$out" || fail "no '# launch' header line"
+# CSV columns: kind,T_TF,x_lambda,y_Y,vx_lambda_per_TF,vy_Y_per_TF,...
+# 1e-6: the CSV prints T with 10 decimals and vy with 10 (the C test checks 1e-9)
+bad=$(awk -F, -v T0="$T0" -v v="$vy0" '
+    /^#/ || /^kind/ { next }
+    { n++; dT = $2 - (T0 + 0.5 * n); dv = $6 - v;
+      if (dT < 0) dT = -dT; if (dv < 0) dv = -dv;
+      if ($1 != "impact" || dT > 1e-6 || dv > 1e-6) print "row " n ": " $0 }
+    END { if (n < 19) print "only " n " impacts" }' <<<"$out")
+[ -z "$bad" ] || fail "the period-1 orbit was not reproduced: $bad"
+
+if [ "$fails" -gt 0 ]; then echo "$fails failure(s)"; exit 1; fi
+echo "ok"
