@@ -295,9 +295,9 @@ static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_fro
 
 static double cert_depth(const dl_model *m)
 {
-    /* below ~1e-13 Y the gap's own rounding (|y| + G t^2/2 ~ 1e3 times
-     * 1e-16) would make the guarantee hollow */
-    return m->solver_tol > 1e-13 ? m->solver_tol : 1e-13;
+    /* below ~1e-12 Y the gap's own rounding (|y| + G t^2/2 up to ~1.3e3
+     * at the 4 T_F window, times 1.1e-16) would make the guarantee hollow */
+    return m->solver_tol > 1e-12 ? m->solver_tol : 1e-12;
 }
 
 static dl_verdict flight_contact(const cpath *P, double t_from, double t_end, double depth,

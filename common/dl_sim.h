@@ -51,7 +51,7 @@ typedef struct dl_solver {
 extern const dl_solver dl_solver_paper;
 
 /* The certified solver (dl_certified.c): the first contact after a launch
- * with the guarantee that no dip deeper than max(m->solver_tol, 1e-13) Y is
+ * with the guarantee that no dip deeper than max(m->solver_tol, 1e-12) Y is
  * skipped, from a bound on the gap's third derivative along the path (the
  * flight is a parabola, the surface three sinusoids along it), refined by a
  * safeguarded Newton iteration that keeps the root bracketed to m->solver_tol

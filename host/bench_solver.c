@@ -33,7 +33,7 @@ typedef struct setting {
     const char *label;
     int certified;
     double dt;  /* paper: search step, T_F (bisection to the paper's 1e-4 Y) */
-    double tol; /* certified: tolerance, T_F (depth max(tol, 1e-13) Y) */
+    double tol; /* certified: tolerance, T_F (depth max(tol, 1e-12) Y) */
 } setting;
 
 static const setting settings[] = {
@@ -53,6 +53,7 @@ typedef struct sample {
 
 typedef struct result {
     double ns_search;       /* per first-contact search */
+    double evals;           /* certified: gap evaluations per search (random launches) */
     double ns_impact;       /* per impact in whole trajectories */
     double traj_per_s;
     double med[2], p99[2], max[2]; /* |t - t_ref| over the contacts found, T_F */
@@ -62,15 +63,15 @@ typedef struct result {
     long traj_failures;     /* trajectories that ended on an error before T = 80 */
 } result;
 
-static double depth_of(const setting *s) { return s->tol > 1e-13 ? s->tol : 1e-13; }
+static double depth_of(const setting *s) { return s->tol > 1e-12 ? s->tol : 1e-12; }
 
-static int search(const setting *s, dl_model *m, const sample *x, double *t)
+static int search(const setting *s, dl_model *m, const sample *x, double *t, long *work)
 {
     m->A = x->A;
     m->gamma = x->gamma;
     dl_verdict v;
     if (s->certified)
-        v = dl_certified_contact(m, &x->L, 0.0, m->max_flight, depth_of(s), s->tol, t, NULL);
+        v = dl_certified_contact(m, &x->L, 0.0, m->max_flight, depth_of(s), s->tol, t, work);
     else {
         m->dt = s->dt;
         v = dl_solver_paper.first_contact(m, &x->L, 0.0, t);
@@ -203,8 +204,11 @@ static void evaluate(const setting *s, dl_model *m, const sample *xs, size_t n, 
     double wall = INFINITY;
     for (int rep = 0; rep < 5; rep++) {
         double t0 = bench_now_s();
+        long work = 0;
         for (size_t i = 0; i < n; i++)
-            hit[i] = (char)search(s, m, &xs[i], &ts[i]);
+            hit[i] = (char)search(s, m, &xs[i], &ts[i], &work);
+        if (set == 0)
+            res->evals = (double)work / (double)n;
         wall = fmin(wall, bench_now_s() - t0);
         if (!s->certified && s->dt < 1e-3)
             break; /* 5 s a pass: one is enough */
@@ -283,13 +287,15 @@ static void json(const result *res, size_t n_rand, size_t n_graz)
         const setting *s = &settings[i];
         const result *r = &res[i];
         printf("%s{\"setting\": \"%s\", \"solver\": \"%s\", \"dt_TF\": %g, \"tol_TF\": %g, "
+               "\"evals_per_search\": %.2f, "
                "\"ns_per_search\": %.1f, \"ns_per_impact\": %.1f, \"trajectories_per_s\": %.3f, "
                "\"random\": {\"median_err_TF\": %.3g, \"p99_err_TF\": %.3g, \"max_err_TF\": %.3g, "
                "\"missed\": %ld}, "
                "\"grazing\": {\"median_err_TF\": %.3g, \"p99_err_TF\": %.3g, \"max_err_TF\": %.3g, "
                "\"missed\": %ld, \"missed_dip_gt_1e-6\": %ld, \"missed_deeper_than_threshold\": %ld}}",
                i ? ", " : "", s->label, s->certified ? "certified" : "paper",
-               s->certified ? 0.0 : s->dt, s->certified ? s->tol : 0.0, r->ns_search,
+               s->certified ? 0.0 : s->dt, s->certified ? s->tol : 0.0,
+               s->certified ? r->evals : -1.0, r->ns_search,
                r->ns_impact, r->traj_per_s, r->med[0], r->p99[0], r->max[0], r->missed[0],
                r->med[1], r->p99[1], r->max[1], r->missed[1], r->missed_1e6,
                s->certified ? r->missed_deep : -1L);
@@ -304,8 +310,8 @@ static void table(const result *res, size_t n_rand, size_t n_graz)
            "grazing launches (dips 1e-12..1e-2 Y)\n  errors |t - t_ref| in T_F; missed = no "
            "contact or a later one (> 1e-3 T_F off)\n\n",
            n_rand, n_graz);
-    printf("%-20s %9s %9s %8s | %9s %9s %9s %6s | %9s %6s %6s %5s\n", "setting", "ns/search",
-           "ns/impact", "traj/s", "rand p50", "rand p99", "rand max", "missed", "graz p99",
+    printf("%-20s %6s %9s %9s %8s | %9s %9s %9s %6s | %9s %6s %6s %5s\n", "setting", "evals",
+           "ns/search", "ns/impact", "traj/s", "rand p50", "rand p99", "rand max", "missed", "graz p99",
            "missed", ">1e-6", ">thr");
     for (size_t i = 0; i < NSET; i++) {
         const result *r = &res[i];
@@ -314,8 +320,13 @@ static void table(const result *res, size_t n_rand, size_t n_graz)
             snprintf(thr, sizeof thr, "%ld", r->missed_deep);
         else
             snprintf(thr, sizeof thr, "-");
-        printf("%-20s %9.0f %9.0f %8.1f | %9.2e %9.2e %9.2e %6ld | %9.2e %6ld %6ld %5s\n",
-               settings[i].label, r->ns_search, r->ns_impact, r->traj_per_s, r->med[0], r->p99[0],
+        char ev[16];
+        if (settings[i].certified)
+            snprintf(ev, sizeof ev, "%.1f", r->evals);
+        else
+            snprintf(ev, sizeof ev, "-");
+        printf("%-20s %6s %9.0f %9.0f %8.1f | %9.2e %9.2e %9.2e %6ld | %9.2e %6ld %6ld %5s\n",
+               settings[i].label, ev, r->ns_search, r->ns_impact, r->traj_per_s, r->med[0], r->p99[0],
                r->max[0], r->missed[0], r->p99[1], r->missed[1], r->missed_1e6, thr);
     }
     const result *p3 = &res[1];
@@ -347,17 +358,18 @@ static int write_csv(const char *dir, const result *res, const dl_params *p)
     }
     dl_write_header(o.fp, "bench --suite solver", p);
     fprintf(o.fp, "# errors |t - t_ref| over the contacts found; missed = none or > 1e-3 T_F off; "
+                  "evals_per_search = -1: not counted (paper); "
                   "graz_missed_deeper_than_threshold = -1: no declared threshold (paper)\n");
-    fprintf(o.fp, "setting,solver,dt_TF,tol_TF,ns_per_search,ns_per_impact,trajectories_per_s,"
+    fprintf(o.fp, "setting,solver,dt_TF,tol_TF,evals_per_search,ns_per_search,ns_per_impact,trajectories_per_s,"
                   "rand_median_err_TF,rand_p99_err_TF,rand_max_err_TF,rand_missed,"
                   "graz_median_err_TF,graz_p99_err_TF,graz_max_err_TF,graz_missed,"
                   "graz_missed_dip_gt_1e-6,graz_missed_deeper_than_threshold\n");
     for (size_t i = 0; i < NSET; i++) {
         const setting *s = &settings[i];
         const result *r = &res[i];
-        fprintf(o.fp, "%s,%s,%g,%g,%.1f,%.1f,%.3f,%.3g,%.3g,%.3g,%ld,%.3g,%.3g,%.3g,%ld,%ld,%ld\n",
+        fprintf(o.fp, "%s,%s,%g,%g,%.2f,%.1f,%.1f,%.3f,%.3g,%.3g,%.3g,%ld,%.3g,%.3g,%.3g,%ld,%ld,%ld\n",
                 s->label, s->certified ? "certified" : "paper", s->certified ? 0.0 : s->dt,
-                s->certified ? s->tol : 0.0, r->ns_search, r->ns_impact, r->traj_per_s, r->med[0],
+                s->certified ? s->tol : 0.0, s->certified ? r->evals : -1.0, r->ns_search, r->ns_impact, r->traj_per_s, r->med[0],
                 r->p99[0], r->max[0], r->missed[0], r->med[1], r->p99[1], r->max[1], r->missed[1],
                 r->missed_1e6, s->certified ? r->missed_deep : -1L);
     }

@@ -440,7 +440,7 @@ static void test_grazing_set(void **state)
             double t_ref = 0.0, slope = 1.0;
             assert_true(grazing_launch(r, &m, dip, &L, &t_ref, &slope));
             for (int k = 0; k < 3; k++) {
-                const double depth = tols[k] > 1e-13 ? tols[k] : 1e-13;
+                const double depth = tols[k] > 1e-12 ? tols[k] : 1e-12; /* as declared */
                 double t;
                 dl_verdict v = dl_certified_contact(&m, &L, 0.0, 4.0, depth, tols[k], &t, NULL);
                 if (dip <= depth)

@@ -192,9 +192,20 @@ static void test_liftoff_phase(void **state)
     dl_event ev;
     dl_sim_start_state(&s, &m, &dl_solver_certified, &L);
     const double theta_L = 2.0 * M_PI - acos(1.0 / g);
-    int liftoffs = 0;
+    int liftoffs = 0, after_liftoff = 0;
     for (int k = 0; k < 30 && liftoffs < 4; k++) {
+        const long w0 = s.work;
         next_ok(&s, &ev);
+        if (after_liftoff) {
+            /* the flight that leaves the surface tangentially (gap ~ t^3)
+             * is neither a spurious contact at once nor a crawl: steps grow
+             * geometrically (a fixed 1e-6 step would take ~1e5) */
+            assert_int_equal(ev.kind, DL_EV_IMPACT);
+            assert_true(ev.t_flight > 1e-3);
+            if (!(s.work - w0 < 400))
+                fail_msg("flight after lift-off: %ld gap evaluations", s.work - w0);
+        }
+        after_liftoff = ev.kind == DL_EV_LIFTOFF;
         if (ev.kind != DL_EV_LIFTOFF)
             continue;
         liftoffs++;
