@@ -58,7 +58,8 @@ extern const dl_solver dl_solver_paper;
  * in time.  Its event loop replaces shadowing by analytic sticking: a settling
  * sequence of impacts is summed as a geometric series, the droplet then rides
  * the surface (keeping v_x) and lifts off when G + d2Psi/dT2 along its path
- * turns negative. */
+ * turns negative.  A rebound into the surface (the paper law's shadowing
+ * case, also after the first impact; e_N = 0) sticks at once. */
 extern const dl_solver dl_solver_certified;
 
 /* The certified search with explicit settings: the first t in (t_from,
@@ -88,7 +89,7 @@ typedef struct dl_event {
     dl_launch state;    /* the launch state after the event */
     double t_flight;    /* time since the previous launch */
     double We, C_N, C_T;/* impacts only (0 for snaps) */
-    int shadow_start;   /* this impact starts shadowing */
+    int shadow_start;   /* this impact starts shadowing (certified: a stick follows) */
 } dl_event;
 
 typedef enum dl_phase {

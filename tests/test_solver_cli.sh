@@ -53,5 +53,18 @@ bad=$(awk -F, -v T0="$T0" -v v="$vy0" '
     END { if (n < 19) print "only " n " impacts" }' <<<"$out")
 [ -z "$bad" ] || fail "the period-1 orbit was not reproduced: $bad"
 
+# The bench suite (smoke size): JSON on stdout, CSV and PNG in --out, and
+# the certified settings never miss a grazing dip deeper than their threshold.
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+json=$("$DROPLAB" bench --suite solver --quick --json --out "$dir" 2>/dev/null) ||
+    fail "bench --suite solver exited $?"
+grep -q '"suite": "solver"' <<<"$json" || fail "bench JSON lacks the suite name"
+n_cert=$(grep -o '"missed_deeper_than_threshold": 0' <<<"$json" | wc -l)
+[ "$n_cert" -eq 4 ] || fail "certified settings with no deep miss: $n_cert of 4: $json"
+[ -s "$dir/bench_solver.csv" ] || fail "no bench_solver.csv"
+head -c 8 "$dir/bench_solver.png" | od -An -c | grep -q 'P   N   G' || fail "no PNG written"
+grep -q '^setting,solver,dt_TF,tol_TF,' "$dir/bench_solver.csv" || fail "CSV header row missing"
+
 if [ "$fails" -gt 0 ]; then echo "$fails failure(s)"; exit 1; fi
 echo "ok"
