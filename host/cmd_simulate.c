@@ -30,6 +30,7 @@ static void help(void)
            "                   contact is an ordinary impact (default: rest at 1.1 (A* + 1))\n"
            "  --impacts FILE   CSV, one row per impact: the dimensionless launch state,\n"
            "                   the same in mm and mm/s, We, C_N, C_T, shadow_start\n"
+           "                   (certified: also the stick and liftoff events as rows)\n"
            "  --snaps          also write the shadowing snaps as rows (kind = snap)\n"
            "  --positions FILE CSV of positions sampled in time, in wavelengths and mm\n"
            "  --rate HZ        sampling rate for --positions (default 30 Hz)\n"
@@ -169,11 +170,15 @@ static int simulate(const sim_opts *o)
     double seconds = dl_T_to_s(&p, o->T_max);
     fprintf(sum,
             "droplet at gamma/gamma_F = %.4f from x0 = %.4f lambda_F, %.6g Faraday periods (%.4g s):\n"
-            "  %ld impacts (%ld of them began shadowing, %ld shadowing snaps)\n"
+            "  %ld impacts (%ld of them began %s, %ld shadowing snaps)\n"
             "  moved from %.3f mm to %.3f mm along the channel (%.3f wavelengths net)\n",
-            p.gamma_ratio, o->x0, o->T_max, seconds, impacts, shadow_starts, snaps,
+            p.gamma_ratio, o->x0, o->T_max, seconds, impacts, shadow_starts,
+            solver->next ? "sticking" : "shadowing", snaps,
             dl_x_to_mm(&p, o->x0),
             dl_x_to_mm(&p, x_end), x_end - o->x0);
+    if (solver->depth_threshold)
+        fprintf(sum, "  %s solver: no contact deeper than %.3g Y skipped, impact times to %.3g T_F\n",
+                solver->name, solver->depth_threshold(&m), m.solver_tol);
     if (s.sticks || s.liftoffs)
         fprintf(sum, "  %ld stick(s) (settling summed analytically), %ld lift-off(s)\n", s.sticks,
                 s.liftoffs);
