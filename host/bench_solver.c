@@ -474,6 +474,8 @@ static int write_plot(const char *dir, const result *res)
         rc = 1;
     }
     cairo_surface_destroy(sf);
+    /* drop cairo's font caches, so that leak checkers see only our memory */
+    cairo_debug_reset_static_data();
     return rc;
 }
 

@@ -148,6 +148,13 @@ static void test_antinode_stays(void **state)
             assert_true(ev.state.vx == 0.0);
         }
         assert_true(s.impacts > 10);
+        /* x = 1/2 is an antinode too, but sin(pi) rounds to 1.2e-16: the
+         * kicks are of that order and must stay so (no drift), 1e-12 */
+        dl_sim_start(&s, &m, &dl_solver_certified, 0.5, dl_time_make(0.0));
+        for (int k = 0; k < 300; k++) {
+            next_ok(&s, &ev);
+            ASSERT_CLOSE("droplet at the antinode x = 1/2", 0.5, ev.state.x, 1e-12);
+        }
     }
 }
 

@@ -55,6 +55,9 @@ bad=$(awk -F, -v T0="$T0" -v v="$vy0" '
 
 # The bench suite (smoke size): JSON on stdout, CSV and PNG in --out, and
 # the certified settings never miss a grazing dip deeper than their threshold.
+# (fontconfig's cache, loaded by cairo for the labels, is never freed: the
+# sanitizer build is told so, see tests/lsan-fontconfig.supp)
+export LSAN_OPTIONS="suppressions=$PWD/tests/lsan-fontconfig.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 json=$("$DROPLAB" bench --suite solver --quick --json --out "$dir" 2>/dev/null) ||
