@@ -9,7 +9,9 @@
  * of Psi is bounded by M_k = sum amp_i |w_i|^k.  From a point a the gap h
  * obeys h'' >= h''(a) - M_3 S on [a, a + S] (and h'' >= -G - M_2 anywhere),
  * so the quadratic lower bound h(a) + h'(a) s + c s^2/2 certifies h > -depth
- * up to its first crossing of -depth: the step.  A step that lands on
+ * up to its first crossing of -depth: the step.  The cubic bound with
+ * h''' >= h'''(a) - M_4 S is valid too, and the longer of the two steps is
+ * taken (it matters near tangencies, where h'' ~ 0).  A step that lands on
  * h <= 0 brackets the contact, which a safeguarded Newton iteration refines
  * (Newton steps inside the bracket, bisection otherwise).  Steps grow
  * geometrically away from a tangency, so a droplet leaving the surface
@@ -44,7 +46,7 @@ typedef struct cpath {
     double vy;          /* Y/T_F */
     double G;
     double wmax;        /* largest |w_i| with amp_i != 0, rad/T_F */
-    double M[6];        /* M[k] = sum amp_i |w_i|^k */
+    double M[7];        /* M[k] = sum amp_i |w_i|^k */
 } cpath;
 
 static double frac1(double v) { return v - floor(v); }
@@ -72,7 +74,7 @@ static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
         P->psi2 -= a * w * w * P->c0[i];
         const double aw = fabs(w);
         double pk = 1.0;
-        for (int k = 0; k < 6; k++, pk *= aw)
+        for (int k = 0; k < 7; k++, pk *= aw)
             P->M[k] += a * pk;
         if (a != 0.0 && aw > P->wmax)
             P->wmax = aw;
@@ -114,11 +116,11 @@ static void small_trig(double u, double *sn, double *c1, double *s1, double *c2)
  * launch it is written as its Taylor polynomial (d0, w0, a0) plus the
  * sinusoids' remainders, so a gap of 1e-20 after a tangential lift-off keeps
  * its sign and digits. */
-static void gap_eval(const cpath *P, double t, double o[3])
+static void gap_eval(const cpath *P, double t, double o[4])
 {
     if (P->wmax * t <= U_SWITCH) {
         double h = P->d0 + t * (P->w0 - 0.5 * P->a0 * t);
-        double h1 = P->w0 - P->a0 * t, h2 = -P->a0;
+        double h1 = P->w0 - P->a0 * t, h2 = -P->a0, h3 = 0.0;
         for (int i = 0; i < 3; i++) {
             const double a = P->amp[i];
             if (a == 0.0)
@@ -129,13 +131,15 @@ static void gap_eval(const cpath *P, double t, double o[3])
             h -= a * (P->c0[i] * c2 - P->s0[i] * s1);
             h1 += a * w * (P->c0[i] * s1 + P->s0[i] * c1);
             h2 += a * w * w * (P->c0[i] * c1 - P->s0[i] * sn);
+            h3 -= a * w * w * w * (P->s0[i] * (1.0 + c1) + P->c0[i] * sn);
         }
         o[0] = h;
         o[1] = h1;
         o[2] = h2;
+        o[3] = h3;
         return;
     }
-    double psi = 0.0, psi1 = 0.0, psi2 = 0.0;
+    double psi = 0.0, psi1 = 0.0, psi2 = 0.0, psi3 = 0.0;
     for (int i = 0; i < 3; i++) {
         const double a = P->amp[i];
         if (a == 0.0)
@@ -145,17 +149,19 @@ static void gap_eval(const cpath *P, double t, double o[3])
         psi += a * c;
         psi1 -= a * w * s;
         psi2 -= a * w * w * c;
+        psi3 += a * w * w * w * s;
     }
     o[0] = (P->y_R + P->vy * t - 0.5 * P->G * t * t) - psi;
     o[1] = P->vy - P->G * t - psi1;
     o[2] = -P->G - psi2;
+    o[3] = -psi3;
 }
 
 /* G + d2Psi/dt2 along the path (the contact force per mass while riding) and
  * its first two derivatives. */
-static void lift_eval(const cpath *P, double t, double o[3])
+static void lift_eval(const cpath *P, double t, double o[4])
 {
-    double f = P->G, f1 = 0.0, f2 = 0.0;
+    double f = P->G, f1 = 0.0, f2 = 0.0, f3 = 0.0;
     for (int i = 0; i < 3; i++) {
         const double a = P->amp[i];
         if (a == 0.0)
@@ -165,14 +171,17 @@ static void lift_eval(const cpath *P, double t, double o[3])
         f -= a * w2 * c;
         f1 += a * w2 * w * s;
         f2 += a * w2 * w2 * c;
+        f3 -= a * w2 * w2 * w * s;
     }
     o[0] = f;
     o[1] = f1;
     o[2] = f2;
+    o[3] = f3;
 }
 
 typedef struct crossing {
-    void (*fn)(const cpath *P, double t, double o[3]);
+    void (*fn)(const cpath *P, double t, double o[4]); /* F, F', F'', F''' */
+    double b4;     /* bound on |F''''| */
     double b3;     /* bound on |F'''| */
     double floor2; /* global lower bound on F'' */
     double depth;  /* dips of F shallower than this may be skipped */
@@ -197,6 +206,57 @@ static double step_len(double H, double d, double c, double S)
     return s < S ? s : S;
 }
 
+/* A lower bound on the first s in (0, S] where H + d s + e s^2/2 + c s^3/6
+ * = 0 (H > 0), or S if none: the cubic is split at its turning points into
+ * monotone pieces; in the first piece that ends at or below zero, 16
+ * bisections keep the end still above zero. */
+static double step_cubic(double H, double d, double e, double c, double S)
+{
+#define CUBIC(s) (H + (s) * (d + (s) * (0.5 * e + (s) * (c / 6.0))))
+    double cuts[3];
+    int n = 0;
+    /* P'(s) = d + e s + c s^2/2 */
+    if (c != 0.0) {
+        const double D = e * e - 2.0 * c * d;
+        if (D > 0.0) {
+            const double r = sqrt(D), q = -0.5 * (e + (e >= 0.0 ? r : -r));
+            double r1 = q / (0.5 * c), r2 = q != 0.0 ? d / q : r1;
+            if (r1 > r2) {
+                const double t = r1;
+                r1 = r2;
+                r2 = t;
+            }
+            if (r1 > 0.0 && r1 < S)
+                cuts[n++] = r1;
+            if (r2 > 0.0 && r2 < S && r2 != r1)
+                cuts[n++] = r2;
+        }
+    } else if (e != 0.0) {
+        const double r1 = -d / e;
+        if (r1 > 0.0 && r1 < S)
+            cuts[n++] = r1;
+    }
+    cuts[n++] = S;
+    double lo = 0.0;
+    for (int i = 0; i < n; i++) {
+        double hi = cuts[i];
+        if (CUBIC(hi) > 0.0) {
+            lo = hi;
+            continue;
+        }
+        for (int it = 0; it < 16; it++) {
+            const double mid = 0.5 * (lo + hi);
+            if (CUBIC(mid) > 0.0)
+                lo = mid;
+            else
+                hi = mid;
+        }
+        return lo;
+    }
+    return S;
+#undef CUBIC
+}
+
 /* F(lo) > 0 >= F(hi): Newton inside the bracket, bisection when Newton
  * leaves it or does not halve the step. */
 static dl_verdict refine(const cpath *P, const crossing *c, double lo, double hi, double Flo,
@@ -205,7 +265,7 @@ static dl_verdict refine(const cpath *P, const crossing *c, double lo, double hi
     double t = lo + (hi - lo) * (Flo / (Flo - Fhi));
     if (!(t > lo && t < hi))
         t = 0.5 * (lo + hi);
-    double dx_old = hi - lo, o[3];
+    double dx_old = hi - lo, o[4];
     for (int it = 0; it < MAX_REFINE; it++) {
         c->fn(P, t, o);
         ++*work;
@@ -242,7 +302,7 @@ static dl_verdict refine(const cpath *P, const crossing *c, double lo, double hi
 static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_from, double t_end,
                                  double *t_hit, long *work)
 {
-    double a = t_from, o[3], ob[3];
+    double a = t_from, o[4], ob[4];
     c->fn(P, a, o);
     ++*work;
     if (!isfinite(o[0]) || !isfinite(o[1]) || !isfinite(o[2]))
@@ -262,6 +322,16 @@ static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_fro
         if (cc < c->floor2)
             cc = c->floor2;
         double s = step_len(H, o[1], cc, S);
+        /* the cubic bound (F''' >= F'''(a) - b4 S) is valid too: the
+         * longer of the two certified steps */
+        double c3 = o[3] - c->b4 * S;
+        if (c3 < -c->b3)
+            c3 = -c->b3;
+        if (s < S) {
+            const double s3 = step_cubic(H, o[1], o[2], c3, S);
+            if (s3 > s)
+                s = s3;
+        }
         double b = a + s;
         if (!(b > a))
             return DL_CONTACT_FAILED; /* no progress at this magnitude of t */
@@ -303,7 +373,7 @@ static double cert_depth(const dl_model *m)
 static dl_verdict flight_contact(const cpath *P, double t_from, double t_end, double depth,
                                  double tol, double *t_hit, long *work)
 {
-    crossing c = {gap_eval, P->M[3], -(P->G + P->M[2]), depth, tol};
+    crossing c = {gap_eval, P->M[4], P->M[3], -(P->G + P->M[2]), depth, tol};
     return first_crossing(P, &c, t_from, t_end, t_hit, work);
 }
 
@@ -372,7 +442,7 @@ static dl_status cert_next(dl_sim *s, dl_event *ev, dl_err *err)
         path_init(m, &s->cur, &P);
         /* a dip of the contact force below zero shallower than 1e-9 G would
          * lift the droplet by less than 1e-9 t^3: not a lift-off */
-        crossing c = {lift_eval, P.M[5], -P.M[4], 1e-9 * m->G, tol};
+        crossing c = {lift_eval, P.M[6], P.M[5], -P.M[4], 1e-9 * m->G, tol};
         double t_l;
         dl_verdict v = first_crossing(&P, &c, 0.0, window, &t_l, &s->work);
         if (v == DL_CONTACT_NONE) {
@@ -402,7 +472,7 @@ static dl_status cert_next(dl_sim *s, dl_event *ev, dl_err *err)
     dl_verdict v = flight_contact(&P, s->t_from, window, cert_depth(m), tol, &t_hit, &s->work);
     if (v != DL_CONTACT_HIT)
         return cert_failed(s, "contact search", v, err);
-    double o[3];
+    double o[4];
     gap_eval(&P, t_hit, o);
     const double w_in = -o[1]; /* approach rate, Y/T_F (> 0 for an approach) */
     const int first = s->phase == DL_PHASE_FIRST;
