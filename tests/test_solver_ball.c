@@ -202,7 +202,7 @@ static void test_liftoff_phase(void **state)
              * geometrically (a fixed 1e-6 step would take ~1e5) */
             assert_int_equal(ev.kind, DL_EV_IMPACT);
             assert_true(ev.t_flight > 1e-3);
-            if (!(s.work - w0 < 400))
+            if (!(s.work - w0 < 100))
                 fail_msg("flight after lift-off: %ld gap evaluations", s.work - w0);
         }
         after_liftoff = ev.kind == DL_EV_LIFTOFF;
