@@ -59,6 +59,9 @@ dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
      * amplitudes (the parabola terms are exact to rounding in both paths).
      * 64 ulps a step is a wide margin over the ~1e-13 measured at A* = 13. */
     m->stepper_trust = (1.0 + m->A + m->gamma) * DL_STEPPER_SYNC * 64.0 * DBL_EPSILON;
+    m->law = &dl_law_paper;
+    m->e_normal = -1.0;
+    m->e_tangential = -1.0;
     return DL_OK;
 }
 

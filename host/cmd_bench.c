@@ -11,6 +11,7 @@
 static const bench_suite *const suites[] = {
     &bench_core,
     &bench_shaker,
+    &bench_solver,
     NULL,
 };
 
