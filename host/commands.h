@@ -10,5 +10,10 @@ extern const dl_command cmd_demo;
 extern const dl_command cmd_params;
 extern const dl_command cmd_simulate;
 extern const dl_command cmd_bench;
+extern const dl_command cmd_histogram;
+extern const dl_command cmd_diffusion;
+extern const dl_command cmd_sweep;
+extern const dl_command cmd_regimes;
+extern const dl_command cmd_figures;
 
 #endif

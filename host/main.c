@@ -12,6 +12,11 @@ const dl_command *const dl_commands[] = {
     &cmd_params,
     &cmd_simulate,
     &cmd_bench,
+    &cmd_histogram,
+    &cmd_diffusion,
+    &cmd_sweep,
+    &cmd_regimes,
+    &cmd_figures,
     NULL,
 };
 

@@ -1,0 +1,117 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#ifndef DROPLAB_DL_ENSEMBLE_H
+#define DROPLAB_DL_ENSEMBLE_H
+
+/* Many starts times many parameter sets (one dl_model per gamma, read-only
+ * and shared by the threads), run in parallel with OpenMP.
+ *
+ * Reproducibility: every (model, start) job writes into its own
+ * preallocated slot; the slots are reduced by the calling thread in job
+ * order, so results are bitwise the same for any number of threads.
+ *
+ * Memory: jobs run in blocks of `chunk`; per job it is O(histogram bins +
+ * diffusion sample times), per start of the result O(1) (its velocity
+ * moments, residence summary and `tail` displacements), per model
+ * O(sample times) for d(T).  Nothing grows with the number of impacts; full
+ * paths (N x K displacements) only when keep_paths is set. */
+
+#include <stddef.h>
+
+#include "dl_sim.h"
+#include "dl_stats.h"
+
+typedef struct dl_ens_config {
+    const dl_solver *solver;  /* contact search (NULL = paper) */
+    double T_max;             /* run length, T_F; > 0 */
+
+    /* velocities (cm/s) from positions sampled every vel_dT */
+    int velocities;           /* collect them */
+    double vel_dT;            /* sample interval, T_F (1/30 s = dl_s_to_T(p, 1/30.)) */
+    int paper_sampling;       /* paper mode: each sample at the first in-flight search
+                                 step (multiples of dt since launch) at or after the
+                                 boundary, and exact zero velocities dropped;
+                                 0: exactly on the boundary, zeros kept */
+    double hist_lo, hist_hi;  /* fine histogram range, cm/s */
+    size_t hist_bins;         /* fine histogram bins */
+
+    /* diffusion: displacements at T_k = (k + 1) disp_dT, k = 0..K-1 */
+    double disp_dT;           /* T_F; 0 = no d(T) */
+    size_t tail;              /* D over the last `tail` sample times; 20 */
+    int keep_paths;           /* keep every start's displacement at every T_k */
+
+    /* residence near the lambda/2 sites */
+    int residence;            /* measure it */
+    double site_radius;       /* lambda_F; 0.5 */
+
+    int threads;              /* OpenMP threads; 0 = its default */
+    size_t chunk;             /* jobs per reduction block; 0 = 256 */
+    /* Called by the calling thread between blocks (never concurrently). */
+    void (*progress)(void *user, size_t done, size_t total);
+    void *progress_user;
+} dl_ens_config;
+
+/* The paper's settings for the given parameters: paper sampling at 30 Hz,
+ * a fine histogram over +-60 cm/s in 0.01 cm/s bins, d(T) every T_F with
+ * a tail of 20, residence radius 1/2.  Nothing is switched on. */
+void dl_ens_config_default(dl_ens_config *c, const dl_params *p);
+
+typedef struct dl_ens_result {
+    double gamma_ratio;       /* gamma/gamma_F of the model */
+    size_t n_starts;
+    double T_max;             /* run length, T_F */
+    double *x0;               /* start positions, lambda_F (n_starts) */
+    long impacts, snaps, unconverged; /* totals over the starts */
+
+    /* velocities, cm/s */
+    dl_moments vel;           /* all starts merged in start order */
+    dl_moments *vel_start;    /* per start (for the bootstrap) */
+    long vel_zeros;           /* exact zeros dropped (paper sampling) */
+    gsl_histogram *hist;       /* fine histogram of the velocities (counts) */
+    long hist_outside;        /* velocities outside [hist_lo, hist_hi) */
+
+    /* diffusion */
+    dl_diffusion diff;        /* d(T_k), both conventions */
+    size_t tail;              /* columns of tail_disp */
+    double *tail_disp;        /* n_starts x tail: x(T) - x0 at the last tail times */
+    double *tail_disp_code;   /* the same at the last impact before T */
+    double *paths;            /* n_starts x K displacements (keep_paths) or NULL */
+
+    /* residence */
+    dl_residence *res;        /* per start */
+    long regime_count[3];     /* starts in each dl_regime (default rule) */
+} dl_ens_result;
+
+/* Runs n_models x n_starts trajectories; fills results[0..n_models-1]
+ * (free each with dl_ens_result_free, also after a failure).  DL_EINVAL
+ * for no models or starts or a bad configuration (naming the field and its
+ * range); DL_ENUMERIC from a trajectory (naming gamma and x0: the first
+ * failing job in job order, whatever the thread count). */
+dl_status dl_ensemble_run(const dl_ens_config *c, const dl_model *models, size_t n_models,
+                          const double *x0, size_t n_starts, dl_ens_result *results,
+                          dl_err *err);
+
+void dl_ens_result_free(dl_ens_result *r);
+
+/* Sample times of d(T): K = floor(T_max / disp_dT) (with a 1e-9 relative
+ * slack so that 80 / 1 gives 80). */
+size_t dl_ens_disp_count(const dl_ens_config *c);
+
+/* The paper's starts: velocity histogram x0 = k/(N+1), k = 1..N (N = 299
+ * gives k/300); diffusion x0 = k/N, k = 0..N-1. */
+void dl_starts_histogram(double *x0, size_t n);
+void dl_starts_diffusion(double *x0, size_t n);
+
+/* Bootstrap intervals over the starts of one result. */
+dl_status dl_ens_boot_velocity_sd(const dl_ens_result *r, long reps, double level,
+                                  unsigned long seed, dl_interval *out, dl_err *err);
+dl_status dl_ens_boot_velocity_mean(const dl_ens_result *r, long reps, double level,
+                                    unsigned long seed, dl_interval *out, dl_err *err);
+dl_status dl_ens_boot_D(const dl_ens_result *r, dl_dconv c, long reps, double level,
+                        unsigned long seed, dl_interval *out, dl_err *err);
+
+/* The ensemble's regime: trapped if most starts are trapped, otherwise by
+ * the pooled time-weighted stay over all starts against rule->tau_c. */
+dl_regime dl_ens_regime(const dl_ens_result *r, const dl_regime_rule *rule, double *tau_w);
+
+#endif

@@ -1,0 +1,183 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#include <stdlib.h>
+#include <string.h>
+
+#include "commands.h"
+#include "stats_cli.h"
+
+/* The paper's theoretical figures in one run; the demo is the same with a
+ * coarser D(gamma) sweep so that it takes a few seconds. */
+int st_figures(st_opts *o, int demo)
+{
+    const char *cmd = o->cmd;
+    if (!o->T_max)
+        o->T_max = 80.0;
+    if (!o->out)
+        o->out = demo ? "out/demo" : "out/figures";
+    if (!o->sweep)
+        o->sweep = demo ? "1.002:1.047:0.009" : "1.000:1.047:0.001";
+    if (!o->sweep_starts)
+        o->sweep_starts = demo ? 60 : 300;
+    if (o->disp_dT > o->T_max) {
+        cli_error(cmd, "--dT %g: allowed up to --T-max %g", o->disp_dT, o->T_max);
+        return 2;
+    }
+    double *g = NULL, *gs = NULL;
+    size_t ng, ns;
+    int rc = st_gamma_list(cmd, o->gamma, 1.047, &g, &ng);
+    if (!rc && ng != 1) {
+        cli_error(cmd, "--gamma: one value expected (the sweep's range is --sweep)");
+        rc = 2;
+    }
+    if (!rc)
+        rc = st_gamma_list(cmd, o->sweep, 1.047, &gs, &ns);
+    dl_params p;
+    dl_model *m = NULL, *ms = NULL;
+    if (!rc)
+        rc = st_models(o, g, 1, &p, &m);
+    if (!rc)
+        rc = st_models(o, gs, ns, &p, &ms);
+    if (!rc)
+        p = m[0].params;
+    size_t nh = o->starts ? (size_t)o->starts : 299, nd = o->starts ? (size_t)o->starts : 300;
+    size_t nsw = (size_t)o->sweep_starts;
+    double *xh = rc ? NULL : malloc(nh * sizeof *xh), *xd = rc ? NULL : malloc(nd * sizeof *xd);
+    double *xs = rc ? NULL : malloc(nsw * sizeof *xs);
+    dl_ens_result rh, rd, *rs = rc ? NULL : calloc(ns, sizeof *rs);
+    st_diff *dfs = rc ? NULL : calloc(ns, sizeof *dfs);
+    memset(&rh, 0, sizeof rh);
+    memset(&rd, 0, sizeof rd);
+    outdir d = {0};
+    if (!rc && (!xh || !xd || !xs || !rs || !dfs)) {
+        cli_error(cmd, "out of memory");
+        rc = 1;
+    }
+    if (!rc)
+        rc = outdir_open(&d, cmd, o->out);
+    st_velocity v;
+    st_diff df;
+    dl_ens_config c;
+    if (!rc) {
+        dl_starts_histogram(xh, nh);
+        dl_starts_diffusion(xd, nd);
+        dl_starts_diffusion(xs, nsw);
+        dl_ens_config_default(&c, &p);
+        c.solver = dl_solver_find(o->solver);
+        c.T_max = o->T_max;
+        c.velocities = 1;
+        c.paper_sampling = strcmp(o->solver, "paper") == 0;
+        c.disp_dT = 0.0;
+        rc = st_run(o, "histogram", &c, m, 1, xh, nh, &rh);
+    }
+    if (!rc)
+        rc = st_velocity_stats(o, &rh, &v);
+    if (!rc) {
+        c.velocities = 0;
+        c.disp_dT = o->disp_dT;
+        c.keep_paths = 1;
+        c.residence = 1;
+        rc = st_run(o, "diffusion", &c, m, 1, xd, nd, &rd);
+    }
+    if (!rc)
+        rc = st_diffusion_stats(o, &rd, &df);
+    if (!rc) {
+        c.keep_paths = 0;
+        c.residence = 0;
+        rc = st_run(o, "sweep", &c, ms, ns, xs, nsw, rs);
+    }
+    for (size_t i = 0; !rc && i < ns; i++)
+        rc = st_diffusion_stats(o, &rs[i], &dfs[i]);
+    const double regimes[2] = {1.047, 1.005};
+    if (!rc)
+        rc = st_write_velocity(o, &d, &p, &rh, &v) || st_write_diffusion(o, &d, &p, &rd, &df) ||
+             st_write_dispersion(o, &d, &p, &rd) || st_write_regimes(o, &d, &p, &rd, 1) ||
+             st_write_sweep(o, &d, &p, rs, dfs, ns) ||
+             st_write_trajectories(o, &d, &p, regimes, 2, 0.37, 8.0 * o->T_max) ||
+             outdir_commit(&d, cmd);
+    if (rc) {
+        outdir_abort(&d);
+    } else {
+        dl_regime_rule rule;
+        dl_regime_rule_default(&rule);
+        rule.tau_c = o->tau_c;
+        double tw;
+        dl_regime reg = dl_ens_regime(&rd, &rule, &tw);
+        double kD = p.wavelength_mm * p.wavelength_mm * p.frequency_hz / 2.0;
+        if (o->json) {
+            json_begin();
+            json_num("gamma_ratio", p.gamma_ratio);
+            json_num("T_max_TF", o->T_max);
+            json_str("solver", o->solver);
+            json_int("velocity_starts", (long)nh);
+            json_num("velocity_mean_cm_s", v.s.mean);
+            json_num("velocity_std_cm_s", v.s.sd);
+            json_num("velocity_std_lo_cm_s", v.sd_ci.lo);
+            json_num("velocity_std_hi_cm_s", v.sd_ci.hi);
+            json_num("velocity_skewness", v.s.skewness);
+            json_num("velocity_excess_kurtosis", v.s.kurtosis);
+            json_num("jarque_bera_p", v.s.jb_p);
+            json_int("diffusion_starts", (long)nd);
+            json_str("convention", o->conv == DL_DCONV_PAPER ? "paper" : "code");
+            json_num("D_lambda2_per_TF", df.D[o->conv]);
+            json_num("D_lo_lambda2_per_TF", df.ci[o->conv].lo);
+            json_num("D_hi_lambda2_per_TF", df.ci[o->conv].hi);
+            json_num("D_mm2_per_s", df.D[o->conv] * kD);
+            json_str("regime", dl_regime_name(reg));
+            json_num("weighted_stay_TF", tw);
+            json_int("sweep_points", (long)ns);
+            json_int("sweep_starts", (long)nsw);
+            json_str("out", o->out);
+            json_end();
+        } else {
+            if (demo)
+                printf("droplab demo: the erratic regime of Rahman, PRE 108, 035103 (2023), paper mode\n"
+                       "  bath f = %g Hz, gamma/gamma_F = %.3f, wave amplitude A = %.3f mm, "
+                       "lambda_F = %g mm\n",
+                       p.frequency_hz, p.gamma_ratio, m[0].derived.A_mm, p.wavelength_mm);
+            st_print_velocity(&rh, &v, o->level);
+            st_print_diffusion(o, &p, &rd, &df);
+            printf("regime: %s (time-weighted stay near a site %.1f T_F; tau_c = %g T_F)\n",
+                   dl_regime_name(reg), tw, o->tau_c);
+            printf("figures in %s/: fig_trajectory_g1047, fig_trajectory_g1005,\n"
+                   "  fig_velocity_histogram, fig_log_density, fig_dispersion, fig_diffusion,\n"
+                   "  fig_D_vs_forcing (%zu values x %zu starts), as PNG and SVG with their CSV\n",
+                   o->out, ns, nsw);
+        }
+    }
+    dl_ens_result_free(&rh);
+    dl_ens_result_free(&rd);
+    for (size_t i = 0; rs && i < ns; i++)
+        dl_ens_result_free(&rs[i]);
+    free(rs);
+    free(dfs);
+    free(xh);
+    free(xd);
+    free(xs);
+    free(m);
+    free(ms);
+    free(g);
+    free(gs);
+    return rc;
+}
+
+static const char usage[] =
+    "usage: droplab figures [--gamma R] [--starts N] [--T-max T] [--sweep A:B:STEP]\n"
+    "                       [--sweep-starts N] [--out DIR] [--json] ...\n\n"
+    "Regenerates the paper's theoretical figures into DIR (default out/figures):\n"
+    "x(t) at gamma/gamma_F = 1.047 (erratic) and 1.005 (transient confinement), the\n"
+    "velocity histogram with its normal fit, the log density, the dispersion of 300\n"
+    "trajectories, d(T) with D and a one-sigma band, and D against sqrt(gamma/gamma_F - 1)\n"
+    "(default 1.000:1.047:0.001 with 300 starts each: the paper's sweep).  PNG, SVG and\n"
+    "the CSV behind each.";
+
+static int run(int argc, char **argv)
+{
+    st_opts o;
+    int rc = st_parse(&o, "figures", usage, argc, argv);
+    if (rc)
+        return rc == 1 ? 0 : 2;
+    return st_figures(&o, 0);
+}
+
+const dl_command cmd_figures = {"figures", "the paper's theoretical figures (PNG, SVG, CSV)", run};

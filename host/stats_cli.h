@@ -1,0 +1,114 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#ifndef DROPLAB_HOST_STATS_CLI_H
+#define DROPLAB_HOST_STATS_CLI_H
+
+/* What the statistics commands (histogram, diffusion, sweep, regimes,
+ * figures, demo) share: their options, the gamma list, the output folder
+ * (everything written into a hidden temporary folder inside it and renamed
+ * into place only when all succeeded), the ensemble run with a progress
+ * bar, the CSV + figure writers and a tiny JSON printer. */
+
+#include <stdio.h>
+
+#include "cli.h"
+#include "dl_ensemble.h"
+
+typedef struct st_opts {
+    const char *cmd;
+    const char *lab, *gamma, *solver, *tol, *out;
+    long starts;          /* 0 = the command's default */
+    double T_max;         /* T_F; 0 = the command's default */
+    double disp_dT;       /* d(T) sample interval, T_F */
+    int json;
+    long threads;         /* 0 = OpenMP default */
+    long boot;            /* bootstrap resamples */
+    unsigned long seed;
+    double level;         /* confidence level */
+    int conv;             /* dl_dconv shown */
+    double tau_c;         /* regime threshold, T_F */
+    const char *sweep;    /* figures: gamma range of D(gamma) */
+    long sweep_starts;    /* figures: starts per gamma there */
+} st_opts;
+
+/* Parses the shared options (the usage text lists them). Returns 0 to go
+ * on, 1 after --help (exit 0), 2 on bad input (message printed). */
+int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **argv);
+
+extern const char st_help_common[];
+
+/* The gamma list: "R" or "A:B:STEP" (inclusive, STEP > 0).  An empty range
+ * is an error naming the option.  *out is malloc'ed. */
+int st_gamma_list(const char *cmd, const char *text, double def, double **out, size_t *n);
+
+/* Parameters for one gamma and its model. */
+int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0,
+              dl_model **models);
+
+/* ---- output folder ------------------------------------------------------- */
+typedef struct outdir {
+    char final[1024];
+    char tmp[1100];
+    char path[1200];   /* scratch for outdir_file */
+    char names[48][64];
+    int n;
+    int active;
+} outdir;
+
+int outdir_open(outdir *d, const char *cmd, const char *path);
+/* The temporary path of `name` (valid until the next call). */
+const char *outdir_file(outdir *d, const char *name);
+int outdir_commit(outdir *d, const char *cmd);
+void outdir_abort(outdir *d);
+
+/* ---- ensemble with progress ---------------------------------------------- */
+int st_run(const st_opts *o, const char *label, dl_ens_config *c, const dl_model *models,
+           size_t n_models, const double *x0, size_t n_starts, dl_ens_result *res);
+
+/* ---- writers: CSV (via dl_write_header) + PNG + SVG ------------------------ */
+typedef struct st_velocity {
+    dl_summary s;          /* cm/s */
+    dl_interval sd_ci;     /* bootstrap, cm/s */
+    dl_interval mean_ci;
+} st_velocity;
+
+int st_velocity_stats(const st_opts *o, const dl_ens_result *r, st_velocity *v);
+int st_write_velocity(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
+                      const st_velocity *v);
+
+typedef struct st_diff {
+    double D[2];           /* paper, code; lambda_F^2/T_F */
+    dl_interval ci[2];
+} st_diff;
+
+int st_diffusion_stats(const st_opts *o, const dl_ens_result *r, st_diff *out);
+int st_write_diffusion(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
+                       const st_diff *df);
+int st_write_dispersion(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r);
+int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
+                   const st_diff *df, size_t n);
+int st_write_regimes(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
+                     size_t n);
+/* x(t) of one start at each of n gammas (the paper's two regimes). */
+int st_write_trajectories(const st_opts *o, outdir *d, const dl_params *p0, const double *gammas,
+                          size_t n, double x0, double T_max);
+
+/* The paper's figures (figures and demo commands): histogram and log
+ * density at o->gamma, d(T) and the dispersion, x(t) at 1.047 and 1.005,
+ * D against forcing over o->sweep.  `demo` selects the teacher's summary. */
+int st_figures(st_opts *o, int demo);
+
+/* Common summary lines on stdout (text mode). */
+void st_print_velocity(const dl_ens_result *r, const st_velocity *v, double level);
+void st_print_diffusion(const st_opts *o, const dl_params *p, const dl_ens_result *r,
+                        const st_diff *df);
+
+/* ---- JSON ---------------------------------------------------------------- */
+void json_begin(void);
+void json_num(const char *key, double v);
+void json_int(const char *key, long v);
+void json_str(const char *key, const char *v);
+void json_raw(const char *key, const char *v); /* v is already JSON */
+void json_end(void);
+
+#endif
