@@ -1,0 +1,217 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* The ensemble runner: bitwise the same results for 1 and 2 threads and
+ * for any block size, sample counts that add up, the bootstrap D equal to
+ * the one-pass D, paper sampling close to exact sampling, and bad input. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "dl_ensemble.h"
+
+enum { NG = 2, NS = 12 };
+static const double T_MAX = 16.0;
+
+static void models(dl_model *m)
+{
+    const double g[NG] = {1.047, 1.02};
+    for (int i = 0; i < NG; i++) {
+        dl_params p;
+        dl_params_default(&p);
+        p.gamma_ratio = g[i];
+        dl_err err;
+        assert_int_equal(dl_model_init(&m[i], &p, &err), DL_OK);
+    }
+}
+
+static void config(dl_ens_config *c, const dl_model *m)
+{
+    dl_ens_config_default(c, &m->params);
+    c->T_max = T_MAX;
+    c->velocities = 1;
+    c->disp_dT = 1.0;
+    c->tail = 5;
+    c->keep_paths = 1;
+    c->residence = 1;
+}
+
+static void run(const dl_ens_config *c, const dl_model *m, dl_ens_result *r)
+{
+    double x0[NS];
+    dl_starts_diffusion(x0, NS);
+    dl_err err;
+    dl_status st = dl_ensemble_run(c, m, NG, x0, NS, r, &err);
+    if (st != DL_OK)
+        fail_msg("%s", err.msg);
+}
+
+static void assert_same(const dl_ens_result *a, const dl_ens_result *b)
+{
+    for (int g = 0; g < NG; g++) {
+        assert_int_equal(a[g].impacts, b[g].impacts);
+        assert_int_equal(a[g].snaps, b[g].snaps);
+        assert_memory_equal(&a[g].vel, &b[g].vel, sizeof a[g].vel);
+        assert_memory_equal(a[g].vel_start, b[g].vel_start, NS * sizeof *a[g].vel_start);
+        assert_memory_equal(a[g].hist->bin, b[g].hist->bin, a[g].hist->n * sizeof(double));
+        size_t K = a[g].diff.K;
+        assert_memory_equal(a[g].diff.paper, b[g].diff.paper, K * sizeof *a[g].diff.paper);
+        assert_memory_equal(a[g].diff.code_sum2, b[g].diff.code_sum2, K * sizeof(double));
+        assert_memory_equal(a[g].paths, b[g].paths, NS * K * sizeof(double));
+        assert_memory_equal(a[g].res, b[g].res, NS * sizeof *a[g].res);
+        assert_memory_equal(a[g].regime_count, b[g].regime_count, sizeof a[g].regime_count);
+    }
+}
+
+static void free_all(dl_ens_result *r)
+{
+    for (int g = 0; g < NG; g++)
+        dl_ens_result_free(&r[g]);
+}
+
+/* Threads and block sizes change the schedule, never the numbers. */
+static void test_threads_bitwise(void **state)
+{
+    (void)state;
+    dl_model m[NG];
+    models(m);
+    dl_ens_config c;
+    config(&c, &m[0]);
+    dl_ens_result r1[NG], r2[NG], r3[NG];
+    c.threads = 1;
+    c.chunk = 256;
+    run(&c, m, r1);
+    c.threads = 2;
+    c.chunk = 5; /* blocks straddle the two gammas */
+    run(&c, m, r2);
+    c.threads = 2;
+    c.chunk = 1;
+    run(&c, m, r3);
+    assert_same(r1, r2);
+    assert_same(r1, r3);
+    free_all(r1);
+    free_all(r2);
+    free_all(r3);
+}
+
+/* Counts add up: with exact sampling every start gives floor(T / dT)
+ * velocities (zeros kept); paper sampling drops exact zeros only.  A
+ * trajectory's displacement path ends where d(T)'s last column says. */
+static void test_counts_and_consistency(void **state)
+{
+    (void)state;
+    dl_model m[NG];
+    models(m);
+    dl_ens_config c;
+    config(&c, &m[0]);
+    c.paper_sampling = 0;
+    dl_ens_result r[NG];
+    run(&c, m, r);
+    long per_start = (long)floor(T_MAX / c.vel_dT + 1e-9);
+    for (int g = 0; g < NG; g++) {
+        assert_int_equal((long)r[g].vel.n, NS * per_start);
+        assert_int_equal(r[g].vel_zeros, 0);
+        assert_int_equal((long)(gsl_histogram_sum(r[g].hist) + (double)r[g].hist_outside),
+                         NS * per_start);
+        long classes = r[g].regime_count[0] + r[g].regime_count[1] + r[g].regime_count[2];
+        assert_int_equal(classes, NS);
+        /* D from the stored tail equals the one-pass D (same formula, the
+         * same values; 1e-12 relative for the different summation order) */
+        size_t idx[NS];
+        for (size_t i = 0; i < NS; i++)
+            idx[i] = i;
+        size_t K = r[g].diff.K;
+        assert_int_equal(K, 16);
+        double D1 = dl_diffusion_D(&r[g].diff, DL_DCONV_PAPER, r[g].tail);
+        double D2 = dl_D_from_tail(r[g].tail_disp, r[g].tail, idx, NS, r[g].diff.T + K - r[g].tail,
+                                   r[g].tail, DL_DCONV_PAPER);
+        assert_true(fabs(D1 - D2) <= 1e-12 * fabs(D1));
+        double Dc1 = dl_diffusion_D(&r[g].diff, DL_DCONV_CODE, r[g].tail);
+        double Dc2 = dl_D_from_tail(r[g].tail_disp_code, r[g].tail, idx, NS,
+                                    r[g].diff.T + K - r[g].tail, r[g].tail, DL_DCONV_CODE);
+        assert_true(fabs(Dc1 - Dc2) <= 1e-12 * fabs(Dc1));
+        for (size_t i = 0; i < NS; i++)
+            assert_true(r[g].paths[i * K + K - 1] == r[g].tail_disp[i * r[g].tail + r[g].tail - 1]);
+    }
+    /* paper sampling: every sample kept or counted as a dropped zero */
+    dl_ens_result rp[NG];
+    c.paper_sampling = 1;
+    run(&c, m, rp);
+    for (int g = 0; g < NG; g++) {
+        assert_int_equal((long)rp[g].vel.n + rp[g].vel_zeros, NS * per_start);
+        /* The samplings differ by at most a search step of flight per
+         * sample, |vx| dt ~ 0.2 x 0.001 lambda_F, i.e. ~0.003 cm/s on a
+         * velocity of ~4 cm/s; the dropped zeros add nothing to the sum of
+         * squares, so sum(v^2) must agree to well within 1% (0.1% expected). */
+        double qa = r[g].vel.M2 + r[g].vel.n * r[g].vel.mean * r[g].vel.mean;
+        double qb = rp[g].vel.M2 + rp[g].vel.n * rp[g].vel.mean * rp[g].vel.mean;
+        if (!(fabs(qa - qb) <= 0.01 * qa))
+            fail_msg("gamma %g: sum of squared velocities exact %.6g vs paper sampling %.6g "
+                     "(cm/s)^2; %ld zeros dropped", r[g].gamma_ratio, qa, qb, rp[g].vel_zeros);
+    }
+    free_all(r);
+    free_all(rp);
+}
+
+/* Bootstrap intervals over starts contain their estimate and are seeded. */
+static void test_bootstrap_over_starts(void **state)
+{
+    (void)state;
+    dl_model m[NG];
+    models(m);
+    dl_ens_config c;
+    config(&c, &m[0]);
+    dl_ens_result r[NG];
+    run(&c, m, r);
+    dl_interval a, b;
+    dl_err err;
+    assert_int_equal(dl_ens_boot_D(&r[0], DL_DCONV_PAPER, 300, 0.9, 4, &a, &err), DL_OK);
+    assert_int_equal(dl_ens_boot_D(&r[0], DL_DCONV_PAPER, 300, 0.9, 4, &b, &err), DL_OK);
+    assert_true(a.lo == b.lo && a.hi == b.hi);
+    assert_true(a.lo <= a.estimate && a.estimate <= a.hi);
+    assert_int_equal(dl_ens_boot_velocity_sd(&r[0], 300, 0.9, 4, &a, &err), DL_OK);
+    assert_true(a.lo <= a.estimate && a.estimate <= a.hi && a.lo > 0.0);
+    free_all(r);
+}
+
+static void test_bad_input(void **state)
+{
+    (void)state;
+    dl_model m[NG];
+    models(m);
+    dl_ens_config c;
+    config(&c, &m[0]);
+    dl_ens_result r[NG];
+    double x0[2] = {0.1, 0.2};
+    dl_err err;
+    assert_int_equal(dl_ensemble_run(&c, m, NG, x0, 0, r, &err), DL_EINVAL);
+    assert_non_null(strstr(err.msg, "starts"));
+    free_all(r);
+    assert_int_equal(dl_ensemble_run(&c, m, 0, x0, 2, r, &err), DL_EINVAL);
+    assert_non_null(strstr(err.msg, "gamma"));
+    c.T_max = 0.0;
+    assert_int_equal(dl_ensemble_run(&c, m, NG, x0, 2, r, &err), DL_EINVAL);
+    assert_non_null(strstr(err.msg, "T_max"));
+    free_all(r);
+    config(&c, &m[0]);
+    c.disp_dT = 2.0 * T_MAX;
+    assert_int_equal(dl_ensemble_run(&c, m, NG, x0, 2, r, &err), DL_EINVAL);
+    assert_non_null(strstr(err.msg, "diffusion sample interval"));
+    free_all(r);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_threads_bitwise),
+        cmocka_unit_test(test_counts_and_consistency),
+        cmocka_unit_test(test_bootstrap_over_starts),
+        cmocka_unit_test(test_bad_input),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
