@@ -22,6 +22,7 @@ typedef struct bench_suite {
 } bench_suite;
 
 extern const bench_suite bench_core;
+extern const bench_suite bench_ensemble;
 
 double bench_now_s(void);
 

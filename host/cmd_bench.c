@@ -10,6 +10,7 @@
 
 static const bench_suite *const suites[] = {
     &bench_core,
+    &bench_ensemble,
     NULL,
 };
 

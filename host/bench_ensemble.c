@@ -1,0 +1,168 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#include <stdio.h>
+#include <stdlib.h>
+
+#include <omp.h>
+
+#include "bench.h"
+#include "cli.h"
+#include "dl_ensemble.h"
+#include "dl_io.h"
+
+/* Ensembles in paper mode: the paper's whole D-against-gamma sweep (48
+ * values x 300 starts to T = 80; the author's code: ~1.8 s per start under
+ * GNU Octave, some seven hours), d(T) to T = 800 for 300 starts in one
+ * pass, and wall time against starts, T and threads (linear cost and the
+ * parallel speed-up).  Timings are printed, never asserted. */
+
+#define OCTAVE_SECONDS_PER_START 1.8
+
+typedef struct row {
+    const char *what;
+    size_t gammas, starts;
+    double T;
+    int threads;
+    double wall, D;
+    long impacts;
+} row;
+
+static void progress_cb(void *user, size_t done, size_t total)
+{
+    (void)total;
+    cli_progress_update(user, (double)done);
+}
+
+/* One timed ensemble: diffusion statistics only, as `droplab sweep`. */
+static int measure(row *r, double g0, double dg, int show)
+{
+    dl_model *m = malloc(r->gammas * sizeof *m);
+    double *x0 = malloc(r->starts * sizeof *x0);
+    dl_ens_result *res = calloc(r->gammas, sizeof *res);
+    dl_err err;
+    int rc = (!m || !x0 || !res) ? 1 : 0;
+    for (size_t i = 0; !rc && i < r->gammas; i++) {
+        dl_params p;
+        dl_params_default(&p);
+        p.gamma_ratio = g0 + dg * (double)i;
+        if (dl_model_init(&m[i], &p, &err) != DL_OK) {
+            cli_error("bench", "%s", err.msg);
+            rc = 1;
+        }
+    }
+    if (!rc) {
+        dl_starts_diffusion(x0, r->starts);
+        dl_ens_config c;
+        dl_ens_config_default(&c, &m[0].params);
+        c.T_max = r->T;
+        c.disp_dT = 1.0;
+        c.threads = r->threads;
+        cli_progress pg;
+        cli_progress_start(&pg, r->what, (double)(r->gammas * r->starts));
+        if (show) {
+            c.progress = progress_cb;
+            c.progress_user = &pg;
+        }
+        double t0 = bench_now_s();
+        dl_status st = dl_ensemble_run(&c, m, r->gammas, x0, r->starts, res, &err);
+        r->wall = bench_now_s() - t0;
+        cli_progress_end(&pg);
+        if (st != DL_OK) {
+            cli_error("bench", "%s", err.msg);
+            rc = 1;
+        } else {
+            r->impacts = 0;
+            for (size_t i = 0; i < r->gammas; i++)
+                r->impacts += res[i].impacts;
+            r->D = dl_diffusion_D(&res[r->gammas - 1].diff, DL_DCONV_PAPER, 20);
+        }
+    }
+    for (size_t i = 0; res && i < r->gammas; i++)
+        dl_ens_result_free(&res[i]);
+    free(res);
+    free(x0);
+    free(m);
+    return rc;
+}
+
+static int run(const bench_opts *o)
+{
+    const int q = o->quick;
+    const size_t S = q ? 20 : 300;
+    int cores = omp_get_num_procs(), two = cores < 2 ? cores : 2;
+    row rows[16];
+    size_t n = 0;
+    rows[n++] = (row){"paper sweep 1.000:1.047:0.001", 48, S, 80.0, two, 0, 0, 0};
+    rows[n++] = (row){"d(T) to T = 800, one pass", 1, S, q ? 100.0 : 800.0, two, 0, 0, 0};
+    const size_t sc[3] = {q ? 10 : 75, q ? 20 : 150, q ? 40 : 300};
+    for (int i = 0; i < 3; i++)
+        rows[n++] = (row){"scaling: starts", 1, sc[i], 80.0, two, 0, 0, 0};
+    const double Ts[3] = {20.0, 40.0, 80.0};
+    for (int i = 0; i < 3; i++)
+        rows[n++] = (row){"scaling: T", 1, q ? 20 : 150, Ts[i], two, 0, 0, 0};
+    rows[n++] = (row){"scaling: threads", 1, q ? 20 : 150, 80.0, 1, 0, 0, 0};
+    rows[n++] = (row){"scaling: threads", 1, q ? 20 : 150, 80.0, two, 0, 0, 0};
+    for (size_t i = 0; i < n; i++)
+        if (measure(&rows[i], i == 0 ? 1.0 : 1.047, 0.001, i < 2))
+            return 1;
+
+    const row *sw = &rows[0];
+    double per_start = sw->wall / (double)(sw->gammas * sw->starts);
+    double octave = OCTAVE_SECONDS_PER_START * (double)(sw->gammas * sw->starts);
+    double speedup_threads = rows[n - 2].wall / rows[n - 1].wall;
+    if (o->json) {
+        printf("{\"suite\": \"ensemble\", \"solver\": \"paper\", \"cores\": %d, \"rows\": [", cores);
+        for (size_t i = 0; i < n; i++)
+            printf("%s{\"what\": \"%s\", \"gammas\": %zu, \"starts\": %zu, \"T_max_TF\": %g, "
+                   "\"threads\": %d, \"wall_s\": %.4f, \"impacts\": %ld, "
+                   "\"ms_per_start_and_80_TF\": %.4f}",
+                   i ? ", " : "", rows[i].what, rows[i].gammas, rows[i].starts, rows[i].T,
+                   rows[i].threads, rows[i].wall, rows[i].impacts,
+                   1e3 * rows[i].wall * (double)rows[i].threads * 80.0 /
+                       ((double)(rows[i].gammas * rows[i].starts) * rows[i].T));
+        printf("], \"sweep_wall_s\": %.4f, \"sweep_target_s\": 30, \"octave_estimate_s\": %.0f, "
+               "\"thread_speedup\": %.3f}\n",
+               sw->wall, octave, speedup_threads);
+    } else {
+        printf("ensemble: paper mode, x0 = k/N, d(T) every T_F, on %d of %d cores%s\n", two, cores,
+               q ? " (--quick: reduced sizes)" : "");
+        printf("  %-30s %6s %6s %6s %7s %9s %11s %14s\n", "run", "gammas", "starts", "T_TF",
+               "threads", "wall_s", "impacts", "core-ms/start80");
+        for (size_t i = 0; i < n; i++)
+            printf("  %-30s %6zu %6zu %6g %7d %9.3f %11ld %14.3f\n", rows[i].what, rows[i].gammas,
+                   rows[i].starts, rows[i].T, rows[i].threads, rows[i].wall, rows[i].impacts,
+                   1e3 * rows[i].wall * (double)rows[i].threads * 80.0 /
+                       ((double)(rows[i].gammas * rows[i].starts) * rows[i].T));
+        printf("  sweep: %.2f s (target < 30 s; %.2f ms per start; the author's code ~%.0f s = "
+               "%.1f h under Octave: %.0fx)\n",
+               sw->wall, 1e3 * per_start, octave, octave / 3600.0, octave / sw->wall);
+        printf("  thread speed-up (1 -> %d): %.2fx; core-ms/start80 = wall x threads per start "
+               "per 80 T_F: flat = linear cost\n",
+               two, speedup_threads);
+    }
+    if (o->out) {
+        char path[1100];
+        snprintf(path, sizeof path, "%s/bench_ensemble.csv", o->out);
+        dl_out f;
+        dl_err err;
+        if (dl_out_open(&f, path, &err) != DL_OK) {
+            cli_error("bench", "%s", err.msg);
+            return 1;
+        }
+        dl_params p;
+        dl_params_default(&p);
+        dl_write_header(f.fp, "bench ensemble (paper mode)", &p);
+        fprintf(f.fp, "run,gammas,starts,T_max_TF,threads,wall_s,impacts\n");
+        for (size_t i = 0; i < n; i++)
+            fprintf(f.fp, "%s,%zu,%zu,%g,%d,%.6f,%ld\n", rows[i].what, rows[i].gammas,
+                    rows[i].starts, rows[i].T, rows[i].threads, rows[i].wall, rows[i].impacts);
+        if (dl_out_commit(&f, &err) != DL_OK) {
+            cli_error("bench", "%s", err.msg);
+            return 1;
+        }
+    }
+    return 0;
+}
+
+const bench_suite bench_ensemble = {
+    "ensemble", "the paper's D(gamma) sweep, d(T) to T = 800, scaling with starts/T/threads", run};
