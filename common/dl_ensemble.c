@@ -133,6 +133,10 @@ static void run_job(job *j, size_t K)
         dl_residence_init(&o->res, c->site_radius);
         dl_residence_add(&o->res, 0.0, j->x0);
     }
+    /* The next sample times: most events (shadowing snaps) fall between
+     * two samples and need only the flight updated. */
+    dl_time v_next = c->velocities ? dl_sampler_time(&j->vs, 0) : T_end;
+    dl_time d_next = K ? dl_sampler_time(&j->ds, 0) : T_end;
     dl_event ev;
     for (;;) {
         o->st = dl_sim_next(&s, &ev, &o->err);
@@ -144,10 +148,22 @@ static void run_job(job *j, size_t K)
         j->next = ev.state;
         if (dl_time_cmp(ev.state.T, T_end) > 0)
             break;
-        if (c->velocities)
-            dl_sampler_event(&j->vs, &ev.state, on_velocity_sample, j);
-        if (K)
-            dl_sampler_event(&j->ds, &ev.state, on_disp_sample, j);
+        if (c->velocities) {
+            if (dl_time_cmp(v_next, ev.state.T) < 0) {
+                dl_sampler_event(&j->vs, &ev.state, on_velocity_sample, j);
+                v_next = dl_sampler_time(&j->vs, j->vs.k);
+            } else {
+                j->vs.flight = ev.state;
+            }
+        }
+        if (K) {
+            if (dl_time_cmp(d_next, ev.state.T) < 0) {
+                dl_sampler_event(&j->ds, &ev.state, on_disp_sample, j);
+                d_next = dl_sampler_time(&j->ds, j->ds.k);
+            } else {
+                j->ds.flight = ev.state;
+            }
+        }
         if (c->residence)
             dl_residence_add(&o->res, dl_time_to_double(ev.state.T), ev.state.x);
     }

@@ -2,6 +2,7 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include <stdio.h>
 #include <stdlib.h>
+#include <time.h>
 
 #include <omp.h>
 
@@ -23,7 +24,7 @@ typedef struct row {
     size_t gammas, starts;
     double T;
     int threads;
-    double wall, D;
+    double wall, cpu, D;
     long impacts;
 } row;
 
@@ -31,6 +32,15 @@ static void progress_cb(void *user, size_t done, size_t total)
 {
     (void)total;
     cli_progress_update(user, (double)done);
+}
+
+/* CPU time of the whole process (all threads), s: unlike wall time it does
+ * not count the time other programs on a shared machine take. */
+static double cpu_now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 /* One timed ensemble: diffusion statistics only, as `droplab sweep`. */
@@ -63,9 +73,10 @@ static int measure(row *r, double g0, double dg, int show)
             c.progress = progress_cb;
             c.progress_user = &pg;
         }
-        double t0 = bench_now_s();
+        double t0 = bench_now_s(), c0 = cpu_now_s();
         dl_status st = dl_ensemble_run(&c, m, r->gammas, x0, r->starts, res, &err);
         r->wall = bench_now_s() - t0;
+        r->cpu = cpu_now_s() - c0;
         cli_progress_end(&pg);
         if (st != DL_OK) {
             cli_error("bench", "%s", err.msg);
@@ -92,16 +103,16 @@ static int run(const bench_opts *o)
     int cores = omp_get_num_procs(), two = cores < 2 ? cores : 2;
     row rows[16];
     size_t n = 0;
-    rows[n++] = (row){"paper sweep 1.000:1.047:0.001", 48, S, 80.0, two, 0, 0, 0};
-    rows[n++] = (row){"d(T) to T = 800, one pass", 1, S, q ? 100.0 : 800.0, two, 0, 0, 0};
+    rows[n++] = (row){"paper sweep 1.000:1.047:0.001", 48, S, 80.0, two, 0, 0, 0, 0};
+    rows[n++] = (row){"d(T) to T = 800, one pass", 1, S, q ? 100.0 : 800.0, two, 0, 0, 0, 0};
     const size_t sc[3] = {q ? 10 : 75, q ? 20 : 150, q ? 40 : 300};
     for (int i = 0; i < 3; i++)
-        rows[n++] = (row){"scaling: starts", 1, sc[i], 80.0, two, 0, 0, 0};
+        rows[n++] = (row){"scaling: starts", 1, sc[i], 80.0, two, 0, 0, 0, 0};
     const double Ts[3] = {20.0, 40.0, 80.0};
     for (int i = 0; i < 3; i++)
-        rows[n++] = (row){"scaling: T", 1, q ? 20 : 150, Ts[i], two, 0, 0, 0};
-    rows[n++] = (row){"scaling: threads", 1, q ? 20 : 150, 80.0, 1, 0, 0, 0};
-    rows[n++] = (row){"scaling: threads", 1, q ? 20 : 150, 80.0, two, 0, 0, 0};
+        rows[n++] = (row){"scaling: T", 1, q ? 20 : 150, Ts[i], two, 0, 0, 0, 0};
+    rows[n++] = (row){"scaling: threads", 1, q ? 20 : 150, 80.0, 1, 0, 0, 0, 0};
+    rows[n++] = (row){"scaling: threads", 1, q ? 20 : 150, 80.0, two, 0, 0, 0, 0};
     for (size_t i = 0; i < n; i++)
         if (measure(&rows[i], i == 0 ? 1.0 : 1.047, 0.001, i < 2))
             return 1;
@@ -114,30 +125,29 @@ static int run(const bench_opts *o)
         printf("{\"suite\": \"ensemble\", \"solver\": \"paper\", \"cores\": %d, \"rows\": [", cores);
         for (size_t i = 0; i < n; i++)
             printf("%s{\"what\": \"%s\", \"gammas\": %zu, \"starts\": %zu, \"T_max_TF\": %g, "
-                   "\"threads\": %d, \"wall_s\": %.4f, \"impacts\": %ld, "
-                   "\"ms_per_start_and_80_TF\": %.4f}",
+                   "\"threads\": %d, \"wall_s\": %.4f, \"cpu_s\": %.4f, \"impacts\": %ld, "
+                   "\"cpu_ms_per_start_and_80_TF\": %.4f}",
                    i ? ", " : "", rows[i].what, rows[i].gammas, rows[i].starts, rows[i].T,
-                   rows[i].threads, rows[i].wall, rows[i].impacts,
-                   1e3 * rows[i].wall * (double)rows[i].threads * 80.0 /
-                       ((double)(rows[i].gammas * rows[i].starts) * rows[i].T));
+                   rows[i].threads, rows[i].wall, rows[i].cpu, rows[i].impacts,
+                   1e3 * rows[i].cpu * 80.0 / ((double)(rows[i].gammas * rows[i].starts) * rows[i].T));
         printf("], \"sweep_wall_s\": %.4f, \"sweep_target_s\": 30, \"octave_estimate_s\": %.0f, "
                "\"thread_speedup\": %.3f}\n",
                sw->wall, octave, speedup_threads);
     } else {
         printf("ensemble: paper mode, x0 = k/N, d(T) every T_F, on %d of %d cores%s\n", two, cores,
                q ? " (--quick: reduced sizes)" : "");
-        printf("  %-30s %6s %6s %6s %7s %9s %11s %14s\n", "run", "gammas", "starts", "T_TF",
-               "threads", "wall_s", "impacts", "core-ms/start80");
+        printf("  %-30s %6s %6s %6s %7s %9s %9s %11s %12s\n", "run", "gammas", "starts", "T_TF",
+               "threads", "wall_s", "cpu_s", "impacts", "cpu-ms/run80");
         for (size_t i = 0; i < n; i++)
-            printf("  %-30s %6zu %6zu %6g %7d %9.3f %11ld %14.3f\n", rows[i].what, rows[i].gammas,
-                   rows[i].starts, rows[i].T, rows[i].threads, rows[i].wall, rows[i].impacts,
-                   1e3 * rows[i].wall * (double)rows[i].threads * 80.0 /
-                       ((double)(rows[i].gammas * rows[i].starts) * rows[i].T));
+            printf("  %-30s %6zu %6zu %6g %7d %9.3f %9.3f %11ld %12.3f\n", rows[i].what,
+                   rows[i].gammas, rows[i].starts, rows[i].T, rows[i].threads, rows[i].wall,
+                   rows[i].cpu, rows[i].impacts,
+                   1e3 * rows[i].cpu * 80.0 / ((double)(rows[i].gammas * rows[i].starts) * rows[i].T));
         printf("  sweep: %.2f s (target < 30 s; %.2f ms per start; the author's code ~%.0f s = "
                "%.1f h under Octave: %.0fx)\n",
                sw->wall, 1e3 * per_start, octave, octave / 3600.0, octave / sw->wall);
-        printf("  thread speed-up (1 -> %d): %.2fx; core-ms/start80 = wall x threads per start "
-               "per 80 T_F: flat = linear cost\n",
+        printf("  thread speed-up (1 -> %d): %.2fx in wall time; cpu-ms/run80 = CPU time per start\n"
+               "  and 80 T_F: flat = linear cost (wall times include other programs' load)\n",
                two, speedup_threads);
     }
     if (o->out) {
@@ -152,10 +162,11 @@ static int run(const bench_opts *o)
         dl_params p;
         dl_params_default(&p);
         dl_write_header(f.fp, "bench ensemble (paper mode)", &p);
-        fprintf(f.fp, "run,gammas,starts,T_max_TF,threads,wall_s,impacts\n");
+        fprintf(f.fp, "run,gammas,starts,T_max_TF,threads,wall_s,cpu_s,impacts\n");
         for (size_t i = 0; i < n; i++)
-            fprintf(f.fp, "%s,%zu,%zu,%g,%d,%.6f,%ld\n", rows[i].what, rows[i].gammas,
-                    rows[i].starts, rows[i].T, rows[i].threads, rows[i].wall, rows[i].impacts);
+            fprintf(f.fp, "%s,%zu,%zu,%g,%d,%.6f,%.6f,%ld\n", rows[i].what, rows[i].gammas,
+                    rows[i].starts, rows[i].T, rows[i].threads, rows[i].wall, rows[i].cpu,
+                    rows[i].impacts);
         if (dl_out_commit(&f, &err) != DL_OK) {
             cli_error("bench", "%s", err.msg);
             return 1;
