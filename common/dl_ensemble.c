@@ -310,10 +310,19 @@ dl_status dl_ensemble_run(const dl_ens_config *c, const dl_model *models, size_t
             return st;
 
     size_t total = n_models * n_starts;
+    size_t bins = c->velocities ? c->hist_bins : 0;
+    int threads = c->threads > 0 ? c->threads : omp_get_max_threads();
+    /* The block's scratch (histogram counts and two displacement rows per
+     * job) is held to about 64 MB, so that a very long run (large K) uses
+     * smaller blocks instead of more memory; at least 4 jobs per thread keep
+     * the threads busy. */
+    size_t per_job = bins * sizeof(uint32_t) + 2 * K * sizeof(double) + 1;
     size_t chunk = c->chunk ? c->chunk : 256;
+    size_t fit = ((size_t)64 << 20) / per_job, floor_jobs = 4 * (size_t)threads;
+    if (!c->chunk && chunk > fit)
+        chunk = fit > floor_jobs ? fit : floor_jobs;
     if (chunk > total)
         chunk = total;
-    size_t bins = c->velocities ? c->hist_bins : 0;
     slot *slots = calloc(chunk, sizeof *slots);
     uint32_t *counts = bins ? malloc(chunk * bins * sizeof *counts) : NULL;
     double *disp = K ? malloc(2 * chunk * K * sizeof *disp) : NULL;
@@ -323,7 +332,6 @@ dl_status dl_ensemble_run(const dl_ens_config *c, const dl_model *models, size_t
         free(disp);
         return dl_fail(err, DL_ENOMEM, "ensemble: out of memory for a block of %zu jobs", chunk);
     }
-    int threads = c->threads > 0 ? c->threads : omp_get_max_threads();
     st = DL_OK;
     for (size_t first = 0; first < total && st == DL_OK; first += chunk) {
         size_t n = total - first < chunk ? total - first : chunk;

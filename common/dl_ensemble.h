@@ -45,7 +45,8 @@ typedef struct dl_ens_config {
     double site_radius;       /* lambda_F; 0.5 */
 
     int threads;              /* OpenMP threads; 0 = its default */
-    size_t chunk;             /* jobs per reduction block; 0 = 256 */
+    size_t chunk;             /* jobs per reduction block; 0 = 256, fewer when the
+                                 block's scratch would pass ~64 MB */
     /* Called by the calling thread between blocks (never concurrently). */
     void (*progress)(void *user, size_t done, size_t total);
     void *progress_user;
