@@ -25,7 +25,7 @@ int st_figures(st_opts *o, int demo)
     }
     double *g = NULL, *gs = NULL;
     size_t ng, ns;
-    int rc = st_gamma_list(cmd, o->gamma, 1.047, &g, &ng);
+    int rc = st_gamma_list(cmd, o->gamma, st_lab_gamma(o), &g, &ng);
     if (!rc && ng != 1) {
         cli_error(cmd, "--gamma: one value expected (the sweep's range is --sweep)");
         rc = 2;

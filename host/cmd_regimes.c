@@ -29,7 +29,7 @@ static int run(int argc, char **argv)
         o.T_max = 80.0;
     double *g;
     size_t ng;
-    if ((rc = st_gamma_list(o.cmd, o.gamma, 1.047, &g, &ng)))
+    if ((rc = st_gamma_list(o.cmd, o.gamma, st_lab_gamma(&o), &g, &ng)))
         return rc;
     dl_params p;
     dl_model *m = NULL;

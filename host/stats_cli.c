@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "dl_io.h"
+#include "dl_lab.h"
 #include "dl_sampler.h"
 #include "plot.h"
 
@@ -182,6 +183,18 @@ int st_gamma_list(const char *cmd, const char *text, double def, double **out, s
     *out = g;
     *n = count;
     return 0;
+}
+
+double st_lab_gamma(const st_opts *o)
+{
+    dl_params p;
+    dl_params_default(&p);
+    if (!o->lab)
+        return p.gamma_ratio;
+    dl_err err;
+    if (dl_lab_load(o->lab, &p, &err) != DL_OK)
+        return p.gamma_ratio; /* st_models reports the lab file's error */
+    return p.gamma_ratio;
 }
 
 int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0, dl_model **models)

@@ -41,6 +41,11 @@ extern const char st_help_common[];
  * is an error naming the option.  *out is malloc'ed. */
 int st_gamma_list(const char *cmd, const char *text, double def, double **out, size_t *n);
 
+/* gamma/gamma_F of the lab file (--lab) or the default 1.047: the value
+ * used when --gamma is not given.  A lab file that does not load gives the
+ * default here; st_models then reports its error. */
+double st_lab_gamma(const st_opts *o);
+
 /* Parameters for one gamma and its model. */
 int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0,
               dl_model **models);

@@ -36,6 +36,11 @@ done
 grep -q '"D_lambda2_per_TF": [0-9]' "$tmp/d1.json" || fail "diffusion json lacks D_lambda2_per_TF"
 grep -q '"convention": "paper"' "$tmp/d1.json" || fail "diffusion json lacks the convention"
 
+# a lab file's gamma is the default when --gamma is not given
+printf '[bath]\ngamma_ratio = 1.03\n' >"$tmp/lab.ini"
+"$DROPLAB" diffusion "${small[@]}" --lab "$tmp/lab.ini" --json | grep -q '"gamma_ratio": 1.03,' ||
+    fail "diffusion ignores the lab file's gamma_ratio"
+
 # results do not depend on the number of threads
 "$DROPLAB" diffusion "${small[@]}" --json --threads 1 >"$tmp/t1.json"
 "$DROPLAB" diffusion "${small[@]}" --json --threads 2 >"$tmp/t2.json"
