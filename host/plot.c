@@ -9,6 +9,7 @@
 
 #include <cairo-svg.h>
 #include <cairo.h>
+#include <fontconfig/fontconfig.h>
 
 const double plot_colours[6][3] = {
     {0.00, 0.30, 0.65}, {0.85, 0.35, 0.05}, {0.15, 0.55, 0.20},
@@ -349,4 +350,12 @@ dl_status plot_write(const plot *p, const char *png, const char *svg, dl_err *er
                            cairo_status_to_string(cs));
     }
     return DL_OK;
+}
+
+void plot_shutdown(void)
+{
+    /* cairo and fontconfig keep font caches for the life of the process;
+     * releasing them keeps the leak checker's report to real leaks. */
+    cairo_debug_reset_static_data();
+    FcFini();
 }

@@ -50,6 +50,11 @@ void plot_free(plot *p);
 /* Writes the figure to `png` (800 x 560 px) and `svg` (either may be NULL). */
 dl_status plot_write(const plot *p, const char *png, const char *svg, dl_err *err);
 
+/* Releases cairo's and fontconfig's static caches: call once, after the
+ * last figure, when no cairo object is alive (the commands call it before
+ * they return). */
+void plot_shutdown(void);
+
 /* A few distinguishable colours. */
 extern const double plot_colours[6][3];
 

@@ -280,6 +280,7 @@ int outdir_commit(outdir *d, const char *cmd)
 {
     if (!d->active)
         return 0;
+    plot_shutdown(); /* every figure is written by now */
     char from[1200], to[1200];
     for (int i = 0; i < d->n; i++) {
         snprintf(from, sizeof from, "%s/%s", d->tmp, d->names[i]);
@@ -301,6 +302,7 @@ void outdir_abort(outdir *d)
 {
     if (!d->active)
         return;
+    plot_shutdown();
     char from[1200];
     for (int i = 0; i < d->n; i++) {
         snprintf(from, sizeof from, "%s/%s", d->tmp, d->names[i]);
