@@ -313,7 +313,7 @@ void outdir_abort(outdir *d)
 }
 
 static FILE *csv_open(const st_opts *o, outdir *d, const char *name, const char *what,
-                      const dl_params *p)
+                      const dl_params *p, size_t starts, double T_max)
 {
     const char *path = outdir_file(d, name);
     FILE *fp = fopen(path, "w");
@@ -322,8 +322,8 @@ static FILE *csv_open(const st_opts *o, outdir *d, const char *name, const char 
         return NULL;
     }
     char buf[512];
-    snprintf(buf, sizeof buf, "%s (solver %s, starts %ld, T_max %g T_F)", what, o->solver,
-             o->starts, o->T_max);
+    snprintf(buf, sizeof buf, "%s: %s (solver %s, %zu starts, T_max %g T_F)", o->cmd, what,
+             o->solver, starts, T_max);
     dl_write_header(fp, buf, p);
     return fp;
 }
@@ -415,7 +415,9 @@ int st_write_velocity(const st_opts *o, outdir *d, const dl_params *p, const dl_
     double total = (double)v->s.n;
     double *xc = malloc(4 * bins * sizeof *xc), *dens = xc + bins, *ld = xc + 2 * bins,
            *fit = xc + 3 * bins;
-    FILE *fp = xc ? csv_open(o, d, "velocity_histogram.csv", "velocity histogram", p) : NULL;
+    FILE *fp = xc ? csv_open(o, d, "velocity_histogram.csv", "velocity histogram", p, r->n_starts,
+                             r->T_max)
+                  : NULL;
     if (!fp) {
         free(xc);
         gsl_histogram_free(h);
@@ -518,7 +520,7 @@ int st_write_diffusion(const st_opts *o, outdir *d, const dl_params *p, const dl
 {
     const dl_diffusion *dd = &r->diff;
     size_t K = dd->K;
-    FILE *fp = csv_open(o, d, "diffusion.csv", "diffusivity d(T)", p);
+    FILE *fp = csv_open(o, d, "diffusion.csv", "diffusivity d(T)", p, r->n_starts, r->T_max);
     if (!fp)
         return 1;
     fprintf(fp, "# d(T) = (T_F/lambda_F^2) sigma^2(T)/(2T); paper: ensemble variance (N - 1) of "
@@ -580,7 +582,8 @@ int st_write_dispersion(const st_opts *o, outdir *d, const dl_params *p, const d
     if (!r->paths)
         return 0;
     size_t K = r->diff.K, N = r->n_starts;
-    FILE *fp = csv_open(o, d, "dispersion.csv", "displacements of every start", p);
+    FILE *fp = csv_open(o, d, "dispersion.csv", "displacements of every start", p, r->n_starts,
+                        r->T_max);
     if (!fp)
         return 1;
     fprintf(fp, "start,x0_lambda,T_TF,t_s,dx_lambda,dx_mm\n");
@@ -637,7 +640,7 @@ int st_write_dispersion(const st_opts *o, outdir *d, const dl_params *p, const d
 int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
                    const st_diff *df, size_t n)
 {
-    FILE *fp = csv_open(o, d, "sweep.csv", "D against forcing", p);
+    FILE *fp = csv_open(o, d, "sweep.csv", "D against forcing", p, r[0].n_starts, r[0].T_max);
     if (!fp)
         return 1;
     fprintf(fp, "# D = mean of d(T) over the last %zu sample times; intervals: percentile "
@@ -688,7 +691,8 @@ int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens
 int st_write_regimes(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
                      size_t n)
 {
-    FILE *fp = csv_open(o, d, "regimes.csv", "residence times near the lambda/2 sites", p);
+    FILE *fp = csv_open(o, d, "regimes.csv", "residence times near the lambda/2 sites", p,
+                         r[0].n_starts, r[0].T_max);
     if (!fp)
         return 1;
     dl_regime_rule rule;
@@ -769,7 +773,7 @@ int st_write_trajectories(const st_opts *o, outdir *d, const dl_params *p0, cons
         }
         dl_sampler_advance(&smp, T_end, 1, traj_sample, &b[g]);
     }
-    FILE *fp = rc ? NULL : csv_open(o, d, "trajectories.csv", "x(t) of one start", p0);
+    FILE *fp = rc ? NULL : csv_open(o, d, "trajectories.csv", "x(t) of one start", p0, 1, T_max);
     if (fp) {
         fprintf(fp, "# x0 = %g lambda_F, positions every %g T_F\n", x0, dT);
         fprintf(fp, "gamma_ratio,t_s,x_mm\n");
