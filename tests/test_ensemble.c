@@ -179,6 +179,78 @@ static void test_bootstrap_over_starts(void **state)
     free_all(r);
 }
 
+/* Paper sampling against a brute-force oracle: walk the author's search
+ * grid (t = k dt since each launch) forward through every flight and give
+ * each 1/30 s boundary the position at the first grid point at or after it
+ * (the next launch when the flight ends first).  A different algorithm
+ * for the same definition; velocities must agree to rounding (1e-12
+ * relative: positions are computed with differently grouped products).
+ * T = 80 so that boundaries also fall inside shadowing steps, where the
+ * position is frozen and the next launch must be taken. */
+static void test_paper_sampling_oracle(void **state)
+{
+    (void)state;
+    dl_model m;
+    dl_params p;
+    dl_params_default(&p);
+    dl_err err;
+    assert_int_equal(dl_model_init(&m, &p, &err), DL_OK);
+    const double x0 = 0.37, T_end = 80.0;
+    dl_ens_config c;
+    dl_ens_config_default(&c, &p);
+    c.T_max = T_end;
+    c.velocities = 1;
+    c.disp_dT = 0.0;
+    dl_ens_result r;
+    assert_int_equal(dl_ensemble_run(&c, &m, 1, &x0, 1, &r, &err), DL_OK);
+
+    /* the launches: the start, every event to the first one after T_end */
+    size_t cap = 100000, n = 0;
+    dl_launch *L = malloc(cap * sizeof *L);
+    dl_sim s;
+    dl_sim_start(&s, &m, &dl_solver_paper, x0, dl_time_make(0.0));
+    L[n++] = s.cur;
+    dl_event ev;
+    do {
+        assert_int_equal(dl_sim_next(&s, &ev, &err), DL_OK);
+        assert_true(n < cap);
+        L[n++] = ev.state;
+    } while (dl_time_to_double(ev.state.T) <= T_end);
+
+    size_t J = (size_t)floor(T_end / c.vel_dT + 1e-9) + 1, j = 0;
+    double *xs = malloc(J * sizeof *xs);
+    for (size_t i = 0; i + 1 < n && j < J; i++) {
+        for (long k = 0; j < J; k++) {
+            dl_time g = dl_time_add(L[i].T, (double)k * m.dt);
+            if (dl_time_cmp(g, L[i + 1].T) >= 0)
+                break; /* the next flight's k = 0 takes the remaining boundaries */
+            while (j < J && dl_time_diff(dl_time_make((double)j * c.vel_dT), g) <= 1e-9 * m.dt)
+                xs[j++] = L[i].x + L[i].vx * ((double)k * m.dt);
+        }
+    }
+    assert_int_equal(j, J);
+    const double cm_s = p.wavelength_mm / 10.0 / (c.vel_dT * 2.0 / p.frequency_hz);
+    dl_moments o;
+    dl_moments_init(&o);
+    long zeros = 0;
+    for (size_t q = 1; q < J; q++) {
+        double v = (xs[q] - xs[q - 1]) * cm_s;
+        if (v == 0.0)
+            zeros++;
+        else
+            dl_moments_add(&o, v);
+    }
+    assert_int_equal((long)o.n, (long)r.vel.n);
+    assert_int_equal(zeros, r.vel_zeros);
+    if (!(fabs(o.mean - r.vel.mean) <= 1e-12 * (fabs(o.mean) + 1.0) &&
+          fabs(o.M2 - r.vel.M2) <= 1e-12 * o.M2))
+        fail_msg("oracle mean %.17g M2 %.17g, ensemble mean %.17g M2 %.17g", o.mean, o.M2,
+                 r.vel.mean, r.vel.M2);
+    free(xs);
+    free(L);
+    dl_ens_result_free(&r);
+}
+
 static void test_bad_input(void **state)
 {
     (void)state;
@@ -211,6 +283,7 @@ int main(void)
         cmocka_unit_test(test_threads_bitwise),
         cmocka_unit_test(test_counts_and_consistency),
         cmocka_unit_test(test_bootstrap_over_starts),
+        cmocka_unit_test(test_paper_sampling_oracle),
         cmocka_unit_test(test_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
