@@ -2,10 +2,33 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_model.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
 #define TWO_PI (2.0 * M_PI)
+
+/* sin and cos of 2 pi u, u in turns: reduced to the nearest quarter turn
+ * (exactly: the remainder is representable), so that the argument given to
+ * sin/cos is at most pi/4 and multiples of a quarter turn give exact zeros
+ * and ones (a node or antinode is exactly flat). */
+static inline void sincos_turns(double u, double *s, double *c)
+{
+    if (!isfinite(u)) { /* keeps the cast below defined; NaN is reported upstream */
+        *s = *c = NAN;
+        return;
+    }
+    double r = u - floor(u);
+    double q = nearbyint(4.0 * r);
+    double a = TWO_PI * (r - 0.25 * q);
+    double sa = sin(a), ca = cos(a);
+    switch ((int)q & 3) {
+    case 0: *s = sa; *c = ca; break;
+    case 1: *s = ca; *c = -sa; break;
+    case 2: *s = -sa; *c = -ca; break;
+    default: *s = -ca; *c = sa; break;
+    }
+}
 
 dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
 {
@@ -21,6 +44,7 @@ dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
     m->R = d->R_star;
     m->G = d->G;
     m->phi = d->phi_star_frac;
+    sincos_turns(m->phi, &m->sin_phi, &m->cos_phi);
     m->vx_unit = d->vx_mm_s;
     m->vy_unit = d->vy_mm_s;
     m->Y_over_lambda = d->Y_over_lambda;
@@ -30,30 +54,121 @@ dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
     m->max_flight = p->max_flight_TF;
     m->max_halvings = (long)p->max_halvings;
     m->solver_tol = p->solver_tolerance;
+    /* The recurrences lose at most a few ulps of each sin/cos per step
+     * between resynchronisations; the gap's error is that times the
+     * amplitudes (the parabola terms are exact to rounding in both paths).
+     * 64 ulps a step is a wide margin over the ~1e-13 measured at A* = 13. */
+    m->stepper_trust = (1.0 + m->A + m->gamma) * DL_STEPPER_SYNC * 64.0 * DBL_EPSILON;
     return DL_OK;
 }
 
-void dl_surface(const dl_model *m, double tau, double x, dl_surf *out)
+/* The surface from sin/cos of 2 pi tau and of 2 pi x.  The second harmonic
+ * 2 pi (2 tau - phi) comes from the double angle and the precomputed phase
+ * rotation: two sincos per evaluation instead of three. */
+static inline void surface_core(const dl_model *m, double s1, double c1, double sx, double cx,
+                                dl_surf *out)
 {
-    /* Reduce every argument to [0, 1) turns before scaling by 2 pi. */
-    double a1 = tau - floor(tau);
-    double a2 = 2.0 * a1 - m->phi;
-    a2 -= floor(a2);
-    double xr = x - floor(x);
-    double c1 = cos(TWO_PI * a1), s1 = sin(TWO_PI * a1);
-    double c2 = cos(TWO_PI * a2), s2 = sin(TWO_PI * a2);
-    double cx = cos(TWO_PI * xr), sx = sin(TWO_PI * xr);
+    double c4 = c1 * c1 - s1 * s1, s4 = 2.0 * s1 * c1;
+    double c2 = c4 * m->cos_phi + s4 * m->sin_phi;
+    double s2 = s4 * m->cos_phi - c4 * m->sin_phi;
+    if (m->A == 0.0) { /* flat bath: the wave terms are exactly zero */
+        out->psi = m->gamma * c2;
+        out->psi_x = 0.0;
+        out->psi_T = -2.0 * TWO_PI * m->gamma * s2;
+        return;
+    }
     out->psi = m->A * c1 * cx + m->gamma * c2;
     out->psi_x = -TWO_PI * m->A * c1 * sx;
     out->psi_T = -TWO_PI * m->A * s1 * cx - 2.0 * TWO_PI * m->gamma * s2;
 }
 
-double dl_gap(const dl_model *m, const dl_launch *L, double t)
+void dl_surface(const dl_model *m, double tau, double x, dl_surf *out)
+{
+    double c1, s1, cx = 1.0, sx = 0.0;
+    sincos_turns(tau, &s1, &c1);
+    if (m->A != 0.0)
+        sincos_turns(x, &sx, &cx);
+    surface_core(m, s1, c1, sx, cx, out);
+}
+
+void dl_surface_at_x(const dl_model *m, double tau, double sx, double cx, dl_surf *out)
+{
+    double c1, s1;
+    sincos_turns(tau, &s1, &c1);
+    surface_core(m, s1, c1, sx, cx, out);
+}
+
+void dl_sincos_turns(double u, double *s, double *c)
+{
+    sincos_turns(u, s, c);
+}
+
+double dl_gap_surface(const dl_model *m, const dl_launch *L, double t, dl_surf *surf)
 {
     dl_surf s;
     dl_surface(m, L->T.frac + t, L->x + L->vx * t, &s);
-    double eta = L->y + L->vy * t - 0.5 * m->G * t * t;
+    if (surf)
+        *surf = s;
+    double eta = dl_eta(m, L, t);
     return eta - s.psi - m->R;
+}
+
+double dl_gap(const dl_model *m, const dl_launch *L, double t)
+{
+    return dl_gap_surface(m, L, t, NULL);
+}
+
+static void stepper_sync(dl_stepper *st)
+{
+    const dl_model *m = st->m;
+    double t = (double)st->k * st->dt;
+    sincos_turns(st->L->T.frac + t, &st->s1, &st->c1);
+    double c4 = st->c1 * st->c1 - st->s1 * st->s1, s4 = 2.0 * st->s1 * st->c1;
+    st->c2 = c4 * m->cos_phi + s4 * m->sin_phi;
+    st->s2 = s4 * m->cos_phi - c4 * m->sin_phi;
+    sincos_turns(st->L->x + st->L->vx * t, &st->sx, &st->cx);
+}
+
+void dl_stepper_init(dl_stepper *st, const dl_model *m, const dl_launch *L, double dt, long k)
+{
+    st->m = m;
+    st->L = L;
+    st->dt = dt;
+    st->k = k;
+    sincos_turns(dt, &st->r1s, &st->r1c);
+    sincos_turns(2.0 * dt, &st->r2s, &st->r2c);
+    sincos_turns(L->vx * dt, &st->rxs, &st->rxc);
+    stepper_sync(st);
+}
+
+double dl_stepper_gap(const dl_stepper *st)
+{
+    const dl_model *m = st->m;
+    double t = (double)st->k * st->dt;
+    double eta = dl_eta(m, st->L, t);
+    return eta - (m->A * st->c1 * st->cx + m->gamma * st->c2) - m->R;
+}
+
+void dl_stepper_advance(dl_stepper *st)
+{
+    st->k++;
+    if (st->k % DL_STEPPER_SYNC == 0) {
+        stepper_sync(st);
+        return;
+    }
+    double c, s;
+    c = st->c1 * st->r1c - st->s1 * st->r1s;
+    s = st->s1 * st->r1c + st->c1 * st->r1s;
+    st->c1 = c;
+    st->s1 = s;
+    c = st->c2 * st->r2c - st->s2 * st->r2s;
+    s = st->s2 * st->r2c + st->c2 * st->r2s;
+    st->c2 = c;
+    st->s2 = s;
+    c = st->cx * st->rxc - st->sx * st->rxs;
+    s = st->sx * st->rxc + st->cx * st->rxs;
+    st->cx = c;
+    st->sx = s;
 }
 
 static double clamp(double v, double lo, double hi)
@@ -107,13 +222,27 @@ dl_status dl_impact_paper(const dl_model *m, const dl_launch *L, double t_star,
         theta_in = -M_PI / 2.0;
         u_in = fabs(vy_in - s.psi_T) * m->vy_unit;
     } else {
+        if (Vx == 0.0 && Vy == 0.0) /* atan2(0, 0): no incoming direction */
+            return dl_fail(err, DL_ENUMERIC,
+                           "zero incoming velocity (atan2(0, 0)) at the impact t = %.17g after "
+                           "T = %.17g, x = %.17g",
+                           t_star, dl_time_to_double(L->T), L->x);
         theta_in = atan2(Vy, Vx);
         double rel = (vy_in - psidot) * m->vy_unit;
         u_in = sqrt(Vx * Vx + rel * rel);
     }
     const double alpha_in = theta_in + M_PI - phi_s;
-    const double u_t = -u_in * cos(alpha_in);
-    const double u_n = u_in * sin(alpha_in);
+    double u_t, u_n;
+    if (first) {
+        /* alpha_in = pi/2 - phi_s exactly: sin/cos of phi_s instead of
+         * cos(pi/2 - phi_s), so that a flat spot (phi_s = 0, at nodes and
+         * antinodes) gives u_t = 0 exactly rather than u_in * 6e-17. */
+        u_t = -u_in * sin(phi_s);
+        u_n = u_in * cos(phi_s);
+    } else {
+        u_t = -u_in * cos(alpha_in);
+        u_n = u_in * sin(alpha_in);
+    }
     const double We = m->weber_per_u2 * u_n * u_n;
     if (!(We > 0.0) || !isfinite(We))
         return dl_fail(err, DL_ENUMERIC,

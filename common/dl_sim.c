@@ -37,9 +37,14 @@ static dl_verdict paper_first_contact(const dl_model *m, const dl_launch *L, dou
     /* Steps are k dt (not a running sum), as the author's t = 0:dt:4. */
     long k = lround(t_from / m->dt) + 1;
     long k_max = (long)floor(m->max_flight / m->dt + 1e-9);
-    for (; k <= k_max; k++) {
+    dl_stepper st;
+    dl_stepper_init(&st, m, L, m->dt, k);
+    for (; k <= k_max; k++, dl_stepper_advance(&st)) {
         double t = (double)k * m->dt;
-        if (dl_gap(m, L, t) <= 0.0)
+        double g = dl_stepper_gap(&st);
+        if (fabs(g) < m->stepper_trust) /* too close to call by recurrence */
+            g = dl_gap(m, L, t);
+        if (g <= 0.0)
             return paper_bisect(m, L, t - m->dt, t, t_hit);
     }
     return DL_CONTACT_NONE;
@@ -82,7 +87,10 @@ static dl_status search_failed(const dl_sim *s, dl_verdict v, dl_err *err)
                    "vx = %.17g, vy = %.17g",
                    s->solver->name,
                    v == DL_CONTACT_NONE ? "no contact within the flight window"
-                                        : "the contact search did not converge",
+                   : v == DL_CONTACT_UNCONVERGED
+                       ? "the bisection did not reach |gap| < tolerance_Y within max_halvings "
+                         "(raise [numerics] tolerance_Y)"
+                       : "the contact search failed",
                    dl_time_to_double(s->cur.T), s->cur.x, s->cur.y, s->cur.vx, s->cur.vy);
 }
 
@@ -116,11 +124,20 @@ dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
              * surface, snap onto it with its vertical rate, keeping vx and
              * (a quirk of the code) the horizontal position. */
             const double t = m->dt;
-            if (dl_gap(m, &s->cur, t) <= 0.0) {
-                dl_surf sf;
-                dl_surface(m, s->cur.T.frac + t, s->cur.x + s->cur.vx * t, &sf);
+            /* x is frozen along a chain of snaps: its sin/cos are cached. */
+            const double xe = s->cur.x + s->cur.vx * t;
+            if (!s->shadow_x_valid || xe != s->shadow_x) {
+                dl_sincos_turns(xe, &s->shadow_sx, &s->shadow_cx);
+                s->shadow_x = xe;
+                s->shadow_x_valid = 1;
+            }
+            dl_surf sf;
+            dl_surface_at_x(m, s->cur.T.frac + t, s->shadow_sx, s->shadow_cx, &sf);
+            if (dl_eta(m, &s->cur, t) - sf.psi - m->R <= 0.0) {
                 dl_launch n = s->cur;
                 n.T = dl_time_add(s->cur.T, t);
+                if (m->shadow_moving)
+                    n.x = xe; /* variant: the droplet rides on sideways */
                 n.y = sf.psi + m->R;
                 n.vy = sf.psi_T + sf.psi_x * s->cur.vx;
                 if (!isfinite(n.y) || !isfinite(n.vy))
@@ -142,10 +159,19 @@ dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
          * onto t = 0 without meeting the tolerance. */
         double t_hit;
         dl_verdict v = s->solver->first_contact(m, &s->cur, s->t_from, &t_hit);
-        if (v == DL_CONTACT_UNCONVERGED && s->solver->accepts_unconverged)
+        /* Paper mode keeps an unconverged bisection only where the author's
+         * code meets one: a start inside the bath.  Anywhere else it means
+         * a tolerance below the gap's rounding: an error, not a guess. */
+        if (v == DL_CONTACT_UNCONVERGED && s->solver->accepts_unconverged &&
+            s->phase == DL_PHASE_FIRST && dl_gap(m, &s->cur, 0.0) < 0.0)
             s->unconverged++;
         else if (v != DL_CONTACT_HIT)
             return search_failed(s, v, err);
+        else if (s->phase != DL_PHASE_FIRST && !(t_hit > 0.0))
+            return dl_fail(err, DL_ENUMERIC,
+                           "%s solver: a contact at t = %g after the launch at T = %.17g: no "
+                           "progress (tolerance below the gap's rounding?)",
+                           s->solver->name, t_hit, dl_time_to_double(s->cur.T));
         return do_impact(s, t_hit, s->phase == DL_PHASE_FIRST, ev, err);
     }
 }
