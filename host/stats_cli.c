@@ -3,6 +3,7 @@
 #include "stats_cli.h"
 
 #include <errno.h>
+#include <signal.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdlib.h>
@@ -122,8 +123,7 @@ int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **ar
             printf("%s\noptions:\n%s", usage, st_help_common);
             return 1;
         default:
-            fprintf(stderr, "%s\n(droplab %s --help lists the options)\n", usage, cmd);
-            return 2;
+            return cli_usage_error(cmd);
         }
     }
     if (optind < argc) {
@@ -242,6 +242,53 @@ static int mkdir_p(const char *path)
     return mkdir(buf, 0777) != 0 && errno != EEXIST ? -1 : 0;
 }
 
+/* SIGINT/SIGTERM while a folder is open: its temporary files and folder
+ * are removed (unlink and rmdir are async-signal-safe), then the previous
+ * handler (dl_out's, which removes its own temporary files) takes over. */
+static outdir *volatile sig_dir;
+static struct sigaction prev_int, prev_term;
+
+static void on_signal(int sig)
+{
+    outdir *d = sig_dir;
+    if (d) {
+        char p[1200];
+        for (int i = 0; i < d->n; i++) {
+            /* no snprintf in a handler: copy by hand */
+            size_t k = 0;
+            for (const char *c = d->tmp; *c && k < sizeof p - 66; c++)
+                p[k++] = *c;
+            p[k++] = '/';
+            for (const char *c = d->names[i]; *c && k < sizeof p - 1; c++)
+                p[k++] = *c;
+            p[k] = '\0';
+            unlink(p);
+        }
+        rmdir(d->tmp);
+    }
+    sigaction(SIGINT, &prev_int, NULL);
+    sigaction(SIGTERM, &prev_term, NULL);
+    raise(sig);
+}
+
+static void watch_signals(outdir *d)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sig_dir = d;
+    sigaction(SIGINT, &sa, &prev_int);
+    sigaction(SIGTERM, &sa, &prev_term);
+}
+
+static void unwatch_signals(void)
+{
+    sigaction(SIGINT, &prev_int, NULL);
+    sigaction(SIGTERM, &prev_term, NULL);
+    sig_dir = NULL;
+}
+
 int outdir_open(outdir *d, const char *cmd, const char *path)
 {
     memset(d, 0, sizeof *d);
@@ -262,6 +309,7 @@ int outdir_open(outdir *d, const char *cmd, const char *path)
         return 1;
     }
     d->active = 1;
+    watch_signals(d);
     return 0;
 }
 
@@ -270,8 +318,10 @@ const char *outdir_file(outdir *d, const char *name)
     int known = 0;
     for (int i = 0; i < d->n; i++)
         known |= strcmp(d->names[i], name) == 0;
-    if (!known && d->n < (int)(sizeof d->names / sizeof d->names[0]))
-        snprintf(d->names[d->n++], sizeof d->names[0], "%s", name);
+    if (!known && d->n < (int)(sizeof d->names / sizeof d->names[0])) {
+        snprintf(d->names[d->n], sizeof d->names[0], "%s", name);
+        d->n++; /* after the name: a signal handler sees only whole names */
+    }
     snprintf(d->path, sizeof d->path, "%s/%s", d->tmp, name);
     return d->path;
 }
@@ -295,6 +345,7 @@ int outdir_commit(outdir *d, const char *cmd)
     }
     rmdir(d->tmp);
     d->active = 0;
+    unwatch_signals();
     return 0;
 }
 
@@ -310,6 +361,7 @@ void outdir_abort(outdir *d)
     }
     rmdir(d->tmp);
     d->active = 0;
+    unwatch_signals();
 }
 
 static FILE *csv_open(const st_opts *o, outdir *d, const char *name, const char *what,

@@ -56,7 +56,7 @@ typedef struct outdir {
     char tmp[1100];
     char path[1200];   /* scratch for outdir_file */
     char names[48][64];
-    int n;
+    volatile int n;    /* names recorded (read by the signal handler) */
     int active;
 } outdir;
 

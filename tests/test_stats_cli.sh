@@ -94,6 +94,17 @@ echo keep >"$tmp/e3/old.txt"
 expect_fail "no samples" "velocity samples" "$DROPLAB" histogram --T-max 0.01 --out "$tmp/e3"
 [ "$(ls -A "$tmp/e3")" = old.txt ] || fail "a failed run left files: $(ls -A "$tmp/e3")"
 
+# interrupted (SIGINT) mid-run: no files, no temporary folder (the full
+# paper sweep takes tens of seconds: the signal comes long before the end)
+"$DROPLAB" figures --out "$tmp/int" >/dev/null 2>&1 &
+pid=$!
+sleep 1
+kill -INT "$pid"
+wait "$pid"
+rc=$?
+[ "$rc" -ne 0 ] || fail "interrupted run exited 0"
+[ -z "$(ls -A "$tmp/int" 2>/dev/null)" ] || fail "interrupted run left: $(ls -A "$tmp/int")"
+
 "$DROPLAB" histogram --help >/dev/null || fail "histogram --help"
 "$DROPLAB" demo --help >/dev/null || fail "demo --help"
 expect_fail "demo options" "embedded defaults" "$DROPLAB" demo --gamma 1.0
