@@ -24,6 +24,7 @@ typedef struct row {
     size_t gammas, starts;
     double T;
     int threads;
+    const char *solver;
     double wall, cpu, D;
     long impacts;
 } row;
@@ -67,6 +68,7 @@ static int measure(row *r, double g0, double dg, int show)
         c.T_max = r->T;
         c.disp_dT = 1.0;
         c.threads = r->threads;
+        c.solver = dl_solver_find(r->solver);
         cli_progress pg;
         cli_progress_start(&pg, r->what, (double)(r->gammas * r->starts));
         if (show) {
@@ -103,38 +105,45 @@ static int run(const bench_opts *o)
     int cores = omp_get_num_procs(), two = cores < 2 ? cores : 2;
     row rows[16];
     size_t n = 0;
-    rows[n++] = (row){"paper sweep 1.000:1.047:0.001", 48, S, 80.0, two, 0, 0, 0, 0};
-    rows[n++] = (row){"d(T) to T = 800, one pass", 1, S, q ? 100.0 : 800.0, two, 0, 0, 0, 0};
+    rows[n++] = (row){"paper sweep 1.000:1.047:0.001", 48, S, 80.0, two, "paper", 0, 0, 0, 0};
+    rows[n++] = (row){"d(T) to T = 800, one pass", 1, S, q ? 100.0 : 800.0, two, "paper", 0, 0, 0, 0};
     const size_t sc[3] = {q ? 10 : 75, q ? 20 : 150, q ? 40 : 300};
     for (int i = 0; i < 3; i++)
-        rows[n++] = (row){"scaling: starts", 1, sc[i], 80.0, two, 0, 0, 0, 0};
+        rows[n++] = (row){"scaling: starts", 1, sc[i], 80.0, two, "paper", 0, 0, 0, 0};
     const double Ts[3] = {20.0, 40.0, 80.0};
     for (int i = 0; i < 3; i++)
-        rows[n++] = (row){"scaling: T", 1, q ? 20 : 150, Ts[i], two, 0, 0, 0, 0};
-    rows[n++] = (row){"scaling: threads", 1, q ? 20 : 150, 80.0, 1, 0, 0, 0, 0};
-    rows[n++] = (row){"scaling: threads", 1, q ? 20 : 150, 80.0, two, 0, 0, 0, 0};
+        rows[n++] = (row){"scaling: T", 1, q ? 20 : 150, Ts[i], two, "paper", 0, 0, 0, 0};
+    rows[n++] = (row){"scaling: threads", 1, q ? 20 : 150, 80.0, 1, "paper", 0, 0, 0, 0};
+    rows[n++] = (row){"scaling: threads", 1, q ? 20 : 150, 80.0, two, "paper", 0, 0, 0, 0};
+    /* the same sweep with the certified solver, once it exists */
+    size_t cert = 0;
+    if (dl_solver_find("certified")) {
+        cert = n;
+        rows[n++] = (row){"certified sweep 1.000:1.047", 48, S, 80.0, two, "certified", 0, 0, 0, 0};
+    }
     for (size_t i = 0; i < n; i++)
-        if (measure(&rows[i], i == 0 ? 1.0 : 1.047, 0.001, i < 2))
+        if (measure(&rows[i], i == 0 || i == cert ? 1.0 : 1.047, 0.001, i < 2 || i == cert))
             return 1;
 
     const row *sw = &rows[0];
     double per_start = sw->wall / (double)(sw->gammas * sw->starts);
     double octave = OCTAVE_SECONDS_PER_START * (double)(sw->gammas * sw->starts);
-    double speedup_threads = rows[n - 2].wall / rows[n - 1].wall;
+    size_t t1 = cert ? n - 3 : n - 2, t2 = t1 + 1;
+    double speedup_threads = rows[t1].wall / rows[t2].wall;
     if (o->json) {
         printf("{\"suite\": \"ensemble\", \"solver\": \"paper\", \"cores\": %d, \"rows\": [", cores);
         for (size_t i = 0; i < n; i++)
             printf("%s{\"what\": \"%s\", \"gammas\": %zu, \"starts\": %zu, \"T_max_TF\": %g, "
-                   "\"threads\": %d, \"wall_s\": %.4f, \"cpu_s\": %.4f, \"impacts\": %ld, "
+                   "\"threads\": %d, \"solver\": \"%s\", \"wall_s\": %.4f, \"cpu_s\": %.4f, \"impacts\": %ld, "
                    "\"cpu_ms_per_start_and_80_TF\": %.4f}",
                    i ? ", " : "", rows[i].what, rows[i].gammas, rows[i].starts, rows[i].T,
-                   rows[i].threads, rows[i].wall, rows[i].cpu, rows[i].impacts,
+                   rows[i].threads, rows[i].solver, rows[i].wall, rows[i].cpu, rows[i].impacts,
                    1e3 * rows[i].cpu * 80.0 / ((double)(rows[i].gammas * rows[i].starts) * rows[i].T));
         printf("], \"sweep_wall_s\": %.4f, \"sweep_target_s\": 30, \"octave_estimate_s\": %.0f, "
                "\"thread_speedup\": %.3f}\n",
                sw->wall, octave, speedup_threads);
     } else {
-        printf("ensemble: paper mode, x0 = k/N, d(T) every T_F, on %d of %d cores%s\n", two, cores,
+        printf("ensemble: paper mode unless named, x0 = k/N, d(T) every T_F, on %d of %d cores%s\n", two, cores,
                q ? " (--quick: reduced sizes)" : "");
         printf("  %-30s %6s %6s %6s %7s %9s %9s %11s %12s\n", "run", "gammas", "starts", "T_TF",
                "threads", "wall_s", "cpu_s", "impacts", "cpu-ms/run80");
