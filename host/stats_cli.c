@@ -265,6 +265,8 @@ static void on_signal(int sig)
             unlink(p);
         }
         rmdir(d->tmp);
+        if (d->created)
+            rmdir(d->final);
     }
     sigaction(SIGINT, &prev_int, NULL);
     sigaction(SIGTERM, &prev_term, NULL);
@@ -298,6 +300,7 @@ int outdir_open(outdir *d, const char *cmd, const char *path)
     }
     snprintf(d->final, sizeof d->final, "%s", path);
     struct stat sb;
+    d->created = stat(path, &sb) != 0;
     if (mkdir_p(path) != 0 || stat(path, &sb) != 0 || !S_ISDIR(sb.st_mode)) {
         cli_error(cmd, "--out %s: cannot create the folder: %s", path,
                   errno ? strerror(errno) : "not a folder");
@@ -306,6 +309,8 @@ int outdir_open(outdir *d, const char *cmd, const char *path)
     snprintf(d->tmp, sizeof d->tmp, "%s/.droplab-tmp-XXXXXX", path);
     if (!mkdtemp(d->tmp)) {
         cli_error(cmd, "--out %s: cannot write into the folder: %s", path, strerror(errno));
+        if (d->created)
+            rmdir(path);
         return 1;
     }
     d->active = 1;
@@ -360,6 +365,8 @@ void outdir_abort(outdir *d)
         unlink(from);
     }
     rmdir(d->tmp);
+    if (d->created)
+        rmdir(d->final); /* a folder this run made goes too (only if empty) */
     d->active = 0;
     unwatch_signals();
 }

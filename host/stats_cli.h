@@ -58,6 +58,7 @@ typedef struct outdir {
     char names[48][64];
     volatile int n;    /* names recorded (read by the signal handler) */
     int active;
+    int created;       /* the folder did not exist before this run */
 } outdir;
 
 int outdir_open(outdir *d, const char *cmd, const char *path);

@@ -93,6 +93,9 @@ mkdir -p "$tmp/e3"
 echo keep >"$tmp/e3/old.txt"
 expect_fail "no samples" "velocity samples" "$DROPLAB" histogram --T-max 0.01 --out "$tmp/e3"
 [ "$(ls -A "$tmp/e3")" = old.txt ] || fail "a failed run left files: $(ls -A "$tmp/e3")"
+expect_fail "no samples, new folder" "velocity samples" \
+    "$DROPLAB" histogram --T-max 0.01 --out "$tmp/e4"
+[ -e "$tmp/e4" ] && fail "a failed run left the folder it created"
 
 # interrupted (SIGINT) mid-run: no files, no temporary folder (the full
 # paper sweep takes tens of seconds: the signal comes long before the end)
@@ -103,7 +106,7 @@ kill -INT "$pid"
 wait "$pid"
 rc=$?
 [ "$rc" -ne 0 ] || fail "interrupted run exited 0"
-[ -z "$(ls -A "$tmp/int" 2>/dev/null)" ] || fail "interrupted run left: $(ls -A "$tmp/int")"
+[ -e "$tmp/int" ] && fail "interrupted run left its folder: $(ls -A "$tmp/int")"
 
 "$DROPLAB" histogram --help >/dev/null || fail "histogram --help"
 "$DROPLAB" demo --help >/dev/null || fail "demo --help"
