@@ -46,7 +46,9 @@ typedef struct dl_summary {
     double sd;          /* sample standard deviation (N - 1) */
     double skewness;    /* g1 = m3 / m2^1.5 (population moments) */
     double kurtosis;    /* excess kurtosis g2 = m4 / m2^2 - 3 */
-    double jb;          /* Jarque-Bera statistic n/6 (g1^2 + g2^2/4) */
+    double jb;          /* Jarque-Bera statistic n/6 (g1^2 + g2^2/4): chosen over
+                           Anderson-Darling because it needs only the four
+                           moments, so it streams like everything else */
     double jb_p;        /* its p-value, chi-square with 2 degrees of freedom
                            (asymptotic: fine for n >~ 1000) */
 } dl_summary;

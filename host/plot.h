@@ -26,7 +26,7 @@ typedef struct plot_series {
     const char *label;        /* legend entry, NULL for none */
     const double *x, *y, *y2; /* n points (y2: PLOT_BAND only) */
     size_t n;
-    double rgb[3];            /* colour, 0..1 */
+    double rgb[3];            /* colour, 0..1; {0, 0, 0} picks the series' default */
     double alpha;             /* opacity; 0 means 1 */
     double width;             /* line width (px at 1x) or point radius; 0 = default */
     double bar_width;         /* PLOT_BARS, x units */
