@@ -253,9 +253,13 @@ void dl_residence_init(dl_residence *r, double radius)
     r->radius = radius;
 }
 
+double dl_residence_bin_lo(int b) { return 0.5 * pow(2.0, 0.5 * b); }
+
 static void close_episode(dl_residence *r, double T)
 {
     double t = T - r->t_enter;
+    double b = t > 0.5 ? floor(2.0 * log2(t / 0.5)) : 0.0;
+    r->hist[b < DL_RES_BINS - 1 ? (int)b : DL_RES_BINS - 1]++;
     r->sum_t += t;
     r->sum_t2 += t * t;
     if (t > r->max_t)

@@ -142,7 +142,15 @@ dl_status dl_bootstrap(size_t n, dl_boot_stat stat, void *user, long reps, doubl
  * droplet stays within `radius` (default 1/2: "less than half a wavelength")
  * of it; the hysteresis keeps a droplet hopping around one site in one
  * episode.  Positions are fed at every event (impacts and snaps). */
+/* Stay lengths are also counted in DL_RES_BINS logarithmic bins, two per
+ * octave from 0.5 T_F: bin b holds [0.5 * 2^(b/2), 0.5 * 2^((b+1)/2)) T_F
+ * (shorter stays in bin 0, longer ones in the last). */
+#define DL_RES_BINS 32
+
+double dl_residence_bin_lo(int b); /* T_F */
+
 typedef struct dl_residence {
+    uint32_t hist[DL_RES_BINS]; /* stays per bin, the final (censored) one included */
     double radius;       /* lambda_F */
     double site;         /* current site, lambda_F */
     double t_enter;      /* T_F */

@@ -92,6 +92,7 @@ int st_figures(st_opts *o, int demo)
     if (!rc)
         rc = st_write_velocity(o, &d, &p, &rh, &v) || st_write_diffusion(o, &d, &p, &rd, &df) ||
              st_write_dispersion(o, &d, &p, &rd) || st_write_regimes(o, &d, &p, &rd, 1) ||
+             st_write_residence(o, &d, &p, &rd, 1) ||
              st_write_sweep(o, &d, &p, rs, dfs, ns) ||
              st_write_trajectories(o, &d, &p, regimes, 2, 0.37, 8.0 * o->T_max) ||
              outdir_commit(&d, cmd);

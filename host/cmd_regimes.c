@@ -11,7 +11,8 @@ static const char usage[] =
     "remains within lambda_F/2 of its site.  A start is trapped when its longest stay\n"
     "covers >= 90% of the run, in transient confinement when its time-weighted stay\n"
     "sum(t^2)/sum(t) exceeds tau-c (default 20 T_F: stays >> 10 T_F), erratic otherwise.\n"
-    "--out writes regimes.csv (one row per start).";
+    "--out writes regimes.csv (one row per start), residence_times.csv and\n"
+    "fig_residence_times (the distribution of the stays, log-log).";
 
 static int run(int argc, char **argv)
 {
@@ -56,7 +57,8 @@ static int run(int argc, char **argv)
     c.residence = 1;
     rc = st_run(&o, "regimes", &c, m, ng, x0, (size_t)o.starts, r);
     if (!rc && o.out)
-        rc = st_write_regimes(&o, &d, &p, r, ng) || outdir_commit(&d, o.cmd);
+        rc = st_write_regimes(&o, &d, &p, r, ng) || st_write_residence(&o, &d, &p, r, ng) ||
+             outdir_commit(&d, o.cmd);
     dl_regime_rule rule;
     dl_regime_rule_default(&rule);
     rule.tau_c = o.tau_c;
@@ -97,7 +99,8 @@ static int run(int argc, char **argv)
             printf("]");
             json_end();
         } else if (o.out) {
-            printf("  wrote %s/regimes.csv\n", o.out);
+            printf("  wrote %s/regimes.csv, residence_times.csv, fig_residence_times.{png,svg}\n",
+                   o.out);
         }
     }
     for (size_t i = 0; i < ng; i++)

@@ -60,7 +60,10 @@ static void limits(const plot *p, double *x0, double *x1, double *y0, double *y1
     for (size_t i = 0; i < p->n; i++) {
         const plot_series *s = &p->s[i];
         for (size_t k = 0; k < s->n; k++) {
-            if (s->style != PLOT_HLINE && isfinite(s->x[k])) {
+            /* a point with no finite y (an empty bin on a log scale) does
+             * not stretch the x range */
+            int y_ok = isfinite(s->y[k]) || (s->y2 && isfinite(s->y2[k]));
+            if (s->style != PLOT_HLINE && isfinite(s->x[k]) && y_ok) {
                 double hw = s->style == PLOT_BARS ? 0.5 * s->bar_width : 0.0;
                 a = fmin(a, s->x[k] - hw);
                 b = fmax(b, s->x[k] + hw);

@@ -775,6 +775,59 @@ int st_write_regimes(const st_opts *o, outdir *d, const dl_params *p, const dl_e
     return csv_close(o, d, fp, "regimes.csv");
 }
 
+int st_write_residence(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
+                       size_t n)
+{
+    FILE *fp = csv_open(o, d, "residence_times.csv", "distribution of the stays near a site", p,
+                        r[0].n_starts, r[0].T_max);
+    if (!fp)
+        return 1;
+    fprintf(fp, "# stays of every start pooled; two bins per octave; the last stay of each start "
+                "is censored at T_max (counted with its length so far)\n");
+    fprintf(fp, "gamma_ratio,stay_lo_TF,stay_hi_TF,count,density_per_TF\n");
+    enum { B = DL_RES_BINS };
+    double *lx = malloc(n * B * 2 * sizeof *lx), *ly = lx ? lx + n * B : NULL;
+    int rc = lx ? 0 : 1;
+    for (size_t g = 0; !rc && g < n; g++) {
+        double c[B] = {0}, total = 0.0;
+        for (size_t i = 0; i < r[g].n_starts; i++)
+            for (int b = 0; b < B; b++)
+                c[b] += (double)r[g].res[i].hist[b];
+        for (int b = 0; b < B; b++)
+            total += c[b];
+        for (int b = 0; b < B; b++) {
+            double a = dl_residence_bin_lo(b), e = dl_residence_bin_lo(b + 1);
+            double dens = total > 0.0 ? c[b] / (total * (e - a)) : 0.0;
+            fprintf(fp, "%.6f,%.6g,%.6g,%.0f,%.8g\n", r[g].gamma_ratio, a, e, c[b], dens);
+            lx[g * B + (size_t)b] = log10(sqrt(a * e));
+            ly[g * B + (size_t)b] = c[b] > 0.0 ? log10(dens) : nan("");
+        }
+    }
+    rc = rc || csv_close(o, d, fp, "residence_times.csv");
+    plot pl;
+    char title[160], labs[6][64];
+    snprintf(title, sizeof title, "Stays near a site (%zu starts, T = %g T_F)", r[0].n_starts,
+             r[0].T_max);
+    plot_init(&pl, title, "log10(stay / T_F)", "log10(probability density / (1/T_F))");
+    dl_err err;
+    for (size_t g = 0; !rc && g < n && g < 6; g++) {
+        snprintf(labs[g], sizeof labs[g], "gamma/gamma_F = %.3f", r[g].gamma_ratio);
+        plot_series sl = {.style = PLOT_LINE, .label = labs[g], .x = lx + g * B, .y = ly + g * B,
+                          .n = B, .width = 1.8};
+        plot_series sp = {.style = PLOT_POINTS, .x = lx + g * B, .y = ly + g * B, .n = B,
+                          .width = 3.0};
+        memcpy(sl.rgb, plot_colours[g % 6], sizeof sl.rgb);
+        memcpy(sp.rgb, plot_colours[g % 6], sizeof sp.rgb);
+        if (plot_add(&pl, &sl, &err) || plot_add(&pl, &sp, &err))
+            rc = 1;
+    }
+    if (!rc)
+        rc = figure(o, d, &pl, "fig_residence_times");
+    plot_free(&pl);
+    free(lx);
+    return rc;
+}
+
 /* ---- trajectories -------------------------------------------------------- */
 
 typedef struct traj_buf {

@@ -95,6 +95,9 @@ int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens
                    const st_diff *df, size_t n);
 int st_write_regimes(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
                      size_t n);
+/* The pooled distribution of stay lengths (CSV and a log-log figure). */
+int st_write_residence(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
+                       size_t n);
 /* x(t) of one start at each of n gammas (the paper's two regimes). */
 int st_write_trajectories(const st_opts *o, outdir *d, const dl_params *p0, const double *gammas,
                           size_t n, double x0, double T_max);

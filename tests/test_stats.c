@@ -360,6 +360,11 @@ static void test_regimes(void **state)
     assert_int_equal(r.episodes, 1);
     ASSERT_CLOSE(dl_residence_weighted(&r), (40.0 * 40.0 + 60.0 * 60.0) / 100.0, 1e-9);
     assert_int_equal(dl_regime_classify(&r, 100.0, &rule), DL_REGIME_CONFINED);
+    /* stays of 40 and 60 T_F: bins floor(2 log2(t / 0.5)) = 12 and 13 */
+    assert_int_equal(r.hist[12], 1);
+    assert_int_equal(r.hist[13], 1);
+    assert_true(dl_residence_bin_lo(12) <= 40.0 && 40.0 < dl_residence_bin_lo(13));
+    assert_true(dl_residence_bin_lo(13) <= 60.0 && 60.0 < dl_residence_bin_lo(14));
     /* erratic: a new site every 4 T_F */
     dl_residence_init(&r, 0.5);
     for (int j = 0; j < 25; j++)

@@ -58,13 +58,13 @@ grep -q '"regime": "trapped"' "$tmp/r.json" || fail "regimes at gamma = 1: $(cat
 "$DROPLAB" figures "${small[@]}" --sweep 1.040:1.047:0.007 --sweep-starts 6 --out "$tmp/fig" \
     >"$tmp/f.out" 2>&1 || fail "figures: $(cat "$tmp/f.out")"
 for f in fig_trajectory_g1047 fig_trajectory_g1005 fig_velocity_histogram fig_log_density \
-         fig_dispersion fig_diffusion fig_D_vs_forcing; do
+         fig_dispersion fig_diffusion fig_D_vs_forcing fig_residence_times; do
     [ -s "$tmp/fig/$f.png" ] || fail "figures: no $f.png"
     [ -s "$tmp/fig/$f.svg" ] || fail "figures: no $f.svg"
     head -c 8 "$tmp/fig/$f.png" | od -An -tx1 | grep -q '89 50 4e 47' || fail "$f.png is not a PNG"
     grep -q '<svg' "$tmp/fig/$f.svg" || fail "$f.svg is not SVG"
 done
-for f in velocity_histogram diffusion dispersion sweep regimes trajectories; do
+for f in velocity_histogram diffusion dispersion sweep regimes residence_times trajectories; do
     csv="$tmp/fig/$f.csv"
     [ -s "$csv" ] || { fail "figures: no $f.csv"; continue; }
     head -1 "$csv" | grep -q '^# droplab' || fail "$f.csv lacks the '#' header"
