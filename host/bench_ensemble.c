@@ -107,23 +107,33 @@ static int run(const bench_opts *o)
     size_t n = 0;
     rows[n++] = (row){"paper sweep 1.000:1.047:0.001", 48, S, 80.0, two, "paper", 0, 0, 0, 0};
     rows[n++] = (row){"d(T) to T = 800, one pass", 1, S, q ? 100.0 : 800.0, two, "paper", 0, 0, 0, 0};
-    const size_t sc[3] = {q ? 10 : 75, q ? 20 : 150, q ? 40 : 300};
+    /* scaling runs: each the best of three (the machine is shared) */
+    const size_t sc[3] = {q ? 10 : 150, q ? 20 : 300, q ? 40 : 600};
     for (int i = 0; i < 3; i++)
         rows[n++] = (row){"scaling: starts", 1, sc[i], 80.0, two, "paper", 0, 0, 0, 0};
-    const double Ts[3] = {20.0, 40.0, 80.0};
+    const double Ts[3] = {80.0, 160.0, 320.0};
     for (int i = 0; i < 3; i++)
-        rows[n++] = (row){"scaling: T", 1, q ? 20 : 150, Ts[i], two, "paper", 0, 0, 0, 0};
-    rows[n++] = (row){"scaling: threads", 1, q ? 20 : 150, 80.0, 1, "paper", 0, 0, 0, 0};
-    rows[n++] = (row){"scaling: threads", 1, q ? 20 : 150, 80.0, two, "paper", 0, 0, 0, 0};
+        rows[n++] = (row){"scaling: T", 1, q ? 20 : 300, Ts[i], two, "paper", 0, 0, 0, 0};
+    rows[n++] = (row){"scaling: threads", 1, q ? 20 : 300, 160.0, 1, "paper", 0, 0, 0, 0};
+    rows[n++] = (row){"scaling: threads", 1, q ? 20 : 300, 160.0, two, "paper", 0, 0, 0, 0};
     /* the same sweep with the certified solver, once it exists */
     size_t cert = 0;
     if (dl_solver_find("certified")) {
         cert = n;
         rows[n++] = (row){"certified sweep 1.000:1.047", 48, S, 80.0, two, "certified", 0, 0, 0, 0};
     }
-    for (size_t i = 0; i < n; i++)
-        if (measure(&rows[i], i == 0 || i == cert ? 1.0 : 1.047, 0.001, i < 2 || i == cert))
+    for (size_t i = 0; i < n; i++) {
+        int big = i < 2 || (cert && i == cert);
+        if (measure(&rows[i], big && i != 1 ? 1.0 : 1.047, 0.001, big))
             return 1;
+        for (int rep = 1; !big && rep < 3; rep++) {
+            row again = rows[i];
+            if (measure(&again, 1.047, 0.001, 0))
+                return 1;
+            if (again.wall < rows[i].wall)
+                rows[i] = again;
+        }
+    }
 
     const row *sw = &rows[0];
     double per_start = sw->wall / (double)(sw->gammas * sw->starts);
