@@ -8,8 +8,9 @@
 
 # Debian packages the project needs (build, tests, figures, hardware).
 DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
-        portaudio19-dev libcmocka-dev libcairo2-dev libcsv-dev locales openscad
-PKGS := gsl inih sndfile portaudio-2.0 cairo
+        portaudio19-dev libcmocka-dev libcairo2-dev libcsv-dev locales openscad \
+        libfontconfig-dev
+PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig
 
 BUILD ?= build
 CC ?= cc

@@ -12,6 +12,7 @@ static const bench_suite *const suites[] = {
     &bench_core,
     &bench_shaker,
     &bench_solver,
+    &bench_ensemble,
     NULL,
 };
 

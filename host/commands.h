@@ -12,5 +12,10 @@ extern const dl_command cmd_simulate;
 extern const dl_command cmd_scenes;
 extern const dl_command cmd_bench;
 extern const dl_command cmd_hardware;
+extern const dl_command cmd_histogram;
+extern const dl_command cmd_diffusion;
+extern const dl_command cmd_sweep;
+extern const dl_command cmd_regimes;
+extern const dl_command cmd_figures;
 
 #endif

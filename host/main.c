@@ -15,6 +15,11 @@ const dl_command *const dl_commands[] = {
     &cmd_scenes,
     &cmd_bench,
     &cmd_hardware,
+    &cmd_histogram,
+    &cmd_diffusion,
+    &cmd_sweep,
+    &cmd_regimes,
+    &cmd_figures,
     NULL,
 };
 
