@@ -12,6 +12,7 @@
 
 #include "dl_error.h"
 #include "dl_params.h"
+#include "dl_sim.h"
 
 typedef struct dl_out {
     FILE *fp;
@@ -42,6 +43,11 @@ const char *dl_format_double(char *buf, size_t size, double v);
 /* The '#' lines that open every droplab CSV: program, version, command and
  * every parameter with its unit, then the derived dimensionless set. */
 void dl_write_header(FILE *fp, const char *what, const dl_params *p);
+
+/* The impacts CSV (droplab simulate --impacts, droplab run): the header
+ * lines after dl_write_header, and one row per event. */
+void dl_write_impact_header(FILE *fp);
+void dl_write_impact_row(FILE *fp, const dl_params *p, const dl_event *ev);
 
 #ifndef DROPLAB_VERSION
 #define DROPLAB_VERSION "0.0.0"

@@ -22,6 +22,7 @@ typedef struct bench_suite {
 } bench_suite;
 
 extern const bench_suite bench_core;
+extern const bench_suite bench_scenes;
 extern const bench_suite bench_shaker;
 extern const bench_suite bench_solver;
 extern const bench_suite bench_ensemble;

@@ -10,6 +10,7 @@
 
 static const bench_suite *const suites[] = {
     &bench_core,
+    &bench_scenes,
     &bench_shaker,
     &bench_solver,
     &bench_ensemble,

@@ -59,17 +59,6 @@ static void emit_position(void *user, long k, dl_time T, double x)
             dl_x_to_mm(c->p, x));
 }
 
-static void write_impact(FILE *fp, const dl_params *p, const dl_event *ev)
-{
-    static const char *kinds[] = {"first", "impact", "snap", "stick", "liftoff"};
-    const dl_launch *s = &ev->state;
-    double T = dl_time_to_double(s->T);
-    fprintf(fp, "%s,%.10f,%.12f,%.10f,%.12f,%.10f,%.9f,%.9f,%.9f,%.9f,%.10g,%.10g,%.10g,%d\n",
-            kinds[ev->kind], T, s->x, s->y, s->vx, s->vy, dl_T_to_s(p, T), dl_x_to_mm(p, s->x),
-            dl_vx_to_mm_s(p, s->vx), dl_vy_to_mm_s(p, s->vy), ev->We, ev->C_N,
-            ev->C_T, ev->shadow_start);
-}
-
 static int simulate(const sim_opts *o)
 {
     dl_params p;
@@ -113,13 +102,10 @@ static int simulate(const sim_opts *o)
              o->lab ? o->lab : "", o->gamma ? " --gamma " : "", o->gamma ? o->gamma : "");
     if (imp.fp) {
         dl_write_header(imp.fp, what, &p);
-        fprintf(imp.fp, "# each row is the launch state just after an impact; We, C_N, C_T are "
-                        "dimensionless; shadow_start is 1 when the impact began shadowing\n");
         if ((o->explicit_launch || o->T0 != 0.0))
             fprintf(imp.fp, "# launch: T0 = %.17g, x0 = %.17g, y0 = %.17g, vx0 = %.17g, vy0 = %.17g\n",
                     o->T0, s.cur.x, s.cur.y, s.cur.vx, s.cur.vy);
-        fprintf(imp.fp, "kind,T_TF,x_lambda,y_Y,vx_lambda_per_TF,vy_Y_per_TF,t_s,x_mm,vx_mm_per_s,"
-                        "vy_mm_per_s,We,C_N,C_T,shadow_start\n");
+        dl_write_impact_header(imp.fp);
     }
     pos_ctx pc = {pos.fp, &p, o->rate};
     if (pos.fp) {
@@ -144,7 +130,7 @@ static int simulate(const sim_opts *o)
         if (pos.fp)
             dl_sampler_event(&smp, &ev.state, emit_position, &pc);
         if (imp.fp && (ev.kind != DL_EV_SNAP || o->snaps))
-            write_impact(imp.fp, &p, &ev);
+            dl_write_impact_row(imp.fp, &p, &ev);
         flight = ev.state;
         shadow_starts += ev.shadow_start;
         impacts += ev.kind != DL_EV_SNAP;

@@ -10,6 +10,7 @@ extern const dl_command cmd_demo;
 extern const dl_command cmd_params;
 extern const dl_command cmd_simulate;
 extern const dl_command cmd_scenes;
+extern const dl_command cmd_run;
 extern const dl_command cmd_bench;
 extern const dl_command cmd_hardware;
 extern const dl_command cmd_histogram;

@@ -13,6 +13,7 @@ const dl_command *const dl_commands[] = {
     &cmd_params,
     &cmd_simulate,
     &cmd_scenes,
+    &cmd_run,
     &cmd_bench,
     &cmd_hardware,
     &cmd_histogram,

@@ -1,0 +1,425 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* droplab run: a scene compiled into the cheapest model for its outputs,
+ * run on the ensemble engine, reported and written like the statistics
+ * commands (same code: host/stats_cli.c). */
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "commands.h"
+#include "dl_io.h"
+#include "dl_plan.h"
+#include "dl_sampler.h"
+#include "plot.h"
+#include "stats_cli.h"
+
+static void help(void)
+{
+    printf("usage: droplab run [SCENE|FILE] [--explain] [--out DIR] [--json] [--threads N]\n\n"
+           "Runs a scene: a built-in one by name (droplab scenes lists them; default %s)\n"
+           "or a scene file (INI).  The scene states the physics, the numerics, the\n"
+           "ensemble and the outputs; the engine models only what those outputs need.\n\n"
+           "  --explain        print what is modelled, recorded and left out, and stop\n"
+           "  --out DIR        write the CSV (and figures, if the scene asks) into DIR\n"
+           "  --json           a summary object on standard output\n"
+           "  --threads N      OpenMP threads (results do not depend on it)\n"
+           "  --help           this text\n",
+           DL_SCENE_DEFAULT);
+}
+
+static int load_scene(const char *arg, dl_scene *sc)
+{
+    dl_err err;
+    const dl_builtin_scene *b = dl_scene_builtin(arg);
+    dl_status s;
+    if (b && access(arg, F_OK) != 0) {
+        s = dl_scene_load_string(b->text, b->name, sc, &err);
+        if (s == DL_OK)
+            snprintf(sc->source, sizeof sc->source, "built-in");
+    } else if (access(arg, F_OK) == 0) {
+        s = dl_scene_load(arg, sc, &err);
+    } else {
+        cli_error("run", "'%s' is neither a built-in scene (droplab scenes lists them) nor a "
+                         "file", arg);
+        return 2;
+    }
+    if (s != DL_OK) {
+        cli_error("run", "%s", err.msg);
+        return 2;
+    }
+    return 0;
+}
+
+/* The variants a scene may state that the engine does not model yet are
+ * refused, never silently ignored. */
+static int check_supported(const dl_scene *sc)
+{
+    if (sc->drag) {
+        cli_error("run", "%s: [physics] drag = on: Stokes drag in flight is not modelled yet; "
+                         "remove it or set drag = off", sc->source);
+        return 2;
+    }
+    if (sc->radius_offset == DL_OFFSET_NORMAL) {
+        cli_error("run", "%s: [physics] radius_offset = normal is not modelled yet; use vertical",
+                  sc->source);
+        return 2;
+    }
+    if (sc->shadowing == DL_SHADOW_MOVING && strcmp(sc->solver, "paper") != 0) {
+        cli_error("run", "%s: [physics] shadowing = moving is a variant of the paper's shadowing; "
+                         "the certified solver sticks instead (use preset = paper, or "
+                         "shadowing = stick)", sc->source);
+        return 2;
+    }
+    return 0;
+}
+
+static int build_models(const dl_scene *sc, const dl_plan *plan, double **gammas, size_t *n,
+                        dl_model **models)
+{
+    size_t count = 1;
+    if (sc->outputs & DL_OUT_SWEEP)
+        count = (size_t)floor((sc->sweep_to - sc->sweep_from) / sc->sweep_step + 1e-9) + 1;
+    double *g = malloc(count * sizeof *g);
+    dl_model *m = malloc(count * sizeof *m);
+    if (!g || !m) {
+        free(g);
+        free(m);
+        cli_error("run", "out of memory for %zu models", count);
+        return 1;
+    }
+    const dl_law *law = dl_law_find(dl_scene_law_name((dl_law_kind)sc->law));
+    for (size_t i = 0; i < count; i++) {
+        dl_params p = sc->params;
+        if (sc->outputs & DL_OUT_SWEEP)
+            p.gamma_ratio = sc->sweep_from + (double)i * sc->sweep_step;
+        g[i] = p.gamma_ratio;
+        dl_err err;
+        if (dl_model_init(&m[i], &p, &err) != DL_OK) {
+            cli_error("run", "%s: gamma/gamma_F %g: %s", sc->source, g[i], err.msg);
+            free(g);
+            free(m);
+            return 2;
+        }
+        m[i].law = law;
+        m[i].e_normal = sc->restitution_normal;
+        m[i].e_tangential = sc->restitution_tangential;
+        dl_plan_apply(plan, &m[i]);
+    }
+    *gammas = g;
+    *n = count;
+    *models = m;
+    return 0;
+}
+
+/* x(t) of the first few starts, every T_F/4, and the impacts of a single
+ * start: both need the full path, which only these outputs record. */
+typedef struct path_buf {
+    double *t, *x;
+    size_t n, cap;
+    const dl_params *p;
+} path_buf;
+
+static void on_sample(void *user, long k, dl_time T, double x)
+{
+    (void)k;
+    path_buf *b = user;
+    if (b->n < b->cap) {
+        b->t[b->n] = dl_T_to_s(b->p, dl_time_to_double(T));
+        b->x[b->n] = dl_x_to_mm(b->p, x);
+        b->n++;
+    }
+}
+
+static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, size_t n_starts,
+                       st_opts *o, outdir *d)
+{
+    const dl_solver *solver = dl_solver_find(sc->solver);
+    const size_t shown = n_starts < 5 ? n_starts : 5;
+    const double dT = 0.25;
+    const size_t cap = (size_t)(sc->T_max / dT) + 2;
+    path_buf b[5];
+    memset(b, 0, sizeof b);
+    int rc = 0;
+    FILE *imp = NULL;
+    if (sc->outputs & DL_OUT_IMPACTS) {
+        imp = fopen(outdir_file(d, "impacts.csv"), "w");
+        if (!imp) {
+            cli_error("run", "%s/impacts.csv: %s", d->final, strerror(errno));
+            return 1;
+        }
+        dl_write_header(imp, "run: impacts of the scene's start", &m->params);
+        dl_write_impact_header(imp);
+    }
+    for (size_t i = 0; i < shown && !rc; i++) {
+        b[i].t = malloc(cap * sizeof(double));
+        b[i].x = malloc(cap * sizeof(double));
+        b[i].cap = cap;
+        b[i].p = &m->params;
+        if (!b[i].t || !b[i].x) {
+            rc = 1;
+            break;
+        }
+        dl_sim s;
+        dl_sim_start(&s, m, solver, x0[i], dl_time_make(0.0));
+        dl_sampler smp;
+        dl_sampler_init(&smp, dl_time_make(0.0), dT, &s.cur);
+        dl_time T_end = dl_time_make(sc->T_max);
+        dl_event ev;
+        dl_err err;
+        for (;;) {
+            if (dl_sim_next(&s, &ev, &err) != DL_OK) {
+                cli_error("run", "%s", err.msg);
+                rc = 1;
+                break;
+            }
+            if (dl_time_cmp(ev.state.T, T_end) > 0)
+                break;
+            dl_sampler_event(&smp, &ev.state, on_sample, &b[i]);
+            if (imp && i == 0)
+                dl_write_impact_row(imp, &m->params, &ev);
+        }
+        if (!rc)
+            dl_sampler_advance(&smp, T_end, 1, on_sample, &b[i]);
+    }
+    if (imp && fclose(imp) != 0)
+        rc = 1;
+    if (!rc && (sc->outputs & DL_OUT_TRAJECTORIES)) {
+        FILE *fp = fopen(outdir_file(d, "trajectories.csv"), "w");
+        if (!fp) {
+            rc = 1;
+        } else {
+            dl_write_header(fp, "run: x(t) of the first starts", &m->params);
+            fprintf(fp, "start,x0_lambda,t_s,x_mm\n");
+            for (size_t i = 0; i < shown; i++)
+                for (size_t k = 0; k < b[i].n; k++)
+                    fprintf(fp, "%zu,%.10g,%.6f,%.6f\n", i, x0[i], b[i].t[k], b[i].x[k]);
+            rc = fclose(fp) != 0;
+        }
+        if (!rc && (sc->outputs & DL_OUT_FIGURES)) {
+            char title[160];
+            snprintf(title, sizeof title, "%s: x(t), gamma/gamma_F = %g", sc->name,
+                     m->params.gamma_ratio);
+            plot pl;
+            plot_init(&pl, title, "t (s)", "x (mm)");
+            dl_err err;
+            for (size_t i = 0; i < shown && !rc; i++) {
+                plot_series ps = {.style = PLOT_LINE, .x = b[i].t, .y = b[i].x, .n = b[i].n};
+                if (plot_add(&pl, &ps, &err) != DL_OK)
+                    rc = 1;
+            }
+            char png[1300], svg[1300];
+            snprintf(png, sizeof png, "%s", outdir_file(d, "fig_trajectories.png"));
+            snprintf(svg, sizeof svg, "%s", outdir_file(d, "fig_trajectories.svg"));
+            if (!rc && plot_write(&pl, png, svg, &err) != DL_OK) {
+                cli_error("run", "%s", err.msg);
+                rc = 1;
+            }
+            plot_free(&pl);
+        }
+    }
+    for (size_t i = 0; i < shown; i++) {
+        free(b[i].t);
+        free(b[i].x);
+    }
+    (void)o;
+    return rc;
+}
+
+static int run_scene(dl_scene *sc, const char *out, int json, long threads, int explain)
+{
+    dl_plan plan;
+    dl_err err;
+    if (dl_plan_compile(sc, &plan, &err) != DL_OK) {
+        cli_error("run", "%s", err.msg);
+        return 2;
+    }
+    if (explain) {
+        dl_plan_explain(sc, &plan, stdout);
+        return 0;
+    }
+    int rc = check_supported(sc);
+    if (rc)
+        return rc;
+    if (!dl_solver_find(sc->solver)) {
+        cli_error("run", "%s: unknown solver '%s'", sc->source, sc->solver);
+        return 2;
+    }
+    double *gammas = NULL;
+    size_t n_models = 0;
+    dl_model *models = NULL;
+    if ((rc = build_models(sc, &plan, &gammas, &n_models, &models)))
+        return rc;
+    size_t n_starts = (size_t)sc->starts;
+    double *x0 = malloc(n_starts * sizeof *x0);
+    st_opts o;
+    memset(&o, 0, sizeof o);
+    o.cmd = "run";
+    o.solver = sc->solver;
+    o.out = out;
+    o.json = json;
+    o.threads = threads;
+    o.boot = 1000;
+    o.seed = sc->seed;
+    o.level = 0.95;
+    o.conv = DL_DCONV_PAPER;
+    o.disp_dT = 1.0;
+    o.tau_c = 20.0;
+    o.starts = sc->starts;
+    o.T_max = sc->T_max;
+    outdir d;
+    memset(&d, 0, sizeof d);
+    if (!x0 || (out && outdir_open(&d, "run", out))) {
+        free(x0);
+        free(models);
+        free(gammas);
+        return 1;
+    }
+    for (size_t k = 0; k < n_starts; k++)
+        x0[k] = sc->x0_first + (double)k * sc->x0_step;
+    const dl_params *p = &models[0].params;
+    if (!json)
+        printf("scene %s: %zu x %zu trajectories to T = %g T_F (solver %s, law %s)\n", sc->name,
+               n_models, n_starts, sc->T_max, sc->solver, dl_scene_law_name((dl_law_kind)sc->law));
+    dl_ens_result *res = calloc(n_models, sizeof *res);
+    int ens = plan.samples || plan.displacements || plan.residence;
+    if (!res) {
+        rc = 1;
+    } else if (ens) {
+        dl_ens_config c;
+        dl_ens_config_default(&c, p);
+        c.solver = dl_solver_find(sc->solver);
+        c.T_max = sc->T_max;
+        c.velocities = plan.samples;
+        if (plan.samples)
+            c.vel_dT = dl_s_to_T(p, 1.0 / plan.sample_rate_hz);
+        c.paper_sampling = strcmp(sc->solver, "paper") == 0;
+        c.disp_dT = plan.displacements ? 1.0 : 0.0;
+        c.keep_paths = plan.displacements && out && !(sc->outputs & DL_OUT_SWEEP);
+        c.residence = plan.residence;
+        rc = st_run(&o, sc->name, &c, models, n_models, x0, n_starts, res);
+    }
+    st_velocity v;
+    st_diff *df = calloc(n_models, sizeof *df);
+    memset(&v, 0, sizeof v);
+    if (!rc && !df)
+        rc = 1;
+    if (!rc && plan.samples) {
+        rc = st_velocity_stats(&o, &res[0], &v);
+        if (!rc && out)
+            rc = st_write_velocity(&o, &d, p, &res[0], &v);
+        if (!rc && !json)
+            st_print_velocity(&res[0], &v, o.level);
+    }
+    if (!rc && plan.displacements) {
+        for (size_t i = 0; i < n_models && !rc; i++)
+            rc = st_diffusion_stats(&o, &res[i], &df[i]);
+        if (!rc && out && (sc->outputs & DL_OUT_SWEEP))
+            rc = st_write_sweep(&o, &d, p, res, df, n_models);
+        else if (!rc && out)
+            rc = st_write_diffusion(&o, &d, p, &res[0], &df[0]) ||
+                 st_write_dispersion(&o, &d, p, &res[0]);
+        if (!rc && !json && !(sc->outputs & DL_OUT_SWEEP))
+            st_print_diffusion(&o, p, &res[0], &df[0]);
+        if (!rc && !json && (sc->outputs & DL_OUT_SWEEP))
+            for (size_t i = 0; i < n_models; i++)
+                printf("  gamma/gamma_F = %.4f  D = %.5f lambda_F^2/T_F [%.5f, %.5f]\n", gammas[i],
+                       df[i].D[0], df[i].ci[0].lo, df[i].ci[0].hi);
+    }
+    dl_regime regime = DL_REGIME_ERRATIC;
+    double tau_w = 0.0;
+    if (!rc && plan.residence) {
+        dl_regime_rule rule;
+        dl_regime_rule_default(&rule);
+        regime = dl_ens_regime(&res[0], &rule, &tau_w);
+        if (out)
+            rc = st_write_regimes(&o, &d, p, res, n_models) ||
+                 st_write_residence(&o, &d, p, res, n_models);
+        if (!rc && !json)
+            printf("regime: %s (time-weighted stay near a site %.1f T_F)\n", dl_regime_name(regime),
+                   tau_w);
+    }
+    if (!rc && (plan.paths) && out)
+        rc = write_paths(sc, &models[0], x0, n_starts, &o, &d);
+    if (!rc && out)
+        rc = outdir_commit(&d, "run");
+    if (rc) {
+        outdir_abort(&d);
+    } else if (json) {
+        json_begin();
+        json_str("scene", sc->name);
+        json_str("solver", sc->solver);
+        json_str("law", dl_scene_law_name((dl_law_kind)sc->law));
+        json_str("shadowing", dl_scene_shadow_name((dl_shadow_kind)sc->shadowing));
+        json_num("gamma_ratio", p->gamma_ratio);
+        json_int("starts", (long)n_starts);
+        json_num("T_max_TF", sc->T_max);
+        if (plan.samples) {
+            json_num("velocity_mean_cm_s", v.s.mean);
+            json_num("velocity_std_cm_s", v.s.sd);
+            json_num("velocity_std_lo_cm_s", v.sd_ci.lo);
+            json_num("velocity_std_hi_cm_s", v.sd_ci.hi);
+        }
+        if (plan.displacements && !(sc->outputs & DL_OUT_SWEEP)) {
+            json_num("D_lambda2_per_TF", df[0].D[0]);
+            json_num("D_lo_lambda2_per_TF", df[0].ci[0].lo);
+            json_num("D_hi_lambda2_per_TF", df[0].ci[0].hi);
+        }
+        if (plan.residence)
+            json_str("regime", dl_regime_name(regime));
+        json_end();
+    } else if (out) {
+        printf("wrote the scene's outputs into %s/\n", out);
+    }
+    for (size_t i = 0; i < n_models && res && ens; i++)
+        dl_ens_result_free(&res[i]);
+    free(res);
+    free(df);
+    free(x0);
+    free(models);
+    free(gammas);
+    plot_shutdown();
+    return rc;
+}
+
+static int run(int argc, char **argv)
+{
+    static const struct option opts[] = {{"explain", no_argument, 0, 'e'},
+                                         {"out", required_argument, 0, 'o'},
+                                         {"json", no_argument, 0, 'j'},
+                                         {"threads", required_argument, 0, 'p'},
+                                         {"help", no_argument, 0, 'h'},
+                                         {0, 0, 0, 0}};
+    int explain = 0, json = 0, c;
+    long threads = 0;
+    const char *out = NULL;
+    optind = 1;
+    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+        switch (c) {
+        case 'e': explain = 1; break;
+        case 'o': out = optarg; break;
+        case 'j': json = 1; break;
+        case 'p':
+            if (cli_long("run", "--threads", optarg, 1, 256, &threads))
+                return 2;
+            break;
+        case 'h': help(); return 0;
+        default: return cli_usage_error(argv[0]);
+        }
+    }
+    if (argc - optind > 1) {
+        cli_error("run", "one scene at a time (got '%s' and '%s')", argv[optind], argv[optind + 1]);
+        return 2;
+    }
+    dl_scene sc;
+    int rc = load_scene(optind < argc ? argv[optind] : DL_SCENE_DEFAULT, &sc);
+    if (rc)
+        return rc;
+    return run_scene(&sc, out, json, threads, explain);
+}
+
+const dl_command cmd_run = {"run", "run a scene (built-in or file); --explain shows the model", run};

@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# SPDX-FileCopyrightText: 2026 droplab contributors
+#
+# droplab scenes / droplab run: built-in scenes, --explain, outputs, and bad
+# scene files (the line named, a non-zero exit, nothing written).
+set -u
+D=${DROPLAB:-build/droplab}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0 checks=0
+check() {
+    local name=$1; shift
+    checks=$((checks + 1))
+    if "$@"; then :; else echo "FAIL: $name"; fails=$((fails + 1)); fi
+}
+expect_error() { # NAME NEEDLE -- COMMAND...
+    local name=$1 needle=$2; shift 3
+    checks=$((checks + 1))
+    if "$@" >"$tmp/out" 2>"$tmp/err"; then
+        echo "FAIL: $name: exit 0"; fails=$((fails + 1))
+    elif ! grep -qF -- "$needle" "$tmp/err"; then
+        echo "FAIL: $name: message lacks '$needle':"; sed 's/^/    /' "$tmp/err"; fails=$((fails + 1))
+    fi
+}
+
+scenes=$($D scenes | awk 'NR > 1 {print $1}')
+for s in erratic confinement histogram diffusion sweep bouncing-ball ring; do
+    check "built-in $s listed" grep -qx "$s" <<<"$scenes"
+done
+for s in $scenes; do
+    check "$s --explain" bash -c "$D run $s --explain | grep -q '^  left out:'"
+    check "$s --show parses back" bash -c "$D scenes --show $s > '$tmp/$s.ini' && $D run '$tmp/$s.ini' --explain >/dev/null"
+done
+check "flat bath: no wave, no horizontal motion" bash -c "$D run bouncing-ball --explain | grep -q 'no wave evaluations'"
+check "diffusion records displacements only" bash -c "$D run diffusion --explain | grep -A3 '^  recorded:' | grep -q displacements && ! $D run diffusion --explain | grep -A3 '^  recorded:' | grep -q samples"
+
+# the default scene runs and reports the paper's quantities
+check "run (default) json" bash -c "$D run --json > '$tmp/d.json'"
+check "json keys carry units" grep -q '"velocity_std_cm_s": [0-9]' "$tmp/d.json"
+check "json D" grep -q '"D_lambda2_per_TF": 0\.' "$tmp/d.json"
+check "json regime" grep -q '"regime": "erratic"' "$tmp/d.json"
+# the same from a file is the same run
+$D scenes --show erratic >"$tmp/e.ini"
+check "file = built-in" bash -c "$D run '$tmp/e.ini' --json | sed 's/\"scene\": \"[^\"]*\"//' > '$tmp/f.json'; sed 's/\"scene\": \"[^\"]*\"//' '$tmp/d.json' | cmp -s - '$tmp/f.json'"
+# thread count does not change results
+check "threads 1 = threads 2" bash -c "cmp -s <($D run --json --threads 1) <($D run --json --threads 2)"
+
+# outputs
+check "bouncing ball writes impacts and paths" $D run bouncing-ball --out "$tmp/bb"
+check "impacts.csv" grep -q '^kind,T_TF,x_lambda' "$tmp/bb/impacts.csv"
+check "trajectories figure" test -s "$tmp/bb/fig_trajectories.png"
+check "x never moves on a flat bath" bash -c "grep -v '^#' '$tmp/bb/impacts.csv' | awk -F, 'NR > 1 && \$3 != 0.25 {bad = 1} END {exit bad}'"
+
+# bad scenes: line named, nothing written
+printf '[scene]\nname = x\n[physics]\ngeometry = ring\nring_wavelengths = 87.7\n' >"$tmp/ring.ini"
+expect_error "non-integer ring" "ring.ini:5:" -- $D run "$tmp/ring.ini" --out "$tmp/no1"
+check "nothing written" test ! -e "$tmp/no1"
+printf '[outputs]\nstatistics = histogram\nvelocity_rate_hz = 0\n' >"$tmp/hist.ini"
+expect_error "histogram without sampling" "hist.ini:3:" -- $D run "$tmp/hist.ini"
+printf '[physics]\nwobble = 1\n' >"$tmp/key.ini"
+expect_error "unknown key" "key.ini:2: unknown key 'wobble'" -- $D run "$tmp/key.ini"
+printf '[physics]\ndrag = on\n[outputs]\nstatistics = diffusion\n[ensemble]\nstarts = 4\n' >"$tmp/drag.ini"
+expect_error "drag refused, not ignored" "not modelled yet" -- $D run "$tmp/drag.ini"
+expect_error "unknown scene" "neither a built-in scene" -- $D run no-such-scene
+expect_error "unknown built-in for --show" "no built-in scene" -- $D scenes --show nope
+
+echo "$((checks - fails)) passed, $fails failed"
+[ $fails -eq 0 ]
