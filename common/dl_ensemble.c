@@ -89,7 +89,12 @@ static void on_velocity_sample(void *user, long k, dl_time T, double x)
         double dt = j->m->dt;
         double steps = ceil(dl_time_diff(T, L->T) / dt - 1e-9);
         dl_time Ts = dl_time_add(L->T, steps * dt);
-        x = dl_time_cmp(Ts, j->next.T) >= 0 ? j->next.x : L->x + L->vx * steps * dt;
+        if (dl_time_cmp(Ts, j->next.T) >= 0)
+            x = j->next.x;
+        else if (j->m->drag != 0.0)
+            x = dl_xi(j->m, L, steps * dt);
+        else
+            x = L->x + L->vx * steps * dt; /* this rounding order, as always */
     }
     if (k > 0) {
         double v = (x - j->x_prev) * j->cm_s_per_lambda;
@@ -125,10 +130,15 @@ static void run_job(job *j, size_t K)
     dl_sim_start(&s, j->m, c->solver, j->x0, T0);
     if (c->velocities) {
         dl_sampler_init(&j->vs, T0, c->vel_dT, &s.cur);
+        if (j->m->drag != 0.0)
+            j->vs.m = j->m;
         j->x_prev = j->x0;
     }
-    if (K)
+    if (K) {
         dl_sampler_init(&j->ds, dl_time_make(c->disp_dT), c->disp_dT, &s.cur);
+        if (j->m->drag != 0.0)
+            j->ds.m = j->m;
+    }
     if (c->residence) {
         dl_residence_init(&o->res, c->site_radius);
         dl_residence_add(&o->res, 0.0, j->x0);

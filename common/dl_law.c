@@ -15,13 +15,15 @@ static dl_status impact_classic(const dl_model *m, const dl_launch *L, double t_
 {
     (void)first; /* the law is the same in every frame: no special first impact */
     const double tau = L->T.frac + t_star;
-    const double xi = L->x + L->vx * t_star;
+    dl_launch in; /* the incoming state at t_star (the drag flight or the parabola) */
+    dl_flight(m, L, t_star, &in);
+    const double xi = in.x;
     dl_surf s;
     dl_surface(m, tau, xi, &s);
-    const double vy_in = L->vy - m->G * t_star;
+    const double vy_in = in.vy;
     /* physical units, mm/s: droplet velocity V, surface-point velocity
      * (0, Uy), slope k of the surface in mm/mm */
-    const double Vx = L->vx * m->vx_unit;
+    const double Vx = in.vx * m->vx_unit;
     const double Vy = vy_in * m->vy_unit;
     const double Uy = s.psi_T * m->vy_unit;
     const double k = s.psi_x * m->Y_over_lambda;
@@ -52,7 +54,7 @@ static dl_status impact_classic(const dl_model *m, const dl_launch *L, double t_
     const double Vy2 = Uy + (wn2 + k * wt2) / q;
     out->out.T = dl_time_add(L->T, t_star);
     out->out.x = xi;
-    out->out.y = s.psi + m->R;
+    out->out.y = s.psi + dl_radius_offset(m, s.psi_x);
     out->out.vx = Vx2 / m->vx_unit;
     out->out.vy = Vy2 / m->vy_unit;
     out->We = We;
@@ -60,7 +62,7 @@ static dl_status impact_classic(const dl_model *m, const dl_launch *L, double t_
     out->C_T = e_t;
     out->u_n = w_n;
     out->u_t = w_t;
-    out->psidot = s.psi_T + s.psi_x * L->vx;
+    out->psidot = s.psi_T + s.psi_x * in.vx;
     out->shadow = out->out.vy < s.psi_T + s.psi_x * out->out.vx;
     if (!isfinite(out->out.vx) || !isfinite(out->out.vy) || !isfinite(out->out.y) ||
         !isfinite(xi))

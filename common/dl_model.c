@@ -106,14 +106,64 @@ void dl_sincos_turns(double u, double *s, double *c)
     sincos_turns(u, s, c);
 }
 
+double dl_drag_rate(const dl_params *p)
+{
+    const double nu = 9.0 * p->air_viscosity_kg_mm_s /
+                      (2.0 * p->density_kg_mm3 * p->radius_mm * p->radius_mm); /* 1/s */
+    return nu * 2.0 / p->frequency_hz; /* T_F = 2/f */
+}
+
+void dl_drag_phi(double s, double *phi1, double *phi2)
+{
+    if (s == 0.0) {
+        *phi1 = 1.0;
+        *phi2 = 0.5;
+        return;
+    }
+    *phi1 = -expm1(-s) / s;
+    if (s < 0.5) {
+        /* phi2 = sum_k (-s)^k / (k+2)!: e^-s - 1 + s loses up to all its
+         * digits to cancellation for small s.  The terms fall by s/(k+2) <
+         * 1/4 each; 18 of them leave a remainder below 0.5^18/20! ~ 2e-24. */
+        double term = 0.5, sum = 0.5;
+        for (int k = 1; k < 18; k++) {
+            term *= -s / (double)(k + 2);
+            sum += term;
+        }
+        *phi2 = sum;
+    } else {
+        *phi2 = (expm1(-s) + s) / (s * s); /* cancels at most a factor 5 here */
+    }
+}
+
+void dl_flight_drag(const dl_model *m, const dl_launch *L, double t, dl_launch *at)
+{
+    double s = m->drag * t, p1, p2;
+    dl_drag_phi(s, &p1, &p2);
+    double e = exp(-s);
+    at->x = L->x + L->vx * t * p1;
+    at->y = L->y + L->vy * t * p1 - m->G * t * t * p2;
+    at->vx = L->vx * e;
+    at->vy = L->vy * e - m->G * t * p1;
+}
+
 double dl_gap_surface(const dl_model *m, const dl_launch *L, double t, dl_surf *surf)
 {
     dl_surf s;
-    dl_surface(m, L->T.frac + t, L->x + L->vx * t, &s);
+    double x, eta;
+    if (m->drag != 0.0) {
+        dl_launch a;
+        dl_flight_drag(m, L, t, &a);
+        x = a.x;
+        eta = a.y;
+    } else {
+        x = L->x + L->vx * t;
+        eta = dl_eta(m, L, t);
+    }
+    dl_surface(m, L->T.frac + t, x, &s);
     if (surf)
         *surf = s;
-    double eta = dl_eta(m, L, t);
-    return eta - s.psi - m->R;
+    return eta - s.psi - dl_radius_offset(m, s.psi_x);
 }
 
 double dl_gap(const dl_model *m, const dl_launch *L, double t)
@@ -129,7 +179,7 @@ static void stepper_sync(dl_stepper *st)
     double c4 = st->c1 * st->c1 - st->s1 * st->s1, s4 = 2.0 * st->s1 * st->c1;
     st->c2 = c4 * m->cos_phi + s4 * m->sin_phi;
     st->s2 = s4 * m->cos_phi - c4 * m->sin_phi;
-    sincos_turns(st->L->x + st->L->vx * t, &st->sx, &st->cx);
+    sincos_turns(dl_xi(m, st->L, t), &st->sx, &st->cx);
 }
 
 void dl_stepper_init(dl_stepper *st, const dl_model *m, const dl_launch *L, double dt, long k)
@@ -149,7 +199,13 @@ double dl_stepper_gap(const dl_stepper *st)
     const dl_model *m = st->m;
     double t = (double)st->k * st->dt;
     double eta = dl_eta(m, st->L, t);
-    return eta - (m->A * st->c1 * st->cx + m->gamma * st->c2) - m->R;
+    /* The normal offset's recurrence error is R* |k| dk with dk = 2 pi A*
+     * (Y/lambda) times that of c1 sx: 2 pi R* |k| Y/lambda ~ 0.25 of the A*
+     * term's at the defaults, inside the trust bound's margin. */
+    const double off = m->normal_offset
+                           ? dl_radius_offset(m, -2.0 * M_PI * m->A * st->c1 * st->sx)
+                           : m->R;
+    return eta - (m->A * st->c1 * st->cx + m->gamma * st->c2) - off;
 }
 
 void dl_stepper_advance(dl_stepper *st)
@@ -168,6 +224,11 @@ void dl_stepper_advance(dl_stepper *st)
     s = st->s2 * st->r2c + st->c2 * st->r2s;
     st->c2 = c;
     st->s2 = s;
+    if (st->m->drag != 0.0) {
+        /* x(t) is no longer linear in t: no fixed rotation, evaluate it */
+        sincos_turns(dl_xi(st->m, st->L, (double)st->k * st->dt), &st->sx, &st->cx);
+        return;
+    }
     c = st->cx * st->rxc - st->sx * st->rxs;
     s = st->sx * st->rxc + st->cx * st->rxs;
     st->cx = c;
@@ -211,13 +272,15 @@ dl_status dl_impact_paper(const dl_model *m, const dl_launch *L, double t_star,
                           int first, dl_impact *out, dl_err *err)
 {
     const double tau = L->T.frac + t_star;
-    const double xi = L->x + L->vx * t_star;
+    dl_launch in; /* the incoming state at t_star (the drag flight or the parabola) */
+    dl_flight(m, L, t_star, &in);
+    const double xi = in.x;
     dl_surf s;
     dl_surface(m, tau, xi, &s);
-    const double vy_in = L->vy - m->G * t_star;   /* dimensionless */
-    const double Vx = L->vx * m->vx_unit;         /* mm/s */
+    const double vy_in = in.vy;                   /* dimensionless */
+    const double Vx = in.vx * m->vx_unit;         /* mm/s */
     const double Vy = vy_in * m->vy_unit;
-    const double psidot = s.psi_T + s.psi_x * L->vx;
+    const double psidot = s.psi_T + s.psi_x * in.vx;
     const double phi_s = atan(s.psi_x * m->Y_over_lambda);
 
     double theta_in, u_in;
@@ -270,7 +333,7 @@ dl_status dl_impact_paper(const dl_model *m, const dl_launch *L, double t_star,
 
     out->out.T = dl_time_add(L->T, t_star);
     out->out.x = xi;
-    out->out.y = s.psi + m->R;
+    out->out.y = s.psi + dl_radius_offset(m, s.psi_x);
     out->out.vx = vx;
     out->out.vy = vy;
     out->We = We;

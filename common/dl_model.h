@@ -12,6 +12,7 @@
 #include "dl_params.h"
 #include "dl_time.h"
 
+#include <math.h>
 #include <stddef.h>
 
 typedef struct dl_model {
@@ -37,6 +38,13 @@ typedef struct dl_model {
     /* variant: the droplet keeps moving horizontally while shadowing (the
      * paper freezes x); 0 in paper mode */
     int shadow_moving;
+    /* variant: Stokes drag in flight, the dimensionless rate nu* = nu T_F with
+     * nu = 9 mu_a / (2 rho R^2) (dl_drag_rate); 0 = off (paper mode: the
+     * flight is then the parabola, evaluated exactly as without the switch) */
+    double drag;
+    /* variant: contact when the centre is R* from the surface along its
+     * normal (dl_radius_offset); 0 = the paper's vertical offset R* */
+    int normal_offset;
     /* collision law (dl_law below); NULL or &dl_law_paper = the author's law */
     const struct dl_law *law;
     /* constant restitution coefficients of the classic law, 1; a negative
@@ -66,20 +74,91 @@ void dl_surface_at_x(const dl_model *m, double tau, double sx, double cx, dl_sur
 void dl_sincos_turns(double u, double *s, double *c);
 
 /* A launch: the state just after an impact (or the start), from which the
- * flight is the parabola xi(t) = x + vx t, eta(t) = y + vy t - G t^2/2. */
+ * flight is the parabola xi(t) = x + vx t, eta(t) = y + vy t - G t^2/2, or
+ * with Stokes drag (m->drag = nu* > 0) its exponential closed form below. */
 typedef struct dl_launch {
     dl_time T;       /* launch time, T_F */
     double x, y;     /* position: lambda_F, Y */
     double vx, vy;   /* velocity: lambda_F/T_F, Y/T_F */
 } dl_launch;
 
+/* ---- Stokes drag in flight ------------------------------------------------
+ * dv/dt = -nu v - G e_y has, with s = nu t,
+ *     vx(t) = vx e^-s,             x(t)  = x + vx t phi1(s),
+ *     vy(t) = vy e^-s - G t phi1(s), eta(t) = y + vy t phi1(s) - G t^2 phi2(s),
+ * phi1(s) = (1 - e^-s)/s and phi2(s) = (e^-s - 1 + s)/s^2, the spec's
+ * (vy + G/nu)(1 - e^-s)/nu - G t/nu rearranged so that nothing cancels for
+ * small s: phi1 from expm1, phi2 from its Taylor series below s = 1/2.
+ * As nu -> 0 they tend to 1 and 1/2: the parabola. */
+
+/* nu* = nu T_F, nu = 9 mu_a / (2 rho R^2) (Stokes: 6 pi mu_a R v over the
+ * mass 4/3 pi R^3 rho), from [air] air_viscosity_kg_mm_s, [oil]
+ * density_kg_mm3, [droplet] radius_mm; 1.  The defaults give 0.0278. */
+double dl_drag_rate(const dl_params *p);
+/* phi1(s) = (1 - e^-s)/s and phi2(s) = (e^-s - 1 + s)/s^2, s >= 0 (1 and
+ * 1/2 at s = 0), to a few ulps. */
+void dl_drag_phi(double s, double *phi1, double *phi2);
+
+/* The flight at time t after launch with drag on; the state's T is not set. */
+void dl_flight_drag(const dl_model *m, const dl_launch *L, double t, dl_launch *at);
+
 /* Height of the droplet's centre at time t after launch. */
 static inline double dl_eta(const dl_model *m, const dl_launch *L, double t)
 {
+    if (m->drag != 0.0) {
+        dl_launch a;
+        dl_flight_drag(m, L, t, &a);
+        return a.y;
+    }
     return L->y + L->vy * t - 0.5 * m->G * t * t;
 }
 
-/* eta - Psi - R* at time t after launch (negative below the surface). */
+/* Horizontal position at time t after launch. */
+static inline double dl_xi(const dl_model *m, const dl_launch *L, double t)
+{
+    if (m->drag != 0.0) {
+        double p1, p2;
+        dl_drag_phi(m->drag * t, &p1, &p2);
+        return L->x + L->vx * t * p1;
+    }
+    return L->x + L->vx * t;
+}
+
+/* Position and velocity at time t after launch (x, y, vx, vy of *at; T is
+ * not set): the parabola, or the drag flight. */
+static inline void dl_flight(const dl_model *m, const dl_launch *L, double t, dl_launch *at)
+{
+    if (m->drag != 0.0) {
+        dl_flight_drag(m, L, t, at);
+        return;
+    }
+    at->x = L->x + L->vx * t;
+    at->y = L->y + L->vy * t - 0.5 * m->G * t * t;
+    at->vx = L->vx;
+    at->vy = L->vy - m->G * t;
+}
+
+/* The vertical distance from the surface to the centre at contact, Y: R*
+ * (the paper), or with m->normal_offset R* sqrt(1 + (psi_x Y/lambda_F)^2),
+ * i.e. R* / cos(phi_s): the centre R* from the surface along its normal.
+ * This is the plane approximation: it treats the surface as its tangent
+ * plane at the point below the centre.  On a surface of curvature kappa
+ * (1/mm) the true normal foot lies about R sin(phi_s) to the side, where the
+ * surface has left the plane by ~kappa R^2 sin^2(phi_s)/2: the relative
+ * error of the offset is ~kappa R sin^2(phi_s)/2, at most 1.6% of R* for
+ * A = 0.5 mm (gamma/gamma_F = 1.047: kappa R <= 0.245, slope <= 0.66; slope
+ * and curvature peak half a node apart, so their product stays small). */
+static inline double dl_radius_offset(const dl_model *m, double psi_x)
+{
+    if (m->normal_offset) {
+        double k = psi_x * m->Y_over_lambda;
+        return m->R * sqrt(1.0 + k * k);
+    }
+    return m->R;
+}
+
+/* eta - Psi - offset at time t after launch (negative below the surface;
+ * offset = dl_radius_offset). */
 double dl_gap(const dl_model *m, const dl_launch *L, double t);
 /* The same, also returning the surface there (may be NULL). */
 double dl_gap_surface(const dl_model *m, const dl_launch *L, double t, dl_surf *surf);

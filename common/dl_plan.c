@@ -15,6 +15,8 @@ dl_status dl_plan_compile(const dl_scene *sc, dl_plan *plan, dl_err *err)
      * droplet started at rest never moves sideways. */
     plan->horizontal = plan->wave;
     plan->drag = sc->drag;
+    plan->drag_rate = sc->drag ? dl_drag_rate(&sc->params) : 0.0;
+    plan->normal_offset = sc->radius_offset == DL_OFFSET_NORMAL;
     plan->shadow_moving = sc->shadowing == DL_SHADOW_MOVING;
     unsigned o = sc->outputs;
     plan->paths = (o & (DL_OUT_TRAJECTORIES | DL_OUT_IMPACTS)) != 0;
@@ -32,6 +34,8 @@ dl_status dl_plan_compile(const dl_scene *sc, dl_plan *plan, dl_err *err)
 void dl_plan_apply(const dl_plan *plan, dl_model *m)
 {
     m->shadow_moving = plan->shadow_moving;
+    m->drag = plan->drag ? dl_drag_rate(&m->params) : 0.0; /* the model's own params (a sweep) */
+    m->normal_offset = plan->normal_offset;
     if (!plan->wave)
         m->A = 0.0; /* dl_surface then skips the wave term */
 }
@@ -62,7 +66,19 @@ void dl_plan_explain(const dl_scene *sc, const dl_plan *plan, FILE *fp)
              sc->restitution_normal >= 0.0 ? " with constant restitution" : " with We fits");
     line(fp, "collision law", buf);
     line(fp, "shadowing", dl_scene_shadow_name(sc->shadowing));
-    line(fp, "flight", plan->drag ? "closed-form Stokes drag" : "parabola (no drag)");
+    if (plan->drag) {
+        snprintf(buf, sizeof buf,
+                 "closed-form Stokes drag, nu* = 9 mu_a T_F / (2 rho R^2) = %.4g "
+                 "(velocity decays as e^(-nu* t))",
+                 plan->drag_rate);
+        line(fp, "flight", buf);
+    } else {
+        line(fp, "flight", "parabola (no drag)");
+    }
+    if (plan->normal_offset)
+        line(fp, "radius offset",
+             "R* along the surface normal: contact at Psi + R* sqrt(1 + slope^2) (tangent-plane "
+             "approximation)");
     if (plan->ring_wavelengths > 0.0) {
         snprintf(buf, sizeof buf, "ring of %g wavelengths (%.4g mm round)", plan->ring_wavelengths,
                  plan->ring_wavelengths * sc->params.wavelength_mm);
@@ -93,8 +109,11 @@ void dl_plan_explain(const dl_scene *sc, const dl_plan *plan, FILE *fp)
                                           : "wave = off: no wave evaluations");
     if (!plan->horizontal)
         line(fp, "horizontal motion", "a flat bath gives no sideways kick: x stays x0");
-    if (!plan->drag)
-        line(fp, "air drag", "dropped, as in the paper (nu* ~ 0.1)");
+    if (!plan->drag) {
+        snprintf(buf, sizeof buf, "dropped, as in the paper (here nu* = %.3g)",
+                 dl_drag_rate(&sc->params));
+        line(fp, "air drag", buf);
+    }
     if (!plan->paths)
         line(fp, "paths", "no figure or list needs them: memory does not grow with T");
     if (!plan->samples)
@@ -103,6 +122,6 @@ void dl_plan_explain(const dl_scene *sc, const dl_plan *plan, FILE *fp)
         line(fp, "displacements", "no diffusion output");
     if (!plan->residence)
         line(fp, "residence times", "no regime output");
-    if (sc->radius_offset == DL_OFFSET_VERTICAL)
+    if (!plan->normal_offset)
         line(fp, "radius along the normal", "vertical offset R* (a pure gauge in paper mode)");
 }

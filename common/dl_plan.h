@@ -18,6 +18,8 @@ typedef struct dl_plan {
     int wave;           /* the Faraday wave term is evaluated (A* > 0) */
     int horizontal;     /* horizontal motion is computed (it can arise) */
     int drag;           /* closed-form Stokes flight instead of the parabola */
+    double drag_rate;   /* its nu* = nu T_F (dl_drag_rate), 1; 0 when off */
+    int normal_offset;  /* the radius offset along the surface normal (variant) */
     int shadow_moving;  /* x keeps moving while shadowing (variant) */
     /* what is recorded, per start */
     int paths;          /* every event (figures of x(t), impacts) */

@@ -8,6 +8,7 @@ void dl_sampler_init(dl_sampler *s, dl_time T0, double dT, const dl_launch *firs
     s->dT = dT;
     s->k = 0;
     s->flight = *first_flight;
+    s->m = NULL;
 }
 
 dl_time dl_sampler_time(const dl_sampler *s, long k)
@@ -29,7 +30,7 @@ void dl_sampler_advance(dl_sampler *s, dl_time until, int inclusive, dl_sample_f
         int c = dl_time_cmp(T, until);
         if (c > 0 || (c == 0 && !inclusive))
             return;
-        fn(user, s->k, T, dl_launch_position(&s->flight, T));
+        fn(user, s->k, T, dl_launch_position_model(s->m, &s->flight, T));
         s->k++;
     }
 }

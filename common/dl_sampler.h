@@ -16,6 +16,8 @@ typedef struct dl_sampler {
     double dT;        /* sample interval, Faraday periods */
     long k;           /* index of the next sample */
     dl_launch flight; /* the flight in progress */
+    const dl_model *m; /* the flight model: NULL (set by init) = the parabola;
+                          set it to a model with drag on */
 } dl_sampler;
 
 void dl_sampler_init(dl_sampler *s, dl_time T0, double dT, const dl_launch *first_flight);

@@ -82,7 +82,7 @@ typedef struct scene_ctx {
     int line;          /* line being parsed */
     int failed;
     dl_err err;
-    int line_law, line_restitution, line_shadowing, line_drag, line_geometry, line_ring,
+    int line_law, line_restitution, line_shadowing, line_drag, line_offset, line_geometry, line_ring,
         line_solver, line_preset, line_statistics, line_rate, line_sweep;
 } scene_ctx;
 
@@ -204,7 +204,8 @@ static const scene_key scene_keys[] = {
      0, LINE(line_restitution)},
     {"physics", "shadowing", K_ENUM, AT(shadowing), shadow_names, 0, 0, 0, LINE(line_shadowing)},
     {"physics", "drag", K_ENUM, AT(drag), onoff_names, 0, 0, 0, LINE(line_drag)},
-    {"physics", "radius_offset", K_ENUM, AT(radius_offset), offset_names, 0, 0, 0, NO_LINE},
+    {"physics", "radius_offset", K_ENUM, AT(radius_offset), offset_names, 0, 0, 0,
+     LINE(line_offset)},
     {"physics", "geometry", K_ENUM, AT(geometry), geometry_names, 0, 0, 0, LINE(line_geometry)},
     {"physics", "ring_wavelengths", K_NUMBER, AT(ring_wavelengths), NULL, 1.0, 1e5, 0,
      LINE(line_ring)},
@@ -396,6 +397,17 @@ static dl_status check_scene(scene_ctx *c)
         snprintf(msg, sizeof msg, "[numerics] solver = '%s': allowed paper, certified", sc->solver);
         return contradiction(c, c->line_solver, msg);
     }
+    /* The certified solver's bounds assume the parabola and the vertical
+     * offset (dl_certified.c): the variants run on the paper solver only. */
+    if (sc->drag && strcmp(sc->solver, "paper") != 0)
+        return contradiction(c, c->line_drag,
+                             "[physics] drag = on needs the paper solver (the certified solver's "
+                             "bounds assume the drag-free parabola): set [numerics] preset = paper");
+    if (sc->radius_offset == DL_OFFSET_NORMAL && strcmp(sc->solver, "paper") != 0)
+        return contradiction(c, c->line_offset,
+                             "[physics] radius_offset = normal needs the paper solver (the certified "
+                             "solver's bounds assume the vertical offset): set [numerics] preset = "
+                             "paper");
     if (sc->shadowing == DL_SHADOW_STICK && strcmp(sc->solver, "certified") != 0)
         return contradiction(c, c->line_shadowing,
                              "[physics] shadowing = stick (analytic sticking) needs the certified "

@@ -127,6 +127,14 @@ static dl_status do_impact(dl_sim *s, double t_star, int first, dl_event *ev, dl
 
 dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
 {
+    /* The certified solver's bounds and its sticking assume the parabola and
+     * the vertical offset: refuse rather than certify the wrong flight. */
+    if (s->solver != &dl_solver_paper && (s->m->drag != 0.0 || s->m->normal_offset))
+        return dl_fail(err, DL_EINVAL,
+                       "%s solver: %s needs the paper solver (its bounds assume the drag-free "
+                       "parabola and the vertical radius offset): use [numerics] preset = paper",
+                       s->solver->name,
+                       s->m->drag != 0.0 ? "Stokes drag in flight" : "the normal radius offset");
     if (s->solver->next)
         return s->solver->next(s, ev, err);
     const dl_model *m = s->m;
@@ -138,7 +146,7 @@ dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
              * (a quirk of the code) the horizontal position. */
             const double t = m->dt;
             /* x is frozen along a chain of snaps: its sin/cos are cached. */
-            const double xe = s->cur.x + s->cur.vx * t;
+            const double xe = dl_xi(m, &s->cur, t);
             if (!s->shadow_x_valid || xe != s->shadow_x) {
                 dl_sincos_turns(xe, &s->shadow_sx, &s->shadow_cx);
                 s->shadow_x = xe;
@@ -146,13 +154,19 @@ dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
             }
             dl_surf sf;
             dl_surface_at_x(m, s->cur.T.frac + t, s->shadow_sx, s->shadow_cx, &sf);
-            if (dl_eta(m, &s->cur, t) - sf.psi - m->R <= 0.0) {
+            const double off = dl_radius_offset(m, sf.psi_x);
+            if (dl_eta(m, &s->cur, t) - sf.psi - off <= 0.0) {
                 dl_launch n = s->cur;
                 n.T = dl_time_add(s->cur.T, t);
                 if (m->shadow_moving)
                     n.x = xe; /* variant: the droplet rides on sideways */
-                n.y = sf.psi + m->R;
-                n.vy = sf.psi_T + sf.psi_x * s->cur.vx;
+                if (m->drag != 0.0)
+                    n.vx = s->cur.vx * exp(-m->drag * t); /* drag acted over the step */
+                /* With the normal offset the height follows Psi + R* / cos(phi_s);
+                 * its rate adds R* k dk/dt / sqrt(1 + k^2), second order in the
+                 * slope, left out like the author's convective term in x. */
+                n.y = sf.psi + off;
+                n.vy = sf.psi_T + sf.psi_x * n.vx;
                 if (!isfinite(n.y) || !isfinite(n.vy))
                     return dl_fail(err, DL_ENUMERIC, "non-finite surface state while shadowing at T = %.17g",
                                    dl_time_to_double(n.T));

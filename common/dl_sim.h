@@ -10,8 +10,9 @@
  *     while (dl_sim_next(&s, &ev, &err) == DL_OK && dl_time_to_double(ev.state.T) < T_max)
  *         ...
  *
- * Between two events the droplet flies on the parabola of the earlier
- * event's launch state (dl_launch_position() gives x at any time of it). */
+ * Between two events the droplet flies on the parabola (or the drag flight)
+ * of the earlier event's launch state (dl_launch_position() gives x at any
+ * time of the parabola, dl_launch_position_model() of the model's flight). */
 
 #include "dl_model.h"
 
@@ -135,6 +136,15 @@ dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err);
 static inline double dl_launch_position(const dl_launch *L, dl_time T)
 {
     return L->x + L->vx * dl_time_diff(T, L->T);
+}
+
+/* The same for the model's flight (with Stokes drag when m->drag > 0; m
+ * NULL or drag off: dl_launch_position, bit for bit). */
+static inline double dl_launch_position_model(const dl_model *m, const dl_launch *L, dl_time T)
+{
+    if (!m || m->drag == 0.0)
+        return dl_launch_position(L, T);
+    return dl_xi(m, L, dl_time_diff(T, L->T));
 }
 
 #endif
