@@ -59,14 +59,13 @@ static int load_scene(const char *arg, dl_scene *sc)
  * refused, never silently ignored. */
 static int check_supported(const dl_scene *sc)
 {
-    if (sc->drag) {
-        cli_error("run", "%s: [physics] drag = on: Stokes drag in flight is not modelled yet; "
-                         "remove it or set drag = off", sc->source);
-        return 2;
-    }
-    if (sc->radius_offset == DL_OFFSET_NORMAL) {
-        cli_error("run", "%s: [physics] radius_offset = normal is not modelled yet; use vertical",
-                  sc->source);
+    /* The scene loader refuses these already; a scene built in code may not
+     * have gone through it. */
+    if ((sc->drag || sc->radius_offset == DL_OFFSET_NORMAL) && strcmp(sc->solver, "paper") != 0) {
+        cli_error("run", "%s: [physics] %s needs the paper solver (the certified solver's bounds "
+                         "assume the drag-free parabola and the vertical offset): use "
+                         "[numerics] preset = paper",
+                  sc->source, sc->drag ? "drag = on" : "radius_offset = normal");
         return 2;
     }
     if (sc->shadowing == DL_SHADOW_MOVING && strcmp(sc->solver, "paper") != 0) {
@@ -168,6 +167,8 @@ static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, 
         dl_sim_start(&s, m, solver, x0[i], dl_time_make(0.0));
         dl_sampler smp;
         dl_sampler_init(&smp, dl_time_make(0.0), dT, &s.cur);
+        if (m->drag != 0.0)
+            smp.m = m;
         dl_time T_end = dl_time_make(sc->T_max);
         dl_event ev;
         dl_err err;

@@ -60,8 +60,20 @@ printf '[outputs]\nstatistics = histogram\nvelocity_rate_hz = 0\n' >"$tmp/hist.i
 expect_error "histogram without sampling" "hist.ini:3:" -- $D run "$tmp/hist.ini"
 printf '[physics]\nwobble = 1\n' >"$tmp/key.ini"
 expect_error "unknown key" "key.ini:2: unknown key 'wobble'" -- $D run "$tmp/key.ini"
-printf '[physics]\ndrag = on\n[outputs]\nstatistics = diffusion\n[ensemble]\nstarts = 4\n' >"$tmp/drag.ini"
-expect_error "drag refused, not ignored" "not modelled yet" -- $D run "$tmp/drag.ini"
+# the variants run on the paper solver, and say what they modelled
+printf '[bath]\ngamma_ratio = 1.047\n[physics]\ndrag = on\n[outputs]\nstatistics = velocity, diffusion\n[ensemble]\nstarts = 4\nx0_first = 0.1\nx0_step = 0.2\nT_max = 40\n' >"$tmp/drag.ini"
+check "drag runs" bash -c "$D run '$tmp/drag.ini' --json > '$tmp/drag.json'"
+check "drag json D" grep -q '"D_lambda2_per_TF": ' "$tmp/drag.json"
+check "drag explained" bash -c "$D run '$tmp/drag.ini' --explain | grep -q 'closed-form Stokes drag, nu\* = .* = 0.0277'"
+check "drag changes the run" bash -c "sed 's/drag = on/drag = off/' '$tmp/drag.ini' > '$tmp/nodrag.ini' && ! cmp -s <($D run '$tmp/nodrag.ini' --json | grep -o '\"D_lambda2_per_TF\": [^,]*') <(grep -o '\"D_lambda2_per_TF\": [^,]*' '$tmp/drag.json')"
+printf '[bath]\ngamma_ratio = 1.047\n[physics]\nradius_offset = normal\n[outputs]\nstatistics = velocity, diffusion\n[ensemble]\nstarts = 4\nx0_first = 0.1\nx0_step = 0.2\nT_max = 40\n' >"$tmp/normal.ini"
+check "normal offset runs" bash -c "$D run '$tmp/normal.ini' --json | grep -q '\"D_lambda2_per_TF\": '"
+check "normal offset explained" bash -c "$D run '$tmp/normal.ini' --explain | grep -q 'R\* along the surface normal'"
+printf '[physics]\ndrag = on\n[numerics]\npreset = exact\n[outputs]\nstatistics = diffusion\n[ensemble]\nstarts = 4\n' >"$tmp/dragc.ini"
+expect_error "certified + drag refused" "dragc.ini:2: [physics] drag = on needs the paper solver" -- $D run "$tmp/dragc.ini" --out "$tmp/no2"
+check "nothing written" test ! -e "$tmp/no2"
+printf '[physics]\nradius_offset = normal\n[numerics]\npreset = fast\n[outputs]\nstatistics = diffusion\n[ensemble]\nstarts = 4\n' >"$tmp/normc.ini"
+expect_error "certified + normal offset refused" "normc.ini:2: [physics] radius_offset = normal needs the paper solver" -- $D run "$tmp/normc.ini"
 expect_error "unknown scene" "neither a built-in scene" -- $D run no-such-scene
 expect_error "unknown built-in for --show" "no built-in scene" -- $D scenes --show nope
 
