@@ -25,7 +25,10 @@ static dl_status impact_classic(const dl_model *m, const dl_launch *L, double t_
      * (0, Uy), slope k of the surface in mm/mm */
     const double Vx = in.vx * m->vx_unit;
     const double Vy = vy_in * m->vy_unit;
-    const double Uy = s.psi_T * m->vy_unit;
+    /* the contact surface (Psi + offset, a parallel plane) moves vertically
+     * at psi_T plus the offset's rate at fixed x */
+    const double off_T = m->normal_offset ? dl_offset_rate(m, tau, xi, 0.0) : 0.0;
+    const double Uy = (s.psi_T + off_T) * m->vy_unit;
     const double k = s.psi_x * m->Y_over_lambda;
     const double q = sqrt(1.0 + k * k);
     const double wx = Vx, wy = Vy - Uy;
@@ -63,7 +66,12 @@ static dl_status impact_classic(const dl_model *m, const dl_launch *L, double t_
     out->u_n = w_n;
     out->u_t = w_t;
     out->psidot = s.psi_T + s.psi_x * in.vx;
-    out->shadow = out->out.vy < s.psi_T + s.psi_x * out->out.vx;
+    double rate_out = s.psi_T + s.psi_x * out->out.vx;
+    if (m->normal_offset) {
+        out->psidot += dl_offset_rate(m, tau, xi, in.vx);
+        rate_out += dl_offset_rate(m, tau, xi, out->out.vx);
+    }
+    out->shadow = out->out.vy < rate_out;
     if (!isfinite(out->out.vx) || !isfinite(out->out.vy) || !isfinite(out->out.y) ||
         !isfinite(xi))
         return dl_fail(err, DL_ENUMERIC,

@@ -166,6 +166,22 @@ double dl_gap_surface(const dl_model *m, const dl_launch *L, double t, dl_surf *
     return eta - s.psi - dl_radius_offset(m, s.psi_x);
 }
 
+double dl_offset_rate(const dl_model *m, double tau, double x, double vx)
+{
+    if (!m->normal_offset || m->A == 0.0)
+        return 0.0;
+    double s1, c1, sx, cx;
+    sincos_turns(tau, &s1, &c1);
+    sincos_turns(x, &sx, &cx);
+    const double w2 = TWO_PI * TWO_PI * m->A;
+    const double psi_x = -TWO_PI * m->A * c1 * sx;
+    const double psi_xT = w2 * s1 * sx;
+    const double psi_xx = -w2 * c1 * cx;
+    const double k = psi_x * m->Y_over_lambda;
+    const double kdot = (psi_xT + psi_xx * vx) * m->Y_over_lambda;
+    return m->R * k * kdot / sqrt(1.0 + k * k);
+}
+
 double dl_gap(const dl_model *m, const dl_launch *L, double t)
 {
     return dl_gap_surface(m, L, t, NULL);
@@ -280,13 +296,17 @@ dl_status dl_impact_paper(const dl_model *m, const dl_launch *L, double t_star,
     const double vy_in = in.vy;                   /* dimensionless */
     const double Vx = in.vx * m->vx_unit;         /* mm/s */
     const double Vy = vy_in * m->vy_unit;
-    const double psidot = s.psi_T + s.psi_x * in.vx;
+    /* the contact surface's rate: the offset's adds with the normal offset */
+    const double psidot = s.psi_T + s.psi_x * in.vx +
+                          (m->normal_offset ? dl_offset_rate(m, tau, xi, in.vx) : 0.0);
     const double phi_s = atan(s.psi_x * m->Y_over_lambda);
 
     double theta_in, u_in;
     if (first) {
         theta_in = -M_PI / 2.0;
-        u_in = fabs(vy_in - s.psi_T) * m->vy_unit;
+        u_in = fabs(vy_in - s.psi_T -
+                    (m->normal_offset ? dl_offset_rate(m, tau, xi, 0.0) : 0.0)) *
+               m->vy_unit;
     } else {
         if (Vx == 0.0 && Vy == 0.0) /* atan2(0, 0): no incoming direction */
             return dl_fail(err, DL_ENUMERIC,

@@ -157,6 +157,15 @@ static inline double dl_radius_offset(const dl_model *m, double psi_x)
     return m->R;
 }
 
+/* The rate of the offset along a path at (tau, x) with horizontal velocity
+ * vx, Y/T_F: d/dt R* sqrt(1 + k^2) = R* k (dk/dt) / sqrt(1 + k^2), k =
+ * psi_x Y/lambda_F, dk/dt = (Psi_xT + Psi_xx vx) Y/lambda_F.  0 without the
+ * normal offset.  The contact surface Psi + offset moves at psidot + this
+ * rate: the laws use it for the relative speed and the shadowing test, the
+ * shadowing snaps for the new vertical velocity (the offset plane is
+ * parallel to the surface: same slope). */
+double dl_offset_rate(const dl_model *m, double tau, double x, double vx);
+
 /* eta - Psi - offset at time t after launch (negative below the surface;
  * offset = dl_radius_offset). */
 double dl_gap(const dl_model *m, const dl_launch *L, double t);

@@ -162,11 +162,12 @@ dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
                     n.x = xe; /* variant: the droplet rides on sideways */
                 if (m->drag != 0.0)
                     n.vx = s->cur.vx * exp(-m->drag * t); /* drag acted over the step */
-                /* With the normal offset the height follows Psi + R* / cos(phi_s);
-                 * its rate adds R* k dk/dt / sqrt(1 + k^2), second order in the
-                 * slope, left out like the author's convective term in x. */
+                /* With the normal offset the height follows Psi + R* / cos(phi_s),
+                 * and the rate adds the offset's (dl_offset_rate) along the path. */
                 n.y = sf.psi + off;
                 n.vy = sf.psi_T + sf.psi_x * n.vx;
+                if (m->normal_offset)
+                    n.vy += dl_offset_rate(m, s->cur.T.frac + t, xe, n.vx);
                 if (!isfinite(n.y) || !isfinite(n.vy))
                     return dl_fail(err, DL_ENUMERIC, "non-finite surface state while shadowing at T = %.17g",
                                    dl_time_to_double(n.T));

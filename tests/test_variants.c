@@ -384,6 +384,32 @@ static void test_normal_offset_slope(void **state)
     assert_true(dl_gap(&m, &L0, 0.0) == dl_gap(&vert, &L0, 0.0));
 }
 
+/* The offset's rate along a path is the derivative of the offset there: a
+ * central difference with h = 1e-5 T_F is exact to O(h^2) of the third
+ * derivative, ~1e-8 of the rate's scale (R* k0 kdot ~ 20 Y/T_F), plus
+ * rounding of ~1e-16 R* / h ~ 1e-10; 1e-7 bounds both.  0 without the
+ * switch. */
+static void test_offset_rate(void **state)
+{
+    (void)state;
+    dl_model m = model_at(1.047);
+    assert_true(dl_offset_rate(&m, 0.3, 0.2, 0.5) == 0.0);
+    m.normal_offset = 1;
+    const double h = 1e-5;
+    double worst = 0.0;
+    for (int i = 0; i < 50; i++) {
+        double tau = 0.037 * i, x = 0.1 + 0.029 * i, vx = -0.6 + 0.025 * i;
+        dl_surf a, b;
+        dl_surface(&m, tau + h, x + vx * h, &a);
+        dl_surface(&m, tau - h, x - vx * h, &b);
+        double fd = (dl_radius_offset(&m, a.psi_x) - dl_radius_offset(&m, b.psi_x)) / (2.0 * h);
+        double r = dl_offset_rate(&m, tau, x, vx);
+        assert_close(r, fd, 1e-7 * fmax(1.0, fabs(fd)));
+        worst = fmax(worst, fabs(r));
+    }
+    assert_true(worst > 1.0); /* not negligible: the laws must include it */
+}
+
 /* ---- refusals ------------------------------------------------------------ */
 
 static void test_certified_refuses_variants(void **state)
@@ -444,6 +470,7 @@ int main(void)
         cmocka_unit_test(test_sampler_positions),
         cmocka_unit_test(test_normal_offset_flat_bath),
         cmocka_unit_test(test_normal_offset_slope),
+        cmocka_unit_test(test_offset_rate),
         cmocka_unit_test(test_certified_refuses_variants),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
