@@ -37,22 +37,30 @@
 /* A signal (Ctrl-C, SIGTERM) ramps down in the ramp time but at most this
  * long: the user wants out, the speaker wants no click. */
 #define SHK_SIGNAL_RAMP_S 1.0
+/* The detuned strobe's frequency f - delta is kept at least this far above
+ * 0: lower, a sound card's AC-coupled output (and a strobe's sync input)
+ * no longer passes it, and at 0 the phase would freeze into DC. */
+#define SHK_STROBE_MIN_HZ 5.0
 #define SHK_RATE_MIN_HZ 8000.0
 #define SHK_RATE_MAX_HZ 384000.0
 /* Output channels: 1 (drive) or 2 (drive + strobe/sync). */
 #define SHK_MAX_CHANNELS 2
 
 typedef enum shk_state {
-    SHK_IDLE = 0,   /* never started, silent */
-    SHK_RAMP_UP,    /* level rising from 0 to the target */
-    SHK_RUNNING,    /* at (or slewing between) nonzero targets */
-    SHK_RAMP_DOWN,  /* level falling to 0 after stop or signal */
-    SHK_STOPPED,    /* silent after a run; start again allowed */
-    SHK_FAULT       /* silent (after a fast ramp) until reset */
+    SHK_IDLE = 0,    /* never started, silent */
+    SHK_RAMP_UP,     /* level rising from 0 to the target */
+    SHK_RUNNING,     /* at (or slewing between) nonzero targets */
+    SHK_RAMP_DOWN,   /* level falling to 0 after stop or signal */
+    SHK_STOPPED,     /* silent after a run; start again allowed */
+    SHK_FAULT_RAMP,  /* fault (estop, second signal, underflow): fast ramp to 0,
+                        still sounding */
+    SHK_FAULT        /* fault, silent, until reset */
 } shk_state;
 
 const char *shk_state_name(shk_state s);
-/* True for the states that are silent once the level reached 0. */
+/* True for the states in which the drive is silent (level 0, no ramp):
+ * idle, stopped and fault; never while a ramp runs (fault-ramping
+ * included).  The strobe channel may still be fading: shk_dsp.silent. */
 int shk_state_is_safe(shk_state s);
 
 typedef enum shk_strobe {
@@ -66,15 +74,18 @@ double shk_max_step(double rate_hz);
 
 /* ---- the pure signal path ------------------------------------------------ */
 
-/* One block's parameters, a plain snapshot (no atomics).  Values are
- * trusted: the shk_ctl setters validated them. */
+/* One block's parameters, a plain snapshot (no atomics).  The shk_ctl
+ * setters validate them, but shk_render() trusts nothing: a NaN or an out
+ * of range value still gives a signal under the limit and within the step
+ * bound (NaN limit = silence, NaN ramp = the fastest ramp, NaN rate = the
+ * highest rate). */
 typedef struct shk_input {
     double rate_hz;        /* sample rate, Hz */
     double frequency_hz;   /* drive frequency f, Hz, 0 < f < rate/2 */
     double target_level;   /* requested level, full scale, 0..max_level */
     double max_level;      /* hard limit, full scale, <= DL_LEVEL_CEILING */
     double ramp_s;         /* duration of every level change, s */
-    double strobe_level;   /* channel-2 amplitude, full scale */
+    double strobe_level;   /* channel-2 amplitude, full scale (clamped to max_level) */
     double strobe_delta_hz;/* delta of SHK_STROBE_DETUNE, Hz */
     int strobe;            /* shk_strobe */
     int run;               /* 1: be on (start), 0: be off (stop) */
@@ -93,7 +104,11 @@ typedef struct shk_dsp {
     double seg_to;         /* envelope the ramp goes to, full scale */
     uint64_t seg_n;        /* ramp length, frames (0 = no ramp in progress) */
     uint64_t seg_k;        /* frames done of the ramp */
-    double strobe_gain;    /* channel-2 envelope, 0..1 */
+    uint64_t inc2;         /* strobe phase increment being played, 2^-64 cycle */
+    double s2_level;       /* channel-2 envelope, full scale (slewed, step bounded) */
+    double s2_delta;       /* delta being played (SHK_STROBE_DETUNE), Hz */
+    int s2_mode;           /* shk_strobe being played: a new mode waits for s2_level 0 */
+    int silent;            /* 1: safe state and both channels at 0 */
     uint64_t frames;       /* frames rendered since init */
     uint64_t run_frames;   /* frames since the last start */
     uint64_t limit_hits;   /* samples the hard limiter had to clip */
@@ -130,6 +145,7 @@ typedef struct shk_ctl {
     _Atomic uint64_t stop_after;
     /* published by the renderer after every block */
     atomic_int state;
+    atomic_int silent;   /* 1: safe state, both channels at 0 */
     _Atomic double level;
     _Atomic uint64_t frames;
     _Atomic uint64_t limit_hits;
@@ -153,19 +169,30 @@ typedef struct shk_status {
     double strobe_delta_hz; /* Hz */
     int run;              /* requested on/off */
     int fault;            /* fault latched */
+    int silent;           /* 1: safe state and both channels at 0 */
+    double strobe_level;  /* requested channel-2 amplitude, full scale */
 } shk_status;
 
 /* Every shk_ctl_* function: thread-safe (any one control thread), lock-free,
  * not to be called from the audio callback except shk_ctl_render() and
- * shk_ctl_fault().  Setters validate and change nothing on error. */
+ * shk_ctl_fault().  Setters validate and change nothing on error.
+ * Ordering: writers store the parameters, then store run/fault with
+ * release; the renderer loads run and fault first, with acquire, then the
+ * parameters, so a start sees the level set before it. */
 dl_status shk_ctl_init(shk_ctl *c, double rate_hz, double frequency_hz, double max_level,
                        double ramp_s, dl_err *err);
 dl_status shk_ctl_set_level(shk_ctl *c, double level, dl_err *err);
+/* With a detuned strobe, a frequency at or below delta + SHK_STROBE_MIN_HZ
+ * is refused (the strobe frequency f - delta must stay a frequency). */
 dl_status shk_ctl_set_frequency(shk_ctl *c, double frequency_hz, dl_err *err);
 dl_status shk_ctl_set_ramp(shk_ctl *c, double ramp_s, dl_err *err);
 /* Lowers (or raises, up to DL_LEVEL_CEILING) the limit; a target above the
  * new limit is lowered to it. */
 dl_status shk_ctl_set_max_level(shk_ctl *c, double max_level, dl_err *err);
+/* Channel 2: off, f/2 (phase-locked to the drive) or f - delta (delta
+ * above 0, f - delta >= SHK_STROBE_MIN_HZ).  A change fades the strobe out
+ * at its old frequency, then in at the new one; the level is clamped to the
+ * max level when rendered. */
 dl_status shk_ctl_set_strobe(shk_ctl *c, shk_strobe mode, double delta_hz, double level,
                              dl_err *err);
 /* Refused in the fault state and with a zero target level. */
@@ -188,7 +215,8 @@ void shk_ctl_render(shk_ctl *c, shk_dsp *d, float *out, size_t frames, int chann
 /* One device buffer, as a sound-card callback handles it: an underflow
  * (a gap already reached the speaker) is counted and latches a fault, which
  * ramps down; then the buffer is rendered.  Returns 1 when the stream may
- * complete: `finish` asked for it and the machine is stopped or faulted.
+ * complete: `finish` asked for it and the output is silent (a safe state,
+ * both channels at 0: never in the middle of a fault's ramp down).
  * Real-time safe (atomics only): the whole of a PortAudio callback. */
 int shk_device_block(shk_ctl *c, shk_dsp *d, float *out, size_t frames, int channels,
                      int underflow, int finish);
