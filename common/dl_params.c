@@ -41,6 +41,10 @@ static const dl_field fields[] = {
     F("numerics", max_halvings, "", 10000.0, 60.0, 100000.0, 1, "bisection halvings at most"),
     F("shaker", level_at_threshold, "full scale", 0.0, 0.0, DL_LEVEL_CEILING, 0,
       "drive level at the Faraday threshold (0 = not calibrated)"),
+    /* the threshold level holds at one frequency only (gamma_F depends on f):
+     * the threshold finder stores the f it swept at */
+    F("shaker", threshold_frequency_hz, "Hz", 0.0, 0.0, 1000.0, 0,
+      "bath frequency at which level_at_threshold was measured (0 = unknown)"),
     F("shaker", gain_g_per_level, "g/full scale", 0.0, 0.0, 1000.0, 0,
       "peak acceleration per unit drive level (0 = not calibrated)"),
     F("shaker", max_level, "full scale", 0.5, 0.0, DL_LEVEL_CEILING, 0, "largest drive level ever sent"),

@@ -40,6 +40,7 @@ typedef struct dl_params {
     double max_halvings;      /* bisection halvings at most (integer); 10000 */
     /* [shaker] calibration and limits */
     double level_at_threshold; /* drive level (fraction of full scale) at gamma_F; 0 = not calibrated */
+    double threshold_frequency_hz; /* f at which level_at_threshold was measured, Hz; 0 = unknown */
     double gain_g_per_level;   /* peak acceleration per unit drive level, g; 0 = not calibrated */
     double max_level;          /* the shaker's configured limit, fraction of full scale; 0.5 */
     /* [channel] the printed dish */

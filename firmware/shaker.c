@@ -33,6 +33,7 @@
 #define DEFAULT_RATE_HZ 48000.0
 #define DEFAULT_RAMP_S 2.0
 #define DEFAULT_SWEEP_S 120.0
+/* channel-2 amplitude, at most the max level (the core clamps it too) */
 #define STROBE_LEVEL 0.5
 #define SWEEP_REPORT_S 5.0
 
@@ -85,10 +86,12 @@ static void usage(FILE *fp)
             "                     Enter (or 'mark') when Faraday waves appear: stores\n"
             "                     [shaker] level_at_threshold in the --lab file\n"
             "  --list-devices     list the output devices and exit\n\n"
-            "Ctrl-C or SIGTERM ramps down (at most %g s) and exits; a second one cuts in\n"
-            "%g s.  Exit status: 0 done, 1 device/file error or bad script line, 2 usage.\n\n%s",
+            "Ctrl-C, SIGTERM or SIGHUP ramps down (at most %g s) and exits, even during a\n"
+            "'wait'; a second one ramps down in %g s.  An estop ramps down in %g s too.\n"
+            "Exit status: 0 done (also after a signal or an estop, once silent), 1 device or\n"
+            "file error, underflow or bad script line, 2 usage.\n\n%s",
             DEFAULT_RAMP_S, SHK_RAMP_MIN_S, SHK_RAMP_MAX_S, DEFAULT_RATE_HZ, DEFAULT_SWEEP_S,
-            SHK_SIGNAL_RAMP_S, SHK_RAMP_MIN_S, shk_cmd_help);
+            SHK_SIGNAL_RAMP_S, SHK_RAMP_MIN_S, SHK_RAMP_MIN_S, shk_cmd_help);
 }
 
 typedef struct opts {
@@ -134,8 +137,28 @@ typedef struct run {
     double next_report_t; /* s */
     uint64_t underflows_seen;
     int faulted;
+    int signals_seen;     /* signals acted on (1: ramp down, 2: fast ramp down) */
     double peak_level;
 } run;
+
+/* Acts on the signal flag: the first signal ramps down (at most
+ * SHK_SIGNAL_RAMP_S), a second one faults (fast ramp).  Reported once each
+ * on stderr (tests wait for that line before sending the next). */
+static void see_signal(run *r)
+{
+    int g = got_signal;
+    if (g <= r->signals_seen)
+        return;
+    r->signals_seen = g;
+    if (g > 1) {
+        shk_ctl_fault(&r->ctl);
+        msg("second signal: ramping down in %g s", SHK_RAMP_MIN_S);
+    } else {
+        shk_ctl_signal(&r->ctl);
+        msg("signal: ramping down (at most %g s; a second signal: %g s)", SHK_SIGNAL_RAMP_S,
+            SHK_RAMP_MIN_S);
+    }
+}
 
 static void log_row(run *r, const char *event)
 {
@@ -195,8 +218,9 @@ static void tick(run *r)
 }
 
 /* Plays `seconds` more (a device plays on its own; a file is rendered),
- * in steps so that a signal is seen within STEP_S.  Returns nonzero on a
- * sink error (printed). */
+ * in steps so that a signal is seen within STEP_S; after a signal it
+ * returns as soon as the output is silent (a 'wait 3000' does not play 50
+ * minutes of silence).  Returns nonzero on a sink error (printed). */
 static int advance(run *r, double seconds)
 {
     dl_err err;
@@ -206,11 +230,12 @@ static int advance(run *r, double seconds)
         uint64_t now = atomic_load(&r->ctl.frames);
         if (now >= end)
             return 0;
+        see_signal(r);
         if (got_signal) {
-            if (got_signal > 1)
-                shk_ctl_fault(&r->ctl);
-            else
-                shk_ctl_signal(&r->ctl);
+            shk_status s;
+            shk_ctl_status(&r->ctl, &s);
+            if (s.silent)
+                return 0;
         }
         uint64_t to = now + step < end ? now + step : end;
         if (r->sink.ops->play_until(r->sink.self, to, &err) != DL_OK) {
@@ -221,7 +246,7 @@ static int advance(run *r, double seconds)
         if (!r->sink.ops->active(r->sink.self)) {
             shk_status s;
             shk_ctl_status(&r->ctl, &s);
-            if (shk_state_is_safe(s.state))
+            if (s.silent)
                 return 0;
             msg("the %s output ended unexpectedly at t = %.3f s (state %s)", r->sink.ops->name,
                 s.time_s, shk_state_name(s.state));
@@ -233,20 +258,20 @@ static int advance(run *r, double seconds)
 /* Stops (ramped) and plays until silent and safe; then the sink may end. */
 static int drain(run *r)
 {
-    if (got_signal > 1)
-        shk_ctl_fault(&r->ctl);
-    else if (got_signal)
-        shk_ctl_signal(&r->ctl);
-    else
+    see_signal(r);
+    if (!got_signal)
         shk_ctl_stop(&r->ctl);
+    /* the end of a sweep ramps down at the normal ramp, not the sweep's */
+    if (r->sweep && atomic_load(&r->ctl.ramp_s) > DEFAULT_RAMP_S) {
+        dl_err err;
+        shk_ctl_set_ramp(&r->ctl, DEFAULT_RAMP_S, &err);
+    }
     r->sink.ops->finish_on_stop(r->sink.self);
     double limit = atomic_load(&r->ctl.ramp_s) + 2.0;
     for (double t = 0.0; t < limit; t += STEP_S) {
         shk_status s;
         shk_ctl_status(&r->ctl, &s);
-        if (shk_state_is_safe(s.state) && s.level == 0.0)
-            return 0;
-        if (!r->sink.ops->active(r->sink.self))
+        if (s.silent || !r->sink.ops->active(r->sink.self))
             return 0;
         if (advance(r, STEP_S))
             return 1;
@@ -267,12 +292,13 @@ static void meta(run *r, const opts *o)
              "frequency_hz=%.9g gamma_ratio=%.6g level=%.6g peak_level=%.6g "
              "threshold_g=%.6g level_at_threshold=%.6g gain_g_per_level=%.6g max_level=%.6g "
              "ramp_s=%.6g duration_s=%.6f rate_hz=%.0f channels=%d strobe=%s "
-             "strobe_delta_hz=%.6g lab=%s",
+             "strobe_delta_hz=%.6g strobe_level=%.6g threshold_frequency_hz=%.9g lab=%s",
              s.frequency_hz, r->con.gamma_ratio, s.target_level, r->peak_level, r->p.threshold_g,
              r->p.level_at_threshold, r->p.gain_g_per_level, s.max_level, s.ramp_s, s.time_s,
              r->rate, r->channels,
              s.strobe == SHK_STROBE_HALF ? "half" : s.strobe == SHK_STROBE_DETUNE ? "detune" : "off",
-             s.strobe_delta_hz, o->lab ? o->lab : "(defaults)");
+             s.strobe_delta_hz, r->channels == 2 ? fmin(s.strobe_level, s.max_level) : 0.0,
+             r->p.threshold_frequency_hz, o->lab ? o->lab : "(defaults)");
     r->sink.ops->set_meta(r->sink.self, title, comment);
 }
 
@@ -337,13 +363,24 @@ static int store_threshold(run *r, const char *lab)
     shk_ctl_set_level(&r->ctl, s.level, &err);
     if (s.ramp_s > DEFAULT_RAMP_S)
         shk_ctl_set_ramp(&r->ctl, DEFAULT_RAMP_S, &err);
+    char fval[64];
+    snprintf(fval, sizeof fval, "%.9g", s.frequency_hz);
+    /* the level first: a level with a stale frequency is reported below,
+     * never a new frequency with a stale level */
     if (dl_lab_update(lab, "shaker", "level_at_threshold", val, &err) != DL_OK) {
         msg("%s", err.msg);
         return 1;
     }
+    if (dl_lab_update(lab, "shaker", "threshold_frequency_hz", fval, &err) != DL_OK) {
+        msg("%s (level_at_threshold = %s was stored; set [shaker] threshold_frequency_hz = %s "
+            "by hand)",
+            err.msg, val, fval);
+        return 1;
+    }
     log_row(r, "mark");
-    printf("marked at t = %.3f s: stored [shaker] level_at_threshold = %s in %s\n", s.time_s,
-           val, lab);
+    printf("marked at t = %.3f s: stored [shaker] level_at_threshold = %s "
+           "(threshold_frequency_hz = %s) in %s\n",
+           s.time_s, val, fval, lab);
     return 0;
 }
 
@@ -393,6 +430,7 @@ static int console(run *r, const opts *o)
                 printf("%s\n", rep.text);
             if (rep.help)
                 fputs(rep.help, stdout);
+            fflush(stdout); /* before a wait: a watcher sees where the script is */
             log_row(r, line);
             if (rep.action == SHK_ACT_QUIT)
                 break;
@@ -512,6 +550,11 @@ static int configure(run *r, const opts *o, double *duration)
         msg("give either --gamma or --level, not both");
         return 2;
     }
+    if (!o->find_threshold) {
+        char warn[256];
+        if (shk_calibration_warning(&r->p, warn, sizeof warn))
+            msg("warning: %s", warn);
+    }
     /* as droplab simulate --gamma does: the parameters (and so the headers
      * of the session log) describe the experiment driven */
     if (o->gamma && dl_params_set(&r->p, "bath", "gamma_ratio", o->gamma, "--gamma: ", &err)) {
@@ -557,7 +600,8 @@ static int configure(run *r, const opts *o, double *duration)
     r->sweep = o->find_threshold;
     r->channels = (o->strobe || o->strobe_detune) ? 2 : 1;
     r->con.channels = r->channels;
-    if (o->strobe && shk_ctl_set_strobe(&r->ctl, SHK_STROBE_HALF, 0.0, STROBE_LEVEL, &err)) {
+    const double strobe_level = fmin(STROBE_LEVEL, max_level);
+    if (o->strobe && shk_ctl_set_strobe(&r->ctl, SHK_STROBE_HALF, 0.0, strobe_level, &err)) {
         msg("--strobe: %s", err.msg);
         return 2;
     }
@@ -565,7 +609,7 @@ static int configure(run *r, const opts *o, double *duration)
         double d;
         if (number("--strobe-detune", o->strobe_detune, 1e-6, 1000.0, &d))
             return 2;
-        if (shk_ctl_set_strobe(&r->ctl, SHK_STROBE_DETUNE, d, STROBE_LEVEL, &err)) {
+        if (shk_ctl_set_strobe(&r->ctl, SHK_STROBE_DETUNE, d, strobe_level, &err)) {
             msg("--strobe-detune: %s", err.msg);
             return 2;
         }
@@ -639,10 +683,19 @@ int main(int argc, char **argv)
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
+    /* one handler at a time: the counter's ++ is not interrupted by another */
     sigemptyset(&sa.sa_mask);
+    sigaddset(&sa.sa_mask, SIGINT);
+    sigaddset(&sa.sa_mask, SIGTERM);
+    sigaddset(&sa.sa_mask, SIGHUP);
     sa.sa_flags = 0; /* no SA_RESTART: a signal interrupts a waiting poll() */
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
+    /* a closed terminal or ssh session: ramp down like SIGTERM */
+    sigaction(SIGHUP, &sa, NULL);
+    /* a closed stdout pipe must not kill the process mid-tone: the write
+     * fails (EPIPE) and the run goes on to its ramped end */
+    signal(SIGPIPE, SIG_IGN);
 
     if (o.session) {
         if (dl_out_open(&r.log, o.session, &err) != DL_OK) {
@@ -688,15 +741,20 @@ int main(int argc, char **argv)
     }
     shk_status s;
     shk_ctl_status(&r.ctl, &s);
-    if (!shk_state_is_safe(s.state) || s.level != 0.0) {
+    if (!s.silent && s.state != SHK_IDLE) {
         msg("the signal is not silent at the end (state %s, level %g): aborting",
             shk_state_name(s.state), s.level);
         rc = 1;
     }
-    if (r.faulted || s.state == SHK_FAULT) {
-        msg("ended in the fault state (%s)", r.faulted ? "audio underflow" : "estop");
+    /* an underflow is a device error; an estop or a second signal was
+     * asked for (and ramped down): reported, not an error */
+    if (r.faulted) {
+        msg("ended in the fault state (audio underflow)");
         if (!rc)
             rc = 1;
+    } else if (s.state == SHK_FAULT) {
+        msg("ended in the fault state (%s), ramped down to silence",
+            r.signals_seen > 1 ? "second signal" : "estop");
     }
     if (got_signal)
         msg("stopped by a signal after %.3f s: ramped down to silence", s.time_s);
@@ -704,7 +762,7 @@ int main(int argc, char **argv)
     meta(&r, &o);
     /* an unsafe end: abort (a device may not answer a stop; a file would
      * hold a signal that does not end in silence) */
-    if (rc == 1 && (!shk_state_is_safe(s.state) || s.level != 0.0)) {
+    if (rc == 1 && !s.silent && s.state != SHK_IDLE) {
         r.sink.ops->abort(r.sink.self);
     } else if (r.sink.ops->close(r.sink.self, &err) != DL_OK) {
         msg("%s", err.msg);

@@ -25,7 +25,8 @@ typedef struct sink_ops {
     dl_status (*play_until)(void *self, uint64_t frames, dl_err *err);
     /* 1 while the sink can still play (a stream that completed returns 0). */
     int (*active)(void *self);
-    /* Asks the sink to end once the machine is stopped or faulted. */
+    /* Asks the sink to end once the output is silent in a safe state
+     * (stopped or fault, both channels at 0; never mid-ramp). */
     void (*finish_on_stop)(void *self);
     /* Metadata strings (file sinks; a no-op on devices). */
     void (*set_meta)(void *self, const char *title, const char *comment);

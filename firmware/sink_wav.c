@@ -21,11 +21,19 @@ typedef struct wav_sink {
     float buf[BLOCK * SHK_MAX_CHANNELS];
 } wav_sink;
 
+/* Ends like a device stream: once asked to and silent (never in the middle
+ * of a fault's ramp down). */
+static int wav_active(void *self)
+{
+    wav_sink *w = self;
+    return !(w->finish && w->dsp.silent && w->dsp.state != SHK_IDLE);
+}
+
 static dl_status wav_play_until(void *self, uint64_t frames, dl_err *err)
 {
     wav_sink *w = self;
     while (w->dsp.frames < frames) {
-        if (w->finish && (w->dsp.state == SHK_STOPPED || w->dsp.state == SHK_FAULT))
+        if (!wav_active(w))
             return DL_OK;
         uint64_t left = frames - w->dsp.frames;
         sf_count_t n = left < BLOCK ? (sf_count_t)left : BLOCK;
@@ -34,12 +42,6 @@ static dl_status wav_play_until(void *self, uint64_t frames, dl_err *err)
             return dl_fail(err, DL_EIO, "%s: write error: %s", w->out.path, sf_strerror(w->sf));
     }
     return DL_OK;
-}
-
-static int wav_active(void *self)
-{
-    wav_sink *w = self;
-    return !(w->finish && (w->dsp.state == SHK_STOPPED || w->dsp.state == SHK_FAULT));
 }
 
 static void wav_finish_on_stop(void *self) { ((wav_sink *)self)->finish = 1; }

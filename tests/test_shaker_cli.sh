@@ -127,8 +127,9 @@ printf 'wait 3\nmark\n' |
 check "threshold: exit 0" test $? -eq 0
 check "threshold: reported" has "$tmp/out" "stored \[shaker\] level_at_threshold = 0.15"
 check "threshold: stored" has "$tmp/lab.ini" "^level_at_threshold = 0.15$"
+check "threshold: its frequency stored" has "$tmp/lab.ini" "^threshold_frequency_hz = 80$"
 check "threshold: rest of the file kept" \
-    test "$(grep -v level_at_threshold "$tmp/lab.ini")" = "$(cat "$tmp/lab.orig")"
+    test "$(grep -v 'level_at_threshold\|threshold_frequency_hz' "$tmp/lab.ini")" = "$(cat "$tmp/lab.orig")"
 check "threshold: no temporary file left" test -z "$(ls "$tmp" | grep '\.tmp\.')"
 "$SHAKER" --wav "$tmp/g1.wav" --lab "$tmp/lab.ini" --gamma 1 --duration 2 --ramp 0.5 >"$tmp/out" 2>"$tmp/err"
 check "threshold: drive from the stored calibration" test $? -eq 0

@@ -124,7 +124,7 @@ static void test_bad_commands(void **state)
         {"ramp 0.001", "ramp 0.001 s is out of range: allowed 0.05", 0.2},
         {"ramp -5", "out of range", 0.2},
         {"strobe sometimes", "neither off, half nor a detuning", 0.2},
-        {"strobe 100", "below f = 81 Hz", 0.2},
+        {"strobe 100", "up to f - 5 = 76 Hz", 0.2},
         {"start now", "expected 0 values, got 1", 0.2},
         {"start", "no drive level set", 0.2},
         {"wait -1", "out of range", 0.2},

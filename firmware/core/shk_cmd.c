@@ -28,6 +28,20 @@ const char shk_cmd_help[] =
     "  help           this list\n"
     "  quit           ramp down and end (also 'exit', end of input)\n";
 
+int shk_calibration_warning(const dl_params *p, char *buf, size_t n)
+{
+    double f0 = p->threshold_frequency_hz, f = p->frequency_hz;
+    /* 1e-9: the 9 digits the threshold finder stores */
+    if (!(p->level_at_threshold > 0.0) || !(f0 > 0.0) || fabs(f - f0) <= 1e-9 * f0)
+        return 0;
+    snprintf(buf, n,
+             "[shaker] level_at_threshold was measured at %.9g Hz, the drive is at %.9g Hz: "
+             "gamma/gamma_F from it is not valid here (the threshold depends on f; run "
+             "--find-threshold at %.9g Hz)",
+             f0, f, f);
+    return 1;
+}
+
 void shk_console_init(shk_console *con, shk_ctl *ctl, const dl_params *params)
 {
     con->ctl = ctl;
@@ -76,7 +90,13 @@ static dl_status c_gamma(cmd_ctx *x, dl_err *err)
         return s;
     }
     x->con->gamma_ratio = g;
-    snprintf(x->r->text, sizeof x->r->text, "gamma/gamma_F = %.6g: drive level %.6g", g, level);
+    char warn[320];
+    if (shk_calibration_warning(&x->con->params, warn, sizeof warn))
+        snprintf(x->r->text, sizeof x->r->text, "gamma/gamma_F = %.6g: drive level %.6g (warning: %s)",
+                 g, level, warn);
+    else
+        snprintf(x->r->text, sizeof x->r->text, "gamma/gamma_F = %.6g: drive level %.6g", g,
+                 level);
     return DL_OK;
 }
 
@@ -113,7 +133,11 @@ static dl_status c_frequency(cmd_ctx *x, dl_err *err)
         return s;
     }
     x->con->params.frequency_hz = f;
-    snprintf(x->r->text, sizeof x->r->text, "frequency %.9g Hz", f);
+    char warn[320];
+    if (shk_calibration_warning(&x->con->params, warn, sizeof warn))
+        snprintf(x->r->text, sizeof x->r->text, "frequency %.9g Hz (warning: %s)", f, warn);
+    else
+        snprintf(x->r->text, sizeof x->r->text, "frequency %.9g Hz", f);
     return DL_OK;
 }
 
@@ -204,6 +228,7 @@ static dl_status c_wait(cmd_ctx *x, dl_err *err)
                        WAIT_MAX_S);
     x->r->action = SHK_ACT_WAIT;
     x->r->wait_s = v;
+    snprintf(x->r->text, sizeof x->r->text, "waiting %g s", v);
     return DL_OK;
 }
 

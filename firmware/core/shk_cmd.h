@@ -50,6 +50,11 @@ dl_status shk_cmd_exec(shk_console *con, const char *line, shk_reply *r, dl_err 
 /* One status line: state, level, target, gamma/gamma_F, f, time. */
 void shk_cmd_status_line(shk_console *con, char *buf, size_t n);
 
+/* When gamma/gamma_F is converted with [shaker] level_at_threshold measured
+ * at another frequency than p->frequency_hz (threshold_frequency_hz known
+ * and different): writes a warning into buf and returns 1; else 0. */
+int shk_calibration_warning(const dl_params *p, char *buf, size_t n);
+
 extern const char shk_cmd_help[];
 
 #endif
