@@ -150,6 +150,8 @@ static void see_signal(run *r)
     if (g <= r->signals_seen)
         return;
     r->signals_seen = g;
+    /* the run ends after a signal: the stream may complete once silent */
+    r->sink.ops->finish_on_stop(r->sink.self);
     if (g > 1) {
         shk_ctl_fault(&r->ctl);
         msg("second signal: ramping down in %g s", SHK_RAMP_MIN_S);

@@ -99,24 +99,43 @@ if [ -x "$DROPLAB" ]; then
     check "same experiment: frequency from the lab file" has "$tmp/same.csv" ',running,1.03,0.206,0.206,75,'
 fi
 
-# SIGTERM: ramps down (at most 1 s) and exits cleanly, file complete.
-mkfifo "$tmp/fifo"
-"$SHAKER" --wav "$tmp/sig.wav" --ramp 5 --session "$tmp/sig.csv" <"$tmp/fifo" >"$tmp/out" 2>"$tmp/err" &
+# SIGTERM during a long console wait: ramps down (at most 1 s) and exits
+# cleanly there, not after the wait; file complete.  Synchronised by FIFOs:
+# the console prints "waiting S s" before a wait begins.
+mkfifo "$tmp/fifo" "$tmp/ofifo"
+"$SHAKER" --wav "$tmp/sig.wav" --ramp 5 --session "$tmp/sig.csv" >"$tmp/ofifo" <"$tmp/fifo" 2>"$tmp/err" &
 pid=$!
-exec 3>"$tmp/fifo"
-printf 'level 0.2\nstart\nwait 6\n' >&3
-for _ in $(seq 100); do grep -q starting "$tmp/out" 2>/dev/null && break; sleep 0.05; done
-sleep 0.2
+exec 4<"$tmp/ofifo" 3>"$tmp/fifo"
+printf 'level 0.2\nstart\nwait 6\nwait 600\n' >&3
+while read -t 60 -r l <&4; do [ "$l" = "waiting 600 s" ] && break; done
 kill -TERM "$pid"
+cat <&4 >/dev/null &
 wait "$pid"
 rc=$?
-exec 3>&-
+exec 3>&- 4<&-
 check "SIGTERM: clean exit" test "$rc" -eq 0
 check "SIGTERM: reported" has "$tmp/err" "stopped by a signal"
 check "SIGTERM: ends stopped" has "$tmp/sig.csv" ',stopped,nan,0,0.2,80,"end"$'
 end=$(grep '"end"$' "$tmp/sig.csv" | cut -d, -f1)
-check "SIGTERM: at most 1 s of ramp down after the 6 s (t_end = $end s)" \
-    awk -v t="$end" 'BEGIN { exit !(t >= 6 && t <= 7.06) }'
+down=$(grep -m1 ',ramping-down,' "$tmp/sig.csv" | cut -d, -f1)
+check "SIGTERM: during the wait, at most 1 s of ramp down (t_down = $down s, t_end = $end s)" \
+    awk -v t="$end" -v d="$down" 'BEGIN { exit !(d >= 6 && t < 600 && t <= d + 1.1) }'
+
+# A closed stdout (SIGPIPE) does not kill the process mid-tone: the run
+# goes on to its ramped end.  The reader closes before any command is sent.
+mkfifo "$tmp/in2" "$tmp/out2"
+"$SHAKER" --wav "$tmp/pipe2.wav" --ramp 0.2 --session "$tmp/pipe2.csv" >"$tmp/out2" <"$tmp/in2" 2>"$tmp/err" &
+pid=$!
+exec 4<"$tmp/out2"
+exec 4<&-
+exec 3>"$tmp/in2"
+printf 'level 0.2\nstart\nwait 1\nstatus\nwait 1\nquit\n' >&3
+exec 3>&-
+wait "$pid"
+rc=$?
+check "SIGPIPE: not killed (exit $rc)" test "$rc" -eq 0
+check "SIGPIPE: WAV written" test -s "$tmp/pipe2.wav"
+check "SIGPIPE: ends stopped" has "$tmp/pipe2.csv" ',stopped,nan,0,0.2,80,"end"$'
 
 # Threshold finding: sweep 0 -> 0.5 over 10 s, mark at 3 s: 0.15 stored in
 # the lab file, its comments kept; the next run drives gamma 1 at 0.15.
@@ -143,6 +162,18 @@ printf 'wait 7\nmark\n' |
     "$SHAKER" --wav "$tmp/th3.wav" --lab "$tmp/lab.ini" --find-threshold --level 0.1 --ramp 10 >"$tmp/out" 2>"$tmp/err"
 check "threshold from a start level: stored" has "$tmp/lab.ini" "^level_at_threshold = 0.3$"
 check "threshold from a start level: sweep reported" has "$tmp/out" "sweeping from level 0.1"
+# the calibration knows its frequency: gamma at another f is warned about
+"$SHAKER" --wav "$tmp/g2.wav" --lab "$tmp/lab.ini" --gamma 1 --duration 1 --ramp 0.2 --frequency 70 >"$tmp/out" 2>"$tmp/err"
+check "threshold frequency: other f warned" has "$tmp/err" "measured at 80 Hz, the drive is at 70 Hz"
+"$SHAKER" --wav "$tmp/g2.wav" --lab "$tmp/lab.ini" --gamma 1 --duration 1 --ramp 0.2 >"$tmp/out" 2>"$tmp/err"
+check "threshold frequency: same f not warned" test ! -s "$tmp/err"
+printf 'gamma 1\nfrequency 75\nquit\n' | "$SHAKER" --wav "$tmp/g3.wav" --lab "$tmp/lab.ini" --ramp 0.2 >"$tmp/out" 2>"$tmp/err"
+check "threshold frequency: console frequency warned" has "$tmp/out" "frequency 75 Hz (warning: .*measured at 80 Hz"
+# quit during a sweep ramps down at the normal ramp (2 s), not the sweep's
+printf 'wait 3\nquit\n' | "$SHAKER" --wav "$tmp/th4.wav" --lab "$tmp/lab.ini" --find-threshold --ramp 100 \
+    --session "$tmp/th4.csv" >"$tmp/out" 2>"$tmp/err"
+end=$(grep '"end"$' "$tmp/th4.csv" | cut -d, -f1)
+check "threshold: quit ramps down in 2 s (t_end = $end s)" awk -v t="$end" 'BEGIN { exit !(t >= 5 && t <= 5.1) }'
 # no mark: the lab file is left alone
 cp "$tmp/lab.ini" "$tmp/lab.before"
 printf 'wait 1\nquit\n' | "$SHAKER" --wav "$tmp/th2.wav" --lab "$tmp/lab.ini" --find-threshold --ramp 10 >"$tmp/out" 2>&1

@@ -13,6 +13,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <limits.h>
 #include <unistd.h>
 
 #include <cmocka.h>
@@ -241,6 +242,191 @@ static void test_wav_roundtrip(void **state)
     unlink(lab);
 }
 
+
+/* Runs a bash script with $SHAKER, $DIR and the capture device set up;
+ * returns its exit status.  The scripts synchronise with the shaker by
+ * FIFOs (the console prints "waiting S s" before a wait, and "signal:" on
+ * stderr once it acted on a signal): no sleeps.  `read -t 120` only keeps
+ * a broken build from hanging the suite. */
+static int sh(const char *script)
+{
+    char cmd[16384], exe[PATH_MAX], conf[PATH_MAX];
+    /* absolute: the scripts cd to the test directory */
+    assert_non_null(realpath(shaker(), exe));
+    assert_non_null(realpath("tests/shaker-asound.conf", conf));
+    snprintf(cmd, sizeof cmd,
+             "SHAKER='%s' DIR='%s' ALSA_CONFIG_PATH='%s' CAPTURE_FILE='%s/cap.wav' bash -c '%s'",
+             exe, dir, conf, dir, script);
+    print_message("$ %s\n", script);
+    int rc = system(cmd);
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+/* What a stopped run must look like: the last frame silent on every
+ * channel, no step above the sine's slope at f_hz and amplitude `amp` plus
+ * the envelope bound (2e-7: 24-bit PCM rounding), and the frame count.
+ * Returns the frames and (if non-NULL) the index of the last nonzero
+ * drive sample and of the last one within 0.1 % of the largest. */
+static sf_count_t check_silent_end(const char *path, double f_hz, double amp, sf_count_t *last_nz,
+                                   sf_count_t *peak_at)
+{
+    sf_count_t n;
+    int ch;
+    SF_INFO info;
+    float *x = slurp(path, &n, &ch, &info, NULL);
+    assert_true(n > 0);
+    double rate = info.samplerate;
+    double bound = 2.0 * M_PI * f_hz / rate * amp + shk_max_step(rate) + 2e-7;
+    sf_count_t lnz = 0, pk = 0;
+    for (int c = 0; c < ch; c++) {
+        if (x[(size_t)(n - 1) * (size_t)ch + (size_t)c] != 0.0f) {
+            print_error("%s: channel %d ends on %g, not silence\n", path, c + 1,
+                        (double)x[(size_t)(n - 1) * (size_t)ch + (size_t)c]);
+            fail();
+        }
+        for (sf_count_t i = 1; i < n; i++) {
+            double d = fabs((double)x[(size_t)i * (size_t)ch + (size_t)c] -
+                            (double)x[(size_t)(i - 1) * (size_t)ch + (size_t)c]);
+            if (d > bound) {
+                print_error("%s: channel %d frame %lld: step %.3g > %.3g\n", path, c + 1,
+                            (long long)i, d, bound);
+                fail();
+            }
+        }
+    }
+    double top = 0.0;
+    for (sf_count_t i = 0; i < n; i++)
+        top = fmax(top, fabs((double)x[(size_t)i * (size_t)ch]));
+    for (sf_count_t i = 0; i < n; i++) {
+        if (x[(size_t)i * (size_t)ch] != 0.0f)
+            lnz = i;
+        /* the last frame within 0.1 % of the loudest: where the ramp down began */
+        if (fabs((double)x[(size_t)i * (size_t)ch]) >= 0.999 * top)
+            pk = i;
+    }
+    if (last_nz)
+        *last_nz = lnz;
+    if (peak_at)
+        *peak_at = pk;
+    free(x);
+    return n;
+}
+
+/* S1: an estop, then quit, ramps down in the fast ramp: the device and the
+ * WAV file end silent (the WAV is kept), exit 0. */
+static void test_estop_then_quit(void **state)
+{
+    (void)state;
+    char path[600];
+    snprintf(path, sizeof path, "%s/cap.wav", dir);
+    assert_int_equal(sh("printf \"level 0.3\\nstart\\nwait 1\\nestop\\nquit\\n\" | "
+                        "\"$SHAKER\" --device capture --ramp 0.5 >/dev/null"),
+                     0);
+    check_silent_end(path, 80.0, 0.3, NULL, NULL);
+    unlink(path);
+    snprintf(path, sizeof path, "%s/estop.wav", dir);
+    assert_int_equal(sh("printf \"level 0.3\\nstart\\nwait 1\\nestop\\nquit\\n\" | "
+                        "\"$SHAKER\" --wav \"$DIR/estop.wav\" --ramp 0.5 >/dev/null"),
+                     0);
+    sf_count_t lnz, pk;
+    sf_count_t n = check_silent_end(path, 80.0, 0.3, &lnz, &pk);
+    /* 1 s played (0.5 s ramp, then 0.3), then the 50 ms ramp down */
+    print_message("estop: %lld frames, last sound at %lld\n", (long long)n, (long long)lnz);
+    assert_true(lnz >= 48000 && lnz <= 48000 + (sf_count_t)(SHK_RAMP_MIN_S * FS) + 1);
+    unlink(path);
+}
+
+/* The console with a signal during a long wait: the script below runs the
+ * shaker on FIFOs, plays 0.6 s, waits for "waiting 86400 s" (printed before
+ * that wait begins), sends the signal(s), and exits
+ * with the shaker's status.  ulimit -f bounds the file a broken build
+ * would write during the wait of a day. */
+#define SIGNAL_SCRIPT(OUT, OPTS, SIG1, SIG2)                                                  \
+    "set -u; cd \"$DIR\"; rm -f in out err; mkfifo in out err; "                              \
+    "( ulimit -f 400000; exec \"$SHAKER\" " OUT " " OPTS " <in >out 2>err ) & pid=$!; "      \
+    "exec 3>in 4<out 5<err; "                                                                 \
+    "printf \"level 0.3\\nstart\\nwait 0.6\\nwait 86400\\n\" >&3; "                           \
+    "while read -t 120 -r l <&4; do case $l in \"waiting 86400 s\") break;; esac; done; "    \
+    "kill -" SIG1 " $pid; "                                                                   \
+    "if [ -n \"" SIG2 "\" ]; then "                                                           \
+    "  while read -t 120 -r l <&5; do case $l in *signal:*) break;; esac; done; "             \
+    "  kill -" SIG2 " $pid; fi; "                                                            \
+    "cat <&5 >err.txt & cat <&4 >/dev/null & wait $pid; rc=$?; exec 3>&-; wait; "            \
+    "cat err.txt >&2; rm -f in out err err.txt; exit $rc"
+
+static void signal_case(const char *script, const char *path, double ramp_down_s)
+{
+    assert_int_equal(sh(script), 0);
+    sf_count_t lnz, pk;
+    sf_count_t n = check_silent_end(path, 80.0, 0.3, &lnz, &pk);
+    print_message("%lld frames (%.3f s), last sound at frame %lld, the largest at %lld\n",
+                  (long long)n, (double)n / FS, (long long)lnz, (long long)pk);
+    /* ended promptly: not the day of the wait; the stream completes once
+     * silent, so at most the rest of a block (WAV: 1024 frames; a device
+     * buffer, which PortAudio's ALSA back-end keeps under 8192 here) and
+     * the device's own trailing frames follow the last sound */
+    assert_true(n < (sf_count_t)(3600 * FS));
+    assert_true(n - lnz <= 8192);
+    /* the ramp down took at most its allowance after the loudest sample */
+    assert_true(lnz - pk <= (sf_count_t)(ramp_down_s * FS) + 600);
+    unlink(path);
+}
+
+/* S5/S6: SIGTERM, SIGINT or SIGHUP during a long console wait ramps down
+ * and ends there (not after the wait), the file complete and silent;
+ * mid-ramp (a ramp of an hour) and through PortAudio too; a second signal
+ * cuts the ramp down to the fast ramp. */
+static void test_signal_during_wait(void **state)
+{
+    (void)state;
+    char wav[600], cap[600];
+    snprintf(wav, sizeof wav, "%s/sig.wav", dir);
+    snprintf(cap, sizeof cap, "%s/cap.wav", dir);
+    signal_case(SIGNAL_SCRIPT("--wav sig.wav", "--ramp 0.5", "TERM", ""), wav, 1.0);
+    signal_case(SIGNAL_SCRIPT("--wav sig.wav", "--ramp 0.5", "INT", ""), wav, 1.0);
+    signal_case(SIGNAL_SCRIPT("--wav sig.wav", "--ramp 0.5", "HUP", ""), wav, 1.0);
+    /* mid-ramp: the ramp up of an hour is still running when the signal comes */
+    signal_case(SIGNAL_SCRIPT("--wav sig.wav", "--ramp 3600", "TERM", ""), wav, 1.0);
+    signal_case(SIGNAL_SCRIPT("--device capture", "--ramp 0.5", "TERM", ""), cap, 1.0);
+    signal_case(SIGNAL_SCRIPT("--device capture", "--ramp 3600", "INT", ""), cap, 1.0);
+    /* a second signal after the first was acted on: the fast ramp */
+    signal_case(SIGNAL_SCRIPT("--wav sig.wav", "--ramp 0.5", "TERM", "TERM"), wav, 1.0);
+    signal_case(SIGNAL_SCRIPT("--device capture", "--ramp 0.5", "INT", "INT"), cap, 1.0);
+}
+
+/* S4: the strobe channel obeys --max-level, and the WAV metadata says at
+ * which level it played. */
+static void test_wav_strobe_max_level(void **state)
+{
+    (void)state;
+    char wav[600], args[1400];
+    snprintf(wav, sizeof wav, "%s/strobe.wav", dir);
+    snprintf(args, sizeof args,
+             "--wav %s --level 0.2 --duration 1 --ramp 0.2 --strobe --max-level 0.3", wav);
+    assert_int_equal(run(args), 0);
+    sf_count_t n;
+    int ch;
+    SNDFILE *sf;
+    float *x = slurp(wav, &n, &ch, NULL, &sf);
+    assert_int_equal(ch, 2);
+    const char *comment = sf_get_string(sf, SF_STR_COMMENT);
+    assert_non_null(comment);
+    print_message("comment: %s\n", comment);
+    assert_non_null(strstr(comment, "strobe_level=0.3 "));
+    assert_non_null(strstr(comment, "max_level=0.3 "));
+    double peak = 0.0;
+    for (sf_count_t i = 0; i < n; i++)
+        peak = fmax(peak, fabs((double)x[(size_t)i * 2 + 1]));
+    print_message("strobe peak %.9g under max level 0.3\n", peak);
+    /* 24-bit PCM: libsndfile's conversion (through a 2^31 scale in float)
+     * may land one step of 2^-23 = 1.2e-7 above the float sample */
+    assert_true(peak <= 0.3 + 1.2e-7);
+    assert_true(peak > 0.29);
+    sf_close(sf);
+    free(x);
+    unlink(wav);
+}
+
 static int setup(void **state)
 {
     (void)state;
@@ -259,6 +445,9 @@ int main(void)
         cmocka_unit_test(test_capture_through_portaudio),
         cmocka_unit_test(test_console_through_portaudio),
         cmocka_unit_test(test_wav_roundtrip),
+        cmocka_unit_test(test_estop_then_quit),
+        cmocka_unit_test(test_wav_strobe_max_level),
+        cmocka_unit_test(test_signal_during_wait),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
