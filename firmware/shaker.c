@@ -84,14 +84,15 @@ static void usage(FILE *fp)
             "  --find-threshold   sweep the level from 0 (or from --gamma/--level, reached\n"
             "                     first) to max_level over --ramp (default %g s); press\n"
             "                     Enter (or 'mark') when Faraday waves appear: stores\n"
-            "                     [shaker] level_at_threshold in the --lab file\n"
+            "                     [shaker] level_at_threshold and threshold_frequency_hz\n"
+            "                     in the --lab file; 'quit' ramps down in %g s\n"
             "  --list-devices     list the output devices and exit\n\n"
             "Ctrl-C, SIGTERM or SIGHUP ramps down (at most %g s) and exits, even during a\n"
             "'wait'; a second one ramps down in %g s.  An estop ramps down in %g s too.\n"
             "Exit status: 0 done (also after a signal or an estop, once silent), 1 device or\n"
             "file error, underflow or bad script line, 2 usage.\n\n%s",
             DEFAULT_RAMP_S, SHK_RAMP_MIN_S, SHK_RAMP_MAX_S, DEFAULT_RATE_HZ, DEFAULT_SWEEP_S,
-            SHK_SIGNAL_RAMP_S, SHK_RAMP_MIN_S, SHK_RAMP_MIN_S, shk_cmd_help);
+            DEFAULT_RAMP_S, SHK_SIGNAL_RAMP_S, SHK_RAMP_MIN_S, SHK_RAMP_MIN_S, shk_cmd_help);
 }
 
 typedef struct opts {
