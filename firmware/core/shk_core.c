@@ -289,7 +289,7 @@ void shk_render(shk_dsp *d, const shk_input *in, float *out, size_t frames, int 
         float x = limit(d->level * phase_sin(d->phase), &b, &d->limit_hits);
         if (env)
             env[i] = (float)d->level;
-        if (channels >= 2) {
+        if (channels == 2) {
             int pending = d->s2_mode != q.mode || d->s2_delta != q.delta;
             if (pending && d->s2_level == 0.0) {
                 strobe_adopt(d, &q);
@@ -315,7 +315,7 @@ void shk_render(shk_dsp *d, const shk_input *in, float *out, size_t frames, int 
         d->frames++;
     }
     d->silent = shk_state_is_safe((shk_state)d->state) && d->level == 0.0 && d->seg_n == 0 &&
-                (channels < 2 || d->s2_level == 0.0);
+                (channels != 2 || d->s2_level == 0.0);
 }
 
 /* ---- control block ------------------------------------------------------- */

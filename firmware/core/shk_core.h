@@ -120,7 +120,7 @@ typedef struct shk_dsp {
 
 void shk_dsp_init(shk_dsp *d);
 
-/* Renders `frames` interleaved frames of `channels` (1 or 2) floats into
+/* Renders `frames` interleaved frames of `channels` (2; any other value: 1) floats into
  * out: channel 1 the drive, channel 2 the strobe (silent when off).  If env
  * is non-NULL it receives the drive envelope of every frame (full scale).
  * Pure: depends only on *d and *in; never allocates or blocks.
