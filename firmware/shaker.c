@@ -187,9 +187,9 @@ static void tick(run *r)
     if (s.level > r->peak_level)
         r->peak_level = s.level;
     if (s.underflows != r->underflows_seen) {
-        msg("audio underflow (%llu so far) at t = %.3f s: ramped down to a safe state "
+        msg("audio underflow (%llu so far) at t = %.3f s: ramping down to silence in %g s "
             "(fault; 'reset' to continue)",
-            (unsigned long long)s.underflows, s.time_s);
+            (unsigned long long)s.underflows, s.time_s, SHK_RAMP_MIN_S);
         r->underflows_seen = s.underflows;
         r->faulted = 1;
     }
@@ -759,7 +759,7 @@ int main(int argc, char **argv)
         msg("ended in the fault state (%s), ramped down to silence",
             r.signals_seen > 1 ? "second signal" : "estop");
     }
-    if (got_signal)
+    if (got_signal && (s.silent || s.state == SHK_IDLE))
         msg("stopped by a signal after %.3f s: ramped down to silence", s.time_s);
     log_row(&r, "end");
     meta(&r, &o);
