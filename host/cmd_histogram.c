@@ -16,33 +16,16 @@ static const char usage[] =
 
 static int run(int argc, char **argv)
 {
+    static const st_setup_spec spec = {"histogram", usage, 299, 80.0, 1, NULL, 0};
     st_opts o;
-    int rc = st_parse(&o, "histogram", usage, argc, argv);
-    if (rc)
-        return rc == 1 ? 0 : 2;
-    if (o.sweep || o.sweep_starts) {
-        cli_error("histogram", "--sweep and --sweep-starts belong to droplab figures");
-        return 2;
-    }
-    if (!o.starts)
-        o.starts = 299;
-    if (!o.T_max)
-        o.T_max = 80.0;
     double *g;
     size_t ng;
-    if ((rc = st_gamma_list(o.cmd, o.gamma, st_lab_gamma(&o), &g, &ng)))
-        return rc;
-    if (ng != 1) {
-        free(g);
-        cli_error(o.cmd, "--gamma: one value expected (droplab sweep takes ranges)");
-        return 2;
-    }
     dl_params p;
     dl_model *m = NULL;
-    if ((rc = st_models(&o, g, 1, &p, &m))) {
-        free(g);
+    int rc = st_setup(&spec, argc, argv, &o, &g, &ng, &p, &m);
+    if (rc >= 0)
         return rc;
-    }
+    rc = 0;
     outdir d = {0};
     double *x0 = malloc((size_t)o.starts * sizeof *x0);
     if (!x0 || (o.out && outdir_open(&d, o.cmd, o.out))) {

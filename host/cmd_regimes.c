@@ -16,28 +16,16 @@ static const char usage[] =
 
 static int run(int argc, char **argv)
 {
+    static const st_setup_spec spec = {"regimes", usage, 300, 80.0, 0, NULL, 0};
     st_opts o;
-    int rc = st_parse(&o, "regimes", usage, argc, argv);
-    if (rc)
-        return rc == 1 ? 0 : 2;
-    if (o.sweep || o.sweep_starts) {
-        cli_error("regimes", "--sweep and --sweep-starts belong to droplab figures");
-        return 2;
-    }
-    if (!o.starts)
-        o.starts = 300;
-    if (!o.T_max)
-        o.T_max = 80.0;
     double *g;
     size_t ng;
-    if ((rc = st_gamma_list(o.cmd, o.gamma, st_lab_gamma(&o), &g, &ng)))
-        return rc;
     dl_params p;
     dl_model *m = NULL;
-    if ((rc = st_models(&o, g, ng, &p, &m))) {
-        free(g);
+    int rc = st_setup(&spec, argc, argv, &o, &g, &ng, &p, &m);
+    if (rc >= 0)
         return rc;
-    }
+    rc = 0;
     outdir d = {0};
     double *x0 = malloc((size_t)o.starts * sizeof *x0);
     dl_ens_result *r = calloc(ng, sizeof *r);

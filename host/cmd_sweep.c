@@ -15,32 +15,16 @@ static const char usage[] =
 
 static int run(int argc, char **argv)
 {
+    static const st_setup_spec spec = {"sweep", usage, 300, 80.0, 0, "1.000:1.047:0.001", 1};
     st_opts o;
-    int rc = st_parse(&o, "sweep", usage, argc, argv);
-    if (rc)
-        return rc == 1 ? 0 : 2;
-    if (o.sweep || o.sweep_starts) {
-        cli_error("sweep", "--sweep and --sweep-starts belong to droplab figures (use --gamma)");
-        return 2;
-    }
-    if (!o.starts)
-        o.starts = 300;
-    if (!o.T_max)
-        o.T_max = 80.0;
-    if (o.disp_dT > o.T_max) {
-        cli_error(o.cmd, "--dT %g: allowed up to --T-max %g", o.disp_dT, o.T_max);
-        return 2;
-    }
     double *g;
     size_t ng;
-    if ((rc = st_gamma_list(o.cmd, o.gamma ? o.gamma : "1.000:1.047:0.001", 1.047, &g, &ng)))
-        return rc;
     dl_params p;
     dl_model *m = NULL;
-    if ((rc = st_models(&o, g, ng, &p, &m))) {
-        free(g);
+    int rc = st_setup(&spec, argc, argv, &o, &g, &ng, &p, &m);
+    if (rc >= 0)
         return rc;
-    }
+    rc = 0;
     outdir d = {0};
     double *x0 = malloc((size_t)o.starts * sizeof *x0);
     dl_ens_result *r = calloc(ng, sizeof *r);

@@ -197,6 +197,41 @@ double st_lab_gamma(const st_opts *o)
     return p.gamma_ratio;
 }
 
+int st_setup(const st_setup_spec *spec, int argc, char **argv, st_opts *o, double **g,
+             size_t *ng, dl_params *p, dl_model **m)
+{
+    int rc = st_parse(o, spec->cmd, spec->usage, argc, argv);
+    if (rc)
+        return rc == 1 ? 0 : 2;
+    if (o->sweep || o->sweep_starts) {
+        cli_error(spec->cmd, "--sweep and --sweep-starts belong to droplab figures%s",
+                  spec->single_gamma ? "" : " (use --gamma)");
+        return 2;
+    }
+    if (!o->starts)
+        o->starts = spec->starts;
+    if (!o->T_max)
+        o->T_max = spec->T_max;
+    if (spec->check_dT && o->disp_dT > o->T_max) {
+        cli_error(o->cmd, "--dT %g: allowed up to --T-max %g", o->disp_dT, o->T_max);
+        return 2;
+    }
+    const char *text = o->gamma ? o->gamma : spec->gamma_default;
+    double def = spec->gamma_default ? 1.047 : st_lab_gamma(o);
+    if ((rc = st_gamma_list(o->cmd, text, def, g, ng)))
+        return rc;
+    if (spec->single_gamma && *ng != 1) {
+        free(*g);
+        cli_error(o->cmd, "--gamma: one value expected (droplab sweep takes ranges)");
+        return 2;
+    }
+    if ((rc = st_models(o, *g, *ng, p, m))) {
+        free(*g);
+        return rc;
+    }
+    return -1;
+}
+
 int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0, dl_model **models)
 {
     if (cli_params(o->cmd, o->lab, NULL, p0))

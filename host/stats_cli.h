@@ -35,6 +35,23 @@ typedef struct st_opts {
  * on, 1 after --help (exit 0), 2 on bad input (message printed). */
 int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **argv);
 
+/* What every single-figure statistics command does first: parse the options,
+ * refuse the figures-only ones, fill the command's defaults, read the gamma
+ * list (exactly one value when `single_gamma`) and build one model per
+ * gamma.  Returns -1 to go on, else the exit status (0 after --help); the
+ * caller frees *g and *m when going on. */
+typedef struct st_setup_spec {
+    const char *cmd, *usage;
+    long starts;               /* default --starts */
+    double T_max;              /* default --T-max, T_F */
+    int single_gamma;          /* --gamma takes one value */
+    const char *gamma_default; /* used when --gamma is absent (NULL: the lab file's) */
+    int check_dT;              /* --dT must not exceed --T-max */
+} st_setup_spec;
+
+int st_setup(const st_setup_spec *spec, int argc, char **argv, st_opts *o, double **g,
+             size_t *ng, dl_params *p, dl_model **m);
+
 extern const char st_help_common[];
 
 /* The gamma list: "R" or "A:B:STEP" (inclusive, STEP > 0).  An empty range
