@@ -16,70 +16,51 @@ static const char usage[] =
 
 static int run(int argc, char **argv)
 {
-    static const st_setup_spec spec = {"diffusion", usage, 300, 80.0, 1, NULL, 1};
-    st_opts o;
-    double *g;
-    size_t ng;
-    dl_params p;
-    dl_model *m = NULL;
-    int rc = st_setup(&spec, argc, argv, &o, &g, &ng, &p, &m);
+    static const st_setup_spec spec = {"diffusion", usage, 300, 80.0, 1, NULL, 1, 0};
+    st_job j;
+    int rc = st_setup(&spec, argc, argv, &j);
     if (rc >= 0)
         return rc;
     rc = 0;
-    outdir d = {0};
-    double *x0 = malloc((size_t)o.starts * sizeof *x0);
-    if (!x0 || (o.out && outdir_open(&d, o.cmd, o.out))) {
-        free(x0);
-        free(m);
-        free(g);
-        return 1;
-    }
-    dl_starts_diffusion(x0, (size_t)o.starts);
-    dl_ens_config c;
-    dl_ens_config_default(&c, &p);
-    c.solver = dl_solver_find(o.solver);
-    c.T_max = o.T_max;
-    c.disp_dT = o.disp_dT;
-    c.keep_paths = o.out != NULL;
+    j.c.disp_dT = j.o.disp_dT;
+    j.c.keep_paths = j.o.out != NULL;
     dl_ens_result r;
     st_diff df;
-    rc = st_run(&o, "diffusion", &c, m, 1, x0, (size_t)o.starts, &r);
+    rc = st_run(&j.o, "diffusion", &j.c, j.m, 1, j.x0, (size_t)j.o.starts, &r);
     if (!rc)
-        rc = st_diffusion_stats(&o, &r, &df);
-    if (!rc && o.out)
-        rc = st_write_diffusion(&o, &d, &p, &r, &df) || st_write_dispersion(&o, &d, &p, &r) ||
-             outdir_commit(&d, o.cmd);
+        rc = st_diffusion_stats(&j.o, &r, &df);
+    if (!rc && j.o.out)
+        rc = st_write_diffusion(&j.o, &j.d, &j.p, &r, &df) || st_write_dispersion(&j.o, &j.d, &j.p, &r) ||
+             outdir_commit(&j.d, j.o.cmd);
     if (rc) {
-        outdir_abort(&d);
-    } else if (o.json) {
-        double k = p.wavelength_mm * p.wavelength_mm * p.frequency_hz / 2.0;
+        outdir_abort(&j.d);
+    } else if (j.o.json) {
+        double k = j.p.wavelength_mm * j.p.wavelength_mm * j.p.frequency_hz / 2.0;
         json_begin();
         json_num("gamma_ratio", r.gamma_ratio);
         json_int("starts", (long)r.n_starts);
-        json_num("T_max_TF", o.T_max);
-        json_num("dT_TF", o.disp_dT);
-        json_str("solver", o.solver);
-        json_str("convention", o.conv == DL_DCONV_PAPER ? "paper" : "code");
-        json_num("D_lambda2_per_TF", df.D[o.conv]);
-        json_num("D_lo_lambda2_per_TF", df.ci[o.conv].lo);
-        json_num("D_hi_lambda2_per_TF", df.ci[o.conv].hi);
+        json_num("T_max_TF", j.o.T_max);
+        json_num("dT_TF", j.o.disp_dT);
+        json_str("solver", j.o.solver);
+        json_str("convention", j.o.conv == DL_DCONV_PAPER ? "paper" : "code");
+        json_num("D_lambda2_per_TF", df.D[j.o.conv]);
+        json_num("D_lo_lambda2_per_TF", df.ci[j.o.conv].lo);
+        json_num("D_hi_lambda2_per_TF", df.ci[j.o.conv].hi);
         json_num("D_paper_lambda2_per_TF", df.D[0]);
         json_num("D_code_lambda2_per_TF", df.D[1]);
-        json_num("D_mm2_per_s", df.D[o.conv] * k);
-        json_num("d_last_lambda2_per_TF", dl_diffusion_d(&r.diff, (dl_dconv)o.conv, r.diff.K - 1));
-        json_num("confidence_level", o.level);
+        json_num("D_mm2_per_s", df.D[j.o.conv] * k);
+        json_num("d_last_lambda2_per_TF", dl_diffusion_d(&r.diff, (dl_dconv)j.o.conv, r.diff.K - 1));
+        json_num("confidence_level", j.o.level);
         json_int("tail_samples", (long)r.tail);
         json_end();
     } else {
-        st_print_diffusion(&o, &p, &r, &df);
-        if (o.out)
+        st_print_diffusion(&j.o, &j.p, &r, &df);
+        if (j.o.out)
             printf("  wrote %s/diffusion.csv, dispersion.csv, fig_diffusion.{png,svg}, "
-                   "fig_dispersion.{png,svg}\n", o.out);
+                   "fig_dispersion.{png,svg}\n", j.o.out);
     }
     dl_ens_result_free(&r);
-    free(x0);
-    free(m);
-    free(g);
+    st_job_free(&j);
     return rc;
 }
 

@@ -16,47 +16,30 @@ static const char usage[] =
 
 static int run(int argc, char **argv)
 {
-    static const st_setup_spec spec = {"histogram", usage, 299, 80.0, 1, NULL, 0};
-    st_opts o;
-    double *g;
-    size_t ng;
-    dl_params p;
-    dl_model *m = NULL;
-    int rc = st_setup(&spec, argc, argv, &o, &g, &ng, &p, &m);
+    static const st_setup_spec spec = {"histogram", usage, 299, 80.0, 1, NULL, 0, 1};
+    st_job j;
+    int rc = st_setup(&spec, argc, argv, &j);
     if (rc >= 0)
         return rc;
     rc = 0;
-    outdir d = {0};
-    double *x0 = malloc((size_t)o.starts * sizeof *x0);
-    if (!x0 || (o.out && outdir_open(&d, o.cmd, o.out))) {
-        free(x0);
-        free(m);
-        free(g);
-        return 1;
-    }
-    dl_starts_histogram(x0, (size_t)o.starts);
-    dl_ens_config c;
-    dl_ens_config_default(&c, &p);
-    c.solver = dl_solver_find(o.solver);
-    c.T_max = o.T_max;
-    c.velocities = 1;
-    c.paper_sampling = strcmp(o.solver, "paper") == 0;
-    c.disp_dT = 0.0;
+    j.c.velocities = 1;
+    j.c.paper_sampling = strcmp(j.o.solver, "paper") == 0;
+    j.c.disp_dT = 0.0;
     dl_ens_result r;
     st_velocity v;
-    rc = st_run(&o, "histogram", &c, m, 1, x0, (size_t)o.starts, &r);
+    rc = st_run(&j.o, "histogram", &j.c, j.m, 1, j.x0, (size_t)j.o.starts, &r);
     if (!rc)
-        rc = st_velocity_stats(&o, &r, &v);
-    if (!rc && o.out)
-        rc = st_write_velocity(&o, &d, &p, &r, &v) || outdir_commit(&d, o.cmd);
+        rc = st_velocity_stats(&j.o, &r, &v);
+    if (!rc && j.o.out)
+        rc = st_write_velocity(&j.o, &j.d, &j.p, &r, &v) || outdir_commit(&j.d, j.o.cmd);
     if (rc) {
-        outdir_abort(&d);
-    } else if (o.json) {
+        outdir_abort(&j.d);
+    } else if (j.o.json) {
         json_begin();
         json_num("gamma_ratio", r.gamma_ratio);
         json_int("starts", (long)r.n_starts);
-        json_num("T_max_TF", o.T_max);
-        json_str("solver", o.solver);
+        json_num("T_max_TF", j.o.T_max);
+        json_str("solver", j.o.solver);
         json_int("velocity_samples", v.s.n);
         json_int("velocity_zeros_dropped", r.vel_zeros);
         json_num("velocity_mean_cm_s", v.s.mean);
@@ -69,19 +52,17 @@ static int run(int argc, char **argv)
         json_num("velocity_excess_kurtosis", v.s.kurtosis);
         json_num("jarque_bera", v.s.jb);
         json_num("jarque_bera_p", v.s.jb_p);
-        json_num("confidence_level", o.level);
+        json_num("confidence_level", j.o.level);
         json_int("impacts", r.impacts);
         json_end();
     } else {
-        st_print_velocity(&r, &v, o.level);
-        if (o.out)
+        st_print_velocity(&r, &v, j.o.level);
+        if (j.o.out)
             printf("  wrote %s/velocity_histogram.csv, fig_velocity_histogram.{png,svg}, "
-                   "fig_log_density.{png,svg}\n", o.out);
+                   "fig_log_density.{png,svg}\n", j.o.out);
     }
     dl_ens_result_free(&r);
-    free(x0);
-    free(m);
-    free(g);
+    st_job_free(&j);
     return rc;
 }
 

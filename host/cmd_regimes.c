@@ -16,87 +16,74 @@ static const char usage[] =
 
 static int run(int argc, char **argv)
 {
-    static const st_setup_spec spec = {"regimes", usage, 300, 80.0, 0, NULL, 0};
-    st_opts o;
-    double *g;
-    size_t ng;
-    dl_params p;
-    dl_model *m = NULL;
-    int rc = st_setup(&spec, argc, argv, &o, &g, &ng, &p, &m);
+    static const st_setup_spec spec = {"regimes", usage, 300, 80.0, 0, NULL, 0, 0};
+    st_job j;
+    int rc = st_setup(&spec, argc, argv, &j);
     if (rc >= 0)
         return rc;
     rc = 0;
-    outdir d = {0};
-    double *x0 = malloc((size_t)o.starts * sizeof *x0);
-    dl_ens_result *r = calloc(ng, sizeof *r);
-    if (!x0 || !r || (o.out && outdir_open(&d, o.cmd, o.out))) {
-        free(x0);
+    dl_ens_result *r = calloc(j.ng, sizeof *r);
+    if (!r) {
         free(r);
-        free(m);
-        free(g);
+        outdir_abort(&j.d);
+        st_job_free(&j);
+        cli_error(j.o.cmd, "out of memory");
         return 1;
     }
-    dl_starts_diffusion(x0, (size_t)o.starts);
-    dl_ens_config c;
-    dl_ens_config_default(&c, &p);
-    c.solver = dl_solver_find(o.solver);
-    c.T_max = o.T_max;
-    c.disp_dT = 0.0;
-    c.residence = 1;
-    rc = st_run(&o, "regimes", &c, m, ng, x0, (size_t)o.starts, r);
-    if (!rc && o.out)
-        rc = st_write_regimes(&o, &d, &p, r, ng) || st_write_residence(&o, &d, &p, r, ng) ||
-             outdir_commit(&d, o.cmd);
+    j.c.disp_dT = 0.0;
+    j.c.residence = 1;
+    rc = st_run(&j.o, "regimes", &j.c, j.m, j.ng, j.x0, (size_t)j.o.starts, r);
+    if (!rc && j.o.out)
+        rc = st_write_regimes(&j.o, &j.d, &j.p, r, j.ng) || st_write_residence(&j.o, &j.d, &j.p, r, j.ng) ||
+             outdir_commit(&j.d, j.o.cmd);
     dl_regime_rule rule;
     dl_regime_rule_default(&rule);
-    rule.tau_c = o.tau_c;
+    rule.tau_c = j.o.tau_c;
     if (rc) {
-        outdir_abort(&d);
+        outdir_abort(&j.d);
     } else {
-        if (o.json) {
+        if (j.o.json) {
             json_begin();
-            json_int("starts", o.starts);
-            json_num("T_max_TF", o.T_max);
-            json_str("solver", o.solver);
-            json_num("tau_c_TF", o.tau_c);
+            json_int("starts", j.o.starts);
+            json_num("T_max_TF", j.o.T_max);
+            json_str("solver", j.o.solver);
+            json_num("tau_c_TF", j.o.tau_c);
             printf(", \"points\": [");
         } else {
             printf("regimes (%ld starts, T = %g T_F; stays near the lambda_F/2 sites; tau_c = %g T_F):\n"
                    "  gamma/gamma_F  weighted stay (T_F)  trapped  confined  erratic  regime\n",
-                   o.starts, o.T_max, o.tau_c);
+                   j.o.starts, j.o.T_max, j.o.tau_c);
         }
-        for (size_t i = 0; i < ng; i++) {
+        for (size_t i = 0; i < j.ng; i++) {
             double tw;
             dl_regime reg = dl_ens_regime(&r[i], &rule, &tw);
             long cnt[3] = {0, 0, 0};
             for (size_t k = 0; k < r[i].n_starts; k++)
                 cnt[dl_regime_classify(&r[i].res[k], r[i].T_max, &rule)]++;
             double N = (double)r[i].n_starts;
-            if (o.json)
+            if (j.o.json)
                 printf("%s{\"gamma_ratio\": %.6f, \"regime\": \"%s\", \"weighted_stay_TF\": %.6g, "
                        "\"fraction_trapped\": %.6g, \"fraction_confined\": %.6g, "
                        "\"fraction_erratic\": %.6g}",
-                       i ? ", " : "", g[i], dl_regime_name(reg), tw, cnt[0] / N, cnt[1] / N,
+                       i ? ", " : "", j.g[i], dl_regime_name(reg), tw, cnt[0] / N, cnt[1] / N,
                        cnt[2] / N);
             else
-                printf("  %12.4f  %19.2f  %6.0f%%  %7.0f%%  %6.0f%%  %s\n", g[i], tw,
+                printf("  %12.4f  %19.2f  %6.0f%%  %7.0f%%  %6.0f%%  %s\n", j.g[i], tw,
                        100.0 * cnt[0] / N, 100.0 * cnt[1] / N, 100.0 * cnt[2] / N,
                        dl_regime_name(reg));
         }
-        if (o.json) {
+        if (j.o.json) {
             printf("]");
             json_end();
-        } else if (o.out) {
+        } else if (j.o.out) {
             printf("  wrote %s/regimes.csv, residence_times.csv, fig_residence_times.{png,svg}\n",
-                   o.out);
+                   j.o.out);
         }
     }
-    for (size_t i = 0; i < ng; i++)
+    for (size_t i = 0; i < j.ng; i++)
         dl_ens_result_free(&r[i]);
     free(r);
-    free(x0);
-    free(m);
-    free(g);
+    st_job_free(&j);
     return rc;
 }
 

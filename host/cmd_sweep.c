@@ -15,72 +15,59 @@ static const char usage[] =
 
 static int run(int argc, char **argv)
 {
-    static const st_setup_spec spec = {"sweep", usage, 300, 80.0, 0, "1.000:1.047:0.001", 1};
-    st_opts o;
-    double *g;
-    size_t ng;
-    dl_params p;
-    dl_model *m = NULL;
-    int rc = st_setup(&spec, argc, argv, &o, &g, &ng, &p, &m);
+    static const st_setup_spec spec = {"sweep", usage, 300, 80.0, 0, "1.000:1.047:0.001", 1, 0};
+    st_job j;
+    int rc = st_setup(&spec, argc, argv, &j);
     if (rc >= 0)
         return rc;
     rc = 0;
-    outdir d = {0};
-    double *x0 = malloc((size_t)o.starts * sizeof *x0);
-    dl_ens_result *r = calloc(ng, sizeof *r);
-    st_diff *df = calloc(ng, sizeof *df);
-    if (!x0 || !r || !df || (o.out && outdir_open(&d, o.cmd, o.out))) {
-        free(x0);
+    dl_ens_result *r = calloc(j.ng, sizeof *r);
+    st_diff *df = calloc(j.ng, sizeof *df);
+    if (!r || !df) {
         free(r);
         free(df);
-        free(m);
-        free(g);
+        outdir_abort(&j.d);
+        st_job_free(&j);
+        cli_error(j.o.cmd, "out of memory");
         return 1;
     }
-    dl_starts_diffusion(x0, (size_t)o.starts);
-    dl_ens_config c;
-    dl_ens_config_default(&c, &p);
-    c.solver = dl_solver_find(o.solver);
-    c.T_max = o.T_max;
-    c.disp_dT = o.disp_dT;
-    rc = st_run(&o, "sweep", &c, m, ng, x0, (size_t)o.starts, r);
-    for (size_t i = 0; !rc && i < ng; i++)
-        rc = st_diffusion_stats(&o, &r[i], &df[i]);
-    if (!rc && o.out)
-        rc = st_write_sweep(&o, &d, &p, r, df, ng) || outdir_commit(&d, o.cmd);
+    j.c.disp_dT = j.o.disp_dT;
+    rc = st_run(&j.o, "sweep", &j.c, j.m, j.ng, j.x0, (size_t)j.o.starts, r);
+    for (size_t i = 0; !rc && i < j.ng; i++)
+        rc = st_diffusion_stats(&j.o, &r[i], &df[i]);
+    if (!rc && j.o.out)
+        rc = st_write_sweep(&j.o, &j.d, &j.p, r, df, j.ng) || outdir_commit(&j.d, j.o.cmd);
     if (rc) {
-        outdir_abort(&d);
-    } else if (o.json) {
+        outdir_abort(&j.d);
+    } else if (j.o.json) {
         json_begin();
-        json_int("starts", o.starts);
-        json_num("T_max_TF", o.T_max);
-        json_str("solver", o.solver);
-        json_str("convention", o.conv == DL_DCONV_PAPER ? "paper" : "code");
-        json_num("confidence_level", o.level);
+        json_int("starts", j.o.starts);
+        json_num("T_max_TF", j.o.T_max);
+        json_str("solver", j.o.solver);
+        json_str("convention", j.o.conv == DL_DCONV_PAPER ? "paper" : "code");
+        json_num("confidence_level", j.o.level);
         printf(", \"points\": [");
-        for (size_t i = 0; i < ng; i++)
+        for (size_t i = 0; i < j.ng; i++)
             printf("%s{\"gamma_ratio\": %.6f, \"D_lambda2_per_TF\": %.8g, \"D_lo_lambda2_per_TF\": "
                    "%.8g, \"D_hi_lambda2_per_TF\": %.8g}",
-                   i ? ", " : "", g[i], df[i].D[o.conv], df[i].ci[o.conv].lo, df[i].ci[o.conv].hi);
+                   i ? ", " : "", j.g[i], df[i].D[j.o.conv], df[i].ci[j.o.conv].lo, df[i].ci[j.o.conv].hi);
         printf("]");
         json_end();
     } else {
         printf("D against forcing (%ld starts, T = %g T_F, %s convention, lambda_F^2/T_F):\n",
-               o.starts, o.T_max, o.conv == DL_DCONV_PAPER ? "paper" : "code");
-        printf("  gamma/gamma_F  sqrt(g-1)        D      [%2.0f%% interval]\n", 100.0 * o.level);
-        for (size_t i = 0; i < ng; i++)
-            printf("  %12.4f  %9.4f  %9.5f  [%.5f, %.5f]\n", g[i], sqrt(fmax(g[i] - 1.0, 0.0)),
-                   df[i].D[o.conv], df[i].ci[o.conv].lo, df[i].ci[o.conv].hi);
-        if (o.out)
-            printf("  wrote %s/sweep.csv, fig_D_vs_forcing.{png,svg}\n", o.out);
+               j.o.starts, j.o.T_max, j.o.conv == DL_DCONV_PAPER ? "paper" : "code");
+        printf("  gamma/gamma_F  sqrt(g-1)        D      [%2.0f%% interval]\n", 100.0 * j.o.level);
+        for (size_t i = 0; i < j.ng; i++)
+            printf("  %12.4f  %9.4f  %9.5f  [%.5f, %.5f]\n", j.g[i], sqrt(fmax(j.g[i] - 1.0, 0.0)),
+                   df[i].D[j.o.conv], df[i].ci[j.o.conv].lo, df[i].ci[j.o.conv].hi);
+        if (j.o.out)
+            printf("  wrote %s/sweep.csv, fig_D_vs_forcing.{png,svg}\n", j.o.out);
     }
-    for (size_t i = 0; i < ng; i++)
+    for (size_t i = 0; i < j.ng; i++)
         dl_ens_result_free(&r[i]);
     free(r);
     free(df);
-    free(x0);
-    free(m);
-    free(g);
+    st_job_free(&j);
     return rc;
 }
 

@@ -197,41 +197,6 @@ double st_lab_gamma(const st_opts *o)
     return p.gamma_ratio;
 }
 
-int st_setup(const st_setup_spec *spec, int argc, char **argv, st_opts *o, double **g,
-             size_t *ng, dl_params *p, dl_model **m)
-{
-    int rc = st_parse(o, spec->cmd, spec->usage, argc, argv);
-    if (rc)
-        return rc == 1 ? 0 : 2;
-    if (o->sweep || o->sweep_starts) {
-        cli_error(spec->cmd, "--sweep and --sweep-starts belong to droplab figures%s",
-                  spec->single_gamma ? "" : " (use --gamma)");
-        return 2;
-    }
-    if (!o->starts)
-        o->starts = spec->starts;
-    if (!o->T_max)
-        o->T_max = spec->T_max;
-    if (spec->check_dT && o->disp_dT > o->T_max) {
-        cli_error(o->cmd, "--dT %g: allowed up to --T-max %g", o->disp_dT, o->T_max);
-        return 2;
-    }
-    const char *text = o->gamma ? o->gamma : spec->gamma_default;
-    double def = spec->gamma_default ? 1.047 : st_lab_gamma(o);
-    if ((rc = st_gamma_list(o->cmd, text, def, g, ng)))
-        return rc;
-    if (spec->single_gamma && *ng != 1) {
-        free(*g);
-        cli_error(o->cmd, "--gamma: one value expected (droplab sweep takes ranges)");
-        return 2;
-    }
-    if ((rc = st_models(o, *g, *ng, p, m))) {
-        free(*g);
-        return rc;
-    }
-    return -1;
-}
-
 int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0, dl_model **models)
 {
     if (cli_params(o->cmd, o->lab, NULL, p0))
@@ -1035,4 +1000,64 @@ void st_print_diffusion(const st_opts *o, const dl_params *p, const dl_ens_resul
            r->gamma_ratio, r->n_starts, o->disp_dT, r->T_max, df->D[0], df->ci[0].lo,
            df->ci[0].hi, df->D[0] * k, df->D[1], df->ci[1].lo, df->ci[1].hi, r->tail,
            conv_name(o->conv));
+}
+
+int st_setup(const st_setup_spec *spec, int argc, char **argv, st_job *j)
+{
+    memset(j, 0, sizeof *j);
+    st_opts *o = &j->o;
+    int rc = st_parse(o, spec->cmd, spec->usage, argc, argv);
+    if (rc)
+        return rc == 1 ? 0 : 2;
+    if (o->sweep || o->sweep_starts) {
+        cli_error(spec->cmd, "--sweep and --sweep-starts belong to droplab figures%s",
+                  spec->single_gamma ? "" : " (use --gamma)");
+        return 2;
+    }
+    if (!o->starts)
+        o->starts = spec->starts;
+    if (!o->T_max)
+        o->T_max = spec->T_max;
+    if (spec->check_dT && o->disp_dT > o->T_max) {
+        cli_error(o->cmd, "--dT %g: allowed up to --T-max %g", o->disp_dT, o->T_max);
+        return 2;
+    }
+    const char *text = o->gamma ? o->gamma : spec->gamma_default;
+    double def = spec->gamma_default ? 1.047 : st_lab_gamma(o);
+    if ((rc = st_gamma_list(o->cmd, text, def, &j->g, &j->ng)))
+        return rc;
+    if (spec->single_gamma && j->ng != 1) {
+        st_job_free(j);
+        cli_error(o->cmd, "--gamma: one value expected (droplab sweep takes ranges)");
+        return 2;
+    }
+    if ((rc = st_models(o, j->g, j->ng, &j->p, &j->m))) {
+        st_job_free(j);
+        return rc;
+    }
+    j->x0 = malloc((size_t)o->starts * sizeof *j->x0);
+    if (!j->x0 || (o->out && outdir_open(&j->d, o->cmd, o->out))) {
+        if (!j->x0)
+            cli_error(o->cmd, "out of memory for %ld starts", o->starts);
+        st_job_free(j);
+        return 1;
+    }
+    if (spec->histogram_starts)
+        dl_starts_histogram(j->x0, (size_t)o->starts);
+    else
+        dl_starts_diffusion(j->x0, (size_t)o->starts);
+    dl_ens_config_default(&j->c, &j->p);
+    j->c.solver = dl_solver_find(o->solver);
+    j->c.T_max = o->T_max;
+    return -1;
+}
+
+void st_job_free(st_job *j)
+{
+    free(j->x0);
+    free(j->m);
+    free(j->g);
+    j->x0 = NULL;
+    j->m = NULL;
+    j->g = NULL;
 }

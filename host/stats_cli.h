@@ -35,22 +35,7 @@ typedef struct st_opts {
  * on, 1 after --help (exit 0), 2 on bad input (message printed). */
 int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **argv);
 
-/* What every single-figure statistics command does first: parse the options,
- * refuse the figures-only ones, fill the command's defaults, read the gamma
- * list (exactly one value when `single_gamma`) and build one model per
- * gamma.  Returns -1 to go on, else the exit status (0 after --help); the
- * caller frees *g and *m when going on. */
-typedef struct st_setup_spec {
-    const char *cmd, *usage;
-    long starts;               /* default --starts */
-    double T_max;              /* default --T-max, T_F */
-    int single_gamma;          /* --gamma takes one value */
-    const char *gamma_default; /* used when --gamma is absent (NULL: the lab file's) */
-    int check_dT;              /* --dT must not exceed --T-max */
-} st_setup_spec;
 
-int st_setup(const st_setup_spec *spec, int argc, char **argv, st_opts *o, double **g,
-             size_t *ng, dl_params *p, dl_model **m);
 
 extern const char st_help_common[];
 
@@ -83,6 +68,38 @@ int outdir_open(outdir *d, const char *cmd, const char *path);
 const char *outdir_file(outdir *d, const char *name);
 int outdir_commit(outdir *d, const char *cmd);
 void outdir_abort(outdir *d);
+
+/* What every single-figure statistics command does first: parse the options,
+ * refuse the figures-only ones, fill the command's defaults, read the gamma
+ * list (exactly one value when `single_gamma`) and build one model per
+ * gamma.  Returns -1 to go on, else the exit status (0 after --help); the
+ * caller frees *g and *m when going on. */
+typedef struct st_setup_spec {
+    const char *cmd, *usage;
+    long starts;               /* default --starts */
+    double T_max;              /* default --T-max, T_F */
+    int single_gamma;          /* --gamma takes one value */
+    const char *gamma_default; /* used when --gamma is absent (NULL: the lab file's) */
+    int check_dT;              /* --dT must not exceed --T-max */
+    int histogram_starts;      /* x0 = k/(N+1), k = 1..N; else k/N, k = 0..N-1 */
+} st_setup_spec;
+
+/* Everything a command needs before it runs the ensemble. */
+typedef struct st_job {
+    st_opts o;
+    double *g;           /* gamma/gamma_F values (ng) */
+    size_t ng;
+    dl_params p;         /* the parameters of the first model */
+    dl_model *m;         /* one model per gamma */
+    double *x0;          /* o.starts start positions, lambda_F */
+    outdir d;            /* the output folder when o.out */
+    dl_ens_config c;     /* defaults for p, with the solver and T_max set */
+} st_job;
+
+/* Also allocates the starts, opens the output folder and fills the ensemble
+ * configuration; st_job_free releases what it holds. */
+int st_setup(const st_setup_spec *spec, int argc, char **argv, st_job *j);
+void st_job_free(st_job *j);
 
 /* ---- ensemble with progress ---------------------------------------------- */
 int st_run(const st_opts *o, const char *label, dl_ens_config *c, const dl_model *models,
