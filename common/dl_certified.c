@@ -340,19 +340,38 @@ static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_fro
         if (!isfinite(ob[0]) || !isfinite(ob[1]) || !isfinite(ob[2]))
             return DL_CONTACT_FAILED;
         if (ob[0] <= 0.0 && o[0] <= 0.0) {
-            /* Started on the surface (a launch): look for a point of the
-             * step above it, which the bound already covers; none within
-             * tol means the droplet goes into the surface at once. */
-            while (ob[0] <= 0.0 && s > c->tol) {
+            /* Started on the surface (a launch, within depth of it): the
+             * motion decides, not the step length.  Into the surface (or
+             * along it with the curvature pointing into it): a contact at
+             * once.  Away from it: a hop, however short, is a flight; its
+             * highest point is near the apex w0/a0 of the local parabola,
+             * then halvings (the gap ~ w0 t is positive for small t). */
+            const int into = o[1] < 0.0 ||
+                             (o[1] == 0.0 && (o[2] < 0.0 || (o[2] == 0.0 && !(o[3] > 0.0))));
+            if (into) {
+                *t_hit = a;
+                return DL_CONTACT_HIT;
+            }
+            if (o[1] > 0.0 && o[2] < 0.0 && -o[1] / o[2] < s)
+                s = -o[1] / o[2];
+            b = a + s;
+            c->fn(P, b, ob);
+            ++*work;
+            for (int j = 0; j < 64 && !(ob[0] > 0.0) && a + 0.5 * s > a; j++) {
                 s *= 0.5;
                 b = a + s;
                 c->fn(P, b, ob);
                 ++*work;
             }
-            if (ob[0] <= 0.0) {
+            if (!(ob[0] > 0.0)) {
+                /* the rise stays below the gap's rounding: the droplet
+                 * cannot be told apart from the surface (the event loop
+                 * makes this a stick) */
                 *t_hit = a;
                 return DL_CONTACT_HIT;
             }
+            if (!isfinite(ob[1]) || !isfinite(ob[2]))
+                return DL_CONTACT_FAILED;
         } else if (ob[0] <= 0.0) {
             return refine(P, c, a, b, o[0], ob[0], t_hit, work);
         }
@@ -363,12 +382,44 @@ static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_fro
     return DL_CONTACT_FAILED;
 }
 
+/* The floor of the declared depth: below ~1e-12 Y the guarantee would be
+ * hollow even for a slow launch near the surface. */
 static double cert_depth(const dl_model *m)
 {
-    /* below ~1e-12 Y the gap's own rounding (|y| + G t^2/2 up to ~1.3e3
-     * at the 4 T_F window, times 1.1e-16) would make the guarantee hollow */
     return m->solver_tol > 1e-12 ? m->solver_tol : 1e-12;
 }
+
+/* The declared depth for one launch: the floor, or the gap's own rounding
+ * over the window, whichever is larger.  The direct form of the gap rounds
+ * by ~eps per term: |y - R*| + |vy| t + G t^2/2 for the parabola, and each
+ * sinusoid's phase 2 pi (p + f t) by 2 pi eps (1 + |f| t) turns, times its
+ * amplitude; 2 eps of all that at t = t_end bounds what the search can
+ * resolve.  A huge |vx| (|f| t_end ~ 1/eps) makes it large: cert_next then
+ * refuses the launch rather than declare a meaningless threshold. */
+static double path_rounding(const cpath *P, double t_end)
+{
+    const double fmax = P->wmax / TWO_PI;
+    const double mag = fabs(P->y_R) + fabs(P->vy) * t_end + 0.5 * P->G * t_end * t_end +
+                       P->M[0] * (1.0 + TWO_PI * (1.0 + fmax * t_end));
+    return 2.0 * DBL_EPSILON * mag;
+}
+
+static double path_depth(const dl_model *m, const cpath *P, double t_end)
+{
+    const double r = path_rounding(P, t_end), d = cert_depth(m);
+    return r > d ? r : d;
+}
+
+double dl_certified_depth(const dl_model *m, const dl_launch *L)
+{
+    cpath P;
+    path_init(m, L, &P);
+    return path_depth(m, &P, m->max_flight);
+}
+
+/* Deeper than this the declared threshold says nothing useful (the
+ * droplet's own size is ~R* ~ 1 Y): the launch is refused. */
+#define DEPTH_REFUSE 1e-3
 
 static dl_verdict flight_contact(const cpath *P, double t_from, double t_end, double depth,
                                  double tol, double *t_hit, long *work)
@@ -384,7 +435,9 @@ dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_
     long dummy = 0;
     cpath P;
     path_init(m, L, &P);
-    return flight_contact(&P, t_from, t_from + window, depth, tol, t_hit, work ? work : &dummy);
+    const double r = path_depth(m, &P, t_from + window);
+    return flight_contact(&P, t_from, t_from + window, depth > r ? depth : r, tol, t_hit,
+                          work ? work : &dummy);
 }
 
 static dl_verdict cert_first_contact(const dl_model *m, const dl_launch *L, double t_from,
@@ -393,7 +446,8 @@ static dl_verdict cert_first_contact(const dl_model *m, const dl_launch *L, doub
     long work = 0;
     cpath P;
     path_init(m, L, &P);
-    return flight_contact(&P, t_from, m->max_flight, cert_depth(m), m->solver_tol, t_hit, &work);
+    return flight_contact(&P, t_from, m->max_flight, path_depth(m, &P, m->max_flight),
+                          m->solver_tol, t_hit, &work);
 }
 
 /* L advanced by t along its horizontal motion and placed on the surface,
@@ -421,27 +475,50 @@ static dl_status cert_failed(const dl_sim *s, const char *what, dl_verdict v, dl
                    s->cur.vy, s->m->max_flight);
 }
 
-static dl_status cert_next(dl_sim *s, dl_event *ev, dl_err *err)
+/* Consecutive events of zero duration allowed: a contact at a launch is
+ * followed by a stick and possibly a lift-off at once; more means the same
+ * state repeats. */
+#define MAX_ZERO_RUN 4
+
+/* The stick that ends an accumulation (or a contact that cannot leave the
+ * surface): the droplet placed on the surface, riding it. */
+static void stick_event(dl_sim *s, double t, double x, int stop, dl_event *ev)
+{
+    const dl_model *m = s->m;
+    dl_launch n = s->cur;
+    n.T = dl_time_add(s->cur.T, t);
+    n.x = x;
+    if (stop)
+        n.vx = 0.0;
+    cpath P;
+    path_init(m, &n, &P);
+    n.y = P.psi0 + m->R;
+    n.vy = P.psi1;
+    ev->kind = DL_EV_STICK;
+    ev->state = n;
+    ev->t_flight = t;
+    s->cur = n;
+    s->phase = DL_PHASE_STUCK;
+    s->t_from = 0.0;
+    s->sticks++;
+}
+
+static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
 {
     const dl_model *m = s->m;
     const double tol = m->solver_tol, window = m->max_flight;
     memset(ev, 0, sizeof *ev);
     cpath P;
     if (s->phase == DL_PHASE_SETTLING) {
-        dl_launch n = on_surface(m, &s->cur, s->t_from);
-        ev->kind = DL_EV_STICK;
-        ev->state = n;
-        ev->t_flight = s->t_from;
-        s->cur = n;
-        s->phase = DL_PHASE_STUCK;
-        s->t_from = 0.0;
-        s->sticks++;
+        stick_event(s, s->t_from, s->settle_x, s->settle_stop, ev);
         return DL_OK;
     }
     if (s->phase == DL_PHASE_STUCK) {
         path_init(m, &s->cur, &P);
-        /* a dip of the contact force below zero shallower than 1e-9 G would
-         * lift the droplet by less than 1e-9 t^3: not a lift-off */
+        /* The lift-off depth is fixed, not tied to tol: a dip of the
+         * contact force per mass below zero shallower than 1e-9 G, which
+         * lasts ~sqrt(1e-9 G / |F''|), would lift the droplet by less than
+         * ~1e-9 G t^2 ~ 1e-12 Y: below any declared contact depth. */
         crossing c = {lift_eval, P.M[6], P.M[5], -P.M[4], 1e-9 * m->G, tol};
         double t_l;
         dl_verdict v = first_crossing(&P, &c, 0.0, window, &t_l, &s->work);
@@ -468,14 +545,31 @@ static dl_status cert_next(dl_sim *s, dl_event *ev, dl_err *err)
     }
     /* Flight (also the fall from rest and a flight after lift-off). */
     path_init(m, &s->cur, &P);
+    const double depth = path_depth(m, &P, window);
+    if (!(path_rounding(&P, window) <= DEPTH_REFUSE))
+        return dl_fail(err, DL_ENUMERIC,
+                       "certified solver: the launch at T = %.17g, x = %.17g (y = %.17g, vx = "
+                       "%.17g, vy = %.17g) is too fast for a certified search: the gap's "
+                       "rounding over the %g T_F window reaches %.3g Y (> %g Y)",
+                       dl_time_to_double(s->cur.T), s->cur.x, s->cur.y, s->cur.vx, s->cur.vy,
+                       window, path_rounding(&P, window), DEPTH_REFUSE);
+    if (depth > s->depth_max)
+        s->depth_max = depth;
     double t_hit;
-    dl_verdict v = flight_contact(&P, s->t_from, window, cert_depth(m), tol, &t_hit, &s->work);
+    dl_verdict v = flight_contact(&P, s->t_from, window, depth, tol, &t_hit, &s->work);
     if (v != DL_CONTACT_HIT)
         return cert_failed(s, "contact search", v, err);
     double o[4];
     gap_eval(&P, t_hit, o);
     const double w_in = -o[1]; /* approach rate, Y/T_F (> 0 for an approach) */
     const int first = s->phase == DL_PHASE_FIRST;
+    if (!(t_hit > s->t_from) && !(w_in > 0.0) && o[0] > -depth) {
+        /* A contact at the launch itself, on the surface, without an
+         * approach: no flight can be resolved (the law would hand back the
+         * same separating state, for ever).  The droplet sticks. */
+        stick_event(s, t_hit, s->cur.x + s->cur.vx * t_hit, 0, ev);
+        return DL_OK;
+    }
     dl_impact imp;
     dl_status st = dl_model_impact(m, &s->cur, t_hit, first, &imp, err);
     if (st != DL_OK)
@@ -492,26 +586,67 @@ static dl_status cert_next(dl_sim *s, dl_event *ev, dl_err *err)
     s->t_from = 0.0;
     /* Settling: the rebound is short and the surface holds the droplet
      * (a0 > 0), so the following flights shrink by e = w_out/w_in each: a
-     * geometric series of total 2 w_out / (a0 (1 - e)).  Its error from the
-     * change of a0 over the series is ~ M3 Sigma^2 / a0, kept below tol by
-     * the bound on Sigma. */
+     * geometric series of total t0 / (1 - e), t0 = 2 w_out / a0.  Its error
+     * from the change of a0 over the series is ~ M3 Sigma^2 / a0, kept below
+     * tol by the bound on Sigma.  e need not stay constant: with the
+     * author's Weber fits C_N rises as We falls along the tail, up to its
+     * clamp value C_N(We -> 0) (the gap-rate ratio is C_N to first order in
+     * the slope), so the total lies in [t0/(1-e), t0/(1-e_max)]: the
+     * midpoint is taken, and only when that interval is within 2 tol.
+     * Each bounce also scales the tangential velocity relative to the
+     * surface by e_T: with e_T < 1 (the fits never exceed 0.8) the summed
+     * bounces stop it, and the droplet rides with v_x = 0 (the surface
+     * moves vertically only), from x advanced by the series
+     * sum vx t0 (e e_T)^k = vx t0 / (1 - e e_T).  e_T = 1 keeps v_x. */
     cpath Q;
     path_init(m, &s->cur, &Q);
     const double w_out = Q.w0;
     if (!(w_out > 0.0)) {
-        s->phase = DL_PHASE_SETTLING; /* leaves into the surface: sticks at once */
+        /* leaves into the surface: sticks at once (a single impact: v_x
+         * as the law left it) */
+        s->phase = DL_PHASE_SETTLING;
+        s->settle_x = s->cur.x;
+        s->settle_stop = 0;
         ev->shadow_start = 1;
     } else if (Q.a0 > 0.0 && w_in > 0.0 && w_out < w_in) {
         const double e = w_out / w_in;
-        const double sigma = 2.0 * w_out / (Q.a0 * (1.0 - e));
+        const int fits = m->law == NULL || m->law == &dl_law_paper || m->e_normal < 0.0;
+        const double cn_max = fits ? dl_restitution_normal(DBL_MIN) : e;
+        const double e_max = e > cn_max ? e : cn_max;
+        const double t0 = 2.0 * w_out / Q.a0;
+        const double s_lo = t0 / (1.0 - e), s_hi = t0 / (1.0 - e_max);
+        const double sigma = 0.5 * (s_lo + s_hi);
         double sigma_max = Q.M[3] > 0.0 ? sqrt(tol * Q.a0 / Q.M[3]) : window;
         if (sigma_max > 1e-2 && Q.M[3] > 0.0)
             sigma_max = 1e-2;
-        if (sigma <= sigma_max) {
+        if (e_max < 1.0 && sigma <= sigma_max && s_hi - s_lo <= 2.0 * tol) {
+            const double e_t = imp.C_T;
             s->phase = DL_PHASE_SETTLING;
             s->t_from = sigma;
+            s->settle_stop = e_t < 1.0;
+            s->settle_x = s->cur.x + s->cur.vx * (e_t < 1.0 ? t0 / (1.0 - e * e_t) : sigma);
             ev->shadow_start = 1;
         }
+    }
+    return DL_OK;
+}
+
+static dl_status cert_next(dl_sim *s, dl_event *ev, dl_err *err)
+{
+    const dl_sim keep = *s;
+    dl_status st = cert_step(s, ev, err);
+    if (st != DL_OK)
+        return st;
+    if (ev->t_flight > 0.0) {
+        s->zero_run = 0;
+    } else if (++s->zero_run > MAX_ZERO_RUN) {
+        const int run = s->zero_run;
+        *s = keep;
+        return dl_fail(err, DL_ENUMERIC,
+                       "certified solver: no progress: %d events of zero duration in a row at "
+                       "T = %.17g, x = %.17g, y = %.17g, vx = %.17g, vy = %.17g",
+                       run, dl_time_to_double(s->cur.T), s->cur.x, s->cur.y, s->cur.vx,
+                       s->cur.vy);
     }
     return DL_OK;
 }

@@ -51,25 +51,41 @@ typedef struct dl_solver {
 extern const dl_solver dl_solver_paper;
 
 /* The certified solver (dl_certified.c): the first contact after a launch
- * with the guarantee that no dip deeper than max(m->solver_tol, 1e-12) Y is
- * skipped, from a bound on the gap's third derivative along the path (the
+ * with the guarantee that no dip deeper than dl_certified_depth() is skipped
+ * (max(m->solver_tol, 1e-12) Y, or the gap's rounding over the window when
+ * larger: 2 eps (|y - R*| + |vy| t_end + G t_end^2/2 + M0 (1 + 2 pi (1 + |f|
+ * t_end))), M0 the sum of the sinusoids' amplitudes, |f| the largest of their
+ * frequencies 1 +- vx, 2 along the path; a launch for which that exceeds 1e-3 Y
+ * is refused with DL_ENUMERIC), from a bound on the gap's third derivative along the path (the
  * flight is a parabola, the surface three sinusoids along it), refined by a
  * safeguarded Newton iteration that keeps the root bracketed to m->solver_tol
  * in time.  Its event loop replaces shadowing by analytic sticking: a settling
  * sequence of impacts is summed as a geometric series, the droplet then rides
- * the surface (keeping v_x) and lifts off when G + d2Psi/dT2 along its path
- * turns negative.  A rebound into the surface (the paper law's shadowing
- * case, also after the first impact; e_N = 0) sticks at once. */
+ * the surface and lifts off when G + d2Psi/dT2 along its path turns negative.
+ * The summed bounces scale the tangential velocity relative to the surface by
+ * e_T each: with e_T < 1 the droplet rides with v_x = 0 (e_T = 1 keeps v_x),
+ * independent of the tolerance.  A rebound into the surface (the paper law's
+ * shadowing case, also after the first impact; e_N = 0) sticks at once,
+ * keeping v_x; so does a launch on the surface that does not approach it and
+ * whose hop cannot be resolved above the gap's rounding.  A launch on the
+ * surface moving away from it always flies (however short the hop), so time
+ * advances; more than a few events of zero duration in a row are a
+ * DL_ENUMERIC "no progress" error, never an endless loop. */
 extern const dl_solver dl_solver_certified;
 
 /* The certified search with explicit settings: the first t in (t_from,
- * t_from + window] where the gap of L is <= 0, no dip deeper than `depth` (Y)
+ * t_from + window] where the gap of L is <= 0, no dip deeper than `depth` (Y,
+ * raised to the gap's rounding of dl_certified_depth when that is larger)
  * skipped, refined to `tol` (T_F).  *work counts gap evaluations (may be
  * NULL).  A launch already deeper than `depth` below the surface is a hit at
  * t_from. */
 dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_from,
                                 double window, double depth, double tol, double *t_hit,
                                 long *work);
+
+/* The declared depth threshold of the certified solver for a flight from L
+ * over m->max_flight, Y (see dl_solver_certified). */
+double dl_certified_depth(const dl_model *m, const dl_launch *L);
 
 const dl_solver *dl_solver_find(const char *name);
 /* The known solver names, comma separated, into buf. */
@@ -115,6 +131,12 @@ typedef struct dl_sim {
     long sticks;      /* certified: accumulations finished analytically */
     long liftoffs;    /* certified */
     long work;        /* certified: gap evaluations so far (bounded work per event) */
+    int zero_run;     /* certified: consecutive events of zero duration (a cap turns an
+                         endless repetition into DL_ENUMERIC) */
+    double settle_x;  /* certified, settling: x at the stick, lambda_F */
+    int settle_stop;  /* certified, settling: 1 when the summed bounces stop the
+                         tangential motion (e_T < 1) */
+    double depth_max; /* certified: the largest depth threshold used so far, Y */
 } dl_sim;
 
 /* The paper's start: rest at 1.1 (A* + 1) above x0, at time T0. */

@@ -166,8 +166,13 @@ static int simulate(const sim_opts *o)
             dl_x_to_mm(&p, o->x0),
             dl_x_to_mm(&p, x_end), x_end - o->x0);
     if (solver->depth_threshold)
-        fprintf(sum, "  %s solver: no contact deeper than %.3g Y skipped, impact times to %.3g T_F\n",
-                solver->name, solver->depth_threshold(&m), m.solver_tol);
+        fprintf(sum,
+                "  %s solver: no contact deeper than %.3g Y skipped (max(tol, 1e-12 Y, the gap's "
+                "rounding over the flight window)), impact times to %.3g T_F\n",
+                solver->name,
+                s.depth_max > solver->depth_threshold(&m) ? s.depth_max
+                                                          : solver->depth_threshold(&m),
+                m.solver_tol);
     if (s.sticks || s.liftoffs)
         fprintf(sum, "  %ld stick(s) (settling summed analytically), %ld lift-off(s)\n", s.sticks,
                 s.liftoffs);

@@ -303,14 +303,60 @@ static void test_long_run_phase(void **state)
 
 /* ---- random states: never NaN, never endless ---- */
 
+/* 30 events from L: each ends in DL_OK with a finite state, or in
+ * DL_ENUMERIC/DL_EINVAL with a message (then the run stops).  Time never
+ * goes back, and at most 4 events in a row have zero duration (a contact at
+ * a launch, its stick, its lift-off): the loop cannot repeat one state.
+ * Returns 1 when the run ended in an error. */
+static int random_run(const dl_model *m, const dl_launch *L, long *ok)
+{
+    dl_sim s;
+    dl_sim_start_state(&s, m, &dl_solver_certified, L);
+    int zero = 0;
+    for (int k = 0; k < 30; k++) {
+        dl_event ev;
+        dl_err err;
+        const long w0 = s.work;
+        const dl_launch prev = s.cur;
+        dl_status st = dl_sim_next(&s, &ev, &err);
+        /* bounded work per event: one search and one refinement at most
+         * (the caps of dl_certified.c: 2e5 steps + 64 probes, 200
+         * iterations + 2 confirmations) */
+        assert_true(s.work - w0 <= 200000 + 64 + 400);
+        if (st != DL_OK) {
+            if (getenv("VERBOSE_SOLVER"))
+                fprintf(stderr, "%s\n", err.msg);
+            assert_true(st == DL_ENUMERIC || st == DL_EINVAL);
+            assert_true(strlen(err.msg) > 10);
+            /* 1: the flight outlasts the 4 T_F window (energy pumped in
+             * above the Faraday threshold) or the launch is refused; 2:
+             * anything else (a failed or unconverged search) */
+            return strstr(err.msg, "no event within the window") || strstr(err.msg, "too fast")
+                       ? 1 : 2;
+        }
+        assert_true(isfinite(ev.state.x) && isfinite(ev.state.y) && isfinite(ev.state.vx) &&
+                    isfinite(ev.state.vy) && isfinite(ev.state.T.frac));
+        const double dT = dl_time_diff(ev.state.T, prev.T);
+        assert_true(dT >= 0.0);
+        zero = dT > 0.0 ? 0 : zero + 1;
+        if (zero > 4)
+            fail_msg("no progress: %d zero-length events in a row at T = %.17g", zero,
+                     T_of(&ev));
+        ++*ok;
+    }
+    return 0;
+}
+
 static void test_random_states(void **state)
 {
     (void)state;
     gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(r, 777);
     long ok = 0, failed = 0;
-    for (int i = 0; i < 400; i++) {
+    const int runs = 1200;
+    for (int i = 0; i < runs; i++) {
         dl_model m;
+        /* tolerances 1e-14 to 1e-2 T_F (log-uniform) */
         model_ratio(&m, 2.0 * gsl_rng_uniform(r), pow(10.0, -14.0 + 12.0 * gsl_rng_uniform(r)));
         m.law = gsl_rng_uniform(r) < 0.5 ? &dl_law_paper : &dl_law_classic;
         if (m.law == &dl_law_classic && gsl_rng_uniform(r) < 0.5) {
@@ -321,36 +367,65 @@ static void test_random_states(void **state)
         L.T.whole = (int64_t)gsl_rng_uniform_int(r, 10000000);
         L.T.frac = gsl_rng_uniform(r);
         L.x = 200.0 * (gsl_rng_uniform(r) - 0.5);
-        L.y = 150.0 * gsl_rng_uniform(r) - 50.0;
         L.vx = 10.0 * (gsl_rng_uniform(r) - 0.5);
         L.vy = 400.0 * (gsl_rng_uniform(r) - 0.5); /* flights within the 4 T_F window */
-        dl_sim s;
-        dl_sim_start_state(&s, &m, &dl_solver_certified, &L);
-        for (int k = 0; k < 30; k++) {
-            dl_event ev;
-            dl_err err;
-            long w0 = s.work;
-            dl_status st = dl_sim_next(&s, &ev, &err);
-            /* bounded work per event: one search and one refinement at most
-             * (the caps of dl_certified.c: 2e5 steps, 200 iterations) */
-            assert_true(s.work - w0 <= 200000 + 400);
-            if (st != DL_OK) {
-                if (getenv("VERBOSE_SOLVER"))
-                    fprintf(stderr, "%s\n", err.msg);
-                assert_int_equal(st, DL_ENUMERIC);
-                assert_true(strlen(err.msg) > 10);
-                failed++;
-                break;
-            }
-            assert_true(isfinite(ev.state.x) && isfinite(ev.state.y) && isfinite(ev.state.vx) &&
-                        isfinite(ev.state.vy) && isfinite(ev.state.T.frac));
-            ok++;
+        dl_surf sf;
+        dl_surface(&m, L.T.frac, L.x, &sf);
+        const double u = gsl_rng_uniform(r);
+        if (u < 0.3) {
+            /* on the surface (to rounding), leaving it slowly: hops that
+             * return within ~tol, the case that once looped for ever */
+            L.y = sf.psi + m.R;
+            L.vy = sf.psi_T + sf.psi_x * L.vx + 2.0 * gsl_rng_uniform(r);
+        } else {
+            L.y = 150.0 * gsl_rng_uniform(r) - 50.0;
+        }
+        const int rc = random_run(&m, &L, &ok);
+        failed += rc != 0;
+        if (rc == 2)
+            fail_msg("run %d: the certified search itself failed (see VERBOSE_SOLVER=1)", i);
+    }
+    /* the hop-within-tol launch of the regression report, at its tolerance */
+    {
+        dl_model m;
+        model_ratio(&m, 0.17580276820808649, 0.00600805);
+        m.law = &dl_law_classic;
+        m.e_normal = 0.81732;
+        m.e_tangential = 0.981666;
+        dl_launch L = {dl_time_make(12.153632354563742), -122.00889010876762,
+                       6.7439229874998841, -0.047337161131611363, 7.9439360689166412};
+        long ok1 = 0;
+        assert_int_equal(random_run(&m, &L, &ok1), 0);
+        assert_int_equal(ok1, 30);
+    }
+    /* non-finite and huge inputs: a clear error (or a finite answer), never
+     * NaN, never a hang */
+    static const double bad[] = {NAN, INFINITY, -INFINITY, 1e300, -1e300, 1e20, 1e15};
+    long bad_failed = 0, bad_runs = 0;
+    for (size_t b = 0; b < sizeof bad / sizeof bad[0]; b++) {
+        for (int field = 0; field < 4; field++) {
+            dl_model m;
+            model_ratio(&m, 1.047, 1e-10);
+            dl_launch L = {dl_time_make(0.25), 0.3, 2.0 + m.R + m.A + m.gamma, 0.1, 5.0};
+            double *f[] = {&L.x, &L.y, &L.vx, &L.vy};
+            *f[field] = bad[b];
+            long ok2 = 0;
+            bad_failed += random_run(&m, &L, &ok2) != 0;
+            bad_runs++;
         }
     }
     gsl_rng_free(r);
-    /* most random states simply bounce; a few end with a clear error */
-    assert_true(ok > 400 * 20);
-    (void)failed;
+    if (getenv("VERBOSE_SOLVER"))
+        fprintf(stderr, "random states: %ld events, %ld of %d runs failed; bad inputs: %ld of %ld "
+                        "failed\n", ok, failed, runs, bad_failed, bad_runs);
+    /* most random states simply bounce; the runs that end in an error end
+     * with a flight longer than the 4 T_F window: gamma/gamma_F up to 2
+     * pumps energy in, and ~1/3 of the runs (32% measured) reach
+     * vy > 2 G within 30 events; half would mean a broken search */
+    assert_true(ok > (long)runs * 18);
+    assert_true(failed <= runs / 2);
+    /* every non-finite input is refused (a NaN/inf in any field) */
+    assert_true(bad_failed >= 3 * 4);
 }
 
 /* ---- the grazing set ---- */

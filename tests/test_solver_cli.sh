@@ -53,13 +53,30 @@ bad=$(awk -F, -v T0="$T0" -v v="$vy0" '
     END { if (n < 19) print "only " n " impacts" }' <<<"$out")
 [ -z "$bad" ] || fail "the period-1 orbit was not reproduced: $bad"
 
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+
+# Regression: a launch leaving the surface (gap rate 0.508 Y/T_F) whose hop
+# returns within ~tol used to be taken for a contact at t = 0, which the
+# classic law handed back unchanged: the event loop repeated it for ever.
+# It must finish (timeout is only a safety net: the exit status is checked,
+# no time is measured) with time advancing over the whole run.
+out=$(timeout ${HOP_TIMEOUT:-120} "$DROPLAB" simulate --solver certified --tol 0.00600805 --law classic \
+    --restitution-normal 0.81732 --restitution-tangential 0.981666 \
+    --gamma 0.17580276820808649 --T0 12.153632354563742 --x0 -122.00889010876762 \
+    --y0 6.7439229874998841 --vx0 -0.047337161131611363 --vy0 7.9439360689166412 \
+    --T-max 1 --impacts - 2>"$dir/hop.err")
+rc=$?
+[ "$rc" -eq 0 ] || fail "the hop-within-tol launch exited $rc (124: it hung): $(cat "$dir/hop.err")"
+last=$(awk -F, '/^#/ || /^kind/ { next } /^[a-z]/ { T = $2 } END { print T }' <<<"$out")
+awk -v T="$last" 'BEGIN { exit !(T >= 12.153632354563742 + 0.9) }' ||
+    fail "the hop-within-tol run stopped at T = $last (want >= T0 + 0.9)"
+
 # The bench suite (smoke size): JSON on stdout, CSV and PNG in --out, and
 # the certified settings never miss a grazing dip deeper than their threshold.
 # (fontconfig's cache, loaded by cairo for the labels, is never freed: the
 # sanitizer build is told so, see tests/lsan-fontconfig.supp)
 export LSAN_OPTIONS="suppressions=$PWD/tests/lsan-fontconfig.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
-dir=$(mktemp -d)
-trap 'rm -rf "$dir"' EXIT
 json=$("$DROPLAB" bench --suite solver --quick --json --out "$dir" 2>/dev/null) ||
     fail "bench --suite solver exited $?"
 grep -q '"suite": "solver"' <<<"$json" || fail "bench JSON lacks the suite name"
