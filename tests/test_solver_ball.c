@@ -250,6 +250,49 @@ static void test_accumulation_static(void **state)
     ASSERT_CLOSE("still resting one window later", T_stick + m.max_flight, T_of(&ev), 1e-9);
 }
 
+/* The same floor with a sideways launch: each bounce scales v_x by e_T, so
+ * the explicit flights and the summed tail carry the droplet a distance
+ * vx (t1 + (2 v/G) e e_T / (1 - e e_T)) and it rides off with v_x = 0; with
+ * e_T = 1 it keeps v_x exactly (the floor is flat: the law's tangential
+ * part is v_x itself).  Both independent of the tolerance. */
+static void test_stick_tangential(void **state)
+{
+    (void)state;
+    const double tols[] = {1e-6, 1e-9, 1e-13};
+    const double h = 10.0, T0 = 0.2, vx = 0.3;
+    for (int et = 0; et < 2; et++) {
+        for (int k = 0; k < 3; k++) {
+            dl_model m;
+            model_ball(&m, 0.0, E_REST, tols[k]);
+            m.e_tangential = et ? 1.0 : E_REST;
+            dl_launch L = {dl_time_make(T0), 0.1, m.R + h, vx, 0.0};
+            dl_sim s;
+            dl_event ev;
+            dl_sim_start_state(&s, &m, &dl_solver_certified, &L);
+            do {
+                next_ok(&s, &ev);
+                assert_true(s.impacts < 100);
+            } while (ev.kind != DL_EV_STICK);
+            const double t1 = sqrt(2.0 * h / m.G), v = m.G * t1, e = E_REST;
+            const double e_t = m.e_tangential;
+            if (et) {
+                assert_true(ev.state.vx == vx);
+                continue;
+            }
+            assert_true(ev.state.vx == 0.0);
+            /* x: exact in the summed tail; the explicit flights end within
+             * ~tol (on the time of each of the few impacts) of the series,
+             * 1e-12 + 10 vx tol */
+            const double x_stick = 0.1 + vx * (t1 + 2.0 * v / m.G * e * e_t / (1.0 - e * e_t));
+            ASSERT_CLOSE("x at the stick", x_stick, ev.state.x, 1e-12 + 10.0 * vx * tols[k]);
+            /* riding: the next events keep x and v_x = 0 */
+            next_ok(&s, &ev);
+            assert_true(ev.state.vx == 0.0);
+            ASSERT_CLOSE("x while riding", x_stick, ev.state.x, 1e-12 + 10.0 * vx * tols[k]);
+        }
+    }
+}
+
 /* On the vibrating plate the series is summed once the rest of it is short
  * (its error ~ M3 Sigma^2 / a0 is kept below the tolerance): finishing it at
  * tol 1e-8 and 1e-13 (more explicit bounces) gives the same stick time to
@@ -290,6 +333,7 @@ int main(void)
         cmocka_unit_test(test_liftoff_phase),
         cmocka_unit_test(test_accumulation_static),
         cmocka_unit_test(test_accumulation_vibrating),
+        cmocka_unit_test(test_stick_tangential),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
