@@ -289,10 +289,37 @@ static dl_verdict refine(const cpath *P, const crossing *c, double lo, double hi
             dx = t - tn;
         }
         dx_old = fabs(dx);
-        if (fabs(tn - t) <= 0.25 * c->tol || hi - lo <= c->tol || tn <= lo || tn >= hi) {
+        if (hi - lo <= c->tol) {
             *t_hit = tn < lo ? lo : (tn > hi ? hi : tn);
             return DL_CONTACT_HIT;
         }
+        if (fabs(tn - t) <= 0.25 * c->tol) {
+            /* A small Newton step is no proof by itself: confirm it by
+             * bracketing tn within tol (two evaluations), else go on. */
+            const double pl = tn - 0.5 * c->tol, ph = tn + 0.5 * c->tol;
+            if (pl > lo) {
+                c->fn(P, pl, o);
+                ++*work;
+                if (o[0] > 0.0)
+                    lo = pl;
+                else
+                    hi = pl;
+            }
+            if (ph < hi) {
+                c->fn(P, ph, o);
+                ++*work;
+                if (o[0] > 0.0)
+                    lo = ph;
+                else
+                    hi = ph;
+            }
+            if (hi - lo <= c->tol) {
+                *t_hit = tn < lo ? lo : (tn > hi ? hi : tn);
+                return DL_CONTACT_HIT;
+            }
+        }
+        if (!(tn > lo && tn < hi))
+            tn = 0.5 * (lo + hi);
         t = tn;
     }
     *t_hit = 0.5 * (lo + hi);

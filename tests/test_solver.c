@@ -6,6 +6,7 @@
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_roots.h>
 #include <gsl/gsl_rng.h>
+#include <float.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -59,11 +60,11 @@ static void test_paper_vectors(void **state)
 static void run_checked(dl_sim *s, int n)
 {
     const dl_model *m = s->m;
-    const double depth = dl_solver_certified.depth_threshold(m);
     dl_event ev;
     for (int k = 0; k < n; k++) {
         const dl_launch prev = s->cur;
         const dl_phase phase = s->phase;
+        const double depth = dl_certified_depth(m, &prev);
         next_ok(s, &ev);
         const dl_launch *L = &ev.state;
         assert_true(isfinite(L->x) && isfinite(L->y) && isfinite(L->vx) && isfinite(L->vy) &&
@@ -428,6 +429,43 @@ static void test_random_states(void **state)
     assert_true(bad_failed >= 3 * 4);
 }
 
+/* ---- the declared depth covers the gap's rounding ---- */
+
+static void test_depth_scaling(void **state)
+{
+    (void)state;
+    dl_model m;
+    model_ratio(&m, 1.047, 1e-12);
+    /* a launch near the surface: the floor max(tol, 1e-12) (the rounding
+     * bound 2 eps (|y| + |vy| t + G t^2/2 + M0 (1 + 2 pi (1 + f t))) at
+     * t = 4 is ~1e-12 for these magnitudes) */
+    dl_launch L = {dl_time_make(0.3), 0.2, m.R + 1.0, 0.1, 5.0};
+    const double d0 = dl_certified_depth(&m, &L);
+    assert_true(d0 >= 1e-12 && d0 < 1e-11);
+    /* a launch 1e6 Y up: its height alone rounds by 1e6 eps = 2.2e-10 Y,
+     * and the declared depth must say so */
+    L.y = 1e6;
+    const double d1 = dl_certified_depth(&m, &L);
+    assert_true(d1 >= 2.0 * DBL_EPSILON * 1e6);
+    assert_true(d1 < 1e-8);
+    /* |vx| = 1e13: the phases 2 pi (1 + vx) t round by ~1e-2 turns: the
+     * launch is refused with a message, not searched */
+    L.y = m.R + 1.0;
+    L.vx = 1e13;
+    assert_true(dl_certified_depth(&m, &L) > 1e-3);
+    dl_sim s;
+    dl_event ev;
+    dl_err err;
+    dl_sim_start_state(&s, &m, &dl_solver_certified, &L);
+    assert_int_equal(dl_sim_next(&s, &ev, &err), DL_ENUMERIC);
+    assert_non_null(strstr(err.msg, "too fast"));
+    assert_true(s.cur.vx == 1e13); /* the state is unchanged */
+    /* a tolerance above the rounding is the declared depth */
+    model_ratio(&m, 1.047, 1e-6);
+    L.vx = 0.1;
+    assert_true(dl_certified_depth(&m, &L) == 1e-6);
+}
+
 /* ---- the grazing set ---- */
 
 /* Psi along the path X = x + vx t and its time derivatives, from the product
@@ -522,7 +560,9 @@ static void test_grazing_set(void **state)
             double t_ref = 0.0, slope = 1.0;
             assert_true(grazing_launch(r, &m, dip, &L, &t_ref, &slope));
             for (int k = 0; k < 3; k++) {
-                const double depth = tols[k] > 1e-12 ? tols[k] : 1e-12; /* as declared */
+                /* as declared: the tolerance, 1e-12 or the gap's rounding */
+                const double dr = dl_certified_depth(&m, &L);
+                const double depth = tols[k] > dr ? tols[k] : dr;
                 double t;
                 dl_verdict v = dl_certified_contact(&m, &L, 0.0, 4.0, depth, tols[k], &t, NULL);
                 if (dip <= depth)
@@ -534,6 +574,12 @@ static void test_grazing_set(void **state)
                  * (~1e-14 Y) over the slope at the root */
                 const double allow = tols[k] + 2e-14 / slope;
                 ASSERT_CLOSE("certified contact time vs the reference", t_ref, t, allow);
+                /* the refinement's contract: the root bracketed within tol
+                 * around t (the gap above the surface tol before it, at or
+                 * below it tol after, to the gap's rounding 1e-14 Y) */
+                if (dl_gap(&m, &L, t - tols[k]) < -1e-14 || dl_gap(&m, &L, t + tols[k]) > 1e-14)
+                    fail_msg("tol %g: the contact at %.17g is not bracketed within tol", tols[k],
+                             t);
             }
             /* paper mode at dt = 1e-3: its misses are counted (a miss is a
              * contact found far from the dip, later) */
@@ -561,6 +607,7 @@ int main(void)
         cmocka_unit_test(test_symmetries),
         cmocka_unit_test(test_long_run_phase),
         cmocka_unit_test(test_random_states),
+        cmocka_unit_test(test_depth_scaling),
         cmocka_unit_test(test_grazing_set),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
