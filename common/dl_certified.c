@@ -462,7 +462,7 @@ dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_
     long dummy = 0;
     cpath P;
     path_init(m, L, &P);
-    const double r = path_depth(m, &P, t_from + window);
+    const double r = path_rounding(&P, t_from + window);
     return flight_contact(&P, t_from, t_from + window, depth > r ? depth : r, tol, t_hit,
                           work ? work : &dummy);
 }

@@ -1,21 +1,30 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
-/* Contact solvers: cost against accuracy (issue: solver, part a).
+/* Contact solvers: cost against accuracy (issue: solver).
  *
- * Each setting finds the first contact after the same launches:
+ * (a) Each setting finds the first contact after the same launches:
  *  - random launches from the surface (A* in [0, 13], gamma* in [4.29, 4.5],
  *    v_x in [-0.5, 0.5] lambda_F/T_F, leaving at 1..60 Y/T_F);
  *  - grazing launches built so that the gap has a minimum of -dip at a known
  *    time, dips log-uniform in [1e-12, 1e-2] Y, with no earlier contact.
- * The reference is the certified search at depth 1e-13 Y and tolerance
- * 1e-14 T_F, polished by Newton steps in long double on the product form of
- * the surface (model.md), so that it does not share the solver's gap code.
+ * The reference shares no code with either solver: the gap in long double
+ * on the product form of the surface (model.md), scanned on a 1e-3 T_F grid
+ * in which an interval whose ends are both above C h^2/8 (C = G + M2 bounds
+ * |h''| along the path) cannot hold a contact, and any other interval is
+ * split in eight down to 1e-10 T_F; the first bracketed sign change is
+ * bisected and polished by Newton in long double.  A launch whose scan ends
+ * on an unresolved touch is a reference failure: counted, not discarded.
  * A contact is "missed" when a setting returns none or one more than 1e-3
  * T_F away from the reference (it skipped the first contact).
- * Cost: time per search; and whole trajectories (paper law, gamma/gamma_F =
- * 1.047, T = 80) for ns per impact and trajectories per second.
- * TODO(issue 3b): ensemble statistics (velocity spread, diffusivity at
- * 1.047) against the finest setting, once the statistics module lands. */
+ * Cost: time per search (best of the same number of passes for every
+ * setting), and whole trajectories (paper law, gamma/gamma_F = 1.047,
+ * T = 80): ns per impact, ns per simulated T_F, trajectories per second.
+ * (b) Ensemble statistics at gamma/gamma_F = 1.047 (dl_ensemble_run):
+ * velocity spread and D with bootstrap intervals over the starts, each
+ * setting against the finest of its own family (paper against paper
+ * dt=1e-4, certified against certified 1e-12).  Paper mode (shadowing with
+ * frozen x) and the certified loop (sticking and lift-off) are different
+ * models, so their statistics are not expected to agree with each other. */
 #include <cairo.h>
 #include <gsl/gsl_rng.h>
 #include <gsl/gsl_sort.h>
@@ -26,28 +35,44 @@
 
 #include "bench.h"
 #include "cli.h"
+#include "dl_ensemble.h"
 #include "dl_io.h"
 #include "dl_sim.h"
 
 typedef struct setting {
     const char *label;
     int certified;
-    double dt;  /* paper: search step, T_F (bisection to the paper's 1e-4 Y) */
-    double tol; /* certified: tolerance, T_F (depth max(tol, 1e-12) Y) */
+    double dt;  /* paper: search step, T_F */
+    double ptol;/* paper: bisection tolerance on the gap, Y */
+    double tol; /* certified: tolerance, T_F (depth max(tol, 1e-12) Y or the rounding) */
+    int ref;    /* index of the finest setting of its family (ensemble statistics) */
 } setting;
 
+/* paper: the issue's dt grid at the author's tolerance 1e-4 Y, and finer
+ * tolerances, so that "equal accuracy" can be judged; certified 1e-6..1e-12 */
 static const setting settings[] = {
-    {"paper dt=1e-2", 0, 1e-2, 0.0},      {"paper dt=1e-3", 0, 1e-3, 0.0},
-    {"paper dt=1e-4", 0, 1e-4, 0.0},      {"certified tol=1e-6", 1, 0.0, 1e-6},
-    {"certified tol=1e-8", 1, 0.0, 1e-8}, {"certified tol=1e-10", 1, 0.0, 1e-10},
-    {"certified tol=1e-12", 1, 0.0, 1e-12},
+    {"paper dt=1e-2", 0, 1e-2, 1e-4, 0.0, 4},
+    {"paper dt=1e-3", 0, 1e-3, 1e-4, 0.0, 4},
+    {"paper dt=1e-3 ytol=1e-8", 0, 1e-3, 1e-8, 0.0, 4},
+    {"paper dt=1e-3 ytol=1e-12", 0, 1e-3, 1e-12, 0.0, 4},
+    {"paper dt=1e-4", 0, 1e-4, 1e-4, 0.0, 4},
+    {"paper dt=1e-4 ytol=1e-12", 0, 1e-4, 1e-12, 0.0, 4},
+    {"certified tol=1e-6", 1, 0.0, 0.0, 1e-6, 9},
+    {"certified tol=1e-8", 1, 0.0, 0.0, 1e-8, 9},
+    {"certified tol=1e-10", 1, 0.0, 0.0, 1e-10, 9},
+    {"certified tol=1e-12", 1, 0.0, 0.0, 1e-12, 9},
 };
 #define NSET (sizeof settings / sizeof settings[0])
+#define PAPER_DT3 1 /* the issue's yardstick: paper dt = 1e-3 */
+/* every setting: the fastest of this many passes (the machine is shared:
+ * the minimum is the least disturbed measurement) */
+#define PASSES 3
 
 typedef struct sample {
     double A, gamma; /* A*, gamma* of this launch */
     dl_launch L;
     double t_ref;    /* first contact, T_F */
+    int ref_ok;      /* the reference resolved the first contact */
     double dip;      /* grazing: depth of the minimum, Y (0 for random launches) */
 } sample;
 
@@ -55,12 +80,17 @@ typedef struct result {
     double ns_search;       /* per first-contact search */
     double evals;           /* certified: gap evaluations per search (random launches) */
     double ns_impact;       /* per impact in whole trajectories */
+    double ns_TF;           /* per simulated T_F in whole trajectories */
     double traj_per_s;
     double med[2], p99[2], max[2]; /* |t - t_ref| over the contacts found, T_F */
     long missed[2];         /* [0] random, [1] grazing */
     long missed_1e6;        /* grazing dips deeper than 1e-6 Y missed */
     long missed_deep;       /* grazing dips deeper than the declared threshold missed */
     long traj_failures;     /* trajectories that ended on an error before T = 80 */
+    /* (b) ensemble statistics */
+    dl_interval vsd, D;     /* velocity spread, cm/s; D (paper convention), lambda_F^2/T_F */
+    int ens_ok;
+    double ens_s;           /* wall time of the ensemble, s */
 } result;
 
 static double depth_of(const setting *s) { return s->tol > 1e-12 ? s->tol : 1e-12; }
@@ -74,10 +104,13 @@ static int search(const setting *s, dl_model *m, const sample *x, double *t, lon
         v = dl_certified_contact(m, &x->L, 0.0, m->max_flight, depth_of(s), s->tol, t, work);
     else {
         m->dt = s->dt;
+        m->tol = s->ptol;
         v = dl_solver_paper.first_contact(m, &x->L, 0.0, t);
     }
     return v == DL_CONTACT_HIT || (!s->certified && v == DL_CONTACT_UNCONVERGED);
 }
+
+/* ---- the independent reference ---- */
 
 /* The gap and its rate in long double, product form of model.md. */
 static void gap_ld(const dl_model *m, const dl_launch *L, long double t, long double *h,
@@ -94,28 +127,109 @@ static void gap_ld(const dl_model *m, const dl_launch *L, long double t, long do
     *h1 = L->vy - m->G * t - (pT + px * L->vx);
 }
 
+static long double gap_l(const dl_model *m, const dl_launch *L, long double t)
+{
+    long double h, h1;
+    gap_ld(m, L, t, &h, &h1);
+    return h;
+}
+
+/* Scan state: C bounds |h''| along the path; `lo` is the left end of a
+ * bracket once found. */
+typedef struct rscan {
+    const dl_model *m;
+    const dl_launch *L;
+    long double C;
+    int unresolved;
+} rscan;
+
+/* The first t in [a, b] with h(t) <= 0, given h(a) = ha > 0, h(b) = hb:
+ * 1 and the bracket [*lo, *hi] when found, 0 when none (proven by the
+ * curvature bound), and r->unresolved set when a touch stays ambiguous. */
+static int rscan_interval(rscan *r, long double a, long double b, long double ha, long double hb,
+                          long double *lo, long double *hi)
+{
+    const long double h = b - a;
+    if (hb <= 0.0L) {
+        /* a crossing in [a, b]; an earlier double crossing would need a
+         * dip between: excluded below before accepting this bracket */
+    } else if ((ha < hb ? ha : hb) > r->C * h * h / 8.0L) {
+        return 0;
+    }
+    if (h < 1e-10L) {
+        if (hb <= 0.0L) {
+            *lo = a;
+            *hi = b;
+            return 1;
+        }
+        r->unresolved = 1;
+        return 0;
+    }
+    long double pa = a, pha = ha;
+    for (int k = 1; k <= 8; k++) {
+        const long double q = k == 8 ? b : a + h * k / 8.0L, hq = k == 8 ? hb : gap_l(r->m, r->L, q);
+        if (rscan_interval(r, pa, q, pha, hq, lo, hi))
+            return 1;
+        if (r->unresolved)
+            return 0;
+        pa = q;
+        pha = hq;
+    }
+    return 0;
+}
+
 static int reference(dl_model *m, sample *x)
 {
     m->A = x->A;
     m->gamma = x->gamma;
-    double t;
-    if (dl_certified_contact(m, &x->L, 0.0, m->max_flight, 1e-13, 1e-14, &t, NULL) !=
-        DL_CONTACT_HIT)
-        return 0;
-    long double tl = t;
-    for (int i = 0; i < 4; i++) {
-        long double h, h1;
-        gap_ld(m, &x->L, tl, &h, &h1);
-        if (h1 == 0.0L)
-            break;
-        long double d = h / h1;
-        if (fabsl(d) > 1e-9L)
-            break; /* not in Newton's basin: keep the certified root */
-        tl -= d;
+    const dl_launch *L = &x->L;
+    long double M2 = 0.0L;
+    const long double w = 2.0L * 3.141592653589793238462643383279502884L;
+    const long double f[3] = {1.0L + L->vx, 1.0L - L->vx, 2.0L};
+    const long double amp[3] = {0.5L * m->A, 0.5L * m->A, m->gamma};
+    for (int i = 0; i < 3; i++)
+        M2 += amp[i] * (w * f[i]) * (w * f[i]);
+    rscan r = {m, L, (long double)m->G + M2, 0};
+    x->ref_ok = 0;
+    const long double step = 1e-3L;
+    long double a = 0.0L, ha = gap_l(m, L, 0.0L);
+    if (!(ha > 0.0L)) {
+        /* a launch on the surface: start just after it, where the motion
+         * has lifted it (all launches here leave at >= 1 Y/T_F) */
+        a = 1e-9L;
+        ha = gap_l(m, L, a);
+        if (!(ha > 0.0L))
+            return 0;
     }
-    x->t_ref = (double)tl;
+    long double lo = 0.0L, hi = 0.0L;
+    int found = 0;
+    for (long k = 1; !found && (long double)k * step <= (long double)m->max_flight; k++) {
+        const long double b = (long double)k * step, hb = gap_l(m, L, b);
+        found = rscan_interval(&r, a, b, ha, hb, &lo, &hi);
+        if (r.unresolved)
+            return 0;
+        a = b;
+        ha = hb;
+    }
+    if (!found)
+        return 0;
+    for (int it = 0; it < 200 && hi - lo > 1e-17L * (1.0L + hi); it++) {
+        const long double mid = 0.5L * (lo + hi);
+        if (gap_l(m, L, mid) > 0.0L)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    long double t = 0.5L * (lo + hi), h, h1;
+    gap_ld(m, L, t, &h, &h1);
+    if (h1 != 0.0L && fabsl(h / h1) < hi - lo + 1e-15L)
+        t -= h / h1;
+    x->t_ref = (double)t;
+    x->ref_ok = 1;
     return 1;
 }
+
+/* ---- launches ---- */
 
 static void random_launch(gsl_rng *r, dl_model *m, sample *x)
 {
@@ -145,6 +259,8 @@ static void path3(const dl_model *m, double tau, double X, double vx, double d[3
            2.0 * vx * w * w * m->A * s1 * sx - vx * vx * w * w * m->A * c1 * cx;
 }
 
+/* A launch whose gap has a minimum of -dip at tg (the construction) with no
+ * earlier contact (checked on a grid); its reference is the scan above. */
 static int grazing_launch(gsl_rng *r, dl_model *m, double dip, sample *x)
 {
     for (int attempt = 0; attempt < 10000; attempt++) {
@@ -170,9 +286,13 @@ static int grazing_launch(gsl_rng *r, dl_model *m, double dip, sample *x)
             const double t = lo * j / 2000.0, g = dl_gap(m, L, t);
             clear = g > 0.0 && (t > tg - 0.05 || g > 1e-3);
         }
-        if (!clear || !reference(m, x) || fabs(x->t_ref - tg) > 0.05)
+        if (!clear)
             continue;
         x->dip = dip;
+        /* the reference may still fail (counted); the construction's root
+         * tg - sqrt(2 dip/curv) is where it must land otherwise */
+        if (reference(m, x) && fabs(x->t_ref - (tg - sqrt(2.0 * dip / curv))) > 1e-2)
+            x->ref_ok = 0;
         return 1;
     }
     return 0;
@@ -199,10 +319,8 @@ static void evaluate(const setting *s, dl_model *m, const sample *xs, size_t n, 
     char *hit = calloc(n, 1);
     if (!hit)
         return;
-    /* the fastest of five passes: the machine is shared, the minimum is
-     * the least disturbed measurement */
     double wall = INFINITY;
-    for (int rep = 0; rep < 5; rep++) {
+    for (int rep = 0; rep < PASSES; rep++) {
         double t0 = bench_now_s();
         long work = 0;
         for (size_t i = 0; i < n; i++)
@@ -210,12 +328,12 @@ static void evaluate(const setting *s, dl_model *m, const sample *xs, size_t n, 
         if (set == 0)
             res->evals = (double)work / (double)n;
         wall = fmin(wall, bench_now_s() - t0);
-        if (!s->certified && s->dt < 1e-3)
-            break; /* 5 s a pass: one is enough */
     }
     if (set == 0)
         res->ns_search = 1e9 * wall / (double)n;
     for (size_t i = 0; i < n; i++) {
+        if (!xs[i].ref_ok)
+            continue; /* counted as a reference failure, not judged */
         double e = fabs(ts[i] - xs[i].t_ref);
         if (!hit[i] || e > 1e-3) {
             missed++;
@@ -232,6 +350,16 @@ static void evaluate(const setting *s, dl_model *m, const sample *xs, size_t n, 
     quantiles(err_buf, found, &res->med[set], &res->p99[set], &res->max[set]);
 }
 
+static void setting_model(const setting *s, dl_model *m)
+{
+    if (s->certified)
+        m->solver_tol = s->tol;
+    else {
+        m->dt = s->dt;
+        m->tol = s->ptol;
+    }
+}
+
 static void trajectories(const setting *s, long n, result *res)
 {
     dl_params p;
@@ -240,20 +368,17 @@ static void trajectories(const setting *s, long n, result *res)
     dl_err err;
     dl_model_init(&m, &p, &err);
     const dl_solver *solver = s->certified ? &dl_solver_certified : &dl_solver_paper;
-    if (s->certified)
-        m.solver_tol = s->tol;
-    else
-        m.dt = s->dt;
+    setting_model(s, &m);
     long impacts = 0, failures = 0;
-    dl_time T_end = dl_time_make(80.0);
-    /* per trajectory the fastest of a few runs (a shared machine preempts
-     * a 0.3 ms run now and then, which would dominate a sum) */
-    const int reps = s->certified ? 5 : (s->dt < 1e-3 ? 1 : 2);
+    const double T_run = 80.0;
+    dl_time T_end = dl_time_make(T_run);
+    /* per trajectory the fastest of PASSES runs (a shared machine preempts
+     * a short run now and then, which would dominate a sum) */
     double wall = 0.0;
     for (long k = 0; k < n; k++) {
         double best = INFINITY;
         long imp = 0, fail = 0;
-        for (int rep = 0; rep < reps; rep++) {
+        for (int rep = 0; rep < PASSES; rep++) {
             dl_sim sim;
             dl_event ev;
             dl_status st;
@@ -272,78 +397,165 @@ static void trajectories(const setting *s, long n, result *res)
     }
     res->traj_failures = failures;
     res->ns_impact = impacts ? 1e9 * wall / (double)impacts : (double)NAN;
+    res->ns_TF = 1e9 * wall / ((double)n * T_run);
     res->traj_per_s = (double)n / wall;
+}
+
+/* (b): one ensemble at gamma/gamma_F = 1.047 for a setting. */
+static void ensemble(const setting *s, size_t n_starts, double T_max, long boot, result *res)
+{
+    dl_params p;
+    dl_params_default(&p);
+    p.gamma_ratio = 1.047;
+    dl_model m;
+    dl_err err;
+    res->ens_ok = 0;
+    if (dl_model_init(&m, &p, &err) != DL_OK)
+        return;
+    setting_model(s, &m);
+    double *x0 = malloc(n_starts * sizeof *x0);
+    if (!x0)
+        return;
+    dl_starts_diffusion(x0, n_starts);
+    dl_ens_config c;
+    dl_ens_config_default(&c, &p);
+    c.solver = s->certified ? &dl_solver_certified : &dl_solver_paper;
+    c.T_max = T_max;
+    c.velocities = 1;
+    /* paper sampling belongs to paper mode (first search step after each
+     * boundary); the certified loop has no steps: exact sampling */
+    c.paper_sampling = !s->certified;
+    c.disp_dT = 1.0;
+    c.threads = 2;
+    dl_ens_result r;
+    memset(&r, 0, sizeof r);
+    const double t0 = bench_now_s();
+    if (dl_ensemble_run(&c, &m, 1, x0, n_starts, &r, &err) == DL_OK &&
+        dl_ens_boot_velocity_sd(&r, boot, 0.95, 11, &res->vsd, &err) == DL_OK &&
+        dl_ens_boot_D(&r, DL_DCONV_PAPER, boot, 0.95, 12, &res->D, &err) == DL_OK)
+        res->ens_ok = 1;
+    else
+        fprintf(stderr, "bench solver: ensemble for %s: %s\n", s->label, err.msg);
+    res->ens_s = bench_now_s() - t0;
+    dl_ens_result_free(&r);
+    free(x0);
+}
+
+/* The difference of a statistic from its family's reference in units of
+ * the combined bootstrap error (conservative: the runs share their starts,
+ * so the errors are positively correlated). */
+static double zscore(const dl_interval *a, const dl_interval *b)
+{
+    const double se = sqrt(a->se * a->se + b->se * b->se);
+    return se > 0.0 ? (a->estimate - b->estimate) / se : 0.0;
 }
 
 /* ---- output ---- */
 
-static void json(const result *res, size_t n_rand, size_t n_graz)
+static void json(const result *res, size_t n_rand, size_t n_graz, long ref_fail[2],
+                 size_t n_starts, double T_ens)
 {
     printf("{\"suite\": \"solver\", \"random_launches\": %zu, \"grazing_launches\": %zu, "
-           "\"reference\": \"certified depth 1e-13 tol 1e-14, long-double Newton polish\", "
+           "\"reference\": \"long-double product-form scan with a curvature bound, bisection + "
+           "Newton polish\", \"reference_failures\": {\"random\": %ld, \"grazing\": %ld}, "
+           "\"ensemble\": {\"gamma_ratio\": 1.047, \"starts\": %zu, \"T_max_TF\": %g}, "
            "\"settings\": [",
-           n_rand, n_graz);
+           n_rand, n_graz, ref_fail[0], ref_fail[1], n_starts, T_ens);
     for (size_t i = 0; i < NSET; i++) {
         const setting *s = &settings[i];
         const result *r = &res[i];
-        printf("%s{\"setting\": \"%s\", \"solver\": \"%s\", \"dt_TF\": %g, \"tol_TF\": %g, "
-               "\"evals_per_search\": %.2f, "
-               "\"ns_per_search\": %.1f, \"ns_per_impact\": %.1f, \"trajectories_per_s\": %.3f, "
+        printf("%s{\"setting\": \"%s\", \"solver\": \"%s\", \"dt_TF\": %g, \"ytol_Y\": %g, "
+               "\"tol_TF\": %g, \"evals_per_search\": %.2f, "
+               "\"ns_per_search\": %.1f, \"ns_per_impact\": %.1f, \"ns_per_TF\": %.1f, "
+               "\"trajectories_per_s\": %.3f, "
                "\"random\": {\"median_err_TF\": %.3g, \"p99_err_TF\": %.3g, \"max_err_TF\": %.3g, "
                "\"missed\": %ld}, "
                "\"grazing\": {\"median_err_TF\": %.3g, \"p99_err_TF\": %.3g, \"max_err_TF\": %.3g, "
-               "\"missed\": %ld, \"missed_dip_gt_1e-6\": %ld, \"missed_deeper_than_threshold\": %ld}}",
+               "\"missed\": %ld, \"missed_dip_gt_1e-6\": %ld, \"missed_deeper_than_threshold\": %ld}, "
+               "\"ensemble\": {\"ok\": %d, \"velocity_sd_cm_s\": %.5g, \"velocity_sd_lo\": %.5g, "
+               "\"velocity_sd_hi\": %.5g, \"D_lambda2_per_TF\": %.5g, \"D_lo\": %.5g, "
+               "\"D_hi\": %.5g, \"reference\": \"%s\", \"z_velocity_sd\": %.3g, \"z_D\": %.3g}}",
                i ? ", " : "", s->label, s->certified ? "certified" : "paper",
-               s->certified ? 0.0 : s->dt, s->certified ? s->tol : 0.0,
-               s->certified ? r->evals : -1.0, r->ns_search,
-               r->ns_impact, r->traj_per_s, r->med[0], r->p99[0], r->max[0], r->missed[0],
+               s->certified ? 0.0 : s->dt, s->certified ? 0.0 : s->ptol, s->certified ? s->tol : 0.0,
+               s->certified ? r->evals : -1.0, r->ns_search, r->ns_impact, r->ns_TF,
+               r->traj_per_s, r->med[0], r->p99[0], r->max[0], r->missed[0],
                r->med[1], r->p99[1], r->max[1], r->missed[1], r->missed_1e6,
-               s->certified ? r->missed_deep : -1L);
+               s->certified ? r->missed_deep : -1L, r->ens_ok, r->vsd.estimate, r->vsd.lo,
+               r->vsd.hi, r->D.estimate, r->D.lo, r->D.hi, settings[s->ref].label,
+               zscore(&r->vsd, &res[s->ref].vsd), zscore(&r->D, &res[s->ref].D));
     }
     printf("]}\n");
 }
 
-static void table(const result *res, size_t n_rand, size_t n_graz)
+static void table(const result *res, size_t n_rand, size_t n_graz, long ref_fail[2],
+                  size_t n_starts, double T_ens)
 {
-    printf("solver: first contact after a launch vs a reference (certified at 1e-14, long-double "
-           "polish)\n  %zu random launches (A* 0..13, gamma* 4.29..4.5, vx of both signs), %zu "
-           "grazing launches (dips 1e-12..1e-2 Y)\n  errors |t - t_ref| in T_F; missed = no "
-           "contact or a later one (> 1e-3 T_F off)\n\n",
-           n_rand, n_graz);
-    printf("%-20s %6s %9s %9s %8s | %9s %9s %9s %6s | %9s %6s %6s %5s\n", "setting", "evals",
-           "ns/search", "ns/impact", "traj/s", "rand p50", "rand p99", "rand max", "missed", "graz p99",
-           "missed", ">1e-6", ">thr");
+    printf("solver: first contact after a launch vs an independent reference (long-double "
+           "product form, curvature-bounded scan, polished)\n  %zu random launches (A* 0..13, "
+           "gamma* 4.29..4.5, vx of both signs), %zu grazing launches (dips 1e-12..1e-2 Y)\n"
+           "  reference failures (not judged, counted): %ld random, %ld grazing\n"
+           "  errors |t - t_ref| in T_F; missed = no contact or a later one (> 1e-3 T_F off); "
+           "times: best of %d passes for every setting\n\n",
+           n_rand, n_graz, ref_fail[0], ref_fail[1], PASSES);
+    printf("%-25s %5s %9s %9s %8s %7s | %8s %8s %8s %6s | %8s %6s %5s %4s\n", "setting", "evals",
+           "ns/search", "ns/impact", "ns/T_F", "traj/s", "rand p50", "rand p99", "rand max",
+           "missed", "graz p99", "missed", ">1e-6", ">thr");
     for (size_t i = 0; i < NSET; i++) {
         const result *r = &res[i];
-        char thr[16];
-        if (settings[i].certified)
-            snprintf(thr, sizeof thr, "%ld", r->missed_deep);
-        else
-            snprintf(thr, sizeof thr, "-");
-        char ev[16];
+        char thr[16], ev[16];
+        snprintf(thr, sizeof thr, settings[i].certified ? "%ld" : "-", r->missed_deep);
         if (settings[i].certified)
             snprintf(ev, sizeof ev, "%.1f", r->evals);
         else
             snprintf(ev, sizeof ev, "-");
-        printf("%-20s %6s %9.0f %9.0f %8.1f | %9.2e %9.2e %9.2e %6ld | %9.2e %6ld %6ld %5s\n",
-               settings[i].label, ev, r->ns_search, r->ns_impact, r->traj_per_s, r->med[0], r->p99[0],
-               r->max[0], r->missed[0], r->p99[1], r->missed[1], r->missed_1e6, thr);
+        printf("%-25s %5s %9.0f %9.0f %8.0f %7.1f | %8.1e %8.1e %8.1e %6ld | %8.1e %6ld %5ld %4s\n",
+               settings[i].label, ev, r->ns_search, r->ns_impact, r->ns_TF, r->traj_per_s,
+               r->med[0], r->p99[0], r->max[0], r->missed[0], r->p99[1], r->missed[1],
+               r->missed_1e6, thr);
     }
-    const result *p3 = &res[1];
-    printf("\n  against paper dt=1e-3 (where the setting is at least as accurate at p99):\n");
-    for (size_t i = 3; i < NSET; i++)
-        if (res[i].p99[0] <= p3->p99[0])
-            printf("    %-20s %6.1fx cheaper per search, %6.1fx per impact in trajectories\n",
-                   settings[i].label, p3->ns_search / res[i].ns_search,
-                   p3->ns_impact / res[i].ns_impact);
+    const result *p3 = &res[PAPER_DT3];
+    printf("\n  against paper dt=1e-3 (ytol 1e-4 Y), where the setting is at least as accurate "
+           "(rand p99 and grazing misses):\n");
+    int met = 0;
+    for (size_t i = 0; i < NSET; i++) {
+        if (!settings[i].certified || !(res[i].p99[0] <= p3->p99[0]) ||
+            res[i].missed[1] > p3->missed[1])
+            continue;
+        const double x_s = p3->ns_search / res[i].ns_search, x_i = p3->ns_impact / res[i].ns_impact,
+                     x_T = p3->ns_TF / res[i].ns_TF;
+        printf("    %-22s %5.1fx cheaper per search, %5.1fx per impact, %5.1fx per T_F\n",
+               settings[i].label, x_s, x_i, x_T);
+        met += x_s >= 10.0 && x_i >= 10.0;
+    }
+    printf("  issue target (>= 10x cheaper per impact at equal or better accuracy): %s\n",
+           met ? "met by some certified setting" : "NOT met on this machine");
     for (size_t i = 0; i < NSET; i++)
         if (res[i].traj_failures)
             printf("  note: %s: %ld trajectories ended on an error before T = 80\n",
                    settings[i].label, res[i].traj_failures);
     printf("  (trajectories: paper law at gamma/gamma_F = 1.047 to T = 80; certified replaces "
-           "shadowing by sticking, so its impact counts differ)\n");
-    printf("  TODO (issue 3b): ensemble statistics vs the finest setting, after the statistics "
-           "module lands\n");
+           "shadowing by sticking, so its impact counts differ: compare ns/T_F)\n");
+    printf("\n  ensemble statistics at gamma/gamma_F = 1.047: %zu starts to T = %g, 95%% bootstrap "
+           "intervals over the starts;\n  z = difference from the family's finest setting over "
+           "the combined bootstrap error (|z| < 2: consistent)\n",
+           n_starts, T_ens);
+    printf("  %-25s %8s %19s %6s | %9s %21s %6s | %6s\n", "setting", "v sd", "95% CI (cm/s)", "z",
+           "D", "95% CI (lambda^2/T_F)", "z", "wall s");
+    for (size_t i = 0; i < NSET; i++) {
+        const result *r = &res[i];
+        const size_t ref = settings[i].ref;
+        if (!r->ens_ok) {
+            printf("  %-25s (ensemble failed)\n", settings[i].label);
+            continue;
+        }
+        printf("  %-25s %8.4f [%8.4f, %8.4f] %6.2f | %9.3e [%9.3e, %9.3e] %6.2f | %6.1f\n",
+               settings[i].label, r->vsd.estimate, r->vsd.lo, r->vsd.hi,
+               i == ref ? 0.0 : zscore(&r->vsd, &res[ref].vsd), r->D.estimate, r->D.lo, r->D.hi,
+               i == ref ? 0.0 : zscore(&r->D, &res[ref].D), r->ens_s);
+    }
+    printf("  paper mode (shadowing, frozen x, paper sampling) and the certified loop (sticking,\n"
+           "  lift-off, exact sampling) are different models: their statistics are not expected\n"
+           "  to agree with each other, only within each family.\n");
 }
 
 static int write_csv(const char *dir, const result *res, const dl_params *p)
@@ -359,19 +571,29 @@ static int write_csv(const char *dir, const result *res, const dl_params *p)
     dl_write_header(o.fp, "bench --suite solver", p);
     fprintf(o.fp, "# errors |t - t_ref| over the contacts found; missed = none or > 1e-3 T_F off; "
                   "evals_per_search = -1: not counted (paper); "
-                  "graz_missed_deeper_than_threshold = -1: no declared threshold (paper)\n");
-    fprintf(o.fp, "setting,solver,dt_TF,tol_TF,evals_per_search,ns_per_search,ns_per_impact,trajectories_per_s,"
+                  "graz_missed_deeper_than_threshold = -1: no declared threshold (paper); "
+                  "ensemble at gamma/gamma_F = 1.047, 95%% bootstrap intervals, z against the "
+                  "family's finest setting\n");
+    fprintf(o.fp, "setting,solver,dt_TF,tol_TF,ytol_Y,evals_per_search,ns_per_search,ns_per_impact,"
+                  "ns_per_TF,trajectories_per_s,"
                   "rand_median_err_TF,rand_p99_err_TF,rand_max_err_TF,rand_missed,"
                   "graz_median_err_TF,graz_p99_err_TF,graz_max_err_TF,graz_missed,"
-                  "graz_missed_dip_gt_1e-6,graz_missed_deeper_than_threshold\n");
+                  "graz_missed_dip_gt_1e-6,graz_missed_deeper_than_threshold,"
+                  "vel_sd_cm_per_s,vel_sd_lo_cm_per_s,vel_sd_hi_cm_per_s,z_vel_sd,"
+                  "D_lambda2_per_TF,D_lo_lambda2_per_TF,D_hi_lambda2_per_TF,z_D\n");
     for (size_t i = 0; i < NSET; i++) {
         const setting *s = &settings[i];
         const result *r = &res[i];
-        fprintf(o.fp, "%s,%s,%g,%g,%.2f,%.1f,%.1f,%.3f,%.3g,%.3g,%.3g,%ld,%.3g,%.3g,%.3g,%ld,%ld,%ld\n",
+        fprintf(o.fp, "%s,%s,%g,%g,%g,%.2f,%.1f,%.1f,%.1f,%.3f,%.3g,%.3g,%.3g,%ld,%.3g,%.3g,%.3g,"
+                      "%ld,%ld,%ld,%.5g,%.5g,%.5g,%.3g,%.5g,%.5g,%.5g,%.3g\n",
                 s->label, s->certified ? "certified" : "paper", s->certified ? 0.0 : s->dt,
-                s->certified ? s->tol : 0.0, s->certified ? r->evals : -1.0, r->ns_search, r->ns_impact, r->traj_per_s, r->med[0],
-                r->p99[0], r->max[0], r->missed[0], r->med[1], r->p99[1], r->max[1], r->missed[1],
-                r->missed_1e6, s->certified ? r->missed_deep : -1L);
+                s->certified ? s->tol : 0.0, s->certified ? 0.0 : s->ptol,
+                s->certified ? r->evals : -1.0, r->ns_search, r->ns_impact, r->ns_TF,
+                r->traj_per_s, r->med[0], r->p99[0], r->max[0], r->missed[0], r->med[1],
+                r->p99[1], r->max[1], r->missed[1], r->missed_1e6,
+                s->certified ? r->missed_deep : -1L, r->vsd.estimate, r->vsd.lo, r->vsd.hi,
+                zscore(&r->vsd, &res[s->ref].vsd), r->D.estimate, r->D.lo, r->D.hi,
+                zscore(&r->D, &res[s->ref].D));
     }
     if (dl_out_commit(&o, &err) != DL_OK) {
         cli_error("bench", "%s", err.msg);
@@ -492,6 +714,9 @@ static int run(const bench_opts *o)
     const size_t n_rand = o->quick ? 1000 : 10000;
     const int per_decade = o->quick ? 10 : 100;
     const long n_traj = o->quick ? 10 : 60;
+    const size_t n_starts = o->quick ? 20 : 200;
+    const double T_ens = o->quick ? 40.0 : 400.0;
+    const long boot = o->quick ? 100 : 1000;
     gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(r, 20260001);
     sample *rand_s = malloc(n_rand * sizeof *rand_s);
@@ -504,30 +729,32 @@ static int run(const bench_opts *o)
     }
     cli_progress pg;
     cli_progress_start(&pg, "bench solver", (double)(NSET + 2));
-    size_t nr = 0;
-    while (nr < n_rand) {
-        random_launch(r, &m, &rand_s[nr]);
-        if (reference(&m, &rand_s[nr]))
-            nr++;
+    long ref_fail[2] = {0, 0};
+    for (size_t i = 0; i < n_rand; i++) {
+        random_launch(r, &m, &rand_s[i]);
+        ref_fail[0] += !reference(&m, &rand_s[i]);
     }
     size_t ng = 0;
     for (int e = -12; e < -1; e++)
         for (int i = 0; i < per_decade; i++)
-            if (grazing_launch(r, &m, pow(10.0, (double)e + gsl_rng_uniform(r)), &graz_s[ng]))
+            if (grazing_launch(r, &m, pow(10.0, (double)e + gsl_rng_uniform(r)), &graz_s[ng])) {
+                ref_fail[1] += !graz_s[ng].ref_ok;
                 ng++;
+            }
     cli_progress_update(&pg, 2.0);
     for (size_t i = 0; i < NSET; i++) {
         dl_model mm = m;
-        evaluate(&settings[i], &mm, rand_s, nr, 0, &res[i], buf);
+        evaluate(&settings[i], &mm, rand_s, n_rand, 0, &res[i], buf);
         evaluate(&settings[i], &mm, graz_s, ng, 1, &res[i], buf);
         trajectories(&settings[i], n_traj, &res[i]);
+        ensemble(&settings[i], n_starts, T_ens, boot, &res[i]);
         cli_progress_update(&pg, (double)(i + 3));
     }
     cli_progress_end(&pg);
     if (o->json)
-        json(res, nr, ng);
+        json(res, n_rand, ng, ref_fail, n_starts, T_ens);
     else
-        table(res, nr, ng);
+        table(res, n_rand, ng, ref_fail, n_starts, T_ens);
     int rc = 0;
     if (o->out)
         rc = write_csv(o->out, res, &p) || write_plot(o->out, res);
@@ -540,6 +767,6 @@ static int run(const bench_opts *o)
 }
 
 const bench_suite bench_solver = {"solver",
-                                  "contact solvers: cost vs impact-time error, missed contacts "
-                                  "(issue: solver)",
+                                  "contact solvers: cost vs impact-time error, missed contacts, "
+                                  "ensemble statistics (issue: solver)",
                                   run};

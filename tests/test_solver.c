@@ -550,7 +550,10 @@ static void test_grazing_set(void **state)
     gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(r, 2026);
     dl_model m;
-    model_ratio(&m, 1.047, 1e-12);
+    /* the model's own tolerance (1e-4) must not leak into the explicit
+     * depth and tol of dl_certified_contact (it once did: dips below 1e-4
+     * were skipped) */
+    model_ratio(&m, 1.047, 1e-4);
     const double tols[] = {1e-6, 1e-9, 1e-12};
     long paper_missed = 0, shallow = 0;
     for (int e = -12; e <= -2; e++) {
@@ -561,7 +564,9 @@ static void test_grazing_set(void **state)
             assert_true(grazing_launch(r, &m, dip, &L, &t_ref, &slope));
             for (int k = 0; k < 3; k++) {
                 /* as declared: the tolerance, 1e-12 or the gap's rounding */
-                const double dr = dl_certified_depth(&m, &L);
+                dl_model mk = m;
+                mk.solver_tol = tols[k];
+                const double dr = dl_certified_depth(&mk, &L);
                 const double depth = tols[k] > dr ? tols[k] : dr;
                 double t;
                 dl_verdict v = dl_certified_contact(&m, &L, 0.0, 4.0, depth, tols[k], &t, NULL);
