@@ -176,6 +176,13 @@ static void test_node_moves_mirror(void **state)
     next_impact(&b, &eb);
     assert_true(fabs(ea.state.vx) > 1e-3);
     ASSERT_CLOSE("mirror node: vx", -ea.state.vx, eb.state.vx, 1e-12);
+    /* and the droplet actually leaves the node: after 60 more events it is
+     * more than 0.01 lambda_F away (a kick of 1e-3 lambda_F/T_F alone moves
+     * it ~0.02 in 20 T_F; the walker at 1.047 moves much further) */
+    for (int k = 0; k < 60; k++)
+        next_ok(&a, &ea);
+    if (!(fabs(ea.state.x - 0.25) > 1e-2))
+        fail_msg("a start on the node x = 1/4 stayed at x = %.17g", ea.state.x);
 }
 
 /* ---- symmetries: the same events ---- */
@@ -200,9 +207,10 @@ static dl_launch shift_half(dl_launch L)
     return L;
 }
 
-/* Events of a launch and of its image agree (mapped back) for 25 events.
- * 1e-8: the images differ by rounding only (1e-16 in x, T), and the
- * dynamics spread differences by about e per T_F: 25 events last ~10 T_F. */
+/* Events of a launch and of its image agree (mapped back) for 25 events,
+ * to rounding: the images are exact in exact arithmetic, but x + 1, -x and
+ * T + 1/2 round differently (1e-16 in x, T), and the dynamics spread the
+ * differences by about e per T_F over the ~10 T_F of 25 events: 1e-8. */
 static void compare_images(const dl_model *m, const dl_solver *solver, dl_launch L, image_fn img,
                            int sx)
 {
@@ -282,7 +290,11 @@ static void test_long_run_phase(void **state)
         assert_true(eb.state.x == ea.state.x && eb.state.vy == ea.state.vy);
     }
     /* and the period-1 ball orbit started at T = 1e7 keeps its phase over
-     * 4000 impacts (2000 T_F) to 1e-9 turns of the plate */
+     * 4000 impacts (2000 T_F) to 1e-9 turns of the plate.  The orbit is
+     * stable, so this checks the time arithmetic at large T (whole periods
+     * plus a fraction), not the growth of errors: on a chaotic trajectory
+     * no single long run can be compared; the bit-identical check above
+     * (gamma/gamma_F = 1.047, a walker) covers that case. */
     dl_model mb;
     model_ball(&mb, 1.3, 0.5, 1e-12);
     const double G1 = M_PI / 3.0, theta = -asin(G1 / 1.3);

@@ -13,6 +13,8 @@
  * det J = e^2, tr J = 1 + e^2 + (1+e)^2 a_s/G with a_s = -G gamma cos theta_s:
  * stable for cos theta_s > 0 up to the period doubling tr J = -(1 + e^2),
  * gamma_PD = sqrt(Gamma_n^2 + (2 (1+e^2)/(1+e)^2)^2). */
+#include <stdlib.h>
+
 #include "solver_util.h"
 
 #define E_REST 0.5
@@ -78,9 +80,12 @@ static void check_on_orbit(double g_star, int n)
 }
 
 /* The growth of a small perturbation per impact is the Jacobian's dominant
- * eigenvalue: measured from delta_{k+1}/delta_k after the subdominant one
- * (|lambda2| = e^2/|lambda1|) has died out; 2 % covers the remaining
- * transient and the O(delta) nonlinearity (delta ~ 1e-7 v*). */
+ * eigenvalue: measured from delta_{k+1}/delta_k after 20 impacts.  1e-3
+ * relative covers: the subdominant eigenvalue's share (lambda2/lambda1 =
+ * e^2/lambda1^2 <= 0.4, 0.4^19 ~ 3e-8); the map's nonlinearity, relative
+ * O(delta/v*) with delta/v* <= 1.6e-4 at the end (the growing cases); the
+ * solver's rounding, G tol / delta ~ 1.6e-11 / 1.3e-7 ~ 1e-4 in the
+ * decaying case.  Measured: 4e-5, 4e-6 and 3.3e-4. */
 static double perturbation_ratio(double g_star, int n, int K, double *d_end, double *d_0)
 {
     dl_model m;
@@ -98,6 +103,9 @@ static double perturbation_ratio(double g_star, int n, int K, double *d_end, dou
     }
     *d_end = cur;
     *d_0 = dv;
+    if (getenv("VERBOSE_SOLVER"))
+        fprintf(stderr, "gamma %.6g n %d: ratio %.9g lambda1 %.9g rel %.2g d_end %.3g\n", g_star,
+                n, cur / prev, o.lambda1, cur / prev / o.lambda1 - 1.0, cur);
     return cur / prev;
 }
 
@@ -136,6 +144,32 @@ static void test_period1_below_existence(void **state)
         fail_msg("below the existence threshold the flights stayed within %g of 1/2", worst);
 }
 
+/* The same below the period-2 threshold Gamma_2 (flights of one T_F). */
+static void test_period2_below_existence(void **state)
+{
+    (void)state;
+    dl_model m;
+    const double G2 = 2.0 * M_PI * (1.0 - E_REST) / (1.0 + E_REST);
+    model_ball(&m, 0.97 * G2, E_REST, 1e-12);
+    orbit o = orbit_of(&m, 1, E_REST); /* asin(Gamma_1/gamma) exists here */
+    o.theta = -M_PI / 2.0;             /* the largest upward plate velocity */
+    o.T_star = 0.5 * (m.phi - 0.25) + 0.5;
+    o.v_star = 4.0 * M_PI * M_PI * 2.0; /* the period-2 launch speed */
+    dl_sim s;
+    dl_event ev;
+    start_on(&s, &m, &o, 0.0);
+    double worst = 0.0;
+    for (int k = 0; k < 30; k++) {
+        next_ok(&s, &ev);
+        if (ev.kind != DL_EV_IMPACT)
+            worst = 1.0;
+        else if (fabs(ev.t_flight - 1.0) > worst)
+            worst = fabs(ev.t_flight - 1.0);
+    }
+    if (!(worst > 1e-2))
+        fail_msg("below Gamma_2 the flights stayed within %g of 1 T_F", worst);
+}
+
 static void test_period_doubling_eigenvalue(void **state)
 {
     (void)state;
@@ -147,14 +181,14 @@ static void test_period_doubling_eigenvalue(void **state)
     orbit o = orbit_of(&m, 1, E_REST);
     assert_true(o.real_eigen && fabs(o.lambda1) < 1.0);
     double r = perturbation_ratio(0.97 * gpd, 1, 20, &d_end, &d0);
-    ASSERT_CLOSE("perturbation ratio below gamma_PD", o.lambda1, r, 0.02 * fabs(o.lambda1));
+    ASSERT_CLOSE("perturbation ratio below gamma_PD", o.lambda1, r, 1e-3 * fabs(o.lambda1));
     assert_true(fabs(d_end) < fabs(d0));
     /* above: grows at lambda1 (-1.18): the period-1 orbit is lost */
     model_ball(&m, 1.03 * gpd, E_REST, 1e-13);
     o = orbit_of(&m, 1, E_REST);
     assert_true(o.real_eigen && fabs(o.lambda1) > 1.0);
     r = perturbation_ratio(1.03 * gpd, 1, 20, &d_end, &d0);
-    ASSERT_CLOSE("perturbation ratio above gamma_PD", o.lambda1, r, 0.02 * fabs(o.lambda1));
+    ASSERT_CLOSE("perturbation ratio above gamma_PD", o.lambda1, r, 1e-3 * fabs(o.lambda1));
     assert_true(fabs(d_end) > 10.0 * fabs(d0));
 }
 
@@ -171,7 +205,7 @@ static void test_period2(void **state)
     orbit o = orbit_of(&m, 2, E_REST);
     double r = perturbation_ratio(g_above, 2, 20, &d_end, &d0);
     ASSERT_CLOSE("period-2 perturbation ratio above its gamma_PD", o.lambda1, r,
-                 0.02 * fabs(o.lambda1));
+                 1e-3 * fabs(o.lambda1));
 }
 
 /* e = 0: the ball sticks at its first impact and rides the plate until the
@@ -330,6 +364,7 @@ int main(void)
         cmocka_unit_test(test_period1_below_existence),
         cmocka_unit_test(test_period_doubling_eigenvalue),
         cmocka_unit_test(test_period2),
+        cmocka_unit_test(test_period2_below_existence),
         cmocka_unit_test(test_liftoff_phase),
         cmocka_unit_test(test_accumulation_static),
         cmocka_unit_test(test_accumulation_vibrating),
