@@ -53,10 +53,64 @@ static void test_paper_vectors(void **state)
 
 /* ---- invariants on every event ---- */
 
+/* The gap in long double on the product form of model.md (independent of
+ * the solver's three-sinusoid form and of dl_gap). */
+static long double gap_l(const dl_model *m, const dl_launch *L, long double t)
+{
+    const long double w = 2.0L * 3.141592653589793238462643383279502884L;
+    const long double tau = (long double)L->T.frac + t, X = (long double)L->x + L->vx * t;
+    const long double psi = m->A * cosl(w * tau) * cosl(w * X) +
+                            m->gamma * cosl(w * (2.0L * tau - (long double)m->phi));
+    return (long double)L->y + L->vy * t - 0.5L * m->G * t * t - psi - m->R;
+}
+
+/* The lowest value of the gap of L over (0, t_end): 400 samples, and every
+ * local minimum among them polished by a golden-section search in long
+ * double.  A dip is a smooth local minimum whose quadratic part spans
+ * ~3 h2/h3 ~ 0.1 T_F (h2 ~ 1e3, h3 ~ 1e4 Y/T_F^3), far wider than the 1/400
+ * spacing, so it shows as a sampled local minimum. */
+static long double lowest_gap(const dl_model *m, const dl_launch *L, double t_end)
+{
+    enum { N = 400 };
+    long double g[N + 1], low = 1e300L;
+    for (int j = 0; j <= N; j++)
+        g[j] = gap_l(m, L, (long double)t_end * j / N);
+    for (int j = 1; j < N; j++) {
+        if (!(g[j] <= g[j - 1] && g[j] <= g[j + 1]))
+            continue;
+        long double a = (long double)t_end * (j - 1) / N, b = (long double)t_end * (j + 1) / N;
+        const long double r = 0.6180339887498948482L;
+        long double c = b - r * (b - a), d = a + r * (b - a);
+        long double gc = gap_l(m, L, c), gd = gap_l(m, L, d);
+        for (int it = 0; it < 80; it++) {
+            if (gc < gd) {
+                b = d;
+                d = c;
+                gd = gc;
+                c = b - r * (b - a);
+                gc = gap_l(m, L, c);
+            } else {
+                a = c;
+                c = d;
+                gc = gd;
+                d = a + r * (b - a);
+                gd = gap_l(m, L, d);
+            }
+        }
+        const long double v = gc < gd ? gc : gd;
+        if (v < low)
+            low = v;
+        if (g[j] < low)
+            low = g[j];
+    }
+    return low;
+}
+
 /* Runs `n` certified events from s and checks: finite states, time never
  * decreasing, every impact on the surface, and no contact skipped: the
- * previous flight's gap, sampled at 2000 points, never dips below the
- * declared depth (plus 1e-11 for dl_gap's own rounding at |y| ~ 1e3). */
+ * previous flight's lowest gap (lowest_gap, long double) never dips below
+ * the declared depth by more than 1e-13 Y (the solver's own double gap
+ * rounds by ~1e-14 at these magnitudes; the long-double one by ~1e-16). */
 static void run_checked(dl_sim *s, int n)
 {
     const dl_model *m = s->m;
@@ -76,18 +130,17 @@ static void run_checked(dl_sim *s, int n)
             continue; /* a start inside the bath is a contact at once */
         const double t = ev.t_flight;
         /* on the surface to the time tolerance: |gap| <= |gap rate| tol
-         * (the rate by a central difference), plus rounding */
-        const double h = dl_gap(m, &prev, t);
+         * (the rate by a central difference), plus 1e-12 for the rounding
+         * of the solver's double gap at |y| + G t^2/2 ~ 1e3 */
+        const double h = (double)gap_l(m, &prev, t);
         const double rate = (dl_gap(m, &prev, t + 1e-6) - dl_gap(m, &prev, t - 1e-6)) / 2e-6;
-        if (!(fabs(h) <= 2.0 * fabs(rate) * m->solver_tol + 1e-11))
+        if (!(fabs(h) <= 2.0 * fabs(rate) * m->solver_tol + 1e-12))
             fail_msg("impact %d off the surface: gap %g at t = %.17g (rate %g)", k, h, t, rate);
-        for (int j = 1; j < 2000; j++) {
-            double g = dl_gap(m, &prev, t * j / 2000.0);
-            if (g < -depth - 1e-11)
-                fail_msg("event %d: contact skipped: gap %.3g at t = %.17g before the impact "
-                         "found at t = %.17g (depth %g)",
-                         k, g, t * j / 2000.0, t, depth);
-        }
+        const long double low = lowest_gap(m, &prev, t);
+        if (low < -(long double)depth - 1e-13L)
+            fail_msg("event %d: contact skipped: the gap dips to %.3Lg before the impact found "
+                     "at t = %.17g (depth %g)",
+                     k, low, t, depth);
     }
 }
 
