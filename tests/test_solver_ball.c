@@ -327,6 +327,64 @@ static void test_stick_tangential(void **state)
     }
 }
 
+/* The accumulation on the vibrating plate, independently: the bounces one
+ * by one in long double (plate s(T) = gamma cos 2 pi (2T - phi), flat: the
+ * law is w_out = -e w_in relative to the plate), each flight's root found
+ * by a scan at 1/64 of the parabola's estimate 2 w/a0 and bisection, until
+ * a flight is shorter than 5e-8 T_F; the rest of the series (t e/(1 - e))
+ * is added.  Returns the stick time, T_F. */
+static long double plate_ld(const dl_model *m, long double T, int deriv)
+{
+    const long double w = 4.0L * 3.141592653589793238462643383279502884L;
+    const long double th = w * T - 0.5L * w * (long double)m->phi;
+    return deriv == 0 ? m->gamma * cosl(th)
+                      : deriv == 1 ? -w * m->gamma * sinl(th) : -w * w * m->gamma * cosl(th);
+}
+
+static long double series_stick(const dl_model *m, const dl_launch *L0, double e)
+{
+    long double T = (long double)dl_time_to_double(L0->T), y = L0->y - m->R, v = L0->vy;
+    for (int k = 0; k < 5000; k++) {
+        /* gap of the flight from (T, y, v) */
+#define GAP(t) (y + v * (t) - 0.5L * m->G * (t) * (t) - plate_ld(m, T + (t), 0))
+        const long double w = v - plate_ld(m, T, 1), a0 = m->G + plate_ld(m, T, 2);
+        long double est = k == 0 ? 0.05L : 2.0L * w / a0;
+        if (!(est > 0.0L))
+            fail_msg("series: the plate does not hold the ball (a0 = %Lg)", a0);
+        const long double h = est / 64.0L;
+        long double lo = h, hi = 0.0L;
+        int it = 0;
+        while (GAP(lo) > 0.0L && it++ < 64 * 64)
+            lo += h;
+        hi = lo;
+        lo -= h;
+        if (GAP(hi) > 0.0L)
+            fail_msg("series: no contact found after T = %Lg", T);
+        for (int b = 0; b < 100; b++) {
+            const long double mid = 0.5L * (lo + hi);
+            if (GAP(mid) > 0.0L)
+                lo = mid;
+            else
+                hi = mid;
+        }
+        const long double t = 0.5L * (lo + hi);
+#undef GAP
+        const long double vin = v - m->G * t, u = plate_ld(m, T + t, 1);
+        T += t;
+        y = plate_ld(m, T, 0);
+        v = u - e * (vin - u);
+        /* stop at 5e-8 T_F, where the two errors balance: a root's
+         * rounding (the gap rounds by ~2e-19 Y at |y| ~ 1, over the slope
+         * w ~ a0 t/2) is ~4e-21/t per flight, the geometric tail's error
+         * from the change of a0 over it ~ M3 Sigma^2 / a0 ~ 26 t^2: both
+         * ~1e-13 T_F here */
+        if (k > 0 && t < 5e-8L)
+            return T + t * e / (1.0L - e);
+    }
+    fail_msg("series: no accumulation in 5000 bounces");
+    return 0.0L;
+}
+
 /* On the vibrating plate the series is summed once the rest of it is short
  * (its error ~ M3 Sigma^2 / a0 is kept below the tolerance): finishing it at
  * tol 1e-8 and 1e-13 (more explicit bounces) gives the same stick time to
@@ -352,7 +410,19 @@ static void test_accumulation_vibrating(void **state)
     (void)state;
     long n_coarse, n_fine;
     double a = settle_time(1e-8, &n_coarse), b = settle_time(1e-13, &n_fine);
-    ASSERT_CLOSE("stick time, tol 1e-8 vs 1e-13", b, a, 1e-7);
+    dl_model m;
+    model_ball(&m, 1.3, E_REST, 1e-13);
+    dl_launch L = {dl_time_make(0.5 * (m.phi + 0.5)), 0.2, -1.3 + m.R + 0.01, 0.0, 0.0};
+    const double ref = (double)series_stick(&m, &L, E_REST);
+    if (getenv("VERBOSE_SOLVER"))
+        fprintf(stderr, "stick: series %.17g, tol 1e-8 %.17g (%ld impacts), tol 1e-13 %.17g (%ld)\n",
+                ref, a, n_coarse, b, n_fine);
+    /* each explicit impact is refined to tol and the summed tail is within
+     * tol (by construction); the impact times' errors add up over the ~18
+     * explicit impacts (measured: 1.7e-13 at tol 1e-13 by the last one), so
+     * 4 tol + 1e-12 covers them and the series' own error (~1e-13) */
+    ASSERT_CLOSE("stick time at tol 1e-8 vs the bounce-by-bounce series", ref, a, 4e-8);
+    ASSERT_CLOSE("stick time at tol 1e-13 vs the bounce-by-bounce series", ref, b, 4e-13 + 1e-12);
     assert_true(n_fine > n_coarse);
     assert_true(n_coarse >= 3);
 }
