@@ -284,6 +284,46 @@ static void test_accumulation_static(void **state)
     ASSERT_CLOSE("still resting one window later", T_stick + m.max_flight, T_of(&ev), 1e-9);
 }
 
+/* The static floor with the author's Weber fits: C_N rises from bounce to
+ * bounce as We falls, up to its clamp 0.35, so the tail is not geometric
+ * with the first ratio.  The exact series (parabolas on a flat floor:
+ * flights 2 w_k/G, w_k+1 = C_N(We(w_k)) w_k) summed to w < 1e-15 is the
+ * oracle; the certified stick must match it to a few tol. */
+static void test_accumulation_weber_fits(void **state)
+{
+    (void)state;
+    const double tols[] = {1e-6, 1e-9, 1e-12};
+    for (int k = 0; k < 3; k++) {
+        dl_model m;
+        model_ball(&m, 0.0, 0.5, tols[k]);
+        m.e_normal = m.e_tangential = -1.0; /* the fits */
+        const double h = 10.0, T0 = 0.2;
+        dl_launch L = {dl_time_make(T0), 0.0, m.R + h, 0.0, 0.0};
+        double w = sqrt(2.0 * h * m.G), T = T0 + w / m.G, e_first = 0.0;
+        for (int n = 0; w > 1e-15 && n < 10000; n++) {
+            const double un = w * m.vy_unit; /* mm/s */
+            const double e = dl_restitution_normal(m.weber_per_u2 * un * un);
+            if (n == 0)
+                e_first = e;
+            w *= e;
+            T += 2.0 * w / m.G;
+        }
+        assert_true(e_first < 0.34); /* the fits do vary over this tail */
+        dl_sim s;
+        dl_event ev;
+        dl_sim_start_state(&s, &m, &dl_solver_certified, &L);
+        do {
+            next_ok(&s, &ev);
+            assert_true(s.impacts < 1000);
+        } while (ev.kind != DL_EV_STICK);
+        /* the summed tail's interval [t0/(1-e), t0/(1-e_max)] is within
+         * 2 tol and its midpoint is taken; the explicit flights are exact
+         * to tol each: 4 tol + 1e-12 (the stick time's rounding) */
+        ASSERT_CLOSE("stick time with the Weber fits vs the exact series", T, T_of(&ev),
+                     4.0 * tols[k] + 1e-12);
+    }
+}
+
 /* The same floor with a sideways launch: each bounce scales v_x by e_T, so
  * the explicit flights and the summed tail carry the droplet a distance
  * vx (t1 + (2 v/G) e e_T / (1 - e e_T)) and it rides off with v_x = 0; with
@@ -439,6 +479,7 @@ int main(void)
         cmocka_unit_test(test_accumulation_static),
         cmocka_unit_test(test_accumulation_vibrating),
         cmocka_unit_test(test_stick_tangential),
+        cmocka_unit_test(test_accumulation_weber_fits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
