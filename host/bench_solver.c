@@ -662,6 +662,8 @@ static int write_plot(const char *dir, const result *res)
     cairo_restore(cr);
     cairo_move_to(cr, L, T - 12);
     cairo_show_text(cr, "droplab bench --suite solver: cost against accuracy (random launches)");
+    double box[NSET][4]; /* label boxes drawn so far: x0, y0, x1, y1 (px) */
+    size_t nbox = 0;
     for (size_t i = 0; i < NSET; i++) {
         double x = PX(log10(res[i].ns_search)), y = PY(log10(fmax(res[i].p99[0], 1e-17)));
         if (settings[i].certified)
@@ -672,8 +674,28 @@ static int write_plot(const char *dir, const result *res)
         cairo_fill(cr);
         cairo_text_extents_t te;
         cairo_text_extents(cr, settings[i].label, &te);
-        /* labels right of the point, or left of it near the right edge */
-        cairo_move_to(cr, x + 8 + te.width > W - R ? x - 8 - te.width : x + 8, y - 6);
+        /* the label above right of the point, else above left, below
+         * right, below left: the first spot inside the frame that overlaps
+         * no earlier label */
+        const double cx[4] = {x + 8, x - 8 - te.width, x + 8, x - 8 - te.width};
+        const double cy[4] = {y - 6, y - 6, y + 6 + te.height, y + 6 + te.height};
+        int pick = 0;
+        for (int c = 0; c < 4; c++) {
+            int ok = cx[c] >= L && cx[c] + te.width <= W - R;
+            for (size_t b = 0; ok && b < nbox; b++)
+                ok = cx[c] + te.width < box[b][0] || cx[c] > box[b][2] ||
+                     cy[c] < box[b][1] || cy[c] - te.height > box[b][3];
+            if (ok) {
+                pick = c;
+                break;
+            }
+        }
+        box[nbox][0] = cx[pick];
+        box[nbox][1] = cy[pick] - te.height;
+        box[nbox][2] = cx[pick] + te.width;
+        box[nbox][3] = cy[pick];
+        nbox++;
+        cairo_move_to(cr, cx[pick], cy[pick]);
         cairo_show_text(cr, settings[i].label);
     }
 #undef PX
