@@ -6,6 +6,7 @@
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_roots.h>
 #include <gsl/gsl_rng.h>
+#include <float.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -52,18 +53,72 @@ static void test_paper_vectors(void **state)
 
 /* ---- invariants on every event ---- */
 
+/* The gap in long double on the product form of model.md (independent of
+ * the solver's three-sinusoid form and of dl_gap). */
+static long double gap_l(const dl_model *m, const dl_launch *L, long double t)
+{
+    const long double w = 2.0L * 3.141592653589793238462643383279502884L;
+    const long double tau = (long double)L->T.frac + t, X = (long double)L->x + L->vx * t;
+    const long double psi = m->A * cosl(w * tau) * cosl(w * X) +
+                            m->gamma * cosl(w * (2.0L * tau - (long double)m->phi));
+    return (long double)L->y + L->vy * t - 0.5L * m->G * t * t - psi - m->R;
+}
+
+/* The lowest value of the gap of L over (0, t_end): 400 samples, and every
+ * local minimum among them polished by a golden-section search in long
+ * double.  A dip is a smooth local minimum whose quadratic part spans
+ * ~3 h2/h3 ~ 0.1 T_F (h2 ~ 1e3, h3 ~ 1e4 Y/T_F^3), far wider than the 1/400
+ * spacing, so it shows as a sampled local minimum. */
+static long double lowest_gap(const dl_model *m, const dl_launch *L, double t_end)
+{
+    enum { N = 400 };
+    long double g[N + 1], low = 1e300L;
+    for (int j = 0; j <= N; j++)
+        g[j] = gap_l(m, L, (long double)t_end * j / N);
+    for (int j = 1; j < N; j++) {
+        if (!(g[j] <= g[j - 1] && g[j] <= g[j + 1]))
+            continue;
+        long double a = (long double)t_end * (j - 1) / N, b = (long double)t_end * (j + 1) / N;
+        const long double r = 0.6180339887498948482L;
+        long double c = b - r * (b - a), d = a + r * (b - a);
+        long double gc = gap_l(m, L, c), gd = gap_l(m, L, d);
+        for (int it = 0; it < 80; it++) {
+            if (gc < gd) {
+                b = d;
+                d = c;
+                gd = gc;
+                c = b - r * (b - a);
+                gc = gap_l(m, L, c);
+            } else {
+                a = c;
+                c = d;
+                gc = gd;
+                d = a + r * (b - a);
+                gd = gap_l(m, L, d);
+            }
+        }
+        const long double v = gc < gd ? gc : gd;
+        if (v < low)
+            low = v;
+        if (g[j] < low)
+            low = g[j];
+    }
+    return low;
+}
+
 /* Runs `n` certified events from s and checks: finite states, time never
  * decreasing, every impact on the surface, and no contact skipped: the
- * previous flight's gap, sampled at 2000 points, never dips below the
- * declared depth (plus 1e-11 for dl_gap's own rounding at |y| ~ 1e3). */
+ * previous flight's lowest gap (lowest_gap, long double) never dips below
+ * the declared depth by more than 1e-13 Y (the solver's own double gap
+ * rounds by ~1e-14 at these magnitudes; the long-double one by ~1e-16). */
 static void run_checked(dl_sim *s, int n)
 {
     const dl_model *m = s->m;
-    const double depth = dl_solver_certified.depth_threshold(m);
     dl_event ev;
     for (int k = 0; k < n; k++) {
         const dl_launch prev = s->cur;
         const dl_phase phase = s->phase;
+        const double depth = dl_certified_depth(m, &prev);
         next_ok(s, &ev);
         const dl_launch *L = &ev.state;
         assert_true(isfinite(L->x) && isfinite(L->y) && isfinite(L->vx) && isfinite(L->vy) &&
@@ -75,18 +130,17 @@ static void run_checked(dl_sim *s, int n)
             continue; /* a start inside the bath is a contact at once */
         const double t = ev.t_flight;
         /* on the surface to the time tolerance: |gap| <= |gap rate| tol
-         * (the rate by a central difference), plus rounding */
-        const double h = dl_gap(m, &prev, t);
+         * (the rate by a central difference), plus 1e-12 for the rounding
+         * of the solver's double gap at |y| + G t^2/2 ~ 1e3 */
+        const double h = (double)gap_l(m, &prev, t);
         const double rate = (dl_gap(m, &prev, t + 1e-6) - dl_gap(m, &prev, t - 1e-6)) / 2e-6;
-        if (!(fabs(h) <= 2.0 * fabs(rate) * m->solver_tol + 1e-11))
+        if (!(fabs(h) <= 2.0 * fabs(rate) * m->solver_tol + 1e-12))
             fail_msg("impact %d off the surface: gap %g at t = %.17g (rate %g)", k, h, t, rate);
-        for (int j = 1; j < 2000; j++) {
-            double g = dl_gap(m, &prev, t * j / 2000.0);
-            if (g < -depth - 1e-11)
-                fail_msg("event %d: contact skipped: gap %.3g at t = %.17g before the impact "
-                         "found at t = %.17g (depth %g)",
-                         k, g, t * j / 2000.0, t, depth);
-        }
+        const long double low = lowest_gap(m, &prev, t);
+        if (low < -(long double)depth - 1e-13L)
+            fail_msg("event %d: contact skipped: the gap dips to %.3Lg before the impact found "
+                     "at t = %.17g (depth %g)",
+                     k, low, t, depth);
     }
 }
 
@@ -175,6 +229,13 @@ static void test_node_moves_mirror(void **state)
     next_impact(&b, &eb);
     assert_true(fabs(ea.state.vx) > 1e-3);
     ASSERT_CLOSE("mirror node: vx", -ea.state.vx, eb.state.vx, 1e-12);
+    /* and the droplet actually leaves the node: after 60 more events it is
+     * more than 0.01 lambda_F away (a kick of 1e-3 lambda_F/T_F alone moves
+     * it ~0.02 in 20 T_F; the walker at 1.047 moves much further) */
+    for (int k = 0; k < 60; k++)
+        next_ok(&a, &ea);
+    if (!(fabs(ea.state.x - 0.25) > 1e-2))
+        fail_msg("a start on the node x = 1/4 stayed at x = %.17g", ea.state.x);
 }
 
 /* ---- symmetries: the same events ---- */
@@ -199,9 +260,10 @@ static dl_launch shift_half(dl_launch L)
     return L;
 }
 
-/* Events of a launch and of its image agree (mapped back) for 25 events.
- * 1e-8: the images differ by rounding only (1e-16 in x, T), and the
- * dynamics spread differences by about e per T_F: 25 events last ~10 T_F. */
+/* Events of a launch and of its image agree (mapped back) for 25 events,
+ * to rounding: the images are exact in exact arithmetic, but x + 1, -x and
+ * T + 1/2 round differently (1e-16 in x, T), and the dynamics spread the
+ * differences by about e per T_F over the ~10 T_F of 25 events: 1e-8. */
 static void compare_images(const dl_model *m, const dl_solver *solver, dl_launch L, image_fn img,
                            int sx)
 {
@@ -281,7 +343,11 @@ static void test_long_run_phase(void **state)
         assert_true(eb.state.x == ea.state.x && eb.state.vy == ea.state.vy);
     }
     /* and the period-1 ball orbit started at T = 1e7 keeps its phase over
-     * 4000 impacts (2000 T_F) to 1e-9 turns of the plate */
+     * 4000 impacts (2000 T_F) to 1e-9 turns of the plate.  The orbit is
+     * stable, so this checks the time arithmetic at large T (whole periods
+     * plus a fraction), not the growth of errors: on a chaotic trajectory
+     * no single long run can be compared; the bit-identical check above
+     * (gamma/gamma_F = 1.047, a walker) covers that case. */
     dl_model mb;
     model_ball(&mb, 1.3, 0.5, 1e-12);
     const double G1 = M_PI / 3.0, theta = -asin(G1 / 1.3);
@@ -303,14 +369,60 @@ static void test_long_run_phase(void **state)
 
 /* ---- random states: never NaN, never endless ---- */
 
+/* 30 events from L: each ends in DL_OK with a finite state, or in
+ * DL_ENUMERIC/DL_EINVAL with a message (then the run stops).  Time never
+ * goes back, and at most 4 events in a row have zero duration (a contact at
+ * a launch, its stick, its lift-off): the loop cannot repeat one state.
+ * Returns 1 when the run ended in an error. */
+static int random_run(const dl_model *m, const dl_launch *L, long *ok)
+{
+    dl_sim s;
+    dl_sim_start_state(&s, m, &dl_solver_certified, L);
+    int zero = 0;
+    for (int k = 0; k < 30; k++) {
+        dl_event ev;
+        dl_err err;
+        const long w0 = s.work;
+        const dl_launch prev = s.cur;
+        dl_status st = dl_sim_next(&s, &ev, &err);
+        /* bounded work per event: one search and one refinement at most
+         * (the caps of dl_certified.c: 2e5 steps + 64 probes, 200
+         * iterations + 2 confirmations) */
+        assert_true(s.work - w0 <= 200000 + 64 + 400);
+        if (st != DL_OK) {
+            if (getenv("VERBOSE_SOLVER"))
+                fprintf(stderr, "%s\n", err.msg);
+            assert_true(st == DL_ENUMERIC || st == DL_EINVAL);
+            assert_true(strlen(err.msg) > 10);
+            /* 1: the flight outlasts the 4 T_F window (energy pumped in
+             * above the Faraday threshold) or the launch is refused; 2:
+             * anything else (a failed or unconverged search) */
+            return strstr(err.msg, "no event within the window") || strstr(err.msg, "too fast")
+                       ? 1 : 2;
+        }
+        assert_true(isfinite(ev.state.x) && isfinite(ev.state.y) && isfinite(ev.state.vx) &&
+                    isfinite(ev.state.vy) && isfinite(ev.state.T.frac));
+        const double dT = dl_time_diff(ev.state.T, prev.T);
+        assert_true(dT >= 0.0);
+        zero = dT > 0.0 ? 0 : zero + 1;
+        if (zero > 4)
+            fail_msg("no progress: %d zero-length events in a row at T = %.17g", zero,
+                     T_of(&ev));
+        ++*ok;
+    }
+    return 0;
+}
+
 static void test_random_states(void **state)
 {
     (void)state;
     gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(r, 777);
     long ok = 0, failed = 0;
-    for (int i = 0; i < 400; i++) {
+    const int runs = 1200;
+    for (int i = 0; i < runs; i++) {
         dl_model m;
+        /* tolerances 1e-14 to 1e-2 T_F (log-uniform) */
         model_ratio(&m, 2.0 * gsl_rng_uniform(r), pow(10.0, -14.0 + 12.0 * gsl_rng_uniform(r)));
         m.law = gsl_rng_uniform(r) < 0.5 ? &dl_law_paper : &dl_law_classic;
         if (m.law == &dl_law_classic && gsl_rng_uniform(r) < 0.5) {
@@ -321,36 +433,102 @@ static void test_random_states(void **state)
         L.T.whole = (int64_t)gsl_rng_uniform_int(r, 10000000);
         L.T.frac = gsl_rng_uniform(r);
         L.x = 200.0 * (gsl_rng_uniform(r) - 0.5);
-        L.y = 150.0 * gsl_rng_uniform(r) - 50.0;
         L.vx = 10.0 * (gsl_rng_uniform(r) - 0.5);
         L.vy = 400.0 * (gsl_rng_uniform(r) - 0.5); /* flights within the 4 T_F window */
-        dl_sim s;
-        dl_sim_start_state(&s, &m, &dl_solver_certified, &L);
-        for (int k = 0; k < 30; k++) {
-            dl_event ev;
-            dl_err err;
-            long w0 = s.work;
-            dl_status st = dl_sim_next(&s, &ev, &err);
-            /* bounded work per event: one search and one refinement at most
-             * (the caps of dl_certified.c: 2e5 steps, 200 iterations) */
-            assert_true(s.work - w0 <= 200000 + 400);
-            if (st != DL_OK) {
-                if (getenv("VERBOSE_SOLVER"))
-                    fprintf(stderr, "%s\n", err.msg);
-                assert_int_equal(st, DL_ENUMERIC);
-                assert_true(strlen(err.msg) > 10);
-                failed++;
-                break;
-            }
-            assert_true(isfinite(ev.state.x) && isfinite(ev.state.y) && isfinite(ev.state.vx) &&
-                        isfinite(ev.state.vy) && isfinite(ev.state.T.frac));
-            ok++;
+        dl_surf sf;
+        dl_surface(&m, L.T.frac, L.x, &sf);
+        const double u = gsl_rng_uniform(r);
+        if (u < 0.3) {
+            /* on the surface (to rounding), leaving it slowly: hops that
+             * return within ~tol, the case that once looped for ever */
+            L.y = sf.psi + m.R;
+            L.vy = sf.psi_T + sf.psi_x * L.vx + 2.0 * gsl_rng_uniform(r);
+        } else {
+            L.y = 150.0 * gsl_rng_uniform(r) - 50.0;
+        }
+        const int rc = random_run(&m, &L, &ok);
+        failed += rc != 0;
+        if (rc == 2)
+            fail_msg("run %d: the certified search itself failed (see VERBOSE_SOLVER=1)", i);
+    }
+    /* the hop-within-tol launch of the regression report, at its tolerance */
+    {
+        dl_model m;
+        model_ratio(&m, 0.17580276820808649, 0.00600805);
+        m.law = &dl_law_classic;
+        m.e_normal = 0.81732;
+        m.e_tangential = 0.981666;
+        dl_launch L = {dl_time_make(12.153632354563742), -122.00889010876762,
+                       6.7439229874998841, -0.047337161131611363, 7.9439360689166412};
+        long ok1 = 0;
+        assert_int_equal(random_run(&m, &L, &ok1), 0);
+        assert_int_equal(ok1, 30);
+    }
+    /* non-finite and huge inputs: a clear error (or a finite answer), never
+     * NaN, never a hang */
+    static const double bad[] = {NAN, INFINITY, -INFINITY, 1e300, -1e300, 1e20, 1e15};
+    long bad_failed = 0, bad_runs = 0;
+    for (size_t b = 0; b < sizeof bad / sizeof bad[0]; b++) {
+        for (int field = 0; field < 4; field++) {
+            dl_model m;
+            model_ratio(&m, 1.047, 1e-10);
+            dl_launch L = {dl_time_make(0.25), 0.3, 2.0 + m.R + m.A + m.gamma, 0.1, 5.0};
+            double *f[] = {&L.x, &L.y, &L.vx, &L.vy};
+            *f[field] = bad[b];
+            long ok2 = 0;
+            bad_failed += random_run(&m, &L, &ok2) != 0;
+            bad_runs++;
         }
     }
     gsl_rng_free(r);
-    /* most random states simply bounce; a few end with a clear error */
-    assert_true(ok > 400 * 20);
-    (void)failed;
+    if (getenv("VERBOSE_SOLVER"))
+        fprintf(stderr, "random states: %ld events, %ld of %d runs failed; bad inputs: %ld of %ld "
+                        "failed\n", ok, failed, runs, bad_failed, bad_runs);
+    /* most random states simply bounce; the runs that end in an error end
+     * with a flight longer than the 4 T_F window: gamma/gamma_F up to 2
+     * pumps energy in, and ~1/3 of the runs (32% measured) reach
+     * vy > 2 G within 30 events; half would mean a broken search */
+    assert_true(ok > (long)runs * 18);
+    assert_true(failed <= runs / 2);
+    /* every non-finite input is refused (a NaN/inf in any field) */
+    assert_true(bad_failed >= 3 * 4);
+}
+
+/* ---- the declared depth covers the gap's rounding ---- */
+
+static void test_depth_scaling(void **state)
+{
+    (void)state;
+    dl_model m;
+    model_ratio(&m, 1.047, 1e-12);
+    /* a launch near the surface: the floor max(tol, 1e-12) (the rounding
+     * bound 2 eps (|y| + |vy| t + G t^2/2 + M0 (1 + 2 pi (1 + f t))) at
+     * t = 4 is ~1e-12 for these magnitudes) */
+    dl_launch L = {dl_time_make(0.3), 0.2, m.R + 1.0, 0.1, 5.0};
+    const double d0 = dl_certified_depth(&m, &L);
+    assert_true(d0 >= 1e-12 && d0 < 1e-11);
+    /* a launch 1e6 Y up: its height alone rounds by 1e6 eps = 2.2e-10 Y,
+     * and the declared depth must say so */
+    L.y = 1e6;
+    const double d1 = dl_certified_depth(&m, &L);
+    assert_true(d1 >= 2.0 * DBL_EPSILON * 1e6);
+    assert_true(d1 < 1e-8);
+    /* |vx| = 1e13: the phases 2 pi (1 + vx) t round by ~1e-2 turns: the
+     * launch is refused with a message, not searched */
+    L.y = m.R + 1.0;
+    L.vx = 1e13;
+    assert_true(dl_certified_depth(&m, &L) > 1e-3);
+    dl_sim s;
+    dl_event ev;
+    dl_err err;
+    dl_sim_start_state(&s, &m, &dl_solver_certified, &L);
+    assert_int_equal(dl_sim_next(&s, &ev, &err), DL_ENUMERIC);
+    assert_non_null(strstr(err.msg, "too fast"));
+    assert_true(s.cur.vx == 1e13); /* the state is unchanged */
+    /* a tolerance above the rounding is the declared depth */
+    model_ratio(&m, 1.047, 1e-6);
+    L.vx = 0.1;
+    assert_true(dl_certified_depth(&m, &L) == 1e-6);
 }
 
 /* ---- the grazing set ---- */
@@ -437,7 +615,10 @@ static void test_grazing_set(void **state)
     gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(r, 2026);
     dl_model m;
-    model_ratio(&m, 1.047, 1e-12);
+    /* the model's own tolerance (1e-4) must not leak into the explicit
+     * depth and tol of dl_certified_contact (it once did: dips below 1e-4
+     * were skipped) */
+    model_ratio(&m, 1.047, 1e-4);
     const double tols[] = {1e-6, 1e-9, 1e-12};
     long paper_missed = 0, shallow = 0;
     for (int e = -12; e <= -2; e++) {
@@ -447,7 +628,11 @@ static void test_grazing_set(void **state)
             double t_ref = 0.0, slope = 1.0;
             assert_true(grazing_launch(r, &m, dip, &L, &t_ref, &slope));
             for (int k = 0; k < 3; k++) {
-                const double depth = tols[k] > 1e-12 ? tols[k] : 1e-12; /* as declared */
+                /* as declared: the tolerance, 1e-12 or the gap's rounding */
+                dl_model mk = m;
+                mk.solver_tol = tols[k];
+                const double dr = dl_certified_depth(&mk, &L);
+                const double depth = tols[k] > dr ? tols[k] : dr;
                 double t;
                 dl_verdict v = dl_certified_contact(&m, &L, 0.0, 4.0, depth, tols[k], &t, NULL);
                 if (dip <= depth)
@@ -459,6 +644,12 @@ static void test_grazing_set(void **state)
                  * (~1e-14 Y) over the slope at the root */
                 const double allow = tols[k] + 2e-14 / slope;
                 ASSERT_CLOSE("certified contact time vs the reference", t_ref, t, allow);
+                /* the refinement's contract: the root bracketed within tol
+                 * around t (the gap above the surface tol before it, at or
+                 * below it tol after, to the gap's rounding 1e-14 Y) */
+                if (dl_gap(&m, &L, t - tols[k]) < -1e-14 || dl_gap(&m, &L, t + tols[k]) > 1e-14)
+                    fail_msg("tol %g: the contact at %.17g is not bracketed within tol", tols[k],
+                             t);
             }
             /* paper mode at dt = 1e-3: its misses are counted (a miss is a
              * contact found far from the dip, later) */
@@ -486,6 +677,7 @@ int main(void)
         cmocka_unit_test(test_symmetries),
         cmocka_unit_test(test_long_run_phase),
         cmocka_unit_test(test_random_states),
+        cmocka_unit_test(test_depth_scaling),
         cmocka_unit_test(test_grazing_set),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
