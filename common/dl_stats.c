@@ -176,11 +176,19 @@ double dl_D_from_tail(const double *disp, size_t stride, const size_t *idx, size
     for (size_t j = 0; j < tail; j++) {
         double var;
         if (c == DL_DCONV_PAPER) {
-            dl_moments m;
-            dl_moments_init(&m);
+            /* two passes (mean, then squared deviations): as accurate as the
+             * streaming moments and several times cheaper, which matters
+             * here because the bootstrap calls this B times per gamma */
+            double sum = 0.0;
             for (size_t i = 0; i < n; i++)
-                dl_moments_add(&m, disp[idx[i] * stride + j]);
-            var = m.M2 / (m.n - 1.0);
+                sum += disp[idx[i] * stride + j];
+            const double mean = sum / (double)n;
+            double ss = 0.0;
+            for (size_t i = 0; i < n; i++) {
+                double d = disp[idx[i] * stride + j] - mean;
+                ss += d * d;
+            }
+            var = ss / ((double)n - 1.0);
         } else {
             double s2 = 0.0;
             for (size_t i = 0; i < n; i++) {
