@@ -272,6 +272,7 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
     o.tau_c = 20.0;
     o.starts = sc->starts;
     o.T_max = sc->T_max;
+    o.no_figures = !(sc->outputs & DL_OUT_FIGURES);
     outdir d;
     memset(&d, 0, sizeof d);
     if (!x0 || (out && outdir_open(&d, "run", out))) {

@@ -399,6 +399,8 @@ static int csv_close(const st_opts *o, outdir *d, FILE *fp, const char *name)
 
 static int figure(const st_opts *o, outdir *d, const plot *pl, const char *stem)
 {
+    if (o->no_figures) /* a scene that asks for the CSV only */
+        return 0;
     char png[128], svg[128], ppath[1200], spath[1200];
     snprintf(png, sizeof png, "%s.png", stem);
     snprintf(svg, sizeof svg, "%s.svg", stem);

@@ -29,6 +29,7 @@ typedef struct st_opts {
     double tau_c;         /* regime threshold, T_F */
     const char *sweep;    /* figures: gamma range of D(gamma) */
     long sweep_starts;    /* figures: starts per gamma there */
+    int no_figures;       /* write the CSV only (droplab run, [outputs] figures = no) */
 } st_opts;
 
 /* Parses the shared options (the usage text lists them). Returns 0 to go

@@ -52,6 +52,11 @@ check "impacts.csv" grep -q '^kind,T_TF,x_lambda' "$tmp/bb/impacts.csv"
 check "trajectories figure" test -s "$tmp/bb/fig_trajectories.png"
 check "x never moves on a flat bath" bash -c "grep -v '^#' '$tmp/bb/impacts.csv' | awk -F, 'NR > 1 && \$3 != 0.25 {bad = 1} END {exit bad}'"
 
+# figures only when the scene asks for them
+$D scenes --show diffusion | sed 's/^figures = yes/figures = no/' >"$tmp/nofig.ini"
+check "figures = no: CSV only" bash -c "$D run '$tmp/nofig.ini' --out '$tmp/nf' >/dev/null && test -s '$tmp/nf/diffusion.csv' && ! ls '$tmp/nf' | grep -q '\.png'"
+check "figures = yes: PNG and SVG" bash -c "$D run diffusion --out '$tmp/yf' >/dev/null && test -s '$tmp/yf/fig_diffusion.png' && test -s '$tmp/yf/fig_diffusion.svg'"
+
 # bad scenes: line named, nothing written
 printf '[scene]\nname = x\n[physics]\ngeometry = ring\nring_wavelengths = 87.7\n' >"$tmp/ring.ini"
 expect_error "non-integer ring" "ring.ini:5:" -- $D run "$tmp/ring.ini" --out "$tmp/no1"
