@@ -8,8 +8,8 @@
 
 # Debian packages the project needs (build, tests, figures, hardware).
 DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
-        portaudio19-dev libcmocka-dev libcairo2-dev libcsv-dev
-PKGS := gsl inih sndfile portaudio-2.0 cairo
+        portaudio19-dev libcmocka-dev libcairo2-dev libcsv-dev libzip-dev
+PKGS := gsl inih sndfile portaudio-2.0 cairo libzip
 
 BUILD ?= build
 CC ?= cc

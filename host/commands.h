@@ -10,5 +10,7 @@ extern const dl_command cmd_demo;
 extern const dl_command cmd_params;
 extern const dl_command cmd_simulate;
 extern const dl_command cmd_bench;
+extern const dl_command cmd_calibrate;
+extern const dl_command cmd_observe;
 
 #endif

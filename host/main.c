@@ -12,6 +12,8 @@ const dl_command *const dl_commands[] = {
     &cmd_params,
     &cmd_simulate,
     &cmd_bench,
+    &cmd_calibrate,
+    &cmd_observe,
     NULL,
 };
 

@@ -1,0 +1,760 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#include "dl_accel.h"
+
+#include <ctype.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_multifit.h>
+#include <gsl/gsl_sort.h>
+#include <gsl/gsl_statistics_double.h>
+#include <math.h>
+#include <sndfile.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <zip.h>
+
+#include "dl_table.h"
+
+void dl_accel_free(dl_accel_series *s)
+{
+    free(s->t);
+    for (int k = 0; k < 3; k++)
+        free(s->a[k]);
+    memset(s, 0, sizeof *s);
+}
+
+static void note(char *buf, size_t size, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+static void note(char *buf, size_t size, const char *fmt, ...)
+{
+    size_t used = strlen(buf);
+    if (used + 1 >= size)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf + used, size - used, fmt, ap);
+    va_end(ap);
+}
+
+/* ---- column names ------------------------------------------------------ */
+
+static void lower(char *dst, size_t size, const char *src)
+{
+    size_t i = 0;
+    for (; src[i] && i + 1 < size; i++)
+        dst[i] = (char)tolower((unsigned char)src[i]);
+    dst[i] = '\0';
+}
+
+/* A letter standing alone as a word: "acceleration x (m/s^2)", "a_z", "az". */
+static int axis_letter(const char *lname)
+{
+    size_t n = strlen(lname);
+    for (size_t i = 0; i < n; i++) {
+        char c = lname[i];
+        if (c != 'x' && c != 'y' && c != 'z')
+            continue;
+        int before = i == 0 || !isalpha((unsigned char)lname[i - 1]) ||
+                     (i == 1 && lname[0] == 'a') ||
+                     (i >= 3 && strncmp(lname + i - 3, "acc", 3) == 0);
+        int after = i + 1 == n || !isalpha((unsigned char)lname[i + 1]);
+        if (before && after)
+            return c - 'x';
+    }
+    return -1;
+}
+
+static int is_time_name(const char *l)
+{
+    return strstr(l, "time") || strcmp(l, "t") == 0 || strncmp(l, "t_", 2) == 0 ||
+           strncmp(l, "t (", 3) == 0 || strncmp(l, "t[", 2) == 0 || strncmp(l, "t [", 3) == 0;
+}
+
+/* Unit factor to SI from a header's text; 0 if none found. */
+static double time_unit(const char *l)
+{
+    if (strstr(l, "(ms)") || strstr(l, "[ms]") || strstr(l, "_ms"))
+        return 1e-3;
+    if (strstr(l, "(us)") || strstr(l, "[us]") || strstr(l, "_us") || strstr(l, "(µs)"))
+        return 1e-6;
+    if (strstr(l, "(s)") || strstr(l, "[s]") || strstr(l, "_s") || strcmp(l, "t") == 0 ||
+        strcmp(l, "time") == 0)
+        return 1.0;
+    return 0.0;
+}
+
+static double accel_unit(const char *l, double g)
+{
+    if (strstr(l, "mm/s") || strstr(l, "mm_per_s") || strstr(l, "mm_s2"))
+        return 1e-3;
+    if (strstr(l, "m/s") || strstr(l, "m_per_s") || strstr(l, "m_s2") || strstr(l, "m/s²"))
+        return 1.0;
+    if (strstr(l, "(g)") || strstr(l, "[g]") || strstr(l, " g") ||
+        (strlen(l) >= 2 && strcmp(l + strlen(l) - 2, "_g") == 0))
+        return g;
+    return 0.0;
+}
+
+static int is_accel_name(const char *l)
+{
+    return (strstr(l, "acc") || l[0] == 'a') && !strstr(l, "abs");
+}
+
+/* ---- CSV ---------------------------------------------------------------- */
+
+static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
+                            dl_accel_series *s, dl_err *err)
+{
+    double g = o && o->g_m_s2 > 0 ? o->g_m_s2 : 9.81;
+    long tcol = -1;
+    long acol[3] = {-1, -1, -1};
+    long plain = -1; /* an acceleration column naming no axis */
+    char l[256];
+    for (size_t c = 0; c < tb->ncols; c++) {
+        lower(l, sizeof l, tb->names[c]);
+        if (tcol < 0 && is_time_name(l)) {
+            tcol = (long)c;
+            continue;
+        }
+        if (strstr(l, "abs"))
+            continue; /* phyphox's |a|: not a component */
+        int ax = axis_letter(l);
+        if (ax >= 0 && acol[ax] < 0)
+            acol[ax] = (long)c;
+        else if (ax < 0 && plain < 0 && is_accel_name(l))
+            plain = (long)c;
+    }
+    if (tcol < 0)
+        return dl_fail(err, DL_EINVAL,
+                       "%s:%ld: no time column: expected a header naming it 'Time (s)', 't_s', "
+                       "'time' or 't'",
+                       tb->name, tb->header_line);
+    if (acol[0] < 0 && acol[1] < 0 && acol[2] < 0) {
+        if (plain < 0)
+            return dl_fail(err, DL_EINVAL,
+                           "%s:%ld: no acceleration column: expected e.g. 'Acceleration z "
+                           "(m/s^2)', 'az_m_per_s2' or 'a (g)'",
+                           tb->name, tb->header_line);
+        acol[2] = plain;
+        note(s->notes, sizeof s->notes, "column '%s' (names no axis) taken as vertical (z); ",
+             tb->names[plain]);
+    }
+    lower(l, sizeof l, tb->names[tcol]);
+    double tu = time_unit(l);
+    if (tu == 0.0) {
+        tu = 1.0;
+        note(s->notes, sizeof s->notes, "time column '%s' names no unit: seconds assumed; ",
+             tb->names[tcol]);
+    }
+    double au[3] = {0, 0, 0};
+    for (int k = 0; k < 3; k++) {
+        if (acol[k] < 0)
+            continue;
+        lower(l, sizeof l, tb->names[acol[k]]);
+        au[k] = accel_unit(l, g);
+        if (au[k] == 0.0) {
+            au[k] = 1.0;
+            note(s->notes, sizeof s->notes, "column '%s' names no unit: m/s^2 assumed; ",
+                 tb->names[acol[k]]);
+        }
+        snprintf(s->axis_name[k], sizeof s->axis_name[k], "%s", tb->names[acol[k]]);
+    }
+    s->t = malloc((tb->nrows + 1) * sizeof *s->t);
+    for (int k = 0; k < 3; k++)
+        if (acol[k] >= 0)
+            s->a[k] = malloc((tb->nrows + 1) * sizeof *s->a[k]);
+    if (!s->t || (acol[0] >= 0 && !s->a[0]) || (acol[1] >= 0 && !s->a[1]) ||
+        (acol[2] >= 0 && !s->a[2]))
+        return dl_fail(err, DL_ENOMEM, "%s: out of memory", tb->name);
+    size_t n = 0;
+    long prev_line = 0;
+    for (size_t r = 0; r < tb->nrows; r++) {
+        double t;
+        dl_status st = dl_table_number(tb, r, (size_t)tcol, &t, err);
+        if (st != DL_OK)
+            return st;
+        if (isnan(t))
+            continue; /* a row without a timestamp carries nothing usable */
+        t *= tu;
+        if (n > 0 && !(t > s->t[n - 1]))
+            return dl_fail(err, DL_EINVAL,
+                           "%s:%ld: column %ld ('%s'): time %.9g s does not increase (line %ld "
+                           "has %.9g s)",
+                           tb->name, tb->line[r], tcol + 1, tb->names[tcol], t, prev_line,
+                           s->t[n - 1]);
+        for (int k = 0; k < 3; k++) {
+            if (acol[k] < 0)
+                continue;
+            double v;
+            if ((st = dl_table_number(tb, r, (size_t)acol[k], &v, err)) != DL_OK)
+                return st;
+            s->a[k][n] = v * au[k];
+        }
+        s->t[n++] = t;
+        prev_line = tb->line[r];
+    }
+    s->n = n;
+    if (n == 0)
+        return dl_fail(err, DL_EINVAL, "%s: no row with a timestamp after the header (line %ld)",
+                       tb->name, tb->header_line);
+    return DL_OK;
+}
+
+dl_status dl_accel_parse_csv(const char *text, size_t len, const char *name,
+                             const dl_accel_read_opts *o, dl_accel_series *s, dl_err *err)
+{
+    memset(s, 0, sizeof *s);
+    dl_table tb;
+    dl_table_opts to = {0, -1};
+    dl_status st = dl_table_parse(text, len, name, &to, &tb, err);
+    if (st != DL_OK)
+        return st;
+    st = from_table(&tb, o, s, err);
+    int quoted_phyphox = 0;
+    for (size_t c = 0; c < tb.ncols; c++)
+        if (strstr(tb.names[c], "Acceleration") && strstr(tb.names[c], "(m/s^2)"))
+            quoted_phyphox = 1;
+    snprintf(s->source, sizeof s->source, "%s (%s separated%s)",
+             quoted_phyphox ? "phyphox CSV" : "CSV", dl_delim_name(tb.delim),
+             tb.decimal_comma ? ", decimal comma" : "");
+    dl_table_free(&tb);
+    if (st != DL_OK)
+        dl_accel_free(s);
+    return st;
+}
+
+/* ---- phyphox zip -------------------------------------------------------- */
+
+static dl_status read_zip(const char *path, const dl_accel_read_opts *o, dl_accel_series *s,
+                          dl_err *err)
+{
+    int zerr = 0;
+    zip_t *z = zip_open(path, ZIP_RDONLY, &zerr);
+    if (!z) {
+        zip_error_t ze;
+        zip_error_init_with_code(&ze, zerr);
+        dl_status st = dl_fail(err, DL_EINVAL, "%s: not a readable zip archive: %s", path,
+                               zip_error_strerror(&ze));
+        zip_error_fini(&ze);
+        return st;
+    }
+    zip_int64_t n = zip_get_num_entries(z, 0);
+    zip_int64_t pick = -1;
+    for (zip_int64_t i = 0; i < n; i++) {
+        const char *nm = zip_get_name(z, (zip_uint64_t)i, 0);
+        size_t l = nm ? strlen(nm) : 0;
+        /* The data set is a .csv at the top level; meta/ holds device and
+         * time tables that are not data. */
+        if (l > 4 && strcmp(nm + l - 4, ".csv") == 0 && !strchr(nm, '/')) {
+            pick = i;
+            break;
+        }
+    }
+    if (pick < 0) {
+        zip_close(z);
+        return dl_fail(err, DL_EINVAL,
+                       "%s: the zip holds no top-level .csv data set (a phyphox export has e.g. "
+                       "'Raw Data.csv' beside meta/)",
+                       path);
+    }
+    zip_stat_t zs;
+    zip_stat_init(&zs);
+    char entry[200];
+    snprintf(entry, sizeof entry, "%s", zip_get_name(z, (zip_uint64_t)pick, 0));
+    if (zip_stat_index(z, (zip_uint64_t)pick, 0, &zs) != 0 || !(zs.valid & ZIP_STAT_SIZE) ||
+        zs.size > ((zip_uint64_t)256 << 20)) {
+        zip_close(z);
+        return dl_fail(err, DL_EINVAL, "%s: entry '%s' has no usable size (at most 256 MiB)", path,
+                       entry);
+    }
+    char *buf = malloc(zs.size + 1);
+    zip_file_t *zf = buf ? zip_fopen_index(z, (zip_uint64_t)pick, 0) : NULL;
+    zip_int64_t got = zf ? zip_fread(zf, buf, zs.size) : -1;
+    if (zf)
+        zip_fclose(zf);
+    zip_close(z);
+    if (got < 0 || (zip_uint64_t)got != zs.size) {
+        free(buf);
+        return dl_fail(err, DL_EIO, "%s: cannot read entry '%s' of the zip", path, entry);
+    }
+    char name[512];
+    snprintf(name, sizeof name, "%s[%s]", path, entry);
+    dl_status st = dl_accel_parse_csv(buf, (size_t)got, name, o, s, err);
+    free(buf);
+    if (st == DL_OK) {
+        char src[64];
+        snprintf(src, sizeof src, "%s", s->source);
+        snprintf(s->source, sizeof s->source, "phyphox zip, %.48s", src);
+    }
+    return st;
+}
+
+/* ---- WAV ---------------------------------------------------------------- */
+
+static dl_status read_wav(SNDFILE *sf, const SF_INFO *info, const char *path,
+                          const dl_accel_read_opts *o, dl_accel_series *s, dl_err *err)
+{
+    if (!o || !(o->wav_scale_g > 0))
+        return dl_fail(err, DL_EINVAL,
+                       "%s: a sound file needs --scale S: the acceleration in g at full-scale "
+                       "sample value 1.0 (from the sensor's sensitivity and the input's range)",
+                       path);
+    if (info->channels < 1 || info->channels > 3)
+        return dl_fail(err, DL_EINVAL, "%s: %d channels; allowed 1 (vertical), 2 (vertical, "
+                       "horizontal) or 3 (x, y, z)", path, info->channels);
+    if (info->frames <= 0 || info->frames > (sf_count_t)50000000)
+        return dl_fail(err, DL_EINVAL, "%s: %lld frames; allowed 1 to 50000000", path,
+                       (long long)info->frames);
+    size_t n = (size_t)info->frames, ch = (size_t)info->channels;
+    double *buf = malloc(n * ch * sizeof *buf);
+    s->t = malloc(n * sizeof *s->t);
+    static const int map3[3] = {0, 1, 2}, map2[2] = {2, 0}, map1[1] = {2};
+    const int *map = ch == 3 ? map3 : ch == 2 ? map2 : map1;
+    int okalloc = buf && s->t;
+    for (size_t c = 0; c < ch && okalloc; c++) {
+        s->a[map[c]] = malloc(n * sizeof *s->a[0]);
+        okalloc = s->a[map[c]] != NULL;
+    }
+    if (!okalloc) {
+        free(buf);
+        return dl_fail(err, DL_ENOMEM, "%s: out of memory", path);
+    }
+    sf_count_t got = sf_readf_double(sf, buf, info->frames);
+    if (got != info->frames) {
+        free(buf);
+        return dl_fail(err, DL_EIO, "%s: read %lld of %lld frames", path, (long long)got,
+                       (long long)info->frames);
+    }
+    double fs = info->samplerate, scale = o->wav_scale_g * (o->g_m_s2 > 0 ? o->g_m_s2 : 9.81);
+    for (size_t i = 0; i < n; i++) {
+        s->t[i] = (double)i / fs;
+        for (size_t c = 0; c < ch; c++)
+            s->a[map[c]][i] = buf[i * ch + c] * scale;
+    }
+    free(buf);
+    for (size_t c = 0; c < ch; c++)
+        snprintf(s->axis_name[map[c]], sizeof s->axis_name[0], "channel %zu", c + 1);
+    s->n = n;
+    s->clip_m_s2 = scale;
+    snprintf(s->source, sizeof s->source, "sound file, %d Hz, %d channel(s)", info->samplerate,
+             info->channels);
+    if (ch == 2)
+        note(s->notes, sizeof s->notes, "channel 1 taken as vertical, channel 2 as horizontal; ");
+    return DL_OK;
+}
+
+dl_status dl_accel_read(const char *path, const dl_accel_read_opts *o, dl_accel_series *s,
+                        dl_err *err)
+{
+    memset(s, 0, sizeof *s);
+    FILE *fp = fopen(path, "rb");
+    if (!fp)
+        return dl_fail(err, DL_EIO, "%s: cannot open the recording", path);
+    unsigned char magic[4] = {0};
+    size_t m = fread(magic, 1, 4, fp);
+    fclose(fp);
+    dl_status st;
+    if (m == 4 && memcmp(magic, "PK\x03\x04", 4) == 0) {
+        st = read_zip(path, o, s, err);
+    } else {
+        SF_INFO info;
+        memset(&info, 0, sizeof info);
+        SNDFILE *sf = (m == 4 && (memcmp(magic, "RIFF", 4) == 0 || memcmp(magic, "RIFX", 4) == 0 ||
+                                  memcmp(magic, "FORM", 4) == 0 || memcmp(magic, "fLaC", 4) == 0 ||
+                                  memcmp(magic, "OggS", 4) == 0))
+                          ? sf_open(path, SFM_READ, &info)
+                          : NULL;
+        if (sf) {
+            st = read_wav(sf, &info, path, o, s, err);
+            sf_close(sf);
+        } else if (m == 4 && memcmp(magic, "RIFF", 4) == 0) {
+            st = dl_fail(err, DL_EINVAL, "%s: a RIFF file that libsndfile cannot read: %s", path,
+                         sf_strerror(NULL));
+        } else {
+            char *text;
+            size_t len;
+            if ((st = dl_read_file(path, &text, &len, err)) != DL_OK)
+                return st;
+            st = dl_accel_parse_csv(text, len, path, o, s, err);
+            free(text);
+            return st;
+        }
+    }
+    if (st != DL_OK)
+        dl_accel_free(s);
+    return st;
+}
+
+/* ---- the fit ------------------------------------------------------------ */
+
+/* Where frequency f shows when sampled at fs: folded into [0, fs/2]. */
+static double alias_of(double f, double fs)
+{
+    double r = fmod(f, fs);
+    return r > fs / 2 ? fs - r : r;
+}
+
+static const char *ordinal(int k)
+{
+    static const char *names[] = {"fundamental", "2nd harmonic", "3rd harmonic"};
+    return names[k];
+}
+
+static double median_step(const double *t, size_t n)
+{
+    double *d = malloc((n - 1) * sizeof *d);
+    if (!d)
+        return NAN;
+    for (size_t i = 1; i < n; i++)
+        d[i - 1] = t[i] - t[i - 1];
+    gsl_sort(d, 1, n - 1);
+    double m = gsl_stats_median_from_sorted_data(d, 1, n - 1);
+    free(d);
+    return m;
+}
+
+/* One least-squares solve with the harmonics in `use`; fills fit. */
+static dl_status solve(const double *t, const double *a, size_t n, double f, const int *use,
+                       dl_accel_fit *fit, dl_err *err)
+{
+    size_t p = 1;
+    for (int k = 0; k < DL_ACCEL_HARMONICS; k++)
+        p += use[k] ? 2 : 0;
+    size_t m = 0;
+    for (size_t i = 0; i < n; i++)
+        m += !isnan(a[i]);
+    if (m < p + 2)
+        return dl_fail(err, DL_ENUMERIC, "%zu valid samples for %zu unknowns: too few to fit", m,
+                       p);
+    gsl_matrix *X = gsl_matrix_alloc(m, p);
+    gsl_vector *y = gsl_vector_alloc(m), *c = gsl_vector_alloc(p);
+    gsl_matrix *cov = gsl_matrix_alloc(p, p);
+    gsl_multifit_linear_workspace *w = gsl_multifit_linear_alloc(m, p);
+    if (!X || !y || !c || !cov || !w) {
+        gsl_matrix_free(X);
+        gsl_vector_free(y);
+        gsl_vector_free(c);
+        gsl_matrix_free(cov);
+        if (w)
+            gsl_multifit_linear_free(w);
+        return dl_fail(err, DL_ENOMEM, "out of memory for a %zu x %zu fit", m, p);
+    }
+    /* Times from the first sample: the phases are then those at t0 and the
+     * arguments stay small, keeping the trigonometry exact to ~1e-13. */
+    double t0 = t[0];
+    size_t r = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (isnan(a[i]))
+            continue;
+        double tt = t[i] - t0;
+        gsl_matrix_set(X, r, 0, 1.0);
+        size_t j = 1;
+        for (int k = 0; k < DL_ACCEL_HARMONICS; k++) {
+            if (!use[k])
+                continue;
+            double ph = 2.0 * M_PI * (k + 1) * f * tt;
+            gsl_matrix_set(X, r, j++, sin(ph));
+            gsl_matrix_set(X, r, j++, cos(ph));
+        }
+        gsl_vector_set(y, r, a[i]);
+        r++;
+    }
+    double chisq;
+    int rc = gsl_multifit_linear(X, y, c, cov, &chisq, w);
+    fit->rcond = gsl_multifit_linear_rcond(w);
+    fit->n = m;
+    dl_status st = DL_OK;
+    if (rc != GSL_SUCCESS) {
+        st = dl_fail(err, DL_ENUMERIC, "least-squares fit failed: %s", gsl_strerror(rc));
+    } else {
+        fit->offset_m_s2 = gsl_vector_get(c, 0);
+        fit->offset_sd_m_s2 = sqrt(gsl_matrix_get(cov, 0, 0));
+        fit->resid_sd_m_s2 = sqrt(chisq / (double)(m - p));
+        size_t j = 1;
+        for (int k = 0; k < DL_ACCEL_HARMONICS; k++) {
+            fit->fitted[k] = use[k];
+            if (!use[k]) {
+                fit->amp_m_s2[k] = fit->amp_sd_m_s2[k] = fit->phase_rad[k] = NAN;
+                continue;
+            }
+            double s_ = gsl_vector_get(c, j), c_ = gsl_vector_get(c, j + 1);
+            double A = hypot(s_, c_);
+            /* First-order error propagation of A = hypot(s, c) from the
+             * covariance (GSL scales it by the residual variance
+             * chisq/(m - p)); fine while A is several standard errors. */
+            double vs = gsl_matrix_get(cov, j, j), vc = gsl_matrix_get(cov, j + 1, j + 1);
+            double vsc = gsl_matrix_get(cov, j, j + 1);
+            double var = A > 0 ? (s_ * s_ * vs + c_ * c_ * vc + 2 * s_ * c_ * vsc) / (A * A)
+                               : 0.5 * (vs + vc);
+            fit->amp_m_s2[k] = A;
+            fit->amp_sd_m_s2[k] = sqrt(var > 0 ? var : 0);
+            fit->phase_rad[k] = atan2(c_, s_);
+            j += 2;
+        }
+        double peak = 0;
+        for (size_t i = 0; i < n; i++)
+            if (!isnan(a[i]) && fabs(a[i] - fit->offset_m_s2) > peak)
+                peak = fabs(a[i] - fit->offset_m_s2);
+        fit->peak_abs_m_s2 = peak;
+    }
+    gsl_matrix_free(X);
+    gsl_vector_free(y);
+    gsl_vector_free(c);
+    gsl_matrix_free(cov);
+    gsl_multifit_linear_free(w);
+    return st;
+}
+
+/* Below this reciprocal condition number (of the column-balanced design)
+ * two terms are numerically the same function at the sample times: their
+ * split is arbitrary and its variance blows up by 1/rcond^2. */
+#define RCOND_MIN 1e-6
+
+dl_status dl_accel_fit_axis(const double *t, const double *a, size_t n, double f_hz,
+                            int harmonics, double fs_hz, dl_accel_fit *fit, dl_err *err)
+{
+    memset(fit, 0, sizeof *fit);
+    gsl_set_error_handler_off();
+    if (harmonics < 1 || harmonics > DL_ACCEL_HARMONICS)
+        return dl_fail(err, DL_EINVAL, "harmonics %d: allowed 1 to %d", harmonics,
+                       DL_ACCEL_HARMONICS);
+    if (n < 8)
+        return dl_fail(err, DL_ENUMERIC, "%zu samples: too few to fit (at least 8)", n);
+    double span = t[n - 1] - t[0];
+    double fs = fs_hz > 0 ? fs_hz : 1.0 / median_step(t, n);
+    if (!(span > 0) || !isfinite(fs))
+        return dl_fail(err, DL_EINVAL, "the timestamps span no time");
+    /* Two frequencies closer than ~1/duration cannot be told apart from a
+     * record of that length. */
+    double res = 1.0 / span;
+    int use[DL_ACCEL_HARMONICS] = {0};
+    for (int k = 0; k < DL_ACCEL_HARMONICS; k++) {
+        double al = alias_of((k + 1) * f_hz, fs);
+        fit->alias_hz[k] = al;
+        if (k >= harmonics) {
+            snprintf(fit->why[k], sizeof fit->why[k], "not requested");
+            continue;
+        }
+        const char *clash = NULL;
+        int with = -1;
+        if (al < res)
+            clash = "0 Hz, where it cannot be told from gravity";
+        else if (fabs(al - fs / 2) < res)
+            clash = "the Nyquist frequency fs/2, where its sine vanishes at the samples";
+        for (int j = 0; j < k && !clash; j++)
+            if (use[j] && fabs(al - fit->alias_hz[j]) < res) {
+                clash = "the same frequency as";
+                with = j;
+            }
+        if (clash && k == 0)
+            return dl_fail(err, DL_ENUMERIC,
+                           "the drive at %.6g Hz sampled at %.6g Hz aliases onto %s (alias %.4g "
+                           "Hz): its amplitude cannot be identified; record at another rate",
+                           f_hz, fs, clash, al);
+        if (clash) {
+            if (with >= 0)
+                snprintf(fit->why[k], sizeof fit->why[k],
+                         "at %.4g Hz sampling it aliases onto %.4g Hz, %s the %s: dropped", fs, al,
+                         clash, ordinal(with));
+            else
+                snprintf(fit->why[k], sizeof fit->why[k],
+                         "at %.4g Hz sampling it aliases onto %s: dropped", fs, clash);
+            continue;
+        }
+        use[k] = 1;
+    }
+    dl_status st = solve(t, a, n, f_hz, use, fit, err);
+    /* The numerical check: irregular timestamps can make terms nearly
+     * collinear even where the nominal rate predicts no clash. */
+    while (st == DL_OK && fit->rcond < RCOND_MIN) {
+        int k = DL_ACCEL_HARMONICS - 1;
+        while (k > 0 && !use[k])
+            k--;
+        if (k == 0)
+            return dl_fail(err, DL_ENUMERIC,
+                           "the fit at %.6g Hz is singular at these timestamps (reciprocal "
+                           "condition %.3g): the amplitude cannot be identified",
+                           f_hz, fit->rcond);
+        use[k] = 0;
+        char why[160];
+        snprintf(why, sizeof why, "numerically confounded at these timestamps (reciprocal "
+                 "condition %.2g): dropped", fit->rcond);
+        double aliases[DL_ACCEL_HARMONICS];
+        memcpy(aliases, fit->alias_hz, sizeof aliases);
+        char whys[DL_ACCEL_HARMONICS][160];
+        memcpy(whys, fit->why, sizeof whys);
+        st = solve(t, a, n, f_hz, use, fit, err);
+        memcpy(fit->alias_hz, aliases, sizeof aliases);
+        memcpy(fit->why, whys, sizeof whys);
+        snprintf(fit->why[k], sizeof fit->why[k], "%s", why);
+    }
+    if (st == DL_OK)
+        for (int k = 0; k < DL_ACCEL_HARMONICS; k++)
+            if (!use[k] && fit->why[k][0] == '\0')
+                snprintf(fit->why[k], sizeof fit->why[k], "dropped");
+    return st;
+}
+
+/* ---- the report --------------------------------------------------------- */
+
+/* Samples pinned at the extreme of one axis: a sensor at the end of its
+ * range reads the same value again and again.  A smooth noisy sine almost
+ * never repeats its extreme exactly, so >= 1 % (and >= 3) samples equal to
+ * the extreme is taken as clipping. */
+static size_t pinned(const double *a, size_t n, double clip)
+{
+    double hi = -INFINITY, lo = INFINITY;
+    for (size_t i = 0; i < n; i++)
+        if (!isnan(a[i])) {
+            hi = a[i] > hi ? a[i] : hi;
+            lo = a[i] < lo ? a[i] : lo;
+        }
+    double eps = 1e-9 * (hi - lo);
+    size_t at_hi = 0, at_lo = 0, at_clip = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (isnan(a[i]))
+            continue;
+        at_hi += a[i] >= hi - eps;
+        at_lo += a[i] <= lo + eps;
+        at_clip += clip > 0 && fabs(a[i]) >= 0.999 * clip;
+    }
+    size_t worst = at_hi > at_lo ? at_hi : at_lo;
+    if (worst < 3 || (double)worst < 0.01 * (double)n)
+        worst = 0;
+    return worst > at_clip ? worst : (at_clip >= 3 ? at_clip : 0);
+}
+
+static void warn(dl_accel_report *r, unsigned flag, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+static void warn(dl_accel_report *r, unsigned flag, const char *fmt, ...)
+{
+    r->flags |= flag;
+    size_t used = strlen(r->warnings);
+    if (used + 2 >= sizeof r->warnings)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(r->warnings + used, sizeof r->warnings - used, fmt, ap);
+    va_end(ap);
+    used = strlen(r->warnings);
+    if (used + 1 < sizeof r->warnings)
+        strcat(r->warnings, "\n");
+}
+
+dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, double g_m_s2,
+                           dl_accel_report *r, dl_err *err)
+{
+    memset(r, 0, sizeof *r);
+    r->f_hz = f_hz;
+    r->h_to_v = r->h_to_v_sd = NAN;
+    if (!(f_hz > 0) || !(g_m_s2 > 0))
+        return dl_fail(err, DL_EINVAL, "drive frequency and gravity must be positive");
+    if (s->n < 8)
+        return dl_fail(err, DL_EINVAL, "%zu samples: too few to fit (at least 8)", s->n);
+    double step = median_step(s->t, s->n);
+    r->duration_s = s->t[s->n - 1] - s->t[0];
+    /* The mean rate, not the median step: aliases are predicted from the
+     * long-run clock, which timestamp jitter does not bias. */
+    r->rate_hz = (double)(s->n - 1) / r->duration_s;
+    double sum = 0, sum2 = 0, maxd = 0;
+    for (size_t i = 1; i < s->n; i++) {
+        double d = s->t[i] - s->t[i - 1];
+        sum += d;
+        sum2 += d * d;
+        maxd = d > maxd ? d : maxd;
+    }
+    double m = (double)(s->n - 1);
+    r->jitter_s = sqrt(fmax(0.0, sum2 / m - (sum / m) * (sum / m)));
+    r->max_gap_s = maxd;
+
+    for (int k = 0; k < 3; k++) {
+        if (!s->a[k])
+            continue;
+        dl_status st = dl_accel_fit_axis(s->t, s->a[k], s->n, f_hz, DL_ACCEL_HARMONICS,
+                                         r->rate_hz, &r->fit[k], err);
+        if (st != DL_OK) {
+            dl_err_prefix(err, "axis %c (%s): ", 'x' + k, s->axis_name[k]);
+            return st;
+        }
+        r->have[k] = 1;
+    }
+    if (vertical < 0) {
+        double best = -1;
+        for (int k = 0; k < 3; k++)
+            if (r->have[k] && r->fit[k].amp_m_s2[0] > best) {
+                best = r->fit[k].amp_m_s2[0];
+                vertical = k;
+            }
+    }
+    if (vertical < 0 || vertical > 2 || !r->have[vertical])
+        return dl_fail(err, DL_EINVAL, "axis %c is not in the recording", 'x' + (vertical & 3));
+    r->vertical = vertical;
+    const dl_accel_fit *v = &r->fit[vertical];
+    r->peak_g = v->amp_m_s2[0] / g_m_s2;
+    r->peak_sd_g = v->amp_sd_m_s2[0] / g_m_s2;
+    double h2 = 0, h2var = 0;
+    int nh = 0;
+    for (int k = 0; k < 3; k++) {
+        if (k == vertical || !r->have[k])
+            continue;
+        double A = r->fit[k].amp_m_s2[0], sA = r->fit[k].amp_sd_m_s2[0];
+        h2 += A * A;
+        h2var += 4 * A * A * sA * sA;
+        nh++;
+    }
+    if (nh > 0 && v->amp_m_s2[0] > 0) {
+        double H = sqrt(h2), V = v->amp_m_s2[0], sV = v->amp_sd_m_s2[0];
+        double sH = H > 0 ? sqrt(h2var) / (2 * H) : 0;
+        r->h_to_v = H / V;
+        r->h_to_v_sd = r->h_to_v * sqrt((H > 0 ? (sH / H) * (sH / H) : 0) + (sV / V) * (sV / V));
+    }
+
+    /* Reasons not to trust it. */
+    if (r->duration_s < 2.0 || s->n < 200)
+        warn(r, DL_ACCEL_SHORT,
+             "short recording: %.3g s, %zu samples (record at least 2 s and 200 samples; 10 s is "
+             "better)",
+             r->duration_s, s->n);
+    if (maxd > 3 * step)
+        warn(r, DL_ACCEL_GAPS, "gaps in the recording: a step of %.4g s where the median is "
+             "%.4g s (dropped samples)", maxd, step);
+    if (2 * M_PI * f_hz * r->jitter_s > 0.3)
+        warn(r, DL_ACCEL_JITTER,
+             "timestamps scatter by %.3g ms, %.0f %% of a drive period: the fit trusts them, so "
+             "errors in them lower the amplitude",
+             1e3 * r->jitter_s, 100 * f_hz * r->jitter_s);
+    for (int k = 0; k < 3; k++) {
+        if (!r->have[k])
+            continue;
+        size_t pin = pinned(s->a[k], s->n, s->clip_m_s2);
+        if (pin)
+            warn(r, DL_ACCEL_CLIPPED,
+                 "axis %c clipped: %zu samples pinned at the sensor's range; the peak is "
+                 "underestimated (use a sensor range above %.2g g)",
+                 'x' + k, pin, (fabs(r->fit[k].offset_m_s2) + r->fit[k].peak_abs_m_s2) / g_m_s2);
+    }
+    for (int k = 1; k < DL_ACCEL_HARMONICS; k++)
+        if (!v->fitted[k] && fabs(v->alias_hz[k] - v->alias_hz[0]) < 1.0 / r->duration_s)
+            warn(r, DL_ACCEL_CONFOUNDED,
+                 "the %s aliases onto the fundamental at %.4g Hz sampling: any %s content is "
+                 "counted in the amplitude; record at another rate",
+                 ordinal(k), r->rate_hz, ordinal(k));
+    if (v->amp_m_s2[0] < 5 * v->amp_sd_m_s2[0])
+        warn(r, DL_ACCEL_WEAK,
+             "the drive is barely above the noise (%.3g +- %.2g m/s^2): is the shaker on, at "
+             "%.6g Hz?",
+             v->amp_m_s2[0], v->amp_sd_m_s2[0], f_hz);
+    if (r->rate_hz < 2 * f_hz)
+        r->flags |= DL_ACCEL_LOW_RATE;
+    return DL_OK;
+}

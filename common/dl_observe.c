@@ -1,0 +1,556 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#include "dl_observe.h"
+
+#include <ctype.h>
+#include <gsl/gsl_sort.h>
+#include <gsl/gsl_statistics_double.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+void dl_observe_opts_default(dl_observe_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->radius_mm = 66.3;
+    o->wavelength_mm = 4.75;
+}
+
+void dl_obs_free(dl_obs *obs)
+{
+    free(obs->t_s);
+    free(obs->x_mm);
+    memset(obs, 0, sizeof *obs);
+}
+
+const char *dl_obs_format_name(dl_obs_format f)
+{
+    switch (f) {
+    case DL_OBS_TRACKER: return "Tracker";
+    case DL_OBS_TRACKPY: return "trackpy";
+    case DL_OBS_CSV: return "CSV";
+    default: return "auto";
+    }
+}
+
+static void how(dl_obs *obs, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+static void how(dl_obs *obs, const char *fmt, ...)
+{
+    size_t used = strlen(obs->how);
+    if (used + 2 >= sizeof obs->how)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(obs->how + used, sizeof obs->how - used, fmt, ap);
+    va_end(ap);
+}
+
+/* ---- column names ------------------------------------------------------ */
+
+/* Lower-cased name with Tracker's subscript braces removed: "θ_{r}" ->
+ * "θ_r", "Time (s)" -> "time (s)". */
+static void norm(char *dst, size_t size, const char *src)
+{
+    size_t j = 0;
+    for (size_t i = 0; src[i] && j + 1 < size; i++) {
+        if (src[i] == '{' || src[i] == '}')
+            continue;
+        dst[j++] = (char)tolower((unsigned char)src[i]);
+    }
+    dst[j] = '\0';
+}
+
+/* The name's base (before a unit suffix) equals `base`: "x", "x_mm",
+ * "x (mm)", "x [px]", "x_lambda". */
+static int base_is(const char *n, const char *base)
+{
+    size_t l = strlen(base);
+    if (strncmp(n, base, l) != 0)
+        return 0;
+    char c = n[l];
+    return c == '\0' || c == '_' || c == ' ' || c == '(' || c == '[' || c == '/';
+}
+
+static dl_length_unit length_unit_of(const char *n)
+{
+    const char *u = n;
+    while (*u && *u != '_' && *u != ' ' && *u != '(' && *u != '[' && *u != '/')
+        u++;
+    if (!*u)
+        return DL_LEN_AUTO;
+    if (strstr(u, "lambda"))
+        return DL_LEN_LAMBDA;
+    if (strstr(u, "px") || strstr(u, "pix"))
+        return DL_LEN_PX;
+    if (strstr(u, "mm"))
+        return DL_LEN_MM;
+    if (strstr(u, "cm"))
+        return DL_LEN_CM;
+    if (strstr(u, "(m)") || strstr(u, "[m]") || strcmp(u, "_m") == 0 || strcmp(u, " m") == 0)
+        return DL_LEN_M;
+    return DL_LEN_AUTO;
+}
+
+static int is_theta(const char *n)
+{
+    /* θ_{r} is the position angle; θ_{v}, θ_{a}, θ_{p} are directions of
+     * velocity, acceleration and momentum. */
+    int theta = strncmp(n, "\xCE\xB8", 2) == 0 || strncmp(n, "theta", 5) == 0 ||
+                base_is(n, "angle") || base_is(n, "phi");
+    if (!theta)
+        return 0;
+    return !(strstr(n, "_v") || strstr(n, "_a") || strstr(n, "_p") || strstr(n, "_ω"));
+}
+
+static int is_time(const char *n)
+{
+    return base_is(n, "t") || base_is(n, "time");
+}
+
+typedef struct cols {
+    long t, frame, x, y, theta, particle;
+} cols;
+
+static long find_col(const dl_table *tb, int (*pred)(const char *, const char *),
+                     const char *arg, int prefer_length)
+{
+    char n[128];
+    long best = -1;
+    for (size_t c = 0; c < tb->ncols; c++) {
+        norm(n, sizeof n, tb->names[c]);
+        if (!pred(n, arg))
+            continue;
+        /* "x_lambda" beside "x_mm" (droplab's own output): take the length. */
+        if (prefer_length && length_unit_of(n) == DL_LEN_LAMBDA) {
+            if (best < 0)
+                best = (long)c;
+            continue;
+        }
+        char bn[128];
+        if (best >= 0) {
+            norm(bn, sizeof bn, tb->names[best]);
+            if (prefer_length && length_unit_of(bn) == DL_LEN_LAMBDA)
+                best = (long)c;
+            continue;
+        }
+        best = (long)c;
+    }
+    return best;
+}
+
+static int pred_base(const char *n, const char *base) { return base_is(n, base); }
+static int pred_time(const char *n, const char *unused)
+{
+    (void)unused;
+    return is_time(n);
+}
+static int pred_theta(const char *n, const char *unused)
+{
+    (void)unused;
+    return is_theta(n);
+}
+
+/* ---- helpers ------------------------------------------------------------ */
+
+static double median_of(double *v, size_t n)
+{
+    gsl_sort(v, 1, n);
+    return gsl_stats_median_from_sorted_data(v, 1, n);
+}
+
+static void unwrap(double *th, size_t n)
+{
+    double shift = 0;
+    for (size_t i = 1; i < n; i++) {
+        double raw = th[i] + shift;
+        double d = raw - th[i - 1];
+        double k = round(d / (2 * M_PI));
+        shift -= k * 2 * M_PI;
+        th[i] = raw - k * 2 * M_PI;
+    }
+}
+
+static double len_factor(dl_length_unit u, const dl_observe_opts *o)
+{
+    switch (u) {
+    case DL_LEN_MM: return 1.0;
+    case DL_LEN_CM: return 10.0;
+    case DL_LEN_M: return 1000.0;
+    case DL_LEN_PX: return o->px_per_mm > 0 ? 1.0 / o->px_per_mm : (double)NAN;
+    case DL_LEN_LAMBDA: return o->wavelength_mm;
+    default: return (double)NAN;
+    }
+}
+
+static const char *len_name(dl_length_unit u)
+{
+    static const char *names[] = {"?", "mm", "cm", "m", "px", "wavelengths"};
+    return names[u];
+}
+
+/* ---- the reader --------------------------------------------------------- */
+
+typedef struct raw {
+    double *t, *x, *y, *th;
+    long *line;
+    size_t n;
+} raw;
+
+static void raw_free(raw *r)
+{
+    free(r->t);
+    free(r->x);
+    free(r->y);
+    free(r->th);
+    free(r->line);
+}
+
+static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *obs,
+                         dl_err *err)
+{
+    const char *name = tb->name;
+    cols c;
+    c.t = find_col(tb, pred_time, NULL, 0);
+    c.frame = find_col(tb, pred_base, "frame", 0);
+    c.x = find_col(tb, pred_base, "x", 1);
+    c.y = find_col(tb, pred_base, "y", 1);
+    c.theta = find_col(tb, pred_theta, NULL, 0);
+    c.particle = find_col(tb, pred_base, "particle", 0);
+
+    /* the format */
+    dl_obs_format fmt = o->format;
+    if (fmt == DL_OBS_AUTO) {
+        int trackpy_cols = find_col(tb, pred_base, "mass", 0) >= 0 ||
+                           find_col(tb, pred_base, "size", 0) >= 0 || c.particle >= 0 ||
+                           find_col(tb, pred_base, "ecc", 0) >= 0;
+        if (c.frame >= 0 && c.x >= 0 && c.y >= 0 && c.t < 0 && trackpy_cols)
+            fmt = DL_OBS_TRACKPY;
+        else if (tb->title[0])
+            fmt = DL_OBS_TRACKER;
+        else
+            fmt = DL_OBS_CSV;
+    }
+    obs->format = fmt;
+    snprintf(obs->title, sizeof obs->title, "%s", tb->title);
+    how(obs, "%s file (%s delimited%s)", dl_obs_format_name(fmt), dl_delim_name(tb->delim),
+        tb->decimal_comma ? ", decimal comma" : "");
+    if (tb->title[0])
+        how(obs, ", track '%s'", tb->title);
+    how(obs, ". ");
+
+    if (c.t < 0 && c.frame < 0)
+        return dl_fail(err, DL_EINVAL,
+                       "%s:%ld: no time column: expected one named t, time, t_s, 'time (s)', or a "
+                       "frame column with --fps",
+                       name, tb->header_line);
+    int use_frames = c.t < 0;
+    if (use_frames && !(o->fps > 0))
+        return dl_fail(err, DL_EINVAL,
+                       "%s:%ld: column %ld ('%s') counts frames and there is no time column: give "
+                       "the frame rate with --fps",
+                       name, tb->header_line, c.frame + 1, tb->names[c.frame]);
+    double tfac = 1.0;
+    if (!use_frames) {
+        char n[128];
+        norm(n, sizeof n, tb->names[c.t]);
+        if (strstr(n, "(ms)") || strstr(n, "[ms]") || strstr(n, "_ms"))
+            tfac = 1e-3;
+        how(obs, "Time from column '%s'%s. ", tb->names[c.t], tfac != 1.0 ? " (ms)" : " (s)");
+    } else {
+        tfac = 1.0 / o->fps;
+        how(obs, "Time from column '%s' at %.6g frames/s. ", tb->names[c.frame], o->fps);
+    }
+
+    enum { FROM_XY, FROM_THETA, FROM_X } src;
+    if (c.x >= 0 && c.y >= 0 && (o->have_centre || c.theta < 0))
+        src = FROM_XY;
+    else if (c.theta >= 0)
+        src = FROM_THETA;
+    else if (c.x >= 0)
+        src = FROM_X;
+    else
+        return dl_fail(err, DL_EINVAL,
+                       "%s:%ld: no position column: expected x and y, an angle (θ_{r}, theta) or "
+                       "x alone",
+                       name, tb->header_line);
+
+    /* particle: only one track per file */
+    raw r = {0};
+    size_t cap = tb->nrows + 1;
+    r.t = malloc(cap * sizeof *r.t);
+    r.x = malloc(cap * sizeof *r.x);
+    r.y = malloc(cap * sizeof *r.y);
+    r.th = malloc(cap * sizeof *r.th);
+    r.line = malloc(cap * sizeof *r.line);
+    dl_status st = DL_OK;
+    if (!r.t || !r.x || !r.y || !r.th || !r.line) {
+        raw_free(&r);
+        return dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+    }
+    double first_particle = NAN;
+    long tcol = use_frames ? c.frame : c.t;
+    size_t unmarked = 0;
+    for (size_t i = 0; i < tb->nrows; i++) {
+        double t, x = NAN, y = NAN, th = NAN, pid = NAN;
+        if ((st = dl_table_number(tb, i, (size_t)tcol, &t, err)) != DL_OK)
+            goto out;
+        if (c.particle >= 0) {
+            if ((st = dl_table_number(tb, i, (size_t)c.particle, &pid, err)) != DL_OK)
+                goto out;
+            if (isnan(first_particle))
+                first_particle = pid;
+            else if (!isnan(pid) && pid != first_particle) {
+                st = dl_fail(err, DL_EINVAL,
+                             "%s:%ld: column %ld ('%s'): a second particle (%g after %g): "
+                             "export one particle's track per file",
+                             name, tb->line[i], c.particle + 1, tb->names[c.particle], pid,
+                             first_particle);
+                goto out;
+            }
+        }
+        if (src == FROM_XY || src == FROM_X) {
+            if ((st = dl_table_number(tb, i, (size_t)c.x, &x, err)) != DL_OK)
+                goto out;
+        }
+        if (src == FROM_XY && (st = dl_table_number(tb, i, (size_t)c.y, &y, err)) != DL_OK)
+            goto out;
+        if (src == FROM_THETA && (st = dl_table_number(tb, i, (size_t)c.theta, &th, err)) != DL_OK)
+            goto out;
+        int missing = isnan(x) && isnan(th);
+        if (src == FROM_XY)
+            missing = isnan(x) || isnan(y);
+        if (isnan(t) || missing) {
+            unmarked++;
+            continue;
+        }
+        t *= tfac;
+        if (r.n > 0 && !(t > r.t[r.n - 1])) {
+            st = dl_fail(err, DL_EINVAL,
+                         "%s:%ld: column %ld ('%s'): time %.9g s does not increase (line %ld has "
+                         "%.9g s)",
+                         name, tb->line[i], tcol + 1, tb->names[tcol], t, r.line[r.n - 1],
+                         r.t[r.n - 1]);
+            goto out;
+        }
+        r.t[r.n] = t;
+        r.x[r.n] = x;
+        r.y[r.n] = y;
+        r.th[r.n] = th;
+        r.line[r.n] = tb->line[i];
+        r.n++;
+    }
+    obs->unmarked = unmarked;
+    if (r.n < 2) {
+        st = dl_fail(err, DL_EINVAL,
+                     "%s: %zu marked frame(s) of %zu rows after the header (line %ld): every "
+                     "position cell is empty or NaN",
+                     name, r.n, tb->nrows, tb->header_line);
+        goto out;
+    }
+
+    obs->t_s = malloc(r.n * sizeof *obs->t_s);
+    obs->x_mm = malloc(r.n * sizeof *obs->x_mm);
+    if (!obs->t_s || !obs->x_mm) {
+        st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+        goto out;
+    }
+    obs->n = r.n;
+    memcpy(obs->t_s, r.t, r.n * sizeof *r.t);
+    double R = o->radius_mm;
+
+    if (src == FROM_XY || src == FROM_X) {
+        char n[128];
+        norm(n, sizeof n, tb->names[c.x]);
+        dl_length_unit u = o->length;
+        const char *why = "given";
+        if (u == DL_LEN_AUTO) {
+            u = length_unit_of(n);
+            why = "from the header";
+        }
+        if (u == DL_LEN_AUTO && fmt == DL_OBS_TRACKPY) {
+            u = DL_LEN_PX;
+            why = "trackpy works in pixels";
+        }
+        double cx = o->have_centre ? o->centre_x : 0, cy = o->have_centre ? o->centre_y : 0;
+        if (src == FROM_XY && u == DL_LEN_PX && !o->have_centre) {
+            st = dl_fail(err, DL_EINVAL,
+                         "%s: positions in pixels (column '%s') are about the image corner: give "
+                         "the channel's centre with --centre X,Y (pixels)",
+                         name, tb->names[c.x]);
+            goto out;
+        }
+        double *rad = NULL;
+        double rmed = NAN;
+        if (src == FROM_XY) {
+            rad = malloc(r.n * sizeof *rad);
+            if (!rad) {
+                st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+                goto out;
+            }
+            for (size_t i = 0; i < r.n; i++)
+                rad[i] = hypot(r.x[i] - cx, r.y[i] - cy);
+            rmed = median_of(rad, r.n);
+            free(rad);
+        }
+        if (u == DL_LEN_AUTO && src == FROM_XY && rmed > 0) {
+            /* The track runs along the centreline: its radius in the file's
+             * unit against R_c in mm tells the unit (within a factor 2). */
+            static const dl_length_unit cand[] = {DL_LEN_MM, DL_LEN_CM, DL_LEN_M};
+            for (size_t k = 0; k < 3 && u == DL_LEN_AUTO; k++) {
+                double q = rmed * len_factor(cand[k], o) / R;
+                if (q > 0.5 && q < 2.0)
+                    u = cand[k];
+            }
+            why = "inferred from the track's radius against the channel's";
+        }
+        if (u == DL_LEN_AUTO) {
+            st = dl_fail(err, DL_EINVAL,
+                         "%s:%ld: column %ld ('%s') names no length unit%s: give --length-unit "
+                         "mm|cm|m|px",
+                         name, tb->header_line, c.x + 1, tb->names[c.x],
+                         src == FROM_XY ? " and the track's radius does not suggest one" : "");
+            goto out;
+        }
+        if (u == DL_LEN_PX && !(o->px_per_mm > 0)) {
+            st = dl_fail(err, DL_EINVAL,
+                         "%s: positions are in pixels: give the scale with --px-per-mm S "
+                         "(pixels per mm, e.g. from the dish's known diameter)",
+                         name);
+            goto out;
+        }
+        double fac = len_factor(u, o);
+        how(obs, "Lengths in %s (%s). ", len_name(u), why);
+        if (src == FROM_X) {
+            for (size_t i = 0; i < r.n; i++)
+                obs->x_mm[i] = r.x[i] * fac;
+            how(obs, "Position = column '%s' (taken as the distance along the channel). ",
+                tb->names[c.x]);
+        } else {
+            for (size_t i = 0; i < r.n; i++)
+                obs->x_mm[i] = atan2(r.y[i] - cy, r.x[i] - cx);
+            unwrap(obs->x_mm, r.n);
+            for (size_t i = 0; i < r.n; i++)
+                obs->x_mm[i] *= R;
+            how(obs, "Position = R_c * angle of (%s, %s) about (%g, %g), unwrapped, R_c = %g mm. ",
+                tb->names[c.x], tb->names[c.y], cx, cy, R);
+            double rmm = rmed * fac;
+            if (fabs(rmm / R - 1) > 0.25)
+                how(obs, "CAUTION: the track's median radius is %.4g mm, the channel's "
+                    "centreline %.4g mm: check the centre and the scale. ", rmm, R);
+        }
+    } else {
+        /* the angle's unit */
+        char n[128];
+        norm(n, sizeof n, tb->names[c.theta]);
+        dl_angle_unit au = o->angle;
+        const char *why = "given";
+        double maxabs = 0;
+        for (size_t i = 0; i < r.n; i++)
+            maxabs = fmax(maxabs, fabs(r.th[i]));
+        if (au == DL_ANGLE_AUTO) {
+            if (strstr(n, "deg") || strstr(n, "\xC2\xB0")) {
+                au = DL_ANGLE_DEG;
+                why = "from the header";
+            } else if (strstr(n, "rad")) {
+                au = DL_ANGLE_RAD;
+                why = "from the header";
+            } else if (maxabs > M_PI + 1e-6) {
+                au = DL_ANGLE_DEG;
+                why = "detected: |angle| exceeds pi";
+            } else if (c.x >= 0 && c.y >= 0) {
+                /* compare with the angle of (x, y) about the origin */
+                double sdeg = 0, srad = 0;
+                size_t m = 0;
+                for (size_t i = 0; i < tb->nrows && m < 200; i++) {
+                    double x, y, th;
+                    if (dl_table_number(tb, i, (size_t)c.x, &x, err) != DL_OK ||
+                        dl_table_number(tb, i, (size_t)c.y, &y, err) != DL_OK ||
+                        dl_table_number(tb, i, (size_t)c.theta, &th, err) != DL_OK)
+                        continue;
+                    if (isnan(x) || isnan(y) || isnan(th))
+                        continue;
+                    double a = atan2(y, x);
+                    srad += fabs(remainder(th - a, 2 * M_PI));
+                    sdeg += fabs(remainder(th * M_PI / 180 - a, 2 * M_PI));
+                    m++;
+                }
+                if (m > 0 && srad < sdeg) {
+                    au = DL_ANGLE_RAD;
+                    why = "detected: it matches the angle of (x, y) in radians";
+                } else if (m > 0) {
+                    au = DL_ANGLE_DEG;
+                    why = "detected: it matches the angle of (x, y) in degrees";
+                }
+            }
+        }
+        if (au == DL_ANGLE_AUTO) {
+            st = dl_fail(err, DL_EINVAL,
+                         "%s:%ld: column %ld ('%s'): every angle is within +-pi, so it may be "
+                         "radians or degrees: give --angle-unit deg|rad",
+                         name, tb->header_line, c.theta + 1, tb->names[c.theta]);
+            goto out;
+        }
+        double k = au == DL_ANGLE_DEG ? M_PI / 180 : 1.0;
+        for (size_t i = 0; i < r.n; i++)
+            obs->x_mm[i] = r.th[i] * k;
+        unwrap(obs->x_mm, r.n);
+        for (size_t i = 0; i < r.n; i++)
+            obs->x_mm[i] *= R;
+        how(obs, "Position = R_c * column '%s' in %s (%s), unwrapped, R_c = %g mm. ",
+            tb->names[c.theta], au == DL_ANGLE_DEG ? "degrees" : "radians", why, R);
+    }
+    if (unmarked)
+        how(obs, "%zu unmarked row(s) skipped. ", unmarked);
+    {
+        double *d = malloc((r.n - 1) * sizeof *d);
+        if (d) {
+            for (size_t i = 1; i < r.n; i++)
+                d[i - 1] = r.t[i] - r.t[i - 1];
+            obs->frame_rate_hz = 1.0 / median_of(d, r.n - 1);
+            free(d);
+        }
+    }
+    obs->delim = tb->delim;
+    obs->decimal_comma = tb->decimal_comma;
+out:
+    raw_free(&r);
+    return st;
+}
+
+dl_status dl_observe_parse(const char *text, size_t len, const char *name,
+                           const dl_observe_opts *o, dl_obs *obs, dl_err *err)
+{
+    memset(obs, 0, sizeof *obs);
+    if (!(o->radius_mm > 0) || !(o->wavelength_mm > 0))
+        return dl_fail(err, DL_EINVAL, "channel radius and wavelength must be positive");
+    dl_table tb;
+    dl_table_opts to = {o->delimiter, -1};
+    dl_status st = dl_table_parse(text, len, name, &to, &tb, err);
+    if (st != DL_OK)
+        return st;
+    st = convert(&tb, o, obs, err);
+    dl_table_free(&tb);
+    if (st != DL_OK)
+        dl_obs_free(obs);
+    return st;
+}
+
+dl_status dl_observe_read(const char *path, const dl_observe_opts *o, dl_obs *obs, dl_err *err)
+{
+    memset(obs, 0, sizeof *obs);
+    char *text;
+    size_t len;
+    dl_status st = dl_read_file(path, &text, &len, err);
+    if (st != DL_OK)
+        return st;
+    st = dl_observe_parse(text, len, path, o, obs, err);
+    free(text);
+    return st;
+}

@@ -1,0 +1,487 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#include "dl_table.h"
+
+#include <csv.h>
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* One source line split into cells. */
+typedef struct row {
+    char **f;
+    size_t n, cap;
+    int oom;
+} row;
+
+typedef struct src_line {
+    const char *s;
+    size_t len;
+    long no; /* 1-based */
+} src_line;
+
+static void row_clear(row *r)
+{
+    for (size_t i = 0; i < r->n; i++)
+        free(r->f[i]);
+    r->n = 0;
+}
+
+static void row_free(row *r)
+{
+    row_clear(r);
+    free(r->f);
+    memset(r, 0, sizeof *r);
+}
+
+static void on_field(void *s, size_t len, void *data)
+{
+    row *r = data;
+    if (r->n == r->cap) {
+        size_t cap = r->cap ? 2 * r->cap : 16;
+        char **f = realloc(r->f, cap * sizeof *f);
+        if (!f) {
+            r->oom = 1;
+            return;
+        }
+        r->f = f;
+        r->cap = cap;
+    }
+    char *cell = NULL;
+    if (s) {
+        /* libcsv trims unquoted blanks; a cell of blanks only is empty. */
+        const char *b = s;
+        while (len > 0 && isspace((unsigned char)b[len - 1]))
+            len--;
+        while (len > 0 && isspace((unsigned char)*b)) {
+            b++;
+            len--;
+        }
+        if (len > 0) {
+            cell = malloc(len + 1);
+            if (!cell) {
+                r->oom = 1;
+                return;
+            }
+            memcpy(cell, b, len);
+            cell[len] = '\0';
+        }
+    }
+    r->f[r->n++] = cell;
+}
+
+static void on_row(int c, void *data)
+{
+    (void)c;
+    (void)data;
+}
+
+/* With a space or tab delimiter that character must not be trimmed as
+ * blank padding, or every cell would merge with the next. */
+static int blank_not_space(unsigned char c) { return c == '\t'; }
+static int blank_not_tab(unsigned char c) { return c == ' '; }
+
+/* Splits one line (no line terminator) with libcsv in strict mode. */
+static dl_status split(const src_line *L, char delim, const char *name, row *r, dl_err *err)
+{
+    row_clear(r);
+    struct csv_parser p;
+    if (csv_init(&p, CSV_STRICT | CSV_STRICT_FINI | CSV_APPEND_NULL | CSV_EMPTY_IS_NULL) != 0)
+        return dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+    csv_set_delim(&p, (unsigned char)delim);
+    if (delim == ' ')
+        csv_set_space_func(&p, blank_not_space);
+    else if (delim == '\t')
+        csv_set_space_func(&p, blank_not_tab);
+    size_t used = csv_parse(&p, L->s, L->len, on_field, on_row, r);
+    int bad = used != L->len;
+    if (!bad && csv_fini(&p, on_field, on_row, r) != 0)
+        bad = 1;
+    int code = csv_error(&p);
+    csv_free(&p);
+    if (r->oom)
+        return dl_fail(err, DL_ENOMEM, "%s:%ld: out of memory", name, L->no);
+    if (bad)
+        return dl_fail(err, DL_EINVAL, "%s:%ld: malformed line (%s): a quote that is not closed "
+                       "or text after a closing quote",
+                       name, L->no, csv_strerror(code));
+    return DL_OK;
+}
+
+const char *dl_delim_name(char d)
+{
+    switch (d) {
+    case '\t': return "tab";
+    case ';': return "semicolon";
+    case ',': return "comma";
+    case ' ': return "space";
+    default: return "custom";
+    }
+}
+
+int dl_table_parse_number(const char *text, int decimal_comma, double *v)
+{
+    char buf[96];
+    size_t n = strlen(text);
+    if (n == 0 || n >= sizeof buf)
+        return 1;
+    memcpy(buf, text, n + 1);
+    if (decimal_comma)
+        for (char *c = buf; *c; c++)
+            if (*c == ',')
+                *c = '.';
+    /* strtod in the C locale (droplab never calls setlocale); reject hex
+     * and infinities, which no exporter writes. */
+    if (strchr(buf, 'x') || strchr(buf, 'X'))
+        return 1;
+    char *end;
+    errno = 0;
+    double x = strtod(buf, &end);
+    if (end == buf || errno == ERANGE)
+        return 1;
+    while (isspace((unsigned char)*end))
+        end++;
+    if (*end != '\0' || !isfinite(x))
+        return 1;
+    *v = x;
+    return 0;
+}
+
+static int is_nan_text(const char *s)
+{
+    return strcmp(s, "NaN") == 0 || strcmp(s, "nan") == 0 || strcmp(s, "NAN") == 0;
+}
+
+/* A cell that reads as a number with either decimal point (or a missing
+ * value marker), used to find where the data begin. */
+static int numberish(const char *s)
+{
+    double v;
+    return s && (is_nan_text(s) || dl_table_parse_number(s, 0, &v) == 0 ||
+                 dl_table_parse_number(s, 1, &v) == 0);
+}
+
+static int row_has_number(const row *r)
+{
+    for (size_t i = 0; i < r->n; i++)
+        if (numberish(r->f[i]))
+            return 1;
+    return 0;
+}
+
+/* Cells in the row ignoring empty trailing ones (a trailing delimiter). */
+static size_t row_width(const row *r)
+{
+    size_t n = r->n;
+    while (n > 0 && r->f[n - 1] == NULL)
+        n--;
+    return n;
+}
+
+static dl_status collect_lines(const char *text, size_t len, src_line **out, size_t *count,
+                               dl_err *err, const char *name)
+{
+    size_t cap = 256, n = 0;
+    src_line *v = malloc(cap * sizeof *v);
+    if (!v)
+        return dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+    size_t i = 0;
+    long no = 0;
+    if (len >= 3 && memcmp(text, "\xEF\xBB\xBF", 3) == 0) /* a UTF-8 byte order mark */
+        i = 3;
+    while (i < len) {
+        size_t j = i;
+        while (j < len && text[j] != '\n' && text[j] != '\r')
+            j++;
+        no++;
+        const char *s = text + i;
+        size_t l = j - i;
+        if (memchr(s, '\0', l)) {
+            free(v);
+            return dl_fail(err, DL_EINVAL, "%s:%ld: a NUL byte: this is not a text file", name, no);
+        }
+        size_t k = 0;
+        while (k < l && (s[k] == ' ' || s[k] == '\t'))
+            k++;
+        int blank = k == l;
+        int comment = !blank && s[k] == '#';
+        if (!blank && !comment) {
+            if (n == cap) {
+                cap *= 2;
+                src_line *nv = realloc(v, cap * sizeof *nv);
+                if (!nv) {
+                    free(v);
+                    return dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+                }
+                v = nv;
+            }
+            v[n].s = s;
+            v[n].len = l;
+            v[n].no = no;
+            n++;
+        }
+        /* \r\n, \n or a lone \r end a line */
+        if (j < len && text[j] == '\r' && j + 1 < len && text[j + 1] == '\n')
+            j++;
+        i = j + 1;
+    }
+    *out = v;
+    *count = n;
+    return DL_OK;
+}
+
+/* Header index for delimiter d: the last row before the first numeric one
+ * among the first few lines; -1 if none.  *width is the header's width,
+ * *data_width the first data row's. */
+static long find_header(const src_line *L, size_t n, char d, const char *name, size_t *width,
+                        size_t *data_width)
+{
+    row r = {0};
+    long header = -1;
+    int found = 0;
+    size_t lim = n < 64 ? n : 64;
+    dl_err e;
+    for (size_t i = 0; i < lim; i++) {
+        if (split(&L[i], d, name, &r, &e) != DL_OK)
+            break;
+        if (row_has_number(&r)) {
+            *data_width = row_width(&r);
+            found = 1;
+            break;
+        }
+        header = (long)i;
+        *width = row_width(&r);
+    }
+    if (!found)
+        header = -1; /* no data row among the first lines */
+    row_free(&r);
+    return header;
+}
+
+void dl_table_free(dl_table *t)
+{
+    if (t->names)
+        for (size_t i = 0; i < t->ncols; i++)
+            free(t->names[i]);
+    if (t->cells)
+        for (size_t i = 0; i < t->nrows * t->ncols; i++)
+            free(t->cells[i]);
+    free(t->names);
+    free(t->cells);
+    free(t->line);
+    memset(t, 0, sizeof *t);
+}
+
+dl_status dl_table_parse(const char *text, size_t len, const char *name,
+                         const dl_table_opts *o, dl_table *t, dl_err *err)
+{
+    memset(t, 0, sizeof *t);
+    snprintf(t->name, sizeof t->name, "%s", name);
+    src_line *L = NULL;
+    size_t n = 0;
+    dl_status st = collect_lines(text, len, &L, &n, err, name);
+    if (st != DL_OK)
+        return st;
+    if (n == 0) {
+        free(L);
+        return dl_fail(err, DL_EINVAL, "%s: the file is empty (no header, no data)", name);
+    }
+
+    static const char candidates[] = {'\t', ';', ',', ' '};
+    char delim = o ? o->delim : 0;
+    long h = -1;
+    size_t width = 0, dwidth = 0;
+    if (delim) {
+        h = find_header(L, n, delim, name, &width, &dwidth);
+        if (h < 0 || width < 2 || dwidth != width) {
+            char seems = 0;
+            for (size_t c = 0; c < sizeof candidates && !seems; c++) {
+                size_t w2 = 0, d2 = 0;
+                long h2 = find_header(L, n, candidates[c], name, &w2, &d2);
+                if (h2 >= 0 && w2 >= 2 && d2 == w2)
+                    seems = candidates[c];
+            }
+            long at = h >= 0 ? L[h].no : L[0].no;
+            free(L);
+            if (seems && seems != delim)
+                return dl_fail(err, DL_EINVAL,
+                               "%s:%ld: with the %s delimiter the header and the first data row "
+                               "do not split into the same columns (%zu and %zu); the file seems "
+                               "to use the %s delimiter",
+                               name, at, dl_delim_name(delim), width, dwidth, dl_delim_name(seems));
+            return dl_fail(err, DL_EINVAL,
+                           "%s:%ld: with the %s delimiter the header has %zu column(s) and the "
+                           "first data row %zu: need a header naming at least 2 columns",
+                           name, at, dl_delim_name(delim), width, dwidth);
+        }
+    } else {
+        for (size_t c = 0; c < sizeof candidates; c++) {
+            size_t w2 = 0, d2 = 0;
+            long h2 = find_header(L, n, candidates[c], name, &w2, &d2);
+            if (h2 >= 0 && w2 >= 2 && d2 == w2) {
+                delim = candidates[c];
+                h = h2;
+                width = w2;
+                break;
+            }
+        }
+        if (!delim) {
+            long first = L[0].no;
+            int any_number = 0;
+            row r = {0};
+            dl_err e;
+            for (size_t i = 0; i < n && i < 64; i++)
+                if (split(&L[i], ',', name, &r, &e) == DL_OK && row_has_number(&r))
+                    any_number = 1;
+            row_free(&r);
+            free(L);
+            if (!any_number)
+                return dl_fail(err, DL_EINVAL,
+                               "%s:%ld: no row of numbers found: expected a header line naming "
+                               "the columns, then rows of numbers",
+                               name, first);
+            return dl_fail(err, DL_EINVAL,
+                           "%s:%ld: cannot find the delimiter: no tab, semicolon, comma or space "
+                           "splits the header and the first data row into the same columns "
+                           "(at least 2); give it with --delimiter",
+                           name, first);
+        }
+    }
+    t->delim = delim;
+
+    row r = {0};
+    if (h > 0) {
+        if ((st = split(&L[0], delim, name, &r, err)) != DL_OK)
+            goto fail;
+        snprintf(t->title, sizeof t->title, "%s", r.n > 0 && r.f[0] ? r.f[0] : "");
+    }
+    if ((st = split(&L[h], delim, name, &r, err)) != DL_OK)
+        goto fail;
+    t->header_line = L[h].no;
+    t->ncols = width;
+    t->names = calloc(width, sizeof *t->names);
+    size_t nrows = n - (size_t)h - 1;
+    t->cells = calloc(nrows * width + 1, sizeof *t->cells);
+    t->line = calloc(nrows + 1, sizeof *t->line);
+    if (!t->names || !t->cells || !t->line) {
+        st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+        goto fail;
+    }
+    for (size_t c = 0; c < width; c++) {
+        /* An unnamed column (pandas writes its index under an empty name)
+         * gets "" so that lookups by name skip it. */
+        t->names[c] = r.f[c] ? r.f[c] : calloc(1, 1);
+        r.f[c] = NULL;
+        if (!t->names[c]) {
+            st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+            goto fail;
+        }
+    }
+    for (size_t i = 0; i < nrows; i++) {
+        const src_line *l = &L[(size_t)h + 1 + i];
+        if ((st = split(l, delim, name, &r, err)) != DL_OK)
+            goto fail;
+        size_t w = row_width(&r);
+        if (r.n < width) {
+            st = dl_fail(err, DL_EINVAL,
+                         "%s:%ld: %zu cell(s) where the header (line %ld) names %zu: a truncated "
+                         "line, or not %s delimited",
+                         name, l->no, r.n, t->header_line, width, dl_delim_name(delim));
+            goto fail;
+        }
+        if (w > width) {
+            st = dl_fail(err, DL_EINVAL,
+                         "%s:%ld: column %zu: %zu cells where the header (line %ld) names %zu",
+                         name, l->no, width + 1, w, t->header_line, width);
+            goto fail;
+        }
+        for (size_t c = 0; c < width; c++) {
+            t->cells[i * width + c] = r.f[c];
+            r.f[c] = NULL;
+        }
+        t->line[i] = l->no;
+        t->nrows = i + 1;
+    }
+
+    /* Decimal comma: only possible when the comma is not the delimiter. */
+    if (o && o->decimal_comma >= 0) {
+        t->decimal_comma = o->decimal_comma;
+    } else if (delim != ',') {
+        size_t lim = t->nrows < 200 ? t->nrows : 200;
+        for (size_t i = 0; i < lim * width && !t->decimal_comma; i++) {
+            const char *s = t->cells[i];
+            double v;
+            if (s && strchr(s, ',') && dl_table_parse_number(s, 1, &v) == 0)
+                t->decimal_comma = 1;
+        }
+    }
+    row_free(&r);
+    free(L);
+    return DL_OK;
+fail:
+    row_free(&r);
+    free(L);
+    dl_table_free(t);
+    return st;
+}
+
+dl_status dl_table_number(const dl_table *t, size_t row_i, size_t col, double *v, dl_err *err)
+{
+    const char *s = dl_table_cell(t, row_i, col);
+    if (!s || is_nan_text(s)) {
+        *v = NAN;
+        return DL_OK;
+    }
+    if (dl_table_parse_number(s, t->decimal_comma, v) != 0)
+        return dl_fail(err, DL_EINVAL, "%s:%ld: column %zu ('%s'): '%s' is not a number%s",
+                       t->name, t->line[row_i], col + 1, t->names[col], s,
+                       t->decimal_comma ? " (this file uses a decimal comma)" : "");
+    return DL_OK;
+}
+
+dl_status dl_read_file(const char *path, char **text, size_t *len, dl_err *err)
+{
+    FILE *fp = fopen(path, "rb");
+    if (!fp)
+        return dl_fail(err, DL_EIO, "%s: cannot open: %s", path, strerror(errno));
+    size_t cap = 1 << 16, n = 0;
+    char *buf = malloc(cap);
+    const size_t max = (size_t)256 << 20;
+    while (buf) {
+        if (n == cap) {
+            if (cap >= max) {
+                free(buf);
+                fclose(fp);
+                return dl_fail(err, DL_EINVAL, "%s: larger than 256 MiB", path);
+            }
+            char *nb = realloc(buf, cap * 2);
+            if (!nb) {
+                free(buf);
+                fclose(fp);
+                return dl_fail(err, DL_ENOMEM, "%s: out of memory", path);
+            }
+            buf = nb;
+            cap *= 2;
+        }
+        size_t got = fread(buf + n, 1, cap - n, fp);
+        n += got;
+        if (got == 0)
+            break;
+    }
+    if (!buf) {
+        fclose(fp);
+        return dl_fail(err, DL_ENOMEM, "%s: out of memory", path);
+    }
+    int bad = ferror(fp);
+    fclose(fp);
+    if (bad) {
+        free(buf);
+        return dl_fail(err, DL_EIO, "%s: read error", path);
+    }
+    *text = buf;
+    *len = n;
+    return DL_OK;
+}

@@ -1,0 +1,207 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* droplab calibrate --accel FILE --level L: the shaker's gain from an
+ * accelerometer recording of the dish (see dl_accel.h for the method). */
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "commands.h"
+#include "dl_accel.h"
+#include "dl_io.h"
+#include "dl_lab.h"
+
+static void help(void)
+{
+    printf("usage: droplab calibrate --accel FILE [--level L] [--axis x|y|z|auto]\n"
+           "                         [--scale S] [--lab FILE [--update [--force]]]\n\n"
+           "Fits the acceleration of the dish at the drive frequency ([bath] frequency_hz of\n"
+           "the lab file, 80 Hz by default) from an accelerometer recording, using the\n"
+           "recorded timestamps, so phones sampling below twice the drive frequency work.\n"
+           "Gravity (the constant) is removed; the peak acceleration is reported in g with\n"
+           "its standard error, with the harmonics and the horizontal-to-vertical ratio,\n"
+           "and every reason the data may not be trusted.\n\n"
+           "  --accel FILE   phyphox CSV or zip export, a CSV with a time column and\n"
+           "                 acceleration column(s) (units from the header: m/s^2, mm/s^2\n"
+           "                 or g; time in s or ms), or a WAV/FLAC sound file (needs --scale)\n"
+           "  --level L      the drive level of the recording (fraction of full scale,\n"
+           "                 0 < L <= %g): gives the gain in g per unit level\n"
+           "  --axis A       the vertical axis: x, y, z or auto (default auto: the axis\n"
+           "                 shaking most at the drive frequency)\n"
+           "  --scale S      sound files: acceleration in g at full-scale sample 1.0\n"
+           "  --lab FILE     lab file: frequency, gravity (and where --update writes)\n"
+           "  --update       store [shaker] gain_g_per_level = g/level in the lab file\n"
+           "                 (atomically); refused when the data cannot be trusted\n"
+           "  --force        update even so\n"
+           "  --help         this text\n",
+           DL_LEVEL_CEILING);
+}
+
+typedef struct cal_opts {
+    const char *accel, *lab, *scale_text;
+    double level, scale;
+    int axis, update, force;
+} cal_opts;
+
+static const char *fmt_g(char *buf, size_t n, double a_m_s2, double sd_m_s2, double g)
+{
+    snprintf(buf, n, "%.4g +- %.2g g", a_m_s2 / g, sd_m_s2 / g);
+    return buf;
+}
+
+static int calibrate(const cal_opts *o)
+{
+    dl_params p;
+    if (cli_params("calibrate", o->lab, NULL, &p))
+        return 1;
+    double g = p.gravity_mm_s2 / 1000.0; /* m/s^2, the g the lab file's accelerations use */
+    dl_accel_read_opts ro = {o->scale, g};
+    dl_accel_series s;
+    dl_err err;
+    if (dl_accel_read(o->accel, &ro, &s, &err) != DL_OK) {
+        cli_error("calibrate", "%s", err.msg);
+        return 1;
+    }
+    dl_accel_report r;
+    if (dl_accel_analyse(&s, p.frequency_hz, o->axis, g, &r, &err) != DL_OK) {
+        cli_error("calibrate", "%s: %s", o->accel, err.msg);
+        dl_accel_free(&s);
+        return 1;
+    }
+    const dl_accel_fit *v = &r.fit[r.vertical];
+    char b1[64];
+    printf("droplab calibrate: %s (%s)\n", o->accel, s.source);
+    if (s.notes[0])
+        printf("  read: %s\n", s.notes);
+    printf("  %zu samples over %.4g s, mean rate %.5g Hz, timestamps scatter by %.3g ms\n",
+           s.n, r.duration_s, r.rate_hz, 1e3 * r.jitter_s);
+    if (r.flags & DL_ACCEL_LOW_RATE)
+        printf("  the %.5g Hz drive is sampled below %.5g Hz and shows aliased at %.4g Hz: the "
+               "fit at %.5g Hz on the recorded timestamps recovers it\n",
+               r.f_hz, 2 * r.f_hz, v->alias_hz[0], r.f_hz);
+    printf("  vertical axis %c ('%s'%s): gravity + offset %.5g +- %.2g m/s^2, removed\n",
+           'x' + r.vertical, s.axis_name[r.vertical], o->axis < 0 ? ", shaking most" : "",
+           v->offset_m_s2, v->offset_sd_m_s2);
+    printf("  peak acceleration at %.5g Hz: %.5g +- %.2g g (%.5g +- %.2g m/s^2)\n", r.f_hz,
+           r.peak_g, r.peak_sd_g, v->amp_m_s2[0], v->amp_sd_m_s2[0]);
+    for (int k = 1; k < DL_ACCEL_HARMONICS; k++) {
+        if (v->fitted[k])
+            printf("  harmonic %d (%.5g Hz): %s, %.3g %% of the fundamental\n", k + 1,
+                   (k + 1) * r.f_hz, fmt_g(b1, sizeof b1, v->amp_m_s2[k], v->amp_sd_m_s2[k], g),
+                   100 * v->amp_m_s2[k] / v->amp_m_s2[0]);
+        else
+            printf("  harmonic %d (%.5g Hz): not fitted: %s\n", k + 1, (k + 1) * r.f_hz,
+                   v->why[k]);
+    }
+    if (!isnan(r.h_to_v)) {
+        printf("  horizontal / vertical at %.5g Hz: %.3g +- %.2g (", r.f_hz, r.h_to_v, r.h_to_v_sd);
+        const char *sep = "";
+        for (int k = 0; k < 3; k++)
+            if (r.have[k] && k != r.vertical) {
+                printf("%s%c %s", sep, 'x' + k,
+                       fmt_g(b1, sizeof b1, r.fit[k].amp_m_s2[0], r.fit[k].amp_sd_m_s2[0], g));
+                sep = ", ";
+            }
+        printf(")%s\n", r.h_to_v > 0.1 ? ": the dish rocks; check the mounting" : "");
+    }
+    printf("  residual noise %.3g m/s^2 (standard deviation after the fit)\n", v->resid_sd_m_s2);
+    double gain = NAN, gain_sd = NAN;
+    if (o->level > 0) {
+        gain = r.peak_g / o->level;
+        gain_sd = r.peak_sd_g / o->level;
+        printf("  gain at level %.4g: %.6g +- %.2g g per unit level", o->level, gain, gain_sd);
+        if (p.threshold_g > 0)
+            printf(" (Faraday threshold %.4g g at level %.4g)", p.threshold_g, p.threshold_g / gain);
+        printf("\n");
+    }
+    printf("  note: a phone (or sensor) on the dish adds its mass and loads the shaker; the dish\n"
+           "        alone may shake harder at the same level.  Use the lightest sensor, or check\n"
+           "        the result against the Faraday-threshold calibration.\n");
+    unsigned distrust = r.flags & ~(unsigned)DL_ACCEL_LOW_RATE;
+    if (distrust)
+        printf("  CAUTION, the data cannot be fully trusted:\n");
+    for (const char *line = r.warnings; *line;) {
+        const char *nl = strchr(line, '\n');
+        int len = nl ? (int)(nl - line) : (int)strlen(line);
+        printf("    - %.*s\n", len, line);
+        line += len + (nl ? 1 : 0);
+    }
+    if (!distrust)
+        printf("  trust: rate, length, timestamps and range are fine\n");
+    dl_accel_free(&s);
+
+    if (o->update) {
+        if (distrust && !o->force) {
+            cli_error("calibrate", "%s not updated: the data cannot be trusted (see CAUTION "
+                      "above); --force stores the gain anyway", o->lab);
+            return 1;
+        }
+        char num[32];
+        dl_format_double(num, sizeof num, gain);
+        if (dl_lab_update(o->lab, "shaker", "gain_g_per_level", num, &err) != DL_OK) {
+            cli_error("calibrate", "%s", err.msg);
+            return 1;
+        }
+        printf("  stored [shaker] gain_g_per_level = %s in %s\n", num, o->lab);
+    }
+    return 0;
+}
+
+static int run(int argc, char **argv)
+{
+    static const struct option opts[] = {
+        {"accel", required_argument, 0, 'a'}, {"level", required_argument, 0, 'L'},
+        {"axis", required_argument, 0, 'x'},  {"scale", required_argument, 0, 's'},
+        {"lab", required_argument, 0, 'l'},   {"update", no_argument, 0, 'u'},
+        {"force", no_argument, 0, 'f'},       {"help", no_argument, 0, 'h'},
+        {0, 0, 0, 0}};
+    cal_opts o = {.axis = -1};
+    int c;
+    optind = 1;
+    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+        switch (c) {
+        case 'a': o.accel = optarg; break;
+        case 'L':
+            if (cli_double("calibrate", "--level", optarg, 1e-6, DL_LEVEL_CEILING, &o.level))
+                return 2;
+            break;
+        case 'x':
+            if (strcmp(optarg, "auto") == 0)
+                o.axis = -1;
+            else if (strlen(optarg) == 1 && optarg[0] >= 'x' && optarg[0] <= 'z')
+                o.axis = optarg[0] - 'x';
+            else {
+                cli_error("calibrate", "--axis: '%s' is not an axis (allowed x, y, z, auto)",
+                          optarg);
+                return 2;
+            }
+            break;
+        case 's':
+            if (cli_double("calibrate", "--scale", optarg, 1e-9, 1e6, &o.scale))
+                return 2;
+            break;
+        case 'l': o.lab = optarg; break;
+        case 'u': o.update = 1; break;
+        case 'f': o.force = 1; break;
+        case 'h': help(); return 0;
+        default: return cli_usage_error(argv[0]);
+        }
+    }
+    if (optind < argc) {
+        cli_error("calibrate", "unexpected argument '%s'", argv[optind]);
+        return 2;
+    }
+    if (!o.accel) {
+        cli_error("calibrate", "--accel FILE is required (the accelerometer recording)");
+        return 2;
+    }
+    if (o.update && (!o.lab || !(o.level > 0))) {
+        cli_error("calibrate", "--update needs --lab FILE (where to store) and --level L (the "
+                  "drive level of the recording)");
+        return 2;
+    }
+    return calibrate(&o);
+}
+
+const dl_command cmd_calibrate = {"calibrate", "shaker gain from an accelerometer recording", run};
