@@ -87,9 +87,12 @@ static int calibrate(const cal_opts *o)
            r.peak_g, r.peak_sd_g, v->amp_m_s2[0], v->amp_sd_m_s2[0]);
     for (int k = 1; k < DL_ACCEL_HARMONICS; k++) {
         if (v->fitted[k])
-            printf("  harmonic %d (%.5g Hz): %s, %.3g %% of the fundamental\n", k + 1,
+            printf("  harmonic %d (%.5g Hz): %s, %.3g %% of the fundamental%s\n", k + 1,
                    (k + 1) * r.f_hz, fmt_g(b1, sizeof b1, v->amp_m_s2[k], v->amp_sd_m_s2[k], g),
-                   100 * v->amp_m_s2[k] / v->amp_m_s2[0]);
+                   100 * v->amp_m_s2[k] / v->amp_m_s2[0],
+                   k == 1 && !v->fitted[2] && fabs(v->alias_hz[2] - v->alias_hz[1]) < 1.0 / r.duration_s
+                       ? " (includes any 3rd harmonic, aliased onto it)"
+                       : "");
         else
             printf("  harmonic %d (%.5g Hz): not fitted: %s\n", k + 1, (k + 1) * r.f_hz,
                    v->why[k]);
