@@ -245,8 +245,15 @@ static long find_header(const src_line *L, size_t n, char d, const char *name, s
     size_t lim = n < 64 ? n : 64;
     dl_err e;
     for (size_t i = 0; i < lim; i++) {
-        if (split(&L[i], d, name, &r, &e) != DL_OK)
+        if (split(&L[i], d, name, &r, &e) != DL_OK) {
+            /* A malformed row after a header: let the full parse report
+             * it with its line rather than fail the detection. */
+            if (header >= 0) {
+                *data_width = *width;
+                found = 1;
+            }
             break;
+        }
         if (row_has_number(&r)) {
             *data_width = row_width(&r);
             found = 1;
@@ -298,13 +305,15 @@ dl_status dl_table_parse(const char *text, size_t len, const char *name,
         h = find_header(L, n, delim, name, &width, &dwidth);
         if (h < 0 || width < 2 || dwidth != width) {
             char seems = 0;
+            long at = h >= 0 ? L[h].no : L[0].no;
             for (size_t c = 0; c < sizeof candidates && !seems; c++) {
                 size_t w2 = 0, d2 = 0;
                 long h2 = find_header(L, n, candidates[c], name, &w2, &d2);
-                if (h2 >= 0 && w2 >= 2 && d2 == w2)
+                if (h2 >= 0 && w2 >= 2 && d2 == w2 && candidates[c] != delim) {
                     seems = candidates[c];
+                    at = L[h2].no; /* the header line as the file's delimiter finds it */
+                }
             }
-            long at = h >= 0 ? L[h].no : L[0].no;
             free(L);
             if (seems && seems != delim)
                 return dl_fail(err, DL_EINVAL,

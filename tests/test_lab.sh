@@ -1,0 +1,130 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# SPDX-FileCopyrightText: 2026 droplab contributors
+#
+# The lab commands end to end: calibrate on a generated phyphox recording
+# (and the lab file updated in place, atomically, or refused), observe on a
+# generated Tracker file, and bad input (a message naming the file and line,
+# a non-zero exit, nothing half-written).
+set -u
+D=${DROPLAB:-build/droplab}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0 checks=0
+
+check() { # check NAME CONDITION...
+    local name=$1; shift
+    checks=$((checks + 1))
+    if "$@"; then :; else echo "FAIL: $name"; fails=$((fails + 1)); fi
+}
+expect_error() { # expect_error NAME TEXT... -- COMMAND...
+    local name=$1; shift
+    local needles=()
+    while [ "$1" != -- ]; do needles+=("$1"); shift; done
+    shift
+    checks=$((checks + 1))
+    "$@" >"$tmp/out" 2>"$tmp/err"
+    local rc=$?
+    if [ $rc -eq 0 ]; then echo "FAIL: $name: exit 0"; fails=$((fails + 1)); return; fi
+    for n in "${needles[@]}"; do
+        if ! grep -qF -- "$n" "$tmp/err" "$tmp/out"; then
+            echo "FAIL: $name: message lacks '$n':"; sed 's/^/    /' "$tmp/err"
+            fails=$((fails + 1)); return
+        fi
+    done
+}
+
+# A phyphox export: 80 Hz drive of 4.2 g peak on z at RATE Hz for SECS s,
+# noise 0.3 m/s^2 (sum of uniforms), gravity 9.81 on z, a little on x.
+phyphox() { # phyphox RATE SECS SEED [CLIP]
+    awk -v fs="$1" -v secs="$2" -v seed="$3" -v clip="${4:-0}" 'BEGIN {
+        srand(seed); pi = atan2(0, -1); A = 4.2 * 9.81
+        print "\"Time (s)\",\"Acceleration x (m/s^2)\",\"Acceleration y (m/s^2)\",\"Acceleration z (m/s^2)\",\"Absolute acceleration (m/s^2)\""
+        for (i = 0; i < fs * secs; i++) {
+            t = i / fs + 0.0002 * (rand() - 0.5)
+            n = (rand() + rand() + rand() - 1.5) * 0.6
+            z = 9.81 + A * sin(2 * pi * 80 * t + 0.4) + n
+            if (clip > 0 && z > clip) z = clip
+            if (clip > 0 && z < -clip) z = -clip
+            x = 0.02 * A * sin(2 * pi * 80 * t) + (rand() - 0.5) * 0.5
+            y = (rand() - 0.5) * 0.5
+            printf "%.9E,%.9E,%.9E,%.9E,%.9E\n", t, x, y, z, sqrt(x*x + y*y + z*z)
+        }
+    }'
+}
+
+phyphox 100 10 1 >"$tmp/rec100.csv"
+phyphox 400 5 2 >"$tmp/rec400.csv"
+for f in rec100 rec400; do
+    check "calibrate $f" bash -c "$D calibrate --accel '$tmp/$f.csv' --level 0.3 >'$tmp/$f.out'"
+    # 4.2 g; the standard error is ~0.001 g here, the tolerance 0.01 g
+    check "$f: 4.2 g" bash -c "awk '/peak acceleration/ { v = \$6 + 0; exit !(v > 4.19 && v < 4.21) }' '$tmp/$f.out'"
+    check "$f: axis z" grep -q "vertical axis z" "$tmp/$f.out"
+    check "$f: trusted" grep -q "trust: rate, length" "$tmp/$f.out"
+    check "$f: h/v ratio" grep -q "horizontal / vertical at 80 Hz: 0.0[12]" "$tmp/$f.out"
+    check "$f: loading note" grep -q "loads the shaker" "$tmp/$f.out"
+done
+check "100 Hz aliasing explained" grep -q "shows aliased at 20 Hz" "$tmp/rec100.out"
+check "100 Hz third harmonic dropped" grep -q "harmonic 3 (240 Hz): not fitted: at 100 Hz sampling it aliases onto 40 Hz" "$tmp/rec100.out"
+
+# the lab file: updated in place, comments and other keys kept
+printf '# our dish\n[bath]\n; the amplifier is tuned here\nfrequency_hz = 80\n\n[shaker]\nmax_level = 0.5\n' >"$tmp/lab.ini"
+check "update" bash -c "$D calibrate --accel '$tmp/rec400.csv' --level 0.3 --lab '$tmp/lab.ini' --update >'$tmp/upd.out'"
+check "gain stored" bash -c "awk -F' *= *' '\$1 == \"gain_g_per_level\" { v = \$2 + 0; found = 1 } END { exit !(found && v > 13.96 && v < 14.04) }' '$tmp/lab.ini'"
+check "comments kept" grep -q '^# our dish$' "$tmp/lab.ini"
+check "other keys kept" grep -q '^max_level = 0.5$' "$tmp/lab.ini"
+check "lab file still loads" bash -c "$D params --lab '$tmp/lab.ini' | grep -q gain_g_per_level"
+check "no temporary left" bash -c "! ls '$tmp' | grep -q '\.tmp'"
+
+# untrustworthy data: reported, and the lab file is not touched
+phyphox 100 1 3 >"$tmp/short.csv"
+phyphox 400 5 4 30 >"$tmp/clipped.csv"
+cp "$tmp/lab.ini" "$tmp/lab.before"
+expect_error "short refused" "short recording" "not updated" -- $D calibrate --accel "$tmp/short.csv" --level 0.3 --lab "$tmp/lab.ini" --update
+expect_error "clipped refused" "clipped" "not updated" -- $D calibrate --accel "$tmp/clipped.csv" --level 0.3 --lab "$tmp/lab.ini" --update
+check "lab file untouched" cmp -s "$tmp/lab.ini" "$tmp/lab.before"
+
+# bad calibrate input
+printf '"Time (s)","Acceleration z (m/s^2)"\n0,9.8\n0.01,9,9.1\n' >"$tmp/bad.csv"
+expect_error "bad row" "bad.csv:3:" "column 3" -- $D calibrate --accel "$tmp/bad.csv"
+expect_error "missing file" "$tmp/none.csv" -- $D calibrate --accel "$tmp/none.csv"
+expect_error "no --accel" "--accel FILE is required" -- $D calibrate --level 0.3
+expect_error "bad level" "--level" "allowed" -- $D calibrate --accel "$tmp/rec100.csv" --level 2
+expect_error "bad axis" "--axis" "allowed x, y, z, auto" -- $D calibrate --accel "$tmp/rec100.csv" --axis w
+expect_error "update needs level" "--update needs" -- $D calibrate --accel "$tmp/rec100.csv" --lab "$tmp/lab.ini" --update
+
+# observe: a Tracker export with a decimal comma, degrees, an unmarked frame
+awk 'BEGIN { pi = atan2(0, -1); print "mass_A"; print "t;x;y;θ_{r}"
+    for (i = 0; i < 90; i++) {
+        t = i / 30; th = pi - 0.01 + 0.0004 * i         # crosses +-pi at frame 25
+        x = 66.3 * cos(th); y = 66.3 * sin(th); a = atan2(y, x) * 180 / pi
+        if (i == 40) line = sprintf("%.6f;;;", t)
+        else line = sprintf("%.6f;%.6f;%.6f;%.6f", t, x, y, a)
+        gsub(/\./, ",", line); print line
+    } }' >"$tmp/track.txt"
+check "observe" bash -c "$D observe '$tmp/track.txt' --out '$tmp/obs.csv' >'$tmp/obs.out'"
+check "observe header" grep -q '^t_s,x_mm,x_lambda$' "$tmp/obs.csv"
+check "observe parameters" grep -q '^# channel.channel_radius_mm = 66.3 mm$' "$tmp/obs.csv"
+check "observe says how" grep -q 'degrees (detected' "$tmp/obs.csv"
+check "observe rows" bash -c "test \$(grep -c '^[0-9]' '$tmp/obs.csv') -eq 89"
+check "no trailing delimiter" bash -c "! grep -q ',\$' '$tmp/obs.csv'"
+# unwrapped: steps of R_c * 0.0004 = 0.0265 mm, no jump of 2 pi R_c at +-pi
+check "unwrapped" bash -c "awk -F, '/^[0-9]/ { if (n++ && ((\$2 - p) > 0.06 || (\$2 - p) < 0)) bad = 1; p = \$2 } END { exit bad }' '$tmp/obs.csv'"
+# droplab reads its own output back (x_mm taken, x_lambda ignored)
+check "re-read own output" bash -c "$D observe '$tmp/obs.csv' --out '$tmp/obs2.csv' >/dev/null && diff <(grep '^[0-9]' '$tmp/obs.csv') <(grep '^[0-9]' '$tmp/obs2.csv')"
+check "locale-proof" bash -c "LC_ALL=de_DE.UTF-8 $D observe '$tmp/track.txt' 2>/dev/null | grep -q '^0.033333,[0-9]*\.[0-9]*,'"
+
+# bad observe input
+printf 'mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66,5\t2\n0.2\tx\t3\n' >"$tmp/badtrack.txt"
+echo keep >"$tmp/keep.csv"
+expect_error "observe bad cell" "badtrack.txt:5:" "column 2 ('x')" -- $D observe "$tmp/badtrack.txt" --out "$tmp/keep.csv"
+check "output untouched" grep -qx keep "$tmp/keep.csv"
+: >"$tmp/empty.txt"
+expect_error "observe empty" "empty" -- $D observe "$tmp/empty.txt"
+expect_error "observe wrong delimiter" "seems to use the semicolon" -- $D observe "$tmp/track.txt" --delimiter tab
+expect_error "observe no file" "FILE" "required" -- $D observe
+expect_error "observe bad centre" "--centre" -- $D observe "$tmp/track.txt" --centre 1
+expect_error "observe bad unit" "--angle-unit" -- $D observe "$tmp/track.txt" --angle-unit grad
+
+echo "$((checks - fails)) passed, $fails failed"
+[ $fails -eq 0 ]

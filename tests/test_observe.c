@@ -1,0 +1,490 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* Observation import: a model trajectory (dl_sim + dl_sampler at 30 Hz)
+ * placed in the annular channel, with tracking noise from a seeded gsl_rng,
+ * written in every supported format (Tracker with tab, semicolon + decimal
+ * comma, comma and space delimiters, degrees and radians, m, mm, cm; trackpy
+ * in pixels with a pandas index column; generic CSV; droplab's own output)
+ * must read back to the trajectory within the noise.  Every malformed file
+ * tried gets an error naming the line (and column), never a crash. */
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "dl_model.h"
+#include "dl_observe.h"
+#include "dl_params.h"
+#include "dl_sampler.h"
+#include "dl_sim.h"
+#include "test_util.h"
+
+#define NOISE_MM 0.05 /* tracking noise per coordinate, mm: ~1 px at 20 px/mm */
+#define RATE 30.0     /* frames per second */
+#define RC 66.3       /* channel centreline radius, mm */
+
+typedef struct track {
+    size_t n;
+    double t[400];     /* s */
+    double s[400];     /* true arc position, mm */
+    double x[400], y[400]; /* noisy positions about the centre, mm */
+    double arc[400];   /* noisy arc position R_c * theta, for 1-D formats, mm */
+    int unmarked[400]; /* the tracker left this frame blank */
+} track;
+
+typedef struct collect {
+    track *tr;
+    const dl_params *p;
+} collect;
+
+static void on_sample(void *user, long k, dl_time T, double x)
+{
+    collect *c = user;
+    (void)T;
+    if (k >= 0 && (size_t)k < 400) {
+        c->tr->s[k] = dl_x_to_mm(c->p, x);
+        c->tr->t[k] = (double)k / RATE;
+        if ((size_t)k + 1 > c->tr->n)
+            c->tr->n = (size_t)k + 1;
+    }
+}
+
+/* 300 frames (10 s) of the erratic regime, from x0 = 0.37. */
+static void make_track(track *tr, unsigned long seed)
+{
+    memset(tr, 0, sizeof *tr);
+    dl_params p;
+    dl_params_default(&p);
+    dl_model m;
+    dl_err err;
+    assert_ok(dl_model_init(&m, &p, &err), err);
+    dl_sim s;
+    dl_time T0 = dl_time_make(0.0);
+    dl_sim_start(&s, &m, &dl_solver_paper, 0.37, T0);
+    dl_sampler smp;
+    dl_sampler_init(&smp, T0, dl_s_to_T(&p, 1.0 / RATE), &s.cur);
+    double T_max = dl_s_to_T(&p, 299.5 / RATE);
+    dl_time T_end = dl_time_make(T_max);
+    collect c = {tr, &p};
+    dl_event ev;
+    while (dl_sim_next(&s, &ev, &err) == DL_OK) {
+        if (dl_time_cmp(ev.state.T, T_end) > 0)
+            break;
+        dl_sampler_event(&smp, &ev.state, on_sample, &c);
+    }
+    dl_sampler_advance(&smp, T_end, 1, on_sample, &c);
+    assert_int_equal(tr->n, 300);
+    /* Place the track so that it crosses theta = +-pi (tests unwrapping). */
+    double lo = tr->s[0], hi = tr->s[0];
+    for (size_t i = 0; i < tr->n; i++) {
+        lo = fmin(lo, tr->s[i]);
+        hi = fmax(hi, tr->s[i]);
+    }
+    double mid = 0.5 * (lo + hi);
+    assert_true(hi - lo > 1.0); /* the droplet moves (erratic regime), > 1 mm */
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(r, seed);
+    for (size_t i = 0; i < tr->n; i++) {
+        tr->s[i] += M_PI * RC - mid; /* s = R_c theta, theta around pi */
+        double th = tr->s[i] / RC;
+        tr->x[i] = RC * cos(th) + gsl_ran_gaussian(r, NOISE_MM);
+        tr->y[i] = RC * sin(th) + gsl_ran_gaussian(r, NOISE_MM);
+        tr->arc[i] = tr->s[i] + gsl_ran_gaussian(r, NOISE_MM);
+        tr->unmarked[i] = i % 23 == 11;
+    }
+    gsl_rng_free(r);
+}
+
+/* ---- writers ------------------------------------------------------------ */
+
+typedef struct buf {
+    char *s;
+    size_t n, cap;
+} buf;
+
+static void put(buf *b, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+static void put(buf *b, const char *fmt, ...)
+{
+    if (!b->s) {
+        b->cap = 1 << 16;
+        b->s = malloc(b->cap);
+        b->n = 0;
+    }
+    va_list ap;
+    va_start(ap, fmt);
+    int w = vsnprintf(b->s + b->n, b->cap - b->n, fmt, ap);
+    va_end(ap);
+    assert_true(w >= 0 && (size_t)w < b->cap - b->n);
+    b->n += (size_t)w;
+}
+
+static void decimal_comma(buf *b)
+{
+    for (size_t i = 0; i < b->n; i++)
+        if (b->s[i] == '.')
+            b->s[i] = ',';
+}
+
+typedef enum kind {
+    TRACKER_TAB_M_RAD,       /* t x y r θ_{r}, metres, radians, unformatted E numbers */
+    TRACKER_SEMI_COMMA_DEG,  /* t;x;y;θ_{r} in mm and degrees, decimal comma */
+    TRACKER_COMMA_THETA_RAD, /* t,θ_{r} only: radians must be given */
+    TRACKER_SPACE_CM,        /* t x y in cm, space delimited */
+    TRACKPY_PX,              /* pandas index, frame, x, y, mass, ... in pixels */
+    GENERIC_1D,              /* # comment, t_s, x_mm */
+    GENERIC_QUOTED_M,        /* "time (s)","x (m)","y (m)" */
+    KINDS
+} kind;
+
+static const char *kind_name[] = {"tracker tab m rad", "tracker ; , deg", "tracker theta rad",
+                                  "tracker space cm", "trackpy px", "generic 1d",
+                                  "generic quoted m"};
+
+#define PX_PER_MM 12.5
+#define CX_PX 640.5
+#define CY_PX 480.25
+
+static void write_kind(const track *tr, kind k, buf *b)
+{
+    b->n = 0;
+    switch (k) {
+    case TRACKER_TAB_M_RAD:
+        put(b, "mass_A\nt\tx\ty\tr\t\xCE\xB8_{r}\tstep\tframe\n");
+        for (size_t i = 0; i < tr->n; i++) {
+            if (tr->unmarked[i])
+                put(b, "%.9E\t\t\t\t\t%zu\t%zu\n", tr->t[i], i, i);
+            else
+                put(b, "%.9E\t%.9E\t%.9E\t%.9E\t%.9E\t%zu\t%zu\n", tr->t[i], tr->x[i] / 1e3,
+                    tr->y[i] / 1e3, hypot(tr->x[i], tr->y[i]) / 1e3, atan2(tr->y[i], tr->x[i]),
+                    i, i);
+        }
+        break;
+    case TRACKER_SEMI_COMMA_DEG:
+        put(b, "droplet\nt;x;y;\xCE\xB8_{r}\n");
+        for (size_t i = 0; i < tr->n; i++) {
+            if (tr->unmarked[i])
+                put(b, "%.4f;;;\n", tr->t[i]);
+            else
+                put(b, "%.4f;%.5f;%.5f;%.6f\n", tr->t[i], tr->x[i], tr->y[i],
+                    atan2(tr->y[i], tr->x[i]) * 180 / M_PI);
+        }
+        decimal_comma(b);
+        break;
+    case TRACKER_COMMA_THETA_RAD:
+        put(b, "mass_A\nt,\xCE\xB8_{r}\n");
+        for (size_t i = 0; i < tr->n; i++)
+            put(b, "%.9E,%.9E\n", tr->t[i], remainder(tr->arc[i] / RC, 2 * M_PI));
+        break;
+    case TRACKER_SPACE_CM:
+        put(b, "mass_A\nt x y\n");
+        for (size_t i = 0; i < tr->n; i++)
+            put(b, "%.6f %.7f %.7f\n", tr->t[i], tr->x[i] / 10, tr->y[i] / 10);
+        break;
+    case TRACKPY_PX:
+        put(b, ",y,x,mass,size,ecc,signal,raw_mass,ep,frame,particle\n");
+        for (size_t i = 0, row = 0; i < tr->n; i++) {
+            if (tr->unmarked[i])
+                continue; /* trackpy simply has no row for a frame it missed */
+            put(b, "%zu,%.6f,%.6f,812.3,2.1,0.05,40.1,9000.0,0.01,%zu,0\n", row++,
+                CY_PX + tr->y[i] * PX_PER_MM, CX_PX + tr->x[i] * PX_PER_MM, i);
+        }
+        break;
+    case GENERIC_1D:
+        put(b, "# droplet position along the channel\n# made by test_observe\nt_s,x_mm\n");
+        for (size_t i = 0; i < tr->n; i++)
+            put(b, "%.9g,%.9g\n", tr->t[i], tr->arc[i]);
+        break;
+    case GENERIC_QUOTED_M:
+        put(b, "\"time (s)\",\"x (m)\",\"y (m)\"\n");
+        for (size_t i = 0; i < tr->n; i++)
+            put(b, "%.9g,%.9g,%.9g\n", tr->t[i], tr->x[i] / 1e3, tr->y[i] / 1e3);
+        break;
+    default:
+        fail();
+    }
+}
+
+static void opts_for(kind k, dl_observe_opts *o)
+{
+    dl_observe_opts_default(o);
+    o->radius_mm = RC;
+    if (k == TRACKER_COMMA_THETA_RAD)
+        o->angle = DL_ANGLE_RAD;
+    if (k == TRACKPY_PX) {
+        o->px_per_mm = PX_PER_MM;
+        o->have_centre = 1;
+        o->centre_x = CX_PX;
+        o->centre_y = CY_PX;
+        o->fps = RATE;
+    }
+}
+
+/* Compares the import with the truth: same times; positions within 6
+ * noise sd (300 samples: P(|z| > 6) ~ 6e-7) after removing a whole number
+ * of turns (the unwrap starts from the first frame's wrapped angle); the rms
+ * error within 25 % of the noise (5 sd of an rms over ~300 samples). */
+static void check_round_trip(const track *tr, const dl_obs *obs, int has_unmarked, const char *what)
+{
+    size_t expect = 0;
+    for (size_t i = 0; i < tr->n; i++)
+        expect += !(has_unmarked && tr->unmarked[i]);
+    if (obs->n != expect)
+        print_error("%s: %zu frames, expected %zu\n", what, obs->n, expect);
+    assert_int_equal(obs->n, expect);
+    double turn = 2 * M_PI * RC, offset = NAN, ss = 0;
+    for (size_t i = 0, j = 0; i < tr->n; i++) {
+        if (has_unmarked && tr->unmarked[i])
+            continue;
+        assert_close(obs->t_s[j], tr->t[i], 1e-4); /* 4 decimals in the coarsest writer */
+        double d = obs->x_mm[j] - tr->s[i];
+        if (isnan(offset))
+            offset = turn * round(d / turn);
+        d -= offset;
+        if (!(fabs(d) < 6 * NOISE_MM))
+            print_error("%s: frame %zu off by %g mm\n", what, i, d);
+        assert_true(fabs(d) < 6 * NOISE_MM);
+        ss += d * d;
+        j++;
+    }
+    double rms = sqrt(ss / (double)obs->n);
+    assert_true(rms > 0.75 * NOISE_MM && rms < 1.25 * NOISE_MM);
+    /* times written with 4 decimals round the 1/30 s step by up to 0.3 % */
+    assert_rel_close(obs->frame_rate_hz, RATE, 0.005);
+}
+
+static void test_every_format_round_trips(void **state)
+{
+    (void)state;
+    track *tr = malloc(sizeof *tr);
+    make_track(tr, 77);
+    /* the track crosses theta = +-pi */
+    int pos = 0, neg = 0;
+    for (size_t i = 0; i < tr->n; i++) {
+        double th = atan2(tr->y[i], tr->x[i]);
+        pos += th > 3.0;
+        neg += th < -3.0;
+    }
+    assert_true(pos > 0 && neg > 0);
+    buf b = {0};
+    for (int k = 0; k < KINDS; k++) {
+        write_kind(tr, (kind)k, &b);
+        dl_observe_opts o;
+        opts_for((kind)k, &o);
+        dl_obs obs;
+        dl_err err;
+        dl_status st = dl_observe_parse(b.s, b.n, kind_name[k], &o, &obs, &err);
+        if (st != DL_OK)
+            print_error("%s: %s\n", kind_name[k], err.msg);
+        assert_int_equal(st, DL_OK);
+        int has_unmarked = k == TRACKER_TAB_M_RAD || k == TRACKER_SEMI_COMMA_DEG || k == TRACKPY_PX;
+        check_round_trip(tr, &obs, has_unmarked, kind_name[k]);
+        print_message("%-20s %s\n", kind_name[k], obs.how);
+        switch (k) {
+        case TRACKER_TAB_M_RAD:
+            assert_int_equal(obs.format, DL_OBS_TRACKER);
+            assert_string_equal(obs.title, "mass_A");
+            assert_contains(obs.how, "radians (detected");
+            assert_true(obs.unmarked > 0);
+            break;
+        case TRACKER_SEMI_COMMA_DEG:
+            assert_true(obs.decimal_comma);
+            assert_int_equal(obs.delim, ';');
+            assert_contains(obs.how, "degrees (detected");
+            break;
+        case TRACKER_SPACE_CM:
+            assert_int_equal(obs.delim, ' ');
+            assert_contains(obs.how, "Lengths in cm (inferred");
+            break;
+        case TRACKPY_PX:
+            assert_int_equal(obs.format, DL_OBS_TRACKPY);
+            assert_contains(obs.how, "Lengths in px");
+            break;
+        case GENERIC_QUOTED_M:
+            assert_contains(obs.how, "Lengths in m (from the header)");
+            break;
+        default:
+            break;
+        }
+        dl_obs_free(&obs);
+    }
+    free(b.s);
+    free(tr);
+}
+
+/* The same file from disk, with units told instead of detected. */
+static void test_read_from_file_with_given_units(void **state)
+{
+    (void)state;
+    track *tr = malloc(sizeof *tr);
+    make_track(tr, 78);
+    buf b = {0};
+    write_kind(tr, TRACKER_SEMI_COMMA_DEG, &b);
+    char path[] = "/tmp/droplab-obs-XXXXXX";
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    assert_int_equal(write(fd, b.s, b.n), (ssize_t)b.n);
+    close(fd);
+    dl_observe_opts o;
+    opts_for(TRACKER_SEMI_COMMA_DEG, &o);
+    o.angle = DL_ANGLE_DEG;
+    o.length = DL_LEN_MM;
+    o.format = DL_OBS_TRACKER;
+    o.delimiter = ';';
+    dl_obs obs;
+    dl_err err;
+    assert_ok(dl_observe_read(path, &o, &obs, &err), err);
+    check_round_trip(tr, &obs, 1, "from file");
+    dl_obs_free(&obs);
+    /* x, y about an explicit centre (the origin here) rather than theta */
+    o.have_centre = 1;
+    assert_ok(dl_observe_read(path, &o, &obs, &err), err);
+    assert_contains(obs.how, "about (0, 0)");
+    check_round_trip(tr, &obs, 1, "about the centre");
+    dl_obs_free(&obs);
+    unlink(path);
+    free(b.s);
+    free(tr);
+}
+
+/* ---- malformed input ---------------------------------------------------- */
+
+static void expect_error(const char *text, const dl_observe_opts *o, const char *a, const char *b2)
+{
+    dl_observe_opts d;
+    if (!o) {
+        dl_observe_opts_default(&d);
+        o = &d;
+    }
+    dl_obs obs;
+    dl_err err;
+    err.msg[0] = '\0';
+    dl_status st = dl_observe_parse(text, strlen(text), "bad.txt", o, &obs, &err);
+    if (st == DL_OK) {
+        print_error("accepted:\n%s\n", text);
+        dl_obs_free(&obs);
+    }
+    assert_int_not_equal(st, DL_OK);
+    if (!strstr(err.msg, a) || (b2 && !strstr(err.msg, b2)))
+        print_error("for:\n%s\n", text);
+    assert_contains(err.msg, a);
+    if (b2)
+        assert_contains(err.msg, b2);
+}
+
+static void test_malformed_files_get_clear_errors(void **state)
+{
+    (void)state;
+    dl_observe_opts o;
+    dl_observe_opts_default(&o);
+    expect_error("", NULL, "bad.txt", "empty");
+    expect_error("\n\n# only a comment\n", NULL, "bad.txt", "empty");
+    expect_error("mass_A\nt\tx\ty\n", NULL, "bad.txt:1:", "no row of numbers");
+    expect_error("mass_A\nt\ty\n0\t1\n0.1\t2\n", NULL, "bad.txt:2:", "no position column");
+    expect_error("mass_A\nx\ty\n1\t1\n2\t2\n", NULL, "bad.txt:2:", "no time column");
+    expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66\t2\n0.2\tabc\t3\n", NULL, "bad.txt:5:",
+                 "column 2 ('x'): 'abc' is not a number");
+    expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66\t2\n0.2\t66\n", NULL, "bad.txt:5:",
+                 "truncated");
+    expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66\t2\t7\t8\n", NULL, "bad.txt:4:",
+                 "column 4");
+    expect_error("mass_A\nt\tx\ty\n0\tNaN\tNaN\n0.1\t\t\n0.2\tNaN\tNaN\n", NULL, "bad.txt",
+                 "every position cell is empty or NaN");
+    expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0.2\t66\t2\n0.1\t66\t3\n", NULL, "bad.txt:5:",
+                 "does not increase");
+    expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0\t66\t2\n", NULL, "bad.txt:4:", "does not increase");
+    expect_error("t,x\n0,\"66\n0.1,67\n", NULL, "bad.txt:2:", "malformed");
+    expect_error("t\tx\n0\t1\0\n", NULL, "bad.txt", "");
+    o.delimiter = ';';
+    expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66\t2\n", &o, "bad.txt:2:",
+                 "seems to use the tab");
+    dl_observe_opts_default(&o);
+    /* frames need a rate; pixels a centre and a scale */
+    expect_error(",frame,x,y,mass\n0,0,700,500,1\n1,1,701,500,1\n", NULL, "bad.txt:1:", "--fps");
+    o.fps = 30;
+    expect_error(",frame,x,y,mass\n0,0,700,500,1\n1,1,701,500,1\n", &o, "--centre", NULL);
+    o.have_centre = 1;
+    o.centre_x = 640;
+    o.centre_y = 480;
+    expect_error(",frame,x,y,mass\n0,0,700,500,1\n1,1,701,500,1\n", &o, "--px-per-mm", NULL);
+    o.px_per_mm = 10;
+    expect_error(",frame,x,y,mass,particle\n0,0,700,500,1,0\n1,0,300,500,1,4\n", &o,
+                 "bad.txt:3:", "second particle");
+    dl_observe_opts_default(&o);
+    /* an angle within +-pi and no x, y: the unit must be given */
+    expect_error("mass_A\nt\t\xCE\xB8_{r}\n0\t0.5\n0.1\t0.6\n", NULL, "bad.txt:2:",
+                 "--angle-unit");
+    /* a lone x without a unit */
+    expect_error("t,x\n0,1\n0.1,2\n", NULL, "bad.txt:1:", "--length-unit");
+    /* x, y about a centre far from the track: the unit cannot be inferred */
+    expect_error("t,x,y\n0,5000,1\n0.1,5001,2\n", NULL, "bad.txt:1:", "--length-unit");
+    /* a one-column file: no delimiter splits it */
+    expect_error("t\n0\n0.1\n", NULL, "bad.txt:1:", "delimiter");
+}
+
+/* Every prefix of a valid Tracker file, and copies with random bytes
+ * changed, parse or fail with a message: never a crash or a leak (the
+ * sanitizer build runs this too). */
+static void test_damaged_files_never_crash(void **state)
+{
+    (void)state;
+    track *tr = malloc(sizeof *tr);
+    make_track(tr, 79);
+    tr->n = 40;
+    buf b = {0};
+    write_kind(tr, TRACKER_SEMI_COMMA_DEG, &b);
+    dl_observe_opts o;
+    dl_observe_opts_default(&o);
+    int ok = 0, failed = 0;
+    for (size_t cut = 0; cut <= b.n; cut++) {
+        dl_obs obs;
+        dl_err err;
+        if (dl_observe_parse(b.s, cut, "cut.txt", &o, &obs, &err) == DL_OK) {
+            ok++;
+            dl_obs_free(&obs);
+        } else {
+            failed++;
+            assert_true(strlen(err.msg) > 0);
+        }
+    }
+    assert_true(ok > 0 && failed > 0);
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(r, 5);
+    char *copy = malloc(b.n);
+    static const char junk[] = "\t;, .\"\n\r#0-9eENaxy\xCE\xB8";
+    for (int trial = 0; trial < 2000; trial++) {
+        memcpy(copy, b.s, b.n);
+        int changes = 1 + (int)gsl_rng_uniform_int(r, 4);
+        for (int c = 0; c < changes; c++)
+            copy[gsl_rng_uniform_int(r, b.n)] = junk[gsl_rng_uniform_int(r, sizeof junk - 1)];
+        dl_obs obs;
+        dl_err err;
+        if (dl_observe_parse(copy, b.n, "junk.txt", &o, &obs, &err) == DL_OK) {
+            for (size_t i = 0; i < obs.n; i++)
+                assert_true(isfinite(obs.x_mm[i]) && isfinite(obs.t_s[i]));
+            dl_obs_free(&obs);
+        } else {
+            assert_true(strlen(err.msg) > 0);
+        }
+    }
+    free(copy);
+    gsl_rng_free(r);
+    free(b.s);
+    free(tr);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_every_format_round_trips),
+        cmocka_unit_test(test_read_from_file_with_given_units),
+        cmocka_unit_test(test_malformed_files_get_clear_errors),
+        cmocka_unit_test(test_damaged_files_never_crash),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
