@@ -17,5 +17,6 @@ extern const dl_command cmd_regimes;
 extern const dl_command cmd_figures;
 extern const dl_command cmd_calibrate;
 extern const dl_command cmd_observe;
+extern const dl_command cmd_compare;
 
 #endif

@@ -19,6 +19,7 @@ const dl_command *const dl_commands[] = {
     &cmd_figures,
     &cmd_calibrate,
     &cmd_observe,
+    &cmd_compare,
     NULL,
 };
 

@@ -1,0 +1,592 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#include "dl_compare.h"
+
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+#include <gsl/gsl_sort.h>
+#include <gsl/gsl_statistics_double.h>
+#include <math.h>
+#include <omp.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dl_model.h"
+#include "dl_sampler.h"
+#include "dl_sim.h"
+
+void dl_compare_config_default(dl_compare_config *c)
+{
+    memset(c, 0, sizeof *c);
+    c->n_sims = 100;
+    c->transient_s = 2.0;
+    c->seed = 1;
+    c->alpha = 0.05;
+}
+
+const char *dl_cmp_verdict_name(dl_cmp_verdict v)
+{
+    switch (v) {
+    case DL_CMP_CONSISTENT: return "consistent";
+    case DL_CMP_INCONSISTENT: return "inconsistent";
+    default: return "too little data";
+    }
+}
+
+void dl_track_stats_free(dl_track_stats *s)
+{
+    free(s->v_cm_s);
+    memset(s, 0, sizeof *s);
+}
+
+void dl_compare_free(dl_compare_result *r)
+{
+    dl_track_stats_free(&r->obs);
+    free(r->pool_v);
+    memset(r, 0, sizeof *r);
+}
+
+/* ---- two-sample KS -------------------------------------------------------- */
+
+double dl_ks_distance(const double *a, size_t na, const double *b, size_t nb)
+{
+    size_t i = 0, j = 0;
+    double d = 0;
+    while (i < na && j < nb) {
+        double x = a[i] < b[j] ? a[i] : b[j];
+        while (i < na && a[i] <= x)
+            i++;
+        while (j < nb && b[j] <= x)
+            j++;
+        double g = fabs((double)i / (double)na - (double)j / (double)nb);
+        d = g > d ? g : d;
+    }
+    return d;
+}
+
+double dl_ks_pvalue(double D, double ne)
+{
+    double sq = sqrt(ne);
+    double lam = (sq + 0.12 + 0.11 / sq) * D;
+    /* Q_KS(lam) = 2 sum (-1)^(k-1) exp(-2 k^2 lam^2); below lam = 0.3 it is
+     * 1 to 1e-6 and the alternating series converges slowly. */
+    if (lam < 0.3)
+        return 1.0;
+    double sum = 0, sign = 1;
+    for (int k = 1; k <= 100; k++) {
+        double term = exp(-2.0 * k * k * lam * lam);
+        sum += sign * term;
+        if (term < 1e-14)
+            break;
+        sign = -sign;
+    }
+    double q = 2 * sum;
+    return q < 0 ? 0 : q > 1 ? 1 : q;
+}
+
+/* D between sample a (sorted) and the pool minus a: the pool (sorted, size
+ * N) contains a.  The pool's ECDF without a is (C_pool - C_a) / (N - na). */
+static double ks_leave_one_out(const double *a, size_t na, const double *pool, size_t N)
+{
+    if (N <= na)
+        return NAN;
+    size_t i = 0, j = 0;
+    double d = 0, rest = (double)(N - na);
+    while (j < N) {
+        double x = pool[j];
+        while (j < N && pool[j] <= x)
+            j++;
+        while (i < na && a[i] <= x)
+            i++;
+        double g = fabs((double)i / (double)na - ((double)j - (double)i) / rest);
+        d = g > d ? g : d;
+    }
+    return d;
+}
+
+/* ---- statistics of one recording ---------------------------------------- */
+
+dl_status dl_track_stats_compute(const double *x_mm, const unsigned char *marked,
+                                 size_t n_frames, double frame_dt_s, const dl_params *p,
+                                 dl_track_stats *s, dl_err *err)
+{
+    memset(s, 0, sizeof *s);
+    s->D = NAN;
+    s->n_frames = n_frames;
+    s->frame_dt_s = frame_dt_s;
+    if (n_frames < 10 || !(frame_dt_s > 0))
+        return dl_fail(err, DL_EINVAL, "%zu frames: too few for any statistic (at least 10)",
+                       n_frames);
+    for (size_t i = 0; i < n_frames; i++)
+        s->n_marked += marked[i] != 0;
+
+    /* velocities between consecutive marked frames, mm/s -> cm/s */
+    s->v_cm_s = malloc(n_frames * sizeof *s->v_cm_s);
+    double *xf = malloc(n_frames * sizeof *xf);
+    unsigned char *ok = malloc(n_frames);
+    if (!s->v_cm_s || !xf || !ok) {
+        free(xf);
+        free(ok);
+        dl_track_stats_free(s);
+        return dl_fail(err, DL_ENOMEM, "out of memory");
+    }
+    dl_moments vm;
+    dl_moments_init(&vm);
+    for (size_t i = 0; i + 1 < n_frames; i++)
+        if (marked[i] && marked[i + 1]) {
+            double v = (x_mm[i + 1] - x_mm[i]) / frame_dt_s / 10.0;
+            s->v_cm_s[s->n_v++] = v;
+            dl_moments_add(&vm, v);
+        }
+    dl_moments_summary(&vm, &s->vel);
+    /* Integrated autocorrelation time (frames) of the velocity series,
+     * truncated at the first negative autocorrelation: the factor by which
+     * correlation shrinks the effective number of velocities. */
+    s->vel_tau = 1.0;
+    if (s->n_v > 10 && s->vel.sd > 0) {
+        double mean = s->vel.mean, var = s->vel.sd * s->vel.sd;
+        for (size_t lag = 1; lag < s->n_v / 4; lag++) {
+            double c = 0;
+            for (size_t i = 0; i + lag < s->n_v; i++)
+                c += (s->v_cm_s[i] - mean) * (s->v_cm_s[i + lag] - mean);
+            double rho = c / ((double)(s->n_v - lag) * var);
+            if (rho <= 0)
+                break;
+            s->vel_tau += 2 * rho;
+        }
+    }
+    gsl_sort(s->v_cm_s, 1, s->n_v);
+
+    /* positions with holes of up to 3 frames bridged, in wavelengths */
+    for (size_t i = 0; i < n_frames; i++) {
+        ok[i] = marked[i] != 0;
+        xf[i] = ok[i] ? x_mm[i] / p->wavelength_mm : 0;
+    }
+    for (size_t i = 0; i < n_frames;) {
+        if (ok[i]) {
+            i++;
+            continue;
+        }
+        size_t j = i;
+        while (j < n_frames && !ok[j])
+            j++;
+        if (i > 0 && j < n_frames && j - i <= 3) {
+            for (size_t k = i; k < j; k++) {
+                double w = (double)(k - i + 1) / (double)(j - i + 1);
+                xf[k] = (1 - w) * xf[i - 1] + w * xf[j];
+                ok[k] = 1;
+            }
+        }
+        i = j;
+    }
+
+    /* lags up to a tenth of the recording: >= 10 independent windows */
+    size_t max_lag = n_frames / 10;
+    size_t K = max_lag < DL_CMP_MAX_LAGS ? max_lag : DL_CMP_MAX_LAGS;
+    size_t lag[DL_CMP_MAX_LAGS];
+    double T[DL_CMP_MAX_LAGS];
+    size_t k2 = 0;
+    for (size_t k = 0; k < K; k++) {
+        size_t l = (size_t)llround((double)(k + 1) * (double)max_lag / (double)K);
+        if (l == 0 || (k2 > 0 && l <= lag[k2 - 1]))
+            continue;
+        lag[k2] = l;
+        s->lag_s[k2] = (double)l * frame_dt_s;
+        T[k2] = dl_s_to_T(p, s->lag_s[k2]);
+        k2++;
+    }
+    s->K = K = k2;
+    dl_status st = DL_OK;
+    if (K >= 2) {
+        dl_diffusion d;
+        if ((st = dl_diffusion_init(&d, K, T, err)) == DL_OK) {
+            double disp[DL_CMP_MAX_LAGS];
+            for (size_t i = 0; i + lag[K - 1] < n_frames; i++) {
+                if (!ok[i])
+                    continue;
+                int all = 1;
+                for (size_t k = 0; k < K && all; k++) {
+                    all = ok[i + lag[k]];
+                    disp[k] = xf[i + lag[k]] - xf[i];
+                }
+                if (!all)
+                    continue;
+                dl_diffusion_add(&d, disp, NULL);
+                s->windows++;
+            }
+            for (size_t k = 0; k < K; k++)
+                s->d[k] = dl_diffusion_d(&d, DL_DCONV_PAPER, k);
+            if (s->windows >= 2)
+                s->D = dl_diffusion_D(&d, DL_DCONV_PAPER, K / 2 > 0 ? K / 2 : 1);
+            dl_diffusion_free(&d);
+        }
+    }
+    free(xf);
+    free(ok);
+    if (st != DL_OK)
+        dl_track_stats_free(s);
+    return st;
+}
+
+dl_status dl_frames_from_times(const double *t_s, const double *x_mm, size_t n, double **x_grid,
+                               unsigned char **marked, size_t *n_frames, double *dt_s,
+                               dl_err *err)
+{
+    if (n < 2)
+        return dl_fail(err, DL_EINVAL, "%zu frames: too few", n);
+    double *d = malloc((n - 1) * sizeof *d);
+    if (!d)
+        return dl_fail(err, DL_ENOMEM, "out of memory");
+    for (size_t i = 1; i < n; i++)
+        d[i - 1] = t_s[i] - t_s[i - 1];
+    gsl_sort(d, 1, n - 1);
+    double dt = gsl_stats_median_from_sorted_data(d, 1, n - 1);
+    free(d);
+    if (!(dt > 0))
+        return dl_fail(err, DL_EINVAL, "times do not increase");
+    double span = (t_s[n - 1] - t_s[0]) / dt;
+    if (span > 5e7)
+        return dl_fail(err, DL_EINVAL, "%.3g frames: too long a recording", span);
+    size_t nf = (size_t)llround(span) + 1;
+    double *x = calloc(nf, sizeof *x);
+    unsigned char *m = calloc(nf, 1);
+    if (!x || !m) {
+        free(x);
+        free(m);
+        return dl_fail(err, DL_ENOMEM, "out of memory");
+    }
+    for (size_t i = 0; i < n; i++) {
+        double f = (t_s[i] - t_s[0]) / dt;
+        long long k = llround(f);
+        /* a quarter frame off the grid: not a fixed frame rate */
+        if (fabs(f - (double)k) > 0.25 || k < 0 || (size_t)k >= nf || m[k]) {
+            free(x);
+            free(m);
+            return dl_fail(err, DL_EINVAL,
+                           "frame %zu at t = %.9g s is not on the grid of the median step %.6g s "
+                           "(%.6g Hz): the comparison needs a fixed frame rate",
+                           i + 1, t_s[i], dt, 1 / dt);
+        }
+        x[k] = x_mm[i];
+        m[k] = 1;
+    }
+    *x_grid = x;
+    *marked = m;
+    *n_frames = nf;
+    *dt_s = dt;
+    return DL_OK;
+}
+
+/* ---- the comparison --------------------------------------------------------- */
+
+typedef struct sim_out {
+    double sd, mean, D, ks;
+    double d[DL_CMP_MAX_LAGS];
+    double *v;   /* sorted velocities (owned until pooled) */
+    size_t n_v;
+    dl_status st;
+    dl_err err;
+} sim_out;
+
+typedef struct sample_ctx {
+    double *x;
+    size_t n;
+    const dl_params *p;
+    gsl_rng *r;
+    double noise;
+} sample_ctx;
+
+static void on_sample(void *user, long k, dl_time T, double x)
+{
+    sample_ctx *c = user;
+    (void)T;
+    if (k >= 0 && (size_t)k < c->n)
+        c->x[k] = dl_x_to_mm(c->p, x) + (c->noise > 0 ? gsl_ran_gaussian(c->r, c->noise) : 0);
+}
+
+static void simulate_one(const dl_model *m, const dl_params *p, const unsigned char *marked,
+                         size_t n_frames, double dt_s, const dl_compare_config *c, size_t j,
+                         sim_out *o)
+{
+    memset(o, 0, sizeof *o);
+    double *x = calloc(n_frames, sizeof *x);
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    if (!x || !r) {
+        free(x);
+        if (r)
+            gsl_rng_free(r);
+        o->st = dl_fail(&o->err, DL_ENOMEM, "out of memory");
+        return;
+    }
+    /* one stream per recording: the same results whatever the threads */
+    gsl_rng_set(r, c->seed * 1000003ul + j);
+    double x0 = gsl_rng_uniform(r);
+    dl_sim s;
+    dl_sim_start(&s, m, &dl_solver_paper, x0, dl_time_make(0.0));
+    dl_sampler smp;
+    dl_sampler_init(&smp, dl_time_make(dl_s_to_T(p, c->transient_s)), dl_s_to_T(p, dt_s),
+                    &s.cur);
+    sample_ctx ctx = {x, n_frames, p, r, c->noise_mm};
+    dl_event ev;
+    while ((size_t)smp.k < n_frames) {
+        if ((o->st = dl_sim_next(&s, &ev, &o->err)) != DL_OK) {
+            dl_err_prefix(&o->err, "simulated recording %zu (x0 = %.6f): ", j + 1, x0);
+            break;
+        }
+        dl_sampler_event(&smp, &ev.state, on_sample, &ctx);
+    }
+    if (o->st == DL_OK) {
+        dl_track_stats ts;
+        o->st = dl_track_stats_compute(x, marked, n_frames, dt_s, p, &ts, &o->err);
+        if (o->st == DL_OK) {
+            o->sd = ts.vel.sd;
+            o->mean = ts.vel.mean;
+            o->D = ts.D;
+            memcpy(o->d, ts.d, sizeof o->d);
+            o->v = ts.v_cm_s;
+            o->n_v = ts.n_v;
+            ts.v_cm_s = NULL;
+            dl_track_stats_free(&ts);
+        }
+    }
+    free(x);
+    gsl_rng_free(r);
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* Fills st from the simulated values v[0..M) (NaNs skipped). */
+static void judge(dl_cmp_stat *st, double obs, const double *v, size_t M, int use_log,
+                  int one_sided)
+{
+    double *w = malloc(M * sizeof *w), *lw = malloc(M * sizeof *lw);
+    size_t n = 0;
+    st->obs = obs;
+    st->sim_median = st->sim_lo = st->sim_hi = st->z = st->p = NAN;
+    st->beyond = 0;
+    if (!w || !lw) {
+        free(w);
+        free(lw);
+        return;
+    }
+    for (size_t j = 0; j < M; j++)
+        if (isfinite(v[j]) && (!use_log || v[j] > 0)) {
+            w[n] = v[j];
+            lw[n] = use_log ? log(v[j]) : v[j];
+            n++;
+        }
+    if (n >= 3 && isfinite(obs) && (!use_log || obs > 0)) {
+        qsort(w, n, sizeof *w, cmp_double);
+        st->sim_median = gsl_stats_median_from_sorted_data(w, 1, n);
+        st->sim_lo = gsl_stats_quantile_from_sorted_data(w, 1, n, 0.025);
+        st->sim_hi = gsl_stats_quantile_from_sorted_data(w, 1, n, 0.975);
+        double mu = gsl_stats_mean(lw, 1, n), sd = gsl_stats_sd(lw, 1, n);
+        double o = use_log ? log(obs) : obs;
+        st->z = sd > 0 ? (o - mu) / sd : (o == mu ? 0 : copysign(INFINITY, o - mu));
+        st->p = one_sided ? 0.5 * erfc(st->z / M_SQRT2) : erfc(fabs(st->z) / M_SQRT2);
+        for (size_t j = 0; j < n; j++)
+            st->beyond += one_sided ? w[j] >= obs
+                                    : fabs(w[j] - st->sim_median) >= fabs(obs - st->sim_median);
+    }
+    free(w);
+    free(lw);
+}
+
+static void say(dl_compare_result *r, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+static void say(dl_compare_result *r, const char *fmt, ...)
+{
+    size_t used = strlen(r->verdict_text);
+    if (used + 1 >= sizeof r->verdict_text)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(r->verdict_text + used, sizeof r->verdict_text - used, fmt, ap);
+    va_end(ap);
+}
+
+/* Relative scatter of the simulated velocity sd above which a recording is
+ * too short: the model then allows a +-20 % (2 sd) range of spreads, and
+ * only grossly wrong forcings could be told apart.  At 1.047 and 30 Hz a
+ * 3 s recording scatters by 13 %, 10 s by 6 %, 60 s by 3 %. */
+#define CV_TOO_SHORT 0.10
+#define MIN_VELOCITIES 60
+
+static void verdict(dl_compare_result *r, const dl_compare_config *c)
+{
+    double a = c->alpha / DL_CMP_NSTATS; /* Bonferroni */
+    int reject[DL_CMP_NSTATS], any = 0;
+    for (int k = 0; k < DL_CMP_NSTATS; k++) {
+        reject[k] = isfinite(r->stat[k].p) && r->stat[k].p < a;
+        any |= reject[k];
+    }
+    double secs = (double)r->obs.n_frames * r->obs.frame_dt_s;
+    int short_rec = r->obs.n_v < MIN_VELOCITIES || !(r->sd_cv <= CV_TOO_SHORT);
+    r->verdict_text[0] = '\0';
+    if (any) {
+        r->verdict = DL_CMP_INCONSISTENT;
+        say(r, "NOT consistent with the model at gamma/gamma_F = %.4g:", r->gamma_ratio);
+        const dl_cmp_stat *s;
+        if (reject[DL_CMP_SD]) {
+            s = &r->stat[DL_CMP_SD];
+            say(r, " the velocity spread is %.3g cm/s where recordings this long under the model "
+                "give %.3g to %.3g cm/s (p = %.2g): the droplet moves %s than the model predicts;",
+                s->obs, s->sim_lo, s->sim_hi, s->p, s->obs > s->sim_median ? "faster" : "slower");
+        }
+        if (reject[DL_CMP_D]) {
+            s = &r->stat[DL_CMP_D];
+            say(r, " it spreads along the channel with D = %.3g lambda_F^2/T_F where the model "
+                "gives %.3g to %.3g (p = %.2g);",
+                s->obs, s->sim_lo, s->sim_hi, s->p);
+        }
+        if (reject[DL_CMP_MEAN]) {
+            s = &r->stat[DL_CMP_MEAN];
+            say(r, " it drifts one way (mean velocity %.3g cm/s, model %.3g to %.3g, p = %.2g): "
+                "is the dish level and the channel clean?",
+                s->obs, s->sim_lo, s->sim_hi, s->p);
+        }
+        if (reject[DL_CMP_KS]) {
+            s = &r->stat[DL_CMP_KS];
+            say(r, " the shape of the velocity distribution differs (KS distance %.3g, model "
+                "%.3g to %.3g, p = %.2g);",
+                s->obs, s->sim_lo, s->sim_hi, s->p);
+        }
+        say(r, " check the forcing (calibration) and the parameters%s.",
+            short_rec ? ", and record longer: the recording is short" : "");
+    } else if (short_rec) {
+        r->verdict = DL_CMP_TOO_LITTLE;
+        double need = isfinite(r->sd_cv) && r->sd_cv > 0
+                          ? secs * (r->sd_cv / CV_TOO_SHORT) * (r->sd_cv / CV_TOO_SHORT)
+                          : (double)NAN;
+        say(r, "Too little data to tell: %zu velocities over %.3g s; recordings this short "
+            "under the model scatter by +-%.0f %% in velocity spread, so nothing but a grossly "
+            "wrong forcing would show.",
+            r->obs.n_v, secs, 200 * r->sd_cv);
+        if (isfinite(need) && need > secs)
+            say(r, " Record about %.0f s or more.", 1.2 * need);
+    } else {
+        r->verdict = DL_CMP_CONSISTENT;
+        const dl_cmp_stat *s = &r->stat[DL_CMP_SD], *D = &r->stat[DL_CMP_D];
+        say(r, "Consistent with the model at gamma/gamma_F = %.4g: velocity spread %.3g cm/s "
+            "(model %.3g to %.3g)",
+            r->gamma_ratio, s->obs, s->sim_lo, s->sim_hi);
+        if (isfinite(D->obs))
+            say(r, ", D = %.3g lambda_F^2/T_F (model %.3g to %.3g)", D->obs, D->sim_lo, D->sim_hi);
+        say(r, "; no test rejects at the %.0f %% level.", 100 * c->alpha);
+    }
+}
+
+dl_status dl_compare_run(const double *x_mm, const unsigned char *marked, size_t n_frames,
+                         double frame_dt_s, const dl_params *p, const dl_compare_config *c,
+                         dl_compare_result *r, dl_err *err)
+{
+    memset(r, 0, sizeof *r);
+    r->gamma_ratio = p->gamma_ratio;
+    if (c->n_sims < 20 || c->n_sims > 100000)
+        return dl_fail(err, DL_EINVAL, "%zu simulated recordings: allowed 20 to 100000",
+                       c->n_sims);
+    dl_status st = dl_track_stats_compute(x_mm, marked, n_frames, frame_dt_s, p, &r->obs, err);
+    if (st != DL_OK)
+        return st;
+    if (r->obs.n_v < 2) {
+        dl_compare_free(r);
+        return dl_fail(err, DL_EINVAL, "fewer than two velocities (consecutive marked frames)");
+    }
+    dl_model m;
+    if ((st = dl_model_init(&m, p, err)) != DL_OK) {
+        dl_compare_free(r);
+        return st;
+    }
+    size_t M = c->n_sims;
+    sim_out *o = calloc(M, sizeof *o);
+    if (!o) {
+        dl_compare_free(r);
+        return dl_fail(err, DL_ENOMEM, "out of memory");
+    }
+    int threads = c->threads > 0 ? c->threads : omp_get_max_threads();
+    /* each recording has its own slot and seed: the same result for any
+     * number of threads */
+#pragma omp parallel for schedule(dynamic) num_threads(threads)
+    for (size_t j = 0; j < M; j++)
+        simulate_one(&m, p, marked, n_frames, frame_dt_s, c, j, &o[j]);
+    for (size_t j = 0; j < M && st == DL_OK; j++)
+        if (o[j].st != DL_OK) {
+            st = o[j].st;
+            if (err)
+                *err = o[j].err;
+        }
+    /* pool every simulated velocity (in recording order, then sorted) */
+    size_t N = 0;
+    for (size_t j = 0; j < M; j++)
+        N += o[j].n_v;
+    if (st == DL_OK && N > 0) {
+        r->pool_v = malloc(N * sizeof *r->pool_v);
+        if (!r->pool_v)
+            st = dl_fail(err, DL_ENOMEM, "out of memory");
+    }
+    if (st == DL_OK) {
+        size_t at = 0;
+        for (size_t j = 0; j < M; j++) {
+            memcpy(r->pool_v + at, o[j].v, o[j].n_v * sizeof *o[j].v);
+            at += o[j].n_v;
+        }
+        r->n_pool = N;
+        gsl_sort(r->pool_v, 1, N);
+        for (size_t j = 0; j < M; j++)
+            o[j].ks = o[j].n_v > 0 ? ks_leave_one_out(o[j].v, o[j].n_v, r->pool_v, N) : (double)NAN;
+        r->M = M;
+        double *v = malloc(M * sizeof *v);
+        if (!v) {
+            st = dl_fail(err, DL_ENOMEM, "out of memory");
+        } else {
+            static const char *names[] = {"velocity sd", "velocity mean", "D", "KS distance"};
+            static const char *units[] = {"cm/s", "cm/s", "lambda_F^2/T_F", ""};
+            for (int k = 0; k < DL_CMP_NSTATS; k++) {
+                for (size_t j = 0; j < M; j++)
+                    v[j] = k == DL_CMP_SD ? o[j].sd : k == DL_CMP_MEAN ? o[j].mean
+                         : k == DL_CMP_D  ? o[j].D  : o[j].ks;
+                double obs = k == DL_CMP_SD ? r->obs.vel.sd : k == DL_CMP_MEAN ? r->obs.vel.mean
+                           : k == DL_CMP_D  ? r->obs.D
+                                            : dl_ks_distance(r->obs.v_cm_s, r->obs.n_v, r->pool_v, N);
+                judge(&r->stat[k], obs, v, M, k == DL_CMP_D || k == DL_CMP_KS, k == DL_CMP_KS);
+                r->stat[k].name = names[k];
+                r->stat[k].unit = units[k];
+            }
+            for (size_t j = 0; j < M; j++)
+                v[j] = o[j].sd;
+            double mu = gsl_stats_mean(v, 1, M);
+            r->sd_cv = mu > 0 ? gsl_stats_sd(v, 1, M) / mu : (double)NAN;
+            for (size_t k = 0; k < r->obs.K; k++) {
+                size_t n = 0;
+                for (size_t j = 0; j < M; j++)
+                    if (isfinite(o[j].d[k]))
+                        v[n++] = o[j].d[k];
+                qsort(v, n, sizeof *v, cmp_double);
+                r->d_sim_median[k] = n ? gsl_stats_median_from_sorted_data(v, 1, n) : (double)NAN;
+                r->d_sim_lo[k] = n ? gsl_stats_quantile_from_sorted_data(v, 1, n, 0.025) : (double)NAN;
+                r->d_sim_hi[k] = n ? gsl_stats_quantile_from_sorted_data(v, 1, n, 0.975) : (double)NAN;
+            }
+            free(v);
+            double ne_obs = (double)r->obs.n_v / r->obs.vel_tau;
+            double ne = ne_obs * (double)N / (ne_obs + (double)N);
+            r->ks_p_asymptotic = dl_ks_pvalue(r->stat[DL_CMP_KS].obs, ne);
+            verdict(r, c);
+        }
+    }
+    for (size_t j = 0; j < M; j++)
+        free(o[j].v);
+    free(o);
+    if (st != DL_OK)
+        dl_compare_free(r);
+    return st;
+}

@@ -1,0 +1,136 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#ifndef DROPLAB_DL_COMPARE_H
+#define DROPLAB_DL_COMPARE_H
+
+/* Observation against model: is a tracked droplet consistent with the
+ * model at a given gamma/gamma_F?
+ *
+ * Method (a parametric bootstrap).  An observation is one droplet over a
+ * limited time, sampled at its own frame rate, with holes where it was not
+ * marked.  Its statistics are compared not with the model's infinite-ensemble
+ * values but with the same statistics of M simulated recordings made like
+ * it: same duration, frame rate, missing frames and (optionally) tracking
+ * noise, each from a random start after a transient.  The spread of the
+ * simulated values is then exactly the sampling spread a recording of this
+ * length has under the model, autocorrelation included, which is what
+ * makes the intervals and p-values honest for one short, correlated track.
+ *
+ * Statistics, computed by one function (dl_track_stats_compute) on both:
+ *   - velocities between consecutive marked frames, cm/s: mean, sd,
+ *     skewness, excess kurtosis (dl_moments of dl_stats.h);
+ *   - d(tau) = var(x(t + tau) - x(t)) / (2 tau) over all windows of lag tau
+ *     (dl_diffusion of dl_stats.h, one "start" per window), lambda_F^2/T_F,
+ *     for lags up to a tenth of the recording (>= 10 independent windows),
+ *     and D = mean of d over the upper half of the lags;
+ *   - the two-sample Kolmogorov-Smirnov distance between the recording's
+ *     velocities and the pooled simulated ones.
+ * Each is tested against its simulated distribution (z-score, on the log
+ * for D and the KS distance, which are skewed); the KS test's asymptotic
+ * p-value with an effective sample size (autocorrelation) is reported too.
+ * The verdict: inconsistent if any test rejects at alpha/4 (Bonferroni over
+ * the four); too little data to tell if it does not and the recording is too
+ * short for the tests to have power (fewer than 60 velocities, or a
+ * simulated velocity spread scattering by more than 10 %); else consistent. */
+
+#include <stddef.h>
+
+#include "dl_error.h"
+#include "dl_params.h"
+#include "dl_stats.h"
+
+#define DL_CMP_MAX_LAGS 20
+
+/* Statistics of one recording on a uniform frame grid. */
+typedef struct dl_track_stats {
+    size_t n_frames;           /* grid length, frames */
+    size_t n_marked;           /* frames with a position */
+    double frame_dt_s;         /* frame interval, s */
+    double *v_cm_s;            /* velocities, cm/s, sorted ascending (owned) */
+    size_t n_v;
+    dl_summary vel;            /* of v_cm_s */
+    double vel_tau;            /* integrated autocorrelation time of v, frames (>= 1) */
+    size_t K;                  /* lags */
+    double lag_s[DL_CMP_MAX_LAGS]; /* s */
+    double d[DL_CMP_MAX_LAGS];     /* d(lag), lambda_F^2/T_F */
+    double D;                  /* lambda_F^2/T_F; NaN if too few windows */
+    size_t windows;            /* windows used for d */
+} dl_track_stats;
+
+/* x_mm[i] at frame i of a grid with step frame_dt_s; marked[i] = 0 where the
+ * frame has no position.  Holes of up to 3 frames are bridged linearly for
+ * d(tau) (never for velocities).  Lags: K <= 20 whole-frame lags up to
+ * n_frames / 10. */
+dl_status dl_track_stats_compute(const double *x_mm, const unsigned char *marked,
+                                 size_t n_frames, double frame_dt_s, const dl_params *p,
+                                 dl_track_stats *s, dl_err *err);
+void dl_track_stats_free(dl_track_stats *s);
+
+/* Two-sample Kolmogorov-Smirnov distance sup |F_a - F_b| of sorted samples. */
+double dl_ks_distance(const double *a, size_t na, const double *b, size_t nb);
+/* Asymptotic p-value of distance D for effective size ne = na nb / (na + nb),
+ * with Stephens' small-sample correction; exact enough for ne >= 4. */
+double dl_ks_pvalue(double D, double ne);
+
+/* Observed times to a frame grid: frame i = round((t - t0) / dt) with dt the
+ * median step.  Fails if two times fall on one frame or a step is not close
+ * to a whole number of frames (irregular sampling). */
+dl_status dl_frames_from_times(const double *t_s, const double *x_mm, size_t n, double **x_grid,
+                               unsigned char **marked, size_t *n_frames, double *dt_s,
+                               dl_err *err);
+
+typedef enum dl_cmp_verdict {
+    DL_CMP_CONSISTENT = 0,
+    DL_CMP_INCONSISTENT = 1,
+    DL_CMP_TOO_LITTLE = 2
+} dl_cmp_verdict;
+
+typedef struct dl_compare_config {
+    size_t n_sims;         /* simulated recordings; >= 20; default 100 */
+    double noise_mm;       /* tracking noise added to simulated positions, mm sd; 0 */
+    double transient_s;    /* discarded after the start from rest, s; 2 */
+    unsigned long seed;    /* starts and noise; 1 */
+    double alpha;          /* family-wise significance; 0.05 */
+    int threads;           /* OpenMP threads; 0 = default */
+} dl_compare_config;
+
+void dl_compare_config_default(dl_compare_config *c);
+
+/* One statistic: observed, the simulated distribution, the test. */
+typedef struct dl_cmp_stat {
+    const char *name;      /* "velocity sd" ... */
+    const char *unit;      /* "cm/s" ... */
+    double obs;
+    double sim_median, sim_lo, sim_hi; /* 2.5 / 50 / 97.5 % of the simulated values */
+    double z;              /* (obs - mean) / sd of the simulated (log for D, KS) */
+    double p;              /* two-sided (KS: one-sided) normal p of z */
+    size_t beyond;         /* simulated recordings at least as far out */
+} dl_cmp_stat;
+
+enum { DL_CMP_SD = 0, DL_CMP_MEAN, DL_CMP_D, DL_CMP_KS, DL_CMP_NSTATS };
+
+typedef struct dl_compare_result {
+    double gamma_ratio;
+    dl_track_stats obs;
+    size_t M;
+    dl_cmp_stat stat[DL_CMP_NSTATS];
+    double ks_p_asymptotic;     /* classic KS p with n_eff = n_v / vel_tau (and the pool) */
+    double d_sim_median[DL_CMP_MAX_LAGS], d_sim_lo[DL_CMP_MAX_LAGS], d_sim_hi[DL_CMP_MAX_LAGS];
+    double *pool_v;             /* all simulated velocities, cm/s, sorted (owned) */
+    size_t n_pool;
+    double sd_cv;               /* relative scatter of the simulated velocity sd */
+    dl_cmp_verdict verdict;
+    char verdict_text[1024];    /* for a student: the verdict and why */
+} dl_compare_result;
+
+/* Simulates c->n_sims recordings at p's gamma/gamma_F like the observed grid
+ * and compares.  DL_EINVAL for a grid too short to compute anything (under
+ * 10 frames), DL_ENUMERIC from the simulation. */
+dl_status dl_compare_run(const double *x_mm, const unsigned char *marked, size_t n_frames,
+                         double frame_dt_s, const dl_params *p, const dl_compare_config *c,
+                         dl_compare_result *r, dl_err *err);
+void dl_compare_free(dl_compare_result *r);
+
+const char *dl_cmp_verdict_name(dl_cmp_verdict v);
+
+#endif

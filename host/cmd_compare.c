@@ -1,0 +1,401 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* droplab compare --observed FILE: a tracked droplet against the model at
+ * the same gamma/gamma_F (see dl_compare.h for the method). */
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <gsl/gsl_histogram.h>
+
+#include "commands.h"
+#include "dl_compare.h"
+#include "dl_io.h"
+#include "dl_lab.h"
+#include "dl_observe.h"
+#include "dl_table.h"
+#include "plot.h"
+
+static void help(void)
+{
+    printf("usage: droplab compare --observed FILE [--session LOG | --gamma R] [--lab FILE]\n"
+           "                       [--sims N] [--noise-mm S] [--seed N] [--json]\n"
+           "                       [--figures PREFIX] [observe options]\n\n"
+           "Is the tracked droplet consistent with the model?  Simulates N recordings like\n"
+           "the observed one (same duration, frame rate, unmarked frames, tracking noise)\n"
+           "at the same gamma/gamma_F and lab parameters, computes the same statistics on\n"
+           "all of them with the same code (velocities between frames at the recording's\n"
+           "own rate, d(tau) over the windows it allows, D) and tests the observation\n"
+           "against their spread.  Ends with a verdict.\n\n"
+           "  --observed FILE  the track: anything 'droplab observe' reads, or its output\n"
+           "  --session LOG    take the parameters (gamma/gamma_F ...) from the '# section.key\n"
+           "                   = value' header lines of a droplab file or session log\n"
+           "  --gamma R        gamma/gamma_F of the experiment\n"
+           "  --lab FILE       lab file (applied before --session and --gamma)\n"
+           "  --sims N         simulated recordings (default 100, 20 to 100000)\n"
+           "  --noise-mm S     tracking noise added to the simulated positions, mm (default 0)\n"
+           "  --transient S    simulated time discarded after the start from rest, s (default 2)\n"
+           "  --seed N         seed of the simulated starts and noise (default 1)\n"
+           "  --json           the result as one JSON object on standard output\n"
+           "  --figures PREFIX PREFIX-velocity.png/.svg and PREFIX-diffusion.png/.svg\n"
+           "  observe options: --fps F --px-per-mm S --centre X,Y --radius MM\n"
+           "                   --length-unit mm|cm|m|px --angle-unit deg|rad\n"
+           "  --help           this text\n");
+}
+
+/* "# section.key = value unit" lines, as dl_write_header writes them. */
+static int apply_session(const char *path, dl_params *p)
+{
+    char *text;
+    size_t len;
+    dl_err err;
+    if (dl_read_file(path, &text, &len, &err) != DL_OK) {
+        cli_error("compare", "--session %s", err.msg);
+        return 1;
+    }
+    int applied = 0, line_no = 0, rc = 0;
+    for (char *line = text; line < text + len && !rc;) {
+        char *nl = memchr(line, '\n', (size_t)(text + len - line));
+        size_t l = nl ? (size_t)(nl - line) : (size_t)(text + len - line);
+        line_no++;
+        char buf[512];
+        if (l < sizeof buf && l > 2 && line[0] == '#') {
+            memcpy(buf, line, l);
+            buf[l] = '\0';
+            char sec[64], key[64], val[128];
+            if (sscanf(buf, "# %63[a-z_].%63[a-z_0-9] = %127s", sec, key, val) == 3 &&
+                dl_field_find(sec, key)) {
+                char where[600];
+                snprintf(where, sizeof where, "%s:%d: ", path, line_no);
+                if (dl_params_set(p, sec, key, val, where, &err) != DL_OK) {
+                    cli_error("compare", "%s", err.msg);
+                    rc = 1;
+                }
+                applied++;
+            }
+        }
+        line = nl ? nl + 1 : text + len;
+    }
+    free(text);
+    if (!rc && applied == 0) {
+        cli_error("compare", "--session %s: no '# section.key = value' parameter lines (as "
+                  "droplab writes at the top of its files)", path);
+        rc = 1;
+    }
+    return rc;
+}
+
+static void json_num(FILE *fp, const char *key, double v, int comma)
+{
+    char b[32];
+    if (isfinite(v))
+        fprintf(fp, "\"%s\": %s%s", key, dl_format_double(b, sizeof b, v), comma ? ", " : "");
+    else
+        fprintf(fp, "\"%s\": null%s", key, comma ? ", " : "");
+}
+
+static void print_json(const dl_compare_result *r)
+{
+    printf("{");
+    json_num(stdout, "gamma_ratio", r->gamma_ratio, 1);
+    printf("\"verdict\": \"%s\", ", dl_cmp_verdict_name(r->verdict));
+    printf("\"verdict_text\": \"");
+    for (const char *c = r->verdict_text; *c; c++)
+        printf(*c == '"' || *c == '\\' ? "\\%c" : "%c", *c);
+    printf("\", \"simulated_recordings\": %zu, \"frames\": %zu, \"velocities\": %zu, ", r->M,
+           r->obs.n_frames, r->obs.n_v);
+    json_num(stdout, "frame_rate_hz", 1 / r->obs.frame_dt_s, 1);
+    json_num(stdout, "sd_scatter", r->sd_cv, 1);
+    json_num(stdout, "ks_p_asymptotic", r->ks_p_asymptotic, 1);
+    static const char *keys[] = {"velocity_sd_cm_per_s", "velocity_mean_cm_per_s",
+                                 "D_lambda2_per_TF", "ks_distance"};
+    for (int k = 0; k < DL_CMP_NSTATS; k++) {
+        const dl_cmp_stat *s = &r->stat[k];
+        printf("\"%s\": {", keys[k]);
+        json_num(stdout, "observed", s->obs, 1);
+        json_num(stdout, "model_median", s->sim_median, 1);
+        json_num(stdout, "model_lo95", s->sim_lo, 1);
+        json_num(stdout, "model_hi95", s->sim_hi, 1);
+        json_num(stdout, "z", s->z, 1);
+        json_num(stdout, "p", s->p, 0);
+        printf("}, ");
+    }
+    printf("\"d\": [");
+    for (size_t k = 0; k < r->obs.K; k++) {
+        printf("%s{", k ? ", " : "");
+        json_num(stdout, "lag_s", r->obs.lag_s[k], 1);
+        json_num(stdout, "observed", r->obs.d[k], 1);
+        json_num(stdout, "model_median", r->d_sim_median[k], 1);
+        json_num(stdout, "model_lo95", r->d_sim_lo[k], 1);
+        json_num(stdout, "model_hi95", r->d_sim_hi[k], 0);
+        printf("}");
+    }
+    printf("]}\n");
+}
+
+static void print_text(const char *path, const dl_compare_result *r)
+{
+    const dl_track_stats *o = &r->obs;
+    printf("droplab compare: %s against the model at gamma/gamma_F = %.6g\n", path, r->gamma_ratio);
+    printf("  recording: %zu frames at %.5g Hz (%.4g s), %zu marked, %zu velocities "
+           "(correlated over ~%.1f frames)\n",
+           o->n_frames, 1 / o->frame_dt_s, (double)o->n_frames * o->frame_dt_s, o->n_marked,
+           o->n_v, o->vel_tau);
+    printf("  model: %zu simulated recordings like it; the range is where 95 %% of them fall\n\n",
+           r->M);
+    printf("  %-28s %12s %12s %24s %9s\n", "statistic", "observed", "model median",
+           "model 95 % range", "p");
+    for (int k = 0; k < DL_CMP_NSTATS; k++) {
+        const dl_cmp_stat *s = &r->stat[k];
+        char name[64], range[64];
+        snprintf(name, sizeof name, "%s%s%s%s", s->name, s->unit[0] ? " (" : "", s->unit,
+                 s->unit[0] ? ")" : "");
+        snprintf(range, sizeof range, "%.4g .. %.4g", s->sim_lo, s->sim_hi);
+        printf("  %-28s %12.4g %12.4g %24s %9.2g\n", name, s->obs, s->sim_median, range, s->p);
+    }
+    printf("  (the KS test's asymptotic p with an effective sample size: %.2g)\n\n",
+           r->ks_p_asymptotic);
+    if (o->K > 0) {
+        printf("  %-10s %14s %14s %24s   (d in lambda_F^2/T_F)\n", "lag (s)", "d observed",
+               "d model", "model 95 % range");
+        for (size_t k = 0; k < o->K; k++)
+            printf("  %-10.4g %14.4g %14.4g %11.4g .. %-10.4g\n", o->lag_s[k], o->d[k],
+                   r->d_sim_median[k], r->d_sim_lo[k], r->d_sim_hi[k]);
+        printf("\n");
+    }
+    printf("  verdict: %s\n", r->verdict_text);
+}
+
+static int figures(const char *prefix, const dl_compare_result *r)
+{
+    dl_err err;
+    int rc = 0;
+    char png[1100], svg[1100], title[160];
+    /* velocity distributions as densities over a common range */
+    double lo = fmin(r->obs.v_cm_s[0], r->pool_v[0]);
+    double hi = fmax(r->obs.v_cm_s[r->obs.n_v - 1], r->pool_v[r->n_pool - 1]);
+    if (!(hi > lo))
+        hi = lo + 1;
+    enum { BINS = 40 };
+    gsl_histogram *ho = gsl_histogram_alloc(BINS), *hm = gsl_histogram_alloc(BINS);
+    if (!ho || !hm) {
+        gsl_histogram_free(ho);
+        gsl_histogram_free(hm);
+        cli_error("compare", "out of memory");
+        return 1;
+    }
+    gsl_histogram_set_ranges_uniform(ho, lo, hi * (1 + 1e-12) + 1e-12);
+    gsl_histogram_set_ranges_uniform(hm, lo, hi * (1 + 1e-12) + 1e-12);
+    for (size_t i = 0; i < r->obs.n_v; i++)
+        gsl_histogram_increment(ho, r->obs.v_cm_s[i]);
+    for (size_t i = 0; i < r->n_pool; i++)
+        gsl_histogram_increment(hm, r->pool_v[i]);
+    double xc[BINS], yo[BINS], ym[BINS], w = (hi - lo) / BINS;
+    for (size_t b = 0; b < BINS; b++) {
+        double a, c;
+        gsl_histogram_get_range(ho, b, &a, &c);
+        xc[b] = 0.5 * (a + c);
+        yo[b] = gsl_histogram_get(ho, b) / ((double)r->obs.n_v * w);
+        ym[b] = gsl_histogram_get(hm, b) / ((double)r->n_pool * w);
+    }
+    gsl_histogram_free(ho);
+    gsl_histogram_free(hm);
+    plot pl;
+    snprintf(title, sizeof title, "velocities: observed vs model at gamma/gamma_F = %.4g",
+             r->gamma_ratio);
+    plot_init(&pl, title, "v (cm/s)", "probability density (s/cm)");
+    pl.legend = 1;
+    plot_series sb = {.style = PLOT_BARS, .label = "observed", .x = xc, .y = yo, .n = BINS,
+                      .rgb = {plot_colours[0][0], plot_colours[0][1], plot_colours[0][2]},
+                      .alpha = 0.6, .bar_width = w};
+    plot_series sm = {.style = PLOT_LINE, .label = "model (simulated recordings)", .x = xc,
+                      .y = ym, .n = BINS,
+                      .rgb = {plot_colours[1][0], plot_colours[1][1], plot_colours[1][2]},
+                      .width = 2};
+    snprintf(png, sizeof png, "%s-velocity.png", prefix);
+    snprintf(svg, sizeof svg, "%s-velocity.svg", prefix);
+    if (plot_add(&pl, &sb, &err) != DL_OK || plot_add(&pl, &sm, &err) != DL_OK ||
+        plot_write(&pl, png, svg, &err) != DL_OK) {
+        cli_error("compare", "%s", err.msg);
+        rc = 1;
+    }
+    plot_free(&pl);
+    if (!rc && r->obs.K >= 2) {
+        plot_init(&pl, "d(tau): observed vs model", "lag tau (s)", "d(tau) (lambda_F^2 / T_F)");
+        pl.legend = 1;
+        plot_series band = {.style = PLOT_BAND, .label = "model, 95 % of recordings",
+                            .x = r->obs.lag_s, .y = r->d_sim_lo, .y2 = r->d_sim_hi,
+                            .n = r->obs.K,
+                            .rgb = {plot_colours[1][0], plot_colours[1][1], plot_colours[1][2]},
+                            .alpha = 0.25};
+        plot_series med = {.style = PLOT_LINE, .label = "model median", .x = r->obs.lag_s,
+                           .y = r->d_sim_median, .n = r->obs.K,
+                           .rgb = {plot_colours[1][0], plot_colours[1][1], plot_colours[1][2]}};
+        plot_series ob = {.style = PLOT_POINTS, .label = "observed", .x = r->obs.lag_s,
+                          .y = r->obs.d, .n = r->obs.K,
+                          .rgb = {plot_colours[0][0], plot_colours[0][1], plot_colours[0][2]}};
+        snprintf(png, sizeof png, "%s-diffusion.png", prefix);
+        snprintf(svg, sizeof svg, "%s-diffusion.svg", prefix);
+        if (plot_add(&pl, &band, &err) != DL_OK || plot_add(&pl, &med, &err) != DL_OK ||
+            plot_add(&pl, &ob, &err) != DL_OK || plot_write(&pl, png, svg, &err) != DL_OK) {
+            cli_error("compare", "%s", err.msg);
+            rc = 1;
+        }
+        plot_free(&pl);
+    }
+    plot_shutdown();
+    return rc;
+}
+
+static int run(int argc, char **argv)
+{
+    static const struct option opts[] = {
+        {"observed", required_argument, 0, 'O'}, {"session", required_argument, 0, 'S'},
+        {"gamma", required_argument, 0, 'g'},    {"lab", required_argument, 0, 'l'},
+        {"sims", required_argument, 0, 'n'},     {"noise-mm", required_argument, 0, 'N'},
+        {"transient", required_argument, 0, 'T'},{"seed", required_argument, 0, 's'},
+        {"json", no_argument, 0, 'j'},           {"figures", required_argument, 0, 'F'},
+        {"fps", required_argument, 0, 'f'},      {"px-per-mm", required_argument, 0, 'p'},
+        {"centre", required_argument, 0, 'c'},   {"radius", required_argument, 0, 'r'},
+        {"length-unit", required_argument, 0, 'u'}, {"angle-unit", required_argument, 0, 'a'},
+        {"help", no_argument, 0, 'h'},           {0, 0, 0, 0}};
+    const char *observed = NULL, *session = NULL, *gamma = NULL, *lab = NULL, *prefix = NULL;
+    dl_compare_config cc;
+    dl_compare_config_default(&cc);
+    dl_observe_opts oo;
+    dl_observe_opts_default(&oo);
+    double radius = 0;
+    long sims = 100, seed = 1;
+    int json = 0, c;
+    optind = 1;
+    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+        switch (c) {
+        case 'O': observed = optarg; break;
+        case 'S': session = optarg; break;
+        case 'g': gamma = optarg; break;
+        case 'l': lab = optarg; break;
+        case 'n':
+            if (cli_long("compare", "--sims", optarg, 20, 100000, &sims))
+                return 2;
+            break;
+        case 'N':
+            if (cli_double("compare", "--noise-mm", optarg, 0, 100, &cc.noise_mm))
+                return 2;
+            break;
+        case 'T':
+            if (cli_double("compare", "--transient", optarg, 0, 1e4, &cc.transient_s))
+                return 2;
+            break;
+        case 's':
+            if (cli_long("compare", "--seed", optarg, 0, 2147483647L, &seed))
+                return 2;
+            break;
+        case 'j': json = 1; break;
+        case 'F': prefix = optarg; break;
+        case 'f':
+            if (cli_double("compare", "--fps", optarg, 1e-3, 1e7, &oo.fps))
+                return 2;
+            break;
+        case 'p':
+            if (cli_double("compare", "--px-per-mm", optarg, 1e-6, 1e6, &oo.px_per_mm))
+                return 2;
+            break;
+        case 'c':
+            if (sscanf(optarg, "%lf,%lf", &oo.centre_x, &oo.centre_y) != 2) {
+                cli_error("compare", "--centre: '%s' is not X,Y", optarg);
+                return 2;
+            }
+            oo.have_centre = 1;
+            break;
+        case 'r':
+            if (cli_double("compare", "--radius", optarg, 1e-3, 1e5, &radius))
+                return 2;
+            break;
+        case 'u':
+            oo.length = strcmp(optarg, "mm") == 0   ? DL_LEN_MM
+                        : strcmp(optarg, "cm") == 0 ? DL_LEN_CM
+                        : strcmp(optarg, "m") == 0  ? DL_LEN_M
+                        : strcmp(optarg, "px") == 0 ? DL_LEN_PX
+                                                    : DL_LEN_LAMBDA;
+            if (oo.length == DL_LEN_LAMBDA) {
+                cli_error("compare", "--length-unit: '%s' (allowed mm, cm, m, px)", optarg);
+                return 2;
+            }
+            break;
+        case 'a':
+            if (strcmp(optarg, "deg") && strcmp(optarg, "rad")) {
+                cli_error("compare", "--angle-unit: '%s' (allowed deg, rad)", optarg);
+                return 2;
+            }
+            oo.angle = optarg[0] == 'd' ? DL_ANGLE_DEG : DL_ANGLE_RAD;
+            break;
+        case 'h': help(); return 0;
+        default: return cli_usage_error(argv[0]);
+        }
+    }
+    if (optind < argc) {
+        cli_error("compare", "unexpected argument '%s'", argv[optind]);
+        return 2;
+    }
+    if (!observed) {
+        cli_error("compare", "--observed FILE is required (the tracked droplet)");
+        return 2;
+    }
+    if (session && gamma) {
+        cli_error("compare", "--session and --gamma both give gamma/gamma_F: use one");
+        return 2;
+    }
+    cc.n_sims = (size_t)sims;
+    cc.seed = (unsigned long)seed;
+
+    dl_params p;
+    if (cli_params("compare", lab, NULL, &p))
+        return 1;
+    if (session && apply_session(session, &p))
+        return 1;
+    dl_err err;
+    if (gamma && dl_params_set(&p, "bath", "gamma_ratio", gamma, "--gamma: ", &err) != DL_OK) {
+        cli_error("compare", "%s", err.msg);
+        return 1;
+    }
+    if (dl_params_validate(&p, &err) != DL_OK) {
+        cli_error("compare", "%s", err.msg);
+        return 1;
+    }
+    oo.radius_mm = radius > 0 ? radius : p.channel_radius_mm;
+    oo.wavelength_mm = p.wavelength_mm;
+    dl_obs obs;
+    if (dl_observe_read(observed, &oo, &obs, &err) != DL_OK) {
+        cli_error("compare", "%s", err.msg);
+        return 1;
+    }
+    double *xg;
+    unsigned char *mk;
+    size_t nf;
+    double dt;
+    dl_status st = dl_frames_from_times(obs.t_s, obs.x_mm, obs.n, &xg, &mk, &nf, &dt, &err);
+    dl_obs_free(&obs);
+    if (st != DL_OK) {
+        cli_error("compare", "%s: %s", observed, err.msg);
+        return 1;
+    }
+    dl_compare_result r;
+    st = dl_compare_run(xg, mk, nf, dt, &p, &cc, &r, &err);
+    free(xg);
+    free(mk);
+    if (st != DL_OK) {
+        cli_error("compare", "%s: %s", observed, err.msg);
+        return 1;
+    }
+    if (json)
+        print_json(&r);
+    else
+        print_text(observed, &r);
+    int rc = prefix ? figures(prefix, &r) : 0;
+    dl_compare_free(&r);
+    return rc;
+}
+
+const dl_command cmd_compare = {"compare", "an observed droplet against the model (verdict)", run};

@@ -1,0 +1,315 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* Observation against model: the two-sample KS test (analytic values,
+ * false-alarm rate over seeds, power), the statistics of one recording
+ * (analytic oracles: uniform motion, a random walk of known D), the frame
+ * grid, and the verdict: a model trajectory with tracking noise is called
+ * consistent at its own gamma, inconsistent at a clearly wrong one, and a
+ * recording too short gets "too little data". */
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+#include <gsl/gsl_sort.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dl_compare.h"
+#include "dl_model.h"
+#include "dl_sampler.h"
+#include "dl_sim.h"
+#include "test_util.h"
+
+static void test_ks_distance_and_pvalue(void **state)
+{
+    (void)state;
+    double a[] = {1, 2, 3, 4}, b[] = {5, 6, 7, 8}, c[] = {1, 2, 3, 4};
+    assert_close(dl_ks_distance(a, 4, b, 4), 1.0, 0);
+    assert_close(dl_ks_distance(a, 4, c, 4), 0.0, 0);
+    double d[] = {1.5, 2.5, 3.5, 4.5};
+    assert_close(dl_ks_distance(a, 4, d, 4), 0.25, 1e-15);
+    /* Kolmogorov's distribution: Q(1.3581) = 0.05, Q(1.6276) = 0.01 (the
+     * tabulated critical values, 4 digits); for large ne the correction
+     * (0.12 + 0.11/sqrt(ne)) D is below 1e-4 */
+    double ne = 1e8;
+    assert_close(dl_ks_pvalue(1.3581 / sqrt(ne), ne), 0.05, 2e-4);
+    assert_close(dl_ks_pvalue(1.6276 / sqrt(ne), ne), 0.01, 1e-4);
+    assert_close(dl_ks_pvalue(0.0, 100), 1.0, 0);
+    assert_true(dl_ks_pvalue(1.0, 100) < 1e-30);
+}
+
+/* Two samples from one distribution: p < 0.05 in 5 % of 400 trials
+ * (binomial mean 20, sd 4.4: accept 7..35, 3.4 sd); from normals one sd
+ * apart with 100 values each: rejected nearly always (power > 0.99). */
+static void test_ks_false_alarms_and_power(void **state)
+{
+    (void)state;
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(r, 42);
+    double a[100], b[120];
+    int alarms = 0, hits = 0;
+    for (int t = 0; t < 400; t++) {
+        for (int i = 0; i < 100; i++)
+            a[i] = gsl_ran_gaussian(r, 1);
+        for (int i = 0; i < 120; i++)
+            b[i] = gsl_ran_gaussian(r, 1);
+        gsl_sort(a, 1, 100);
+        gsl_sort(b, 1, 120);
+        alarms += dl_ks_pvalue(dl_ks_distance(a, 100, b, 120), 100.0 * 120 / 220) < 0.05;
+        for (int i = 0; i < 120; i++)
+            b[i] += 1.0;
+        hits += dl_ks_pvalue(dl_ks_distance(a, 100, b, 120), 100.0 * 120 / 220) < 0.05;
+    }
+    print_message("KS: %d false alarms, %d of 400 shifts found\n", alarms, hits);
+    assert_in_range(alarms, 7, 35);
+    assert_true(hits >= 390);
+    gsl_rng_free(r);
+}
+
+static dl_params params_at(double gamma)
+{
+    dl_params p;
+    dl_params_default(&p);
+    p.gamma_ratio = gamma;
+    return p;
+}
+
+/* Uniform motion: every velocity is v exactly, every displacement over a
+ * lag is the same, so d = 0; the velocities skip unmarked frames. */
+static void test_stats_of_uniform_motion(void **state)
+{
+    (void)state;
+    dl_params p = params_at(1.047);
+    enum { N = 600 };
+    double x[N];
+    unsigned char m[N];
+    double dt = 1.0 / 30, v = 12.5; /* mm/s */
+    for (int i = 0; i < N; i++) {
+        x[i] = 3.0 + v * dt * i;
+        m[i] = i % 17 != 5;
+    }
+    dl_track_stats s;
+    dl_err err;
+    assert_ok(dl_track_stats_compute(x, m, N, dt, &p, &s, &err), err);
+    assert_int_equal(s.n_v, (size_t)(N - 1) - 2 * 35); /* each hole removes two steps */
+    assert_close(s.vel.mean, v / 10, 1e-12);           /* cm/s */
+    assert_close(s.vel.sd, 0, 1e-9);
+    assert_int_equal(s.K, 20);
+    assert_close(s.lag_s[19], 60 * dt, 1e-12); /* a tenth of 600 frames */
+    for (size_t k = 0; k < s.K; k++)
+        assert_close(s.d[k], 0, 1e-18);
+    dl_track_stats_free(&s);
+    /* too short */
+    assert_int_equal(dl_track_stats_compute(x, m, 5, dt, &p, &s, &err), DL_EINVAL);
+    assert_contains(err.msg, "too few");
+}
+
+/* A random walk with steps N(0, 2 D dt): d(tau) = D at every lag.  At the
+ * first lag (100 frames of 20000) there are ~200 independent windows: the
+ * sample variance's relative sd is sqrt(2/200) = 10 %; accept 35 %.  D (the
+ * upper lags, ~10 independent windows each) within a factor 2. */
+static void test_stats_of_a_random_walk(void **state)
+{
+    (void)state;
+    dl_params p = params_at(1.047);
+    enum { N = 20000 };
+    double *x = malloc(N * sizeof *x);
+    unsigned char *m = malloc(N);
+    double dt = 1.0 / 30;
+    double D_dimless = 0.1;                                /* lambda_F^2/T_F */
+    double D_mm2_s = D_dimless * 4.75 * 4.75 / 0.025;      /* mm^2/s */
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(r, 3);
+    x[0] = 0;
+    for (int i = 1; i < N; i++)
+        x[i] = x[i - 1] + gsl_ran_gaussian(r, sqrt(2 * D_mm2_s * dt));
+    memset(m, 1, N);
+    dl_track_stats s;
+    dl_err err;
+    assert_ok(dl_track_stats_compute(x, m, N, dt, &p, &s, &err), err);
+    assert_rel_close(s.d[0], D_dimless, 0.35);
+    assert_true(s.D > D_dimless / 2 && s.D < D_dimless * 2);
+    /* white increments: the velocity autocorrelation time is ~1 frame */
+    assert_true(s.vel_tau < 1.3);
+    dl_track_stats_free(&s);
+    gsl_rng_free(r);
+    free(x);
+    free(m);
+}
+
+static void test_frame_grid(void **state)
+{
+    (void)state;
+    double t[] = {0.0, 1.0 / 30, 2.0 / 30, 4.0 / 30, 5.0 / 30}, x[] = {1, 2, 3, 5, 6};
+    double *xg, dt;
+    unsigned char *mk;
+    size_t nf;
+    dl_err err;
+    assert_ok(dl_frames_from_times(t, x, 5, &xg, &mk, &nf, &dt, &err), err);
+    assert_int_equal(nf, 6);
+    assert_close(dt, 1.0 / 30, 1e-15);
+    assert_int_equal(mk[3], 0);
+    assert_close(xg[4], 5, 0);
+    free(xg);
+    free(mk);
+    /* half a frame off: not a fixed rate */
+    double t2[] = {0.0, 0.1, 0.2, 0.25, 0.4};
+    assert_int_equal(dl_frames_from_times(t2, x, 5, &xg, &mk, &nf, &dt, &err), DL_EINVAL);
+    assert_contains(err.msg, "fixed frame rate");
+}
+
+/* ---- the verdict ------------------------------------------------------------ */
+
+typedef struct rec {
+    double *x;
+    size_t n;
+    const dl_params *p;
+    gsl_rng *r;
+    double noise;
+} rec;
+
+static void on_sample(void *user, long k, dl_time T, double x)
+{
+    rec *c = user;
+    (void)T;
+    if (k >= 0 && (size_t)k < c->n)
+        c->x[k] = dl_x_to_mm(c->p, x) + gsl_ran_gaussian(c->r, c->noise);
+}
+
+/* An "observed" recording: the model at gamma from x0, 30 frames/s, with
+ * 0.05 mm tracking noise and every 19th frame unmarked. */
+static void observe_model(double gamma, double x0, double seconds, unsigned long seed,
+                          double **x, unsigned char **m, size_t *n)
+{
+    dl_params p = params_at(gamma);
+    dl_model model;
+    dl_err err;
+    assert_ok(dl_model_init(&model, &p, &err), err);
+    *n = (size_t)(seconds * 30);
+    *x = calloc(*n, sizeof **x);
+    *m = malloc(*n);
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(r, seed);
+    dl_sim s;
+    dl_sim_start(&s, &model, &dl_solver_paper, x0, dl_time_make(0));
+    dl_sampler smp;
+    dl_sampler_init(&smp, dl_time_make(dl_s_to_T(&p, 1.0)), dl_s_to_T(&p, 1.0 / 30), &s.cur);
+    rec c = {*x, *n, &p, r, 0.05};
+    dl_event ev;
+    while ((size_t)smp.k < *n) {
+        assert_ok(dl_sim_next(&s, &ev, &err), err);
+        dl_sampler_event(&smp, &ev.state, on_sample, &c);
+    }
+    for (size_t i = 0; i < *n; i++)
+        (*m)[i] = i % 19 != 7;
+    gsl_rng_free(r);
+}
+
+static dl_cmp_verdict judge(const double *x, const unsigned char *m, size_t n, double gamma,
+                            size_t sims, unsigned long seed, dl_compare_result *out)
+{
+    dl_params p = params_at(gamma);
+    dl_compare_config c;
+    dl_compare_config_default(&c);
+    c.n_sims = sims;
+    c.noise_mm = 0.05;
+    c.seed = seed;
+    dl_compare_result r;
+    dl_err err;
+    assert_ok(dl_compare_run(x, m, n, 1.0 / 30, &p, &c, &r, &err), err);
+    print_message("gamma %.4g, %zu frames: %s\n", gamma, n, r.verdict_text);
+    dl_cmp_verdict v = r.verdict;
+    if (out)
+        *out = r;
+    else
+        dl_compare_free(&r);
+    return v;
+}
+
+/* At its own gamma a recording is called consistent; at 1.02 (transient
+ * confinement: far slower) inconsistent.  False alarms: the tests reject at
+ * a family-wise 5 %, so at least 2 of 3 independent recordings must pass
+ * (probability >= 0.99 under the model). */
+static void test_matching_gamma_consistent_wrong_gamma_not(void **state)
+{
+    (void)state;
+    int consistent = 0;
+    for (int k = 0; k < 3; k++) {
+        double *x;
+        unsigned char *m;
+        size_t n;
+        observe_model(1.047, 0.21 + 0.3 * k, 30, 100 + (unsigned long)k, &x, &m, &n);
+        dl_compare_result r;
+        dl_cmp_verdict v = judge(x, m, n, 1.047, 60, 7 + (unsigned long)k, &r);
+        consistent += v == DL_CMP_CONSISTENT;
+        if (k == 0) {
+            assert_int_equal(r.obs.n_frames, 900);
+            assert_true(r.stat[DL_CMP_SD].sim_lo < r.stat[DL_CMP_SD].sim_median &&
+                        r.stat[DL_CMP_SD].sim_median < r.stat[DL_CMP_SD].sim_hi);
+            assert_true(r.n_pool > 50 * 800);
+            assert_contains(r.verdict_text, "gamma/gamma_F = 1.047");
+        }
+        dl_compare_free(&r);
+        if (k == 0) {
+            dl_compare_result w;
+            assert_int_equal(judge(x, m, n, 1.02, 60, 9, &w), DL_CMP_INCONSISTENT);
+            assert_true(w.stat[DL_CMP_SD].p < 1e-6);
+            assert_contains(w.verdict_text, "NOT consistent");
+            assert_contains(w.verdict_text, "faster");
+            dl_compare_free(&w);
+        }
+        free(x);
+        free(m);
+    }
+    assert_true(consistent >= 2);
+}
+
+/* 2 s of a droplet cannot pin anything down at gamma = 1.047. */
+static void test_too_little_data(void **state)
+{
+    (void)state;
+    double *x;
+    unsigned char *m;
+    size_t n;
+    observe_model(1.047, 0.4, 2, 5, &x, &m, &n);
+    dl_compare_result r;
+    assert_int_equal(judge(x, m, n, 1.047, 40, 3, &r), DL_CMP_TOO_LITTLE);
+    assert_contains(r.verdict_text, "Too little data");
+    assert_contains(r.verdict_text, "Record about");
+    dl_compare_free(&r);
+    free(x);
+    free(m);
+}
+
+/* Must-fail input. */
+static void test_bad_input(void **state)
+{
+    (void)state;
+    dl_params p = params_at(1.047);
+    dl_compare_config c;
+    dl_compare_config_default(&c);
+    double x[8] = {0};
+    unsigned char m[8] = {1, 1, 1, 1, 1, 1, 1, 1};
+    dl_compare_result r;
+    dl_err err;
+    assert_int_equal(dl_compare_run(x, m, 8, 1.0 / 30, &p, &c, &r, &err), DL_EINVAL);
+    c.n_sims = 5;
+    double y[40] = {0};
+    unsigned char my[40];
+    memset(my, 1, sizeof my);
+    assert_int_equal(dl_compare_run(y, my, 40, 1.0 / 30, &p, &c, &r, &err), DL_EINVAL);
+    assert_contains(err.msg, "allowed 20");
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_ks_distance_and_pvalue),
+        cmocka_unit_test(test_ks_false_alarms_and_power),
+        cmocka_unit_test(test_stats_of_uniform_motion),
+        cmocka_unit_test(test_stats_of_a_random_walk),
+        cmocka_unit_test(test_frame_grid),
+        cmocka_unit_test(test_matching_gamma_consistent_wrong_gamma_not),
+        cmocka_unit_test(test_too_little_data),
+        cmocka_unit_test(test_bad_input),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
