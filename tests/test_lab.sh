@@ -126,5 +126,20 @@ expect_error "observe no file" "FILE" "required" -- $D observe
 expect_error "observe bad centre" "--centre" -- $D observe "$tmp/track.txt" --centre 1
 expect_error "observe bad unit" "--angle-unit" -- $D observe "$tmp/track.txt" --angle-unit grad
 
+# compare: a model recording (20 s at 30 Hz, from simulate) against the model
+$D simulate --x0 0.43 --T-max 800 --positions "$tmp/sim.csv" --rate 30 >/dev/null
+check "compare matching" bash -c "$D compare --observed '$tmp/sim.csv' --session '$tmp/sim.csv' --sims 40 --figures '$tmp/cmp' >'$tmp/cmp.out'"
+check "compare verdict" grep -q "verdict: Consistent with the model at gamma/gamma_F = 1.047" "$tmp/cmp.out"
+check "compare table" grep -q "velocity sd (cm/s)" "$tmp/cmp.out"
+check "compare figures" test -s "$tmp/cmp-velocity.png" -a -s "$tmp/cmp-velocity.svg" -a -s "$tmp/cmp-diffusion.png"
+check "compare wrong gamma" bash -c "$D compare --observed '$tmp/sim.csv' --gamma 1.02 --sims 40 --json >'$tmp/cmp.json'"
+check "compare json" python3 -c "import json,sys; d = json.load(open('$tmp/cmp.json')); sys.exit(not (d['verdict'] == 'inconsistent' and d['velocity_sd_cm_per_s']['p'] < 1e-6))"
+$D simulate --x0 0.43 --T-max 80 --positions "$tmp/short.csv" --rate 30 >/dev/null
+check "compare too little" bash -c "$D compare --observed '$tmp/short.csv' --gamma 1.047 --sims 20 | grep -q 'Too little data to tell'"
+expect_error "compare needs observed" "--observed FILE is required" -- $D compare --gamma 1.047
+expect_error "compare session and gamma" "use one" -- $D compare --observed "$tmp/sim.csv" --gamma 1.0 --session "$tmp/sim.csv"
+expect_error "compare bad session" "no '# section.key = value'" -- $D compare --observed "$tmp/sim.csv" --session "$tmp/track.txt"
+expect_error "compare bad sims" "--sims" -- $D compare --observed "$tmp/sim.csv" --sims 3
+
 echo "$((checks - fails)) passed, $fails failed"
 [ $fails -eq 0 ]
