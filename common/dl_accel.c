@@ -677,14 +677,24 @@ dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, 
     r->jitter_s = sqrt(fmax(0.0, sum2 / m - (sum / m) * (sum / m)));
     r->max_gap_s = maxd;
 
+    dl_err axis_err[3];
+    int failed[3] = {0, 0, 0};
     for (int k = 0; k < 3; k++) {
         if (!s->a[k])
             continue;
         dl_status st = dl_accel_fit_axis(s->t, s->a[k], s->n, f_hz, DL_ACCEL_HARMONICS,
-                                         r->rate_hz, &r->fit[k], err);
+                                         r->rate_hz, &r->fit[k], &axis_err[k]);
         if (st != DL_OK) {
-            dl_err_prefix(err, "axis %c (%s): ", 'x' + k, s->axis_name[k]);
-            return st;
+            /* The vertical axis must fit; another that cannot (empty
+             * column) only loses the horizontal ratio. */
+            dl_err_prefix(&axis_err[k], "axis %c (%s): ", 'x' + k, s->axis_name[k]);
+            if (k == vertical || st != DL_ENUMERIC) {
+                if (err)
+                    *err = axis_err[k];
+                return st;
+            }
+            failed[k] = 1;
+            continue;
         }
         r->have[k] = 1;
     }
@@ -696,8 +706,19 @@ dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, 
                 vertical = k;
             }
     }
+    if (vertical < 0) {
+        for (int k = 0; k < 3; k++)
+            if (failed[k]) {
+                if (err)
+                    *err = axis_err[k];
+                return DL_ENUMERIC;
+            }
+    }
     if (vertical < 0 || vertical > 2 || !r->have[vertical])
         return dl_fail(err, DL_EINVAL, "axis %c is not in the recording", 'x' + (vertical & 3));
+    for (int k = 0; k < 3; k++)
+        if (failed[k])
+            warn(r, 0, "%s: left out", axis_err[k].msg);
     r->vertical = vertical;
     const dl_accel_fit *v = &r->fit[vertical];
     r->peak_g = v->amp_m_s2[0] / g_m_s2;

@@ -488,6 +488,19 @@ static void test_malformed_recordings(void **state)
     assert_int_not_equal(dl_accel_analyse(&s, F, -1, G, &r, &err), DL_OK);
     assert_contains(err.msg, "too few");
     dl_accel_free(&s);
+
+    /* an empty horizontal column only loses the ratio */
+    synth p = {.fs = 400, .seconds = 3, .amp = 30, .noise = 0.5, .seed = 14};
+    make(&p, &s);
+    for (size_t i = 0; i < s.n; i++)
+        s.a[0][i] = NAN;
+    assert_ok(dl_accel_analyse(&s, F, 2, G, &r, &err), err);
+    assert_false(r.have[0]);
+    assert_true(r.have[1]);
+    assert_contains(r.warnings, "axis x");
+    assert_contains(r.warnings, "left out");
+    assert_close(r.fit[2].amp_m_s2[0], p.amp, 4 * r.fit[2].amp_sd_m_s2[0]);
+    dl_accel_free(&s);
 }
 
 /* Every prefix of a valid file parses or fails cleanly (run under ASan in

@@ -312,6 +312,21 @@ static void test_every_format_round_trips(void **state)
             break;
         }
         dl_obs_free(&obs);
+        if (k == TRACKER_SEMI_COMMA_DEG) {
+            /* the same with Windows line ends and a byte order mark */
+            buf w = {0};
+            put(&w, "\xEF\xBB\xBF");
+            for (size_t i = 0; i < b.n; i++) {
+                if (b.s[i] == '\n')
+                    put(&w, "\r");
+                put(&w, "%c", b.s[i]);
+            }
+            assert_ok(dl_observe_parse(w.s, w.n, "crlf", &o, &obs, &err), err);
+            check_round_trip(tr, &obs, 1, "crlf");
+            assert_string_equal(obs.title, "droplet");
+            dl_obs_free(&obs);
+            free(w.s);
+        }
     }
     free(b.s);
     free(tr);
