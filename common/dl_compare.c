@@ -13,7 +13,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <sndfile.h>
+
 #include "dl_model.h"
+#include "dl_table.h"
 #include "dl_sampler.h"
 #include "dl_sim.h"
 
@@ -589,4 +592,149 @@ dl_status dl_compare_run(const double *x_mm, const unsigned char *marked, size_t
     if (st != DL_OK)
         dl_compare_free(r);
     return st;
+}
+
+/* ---- session parameters ---------------------------------------------------- */
+
+static dl_status session_sound(const char *path, dl_params *p, dl_err *err)
+{
+    SF_INFO info;
+    memset(&info, 0, sizeof info);
+    SNDFILE *sf = sf_open(path, SFM_READ, &info);
+    if (!sf)
+        return dl_fail(err, DL_EINVAL, "%s: not a readable sound file: %s", path,
+                       sf_strerror(NULL));
+    const char *c = sf_get_string(sf, SF_STR_COMMENT);
+    char text[2048];
+    snprintf(text, sizeof text, "%s", c ? c : "");
+    sf_close(sf);
+    static const struct { const char *key, *section, *field; } map[] = {
+        {"gamma_ratio", "bath", "gamma_ratio"},
+        {"frequency_hz", "bath", "frequency_hz"},
+        {"threshold_g", "bath", "threshold_g"},
+    };
+    int have_gamma = 0;
+    dl_params work = *p;
+    char *save = NULL;
+    for (char *tok = strtok_r(text, " \t\n", &save); tok; tok = strtok_r(NULL, " \t\n", &save)) {
+        char *eq = strchr(tok, '=');
+        if (!eq)
+            continue;
+        *eq = '\0';
+        for (size_t k = 0; k < sizeof map / sizeof map[0]; k++) {
+            if (strcmp(tok, map[k].key) != 0)
+                continue;
+            char where[300];
+            snprintf(where, sizeof where, "%s (comment, %s): ", path, tok);
+            dl_status st = dl_params_set(&work, map[k].section, map[k].field, eq + 1, where, err);
+            if (st != DL_OK)
+                return st;
+            have_gamma |= k == 0;
+        }
+    }
+    if (!have_gamma)
+        return dl_fail(err, DL_EINVAL,
+                       "%s: the sound file's comment holds no gamma_ratio=... (as the shaker "
+                       "writes into its drive recordings)",
+                       path);
+    *p = work;
+    return DL_OK;
+}
+
+dl_status dl_compare_session(const char *path, dl_params *p, char *note, size_t note_size,
+                             dl_err *err)
+{
+    if (note_size)
+        note[0] = '\0';
+    FILE *fp = fopen(path, "rb");
+    if (!fp)
+        return dl_fail(err, DL_EIO, "%s: cannot open the session file", path);
+    unsigned char magic[4] = {0};
+    size_t m = fread(magic, 1, 4, fp);
+    fclose(fp);
+    if (m == 4 && (memcmp(magic, "RIFF", 4) == 0 || memcmp(magic, "RIFX", 4) == 0 ||
+                   memcmp(magic, "FORM", 4) == 0 || memcmp(magic, "fLaC", 4) == 0 ||
+                   memcmp(magic, "OggS", 4) == 0))
+        return session_sound(path, p, err);
+
+    char *text;
+    size_t len;
+    dl_status st = dl_read_file(path, &text, &len, err);
+    if (st != DL_OK)
+        return st;
+    dl_params work = *p;
+    int applied = 0;
+    long line_no = 0;
+    for (size_t i = 0; i < len && st == DL_OK;) {
+        size_t j = i;
+        while (j < len && text[j] != '\n')
+            j++;
+        line_no++;
+        char buf[512];
+        size_t l = j - i;
+        if (l > 2 && l < sizeof buf && text[i] == '#') {
+            memcpy(buf, text + i, l);
+            buf[l] = '\0';
+            char sec[64], key[64], val[128];
+            if (sscanf(buf, "# %63[a-z_].%63[a-z_0-9] = %127s", sec, key, val) == 3 &&
+                dl_field_find(sec, key)) {
+                char where[400];
+                snprintf(where, sizeof where, "%s:%ld: ", path, line_no);
+                st = dl_params_set(&work, sec, key, val, where, err);
+                applied++;
+            }
+        }
+        i = j + 1;
+    }
+    if (st == DL_OK) {
+        /* the session log's rows: gamma while running */
+        dl_table tb;
+        dl_err terr;
+        dl_table_opts to = {0, -1};
+        if (dl_table_parse(text, len, path, &to, &tb, &terr) == DL_OK) {
+            long cg = -1, cs = -1;
+            for (size_t c = 0; c < tb.ncols; c++) {
+                if (strcmp(tb.names[c], "gamma_over_gammaF") == 0)
+                    cg = (long)c;
+                if (strcmp(tb.names[c], "state") == 0)
+                    cs = (long)c;
+            }
+            double first = NAN, last = NAN;
+            for (size_t r = 0; cg >= 0 && cs >= 0 && r < tb.nrows; r++) {
+                const char *state = dl_table_cell(&tb, r, (size_t)cs);
+                double g;
+                if (!state || strcmp(state, "running") != 0)
+                    continue;
+                if (dl_table_number(&tb, r, (size_t)cg, &g, &terr) != DL_OK || isnan(g))
+                    continue;
+                if (isnan(first))
+                    first = g;
+                last = g;
+            }
+            if (!isnan(last)) {
+                work.gamma_ratio = last;
+                applied++;
+                if (fabs(last - first) > 1e-9 && note_size)
+                    snprintf(note, note_size,
+                             "the forcing changed during the session (gamma/gamma_F %.6g to "
+                             "%.6g while running): the last value is used; --gamma chooses",
+                             first, last);
+            }
+            dl_table_free(&tb);
+        }
+    }
+    free(text);
+    if (st != DL_OK)
+        return st;
+    if (applied == 0)
+        return dl_fail(err, DL_EINVAL,
+                       "%s: no '# section.key = value' parameter lines (as droplab writes at the "
+                       "top of its files) and no session rows",
+                       path);
+    if ((st = dl_params_validate(&work, err)) != DL_OK) {
+        dl_err_prefix(err, "%s: ", path);
+        return st;
+    }
+    *p = work;
+    return DL_OK;
 }

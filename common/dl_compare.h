@@ -133,4 +133,16 @@ void dl_compare_free(dl_compare_result *r);
 
 const char *dl_cmp_verdict_name(dl_cmp_verdict v);
 
+/* The experiment's parameters from what the shaker left behind, applied on
+ * top of *p:
+ *   - a drive recording (WAV or another sound file): its comment string's
+ *     key=value pairs (gamma_ratio, frequency_hz, threshold_g);
+ *   - a text file with droplab's '# section.key = value unit' header lines
+ *     (a session log, or any droplab CSV); when it has the session log's
+ *     rows (state, gamma_over_gammaF), gamma/gamma_F is the value while
+ *     "running" (the last one if it changed: said in `note`).
+ * Fails, naming the file (and line), when nothing usable is found. */
+dl_status dl_compare_session(const char *path, dl_params *p, char *note, size_t note_size,
+                             dl_err *err);
+
 #endif

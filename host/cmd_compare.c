@@ -30,8 +30,9 @@ static void help(void)
            "own rate, d(tau) over the windows it allows, D) and tests the observation\n"
            "against their spread.  Ends with a verdict.\n\n"
            "  --observed FILE  the track: anything 'droplab observe' reads, or its output\n"
-           "  --session LOG    take the parameters (gamma/gamma_F ...) from the '# section.key\n"
-           "                   = value' header lines of a droplab file or session log\n"
+           "  --session LOG    the experiment's parameters: a shaker session log (gamma/gamma_F\n"
+           "                   while running), a drive WAV (its comment string), or any\n"
+           "                   droplab file ('# section.key = value' header lines)\n"
            "  --gamma R        gamma/gamma_F of the experiment\n"
            "  --lab FILE       lab file (applied before --session and --gamma)\n"
            "  --sims N         simulated recordings (default 100, 20 to 100000)\n"
@@ -45,46 +46,17 @@ static void help(void)
            "  --help           this text\n");
 }
 
-/* "# section.key = value unit" lines, as dl_write_header writes them. */
 static int apply_session(const char *path, dl_params *p)
 {
-    char *text;
-    size_t len;
     dl_err err;
-    if (dl_read_file(path, &text, &len, &err) != DL_OK) {
+    char note[300];
+    if (dl_compare_session(path, p, note, sizeof note, &err) != DL_OK) {
         cli_error("compare", "--session %s", err.msg);
         return 1;
     }
-    int applied = 0, line_no = 0, rc = 0;
-    for (char *line = text; line < text + len && !rc;) {
-        char *nl = memchr(line, '\n', (size_t)(text + len - line));
-        size_t l = nl ? (size_t)(nl - line) : (size_t)(text + len - line);
-        line_no++;
-        char buf[512];
-        if (l < sizeof buf && l > 2 && line[0] == '#') {
-            memcpy(buf, line, l);
-            buf[l] = '\0';
-            char sec[64], key[64], val[128];
-            if (sscanf(buf, "# %63[a-z_].%63[a-z_0-9] = %127s", sec, key, val) == 3 &&
-                dl_field_find(sec, key)) {
-                char where[600];
-                snprintf(where, sizeof where, "%s:%d: ", path, line_no);
-                if (dl_params_set(p, sec, key, val, where, &err) != DL_OK) {
-                    cli_error("compare", "%s", err.msg);
-                    rc = 1;
-                }
-                applied++;
-            }
-        }
-        line = nl ? nl + 1 : text + len;
-    }
-    free(text);
-    if (!rc && applied == 0) {
-        cli_error("compare", "--session %s: no '# section.key = value' parameter lines (as "
-                  "droplab writes at the top of its files)", path);
-        rc = 1;
-    }
-    return rc;
+    if (note[0])
+        fprintf(stderr, "droplab compare: note: %s\n", note);
+    return 0;
 }
 
 static void json_num(FILE *fp, const char *key, double v, int comma)

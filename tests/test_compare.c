@@ -9,10 +9,13 @@
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 #include <gsl/gsl_sort.h>
+#include <sndfile.h>
+#include <unistd.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "dl_compare.h"
+#include "dl_io.h"
 #include "dl_model.h"
 #include "dl_sampler.h"
 #include "dl_sim.h"
@@ -299,6 +302,66 @@ static void test_bad_input(void **state)
     assert_contains(err.msg, "allowed 20");
 }
 
+/* The experiment's gamma from a shaker session log (running rows), a drive
+ * WAV's comment, or a droplab file's header; a file with none fails. */
+static void test_session_parameters(void **state)
+{
+    (void)state;
+    char path[] = "/tmp/droplab-session-XXXXXX";
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    FILE *fp = fdopen(fd, "w");
+    dl_params p = params_at(1.03);
+    p.frequency_hz = 75;
+    dl_write_header(fp, "shaker session log", &p);
+    fprintf(fp, "t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,event\n"
+                "0.000000,ramping-up,0,0,0.3,75,\"start\"\n"
+                "1.000000,running,1.03,0.3,0.3,75,\"\"\n"
+                "2.000000,running,1.035,0.31,0.31,75,\"gamma 1.035\"\n"
+                "3.000000,ramping-down,1.035,0.1,0,75,\"stop\"\n");
+    fclose(fp);
+    dl_params q;
+    dl_params_default(&q);
+    char note[300];
+    dl_err err;
+    assert_ok(dl_compare_session(path, &q, note, sizeof note, &err), err);
+    assert_close(q.gamma_ratio, 1.035, 1e-12);
+    assert_close(q.frequency_hz, 75, 0);
+    assert_contains(note, "changed during the session");
+    unlink(path);
+
+    char wav[] = "/tmp/droplab-session-XXXXXX.wav";
+    fd = mkstemps(wav, 4);
+    close(fd);
+    SF_INFO info = {.samplerate = 8000, .channels = 1, .format = SF_FORMAT_WAV | SF_FORMAT_PCM_16};
+    SNDFILE *sf = sf_open(wav, SFM_WRITE, &info);
+    assert_non_null(sf);
+    short z[64] = {0};
+    assert_int_equal(sf_writef_short(sf, z, 64), 64);
+    sf_set_string(sf, SF_STR_COMMENT, "frequency_hz=80 gamma_ratio=1.021 level=0.3 threshold_g=4.3");
+    sf_close(sf);
+    dl_params_default(&q);
+    assert_ok(dl_compare_session(wav, &q, note, sizeof note, &err), err);
+    assert_close(q.gamma_ratio, 1.021, 1e-12);
+    assert_close(q.threshold_g, 4.3, 1e-12);
+    assert_true(note[0] == '\0');
+    /* a recording without the comment */
+    sf = sf_open(wav, SFM_WRITE, &info);
+    assert_int_equal(sf_writef_short(sf, z, 64), 64);
+    sf_close(sf);
+    assert_int_equal(dl_compare_session(wav, &q, note, sizeof note, &err), DL_EINVAL);
+    assert_contains(err.msg, "gamma_ratio=");
+    unlink(wav);
+
+    char txt[] = "/tmp/droplab-session-XXXXXX";
+    fd = mkstemp(txt);
+    assert_int_equal(write(fd, "t,x\n0,1\n", 8), 8);
+    close(fd);
+    assert_int_equal(dl_compare_session(txt, &q, note, sizeof note, &err), DL_EINVAL);
+    assert_contains(err.msg, "no '# section.key = value'");
+    unlink(txt);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -310,6 +373,7 @@ int main(void)
         cmocka_unit_test(test_matching_gamma_consistent_wrong_gamma_not),
         cmocka_unit_test(test_too_little_data),
         cmocka_unit_test(test_bad_input),
+        cmocka_unit_test(test_session_parameters),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
