@@ -372,6 +372,7 @@ static void judge(dl_cmp_stat *st, double obs, const double *v, size_t M, int us
     size_t n = 0;
     st->obs = obs;
     st->sim_median = st->sim_lo = st->sim_hi = st->z = st->p = NAN;
+    st->obs_lo = st->obs_hi = NAN;
     st->beyond = 0;
     if (!w || !lw) {
         free(w);
@@ -392,6 +393,8 @@ static void judge(dl_cmp_stat *st, double obs, const double *v, size_t M, int us
         double mu = gsl_stats_mean(lw, 1, n), sd = gsl_stats_sd(lw, 1, n);
         double o = use_log ? log(obs) : obs;
         st->z = sd > 0 ? (o - mu) / sd : (o == mu ? 0 : copysign(INFINITY, o - mu));
+        st->obs_lo = use_log ? obs * exp(-1.96 * sd) : obs - 1.96 * sd;
+        st->obs_hi = use_log ? obs * exp(1.96 * sd) : obs + 1.96 * sd;
         st->p = one_sided ? 0.5 * erfc(st->z / M_SQRT2) : erfc(fabs(st->z) / M_SQRT2);
         for (size_t j = 0; j < n; j++)
             st->beyond += one_sided ? w[j] >= obs

@@ -102,6 +102,9 @@ typedef struct dl_cmp_stat {
     const char *unit;      /* "cm/s" ... */
     double obs;
     double sim_median, sim_lo, sim_hi; /* 2.5 / 50 / 97.5 % of the simulated values */
+    double obs_lo, obs_hi; /* 95 % interval of the observed value: obs -+ 1.96 sd of the
+                              simulated values (on the log scale for D, KS), the spread a
+                              recording this long has */
     double z;              /* (obs - mean) / sd of the simulated (log for D, KS) */
     double p;              /* two-sided (KS: one-sided) normal p of z */
     size_t beyond;         /* simulated recordings at least as far out */

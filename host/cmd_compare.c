@@ -87,6 +87,8 @@ static void print_json(const dl_compare_result *r)
         const dl_cmp_stat *s = &r->stat[k];
         printf("\"%s\": {", keys[k]);
         json_num(stdout, "observed", s->obs, 1);
+        json_num(stdout, "observed_lo95", s->obs_lo, 1);
+        json_num(stdout, "observed_hi95", s->obs_hi, 1);
         json_num(stdout, "model_median", s->sim_median, 1);
         json_num(stdout, "model_lo95", s->sim_lo, 1);
         json_num(stdout, "model_hi95", s->sim_hi, 1);
@@ -117,15 +119,17 @@ static void print_text(const char *path, const dl_compare_result *r)
            o->n_v, o->vel_tau);
     printf("  model: %zu simulated recordings like it; the range is where 95 %% of them fall\n\n",
            r->M);
-    printf("  %-28s %12s %12s %24s %9s\n", "statistic", "observed", "model median",
-           "model 95 % range", "p");
+    printf("  %-28s %10s %22s %10s %22s %8s\n", "statistic", "observed", "(95 % CI)",
+           "model", "(95 % of recordings)", "p");
     for (int k = 0; k < DL_CMP_NSTATS; k++) {
         const dl_cmp_stat *s = &r->stat[k];
-        char name[64], range[64];
+        char name[64], range[64], ci[64];
         snprintf(name, sizeof name, "%s%s%s%s", s->name, s->unit[0] ? " (" : "", s->unit,
                  s->unit[0] ? ")" : "");
+        snprintf(ci, sizeof ci, "%.4g .. %.4g", s->obs_lo, s->obs_hi);
         snprintf(range, sizeof range, "%.4g .. %.4g", s->sim_lo, s->sim_hi);
-        printf("  %-28s %12.4g %12.4g %24s %9.2g\n", name, s->obs, s->sim_median, range, s->p);
+        printf("  %-28s %10.4g %22s %10.4g %22s %8.2g\n", name, s->obs, ci, s->sim_median, range,
+               s->p);
     }
     printf("  (the KS test's asymptotic p with an effective sample size: %.2g)\n\n",
            r->ks_p_asymptotic);
