@@ -15,7 +15,7 @@
 static void help(void)
 {
     printf("usage: droplab calibrate --accel FILE [--level L] [--axis x|y|z|auto]\n"
-           "                         [--scale S] [--lab FILE [--update [--force]]]\n\n"
+           "                         [--scale S] [--lab FILE [--update [--force]]] [--json]\n\n"
            "Fits the acceleration of the dish at the drive frequency ([bath] frequency_hz of\n"
            "the lab file, 80 Hz by default) from an accelerometer recording, using the\n"
            "recorded timestamps, so phones sampling below twice the drive frequency work.\n"
@@ -34,6 +34,8 @@ static void help(void)
            "  --update       store [shaker] gain_g_per_level = g/level in the lab file\n"
            "                 (atomically); refused when the data cannot be trusted\n"
            "  --force        update even so\n"
+           "  --json         the result as one JSON object on standard output (the report\n"
+           "                 then goes to standard error)\n"
            "  --help         this text\n",
            DL_LEVEL_CEILING);
 }
@@ -41,13 +43,69 @@ static void help(void)
 typedef struct cal_opts {
     const char *accel, *lab, *scale_text;
     double level, scale;
-    int axis, update, force;
+    int axis, update, force, json;
 } cal_opts;
 
 static const char *fmt_g(char *buf, size_t n, double a_m_s2, double sd_m_s2, double g)
 {
     snprintf(buf, n, "%.4g +- %.2g g", a_m_s2 / g, sd_m_s2 / g);
     return buf;
+}
+
+static void jnum(const char *key, double v, const char *after)
+{
+    char b[32];
+    printf("\"%s\": %s%s", key, isfinite(v) ? dl_format_double(b, sizeof b, v) : "null", after);
+}
+
+static void jstr(const char *key, const char *v, const char *after)
+{
+    printf("\"%s\": \"", key);
+    for (const char *c = v; *c; c++) {
+        if (*c == '"' || *c == '\\')
+            printf("\\%c", *c);
+        else if (*c == '\n')
+            printf("\\n");
+        else if ((unsigned char)*c >= 0x20)
+            putchar(*c);
+    }
+    printf("\"%s", after);
+}
+
+static void print_json(const cal_opts *o, const dl_accel_series *s, const dl_accel_report *r,
+                       double g, double gain, double gain_sd)
+{
+    const dl_accel_fit *v = &r->fit[r->vertical];
+    printf("{");
+    jstr("file", o->accel, ", ");
+    jstr("source", s->source, ", ");
+    printf("\"samples\": %zu, ", s->n);
+    jnum("duration_s", r->duration_s, ", ");
+    jnum("rate_hz", r->rate_hz, ", ");
+    jnum("jitter_s", r->jitter_s, ", ");
+    jnum("frequency_hz", r->f_hz, ", ");
+    printf("\"vertical_axis\": \"%c\", ", 'x' + r->vertical);
+    jnum("gravity_offset_m_per_s2", v->offset_m_s2, ", ");
+    jnum("peak_g", r->peak_g, ", ");
+    jnum("peak_sd_g", r->peak_sd_g, ", ");
+    printf("\"harmonics\": [");
+    for (int k = 0; k < DL_ACCEL_HARMONICS; k++) {
+        printf("%s{\"k\": %d, \"fitted\": %s, ", k ? ", " : "", k + 1,
+               v->fitted[k] ? "true" : "false");
+        jnum("alias_hz", v->alias_hz[k], ", ");
+        jnum("peak_g", v->amp_m_s2[k] / g, ", ");
+        jnum("peak_sd_g", v->amp_sd_m_s2[k] / g, ", ");
+        jstr("why_not", v->fitted[k] ? "" : v->why[k], "}");
+    }
+    printf("], ");
+    jnum("horizontal_to_vertical", r->h_to_v, ", ");
+    jnum("horizontal_to_vertical_sd", r->h_to_v_sd, ", ");
+    jnum("residual_sd_m_per_s2", v->resid_sd_m_s2, ", ");
+    jnum("level", o->level > 0 ? o->level : (double)NAN, ", ");
+    jnum("gain_g_per_level", gain, ", ");
+    jnum("gain_sd_g_per_level", gain_sd, ", ");
+    printf("\"trusted\": %s, ", (r->flags & ~(unsigned)DL_ACCEL_LOW_RATE) ? "false" : "true");
+    jstr("warnings", r->warnings, "}\n");
 }
 
 static int calibrate(const cal_opts *o)
@@ -70,68 +128,72 @@ static int calibrate(const cal_opts *o)
         return 1;
     }
     const dl_accel_fit *v = &r.fit[r.vertical];
+    /* with --json the readable report goes to stderr, the object to stdout */
+    FILE *out = o->json ? stderr : stdout;
     char b1[64];
-    printf("droplab calibrate: %s (%s)\n", o->accel, s.source);
+    fprintf(out, "droplab calibrate: %s (%s)\n", o->accel, s.source);
     if (s.notes[0])
-        printf("  read: %s\n", s.notes);
-    printf("  %zu samples over %.4g s, mean rate %.5g Hz, timestamps scatter by %.3g ms\n",
+        fprintf(out, "  read: %s\n", s.notes);
+    fprintf(out, "  %zu samples over %.4g s, mean rate %.5g Hz, timestamps scatter by %.3g ms\n",
            s.n, r.duration_s, r.rate_hz, 1e3 * r.jitter_s);
     if (r.flags & DL_ACCEL_LOW_RATE)
-        printf("  the %.5g Hz drive is sampled below %.5g Hz and shows aliased at %.4g Hz: the "
+        fprintf(out, "  the %.5g Hz drive is sampled below %.5g Hz and shows aliased at %.4g Hz: the "
                "fit at %.5g Hz on the recorded timestamps recovers it\n",
                r.f_hz, 2 * r.f_hz, v->alias_hz[0], r.f_hz);
-    printf("  vertical axis %c ('%s'%s): gravity + offset %.5g +- %.2g m/s^2, removed\n",
+    fprintf(out, "  vertical axis %c ('%s'%s): gravity + offset %.5g +- %.2g m/s^2, removed\n",
            'x' + r.vertical, s.axis_name[r.vertical], o->axis < 0 ? ", shaking most" : "",
            v->offset_m_s2, v->offset_sd_m_s2);
-    printf("  peak acceleration at %.5g Hz: %.5g +- %.2g g (%.5g +- %.2g m/s^2)\n", r.f_hz,
+    fprintf(out, "  peak acceleration at %.5g Hz: %.5g +- %.2g g (%.5g +- %.2g m/s^2)\n", r.f_hz,
            r.peak_g, r.peak_sd_g, v->amp_m_s2[0], v->amp_sd_m_s2[0]);
     for (int k = 1; k < DL_ACCEL_HARMONICS; k++) {
         if (v->fitted[k])
-            printf("  harmonic %d (%.5g Hz): %s, %.3g %% of the fundamental%s\n", k + 1,
+            fprintf(out, "  harmonic %d (%.5g Hz): %s, %.3g %% of the fundamental%s\n", k + 1,
                    (k + 1) * r.f_hz, fmt_g(b1, sizeof b1, v->amp_m_s2[k], v->amp_sd_m_s2[k], g),
                    100 * v->amp_m_s2[k] / v->amp_m_s2[0],
                    k == 1 && !v->fitted[2] && fabs(v->alias_hz[2] - v->alias_hz[1]) < 1.0 / r.duration_s
                        ? " (includes any 3rd harmonic, aliased onto it)"
                        : "");
         else
-            printf("  harmonic %d (%.5g Hz): not fitted: %s\n", k + 1, (k + 1) * r.f_hz,
+            fprintf(out, "  harmonic %d (%.5g Hz): not fitted: %s\n", k + 1, (k + 1) * r.f_hz,
                    v->why[k]);
     }
     if (!isnan(r.h_to_v)) {
-        printf("  horizontal / vertical at %.5g Hz: %.3g +- %.2g (", r.f_hz, r.h_to_v, r.h_to_v_sd);
+        fprintf(out, "  horizontal / vertical at %.5g Hz: %.3g +- %.2g (", r.f_hz, r.h_to_v, r.h_to_v_sd);
         const char *sep = "";
         for (int k = 0; k < 3; k++)
             if (r.have[k] && k != r.vertical) {
-                printf("%s%c %s", sep, 'x' + k,
+                fprintf(out, "%s%c %s", sep, 'x' + k,
                        fmt_g(b1, sizeof b1, r.fit[k].amp_m_s2[0], r.fit[k].amp_sd_m_s2[0], g));
                 sep = ", ";
             }
-        printf(")%s\n", r.h_to_v > 0.1 ? ": the dish rocks; check the mounting" : "");
+        fprintf(out, ")%s\n", r.h_to_v > 0.1 ? ": the dish rocks; check the mounting" : "");
     }
-    printf("  residual noise %.3g m/s^2 (standard deviation after the fit)\n", v->resid_sd_m_s2);
+    fprintf(out, "  residual noise %.3g m/s^2 (standard deviation after the fit)\n", v->resid_sd_m_s2);
     double gain = NAN, gain_sd = NAN;
     if (o->level > 0) {
         gain = r.peak_g / o->level;
         gain_sd = r.peak_sd_g / o->level;
-        printf("  gain at level %.4g: %.6g +- %.2g g per unit level", o->level, gain, gain_sd);
+        fprintf(out, "  gain at level %.4g: %.6g +- %.2g g per unit level", o->level, gain, gain_sd);
         if (p.threshold_g > 0)
-            printf(" (Faraday threshold %.4g g at level %.4g)", p.threshold_g, p.threshold_g / gain);
-        printf("\n");
+            fprintf(out, " (Faraday threshold %.4g g at level %.4g)", p.threshold_g, p.threshold_g / gain);
+        fprintf(out, "\n");
     }
-    printf("  note: a phone (or sensor) on the dish adds its mass and loads the shaker; the dish\n"
+    fprintf(out, "  note: a phone (or sensor) on the dish adds its mass and loads the shaker; the dish\n"
            "        alone may shake harder at the same level.  Use the lightest sensor, or check\n"
            "        the result against the Faraday-threshold calibration.\n");
     unsigned distrust = r.flags & ~(unsigned)DL_ACCEL_LOW_RATE;
     if (distrust)
-        printf("  CAUTION, the data cannot be fully trusted:\n");
+        fprintf(out, "  CAUTION, the data cannot be fully trusted:\n");
     for (const char *line = r.warnings; *line;) {
         const char *nl = strchr(line, '\n');
         int len = nl ? (int)(nl - line) : (int)strlen(line);
-        printf("    - %.*s\n", len, line);
+        fprintf(out, "    - %.*s\n", len, line);
         line += len + (nl ? 1 : 0);
     }
     if (!distrust)
-        printf("  trust: rate, length, timestamps and range are fine\n");
+        fprintf(out, "  trust: rate, length, timestamps and range are fine\n");
+    if (o->json)
+        print_json(o, &s, &r, g, gain, gain_sd);
     dl_accel_free(&s);
 
     if (o->update) {
@@ -146,7 +208,7 @@ static int calibrate(const cal_opts *o)
             cli_error("calibrate", "%s", err.msg);
             return 1;
         }
-        printf("  stored [shaker] gain_g_per_level = %s in %s\n", num, o->lab);
+        fprintf(out, "  stored [shaker] gain_g_per_level = %s in %s\n", num, o->lab);
     }
     return 0;
 }
@@ -157,7 +219,8 @@ static int run(int argc, char **argv)
         {"accel", required_argument, 0, 'a'}, {"level", required_argument, 0, 'L'},
         {"axis", required_argument, 0, 'x'},  {"scale", required_argument, 0, 's'},
         {"lab", required_argument, 0, 'l'},   {"update", no_argument, 0, 'u'},
-        {"force", no_argument, 0, 'f'},       {"help", no_argument, 0, 'h'},
+        {"force", no_argument, 0, 'f'},       {"json", no_argument, 0, 'j'},
+        {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
     cal_opts o = {.axis = -1};
     int c;
@@ -187,6 +250,7 @@ static int run(int argc, char **argv)
         case 'l': o.lab = optarg; break;
         case 'u': o.update = 1; break;
         case 'f': o.force = 1; break;
+        case 'j': o.json = 1; break;
         case 'h': help(); return 0;
         default: return cli_usage_error(argv[0]);
         }

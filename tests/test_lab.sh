@@ -64,6 +64,7 @@ for f in rec100 rec400; do
     check "$f: h/v ratio" grep -q "horizontal / vertical at 80 Hz: 0.0[12]" "$tmp/$f.out"
     check "$f: loading note" grep -q "loads the shaker" "$tmp/$f.out"
 done
+check "calibrate --json" bash -c "$D calibrate --accel '$tmp/rec400.csv' --level 0.3 --json 2>/dev/null | grep -q '^{\"file\": .*\"trusted\": true, .*}\$'"
 check "100 Hz aliasing explained" grep -q "shows aliased at 20 Hz" "$tmp/rec100.out"
 check "100 Hz third harmonic dropped" grep -q "harmonic 3 (240 Hz): not fitted: at 100 Hz sampling it aliases onto 40 Hz" "$tmp/rec100.out"
 
