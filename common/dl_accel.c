@@ -125,6 +125,11 @@ static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
         if (strstr(l, "abs"))
             continue; /* phyphox's |a|: not a component */
         int ax = axis_letter(l);
+        /* an axis column must name an acceleration ("Acceleration x", "az")
+         * or be the bare axis ("z", "z_g"): not "Gyroscope x (rad/s)" */
+        int accel_like = is_accel_name(l) || (ax >= 0 && l[0] == 'x' + ax && !isalpha((unsigned char)l[1]));
+        if (ax >= 0 && !accel_like)
+            continue;
         if (ax >= 0 && acol[ax] < 0)
             acol[ax] = (long)c;
         else if (ax < 0 && plain < 0 && is_accel_name(l))
@@ -502,6 +507,9 @@ static dl_status solve(const double *t, const double *a, size_t n, double f, con
             if (!isnan(a[i]) && fabs(a[i] - fit->offset_m_s2) > peak)
                 peak = fabs(a[i] - fit->offset_m_s2);
         fit->peak_abs_m_s2 = peak;
+        if (!isfinite(fit->offset_m_s2) || !isfinite(fit->resid_sd_m_s2) ||
+            !isfinite(fit->amp_m_s2[0]) || !isfinite(fit->amp_sd_m_s2[0]))
+            st = dl_fail(err, DL_ENUMERIC, "the fit gave a non-finite value (values too large?)");
     }
     gsl_matrix_free(X);
     gsl_vector_free(y);

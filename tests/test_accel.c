@@ -466,6 +466,8 @@ static void test_malformed_recordings(void **state)
                      "no time column");
     expect_csv_error("\"Time (s)\",\"Pressure (hPa)\"\n0,1000\n0.01,1001\n", "bad.csv:1:",
                      "no acceleration column");
+    expect_csv_error("\"Time (s)\",\"Gyroscope x (rad/s)\",\"Gyroscope z (rad/s)\"\n0,1,2\n0.01,1,2\n",
+                     "bad.csv:1:", "no acceleration column");
     expect_csv_error("\"Time (s)\",\"Acceleration z (m/s^2)\"\n0,9.8\n0.01,9.9\n0.02,oops\n",
                      "bad.csv:4:", "column 2 ('Acceleration z (m/s^2)'): 'oops' is not a number");
     expect_csv_error("\"Time (s)\",\"Acceleration z (m/s^2)\"\n0,9.8\n0.02,9.9\n0.01,9.7\n",
@@ -525,6 +527,26 @@ static void test_truncated_files_never_crash(void **state)
         }
     }
     assert_true(ok > 0);
+    /* random bytes changed: parsed, analysed or refused, never a crash */
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(r, 17);
+    char *copy = malloc(len);
+    static const char junk[] = "\t;, .\"\n\r#0-9eENa";
+    for (int trial = 0; trial < 1000; trial++) {
+        memcpy(copy, text, len);
+        for (int c = 0; c < 1 + (int)gsl_rng_uniform_int(r, 4); c++)
+            copy[gsl_rng_uniform_int(r, len)] = junk[gsl_rng_uniform_int(r, sizeof junk - 1)];
+        dl_accel_series got;
+        dl_err err;
+        if (dl_accel_parse_csv(copy, len, "junk.csv", &ropts, &got, &err) == DL_OK) {
+            dl_accel_report rep;
+            if (dl_accel_analyse(&got, F, -1, G, &rep, &err) == DL_OK)
+                assert_true(isfinite(rep.peak_g));
+            dl_accel_free(&got);
+        }
+    }
+    free(copy);
+    gsl_rng_free(r);
     free(text);
     dl_accel_free(&want);
 }
