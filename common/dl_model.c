@@ -2,6 +2,7 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_model.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -13,6 +14,10 @@
  * and ones (a node or antinode is exactly flat). */
 static inline void sincos_turns(double u, double *s, double *c)
 {
+    if (!isfinite(u)) { /* keeps the cast below defined; NaN is reported upstream */
+        *s = *c = NAN;
+        return;
+    }
     double r = u - floor(u);
     double q = nearbyint(4.0 * r);
     double a = TWO_PI * (r - 0.25 * q);
@@ -39,6 +44,7 @@ dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
     m->R = d->R_star;
     m->G = d->G;
     m->phi = d->phi_star_frac;
+    sincos_turns(m->phi, &m->sin_phi, &m->cos_phi);
     m->vx_unit = d->vx_mm_s;
     m->vy_unit = d->vy_mm_s;
     m->Y_over_lambda = d->Y_over_lambda;
@@ -48,20 +54,53 @@ dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
     m->max_flight = p->max_flight_TF;
     m->max_halvings = (long)p->max_halvings;
     m->solver_tol = p->solver_tolerance;
+    /* The recurrences lose at most a few ulps of each sin/cos per step
+     * between resynchronisations; the gap's error is that times the
+     * amplitudes (the parabola terms are exact to rounding in both paths).
+     * 64 ulps a step is a wide margin over the ~1e-13 measured at A* = 13. */
+    m->stepper_trust = (1.0 + m->A + m->gamma) * DL_STEPPER_SYNC * 64.0 * DBL_EPSILON;
     return DL_OK;
+}
+
+/* The surface from sin/cos of 2 pi tau and of 2 pi x.  The second harmonic
+ * 2 pi (2 tau - phi) comes from the double angle and the precomputed phase
+ * rotation: two sincos per evaluation instead of three. */
+static inline void surface_core(const dl_model *m, double s1, double c1, double sx, double cx,
+                                dl_surf *out)
+{
+    double c4 = c1 * c1 - s1 * s1, s4 = 2.0 * s1 * c1;
+    double c2 = c4 * m->cos_phi + s4 * m->sin_phi;
+    double s2 = s4 * m->cos_phi - c4 * m->sin_phi;
+    if (m->A == 0.0) { /* flat bath: the wave terms are exactly zero */
+        out->psi = m->gamma * c2;
+        out->psi_x = 0.0;
+        out->psi_T = -2.0 * TWO_PI * m->gamma * s2;
+        return;
+    }
+    out->psi = m->A * c1 * cx + m->gamma * c2;
+    out->psi_x = -TWO_PI * m->A * c1 * sx;
+    out->psi_T = -TWO_PI * m->A * s1 * cx - 2.0 * TWO_PI * m->gamma * s2;
 }
 
 void dl_surface(const dl_model *m, double tau, double x, dl_surf *out)
 {
-    /* Every argument in turns, reduced before scaling by 2 pi. */
-    double a1 = tau - floor(tau);
-    double c1, s1, c2, s2, cx, sx;
-    sincos_turns(a1, &s1, &c1);
-    sincos_turns(2.0 * a1 - m->phi, &s2, &c2);
-    sincos_turns(x, &sx, &cx);
-    out->psi = m->A * c1 * cx + m->gamma * c2;
-    out->psi_x = -TWO_PI * m->A * c1 * sx;
-    out->psi_T = -TWO_PI * m->A * s1 * cx - 2.0 * TWO_PI * m->gamma * s2;
+    double c1, s1, cx = 1.0, sx = 0.0;
+    sincos_turns(tau, &s1, &c1);
+    if (m->A != 0.0)
+        sincos_turns(x, &sx, &cx);
+    surface_core(m, s1, c1, sx, cx, out);
+}
+
+void dl_surface_at_x(const dl_model *m, double tau, double sx, double cx, dl_surf *out)
+{
+    double c1, s1;
+    sincos_turns(tau, &s1, &c1);
+    surface_core(m, s1, c1, sx, cx, out);
+}
+
+void dl_sincos_turns(double u, double *s, double *c)
+{
+    sincos_turns(u, s, c);
 }
 
 double dl_gap_surface(const dl_model *m, const dl_launch *L, double t, dl_surf *surf)
@@ -70,7 +109,7 @@ double dl_gap_surface(const dl_model *m, const dl_launch *L, double t, dl_surf *
     dl_surface(m, L->T.frac + t, L->x + L->vx * t, &s);
     if (surf)
         *surf = s;
-    double eta = L->y + L->vy * t - 0.5 * m->G * t * t;
+    double eta = dl_eta(m, L, t);
     return eta - s.psi - m->R;
 }
 
@@ -83,10 +122,10 @@ static void stepper_sync(dl_stepper *st)
 {
     const dl_model *m = st->m;
     double t = (double)st->k * st->dt;
-    double a1 = st->L->T.frac + t;
-    a1 -= floor(a1);
-    sincos_turns(a1, &st->s1, &st->c1);
-    sincos_turns(2.0 * a1 - m->phi, &st->s2, &st->c2);
+    sincos_turns(st->L->T.frac + t, &st->s1, &st->c1);
+    double c4 = st->c1 * st->c1 - st->s1 * st->s1, s4 = 2.0 * st->s1 * st->c1;
+    st->c2 = c4 * m->cos_phi + s4 * m->sin_phi;
+    st->s2 = s4 * m->cos_phi - c4 * m->sin_phi;
     sincos_turns(st->L->x + st->L->vx * t, &st->sx, &st->cx);
 }
 
@@ -106,7 +145,7 @@ double dl_stepper_gap(const dl_stepper *st)
 {
     const dl_model *m = st->m;
     double t = (double)st->k * st->dt;
-    double eta = st->L->y + st->L->vy * t - 0.5 * m->G * t * t;
+    double eta = dl_eta(m, st->L, t);
     return eta - (m->A * st->c1 * st->cx + m->gamma * st->c2) - m->R;
 }
 
@@ -183,6 +222,11 @@ dl_status dl_impact_paper(const dl_model *m, const dl_launch *L, double t_star,
         theta_in = -M_PI / 2.0;
         u_in = fabs(vy_in - s.psi_T) * m->vy_unit;
     } else {
+        if (Vx == 0.0 && Vy == 0.0) /* atan2(0, 0): no incoming direction */
+            return dl_fail(err, DL_ENUMERIC,
+                           "zero incoming velocity (atan2(0, 0)) at the impact t = %.17g after "
+                           "T = %.17g, x = %.17g",
+                           t_star, dl_time_to_double(L->T), L->x);
         theta_in = atan2(Vy, Vx);
         double rel = (vy_in - psidot) * m->vy_unit;
         u_in = sqrt(Vx * Vx + rel * rel);

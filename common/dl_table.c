@@ -10,6 +10,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "dl_io.h"
+
 /* One source line split into cells. */
 typedef struct row {
     char **f;
@@ -133,13 +135,16 @@ int dl_table_parse_number(const char *text, int decimal_comma, double *v)
         for (char *c = buf; *c; c++)
             if (*c == ',')
                 *c = '.';
-    /* strtod in the C locale (droplab never calls setlocale); reject hex
-     * and infinities, which no exporter writes. */
+    /* strtod in the C locale whatever setlocale() did (the decimal comma
+     * was mapped above); reject hex and infinities, which no exporter
+     * writes. */
     if (strchr(buf, 'x') || strchr(buf, 'X'))
         return 1;
     char *end;
     errno = 0;
+    locale_t old = dl_c_locale_push();
     double x = strtod(buf, &end);
+    dl_c_locale_pop(old);
     if (end == buf || errno == ERANGE)
         return 1;
     while (isspace((unsigned char)*end))

@@ -3,6 +3,7 @@
 #include "stats_cli.h"
 
 #include <errno.h>
+#include <signal.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdlib.h>
@@ -122,8 +123,7 @@ int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **ar
             printf("%s\noptions:\n%s", usage, st_help_common);
             return 1;
         default:
-            fprintf(stderr, "%s\n(droplab %s --help lists the options)\n", usage, cmd);
-            return 2;
+            return cli_usage_error(cmd);
         }
     }
     if (optind < argc) {
@@ -242,6 +242,55 @@ static int mkdir_p(const char *path)
     return mkdir(buf, 0777) != 0 && errno != EEXIST ? -1 : 0;
 }
 
+/* SIGINT/SIGTERM while a folder is open: its temporary files and folder
+ * are removed (unlink and rmdir are async-signal-safe), then the previous
+ * handler (dl_out's, which removes its own temporary files) takes over. */
+static outdir *volatile sig_dir;
+static struct sigaction prev_int, prev_term;
+
+static void on_signal(int sig)
+{
+    outdir *d = sig_dir;
+    if (d) {
+        char p[1200];
+        for (int i = 0; i < d->n; i++) {
+            /* no snprintf in a handler: copy by hand */
+            size_t k = 0;
+            for (const char *c = d->tmp; *c && k < sizeof p - 66; c++)
+                p[k++] = *c;
+            p[k++] = '/';
+            for (const char *c = d->names[i]; *c && k < sizeof p - 1; c++)
+                p[k++] = *c;
+            p[k] = '\0';
+            unlink(p);
+        }
+        rmdir(d->tmp);
+        if (d->created)
+            rmdir(d->final);
+    }
+    sigaction(SIGINT, &prev_int, NULL);
+    sigaction(SIGTERM, &prev_term, NULL);
+    raise(sig);
+}
+
+static void watch_signals(outdir *d)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sig_dir = d;
+    sigaction(SIGINT, &sa, &prev_int);
+    sigaction(SIGTERM, &sa, &prev_term);
+}
+
+static void unwatch_signals(void)
+{
+    sigaction(SIGINT, &prev_int, NULL);
+    sigaction(SIGTERM, &prev_term, NULL);
+    sig_dir = NULL;
+}
+
 int outdir_open(outdir *d, const char *cmd, const char *path)
 {
     memset(d, 0, sizeof *d);
@@ -251,6 +300,7 @@ int outdir_open(outdir *d, const char *cmd, const char *path)
     }
     snprintf(d->final, sizeof d->final, "%s", path);
     struct stat sb;
+    d->created = stat(path, &sb) != 0;
     if (mkdir_p(path) != 0 || stat(path, &sb) != 0 || !S_ISDIR(sb.st_mode)) {
         cli_error(cmd, "--out %s: cannot create the folder: %s", path,
                   errno ? strerror(errno) : "not a folder");
@@ -259,9 +309,12 @@ int outdir_open(outdir *d, const char *cmd, const char *path)
     snprintf(d->tmp, sizeof d->tmp, "%s/.droplab-tmp-XXXXXX", path);
     if (!mkdtemp(d->tmp)) {
         cli_error(cmd, "--out %s: cannot write into the folder: %s", path, strerror(errno));
+        if (d->created)
+            rmdir(path);
         return 1;
     }
     d->active = 1;
+    watch_signals(d);
     return 0;
 }
 
@@ -270,8 +323,10 @@ const char *outdir_file(outdir *d, const char *name)
     int known = 0;
     for (int i = 0; i < d->n; i++)
         known |= strcmp(d->names[i], name) == 0;
-    if (!known && d->n < (int)(sizeof d->names / sizeof d->names[0]))
-        snprintf(d->names[d->n++], sizeof d->names[0], "%s", name);
+    if (!known && d->n < (int)(sizeof d->names / sizeof d->names[0])) {
+        snprintf(d->names[d->n], sizeof d->names[0], "%s", name);
+        d->n++; /* after the name: a signal handler sees only whole names */
+    }
     snprintf(d->path, sizeof d->path, "%s/%s", d->tmp, name);
     return d->path;
 }
@@ -295,6 +350,7 @@ int outdir_commit(outdir *d, const char *cmd)
     }
     rmdir(d->tmp);
     d->active = 0;
+    unwatch_signals();
     return 0;
 }
 
@@ -309,7 +365,10 @@ void outdir_abort(outdir *d)
         unlink(from);
     }
     rmdir(d->tmp);
+    if (d->created)
+        rmdir(d->final); /* a folder this run made goes too (only if empty) */
     d->active = 0;
+    unwatch_signals();
 }
 
 static FILE *csv_open(const st_opts *o, outdir *d, const char *name, const char *what,
@@ -714,6 +773,59 @@ int st_write_regimes(const st_opts *o, outdir *d, const dl_params *p, const dl_e
                     dl_regime_name(dl_regime_classify(s, r[g].T_max, &rule)));
         }
     return csv_close(o, d, fp, "regimes.csv");
+}
+
+int st_write_residence(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
+                       size_t n)
+{
+    FILE *fp = csv_open(o, d, "residence_times.csv", "distribution of the stays near a site", p,
+                        r[0].n_starts, r[0].T_max);
+    if (!fp)
+        return 1;
+    fprintf(fp, "# stays of every start pooled; two bins per octave; the last stay of each start "
+                "is censored at T_max (counted with its length so far)\n");
+    fprintf(fp, "gamma_ratio,stay_lo_TF,stay_hi_TF,count,density_per_TF\n");
+    enum { B = DL_RES_BINS };
+    double *lx = malloc(n * B * 2 * sizeof *lx), *ly = lx ? lx + n * B : NULL;
+    int rc = lx ? 0 : 1;
+    for (size_t g = 0; !rc && g < n; g++) {
+        double c[B] = {0}, total = 0.0;
+        for (size_t i = 0; i < r[g].n_starts; i++)
+            for (int b = 0; b < B; b++)
+                c[b] += (double)r[g].res[i].hist[b];
+        for (int b = 0; b < B; b++)
+            total += c[b];
+        for (int b = 0; b < B; b++) {
+            double a = dl_residence_bin_lo(b), e = dl_residence_bin_lo(b + 1);
+            double dens = total > 0.0 ? c[b] / (total * (e - a)) : 0.0;
+            fprintf(fp, "%.6f,%.6g,%.6g,%.0f,%.8g\n", r[g].gamma_ratio, a, e, c[b], dens);
+            lx[g * B + (size_t)b] = log10(sqrt(a * e));
+            ly[g * B + (size_t)b] = c[b] > 0.0 ? log10(dens) : nan("");
+        }
+    }
+    rc = rc || csv_close(o, d, fp, "residence_times.csv");
+    plot pl;
+    char title[160], labs[6][64];
+    snprintf(title, sizeof title, "Stays near a site (%zu starts, T = %g T_F)", r[0].n_starts,
+             r[0].T_max);
+    plot_init(&pl, title, "log10(stay / T_F)", "log10(probability density / (1/T_F))");
+    dl_err err;
+    for (size_t g = 0; !rc && g < n && g < 6; g++) {
+        snprintf(labs[g], sizeof labs[g], "gamma/gamma_F = %.3f", r[g].gamma_ratio);
+        plot_series sl = {.style = PLOT_LINE, .label = labs[g], .x = lx + g * B, .y = ly + g * B,
+                          .n = B, .width = 1.8};
+        plot_series sp = {.style = PLOT_POINTS, .x = lx + g * B, .y = ly + g * B, .n = B,
+                          .width = 3.0};
+        memcpy(sl.rgb, plot_colours[g % 6], sizeof sl.rgb);
+        memcpy(sp.rgb, plot_colours[g % 6], sizeof sp.rgb);
+        if (plot_add(&pl, &sl, &err) || plot_add(&pl, &sp, &err))
+            rc = 1;
+    }
+    if (!rc)
+        rc = figure(o, d, &pl, "fig_residence_times");
+    plot_free(&pl);
+    free(lx);
+    return rc;
 }
 
 /* ---- trajectories -------------------------------------------------------- */

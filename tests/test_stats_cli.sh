@@ -58,13 +58,13 @@ grep -q '"regime": "trapped"' "$tmp/r.json" || fail "regimes at gamma = 1: $(cat
 "$DROPLAB" figures "${small[@]}" --sweep 1.040:1.047:0.007 --sweep-starts 6 --out "$tmp/fig" \
     >"$tmp/f.out" 2>&1 || fail "figures: $(cat "$tmp/f.out")"
 for f in fig_trajectory_g1047 fig_trajectory_g1005 fig_velocity_histogram fig_log_density \
-         fig_dispersion fig_diffusion fig_D_vs_forcing; do
+         fig_dispersion fig_diffusion fig_D_vs_forcing fig_residence_times; do
     [ -s "$tmp/fig/$f.png" ] || fail "figures: no $f.png"
     [ -s "$tmp/fig/$f.svg" ] || fail "figures: no $f.svg"
     head -c 8 "$tmp/fig/$f.png" | od -An -tx1 | grep -q '89 50 4e 47' || fail "$f.png is not a PNG"
     grep -q '<svg' "$tmp/fig/$f.svg" || fail "$f.svg is not SVG"
 done
-for f in velocity_histogram diffusion dispersion sweep regimes trajectories; do
+for f in velocity_histogram diffusion dispersion sweep regimes residence_times trajectories; do
     csv="$tmp/fig/$f.csv"
     [ -s "$csv" ] || { fail "figures: no $f.csv"; continue; }
     head -1 "$csv" | grep -q '^# droplab' || fail "$f.csv lacks the '#' header"
@@ -93,6 +93,20 @@ mkdir -p "$tmp/e3"
 echo keep >"$tmp/e3/old.txt"
 expect_fail "no samples" "velocity samples" "$DROPLAB" histogram --T-max 0.01 --out "$tmp/e3"
 [ "$(ls -A "$tmp/e3")" = old.txt ] || fail "a failed run left files: $(ls -A "$tmp/e3")"
+expect_fail "no samples, new folder" "velocity samples" \
+    "$DROPLAB" histogram --T-max 0.01 --out "$tmp/e4"
+[ -e "$tmp/e4" ] && fail "a failed run left the folder it created"
+
+# interrupted (SIGINT) mid-run: no files, no temporary folder (the full
+# paper sweep takes tens of seconds: the signal comes long before the end)
+"$DROPLAB" figures --out "$tmp/int" >/dev/null 2>&1 &
+pid=$!
+sleep 1
+kill -INT "$pid"
+wait "$pid"
+rc=$?
+[ "$rc" -ne 0 ] || fail "interrupted run exited 0"
+[ -e "$tmp/int" ] && fail "interrupted run left its folder: $(ls -A "$tmp/int")"
 
 "$DROPLAB" histogram --help >/dev/null || fail "histogram --help"
 "$DROPLAB" demo --help >/dev/null || fail "demo --help"

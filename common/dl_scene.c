@@ -1,0 +1,538 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#include "dl_scene.h"
+
+#include "dl_ini.h"
+
+#include <math.h>
+#include <stddef.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+typedef struct named {
+    const char *name;
+    int value;
+} named;
+
+static const named law_names[] = {{"paper", DL_LAW_PAPER}, {"classic", DL_LAW_CLASSIC}, {0, 0}};
+static const named shadow_names[] = {
+    {"paper", DL_SHADOW_PAPER}, {"moving", DL_SHADOW_MOVING}, {"stick", DL_SHADOW_STICK}, {0, 0}};
+static const named offset_names[] = {
+    {"vertical", DL_OFFSET_VERTICAL}, {"normal", DL_OFFSET_NORMAL}, {0, 0}};
+static const named geometry_names[] = {
+    {"line", DL_GEOMETRY_LINE}, {"ring", DL_GEOMETRY_RING}, {0, 0}};
+static const named preset_names[] = {{"none", DL_PRESET_NONE},   {"fast", DL_PRESET_FAST},
+                                     {"paper", DL_PRESET_PAPER}, {"exact", DL_PRESET_EXACT},
+                                     {0, 0}};
+static const named onoff_names[] = {{"off", 0}, {"on", 1}, {"no", 0}, {"yes", 1}, {0, 0}};
+static const named output_names[] = {
+    {"trajectories", DL_OUT_TRAJECTORIES}, {"velocity", DL_OUT_VELOCITY},
+    {"histogram", DL_OUT_HISTOGRAM},       {"diffusion", DL_OUT_DIFFUSION},
+    {"regimes", DL_OUT_REGIMES},           {"sweep", DL_OUT_SWEEP},
+    {"impacts", DL_OUT_IMPACTS},           {0, 0}};
+
+static const char *name_of(const named *t, int v)
+{
+    for (; t->name; t++)
+        if (t->value == v)
+            return t->name;
+    return "?";
+}
+
+const char *dl_scene_law_name(dl_law_kind k) { return name_of(law_names, (int)k); }
+const char *dl_scene_shadow_name(dl_shadow_kind k) { return name_of(shadow_names, (int)k); }
+const char *dl_scene_preset_name(dl_preset_kind k) { return name_of(preset_names, (int)k); }
+const char *dl_scene_output_name(unsigned bit)
+{
+    return bit == DL_OUT_FIGURES ? "figures" : name_of(output_names, (int)bit);
+}
+
+void dl_scene_default(dl_scene *sc)
+{
+    memset(sc, 0, sizeof *sc);
+    snprintf(sc->name, sizeof sc->name, "unnamed");
+    dl_params_default(&sc->params);
+    sc->wave = 1;
+    sc->law = DL_LAW_PAPER;
+    sc->restitution_normal = -1.0;
+    sc->restitution_tangential = -1.0;
+    sc->shadowing = DL_SHADOW_PAPER;
+    sc->radius_offset = DL_OFFSET_VERTICAL;
+    sc->geometry = DL_GEOMETRY_LINE;
+    sc->ring_wavelengths = 0.0;
+    sc->preset = DL_PRESET_NONE;
+    snprintf(sc->solver, sizeof sc->solver, "paper");
+    sc->starts = 1;
+    sc->T_max = 80.0;
+    sc->x0_first = 0.0;
+    sc->x0_step = 0.0;
+    sc->seed = 1;
+    sc->velocity_rate_hz = 30.0;
+}
+
+/* ---- parsing ---------------------------------------------------------- */
+
+/* Lines of the keys that contradictions are reported against. */
+typedef struct scene_ctx {
+    dl_scene sc;
+    const char *file;
+    int line;          /* line being parsed */
+    int failed;
+    dl_err err;
+    int line_law, line_restitution, line_shadowing, line_drag, line_geometry, line_ring,
+        line_solver, line_preset, line_statistics, line_rate, line_sweep;
+} scene_ctx;
+
+static int fail_at(scene_ctx *c, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* Records the message for the line being parsed; returns 0 for inih. */
+static int fail_at(scene_ctx *c, const char *fmt, ...)
+{
+    char msg[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    dl_fail(&c->err, DL_EINVAL, "%s:%d: %s", c->file, c->line, msg);
+    c->failed = 1;
+    return 0;
+}
+
+static int pick(scene_ctx *c, const named *t, const char *section, const char *key,
+                const char *value, int *out)
+{
+    for (const named *n = t; n->name; n++)
+        if (strcasecmp(n->name, value) == 0) {
+            *out = n->value;
+            return 1;
+        }
+    char allowed[160] = "";
+    size_t used = 0;
+    for (const named *n = t; n->name && used < sizeof allowed; n++)
+        used += (size_t)snprintf(allowed + used, sizeof allowed - used, "%s%s",
+                                 n == t ? "" : ", ", n->name);
+    char where[96];
+    snprintf(where, sizeof where, "[%s] %s", section, key);
+    return fail_at(c, "%s = '%s': allowed %s", where, value, allowed);
+}
+
+static int number(scene_ctx *c, const char *section, const char *key, const char *value,
+                  double lo, double hi, double *out)
+{
+    double v;
+    char where[96], range[96];
+    snprintf(where, sizeof where, "[%s] %s", section, key);
+    snprintf(range, sizeof range, "%g to %g", lo, hi);
+    if (dl_parse_double(value, &v) != DL_OK)
+        return fail_at(c, "%s = '%s' is not a number (allowed %s)", where, value, range);
+    if (v < lo || v > hi)
+        return fail_at(c, "%s = %s is out of range: allowed %s", where, value, range);
+    *out = v;
+    return 1;
+}
+
+static int parse_outputs(scene_ctx *c, const char *value)
+{
+    char buf[256];
+    snprintf(buf, sizeof buf, "%s", value);
+    c->sc.outputs &= DL_OUT_FIGURES;
+    for (char *save = NULL, *tok = strtok_r(buf, ", \t", &save); tok;
+         tok = strtok_r(NULL, ", \t", &save)) {
+        int bit;
+        if (!pick(c, output_names, "outputs", "statistics", tok, &bit))
+            return 0;
+        c->sc.outputs |= (unsigned)bit;
+    }
+    return 1;
+}
+
+static int parse_sweep(scene_ctx *c, const char *value)
+{
+    double a, b, s;
+    char tail;
+    if (sscanf(value, "%lf:%lf:%lf%c", &a, &b, &s, &tail) != 3 || !(s > 0.0) || b < a ||
+        a < 0.0 || b > 2.0)
+        return fail_at(c, "[ensemble] sweep = '%s': expected FROM:TO:STEP with 0 <= FROM <= TO "
+                          "<= 2 and STEP > 0 (e.g. 1.000:1.047:0.001)",
+                       value);
+    c->sc.sweep_from = a;
+    c->sc.sweep_to = b;
+    c->sc.sweep_step = s;
+    return 1;
+}
+
+/* The scene's own keys: one table drives parsing, messages and the list of
+ * allowed keys. */
+typedef enum key_kind {
+    K_TEXT,    /* char[] of `size` */
+    K_ENUM,    /* int, one of `names` */
+    K_NUMBER,  /* double in [lo, hi] */
+    K_LONG,    /* long, a whole number in [lo, hi] */
+    K_ULONG,   /* unsigned long, a whole number in [lo, hi] */
+    K_OUTPUTS, /* the statistics list */
+    K_FIGURES, /* yes/no, the DL_OUT_FIGURES bit */
+    K_SWEEP    /* FROM:TO:STEP */
+} key_kind;
+
+#define NO_LINE ((size_t)-1)
+#define AT(field) offsetof(dl_scene, field)
+#define LINE(field) offsetof(scene_ctx, field)
+
+typedef struct scene_key {
+    const char *section;
+    const char *key;
+    key_kind kind;
+    size_t offset;        /* into dl_scene */
+    const named *names;   /* K_ENUM */
+    double lo, hi;        /* K_NUMBER, K_LONG, K_ULONG */
+    size_t size;          /* K_TEXT */
+    size_t line;          /* into scene_ctx: where contradictions point, or NO_LINE */
+} scene_key;
+
+static const scene_key scene_keys[] = {
+    {"scene", "name", K_TEXT, AT(name), NULL, 0, 0, sizeof(((dl_scene *)0)->name), NO_LINE},
+    {"scene", "description", K_TEXT, AT(description), NULL, 0, 0,
+     sizeof(((dl_scene *)0)->description), NO_LINE},
+    {"physics", "wave", K_ENUM, AT(wave), onoff_names, 0, 0, 0, NO_LINE},
+    {"physics", "law", K_ENUM, AT(law), law_names, 0, 0, 0, LINE(line_law)},
+    {"physics", "restitution_normal", K_NUMBER, AT(restitution_normal), NULL, 0.0, 1.0, 0,
+     LINE(line_restitution)},
+    {"physics", "restitution_tangential", K_NUMBER, AT(restitution_tangential), NULL, 0.0, 1.0,
+     0, LINE(line_restitution)},
+    {"physics", "shadowing", K_ENUM, AT(shadowing), shadow_names, 0, 0, 0, LINE(line_shadowing)},
+    {"physics", "drag", K_ENUM, AT(drag), onoff_names, 0, 0, 0, LINE(line_drag)},
+    {"physics", "radius_offset", K_ENUM, AT(radius_offset), offset_names, 0, 0, 0, NO_LINE},
+    {"physics", "geometry", K_ENUM, AT(geometry), geometry_names, 0, 0, 0, LINE(line_geometry)},
+    {"physics", "ring_wavelengths", K_NUMBER, AT(ring_wavelengths), NULL, 1.0, 1e5, 0,
+     LINE(line_ring)},
+    {"numerics", "preset", K_ENUM, AT(preset), preset_names, 0, 0, 0, LINE(line_preset)},
+    {"numerics", "solver", K_TEXT, AT(solver), NULL, 0, 0, sizeof(((dl_scene *)0)->solver),
+     LINE(line_solver)},
+    {"ensemble", "starts", K_LONG, AT(starts), NULL, 1.0, 1e6, 0, NO_LINE},
+    {"ensemble", "T_max", K_NUMBER, AT(T_max), NULL, 1e-6, 1e9, 0, NO_LINE},
+    {"ensemble", "x0_first", K_NUMBER, AT(x0_first), NULL, -1e6, 1e6, 0, NO_LINE},
+    {"ensemble", "x0_step", K_NUMBER, AT(x0_step), NULL, -1e3, 1e3, 0, NO_LINE},
+    {"ensemble", "seed", K_ULONG, AT(seed), NULL, 0.0, 4294967295.0, 0, NO_LINE},
+    {"ensemble", "sweep", K_SWEEP, 0, NULL, 0, 0, 0, LINE(line_sweep)},
+    {"outputs", "statistics", K_OUTPUTS, 0, NULL, 0, 0, 0, LINE(line_statistics)},
+    {"outputs", "figures", K_FIGURES, 0, onoff_names, 0, 0, 0, NO_LINE},
+    {"outputs", "velocity_rate_hz", K_NUMBER, AT(velocity_rate_hz), NULL, 0.0, 1e4, 0,
+     LINE(line_rate)},
+};
+
+/* Sections wholly the scene's: an unknown key there is an error here, not
+ * a lab-file key ([numerics] is shared with the lab file). */
+static int scene_section(const char *section)
+{
+    return strcmp(section, "scene") == 0 || strcmp(section, "physics") == 0 ||
+           strcmp(section, "ensemble") == 0 || strcmp(section, "outputs") == 0;
+}
+
+static int set_key(scene_ctx *c, const scene_key *k, const char *value)
+{
+    char *base = (char *)&c->sc + k->offset;
+    double v;
+    int e;
+    if (k->line != NO_LINE)
+        *(int *)(void *)((char *)c + k->line) = c->line;
+    switch (k->kind) {
+    case K_TEXT:
+        snprintf(base, k->size, "%s", value);
+        return 1;
+    case K_ENUM:
+        if (!pick(c, k->names, k->section, k->key, value, &e))
+            return 0;
+        memcpy(base, &e, sizeof e);
+        return 1;
+    case K_NUMBER:
+        return number(c, k->section, k->key, value, k->lo, k->hi, (double *)(void *)base);
+    case K_LONG:
+    case K_ULONG:
+        if (!number(c, k->section, k->key, value, k->lo, k->hi, &v))
+            return 0;
+        if (v != floor(v))
+            return fail_at(c, "[%s] %s = %s must be a whole number", k->section, k->key, value);
+        if (k->kind == K_LONG)
+            *(long *)(void *)base = (long)v;
+        else
+            *(unsigned long *)(void *)base = (unsigned long)v;
+        return 1;
+    case K_OUTPUTS:
+        return parse_outputs(c, value);
+    case K_FIGURES:
+        if (!pick(c, k->names, k->section, k->key, value, &e))
+            return 0;
+        c->sc.outputs = e ? (c->sc.outputs | DL_OUT_FIGURES) : (c->sc.outputs & ~DL_OUT_FIGURES);
+        return 1;
+    case K_SWEEP:
+        return parse_sweep(c, value);
+    }
+    return 0;
+}
+
+static int on_key(void *user, int line, int indented, const char *section, const char *key,
+                  const char *value)
+{
+    scene_ctx *c = user;
+    if (c->failed)
+        return 0;
+    c->line = line;
+    if (indented)
+        return fail_at(c, "the line is indented, so INI reads it as a continuation of [%s] %s: "
+                          "remove the indentation",
+                       section, key);
+    if (section[0] == '\0')
+        return fail_at(c, "key '%s' is outside any [section]", key);
+    for (size_t i = 0; i < sizeof scene_keys / sizeof scene_keys[0]; i++)
+        if (strcmp(scene_keys[i].section, section) == 0 && strcmp(scene_keys[i].key, key) == 0)
+            return set_key(c, &scene_keys[i], value);
+    if (scene_section(section)) {
+        char allowed[400] = "";
+        size_t used = 0;
+        for (size_t i = 0; i < sizeof scene_keys / sizeof scene_keys[0] && used < sizeof allowed;
+             i++)
+            if (strcmp(scene_keys[i].section, section) == 0)
+                used += (size_t)snprintf(allowed + used, sizeof allowed - used, "%s%s",
+                                         used ? ", " : "", scene_keys[i].key);
+        return fail_at(c, "unknown key '%s' in [%s] (allowed: %s)", key, section, allowed);
+    }
+    /* Every other section is a lab-file section: the same registry. */
+    char where[300];
+    snprintf(where, sizeof where, "%s:%d: ", c->file, c->line);
+    if (dl_params_set(&c->sc.params, section, key, value, where, &c->err) != DL_OK) {
+        c->failed = 1;
+        return 0;
+    }
+    return 1;
+}
+
+static dl_status contradiction(scene_ctx *c, int line, const char *msg)
+{
+    if (line > 0)
+        return dl_fail(&c->err, DL_EINVAL, "%s:%d: %s", c->file, line, msg);
+    return dl_fail(&c->err, DL_EINVAL, "%s: %s", c->file, msg);
+}
+
+/* Cross-key checks once the whole file is read. */
+static dl_status check_scene(scene_ctx *c)
+{
+    dl_scene *sc = &c->sc;
+    char msg[512];
+    if (sc->geometry == DL_GEOMETRY_RING) {
+        double N = sc->ring_wavelengths;
+        if (N == 0.0) {
+            N = 2.0 * M_PI * sc->params.channel_radius_mm / sc->params.wavelength_mm;
+            if (fabs(N - nearbyint(N)) > 1e-9) {
+                double Nr = fmax(1.0, nearbyint(N));
+                snprintf(msg, sizeof msg,
+                         "geometry = ring: the channel (radius %g mm) holds %.4f wavelengths of "
+                         "%g mm, not a whole number; set [physics] ring_wavelengths = %.0f "
+                         "(wavelength %.4f mm) or adjust [channel] channel_radius_mm to %.4f mm",
+                         sc->params.channel_radius_mm, N, sc->params.wavelength_mm, Nr,
+                         2.0 * M_PI * sc->params.channel_radius_mm / Nr,
+                         Nr * sc->params.wavelength_mm / (2.0 * M_PI));
+                return contradiction(c, c->line_geometry, msg);
+            }
+            sc->ring_wavelengths = nearbyint(N);
+        } else if (N != floor(N)) {
+            snprintf(msg, sizeof msg,
+                     "[physics] ring_wavelengths = %g: a ring must hold a whole number of "
+                     "wavelengths",
+                     N);
+            return contradiction(c, c->line_ring, msg);
+        } else {
+            /* The ring is the printed channel: N wavelengths must go round
+             * its centreline (to 0.01 mm, a tenth of a print layer). */
+            double circ = 2.0 * M_PI * sc->params.channel_radius_mm;
+            if (fabs(N * sc->params.wavelength_mm - circ) > 0.01) {
+                snprintf(msg, sizeof msg,
+                         "[physics] ring_wavelengths = %g of wavelength_mm = %g make %.3f mm, "
+                         "but the channel centreline (radius %g mm) is %.3f mm: set [bath] "
+                         "wavelength_mm = %.7f or [channel] channel_radius_mm = %.4f",
+                         N, sc->params.wavelength_mm, N * sc->params.wavelength_mm,
+                         sc->params.channel_radius_mm, circ, circ / N,
+                         N * sc->params.wavelength_mm / (2.0 * M_PI));
+                return contradiction(c, c->line_ring, msg);
+            }
+        }
+    } else if (sc->ring_wavelengths != 0.0) {
+        return contradiction(c, c->line_ring,
+                             "[physics] ring_wavelengths needs geometry = ring");
+    }
+    if ((sc->restitution_normal >= 0.0 || sc->restitution_tangential >= 0.0) &&
+        sc->law != DL_LAW_CLASSIC)
+        return contradiction(c, c->line_restitution,
+                             "[physics] constant restitution coefficients need law = classic "
+                             "(the paper law uses the Weber-number fits)");
+    if ((sc->restitution_normal >= 0.0) != (sc->restitution_tangential >= 0.0))
+        return contradiction(c, c->line_restitution,
+                             "[physics] give both restitution_normal and restitution_tangential, "
+                             "or neither");
+    if (sc->drag && !(sc->params.air_viscosity_kg_mm_s > 0.0))
+        return contradiction(c, c->line_drag,
+                             "[physics] drag = on needs [air] air_viscosity_kg_mm_s > 0");
+    switch (sc->preset) {
+    case DL_PRESET_PAPER:
+    case DL_PRESET_FAST:
+    case DL_PRESET_EXACT: {
+        const char *want = sc->preset == DL_PRESET_PAPER ? "paper" : "certified";
+        if (c->line_solver && strcmp(sc->solver, want) != 0) {
+            snprintf(msg, sizeof msg,
+                     "[numerics] solver = %s contradicts preset = %s (which means solver = %s)",
+                     sc->solver, dl_scene_preset_name(sc->preset), want);
+            return contradiction(c, c->line_solver, msg);
+        }
+        snprintf(sc->solver, sizeof sc->solver, "%s", want);
+        if (sc->preset != DL_PRESET_PAPER)
+            sc->params.solver_tolerance = sc->preset == DL_PRESET_FAST ? 1e-6 : 1e-12;
+        break;
+    }
+    case DL_PRESET_NONE: break;
+    }
+    if (strcmp(sc->solver, "paper") != 0 && strcmp(sc->solver, "certified") != 0) {
+        snprintf(msg, sizeof msg, "[numerics] solver = '%s': allowed paper, certified", sc->solver);
+        return contradiction(c, c->line_solver, msg);
+    }
+    if (sc->shadowing == DL_SHADOW_STICK && strcmp(sc->solver, "certified") != 0)
+        return contradiction(c, c->line_shadowing,
+                             "[physics] shadowing = stick (analytic sticking) needs the certified "
+                             "solver: set [numerics] preset = exact or fast");
+    if ((sc->outputs & (DL_OUT_HISTOGRAM | DL_OUT_VELOCITY)) && !(sc->velocity_rate_hz > 0.0))
+        return contradiction(c, c->line_rate ? c->line_rate : c->line_statistics,
+                             "[outputs] a velocity histogram or velocity statistics need "
+                             "velocity sampling: velocity_rate_hz must be > 0");
+    if ((sc->outputs & DL_OUT_SWEEP) && !(sc->sweep_step > 0.0))
+        return contradiction(c, c->line_statistics,
+                             "[outputs] statistics = sweep needs [ensemble] sweep = FROM:TO:STEP");
+    if (!(sc->outputs & DL_OUT_SWEEP) && sc->sweep_step > 0.0)
+        return contradiction(c, c->line_sweep,
+                             "[ensemble] sweep is given but [outputs] statistics has no sweep");
+    if ((sc->outputs & DL_OUT_DIFFUSION) && sc->starts < 2)
+        return contradiction(c, c->line_statistics,
+                             "[outputs] diffusion needs an ensemble: [ensemble] starts >= 2");
+    if ((sc->outputs & DL_OUT_IMPACTS) && sc->starts != 1)
+        return contradiction(c, c->line_statistics,
+                             "[outputs] impacts lists one trajectory: [ensemble] starts = 1");
+    if (!sc->wave)
+        sc->params.wave_coupling_mm = 0.0; /* no Faraday wave whatever the forcing */
+    dl_err verr;
+    if (dl_params_validate(&sc->params, &verr) != DL_OK)
+        return dl_fail(&c->err, DL_EINVAL, "%s: %s", c->file, verr.msg);
+    return DL_OK;
+}
+
+static dl_status finish(scene_ctx *c, int rc, dl_scene *out, dl_err *err)
+{
+    dl_status s;
+    if (rc == -1)
+        s = dl_fail(&c->err, DL_EIO, "%s: cannot open the scene file", c->file);
+    else if (rc == -2)
+        s = dl_fail(&c->err, DL_ENOMEM, "%s: out of memory", c->file);
+    else if (rc > 0 && !c->failed)
+        s = dl_fail(&c->err, DL_EINVAL,
+                    "%s:%d: not an INI line (expected '[section]' or 'key = value')", c->file, rc);
+    else if (rc > 0)
+        s = DL_EINVAL;
+    else
+        s = check_scene(c);
+    if (s != DL_OK) {
+        if (err)
+            *err = c->err;
+        return s;
+    }
+    *out = c->sc;
+    return DL_OK;
+}
+
+static void ctx_init(scene_ctx *c, const char *file)
+{
+    memset(c, 0, sizeof *c);
+    dl_scene_default(&c->sc);
+    c->file = file;
+    snprintf(c->sc.source, sizeof c->sc.source, "%s", file);
+}
+
+dl_status dl_scene_load(const char *path, dl_scene *sc, dl_err *err)
+{
+    scene_ctx *c = malloc(sizeof *c);
+    if (!c)
+        return dl_fail(err, DL_ENOMEM, "out of memory");
+    ctx_init(c, path);
+    int rc = dl_ini_parse_file(path, on_key, c);
+    dl_status s = finish(c, rc, sc, err);
+    free(c);
+    return s;
+}
+
+dl_status dl_scene_load_string(const char *text, const char *name, dl_scene *sc, dl_err *err)
+{
+    scene_ctx *c = malloc(sizeof *c);
+    if (!c)
+        return dl_fail(err, DL_ENOMEM, "out of memory");
+    ctx_init(c, name);
+    int rc = dl_ini_parse_string(text, on_key, c);
+    dl_status s = finish(c, rc, sc, err);
+    free(c);
+    return s;
+}
+
+/* ---- built-in scenes -------------------------------------------------- */
+
+static const dl_builtin_scene builtins[] = {
+    {"erratic", "the paper's erratic regime, gamma/gamma_F = 1.047: Gaussian velocities, diffusion",
+     "[scene]\nname = erratic\ndescription = erratic motion at gamma/gamma_F = 1.047 (paper mode)\n"
+     "[bath]\ngamma_ratio = 1.047\n[numerics]\npreset = paper\n"
+     "[ensemble]\nstarts = 300\nx0_step = 0.0033333333333333335\nT_max = 80\n"
+     "[outputs]\nstatistics = velocity, histogram, diffusion, regimes\nfigures = yes\n"},
+    {"confinement", "transient confinement, gamma/gamma_F = 1.005: lingering near sites, jumps",
+     "[scene]\nname = confinement\ndescription = transient confinement at gamma/gamma_F = 1.005\n"
+     "[bath]\ngamma_ratio = 1.005\n[numerics]\npreset = paper\n"
+     "[ensemble]\nstarts = 30\nx0_step = 0.0333333333333333333\nT_max = 400\n"
+     "[outputs]\nstatistics = trajectories, regimes\nfigures = yes\n"},
+    {"histogram", "the paper's velocity histogram: 299 starts x0 = k/300, T = 80",
+     "[scene]\nname = histogram\ndescription = velocity histogram with its normal fit\n"
+     "[bath]\ngamma_ratio = 1.047\n[numerics]\npreset = paper\n"
+     "[ensemble]\nstarts = 299\nx0_first = 0.0033333333333333335\n"
+     "x0_step = 0.0033333333333333335\nT_max = 80\n"
+     "[outputs]\nstatistics = velocity, histogram\nvelocity_rate_hz = 30\nfigures = yes\n"},
+    {"diffusion", "the paper's diffusion run: 300 starts x0 = k/300, d(t) and D",
+     "[scene]\nname = diffusion\ndescription = d(t) and D from 300 starts\n"
+     "[bath]\ngamma_ratio = 1.047\n[numerics]\npreset = paper\n"
+     "[ensemble]\nstarts = 300\nx0_step = 0.0033333333333333335\nT_max = 80\n"
+     "[outputs]\nstatistics = diffusion\nfigures = yes\n"},
+    {"sweep", "the paper's sweep: D against gamma/gamma_F = 1.000 ... 1.047 (48 values)",
+     "[scene]\nname = sweep\ndescription = D against forcing, 48 values x 300 starts\n"
+     "[numerics]\npreset = paper\n"
+     "[ensemble]\nstarts = 300\nx0_step = 0.0033333333333333335\nT_max = 80\n"
+     "sweep = 1.000:1.047:0.001\n[outputs]\nstatistics = sweep\nfigures = yes\n"},
+    {"bouncing-ball", "first lesson: a flat bath (no wave), a ball bouncing with constant restitution",
+     "[scene]\nname = bouncing-ball\ndescription = flat bath below threshold, classic law, "
+     "constant restitution\n[bath]\ngamma_ratio = 0.9\n"
+     "[physics]\nwave = off\nlaw = classic\nrestitution_normal = 0.8\n"
+     "restitution_tangential = 1\n[numerics]\npreset = exact\n"
+     "[ensemble]\nstarts = 1\nx0_first = 0.25\nT_max = 40\n"
+     "[outputs]\nstatistics = impacts, trajectories\nfigures = yes\n"},
+    {"ring", "the paper's channel as a ring of 88 wavelengths (lambda = 4.7338 mm)",
+     "[scene]\nname = ring\ndescription = the annular channel of radius 66.3 mm as a periodic "
+     "ring\n[bath]\ngamma_ratio = 1.047\nwavelength_mm = 4.7338089"
+     "\n[physics]\ngeometry = ring\nring_wavelengths = 88\n[numerics]\npreset = paper\n"
+     "[ensemble]\nstarts = 300\nx0_step = 0.0033333333333333335\nT_max = 80\n"
+     "[outputs]\nstatistics = velocity, diffusion, regimes\nfigures = yes\n"},
+};
+
+const dl_builtin_scene *dl_scene_builtins(size_t *count)
+{
+    *count = sizeof builtins / sizeof builtins[0];
+    return builtins;
+}
+
+const dl_builtin_scene *dl_scene_builtin(const char *name)
+{
+    for (size_t i = 0; i < sizeof builtins / sizeof builtins[0]; i++)
+        if (strcmp(builtins[i].name, name) == 0)
+            return &builtins[i];
+    return NULL;
+}
