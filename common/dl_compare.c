@@ -488,7 +488,16 @@ static void verdict(dl_compare_result *r, const dl_compare_config *c)
             r->gamma_ratio, s->obs, s->sim_lo, s->sim_hi);
         if (isfinite(D->obs))
             say(r, ", D = %.3g lambda_F^2/T_F (model %.3g to %.3g)", D->obs, D->sim_lo, D->sim_hi);
-        say(r, "; no test rejects at the %.0f %% level.", 100 * c->alpha);
+        int outside = 0;
+        for (int k = 0; k < DL_CMP_NSTATS; k++)
+            outside += isfinite(r->stat[k].obs) &&
+                       (r->stat[k].obs < r->stat[k].sim_lo || r->stat[k].obs > r->stat[k].sim_hi);
+        say(r, "; no test rejects (each at %.3g %%, so that the %d together keep a %.0f %% false "
+            "alarm rate)%s.",
+            100 * a, DL_CMP_NSTATS, 100 * c->alpha,
+            outside ? "; a value just outside its 95 % range happens by chance in one "
+                      "recording in five (four statistics at 95 %% each)"
+                    : "");
     }
 }
 
