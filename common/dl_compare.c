@@ -496,7 +496,7 @@ static void verdict(dl_compare_result *r, const dl_compare_config *c)
             "alarm rate)%s.",
             100 * a, DL_CMP_NSTATS, 100 * c->alpha,
             outside ? "; a value just outside its 95 % range happens by chance in one "
-                      "recording in five (four statistics at 95 %% each)"
+                      "recording in five (four statistics at 95 % each)"
                     : "");
     }
 }
