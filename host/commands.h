@@ -18,5 +18,8 @@ extern const dl_command cmd_diffusion;
 extern const dl_command cmd_sweep;
 extern const dl_command cmd_regimes;
 extern const dl_command cmd_figures;
+extern const dl_command cmd_calibrate;
+extern const dl_command cmd_observe;
+extern const dl_command cmd_compare;
 
 #endif

@@ -21,6 +21,9 @@ const dl_command *const dl_commands[] = {
     &cmd_sweep,
     &cmd_regimes,
     &cmd_figures,
+    &cmd_calibrate,
+    &cmd_observe,
+    &cmd_compare,
     NULL,
 };
 

@@ -1,0 +1,274 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* droplab calibrate --accel FILE --level L: the shaker's gain from an
+ * accelerometer recording of the dish (see dl_accel.h for the method). */
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "commands.h"
+#include "dl_accel.h"
+#include "dl_io.h"
+#include "dl_lab.h"
+
+static void help(void)
+{
+    printf("usage: droplab calibrate --accel FILE [--level L] [--axis x|y|z|auto]\n"
+           "                         [--scale S] [--lab FILE [--update [--force]]] [--json]\n\n"
+           "Fits the acceleration of the dish at the drive frequency ([bath] frequency_hz of\n"
+           "the lab file, 80 Hz by default) from an accelerometer recording, using the\n"
+           "recorded timestamps, so phones sampling below twice the drive frequency work.\n"
+           "Gravity (the constant) is removed; the peak acceleration is reported in g with\n"
+           "its standard error, with the harmonics and the horizontal-to-vertical ratio,\n"
+           "and every reason the data may not be trusted.\n\n"
+           "  --accel FILE   phyphox CSV or zip export, a CSV with a time column and\n"
+           "                 acceleration column(s) (units from the header: m/s^2, mm/s^2\n"
+           "                 or g; time in s or ms), or a WAV/FLAC sound file (needs --scale)\n"
+           "  --level L      the drive level of the recording (fraction of full scale,\n"
+           "                 0 < L <= %g): gives the gain in g per unit level\n"
+           "  --axis A       the vertical axis: x, y, z or auto (default auto: the axis\n"
+           "                 shaking most at the drive frequency)\n"
+           "  --scale S      sound files: acceleration in g at full-scale sample 1.0\n"
+           "  --lab FILE     lab file: frequency, gravity (and where --update writes)\n"
+           "  --update       store [shaker] gain_g_per_level = g/level in the lab file\n"
+           "                 (atomically); refused when the data cannot be trusted\n"
+           "  --force        update even so\n"
+           "  --json         the result as one JSON object on standard output (the report\n"
+           "                 then goes to standard error)\n"
+           "  --help         this text\n",
+           DL_LEVEL_CEILING);
+}
+
+typedef struct cal_opts {
+    const char *accel, *lab, *scale_text;
+    double level, scale;
+    int axis, update, force, json;
+} cal_opts;
+
+static const char *fmt_g(char *buf, size_t n, double a_m_s2, double sd_m_s2, double g)
+{
+    snprintf(buf, n, "%.4g +- %.2g g", a_m_s2 / g, sd_m_s2 / g);
+    return buf;
+}
+
+static void jnum(const char *key, double v, const char *after)
+{
+    char b[32];
+    printf("\"%s\": %s%s", key, isfinite(v) ? dl_format_double(b, sizeof b, v) : "null", after);
+}
+
+static void jstr(const char *key, const char *v, const char *after)
+{
+    printf("\"%s\": \"", key);
+    for (const char *c = v; *c; c++) {
+        if (*c == '"' || *c == '\\')
+            printf("\\%c", *c);
+        else if (*c == '\n')
+            printf("\\n");
+        else if ((unsigned char)*c >= 0x20)
+            putchar(*c);
+    }
+    printf("\"%s", after);
+}
+
+static void print_json(const cal_opts *o, const dl_accel_series *s, const dl_accel_report *r,
+                       double g, double gain, double gain_sd)
+{
+    const dl_accel_fit *v = &r->fit[r->vertical];
+    printf("{");
+    jstr("file", o->accel, ", ");
+    jstr("source", s->source, ", ");
+    printf("\"samples\": %zu, ", s->n);
+    jnum("duration_s", r->duration_s, ", ");
+    jnum("rate_hz", r->rate_hz, ", ");
+    jnum("jitter_s", r->jitter_s, ", ");
+    jnum("frequency_hz", r->f_hz, ", ");
+    printf("\"vertical_axis\": \"%c\", ", 'x' + r->vertical);
+    jnum("gravity_offset_m_per_s2", v->offset_m_s2, ", ");
+    jnum("peak_g", r->peak_g, ", ");
+    jnum("peak_sd_g", r->peak_sd_g, ", ");
+    printf("\"harmonics\": [");
+    for (int k = 0; k < DL_ACCEL_HARMONICS; k++) {
+        printf("%s{\"k\": %d, \"fitted\": %s, ", k ? ", " : "", k + 1,
+               v->fitted[k] ? "true" : "false");
+        jnum("alias_hz", v->alias_hz[k], ", ");
+        jnum("peak_g", v->amp_m_s2[k] / g, ", ");
+        jnum("peak_sd_g", v->amp_sd_m_s2[k] / g, ", ");
+        jstr("why_not", v->fitted[k] ? "" : v->why[k], "}");
+    }
+    printf("], ");
+    jnum("horizontal_to_vertical", r->h_to_v, ", ");
+    jnum("horizontal_to_vertical_sd", r->h_to_v_sd, ", ");
+    jnum("residual_sd_m_per_s2", v->resid_sd_m_s2, ", ");
+    jnum("level", o->level > 0 ? o->level : (double)NAN, ", ");
+    jnum("gain_g_per_level", gain, ", ");
+    jnum("gain_sd_g_per_level", gain_sd, ", ");
+    printf("\"trusted\": %s, ", (r->flags & ~(unsigned)DL_ACCEL_LOW_RATE) ? "false" : "true");
+    jstr("warnings", r->warnings, "}\n");
+}
+
+static int calibrate(const cal_opts *o)
+{
+    dl_params p;
+    if (cli_params("calibrate", o->lab, NULL, &p))
+        return 1;
+    double g = p.gravity_mm_s2 / 1000.0; /* m/s^2, the g the lab file's accelerations use */
+    dl_accel_read_opts ro = {o->scale, g};
+    dl_accel_series s;
+    dl_err err;
+    if (dl_accel_read(o->accel, &ro, &s, &err) != DL_OK) {
+        cli_error("calibrate", "%s", err.msg);
+        return 1;
+    }
+    dl_accel_report r;
+    if (dl_accel_analyse(&s, p.frequency_hz, o->axis, g, &r, &err) != DL_OK) {
+        cli_error("calibrate", "%s: %s", o->accel, err.msg);
+        dl_accel_free(&s);
+        return 1;
+    }
+    const dl_accel_fit *v = &r.fit[r.vertical];
+    /* with --json the readable report goes to stderr, the object to stdout */
+    FILE *out = o->json ? stderr : stdout;
+    char b1[64];
+    fprintf(out, "droplab calibrate: %s (%s)\n", o->accel, s.source);
+    if (s.notes[0])
+        fprintf(out, "  read: %s\n", s.notes);
+    fprintf(out, "  %zu samples over %.4g s, mean rate %.5g Hz, timestamps scatter by %.3g ms\n",
+           s.n, r.duration_s, r.rate_hz, 1e3 * r.jitter_s);
+    if (r.flags & DL_ACCEL_LOW_RATE)
+        fprintf(out, "  the %.5g Hz drive is sampled below %.5g Hz and shows aliased at %.4g Hz: the "
+               "fit at %.5g Hz on the recorded timestamps recovers it\n",
+               r.f_hz, 2 * r.f_hz, v->alias_hz[0], r.f_hz);
+    fprintf(out, "  vertical axis %c ('%s'%s): gravity + offset %.5g +- %.2g m/s^2, removed\n",
+           'x' + r.vertical, s.axis_name[r.vertical], o->axis < 0 ? ", shaking most" : "",
+           v->offset_m_s2, v->offset_sd_m_s2);
+    fprintf(out, "  peak acceleration at %.5g Hz: %.5g +- %.2g g (%.5g +- %.2g m/s^2)\n", r.f_hz,
+           r.peak_g, r.peak_sd_g, v->amp_m_s2[0], v->amp_sd_m_s2[0]);
+    for (int k = 1; k < DL_ACCEL_HARMONICS; k++) {
+        if (v->fitted[k])
+            fprintf(out, "  harmonic %d (%.5g Hz): %s, %.3g %% of the fundamental%s\n", k + 1,
+                   (k + 1) * r.f_hz, fmt_g(b1, sizeof b1, v->amp_m_s2[k], v->amp_sd_m_s2[k], g),
+                   100 * v->amp_m_s2[k] / v->amp_m_s2[0],
+                   k == 1 && !v->fitted[2] && fabs(v->alias_hz[2] - v->alias_hz[1]) < 1.0 / r.duration_s
+                       ? " (includes any 3rd harmonic, aliased onto it)"
+                       : "");
+        else
+            fprintf(out, "  harmonic %d (%.5g Hz): not fitted: %s\n", k + 1, (k + 1) * r.f_hz,
+                   v->why[k]);
+    }
+    if (!isnan(r.h_to_v)) {
+        fprintf(out, "  horizontal / vertical at %.5g Hz: %.3g +- %.2g (", r.f_hz, r.h_to_v, r.h_to_v_sd);
+        const char *sep = "";
+        for (int k = 0; k < 3; k++)
+            if (r.have[k] && k != r.vertical) {
+                fprintf(out, "%s%c %s", sep, 'x' + k,
+                       fmt_g(b1, sizeof b1, r.fit[k].amp_m_s2[0], r.fit[k].amp_sd_m_s2[0], g));
+                sep = ", ";
+            }
+        fprintf(out, ")%s\n", r.h_to_v > 0.1 ? ": the dish rocks; check the mounting" : "");
+    }
+    fprintf(out, "  residual noise %.3g m/s^2 (standard deviation after the fit)\n", v->resid_sd_m_s2);
+    double gain = NAN, gain_sd = NAN;
+    if (o->level > 0) {
+        gain = r.peak_g / o->level;
+        gain_sd = r.peak_sd_g / o->level;
+        fprintf(out, "  gain at level %.4g: %.6g +- %.2g g per unit level", o->level, gain, gain_sd);
+        if (p.threshold_g > 0)
+            fprintf(out, " (Faraday threshold %.4g g at level %.4g)", p.threshold_g, p.threshold_g / gain);
+        fprintf(out, "\n");
+    }
+    fprintf(out, "  note: a phone (or sensor) on the dish adds its mass and loads the shaker; the dish\n"
+           "        alone may shake harder at the same level.  Use the lightest sensor, or check\n"
+           "        the result against the Faraday-threshold calibration.\n");
+    unsigned distrust = r.flags & ~(unsigned)DL_ACCEL_LOW_RATE;
+    if (distrust)
+        fprintf(out, "  CAUTION, the data cannot be fully trusted:\n");
+    for (const char *line = r.warnings; *line;) {
+        const char *nl = strchr(line, '\n');
+        int len = nl ? (int)(nl - line) : (int)strlen(line);
+        fprintf(out, "    - %.*s\n", len, line);
+        line += len + (nl ? 1 : 0);
+    }
+    if (!distrust)
+        fprintf(out, "  trust: rate, length, timestamps and range are fine\n");
+    if (o->json)
+        print_json(o, &s, &r, g, gain, gain_sd);
+    dl_accel_free(&s);
+
+    if (o->update) {
+        if (distrust && !o->force) {
+            cli_error("calibrate", "%s not updated: the data cannot be trusted (see CAUTION "
+                      "above); --force stores the gain anyway", o->lab);
+            return 1;
+        }
+        char num[32];
+        dl_format_double(num, sizeof num, gain);
+        if (dl_lab_update(o->lab, "shaker", "gain_g_per_level", num, &err) != DL_OK) {
+            cli_error("calibrate", "%s", err.msg);
+            return 1;
+        }
+        fprintf(out, "  stored [shaker] gain_g_per_level = %s in %s\n", num, o->lab);
+    }
+    return 0;
+}
+
+static int run(int argc, char **argv)
+{
+    static const struct option opts[] = {
+        {"accel", required_argument, 0, 'a'}, {"level", required_argument, 0, 'L'},
+        {"axis", required_argument, 0, 'x'},  {"scale", required_argument, 0, 's'},
+        {"lab", required_argument, 0, 'l'},   {"update", no_argument, 0, 'u'},
+        {"force", no_argument, 0, 'f'},       {"json", no_argument, 0, 'j'},
+        {"help", no_argument, 0, 'h'},
+        {0, 0, 0, 0}};
+    cal_opts o = {.axis = -1};
+    int c;
+    optind = 1;
+    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+        switch (c) {
+        case 'a': o.accel = optarg; break;
+        case 'L':
+            if (cli_double("calibrate", "--level", optarg, 1e-6, DL_LEVEL_CEILING, &o.level))
+                return 2;
+            break;
+        case 'x':
+            if (strcmp(optarg, "auto") == 0)
+                o.axis = -1;
+            else if (strlen(optarg) == 1 && optarg[0] >= 'x' && optarg[0] <= 'z')
+                o.axis = optarg[0] - 'x';
+            else {
+                cli_error("calibrate", "--axis: '%s' is not an axis (allowed x, y, z, auto)",
+                          optarg);
+                return 2;
+            }
+            break;
+        case 's':
+            if (cli_double("calibrate", "--scale", optarg, 1e-9, 1e6, &o.scale))
+                return 2;
+            break;
+        case 'l': o.lab = optarg; break;
+        case 'u': o.update = 1; break;
+        case 'f': o.force = 1; break;
+        case 'j': o.json = 1; break;
+        case 'h': help(); return 0;
+        default: return cli_usage_error(argv[0]);
+        }
+    }
+    if (optind < argc) {
+        cli_error("calibrate", "unexpected argument '%s'", argv[optind]);
+        return 2;
+    }
+    if (!o.accel) {
+        cli_error("calibrate", "--accel FILE is required (the accelerometer recording)");
+        return 2;
+    }
+    if (o.update && (!o.lab || !(o.level > 0))) {
+        cli_error("calibrate", "--update needs --lab FILE (where to store) and --level L (the "
+                  "drive level of the recording)");
+        return 2;
+    }
+    return calibrate(&o);
+}
+
+const dl_command cmd_calibrate = {"calibrate", "shaker gain from an accelerometer recording", run};
