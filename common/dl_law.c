@@ -4,6 +4,8 @@
  * of the moving surface. */
 #include "dl_model.h"
 
+#include "dl_named.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -87,18 +89,12 @@ static const dl_law *const laws[] = {&dl_law_paper, &dl_law_classic};
 
 const dl_law *dl_law_find(const char *name)
 {
-    for (size_t i = 0; i < sizeof laws / sizeof laws[0]; i++)
-        if (strcmp(laws[i]->name, name) == 0)
-            return laws[i];
-    return NULL;
+    return dl_named_find((const void *const *)laws, sizeof laws / sizeof laws[0], name);
 }
 
 void dl_law_list(char *buf, size_t size)
 {
-    size_t used = 0;
-    buf[0] = '\0';
-    for (size_t i = 0; i < sizeof laws / sizeof laws[0] && used < size; i++)
-        used += (size_t)snprintf(buf + used, size - used, "%s%s", i ? ", " : "", laws[i]->name);
+    dl_named_list((const void *const *)laws, sizeof laws / sizeof laws[0], buf, size);
 }
 
 dl_status dl_model_impact(const dl_model *m, const dl_launch *L, double t_star, int first,

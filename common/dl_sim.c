@@ -2,6 +2,8 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_sim.h"
 
+#include "dl_named.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -56,18 +58,12 @@ static const dl_solver *const solvers[] = {&dl_solver_paper, &dl_solver_certifie
 
 const dl_solver *dl_solver_find(const char *name)
 {
-    for (size_t i = 0; i < sizeof solvers / sizeof solvers[0]; i++)
-        if (strcmp(solvers[i]->name, name) == 0)
-            return solvers[i];
-    return NULL;
+    return dl_named_find((const void *const *)solvers, sizeof solvers / sizeof solvers[0], name);
 }
 
 void dl_solver_list(char *buf, size_t size)
 {
-    size_t used = 0;
-    buf[0] = '\0';
-    for (size_t i = 0; i < sizeof solvers / sizeof solvers[0] && used < size; i++)
-        used += (size_t)snprintf(buf + used, size - used, "%s%s", i ? ", " : "", solvers[i]->name);
+    dl_named_list((const void *const *)solvers, sizeof solvers / sizeof solvers[0], buf, size);
 }
 
 void dl_sim_start(dl_sim *s, const dl_model *m, const dl_solver *solver, double x0, dl_time T0)
