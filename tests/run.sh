@@ -18,6 +18,8 @@ for t in "$BUILD"/tests/test_* tests/test_*.sh; do
     [ -e "$t" ] || continue
     case "$t" in *.d) continue ;; esac
     name=$(basename "$t")
+    # a binary whose source is gone (a renamed test) is stale: skip it
+    [[ "$t" == *.sh ]] || [ -f "tests/$name.c" ] || continue
     start=$EPOCHREALTIME
     if [[ "$t" == *.sh ]]; then cmd=(bash "$t"); else cmd=("$t"); fi
     if "${cmd[@]}" >"$log/$name.out" 2>&1; then

@@ -10,8 +10,11 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "dl_accel.h"
 #include "dl_io.h"
 #include "dl_lab.h"
+#include "dl_observe.h"
+#include "dl_table.h"
 #include "test_util.h"
 
 static char dir[64];
@@ -73,10 +76,52 @@ static void test_decimal_point_under_a_comma_locale(void **state)
     assert_int_equal(found, 1);
 }
 
+/* The lab readers (tables, Tracker, phyphox): a '.' file still reads with
+ * '.', a decimal-comma file by its own detection, never by the locale. */
+static void test_readers_ignore_the_process_locale(void **state)
+{
+    (void)state;
+    if (strcmp(localeconv()->decimal_point, ",") != 0) {
+        print_message("no de_DE.UTF-8 (localedef or the locales package missing): skipped\n");
+        skip();
+    }
+    double v;
+    assert_int_equal(dl_table_parse_number("1.25E-2", 0, &v), 0);
+    assert_true(v == 0.0125);
+    assert_int_equal(dl_table_parse_number("1,25E-2", 1, &v), 0);
+    assert_true(v == 0.0125);
+    assert_int_not_equal(dl_table_parse_number("1,25", 0, &v), 0);
+
+    static const char tracker[] = "mass_A\nt\tx\n0.0\t1.5\n0.1\t2.5\n0.2\t3.5\n";
+    dl_observe_opts o;
+    dl_observe_opts_default(&o);
+    o.length = DL_LEN_MM;
+    dl_obs obs;
+    dl_err err;
+    assert_ok(dl_observe_parse(tracker, strlen(tracker), "t.txt", &o, &obs, &err), err);
+    assert_false(obs.decimal_comma);
+    assert_true(obs.x_mm[1] == 2.5 && obs.t_s[2] == 0.2);
+    dl_obs_free(&obs);
+    static const char comma[] = "mass_A\nt;x\n0,0;1,5\n0,1;2,5\n0,2;3,5\n";
+    assert_ok(dl_observe_parse(comma, strlen(comma), "c.txt", &o, &obs, &err), err);
+    assert_true(obs.decimal_comma);
+    assert_true(obs.x_mm[1] == 2.5 && obs.t_s[2] == 0.2);
+    dl_obs_free(&obs);
+
+    static const char phyphox[] = "\"Time (s)\",\"Acceleration z (m/s^2)\"\n"
+                                  "1.0E-2,9.81\n2.0E-2,9.5\n3.0E-2,10.1\n";
+    dl_accel_read_opts ro = {0, 9.81};
+    dl_accel_series s;
+    assert_ok(dl_accel_parse_csv(phyphox, strlen(phyphox), "p.csv", &ro, &s, &err), err);
+    assert_true(s.t[1] == 0.02 && s.a[2][2] == 10.1);
+    dl_accel_free(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_decimal_point_under_a_comma_locale),
+        cmocka_unit_test(test_readers_ignore_the_process_locale),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
