@@ -80,14 +80,21 @@ void dl_plan_explain(const dl_scene *sc, const dl_plan *plan, FILE *fp)
              "R* along the surface normal: contact at Psi + R* sqrt(1 + slope^2) (tangent-plane "
              "approximation)");
     if (plan->ring_wavelengths > 0.0) {
-        snprintf(buf, sizeof buf, "ring of %g wavelengths (%.4g mm round)", plan->ring_wavelengths,
-                 plan->ring_wavelengths * sc->params.wavelength_mm);
+        snprintf(buf, sizeof buf,
+                 "ring of %g wavelengths (%.4g mm round): the line's dynamics (the bath has a "
+                 "period of one wavelength), positions in trajectories and impacts reported "
+                 "modulo the ring",
+                 plan->ring_wavelengths, plan->ring_wavelengths * sc->params.wavelength_mm);
         line(fp, "geometry", buf);
     } else {
         line(fp, "geometry", "the unbounded line");
     }
-    snprintf(buf, sizeof buf, "%s%s", sc->solver,
-             sc->preset != DL_PRESET_NONE ? " (preset)" : "");
+    if (strcmp(sc->solver, "paper") == 0)
+        snprintf(buf, sizeof buf, "paper: steps of %g T_F, bisection to %g Y%s", sc->params.dt_TF,
+                 sc->params.tolerance_Y, sc->preset != DL_PRESET_NONE ? " (preset)" : "");
+    else
+        snprintf(buf, sizeof buf, "%s, tolerance %g T_F%s", sc->solver,
+                 sc->params.solver_tolerance, sc->preset != DL_PRESET_NONE ? " (preset)" : "");
     line(fp, "contact solver", buf);
     snprintf(buf, sizeof buf, "%ld start(s), T = %g T_F (%.4g s)", sc->starts, sc->T_max,
              dl_T_to_s(&sc->params, sc->T_max));
@@ -108,14 +115,18 @@ void dl_plan_explain(const dl_scene *sc, const dl_plan *plan, FILE *fp)
         line(fp, "Faraday wave", sc->wave ? "A* = 0 at or below threshold: no wave evaluations"
                                           : "wave = off: no wave evaluations");
     if (!plan->horizontal)
-        line(fp, "horizontal motion", "a flat bath gives no sideways kick: x stays x0");
+        line(fp, "horizontal motion", "a flat bath gives no sideways kick: x stays x0 and no "
+                                      "x-dependent surface term is evaluated");
     if (!plan->drag) {
         snprintf(buf, sizeof buf, "dropped, as in the paper (here nu* = %.3g)",
                  dl_drag_rate(&sc->params));
         line(fp, "air drag", buf);
     }
     if (!plan->paths)
-        line(fp, "paths", "no figure or list needs them: memory does not grow with T");
+        line(fp, "paths", plan->displacements
+                              ? "kept only with --out, for the dispersion figure; otherwise "
+                                "memory does not grow with T"
+                              : "no figure or list needs them: memory does not grow with T");
     if (!plan->samples)
         line(fp, "velocity samples", "no velocity output");
     if (!plan->displacements)

@@ -2,6 +2,7 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_scene.h"
 
+#include "dl_hardware.h"
 #include "dl_ini.h"
 
 #include <math.h>
@@ -82,6 +83,7 @@ typedef struct scene_ctx {
     int line;          /* line being parsed */
     int failed;
     dl_err err;
+    int line_starts, line_x0_step, line_tol;
     int line_law, line_restitution, line_shadowing, line_drag, line_offset, line_geometry, line_ring,
         line_solver, line_preset, line_statistics, line_rate, line_sweep;
 } scene_ctx;
@@ -212,10 +214,10 @@ static const scene_key scene_keys[] = {
     {"numerics", "preset", K_ENUM, AT(preset), preset_names, 0, 0, 0, LINE(line_preset)},
     {"numerics", "solver", K_TEXT, AT(solver), NULL, 0, 0, sizeof(((dl_scene *)0)->solver),
      LINE(line_solver)},
-    {"ensemble", "starts", K_LONG, AT(starts), NULL, 1.0, 1e6, 0, NO_LINE},
+    {"ensemble", "starts", K_LONG, AT(starts), NULL, 1.0, 1e6, 0, LINE(line_starts)},
     {"ensemble", "T_max", K_NUMBER, AT(T_max), NULL, 1e-6, 1e9, 0, NO_LINE},
     {"ensemble", "x0_first", K_NUMBER, AT(x0_first), NULL, -1e6, 1e6, 0, NO_LINE},
-    {"ensemble", "x0_step", K_NUMBER, AT(x0_step), NULL, -1e3, 1e3, 0, NO_LINE},
+    {"ensemble", "x0_step", K_NUMBER, AT(x0_step), NULL, -1e3, 1e3, 0, LINE(line_x0_step)},
     {"ensemble", "seed", K_ULONG, AT(seed), NULL, 0.0, 4294967295.0, 0, NO_LINE},
     {"ensemble", "sweep", K_SWEEP, 0, NULL, 0, 0, 0, LINE(line_sweep)},
     {"outputs", "statistics", K_OUTPUTS, 0, NULL, 0, 0, 0, LINE(line_statistics)},
@@ -301,6 +303,8 @@ static int on_key(void *user, int line, int indented, const char *section, const
         return fail_at(c, "unknown key '%s' in [%s] (allowed: %s)", key, section, allowed);
     }
     /* Every other section is a lab-file section: the same registry. */
+    if (strcmp(section, "numerics") == 0 && strcmp(key, "solver_tolerance") == 0)
+        c->line_tol = c->line;
     char where[300];
     snprintf(where, sizeof where, "%s:%d: ", c->file, c->line);
     if (dl_params_set(&c->sc.params, section, key, value, where, &c->err) != DL_OK) {
@@ -326,12 +330,14 @@ static dl_status check_scene(scene_ctx *c)
         double N = sc->ring_wavelengths;
         if (N == 0.0) {
             N = 2.0 * M_PI * sc->params.channel_radius_mm / sc->params.wavelength_mm;
-            if (fabs(N - nearbyint(N)) > 1e-9) {
+            /* the same whole-ring tolerance as droplab hardware, so that the
+             * radius its --adjust prints is accepted here */
+            if (fabs(N - nearbyint(N)) > DL_HW_RING_TOL) {
                 double Nr = fmax(1.0, nearbyint(N));
                 snprintf(msg, sizeof msg,
-                         "geometry = ring: the channel (radius %g mm) holds %.4f wavelengths of "
-                         "%g mm, not a whole number; set [physics] ring_wavelengths = %.0f "
-                         "(wavelength %.4f mm) or adjust [channel] channel_radius_mm to %.4f mm",
+                         "geometry = ring: the channel (radius %.10g mm) holds %.4f wavelengths "
+                         "of %.10g mm, not a whole number; set [physics] ring_wavelengths = %.0f "
+                         "(wavelength %.7f mm) or adjust [channel] channel_radius_mm to %.8f mm",
                          sc->params.channel_radius_mm, N, sc->params.wavelength_mm, Nr,
                          2.0 * M_PI * sc->params.channel_radius_mm / Nr,
                          Nr * sc->params.wavelength_mm / (2.0 * M_PI));
@@ -375,6 +381,22 @@ static dl_status check_scene(scene_ctx *c)
     if (sc->drag && !(sc->params.air_viscosity_kg_mm_s > 0.0))
         return contradiction(c, c->line_drag,
                              "[physics] drag = on needs [air] air_viscosity_kg_mm_s > 0");
+    if (sc->starts > 1 && sc->x0_step == 0.0) {
+        snprintf(msg, sizeof msg,
+                 "[ensemble] starts = %ld with x0_step = 0: every start would be the same "
+                 "trajectory; set x0_step (e.g. %.10g for x0 = k/%ld)",
+                 sc->starts, 1.0 / (double)sc->starts, sc->starts);
+        return contradiction(c, c->line_x0_step ? c->line_x0_step : c->line_starts, msg);
+    }
+    if (c->line_tol && (sc->preset == DL_PRESET_FAST || sc->preset == DL_PRESET_EXACT) &&
+        sc->params.solver_tolerance != (sc->preset == DL_PRESET_FAST ? 1e-6 : 1e-12)) {
+        snprintf(msg, sizeof msg,
+                 "[numerics] solver_tolerance = %g contradicts preset = %s (which means %g); "
+                 "drop one of them",
+                 sc->params.solver_tolerance, dl_scene_preset_name((dl_preset_kind)sc->preset),
+                 sc->preset == DL_PRESET_FAST ? 1e-6 : 1e-12);
+        return contradiction(c, c->line_tol, msg);
+    }
     switch (sc->preset) {
     case DL_PRESET_PAPER:
     case DL_PRESET_FAST:
@@ -408,6 +430,15 @@ static dl_status check_scene(scene_ctx *c)
                              "[physics] radius_offset = normal needs the paper solver (the certified "
                              "solver's bounds assume the vertical offset): set [numerics] preset = "
                              "paper");
+    if (strcmp(sc->solver, "certified") == 0 && sc->shadowing != DL_SHADOW_STICK) {
+        /* the certified solver replaces the author's shadowing by analytic
+         * sticking and lift-off: say so, or refuse an explicit other choice */
+        if (c->line_shadowing)
+            return contradiction(c, c->line_shadowing,
+                                 "[physics] the certified solver sticks and lifts off instead "
+                                 "of shadowing: set shadowing = stick, or use preset = paper");
+        sc->shadowing = DL_SHADOW_STICK;
+    }
     if (sc->shadowing == DL_SHADOW_STICK && strcmp(sc->solver, "certified") != 0)
         return contradiction(c, c->line_shadowing,
                              "[physics] shadowing = stick (analytic sticking) needs the certified "
@@ -459,10 +490,14 @@ static dl_status finish(scene_ctx *c, int rc, dl_scene *out, dl_err *err)
     return DL_OK;
 }
 
+static const dl_params *scene_base; /* set only around one load call */
+
 static void ctx_init(scene_ctx *c, const char *file)
 {
     memset(c, 0, sizeof *c);
     dl_scene_default(&c->sc);
+    if (scene_base)
+        c->sc.params = *scene_base;
     c->file = file;
     snprintf(c->sc.source, sizeof c->sc.source, "%s", file);
 }
@@ -499,11 +534,15 @@ static const dl_builtin_scene builtins[] = {
      "[bath]\ngamma_ratio = 1.047\n[numerics]\npreset = paper\n"
      "[ensemble]\nstarts = 300\nx0_step = 0.0033333333333333335\nT_max = 80\n"
      "[outputs]\nstatistics = velocity, histogram, diffusion, regimes\nfigures = yes\n"},
-    {"confinement", "transient confinement, gamma/gamma_F = 1.005: lingering near sites, jumps",
-     "[scene]\nname = confinement\ndescription = transient confinement at gamma/gamma_F = 1.005\n"
-     "[bath]\ngamma_ratio = 1.005\n[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = 30\nx0_step = 0.0333333333333333333\nT_max = 400\n"
-     "[outputs]\nstatistics = trajectories, regimes\nfigures = yes\n"},
+    /* The paper quotes 1.005 for this regime; in paper mode the droplet is
+     * trapped there (99 % of starts at one site for 80 T_F) and transient
+     * confinement shows at 1.012-1.026 (droplab regimes --gamma ...). */
+    {"confinement", "transient confinement, gamma/gamma_F = 1.012: lingering near sites, jumps",
+     "[scene]\nname = confinement\ndescription = transient confinement at gamma/gamma_F = 1.012 "
+     "(the paper quotes 1.005, where paper mode traps the droplet)\n"
+     "[bath]\ngamma_ratio = 1.012\n[numerics]\npreset = paper\n"
+     "[ensemble]\nstarts = 30\nx0_first = 0.0166666666666666667\nx0_step = 0.0333333333333333333\n"
+     "T_max = 400\n[outputs]\nstatistics = trajectories, regimes\nfigures = yes\n"},
     {"histogram", "the paper's velocity histogram: 299 starts x0 = k/300, T = 80",
      "[scene]\nname = histogram\ndescription = velocity histogram with its normal fit\n"
      "[bath]\ngamma_ratio = 1.047\n[numerics]\npreset = paper\n"
@@ -532,7 +571,7 @@ static const dl_builtin_scene builtins[] = {
      "ring\n[bath]\ngamma_ratio = 1.047\nwavelength_mm = 4.7338089"
      "\n[physics]\ngeometry = ring\nring_wavelengths = 88\n[numerics]\npreset = paper\n"
      "[ensemble]\nstarts = 300\nx0_step = 0.0033333333333333335\nT_max = 80\n"
-     "[outputs]\nstatistics = velocity, diffusion, regimes\nfigures = yes\n"},
+     "[outputs]\nstatistics = velocity, diffusion, regimes, trajectories\nfigures = yes\n"},
 };
 
 const dl_builtin_scene *dl_scene_builtins(size_t *count)
@@ -547,4 +586,15 @@ const dl_builtin_scene *dl_scene_builtin(const char *name)
         if (strcmp(builtins[i].name, name) == 0)
             return &builtins[i];
     return NULL;
+}
+
+dl_status dl_scene_load_on(const dl_params *base, const char *path, const char *text,
+                           const char *name, dl_scene *sc, dl_err *err)
+{
+    /* The base is passed through a file-scope pointer for the length of one
+     * call: scene loading is not meant to run concurrently. */
+    scene_base = base;
+    dl_status s = text ? dl_scene_load_string(text, name, sc, err) : dl_scene_load(path, sc, err);
+    scene_base = NULL;
+    return s;
 }

@@ -90,6 +90,12 @@ void dl_scene_default(dl_scene *sc);
 dl_status dl_scene_load(const char *path, dl_scene *sc, dl_err *err);
 dl_status dl_scene_load_string(const char *text, const char *name, dl_scene *sc, dl_err *err);
 
+/* The same on top of given parameters (a lab file's) instead of the
+ * defaults: the scene's own lab sections still override them.  From a file
+ * when text is NULL, else from text (named `name`).  Not thread-safe. */
+dl_status dl_scene_load_on(const dl_params *base, const char *path, const char *text,
+                           const char *name, dl_scene *sc, dl_err *err);
+
 /* The built-in scenes: count, and the INI text and one-line summary of each. */
 typedef struct dl_builtin_scene {
     const char *name;

@@ -20,10 +20,12 @@
 
 static void help(void)
 {
-    printf("usage: droplab run [SCENE|FILE] [--explain] [--out DIR] [--json] [--threads N]\n\n"
+    printf("usage: droplab run [SCENE|FILE] [--lab FILE] [--explain] [--out DIR] [--json]\n\n"
            "Runs a scene: a built-in one by name (droplab scenes lists them; default %s)\n"
            "or a scene file (INI).  The scene states the physics, the numerics, the\n"
            "ensemble and the outputs; the engine models only what those outputs need.\n\n"
+           "  --lab FILE       your lab file first (channel, wavelength, calibration...);\n"
+           "                   the scene's own settings override it\n"
            "  --explain        print what is modelled, recorded and left out, and stop\n"
            "  --out DIR        write the CSV (and figures, if the scene asks) into DIR\n"
            "  --json           a summary object on standard output\n"
@@ -32,17 +34,20 @@ static void help(void)
            DL_SCENE_DEFAULT);
 }
 
-static int load_scene(const char *arg, dl_scene *sc)
+static int load_scene(const char *arg, const char *lab, dl_scene *sc)
 {
     dl_err err;
+    dl_params base;
+    if (cli_params("run", lab, NULL, &base))
+        return 2;
     const dl_builtin_scene *b = dl_scene_builtin(arg);
     dl_status s;
     if (b && access(arg, F_OK) != 0) {
-        s = dl_scene_load_string(b->text, b->name, sc, &err);
+        s = dl_scene_load_on(&base, NULL, b->text, b->name, sc, &err);
         if (s == DL_OK)
             snprintf(sc->source, sizeof sc->source, "built-in");
     } else if (access(arg, F_OK) == 0) {
-        s = dl_scene_load(arg, sc, &err);
+        s = dl_scene_load_on(&base, arg, NULL, arg, sc, &err);
     } else {
         cli_error("run", "'%s' is neither a built-in scene (droplab scenes lists them) nor a "
                          "file", arg);
@@ -121,7 +126,13 @@ typedef struct path_buf {
     double *t, *x;
     size_t n, cap;
     const dl_params *p;
+    double ring; /* > 0: positions modulo this many wavelengths */
 } path_buf;
+
+static double wrap(double x, double ring)
+{
+    return ring > 0.0 ? x - ring * floor(x / ring) : x;
+}
 
 static void on_sample(void *user, long k, dl_time T, double x)
 {
@@ -129,7 +140,7 @@ static void on_sample(void *user, long k, dl_time T, double x)
     path_buf *b = user;
     if (b->n < b->cap) {
         b->t[b->n] = dl_T_to_s(b->p, dl_time_to_double(T));
-        b->x[b->n] = dl_x_to_mm(b->p, x);
+        b->x[b->n] = dl_x_to_mm(b->p, wrap(x, b->ring));
         b->n++;
     }
 }
@@ -145,7 +156,9 @@ static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, 
     memset(b, 0, sizeof b);
     int rc = 0;
     FILE *imp = NULL;
-    if (sc->outputs & DL_OUT_IMPACTS) {
+    long impacts = 0;       /* of the first start, for the summary */
+    double vmax = 0.0;      /* largest launch speed relative to rest, mm/s */
+    if (d && (sc->outputs & DL_OUT_IMPACTS)) {
         imp = fopen(outdir_file(d, "impacts.csv"), "w");
         if (!imp) {
             cli_error("run", "%s/impacts.csv: %s", d->final, strerror(errno));
@@ -159,6 +172,7 @@ static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, 
         b[i].x = malloc(cap * sizeof(double));
         b[i].cap = cap;
         b[i].p = &m->params;
+        b[i].ring = sc->geometry == DL_GEOMETRY_RING ? sc->ring_wavelengths : 0.0;
         if (!b[i].t || !b[i].x) {
             rc = 1;
             break;
@@ -181,14 +195,38 @@ static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, 
             if (dl_time_cmp(ev.state.T, T_end) > 0)
                 break;
             dl_sampler_event(&smp, &ev.state, on_sample, &b[i]);
-            if (imp && i == 0)
-                dl_write_impact_row(imp, &m->params, &ev);
+            if (i == 0 && ev.kind != DL_EV_SNAP) {
+                impacts++;
+                vmax = fmax(vmax, fabs(dl_vy_to_mm_s(&m->params, ev.state.vy)));
+            }
+            if (imp && i == 0) {
+                dl_event row = ev;
+                row.state.x = wrap(ev.state.x, b[i].ring);
+                dl_write_impact_row(imp, &m->params, &row);
+            }
         }
         if (!rc)
             dl_sampler_advance(&smp, T_end, 1, on_sample, &b[i]);
     }
     if (imp && fclose(imp) != 0)
         rc = 1;
+    if (!rc && !o->json && shown) {
+        double lo = INFINITY, hi = -INFINITY;
+        for (size_t k = 0; k < b[0].n; k++) {
+            lo = fmin(lo, b[0].x[k]);
+            hi = fmax(hi, b[0].x[k]);
+        }
+        printf("start x0 = %g lambda_F: %ld impacts in %g T_F (one every %.3g T_F), launch speed "
+               "up to %.1f mm/s, x between %.2f and %.2f mm\n",
+               x0[0], impacts, sc->T_max, impacts ? sc->T_max / (double)impacts : 0.0, vmax, lo, hi);
+    }
+    if (!d) { /* no --out: the summary is all */
+        for (size_t i = 0; i < shown; i++) {
+            free(b[i].t);
+            free(b[i].x);
+        }
+        return rc;
+    }
     if (!rc && (sc->outputs & DL_OUT_TRAJECTORIES)) {
         FILE *fp = fopen(outdir_file(d, "trajectories.csv"), "w");
         if (!fp) {
@@ -345,8 +383,8 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
             printf("regime: %s (time-weighted stay near a site %.1f T_F)\n", dl_regime_name(regime),
                    tau_w);
     }
-    if (!rc && (plan.paths) && out)
-        rc = write_paths(sc, &models[0], x0, n_starts, &o, &d);
+    if (!rc && plan.paths)
+        rc = write_paths(sc, &models[0], x0, n_starts, &o, out ? &d : NULL);
     if (!rc && out)
         rc = outdir_commit(&d, "run");
     if (rc) {
@@ -394,17 +432,19 @@ static int run(int argc, char **argv)
                                          {"out", required_argument, 0, 'o'},
                                          {"json", no_argument, 0, 'j'},
                                          {"threads", required_argument, 0, 'p'},
+                                         {"lab", required_argument, 0, 'l'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     int explain = 0, json = 0, c;
     long threads = 0;
-    const char *out = NULL;
+    const char *out = NULL, *lab = NULL;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
         case 'e': explain = 1; break;
         case 'o': out = optarg; break;
         case 'j': json = 1; break;
+        case 'l': lab = optarg; break;
         case 'p':
             if (cli_long("run", "--threads", optarg, 1, 256, &threads))
                 return 2;
@@ -418,7 +458,7 @@ static int run(int argc, char **argv)
         return 2;
     }
     dl_scene sc;
-    int rc = load_scene(optind < argc ? argv[optind] : DL_SCENE_DEFAULT, &sc);
+    int rc = load_scene(optind < argc ? argv[optind] : DL_SCENE_DEFAULT, lab, &sc);
     if (rc)
         return rc;
     return run_scene(&sc, out, json, threads, explain);

@@ -52,6 +52,18 @@ check "impacts.csv" grep -q '^kind,T_TF,x_lambda' "$tmp/bb/impacts.csv"
 check "trajectories figure" test -s "$tmp/bb/fig_trajectories.png"
 check "x never moves on a flat bath" bash -c "grep -v '^#' '$tmp/bb/impacts.csv' | awk -F, 'NR > 1 && \$3 != 0.25 {bad = 1} END {exit bad}'"
 
+# without --out a path scene still reports what happened
+check "bouncing ball summary without --out" bash -c "$D run bouncing-ball | grep -q 'impacts in 40 T_F'"
+# the confinement scene shows its regime
+check "confinement regime" bash -c "$D run confinement --json | grep -q '\"regime\": \"transient confinement\"'"
+# the ring reports positions modulo its circumference (88 x 4.7338089 mm)
+check "ring positions wrapped" bash -c "$D run ring --out '$tmp/ring' >/dev/null && grep -v '^#' '$tmp/ring/trajectories.csv' | awk -F, 'NR > 1 && (\$4 < 0 || \$4 >= 416.576) {bad = 1} END {exit bad}'"
+check "ring wraps at least once" bash -c "grep -v '^#' '$tmp/ring/trajectories.csv' | awk -F, 'NR > 1 && \$4 > 400 {n++} END {exit !(n > 0)}'"
+# a lab file under a scene: the lab's values, the scene's own settings on top
+printf '[bath]\ngamma_ratio = 1.02\nwavelength_mm = 4.8\n' >"$tmp/lab.ini"
+check "--lab under a built-in" bash -c "$D run erratic --lab '$tmp/lab.ini' --explain | grep -q 'gamma/gamma_F = 1.047.*' && $D run erratic --lab '$tmp/lab.ini' --explain | grep -q 'lambda_F = 4.8 mm'"
+expect_error "--lab errors named" "nolab.ini" -- $D run --lab "$tmp/nolab.ini"
+
 # figures only when the scene asks for them
 $D scenes --show diffusion | sed 's/^figures = yes/figures = no/' >"$tmp/nofig.ini"
 check "figures = no: CSV only" bash -c "$D run '$tmp/nofig.ini' --out '$tmp/nf' >/dev/null && test -s '$tmp/nf/diffusion.csv' && ! ls '$tmp/nf' | grep -q '\.png'"
@@ -74,10 +86,10 @@ check "drag changes the run" bash -c "sed 's/drag = on/drag = off/' '$tmp/drag.i
 printf '[bath]\ngamma_ratio = 1.047\n[physics]\nradius_offset = normal\n[outputs]\nstatistics = velocity, diffusion\n[ensemble]\nstarts = 4\nx0_first = 0.1\nx0_step = 0.2\nT_max = 40\n' >"$tmp/normal.ini"
 check "normal offset runs" bash -c "$D run '$tmp/normal.ini' --json | grep -q '\"D_lambda2_per_TF\": '"
 check "normal offset explained" bash -c "$D run '$tmp/normal.ini' --explain | grep -q 'R\* along the surface normal'"
-printf '[physics]\ndrag = on\n[numerics]\npreset = exact\n[outputs]\nstatistics = diffusion\n[ensemble]\nstarts = 4\n' >"$tmp/dragc.ini"
+printf '[physics]\ndrag = on\n[numerics]\npreset = exact\n[outputs]\nstatistics = diffusion\n[ensemble]\nstarts = 4\nx0_step = 0.25\n' >"$tmp/dragc.ini"
 expect_error "certified + drag refused" "dragc.ini:2: [physics] drag = on needs the paper solver" -- $D run "$tmp/dragc.ini" --out "$tmp/no2"
 check "nothing written" test ! -e "$tmp/no2"
-printf '[physics]\nradius_offset = normal\n[numerics]\npreset = fast\n[outputs]\nstatistics = diffusion\n[ensemble]\nstarts = 4\n' >"$tmp/normc.ini"
+printf '[physics]\nradius_offset = normal\n[numerics]\npreset = fast\n[outputs]\nstatistics = diffusion\n[ensemble]\nstarts = 4\nx0_step = 0.25\n' >"$tmp/normc.ini"
 expect_error "certified + normal offset refused" "normc.ini:2: [physics] radius_offset = normal needs the paper solver" -- $D run "$tmp/normc.ini"
 expect_error "unknown scene" "neither a built-in scene" -- $D run no-such-scene
 expect_error "unknown built-in for --show" "no built-in scene" -- $D scenes --show nope

@@ -92,6 +92,11 @@ static void test_bad_scenes_name_the_line(void **state)
         {"name = x\n", {"s.ini:1:", "outside any", ""}},
         {"[physics]\nthis line is wrong\n", {"s.ini:2:", "not an INI line", ""}},
         {"[physics]\nlaw = classic\n  drag = on\n", {"s.ini:3:", "indented", "law"}},
+        {"[ensemble]\nstarts = 50\n", {"s.ini:2:", "x0_step = 0", "every start"}},
+        {"[numerics]\npreset = exact\nsolver_tolerance = 1e-3\n",
+         {"s.ini:3:", "solver_tolerance", "contradicts preset = exact"}},
+        {"[physics]\nshadowing = paper\n[numerics]\npreset = exact\n",
+         {"s.ini:2:", "sticks and lifts off", "shadowing = stick"}},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         dl_scene sc;
@@ -103,6 +108,34 @@ static void test_bad_scenes_name_the_line(void **state)
         }
         for (int j = 0; j < 3; j++)
             assert_contains(err.msg, cases[i].needles[j]);
+    }
+}
+
+/* The certified solver sticks: a scene that leaves shadowing at its
+ * default reports what really runs. */
+static void test_certified_scene_sticks(void **state)
+{
+    (void)state;
+    dl_scene sc;
+    dl_err err;
+    assert_ok(dl_scene_load_string(dl_scene_builtin("bouncing-ball")->text, "b", &sc, &err), err);
+    assert_int_equal(sc.shadowing, DL_SHADOW_STICK);
+}
+
+/* The radius droplab hardware --adjust radius prints for 88 wavelengths
+ * (66.52676621 mm, or the README's 66.5268 mm) makes a valid ring. */
+static void test_ring_from_adjusted_radius(void **state)
+{
+    (void)state;
+    const char *radii[] = {"66.52676621", "66.5268"};
+    for (int i = 0; i < 2; i++) {
+        char text[256];
+        snprintf(text, sizeof text, "[channel]\nchannel_radius_mm = %s\n[physics]\ngeometry = ring\n",
+                 radii[i]);
+        dl_scene sc;
+        dl_err err;
+        assert_ok(dl_scene_load_string(text, "r.ini", &sc, &err), err);
+        assert_true(sc.ring_wavelengths == 88.0);
     }
 }
 
@@ -122,6 +155,8 @@ int main(void)
         cmocka_unit_test(test_paper_scenes_match_the_spec),
         cmocka_unit_test(test_lab_sections_inside_a_scene),
         cmocka_unit_test(test_bad_scenes_name_the_line),
+        cmocka_unit_test(test_certified_scene_sticks),
+        cmocka_unit_test(test_ring_from_adjusted_radius),
         cmocka_unit_test(test_missing_scene_file),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
