@@ -433,20 +433,20 @@ static void test_certified_refuses_variants(void **state)
     dl_scene sc;
     assert_int_equal(dl_scene_load_string("[physics]\ndrag = on\n[numerics]\npreset = exact\n"
                                           "[outputs]\nstatistics = diffusion\n[ensemble]\n"
-                                          "starts = 2\n",
+                                          "starts = 2\nx0_step = 0.5\n",
                                           "d.ini", &sc, &err),
                      DL_EINVAL);
     assert_contains(err.msg, "d.ini:2:");
     assert_contains(err.msg, "paper solver");
     assert_int_equal(dl_scene_load_string("[numerics]\nsolver = certified\n[physics]\n"
                                           "radius_offset = normal\n[outputs]\n"
-                                          "statistics = diffusion\n[ensemble]\nstarts = 2\n",
+                                          "statistics = diffusion\n[ensemble]\nstarts = 2\nx0_step = 0.5\n",
                                           "n.ini", &sc, &err),
                      DL_EINVAL);
     assert_contains(err.msg, "n.ini:4:");
     /* the paper solver takes both */
     assert_ok(dl_scene_load_string("[physics]\ndrag = on\nradius_offset = normal\n[outputs]\n"
-                                   "statistics = diffusion\n[ensemble]\nstarts = 2\n",
+                                   "statistics = diffusion\n[ensemble]\nstarts = 2\nx0_step = 0.5\n",
                                    "ok.ini", &sc, &err),
               err);
     dl_plan plan;
