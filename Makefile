@@ -25,7 +25,7 @@ WARN += -Werror
 endif
 # -ffp-contract=off: no fused multiply-add contraction, so that results are
 # the same on every x86-64 and with every optimisation level (determinism
-# tests hash trajectories).  Never -ffast-math: it breaks NaN checks and clamps.
+# tests hash trajectories).  Never the fast-math option: it breaks NaN checks and clamps.
 OPT ?= -O2 -g
 CFLAGS_ALL = -std=c11 -D_DEFAULT_SOURCE $(OPT) -ffp-contract=off -fno-math-errno $(WARN) \
              -fopenmp -Icommon -Ifirmware/core -DDROPLAB_VERSION='"$(VERSION)"' \
