@@ -4,34 +4,7 @@
 #
 # The droplab command line: outputs, help, and bad input (a clear message
 # naming the file, line and field, a non-zero exit, no file half-written).
-set -u
-D=${DROPLAB:-build/droplab}
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fails=0 checks=0
-
-check() { # check NAME CONDITION...
-    local name=$1; shift
-    checks=$((checks + 1))
-    if "$@"; then :; else echo "FAIL: $name"; fails=$((fails + 1)); fi
-}
-# expect_error NAME EXPECTED-TEXT... -- COMMAND...
-expect_error() {
-    local name=$1; shift
-    local needles=()
-    while [ "$1" != -- ]; do needles+=("$1"); shift; done
-    shift
-    checks=$((checks + 1))
-    "$@" >"$tmp/out" 2>"$tmp/err"
-    local rc=$?
-    if [ $rc -eq 0 ]; then echo "FAIL: $name: exit 0"; fails=$((fails + 1)); return; fi
-    for n in "${needles[@]}"; do
-        if ! grep -qF -- "$n" "$tmp/err"; then
-            echo "FAIL: $name: message lacks '$n':"; sed 's/^/    /' "$tmp/err"
-            fails=$((fails + 1)); return
-        fi
-    done
-}
+source "$(dirname "$0")/cli_lib.sh"
 
 # --help on every command, and the command list
 check "droplab --help" $D --help >/dev/null
@@ -92,5 +65,4 @@ check "old file intact" grep -qx keep "$tmp/keep.csv"
 check "no temporary left" bash -c "! ls '$tmp' | grep -q '\.tmp\.'"
 expect_error "unwritable output" "$tmp/nodir/x.csv" "cannot create" -- $D simulate --impacts "$tmp/nodir/x.csv"
 
-echo "$((checks - fails)) passed, $fails failed"
-[ $fails -eq 0 ]
+finish

@@ -4,25 +4,7 @@
 #
 # droplab scenes / droplab run: built-in scenes, --explain, outputs, and bad
 # scene files (the line named, a non-zero exit, nothing written).
-set -u
-D=${DROPLAB:-build/droplab}
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fails=0 checks=0
-check() {
-    local name=$1; shift
-    checks=$((checks + 1))
-    if "$@"; then :; else echo "FAIL: $name"; fails=$((fails + 1)); fi
-}
-expect_error() { # NAME NEEDLE -- COMMAND...
-    local name=$1 needle=$2; shift 3
-    checks=$((checks + 1))
-    if "$@" >"$tmp/out" 2>"$tmp/err"; then
-        echo "FAIL: $name: exit 0"; fails=$((fails + 1))
-    elif ! grep -qF -- "$needle" "$tmp/err"; then
-        echo "FAIL: $name: message lacks '$needle':"; sed 's/^/    /' "$tmp/err"; fails=$((fails + 1))
-    fi
-}
+source "$(dirname "$0")/cli_lib.sh"
 
 scenes=$($D scenes | awk 'NR > 1 {print $1}')
 for s in erratic confinement histogram diffusion sweep bouncing-ball ring; do
@@ -94,5 +76,4 @@ expect_error "certified + normal offset refused" "normc.ini:2: [physics] radius_
 expect_error "unknown scene" "neither a built-in scene" -- $D run no-such-scene
 expect_error "unknown built-in for --show" "no built-in scene" -- $D scenes --show nope
 
-echo "$((checks - fails)) passed, $fails failed"
-[ $fails -eq 0 ]
+finish
