@@ -461,9 +461,35 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
             } else if (strstr(n, "rad")) {
                 au = DL_ANGLE_RAD;
                 why = "from the header";
-            } else if (maxabs > M_PI + 1e-6) {
+            }
+        }
+        if (au == DL_ANGLE_AUTO) {
+            /* A value above pi alone proves nothing: an unwrapped radian
+             * angle grows without bound.  Only the frame-to-frame steps
+             * tell: a wrap by ~360 means degrees, a wrap by ~2 pi (values
+             * within +-2 pi) radians, and a step above pi that is no wrap is
+             * impossible for a tracked angle in radians (it could not be
+             * unwrapped).  The windows (+-60 degrees, +-1 rad) leave room
+             * for the droplet's own motion between the two frames. */
+            size_t wrap_deg = 0, wrap_rad = 0, big = 0;
+            for (size_t i = 1; i < r.n; i++) {
+                double d = fabs(r.th[i] - r.th[i - 1]);
+                if (fabs(d - 360) < 60)
+                    wrap_deg++;
+                else if (fabs(d - 2 * M_PI) < 1.0)
+                    wrap_rad++;
+                else if (d > M_PI)
+                    big++;
+            }
+            if (wrap_deg > 0 && wrap_rad == 0) {
                 au = DL_ANGLE_DEG;
-                why = "detected: |angle| exceeds pi";
+                why = "detected: it wraps by 360";
+            } else if (wrap_rad > 0 && wrap_deg == 0 && big == 0 && maxabs <= 2 * M_PI + 1e-6) {
+                au = DL_ANGLE_RAD;
+                why = "detected: it wraps by 2 pi";
+            } else if (big > 0 && wrap_rad == 0) {
+                au = DL_ANGLE_DEG;
+                why = "detected: frame-to-frame steps exceed pi";
             } else if (c.x >= 0 && c.y >= 0) {
                 /* compare with the angle of (x, y) about the origin */
                 double sdeg = 0, srad = 0;
@@ -492,9 +518,10 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
         }
         if (au == DL_ANGLE_AUTO) {
             st = dl_fail(err, DL_EINVAL,
-                         "%s:%ld: column %ld ('%s'): every angle is within +-pi, so it may be "
-                         "radians or degrees: give --angle-unit deg|rad",
-                         name, tb->header_line, c.theta + 1, tb->names[c.theta]);
+                         "%s:%ld: column %ld ('%s'): the angles (|angle| up to %.4g) may be "
+                         "radians or degrees: no wrap by 360 or 2 pi and no step above pi "
+                         "tells; give --angle-unit deg|rad",
+                         name, tb->header_line, c.theta + 1, tb->names[c.theta], maxabs);
             goto out;
         }
         double k = au == DL_ANGLE_DEG ? M_PI / 180 : 1.0;

@@ -442,6 +442,49 @@ static void test_malformed_files_get_clear_errors(void **state)
     expect_error("t\n0\n0.1\n", NULL, "bad.txt:1:", "delimiter");
 }
 
+/* An angle column's unit is judged from its steps, never from |angle| >
+ * pi alone: an unwrapped radian angle (3.3 turns, 0.1 rad a frame) is
+ * ambiguous and needs --angle-unit (it was once read as degrees, 57x too
+ * small); a wrap by 360 or a step above pi means degrees. */
+static void test_angle_unit_from_steps(void **state)
+{
+    (void)state;
+    buf b = {0};
+    put(&b, "mass_A\nt\t\xCE\xB8_{r}\n");
+    for (int i = 0; 0.1 * i < 3.3 * 2 * M_PI; i++)
+        put(&b, "%.4f\t%.6f\n", i / RATE, 0.1 * i);
+    expect_error(b.s, NULL, "bad.txt:2:", "--angle-unit");
+    dl_observe_opts o;
+    dl_observe_opts_default(&o);
+    o.radius_mm = RC;
+    o.angle = DL_ANGLE_RAD;
+    dl_obs obs;
+    dl_err err;
+    assert_int_equal(dl_observe_parse(b.s, b.n, "rad.txt", &o, &obs, &err), DL_OK);
+    /* 3.3 turns of the centreline, exactly as written (6 decimals) */
+    assert_close(obs.x_mm[obs.n - 1] - obs.x_mm[0], RC * 0.1 * (double)(obs.n - 1), 1e-4);
+    dl_obs_free(&obs);
+    /* degrees wrapped into [0, 360): detected from the wraps */
+    b.n = 0;
+    put(&b, "mass_A\nt\t\xCE\xB8_{r}\n");
+    for (int i = 0; i < 200; i++)
+        put(&b, "%.4f\t%.6f\n", i / RATE, fmod(5.0 * i, 360));
+    o.angle = DL_ANGLE_AUTO;
+    assert_int_equal(dl_observe_parse(b.s, b.n, "deg.txt", &o, &obs, &err), DL_OK);
+    assert_contains(obs.how, "degrees (detected");
+    assert_close(obs.x_mm[obs.n - 1] - obs.x_mm[0], RC * 199 * 5.0 * M_PI / 180, 1e-4);
+    dl_obs_free(&obs);
+    /* unwrapped degrees, 20 a frame: steps above pi rad mean degrees */
+    b.n = 0;
+    put(&b, "mass_A\nt\t\xCE\xB8_{r}\n");
+    for (int i = 0; i < 50; i++)
+        put(&b, "%.4f\t%.6f\n", i / RATE, 20.0 * i);
+    assert_int_equal(dl_observe_parse(b.s, b.n, "deg2.txt", &o, &obs, &err), DL_OK);
+    assert_contains(obs.how, "degrees (detected");
+    dl_obs_free(&obs);
+    free(b.s);
+}
+
 /* Every prefix of a valid Tracker file, and copies with random bytes
  * changed, parse or fail with a message: never a crash or a leak (the
  * sanitizer build runs this too). */
@@ -499,6 +542,7 @@ int main(void)
         cmocka_unit_test(test_every_format_round_trips),
         cmocka_unit_test(test_read_from_file_with_given_units),
         cmocka_unit_test(test_malformed_files_get_clear_errors),
+        cmocka_unit_test(test_angle_unit_from_steps),
         cmocka_unit_test(test_damaged_files_never_crash),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
