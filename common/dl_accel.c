@@ -150,6 +150,14 @@ static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
         note(s->notes, sizeof s->notes, "column '%s' (names no axis) taken as vertical (z); ",
              tb->names[plain]);
     }
+    {
+        const long used[] = {tcol, acol[0], acol[1], acol[2]};
+        for (size_t k = 0; k < 4; k++) {
+            dl_status su = dl_table_unique(tb, used[k], err);
+            if (su != DL_OK)
+                return su;
+        }
+    }
     lower(l, sizeof l, tb->names[tcol]);
     double tu = time_unit(l);
     if (tu == 0.0) {

@@ -223,6 +223,14 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
     c.y = find_col(tb, pred_base, "y", 1);
     c.theta = find_col(tb, pred_theta, NULL, 0);
     c.particle = find_col(tb, pred_base, "particle", 0);
+    {
+        const long used[] = {c.t, c.frame, c.x, c.y, c.theta, c.particle};
+        for (size_t k = 0; k < sizeof used / sizeof used[0]; k++) {
+            dl_status su = dl_table_unique(tb, used[k], err);
+            if (su != DL_OK)
+                return su;
+        }
+    }
 
     /* the format */
     dl_obs_format fmt = o->format;

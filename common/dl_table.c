@@ -499,3 +499,17 @@ dl_status dl_read_file(const char *path, char **text, size_t *len, dl_err *err)
     *len = n;
     return DL_OK;
 }
+
+dl_status dl_table_unique(const dl_table *t, long col, dl_err *err)
+{
+    if (col < 0)
+        return DL_OK;
+    for (size_t c = 0; c < t->ncols; c++)
+        if (c != (size_t)col && strcmp(t->names[c], t->names[col]) == 0)
+            return dl_fail(err, DL_EINVAL,
+                           "%s:%ld: columns %zu and %zu are both '%s': files with several "
+                           "tracks or repeated columns are not supported (export one track)",
+                           t->name, t->header_line, (c < (size_t)col ? c : (size_t)col) + 1,
+                           (c < (size_t)col ? (size_t)col : c) + 1, t->names[col]);
+    return DL_OK;
+}

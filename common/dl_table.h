@@ -66,4 +66,9 @@ int dl_table_parse_number(const char *text, int decimal_comma, double *v);
 /* A printable name of a delimiter ("tab", "semicolon", ...). */
 const char *dl_delim_name(char d);
 
+/* Fails when another column has the same header name as column col (a
+ * two-track Tracker export "t x y x y", a CSV "t,z,z"): taking the first
+ * would silently mix or drop a track.  col < 0 passes. */
+dl_status dl_table_unique(const dl_table *t, long col, dl_err *err);
+
 #endif

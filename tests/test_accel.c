@@ -462,6 +462,9 @@ static void test_malformed_recordings(void **state)
 {
     (void)state;
     expect_csv_error("", "empty", NULL);
+    /* a repeated column is refused, not "first wins" */
+    expect_csv_error("t,z,z\n0,9.8,1\n0.01,9.9,2\n0.02,9.7,3\n", "bad.csv:1:",
+                     "columns 2 and 3 are both 'z'");
     expect_csv_error("\"Acceleration z (m/s^2)\",\"x\"\n1,2\n3,4\n", "bad.csv:1:",
                      "no time column");
     expect_csv_error("\"Time (s)\",\"Pressure (hPa)\"\n0,1000\n0.01,1001\n", "bad.csv:1:",

@@ -398,6 +398,9 @@ static void test_malformed_files_get_clear_errors(void **state)
     dl_observe_opts o;
     dl_observe_opts_default(&o);
     expect_error("", NULL, "bad.txt", "empty");
+    /* a two-track Tracker export: refused, not "first track wins" */
+    expect_error("mass_A\nt\tx\ty\tx\ty\n0\t66\t1\t-66\t1\n0.1\t66\t2\t-66\t2\n", NULL,
+                 "bad.txt:2:", "columns 2 and 4 are both 'x'");
     expect_error("\n\n# only a comment\n", NULL, "bad.txt", "empty");
     expect_error("mass_A\nt\tx\ty\n", NULL, "bad.txt:1:", "no row of numbers");
     expect_error("mass_A\nt\ty\n0\t1\n0.1\t2\n", NULL, "bad.txt:2:", "no position column");
