@@ -4,6 +4,7 @@
 
 #include <ctype.h>
 #include <gsl/gsl_errno.h>
+#include <gsl/gsl_fit.h>
 #include <gsl/gsl_multifit.h>
 #include <gsl/gsl_sort.h>
 #include <gsl/gsl_statistics_double.h>
@@ -667,6 +668,48 @@ static void warn(dl_accel_report *r, unsigned flag, const char *fmt, ...)
         strcat(r->warnings, "\n");
 }
 
+/* Timestamp errors show in the residuals: a sample stamped dt off leaves
+ * a residual ~ a'(t) dt, so with white noise sigma_n the squared residual
+ * is sigma_n^2 + sigma_t^2 a'(t)^2 on average.  A straight-line fit of
+ * r^2 on a'^2 (gsl_fit_linear) gives sigma_t^2 as the slope; it counts
+ * only when it is over 3 of its standard errors (noise alone: ~1e-3 false
+ * alarms), so irregular but exact timestamps give 0. */
+static double timing_error(const double *t, const double *a, size_t n, double f,
+                           const dl_accel_fit *fit)
+{
+    double *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y);
+    double sd = 0;
+    size_t m = 0;
+    if (!x || !y)
+        goto out; /* no estimate: the flag then stays off, as without the test */
+    for (size_t i = 0; i < n; i++) {
+        if (isnan(a[i]))
+            continue;
+        double tt = t[i] - t[0], model = fit->offset_m_s2, slope = 0;
+        for (int k = 0; k < DL_ACCEL_HARMONICS; k++) {
+            if (!fit->fitted[k])
+                continue;
+            double w = 2 * M_PI * (k + 1) * f, ph = w * tt + fit->phase_rad[k];
+            model += fit->amp_m_s2[k] * sin(ph);
+            slope += fit->amp_m_s2[k] * w * cos(ph);
+        }
+        double res = a[i] - model;
+        x[m] = slope * slope;
+        y[m] = res * res;
+        m++;
+    }
+    if (m > 10) {
+        double c0, c1, v00, v01, v11, ss;
+        if (gsl_fit_linear(x, 1, y, 1, m, &c0, &c1, &v00, &v01, &v11, &ss) == GSL_SUCCESS &&
+            c1 > 3 * sqrt(v11))
+            sd = sqrt(c1);
+    }
+out:
+    free(x);
+    free(y);
+    return sd;
+}
+
 dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, double g_m_s2,
                            dl_accel_report *r, dl_err *err)
 {
@@ -765,11 +808,22 @@ dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, 
     if (maxd > 3 * step)
         warn(r, DL_ACCEL_GAPS, "gaps in the recording: a step of %.4g s where the median is "
              "%.4g s (dropped samples)", maxd, step);
-    if (2 * M_PI * f_hz * r->jitter_s > 0.3)
-        warn(r, DL_ACCEL_JITTER,
-             "timestamps scatter by %.3g ms, %.0f %% of a drive period: the fit trusts them, so "
-             "errors in them lower the amplitude",
-             1e3 * r->jitter_s, 100 * f_hz * r->jitter_s);
+    r->timing_sd_s = timing_error(s->t, s->a[vertical], s->n, f_hz, v);
+    {
+        /* A timestamp error dt with sd sigma multiplies the fitted amplitude
+         * by exp(-(w sigma)^2 / 2): w sigma > 0.15 costs over 1 %. */
+        double ws = 2 * M_PI * f_hz * r->timing_sd_s;
+        if (ws > 0.15)
+            warn(r, DL_ACCEL_JITTER,
+                 "timestamps are off by ~%.3g ms (sd, from the fit's residuals growing with the "
+                 "signal's slope): the amplitude is about %.1f %% low",
+                 1e3 * r->timing_sd_s, 100 * (1 - exp(-ws * ws / 2)));
+        else if (2 * M_PI * f_hz * r->jitter_s > 0.3)
+            warn(r, 0,
+                 "note: irregular sampling (steps scatter by %.3g ms); harmless, the fit uses "
+                 "each sample's own timestamp and its residuals show no timestamp error",
+                 1e3 * r->jitter_s);
+    }
     for (int k = 0; k < 3; k++) {
         if (!r->have[k])
             continue;

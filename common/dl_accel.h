@@ -89,7 +89,7 @@ enum {
     DL_ACCEL_GAPS = 1 << 2,       /* steps over 3x the median step */
     DL_ACCEL_CONFOUNDED = 1 << 3, /* a harmonic aliases onto the fundamental */
     DL_ACCEL_WEAK = 1 << 4,       /* drive not clearly above the noise */
-    DL_ACCEL_JITTER = 1 << 5,     /* timestamps scatter by > 5 % of a drive period */
+    DL_ACCEL_JITTER = 1 << 5,     /* the fit shows timestamp errors lowering the amplitude > 1 % */
     DL_ACCEL_LOW_RATE = 1 << 6    /* below 2f: aliased (informative, fine if nothing else) */
 };
 
@@ -97,7 +97,10 @@ typedef struct dl_accel_report {
     double f_hz;             /* drive frequency, Hz */
     double rate_hz;          /* mean sampling rate (n - 1) / duration, Hz */
     double duration_s;       /* last - first timestamp, s */
-    double jitter_s;         /* standard deviation of the time steps, s */
+    double jitter_s;         /* standard deviation of the time steps, s (irregular steps with
+                              * exact timestamps are harmless: see timing_sd_s) */
+    double timing_sd_s;      /* timestamp error sd seen in the vertical fit's residuals, s
+                              * (0 when none is detected) */
     double max_gap_s;        /* longest step, s */
     int vertical;            /* axis used as vertical: 0, 1, 2 = x, y, z */
     int have[3];             /* axis present and fitted */

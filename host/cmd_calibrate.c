@@ -83,6 +83,7 @@ static void print_json(const cal_opts *o, const dl_accel_series *s, const dl_acc
     jnum("duration_s", r->duration_s, ", ");
     jnum("rate_hz", r->rate_hz, ", ");
     jnum("jitter_s", r->jitter_s, ", ");
+    jnum("timing_sd_s", r->timing_sd_s, ", ");
     jnum("frequency_hz", r->f_hz, ", ");
     printf("\"vertical_axis\": \"%c\", ", 'x' + r->vertical);
     jnum("gravity_offset_m_per_s2", v->offset_m_s2, ", ");
@@ -134,7 +135,7 @@ static int calibrate(const cal_opts *o)
     fprintf(out, "droplab calibrate: %s (%s)\n", o->accel, s.source);
     if (s.notes[0])
         fprintf(out, "  read: %s\n", s.notes);
-    fprintf(out, "  %zu samples over %.4g s, mean rate %.5g Hz, timestamps scatter by %.3g ms\n",
+    fprintf(out, "  %zu samples over %.4g s, mean rate %.5g Hz, steps scatter by %.3g ms\n",
            s.n, r.duration_s, r.rate_hz, 1e3 * r.jitter_s);
     if (r.flags & DL_ACCEL_LOW_RATE)
         fprintf(out, "  the %.5g Hz drive is sampled below %.5g Hz and shows aliased at %.4g Hz: the "

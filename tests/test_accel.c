@@ -28,7 +28,8 @@ typedef struct synth {
     double h2, h3;   /* harmonics, m/s^2 */
     double hx;       /* horizontal (x) fundamental, m/s^2 */
     double noise;    /* white noise sd, m/s^2 */
-    double jitter;   /* timestamps uniform in +-jitter, s */
+    double jitter;   /* sample times uniform in +-jitter, s (stamped exactly) */
+    double ts_err;   /* timestamp error sd, s: stamped t + error, sampled at t */
     double clip;     /* |a| clamped here, m/s^2; 0 = none */
     unsigned long seed;
 } synth;
@@ -47,6 +48,8 @@ static void make(const synth *p, dl_accel_series *s)
     for (size_t i = 0; i < n; i++) {
         double t = (double)i / p->fs + p->jitter * (2 * gsl_rng_uniform(r) - 1);
         s->t[i] = 3.7 + t; /* phones start their clock anywhere */
+        if (p->ts_err > 0)
+            s->t[i] += gsl_ran_gaussian(r, p->ts_err);
         double w = 2 * M_PI * F * t;
         double z = G + p->amp * sin(w + ph1) + p->h2 * sin(2 * w + ph2) +
                    p->h3 * cos(3 * w + ph1) + gsl_ran_gaussian(r, p->noise);
@@ -229,11 +232,24 @@ static void test_untrustworthy_recordings_are_flagged(void **state)
     r = analyse(&weak);
     assert_true(r.flags & DL_ACCEL_WEAK);
 
+    /* sampled at irregular times but stamped exactly (+-2 ms, 16 % of a
+     * 12.5 ms period): harmless, a note only */
     synth jit = base;
     jit.fs = 100;
-    jit.jitter = 2e-3; /* +-2 ms: 16 % of a 12.5 ms period */
+    jit.jitter = 2e-3;
     r = analyse(&jit);
+    assert_false(r.flags & DL_ACCEL_JITTER);
+    assert_contains(r.warnings, "irregular sampling");
+    /* stamped 1 ms off (sd): w sigma = 0.5, the amplitude ~12 % low; the
+     * slope of r^2 on a'^2 is then ~20 of its standard errors */
+    synth bad = base;
+    bad.fs = 100;
+    bad.ts_err = 1e-3;
+    r = analyse(&bad);
     assert_true(r.flags & DL_ACCEL_JITTER);
+    /* the estimate within 30 % (the amplitude it is read against is itself
+     * ~12 % low, and 1000 samples give the slope to ~5 %) */
+    assert_true(r.timing_sd_s > 0.7e-3 && r.timing_sd_s < 1.3e-3);
 
     /* a hole of 0.5 s in the middle */
     dl_accel_series s;

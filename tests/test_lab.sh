@@ -77,6 +77,19 @@ check "other keys kept" grep -q '^max_level = 0.5$' "$tmp/lab.ini"
 check "lab file still loads" bash -c "$D params --lab '$tmp/lab.ini' | grep -q gain_g_per_level"
 check "no temporary left" bash -c "! ls '$tmp' | grep -q '\.tmp'"
 
+# an Android-style recording: steps of 3-7 ms at random, each sample stamped
+# exactly; irregular sampling is no reason to distrust the fit
+awk 'BEGIN { srand(7); pi = atan2(0, -1); A = 4.2 * 9.81; t = 0
+    print "\"Time (s)\",\"Acceleration x (m/s^2)\",\"Acceleration y (m/s^2)\",\"Acceleration z (m/s^2)\""
+    while (t < 10) {
+        z = 9.81 + A * sin(2 * pi * 80 * t + 0.4) + (rand() - 0.5) * 0.6
+        printf "%.9E,%.9E,%.9E,%.9E\n", t, (rand() - 0.5) * 0.5, (rand() - 0.5) * 0.5, z
+        t += 0.003 + 0.004 * rand()
+    } }' >"$tmp/android.csv"
+cp "$tmp/lab.ini" "$tmp/lab.android"
+check "android update" bash -c "$D calibrate --accel '$tmp/android.csv' --level 0.3 --lab '$tmp/lab.android' --update >'$tmp/android.out' 2>&1"
+check "android: irregular note" grep -q "irregular sampling" "$tmp/android.out"
+
 # untrustworthy data: reported, and the lab file is not touched
 phyphox 100 1 3 >"$tmp/short.csv"
 phyphox 400 5 4 30 >"$tmp/clipped.csv"
