@@ -411,11 +411,29 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
             /* The track runs along the centreline: its radius in the file's
              * unit against R_c in mm tells the unit (within a factor 2). */
             static const dl_length_unit cand[] = {DL_LEN_MM, DL_LEN_CM, DL_LEN_M};
+            double q = NAN;
             for (size_t k = 0; k < 3 && u == DL_LEN_AUTO; k++) {
-                double q = rmed * len_factor(cand[k], o) / R;
+                q = rmed * len_factor(cand[k], o) / R;
                 if (q > 0.5 && q < 2.0)
                     u = cand[k];
             }
+            /* Pixels at ~1 px/mm look like mm: a unit read off the radius
+             * is taken only when it fits R_c within 10 % (a centreline
+             * track, a good centre); otherwise it must be given. */
+            if (u != DL_LEN_AUTO && fabs(q - 1) > 0.10) {
+                st = dl_fail(err, DL_EINVAL,
+                             "%s:%ld: column %ld ('%s') names no length unit, and the track's "
+                             "radius (%.4g %s if the unit is %s) is %.0f %% off the channel's "
+                             "%.4g mm: pixels or a wrong centre cannot be ruled out; give "
+                             "--length-unit mm|cm|m|px",
+                             name, tb->header_line, c.x + 1, tb->names[c.x], rmed, len_name(u),
+                             len_name(u), 100 * fabs(q - 1), R);
+                goto out;
+            }
+            if (u != DL_LEN_AUTO)
+                how(obs, "CAUTION: the length unit was only inferred from the track's radius "
+                    "(%.4g %s against the channel's %.4g mm); pixels cannot be told from mm this "
+                    "way: give --length-unit to be sure. ", rmed, len_name(u), R);
             why = "inferred from the track's radius against the channel's";
         }
         if (u == DL_LEN_AUTO) {

@@ -300,6 +300,7 @@ static void test_every_format_round_trips(void **state)
         case TRACKER_SPACE_CM:
             assert_int_equal(obs.delim, ' ');
             assert_contains(obs.how, "Lengths in cm (inferred");
+            assert_contains(obs.how, "CAUTION: the length unit was only inferred");
             break;
         case TRACKPY_PX:
             assert_int_equal(obs.format, DL_OBS_TRACKPY);
@@ -441,6 +442,18 @@ static void test_malformed_files_get_clear_errors(void **state)
     expect_error("t,x\n0,1\n0.1,2\n", NULL, "bad.txt:1:", "--length-unit");
     /* x, y about a centre far from the track: the unit cannot be inferred */
     expect_error("t,x,y\n0,5000,1\n0.1,5001,2\n", NULL, "bad.txt:1:", "--length-unit");
+    /* no unit, and the track's radius 30 % off R_c (pixels at ~1.3 px/mm
+     * would look so): the unit must be given, not guessed as mm */
+    {
+        buf b = {0};
+        put(&b, "t,x,y\n");
+        for (int i = 0; i < 30; i++)
+            put(&b, "%.4f,%.5f,%.5f\n", i / RATE, 1.3 * 66.3 * cos(0.05 * i),
+                1.3 * 66.3 * sin(0.05 * i));
+        expect_error(b.s, NULL, "bad.txt:1:", "30 % off the channel's");
+        expect_error(b.s, NULL, "bad.txt:1:", "--length-unit");
+        free(b.s);
+    }
     /* a one-column file: no delimiter splits it */
     expect_error("t\n0\n0.1\n", NULL, "bad.txt:1:", "delimiter");
 }
