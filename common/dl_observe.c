@@ -109,9 +109,17 @@ static int is_theta(const char *n)
     return !(strstr(n, "_v") || strstr(n, "_a") || strstr(n, "_p") || strstr(n, "_ω"));
 }
 
+/* A time column in a unit of time: "T_TF" (Faraday periods) and
+ * "t_lambda" are dimensionless, so they are not read as seconds. */
+static int is_dimensionless_time(const char *n)
+{
+    size_t l = base_is(n, "time") ? 4 : base_is(n, "t") ? 1 : 0;
+    return l > 0 && (strstr(n + l, "tf") || strstr(n + l, "lambda") || strstr(n + l, "period"));
+}
+
 static int is_time(const char *n)
 {
-    return base_is(n, "t") || base_is(n, "time");
+    return (base_is(n, "t") || base_is(n, "time")) && !is_dimensionless_time(n);
 }
 
 typedef struct cols {
@@ -253,11 +261,24 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
         how(obs, ", track '%s'", tb->title);
     how(obs, ". ");
 
-    if (c.t < 0 && c.frame < 0)
+    if (c.t < 0 && c.frame < 0) {
+        long dimless = -1;
+        char n[128];
+        for (size_t k = 0; k < tb->ncols && dimless < 0; k++) {
+            norm(n, sizeof n, tb->names[k]);
+            if (is_dimensionless_time(n))
+                dimless = (long)k;
+        }
+        if (dimless >= 0)
+            return dl_fail(err, DL_EINVAL,
+                           "%s:%ld: no time column in seconds: column %ld ('%s') is dimensionless "
+                           "(Faraday periods or wavelengths); add a t_s column",
+                           name, tb->header_line, dimless + 1, tb->names[dimless]);
         return dl_fail(err, DL_EINVAL,
                        "%s:%ld: no time column: expected one named t, time, t_s, 'time (s)', or a "
                        "frame column with --fps",
                        name, tb->header_line);
+    }
     int use_frames = c.t < 0;
     if (use_frames && !(o->fps > 0))
         return dl_fail(err, DL_EINVAL,

@@ -454,6 +454,8 @@ static void test_malformed_files_get_clear_errors(void **state)
         expect_error(b.s, NULL, "bad.txt:1:", "--length-unit");
         free(b.s);
     }
+    /* T_TF counts Faraday periods: not a time in seconds */
+    expect_error("T_TF,x_mm\n0,1\n1,2\n", NULL, "bad.txt:1:", "column 1 ('T_TF') is dimensionless");
     /* a one-column file: no delimiter splits it */
     expect_error("t\n0\n0.1\n", NULL, "bad.txt:1:", "delimiter");
 }
@@ -499,6 +501,21 @@ static void test_angle_unit_from_steps(void **state)
     assert_contains(obs.how, "degrees (detected");
     dl_obs_free(&obs);
     free(b.s);
+}
+
+/* Beside T_TF (Faraday periods) the time is t_s, whatever the order. */
+static void test_time_in_seconds_preferred(void **state)
+{
+    (void)state;
+    const char *text = "T_TF,t_s,x_mm\n0,0,1\n1,0.025,2\n2,0.05,3\n";
+    dl_observe_opts o;
+    dl_observe_opts_default(&o);
+    dl_obs obs;
+    dl_err err;
+    assert_int_equal(dl_observe_parse(text, strlen(text), "tf.csv", &o, &obs, &err), DL_OK);
+    assert_int_equal(obs.n, 3);
+    assert_close(obs.t_s[2], 0.05, 1e-12); /* read as written */
+    dl_obs_free(&obs);
 }
 
 /* Every prefix of a valid Tracker file, and copies with random bytes
@@ -559,6 +576,7 @@ int main(void)
         cmocka_unit_test(test_read_from_file_with_given_units),
         cmocka_unit_test(test_malformed_files_get_clear_errors),
         cmocka_unit_test(test_angle_unit_from_steps),
+        cmocka_unit_test(test_time_in_seconds_preferred),
         cmocka_unit_test(test_damaged_files_never_crash),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
