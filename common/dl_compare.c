@@ -2,6 +2,8 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_compare.h"
 
+#include <gsl/gsl_cdf.h>
+
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 #include <gsl/gsl_sort.h>
@@ -371,7 +373,7 @@ static void judge(dl_cmp_stat *st, double obs, const double *v, size_t M, int us
     double *w = malloc(M * sizeof *w), *lw = malloc(M * sizeof *lw);
     size_t n = 0;
     st->obs = obs;
-    st->sim_median = st->sim_lo = st->sim_hi = st->z = st->p = NAN;
+    st->sim_median = st->sim_lo = st->sim_hi = st->z = st->p = st->p_emp = NAN;
     st->obs_lo = st->obs_hi = NAN;
     st->beyond = 0;
     if (!w || !lw) {
@@ -395,10 +397,23 @@ static void judge(dl_cmp_stat *st, double obs, const double *v, size_t M, int us
         st->z = sd > 0 ? (o - mu) / sd : (o == mu ? 0 : copysign(INFINITY, o - mu));
         st->obs_lo = use_log ? obs * exp(-1.96 * sd) : obs - 1.96 * sd;
         st->obs_hi = use_log ? obs * exp(1.96 * sd) : obs + 1.96 * sd;
-        st->p = one_sided ? 0.5 * erfc(st->z / M_SQRT2) : erfc(fabs(st->z) / M_SQRT2);
+        /* The n simulated values are a sample, not the distribution: a new
+         * value from the same normal falls (o - mu) / (sd sqrt(1 + 1/n))
+         * from their mean with Student's t_{n-1}, whose tail is far
+         * heavier than the normal's at n = 20-100 (no "p = 0"). */
+        double tt = sd > 0 ? (o - mu) / (sd * sqrt(1 + 1.0 / (double)n)) : st->z;
+        double nu = (double)(n - 1);
+        if (isnan(tt))
+            st->p = 1;
+        else if (one_sided)
+            st->p = isinf(tt) ? (tt > 0 ? 0 : 1) : gsl_cdf_tdist_Q(tt, nu);
+        else
+            st->p = isinf(tt) ? 0 : 2 * gsl_cdf_tdist_Q(fabs(tt), nu);
         for (size_t j = 0; j < n; j++)
             st->beyond += one_sided ? w[j] >= obs
                                     : fabs(w[j] - st->sim_median) >= fabs(obs - st->sim_median);
+        /* the rank p: assumes nothing of the shape, never below 1/(n+1) */
+        st->p_emp = (double)(st->beyond + 1) / (double)(n + 1);
     }
     free(w);
     free(lw);
@@ -430,7 +445,10 @@ static void say(dl_compare_result *r, const char *fmt, ...)
 
 static void verdict(dl_compare_result *r, const dl_compare_config *c)
 {
-    double a = c->alpha / DL_CMP_NSTATS; /* Bonferroni */
+    int tested = 0;
+    for (int k = 0; k < DL_CMP_NSTATS; k++)
+        tested += isfinite(r->stat[k].p);
+    double a = c->alpha / (tested > 0 ? tested : 1); /* Bonferroni over those tested */
     int reject[DL_CMP_NSTATS], any = 0;
     for (int k = 0; k < DL_CMP_NSTATS; k++) {
         reject[k] = isfinite(r->stat[k].p) && r->stat[k].p < a;
@@ -492,12 +510,17 @@ static void verdict(dl_compare_result *r, const dl_compare_config *c)
         for (int k = 0; k < DL_CMP_NSTATS; k++)
             outside += isfinite(r->stat[k].obs) &&
                        (r->stat[k].obs < r->stat[k].sim_lo || r->stat[k].obs > r->stat[k].sim_hi);
-        say(r, "; no test rejects (each at %.3g %%, so that the %d together keep a %.0f %% false "
-            "alarm rate)%s.",
-            100 * a, DL_CMP_NSTATS, 100 * c->alpha,
-            outside ? "; a value just outside its 95 % range happens by chance in one "
-                      "recording in five (four statistics at 95 % each)"
-                    : "");
+        say(r, "; no test rejects (each at %.3g %%, so that the %d tested together keep a %.0f %% "
+            "false alarm rate)",
+            100 * a, tested, 100 * c->alpha);
+        for (int k = 0, first = 1; k < DL_CMP_NSTATS; k++)
+            if (!isfinite(r->stat[k].p)) {
+                say(r, "%s%s", first ? "; not tested (no value): " : ", ", r->stat[k].name);
+                first = 0;
+            }
+        say(r, "%s.", outside ? "; a value just outside its 95 % range happens by chance in one "
+                                "recording in five (four statistics at 95 % each)"
+                              : "");
     }
 }
 

@@ -25,11 +25,12 @@
  *     and D = mean of d over the upper half of the lags;
  *   - the two-sample Kolmogorov-Smirnov distance between the recording's
  *     velocities and the pooled simulated ones.
- * Each is tested against its simulated distribution (z-score, on the log
- * for D and the KS distance, which are skewed); the KS test's asymptotic
- * p-value with an effective sample size (autocorrelation) is reported too.
- * The verdict: inconsistent if any test rejects at alpha/4 (Bonferroni over
- * the four); too little data to tell if it does not and the recording is too
+ * Each is tested against its simulated distribution (Student-t predictive
+ * p, on the log for D and the KS distance, which are skewed; the rank p
+ * beside it); the KS test's asymptotic p-value with an effective sample
+ * size is reported for reference only (it ignores the correlation's
+ * shape).  The verdict: inconsistent if any test rejects at alpha/m
+ * (Bonferroni over the m statistics tested); too little data to tell if it does not and the recording is too
  * short for the tests to have power (fewer than 60 velocities, or a
  * simulated velocity spread scattering by more than 10 %); else consistent. */
 
@@ -106,7 +107,10 @@ typedef struct dl_cmp_stat {
                               simulated values (on the log scale for D, KS), the spread a
                               recording this long has */
     double z;              /* (obs - mean) / sd of the simulated (log for D, KS) */
-    double p;              /* two-sided (KS: one-sided) normal p of z */
+    double p;              /* two-sided (KS: one-sided) predictive p: Student t_{M-1} with
+                              scale sd sqrt(1 + 1/M) of the M simulated values; NaN = not
+                              tested (no observed or too few simulated values) */
+    double p_emp;          /* rank p (beyond + 1) / (M + 1): shape-free, >= 1/(M + 1) */
     size_t beyond;         /* simulated recordings at least as far out */
 } dl_cmp_stat;
 

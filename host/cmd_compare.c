@@ -93,7 +93,8 @@ static void print_json(const dl_compare_result *r)
         json_num(stdout, "model_lo95", s->sim_lo, 1);
         json_num(stdout, "model_hi95", s->sim_hi, 1);
         json_num(stdout, "z", s->z, 1);
-        json_num(stdout, "p", s->p, 0);
+        json_num(stdout, "p", s->p, 1);
+        json_num(stdout, "p_rank", s->p_emp, 0);
         printf("}, ");
     }
     printf("\"d\": [");
@@ -119,8 +120,8 @@ static void print_text(const char *path, const dl_compare_result *r)
            o->n_v, o->vel_tau);
     printf("  model: %zu simulated recordings like it; the range is where 95 %% of them fall\n\n",
            r->M);
-    printf("  %-28s %10s %22s %10s %22s %8s\n", "statistic", "observed", "(95 % CI)",
-           "model", "(95 % of recordings)", "p");
+    printf("  %-28s %10s %22s %10s %22s %8s %8s\n", "statistic", "observed", "(95 % CI)",
+           "model", "(95 % of recordings)", "p (t)", "p (rank)");
     for (int k = 0; k < DL_CMP_NSTATS; k++) {
         const dl_cmp_stat *s = &r->stat[k];
         char name[64], range[64], ci[64];
@@ -128,10 +129,12 @@ static void print_text(const char *path, const dl_compare_result *r)
                  s->unit[0] ? ")" : "");
         snprintf(ci, sizeof ci, "%.4g .. %.4g", s->obs_lo, s->obs_hi);
         snprintf(range, sizeof range, "%.4g .. %.4g", s->sim_lo, s->sim_hi);
-        printf("  %-28s %10.4g %22s %10.4g %22s %8.2g\n", name, s->obs, ci, s->sim_median, range,
-               s->p);
+        printf("  %-28s %10.4g %22s %10.4g %22s %8.2g %8.2g\n", name, s->obs, ci, s->sim_median,
+               range, s->p, s->p_emp);
     }
-    printf("  (the KS test's asymptotic p with an effective sample size: %.2g)\n\n",
+    printf("  (p (t): Student-t predictive from the simulated recordings; p (rank): their share\n"
+           "  at least as far out, (k + 1)/(M + 1). For reference only, not used in the verdict:\n"
+           "  the KS test's asymptotic p with an effective sample size, %.2g)\n\n",
            r->ks_p_asymptotic);
     if (o->K > 0) {
         printf("  %-10s %14s %14s %24s   (d in lambda_F^2/T_F)\n", "lag (s)", "d observed",

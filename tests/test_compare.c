@@ -254,10 +254,23 @@ static void test_matching_gamma_consistent_wrong_gamma_not(void **state)
         if (k == 0) {
             dl_compare_result w;
             assert_int_equal(judge(x, m, n, 1.02, 60, 9, &w), DL_CMP_INCONSISTENT);
-            assert_true(w.stat[DL_CMP_SD].p < 1e-6);
+            /* 60 simulated recordings: the predictive t_59 p, never the
+             * normal tail (strictly above it for any finite z), below the
+             * Bonferroni level 0.05/4; every simulated value nearer the
+             * median, so the rank p is its floor 1/61 */
+            const dl_cmp_stat *sd = &w.stat[DL_CMP_SD];
+            print_message("gamma 1.02: z = %g, p = %g, rank p = %g\n", sd->z, sd->p, sd->p_emp);
+            assert_true(sd->p > erfc(fabs(sd->z) / M_SQRT2));
+            assert_true(sd->p < 0.05 / 4);
+            assert_true(sd->p_emp >= 1.0 / 61 && sd->p_emp < 3.0 / 61);
             assert_contains(w.verdict_text, "NOT consistent");
             assert_contains(w.verdict_text, "faster");
             dl_compare_free(&w);
+            /* Above the truth no gamma is "clearly wrong" for a 30 s
+             * recording: measured on this one, 1.06 and 1.15 are
+             * consistent and 1.09 rejects at p = 0.006 only (the model's
+             * velocity spread is not monotonic in gamma there), so no
+             * such case is asserted. */
         }
         free(x);
         free(m);
