@@ -90,12 +90,30 @@ static double time_unit(const char *l)
     return 0.0;
 }
 
+/* u occurs in l as a whole unit: not preceded by a letter or digit
+ * ("m/s" in "cm/s^2" is not metres). */
+static int has_unit(const char *l, const char *u)
+{
+    for (const char *p = strstr(l, u); p; p = strstr(p + 1, u))
+        if (p == l || !isalnum((unsigned char)p[-1]))
+            return 1;
+    return 0;
+}
+
 static double accel_unit(const char *l, double g)
 {
-    if (strstr(l, "mm/s") || strstr(l, "mm_per_s") || strstr(l, "mm_s2"))
-        return 1e-3;
-    if (strstr(l, "m/s") || strstr(l, "m_per_s") || strstr(l, "m_s2") || strstr(l, "m/s²"))
-        return 1.0;
+    static const struct {
+        const char *prefix;
+        double factor;
+    } pre[] = {{"mm", 1e-3}, {"cm", 1e-2}, {"m", 1.0}};
+    for (size_t k = 0; k < sizeof pre / sizeof pre[0]; k++) {
+        char a[16], b[16], c[16];
+        snprintf(a, sizeof a, "%s/s", pre[k].prefix);
+        snprintf(b, sizeof b, "%s_per_s", pre[k].prefix);
+        snprintf(c, sizeof c, "%s_s2", pre[k].prefix);
+        if (has_unit(l, a) || has_unit(l, b) || has_unit(l, c))
+            return pre[k].factor;
+    }
     if (strstr(l, "(g)") || strstr(l, "[g]") || strstr(l, " g") ||
         (strlen(l) >= 2 && strcmp(l + strlen(l) - 2, "_g") == 0))
         return g;
@@ -715,7 +733,7 @@ dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, 
 {
     memset(r, 0, sizeof *r);
     r->f_hz = f_hz;
-    r->h_to_v = r->h_to_v_sd = NAN;
+    r->h_to_v = r->h_to_v_sd = r->h_to_v_upper = NAN;
     if (!(f_hz > 0) || !(g_m_s2 > 0))
         return dl_fail(err, DL_EINVAL, "drive frequency and gravity must be positive");
     if (s->n < 8)
@@ -797,6 +815,14 @@ dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, 
         double sH = H > 0 ? sqrt(h2var) / (2 * H) : 0;
         r->h_to_v = H / V;
         r->h_to_v_sd = r->h_to_v * sqrt((H > 0 ? (sH / H) * (sH / H) : 0) + (sV / V) * (sV / V));
+        /* Noise alone gives H of ~1.25 SE (Rayleigh mean): below 3 SE the
+         * ratio is not a measurement, only its bound is. */
+        if (H == 0)
+            for (int k = 0; k < 3; k++)
+                if (k != vertical && r->have[k])
+                    sH = fmax(sH, r->fit[k].amp_sd_m_s2[0]);
+        r->h_detected = H >= 3 * sH && H > 0;
+        r->h_to_v_upper = (H + 2 * sH) / V;
     }
 
     /* Reasons not to trust it. */

@@ -109,6 +109,9 @@ typedef struct dl_accel_report {
     double peak_sd_g;        /* its standard error, g */
     double h_to_v;           /* hypot of the horizontal fundamentals / vertical; NaN if absent */
     double h_to_v_sd;        /* its standard error (first order) */
+    int h_detected;          /* the horizontal amplitude is >= 3 of its standard errors; if
+                              * not, h_to_v is noise and h_to_v_upper bounds it */
+    double h_to_v_upper;     /* (H + 2 SE(H)) / V: a ~97.5 % upper bound, NaN if absent */
     unsigned flags;          /* DL_ACCEL_* */
     char warnings[1536];     /* one line per reason not to trust it, '\n' separated */
 } dl_accel_report;

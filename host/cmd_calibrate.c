@@ -101,6 +101,8 @@ static void print_json(const cal_opts *o, const dl_accel_series *s, const dl_acc
     printf("], ");
     jnum("horizontal_to_vertical", r->h_to_v, ", ");
     jnum("horizontal_to_vertical_sd", r->h_to_v_sd, ", ");
+    printf("\"horizontal_detected\": %s, ", r->h_detected ? "true" : "false");
+    jnum("horizontal_to_vertical_upper", r->h_to_v_upper, ", ");
     jnum("residual_sd_m_per_s2", v->resid_sd_m_s2, ", ");
     jnum("level", o->level > 0 ? o->level : (double)NAN, ", ");
     jnum("gain_g_per_level", gain, ", ");
@@ -159,7 +161,12 @@ static int calibrate(const cal_opts *o)
                    v->why[k]);
     }
     if (!isnan(r.h_to_v)) {
-        fprintf(out, "  horizontal / vertical at %.5g Hz: %.3g +- %.2g (", r.f_hz, r.h_to_v, r.h_to_v_sd);
+        if (r.h_detected)
+            fprintf(out, "  horizontal / vertical at %.5g Hz: %.3g +- %.2g (", r.f_hz, r.h_to_v,
+                    r.h_to_v_sd);
+        else
+            fprintf(out, "  horizontal / vertical at %.5g Hz: < %.2g (not detected: below 3 "
+                    "standard errors; ", r.f_hz, r.h_to_v_upper);
         const char *sep = "";
         for (int k = 0; k < 3; k++)
             if (r.have[k] && k != r.vertical) {
@@ -167,7 +174,8 @@ static int calibrate(const cal_opts *o)
                        fmt_g(b1, sizeof b1, r.fit[k].amp_m_s2[0], r.fit[k].amp_sd_m_s2[0], g));
                 sep = ", ";
             }
-        fprintf(out, ")%s\n", r.h_to_v > 0.1 ? ": the dish rocks; check the mounting" : "");
+        fprintf(out, ")%s\n",
+                r.h_detected && r.h_to_v > 0.1 ? ": the dish rocks; check the mounting" : "");
     }
     fprintf(out, "  residual noise %.3g m/s^2 (standard deviation after the fit)\n", v->resid_sd_m_s2);
     double gain = NAN, gain_sd = NAN;

@@ -109,7 +109,8 @@ static void test_400hz_recovers_amplitude_and_harmonics(void **state)
     assert_close(v->offset_m_s2, G, 4 * v->offset_sd_m_s2);
     assert_close(r.peak_g, p.amp / G, 4 * r.peak_sd_g);
     /* x shakes at 5 % of z; y not at all */
-    assert_close(r.h_to_v, p.hx / p.amp, 4 * r.h_to_v_sd + 0.002);
+    assert_true(r.h_detected);
+    assert_close(r.h_to_v, p.hx / p.amp, 4 * r.h_to_v_sd);
     /* the residual is the noise: its sd estimated from 4000 samples is
      * within 5 % (relative standard error 1/sqrt(2n) = 1.1 %) */
     assert_rel_close(v->resid_sd_m_s2, p.noise, 0.05);
@@ -213,6 +214,11 @@ static void test_untrustworthy_recordings_are_flagged(void **state)
     synth base = {.fs = 400, .seconds = 10, .amp = 30, .noise = 0.5, .jitter = 1e-4, .seed = 21};
     dl_accel_report r = analyse(&base);
     assert_int_equal(r.flags, 0);
+    /* x and y carry noise only: no ratio, a bound.  SE of each amplitude
+     * 0.5 sqrt(2/4000) = 0.011 m/s^2, so H ~ 0.02 and the bound
+     * (H + 2 SE) / 30 ~ 0.0015; 0.005 allows H up to 5 SE per axis */
+    assert_false(r.h_detected);
+    assert_true(r.h_to_v_upper > 0 && r.h_to_v_upper < 0.005);
 
     synth shortp = base;
     shortp.seconds = 0.4;
@@ -455,6 +461,15 @@ static void test_generic_csv_with_units(void **state)
     assert_close(r.peak_g, p.amp / G, 4 * r.peak_sd_g);
     assert_true(isnan(r.h_to_v));
     assert_close(got.t[10], want.t[10], 1e-9);
+    dl_accel_free(&got);
+    /* cm/s^2 is not m/s^2: the same peak from values 100x larger */
+    used = (size_t)snprintf(text, cap, "t_s,az (cm/s^2)\n");
+    for (size_t i = 0; i < want.n; i++)
+        used += (size_t)snprintf(text + used, cap - used, "%.9f,%.9g\n", want.t[i],
+                                 100 * want.a[2][i]);
+    assert_ok(dl_accel_parse_csv(text, used, "cm.csv", &ropts, &got, &err), err);
+    assert_ok(dl_accel_analyse(&got, F, -1, G, &r, &err), err);
+    assert_close(r.peak_g, p.amp / G, 4 * r.peak_sd_g);
     dl_accel_free(&got);
     free(text);
     dl_accel_free(&want);
