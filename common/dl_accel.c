@@ -276,55 +276,68 @@ static dl_status read_zip(const char *path, const dl_accel_read_opts *o, dl_acce
         zip_error_fini(&ze);
         return st;
     }
+    /* The data set is a top-level .csv (meta/ holds device and time
+     * tables): with several sensors exported (Gyroscope.csv beside
+     * Accelerometer.csv) the one with acceleration columns is taken. */
     zip_int64_t n = zip_get_num_entries(z, 0);
-    zip_int64_t pick = -1;
-    for (zip_int64_t i = 0; i < n; i++) {
+    char tried[600] = "";
+    size_t ntried = 0;
+    dl_err last;
+    last.msg[0] = '\0';
+    dl_status st = DL_EINVAL;
+    for (zip_int64_t i = 0; i < n && st != DL_OK; i++) {
         const char *nm = zip_get_name(z, (zip_uint64_t)i, 0);
         size_t l = nm ? strlen(nm) : 0;
-        /* The data set is a .csv at the top level; meta/ holds device and
-         * time tables that are not data. */
-        if (l > 4 && strcmp(nm + l - 4, ".csv") == 0 && !strchr(nm, '/')) {
-            pick = i;
-            break;
+        if (!(l > 4 && strcmp(nm + l - 4, ".csv") == 0 && !strchr(nm, '/')))
+            continue;
+        char entry[200];
+        snprintf(entry, sizeof entry, "%s", nm);
+        size_t used = strlen(tried);
+        snprintf(tried + used, sizeof tried - used, "%s'%s'", ntried ? ", " : "", entry);
+        ntried++;
+        zip_stat_t zs;
+        zip_stat_init(&zs);
+        if (zip_stat_index(z, (zip_uint64_t)i, 0, &zs) != 0 || !(zs.valid & ZIP_STAT_SIZE) ||
+            zs.size > ((zip_uint64_t)256 << 20)) {
+            st = dl_fail(&last, DL_EINVAL, "%s: entry '%s' has no usable size (at most 256 MiB)",
+                         path, entry);
+            continue;
         }
+        char *buf = malloc(zs.size + 1);
+        zip_file_t *zf = buf ? zip_fopen_index(z, (zip_uint64_t)i, 0) : NULL;
+        zip_int64_t got = zf ? zip_fread(zf, buf, zs.size) : -1;
+        if (zf)
+            zip_fclose(zf);
+        if (got < 0 || (zip_uint64_t)got != zs.size) {
+            free(buf);
+            st = dl_fail(&last, buf ? DL_EIO : DL_ENOMEM, "%s: cannot read entry '%s' of the zip",
+                         path, entry);
+            continue;
+        }
+        char name[512];
+        snprintf(name, sizeof name, "%s[%s]", path, entry);
+        st = dl_accel_parse_csv(buf, (size_t)got, name, o, s, &last);
+        free(buf);
     }
-    if (pick < 0) {
-        zip_close(z);
+    zip_close(z);
+    if (ntried == 0)
         return dl_fail(err, DL_EINVAL,
                        "%s: the zip holds no top-level .csv data set (a phyphox export has e.g. "
                        "'Raw Data.csv' beside meta/)",
                        path);
+    if (st != DL_OK) {
+        if (ntried == 1) {
+            if (err)
+                *err = last;
+            return st;
+        }
+        return dl_fail(err, st, "%s: no entry holds acceleration data (tried %s; the last: %s)",
+                       path, tried, last.msg);
     }
-    zip_stat_t zs;
-    zip_stat_init(&zs);
-    char entry[200];
-    snprintf(entry, sizeof entry, "%s", zip_get_name(z, (zip_uint64_t)pick, 0));
-    if (zip_stat_index(z, (zip_uint64_t)pick, 0, &zs) != 0 || !(zs.valid & ZIP_STAT_SIZE) ||
-        zs.size > ((zip_uint64_t)256 << 20)) {
-        zip_close(z);
-        return dl_fail(err, DL_EINVAL, "%s: entry '%s' has no usable size (at most 256 MiB)", path,
-                       entry);
-    }
-    char *buf = malloc(zs.size + 1);
-    zip_file_t *zf = buf ? zip_fopen_index(z, (zip_uint64_t)pick, 0) : NULL;
-    zip_int64_t got = zf ? zip_fread(zf, buf, zs.size) : -1;
-    if (zf)
-        zip_fclose(zf);
-    zip_close(z);
-    if (got < 0 || (zip_uint64_t)got != zs.size) {
-        free(buf);
-        return dl_fail(err, DL_EIO, "%s: cannot read entry '%s' of the zip", path, entry);
-    }
-    char name[512];
-    snprintf(name, sizeof name, "%s[%s]", path, entry);
-    dl_status st = dl_accel_parse_csv(buf, (size_t)got, name, o, s, err);
-    free(buf);
-    if (st == DL_OK) {
-        char src[64];
-        snprintf(src, sizeof src, "%s", s->source);
-        snprintf(s->source, sizeof s->source, "phyphox zip, %.48s", src);
-    }
-    return st;
+    char src[64];
+    snprintf(src, sizeof src, "%s", s->source);
+    snprintf(s->source, sizeof s->source, "phyphox zip, %.48s", src);
+    return DL_OK;
 }
 
 /* ---- WAV ---------------------------------------------------------------- */

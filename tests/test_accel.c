@@ -396,6 +396,27 @@ static void test_phyphox_zip(void **state)
     assert_int_equal(zip_close(z), 0);
     assert_int_equal(dl_accel_read(path, &ropts, &got, &err), DL_EINVAL);
     assert_contains(err.msg, "no top-level .csv");
+
+    /* several sensors: Gyroscope.csv first, the accelerometer after it */
+    static const char gyro[] = "\"Time (s)\",\"Gyroscope x (rad/s)\",\"Gyroscope z (rad/s)\"\n"
+                               "0,0.1,0.2\n0.01,0.1,0.2\n0.02,0.1,0.2\n";
+    text = phyphox_text(&want, ',', 0, 0);
+    z = zip_open(path, ZIP_TRUNCATE, &zerr);
+    assert_true(zip_file_add(z, "Gyroscope.csv", zip_source_buffer(z, gyro, strlen(gyro), 0), 0) >= 0);
+    assert_true(zip_file_add(z, "Accelerometer.csv", zip_source_buffer(z, text, strlen(text), 0), 0) >= 0);
+    assert_int_equal(zip_close(z), 0);
+    free(text);
+    assert_ok(dl_accel_read(path, &ropts, &got, &err), err);
+    check_same(&got, &want, 1);
+    dl_accel_free(&got);
+    /* and without one: the entries tried are named */
+    z = zip_open(path, ZIP_TRUNCATE, &zerr);
+    assert_true(zip_file_add(z, "Gyroscope.csv", zip_source_buffer(z, gyro, strlen(gyro), 0), 0) >= 0);
+    assert_true(zip_file_add(z, "Magnetometer.csv", zip_source_buffer(z, gyro, strlen(gyro), 0), 0) >= 0);
+    assert_int_equal(zip_close(z), 0);
+    assert_int_not_equal(dl_accel_read(path, &ropts, &got, &err), DL_OK);
+    assert_contains(err.msg, "tried 'Gyroscope.csv', 'Magnetometer.csv'");
+    assert_contains(err.msg, "no acceleration column");
     unlink(path);
     dl_accel_free(&want);
 }
