@@ -377,10 +377,16 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
     }
     obs->unmarked = unmarked;
     if (r.n < 2) {
-        st = dl_fail(err, DL_EINVAL,
-                     "%s: %zu marked frame(s) of %zu rows after the header (line %ld): every "
-                     "position cell is empty or NaN",
-                     name, r.n, tb->nrows, tb->header_line);
+        if (r.n == 0)
+            st = dl_fail(err, DL_EINVAL,
+                         "%s: 0 marked frames of %zu rows after the header (line %ld): every "
+                         "position cell is empty or NaN",
+                         name, tb->nrows, tb->header_line);
+        else
+            st = dl_fail(err, DL_EINVAL,
+                         "%s: 1 marked frame (line %ld) of %zu rows after the header (line %ld): "
+                         "at least 2 needed",
+                         name, r.line[0], tb->nrows, tb->header_line);
         goto out;
     }
 

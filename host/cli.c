@@ -163,3 +163,19 @@ void cli_progress_end(cli_progress *pg)
     }
     pg->active = 0;
 }
+
+int cli_centre(const char *cmd, const char *arg, double *x, double *y)
+{
+    const char *comma = strchr(arg, ',');
+    char a[64], b[64];
+    size_t la = comma ? (size_t)(comma - arg) : 0;
+    if (comma && la > 0 && la < sizeof a && strlen(comma + 1) < sizeof b) {
+        memcpy(a, arg, la);
+        a[la] = '\0';
+        snprintf(b, sizeof b, "%s", comma + 1);
+        if (dl_parse_double(a, x) == DL_OK && dl_parse_double(b, y) == DL_OK)
+            return 0;
+    }
+    cli_error(cmd, "--centre: '%s' is not X,Y (two numbers, '.' as decimal point)", arg);
+    return 1;
+}

@@ -36,6 +36,10 @@ int cli_double(const char *cmd, const char *opt, const char *arg, double lo, dou
                double *out);
 int cli_long(const char *cmd, const char *opt, const char *arg, long lo, long hi, long *out);
 
+/* --centre X,Y: two whole numbers ('.' decimal point, nothing after);
+ * prints the error and returns 1 on bad input. */
+int cli_centre(const char *cmd, const char *arg, double *x, double *y);
+
 /* Defaults, then the lab file (if lab != NULL), then --gamma (if gamma !=
  * NULL); validated.  Prints the message and returns nonzero on error. */
 int cli_params(const char *cmd, const char *lab, const char *gamma, dl_params *p);

@@ -282,10 +282,8 @@ static int run(int argc, char **argv)
                 return 2;
             break;
         case 'c':
-            if (sscanf(optarg, "%lf,%lf", &oo.centre_x, &oo.centre_y) != 2) {
-                cli_error("compare", "--centre: '%s' is not X,Y", optarg);
+            if (cli_centre("compare", optarg, &oo.centre_x, &oo.centre_y))
                 return 2;
-            }
             oo.have_centre = 1;
             break;
         case 'r':

@@ -38,21 +38,6 @@ static void help(void)
            "  --help           this text\n");
 }
 
-static int parse_centre(const char *arg, double *x, double *y)
-{
-    const char *comma = strchr(arg, ',');
-    if (!comma)
-        return 1;
-    char a[64], b[64];
-    size_t la = (size_t)(comma - arg);
-    if (la == 0 || la >= sizeof a || strlen(comma + 1) >= sizeof b)
-        return 1;
-    memcpy(a, arg, la);
-    a[la] = '\0';
-    snprintf(b, sizeof b, "%s", comma + 1);
-    return dl_parse_double(a, x) != DL_OK || dl_parse_double(b, y) != DL_OK;
-}
-
 static int run(int argc, char **argv)
 {
     static const struct option opts[] = {
@@ -116,11 +101,8 @@ static int run(int argc, char **argv)
                 return 2;
             break;
         case 'c':
-            if (parse_centre(optarg, &o.centre_x, &o.centre_y)) {
-                cli_error("observe", "--centre: '%s' is not X,Y (two numbers, '.' as decimal "
-                          "point)", optarg);
+            if (cli_centre("observe", optarg, &o.centre_x, &o.centre_y))
                 return 2;
-            }
             o.have_centre = 1;
             break;
         case 'r':

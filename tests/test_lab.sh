@@ -148,6 +148,8 @@ check "compare table" grep -q "velocity sd (cm/s)" "$tmp/cmp.out"
 check "compare figures" test -s "$tmp/cmp-velocity.png" -a -s "$tmp/cmp-velocity.svg" -a -s "$tmp/cmp-diffusion.png"
 check "compare wrong gamma" bash -c "$D compare --observed '$tmp/sim.csv' --gamma 1.02 --sims 40 --json >'$tmp/cmp.json'"
 check "compare json verdict" grep -q '"verdict": "inconsistent"' "$tmp/cmp.json"
+expect_error "compare bad centre" "--centre" "not X,Y" -- $D compare --observed "$tmp/sim.csv" --centre 1,2junk --sims 20
+expect_error "observe centre junk" "--centre" "not X,Y" -- $D observe "$tmp/track.txt" --centre 1,2junk
 check "compare json one object" bash -c "test \$(wc -l <'$tmp/cmp.json') -eq 1 && grep -q '^{.*}\$' '$tmp/cmp.json'"
 $D simulate --x0 0.43 --T-max 80 --positions "$tmp/short.csv" --rate 30 >/dev/null
 check "compare too little" bash -c "$D compare --observed '$tmp/short.csv' --gamma 1.047 --sims 20 | grep -q 'Too little data to tell'"

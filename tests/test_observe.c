@@ -414,6 +414,8 @@ static void test_malformed_files_get_clear_errors(void **state)
                  "column 4");
     expect_error("mass_A\nt\tx\ty\n0\tNaN\tNaN\n0.1\t\t\n0.2\tNaN\tNaN\n", NULL, "bad.txt",
                  "every position cell is empty or NaN");
+    expect_error("mass_A\nt\tx\ty\n0\t66\t1\n", NULL, "bad.txt", "1 marked frame (line 3)");
+    expect_error("mass_A\nt\tx\ty\n0\t66\t1\n", NULL, "bad.txt", "at least 2 needed");
     expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0.2\t66\t2\n0.1\t66\t3\n", NULL, "bad.txt:5:",
                  "does not increase");
     expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0\t66\t2\n", NULL, "bad.txt:4:", "does not increase");
