@@ -58,7 +58,8 @@ phyphox 400 5 2 >"$tmp/rec400.csv"
 for f in rec100 rec400; do
     check "calibrate $f" bash -c "$D calibrate --accel '$tmp/$f.csv' --level 0.3 >'$tmp/$f.out'"
     # 4.2 g; the standard error is ~0.001 g here, the tolerance 0.01 g
-    check "$f: 4.2 g" bash -c "awk '/peak acceleration/ { v = \$6 + 0; exit !(v > 4.19 && v < 4.21) }' '$tmp/$f.out'"
+    # (found: awk exits 0 when the line is missing, unless END says so)
+    check "$f: 4.2 g" bash -c "awk '/peak acceleration/ { v = \$6 + 0; found = 1; exit } END { exit !(found && v > 4.19 && v < 4.21) }' '$tmp/$f.out'"
     check "$f: axis z" grep -q "vertical axis z" "$tmp/$f.out"
     check "$f: trusted" grep -q "trust: rate, length" "$tmp/$f.out"
     check "$f: h/v ratio" grep -q "horizontal / vertical at 80 Hz: 0.0[12]" "$tmp/$f.out"
@@ -126,7 +127,15 @@ check "no trailing delimiter" bash -c "! grep -q ',\$' '$tmp/obs.csv'"
 check "unwrapped" bash -c "awk -F, '/^[0-9]/ { if (n++ && ((\$2 - p) > 0.06 || (\$2 - p) < 0)) bad = 1; p = \$2 } END { exit bad }' '$tmp/obs.csv'"
 # droplab reads its own output back (x_mm taken, x_lambda ignored)
 check "re-read own output" bash -c "$D observe '$tmp/obs.csv' --out '$tmp/obs2.csv' >/dev/null && diff <(grep '^[0-9]' '$tmp/obs.csv') <(grep '^[0-9]' '$tmp/obs2.csv')"
-check "locale-proof" bash -c "LC_ALL=de_DE.UTF-8 $D observe '$tmp/track.txt' 2>/dev/null | grep -q '^0.033333,[0-9]*\.[0-9]*,'"
+# '.' decimal point whatever the locale: a private de_DE.UTF-8 built with
+# localedef (as in test_cli.sh), so the check is real; without one it is
+# skipped rather than passing against a locale that does not exist
+if localedef -i de_DE -f UTF-8 "$tmp/de_DE.UTF-8" >/dev/null 2>&1 &&
+   env LOCPATH="$tmp" LC_ALL=de_DE.UTF-8 /usr/bin/printf '%.1f' 1,5 2>/dev/null | grep -q '1,5'; then
+    check "locale-proof" bash -c "LOCPATH=$tmp LC_ALL=de_DE.UTF-8 $D observe '$tmp/track.txt' 2>/dev/null | grep -q '^0.033333,[0-9]*\.[0-9]*,'"
+else
+    echo "skip: no de_DE.UTF-8 source for localedef (Debian package locales)"
+fi
 
 # bad observe input
 printf 'mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66,5\t2\n0.2\tx\t3\n' >"$tmp/badtrack.txt"

@@ -420,7 +420,18 @@ static void test_malformed_files_get_clear_errors(void **state)
                  "does not increase");
     expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0\t66\t2\n", NULL, "bad.txt:4:", "does not increase");
     expect_error("t,x\n0,\"66\n0.1,67\n", NULL, "bad.txt:2:", "malformed");
-    expect_error("t\tx\n0\t1\0\n", NULL, "bad.txt", "");
+    {
+        /* a NUL byte inside the text (a binary file): the length is given,
+         * strlen would stop at the NUL and test nothing */
+        static const char nul[] = "mass_A\nt\tx\ty\n0\t66\t1\n0.1\t6\0\t2\n0.2\t66\t3\n";
+        dl_observe_opts d;
+        dl_observe_opts_default(&d);
+        dl_obs obs;
+        dl_err err;
+        assert_int_not_equal(dl_observe_parse(nul, sizeof nul - 1, "bad.txt", &d, &obs, &err), DL_OK);
+        assert_contains(err.msg, "bad.txt:4:");
+        assert_contains(err.msg, "NUL");
+    }
     o.delimiter = ';';
     expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66\t2\n", &o, "bad.txt:2:",
                  "seems to use the tab");
