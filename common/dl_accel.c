@@ -451,19 +451,6 @@ static const char *ordinal(int k)
     return names[k];
 }
 
-static double median_step(const double *t, size_t n)
-{
-    double *d = malloc((n - 1) * sizeof *d);
-    if (!d)
-        return NAN;
-    for (size_t i = 1; i < n; i++)
-        d[i - 1] = t[i] - t[i - 1];
-    gsl_sort(d, 1, n - 1);
-    double m = gsl_stats_median_from_sorted_data(d, 1, n - 1);
-    free(d);
-    return m;
-}
-
 /* One least-squares solve with the harmonics in `use`; fills fit. */
 static dl_status solve(const double *t, const double *a, size_t n, double f, const int *use,
                        dl_accel_fit *fit, dl_err *err)
@@ -575,7 +562,14 @@ dl_status dl_accel_fit_axis(const double *t, const double *a, size_t n, double f
     if (n < 8)
         return dl_fail(err, DL_ENUMERIC, "%zu samples: too few to fit (at least 8)", n);
     double span = t[n - 1] - t[0];
-    double fs = fs_hz > 0 ? fs_hz : 1.0 / median_step(t, n);
+    double fs = fs_hz;
+    if (!(fs > 0)) {
+        double step;
+        dl_status sst = dl_median_step(t, n, &step, err);
+        if (sst != DL_OK)
+            return sst;
+        fs = 1.0 / step;
+    }
     if (!(span > 0) || !isfinite(fs))
         return dl_fail(err, DL_EINVAL, "the timestamps span no time");
     /* Two frequencies closer than ~1/duration cannot be told apart from a
@@ -751,7 +745,10 @@ dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, 
         return dl_fail(err, DL_EINVAL, "drive frequency and gravity must be positive");
     if (s->n < 8)
         return dl_fail(err, DL_EINVAL, "%zu samples: too few to fit (at least 8)", s->n);
-    double step = median_step(s->t, s->n);
+    double step;
+    dl_status sst = dl_median_step(s->t, s->n, &step, err);
+    if (sst != DL_OK)
+        return sst;
     r->duration_s = s->t[s->n - 1] - s->t[0];
     /* The mean rate, not the median step: aliases are predicted from the
      * long-run clock, which timestamp jitter does not bias. */

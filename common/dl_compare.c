@@ -241,14 +241,10 @@ dl_status dl_frames_from_times(const double *t_s, const double *x_mm, size_t n, 
 {
     if (n < 2)
         return dl_fail(err, DL_EINVAL, "%zu frames: too few", n);
-    double *d = malloc((n - 1) * sizeof *d);
-    if (!d)
-        return dl_fail(err, DL_ENOMEM, "out of memory");
-    for (size_t i = 1; i < n; i++)
-        d[i - 1] = t_s[i] - t_s[i - 1];
-    gsl_sort(d, 1, n - 1);
-    double dt = gsl_stats_median_from_sorted_data(d, 1, n - 1);
-    free(d);
+    double dt;
+    dl_status sst = dl_median_step(t_s, n, &dt, err);
+    if (sst != DL_OK)
+        return sst;
     if (!(dt > 0))
         return dl_fail(err, DL_EINVAL, "times do not increase");
     double span = (t_s[n - 1] - t_s[0]) / dt;

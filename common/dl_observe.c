@@ -589,13 +589,10 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
     if (unmarked)
         how(obs, "%zu unmarked row(s) skipped. ", unmarked);
     {
-        double *d = malloc((r.n - 1) * sizeof *d);
-        if (d) {
-            for (size_t i = 1; i < r.n; i++)
-                d[i - 1] = r.t[i] - r.t[i - 1];
-            obs->frame_rate_hz = 1.0 / median_of(d, r.n - 1);
-            free(d);
-        }
+        double step;
+        if ((st = dl_median_step(r.t, r.n, &step, err)) != DL_OK)
+            goto out;
+        obs->frame_rate_hz = 1.0 / step;
     }
     obs->delim = tb->delim;
     obs->decimal_comma = tb->decimal_comma;

@@ -2,6 +2,9 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_table.h"
 
+#include <gsl/gsl_sort.h>
+#include <gsl/gsl_statistics_double.h>
+
 #include <csv.h>
 #include <ctype.h>
 #include <errno.h>
@@ -511,5 +514,20 @@ dl_status dl_table_unique(const dl_table *t, long col, dl_err *err)
                            "tracks or repeated columns are not supported (export one track)",
                            t->name, t->header_line, (c < (size_t)col ? c : (size_t)col) + 1,
                            (c < (size_t)col ? (size_t)col : c) + 1, t->names[col]);
+    return DL_OK;
+}
+
+dl_status dl_median_step(const double *t, size_t n, double *step, dl_err *err)
+{
+    if (n < 2)
+        return dl_fail(err, DL_EINVAL, "%zu time(s): at least 2 needed for a step", n);
+    double *d = malloc((n - 1) * sizeof *d);
+    if (!d)
+        return dl_fail(err, DL_ENOMEM, "out of memory for %zu time steps", n - 1);
+    for (size_t i = 1; i < n; i++)
+        d[i - 1] = t[i] - t[i - 1];
+    gsl_sort(d, 1, n - 1);
+    *step = gsl_stats_median_from_sorted_data(d, 1, n - 1);
+    free(d);
     return DL_OK;
 }

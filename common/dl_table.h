@@ -71,4 +71,9 @@ const char *dl_delim_name(char d);
  * would silently mix or drop a track.  col < 0 passes. */
 dl_status dl_table_unique(const dl_table *t, long col, dl_err *err);
 
+/* The median of the n - 1 steps t[i] - t[i-1] (the frame or sample
+ * period, robust to a few gaps), s or whatever unit t is in.  Fails on
+ * n < 2 and when out of memory; never returns NaN for finite t. */
+dl_status dl_median_step(const double *t, size_t n, double *step, dl_err *err);
+
 #endif

@@ -531,6 +531,20 @@ static void test_time_in_seconds_preferred(void **state)
     dl_obs_free(&obs);
 }
 
+/* The shared median of steps: the frame period despite a gap, and an
+ * error (never NaN) when there is no step. */
+static void test_median_step(void **state)
+{
+    (void)state;
+    const double t[] = {0, 0.1, 0.2, 0.3, 1.3, 1.4};
+    double step = NAN;
+    dl_err err;
+    assert_int_equal(dl_median_step(t, 6, &step, &err), DL_OK);
+    assert_close(step, 0.1, 1e-15); /* differences of short decimals */
+    assert_int_equal(dl_median_step(t, 1, &step, &err), DL_EINVAL);
+    assert_contains(err.msg, "at least 2");
+}
+
 /* Every prefix of a valid Tracker file, and copies with random bytes
  * changed, parse or fail with a message: never a crash or a leak (the
  * sanitizer build runs this too). */
@@ -590,6 +604,7 @@ int main(void)
         cmocka_unit_test(test_malformed_files_get_clear_errors),
         cmocka_unit_test(test_angle_unit_from_steps),
         cmocka_unit_test(test_time_in_seconds_preferred),
+        cmocka_unit_test(test_median_step),
         cmocka_unit_test(test_damaged_files_never_crash),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
