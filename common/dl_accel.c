@@ -26,23 +26,6 @@ void dl_accel_free(dl_accel_series *s)
     memset(s, 0, sizeof *s);
 }
 
-static void note(char *buf, size_t size, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 3, 4)))
-#endif
-    ;
-
-static void note(char *buf, size_t size, const char *fmt, ...)
-{
-    size_t used = strlen(buf);
-    if (used + 1 >= size)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(buf + used, size - used, fmt, ap);
-    va_end(ap);
-}
-
 /* ---- column names ------------------------------------------------------ */
 
 static void lower(char *dst, size_t size, const char *src)
@@ -166,7 +149,7 @@ static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
                            "(m/s^2)', 'az_m_per_s2' or 'a (g)'",
                            tb->name, tb->header_line);
         acol[2] = plain;
-        note(s->notes, sizeof s->notes, "column '%s' (names no axis) taken as vertical (z); ",
+        dl_appendf(s->notes, sizeof s->notes, "column '%s' (names no axis) taken as vertical (z); ",
              tb->names[plain]);
     }
     {
@@ -181,7 +164,7 @@ static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
     double tu = time_unit(l);
     if (tu == 0.0) {
         tu = 1.0;
-        note(s->notes, sizeof s->notes, "time column '%s' names no unit: seconds assumed; ",
+        dl_appendf(s->notes, sizeof s->notes, "time column '%s' names no unit: seconds assumed; ",
              tb->names[tcol]);
     }
     double au[3] = {0, 0, 0};
@@ -192,7 +175,7 @@ static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
         au[k] = accel_unit(l, g);
         if (au[k] == 0.0) {
             au[k] = 1.0;
-            note(s->notes, sizeof s->notes, "column '%s' names no unit: m/s^2 assumed; ",
+            dl_appendf(s->notes, sizeof s->notes, "column '%s' names no unit: m/s^2 assumed; ",
                  tb->names[acol[k]]);
         }
         snprintf(s->axis_name[k], sizeof s->axis_name[k], "%s", tb->names[acol[k]]);
@@ -390,7 +373,7 @@ static dl_status read_wav(SNDFILE *sf, const SF_INFO *info, const char *path,
     snprintf(s->source, sizeof s->source, "sound file, %d Hz, %d channel(s)", info->samplerate,
              info->channels);
     if (ch == 2)
-        note(s->notes, sizeof s->notes, "channel 1 taken as vertical, channel 2 as horizontal; ");
+        dl_appendf(s->notes, sizeof s->notes, "channel 1 taken as vertical, channel 2 as horizontal; ");
     return DL_OK;
 }
 
@@ -681,14 +664,13 @@ static void warn(dl_accel_report *r, unsigned flag, const char *fmt, ...)
 static void warn(dl_accel_report *r, unsigned flag, const char *fmt, ...)
 {
     r->flags |= flag;
-    size_t used = strlen(r->warnings);
-    if (used + 2 >= sizeof r->warnings)
+    if (strlen(r->warnings) + 2 >= sizeof r->warnings)
         return;
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(r->warnings + used, sizeof r->warnings - used, fmt, ap);
+    dl_vappendf(r->warnings, sizeof r->warnings - 1, fmt, ap); /* room for the '\n' */
     va_end(ap);
-    used = strlen(r->warnings);
+    size_t used = strlen(r->warnings);
     if (used + 1 < sizeof r->warnings)
         strcat(r->warnings, "\n");
 }

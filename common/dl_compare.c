@@ -415,23 +415,6 @@ static void judge(dl_cmp_stat *st, double obs, const double *v, size_t M, int us
     free(lw);
 }
 
-static void say(dl_compare_result *r, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-
-static void say(dl_compare_result *r, const char *fmt, ...)
-{
-    size_t used = strlen(r->verdict_text);
-    if (used + 1 >= sizeof r->verdict_text)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(r->verdict_text + used, sizeof r->verdict_text - used, fmt, ap);
-    va_end(ap);
-}
-
 /* Relative scatter of the simulated velocity sd above which a recording is
  * too short: the model then allows a +-20 % (2 sd) range of spreads, and
  * only grossly wrong forcings could be told apart.  At 1.047 and 30 Hz a
@@ -455,66 +438,66 @@ static void verdict(dl_compare_result *r, const dl_compare_config *c)
     r->verdict_text[0] = '\0';
     if (any) {
         r->verdict = DL_CMP_INCONSISTENT;
-        say(r, "NOT consistent with the model at gamma/gamma_F = %.4g:", r->gamma_ratio);
+        dl_appendf(r->verdict_text, sizeof r->verdict_text, "NOT consistent with the model at gamma/gamma_F = %.4g:", r->gamma_ratio);
         const dl_cmp_stat *s;
         if (reject[DL_CMP_SD]) {
             s = &r->stat[DL_CMP_SD];
-            say(r, " the velocity spread is %.3g cm/s where recordings this long under the model "
+            dl_appendf(r->verdict_text, sizeof r->verdict_text, " the velocity spread is %.3g cm/s where recordings this long under the model "
                 "give %.3g to %.3g cm/s (p = %.2g): the droplet moves %s than the model predicts;",
                 s->obs, s->sim_lo, s->sim_hi, s->p, s->obs > s->sim_median ? "faster" : "slower");
         }
         if (reject[DL_CMP_D]) {
             s = &r->stat[DL_CMP_D];
-            say(r, " it spreads along the channel with D = %.3g lambda_F^2/T_F where the model "
+            dl_appendf(r->verdict_text, sizeof r->verdict_text, " it spreads along the channel with D = %.3g lambda_F^2/T_F where the model "
                 "gives %.3g to %.3g (p = %.2g);",
                 s->obs, s->sim_lo, s->sim_hi, s->p);
         }
         if (reject[DL_CMP_MEAN]) {
             s = &r->stat[DL_CMP_MEAN];
-            say(r, " it drifts one way (mean velocity %.3g cm/s, model %.3g to %.3g, p = %.2g): "
+            dl_appendf(r->verdict_text, sizeof r->verdict_text, " it drifts one way (mean velocity %.3g cm/s, model %.3g to %.3g, p = %.2g): "
                 "is the dish level and the channel clean?",
                 s->obs, s->sim_lo, s->sim_hi, s->p);
         }
         if (reject[DL_CMP_KS]) {
             s = &r->stat[DL_CMP_KS];
-            say(r, " the shape of the velocity distribution differs (KS distance %.3g, model "
+            dl_appendf(r->verdict_text, sizeof r->verdict_text, " the shape of the velocity distribution differs (KS distance %.3g, model "
                 "%.3g to %.3g, p = %.2g);",
                 s->obs, s->sim_lo, s->sim_hi, s->p);
         }
-        say(r, " check the forcing (calibration) and the parameters%s.",
+        dl_appendf(r->verdict_text, sizeof r->verdict_text, " check the forcing (calibration) and the parameters%s.",
             short_rec ? ", and record longer: the recording is short" : "");
     } else if (short_rec) {
         r->verdict = DL_CMP_TOO_LITTLE;
         double need = isfinite(r->sd_cv) && r->sd_cv > 0
                           ? secs * (r->sd_cv / CV_TOO_SHORT) * (r->sd_cv / CV_TOO_SHORT)
                           : (double)NAN;
-        say(r, "Too little data to tell: %zu velocities over %.3g s; recordings this short "
+        dl_appendf(r->verdict_text, sizeof r->verdict_text, "Too little data to tell: %zu velocities over %.3g s; recordings this short "
             "under the model scatter by +-%.0f %% in velocity spread, so nothing but a grossly "
             "wrong forcing would show.",
             r->obs.n_v, secs, 200 * r->sd_cv);
         if (isfinite(need) && need > secs)
-            say(r, " Record about %.0f s or more.", 1.2 * need);
+            dl_appendf(r->verdict_text, sizeof r->verdict_text, " Record about %.0f s or more.", 1.2 * need);
     } else {
         r->verdict = DL_CMP_CONSISTENT;
         const dl_cmp_stat *s = &r->stat[DL_CMP_SD], *D = &r->stat[DL_CMP_D];
-        say(r, "Consistent with the model at gamma/gamma_F = %.4g: velocity spread %.3g cm/s "
+        dl_appendf(r->verdict_text, sizeof r->verdict_text, "Consistent with the model at gamma/gamma_F = %.4g: velocity spread %.3g cm/s "
             "(model %.3g to %.3g)",
             r->gamma_ratio, s->obs, s->sim_lo, s->sim_hi);
         if (isfinite(D->obs))
-            say(r, ", D = %.3g lambda_F^2/T_F (model %.3g to %.3g)", D->obs, D->sim_lo, D->sim_hi);
+            dl_appendf(r->verdict_text, sizeof r->verdict_text, ", D = %.3g lambda_F^2/T_F (model %.3g to %.3g)", D->obs, D->sim_lo, D->sim_hi);
         int outside = 0;
         for (int k = 0; k < DL_CMP_NSTATS; k++)
             outside += isfinite(r->stat[k].obs) &&
                        (r->stat[k].obs < r->stat[k].sim_lo || r->stat[k].obs > r->stat[k].sim_hi);
-        say(r, "; no test rejects (each at %.3g %%, so that the %d tested together keep a %.0f %% "
+        dl_appendf(r->verdict_text, sizeof r->verdict_text, "; no test rejects (each at %.3g %%, so that the %d tested together keep a %.0f %% "
             "false alarm rate)",
             100 * a, tested, 100 * c->alpha);
         for (int k = 0, first = 1; k < DL_CMP_NSTATS; k++)
             if (!isfinite(r->stat[k].p)) {
-                say(r, "%s%s", first ? "; not tested (no value): " : ", ", r->stat[k].name);
+                dl_appendf(r->verdict_text, sizeof r->verdict_text, "%s%s", first ? "; not tested (no value): " : ", ", r->stat[k].name);
                 first = 0;
             }
-        say(r, "%s.", outside ? "; a value just outside its 95 % range happens by chance in one "
+        dl_appendf(r->verdict_text, sizeof r->verdict_text, "%s.", outside ? "; a value just outside its 95 % range happens by chance in one "
                                 "recording in five (four statistics at 95 % each)"
                               : "");
     }

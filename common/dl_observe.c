@@ -35,23 +35,6 @@ const char *dl_obs_format_name(dl_obs_format f)
     }
 }
 
-static void how(dl_obs *obs, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-
-static void how(dl_obs *obs, const char *fmt, ...)
-{
-    size_t used = strlen(obs->how);
-    if (used + 2 >= sizeof obs->how)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(obs->how + used, sizeof obs->how - used, fmt, ap);
-    va_end(ap);
-}
-
 /* ---- column names ------------------------------------------------------ */
 
 /* Lower-cased name with Tracker's subscript braces removed: "θ_{r}" ->
@@ -255,11 +238,11 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
     }
     obs->format = fmt;
     snprintf(obs->title, sizeof obs->title, "%s", tb->title);
-    how(obs, "%s file (%s delimited%s)", dl_obs_format_name(fmt), dl_delim_name(tb->delim),
+    dl_appendf(obs->how, sizeof obs->how, "%s file (%s delimited%s)", dl_obs_format_name(fmt), dl_delim_name(tb->delim),
         tb->decimal_comma ? ", decimal comma" : "");
     if (tb->title[0])
-        how(obs, ", track '%s'", tb->title);
-    how(obs, ". ");
+        dl_appendf(obs->how, sizeof obs->how, ", track '%s'", tb->title);
+    dl_appendf(obs->how, sizeof obs->how, ". ");
 
     if (c.t < 0 && c.frame < 0) {
         long dimless = -1;
@@ -291,10 +274,10 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
         norm(n, sizeof n, tb->names[c.t]);
         if (strstr(n, "(ms)") || strstr(n, "[ms]") || strstr(n, "_ms"))
             tfac = 1e-3;
-        how(obs, "Time from column '%s'%s. ", tb->names[c.t], tfac != 1.0 ? " (ms)" : " (s)");
+        dl_appendf(obs->how, sizeof obs->how, "Time from column '%s'%s. ", tb->names[c.t], tfac != 1.0 ? " (ms)" : " (s)");
     } else {
         tfac = 1.0 / o->fps;
-        how(obs, "Time from column '%s' at %.6g frames/s. ", tb->names[c.frame], o->fps);
+        dl_appendf(obs->how, sizeof obs->how, "Time from column '%s' at %.6g frames/s. ", tb->names[c.frame], o->fps);
     }
 
     enum { FROM_XY, FROM_THETA, FROM_X } src;
@@ -458,7 +441,7 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
                 goto out;
             }
             if (u != DL_LEN_AUTO)
-                how(obs, "CAUTION: the length unit was only inferred from the track's radius "
+                dl_appendf(obs->how, sizeof obs->how, "CAUTION: the length unit was only inferred from the track's radius "
                     "(%.4g %s against the channel's %.4g mm); pixels cannot be told from mm this "
                     "way: give --length-unit to be sure. ", rmed, len_name(u), R);
             why = "inferred from the track's radius against the channel's";
@@ -479,11 +462,11 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
             goto out;
         }
         double fac = len_factor(u, o);
-        how(obs, "Lengths in %s (%s). ", len_name(u), why);
+        dl_appendf(obs->how, sizeof obs->how, "Lengths in %s (%s). ", len_name(u), why);
         if (src == FROM_X) {
             for (size_t i = 0; i < r.n; i++)
                 obs->x_mm[i] = r.x[i] * fac;
-            how(obs, "Position = column '%s' (taken as the distance along the channel). ",
+            dl_appendf(obs->how, sizeof obs->how, "Position = column '%s' (taken as the distance along the channel). ",
                 tb->names[c.x]);
         } else {
             for (size_t i = 0; i < r.n; i++)
@@ -491,11 +474,11 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
             unwrap(obs->x_mm, r.n);
             for (size_t i = 0; i < r.n; i++)
                 obs->x_mm[i] *= R;
-            how(obs, "Position = R_c * angle of (%s, %s) about (%g, %g), unwrapped, R_c = %g mm. ",
+            dl_appendf(obs->how, sizeof obs->how, "Position = R_c * angle of (%s, %s) about (%g, %g), unwrapped, R_c = %g mm. ",
                 tb->names[c.x], tb->names[c.y], cx, cy, R);
             double rmm = rmed * fac;
             if (fabs(rmm / R - 1) > 0.25)
-                how(obs, "CAUTION: the track's median radius is %.4g mm, the channel's "
+                dl_appendf(obs->how, sizeof obs->how, "CAUTION: the track's median radius is %.4g mm, the channel's "
                     "centreline %.4g mm: check the centre and the scale. ", rmm, R);
         }
     } else {
@@ -583,11 +566,11 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
         unwrap(obs->x_mm, r.n);
         for (size_t i = 0; i < r.n; i++)
             obs->x_mm[i] *= R;
-        how(obs, "Position = R_c * column '%s' in %s (%s), unwrapped, R_c = %g mm. ",
+        dl_appendf(obs->how, sizeof obs->how, "Position = R_c * column '%s' in %s (%s), unwrapped, R_c = %g mm. ",
             tb->names[c.theta], au == DL_ANGLE_DEG ? "degrees" : "radians", why, R);
     }
     if (unmarked)
-        how(obs, "%zu unmarked row(s) skipped. ", unmarked);
+        dl_appendf(obs->how, sizeof obs->how, "%zu unmarked row(s) skipped. ", unmarked);
     {
         double step;
         if ((st = dl_median_step(r.t, r.n, &step, err)) != DL_OK)

@@ -9,6 +9,7 @@
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -530,4 +531,20 @@ dl_status dl_median_step(const double *t, size_t n, double *step, dl_err *err)
     *step = gsl_stats_median_from_sorted_data(d, 1, n - 1);
     free(d);
     return DL_OK;
+}
+
+void dl_vappendf(char *buf, size_t size, const char *fmt, va_list ap)
+{
+    size_t used = strlen(buf);
+    if (used + 1 >= size)
+        return;
+    vsnprintf(buf + used, size - used, fmt, ap);
+}
+
+void dl_appendf(char *buf, size_t size, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    dl_vappendf(buf, size, fmt, ap);
+    va_end(ap);
 }

@@ -15,6 +15,7 @@
  * and a decimal comma is detected when the delimiter is not a comma.
  * Numbers are parsed in the C locale whatever the process locale. */
 
+#include <stdarg.h>
 #include <stddef.h>
 
 #include "dl_error.h"
@@ -75,5 +76,19 @@ dl_status dl_table_unique(const dl_table *t, long col, dl_err *err);
  * period, robust to a few gaps), s or whatever unit t is in.  Fails on
  * n < 2 and when out of memory; never returns NaN for finite t. */
 dl_status dl_median_step(const double *t, size_t n, double *step, dl_err *err);
+
+/* Appends printf-formatted text to the NUL-terminated buf of size bytes,
+ * truncating (never overflowing) when full: the notes, "how it was read"
+ * and verdict texts of the lab commands. */
+void dl_appendf(char *buf, size_t size, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+void dl_vappendf(char *buf, size_t size, const char *fmt, va_list ap)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 0)))
+#endif
+    ;
 
 #endif

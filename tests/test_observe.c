@@ -545,6 +545,20 @@ static void test_median_step(void **state)
     assert_contains(err.msg, "at least 2");
 }
 
+/* The shared appender: appends, and truncates at the buffer's end. */
+static void test_appendf(void **state)
+{
+    (void)state;
+    char b[8] = "ab";
+    dl_appendf(b, sizeof b, "%d-%s", 12, "cd");
+    assert_string_equal(b, "ab12-cd");
+    dl_appendf(b, sizeof b, "xyz");
+    assert_string_equal(b, "ab12-cd"); /* full: unchanged, still terminated */
+    char c[6] = "";
+    dl_appendf(c, sizeof c, "%s", "0123456789");
+    assert_string_equal(c, "01234");
+}
+
 /* Every prefix of a valid Tracker file, and copies with random bytes
  * changed, parse or fail with a message: never a crash or a leak (the
  * sanitizer build runs this too). */
@@ -605,6 +619,7 @@ int main(void)
         cmocka_unit_test(test_angle_unit_from_steps),
         cmocka_unit_test(test_time_in_seconds_preferred),
         cmocka_unit_test(test_median_step),
+        cmocka_unit_test(test_appendf),
         cmocka_unit_test(test_damaged_files_never_crash),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
