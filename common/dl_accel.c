@@ -4,6 +4,7 @@
 
 #include <ctype.h>
 #include <gsl/gsl_errno.h>
+#include <gsl/gsl_fit.h>
 #include <gsl/gsl_multifit.h>
 #include <gsl/gsl_sort.h>
 #include <gsl/gsl_statistics_double.h>
@@ -23,23 +24,6 @@ void dl_accel_free(dl_accel_series *s)
     for (int k = 0; k < 3; k++)
         free(s->a[k]);
     memset(s, 0, sizeof *s);
-}
-
-static void note(char *buf, size_t size, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 3, 4)))
-#endif
-    ;
-
-static void note(char *buf, size_t size, const char *fmt, ...)
-{
-    size_t used = strlen(buf);
-    if (used + 1 >= size)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(buf + used, size - used, fmt, ap);
-    va_end(ap);
 }
 
 /* ---- column names ------------------------------------------------------ */
@@ -89,12 +73,30 @@ static double time_unit(const char *l)
     return 0.0;
 }
 
+/* u occurs in l as a whole unit: not preceded by a letter or digit
+ * ("m/s" in "cm/s^2" is not metres). */
+static int has_unit(const char *l, const char *u)
+{
+    for (const char *p = strstr(l, u); p; p = strstr(p + 1, u))
+        if (p == l || !isalnum((unsigned char)p[-1]))
+            return 1;
+    return 0;
+}
+
 static double accel_unit(const char *l, double g)
 {
-    if (strstr(l, "mm/s") || strstr(l, "mm_per_s") || strstr(l, "mm_s2"))
-        return 1e-3;
-    if (strstr(l, "m/s") || strstr(l, "m_per_s") || strstr(l, "m_s2") || strstr(l, "m/s²"))
-        return 1.0;
+    static const struct {
+        const char *prefix;
+        double factor;
+    } pre[] = {{"mm", 1e-3}, {"cm", 1e-2}, {"m", 1.0}};
+    for (size_t k = 0; k < sizeof pre / sizeof pre[0]; k++) {
+        char a[16], b[16], c[16];
+        snprintf(a, sizeof a, "%s/s", pre[k].prefix);
+        snprintf(b, sizeof b, "%s_per_s", pre[k].prefix);
+        snprintf(c, sizeof c, "%s_s2", pre[k].prefix);
+        if (has_unit(l, a) || has_unit(l, b) || has_unit(l, c))
+            return pre[k].factor;
+    }
     if (strstr(l, "(g)") || strstr(l, "[g]") || strstr(l, " g") ||
         (strlen(l) >= 2 && strcmp(l + strlen(l) - 2, "_g") == 0))
         return g;
@@ -147,14 +149,22 @@ static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
                            "(m/s^2)', 'az_m_per_s2' or 'a (g)'",
                            tb->name, tb->header_line);
         acol[2] = plain;
-        note(s->notes, sizeof s->notes, "column '%s' (names no axis) taken as vertical (z); ",
+        dl_appendf(s->notes, sizeof s->notes, "column '%s' (names no axis) taken as vertical (z); ",
              tb->names[plain]);
+    }
+    {
+        const long used[] = {tcol, acol[0], acol[1], acol[2]};
+        for (size_t k = 0; k < 4; k++) {
+            dl_status su = dl_table_unique(tb, used[k], err);
+            if (su != DL_OK)
+                return su;
+        }
     }
     lower(l, sizeof l, tb->names[tcol]);
     double tu = time_unit(l);
     if (tu == 0.0) {
         tu = 1.0;
-        note(s->notes, sizeof s->notes, "time column '%s' names no unit: seconds assumed; ",
+        dl_appendf(s->notes, sizeof s->notes, "time column '%s' names no unit: seconds assumed; ",
              tb->names[tcol]);
     }
     double au[3] = {0, 0, 0};
@@ -165,7 +175,7 @@ static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
         au[k] = accel_unit(l, g);
         if (au[k] == 0.0) {
             au[k] = 1.0;
-            note(s->notes, sizeof s->notes, "column '%s' names no unit: m/s^2 assumed; ",
+            dl_appendf(s->notes, sizeof s->notes, "column '%s' names no unit: m/s^2 assumed; ",
                  tb->names[acol[k]]);
         }
         snprintf(s->axis_name[k], sizeof s->axis_name[k], "%s", tb->names[acol[k]]);
@@ -249,55 +259,68 @@ static dl_status read_zip(const char *path, const dl_accel_read_opts *o, dl_acce
         zip_error_fini(&ze);
         return st;
     }
+    /* The data set is a top-level .csv (meta/ holds device and time
+     * tables): with several sensors exported (Gyroscope.csv beside
+     * Accelerometer.csv) the one with acceleration columns is taken. */
     zip_int64_t n = zip_get_num_entries(z, 0);
-    zip_int64_t pick = -1;
-    for (zip_int64_t i = 0; i < n; i++) {
+    char tried[600] = "";
+    size_t ntried = 0;
+    dl_err last;
+    last.msg[0] = '\0';
+    dl_status st = DL_EINVAL;
+    for (zip_int64_t i = 0; i < n && st != DL_OK; i++) {
         const char *nm = zip_get_name(z, (zip_uint64_t)i, 0);
         size_t l = nm ? strlen(nm) : 0;
-        /* The data set is a .csv at the top level; meta/ holds device and
-         * time tables that are not data. */
-        if (l > 4 && strcmp(nm + l - 4, ".csv") == 0 && !strchr(nm, '/')) {
-            pick = i;
-            break;
+        if (!(l > 4 && strcmp(nm + l - 4, ".csv") == 0 && !strchr(nm, '/')))
+            continue;
+        char entry[200];
+        snprintf(entry, sizeof entry, "%s", nm);
+        size_t used = strlen(tried);
+        snprintf(tried + used, sizeof tried - used, "%s'%s'", ntried ? ", " : "", entry);
+        ntried++;
+        zip_stat_t zs;
+        zip_stat_init(&zs);
+        if (zip_stat_index(z, (zip_uint64_t)i, 0, &zs) != 0 || !(zs.valid & ZIP_STAT_SIZE) ||
+            zs.size > ((zip_uint64_t)256 << 20)) {
+            st = dl_fail(&last, DL_EINVAL, "%s: entry '%s' has no usable size (at most 256 MiB)",
+                         path, entry);
+            continue;
         }
+        char *buf = malloc(zs.size + 1);
+        zip_file_t *zf = buf ? zip_fopen_index(z, (zip_uint64_t)i, 0) : NULL;
+        zip_int64_t got = zf ? zip_fread(zf, buf, zs.size) : -1;
+        if (zf)
+            zip_fclose(zf);
+        if (got < 0 || (zip_uint64_t)got != zs.size) {
+            free(buf);
+            st = dl_fail(&last, buf ? DL_EIO : DL_ENOMEM, "%s: cannot read entry '%s' of the zip",
+                         path, entry);
+            continue;
+        }
+        char name[512];
+        snprintf(name, sizeof name, "%s[%s]", path, entry);
+        st = dl_accel_parse_csv(buf, (size_t)got, name, o, s, &last);
+        free(buf);
     }
-    if (pick < 0) {
-        zip_close(z);
+    zip_close(z);
+    if (ntried == 0)
         return dl_fail(err, DL_EINVAL,
                        "%s: the zip holds no top-level .csv data set (a phyphox export has e.g. "
                        "'Raw Data.csv' beside meta/)",
                        path);
+    if (st != DL_OK) {
+        if (ntried == 1) {
+            if (err)
+                *err = last;
+            return st;
+        }
+        return dl_fail(err, st, "%s: no entry holds acceleration data (tried %s; the last: %s)",
+                       path, tried, last.msg);
     }
-    zip_stat_t zs;
-    zip_stat_init(&zs);
-    char entry[200];
-    snprintf(entry, sizeof entry, "%s", zip_get_name(z, (zip_uint64_t)pick, 0));
-    if (zip_stat_index(z, (zip_uint64_t)pick, 0, &zs) != 0 || !(zs.valid & ZIP_STAT_SIZE) ||
-        zs.size > ((zip_uint64_t)256 << 20)) {
-        zip_close(z);
-        return dl_fail(err, DL_EINVAL, "%s: entry '%s' has no usable size (at most 256 MiB)", path,
-                       entry);
-    }
-    char *buf = malloc(zs.size + 1);
-    zip_file_t *zf = buf ? zip_fopen_index(z, (zip_uint64_t)pick, 0) : NULL;
-    zip_int64_t got = zf ? zip_fread(zf, buf, zs.size) : -1;
-    if (zf)
-        zip_fclose(zf);
-    zip_close(z);
-    if (got < 0 || (zip_uint64_t)got != zs.size) {
-        free(buf);
-        return dl_fail(err, DL_EIO, "%s: cannot read entry '%s' of the zip", path, entry);
-    }
-    char name[512];
-    snprintf(name, sizeof name, "%s[%s]", path, entry);
-    dl_status st = dl_accel_parse_csv(buf, (size_t)got, name, o, s, err);
-    free(buf);
-    if (st == DL_OK) {
-        char src[64];
-        snprintf(src, sizeof src, "%s", s->source);
-        snprintf(s->source, sizeof s->source, "phyphox zip, %.48s", src);
-    }
-    return st;
+    char src[64];
+    snprintf(src, sizeof src, "%s", s->source);
+    snprintf(s->source, sizeof s->source, "phyphox zip, %.48s", src);
+    return DL_OK;
 }
 
 /* ---- WAV ---------------------------------------------------------------- */
@@ -350,7 +373,7 @@ static dl_status read_wav(SNDFILE *sf, const SF_INFO *info, const char *path,
     snprintf(s->source, sizeof s->source, "sound file, %d Hz, %d channel(s)", info->samplerate,
              info->channels);
     if (ch == 2)
-        note(s->notes, sizeof s->notes, "channel 1 taken as vertical, channel 2 as horizontal; ");
+        dl_appendf(s->notes, sizeof s->notes, "channel 1 taken as vertical, channel 2 as horizontal; ");
     return DL_OK;
 }
 
@@ -409,19 +432,6 @@ static const char *ordinal(int k)
 {
     static const char *names[] = {"fundamental", "2nd harmonic", "3rd harmonic"};
     return names[k];
-}
-
-static double median_step(const double *t, size_t n)
-{
-    double *d = malloc((n - 1) * sizeof *d);
-    if (!d)
-        return NAN;
-    for (size_t i = 1; i < n; i++)
-        d[i - 1] = t[i] - t[i - 1];
-    gsl_sort(d, 1, n - 1);
-    double m = gsl_stats_median_from_sorted_data(d, 1, n - 1);
-    free(d);
-    return m;
 }
 
 /* One least-squares solve with the harmonics in `use`; fills fit. */
@@ -535,7 +545,14 @@ dl_status dl_accel_fit_axis(const double *t, const double *a, size_t n, double f
     if (n < 8)
         return dl_fail(err, DL_ENUMERIC, "%zu samples: too few to fit (at least 8)", n);
     double span = t[n - 1] - t[0];
-    double fs = fs_hz > 0 ? fs_hz : 1.0 / median_step(t, n);
+    double fs = fs_hz;
+    if (!(fs > 0)) {
+        double step;
+        dl_status sst = dl_median_step(t, n, &step, err);
+        if (sst != DL_OK)
+            return sst;
+        fs = 1.0 / step;
+    }
     if (!(span > 0) || !isfinite(fs))
         return dl_fail(err, DL_EINVAL, "the timestamps span no time");
     /* Two frequencies closer than ~1/duration cannot be told apart from a
@@ -647,16 +664,57 @@ static void warn(dl_accel_report *r, unsigned flag, const char *fmt, ...)
 static void warn(dl_accel_report *r, unsigned flag, const char *fmt, ...)
 {
     r->flags |= flag;
-    size_t used = strlen(r->warnings);
-    if (used + 2 >= sizeof r->warnings)
+    if (strlen(r->warnings) + 2 >= sizeof r->warnings)
         return;
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(r->warnings + used, sizeof r->warnings - used, fmt, ap);
+    dl_vappendf(r->warnings, sizeof r->warnings - 1, fmt, ap); /* room for the '\n' */
     va_end(ap);
-    used = strlen(r->warnings);
+    size_t used = strlen(r->warnings);
     if (used + 1 < sizeof r->warnings)
         strcat(r->warnings, "\n");
+}
+
+/* Timestamp errors show in the residuals: a sample stamped dt off leaves
+ * a residual ~ a'(t) dt, so with white noise sigma_n the squared residual
+ * is sigma_n^2 + sigma_t^2 a'(t)^2 on average.  A straight-line fit of
+ * r^2 on a'^2 (gsl_fit_linear) gives sigma_t^2 as the slope; it counts
+ * only when it is over 3 of its standard errors (noise alone: ~1e-3 false
+ * alarms), so irregular but exact timestamps give 0. */
+static double timing_error(const double *t, const double *a, size_t n, double f,
+                           const dl_accel_fit *fit)
+{
+    double *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y);
+    double sd = 0;
+    size_t m = 0;
+    if (!x || !y)
+        goto out; /* no estimate: the flag then stays off, as without the test */
+    for (size_t i = 0; i < n; i++) {
+        if (isnan(a[i]))
+            continue;
+        double tt = t[i] - t[0], model = fit->offset_m_s2, slope = 0;
+        for (int k = 0; k < DL_ACCEL_HARMONICS; k++) {
+            if (!fit->fitted[k])
+                continue;
+            double w = 2 * M_PI * (k + 1) * f, ph = w * tt + fit->phase_rad[k];
+            model += fit->amp_m_s2[k] * sin(ph);
+            slope += fit->amp_m_s2[k] * w * cos(ph);
+        }
+        double res = a[i] - model;
+        x[m] = slope * slope;
+        y[m] = res * res;
+        m++;
+    }
+    if (m > 10) {
+        double c0, c1, v00, v01, v11, ss;
+        if (gsl_fit_linear(x, 1, y, 1, m, &c0, &c1, &v00, &v01, &v11, &ss) == GSL_SUCCESS &&
+            c1 > 3 * sqrt(v11))
+            sd = sqrt(c1);
+    }
+out:
+    free(x);
+    free(y);
+    return sd;
 }
 
 dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, double g_m_s2,
@@ -664,12 +722,15 @@ dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, 
 {
     memset(r, 0, sizeof *r);
     r->f_hz = f_hz;
-    r->h_to_v = r->h_to_v_sd = NAN;
+    r->h_to_v = r->h_to_v_sd = r->h_to_v_upper = NAN;
     if (!(f_hz > 0) || !(g_m_s2 > 0))
         return dl_fail(err, DL_EINVAL, "drive frequency and gravity must be positive");
     if (s->n < 8)
         return dl_fail(err, DL_EINVAL, "%zu samples: too few to fit (at least 8)", s->n);
-    double step = median_step(s->t, s->n);
+    double step;
+    dl_status sst = dl_median_step(s->t, s->n, &step, err);
+    if (sst != DL_OK)
+        return sst;
     r->duration_s = s->t[s->n - 1] - s->t[0];
     /* The mean rate, not the median step: aliases are predicted from the
      * long-run clock, which timestamp jitter does not bias. */
@@ -746,6 +807,14 @@ dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, 
         double sH = H > 0 ? sqrt(h2var) / (2 * H) : 0;
         r->h_to_v = H / V;
         r->h_to_v_sd = r->h_to_v * sqrt((H > 0 ? (sH / H) * (sH / H) : 0) + (sV / V) * (sV / V));
+        /* Noise alone gives H of ~1.25 SE (Rayleigh mean): below 3 SE the
+         * ratio is not a measurement, only its bound is. */
+        if (H == 0)
+            for (int k = 0; k < 3; k++)
+                if (k != vertical && r->have[k])
+                    sH = fmax(sH, r->fit[k].amp_sd_m_s2[0]);
+        r->h_detected = H >= 3 * sH && H > 0;
+        r->h_to_v_upper = (H + 2 * sH) / V;
     }
 
     /* Reasons not to trust it. */
@@ -757,11 +826,22 @@ dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, 
     if (maxd > 3 * step)
         warn(r, DL_ACCEL_GAPS, "gaps in the recording: a step of %.4g s where the median is "
              "%.4g s (dropped samples)", maxd, step);
-    if (2 * M_PI * f_hz * r->jitter_s > 0.3)
-        warn(r, DL_ACCEL_JITTER,
-             "timestamps scatter by %.3g ms, %.0f %% of a drive period: the fit trusts them, so "
-             "errors in them lower the amplitude",
-             1e3 * r->jitter_s, 100 * f_hz * r->jitter_s);
+    r->timing_sd_s = timing_error(s->t, s->a[vertical], s->n, f_hz, v);
+    {
+        /* A timestamp error dt with sd sigma multiplies the fitted amplitude
+         * by exp(-(w sigma)^2 / 2): w sigma > 0.15 costs over 1 %. */
+        double ws = 2 * M_PI * f_hz * r->timing_sd_s;
+        if (ws > 0.15)
+            warn(r, DL_ACCEL_JITTER,
+                 "timestamps are off by ~%.3g ms (sd, from the fit's residuals growing with the "
+                 "signal's slope): the amplitude is about %.1f %% low",
+                 1e3 * r->timing_sd_s, 100 * (1 - exp(-ws * ws / 2)));
+        else if (2 * M_PI * f_hz * r->jitter_s > 0.3)
+            warn(r, 0,
+                 "note: irregular sampling (steps scatter by %.3g ms); harmless, the fit uses "
+                 "each sample's own timestamp and its residuals show no timestamp error",
+                 1e3 * r->jitter_s);
+    }
     for (int k = 0; k < 3; k++) {
         if (!r->have[k])
             continue;

@@ -2,6 +2,8 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_compare.h"
 
+#include <gsl/gsl_cdf.h>
+
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 #include <gsl/gsl_sort.h>
@@ -239,14 +241,10 @@ dl_status dl_frames_from_times(const double *t_s, const double *x_mm, size_t n, 
 {
     if (n < 2)
         return dl_fail(err, DL_EINVAL, "%zu frames: too few", n);
-    double *d = malloc((n - 1) * sizeof *d);
-    if (!d)
-        return dl_fail(err, DL_ENOMEM, "out of memory");
-    for (size_t i = 1; i < n; i++)
-        d[i - 1] = t_s[i] - t_s[i - 1];
-    gsl_sort(d, 1, n - 1);
-    double dt = gsl_stats_median_from_sorted_data(d, 1, n - 1);
-    free(d);
+    double dt;
+    dl_status sst = dl_median_step(t_s, n, &dt, err);
+    if (sst != DL_OK)
+        return sst;
     if (!(dt > 0))
         return dl_fail(err, DL_EINVAL, "times do not increase");
     double span = (t_s[n - 1] - t_s[0]) / dt;
@@ -371,7 +369,7 @@ static void judge(dl_cmp_stat *st, double obs, const double *v, size_t M, int us
     double *w = malloc(M * sizeof *w), *lw = malloc(M * sizeof *lw);
     size_t n = 0;
     st->obs = obs;
-    st->sim_median = st->sim_lo = st->sim_hi = st->z = st->p = NAN;
+    st->sim_median = st->sim_lo = st->sim_hi = st->z = st->p = st->p_emp = NAN;
     st->obs_lo = st->obs_hi = NAN;
     st->beyond = 0;
     if (!w || !lw) {
@@ -395,30 +393,26 @@ static void judge(dl_cmp_stat *st, double obs, const double *v, size_t M, int us
         st->z = sd > 0 ? (o - mu) / sd : (o == mu ? 0 : copysign(INFINITY, o - mu));
         st->obs_lo = use_log ? obs * exp(-1.96 * sd) : obs - 1.96 * sd;
         st->obs_hi = use_log ? obs * exp(1.96 * sd) : obs + 1.96 * sd;
-        st->p = one_sided ? 0.5 * erfc(st->z / M_SQRT2) : erfc(fabs(st->z) / M_SQRT2);
+        /* The n simulated values are a sample, not the distribution: a new
+         * value from the same normal falls (o - mu) / (sd sqrt(1 + 1/n))
+         * from their mean with Student's t_{n-1}, whose tail is far
+         * heavier than the normal's at n = 20-100 (no "p = 0"). */
+        double tt = sd > 0 ? (o - mu) / (sd * sqrt(1 + 1.0 / (double)n)) : st->z;
+        double nu = (double)(n - 1);
+        if (isnan(tt))
+            st->p = 1;
+        else if (one_sided)
+            st->p = isinf(tt) ? (tt > 0 ? 0 : 1) : gsl_cdf_tdist_Q(tt, nu);
+        else
+            st->p = isinf(tt) ? 0 : 2 * gsl_cdf_tdist_Q(fabs(tt), nu);
         for (size_t j = 0; j < n; j++)
             st->beyond += one_sided ? w[j] >= obs
                                     : fabs(w[j] - st->sim_median) >= fabs(obs - st->sim_median);
+        /* the rank p: assumes nothing of the shape, never below 1/(n+1) */
+        st->p_emp = (double)(st->beyond + 1) / (double)(n + 1);
     }
     free(w);
     free(lw);
-}
-
-static void say(dl_compare_result *r, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-
-static void say(dl_compare_result *r, const char *fmt, ...)
-{
-    size_t used = strlen(r->verdict_text);
-    if (used + 1 >= sizeof r->verdict_text)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(r->verdict_text + used, sizeof r->verdict_text - used, fmt, ap);
-    va_end(ap);
 }
 
 /* Relative scatter of the simulated velocity sd above which a recording is
@@ -430,7 +424,10 @@ static void say(dl_compare_result *r, const char *fmt, ...)
 
 static void verdict(dl_compare_result *r, const dl_compare_config *c)
 {
-    double a = c->alpha / DL_CMP_NSTATS; /* Bonferroni */
+    int tested = 0;
+    for (int k = 0; k < DL_CMP_NSTATS; k++)
+        tested += isfinite(r->stat[k].p);
+    double a = c->alpha / (tested > 0 ? tested : 1); /* Bonferroni over those tested */
     int reject[DL_CMP_NSTATS], any = 0;
     for (int k = 0; k < DL_CMP_NSTATS; k++) {
         reject[k] = isfinite(r->stat[k].p) && r->stat[k].p < a;
@@ -441,63 +438,68 @@ static void verdict(dl_compare_result *r, const dl_compare_config *c)
     r->verdict_text[0] = '\0';
     if (any) {
         r->verdict = DL_CMP_INCONSISTENT;
-        say(r, "NOT consistent with the model at gamma/gamma_F = %.4g:", r->gamma_ratio);
+        dl_appendf(r->verdict_text, sizeof r->verdict_text, "NOT consistent with the model at gamma/gamma_F = %.4g:", r->gamma_ratio);
         const dl_cmp_stat *s;
         if (reject[DL_CMP_SD]) {
             s = &r->stat[DL_CMP_SD];
-            say(r, " the velocity spread is %.3g cm/s where recordings this long under the model "
+            dl_appendf(r->verdict_text, sizeof r->verdict_text, " the velocity spread is %.3g cm/s where recordings this long under the model "
                 "give %.3g to %.3g cm/s (p = %.2g): the droplet moves %s than the model predicts;",
                 s->obs, s->sim_lo, s->sim_hi, s->p, s->obs > s->sim_median ? "faster" : "slower");
         }
         if (reject[DL_CMP_D]) {
             s = &r->stat[DL_CMP_D];
-            say(r, " it spreads along the channel with D = %.3g lambda_F^2/T_F where the model "
+            dl_appendf(r->verdict_text, sizeof r->verdict_text, " it spreads along the channel with D = %.3g lambda_F^2/T_F where the model "
                 "gives %.3g to %.3g (p = %.2g);",
                 s->obs, s->sim_lo, s->sim_hi, s->p);
         }
         if (reject[DL_CMP_MEAN]) {
             s = &r->stat[DL_CMP_MEAN];
-            say(r, " it drifts one way (mean velocity %.3g cm/s, model %.3g to %.3g, p = %.2g): "
+            dl_appendf(r->verdict_text, sizeof r->verdict_text, " it drifts one way (mean velocity %.3g cm/s, model %.3g to %.3g, p = %.2g): "
                 "is the dish level and the channel clean?",
                 s->obs, s->sim_lo, s->sim_hi, s->p);
         }
         if (reject[DL_CMP_KS]) {
             s = &r->stat[DL_CMP_KS];
-            say(r, " the shape of the velocity distribution differs (KS distance %.3g, model "
+            dl_appendf(r->verdict_text, sizeof r->verdict_text, " the shape of the velocity distribution differs (KS distance %.3g, model "
                 "%.3g to %.3g, p = %.2g);",
                 s->obs, s->sim_lo, s->sim_hi, s->p);
         }
-        say(r, " check the forcing (calibration) and the parameters%s.",
+        dl_appendf(r->verdict_text, sizeof r->verdict_text, " check the forcing (calibration) and the parameters%s.",
             short_rec ? ", and record longer: the recording is short" : "");
     } else if (short_rec) {
         r->verdict = DL_CMP_TOO_LITTLE;
         double need = isfinite(r->sd_cv) && r->sd_cv > 0
                           ? secs * (r->sd_cv / CV_TOO_SHORT) * (r->sd_cv / CV_TOO_SHORT)
                           : (double)NAN;
-        say(r, "Too little data to tell: %zu velocities over %.3g s; recordings this short "
+        dl_appendf(r->verdict_text, sizeof r->verdict_text, "Too little data to tell: %zu velocities over %.3g s; recordings this short "
             "under the model scatter by +-%.0f %% in velocity spread, so nothing but a grossly "
             "wrong forcing would show.",
             r->obs.n_v, secs, 200 * r->sd_cv);
         if (isfinite(need) && need > secs)
-            say(r, " Record about %.0f s or more.", 1.2 * need);
+            dl_appendf(r->verdict_text, sizeof r->verdict_text, " Record about %.0f s or more.", 1.2 * need);
     } else {
         r->verdict = DL_CMP_CONSISTENT;
         const dl_cmp_stat *s = &r->stat[DL_CMP_SD], *D = &r->stat[DL_CMP_D];
-        say(r, "Consistent with the model at gamma/gamma_F = %.4g: velocity spread %.3g cm/s "
+        dl_appendf(r->verdict_text, sizeof r->verdict_text, "Consistent with the model at gamma/gamma_F = %.4g: velocity spread %.3g cm/s "
             "(model %.3g to %.3g)",
             r->gamma_ratio, s->obs, s->sim_lo, s->sim_hi);
         if (isfinite(D->obs))
-            say(r, ", D = %.3g lambda_F^2/T_F (model %.3g to %.3g)", D->obs, D->sim_lo, D->sim_hi);
+            dl_appendf(r->verdict_text, sizeof r->verdict_text, ", D = %.3g lambda_F^2/T_F (model %.3g to %.3g)", D->obs, D->sim_lo, D->sim_hi);
         int outside = 0;
         for (int k = 0; k < DL_CMP_NSTATS; k++)
             outside += isfinite(r->stat[k].obs) &&
                        (r->stat[k].obs < r->stat[k].sim_lo || r->stat[k].obs > r->stat[k].sim_hi);
-        say(r, "; no test rejects (each at %.3g %%, so that the %d together keep a %.0f %% false "
-            "alarm rate)%s.",
-            100 * a, DL_CMP_NSTATS, 100 * c->alpha,
-            outside ? "; a value just outside its 95 % range happens by chance in one "
-                      "recording in five (four statistics at 95 % each)"
-                    : "");
+        dl_appendf(r->verdict_text, sizeof r->verdict_text, "; no test rejects (each at %.3g %%, so that the %d tested together keep a %.0f %% "
+            "false alarm rate)",
+            100 * a, tested, 100 * c->alpha);
+        for (int k = 0, first = 1; k < DL_CMP_NSTATS; k++)
+            if (!isfinite(r->stat[k].p)) {
+                dl_appendf(r->verdict_text, sizeof r->verdict_text, "%s%s", first ? "; not tested (no value): " : ", ", r->stat[k].name);
+                first = 0;
+            }
+        dl_appendf(r->verdict_text, sizeof r->verdict_text, "%s.", outside ? "; a value just outside its 95 % range happens by chance in one "
+                                "recording in five (four statistics at 95 % each)"
+                              : "");
     }
 }
 

@@ -35,23 +35,6 @@ const char *dl_obs_format_name(dl_obs_format f)
     }
 }
 
-static void how(dl_obs *obs, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-
-static void how(dl_obs *obs, const char *fmt, ...)
-{
-    size_t used = strlen(obs->how);
-    if (used + 2 >= sizeof obs->how)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(obs->how + used, sizeof obs->how - used, fmt, ap);
-    va_end(ap);
-}
-
 /* ---- column names ------------------------------------------------------ */
 
 /* Lower-cased name with Tracker's subscript braces removed: "θ_{r}" ->
@@ -109,9 +92,17 @@ static int is_theta(const char *n)
     return !(strstr(n, "_v") || strstr(n, "_a") || strstr(n, "_p") || strstr(n, "_ω"));
 }
 
+/* A time column in a unit of time: "T_TF" (Faraday periods) and
+ * "t_lambda" are dimensionless, so they are not read as seconds. */
+static int is_dimensionless_time(const char *n)
+{
+    size_t l = base_is(n, "time") ? 4 : base_is(n, "t") ? 1 : 0;
+    return l > 0 && (strstr(n + l, "tf") || strstr(n + l, "lambda") || strstr(n + l, "period"));
+}
+
 static int is_time(const char *n)
 {
-    return base_is(n, "t") || base_is(n, "time");
+    return (base_is(n, "t") || base_is(n, "time")) && !is_dimensionless_time(n);
 }
 
 typedef struct cols {
@@ -223,6 +214,14 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
     c.y = find_col(tb, pred_base, "y", 1);
     c.theta = find_col(tb, pred_theta, NULL, 0);
     c.particle = find_col(tb, pred_base, "particle", 0);
+    {
+        const long used[] = {c.t, c.frame, c.x, c.y, c.theta, c.particle};
+        for (size_t k = 0; k < sizeof used / sizeof used[0]; k++) {
+            dl_status su = dl_table_unique(tb, used[k], err);
+            if (su != DL_OK)
+                return su;
+        }
+    }
 
     /* the format */
     dl_obs_format fmt = o->format;
@@ -239,17 +238,30 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
     }
     obs->format = fmt;
     snprintf(obs->title, sizeof obs->title, "%s", tb->title);
-    how(obs, "%s file (%s delimited%s)", dl_obs_format_name(fmt), dl_delim_name(tb->delim),
+    dl_appendf(obs->how, sizeof obs->how, "%s file (%s delimited%s)", dl_obs_format_name(fmt), dl_delim_name(tb->delim),
         tb->decimal_comma ? ", decimal comma" : "");
     if (tb->title[0])
-        how(obs, ", track '%s'", tb->title);
-    how(obs, ". ");
+        dl_appendf(obs->how, sizeof obs->how, ", track '%s'", tb->title);
+    dl_appendf(obs->how, sizeof obs->how, ". ");
 
-    if (c.t < 0 && c.frame < 0)
+    if (c.t < 0 && c.frame < 0) {
+        long dimless = -1;
+        char n[128];
+        for (size_t k = 0; k < tb->ncols && dimless < 0; k++) {
+            norm(n, sizeof n, tb->names[k]);
+            if (is_dimensionless_time(n))
+                dimless = (long)k;
+        }
+        if (dimless >= 0)
+            return dl_fail(err, DL_EINVAL,
+                           "%s:%ld: no time column in seconds: column %ld ('%s') is dimensionless "
+                           "(Faraday periods or wavelengths); add a t_s column",
+                           name, tb->header_line, dimless + 1, tb->names[dimless]);
         return dl_fail(err, DL_EINVAL,
                        "%s:%ld: no time column: expected one named t, time, t_s, 'time (s)', or a "
                        "frame column with --fps",
                        name, tb->header_line);
+    }
     int use_frames = c.t < 0;
     if (use_frames && !(o->fps > 0))
         return dl_fail(err, DL_EINVAL,
@@ -262,10 +274,10 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
         norm(n, sizeof n, tb->names[c.t]);
         if (strstr(n, "(ms)") || strstr(n, "[ms]") || strstr(n, "_ms"))
             tfac = 1e-3;
-        how(obs, "Time from column '%s'%s. ", tb->names[c.t], tfac != 1.0 ? " (ms)" : " (s)");
+        dl_appendf(obs->how, sizeof obs->how, "Time from column '%s'%s. ", tb->names[c.t], tfac != 1.0 ? " (ms)" : " (s)");
     } else {
         tfac = 1.0 / o->fps;
-        how(obs, "Time from column '%s' at %.6g frames/s. ", tb->names[c.frame], o->fps);
+        dl_appendf(obs->how, sizeof obs->how, "Time from column '%s' at %.6g frames/s. ", tb->names[c.frame], o->fps);
     }
 
     enum { FROM_XY, FROM_THETA, FROM_X } src;
@@ -348,10 +360,16 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
     }
     obs->unmarked = unmarked;
     if (r.n < 2) {
-        st = dl_fail(err, DL_EINVAL,
-                     "%s: %zu marked frame(s) of %zu rows after the header (line %ld): every "
-                     "position cell is empty or NaN",
-                     name, r.n, tb->nrows, tb->header_line);
+        if (r.n == 0)
+            st = dl_fail(err, DL_EINVAL,
+                         "%s: 0 marked frames of %zu rows after the header (line %ld): every "
+                         "position cell is empty or NaN",
+                         name, tb->nrows, tb->header_line);
+        else
+            st = dl_fail(err, DL_EINVAL,
+                         "%s: 1 marked frame (line %ld) of %zu rows after the header (line %ld): "
+                         "at least 2 needed",
+                         name, r.line[0], tb->nrows, tb->header_line);
         goto out;
     }
 
@@ -403,11 +421,29 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
             /* The track runs along the centreline: its radius in the file's
              * unit against R_c in mm tells the unit (within a factor 2). */
             static const dl_length_unit cand[] = {DL_LEN_MM, DL_LEN_CM, DL_LEN_M};
+            double q = NAN;
             for (size_t k = 0; k < 3 && u == DL_LEN_AUTO; k++) {
-                double q = rmed * len_factor(cand[k], o) / R;
+                q = rmed * len_factor(cand[k], o) / R;
                 if (q > 0.5 && q < 2.0)
                     u = cand[k];
             }
+            /* Pixels at ~1 px/mm look like mm: a unit read off the radius
+             * is taken only when it fits R_c within 10 % (a centreline
+             * track, a good centre); otherwise it must be given. */
+            if (u != DL_LEN_AUTO && fabs(q - 1) > 0.10) {
+                st = dl_fail(err, DL_EINVAL,
+                             "%s:%ld: column %ld ('%s') names no length unit, and the track's "
+                             "radius (%.4g %s if the unit is %s) is %.0f %% off the channel's "
+                             "%.4g mm: pixels or a wrong centre cannot be ruled out; give "
+                             "--length-unit mm|cm|m|px",
+                             name, tb->header_line, c.x + 1, tb->names[c.x], rmed, len_name(u),
+                             len_name(u), 100 * fabs(q - 1), R);
+                goto out;
+            }
+            if (u != DL_LEN_AUTO)
+                dl_appendf(obs->how, sizeof obs->how, "CAUTION: the length unit was only inferred from the track's radius "
+                    "(%.4g %s against the channel's %.4g mm); pixels cannot be told from mm this "
+                    "way: give --length-unit to be sure. ", rmed, len_name(u), R);
             why = "inferred from the track's radius against the channel's";
         }
         if (u == DL_LEN_AUTO) {
@@ -426,11 +462,11 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
             goto out;
         }
         double fac = len_factor(u, o);
-        how(obs, "Lengths in %s (%s). ", len_name(u), why);
+        dl_appendf(obs->how, sizeof obs->how, "Lengths in %s (%s). ", len_name(u), why);
         if (src == FROM_X) {
             for (size_t i = 0; i < r.n; i++)
                 obs->x_mm[i] = r.x[i] * fac;
-            how(obs, "Position = column '%s' (taken as the distance along the channel). ",
+            dl_appendf(obs->how, sizeof obs->how, "Position = column '%s' (taken as the distance along the channel). ",
                 tb->names[c.x]);
         } else {
             for (size_t i = 0; i < r.n; i++)
@@ -438,11 +474,11 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
             unwrap(obs->x_mm, r.n);
             for (size_t i = 0; i < r.n; i++)
                 obs->x_mm[i] *= R;
-            how(obs, "Position = R_c * angle of (%s, %s) about (%g, %g), unwrapped, R_c = %g mm. ",
+            dl_appendf(obs->how, sizeof obs->how, "Position = R_c * angle of (%s, %s) about (%g, %g), unwrapped, R_c = %g mm. ",
                 tb->names[c.x], tb->names[c.y], cx, cy, R);
             double rmm = rmed * fac;
             if (fabs(rmm / R - 1) > 0.25)
-                how(obs, "CAUTION: the track's median radius is %.4g mm, the channel's "
+                dl_appendf(obs->how, sizeof obs->how, "CAUTION: the track's median radius is %.4g mm, the channel's "
                     "centreline %.4g mm: check the centre and the scale. ", rmm, R);
         }
     } else {
@@ -461,9 +497,35 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
             } else if (strstr(n, "rad")) {
                 au = DL_ANGLE_RAD;
                 why = "from the header";
-            } else if (maxabs > M_PI + 1e-6) {
+            }
+        }
+        if (au == DL_ANGLE_AUTO) {
+            /* A value above pi alone proves nothing: an unwrapped radian
+             * angle grows without bound.  Only the frame-to-frame steps
+             * tell: a wrap by ~360 means degrees, a wrap by ~2 pi (values
+             * within +-2 pi) radians, and a step above pi that is no wrap is
+             * impossible for a tracked angle in radians (it could not be
+             * unwrapped).  The windows (+-60 degrees, +-1 rad) leave room
+             * for the droplet's own motion between the two frames. */
+            size_t wrap_deg = 0, wrap_rad = 0, big = 0;
+            for (size_t i = 1; i < r.n; i++) {
+                double d = fabs(r.th[i] - r.th[i - 1]);
+                if (fabs(d - 360) < 60)
+                    wrap_deg++;
+                else if (fabs(d - 2 * M_PI) < 1.0)
+                    wrap_rad++;
+                else if (d > M_PI)
+                    big++;
+            }
+            if (wrap_deg > 0 && wrap_rad == 0) {
                 au = DL_ANGLE_DEG;
-                why = "detected: |angle| exceeds pi";
+                why = "detected: it wraps by 360";
+            } else if (wrap_rad > 0 && wrap_deg == 0 && big == 0 && maxabs <= 2 * M_PI + 1e-6) {
+                au = DL_ANGLE_RAD;
+                why = "detected: it wraps by 2 pi";
+            } else if (big > 0 && wrap_rad == 0) {
+                au = DL_ANGLE_DEG;
+                why = "detected: frame-to-frame steps exceed pi";
             } else if (c.x >= 0 && c.y >= 0) {
                 /* compare with the angle of (x, y) about the origin */
                 double sdeg = 0, srad = 0;
@@ -492,9 +554,10 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
         }
         if (au == DL_ANGLE_AUTO) {
             st = dl_fail(err, DL_EINVAL,
-                         "%s:%ld: column %ld ('%s'): every angle is within +-pi, so it may be "
-                         "radians or degrees: give --angle-unit deg|rad",
-                         name, tb->header_line, c.theta + 1, tb->names[c.theta]);
+                         "%s:%ld: column %ld ('%s'): the angles (|angle| up to %.4g) may be "
+                         "radians or degrees: no wrap by 360 or 2 pi and no step above pi "
+                         "tells; give --angle-unit deg|rad",
+                         name, tb->header_line, c.theta + 1, tb->names[c.theta], maxabs);
             goto out;
         }
         double k = au == DL_ANGLE_DEG ? M_PI / 180 : 1.0;
@@ -503,19 +566,16 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
         unwrap(obs->x_mm, r.n);
         for (size_t i = 0; i < r.n; i++)
             obs->x_mm[i] *= R;
-        how(obs, "Position = R_c * column '%s' in %s (%s), unwrapped, R_c = %g mm. ",
+        dl_appendf(obs->how, sizeof obs->how, "Position = R_c * column '%s' in %s (%s), unwrapped, R_c = %g mm. ",
             tb->names[c.theta], au == DL_ANGLE_DEG ? "degrees" : "radians", why, R);
     }
     if (unmarked)
-        how(obs, "%zu unmarked row(s) skipped. ", unmarked);
+        dl_appendf(obs->how, sizeof obs->how, "%zu unmarked row(s) skipped. ", unmarked);
     {
-        double *d = malloc((r.n - 1) * sizeof *d);
-        if (d) {
-            for (size_t i = 1; i < r.n; i++)
-                d[i - 1] = r.t[i] - r.t[i - 1];
-            obs->frame_rate_hz = 1.0 / median_of(d, r.n - 1);
-            free(d);
-        }
+        double step;
+        if ((st = dl_median_step(r.t, r.n, &step, err)) != DL_OK)
+            goto out;
+        obs->frame_rate_hz = 1.0 / step;
     }
     obs->delim = tb->delim;
     obs->decimal_comma = tb->decimal_comma;

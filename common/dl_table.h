@@ -15,6 +15,7 @@
  * and a decimal comma is detected when the delimiter is not a comma.
  * Numbers are parsed in the C locale whatever the process locale. */
 
+#include <stdarg.h>
 #include <stddef.h>
 
 #include "dl_error.h"
@@ -65,5 +66,29 @@ int dl_table_parse_number(const char *text, int decimal_comma, double *v);
 
 /* A printable name of a delimiter ("tab", "semicolon", ...). */
 const char *dl_delim_name(char d);
+
+/* Fails when another column has the same header name as column col (a
+ * two-track Tracker export "t x y x y", a CSV "t,z,z"): taking the first
+ * would silently mix or drop a track.  col < 0 passes. */
+dl_status dl_table_unique(const dl_table *t, long col, dl_err *err);
+
+/* The median of the n - 1 steps t[i] - t[i-1] (the frame or sample
+ * period, robust to a few gaps), s or whatever unit t is in.  Fails on
+ * n < 2 and when out of memory; never returns NaN for finite t. */
+dl_status dl_median_step(const double *t, size_t n, double *step, dl_err *err);
+
+/* Appends printf-formatted text to the NUL-terminated buf of size bytes,
+ * truncating (never overflowing) when full: the notes, "how it was read"
+ * and verdict texts of the lab commands. */
+void dl_appendf(char *buf, size_t size, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+void dl_vappendf(char *buf, size_t size, const char *fmt, va_list ap)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 0)))
+#endif
+    ;
 
 #endif

@@ -28,7 +28,8 @@ typedef struct synth {
     double h2, h3;   /* harmonics, m/s^2 */
     double hx;       /* horizontal (x) fundamental, m/s^2 */
     double noise;    /* white noise sd, m/s^2 */
-    double jitter;   /* timestamps uniform in +-jitter, s */
+    double jitter;   /* sample times uniform in +-jitter, s (stamped exactly) */
+    double ts_err;   /* timestamp error sd, s: stamped t + error, sampled at t */
     double clip;     /* |a| clamped here, m/s^2; 0 = none */
     unsigned long seed;
 } synth;
@@ -47,6 +48,8 @@ static void make(const synth *p, dl_accel_series *s)
     for (size_t i = 0; i < n; i++) {
         double t = (double)i / p->fs + p->jitter * (2 * gsl_rng_uniform(r) - 1);
         s->t[i] = 3.7 + t; /* phones start their clock anywhere */
+        if (p->ts_err > 0)
+            s->t[i] += gsl_ran_gaussian(r, p->ts_err);
         double w = 2 * M_PI * F * t;
         double z = G + p->amp * sin(w + ph1) + p->h2 * sin(2 * w + ph2) +
                    p->h3 * cos(3 * w + ph1) + gsl_ran_gaussian(r, p->noise);
@@ -106,7 +109,8 @@ static void test_400hz_recovers_amplitude_and_harmonics(void **state)
     assert_close(v->offset_m_s2, G, 4 * v->offset_sd_m_s2);
     assert_close(r.peak_g, p.amp / G, 4 * r.peak_sd_g);
     /* x shakes at 5 % of z; y not at all */
-    assert_close(r.h_to_v, p.hx / p.amp, 4 * r.h_to_v_sd + 0.002);
+    assert_true(r.h_detected);
+    assert_close(r.h_to_v, p.hx / p.amp, 4 * r.h_to_v_sd);
     /* the residual is the noise: its sd estimated from 4000 samples is
      * within 5 % (relative standard error 1/sqrt(2n) = 1.1 %) */
     assert_rel_close(v->resid_sd_m_s2, p.noise, 0.05);
@@ -210,6 +214,11 @@ static void test_untrustworthy_recordings_are_flagged(void **state)
     synth base = {.fs = 400, .seconds = 10, .amp = 30, .noise = 0.5, .jitter = 1e-4, .seed = 21};
     dl_accel_report r = analyse(&base);
     assert_int_equal(r.flags, 0);
+    /* x and y carry noise only: no ratio, a bound.  SE of each amplitude
+     * 0.5 sqrt(2/4000) = 0.011 m/s^2, so H ~ 0.02 and the bound
+     * (H + 2 SE) / 30 ~ 0.0015; 0.005 allows H up to 5 SE per axis */
+    assert_false(r.h_detected);
+    assert_true(r.h_to_v_upper > 0 && r.h_to_v_upper < 0.005);
 
     synth shortp = base;
     shortp.seconds = 0.4;
@@ -229,11 +238,24 @@ static void test_untrustworthy_recordings_are_flagged(void **state)
     r = analyse(&weak);
     assert_true(r.flags & DL_ACCEL_WEAK);
 
+    /* sampled at irregular times but stamped exactly (+-2 ms, 16 % of a
+     * 12.5 ms period): harmless, a note only */
     synth jit = base;
     jit.fs = 100;
-    jit.jitter = 2e-3; /* +-2 ms: 16 % of a 12.5 ms period */
+    jit.jitter = 2e-3;
     r = analyse(&jit);
+    assert_false(r.flags & DL_ACCEL_JITTER);
+    assert_contains(r.warnings, "irregular sampling");
+    /* stamped 1 ms off (sd): w sigma = 0.5, the amplitude ~12 % low; the
+     * slope of r^2 on a'^2 is then ~20 of its standard errors */
+    synth bad = base;
+    bad.fs = 100;
+    bad.ts_err = 1e-3;
+    r = analyse(&bad);
     assert_true(r.flags & DL_ACCEL_JITTER);
+    /* the estimate within 30 % (the amplitude it is read against is itself
+     * ~12 % low, and 1000 samples give the slope to ~5 %) */
+    assert_true(r.timing_sd_s > 0.7e-3 && r.timing_sd_s < 1.3e-3);
 
     /* a hole of 0.5 s in the middle */
     dl_accel_series s;
@@ -374,6 +396,27 @@ static void test_phyphox_zip(void **state)
     assert_int_equal(zip_close(z), 0);
     assert_int_equal(dl_accel_read(path, &ropts, &got, &err), DL_EINVAL);
     assert_contains(err.msg, "no top-level .csv");
+
+    /* several sensors: Gyroscope.csv first, the accelerometer after it */
+    static const char gyro[] = "\"Time (s)\",\"Gyroscope x (rad/s)\",\"Gyroscope z (rad/s)\"\n"
+                               "0,0.1,0.2\n0.01,0.1,0.2\n0.02,0.1,0.2\n";
+    text = phyphox_text(&want, ',', 0, 0);
+    z = zip_open(path, ZIP_TRUNCATE, &zerr);
+    assert_true(zip_file_add(z, "Gyroscope.csv", zip_source_buffer(z, gyro, strlen(gyro), 0), 0) >= 0);
+    assert_true(zip_file_add(z, "Accelerometer.csv", zip_source_buffer(z, text, strlen(text), 0), 0) >= 0);
+    assert_int_equal(zip_close(z), 0);
+    free(text);
+    assert_ok(dl_accel_read(path, &ropts, &got, &err), err);
+    check_same(&got, &want, 1);
+    dl_accel_free(&got);
+    /* and without one: the entries tried are named */
+    z = zip_open(path, ZIP_TRUNCATE, &zerr);
+    assert_true(zip_file_add(z, "Gyroscope.csv", zip_source_buffer(z, gyro, strlen(gyro), 0), 0) >= 0);
+    assert_true(zip_file_add(z, "Magnetometer.csv", zip_source_buffer(z, gyro, strlen(gyro), 0), 0) >= 0);
+    assert_int_equal(zip_close(z), 0);
+    assert_int_not_equal(dl_accel_read(path, &ropts, &got, &err), DL_OK);
+    assert_contains(err.msg, "tried 'Gyroscope.csv', 'Magnetometer.csv'");
+    assert_contains(err.msg, "no acceleration column");
     unlink(path);
     dl_accel_free(&want);
 }
@@ -440,6 +483,15 @@ static void test_generic_csv_with_units(void **state)
     assert_true(isnan(r.h_to_v));
     assert_close(got.t[10], want.t[10], 1e-9);
     dl_accel_free(&got);
+    /* cm/s^2 is not m/s^2: the same peak from values 100x larger */
+    used = (size_t)snprintf(text, cap, "t_s,az (cm/s^2)\n");
+    for (size_t i = 0; i < want.n; i++)
+        used += (size_t)snprintf(text + used, cap - used, "%.9f,%.9g\n", want.t[i],
+                                 100 * want.a[2][i]);
+    assert_ok(dl_accel_parse_csv(text, used, "cm.csv", &ropts, &got, &err), err);
+    assert_ok(dl_accel_analyse(&got, F, -1, G, &r, &err), err);
+    assert_close(r.peak_g, p.amp / G, 4 * r.peak_sd_g);
+    dl_accel_free(&got);
     free(text);
     dl_accel_free(&want);
 }
@@ -462,6 +514,9 @@ static void test_malformed_recordings(void **state)
 {
     (void)state;
     expect_csv_error("", "empty", NULL);
+    /* a repeated column is refused, not "first wins" */
+    expect_csv_error("t,z,z\n0,9.8,1\n0.01,9.9,2\n0.02,9.7,3\n", "bad.csv:1:",
+                     "columns 2 and 3 are both 'z'");
     expect_csv_error("\"Acceleration z (m/s^2)\",\"x\"\n1,2\n3,4\n", "bad.csv:1:",
                      "no time column");
     expect_csv_error("\"Time (s)\",\"Pressure (hPa)\"\n0,1000\n0.01,1001\n", "bad.csv:1:",

@@ -58,7 +58,8 @@ phyphox 400 5 2 >"$tmp/rec400.csv"
 for f in rec100 rec400; do
     check "calibrate $f" bash -c "$D calibrate --accel '$tmp/$f.csv' --level 0.3 >'$tmp/$f.out'"
     # 4.2 g; the standard error is ~0.001 g here, the tolerance 0.01 g
-    check "$f: 4.2 g" bash -c "awk '/peak acceleration/ { v = \$6 + 0; exit !(v > 4.19 && v < 4.21) }' '$tmp/$f.out'"
+    # (found: awk exits 0 when the line is missing, unless END says so)
+    check "$f: 4.2 g" bash -c "awk '/peak acceleration/ { v = \$6 + 0; found = 1; exit } END { exit !(found && v > 4.19 && v < 4.21) }' '$tmp/$f.out'"
     check "$f: axis z" grep -q "vertical axis z" "$tmp/$f.out"
     check "$f: trusted" grep -q "trust: rate, length" "$tmp/$f.out"
     check "$f: h/v ratio" grep -q "horizontal / vertical at 80 Hz: 0.0[12]" "$tmp/$f.out"
@@ -76,6 +77,19 @@ check "comments kept" grep -q '^# our dish$' "$tmp/lab.ini"
 check "other keys kept" grep -q '^max_level = 0.5$' "$tmp/lab.ini"
 check "lab file still loads" bash -c "$D params --lab '$tmp/lab.ini' | grep -q gain_g_per_level"
 check "no temporary left" bash -c "! ls '$tmp' | grep -q '\.tmp'"
+
+# an Android-style recording: steps of 3-7 ms at random, each sample stamped
+# exactly; irregular sampling is no reason to distrust the fit
+awk 'BEGIN { srand(7); pi = atan2(0, -1); A = 4.2 * 9.81; t = 0
+    print "\"Time (s)\",\"Acceleration x (m/s^2)\",\"Acceleration y (m/s^2)\",\"Acceleration z (m/s^2)\""
+    while (t < 10) {
+        z = 9.81 + A * sin(2 * pi * 80 * t + 0.4) + (rand() - 0.5) * 0.6
+        printf "%.9E,%.9E,%.9E,%.9E\n", t, (rand() - 0.5) * 0.5, (rand() - 0.5) * 0.5, z
+        t += 0.003 + 0.004 * rand()
+    } }' >"$tmp/android.csv"
+cp "$tmp/lab.ini" "$tmp/lab.android"
+check "android update" bash -c "$D calibrate --accel '$tmp/android.csv' --level 0.3 --lab '$tmp/lab.android' --update >'$tmp/android.out' 2>&1"
+check "android: irregular note" grep -q "irregular sampling" "$tmp/android.out"
 
 # untrustworthy data: reported, and the lab file is not touched
 phyphox 100 1 3 >"$tmp/short.csv"
@@ -113,7 +127,15 @@ check "no trailing delimiter" bash -c "! grep -q ',\$' '$tmp/obs.csv'"
 check "unwrapped" bash -c "awk -F, '/^[0-9]/ { if (n++ && ((\$2 - p) > 0.06 || (\$2 - p) < 0)) bad = 1; p = \$2 } END { exit bad }' '$tmp/obs.csv'"
 # droplab reads its own output back (x_mm taken, x_lambda ignored)
 check "re-read own output" bash -c "$D observe '$tmp/obs.csv' --out '$tmp/obs2.csv' >/dev/null && diff <(grep '^[0-9]' '$tmp/obs.csv') <(grep '^[0-9]' '$tmp/obs2.csv')"
-check "locale-proof" bash -c "LC_ALL=de_DE.UTF-8 $D observe '$tmp/track.txt' 2>/dev/null | grep -q '^0.033333,[0-9]*\.[0-9]*,'"
+# '.' decimal point whatever the locale: a private de_DE.UTF-8 built with
+# localedef (as in test_cli.sh), so the check is real; without one it is
+# skipped rather than passing against a locale that does not exist
+if localedef -i de_DE -f UTF-8 "$tmp/de_DE.UTF-8" >/dev/null 2>&1 &&
+   env LOCPATH="$tmp" LC_ALL=de_DE.UTF-8 /usr/bin/printf '%.1f' 1,5 2>/dev/null | grep -q '1,5'; then
+    check "locale-proof" bash -c "LOCPATH=$tmp LC_ALL=de_DE.UTF-8 $D observe '$tmp/track.txt' 2>/dev/null | grep -q '^0.033333,[0-9]*\.[0-9]*,'"
+else
+    echo "skip: no de_DE.UTF-8 source for localedef (Debian package locales)"
+fi
 
 # bad observe input
 printf 'mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66,5\t2\n0.2\tx\t3\n' >"$tmp/badtrack.txt"
@@ -135,6 +157,8 @@ check "compare table" grep -q "velocity sd (cm/s)" "$tmp/cmp.out"
 check "compare figures" test -s "$tmp/cmp-velocity.png" -a -s "$tmp/cmp-velocity.svg" -a -s "$tmp/cmp-diffusion.png"
 check "compare wrong gamma" bash -c "$D compare --observed '$tmp/sim.csv' --gamma 1.02 --sims 40 --json >'$tmp/cmp.json'"
 check "compare json verdict" grep -q '"verdict": "inconsistent"' "$tmp/cmp.json"
+expect_error "compare bad centre" "--centre" "not X,Y" -- $D compare --observed "$tmp/sim.csv" --centre 1,2junk --sims 20
+expect_error "observe centre junk" "--centre" "not X,Y" -- $D observe "$tmp/track.txt" --centre 1,2junk
 check "compare json one object" bash -c "test \$(wc -l <'$tmp/cmp.json') -eq 1 && grep -q '^{.*}\$' '$tmp/cmp.json'"
 $D simulate --x0 0.43 --T-max 80 --positions "$tmp/short.csv" --rate 30 >/dev/null
 check "compare too little" bash -c "$D compare --observed '$tmp/short.csv' --gamma 1.047 --sims 20 | grep -q 'Too little data to tell'"

@@ -300,6 +300,7 @@ static void test_every_format_round_trips(void **state)
         case TRACKER_SPACE_CM:
             assert_int_equal(obs.delim, ' ');
             assert_contains(obs.how, "Lengths in cm (inferred");
+            assert_contains(obs.how, "CAUTION: the length unit was only inferred");
             break;
         case TRACKPY_PX:
             assert_int_equal(obs.format, DL_OBS_TRACKPY);
@@ -398,6 +399,9 @@ static void test_malformed_files_get_clear_errors(void **state)
     dl_observe_opts o;
     dl_observe_opts_default(&o);
     expect_error("", NULL, "bad.txt", "empty");
+    /* a two-track Tracker export: refused, not "first track wins" */
+    expect_error("mass_A\nt\tx\ty\tx\ty\n0\t66\t1\t-66\t1\n0.1\t66\t2\t-66\t2\n", NULL,
+                 "bad.txt:2:", "columns 2 and 4 are both 'x'");
     expect_error("\n\n# only a comment\n", NULL, "bad.txt", "empty");
     expect_error("mass_A\nt\tx\ty\n", NULL, "bad.txt:1:", "no row of numbers");
     expect_error("mass_A\nt\ty\n0\t1\n0.1\t2\n", NULL, "bad.txt:2:", "no position column");
@@ -410,11 +414,24 @@ static void test_malformed_files_get_clear_errors(void **state)
                  "column 4");
     expect_error("mass_A\nt\tx\ty\n0\tNaN\tNaN\n0.1\t\t\n0.2\tNaN\tNaN\n", NULL, "bad.txt",
                  "every position cell is empty or NaN");
+    expect_error("mass_A\nt\tx\ty\n0\t66\t1\n", NULL, "bad.txt", "1 marked frame (line 3)");
+    expect_error("mass_A\nt\tx\ty\n0\t66\t1\n", NULL, "bad.txt", "at least 2 needed");
     expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0.2\t66\t2\n0.1\t66\t3\n", NULL, "bad.txt:5:",
                  "does not increase");
     expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0\t66\t2\n", NULL, "bad.txt:4:", "does not increase");
     expect_error("t,x\n0,\"66\n0.1,67\n", NULL, "bad.txt:2:", "malformed");
-    expect_error("t\tx\n0\t1\0\n", NULL, "bad.txt", "");
+    {
+        /* a NUL byte inside the text (a binary file): the length is given,
+         * strlen would stop at the NUL and test nothing */
+        static const char nul[] = "mass_A\nt\tx\ty\n0\t66\t1\n0.1\t6\0\t2\n0.2\t66\t3\n";
+        dl_observe_opts d;
+        dl_observe_opts_default(&d);
+        dl_obs obs;
+        dl_err err;
+        assert_int_not_equal(dl_observe_parse(nul, sizeof nul - 1, "bad.txt", &d, &obs, &err), DL_OK);
+        assert_contains(err.msg, "bad.txt:4:");
+        assert_contains(err.msg, "NUL");
+    }
     o.delimiter = ';';
     expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66\t2\n", &o, "bad.txt:2:",
                  "seems to use the tab");
@@ -438,8 +455,108 @@ static void test_malformed_files_get_clear_errors(void **state)
     expect_error("t,x\n0,1\n0.1,2\n", NULL, "bad.txt:1:", "--length-unit");
     /* x, y about a centre far from the track: the unit cannot be inferred */
     expect_error("t,x,y\n0,5000,1\n0.1,5001,2\n", NULL, "bad.txt:1:", "--length-unit");
+    /* no unit, and the track's radius 30 % off R_c (pixels at ~1.3 px/mm
+     * would look so): the unit must be given, not guessed as mm */
+    {
+        buf b = {0};
+        put(&b, "t,x,y\n");
+        for (int i = 0; i < 30; i++)
+            put(&b, "%.4f,%.5f,%.5f\n", i / RATE, 1.3 * 66.3 * cos(0.05 * i),
+                1.3 * 66.3 * sin(0.05 * i));
+        expect_error(b.s, NULL, "bad.txt:1:", "30 % off the channel's");
+        expect_error(b.s, NULL, "bad.txt:1:", "--length-unit");
+        free(b.s);
+    }
+    /* T_TF counts Faraday periods: not a time in seconds */
+    expect_error("T_TF,x_mm\n0,1\n1,2\n", NULL, "bad.txt:1:", "column 1 ('T_TF') is dimensionless");
     /* a one-column file: no delimiter splits it */
     expect_error("t\n0\n0.1\n", NULL, "bad.txt:1:", "delimiter");
+}
+
+/* An angle column's unit is judged from its steps, never from |angle| >
+ * pi alone: an unwrapped radian angle (3.3 turns, 0.1 rad a frame) is
+ * ambiguous and needs --angle-unit (it was once read as degrees, 57x too
+ * small); a wrap by 360 or a step above pi means degrees. */
+static void test_angle_unit_from_steps(void **state)
+{
+    (void)state;
+    buf b = {0};
+    put(&b, "mass_A\nt\t\xCE\xB8_{r}\n");
+    for (int i = 0; 0.1 * i < 3.3 * 2 * M_PI; i++)
+        put(&b, "%.4f\t%.6f\n", i / RATE, 0.1 * i);
+    expect_error(b.s, NULL, "bad.txt:2:", "--angle-unit");
+    dl_observe_opts o;
+    dl_observe_opts_default(&o);
+    o.radius_mm = RC;
+    o.angle = DL_ANGLE_RAD;
+    dl_obs obs;
+    dl_err err;
+    assert_int_equal(dl_observe_parse(b.s, b.n, "rad.txt", &o, &obs, &err), DL_OK);
+    /* 3.3 turns of the centreline, exactly as written (6 decimals) */
+    assert_close(obs.x_mm[obs.n - 1] - obs.x_mm[0], RC * 0.1 * (double)(obs.n - 1), 1e-4);
+    dl_obs_free(&obs);
+    /* degrees wrapped into [0, 360): detected from the wraps */
+    b.n = 0;
+    put(&b, "mass_A\nt\t\xCE\xB8_{r}\n");
+    for (int i = 0; i < 200; i++)
+        put(&b, "%.4f\t%.6f\n", i / RATE, fmod(5.0 * i, 360));
+    o.angle = DL_ANGLE_AUTO;
+    assert_int_equal(dl_observe_parse(b.s, b.n, "deg.txt", &o, &obs, &err), DL_OK);
+    assert_contains(obs.how, "degrees (detected");
+    assert_close(obs.x_mm[obs.n - 1] - obs.x_mm[0], RC * 199 * 5.0 * M_PI / 180, 1e-4);
+    dl_obs_free(&obs);
+    /* unwrapped degrees, 20 a frame: steps above pi rad mean degrees */
+    b.n = 0;
+    put(&b, "mass_A\nt\t\xCE\xB8_{r}\n");
+    for (int i = 0; i < 50; i++)
+        put(&b, "%.4f\t%.6f\n", i / RATE, 20.0 * i);
+    assert_int_equal(dl_observe_parse(b.s, b.n, "deg2.txt", &o, &obs, &err), DL_OK);
+    assert_contains(obs.how, "degrees (detected");
+    dl_obs_free(&obs);
+    free(b.s);
+}
+
+/* Beside T_TF (Faraday periods) the time is t_s, whatever the order. */
+static void test_time_in_seconds_preferred(void **state)
+{
+    (void)state;
+    const char *text = "T_TF,t_s,x_mm\n0,0,1\n1,0.025,2\n2,0.05,3\n";
+    dl_observe_opts o;
+    dl_observe_opts_default(&o);
+    dl_obs obs;
+    dl_err err;
+    assert_int_equal(dl_observe_parse(text, strlen(text), "tf.csv", &o, &obs, &err), DL_OK);
+    assert_int_equal(obs.n, 3);
+    assert_close(obs.t_s[2], 0.05, 1e-12); /* read as written */
+    dl_obs_free(&obs);
+}
+
+/* The shared median of steps: the frame period despite a gap, and an
+ * error (never NaN) when there is no step. */
+static void test_median_step(void **state)
+{
+    (void)state;
+    const double t[] = {0, 0.1, 0.2, 0.3, 1.3, 1.4};
+    double step = NAN;
+    dl_err err;
+    assert_int_equal(dl_median_step(t, 6, &step, &err), DL_OK);
+    assert_close(step, 0.1, 1e-15); /* differences of short decimals */
+    assert_int_equal(dl_median_step(t, 1, &step, &err), DL_EINVAL);
+    assert_contains(err.msg, "at least 2");
+}
+
+/* The shared appender: appends, and truncates at the buffer's end. */
+static void test_appendf(void **state)
+{
+    (void)state;
+    char b[8] = "ab";
+    dl_appendf(b, sizeof b, "%d-%s", 12, "cd");
+    assert_string_equal(b, "ab12-cd");
+    dl_appendf(b, sizeof b, "xyz");
+    assert_string_equal(b, "ab12-cd"); /* full: unchanged, still terminated */
+    char c[6] = "";
+    dl_appendf(c, sizeof c, "%s", "0123456789");
+    assert_string_equal(c, "01234");
 }
 
 /* Every prefix of a valid Tracker file, and copies with random bytes
@@ -499,6 +616,10 @@ int main(void)
         cmocka_unit_test(test_every_format_round_trips),
         cmocka_unit_test(test_read_from_file_with_given_units),
         cmocka_unit_test(test_malformed_files_get_clear_errors),
+        cmocka_unit_test(test_angle_unit_from_steps),
+        cmocka_unit_test(test_time_in_seconds_preferred),
+        cmocka_unit_test(test_median_step),
+        cmocka_unit_test(test_appendf),
         cmocka_unit_test(test_damaged_files_never_crash),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
