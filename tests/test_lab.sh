@@ -6,33 +6,7 @@
 # (and the lab file updated in place, atomically, or refused), observe on a
 # generated Tracker file, and bad input (a message naming the file and line,
 # a non-zero exit, nothing half-written).
-set -u
-D=${DROPLAB:-build/droplab}
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fails=0 checks=0
-
-check() { # check NAME CONDITION...
-    local name=$1; shift
-    checks=$((checks + 1))
-    if "$@"; then :; else echo "FAIL: $name"; fails=$((fails + 1)); fi
-}
-expect_error() { # expect_error NAME TEXT... -- COMMAND...
-    local name=$1; shift
-    local needles=()
-    while [ "$1" != -- ]; do needles+=("$1"); shift; done
-    shift
-    checks=$((checks + 1))
-    "$@" >"$tmp/out" 2>"$tmp/err"
-    local rc=$?
-    if [ $rc -eq 0 ]; then echo "FAIL: $name: exit 0"; fails=$((fails + 1)); return; fi
-    for n in "${needles[@]}"; do
-        if ! grep -qF -- "$n" "$tmp/err" "$tmp/out"; then
-            echo "FAIL: $name: message lacks '$n':"; sed 's/^/    /' "$tmp/err"
-            fails=$((fails + 1)); return
-        fi
-    done
-}
+source "$(dirname "$0")/cli_lib.sh"
 
 # A phyphox export: 80 Hz drive of 4.2 g peak on z at RATE Hz for SECS s,
 # noise 0.3 m/s^2 (sum of uniforms), gravity 9.81 on z, a little on x.
@@ -167,5 +141,4 @@ expect_error "compare session and gamma" "use one" -- $D compare --observed "$tm
 expect_error "compare bad session" "no '# section.key = value'" -- $D compare --observed "$tmp/sim.csv" --session "$tmp/track.txt"
 expect_error "compare bad sims" "--sims" -- $D compare --observed "$tmp/sim.csv" --sims 3
 
-echo "$((checks - fails)) passed, $fails failed"
-[ $fails -eq 0 ]
+finish
