@@ -43,9 +43,7 @@ static int run(int argc, char **argv)
         json_num("dT_TF", j.o.disp_dT);
         json_str("solver", j.o.solver);
         json_str("convention", j.o.conv == DL_DCONV_PAPER ? "paper" : "code");
-        json_num("D_lambda2_per_TF", df.D[j.o.conv]);
-        json_num("D_lo_lambda2_per_TF", df.ci[j.o.conv].lo);
-        json_num("D_hi_lambda2_per_TF", df.ci[j.o.conv].hi);
+        st_json_diffusion(&df, j.o.conv);
         json_num("D_paper_lambda2_per_TF", df.D[0]);
         json_num("D_code_lambda2_per_TF", df.D[1]);
         json_num("D_mm2_per_s", df.D[j.o.conv] * k);

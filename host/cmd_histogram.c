@@ -42,16 +42,7 @@ static int run(int argc, char **argv)
         json_str("solver", j.o.solver);
         json_int("velocity_samples", v.s.n);
         json_int("velocity_zeros_dropped", r.vel_zeros);
-        json_num("velocity_mean_cm_s", v.s.mean);
-        json_num("velocity_mean_lo_cm_s", v.mean_ci.lo);
-        json_num("velocity_mean_hi_cm_s", v.mean_ci.hi);
-        json_num("velocity_std_cm_s", v.s.sd);
-        json_num("velocity_std_lo_cm_s", v.sd_ci.lo);
-        json_num("velocity_std_hi_cm_s", v.sd_ci.hi);
-        json_num("velocity_skewness", v.s.skewness);
-        json_num("velocity_excess_kurtosis", v.s.kurtosis);
-        json_num("jarque_bera", v.s.jb);
-        json_num("jarque_bera_p", v.s.jb_p);
+        st_json_velocity(&v);
         json_num("confidence_level", j.o.level);
         json_int("impacts", r.impacts);
         json_end();

@@ -399,15 +399,10 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
         json_int("starts", (long)n_starts);
         json_num("T_max_TF", sc->T_max);
         if (plan.samples) {
-            json_num("velocity_mean_cm_s", v.s.mean);
-            json_num("velocity_std_cm_s", v.s.sd);
-            json_num("velocity_std_lo_cm_s", v.sd_ci.lo);
-            json_num("velocity_std_hi_cm_s", v.sd_ci.hi);
+            st_json_velocity(&v);
         }
         if (plan.displacements && !(sc->outputs & DL_OUT_SWEEP)) {
-            json_num("D_lambda2_per_TF", df[0].D[0]);
-            json_num("D_lo_lambda2_per_TF", df[0].ci[0].lo);
-            json_num("D_hi_lambda2_per_TF", df[0].ci[0].hi);
+            st_json_diffusion(&df[0], 0);
         }
         if (plan.residence)
             json_str("regime", dl_regime_name(regime));

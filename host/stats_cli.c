@@ -1063,3 +1063,24 @@ void st_job_free(st_job *j)
     j->m = NULL;
     j->g = NULL;
 }
+
+void st_json_velocity(const st_velocity *v)
+{
+    json_num("velocity_mean_cm_s", v->s.mean);
+    json_num("velocity_mean_lo_cm_s", v->mean_ci.lo);
+    json_num("velocity_mean_hi_cm_s", v->mean_ci.hi);
+    json_num("velocity_std_cm_s", v->s.sd);
+    json_num("velocity_std_lo_cm_s", v->sd_ci.lo);
+    json_num("velocity_std_hi_cm_s", v->sd_ci.hi);
+    json_num("velocity_skewness", v->s.skewness);
+    json_num("velocity_excess_kurtosis", v->s.kurtosis);
+    json_num("jarque_bera", v->s.jb);
+    json_num("jarque_bera_p", v->s.jb_p);
+}
+
+void st_json_diffusion(const st_diff *df, int conv)
+{
+    json_num("D_lambda2_per_TF", df->D[conv]);
+    json_num("D_lo_lambda2_per_TF", df->ci[conv].lo);
+    json_num("D_hi_lambda2_per_TF", df->ci[conv].hi);
+}

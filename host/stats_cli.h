@@ -155,4 +155,9 @@ void json_str(const char *key, const char *v);
 void json_raw(const char *key, const char *v); /* v is already JSON */
 void json_end(void);
 
+/* The velocity and diffusion keys every statistics command prints the same
+ * way (units in the names). */
+void st_json_velocity(const st_velocity *v);
+void st_json_diffusion(const st_diff *df, int conv);
+
 #endif
