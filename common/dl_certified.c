@@ -601,12 +601,7 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
     dl_status st = dl_model_impact(m, &s->cur, t_hit, first, &imp, err);
     if (st != DL_OK)
         return st;
-    ev->kind = first ? DL_EV_FIRST_IMPACT : DL_EV_IMPACT;
-    ev->state = imp.out;
-    ev->t_flight = t_hit;
-    ev->We = imp.We;
-    ev->C_N = imp.C_N;
-    ev->C_T = imp.C_T;
+    dl_event_from_impact(ev, &imp, t_hit, first);
     s->cur = imp.out;
     s->impacts++;
     s->phase = DL_PHASE_FLIGHT;

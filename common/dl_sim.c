@@ -101,18 +101,23 @@ static dl_status search_failed(const dl_sim *s, dl_verdict v, dl_err *err)
                    dl_time_to_double(s->cur.T), s->cur.x, s->cur.y, s->cur.vx, s->cur.vy);
 }
 
+void dl_event_from_impact(dl_event *ev, const dl_impact *imp, double t_flight, int first)
+{
+    ev->kind = first ? DL_EV_FIRST_IMPACT : DL_EV_IMPACT;
+    ev->state = imp->out;
+    ev->t_flight = t_flight;
+    ev->We = imp->We;
+    ev->C_N = imp->C_N;
+    ev->C_T = imp->C_T;
+}
+
 static dl_status do_impact(dl_sim *s, double t_star, int first, dl_event *ev, dl_err *err)
 {
     dl_impact imp;
     dl_status st = dl_model_impact(s->m, &s->cur, t_star, first, &imp, err);
     if (st != DL_OK)
         return st;
-    ev->kind = first ? DL_EV_FIRST_IMPACT : DL_EV_IMPACT;
-    ev->state = imp.out;
-    ev->t_flight = t_star;
-    ev->We = imp.We;
-    ev->C_N = imp.C_N;
-    ev->C_T = imp.C_T;
+    dl_event_from_impact(ev, &imp, t_star, first);
     ev->shadow_start = imp.shadow;
     s->cur = imp.out;
     s->phase = imp.shadow ? DL_PHASE_SHADOW : DL_PHASE_FLIGHT;

@@ -140,6 +140,10 @@ typedef struct dl_sim {
     double depth_max; /* certified: the largest depth threshold used so far, Y */
 } dl_sim;
 
+/* Fills an impact event (kind, launch state, flight time, We, C_N, C_T)
+ * from the impact law's outcome; shadow_start is left to the caller. */
+void dl_event_from_impact(dl_event *ev, const dl_impact *imp, double t_flight, int first);
+
 /* The paper's start: rest at 1.1 (A* + 1) above x0, at time T0. */
 void dl_sim_start(dl_sim *s, const dl_model *m, const dl_solver *solver, double x0,
                   dl_time T0);
