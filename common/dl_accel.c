@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_accel.h"
+#include "dl_params.h"
 
 #include <ctype.h>
 #include <gsl/gsl_errno.h>
@@ -108,12 +109,23 @@ static int is_accel_name(const char *l)
     return (strstr(l, "acc") || l[0] == 'a') && !strstr(l, "abs");
 }
 
+/* Gravity for g units: the caller's (the lab file's), else the registry's
+ * default, never a second copy of the constant. */
+static double gravity_m_s2(const dl_accel_read_opts *o)
+{
+    if (o && o->g_m_s2 > 0)
+        return o->g_m_s2;
+    dl_params p;
+    dl_params_default(&p);
+    return p.gravity_mm_s2 / 1000.0;
+}
+
 /* ---- CSV ---------------------------------------------------------------- */
 
 static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
                             dl_accel_series *s, dl_err *err)
 {
-    double g = o && o->g_m_s2 > 0 ? o->g_m_s2 : 9.81;
+    double g = gravity_m_s2(o);
     long tcol = -1;
     long acol[3] = {-1, -1, -1};
     long plain = -1; /* an acceleration column naming no axis */
@@ -359,7 +371,7 @@ static dl_status read_wav(SNDFILE *sf, const SF_INFO *info, const char *path,
         return dl_fail(err, DL_EIO, "%s: read %lld of %lld frames", path, (long long)got,
                        (long long)info->frames);
     }
-    double fs = info->samplerate, scale = o->wav_scale_g * (o->g_m_s2 > 0 ? o->g_m_s2 : 9.81);
+    double fs = info->samplerate, scale = o->wav_scale_g * gravity_m_s2(o);
     for (size_t i = 0; i < n; i++) {
         s->t[i] = (double)i / fs;
         for (size_t c = 0; c < ch; c++)
