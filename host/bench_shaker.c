@@ -3,6 +3,7 @@
 #include <stdio.h>
 
 #include "bench.h"
+#include "dl_params.h"
 #include "cli.h"
 #include "shk_core.h"
 
@@ -18,6 +19,8 @@ static int run(const bench_opts *o)
     static float buf[4096 * SHK_MAX_CHANNELS];
     static const size_t sizes[] = {64, 256, 1024, 4096};
     const double seconds = o->quick ? 2.0 : 60.0;
+    dl_params p; /* the drive frequency from the shared defaults */
+    dl_params_default(&p);
     if (!o->json)
         printf("shaker: render cost per buffer at %g Hz, %g s of signal each\n", RATE, seconds);
     for (int ch = 1; ch <= 2; ch++) {
@@ -25,7 +28,7 @@ static int run(const bench_opts *o)
             shk_ctl c;
             shk_dsp d;
             dl_err err;
-            if (shk_ctl_init(&c, RATE, 80.0, 0.5, 0.5, &err) != DL_OK ||
+            if (shk_ctl_init(&c, RATE, p.frequency_hz, p.max_level, 0.5, &err) != DL_OK ||
                 shk_ctl_set_level(&c, 0.3, &err) != DL_OK ||
                 shk_ctl_set_strobe(&c, SHK_STROBE_HALF, 0.0, 0.5, &err) != DL_OK ||
                 shk_ctl_start(&c, &err) != DL_OK) {
