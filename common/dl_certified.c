@@ -31,6 +31,13 @@
  * phase advance w_i t is below this, radians: beyond, the direct form is as
  * accurate and the remainder's terms would cancel. */
 #define U_SWITCH 2.0
+/* Degree of the Taylor models of the fast path (see tm_try); root9 and
+ * BERN_W below are written for it. */
+#define TN 8
+/* 1/k!, k = 0..TN+1 */
+static const double INV_FACT[TN + 2] = {1.0,         1.0,          1.0 / 2.0,     1.0 / 6.0,
+                                        1.0 / 24.0,  1.0 / 120.0,  1.0 / 720.0,   1.0 / 5040.0,
+                                        1.0 / 40320.0, 1.0 / 362880.0};
 
 typedef struct cpath {
     double amp[3];      /* amplitudes of the three sinusoids, Y */
@@ -38,6 +45,8 @@ typedef struct cpath {
     double w[3];        /* 2 pi f, rad/T_F */
     double p[3];        /* phases at t = 0, turns in [0, 1) */
     double c0[3], s0[3];/* cos, sin of 2 pi p */
+    double tau, xr, vx; /* launch phase and position (turns, wavelengths), speed */
+    double cphi, sphi;  /* cos, sin of 2 pi phi* */
     double psi0, psi1, psi2; /* Psi, dPsi/dt, d2Psi/dt2 along the path at t = 0 */
     double d0;          /* gap at t = 0, Y (0 for a launch on the surface) */
     double w0;          /* gap rate at t = 0, Y/T_F */
@@ -46,10 +55,29 @@ typedef struct cpath {
     double vy;          /* Y/T_F */
     double G;
     double wmax;        /* largest |w_i| with amp_i != 0, rad/T_F */
-    double M[7];        /* M[k] = sum amp_i |w_i|^k */
+    double M[TN + 4];   /* M[k] = sum amp_i |w_i|^k */
+    double wk[TN + 1][3]; /* w_i^k / k!, for the Taylor models */
 } cpath;
 
 static double frac1(double v) { return v - floor(v); }
+
+/* cos and sin of the three phases at t after the launch, from two sincos:
+ * 2 pi (tau + t) +- 2 pi (x + vx t) and the double angle 2 (2 pi (tau + t))
+ * - 2 pi phi*, each of the combinations a few ulps. */
+static void path_trig(const cpath *P, double t, double cs[6])
+{
+    double sa, ca, sb = 0.0, cb = 1.0;
+    dl_sincos_turns(P->tau + t, &sa, &ca);
+    if (P->amp[0] != 0.0)
+        dl_sincos_turns(P->xr + P->vx * t, &sb, &cb);
+    cs[0] = ca * cb - sa * sb;
+    cs[1] = sa * cb + ca * sb;
+    cs[2] = ca * cb + sa * sb;
+    cs[3] = sa * cb - ca * sb;
+    const double c4 = ca * ca - sa * sa, s4 = 2.0 * sa * ca;
+    cs[4] = c4 * P->cphi + s4 * P->sphi;
+    cs[5] = s4 * P->cphi - c4 * P->sphi;
+}
 
 static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
 {
@@ -64,18 +92,28 @@ static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
     P->p[0] = frac1(tau + xr);
     P->p[1] = frac1(tau - xr);
     P->p[2] = frac1(2.0 * tau - m->phi);
+    P->tau = tau;
+    P->xr = xr;
+    P->vx = L->vx;
+    P->cphi = m->cos_phi;
+    P->sphi = m->sin_phi;
+    double cs[6];
+    path_trig(P, 0.0, cs);
     for (int i = 0; i < 3; i++) {
         const double w = TWO_PI * P->f[i], a = P->amp[i];
         P->w[i] = w;
-        P->c0[i] = cos(TWO_PI * P->p[i]);
-        P->s0[i] = sin(TWO_PI * P->p[i]);
+        P->c0[i] = cs[2 * i];
+        P->s0[i] = cs[2 * i + 1];
         P->psi0 += a * P->c0[i];
         P->psi1 -= a * w * P->s0[i];
         P->psi2 -= a * w * w * P->c0[i];
         const double aw = fabs(w);
         double pk = 1.0;
-        for (int k = 0; k < 7; k++, pk *= aw)
+        for (int k = 0; k < TN + 4; k++, pk *= aw) {
             P->M[k] += a * pk;
+            if (k <= TN)
+                P->wk[k][i] = (k & 1 && w < 0.0 ? -pk : pk) * INV_FACT[k];
+        }
         if (a != 0.0 && aw > P->wmax)
             P->wmax = aw;
     }
@@ -91,10 +129,11 @@ static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
     P->a0 = P->G + P->psi2;
 }
 
-/* sin u, cos u - 1, sin u - u, cos u - 1 + u^2/2 without cancellation. */
-static void small_trig(double u, double *sn, double *c1, double *s1, double *c2)
+/* sin u, cos u - 1, sin u - u, cos u - 1 + u^2/2 without cancellation, from
+ * sh, ch = sin, cos of u/2. */
+static void small_trig(double u, double sh, double ch, double *sn, double *c1, double *s1,
+                       double *c2)
 {
-    const double sh = sin(0.5 * u), ch = cos(0.5 * u);
     const double u2 = u * u;
     *c1 = -2.0 * sh * sh;
     *sn = 2.0 * sh * ch;
@@ -116,18 +155,45 @@ static void small_trig(double u, double *sn, double *c1, double *s1, double *c2)
  * launch it is written as its Taylor polynomial (d0, w0, a0) plus the
  * sinusoids' remainders, so a gap of 1e-20 after a tangential lift-off keeps
  * its sign and digits. */
-static void gap_eval(const cpath *P, double t, double o[4])
+static void gap_eval(const cpath *P, double t, double o[4], double cs[6])
 {
+    if (t == 0.0) { /* the launch: all of it is in the path's data */
+        double h3 = 0.0;
+        for (int i = 0; i < 3; i++) {
+            cs[2 * i] = P->c0[i];
+            cs[2 * i + 1] = P->s0[i];
+            h3 -= P->amp[i] * P->w[i] * P->w[i] * P->w[i] * P->s0[i];
+        }
+        o[0] = P->d0;
+        o[1] = P->w0;
+        o[2] = -P->a0;
+        o[3] = h3;
+        return;
+    }
     if (P->wmax * t <= U_SWITCH) {
         double h = P->d0 + t * (P->w0 - 0.5 * P->a0 * t);
         double h1 = P->w0 - P->a0 * t, h2 = -P->a0, h3 = 0.0;
+        /* the half angles w_i t / 2 = pi t +- pi vx t and 2 pi t, from two
+         * sincos (absolute errors of a few ulps, as from sin itself) */
+        double s0h, c0h, sxh = 0.0, cxh = 1.0, sh[3], ch[3];
+        dl_sincos_turns(0.5 * t, &s0h, &c0h);
+        if (P->amp[0] != 0.0)
+            dl_sincos_turns(0.5 * P->vx * t, &sxh, &cxh);
+        sh[0] = s0h * cxh + c0h * sxh;
+        ch[0] = c0h * cxh - s0h * sxh;
+        sh[1] = s0h * cxh - c0h * sxh;
+        ch[1] = c0h * cxh + s0h * sxh;
+        sh[2] = 2.0 * s0h * c0h;
+        ch[2] = c0h * c0h - s0h * s0h;
         for (int i = 0; i < 3; i++) {
             const double a = P->amp[i];
             if (a == 0.0)
                 continue;
             const double w = P->w[i];
             double sn, c1, s1, c2;
-            small_trig(w * t, &sn, &c1, &s1, &c2);
+            small_trig(w * t, sh[i], ch[i], &sn, &c1, &s1, &c2);
+            cs[2 * i] = P->c0[i] + (P->c0[i] * c1 - P->s0[i] * sn);
+            cs[2 * i + 1] = P->s0[i] + (P->s0[i] * c1 + P->c0[i] * sn);
             h -= a * (P->c0[i] * c2 - P->s0[i] * s1);
             h1 += a * w * (P->c0[i] * s1 + P->s0[i] * c1);
             h2 += a * w * w * (P->c0[i] * c1 - P->s0[i] * sn);
@@ -140,12 +206,12 @@ static void gap_eval(const cpath *P, double t, double o[4])
         return;
     }
     double psi = 0.0, psi1 = 0.0, psi2 = 0.0, psi3 = 0.0;
+    path_trig(P, t, cs);
     for (int i = 0; i < 3; i++) {
         const double a = P->amp[i];
         if (a == 0.0)
             continue;
-        const double ang = TWO_PI * frac1(P->p[i] + P->f[i] * t), w = P->w[i];
-        const double c = cos(ang), s = sin(ang);
+        const double w = P->w[i], c = cs[2 * i], s = cs[2 * i + 1];
         psi += a * c;
         psi1 -= a * w * s;
         psi2 -= a * w * w * c;
@@ -159,15 +225,15 @@ static void gap_eval(const cpath *P, double t, double o[4])
 
 /* G + d2Psi/dt2 along the path (the contact force per mass while riding) and
  * its first two derivatives. */
-static void lift_eval(const cpath *P, double t, double o[4])
+static void lift_eval(const cpath *P, double t, double o[4], double cs[6])
 {
     double f = P->G, f1 = 0.0, f2 = 0.0, f3 = 0.0;
+    path_trig(P, t, cs);
     for (int i = 0; i < 3; i++) {
         const double a = P->amp[i];
         if (a == 0.0)
             continue;
-        const double ang = TWO_PI * frac1(P->p[i] + P->f[i] * t), w = P->w[i], w2 = w * w;
-        const double c = cos(ang), s = sin(ang);
+        const double w = P->w[i], w2 = w * w, c = cs[2 * i], s = cs[2 * i + 1];
         f -= a * w2 * c;
         f1 += a * w2 * w * s;
         f2 += a * w2 * w2 * c;
@@ -180,12 +246,19 @@ static void lift_eval(const cpath *P, double t, double o[4])
 }
 
 typedef struct crossing {
-    void (*fn)(const cpath *P, double t, double o[4]); /* F, F', F'', F''' */
+    /* F, F', F'', F''' at t, and cos, sin of the three phases there */
+    void (*fn)(const cpath *P, double t, double o[4], double cs[6]);
+    double beta[3]; /* F = polynomial - sum beta_i cos(phase_i): its sinusoids */
+    double rho;     /* |F^(TN+1)| / (TN+1)! <= rho: the Taylor remainder's factor */
+    double b2;      /* bound on |F''| */
     double b4;     /* bound on |F''''| */
     double b3;     /* bound on |F'''| */
     double floor2; /* global lower bound on F'' */
     double depth;  /* dips of F shallower than this may be skipped */
     double tol;    /* on the crossing time */
+    /* [env_lo, env_hi]: where F > -depth is known without evaluating it
+     * (the parabola above every surface point); empty when env_lo >= env_hi */
+    double env_lo, env_hi;
 } crossing;
 
 /* First s in (0, S] where H + d s + c s^2/2 = 0 (H > 0), or S if none. */
@@ -265,9 +338,9 @@ static dl_verdict refine(const cpath *P, const crossing *c, double lo, double hi
     double t = lo + (hi - lo) * (Flo / (Flo - Fhi));
     if (!(t > lo && t < hi))
         t = 0.5 * (lo + hi);
-    double dx_old = hi - lo, o[4];
+    double dx_old = hi - lo, o[4], cs[6];
     for (int it = 0; it < MAX_REFINE; it++) {
-        c->fn(P, t, o);
+        c->fn(P, t, o, cs);
         ++*work;
         if (o[0] == 0.0) {
             *t_hit = t;
@@ -298,7 +371,7 @@ static dl_verdict refine(const cpath *P, const crossing *c, double lo, double hi
              * bracketing tn within tol (two evaluations), else go on. */
             const double pl = tn - 0.5 * c->tol, ph = tn + 0.5 * c->tol;
             if (pl > lo) {
-                c->fn(P, pl, o);
+                c->fn(P, pl, o, cs);
                 ++*work;
                 if (o[0] > 0.0)
                     lo = pl;
@@ -306,7 +379,7 @@ static dl_verdict refine(const cpath *P, const crossing *c, double lo, double hi
                     hi = pl;
             }
             if (ph < hi) {
-                c->fn(P, ph, o);
+                c->fn(P, ph, o, cs);
                 ++*work;
                 if (o[0] > 0.0)
                     lo = ph;
@@ -326,22 +399,339 @@ static dl_verdict refine(const cpath *P, const crossing *c, double lo, double hi
     return DL_CONTACT_UNCONVERGED;
 }
 
-static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_from, double t_end,
-                                 double *t_hit, long *work)
+/* ---- The fast path: Taylor models with a rigorous remainder --------------
+ * At an evaluated point a the derivatives of F of every order are known in
+ * closed form (the sinusoids' cos and sin there), so F(a + u) = T(u) + r(u)
+ * with T the degree-TN Taylor polynomial and |r(u)| <= rho |u|^(TN+1),
+ * rho = sum beta_i |w_i|^(TN+1) / (TN+1)!.  The lower bound
+ * L(u) = T(u) - rho u^(TN+1) + depth is a polynomial: its Bernstein
+ * coefficients on [0, s] bound it from below (convex hull), so all of them
+ * positive certifies F > -depth on [a, a + s].  Near a contact the same
+ * model brackets the root from both sides (T -+ rho u^(TN+1)), and a second
+ * model at the predicted root refines it to rounding.  A typical flight
+ * costs 3-5 evaluations instead of 10-15 with the cubic bounds, which stay
+ * as the fallback whenever a certificate here does not go through. */
+typedef struct tmodel {
+    double a[TN + 1]; /* F^(k)(t)/k! at the base point */
+} tmodel;
+
+static void tm_build(const cpath *P, const crossing *c, const double o[4], const double cs[6],
+                     tmodel *tm)
 {
-    double a = t_from, o[4], ob[4];
-    c->fn(P, a, o);
+    tm->a[0] = o[0];
+    tm->a[1] = o[1];
+    tm->a[2] = 0.5 * o[2];
+    tm->a[3] = o[3] / 6.0;
+    for (int k = 4; k <= TN; k++)
+        tm->a[k] = 0.0;
+    for (int i = 0; i < 3; i++) {
+        const double b = c->beta[i];
+        if (b == 0.0)
+            continue;
+        /* d^k/dt^k of -b cos(theta) = -b w^k cos(theta + k pi/2) */
+        const double bc = b * cs[2 * i], bs = b * cs[2 * i + 1];
+        for (int k = 4; k <= TN; k++) {
+            const double v = (k & 1) ? ((k & 2) ? -bs : bs) : ((k & 2) ? bc : -bc);
+            tm->a[k] += v * P->wk[k][i];
+        }
+    }
+}
+
+/* T(u) and T'(u), and a bound on the rounding of T(u). */
+static inline double tm_eval(const tmodel *tm, double u, double *d1, double *rnd)
+{
+    double f = tm->a[TN], d = 0.0, m = fabs(tm->a[TN]);
+    const double au = fabs(u);
+    for (int k = TN - 1; k >= 0; k--) {
+        d = d * u + f;
+        f = f * u + tm->a[k];
+        m = m * au + fabs(tm->a[k]);
+    }
+    if (d1)
+        *d1 = d;
+    if (rnd)
+        *rnd = 4.0 * (TN + 2) * DBL_EPSILON * m;
+    return f;
+}
+
+/* x^(1/9) to about 1e-3 (x > 0 finite): a window size, not a bound, so a
+ * power of two and one Newton step do instead of pow(). */
+static double root9(double x)
+{
+    static const double P2_9[9] = {1.0, 1.080059738892306, 1.166529039576117,
+                                   1.259921049894873, 1.360790000174377, 1.469734492275599,
+                                   1.587401051968199, 1.714487965706146, 1.851749424574581};
+    int e;
+    const double m = frexp(x, &e); /* x = m 2^e, m in [0.5, 1) */
+    int k = e / 9, r = e % 9;
+    if (r < 0) {
+        r += 9;
+        k -= 1;
+    }
+    double s = ldexp(P2_9[r], k) * (1.0 + (m - 1.0) / 9.0);
+    const double s2 = s * s, s4 = s2 * s2, s8 = s4 * s4;
+    return s * (8.0 + x / (s8 * s)) / 9.0;
+}
+
+static inline double pow_tn1(double u) /* |u|^(TN+1) = |u|^9 */
+{
+    const double v = fabs(u), v2 = v * v, v4 = v2 * v2;
+    return v4 * v4 * v;
+}
+
+/* Whether L(u) = T(u) - rho u^(TN+1) + margin > 0 on all of [0, s]: the
+ * Bernstein coefficients of L(s v), v in [0, 1], degree TN + 1, exceed
+ * their rounding. */
+/* W[j][k] = C(j, k) / C(TN + 1, k): power basis to Bernstein basis, degree 9. */
+static const double BERN_W[TN + 2][TN + 2] = {
+    {1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+    {1.0, 1.0 / 9.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+    {1.0, 2.0 / 9.0, 1.0 / 36.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+    {1.0, 1.0 / 3.0, 1.0 / 12.0, 1.0 / 84.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+    {1.0, 4.0 / 9.0, 1.0 / 6.0, 1.0 / 21.0, 1.0 / 126.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+    {1.0, 5.0 / 9.0, 5.0 / 18.0, 5.0 / 42.0, 5.0 / 126.0, 1.0 / 126.0, 0.0, 0.0, 0.0, 0.0},
+    {1.0, 2.0 / 3.0, 5.0 / 12.0, 5.0 / 21.0, 5.0 / 42.0, 1.0 / 21.0, 1.0 / 84.0, 0.0, 0.0, 0.0},
+    {1.0, 7.0 / 9.0, 7.0 / 12.0, 5.0 / 12.0, 5.0 / 18.0, 1.0 / 6.0, 1.0 / 12.0, 1.0 / 36.0, 0.0, 0.0},
+    {1.0, 8.0 / 9.0, 7.0 / 9.0, 2.0 / 3.0, 5.0 / 9.0, 4.0 / 9.0, 1.0 / 3.0, 2.0 / 9.0, 1.0 / 9.0, 0.0},
+    {1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0},
+};
+
+static int tm_positive(const tmodel *tm, double rho, double margin, double s)
+{
+    enum { N = TN + 1 };
+    double cf[N + 1], sk = 1.0, mag = 0.0;
+    for (int k = 0; k <= TN; k++, sk *= s) {
+        cf[k] = tm->a[k] * sk;
+        mag += fabs(cf[k]);
+    }
+    cf[0] += margin;
+    cf[N] = -rho * sk;
+    mag += fabs(cf[N]) + fabs(margin);
+    const double rnd = 4.0 * (N + 2) * DBL_EPSILON * mag;
+    for (int j = 0; j <= N; j++) {
+        double b = 0.0;
+        for (int k = 0; k <= j; k++)
+            b += BERN_W[j][k] * cf[k];
+        if (!(b > rnd))
+            return 0;
+    }
+    return 1;
+}
+
+typedef enum tm_action { TM_FAIL, TM_STEP, TM_HIT, TM_PROBE } tm_action;
+
+/* What the model at a allows: TM_STEP, F > -depth certified on [a, a + *u];
+ * TM_HIT, F > -depth on [a, a + u - tol/2] and a single root within tol/2
+ * of a + *u; TM_PROBE, F > -depth on [a, a + *lo], F(a + *lo) > 0 > F(a +
+ * *hi) with F decreasing in between (a single root), *u the predicted root;
+ * TM_FAIL, nothing certified (the cubic-bound step takes over). */
+static tm_action tm_try(const tmodel *tm, const crossing *c, double s_cap, double *u_out,
+                        double *lo_out, double *hi_out, double hit_o[2])
+{
+    const double a0 = tm->a[0], a1 = tm->a[1], rho = c->rho, depth = c->depth;
+    if (!(a0 > -depth) || !(s_cap > 0.0))
+        return TM_FAIL;
+    /* The window: the remainder at its end at most half the margin.  On
+     * the surface (a launch: a0 = 0) the margin is the motion's own: the
+     * window where the remainder stays below the gap's first-order growth. */
+    const double q = a0 > 0.0 ? 0.5 * (a0 + depth) : 0.5 * depth;
+    double s = rho > 0.0 && q / rho < 1.0 ? root9(q / rho) : 1.0;
+    if (a0 <= 0.0 && a1 > 0.0 && rho > 0.0) {
+        /* rho u^9 = a1 u / 4: the remainder a quarter of the rise */
+        const double s1 = sqrt(sqrt(sqrt(0.25 * a1 / rho)));
+        if (s1 > s)
+            s = s1;
+    }
+    if (!(s <= 1.0))
+        s = 1.0;
+    if (s > s_cap)
+        s = s_cap;
+    /* the window's far end first: L(s) is the last Bernstein coefficient */
+    const double Ls = tm_eval(tm, s, NULL, NULL) - rho * pow_tn1(s) + depth;
+    if (Ls > 0.0 && !(a1 < 0.0 && a0 + a1 * s < 0.0) && tm_positive(tm, rho, depth, s)) {
+        *u_out = s;
+        return TM_STEP;
+    }
+    if (a0 <= 0.0) {
+        for (int h = 0; h < 4; h++) {
+            s *= 0.5;
+            if (tm_positive(tm, rho, depth, s)) {
+                *u_out = s;
+                return TM_STEP;
+            }
+        }
+        return TM_FAIL;
+    }
+    if (a1 < 0.0) {
+        /* approaching: the first root of T by Newton from the near side */
+        double u = -a0 / a1, d1 = a1, f = 0.0;
+        int ok = 0;
+        for (int it = 0; it < 12; it++) {
+            if (!(u > 0.0 && u <= 2.0 * s))
+                break;
+            f = tm_eval(tm, u, &d1, NULL);
+            if (!(d1 < 0.0))
+                break;
+            const double du = f / d1;
+            u -= du;
+            if (fabs(du) <= 4.0 * DBL_EPSILON * u) {
+                ok = u > 0.0;
+                break;
+            }
+        }
+        if (ok) {
+            double rT, rm, rp, dm;
+            tm_eval(tm, u, &d1, &rT);
+            const double delta = 2.0 * (rho * pow_tn1(1.5 * u) + rT) / -d1 + 8.0 * DBL_EPSILON * u;
+            const double um = u - delta, up = u + delta;
+            if (um > 0.0 && um < s_cap) {
+                const double fm = tm_eval(tm, um, &dm, &rm) - rho * pow_tn1(um) - rm;
+                const double fp = tm_eval(tm, up, NULL, &rp) + rho * pow_tn1(up) + rp;
+                /* F' <= T'(um) + (TN+1) rho up^TN + |F''| (up - um) on [um, up] */
+                const double slope = dm + (TN + 1) * rho * pow_tn1(up) / up + c->b2 * (up - um);
+                if (fm > 0.0 && tm_positive(tm, rho, depth, um)) {
+                    if (fp < 0.0 && slope < 0.0) {
+                        if (up - um <= c->tol) {
+                            *u_out = u;
+                            if (hit_o) {
+                                hit_o[0] = tm_eval(tm, u, &hit_o[1], NULL);
+                            }
+                            return TM_HIT;
+                        }
+                        *u_out = u;
+                        *lo_out = um;
+                        *hi_out = up;
+                        return TM_PROBE;
+                    }
+                    *u_out = um; /* certified that far */
+                    return TM_STEP;
+                }
+            }
+        }
+    }
+    /* no usable prediction: a shorter certified window */
+    for (int h = 0; h < 3; h++) {
+        s *= 0.6;
+        if (tm_positive(tm, rho, depth, s)) {
+            *u_out = s;
+            return TM_STEP;
+        }
+    }
+    return TM_FAIL;
+}
+
+/* The root in (lo, hi) (relative to the model's base; F(lo) > 0 > F(hi),
+ * F decreasing) by Newton on the model, certified within tol/4 by the signs
+ * of T -+ the remainder on both sides.  0 if that does not go through. */
+static int tm_polish(const tmodel *tm, const crossing *c, double lo, double hi, double *r_out,
+                     double hit_o[2])
+{
+    double r = 0.0, d1;
+    for (int it = 0; it < 10; it++) {
+        const double f = tm_eval(tm, r, &d1, NULL);
+        if (!(d1 < 0.0))
+            return 0;
+        const double dr = f / d1;
+        r -= dr;
+        if (!(r > lo && r < hi))
+            return 0;
+        if (fabs(dr) <= 0.0625 * c->tol)
+            break;
+    }
+    const double e = 0.25 * c->tol;
+    const double l = r - e > lo ? r - e : lo, h = r + e < hi ? r + e : hi;
+    double rl, rh;
+    if (l > lo && !(tm_eval(tm, l, NULL, &rl) - c->rho * pow_tn1(l) - rl > 0.0))
+        return 0;
+    if (h < hi && !(tm_eval(tm, h, NULL, &rh) + c->rho * pow_tn1(h) + rh < 0.0))
+        return 0;
+    *r_out = r;
+    if (hit_o)
+        hit_o[0] = tm_eval(tm, r, &hit_o[1], NULL);
+    return 1;
+}
+
+/* The first point after t_from where F <= 0, skipping no dip deeper than
+ * c->depth.  hit_o (may be NULL) receives F and F' at the hit. */
+static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_from, double t_end,
+                                 double *t_hit, double hit_o[2], long *work)
+{
+    double a = t_from, o[4], ob[4], cs[6], csb[6];
+    dl_verdict v;
+    c->fn(P, a, o, cs);
     ++*work;
     if (!isfinite(o[0]) || !isfinite(o[1]) || !isfinite(o[2]))
         return DL_CONTACT_FAILED;
     if (o[0] <= -c->depth) { /* already deep below: a contact at once */
         *t_hit = a;
-        return DL_CONTACT_HIT;
+        goto hit;
     }
     double S = 1.0 / 64.0;
     for (long n = 0; n < MAX_STEPS; n++) {
         if (a >= t_end)
             return DL_CONTACT_NONE;
+        if (o[0] > -c->depth) {
+            tmodel tm;
+            double u = 0.0, lo = 0.0, hi = 0.0;
+            tm_build(P, c, o, cs, &tm);
+            const tm_action act = tm_try(&tm, c, t_end - a, &u, &lo, &hi, hit_o);
+            if (act == TM_HIT) {
+                *t_hit = a + u;
+                return DL_CONTACT_HIT;
+            }
+            if (act == TM_PROBE) {
+                /* a second model at the predicted root refines it */
+                const double b = a + u;
+                c->fn(P, b, ob, csb);
+                ++*work;
+                if (!isfinite(ob[0]) || !isfinite(ob[1]) || !isfinite(ob[2]))
+                    return DL_CONTACT_FAILED;
+                tmodel tb;
+                double r;
+                tm_build(P, c, ob, csb, &tb);
+                if (tm_polish(&tb, c, lo - u, hi - u, &r, hit_o)) {
+                    *t_hit = b + r;
+                    return DL_CONTACT_HIT;
+                }
+                /* the bracket (a single root) stands: refine it by evaluations */
+                if (ob[0] > 0.0)
+                    v = refine(P, c, b, a + hi, ob[0], -1.0, t_hit, work);
+                else if (ob[0] < 0.0)
+                    v = refine(P, c, a + lo, b, 1.0, ob[0], t_hit, work);
+                else {
+                    *t_hit = b;
+                    v = DL_CONTACT_HIT;
+                }
+                if (v != DL_CONTACT_HIT)
+                    return v;
+                goto hit;
+            }
+            if (act == TM_STEP && a + u > a) {
+                double b = a + u;
+                if (b >= c->env_lo && a < c->env_hi) {
+                    /* the envelope certifies the rest up to env_hi */
+                    if (c->env_hi >= t_end)
+                        return DL_CONTACT_NONE;
+                    b = c->env_hi > b ? c->env_hi : b;
+                }
+                c->fn(P, b, ob, csb);
+                ++*work;
+                if (!isfinite(ob[0]) || !isfinite(ob[1]) || !isfinite(ob[2]))
+                    return DL_CONTACT_FAILED;
+                if (ob[0] <= 0.0) {
+                    v = refine(P, c, a, b, o[0], ob[0], t_hit, work);
+                    if (v != DL_CONTACT_HIT)
+                        return v;
+                    goto hit;
+                }
+                S = b - a;
+                a = b;
+                memcpy(o, ob, sizeof o);
+                memcpy(cs, csb, sizeof cs);
+                continue;
+            }
+        }
+        /* the cubic-bound step */
         if (S > t_end - a)
             S = t_end - a;
         const double H = o[0] + c->depth; /* > 0 */
@@ -362,7 +752,13 @@ static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_fro
         double b = a + s;
         if (!(b > a))
             return DL_CONTACT_FAILED; /* no progress at this magnitude of t */
-        c->fn(P, b, ob);
+        if (b >= c->env_lo && a < c->env_hi && o[0] > 0.0) {
+            if (c->env_hi >= t_end)
+                return DL_CONTACT_NONE;
+            b = c->env_hi > b ? c->env_hi : b;
+            s = b - a;
+        }
+        c->fn(P, b, ob, csb);
         ++*work;
         if (!isfinite(ob[0]) || !isfinite(ob[1]) || !isfinite(ob[2]))
             return DL_CONTACT_FAILED;
@@ -377,17 +773,17 @@ static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_fro
                              (o[1] == 0.0 && (o[2] < 0.0 || (o[2] == 0.0 && !(o[3] > 0.0))));
             if (into) {
                 *t_hit = a;
-                return DL_CONTACT_HIT;
+                goto hit;
             }
             if (o[1] > 0.0 && o[2] < 0.0 && -o[1] / o[2] < s)
                 s = -o[1] / o[2];
             b = a + s;
-            c->fn(P, b, ob);
+            c->fn(P, b, ob, csb);
             ++*work;
             for (int j = 0; j < 64 && !(ob[0] > 0.0) && a + 0.5 * s > a; j++) {
                 s *= 0.5;
                 b = a + s;
-                c->fn(P, b, ob);
+                c->fn(P, b, ob, csb);
                 ++*work;
             }
             if (!(ob[0] > 0.0)) {
@@ -395,18 +791,29 @@ static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_fro
                  * cannot be told apart from the surface (the event loop
                  * makes this a stick) */
                 *t_hit = a;
-                return DL_CONTACT_HIT;
+                goto hit;
             }
             if (!isfinite(ob[1]) || !isfinite(ob[2]))
                 return DL_CONTACT_FAILED;
         } else if (ob[0] <= 0.0) {
-            return refine(P, c, a, b, o[0], ob[0], t_hit, work);
+            v = refine(P, c, a, b, o[0], ob[0], t_hit, work);
+            if (v != DL_CONTACT_HIT)
+                return v;
+            goto hit;
         }
         S = s >= S ? 2.0 * S : 2.0 * s;
         a = b;
         memcpy(o, ob, sizeof o);
+        memcpy(cs, csb, sizeof cs);
     }
     return DL_CONTACT_FAILED;
+hit:
+    if (hit_o) {
+        c->fn(P, *t_hit, ob, csb);
+        hit_o[0] = ob[0];
+        hit_o[1] = ob[1];
+    }
+    return DL_CONTACT_HIT;
 }
 
 /* The floor of the declared depth: below ~1e-12 Y the guarantee would be
@@ -449,10 +856,43 @@ double dl_certified_depth(const dl_model *m, const dl_launch *L)
 #define DEPTH_REFUSE 1e-3
 
 static dl_verdict flight_contact(const cpath *P, double t_from, double t_end, double depth,
-                                 double tol, double *t_hit, long *work)
+                                 double tol, double *t_hit, double hit_o[2], long *work)
 {
-    crossing c = {gap_eval, P->M[4], P->M[3], -(P->G + P->M[2]), depth, tol};
-    return first_crossing(P, &c, t_from, t_end, t_hit, work);
+    crossing c = {.fn = gap_eval,
+                        .beta = {P->amp[0], P->amp[1], P->amp[2]},
+                        .rho = P->M[TN + 1] * INV_FACT[TN + 1],
+                        .b2 = P->G + P->M[2],
+                        .b4 = P->M[4],
+                        .b3 = P->M[3],
+                        .floor2 = -(P->G + P->M[2]),
+                        .depth = depth,
+                        .tol = tol,
+                        .env_lo = 0.0,
+                        .env_hi = 0.0};
+    /* Where the parabola y_R + vy t - G t^2/2 stays above M0 = sum of the
+     * amplitudes >= Psi, the gap is positive whatever the phases: the roots
+     * of the parabola at M0, each endpoint checked (the parabola is concave,
+     * so the interval between two checked points is above them). */
+    const double M0 = P->M[0], D = P->vy * P->vy - 2.0 * P->G * (M0 - P->y_R);
+    if (D > 0.0) {
+        const double r = sqrt(D), q = P->vy + (P->vy >= 0.0 ? r : -r);
+        double t1 = q / P->G, t2 = q != 0.0 ? 2.0 * (M0 - P->y_R) / q : t1;
+        if (t1 > t2) {
+            const double x = t1;
+            t1 = t2;
+            t2 = x;
+        }
+        t1 += 1e-12 * (1.0 + fabs(t1));
+        t2 -= 1e-12 * (1.0 + fabs(t2));
+        if (t1 < 0.0)
+            t1 = 0.0;
+        if (t2 > t1 && P->y_R + P->vy * t1 - 0.5 * P->G * t1 * t1 > M0 &&
+            P->y_R + P->vy * t2 - 0.5 * P->G * t2 * t2 > M0) {
+            c.env_lo = t1;
+            c.env_hi = t2;
+        }
+    }
+    return first_crossing(P, &c, t_from, t_end, t_hit, hit_o, work);
 }
 
 dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_from,
@@ -463,7 +903,7 @@ dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_
     cpath P;
     path_init(m, L, &P);
     const double r = path_rounding(&P, t_from + window);
-    return flight_contact(&P, t_from, t_from + window, depth > r ? depth : r, tol, t_hit,
+    return flight_contact(&P, t_from, t_from + window, depth > r ? depth : r, tol, t_hit, NULL,
                           work ? work : &dummy);
 }
 
@@ -474,7 +914,7 @@ static dl_verdict cert_first_contact(const dl_model *m, const dl_launch *L, doub
     cpath P;
     path_init(m, L, &P);
     return flight_contact(&P, t_from, m->max_flight, path_depth(m, &P, m->max_flight),
-                          m->solver_tol, t_hit, &work);
+                          m->solver_tol, t_hit, NULL, &work);
 }
 
 /* L advanced by t along its horizontal motion and placed on the surface,
@@ -546,9 +986,18 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
          * contact force per mass below zero shallower than 1e-9 G, which
          * lasts ~sqrt(1e-9 G / |F''|), would lift the droplet by less than
          * ~1e-9 G t^2 ~ 1e-12 Y: below any declared contact depth. */
-        crossing c = {lift_eval, P.M[6], P.M[5], -P.M[4], 1e-9 * m->G, tol};
+        const crossing c = {.fn = lift_eval,
+                            .beta = {P.amp[0] * P.w[0] * P.w[0], P.amp[1] * P.w[1] * P.w[1],
+                                     P.amp[2] * P.w[2] * P.w[2]},
+                            .rho = P.M[TN + 3] * INV_FACT[TN + 1],
+                            .b2 = P.M[4],
+                            .b4 = P.M[6],
+                            .b3 = P.M[5],
+                            .floor2 = -P.M[4],
+                            .depth = 1e-9 * m->G,
+                            .tol = tol};
         double t_l;
-        dl_verdict v = first_crossing(&P, &c, 0.0, window, &t_l, &s->work);
+        dl_verdict v = first_crossing(&P, &c, 0.0, window, &t_l, NULL, &s->work);
         if (v == DL_CONTACT_NONE) {
             /* still on the surface after the window: report the ride */
             dl_launch n = on_surface(m, &s->cur, window);
@@ -582,12 +1031,10 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
                        window, path_rounding(&P, window), DEPTH_REFUSE);
     if (depth > s->depth_max)
         s->depth_max = depth;
-    double t_hit;
-    dl_verdict v = flight_contact(&P, s->t_from, window, depth, tol, &t_hit, &s->work);
+    double t_hit, o[2];
+    dl_verdict v = flight_contact(&P, s->t_from, window, depth, tol, &t_hit, o, &s->work);
     if (v != DL_CONTACT_HIT)
         return cert_failed(s, "contact search", v, err);
-    double o[4];
-    gap_eval(&P, t_hit, o);
     const double w_in = -o[1]; /* approach rate, Y/T_F (> 0 for an approach) */
     const int first = s->phase == DL_PHASE_FIRST;
     if (!(t_hit > s->t_from) && !(w_in > 0.0) && o[0] > -depth) {

@@ -8,28 +8,6 @@
 
 #define TWO_PI (2.0 * M_PI)
 
-/* sin and cos of 2 pi u, u in turns: reduced to the nearest quarter turn
- * (exactly: the remainder is representable), so that the argument given to
- * sin/cos is at most pi/4 and multiples of a quarter turn give exact zeros
- * and ones (a node or antinode is exactly flat). */
-static inline void sincos_turns(double u, double *s, double *c)
-{
-    if (!isfinite(u)) { /* keeps the cast below defined; NaN is reported upstream */
-        *s = *c = NAN;
-        return;
-    }
-    double r = u - floor(u);
-    double q = nearbyint(4.0 * r);
-    double a = TWO_PI * (r - 0.25 * q);
-    double sa = sin(a), ca = cos(a);
-    switch ((int)q & 3) {
-    case 0: *s = sa; *c = ca; break;
-    case 1: *s = ca; *c = -sa; break;
-    case 2: *s = -sa; *c = -ca; break;
-    default: *s = -ca; *c = sa; break;
-    }
-}
-
 dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
 {
     dl_status s = dl_params_validate(p, err);
@@ -44,7 +22,7 @@ dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
     m->R = d->R_star;
     m->G = d->G;
     m->phi = d->phi_star_frac;
-    sincos_turns(m->phi, &m->sin_phi, &m->cos_phi);
+    dl_sincos_turns(m->phi, &m->sin_phi, &m->cos_phi);
     m->vx_unit = d->vx_mm_s;
     m->vy_unit = d->vy_mm_s;
     m->Y_over_lambda = d->Y_over_lambda;
@@ -88,22 +66,17 @@ static inline void surface_core(const dl_model *m, double s1, double c1, double 
 void dl_surface(const dl_model *m, double tau, double x, dl_surf *out)
 {
     double c1, s1, cx = 1.0, sx = 0.0;
-    sincos_turns(tau, &s1, &c1);
+    dl_sincos_turns(tau, &s1, &c1);
     if (m->A != 0.0)
-        sincos_turns(x, &sx, &cx);
+        dl_sincos_turns(x, &sx, &cx);
     surface_core(m, s1, c1, sx, cx, out);
 }
 
 void dl_surface_at_x(const dl_model *m, double tau, double sx, double cx, dl_surf *out)
 {
     double c1, s1;
-    sincos_turns(tau, &s1, &c1);
+    dl_sincos_turns(tau, &s1, &c1);
     surface_core(m, s1, c1, sx, cx, out);
-}
-
-void dl_sincos_turns(double u, double *s, double *c)
-{
-    sincos_turns(u, s, c);
 }
 
 double dl_drag_rate(const dl_params *p)
@@ -171,8 +144,8 @@ double dl_offset_rate(const dl_model *m, double tau, double x, double vx)
     if (!m->normal_offset || m->A == 0.0)
         return 0.0;
     double s1, c1, sx, cx;
-    sincos_turns(tau, &s1, &c1);
-    sincos_turns(x, &sx, &cx);
+    dl_sincos_turns(tau, &s1, &c1);
+    dl_sincos_turns(x, &sx, &cx);
     const double w2 = TWO_PI * TWO_PI * m->A;
     const double psi_x = -TWO_PI * m->A * c1 * sx;
     const double psi_xT = w2 * s1 * sx;
@@ -191,11 +164,11 @@ static void stepper_sync(dl_stepper *st)
 {
     const dl_model *m = st->m;
     double t = (double)st->k * st->dt;
-    sincos_turns(st->L->T.frac + t, &st->s1, &st->c1);
+    dl_sincos_turns(st->L->T.frac + t, &st->s1, &st->c1);
     double c4 = st->c1 * st->c1 - st->s1 * st->s1, s4 = 2.0 * st->s1 * st->c1;
     st->c2 = c4 * m->cos_phi + s4 * m->sin_phi;
     st->s2 = s4 * m->cos_phi - c4 * m->sin_phi;
-    sincos_turns(dl_xi(m, st->L, t), &st->sx, &st->cx);
+    dl_sincos_turns(dl_xi(m, st->L, t), &st->sx, &st->cx);
 }
 
 void dl_stepper_init(dl_stepper *st, const dl_model *m, const dl_launch *L, double dt, long k)
@@ -204,9 +177,9 @@ void dl_stepper_init(dl_stepper *st, const dl_model *m, const dl_launch *L, doub
     st->L = L;
     st->dt = dt;
     st->k = k;
-    sincos_turns(dt, &st->r1s, &st->r1c);
-    sincos_turns(2.0 * dt, &st->r2s, &st->r2c);
-    sincos_turns(L->vx * dt, &st->rxs, &st->rxc);
+    dl_sincos_turns(dt, &st->r1s, &st->r1c);
+    dl_sincos_turns(2.0 * dt, &st->r2s, &st->r2c);
+    dl_sincos_turns(L->vx * dt, &st->rxs, &st->rxc);
     stepper_sync(st);
 }
 
@@ -242,7 +215,7 @@ void dl_stepper_advance(dl_stepper *st)
     st->s2 = s;
     if (st->m->drag != 0.0) {
         /* x(t) is no longer linear in t: no fixed rotation, evaluate it */
-        sincos_turns(dl_xi(st->m, st->L, (double)st->k * st->dt), &st->sx, &st->cx);
+        dl_sincos_turns(dl_xi(st->m, st->L, (double)st->k * st->dt), &st->sx, &st->cx);
         return;
     }
     c = st->cx * st->rxc - st->sx * st->rxs;

@@ -69,9 +69,28 @@ typedef struct dl_surf {
 void dl_surface(const dl_model *m, double tau, double x, dl_surf *out);
 /* The same with sin and cos of 2 pi x given (a point visited repeatedly). */
 void dl_surface_at_x(const dl_model *m, double tau, double sx, double cx, dl_surf *out);
-/* sin and cos of 2 pi u, u in turns, reduced exactly to the nearest quarter
- * turn (multiples of a quarter turn give exact zeros). */
-void dl_sincos_turns(double u, double *s, double *c);
+/* sin and cos of 2 pi u, u in turns: reduced to the nearest quarter turn
+ * (exactly: the remainder is representable), so that the argument given to
+ * sin/cos is at most pi/4 and multiples of a quarter turn give exact zeros
+ * and ones (a node or antinode is exactly flat).  Inline: the solvers' inner
+ * loops call it. */
+static inline void dl_sincos_turns(double u, double *s, double *c)
+{
+    if (!isfinite(u)) { /* keeps the cast below defined; NaN is reported upstream */
+        *s = *c = NAN;
+        return;
+    }
+    const double r = u - floor(u);
+    const double q = nearbyint(4.0 * r);
+    const double a = 2.0 * M_PI * (r - 0.25 * q);
+    const double sa = sin(a), ca = cos(a);
+    switch ((int)q & 3) {
+    case 0: *s = sa; *c = ca; break;
+    case 1: *s = ca; *c = -sa; break;
+    case 2: *s = -sa; *c = -ca; break;
+    default: *s = -ca; *c = sa; break;
+    }
+}
 
 /* A launch: the state just after an impact (or the start), from which the
  * flight is the parabola xi(t) = x + vx t, eta(t) = y + vy t - G t^2/2, or
