@@ -20,6 +20,7 @@
 
 #include <float.h>
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #define TWO_PI (2.0 * M_PI)
@@ -461,16 +462,25 @@ static double root9(double x)
     static const double P2_9[9] = {1.0, 1.080059738892306, 1.166529039576117,
                                    1.259921049894873, 1.360790000174377, 1.469734492275599,
                                    1.587401051968199, 1.714487965706146, 1.851749424574581};
-    int e;
-    const double m = frexp(x, &e); /* x = m 2^e, m in [0.5, 1) */
+    /* the binary exponent from the representation (IEEE binary64) */
+    uint64_t bits;
+    memcpy(&bits, &x, sizeof bits);
+    const int e = (int)((bits >> 52) & 0x7ff) - 1023;
     int k = e / 9, r = e % 9;
     if (r < 0) {
         r += 9;
         k -= 1;
     }
-    double s = ldexp(P2_9[r], k) * (1.0 + (m - 1.0) / 9.0);
-    const double s2 = s * s, s4 = s2 * s2, s8 = s4 * s4;
-    return s * (8.0 + x / (s8 * s)) / 9.0;
+    /* 2^(e/9) within a factor 2^(1/9) of the root, then two Newton steps */
+    const uint64_t pk = (uint64_t)(k + 1023) << 52;
+    double p2;
+    memcpy(&p2, &pk, sizeof p2);
+    double s = p2 * P2_9[r];
+    for (int it = 0; it < 2; it++) {
+        const double s2 = s * s, s4 = s2 * s2, s8 = s4 * s4;
+        s = s * (8.0 + x / (s8 * s)) / 9.0;
+    }
+    return s;
 }
 
 static inline double pow_tn1(double u) /* |u|^(TN+1) = |u|^9 */
@@ -564,7 +574,9 @@ static tm_action tm_try(const tmodel *tm, const crossing *c, double s_cap, doubl
     }
     if (a1 < 0.0) {
         /* approaching: the first root of T by Newton from the near side */
-        double u = -a0 / a1, d1 = a1, f = 0.0;
+        /* start: the near root of a0 + a1 u + a2 u^2 */
+        const double a2 = tm->a[2], disc = a1 * a1 - 4.0 * a0 * a2;
+        double u = disc > 0.0 ? 2.0 * a0 / (-a1 + sqrt(disc)) : -a0 / a1, d1 = a1, f = 0.0;
         int ok = 0;
         for (int it = 0; it < 12; it++) {
             if (!(u > 0.0 && u <= 2.0 * s))
@@ -574,15 +586,16 @@ static tm_action tm_try(const tmodel *tm, const crossing *c, double s_cap, doubl
                 break;
             const double du = f / d1;
             u -= du;
-            if (fabs(du) <= 4.0 * DBL_EPSILON * u) {
+            if (fabs(du) <= 1e-4 * c->tol || fabs(du) <= 4.0 * DBL_EPSILON * u) {
                 ok = u > 0.0;
                 break;
             }
         }
         if (ok) {
             double rT, rm, rp, dm;
-            tm_eval(tm, u, &d1, &rT);
-            const double delta = 2.0 * (rho * pow_tn1(1.5 * u) + rT) / -d1 + 8.0 * DBL_EPSILON * u;
+            const double fu = tm_eval(tm, u, &d1, &rT);
+            const double delta = 2.0 * (rho * pow_tn1(1.5 * u) + rT + fabs(fu)) / -d1 +
+                                 8.0 * DBL_EPSILON * u;
             const double um = u - delta, up = u + delta;
             if (um > 0.0 && um < s_cap) {
                 const double fm = tm_eval(tm, um, &dm, &rm) - rho * pow_tn1(um) - rm;

@@ -80,11 +80,20 @@ static inline void dl_sincos_turns(double u, double *s, double *c)
         *s = *c = NAN;
         return;
     }
-    const double r = u - floor(u);
-    const double q = nearbyint(4.0 * r);
-    const double a = 2.0 * M_PI * (r - 0.25 * q);
+    /* floor and the nearest quarter by conversions (inline on every target,
+     * unlike floor() and nearbyint() without SSE4.1); beyond 2^52 u is an
+     * integer */
+    double fl = u;
+    if (fabs(u) < 4503599627370496.0) {
+        fl = (double)(long long)u;
+        if (fl > u)
+            fl -= 1.0;
+    }
+    const double r = u - fl;
+    const int q = (int)(4.0 * r + 0.5);
+    const double a = 2.0 * M_PI * (r - 0.25 * (double)q);
     const double sa = sin(a), ca = cos(a);
-    switch ((int)q & 3) {
+    switch (q & 3) {
     case 0: *s = sa; *c = ca; break;
     case 1: *s = ca; *c = -sa; break;
     case 2: *s = -sa; *c = -ca; break;

@@ -68,9 +68,14 @@ out=$(timeout ${HOP_TIMEOUT:-120} "$DROPLAB" simulate --solver certified --tol 0
     --T-max 1 --impacts - 2>"$dir/hop.err")
 rc=$?
 [ "$rc" -eq 0 ] || fail "the hop-within-tol launch exited $rc (124: it hung): $(cat "$dir/hop.err")"
-last=$(awk -F, '/^#/ || /^kind/ { next } /^[a-z]/ { T = $2 } END { print T }' <<<"$out")
-awk -v T="$last" 'BEGIN { exit !(T >= 12.153632354563742 + 0.9) }' ||
-    fail "the hop-within-tol run stopped at T = $last (want >= T0 + 0.9)"
+# The bath accelerates at 0.75 g here, so with e = 0.817 the bouncing may
+# also collapse into a stick, whose ride (reported every max_flight = 4 T_F)
+# covers the rest of the run: either way time has to reach the end.
+last=$(awk -F, '/^#/ || /^kind/ { next } /^[a-z]/ { T = $2; k = $1 } END { print T, k }' <<<"$out")
+read -r lastT lastk <<<"$last"
+awk -v T="$lastT" -v k="$lastk" 'BEGIN { exit !(T >= 12.153632354563742 + 0.9 ||
+                                            (k == "stick" && T + 4 >= 12.153632354563742 + 1)) }' ||
+    fail "the hop-within-tol run stopped at T = $lastT ($lastk; want >= T0 + 0.9)"
 
 # The bench suite (smoke size): JSON on stdout, CSV and PNG in --out, and
 # the certified settings never miss a grazing dip deeper than their threshold.
