@@ -44,7 +44,6 @@ typedef struct cpath {
     double amp[3];      /* amplitudes of the three sinusoids, Y */
     double f[3];        /* their frequencies along the path, 1/T_F */
     double w[3];        /* 2 pi f, rad/T_F */
-    double p[3];        /* phases at t = 0, turns in [0, 1) */
     double c0[3], s0[3];/* cos, sin of 2 pi p */
     double tau, xr, vx; /* launch phase and position (turns, wavelengths), speed */
     double cphi, sphi;  /* cos, sin of 2 pi phi* */
@@ -57,10 +56,9 @@ typedef struct cpath {
     double G;
     double wmax;        /* largest |w_i| with amp_i != 0, rad/T_F */
     double M[TN + 4];   /* M[k] = sum amp_i |w_i|^k */
-    double wk[TN + 1][3]; /* w_i^k / k!, for the Taylor models */
+    double wk[3][TN + 1]; /* w_i^k / k!, for the Taylor models */
 } cpath;
 
-static double frac1(double v) { return v - floor(v); }
 
 /* cos and sin of the three phases at t after the launch, from two sincos:
  * 2 pi (tau + t) +- 2 pi (x + vx t) and the double angle 2 (2 pi (tau + t))
@@ -82,7 +80,6 @@ static void path_trig(const cpath *P, double t, double cs[6])
 
 static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
 {
-    memset(P, 0, sizeof *P);
     const double tau = L->T.frac;
     const double xr = L->x - floor(L->x);
     P->amp[0] = P->amp[1] = 0.5 * m->A;
@@ -90,9 +87,6 @@ static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
     P->f[0] = 1.0 + L->vx;
     P->f[1] = 1.0 - L->vx;
     P->f[2] = 2.0;
-    P->p[0] = frac1(tau + xr);
-    P->p[1] = frac1(tau - xr);
-    P->p[2] = frac1(2.0 * tau - m->phi);
     P->tau = tau;
     P->xr = xr;
     P->vx = L->vx;
@@ -100,24 +94,34 @@ static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
     P->sphi = m->sin_phi;
     double cs[6];
     path_trig(P, 0.0, cs);
+    double psi0 = 0.0, psi1 = 0.0, psi2 = 0.0, wmax = 0.0;
+    double Mk[TN + 4] = {0.0};
     for (int i = 0; i < 3; i++) {
         const double w = TWO_PI * P->f[i], a = P->amp[i];
         P->w[i] = w;
         P->c0[i] = cs[2 * i];
         P->s0[i] = cs[2 * i + 1];
-        P->psi0 += a * P->c0[i];
-        P->psi1 -= a * w * P->s0[i];
-        P->psi2 -= a * w * w * P->c0[i];
+        psi0 += a * P->c0[i];
+        psi1 -= a * w * P->s0[i];
+        psi2 -= a * w * w * P->c0[i];
+        /* the powers by straight multiplication (this runs at every event) */
+        double wp[TN + 4];
+        wp[0] = 1.0;
+        for (int k = 1; k < TN + 4; k++)
+            wp[k] = wp[k - 1] * w;
         const double aw = fabs(w);
-        double pk = 1.0;
-        for (int k = 0; k < TN + 4; k++, pk *= aw) {
-            P->M[k] += a * pk;
-            if (k <= TN)
-                P->wk[k][i] = (k & 1 && w < 0.0 ? -pk : pk) * INV_FACT[k];
-        }
-        if (a != 0.0 && aw > P->wmax)
-            P->wmax = aw;
+        for (int k = 0; k < TN + 4; k++)
+            Mk[k] += a * ((k & 1) ? fabs(wp[k]) : wp[k]);
+        for (int k = 0; k <= TN; k++)
+            P->wk[i][k] = wp[k] * INV_FACT[k];
+        if (a != 0.0 && aw > wmax)
+            wmax = aw;
     }
+    memcpy(P->M, Mk, sizeof Mk);
+    P->psi0 = psi0;
+    P->psi1 = psi1;
+    P->psi2 = psi2;
+    P->wmax = wmax;
     P->y_R = L->y - m->R;
     P->vy = L->vy;
     P->G = m->G;
@@ -419,23 +423,30 @@ typedef struct tmodel {
 static void tm_build(const cpath *P, const crossing *c, const double o[4], const double cs[6],
                      tmodel *tm)
 {
-    tm->a[0] = o[0];
-    tm->a[1] = o[1];
-    tm->a[2] = 0.5 * o[2];
-    tm->a[3] = o[3] / 6.0;
-    for (int k = 4; k <= TN; k++)
-        tm->a[k] = 0.0;
+    /* d^k/dt^k of -b cos(theta) = -b w^k cos(theta + k pi/2): the signs
+     * of cos, sin cycle -c, +s, +c, -s from k = 4 */
+    double a4 = 0.0, a5 = 0.0, a6 = 0.0, a7 = 0.0, a8 = 0.0;
     for (int i = 0; i < 3; i++) {
         const double b = c->beta[i];
         if (b == 0.0)
             continue;
-        /* d^k/dt^k of -b cos(theta) = -b w^k cos(theta + k pi/2) */
         const double bc = b * cs[2 * i], bs = b * cs[2 * i + 1];
-        for (int k = 4; k <= TN; k++) {
-            const double v = (k & 1) ? ((k & 2) ? -bs : bs) : ((k & 2) ? bc : -bc);
-            tm->a[k] += v * P->wk[k][i];
-        }
+        const double *wk = P->wk[i];
+        a4 -= bc * wk[4];
+        a5 += bs * wk[5];
+        a6 += bc * wk[6];
+        a7 -= bs * wk[7];
+        a8 -= bc * wk[8];
     }
+    tm->a[0] = o[0];
+    tm->a[1] = o[1];
+    tm->a[2] = 0.5 * o[2];
+    tm->a[3] = o[3] * INV_FACT[3];
+    tm->a[4] = a4;
+    tm->a[5] = a5;
+    tm->a[6] = a6;
+    tm->a[7] = a7;
+    tm->a[8] = a8;
 }
 
 /* T(u) and T'(u), and a bound on the rounding of T(u). */
@@ -492,40 +503,48 @@ static inline double pow_tn1(double u) /* |u|^(TN+1) = |u|^9 */
 /* Whether L(u) = T(u) - rho u^(TN+1) + margin > 0 on all of [0, s]: the
  * Bernstein coefficients of L(s v), v in [0, 1], degree TN + 1, exceed
  * their rounding. */
-/* W[j][k] = C(j, k) / C(TN + 1, k): power basis to Bernstein basis, degree 9. */
-static const double BERN_W[TN + 2][TN + 2] = {
-    {1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
-    {1.0, 1.0 / 9.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
-    {1.0, 2.0 / 9.0, 1.0 / 36.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
-    {1.0, 1.0 / 3.0, 1.0 / 12.0, 1.0 / 84.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
-    {1.0, 4.0 / 9.0, 1.0 / 6.0, 1.0 / 21.0, 1.0 / 126.0, 0.0, 0.0, 0.0, 0.0, 0.0},
-    {1.0, 5.0 / 9.0, 5.0 / 18.0, 5.0 / 42.0, 5.0 / 126.0, 1.0 / 126.0, 0.0, 0.0, 0.0, 0.0},
-    {1.0, 2.0 / 3.0, 5.0 / 12.0, 5.0 / 21.0, 5.0 / 42.0, 1.0 / 21.0, 1.0 / 84.0, 0.0, 0.0, 0.0},
-    {1.0, 7.0 / 9.0, 7.0 / 12.0, 5.0 / 12.0, 5.0 / 18.0, 1.0 / 6.0, 1.0 / 12.0, 1.0 / 36.0, 0.0, 0.0},
-    {1.0, 8.0 / 9.0, 7.0 / 9.0, 2.0 / 3.0, 5.0 / 9.0, 4.0 / 9.0, 1.0 / 3.0, 2.0 / 9.0, 1.0 / 9.0, 0.0},
-    {1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0},
-};
 
 static int tm_positive(const tmodel *tm, double rho, double margin, double s)
 {
     enum { N = TN + 1 };
-    double cf[N + 1], sk = 1.0, mag = 0.0;
+    /* 1 / C(9, k) */
+    static const double INV_BINOM[N + 1] = {1.0,       1.0 / 9.0,   1.0 / 36.0, 1.0 / 84.0,
+                                            1.0 / 126.0, 1.0 / 126.0, 1.0 / 84.0, 1.0 / 36.0,
+                                            1.0 / 9.0, 1.0};
+    double d[N + 1], sk = 1.0, mag = fabs(margin);
     for (int k = 0; k <= TN; k++, sk *= s) {
-        cf[k] = tm->a[k] * sk;
-        mag += fabs(cf[k]);
+        const double cf = tm->a[k] * sk;
+        mag += fabs(cf);
+        d[k] = cf * INV_BINOM[k];
     }
-    cf[0] += margin;
-    cf[N] = -rho * sk;
-    mag += fabs(cf[N]) + fabs(margin);
+    d[0] += margin;
+    d[N] = -rho * sk;
+    mag += rho * sk;
+    /* every partial sum is bounded by mag (C(j, k) <= C(9, k)) */
     const double rnd = 4.0 * (N + 2) * DBL_EPSILON * mag;
-    for (int j = 0; j <= N; j++) {
-        double b = 0.0;
-        for (int k = 0; k <= j; k++)
-            b += BERN_W[j][k] * cf[k];
-        if (!(b > rnd))
+    if (!(d[0] > rnd))
+        return 0;
+    /* b_j = sum_k C(j, k) d_k by Pascal's rule: after pass i, d[i] = b_i */
+    for (int i = 1; i <= N; i++) {
+        for (int k = N; k >= i; k--)
+            d[k] += d[k - 1];
+        if (!(d[i] > rnd))
             return 0;
     }
     return 1;
+}
+
+/* Whether the model at a shows a single root of F in [a + um, a + up]:
+ * F(a + um) > 0 > F(a + up) and F' < 0 in between (F' <= T'(um) + (TN+1)
+ * rho up^TN + |F''| (up - um)). */
+static int tm_bracket(const tmodel *tm, const crossing *c, double um, double up)
+{
+    double rm, rp, dm;
+    const double rho = c->rho;
+    const double fm = tm_eval(tm, um, &dm, &rm) - rho * pow_tn1(um) - rm;
+    const double fp = tm_eval(tm, up, NULL, &rp) + rho * pow_tn1(up) + rp;
+    const double slope = dm + (TN + 1) * rho * pow_tn1(up) / up + c->b2 * (up - um);
+    return fm > 0.0 && fp < 0.0 && slope < 0.0;
 }
 
 typedef enum tm_action { TM_FAIL, TM_STEP, TM_HIT, TM_PROBE } tm_action;
@@ -573,52 +592,48 @@ static tm_action tm_try(const tmodel *tm, const crossing *c, double s_cap, doubl
         return TM_FAIL;
     }
     if (a1 < 0.0) {
-        /* approaching: the first root of T by Newton from the near side */
-        /* start: the near root of a0 + a1 u + a2 u^2 */
+        /* approaching: the first root of T by Newton from the near side,
+         * from the near root of a0 + a1 u + a2 u^2; the probe at it only
+         * needs to land close (its own model finishes the root) */
         const double a2 = tm->a[2], disc = a1 * a1 - 4.0 * a0 * a2;
-        double u = disc > 0.0 ? 2.0 * a0 / (-a1 + sqrt(disc)) : -a0 / a1, d1 = a1, f = 0.0;
+        double u = disc > 0.0 ? 2.0 * a0 / (-a1 + sqrt(disc)) : -a0 / a1, d1 = a1, du = 0.0;
+        double rT = 0.0;
         int ok = 0;
         for (int it = 0; it < 12; it++) {
             if (!(u > 0.0 && u <= 2.0 * s))
                 break;
-            f = tm_eval(tm, u, &d1, NULL);
+            const double f = tm_eval(tm, u, &d1, &rT);
             if (!(d1 < 0.0))
                 break;
-            const double du = f / d1;
+            du = f / d1;
             u -= du;
-            if (fabs(du) <= 1e-4 * c->tol || fabs(du) <= 4.0 * DBL_EPSILON * u) {
+            if (fabs(du) <= 1e-6 * u) {
                 ok = u > 0.0;
                 break;
             }
         }
         if (ok) {
-            double rT, rm, rp, dm;
-            const double fu = tm_eval(tm, u, &d1, &rT);
-            const double delta = 2.0 * (rho * pow_tn1(1.5 * u) + rT + fabs(fu)) / -d1 +
+            /* the root of F lies within delta of u: the remainder and the
+             * rounding over the slope, and the last Newton step */
+            const double delta = 2.0 * (rho * pow_tn1(1.5 * u) + rT) / -d1 + 2.0 * fabs(du) +
                                  8.0 * DBL_EPSILON * u;
             const double um = u - delta, up = u + delta;
-            if (um > 0.0 && um < s_cap) {
-                const double fm = tm_eval(tm, um, &dm, &rm) - rho * pow_tn1(um) - rm;
-                const double fp = tm_eval(tm, up, NULL, &rp) + rho * pow_tn1(up) + rp;
-                /* F' <= T'(um) + (TN+1) rho up^TN + |F''| (up - um) on [um, up] */
-                const double slope = dm + (TN + 1) * rho * pow_tn1(up) / up + c->b2 * (up - um);
-                if (fm > 0.0 && tm_positive(tm, rho, depth, um)) {
-                    if (fp < 0.0 && slope < 0.0) {
-                        if (up - um <= c->tol) {
-                            *u_out = u;
-                            if (hit_o) {
-                                hit_o[0] = tm_eval(tm, u, &hit_o[1], NULL);
-                            }
-                            return TM_HIT;
-                        }
+            if (um > 0.0 && up < s_cap && tm_positive(tm, rho, depth, um)) {
+                if (up - um <= c->tol) {
+                    /* narrow already: certify it from this model */
+                    if (tm_bracket(tm, c, um, up)) {
                         *u_out = u;
-                        *lo_out = um;
-                        *hi_out = up;
-                        return TM_PROBE;
+                        if (hit_o)
+                            hit_o[0] = tm_eval(tm, u, &hit_o[1], NULL);
+                        return TM_HIT;
                     }
                     *u_out = um; /* certified that far */
                     return TM_STEP;
                 }
+                *u_out = u;
+                *lo_out = um;
+                *hi_out = up;
+                return TM_PROBE;
             }
         }
     }
@@ -664,6 +679,41 @@ static int tm_polish(const tmodel *tm, const crossing *c, double lo, double hi, 
     return 1;
 }
 
+/* The root near a probe from its exact F, F', F'', F''' (o): the quadratic
+ * root and a Newton step on the cubic, certified within tol/4 by the cubic
+ * with its remainder |F''''| |v|^4 / 24 <= b4 |v|^4 / 24 on both sides, F
+ * decreasing over all of (lo, hi) (relative to the probe).  0 when the
+ * bound is too coarse there (the probe's full model takes over). */
+static int probe_polish(const double o[4], const crossing *c, double lo, double hi,
+                        double *r_out, double hit_o[2])
+{
+    const double W = fabs(lo) > fabs(hi) ? fabs(lo) : fabs(hi);
+    /* F' <= o1 + |o2| W + |o3| W^2/2 + b4 W^3/6 on the bracket */
+    if (!(o[1] + fabs(o[2]) * W + 0.5 * fabs(o[3]) * W * W + c->b4 * W * W * W / 6.0 < 0.0))
+        return 0;
+    const double disc = o[1] * o[1] - 2.0 * o[0] * o[2];
+    if (!(disc >= 0.0))
+        return 0;
+    double v = 2.0 * o[0] / (sqrt(disc) - o[1]);
+#define CUB(w) (o[0] + (w) * (o[1] + (w) * (0.5 * o[2] + (w) * (o[3] / 6.0))))
+#define CUB_ERR(w)                                                                            \
+    (c->b4 * (w) * (w) * (w) * (w) / 24.0 +                                                   \
+     8.0 * DBL_EPSILON * (fabs(o[0]) + fabs(o[1] * (w)) + fabs(o[2] * (w) * (w))))
+    v -= CUB(v) / (o[1] + v * (o[2] + 0.5 * v * o[3]));
+    const double e = 0.25 * c->tol;
+    const double l = v - e > lo ? v - e : lo, h = v + e < hi ? v + e : hi;
+    if (!(l < h) || !(CUB(l) - CUB_ERR(l) > 0.0) || !(CUB(h) + CUB_ERR(h) < 0.0))
+        return 0;
+    *r_out = v < l ? l : (v > h ? h : v);
+    if (hit_o) {
+        hit_o[0] = CUB(*r_out);
+        hit_o[1] = o[1] + *r_out * (o[2] + 0.5 * *r_out * o[3]);
+    }
+#undef CUB
+#undef CUB_ERR
+    return 1;
+}
+
 /* The first point after t_from where F <= 0, skipping no dip deeper than
  * c->depth.  hit_o (may be NULL) receives F and F' at the hit. */
 static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_from, double t_end,
@@ -701,6 +751,20 @@ static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_fro
                     return DL_CONTACT_FAILED;
                 tmodel tb;
                 double r;
+                if (probe_polish(ob, c, lo - u, hi - u, &r, hit_o)) {
+                    *t_hit = b + r;
+                    return DL_CONTACT_HIT;
+                }
+                if (!tm_bracket(&tm, c, lo, hi)) {
+                    /* no single root shown in [lo, hi]: only [a, a + lo]
+                     * is certified; go on from there */
+                    a += lo;
+                    c->fn(P, a, o, cs);
+                    ++*work;
+                    if (!isfinite(o[0]) || !isfinite(o[1]) || !isfinite(o[2]))
+                        return DL_CONTACT_FAILED;
+                    continue;
+                }
                 tm_build(P, c, ob, csb, &tb);
                 if (tm_polish(&tb, c, lo - u, hi - u, &r, hit_o)) {
                     *t_hit = b + r;
