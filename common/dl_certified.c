@@ -95,7 +95,8 @@ static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
     double cs[6];
     path_trig(P, 0.0, cs);
     double psi0 = 0.0, psi1 = 0.0, psi2 = 0.0, wmax = 0.0;
-    double Mk[TN + 4] = {0.0};
+    double M0 = 0.0, M1 = 0.0, M2 = 0.0, M3 = 0.0, M4 = 0.0, M5 = 0.0, M6 = 0.0, M7 = 0.0,
+           M8 = 0.0, M9 = 0.0, M10 = 0.0, M11 = 0.0;
     for (int i = 0; i < 3; i++) {
         const double w = TWO_PI * P->f[i], a = P->amp[i];
         P->w[i] = w;
@@ -104,20 +105,48 @@ static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
         psi0 += a * P->c0[i];
         psi1 -= a * w * P->s0[i];
         psi2 -= a * w * w * P->c0[i];
-        /* the powers by straight multiplication (this runs at every event) */
-        double wp[TN + 4];
-        wp[0] = 1.0;
-        for (int k = 1; k < TN + 4; k++)
-            wp[k] = wp[k - 1] * w;
-        const double aw = fabs(w);
-        for (int k = 0; k < TN + 4; k++)
-            Mk[k] += a * ((k & 1) ? fabs(wp[k]) : wp[k]);
-        for (int k = 0; k <= TN; k++)
-            P->wk[i][k] = wp[k] * INV_FACT[k];
+        /* straight-line powers: this runs at every event */
+        const double aw = fabs(w), w2 = aw * aw, w3 = w2 * aw, w4 = w2 * w2, w5 = w4 * aw,
+                     w6 = w3 * w3, w7 = w6 * aw, w8 = w4 * w4, w9 = w8 * aw, w10 = w5 * w5,
+                     w11 = w10 * aw;
+        M0 += a;
+        M1 += a * aw;
+        M2 += a * w2;
+        M3 += a * w3;
+        M4 += a * w4;
+        M5 += a * w5;
+        M6 += a * w6;
+        M7 += a * w7;
+        M8 += a * w8;
+        M9 += a * w9;
+        M10 += a * w10;
+        M11 += a * w11;
+        const double sg = w < 0.0 ? -1.0 : 1.0; /* odd powers keep the sign of w */
+        double *wk = P->wk[i];
+        wk[0] = 1.0;
+        wk[1] = sg * aw;
+        wk[2] = w2 * INV_FACT[2];
+        wk[3] = sg * w3 * INV_FACT[3];
+        wk[4] = w4 * INV_FACT[4];
+        wk[5] = sg * w5 * INV_FACT[5];
+        wk[6] = w6 * INV_FACT[6];
+        wk[7] = sg * w7 * INV_FACT[7];
+        wk[8] = w8 * INV_FACT[8];
         if (a != 0.0 && aw > wmax)
             wmax = aw;
     }
-    memcpy(P->M, Mk, sizeof Mk);
+    P->M[0] = M0;
+    P->M[1] = M1;
+    P->M[2] = M2;
+    P->M[3] = M3;
+    P->M[4] = M4;
+    P->M[5] = M5;
+    P->M[6] = M6;
+    P->M[7] = M7;
+    P->M[8] = M8;
+    P->M[9] = M9;
+    P->M[10] = M10;
+    P->M[11] = M11;
     P->psi0 = psi0;
     P->psi1 = psi1;
     P->psi2 = psi2;
@@ -506,32 +535,61 @@ static inline double pow_tn1(double u) /* |u|^(TN+1) = |u|^9 */
 
 static int tm_positive(const tmodel *tm, double rho, double margin, double s)
 {
-    enum { N = TN + 1 };
-    /* 1 / C(9, k) */
-    static const double INV_BINOM[N + 1] = {1.0,       1.0 / 9.0,   1.0 / 36.0, 1.0 / 84.0,
-                                            1.0 / 126.0, 1.0 / 126.0, 1.0 / 84.0, 1.0 / 36.0,
-                                            1.0 / 9.0, 1.0};
-    double d[N + 1], sk = 1.0, mag = fabs(margin);
-    for (int k = 0; k <= TN; k++, sk *= s) {
-        const double cf = tm->a[k] * sk;
-        mag += fabs(cf);
-        d[k] = cf * INV_BINOM[k];
-    }
-    d[0] += margin;
-    d[N] = -rho * sk;
-    mag += rho * sk;
-    /* every partial sum is bounded by mag (C(j, k) <= C(9, k)) */
-    const double rnd = 4.0 * (N + 2) * DBL_EPSILON * mag;
-    if (!(d[0] > rnd))
+    /* the coefficients of L(s v) over C(9, k), in registers */
+    const double s2 = s * s, s3 = s2 * s, s4 = s2 * s2, s5 = s4 * s, s6 = s3 * s3,
+                 s7 = s6 * s, s8 = s4 * s4, s9 = s8 * s;
+    const double c0 = tm->a[0] + margin, c1 = tm->a[1] * s, c2 = tm->a[2] * s2,
+                 c3 = tm->a[3] * s3, c4 = tm->a[4] * s4, c5 = tm->a[5] * s5,
+                 c6 = tm->a[6] * s6, c7 = tm->a[7] * s7, c8 = tm->a[8] * s8, c9 = -rho * s9;
+    const double mag = fabs(tm->a[0]) + fabs(margin) + fabs(c1) + fabs(c2) + fabs(c3) +
+                       fabs(c4) + fabs(c5) + fabs(c6) + fabs(c7) + fabs(c8) + fabs(c9);
+    /* every partial sum below is bounded by mag (C(j, k) <= C(9, k)) */
+    const double rnd = 4.0 * (TN + 3) * DBL_EPSILON * mag;
+    double d0 = c0, d1 = c1 * (1.0 / 9.0), d2 = c2 * (1.0 / 36.0), d3 = c3 * (1.0 / 84.0),
+           d4 = c4 * (1.0 / 126.0), d5 = c5 * (1.0 / 126.0), d6 = c6 * (1.0 / 84.0),
+           d7 = c7 * (1.0 / 36.0), d8 = c8 * (1.0 / 9.0), d9 = c9;
+    /* b_j = sum_k C(j, k) d_k by Pascal's rule: after pass i, d_i = b_i */
+#define PASS_FROM(i)                                                                          \
+    do {                                                                                      \
+        if ((i) <= 9) d9 += d8;                                                               \
+        if ((i) <= 8) d8 += d7;                                                               \
+        if ((i) <= 7) d7 += d6;                                                               \
+        if ((i) <= 6) d6 += d5;                                                               \
+        if ((i) <= 5) d5 += d4;                                                               \
+        if ((i) <= 4) d4 += d3;                                                               \
+        if ((i) <= 3) d3 += d2;                                                               \
+        if ((i) <= 2) d2 += d1;                                                               \
+        if ((i) <= 1) d1 += d0;                                                               \
+    } while (0)
+    if (!(d0 > rnd))
         return 0;
-    /* b_j = sum_k C(j, k) d_k by Pascal's rule: after pass i, d[i] = b_i */
-    for (int i = 1; i <= N; i++) {
-        for (int k = N; k >= i; k--)
-            d[k] += d[k - 1];
-        if (!(d[i] > rnd))
-            return 0;
-    }
-    return 1;
+    PASS_FROM(1);
+    if (!(d1 > rnd))
+        return 0;
+    PASS_FROM(2);
+    if (!(d2 > rnd))
+        return 0;
+    PASS_FROM(3);
+    if (!(d3 > rnd))
+        return 0;
+    PASS_FROM(4);
+    if (!(d4 > rnd))
+        return 0;
+    PASS_FROM(5);
+    if (!(d5 > rnd))
+        return 0;
+    PASS_FROM(6);
+    if (!(d6 > rnd))
+        return 0;
+    PASS_FROM(7);
+    if (!(d7 > rnd))
+        return 0;
+    PASS_FROM(8);
+    if (!(d8 > rnd))
+        return 0;
+    PASS_FROM(9);
+#undef PASS_FROM
+    return d9 > rnd;
 }
 
 /* Whether the model at a shows a single root of F in [a + um, a + up]:
