@@ -20,6 +20,7 @@
 
 #include <float.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <string.h>
 
@@ -76,6 +77,22 @@ static void path_trig(const cpath *P, double t, double cs[6])
     const double c4 = ca * ca - sa * sa, s4 = 2.0 * sa * ca;
     cs[4] = c4 * P->cphi + s4 * P->sphi;
     cs[5] = s4 * P->cphi - c4 * P->sphi;
+}
+
+/* The parts of the path data that depend on the launch height and vertical
+ * speed (the rest depends on T, x and vx only). */
+static void path_motion(const dl_model *m, const dl_launch *L, cpath *P)
+{
+    P->y_R = L->y - m->R;
+    P->vy = L->vy;
+    P->G = m->G;
+    P->d0 = P->y_R - P->psi0;
+    /* a launch placed on the surface differs from it by rounding only:
+     * make it exact, so that the gap near t = 0 is the motion alone */
+    if (fabs(P->d0) <= 16.0 * DBL_EPSILON * (fabs(L->y) + m->R + fabs(P->psi0)))
+        P->d0 = 0.0;
+    P->w0 = P->vy - P->psi1;
+    P->a0 = P->G + P->psi2;
 }
 
 static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
@@ -151,16 +168,31 @@ static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
     P->psi1 = psi1;
     P->psi2 = psi2;
     P->wmax = wmax;
-    P->y_R = L->y - m->R;
-    P->vy = L->vy;
-    P->G = m->G;
-    P->d0 = P->y_R - P->psi0;
-    /* a launch placed on the surface differs from it by rounding only:
-     * make it exact, so that the gap near t = 0 is the motion alone */
-    if (fabs(P->d0) <= 16.0 * DBL_EPSILON * (fabs(L->y) + m->R + fabs(P->psi0)))
-        P->d0 = 0.0;
-    P->w0 = P->vy - P->psi1;
-    P->a0 = P->G + P->psi2;
+    path_motion(m, L, P);
+}
+
+_Static_assert(sizeof(cpath) <= DL_CERT_PATH_BYTES, "dl_sim's cert_path is too small");
+
+static int launch_same(const dl_launch *a, const dl_launch *b)
+{
+    return a->T.whole == b->T.whole && a->T.frac == b->T.frac && a->x == b->x &&
+           a->y == b->y && a->vx == b->vx && a->vy == b->vy;
+}
+
+/* The path data of s->cur: kept from the event that made it, or new. */
+static void cur_path(const dl_sim *s, cpath *P)
+{
+    if (s->cert_path_ok && launch_same(&s->cert_path_key, &s->cur))
+        memcpy(P, s->cert_path, sizeof *P);
+    else
+        path_init(s->m, &s->cur, P);
+}
+
+static void keep_path(dl_sim *s, const cpath *P)
+{
+    memcpy(s->cert_path, P, sizeof *P);
+    s->cert_path_key = s->cur;
+    s->cert_path_ok = 1;
 }
 
 /* sin u, cos u - 1, sin u - u, cos u - 1 + u^2/2 without cancellation, from
@@ -1054,15 +1086,15 @@ static dl_verdict cert_first_contact(const dl_model *m, const dl_launch *L, doub
 
 /* L advanced by t along its horizontal motion and placed on the surface,
  * moving with it (y = Psi + R*, vy = dPsi/dt along the path). */
-static dl_launch on_surface(const dl_model *m, const dl_launch *L, double t)
+static dl_launch on_surface(const dl_model *m, const dl_launch *L, double t, cpath *P)
 {
     dl_launch n = *L;
     n.T = dl_time_add(L->T, t);
     n.x = L->x + L->vx * t;
-    cpath P;
-    path_init(m, &n, &P);
-    n.y = P.psi0 + m->R;
-    n.vy = P.psi1;
+    path_init(m, &n, P);
+    n.y = P->psi0 + m->R;
+    n.vy = P->psi1;
+    path_motion(m, &n, P); /* now the path data of n itself */
     return n;
 }
 
@@ -1096,10 +1128,12 @@ static void stick_event(dl_sim *s, double t, double x, int stop, dl_event *ev)
     path_init(m, &n, &P);
     n.y = P.psi0 + m->R;
     n.vy = P.psi1;
+    path_motion(m, &n, &P);
     ev->kind = DL_EV_STICK;
     ev->state = n;
     ev->t_flight = t;
     s->cur = n;
+    keep_path(s, &P);
     s->phase = DL_PHASE_STUCK;
     s->t_from = 0.0;
     s->sticks++;
@@ -1116,7 +1150,7 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
         return DL_OK;
     }
     if (s->phase == DL_PHASE_STUCK) {
-        path_init(m, &s->cur, &P);
+        cur_path(s, &P);
         /* The lift-off depth is fixed, not tied to tol: a dip of the
          * contact force per mass below zero shallower than 1e-9 G, which
          * lasts ~sqrt(1e-9 G / |F''|), would lift the droplet by less than
@@ -1135,27 +1169,31 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
         dl_verdict v = first_crossing(&P, &c, 0.0, window, &t_l, NULL, &s->work);
         if (v == DL_CONTACT_NONE) {
             /* still on the surface after the window: report the ride */
-            dl_launch n = on_surface(m, &s->cur, window);
+            cpath Pn;
+            dl_launch n = on_surface(m, &s->cur, window, &Pn);
             ev->kind = DL_EV_STICK;
             ev->state = n;
             ev->t_flight = window;
             s->cur = n;
+            keep_path(s, &Pn);
             return DL_OK;
         }
         if (v != DL_CONTACT_HIT)
             return cert_failed(s, "lift-off search", v, err);
-        dl_launch n = on_surface(m, &s->cur, t_l);
+        cpath Pn;
+        dl_launch n = on_surface(m, &s->cur, t_l, &Pn);
         ev->kind = DL_EV_LIFTOFF;
         ev->state = n;
         ev->t_flight = t_l;
         s->cur = n;
+        keep_path(s, &Pn);
         s->phase = DL_PHASE_FLIGHT;
         s->t_from = 0.0;
         s->liftoffs++;
         return DL_OK;
     }
     /* Flight (also the fall from rest and a flight after lift-off). */
-    path_init(m, &s->cur, &P);
+    cur_path(s, &P);
     const double depth = path_depth(m, &P, window);
     if (!(path_rounding(&P, window) <= DEPTH_REFUSE))
         return dl_fail(err, DL_ENUMERIC,
@@ -1204,6 +1242,7 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
      * sum vx t0 (e e_T)^k = vx t0 / (1 - e e_T).  e_T = 1 keeps v_x. */
     cpath Q;
     path_init(m, &s->cur, &Q);
+    keep_path(s, &Q);
     const double w_out = Q.w0;
     if (!(w_out > 0.0)) {
         /* leaves into the surface: sticks at once (a single impact: v_x
@@ -1237,7 +1276,10 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
 
 static dl_status cert_next(dl_sim *s, dl_event *ev, dl_err *err)
 {
-    const dl_sim keep = *s;
+    /* the undo copy leaves out the kept path data (a stale one is never
+     * used: it is checked against the launch) */
+    dl_sim keep;
+    memcpy(&keep, s, offsetof(dl_sim, cert_path_ok));
     dl_status st = cert_step(s, ev, err);
     if (st != DL_OK)
         return st;
@@ -1245,7 +1287,7 @@ static dl_status cert_next(dl_sim *s, dl_event *ev, dl_err *err)
         s->zero_run = 0;
     } else if (++s->zero_run > MAX_ZERO_RUN) {
         const int run = s->zero_run;
-        *s = keep;
+        memcpy(s, &keep, offsetof(dl_sim, cert_path_ok));
         return dl_fail(err, DL_ENUMERIC,
                        "certified solver: no progress: %d events of zero duration in a row at "
                        "T = %.17g, x = %.17g, y = %.17g, vx = %.17g, vy = %.17g",

@@ -19,6 +19,10 @@
 struct dl_sim;
 struct dl_event;
 
+/* Room for the certified solver's per-launch path data (dl_certified.c
+ * checks that it fits). */
+#define DL_CERT_PATH_BYTES 640
+
 /* Contact search strategies (GSL-style const tables). */
 typedef enum dl_verdict {
     DL_CONTACT_HIT,    /* a contact at *t_hit */
@@ -138,6 +142,13 @@ typedef struct dl_sim {
     int settle_stop;  /* certified, settling: 1 when the summed bounces stop the
                          tangential motion (e_T < 1) */
     double depth_max; /* certified: the largest depth threshold used so far, Y */
+    /* certified: the path data of a launch kept from one event to the next
+     * (an impact's rebound, a stick, a lift-off are each looked at twice);
+     * opaque outside dl_certified.c, valid while cert_path_key equals cur.
+     * Last in the struct: the loop's undo copies only what precedes it. */
+    int cert_path_ok;
+    dl_launch cert_path_key;
+    _Alignas(double) unsigned char cert_path[DL_CERT_PATH_BYTES];
 } dl_sim;
 
 /* Fills an impact event (kind, launch state, flight time, We, C_N, C_T)
