@@ -48,6 +48,7 @@ typedef struct cpath {
     double c0[3], s0[3];/* cos, sin of 2 pi p */
     double tau, xr, vx; /* launch phase and position (turns, wavelengths), speed */
     double cphi, sphi;  /* cos, sin of 2 pi phi* */
+    double sx0, cx0;    /* sin, cos of 2 pi x at the launch */
     double psi0, psi1, psi2; /* Psi, dPsi/dt, d2Psi/dt2 along the path at t = 0 */
     double d0;          /* gap at t = 0, Y (0 for a launch on the surface) */
     double w0;          /* gap rate at t = 0, Y/T_F */
@@ -66,9 +67,9 @@ typedef struct cpath {
  * - 2 pi phi*, each of the combinations a few ulps. */
 static void path_trig(const cpath *P, double t, double cs[6])
 {
-    double sa, ca, sb = 0.0, cb = 1.0;
+    double sa, ca, sb = P->sx0, cb = P->cx0;
     dl_sincos_turns(P->tau + t, &sa, &ca);
-    if (P->amp[0] != 0.0)
+    if (P->amp[0] != 0.0 && P->vx != 0.0) /* at rest in x (riding, lift-off): kept */
         dl_sincos_turns(P->xr + P->vx * t, &sb, &cb);
     cs[0] = ca * cb - sa * sb;
     cs[1] = sa * cb + ca * sb;
@@ -109,6 +110,10 @@ static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
     P->vx = L->vx;
     P->cphi = m->cos_phi;
     P->sphi = m->sin_phi;
+    P->sx0 = 0.0;
+    P->cx0 = 1.0;
+    if (P->amp[0] != 0.0)
+        dl_sincos_turns(xr, &P->sx0, &P->cx0);
     double cs[6];
     path_trig(P, 0.0, cs);
     double psi0 = 0.0, psi1 = 0.0, psi2 = 0.0, wmax = 0.0;
@@ -243,7 +248,7 @@ static void gap_eval(const cpath *P, double t, double o[4], double cs[6])
          * sincos (absolute errors of a few ulps, as from sin itself) */
         double s0h, c0h, sxh = 0.0, cxh = 1.0, sh[3], ch[3];
         dl_sincos_turns(0.5 * t, &s0h, &c0h);
-        if (P->amp[0] != 0.0)
+        if (P->amp[0] != 0.0 && P->vx != 0.0)
             dl_sincos_turns(0.5 * P->vx * t, &sxh, &cxh);
         sh[0] = s0h * cxh + c0h * sxh;
         ch[0] = c0h * cxh - s0h * sxh;
@@ -527,32 +532,28 @@ static inline double tm_eval(const tmodel *tm, double u, double *d1, double *rnd
     return f;
 }
 
-/* x^(1/9) to about 1e-3 (x > 0 finite): a window size, not a bound, so a
- * power of two and one Newton step do instead of pow(). */
+/* x^(1/9) to a few per cent (x > 0 finite, not subnormal): a window size,
+ * not a bound, so the binary exponent does instead of pow(). */
 static double root9(double x)
 {
     static const double P2_9[9] = {1.0, 1.080059738892306, 1.166529039576117,
                                    1.259921049894873, 1.360790000174377, 1.469734492275599,
                                    1.587401051968199, 1.714487965706146, 1.851749424574581};
-    /* the binary exponent from the representation (IEEE binary64) */
+    /* x = 2^e (1 + f) from the representation (IEEE binary64), x^(1/9) =
+     * 2^(e/9) (1 + f)^(1/9) ~ 2^(e/9) (1 + f/9): within 3 % */
     uint64_t bits;
     memcpy(&bits, &x, sizeof bits);
     const int e = (int)((bits >> 52) & 0x7ff) - 1023;
+    const double f = (double)(bits & 0xfffffffffffffULL) * 0x1p-52;
     int k = e / 9, r = e % 9;
     if (r < 0) {
         r += 9;
         k -= 1;
     }
-    /* 2^(e/9) within a factor 2^(1/9) of the root, then two Newton steps */
     const uint64_t pk = (uint64_t)(k + 1023) << 52;
     double p2;
     memcpy(&p2, &pk, sizeof p2);
-    double s = p2 * P2_9[r];
-    for (int it = 0; it < 2; it++) {
-        const double s2 = s * s, s4 = s2 * s2, s8 = s4 * s4;
-        s = s * (8.0 + x / (s8 * s)) / 9.0;
-    }
-    return s;
+    return p2 * P2_9[r] * (1.0 + f * (1.0 / 9.0));
 }
 
 static inline double pow_tn1(double u) /* |u|^(TN+1) = |u|^9 */
@@ -665,6 +666,15 @@ static tm_action tm_try(const tmodel *tm, const crossing *c, double s_cap, doubl
         s = 1.0;
     if (s > s_cap)
         s = s_cap;
+    if (a0 <= 0.0) {
+        /* on the surface: the gap grows from its first non-zero derivative
+         * on, which the window estimate cannot see: longer windows first */
+        for (double w = 0.3; w > s; w *= 0.5)
+            if (w < s_cap && tm_positive(tm, rho, depth, w)) {
+                *u_out = w;
+                return TM_STEP;
+            }
+    }
     /* the window's far end first: L(s) is the last Bernstein coefficient */
     const double Ls = tm_eval(tm, s, NULL, NULL) - rho * pow_tn1(s) + depth;
     if (Ls > 0.0 && !(a1 < 0.0 && a0 + a1 * s < 0.0) && tm_positive(tm, rho, depth, s)) {
@@ -1040,7 +1050,9 @@ static dl_verdict flight_contact(const cpath *P, double t_from, double t_end, do
      * amplitudes >= Psi, the gap is positive whatever the phases: the roots
      * of the parabola at M0, each endpoint checked (the parabola is concave,
      * so the interval between two checked points is above them). */
-    const double M0 = P->M[0], D = P->vy * P->vy - 2.0 * P->G * (M0 - P->y_R);
+    /* at rest in x the wave term's amplitude is A |cos 2 pi x| exactly */
+    const double M0 = P->vx == 0.0 ? 2.0 * P->amp[0] * fabs(P->cx0) + P->amp[2] : P->M[0];
+    const double D = P->vy * P->vy - 2.0 * P->G * (M0 - P->y_R);
     if (D > 0.0) {
         const double r = sqrt(D), q = P->vy + (P->vy >= 0.0 ? r : -r);
         double t1 = q / P->G, t2 = q != 0.0 ? 2.0 * (M0 - P->y_R) / q : t1;
