@@ -69,7 +69,8 @@ static void path_trig(const cpath *P, double t, double cs[6])
 {
     double sa, ca, sb = P->sx0, cb = P->cx0;
     dl_sincos_turns(P->tau + t, &sa, &ca);
-    if (P->amp[0] != 0.0 && P->vx != 0.0) /* at rest in x (riding, lift-off): kept */
+    /* at the launch, and at rest in x (riding, after a lift-off): kept */
+    if (P->amp[0] != 0.0 && P->vx != 0.0 && t != 0.0)
         dl_sincos_turns(P->xr + P->vx * t, &sb, &cb);
     cs[0] = ca * cb - sa * sb;
     cs[1] = sa * cb + ca * sb;
@@ -96,7 +97,9 @@ static void path_motion(const dl_model *m, const dl_launch *L, cpath *P)
     P->a0 = P->G + P->psi2;
 }
 
-static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
+/* same_x (may be NULL): the path data of a launch at the same x, whose sin
+ * and cos of 2 pi x are taken over. */
+static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const cpath *same_x)
 {
     const double tau = L->T.frac;
     const double xr = L->x - floor(L->x);
@@ -112,8 +115,12 @@ static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
     P->sphi = m->sin_phi;
     P->sx0 = 0.0;
     P->cx0 = 1.0;
-    if (P->amp[0] != 0.0)
+    if (same_x) {
+        P->sx0 = same_x->sx0;
+        P->cx0 = same_x->cx0;
+    } else if (P->amp[0] != 0.0) {
         dl_sincos_turns(xr, &P->sx0, &P->cx0);
+    }
     double cs[6];
     path_trig(P, 0.0, cs);
     double psi0 = 0.0, psi1 = 0.0, psi2 = 0.0, wmax = 0.0;
@@ -174,6 +181,11 @@ static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
     P->psi2 = psi2;
     P->wmax = wmax;
     path_motion(m, L, P);
+}
+
+static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
+{
+    path_init_x(m, L, P, NULL);
 }
 
 _Static_assert(sizeof(cpath) <= DL_CERT_PATH_BYTES, "dl_sim's cert_path is too small");
@@ -1098,12 +1110,14 @@ static dl_verdict cert_first_contact(const dl_model *m, const dl_launch *L, doub
 
 /* L advanced by t along its horizontal motion and placed on the surface,
  * moving with it (y = Psi + R*, vy = dPsi/dt along the path). */
-static dl_launch on_surface(const dl_model *m, const dl_launch *L, double t, cpath *P)
+static dl_launch on_surface(const dl_model *m, const dl_launch *L, const cpath *PL, double t,
+                            cpath *P)
 {
     dl_launch n = *L;
     n.T = dl_time_add(L->T, t);
     n.x = L->x + L->vx * t;
-    path_init(m, &n, P);
+    /* riding at rest in x (vx = 0): x, so its phase, is unchanged */
+    path_init_x(m, &n, P, L->vx == 0.0 ? PL : NULL);
     n.y = P->psi0 + m->R;
     n.vy = P->psi1;
     path_motion(m, &n, P); /* now the path data of n itself */
@@ -1182,7 +1196,7 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
         if (v == DL_CONTACT_NONE) {
             /* still on the surface after the window: report the ride */
             cpath Pn;
-            dl_launch n = on_surface(m, &s->cur, window, &Pn);
+            dl_launch n = on_surface(m, &s->cur, &P, window, &Pn);
             ev->kind = DL_EV_STICK;
             ev->state = n;
             ev->t_flight = window;
@@ -1193,7 +1207,7 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
         if (v != DL_CONTACT_HIT)
             return cert_failed(s, "lift-off search", v, err);
         cpath Pn;
-        dl_launch n = on_surface(m, &s->cur, t_l, &Pn);
+        dl_launch n = on_surface(m, &s->cur, &P, t_l, &Pn);
         ev->kind = DL_EV_LIFTOFF;
         ev->state = n;
         ev->t_flight = t_l;
