@@ -231,22 +231,31 @@ static double clamp(double v, double lo, double hi)
     return v < lo ? lo : (v > hi ? hi : v);
 }
 
+/* The fits in L = log10(We), clamped; We > 0 finite is checked by callers. */
+static double cn_of_log(double L)
+{
+    return clamp(-0.077877342024652 * L + 0.219769978437467, 0.2, 0.35);
+}
+
+static double ct_of_log(double L)
+{
+    const double c = (((-0.004433030858978 * L - 0.045354932949122) * L - 0.190613483794666) * L
+                      - 0.394841202070383) * L + 0.620909597750850;
+    return clamp(c, 0.26, 0.8);
+}
+
 double dl_restitution_normal(double We)
 {
     if (!(We > 0.0) || !isfinite(We))
         return NAN;
-    double L = log10(We);
-    return clamp(-0.077877342024652 * L + 0.219769978437467, 0.2, 0.35);
+    return cn_of_log(log10(We));
 }
 
 double dl_restitution_tangential(double We)
 {
     if (!(We > 0.0) || !isfinite(We))
         return NAN;
-    double L = log10(We);
-    double c = (((-0.004433030858978 * L - 0.045354932949122) * L - 0.190613483794666) * L
-                - 0.394841202070383) * L + 0.620909597750850;
-    return clamp(c, 0.26, 0.8);
+    return ct_of_log(log10(We));
 }
 
 static dl_status nonfinite(dl_err *err, const char *what, const dl_launch *L, double t)
@@ -272,35 +281,39 @@ dl_status dl_impact_paper(const dl_model *m, const dl_launch *L, double t_star,
     /* the contact surface's rate: the offset's adds with the normal offset */
     const double psidot = s.psi_T + s.psi_x * in.vx +
                           (m->normal_offset ? dl_offset_rate(m, tau, xi, in.vx) : 0.0);
-    const double phi_s = atan(s.psi_x * m->Y_over_lambda);
+    /* The author's law works with angles: phi_s = atan(slope), theta_in =
+     * atan2(Vy, Vx), alpha_in = theta_in + pi - phi_s, u_t = -u_in cos
+     * alpha_in, u_n = u_in sin alpha_in, alpha_out = atan2(C_N u_n, C_T u_t),
+     * theta_out = alpha_out + phi_s, v = u_out (cos, sin) theta_out.  Only
+     * sines and cosines of those angles are ever used, so they are formed
+     * directly (the angle-sum identities), which is the same map without
+     * the inverse-trigonometric round trips (and agrees with them to
+     * rounding). */
+    const double k = s.psi_x * m->Y_over_lambda;       /* slope, 1 */
+    const double cphi = 1.0 / sqrt(1.0 + k * k), sphi = k * cphi; /* of phi_s */
 
-    double theta_in, u_in;
+    double u_in, u_t, u_n;
     if (first) {
-        theta_in = -M_PI / 2.0;
+        /* theta_in = -pi/2: u_t = -u_in sin phi_s, u_n = u_in cos phi_s (a
+         * flat spot, phi_s = 0 at nodes and antinodes, gives u_t = 0
+         * exactly) */
         u_in = fabs(vy_in - s.psi_T -
                     (m->normal_offset ? dl_offset_rate(m, tau, xi, 0.0) : 0.0)) *
                m->vy_unit;
+        u_t = -u_in * sphi;
+        u_n = u_in * cphi;
     } else {
         if (Vx == 0.0 && Vy == 0.0) /* atan2(0, 0): no incoming direction */
             return dl_fail(err, DL_ENUMERIC,
                            "zero incoming velocity (atan2(0, 0)) at the impact t = %.17g after "
                            "T = %.17g, x = %.17g",
                            t_star, dl_time_to_double(L->T), L->x);
-        theta_in = atan2(Vy, Vx);
-        double rel = (vy_in - psidot) * m->vy_unit;
+        const double rel = (vy_in - psidot) * m->vy_unit;
         u_in = sqrt(Vx * Vx + rel * rel);
-    }
-    const double alpha_in = theta_in + M_PI - phi_s;
-    double u_t, u_n;
-    if (first) {
-        /* alpha_in = pi/2 - phi_s exactly: sin/cos of phi_s instead of
-         * cos(pi/2 - phi_s), so that a flat spot (phi_s = 0, at nodes and
-         * antinodes) gives u_t = 0 exactly rather than u_in * 6e-17. */
-        u_t = -u_in * sin(phi_s);
-        u_n = u_in * cos(phi_s);
-    } else {
-        u_t = -u_in * cos(alpha_in);
-        u_n = u_in * sin(alpha_in);
+        const double V = hypot(Vx, Vy), cth = Vx / V, sth = Vy / V; /* of theta_in */
+        /* cos alpha_in = -cos(theta_in - phi_s), sin alpha_in = -sin(theta_in - phi_s) */
+        u_t = u_in * (cth * cphi + sth * sphi);
+        u_n = -u_in * (sth * cphi - cth * sphi);
     }
     const double We = m->weber_per_u2 * u_n * u_n;
     if (!(We > 0.0) || !isfinite(We))
@@ -308,21 +321,15 @@ dl_status dl_impact_paper(const dl_model *m, const dl_launch *L, double t_star,
                        "Weber number %g (normal speed %g mm/s) at the impact t = %.17g after "
                        "T = %.17g, x = %.17g: the restitution fit needs We > 0",
                        We, u_n, t_star, dl_time_to_double(L->T), L->x);
-    const double C_N = dl_restitution_normal(We);
-    const double C_T = dl_restitution_tangential(We);
-    double alpha_out;
-    if (first && u_t == 0.0)
-        alpha_out = M_PI / 2.0;
-    else
-        alpha_out = atan2(C_N * u_n, C_T * u_t);
-    const double theta_out = alpha_out + phi_s;
+    const double lwe = log10(We);
+    const double C_N = cn_of_log(lwe);
+    const double C_T = ct_of_log(lwe);
     const double un2 = C_N * u_n, ut2 = C_T * u_t;
-    const double u_out = sqrt(un2 * un2 + ut2 * ut2);
-
-    double vx = u_out * cos(theta_out) / m->vx_unit;
+    /* u_out (cos, sin) theta_out = (ut2, un2) rotated by phi_s */
+    double vx = (ut2 * cphi - un2 * sphi) / m->vx_unit;
     if (fabs(vx) < 1e-15)
         vx = 0.0;
-    const double vy = u_out * sin(theta_out) / m->vy_unit;
+    const double vy = (ut2 * sphi + un2 * cphi) / m->vy_unit;
 
     out->out.T = dl_time_add(L->T, t_star);
     out->out.x = xi;
