@@ -311,7 +311,14 @@ static void gap_eval(const cpath *P, double t, double o[4], double cs[6])
 static void lift_eval(const cpath *P, double t, double o[4], double cs[6])
 {
     double f = P->G, f1 = 0.0, f2 = 0.0, f3 = 0.0;
-    path_trig(P, t, cs);
+    if (t == 0.0) { /* the start of the ride: the launch's own phases */
+        for (int i = 0; i < 3; i++) {
+            cs[2 * i] = P->c0[i];
+            cs[2 * i + 1] = P->s0[i];
+        }
+    } else {
+        path_trig(P, t, cs);
+    }
     for (int i = 0; i < 3; i++) {
         const double a = P->amp[i];
         if (a == 0.0)
