@@ -57,8 +57,8 @@ typedef struct cpath {
     double vy;          /* Y/T_F */
     double G;
     double wmax;        /* largest |w_i| with amp_i != 0, rad/T_F */
-    double M[TN + 4];   /* M[k] = sum amp_i |w_i|^k */
-    double wk[3][TN + 1]; /* w_i^k / k!, for the Taylor models */
+    double M[TN + 4];   /* M[k] = sum amp_i |w_i|^k (only the k used are set) */
+    double wk[3][TN + 1]; /* w_i^k / k!, k = 4..TN, for the Taylor models */
 } cpath;
 
 
@@ -97,20 +97,66 @@ static void path_motion(const dl_model *m, const dl_launch *L, cpath *P)
     P->a0 = P->G + P->psi2;
 }
 
+/* The parts that depend on the model and vx only: frequencies, derivative
+ * bounds M_k = sum amp |w|^k (the ones used: 0, 2-6, TN+1, TN+3) and the
+ * Taylor factors w^k/k! (k = 4..TN). */
+static void path_speed(const dl_model *m, double vx, cpath *P)
+{
+    P->amp[0] = P->amp[1] = 0.5 * m->A;
+    P->amp[2] = m->gamma;
+    P->f[0] = 1.0 + vx;
+    P->f[1] = 1.0 - vx;
+    P->f[2] = 2.0;
+    P->vx = vx;
+    double M0 = 0.0, M2 = 0.0, M3 = 0.0, M4 = 0.0, M5 = 0.0, M6 = 0.0, M9 = 0.0, M11 = 0.0,
+           wmax = 0.0;
+    for (int i = 0; i < 3; i++) {
+        const double w = TWO_PI * P->f[i], a = P->amp[i];
+        P->w[i] = w;
+        /* straight-line powers: this runs at every event */
+        const double aw = fabs(w), w2 = aw * aw, w3 = w2 * aw, w4 = w2 * w2, w5 = w4 * aw,
+                     w6 = w3 * w3, w7 = w6 * aw, w8 = w4 * w4, w9 = w8 * aw, w11 = w9 * w2;
+        M0 += a;
+        M2 += a * w2;
+        M3 += a * w3;
+        M4 += a * w4;
+        M5 += a * w5;
+        M6 += a * w6;
+        M9 += a * w9;
+        M11 += a * w11;
+        const double sg = w < 0.0 ? -1.0 : 1.0; /* odd powers keep the sign of w */
+        double *wk = P->wk[i];
+        wk[4] = w4 * INV_FACT[4];
+        wk[5] = sg * w5 * INV_FACT[5];
+        wk[6] = w6 * INV_FACT[6];
+        wk[7] = sg * w7 * INV_FACT[7];
+        wk[8] = w8 * INV_FACT[8];
+        if (a != 0.0 && aw > wmax)
+            wmax = aw;
+    }
+    P->M[0] = M0;
+    P->M[2] = M2;
+    P->M[3] = M3;
+    P->M[4] = M4;
+    P->M[5] = M5;
+    P->M[6] = M6;
+    P->M[TN + 1] = M9;
+    P->M[TN + 3] = M11;
+    P->wmax = wmax;
+}
+
 /* same_x (may be NULL): the path data of a launch at the same x, whose sin
- * and cos of 2 pi x are taken over. */
+ * and cos of 2 pi x are taken over (and, at the same vx, its speed part). */
 static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const cpath *same_x)
 {
     const double tau = L->T.frac;
     const double xr = L->x - floor(L->x);
-    P->amp[0] = P->amp[1] = 0.5 * m->A;
-    P->amp[2] = m->gamma;
-    P->f[0] = 1.0 + L->vx;
-    P->f[1] = 1.0 - L->vx;
-    P->f[2] = 2.0;
+    if (same_x && same_x->vx == L->vx)
+        memcpy(P, same_x, sizeof *P); /* the speed part; the rest is set below */
+    else
+        path_speed(m, L->vx, P);
     P->tau = tau;
     P->xr = xr;
-    P->vx = L->vx;
     P->cphi = m->cos_phi;
     P->sphi = m->sin_phi;
     P->sx0 = 0.0;
@@ -123,63 +169,18 @@ static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const c
     }
     double cs[6];
     path_trig(P, 0.0, cs);
-    double psi0 = 0.0, psi1 = 0.0, psi2 = 0.0, wmax = 0.0;
-    double M0 = 0.0, M1 = 0.0, M2 = 0.0, M3 = 0.0, M4 = 0.0, M5 = 0.0, M6 = 0.0, M7 = 0.0,
-           M8 = 0.0, M9 = 0.0, M10 = 0.0, M11 = 0.0;
+    double psi0 = 0.0, psi1 = 0.0, psi2 = 0.0;
     for (int i = 0; i < 3; i++) {
-        const double w = TWO_PI * P->f[i], a = P->amp[i];
-        P->w[i] = w;
+        const double w = P->w[i], a = P->amp[i];
         P->c0[i] = cs[2 * i];
         P->s0[i] = cs[2 * i + 1];
         psi0 += a * P->c0[i];
         psi1 -= a * w * P->s0[i];
         psi2 -= a * w * w * P->c0[i];
-        /* straight-line powers: this runs at every event */
-        const double aw = fabs(w), w2 = aw * aw, w3 = w2 * aw, w4 = w2 * w2, w5 = w4 * aw,
-                     w6 = w3 * w3, w7 = w6 * aw, w8 = w4 * w4, w9 = w8 * aw, w10 = w5 * w5,
-                     w11 = w10 * aw;
-        M0 += a;
-        M1 += a * aw;
-        M2 += a * w2;
-        M3 += a * w3;
-        M4 += a * w4;
-        M5 += a * w5;
-        M6 += a * w6;
-        M7 += a * w7;
-        M8 += a * w8;
-        M9 += a * w9;
-        M10 += a * w10;
-        M11 += a * w11;
-        const double sg = w < 0.0 ? -1.0 : 1.0; /* odd powers keep the sign of w */
-        double *wk = P->wk[i];
-        wk[0] = 1.0;
-        wk[1] = sg * aw;
-        wk[2] = w2 * INV_FACT[2];
-        wk[3] = sg * w3 * INV_FACT[3];
-        wk[4] = w4 * INV_FACT[4];
-        wk[5] = sg * w5 * INV_FACT[5];
-        wk[6] = w6 * INV_FACT[6];
-        wk[7] = sg * w7 * INV_FACT[7];
-        wk[8] = w8 * INV_FACT[8];
-        if (a != 0.0 && aw > wmax)
-            wmax = aw;
     }
-    P->M[0] = M0;
-    P->M[1] = M1;
-    P->M[2] = M2;
-    P->M[3] = M3;
-    P->M[4] = M4;
-    P->M[5] = M5;
-    P->M[6] = M6;
-    P->M[7] = M7;
-    P->M[8] = M8;
-    P->M[9] = M9;
-    P->M[10] = M10;
-    P->M[11] = M11;
     P->psi0 = psi0;
     P->psi1 = psi1;
     P->psi2 = psi2;
-    P->wmax = wmax;
     path_motion(m, L, P);
 }
 
