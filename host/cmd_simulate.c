@@ -133,7 +133,9 @@ static int simulate(const sim_opts *o)
             dl_write_impact_row(imp.fp, &p, &ev);
         flight = ev.state;
         shadow_starts += ev.shadow_start;
-        impacts += ev.kind != DL_EV_SNAP;
+        /* the certified loop's stick and lift-off events are counted on
+         * their own line below, not as impacts */
+        impacts += ev.kind == DL_EV_IMPACT || ev.kind == DL_EV_FIRST_IMPACT;
         snaps += ev.kind == DL_EV_SNAP;
         if ((s.impacts & 1023) == 0)
             cli_progress_update(&pg, dl_time_to_double(ev.state.T) - o->T0);
