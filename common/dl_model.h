@@ -13,6 +13,8 @@
 #include "dl_time.h"
 
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 #include <stddef.h>
 
 typedef struct dl_model {
@@ -93,12 +95,19 @@ static inline void dl_sincos_turns(double u, double *s, double *c)
     const int q = (int)(4.0 * r + 0.5);
     const double a = 2.0 * M_PI * (r - 0.25 * (double)q);
     const double sa = sin(a), ca = cos(a);
-    switch (q & 3) {
-    case 0: *s = sa; *c = ca; break;
-    case 1: *s = ca; *c = -sa; break;
-    case 2: *s = -sa; *c = -ca; break;
-    default: *s = -ca; *c = sa; break;
-    }
+    /* the quadrant without branches (they mispredict: the quadrant is
+     * random along a flight): swap on odd q by a bit mask, then exact sign
+     * flips, (s, c) = (sa, ca), (ca, -sa), (-sa, -ca), (-ca, sa) */
+    uint64_t bs, bc;
+    memcpy(&bs, &sa, sizeof bs);
+    memcpy(&bc, &ca, sizeof bc);
+    const uint64_t odd = (uint64_t)0 - (uint64_t)(q & 1);
+    const uint64_t rs = (bs & ~odd) | (bc & odd), rc = (bc & ~odd) | (bs & odd);
+    double vs, vc;
+    memcpy(&vs, &rs, sizeof vs);
+    memcpy(&vc, &rc, sizeof vc);
+    *s = vs * (1.0 - (double)(q & 2));
+    *c = vc * (1.0 - (double)((q + 1) & 2));
 }
 
 /* A launch: the state just after an impact (or the start), from which the
