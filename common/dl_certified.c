@@ -223,12 +223,14 @@ static void small_trig(double u, double sh, double ch, double *sn, double *c1, d
     *sn = 2.0 * sh * ch;
     if (fabs(u) < 0.5) {
         /* Taylor series; the first omitted term is below 1e-16 relative */
-        *s1 = -u * u2 / 6.0 *
-              (1.0 - u2 / 20.0 * (1.0 - u2 / 42.0 * (1.0 - u2 / 72.0 *
-              (1.0 - u2 / 110.0 * (1.0 - u2 / 156.0)))));
-        *c2 = u2 * u2 / 24.0 *
-              (1.0 - u2 / 30.0 * (1.0 - u2 / 56.0 * (1.0 - u2 / 90.0 *
-              (1.0 - u2 / 132.0 * (1.0 - u2 / 182.0)))));
+        /* (reciprocal constants: a division each would cost more than
+         * the whole series) */
+        *s1 = -u * u2 * (1.0 / 6.0) *
+              (1.0 - u2 * (1.0 / 20.0) * (1.0 - u2 * (1.0 / 42.0) * (1.0 - u2 * (1.0 / 72.0) *
+              (1.0 - u2 * (1.0 / 110.0) * (1.0 - u2 * (1.0 / 156.0))))));
+        *c2 = u2 * u2 * (1.0 / 24.0) *
+              (1.0 - u2 * (1.0 / 30.0) * (1.0 - u2 * (1.0 / 56.0) * (1.0 - u2 * (1.0 / 90.0) *
+              (1.0 - u2 * (1.0 / 132.0) * (1.0 - u2 * (1.0 / 182.0))))));
     } else {
         *s1 = *sn - u;
         *c2 = *c1 + 0.5 * u2;
@@ -376,7 +378,7 @@ static double step_len(double H, double d, double c, double S)
  * bisections keep the end still above zero. */
 static double step_cubic(double H, double d, double e, double c, double S)
 {
-#define CUBIC(s) (H + (s) * (d + (s) * (0.5 * e + (s) * (c / 6.0))))
+#define CUBIC(s) (H + (s) * (d + (s) * (0.5 * e + (s) * (c * (1.0 / 6.0)))))
     double cuts[3];
     int n = 0;
     /* P'(s) = d + e s + c s^2/2 */
@@ -809,15 +811,15 @@ static int probe_polish(const double o[4], const crossing *c, double lo, double 
 {
     const double W = fabs(lo) > fabs(hi) ? fabs(lo) : fabs(hi);
     /* F' <= o1 + |o2| W + |o3| W^2/2 + b4 W^3/6 on the bracket */
-    if (!(o[1] + fabs(o[2]) * W + 0.5 * fabs(o[3]) * W * W + c->b4 * W * W * W / 6.0 < 0.0))
+    if (!(o[1] + fabs(o[2]) * W + 0.5 * fabs(o[3]) * W * W + c->b4 * W * W * W * (1.0 / 6.0) < 0.0))
         return 0;
     const double disc = o[1] * o[1] - 2.0 * o[0] * o[2];
     if (!(disc >= 0.0))
         return 0;
     double v = 2.0 * o[0] / (sqrt(disc) - o[1]);
-#define CUB(w) (o[0] + (w) * (o[1] + (w) * (0.5 * o[2] + (w) * (o[3] / 6.0))))
+#define CUB(w) (o[0] + (w) * (o[1] + (w) * (0.5 * o[2] + (w) * (o[3] * (1.0 / 6.0)))))
 #define CUB_ERR(w)                                                                            \
-    (c->b4 * (w) * (w) * (w) * (w) / 24.0 +                                                   \
+    (c->b4 * (w) * (w) * (w) * (w) * (1.0 / 24.0) +                                                   \
      8.0 * DBL_EPSILON * (fabs(o[0]) + fabs(o[1] * (w)) + fabs(o[2] * (w) * (w))))
     v -= CUB(v) / (o[1] + v * (o[2] + 0.5 * v * o[3]));
     const double e = 0.25 * c->tol;
