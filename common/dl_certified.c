@@ -729,7 +729,7 @@ static tm_action tm_try(const tmodel *tm, const crossing *c, double s_cap, doubl
                 break;
             du = f / d1;
             u -= du;
-            if (fabs(du) <= 1e-6 * u) {
+            if (fabs(du) <= 1e-5 * u) { /* the probe finishes it */
                 ok = u > 0.0;
                 break;
             }
