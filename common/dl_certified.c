@@ -537,20 +537,29 @@ static void tm_build(const cpath *P, const crossing *c, const double o[4], const
     tm->a[8] = a8;
 }
 
-/* T(u) and T'(u), and a bound on the rounding of T(u). */
+/* T(u) and T'(u), and a bound on the rounding of T(u).  Estrin's scheme:
+ * the products pair up, so the chain of dependent operations is 4 deep
+ * instead of Horner's 8 (without fused multiply-adds each link costs a
+ * multiplication and an addition); its rounding is within the same
+ * 4 (TN + 2) eps sum |a_k u^k|. */
 static inline double tm_eval(const tmodel *tm, double u, double *d1, double *rnd)
 {
-    double f = tm->a[TN], d = 0.0, m = fabs(tm->a[TN]);
-    const double au = fabs(u);
-    for (int k = TN - 1; k >= 0; k--) {
-        d = d * u + f;
-        f = f * u + tm->a[k];
-        m = m * au + fabs(tm->a[k]);
-    }
+    _Static_assert(TN == 8, "tm_eval is written for degree 8");
+    const double *a = tm->a;
+    const double u2 = u * u, u4 = u2 * u2, u8 = u4 * u4;
+    const double f = ((a[0] + a[1] * u) + (a[2] + a[3] * u) * u2) +
+                     ((a[4] + a[5] * u) + (a[6] + a[7] * u) * u2) * u4 + a[8] * u8;
     if (d1)
-        *d1 = d;
-    if (rnd)
+        *d1 = ((a[1] + 2.0 * a[2] * u) + (3.0 * a[3] + 4.0 * a[4] * u) * u2) +
+              ((5.0 * a[5] + 6.0 * a[6] * u) + (7.0 * a[7] + 8.0 * a[8] * u) * u2) * u4;
+    if (rnd) {
+        const double v = fabs(u), v2 = v * v, v4 = v2 * v2, v8 = v4 * v4;
+        const double m =
+            ((fabs(a[0]) + fabs(a[1]) * v) + (fabs(a[2]) + fabs(a[3]) * v) * v2) +
+            ((fabs(a[4]) + fabs(a[5]) * v) + (fabs(a[6]) + fabs(a[7]) * v) * v2) * v4 +
+            fabs(a[8]) * v8;
         *rnd = 4.0 * (TN + 2) * DBL_EPSILON * m;
+    }
     return f;
 }
 
