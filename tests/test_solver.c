@@ -667,6 +667,42 @@ static void test_grazing_set(void **state)
     assert_true(paper_missed > shallow / 2);
 }
 
+/* ---- the Taylor-model fast path does the work ----
+ * Work counts, not times: on launches from the surface at gamma/gamma_F =
+ * 1.047 (A* = 12.9) the fast path needs ~3 gap evaluations per search
+ * (measured 3.2 at tol 1e-10); the cubic-bound steps alone needed 10-12.
+ * More than 5 on average means the fast path silently falls back.  The
+ * contacts must still be the reference's (the grazing set checks misses). */
+static void test_fast_path_work(void **state)
+{
+    (void)state;
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(r, 4242);
+    dl_model m;
+    model_ratio(&m, 1.047, 1e-10);
+    const int n = 2000;
+    long work = 0, hits = 0;
+    for (int i = 0; i < n; i++) {
+        dl_launch L;
+        L.T = dl_time_make(gsl_rng_uniform(r));
+        L.x = gsl_rng_uniform(r);
+        L.vx = gsl_rng_uniform(r) - 0.5;
+        dl_surf sf;
+        dl_surface(&m, L.T.frac, L.x, &sf);
+        L.y = sf.psi + m.R;
+        L.vy = sf.psi_T + sf.psi_x * L.vx + 1.0 + 59.0 * gsl_rng_uniform(r);
+        double t;
+        const double depth = dl_certified_depth(&m, &L);
+        hits += dl_certified_contact(&m, &L, 0.0, 4.0, depth, 1e-10, &t, &work) == DL_CONTACT_HIT;
+    }
+    gsl_rng_free(r);
+    if (getenv("VERBOSE_SOLVER"))
+        fprintf(stderr, "fast path: %.2f evaluations per search, %ld of %d hit\n",
+                (double)work / n, hits, n);
+    assert_true(hits > n * 9 / 10);
+    assert_true((double)work / n <= 5.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -679,6 +715,7 @@ int main(void)
         cmocka_unit_test(test_random_states),
         cmocka_unit_test(test_depth_scaling),
         cmocka_unit_test(test_grazing_set),
+        cmocka_unit_test(test_fast_path_work),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
