@@ -352,6 +352,10 @@ typedef struct crossing {
     /* [env_lo, env_hi]: where F > -depth is known without evaluating it
      * (the parabola above every surface point); empty when env_lo >= env_hi */
     double env_lo, env_hi;
+    /* the computed F near a start on the surface is trusted above
+     * hop[0] t + hop[1] t^2 + hop[2] t^3 + hop[3] t^4 (its rounding there);
+     * all 0: above 0 */
+    double hop[4];
 } crossing;
 
 /* First s in (0, S] where H + d s + c s^2/2 = 0 (H > 0), or S if none. */
@@ -888,12 +892,23 @@ static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_fro
                 }
                 if (!tm_bracket(&tm, c, lo, hi)) {
                     /* no single root shown in [lo, hi]: only [a, a + lo]
-                     * is certified; go on from there */
-                    a += lo;
-                    c->fn(P, a, o, cs);
+                     * is certified; go on from there (or, below the
+                     * surface there already, refine the certified
+                     * bracket) */
+                    const double Fa = o[0];
+                    c->fn(P, a + lo, ob, csb);
                     ++*work;
-                    if (!isfinite(o[0]) || !isfinite(o[1]) || !isfinite(o[2]))
+                    if (!isfinite(ob[0]) || !isfinite(ob[1]) || !isfinite(ob[2]))
                         return DL_CONTACT_FAILED;
+                    if (ob[0] <= 0.0 && Fa > 0.0) {
+                        v = refine(P, c, a, a + lo, Fa, ob[0], t_hit, work);
+                        if (v != DL_CONTACT_HIT)
+                            return v;
+                        goto hit;
+                    }
+                    a += lo;
+                    memcpy(o, ob, sizeof o);
+                    memcpy(cs, csb, sizeof cs);
                     continue;
                 }
                 tm_build(P, c, ob, csb, &tb);
@@ -977,24 +992,31 @@ static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_fro
              * once.  Away from it: a hop, however short, is a flight; its
              * highest point is near the apex w0/a0 of the local parabola,
              * then halvings (the gap ~ w0 t is positive for small t). */
-            const int into = o[1] < 0.0 ||
-                             (o[1] == 0.0 && (o[2] < 0.0 || (o[2] == 0.0 && !(o[3] > 0.0))));
+            /* A rate within its rounding (|vy - dPsi/dt|, a few hundred
+             * ulps of the terms) says nothing: the curvature decides. */
+            const double w0 = fabs(o[1]) <= 8.0 * c->hop[0] ? 0.0 : o[1];
+            const int into = w0 < 0.0 ||
+                             (w0 == 0.0 && (o[2] < 0.0 || (o[2] == 0.0 && !(o[3] > 0.0))));
             if (into) {
                 *t_hit = a;
                 goto hit;
             }
-            if (o[1] > 0.0 && o[2] < 0.0 && -o[1] / o[2] < s)
-                s = -o[1] / o[2];
+            if (w0 > 0.0 && o[2] < 0.0 && -w0 / o[2] < s)
+                s = -w0 / o[2];
             b = a + s;
             c->fn(P, b, ob, csb);
             ++*work;
-            for (int j = 0; j < 64 && !(ob[0] > 0.0) && a + 0.5 * s > a; j++) {
+            /* a hop counts once the computed F is above its own rounding
+             * there (a touch of the surface computes as +1e-33 Y) */
+#define HOP_RND(t) ((t) * (c->hop[0] + (t) * (c->hop[1] + (t) * (c->hop[2] + (t) * c->hop[3]))))
+            for (int j = 0; j < 64 && !(ob[0] > HOP_RND(s)) && a + 0.5 * s > a; j++) {
                 s *= 0.5;
                 b = a + s;
                 c->fn(P, b, ob, csb);
                 ++*work;
             }
-            if (!(ob[0] > 0.0)) {
+            if (!(ob[0] > HOP_RND(s))) {
+#undef HOP_RND
                 /* the rise stays below the gap's rounding: the droplet
                  * cannot be told apart from the surface (the event loop
                  * makes this a stick) */
@@ -1076,7 +1098,13 @@ static dl_verdict flight_contact(const cpath *P, double t_from, double t_end, do
                         .depth = depth,
                         .tol = tol,
                         .env_lo = 0.0,
-                        .env_hi = 0.0};
+                        .env_hi = 0.0,
+                        /* the near-launch form's rounding: ~eps per term of
+                         * d0 + w0 t - a0 t^2/2 - sum a (c0 c2(u) - s0 s1(u)) */
+                        .hop = {8.0 * DBL_EPSILON * (fabs(P->vy) + P->wmax * P->M[0]),
+                                8.0 * DBL_EPSILON * 0.5 * (P->G + P->M[2]),
+                                8.0 * DBL_EPSILON * P->M[3] / 6.0,
+                                8.0 * DBL_EPSILON * P->M[4] / 24.0}};
     /* Where the parabola y_R + vy t - G t^2/2 stays above M0 = sum of the
      * amplitudes >= Psi, the gap is positive whatever the phases: the roots
      * of the parabola at M0, each endpoint checked (the parabola is concave,
@@ -1255,6 +1283,16 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
         return cert_failed(s, "contact search", v, err);
     const double w_in = -o[1]; /* approach rate, Y/T_F (> 0 for an approach) */
     const int first = s->phase == DL_PHASE_FIRST;
+    /* the approach rate's own rounding (vy - G t - dPsi/dt along the path) */
+    const double w_rnd = 8.0 * DBL_EPSILON * (fabs(P.vy) + P.G * t_hit + P.wmax * P.M[0]);
+    if (!first && !(w_in > w_rnd) && o[0] > -depth) {
+        /* A contact without a resolvable approach (a touch after a
+         * tangential lift-off: the surface's deceleration equal to G, the
+         * gap concave): the collision law would see a normal speed of 0.
+         * The droplet rides on. */
+        stick_event(s, t_hit, s->cur.x + s->cur.vx * t_hit, 0, ev);
+        return DL_OK;
+    }
     if (!(t_hit > s->t_from) && !(w_in > 0.0) && o[0] > -depth) {
         /* A contact at the launch itself, on the surface, without an
          * approach: no flight can be resolved (the law would hand back the

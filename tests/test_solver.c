@@ -703,6 +703,78 @@ static void test_fast_path_work(void **state)
     assert_true((double)work / n <= 5.0);
 }
 
+/* ---- cases from the review of the fast path ---- */
+
+/* The first sign change of dl_gap on a grid of step h from 0 (a reference
+ * sharing no code with the solver's search), or -1. */
+static double first_sign_change(const dl_model *m, const dl_launch *L, double h, double t_max)
+{
+    double prev = dl_gap(m, L, 0.0);
+    for (double t = h; t <= t_max; t += h) {
+        const double g = dl_gap(m, L, t);
+        if (prev > 0.0 && g <= 0.0)
+            return t;
+        prev = g;
+    }
+    return -1.0;
+}
+
+static void test_review_cases(void **state)
+{
+    (void)state;
+    /* (1) The bath accelerating at exactly g (gamma* = 1, A* = 0): G +
+     * Psi'' touches 0 once a bath period without going below, the gap after
+     * such a "lift-off" is concave and its computed value +1e-33 Y.  That
+     * once became a hop and a landing with zero normal speed, a "Weber
+     * number 0" error; the droplet must ride on instead. */
+    {
+        dl_params p;
+        dl_err err;
+        dl_params_default(&p);
+        p.threshold_g = 1.0;
+        p.gamma_ratio = 1.0;
+        dl_model m;
+        assert_int_equal(dl_model_init(&m, &p, &err), DL_OK);
+        assert_true(m.A == 0.0 && fabs(m.gamma - 1.0) < 1e-15);
+        dl_sim s;
+        dl_event ev;
+        dl_sim_start(&s, &m, &dl_solver_certified, 0.37, dl_time_make(0.0));
+        dl_status st;
+        while ((st = dl_sim_next(&s, &ev, &err)) == DL_OK && dl_time_to_double(ev.state.T) < 80.0)
+            ;
+        if (st != DL_OK)
+            fail_msg("gamma* = 1: %s", err.msg);
+    }
+    /* (2) Launches on the surface whose computed rate into it (-6.5e-13 and
+     * -3.6e-15 Y/T_F) is rounding: the gap first rises (to 3.5e-12 Y),
+     * then its first root at 3.78e-5 (1.05e-4) T_F starts a real contact.
+     * They were once reported at t = 0. */
+    {
+        static const double cases[2][7] = {
+            {10.451834679348394, 4.4574893182679078, 0.21477342808107289, -0.023876898922026157,
+             9.923217081403152, -1.3309094691649079, -10.479687542023228},
+            {3.8049988064449281, 4.3516139568435026, 0.77784307322831903, 2.3984254114329815,
+             10.066867122008468, -1.6823490262031555, 19.592120695022771}};
+        for (int i = 0; i < 2; i++) {
+            dl_model m;
+            model_ratio(&m, 1.047, 1e-6);
+            m.A = cases[i][0];
+            m.gamma = cases[i][1];
+            dl_launch L = {dl_time_make(cases[i][2]), cases[i][3], cases[i][4], cases[i][5],
+                           cases[i][6]};
+            const double h = 5e-8; /* the grid: its step bounds the reference's error */
+            const double t_ref = first_sign_change(&m, &L, h, 2e-3);
+            assert_true(t_ref > 1e-5);
+            const double dr = dl_certified_depth(&m, &L), depth = dr > 1e-6 ? dr : 1e-6;
+            double t;
+            assert_int_equal(dl_certified_contact(&m, &L, 0.0, 4.0, depth, 1e-6, &t, NULL),
+                             DL_CONTACT_HIT);
+            ASSERT_CLOSE("first root after a launch within rounding of the surface", t_ref, t,
+                         1e-6 + h);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -716,6 +788,7 @@ int main(void)
         cmocka_unit_test(test_depth_scaling),
         cmocka_unit_test(test_grazing_set),
         cmocka_unit_test(test_fast_path_work),
+        cmocka_unit_test(test_review_cases),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
