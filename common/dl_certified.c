@@ -150,7 +150,7 @@ static void path_speed(const dl_model *m, double vx, cpath *P)
 static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const cpath *same_x)
 {
     const double tau = L->T.frac;
-    const double xr = L->x - floor(L->x);
+    const double xr = L->x - dl_floor(L->x);
     if (same_x && same_x->vx == L->vx)
         memcpy(P, same_x, sizeof *P); /* the speed part; the rest is set below */
     else

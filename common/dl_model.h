@@ -71,6 +71,17 @@ typedef struct dl_surf {
 void dl_surface(const dl_model *m, double tau, double x, dl_surf *out);
 /* The same with sin and cos of 2 pi x given (a point visited repeatedly). */
 void dl_surface_at_x(const dl_model *m, double tau, double sx, double cx, dl_surf *out);
+/* floor(u) by a conversion: inline on every target, unlike floor() without
+ * SSE4.1 (a library call there, a third of the cost of setting up a path);
+ * beyond 2^52 u is an integer already, and NaN and infinities pass through. */
+static inline double dl_floor(double u)
+{
+    if (!(fabs(u) < 4503599627370496.0))
+        return u;
+    const double fl = (double)(long long)u;
+    return fl > u ? fl - 1.0 : fl;
+}
+
 /* sin and cos of 2 pi u, u in turns: reduced to the nearest quarter turn
  * (exactly: the remainder is representable), so that the argument given to
  * sin/cos is at most pi/4 and multiples of a quarter turn give exact zeros
@@ -83,15 +94,8 @@ static inline void dl_sincos_turns(double u, double *s, double *c)
         return;
     }
     /* floor and the nearest quarter by conversions (inline on every target,
-     * unlike floor() and nearbyint() without SSE4.1); beyond 2^52 u is an
-     * integer */
-    double fl = u;
-    if (fabs(u) < 4503599627370496.0) {
-        fl = (double)(long long)u;
-        if (fl > u)
-            fl -= 1.0;
-    }
-    const double r = u - fl;
+     * unlike floor() and nearbyint() without SSE4.1) */
+    const double r = u - dl_floor(u);
     const int q = (int)(4.0 * r + 0.5);
     const double a = 2.0 * M_PI * (r - 0.25 * (double)q);
     const double sa = sin(a), ca = cos(a);
