@@ -401,6 +401,41 @@ static void trajectories(const setting *s, long n, result *res)
     res->traj_per_s = (double)n / wall;
 }
 
+/* The yardstick comparison timed in rounds that alternate paper dt = 1e-3
+ * and every certified setting (search loop and trajectories), each keeping
+ * its fastest: on a shared machine the load drifts over a run, and two
+ * settings timed minutes apart would carry different loads. */
+#define PAIRED_ROUNDS 5
+static void paired_timing(const dl_model *m0, const sample *xs, size_t n, long n_traj,
+                          result *res)
+{
+    double *ts = malloc(n * sizeof *ts);
+    if (!ts)
+        return;
+    for (int round = 0; round < PAIRED_ROUNDS; round++) {
+        for (size_t i = 0; i < NSET; i++) {
+            if (!settings[i].certified && i != PAPER_DT3)
+                continue;
+            dl_model m = *m0;
+            long work = 0;
+            const double t0 = bench_now_s();
+            for (size_t k = 0; k < n; k++)
+                search(&settings[i], &m, &xs[k], &ts[k], &work);
+            const double ns = 1e9 * (bench_now_s() - t0) / (double)n;
+            if (ns < res[i].ns_search)
+                res[i].ns_search = ns;
+            result tr = res[i];
+            trajectories(&settings[i], n_traj, &tr);
+            if (tr.ns_impact < res[i].ns_impact) {
+                res[i].ns_impact = tr.ns_impact;
+                res[i].ns_TF = tr.ns_TF;
+                res[i].traj_per_s = tr.traj_per_s;
+            }
+        }
+    }
+    free(ts);
+}
+
 /* (b): one ensemble at gamma/gamma_F = 1.047 for a setting. */
 static void ensemble(const setting *s, size_t n_starts, double T_max, long boot, result *res)
 {
@@ -772,6 +807,7 @@ static int run(const bench_opts *o)
         ensemble(&settings[i], n_starts, T_ens, boot, &res[i]);
         cli_progress_update(&pg, (double)(i + 3));
     }
+    paired_timing(&m, rand_s, n_rand, o->quick ? 5 : 20, res);
     cli_progress_end(&pg);
     if (o->json)
         json(res, n_rand, ng, ref_fail, n_starts, T_ens);
