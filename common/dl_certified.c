@@ -591,6 +591,32 @@ static double root9(double x)
     return p2 * P2_9[r] * (1.0 + f * (1.0 / 9.0));
 }
 
+/* x^(1/8) the same way (x > 0 finite, not subnormal), within 3 %. */
+static double root8(double x)
+{
+    static const double P2_8[8] = {1.0,
+                                   1.090507732665258,
+                                   1.189207115002721,
+                                   1.296839554651010,
+                                   1.414213562373095,
+                                   1.542210825407941,
+                                   1.681792830507429,
+                                   1.834008086409342};
+    uint64_t bits;
+    memcpy(&bits, &x, sizeof bits);
+    const int e = (int)((bits >> 52) & 0x7ff) - 1023;
+    const double f = (double)(bits & 0xfffffffffffffULL) * 0x1p-52;
+    int k = e / 8, r = e % 8;
+    if (r < 0) {
+        r += 8;
+        k -= 1;
+    }
+    const uint64_t pk = (uint64_t)(k + 1023) << 52;
+    double p2;
+    memcpy(&p2, &pk, sizeof p2);
+    return p2 * P2_8[r] * (1.0 + f * 0.125);
+}
+
 static inline double pow_tn1(double u) /* |u|^(TN+1) = |u|^9 */
 {
     const double v = fabs(u), v2 = v * v, v4 = v2 * v2;
@@ -693,7 +719,7 @@ static tm_action tm_try(const tmodel *tm, const crossing *c, double s_cap, doubl
     double s = rho > 0.0 && q / rho < 1.0 ? root9(q / rho) : 1.0;
     if (a0 <= 0.0 && a1 > 0.0 && rho > 0.0) {
         /* rho u^9 = a1 u / 4: the remainder a quarter of the rise */
-        const double s1 = sqrt(sqrt(sqrt(0.25 * a1 / rho)));
+        const double s1 = root8(0.25 * a1 / rho);
         if (s1 > s)
             s = s1;
     }
