@@ -33,6 +33,13 @@ CFLAGS_ALL = -std=c11 -D_DEFAULT_SOURCE $(OPT) -ffp-contract=off -fno-math-errno
              $(shell pkg-config --cflags $(PKGS) 2>/dev/null) $(CFLAGS)
 LDLIBS_ALL = $(SAN) -fopenmp $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lcsv -lm $(LDLIBS)
 
+# The certified contact search runs its Taylor models in small fixed loops
+# that -O3 unrolls: 3-5 % off its cost (bench --suite solver).  IEEE
+# semantics are kept (no reassociation without fast-math): the events are
+# bit-identical to -O2.  Empty for the sanitizer build.
+HOT_OPT ?= -O3
+$(BUILD)/common/dl_certified.o: CFLAGS_ALL += $(HOT_OPT)
+
 COMMON_SRC := $(wildcard common/*.c)
 HOST_SRC := $(wildcard host/*.c)
 FWCORE_SRC := $(wildcard firmware/core/*.c)
@@ -133,7 +140,7 @@ stl: deps
 
 # The suite again, built with AddressSanitizer and UBSan in its own tree.
 sanitize: deps
-	@$(MAKE) --no-print-directory BUILD=build-san OPT='-O1 -g' \
+	@$(MAKE) --no-print-directory BUILD=build-san OPT='-O1 -g' HOT_OPT= \
 	    SAN='-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all -fno-omit-frame-pointer' all
 	@BUILD=build-san DROPLAB_SANITIZED=1 tests/run.sh
 
