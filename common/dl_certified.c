@@ -567,54 +567,41 @@ static inline double tm_eval(const tmodel *tm, double u, double *d1, double *rnd
     return f;
 }
 
-/* x^(1/9) to a few per cent (x > 0 finite, not subnormal): a window size,
- * not a bound, so the binary exponent does instead of pow(). */
+/* x^(1/n) to a few per cent (x > 0 finite, not subnormal), p2n[r] =
+ * 2^(r/n): window sizes, not bounds, so the binary exponent does instead of
+ * pow(): x = 2^e (1 + f) from the representation (IEEE binary64), x^(1/n) =
+ * 2^(e/n) (1 + f)^(1/n) ~ 2^(e/n) (1 + f/n), within 3 % for n >= 8. */
+static double root_n(double x, int n, const double *p2n)
+{
+    uint64_t bits;
+    memcpy(&bits, &x, sizeof bits);
+    const int e = (int)((bits >> 52) & 0x7ff) - 1023;
+    const double f = (double)(bits & 0xfffffffffffffULL) * 0x1p-52;
+    int k = e / n, r = e % n;
+    if (r < 0) {
+        r += n;
+        k -= 1;
+    }
+    const uint64_t pk = (uint64_t)(k + 1023) << 52;
+    double p2;
+    memcpy(&p2, &pk, sizeof p2);
+    return p2 * p2n[r] * (1.0 + f / (double)n);
+}
+
 static double root9(double x)
 {
     static const double P2_9[9] = {1.0, 1.080059738892306, 1.166529039576117,
                                    1.259921049894873, 1.360790000174377, 1.469734492275599,
                                    1.587401051968199, 1.714487965706146, 1.851749424574581};
-    /* x = 2^e (1 + f) from the representation (IEEE binary64), x^(1/9) =
-     * 2^(e/9) (1 + f)^(1/9) ~ 2^(e/9) (1 + f/9): within 3 % */
-    uint64_t bits;
-    memcpy(&bits, &x, sizeof bits);
-    const int e = (int)((bits >> 52) & 0x7ff) - 1023;
-    const double f = (double)(bits & 0xfffffffffffffULL) * 0x1p-52;
-    int k = e / 9, r = e % 9;
-    if (r < 0) {
-        r += 9;
-        k -= 1;
-    }
-    const uint64_t pk = (uint64_t)(k + 1023) << 52;
-    double p2;
-    memcpy(&p2, &pk, sizeof p2);
-    return p2 * P2_9[r] * (1.0 + f * (1.0 / 9.0));
+    return root_n(x, 9, P2_9);
 }
 
-/* x^(1/8) the same way (x > 0 finite, not subnormal), within 3 %. */
 static double root8(double x)
 {
-    static const double P2_8[8] = {1.0,
-                                   1.090507732665258,
-                                   1.189207115002721,
-                                   1.296839554651010,
-                                   1.414213562373095,
-                                   1.542210825407941,
-                                   1.681792830507429,
-                                   1.834008086409342};
-    uint64_t bits;
-    memcpy(&bits, &x, sizeof bits);
-    const int e = (int)((bits >> 52) & 0x7ff) - 1023;
-    const double f = (double)(bits & 0xfffffffffffffULL) * 0x1p-52;
-    int k = e / 8, r = e % 8;
-    if (r < 0) {
-        r += 8;
-        k -= 1;
-    }
-    const uint64_t pk = (uint64_t)(k + 1023) << 52;
-    double p2;
-    memcpy(&p2, &pk, sizeof p2);
-    return p2 * P2_8[r] * (1.0 + f * 0.125);
+    static const double P2_8[8] = {1.0, 1.090507732665258, 1.189207115002721,
+                                   1.296839554651010, 1.414213562373095, 1.542210825407941,
+                                   1.681792830507429, 1.834008086409342};
+    return root_n(x, 8, P2_8);
 }
 
 static inline double pow_tn1(double u) /* |u|^(TN+1) = |u|^9 */
