@@ -6,16 +6,30 @@
  *     Psi(t) = A/2 cos 2pi(p1 + (1+vx) t) + A/2 cos 2pi(p2 + (1-vx) t)
  *            + gamma cos 2pi(p3 + 2 t),
  * p1 = tau + x, p2 = tau - x, p3 = 2 tau - phi, so the k-th time derivative
- * of Psi is bounded by M_k = sum amp_i |w_i|^k.  From a point a the gap h
- * obeys h'' >= h''(a) - M_3 S on [a, a + S] (and h'' >= -G - M_2 anywhere),
- * so the quadratic lower bound h(a) + h'(a) s + c s^2/2 certifies h > -depth
- * up to its first crossing of -depth: the step.  The cubic bound with
- * h''' >= h'''(a) - M_4 S is valid too, and the longer of the two steps is
- * taken (it matters near tangencies, where h'' ~ 0).  A step that lands on
- * h <= 0 brackets the contact, which a safeguarded Newton iteration refines
- * (Newton steps inside the bracket, bisection otherwise).  Steps grow
- * geometrically away from a tangency, so a droplet leaving the surface
- * tangentially costs O(log) steps, not a crawl. */
+ * of Psi is bounded by M_k = sum amp_i |w_i|^k, and at any evaluated point
+ * every derivative of the gap is known in closed form.
+ *
+ * The search (first_crossing) certifies "gap > -depth" over intervals:
+ *  - the fast path (tm_try): the degree-8 Taylor model of the gap at the
+ *    point with its rigorous remainder M_9 |u|^9 / 9!; the lower bound is a
+ *    polynomial whose Bernstein coefficients on [0, s] bound it (all above
+ *    the margin: certified); approaching, Newton on the model predicts the
+ *    root, the model brackets it (a single root: F decreasing), and one
+ *    exact evaluation there (the probe) finishes it with its cubic and a
+ *    fourth-derivative bound.  Typically 2-3 evaluations a flight;
+ *  - where the parabola stays above every surface point (the envelope), no
+ *    evaluation at all;
+ *  - the fallback, whenever a certificate above does not go through: from a
+ *    point a, h'' >= h''(a) - M_3 S on [a, a + S] (and h'' >= -G - M_2), so
+ *    the quadratic lower bound certifies h > -depth up to its first
+ *    crossing of -depth: the step; the cubic bound with h''' >= h'''(a) -
+ *    M_4 S too, the longer taken.  A step that lands on h <= 0 brackets the
+ *    contact, refined by safeguarded Newton (bisection otherwise).
+ * Near the launch the gap is evaluated as its Taylor polynomial plus the
+ * sinusoids' remainders, so a tangential lift-off (gap ~ t^3) keeps its
+ * digits and its sign.  Root certificates are exact for the computed gap;
+ * against the true one they carry its rounding (~1e-14 Y over the slope),
+ * which the declared depth covers. */
 #include "dl_sim.h"
 
 #include <float.h>

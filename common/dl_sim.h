@@ -61,10 +61,11 @@ extern const dl_solver dl_solver_paper;
  * larger: 2 eps (|y - R*| + |vy| t_end + G t_end^2/2 + M0 (1 + 2 pi (1 + |f|
  * t_end))), M0 the sum of the sinusoids' amplitudes, |f| the largest of their
  * frequencies 1 +- vx, 2 along the path; a launch for which that exceeds 1e-3 Y
- * is refused with DL_ENUMERIC), from a bound on the gap's third derivative along the path (the
- * flight is a parabola, the surface three sinusoids along it), refined by a
- * safeguarded Newton iteration that keeps the root bracketed to m->solver_tol
- * in time.  Its event loop replaces shadowing by analytic sticking: a settling
+ * is refused with DL_ENUMERIC), from Taylor models of the gap with rigorous
+ * remainders (the flight is a parabola, the surface three sinusoids along it;
+ * Bernstein bounds certify the intervals, a bracketed root is refined to
+ * m->solver_tol in time) and, where those do not go through, steps from
+ * bounds on its third and fourth derivatives.  Its event loop replaces shadowing by analytic sticking: a settling
  * sequence of impacts is summed as a geometric series, the droplet then rides
  * the surface and lifts off when G + d2Psi/dT2 along its path turns negative.
  * The summed bounces scale the tangential velocity relative to the surface by
