@@ -7,6 +7,9 @@
 
 #include "bench.h"
 #include "commands.h"
+#include "stats_cli.h"
+
+#include <errno.h>
 
 static const bench_suite *const suites[] = {
     &bench_core,
@@ -61,6 +64,10 @@ static int run(int argc, char **argv)
     if (optind < argc) {
         cli_error("bench", "unexpected argument '%s'", argv[optind]);
         return 2;
+    }
+    if (o.out && st_mkdir_p(o.out) != 0) {
+        cli_error("bench", "--out %s: cannot create the folder: %s", o.out, strerror(errno));
+        return 1;
     }
     int found = 0, rc = 0;
     for (int i = 0; suites[i]; i++) {

@@ -227,7 +227,7 @@ int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0, d
 
 /* ---- output folder ------------------------------------------------------- */
 
-static int mkdir_p(const char *path)
+int st_mkdir_p(const char *path)
 {
     char buf[1024];
     snprintf(buf, sizeof buf, "%s", path);
@@ -301,7 +301,7 @@ int outdir_open(outdir *d, const char *cmd, const char *path)
     snprintf(d->final, sizeof d->final, "%s", path);
     struct stat sb;
     d->created = stat(path, &sb) != 0;
-    if (mkdir_p(path) != 0 || stat(path, &sb) != 0 || !S_ISDIR(sb.st_mode)) {
+    if (st_mkdir_p(path) != 0 || stat(path, &sb) != 0 || !S_ISDIR(sb.st_mode)) {
         cli_error(cmd, "--out %s: cannot create the folder: %s", path,
                   errno ? strerror(errno) : "not a folder");
         return 1;

@@ -35,6 +35,8 @@ typedef struct st_opts {
 /* Parses the shared options (the usage text lists them). Returns 0 to go
  * on, 1 after --help (exit 0), 2 on bad input (message printed). */
 int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **argv);
+/* mkdir -p: 0, or -1 with errno. */
+int st_mkdir_p(const char *path);
 
 
 
