@@ -79,13 +79,9 @@ typedef struct cpath {
 /* cos and sin of the three phases at t after the launch, from two sincos:
  * 2 pi (tau + t) +- 2 pi (x + vx t) and the double angle 2 (2 pi (tau + t))
  * - 2 pi phi*, each of the combinations a few ulps. */
-static void path_trig(const cpath *P, double t, double cs[6])
+/* The three phases from sin, cos of 2 pi (tau + t) and of 2 pi (x + vx t). */
+static void phases(const cpath *P, double sa, double ca, double sb, double cb, double cs[6])
 {
-    double sa, ca, sb = P->sx0, cb = P->cx0;
-    dl_sincos_turns(P->tau + t, &sa, &ca);
-    /* at the launch, and at rest in x (riding, after a lift-off): kept */
-    if (P->amp[0] != 0.0 && P->vx != 0.0 && t != 0.0)
-        dl_sincos_turns(P->xr + P->vx * t, &sb, &cb);
     cs[0] = ca * cb - sa * sb;
     cs[1] = sa * cb + ca * sb;
     cs[2] = ca * cb + sa * sb;
@@ -93,6 +89,16 @@ static void path_trig(const cpath *P, double t, double cs[6])
     const double c4 = ca * ca - sa * sa, s4 = 2.0 * sa * ca;
     cs[4] = c4 * P->cphi + s4 * P->sphi;
     cs[5] = s4 * P->cphi - c4 * P->sphi;
+}
+
+static void path_trig(const cpath *P, double t, double cs[6])
+{
+    double sa, ca, sb = P->sx0, cb = P->cx0;
+    dl_sincos_turns(P->tau + t, &sa, &ca);
+    /* at the launch, and at rest in x (riding, after a lift-off): kept */
+    if (P->amp[0] != 0.0 && P->vx != 0.0 && t != 0.0)
+        dl_sincos_turns(P->xr + P->vx * t, &sb, &cb);
+    phases(P, sa, ca, sb, cb, cs);
 }
 
 /* The parts of the path data that depend on the launch height and vertical
@@ -160,8 +166,11 @@ static void path_speed(const dl_model *m, double vx, cpath *P)
 }
 
 /* same_x (may be NULL): the path data of a launch at the same x, whose sin
- * and cos of 2 pi x are taken over (and, at the same vx, its speed part). */
-static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const cpath *same_x)
+ * and cos of 2 pi x are taken over (and, at the same vx, its speed part);
+ * sc (may be NULL): sin, cos of 2 pi tau and of 2 pi x of the launch, known
+ * already (from the impact law at this contact). */
+static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const cpath *same_x,
+                        const double *sc)
 {
     const double tau = L->T.frac;
     const double xr = L->x - dl_floor(L->x);
@@ -175,14 +184,22 @@ static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const c
     P->sphi = m->sin_phi;
     P->sx0 = 0.0;
     P->cx0 = 1.0;
-    if (same_x) {
-        P->sx0 = same_x->sx0;
-        P->cx0 = same_x->cx0;
-    } else if (P->amp[0] != 0.0) {
-        dl_sincos_turns(xr, &P->sx0, &P->cx0);
-    }
     double cs[6];
-    path_trig(P, 0.0, cs);
+    if (sc) {
+        if (P->amp[0] != 0.0) {
+            P->sx0 = sc[2];
+            P->cx0 = sc[3];
+        }
+        phases(P, sc[0], sc[1], P->sx0, P->cx0, cs);
+    } else {
+        if (same_x) {
+            P->sx0 = same_x->sx0;
+            P->cx0 = same_x->cx0;
+        } else if (P->amp[0] != 0.0) {
+            dl_sincos_turns(xr, &P->sx0, &P->cx0);
+        }
+        path_trig(P, 0.0, cs);
+    }
     double psi0 = 0.0, psi1 = 0.0, psi2 = 0.0;
     for (int i = 0; i < 3; i++) {
         const double w = P->w[i], a = P->amp[i];
@@ -200,7 +217,7 @@ static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const c
 
 static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
 {
-    path_init_x(m, L, P, NULL);
+    path_init_x(m, L, P, NULL, NULL);
 }
 
 _Static_assert(sizeof(cpath) <= DL_CERT_PATH_BYTES, "dl_sim's cert_path is too small");
@@ -1191,7 +1208,7 @@ static dl_launch on_surface(const dl_model *m, const dl_launch *L, const cpath *
     n.T = dl_time_add(L->T, t);
     n.x = L->x + L->vx * t;
     /* riding at rest in x (vx = 0): x, so its phase, is unchanged */
-    path_init_x(m, &n, P, L->vx == 0.0 ? PL : NULL);
+    path_init_x(m, &n, P, L->vx == 0.0 ? PL : NULL, NULL);
     n.y = P->psi0 + m->R;
     n.vy = P->psi1;
     path_motion(m, &n, P); /* now the path data of n itself */
@@ -1351,7 +1368,7 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
      * moves vertically only), from x advanced by the series
      * sum vx t0 (e e_T)^k = vx t0 / (1 - e e_T).  e_T = 1 keeps v_x. */
     cpath Q;
-    path_init(m, &s->cur, &Q);
+    path_init_x(m, &s->cur, &Q, NULL, imp.sc); /* the law's phases at this contact */
     keep_path(s, &Q);
     const double w_out = Q.w0;
     if (!(w_out > 0.0)) {

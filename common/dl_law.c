@@ -21,7 +21,7 @@ static dl_status impact_classic(const dl_model *m, const dl_launch *L, double t_
     dl_flight(m, L, t_star, &in);
     const double xi = in.x;
     dl_surf s;
-    dl_surface(m, tau, xi, &s);
+    dl_surface_sc(m, tau, xi, &s, out->sc);
     const double vy_in = in.vy;
     /* physical units, mm/s: droplet velocity V, surface-point velocity
      * (0, Uy), slope k of the surface in mm/mm */

@@ -63,13 +63,23 @@ static inline void surface_core(const dl_model *m, double s1, double c1, double 
     out->psi_T = -TWO_PI * m->A * s1 * cx - 2.0 * TWO_PI * m->gamma * s2;
 }
 
-void dl_surface(const dl_model *m, double tau, double x, dl_surf *out)
+void dl_surface_sc(const dl_model *m, double tau, double x, dl_surf *out, double sc[4])
 {
     double c1, s1, cx = 1.0, sx = 0.0;
     dl_sincos_turns(tau, &s1, &c1);
     if (m->A != 0.0)
         dl_sincos_turns(x, &sx, &cx);
     surface_core(m, s1, c1, sx, cx, out);
+    sc[0] = s1;
+    sc[1] = c1;
+    sc[2] = sx;
+    sc[3] = cx;
+}
+
+void dl_surface(const dl_model *m, double tau, double x, dl_surf *out)
+{
+    double sc[4];
+    dl_surface_sc(m, tau, x, out, sc);
 }
 
 void dl_surface_at_x(const dl_model *m, double tau, double sx, double cx, dl_surf *out)
@@ -274,7 +284,7 @@ dl_status dl_impact_paper(const dl_model *m, const dl_launch *L, double t_star,
     dl_flight(m, L, t_star, &in);
     const double xi = in.x;
     dl_surf s;
-    dl_surface(m, tau, xi, &s);
+    dl_surface_sc(m, tau, xi, &s, out->sc);
     const double vy_in = in.vy;                   /* dimensionless */
     const double Vx = in.vx * m->vx_unit;         /* mm/s */
     const double Vy = vy_in * m->vy_unit;

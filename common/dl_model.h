@@ -69,6 +69,9 @@ typedef struct dl_surf {
 } dl_surf;
 
 void dl_surface(const dl_model *m, double tau, double x, dl_surf *out);
+/* The same, also giving sin, cos of 2 pi tau and of 2 pi x (0, 1 when A* =
+ * 0) in sc. */
+void dl_surface_sc(const dl_model *m, double tau, double x, dl_surf *out, double sc[4]);
 /* The same with sin and cos of 2 pi x given (a point visited repeatedly). */
 void dl_surface_at_x(const dl_model *m, double tau, double sx, double cx, dl_surf *out);
 /* floor(u) by a conversion: inline on every target, unlike floor() without
@@ -249,6 +252,9 @@ typedef struct dl_impact {
     double u_n, u_t; /* normal and tangential speed relative to the surface, mm/s */
     double psidot;   /* rate of the surface along the path, Y/T_F */
     int shadow;      /* the droplet starts shadowing the surface */
+    /* sin, cos of 2 pi tau and of 2 pi x at the contact (0, 1 for x on a
+     * flat bath), as the law evaluated them: the new launch's phases */
+    double sc[4];
 } dl_impact;
 
 /* The author's impact law at time t_star after launch L.  `first` selects
