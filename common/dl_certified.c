@@ -1182,6 +1182,10 @@ dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_
                                 long *work)
 {
     long dummy = 0;
+    /* the bounds assume the drag-free parabola and the vertical offset R*
+     * (dl_sim_next refuses those variants with the certified solver too) */
+    if (m->drag != 0.0 || m->normal_offset)
+        return DL_CONTACT_FAILED;
     cpath P;
     path_init(m, L, &P);
     const double r = path_rounding(&P, t_from + window);

@@ -84,7 +84,8 @@ extern const dl_solver dl_solver_certified;
  * raised to the gap's rounding of dl_certified_depth when that is larger)
  * skipped, refined to `tol` (T_F).  *work counts gap evaluations (may be
  * NULL).  A launch already deeper than `depth` below the surface is a hit at
- * t_from. */
+ * t_from.  DL_CONTACT_FAILED for a model with drag or the normal radius
+ * offset (its bounds assume neither). */
 dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_from,
                                 double window, double depth, double tol, double *t_hit,
                                 long *work);

@@ -773,6 +773,24 @@ static void test_review_cases(void **state)
                          1e-6 + h);
         }
     }
+    /* (3) The search's bounds assume the drag-free parabola and the
+     * vertical offset: with either variant it refuses rather than answer. */
+    {
+        dl_model m;
+        model_ratio(&m, 1.047, 1e-10);
+        dl_launch L = {dl_time_make(0.25), 0.3, 2.0 + m.R + m.A + m.gamma, 0.1, 5.0};
+        double t;
+        m.drag = 0.0278;
+        assert_int_equal(dl_certified_contact(&m, &L, 0.0, 4.0, 1e-10, 1e-10, &t, NULL),
+                         DL_CONTACT_FAILED);
+        m.drag = 0.0;
+        m.normal_offset = 1;
+        assert_int_equal(dl_certified_contact(&m, &L, 0.0, 4.0, 1e-10, 1e-10, &t, NULL),
+                         DL_CONTACT_FAILED);
+        m.normal_offset = 0;
+        assert_int_equal(dl_certified_contact(&m, &L, 0.0, 4.0, 1e-10, 1e-10, &t, NULL),
+                         DL_CONTACT_HIT);
+    }
 }
 
 int main(void)
