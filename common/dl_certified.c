@@ -1235,6 +1235,32 @@ static dl_status cert_failed(const dl_sim *s, const char *what, dl_verdict v, dl
  * state repeats. */
 #define MAX_ZERO_RUN 4
 
+/* The rebound's gap rate w0, minus its curvature a0 = G + d2Psi/dt2 and the
+ * bound M3 at the launch L, from the law's phases sc: what the settling test
+ * needs, by the same arithmetic as path_init_x (so the same decision), without
+ * the rest of the path. */
+static void rebound_rates(const dl_model *m, const dl_launch *L, const double sc[4], double *w0,
+                          double *a0, double *M3)
+{
+    cpath P;
+    P.cphi = m->cos_phi;
+    P.sphi = m->sin_phi;
+    const double amp[3] = {0.5 * m->A, 0.5 * m->A, m->gamma};
+    const double f[3] = {1.0 + L->vx, 1.0 - L->vx, 2.0};
+    const double sx = amp[0] != 0.0 ? sc[2] : 0.0, cx = amp[0] != 0.0 ? sc[3] : 1.0;
+    double cs[6], psi1 = 0.0, psi2 = 0.0, m3 = 0.0;
+    phases(&P, sc[0], sc[1], sx, cx, cs);
+    for (int i = 0; i < 3; i++) {
+        const double w = TWO_PI * f[i], a = amp[i], aw = fabs(w), w2 = aw * aw;
+        psi1 -= a * w * cs[2 * i + 1];
+        psi2 -= a * w * w * cs[2 * i];
+        m3 += a * (w2 * aw);
+    }
+    *w0 = L->vy - psi1;
+    *a0 = m->G + psi2;
+    *M3 = m3;
+}
+
 /* The stick that ends an accumulation (or a contact that cannot leave the
  * surface): the droplet placed on the surface, riding it. */
 static void stick_event(dl_sim *s, double t, double x, int stop, dl_event *ev)
@@ -1371,10 +1397,9 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
      * bounces stop it, and the droplet rides with v_x = 0 (the surface
      * moves vertically only), from x advanced by the series
      * sum vx t0 (e e_T)^k = vx t0 / (1 - e e_T).  e_T = 1 keeps v_x. */
-    cpath Q;
-    path_init_x(m, &s->cur, &Q, NULL, imp.sc); /* the law's phases at this contact */
-    keep_path(s, &Q);
-    const double w_out = Q.w0;
+    double w_out, a0q, M3q;
+    rebound_rates(m, &s->cur, imp.sc, &w_out, &a0q, &M3q);
+    int settling = 1;
     if (!(w_out > 0.0)) {
         /* leaves into the surface: sticks at once (a single impact: v_x
          * as the law left it) */
@@ -1382,16 +1407,16 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
         s->settle_x = s->cur.x;
         s->settle_stop = 0;
         ev->shadow_start = 1;
-    } else if (Q.a0 > 0.0 && w_in > 0.0 && w_out < w_in) {
+    } else if (a0q > 0.0 && w_in > 0.0 && w_out < w_in) {
         const double e = w_out / w_in;
         const int fits = m->law == NULL || m->law == &dl_law_paper || m->e_normal < 0.0;
         const double cn_max = fits ? dl_restitution_normal(DBL_MIN) : e;
         const double e_max = e > cn_max ? e : cn_max;
-        const double t0 = 2.0 * w_out / Q.a0;
+        const double t0 = 2.0 * w_out / a0q;
         const double s_lo = t0 / (1.0 - e), s_hi = t0 / (1.0 - e_max);
         const double sigma = 0.5 * (s_lo + s_hi);
-        double sigma_max = Q.M[3] > 0.0 ? sqrt(tol * Q.a0 / Q.M[3]) : window;
-        if (sigma_max > 1e-2 && Q.M[3] > 0.0)
+        double sigma_max = M3q > 0.0 ? sqrt(tol * a0q / M3q) : window;
+        if (sigma_max > 1e-2 && M3q > 0.0)
             sigma_max = 1e-2;
         if (e_max < 1.0 && sigma <= sigma_max && s_hi - s_lo <= 2.0 * tol) {
             const double e_t = imp.C_T;
@@ -1400,7 +1425,18 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
             s->settle_stop = e_t < 1.0;
             s->settle_x = s->cur.x + s->cur.vx * (e_t < 1.0 ? t0 / (1.0 - e * e_t) : sigma);
             ev->shadow_start = 1;
+        } else {
+            settling = 0;
         }
+    } else {
+        settling = 0;
+    }
+    if (!settling) {
+        /* the rebound flies: its path is the next search's (the law's
+         * phases at this contact) */
+        cpath Q;
+        path_init_x(m, &s->cur, &Q, NULL, imp.sc);
+        keep_path(s, &Q);
     }
     return DL_OK;
 }
