@@ -16,12 +16,10 @@ static dl_status impact_classic(const dl_model *m, const dl_launch *L, double t_
                                 int first, dl_impact *out, dl_err *err)
 {
     (void)first; /* the law is the same in every frame: no special first impact */
-    const double tau = L->T.frac + t_star;
-    dl_launch in; /* the incoming state at t_star (the drag flight or the parabola) */
-    dl_flight(m, L, t_star, &in);
-    const double xi = in.x;
+    dl_launch in;
     dl_surf s;
-    dl_surface_sc(m, tau, xi, &s, out->sc);
+    const double tau = dl_contact_point(m, L, t_star, &in, &s, out->sc);
+    const double xi = in.x;
     const double vy_in = in.vy;
     /* physical units, mm/s: droplet velocity V, surface-point velocity
      * (0, Uy), slope k of the surface in mm/mm */

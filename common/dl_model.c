@@ -276,15 +276,22 @@ static dl_status nonfinite(dl_err *err, const char *what, const dl_launch *L, do
                    what, t, dl_time_to_double(L->T), L->x, L->vx, L->vy);
 }
 
+double dl_contact_point(const dl_model *m, const dl_launch *L, double t_star, dl_launch *in,
+                        dl_surf *s, double sc[4])
+{
+    const double tau = L->T.frac + t_star;
+    dl_flight(m, L, t_star, in);
+    dl_surface_sc(m, tau, in->x, s, sc);
+    return tau;
+}
+
 dl_status dl_impact_paper(const dl_model *m, const dl_launch *L, double t_star,
                           int first, dl_impact *out, dl_err *err)
 {
-    const double tau = L->T.frac + t_star;
-    dl_launch in; /* the incoming state at t_star (the drag flight or the parabola) */
-    dl_flight(m, L, t_star, &in);
-    const double xi = in.x;
+    dl_launch in;
     dl_surf s;
-    dl_surface_sc(m, tau, xi, &s, out->sc);
+    const double tau = dl_contact_point(m, L, t_star, &in, &s, out->sc);
+    const double xi = in.x;
     const double vy_in = in.vy;                   /* dimensionless */
     const double Vx = in.vx * m->vx_unit;         /* mm/s */
     const double Vy = vy_in * m->vy_unit;

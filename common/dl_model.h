@@ -261,6 +261,12 @@ typedef struct dl_impact {
  * the first-impact form (from rest: theta_in = -pi/2, no horizontal or
  * convective term, never shadowing).  Fails with DL_ENUMERIC, naming the
  * quantity, on any non-finite value or a zero Weber number. */
+/* The contact both laws start from: the incoming state *in at t_star after
+ * L (the drag flight or the parabola), the surface s under it and sc as
+ * dl_surface_sc gives them; returns tau = L's phase + t_star, turns. */
+double dl_contact_point(const dl_model *m, const dl_launch *L, double t_star, dl_launch *in,
+                        dl_surf *s, double sc[4]);
+
 dl_status dl_impact_paper(const dl_model *m, const dl_launch *L, double t_star,
                           int first, dl_impact *out, dl_err *err);
 
