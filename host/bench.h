@@ -29,4 +29,9 @@ extern const bench_suite bench_ensemble;
 
 double bench_now_s(void);
 
+struct dl_model;
+/* The model of the default parameters; 1 (after an error message) if it
+ * cannot be built. */
+int bench_default_model(struct dl_model *m);
+
 #endif

@@ -14,14 +14,10 @@
 
 static int run(const bench_opts *o)
 {
-    dl_params p;
-    dl_params_default(&p);
     dl_model m;
     dl_err err;
-    if (dl_model_init(&m, &p, &err) != DL_OK) {
-        cli_error("bench", "%s", err.msg);
+    if (bench_default_model(&m))
         return 1;
-    }
     const long starts = o->quick ? 20 : 300;
     const double T_max = 80.0;
     dl_time T_end = dl_time_make(T_max);
@@ -56,12 +52,12 @@ static int run(const bench_opts *o)
                "\"starts\": %ld, \"impacts\": %ld, \"snaps\": %ld, \"wall_s\": %.6f, "
                "\"ms_per_trajectory\": %.6f, \"ns_per_impact\": %.1f, "
                "\"speedup_vs_octave\": %.1f}\n",
-               p.gamma_ratio, T_max, starts, impacts, snaps, wall, 1e3 * per_traj,
+               m.params.gamma_ratio, T_max, starts, impacts, snaps, wall, 1e3 * per_traj,
                ns_per_impact, speedup);
         return 0;
     }
     printf("core: one paper-mode trajectory, gamma/gamma_F = %g, T = %g (%ld starts x0 = k/%ld, one core)\n",
-           p.gamma_ratio, T_max, starts, starts);
+           m.params.gamma_ratio, T_max, starts, starts);
     printf("  %-30s %ld (%ld shadowing snaps)\n", "impacts", impacts, snaps);
     printf("  %-30s %.3f ms\n", "time per trajectory", 1e3 * per_traj);
     printf("  %-30s %.0f ns (snaps included in the cost)\n", "time per impact", ns_per_impact);

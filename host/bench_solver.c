@@ -362,11 +362,10 @@ static void setting_model(const setting *s, dl_model *m)
 
 static void trajectories(const setting *s, long n, result *res)
 {
-    dl_params p;
-    dl_params_default(&p);
     dl_model m;
     dl_err err;
-    dl_model_init(&m, &p, &err);
+    if (bench_default_model(&m))
+        return;
     const dl_solver *solver = s->certified ? &dl_solver_certified : &dl_solver_paper;
     setting_model(s, &m);
     long impacts = 0, failures = 0;
@@ -760,14 +759,9 @@ static int write_plot(const char *dir, const result *res)
 
 static int run(const bench_opts *o)
 {
-    dl_params p;
-    dl_params_default(&p);
     dl_model m;
-    dl_err err;
-    if (dl_model_init(&m, &p, &err) != DL_OK) {
-        cli_error("bench", "%s", err.msg);
+    if (bench_default_model(&m))
         return 1;
-    }
     const size_t n_rand = o->quick ? 1000 : 10000;
     const int per_decade = o->quick ? 10 : 100;
     const long n_traj = o->quick ? 10 : 60;
@@ -815,7 +809,7 @@ static int run(const bench_opts *o)
         table(res, n_rand, ng, ref_fail, n_starts, T_ens);
     int rc = 0;
     if (o->out)
-        rc = write_csv(o->out, res, &p) || write_plot(o->out, res);
+        rc = write_csv(o->out, res, &m.params) || write_plot(o->out, res);
     gsl_rng_free(r);
     free(rand_s);
     free(graz_s);

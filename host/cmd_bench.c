@@ -27,6 +27,18 @@ double bench_now_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+int bench_default_model(dl_model *m)
+{
+    dl_params p;
+    dl_err err;
+    dl_params_default(&p);
+    if (dl_model_init(m, &p, &err) != DL_OK) {
+        cli_error("bench", "%s", err.msg);
+        return 1;
+    }
+    return 0;
+}
+
 static void help(void)
 {
     printf("usage: droplab bench [--suite NAME] [--json] [--quick] [--out DIR]\n\n"
