@@ -231,16 +231,23 @@ static int reference(dl_model *m, sample *x)
 
 /* ---- launches ---- */
 
-static void random_launch(gsl_rng *r, dl_model *m, sample *x)
+/* The issue's ranges: A* in [0, 13], gamma* in [4.29, 4.5], a phase, a
+ * position, vx of both signs; the model takes A* and gamma*. */
+static void draw_setting(gsl_rng *r, dl_model *m, sample *x)
 {
     x->A = 13.0 * gsl_rng_uniform(r);
     x->gamma = 4.29 + 0.21 * gsl_rng_uniform(r);
     m->A = x->A;
     m->gamma = x->gamma;
+    x->L.T = dl_time_make(gsl_rng_uniform(r));
+    x->L.x = gsl_rng_uniform(r);
+    x->L.vx = gsl_rng_uniform(r) - 0.5;
+}
+
+static void random_launch(gsl_rng *r, dl_model *m, sample *x)
+{
+    draw_setting(r, m, x);
     dl_launch *L = &x->L;
-    L->T = dl_time_make(gsl_rng_uniform(r));
-    L->x = gsl_rng_uniform(r);
-    L->vx = gsl_rng_uniform(r) - 0.5;
     dl_surf sf;
     dl_surface(m, L->T.frac, L->x, &sf);
     L->y = sf.psi + m->R;
@@ -264,14 +271,8 @@ static void path3(const dl_model *m, double tau, double X, double vx, double d[3
 static int grazing_launch(gsl_rng *r, dl_model *m, double dip, sample *x)
 {
     for (int attempt = 0; attempt < 10000; attempt++) {
-        x->A = 13.0 * gsl_rng_uniform(r);
-        x->gamma = 4.29 + 0.21 * gsl_rng_uniform(r);
-        m->A = x->A;
-        m->gamma = x->gamma;
+        draw_setting(r, m, x);
         dl_launch *L = &x->L;
-        L->T = dl_time_make(gsl_rng_uniform(r));
-        L->x = gsl_rng_uniform(r);
-        L->vx = gsl_rng_uniform(r) - 0.5;
         const double tg = 0.05 + 0.5 * gsl_rng_uniform(r);
         double d[3];
         path3(m, L->T.frac + tg, L->x + L->vx * tg, L->vx, d);
