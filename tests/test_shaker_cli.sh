@@ -101,13 +101,16 @@ fi
 
 # SIGTERM during a long console wait: ramps down (at most 1 s) and exits
 # cleanly there, not after the wait; file complete.  Synchronised by FIFOs:
-# the console prints "waiting S s" before a wait begins.
+# the console prints "waiting S s" before a wait begins.  The WAV sink is
+# not paced (600 s render in ~0.6 s), so the wait is a day long: the signal
+# has seconds to land, and ulimit -f bounds the file should it never come.
 mkfifo "$tmp/fifo" "$tmp/ofifo"
-"$SHAKER" --wav "$tmp/sig.wav" --ramp 5 --session "$tmp/sig.csv" >"$tmp/ofifo" <"$tmp/fifo" 2>"$tmp/err" &
+( ulimit -f 400000; exec "$SHAKER" --wav "$tmp/sig.wav" --ramp 5 --session "$tmp/sig.csv" ) \
+    >"$tmp/ofifo" <"$tmp/fifo" 2>"$tmp/err" &
 pid=$!
 exec 4<"$tmp/ofifo" 3>"$tmp/fifo"
-printf 'level 0.2\nstart\nwait 6\nwait 600\n' >&3
-while read -t 60 -r l <&4; do [ "$l" = "waiting 600 s" ] && break; done
+printf 'level 0.2\nstart\nwait 6\nwait 86400\n' >&3
+while read -t 60 -r l <&4; do [ "$l" = "waiting 86400 s" ] && break; done
 kill -TERM "$pid"
 cat <&4 >/dev/null &
 wait "$pid"
@@ -119,7 +122,7 @@ check "SIGTERM: ends stopped" has "$tmp/sig.csv" ',stopped,nan,0,0.2,80,"end"$'
 end=$(grep '"end"$' "$tmp/sig.csv" | cut -d, -f1)
 down=$(grep -m1 ',ramping-down,' "$tmp/sig.csv" | cut -d, -f1)
 check "SIGTERM: during the wait, at most 1 s of ramp down (t_down = $down s, t_end = $end s)" \
-    awk -v t="$end" -v d="$down" 'BEGIN { exit !(d >= 6 && t < 600 && t <= d + 1.1) }'
+    awk -v t="$end" -v d="$down" 'BEGIN { exit !(d >= 6 && t < 86400 && t <= d + 1.1) }'
 
 # A closed stdout (SIGPIPE) does not kill the process mid-tone: the run
 # goes on to its ramped end.  The reader closes before any command is sent.

@@ -97,15 +97,23 @@ expect_fail "no samples, new folder" "velocity samples" \
     "$DROPLAB" histogram --T-max 0.01 --out "$tmp/e4"
 [ -e "$tmp/e4" ] && fail "a failed run left the folder it created"
 
-# interrupted (SIGINT) mid-run: no files, no temporary folder (the full
-# paper sweep takes tens of seconds: the signal comes long before the end)
+# interrupted (SIGINT) mid-run: no files, no temporary folder.  The signal
+# is sent once the run has opened its folder (its temporary folder exists,
+# the handler is in place), not after a fixed sleep: on a loaded machine a
+# signal before that would test nothing.  The full paper sweep takes
+# seconds more: the signal comes long before the end.
 "$DROPLAB" figures --out "$tmp/int" >/dev/null 2>&1 &
 pid=$!
-sleep 1
+opened=0
+for _ in $(seq 600); do
+    if compgen -G "$tmp/int/.droplab-tmp-*" >/dev/null; then opened=1; break; fi
+    sleep 0.05
+done
+[ "$opened" -eq 1 ] || fail "figures did not open its folder within 30 s"
 kill -INT "$pid"
 wait "$pid"
 rc=$?
-[ "$rc" -ne 0 ] || fail "interrupted run exited 0"
+[ "$rc" -ne 0 ] || fail "interrupted run exited 0 (the signal came after the end?)"
 [ -e "$tmp/int" ] && fail "interrupted run left its folder: $(ls -A "$tmp/int")"
 
 "$DROPLAB" histogram --help >/dev/null || fail "histogram --help"
