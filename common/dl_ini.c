@@ -2,8 +2,10 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_ini.h"
 
+#include <errno.h>
 #include <ini.h>
 #include <stdio.h>
+#include <string.h>
 
 typedef struct ini_ctx {
     dl_ini_handler h;
@@ -12,6 +14,8 @@ typedef struct ini_ctx {
     const char *text;
     int line;     /* inih handles a line right after reading it */
     int indented;
+    int too_long; /* the line that did not fit inih's buffer, or 0 */
+    int limit;    /* that buffer's size less the terminator, characters */
 } ini_ctx;
 
 static char *reader(char *str, int num, void *stream)
@@ -35,6 +39,16 @@ static char *reader(char *str, int num, void *stream)
     if (r) {
         c->line++;
         c->indented = (r[0] == ' ' || r[0] == '\t');
+        /* a full buffer without the line's end: inih would read the rest
+         * as a line of its own (a key hidden in a long comment, wrong
+         * line numbers); stop here instead */
+        const size_t n = strlen(r);
+        const int more = c->fp ? !feof(c->fp) : *c->text != '\0';
+        if (n == (size_t)(num - 1) && r[n - 1] != '\n' && more) {
+            c->too_long = c->line;
+            c->limit = num - 2;
+            return NULL;
+        }
     }
     return r;
 }
@@ -45,18 +59,54 @@ static int forward(void *user, const char *section, const char *key, const char 
     return c->h(c->user, c->line, c->indented, section, key, value);
 }
 
-int dl_ini_parse_file(const char *path, dl_ini_handler h, void *user)
+static int result(const ini_ctx *c, int rc, dl_ini_status *st)
 {
-    ini_ctx c = {h, user, fopen(path, "r"), NULL, 0, 0};
-    if (!c.fp)
-        return -1;
-    int rc = ini_parse_stream(reader, &c, forward, &c);
-    fclose(c.fp);
+    st->line = c->too_long;
+    st->limit = c->limit;
+    if (c->too_long && (rc == 0 || rc > c->too_long))
+        return DL_INI_LONG_LINE;
     return rc;
 }
 
-int dl_ini_parse_string(const char *text, dl_ini_handler h, void *user)
+int dl_ini_parse_file(const char *path, dl_ini_handler h, void *user, dl_ini_status *st)
 {
-    ini_ctx c = {h, user, NULL, text, 0, 0};
-    return ini_parse_stream(reader, &c, forward, &c);
+    ini_ctx c = {h, user, fopen(path, "r"), NULL, 0, 0, 0, 0};
+    memset(st, 0, sizeof *st);
+    if (!c.fp) {
+        st->errnum = errno;
+        return -1;
+    }
+    int rc = ini_parse_stream(reader, &c, forward, &c);
+    /* a read error (a folder, an I/O failure) is not an empty file */
+    const int bad = ferror(c.fp);
+    st->errnum = bad ? errno : 0;
+    fclose(c.fp);
+    if (bad && rc == 0)
+        return DL_INI_READ_ERROR;
+    return result(&c, rc, st);
+}
+
+int dl_ini_parse_string(const char *text, dl_ini_handler h, void *user, dl_ini_status *st)
+{
+    ini_ctx c = {h, user, NULL, text, 0, 0, 0, 0};
+    memset(st, 0, sizeof *st);
+    return result(&c, ini_parse_stream(reader, &c, forward, &c), st);
+}
+
+void dl_ini_describe(int rc, const dl_ini_status *st, const char *name, const char *what,
+                     char *buf, size_t size)
+{
+    if (rc == -1)
+        snprintf(buf, size, "%s: cannot open the %s: %s", name, what, strerror(st->errnum));
+    else if (rc == DL_INI_READ_ERROR)
+        snprintf(buf, size, "%s: cannot read the %s: %s", name, what,
+                 st->errnum ? strerror(st->errnum) : "read error");
+    else if (rc == DL_INI_LONG_LINE)
+        snprintf(buf, size, "%s:%d: line longer than %d characters (the INI reader's limit)",
+                 name, st->line, st->limit);
+    else if (rc == -2)
+        snprintf(buf, size, "%s: out of memory while reading", name);
+    else
+        snprintf(buf, size, "%s:%d: not an INI line (expected '[section]' or 'key = value')",
+                 name, rc);
 }

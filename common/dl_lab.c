@@ -57,17 +57,18 @@ static int on_key(void *user, int line, int indented, const char *section, const
     return 1;
 }
 
-static dl_status finish(int rc, lab_ctx *c, const char *name, dl_params *p, dl_err *err)
+static dl_status finish(int rc, const dl_ini_status *st, lab_ctx *c, const char *name,
+                        dl_params *p, dl_err *err)
 {
-    if (rc == -1)
-        return dl_fail(err, DL_EIO, "%s: cannot open the lab file", name);
-    if (rc == -2)
-        return dl_fail(err, DL_ENOMEM, "%s: out of memory while reading", name);
+    if (rc < 0 || (rc > 0 && !c->failed)) {
+        char msg[512];
+        dl_ini_describe(rc, st, name, "lab file", msg, sizeof msg);
+        return dl_fail(err, rc == -1 || rc == DL_INI_READ_ERROR ? DL_EIO
+                            : rc == -2                          ? DL_ENOMEM
+                                                                : DL_EINVAL,
+                       "%s", msg);
+    }
     if (rc > 0) {
-        if (!c->failed)
-            return dl_fail(err, DL_EINVAL,
-                           "%s:%d: not an INI line (expected '[section]' or 'key = value')",
-                           name, rc);
         if (err) {
             *err = c->first;
             dl_err_prefix(err, "%s:%d: ", name, rc);
@@ -91,8 +92,9 @@ dl_status dl_lab_load(const char *path, dl_params *p, dl_err *err)
     lab_ctx c;
     memset(&c, 0, sizeof c);
     c.work = *p;
-    int rc = dl_ini_parse_file(path, on_key, &c);
-    return finish(rc, &c, path, p, err);
+    dl_ini_status st;
+    int rc = dl_ini_parse_file(path, on_key, &c, &st);
+    return finish(rc, &st, &c, path, p, err);
 }
 
 dl_status dl_lab_load_string(const char *text, const char *name, dl_params *p, dl_err *err)
@@ -100,8 +102,9 @@ dl_status dl_lab_load_string(const char *text, const char *name, dl_params *p, d
     lab_ctx c;
     memset(&c, 0, sizeof c);
     c.work = *p;
-    int rc = dl_ini_parse_string(text, on_key, &c);
-    return finish(rc, &c, name, p, err);
+    dl_ini_status st;
+    int rc = dl_ini_parse_string(text, on_key, &c, &st);
+    return finish(rc, &st, &c, name, p, err);
 }
 
 /* ---- dl_lab_update ------------------------------------------------------- */

@@ -467,17 +467,18 @@ static dl_status check_scene(scene_ctx *c)
     return DL_OK;
 }
 
-static dl_status finish(scene_ctx *c, int rc, dl_scene *out, dl_err *err)
+static dl_status finish(scene_ctx *c, int rc, const dl_ini_status *st, dl_scene *out,
+                        dl_err *err)
 {
     dl_status s;
-    if (rc == -1)
-        s = dl_fail(&c->err, DL_EIO, "%s: cannot open the scene file", c->file);
-    else if (rc == -2)
-        s = dl_fail(&c->err, DL_ENOMEM, "%s: out of memory", c->file);
-    else if (rc > 0 && !c->failed)
-        s = dl_fail(&c->err, DL_EINVAL,
-                    "%s:%d: not an INI line (expected '[section]' or 'key = value')", c->file, rc);
-    else if (rc > 0)
+    if (rc < 0 || (rc > 0 && !c->failed)) {
+        char msg[512];
+        dl_ini_describe(rc, st, c->file, "scene file", msg, sizeof msg);
+        s = dl_fail(&c->err, rc == -1 || rc == DL_INI_READ_ERROR ? DL_EIO
+                             : rc == -2                          ? DL_ENOMEM
+                                                                 : DL_EINVAL,
+                    "%s", msg);
+    } else if (rc > 0)
         s = DL_EINVAL;
     else
         s = check_scene(c);
@@ -508,8 +509,9 @@ dl_status dl_scene_load(const char *path, dl_scene *sc, dl_err *err)
     if (!c)
         return dl_fail(err, DL_ENOMEM, "out of memory");
     ctx_init(c, path);
-    int rc = dl_ini_parse_file(path, on_key, c);
-    dl_status s = finish(c, rc, sc, err);
+    dl_ini_status st;
+    int rc = dl_ini_parse_file(path, on_key, c, &st);
+    dl_status s = finish(c, rc, &st, sc, err);
     free(c);
     return s;
 }
@@ -520,8 +522,9 @@ dl_status dl_scene_load_string(const char *text, const char *name, dl_scene *sc,
     if (!c)
         return dl_fail(err, DL_ENOMEM, "out of memory");
     ctx_init(c, name);
-    int rc = dl_ini_parse_string(text, on_key, c);
-    dl_status s = finish(c, rc, sc, err);
+    dl_ini_status st;
+    int rc = dl_ini_parse_string(text, on_key, c, &st);
+    dl_status s = finish(c, rc, &st, sc, err);
     free(c);
     return s;
 }

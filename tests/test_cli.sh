@@ -55,6 +55,11 @@ expect_error "lab malformed number" "malformed.ini:3:" "frequency_hz" "not a num
 printf '[droplet]\nradius_mm = 50\n' >"$tmp/range.ini"
 expect_error "lab out of range" "range.ini:2:" "radius_mm" "allowed 0.01 to 5" -- $D simulate --lab "$tmp/range.ini"
 expect_error "lab missing" "$tmp/none.ini" "cannot open" -- $D simulate --lab "$tmp/none.ini"
+# a key after a long comment must not be read as a line of its own (inih's
+# buffer is ~200 characters), and a folder is not an empty lab file
+{ printf '[bath]\n; note: '; printf 'x%.0s' $(seq 191); printf 'frequency_hz = 500\n'; } >"$tmp/long.ini"
+expect_error "lab long line" "long.ini:2:" "line longer than" -- $D params --lab "$tmp/long.ini"
+expect_error "lab folder" "cannot read the lab file" -- $D params --lab "$tmp"
 
 # nothing half-written: a run that fails after opening its outputs leaves
 # the old file intact and no temporary behind
