@@ -172,10 +172,19 @@ dl_status dl_parse_double(const char *text, double *out)
     dl_c_locale_pop(old);
     while (end && (*end == ' ' || *end == '\t' || *end == '\r' || *end == '\n'))
         end++;
-    if (end == text || (end && *end != '\0') || errno == ERANGE || !isfinite(v))
+    if (end == text || (end && *end != '\0') || errno == ERANGE || !isfinite(v) ||
+        strpbrk(text, "xX")) /* strtod reads 0x50 as 80: not a lab-file number */
         return DL_EINVAL;
     *out = v;
     return DL_OK;
+}
+
+size_t dl_gamma_count(double from, double to, double step)
+{
+    if (!isfinite(from) || !isfinite(to) || !isfinite(step) || !(step > 0.0) || to < from)
+        return 0;
+    const double n = floor((to - from) / step + 1e-9) + 1.0;
+    return n <= (double)DL_GAMMA_MAX_VALUES ? (size_t)n : 0;
 }
 
 dl_status dl_params_set(dl_params *p, const char *section, const char *key,

@@ -109,8 +109,15 @@ dl_status dl_params_set(dl_params *p, const char *section, const char *key,
                         const char *value, const char *where, dl_err *err);
 
 /* Parses a whole-string number in the C locale: "1.5", "2e-3".  No trailing
- * text, finite only. */
+ * text, finite only, decimal only (no hexadecimal). */
 dl_status dl_parse_double(const char *text, double *out);
+
+/* A gamma/gamma_F range FROM:TO:STEP holds at most this many values. */
+#define DL_GAMMA_MAX_VALUES 100000
+/* How many values FROM, FROM + STEP, ... up to TO (with a 1e-9 slack, so
+ * that 1.000:1.047:0.001 keeps its end point); 0 when the range is not
+ * finite, empty, STEP <= 0, or it would hold more than DL_GAMMA_MAX_VALUES. */
+size_t dl_gamma_count(double from, double to, double step);
 
 /* Derived scales and the dimensionless set of model.md. */
 typedef struct dl_derived {

@@ -153,13 +153,31 @@ static int parse_outputs(scene_ctx *c, const char *value)
 
 static int parse_sweep(scene_ctx *c, const char *value)
 {
-    double a, b, s;
-    char tail;
-    if (sscanf(value, "%lf:%lf:%lf%c", &a, &b, &s, &tail) != 3 || !(s > 0.0) || b < a ||
-        a < 0.0 || b > 2.0)
-        return fail_at(c, "[ensemble] sweep = '%s': expected FROM:TO:STEP with 0 <= FROM <= TO "
-                          "<= 2 and STEP > 0 (e.g. 1.000:1.047:0.001)",
-                       value);
+    const dl_field *g = dl_field_find("bath", "gamma_ratio");
+    double v[3];
+    char buf[128];
+    int ok = strlen(value) < sizeof buf;
+    if (ok) {
+        /* each part a number of its own (the C locale, finite, no trailing text) */
+        strcpy(buf, value);
+        char *part = buf;
+        for (int i = 0; i < 3 && ok; i++) {
+            char *colon = strchr(part, ':');
+            if ((i < 2) != (colon != NULL)) {
+                ok = 0;
+                break;
+            }
+            if (colon)
+                *colon = '\0';
+            ok = dl_parse_double(part, &v[i]) == DL_OK;
+            part = colon ? colon + 1 : part;
+        }
+    }
+    const double a = v[0], b = v[1], s = v[2];
+    if (!ok || a < g->min || b > g->max || dl_gamma_count(a, b, s) == 0)
+        return fail_at(c, "[ensemble] sweep = '%s': expected FROM:TO:STEP with %g <= FROM <= TO "
+                          "<= %g, STEP > 0 and at most %d values (e.g. 1.000:1.047:0.001)",
+                       value, g->min, g->max, DL_GAMMA_MAX_VALUES);
     c->sc.sweep_from = a;
     c->sc.sweep_to = b;
     c->sc.sweep_step = s;

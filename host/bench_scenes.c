@@ -56,7 +56,7 @@ static int run(const bench_opts *o)
         }
         size_t n_models = 1;
         if (sc.outputs & DL_OUT_SWEEP)
-            n_models = (size_t)floor((sc.sweep_to - sc.sweep_from) / sc.sweep_step + 1e-9) + 1;
+            n_models = dl_gamma_count(sc.sweep_from, sc.sweep_to, sc.sweep_step);
         size_t starts = (size_t)sc.starts;
         if (o->quick) { /* a smoke run: a handful of each */
             n_models = n_models < 3 ? n_models : 3;

@@ -87,7 +87,7 @@ static int build_models(const dl_scene *sc, const dl_plan *plan, double **gammas
 {
     size_t count = 1;
     if (sc->outputs & DL_OUT_SWEEP)
-        count = (size_t)floor((sc->sweep_to - sc->sweep_from) / sc->sweep_step + 1e-9) + 1;
+        count = dl_gamma_count(sc->sweep_from, sc->sweep_to, sc->sweep_step);
     double *g = malloc(count * sizeof *g);
     dl_model *m = malloc(count * sizeof *m);
     if (!g || !m) {

@@ -167,10 +167,9 @@ int st_gamma_list(const char *cmd, const char *text, double def, double **out, s
             }
         }
     }
-    /* a 1e-9 slack so that 1.000:1.047:0.001 holds its end point */
-    size_t count = (size_t)floor((b - a) / step + 1e-9) + 1;
-    if (count > 100000) {
-        cli_error(cmd, "--gamma: %zu values: at most 100000", count);
+    const size_t count = dl_gamma_count(a, b, step);
+    if (count == 0) {
+        cli_error(cmd, "--gamma: %s holds more than %d values", text, DL_GAMMA_MAX_VALUES);
         return 2;
     }
     double *g = malloc(count * sizeof *g);

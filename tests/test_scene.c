@@ -86,6 +86,12 @@ static void test_bad_scenes_name_the_line(void **state)
         {"[physics]\nshadowing = stick\n", {"s.ini:2:", "certified", ""}},
         {"[ensemble]\nstarts = 0\n", {"s.ini:2:", "starts", "allowed 1 to"}},
         {"[ensemble]\nsweep = 1.047:1.000:0.001\n", {"s.ini:2:", "FROM:TO:STEP", ""}},
+        /* not numbers to sscanf's leniency: NaN, infinity, a decimal comma,
+         * and a range that would need 4.7e10 models */
+        {"[ensemble]\nsweep = nan:1:0.001\n", {"s.ini:2:", "FROM:TO:STEP", ""}},
+        {"[ensemble]\nsweep = 1:1:inf\n", {"s.ini:2:", "FROM:TO:STEP", ""}},
+        {"[ensemble]\nsweep = 1,0:1.047:0.001\n", {"s.ini:2:", "FROM:TO:STEP", ""}},
+        {"[ensemble]\nsweep = 1.0:1.047:1e-12\n", {"s.ini:2:", "at most 100000 values", ""}},
         {"[outputs]\nstatistics = sweep\n", {"s.ini:2:", "sweep = FROM:TO:STEP", ""}},
         {"[bath]\ngamma_ratio = 9\n", {"s.ini:2:", "gamma_ratio", "allowed 0 to 2"}},
         {"[outputs]\nstatistics = diffusion\n", {"s.ini:2:", "starts >= 2", ""}},
