@@ -27,11 +27,16 @@ void dl_ens_config_default(dl_ens_config *c, const dl_params *p)
     c->site_radius = 0.5;
 }
 
+/* Samples per trajectory at most: beyond, the counts and buffers overflow
+ * long before the run would end. */
+#define DL_ENS_MAX_SAMPLES 1e8
+
 size_t dl_ens_disp_count(const dl_ens_config *c)
 {
     if (!(c->disp_dT > 0.0))
         return 0;
-    return (size_t)floor(c->T_max / c->disp_dT * (1.0 + 1e-9));
+    const double n = floor(c->T_max / c->disp_dT * (1.0 + 1e-9));
+    return n <= DL_ENS_MAX_SAMPLES ? (size_t)n : 0; /* 0: refused by check_config */
 }
 
 void dl_starts_histogram(double *x0, size_t n)
@@ -215,17 +220,20 @@ static dl_status check_config(const dl_ens_config *c, size_t n_models, size_t n_
     if (!(c->T_max > 0.0 && c->T_max <= 1e9))
         return dl_fail(err, DL_EINVAL, "ensemble: T_max = %g: allowed (0, 1e9] T_F", c->T_max);
     if (c->velocities) {
-        if (!(c->vel_dT > 0.0))
-            return dl_fail(err, DL_EINVAL, "ensemble: velocity sample interval %g: must be > 0",
-                           c->vel_dT);
+        if (!(c->vel_dT > 0.0) || !(c->T_max / c->vel_dT <= DL_ENS_MAX_SAMPLES))
+            return dl_fail(err, DL_EINVAL,
+                           "ensemble: velocity sample interval %g T_F: must be > 0 and give at "
+                           "most %g samples over T_max = %g",
+                           c->vel_dT, DL_ENS_MAX_SAMPLES, c->T_max);
         if (c->hist_bins == 0 || !(c->hist_hi > c->hist_lo))
             return dl_fail(err, DL_EINVAL, "ensemble: histogram [%g, %g) with %zu bins is empty",
                            c->hist_lo, c->hist_hi, c->hist_bins);
     }
     if (c->disp_dT < 0.0 || (c->disp_dT > 0.0 && dl_ens_disp_count(c) == 0))
         return dl_fail(err, DL_EINVAL,
-                       "ensemble: diffusion sample interval %g T_F: allowed (0, T_max = %g]",
-                       c->disp_dT, c->T_max);
+                       "ensemble: diffusion sample interval %g T_F: allowed (0, T_max = %g], "
+                       "at most %g samples",
+                       c->disp_dT, c->T_max, DL_ENS_MAX_SAMPLES);
     if (c->residence && !(c->site_radius > 0.0))
         return dl_fail(err, DL_EINVAL, "ensemble: site radius %g: must be > 0", c->site_radius);
     return DL_OK;

@@ -98,9 +98,11 @@ double dl_field_get(const dl_params *p, const dl_field *f);
 
 void dl_params_default(dl_params *p);
 
-/* Checks every field against its range and the cross-field rules (the
- * drive at the requested gamma within max_level).  The message names the
- * section.key, its value and the allowed range. */
+/* Checks every field against its range and the cross-field rules (steps
+ * per flight, the channel within the dish).  The drive at the requested
+ * gamma is checked against max_level where it is computed (dl_drive_level):
+ * a lab file without a calibration is valid for the simulation.  The
+ * message names the section.key, its value and the allowed range. */
 dl_status dl_params_validate(const dl_params *p, dl_err *err);
 
 /* Sets one field from text, as a lab file or the command line gives it.

@@ -2,6 +2,8 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_sampler.h"
 
+#include <math.h>
+
 void dl_sampler_init(dl_sampler *s, dl_time T0, double dT, const dl_launch *first_flight)
 {
     s->T0 = T0;
@@ -25,6 +27,8 @@ dl_time dl_sampler_time(const dl_sampler *s, long k)
 
 void dl_sampler_advance(dl_sampler *s, dl_time until, int inclusive, dl_sample_fn fn, void *user)
 {
+    if (!(s->dT > 0.0) || !isfinite(s->dT))
+        return; /* no sampling interval: nothing to sample (never a loop for ever) */
     for (;;) {
         dl_time T = dl_sampler_time(s, s->k);
         int c = dl_time_cmp(T, until);

@@ -46,6 +46,8 @@ static dl_verdict paper_first_contact(const dl_model *m, const dl_launch *L, dou
         double g = dl_stepper_gap(&st);
         if (fabs(g) < m->stepper_trust) /* too close to call by recurrence */
             g = dl_gap(m, L, t);
+        if (isnan(g)) /* a non-finite launch: a failure, not "no contact" */
+            return DL_CONTACT_FAILED;
         if (g <= 0.0)
             return paper_bisect(m, L, t - m->dt, t, t_hit);
     }

@@ -467,7 +467,8 @@ static void test_random_states(void **state)
     /* non-finite and huge inputs: a clear error (or a finite answer), never
      * NaN, never a hang */
     static const double bad[] = {NAN, INFINITY, -INFINITY, 1e300, -1e300, 1e20, 1e15};
-    long bad_failed = 0, bad_runs = 0;
+    const size_t n_nonfinite = 3; /* the first three */
+    long bad_failed = 0, bad_runs = 0, nonfinite_failed = 0;
     for (size_t b = 0; b < sizeof bad / sizeof bad[0]; b++) {
         for (int field = 0; field < 4; field++) {
             dl_model m;
@@ -476,7 +477,9 @@ static void test_random_states(void **state)
             double *f[] = {&L.x, &L.y, &L.vx, &L.vy};
             *f[field] = bad[b];
             long ok2 = 0;
-            bad_failed += random_run(&m, &L, &ok2) != 0;
+            const int failed_run = random_run(&m, &L, &ok2) != 0;
+            bad_failed += failed_run;
+            nonfinite_failed += b < n_nonfinite && failed_run;
             bad_runs++;
         }
     }
@@ -490,8 +493,10 @@ static void test_random_states(void **state)
      * vy > 2 G within 30 events; half would mean a broken search */
     assert_true(ok > (long)runs * 18);
     assert_true(failed <= runs / 2);
-    /* every non-finite input is refused (a NaN/inf in any field) */
-    assert_true(bad_failed >= 3 * 4);
+    /* every non-finite input is refused (a NaN/inf in any of the 4 fields);
+     * the huge finite ones may fail or fly, but never loop or give NaN */
+    assert_int_equal(nonfinite_failed, (long)n_nonfinite * 4);
+    assert_true(bad_failed >= nonfinite_failed);
 }
 
 /* ---- the declared depth covers the gap's rounding ---- */
@@ -790,6 +795,9 @@ static void test_review_cases(void **state)
         m.normal_offset = 0;
         assert_int_equal(dl_certified_contact(&m, &L, 0.0, 4.0, 1e-10, 1e-10, &t, NULL),
                          DL_CONTACT_HIT);
+        /* paper mode on a non-finite launch: a failure, once "no contact" */
+        L.x = NAN;
+        assert_int_equal(dl_solver_paper.first_contact(&m, &L, 0.0, &t), DL_CONTACT_FAILED);
     }
 }
 
