@@ -90,7 +90,8 @@ static void usage(FILE *fp)
             "Ctrl-C, SIGTERM or SIGHUP ramps down (at most %g s) and exits, even during a\n"
             "'wait'; a second one ramps down in %g s.  An estop ramps down in %g s too.\n"
             "Exit status: 0 done (also after a signal or an estop, once silent), 1 device or\n"
-            "file error, underflow or bad script line, 2 usage.\n\n%s",
+            "file error, underflow or bad script line (a script stops at its first bad\n"
+            "line, ramping down; the console goes on), 2 usage.\n\n%s",
             DEFAULT_RAMP_S, SHK_RAMP_MIN_S, SHK_RAMP_MAX_S, DEFAULT_RATE_HZ, DEFAULT_SWEEP_S,
             DEFAULT_RAMP_S, SHK_SIGNAL_RAMP_S, SHK_RAMP_MIN_S, SHK_RAMP_MIN_S, shk_cmd_help);
 }
@@ -426,8 +427,16 @@ static int console(run *r, const opts *o)
         shk_reply rep;
         dl_err err;
         if (shk_cmd_exec(&r->con, line, &rep, &err) != DL_OK) {
-            msg("%s:%d: %s (nothing changed)", where, lineno, err.msg);
             bad++;
+            if (!tty) {
+                /* a script goes no further than its first bad line: what
+                 * follows was written for a state that did not happen (a
+                 * refused level, then a long wait at the old one) */
+                msg("%s:%d: %s (nothing changed; the script stops here, ramping down)", where,
+                    lineno, err.msg);
+                break;
+            }
+            msg("%s:%d: %s (nothing changed)", where, lineno, err.msg);
         } else {
             if (rep.text[0])
                 printf("%s\n", rep.text);

@@ -64,14 +64,21 @@ check "decimal comma refused" has "$tmp/err" "'0,2' is not a number"
 check "no WAV left behind by refused runs" test -z "$(ls "$tmp" | grep 'x.wav')"
 
 # A bad command in a script: a message with file and line, nothing changed,
-# the run goes on, exit status 1 at the end.
-printf 'level 0.2\nlevel 0.7\nstatus\nlevl 0.1\nstatus\nstart\nwait 1\nquit\n' >"$tmp/bad.txt"
-"$SHAKER" --wav "$tmp/bad.wav" --script "$tmp/bad.txt" --ramp 0.2 >"$tmp/out" 2>"$tmp/err"
+# and the script stops there, ramping down (what follows was written for a
+# state that did not happen); exit status 1.  The WAV holds what was played.
+printf 'level 0.2\nstart\nwait 0.5\nlevel 0.7\nwait 5\nquit\n' >"$tmp/bad.txt"
+"$SHAKER" --wav "$tmp/bad.wav" --script "$tmp/bad.txt" --ramp 0.2 --session "$tmp/bad.csv" \
+    >"$tmp/out" 2>"$tmp/err"
 check "bad script: exit 1" test $? -eq 1
-check "bad script: file and line" has "$tmp/err" "bad.txt:2: level: level 0.7 is out of range"
-check "bad script: unknown command" has "$tmp/err" "bad.txt:4: unknown command 'levl'"
-check "bad script: level unchanged" test "$(grep -c 'target 0.2,' "$tmp/out")" -eq 2
+check "bad script: file and line" has "$tmp/err" "bad.txt:4: level: level 0.7 is out of range"
+check "bad script: stops there" has "$tmp/err" "the script stops here"
+check "bad script: the wait after it never played" \
+    awk -F, '$7 == "\"end\"" { t = $1 } END { exit !(t != "" && t < 2) }' "$tmp/bad.csv"
+check "bad script: ends stopped" has "$tmp/bad.csv" ',stopped,'
 check "bad script: the WAV is still written" test -s "$tmp/bad.wav"
+printf 'levl 0.1\n' >"$tmp/bad2.txt"
+"$SHAKER" --wav "$tmp/bad2.wav" --script "$tmp/bad2.txt" >"$tmp/out" 2>"$tmp/err"
+check "bad script: unknown command" has "$tmp/err" "bad2.txt:1: unknown command 'levl'"
 
 # The same script from a pipe, with a session log.
 printf 'level 0.3\nstart\nwait 1.5\nstop\nwait 1\n' |
