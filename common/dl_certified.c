@@ -38,7 +38,6 @@
 #include <stdint.h>
 #include <string.h>
 
-#define TWO_PI (2.0 * M_PI)
 /* Caps that bound the work per event: steps of one search, iterations of
  * one refinement (bisection alone needs ~60 to reach 1e-14 from 4). */
 #define MAX_STEPS 200000L
@@ -57,9 +56,9 @@ static const double INV_FACT[TN + 2] = {1.0,         1.0,          1.0 / 2.0,   
 
 typedef struct cpath {
     double amp[3];      /* amplitudes of the three sinusoids, Y */
-    double f[3];        /* their frequencies along the path, 1/T_F */
-    double w[3];        /* 2 pi f, rad/T_F */
-    double c0[3], s0[3];/* cos, sin of 2 pi p */
+    double w[3];        /* their angular frequencies along the path, 2 pi (1 +- vx), 4 pi,
+                           rad/T_F */
+    double c0[3], s0[3];/* cos, sin of their phases at the launch */
     double tau, xr, vx; /* launch phase and position (turns, wavelengths), speed */
     double cphi, sphi;  /* cos, sin of 2 pi phi* */
     double sx0, cx0;    /* sin, cos of 2 pi x at the launch */
@@ -69,17 +68,15 @@ typedef struct cpath {
     double a0;          /* G + psi2: minus the gap's curvature at t = 0, Y/T_F^2 */
     double y_R;         /* y - R*, Y */
     double vy;          /* Y/T_F */
-    double G;
+    double G;           /* 16 pi^2 (the model's, kept here for the evaluators) */
     double wmax;        /* largest |w_i| with amp_i != 0, rad/T_F */
     double M[TN + 4];   /* M[k] = sum amp_i |w_i|^k (only the k used are set) */
     double wk[3][TN + 1]; /* w_i^k / k!, k = 4..TN, for the Taylor models */
 } cpath;
 
-
-/* cos and sin of the three phases at t after the launch, from two sincos:
- * 2 pi (tau + t) +- 2 pi (x + vx t) and the double angle 2 (2 pi (tau + t))
- * - 2 pi phi*, each of the combinations a few ulps. */
-/* The three phases from sin, cos of 2 pi (tau + t) and of 2 pi (x + vx t). */
+/* The three phases (cos, sin) from sin, cos of 2 pi (tau + t) and of 2 pi (x
+ * + vx t): their sum and difference, and the double angle of the first less
+ * 2 pi phi*; each a few ulps. */
 static void phases(const cpath *P, double sa, double ca, double sb, double cb, double cs[6])
 {
     cs[0] = ca * cb - sa * sb;
@@ -91,6 +88,8 @@ static void phases(const cpath *P, double sa, double ca, double sb, double cb, d
     cs[5] = s4 * P->cphi - c4 * P->sphi;
 }
 
+/* cos and sin of the three phases at t after the launch, from two sincos
+ * (one at rest in x). */
 static void path_trig(const cpath *P, double t, double cs[6])
 {
     double sa, ca, sb = P->sx0, cb = P->cx0;
@@ -124,14 +123,12 @@ static void path_speed(const dl_model *m, double vx, cpath *P)
 {
     P->amp[0] = P->amp[1] = 0.5 * m->A;
     P->amp[2] = m->gamma;
-    P->f[0] = 1.0 + vx;
-    P->f[1] = 1.0 - vx;
-    P->f[2] = 2.0;
+    const double freq[3] = {1.0 + vx, 1.0 - vx, 2.0}; /* 1/T_F */
     P->vx = vx;
     double M0 = 0.0, M2 = 0.0, M3 = 0.0, M4 = 0.0, M5 = 0.0, M6 = 0.0, M9 = 0.0, M11 = 0.0,
            wmax = 0.0;
     for (int i = 0; i < 3; i++) {
-        const double w = TWO_PI * P->f[i], a = P->amp[i];
+        const double w = DL_TWO_PI * freq[i], a = P->amp[i];
         P->w[i] = w;
         /* straight-line powers: this runs at every event */
         const double aw = fabs(w), w2 = aw * aw, w3 = w2 * aw, w4 = w2 * w2, w5 = w4 * aw,
@@ -1106,9 +1103,9 @@ static double cert_depth(const dl_model *m)
  * refuses the launch rather than declare a meaningless threshold. */
 static double path_rounding(const cpath *P, double t_end)
 {
-    const double fmax = P->wmax / TWO_PI;
+    const double fmax = P->wmax / DL_TWO_PI;
     const double mag = fabs(P->y_R) + fabs(P->vy) * t_end + 0.5 * P->G * t_end * t_end +
-                       P->M[0] * (1.0 + TWO_PI * (1.0 + fmax * t_end));
+                       P->M[0] * (1.0 + DL_TWO_PI * (1.0 + fmax * t_end));
     return 2.0 * DBL_EPSILON * mag;
 }
 
@@ -1205,6 +1202,16 @@ static dl_verdict cert_first_contact(const dl_model *m, const dl_launch *L, doub
 
 /* L advanced by t along its horizontal motion and placed on the surface,
  * moving with it (y = Psi + R*, vy = dPsi/dt along the path). */
+/* n (its T, x, vx set) placed on the surface, moving with it: y = Psi + R*,
+ * vy = dPsi/dt along the path; P its path data (same_x: see path_init_x). */
+static void place_on_surface(const dl_model *m, dl_launch *n, const cpath *same_x, cpath *P)
+{
+    path_init_x(m, n, P, same_x, NULL);
+    n->y = P->psi0 + m->R;
+    n->vy = P->psi1;
+    path_motion(m, n, P); /* now the path data of n itself */
+}
+
 static dl_launch on_surface(const dl_model *m, const dl_launch *L, const cpath *PL, double t,
                             cpath *P)
 {
@@ -1212,10 +1219,7 @@ static dl_launch on_surface(const dl_model *m, const dl_launch *L, const cpath *
     n.T = dl_time_add(L->T, t);
     n.x = L->x + L->vx * t;
     /* riding at rest in x (vx = 0): x, so its phase, is unchanged */
-    path_init_x(m, &n, P, L->vx == 0.0 ? PL : NULL, NULL);
-    n.y = P->psi0 + m->R;
-    n.vy = P->psi1;
-    path_motion(m, &n, P); /* now the path data of n itself */
+    place_on_surface(m, &n, L->vx == 0.0 ? PL : NULL, P);
     return n;
 }
 
@@ -1235,32 +1239,6 @@ static dl_status cert_failed(const dl_sim *s, const char *what, dl_verdict v, dl
  * state repeats. */
 #define MAX_ZERO_RUN 4
 
-/* The rebound's gap rate w0, minus its curvature a0 = G + d2Psi/dt2 and the
- * bound M3 at the launch L, from the law's phases sc: what the settling test
- * needs, by the same arithmetic as path_init_x (so the same decision), without
- * the rest of the path. */
-static void rebound_rates(const dl_model *m, const dl_launch *L, const double sc[4], double *w0,
-                          double *a0, double *M3)
-{
-    cpath P;
-    P.cphi = m->cos_phi;
-    P.sphi = m->sin_phi;
-    const double amp[3] = {0.5 * m->A, 0.5 * m->A, m->gamma};
-    const double f[3] = {1.0 + L->vx, 1.0 - L->vx, 2.0};
-    const double sx = amp[0] != 0.0 ? sc[2] : 0.0, cx = amp[0] != 0.0 ? sc[3] : 1.0;
-    double cs[6], psi1 = 0.0, psi2 = 0.0, m3 = 0.0;
-    phases(&P, sc[0], sc[1], sx, cx, cs);
-    for (int i = 0; i < 3; i++) {
-        const double w = TWO_PI * f[i], a = amp[i], aw = fabs(w), w2 = aw * aw;
-        psi1 -= a * w * cs[2 * i + 1];
-        psi2 -= a * w * w * cs[2 * i];
-        m3 += a * (w2 * aw);
-    }
-    *w0 = L->vy - psi1;
-    *a0 = m->G + psi2;
-    *M3 = m3;
-}
-
 /* The stick that ends an accumulation (or a contact that cannot leave the
  * surface): the droplet placed on the surface, riding it. */
 static void stick_event(dl_sim *s, double t, double x, int stop, dl_event *ev)
@@ -1272,10 +1250,7 @@ static void stick_event(dl_sim *s, double t, double x, int stop, dl_event *ev)
     if (stop)
         n.vx = 0.0;
     cpath P;
-    path_init(m, &n, &P);
-    n.y = P.psi0 + m->R;
-    n.vy = P.psi1;
-    path_motion(m, &n, &P);
+    place_on_surface(m, &n, NULL, &P);
     ev->kind = DL_EV_STICK;
     ev->state = n;
     ev->t_flight = t;
@@ -1341,14 +1316,15 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
     }
     /* Flight (also the fall from rest and a flight after lift-off). */
     cur_path(s, &P);
-    const double depth = path_depth(m, &P, window);
-    if (!(path_rounding(&P, window) <= DEPTH_REFUSE))
+    const double rounding = path_rounding(&P, window), floor_d = cert_depth(m);
+    const double depth = rounding > floor_d ? rounding : floor_d; /* path_depth */
+    if (!(rounding <= DEPTH_REFUSE))
         return dl_fail(err, DL_ENUMERIC,
                        "certified solver: the launch at T = %.17g, x = %.17g (y = %.17g, vx = "
                        "%.17g, vy = %.17g) is too fast for a certified search: the gap's "
                        "rounding over the %g T_F window reaches %.3g Y (> %g Y)",
                        dl_time_to_double(s->cur.T), s->cur.x, s->cur.y, s->cur.vx, s->cur.vy,
-                       window, path_rounding(&P, window), DEPTH_REFUSE);
+                       window, rounding, DEPTH_REFUSE);
     if (depth > s->depth_max)
         s->depth_max = depth;
     double t_hit, o[2];
@@ -1397,9 +1373,10 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
      * bounces stop it, and the droplet rides with v_x = 0 (the surface
      * moves vertically only), from x advanced by the series
      * sum vx t0 (e e_T)^k = vx t0 / (1 - e e_T).  e_T = 1 keeps v_x. */
-    double w_out, a0q, M3q;
-    rebound_rates(m, &s->cur, imp.sc, &w_out, &a0q, &M3q);
-    int settling = 1;
+    cpath Q;
+    path_init_x(m, &s->cur, &Q, NULL, imp.sc); /* the law's phases at this contact */
+    keep_path(s, &Q); /* the next search's path, if the rebound flies */
+    const double w_out = Q.w0, a0q = Q.a0, M3q = Q.M[3];
     if (!(w_out > 0.0)) {
         /* leaves into the surface: sticks at once (a single impact: v_x
          * as the law left it) */
@@ -1425,18 +1402,7 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
             s->settle_stop = e_t < 1.0;
             s->settle_x = s->cur.x + s->cur.vx * (e_t < 1.0 ? t0 / (1.0 - e * e_t) : sigma);
             ev->shadow_start = 1;
-        } else {
-            settling = 0;
         }
-    } else {
-        settling = 0;
-    }
-    if (!settling) {
-        /* the rebound flies: its path is the next search's (the law's
-         * phases at this contact) */
-        cpath Q;
-        path_init_x(m, &s->cur, &Q, NULL, imp.sc);
-        keep_path(s, &Q);
     }
     return DL_OK;
 }

@@ -6,7 +6,6 @@
 #include <math.h>
 #include <string.h>
 
-#define TWO_PI (2.0 * M_PI)
 
 dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
 {
@@ -55,12 +54,12 @@ static inline void surface_core(const dl_model *m, double s1, double c1, double 
     if (m->A == 0.0) { /* flat bath: the wave terms are exactly zero */
         out->psi = m->gamma * c2;
         out->psi_x = 0.0;
-        out->psi_T = -2.0 * TWO_PI * m->gamma * s2;
+        out->psi_T = -2.0 * DL_TWO_PI * m->gamma * s2;
         return;
     }
     out->psi = m->A * c1 * cx + m->gamma * c2;
-    out->psi_x = -TWO_PI * m->A * c1 * sx;
-    out->psi_T = -TWO_PI * m->A * s1 * cx - 2.0 * TWO_PI * m->gamma * s2;
+    out->psi_x = -DL_TWO_PI * m->A * c1 * sx;
+    out->psi_T = -DL_TWO_PI * m->A * s1 * cx - 2.0 * DL_TWO_PI * m->gamma * s2;
 }
 
 void dl_surface_sc(const dl_model *m, double tau, double x, dl_surf *out, double sc[4])
@@ -156,8 +155,8 @@ double dl_offset_rate(const dl_model *m, double tau, double x, double vx)
     double s1, c1, sx, cx;
     dl_sincos_turns(tau, &s1, &c1);
     dl_sincos_turns(x, &sx, &cx);
-    const double w2 = TWO_PI * TWO_PI * m->A;
-    const double psi_x = -TWO_PI * m->A * c1 * sx;
+    const double w2 = DL_TWO_PI * DL_TWO_PI * m->A;
+    const double psi_x = -DL_TWO_PI * m->A * c1 * sx;
     const double psi_xT = w2 * s1 * sx;
     const double psi_xx = -w2 * c1 * cx;
     const double k = psi_x * m->Y_over_lambda;

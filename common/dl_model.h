@@ -74,6 +74,9 @@ void dl_surface(const dl_model *m, double tau, double x, dl_surf *out);
 void dl_surface_sc(const dl_model *m, double tau, double x, dl_surf *out, double sc[4]);
 /* The same with sin and cos of 2 pi x given (a point visited repeatedly). */
 void dl_surface_at_x(const dl_model *m, double tau, double sx, double cx, dl_surf *out);
+/* 2 pi, for the phases in turns (model, certified solver) */
+#define DL_TWO_PI (2.0 * M_PI)
+
 /* floor(u) by a conversion: inline on every target, unlike floor() without
  * SSE4.1 (a library call there, a third of the cost of setting up a path);
  * beyond 2^52 u is an integer already, and NaN and infinities pass through. */
@@ -100,7 +103,7 @@ static inline void dl_sincos_turns(double u, double *s, double *c)
      * unlike floor() and nearbyint() without SSE4.1) */
     const double r = u - dl_floor(u);
     const int q = (int)(4.0 * r + 0.5);
-    const double a = 2.0 * M_PI * (r - 0.25 * (double)q);
+    const double a = DL_TWO_PI * (r - 0.25 * (double)q);
     const double sa = sin(a), ca = cos(a);
     /* the quadrant without branches (they mispredict: the quadrant is
      * random along a flight): swap on odd q by a bit mask, then exact sign
