@@ -92,7 +92,7 @@ double dl_drag_rate(const dl_params *p)
 {
     const double nu = 9.0 * p->air_viscosity_kg_mm_s /
                       (2.0 * p->density_kg_mm3 * p->radius_mm * p->radius_mm); /* 1/s */
-    return nu * 2.0 / p->frequency_hz; /* T_F = 2/f */
+    return nu * dl_T_to_s(p, 1.0); /* nu T_F */
 }
 
 void dl_drag_phi(double s, double *phi1, double *phi2)

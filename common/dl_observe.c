@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_observe.h"
+#include "dl_params.h"
 
 #include <ctype.h>
 #include <gsl/gsl_sort.h>
@@ -14,8 +15,12 @@
 void dl_observe_opts_default(dl_observe_opts *o)
 {
     memset(o, 0, sizeof *o);
-    o->radius_mm = 66.3;
-    o->wavelength_mm = 4.75;
+    /* the registry's channel and wavelength (callers with a lab file set
+     * their own) */
+    dl_params p;
+    dl_params_default(&p);
+    o->radius_mm = p.channel_radius_mm;
+    o->wavelength_mm = p.wavelength_mm;
 }
 
 void dl_obs_free(dl_obs *obs)

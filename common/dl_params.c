@@ -264,6 +264,11 @@ double dl_mm_s_to_vy(const dl_params *p, double v)
 {
     return v * 2.0 / (y_unit(p) * p->frequency_hz);
 }
+double dl_D_to_mm2_s(const dl_params *p, double D)
+{
+    return D * p->wavelength_mm * p->wavelength_mm / dl_T_to_s(p, 1.0);
+}
+
 double dl_vx_to_mm_s(const dl_params *p, double vx)
 {
     return vx * p->wavelength_mm * p->frequency_hz / 2.0;

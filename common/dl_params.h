@@ -145,6 +145,8 @@ double dl_s_to_T(const dl_params *p, double s);
 double dl_x_to_mm(const dl_params *p, double x);
 double dl_mm_to_x(const dl_params *p, double mm);
 double dl_vx_to_mm_s(const dl_params *p, double vx);
+/* A diffusivity: lambda_F^2/T_F to mm^2/s. */
+double dl_D_to_mm2_s(const dl_params *p, double D);
 double dl_mm_s_to_vx(const dl_params *p, double v);
 double dl_y_to_mm(const dl_params *p, double y);
 double dl_vy_to_mm_s(const dl_params *p, double vy);

@@ -35,7 +35,6 @@ static int run(int argc, char **argv)
     if (rc) {
         outdir_abort(&j.d);
     } else if (j.o.json) {
-        double k = j.p.wavelength_mm * j.p.wavelength_mm * j.p.frequency_hz / 2.0;
         json_begin();
         json_num("gamma_ratio", r.gamma_ratio);
         json_int("starts", (long)r.n_starts);
@@ -46,7 +45,7 @@ static int run(int argc, char **argv)
         st_json_diffusion(&df, j.o.conv);
         json_num("D_paper_lambda2_per_TF", df.D[0]);
         json_num("D_code_lambda2_per_TF", df.D[1]);
-        json_num("D_mm2_per_s", df.D[j.o.conv] * k);
+        json_num("D_mm2_per_s", dl_D_to_mm2_s(&j.p, df.D[j.o.conv]));
         json_num("d_last_lambda2_per_TF", dl_diffusion_d(&r.diff, (dl_dconv)j.o.conv, r.diff.K - 1));
         json_num("confidence_level", j.o.level);
         json_int("tail_samples", (long)r.tail);

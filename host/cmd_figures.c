@@ -104,7 +104,6 @@ int st_figures(st_opts *o, int demo)
         rule.tau_c = o->tau_c;
         double tw;
         dl_regime reg = dl_ens_regime(&rd, &rule, &tw);
-        double kD = p.wavelength_mm * p.wavelength_mm * p.frequency_hz / 2.0;
         if (o->json) {
             json_begin();
             json_num("gamma_ratio", p.gamma_ratio);
@@ -115,7 +114,7 @@ int st_figures(st_opts *o, int demo)
             json_int("diffusion_starts", (long)nd);
             json_str("convention", o->conv == DL_DCONV_PAPER ? "paper" : "code");
             st_json_diffusion(&df, o->conv);
-            json_num("D_mm2_per_s", df.D[o->conv] * kD);
+            json_num("D_mm2_per_s", dl_D_to_mm2_s(&p, df.D[o->conv]));
             json_str("regime", dl_regime_name(reg));
             json_num("weighted_stay_TF", tw);
             json_int("sweep_points", (long)ns);

@@ -714,7 +714,6 @@ int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens
         fclose(fp);
         return 1;
     }
-    double lam = p->wavelength_mm, TF = 2.0 / p->frequency_hz;
     for (size_t i = 0; i < n; i++) {
         x[i] = sqrt(fmax(r[i].gamma_ratio - 1.0, 0.0));
         y[i] = df[i].D[o->conv];
@@ -722,7 +721,7 @@ int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens
         hi[i] = df[i].ci[o->conv].hi;
         fprintf(fp, "%.6f,%.6f,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g\n", r[i].gamma_ratio, x[i],
                 df[i].D[0], df[i].ci[0].lo, df[i].ci[0].hi, df[i].D[1], df[i].ci[1].lo,
-                df[i].ci[1].hi, df[i].D[0] * lam * lam / TF);
+                df[i].ci[1].hi, dl_D_to_mm2_s(p, df[i].D[0]));
     }
     int rc = csv_close(o, d, fp, "sweep.csv");
     char title[160], blab[64];
@@ -993,13 +992,12 @@ void st_print_velocity(const dl_ens_result *r, const st_velocity *v, double leve
 void st_print_diffusion(const st_opts *o, const dl_params *p, const dl_ens_result *r,
                         const st_diff *df)
 {
-    double k = p->wavelength_mm * p->wavelength_mm * p->frequency_hz / 2.0;
     printf("diffusion at gamma/gamma_F = %.4f: %zu starts, d(T) every %g T_F to T = %g\n"
            "  D (paper: ensemble variance, N - 1)        %.5f lambda_F^2/T_F [%.5f, %.5f] = %.4f mm^2/s\n"
            "  D (code: mean square over N, last impact)  %.5f lambda_F^2/T_F [%.5f, %.5f]\n"
            "  (mean of d over the last %zu sample times; shown in figures: %s)\n",
            r->gamma_ratio, r->n_starts, o->disp_dT, r->T_max, df->D[0], df->ci[0].lo,
-           df->ci[0].hi, df->D[0] * k, df->D[1], df->ci[1].lo, df->ci[1].hi, r->tail,
+           df->ci[0].hi, dl_D_to_mm2_s(p, df->D[0]), df->D[1], df->ci[1].lo, df->ci[1].hi, r->tail,
            conv_name(o->conv));
 }
 
