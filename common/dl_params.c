@@ -281,9 +281,10 @@ double dl_mm_s_to_vx(const dl_params *p, double v)
 dl_status dl_drive_level(const dl_params *p, double gamma_ratio, double *level,
                          dl_err *err)
 {
-    if (!isfinite(gamma_ratio) || gamma_ratio < 0.0 || gamma_ratio > 2.0)
-        return dl_fail(err, DL_EINVAL, "gamma/gamma_F = %g is out of range: allowed 0 to 2",
-                       gamma_ratio);
+    const dl_field *gf = dl_field_find("bath", "gamma_ratio");
+    if (!isfinite(gamma_ratio) || gamma_ratio < gf->min || gamma_ratio > gf->max)
+        return dl_fail(err, DL_EINVAL, "gamma/gamma_F = %g is out of range: allowed %g to %g",
+                       gamma_ratio, gf->min, gf->max);
     double l;
     if (p->level_at_threshold > 0.0)
         l = gamma_ratio * p->level_at_threshold;

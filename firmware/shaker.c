@@ -574,10 +574,21 @@ static int configure(run *r, const opts *o, double *duration)
         return 2;
     }
     if (o->level) {
-        double l, g;
-        if (dl_parse_double(o->level, &l) == DL_OK && (g = dl_drive_gamma_ratio(&r->p, l)) >= 0.0 &&
-            g <= 2.0)
+        const dl_field *gf = dl_field_find("bath", "gamma_ratio");
+        double l, g = NAN; /* a malformed --level is refused below */
+        if (dl_parse_double(o->level, &l) == DL_OK)
+            g = dl_drive_gamma_ratio(&r->p, l);
+        if (g >= gf->min && g <= gf->max)
             r->p.gamma_ratio = g;
+        else if (o->session && dl_parse_double(o->level, &l) == DL_OK)
+            /* the log's header would otherwise claim the lab's gamma for a
+             * level that is not it */
+            msg("warning: --level %s: %s; the session log's # bath.gamma_ratio = %g is the lab "
+                "file's, not this level's",
+                o->level,
+                isnan(g) ? "gamma/gamma_F unknown without a calibration"
+                        : "gamma/gamma_F outside the parameters' range",
+                r->p.gamma_ratio);
     }
     if (o->find_threshold && (o->duration || !o->lab)) {
         msg("--find-threshold needs --lab FILE (where the threshold is stored) and takes "

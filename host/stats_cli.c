@@ -138,6 +138,7 @@ int st_gamma_list(const char *cmd, const char *text, double def, double **out, s
     *out = NULL;
     *n = 0;
     double a = def, b = def, step = 1.0;
+    const dl_field *gf = dl_field_find("bath", "gamma_ratio"); /* the range */
     if (text) {
         char buf[128];
         if (strlen(text) >= sizeof buf) {
@@ -147,7 +148,7 @@ int st_gamma_list(const char *cmd, const char *text, double def, double **out, s
         strcpy(buf, text);
         char *c1 = strchr(buf, ':');
         if (!c1) {
-            if (cli_double(cmd, "--gamma", buf, 0.0, 2.0, &a))
+            if (cli_double(cmd, "--gamma", buf, gf->min, gf->max, &a))
                 return 2;
             b = a;
         } else {
@@ -157,8 +158,8 @@ int st_gamma_list(const char *cmd, const char *text, double def, double **out, s
                 return 2;
             }
             *c1 = *c2 = '\0';
-            if (cli_double(cmd, "--gamma (start)", buf, 0.0, 2.0, &a) ||
-                cli_double(cmd, "--gamma (end)", c1 + 1, 0.0, 2.0, &b) ||
+            if (cli_double(cmd, "--gamma (start)", buf, gf->min, gf->max, &a) ||
+                cli_double(cmd, "--gamma (end)", c1 + 1, gf->min, gf->max, &b) ||
                 cli_double(cmd, "--gamma (step)", c2 + 1, 1e-9, 2.0, &step))
                 return 2;
             if (b < a) {
