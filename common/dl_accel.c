@@ -804,6 +804,14 @@ dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, 
     const dl_accel_fit *v = &r->fit[vertical];
     r->peak_g = v->amp_m_s2[0] / g_m_s2;
     r->peak_sd_g = v->amp_sd_m_s2[0] / g_m_s2;
+    /* A flat recording (an all-zero WAV: 0 +- 0) has nothing to report: its
+     * ratios and the threshold level would be NaN and infinity.  A weak but
+     * noisy one is reported with a CAUTION (DL_ACCEL_WEAK, below). */
+    if (!(v->amp_m_s2[0] > 0.0) && !(v->amp_sd_m_s2[0] > 0.0))
+        return dl_fail(err, DL_EINVAL,
+                       "the %c axis is flat (no %g Hz signal, no noise): a silent or empty "
+                       "recording? is the tone on and the phone on the dish?",
+                       'x' + vertical, f_hz);
     double h2 = 0, h2var = 0;
     int nh = 0;
     for (int k = 0; k < 3; k++) {

@@ -71,6 +71,13 @@ phyphox 400 5 4 30 >"$tmp/clipped.csv"
 cp "$tmp/lab.ini" "$tmp/lab.before"
 expect_error "short refused" "short recording" "not updated" -- $D calibrate --accel "$tmp/short.csv" --level 0.3 --lab "$tmp/lab.ini" --update
 expect_error "clipped refused" "clipped" "not updated" -- $D calibrate --accel "$tmp/clipped.csv" --level 0.3 --lab "$tmp/lab.ini" --update
+# a flat recording (an all-zero WAV: a muted phone) is no calibration at
+# all, not a gain of 0 with NaN ratios
+# (a 44-byte PCM header by hand: 16-bit mono at 8 kHz, 3 s of zeros)
+{ printf 'RIFF\x54\xbb\x00\x00WAVEfmt \x10\x00\x00\x00\x01\x00\x01\x00\x40\x1f\x00\x00'
+  printf '\x80\x3e\x00\x00\x02\x00\x10\x00data\x00\xbb\x00\x00'
+  head -c 48000 /dev/zero; } >"$tmp/flat.wav"
+expect_error "flat WAV refused" "flat.wav:" "is flat" -- $D calibrate --accel "$tmp/flat.wav" --level 0.3 --scale 1 --lab "$tmp/lab.ini" --update
 check "lab file untouched" cmp -s "$tmp/lab.ini" "$tmp/lab.before"
 
 # bad calibrate input
