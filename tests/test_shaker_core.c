@@ -108,8 +108,9 @@ static void test_frequency_60s(void **state)
         double e = measure_rel_freq_error(cases[i][0], cases[i][1], cases[i][1]);
         print_message("rate %g Hz, f %g Hz: relative frequency error %.3g\n", cases[i][0],
                       cases[i][1], e);
-        CLOSE(0.0, e, 1e-6, "relative frequency error over 60 s");
-        /* far tighter in fact: the phase accumulator is exact to ~1e-15 */
+        /* the issue asks 1e-6; the phase accumulator is exact to ~1e-15, so
+         * the test holds it to 1e-10 (the looser check could never fail
+         * first) */
         CLOSE(0.0, e, 1e-10, "relative frequency error over 60 s (accumulator precision)");
     }
     /* must-fail: a 2e-6 mistuning is seen as 2e-6 (to 1 %) */
@@ -136,8 +137,7 @@ static void test_amplitude(void **state)
         render(x, n, 1, NULL);
         double amp, ph;
         assert_int_equal(fit_sine(x, n, 1, 80.0, FS, 1.0, &amp, &ph), 0);
-        /* the issue's 0.1 %; float samples leave ~1e-7 */
-        CLOSE(1.0, amp / levels[i], 1e-3, "amplitude / level");
+        /* the issue asks 0.1 %; float samples leave ~1e-7, so 1e-5 */
         CLOSE(1.0, amp / levels[i], 1e-5, "amplitude / level (float precision)");
     }
     free(x);
