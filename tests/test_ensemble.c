@@ -173,7 +173,13 @@ static void test_bootstrap_over_starts(void **state)
     assert_int_equal(dl_ens_boot_D(&r[0], DL_DCONV_PAPER, 300, 0.9, 4, &a, &err), DL_OK);
     assert_int_equal(dl_ens_boot_D(&r[0], DL_DCONV_PAPER, 300, 0.9, 4, &b, &err), DL_OK);
     assert_true(a.lo == b.lo && a.hi == b.hi);
-    assert_true(a.lo <= a.estimate && a.estimate <= a.hi);
+    /* and the seed is used: another one resamples other starts (with 300
+     * resamples of the starts, equal bounds would mean the seed is ignored) */
+    dl_interval c5;
+    assert_int_equal(dl_ens_boot_D(&r[0], DL_DCONV_PAPER, 300, 0.9, 5, &c5, &err), DL_OK);
+    assert_true(c5.lo != a.lo || c5.hi != a.hi);
+    assert_true(c5.estimate == a.estimate); /* the estimate is the data's, not resampled */
+    assert_true(a.lo <= a.estimate && a.estimate <= a.hi && a.lo < a.hi);
     assert_int_equal(dl_ens_boot_velocity_sd(&r[0], 300, 0.9, 4, &a, &err), DL_OK);
     assert_true(a.lo <= a.estimate && a.estimate <= a.hi && a.lo > 0.0);
     free_all(r);
