@@ -179,6 +179,21 @@ dl_status dl_parse_double(const char *text, double *out)
     return DL_OK;
 }
 
+dl_status dl_parse_double_range(const char *what, const char *text, double lo, double hi,
+                                double *out, dl_err *err)
+{
+    double v;
+    if (dl_parse_double(text, &v) != DL_OK)
+        return dl_fail(err, DL_EINVAL,
+                       "%s: '%s' is not a number (allowed %g to %g, '.' as decimal point)", what,
+                       text ? text : "", lo, hi);
+    if (v < lo || v > hi)
+        return dl_fail(err, DL_EINVAL, "%s: %g is out of range: allowed %g to %g", what, v, lo,
+                       hi);
+    *out = v;
+    return DL_OK;
+}
+
 size_t dl_gamma_count(double from, double to, double step)
 {
     if (!isfinite(from) || !isfinite(to) || !isfinite(step) || !(step > 0.0) || to < from)

@@ -114,6 +114,11 @@ dl_status dl_params_set(dl_params *p, const char *section, const char *key,
  * text, finite only, decimal only (no hexadecimal). */
 dl_status dl_parse_double(const char *text, double *out);
 
+/* dl_parse_double and a range check, for command-line values: the message
+ * names `what` (an option), the text and the allowed range. */
+dl_status dl_parse_double_range(const char *what, const char *text, double lo, double hi,
+                                double *out, dl_err *err);
+
 /* A gamma/gamma_F range FROM:TO:STEP holds at most this many values. */
 #define DL_GAMMA_MAX_VALUES 100000
 /* How many values FROM, FROM + STEP, ... up to TO (with a 1e-9 slack, so

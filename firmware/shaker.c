@@ -104,17 +104,11 @@ typedef struct opts {
 
 static int number(const char *opt, const char *arg, double lo, double hi, double *out)
 {
-    double v;
-    if (dl_parse_double(arg, &v) != DL_OK) {
-        msg("%s: '%s' is not a number (allowed %g to %g, '.' as decimal point)", opt, arg, lo,
-            hi);
+    dl_err err;
+    if (dl_parse_double_range(opt, arg, lo, hi, out, &err) != DL_OK) {
+        msg("%s", err.msg);
         return 1;
     }
-    if (v < lo || v > hi) {
-        msg("%s: %g is out of range: allowed %g to %g", opt, v, lo, hi);
-        return 1;
-    }
-    *out = v;
     return 0;
 }
 

@@ -31,17 +31,11 @@ int cli_usage_error(const char *cmd)
 int cli_double(const char *cmd, const char *opt, const char *arg, double lo, double hi,
                double *out)
 {
-    double v;
-    if (dl_parse_double(arg, &v) != DL_OK) {
-        cli_error(cmd, "%s: '%s' is not a number (allowed %g to %g, '.' as decimal point)",
-                  opt, arg ? arg : "", lo, hi);
+    dl_err err;
+    if (dl_parse_double_range(opt, arg, lo, hi, out, &err) != DL_OK) {
+        cli_error(cmd, "%s", err.msg);
         return 1;
     }
-    if (v < lo || v > hi) {
-        cli_error(cmd, "%s: %g is out of range: allowed %g to %g", opt, v, lo, hi);
-        return 1;
-    }
-    *out = v;
     return 0;
 }
 
