@@ -321,6 +321,12 @@ static int read_line(reader *rd, char *out, size_t n, int timeout_ms)
             size_t c = l < n - 1 ? l : n - 1;
             memcpy(out, rd->buf, c);
             out[c] = '\0';
+            /* a NUL inside the line would hide its rest from the parser
+             * ("level 0.1\0garbage" read as "level 0.1"): made visible, so
+             * the line is refused */
+            for (size_t i = 0; i < c; i++)
+                if (out[i] == '\0')
+                    out[i] = '?';
             /* a longer line arrives truncated, still too long for the parser */
             size_t used = nl ? l + 1 : l;
             memmove(rd->buf, rd->buf + used, rd->len - used);

@@ -79,6 +79,10 @@ check "bad script: the WAV is still written" test -s "$tmp/bad.wav"
 printf 'levl 0.1\n' >"$tmp/bad2.txt"
 "$SHAKER" --wav "$tmp/bad2.wav" --script "$tmp/bad2.txt" >"$tmp/out" 2>"$tmp/err"
 check "bad script: unknown command" has "$tmp/err" "bad2.txt:1: unknown command 'levl'"
+printf 'level 0.1\0garbage\nstart\nwait 1\n' >"$tmp/nul.txt"
+"$SHAKER" --wav "$tmp/nul.wav" --script "$tmp/nul.txt" >"$tmp/out" 2>"$tmp/err"
+check "a NUL inside a line: refused, exit 1" test $? -eq 1
+check "a NUL inside a line: its rest shown" has "$tmp/err" "nul.txt:1: level: '0.1?garbage'"
 
 # The same script from a pipe, with a session log.
 printf 'level 0.3\nstart\nwait 1.5\nstop\nwait 1\n' |
