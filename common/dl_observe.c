@@ -566,8 +566,19 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
             goto out;
         }
         double k = au == DL_ANGLE_DEG ? M_PI / 180 : 1.0;
-        for (size_t i = 0; i < r.n; i++)
+        for (size_t i = 0; i < r.n; i++) {
+            /* beyond a million turns an angle has lost the digits that place
+             * the droplet (1e308 degrees read as x = 0): a corrupt cell */
+            if (!(fabs(r.th[i] * k) <= 2e6 * M_PI)) {
+                st = dl_fail(err, DL_EINVAL,
+                             "%s:%ld: column %ld ('%s'): angle %g %s: allowed up to a million "
+                             "turns",
+                             name, r.line[i], c.theta + 1, tb->names[c.theta], r.th[i],
+                             au == DL_ANGLE_DEG ? "degrees" : "radians");
+                goto out;
+            }
             obs->x_mm[i] = r.th[i] * k;
+        }
         unwrap(obs->x_mm, r.n);
         for (size_t i = 0; i < r.n; i++)
             obs->x_mm[i] *= R;

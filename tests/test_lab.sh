@@ -125,6 +125,8 @@ expect_error "observe bad cell" "badtrack.txt:5:" "column 2 ('x')" -- $D observe
 check "output untouched" grep -qx keep "$tmp/keep.csv"
 : >"$tmp/empty.txt"
 expect_error "observe empty" "empty" -- $D observe "$tmp/empty.txt"
+printf 't_s,theta_deg\n0,10\n0.033,12\n0.066,1e308\n0.1,15\n' >"$tmp/angle.csv"
+expect_error "observe absurd angle" "angle.csv:4:" "theta_deg" "a million turns" -- $D observe "$tmp/angle.csv"
 expect_error "observe wrong delimiter" "seems to use the semicolon" -- $D observe "$tmp/track.txt" --delimiter tab
 expect_error "observe no file" "FILE" "required" -- $D observe
 expect_error "observe bad centre" "--centre" -- $D observe "$tmp/track.txt" --centre 1
