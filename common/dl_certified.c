@@ -16,7 +16,8 @@
  *    the margin: certified); approaching, Newton on the model predicts the
  *    root, the model brackets it (a single root: F decreasing), and one
  *    exact evaluation there (the probe) finishes it with its cubic and a
- *    fourth-derivative bound.  Typically 2-3 evaluations a flight;
+ *    fourth-derivative bound; a short hop's landing is predicted from the
+ *    launch's own model.  Typically 2-3 evaluations a flight;
  *  - where the parabola stays above every surface point (the envelope), no
  *    evaluation at all;
  *  - the fallback, whenever a certificate above does not go through: from a
@@ -384,6 +385,10 @@ typedef struct crossing {
      * hop[0] t + hop[1] t^2 + hop[2] t^3 + hop[3] t^4 (its rounding there);
      * all 0: above 0 */
     double hop[4];
+    /* a rate F' above this at a start on the surface is a resolved rise
+     * (64 times the rounding of F' there, hop[0]), whose landing the
+     * start's own model may predict; 0: any positive rate */
+    double rise;
 } crossing;
 
 /* First s in (0, S] where H + d s + c s^2/2 = 0 (H > 0), or S if none. */
@@ -716,6 +721,56 @@ static int tm_bracket(const tmodel *tm, const crossing *c, double um, double up)
 
 typedef enum tm_action { TM_FAIL, TM_STEP, TM_HIT, TM_PROBE } tm_action;
 
+/* The first root of F predicted by Newton on T from u (while within 2 s of
+ * the base, s the model's window), bracketed from the model: TM_HIT,
+ * TM_STEP or TM_PROBE as in tm_try; TM_FAIL when the prediction does not go
+ * through (the caller tries certified windows instead). */
+static tm_action tm_predict(const tmodel *tm, const crossing *c, double u, double s,
+                            double s_cap, double *u_out, double *lo_out, double *hi_out,
+                            double hit_o[2])
+{
+    const double rho = c->rho, depth = c->depth;
+    double d1 = tm->a[1], du = 0.0, rT = 0.0;
+    int ok = 0;
+    for (int it = 0; it < 12; it++) {
+        if (!(u > 0.0 && u <= 2.0 * s))
+            break;
+        const double f = tm_eval(tm, u, &d1, &rT);
+        if (!(d1 < 0.0))
+            break;
+        du = f / d1;
+        u -= du;
+        if (fabs(du) <= 1e-5 * u) { /* the probe finishes it */
+            ok = u > 0.0;
+            break;
+        }
+    }
+    if (!ok)
+        return TM_FAIL;
+    /* the root of F lies within delta of u: the remainder and the
+     * rounding over the slope, and the last Newton step */
+    const double delta = 2.0 * (rho * pow_tn1(1.5 * u) + rT) / -d1 + 2.0 * fabs(du) +
+                         8.0 * DBL_EPSILON * u;
+    const double um = u - delta, up = u + delta;
+    if (!(um > 0.0 && up < s_cap && tm_positive(tm, rho, depth, um)))
+        return TM_FAIL;
+    if (up - um <= c->tol) {
+        /* narrow already: certify it from this model */
+        if (tm_bracket(tm, c, um, up)) {
+            *u_out = u;
+            if (hit_o)
+                hit_o[0] = tm_eval(tm, u, &hit_o[1], NULL);
+            return TM_HIT;
+        }
+        *u_out = um; /* certified that far */
+        return TM_STEP;
+    }
+    *u_out = u;
+    *lo_out = um;
+    *hi_out = up;
+    return TM_PROBE;
+}
+
 /* What the model at a allows: TM_STEP, F > -depth certified on [a, a + *u];
  * TM_HIT, F > -depth on [a, a + u - tol/2] and a single root within tol/2
  * of a + *u; TM_PROBE, F > -depth on [a, a + *lo], F(a + *lo) > 0 > F(a +
@@ -742,6 +797,15 @@ static tm_action tm_try(const tmodel *tm, const crossing *c, double s_cap, doubl
         s = 1.0;
     if (s > s_cap)
         s = s_cap;
+    if (a0 <= 0.0 && a1 > c->rise && tm->a[2] < 0.0) {
+        /* leaving the surface, with the landing maybe within the model's
+         * reach (a short hop): predicted from a1 + a2 u = 0 and bracketed
+         * from the launch's own model, without a step in between */
+        const tm_action act = tm_predict(tm, c, -a1 / tm->a[2], s, s_cap, u_out, lo_out,
+                                         hi_out, hit_o);
+        if (act != TM_FAIL)
+            return act;
+    }
     if (a0 <= 0.0) {
         /* on the surface: the gap grows from its first non-zero derivative
          * on, which the window estimate cannot see: longer windows first */
@@ -772,46 +836,10 @@ static tm_action tm_try(const tmodel *tm, const crossing *c, double s_cap, doubl
          * from the near root of a0 + a1 u + a2 u^2; the probe at it only
          * needs to land close (its own model finishes the root) */
         const double a2 = tm->a[2], disc = a1 * a1 - 4.0 * a0 * a2;
-        double u = disc > 0.0 ? 2.0 * a0 / (-a1 + sqrt(disc)) : -a0 / a1, d1 = a1, du = 0.0;
-        double rT = 0.0;
-        int ok = 0;
-        for (int it = 0; it < 12; it++) {
-            if (!(u > 0.0 && u <= 2.0 * s))
-                break;
-            const double f = tm_eval(tm, u, &d1, &rT);
-            if (!(d1 < 0.0))
-                break;
-            du = f / d1;
-            u -= du;
-            if (fabs(du) <= 1e-5 * u) { /* the probe finishes it */
-                ok = u > 0.0;
-                break;
-            }
-        }
-        if (ok) {
-            /* the root of F lies within delta of u: the remainder and the
-             * rounding over the slope, and the last Newton step */
-            const double delta = 2.0 * (rho * pow_tn1(1.5 * u) + rT) / -d1 + 2.0 * fabs(du) +
-                                 8.0 * DBL_EPSILON * u;
-            const double um = u - delta, up = u + delta;
-            if (um > 0.0 && up < s_cap && tm_positive(tm, rho, depth, um)) {
-                if (up - um <= c->tol) {
-                    /* narrow already: certify it from this model */
-                    if (tm_bracket(tm, c, um, up)) {
-                        *u_out = u;
-                        if (hit_o)
-                            hit_o[0] = tm_eval(tm, u, &hit_o[1], NULL);
-                        return TM_HIT;
-                    }
-                    *u_out = um; /* certified that far */
-                    return TM_STEP;
-                }
-                *u_out = u;
-                *lo_out = um;
-                *hi_out = up;
-                return TM_PROBE;
-            }
-        }
+        const double u0 = disc > 0.0 ? 2.0 * a0 / (-a1 + sqrt(disc)) : -a0 / a1;
+        const tm_action act = tm_predict(tm, c, u0, s, s_cap, u_out, lo_out, hi_out, hit_o);
+        if (act != TM_FAIL)
+            return act;
     }
     /* no usable prediction: a shorter certified window */
     for (int h = 0; h < 3; h++) {
@@ -1129,6 +1157,7 @@ double dl_certified_depth(const dl_model *m, const dl_launch *L)
 static dl_verdict flight_contact(const cpath *P, double t_from, double t_end, double depth,
                                  double tol, double *t_hit, double hit_o[2], long *work)
 {
+    const double hop0 = 8.0 * DBL_EPSILON * (fabs(P->vy) + P->wmax * P->M[0]);
     crossing c = {.fn = gap_eval,
                         .beta = {P->amp[0], P->amp[1], P->amp[2]},
                         .rho = P->M[TN + 1] * INV_FACT[TN + 1],
@@ -1142,10 +1171,10 @@ static dl_verdict flight_contact(const cpath *P, double t_from, double t_end, do
                         .env_hi = 0.0,
                         /* the near-launch form's rounding: ~eps per term of
                          * d0 + w0 t - a0 t^2/2 - sum a (c0 c2(u) - s0 s1(u)) */
-                        .hop = {8.0 * DBL_EPSILON * (fabs(P->vy) + P->wmax * P->M[0]),
-                                8.0 * DBL_EPSILON * 0.5 * (P->G + P->M[2]),
+                        .hop = {hop0, 8.0 * DBL_EPSILON * 0.5 * (P->G + P->M[2]),
                                 8.0 * DBL_EPSILON * P->M[3] / 6.0,
-                                8.0 * DBL_EPSILON * P->M[4] / 24.0}};
+                                8.0 * DBL_EPSILON * P->M[4] / 24.0},
+                        .rise = 64.0 * hop0};
     /* Where the parabola y_R + vy t - G t^2/2 stays above M0 = sum of the
      * amplitudes >= Psi, the gap is positive whatever the phases: the roots
      * of the parabola at M0, each endpoint checked (the parabola is concave,

@@ -801,6 +801,52 @@ static void test_review_cases(void **state)
     }
 }
 
+/* A short hop off the surface (rising at 1-3 Y/T_F, landing within 0.05
+ * T_F) is predicted from the launch's own model: the launch and one probe,
+ * or the launch alone when its model finishes the root (1.84 evaluations a
+ * search on this set; 2.40 before the prediction, when a step came first).
+ * Each contact is checked against the first sign change of dl_gap on a
+ * 1e-5 T_F grid. */
+static void test_short_hop_work(void **state)
+{
+    (void)state;
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(r, 977);
+    dl_model m;
+    model_ratio(&m, 1.047, 1e-10);
+    const int n = 300;
+    const double h = 1e-5;
+    long work = 0;
+    int done = 0;
+    while (done < n) {
+        dl_launch L;
+        L.T = dl_time_make(gsl_rng_uniform(r));
+        L.x = gsl_rng_uniform(r);
+        L.vx = gsl_rng_uniform(r) - 0.5;
+        dl_surf sf;
+        dl_surface(&m, L.T.frac, L.x, &sf);
+        L.y = sf.psi + m.R;
+        L.vy = sf.psi_T + sf.psi_x * L.vx + 1.0 + 2.0 * gsl_rng_uniform(r);
+        const double ts = first_sign_change(&m, &L, h, 0.05);
+        if (ts < 0.0)
+            continue; /* a longer flight: not a short hop */
+        double t;
+        long w1 = 0;
+        const double depth = dl_certified_depth(&m, &L);
+        assert_int_equal(dl_certified_contact(&m, &L, 0.0, 4.0, depth, 1e-10, &t, &w1),
+                         DL_CONTACT_HIT);
+        /* in the grid interval before the sign change, to the solver's
+         * tolerance 1e-10 and a margin for the grid's own rounding */
+        assert_true(t > ts - h - 1e-9 && t <= ts + 1e-9);
+        work += w1;
+        done++;
+    }
+    gsl_rng_free(r);
+    if (getenv("VERBOSE_SOLVER"))
+        fprintf(stderr, "short hops: %.2f evaluations per search\n", (double)work / n);
+    assert_true((double)work / n <= 2.2);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -814,6 +860,7 @@ int main(void)
         cmocka_unit_test(test_depth_scaling),
         cmocka_unit_test(test_grazing_set),
         cmocka_unit_test(test_fast_path_work),
+        cmocka_unit_test(test_short_hop_work),
         cmocka_unit_test(test_review_cases),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
