@@ -49,31 +49,13 @@
 #define U_SWITCH 2.0
 /* Degree of the Taylor models of the fast path (see tm_try); root9 and
  * BERN_W below are written for it. */
-#define TN 8
+#define TN DL_CPATH_TN
 /* 1/k!, k = 0..TN+1 */
 static const double INV_FACT[TN + 2] = {1.0,         1.0,          1.0 / 2.0,     1.0 / 6.0,
                                         1.0 / 24.0,  1.0 / 120.0,  1.0 / 720.0,   1.0 / 5040.0,
                                         1.0 / 40320.0, 1.0 / 362880.0};
 
-typedef struct cpath {
-    double amp[3];      /* amplitudes of the three sinusoids, Y */
-    double w[3];        /* their angular frequencies along the path, 2 pi (1 +- vx), 4 pi,
-                           rad/T_F */
-    double c0[3], s0[3];/* cos, sin of their phases at the launch */
-    double tau, xr, vx; /* launch phase and position (turns, wavelengths), speed */
-    double cphi, sphi;  /* cos, sin of 2 pi phi* */
-    double sx0, cx0;    /* sin, cos of 2 pi x at the launch */
-    double psi0, psi1, psi2; /* Psi, dPsi/dt, d2Psi/dt2 along the path at t = 0 */
-    double d0;          /* gap at t = 0, Y (0 for a launch on the surface) */
-    double w0;          /* gap rate at t = 0, Y/T_F */
-    double a0;          /* G + psi2: minus the gap's curvature at t = 0, Y/T_F^2 */
-    double y_R;         /* y - R*, Y */
-    double vy;          /* Y/T_F */
-    double G;           /* 16 pi^2 (the model's, kept here for the evaluators) */
-    double wmax;        /* largest |w_i| with amp_i != 0, rad/T_F */
-    double M[TN + 4];   /* M[k] = sum amp_i |w_i|^k (only the k used are set) */
-    double wk[3][TN + 1]; /* w_i^k / k!, k = 4..TN, for the Taylor models */
-} cpath;
+typedef dl_cpath cpath;
 
 /* The three phases (cos, sin) from sin, cos of 2 pi (tau + t) and of 2 pi (x
  * + vx t): their sum and difference, and the double angle of the first less
@@ -143,12 +125,12 @@ static void path_speed(const dl_model *m, double vx, cpath *P)
         M9 += a * w9;
         M11 += a * w11;
         const double sg = w < 0.0 ? -1.0 : 1.0; /* odd powers keep the sign of w */
-        double *wk = P->wk[i];
-        wk[4] = w4 * INV_FACT[4];
-        wk[5] = sg * w5 * INV_FACT[5];
-        wk[6] = w6 * INV_FACT[6];
-        wk[7] = sg * w7 * INV_FACT[7];
-        wk[8] = w8 * INV_FACT[8];
+        double *wk = P->wk[i]; /* w^k / k! at [k - 4] */
+        wk[0] = w4 * INV_FACT[4];
+        wk[1] = sg * w5 * INV_FACT[5];
+        wk[2] = w6 * INV_FACT[6];
+        wk[3] = sg * w7 * INV_FACT[7];
+        wk[4] = w8 * INV_FACT[8];
         if (a != 0.0 && aw > wmax)
             wmax = aw;
     }
@@ -163,39 +145,47 @@ static void path_speed(const dl_model *m, double vx, cpath *P)
     P->wmax = wmax;
 }
 
-/* same_x (may be NULL): the path data of a launch at the same x, whose sin
- * and cos of 2 pi x are taken over (and, at the same vx, its speed part);
- * sc (may be NULL): sin, cos of 2 pi tau and of 2 pi x of the launch, known
- * already (from the impact law at this contact). */
+/* same_x (may be NULL, or P itself: a ride's path moved on in place): the
+ * path data of a launch at the same x, whose sin and cos of 2 pi x are
+ * taken over (and, at the same vx, its speed part); sc (may be NULL): sin,
+ * cos of 2 pi tau and of 2 pi x of the launch, known already (from the
+ * impact law at this contact). */
 static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const cpath *same_x,
                         const double *sc)
 {
     const double tau = L->T.frac;
     const double xr = L->x - dl_floor(L->x);
-    if (same_x && same_x->vx == L->vx)
-        memcpy(P, same_x, sizeof *P); /* the speed part; the rest is set below */
-    else
+    double sx0 = 0.0, cx0 = 1.0;
+    if (same_x) { /* read before P (maybe same_x) is written */
+        sx0 = same_x->sx0;
+        cx0 = same_x->cx0;
+    }
+    if (same_x && same_x->vx == L->vx) {
+        if (P != same_x)
+            memcpy(P, same_x, sizeof *P); /* the speed part; the rest is set below */
+    } else {
         path_speed(m, L->vx, P);
+    }
     P->tau = tau;
     P->xr = xr;
     P->cphi = m->cos_phi;
     P->sphi = m->sin_phi;
-    P->sx0 = 0.0;
-    P->cx0 = 1.0;
     double cs[6];
     if (sc) {
+        sx0 = 0.0;
+        cx0 = 1.0;
         if (P->amp[0] != 0.0) {
-            P->sx0 = sc[2];
-            P->cx0 = sc[3];
+            sx0 = sc[2];
+            cx0 = sc[3];
         }
-        phases(P, sc[0], sc[1], P->sx0, P->cx0, cs);
+        P->sx0 = sx0;
+        P->cx0 = cx0;
+        phases(P, sc[0], sc[1], sx0, cx0, cs);
     } else {
-        if (same_x) {
-            P->sx0 = same_x->sx0;
-            P->cx0 = same_x->cx0;
-        } else if (P->amp[0] != 0.0) {
-            dl_sincos_turns(xr, &P->sx0, &P->cx0);
-        }
+        if (!same_x && P->amp[0] != 0.0)
+            dl_sincos_turns(xr, &sx0, &cx0);
+        P->sx0 = sx0;
+        P->cx0 = cx0;
         path_trig(P, 0.0, cs);
     }
     double psi0 = 0.0, psi1 = 0.0, psi2 = 0.0;
@@ -218,26 +208,25 @@ static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
     path_init_x(m, L, P, NULL, NULL);
 }
 
-_Static_assert(sizeof(cpath) <= DL_CERT_PATH_BYTES, "dl_sim's cert_path is too small");
-
 static int launch_same(const dl_launch *a, const dl_launch *b)
 {
     return a->T.whole == b->T.whole && a->T.frac == b->T.frac && a->x == b->x &&
            a->y == b->y && a->vx == b->vx && a->vy == b->vy;
 }
 
-/* The path data of s->cur: kept from the event that made it, or new. */
-static void cur_path(const dl_sim *s, cpath *P)
+/* The path data of s->cur: s's own, kept from the event that made it, or
+ * new in *tmp. */
+static const cpath *cur_path(const dl_sim *s, cpath *tmp)
 {
     if (s->cert_path_ok && launch_same(&s->cert_path_key, &s->cur))
-        memcpy(P, s->cert_path, sizeof *P);
-    else
-        path_init(s->m, &s->cur, P);
+        return &s->cert_path;
+    path_init(s->m, &s->cur, tmp);
+    return tmp;
 }
 
-static void keep_path(dl_sim *s, const cpath *P)
+/* s->cert_path, just filled, is the path of s->cur. */
+static void keep_path(dl_sim *s)
 {
-    memcpy(s->cert_path, P, sizeof *P);
     s->cert_path_key = s->cur;
     s->cert_path_ok = 1;
 }
@@ -556,12 +545,12 @@ static void tm_build(const cpath *P, const crossing *c, const double o[4], const
         if (b == 0.0)
             continue;
         const double bc = b * cs[2 * i], bs = b * cs[2 * i + 1];
-        const double *wk = P->wk[i];
-        a4 -= bc * wk[4];
-        a5 += bs * wk[5];
-        a6 += bc * wk[6];
-        a7 -= bs * wk[7];
-        a8 -= bc * wk[8];
+        const double *wk = P->wk[i]; /* w^k / k! at [k - 4] */
+        a4 -= bc * wk[0];
+        a5 += bs * wk[1];
+        a6 += bc * wk[2];
+        a7 -= bs * wk[3];
+        a8 -= bc * wk[4];
     }
     tm->a[0] = o[0];
     tm->a[1] = o[1];
@@ -1229,8 +1218,6 @@ static dl_verdict cert_first_contact(const dl_model *m, const dl_launch *L, doub
                           m->solver_tol, t_hit, NULL, &work);
 }
 
-/* L advanced by t along its horizontal motion and placed on the surface,
- * moving with it (y = Psi + R*, vy = dPsi/dt along the path). */
 /* n (its T, x, vx set) placed on the surface, moving with it: y = Psi + R*,
  * vy = dPsi/dt along the path; P its path data (same_x: see path_init_x). */
 static void place_on_surface(const dl_model *m, dl_launch *n, const cpath *same_x, cpath *P)
@@ -1241,6 +1228,8 @@ static void place_on_surface(const dl_model *m, dl_launch *n, const cpath *same_
     path_motion(m, n, P); /* now the path data of n itself */
 }
 
+/* L advanced by t along its horizontal motion and placed on the surface;
+ * PL is L's path data, P receives the new launch's (it may be PL). */
 static dl_launch on_surface(const dl_model *m, const dl_launch *L, const cpath *PL, double t,
                             cpath *P)
 {
@@ -1278,13 +1267,12 @@ static void stick_event(dl_sim *s, double t, double x, int stop, dl_event *ev)
     n.x = x;
     if (stop)
         n.vx = 0.0;
-    cpath P;
-    place_on_surface(m, &n, NULL, &P);
+    place_on_surface(m, &n, NULL, &s->cert_path);
     ev->kind = DL_EV_STICK;
     ev->state = n;
     ev->t_flight = t;
     s->cur = n;
-    keep_path(s, &P);
+    keep_path(s);
     s->phase = DL_PHASE_STUCK;
     s->t_from = 0.0;
     s->sticks++;
@@ -1295,57 +1283,57 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
     const dl_model *m = s->m;
     const double tol = m->solver_tol, window = m->max_flight;
     memset(ev, 0, sizeof *ev);
-    cpath P;
+    cpath tmp;
     if (s->phase == DL_PHASE_SETTLING) {
         stick_event(s, s->t_from, s->settle_x, s->settle_stop, ev);
         return DL_OK;
     }
     if (s->phase == DL_PHASE_STUCK) {
-        cur_path(s, &P);
+        const cpath *P = cur_path(s, &tmp);
         /* The lift-off depth is fixed, not tied to tol: a dip of the
          * contact force per mass below zero shallower than 1e-9 G, which
          * lasts ~sqrt(1e-9 G / |F''|), would lift the droplet by less than
          * ~1e-9 G t^2 ~ 1e-12 Y: below any declared contact depth. */
         const crossing c = {.fn = lift_eval,
-                            .beta = {P.amp[0] * P.w[0] * P.w[0], P.amp[1] * P.w[1] * P.w[1],
-                                     P.amp[2] * P.w[2] * P.w[2]},
-                            .rho = P.M[TN + 3] * INV_FACT[TN + 1],
-                            .b2 = P.M[4],
-                            .b4 = P.M[6],
-                            .b3 = P.M[5],
-                            .floor2 = -P.M[4],
+                            .beta = {P->amp[0] * P->w[0] * P->w[0],
+                                     P->amp[1] * P->w[1] * P->w[1],
+                                     P->amp[2] * P->w[2] * P->w[2]},
+                            .rho = P->M[TN + 3] * INV_FACT[TN + 1],
+                            .b2 = P->M[4],
+                            .b4 = P->M[6],
+                            .b3 = P->M[5],
+                            .floor2 = -P->M[4],
                             .depth = 1e-9 * m->G,
                             .tol = tol};
         double t_l;
-        dl_verdict v = first_crossing(&P, &c, 0.0, window, &t_l, NULL, &s->work);
+        dl_verdict v = first_crossing(P, &c, 0.0, window, &t_l, NULL, &s->work);
         if (v == DL_CONTACT_NONE) {
             /* still on the surface after the window: report the ride */
-            cpath Pn;
-            dl_launch n = on_surface(m, &s->cur, &P, window, &Pn);
+            /* (P may be s->cert_path itself: on_surface allows that) */
+            dl_launch n = on_surface(m, &s->cur, P, window, &s->cert_path);
             ev->kind = DL_EV_STICK;
             ev->state = n;
             ev->t_flight = window;
             s->cur = n;
-            keep_path(s, &Pn);
+            keep_path(s);
             return DL_OK;
         }
         if (v != DL_CONTACT_HIT)
             return cert_failed(s, "lift-off search", v, err);
-        cpath Pn;
-        dl_launch n = on_surface(m, &s->cur, &P, t_l, &Pn);
+        dl_launch n = on_surface(m, &s->cur, P, t_l, &s->cert_path);
         ev->kind = DL_EV_LIFTOFF;
         ev->state = n;
         ev->t_flight = t_l;
         s->cur = n;
-        keep_path(s, &Pn);
+        keep_path(s);
         s->phase = DL_PHASE_FLIGHT;
         s->t_from = 0.0;
         s->liftoffs++;
         return DL_OK;
     }
     /* Flight (also the fall from rest and a flight after lift-off). */
-    cur_path(s, &P);
-    const double rounding = path_rounding(&P, window), floor_d = cert_depth(m);
+    const cpath *P = cur_path(s, &tmp);
+    const double rounding = path_rounding(P, window), floor_d = cert_depth(m);
     const double depth = rounding > floor_d ? rounding : floor_d; /* path_depth */
     if (!(rounding <= DEPTH_REFUSE))
         return dl_fail(err, DL_ENUMERIC,
@@ -1357,13 +1345,13 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
     if (depth > s->depth_max)
         s->depth_max = depth;
     double t_hit, o[2];
-    dl_verdict v = flight_contact(&P, s->t_from, window, depth, tol, &t_hit, o, &s->work);
+    dl_verdict v = flight_contact(P, s->t_from, window, depth, tol, &t_hit, o, &s->work);
     if (v != DL_CONTACT_HIT)
         return cert_failed(s, "contact search", v, err);
     const double w_in = -o[1]; /* approach rate, Y/T_F (> 0 for an approach) */
     const int first = s->phase == DL_PHASE_FIRST;
     /* the approach rate's own rounding (vy - G t - dPsi/dt along the path) */
-    const double w_rnd = 8.0 * DBL_EPSILON * (fabs(P.vy) + P.G * t_hit + P.wmax * P.M[0]);
+    const double w_rnd = 8.0 * DBL_EPSILON * (fabs(P->vy) + P->G * t_hit + P->wmax * P->M[0]);
     if (!first && !(w_in > w_rnd) && o[0] > -depth) {
         /* A contact without a resolvable approach (a touch after a
          * tangential lift-off: the surface's deceleration equal to G, the
@@ -1402,10 +1390,11 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
      * bounces stop it, and the droplet rides with v_x = 0 (the surface
      * moves vertically only), from x advanced by the series
      * sum vx t0 (e e_T)^k = vx t0 / (1 - e e_T).  e_T = 1 keeps v_x. */
-    cpath Q;
-    path_init_x(m, &s->cur, &Q, NULL, imp.sc); /* the law's phases at this contact */
-    keep_path(s, &Q); /* the next search's path, if the rebound flies */
-    const double w_out = Q.w0, a0q = Q.a0, M3q = Q.M[3];
+    /* the next search's path, if the rebound flies (P is no longer used:
+     * it may be this very data) */
+    path_init_x(m, &s->cur, &s->cert_path, NULL, imp.sc); /* the law's phases at this contact */
+    keep_path(s);
+    const double w_out = s->cert_path.w0, a0q = s->cert_path.a0, M3q = s->cert_path.M[3];
     if (!(w_out > 0.0)) {
         /* leaves into the surface: sticks at once (a single impact: v_x
          * as the law left it) */

@@ -14,14 +14,11 @@
  * of the earlier event's launch state (dl_launch_position() gives x at any
  * time of the parabola, dl_launch_position_model() of the model's flight). */
 
+#include "dl_cpath.h"
 #include "dl_model.h"
 
 struct dl_sim;
 struct dl_event;
-
-/* Room for the certified solver's per-launch path data (dl_certified.c
- * checks that it fits). */
-#define DL_CERT_PATH_BYTES 640
 
 /* Contact search strategies (GSL-style const tables). */
 typedef enum dl_verdict {
@@ -150,7 +147,7 @@ typedef struct dl_sim {
      * Last in the struct: the loop's undo copies only what precedes it. */
     int cert_path_ok;
     dl_launch cert_path_key;
-    _Alignas(double) unsigned char cert_path[DL_CERT_PATH_BYTES];
+    dl_cpath cert_path;
 } dl_sim;
 
 /* Fills an impact event (kind, launch state, flight time, We, C_N, C_T)
