@@ -145,24 +145,31 @@ static void path_speed(const dl_model *m, double vx, cpath *P)
     P->wmax = wmax;
 }
 
-/* same_x (may be NULL, or P itself: a ride's path moved on in place): the
- * path data of a launch at the same x, whose sin and cos of 2 pi x are
- * taken over (and, at the same vx, its speed part); sc (may be NULL): sin,
- * cos of 2 pi tau and of 2 pi x of the launch, known already (from the
- * impact law at this contact). */
-static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const cpath *same_x,
+/* from (may be NULL, or P itself: a path moved on in place): the path data
+ * of an earlier launch of the same model, whose parts are taken over where
+ * they agree: the speed part at the same vx, the sin and cos of 2 pi x at
+ * the same x, everything but the motion at the same phase too (a stick at
+ * the instant of its impact); sc (may be NULL): sin, cos of 2 pi tau and of
+ * 2 pi x of the launch, known already (from the impact law at this
+ * contact). */
+static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const cpath *from,
                         const double *sc)
 {
     const double tau = L->T.frac;
     const double xr = L->x - dl_floor(L->x);
+    const int same_v = from && from->vx == L->vx, same_x = from && from->xr == xr;
     double sx0 = 0.0, cx0 = 1.0;
-    if (same_x) { /* read before P (maybe same_x) is written */
-        sx0 = same_x->sx0;
-        cx0 = same_x->cx0;
+    if (same_x) { /* read before P (maybe from) is written */
+        sx0 = from->sx0;
+        cx0 = from->cx0;
     }
-    if (same_x && same_x->vx == L->vx) {
-        if (P != same_x)
-            memcpy(P, same_x, sizeof *P); /* the speed part; the rest is set below */
+    if (same_v) {
+        if (P != from)
+            memcpy(P, from, sizeof *P); /* the speed part; the rest is set below */
+        if (same_x && from->tau == tau) {
+            path_motion(m, L, P); /* the phases and Psi at t = 0 are from's */
+            return;
+        }
     } else {
         path_speed(m, L->vx, P);
     }
@@ -1219,10 +1226,10 @@ static dl_verdict cert_first_contact(const dl_model *m, const dl_launch *L, doub
 }
 
 /* n (its T, x, vx set) placed on the surface, moving with it: y = Psi + R*,
- * vy = dPsi/dt along the path; P its path data (same_x: see path_init_x). */
-static void place_on_surface(const dl_model *m, dl_launch *n, const cpath *same_x, cpath *P)
+ * vy = dPsi/dt along the path; P its path data (from: see path_init_x). */
+static void place_on_surface(const dl_model *m, dl_launch *n, const cpath *from, cpath *P)
 {
-    path_init_x(m, n, P, same_x, NULL);
+    path_init_x(m, n, P, from, NULL);
     n->y = P->psi0 + m->R;
     n->vy = P->psi1;
     path_motion(m, n, P); /* now the path data of n itself */
@@ -1236,8 +1243,7 @@ static dl_launch on_surface(const dl_model *m, const dl_launch *L, const cpath *
     dl_launch n = *L;
     n.T = dl_time_add(L->T, t);
     n.x = L->x + L->vx * t;
-    /* riding at rest in x (vx = 0): x, so its phase, is unchanged */
-    place_on_surface(m, &n, L->vx == 0.0 ? PL : NULL, P);
+    place_on_surface(m, &n, PL, P);
     return n;
 }
 
@@ -1258,8 +1264,9 @@ static dl_status cert_failed(const dl_sim *s, const char *what, dl_verdict v, dl
 #define MAX_ZERO_RUN 4
 
 /* The stick that ends an accumulation (or a contact that cannot leave the
- * surface): the droplet placed on the surface, riding it. */
-static void stick_event(dl_sim *s, double t, double x, int stop, dl_event *ev)
+ * surface): the droplet placed on the surface, riding it; PL is the path
+ * data of s->cur, or NULL. */
+static void stick_event(dl_sim *s, const cpath *PL, double t, double x, int stop, dl_event *ev)
 {
     const dl_model *m = s->m;
     dl_launch n = s->cur;
@@ -1267,7 +1274,7 @@ static void stick_event(dl_sim *s, double t, double x, int stop, dl_event *ev)
     n.x = x;
     if (stop)
         n.vx = 0.0;
-    place_on_surface(m, &n, NULL, &s->cert_path);
+    place_on_surface(m, &n, PL, &s->cert_path);
     ev->kind = DL_EV_STICK;
     ev->state = n;
     ev->t_flight = t;
@@ -1285,7 +1292,10 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
     memset(ev, 0, sizeof *ev);
     cpath tmp;
     if (s->phase == DL_PHASE_SETTLING) {
-        stick_event(s, s->t_from, s->settle_x, s->settle_stop, ev);
+        /* the path kept at the impact that began the settling */
+        const cpath *PL =
+            s->cert_path_ok && launch_same(&s->cert_path_key, &s->cur) ? &s->cert_path : NULL;
+        stick_event(s, PL, s->t_from, s->settle_x, s->settle_stop, ev);
         return DL_OK;
     }
     if (s->phase == DL_PHASE_STUCK) {
@@ -1357,14 +1367,14 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
          * tangential lift-off: the surface's deceleration equal to G, the
          * gap concave): the collision law would see a normal speed of 0.
          * The droplet rides on. */
-        stick_event(s, t_hit, s->cur.x + s->cur.vx * t_hit, 0, ev);
+        stick_event(s, P, t_hit, s->cur.x + s->cur.vx * t_hit, 0, ev);
         return DL_OK;
     }
     if (!(t_hit > s->t_from) && !(w_in > 0.0) && o[0] > -depth) {
         /* A contact at the launch itself, on the surface, without an
          * approach: no flight can be resolved (the law would hand back the
          * same separating state, for ever).  The droplet sticks. */
-        stick_event(s, t_hit, s->cur.x + s->cur.vx * t_hit, 0, ev);
+        stick_event(s, P, t_hit, s->cur.x + s->cur.vx * t_hit, 0, ev);
         return DL_OK;
     }
     dl_impact imp;
