@@ -77,12 +77,37 @@ void dl_surface_at_x(const dl_model *m, double tau, double sx, double cx, dl_sur
 /* 2 pi, for the phases in turns (model, certified solver) */
 #define DL_TWO_PI (2.0 * M_PI)
 
-/* floor(u) by a conversion: inline on every target, unlike floor() without
- * SSE4.1 (a library call there, a third of the cost of setting up a path);
- * beyond 2^52 u is an integer already, and NaN and infinities pass through. */
+/* The integer nearest to x (ties to even), |x| < 2^51: adding 1.5 2^52
+ * leaves no fraction bits, and the sum's low bits hold that integer (in
+ * *low, may be NULL).  No conversion (they sit in the solvers' dependency
+ * chains); relies on round-to-nearest, the default mode, and on (x + c) - c
+ * not being folded to x, which holds without fast-math. */
+static inline double dl_nearest_small(double x, uint64_t *low)
+{
+    const double shift = 0x1.8p52, big = x + shift;
+    if (low)
+        memcpy(low, &big, sizeof *low);
+    return big - shift;
+}
+
+/* floor(u), exact: inline on every target, unlike floor() without SSE4.1
+ * (a library call there, a third of the cost of setting up a path); beyond
+ * 2^52 u is an integer already, and NaN and infinities pass through. */
 static inline double dl_floor(double u)
 {
-    if (!(fabs(u) < 4503599627370496.0))
+    if (fabs(u) < 0x1p51) {
+        /* floor(u) = nearest(u - 1/2) but where that rounds onto a tie: an
+         * integer u (nearest-even may go down), or a tiny negative u whose
+         * u - 1/2 rounds to -1/2 (it may go up).  Both are rare, so these
+         * branches predict well, unlike one on a random fraction. */
+        double n = dl_nearest_small(u - 0.5, NULL);
+        if (n > u)
+            n -= 1.0;
+        else if (u - n >= 1.0)
+            n += 1.0;
+        return n + 0.0; /* + 0: not -0 */
+    }
+    if (!(fabs(u) < 0x1p52))
         return u;
     const double fl = (double)(long long)u;
     return fl > u ? fl - 1.0 : fl;
@@ -99,11 +124,17 @@ static inline void dl_sincos_turns(double u, double *s, double *c)
         *s = *c = NAN;
         return;
     }
-    /* floor and the nearest quarter by conversions (inline on every target,
-     * unlike floor() and nearbyint() without SSE4.1) */
-    const double r = u - dl_floor(u);
-    const int q = (int)(4.0 * r + 0.5);
-    const double a = DL_TWO_PI * (r - 0.25 * (double)q);
+    /* the nearest quarter q/4 of r = frac(u): q = floor(x), x = 4 r + 1/2 in
+     * [1/2, 9/2], as nearest(x - 1/2) (exact) with its low bits, corrected
+     * at a tie (x an integer) */
+    const double r = u - dl_floor(u), x = 4.0 * r + 0.5;
+    uint64_t q;
+    double qf = dl_nearest_small(x - 0.5, &q);
+    if (x - qf >= 1.0) {
+        qf += 1.0;
+        q += 1;
+    }
+    const double a = DL_TWO_PI * (r - 0.25 * qf);
     const double sa = sin(a), ca = cos(a);
     /* the quadrant without branches (they mispredict: the quadrant is
      * random along a flight): swap on odd q by a bit mask, then exact sign
@@ -113,11 +144,13 @@ static inline void dl_sincos_turns(double u, double *s, double *c)
     memcpy(&bc, &ca, sizeof bc);
     const uint64_t odd = (uint64_t)0 - (uint64_t)(q & 1);
     const uint64_t rs = (bs & ~odd) | (bc & odd), rc = (bc & ~odd) | (bs & odd);
+    /* the signs by their bits (no conversion) */
+    const uint64_t ts = rs ^ ((q & 2) << 62), tc = rc ^ (((q + 1) & 2) << 62);
     double vs, vc;
-    memcpy(&vs, &rs, sizeof vs);
-    memcpy(&vc, &rc, sizeof vc);
-    *s = vs * (1.0 - (double)(q & 2));
-    *c = vc * (1.0 - (double)((q + 1) & 2));
+    memcpy(&vs, &ts, sizeof vs);
+    memcpy(&vc, &tc, sizeof vc);
+    *s = vs;
+    *c = vc;
 }
 
 /* A launch: the state just after an impact (or the start), from which the

@@ -364,6 +364,73 @@ static void test_time_arithmetic(void **state)
     assert_int_equal(dl_time_cmp(t, t), 0);
 }
 
+/* dl_floor and dl_sincos_turns reduce without conversions (dl_nearest_small):
+ * exact floors at the ties of that rounding (integers), either sign, the
+ * ranges' edges; exact quarter turns; and sin, cos of 2 pi u within a few
+ * ulps of long double elsewhere, near the reduction's ties too. */
+static void test_turn_reduction(void **state)
+{
+    (void)state;
+    const double fl[][2] = {{0.0, 0.0},       {-0.0, 0.0},        {1.0, 1.0},
+                            {-1.0, -1.0},     {2.0, 2.0},         {3.0, 3.0},
+                            {0.5, 0.0},       {1.5, 1.0},         {2.5, 2.0},
+                            {-0.5, -1.0},     {-1.5, -2.0},       {-2.5, -3.0},
+                            {0x1p51 - 0.5, 0x1p51 - 1.0},          {-0x1p51 + 0.5, -0x1p51},
+                            {0x1p51 + 0.5, 0x1p51},                 {0x1p53, 0x1p53},
+                            {nextafter(1.0, 0.0), 0.0},            {nextafter(-1.0, 0.0), -1.0},
+                            {-0x1p-1074, -1.0},                    {-0x1p-54, -1.0},
+                            {-0x1p-53, -1.0},                      {0x1p-1074, 0.0},
+                            {nextafter(-2.0, 0.0), -2.0},          {nextafter(-2.0, -3.0), -3.0},
+                            {4503599627370495.5, 4503599627370495.0}};
+    for (size_t i = 0; i < sizeof fl / sizeof fl[0]; i++) {
+        const double f = dl_floor(fl[i][0]);
+        assert_true(f == fl[i][1]);
+        assert_false(signbit(f) && f == 0.0); /* never -0 */
+    }
+    /* quarter turns: exact zeros and ones, with the right signs */
+    const double q4[][3] = {{0.0, 0.0, 1.0},   {0.25, 1.0, 0.0},  {0.5, 0.0, -1.0},
+                            {0.75, -1.0, 0.0}, {1.0, 0.0, 1.0},   {-0.25, -1.0, 0.0},
+                            {-0.5, 0.0, -1.0}, {7.25, 1.0, 0.0},  {-1e9 - 0.75, 1.0, 0.0}};
+    for (size_t i = 0; i < sizeof q4 / sizeof q4[0]; i++) {
+        double sn, cs;
+        dl_sincos_turns(q4[i][0], &sn, &cs);
+        assert_true(sn == q4[i][1] && cs == q4[i][2]);
+    }
+    /* the definition exactly, q = floor(4 frac(u) + 1/2), also at its ties
+     * (odd eighths, where either neighbouring quarter would be as accurate
+     * but not bit-identical) */
+    for (int k = -41; k <= 41; k++) {
+        const double us[] = {0.125 * k, nextafter(0.125 * k, 1e300),
+                             nextafter(0.125 * k, -1e300)};
+        for (size_t j = 0; j < sizeof us / sizeof us[0]; j++) {
+            const double r = us[j] - floor(us[j]);
+            const int q = (int)floor(4.0 * r + 0.5);
+            const double a = 2.0 * M_PI * (r - 0.25 * q), sa = sin(a), ca = cos(a);
+            const double want_s[4] = {sa, ca, -sa, -ca}, want_c[4] = {ca, -sa, -ca, sa};
+            double sn, cs;
+            dl_sincos_turns(us[j], &sn, &cs);
+            assert_true(sn == want_s[q & 3] && cs == want_c[q & 3]);
+        }
+    }
+    /* elsewhere: against long double (the reduction is exact, so libm's
+     * sin and cos of |a| <= pi/4 and 2 pi rounded to double, ~1e-16 each,
+     * bound the error: 4e-16 is a few ulps of 1); the eighth turns are the
+     * ties of the quarter selection, probed on both sides */
+    const long double w = 2.0L * 3.141592653589793238462643383279502884L;
+    for (int k = -40; k <= 40; k++) {
+        const double base = 0.125 * k + 3.0 * (k % 3);
+        const double us[] = {base, nextafter(base, 1e300), nextafter(base, -1e300),
+                             base + 1e-9, base - 1e-9, base + 0.0625};
+        for (size_t j = 0; j < sizeof us / sizeof us[0]; j++) {
+            double sn, cs;
+            dl_sincos_turns(us[j], &sn, &cs);
+            const long double r = (long double)us[j] - floorl((long double)us[j]);
+            assert_true(fabsl((long double)sn - sinl(w * r)) <= 4e-16L);
+            assert_true(fabsl((long double)cs - cosl(w * r)) <= 4e-16L);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -378,6 +445,7 @@ int main(void)
         cmocka_unit_test(test_paper_solver_equals_exact_loop),
         cmocka_unit_test(test_long_time_shift),
         cmocka_unit_test(test_time_arithmetic),
+        cmocka_unit_test(test_turn_reduction),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
