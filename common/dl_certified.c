@@ -57,10 +57,15 @@ static const double INV_FACT[TN + 2] = {1.0,         1.0,          1.0 / 2.0,   
 
 typedef dl_cpath cpath;
 
+/* An evaluation's trigonometry: cs[0..5] cos, sin of the three phases;
+ * cs[6..9] sin, cos of 2 pi (tau + t) and of 2 pi (x + vx t) (0, 1 on a flat
+ * bath), from which the next event's launch takes its own. */
+#define CS_N 10
+
 /* The three phases (cos, sin) from sin, cos of 2 pi (tau + t) and of 2 pi (x
  * + vx t): their sum and difference, and the double angle of the first less
  * 2 pi phi*; each a few ulps. */
-static void phases(const cpath *P, double sa, double ca, double sb, double cb, double cs[6])
+static void phases(const cpath *P, double sa, double ca, double sb, double cb, double cs[CS_N])
 {
     cs[0] = ca * cb - sa * sb;
     cs[1] = sa * cb + ca * sb;
@@ -73,7 +78,7 @@ static void phases(const cpath *P, double sa, double ca, double sb, double cb, d
 
 /* cos and sin of the three phases at t after the launch, from two sincos
  * (one at rest in x). */
-static void path_trig(const cpath *P, double t, double cs[6])
+static void path_trig(const cpath *P, double t, double cs[CS_N])
 {
     double sa, ca, sb = P->sx0, cb = P->cx0;
     dl_sincos_turns(P->tau + t, &sa, &ca);
@@ -81,6 +86,23 @@ static void path_trig(const cpath *P, double t, double cs[6])
     if (P->amp[0] != 0.0 && P->vx != 0.0 && t != 0.0)
         dl_sincos_turns(P->xr + P->vx * t, &sb, &cb);
     phases(P, sa, ca, sb, cb, cs);
+    cs[6] = sa;
+    cs[7] = ca;
+    cs[8] = sb;
+    cs[9] = cb;
+}
+
+/* cs[6..9] at t = 0: the launch's own */
+static void launch_trig(const cpath *P, double cs[CS_N])
+{
+    for (int i = 0; i < 3; i++) {
+        cs[2 * i] = P->c0[i];
+        cs[2 * i + 1] = P->s0[i];
+    }
+    cs[6] = P->st0;
+    cs[7] = P->ct0;
+    cs[8] = P->sx0;
+    cs[9] = P->cx0;
 }
 
 /* The parts of the path data that depend on the launch height and vertical
@@ -177,7 +199,7 @@ static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const c
     P->xr = xr;
     P->cphi = m->cos_phi;
     P->sphi = m->sin_phi;
-    double cs[6];
+    double cs[CS_N];
     if (sc) {
         sx0 = 0.0;
         cx0 = 1.0;
@@ -187,6 +209,8 @@ static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const c
         }
         P->sx0 = sx0;
         P->cx0 = cx0;
+        P->st0 = sc[0];
+        P->ct0 = sc[1];
         phases(P, sc[0], sc[1], sx0, cx0, cs);
     } else {
         if (!same_x && P->amp[0] != 0.0)
@@ -194,6 +218,8 @@ static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const c
         P->sx0 = sx0;
         P->cx0 = cx0;
         path_trig(P, 0.0, cs);
+        P->st0 = cs[6];
+        P->ct0 = cs[7];
     }
     double psi0 = 0.0, psi1 = 0.0, psi2 = 0.0;
     for (int i = 0; i < 3; i++) {
@@ -266,15 +292,13 @@ static void small_trig(double u, double sh, double ch, double *sn, double *c1, d
  * launch it is written as its Taylor polynomial (d0, w0, a0) plus the
  * sinusoids' remainders, so a gap of 1e-20 after a tangential lift-off keeps
  * its sign and digits. */
-static void gap_eval(const cpath *P, double t, double o[4], double cs[6])
+static void gap_eval(const cpath *P, double t, double o[4], double cs[CS_N])
 {
     if (t == 0.0) { /* the launch: all of it is in the path's data */
         double h3 = 0.0;
-        for (int i = 0; i < 3; i++) {
-            cs[2 * i] = P->c0[i];
-            cs[2 * i + 1] = P->s0[i];
+        launch_trig(P, cs);
+        for (int i = 0; i < 3; i++)
             h3 -= P->amp[i] * P->w[i] * P->w[i] * P->w[i] * P->s0[i];
-        }
         o[0] = P->d0;
         o[1] = P->w0;
         o[2] = -P->a0;
@@ -296,6 +320,16 @@ static void gap_eval(const cpath *P, double t, double o[4], double cs[6])
         ch[1] = c0h * cxh + s0h * sxh;
         sh[2] = 2.0 * s0h * c0h;
         ch[2] = c0h * c0h - s0h * s0h;
+        {
+            /* tau + t and x + vx t: the launch's rotated by 2 pi t and 2 pi
+             * vx t (sin = 2 sh ch, cos = 1 - 2 sh^2 of the half angles) */
+            const double st = 2.0 * s0h * c0h, ct = 1.0 - 2.0 * s0h * s0h;
+            const double sv = 2.0 * sxh * cxh, cv = 1.0 - 2.0 * sxh * sxh;
+            cs[6] = P->st0 * ct + P->ct0 * st;
+            cs[7] = P->ct0 * ct - P->st0 * st;
+            cs[8] = P->sx0 * cv + P->cx0 * sv;
+            cs[9] = P->cx0 * cv - P->sx0 * sv;
+        }
         for (int i = 0; i < 3; i++) {
             const double a = P->amp[i];
             if (a == 0.0)
@@ -336,14 +370,11 @@ static void gap_eval(const cpath *P, double t, double o[4], double cs[6])
 
 /* G + d2Psi/dt2 along the path (the contact force per mass while riding) and
  * its first two derivatives. */
-static void lift_eval(const cpath *P, double t, double o[4], double cs[6])
+static void lift_eval(const cpath *P, double t, double o[4], double cs[CS_N])
 {
     double f = P->G, f1 = 0.0, f2 = 0.0, f3 = 0.0;
     if (t == 0.0) { /* the start of the ride: the launch's own phases */
-        for (int i = 0; i < 3; i++) {
-            cs[2 * i] = P->c0[i];
-            cs[2 * i + 1] = P->s0[i];
-        }
+        launch_trig(P, cs);
     } else {
         path_trig(P, t, cs);
     }
@@ -365,7 +396,7 @@ static void lift_eval(const cpath *P, double t, double o[4], double cs[6])
 
 typedef struct crossing {
     /* F, F', F'', F''' at t, and cos, sin of the three phases there */
-    void (*fn)(const cpath *P, double t, double o[4], double cs[6]);
+    void (*fn)(const cpath *P, double t, double o[4], double cs[CS_N]);
     double beta[3]; /* F = polynomial - sum beta_i cos(phase_i): its sinusoids */
     double rho;     /* |F^(TN+1)| / (TN+1)! <= rho: the Taylor remainder's factor */
     double b2;      /* bound on |F''| */
@@ -464,7 +495,7 @@ static dl_verdict refine(const cpath *P, const crossing *c, double lo, double hi
     double t = lo + (hi - lo) * (Flo / (Flo - Fhi));
     if (!(t > lo && t < hi))
         t = 0.5 * (lo + hi);
-    double dx_old = hi - lo, o[4], cs[6];
+    double dx_old = hi - lo, o[4], cs[CS_N];
     for (int it = 0; it < MAX_REFINE; it++) {
         c->fn(P, t, o, cs);
         ++*work;
@@ -541,7 +572,7 @@ typedef struct tmodel {
     double a[TN + 1]; /* F^(k)(t)/k! at the base point */
 } tmodel;
 
-static void tm_build(const cpath *P, const crossing *c, const double o[4], const double cs[6],
+static void tm_build(const cpath *P, const crossing *c, const double o[4], const double cs[CS_N],
                      tmodel *tm)
 {
     /* d^k/dt^k of -b cos(theta) = -b w^k cos(theta + k pi/2): the signs
@@ -914,12 +945,40 @@ static int probe_polish(const double o[4], const crossing *c, double lo, double 
     return 1;
 }
 
-/* The first point after t_from where F <= 0, skipping no dip deeper than
- * c->depth.  hit_o (may be NULL) receives F and F' at the hit. */
-static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_from, double t_end,
-                                 double *t_hit, double hit_o[2], long *work)
+/* sin, cos of 2 pi (tau + t) and of 2 pi (x + vx t) (0, 1 on a flat bath)
+ * at t = b + d, from an evaluation's cs at b: for a small d the rotation by
+ * 2 pi d and 2 pi vx d (their series, whose next terms are below 2e-22, so
+ * exact to rounding), else anew. */
+static void trig_at(const cpath *P, const double cs[CS_N], double b, double d, double sc[4])
 {
-    double a = t_from, o[4], ob[4], cs[6], csb[6];
+    const double e = DL_TWO_PI * d, ex = P->amp[0] != 0.0 ? DL_TWO_PI * P->vx * d : 0.0;
+    if (fabs(e) <= 1e-3 && fabs(ex) <= 1e-3) {
+        const double e2 = e * e, x2 = ex * ex;
+        const double se = e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0)));
+        const double ce = 1.0 - 0.5 * e2 * (1.0 - e2 * (1.0 / 12.0));
+        const double sx = ex * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0)));
+        const double cx = 1.0 - 0.5 * x2 * (1.0 - x2 * (1.0 / 12.0));
+        sc[0] = cs[6] * ce + cs[7] * se;
+        sc[1] = cs[7] * ce - cs[6] * se;
+        sc[2] = cs[8] * cx + cs[9] * sx;
+        sc[3] = cs[9] * cx - cs[8] * sx;
+        return;
+    }
+    dl_sincos_turns(P->tau + (b + d), &sc[0], &sc[1]);
+    sc[2] = P->sx0;
+    sc[3] = P->cx0;
+    if (P->amp[0] != 0.0 && P->vx != 0.0)
+        dl_sincos_turns(P->xr + P->vx * (b + d), &sc[2], &sc[3]);
+}
+
+/* The first point after t_from where F <= 0, skipping no dip deeper than
+ * c->depth.  hit_o (may be NULL) receives F and F' at the hit, hit_sc (may
+ * be NULL) the hit's trigonometry as trig_at gives it (for the next
+ * launch). */
+static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_from, double t_end,
+                                 double *t_hit, double hit_o[2], double hit_sc[4], long *work)
+{
+    double a = t_from, o[4], ob[4], cs[CS_N], csb[CS_N];
     dl_verdict v;
     c->fn(P, a, o, cs);
     ++*work;
@@ -940,6 +999,8 @@ static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_fro
             const tm_action act = tm_try(&tm, c, t_end - a, &u, &lo, &hi, hit_o);
             if (act == TM_HIT) {
                 *t_hit = a + u;
+                if (hit_sc)
+                    trig_at(P, cs, a, u, hit_sc);
                 return DL_CONTACT_HIT;
             }
             if (act == TM_PROBE) {
@@ -953,6 +1014,8 @@ static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_fro
                 double r;
                 if (probe_polish(ob, c, lo - u, hi - u, &r, hit_o)) {
                     *t_hit = b + r;
+                    if (hit_sc)
+                        trig_at(P, csb, b, r, hit_sc);
                     return DL_CONTACT_HIT;
                 }
                 if (!tm_bracket(&tm, c, lo, hi)) {
@@ -979,6 +1042,8 @@ static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_fro
                 tm_build(P, c, ob, csb, &tb);
                 if (tm_polish(&tb, c, lo - u, hi - u, &r, hit_o)) {
                     *t_hit = b + r;
+                    if (hit_sc)
+                        trig_at(P, csb, b, r, hit_sc);
                     return DL_CONTACT_HIT;
                 }
                 /* the bracket (a single root) stands: refine it by evaluations */
@@ -1103,10 +1168,14 @@ static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_fro
     }
     return DL_CONTACT_FAILED;
 hit:
-    if (hit_o) {
+    if (hit_o || hit_sc) {
         c->fn(P, *t_hit, ob, csb);
-        hit_o[0] = ob[0];
-        hit_o[1] = ob[1];
+        if (hit_o) {
+            hit_o[0] = ob[0];
+            hit_o[1] = ob[1];
+        }
+        if (hit_sc)
+            trig_at(P, csb, *t_hit, 0.0, hit_sc);
     }
     return DL_CONTACT_HIT;
 }
@@ -1151,7 +1220,8 @@ double dl_certified_depth(const dl_model *m, const dl_launch *L)
 #define DEPTH_REFUSE 1e-3
 
 static dl_verdict flight_contact(const cpath *P, double t_from, double t_end, double depth,
-                                 double tol, double *t_hit, double hit_o[2], long *work)
+                                 double tol, double *t_hit, double hit_o[2], double hit_sc[4],
+                                 long *work)
 {
     const double hop0 = 8.0 * DBL_EPSILON * (fabs(P->vy) + P->wmax * P->M[0]);
     crossing c = {.fn = gap_eval,
@@ -1196,7 +1266,7 @@ static dl_verdict flight_contact(const cpath *P, double t_from, double t_end, do
             c.env_hi = t2;
         }
     }
-    return first_crossing(P, &c, t_from, t_end, t_hit, hit_o, work);
+    return first_crossing(P, &c, t_from, t_end, t_hit, hit_o, hit_sc, work);
 }
 
 dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_from,
@@ -1211,7 +1281,7 @@ dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_
     cpath P;
     path_init(m, L, &P);
     const double r = path_rounding(&P, t_from + window);
-    return flight_contact(&P, t_from, t_from + window, depth > r ? depth : r, tol, t_hit, NULL,
+    return flight_contact(&P, t_from, t_from + window, depth > r ? depth : r, tol, t_hit, NULL, NULL,
                           work ? work : &dummy);
 }
 
@@ -1222,28 +1292,30 @@ static dl_verdict cert_first_contact(const dl_model *m, const dl_launch *L, doub
     cpath P;
     path_init(m, L, &P);
     return flight_contact(&P, t_from, m->max_flight, path_depth(m, &P, m->max_flight),
-                          m->solver_tol, t_hit, NULL, &work);
+                          m->solver_tol, t_hit, NULL, NULL, &work);
 }
 
 /* n (its T, x, vx set) placed on the surface, moving with it: y = Psi + R*,
  * vy = dPsi/dt along the path; P its path data (from: see path_init_x). */
-static void place_on_surface(const dl_model *m, dl_launch *n, const cpath *from, cpath *P)
+static void place_on_surface(const dl_model *m, dl_launch *n, const cpath *from, cpath *P,
+                             const double *sc)
 {
-    path_init_x(m, n, P, from, NULL);
+    path_init_x(m, n, P, from, sc);
     n->y = P->psi0 + m->R;
     n->vy = P->psi1;
     path_motion(m, n, P); /* now the path data of n itself */
 }
 
 /* L advanced by t along its horizontal motion and placed on the surface;
- * PL is L's path data, P receives the new launch's (it may be PL). */
+ * PL is L's path data, P receives the new launch's (it may be PL); sc (may
+ * be NULL): the trigonometry at the new launch (see path_init_x). */
 static dl_launch on_surface(const dl_model *m, const dl_launch *L, const cpath *PL, double t,
-                            cpath *P)
+                            cpath *P, const double *sc)
 {
     dl_launch n = *L;
     n.T = dl_time_add(L->T, t);
     n.x = L->x + L->vx * t;
-    place_on_surface(m, &n, PL, P);
+    place_on_surface(m, &n, PL, P, sc);
     return n;
 }
 
@@ -1274,7 +1346,7 @@ static void stick_event(dl_sim *s, const cpath *PL, double t, double x, int stop
     n.x = x;
     if (stop)
         n.vx = 0.0;
-    place_on_surface(m, &n, PL, &s->cert_path);
+    place_on_surface(m, &n, PL, &s->cert_path, NULL);
     ev->kind = DL_EV_STICK;
     ev->state = n;
     ev->t_flight = t;
@@ -1316,11 +1388,12 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
                             .depth = 1e-9 * m->G,
                             .tol = tol};
         double t_l;
-        dl_verdict v = first_crossing(P, &c, 0.0, window, &t_l, NULL, &s->work);
+        double lift_sc[4]; /* the lift-off's trigonometry, for its launch */
+        dl_verdict v = first_crossing(P, &c, 0.0, window, &t_l, NULL, lift_sc, &s->work);
         if (v == DL_CONTACT_NONE) {
             /* still on the surface after the window: report the ride */
             /* (P may be s->cert_path itself: on_surface allows that) */
-            dl_launch n = on_surface(m, &s->cur, P, window, &s->cert_path);
+            dl_launch n = on_surface(m, &s->cur, P, window, &s->cert_path, NULL);
             ev->kind = DL_EV_STICK;
             ev->state = n;
             ev->t_flight = window;
@@ -1330,7 +1403,7 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
         }
         if (v != DL_CONTACT_HIT)
             return cert_failed(s, "lift-off search", v, err);
-        dl_launch n = on_surface(m, &s->cur, P, t_l, &s->cert_path);
+        dl_launch n = on_surface(m, &s->cur, P, t_l, &s->cert_path, lift_sc);
         ev->kind = DL_EV_LIFTOFF;
         ev->state = n;
         ev->t_flight = t_l;
@@ -1355,7 +1428,8 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
     if (depth > s->depth_max)
         s->depth_max = depth;
     double t_hit, o[2];
-    dl_verdict v = flight_contact(P, s->t_from, window, depth, tol, &t_hit, o, &s->work);
+    double hit_sc[4]; /* the contact's trigonometry, for the law */
+    dl_verdict v = flight_contact(P, s->t_from, window, depth, tol, &t_hit, o, hit_sc, &s->work);
     if (v != DL_CONTACT_HIT)
         return cert_failed(s, "contact search", v, err);
     const double w_in = -o[1]; /* approach rate, Y/T_F (> 0 for an approach) */
@@ -1378,7 +1452,7 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
         return DL_OK;
     }
     dl_impact imp;
-    dl_status st = dl_model_impact(m, &s->cur, t_hit, first, &imp, err);
+    dl_status st = dl_model_impact_sc(m, &s->cur, t_hit, first, hit_sc, &imp, err);
     if (st != DL_OK)
         return st;
     dl_event_from_impact(ev, &imp, t_hit, first);

@@ -18,7 +18,8 @@ typedef struct dl_cpath {
     double c0[3], s0[3];/* cos, sin of their phases at the launch */
     double tau, xr, vx; /* launch phase and position (turns, wavelengths), speed */
     double cphi, sphi;  /* cos, sin of 2 pi phi* */
-    double sx0, cx0;    /* sin, cos of 2 pi x at the launch */
+    double sx0, cx0;    /* sin, cos of 2 pi x at the launch (0, 1 on a flat bath) */
+    double st0, ct0;    /* sin, cos of 2 pi tau at the launch */
     double psi0, psi1, psi2; /* Psi, dPsi/dt, d2Psi/dt2 along the path at t = 0 */
     double d0;          /* gap at t = 0, Y (0 for a launch on the surface) */
     double w0;          /* gap rate at t = 0, Y/T_F */

@@ -10,15 +10,15 @@
 #include <stdio.h>
 #include <string.h>
 
-const dl_law dl_law_paper = {"paper", dl_impact_paper};
+const dl_law dl_law_paper = {"paper", dl_impact_paper_sc};
 
 static dl_status impact_classic(const dl_model *m, const dl_launch *L, double t_star,
-                                int first, dl_impact *out, dl_err *err)
+                                int first, const double *known, dl_impact *out, dl_err *err)
 {
     (void)first; /* the law is the same in every frame: no special first impact */
     dl_launch in;
     dl_surf s;
-    const double tau = dl_contact_point(m, L, t_star, &in, &s, out->sc);
+    const double tau = dl_contact_point(m, L, t_star, known, &in, &s, out->sc);
     const double xi = in.x;
     const double vy_in = in.vy;
     /* physical units, mm/s: droplet velocity V, surface-point velocity
@@ -98,6 +98,12 @@ void dl_law_list(char *buf, size_t size)
 dl_status dl_model_impact(const dl_model *m, const dl_launch *L, double t_star, int first,
                           dl_impact *out, dl_err *err)
 {
+    return dl_model_impact_sc(m, L, t_star, first, NULL, out, err);
+}
+
+dl_status dl_model_impact_sc(const dl_model *m, const dl_launch *L, double t_star, int first,
+                             const double *known, dl_impact *out, dl_err *err)
+{
     const dl_law *law = m->law ? m->law : &dl_law_paper;
-    return law->impact(m, L, t_star, first, out, err);
+    return law->impact(m, L, t_star, first, known, out, err);
 }

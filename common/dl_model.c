@@ -275,21 +275,36 @@ static dl_status nonfinite(dl_err *err, const char *what, const dl_launch *L, do
                    what, t, dl_time_to_double(L->T), L->x, L->vx, L->vy);
 }
 
-double dl_contact_point(const dl_model *m, const dl_launch *L, double t_star, dl_launch *in,
-                        dl_surf *s, double sc[4])
+double dl_contact_point(const dl_model *m, const dl_launch *L, double t_star,
+                        const double *known, dl_launch *in, dl_surf *s, double sc[4])
 {
     const double tau = L->T.frac + t_star;
     dl_flight(m, L, t_star, in);
-    dl_surface_sc(m, tau, in->x, s, sc);
+    if (known) {
+        memcpy(sc, known, 4 * sizeof *sc);
+        if (m->A == 0.0) { /* as dl_surface_sc: no x phase on a flat bath */
+            sc[2] = 0.0;
+            sc[3] = 1.0;
+        }
+        surface_core(m, sc[0], sc[1], sc[2], sc[3], s);
+    } else {
+        dl_surface_sc(m, tau, in->x, s, sc);
+    }
     return tau;
 }
 
 dl_status dl_impact_paper(const dl_model *m, const dl_launch *L, double t_star,
                           int first, dl_impact *out, dl_err *err)
 {
+    return dl_impact_paper_sc(m, L, t_star, first, NULL, out, err);
+}
+
+dl_status dl_impact_paper_sc(const dl_model *m, const dl_launch *L, double t_star, int first,
+                             const double *known, dl_impact *out, dl_err *err)
+{
     dl_launch in;
     dl_surf s;
-    const double tau = dl_contact_point(m, L, t_star, &in, &s, out->sc);
+    const double tau = dl_contact_point(m, L, t_star, known, &in, &s, out->sc);
     const double xi = in.x;
     const double vy_in = in.vy;                   /* dimensionless */
     const double Vx = in.vx * m->vx_unit;         /* mm/s */

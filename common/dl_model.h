@@ -299,12 +299,17 @@ typedef struct dl_impact {
  * quantity, on any non-finite value or a zero Weber number. */
 /* The contact both laws start from: the incoming state *in at t_star after
  * L (the drag flight or the parabola), the surface s under it and sc as
- * dl_surface_sc gives them; returns tau = L's phase + t_star, turns. */
-double dl_contact_point(const dl_model *m, const dl_launch *L, double t_star, dl_launch *in,
-                        dl_surf *s, double sc[4]);
+ * dl_surface_sc gives them, or from `known` (may be NULL): sin, cos of 2 pi
+ * tau and of 2 pi x there already (the certified search's, to rounding);
+ * returns tau = L's phase + t_star, turns. */
+double dl_contact_point(const dl_model *m, const dl_launch *L, double t_star,
+                        const double *known, dl_launch *in, dl_surf *s, double sc[4]);
 
 dl_status dl_impact_paper(const dl_model *m, const dl_launch *L, double t_star,
                           int first, dl_impact *out, dl_err *err);
+/* The same with the contact's trigonometry known (see dl_contact_point). */
+dl_status dl_impact_paper_sc(const dl_model *m, const dl_launch *L, double t_star, int first,
+                             const double *known, dl_impact *out, dl_err *err);
 
 /* Collision laws as a const strategy table (GSL style).  `impact` has the
  * contract of dl_impact_paper: the launch state after a contact at t_star
@@ -312,7 +317,7 @@ dl_status dl_impact_paper(const dl_model *m, const dl_launch *L, double t_star,
 typedef struct dl_law {
     const char *name;
     dl_status (*impact)(const dl_model *m, const dl_launch *L, double t_star, int first,
-                        dl_impact *out, dl_err *err);
+                        const double *known, dl_impact *out, dl_err *err);
 } dl_law;
 
 /* The author's law (dl_impact_paper). */
@@ -334,6 +339,9 @@ void dl_law_list(char *buf, size_t size);
 /* The model's law (m->law, or the paper law when NULL). */
 dl_status dl_model_impact(const dl_model *m, const dl_launch *L, double t_star, int first,
                           dl_impact *out, dl_err *err);
+/* The same with the contact's trigonometry known (see dl_contact_point). */
+dl_status dl_model_impact_sc(const dl_model *m, const dl_launch *L, double t_star, int first,
+                             const double *known, dl_impact *out, dl_err *err);
 
 /* The paper's initial condition: at rest at height 1.1 (A* + 1) above x0. */
 dl_launch dl_initial_launch(const dl_model *m, double x0, dl_time T0);

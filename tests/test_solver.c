@@ -847,6 +847,53 @@ static void test_short_hop_work(void **state)
     assert_true((double)work / n <= 2.2);
 }
 
+/* Each event's new launch takes the trigonometry its search evaluated
+ * (rotated to the event's time) instead of evaluating it again.  Along
+ * certified trajectories every impact must equal the law evaluated afresh
+ * from the previous launch, and every stick and lift-off sit on the surface
+ * moving with it.  The carried phases differ from fresh ones by rounding
+ * (~1e-16 relative), which the law maps to ~1e-13 at most here; 1e-10 is
+ * far below what a wrong rotation would give (the phase moves ~1e-3 over a
+ * probe's offset). */
+static void test_carried_trigonometry(void **state)
+{
+    (void)state;
+    const double ratios[] = {1.0, 1.047, 1.2};
+    long impacts = 0, rides = 0;
+    for (size_t g = 0; g < sizeof ratios / sizeof ratios[0]; g++) {
+        dl_model m;
+        model_ratio(&m, ratios[g], 1e-10);
+        for (int k = 0; k < 6; k++) {
+            dl_sim s;
+            dl_event ev;
+            dl_err err;
+            dl_sim_start(&s, &m, &dl_solver_certified, 0.13 + 0.17 * k, dl_time_make(0.0));
+            dl_launch prev = s.cur;
+            while (dl_sim_next(&s, &ev, &err) == DL_OK &&
+                   dl_time_to_double(ev.state.T) < 60.0) {
+                if (ev.kind == DL_EV_IMPACT || ev.kind == DL_EV_FIRST_IMPACT) {
+                    dl_impact imp;
+                    assert_int_equal(dl_model_impact(&m, &prev, ev.t_flight,
+                                                     ev.kind == DL_EV_FIRST_IMPACT, &imp, &err),
+                                     DL_OK);
+                    assert_true(fabs(imp.out.vx - ev.state.vx) <= 1e-10 * (1.0 + fabs(imp.out.vx)));
+                    assert_true(fabs(imp.out.vy - ev.state.vy) <= 1e-10 * (1.0 + fabs(imp.out.vy)));
+                    assert_true(fabs(imp.out.y - ev.state.y) <= 1e-10 * (1.0 + fabs(imp.out.y)));
+                    impacts++;
+                } else if (ev.kind == DL_EV_STICK || ev.kind == DL_EV_LIFTOFF) {
+                    dl_surf sf;
+                    dl_surface(&m, ev.state.T.frac, ev.state.x, &sf);
+                    assert_true(fabs(ev.state.y - (sf.psi + m.R)) <= 1e-10);
+                    assert_true(fabs(ev.state.vy - (sf.psi_T + sf.psi_x * ev.state.vx)) <= 1e-10);
+                    rides++;
+                }
+                prev = ev.state;
+            }
+        }
+    }
+    assert_true(impacts > 500 && rides > 300);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -861,6 +908,7 @@ int main(void)
         cmocka_unit_test(test_grazing_set),
         cmocka_unit_test(test_fast_path_work),
         cmocka_unit_test(test_short_hop_work),
+        cmocka_unit_test(test_carried_trigonometry),
         cmocka_unit_test(test_review_cases),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
