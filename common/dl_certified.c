@@ -946,18 +946,25 @@ static int probe_polish(const double o[4], const crossing *c, double lo, double 
 }
 
 /* sin, cos of 2 pi (tau + t) and of 2 pi (x + vx t) (0, 1 on a flat bath)
- * at t = b + d, from an evaluation's cs at b: for a small d the rotation by
- * 2 pi d and 2 pi vx d (their series, whose next terms are below 2e-22, so
- * exact to rounding), else anew. */
+ * at t = b + d, from an evaluation's cs at b: for |2 pi d|, |2 pi vx d| <=
+ * 0.05 the rotation by those angles (their series to e^9 and e^10, whose
+ * next terms are below 2e-22: exact to rounding), else anew. */
+static inline void small_sincos(double e, double *s, double *c)
+{
+    const double e2 = e * e;
+    *s = e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0) * (1.0 - e2 * (1.0 / 42.0) *
+              (1.0 - e2 * (1.0 / 72.0)))));
+    *c = 1.0 - 0.5 * e2 * (1.0 - e2 * (1.0 / 12.0) * (1.0 - e2 * (1.0 / 30.0) *
+                   (1.0 - e2 * (1.0 / 56.0) * (1.0 - e2 * (1.0 / 90.0)))));
+}
+
 static void trig_at(const cpath *P, const double cs[CS_N], double b, double d, double sc[4])
 {
     const double e = DL_TWO_PI * d, ex = P->amp[0] != 0.0 ? DL_TWO_PI * P->vx * d : 0.0;
-    if (fabs(e) <= 1e-3 && fabs(ex) <= 1e-3) {
-        const double e2 = e * e, x2 = ex * ex;
-        const double se = e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0)));
-        const double ce = 1.0 - 0.5 * e2 * (1.0 - e2 * (1.0 / 12.0));
-        const double sx = ex * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0)));
-        const double cx = 1.0 - 0.5 * x2 * (1.0 - x2 * (1.0 / 12.0));
+    if (fabs(e) <= 0.05 && fabs(ex) <= 0.05) {
+        double se, ce, sx, cx;
+        small_sincos(e, &se, &ce);
+        small_sincos(ex, &sx, &cx);
         sc[0] = cs[6] * ce + cs[7] * se;
         sc[1] = cs[7] * ce - cs[6] * se;
         sc[2] = cs[8] * cx + cs[9] * sx;
