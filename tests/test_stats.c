@@ -203,7 +203,11 @@ static void test_random_walk_D(void **state)
     for (int k = 0; k < TIMES; k++)
         ASSERT_CLOSE(dl_diffusion_d(&d, DL_DCONV_PAPER, (size_t)k), D_true,
                      5.0 * dl_diffusion_d_se(&d, (size_t)k));
-    /* with no drift the code convention estimates the same D */
+    /* with no drift the code convention estimates the same D: its mean
+     * square over N = 400 walkers has a relative standard deviation of
+     * sqrt(2 / N) = 0.071 (near-Gaussian x), which the tail's 20 strongly
+     * correlated times hardly reduce, so 0.25 is 3.5 of those; removing the
+     * mean (the paper's) changes it by ~1/N only */
     ASSERT_CLOSE(dl_diffusion_D(&d, DL_DCONV_CODE, TAIL), D_true, 0.25 * D_true);
     dl_diffusion_free(&d);
     free(disp);
@@ -229,7 +233,10 @@ static void test_conventions_drift(void **state)
     for (int i = 0; i < WALKERS; i++)
         dl_diffusion_add(&d, disp + i * TIMES, NULL);
     size_t k = TIMES - 1;
-    /* 5 standard errors of d(T) */
+    /* 5 standard errors of d(T); the code convention's drift term (v T +
+     * m)^2 / 2T carries the sample mean's noise m ~ a sqrt(T/N), a cross
+     * term v m of standard deviation v a sqrt(T/N) = 0.0067 here: 0.1 v^2 T
+     * = 0.02 allows 3 of those */
     ASSERT_CLOSE(dl_diffusion_d(&d, DL_DCONV_PAPER, k), D_true, 5.0 * dl_diffusion_d_se(&d, k));
     ASSERT_CLOSE(dl_diffusion_d(&d, DL_DCONV_CODE, k), D_true + 0.5 * v * v * T[k],
                  5.0 * dl_diffusion_d_se(&d, k) + 0.1 * v * v * T[k]);

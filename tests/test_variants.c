@@ -262,6 +262,8 @@ static void run_invariants(dl_model *m, double x0, long want)
         if (m->drag != 0.0 && ev.kind == DL_EV_IMPACT) {
             dl_launch in;
             dl_flight(m, &prev, ev.t_flight, &in);
+            /* the flight's own product vx e^(-nu t): equal to a few ulps
+             * (the rounding of nu t); 1e-14 is ~45 ulps */
             assert_rel_close(in.vx, prev.vx * exp(-m->drag * ev.t_flight), 1e-14);
         }
     }
