@@ -161,16 +161,35 @@ static double median_of(double *v, size_t n)
     return gsl_stats_median_from_sorted_data(v, 1, n);
 }
 
-static void unwrap(double *th, size_t n)
+/* Unwraps angles (radians) by taking every frame-to-frame step the short
+ * way; returns how many steps exceed a quarter turn, where that choice is a
+ * guess (a droplet moves ~1e-3 turn a frame: such a step is a tracking
+ * glitch or missing frames), and the first such index in *first. */
+static size_t unwrap(double *th, size_t n, size_t *first)
 {
     double shift = 0;
+    size_t big = 0;
     for (size_t i = 1; i < n; i++) {
         double raw = th[i] + shift;
         double d = raw - th[i - 1];
         double k = round(d / (2 * M_PI));
         shift -= k * 2 * M_PI;
         th[i] = raw - k * 2 * M_PI;
+        if (fabs(th[i] - th[i - 1]) > 0.5 * M_PI && big++ == 0)
+            *first = i;
     }
+    return big;
+}
+
+/* The caution for unwrap's guessed steps, naming the first one's line. */
+static void caution_big_steps(dl_obs *obs, size_t big, int line)
+{
+    if (big)
+        dl_appendf(obs->how, sizeof obs->how,
+                   "CAUTION: %zu frame-to-frame step(s) of more than a quarter turn (the first "
+                   "at line %d): their direction is a guess (the shorter way round); check "
+                   "the tracking there. ",
+                   big, line);
 }
 
 static double len_factor(dl_length_unit u, const dl_observe_opts *o)
@@ -476,11 +495,13 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
         } else {
             for (size_t i = 0; i < r.n; i++)
                 obs->x_mm[i] = atan2(r.y[i] - cy, r.x[i] - cx);
-            unwrap(obs->x_mm, r.n);
+            size_t first = 0;
+            const size_t big = unwrap(obs->x_mm, r.n, &first);
             for (size_t i = 0; i < r.n; i++)
                 obs->x_mm[i] *= R;
             dl_appendf(obs->how, sizeof obs->how, "Position = R_c * angle of (%s, %s) about (%g, %g), unwrapped, R_c = %g mm. ",
                 tb->names[c.x], tb->names[c.y], cx, cy, R);
+            caution_big_steps(obs, big, big ? r.line[first] : 0);
             double rmm = rmed * fac;
             if (fabs(rmm / R - 1) > 0.25)
                 dl_appendf(obs->how, sizeof obs->how, "CAUTION: the track's median radius is %.4g mm, the channel's "
@@ -579,11 +600,13 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
             }
             obs->x_mm[i] = r.th[i] * k;
         }
-        unwrap(obs->x_mm, r.n);
+        size_t first = 0;
+        const size_t big = unwrap(obs->x_mm, r.n, &first);
         for (size_t i = 0; i < r.n; i++)
             obs->x_mm[i] *= R;
         dl_appendf(obs->how, sizeof obs->how, "Position = R_c * column '%s' in %s (%s), unwrapped, R_c = %g mm. ",
             tb->names[c.theta], au == DL_ANGLE_DEG ? "degrees" : "radians", why, R);
+        caution_big_steps(obs, big, big ? r.line[first] : 0);
     }
     if (unmarked)
         dl_appendf(obs->how, sizeof obs->how, "%zu unmarked row(s) skipped. ", unmarked);

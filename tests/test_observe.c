@@ -516,6 +516,34 @@ static void test_angle_unit_from_steps(void **state)
     free(b.s);
 }
 
+/* A frame-to-frame step of more than a quarter turn (a tracking glitch)
+ * makes the unwrapping guess a direction: said, with the first line. */
+static void test_big_steps_are_cautioned(void **state)
+{
+    (void)state;
+    buf b = {0};
+    put(&b, "t_s,theta_rad\n");
+    for (int i = 0; i < 40; i++)
+        put(&b, "%.4f,%.6f\n", i / RATE, 0.01 * i + (i == 20 ? 2.0 : 0.0));
+    dl_observe_opts o;
+    dl_observe_opts_default(&o);
+    o.radius_mm = RC;
+    dl_obs obs;
+    dl_err err;
+    assert_ok(dl_observe_parse(b.s, b.n, "glitch.csv", &o, &obs, &err), err);
+    /* rows from line 2: the jump into row 20 is on line 22, and back out */
+    assert_contains(obs.how, "CAUTION: 2 frame-to-frame step(s) of more than a quarter turn (the first at line 22)");
+    dl_obs_free(&obs);
+    b.n = 0;
+    put(&b, "t_s,theta_rad\n");
+    for (int i = 0; i < 40; i++)
+        put(&b, "%.4f,%.6f\n", i / RATE, 0.01 * i);
+    assert_ok(dl_observe_parse(b.s, b.n, "smooth.csv", &o, &obs, &err), err);
+    assert_null(strstr(obs.how, "quarter turn"));
+    dl_obs_free(&obs);
+    free(b.s);
+}
+
 /* Beside T_TF (Faraday periods) the time is t_s, whatever the order. */
 static void test_time_in_seconds_preferred(void **state)
 {
@@ -618,6 +646,7 @@ int main(void)
         cmocka_unit_test(test_malformed_files_get_clear_errors),
         cmocka_unit_test(test_angle_unit_from_steps),
         cmocka_unit_test(test_time_in_seconds_preferred),
+        cmocka_unit_test(test_big_steps_are_cautioned),
         cmocka_unit_test(test_median_step),
         cmocka_unit_test(test_appendf),
         cmocka_unit_test(test_damaged_files_never_crash),
