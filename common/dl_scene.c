@@ -347,21 +347,20 @@ static dl_status check_scene(scene_ctx *c)
     if (sc->geometry == DL_GEOMETRY_RING) {
         double N = sc->ring_wavelengths;
         if (N == 0.0) {
-            N = 2.0 * M_PI * sc->params.channel_radius_mm / sc->params.wavelength_mm;
-            /* the same whole-ring tolerance as droplab hardware, so that the
-             * radius its --adjust prints is accepted here */
-            if (fabs(N - nearbyint(N)) > DL_HW_RING_TOL) {
-                double Nr = fmax(1.0, nearbyint(N));
+            /* droplab hardware's own test, so that the radius its --adjust
+             * prints is accepted here */
+            dl_ring ring;
+            dl_hardware_ring(&sc->params, &ring);
+            if (!ring.whole) {
                 snprintf(msg, sizeof msg,
                          "geometry = ring: the channel (radius %.10g mm) holds %.4f wavelengths "
-                         "of %.10g mm, not a whole number; set [physics] ring_wavelengths = %.0f "
+                         "of %.10g mm, not a whole number; set [physics] ring_wavelengths = %ld "
                          "(wavelength %.7f mm) or adjust [channel] channel_radius_mm to %.8f mm",
-                         sc->params.channel_radius_mm, N, sc->params.wavelength_mm, Nr,
-                         2.0 * M_PI * sc->params.channel_radius_mm / Nr,
-                         Nr * sc->params.wavelength_mm / (2.0 * M_PI));
+                         sc->params.channel_radius_mm, ring.wavelengths, sc->params.wavelength_mm,
+                         ring.n, ring.wavelength_for_n_mm, ring.radius_for_n_mm);
                 return contradiction(c, c->line_geometry, msg);
             }
-            sc->ring_wavelengths = nearbyint(N);
+            sc->ring_wavelengths = (double)ring.n;
         } else if (N != floor(N)) {
             snprintf(msg, sizeof msg,
                      "[physics] ring_wavelengths = %g: a ring must hold a whole number of "
