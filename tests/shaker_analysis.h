@@ -16,17 +16,6 @@
 #include <gsl/gsl_fft_real.h>
 #include <gsl/gsl_multifit.h>
 
-/* Prints expected, actual and tolerance, then fails (Box2D's ENSURE_SMALL). */
-#define CLOSE(expected, actual, tol, why)                                                  \
-    do {                                                                                   \
-        double e_ = (expected), a_ = (actual), t_ = (tol);                                 \
-        if (!(fabs(a_ - e_) <= t_)) {                                                      \
-            print_error("%s: expected %.12g, got %.12g, |diff| %.3g > tolerance %.3g\n",   \
-                        why, e_, a_, fabs(a_ - e_), t_);                                   \
-            fail();                                                                        \
-        }                                                                                  \
-    } while (0)
-
 /* Fits x[i*stride] = a sin(w t_i) + b cos(w t_i) + c, t_i = t0 + i/fs, and
  * returns amplitude hypot(a, b) and phase atan2(b, a) (of sin(w t + phase)). */
 static inline int fit_sine(const float *x, size_t n, size_t stride, double f, double fs, double t0,

@@ -14,15 +14,7 @@
 #include <cmocka.h>
 
 #include "dl_sim.h"
-
-/* A tolerance assertion that prints expected, actual and tolerance. */
-#define ASSERT_CLOSE(what, expected, actual, tol)                                              \
-    do {                                                                                     \
-        double e_ = (expected), a_ = (actual), t_ = (tol);                                   \
-        if (!(fabs(e_ - a_) <= t_))                                                          \
-            fail_msg("%s: expected %.17g, got %.17g (difference %.3g > tolerance %.3g)",     \
-                     (what), e_, a_, fabs(e_ - a_), t_);                                     \
-    } while (0)
+#include "test_util.h"
 
 /* A model from the defaults with gamma/gamma_F = ratio (A* = 0 at or below 1). */
 static inline void model_ratio(dl_model *m, double ratio, double solver_tol)

@@ -11,6 +11,7 @@
 #include <cmocka.h>
 
 #include "shaker_analysis.h"
+#include "test_util.h"
 #include "shk_cmd.h"
 #include "shk_core.h"
 
@@ -59,15 +60,16 @@ static void test_good_commands(void **state)
     shk_reply r;
     dl_err err;
     assert_int_equal(shk_cmd_exec(&con, "gamma 1.03", &r, &err), DL_OK);
-    CLOSE(0.206, atomic_load(&ctl.target_level), 1e-12, "gamma 1.03 -> level");
-    CLOSE(1.03, con.gamma_ratio, 0.0, "gamma remembered");
+    assert_close_msg(atomic_load(&ctl.target_level), 0.206, 1e-12, "gamma 1.03 -> level");
+    assert_close_msg(con.gamma_ratio, 1.03, 0.0, "gamma remembered");
     assert_int_equal(shk_cmd_exec(&con, "  level\t0.1  # comment\r\n", &r, &err), DL_OK);
-    CLOSE(0.1, atomic_load(&ctl.target_level), 0.0, "level 0.1");
-    CLOSE(0.5, con.gamma_ratio, 1e-12, "level 0.1 is gamma/gamma_F 0.5 at this calibration");
+    assert_close_msg(atomic_load(&ctl.target_level), 0.1, 0.0, "level 0.1");
+    assert_close_msg(con.gamma_ratio, 0.5, 1e-12,
+                     "level 0.1 is gamma/gamma_F 0.5 at this calibration");
     assert_int_equal(shk_cmd_exec(&con, "frequency 79.5", &r, &err), DL_OK);
-    CLOSE(79.5, atomic_load(&ctl.frequency_hz), 0.0, "frequency");
+    assert_close_msg(atomic_load(&ctl.frequency_hz), 79.5, 0.0, "frequency");
     assert_int_equal(shk_cmd_exec(&con, "ramp 5", &r, &err), DL_OK);
-    CLOSE(5.0, atomic_load(&ctl.ramp_s), 0.0, "ramp");
+    assert_close_msg(atomic_load(&ctl.ramp_s), 5.0, 0.0, "ramp");
     assert_int_equal(shk_cmd_exec(&con, "strobe half", &r, &err), DL_OK);
     assert_int_equal(atomic_load(&ctl.strobe), SHK_STROBE_HALF);
     assert_int_equal(shk_cmd_exec(&con, "strobe 0.5", &r, &err), DL_OK);
@@ -78,7 +80,7 @@ static void test_good_commands(void **state)
     assert_int_equal(atomic_load(&ctl.run), 0);
     assert_int_equal(shk_cmd_exec(&con, "wait 2.5", &r, &err), DL_OK);
     assert_int_equal(r.action, SHK_ACT_WAIT);
-    CLOSE(2.5, r.wait_s, 0.0, "wait");
+    assert_close_msg(r.wait_s, 2.5, 0.0, "wait");
     assert_int_equal(shk_cmd_exec(&con, "status", &r, &err), DL_OK);
     assert_non_null(strstr(r.text, "state idle"));
     assert_int_equal(shk_cmd_exec(&con, "help", &r, &err), DL_OK);

@@ -12,6 +12,7 @@
 #include <gsl/gsl_rng.h>
 
 #include "shaker_analysis.h"
+#include "test_util.h"
 #include "shk_cmd.h"
 #include "shk_core.h"
 
@@ -111,17 +112,18 @@ static void test_frequency_60s(void **state)
         /* the issue asks 1e-6; the phase accumulator is exact to ~1e-15, so
          * the test holds it to 1e-10 (the looser check could never fail
          * first) */
-        CLOSE(0.0, e, 1e-10, "relative frequency error over 60 s (accumulator precision)");
+        assert_close_msg(e, 0.0, 1e-10,
+                         "relative frequency error over 60 s (accumulator precision)");
     }
     /* must-fail: a 2e-6 mistuning is seen as 2e-6 (to 1 %) */
     double e = measure_rel_freq_error(FS, 80.0 * (1.0 + 2e-6), 80.0);
-    CLOSE(2e-6, e, 2e-8, "analysis sees a deliberate 2e-6 mistuning");
+    assert_close_msg(e, 2e-6, 2e-8, "analysis sees a deliberate 2e-6 mistuning");
     /* must-fail: exactly one extra cycle in the 58 s (the phase drift alone
      * reads 0 here) */
     const double one = 1.0 / (80.0 * 58.0);
     e = measure_rel_freq_error(FS, 80.0 * (1.0 + one), 80.0);
     print_message("one-cycle mistuning %.6g read as %.6g\n", one, e);
-    CLOSE(one, e, 1e-8, "analysis sees a one-cycle (2.2e-4) mistuning");
+    assert_close_msg(e, one, 1e-8, "analysis sees a one-cycle (2.2e-4) mistuning");
 }
 
 static void test_amplitude(void **state)
@@ -138,7 +140,7 @@ static void test_amplitude(void **state)
         double amp, ph;
         assert_int_equal(fit_sine(x, n, 1, 80.0, FS, 1.0, &amp, &ph), 0);
         /* the issue asks 0.1 %; float samples leave ~1e-7, so 1e-5 */
-        CLOSE(1.0, amp / levels[i], 1e-5, "amplitude / level (float precision)");
+        assert_close_msg(amp / levels[i], 1.0, 1e-5, "amplitude / level (float precision)");
     }
     free(x);
 }
@@ -165,10 +167,10 @@ static void test_amplitude_from_gamma(void **state)
     render(x, n, 1, NULL);
     double expect;
     assert_int_equal(dl_drive_level(&p, 1.03, &expect, &err), DL_OK);
-    CLOSE(0.206, expect, 1e-12, "dl_drive_level(1.03) with level_at_threshold 0.2");
+    assert_close_msg(expect, 0.206, 1e-12, "dl_drive_level(1.03) with level_at_threshold 0.2");
     double amp, ph;
     assert_int_equal(fit_sine(x, n, 1, 80.0, FS, 1.0, &amp, &ph), 0);
-    CLOSE(1.0, amp / expect, 1e-3, "amplitude / drive level at gamma 1.03");
+    assert_close_msg(amp / expect, 1.0, 1e-3, "amplitude / drive level at gamma 1.03");
     free(x);
 }
 
@@ -189,7 +191,7 @@ static void test_thd(void **state)
     for (size_t i = 0; i < n; i++)
         x[i] += (float)(0.9 * pow(10.0, -70.0 / 20.0) * sin(2.0 * M_PI * 160.0 * (double)i / FS));
     double bad = thd_db(x, n, 1, 80, 20);
-    CLOSE(-70.0, bad, 0.1, "THD of a signal with a -70 dB second harmonic");
+    assert_close_msg(bad, -70.0, 0.1, "THD of a signal with a -70 dB second harmonic");
     free(x);
 }
 
@@ -243,7 +245,7 @@ static void test_ramp_steps(void **state)
             peak_step = fmax(peak_step, fabs((double)env[i] - (double)env[i - 1]));
     }
     /* the bound is reached (the test exercises it) but not exceeded */
-    CLOSE(shk_max_step(FS), peak_step, 0.05 * shk_max_step(FS), "largest envelope step");
+    assert_close_msg(peak_step, shk_max_step(FS), 0.05 * shk_max_step(FS), "largest envelope step");
     /* A start always begins at the first step, never at the level. */
     setup_run(FS, 80.0, 0.5, 2.0, 0.5);
     render(x, 10, 1, env);
@@ -478,7 +480,8 @@ static void test_device_block(void **state)
     for (size_t i = 0; i < n; i++)
         shk_device_block(&ctl, &dsp, buf, 512, 1, 0, 0);
     assert_int_equal(atomic_load(&ctl.state), SHK_FAULT);
-    CLOSE(0.0, atomic_load(&ctl.level), 0.0, "level after an underflow and the fast ramp");
+    assert_close_msg(atomic_load(&ctl.level), 0.0, 0.0,
+                     "level after an underflow and the fast ramp");
     for (size_t i = 0; i < 512; i++)
         assert_true(buf[i] == 0.0f);
     /* completes only when finishing */
@@ -517,8 +520,8 @@ static void test_strobe(void **state)
         double f2 = i ? 80.0 - delta[i] : 40.0, amp, ph, amp1, ph1;
         assert_int_equal(fit_sine(x + 1, n, 2, f2, FS, 1.0, &amp, &ph), 0);
         assert_int_equal(fit_sine(x, n, 2, 80.0, FS, 1.0, &amp1, &ph1), 0);
-        CLOSE(0.25, amp, 1e-5, "strobe amplitude");
-        CLOSE(0.3, amp1, 1e-5, "drive amplitude with the strobe on");
+        assert_close_msg(amp, 0.25, 1e-5, "strobe amplitude");
+        assert_close_msg(amp1, 0.3, 1e-5, "drive amplitude with the strobe on");
     }
     setup_run(FS, 80.0, 0.5, 0.1, 0.3);
     assert_int_equal(shk_ctl_set_strobe(&ctl, SHK_STROBE_DETUNE, 90.0, 0.25, &err), DL_EINVAL);
@@ -633,7 +636,7 @@ static void test_strobe_changes_ramped(void **state)
         double amp, ph;
         double f2 = c == 1 ? 79.5 : 40.0, want = c == 0 ? 0.0 : c == 1 ? 0.45 : 0.05;
         assert_int_equal(fit_sine(x + 1, N, 2, f2, FS, 0.0, &amp, &ph), 0);
-        CLOSE(want, amp, 1e-5, "channel-2 amplitude after the change");
+        assert_close_msg(amp, want, 1e-5, "channel-2 amplitude after the change");
     }
 }
 
@@ -671,7 +674,7 @@ static void test_strobe_no_dc(void **state)
     assert_int_equal(shk_ctl_set_strobe(&ctl, SHK_STROBE_DETUNE, 5.0, 0.45, &err), DL_OK);
     assert_int_equal(shk_ctl_set_frequency(&ctl, 3.0, &err), DL_EINVAL);
     assert_int_equal(shk_ctl_set_frequency(&ctl, 5.5, &err), DL_EINVAL);
-    CLOSE(80.0, atomic_load(&ctl.frequency_hz), 0.0, "frequency unchanged by a refusal");
+    assert_close_msg(atomic_load(&ctl.frequency_hz), 80.0, 0.0, "frequency unchanged by a refusal");
     assert_int_equal(shk_ctl_set_frequency(&ctl, 40.0, &err), DL_OK);
     enum { N = 48000 };
     static float x[2 * N];
@@ -688,8 +691,8 @@ static void test_strobe_no_dc(void **state)
         peak = fmax(peak, fabs((double)x[2 * i + 1]));
     }
     print_message("channel 2 after f < delta: mean %.3g, peak %.3g\n", mean, peak);
-    CLOSE(0.0, mean, 0.0, "no DC on channel 2");
-    CLOSE(0.0, peak, 0.0, "channel 2 silent when f - delta is not a frequency");
+    assert_close_msg(mean, 0.0, 0.0, "no DC on channel 2");
+    assert_close_msg(peak, 0.0, 0.0, "channel 2 silent when f - delta is not a frequency");
 }
 
 /* S4: channel 2 obeys the max level too. */
@@ -708,7 +711,7 @@ static void test_strobe_max_level(void **state)
         peak = fmax(peak, fabs((double)x[2 * i + 1]));
     assert_int_equal(fit_sine(x + 1, N, 2, 40.0, FS, 0.0, &amp, &ph), 0);
     assert_true(peak <= 0.2);
-    CLOSE(0.2, amp, 1e-5, "strobe amplitude clamped to the max level");
+    assert_close_msg(amp, 0.2, 1e-5, "strobe amplitude clamped to the max level");
 }
 
 /* S7: shk_render trusts no input: a NaN limit is silence, a NaN or huge
@@ -733,7 +736,7 @@ static void test_render_nan_inputs(void **state)
     shk_render(&dsp, &in, x, N, 1, env); /* 0.1 s > the fastest ramp of 0.3 */
     float pe = 0.0f;
     assert_true(worst_step(env, N, 1, &pe) <= shk_max_step(FS) * (1.0 + 1e-6) + 1e-7);
-    CLOSE(0.3, dsp.level, 0.0, "NaN ramp: the fastest ramp reached the level");
+    assert_close_msg(dsp.level, 0.3, 0.0, "NaN ramp: the fastest ramp reached the level");
     in.ramp_s = 1e300;
     shk_dsp_init(&dsp);
     shk_render(&dsp, &in, x, N, 1, env);
@@ -761,7 +764,7 @@ static void test_limit_in_float(void **state)
         peak = fmax(peak, fabs((double)x[i]));
     print_message("peak %.12g at max level 0.3\n", peak);
     assert_true(peak <= 0.3);
-    CLOSE(0.3, peak, 1e-6, "the peak reaches the level");
+    assert_close_msg(peak, 0.3, 1e-6, "the peak reaches the level");
 }
 
 /* S9: lowering the max level under the envelope gets back under it at the
@@ -790,7 +793,7 @@ static void test_lower_max_mid_run(void **state)
     print_message("clipped %llu samples after the max level fell from 0.5 to 0.2\n",
                   (unsigned long long)hits);
     assert_true((double)hits <= SHK_RAMP_MIN_S * FS);
-    CLOSE(0.2, dsp.level, 0.0, "level at the new max");
+    assert_close_msg(dsp.level, 0.2, 0.0, "level at the new max");
     /* a stop from there ramps at the ramp time again */
     shk_ctl_stop(&ctl);
     render(x, N, 1, env);
@@ -823,7 +826,7 @@ static void test_strobe_half_locked(void **state)
         /* sin(2 pi f t + p1) and sin(pi f t + p2) locked: 2 p2 = p1 mod 2 pi */
         double lock = remainder(2.0 * p2 - p1, 2.0 * M_PI);
         print_message("f %g Hz: 2 phase2 - phase1 = %.3g rad\n", f, lock);
-        CLOSE(0.0, lock, 1e-6, "f/2 strobe phase-locked to the drive");
+        assert_close_msg(lock, 0.0, 1e-6, "f/2 strobe phase-locked to the drive");
     }
 }
 

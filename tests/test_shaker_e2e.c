@@ -20,6 +20,7 @@
 #include <sndfile.h>
 
 #include "shaker_analysis.h"
+#include "test_util.h"
 #include "shk_cmd.h"
 #include "shk_core.h"
 
@@ -102,7 +103,7 @@ static void test_capture_through_portaudio(void **state)
     size_t w = 48000;
     double amp, ph0, ph1;
     assert_int_equal(fit_sine(t + 30000, w, 1, 80.0, FS, 0.0, &amp, &ph0), 0);
-    CLOSE(1.0, amp / level, 1e-3, "captured amplitude / requested level");
+    assert_close_msg(amp / level, 1.0, 1e-3, "captured amplitude / requested level");
     /* frequency: phase drift over 1.375 s between two 0.5 s windows of the
      * hold (0.5 s to 2.5 s), as in the core test; float32 -> S32 is exact
      * to ~1e-9, far below 1e-6 */
@@ -110,7 +111,7 @@ static void test_capture_through_portaudio(void **state)
     assert_int_equal(fit_sine(t + 90000, 24000, 1, 80.0, FS, 90000 / FS, &amp, &ph1), 0);
     double rel = remainder(ph1 - ph0, 2.0 * M_PI) / (2.0 * M_PI * 80.0 * 1.375);
     print_message("captured relative frequency error %.3g\n", rel);
-    CLOSE(0.0, rel, 1e-6, "captured relative frequency error");
+    assert_close_msg(rel, 0.0, 1e-6, "captured relative frequency error");
     /* ramps: amplitude of 4-period windows (2400 frames) follows the
      * linear ramp up and down; a linear ramp over a window biases the fit
      * by ~(window/ramp)^2/24 of the level, < 1e-3 here */
@@ -118,12 +119,13 @@ static void test_capture_through_portaudio(void **state)
         size_t c = 1200 + (size_t)k * 2400; /* window centres in the ramp up */
         assert_int_equal(fit_sine(t + c - 1200, 2400, 1, 80.0, FS, (double)(c - 1200) / FS,
                                   &amp, &ph0), 0);
-        CLOSE(level * (double)c / (ramp * FS), amp, 2e-3 * level, "amplitude during the ramp up");
+        assert_close_msg(amp, level * (double)c / (ramp * FS), 2e-3 * level,
+                         "amplitude during the ramp up");
         size_t d = 120000 + c;
         assert_int_equal(fit_sine(t + d - 1200, 2400, 1, 80.0, FS, (double)(d - 1200) / FS,
                                   &amp, &ph0), 0);
-        CLOSE(level * (1.0 - (double)c / (ramp * FS)), amp, 2e-3 * level,
-              "amplitude during the ramp down");
+        assert_close_msg(amp, level * (1.0 - (double)c / (ramp * FS)), 2e-3 * level,
+                         "amplitude during the ramp down");
     }
     /* no click: every step within the sine's slope plus the ramp step */
     double bound = 2.0 * M_PI * 80.0 / FS * level + shk_max_step(FS) + 1e-6;
@@ -167,10 +169,10 @@ static void test_console_through_portaudio(void **state)
     /* 0.3 after the ramp up, 0.1 at the end of the second wait */
     double amp, ph;
     assert_int_equal(fit_sine(x + a + 24000, 24000, 1, 80.0, FS, 0.0, &amp, &ph), 0);
-    CLOSE(0.3, amp, 1e-3 * 0.3, "console: first level");
+    assert_close_msg(amp, 0.3, 1e-3 * 0.3, "console: first level");
     sf_count_t e = b - (sf_count_t)(0.25 * FS) - 24000; /* before the ramp down */
     assert_int_equal(fit_sine(x + e - 12000, 12000, 1, 80.0, FS, 0.0, &amp, &ph), 0);
-    CLOSE(0.1, amp, 1e-3 * 0.1, "console: second level");
+    assert_close_msg(amp, 0.1, 1e-3 * 0.1, "console: second level");
     free(x);
     unlink(cap);
 }
@@ -235,7 +237,7 @@ static void test_wav_roundtrip(void **state)
     for (size_t i = 0; i < (size_t)n * 2; i++)
         worst = fmax(worst, fabs((double)x[i] - (double)ref[i]));
     print_message("WAV vs memory render: largest difference %.3g\n", worst);
-    CLOSE(0.0, worst, 1.5e-7, "WAV samples against the core's memory render");
+    assert_close_msg(worst, 0.0, 1.5e-7, "WAV samples against the core's memory render");
     free(ref);
     free(x);
     unlink(wav);

@@ -40,10 +40,10 @@ static void test_paper_vectors(void **state)
             next_ok(&s, &ev);
         while (ev.kind == DL_EV_SNAP);
         /* 1e-6: the conformance requirement (the file has 10 decimals) */
-        ASSERT_CLOSE("paper T", T, T_of(&ev), 1e-6);
-        ASSERT_CLOSE("paper x", x, ev.state.x, 1e-6);
-        ASSERT_CLOSE("paper vx", vx, ev.state.vx, 1e-6);
-        ASSERT_CLOSE("paper vy", vy, ev.state.vy, 1e-6);
+        assert_close_msg(T_of(&ev), T, 1e-6, "paper T");
+        assert_close_msg(ev.state.x, x, 1e-6, "paper x");
+        assert_close_msg(ev.state.vx, vx, 1e-6, "paper vx");
+        assert_close_msg(ev.state.vy, vy, 1e-6, "paper vy");
         rows++;
     }
     fclose(fp);
@@ -207,7 +207,7 @@ static void test_antinode_stays(void **state)
         dl_sim_start(&s, &m, &dl_solver_certified, 0.5, dl_time_make(0.0));
         for (int k = 0; k < 300; k++) {
             next_ok(&s, &ev);
-            ASSERT_CLOSE("droplet at the antinode x = 1/2", 0.5, ev.state.x, 1e-12);
+            assert_close_msg(ev.state.x, 0.5, 1e-12, "droplet at the antinode x = 1/2");
         }
     }
 }
@@ -228,7 +228,7 @@ static void test_node_moves_mirror(void **state)
     next_impact(&a, &ea);
     next_impact(&b, &eb);
     assert_true(fabs(ea.state.vx) > 1e-3);
-    ASSERT_CLOSE("mirror node: vx", -ea.state.vx, eb.state.vx, 1e-12);
+    assert_close_msg(eb.state.vx, -ea.state.vx, 1e-12, "mirror node: vx");
     /* and the droplet actually leaves the node: after 60 more events it is
      * more than 0.01 lambda_F away (a kick of 1e-3 lambda_F/T_F alone moves
      * it ~0.02 in 20 T_F; the walker at 1.047 moves much further) */
@@ -281,10 +281,10 @@ static void compare_images(const dl_model *m, const dl_solver *solver, dl_launch
         if (getenv("VERBOSE_SOLVER"))
             fprintf(stderr, "%s %s k=%d T=%.17g vy %.17g %.17g\n", solver->name, m->law->name, k,
                     T_of(&ea), want.vy, eb.state.vy);
-        ASSERT_CLOSE("image T", 0.0, dl_time_diff(eb.state.T, want.T), 1e-8);
-        ASSERT_CLOSE("image x", want.x, eb.state.x, 1e-8);
-        ASSERT_CLOSE("image vx", want.vx, eb.state.vx, 1e-8 * (1.0 + fabs(want.vx)));
-        ASSERT_CLOSE("image vy", want.vy, eb.state.vy, 1e-8 * (1.0 + fabs(want.vy)));
+        assert_close_msg(dl_time_diff(eb.state.T, want.T), 0.0, 1e-8, "image T");
+        assert_close_msg(eb.state.x, want.x, 1e-8, "image x");
+        assert_close_msg(eb.state.vx, want.vx, 1e-8 * (1.0 + fabs(want.vx)), "image vx");
+        assert_close_msg(eb.state.vy, want.vy, 1e-8 * (1.0 + fabs(want.vy)), "image vy");
         (void)sx;
     }
 }
@@ -361,7 +361,7 @@ static void test_long_run_phase(void **state)
         if (k % 500 == 0) {
             double turns = 2.0 * ea.state.T.frac - mb.phi - theta / (2.0 * M_PI);
             turns -= floor(turns + 0.5);
-            ASSERT_CLOSE("impact phase after a long run (turns)", 0.0, turns, 1e-9);
+            assert_close_msg(turns, 0.0, 1e-9, "impact phase after a long run (turns)");
             assert_true(ea.state.T.whole >= 10000000 + k / 2 - 1);
         }
     }
@@ -648,7 +648,7 @@ static void test_grazing_set(void **state)
                 /* the reference itself is uncertain by dl_gap's rounding
                  * (~1e-14 Y) over the slope at the root */
                 const double allow = tols[k] + 2e-14 / slope;
-                ASSERT_CLOSE("certified contact time vs the reference", t_ref, t, allow);
+                assert_close_msg(t, t_ref, allow, "certified contact time vs the reference");
                 /* the refinement's contract: the root bracketed within tol
                  * around t (the gap above the surface tol before it, at or
                  * below it tol after, to the gap's rounding 1e-14 Y) */
@@ -774,8 +774,8 @@ static void test_review_cases(void **state)
             double t;
             assert_int_equal(dl_certified_contact(&m, &L, 0.0, 4.0, depth, 1e-6, &t, NULL),
                              DL_CONTACT_HIT);
-            ASSERT_CLOSE("first root after a launch within rounding of the surface", t_ref, t,
-                         1e-6 + h);
+            assert_close_msg(t, t_ref, 1e-6 + h,
+                             "first root after a launch within rounding of the surface");
         }
     }
     /* (3) The search's bounds assume the drag-free parabola and the

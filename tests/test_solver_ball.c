@@ -73,8 +73,8 @@ static void check_on_orbit(double g_star, int n)
     start_on(&s, &m, &o, 0.0);
     for (int k = 1; k <= 40; k++) {
         next_impact(&s, &ev);
-        ASSERT_CLOSE("impact time on the orbit", o.T_star + 0.5 * n * k, T_of(&ev), 1e-9);
-        ASSERT_CLOSE("launch speed on the orbit", o.v_star, ev.state.vy, 1e-9 * o.v_star);
+        assert_close_msg(T_of(&ev), o.T_star + 0.5 * n * k, 1e-9, "impact time on the orbit");
+        assert_close_msg(ev.state.vy, o.v_star, 1e-9 * o.v_star, "launch speed on the orbit");
         assert_true(ev.state.vx == 0.0); /* flat plate: no horizontal kick at all */
     }
 }
@@ -181,14 +181,14 @@ static void test_period_doubling_eigenvalue(void **state)
     orbit o = orbit_of(&m, 1, E_REST);
     assert_true(o.real_eigen && fabs(o.lambda1) < 1.0);
     double r = perturbation_ratio(0.97 * gpd, 1, 20, &d_end, &d0);
-    ASSERT_CLOSE("perturbation ratio below gamma_PD", o.lambda1, r, 1e-3 * fabs(o.lambda1));
+    assert_close_msg(r, o.lambda1, 1e-3 * fabs(o.lambda1), "perturbation ratio below gamma_PD");
     assert_true(fabs(d_end) < fabs(d0));
     /* above: grows at lambda1 (-1.18): the period-1 orbit is lost */
     model_ball(&m, 1.03 * gpd, E_REST, 1e-13);
     o = orbit_of(&m, 1, E_REST);
     assert_true(o.real_eigen && fabs(o.lambda1) > 1.0);
     r = perturbation_ratio(1.03 * gpd, 1, 20, &d_end, &d0);
-    ASSERT_CLOSE("perturbation ratio above gamma_PD", o.lambda1, r, 1e-3 * fabs(o.lambda1));
+    assert_close_msg(r, o.lambda1, 1e-3 * fabs(o.lambda1), "perturbation ratio above gamma_PD");
     assert_true(fabs(d_end) > 10.0 * fabs(d0));
 }
 
@@ -204,8 +204,8 @@ static void test_period2(void **state)
     model_ball(&m, g_above, E_REST, 1e-13);
     orbit o = orbit_of(&m, 2, E_REST);
     double r = perturbation_ratio(g_above, 2, 20, &d_end, &d0);
-    ASSERT_CLOSE("period-2 perturbation ratio above its gamma_PD", o.lambda1, r,
-                 1e-3 * fabs(o.lambda1));
+    assert_close_msg(r, o.lambda1, 1e-3 * fabs(o.lambda1),
+                     "period-2 perturbation ratio above its gamma_PD");
 }
 
 /* e = 0: the ball sticks at its first impact and rides the plate until the
@@ -247,9 +247,9 @@ static void test_liftoff_phase(void **state)
         double turns = 2.0 * ev.state.T.frac - m.phi;
         turns -= floor(turns);
         /* 1e-9 turns: the lift-off time is refined to 1e-12 T_F */
-        ASSERT_CLOSE("lift-off phase (turns)", theta_L / (2.0 * M_PI), turns, 1e-9);
-        ASSERT_CLOSE("lift-off vertical velocity = plate velocity",
-                     -4.0 * M_PI * g * sin(theta_L), ev.state.vy, 1e-8);
+        assert_close_msg(turns, theta_L / (2.0 * M_PI), 1e-9, "lift-off phase (turns)");
+        assert_close_msg(ev.state.vy, -4.0 * M_PI * g * sin(theta_L), 1e-8,
+                         "lift-off vertical velocity = plate velocity");
     }
     assert_int_equal(liftoffs, 4);
     assert_true(s.sticks >= 4);
@@ -276,12 +276,12 @@ static void test_accumulation_static(void **state)
         assert_true(impacts < 100);
     } while (ev.kind != DL_EV_STICK);
     /* 1e-11: root tolerance 1e-12 on each of the few explicit flights */
-    ASSERT_CLOSE("stick time (geometric series)", T_stick, T_of(&ev), 1e-11);
-    ASSERT_CLOSE("resting on the floor", m.R, ev.state.y, 1e-12);
+    assert_close_msg(T_of(&ev), T_stick, 1e-11, "stick time (geometric series)");
+    assert_close_msg(ev.state.y, m.R, 1e-12, "resting on the floor");
     /* the floor never decelerates: the droplet stays, reported each window */
     next_ok(&s, &ev);
     assert_int_equal(ev.kind, DL_EV_STICK);
-    ASSERT_CLOSE("still resting one window later", T_stick + m.max_flight, T_of(&ev), 1e-9);
+    assert_close_msg(T_of(&ev), T_stick + m.max_flight, 1e-9, "still resting one window later");
 }
 
 /* The static floor with the author's Weber fits: C_N rises from bounce to
@@ -319,8 +319,8 @@ static void test_accumulation_weber_fits(void **state)
         /* the summed tail's interval [t0/(1-e), t0/(1-e_max)] is within
          * 2 tol and its midpoint is taken; the explicit flights are exact
          * to tol each: 4 tol + 1e-12 (the stick time's rounding) */
-        ASSERT_CLOSE("stick time with the Weber fits vs the exact series", T, T_of(&ev),
-                     4.0 * tols[k] + 1e-12);
+        assert_close_msg(T_of(&ev), T, 4.0 * tols[k] + 1e-12,
+                         "stick time with the Weber fits vs the exact series");
     }
 }
 
@@ -358,11 +358,11 @@ static void test_stick_tangential(void **state)
              * ~tol (on the time of each of the few impacts) of the series,
              * 1e-12 + 10 vx tol */
             const double x_stick = 0.1 + vx * (t1 + 2.0 * v / m.G * e * e_t / (1.0 - e * e_t));
-            ASSERT_CLOSE("x at the stick", x_stick, ev.state.x, 1e-12 + 10.0 * vx * tols[k]);
+            assert_close_msg(ev.state.x, x_stick, 1e-12 + 10.0 * vx * tols[k], "x at the stick");
             /* riding: the next events keep x and v_x = 0 */
             next_ok(&s, &ev);
             assert_true(ev.state.vx == 0.0);
-            ASSERT_CLOSE("x while riding", x_stick, ev.state.x, 1e-12 + 10.0 * vx * tols[k]);
+            assert_close_msg(ev.state.x, x_stick, 1e-12 + 10.0 * vx * tols[k], "x while riding");
         }
     }
 }
@@ -461,8 +461,9 @@ static void test_accumulation_vibrating(void **state)
      * tol (by construction); the impact times' errors add up over the ~18
      * explicit impacts (measured: 1.7e-13 at tol 1e-13 by the last one), so
      * 4 tol + 1e-12 covers them and the series' own error (~1e-13) */
-    ASSERT_CLOSE("stick time at tol 1e-8 vs the bounce-by-bounce series", ref, a, 4e-8);
-    ASSERT_CLOSE("stick time at tol 1e-13 vs the bounce-by-bounce series", ref, b, 4e-13 + 1e-12);
+    assert_close_msg(a, ref, 4e-8, "stick time at tol 1e-8 vs the bounce-by-bounce series");
+    assert_close_msg(b, ref, 4e-13 + 1e-12,
+                     "stick time at tol 1e-13 vs the bounce-by-bounce series");
     assert_true(n_fine > n_coarse);
     assert_true(n_coarse >= 3);
 }

@@ -17,14 +17,8 @@
 #include <gsl/gsl_statistics_double.h>
 
 #include "dl_stats.h"
+#include "test_util.h"
 
-#define ASSERT_CLOSE(actual, expected, tol)                                                  \
-    do {                                                                                     \
-        double a_ = (actual), e_ = (expected), t_ = (tol);                                   \
-        if (!(fabs(a_ - e_) <= t_))                                                          \
-            fail_msg("%s = %.17g, expected %.17g within %.3g (off by %.3g)", #actual, a_, e_, \
-                     t_, fabs(a_ - e_));                                                     \
-    } while (0)
 
 static gsl_rng *rng(unsigned long seed)
 {
@@ -58,16 +52,16 @@ static void test_moments_match_two_pass(void **state)
     dl_moments_summary(&all, &s);
     dl_moments_summary(&a, &sm);
     double mean = gsl_stats_mean(x, 1, N), sd = gsl_stats_sd(x, 1, N);
-    ASSERT_CLOSE(s.mean, mean, 1e-12 * fabs(mean));
-    ASSERT_CLOSE(s.sd, sd, 1e-12 * sd);
+    assert_close(s.mean, mean, 1e-12 * fabs(mean));
+    assert_close(s.sd, sd, 1e-12 * sd);
     /* GSL's skew/kurtosis use the N-1 sd: convert to the population form */
     double c = pow((N - 1.0) / N, 1.5), c4 = pow((N - 1.0) / N, 2.0);
-    ASSERT_CLOSE(s.skewness, gsl_stats_skew(x, 1, N) / c, 1e-10);
-    ASSERT_CLOSE(s.kurtosis, (gsl_stats_kurtosis(x, 1, N) + 3.0) / c4 - 3.0, 1e-10);
-    ASSERT_CLOSE(sm.mean, s.mean, 1e-12 * fabs(mean));
-    ASSERT_CLOSE(sm.sd, s.sd, 1e-12 * sd);
-    ASSERT_CLOSE(sm.skewness, s.skewness, 1e-10);
-    ASSERT_CLOSE(sm.kurtosis, s.kurtosis, 1e-10);
+    assert_close(s.skewness, gsl_stats_skew(x, 1, N) / c, 1e-10);
+    assert_close(s.kurtosis, (gsl_stats_kurtosis(x, 1, N) + 3.0) / c4 - 3.0, 1e-10);
+    assert_close(sm.mean, s.mean, 1e-12 * fabs(mean));
+    assert_close(sm.sd, s.sd, 1e-12 * sd);
+    assert_close(sm.skewness, s.skewness, 1e-10);
+    assert_close(sm.kurtosis, s.kurtosis, 1e-10);
     /* exponential: skewness 2, excess kurtosis 6 (loosely: N = 1000) */
     assert_true(s.skewness > 1.2 && s.kurtosis > 2.0);
     assert_true(s.jb_p < 1e-6); /* must fail normality */
@@ -93,16 +87,16 @@ static void test_gaussian_fit(void **state)
     dl_summary s;
     dl_moments_summary(&m, &s);
     assert_int_equal(s.n, n);
-    ASSERT_CLOSE(s.sd, sd, 5.0 * sd / sqrt(2.0 * n));
-    ASSERT_CLOSE(s.mean, mu, 5.0 * sd / sqrt((double)n));
-    ASSERT_CLOSE(s.skewness, 0.0, 5.0 * sqrt(6.0 / n));
-    ASSERT_CLOSE(s.kurtosis, 0.0, 5.0 * sqrt(24.0 / n));
+    assert_close(s.sd, sd, 5.0 * sd / sqrt(2.0 * n));
+    assert_close(s.mean, mu, 5.0 * sd / sqrt((double)n));
+    assert_close(s.skewness, 0.0, 5.0 * sqrt(6.0 / n));
+    assert_close(s.kurtosis, 0.0, 5.0 * sqrt(24.0 / n));
     assert_true(s.jb_p > 1e-4);
     /* the fitted density integrates to one over +-8 sd (Riemann sum) */
     double integral = 0.0;
     for (int i = -800; i < 800; i++)
         integral += dl_normal_pdf(mu + (i + 0.5) * 0.01 * sd, s.mean, s.sd) * 0.01 * sd;
-    ASSERT_CLOSE(integral, 1.0, 1e-6);
+    assert_close(integral, 1.0, 1e-6);
 }
 
 /* Must-fail: a uniform sample (excess kurtosis -1.2) is not normal. */
@@ -117,7 +111,7 @@ static void test_normality_rejects_uniform(void **state)
     gsl_rng_free(r);
     dl_summary s;
     dl_moments_summary(&m, &s);
-    ASSERT_CLOSE(s.kurtosis, -1.2, 5.0 * sqrt(24.0 / 5000)); /* the known value */
+    assert_close(s.kurtosis, -1.2, 5.0 * sqrt(24.0 / 5000)); /* the known value */
     assert_true(s.jb_p < 1e-10);
 }
 
@@ -133,7 +127,7 @@ static void test_rebin_conserves(void **state)
     gsl_rng_free(r);
     gsl_histogram *h = dl_hist_rebin(f, -10.0, 10.0, 40);
     assert_non_null(h);
-    ASSERT_CLOSE(gsl_histogram_sum(h), gsl_histogram_sum(f), 0.0);
+    assert_close(gsl_histogram_sum(h), gsl_histogram_sum(f), 0.0);
     gsl_histogram_free(h);
     assert_null(dl_hist_rebin(f, 1.0, 1.0, 10));
     assert_null(dl_hist_rebin(f, 0.0, 1.0, 0));
@@ -194,21 +188,21 @@ static void test_random_walk_D(void **state)
     tail_ctx t = {disp, T, DL_DCONV_PAPER};
     dl_interval ci;
     assert_int_equal(dl_bootstrap(WALKERS, tail_stat, &t, 2000, 0.99, 5, &ci, &err), DL_OK);
-    ASSERT_CLOSE(ci.estimate, D, 1e-12 * D);
+    assert_close(ci.estimate, D, 1e-12 * D);
     if (!(ci.lo <= D_true && D_true <= ci.hi))
         fail_msg("true D %.6g outside the 99%% interval [%.6g, %.6g] (estimate %.6g)", D_true,
                  ci.lo, ci.hi, D);
     assert_true(ci.hi - ci.lo < D_true);
     /* every d(T), not only the tail: within 5 standard errors */
     for (int k = 0; k < TIMES; k++)
-        ASSERT_CLOSE(dl_diffusion_d(&d, DL_DCONV_PAPER, (size_t)k), D_true,
+        assert_close(dl_diffusion_d(&d, DL_DCONV_PAPER, (size_t)k), D_true,
                      5.0 * dl_diffusion_d_se(&d, (size_t)k));
     /* with no drift the code convention estimates the same D: its mean
      * square over N = 400 walkers has a relative standard deviation of
      * sqrt(2 / N) = 0.071 (near-Gaussian x), which the tail's 20 strongly
      * correlated times hardly reduce, so 0.25 is 3.5 of those; removing the
      * mean (the paper's) changes it by ~1/N only */
-    ASSERT_CLOSE(dl_diffusion_D(&d, DL_DCONV_CODE, TAIL), D_true, 0.25 * D_true);
+    assert_close(dl_diffusion_D(&d, DL_DCONV_CODE, TAIL), D_true, 0.25 * D_true);
     dl_diffusion_free(&d);
     free(disp);
 }
@@ -237,8 +231,8 @@ static void test_conventions_drift(void **state)
      * m)^2 / 2T carries the sample mean's noise m ~ a sqrt(T/N), a cross
      * term v m of standard deviation v a sqrt(T/N) = 0.0067 here: 0.1 v^2 T
      * = 0.02 allows 3 of those */
-    ASSERT_CLOSE(dl_diffusion_d(&d, DL_DCONV_PAPER, k), D_true, 5.0 * dl_diffusion_d_se(&d, k));
-    ASSERT_CLOSE(dl_diffusion_d(&d, DL_DCONV_CODE, k), D_true + 0.5 * v * v * T[k],
+    assert_close(dl_diffusion_d(&d, DL_DCONV_PAPER, k), D_true, 5.0 * dl_diffusion_d_se(&d, k));
+    assert_close(dl_diffusion_d(&d, DL_DCONV_CODE, k), D_true + 0.5 * v * v * T[k],
                  5.0 * dl_diffusion_d_se(&d, k) + 0.1 * v * v * T[k]);
     dl_diffusion_free(&d);
     free(disp);
@@ -357,7 +351,7 @@ static void test_regimes(void **state)
     feed(&r, 0.0, 100.0, 1.5, 0.4);
     dl_residence_end(&r, 100.0);
     assert_int_equal(r.episodes, 0);
-    ASSERT_CLOSE(r.max_t, 100.0, 1e-12);
+    assert_close(r.max_t, 100.0, 1e-12);
     assert_int_equal(dl_regime_classify(&r, 100.0, &rule), DL_REGIME_TRAPPED);
     /* confinement: stays of 40 and 60 with a jump of one wavelength */
     dl_residence_init(&r, 0.5);
@@ -365,7 +359,7 @@ static void test_regimes(void **state)
     feed(&r, 40.0, 100.0, 1.0, 0.3);
     dl_residence_end(&r, 100.0);
     assert_int_equal(r.episodes, 1);
-    ASSERT_CLOSE(dl_residence_weighted(&r), (40.0 * 40.0 + 60.0 * 60.0) / 100.0, 1e-9);
+    assert_close(dl_residence_weighted(&r), (40.0 * 40.0 + 60.0 * 60.0) / 100.0, 1e-9);
     assert_int_equal(dl_regime_classify(&r, 100.0, &rule), DL_REGIME_CONFINED);
     /* stays of 40 and 60 T_F: bins floor(2 log2(t / 0.5)) = 12 and 13 */
     assert_int_equal(r.hist[12], 1);
@@ -378,7 +372,7 @@ static void test_regimes(void **state)
         feed(&r, 4.0 * j, 4.0 * (j + 1), (j % 2 ? 1.0 : -1.0) * 0.5 * j, 0.1);
     dl_residence_end(&r, 100.0);
     assert_int_equal(r.episodes, 24);
-    ASSERT_CLOSE(dl_residence_weighted(&r), 4.0, 1e-9);
+    assert_close(dl_residence_weighted(&r), 4.0, 1e-9);
     assert_int_equal(dl_regime_classify(&r, 100.0, &rule), DL_REGIME_ERRATIC);
 }
 

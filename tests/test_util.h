@@ -23,6 +23,17 @@
         }                                                                                \
     } while (0)
 
+/* The same, naming what is compared (a loop's case, a signal's property). */
+#define assert_close_msg(actual, expected, tol, what)                                    \
+    do {                                                                                 \
+        double a_ = (actual), e_ = (expected), t_ = (tol);                               \
+        if (!(fabs(a_ - e_) <= t_)) {                                                    \
+            print_error("%s: %s = %.17g, expected %.17g within %.3g (off by %.3g)\n",    \
+                        (what), #actual, a_, e_, t_, fabs(a_ - e_));                      \
+            fail();                                                                      \
+        }                                                                                \
+    } while (0)
+
 #define assert_rel_close(actual, expected, rel)                                          \
     assert_close(actual, expected, (rel) * fabs((double)(expected)))
 
