@@ -189,6 +189,7 @@ static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const c
         if (P != from)
             memcpy(P, from, sizeof *P); /* the speed part; the rest is set below */
         if (same_x && from->tau == tau) {
+            P->x0 = L->x; /* from's may differ by whole wavelengths */
             path_motion(m, L, P); /* the phases and Psi at t = 0 are from's */
             return;
         }
@@ -197,6 +198,7 @@ static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const c
     }
     P->tau = tau;
     P->xr = xr;
+    P->x0 = L->x;
     P->cphi = m->cos_phi;
     P->sphi = m->sin_phi;
     double cs[CS_N];
@@ -414,7 +416,9 @@ typedef struct crossing {
     double hop[4];
     /* a rate F' above this at a start on the surface is a resolved rise
      * (64 times the rounding of F' there, hop[0]), whose landing the
-     * start's own model may predict; 0: any positive rate */
+     * start's own model may predict; INFINITY: never (the lift-off search,
+     * where such a "landing" would be a dip of the contact force too
+     * shallow to count, which the windows skip) */
     double rise;
 } crossing;
 
@@ -945,9 +949,21 @@ static int probe_polish(const double o[4], const crossing *c, double lo, double 
     return 1;
 }
 
+/* The rounding error of s = a + b (computed): a + b = s + err exactly
+ * (Knuth's TwoSum; no fused operations, -ffp-contract=off). */
+static inline double two_sum_err(double a, double b, double s)
+{
+    const double bb = s - a;
+    return (a - (s - bb)) + (b - bb);
+}
+
 /* sin, cos of 2 pi (tau + t) and of 2 pi (x + vx t) (0, 1 on a flat bath)
- * at t = b + d, from an evaluation's cs at b: for |2 pi d|, |2 pi vx d| <=
- * 0.05 the rotation by those angles (their series to e^9 and e^10, whose
+ * at t = b + d, for the event there, from an evaluation's cs at b.  The
+ * phases are those of the event's stored state: its time frac(tau + t)
+ * and its x = x0 + vx t, both rounded (dl_time_add, dl_flight), whose
+ * rounding errors TwoSum gives exactly; at |x| ~ 1e6 that of x alone is
+ * 1e-10 wavelengths, far above the gap's own rounding.  For angles up to
+ * 0.05 the rotation of cs's by them (their series to e^9 and e^10, whose
  * next terms are below 2e-22: exact to rounding), else anew. */
 static inline void small_sincos(double e, double *s, double *c)
 {
@@ -960,7 +976,12 @@ static inline void small_sincos(double e, double *s, double *c)
 
 static void trig_at(const cpath *P, const double cs[CS_N], double b, double d, double sc[4])
 {
-    const double e = DL_TWO_PI * d, ex = P->amp[0] != 0.0 ? DL_TWO_PI * P->vx * d : 0.0;
+    const double t = b + d; /* the event's time after the launch, as its caller has it */
+    const double ft = P->tau + t, p = P->vx * t, fx = P->x0 + p;
+    const int with_x = P->amp[0] != 0.0;
+    /* from cs's phases (tau + b, x + vx b) to the stored ft and fx */
+    const double e = DL_TWO_PI * ((t - b) - two_sum_err(P->tau, t, ft));
+    const double ex = with_x ? DL_TWO_PI * ((p - P->vx * b) - two_sum_err(P->x0, p, fx)) : 0.0;
     if (fabs(e) <= 0.05 && fabs(ex) <= 0.05) {
         double se, ce, sx, cx;
         small_sincos(e, &se, &ce);
@@ -971,11 +992,11 @@ static void trig_at(const cpath *P, const double cs[CS_N], double b, double d, d
         sc[3] = cs[9] * cx - cs[8] * sx;
         return;
     }
-    dl_sincos_turns(P->tau + (b + d), &sc[0], &sc[1]);
-    sc[2] = P->sx0;
-    sc[3] = P->cx0;
-    if (P->amp[0] != 0.0 && P->vx != 0.0)
-        dl_sincos_turns(P->xr + P->vx * (b + d), &sc[2], &sc[3]);
+    dl_sincos_turns(ft, &sc[0], &sc[1]);
+    sc[2] = 0.0;
+    sc[3] = 1.0;
+    if (with_x)
+        dl_sincos_turns(fx, &sc[2], &sc[3]);
 }
 
 /* The first point after t_from where F <= 0, skipping no dip deeper than
@@ -1393,7 +1414,8 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
                             .b3 = P->M[5],
                             .floor2 = -P->M[4],
                             .depth = 1e-9 * m->G,
-                            .tol = tol};
+                            .tol = tol,
+                            .rise = INFINITY};
         double t_l;
         double lift_sc[4]; /* the lift-off's trigonometry, for its launch */
         dl_verdict v = first_crossing(P, &c, 0.0, window, &t_l, NULL, lift_sc, &s->work);

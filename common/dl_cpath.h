@@ -17,6 +17,7 @@ typedef struct dl_cpath {
                            rad/T_F */
     double c0[3], s0[3];/* cos, sin of their phases at the launch */
     double tau, xr, vx; /* launch phase and position (turns, wavelengths), speed */
+    double x0;          /* the launch's x as stored (later events store x0 + vx t, rounded) */
     double cphi, sphi;  /* cos, sin of 2 pi phi* */
     double sx0, cx0;    /* sin, cos of 2 pi x at the launch (0, 1 on a flat bath) */
     double st0, ct0;    /* sin, cos of 2 pi tau at the launch */

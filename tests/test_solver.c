@@ -848,13 +848,15 @@ static void test_short_hop_work(void **state)
 }
 
 /* Each event's new launch takes the trigonometry its search evaluated
- * (rotated to the event's time) instead of evaluating it again.  Along
- * certified trajectories every impact must equal the law evaluated afresh
- * from the previous launch, and every stick and lift-off sit on the surface
- * moving with it.  The carried phases differ from fresh ones by rounding
- * (~1e-16 relative), which the law maps to ~1e-13 at most here; 1e-10 is
- * far below what a wrong rotation would give (the phase moves ~1e-3 over a
- * probe's offset). */
+ * (rotated to the event's stored time and x) instead of evaluating it
+ * again.  Along certified trajectories every impact must equal the law
+ * evaluated afresh from the previous launch, and every stick and lift-off
+ * sit on the surface moving with it, also a million wavelengths out, where
+ * the stored x's own rounding (1e-10) would show if the phase followed the
+ * exact path instead.  The carried phases differ from fresh ones by
+ * rounding (~1e-16 relative), which the law maps to ~1e-13 at most here;
+ * 1e-10 is far below what a wrong rotation would give (the phase moves
+ * ~1e-3 over a probe's offset). */
 static void test_carried_trigonometry(void **state)
 {
     (void)state;
@@ -867,7 +869,9 @@ static void test_carried_trigonometry(void **state)
             dl_sim s;
             dl_event ev;
             dl_err err;
-            dl_sim_start(&s, &m, &dl_solver_certified, 0.13 + 0.17 * k, dl_time_make(0.0));
+            /* half of the starts a million wavelengths out */
+            const double x0 = 0.13 + 0.17 * k + (k % 2 ? 1e6 : 0.0);
+            dl_sim_start(&s, &m, &dl_solver_certified, x0, dl_time_make(0.0));
             dl_launch prev = s.cur;
             while (dl_sim_next(&s, &ev, &err) == DL_OK &&
                    dl_time_to_double(ev.state.T) < 60.0) {
