@@ -1416,9 +1416,24 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
                             .depth = 1e-9 * m->G,
                             .tol = tol,
                             .rise = INFINITY};
-        double t_l;
+        double t_l = 0.0;
         double lift_sc[4]; /* the lift-off's trigonometry, for its launch */
-        dl_verdict v = first_crossing(P, &c, 0.0, window, &t_l, NULL, lift_sc, &s->work);
+        double o0[4], cs0[CS_N];
+        lift_eval(P, 0.0, o0, cs0);
+        dl_verdict v;
+        if (o0[0] <= -c.depth) {
+            /* the surface decelerates faster than G already (a stick at the
+             * instant of an impact, often): the lift-off is now, as the
+             * search's first test would find, without its set-up */
+            ++s->work;
+            lift_sc[0] = P->st0;
+            lift_sc[1] = P->ct0;
+            lift_sc[2] = P->sx0;
+            lift_sc[3] = P->cx0;
+            v = DL_CONTACT_HIT;
+        } else {
+            v = first_crossing(P, &c, 0.0, window, &t_l, NULL, lift_sc, &s->work);
+        }
         if (v == DL_CONTACT_NONE) {
             /* still on the surface after the window: report the ride */
             /* (P may be s->cert_path itself: on_surface allows that) */
