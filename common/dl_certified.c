@@ -1533,7 +1533,7 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
     } else if (a0q > 0.0 && w_in > 0.0 && w_out < w_in) {
         const double e = w_out / w_in;
         const int fits = m->law == NULL || m->law == &dl_law_paper || m->e_normal < 0.0;
-        const double cn_max = fits ? dl_restitution_normal(DBL_MIN) : e;
+        const double cn_max = fits ? DL_CN_MAX : e;
         const double e_max = e > cn_max ? e : cn_max;
         const double t0 = 2.0 * w_out / a0q;
         const double s_lo = t0 / (1.0 - e), s_hi = t0 / (1.0 - e_max);

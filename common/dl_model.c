@@ -243,7 +243,7 @@ static double clamp(double v, double lo, double hi)
 /* The fits in L = log10(We), clamped; We > 0 finite is checked by callers. */
 static double cn_of_log(double L)
 {
-    return clamp(-0.077877342024652 * L + 0.219769978437467, 0.2, 0.35);
+    return clamp(-0.077877342024652 * L + 0.219769978437467, DL_CN_MIN, DL_CN_MAX);
 }
 
 static double ct_of_log(double L)

@@ -276,8 +276,11 @@ double dl_stepper_gap(const dl_stepper *st);
 void dl_stepper_advance(dl_stepper *st);
 
 /* The author's fits of the restitution coefficients against the Weber
- * number, clamped to C_N in [0.2, 0.35] and C_T in [0.26, 0.8].  We must be
- * positive and finite (NaN otherwise). */
+ * number, clamped to C_N in [DL_CN_MIN, DL_CN_MAX] and C_T in [0.26, 0.8].
+ * We must be positive and finite (NaN otherwise).  C_N falls with We, so
+ * DL_CN_MAX is its value as We -> 0. */
+#define DL_CN_MIN 0.2
+#define DL_CN_MAX 0.35
 double dl_restitution_normal(double We);
 double dl_restitution_tangential(double We);
 
