@@ -3,7 +3,8 @@
 #ifndef DROPLAB_TESTS_SOLVER_UTIL_H
 #define DROPLAB_TESTS_SOLVER_UTIL_H
 
-/* Helpers shared by the solver tests (static: each test is one program). */
+/* Helpers shared by the model and solver tests (static: each test is one
+ * program). */
 
 #include <math.h>
 #include <stdarg.h>
@@ -16,7 +17,20 @@
 #include "dl_sim.h"
 #include "test_util.h"
 
-/* A model from the defaults with gamma/gamma_F = ratio (A* = 0 at or below 1). */
+/* The default model at gamma/gamma_F = ratio (A* = 0 at or below 1). */
+static inline dl_model model_at(double ratio)
+{
+    dl_params p;
+    dl_err err;
+    dl_params_default(&p);
+    p.gamma_ratio = ratio;
+    dl_model m;
+    if (dl_model_init(&m, &p, &err) != DL_OK)
+        fail_msg("model: %s", err.msg);
+    return m;
+}
+
+/* The same with the certified solver's tolerance. */
 static inline void model_ratio(dl_model *m, double ratio, double solver_tol)
 {
     dl_params p;

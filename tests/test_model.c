@@ -6,21 +6,8 @@
 #include <string.h>
 
 #include "dl_sim.h"
+#include "solver_util.h"
 #include "test_util.h"
-
-static dl_model model_at(double gamma_ratio)
-{
-    dl_params p;
-    dl_params_default(&p);
-    p.gamma_ratio = gamma_ratio;
-    dl_model m;
-    dl_err err;
-    if (dl_model_init(&m, &p, &err) != DL_OK) {
-        print_error("%s\n", err.msg);
-        fail();
-    }
-    return m;
-}
 
 /* The fits evaluated independently at log10 We = L; both clamps reached. */
 static void test_restitution_fits(void **state)

@@ -11,18 +11,8 @@
 #include "dl_plan.h"
 #include "dl_sampler.h"
 #include "dl_sim.h"
+#include "solver_util.h"
 #include "test_util.h"
-
-static dl_model model_at(double gamma_ratio)
-{
-    dl_params p;
-    dl_params_default(&p);
-    p.gamma_ratio = gamma_ratio;
-    dl_model m;
-    dl_err err;
-    assert_ok(dl_model_init(&m, &p, &err), err);
-    return m;
-}
 
 /* ---- drag ---------------------------------------------------------------- */
 
