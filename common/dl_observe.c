@@ -186,9 +186,8 @@ static void caution_big_steps(dl_obs *obs, size_t big, int line)
 {
     if (big)
         dl_appendf(obs->how, sizeof obs->how,
-                   "CAUTION: %zu frame-to-frame step(s) of more than a quarter turn (the first "
-                   "at line %d): their direction is a guess (the shorter way round); check "
-                   "the tracking there. ",
+                   "CAUTION: %zu step(s) over a quarter turn between frames (first at line "
+                   "%d), unwrapped the shorter way: check the tracking there. ",
                    big, line);
 }
 

@@ -72,7 +72,8 @@ typedef struct dl_obs {
     char title[256];          /* Tracker's track name, "" if none */
     size_t unmarked;          /* rows without a position (skipped) */
     double frame_rate_hz;     /* 1 / median time step, Hz */
-    char how[512];            /* which columns and units were used, one sentence each */
+    char how[1024];           /* which columns and units were used, one sentence each,
+                                 and the cautions (all of them fit) */
 } dl_obs;
 
 /* Reads and converts.  Errors name the file, line and column: a missing

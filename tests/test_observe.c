@@ -532,7 +532,7 @@ static void test_big_steps_are_cautioned(void **state)
     dl_err err;
     assert_ok(dl_observe_parse(b.s, b.n, "glitch.csv", &o, &obs, &err), err);
     /* rows from line 2: the jump into row 20 is on line 22, and back out */
-    assert_contains(obs.how, "CAUTION: 2 frame-to-frame step(s) of more than a quarter turn (the first at line 22)");
+    assert_contains(obs.how, "CAUTION: 2 step(s) over a quarter turn between frames (first at line 22)");
     dl_obs_free(&obs);
     b.n = 0;
     put(&b, "t_s,theta_rad\n");
@@ -540,6 +540,23 @@ static void test_big_steps_are_cautioned(void **state)
         put(&b, "%.4f,%.6f\n", i / RATE, 0.01 * i);
     assert_ok(dl_observe_parse(b.s, b.n, "smooth.csv", &o, &obs, &err), err);
     assert_null(strstr(obs.how, "quarter turn"));
+    dl_obs_free(&obs);
+    /* every note at once (x, y without a unit: the inferred-unit caution,
+     * the big step, unmarked rows) fits the text whole */
+    b.n = 0;
+    put(&b, "t_s,x,y\n");
+    for (int i = 0; i < 200; i++) {
+        const double a = 0.02 * i + (i == 30 ? 2.5 : 0.0);
+        if (i % 50 == 7)
+            put(&b, "%.4f,,\n", i / RATE);
+        else
+            put(&b, "%.4f,%.6f,%.6f\n", i / RATE, 66.0 * cos(a), 66.0 * sin(a));
+    }
+    o.have_centre = 1;
+    o.centre_x = o.centre_y = 0.0;
+    assert_ok(dl_observe_parse(b.s, b.n, "all.csv", &o, &obs, &err), err);
+    assert_contains(obs.how, "quarter turn");
+    assert_contains(obs.how, "unmarked row(s) skipped. ");
     dl_obs_free(&obs);
     free(b.s);
 }
