@@ -76,8 +76,7 @@ static void phases(const cpath *P, double sa, double ca, double sb, double cb, d
     cs[5] = s4 * P->cphi - c4 * P->sphi;
 }
 
-/* cos and sin of the three phases at t after the launch, from two sincos
- * (one at rest in x). */
+/* cs at t after the launch (see CS_N), from two sincos (one at rest in x). */
 static void path_trig(const cpath *P, double t, double cs[CS_N])
 {
     double sa, ca, sb = P->sx0, cb = P->cx0;
@@ -325,7 +324,7 @@ static void gap_eval(const cpath *P, double t, double o[4], double cs[CS_N])
         {
             /* tau + t and x + vx t: the launch's rotated by 2 pi t and 2 pi
              * vx t (sin = 2 sh ch, cos = 1 - 2 sh^2 of the half angles) */
-            const double st = 2.0 * s0h * c0h, ct = 1.0 - 2.0 * s0h * s0h;
+            const double st = sh[2], ct = 1.0 - 2.0 * s0h * s0h;
             const double sv = 2.0 * sxh * cxh, cv = 1.0 - 2.0 * sxh * sxh;
             cs[6] = P->st0 * ct + P->ct0 * st;
             cs[7] = P->ct0 * ct - P->st0 * st;
@@ -932,7 +931,7 @@ static int probe_polish(const double o[4], const crossing *c, double lo, double 
     double v = 2.0 * o[0] / (sqrt(disc) - o[1]);
 #define CUB(w) (o[0] + (w) * (o[1] + (w) * (0.5 * o[2] + (w) * (o[3] * (1.0 / 6.0)))))
 #define CUB_ERR(w)                                                                            \
-    (c->b4 * (w) * (w) * (w) * (w) * (1.0 / 24.0) +                                                   \
+    (c->b4 * (w) * (w) * (w) * (w) * (1.0 / 24.0) +                                           \
      8.0 * DBL_EPSILON * (fabs(o[0]) + fabs(o[1] * (w)) + fabs(o[2] * (w) * (w))))
     v -= CUB(v) / (o[1] + v * (o[2] + 0.5 * v * o[3]));
     const double e = 0.25 * c->tol;
@@ -1309,8 +1308,8 @@ dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_
     cpath P;
     path_init(m, L, &P);
     const double r = path_rounding(&P, t_from + window);
-    return flight_contact(&P, t_from, t_from + window, depth > r ? depth : r, tol, t_hit, NULL, NULL,
-                          work ? work : &dummy);
+    return flight_contact(&P, t_from, t_from + window, depth > r ? depth : r, tol, t_hit, NULL,
+                          NULL, work ? work : &dummy);
 }
 
 static dl_verdict cert_first_contact(const dl_model *m, const dl_launch *L, double t_from,
@@ -1404,34 +1403,32 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
          * contact force per mass below zero shallower than 1e-9 G, which
          * lasts ~sqrt(1e-9 G / |F''|), would lift the droplet by less than
          * ~1e-9 G t^2 ~ 1e-12 Y: below any declared contact depth. */
-        const crossing c = {.fn = lift_eval,
-                            .beta = {P->amp[0] * P->w[0] * P->w[0],
-                                     P->amp[1] * P->w[1] * P->w[1],
-                                     P->amp[2] * P->w[2] * P->w[2]},
-                            .rho = P->M[TN + 3] * INV_FACT[TN + 1],
-                            .b2 = P->M[4],
-                            .b4 = P->M[6],
-                            .b3 = P->M[5],
-                            .floor2 = -P->M[4],
-                            .depth = 1e-9 * m->G,
-                            .tol = tol,
-                            .rise = INFINITY};
+        const double lift_depth = 1e-9 * m->G;
         double t_l = 0.0;
         double lift_sc[4]; /* the lift-off's trigonometry, for its launch */
         double o0[4], cs0[CS_N];
         lift_eval(P, 0.0, o0, cs0);
         dl_verdict v;
-        if (o0[0] <= -c.depth) {
+        if (o0[0] <= -lift_depth) {
             /* the surface decelerates faster than G already (a stick at the
              * instant of an impact, often): the lift-off is now, as the
              * search's first test would find, without its set-up */
             ++s->work;
-            lift_sc[0] = P->st0;
-            lift_sc[1] = P->ct0;
-            lift_sc[2] = P->sx0;
-            lift_sc[3] = P->cx0;
+            memcpy(lift_sc, cs0 + 6, sizeof lift_sc); /* the launch's own */
             v = DL_CONTACT_HIT;
         } else {
+            const crossing c = {.fn = lift_eval,
+                                .beta = {P->amp[0] * P->w[0] * P->w[0],
+                                         P->amp[1] * P->w[1] * P->w[1],
+                                         P->amp[2] * P->w[2] * P->w[2]},
+                                .rho = P->M[TN + 3] * INV_FACT[TN + 1],
+                                .b2 = P->M[4],
+                                .b4 = P->M[6],
+                                .b3 = P->M[5],
+                                .floor2 = -P->M[4],
+                                .depth = lift_depth,
+                                .tol = tol,
+                                .rise = INFINITY};
             v = first_crossing(P, &c, 0.0, window, &t_l, NULL, lift_sc, &s->work);
         }
         if (v == DL_CONTACT_NONE) {
@@ -1514,7 +1511,7 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
      * the slope), so the total lies in [t0/(1-e), t0/(1-e_max)]: the
      * midpoint is taken, and only when that interval is within 2 tol.
      * Each bounce also scales the tangential velocity relative to the
-     * surface by e_T: with e_T < 1 (the fits never exceed 0.8) the summed
+     * surface by e_T: with e_T < 1 (the fits never exceed DL_CT_MAX) the summed
      * bounces stop it, and the droplet rides with v_x = 0 (the surface
      * moves vertically only), from x advanced by the series
      * sum vx t0 (e e_T)^k = vx t0 / (1 - e e_T).  e_T = 1 keeps v_x. */

@@ -250,7 +250,7 @@ static double ct_of_log(double L)
 {
     const double c = (((-0.004433030858978 * L - 0.045354932949122) * L - 0.190613483794666) * L
                       - 0.394841202070383) * L + 0.620909597750850;
-    return clamp(c, 0.26, 0.8);
+    return clamp(c, DL_CT_MIN, DL_CT_MAX);
 }
 
 double dl_restitution_normal(double We)

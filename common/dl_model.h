@@ -276,11 +276,13 @@ double dl_stepper_gap(const dl_stepper *st);
 void dl_stepper_advance(dl_stepper *st);
 
 /* The author's fits of the restitution coefficients against the Weber
- * number, clamped to C_N in [DL_CN_MIN, DL_CN_MAX] and C_T in [0.26, 0.8].
- * We must be positive and finite (NaN otherwise).  C_N falls with We, so
- * DL_CN_MAX is its value as We -> 0. */
+ * number, clamped to C_N in [DL_CN_MIN, DL_CN_MAX] and C_T in [DL_CT_MIN,
+ * DL_CT_MAX].  We must be positive and finite (NaN otherwise).  C_N falls
+ * with We, so DL_CN_MAX is its value as We -> 0. */
 #define DL_CN_MIN 0.2
 #define DL_CN_MAX 0.35
+#define DL_CT_MIN 0.26
+#define DL_CT_MAX 0.8
 double dl_restitution_normal(double We);
 double dl_restitution_tangential(double We);
 

@@ -672,10 +672,25 @@ static void test_grazing_set(void **state)
     assert_true(paper_missed > shallow / 2);
 }
 
+/* A random launch from the surface (phase, x in [0, 1), vx in [-0.5, 0.5])
+ * leaving it at a rate drawn in [rise_lo, rise_hi] Y/T_F. */
+static dl_launch surface_launch(gsl_rng *r, const dl_model *m, double rise_lo, double rise_hi)
+{
+    dl_launch L;
+    L.T = dl_time_make(gsl_rng_uniform(r));
+    L.x = gsl_rng_uniform(r);
+    L.vx = gsl_rng_uniform(r) - 0.5;
+    dl_surf sf;
+    dl_surface(m, L.T.frac, L.x, &sf);
+    L.y = sf.psi + m->R;
+    L.vy = sf.psi_T + sf.psi_x * L.vx + rise_lo + (rise_hi - rise_lo) * gsl_rng_uniform(r);
+    return L;
+}
+
 /* ---- the Taylor-model fast path does the work ----
  * Work counts, not times: on launches from the surface at gamma/gamma_F =
  * 1.047 (A* = 12.9) the fast path needs ~3 gap evaluations per search
- * (measured 3.2 at tol 1e-10); the cubic-bound steps alone needed 10-12.
+ * (measured 3.05 at tol 1e-10); the cubic-bound steps alone needed 10-12.
  * More than 5 on average means the fast path silently falls back.  The
  * contacts must still be the reference's (the grazing set checks misses). */
 static void test_fast_path_work(void **state)
@@ -688,14 +703,7 @@ static void test_fast_path_work(void **state)
     const int n = 2000;
     long work = 0, hits = 0;
     for (int i = 0; i < n; i++) {
-        dl_launch L;
-        L.T = dl_time_make(gsl_rng_uniform(r));
-        L.x = gsl_rng_uniform(r);
-        L.vx = gsl_rng_uniform(r) - 0.5;
-        dl_surf sf;
-        dl_surface(&m, L.T.frac, L.x, &sf);
-        L.y = sf.psi + m.R;
-        L.vy = sf.psi_T + sf.psi_x * L.vx + 1.0 + 59.0 * gsl_rng_uniform(r);
+        const dl_launch L = surface_launch(r, &m, 1.0, 60.0);
         double t;
         const double depth = dl_certified_depth(&m, &L);
         hits += dl_certified_contact(&m, &L, 0.0, 4.0, depth, 1e-10, &t, &work) == DL_CONTACT_HIT;
@@ -819,14 +827,7 @@ static void test_short_hop_work(void **state)
     long work = 0;
     int done = 0;
     while (done < n) {
-        dl_launch L;
-        L.T = dl_time_make(gsl_rng_uniform(r));
-        L.x = gsl_rng_uniform(r);
-        L.vx = gsl_rng_uniform(r) - 0.5;
-        dl_surf sf;
-        dl_surface(&m, L.T.frac, L.x, &sf);
-        L.y = sf.psi + m.R;
-        L.vy = sf.psi_T + sf.psi_x * L.vx + 1.0 + 2.0 * gsl_rng_uniform(r);
+        const dl_launch L = surface_launch(r, &m, 1.0, 3.0);
         const double ts = first_sign_change(&m, &L, h, 0.05);
         if (ts < 0.0)
             continue; /* a longer flight: not a short hop */
