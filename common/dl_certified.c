@@ -1550,7 +1550,7 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
     return DL_OK;
 }
 
-static dl_status cert_next(dl_sim *s, dl_event *ev, dl_err *err)
+dl_status dl_stick_next(dl_sim *s, dl_event *ev, dl_err *err)
 {
     /* the undo copy leaves out the kept path data (a stale one is never
      * used: it is checked against the launch) */
@@ -1573,4 +1573,5 @@ static dl_status cert_next(dl_sim *s, dl_event *ev, dl_err *err)
     return DL_OK;
 }
 
-const dl_solver dl_solver_certified = {"certified", cert_first_contact, 0, cert_depth, cert_next};
+const dl_solver dl_solver_certified = {"certified", cert_first_contact, 0, cert_depth,
+                                       DL_SOLVER_EXACT};

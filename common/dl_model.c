@@ -42,6 +42,23 @@ dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
     return DL_OK;
 }
 
+static const char *const shadow_names[] = {"paper", "moving", "stick"};
+
+int dl_shadow_parse(const char *name, dl_shadow_kind *out)
+{
+    for (int k = 0; k < 3; k++)
+        if (name && strcmp(name, shadow_names[k]) == 0) {
+            *out = (dl_shadow_kind)k;
+            return 0;
+        }
+    return -1;
+}
+
+const char *dl_shadow_name(dl_shadow_kind k)
+{
+    return (unsigned)k < 3 ? shadow_names[k] : "?";
+}
+
 /* The surface from sin/cos of 2 pi tau and of 2 pi x.  The second harmonic
  * 2 pi (2 tau - phi) comes from the double angle and the precomputed phase
  * rotation: two sincos per evaluation instead of three. */

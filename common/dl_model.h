@@ -17,6 +17,12 @@
 #include <string.h>
 #include <stddef.h>
 
+typedef enum dl_shadow_kind {
+    DL_SHADOW_PAPER,  /* the author's remedy, horizontal position frozen */
+    DL_SHADOW_MOVING, /* the same, the droplet keeps moving horizontally */
+    DL_SHADOW_STICK   /* analytic sticking and lift-off (certified solver) */
+} dl_shadow_kind;
+
 typedef struct dl_model {
     /* the dimensionless set */
     double A;        /* A*, wave amplitude */
@@ -37,9 +43,10 @@ typedef struct dl_model {
     long max_halvings;  /* bisection halvings at most */
     double stepper_trust; /* bound on the stepper's gap error, Y */
     double solver_tol; /* impact-time tolerance of the non-paper solvers */
-    /* variant: the droplet keeps moving horizontally while shadowing (the
-     * paper freezes x); 0 in paper mode */
-    int shadow_moving;
+    /* the contact physics after an impact into the surface: the paper's
+     * shadowing (x frozen; default), the variant that keeps x moving, or
+     * analytic sticking; every solver computes it or refuses (dl_sim.h) */
+    dl_shadow_kind shadowing;
     /* variant: Stokes drag in flight, the dimensionless rate nu* = nu T_F with
      * nu = 9 mu_a / (2 rho R^2) (dl_drag_rate); 0 = off (paper mode: the
      * flight is then the parabola, evaluated exactly as without the switch) */
@@ -59,6 +66,10 @@ typedef struct dl_model {
 } dl_model;
 
 dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err);
+
+/* The contact physics by name (paper, moving, stick): 0 and *out set, or -1. */
+int dl_shadow_parse(const char *name, dl_shadow_kind *out);
+const char *dl_shadow_name(dl_shadow_kind k);
 
 /* Bath surface and its partial derivatives at time T = whole + tau (only tau
  * matters; |tau| up to a few periods keeps full precision) and position x. */

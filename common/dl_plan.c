@@ -17,7 +17,7 @@ dl_status dl_plan_compile(const dl_scene *sc, dl_plan *plan, dl_err *err)
     plan->drag = sc->drag;
     plan->drag_rate = sc->drag ? dl_drag_rate(&sc->params) : 0.0;
     plan->normal_offset = sc->radius_offset == DL_OFFSET_NORMAL;
-    plan->shadow_moving = sc->shadowing == DL_SHADOW_MOVING;
+    plan->shadowing = (dl_shadow_kind)sc->shadowing;
     unsigned o = sc->outputs;
     plan->paths = (o & (DL_OUT_TRAJECTORIES | DL_OUT_IMPACTS)) != 0;
     plan->samples = (o & (DL_OUT_VELOCITY | DL_OUT_HISTOGRAM)) != 0;
@@ -33,7 +33,7 @@ dl_status dl_plan_compile(const dl_scene *sc, dl_plan *plan, dl_err *err)
 
 void dl_plan_apply(const dl_plan *plan, dl_model *m)
 {
-    m->shadow_moving = plan->shadow_moving;
+    m->shadowing = plan->shadowing;
     m->drag = plan->drag ? dl_drag_rate(&m->params) : 0.0; /* the model's own params (a sweep) */
     m->normal_offset = plan->normal_offset;
     if (!plan->wave)

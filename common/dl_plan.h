@@ -20,7 +20,7 @@ typedef struct dl_plan {
     int drag;           /* closed-form Stokes flight instead of the parabola */
     double drag_rate;   /* its nu* = nu T_F (dl_drag_rate), 1; 0 when off */
     int normal_offset;  /* the radius offset along the surface normal (variant) */
-    int shadow_moving;  /* x keeps moving while shadowing (variant) */
+    dl_shadow_kind shadowing; /* the contact physics (dl_model.shadowing) */
     /* what is recorded, per start */
     int paths;          /* every event (figures of x(t), impacts) */
     int samples;        /* positions at velocity_rate_hz (velocity statistics) */

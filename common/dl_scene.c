@@ -447,19 +447,25 @@ static dl_status check_scene(scene_ctx *c)
                              "[physics] radius_offset = normal needs the paper solver (the certified "
                              "solver's bounds assume the vertical offset): set [numerics] preset = "
                              "paper");
-    if (strcmp(sc->solver, "certified") == 0 && sc->shadowing != DL_SHADOW_STICK) {
-        /* the certified solver replaces the author's shadowing by analytic
-         * sticking and lift-off: say so, or refuse an explicit other choice */
-        if (c->line_shadowing)
-            return contradiction(c, c->line_shadowing,
-                                 "[physics] the certified solver sticks and lifts off instead "
-                                 "of shadowing: set shadowing = stick, or use preset = paper");
-        sc->shadowing = DL_SHADOW_STICK;
-    }
+    /* The solver is numerics, the shadowing physics: never switched behind
+     * the user's back.  The certified solver on the paper's shadowing is the
+     * converged model (dl_limit.h); sticking needs an exact search, the
+     * moving variant the fixed steps. */
     if (sc->shadowing == DL_SHADOW_STICK && strcmp(sc->solver, "certified") != 0)
         return contradiction(c, c->line_shadowing,
                              "[physics] shadowing = stick (analytic sticking) needs the certified "
                              "solver: set [numerics] preset = exact or fast");
+    if (sc->shadowing == DL_SHADOW_PAPER && sc->law != DL_LAW_PAPER &&
+        strcmp(sc->solver, "paper") != 0)
+        return contradiction(c, c->line_law,
+                             "[physics] the certified solver on shadowing = paper computes the "
+                             "converged paper model, derived for law = paper; with law = classic "
+                             "set shadowing = stick (the dt -> 0 limit of its chatter) or "
+                             "[numerics] preset = paper");
+    if (sc->shadowing == DL_SHADOW_MOVING && strcmp(sc->solver, "paper") != 0)
+        return contradiction(c, c->line_shadowing,
+                             "[physics] shadowing = moving is computed step by step only (its "
+                             "dt -> 0 limit is not implemented): set [numerics] preset = paper");
     if ((sc->outputs & (DL_OUT_HISTOGRAM | DL_OUT_VELOCITY)) && !(sc->velocity_rate_hz > 0.0))
         return contradiction(c, c->line_rate ? c->line_rate : c->line_statistics,
                              "[outputs] a velocity histogram or velocity statistics need "
@@ -583,7 +589,7 @@ static const dl_builtin_scene builtins[] = {
      "[scene]\nname = bouncing-ball\ndescription = flat bath below threshold, classic law, "
      "constant restitution\n[bath]\ngamma_ratio = 0.9\n"
      "[physics]\nwave = off\nlaw = classic\nrestitution_normal = 0.8\n"
-     "restitution_tangential = 1\n[numerics]\npreset = exact\n"
+     "restitution_tangential = 1\nshadowing = stick\n[numerics]\npreset = exact\n"
      "[ensemble]\nstarts = 1\nx0_first = 0.25\nT_max = 40\n"
      "[outputs]\nstatistics = impacts, trajectories\nfigures = yes\n"},
     {"ring", "the paper's channel as a ring of 88 wavelengths (lambda = 4.7338 mm)",

@@ -26,14 +26,10 @@
  * checked, and so are contradictions (a ring with a non-integer wavelength
  * count, a histogram with no velocity sampling), with the line named. */
 
+#include "dl_model.h"
 #include "dl_params.h"
 
 typedef enum dl_law_kind { DL_LAW_PAPER, DL_LAW_CLASSIC } dl_law_kind;
-typedef enum dl_shadow_kind {
-    DL_SHADOW_PAPER,  /* the author's remedy, horizontal position frozen */
-    DL_SHADOW_MOVING, /* the same, the droplet keeps moving horizontally */
-    DL_SHADOW_STICK   /* analytic sticking and lift-off (certified solver) */
-} dl_shadow_kind;
 typedef enum dl_offset_kind { DL_OFFSET_VERTICAL, DL_OFFSET_NORMAL } dl_offset_kind;
 typedef enum dl_geometry_kind { DL_GEOMETRY_LINE, DL_GEOMETRY_RING } dl_geometry_kind;
 typedef enum dl_preset_kind {

@@ -2,6 +2,7 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_sim.h"
 
+#include "dl_limit.h"
 #include "dl_named.h"
 
 #include <math.h>
@@ -54,7 +55,8 @@ static dl_verdict paper_first_contact(const dl_model *m, const dl_launch *L, dou
     return DL_CONTACT_NONE;
 }
 
-const dl_solver dl_solver_paper = {"paper", paper_first_contact, 1, NULL, NULL};
+const dl_solver dl_solver_paper = {"paper", paper_first_contact, 1, NULL,
+                                   DL_SOLVER_STEPPED | DL_SOLVER_VARIANTS};
 
 static const dl_solver *const solvers[] = {&dl_solver_paper, &dl_solver_certified};
 
@@ -130,16 +132,46 @@ static dl_status do_impact(dl_sim *s, double t_star, int first, dl_event *ev, dl
 
 dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
 {
-    /* The certified solver's bounds and its sticking assume the parabola and
-     * the vertical offset: refuse rather than certify the wrong flight. */
-    if (s->solver != &dl_solver_paper && (s->m->drag != 0.0 || s->m->normal_offset))
+    const unsigned caps = s->solver->caps;
+    /* The exact searches' bounds assume the parabola and the vertical offset:
+     * refuse rather than certify the wrong flight. */
+    if (!(caps & DL_SOLVER_VARIANTS) && (s->m->drag != 0.0 || s->m->normal_offset))
         return dl_fail(err, DL_EINVAL,
                        "%s solver: %s needs the paper solver (its bounds assume the drag-free "
                        "parabola and the vertical radius offset): use [numerics] preset = paper",
                        s->solver->name,
                        s->m->drag != 0.0 ? "Stokes drag in flight" : "the normal radius offset");
-    if (s->solver->next)
-        return s->solver->next(s, ev, err);
+    switch (s->m->shadowing) {
+    case DL_SHADOW_STICK:
+        if (!(caps & DL_SOLVER_EXACT))
+            return dl_fail(err, DL_EINVAL,
+                           "%s solver: shadowing = stick (analytic sticking) needs an exact "
+                           "contact search: use the certified solver",
+                           s->solver->name);
+        return dl_stick_next(s, ev, err);
+    case DL_SHADOW_MOVING:
+        if (!(caps & DL_SOLVER_STEPPED))
+            return dl_fail(err, DL_EINVAL,
+                           "%s solver: shadowing = moving is computed step by step only (its "
+                           "dt -> 0 limit is not implemented): use the paper solver",
+                           s->solver->name);
+        break;
+    case DL_SHADOW_PAPER:
+        if (caps & DL_SOLVER_STEPPED)
+            break;
+        /* The converged model is derived for the author's law, whose
+         * rebounds into the surface shadow.  The classic law never shadows:
+         * its chatter is an inelastic collapse (infinitely many hops in a
+         * finite time) whose dt -> 0 limit is the summed settling of
+         * shadowing = stick. */
+        if (s->m->law && s->m->law != &dl_law_paper)
+            return dl_fail(err, DL_EINVAL,
+                           "%s solver: the converged paper model (shadowing = paper) is derived "
+                           "for the paper law; with the %s law its dt -> 0 limit is the summed "
+                           "settling of shadowing = stick: use that, or the paper solver",
+                           s->solver->name, s->m->law->name);
+        return dl_limit_next(s, ev, err);
+    }
     const dl_model *m = s->m;
     memset(ev, 0, sizeof *ev);
     for (;;) {
@@ -161,7 +193,7 @@ dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
             if (dl_eta(m, &s->cur, t) - sf.psi - off <= 0.0) {
                 dl_launch n = s->cur;
                 n.T = dl_time_add(s->cur.T, t);
-                if (m->shadow_moving)
+                if (m->shadowing == DL_SHADOW_MOVING)
                     n.x = xe; /* variant: the droplet rides on sideways */
                 if (m->drag != 0.0)
                     n.vx = s->cur.vx * exp(-m->drag * t); /* drag acted over the step */

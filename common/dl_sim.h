@@ -40,10 +40,25 @@ typedef struct dl_solver {
     /* The declared depth threshold, Y: no contact whose gap dips deeper than
      * this below the surface is ever skipped.  NULL: no guarantee (paper). */
     double (*depth_threshold)(const dl_model *m);
-    /* The solver's own event loop (analytic sticking and lift-off), used by
-     * dl_sim_next instead of the generic one when non-NULL. */
-    dl_status (*next)(struct dl_sim *s, struct dl_event *ev, dl_err *err);
+    /* What the solver can do (DL_SOLVER_*): dl_sim_next picks the event
+     * loop from the model's physics (m->shadowing) and these flags. */
+    unsigned caps;
 } dl_solver;
+
+/* Capabilities of a contact search.  A solver is numerics only: the contact
+ * physics (shadowing as the paper does it, moving, sticking) is the model's,
+ * and a solver either computes it or the run is refused, never replaced. */
+enum {
+    /* fixed steps of m->dt: shadowing is computed step by step, as the
+     * author's code does (the step is part of the answer) */
+    DL_SOLVER_STEPPED = 1u << 0,
+    /* contacts found with a guarantee (no dip deeper than the declared
+     * depth skipped): the dt -> 0 limit of the paper's shadowing
+     * (dl_limit.h) and analytic sticking are computed with it */
+    DL_SOLVER_EXACT = 1u << 1,
+    /* Stokes drag and the normal radius offset */
+    DL_SOLVER_VARIANTS = 1u << 2
+};
 
 /* The author's numerics: fixed steps of m->dt; at the first step on or below
  * the surface, bisection on [t - dt, t] until |gap| < m->tol.  Can miss a
@@ -64,7 +79,9 @@ extern const dl_solver dl_solver_paper;
  * m->solver_tol in time) and, where those do not go through, steps from
  * bounds on its third and fourth derivatives.  Its event loop replaces shadowing by analytic sticking: a settling
  * sequence of impacts is summed as a geometric series, the droplet then rides
- * the surface and lifts off when G + d2Psi/dT2 along its path turns negative.
+ * the surface and lifts off when G + d2Psi/dT2 along its path turns negative
+ * (that loop is dl_stick_next, the physics shadowing = stick; on the paper's
+ * shadowing the same search computes the dt -> 0 limit, dl_limit_next).
  * The summed bounces scale the tangential velocity relative to the surface by
  * e_T each: with e_T < 1 the droplet rides with v_x = 0 (e_T = 1 keeps v_x),
  * independent of the tolerance.  A rebound into the surface (the paper law's
@@ -75,6 +92,9 @@ extern const dl_solver dl_solver_paper;
  * advances; more than a few events of zero duration in a row are a
  * DL_ENUMERIC "no progress" error, never an endless loop. */
 extern const dl_solver dl_solver_certified;
+
+/* The sticking physics (shadowing = stick) on the certified search. */
+dl_status dl_stick_next(struct dl_sim *s, struct dl_event *ev, dl_err *err);
 
 /* The certified search with explicit settings: the first t in (t_from,
  * t_from + window] where the gap of L is <= 0, no dip deeper than `depth` (Y,
@@ -110,13 +130,18 @@ typedef struct dl_event {
     double t_flight;    /* time since the previous launch */
     double We, C_N, C_T;/* impacts only (0 for snaps) */
     int shadow_start;   /* this impact starts shadowing (certified: a stick follows) */
+    /* converged paper model, a ride (DL_EV_STICK): the droplet's x is frozen
+     * (state.vx = 0 describes the motion) but it keeps this v_x for its
+     * lift-off and the flight after it, as the author's shadowing does */
+    double vx_kept;
 } dl_event;
 
 typedef enum dl_phase {
     DL_PHASE_FIRST,  /* falling from rest towards the first impact */
     DL_PHASE_FLIGHT, /* flying after an impact (or after shadowing ended) */
     DL_PHASE_SHADOW, /* shadowing the surface */
-    DL_PHASE_SETTLING, /* certified: the accumulation ends (stick) t_from after cur */
+    DL_PHASE_SETTLING, /* certified: the accumulation ends (stick) t_from after cur;
+                          converged paper model: a grazing impact at cur */
     DL_PHASE_STUCK   /* certified: riding the surface from cur */
 } dl_phase;
 
@@ -141,6 +166,8 @@ typedef struct dl_sim {
     int settle_stop;  /* certified, settling: 1 when the summed bounces stop the
                          tangential motion (e_T < 1) */
     double depth_max; /* certified: the largest depth threshold used so far, Y */
+    double ride_vx;   /* converged paper model: the v_x kept while riding */
+    int lifted;       /* converged paper model: the flight began at a tangential lift-off */
     /* certified: the path data of a launch kept from one event to the next
      * (an impact's rebound, a stick, a lift-off are each looked at twice);
      * opaque outside dl_certified.c, valid while cert_path_key equals cur.

@@ -95,6 +95,35 @@ int cli_solver(const char *cmd, const char *name, const char *tol, dl_params *p,
     return 0;
 }
 
+int cli_shadowing(const char *cmd, const char *name, const dl_solver *solver, dl_model *m)
+{
+    dl_shadow_kind k;
+    if (dl_shadow_parse(name ? name : "paper", &k) != 0) {
+        cli_error(cmd, "--shadowing: unknown contact physics '%s' (allowed: paper, moving, stick)",
+                  name);
+        return 1;
+    }
+    if (k == DL_SHADOW_STICK && !(solver->caps & DL_SOLVER_EXACT)) {
+        cli_error(cmd, "--shadowing stick (analytic sticking) needs an exact contact search: "
+                       "--solver certified");
+        return 1;
+    }
+    if (k == DL_SHADOW_MOVING && !(solver->caps & DL_SOLVER_STEPPED)) {
+        cli_error(cmd, "--shadowing moving is computed step by step only: --solver paper");
+        return 1;
+    }
+    if (k == DL_SHADOW_PAPER && !(solver->caps & DL_SOLVER_STEPPED) && m->law &&
+        m->law != &dl_law_paper) {
+        cli_error(cmd, "--solver %s with the paper's shadowing computes the converged paper "
+                       "model, derived for the paper law; with --law %s use --shadowing stick "
+                       "(the dt -> 0 limit of its chatter) or --solver paper",
+                  solver->name, m->law->name);
+        return 1;
+    }
+    m->shadowing = k;
+    return 0;
+}
+
 int cli_law(const char *cmd, const char *name, const char *e_normal, const char *e_tangential,
             dl_model *m)
 {

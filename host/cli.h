@@ -58,6 +58,11 @@ struct dl_model;
 int cli_law(const char *cmd, const char *name, const char *e_normal, const char *e_tangential,
             struct dl_model *m);
 
+/* --shadowing NAME (NULL: paper) into m, checked against the solver's
+ * capabilities so that a run never starts on physics it cannot compute. */
+int cli_shadowing(const char *cmd, const char *name, const struct dl_solver *solver,
+                  struct dl_model *m);
+
 /* Lists the -- options shared by the simulating commands, for --help. */
 extern const char cli_help_params[];
 

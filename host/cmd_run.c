@@ -74,9 +74,9 @@ static int check_supported(const dl_scene *sc)
         return 2;
     }
     if (sc->shadowing == DL_SHADOW_MOVING && strcmp(sc->solver, "paper") != 0) {
-        cli_error("run", "%s: [physics] shadowing = moving is a variant of the paper's shadowing; "
-                         "the certified solver sticks instead (use preset = paper, or "
-                         "shadowing = stick)", sc->source);
+        cli_error("run", "%s: [physics] shadowing = moving is computed step by step only (its "
+                         "dt -> 0 limit is not implemented): use [numerics] preset = paper",
+                  sc->source);
         return 2;
     }
     return 0;

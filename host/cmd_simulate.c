@@ -18,7 +18,11 @@ static void help(void)
            "file it prints a short summary.  FILE may be '-' for standard output.\n\n%s"
            "  --x0 X           start position, wavelengths (default 0.37)\n"
            "  --T-max T        length of the run, Faraday periods (default 80; > 0)\n"
-           "  --solver NAME    contact search: paper (default) or certified\n"
+           "  --solver NAME    contact search: paper (default: fixed steps dt, the author's\n"
+           "                   numerics) or certified (exact: with shadowing = paper it\n"
+           "                   computes the dt -> 0 limit of the paper's model)\n"
+           "  --shadowing K    contact physics: paper (default: frozen x, the author's),\n"
+           "                   moving (paper solver only) or stick (certified only)\n"
            "  --tol T          impact-time tolerance of non-paper solvers, T_F\n"
            "  --law NAME       collision law: paper (default) or classic\n"
            "  --restitution-normal E, --restitution-tangential E\n"
@@ -40,7 +44,7 @@ static void help(void)
 
 typedef struct sim_opts {
     const char *lab, *gamma, *impacts, *positions, *solver, *tol;
-    const char *law, *e_n, *e_t;
+    const char *law, *e_n, *e_t, *shadowing;
     double x0, T_max, rate;
     double T0, y0, vx0, vy0;
     int snaps, explicit_launch, y0_given;
@@ -73,7 +77,8 @@ static int simulate(const sim_opts *o)
         cli_error("simulate", "%s", err.msg);
         return 1;
     }
-    if (cli_law("simulate", o->law, o->e_n, o->e_t, &m))
+    if (cli_law("simulate", o->law, o->e_n, o->e_t, &m) ||
+        cli_shadowing("simulate", o->shadowing, solver, &m))
         return 2;
     dl_out imp = {0}, pos = {0};
     if (o->impacts && dl_out_open(&imp, o->impacts, &err) != DL_OK) {
@@ -97,8 +102,8 @@ static int simulate(const sim_opts *o)
         dl_sim_start_state(&s, &m, solver, &L);
     }
     char what[256];
-    snprintf(what, sizeof what, "simulate --x0 %.10g --T-max %.10g --solver %s --law %s%s%s%s%s",
-             o->x0, o->T_max, solver->name, m.law->name, o->lab ? " --lab " : "",
+    snprintf(what, sizeof what, "simulate --x0 %.10g --T-max %.10g --solver %s --shadowing %s --law %s%s%s%s%s",
+             o->x0, o->T_max, solver->name, dl_shadow_name(m.shadowing), m.law->name, o->lab ? " --lab " : "",
              o->lab ? o->lab : "", o->gamma ? " --gamma " : "", o->gamma ? o->gamma : "");
     if (imp.fp) {
         dl_write_header(imp.fp, what, &p);
@@ -164,7 +169,7 @@ static int simulate(const sim_opts *o)
             "  %ld impacts (%ld of them began %s, %ld shadowing snaps)\n"
             "  moved from %.3f mm to %.3f mm along the channel (%.3f wavelengths net)\n",
             p.gamma_ratio, o->x0, o->T_max, seconds, impacts, shadow_starts,
-            solver->next ? "sticking" : "shadowing", snaps,
+            m.shadowing == DL_SHADOW_STICK ? "sticking" : "shadowing", snaps,
             dl_x_to_mm(&p, o->x0),
             dl_x_to_mm(&p, x_end), x_end - o->x0);
     if (solver->depth_threshold)
@@ -196,7 +201,7 @@ static int run(int argc, char **argv)
         {"restitution-tangential", required_argument, 0, 'e'},
         {"T0", required_argument, 0, '0'},        {"y0", required_argument, 0, 'y'},
         {"vx0", required_argument, 0, 'u'},       {"vy0", required_argument, 0, 'v'},
-        {"help", no_argument, 0, 'h'},
+        {"shadowing", required_argument, 0, 'H'}, {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
     sim_opts o = {.x0 = 0.37, .T_max = 80.0, .rate = 30.0, .solver = "paper"};
     int c, rate_given = 0;
@@ -245,6 +250,7 @@ static int run(int argc, char **argv)
                 return 2;
             o.explicit_launch = 1;
             break;
+        case 'H': o.shadowing = optarg; break;
         case 'h': help(); return 0;
         default: return cli_usage_error(argv[0]);
         }

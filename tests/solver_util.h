@@ -30,7 +30,9 @@ static inline dl_model model_at(double ratio)
     return m;
 }
 
-/* The same with the certified solver's tolerance. */
+/* The same with the certified solver's tolerance, on the sticking physics
+ * (shadowing = stick) that the certified solver's own tests exercise; the
+ * converged paper model (shadowing = paper) has tests of its own. */
 static inline void model_ratio(dl_model *m, double ratio, double solver_tol)
 {
     dl_params p;
@@ -40,6 +42,7 @@ static inline void model_ratio(dl_model *m, double ratio, double solver_tol)
     p.solver_tolerance = solver_tol;
     if (dl_model_init(m, &p, &err) != DL_OK)
         fail_msg("model: %s", err.msg);
+    m->shadowing = DL_SHADOW_STICK;
 }
 
 /* A* = 0 and gamma* = g_star: the bouncing ball on a vibrating plate. */

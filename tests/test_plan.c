@@ -28,6 +28,7 @@ static void test_flat_bath_reduction_is_exact(void **state)
     dl_err err;
     assert_ok(dl_scene_load_string(dl_scene_builtin("bouncing-ball")->text, "b", &sc, &err), err);
     sc.law = DL_LAW_PAPER; /* the paper law is all this branch has */
+    sc.shadowing = DL_SHADOW_PAPER; /* and the paper solver the paper's shadowing */
     sc.restitution_normal = sc.restitution_tangential = -1.0;
     dl_plan plan;
     dl_model flat = model_from(&sc, &plan);
@@ -59,7 +60,7 @@ static void test_moving_shadow_variant(void **state)
     sc.outputs = DL_OUT_DIFFUSION;
     dl_plan plan;
     dl_model m = model_from(&sc, &plan);
-    assert_int_equal(m.shadow_moving, 1);
+    assert_int_equal(m.shadowing, DL_SHADOW_MOVING);
     dl_sim s;
     dl_sim_start(&s, &m, &dl_solver_paper, 0.25, dl_time_make(0.0));
     dl_event ev, prev;

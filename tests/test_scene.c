@@ -101,8 +101,8 @@ static void test_bad_scenes_name_the_line(void **state)
         {"[ensemble]\nstarts = 50\n", {"s.ini:2:", "x0_step = 0", "every start"}},
         {"[numerics]\npreset = exact\nsolver_tolerance = 1e-3\n",
          {"s.ini:3:", "solver_tolerance", "contradicts preset = exact"}},
-        {"[physics]\nshadowing = paper\n[numerics]\npreset = exact\n",
-         {"s.ini:2:", "sticks and lifts off", "shadowing = stick"}},
+        {"[physics]\nshadowing = moving\n[numerics]\npreset = exact\n",
+         {"s.ini:2:", "shadowing = moving", "preset = paper"}},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         dl_scene sc;
@@ -117,8 +117,9 @@ static void test_bad_scenes_name_the_line(void **state)
     }
 }
 
-/* The certified solver sticks: a scene that leaves shadowing at its
- * default reports what really runs. */
+/* A solver never switches the physics: the certified solver keeps the
+ * paper's shadowing (the converged model) unless the scene names stick, as
+ * the bouncing-ball scene does. */
 static void test_certified_scene_sticks(void **state)
 {
     (void)state;
@@ -126,6 +127,9 @@ static void test_certified_scene_sticks(void **state)
     dl_err err;
     assert_ok(dl_scene_load_string(dl_scene_builtin("bouncing-ball")->text, "b", &sc, &err), err);
     assert_int_equal(sc.shadowing, DL_SHADOW_STICK);
+    assert_ok(dl_scene_load_string("[numerics]\npreset = exact\n", "e", &sc, &err), err);
+    assert_int_equal(sc.shadowing, DL_SHADOW_PAPER);
+    assert_string_equal(sc.solver, "certified");
 }
 
 /* The radius droplab hardware --adjust radius prints for 88 wavelengths

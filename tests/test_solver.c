@@ -28,6 +28,7 @@ static void test_paper_vectors(void **state)
         int n;
         if (sscanf(line, "# x0=%lf gamma/gammaF=%lf impacts=%d", &x0, &ratio, &n) == 3) {
             model_ratio(&m, ratio, 1e-10);
+            m.shadowing = DL_SHADOW_PAPER;
             dl_sim_start(&s, &m, &dl_solver_paper, x0, dl_time_make(0.0));
             blocks++;
             continue;
@@ -156,10 +157,15 @@ static void extremes(double ratio, double coupling_mm, const dl_law *law)
     assert_int_equal(dl_model_init(&m, &p, &err), DL_OK);
     m.law = law;
     static const double x0s[] = {0.0, 0.25, 0.5, 0.37, 0.9};
-    for (size_t i = 0; i < sizeof x0s / sizeof x0s[0]; i++) {
-        dl_sim s;
-        dl_sim_start(&s, &m, &dl_solver_certified, x0s[i], dl_time_make(0.0));
-        run_checked(&s, 120);
+    /* both physics of the certified solver for the paper law (sticking and
+     * the converged paper model); the classic law's is sticking */
+    for (int ph = 0; ph < (law == &dl_law_paper ? 2 : 1); ph++) {
+        m.shadowing = ph ? DL_SHADOW_PAPER : DL_SHADOW_STICK;
+        for (size_t i = 0; i < sizeof x0s / sizeof x0s[0]; i++) {
+            dl_sim s;
+            dl_sim_start(&s, &m, &dl_solver_certified, x0s[i], dl_time_make(0.0));
+            run_checked(&s, 120);
+        }
     }
 }
 
@@ -305,14 +311,24 @@ static void test_symmetries(void **state)
         dl_surf sf;
         dl_surface(&m, L.T.frac, L.x, &sf);
         L.y = sf.psi + m.R + 0.5;
+        /* sticking, both laws (the classic one mirror-symmetric too) */
+        m.shadowing = DL_SHADOW_STICK;
         m.law = &dl_law_classic;
         compare_images(&m, &dl_solver_certified, L, mirror, -1);
         for (int l = 0; l < 2; l++) {
             m.law = l ? &dl_law_classic : &dl_law_paper;
             compare_images(&m, &dl_solver_certified, L, shift1, 1);
             compare_images(&m, &dl_solver_certified, L, shift_half, 1);
-            compare_images(&m, &dl_solver_paper, L, shift1, 1);
         }
+        /* the paper's shadowing: the converged model (the paper law's) and
+         * the paper solver (both laws) */
+        m.shadowing = DL_SHADOW_PAPER;
+        m.law = &dl_law_paper;
+        compare_images(&m, &dl_solver_certified, L, shift1, 1);
+        compare_images(&m, &dl_solver_certified, L, shift_half, 1);
+        compare_images(&m, &dl_solver_paper, L, shift1, 1);
+        m.law = &dl_law_classic;
+        compare_images(&m, &dl_solver_paper, L, shift1, 1);
     }
     gsl_rng_free(r);
 }

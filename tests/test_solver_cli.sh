@@ -37,7 +37,7 @@ read -r T0 y0 vy0 ratio <<<"$(awk 'BEGIN {
     T = 0.5 * (phi + th / (2 * pi)); if (T < 0) T += 0.5;
     Y = 9810 / (2 * pi * 80) ^ 2; R = 0.28 / Y;
     printf "%.17g %.17g %.17g %.17g\n", T, g * cos(th) + R, 4 * pi * pi, g / 4.29 }')"
-out=$("$DROPLAB" simulate --solver certified --tol 1e-12 --law classic \
+out=$("$DROPLAB" simulate --solver certified --shadowing stick --tol 1e-12 --law classic \
     --restitution-normal 0.5 --restitution-tangential 0.5 --gamma "$ratio" \
     --T0 "$T0" --y0 "$y0" --vy0 "$vy0" --x0 0.3 --T-max 10 --impacts - 2>/dev/null)
 rc=$?
@@ -61,7 +61,9 @@ trap 'rm -rf "$dir"' EXIT
 # classic law handed back unchanged: the event loop repeated it for ever.
 # It must finish (timeout is only a safety net: the exit status is checked,
 # no time is measured) with time advancing over the whole run.
-out=$(timeout ${HOP_TIMEOUT:-120} "$DROPLAB" simulate --solver certified --tol 0.00600805 --law classic \
+# (the sticking physics; the converged paper model from the same launch below)
+out=$(timeout ${HOP_TIMEOUT:-120} "$DROPLAB" simulate --solver certified --shadowing stick \
+    --tol 0.00600805 --law classic \
     --restitution-normal 0.81732 --restitution-tangential 0.981666 \
     --gamma 0.17580276820808649 --T0 12.153632354563742 --x0 -122.00889010876762 \
     --y0 6.7439229874998841 --vx0 -0.047337161131611363 --vy0 7.9439360689166412 \
@@ -76,6 +78,24 @@ read -r lastT lastk <<<"$last"
 awk -v T="$lastT" -v k="$lastk" 'BEGIN { exit !(T >= 12.153632354563742 + 0.9 ||
                                             (k == "stick" && T + 4 >= 12.153632354563742 + 1)) }' ||
     fail "the hop-within-tol run stopped at T = $lastT ($lastk; want >= T0 + 0.9)"
+# The converged paper model is derived for the paper law: with the classic
+# law (whose chatter converges to the summed settling of shadowing = stick)
+# the run is refused with the reason, not left to run an endless collapse.
+out=$(timeout ${HOP_TIMEOUT:-120} "$DROPLAB" simulate --solver certified --tol 0.00600805 \
+    --law classic --restitution-normal 0.81732 --restitution-tangential 0.981666 \
+    --gamma 0.17580276820808649 --T0 12.153632354563742 --x0 -122.00889010876762 \
+    --y0 6.7439229874998841 --vx0 -0.047337161131611363 --vy0 7.9439360689166412 \
+    --T-max 1 --impacts - 2>"$dir/hop2.err")
+rc=$?
+[ "$rc" -ne 0 ] && grep -q "shadowing stick" "$dir/hop2.err" ||
+    fail "classic law on the converged model: want a refusal naming --shadowing stick, got $rc: $(cat "$dir/hop2.err")"
+# The same launch with the paper law on the converged model finishes.
+out=$(timeout ${HOP_TIMEOUT:-120} "$DROPLAB" simulate --solver certified --tol 0.00600805 \
+    --gamma 0.17580276820808649 --T0 12.153632354563742 --x0 -122.00889010876762 \
+    --y0 6.7439229874998841 --vx0 -0.047337161131611363 --vy0 7.9439360689166412 \
+    --T-max 1 --impacts - 2>"$dir/hop2.err")
+rc=$?
+[ "$rc" -eq 0 ] || fail "the hop-within-tol launch, converged model, exited $rc: $(cat "$dir/hop2.err")"
 
 # The bench suite (smoke size): JSON on stdout, CSV and PNG in --out, and
 # the certified settings never miss a grazing dip deeper than their threshold.
