@@ -19,12 +19,19 @@ void dl_ens_config_default(dl_ens_config *c, const dl_params *p)
     c->T_max = 80.0;
     c->vel_dT = dl_s_to_T(p, 1.0 / 30.0);
     c->paper_sampling = 1;
+    c->drop_zeros = 1;
     c->hist_lo = -60.0;
     c->hist_hi = 60.0;
     c->hist_bins = 12000;
     c->disp_dT = 1.0;
     c->tail = 20;
     c->site_radius = 0.5;
+}
+
+void dl_ens_config_sampling(dl_ens_config *c, const dl_solver *solver, const dl_model *m)
+{
+    c->paper_sampling = solver && (solver->caps & DL_SOLVER_STEPPED);
+    c->drop_zeros = m->shadowing != DL_SHADOW_STICK;
 }
 
 /* Samples per trajectory at most: beyond, the counts and buffers overflow
@@ -103,7 +110,7 @@ static void on_velocity_sample(void *user, long k, dl_time T, double x)
     }
     if (k > 0) {
         double v = (x - j->x_prev) * j->cm_s_per_lambda;
-        if (c->paper_sampling && v == 0.0) {
+        if (c->drop_zeros && v == 0.0) {
             j->out->zeros++;
         } else {
             dl_moments_add(&j->out->vel, v);
@@ -450,6 +457,73 @@ dl_status dl_ens_boot_D(const dl_ens_result *r, dl_dconv c, long reps, double le
         return dl_fail(err, DL_EINVAL, "bootstrap: no displacements were collected");
     D_boot b = {r, c};
     return dl_bootstrap(r->n_starts, D_stat, &b, reps, level, seed, out, err);
+}
+
+const char *dl_ens_stat_name(dl_ens_stat_kind k)
+{
+    static const char *const names[] = {"velocity_sd_cm_per_s", "velocity_excess_kurtosis",
+                                        "D_lambda2_per_TF"};
+    return (unsigned)k < DL_STAT_COUNT ? names[k] : "?";
+}
+
+double dl_ens_stat(const dl_ens_result *r, dl_ens_stat_kind k, const size_t *idx, size_t n)
+{
+    if (k == DL_STAT_D)
+        return r->tail_disp ? dl_D_from_tail(r->tail_disp, r->tail, idx, n,
+                                             r->diff.T + (r->diff.K - r->tail), r->tail,
+                                             DL_DCONV_PAPER)
+                            : nan("");
+    if (!r->vel_start)
+        return nan("");
+    dl_moments m;
+    dl_moments_init(&m);
+    for (size_t i = 0; i < n; i++)
+        dl_moments_merge(&m, &r->vel_start[idx[i]]);
+    dl_summary s;
+    dl_moments_summary(&m, &s);
+    return k == DL_STAT_VEL_SD ? s.sd : s.kurtosis;
+}
+
+typedef struct stat_boot {
+    const dl_ens_result *a, *b;
+    dl_ens_stat_kind k;
+} stat_boot;
+
+static double one_stat(void *user, const size_t *idx, size_t n)
+{
+    const stat_boot *sb = user;
+    return dl_ens_stat(sb->a, sb->k, idx, n);
+}
+
+static double reldiff_stat(void *user, const size_t *idx, size_t n)
+{
+    const stat_boot *sb = user;
+    const double a = dl_ens_stat(sb->a, sb->k, idx, n), b = dl_ens_stat(sb->b, sb->k, idx, n);
+    return (a - b) / b;
+}
+
+dl_status dl_ens_boot_stat(const dl_ens_result *r, dl_ens_stat_kind k, long reps, double level,
+                           unsigned long seed, dl_interval *out, dl_err *err)
+{
+    stat_boot sb = {r, NULL, k};
+    return dl_bootstrap(r->n_starts, one_stat, &sb, reps, level, seed, out, err);
+}
+
+dl_status dl_ens_boot_reldiff(const dl_ens_result *a, const dl_ens_result *b,
+                              dl_ens_stat_kind k, long reps, double level, unsigned long seed,
+                              dl_interval *out, dl_err *err)
+{
+    if (a->n_starts != b->n_starts)
+        return dl_fail(err, DL_EINVAL,
+                       "paired bootstrap: the ensembles have %zu and %zu starts (the same "
+                       "starts are needed)",
+                       a->n_starts, b->n_starts);
+    for (size_t i = 0; i < a->n_starts; i++)
+        if (a->x0[i] != b->x0[i])
+            return dl_fail(err, DL_EINVAL, "paired bootstrap: start %zu differs (%.17g, %.17g)",
+                           i, a->x0[i], b->x0[i]);
+    stat_boot sb = {a, b, k};
+    return dl_bootstrap(a->n_starts, reldiff_stat, &sb, reps, level, seed, out, err);
 }
 
 dl_regime dl_ens_regime(const dl_ens_result *r, const dl_regime_rule *rule, double *tau_w)

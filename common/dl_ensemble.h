@@ -28,10 +28,12 @@ typedef struct dl_ens_config {
     /* velocities (cm/s) from positions sampled every vel_dT */
     int velocities;           /* collect them */
     double vel_dT;            /* sample interval, T_F (1/30 s = dl_s_to_T(p, 1/30.)) */
-    int paper_sampling;       /* paper mode: each sample at the first in-flight search
-                                 step (multiples of dt since launch) at or after the
-                                 boundary, and exact zero velocities dropped;
-                                 0: exactly on the boundary, zeros kept */
+    int paper_sampling;       /* numerics of a stepped solver: each sample at the first
+                                 in-flight search step (multiples of dt since launch)
+                                 at or after the boundary; 0: exactly on it (the
+                                 dt -> 0 limit) */
+    int drop_zeros;           /* the paper's statistic: exact zero velocities dropped
+                                 (kept for the sticking physics) */
     double hist_lo, hist_hi;  /* fine histogram range, cm/s */
     size_t hist_bins;         /* fine histogram bins */
 
@@ -56,6 +58,11 @@ typedef struct dl_ens_config {
  * a fine histogram over +-60 cm/s in 0.01 cm/s bins, d(T) every T_F with
  * a tail of 20, residence radius 1/2.  Nothing is switched on. */
 void dl_ens_config_default(dl_ens_config *c, const dl_params *p);
+
+/* Sampling as the solver and the physics ask: the search grid for a stepped
+ * solver (numerics), zeros dropped on the paper's shadowing (its statistic),
+ * so the converged model samples as the limit of paper mode. */
+void dl_ens_config_sampling(dl_ens_config *c, const dl_solver *solver, const dl_model *m);
 
 typedef struct dl_ens_result {
     double gamma_ratio;       /* gamma/gamma_F of the model */
@@ -113,6 +120,27 @@ dl_status dl_ens_boot_D(const dl_ens_result *r, dl_dconv c, long reps, double le
 
 /* The ensemble's regime: trapped if most starts are trapped, otherwise by
  * the pooled time-weighted stay over all starts against rule->tau_c. */
+/* The statistics a convergence study compares (dl_ens_stat). */
+typedef enum dl_ens_stat_kind {
+    DL_STAT_VEL_SD,   /* velocity standard deviation, cm/s */
+    DL_STAT_VEL_KURT, /* velocity excess kurtosis, 1 */
+    DL_STAT_D,        /* diffusivity D (paper convention), lambda_F^2/T_F */
+    DL_STAT_COUNT
+} dl_ens_stat_kind;
+
+const char *dl_ens_stat_name(dl_ens_stat_kind k);
+/* The statistic of the starts idx[0..n-1] (repeats allowed), NaN when it
+ * was not collected. */
+double dl_ens_stat(const dl_ens_result *r, dl_ens_stat_kind k, const size_t *idx, size_t n);
+dl_status dl_ens_boot_stat(const dl_ens_result *r, dl_ens_stat_kind k, long reps, double level,
+                           unsigned long seed, dl_interval *out, dl_err *err);
+/* The relative difference (a - b) / b of a statistic of two ensembles over
+ * the same starts, with a paired bootstrap (the same resampled starts in
+ * both): the error of a against the reference b with its interval. */
+dl_status dl_ens_boot_reldiff(const dl_ens_result *a, const dl_ens_result *b,
+                              dl_ens_stat_kind k, long reps, double level, unsigned long seed,
+                              dl_interval *out, dl_err *err);
+
 dl_regime dl_ens_regime(const dl_ens_result *r, const dl_regime_rule *rule, double *tau_w);
 
 #endif

@@ -187,8 +187,9 @@ static dl_status impact(dl_sim *s, double t_star, int first, dl_event *ev, dl_er
     ev->shadow_start = imp.shadow;
     s->cur = imp.out;
     s->impacts++;
-    /* the first impact never shadows (its rebound is the paper's flight) */
-    s->phase = first ? DL_PHASE_FLIGHT : after_impact(s->m, &s->cur, imp.shadow);
+    /* the first impact never shadows, but its rebound too may go into the
+     * surface along its own path: then an impact at once */
+    s->phase = after_impact(s->m, &s->cur, first ? 0 : imp.shadow);
     s->t_from = 0.0;
     return DL_OK;
 }

@@ -90,7 +90,7 @@ static int run(const bench_opts *o)
         dl_ens_config_default(&c, &m[0].params);
         c.solver = dl_solver_find(sc.solver);
         c.T_max = sc.T_max;
-        c.paper_sampling = strcmp(sc.solver, "paper") == 0;
+        dl_ens_config_sampling(&c, c.solver, &m[0]);
         cf = c;
         c.velocities = plan.samples;
         c.disp_dT = plan.displacements ? 1.0 : 0.0;

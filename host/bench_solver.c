@@ -460,6 +460,7 @@ static void ensemble(const setting *s, size_t n_starts, double T_max, long boot,
     /* paper sampling belongs to paper mode (first search step after each
      * boundary); the certified loop has no steps: exact sampling */
     c.paper_sampling = !s->certified;
+    c.drop_zeros = !s->certified; /* this suite's certified rows are the sticking physics */
     c.disp_dT = 1.0;
     c.threads = 2;
     dl_ens_result r;

@@ -66,7 +66,7 @@ int st_figures(st_opts *o, int demo)
         c.solver = dl_solver_find(o->solver);
         c.T_max = o->T_max;
         c.velocities = 1;
-        c.paper_sampling = strcmp(o->solver, "paper") == 0;
+        dl_ens_config_sampling(&c, c.solver, &m[0]);
         c.disp_dT = 0.0;
         rc = st_run(o, "histogram", &c, m, 1, xh, nh, &rh);
     }

@@ -23,7 +23,7 @@ static int run(int argc, char **argv)
         return rc;
     rc = 0;
     j.c.velocities = 1;
-    j.c.paper_sampling = strcmp(j.o.solver, "paper") == 0;
+    dl_ens_config_sampling(&j.c, j.c.solver, &j.m[0]);
     j.c.disp_dT = 0.0;
     dl_ens_result r;
     st_velocity v;

@@ -337,7 +337,7 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
         c.velocities = plan.samples;
         if (plan.samples)
             c.vel_dT = dl_s_to_T(p, 1.0 / plan.sample_rate_hz);
-        c.paper_sampling = strcmp(sc->solver, "paper") == 0;
+        dl_ens_config_sampling(&c, c.solver, &models[0]);
         c.disp_dT = plan.displacements ? 1.0 : 0.0;
         c.keep_paths = plan.displacements && out && !(sc->outputs & DL_OUT_SWEEP);
         c.residence = plan.residence;

@@ -14,6 +14,7 @@ extern const dl_command cmd_run;
 extern const dl_command cmd_bench;
 extern const dl_command cmd_hardware;
 extern const dl_command cmd_histogram;
+extern const dl_command cmd_converge;
 extern const dl_command cmd_diffusion;
 extern const dl_command cmd_sweep;
 extern const dl_command cmd_regimes;

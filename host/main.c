@@ -17,6 +17,7 @@ const dl_command *const dl_commands[] = {
     &cmd_bench,
     &cmd_hardware,
     &cmd_histogram,
+    &cmd_converge,
     &cmd_diffusion,
     &cmd_sweep,
     &cmd_regimes,

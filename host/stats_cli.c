@@ -22,8 +22,12 @@ const char st_help_common[] =
     "  --gamma R        forcing gamma/gamma_F (sweep: A:B:STEP, inclusive)\n"
     "  --starts N       number of starts (>= 2)\n"
     "  --T-max T        length of each run, Faraday periods (> 0)\n"
-    "  --solver NAME    contact search (default paper)\n"
+    "  --solver NAME    contact search: paper (default: fixed steps dt, the author's\n"
+    "                   numerics: statistics depend on dt) or certified (exact: on\n"
+    "                   the paper's shadowing, the converged model, dt -> 0)\n"
     "  --tol T          impact-time tolerance of non-paper solvers, T_F\n"
+    "  --shadowing K    contact physics: paper (default), moving (paper solver), stick\n"
+    "                   (certified solver)\n"
     "  --lab FILE       lab file (INI) overriding any parameter\n"
     "  --out DIR        write CSV and figures (PNG, SVG) into DIR (created if missing)\n"
     "  --json           a summary object on standard output (keys carry units)\n"
@@ -51,6 +55,7 @@ int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **ar
         {"dT", required_argument, 0, 'd'},      {"convention", required_argument, 0, 'c'},
         {"tau-c", required_argument, 0, 'u'},   {"help", no_argument, 0, 'h'},
         {"sweep", required_argument, 0, 'W'},   {"sweep-starts", required_argument, 0, 'M'},
+        {"shadowing", required_argument, 0, 'H'},
         {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
     o->cmd = cmd;
@@ -75,6 +80,7 @@ int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **ar
                 return 2;
             break;
         case 's': o->solver = optarg; break;
+        case 'H': o->shadowing = optarg; break;
         case 't': o->tol = optarg; break;
         case 'l': o->lab = optarg; break;
         case 'o': o->out = optarg; break;
@@ -215,6 +221,10 @@ int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0, d
         dl_err err;
         if (dl_params_validate(&p, &err) != DL_OK || dl_model_init(&m[i], &p, &err) != DL_OK) {
             cli_error(o->cmd, "--gamma %g: %s", gammas[i], err.msg);
+            free(m);
+            return 2;
+        }
+        if (cli_shadowing(o->cmd, o->shadowing, solver, &m[i])) {
             free(m);
             return 2;
         }
@@ -371,7 +381,7 @@ void outdir_abort(outdir *d)
     unwatch_signals();
 }
 
-static FILE *csv_open(const st_opts *o, outdir *d, const char *name, const char *what,
+FILE *st_csv_open(const st_opts *o, outdir *d, const char *name, const char *what,
                       const dl_params *p, size_t starts, double T_max)
 {
     const char *path = outdir_file(d, name);
@@ -387,7 +397,7 @@ static FILE *csv_open(const st_opts *o, outdir *d, const char *name, const char 
     return fp;
 }
 
-static int csv_close(const st_opts *o, outdir *d, FILE *fp, const char *name)
+int st_csv_close(const st_opts *o, outdir *d, FILE *fp, const char *name)
 {
     int bad = ferror(fp) != 0;
     if (fclose(fp) != 0)
@@ -397,7 +407,7 @@ static int csv_close(const st_opts *o, outdir *d, FILE *fp, const char *name)
     return bad;
 }
 
-static int figure(const st_opts *o, outdir *d, const plot *pl, const char *stem)
+int st_figure(const st_opts *o, outdir *d, const plot *pl, const char *stem)
 {
     if (o->no_figures) /* a scene that asks for the CSV only */
         return 0;
@@ -476,7 +486,7 @@ int st_write_velocity(const st_opts *o, outdir *d, const dl_params *p, const dl_
     double total = (double)v->s.n;
     double *xc = malloc(4 * bins * sizeof *xc), *dens = xc + bins, *ld = xc + 2 * bins,
            *fit = xc + 3 * bins;
-    FILE *fp = xc ? csv_open(o, d, "velocity_histogram.csv", "velocity histogram", p, r->n_starts,
+    FILE *fp = xc ? st_csv_open(o, d, "velocity_histogram.csv", "velocity histogram", p, r->n_starts,
                              r->T_max)
                   : NULL;
     if (!fp) {
@@ -503,7 +513,7 @@ int st_write_velocity(const st_opts *o, outdir *d, const dl_params *p, const dl_
         fprintf(fp, "%.6f,%.6f,%.6f,%.0f,%.8g,%.8g,%.8g,%.8g\n", a, b, xc[i], c, dens[i], ld[i],
                 fit[i], log(fit[i]));
     }
-    int rc = csv_close(o, d, fp, "velocity_histogram.csv");
+    int rc = st_csv_close(o, d, fp, "velocity_histogram.csv");
 
     /* smooth fitted curve */
     enum { NC = 300 };
@@ -527,7 +537,7 @@ int st_write_velocity(const st_opts *o, outdir *d, const dl_params *p, const dl_
     if (!rc && (plot_add(&pl, &sb, &err) || plot_add(&pl, &sf, &err)))
         rc = 1;
     if (!rc)
-        rc = figure(o, d, &pl, "fig_velocity_histogram");
+        rc = st_figure(o, d, &pl, "fig_velocity_histogram");
     plot_free(&pl);
 
     snprintf(title, sizeof title, "Log density of velocities, gamma/gamma_F = %.3f", r->gamma_ratio);
@@ -551,7 +561,7 @@ int st_write_velocity(const st_opts *o, outdir *d, const dl_params *p, const dl_
     if (!rc && (plot_add(&pl, &sp, &err) || plot_add(&pl, &sl, &err)))
         rc = 1;
     if (!rc)
-        rc = figure(o, d, &pl, "fig_log_density");
+        rc = st_figure(o, d, &pl, "fig_log_density");
     plot_free(&pl);
     free(xc);
     gsl_histogram_free(h);
@@ -581,7 +591,7 @@ int st_write_diffusion(const st_opts *o, outdir *d, const dl_params *p, const dl
 {
     const dl_diffusion *dd = &r->diff;
     size_t K = dd->K;
-    FILE *fp = csv_open(o, d, "diffusion.csv", "diffusivity d(T)", p, r->n_starts, r->T_max);
+    FILE *fp = st_csv_open(o, d, "diffusion.csv", "diffusivity d(T)", p, r->n_starts, r->T_max);
     if (!fp)
         return 1;
     fprintf(fp, "# d(T) = (T_F/lambda_F^2) sigma^2(T)/(2T); paper: ensemble variance (N - 1) of "
@@ -606,7 +616,7 @@ int st_write_diffusion(const st_opts *o, outdir *d, const dl_params *p, const dl
         lo[k] = y[k] - se;
         hi[k] = y[k] + se;
     }
-    int rc = csv_close(o, d, fp, "diffusion.csv");
+    int rc = st_csv_close(o, d, fp, "diffusion.csv");
     char title[160], lab[160], blab[160];
     snprintf(title, sizeof title, "Diffusivity, gamma/gamma_F = %.3f (%zu starts, %s convention)",
              r->gamma_ratio, r->n_starts, conv_name(o->conv));
@@ -632,7 +642,7 @@ int st_write_diffusion(const st_opts *o, outdir *d, const dl_params *p, const dl
     if (!rc && (plot_add(&pl, &sb, &err) || plot_add(&pl, &sl, &err) || plot_add(&pl, &sD, &err)))
         rc = 1;
     if (!rc)
-        rc = figure(o, d, &pl, "fig_diffusion");
+        rc = st_figure(o, d, &pl, "fig_diffusion");
     plot_free(&pl);
     free(x);
     return rc;
@@ -643,7 +653,7 @@ int st_write_dispersion(const st_opts *o, outdir *d, const dl_params *p, const d
     if (!r->paths)
         return 0;
     size_t K = r->diff.K, N = r->n_starts;
-    FILE *fp = csv_open(o, d, "dispersion.csv", "displacements of every start", p, r->n_starts,
+    FILE *fp = st_csv_open(o, d, "dispersion.csv", "displacements of every start", p, r->n_starts,
                         r->T_max);
     if (!fp)
         return 1;
@@ -653,7 +663,7 @@ int st_write_dispersion(const st_opts *o, outdir *d, const dl_params *p, const d
             fprintf(fp, "%zu,%.6f,%.6f,%.6f,%.8f,%.6f\n", i, r->x0[i], r->diff.T[k],
                     dl_T_to_s(p, r->diff.T[k]), r->paths[i * K + k],
                     dl_x_to_mm(p, r->paths[i * K + k]));
-    int rc = csv_close(o, d, fp, "dispersion.csv");
+    int rc = st_csv_close(o, d, fp, "dispersion.csv");
     double *t = malloc((K + 1) * 3 * sizeof *t), *env = t + K + 1, *nenv = t + 2 * (K + 1);
     double *ys = malloc(N * (K + 1) * sizeof *ys);
     plot pl;
@@ -691,7 +701,7 @@ int st_write_dispersion(const st_opts *o, outdir *d, const dl_params *p, const d
     if (!rc && (plot_add(&pl, &e1, &err) || plot_add(&pl, &e2, &err)))
         rc = 1;
     if (!rc)
-        rc = figure(o, d, &pl, "fig_dispersion");
+        rc = st_figure(o, d, &pl, "fig_dispersion");
     plot_free(&pl);
     free(t);
     free(ys);
@@ -701,7 +711,7 @@ int st_write_dispersion(const st_opts *o, outdir *d, const dl_params *p, const d
 int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
                    const st_diff *df, size_t n)
 {
-    FILE *fp = csv_open(o, d, "sweep.csv", "D against forcing", p, r[0].n_starts, r[0].T_max);
+    FILE *fp = st_csv_open(o, d, "sweep.csv", "D against forcing", p, r[0].n_starts, r[0].T_max);
     if (!fp)
         return 1;
     fprintf(fp, "# D = mean of d(T) over the last %zu sample times; intervals: percentile "
@@ -724,7 +734,7 @@ int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens
                 df[i].D[0], df[i].ci[0].lo, df[i].ci[0].hi, df[i].D[1], df[i].ci[1].lo,
                 df[i].ci[1].hi, dl_D_to_mm2_s(p, df[i].D[0]));
     }
-    int rc = csv_close(o, d, fp, "sweep.csv");
+    int rc = st_csv_close(o, d, fp, "sweep.csv");
     char title[160], blab[64];
     snprintf(title, sizeof title, "Diffusion coefficient against forcing (%zu starts, T = %g T_F, %s)",
              r[0].n_starts, r[0].T_max, conv_name(o->conv));
@@ -742,7 +752,7 @@ int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens
     if (!rc && (plot_add(&pl, &sb, &err) || plot_add(&pl, &sl, &err) || plot_add(&pl, &sp, &err)))
         rc = 1;
     if (!rc)
-        rc = figure(o, d, &pl, "fig_D_vs_forcing");
+        rc = st_figure(o, d, &pl, "fig_D_vs_forcing");
     plot_free(&pl);
     free(x);
     return rc;
@@ -751,7 +761,7 @@ int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens
 int st_write_regimes(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
                      size_t n)
 {
-    FILE *fp = csv_open(o, d, "regimes.csv", "residence times near the lambda/2 sites", p,
+    FILE *fp = st_csv_open(o, d, "regimes.csv", "residence times near the lambda/2 sites", p,
                          r[0].n_starts, r[0].T_max);
     if (!fp)
         return 1;
@@ -773,13 +783,13 @@ int st_write_regimes(const st_opts *o, outdir *d, const dl_params *p, const dl_e
                     stays, s->sum_t / stays, dl_residence_weighted(s), s->max_t,
                     dl_regime_name(dl_regime_classify(s, r[g].T_max, &rule)));
         }
-    return csv_close(o, d, fp, "regimes.csv");
+    return st_csv_close(o, d, fp, "regimes.csv");
 }
 
 int st_write_residence(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
                        size_t n)
 {
-    FILE *fp = csv_open(o, d, "residence_times.csv", "distribution of the stays near a site", p,
+    FILE *fp = st_csv_open(o, d, "residence_times.csv", "distribution of the stays near a site", p,
                         r[0].n_starts, r[0].T_max);
     if (!fp)
         return 1;
@@ -804,7 +814,7 @@ int st_write_residence(const st_opts *o, outdir *d, const dl_params *p, const dl
             ly[g * B + (size_t)b] = c[b] > 0.0 ? log10(dens) : nan("");
         }
     }
-    rc = rc || csv_close(o, d, fp, "residence_times.csv");
+    rc = rc || st_csv_close(o, d, fp, "residence_times.csv");
     plot pl;
     char title[160], labs[6][64];
     snprintf(title, sizeof title, "Stays near a site (%zu starts, T = %g T_F)", r[0].n_starts,
@@ -823,7 +833,7 @@ int st_write_residence(const st_opts *o, outdir *d, const dl_params *p, const dl
             rc = 1;
     }
     if (!rc)
-        rc = figure(o, d, &pl, "fig_residence_times");
+        rc = st_figure(o, d, &pl, "fig_residence_times");
     plot_free(&pl);
     free(lx);
     return rc;
@@ -886,14 +896,14 @@ int st_write_trajectories(const st_opts *o, outdir *d, const dl_params *p0, cons
         }
         dl_sampler_advance(&smp, T_end, 1, traj_sample, &b[g]);
     }
-    FILE *fp = rc ? NULL : csv_open(o, d, "trajectories.csv", "x(t) of one start", p0, 1, T_max);
+    FILE *fp = rc ? NULL : st_csv_open(o, d, "trajectories.csv", "x(t) of one start", p0, 1, T_max);
     if (fp) {
         fprintf(fp, "# x0 = %g lambda_F, positions every %g T_F\n", x0, dT);
         fprintf(fp, "gamma_ratio,t_s,x_mm\n");
         for (size_t g = 0; g < n; g++)
             for (size_t k = 0; k < b[g].n; k++)
                 fprintf(fp, "%.6f,%.6f,%.6f\n", gammas[g], b[g].t[k], b[g].x[k]);
-        rc = csv_close(o, d, fp, "trajectories.csv");
+        rc = st_csv_close(o, d, fp, "trajectories.csv");
     } else {
         rc = 1;
     }
@@ -913,7 +923,7 @@ int st_write_trajectories(const st_opts *o, outdir *d, const dl_params *p0, cons
         if (plot_add(&pl, &s, &err))
             rc = 1;
         if (!rc)
-            rc = figure(o, d, &pl, stem);
+            rc = st_figure(o, d, &pl, stem);
         plot_free(&pl);
     }
     for (size_t g = 0; b && g < n; g++) {
@@ -927,16 +937,23 @@ int st_write_trajectories(const st_opts *o, outdir *d, const dl_params *p0, cons
 /* ---- JSON ---------------------------------------------------------------- */
 
 static int json_first;
+static FILE *json_out;
 
-void json_begin(void)
+void json_begin_file(FILE *fp)
 {
-    fputs("{", stdout);
+    json_out = fp;
+    fputs("{", json_out);
     json_first = 1;
 }
 
+void json_begin(void) { json_begin_file(stdout); }
+
 static void json_key(const char *key)
 {
-    printf("%s\"%s\": ", json_first ? "" : ", ", key);
+    if (key)
+        fprintf(json_out, "%s\"%s\": ", json_first ? "" : ", ", key);
+    else if (!json_first)
+        fputs(", ", json_out);
     json_first = 0;
 }
 
@@ -944,36 +961,62 @@ void json_num(const char *key, double v)
 {
     json_key(key);
     if (isfinite(v))
-        printf("%.10g", v);
+        fprintf(json_out, "%.10g", v);
     else
-        fputs("null", stdout);
+        fputs("null", json_out);
 }
 
 void json_int(const char *key, long v)
 {
     json_key(key);
-    printf("%ld", v);
+    fprintf(json_out, "%ld", v);
 }
 
 void json_str(const char *key, const char *v)
 {
     json_key(key);
-    putchar('"');
+    fputc('"', json_out);
     for (const char *c = v; *c; c++) {
         if (*c == '"' || *c == '\\')
-            putchar('\\');
-        putchar(*c);
+            fputc('\\', json_out);
+        fputc(*c, json_out);
     }
-    putchar('"');
+    fputc('"', json_out);
 }
 
 void json_raw(const char *key, const char *v)
 {
     json_key(key);
-    fputs(v, stdout);
+    fputs(v, json_out);
 }
 
-void json_end(void) { fputs("}\n", stdout); }
+void json_array_begin(const char *key)
+{
+    json_key(key);
+    fputc('[', json_out);
+    json_first = 1;
+}
+
+void json_array_end(void)
+{
+    fputc(']', json_out);
+    json_first = 0;
+}
+
+void json_object_begin(void)
+{
+    json_key(NULL);
+    fputc('{', json_out);
+    json_first = 1;
+}
+
+void json_object_end(void)
+{
+    fputc('}', json_out);
+    json_first = 0;
+}
+
+void json_end(void) { fputs("}\n", json_out); }
 
 void st_print_velocity(const dl_ens_result *r, const st_velocity *v, double level)
 {

@@ -17,6 +17,7 @@
 typedef struct st_opts {
     const char *cmd;
     const char *lab, *gamma, *solver, *tol, *out;
+    const char *shadowing; /* contact physics (NULL: paper) */
     long starts;          /* 0 = the command's default */
     double T_max;         /* T_F; 0 = the command's default */
     double disp_dT;       /* d(T) sample interval, T_F */
@@ -109,6 +110,13 @@ int st_run(const st_opts *o, const char *label, dl_ens_config *c, const dl_model
            size_t n_models, const double *x0, size_t n_starts, dl_ens_result *res);
 
 /* ---- writers: CSV (via dl_write_header) + PNG + SVG ------------------------ */
+/* A CSV in the output folder with the parameter lines; st_csv_close reports
+ * a write error.  st_figure writes STEM.png and STEM.svg there. */
+struct plot;
+FILE *st_csv_open(const st_opts *o, outdir *d, const char *name, const char *what,
+                  const dl_params *p, size_t starts, double T_max);
+int st_csv_close(const st_opts *o, outdir *d, FILE *fp, const char *name);
+int st_figure(const st_opts *o, outdir *d, const struct plot *pl, const char *stem);
 typedef struct st_velocity {
     dl_summary s;          /* cm/s */
     dl_interval sd_ci;     /* bootstrap, cm/s */
@@ -151,6 +159,12 @@ void st_print_diffusion(const st_opts *o, const dl_params *p, const dl_ens_resul
 
 /* ---- JSON ---------------------------------------------------------------- */
 void json_begin(void);
+void json_begin_file(FILE *fp); /* the same object written to fp */
+/* arrays of values or objects (a NULL key inside an array) */
+void json_array_begin(const char *key);
+void json_array_end(void);
+void json_object_begin(void);
+void json_object_end(void);
 void json_num(const char *key, double v);
 void json_int(const char *key, long v);
 void json_str(const char *key, const char *v);
