@@ -99,8 +99,8 @@ static void test_threads_bitwise(void **state)
     free_all(r3);
 }
 
-/* Counts add up: with exact sampling every start gives floor(T / dT)
- * velocities (zeros kept); paper sampling drops exact zeros only.  A
+/* Counts add up: with exact sampling and zeros kept every start gives
+ * floor(T / dT) velocities; dropping drops exact zeros only.  A
  * trajectory's displacement path ends where d(T)'s last column says. */
 static void test_counts_and_consistency(void **state)
 {
@@ -110,6 +110,7 @@ static void test_counts_and_consistency(void **state)
     dl_ens_config c;
     config(&c, &m[0]);
     c.paper_sampling = 0;
+    c.drop_zeros = 0;
     dl_ens_result r[NG];
     run(&c, m, r);
     long per_start = (long)floor(T_MAX / c.vel_dT + 1e-9);
