@@ -26,6 +26,7 @@ extern const bench_suite bench_scenes;
 extern const bench_suite bench_shaker;
 extern const bench_suite bench_solver;
 extern const bench_suite bench_ensemble;
+extern const bench_suite bench_converge;
 
 double bench_now_s(void);
 

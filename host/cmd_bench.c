@@ -17,6 +17,7 @@ static const bench_suite *const suites[] = {
     &bench_shaker,
     &bench_solver,
     &bench_ensemble,
+    &bench_converge,
     NULL,
 };
 

@@ -41,6 +41,7 @@ static int run(int argc, char **argv)
         json_num("T_max_TF", j.o.T_max);
         json_num("dT_TF", j.o.disp_dT);
         json_str("solver", j.o.solver);
+        st_json_numerics(&j.o, &j.p);
         json_str("convention", j.o.conv == DL_DCONV_PAPER ? "paper" : "code");
         st_json_diffusion(&df, j.o.conv);
         json_num("D_paper_lambda2_per_TF", df.D[0]);
@@ -52,6 +53,7 @@ static int run(int argc, char **argv)
         json_end();
     } else {
         st_print_diffusion(&j.o, &j.p, &r, &df);
+        st_print_dt_note(&j.o, &j.p);
         if (j.o.out)
             printf("  wrote %s/diffusion.csv, dispersion.csv, fig_diffusion.{png,svg}, "
                    "fig_dispersion.{png,svg}\n", j.o.out);

@@ -88,12 +88,44 @@ int st_figures(st_opts *o, int demo)
     }
     for (size_t i = 0; !rc && i < ns; i++)
         rc = st_diffusion_stats(o, &rs[i], &dfs[i]);
+    /* Paper mode's statistics depend on its step: the converged model (the
+     * certified solver on the same physics, the dt -> 0 limit) beside it,
+     * on the same starts; cheap (a tenth of paper mode's cost). */
+    const int side = !rc && c.solver && (c.solver->caps & DL_SOLVER_STEPPED) &&
+                     m[0].shadowing == DL_SHADOW_PAPER && m[0].law == &dl_law_paper &&
+                     m[0].drag == 0.0 && !m[0].normal_offset;
+    dl_ens_result ch, cd, *cs = side ? calloc(ns, sizeof *cs) : NULL;
+    st_diff *cdfs = side ? calloc(ns, sizeof *cdfs) : NULL;
+    st_velocity cv;
+    st_diff cdf;
+    memset(&ch, 0, sizeof ch);
+    memset(&cd, 0, sizeof cd);
+    if (side && (!cs || !cdfs)) {
+        cli_error(cmd, "out of memory");
+        rc = 1;
+    }
+    if (side && !rc) {
+        dl_ens_config cc = c;
+        cc.solver = &dl_solver_certified;
+        dl_ens_config_sampling(&cc, cc.solver, &m[0]);
+        cc.velocities = 1;
+        cc.disp_dT = 0.0;
+        rc = st_run(o, "converged histogram", &cc, m, 1, xh, nh, &ch) ||
+             st_velocity_stats(o, &ch, &cv);
+        cc.velocities = 0;
+        cc.disp_dT = o->disp_dT;
+        rc = rc || st_run(o, "converged diffusion", &cc, m, 1, xd, nd, &cd) ||
+             st_diffusion_stats(o, &cd, &cdf) ||
+             st_run(o, "converged sweep", &cc, ms, ns, xs, nsw, cs);
+        for (size_t i = 0; !rc && i < ns; i++)
+            rc = st_diffusion_stats(o, &cs[i], &cdfs[i]);
+    }
     const double regimes[2] = {1.047, 1.005};
     if (!rc)
         rc = st_write_velocity(o, &d, &p, &rh, &v) || st_write_diffusion(o, &d, &p, &rd, &df) ||
              st_write_dispersion(o, &d, &p, &rd) || st_write_regimes(o, &d, &p, &rd, 1) ||
              st_write_residence(o, &d, &p, &rd, 1) ||
-             st_write_sweep(o, &d, &p, rs, dfs, ns) ||
+             st_write_sweep(o, &d, &p, rs, dfs, ns, side ? cdfs : NULL) ||
              st_write_trajectories(o, &d, &p, regimes, 2, 0.37, 8.0 * o->T_max) ||
              outdir_commit(&d, cmd);
     if (rc) {
@@ -117,6 +149,16 @@ int st_figures(st_opts *o, int demo)
             json_num("D_mm2_per_s", dl_D_to_mm2_s(&p, df.D[o->conv]));
             json_str("regime", dl_regime_name(reg));
             json_num("weighted_stay_TF", tw);
+            st_json_numerics(o, &p);
+            if (side) {
+                json_num("converged_velocity_sd_cm_per_s", cv.s.sd);
+                json_num("converged_velocity_sd_lo_cm_per_s", cv.sd_ci.lo);
+                json_num("converged_velocity_sd_hi_cm_per_s", cv.sd_ci.hi);
+                json_num("converged_velocity_excess_kurtosis", cv.s.kurtosis);
+                json_num("converged_D_lambda2_per_TF", cdf.D[o->conv]);
+                json_num("converged_D_lo_lambda2_per_TF", cdf.ci[o->conv].lo);
+                json_num("converged_D_hi_lambda2_per_TF", cdf.ci[o->conv].hi);
+            }
             json_int("sweep_points", (long)ns);
             json_int("sweep_starts", (long)nsw);
             json_str("out", o->out);
@@ -129,6 +171,24 @@ int st_figures(st_opts *o, int demo)
                        p.frequency_hz, p.gamma_ratio, m[0].derived.A_mm, p.wavelength_mm);
             st_print_velocity(&rh, &v, o->level);
             st_print_diffusion(o, &p, &rd, &df);
+            if (side) {
+                const int k = o->conv;
+                char head[64];
+                snprintf(head, sizeof head, "%s (dt = %g)",
+                         p.dt_TF == 1e-3 ? "as published" : "paper mode", p.dt_TF);
+                printf("\nboth answers of the model (the paper's statistics are numerics: they "
+                       "move with the search step dt):\n"
+                       "  %-18s %-34s %s\n"
+                       "  %-18s %6.3f cm/s [%.3f, %.3f]%8s %6.3f cm/s [%.3f, %.3f]\n"
+                       "  %-18s %6.2f %27s %6.2f\n"
+                       "  %-18s %7.4f [%.4f, %.4f] %9s %7.4f [%.4f, %.4f] lambda_F^2/T_F\n"
+                       "  (droplab converge shows every dt between; the experiment's spread: "
+                       "4.23 cm/s)\n\n",
+                       "", head, "converged (dt -> 0)", "velocity spread",
+                       v.s.sd, v.sd_ci.lo, v.sd_ci.hi, "", cv.s.sd, cv.sd_ci.lo, cv.sd_ci.hi,
+                       "excess kurtosis", v.s.kurtosis, "", cv.s.kurtosis, "D", df.D[k],
+                       df.ci[k].lo, df.ci[k].hi, "", cdf.D[k], cdf.ci[k].lo, cdf.ci[k].hi);
+            }
             printf("regime: %s (time-weighted stay near a site %.1f T_F; tau_c = %g T_F)\n",
                    dl_regime_name(reg), tw, o->tau_c);
             printf("figures in %s/: fig_trajectory_g1047, fig_trajectory_g1005,\n"
@@ -139,6 +199,12 @@ int st_figures(st_opts *o, int demo)
     }
     dl_ens_result_free(&rh);
     dl_ens_result_free(&rd);
+    dl_ens_result_free(&ch);
+    dl_ens_result_free(&cd);
+    for (size_t i = 0; cs && i < ns; i++)
+        dl_ens_result_free(&cs[i]);
+    free(cs);
+    free(cdfs);
     for (size_t i = 0; rs && i < ns; i++)
         dl_ens_result_free(&rs[i]);
     free(rs);

@@ -40,6 +40,7 @@ static int run(int argc, char **argv)
         json_int("starts", (long)r.n_starts);
         json_num("T_max_TF", j.o.T_max);
         json_str("solver", j.o.solver);
+        st_json_numerics(&j.o, &j.p);
         json_int("velocity_samples", v.s.n);
         json_int("velocity_zeros_dropped", r.vel_zeros);
         st_json_velocity(&v);
@@ -48,6 +49,7 @@ static int run(int argc, char **argv)
         json_end();
     } else {
         st_print_velocity(&r, &v, j.o.level);
+        st_print_dt_note(&j.o, &j.p);
         if (j.o.out)
             printf("  wrote %s/velocity_histogram.csv, fig_velocity_histogram.{png,svg}, "
                    "fig_log_density.{png,svg}\n", j.o.out);

@@ -47,6 +47,7 @@ static int run(int argc, char **argv)
             json_int("starts", j.o.starts);
             json_num("T_max_TF", j.o.T_max);
             json_str("solver", j.o.solver);
+        st_json_numerics(&j.o, &j.p);
             json_num("tau_c_TF", j.o.tau_c);
             printf(", \"points\": [");
         } else {
@@ -75,7 +76,10 @@ static int run(int argc, char **argv)
         if (j.o.json) {
             printf("]");
             json_end();
-        } else if (j.o.out) {
+        } else {
+            st_print_dt_note(&j.o, &j.p);
+        }
+        if (!j.o.json && j.o.out) {
             printf("  wrote %s/regimes.csv, residence_times.csv, fig_residence_times.{png,svg}\n",
                    j.o.out);
         }

@@ -359,7 +359,7 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
         for (size_t i = 0; i < n_models && !rc; i++)
             rc = st_diffusion_stats(&o, &res[i], &df[i]);
         if (!rc && out && (sc->outputs & DL_OUT_SWEEP))
-            rc = st_write_sweep(&o, &d, p, res, df, n_models);
+            rc = st_write_sweep(&o, &d, p, res, df, n_models, NULL);
         else if (!rc && out)
             rc = st_write_diffusion(&o, &d, p, &res[0], &df[0]) ||
                  st_write_dispersion(&o, &d, p, &res[0]);

@@ -36,7 +36,7 @@ static int run(int argc, char **argv)
     for (size_t i = 0; !rc && i < j.ng; i++)
         rc = st_diffusion_stats(&j.o, &r[i], &df[i]);
     if (!rc && j.o.out)
-        rc = st_write_sweep(&j.o, &j.d, &j.p, r, df, j.ng) || outdir_commit(&j.d, j.o.cmd);
+        rc = st_write_sweep(&j.o, &j.d, &j.p, r, df, j.ng, NULL) || outdir_commit(&j.d, j.o.cmd);
     if (rc) {
         outdir_abort(&j.d);
     } else if (j.o.json) {
@@ -44,6 +44,7 @@ static int run(int argc, char **argv)
         json_int("starts", j.o.starts);
         json_num("T_max_TF", j.o.T_max);
         json_str("solver", j.o.solver);
+        st_json_numerics(&j.o, &j.p);
         json_str("convention", j.o.conv == DL_DCONV_PAPER ? "paper" : "code");
         json_num("confidence_level", j.o.level);
         printf(", \"points\": [");
@@ -60,6 +61,7 @@ static int run(int argc, char **argv)
         for (size_t i = 0; i < j.ng; i++)
             printf("  %12.4f  %9.4f  %9.5f  [%.5f, %.5f]\n", j.g[i], sqrt(fmax(j.g[i] - 1.0, 0.0)),
                    df[i].D[j.o.conv], df[i].ci[j.o.conv].lo, df[i].ci[j.o.conv].hi);
+        st_print_dt_note(&j.o, &j.p);
         if (j.o.out)
             printf("  wrote %s/sweep.csv, fig_D_vs_forcing.{png,svg}\n", j.o.out);
     }

@@ -394,6 +394,10 @@ FILE *st_csv_open(const st_opts *o, outdir *d, const char *name, const char *wha
     snprintf(buf, sizeof buf, "%s: %s (solver %s, %zu starts, T_max %g T_F)", o->cmd, what,
              o->solver, starts, T_max);
     dl_write_header(fp, buf, p);
+    if (strcmp(o->solver, "paper") == 0)
+        fprintf(fp, "# numerics: paper mode, fixed search steps dt = %g T_F: its statistics "
+                    "depend on dt (the converged model: --solver certified; droplab converge)\n",
+                p->dt_TF);
     return fp;
 }
 
@@ -709,7 +713,7 @@ int st_write_dispersion(const st_opts *o, outdir *d, const dl_params *p, const d
 }
 
 int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
-                   const st_diff *df, size_t n)
+                   const st_diff *df, size_t n, const st_diff *dfc)
 {
     FILE *fp = st_csv_open(o, d, "sweep.csv", "D against forcing", p, r[0].n_starts, r[0].T_max);
     if (!fp)
@@ -717,10 +721,17 @@ int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens
     fprintf(fp, "# D = mean of d(T) over the last %zu sample times; intervals: percentile "
                 "bootstrap over starts at level %g\n",
             r[0].tail, o->level);
+    if (dfc)
+        fprintf(fp, "# D_converged: the same starts with the converged model (certified solver, "
+                    "the dt -> 0 limit of paper mode), paper convention\n");
     fprintf(fp, "gamma_ratio,sqrt_gamma_ratio_minus_1,D_paper_lambda2_per_TF,D_paper_lo_lambda2_per_TF,"
                 "D_paper_hi_lambda2_per_TF,D_code_lambda2_per_TF,D_code_lo_lambda2_per_TF,"
-                "D_code_hi_lambda2_per_TF,D_paper_mm2_per_s\n");
-    double *x = malloc(4 * n * sizeof *x), *y = x + n, *lo = x + 2 * n, *hi = x + 3 * n;
+                "D_code_hi_lambda2_per_TF,D_paper_mm2_per_s%s\n",
+            dfc ? ",D_converged_lambda2_per_TF,D_converged_lo_lambda2_per_TF,"
+                  "D_converged_hi_lambda2_per_TF"
+                : "");
+    double *x = malloc(7 * n * sizeof *x), *y = x + n, *lo = x + 2 * n, *hi = x + 3 * n;
+    double *yc = x + 4 * n, *loc = x + 5 * n, *hic = x + 6 * n;
     if (!x) {
         fclose(fp);
         return 1;
@@ -730,9 +741,16 @@ int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens
         y[i] = df[i].D[o->conv];
         lo[i] = df[i].ci[o->conv].lo;
         hi[i] = df[i].ci[o->conv].hi;
-        fprintf(fp, "%.6f,%.6f,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g\n", r[i].gamma_ratio, x[i],
+        fprintf(fp, "%.6f,%.6f,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g", r[i].gamma_ratio, x[i],
                 df[i].D[0], df[i].ci[0].lo, df[i].ci[0].hi, df[i].D[1], df[i].ci[1].lo,
                 df[i].ci[1].hi, dl_D_to_mm2_s(p, df[i].D[0]));
+        if (dfc) {
+            yc[i] = dfc[i].D[o->conv];
+            loc[i] = dfc[i].ci[o->conv].lo;
+            hic[i] = dfc[i].ci[o->conv].hi;
+            fprintf(fp, ",%.8g,%.8g,%.8g", dfc[i].D[0], dfc[i].ci[0].lo, dfc[i].ci[0].hi);
+        }
+        fputc('\n', fp);
     }
     int rc = st_csv_close(o, d, fp, "sweep.csv");
     char title[160], blab[64];
@@ -746,10 +764,23 @@ int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens
                       .rgb = {0.45, 0.62, 0.85}, .alpha = 0.4};
     plot_series sl = {.style = PLOT_LINE, .x = x, .y = y, .n = n, .rgb = {0.0, 0.3, 0.65},
                       .width = 1.2};
-    plot_series sp = {.style = PLOT_POINTS, .label = "D", .x = x, .y = y, .n = n,
-                      .rgb = {0.0, 0.3, 0.65}};
+    char plab[80];
+    snprintf(plab, sizeof plab, "D, paper mode (dt = %g%s)", p->dt_TF,
+             p->dt_TF == 1e-3 ? ", as published" : "");
+    plot_series sp = {.style = PLOT_POINTS,
+                      .label = dfc ? plab : "D",
+                      .x = x, .y = y, .n = n, .rgb = {0.0, 0.3, 0.65}};
+    plot_series cb = {.style = PLOT_BAND, .x = x, .y = loc, .y2 = hic, .n = n,
+                      .rgb = {0.95, 0.6, 0.4}, .alpha = 0.35};
+    plot_series cl = {.style = PLOT_LINE, .x = x, .y = yc, .n = n, .rgb = {0.8, 0.3, 0.1},
+                      .width = 1.2};
+    plot_series cp = {.style = PLOT_POINTS, .label = "D, converged (dt -> 0)", .x = x, .y = yc,
+                      .n = n, .rgb = {0.8, 0.3, 0.1}};
     dl_err err;
     if (!rc && (plot_add(&pl, &sb, &err) || plot_add(&pl, &sl, &err) || plot_add(&pl, &sp, &err)))
+        rc = 1;
+    if (!rc && dfc &&
+        (plot_add(&pl, &cb, &err) || plot_add(&pl, &cl, &err) || plot_add(&pl, &cp, &err)))
         rc = 1;
     if (!rc)
         rc = st_figure(o, d, &pl, "fig_D_vs_forcing");
@@ -1031,6 +1062,26 @@ void st_print_velocity(const dl_ens_result *r, const st_velocity *v, double leve
            v->s.kurtosis, v->s.jb, v->s.jb_p,
            v->s.jb_p < 0.01 ? "departs from a normal distribution"
                             : "consistent with a normal distribution");
+}
+
+void st_print_dt_note(const st_opts *o, const dl_params *p)
+{
+    if (o->solver && strcmp(o->solver, "paper") == 0)
+        printf("  (paper mode, dt = %g T_F: these statistics depend on dt; the converged model "
+               "is --solver certified, and droplab converge measures the difference)\n",
+               p->dt_TF);
+    else
+        printf("  (the %s solver on the paper's shadowing: the converged model, dt -> 0)\n",
+               o->solver);
+}
+
+void st_json_numerics(const st_opts *o, const dl_params *p)
+{
+    const int paper = o->solver && strcmp(o->solver, "paper") == 0;
+    json_str("numerics", paper ? "paper mode: fixed steps dt, the statistics depend on dt"
+                               : "converged model (the dt -> 0 limit of paper mode)");
+    if (paper)
+        json_num("dt_TF", p->dt_TF);
 }
 
 void st_print_diffusion(const st_opts *o, const dl_params *p, const dl_ens_result *r,

@@ -136,8 +136,10 @@ int st_diffusion_stats(const st_opts *o, const dl_ens_result *r, st_diff *out);
 int st_write_diffusion(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
                        const st_diff *df);
 int st_write_dispersion(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r);
+/* dfc: the converged model's D at the same gammas and starts (a second
+ * curve), or NULL. */
 int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
-                   const st_diff *df, size_t n);
+                   const st_diff *df, size_t n, const st_diff *dfc);
 int st_write_regimes(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
                      size_t n);
 /* The pooled distribution of stay lengths (CSV and a log-log figure). */
@@ -154,6 +156,11 @@ int st_figures(st_opts *o, int demo);
 
 /* Common summary lines on stdout (text mode). */
 void st_print_velocity(const dl_ens_result *r, const st_velocity *v, double level);
+/* One line: whether the statistics above depend on dt (paper mode) or are
+ * the converged model's. */
+void st_print_dt_note(const st_opts *o, const dl_params *p);
+/* The same as JSON keys (numerics, dt_TF). */
+void st_json_numerics(const st_opts *o, const dl_params *p);
 void st_print_diffusion(const st_opts *o, const dl_params *p, const dl_ens_result *r,
                         const st_diff *df);
 
