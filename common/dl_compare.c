@@ -325,7 +325,7 @@ static void simulate_one(const dl_model *m, const dl_params *p, const unsigned c
     gsl_rng_set(r, c->seed * 1000003ul + j);
     double x0 = gsl_rng_uniform(r);
     dl_sim s;
-    dl_sim_start(&s, m, &dl_solver_paper, x0, dl_time_make(0.0));
+    dl_sim_start(&s, m, c->solver ? c->solver : &dl_solver_paper, x0, dl_time_make(0.0));
     dl_sampler smp;
     dl_sampler_init(&smp, dl_time_make(dl_s_to_T(p, c->transient_s)), dl_s_to_T(p, dt_s),
                     &s.cur);

@@ -93,6 +93,9 @@ typedef struct dl_compare_config {
     unsigned long seed;    /* starts and noise; 1 */
     double alpha;          /* family-wise significance; 0.05 */
     int threads;           /* OpenMP threads; 0 = default */
+    /* the model's contact search: NULL = paper mode at p's dt (as published);
+     * the certified solver gives the converged model (dt -> 0) */
+    const struct dl_solver *solver;
 } dl_compare_config;
 
 void dl_compare_config_default(dl_compare_config *c);

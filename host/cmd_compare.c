@@ -68,24 +68,20 @@ static void json_num(FILE *fp, const char *key, double v, int comma)
         fprintf(fp, "\"%s\": null%s", key, comma ? ", " : "");
 }
 
-static void print_json(const dl_compare_result *r)
+static const char *const stat_keys[] = {"velocity_sd_cm_per_s", "velocity_mean_cm_per_s",
+                                         "D_lambda2_per_TF", "ks_distance"};
+
+static void print_json_model(const dl_compare_result *r)
 {
-    printf("{");
-    json_num(stdout, "gamma_ratio", r->gamma_ratio, 1);
     printf("\"verdict\": \"%s\", ", dl_cmp_verdict_name(r->verdict));
     printf("\"verdict_text\": \"");
     for (const char *c = r->verdict_text; *c; c++)
         printf(*c == '"' || *c == '\\' ? "\\%c" : "%c", *c);
-    printf("\", \"simulated_recordings\": %zu, \"frames\": %zu, \"velocities\": %zu, ", r->M,
-           r->obs.n_frames, r->obs.n_v);
-    json_num(stdout, "frame_rate_hz", 1 / r->obs.frame_dt_s, 1);
+    printf("\", \"simulated_recordings\": %zu, ", r->M);
     json_num(stdout, "sd_scatter", r->sd_cv, 1);
-    json_num(stdout, "ks_p_asymptotic", r->ks_p_asymptotic, 1);
-    static const char *keys[] = {"velocity_sd_cm_per_s", "velocity_mean_cm_per_s",
-                                 "D_lambda2_per_TF", "ks_distance"};
     for (int k = 0; k < DL_CMP_NSTATS; k++) {
         const dl_cmp_stat *s = &r->stat[k];
-        printf("\"%s\": {", keys[k]);
+        printf("\"%s\": {", stat_keys[k]);
         json_num(stdout, "observed", s->obs, 1);
         json_num(stdout, "observed_lo95", s->obs_lo, 1);
         json_num(stdout, "observed_hi95", s->obs_hi, 1);
@@ -96,6 +92,34 @@ static void print_json(const dl_compare_result *r)
         json_num(stdout, "p", s->p, 1);
         json_num(stdout, "p_rank", s->p_emp, 0);
         printf("}, ");
+    }
+}
+
+/* r: against paper mode (as published); rc: against the converged model,
+ * or NULL. */
+static void print_json(const dl_compare_result *r, const dl_compare_result *rc, double dt)
+{
+    printf("{");
+    json_num(stdout, "gamma_ratio", r->gamma_ratio, 1);
+    printf("\"model\": \"paper mode (fixed steps dt: its statistics depend on dt)\", ");
+    json_num(stdout, "dt_TF", dt, 1);
+    printf("\"frames\": %zu, \"velocities\": %zu, ", r->obs.n_frames, r->obs.n_v);
+    json_num(stdout, "frame_rate_hz", 1 / r->obs.frame_dt_s, 1);
+    json_num(stdout, "ks_p_asymptotic", r->ks_p_asymptotic, 1);
+    print_json_model(r);
+    if (rc) {
+        printf("\"converged\": {\"model\": \"the converged model (dt -> 0)\", ");
+        print_json_model(rc);
+        printf("\"d\": [");
+        for (size_t k = 0; k < rc->obs.K; k++) {
+            printf("%s{", k ? ", " : "");
+            json_num(stdout, "lag_s", rc->obs.lag_s[k], 1);
+            json_num(stdout, "model_median", rc->d_sim_median[k], 1);
+            json_num(stdout, "model_lo95", rc->d_sim_lo[k], 1);
+            json_num(stdout, "model_hi95", rc->d_sim_hi[k], 0);
+            printf("}");
+        }
+        printf("]}, ");
     }
     printf("\"d\": [");
     for (size_t k = 0; k < r->obs.K; k++) {
@@ -110,16 +134,8 @@ static void print_json(const dl_compare_result *r)
     printf("]}\n");
 }
 
-static void print_text(const char *path, const dl_compare_result *r)
+static void print_table(const dl_compare_result *r)
 {
-    const dl_track_stats *o = &r->obs;
-    printf("droplab compare: %s against the model at gamma/gamma_F = %.6g\n", path, r->gamma_ratio);
-    printf("  recording: %zu frames at %.5g Hz (%.4g s), %zu marked, %zu velocities "
-           "(correlated over ~%.1f frames)\n",
-           o->n_frames, 1 / o->frame_dt_s, (double)o->n_frames * o->frame_dt_s, o->n_marked,
-           o->n_v, o->vel_tau);
-    printf("  model: %zu simulated recordings like it; the range is where 95 %% of them fall\n\n",
-           r->M);
     printf("  %-28s %10s %22s %10s %22s %8s %8s\n", "statistic", "observed", "(95 % CI)",
            "model", "(95 % of recordings)", "p (t)", "p (rank)");
     for (int k = 0; k < DL_CMP_NSTATS; k++) {
@@ -132,19 +148,44 @@ static void print_text(const char *path, const dl_compare_result *r)
         printf("  %-28s %10.4g %22s %10.4g %22s %8.2g %8.2g\n", name, s->obs, ci, s->sim_median,
                range, s->p, s->p_emp);
     }
+}
+
+static void print_text(const char *path, const dl_compare_result *r,
+                       const dl_compare_result *rc, double dt)
+{
+    const dl_track_stats *o = &r->obs;
+    printf("droplab compare: %s against the model at gamma/gamma_F = %.6g\n", path, r->gamma_ratio);
+    printf("  recording: %zu frames at %.5g Hz (%.4g s), %zu marked, %zu velocities "
+           "(correlated over ~%.1f frames)\n",
+           o->n_frames, 1 / o->frame_dt_s, (double)o->n_frames * o->frame_dt_s, o->n_marked,
+           o->n_v, o->vel_tau);
+    printf("  model: %zu simulated recordings like it; the range is where 95 %% of them fall\n\n",
+           r->M);
+    printf("  the model as published (paper mode, dt = %g T_F; its statistics depend on dt):\n",
+           dt);
+    print_table(r);
     printf("  (p (t): Student-t predictive from the simulated recordings; p (rank): their share\n"
            "  at least as far out, (k + 1)/(M + 1). For reference only, not used in the verdict:\n"
            "  the KS test's asymptotic p with an effective sample size, %.2g)\n\n",
            r->ks_p_asymptotic);
     if (o->K > 0) {
-        printf("  %-10s %14s %14s %24s   (d in lambda_F^2/T_F)\n", "lag (s)", "d observed",
-               "d model", "model 95 % range");
-        for (size_t k = 0; k < o->K; k++)
-            printf("  %-10.4g %14.4g %14.4g %11.4g .. %-10.4g\n", o->lag_s[k], o->d[k],
+        printf("  %-10s %14s %14s %24s%s   (d in lambda_F^2/T_F)\n", "lag (s)", "d observed",
+               "d model", "model 95 % range", rc ? "   d converged" : "");
+        for (size_t k = 0; k < o->K; k++) {
+            printf("  %-10.4g %14.4g %14.4g %11.4g .. %-10.4g", o->lag_s[k], o->d[k],
                    r->d_sim_median[k], r->d_sim_lo[k], r->d_sim_hi[k]);
+            if (rc)
+                printf("   %.4g", rc->d_sim_median[k]);
+            printf("\n");
+        }
         printf("\n");
     }
-    printf("  verdict: %s\n", r->verdict_text);
+    printf("  verdict (as published): %s\n", r->verdict_text);
+    if (rc) {
+        printf("\n  the converged model (dt -> 0, the certified solver on the same physics):\n");
+        print_table(rc);
+        printf("\n  verdict (converged): %s\n", rc->verdict_text);
+    }
 }
 
 static int figures(const char *prefix, const dl_compare_result *r)
@@ -358,8 +399,17 @@ static int run(int argc, char **argv)
         cli_error("compare", "%s: %s", observed, err.msg);
         return 1;
     }
-    dl_compare_result r;
+    /* both answers of the model: paper mode as published and the converged
+     * model (the same starts and noise: the same seed) */
+    dl_compare_result r, rconv;
     st = dl_compare_run(xg, mk, nf, dt, &p, &cc, &r, &err);
+    if (st == DL_OK) {
+        dl_compare_config conv = cc;
+        conv.solver = &dl_solver_certified;
+        st = dl_compare_run(xg, mk, nf, dt, &p, &conv, &rconv, &err);
+        if (st != DL_OK)
+            dl_compare_free(&r);
+    }
     free(xg);
     free(mk);
     if (st != DL_OK) {
@@ -367,11 +417,12 @@ static int run(int argc, char **argv)
         return 1;
     }
     if (json)
-        print_json(&r);
+        print_json(&r, &rconv, p.dt_TF);
     else
-        print_text(observed, &r);
+        print_text(observed, &r, &rconv, p.dt_TF);
     int rc = prefix ? figures(prefix, &r) : 0;
     dl_compare_free(&r);
+    dl_compare_free(&rconv);
     return rc;
 }
 

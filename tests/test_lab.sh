@@ -135,7 +135,8 @@ expect_error "observe bad unit" "--angle-unit" -- $D observe "$tmp/track.txt" --
 # compare: a model recording (20 s at 30 Hz, from simulate) against the model
 $D simulate --x0 0.43 --T-max 800 --positions "$tmp/sim.csv" --rate 30 >/dev/null
 check "compare matching" bash -c "$D compare --observed '$tmp/sim.csv' --session '$tmp/sim.csv' --sims 40 --figures '$tmp/cmp' >'$tmp/cmp.out'"
-check "compare verdict" grep -q "verdict: Consistent with the model at gamma/gamma_F = 1.047" "$tmp/cmp.out"
+check "compare verdict" grep -q "verdict (as published): Consistent with the model at gamma/gamma_F = 1.047" "$tmp/cmp.out"
+check "compare against the converged model too" grep -q "verdict (converged): " "$tmp/cmp.out"
 check "compare table" grep -q "velocity sd (cm/s)" "$tmp/cmp.out"
 check "compare figures" test -s "$tmp/cmp-velocity.png" -a -s "$tmp/cmp-velocity.svg" -a -s "$tmp/cmp-diffusion.png"
 check "compare wrong gamma" bash -c "$D compare --observed '$tmp/sim.csv' --gamma 1.02 --sims 40 --json >'$tmp/cmp.json'"
