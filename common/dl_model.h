@@ -3,7 +3,7 @@
 #ifndef DROPLAB_DL_MODEL_H
 #define DROPLAB_DL_MODEL_H
 
-/* The droplet model of ../shared/spec/model.md in dimensionless units:
+/* The droplet model of docs/model.md in dimensionless units:
  * time in Faraday periods T_F, x in wavelengths lambda_F, y in Y = g/(2 pi f)^2.
  * A dl_model is compiled once from dl_params and is read-only afterwards, so
  * one model can serve many threads. */

@@ -9,7 +9,7 @@
  * dl_lab_load(), or by name with dl_params_set()), then dl_params_validate().
  *
  * Physical fields are in mm, s, kg, Hz and g (multiples of gravity) as named;
- * the dimensionless model of ../shared/spec/model.md is derived from them by
+ * the dimensionless model of docs/model.md is derived from them by
  * dl_params_derive(). */
 
 #include <stddef.h>

@@ -3,7 +3,7 @@
 #ifndef DROPLAB_DL_STATS_H
 #define DROPLAB_DL_STATS_H
 
-/* Statistics of ../shared/spec/model.md ("Statistics"), as streaming
+/* Statistics of docs/model.md ("Statistics"), as streaming
  * accumulators that need no stored samples, so that memory does not grow
  * with the length of a run:
  *

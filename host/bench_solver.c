@@ -22,9 +22,9 @@
  * (b) Ensemble statistics at gamma/gamma_F = 1.047 (dl_ensemble_run):
  * velocity spread and D with bootstrap intervals over the starts, each
  * setting against the finest of its own family (paper against paper
- * dt=1e-4, certified against certified 1e-12).  Paper mode (shadowing with
- * frozen x) and the certified loop (sticking and lift-off) are different
- * models, so their statistics are not expected to agree with each other. */
+ * dt=1e-4, certified against certified 1e-12).  Both compute the paper's
+ * physics (the certified rows its dt -> 0 limit, dl_limit.h), so paper
+ * mode's statistics approach the certified ones as dt falls. */
 #include <cairo.h>
 #include <gsl/gsl_rng.h>
 #include <gsl/gsl_sort.h>
@@ -458,9 +458,9 @@ static void ensemble(const setting *s, size_t n_starts, double T_max, long boot,
     c.T_max = T_max;
     c.velocities = 1;
     /* paper sampling belongs to paper mode (first search step after each
-     * boundary); the certified loop has no steps: exact sampling */
-    c.paper_sampling = !s->certified;
-    c.drop_zeros = !s->certified; /* this suite's certified rows are the sticking physics */
+     * boundary); the certified solver has no steps: exact sampling; both
+     * compute the paper's physics (the certified rows its dt -> 0 limit) */
+    dl_ens_config_sampling(&c, c.solver, &m);
     c.disp_dT = 1.0;
     c.threads = 2;
     dl_ens_result r;
@@ -569,8 +569,9 @@ static void table(const result *res, size_t n_rand, size_t n_graz, long ref_fail
         if (res[i].traj_failures)
             printf("  note: %s: %ld trajectories ended on an error before T = 80\n",
                    settings[i].label, res[i].traj_failures);
-    printf("  (trajectories: paper law at gamma/gamma_F = 1.047 to T = 80; certified replaces "
-           "shadowing by sticking, so its impact counts differ: compare ns/T_F)\n");
+    printf("  (trajectories: paper law at gamma/gamma_F = 1.047 to T = 80; certified computes the "
+           "paper's shadowing as its dt -> 0 limit, whose grazing cascades count as impacts: "
+           "compare ns/T_F)\n");
     printf("\n  ensemble statistics at gamma/gamma_F = 1.047: %zu starts to T = %g, 95%% bootstrap "
            "intervals over the starts;\n  z = difference from the family's finest setting over "
            "the combined bootstrap error (|z| < 2: consistent)\n",
@@ -589,9 +590,9 @@ static void table(const result *res, size_t n_rand, size_t n_graz, long ref_fail
                i == ref ? 0.0 : zscore(&r->vsd, &res[ref].vsd), r->D.estimate, r->D.lo, r->D.hi,
                i == ref ? 0.0 : zscore(&r->D, &res[ref].D), r->ens_s);
     }
-    printf("  paper mode (shadowing, frozen x, paper sampling) and the certified loop (sticking,\n"
-           "  lift-off, exact sampling) are different models: their statistics are not expected\n"
-           "  to agree with each other, only within each family.\n");
+    printf("  both families compute the paper's physics: the certified rows its dt -> 0 limit (the\n"
+           "  converged model), so paper mode's statistics approach theirs as dt falls (droplab\n"
+           "  converge measures that on the paper's own ensembles).\n");
 }
 
 static int write_csv(const char *dir, const result *res, const dl_params *p)
