@@ -560,6 +560,12 @@ static const dl_builtin_scene builtins[] = {
      "[bath]\ngamma_ratio = 1.047\n[numerics]\npreset = paper\n"
      "[ensemble]\nstarts = 300\nx0_step = 0.0033333333333333335\nT_max = 80\n"
      "[outputs]\nstatistics = velocity, histogram, diffusion, regimes\nfigures = yes\n"},
+    {"converged", "the erratic regime solved exactly (dt -> 0): the model's own statistics",
+     "[scene]\nname = converged\ndescription = erratic motion at gamma/gamma_F = 1.047, the "
+     "converged model (the exact dt -> 0 limit of paper mode)\n"
+     "[bath]\ngamma_ratio = 1.047\n[physics]\nshadowing = paper\n[numerics]\npreset = exact\n"
+     "[ensemble]\nstarts = 300\nx0_step = 0.0033333333333333335\nT_max = 80\n"
+     "[outputs]\nstatistics = velocity, histogram, diffusion, regimes\nfigures = yes\n"},
     /* The paper quotes 1.005 for this regime; in paper mode the droplet is
      * trapped there (99 % of starts at one site for 80 T_F) and transient
      * confinement shows at 1.012-1.026 (droplab regimes --gamma ...). */

@@ -299,6 +299,7 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
     memset(&o, 0, sizeof o);
     o.cmd = "run";
     o.solver = sc->solver;
+    o.shadowing = dl_scene_shadow_name((dl_shadow_kind)sc->shadowing);
     o.out = out;
     o.json = json;
     o.threads = threads;
@@ -370,6 +371,8 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
                 printf("  gamma/gamma_F = %.4f  D = %.5f lambda_F^2/T_F [%.5f, %.5f]\n", gammas[i],
                        df[i].D[0], df[i].ci[0].lo, df[i].ci[0].hi);
     }
+    if (!rc && !json && (plan.samples || plan.displacements))
+        st_print_dt_note(&o, p);
     dl_regime regime = DL_REGIME_ERRATIC;
     double tau_w = 0.0;
     if (!rc && plan.residence) {

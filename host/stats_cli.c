@@ -1066,7 +1066,10 @@ void st_print_velocity(const dl_ens_result *r, const st_velocity *v, double leve
 
 void st_print_dt_note(const st_opts *o, const dl_params *p)
 {
-    if (o->solver && strcmp(o->solver, "paper") == 0)
+    if (o->shadowing && strcmp(o->shadowing, "paper") != 0)
+        printf("  (shadowing = %s with the %s solver: a variant of the paper's physics)\n",
+               o->shadowing, o->solver);
+    else if (o->solver && strcmp(o->solver, "paper") == 0)
         printf("  (paper mode, dt = %g T_F: these statistics depend on dt; the converged model "
                "is --solver certified, and droplab converge measures the difference)\n",
                p->dt_TF);
@@ -1078,8 +1081,10 @@ void st_print_dt_note(const st_opts *o, const dl_params *p)
 void st_json_numerics(const st_opts *o, const dl_params *p)
 {
     const int paper = o->solver && strcmp(o->solver, "paper") == 0;
-    json_str("numerics", paper ? "paper mode: fixed steps dt, the statistics depend on dt"
-                               : "converged model (the dt -> 0 limit of paper mode)");
+    const int variant = o->shadowing && strcmp(o->shadowing, "paper") != 0;
+    json_str("numerics", variant ? "a variant of the paper's shadowing"
+                         : paper ? "paper mode: fixed steps dt, the statistics depend on dt"
+                                 : "converged model (the dt -> 0 limit of paper mode)");
     if (paper)
         json_num("dt_TF", p->dt_TF);
 }
