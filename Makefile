@@ -45,6 +45,8 @@ HOST_SRC := $(wildcard host/*.c)
 FWCORE_SRC := $(wildcard firmware/core/*.c)
 FW_SRC := $(wildcard firmware/*.c)
 TEST_SRC := $(wildcard tests/test_*.c)
+EXAMPLE_SRC := $(wildcard examples/*.c)
+EXAMPLE_BIN := $(EXAMPLE_SRC:examples/%.c=$(BUILD)/examples/%)
 
 COMMON_OBJ := $(COMMON_SRC:%.c=$(BUILD)/%.o)
 HOST_OBJ := $(HOST_SRC:%.c=$(BUILD)/%.o)
@@ -59,10 +61,12 @@ FWLIB := $(if $(FWCORE_SRC),$(BUILD)/libshaker.a)
 DROPLAB := $(BUILD)/droplab
 SHAKER := $(if $(FW_SRC),$(BUILD)/shaker)
 
-.PHONY: all deps test demo bench sanitize clean FORCE stl
+.PHONY: all deps test demo bench sanitize clean FORCE stl check examples
 .DEFAULT_GOAL := all
 
-all: $(DROPLAB) $(SHAKER) $(TEST_BIN)
+all: $(DROPLAB) $(SHAKER) $(TEST_BIN) $(EXAMPLE_BIN)
+
+examples: $(EXAMPLE_BIN)
 
 # Installs only what is missing; quick (one dpkg-query) when all is there.
 # As root apt-get runs directly, otherwise through sudo.
@@ -108,9 +112,29 @@ $(BUILD)/tests/%: tests/%.c $(LIB) $(FWLIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -Itests -MMD -MP $< -o $@ $(FWLIB) $(LIB) $(LDLIBS_ALL) -lcmocka
 
+# The examples: programs against the public API alone (built by `all`, so CI builds them).
+$(BUILD)/examples/%: examples/%.c $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) $< -o $@ $(LIB) $(LDLIBS_ALL)
+
+# Structural checks (run by `make test`): every exported symbol carries its
+# library's prefix, every public header compiles alone under plain C11, and
+# the example runs.
+check: all
+	@bad=$$(nm -g --defined-only $(LIB) | awk 'NF == 3 && $$3 !~ /^dl_/ { print $$3 }'); \
+	 bad=$$bad$$(nm -g --defined-only $(BUILD)/libshaker.a | awk 'NF == 3 && $$3 !~ /^shk_/ { print " " $$3 }'); \
+	 if [ -n "$$bad" ]; then echo "make check: symbols without their library's prefix:$$bad" >&2; exit 1; fi
+	@for h in common/*.h firmware/core/*.h; do \
+	    echo "#include \"$$(basename $$h)\"" | $(CC) -std=c11 -Wall -Wextra -Wpedantic $(if $(filter true,$(CI)),-Werror) \
+	        -fsyntax-only -Icommon -Ifirmware/core -x c - || { echo "make check: $$h does not compile alone" >&2; exit 1; }; \
+	 done
+	@$(BUILD)/examples/trajectory 0.37 | grep -q '^first\|^[0-9]' || { echo "make check: the example printed no impact" >&2; exit 1; }
+	@echo "make check: symbol prefixes, headers alone, examples: ok"
+
 # Under CI the suite runs twice: the normal build, then ASan + UBSan.
 test: deps
 	@$(MAKE) --no-print-directory all
+	@$(MAKE) --no-print-directory check
 	@BUILD=$(BUILD) tests/run.sh
 ifeq ($(CI),true)
 	@$(MAKE) --no-print-directory sanitize

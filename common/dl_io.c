@@ -21,16 +21,16 @@ static void make_c_locale(void)
     c_locale = newlocale(LC_ALL_MASK, "C", (locale_t)0);
 }
 
-locale_t dl_c_locale_push(void)
+dl_locale dl_c_locale_push(void)
 {
     pthread_once(&c_locale_once, make_c_locale);
-    return c_locale ? uselocale(c_locale) : (locale_t)0;
+    return c_locale ? (dl_locale)uselocale(c_locale) : NULL;
 }
 
-void dl_c_locale_pop(locale_t previous)
+void dl_c_locale_pop(dl_locale previous)
 {
     if (previous)
-        uselocale(previous);
+        uselocale((locale_t)previous);
 }
 
 /* ---- temporary files removed on SIGINT/SIGTERM ------------------------ */
@@ -149,7 +149,7 @@ void dl_out_abort(dl_out *o)
 const char *dl_format_double(char *buf, size_t size, double v)
 {
     /* The shortest of %.15g..%.17g that reads back to the same double. */
-    locale_t old = dl_c_locale_push();
+    dl_locale old = dl_c_locale_push();
     for (int prec = 15; prec <= 17; prec++) {
         snprintf(buf, size, "%.*g", prec, v);
         if (strtod(buf, NULL) == v)
@@ -161,7 +161,7 @@ const char *dl_format_double(char *buf, size_t size, double v)
 
 void dl_write_header(FILE *fp, const char *what, const dl_params *p)
 {
-    locale_t old = dl_c_locale_push();
+    dl_locale old = dl_c_locale_push();
     fprintf(fp, "# droplab %s (%s): %s\n", DROPLAB_VERSION, DROPLAB_GIT, what);
     size_t n;
     const dl_field *f = dl_fields(&n);
@@ -192,7 +192,7 @@ void dl_write_impact_row(FILE *fp, const dl_params *p, const dl_event *ev)
     const dl_launch *s = &ev->state;
     double T = dl_time_to_double(s->T);
     unsigned k = (unsigned)ev->kind;
-    locale_t old = dl_c_locale_push();
+    dl_locale old = dl_c_locale_push();
     fprintf(fp, "%s,%.10f,%.12f,%.10f,%.12f,%.10f,%.9f,%.9f,%.9f,%.9f,%.10g,%.10g,%.10g,%d\n",
             k < sizeof kinds / sizeof kinds[0] ? kinds[k] : "?", T, s->x, s->y, s->vx, s->vy,
             dl_T_to_s(p, T), dl_x_to_mm(p, s->x), dl_vx_to_mm_s(p, s->vx), dl_vy_to_mm_s(p, s->vy),

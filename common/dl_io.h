@@ -34,8 +34,11 @@ void dl_out_cleanup_on_signals(void);
 
 /* Switches the calling thread to the C locale (for '.' decimal points
  * whatever setlocale() did); returns what to restore with dl_c_locale_pop. */
-locale_t dl_c_locale_push(void);
-void dl_c_locale_pop(locale_t previous);
+/* The previous thread locale (a POSIX locale_t), opaque here so that the
+ * header compiles under plain C11. */
+typedef void *dl_locale;
+dl_locale dl_c_locale_push(void);
+void dl_c_locale_pop(dl_locale previous);
 
 /* The shortest decimal text (C locale) that reads back as exactly v. */
 const char *dl_format_double(char *buf, size_t size, double v);

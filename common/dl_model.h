@@ -86,7 +86,7 @@ void dl_surface_sc(const dl_model *m, double tau, double x, dl_surf *out, double
 /* The same with sin and cos of 2 pi x given (a point visited repeatedly). */
 void dl_surface_at_x(const dl_model *m, double tau, double sx, double cx, dl_surf *out);
 /* 2 pi, for the phases in turns (model, certified solver) */
-#define DL_TWO_PI (2.0 * M_PI)
+#define DL_TWO_PI 6.28318530717958647692528676655900577 /* 2 pi: the double 2 (double) pi */
 
 /* The integer nearest to x (ties to even), |x| < 2^51: adding 1.5 2^52
  * leaves no fraction bits, and the sum's low bits hold that integer (in

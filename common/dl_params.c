@@ -167,7 +167,7 @@ dl_status dl_parse_double(const char *text, double *out)
      * set, so that a decimal comma is rejected, never misread. */
     char *end = NULL;
     errno = 0;
-    locale_t old = dl_c_locale_push();
+    dl_locale old = dl_c_locale_push();
     double v = strtod(text, &end);
     dl_c_locale_pop(old);
     while (end && (*end == ' ' || *end == '\t' || *end == '\r' || *end == '\n'))

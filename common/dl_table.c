@@ -146,7 +146,7 @@ int dl_table_parse_number(const char *text, int decimal_comma, double *v)
         return 1;
     char *end;
     errno = 0;
-    locale_t old = dl_c_locale_push();
+    dl_locale old = dl_c_locale_push();
     double x = strtod(buf, &end);
     dl_c_locale_pop(old);
     if (end == buf || errno == ERANGE)

@@ -358,7 +358,7 @@ int cv_main(const cv_opts *o)
             cli_error(o->label, "%s/converge.json: cannot write", o->out);
             rc = 1;
         } else {
-            locale_t lc = dl_c_locale_push();
+            dl_locale lc = dl_c_locale_push();
             write_json(o, &cc, &m, rows, fp);
             dl_c_locale_pop(lc);
             if (ferror(fp) | (fclose(fp) != 0)) {

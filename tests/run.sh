@@ -11,7 +11,7 @@ cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build}
 export BUILD DROPLAB="$BUILD/droplab" SHAKER="$BUILD/shaker"
 export LC_ALL=C.UTF-8 DROPLAB_NO_PROGRESS=1 JACK_NO_START_SERVER=1
-passed=0 failed=0 failures=()
+passed=0 failed=0 skipped=0 failures=()
 log=$(mktemp -d)
 trap 'rm -rf "$log"' EXIT
 for t in "$BUILD"/tests/test_* tests/test_*.sh; do
@@ -28,12 +28,18 @@ for t in "$BUILD"/tests/test_* tests/test_*.sh; do
         failed=$((failed + 1)) status=FAIL failures+=("$name")
     fi
     secs=$(awk -v a="$start" -v b="$EPOCHREALTIME" 'BEGIN { printf "%.1f", b - a }')
-    printf '%-4s %-36s %6ss\n' "$status" "$name" "$secs"
+    # cases a passing program skipped (cmocka's skip(), a script's "skip:"
+    # line) are reported and counted, never taken for passes
+    nskip=$(grep -e '^\[  SKIPPED \] test_' -e '^skip:' "$log/$name.out" | sort -u | wc -l)
+    skipped=$((skipped + nskip))
+    note=""
+    [ "$nskip" -gt 0 ] && note=" ($nskip skipped: $(grep -h -e '^\[  SKIPPED \] test_' -e '^skip:' "$log/$name.out" | sort -u | sed 's/^\[  SKIPPED \] //; s/^skip: //' | tr '\n' ';' | cut -c1-120))"
+    printf '%-4s %-36s %6ss%s\n' "$status" "$name" "$secs" "$note"
     if [ "$status" = FAIL ] || [ "${VERBOSE:-0}" = 1 ]; then
         sed 's/^/     | /' "$log/$name.out" | tail -n 60
     fi
 done
 echo
 [ ${#failures[@]} -gt 0 ] && echo "failed: ${failures[*]}"
-echo "$passed passed, $failed failed"
+echo "$passed passed, $failed failed, $skipped skipped"
 [ "$failed" -eq 0 ] && [ "$passed" -gt 0 ]

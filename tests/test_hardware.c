@@ -1151,8 +1151,10 @@ static void test_committed_params_up_to_date(void **state)
     write_params(gen, &p);
     same_assignments(gen, "hardware/params.scad");
     const char *dl = droplab_bin();
-    if (!dl)
-        return;
+    if (!dl) { /* reported as skipped, never a silent pass */
+        printf("DROPLAB not set: the command-line half of this check is skipped\n");
+        skip();
+    }
     char out[512], log[512];
     path_in(out, sizeof out, "cli-defaults.scad");
     path_in(log, sizeof log, "cli.log");
