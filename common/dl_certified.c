@@ -1242,9 +1242,7 @@ double dl_certified_depth(const dl_model *m, const dl_launch *L)
     return path_depth(m, &P, m->max_flight);
 }
 
-/* Deeper than this the declared threshold says nothing useful (the
- * droplet's own size is ~R* ~ 1 Y): the launch is refused. */
-#define DEPTH_REFUSE 1e-3
+#define DEPTH_REFUSE DL_CERTIFIED_DEPTH_REFUSE
 
 static dl_verdict flight_contact(const cpath *P, double t_from, double t_end, double depth,
                                  double tol, double *t_hit, double hit_o[2], double hit_sc[4],

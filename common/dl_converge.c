@@ -2,10 +2,11 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_converge.h"
 
+#include "dl_io.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 void dl_conv_config_default(dl_conv_config *c)
 {
@@ -16,13 +17,6 @@ void dl_conv_config_default(dl_conv_config *c)
     c->boot = 1000;
     c->level = 0.95;
     c->seed = 1;
-}
-
-static double now_s(clockid_t id)
-{
-    struct timespec ts;
-    clock_gettime(id, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 /* The two ensembles of one setting: velocities (paper's histogram starts)
@@ -48,7 +42,7 @@ static dl_status run_setting(const dl_model *m0, const dl_conv_setting *s,
     e.T_max = c->T_max;
     e.threads = c->threads;
     dl_ens_config_sampling(&e, s->solver, &m);
-    const double w0 = now_s(CLOCK_MONOTONIC), c0 = now_s(CLOCK_PROCESS_CPUTIME_ID);
+    const double w0 = dl_clock_s(0), c0 = dl_clock_s(1);
     e.velocities = 1;
     e.disp_dT = 0.0;
     dl_status st = dl_ensemble_run(&e, &m, 1, xv, c->vel_starts, rv, err);
@@ -58,8 +52,8 @@ static dl_status run_setting(const dl_model *m0, const dl_conv_setting *s,
         e.residence = 1;
         st = dl_ensemble_run(&e, &m, 1, xd, c->diff_starts, rd, err);
     }
-    row->wall_s = now_s(CLOCK_MONOTONIC) - w0;
-    row->cpu_s = now_s(CLOCK_PROCESS_CPUTIME_ID) - c0;
+    row->wall_s = dl_clock_s(0) - w0;
+    row->cpu_s = dl_clock_s(1) - c0;
     if (st != DL_OK)
         return st;
     row->set = *s;
@@ -82,11 +76,12 @@ dl_status dl_converge_run(const dl_model *m, const dl_conv_setting *set, size_t 
 {
     if (n == 0 || ref >= n)
         return dl_fail(err, DL_EINVAL, "converge: %zu settings, reference %zu", n, ref);
-    if (m->shadowing != DL_SHADOW_PAPER)
+    if (!dl_model_paper_physics(m))
         return dl_fail(err, DL_EINVAL,
-                       "converge: the study compares paper mode with its dt -> 0 limit, so the "
-                       "model's physics must be the paper's shadowing (it is '%s')",
-                       dl_shadow_name(m->shadowing));
+                       "converge: the study compares paper mode with its dt -> 0 limit, derived "
+                       "for the paper's physics (its law and shadowing, no drag, the vertical "
+                       "offset); this model has shadowing = %s and the %s law",
+                       dl_shadow_name(m->shadowing), m->law ? m->law->name : "paper");
     for (size_t i = 0; i < n; i++)
         if (!(set[i].value > 0.0) || !set[i].solver)
             return dl_fail(err, DL_EINVAL, "converge: setting %zu has no solver or step", i);

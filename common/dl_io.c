@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 /* ---- the C locale, whatever the program's ---------------------------- */
@@ -198,4 +199,11 @@ void dl_write_impact_row(FILE *fp, const dl_params *p, const dl_event *ev)
             dl_T_to_s(p, T), dl_x_to_mm(p, s->x), dl_vx_to_mm_s(p, s->vx), dl_vy_to_mm_s(p, s->vy),
             ev->We, ev->C_N, ev->C_T, ev->shadow_start);
     dl_c_locale_pop(old);
+}
+
+double dl_clock_s(int cpu)
+{
+    struct timespec ts;
+    clock_gettime(cpu ? CLOCK_PROCESS_CPUTIME_ID : CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }

@@ -40,6 +40,10 @@ typedef void *dl_locale;
 dl_locale dl_c_locale_push(void);
 void dl_c_locale_pop(dl_locale previous);
 
+/* Seconds on the monotonic clock (cpu = 0) or of the process's CPU time,
+ * all threads (cpu = 1): costs of runs, never a test's verdict. */
+double dl_clock_s(int cpu);
+
 /* The shortest decimal text (C locale) that reads back as exactly v. */
 const char *dl_format_double(char *buf, size_t size, double v);
 

@@ -85,6 +85,12 @@ const dl_law dl_law_classic = {"classic", impact_classic};
 
 static const dl_law *const laws[] = {&dl_law_paper, &dl_law_classic};
 
+int dl_model_paper_physics(const dl_model *m)
+{
+    return (!m->law || m->law == &dl_law_paper) && m->shadowing == DL_SHADOW_PAPER &&
+           m->drag == 0.0 && !m->normal_offset;
+}
+
 const dl_law *dl_law_find(const char *name)
 {
     return dl_named_find((const void *const *)laws, sizeof laws / sizeof laws[0], name);

@@ -168,9 +168,7 @@ static double gap_rate(const dl_model *m, const dl_launch *L, double t)
  * w = 0 goes by the curvature. */
 static dl_phase after_impact(const dl_model *m, const dl_launch *L, int shadow)
 {
-    dl_surf sf;
-    dl_surface(m, L->T.frac, L->x, &sf);
-    const double w = L->vy - (sf.psi_T + sf.psi_x * L->vx);
+    const double w = gap_rate(m, L, 0.0);
     const int into = w < 0.0 || (w == 0.0 && dl_limit_path_curvature(m, L->T, L->x, L->vx) > 0.0);
     if (!into)
         return DL_PHASE_FLIGHT;
@@ -179,18 +177,12 @@ static dl_phase after_impact(const dl_model *m, const dl_launch *L, int shadow)
 
 static dl_status impact(dl_sim *s, double t_star, int first, dl_event *ev, dl_err *err)
 {
-    dl_impact imp;
-    dl_status st = dl_model_impact(s->m, &s->cur, t_star, first, &imp, err);
+    dl_status st = dl_sim_impact(s, t_star, first, ev, err);
     if (st != DL_OK)
         return st;
-    dl_event_from_impact(ev, &imp, t_star, first);
-    ev->shadow_start = imp.shadow;
-    s->cur = imp.out;
-    s->impacts++;
     /* the first impact never shadows, but its rebound too may go into the
      * surface along its own path: then an impact at once */
-    s->phase = after_impact(s->m, &s->cur, first ? 0 : imp.shadow);
-    s->t_from = 0.0;
+    s->phase = after_impact(s->m, &s->cur, ev->shadow_start);
     return DL_OK;
 }
 
@@ -254,12 +246,11 @@ static dl_status limit_step(dl_sim *s, dl_event *ev, dl_err *err)
     /* A flight: the first contact, exactly (the dt -> 0 limit of the fixed
      * steps and their bisection finds the first crossing). */
     const int first = s->phase == DL_PHASE_FIRST;
-    /* the declared depth is max(tolerance floor, the gap's rounding): only a
-     * rounding above 1e-3 Y (the droplet's size is ~1 Y) refuses the launch,
-     * as the certified solver's own loop does */
+    /* the declared depth is max(the solver's floor, the gap's rounding):
+     * only a rounding above DL_CERTIFIED_DEPTH_REFUSE refuses the launch, as
+     * the certified solver's own loop does */
     const double depth = dl_certified_depth(m, &s->cur);
-    const double floor_d = m->solver_tol > 1e-12 ? m->solver_tol : 1e-12;
-    if (!(depth <= 1e-3 || depth <= floor_d))
+    if (!(depth <= DL_CERTIFIED_DEPTH_REFUSE || depth <= s->solver->depth_threshold(m)))
         return limit_failed(s, "the launch is too fast for a certified search", err);
     double t_from = s->t_from;
     for (int tries = 0;; tries++) {
@@ -289,10 +280,11 @@ static dl_status limit_step(dl_sim *s, dl_event *ev, dl_err *err)
     }
 }
 
-/* Events of zero duration in a row allowed: an impact into the surface, its
- * ride's start and an instant lift-off, a grazing impact, and so on; each
- * graze scales |v_x| by at most C_T <= 0.8, so a cascade ends within a few
- * tens of events. */
+/* Events of (next to) zero duration in a row allowed: an impact into the
+ * surface, its ride's start and an instant lift-off, a grazing impact, and
+ * so on; each graze scales |v_x| by at most C_T <= 0.8, so a cascade ends
+ * within a few tens of events.  Flights below 1e-12 T_F count too: a
+ * collapse of hops in time would otherwise run on for ever. */
 #define MAX_ZERO_RUN 200
 
 dl_status dl_limit_next(dl_sim *s, dl_event *ev, dl_err *err)
@@ -303,12 +295,13 @@ dl_status dl_limit_next(dl_sim *s, dl_event *ev, dl_err *err)
         *s = keep;
         return st;
     }
-    if (ev->t_flight > 0.0) {
+    if (ev->t_flight > 1e-12) {
         s->zero_run = 0;
     } else if (++s->zero_run > MAX_ZERO_RUN) {
         *s = keep;
         return dl_fail(err, DL_ENUMERIC,
-                       "converged paper model: no progress: %d events of zero duration in a row at "
+                       "converged paper model: no progress: %d events shorter than 1e-12 T_F in a "
+                       "row at "
                        "T = %.17g, x = %.17g",
                        MAX_ZERO_RUN, dl_time_to_double(s->cur.T), s->cur.x);
     }

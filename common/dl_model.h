@@ -70,6 +70,9 @@ dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err);
 /* The contact physics by name (paper, moving, stick): 0 and *out set, or -1. */
 int dl_shadow_parse(const char *name, dl_shadow_kind *out);
 const char *dl_shadow_name(dl_shadow_kind k);
+/* 1 when m is the paper's physics (its law, its shadowing, no drag, the
+ * vertical radius offset): what the converged model is derived for. */
+int dl_model_paper_physics(const dl_model *m);
 
 /* Bath surface and its partial derivatives at time T = whole + tau (only tau
  * matters; |tau| up to a few periods keeps full precision) and position x. */

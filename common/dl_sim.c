@@ -115,7 +115,7 @@ void dl_event_from_impact(dl_event *ev, const dl_impact *imp, double t_flight, i
     ev->C_T = imp->C_T;
 }
 
-static dl_status do_impact(dl_sim *s, double t_star, int first, dl_event *ev, dl_err *err)
+dl_status dl_sim_impact(dl_sim *s, double t_star, int first, dl_event *ev, dl_err *err)
 {
     dl_impact imp;
     dl_status st = dl_model_impact(s->m, &s->cur, t_star, first, &imp, err);
@@ -235,6 +235,6 @@ dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
                            "%s solver: a contact at t = %g after the launch at T = %.17g: no "
                            "progress (tolerance below the gap's rounding?)",
                            s->solver->name, t_hit, dl_time_to_double(s->cur.T));
-        return do_impact(s, t_hit, s->phase == DL_PHASE_FIRST, ev, err);
+        return dl_sim_impact(s, t_hit, s->phase == DL_PHASE_FIRST, ev, err);
     }
 }

@@ -96,6 +96,11 @@ extern const dl_solver dl_solver_certified;
 /* The sticking physics (shadowing = stick) on the certified search. */
 dl_status dl_stick_next(struct dl_sim *s, struct dl_event *ev, dl_err *err);
 
+/* Deeper than this, Y, the declared threshold says nothing useful (the
+ * droplet's own size is R* ~ 7 Y): a launch whose gap rounds worse is
+ * refused by every loop on the certified search. */
+#define DL_CERTIFIED_DEPTH_REFUSE 1e-3
+
 /* The certified search with explicit settings: the first t in (t_from,
  * t_from + window] where the gap of L is <= 0, no dip deeper than `depth` (Y,
  * raised to the gap's rounding of dl_certified_depth when that is larger)
@@ -180,6 +185,11 @@ typedef struct dl_sim {
 /* Fills an impact event (kind, launch state, flight time, We, C_N, C_T)
  * from the impact law's outcome; shadow_start is left to the caller. */
 void dl_event_from_impact(dl_event *ev, const dl_impact *imp, double t_flight, int first);
+
+/* For the event loops: the model's law at t_star after s->cur, the event
+ * filled, s->cur the new launch, the phase SHADOW when the law says so
+ * (FLIGHT otherwise), the search from the launch again. */
+dl_status dl_sim_impact(dl_sim *s, double t_star, int first, dl_event *ev, dl_err *err);
 
 /* The paper's start: rest at 1.1 (A* + 1) above x0, at time T0. */
 void dl_sim_start(dl_sim *s, const dl_model *m, const dl_solver *solver, double x0,

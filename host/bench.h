@@ -29,6 +29,9 @@ extern const bench_suite bench_ensemble;
 extern const bench_suite bench_converge;
 
 double bench_now_s(void);
+/* CPU time of the whole process (all threads), s: unlike wall time it does
+ * not count what other programs on a shared machine take. */
+double bench_cpu_s(void);
 
 struct dl_model;
 /* The model of the default parameters; 1 (after an error message) if it

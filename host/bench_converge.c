@@ -18,13 +18,6 @@
  * paper mode at dt = 1e-3 and at least 30 times less than at dt = 1e-5.
  * Timings are printed, never asserted. */
 
-static double cpu_now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 typedef struct hrow {
     const char *what;
     const dl_solver *solver;
@@ -51,10 +44,10 @@ static int histogram_run(hrow *h, size_t starts, double T_max)
     dl_ens_config_sampling(&c, h->solver, &m);
     dl_ens_result r;
     dl_err err;
-    const double w0 = bench_now_s(), c0 = cpu_now_s();
+    const double w0 = bench_now_s(), c0 = bench_cpu_s();
     dl_status st = dl_ensemble_run(&c, &m, 1, x0, starts, &r, &err);
     h->wall = bench_now_s() - w0;
-    h->cpu = cpu_now_s() - c0;
+    h->cpu = bench_cpu_s() - c0;
     if (st != DL_OK) {
         cli_error("bench", "%s", err.msg);
         return 1;

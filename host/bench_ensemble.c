@@ -37,13 +37,6 @@ static void progress_cb(void *user, size_t done, size_t total)
 
 /* CPU time of the whole process (all threads), s: unlike wall time it does
  * not count the time other programs on a shared machine take. */
-static double cpu_now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 /* One timed ensemble: diffusion statistics only, as `droplab sweep`. */
 static int measure(row *r, double g0, double dg, int show)
 {
@@ -75,10 +68,10 @@ static int measure(row *r, double g0, double dg, int show)
             c.progress = progress_cb;
             c.progress_user = &pg;
         }
-        double t0 = bench_now_s(), c0 = cpu_now_s();
+        double t0 = bench_now_s(), c0 = bench_cpu_s();
         dl_status st = dl_ensemble_run(&c, m, r->gammas, x0, r->starts, res, &err);
         r->wall = bench_now_s() - t0;
-        r->cpu = cpu_now_s() - c0;
+        r->cpu = bench_cpu_s() - c0;
         cli_progress_end(&pg);
         if (st != DL_OK) {
             cli_error("bench", "%s", err.msg);

@@ -6,6 +6,7 @@
 #include <time.h>
 
 #include "bench.h"
+#include "dl_io.h"
 #include "commands.h"
 #include "stats_cli.h"
 
@@ -21,12 +22,9 @@ static const bench_suite *const suites[] = {
     NULL,
 };
 
-double bench_now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
+double bench_now_s(void) { return dl_clock_s(0); }
+
+double bench_cpu_s(void) { return dl_clock_s(1); }
 
 int bench_default_model(dl_model *m)
 {

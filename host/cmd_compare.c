@@ -95,6 +95,23 @@ static void print_json_model(const dl_compare_result *r)
     }
 }
 
+/* The d(lag) rows of r, with the observed value when `observed`. */
+static void print_json_d(const dl_compare_result *r, int observed)
+{
+    printf("\"d\": [");
+    for (size_t k = 0; k < r->obs.K; k++) {
+        printf("%s{", k ? ", " : "");
+        json_num(stdout, "lag_s", r->obs.lag_s[k], 1);
+        if (observed)
+            json_num(stdout, "observed", r->obs.d[k], 1);
+        json_num(stdout, "model_median", r->d_sim_median[k], 1);
+        json_num(stdout, "model_lo95", r->d_sim_lo[k], 1);
+        json_num(stdout, "model_hi95", r->d_sim_hi[k], 0);
+        printf("}");
+    }
+    printf("]");
+}
+
 /* r: against paper mode (as published); rc: against the converged model,
  * or NULL. */
 static void print_json(const dl_compare_result *r, const dl_compare_result *rc, double dt)
@@ -110,28 +127,11 @@ static void print_json(const dl_compare_result *r, const dl_compare_result *rc, 
     if (rc) {
         printf("\"converged\": {\"model\": \"the converged model (dt -> 0)\", ");
         print_json_model(rc);
-        printf("\"d\": [");
-        for (size_t k = 0; k < rc->obs.K; k++) {
-            printf("%s{", k ? ", " : "");
-            json_num(stdout, "lag_s", rc->obs.lag_s[k], 1);
-            json_num(stdout, "model_median", rc->d_sim_median[k], 1);
-            json_num(stdout, "model_lo95", rc->d_sim_lo[k], 1);
-            json_num(stdout, "model_hi95", rc->d_sim_hi[k], 0);
-            printf("}");
-        }
-        printf("]}, ");
+        print_json_d(rc, 0);
+        printf("}, ");
     }
-    printf("\"d\": [");
-    for (size_t k = 0; k < r->obs.K; k++) {
-        printf("%s{", k ? ", " : "");
-        json_num(stdout, "lag_s", r->obs.lag_s[k], 1);
-        json_num(stdout, "observed", r->obs.d[k], 1);
-        json_num(stdout, "model_median", r->d_sim_median[k], 1);
-        json_num(stdout, "model_lo95", r->d_sim_lo[k], 1);
-        json_num(stdout, "model_hi95", r->d_sim_hi[k], 0);
-        printf("}");
-    }
-    printf("]}\n");
+    print_json_d(r, 1);
+    printf("}\n");
 }
 
 static void print_table(const dl_compare_result *r)

@@ -1,16 +1,12 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include <getopt.h>
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "commands.h"
 #include "converge_cli.h"
-#include "dl_scene.h"
-#include "plot.h"
-#include "stats_cli.h"
 
 static const char usage[] =
     "usage: droplab converge [--gamma R | --scene NAME|FILE] [--lab FILE] [--starts N]\n"
@@ -50,12 +46,15 @@ static int parse_list(const char *opt, const char *text, double lo, double hi, d
     }
     snprintf(buf, sizeof buf, "%s", text);
     *n = 0;
-    char *save = NULL;
-    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+    for (char *tok = buf, *end; tok; tok = end) {
+        end = strchr(tok, ',');
+        if (end)
+            *end++ = '\0';
         if (*n == cap) {
             cli_error("converge", "%s: at most %zu values", opt, cap);
             return 1;
         }
+        /* cli_double refuses an empty item with the option named */
         if (cli_double("converge", opt, tok, lo, hi, &out[*n]))
             return 1;
         (*n)++;

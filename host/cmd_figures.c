@@ -92,8 +92,7 @@ int st_figures(st_opts *o, int demo)
      * certified solver on the same physics, the dt -> 0 limit) beside it,
      * on the same starts; cheap (a tenth of paper mode's cost). */
     const int side = !rc && c.solver && (c.solver->caps & DL_SOLVER_STEPPED) &&
-                     m[0].shadowing == DL_SHADOW_PAPER && m[0].law == &dl_law_paper &&
-                     m[0].drag == 0.0 && !m[0].normal_offset;
+                     dl_model_paper_physics(&m[0]);
     dl_ens_result ch, cd, *cs = side ? calloc(ns, sizeof *cs) : NULL;
     st_diff *cdfs = side ? calloc(ns, sizeof *cdfs) : NULL;
     st_velocity cv;

@@ -23,6 +23,12 @@ void cv_opts_default(cv_opts *o)
 
 static const char *const stat_label[DL_STAT_COUNT] = {"velocity sd", "kurtosis", "D"};
 
+/* The paper's own setting (dt = 1e-3), marked in tables and figures. */
+static int published(const dl_conv_setting *s)
+{
+    return s->solver == &dl_solver_paper && s->value == 1e-3;
+}
+
 static void setting_name(const dl_conv_setting *s, char *buf, size_t size)
 {
     if (s->solver->caps & DL_SOLVER_STEPPED)
@@ -95,7 +101,7 @@ static void print_text(const cv_opts *o, const dl_conv_config *cc, const dl_mode
         const dl_conv_row *r = &rows[i];
         char name[64], sd[64], ksd[64], kk[64], dd[64], kd[64];
         setting_name(&r->set, name, sizeof name);
-        if (r->set.solver == &dl_solver_paper && r->set.value == 1e-3)
+        if (published(&r->set))
             strncat(name, " (paper)", sizeof name - strlen(name) - 1);
         snprintf(sd, sizeof sd, "%.3f [%.3f, %.3f]", r->stat[DL_STAT_VEL_SD].estimate,
                  r->stat[DL_STAT_VEL_SD].lo, r->stat[DL_STAT_VEL_SD].hi);
@@ -114,13 +120,13 @@ static void print_text(const cv_opts *o, const dl_conv_config *cc, const dl_mode
                kd);
     }
     const long best = dl_converge_fastest(rows, o->n, o->ref);
-    long paper_best = -1, published = -1;
+    long paper_best = -1, pub = -1;
     for (size_t i = 0; i < o->n; i++) {
         if ((rows[i].set.solver->caps & DL_SOLVER_STEPPED) && rows[i].within_1pc &&
             (paper_best < 0 || rows[i].cpu_s < rows[paper_best].cpu_s))
             paper_best = (long)i;
-        if (rows[i].set.solver == &dl_solver_paper && rows[i].set.value == 1e-3)
-            published = (long)i;
+        if (published(&rows[i].set))
+            pub = (long)i;
     }
     /* what the ensemble resolves: the mean half-width of the error intervals */
     double hw[DL_STAT_COUNT] = {0};
@@ -133,9 +139,8 @@ static void print_text(const cv_opts *o, const dl_conv_config *cc, const dl_mode
         setting_name(&rows[best].set, name, sizeof name);
         printf("fastest within 1 %% of the converged velocity sd and D: %s, %.3f s CPU", name,
                rows[best].cpu_s);
-        if (published >= 0)
-            printf(" (%.1fx cheaper than paper mode at dt = 1e-3)",
-                   rows[published].cpu_s / rows[best].cpu_s);
+        if (pub >= 0)
+            printf(" (%.1fx cheaper than paper mode at dt = 1e-3)", rows[pub].cpu_s / rows[best].cpu_s);
         printf("\n");
     } else {
         printf("no setting cheaper than the reference is within 1 %% of the converged velocity "
@@ -181,21 +186,16 @@ static void write_json(const cv_opts *o, const dl_conv_config *cc, const dl_mode
         json_int("impacts", r->impacts);
         json_int("snaps", r->snaps);
         json_int("within_1_percent", r->within_1pc);
-        for (int k = 0; k < DL_STAT_COUNT; k++) {
-            char key[96];
-            snprintf(key, sizeof key, "%s", dl_ens_stat_name((dl_ens_stat_kind)k));
-            json_num(key, r->stat[k].estimate);
-            snprintf(key, sizeof key, "%s_lo", dl_ens_stat_name((dl_ens_stat_kind)k));
-            json_num(key, r->stat[k].lo);
-            snprintf(key, sizeof key, "%s_hi", dl_ens_stat_name((dl_ens_stat_kind)k));
-            json_num(key, r->stat[k].hi);
-            snprintf(key, sizeof key, "%s_rel_error", dl_ens_stat_name((dl_ens_stat_kind)k));
-            json_num(key, r->err[k].estimate);
-            snprintf(key, sizeof key, "%s_rel_error_lo", dl_ens_stat_name((dl_ens_stat_kind)k));
-            json_num(key, r->err[k].lo);
-            snprintf(key, sizeof key, "%s_rel_error_hi", dl_ens_stat_name((dl_ens_stat_kind)k));
-            json_num(key, r->err[k].hi);
-        }
+        static const char *const suffix[6] = {"",           "_lo",           "_hi",
+                                              "_rel_error", "_rel_error_lo", "_rel_error_hi"};
+        for (int k = 0; k < DL_STAT_COUNT; k++)
+            for (int q = 0; q < 6; q++) {
+                const dl_interval *v = q < 3 ? &r->stat[k] : &r->err[k];
+                char key[96];
+                snprintf(key, sizeof key, "%s%s", dl_ens_stat_name((dl_ens_stat_kind)k),
+                         suffix[q]);
+                json_num(key, q % 3 == 0 ? v->estimate : q % 3 == 1 ? v->lo : v->hi);
+            }
         json_num("fraction_trapped", r->regime_frac[DL_REGIME_TRAPPED]);
         json_num("fraction_confined", r->regime_frac[DL_REGIME_CONFINED]);
         json_num("fraction_erratic", r->regime_frac[DL_REGIME_ERRATIC]);
@@ -261,7 +261,7 @@ static int write_figure(const st_opts *so, outdir *d, const cv_opts *o, const dl
         const double e = fabs(rows[i].err[k].estimate) * 100.0;
         x[s][n[s]] = log10(rows[i].cpu_s > 1e-6 ? rows[i].cpu_s : 1e-6);
         y[s][n[s]] = log10(e > 1e-3 ? e : 1e-3);
-        if (s == 0 && rows[i].set.value == 1e-3) {
+        if (published(&rows[i].set)) {
             px[0] = x[s][n[s]];
             py[0] = y[s][n[s]];
             np = 1;
@@ -300,14 +300,14 @@ static int write_figure(const st_opts *so, outdir *d, const cv_opts *o, const dl
     plot_series s0p = {PLOT_POINTS, NULL, x[0], y[0], NULL, n[0], {0.0, 0.3, 0.7}, 0, 0, 0};
     plot_series s1 = {PLOT_POINTS, "converged model (certified), each tolerance", x[1], y[1],
                       NULL, n[1], {0.8, 0.3, 0.1}, 0, 5.0, 0};
-    plot_series s1p = {PLOT_HLINE, "ensemble resolution (mean interval half-width)", res, res,
-                       NULL, 1, {0.6, 0.6, 0.9}, 0, 0, 0};
+    plot_series sres = {PLOT_HLINE, "ensemble resolution (mean interval half-width)", res, res,
+                        NULL, 1, {0.6, 0.6, 0.9}, 0, 0, 0};
     plot_series sp = {PLOT_POINTS, "as published (dt = 1e-3)", px, py, NULL, np,
                       {0.1, 0.6, 0.2}, 0, 7.0, 0};
     plot_series s1pc = {PLOT_HLINE, "1 %", one, one, NULL, 1, {0.5, 0.5, 0.5}, 0, 0, 0};
     int rc = 0;
     if (plot_add(&pl, &s0, &err) != DL_OK || plot_add(&pl, &s0p, &err) != DL_OK ||
-        (n[1] && (plot_add(&pl, &s1, &err) != DL_OK || plot_add(&pl, &s1p, &err) != DL_OK)) ||
+        (n[1] && plot_add(&pl, &s1, &err) != DL_OK) || plot_add(&pl, &sres, &err) != DL_OK ||
         (np && plot_add(&pl, &sp, &err) != DL_OK) || plot_add(&pl, &s1pc, &err) != DL_OK) {
         cli_error(o->label, "%s", err.msg);
         rc = 1;

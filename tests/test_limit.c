@@ -285,6 +285,41 @@ static void test_physics_is_honoured_or_refused(void **state)
     assert_true(quarter[1] == 0);
 }
 
+/* Sampling follows the same cut: the grid is the stepped solver's
+ * numerics, dropping exact zeros the paper's statistic (so the converged
+ * model drops them too, sticking keeps them); and the convergence study
+ * refuses any other physics than the paper's. */
+static void test_sampling_and_study_follow_the_physics(void **state)
+{
+    (void)state;
+    dl_model m = paper_model(1.047, 1e-3);
+    dl_ens_config c;
+    dl_ens_config_default(&c, &m.params);
+    dl_ens_config_sampling(&c, &dl_solver_paper, &m);
+    assert_true(c.paper_sampling == 1 && c.drop_zeros == 1);
+    dl_ens_config_sampling(&c, &dl_solver_certified, &m);
+    assert_true(c.paper_sampling == 0 && c.drop_zeros == 1);
+    m.shadowing = DL_SHADOW_STICK;
+    dl_ens_config_sampling(&c, &dl_solver_certified, &m);
+    assert_true(c.paper_sampling == 0 && c.drop_zeros == 0);
+    assert_false(dl_model_paper_physics(&m));
+    const dl_conv_setting set[] = {{&dl_solver_paper, 1e-3}, {&dl_solver_certified, 1e-10}};
+    dl_conv_config cc;
+    dl_conv_config_default(&cc);
+    cc.vel_starts = cc.diff_starts = 4;
+    cc.T_max = 2.0;
+    dl_conv_row rows[2];
+    dl_err err;
+    assert_int_equal(dl_converge_run(&m, set, 2, 1, &cc, rows, &err), DL_EINVAL);
+    assert_contains(err.msg, "shadowing = stick");
+    m.shadowing = DL_SHADOW_PAPER;
+    m.law = &dl_law_classic;
+    assert_int_equal(dl_converge_run(&m, set, 2, 1, &cc, rows, &err), DL_EINVAL);
+    assert_contains(err.msg, "classic");
+    m.law = &dl_law_paper;
+    assert_true(dl_model_paper_physics(&m));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -294,6 +329,7 @@ int main(void)
         cmocka_unit_test(test_trajectories_first_order),
         cmocka_unit_test(test_statistics_converge),
         cmocka_unit_test(test_physics_is_honoured_or_refused),
+        cmocka_unit_test(test_sampling_and_study_follow_the_physics),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
