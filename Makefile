@@ -27,8 +27,12 @@ endif
 # the same on every x86-64 and with every optimisation level (determinism
 # tests hash trajectories).  Never the fast-math option: it breaks NaN checks and clamps.
 OPT ?= -O2 -g
+# The library's layers, in order: each may use only those before it
+# (docs/architecture.md; `make check` enforces it on the includes).
+LAYERS := base params model sim stats formats lab scene
+LAYER_INC := $(LAYERS:%=-Icommon/%)
 CFLAGS_ALL = -std=c11 -D_DEFAULT_SOURCE $(OPT) -ffp-contract=off -fno-math-errno $(WARN) \
-             -fopenmp -Icommon -Ifirmware/core -DDROPLAB_VERSION='"$(VERSION)"' \
+             -fopenmp $(LAYER_INC) -Ifirmware/core -DDROPLAB_VERSION='"$(VERSION)"' \
              -DDROPLAB_GIT='"$(GIT_REV)"' $(SAN) \
              $(shell pkg-config --cflags $(PKGS) 2>/dev/null) $(CFLAGS)
 LDLIBS_ALL = $(SAN) -fopenmp $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lcsv -lm $(LDLIBS)
@@ -38,12 +42,13 @@ LDLIBS_ALL = $(SAN) -fopenmp $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lcs
 # semantics are kept (no reassociation without fast-math): the events are
 # bit-identical to -O2.  Empty for the sanitizer build.
 HOT_OPT ?= -O3
-$(BUILD)/common/dl_certified.o: CFLAGS_ALL += $(HOT_OPT)
+$(BUILD)/common/sim/dl_certified.o: CFLAGS_ALL += $(HOT_OPT)
 
-COMMON_SRC := $(wildcard common/*.c)
+COMMON_SRC := $(foreach l,$(LAYERS),$(wildcard common/$(l)/*.c))
 HOST_SRC := $(wildcard host/*.c)
 FWCORE_SRC := $(wildcard firmware/core/*.c)
 FW_SRC := $(wildcard firmware/*.c)
+FWBENCH_SRC := $(wildcard firmware/bench/*.c)
 TEST_SRC := $(wildcard tests/test_*.c)
 EXAMPLE_SRC := $(wildcard examples/*.c)
 EXAMPLE_BIN := $(EXAMPLE_SRC:examples/%.c=$(BUILD)/examples/%)
@@ -54,17 +59,26 @@ FWCORE_OBJ := $(FWCORE_SRC:%.c=$(BUILD)/%.o)
 FW_OBJ := $(FW_SRC:%.c=$(BUILD)/%.o)
 TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 
+# One small library per layer (build/lib/libdl_LAYER.a), and libdroplab.a,
+# all of them in one archive, for the host tool, the tests and the examples.
+layer_obj = $(patsubst %.c,$(BUILD)/%.o,$(wildcard common/$(1)/*.c))
+LAYER_LIBS := $(LAYERS:%=$(BUILD)/lib/libdl_%.a)
 LIB := $(BUILD)/libdroplab.a
 # The shaker's portable core (firmware/core/) is a library of its own so that
-# tests render it to memory with no audio device.
+# tests render it to memory with no audio device.  It carries the two layers
+# it uses (base, params), so a program linked against libshaker.a alone
+# builds: the firmware never sees the model or the simulation.
 FWLIB := $(if $(FWCORE_SRC),$(BUILD)/libshaker.a)
+FW_LAYERS := base params
 DROPLAB := $(BUILD)/droplab
 SHAKER := $(if $(FW_SRC),$(BUILD)/shaker)
+SHAKER_BENCH := $(if $(FWBENCH_SRC),$(BUILD)/shaker-bench)
 
+.SECONDEXPANSION:
 .PHONY: all deps test demo bench sanitize clean FORCE stl check examples
 .DEFAULT_GOAL := all
 
-all: $(DROPLAB) $(SHAKER) $(TEST_BIN) $(EXAMPLE_BIN)
+all: $(DROPLAB) $(SHAKER) $(SHAKER_BENCH) $(LAYER_LIBS) $(TEST_BIN) $(EXAMPLE_BIN)
 
 examples: $(EXAMPLE_BIN)
 
@@ -83,7 +97,7 @@ deps:
 	fi
 
 # Objects that print the version are rebuilt when the commit changes.
-REV_USERS := $(shell grep -l 'DROPLAB_GIT\|DROPLAB_VERSION' common/*.c host/*.c firmware/*.c 2>/dev/null)
+REV_USERS := $(shell grep -l 'DROPLAB_GIT\|DROPLAB_VERSION' common/*/*.c host/*.c firmware/*.c 2>/dev/null)
 $(REV_USERS:%.c=$(BUILD)/%.o) $(TEST_BIN): $(BUILD)/rev.stamp
 $(BUILD)/rev.stamp: FORCE
 	@mkdir -p $(BUILD)
@@ -98,15 +112,23 @@ $(LIB): $(COMMON_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(BUILD)/libshaker.a: $(FWCORE_OBJ)
+$(BUILD)/lib/libdl_%.a: $$(call layer_obj,%)
+	@mkdir -p $(dir $@)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(DROPLAB): $(HOST_OBJ) $(FWLIB) $(LIB)
-	$(CC) -o $@ $(HOST_OBJ) $(FWLIB) $(LIB) $(LDLIBS_ALL)
+$(BUILD)/libshaker.a: $(FWCORE_OBJ) $(foreach l,$(FW_LAYERS),$(call layer_obj,$(l)))
+	@rm -f $@
+	ar rcs $@ $^
 
-$(BUILD)/shaker: $(FW_OBJ) $(FWLIB) $(LIB)
-	$(CC) -o $@ $(FW_OBJ) $(FWLIB) $(LIB) $(LDLIBS_ALL)
+$(DROPLAB): $(HOST_OBJ) $(LIB)
+	$(CC) -o $@ $(HOST_OBJ) $(LIB) $(LDLIBS_ALL)
+
+$(BUILD)/shaker: $(FW_OBJ) $(FWLIB)
+	$(CC) -o $@ $(FW_OBJ) $(FWLIB) $(LDLIBS_ALL)
+
+$(BUILD)/shaker-bench: $(FWBENCH_SRC:%.c=$(BUILD)/%.o) $(FWLIB)
+	$(CC) -o $@ $^ $(LDLIBS_ALL)
 
 $(BUILD)/tests/%: tests/%.c $(LIB) $(FWLIB)
 	@mkdir -p $(dir $@)
@@ -117,19 +139,24 @@ $(BUILD)/examples/%: examples/%.c $(LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) $< -o $@ $(LIB) $(LDLIBS_ALL)
 
-# Structural checks (run by `make test`): every exported symbol carries its
-# library's prefix, every public header compiles alone under plain C11, and
-# the example runs.
+# Structural checks (run by `make test`): the layers use only those before
+# them, every exported symbol carries its library's prefix, every public
+# header compiles alone under plain C11, a program linked against
+# libshaker.a alone builds, and the example runs.
 check: all
+	@tests/check_layers.sh "$(LAYERS)" "$(FW_LAYERS)"
 	@bad=$$(nm -g --defined-only $(LIB) | awk 'NF == 3 && $$3 !~ /^dl_/ { print $$3 }'); \
-	 bad=$$bad$$(nm -g --defined-only $(BUILD)/libshaker.a | awk 'NF == 3 && $$3 !~ /^shk_/ { print " " $$3 }'); \
+	 bad=$$bad$$(nm -g --defined-only $(BUILD)/libshaker.a | awk 'NF == 3 && $$3 !~ /^(shk|dl)_/ { print " " $$3 }'); \
 	 if [ -n "$$bad" ]; then echo "make check: symbols without their library's prefix:$$bad" >&2; exit 1; fi
-	@for h in common/*.h firmware/core/*.h; do \
+	@for h in common/*/*.h firmware/core/*.h; do \
 	    echo "#include \"$$(basename $$h)\"" | $(CC) -std=c11 -Wall -Wextra -Wpedantic $(if $(filter true,$(CI)),-Werror) \
-	        -fsyntax-only -Icommon -Ifirmware/core -x c - || { echo "make check: $$h does not compile alone" >&2; exit 1; }; \
+	        -fsyntax-only $(LAYER_INC) -Ifirmware/core -x c - || { echo "make check: $$h does not compile alone" >&2; exit 1; }; \
 	 done
+	@printf '#include "shk_core.h"\nint main(void) { shk_ctl c; dl_err e;\n  return shk_ctl_init(&c, 48000.0, 80.0, 0.5, 0.5, &e) != DL_OK; }\n' \
+	    | $(CC) -std=c11 -Ifirmware/core $(FW_LAYERS:%=-Icommon/%) -x c - -x none -o $(BUILD)/check-shaker-alone $(BUILD)/libshaker.a -lm \
+	    && $(BUILD)/check-shaker-alone || { echo "make check: a program linked against libshaker.a alone does not build or run" >&2; exit 1; }
 	@$(BUILD)/examples/trajectory 0.37 | grep -q '^first\|^[0-9]' || { echo "make check: the example printed no impact" >&2; exit 1; }
-	@echo "make check: symbol prefixes, headers alone, examples: ok"
+	@echo "make check: layers, symbol prefixes, headers alone, libshaker.a alone, examples: ok"
 
 # Under CI the suite runs twice: the normal build, then ASan + UBSan.
 test: deps
@@ -145,8 +172,9 @@ demo: deps
 	$(DROPLAB) demo
 
 bench: deps
-	@$(MAKE) --no-print-directory $(DROPLAB)
+	@$(MAKE) --no-print-directory $(DROPLAB) $(SHAKER_BENCH)
 	$(DROPLAB) bench
+	$(SHAKER_BENCH)
 
 # The printable parts for a lab file, at print resolution:
 #   make stl [LAB=my-lab.ini] [ADJUST=radius]

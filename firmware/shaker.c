@@ -19,7 +19,8 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "dl_io.h"
+#include "dl_out.h"
+#include "dl_text.h"
 #include "dl_lab.h"
 #include "dl_params.h"
 #include "shk_cmd.h"

@@ -6,7 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dl_io.h"
+#include "dl_out.h"
+#include "dl_text.h"
 #include "sink.h"
 
 #define BLOCK 1024

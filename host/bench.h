@@ -23,7 +23,6 @@ typedef struct bench_suite {
 
 extern const bench_suite bench_core;
 extern const bench_suite bench_scenes;
-extern const bench_suite bench_shaker;
 extern const bench_suite bench_solver;
 extern const bench_suite bench_ensemble;
 extern const bench_suite bench_converge;

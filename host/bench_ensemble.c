@@ -9,7 +9,8 @@
 #include "bench.h"
 #include "cli.h"
 #include "dl_ensemble.h"
-#include "dl_io.h"
+#include "dl_out.h"
+#include "dl_params.h"
 
 /* Ensembles in paper mode: the paper's whole D-against-gamma sweep (48
  * values x 300 starts to T = 80; the author's code: ~1.8 s per start under

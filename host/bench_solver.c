@@ -36,7 +36,8 @@
 #include "bench.h"
 #include "cli.h"
 #include "dl_ensemble.h"
-#include "dl_io.h"
+#include "dl_out.h"
+#include "dl_params.h"
 #include "dl_sim.h"
 
 typedef struct setting {

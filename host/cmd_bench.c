@@ -6,7 +6,8 @@
 #include <time.h>
 
 #include "bench.h"
-#include "dl_io.h"
+#include "dl_time.h"
+#include "dl_params.h"
 #include "commands.h"
 #include "stats_cli.h"
 
@@ -15,7 +16,6 @@
 static const bench_suite *const suites[] = {
     &bench_core,
     &bench_scenes,
-    &bench_shaker,
     &bench_solver,
     &bench_ensemble,
     &bench_converge,

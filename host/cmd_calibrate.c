@@ -9,7 +9,8 @@
 
 #include "commands.h"
 #include "dl_accel.h"
-#include "dl_io.h"
+#include "dl_text.h"
+#include "dl_params.h"
 #include "dl_lab.h"
 
 static void help(void)

@@ -12,7 +12,9 @@
 
 #include "commands.h"
 #include "dl_compare.h"
-#include "dl_io.h"
+#include "dl_sim.h"
+#include "dl_text.h"
+#include "dl_params.h"
 #include "dl_lab.h"
 #include "dl_observe.h"
 #include "dl_table.h"

@@ -6,7 +6,8 @@
 
 #include "commands.h"
 #include "dl_hardware.h"
-#include "dl_io.h"
+#include "dl_out.h"
+#include "dl_params.h"
 
 static void help(void)
 {

@@ -9,7 +9,9 @@
 #include <string.h>
 
 #include "commands.h"
-#include "dl_io.h"
+#include "dl_out.h"
+#include "dl_text.h"
+#include "dl_params.h"
 #include "dl_observe.h"
 
 static void help(void)

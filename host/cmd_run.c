@@ -12,7 +12,8 @@
 #include <unistd.h>
 
 #include "commands.h"
-#include "dl_io.h"
+#include "dl_params.h"
+#include "dl_csv.h"
 #include "dl_plan.h"
 #include "dl_sampler.h"
 #include "plot.h"

@@ -6,7 +6,9 @@
 #include <string.h>
 
 #include "commands.h"
-#include "dl_io.h"
+#include "dl_out.h"
+#include "dl_params.h"
+#include "dl_csv.h"
 #include "dl_sampler.h"
 #include "dl_sim.h"
 

@@ -8,7 +8,8 @@
 #include <string.h>
 
 #include "cli.h"
-#include "dl_io.h"
+#include "dl_text.h"
+#include "dl_params.h"
 #include "dl_lab.h"
 #include "dl_scene.h"
 #include "plot.h"

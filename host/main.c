@@ -6,7 +6,8 @@
 
 #include "cli.h"
 #include "commands.h"
-#include "dl_io.h"
+#include "dl_out.h"
+#include "dl_text.h"
 
 const dl_command *const dl_commands[] = {
     &cmd_demo,

@@ -11,7 +11,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "dl_io.h"
+#include "dl_out.h"
+#include "dl_params.h"
 #include "dl_lab.h"
 #include "dl_sampler.h"
 #include "plot.h"

@@ -15,7 +15,7 @@
 #include <string.h>
 
 #include "dl_compare.h"
-#include "dl_io.h"
+#include "dl_params.h"
 #include "dl_model.h"
 #include "dl_sampler.h"
 #include "dl_sim.h"

@@ -11,7 +11,8 @@
 #include <unistd.h>
 
 #include "dl_accel.h"
-#include "dl_io.h"
+#include "dl_text.h"
+#include "dl_params.h"
 #include "dl_lab.h"
 #include "dl_observe.h"
 #include "dl_table.h"

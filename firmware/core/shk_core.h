@@ -18,7 +18,7 @@
  *
  * Levels are fractions of the sound card's full scale (1 = 0 dBFS); they
  * never exceed the configured max level, itself at most DL_LEVEL_CEILING
- * (common/dl_params.h). */
+ * (common/params/dl_params.h). */
 
 #include <stdatomic.h>
 #include <stddef.h>

@@ -2,7 +2,7 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_converge.h"
 
-#include "dl_io.h"
+#include "dl_time.h"
 
 #include <math.h>
 #include <stdlib.h>

@@ -6,7 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dl_io.h"
+#include "dl_text.h"
+#include "dl_params.h"
 
 static double sq(double x) { return x * x; }
 

@@ -9,7 +9,8 @@
 #include <sys/stat.h>
 
 #include "dl_ini.h"
-#include "dl_io.h"
+#include "dl_out.h"
+#include "dl_params.h"
 
 /* The handler keeps the first message; the line of every field set, to
  * refuse a key given twice. */

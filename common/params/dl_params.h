@@ -13,6 +13,7 @@
  * dl_params_derive(). */
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "dl_error.h"
 
@@ -48,7 +49,7 @@ typedef struct dl_params {
     double channel_width_mm;   /* mm; 7.5 */
     double channel_depth_mm;   /* mm; 4.6 */
     double dish_diameter_mm;   /* overall diameter, mm; 158 */
-    /* [dish] the rest of the printed dish (common/dl_hardware.h) */
+    /* [dish] the rest of the printed dish (common/lab/dl_hardware.h) */
     double shelf_width_mm;     /* each thin-layer shelf, inside and outside the channel, mm; 3 */
     double shelf_depth_mm;     /* oil depth over the shelves (fill level), mm; 1 */
     double floor_thickness_mm; /* plastic under the channel floor, mm; 2 */
@@ -166,5 +167,9 @@ dl_status dl_drive_level(const dl_params *p, double gamma_ratio, double *level,
                          dl_err *err);
 /* The inverse: gamma/gamma_F driven by a level (NaN if not calibrated). */
 double dl_drive_gamma_ratio(const dl_params *p, double level);
+
+/* The '#' lines that open every droplab CSV: program, version, command and
+ * every parameter with its unit, then the derived dimensionless set. */
+void dl_write_header(FILE *fp, const char *what, const dl_params *p);
 
 #endif

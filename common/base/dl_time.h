@@ -65,4 +65,8 @@ static inline int dl_time_cmp(dl_time a, dl_time b)
     return (a.frac > b.frac) - (a.frac < b.frac);
 }
 
+/* Seconds on the monotonic clock (cpu = 0) or of the process's CPU time,
+ * all threads (cpu = 1): costs of runs, never a test's verdict. */
+double dl_clock_s(int cpu);
+
 #endif

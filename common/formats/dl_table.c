@@ -14,7 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dl_io.h"
+#include "dl_text.h"
 
 /* One source line split into cells. */
 typedef struct row {

@@ -2,7 +2,7 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_params.h"
 
-#include "dl_io.h"
+#include "dl_text.h"
 
 #include <errno.h>
 #include <math.h>
@@ -327,4 +327,23 @@ double dl_drive_gamma_ratio(const dl_params *p, double level)
     if (p->gain_g_per_level > 0.0)
         return level * p->gain_g_per_level / p->threshold_g;
     return NAN;
+}
+
+void dl_write_header(FILE *fp, const char *what, const dl_params *p)
+{
+    dl_locale old = dl_c_locale_push();
+    fprintf(fp, "# droplab %s (%s): %s\n", DROPLAB_VERSION, DROPLAB_GIT, what);
+    size_t n;
+    const dl_field *f = dl_fields(&n);
+    char num[32];
+    for (size_t i = 0; i < n; i++)
+        fprintf(fp, "# %s.%s = %s%s%s\n", f[i].section, f[i].key,
+                dl_format_double(num, sizeof num, dl_field_get(p, &f[i])),
+                f[i].unit[0] ? " " : "", f[i].unit);
+    dl_derived d;
+    dl_params_derive(p, &d);
+    fprintf(fp, "# derived: A* = %.10g, gamma* = %.10g, R* = %.10g, G = %.10g, frac(phi*) = %.17g, "
+                "T_F = %.10g s, Y = %.10g mm\n",
+            d.A_star, d.gamma_star, d.R_star, d.G, d.phi_star_frac, d.T_F_s, d.Y_mm);
+    dl_c_locale_pop(old);
 }
