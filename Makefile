@@ -9,8 +9,9 @@
 # Debian packages the project needs (build, tests, figures, hardware).
 DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
         portaudio19-dev libcmocka-dev libcairo2-dev libcsv-dev locales openscad \
-        libfontconfig-dev libzip-dev
-PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip
+        libfontconfig-dev libzip-dev libmicrohttpd-dev libqrencode-dev chromium curl \
+        $(if $(shell command -v node 2>/dev/null),,nodejs npm)
+PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip libmicrohttpd libqrencode
 
 BUILD ?= build
 CC ?= cc
@@ -46,6 +47,11 @@ $(BUILD)/common/sim/dl_certified.o: CFLAGS_ALL += $(HOT_OPT)
 
 COMMON_SRC := $(foreach l,$(LAYERS),$(wildcard common/$(l)/*.c))
 HOST_SRC := $(wildcard host/*.c)
+# droplab live's parts (host/live/) and its page, compiled into the binary
+# by host/live/embed.sh (no file of the tree is read at run time).
+LIVE_SRC := $(wildcard host/live/*.c)
+LIVE_PAGE := $(sort $(wildcard host/live/page/*))
+LIVE_GEN := $(BUILD)/host/live/live_assets.c
 FWCORE_SRC := $(wildcard firmware/core/*.c)
 FW_SRC := $(wildcard firmware/*.c)
 FWBENCH_SRC := $(wildcard firmware/bench/*.c)
@@ -55,6 +61,7 @@ EXAMPLE_BIN := $(EXAMPLE_SRC:examples/%.c=$(BUILD)/examples/%)
 
 COMMON_OBJ := $(COMMON_SRC:%.c=$(BUILD)/%.o)
 HOST_OBJ := $(HOST_SRC:%.c=$(BUILD)/%.o)
+LIVE_OBJ := $(LIVE_SRC:%.c=$(BUILD)/%.o) $(LIVE_GEN:.c=.o)
 FWCORE_OBJ := $(FWCORE_SRC:%.c=$(BUILD)/%.o)
 FW_OBJ := $(FW_SRC:%.c=$(BUILD)/%.o)
 TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
@@ -75,7 +82,7 @@ SHAKER := $(if $(FW_SRC),$(BUILD)/shaker)
 SHAKER_BENCH := $(if $(FWBENCH_SRC),$(BUILD)/shaker-bench)
 
 .SECONDEXPANSION:
-.PHONY: all deps test demo bench sanitize clean FORCE stl check examples
+.PHONY: all deps test demo bench sanitize clean FORCE stl check examples test-deps
 .DEFAULT_GOAL := all
 
 all: $(DROPLAB) $(SHAKER) $(SHAKER_BENCH) $(LAYER_LIBS) $(TEST_BIN) $(EXAMPLE_BIN)
@@ -97,7 +104,7 @@ deps:
 	fi
 
 # Objects that print the version are rebuilt when the commit changes.
-REV_USERS := $(shell grep -l 'DROPLAB_GIT\|DROPLAB_VERSION' common/*/*.c host/*.c firmware/*.c 2>/dev/null)
+REV_USERS := $(shell grep -l 'DROPLAB_GIT\|DROPLAB_VERSION' common/*/*.c host/*.c host/live/*.c firmware/*.c 2>/dev/null)
 $(REV_USERS:%.c=$(BUILD)/%.o) $(TEST_BIN): $(BUILD)/rev.stamp
 $(BUILD)/rev.stamp: FORCE
 	@mkdir -p $(BUILD)
@@ -121,8 +128,18 @@ $(BUILD)/libshaker.a: $(FWCORE_OBJ) $(foreach l,$(FW_LAYERS),$(call layer_obj,$(
 	@rm -f $@
 	ar rcs $@ $^
 
-$(DROPLAB): $(HOST_OBJ) $(LIB)
-	$(CC) -o $@ $(HOST_OBJ) $(LIB) $(LDLIBS_ALL)
+$(DROPLAB): $(HOST_OBJ) $(LIVE_OBJ) $(LIB)
+	$(CC) -o $@ $(HOST_OBJ) $(LIVE_OBJ) $(LIB) $(LDLIBS_ALL) -lpthread
+
+$(HOST_OBJ) $(LIVE_OBJ) $(BUILD)/tests/test_live: CFLAGS_ALL += -Ihost/live
+$(LIVE_GEN): host/live/embed.sh $(LIVE_PAGE)
+	@mkdir -p $(dir $@)
+	sh host/live/embed.sh $@ $(LIVE_PAGE)
+$(LIVE_GEN:.c=.o): $(LIVE_GEN)
+	$(CC) $(CFLAGS_ALL) -MMD -MP -c $< -o $@
+# test_live calls the request, control and session-log parsers on buffers
+$(BUILD)/tests/test_live: $(filter-out %/live_http.o,$(LIVE_OBJ))
+$(BUILD)/tests/test_live: TEST_EXTRA = $(filter-out %/live_http.o,$(LIVE_OBJ))
 
 $(BUILD)/shaker: $(FW_OBJ) $(FWLIB)
 	$(CC) -o $@ $(FW_OBJ) $(FWLIB) $(LDLIBS_ALL)
@@ -132,7 +149,7 @@ $(BUILD)/shaker-bench: $(FWBENCH_SRC:%.c=$(BUILD)/%.o) $(FWLIB)
 
 $(BUILD)/tests/%: tests/%.c $(LIB) $(FWLIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_ALL) -Itests -MMD -MP $< -o $@ $(FWLIB) $(LIB) $(LDLIBS_ALL) -lcmocka
+	$(CC) $(CFLAGS_ALL) -Itests -MMD -MP $< -o $@ $(TEST_EXTRA) $(FWLIB) $(LIB) $(LDLIBS_ALL) -lcmocka
 
 # The examples: programs against the public API alone (built by `all`, so CI builds them).
 $(BUILD)/examples/%: examples/%.c $(LIB)
@@ -158,8 +175,18 @@ check: all
 	@$(BUILD)/examples/trajectory 0.37 | grep -q '^first\|^[0-9]' || { echo "make check: the example printed no impact" >&2; exit 1; }
 	@echo "make check: layers, symbol prefixes, headers alone, libshaker.a alone, examples: ok"
 
+# The browser and load tests' own packages (tests/live/package-lock.json),
+# installed by `npm ci` where node is (make deps installs it): never by
+# droplab, never at its run time.
+test-deps: deps
+	@if command -v npm >/dev/null && { [ ! -d tests/live/node_modules ] || \
+	    [ tests/live/package-lock.json -nt tests/live/node_modules ]; }; then \
+	    echo "make test-deps: npm ci in tests/live"; \
+	    (cd tests/live && npm ci --no-audit --no-fund --loglevel=error) && touch tests/live/node_modules; \
+	fi
+
 # Under CI the suite runs twice: the normal build, then ASan + UBSan.
-test: deps
+test: deps test-deps
 	@$(MAKE) --no-print-directory all
 	@$(MAKE) --no-print-directory check
 	@BUILD=$(BUILD) tests/run.sh

@@ -26,6 +26,7 @@ const dl_command *const dl_commands[] = {
     &cmd_calibrate,
     &cmd_observe,
     &cmd_compare,
+    &cmd_live,
     NULL,
 };
 

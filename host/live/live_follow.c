@@ -1,0 +1,269 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#include "live_follow.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <glob.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "dl_params.h"
+
+static const char header[] =
+    "t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,event";
+
+void live_follow_init(live_follow *fw, const char *path)
+{
+    memset(fw, 0, sizeof *fw);
+    snprintf(fw->path, sizeof fw->path, "%s", path);
+    fw->gamma = fw->f_hz = NAN;
+}
+
+static int number(const char *s, double *out)
+{
+    if (strcmp(s, "nan") == 0 || strcmp(s, "-nan") == 0) {
+        *out = NAN;
+        return 0;
+    }
+    return dl_parse_double(s, out) == DL_OK ? 0 : -1;
+}
+
+live_row live_follow_parse_row(const char *line, double *gamma, double *f_hz, char *why,
+                               size_t why_size)
+{
+    *gamma = *f_hz = NAN;
+    if (line[0] == '#')
+        return LIVE_ROW_COMMENT;
+    if (strcmp(line, header) == 0)
+        return LIVE_ROW_HEADER;
+    /* the first six fields hold no comma or quote by the format; the
+     * seventh, the event, is the quoted rest */
+    char f[6][64];
+    const char *p = line;
+    for (int i = 0; i < 6; i++) {
+        size_t n = strcspn(p, ",");
+        if (p[n] != ',') {
+            snprintf(why, why_size, "%d fields, expected 7 (%s)", i + 1, header);
+            return LIVE_ROW_BAD;
+        }
+        if (n == 0 || n >= sizeof f[i]) {
+            snprintf(why, why_size, "field %d is %s", i + 1, n ? "too long" : "empty");
+            return LIVE_ROW_BAD;
+        }
+        memcpy(f[i], p, n);
+        f[i][n] = '\0';
+        p += n + 1;
+    }
+    size_t rest = strlen(p);
+    if (rest < 2 || p[0] != '"' || p[rest - 1] != '"') {
+        snprintf(why, why_size, "the event field is not quoted text");
+        return LIVE_ROW_BAD;
+    }
+    double t, g, level, target, fr;
+    if (number(f[0], &t) || !(t >= 0.0)) {
+        snprintf(why, why_size, "t_s = '%s' is not a time >= 0", f[0]);
+        return LIVE_ROW_BAD;
+    }
+    if (strspn(f[1], "abcdefghijklmnopqrstuvwxyz_") != strlen(f[1])) {
+        snprintf(why, why_size, "state = '%s' is not a state name", f[1]);
+        return LIVE_ROW_BAD;
+    }
+    if (number(f[2], &g)) {
+        snprintf(why, why_size, "gamma_over_gammaF = '%s' is not a number", f[2]);
+        return LIVE_ROW_BAD;
+    }
+    if (number(f[3], &level) || number(f[4], &target) || isnan(level) || isnan(target)) {
+        snprintf(why, why_size, "level_fullscale or target_fullscale is not a number");
+        return LIVE_ROW_BAD;
+    }
+    if (number(f[5], &fr) || isnan(fr)) {
+        snprintf(why, why_size, "frequency_hz = '%s' is not a number", f[5]);
+        return LIVE_ROW_BAD;
+    }
+    const dl_field *gf = dl_field_find("bath", "gamma_ratio");
+    const dl_field *ff = dl_field_find("bath", "frequency_hz");
+    if (!isnan(g) && !(g >= gf->min && g <= gf->max)) {
+        snprintf(why, why_size, "gamma_over_gammaF = %g outside bath.gamma_ratio's [%g, %g]", g,
+                 gf->min, gf->max);
+        return LIVE_ROW_BAD;
+    }
+    if (!(fr >= ff->min && fr <= ff->max)) {
+        snprintf(why, why_size, "frequency_hz = %g outside bath.frequency_hz's [%g, %g]", fr,
+                 ff->min, ff->max);
+        return LIVE_ROW_BAD;
+    }
+    *gamma = g;
+    *f_hz = fr;
+    return LIVE_ROW_DATA;
+}
+
+static void say(const live_follow_cb *cb, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void say(const live_follow_cb *cb, const char *fmt, ...)
+{
+    char msg[1536];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    if (cb->log)
+        cb->log(cb->user, msg);
+}
+
+static void use_line(live_follow *fw, const live_follow_cb *cb)
+{
+    fw->line[fw->line_len] = '\0';
+    fw->lineno++;
+    const char *name = fw->current;
+    if (fw->overlong) {
+        fw->skipped++;
+        say(cb, "%s:%ld: skipped: longer than %d bytes", name, fw->lineno, LIVE_FOLLOW_LINE_MAX);
+        return;
+    }
+    if (fw->line_len && fw->line[fw->line_len - 1] == '\r')
+        fw->line[--fw->line_len] = '\0';
+    double g, f;
+    char why[256];
+    live_row r = live_follow_parse_row(fw->line, &g, &f, why, sizeof why);
+    if (r == LIVE_ROW_COMMENT)
+        return;
+    if (r == LIVE_ROW_HEADER) {
+        fw->header_seen = 1;
+        return;
+    }
+    if (r == LIVE_ROW_DATA && !fw->header_seen) {
+        r = LIVE_ROW_BAD;
+        snprintf(why, sizeof why, "a row before the header line (%s)", header);
+    }
+    if (r == LIVE_ROW_BAD) {
+        fw->skipped++;
+        say(cb, "%s:%ld: skipped: %s", name, fw->lineno, why);
+        return;
+    }
+    fw->rows++;
+    double new_g = NAN, new_f = NAN;
+    if (!isnan(g) && g != fw->gamma)
+        new_g = fw->gamma = g;
+    if (f != fw->f_hz)
+        new_f = fw->f_hz = f;
+    if (isnan(g) && fw->rows == 1)
+        say(cb, "%s:%ld: gamma_over_gammaF is nan (the shaker's lab file has no calibration): "
+                "following f only", name, fw->lineno);
+    if ((!isnan(new_g) || !isnan(new_f)) && cb->set)
+        cb->set(cb->user, new_g, new_f);
+}
+
+/* The file to follow: the log, or the shaker's file in progress beside it
+ * when that is newer (or the log does not exist yet). */
+static int pick(const live_follow *fw, char *out, size_t size, struct stat *st)
+{
+    struct stat a, b;
+    int have_a = stat(fw->path, &a) == 0 && S_ISREG(a.st_mode);
+    int have_b = 0;
+    char pattern[1100], best[1100] = "";
+    snprintf(pattern, sizeof pattern, "%s.tmp.??????", fw->path);
+    glob_t g;
+    if (glob(pattern, GLOB_NOSORT, NULL, &g) == 0) {
+        for (size_t i = 0; i < g.gl_pathc; i++) {
+            struct stat s;
+            if (stat(g.gl_pathv[i], &s) == 0 && S_ISREG(s.st_mode) &&
+                (!have_b || s.st_mtime > b.st_mtime)) {
+                b = s;
+                have_b = 1;
+                snprintf(best, sizeof best, "%s", g.gl_pathv[i]);
+            }
+        }
+        globfree(&g);
+    }
+    if (have_b && (!have_a || b.st_mtime >= a.st_mtime)) {
+        snprintf(out, size, "%s", best);
+        *st = b;
+        return 1;
+    }
+    if (have_a) {
+        snprintf(out, size, "%s", fw->path);
+        *st = a;
+        return 1;
+    }
+    return 0;
+}
+
+static void restart_file(live_follow *fw, const live_follow_cb *cb, const char *why)
+{
+    if (fw->line_len || fw->overlong) {
+        fw->skipped++;
+        say(cb, "%s:%ld: skipped: cut mid-line (%zu bytes without a newline) %s", fw->current,
+            fw->lineno + 1, fw->line_len, why);
+    }
+    fw->off = 0;
+    fw->line_len = 0;
+    fw->overlong = 0;
+    fw->lineno = 0;
+    fw->header_seen = 0;
+}
+
+void live_follow_poll(live_follow *fw, const live_follow_cb *cb)
+{
+    char name[1100];
+    struct stat st;
+    if (!pick(fw, name, sizeof name, &st)) {
+        if (!fw->missing_said)
+            say(cb, "%s: not there (yet): waiting for the shaker's session log", fw->path);
+        fw->missing_said = 1;
+        return;
+    }
+    fw->missing_said = 0;
+    if (!fw->current[0] || st.st_ino != fw->ino || st.st_dev != fw->dev) {
+        if (fw->current[0])
+            restart_file(fw, cb, "when the file was replaced");
+        say(cb, "%s: following%s", name, fw->current[0] ? " (the log was replaced: from its start)" : "");
+        snprintf(fw->current, sizeof fw->current, "%s", name);
+        fw->ino = st.st_ino;
+        fw->dev = st.st_dev;
+        fw->off = 0;
+    } else if (strcmp(name, fw->current) != 0) {
+        /* the file in progress renamed to the log: the same file goes on */
+        snprintf(fw->current, sizeof fw->current, "%s", name);
+    }
+    if (st.st_size < fw->off) {
+        restart_file(fw, cb, "when the file shrank");
+        say(cb, "%s: shrank to %lld bytes: reading it again from its start", name,
+            (long long)st.st_size);
+    }
+    if (st.st_size == fw->off)
+        return;
+    int fd = open(name, O_RDONLY | O_CLOEXEC);
+    if (fd < 0) {
+        say(cb, "%s: cannot open: %s", name, strerror(errno));
+        return;
+    }
+    char buf[8192];
+    size_t total = 0;
+    while (total < LIVE_FOLLOW_READ_MAX) {
+        ssize_t n = pread(fd, buf, sizeof buf, fw->off);
+        if (n <= 0)
+            break;
+        fw->off += n;
+        total += (size_t)n;
+        for (ssize_t i = 0; i < n; i++) {
+            char c = buf[i];
+            if (c == '\n') {
+                use_line(fw, cb);
+                fw->line_len = 0;
+                fw->overlong = 0;
+            } else if (c == '\0') {
+                fw->overlong = 1; /* binary junk: the line is skipped whole */
+            } else if (fw->line_len < LIVE_FOLLOW_LINE_MAX - 1) {
+                fw->line[fw->line_len++] = c;
+            } else {
+                fw->overlong = 1;
+            }
+        }
+    }
+    close(fd);
+}
