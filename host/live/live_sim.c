@@ -349,9 +349,11 @@ size_t live_sim_frame_json(const live_sim *ls, long seq, char *buf, size_t size)
     live_json_num(&j, "ride", ls->riding);
     live_json_num(&j, "bath", bath_level(ls));
     /* the side view: heights in Y, from below the lowest trough to a
-     * flight's height above the highest crest (G/8 Y: a one-period hop) */
+     * flight's height above the highest crest: G/4 Y, twice a one-period
+     * hop's (the erratic regime's highest flights, measured over 30 s of
+     * paper mode at 1.047, reach 63 Y, under this 68) */
     live_json_num(&j, "ylo", -amp - 2.0 * ls->m.R);
-    live_json_num(&j, "yhi", amp + ls->m.R + ls->m.G / 8.0 + 2.0);
+    live_json_num(&j, "yhi", amp + ls->m.R + ls->m.G / 4.0 + 4.0);
     const double x0 = x - 0.5 * LIVE_WAVE_SPAN, dx = LIVE_WAVE_SPAN / (LIVE_WAVE_SAMPLES - 1);
     live_json_num(&j, "wx0", x0);
     live_json_num(&j, "wdx", dx);
