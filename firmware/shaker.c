@@ -173,6 +173,9 @@ static void log_row(run *r, const char *event)
     ev[k] = '\0';
     fprintf(r->log.fp, "%.6f,%s,%.6g,%.6g,%.6g,%.9g,\"%s\"\n", s.time_s, shk_state_name(s.state),
             dl_drive_gamma_ratio(&r->p, s.level), s.level, s.target_level, s.frequency_hz, ev);
+    /* each row reaches the file in progress at once: droplab live --follow
+     * reads it while the shaker runs */
+    fflush(r->log.fp);
 }
 
 /* After every step: the log, the underflow and fault reports. */

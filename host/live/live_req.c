@@ -59,6 +59,14 @@ live_route live_route_find(const char *method, const char *url, const live_asset
     return r;
 }
 
+size_t live_url_unescape(char *s)
+{
+    for (const char *p = s; (p = strchr(p, '%')) != NULL; p++)
+        if (p[1] == '0' && p[2] == '0')
+            return strlen(s);
+    return MHD_http_unescape(s);
+}
+
 int live_token_ok(const char *expected, const char *given)
 {
     if (!given || !expected)
@@ -143,9 +151,10 @@ int live_control_parse(const char *body, size_t len, live_control *out, char *wh
             return refuse(why, why_size, "control field '%.40s' has no value%s", item, "");
         *eq = '\0';
         char *key = item, *val = eq + 1;
-        /* percent and '+' decoding by the HTTP library */
-        MHD_http_unescape(key);
-        MHD_http_unescape(val);
+        /* percent decoding by the HTTP library (an encoded NUL left as it is,
+         * so that it cannot cut a value short) */
+        live_url_unescape(key);
+        live_url_unescape(val);
         if (!*val)
             return refuse(why, why_size, "control field '%.40s' is empty%s", key, "");
         unsigned bit;

@@ -41,6 +41,12 @@ const live_asset *live_asset_find(const char *path);
  * is ever looked at.  *asset is set for LIVE_ROUTE_ASSET. */
 live_route live_route_find(const char *method, const char *url, const live_asset **asset);
 
+/* Decodes %HH in a URL path or argument in place and returns its length,
+ * but leaves a text holding an encoded NUL (%00) as it is: decoded, it would
+ * cut the path short ("/index.html%00.js" would name "/index.html"), so it
+ * names nothing and is not found. */
+size_t live_url_unescape(char *s);
+
 /* 1 when `given` (may be NULL) equals `expected`, compared in constant time
  * over the expected length. */
 int live_token_ok(const char *expected, const char *given);
