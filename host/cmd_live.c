@@ -56,6 +56,7 @@ static void help(void)
            "  --max-clients N  connections at most (default 100)\n"
            "  --max-per-ip N   connections from one address at most (default 16)\n"
            "  --timeout S      close a connection that takes nothing for S s (default 10)\n"
+           "  --rate N         requests a second from one address (default 20; bursts of 6 N)\n"
            "  --duration S     stop after S seconds (default: at Ctrl-C)\n"
            "  --export FILE    write one self-contained HTML file with a recorded run\n"
            "                   instead of serving (plays offline in any browser)\n"
@@ -82,6 +83,7 @@ static double mono_s(void)
 typedef struct opts {
     const char *lab, *gamma, *scene, *x0, *seed, *speed, *strobe, *port, *listen, *follow;
     const char *fps, *max_clients, *max_per_ip, *timeout, *duration, *export_path, *seconds;
+    const char *rate;
     int open, quiet;
 } opts;
 
@@ -466,6 +468,7 @@ static int run(int argc, char **argv)
         {"timeout", required_argument, 0, 't'},    {"duration", required_argument, 0, 'd'},
         {"export", required_argument, 0, 'e'},     {"seconds", required_argument, 0, 'n'},
         {"quiet", no_argument, 0, 'q'},            {"help", no_argument, 0, 'h'},
+        {"rate", required_argument, 0, 'r'},
         {0, 0, 0, 0}};
     opts o;
     memset(&o, 0, sizeof o);
@@ -492,6 +495,7 @@ static int run(int argc, char **argv)
         case 'e': o.export_path = optarg; break;
         case 'n': o.seconds = optarg; break;
         case 'q': o.quiet = 1; break;
+        case 'r': o.rate = optarg; break;
         case 'h': help(); return 0;
         default: return cli_usage_error("live");
         }
@@ -503,7 +507,7 @@ static int run(int argc, char **argv)
     dl_params p;
     if (cli_params("live", o.lab, o.gamma, &p))
         return 2;
-    double x0 = NAN, strobe = 1.0, seconds = 20.0, duration = 0.0;
+    double x0 = NAN, strobe = 1.0, seconds = 20.0, duration = 0.0, rate = 20.0;
     long seed = 1, port = 8080, fps = 30, max_clients = 100, max_per_ip = 16, timeout = 10;
     live_speed speed = LIVE_SPEED_SLOW10;
     if ((o.x0 && cli_double("live", "--x0", o.x0, -1000.0, 1000.0, &x0)) ||
@@ -515,7 +519,8 @@ static int run(int argc, char **argv)
         (o.max_per_ip && cli_long("live", "--max-per-ip", o.max_per_ip, 1, 1000, &max_per_ip)) ||
         (o.timeout && cli_long("live", "--timeout", o.timeout, 1, 3600, &timeout)) ||
         (o.duration && cli_double("live", "--duration", o.duration, 0.0, 1e7, &duration)) ||
-        (o.seconds && cli_double("live", "--seconds", o.seconds, 0.1, 600.0, &seconds)))
+        (o.seconds && cli_double("live", "--seconds", o.seconds, 0.1, 600.0, &seconds)) ||
+        (o.rate && cli_double("live", "--rate", o.rate, 0.1, 10000.0, &rate)))
         return 2;
     if (o.speed && live_speed_parse(o.speed, &speed)) {
         cli_error("live", "--speed %s: allowed real, slow10, slow100, strobe", o.speed);
@@ -547,7 +552,7 @@ static int run(int argc, char **argv)
         }
         live_server_opts so = {o.listen ? o.listen : "127.0.0.1", (int)port,
                                (unsigned)max_clients, (unsigned)max_per_ip, (unsigned)timeout,
-                               20.0, 120.0, token, o.quiet};
+                               rate, 6.0 * rate, token, o.quiet};
         struct sigaction sa;
         memset(&sa, 0, sizeof sa);
         sa.sa_handler = on_stop;

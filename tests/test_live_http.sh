@@ -130,9 +130,18 @@ r=$(curl -s -m 3 -o /dev/null -w '%{http_code}' "$base/api/state" || true)
 check "a 7th connection from one address is refused ($r)" [ "$r" = 000 ]
 kill $(jobs -p | grep -v "^$pid$") 2>/dev/null
 wait_for '"viewers":0,' state
-# 300 requests from 4 at a time: well past the burst of 120 at 20 a second
-codes=$(seq 300 | xargs -P 4 -I{} curl -s -o /dev/null -w '%{http_code}\n' "$base/api/state" | sort | uniq -c)
-check "a burst of requests is rate limited" grep -q ' 429$' <<<"$codes"
+# the request rate, on a server of its own allowing 1 a second (bursts of 6)
+"$D" live --port 0 --duration 20 --rate 1 --quiet >"$tmp/srv2.out" 2>&1 &
+pid2=$!
+for _ in $(seq 100); do grep -q '^  token: ' "$tmp/srv2.out" && break; sleep 0.1; done
+port2=$(sed -n 's/.* port \([0-9]*\)$/\1/p' "$tmp/srv2.out" | head -n 1)
+codes=$(for i in $(seq 12); do curl -s -o /dev/null -w '%{http_code}\n' "http://127.0.0.1:$port2/api/state"; done | sort | uniq -c)
+# the burst of 6 passes, then one a second: 12 requests within 2 s get at
+# most 8 answers and the rest a 429
+n200=$(awk '$2 == 200 { print $1 }' <<<"$codes"); n429=$(awk '$2 == 429 { print $1 }' <<<"$codes")
+check "a burst of requests is rate limited: $(echo $codes)" [ "${n200:-0}" -ge 6 -a "${n200:-0}" -le 8 ]
+check "the rest are 429" [ $((${n200:-0} + ${n429:-0})) = 12 ]
+kill $pid2
 sleep 0.3
 alive "the bounds"
 

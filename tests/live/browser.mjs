@@ -87,6 +87,13 @@ try {
   await viewer.close();
   // resume and let the statistics grow a little for the README's picture
   await page.click('#pause');
+  if (process.env.DROPLAB_SCREENSHOT_OUT) {
+    // the README's picture: the erratic regime at real time for a while, so
+    // that the histogram and d(t) have filled in, then slow motion
+    await page.evaluate(() => window.droplab.send({ gamma: '1.047', speed: 'real' }));
+    await sleep(40000);
+    await page.evaluate(() => window.droplab.send({ speed: 'slow10' }));
+  }
   await sleep(1500);
   const shot = join(outdir, 'live.png');
   await page.screenshot({ path: shot });
