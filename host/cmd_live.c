@@ -198,10 +198,13 @@ static void apply(live_sim *ls, const live_control *c)
     if (c->set & LIVE_SET_SCENE && live_sim_set_scene(ls, c->scene, &err) != DL_OK)
         snprintf(ls->notice, sizeof ls->notice, "scene %s: %.200s", c->scene, err.msg);
     if (c->set & LIVE_SET_GAMMA) {
-        if (live_sim_set_gamma(ls, c->gamma, &err) != DL_OK)
+        if (live_sim_set_gamma(ls, c->gamma, &err) != DL_OK) {
             snprintf(ls->notice, sizeof ls->notice, "gamma %g: %.200s", c->gamma, err.msg);
-        else
+        } else {
+            /* the presenter took over from the shaker (until its next change) */
             ls->notice[0] = '\0';
+            ls->driven_gamma = NAN;
+        }
     }
     if (c->set & LIVE_SET_RESTART)
         live_sim_restart(ls, c->x0, &err);

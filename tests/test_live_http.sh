@@ -145,6 +145,23 @@ kill $pid2
 sleep 0.3
 alive "the bounds"
 
+# --listen: the viewers' URL and its QR code; a bad address refused
+"$D" live --listen 127.0.0.2 --port 0 --duration 3 --quiet >"$tmp/srv3.out" 2>&1 &
+pid3=$!
+for _ in $(seq 100); do grep -q 'Ctrl-C' "$tmp/srv3.out" && break; sleep 0.1; done
+url3=$(sed -n "s/.*viewers (students' phones on this network): //p" "$tmp/srv3.out")
+check "--listen prints the viewers' URL ($url3)" bash -c "[[ '$url3' == http://127.0.0.2:*/ ]]"
+check "the viewers' URL serves the page" [ "$(status "$url3")" = 200 ]
+qr=$(grep -c '^  [█▀▄ ]*$' "$tmp/srv3.out")
+# a QR code of version v is 17 + 4 v modules wide, plus 2 of quiet zone a
+# side, two module rows a line: (21 + 4 + 1)/2 = 13 lines at least
+check "--listen prints a QR code ($qr lines)" [ "$qr" -ge 13 ]
+wait $pid3
+expect_error "--listen junk" "not a numeric IPv4 or IPv6 address" -- "$D" live --listen my-laptop --duration 1
+expect_error "--port out of range" "--port" -- "$D" live --port 70000
+expect_error "--follow with --export" "--export writes a file" -- "$D" live --export "$tmp/x.html" --follow "$log"
+expect_error "unknown scene" "scene 'nope'" -- "$D" live --scene nope --duration 1
+
 kill -TERM $pid
 wait $pid
 rc=$?

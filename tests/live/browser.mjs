@@ -13,8 +13,13 @@ import { check, finish, startServer, getState, waitFor, sleep, launchChromium, r
   DROP, checkSide } from './common.mjs';
 
 const [droplab, outdir, lesson] = process.argv.slice(2);
+// a shaker's session log at gamma/gamma_F = 1.030 (the file is the contract)
+const session = join(outdir, 'session.csv');
+writeFileSync(session, '# droplab shaker session log\n' +
+  't_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,event\n' +
+  '0.000000,running,1.03,0.3,0.3,80,""\n');
 const srv = await startServer(droplab, ['--scene', 'paper', '--x0', '0.25', '--speed', 'slow10',
-  '--duration', '120', '--quiet']);
+  '--duration', '120', '--quiet', '--follow', session]);
 const { browser, close } = await launchChromium(puppeteer);
 try {
   const page = await browser.newPage();
@@ -34,7 +39,11 @@ try {
   check('the model runs (frame time advances)', t2 > t1, `T ${t1} -> ${t2}`);
   check('the stats arrive (x(t) grows)', await page.evaluate(() => window.droplab.stats && window.droplab.stats.xt.length > 2));
 
-  // the slider: a click on its track at about 1.03 (range 0..2 from the registry)
+  const driven = await waitFor('the shaker\'s gamma', () => page.evaluate(() =>
+    !document.getElementById('driven').hidden && document.getElementById('driven').textContent), 5000);
+  check('the page says the shaker drives it', driven === 'driven by shaker: \u03b3/\u03b3F = 1.030', driven);
+
+  // the slider: dragged to about 1.02 (range 0..2 from the registry)
   const before = (await getState(srv.base)).frame.gamma;
   const box = await (await page.$('#gamma-range')).boundingBox();
   const range = await page.$eval('#gamma-range', (e) => [Number(e.min), Number(e.max)]);
@@ -43,16 +52,17 @@ try {
   const at = (g) => box.x + 8 + (box.width - 16) * (g - range[0]) / (range[1] - range[0]);
   await page.mouse.move(at(before), box.y + box.height / 2);
   await page.mouse.down();
-  for (let k = 1; k <= 5; k++) await page.mouse.move(at(before + (1.03 - before) * k / 5), box.y + box.height / 2);
+  for (let k = 1; k <= 5; k++) await page.mouse.move(at(before + (1.02 - before) * k / 5), box.y + box.height / 2);
   await page.mouse.up();
   const want = Number(await page.$eval('#gamma-range', (e) => e.value));
-  check('the slider moved', Math.abs(want - before) > 1e-3 && Math.abs(want - 1.03) < 0.02, `slider ${want}`);
+  check('the slider moved', Math.abs(want - before) > 1e-3 && Math.abs(want - 1.02) < 0.008, `slider ${want}, from ${before}`);
   const got = await waitFor('the server\'s gamma', async () => {
     const g = (await getState(srv.base)).frame.gamma;
     return Math.abs(g - want) < 1e-9 ? g : null;
   }, 5000).catch(() => (null));
   check('the server\'s gamma follows the slider', got !== null, `server ${got}, slider ${want}, before ${before}`);
   await waitFor('the page to show it', () => page.evaluate((w) => Math.abs(window.droplab.frame.gamma - w) < 1e-9, want));
+  check('the presenter took over from the shaker', await page.evaluate(() => document.getElementById('driven').hidden));
 
   // pause, so that the screenshot and the server's state are the same instant
   await page.click('#pause');
