@@ -38,6 +38,14 @@ n=$(echo $fw_layers | wc -w)
 for f in firmware/*.c firmware/*.h firmware/core/*.c firmware/core/*.h firmware/bench/*.c; do
     [ -f "$f" ] && check_file "$f" $((n - 1)) "the firmware may use ($fw_layers)"
 done
+# private headers (*_impl.h) are the library's own: no program includes one
+for f in host/*.c host/*.h firmware/*.c firmware/*.h firmware/core/* firmware/bench/*.c examples/*.c; do
+    [ -f "$f" ] || continue
+    if grep -q '^[[:space:]]*#[[:space:]]*include[[:space:]]*"[^"]*_impl\.h"' "$f"; then
+        echo "make check: $f includes a private header of the library (*_impl.h)" >&2
+        bad=1
+    fi
+done
 for d in common/*/; do
     case " $layers " in *" $(basename $d) "*) ;; *) echo "make check: $d is not a layer" >&2; bad=1 ;; esac
 done

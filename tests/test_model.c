@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "dl_sim.h"
+#include "dl_model_impl.h"
 #include "solver_util.h"
 #include "test_util.h"
 

@@ -32,6 +32,7 @@
  * against the true one they carry its rounding (~1e-14 Y over the slope),
  * which the declared depth covers. */
 #include "dl_sim.h"
+#include "dl_model_impl.h"
 
 #include <float.h>
 #include <math.h>
