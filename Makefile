@@ -42,7 +42,7 @@ LDLIBS_ALL = $(SAN) -fopenmp $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lcs
 # semantics are kept (no reassociation without fast-math): the events are
 # bit-identical to -O2.  Empty for the sanitizer build.
 HOT_OPT ?= -O3
-$(BUILD)/common/sim/dl_certified.o: CFLAGS_ALL += $(HOT_OPT)
+$(patsubst %.c,$(BUILD)/%.o,$(wildcard common/sim/dl_certified_*.c)): CFLAGS_ALL += $(HOT_OPT)
 
 COMMON_SRC := $(foreach l,$(LAYERS),$(wildcard common/$(l)/*.c))
 HOST_SRC := $(wildcard host/*.c)

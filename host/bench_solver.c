@@ -39,6 +39,7 @@
 #include "dl_out.h"
 #include "dl_params.h"
 #include "dl_sim.h"
+#include "dl_certified.h"
 
 typedef struct setting {
     const char *label;

@@ -179,12 +179,12 @@ static int simulate(const sim_opts *o)
                 "  %s solver: no contact deeper than %.3g Y skipped (max(tol, 1e-12 Y, the gap's "
                 "rounding over the flight window)), impact times to %.3g T_F\n",
                 solver->name,
-                s.depth_max > solver->depth_threshold(&m) ? s.depth_max
+                s.cert.depth_max > solver->depth_threshold(&m) ? s.cert.depth_max
                                                           : solver->depth_threshold(&m),
                 m.solver_tol);
-    if (s.sticks || s.liftoffs)
-        fprintf(sum, "  %ld stick(s) (settling summed analytically), %ld lift-off(s)\n", s.sticks,
-                s.liftoffs);
+    if (s.ex.sticks || s.ex.liftoffs)
+        fprintf(sum, "  %ld stick(s) (settling summed analytically), %ld lift-off(s)\n", s.ex.sticks,
+                s.ex.liftoffs);
     if (s.unconverged)
         fprintf(sum, "  note: %ld paper-mode bisection(s) kept their last point (start inside the bath)\n",
                 s.unconverged);

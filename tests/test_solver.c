@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "solver_util.h"
+#include "dl_certified.h"
 
 /* ---- paper mode is untouched by the law table and the solver hook ---- */
 
@@ -398,13 +399,13 @@ static int random_run(const dl_model *m, const dl_launch *L, long *ok)
     for (int k = 0; k < 30; k++) {
         dl_event ev;
         dl_err err;
-        const long w0 = s.work;
+        const long w0 = s.cert.work;
         const dl_launch prev = s.cur;
         dl_status st = dl_sim_next(&s, &ev, &err);
         /* bounded work per event: one search and one refinement at most
          * (the caps of dl_certified.c: 2e5 steps + 64 probes, 200
          * iterations + 2 confirmations) */
-        assert_true(s.work - w0 <= 200000 + 64 + 400);
+        assert_true(s.cert.work - w0 <= 200000 + 64 + 400);
         if (st != DL_OK) {
             if (getenv("VERBOSE_SOLVER"))
                 fprintf(stderr, "%s\n", err.msg);

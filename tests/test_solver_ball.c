@@ -228,7 +228,7 @@ static void test_liftoff_phase(void **state)
     const double theta_L = 2.0 * M_PI - acos(1.0 / g);
     int liftoffs = 0, after_liftoff = 0;
     for (int k = 0; k < 30 && liftoffs < 4; k++) {
-        const long w0 = s.work;
+        const long w0 = s.cert.work;
         next_ok(&s, &ev);
         if (after_liftoff) {
             /* the flight that leaves the surface tangentially (gap ~ t^3)
@@ -236,8 +236,8 @@ static void test_liftoff_phase(void **state)
              * geometrically (a fixed 1e-6 step would take ~1e5) */
             assert_int_equal(ev.kind, DL_EV_IMPACT);
             assert_true(ev.t_flight > 1e-3);
-            if (!(s.work - w0 < 100))
-                fail_msg("flight after lift-off: %ld gap evaluations", s.work - w0);
+            if (!(s.cert.work - w0 < 100))
+                fail_msg("flight after lift-off: %ld gap evaluations", s.cert.work - w0);
         }
         after_liftoff = ev.kind == DL_EV_LIFTOFF;
         if (ev.kind != DL_EV_LIFTOFF)
@@ -252,7 +252,7 @@ static void test_liftoff_phase(void **state)
                          "lift-off vertical velocity = plate velocity");
     }
     assert_int_equal(liftoffs, 4);
-    assert_true(s.sticks >= 4);
+    assert_true(s.ex.sticks >= 4);
 }
 
 /* A static floor (gamma* = 0): from height h at rest, impact after

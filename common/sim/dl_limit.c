@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_limit.h"
+#include "dl_certified.h"
 #include "dl_model_impl.h"
 
 #include <float.h>
@@ -200,13 +201,13 @@ static dl_status limit_step(dl_sim *s, dl_event *ev, dl_err *err)
         ev->state = n;
         ev->vx_kept = vx;
         s->cur = n;
-        s->ride_vx = vx;
+        s->ex.ride_vx = vx;
         s->phase = DL_PHASE_STUCK;
-        s->sticks++;
+        s->ex.sticks++;
         return DL_OK;
     }
     case DL_PHASE_STUCK: {
-        const double vx = s->ride_vx, x = s->cur.x;
+        const double vx = s->ex.ride_vx, x = s->cur.x;
         dl_time T_L;
         if (!dl_limit_liftoff(m, s->cur.T, x, vx, &T_L) ||
             dl_time_diff(T_L, s->cur.T) > m->max_flight) {
@@ -224,7 +225,7 @@ static dl_status limit_step(dl_sim *s, dl_event *ev, dl_err *err)
         ev->state = n;
         ev->t_flight = dl_time_diff(T_L, s->cur.T);
         s->cur = n;
-        s->liftoffs++;
+        s->ex.liftoffs++;
         /* A tangential launch under a surface that curves up faster than
          * the droplet falls lands at once: a grazing impact.  A lift-off
          * on the vertical criterion (K = 0) has zero curvature by
@@ -233,12 +234,12 @@ static dl_status limit_step(dl_sim *s, dl_event *ev, dl_err *err)
         s->phase = dl_limit_path_curvature(m, T_L, x, vx) > 1e-9 * m->G ? DL_PHASE_SETTLING
                                                                          : DL_PHASE_FLIGHT;
         s->t_from = 0.0;
-        s->lifted = 1;
+        s->ex.lifted = 1;
         return DL_OK;
     }
     case DL_PHASE_SETTLING: /* an impact at once: a graze after a lift-off, or a
                                rebound whose own path goes into the surface */
-        s->lifted = 0;
+        s->ex.lifted = 0;
         return impact(s, 0.0, 0, ev, err);
     case DL_PHASE_FIRST:
     case DL_PHASE_FLIGHT:
@@ -259,7 +260,7 @@ static dl_status limit_step(dl_sim *s, dl_event *ev, dl_err *err)
         long work = 0;
         dl_verdict v = dl_certified_contact(m, &s->cur, t_from, m->max_flight - t_from, depth,
                                             m->solver_tol, &t_hit, &work);
-        s->work += work;
+        s->cert.work += work;
         if (v != DL_CONTACT_HIT)
             return limit_failed(s, v == DL_CONTACT_NONE ? "no contact within the flight window"
                                                         : "the contact search failed",
@@ -269,14 +270,14 @@ static dl_status limit_step(dl_sim *s, dl_event *ev, dl_err *err)
          * without an approach is the launch's own rounding, not a landing. */
         const double w_rnd = 64.0 * DBL_EPSILON *
                              (fabs(s->cur.vy) + m->G * t_hit + (m->A + 4.0 * m->gamma) * 8.0 * M_PI);
-        if (!first && s->lifted && t_hit < 1e-6 && !(-gap_rate(m, &s->cur, t_hit) > w_rnd) &&
+        if (!first && s->ex.lifted && t_hit < 1e-6 && !(-gap_rate(m, &s->cur, t_hit) > w_rnd) &&
             tries < 16) {
             t_from = 2.0 * t_hit + 1e-12;
             continue;
         }
         if (first && s->t_from == 0.0 && dl_gap(m, &s->cur, 0.0) < 0.0)
             s->unconverged++; /* a start inside the bath, as paper mode counts it */
-        s->lifted = 0;
+        s->ex.lifted = 0;
         return impact(s, t_hit, first, ev, err);
     }
 }
@@ -297,8 +298,8 @@ dl_status dl_limit_next(dl_sim *s, dl_event *ev, dl_err *err)
         return st;
     }
     if (ev->t_flight > 1e-12) {
-        s->zero_run = 0;
-    } else if (++s->zero_run > MAX_ZERO_RUN) {
+        s->ex.zero_run = 0;
+    } else if (++s->ex.zero_run > MAX_ZERO_RUN) {
         *s = keep;
         return dl_fail(err, DL_ENUMERIC,
                        "converged paper model: no progress: %d events shorter than 1e-12 T_F in a "

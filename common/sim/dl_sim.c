@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_sim.h"
+#include "dl_certified.h"
 #include "dl_model_impl.h"
 
 #include "dl_limit.h"

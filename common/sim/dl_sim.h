@@ -67,54 +67,9 @@ enum {
  * the bath) keeps its last midpoint, as the author's code did. */
 extern const dl_solver dl_solver_paper;
 
-/* The certified solver (dl_certified.c): the first contact after a launch
- * with the guarantee that no dip deeper than dl_certified_depth() is skipped
- * (max(m->solver_tol, 1e-12) Y, or the gap's rounding over the window when
- * larger: 2 eps (|y - R*| + |vy| t_end + G t_end^2/2 + M0 (1 + 2 pi (1 + |f|
- * t_end))), M0 the sum of the sinusoids' amplitudes, |f| the largest of their
- * frequencies 1 +- vx, 2 along the path; a launch for which that exceeds 1e-3 Y
- * is refused with DL_ENUMERIC), from Taylor models of the gap with rigorous
- * remainders (the flight is a parabola, the surface three sinusoids along it;
- * Bernstein bounds certify the intervals, a bracketed root is refined to
- * m->solver_tol in time) and, where those do not go through, steps from
- * bounds on its third and fourth derivatives.  Its event loop replaces shadowing by analytic sticking: a settling
- * sequence of impacts is summed as a geometric series, the droplet then rides
- * the surface and lifts off when G + d2Psi/dT2 along its path turns negative
- * (that loop is dl_stick_next, the physics shadowing = stick; on the paper's
- * shadowing the same search computes the dt -> 0 limit, dl_limit_next).
- * The summed bounces scale the tangential velocity relative to the surface by
- * e_T each: with e_T < 1 the droplet rides with v_x = 0 (e_T = 1 keeps v_x),
- * independent of the tolerance.  A rebound into the surface (the paper law's
- * shadowing case, also after the first impact; e_N = 0) sticks at once,
- * keeping v_x; so does a launch on the surface that does not approach it and
- * whose hop cannot be resolved above the gap's rounding.  A launch on the
- * surface moving away from it always flies (however short the hop), so time
- * advances; more than a few events of zero duration in a row are a
- * DL_ENUMERIC "no progress" error, never an endless loop. */
+/* The certified solver: contacts found with a guarantee (dl_certified.h
+ * has its contract, its event loop and its search with explicit settings). */
 extern const dl_solver dl_solver_certified;
-
-/* The sticking physics (shadowing = stick) on the certified search. */
-dl_status dl_stick_next(struct dl_sim *s, struct dl_event *ev, dl_err *err);
-
-/* Deeper than this, Y, the declared threshold says nothing useful (the
- * droplet's own size is R* ~ 7 Y): a launch whose gap rounds worse is
- * refused by every loop on the certified search. */
-#define DL_CERTIFIED_DEPTH_REFUSE 1e-3
-
-/* The certified search with explicit settings: the first t in (t_from,
- * t_from + window] where the gap of L is <= 0, no dip deeper than `depth` (Y,
- * raised to the gap's rounding of dl_certified_depth when that is larger)
- * skipped, refined to `tol` (T_F).  *work counts gap evaluations (may be
- * NULL).  A launch already deeper than `depth` below the surface is a hit at
- * t_from.  DL_CONTACT_FAILED for a model with drag or the normal radius
- * offset (its bounds assume neither). */
-dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_from,
-                                double window, double depth, double tol, double *t_hit,
-                                long *work);
-
-/* The declared depth threshold of the certified solver for a flight from L
- * over m->max_flight, Y (see dl_solver_certified). */
-double dl_certified_depth(const dl_model *m, const dl_launch *L);
 
 const dl_solver *dl_solver_find(const char *name);
 /* The known solver names, comma separated, into buf. */
@@ -150,6 +105,33 @@ typedef enum dl_phase {
     DL_PHASE_STUCK   /* certified: riding the surface from cur */
 } dl_phase;
 
+/* The state of the exact event loops (dl_stick_next, dl_limit_next), in
+ * the manner of REBOUND's integrator sub-structs: untouched by the stepped
+ * loop. */
+typedef struct dl_sim_exact {
+    long sticks;      /* accumulations finished analytically (rides begun) */
+    long liftoffs;
+    int zero_run;     /* consecutive events of zero duration (a cap turns an
+                         endless repetition into DL_ENUMERIC) */
+    double settle_x;  /* settling: x at the stick, lambda_F */
+    int settle_stop;  /* settling: 1 when the summed bounces stop the
+                         tangential motion (e_T < 1) */
+    double ride_vx;   /* converged paper model: the v_x kept while riding */
+    int lifted;       /* converged paper model: the flight began at a tangential lift-off */
+} dl_sim_exact;
+
+/* The certified search's state: its cost and threshold so far, and the path
+ * data of a launch kept from one event to the next (an impact's rebound, a
+ * stick, a lift-off are each looked at twice); opaque outside the solver's
+ * files, valid while path_key equals the simulation's cur. */
+typedef struct dl_sim_cert {
+    long work;        /* gap evaluations so far (bounded work per event) */
+    double depth_max; /* the largest depth threshold used so far, Y */
+    int path_ok;
+    dl_launch path_key;
+    dl_cpath path;
+} dl_sim_cert;
+
 typedef struct dl_sim {
     const dl_model *m;
     const dl_solver *solver;
@@ -162,24 +144,9 @@ typedef struct dl_sim {
     /* cache: sin/cos of the frozen x of a shadowing chain */
     double shadow_x, shadow_sx, shadow_cx;
     int shadow_x_valid;
-    long sticks;      /* certified: accumulations finished analytically */
-    long liftoffs;    /* certified */
-    long work;        /* certified: gap evaluations so far (bounded work per event) */
-    int zero_run;     /* certified: consecutive events of zero duration (a cap turns an
-                         endless repetition into DL_ENUMERIC) */
-    double settle_x;  /* certified, settling: x at the stick, lambda_F */
-    int settle_stop;  /* certified, settling: 1 when the summed bounces stop the
-                         tangential motion (e_T < 1) */
-    double depth_max; /* certified: the largest depth threshold used so far, Y */
-    double ride_vx;   /* converged paper model: the v_x kept while riding */
-    int lifted;       /* converged paper model: the flight began at a tangential lift-off */
-    /* certified: the path data of a launch kept from one event to the next
-     * (an impact's rebound, a stick, a lift-off are each looked at twice);
-     * opaque outside dl_certified.c, valid while cert_path_key equals cur.
-     * Last in the struct: the loop's undo copies only what precedes it. */
-    int cert_path_ok;
-    dl_launch cert_path_key;
-    dl_cpath cert_path;
+    dl_sim_exact ex;  /* the exact event loops' state (stick, converged model) */
+    /* last: the certified search's cache, which the loops' undo may keep */
+    dl_sim_cert cert;
 } dl_sim;
 
 /* Fills an impact event (kind, launch state, flight time, We, C_N, C_T)

@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
-/* The certified contact solver and its event loop with analytic sticking.
+/* The certified contact search.
  *
  * Along a flight from (tau, x) with horizontal speed vx the surface is
  *     Psi(t) = A/2 cos 2pi(p1 + (1+vx) t) + A/2 cos 2pi(p2 + (1-vx) t)
@@ -31,11 +31,8 @@
  * digits and its sign.  Root certificates are exact for the computed gap;
  * against the true one they carry its rounding (~1e-14 Y over the slope),
  * which the declared depth covers. */
-#include "dl_sim.h"
-#include "dl_model_impl.h"
+#include "dl_certified_impl.h"
 
-#include <float.h>
-#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <string.h>
@@ -44,383 +41,6 @@
  * one refinement (bisection alone needs ~60 to reach 1e-14 from 4). */
 #define MAX_STEPS 200000L
 #define MAX_REFINE 200
-/* The remainder (Taylor-around-launch) form of the gap is used while every
- * phase advance w_i t is below this, radians: beyond, the direct form is as
- * accurate and the remainder's terms would cancel. */
-#define U_SWITCH 2.0
-/* Degree of the Taylor models of the fast path (see tm_try); root9 and
- * BERN_W below are written for it. */
-#define TN DL_CPATH_TN
-/* 1/k!, k = 0..TN+1 */
-static const double INV_FACT[TN + 2] = {1.0,         1.0,          1.0 / 2.0,     1.0 / 6.0,
-                                        1.0 / 24.0,  1.0 / 120.0,  1.0 / 720.0,   1.0 / 5040.0,
-                                        1.0 / 40320.0, 1.0 / 362880.0};
-
-typedef dl_cpath cpath;
-
-/* An evaluation's trigonometry: cs[0..5] cos, sin of the three phases;
- * cs[6..9] sin, cos of 2 pi (tau + t) and of 2 pi (x + vx t) (0, 1 on a flat
- * bath), from which the next event's launch takes its own. */
-#define CS_N 10
-
-/* The three phases (cos, sin) from sin, cos of 2 pi (tau + t) and of 2 pi (x
- * + vx t): their sum and difference, and the double angle of the first less
- * 2 pi phi*; each a few ulps. */
-static void phases(const cpath *P, double sa, double ca, double sb, double cb, double cs[CS_N])
-{
-    cs[0] = ca * cb - sa * sb;
-    cs[1] = sa * cb + ca * sb;
-    cs[2] = ca * cb + sa * sb;
-    cs[3] = sa * cb - ca * sb;
-    const double c4 = ca * ca - sa * sa, s4 = 2.0 * sa * ca;
-    cs[4] = c4 * P->cphi + s4 * P->sphi;
-    cs[5] = s4 * P->cphi - c4 * P->sphi;
-}
-
-/* cs at t after the launch (see CS_N), from two sincos (one at rest in x). */
-static void path_trig(const cpath *P, double t, double cs[CS_N])
-{
-    double sa, ca, sb = P->sx0, cb = P->cx0;
-    dl_sincos_turns(P->tau + t, &sa, &ca);
-    /* at the launch, and at rest in x (riding, after a lift-off): kept */
-    if (P->amp[0] != 0.0 && P->vx != 0.0 && t != 0.0)
-        dl_sincos_turns(P->xr + P->vx * t, &sb, &cb);
-    phases(P, sa, ca, sb, cb, cs);
-    cs[6] = sa;
-    cs[7] = ca;
-    cs[8] = sb;
-    cs[9] = cb;
-}
-
-/* cs[6..9] at t = 0: the launch's own */
-static void launch_trig(const cpath *P, double cs[CS_N])
-{
-    for (int i = 0; i < 3; i++) {
-        cs[2 * i] = P->c0[i];
-        cs[2 * i + 1] = P->s0[i];
-    }
-    cs[6] = P->st0;
-    cs[7] = P->ct0;
-    cs[8] = P->sx0;
-    cs[9] = P->cx0;
-}
-
-/* The parts of the path data that depend on the launch height and vertical
- * speed (the rest depends on T, x and vx only). */
-static void path_motion(const dl_model *m, const dl_launch *L, cpath *P)
-{
-    P->y_R = L->y - m->R;
-    P->vy = L->vy;
-    P->G = m->G;
-    P->d0 = P->y_R - P->psi0;
-    /* a launch placed on the surface differs from it by rounding only:
-     * make it exact, so that the gap near t = 0 is the motion alone */
-    if (fabs(P->d0) <= 16.0 * DBL_EPSILON * (fabs(L->y) + m->R + fabs(P->psi0)))
-        P->d0 = 0.0;
-    P->w0 = P->vy - P->psi1;
-    P->a0 = P->G + P->psi2;
-}
-
-/* The parts that depend on the model and vx only: frequencies, derivative
- * bounds M_k = sum amp |w|^k (the ones used: 0, 2-6, TN+1, TN+3) and the
- * Taylor factors w^k/k! (k = 4..TN). */
-static void path_speed(const dl_model *m, double vx, cpath *P)
-{
-    P->amp[0] = P->amp[1] = 0.5 * m->A;
-    P->amp[2] = m->gamma;
-    const double freq[3] = {1.0 + vx, 1.0 - vx, 2.0}; /* 1/T_F */
-    P->vx = vx;
-    double M0 = 0.0, M2 = 0.0, M3 = 0.0, M4 = 0.0, M5 = 0.0, M6 = 0.0, M9 = 0.0, M11 = 0.0,
-           wmax = 0.0;
-    for (int i = 0; i < 3; i++) {
-        const double w = DL_TWO_PI * freq[i], a = P->amp[i];
-        P->w[i] = w;
-        /* straight-line powers: this runs at every event */
-        const double aw = fabs(w), w2 = aw * aw, w3 = w2 * aw, w4 = w2 * w2, w5 = w4 * aw,
-                     w6 = w3 * w3, w7 = w6 * aw, w8 = w4 * w4, w9 = w8 * aw, w11 = w9 * w2;
-        M0 += a;
-        M2 += a * w2;
-        M3 += a * w3;
-        M4 += a * w4;
-        M5 += a * w5;
-        M6 += a * w6;
-        M9 += a * w9;
-        M11 += a * w11;
-        const double sg = w < 0.0 ? -1.0 : 1.0; /* odd powers keep the sign of w */
-        double *wk = P->wk[i]; /* w^k / k! at [k - 4] */
-        wk[0] = w4 * INV_FACT[4];
-        wk[1] = sg * w5 * INV_FACT[5];
-        wk[2] = w6 * INV_FACT[6];
-        wk[3] = sg * w7 * INV_FACT[7];
-        wk[4] = w8 * INV_FACT[8];
-        if (a != 0.0 && aw > wmax)
-            wmax = aw;
-    }
-    P->M[0] = M0;
-    P->M[2] = M2;
-    P->M[3] = M3;
-    P->M[4] = M4;
-    P->M[5] = M5;
-    P->M[6] = M6;
-    P->M[TN + 1] = M9;
-    P->M[TN + 3] = M11;
-    P->wmax = wmax;
-}
-
-/* from (may be NULL, or P itself: a path moved on in place): the path data
- * of an earlier launch of the same model, whose parts are taken over where
- * they agree: the speed part at the same vx, the sin and cos of 2 pi x at
- * the same x, everything but the motion at the same phase too (a stick at
- * the instant of its impact); sc (may be NULL): sin, cos of 2 pi tau and of
- * 2 pi x of the launch, known already (from the impact law at this
- * contact). */
-static void path_init_x(const dl_model *m, const dl_launch *L, cpath *P, const cpath *from,
-                        const double *sc)
-{
-    const double tau = L->T.frac;
-    const double xr = L->x - dl_floor(L->x);
-    const int same_v = from && from->vx == L->vx, same_x = from && from->xr == xr;
-    double sx0 = 0.0, cx0 = 1.0;
-    if (same_x) { /* read before P (maybe from) is written */
-        sx0 = from->sx0;
-        cx0 = from->cx0;
-    }
-    if (same_v) {
-        if (P != from)
-            memcpy(P, from, sizeof *P); /* the speed part; the rest is set below */
-        if (same_x && from->tau == tau) {
-            P->x0 = L->x; /* from's may differ by whole wavelengths */
-            path_motion(m, L, P); /* the phases and Psi at t = 0 are from's */
-            return;
-        }
-    } else {
-        path_speed(m, L->vx, P);
-    }
-    P->tau = tau;
-    P->xr = xr;
-    P->x0 = L->x;
-    P->cphi = m->cos_phi;
-    P->sphi = m->sin_phi;
-    double cs[CS_N];
-    if (sc) {
-        sx0 = 0.0;
-        cx0 = 1.0;
-        if (P->amp[0] != 0.0) {
-            sx0 = sc[2];
-            cx0 = sc[3];
-        }
-        P->sx0 = sx0;
-        P->cx0 = cx0;
-        P->st0 = sc[0];
-        P->ct0 = sc[1];
-        phases(P, sc[0], sc[1], sx0, cx0, cs);
-    } else {
-        if (!same_x && P->amp[0] != 0.0)
-            dl_sincos_turns(xr, &sx0, &cx0);
-        P->sx0 = sx0;
-        P->cx0 = cx0;
-        path_trig(P, 0.0, cs);
-        P->st0 = cs[6];
-        P->ct0 = cs[7];
-    }
-    double psi0 = 0.0, psi1 = 0.0, psi2 = 0.0;
-    for (int i = 0; i < 3; i++) {
-        const double w = P->w[i], a = P->amp[i];
-        P->c0[i] = cs[2 * i];
-        P->s0[i] = cs[2 * i + 1];
-        psi0 += a * P->c0[i];
-        psi1 -= a * w * P->s0[i];
-        psi2 -= a * w * w * P->c0[i];
-    }
-    P->psi0 = psi0;
-    P->psi1 = psi1;
-    P->psi2 = psi2;
-    path_motion(m, L, P);
-}
-
-static void path_init(const dl_model *m, const dl_launch *L, cpath *P)
-{
-    path_init_x(m, L, P, NULL, NULL);
-}
-
-static int launch_same(const dl_launch *a, const dl_launch *b)
-{
-    return a->T.whole == b->T.whole && a->T.frac == b->T.frac && a->x == b->x &&
-           a->y == b->y && a->vx == b->vx && a->vy == b->vy;
-}
-
-/* The path data of s->cur: s's own, kept from the event that made it, or
- * new in *tmp. */
-static const cpath *cur_path(const dl_sim *s, cpath *tmp)
-{
-    if (s->cert_path_ok && launch_same(&s->cert_path_key, &s->cur))
-        return &s->cert_path;
-    path_init(s->m, &s->cur, tmp);
-    return tmp;
-}
-
-/* s->cert_path, just filled, is the path of s->cur. */
-static void keep_path(dl_sim *s)
-{
-    s->cert_path_key = s->cur;
-    s->cert_path_ok = 1;
-}
-
-/* sin u, cos u - 1, sin u - u, cos u - 1 + u^2/2 without cancellation, from
- * sh, ch = sin, cos of u/2. */
-static void small_trig(double u, double sh, double ch, double *sn, double *c1, double *s1,
-                       double *c2)
-{
-    const double u2 = u * u;
-    *c1 = -2.0 * sh * sh;
-    *sn = 2.0 * sh * ch;
-    if (fabs(u) < 0.5) {
-        /* Taylor series; the first omitted term is below 1e-16 relative */
-        /* (reciprocal constants: a division each would cost more than
-         * the whole series) */
-        *s1 = -u * u2 * (1.0 / 6.0) *
-              (1.0 - u2 * (1.0 / 20.0) * (1.0 - u2 * (1.0 / 42.0) * (1.0 - u2 * (1.0 / 72.0) *
-              (1.0 - u2 * (1.0 / 110.0) * (1.0 - u2 * (1.0 / 156.0))))));
-        *c2 = u2 * u2 * (1.0 / 24.0) *
-              (1.0 - u2 * (1.0 / 30.0) * (1.0 - u2 * (1.0 / 56.0) * (1.0 - u2 * (1.0 / 90.0) *
-              (1.0 - u2 * (1.0 / 132.0) * (1.0 - u2 * (1.0 / 182.0))))));
-    } else {
-        *s1 = *sn - u;
-        *c2 = *c1 + 0.5 * u2;
-    }
-}
-
-/* The gap h and its first two derivatives at t after launch.  Near the
- * launch it is written as its Taylor polynomial (d0, w0, a0) plus the
- * sinusoids' remainders, so a gap of 1e-20 after a tangential lift-off keeps
- * its sign and digits. */
-static void gap_eval(const cpath *P, double t, double o[4], double cs[CS_N])
-{
-    if (t == 0.0) { /* the launch: all of it is in the path's data */
-        double h3 = 0.0;
-        launch_trig(P, cs);
-        for (int i = 0; i < 3; i++)
-            h3 -= P->amp[i] * P->w[i] * P->w[i] * P->w[i] * P->s0[i];
-        o[0] = P->d0;
-        o[1] = P->w0;
-        o[2] = -P->a0;
-        o[3] = h3;
-        return;
-    }
-    if (P->wmax * t <= U_SWITCH) {
-        double h = P->d0 + t * (P->w0 - 0.5 * P->a0 * t);
-        double h1 = P->w0 - P->a0 * t, h2 = -P->a0, h3 = 0.0;
-        /* the half angles w_i t / 2 = pi t +- pi vx t and 2 pi t, from two
-         * sincos (absolute errors of a few ulps, as from sin itself) */
-        double s0h, c0h, sxh = 0.0, cxh = 1.0, sh[3], ch[3];
-        dl_sincos_turns(0.5 * t, &s0h, &c0h);
-        if (P->amp[0] != 0.0 && P->vx != 0.0)
-            dl_sincos_turns(0.5 * P->vx * t, &sxh, &cxh);
-        sh[0] = s0h * cxh + c0h * sxh;
-        ch[0] = c0h * cxh - s0h * sxh;
-        sh[1] = s0h * cxh - c0h * sxh;
-        ch[1] = c0h * cxh + s0h * sxh;
-        sh[2] = 2.0 * s0h * c0h;
-        ch[2] = c0h * c0h - s0h * s0h;
-        {
-            /* tau + t and x + vx t: the launch's rotated by 2 pi t and 2 pi
-             * vx t (sin = 2 sh ch, cos = 1 - 2 sh^2 of the half angles) */
-            const double st = sh[2], ct = 1.0 - 2.0 * s0h * s0h;
-            const double sv = 2.0 * sxh * cxh, cv = 1.0 - 2.0 * sxh * sxh;
-            cs[6] = P->st0 * ct + P->ct0 * st;
-            cs[7] = P->ct0 * ct - P->st0 * st;
-            cs[8] = P->sx0 * cv + P->cx0 * sv;
-            cs[9] = P->cx0 * cv - P->sx0 * sv;
-        }
-        for (int i = 0; i < 3; i++) {
-            const double a = P->amp[i];
-            if (a == 0.0)
-                continue;
-            const double w = P->w[i];
-            double sn, c1, s1, c2;
-            small_trig(w * t, sh[i], ch[i], &sn, &c1, &s1, &c2);
-            cs[2 * i] = P->c0[i] + (P->c0[i] * c1 - P->s0[i] * sn);
-            cs[2 * i + 1] = P->s0[i] + (P->s0[i] * c1 + P->c0[i] * sn);
-            h -= a * (P->c0[i] * c2 - P->s0[i] * s1);
-            h1 += a * w * (P->c0[i] * s1 + P->s0[i] * c1);
-            h2 += a * w * w * (P->c0[i] * c1 - P->s0[i] * sn);
-            h3 -= a * w * w * w * (P->s0[i] * (1.0 + c1) + P->c0[i] * sn);
-        }
-        o[0] = h;
-        o[1] = h1;
-        o[2] = h2;
-        o[3] = h3;
-        return;
-    }
-    double psi = 0.0, psi1 = 0.0, psi2 = 0.0, psi3 = 0.0;
-    path_trig(P, t, cs);
-    for (int i = 0; i < 3; i++) {
-        const double a = P->amp[i];
-        if (a == 0.0)
-            continue;
-        const double w = P->w[i], c = cs[2 * i], s = cs[2 * i + 1];
-        psi += a * c;
-        psi1 -= a * w * s;
-        psi2 -= a * w * w * c;
-        psi3 += a * w * w * w * s;
-    }
-    o[0] = (P->y_R + P->vy * t - 0.5 * P->G * t * t) - psi;
-    o[1] = P->vy - P->G * t - psi1;
-    o[2] = -P->G - psi2;
-    o[3] = -psi3;
-}
-
-/* G + d2Psi/dt2 along the path (the contact force per mass while riding) and
- * its first two derivatives. */
-static void lift_eval(const cpath *P, double t, double o[4], double cs[CS_N])
-{
-    double f = P->G, f1 = 0.0, f2 = 0.0, f3 = 0.0;
-    if (t == 0.0) { /* the start of the ride: the launch's own phases */
-        launch_trig(P, cs);
-    } else {
-        path_trig(P, t, cs);
-    }
-    for (int i = 0; i < 3; i++) {
-        const double a = P->amp[i];
-        if (a == 0.0)
-            continue;
-        const double w = P->w[i], w2 = w * w, c = cs[2 * i], s = cs[2 * i + 1];
-        f -= a * w2 * c;
-        f1 += a * w2 * w * s;
-        f2 += a * w2 * w2 * c;
-        f3 -= a * w2 * w2 * w * s;
-    }
-    o[0] = f;
-    o[1] = f1;
-    o[2] = f2;
-    o[3] = f3;
-}
-
-typedef struct crossing {
-    /* F, F', F'', F''' at t, and cos, sin of the three phases there */
-    void (*fn)(const cpath *P, double t, double o[4], double cs[CS_N]);
-    double beta[3]; /* F = polynomial - sum beta_i cos(phase_i): its sinusoids */
-    double rho;     /* |F^(TN+1)| / (TN+1)! <= rho: the Taylor remainder's factor */
-    double b2;      /* bound on |F''| */
-    double b4;     /* bound on |F''''| */
-    double b3;     /* bound on |F'''| */
-    double floor2; /* global lower bound on F'' */
-    double depth;  /* dips of F shallower than this may be skipped */
-    double tol;    /* on the crossing time */
-    /* [env_lo, env_hi]: where F > -depth is known without evaluating it
-     * (the parabola above every surface point); empty when env_lo >= env_hi */
-    double env_lo, env_hi;
-    /* the computed F near a start on the surface is trusted above
-     * hop[0] t + hop[1] t^2 + hop[2] t^3 + hop[3] t^4 (its rounding there);
-     * all 0: above 0 */
-    double hop[4];
-    /* a rate F' above this at a start on the surface is a resolved rise
-     * (64 times the rounding of F' there, hop[0]), whose landing the
-     * start's own model may predict; INFINITY: never (the lift-off search,
-     * where such a "landing" would be a dip of the contact force too
-     * shallow to count, which the windows skip) */
-    double rise;
-} crossing;
 
 /* First s in (0, S] where H + d s + c s^2/2 = 0 (H > 0), or S if none. */
 static double step_len(double H, double d, double c, double S)
@@ -949,61 +569,11 @@ static int probe_polish(const double o[4], const crossing *c, double lo, double 
     return 1;
 }
 
-/* The rounding error of s = a + b (computed): a + b = s + err exactly
- * (Knuth's TwoSum; no fused operations, -ffp-contract=off). */
-static inline double two_sum_err(double a, double b, double s)
-{
-    const double bb = s - a;
-    return (a - (s - bb)) + (b - bb);
-}
-
-/* sin, cos of 2 pi (tau + t) and of 2 pi (x + vx t) (0, 1 on a flat bath)
- * at t = b + d, for the event there, from an evaluation's cs at b.  The
- * phases are those of the event's stored state: its time frac(tau + t)
- * and its x = x0 + vx t, both rounded (dl_time_add, dl_flight), whose
- * rounding errors TwoSum gives exactly; at |x| ~ 1e6 that of x alone is
- * 1e-10 wavelengths, far above the gap's own rounding.  For angles up to
- * 0.05 the rotation of cs's by them (their series to e^9 and e^10, whose
- * next terms are below 2e-22: exact to rounding), else anew. */
-static inline void small_sincos(double e, double *s, double *c)
-{
-    const double e2 = e * e;
-    *s = e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0) * (1.0 - e2 * (1.0 / 42.0) *
-              (1.0 - e2 * (1.0 / 72.0)))));
-    *c = 1.0 - 0.5 * e2 * (1.0 - e2 * (1.0 / 12.0) * (1.0 - e2 * (1.0 / 30.0) *
-                   (1.0 - e2 * (1.0 / 56.0) * (1.0 - e2 * (1.0 / 90.0)))));
-}
-
-static void trig_at(const cpath *P, const double cs[CS_N], double b, double d, double sc[4])
-{
-    const double t = b + d; /* the event's time after the launch, as its caller has it */
-    const double ft = P->tau + t, p = P->vx * t, fx = P->x0 + p;
-    const int with_x = P->amp[0] != 0.0;
-    /* from cs's phases (tau + b, x + vx b) to the stored ft and fx */
-    const double e = DL_TWO_PI * ((t - b) - two_sum_err(P->tau, t, ft));
-    const double ex = with_x ? DL_TWO_PI * ((p - P->vx * b) - two_sum_err(P->x0, p, fx)) : 0.0;
-    if (fabs(e) <= 0.05 && fabs(ex) <= 0.05) {
-        double se, ce, sx, cx;
-        small_sincos(e, &se, &ce);
-        small_sincos(ex, &sx, &cx);
-        sc[0] = cs[6] * ce + cs[7] * se;
-        sc[1] = cs[7] * ce - cs[6] * se;
-        sc[2] = cs[8] * cx + cs[9] * sx;
-        sc[3] = cs[9] * cx - cs[8] * sx;
-        return;
-    }
-    dl_sincos_turns(ft, &sc[0], &sc[1]);
-    sc[2] = 0.0;
-    sc[3] = 1.0;
-    if (with_x)
-        dl_sincos_turns(fx, &sc[2], &sc[3]);
-}
-
 /* The first point after t_from where F <= 0, skipping no dip deeper than
  * c->depth.  hit_o (may be NULL) receives F and F' at the hit, hit_sc (may
  * be NULL) the hit's trigonometry as trig_at gives it (for the next
  * launch). */
-static dl_verdict first_crossing(const cpath *P, const crossing *c, double t_from, double t_end,
+dl_verdict dl_cert_first_crossing(const cpath *P, const crossing *c, double t_from, double t_end,
                                  double *t_hit, double hit_o[2], double hit_sc[4], long *work)
 {
     double a = t_from, o[4], ob[4], cs[CS_N], csb[CS_N];
@@ -1210,7 +780,7 @@ hit:
 
 /* The floor of the declared depth: below ~1e-12 Y the guarantee would be
  * hollow even for a slow launch near the surface. */
-static double cert_depth(const dl_model *m)
+double dl_cert_depth_floor(const dl_model *m)
 {
     return m->solver_tol > 1e-12 ? m->solver_tol : 1e-12;
 }
@@ -1222,7 +792,7 @@ static double cert_depth(const dl_model *m)
  * amplitude; 2 eps of all that at t = t_end bounds what the search can
  * resolve.  A huge |vx| (|f| t_end ~ 1/eps) makes it large: cert_next then
  * refuses the launch rather than declare a meaningless threshold. */
-static double path_rounding(const cpath *P, double t_end)
+double dl_cert_path_rounding(const cpath *P, double t_end)
 {
     const double fmax = P->wmax / DL_TWO_PI;
     const double mag = fabs(P->y_R) + fabs(P->vy) * t_end + 0.5 * P->G * t_end * t_end +
@@ -1232,25 +802,23 @@ static double path_rounding(const cpath *P, double t_end)
 
 static double path_depth(const dl_model *m, const cpath *P, double t_end)
 {
-    const double r = path_rounding(P, t_end), d = cert_depth(m);
+    const double r = dl_cert_path_rounding(P, t_end), d = dl_cert_depth_floor(m);
     return r > d ? r : d;
 }
 
 double dl_certified_depth(const dl_model *m, const dl_launch *L)
 {
     cpath P;
-    path_init(m, L, &P);
+    dl_cert_path_init(m, L, &P);
     return path_depth(m, &P, m->max_flight);
 }
 
-#define DEPTH_REFUSE DL_CERTIFIED_DEPTH_REFUSE
-
-static dl_verdict flight_contact(const cpath *P, double t_from, double t_end, double depth,
+dl_verdict dl_cert_flight_contact(const cpath *P, double t_from, double t_end, double depth,
                                  double tol, double *t_hit, double hit_o[2], double hit_sc[4],
                                  long *work)
 {
     const double hop0 = 8.0 * DBL_EPSILON * (fabs(P->vy) + P->wmax * P->M[0]);
-    crossing c = {.fn = gap_eval,
+    crossing c = {.fn = dl_cert_gap_eval,
                         .beta = {P->amp[0], P->amp[1], P->amp[2]},
                         .rho = P->M[TN + 1] * INV_FACT[TN + 1],
                         .b2 = P->G + P->M[2],
@@ -1292,7 +860,7 @@ static dl_verdict flight_contact(const cpath *P, double t_from, double t_end, do
             c.env_hi = t2;
         }
     }
-    return first_crossing(P, &c, t_from, t_end, t_hit, hit_o, hit_sc, work);
+    return dl_cert_first_crossing(P, &c, t_from, t_end, t_hit, hit_o, hit_sc, work);
 }
 
 dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_from,
@@ -1305,9 +873,9 @@ dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_
     if (m->drag != 0.0 || m->normal_offset)
         return DL_CONTACT_FAILED;
     cpath P;
-    path_init(m, L, &P);
-    const double r = path_rounding(&P, t_from + window);
-    return flight_contact(&P, t_from, t_from + window, depth > r ? depth : r, tol, t_hit, NULL,
+    dl_cert_path_init(m, L, &P);
+    const double r = dl_cert_path_rounding(&P, t_from + window);
+    return dl_cert_flight_contact(&P, t_from, t_from + window, depth > r ? depth : r, tol, t_hit, NULL,
                           NULL, work ? work : &dummy);
 }
 
@@ -1316,261 +884,10 @@ static dl_verdict cert_first_contact(const dl_model *m, const dl_launch *L, doub
 {
     long work = 0;
     cpath P;
-    path_init(m, L, &P);
-    return flight_contact(&P, t_from, m->max_flight, path_depth(m, &P, m->max_flight),
+    dl_cert_path_init(m, L, &P);
+    return dl_cert_flight_contact(&P, t_from, m->max_flight, path_depth(m, &P, m->max_flight),
                           m->solver_tol, t_hit, NULL, NULL, &work);
 }
 
-/* n (its T, x, vx set) placed on the surface, moving with it: y = Psi + R*,
- * vy = dPsi/dt along the path; P its path data (from: see path_init_x). */
-static void place_on_surface(const dl_model *m, dl_launch *n, const cpath *from, cpath *P,
-                             const double *sc)
-{
-    path_init_x(m, n, P, from, sc);
-    n->y = P->psi0 + m->R;
-    n->vy = P->psi1;
-    path_motion(m, n, P); /* now the path data of n itself */
-}
-
-/* L advanced by t along its horizontal motion and placed on the surface;
- * PL is L's path data, P receives the new launch's (it may be PL); sc (may
- * be NULL): the trigonometry at the new launch (see path_init_x). */
-static dl_launch on_surface(const dl_model *m, const dl_launch *L, const cpath *PL, double t,
-                            cpath *P, const double *sc)
-{
-    dl_launch n = *L;
-    n.T = dl_time_add(L->T, t);
-    n.x = L->x + L->vx * t;
-    place_on_surface(m, &n, PL, P, sc);
-    return n;
-}
-
-static dl_status cert_failed(const dl_sim *s, const char *what, dl_verdict v, dl_err *err)
-{
-    static const char *const names[] = {"hit", "no event within the window",
-                                        "refinement did not converge", "search failed"};
-    return dl_fail(err, DL_ENUMERIC,
-                   "certified solver: %s: %s after T = %.17g, x = %.17g, y = %.17g, "
-                   "vx = %.17g, vy = %.17g (window %g T_F)",
-                   what, names[v], dl_time_to_double(s->cur.T), s->cur.x, s->cur.y, s->cur.vx,
-                   s->cur.vy, s->m->max_flight);
-}
-
-/* Consecutive events of zero duration allowed: a contact at a launch is
- * followed by a stick and possibly a lift-off at once; more means the same
- * state repeats. */
-#define MAX_ZERO_RUN 4
-
-/* The stick that ends an accumulation (or a contact that cannot leave the
- * surface): the droplet placed on the surface, riding it; PL is the path
- * data of s->cur, or NULL. */
-static void stick_event(dl_sim *s, const cpath *PL, double t, double x, int stop, dl_event *ev)
-{
-    const dl_model *m = s->m;
-    dl_launch n = s->cur;
-    n.T = dl_time_add(s->cur.T, t);
-    n.x = x;
-    if (stop)
-        n.vx = 0.0;
-    place_on_surface(m, &n, PL, &s->cert_path, NULL);
-    ev->kind = DL_EV_STICK;
-    ev->state = n;
-    ev->t_flight = t;
-    s->cur = n;
-    keep_path(s);
-    s->phase = DL_PHASE_STUCK;
-    s->t_from = 0.0;
-    s->sticks++;
-}
-
-static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
-{
-    const dl_model *m = s->m;
-    const double tol = m->solver_tol, window = m->max_flight;
-    memset(ev, 0, sizeof *ev);
-    cpath tmp;
-    if (s->phase == DL_PHASE_SETTLING) {
-        /* the path kept at the impact that began the settling */
-        const cpath *PL =
-            s->cert_path_ok && launch_same(&s->cert_path_key, &s->cur) ? &s->cert_path : NULL;
-        stick_event(s, PL, s->t_from, s->settle_x, s->settle_stop, ev);
-        return DL_OK;
-    }
-    if (s->phase == DL_PHASE_STUCK) {
-        const cpath *P = cur_path(s, &tmp);
-        /* The lift-off depth is fixed, not tied to tol: a dip of the
-         * contact force per mass below zero shallower than 1e-9 G, which
-         * lasts ~sqrt(1e-9 G / |F''|), would lift the droplet by less than
-         * ~1e-9 G t^2 ~ 1e-12 Y: below any declared contact depth. */
-        const double lift_depth = 1e-9 * m->G;
-        double t_l = 0.0;
-        double lift_sc[4]; /* the lift-off's trigonometry, for its launch */
-        double o0[4], cs0[CS_N];
-        lift_eval(P, 0.0, o0, cs0);
-        dl_verdict v;
-        if (o0[0] <= -lift_depth) {
-            /* the surface decelerates faster than G already (a stick at the
-             * instant of an impact, often): the lift-off is now, as the
-             * search's first test would find, without its set-up */
-            ++s->work;
-            memcpy(lift_sc, cs0 + 6, sizeof lift_sc); /* the launch's own */
-            v = DL_CONTACT_HIT;
-        } else {
-            const crossing c = {.fn = lift_eval,
-                                .beta = {P->amp[0] * P->w[0] * P->w[0],
-                                         P->amp[1] * P->w[1] * P->w[1],
-                                         P->amp[2] * P->w[2] * P->w[2]},
-                                .rho = P->M[TN + 3] * INV_FACT[TN + 1],
-                                .b2 = P->M[4],
-                                .b4 = P->M[6],
-                                .b3 = P->M[5],
-                                .floor2 = -P->M[4],
-                                .depth = lift_depth,
-                                .tol = tol,
-                                .rise = INFINITY};
-            v = first_crossing(P, &c, 0.0, window, &t_l, NULL, lift_sc, &s->work);
-        }
-        if (v == DL_CONTACT_NONE) {
-            /* still on the surface after the window: report the ride */
-            /* (P may be s->cert_path itself: on_surface allows that) */
-            dl_launch n = on_surface(m, &s->cur, P, window, &s->cert_path, NULL);
-            ev->kind = DL_EV_STICK;
-            ev->state = n;
-            ev->t_flight = window;
-            s->cur = n;
-            keep_path(s);
-            return DL_OK;
-        }
-        if (v != DL_CONTACT_HIT)
-            return cert_failed(s, "lift-off search", v, err);
-        dl_launch n = on_surface(m, &s->cur, P, t_l, &s->cert_path, lift_sc);
-        ev->kind = DL_EV_LIFTOFF;
-        ev->state = n;
-        ev->t_flight = t_l;
-        s->cur = n;
-        keep_path(s);
-        s->phase = DL_PHASE_FLIGHT;
-        s->t_from = 0.0;
-        s->liftoffs++;
-        return DL_OK;
-    }
-    /* Flight (also the fall from rest and a flight after lift-off). */
-    const cpath *P = cur_path(s, &tmp);
-    const double rounding = path_rounding(P, window), floor_d = cert_depth(m);
-    const double depth = rounding > floor_d ? rounding : floor_d; /* path_depth */
-    if (!(rounding <= DEPTH_REFUSE))
-        return dl_fail(err, DL_ENUMERIC,
-                       "certified solver: the launch at T = %.17g, x = %.17g (y = %.17g, vx = "
-                       "%.17g, vy = %.17g) is too fast for a certified search: the gap's "
-                       "rounding over the %g T_F window reaches %.3g Y (> %g Y)",
-                       dl_time_to_double(s->cur.T), s->cur.x, s->cur.y, s->cur.vx, s->cur.vy,
-                       window, rounding, DEPTH_REFUSE);
-    if (depth > s->depth_max)
-        s->depth_max = depth;
-    double t_hit, o[2];
-    double hit_sc[4]; /* the contact's trigonometry, for the law */
-    dl_verdict v = flight_contact(P, s->t_from, window, depth, tol, &t_hit, o, hit_sc, &s->work);
-    if (v != DL_CONTACT_HIT)
-        return cert_failed(s, "contact search", v, err);
-    const double w_in = -o[1]; /* approach rate, Y/T_F (> 0 for an approach) */
-    const int first = s->phase == DL_PHASE_FIRST;
-    /* the approach rate's own rounding (vy - G t - dPsi/dt along the path) */
-    const double w_rnd = 8.0 * DBL_EPSILON * (fabs(P->vy) + P->G * t_hit + P->wmax * P->M[0]);
-    if (!first && !(w_in > w_rnd) && o[0] > -depth) {
-        /* A contact without a resolvable approach (a touch after a
-         * tangential lift-off: the surface's deceleration equal to G, the
-         * gap concave): the collision law would see a normal speed of 0.
-         * The droplet rides on. */
-        stick_event(s, P, t_hit, s->cur.x + s->cur.vx * t_hit, 0, ev);
-        return DL_OK;
-    }
-    if (!(t_hit > s->t_from) && !(w_in > 0.0) && o[0] > -depth) {
-        /* A contact at the launch itself, on the surface, without an
-         * approach: no flight can be resolved (the law would hand back the
-         * same separating state, for ever).  The droplet sticks. */
-        stick_event(s, P, t_hit, s->cur.x + s->cur.vx * t_hit, 0, ev);
-        return DL_OK;
-    }
-    dl_impact imp;
-    dl_status st = dl_model_impact_sc(m, &s->cur, t_hit, first, hit_sc, &imp, err);
-    if (st != DL_OK)
-        return st;
-    dl_event_from_impact(ev, &imp, t_hit, first);
-    s->cur = imp.out;
-    s->impacts++;
-    s->phase = DL_PHASE_FLIGHT;
-    s->t_from = 0.0;
-    /* Settling: the rebound is short and the surface holds the droplet
-     * (a0 > 0), so the following flights shrink by e = w_out/w_in each: a
-     * geometric series of total t0 / (1 - e), t0 = 2 w_out / a0.  Its error
-     * from the change of a0 over the series is ~ M3 Sigma^2 / a0, kept below
-     * tol by the bound on Sigma.  e need not stay constant: with the
-     * author's Weber fits C_N rises as We falls along the tail, up to its
-     * clamp value C_N(We -> 0) (the gap-rate ratio is C_N to first order in
-     * the slope), so the total lies in [t0/(1-e), t0/(1-e_max)]: the
-     * midpoint is taken, and only when that interval is within 2 tol.
-     * Each bounce also scales the tangential velocity relative to the
-     * surface by e_T: with e_T < 1 (the fits never exceed DL_CT_MAX) the summed
-     * bounces stop it, and the droplet rides with v_x = 0 (the surface
-     * moves vertically only), from x advanced by the series
-     * sum vx t0 (e e_T)^k = vx t0 / (1 - e e_T).  e_T = 1 keeps v_x. */
-    /* the next search's path, if the rebound flies (P is no longer used:
-     * it may be this very data) */
-    path_init_x(m, &s->cur, &s->cert_path, NULL, imp.sc); /* the law's phases at this contact */
-    keep_path(s);
-    const double w_out = s->cert_path.w0, a0q = s->cert_path.a0, M3q = s->cert_path.M[3];
-    if (!(w_out > 0.0)) {
-        /* leaves into the surface: sticks at once (a single impact: v_x
-         * as the law left it) */
-        s->phase = DL_PHASE_SETTLING;
-        s->settle_x = s->cur.x;
-        s->settle_stop = 0;
-        ev->shadow_start = 1;
-    } else if (a0q > 0.0 && w_in > 0.0 && w_out < w_in) {
-        const double e = w_out / w_in;
-        const int fits = m->law == NULL || m->law == &dl_law_paper || m->e_normal < 0.0;
-        const double cn_max = fits ? DL_CN_MAX : e;
-        const double e_max = e > cn_max ? e : cn_max;
-        const double t0 = 2.0 * w_out / a0q;
-        const double s_lo = t0 / (1.0 - e), s_hi = t0 / (1.0 - e_max);
-        const double sigma = 0.5 * (s_lo + s_hi);
-        double sigma_max = M3q > 0.0 ? sqrt(tol * a0q / M3q) : window;
-        if (sigma_max > 1e-2 && M3q > 0.0)
-            sigma_max = 1e-2;
-        if (e_max < 1.0 && sigma <= sigma_max && s_hi - s_lo <= 2.0 * tol) {
-            const double e_t = imp.C_T;
-            s->phase = DL_PHASE_SETTLING;
-            s->t_from = sigma;
-            s->settle_stop = e_t < 1.0;
-            s->settle_x = s->cur.x + s->cur.vx * (e_t < 1.0 ? t0 / (1.0 - e * e_t) : sigma);
-            ev->shadow_start = 1;
-        }
-    }
-    return DL_OK;
-}
-
-dl_status dl_stick_next(dl_sim *s, dl_event *ev, dl_err *err)
-{
-    /* the undo copy leaves out the kept path data (a stale one is never
-     * used: it is checked against the launch) */
-    dl_sim keep;
-    memcpy(&keep, s, offsetof(dl_sim, cert_path_ok));
-    dl_status st = cert_step(s, ev, err);
-    if (st != DL_OK)
-        return st;
-    if (ev->t_flight > 0.0) {
-        s->zero_run = 0;
-    } else if (++s->zero_run > MAX_ZERO_RUN) {
-        const int run = s->zero_run;
-        memcpy(s, &keep, offsetof(dl_sim, cert_path_ok));
-        return dl_fail(err, DL_ENUMERIC,
-                       "certified solver: no progress: %d events of zero duration in a row at "
-                       "T = %.17g, x = %.17g, y = %.17g, vx = %.17g, vy = %.17g",
-                       run, dl_time_to_double(s->cur.T), s->cur.x, s->cur.y, s->cur.vx,
-                       s->cur.vy);
-    }
-    return DL_OK;
-}
-
-const dl_solver dl_solver_certified = {"certified", cert_first_contact, 0, cert_depth,
+const dl_solver dl_solver_certified = {"certified", cert_first_contact, 0, dl_cert_depth_floor,
                                        DL_SOLVER_EXACT};
