@@ -103,21 +103,15 @@ int cli_shadowing(const char *cmd, const char *name, const dl_solver *solver, dl
                   name);
         return 1;
     }
-    if (k == DL_SHADOW_STICK && !(solver->caps & DL_SOLVER_EXACT)) {
-        cli_error(cmd, "--shadowing stick (analytic sticking) needs an exact contact search: "
-                       "--solver certified");
-        return 1;
-    }
-    if (k == DL_SHADOW_MOVING && !(solver->caps & DL_SOLVER_STEPPED)) {
-        cli_error(cmd, "--shadowing moving is computed step by step only: --solver paper");
-        return 1;
-    }
-    if (k == DL_SHADOW_PAPER && !(solver->caps & DL_SOLVER_STEPPED) && m->law &&
-        m->law != &dl_law_paper) {
-        cli_error(cmd, "--solver %s with the paper's shadowing computes the converged paper "
-                       "model, derived for the paper law; with --law %s use --shadowing stick "
-                       "(the dt -> 0 limit of its chatter) or --solver paper",
-                  solver->name, m->law->name);
+    const dl_refusal r = dl_solver_refusal(solver->caps, k, !m->law || m->law == &dl_law_paper,
+                                           (m->drag != 0.0 ? DL_VARIANT_DRAG : 0u) |
+                                               (m->normal_offset ? DL_VARIANT_OFFSET : 0u));
+    if (r != DL_COMPUTES) {
+        cli_error(cmd, "--solver %s --shadowing %s: %s: use %s", solver->name, dl_shadow_name(k),
+                  dl_refusal_reason(r),
+                  r == DL_REFUSE_CONVERGED_LAW ? "--shadowing stick or --solver paper"
+                  : dl_refusal_wants_stepped(r) ? "--solver paper"
+                                                : "--solver certified");
         return 1;
     }
     m->shadowing = k;

@@ -61,23 +61,20 @@ static int load_scene(const char *arg, const char *lab, dl_scene *sc)
     return 0;
 }
 
-/* The variants a scene may state that the engine does not model yet are
- * refused, never silently ignored. */
+/* A scene built in code may not have gone through the loader's checks: the
+ * same rule set (dl_solver_refusal) before anything runs. */
 static int check_supported(const dl_scene *sc)
 {
-    /* The scene loader refuses these already; a scene built in code may not
-     * have gone through it. */
-    if ((sc->drag || sc->radius_offset == DL_OFFSET_NORMAL) && strcmp(sc->solver, "paper") != 0) {
-        cli_error("run", "%s: [physics] %s needs the paper solver (the certified solver's bounds "
-                         "assume the drag-free parabola and the vertical offset): use "
-                         "[numerics] preset = paper",
-                  sc->source, sc->drag ? "drag = on" : "radius_offset = normal");
-        return 2;
-    }
-    if (sc->shadowing == DL_SHADOW_MOVING && strcmp(sc->solver, "paper") != 0) {
-        cli_error("run", "%s: [physics] shadowing = moving is computed step by step only (its "
-                         "dt -> 0 limit is not implemented): use [numerics] preset = paper",
-                  sc->source);
+    const dl_solver *solver = dl_solver_find(sc->solver);
+    const dl_refusal r =
+        solver ? dl_solver_refusal(solver->caps, (dl_shadow_kind)sc->shadowing,
+                                   sc->law == DL_LAW_PAPER,
+                                   (sc->drag ? DL_VARIANT_DRAG : 0u) |
+            (sc->radius_offset == DL_OFFSET_NORMAL ? DL_VARIANT_OFFSET : 0u))
+               : DL_COMPUTES;
+    if (!solver || r != DL_COMPUTES) {
+        cli_error("run", "%s: %s", sc->source,
+                  solver ? dl_refusal_reason(r) : "unknown [numerics] solver");
         return 2;
     }
     return 0;

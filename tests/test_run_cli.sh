@@ -69,10 +69,10 @@ printf '[bath]\ngamma_ratio = 1.047\n[physics]\nradius_offset = normal\n[outputs
 check "normal offset runs" bash -c "$D run '$tmp/normal.ini' --json | grep -q '\"D_lambda2_per_TF\": '"
 check "normal offset explained" bash -c "$D run '$tmp/normal.ini' --explain | grep -q 'R\* along the surface normal'"
 printf '[physics]\ndrag = on\n[numerics]\npreset = exact\n[outputs]\nstatistics = diffusion\n[ensemble]\nstarts = 4\nx0_step = 0.25\n' >"$tmp/dragc.ini"
-expect_error "certified + drag refused" "dragc.ini:2: [physics] drag = on needs the paper solver" -- $D run "$tmp/dragc.ini" --out "$tmp/no2"
+expect_error "certified + drag refused" "dragc.ini:2: [physics] Stokes drag in flight needs the paper solver" -- $D run "$tmp/dragc.ini" --out "$tmp/no2"
 check "nothing written" test ! -e "$tmp/no2"
 printf '[physics]\nradius_offset = normal\n[numerics]\npreset = fast\n[outputs]\nstatistics = diffusion\n[ensemble]\nstarts = 4\nx0_step = 0.25\n' >"$tmp/normc.ini"
-expect_error "certified + normal offset refused" "normc.ini:2: [physics] radius_offset = normal needs the paper solver" -- $D run "$tmp/normc.ini"
+expect_error "certified + normal offset refused" "normc.ini:2: [physics] the normal radius offset needs the paper solver" -- $D run "$tmp/normc.ini"
 expect_error "unknown scene" "neither a built-in scene" -- $D run no-such-scene
 expect_error "unknown built-in for --show" "no built-in scene" -- $D scenes --show nope
 

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_scene.h"
+#include "dl_sim.h"
 
 #include "dl_hardware.h"
 #include "dl_ini.h"
@@ -436,36 +437,22 @@ static dl_status check_scene(scene_ctx *c)
         snprintf(msg, sizeof msg, "[numerics] solver = '%s': allowed paper, certified", sc->solver);
         return contradiction(c, c->line_solver, msg);
     }
-    /* The certified solver's bounds assume the parabola and the vertical
-     * offset (dl_certified.c): the variants run on the paper solver only. */
-    if (sc->drag && strcmp(sc->solver, "paper") != 0)
-        return contradiction(c, c->line_drag,
-                             "[physics] drag = on needs the paper solver (the certified solver's "
-                             "bounds assume the drag-free parabola): set [numerics] preset = paper");
-    if (sc->radius_offset == DL_OFFSET_NORMAL && strcmp(sc->solver, "paper") != 0)
-        return contradiction(c, c->line_offset,
-                             "[physics] radius_offset = normal needs the paper solver (the certified "
-                             "solver's bounds assume the vertical offset): set [numerics] preset = "
-                             "paper");
-    /* The solver is numerics, the shadowing physics: never switched behind
-     * the user's back.  The certified solver on the paper's shadowing is the
-     * converged model (dl_limit.h); sticking needs an exact search, the
-     * moving variant the fixed steps. */
-    if (sc->shadowing == DL_SHADOW_STICK && strcmp(sc->solver, "certified") != 0)
-        return contradiction(c, c->line_shadowing,
-                             "[physics] shadowing = stick (analytic sticking) needs the certified "
-                             "solver: set [numerics] preset = exact or fast");
-    if (sc->shadowing == DL_SHADOW_PAPER && sc->law != DL_LAW_PAPER &&
-        strcmp(sc->solver, "paper") != 0)
-        return contradiction(c, c->line_law,
-                             "[physics] the certified solver on shadowing = paper computes the "
-                             "converged paper model, derived for law = paper; with law = classic "
-                             "set shadowing = stick (the dt -> 0 limit of its chatter) or "
-                             "[numerics] preset = paper");
-    if (sc->shadowing == DL_SHADOW_MOVING && strcmp(sc->solver, "paper") != 0)
-        return contradiction(c, c->line_shadowing,
-                             "[physics] shadowing = moving is computed step by step only (its "
-                             "dt -> 0 limit is not implemented): set [numerics] preset = paper");
+    /* The solver is numerics, the contact regime physics: never switched
+     * behind the user's back (the rule set is dl_solver_refusal's). */
+    const dl_refusal r = dl_solver_refusal(
+        dl_solver_find(sc->solver)->caps, (dl_shadow_kind)sc->shadowing, sc->law == DL_LAW_PAPER,
+        (sc->drag ? DL_VARIANT_DRAG : 0u) |
+            (sc->radius_offset == DL_OFFSET_NORMAL ? DL_VARIANT_OFFSET : 0u));
+    if (r != DL_COMPUTES) {
+        snprintf(msg, sizeof msg, "[physics] %s: %s", dl_refusal_reason(r),
+                 r == DL_REFUSE_CONVERGED_LAW ? "set shadowing = stick or [numerics] preset = paper"
+                 : dl_refusal_wants_stepped(r) ? "set [numerics] preset = paper"
+                                               : "set [numerics] preset = exact or fast");
+        int line = r == DL_REFUSE_CONVERGED_LAW ? c->line_law : c->line_shadowing;
+        if (r == DL_REFUSE_DRAG || r == DL_REFUSE_OFFSET)
+            line = r == DL_REFUSE_DRAG ? c->line_drag : c->line_offset;
+        return contradiction(c, line, msg);
+    }
     if ((sc->outputs & (DL_OUT_HISTOGRAM | DL_OUT_VELOCITY)) && !(sc->velocity_rate_hz > 0.0))
         return contradiction(c, c->line_rate ? c->line_rate : c->line_statistics,
                              "[outputs] a velocity histogram or velocity statistics need "

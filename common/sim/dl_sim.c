@@ -132,47 +132,87 @@ dl_status dl_sim_impact(dl_sim *s, double t_star, int first, dl_event *ev, dl_er
     return DL_OK;
 }
 
-dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
+dl_refusal dl_solver_refusal(unsigned caps, dl_shadow_kind shadowing, int paper_law,
+                             unsigned variant)
 {
-    const unsigned caps = s->solver->caps;
     /* The exact searches' bounds assume the parabola and the vertical offset:
      * refuse rather than certify the wrong flight. */
-    if (!(caps & DL_SOLVER_VARIANTS) && (s->m->drag != 0.0 || s->m->normal_offset))
-        return dl_fail(err, DL_EINVAL,
-                       "%s solver: %s needs the paper solver (its bounds assume the drag-free "
-                       "parabola and the vertical radius offset): use [numerics] preset = paper",
-                       s->solver->name,
-                       s->m->drag != 0.0 ? "Stokes drag in flight" : "the normal radius offset");
-    switch (s->m->shadowing) {
+    if (!(caps & DL_SOLVER_VARIANTS) && (variant & DL_VARIANT_DRAG))
+        return DL_REFUSE_DRAG;
+    if (!(caps & DL_SOLVER_VARIANTS) && (variant & DL_VARIANT_OFFSET))
+        return DL_REFUSE_OFFSET;
+    switch (shadowing) {
     case DL_SHADOW_STICK:
-        if (!(caps & DL_SOLVER_EXACT))
-            return dl_fail(err, DL_EINVAL,
-                           "%s solver: shadowing = stick (analytic sticking) needs an exact "
-                           "contact search: use the certified solver",
-                           s->solver->name);
-        return dl_stick_next(s, ev, err);
+        return caps & DL_SOLVER_EXACT ? DL_COMPUTES : DL_REFUSE_STICK_EXACT;
     case DL_SHADOW_MOVING:
-        if (!(caps & DL_SOLVER_STEPPED))
-            return dl_fail(err, DL_EINVAL,
-                           "%s solver: shadowing = moving is computed step by step only (its "
-                           "dt -> 0 limit is not implemented): use the paper solver",
-                           s->solver->name);
-        break;
+        return caps & DL_SOLVER_STEPPED ? DL_COMPUTES : DL_REFUSE_MOVING_STEPPED;
     case DL_SHADOW_PAPER:
-        if (caps & DL_SOLVER_STEPPED)
-            break;
         /* The converged model is derived for the author's law, whose
          * rebounds into the surface shadow.  The classic law never shadows:
          * its chatter is an inelastic collapse (infinitely many hops in a
          * finite time) whose dt -> 0 limit is the summed settling of
          * shadowing = stick. */
-        if (s->m->law && s->m->law != &dl_law_paper)
-            return dl_fail(err, DL_EINVAL,
-                           "%s solver: the converged paper model (shadowing = paper) is derived "
-                           "for the paper law; with the %s law its dt -> 0 limit is the summed "
-                           "settling of shadowing = stick: use that, or the paper solver",
-                           s->solver->name, s->m->law->name);
-        return dl_limit_next(s, ev, err);
+        return (caps & DL_SOLVER_STEPPED) || paper_law ? DL_COMPUTES : DL_REFUSE_CONVERGED_LAW;
+    }
+    return DL_COMPUTES;
+}
+
+dl_refusal dl_solver_refuses(const dl_solver *solver, const dl_model *m)
+{
+    return dl_solver_refusal(solver->caps, m->shadowing, !m->law || m->law == &dl_law_paper,
+                             (m->drag != 0.0 ? DL_VARIANT_DRAG : 0u) |
+                                 (m->normal_offset ? DL_VARIANT_OFFSET : 0u));
+}
+
+const char *dl_refusal_reason(dl_refusal r)
+{
+    switch (r) {
+    case DL_COMPUTES:
+        return "";
+    case DL_REFUSE_DRAG:
+        return "Stokes drag in flight needs the paper solver (the certified search's bounds "
+               "assume the drag-free parabola)";
+    case DL_REFUSE_OFFSET:
+        return "the normal radius offset needs the paper solver (the certified search's bounds "
+               "assume the vertical offset)";
+    case DL_REFUSE_STICK_EXACT:
+        return "shadowing = stick (analytic sticking) needs an exact contact search (the "
+               "certified solver)";
+    case DL_REFUSE_MOVING_STEPPED:
+        return "shadowing = moving is computed step by step only (its dt -> 0 limit is not "
+               "implemented)";
+    case DL_REFUSE_CONVERGED_LAW:
+        return "the certified solver on shadowing = paper computes the converged paper model, "
+               "derived for the paper law; with the classic law its dt -> 0 limit is the "
+               "summed settling of shadowing = stick";
+    }
+    return "";
+}
+
+int dl_refusal_wants_stepped(dl_refusal r)
+{
+    return r == DL_REFUSE_DRAG || r == DL_REFUSE_OFFSET || r == DL_REFUSE_MOVING_STEPPED ||
+           r == DL_REFUSE_CONVERGED_LAW;
+}
+
+dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
+{
+    const dl_refusal r = dl_solver_refuses(s->solver, s->m);
+    if (r != DL_COMPUTES)
+        return dl_fail(err, DL_EINVAL, "%s solver: %s: use %s", s->solver->name,
+                       dl_refusal_reason(r),
+                       r == DL_REFUSE_CONVERGED_LAW
+                           ? "shadowing = stick, or the paper solver"
+                           : dl_refusal_wants_stepped(r) ? "the paper solver" : "the certified solver");
+    switch (s->m->shadowing) {
+    case DL_SHADOW_STICK:
+        return dl_stick_next(s, ev, err);
+    case DL_SHADOW_MOVING:
+        break;
+    case DL_SHADOW_PAPER:
+        if (!(s->solver->caps & DL_SOLVER_STEPPED))
+            return dl_limit_next(s, ev, err);
+        break;
     }
     const dl_model *m = s->m;
     memset(ev, 0, sizeof *ev);
