@@ -327,9 +327,11 @@ static void droplet_now(const live_sim *ls, double *x, double *y, double *surf)
  * of Psi (docs/model.md). */
 static double bath_level(const live_sim *ls)
 {
-    double s, c;
-    dl_sincos_turns(2.0 * ls->T.frac - ls->m.phi, &s, &c);
-    return ls->m.gamma * c;
+    /* the phase reduced to a turn before cos(): T.frac and phi* are in
+     * [0, 1), so the argument stays within 2 pi (precision for drawing) */
+    double u = 2.0 * ls->T.frac - ls->m.phi;
+    u -= floor(u);
+    return ls->m.gamma * cos(DL_TWO_PI * u);
 }
 
 size_t live_sim_frame_json(const live_sim *ls, long seq, char *buf, size_t size)
