@@ -45,7 +45,7 @@ static void help(void)
            "  --seed N         of the random starts (default 1)\n"
            "  --speed S        real, slow10, slow100 or strobe (default slow10)\n"
            "  --strobe-detune D  Hz: strobe-matched speed shows what a strobe at f/2 - D\n"
-           "                   shows (default 1; the shaker's --strobe-detune)\n"
+           "                   shows: the bounce at D Hz (default 1)\n"
            "  --port N         TCP port (default 8080; 0: any free port)\n"
            "  --listen ADDR    listen on ADDR instead of 127.0.0.1 (0.0.0.0: every network,\n"
            "                   for students' phones); prints a QR code of the viewers' URL\n"
