@@ -132,6 +132,10 @@ static void test_follow_row(void **state)
                      LIVE_ROW_DATA);
     assert_true(isnan(g)); /* not calibrated */
     assert_close(f, 79.5, 0.0);
+    /* the shaker's state names (shk_state_name) */
+    assert_int_equal(live_follow_parse_row("0.2,ramping-up,0.5,0.1,0.3,80,\"\"", &g, &f, why,
+                                           sizeof why),
+                     LIVE_ROW_DATA);
     assert_int_equal(live_follow_parse_row("# droplab", &g, &f, why, sizeof why), LIVE_ROW_COMMENT);
     assert_int_equal(live_follow_parse_row("t_s,state,gamma_over_gammaF,level_fullscale,"
                                            "target_fullscale,frequency_hz,event",

@@ -68,7 +68,9 @@ alive "malformed requests"
 # the token
 is "no token" 403 --data 'gamma=1.03' "$base/api/control"
 body_has "no token: the reason" "no token"
-is "wrong token" 403 -H "X-Droplab-Token: ${token%?}0" --data 'gamma=1.03' "$base/api/control"
+# the token with its last digit changed (never equal to it)
+wrong=${token%?}$([ "${token: -1}" = 0 ] && echo 1 || echo 0)
+is "wrong token" 403 -H "X-Droplab-Token: $wrong" --data 'gamma=1.03' "$base/api/control"
 body_has "wrong token: the reason" "wrong token"
 is "a token too long" 403 -H "X-Droplab-Token: ${token}0" --data 'gamma=1.03' "$base/api/control"
 is "the token in the URL is not enough" 403 --data 'gamma=1.03' "$base/api/control?token=$token"
@@ -121,6 +123,21 @@ check "the shaker's file in progress is followed" wait_for '"driven":1.025,' sta
 : > "$log.tmp.AbC123"
 check "a file that shrinks is read again" wait_for 'shrank' cat "$tmp/srv.err"
 rm -f "$log.tmp.AbC123"
+# the real shaker's log (the producer of the contract): a calibrated lab
+# file, a 1 s run at 1.03 rendered to a WAV; every row is used, none skipped
+if [ -x "${SHAKER:-build/shaker}" ]; then
+    printf '[shaker]\nlevel_at_threshold = 0.25\nthreshold_frequency_hz = 80\n' > "$tmp/lab.ini"
+    "${SHAKER:-build/shaker}" --wav "$tmp/drive.wav" --lab "$tmp/lab.ini" --gamma 1.03 --duration 1 \
+        --ramp 0.2 --session "$tmp/real.csv" >/dev/null 2>&1
+    check "the shaker wrote its log" grep -q ',running,1.03,' "$tmp/real.csv"
+    skips=$(grep -c 'skipped' "$tmp/srv.err")
+    cp "$tmp/real.csv" "$log.real" && mv "$log.real" "$log"
+    check "the real shaker's gamma drives the model" wait_for 'the shaker set gamma/gamma_F = 1.03,' cat "$tmp/srv.err"
+    check "and its end (stopped: level 0)" wait_for '"driven":0,' state
+    check "no row of the real log skipped" [ "$(grep -c 'skipped' "$tmp/srv.err")" = "$skips" ]
+else
+    echo "skip: no shaker binary for the real session log"
+fi
 alive "the session log's faults"
 
 # bounds: connections from one address, and the request rate

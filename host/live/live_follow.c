@@ -70,7 +70,7 @@ live_row live_follow_parse_row(const char *line, double *gamma, double *f_hz, ch
         snprintf(why, why_size, "t_s = '%s' is not a time >= 0", f[0]);
         return LIVE_ROW_BAD;
     }
-    if (strspn(f[1], "abcdefghijklmnopqrstuvwxyz_") != strlen(f[1])) {
+    if (strspn(f[1], "abcdefghijklmnopqrstuvwxyz_-") != strlen(f[1])) {
         snprintf(why, why_size, "state = '%s' is not a state name", f[1]);
         return LIVE_ROW_BAD;
     }
