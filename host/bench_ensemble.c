@@ -7,6 +7,7 @@
 #include <omp.h>
 
 #include "bench.h"
+#include "dl_scene_run.h"
 #include "cli.h"
 #include "dl_ensemble.h"
 #include "dl_out.h"
@@ -41,28 +42,36 @@ static void progress_cb(void *user, size_t done, size_t total)
 /* One timed ensemble: diffusion statistics only, as `droplab sweep`. */
 static int measure(row *r, double g0, double dg, int show)
 {
+    /* the sweep scene at these gammas, as `droplab sweep` runs it */
     dl_model *m = malloc(r->gammas * sizeof *m);
-    double *x0 = malloc(r->starts * sizeof *x0);
+    double *x0 = malloc(r->starts * sizeof *x0), *g = malloc(r->gammas * sizeof *g);
     dl_ens_result *res = calloc(r->gammas, sizeof *res);
     dl_err err;
-    int rc = (!m || !x0 || !res) ? 1 : 0;
-    for (size_t i = 0; !rc && i < r->gammas; i++) {
-        dl_params p;
-        dl_params_default(&p);
-        p.gamma_ratio = g0 + dg * (double)i;
-        if (dl_model_init(&m[i], &p, &err) != DL_OK) {
+    dl_scene sc;
+    dl_plan plan;
+    int rc = (!m || !x0 || !g || !res) ? 1 : 0;
+    for (size_t i = 0; !rc && i < r->gammas; i++)
+        g[i] = g0 + dg * (double)i;
+    if (!rc) {
+        dl_status st = dl_scene_load_string(dl_scene_builtin("sweep")->text, "built-in", &sc, &err);
+        if (st == DL_OK) {
+            snprintf(sc.solver, sizeof sc.solver, "%s", r->solver);
+            sc.starts = (long)r->starts;
+            sc.T_max = r->T;
+            st = dl_plan_compile(&sc, &plan, &err);
+        }
+        if (st == DL_OK)
+            st = dl_scene_models_at(&sc, &plan, g, r->gammas, m, &err);
+        if (st != DL_OK) {
             cli_error("bench", "%s", err.msg);
             rc = 1;
         }
     }
     if (!rc) {
-        dl_starts_diffusion(x0, r->starts);
+        dl_scene_starts(&sc, x0);
         dl_ens_config c;
-        dl_ens_config_default(&c, &m[0].params);
-        c.T_max = r->T;
-        c.disp_dT = 1.0;
+        dl_scene_ens_config(&sc, &plan, &m[0], &c, &err);
         c.threads = r->threads;
-        c.solver = dl_solver_find(r->solver);
         cli_progress pg;
         cli_progress_start(&pg, r->what, (double)(r->gammas * r->starts));
         if (show) {
@@ -88,6 +97,7 @@ static int measure(row *r, double g0, double dg, int show)
         dl_ens_result_free(&res[i]);
     free(res);
     free(x0);
+    free(g);
     free(m);
     return rc;
 }

@@ -13,6 +13,7 @@
 #include "cli.h"
 #include "dl_ensemble.h"
 #include "dl_plan.h"
+#include "dl_scene_run.h"
 
 static double time_run(const dl_ens_config *c, const dl_model *m, size_t n_models,
                        const double *x0, size_t n, int reps, dl_err *err)
@@ -54,47 +55,36 @@ static int run(const bench_opts *o)
             cli_error("bench", "%s", err.msg);
             return 1;
         }
-        size_t n_models = 1;
-        if (sc.outputs & DL_OUT_SWEEP)
-            n_models = dl_gamma_count(sc.sweep_from, sc.sweep_to, sc.sweep_step);
+        /* the scene's models and configuration as `droplab run` builds them */
+        dl_model *m = NULL;
+        size_t n_models = 0;
+        if (dl_scene_models(&sc, &plan, &m, NULL, &n_models, &err) != DL_OK) {
+            cli_error("bench", "%s", err.msg);
+            return 1;
+        }
         size_t starts = (size_t)sc.starts;
         if (o->quick) { /* a smoke run: a handful of each */
             n_models = n_models < 3 ? n_models : 3;
             starts = starts < 20 ? starts : 20;
         }
-        dl_model *m = malloc(n_models * sizeof *m), *full = malloc(n_models * sizeof *full);
-        double *x0 = malloc(starts * sizeof *x0);
-        if (!m || !full || !x0) {
+        dl_model *full = malloc(n_models * sizeof *full);
+        double *x0 = malloc((size_t)sc.starts * sizeof *x0);
+        if (!full || !x0) {
             free(m);
             free(full);
             free(x0);
             return 1;
         }
-        const dl_law *law = dl_law_find(dl_scene_law_name((dl_law_kind)sc.law));
+        /* the full model: the wave term evaluated even where it is zero */
         for (size_t k = 0; k < n_models; k++) {
-            dl_params p = sc.params;
-            if (sc.outputs & DL_OUT_SWEEP)
-                p.gamma_ratio = sc.sweep_from + (double)k * sc.sweep_step;
-            dl_model_init(&m[k], &p, &err);
-            m[k].law = law;
-            m[k].e_normal = sc.restitution_normal;
-            m[k].e_tangential = sc.restitution_tangential;
-            dl_plan_apply(&plan, &m[k]);
             full[k] = m[k];
             if (full[k].A == 0.0)
                 full[k].A = 1e-300;
         }
-        for (size_t k = 0; k < starts; k++)
-            x0[k] = sc.x0_first + (double)k * sc.x0_step;
+        dl_scene_starts(&sc, x0);
         dl_ens_config c, cf;
-        dl_ens_config_default(&c, &m[0].params);
-        c.solver = dl_solver_find(sc.solver);
-        c.T_max = sc.T_max;
-        dl_ens_config_sampling(&c, c.solver, &m[0]);
+        dl_scene_ens_config(&sc, &plan, &m[0], &c, &err);
         cf = c;
-        c.velocities = plan.samples;
-        c.disp_dT = plan.displacements ? 1.0 : 0.0;
-        c.residence = plan.residence;
         cf.velocities = 1;
         cf.disp_dT = 1.0;
         cf.keep_paths = 1;

@@ -95,7 +95,8 @@ int cli_solver(const char *cmd, const char *name, const char *tol, dl_params *p,
     return 0;
 }
 
-int cli_shadowing(const char *cmd, const char *name, const dl_solver *solver, dl_model *m)
+int cli_shadowing_kind(const char *cmd, const char *name, const dl_solver *solver, int paper_law,
+                       unsigned variants, dl_shadow_kind *out)
 {
     dl_shadow_kind k;
     if (dl_shadow_parse(name ? name : "paper", &k) != 0) {
@@ -103,9 +104,7 @@ int cli_shadowing(const char *cmd, const char *name, const dl_solver *solver, dl
                   name);
         return 1;
     }
-    const dl_refusal r = dl_solver_refusal(solver->caps, k, !m->law || m->law == &dl_law_paper,
-                                           (m->drag != 0.0 ? DL_VARIANT_DRAG : 0u) |
-                                               (m->normal_offset ? DL_VARIANT_OFFSET : 0u));
+    const dl_refusal r = dl_solver_refusal(solver->caps, k, paper_law, variants);
     if (r != DL_COMPUTES) {
         cli_error(cmd, "--solver %s --shadowing %s: %s: use %s", solver->name, dl_shadow_name(k),
                   dl_refusal_reason(r),
@@ -114,6 +113,18 @@ int cli_shadowing(const char *cmd, const char *name, const dl_solver *solver, dl
                                                 : "--solver certified");
         return 1;
     }
+    *out = k;
+    return 0;
+}
+
+int cli_shadowing(const char *cmd, const char *name, const dl_solver *solver, dl_model *m)
+{
+    dl_shadow_kind k;
+    if (cli_shadowing_kind(cmd, name, solver, !m->law || m->law == &dl_law_paper,
+                           (m->drag != 0.0 ? DL_VARIANT_DRAG : 0u) |
+                               (m->normal_offset ? DL_VARIANT_OFFSET : 0u),
+                           &k))
+        return 1;
     m->shadowing = k;
     return 0;
 }

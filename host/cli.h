@@ -10,6 +10,7 @@
 #include <stdio.h>
 
 #include "dl_params.h"
+#include "dl_sim.h"
 
 typedef struct dl_command {
     const char *name;
@@ -60,6 +61,10 @@ int cli_law(const char *cmd, const char *name, const char *e_normal, const char 
 
 /* --shadowing NAME (NULL: paper) into m, checked against the solver's
  * capabilities so that a run never starts on physics it cannot compute. */
+/* The same for a physics not yet built into a model (the paper law or not,
+ * DL_VARIANT_* bits): the kind in *out. */
+int cli_shadowing_kind(const char *cmd, const char *name, const dl_solver *solver, int paper_law,
+                       unsigned variants, dl_shadow_kind *out);
 int cli_shadowing(const char *cmd, const char *name, const struct dl_solver *solver,
                   struct dl_model *m);
 

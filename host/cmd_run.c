@@ -15,6 +15,7 @@
 #include "dl_params.h"
 #include "dl_csv.h"
 #include "dl_plan.h"
+#include "dl_scene_run.h"
 #include "dl_sampler.h"
 #include "plot.h"
 #include "stats_cli.h"
@@ -80,43 +81,6 @@ static int check_supported(const dl_scene *sc)
     return 0;
 }
 
-static int build_models(const dl_scene *sc, const dl_plan *plan, double **gammas, size_t *n,
-                        dl_model **models)
-{
-    size_t count = 1;
-    if (sc->outputs & DL_OUT_SWEEP)
-        count = dl_gamma_count(sc->sweep_from, sc->sweep_to, sc->sweep_step);
-    double *g = malloc(count * sizeof *g);
-    dl_model *m = malloc(count * sizeof *m);
-    if (!g || !m) {
-        free(g);
-        free(m);
-        cli_error("run", "out of memory for %zu models", count);
-        return 1;
-    }
-    const dl_law *law = dl_law_find(dl_scene_law_name((dl_law_kind)sc->law));
-    for (size_t i = 0; i < count; i++) {
-        dl_params p = sc->params;
-        if (sc->outputs & DL_OUT_SWEEP)
-            p.gamma_ratio = sc->sweep_from + (double)i * sc->sweep_step;
-        g[i] = p.gamma_ratio;
-        dl_err err;
-        if (dl_model_init(&m[i], &p, &err) != DL_OK) {
-            cli_error("run", "%s: gamma/gamma_F %g: %s", sc->source, g[i], err.msg);
-            free(g);
-            free(m);
-            return 2;
-        }
-        m[i].law = law;
-        m[i].e_normal = sc->restitution_normal;
-        m[i].e_tangential = sc->restitution_tangential;
-        dl_plan_apply(plan, &m[i]);
-    }
-    *gammas = g;
-    *n = count;
-    *models = m;
-    return 0;
-}
 
 /* x(t) of the first few starts, every T_F/4, and the impacts of a single
  * start: both need the full path, which only these outputs record. */
@@ -289,8 +253,10 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
     double *gammas = NULL;
     size_t n_models = 0;
     dl_model *models = NULL;
-    if ((rc = build_models(sc, &plan, &gammas, &n_models, &models)))
-        return rc;
+    if (dl_scene_models(sc, &plan, &models, &gammas, &n_models, &err) != DL_OK) {
+        cli_error("run", "%s: %s", sc->source, err.msg);
+        return 2;
+    }
     size_t n_starts = (size_t)sc->starts;
     double *x0 = malloc(n_starts * sizeof *x0);
     st_opts o;
@@ -318,8 +284,7 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
         free(gammas);
         return 1;
     }
-    for (size_t k = 0; k < n_starts; k++)
-        x0[k] = sc->x0_first + (double)k * sc->x0_step;
+    dl_scene_starts(sc, x0);
     const dl_params *p = &models[0].params;
     if (!json)
         printf("scene %s: %zu x %zu trajectories to T = %g T_F (solver %s, law %s)\n", sc->name,
@@ -330,16 +295,8 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
         rc = 1;
     } else if (ens) {
         dl_ens_config c;
-        dl_ens_config_default(&c, p);
-        c.solver = dl_solver_find(sc->solver);
-        c.T_max = sc->T_max;
-        c.velocities = plan.samples;
-        if (plan.samples)
-            c.vel_dT = dl_s_to_T(p, 1.0 / plan.sample_rate_hz);
-        dl_ens_config_sampling(&c, c.solver, &models[0]);
-        c.disp_dT = plan.displacements ? 1.0 : 0.0;
+        dl_scene_ens_config(sc, &plan, &models[0], &c, &err); /* the solver was checked above */
         c.keep_paths = plan.displacements && out && !(sc->outputs & DL_OUT_SWEEP);
-        c.residence = plan.residence;
         rc = st_run(&o, sc->name, &c, models, n_models, x0, n_starts, res);
     }
     st_velocity v;

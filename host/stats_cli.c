@@ -2,6 +2,8 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "stats_cli.h"
 
+#include "dl_scene_run.h"
+
 #include <errno.h>
 #include <signal.h>
 #include <getopt.h>
@@ -204,31 +206,58 @@ double st_lab_gamma(const st_opts *o)
     return p.gamma_ratio;
 }
 
-int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0, dl_model **models)
+int st_scene(const st_opts *o, dl_scene *sc)
 {
-    if (cli_params(o->cmd, o->lab, NULL, p0))
+    dl_err err;
+    const dl_builtin_scene *b = dl_scene_builtin(o->cmd);
+    if (b && dl_scene_load_string(b->text, "built-in", sc, &err) != DL_OK) {
+        cli_error(o->cmd, "%s", err.msg); /* a built-in scene always loads (test_scene) */
+        return 1;
+    }
+    if (!b) { /* regimes, figures: their ensembles, on the paper's physics */
+        dl_scene_default(sc);
+        sc->outputs = DL_OUT_VELOCITY | DL_OUT_DIFFUSION;
+        sc->velocity_rate_hz = 30.0;
+    }
+    if (cli_params(o->cmd, o->lab, NULL, &sc->params))
         return 1;
     const dl_solver *solver;
-    if (cli_solver(o->cmd, o->solver, o->tol, p0, &solver))
+    if (cli_solver(o->cmd, o->solver, o->tol, &sc->params, &solver))
         return 2;
+    dl_shadow_kind k;
+    if (cli_shadowing_kind(o->cmd, o->shadowing, solver, 1, 0, &k))
+        return 2;
+    snprintf(sc->solver, sizeof sc->solver, "%s", solver->name);
+    sc->shadowing = (int)k;
+    if (o->starts)
+        sc->starts = o->starts;
+    if (o->T_max)
+        sc->T_max = o->T_max;
+    return 0;
+}
+
+int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0, dl_model **models)
+{
+    dl_scene sc;
+    int rc = st_scene(o, &sc);
+    if (rc)
+        return rc;
     dl_model *m = malloc(n * sizeof *m);
     if (!m) {
         cli_error(o->cmd, "out of memory for %zu models", n);
         return 1;
     }
-    for (size_t i = 0; i < n; i++) {
-        dl_params p = *p0;
-        p.gamma_ratio = gammas[i];
-        dl_err err;
-        if (dl_params_validate(&p, &err) != DL_OK || dl_model_init(&m[i], &p, &err) != DL_OK) {
-            cli_error(o->cmd, "--gamma %g: %s", gammas[i], err.msg);
-            free(m);
-            return 2;
-        }
-        if (cli_shadowing(o->cmd, o->shadowing, solver, &m[i])) {
-            free(m);
-            return 2;
-        }
+    /* the plan sees the largest gamma of the run (where the wave is) */
+    for (size_t i = 0; i < n; i++)
+        if (gammas[i] > sc.params.gamma_ratio)
+            sc.params.gamma_ratio = gammas[i];
+    dl_plan plan;
+    dl_err err;
+    if (dl_plan_compile(&sc, &plan, &err) != DL_OK ||
+        dl_scene_models_at(&sc, &plan, gammas, n, m, &err) != DL_OK) {
+        cli_error(o->cmd, "--gamma: %s", err.msg);
+        free(m);
+        return 2;
     }
     if (n)
         *p0 = m[0].params;
@@ -1142,10 +1171,16 @@ int st_setup(const st_setup_spec *spec, int argc, char **argv, st_job *j)
         st_job_free(j);
         return 1;
     }
-    if (spec->histogram_starts)
-        dl_starts_histogram(j->x0, (size_t)o->starts);
-    else
-        dl_starts_diffusion(j->x0, (size_t)o->starts);
+    /* the starts of the command's scene (histogram, diffusion, sweep: the
+     * built-in scenes of the same names; the others by the spec's rule) */
+    dl_scene sc;
+    if ((rc = st_scene(o, &sc))) {
+        st_job_free(j);
+        return rc;
+    }
+    if (!dl_scene_builtin(o->cmd))
+        sc.starts_rule = spec->histogram_starts ? DL_STARTS_HISTOGRAM : DL_STARTS_DIFFUSION;
+    dl_scene_starts(&sc, j->x0);
     dl_ens_config_default(&j->c, &j->p);
     j->c.solver = dl_solver_find(o->solver);
     j->c.T_max = o->T_max;

@@ -13,6 +13,7 @@
 
 #include "cli.h"
 #include "dl_ensemble.h"
+#include "dl_scene.h"
 
 typedef struct st_opts {
     const char *cmd;
@@ -52,7 +53,12 @@ int st_gamma_list(const char *cmd, const char *text, double def, double **out, s
  * default here; st_models then reports its error. */
 double st_lab_gamma(const st_opts *o);
 
-/* Parameters for one gamma and its model. */
+/* The scene a statistics command runs: its built-in scene (histogram,
+ * diffusion, sweep; a plain one for the others) with the command's options
+ * applied (lab file, solver, tolerance, shadowing, starts, T-max). */
+int st_scene(const st_opts *o, dl_scene *sc);
+/* The models of that scene at the given gammas (the one scene -> models
+ * path of the library, dl_scene_models_at). */
 int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0,
               dl_model **models);
 

@@ -1,9 +1,11 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 /* Scene reduction: exact reductions equal the full model; variants. */
+#include <stdlib.h>
 #include <string.h>
 
 #include "dl_plan.h"
+#include "dl_scene_run.h"
 #include "dl_sim.h"
 #include "test_util.h"
 
@@ -122,6 +124,33 @@ static void test_plan_records_only_what_outputs_need(void **state)
     assert_contains(err.msg, "no output");
 }
 
+/* A sweep whose scene gamma is below threshold still has its wave at the
+ * gammas above it: the plan looks at every gamma the run reaches, and each
+ * model's own wave is its gamma's (dl_scene_models). */
+static void test_sweep_keeps_the_wave_above_threshold(void **state)
+{
+    (void)state;
+    dl_scene sc;
+    dl_err err;
+    assert_ok(dl_scene_load_string("[scene]\nname = s\n[bath]\ngamma_ratio = 0.9\n"
+                                   "[ensemble]\nstarts = 2\nx0_step = 0.5\nT_max = 5\n"
+                                   "sweep = 0.95:1.05:0.05\n[outputs]\nstatistics = sweep\n",
+                                   "s.ini", &sc, &err),
+              err);
+    dl_plan plan;
+    assert_ok(dl_plan_compile(&sc, &plan, &err), err);
+    assert_int_equal(plan.wave, 1);
+    dl_model *m;
+    double *g;
+    size_t n;
+    assert_ok(dl_scene_models(&sc, &plan, &m, &g, &n, &err), err);
+    assert_int_equal(n, 3);
+    assert_true(m[0].A == 0.0 && m[1].A == 0.0); /* 0.95 and 1.00: no wave */
+    assert_true(m[2].A > 0.0 && g[2] == 0.95 + 2 * 0.05);
+    free(m);
+    free(g);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -129,6 +158,7 @@ int main(void)
         cmocka_unit_test(test_moving_shadow_variant),
         cmocka_unit_test(test_ring_is_periodic),
         cmocka_unit_test(test_plan_records_only_what_outputs_need),
+        cmocka_unit_test(test_sweep_keeps_the_wave_above_threshold),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

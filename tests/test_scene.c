@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "dl_scene.h"
+#include "dl_scene_run.h"
 #include "test_util.h"
 
 static void test_builtins_parse(void **state)
@@ -30,12 +31,32 @@ static void test_paper_scenes_match_the_spec(void **state)
     (void)state;
     dl_scene sc;
     dl_err err;
-    /* histogram: 299 starts x0 = k/300, k = 1..299, T = 80 */
+    /* histogram: 299 starts x0 = k/300, k = 1..299, T = 80, exactly as the
+     * paper computes them (the same bits as droplab histogram's starts) */
     assert_ok(dl_scene_load_string(dl_scene_builtin("histogram")->text, "h", &sc, &err), err);
     assert_int_equal(sc.starts, 299);
-    assert_close(sc.x0_first, 1.0 / 300.0, 1e-16);
-    assert_close(sc.x0_first + 298 * sc.x0_step, 299.0 / 300.0, 1e-13);
+    double x0[300];
+    dl_scene_starts(&sc, x0);
+    for (int k = 1; k <= 299; k++)
+        assert_true(x0[k - 1] == (double)k / 300.0);
     assert_true(sc.T_max == 80.0 && sc.params.gamma_ratio == 1.047);
+    /* diffusion and sweep: 300 starts x0 = k/300, k = 0..299 */
+    const char *diff[] = {"diffusion", "sweep"};
+    for (int i = 0; i < 2; i++) {
+        assert_ok(dl_scene_load_string(dl_scene_builtin(diff[i])->text, "d", &sc, &err), err);
+        assert_int_equal(sc.starts, 300);
+        dl_scene_starts(&sc, x0);
+        for (int k = 0; k < 300; k++)
+            assert_true(x0[k] == (double)k / 300.0);
+    }
+    /* a grid: x0_first + k x0_step */
+    assert_ok(dl_scene_load_string("[scene]\nname = g\n[ensemble]\nstarts = 3\nx0_first = 0.5\n"
+                                   "x0_step = 0.25\n[outputs]\nstatistics = velocity\n"
+                                   "velocity_rate_hz = 30\n",
+                                   "g", &sc, &err),
+              err);
+    dl_scene_starts(&sc, x0);
+    assert_true(x0[0] == 0.5 && x0[1] == 0.75 && x0[2] == 1.0);
     /* the ring: 88 wavelengths around the paper's 66.3 mm centreline */
     assert_ok(dl_scene_load_string(dl_scene_builtin("ring")->text, "r", &sc, &err), err);
     assert_true(sc.geometry == DL_GEOMETRY_RING && sc.ring_wavelengths == 88.0);

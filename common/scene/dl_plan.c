@@ -7,8 +7,17 @@
 dl_status dl_plan_compile(const dl_scene *sc, dl_plan *plan, dl_err *err)
 {
     memset(plan, 0, sizeof *plan);
+    /* the wave is evaluated where any model of the run has one: at the
+     * scene's gamma or, for a sweep, at the largest gamma it reaches (a
+     * model below threshold has A* = 0 from its own parameters anyway) */
+    dl_params hi = sc->params;
+    if ((sc->outputs & DL_OUT_SWEEP) && sc->sweep_step > 0.0) {
+        const double top = sc->sweep_from > sc->sweep_to ? sc->sweep_from : sc->sweep_to;
+        if (top > hi.gamma_ratio)
+            hi.gamma_ratio = top;
+    }
     dl_derived d;
-    dl_params_derive(&sc->params, &d);
+    dl_params_derive(&hi, &d);
     plan->wave = sc->wave && d.A_star > 0.0;
     /* On a flat bath the surface has no slope: the paper law's tangential
      * kick is then below its 1e-15 cut and the classic law's is zero, so a

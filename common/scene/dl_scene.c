@@ -29,6 +29,10 @@ static const named geometry_names[] = {
 static const named preset_names[] = {{"none", DL_PRESET_NONE},   {"fast", DL_PRESET_FAST},
                                      {"paper", DL_PRESET_PAPER}, {"exact", DL_PRESET_EXACT},
                                      {0, 0}};
+static const named starts_names[] = {{"grid", DL_STARTS_GRID},
+                                      {"histogram", DL_STARTS_HISTOGRAM},
+                                      {"diffusion", DL_STARTS_DIFFUSION},
+                                      {0, 0}};
 static const named onoff_names[] = {{"off", 0}, {"on", 1}, {"no", 0}, {"yes", 1}, {0, 0}};
 static const named output_names[] = {
     {"trajectories", DL_OUT_TRAJECTORIES}, {"velocity", DL_OUT_VELOCITY},
@@ -235,6 +239,7 @@ static const scene_key scene_keys[] = {
      LINE(line_solver)},
     {"ensemble", "starts", K_LONG, AT(starts), NULL, 1.0, 1e6, 0, LINE(line_starts)},
     {"ensemble", "T_max", K_NUMBER, AT(T_max), NULL, 1e-6, 1e9, 0, NO_LINE},
+    {"ensemble", "starts_rule", K_ENUM, AT(starts_rule), starts_names, 0, 0, 0, NO_LINE},
     {"ensemble", "x0_first", K_NUMBER, AT(x0_first), NULL, -1e6, 1e6, 0, NO_LINE},
     {"ensemble", "x0_step", K_NUMBER, AT(x0_step), NULL, -1e3, 1e3, 0, LINE(line_x0_step)},
     {"ensemble", "seed", K_ULONG, AT(seed), NULL, 0.0, 4294967295.0, 0, NO_LINE},
@@ -399,7 +404,7 @@ static dl_status check_scene(scene_ctx *c)
     if (sc->drag && !(sc->params.air_viscosity_kg_mm_s > 0.0))
         return contradiction(c, c->line_drag,
                              "[physics] drag = on needs [air] air_viscosity_kg_mm_s > 0");
-    if (sc->starts > 1 && sc->x0_step == 0.0) {
+    if (sc->starts > 1 && sc->x0_step == 0.0 && sc->starts_rule == DL_STARTS_GRID) {
         snprintf(msg, sizeof msg,
                  "[ensemble] starts = %ld with x0_step = 0: every start would be the same "
                  "trajectory; set x0_step (e.g. %.10g for x0 = k/%ld)",
@@ -565,18 +570,17 @@ static const dl_builtin_scene builtins[] = {
     {"histogram", "the paper's velocity histogram: 299 starts x0 = k/300, T = 80",
      "[scene]\nname = histogram\ndescription = velocity histogram with its normal fit\n"
      "[bath]\ngamma_ratio = 1.047\n[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = 299\nx0_first = 0.0033333333333333335\n"
-     "x0_step = 0.0033333333333333335\nT_max = 80\n"
+     "[ensemble]\nstarts = 299\nstarts_rule = histogram\nT_max = 80\n"
      "[outputs]\nstatistics = velocity, histogram\nvelocity_rate_hz = 30\nfigures = yes\n"},
     {"diffusion", "the paper's diffusion run: 300 starts x0 = k/300, d(t) and D",
      "[scene]\nname = diffusion\ndescription = d(t) and D from 300 starts\n"
      "[bath]\ngamma_ratio = 1.047\n[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = 300\nx0_step = 0.0033333333333333335\nT_max = 80\n"
+     "[ensemble]\nstarts = 300\nstarts_rule = diffusion\nT_max = 80\n"
      "[outputs]\nstatistics = diffusion\nfigures = yes\n"},
     {"sweep", "the paper's sweep: D against gamma/gamma_F = 1.000 ... 1.047 (48 values)",
      "[scene]\nname = sweep\ndescription = D against forcing, 48 values x 300 starts\n"
      "[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = 300\nx0_step = 0.0033333333333333335\nT_max = 80\n"
+     "[ensemble]\nstarts = 300\nstarts_rule = diffusion\nT_max = 80\n"
      "sweep = 1.000:1.047:0.001\n[outputs]\nstatistics = sweep\nfigures = yes\n"},
     {"bouncing-ball", "first lesson: a flat bath (no wave), a ball bouncing with constant restitution",
      "[scene]\nname = bouncing-ball\ndescription = flat bath below threshold, classic law, "

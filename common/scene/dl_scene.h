@@ -32,6 +32,10 @@
 typedef enum dl_law_kind { DL_LAW_PAPER, DL_LAW_CLASSIC } dl_law_kind;
 typedef enum dl_offset_kind { DL_OFFSET_VERTICAL, DL_OFFSET_NORMAL } dl_offset_kind;
 typedef enum dl_geometry_kind { DL_GEOMETRY_LINE, DL_GEOMETRY_RING } dl_geometry_kind;
+/* How an ensemble's starts are placed: x0_first + k x0_step (grid), or the
+ * paper's own rules, exactly as it computes them: k/(N+1), k = 1..N
+ * (histogram), k/N, k = 0..N-1 (diffusion). */
+typedef enum dl_starts_kind { DL_STARTS_GRID, DL_STARTS_HISTOGRAM, DL_STARTS_DIFFUSION } dl_starts_kind;
 typedef enum dl_preset_kind {
     DL_PRESET_NONE,  /* solver and tolerance as given */
     DL_PRESET_FAST,  /* certified, tolerance 1e-6 */
@@ -72,7 +76,8 @@ typedef struct dl_scene {
     /* [ensemble] */
     long starts;
     double T_max;            /* Faraday periods */
-    double x0_first, x0_step;/* x0 = x0_first + k x0_step, k = 0..starts-1, wavelengths */
+    int starts_rule;         /* dl_starts_kind */
+    double x0_first, x0_step;/* grid: x0 = x0_first + k x0_step, k = 0..starts-1, wavelengths */
     unsigned long seed;
     double sweep_from, sweep_to, sweep_step; /* gamma/gamma_F range for DL_OUT_SWEEP */
     /* [outputs] */
