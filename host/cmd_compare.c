@@ -12,6 +12,7 @@
 
 #include "commands.h"
 #include "dl_compare.h"
+#include "dl_scene_run.h"
 #include "dl_sim.h"
 #include "dl_text.h"
 #include "dl_params.h"
@@ -271,6 +272,21 @@ static int figures(const char *prefix, const dl_compare_result *r)
     return rc;
 }
 
+/* The model a recording is compared with: the paper's physics at the lab
+ * file's parameters, built as every scene is (dl_scene_models); the solver
+ * (paper mode, then the converged model) is the comparison's numerics. */
+static dl_status compare_model(const dl_params *p, dl_model *m, dl_err *err)
+{
+    dl_scene sc;
+    dl_scene_default(&sc);
+    sc.params = *p;
+    sc.outputs = DL_OUT_VELOCITY | DL_OUT_DIFFUSION;
+    sc.velocity_rate_hz = 30.0;
+    dl_plan plan;
+    dl_status st = dl_plan_compile(&sc, &plan, err);
+    return st == DL_OK ? dl_scene_models_at(&sc, &plan, &p->gamma_ratio, 1, m, err) : st;
+}
+
 static int run(int argc, char **argv)
 {
     static const struct option opts[] = {
@@ -404,11 +420,14 @@ static int run(int argc, char **argv)
     /* both answers of the model: paper mode as published and the converged
      * model (the same starts and noise: the same seed) */
     dl_compare_result r, rconv;
-    st = dl_compare_run(xg, mk, nf, dt, &p, &cc, &r, &err);
+    dl_model model;
+    st = compare_model(&p, &model, &err);
+    if (st == DL_OK)
+        st = dl_compare_run(xg, mk, nf, dt, &model, &cc, &r, &err);
     if (st == DL_OK) {
         dl_compare_config conv = cc;
         conv.solver = &dl_solver_certified;
-        st = dl_compare_run(xg, mk, nf, dt, &p, &conv, &rconv, &err);
+        st = dl_compare_run(xg, mk, nf, dt, &model, &conv, &rconv, &err);
         if (st != DL_OK)
             dl_compare_free(&r);
     }

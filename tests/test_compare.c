@@ -161,24 +161,9 @@ static void test_frame_grid(void **state)
 
 /* ---- the verdict ------------------------------------------------------------ */
 
-typedef struct rec {
-    double *x;
-    size_t n;
-    const dl_params *p;
-    gsl_rng *r;
-    double noise;
-} rec;
-
-static void on_sample(void *user, long k, dl_time T, double x)
-{
-    rec *c = user;
-    (void)T;
-    if (k >= 0 && (size_t)k < c->n)
-        c->x[k] = dl_x_to_mm(c->p, x) + gsl_ran_gaussian(c->r, c->noise);
-}
-
-/* An "observed" recording: the model at gamma from x0, 30 frames/s, with
- * 0.05 mm tracking noise and every 19th frame unmarked. */
+/* An "observed" recording: the model at gamma from x0, 30 frames/s after
+ * 1 s, with 0.05 mm tracking noise (the library's own simulated recording)
+ * and every 19th frame unmarked. */
 static void observe_model(double gamma, double x0, double seconds, unsigned long seed,
                           double **x, unsigned char **m, size_t *n)
 {
@@ -191,16 +176,7 @@ static void observe_model(double gamma, double x0, double seconds, unsigned long
     *m = malloc(*n);
     gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(r, seed);
-    dl_sim s;
-    dl_sim_start(&s, &model, &dl_solver_paper, x0, dl_time_make(0));
-    dl_sampler smp;
-    dl_sampler_init(&smp, dl_time_make(dl_s_to_T(&p, 1.0)), dl_s_to_T(&p, 1.0 / 30), &s.cur);
-    rec c = {*x, *n, &p, r, 0.05};
-    dl_event ev;
-    while ((size_t)smp.k < *n) {
-        assert_ok(dl_sim_next(&s, &ev, &err), err);
-        dl_sampler_event(&smp, &ev.state, on_sample, &c);
-    }
+    assert_ok(dl_compare_record(&model, NULL, x0, 1.0, 1.0 / 30, 0.05, r, *x, *n, &err), err);
     for (size_t i = 0; i < *n; i++)
         (*m)[i] = i % 19 != 7;
     gsl_rng_free(r);
@@ -210,14 +186,16 @@ static dl_cmp_verdict judge(const double *x, const unsigned char *m, size_t n, d
                             size_t sims, unsigned long seed, dl_compare_result *out)
 {
     dl_params p = params_at(gamma);
+    dl_model model;
+    dl_err err;
+    assert_ok(dl_model_init(&model, &p, &err), err);
     dl_compare_config c;
     dl_compare_config_default(&c);
     c.n_sims = sims;
     c.noise_mm = 0.05;
     c.seed = seed;
     dl_compare_result r;
-    dl_err err;
-    assert_ok(dl_compare_run(x, m, n, 1.0 / 30, &p, &c, &r, &err), err);
+    assert_ok(dl_compare_run(x, m, n, 1.0 / 30, &model, &c, &r, &err), err);
     print_message("gamma %.4g, %zu frames: %s\n", gamma, n, r.verdict_text);
     dl_cmp_verdict v = r.verdict;
     if (out)
@@ -300,18 +278,20 @@ static void test_bad_input(void **state)
 {
     (void)state;
     dl_params p = params_at(1.047);
+    dl_model model;
+    dl_err err;
+    assert_ok(dl_model_init(&model, &p, &err), err);
     dl_compare_config c;
     dl_compare_config_default(&c);
     double x[8] = {0};
     unsigned char m[8] = {1, 1, 1, 1, 1, 1, 1, 1};
     dl_compare_result r;
-    dl_err err;
-    assert_int_equal(dl_compare_run(x, m, 8, 1.0 / 30, &p, &c, &r, &err), DL_EINVAL);
+    assert_int_equal(dl_compare_run(x, m, 8, 1.0 / 30, &model, &c, &r, &err), DL_EINVAL);
     c.n_sims = 5;
     double y[40] = {0};
     unsigned char my[40];
     memset(my, 1, sizeof my);
-    assert_int_equal(dl_compare_run(y, my, 40, 1.0 / 30, &p, &c, &r, &err), DL_EINVAL);
+    assert_int_equal(dl_compare_run(y, my, 40, 1.0 / 30, &model, &c, &r, &err), DL_EINVAL);
     assert_contains(err.msg, "allowed 20");
 }
 

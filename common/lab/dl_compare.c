@@ -307,6 +307,26 @@ static void on_sample(void *user, long k, dl_time T, double x)
         c->x[k] = dl_x_to_mm(c->p, x) + (c->noise > 0 ? gsl_ran_gaussian(c->r, c->noise) : 0);
 }
 
+dl_status dl_compare_record(const dl_model *m, const dl_solver *solver, double x0,
+                            double transient_s, double dt_s, double noise_mm, gsl_rng *r,
+                            double *x_mm, size_t n_frames, dl_err *err)
+{
+    const dl_params *p = &m->params;
+    dl_sim s;
+    dl_sim_start(&s, m, solver ? solver : &dl_solver_paper, x0, dl_time_make(0.0));
+    dl_sampler smp;
+    dl_sampler_init(&smp, dl_time_make(dl_s_to_T(p, transient_s)), dl_s_to_T(p, dt_s), &s.cur);
+    sample_ctx ctx = {x_mm, n_frames, p, r, noise_mm};
+    dl_event ev;
+    while ((size_t)smp.k < n_frames) {
+        dl_status st = dl_sim_next(&s, &ev, err);
+        if (st != DL_OK)
+            return st;
+        dl_sampler_event(&smp, &ev.state, on_sample, &ctx);
+    }
+    return DL_OK;
+}
+
 static void simulate_one(const dl_model *m, const dl_params *p, const unsigned char *marked,
                          size_t n_frames, double dt_s, const dl_compare_config *c, size_t j,
                          sim_out *o)
@@ -324,20 +344,10 @@ static void simulate_one(const dl_model *m, const dl_params *p, const unsigned c
     /* one stream per recording: the same results whatever the threads */
     gsl_rng_set(r, c->seed * 1000003ul + j);
     double x0 = gsl_rng_uniform(r);
-    dl_sim s;
-    dl_sim_start(&s, m, c->solver ? c->solver : &dl_solver_paper, x0, dl_time_make(0.0));
-    dl_sampler smp;
-    dl_sampler_init(&smp, dl_time_make(dl_s_to_T(p, c->transient_s)), dl_s_to_T(p, dt_s),
-                    &s.cur);
-    sample_ctx ctx = {x, n_frames, p, r, c->noise_mm};
-    dl_event ev;
-    while ((size_t)smp.k < n_frames) {
-        if ((o->st = dl_sim_next(&s, &ev, &o->err)) != DL_OK) {
-            dl_err_prefix(&o->err, "simulated recording %zu (x0 = %.6f): ", j + 1, x0);
-            break;
-        }
-        dl_sampler_event(&smp, &ev.state, on_sample, &ctx);
-    }
+    o->st = dl_compare_record(m, c->solver, x0, c->transient_s, dt_s, c->noise_mm, r, x, n_frames,
+                              &o->err);
+    if (o->st != DL_OK)
+        dl_err_prefix(&o->err, "simulated recording %zu (x0 = %.6f): ", j + 1, x0);
     if (o->st == DL_OK) {
         dl_track_stats ts;
         o->st = dl_track_stats_compute(x, marked, n_frames, dt_s, p, &ts, &o->err);
@@ -504,9 +514,10 @@ static void verdict(dl_compare_result *r, const dl_compare_config *c)
 }
 
 dl_status dl_compare_run(const double *x_mm, const unsigned char *marked, size_t n_frames,
-                         double frame_dt_s, const dl_params *p, const dl_compare_config *c,
+                         double frame_dt_s, const dl_model *model, const dl_compare_config *c,
                          dl_compare_result *r, dl_err *err)
 {
+    const dl_params *p = &model->params;
     memset(r, 0, sizeof *r);
     r->gamma_ratio = p->gamma_ratio;
     if (c->n_sims < 20 || c->n_sims > 100000)
@@ -519,11 +530,7 @@ dl_status dl_compare_run(const double *x_mm, const unsigned char *marked, size_t
         dl_compare_free(r);
         return dl_fail(err, DL_EINVAL, "fewer than two velocities (consecutive marked frames)");
     }
-    dl_model m;
-    if ((st = dl_model_init(&m, p, err)) != DL_OK) {
-        dl_compare_free(r);
-        return st;
-    }
+    const dl_model m = *model;
     size_t M = c->n_sims;
     sim_out *o = calloc(M, sizeof *o);
     if (!o) {

@@ -36,7 +36,10 @@
 
 #include <stddef.h>
 
+#include <gsl/gsl_rng.h>
+
 #include "dl_error.h"
+#include "dl_model.h"
 #include "dl_params.h"
 #include "dl_stats.h"
 
@@ -133,11 +136,20 @@ typedef struct dl_compare_result {
     char verdict_text[1024];    /* for a student: the verdict and why */
 } dl_compare_result;
 
-/* Simulates c->n_sims recordings at p's gamma/gamma_F like the observed grid
- * and compares.  DL_EINVAL for a grid too short to compute anything (under
+/* One simulated recording as the comparison makes them: m from rest above
+ * x0 (contact search `solver`; NULL = paper mode), the position every dt_s
+ * after transient_s, in mm, plus Gaussian tracking noise of sd noise_mm
+ * drawn from r (r may be NULL when noise_mm = 0), into x_mm[0..n_frames). */
+dl_status dl_compare_record(const dl_model *m, const struct dl_solver *solver, double x0,
+                            double transient_s, double dt_s, double noise_mm, gsl_rng *r,
+                            double *x_mm, size_t n_frames, dl_err *err);
+
+/* Simulates c->n_sims recordings of model m (its parameters, law,
+ * shadowing and variants; the contact search c->solver) like the observed
+ * grid and compares.  DL_EINVAL for a grid too short to compute anything (under
  * 10 frames), DL_ENUMERIC from the simulation. */
 dl_status dl_compare_run(const double *x_mm, const unsigned char *marked, size_t n_frames,
-                         double frame_dt_s, const dl_params *p, const dl_compare_config *c,
+                         double frame_dt_s, const dl_model *m, const dl_compare_config *c,
                          dl_compare_result *r, dl_err *err);
 void dl_compare_free(dl_compare_result *r);
 
