@@ -3,6 +3,7 @@
 #include <stdio.h>
 
 #include "bench.h"
+#include "dl_json.h"
 #include "cli.h"
 #include "dl_sim.h"
 
@@ -48,12 +49,20 @@ static int run(const bench_opts *o)
     double ns_per_impact = 1e9 * wall / (double)impacts;
     double speedup = OCTAVE_SECONDS_PER_TRAJECTORY / per_traj;
     if (o->json) {
-        printf("{\"suite\": \"core\", \"solver\": \"paper\", \"gamma_ratio\": %g, \"T_max_TF\": %g, "
-               "\"starts\": %ld, \"impacts\": %ld, \"snaps\": %ld, \"wall_s\": %.6f, "
-               "\"ms_per_trajectory\": %.6f, \"ns_per_impact\": %.1f, "
-               "\"speedup_vs_octave\": %.1f}\n",
-               m.params.gamma_ratio, T_max, starts, impacts, snaps, wall, 1e3 * per_traj,
-               ns_per_impact, speedup);
+        dl_json j;
+        dl_json_begin(&j, stdout);
+        dl_json_str(&j, "suite", "core");
+        dl_json_str(&j, "solver", "paper");
+        dl_json_num(&j, "gamma_ratio", m.params.gamma_ratio);
+        dl_json_num(&j, "T_max_TF", T_max);
+        dl_json_int(&j, "starts", starts);
+        dl_json_int(&j, "impacts", impacts);
+        dl_json_int(&j, "snaps", snaps);
+        dl_json_num(&j, "wall_s", wall);
+        dl_json_num(&j, "ms_per_trajectory", 1e3 * per_traj);
+        dl_json_num(&j, "ns_per_impact", ns_per_impact);
+        dl_json_num(&j, "speedup_vs_octave", speedup);
+        dl_json_end(&j);
         return 0;
     }
     printf("core: one paper-mode trajectory, gamma/gamma_F = %g, T = %g (%ld starts x0 = k/%ld, one core)\n",

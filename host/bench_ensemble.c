@@ -7,6 +7,7 @@
 #include <omp.h>
 
 #include "bench.h"
+#include "dl_json.h"
 #include "dl_scene_run.h"
 #include "cli.h"
 #include "dl_ensemble.h"
@@ -145,17 +146,34 @@ static int run(const bench_opts *o)
     size_t t1 = cert ? n - 3 : n - 2, t2 = t1 + 1;
     double speedup_threads = rows[t1].wall / rows[t2].wall;
     if (o->json) {
-        printf("{\"suite\": \"ensemble\", \"solver\": \"paper\", \"cores\": %d, \"rows\": [", cores);
-        for (size_t i = 0; i < n; i++)
-            printf("%s{\"what\": \"%s\", \"gammas\": %zu, \"starts\": %zu, \"T_max_TF\": %g, "
-                   "\"threads\": %d, \"solver\": \"%s\", \"wall_s\": %.4f, \"cpu_s\": %.4f, \"impacts\": %ld, "
-                   "\"cpu_ms_per_start_and_80_TF\": %.4f}",
-                   i ? ", " : "", rows[i].what, rows[i].gammas, rows[i].starts, rows[i].T,
-                   rows[i].threads, rows[i].solver, rows[i].wall, rows[i].cpu, rows[i].impacts,
-                   1e3 * rows[i].cpu * 80.0 / ((double)(rows[i].gammas * rows[i].starts) * rows[i].T));
-        printf("], \"sweep_wall_s\": %.4f, \"sweep_target_s\": 30, \"octave_estimate_s\": %.0f, "
-               "\"thread_speedup\": %.3f}\n",
-               sw->wall, octave, speedup_threads);
+        dl_json j;
+        dl_json_begin(&j, stdout);
+        dl_json_str(&j, "suite", "ensemble");
+        dl_json_str(&j, "solver", "paper");
+        dl_json_int(&j, "cores", cores);
+        dl_json_array_begin(&j, "rows");
+        for (size_t i = 0; i < n; i++) {
+            const row *r = &rows[i];
+            dl_json_object_begin(&j, NULL);
+            dl_json_str(&j, "what", r->what);
+            dl_json_int(&j, "gammas", (long)r->gammas);
+            dl_json_int(&j, "starts", (long)r->starts);
+            dl_json_num(&j, "T_max_TF", r->T);
+            dl_json_int(&j, "threads", r->threads);
+            dl_json_str(&j, "solver", r->solver);
+            dl_json_num(&j, "wall_s", r->wall);
+            dl_json_num(&j, "cpu_s", r->cpu);
+            dl_json_int(&j, "impacts", r->impacts);
+            dl_json_num(&j, "cpu_ms_per_start_and_80_TF",
+                        1e3 * r->cpu * 80.0 / ((double)(r->gammas * r->starts) * r->T));
+            dl_json_object_end(&j);
+        }
+        dl_json_array_end(&j);
+        dl_json_num(&j, "sweep_wall_s", sw->wall);
+        dl_json_num(&j, "sweep_target_s", 30);
+        dl_json_num(&j, "octave_estimate_s", octave);
+        dl_json_num(&j, "thread_speedup", speedup_threads);
+        dl_json_end(&j);
     } else {
         printf("ensemble: paper mode unless named, x0 = k/N, d(T) every T_F, on %d of %d cores%s\n", two, cores,
                q ? " (--quick: reduced sizes)" : "");

@@ -13,6 +13,7 @@
 #include "cli.h"
 #include "dl_ensemble.h"
 #include "dl_plan.h"
+#include "dl_json.h"
 #include "dl_scene_run.h"
 
 static double time_run(const dl_ens_config *c, const dl_model *m, size_t n_models,
@@ -40,9 +41,12 @@ static int run(const bench_opts *o)
 {
     size_t nb;
     const dl_builtin_scene *b = dl_scene_builtins(&nb);
-    if (o->json)
-        printf("{\"suite\": \"scenes\", \"rows\": [");
-    else
+    dl_json j;
+    if (o->json) {
+        dl_json_begin(&j, stdout);
+        dl_json_str(&j, "suite", "scenes");
+        dl_json_array_begin(&j, "rows");
+    } else
         printf("scenes: each built-in scene as compiled vs the full model (best of 3, wall)\n"
                "  %-14s %8s %8s %10s %10s %7s\n", "scene", "models", "starts", "plan_ms",
                "full_ms", "ratio");
@@ -91,19 +95,25 @@ static int run(const bench_opts *o)
         cf.residence = 1;
         double tp = time_run(&c, m, n_models, x0, starts, 3, &err);
         double tf = time_run(&cf, full, n_models, x0, starts, 3, &err);
-        if (o->json)
-            printf("%s{\"scene\": \"%s\", \"models\": %zu, \"starts\": %zu, \"plan_ms\": %.3f, "
-                   "\"full_ms\": %.3f}",
-                   i ? ", " : "", sc.name, n_models, starts, 1e3 * tp, 1e3 * tf);
-        else
+        if (o->json) {
+            dl_json_object_begin(&j, NULL);
+            dl_json_str(&j, "scene", sc.name);
+            dl_json_int(&j, "models", (long)n_models);
+            dl_json_int(&j, "starts", (long)starts);
+            dl_json_num(&j, "plan_ms", 1e3 * tp);
+            dl_json_num(&j, "full_ms", 1e3 * tf);
+            dl_json_object_end(&j);
+        } else
             printf("  %-14s %8zu %8zu %10.2f %10.2f %6.2fx\n", sc.name, n_models, starts,
                    1e3 * tp, 1e3 * tf, tf / tp);
         free(m);
         free(full);
         free(x0);
     }
-    if (o->json)
-        printf("]}\n");
+    if (o->json) {
+        dl_json_array_end(&j);
+        dl_json_end(&j);
+    }
     return 0;
 }
 

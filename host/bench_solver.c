@@ -34,6 +34,7 @@
 #include <string.h>
 
 #include "bench.h"
+#include "dl_json.h"
 #include "cli.h"
 #include "dl_ensemble.h"
 #include "dl_out.h"
@@ -490,39 +491,71 @@ static double zscore(const dl_interval *a, const dl_interval *b)
 
 /* ---- output ---- */
 
+static void json_error_block(dl_json *j, const char *key, const result *r, int k)
+{
+    dl_json_object_begin(j, key);
+    dl_json_num(j, "median_err_TF", r->med[k]);
+    dl_json_num(j, "p99_err_TF", r->p99[k]);
+    dl_json_num(j, "max_err_TF", r->max[k]);
+    dl_json_int(j, "missed", r->missed[k]);
+}
+
 static void json(const result *res, size_t n_rand, size_t n_graz, long ref_fail[2],
                  size_t n_starts, double T_ens)
 {
-    printf("{\"suite\": \"solver\", \"random_launches\": %zu, \"grazing_launches\": %zu, "
-           "\"reference\": \"long-double product-form scan with a curvature bound, bisection + "
-           "Newton polish\", \"reference_failures\": {\"random\": %ld, \"grazing\": %ld}, "
-           "\"ensemble\": {\"gamma_ratio\": 1.047, \"starts\": %zu, \"T_max_TF\": %g}, "
-           "\"settings\": [",
-           n_rand, n_graz, ref_fail[0], ref_fail[1], n_starts, T_ens);
+    dl_json j;
+    dl_json_begin(&j, stdout);
+    dl_json_str(&j, "suite", "solver");
+    dl_json_int(&j, "random_launches", (long)n_rand);
+    dl_json_int(&j, "grazing_launches", (long)n_graz);
+    dl_json_str(&j, "reference",
+                "long-double product-form scan with a curvature bound, bisection + Newton polish");
+    dl_json_object_begin(&j, "reference_failures");
+    dl_json_int(&j, "random", ref_fail[0]);
+    dl_json_int(&j, "grazing", ref_fail[1]);
+    dl_json_object_end(&j);
+    dl_json_object_begin(&j, "ensemble");
+    dl_json_num(&j, "gamma_ratio", 1.047);
+    dl_json_int(&j, "starts", (long)n_starts);
+    dl_json_num(&j, "T_max_TF", T_ens);
+    dl_json_object_end(&j);
+    dl_json_array_begin(&j, "settings");
     for (size_t i = 0; i < NSET; i++) {
         const setting *s = &settings[i];
         const result *r = &res[i];
-        printf("%s{\"setting\": \"%s\", \"solver\": \"%s\", \"dt_TF\": %g, \"ytol_Y\": %g, "
-               "\"tol_TF\": %g, \"evals_per_search\": %.2f, "
-               "\"ns_per_search\": %.1f, \"ns_per_impact\": %.1f, \"ns_per_TF\": %.1f, "
-               "\"trajectories_per_s\": %.3f, "
-               "\"random\": {\"median_err_TF\": %.3g, \"p99_err_TF\": %.3g, \"max_err_TF\": %.3g, "
-               "\"missed\": %ld}, "
-               "\"grazing\": {\"median_err_TF\": %.3g, \"p99_err_TF\": %.3g, \"max_err_TF\": %.3g, "
-               "\"missed\": %ld, \"missed_dip_gt_1e-6\": %ld, \"missed_deeper_than_threshold\": %ld}, "
-               "\"ensemble\": {\"ok\": %d, \"velocity_sd_cm_s\": %.5g, \"velocity_sd_lo\": %.5g, "
-               "\"velocity_sd_hi\": %.5g, \"D_lambda2_per_TF\": %.5g, \"D_lo\": %.5g, "
-               "\"D_hi\": %.5g, \"reference\": \"%s\", \"z_velocity_sd\": %.3g, \"z_D\": %.3g}}",
-               i ? ", " : "", s->label, s->certified ? "certified" : "paper",
-               s->certified ? 0.0 : s->dt, s->certified ? 0.0 : s->ptol, s->certified ? s->tol : 0.0,
-               s->certified ? r->evals : -1.0, r->ns_search, r->ns_impact, r->ns_TF,
-               r->traj_per_s, r->med[0], r->p99[0], r->max[0], r->missed[0],
-               r->med[1], r->p99[1], r->max[1], r->missed[1], r->missed_1e6,
-               s->certified ? r->missed_deep : -1L, r->ens_ok, r->vsd.estimate, r->vsd.lo,
-               r->vsd.hi, r->D.estimate, r->D.lo, r->D.hi, settings[s->ref].label,
-               zscore(&r->vsd, &res[s->ref].vsd), zscore(&r->D, &res[s->ref].D));
+        dl_json_object_begin(&j, NULL);
+        dl_json_str(&j, "setting", s->label);
+        dl_json_str(&j, "solver", s->certified ? "certified" : "paper");
+        dl_json_num(&j, "dt_TF", s->certified ? 0.0 : s->dt);
+        dl_json_num(&j, "ytol_Y", s->certified ? 0.0 : s->ptol);
+        dl_json_num(&j, "tol_TF", s->certified ? s->tol : 0.0);
+        dl_json_num(&j, "evals_per_search", s->certified ? r->evals : -1.0);
+        dl_json_num(&j, "ns_per_search", r->ns_search);
+        dl_json_num(&j, "ns_per_impact", r->ns_impact);
+        dl_json_num(&j, "ns_per_TF", r->ns_TF);
+        dl_json_num(&j, "trajectories_per_s", r->traj_per_s);
+        json_error_block(&j, "random", r, 0);
+        dl_json_object_end(&j);
+        json_error_block(&j, "grazing", r, 1);
+        dl_json_int(&j, "missed_dip_gt_1e-6", r->missed_1e6);
+        dl_json_int(&j, "missed_deeper_than_threshold", s->certified ? r->missed_deep : -1L);
+        dl_json_object_end(&j);
+        dl_json_object_begin(&j, "ensemble");
+        dl_json_int(&j, "ok", r->ens_ok);
+        dl_json_num(&j, "velocity_sd_cm_s", r->vsd.estimate);
+        dl_json_num(&j, "velocity_sd_lo", r->vsd.lo);
+        dl_json_num(&j, "velocity_sd_hi", r->vsd.hi);
+        dl_json_num(&j, "D_lambda2_per_TF", r->D.estimate);
+        dl_json_num(&j, "D_lo", r->D.lo);
+        dl_json_num(&j, "D_hi", r->D.hi);
+        dl_json_str(&j, "reference", settings[s->ref].label);
+        dl_json_num(&j, "z_velocity_sd", zscore(&r->vsd, &res[s->ref].vsd));
+        dl_json_num(&j, "z_D", zscore(&r->D, &res[s->ref].D));
+        dl_json_object_end(&j);
+        dl_json_object_end(&j);
     }
-    printf("]}\n");
+    dl_json_array_end(&j);
+    dl_json_end(&j);
 }
 
 static void table(const result *res, size_t n_rand, size_t n_graz, long ref_fail[2],

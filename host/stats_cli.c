@@ -2,6 +2,7 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "stats_cli.h"
 
+#include "dl_json.h"
 #include "dl_scene_run.h"
 
 #include <errno.h>
@@ -997,87 +998,22 @@ int st_write_trajectories(const st_opts *o, outdir *d, const dl_params *p0, cons
 
 /* ---- JSON ---------------------------------------------------------------- */
 
-static int json_first;
-static FILE *json_out;
+/* The command's one JSON object, through the library's writer (dl_json). */
+static dl_json jw;
 
-void json_begin_file(FILE *fp)
-{
-    json_out = fp;
-    fputs("{", json_out);
-    json_first = 1;
-}
-
+void json_begin_file(FILE *fp) { dl_json_begin(&jw, fp); }
 void json_begin(void) { json_begin_file(stdout); }
-
-static void json_key(const char *key)
-{
-    if (key)
-        fprintf(json_out, "%s\"%s\": ", json_first ? "" : ", ", key);
-    else if (!json_first)
-        fputs(", ", json_out);
-    json_first = 0;
-}
-
-void json_num(const char *key, double v)
-{
-    json_key(key);
-    if (isfinite(v))
-        fprintf(json_out, "%.10g", v);
-    else
-        fputs("null", json_out);
-}
-
-void json_int(const char *key, long v)
-{
-    json_key(key);
-    fprintf(json_out, "%ld", v);
-}
-
-void json_str(const char *key, const char *v)
-{
-    json_key(key);
-    fputc('"', json_out);
-    for (const char *c = v; *c; c++) {
-        if (*c == '"' || *c == '\\')
-            fputc('\\', json_out);
-        fputc(*c, json_out);
-    }
-    fputc('"', json_out);
-}
-
-void json_raw(const char *key, const char *v)
-{
-    json_key(key);
-    fputs(v, json_out);
-}
-
-void json_array_begin(const char *key)
-{
-    json_key(key);
-    fputc('[', json_out);
-    json_first = 1;
-}
-
-void json_array_end(void)
-{
-    fputc(']', json_out);
-    json_first = 0;
-}
-
-void json_object_begin(void)
-{
-    json_key(NULL);
-    fputc('{', json_out);
-    json_first = 1;
-}
-
-void json_object_end(void)
-{
-    fputc('}', json_out);
-    json_first = 0;
-}
-
-void json_end(void) { fputs("}\n", json_out); }
+void json_num(const char *key, double v) { dl_json_num(&jw, key, v); }
+void json_exact(const char *key, double v) { dl_json_exact(&jw, key, v); }
+void json_int(const char *key, long v) { dl_json_int(&jw, key, v); }
+void json_bool(const char *key, int v) { dl_json_bool(&jw, key, v); }
+void json_str(const char *key, const char *v) { dl_json_str(&jw, key, v); }
+void json_raw(const char *key, const char *v) { dl_json_raw(&jw, key, v); }
+void json_array_begin(const char *key) { dl_json_array_begin(&jw, key); }
+void json_array_end(void) { dl_json_array_end(&jw); }
+void json_object_begin(void) { dl_json_object_begin(&jw, NULL); }
+void json_object_end(void) { dl_json_object_end(&jw); }
+void json_end(void) { dl_json_end(&jw); }
 
 void st_print_velocity(const dl_ens_result *r, const st_velocity *v, double level)
 {
