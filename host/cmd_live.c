@@ -260,7 +260,7 @@ static int write_export(const char *path, const grow *rec)
     }
     char *at_link = strstr(page, link), *at_script = strstr(page, script);
     if (!at_link || !at_script || at_script < at_link || strstr(jstext, "</script") ||
-        strstr(rec->p, "</")) {
+        strstr(rec->p, "</") || strstr(rec->p, "<!--")) {
         free(page);
         free(jstext);
         cli_error("live", "--export: the page's assets do not have the expected form");

@@ -311,11 +311,11 @@ static void test_sim_frames(void **state)
             size_t n = live_sim_frame_json(&ls, k, buf, sizeof buf);
             assert_true(n > 0);
             double x, y;
-            const char *px = strstr(buf, "\"x\":"), *py = strstr(buf, "\"y\":");
+            const char *px = strstr(buf, "\"x\": "), *py = strstr(buf, "\"y\": ");
             assert_non_null(px);
             assert_non_null(py);
-            x = strtod(px + 4, NULL);
-            y = strtod(py + 4, NULL);
+            x = strtod(px + 5, NULL);
+            y = strtod(py + 5, NULL);
             dl_surf su;
             dl_surface(&ls.m, ls.T.frac, x, &su);
             /* 1e-6 Y: the %.10g printing */
@@ -323,9 +323,9 @@ static void test_sim_frames(void **state)
                 fail_msg("%s frame %d: droplet at y = %g inside the surface %g", scenes[s], k, y,
                          su.psi);
             /* the middle wave sample is the surface under the droplet */
-            const char *ps = strstr(buf, "\"psi\":[");
+            const char *ps = strstr(buf, "\"psi\": [");
             assert_non_null(ps);
-            ps += 7;
+            ps += 8;
             for (int i = 0; i < LIVE_WAVE_SAMPLES / 2; i++)
                 ps = strchr(ps, ',') + 1;
             assert_close_msg(strtod(ps, NULL), su.psi, 1e-4 * (1.0 + fabs(su.psi)), scenes[s]);

@@ -87,11 +87,11 @@ for bad in 'gamma=2.5' 'gamma=-0.1' 'gamma=nan' 'gamma=1e999' 'gamma=abc' 'gamma
     check "refused: $bad" [ "$(ctl "$bad")" = 400 ]
 done
 ctl 'gamma=2.5' >/dev/null; body_has "gamma out of range names the range" "allowed 0 to 2"
-check "no bad value reached the model" wait_for '"gamma":1.047' state
+check "no bad value reached the model" wait_for '"gamma": 1.047' state
 check "a good gamma is accepted" [ "$(ctl 'gamma=1.03')" = 202 ]
-check "the model takes it" wait_for '"gamma":1.03,' state
+check "the model takes it" wait_for '"gamma": 1.03,' state
 check "url-encoded fields" [ "$(ctl 'speed=slow100&scene=converged&restart=random')" = 202 ]
-check "scene and speed in force" wait_for '"speed":"slow100".*"scene":"converged"' state
+check "scene and speed in force" wait_for '"speed": "slow100".*"scene": "converged"' state
 alive "bad controls"
 
 # the session log: missing, then rows, a cut line, junk, a value out of range, replaced
@@ -99,27 +99,27 @@ hdr='t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,e
 check "a missing log is said" wait_for "not there \(yet\)" cat "$tmp/srv.err"
 printf '# droplab shaker session log\n%s\n0.000000,running,1.02,0.2,0.2,80,""\n' "$hdr" > "$log.tmp"
 mv "$log.tmp" "$log"
-check "the shaker's gamma drives the model" wait_for '"driven":1.02,' state
+check "the shaker's gamma drives the model" wait_for '"driven": 1.02,' state
 printf '0.100000,running,1.0' >> "$log"
 sleep 0.5
-check "a row cut mid-line is not used yet" wait_for '"driven":1.02,' state
+check "a row cut mid-line is not used yet" wait_for '"driven": 1.02,' state
 printf '35,0.2,0.2,80,""\n' >> "$log"
-check "the cut row is used once complete" wait_for '"driven":1.035,' state
+check "the cut row is used once complete" wait_for '"driven": 1.035,' state
 printf 'this is not a row\n0.2,running,7.5,0.2,0.2,80,""\n0.3,running,1.04,0.2,0.2,80\n' >> "$log"
 check "junk is a logged skip with its line" wait_for 'session.csv:5: skipped' cat "$tmp/srv.err"
 check "out of range is a logged skip" wait_for 'session.csv:6: skipped: gamma_over_gammaF = 7.5 outside' cat "$tmp/srv.err"
 check "a short row is a logged skip" wait_for 'session.csv:7: skipped: 6 fields' cat "$tmp/srv.err"
-check "skipped rows change nothing" wait_for '"driven":1.035,' state
+check "skipped rows change nothing" wait_for '"driven": 1.035,' state
 printf '0.4,running,1.0' >> "$log"
 sleep 0.4
 printf '%s\n0.000000,running,1.01,0.2,0.2,80,""\n' "$hdr" > "$log.new"
 mv "$log.new" "$log"
-check "a replaced log is read from its start" wait_for '"driven":1.01,' state
+check "a replaced log is read from its start" wait_for '"driven": 1.01,' state
 check "the line cut by the replacement is a logged skip" wait_for 'cut mid-line' cat "$tmp/srv.err"
 # a shaker still running writes SESSION.csv.tmp.XXXXXX (dl_out): followed too
 printf '%s\n0.000000,running,1.025,0.2,0.2,80,""\n' "$hdr" > "$log.tmp.AbC123"
 touch -d '+2 seconds' "$log.tmp.AbC123"
-check "the shaker's file in progress is followed" wait_for '"driven":1.025,' state
+check "the shaker's file in progress is followed" wait_for '"driven": 1.025,' state
 : > "$log.tmp.AbC123"
 check "a file that shrinks is read again" wait_for 'shrank' cat "$tmp/srv.err"
 rm -f "$log.tmp.AbC123"
@@ -133,7 +133,7 @@ if [ -x "${SHAKER:-build/shaker}" ]; then
     skips=$(grep -c 'skipped' "$tmp/srv.err")
     cp "$tmp/real.csv" "$log.real" && mv "$log.real" "$log"
     check "the real shaker's gamma drives the model" wait_for 'the shaker set gamma/gamma_F = 1.03,' cat "$tmp/srv.err"
-    check "and its end (stopped: level 0)" wait_for '"driven":0,' state
+    check "and its end (stopped: level 0)" wait_for '"driven": 0,' state
     check "no row of the real log skipped" [ "$(grep -c 'skipped' "$tmp/srv.err")" = "$skips" ]
 else
     echo "skip: no shaker binary for the real session log"
@@ -146,7 +146,7 @@ sleep 1
 r=$(curl -s -m 3 -o /dev/null -w '%{http_code}' "$base/api/state" || true)
 check "a 7th connection from one address is refused ($r)" [ "$r" = 000 ]
 kill $(jobs -p | grep -v "^$pid$") 2>/dev/null
-wait_for '"viewers":0,' state
+wait_for '"viewers": 0,' state
 # the request rate, on a server of its own allowing 1 a second (bursts of 6)
 "$D" live --port 0 --duration 20 --rate 1 --quiet >"$tmp/srv2.out" 2>&1 &
 pid2=$!

@@ -176,13 +176,14 @@ static enum MHD_Result refuse(live_server *s, struct MHD_Connection *c, unsigned
     log_line(s, "%s: %.16s %.80s: %u %s", addr, method ? method : "?", url ? url : "?", status,
              why);
     char body[512];
-    live_json j;
-    live_json_init(&j, body, sizeof body);
-    live_json_printf(&j, "{");
-    live_json_str(&j, "error", why);
-    live_json_printf(&j, "}\n");
-    if (!live_json_end(&j))
-        snprintf(body, sizeof body, "{\"error\":\"refused\"}\n");
+    live_json lj;
+    if (live_json_open(&lj, body, sizeof body) == 0) {
+        dl_json_str(&lj.j, "error", why);
+        if (live_json_close(&lj) == 0)
+            snprintf(body, sizeof body, "{\"error\": \"refused\"}");
+    } else {
+        snprintf(body, sizeof body, "{\"error\": \"refused\"}");
+    }
     return send_text(c, status, "application/json", body);
 }
 
@@ -276,7 +277,7 @@ static ssize_t stream_read(void *cls, uint64_t pos, char *out, size_t max)
             long missed = v->frame_seq ? h->frame_seq - v->frame_seq - 1 : 0;
             h->n.frames_missed += missed;
             char tail[64];
-            int k = snprintf(tail, sizeof tail, ",\"missed\":%ld}", missed);
+            int k = snprintf(tail, sizeof tail, ", \"missed\": %ld}", missed);
             /* the frame is a JSON object: its closing brace becomes the tail */
             if (append(v, "frame", h->frame, h->frame_len - 1) && k > 0 &&
                 v->len + (size_t)k <= sizeof v->buf) {
@@ -345,26 +346,30 @@ static enum MHD_Result send_state(live_server *s, struct MHD_Connection *c)
     char *body = malloc(cap);
     if (!body)
         return MHD_NO;
-    live_json j;
-    live_json_init(&j, body, cap);
-    pthread_mutex_lock(&h->mu);
-    live_json_printf(&j, "{\"frame\":%s,\"server\":{", h->frame_len ? h->frame : "null");
-    live_json_num(&j, "frames", (double)h->frame_seq);
-    live_json_num(&j, "sim_s", h->sim_s);
-    live_json_num(&j, "wall_s", h->wall_s);
-    live_json_num(&j, "late_ticks", (double)h->late_ticks);
-    live_json_num(&j, "viewers", (double)h->n.viewers);
-    live_json_num(&j, "viewers_peak", (double)h->n.viewers_peak);
-    live_json_num(&j, "viewers_total", (double)h->n.viewers_total);
-    live_json_num(&j, "dropped_slow", (double)h->n.dropped_slow);
-    live_json_num(&j, "frames_missed", (double)h->n.frames_missed);
-    live_json_num(&j, "refused", (double)h->n.refused);
-    live_json_num(&j, "rate_limited", (double)h->n.rate_limited);
-    live_json_num(&j, "controls", (double)h->n.controls);
-    pthread_mutex_unlock(&h->mu);
-    live_json_printf(&j, "}}\n");
-    enum MHD_Result ret = live_json_end(&j)
-                              ? send_text(c, MHD_HTTP_OK, "application/json", body)
+    live_json lj;
+    size_t len = 0;
+    if (live_json_open(&lj, body, cap) == 0) {
+        dl_json *j = &lj.j;
+        pthread_mutex_lock(&h->mu);
+        dl_json_raw(j, "frame", h->frame_len ? h->frame : "null");
+        dl_json_object_begin(j, "server");
+        dl_json_int(j, "frames", h->frame_seq);
+        dl_json_num(j, "sim_s", h->sim_s);
+        dl_json_num(j, "wall_s", h->wall_s);
+        dl_json_int(j, "late_ticks", h->late_ticks);
+        dl_json_int(j, "viewers", h->n.viewers);
+        dl_json_int(j, "viewers_peak", h->n.viewers_peak);
+        dl_json_int(j, "viewers_total", h->n.viewers_total);
+        dl_json_int(j, "dropped_slow", h->n.dropped_slow);
+        dl_json_int(j, "frames_missed", h->n.frames_missed);
+        dl_json_int(j, "refused", h->n.refused);
+        dl_json_int(j, "rate_limited", h->n.rate_limited);
+        dl_json_int(j, "controls", h->n.controls);
+        pthread_mutex_unlock(&h->mu);
+        dl_json_object_end(j);
+        len = live_json_close(&lj);
+    }
+    enum MHD_Result ret = len ? send_text(c, MHD_HTTP_OK, "application/json", body)
                               : refuse(s, c, MHD_HTTP_INTERNAL_SERVER_ERROR, "GET", "/api/state",
                                        "state too large");
     free(body);
@@ -422,7 +427,7 @@ static enum MHD_Result control(live_server *s, struct MHD_Connection *c, upload 
     if (full)
         return refuse(s, c, MHD_HTTP_SERVICE_UNAVAILABLE, "POST", "/api/control",
                       "too many control requests waiting");
-    return send_text(c, MHD_HTTP_ACCEPTED, "application/json", "{\"accepted\":true}\n");
+    return send_text(c, MHD_HTTP_ACCEPTED, "application/json", "{\"accepted\": true}");
 }
 
 static enum MHD_Result handle(void *cls, struct MHD_Connection *c, const char *url,

@@ -2,66 +2,34 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "live_json.h"
 
-#include <math.h>
-#include <stdarg.h>
-#include <stdio.h>
-
-void live_json_init(live_json *j, char *buf, size_t size)
+int live_json_open(live_json *lj, char *buf, size_t size)
 {
-    j->buf = buf;
-    j->size = size;
-    j->len = 0;
-    j->overflow = size == 0;
-    if (size)
-        buf[0] = '\0';
+    lj->buf = buf;
+    lj->size = size;
+    lj->fp = size > 1 ? fmemopen(buf, size, "w") : NULL;
+    if (!lj->fp)
+        return -1;
+    /* no stdio buffer of its own: a write past the end fails at once */
+    setvbuf(lj->fp, NULL, _IONBF, 0);
+    dl_json_begin(&lj->j, lj->fp);
+    return 0;
 }
 
-void live_json_printf(live_json *j, const char *fmt, ...)
+size_t live_json_close(live_json *lj)
 {
-    if (j->overflow)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    int n = vsnprintf(j->buf + j->len, j->size - j->len, fmt, ap);
-    va_end(ap);
-    if (n < 0 || (size_t)n >= j->size - j->len) {
-        j->overflow = 1;
-        return;
-    }
-    j->len += (size_t)n;
-}
-
-static const char *sep(const live_json *j)
-{
-    char last = j->len ? j->buf[j->len - 1] : '{';
-    return last == '{' || last == '[' ? "" : ",";
-}
-
-void live_json_num(live_json *j, const char *key, double v)
-{
-    if (isfinite(v))
-        live_json_printf(j, "%s\"%s\":%.10g", sep(j), key, v);
-    else
-        live_json_printf(j, "%s\"%s\":null", sep(j), key);
-}
-
-void live_json_str(live_json *j, const char *key, const char *s)
-{
-    live_json_printf(j, "%s\"%s\":\"", sep(j), key);
-    for (; *s && !j->overflow; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\')
-            live_json_printf(j, "\\%c", c);
-        else if (c < 0x20 || c == '<' || c == '>' || c == '&')
-            /* < > & escaped too: the text may sit inside an HTML <script> */
-            live_json_printf(j, "\\u%04x", c);
-        else
-            live_json_printf(j, "%c", c);
-    }
-    live_json_printf(j, "\"");
-}
-
-size_t live_json_end(live_json *j)
-{
-    return j->overflow ? 0 : j->len;
+    if (!lj->fp)
+        return 0;
+    dl_json_end(&lj->j);
+    long n = ftell(lj->fp);
+    int bad = ferror(lj->fp);
+    fclose(lj->fp);
+    lj->fp = NULL;
+    /* the last byte is kept for the NUL: a text that reaches it may be cut */
+    if (bad || n <= 0 || (size_t)n >= lj->size - 1)
+        return 0;
+    size_t len = (size_t)n;
+    while (len && (lj->buf[len - 1] == '\n' || lj->buf[len - 1] == ' '))
+        len--;
+    lj->buf[len] = '\0';
+    return len;
 }

@@ -3,29 +3,27 @@
 #ifndef DROPLAB_HOST_LIVE_JSON_H
 #define DROPLAB_HOST_LIVE_JSON_H
 
-/* Writes the small JSON objects of `droplab live` into a fixed buffer:
- * numbers in the C locale ('.' always: droplab never calls setlocale),
- * non-finite numbers as null, strings escaped.  An overflow is remembered
- * and live_json_end() then returns 0. */
+/* droplab's one JSON writer (dl_json) into a fixed buffer, for the texts
+ * `droplab live` streams: bounded (no allocation grows with a run), and an
+ * overflow is a refusal, never a cut text. */
 
 #include <stddef.h>
+#include <stdio.h>
+
+#include "dl_json.h"
 
 typedef struct live_json {
+    dl_json j;
+    FILE *fp;
     char *buf;
-    size_t size, len;
-    int overflow;
+    size_t size;
 } live_json;
 
-void live_json_init(live_json *j, char *buf, size_t size);
-void live_json_printf(live_json *j, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-/* ,"key":value (the comma left out after '{' or '['). */
-void live_json_num(live_json *j, const char *key, double v);
-void live_json_str(live_json *j, const char *key, const char *s);
-/* The length written (NUL-terminated), or 0 after an overflow. */
-size_t live_json_end(live_json *j);
+/* Opens the top-level object writing into buf (size bytes, NUL included);
+ * 0, or -1 when no stream could be opened. */
+int live_json_open(live_json *lj, char *buf, size_t size);
+/* Closes the object; the length written (no trailing newline, NUL-
+ * terminated), or 0 when it did not fit. */
+size_t live_json_close(live_json *lj);
 
 #endif

@@ -336,117 +336,128 @@ static double bath_level(const live_sim *ls)
 
 size_t live_sim_frame_json(const live_sim *ls, long seq, char *buf, size_t size)
 {
-    live_json j;
-    live_json_init(&j, buf, size);
+    live_json lj;
+    if (live_json_open(&lj, buf, size))
+        return 0;
+    dl_json *j = &lj.j;
     double x, y, surf;
     droplet_now(ls, &x, &y, &surf);
     const dl_params *p = &ls->m.params;
     const double amp = ls->m.A + ls->m.gamma;
-    live_json_printf(&j, "{\"seq\":%ld", seq);
-    live_json_num(&j, "t_s", dl_T_to_s(p, dl_time_to_double(ls->T)));
-    live_json_num(&j, "T", dl_time_to_double(ls->T));
-    live_json_num(&j, "x", x);
-    live_json_num(&j, "y", y);
-    live_json_num(&j, "x_mm", dl_x_to_mm(p, x));
-    live_json_num(&j, "ride", ls->riding);
-    live_json_num(&j, "bath", bath_level(ls));
+    dl_json_int(j, "seq", seq);
+    dl_json_num(j, "t_s", dl_T_to_s(p, dl_time_to_double(ls->T)));
+    dl_json_num(j, "T", dl_time_to_double(ls->T));
+    dl_json_num(j, "x", x);
+    dl_json_num(j, "y", y);
+    dl_json_num(j, "x_mm", dl_x_to_mm(p, x));
+    dl_json_int(j, "ride", ls->riding);
+    dl_json_num(j, "bath", bath_level(ls));
     /* the side view: heights in Y, from below the lowest trough to a
      * flight's height above the highest crest: G/4 Y, twice a one-period
      * hop's (the erratic regime's highest flights, measured over 30 s of
      * paper mode at 1.047, reach 63 Y, under this 68) */
-    live_json_num(&j, "ylo", -amp - 2.0 * ls->m.R);
-    live_json_num(&j, "yhi", amp + ls->m.R + ls->m.G / 4.0 + 4.0);
+    dl_json_num(j, "ylo", -amp - 2.0 * ls->m.R);
+    dl_json_num(j, "yhi", amp + ls->m.R + ls->m.G / 4.0 + 4.0);
     const double x0 = x - 0.5 * LIVE_WAVE_SPAN, dx = LIVE_WAVE_SPAN / (LIVE_WAVE_SAMPLES - 1);
-    live_json_num(&j, "wx0", x0);
-    live_json_num(&j, "wdx", dx);
-    live_json_printf(&j, ",\"psi\":[");
+    dl_json_num(j, "wx0", x0);
+    dl_json_num(j, "wdx", dx);
+    dl_json_array_begin(j, "psi");
     for (int i = 0; i < LIVE_WAVE_SAMPLES; i++) {
         dl_surf s;
         dl_surface(&ls->m, ls->T.frac, x0 + i * dx, &s);
-        live_json_printf(&j, "%s%.5g", i ? "," : "", s.psi);
+        dl_json_num(j, NULL, s.psi);
     }
-    live_json_printf(&j, "]");
-    const double ring_mm = p->channel_radius_mm;
-    live_json_num(&j, "angle", fmod(dl_x_to_mm(p, x) / ring_mm, DL_TWO_PI));
-    live_json_num(&j, "gamma", ls->gamma);
-    live_json_num(&j, "f_hz", ls->f_hz);
-    live_json_num(&j, "driven", ls->driven_gamma);
-    live_json_num(&j, "paused", ls->paused);
-    live_json_str(&j, "speed", live_speed_name(ls->speed));
-    live_json_num(&j, "rate", live_sim_rate(ls));
-    live_json_str(&j, "scene", ls->scene->name);
-    live_json_num(&j, "events", (double)ls->events);
-    live_json_str(&j, "notice", ls->notice);
-    live_json_printf(&j, "}");
-    return live_json_end(&j);
+    dl_json_array_end(j);
+    dl_json_num(j, "angle", fmod(dl_x_to_mm(p, x) / p->channel_radius_mm, DL_TWO_PI));
+    dl_json_num(j, "gamma", ls->gamma);
+    dl_json_num(j, "f_hz", ls->f_hz);
+    dl_json_num(j, "driven", ls->driven_gamma);
+    dl_json_int(j, "paused", ls->paused);
+    dl_json_str(j, "speed", live_speed_name(ls->speed));
+    dl_json_num(j, "rate", live_sim_rate(ls));
+    dl_json_str(j, "scene", ls->scene->name);
+    dl_json_int(j, "events", ls->events);
+    dl_json_str(j, "notice", ls->notice);
+    return live_json_close(&lj);
 }
 
 size_t live_sim_stats_json(const live_sim *ls, char *buf, size_t size)
 {
-    live_json j;
-    live_json_init(&j, buf, size);
+    live_json lj;
+    if (live_json_open(&lj, buf, size))
+        return 0;
+    dl_json *j = &lj.j;
     const dl_params *p = &ls->m.params;
-    live_json_printf(&j, "{\"xt\":[");
-    for (size_t i = 0; i < ls->xt_n; i++)
-        live_json_printf(&j, "%s[%.6g,%.5g]", i ? "," : "", ls->xt_t[i], ls->xt_x[i]);
-    live_json_printf(&j, "],\"hist\":{\"lo\":%g,\"hi\":%g,\"counts\":[", -LIVE_HIST_CM_S,
-                     LIVE_HIST_CM_S);
+    dl_json_array_begin(j, "xt");
+    for (size_t i = 0; i < ls->xt_n; i++) {
+        dl_json_array_begin(j, NULL);
+        dl_json_num(j, NULL, ls->xt_t[i]);
+        dl_json_num(j, NULL, ls->xt_x[i]);
+        dl_json_array_end(j);
+    }
+    dl_json_array_end(j);
+    dl_json_object_begin(j, "hist");
+    dl_json_num(j, "lo", -LIVE_HIST_CM_S);
+    dl_json_num(j, "hi", LIVE_HIST_CM_S);
+    dl_json_array_begin(j, "counts");
     for (size_t i = 0; ls->hist && i < LIVE_HIST_BINS; i++)
-        live_json_printf(&j, "%s%.0f", i ? "," : "", gsl_histogram_get(ls->hist, i));
-    live_json_printf(&j, "]}");
+        dl_json_num(j, NULL, gsl_histogram_get(ls->hist, i));
+    dl_json_array_end(j);
+    dl_json_object_end(j);
     dl_summary su;
     dl_moments_summary(&ls->vel, &su);
-    live_json_num(&j, "n", (double)su.n);
-    live_json_num(&j, "mean", su.mean);
-    live_json_num(&j, "sd", su.sd);
-    live_json_num(&j, "kurtosis", su.kurtosis);
-    live_json_printf(&j, ",\"dt\":[");
-    int first = 1;
+    dl_json_int(j, "n", su.n);
+    dl_json_num(j, "mean", su.mean);
+    dl_json_num(j, "sd", su.sd);
+    dl_json_num(j, "kurtosis", su.kurtosis);
+    dl_json_array_begin(j, "dt");
     for (size_t k = 0; ls->diff.K && ls->diff.n >= 2 && k < ls->diff.K; k++) {
         double d = dl_diffusion_d(&ls->diff, DL_DCONV_PAPER, k);
         if (!isfinite(d))
             continue;
-        live_json_printf(&j, "%s[%.6g,%.6g]", first ? "" : ",", dl_T_to_s(p, ls->diff.T[k]),
-                         dl_D_to_mm2_s(p, d));
-        first = 0;
+        dl_json_array_begin(j, NULL);
+        dl_json_num(j, NULL, dl_T_to_s(p, ls->diff.T[k]));
+        dl_json_num(j, NULL, dl_D_to_mm2_s(p, d));
+        dl_json_array_end(j);
     }
-    live_json_printf(&j, "]");
-    live_json_num(&j, "windows", (double)ls->diff.n);
-    live_json_printf(&j, "}");
-    return live_json_end(&j);
+    dl_json_array_end(j);
+    dl_json_int(j, "windows", ls->diff.n);
+    return live_json_close(&lj);
 }
 
 size_t live_sim_config_json(const live_sim *ls, const char *mode, char *buf, size_t size)
 {
-    live_json j;
-    live_json_init(&j, buf, size);
+    live_json lj;
+    if (live_json_open(&lj, buf, size))
+        return 0;
+    dl_json *j = &lj.j;
     const dl_params *p = &ls->m.params;
     const dl_field *g = dl_field_find("bath", "gamma_ratio");
-    live_json_printf(&j, "{");
-    live_json_str(&j, "version", DROPLAB_VERSION);
-    live_json_str(&j, "mode", mode);
-    live_json_num(&j, "gamma_min", g->min);
-    live_json_num(&j, "gamma_max", g->max);
-    live_json_num(&j, "lambda_mm", p->wavelength_mm);
-    live_json_num(&j, "Y_mm", ls->m.derived.Y_mm);
-    live_json_num(&j, "T_F_s", ls->m.derived.T_F_s);
-    live_json_num(&j, "R_star", ls->m.R);
-    live_json_num(&j, "R_mm", p->radius_mm);
-    live_json_num(&j, "channel_r_mm", p->channel_radius_mm);
-    live_json_num(&j, "channel_w_mm", p->channel_width_mm);
-    live_json_num(&j, "strobe_hz", ls->strobe_hz);
-    live_json_printf(&j, ",\"scenes\":[");
+    dl_json_str(j, "version", DROPLAB_VERSION);
+    dl_json_str(j, "mode", mode);
+    dl_json_num(j, "gamma_min", g->min);
+    dl_json_num(j, "gamma_max", g->max);
+    dl_json_num(j, "lambda_mm", p->wavelength_mm);
+    dl_json_num(j, "Y_mm", ls->m.derived.Y_mm);
+    dl_json_num(j, "T_F_s", ls->m.derived.T_F_s);
+    dl_json_num(j, "R_star", ls->m.R);
+    dl_json_num(j, "R_mm", p->radius_mm);
+    dl_json_num(j, "channel_r_mm", p->channel_radius_mm);
+    dl_json_num(j, "channel_w_mm", p->channel_width_mm);
+    dl_json_num(j, "strobe_hz", ls->strobe_hz);
+    dl_json_array_begin(j, "scenes");
     size_t n;
     const live_scene_def *s = live_scenes(&n);
     for (size_t i = 0; i < n; i++) {
-        live_json_printf(&j, "%s{", i ? "," : "");
-        live_json_str(&j, "name", s[i].name);
-        live_json_str(&j, "label", s[i].label);
-        live_json_printf(&j, "}");
+        dl_json_object_begin(j, NULL);
+        dl_json_str(j, "name", s[i].name);
+        dl_json_str(j, "label", s[i].label);
+        dl_json_object_end(j);
     }
-    live_json_printf(&j, "],\"speeds\":[");
+    dl_json_array_end(j);
+    dl_json_array_begin(j, "speeds");
     for (int i = 0; i < LIVE_SPEED_COUNT; i++)
-        live_json_printf(&j, "%s\"%s\"", i ? "," : "", live_speed_name((live_speed)i));
-    live_json_printf(&j, "]}");
-    return live_json_end(&j);
+        dl_json_str(j, NULL, live_speed_name((live_speed)i));
+    dl_json_array_end(j);
+    return live_json_close(&lj);
 }
