@@ -3,6 +3,7 @@
 /* The sticking event loop (the physics shadowing = stick) on the certified
  * search: settling summed analytically, rides, lift-offs. */
 #include "dl_certified_impl.h"
+#include "dl_sim_impl.h"
 
 #include <stddef.h>
 #include <stdint.h>
@@ -237,7 +238,7 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
 
 dl_status dl_stick_next(dl_sim *s, dl_event *ev, dl_err *err)
 {
-    dl_sim keep = *s; /* the undo: the state is unchanged after a failure */
+    const dl_sim_mark keep = dl_sim_mark_save(s); /* unchanged after a failure */
     dl_status st = cert_step(s, ev, err);
     if (st != DL_OK)
         return st;
@@ -245,7 +246,7 @@ dl_status dl_stick_next(dl_sim *s, dl_event *ev, dl_err *err)
         s->ex.zero_run = 0;
     } else if (++s->ex.zero_run > MAX_ZERO_RUN) {
         const int run = s->ex.zero_run;
-        *s = keep;
+        dl_sim_mark_restore(s, &keep);
         return dl_fail(err, DL_ENUMERIC,
                        "certified solver: no progress: %d events of zero duration in a row at "
                        "T = %.17g, x = %.17g, y = %.17g, vx = %.17g, vy = %.17g",

@@ -3,6 +3,7 @@
 #include "dl_limit.h"
 #include "dl_certified.h"
 #include "dl_model_impl.h"
+#include "dl_sim_impl.h"
 
 #include <float.h>
 #include <gsl/gsl_errno.h>
@@ -291,16 +292,16 @@ static dl_status limit_step(dl_sim *s, dl_event *ev, dl_err *err)
 
 dl_status dl_limit_next(dl_sim *s, dl_event *ev, dl_err *err)
 {
-    dl_sim keep = *s;
+    const dl_sim_mark keep = dl_sim_mark_save(s); /* unchanged after a failure */
     dl_status st = limit_step(s, ev, err);
     if (st != DL_OK) {
-        *s = keep;
+        dl_sim_mark_restore(s, &keep);
         return st;
     }
     if (ev->t_flight > 1e-12) {
         s->ex.zero_run = 0;
     } else if (++s->ex.zero_run > MAX_ZERO_RUN) {
-        *s = keep;
+        dl_sim_mark_restore(s, &keep);
         return dl_fail(err, DL_ENUMERIC,
                        "converged paper model: no progress: %d events shorter than 1e-12 T_F in a "
                        "row at "

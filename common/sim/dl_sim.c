@@ -80,6 +80,7 @@ void dl_sim_start(dl_sim *s, const dl_model *m, const dl_solver *solver, double 
     s->cur = dl_initial_launch(m, x0, T0);
     s->phase = DL_PHASE_FIRST;
     s->t_from = 0.0;
+    s->refusal = dl_solver_refuses(s->solver, m);
 }
 
 void dl_sim_start_state(dl_sim *s, const dl_model *m, const dl_solver *solver,
@@ -91,6 +92,7 @@ void dl_sim_start_state(dl_sim *s, const dl_model *m, const dl_solver *solver,
     s->cur = *L;
     s->phase = DL_PHASE_FLIGHT;
     s->t_from = 0.0;
+    s->refusal = dl_solver_refuses(s->solver, m);
 }
 
 static dl_status search_failed(const dl_sim *s, dl_verdict v, dl_err *err)
@@ -197,7 +199,7 @@ int dl_refusal_wants_stepped(dl_refusal r)
 
 dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
 {
-    const dl_refusal r = dl_solver_refuses(s->solver, s->m);
+    const dl_refusal r = s->refusal; /* the model is read-only while it runs */
     if (r != DL_COMPUTES)
         return dl_fail(err, DL_EINVAL, "%s solver: %s: use %s", s->solver->name,
                        dl_refusal_reason(r),

@@ -71,32 +71,6 @@ extern const dl_solver dl_solver_paper;
  * has its contract, its event loop and its search with explicit settings). */
 extern const dl_solver dl_solver_certified;
 
-/* Whether a solver computes a physics: the one rule set that scenes, the
- * command line and dl_sim_next apply (a solver is never swapped for another
- * physics behind the user's back). */
-typedef enum dl_refusal {
-    DL_COMPUTES = 0,
-    DL_REFUSE_DRAG,             /* Stokes drag on an exact search */
-    DL_REFUSE_OFFSET,           /* the normal radius offset on an exact search */
-    DL_REFUSE_STICK_EXACT,      /* shadowing = stick needs an exact search */
-    DL_REFUSE_MOVING_STEPPED,   /* shadowing = moving exists step by step only */
-    DL_REFUSE_CONVERGED_LAW     /* the converged model is the paper law's */
-} dl_refusal;
-
-/* Variants of the flight and contact (bits of dl_solver_refusal's `variant`). */
-enum { DL_VARIANT_DRAG = 1, DL_VARIANT_OFFSET = 2 };
-/* The verdict for a solver's capabilities on a physics: the shadowing, the
- * paper law or another, the variants (DL_VARIANT_* bits). */
-dl_refusal dl_solver_refusal(unsigned caps, dl_shadow_kind shadowing, int paper_law,
-                             unsigned variant);
-/* The same for a solver on a built model. */
-dl_refusal dl_solver_refuses(const dl_solver *solver, const dl_model *m);
-/* The reason, one sentence without a remedy (each front end names its own:
- * a command-line option, a scene key); "" for DL_COMPUTES. */
-const char *dl_refusal_reason(dl_refusal r);
-/* 1 when the remedy is the stepped (paper) solver, 0 when an exact one. */
-int dl_refusal_wants_stepped(dl_refusal r);
-
 const dl_solver *dl_solver_find(const char *name);
 /* The known solver names, comma separated, into buf. */
 void dl_solver_list(char *buf, size_t size);
@@ -130,6 +104,32 @@ typedef enum dl_phase {
                           converged paper model: a grazing impact at cur */
     DL_PHASE_STUCK   /* certified: riding the surface from cur */
 } dl_phase;
+
+/* Whether a solver computes a physics: the one rule set that scenes, the
+ * command line and dl_sim_next apply (a solver is never swapped for another
+ * physics behind the user's back). */
+typedef enum dl_refusal {
+    DL_COMPUTES = 0,
+    DL_REFUSE_DRAG,             /* Stokes drag on an exact search */
+    DL_REFUSE_OFFSET,           /* the normal radius offset on an exact search */
+    DL_REFUSE_STICK_EXACT,      /* shadowing = stick needs an exact search */
+    DL_REFUSE_MOVING_STEPPED,   /* shadowing = moving exists step by step only */
+    DL_REFUSE_CONVERGED_LAW     /* the converged model is the paper law's */
+} dl_refusal;
+
+/* Variants of the flight and contact (bits of dl_solver_refusal's `variant`). */
+enum { DL_VARIANT_DRAG = 1, DL_VARIANT_OFFSET = 2 };
+/* The verdict for a solver's capabilities on a physics: the shadowing, the
+ * paper law or another, the variants (DL_VARIANT_* bits). */
+dl_refusal dl_solver_refusal(unsigned caps, dl_shadow_kind shadowing, int paper_law,
+                             unsigned variant);
+/* The same for a solver on a built model. */
+dl_refusal dl_solver_refuses(const dl_solver *solver, const dl_model *m);
+/* The reason, one sentence without a remedy (each front end names its own:
+ * a command-line option, a scene key); "" for DL_COMPUTES. */
+const char *dl_refusal_reason(dl_refusal r);
+/* 1 when the remedy is the stepped (paper) solver, 0 when an exact one. */
+int dl_refusal_wants_stepped(dl_refusal r);
 
 /* The state of the exact event loops (dl_stick_next, dl_limit_next), in
  * the manner of REBOUND's integrator sub-structs: untouched by the stepped
@@ -170,6 +170,7 @@ typedef struct dl_sim {
     /* cache: sin/cos of the frozen x of a shadowing chain */
     double shadow_x, shadow_sx, shadow_cx;
     int shadow_x_valid;
+    dl_refusal refusal; /* whether the solver computes the model's physics (at the start) */
     dl_sim_exact ex;  /* the exact event loops' state (stick, converged model) */
     /* last: the certified search's cache, which the loops' undo may keep */
     dl_sim_cert cert;
