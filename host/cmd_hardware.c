@@ -8,10 +8,12 @@
 #include "dl_hardware.h"
 #include "dl_out.h"
 #include "dl_params.h"
+#include "dl_stl.h"
 
 static void help(void)
 {
-    printf("usage: droplab hardware [--lab FILE] [--out FILE] [--adjust radius|none]\n\n"
+    printf("usage: droplab hardware [--lab FILE] [--out FILE] [--adjust radius|none]\n"
+           "       droplab hardware --check FILE.stl\n\n"
            "Writes the OpenSCAD parameter file of the printed kit (hardware/*.scad\n"
            "include it as params.scad) from the lab file's [channel], [dish] and\n"
            "[speaker] sections, after checking that every part can be printed.\n"
@@ -20,8 +22,40 @@ static void help(void)
            "  --out FILE       the parameter file (default '-', standard output)\n"
            "  --adjust radius  set R_c = N lambda_F / (2 pi) for the nearest whole N\n"
            "  --adjust none    keep R_c and only warn (default)\n"
+           "  --check FILE.stl measure a printable part (binary or ASCII STL): its size,\n"
+           "                   volume and whether its surface is closed (exit 1 if not)\n"
            "  --help           this text\n",
            cli_help_params);
+}
+
+/* What a user checks before printing: the part's size and volume, and that
+ * the slicer gets a closed surface. */
+static int check_stl(const char *path)
+{
+    dl_mesh m;
+    dl_err err;
+    if (dl_stl_read(path, &m, &err) != DL_OK) {
+        cli_error("hardware", "--check %s", err.msg);
+        return 1;
+    }
+    dl_box b = dl_mesh_box(&m);
+    double v = dl_mesh_volume(&m);
+    size_t open = dl_mesh_open_edges(&m);
+    printf("%s: %zu triangles; x %.3f to %.3f mm, y %.3f to %.3f mm, z %.3f to %.3f mm "
+           "(%.3f mm from the axis at most); volume %.6g mm^3 = %.4g mL\n",
+           path, m.n, b.lo[0], b.hi[0], b.lo[1], b.hi[1], b.lo[2], b.hi[2], b.r_max, v, v / 1e3);
+    dl_mesh_free(&m);
+    if (open) {
+        printf("%s: not a closed surface: %zu edge(s) without their opposite; a slicer may "
+               "print it wrong: re-export it from OpenSCAD (make stl)\n", path, open);
+        return 1;
+    }
+    if (!(v > 0.0)) {
+        printf("%s: the volume is not positive: the triangles face inwards\n", path);
+        return 1;
+    }
+    printf("%s: a closed surface, faces outward: ready to slice\n", path);
+    return 0;
 }
 
 static int run(int argc, char **argv)
@@ -29,8 +63,9 @@ static int run(int argc, char **argv)
     static const struct option opts[] = {
         {"lab", required_argument, 0, 'l'},    {"gamma", required_argument, 0, 'g'},
         {"out", required_argument, 0, 'o'},    {"adjust", required_argument, 0, 'a'},
-        {"help", no_argument, 0, 'h'},         {0, 0, 0, 0}};
-    const char *lab = NULL, *gamma = NULL, *out = "-", *adjust = "none";
+        {"check", required_argument, 0, 'c'},  {"help", no_argument, 0, 'h'},
+        {0, 0, 0, 0}};
+    const char *lab = NULL, *gamma = NULL, *out = "-", *adjust = "none", *check = NULL;
     int c;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
@@ -39,6 +74,7 @@ static int run(int argc, char **argv)
         case 'g': gamma = optarg; break;
         case 'o': out = optarg; break;
         case 'a': adjust = optarg; break;
+        case 'c': check = optarg; break;
         case 'h': help(); return 0;
         default: help(); return 2;
         }
@@ -47,6 +83,8 @@ static int run(int argc, char **argv)
         cli_error("hardware", "unexpected argument '%s'", argv[optind]);
         return 2;
     }
+    if (check)
+        return check_stl(check);
     int adjust_radius = strcmp(adjust, "radius") == 0;
     if (!adjust_radius && strcmp(adjust, "none") != 0) {
         cli_error("hardware", "--adjust: unknown value '%s' (allowed: radius, none)", adjust);

@@ -70,4 +70,25 @@ check "old file intact" grep -qx keep "$tmp/keep.csv"
 check "no temporary left" bash -c "! ls '$tmp' | grep -q '\.tmp\.'"
 expect_error "unwritable output" "$tmp/nodir/x.csv" "cannot create" -- $D simulate --impacts "$tmp/nodir/x.csv"
 
+# hardware --check: a closed tetrahedron (volume 1/6 mm^3, outward faces) is
+# ready to slice; an open triangle, inward faces and a missing file are not
+stl() { # solid of the triangles given as "x y z x y z x y z" arguments
+    echo "solid t"
+    for t in "$@"; do
+        set -- $t
+        printf 'facet normal 0 0 0\nouter loop\nvertex %s %s %s\nvertex %s %s %s\nvertex %s %s %s\nendloop\nendfacet\n' "$@"
+    done
+    echo "endsolid t"
+}
+O="0 0 0" A="1 0 0" B="0 1 0" C="0 0 1"
+tet() { stl "$O $B $A" "$O $A $C" "$O $C $B" "$A $B $C"; }
+tet_in() { stl "$O $A $B" "$O $C $A" "$O $B $C" "$A $C $B"; }
+tet > "$tmp/tet.stl"
+check "hardware --check: a closed part" bash -c "$D hardware --check '$tmp/tet.stl' | grep -q 'volume 0.166667 mm^3' && $D hardware --check '$tmp/tet.stl' | grep -q 'ready to slice'"
+tet_in > "$tmp/tet-in.stl"
+expect_error "hardware --check: faces inwards" "face inwards" -- $D hardware --check "$tmp/tet-in.stl"
+head -8 "$tmp/tet.stl" > "$tmp/open.stl"; echo endsolid >> "$tmp/open.stl"
+expect_error "hardware --check: an open surface" "not a closed surface" -- $D hardware --check "$tmp/open.stl"
+expect_error "hardware --check: no file" "no-such.stl" -- $D hardware --check "$tmp/no-such.stl"
+
 finish

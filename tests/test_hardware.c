@@ -2,12 +2,12 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 /* The printed kit: the geometry's refusals, droplab hardware, and every
  * OpenSCAD model rendered to STL (headless, DISPLAY unset) and measured
- * back from the triangle mesh: bounding box, channel centreline radius and
+ * back from the triangle dl_mesh: bounding dl_box, channel centreline radius and
  * width, depth, floor, shelves, rim wall, lid seat, screw holes, adapter
  * bore, wall, flange and slope, volume, closedness.
  *
  * Measuring: both parts are solids of revolution.  A vertical ray at
- * radius r in a half-plane of angle th crosses the mesh at the heights
+ * radius r in a half-plane of angle th crosses the dl_mesh at the heights
  * where material begins and ends; a wall is where such a profile changes,
  * found by bisection on r.  Rays run at th = 0 + 2e-5 rad: OpenSCAD puts
  * a vertex of every rotate_extrude ring at angle 0, so the polygonal walls
@@ -38,6 +38,7 @@
 
 #include "dl_hardware.h"
 #include "dl_lab.h"
+#include "dl_stl.h"
 
 extern char **environ;
 
@@ -46,294 +47,10 @@ extern char **environ;
  * deviation is < 1e-4 mm (see the top): 2e-3 mm bounds all three with room. */
 #define TOL_MM 2e-3
 /* The tests render with $fn = 96: a multiple of 4, so that circles have
- * vertices on the axes and the bounding box is exact; coarse enough to
+ * vertices on the axes and the bounding dl_box is exact; coarse enough to
  * render each part in about 2 s. */
 #define TEST_FN 96
 #define RAY_TH 2e-5
-
-/* ------------------------------------------------------------------ STL */
-
-typedef struct mesh {
-    size_t n;        /* triangles */
-    double (*t)[9];  /* x0 y0 z0 x1 y1 z1 x2 y2 z2, mm */
-} mesh;
-
-static void mesh_free(mesh *m)
-{
-    free(m->t);
-    m->t = NULL;
-    m->n = 0;
-}
-
-static dl_status mesh_push(mesh *m, size_t *cap, const double v[9], dl_err *err)
-{
-    if (m->n == *cap) {
-        size_t nc = *cap ? 2 * *cap : 1024;
-        void *t = realloc(m->t, nc * sizeof *m->t);
-        if (!t)
-            return dl_fail(err, DL_ENOMEM, "out of memory at %zu triangles", m->n);
-        m->t = t;
-        *cap = nc;
-    }
-    memcpy(m->t[m->n++], v, sizeof m->t[0]);
-    return DL_OK;
-}
-
-static uint32_t le32(const unsigned char *b)
-{
-    return (uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
-}
-
-static double lefloat(const unsigned char *b)
-{
-    uint32_t u = le32(b);
-    float f;
-    memcpy(&f, &u, sizeof f);
-    return (double)f;
-}
-
-static dl_status stl_binary(const char *path, const unsigned char *buf, size_t len, mesh *m,
-                            dl_err *err)
-{
-    size_t n = le32(buf + 80), cap = 0;
-    if (len != 84 + 50 * n)
-        return dl_fail(err, DL_EINVAL, "%s: binary STL of %zu triangles needs %zu bytes, has %zu",
-                       path, n, 84 + 50 * n, len);
-    for (size_t i = 0; i < n; i++) {
-        const unsigned char *f = buf + 84 + 50 * i + 12; /* skip the normal */
-        double v[9];
-        for (int k = 0; k < 9; k++) {
-            v[k] = lefloat(f + 4 * k);
-            if (!isfinite(v[k]))
-                return dl_fail(err, DL_EINVAL, "%s: triangle %zu has a non-finite coordinate",
-                               path, i + 1);
-        }
-        dl_status s = mesh_push(m, &cap, v, err);
-        if (s != DL_OK)
-            return s;
-    }
-    return DL_OK;
-}
-
-/* ASCII STL: whitespace-separated tokens, each with the line it is on. */
-typedef struct toks {
-    char *p;
-    int line;  /* line of the cursor */
-    int tline; /* line of the last token */
-    const char *path;
-} toks;
-
-static char *tok_next(toks *t)
-{
-    while (*t->p == ' ' || *t->p == '\t' || *t->p == '\r' || *t->p == '\n') {
-        if (*t->p == '\n')
-            t->line++;
-        t->p++;
-    }
-    t->tline = t->line;
-    if (!*t->p)
-        return NULL;
-    char *s = t->p;
-    while (*t->p && *t->p != ' ' && *t->p != '\t' && *t->p != '\r' && *t->p != '\n')
-        t->p++;
-    if (*t->p) {
-        if (*t->p == '\n')
-            t->line++;
-        *t->p++ = '\0';
-    }
-    return s;
-}
-
-static dl_status tok_word(toks *t, const char *want, dl_err *err)
-{
-    char *s = tok_next(t);
-    if (!s || strcmp(s, want) != 0)
-        return dl_fail(err, DL_EINVAL, "%s:%d: expected '%s', found '%s'", t->path, t->tline,
-                       want, s ? s : "end of file");
-    return DL_OK;
-}
-
-static dl_status tok_numbers(toks *t, double *v, int count, dl_err *err)
-{
-    for (int k = 0; k < count; k++) {
-        char *s = tok_next(t);
-        if (!s || dl_parse_double(s, &v[k]) != DL_OK)
-            return dl_fail(err, DL_EINVAL, "%s:%d: expected a number, found '%s'", t->path,
-                           t->tline, s ? s : "end of file");
-    }
-    return DL_OK;
-}
-
-static dl_status stl_ascii(const char *path, char *text, mesh *m, dl_err *err)
-{
-    toks t = {text, 1, 1, path};
-    size_t cap = 0;
-    dl_status s = tok_word(&t, "solid", err);
-    if (s != DL_OK)
-        return s;
-    /* the solid's optional name: skip tokens up to the first facet */
-    for (;;) {
-        char *w = tok_next(&t);
-        int line = t.tline;
-        if (!w)
-            return dl_fail(err, DL_EINVAL, "%s:%d: no 'endsolid'", path, t.line);
-        if (strcmp(w, "endsolid") == 0)
-            return DL_OK;
-        if (strcmp(w, "facet") != 0) {
-            if (m->n == 0 && line == 1)
-                continue; /* part of the name */
-            return dl_fail(err, DL_EINVAL, "%s:%d: expected 'facet' or 'endsolid', found '%s'",
-                           path, line, w);
-        }
-        double nrm[3], v[9];
-        if ((s = tok_word(&t, "normal", err)) || (s = tok_numbers(&t, nrm, 3, err)) ||
-            (s = tok_word(&t, "outer", err)) || (s = tok_word(&t, "loop", err)))
-            return s;
-        for (int k = 0; k < 3; k++)
-            if ((s = tok_word(&t, "vertex", err)) || (s = tok_numbers(&t, v + 3 * k, 3, err)))
-                return s;
-        if ((s = tok_word(&t, "endloop", err)) || (s = tok_word(&t, "endfacet", err)) ||
-            (s = mesh_push(m, &cap, v, err)))
-            return s;
-    }
-}
-
-/* Binary when the size matches the triangle count (a binary header may
- * itself begin with "solid"), else ASCII. */
-static dl_status stl_read(const char *path, mesh *m, dl_err *err)
-{
-    memset(m, 0, sizeof *m);
-    FILE *fp = fopen(path, "rb");
-    if (!fp)
-        return dl_fail(err, DL_EIO, "%s: %s", path, strerror(errno));
-    struct stat st;
-    if (fstat(fileno(fp), &st) != 0 || st.st_size < 0) {
-        fclose(fp);
-        return dl_fail(err, DL_EIO, "%s: cannot stat", path);
-    }
-    size_t len = (size_t)st.st_size;
-    unsigned char *buf = malloc(len + 1);
-    if (!buf) {
-        fclose(fp);
-        return dl_fail(err, DL_ENOMEM, "%s: out of memory", path);
-    }
-    size_t got = fread(buf, 1, len, fp);
-    fclose(fp);
-    buf[got] = '\0';
-    dl_status s;
-    if (got != len)
-        s = dl_fail(err, DL_EIO, "%s: short read", path);
-    else if (len >= 84 && len == 84 + 50 * (size_t)le32(buf + 80))
-        s = stl_binary(path, buf, len, m, err);
-    else if (len >= 5 && memcmp(buf, "solid", 5) == 0)
-        s = stl_ascii(path, (char *)buf, m, err);
-    else
-        s = dl_fail(err, DL_EINVAL, "%s: not an STL file (%zu bytes, neither binary nor 'solid')",
-                    path, len);
-    free(buf);
-    if (s == DL_OK && m->n == 0)
-        s = dl_fail(err, DL_EINVAL, "%s: no triangles", path);
-    if (s != DL_OK)
-        mesh_free(m);
-    return s;
-}
-
-/* ------------------------------------------------------ mesh measures */
-
-typedef struct box {
-    double lo[3], hi[3];
-    double r_max; /* largest vertex distance from the z axis */
-} box;
-
-static box mesh_box(const mesh *m)
-{
-    box b = {{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}, 0.0};
-    for (size_t i = 0; i < m->n; i++)
-        for (int k = 0; k < 3; k++) {
-            const double *v = m->t[i] + 3 * k;
-            for (int d = 0; d < 3; d++) {
-                b.lo[d] = fmin(b.lo[d], v[d]);
-                b.hi[d] = fmax(b.hi[d], v[d]);
-            }
-            b.r_max = fmax(b.r_max, hypot(v[0], v[1]));
-        }
-    return b;
-}
-
-/* Signed volume by the divergence theorem: positive for outward normals. */
-static double mesh_volume(const mesh *m)
-{
-    double v = 0.0;
-    for (size_t i = 0; i < m->n; i++) {
-        const double *a = m->t[i], *b = a + 3, *c = a + 6;
-        v += a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
-             a[2] * (b[0] * c[1] - b[1] * c[0]);
-    }
-    return v / 6.0;
-}
-
-typedef struct vref {
-    const double *v;
-    size_t idx;
-} vref;
-
-static int cmp_vref(const void *pa, const void *pb)
-{
-    const vref *a = pa, *b = pb;
-    for (int d = 0; d < 3; d++)
-        if (a->v[d] != b->v[d])
-            return a->v[d] < b->v[d] ? -1 : 1;
-    return 0;
-}
-
-typedef struct edge {
-    size_t a, b;
-} edge;
-
-static int cmp_edge(const void *pa, const void *pb)
-{
-    const edge *x = pa, *y = pb;
-    if (x->a != y->a)
-        return x->a < y->a ? -1 : 1;
-    return x->b < y->b ? -1 : x->b > y->b;
-}
-
-/* A closed, consistently oriented surface: every directed edge appears
- * once, and its reverse once.  Returns the number of bad edges. */
-static size_t mesh_open_edges(const mesh *m)
-{
-    size_t nv = 3 * m->n;
-    vref *vr = malloc(nv * sizeof *vr);
-    size_t *id = malloc(nv * sizeof *id);
-    edge *e = malloc(nv * sizeof *e);
-    assert_non_null(vr);
-    assert_non_null(id);
-    assert_non_null(e);
-    for (size_t i = 0; i < nv; i++)
-        vr[i] = (vref){m->t[i / 3] + 3 * (i % 3), i};
-    qsort(vr, nv, sizeof *vr, cmp_vref);
-    size_t next = 0;
-    for (size_t i = 0; i < nv; i++) {
-        if (i > 0 && cmp_vref(&vr[i - 1], &vr[i]) != 0)
-            next++;
-        id[vr[i].idx] = next;
-    }
-    for (size_t i = 0; i < m->n; i++)
-        for (int k = 0; k < 3; k++)
-            e[3 * i + (size_t)k] = (edge){id[3 * i + (size_t)k], id[3 * i + (size_t)(k + 1) % 3]};
-    qsort(e, nv, sizeof *e, cmp_edge);
-    size_t bad = 0;
-    for (size_t i = 0; i < nv; i++) {
-        edge r = {e[i].b, e[i].a};
-        if ((i > 0 && cmp_edge(&e[i - 1], &e[i]) == 0) ||
-            !bsearch(&r, e, nv, sizeof *e, cmp_edge))
-            bad++;
-    }
-    free(vr);
-    free(id);
-    free(e);
-    return bad;
-}
 
 static int cmp_double(const void *pa, const void *pb)
 {
@@ -343,10 +60,10 @@ static int cmp_double(const void *pa, const void *pb)
 
 #define MAX_HITS 64
 
-/* Heights where the vertical line through (x, y) crosses the mesh, sorted.
+/* Heights where the vertical line through (x, y) crosses the dl_mesh, sorted.
  * Strict inside tests: a line exactly on an edge misses both triangles,
  * which the caller sees as an odd count. */
-static int ray_z(const mesh *m, double x, double y, double *zs)
+static int ray_z(const dl_mesh *m, double x, double y, double *zs)
 {
     int n = 0;
     for (size_t i = 0; i < m->n; i++) {
@@ -367,7 +84,7 @@ static int ray_z(const mesh *m, double x, double y, double *zs)
 /* The material along the vertical at radius r, angle th (radians): an even
  * number of crossings, each pair an interval of material.  Retries a
  * hair's breadth aside when the line grazes an edge. */
-static int probe(const mesh *m, double r, double th, double *zs)
+static int probe(const dl_mesh *m, double r, double th, double *zs)
 {
     for (int k = 0; k < 5; k++) {
         double a = th + 1e-6 * k;
@@ -375,19 +92,19 @@ static int probe(const mesh *m, double r, double th, double *zs)
         if (n % 2 == 0)
             return n;
     }
-    fail_msg("the vertical at r = %g mm, angle %g rad crosses the mesh an odd number of times",
+    fail_msg("the vertical at r = %g mm, angle %g rad crosses the dl_mesh an odd number of times",
              r, th);
     return -1;
 }
 
-static double top_at(const mesh *m, double r, double th)
+static double top_at(const dl_mesh *m, double r, double th)
 {
     double zs[MAX_HITS];
     int n = probe(m, r, th, zs);
     return n > 0 ? zs[n - 1] : (double)NAN;
 }
 
-static double bottom_at(const mesh *m, double r, double th)
+static double bottom_at(const dl_mesh *m, double r, double th)
 {
     double zs[MAX_HITS];
     int n = probe(m, r, th, zs);
@@ -396,7 +113,7 @@ static double bottom_at(const mesh *m, double r, double th)
 
 typedef enum { TOP_ABOVE, BOTTOM_BELOW, FIRST_TOP_ABOVE } pred_kind;
 
-static int pred(const mesh *m, pred_kind k, double r, double th, double z)
+static int pred(const dl_mesh *m, pred_kind k, double r, double th, double z)
 {
     double zs[MAX_HITS];
     int n = probe(m, r, th, zs);
@@ -410,7 +127,7 @@ static int pred(const mesh *m, pred_kind k, double r, double th, double z)
 
 /* The radius between ra and rb where the profile changes (pred flips);
  * NAN when it does not flip there. */
-static double find_edge(const mesh *m, pred_kind k, double z, double ra, double rb, double th)
+static double find_edge(const dl_mesh *m, pred_kind k, double z, double ra, double rb, double th)
 {
     int pa = pred(m, k, ra, th, z);
     if (pa == pred(m, k, rb, th, z))
@@ -571,16 +288,16 @@ static double adapter_volume(const dl_params *p, int fn)
     return want;
 }
 
-static void check_dish(const mesh *m, const dl_params *p, int fn, report *r)
+static void check_dish(const dl_mesh *m, const dl_params *p, int fn, report *r)
 {
     expect e = expected(p);
     const double th = RAY_TH;
-    box b = mesh_box(m);
+    dl_box b = dl_mesh_box(m);
     rep_close(r, "dish diameter (vertex radius x 2)", 2 * b.r_max, p->dish_diameter_mm, TOL_MM);
-    rep_close(r, "bounding box x", b.hi[0] - b.lo[0], p->dish_diameter_mm, TOL_MM);
-    rep_close(r, "bounding box y", b.hi[1] - b.lo[1], p->dish_diameter_mm, TOL_MM);
-    rep_close(r, "bounding box z min (underside)", b.lo[2], 0.0, TOL_MM);
-    rep_close(r, "bounding box z (overall height)", b.hi[2], e.zr, TOL_MM);
+    rep_close(r, "bounding dl_box x", b.hi[0] - b.lo[0], p->dish_diameter_mm, TOL_MM);
+    rep_close(r, "bounding dl_box y", b.hi[1] - b.lo[1], p->dish_diameter_mm, TOL_MM);
+    rep_close(r, "bounding dl_box z min (underside)", b.lo[2], 0.0, TOL_MM);
+    rep_close(r, "bounding dl_box z (overall height)", b.hi[2], e.zr, TOL_MM);
 
     double zmid = e.zf + p->channel_depth_mm / 2;
     double rin = find_edge(m, TOP_ABOVE, zmid, p->channel_radius_mm,
@@ -633,20 +350,20 @@ static void check_dish(const mesh *m, const dl_params *p, int fn, report *r)
               top_at(m, (e.rlid + e.rd) / 2, DL_HW_NOTCH_ANGLE_DEG * M_PI / 180 + th), e.zl,
               TOL_MM);
 
-    size_t open = mesh_open_edges(m);
+    size_t open = dl_mesh_open_edges(m);
     rep_true(r, "closed, consistently oriented surface", open == 0);
     double want = dish_volume(p, fn);
-    rep_close(r, "volume, mm^3", mesh_volume(m), want, VOL_REL * want);
+    rep_close(r, "volume, mm^3", dl_mesh_volume(m), want, VOL_REL * want);
 }
 
-static void check_adapter(const mesh *m, const dl_params *p, int fn, report *r)
+static void check_adapter(const dl_mesh *m, const dl_params *p, int fn, report *r)
 {
     expect e = expected(p);
     const double th = RAY_TH;
-    box b = mesh_box(m);
+    dl_box b = dl_mesh_box(m);
     rep_close(r, "adapter diameter (vertex radius x 2)", 2 * b.r_max, 2 * fmax(e.rp, e.rf),
               TOL_MM);
-    rep_close(r, "bounding box z min", b.lo[2], 0.0, TOL_MM);
+    rep_close(r, "bounding dl_box z min", b.lo[2], 0.0, TOL_MM);
     rep_close(r, "adapter height", b.hi[2], e.H, TOL_MM);
     double zs[MAX_HITS];
     int n = probe(m, e.rb / 2, th, zs);
@@ -689,9 +406,9 @@ static void check_adapter(const mesh *m, const dl_params *p, int fn, report *r)
         snprintf(what, sizeof what, "vent at %g deg: diameter", vents[i]);
         rep_close(r, what, n == 4 ? zs[2] - zs[1] : (double)NAN, DL_HW_VENT_D_MM, TOL_MM);
     }
-    rep_true(r, "closed, consistently oriented surface", mesh_open_edges(m) == 0);
+    rep_true(r, "closed, consistently oriented surface", dl_mesh_open_edges(m) == 0);
     double want = adapter_volume(p, fn);
-    rep_close(r, "volume, mm^3", mesh_volume(m), want, VOL_REL * want);
+    rep_close(r, "volume, mm^3", dl_mesh_volume(m), want, VOL_REL * want);
 }
 
 /* ---------------------------------------------------- files, programs */
@@ -854,12 +571,12 @@ static void stage_models(const dl_params *p)
     write_params(params, p);
 }
 
-static void load_mesh(const char *name, mesh *m)
+static void load_mesh(const char *name, dl_mesh *m)
 {
     char path[512];
     dl_err err;
     path_in(path, sizeof path, name);
-    if (stl_read(path, m, &err) != DL_OK)
+    if (dl_stl_read(path, m, &err) != DL_OK)
         fail_msg("%s", err.msg);
 }
 
@@ -919,16 +636,16 @@ static void write_cube_ascii(const char *path, int ntri)
     assert_int_equal(fclose(fp), 0);
 }
 
-static void check_cube(const mesh *m)
+static void check_cube(const dl_mesh *m)
 {
     assert_int_equal(m->n, 12);
-    box b = mesh_box(m);
+    dl_box b = dl_mesh_box(m);
     for (int d = 0; d < 3; d++) {
         assert_true(b.lo[d] == 0.0);
         assert_true(b.hi[d] == 1.0);
     }
-    assert_true(fabs(mesh_volume(m) - 1.0) < 1e-12);
-    assert_int_equal(mesh_open_edges(m), 0);
+    assert_true(fabs(dl_mesh_volume(m) - 1.0) < 1e-12);
+    assert_int_equal(dl_mesh_open_edges(m), 0);
     double zs[MAX_HITS];
     assert_int_equal(ray_z(m, 0.3, 0.6, zs), 2);
     assert_true(fabs(zs[0]) < 1e-12 && fabs(zs[1] - 1.0) < 1e-12);
@@ -941,11 +658,11 @@ static void test_stl_ascii_cube(void **state)
     char path[512];
     path_in(path, sizeof path, "cube.stl");
     write_cube_ascii(path, 12);
-    mesh m;
+    dl_mesh m;
     dl_err err;
-    assert_int_equal(stl_read(path, &m, &err), DL_OK);
+    assert_int_equal(dl_stl_read(path, &m, &err), DL_OK);
     check_cube(&m);
-    mesh_free(&m);
+    dl_mesh_free(&m);
 }
 
 static void test_stl_binary_cube(void **state)
@@ -968,32 +685,32 @@ static void test_stl_binary_cube(void **state)
         fwrite(rec, 1, 50, fp);
     }
     assert_int_equal(fclose(fp), 0);
-    mesh m;
+    dl_mesh m;
     dl_err err;
-    assert_int_equal(stl_read(path, &m, &err), DL_OK);
+    assert_int_equal(dl_stl_read(path, &m, &err), DL_OK);
     check_cube(&m);
-    mesh_free(&m);
+    dl_mesh_free(&m);
 }
 
 static void test_stl_bad_input(void **state)
 {
     (void)state;
     char path[512];
-    mesh m;
+    dl_mesh m;
     dl_err err;
     path_in(path, sizeof path, "bad.stl");
 
     write_text(path, "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 1,5 0 0\n");
-    assert_int_equal(stl_read(path, &m, &err), DL_EINVAL);
+    assert_int_equal(dl_stl_read(path, &m, &err), DL_EINVAL);
     assert_non_null(strstr(err.msg, "bad.stl:4: expected a number, found '1,5'"));
 
     write_text(path, "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n"
                      "   vertex 1 0 0\n   vertex 0 1 0\n  endfacet\n");
-    assert_int_equal(stl_read(path, &m, &err), DL_EINVAL);
+    assert_int_equal(dl_stl_read(path, &m, &err), DL_EINVAL);
     assert_non_null(strstr(err.msg, ":7: expected 'endloop', found 'endfacet'"));
 
     write_text(path, "solid x\nendsolid x\n");
-    assert_int_equal(stl_read(path, &m, &err), DL_EINVAL);
+    assert_int_equal(dl_stl_read(path, &m, &err), DL_EINVAL);
     assert_non_null(strstr(err.msg, "no triangles"));
 
     /* a binary file cut short: neither its count nor 'solid' fits */
@@ -1003,14 +720,14 @@ static void test_stl_bad_input(void **state)
     assert_non_null(fp);
     fwrite(head, 1, sizeof head, fp);
     fclose(fp);
-    assert_int_equal(stl_read(path, &m, &err), DL_EINVAL);
+    assert_int_equal(dl_stl_read(path, &m, &err), DL_EINVAL);
     assert_non_null(strstr(err.msg, "not an STL file"));
 
     /* must fail: a cube with a face missing is not a closed solid */
     write_cube_ascii(path, 11);
-    assert_int_equal(stl_read(path, &m, &err), DL_OK);
-    assert_true(mesh_open_edges(&m) > 0);
-    mesh_free(&m);
+    assert_int_equal(dl_stl_read(path, &m, &err), DL_OK);
+    assert_true(dl_mesh_open_edges(&m) > 0);
+    dl_mesh_free(&m);
 }
 
 static void test_geometry_defaults(void **state)
@@ -1234,16 +951,16 @@ static void render_and_check(const dl_params *p, const char *label)
     stage_models(p);
     render("dish", "dish.stl", "asciistl", TEST_FN, NULL);
     render("adapter", "adapter.stl", "binstl", TEST_FN, NULL);
-    mesh m;
+    dl_mesh m;
     report r = {0};
     load_mesh("dish.stl", &m);
     printf(" dish.stl: %zu triangles (ASCII)\n", m.n);
     check_dish(&m, p, TEST_FN, &r);
-    mesh_free(&m);
+    dl_mesh_free(&m);
     load_mesh("adapter.stl", &m);
     printf(" adapter.stl: %zu triangles (binary)\n", m.n);
     check_adapter(&m, p, TEST_FN, &r);
-    mesh_free(&m);
+    dl_mesh_free(&m);
     if (r.failures)
         fail_msg("%s: %d of %d checks failed\n%s", label, r.failures, r.checks, r.text);
 }
@@ -1295,17 +1012,17 @@ static void test_render_assembly(void **state)
     dl_params_default(&p);
     stage_models(&p);
     render("assembly", "assembly.stl", "binstl", ASM_FN, NULL);
-    mesh m;
+    dl_mesh m;
     load_mesh("assembly.stl", &m);
     expect e = expected(&p);
     report r = {0};
-    box b = mesh_box(&m);
+    dl_box b = dl_mesh_box(&m);
     rep_close(&r, "assembly height (adapter + dish)", b.hi[2] - b.lo[2], e.H + e.zr, TOL_MM);
     rep_close(&r, "assembly diameter", 2 * b.r_max, p.dish_diameter_mm, TOL_MM);
-    rep_true(&r, "closed, consistently oriented surface", mesh_open_edges(&m) == 0);
+    rep_true(&r, "closed, consistently oriented surface", dl_mesh_open_edges(&m) == 0);
     double want = dish_volume(&p, ASM_FN) + adapter_volume(&p, ASM_FN);
-    rep_close(&r, "volume = dish + adapter, mm^3", mesh_volume(&m), want, VOL_REL * want);
-    mesh_free(&m);
+    rep_close(&r, "volume = dish + adapter, mm^3", dl_mesh_volume(&m), want, VOL_REL * want);
+    dl_mesh_free(&m);
     if (r.failures)
         fail_msg("assembly: %d of %d checks failed\n%s", r.failures, r.checks, r.text);
 }
@@ -1333,11 +1050,11 @@ static void test_render_broken_part(void **state)
     char *argv[] = {openscad, (char *)"-q", (char *)"-D", fn, (char *)"-D", def,
                     (char *)"-o", stl, scad, NULL};
     assert_int_equal(run_logged(argv, log), 0);
-    mesh m;
+    dl_mesh m;
     load_mesh("broken.stl", &m);
     report r = {0};
     check_dish(&m, &p, TEST_FN, &r);
-    mesh_free(&m);
+    dl_mesh_free(&m);
     printf("%s", r.text);
     assert_true(r.failures > 0);
     /* 0.5 mm wider, centre 0.25 mm out: far beyond TOL_MM */

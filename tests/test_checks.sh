@@ -1,0 +1,53 @@
+#!/bin/bash
+# SPDX-License-Identifier: MIT
+# The structural checks of `make check` fail where they must: a layer that
+# includes a later one, a program that includes a private header, a test
+# that returns early without skip(); and pass on a clean tree.
+source tests/cli_lib.sh
+root=$PWD
+mk() { mkdir -p "$(dirname "$1")"; cat > "$1"; }
+layers="base params model"
+
+# a clean miniature tree
+t=$tmp/ok
+mk $t/common/base/dl_a.h <<<'#include <stdio.h>'
+mk $t/common/params/dl_b.h <<<'#include "dl_a.h"'
+mk $t/common/model/dl_c.c <<<'#include "dl_b.h"'
+mk $t/host/x.c <<<'#include "dl_c.h"'
+mk $t/tests/test_ok.c <<'EOC'
+static void test_fine(void **state)
+{
+    if (!state) {
+        skip();
+        return;
+    }
+    assert_true(1);
+}
+EOC
+check "layers: a clean tree passes" bash -c "cd $t && $root/tests/check_layers.sh '$layers' 'base' 2>/dev/null"
+check "tests: skip() then return passes" bash -c "cd $t && $root/tests/check_tests.sh"
+
+cp -r $t $tmp/up
+mk $tmp/up/common/base/dl_bad.c <<<'#include "dl_b.h"'
+expect_error "layers: base including params is refused" "dl_bad.c includes dl_b.h" -- bash -c "cd $tmp/up && $root/tests/check_layers.sh '$layers' 'base'"
+
+cp -r $t $tmp/priv
+mk $tmp/priv/common/model/dl_c_impl.h <<<''
+mk $tmp/priv/host/y.c <<<'#include "dl_c_impl.h"'
+expect_error "layers: a program including a private header is refused" "private header" -- bash -c "cd $tmp/priv && $root/tests/check_layers.sh '$layers' 'base'"
+
+cp -r $t $tmp/fw
+mk $tmp/fw/firmware/s.c <<<'#include "dl_b.h"'
+expect_error "layers: the firmware beyond base is refused" "firmware/s.c includes dl_b.h" -- bash -c "cd $tmp/fw && $root/tests/check_layers.sh '$layers' 'base'"
+
+cp -r $t $tmp/early
+mk $tmp/early/tests/test_early.c <<'EOC'
+static void test_quiet(void **state)
+{
+    if (!state)
+        return;
+    assert_true(1);
+}
+EOC
+expect_error "tests: an early return is refused" "test_early.c:4 returns early" -- bash -c "cd $tmp/early && $root/tests/check_tests.sh"
+finish
