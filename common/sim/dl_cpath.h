@@ -3,7 +3,7 @@
 #ifndef DROPLAB_DL_CPATH_H
 #define DROPLAB_DL_CPATH_H
 
-/* The certified solver's data of one launch's path (dl_certified.c fills
+/* The certified solver's data of one launch's path (dl_certified_path.c fills
  * and reads it; nothing else should).  dl_sim holds one, so that the path
  * an event computes for its new launch (a rebound, a stick, a lift-off) is
  * the next search's, in place, without a copy. */
