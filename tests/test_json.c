@@ -1,9 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 /* The one JSON writer: separators at every depth, escapes, non-finite
- * numbers as null, the C locale's decimal point, exact numbers that read
- * back to the same double. */
-#include <locale.h>
+ * numbers as null, exact numbers that read back to the same double. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -65,19 +63,15 @@ static void numbers(dl_json *j)
     dl_json_exact(j, "e", 0.1 + 0.2);
 }
 
-/* A German locale (if the machine has it) must not turn 1.25 into 1,25. */
-static void test_numbers_in_any_locale(void **state)
+/* (the same under a decimal-comma locale: test_locale.c) */
+static void test_numbers(void **state)
 {
     (void)state;
-    const char *loc = setlocale(LC_ALL, "de_DE.UTF-8");
     char *s = written(numbers);
-    setlocale(LC_ALL, "C");
     assert_contains(s, "\"n\": 1.25");
     const char *e = strstr(s, "\"e\": ");
     assert_non_null(e);
     assert_true(strtod(e + 5, NULL) == 0.1 + 0.2); /* exact: reads back bit for bit */
-    if (!loc)
-        print_message("(no de_DE.UTF-8 locale here: the C locale only)\n");
 }
 
 int main(void)
@@ -85,7 +79,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_structure),
         cmocka_unit_test(test_escapes),
-        cmocka_unit_test(test_numbers_in_any_locale),
+        cmocka_unit_test(test_numbers),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

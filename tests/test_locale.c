@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "dl_accel.h"
+#include "dl_json.h"
 #include "dl_text.h"
 #include "dl_params.h"
 #include "dl_lab.h"
@@ -75,6 +76,16 @@ static void test_decimal_point_under_a_comma_locale(void **state)
         found += strcmp(line, "# bath.gamma_ratio = 1.03\n") == 0;
     fclose(fp);
     assert_int_equal(found, 1);
+    /* the JSON writer too */
+    char js[128];
+    fp = fmemopen(js, sizeof js, "w");
+    assert_non_null(fp);
+    dl_json j;
+    dl_json_begin(&j, fp);
+    dl_json_num(&j, "n", 1.25);
+    dl_json_end(&j);
+    fclose(fp);
+    assert_string_equal(js, "{\"n\": 1.25}\n");
 }
 
 /* The lab readers (tables, Tracker, phyphox): a '.' file still reads with
