@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "dl_json.h"
 #include "dl_params.h"
 #include "dl_time.h"
 #include "shk_core.h"
@@ -44,11 +45,18 @@ static int run(int quick, int json)
             double wall = dl_clock_s(0) - t0;
             double per_buf_us = 1e6 * wall / (double)buffers;
             double fraction = wall / ((double)buffers * (double)n / RATE);
-            if (json)
-                printf("{\"suite\": \"shaker\", \"rate_hz\": %g, \"channels\": %d, "
-                       "\"frames_per_buffer\": %zu, \"buffers\": %ld, \"us_per_buffer\": %.4f, "
-                       "\"fraction_of_real_time\": %.3g}\n",
-                       RATE, ch, n, buffers, per_buf_us, fraction);
+            if (json) {
+                dl_json j;
+                dl_json_begin(&j, stdout);
+                dl_json_str(&j, "suite", "shaker");
+                dl_json_num(&j, "rate_hz", RATE);
+                dl_json_int(&j, "channels", ch);
+                dl_json_int(&j, "frames_per_buffer", (long)n);
+                dl_json_int(&j, "buffers", buffers);
+                dl_json_num(&j, "us_per_buffer", per_buf_us);
+                dl_json_num(&j, "fraction_of_real_time", fraction);
+                dl_json_end(&j);
+            }
             else
                 printf("  %d ch, %5zu frames/buffer: %9.3f us per buffer, %.3g of real time\n",
                        ch, n, per_buf_us, fraction);
