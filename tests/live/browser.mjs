@@ -62,7 +62,10 @@ try {
   }, 5000).catch(() => (null));
   check('the server\'s gamma follows the slider', got !== null, `server ${got}, slider ${want}, before ${before}`);
   await waitFor('the page to show it', () => page.evaluate((w) => Math.abs(window.droplab.frame.gamma - w) < 1e-9, want));
-  check('the presenter took over from the shaker', await page.evaluate(() => document.getElementById('driven').hidden));
+  // the text follows at the page's next drawing (requestAnimationFrame)
+  const tookOver = await waitFor('the shaker\'s line to go', () => page.evaluate(() =>
+    document.getElementById('driven').hidden), 3000).catch(() => false);
+  check('the presenter took over from the shaker', tookOver);
 
   // pause, so that the screenshot and the server's state are the same instant
   await page.click('#pause');
