@@ -22,5 +22,7 @@ extern const dl_command cmd_figures;
 extern const dl_command cmd_calibrate;
 extern const dl_command cmd_observe;
 extern const dl_command cmd_compare;
+extern const dl_command cmd_track;
+extern const dl_command cmd_animate;
 
 #endif

@@ -26,6 +26,8 @@ const dl_command *const dl_commands[] = {
     &cmd_calibrate,
     &cmd_observe,
     &cmd_compare,
+    &cmd_track,
+    &cmd_animate,
     NULL,
 };
 

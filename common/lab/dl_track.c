@@ -1,0 +1,1331 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#include "dl_track.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cairo.h>
+#include <gsl/gsl_blas.h>
+#include <gsl/gsl_multifit_nlinear.h>
+#include <gsl/gsl_vector.h>
+
+#include "dl_out.h"
+#include "dl_table.h"
+#include "dl_text.h"
+#include "dl_video.h"
+
+#define MAX_BG 32
+#define MAX_CANDS 8
+#define MAX_BLOBS 256
+
+void dl_track_opts_default(dl_track_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->bath = DL_BATH_ANNULUS;
+    o->channel_radius_mm = 66.3;
+    o->channel_width_mm = 7.5;
+    o->wavelength_mm = 4.75;
+    o->droplet_radius_mm = 0.28;
+    o->background_frames = 31;
+    o->threshold_sigma = 6;
+}
+
+const char *dl_frame_status_name(dl_frame_status s)
+{
+    switch (s) {
+    case DL_FRAME_OK: return "ok";
+    case DL_FRAME_UNSURE: return "unsure";
+    case DL_FRAME_LOST: return "lost";
+    case DL_FRAME_GLARE: return "glare";
+    case DL_FRAME_AMBIGUOUS: return "ambiguous";
+    }
+    return "?";
+}
+
+void dl_track_notes(unsigned notes, char *buf, size_t size)
+{
+    static const char *const names[] = {"reflection", "continuity", "blur", "weak", "edge",
+                                        "no-time-stamp"};
+    buf[0] = '\0';
+    for (size_t k = 0; k < sizeof names / sizeof names[0]; k++)
+        if (notes & (1u << k))
+            dl_appendf(buf, size, "%s%s", buf[0] ? "+" : "", names[k]);
+}
+
+void dl_track_free(dl_track_result *r)
+{
+    free(r->rows);
+    free(r->first);
+    memset(r, 0, sizeof *r);
+}
+
+/* ---- background ---------------------------------------------------------- */
+
+static unsigned char median_bytes(unsigned char *a, int n)
+{
+    /* quickselect of the middle element */
+    int lo = 0, hi = n - 1, k = n / 2;
+    while (lo < hi) {
+        unsigned char piv = a[(lo + hi) / 2];
+        int i = lo, j = hi;
+        while (i <= j) {
+            while (a[i] < piv)
+                i++;
+            while (a[j] > piv)
+                j--;
+            if (i <= j) {
+                unsigned char t = a[i];
+                a[i] = a[j];
+                a[j] = t;
+                i++;
+                j--;
+            }
+        }
+        if (k <= j)
+            hi = j;
+        else if (k >= i)
+            lo = i;
+        else
+            break;
+    }
+    return a[k];
+}
+
+static void median_image(unsigned char *const *frames, int K, size_t npix, unsigned char *out)
+{
+#pragma omp parallel for schedule(static)
+    for (long i = 0; i < (long)npix; i++) {
+        unsigned char v[MAX_BG];
+        for (int k = 0; k < K; k++)
+            v[k] = frames[k][i];
+        out[i] = median_bytes(v, K);
+    }
+}
+
+/* ---- circles --------------------------------------------------------------- */
+
+typedef struct edge_pt {
+    double x, y, gx, gy, m;
+} edge_pt;
+
+typedef struct edges {
+    edge_pt *p;
+    size_t n;
+} edges;
+
+/* Sobel edges of the background stronger than the 97th percentile. */
+static dl_status find_edges(const unsigned char *b, int W, int H, edges *e, dl_err *err)
+{
+    size_t hist[1024] = {0};
+    float *mag = malloc((size_t)W * (size_t)H * sizeof *mag);
+    if (!mag)
+        return dl_fail(err, DL_ENOMEM, "out of memory for edges");
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            size_t i = (size_t)y * (size_t)W + (size_t)x;
+            if (x == 0 || y == 0 || x == W - 1 || y == H - 1) {
+                mag[i] = 0;
+                continue;
+            }
+            const unsigned char *r0 = b + i - (size_t)W, *r1 = b + i, *r2 = b + i + (size_t)W;
+            int gx = (r0[1] + 2 * r1[1] + r2[1]) - (r0[-1] + 2 * r1[-1] + r2[-1]);
+            int gy = (r2[-1] + 2 * r2[0] + r2[1]) - (r0[-1] + 2 * r0[0] + r0[1]);
+            float m = sqrtf((float)(gx * gx + gy * gy));
+            mag[i] = m;
+            int bin = (int)m;
+            hist[bin > 1023 ? 1023 : bin]++;
+        }
+    size_t total = (size_t)(W - 2) * (size_t)(H - 2), acc = 0;
+    int thr = 1023;
+    for (int k = 1023; k >= 0; k--) {
+        acc += hist[k];
+        if (acc >= total * 3 / 100) {
+            thr = k;
+            break;
+        }
+    }
+    if (thr < 12)
+        thr = 12; /* under ~3 grey levels per pixel a step is noise, not a wall */
+    size_t n = 0;
+    for (size_t i = 0; i < (size_t)W * (size_t)H; i++)
+        n += mag[i] >= (float)thr;
+    e->p = malloc((n + 1) * sizeof *e->p);
+    if (!e->p) {
+        free(mag);
+        return dl_fail(err, DL_ENOMEM, "out of memory for edges");
+    }
+    e->n = 0;
+    for (int y = 1; y < H - 1; y++)
+        for (int x = 1; x < W - 1; x++) {
+            size_t i = (size_t)y * (size_t)W + (size_t)x;
+            if (mag[i] < (float)thr)
+                continue;
+            const unsigned char *r0 = b + i - (size_t)W, *r1 = b + i, *r2 = b + i + (size_t)W;
+            int gx = (r0[1] + 2 * r1[1] + r2[1]) - (r0[-1] + 2 * r1[-1] + r2[-1]);
+            int gy = (r2[-1] + 2 * r2[0] + r2[1]) - (r0[-1] + 2 * r0[0] + r0[1]);
+            e->p[e->n++] = (edge_pt){x, y, gx, gy, (double)mag[i]};
+        }
+    free(mag);
+    return DL_OK;
+}
+
+/* Every edge pixel votes for the points along its gradient line (both
+ * ways): concentric circles all vote for their common centre. */
+static void vote_centre(const edges *e, int W, int H, double *cx, double *cy)
+{
+    int w2 = (W + 1) / 2, h2 = (H + 1) / 2;
+    float *acc = calloc((size_t)w2 * (size_t)h2, sizeof *acc);
+    *cx = W / 2.0;
+    *cy = H / 2.0;
+    if (!acc)
+        return;
+    size_t stride = e->n / 30000 + 1;
+    double rmin = 0.05 * (W < H ? W : H), rmax = 0.75 * (W > H ? W : H);
+    for (size_t k = 0; k < e->n; k += stride) {
+        const edge_pt *p = &e->p[k];
+        double nx = p->gx / p->m, ny = p->gy / p->m;
+        for (int sgn = -1; sgn <= 1; sgn += 2)
+            for (double t = rmin; t < rmax; t += 1.5) {
+                double x = p->x + sgn * t * nx, y = p->y + sgn * t * ny;
+                if (x < 0 || y < 0 || x >= W || y >= H)
+                    break;
+                acc[(size_t)(y / 2) * (size_t)w2 + (size_t)(x / 2)] += 1.0f;
+            }
+    }
+    double best = -1;
+    int bx = w2 / 2, by = h2 / 2;
+    for (int y = 1; y < h2 - 1; y++)
+        for (int x = 1; x < w2 - 1; x++) {
+            double s = 0;
+            for (int dy = -1; dy <= 1; dy++)
+                for (int dx = -1; dx <= 1; dx++)
+                    s += (double)acc[(size_t)(y + dy) * (size_t)w2 + (size_t)(x + dx)];
+            if (s > best) {
+                best = s;
+                bx = x;
+                by = y;
+            }
+        }
+    double sw = 0, sx = 0, sy = 0;
+    for (int dy = -2; dy <= 2; dy++)
+        for (int dx = -2; dx <= 2; dx++) {
+            int x = bx + dx, y = by + dy;
+            if (x < 0 || y < 0 || x >= w2 || y >= h2)
+                continue;
+            double v = acc[(size_t)y * (size_t)w2 + (size_t)x];
+            sw += v;
+            sx += v * x;
+            sy += v * y;
+        }
+    if (sw > 0) {
+        *cx = 2 * sx / sw + 0.5;
+        *cy = 2 * sy / sw + 0.5;
+    }
+    free(acc);
+}
+
+#define RBIN 0.5
+#define MAX_PEAKS 16
+
+typedef struct rpeak {
+    double r, h;
+} rpeak;
+
+/* Radii of the circles about (cx, cy): peaks of the radial profile of
+ * radially oriented edge strength. */
+static size_t radial_peaks(const edges *e, double cx, double cy, double rmax, rpeak *pk)
+{
+    size_t nb = (size_t)(rmax / RBIN) + 8;
+    double *h = calloc(nb, sizeof *h), *s = calloc(nb, sizeof *s);
+    size_t np = 0;
+    if (!h || !s)
+        goto out;
+    for (size_t k = 0; k < e->n; k++) {
+        const edge_pt *p = &e->p[k];
+        double dx = p->x - cx, dy = p->y - cy, d = hypot(dx, dy);
+        if (d < 3 || d >= rmax)
+            continue;
+        double radial = fabs(p->gx * dx + p->gy * dy) / (p->m * d);
+        if (radial < 0.8)
+            continue;
+        h[(size_t)(d / RBIN)] += p->m;
+    }
+    /* smoothed over +-2 px: a slightly tilted ring or a blurred wall still
+     * makes one peak */
+    for (size_t i = 0; i < nb; i++) {
+        double a = 0, wsum = 0;
+        for (int j = -6; j <= 6; j++) {
+            long k = (long)i + j;
+            if (k < 0 || k >= (long)nb)
+                continue;
+            double w = exp(-0.5 * (j / 2.0) * (j / 2.0));
+            a += w * h[k];
+            wsum += w;
+        }
+        s[i] = a / wsum;
+    }
+    double top = 0;
+    for (size_t i = 0; i < nb; i++)
+        if (s[i] > top)
+            top = s[i];
+    for (size_t i = 1; i + 1 < nb && np < MAX_PEAKS; i++) {
+        if (s[i] < 0.12 * top)
+            continue;
+        int ismax = 1;
+        for (int j = -8; j <= 8 && ismax; j++) {
+            long k = (long)i + j;
+            if (j == 0 || k < 0 || k >= (long)nb)
+                continue;
+            if (s[k] > s[i] || (s[k] == s[i] && j < 0))
+                ismax = 0;
+        }
+        if (!ismax)
+            continue;
+        /* parabolic refinement */
+        double a = s[i - 1], b = s[i], c = s[i + 1], den = a - 2 * b + c;
+        double off = den < 0 ? 0.5 * (a - c) / den : 0;
+        pk[np].r = ((double)i + 0.5 + off) * RBIN;
+        pk[np].h = s[i] / top;
+        np++;
+    }
+out:
+    free(h);
+    free(s);
+    return np;
+}
+
+typedef struct fit_data {
+    const double *x, *y;
+    const int *k;
+    size_t n;
+} fit_data;
+
+static int circ_f(const gsl_vector *p, void *data, gsl_vector *f)
+{
+    const fit_data *d = data;
+    double cx = gsl_vector_get(p, 0), cy = gsl_vector_get(p, 1);
+    for (size_t i = 0; i < d->n; i++)
+        gsl_vector_set(f, i, hypot(d->x[i] - cx, d->y[i] - cy) - gsl_vector_get(p, 2 + (size_t)d->k[i]));
+    return GSL_SUCCESS;
+}
+
+static int circ_df(const gsl_vector *p, void *data, gsl_matrix *J)
+{
+    const fit_data *d = data;
+    double cx = gsl_vector_get(p, 0), cy = gsl_vector_get(p, 1);
+    gsl_matrix_set_zero(J);
+    for (size_t i = 0; i < d->n; i++) {
+        double dx = d->x[i] - cx, dy = d->y[i] - cy, r = hypot(dx, dy);
+        if (r < 1e-9)
+            r = 1e-9;
+        gsl_matrix_set(J, i, 0, -dx / r);
+        gsl_matrix_set(J, i, 1, -dy / r);
+        gsl_matrix_set(J, i, 2 + (size_t)d->k[i], -1.0);
+    }
+    return GSL_SUCCESS;
+}
+
+/* Least-squares fit of nr concentric circles (radii r[0..nr-1]) to the
+ * radially oriented edge pixels within 3 px of each, twice (the second
+ * time without the pixels beyond 3 rms). */
+static int fit_circles(const edges *e, double *cx, double *cy, double *r, int nr, double *rms,
+                       size_t *used)
+{
+    size_t cap = e->n;
+    double *x = malloc(cap * sizeof *x), *y = malloc(cap * sizeof *y);
+    int *k = malloc(cap * sizeof *k);
+    int ok = 0;
+    double band = 3.0;
+    if (!x || !y || !k)
+        goto out;
+    for (int round = 0; round < 3; round++) {
+        size_t n = 0;
+        for (size_t i = 0; i < e->n; i++) {
+            const edge_pt *p = &e->p[i];
+            double dx = p->x - *cx, dy = p->y - *cy, d = hypot(dx, dy);
+            if (d < 1 || fabs(p->gx * dx + p->gy * dy) / (p->m * d) < 0.7)
+                continue;
+            for (int j = 0; j < nr; j++)
+                if (fabs(d - r[j]) < band) {
+                    x[n] = p->x;
+                    y[n] = p->y;
+                    k[n] = j;
+                    n++;
+                    break;
+                }
+        }
+        if (n < (size_t)(8 * nr))
+            goto out;
+        fit_data fd = {x, y, k, n};
+        gsl_multifit_nlinear_fdf fdf;
+        fdf.f = circ_f;
+        fdf.df = circ_df;
+        fdf.fvv = NULL;
+        fdf.n = n;
+        fdf.p = (size_t)(2 + nr);
+        fdf.params = &fd;
+        gsl_multifit_nlinear_parameters prm = gsl_multifit_nlinear_default_parameters();
+        gsl_multifit_nlinear_workspace *w =
+            gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &prm, n, fdf.p);
+        if (!w)
+            goto out;
+        double p0[4] = {*cx, *cy, r[0], nr > 1 ? r[1] : 0};
+        gsl_vector_view pv = gsl_vector_view_array(p0, fdf.p);
+        gsl_multifit_nlinear_init(&pv.vector, &fdf, w);
+        int info;
+        int status = gsl_multifit_nlinear_driver(100, 1e-8, 1e-8, 1e-8, NULL, NULL, &info, w);
+        if (status == GSL_SUCCESS || status == GSL_EMAXITER) {
+            const gsl_vector *sol = gsl_multifit_nlinear_position(w);
+            *cx = gsl_vector_get(sol, 0);
+            *cy = gsl_vector_get(sol, 1);
+            for (int j = 0; j < nr; j++)
+                r[j] = gsl_vector_get(sol, 2 + (size_t)j);
+            double ss;
+            gsl_blas_ddot(gsl_multifit_nlinear_residual(w), gsl_multifit_nlinear_residual(w), &ss);
+            *rms = sqrt(ss / (double)n);
+            *used = n;
+            ok = 1;
+        }
+        gsl_multifit_nlinear_free(w);
+        if (!ok)
+            goto out;
+        band = 3 * *rms < 3.0 ? (3 * *rms > 1.0 ? 3 * *rms : 1.0) : 3.0;
+    }
+out:
+    free(x);
+    free(y);
+    free(k);
+    return ok;
+}
+
+static dl_status find_bath(const unsigned char *bg, int W, int H, const dl_track_opts *o,
+                           dl_track_geometry *g, dl_err *err)
+{
+    edges e = {0};
+    dl_status st = find_edges(bg, W, H, &e, err);
+    if (st != DL_OK)
+        return st;
+    double cx, cy;
+    vote_centre(&e, W, H, &cx, &cy);
+    double rmax = 0.75 * (W > H ? W : H);
+    rpeak pk[MAX_PEAKS];
+    size_t np = radial_peaks(&e, cx, cy, rmax, pk);
+    char found[512] = "";
+    for (size_t i = 0; i < np; i++)
+        dl_appendf(found, sizeof found, "%s%.1f", i ? ", " : "", pk[i].r);
+    if (o->bath == DL_BATH_DISK) {
+        /* the rim: the strongest circle that is not small */
+        int best = -1;
+        for (size_t i = 0; i < np; i++)
+            if (pk[i].r > 0.2 * (W < H ? W : H) && (best < 0 || pk[i].h > pk[best].h))
+                best = (int)i;
+        if (best < 0) {
+            free(e.p);
+            return dl_fail(err, DL_EINVAL,
+                           "bath not found: no circle about (%.1f, %.1f) px on the background "
+                           "(circles at radii: %s); give --centre X,Y --radius PX",
+                           cx, cy, np ? found : "none");
+        }
+        double r[1] = {pk[best].r};
+        if (!fit_circles(&e, &cx, &cy, r, 1, &g->fit_rms_px, &g->fit_points)) {
+            free(e.p);
+            return dl_fail(err, DL_EINVAL, "bath not found: the rim at %.1f px does not fit a circle",
+                           pk[best].r);
+        }
+        g->r_out = r[0];
+        g->r_in = 0;
+    } else {
+        double rc = o->channel_radius_mm, hw = o->channel_width_mm / 2;
+        double rho = (rc - hw) / (rc + hw);
+        int bi = -1, bj = -1;
+        double bs = 0;
+        for (size_t i = 0; i < np; i++)
+            for (size_t j = 0; j < np; j++) {
+                if (pk[i].r >= pk[j].r || pk[j].r - pk[i].r < 2)
+                    continue;
+                /* the ratio to 1.5 %: radii to a pixel or two, a camera tilted
+                 * by a few degrees */
+                double dr = (pk[i].r / pk[j].r - rho) / 0.015;
+                if (fabs(dr) > 1)
+                    continue;
+                /* the channel's floor is plain oil: no wall between its
+                 * walls (this is what tells the channel from a shelf and
+                 * the dish's rim that happen to be in the same ratio) */
+                int inside = 0;
+                for (size_t q = 0; q < np; q++)
+                    if (pk[q].r > pk[i].r + 1 && pk[q].r < pk[j].r - 1 &&
+                        pk[q].h > 0.3 * fmin(pk[i].h, pk[j].h))
+                        inside = 1;
+                if (inside)
+                    continue;
+                double score = (pk[i].h + pk[j].h) * (1 - 0.5 * dr * dr);
+                if (score > bs) {
+                    bs = score;
+                    bi = (int)i;
+                    bj = (int)j;
+                }
+            }
+        if (bi < 0) {
+            free(e.p);
+            return dl_fail(err, DL_EINVAL,
+                           "ring not found: the background's circles about (%.1f, %.1f) px (radii "
+                           "%s px) have no pair in the channel's width ratio %.4f ((R_c - w/2) / "
+                           "(R_c + w/2), R_c = %g mm, w = %g mm); give --centre X,Y --radius PX, "
+                           "or --bath disk for a bath without a channel",
+                           cx, cy, np ? found : "none", rho, rc, o->channel_width_mm);
+        }
+        double r[2] = {pk[bi].r, pk[bj].r};
+        if (!fit_circles(&e, &cx, &cy, r, 2, &g->fit_rms_px, &g->fit_points)) {
+            free(e.p);
+            return dl_fail(err, DL_EINVAL,
+                           "ring not found: the channel's edges at %.1f and %.1f px do not fit "
+                           "two concentric circles",
+                           pk[bi].r, pk[bj].r);
+        }
+        g->r_in = r[0];
+        g->r_out = r[1];
+        g->r_centre = 0.5 * (r[0] + r[1]);
+    }
+    free(e.p);
+    g->cx = cx;
+    g->cy = cy;
+    g->fitted = 1;
+    return DL_OK;
+}
+
+/* ---- the mask --------------------------------------------------------------- */
+
+typedef struct span {
+    int y, x0, x1; /* inclusive */
+} span;
+
+typedef struct mask {
+    unsigned char *in; /* W x H: 1 inside */
+    span *s;
+    size_t ns;
+    size_t area;
+} mask;
+
+static dl_status make_mask(const dl_track_geometry *g, int W, int H, mask *m, dl_err *err)
+{
+    double a, b;
+    if (g->bath == DL_BATH_DISK) {
+        a = -1;
+        b = g->r_out - (0.02 * g->r_out > 2 ? 0.02 * g->r_out : 2);
+    } else {
+        a = g->r_in + 1.0;
+        b = g->r_out - 1.0;
+    }
+    m->in = calloc((size_t)W * (size_t)H, 1);
+    m->s = malloc((size_t)(2 * H + 2) * sizeof *m->s);
+    m->ns = 0;
+    m->area = 0;
+    if (!m->in || !m->s)
+        return dl_fail(err, DL_ENOMEM, "out of memory for the mask");
+    for (int y = 0; y < H; y++) {
+        double dy = y - g->cy;
+        if (fabs(dy) > b)
+            continue;
+        double xo = sqrt(b * b - dy * dy);
+        double xi = fabs(dy) < a ? sqrt(a * a - dy * dy) : -1;
+        double lo[2], hi[2];
+        int n = 0;
+        if (xi < 0) {
+            lo[0] = g->cx - xo;
+            hi[0] = g->cx + xo;
+            n = 1;
+        } else {
+            lo[0] = g->cx - xo;
+            hi[0] = g->cx - xi;
+            lo[1] = g->cx + xi;
+            hi[1] = g->cx + xo;
+            n = 2;
+        }
+        for (int k = 0; k < n; k++) {
+            int x0 = (int)ceil(lo[k]), x1 = (int)floor(hi[k]);
+            if (x0 < 1)
+                x0 = 1;
+            if (x1 > W - 2)
+                x1 = W - 2;
+            if (y < 1 || y > H - 2 || x1 < x0)
+                continue;
+            m->s[m->ns++] = (span){y, x0, x1};
+            memset(m->in + (size_t)y * (size_t)W + (size_t)x0, 1, (size_t)(x1 - x0 + 1));
+            m->area += (size_t)(x1 - x0 + 1);
+        }
+    }
+    if (m->area < 50)
+        return dl_fail(err, DL_EINVAL,
+                       "the %s (centre %.1f, %.1f px, radius %.1f px) covers only %zu pixels of "
+                       "the %dx%d frame: check --centre and --radius",
+                       g->bath == DL_BATH_DISK ? "bath" : "channel", g->cx, g->cy,
+                       g->bath == DL_BATH_DISK ? g->r_out : g->r_centre, m->area, W, H);
+    return DL_OK;
+}
+
+static void mask_free(mask *m)
+{
+    free(m->in);
+    free(m->s);
+}
+
+/* ---- blobs ------------------------------------------------------------------ */
+
+typedef struct blob {
+    double S;          /* sum of |difference| */
+    double x, y;       /* weighted centroid */
+    double peak;
+    double elong;      /* major / minor axis */
+    size_t area;
+    int edge;
+} blob;
+
+typedef struct detector {
+    int W, H;
+    const unsigned char *bg;
+    const mask *m;
+    uint32_t *seen;    /* frame stamp per pixel */
+    uint32_t stamp;
+    int *stack;
+    double T, Tlow;
+    size_t min_area;
+} detector;
+
+static int cmp_blob(const void *a, const void *b)
+{
+    double x = ((const blob *)a)->S, y = ((const blob *)b)->S;
+    return (x < y) - (x > y);
+}
+
+/* Offset of the frame against the background (exposure drift): the median
+ * signed difference over a sample of the mask. */
+static int frame_offset(const detector *d, const unsigned char *f)
+{
+    size_t hist[511] = {0}, n = 0;
+    for (size_t k = 0; k < d->m->ns; k += 3) {
+        const span *s = &d->m->s[k];
+        size_t row = (size_t)s->y * (size_t)d->W;
+        for (int x = s->x0; x <= s->x1; x += 5) {
+            hist[255 + (int)f[row + (size_t)x] - (int)d->bg[row + (size_t)x]]++;
+            n++;
+        }
+    }
+    size_t acc = 0;
+    for (int i = 0; i < 511; i++) {
+        acc += hist[i];
+        if (2 * acc >= n)
+            return i - 255;
+    }
+    return 0;
+}
+
+static size_t detect(detector *d, const unsigned char *f, blob *out, size_t max_out)
+{
+    int W = d->W;
+    int off = frame_offset(d, f);
+    d->stamp++;
+    size_t nb = 0;
+    blob tmp[MAX_BLOBS];
+    for (size_t k = 0; k < d->m->ns; k++) {
+        const span *s = &d->m->s[k];
+        size_t row = (size_t)s->y * (size_t)W;
+        for (int x = s->x0; x <= s->x1; x++) {
+            size_t i = row + (size_t)x;
+            int a = abs((int)f[i] - (int)d->bg[i] - off);
+            if (a <= d->T || d->seen[i] == d->stamp)
+                continue;
+            /* flood fill over pixels above the low threshold */
+            double S = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0, peak = 0;
+            size_t area = 0;
+            int edge = 0, top = 0;
+            d->stack[top++] = (int)i;
+            d->seen[i] = d->stamp;
+            while (top > 0) {
+                int j = d->stack[--top];
+                int jx = j % W, jy = j / W;
+                double v = abs((int)f[j] - (int)d->bg[j] - off);
+                S += v;
+                sx += v * jx;
+                sy += v * jy;
+                sxx += v * jx * jx;
+                syy += v * jy * jy;
+                sxy += v * jx * jy;
+                if (v > peak)
+                    peak = v;
+                area++;
+                for (int dy = -1; dy <= 1; dy++)
+                    for (int dx = -1; dx <= 1; dx++) {
+                        if (!dx && !dy)
+                            continue;
+                        int q = j + dy * W + dx;
+                        if (!d->m->in[q]) {
+                            edge = 1;
+                            continue;
+                        }
+                        if (d->seen[q] == d->stamp)
+                            continue;
+                        if (abs((int)f[q] - (int)d->bg[q] - off) <= d->Tlow)
+                            continue;
+                        d->seen[q] = d->stamp;
+                        d->stack[top++] = q;
+                    }
+            }
+            if (area < d->min_area)
+                continue;
+            blob b;
+            b.S = S;
+            b.x = sx / S;
+            b.y = sy / S;
+            double vxx = sxx / S - b.x * b.x, vyy = syy / S - b.y * b.y,
+                   vxy = sxy / S - b.x * b.y;
+            double tr = vxx + vyy, det = vxx * vyy - vxy * vxy;
+            double disc = sqrt(fmax(0, tr * tr / 4 - det));
+            double l1 = tr / 2 + disc, l2 = tr / 2 - disc;
+            b.elong = l2 > 1e-3 ? sqrt(l1 / l2) : (l1 > 0.5 ? 10 : 1);
+            b.peak = peak;
+            b.area = area;
+            b.edge = edge;
+            if (nb < MAX_BLOBS)
+                tmp[nb++] = b;
+            else {
+                /* keep the strongest MAX_BLOBS */
+                size_t wmin = 0;
+                for (size_t q = 1; q < nb; q++)
+                    if (tmp[q].S < tmp[wmin].S)
+                        wmin = q;
+                if (b.S > tmp[wmin].S)
+                    tmp[wmin] = b;
+            }
+        }
+    }
+    qsort(tmp, nb, sizeof *tmp, cmp_blob);
+    size_t n = nb < max_out ? nb : max_out;
+    memcpy(out, tmp, n * sizeof *out);
+    return nb;
+}
+
+/* ---- the whole clip ------------------------------------------------------------ */
+
+static double dist(double ax, double ay, double bx, double by) { return hypot(ax - bx, ay - by); }
+
+dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result *r, dl_err *err)
+{
+    memset(r, 0, sizeof *r);
+    r->channel_radius_mm = o->channel_radius_mm;
+    r->wavelength_mm = o->wavelength_mm;
+    dl_video *v = NULL;
+    dl_status st = dl_video_open(&v, path, o->fps, err);
+    if (st != DL_OK)
+        return st;
+    const dl_video_info *info = dl_video_get_info(v);
+    int W = info->width, H = info->height;
+    size_t npix = (size_t)W * (size_t)H;
+    r->width = W;
+    r->height = H;
+    snprintf(r->source, sizeof r->source, "%s: %s%s%s, %dx%d, %.6g frames/s nominal%s",
+             path, info->container, info->codec[0] ? ", " : "", info->codec, W, H, info->fps,
+             info->is_sequence ? " (--fps)" : "");
+    if (info->rotation_deg)
+        dl_appendf(r->source, sizeof r->source, ", rotated %d degrees clockwise (metadata)",
+                   info->rotation_deg);
+
+    unsigned char *bgf[MAX_BG] = {0};
+    unsigned char *bg = NULL;
+    mask m = {0};
+    detector d = {0};
+    dl_track_row *rows = NULL;
+    size_t nrows = 0, caprows = 0;
+    int K = o->background_frames < 5 ? 5 : o->background_frames > MAX_BG ? MAX_BG : o->background_frames;
+    int kept = 0;
+    long total = info->frames_declared > 0 ? info->frames_declared
+                 : info->duration_s > 0 && info->fps > 0 ? lround(info->duration_s * info->fps)
+                                                          : 0;
+    for (int k = 0; k < K; k++)
+        if (!(bgf[k] = malloc(npix))) {
+            st = dl_fail(err, DL_ENOMEM, "out of memory for %d background frames of %dx%d", K, W, H);
+            goto out;
+        }
+    r->first = malloc(npix);
+    bg = malloc(npix);
+    if (!r->first || !bg) {
+        st = dl_fail(err, DL_ENOMEM, "out of memory");
+        goto out;
+    }
+
+    /* pass 1: frames for the background, and the file checked to its end */
+    dl_video_frame fr;
+    int done;
+    if (info->is_sequence) {
+        long n = dl_video_sequence_length(v);
+        kept = n < K ? (int)n : K;
+        for (int k = 0; k < kept; k++) {
+            long idx = kept > 1 ? lround((double)k * (double)(n - 1) / (kept - 1)) : 0;
+            if ((st = dl_video_read_image(v, idx, &fr, err)) != DL_OK)
+                goto out;
+            memcpy(bgf[k], fr.gray, npix);
+            if (k == 0)
+                memcpy(r->first, fr.gray, npix);
+        }
+    } else {
+        long stride = total > K ? (total + K - 1) / K : 1, i = 0;
+        for (;; i++) {
+            if ((st = dl_video_read(v, &fr, &done, err)) != DL_OK)
+                goto out;
+            if (done)
+                break;
+            if (fr.width != W || fr.height != H) {
+                st = dl_fail(err, DL_EINVAL, "%s: frame %ld is %dx%d, the first is %dx%d", path,
+                             fr.number, fr.width, fr.height, W, H);
+                goto out;
+            }
+            if (i == 0)
+                memcpy(r->first, fr.gray, npix);
+            if (i % stride == 0) {
+                if (kept == K) {
+                    /* full: keep every other one and take half as many from now on */
+                    for (int k = 0; k < K / 2; k++) {
+                        unsigned char *t = bgf[k];
+                        bgf[k] = bgf[2 * k];
+                        bgf[2 * k] = t;
+                    }
+                    kept = K / 2;
+                    stride *= 2;
+                    if (i % stride != 0)
+                        continue;
+                }
+                memcpy(bgf[kept++], fr.gray, npix);
+            }
+            if (o->progress && (i & 31) == 0)
+                o->progress(o->progress_user, i / 2, total);
+        }
+        total = i;
+    }
+    if (kept < 3) {
+        st = dl_fail(err, DL_EINVAL,
+                     "%s: %d frame(s): at least 3 are needed for a background (the droplet is "
+                     "found by what changes)",
+                     path, kept);
+        goto out;
+    }
+    median_image(bgf, kept, npix, bg);
+    r->background_used = (size_t)kept;
+
+    /* the bath */
+    dl_track_geometry *g = &r->geo;
+    g->bath = o->bath;
+    if (o->have_ring) {
+        g->cx = o->cx;
+        g->cy = o->cy;
+        if (o->bath == DL_BATH_DISK) {
+            g->r_out = o->radius_px;
+        } else {
+            double hw = o->channel_width_mm / (2 * o->channel_radius_mm);
+            g->r_centre = o->radius_px;
+            g->r_in = o->radius_px * (1 - hw);
+            g->r_out = o->radius_px * (1 + hw);
+        }
+    } else if ((st = find_bath(bg, W, H, o, g, err)) != DL_OK) {
+        dl_err_prefix(err, "%s: ", path);
+        goto out;
+    }
+    if (o->bath == DL_BATH_ANNULUS)
+        g->px_per_mm = g->r_centre / o->channel_radius_mm;
+    else if (o->disk_diameter_mm > 0)
+        g->px_per_mm = 2 * g->r_out / o->disk_diameter_mm;
+    if ((st = make_mask(g, W, H, &m, err)) != DL_OK) {
+        dl_err_prefix(err, "%s: ", path);
+        goto out;
+    }
+    size_t sat = 0;
+    for (size_t k = 0; k < m.ns; k++)
+        for (int x = m.s[k].x0; x <= m.s[k].x1; x++)
+            sat += bg[(size_t)m.s[k].y * (size_t)W + (size_t)x] >= 250;
+    r->glare_fraction = (double)sat / (double)m.area;
+
+    /* noise: MAD of frame - background over the mask, pooled over the frames kept */
+    {
+        size_t hist[511] = {0}, n = 0;
+        for (int k = 0; k < kept; k++)
+            for (size_t q = 0; q < m.ns; q += 2) {
+                size_t row = (size_t)m.s[q].y * (size_t)W;
+                for (int x = m.s[q].x0; x <= m.s[q].x1; x += 3) {
+                    hist[255 + (int)bgf[k][row + (size_t)x] - (int)bg[row + (size_t)x]]++;
+                    n++;
+                }
+            }
+        size_t acc = 0;
+        int med = 0;
+        for (int i = 0; i < 511; i++) {
+            acc += hist[i];
+            if (2 * acc >= n) {
+                med = i;
+                break;
+            }
+        }
+        size_t ah[256] = {0};
+        for (int i = 0; i < 511; i++)
+            ah[abs(i - med) > 255 ? 255 : abs(i - med)] += hist[i];
+        acc = 0;
+        int mad = 0;
+        for (int i = 0; i < 256; i++) {
+            acc += ah[i];
+            if (2 * acc >= n) {
+                mad = i;
+                break;
+            }
+        }
+        /* integer differences: a MAD of 0 still means about half a grey level */
+        double sigma = 1.4826 * (mad > 0 ? mad : 0.5);
+        r->noise_sigma = sigma;
+        r->threshold = o->threshold_sigma * sigma;
+        if (r->threshold < 6)
+            r->threshold = 6; /* under 6 grey levels, compression ringing alone makes blobs */
+    }
+    for (int k = 0; k < MAX_BG; k++) {
+        free(bgf[k]);
+        bgf[k] = NULL;
+    }
+
+    /* pass 2: every frame */
+    d.W = W;
+    d.H = H;
+    d.bg = bg;
+    d.m = &m;
+    d.T = r->threshold;
+    d.Tlow = r->threshold / 2;
+    double rpx = g->px_per_mm > 0 ? o->droplet_radius_mm * g->px_per_mm : 0;
+    d.min_area = rpx > 2 ? (size_t)(0.3 * M_PI * rpx * rpx) : 1;
+    d.seen = calloc(npix, sizeof *d.seen);
+    d.stack = malloc((m.area + 8) * sizeof *d.stack);
+    if (!d.seen || !d.stack) {
+        st = dl_fail(err, DL_ENOMEM, "out of memory");
+        goto out;
+    }
+    dl_video_close(v);
+    if ((st = dl_video_open(&v, path, o->fps, err)) != DL_OK) {
+        v = NULL;
+        goto out;
+    }
+    double scale = g->bath == DL_BATH_DISK ? g->r_out : g->r_out;
+    double near_refl = 0.06 * scale; /* a reflection or shadow sits within this of the droplet */
+    double gate0 = 0.04 * scale + 3 * rpx;
+    double last_x = NAN, last_y = NAN, theta_prev = NAN;
+    long last_i = -1;
+    for (long i = 0;; i++) {
+        if ((st = dl_video_read(v, &fr, &done, err)) != DL_OK)
+            goto out;
+        if (done)
+            break;
+        if (fr.width != W || fr.height != H) {
+            st = dl_fail(err, DL_EINVAL, "%s: frame %ld is %dx%d, the first is %dx%d", path,
+                         fr.number, fr.width, fr.height, W, H);
+            goto out;
+        }
+        if (nrows == caprows) {
+            caprows = caprows ? 2 * caprows : 1024;
+            dl_track_row *p = realloc(rows, caprows * sizeof *p);
+            if (!p) {
+                st = dl_fail(err, DL_ENOMEM, "out of memory for %zu rows", caprows);
+                goto out;
+            }
+            rows = p;
+        }
+        dl_track_row *row = &rows[nrows++];
+        memset(row, 0, sizeof *row);
+        row->frame = fr.number;
+        row->t_s = fr.t_s;
+        row->x_px = row->y_px = row->s_mm = row->xd_mm = row->yd_mm = NAN;
+        if (fr.stamp_missing)
+            row->notes |= DL_NOTE_NO_STAMP;
+        blob c[MAX_CANDS];
+        size_t nall = detect(&d, fr.gray, c, MAX_CANDS);
+        size_t nc = nall < MAX_CANDS ? nall : MAX_CANDS;
+        row->candidates = (int)nall;
+        int chosen = -1;
+        if (nc == 0) {
+            row->status = DL_FRAME_LOST;
+            if (!isnan(last_x)) {
+                /* under glare: saturated background near where it was last seen */
+                int gx = (int)lround(last_x), gy = (int)lround(last_y), rad = (int)(gate0 + 2);
+                for (int yy = gy - rad; yy <= gy + rad && row->status == DL_FRAME_LOST; yy++)
+                    for (int xx = gx - rad; xx <= gx + rad; xx++)
+                        if (xx >= 0 && yy >= 0 && xx < W && yy < H &&
+                            bg[(size_t)yy * (size_t)W + (size_t)xx] >= 250) {
+                            row->status = DL_FRAME_GLARE;
+                            break;
+                        }
+            }
+        } else {
+            chosen = 0;
+            int rivals = 0, rival = -1;
+            for (size_t k = 1; k < nc; k++) {
+                double dk = dist(c[k].x, c[k].y, c[0].x, c[0].y);
+                if (dk < near_refl && c[k].S < 0.6 * c[0].S) {
+                    row->notes |= DL_NOTE_REFLECTION;
+                    continue;
+                }
+                if (c[k].S >= 0.5 * c[0].S) {
+                    rivals++;
+                    if (rival < 0)
+                        rival = (int)k;
+                }
+            }
+            row->status = DL_FRAME_OK;
+            if (rivals > 0) {
+                long gap = last_i >= 0 ? i - last_i : 0;
+                if (last_i >= 0 && gap <= 10) {
+                    double gate = gate0 * (double)gap;
+                    /* the nearest of all droplet-like candidates, and the next nearest */
+                    int best = -1;
+                    double bd = INFINITY, second = INFINITY;
+                    for (size_t k = 0; k < nc; k++) {
+                        if (k > 0 && c[k].S < 0.5 * c[0].S)
+                            continue;
+                        double dk = dist(c[k].x, c[k].y, last_x, last_y);
+                        if (dk < bd) {
+                            second = bd;
+                            bd = dk;
+                            best = (int)k;
+                        } else if (dk < second)
+                            second = dk;
+                    }
+                    if (bd < gate && second > 3 * bd && second > gate) {
+                        chosen = best;
+                        row->notes |= DL_NOTE_CONTINUITY;
+                        row->status = DL_FRAME_UNSURE;
+                    } else
+                        chosen = -1;
+                } else
+                    chosen = -1;
+                if (chosen < 0)
+                    row->status = DL_FRAME_AMBIGUOUS;
+            }
+        }
+        if (chosen >= 0) {
+            const blob *b = &c[chosen];
+            row->x_px = b->x;
+            row->y_px = b->y;
+            row->contrast = b->peak / r->noise_sigma;
+            if (b->elong > 3)
+                row->notes |= DL_NOTE_BLUR;
+            if (b->edge)
+                row->notes |= DL_NOTE_EDGE;
+            if (b->peak < 1.5 * d.T) {
+                row->notes |= DL_NOTE_WEAK;
+                row->status = DL_FRAME_UNSURE;
+            }
+            if (g->bath == DL_BATH_ANNULUS) {
+                double th = atan2(-(b->y - g->cy), b->x - g->cx);
+                if (!isnan(theta_prev)) {
+                    double dth = th - theta_prev;
+                    dth -= 2 * M_PI * floor(dth / (2 * M_PI) + 0.5);
+                    th = theta_prev + dth;
+                }
+                theta_prev = th;
+                row->s_mm = o->channel_radius_mm * th;
+            } else if (g->px_per_mm > 0) {
+                row->xd_mm = (b->x - g->cx) / g->px_per_mm;
+                row->yd_mm = -(b->y - g->cy) / g->px_per_mm;
+            }
+            last_x = b->x;
+            last_y = b->y;
+            last_i = i;
+        }
+        r->count[row->status]++;
+        if (o->progress && (i & 15) == 0)
+            o->progress(o->progress_user, info->is_sequence ? i : total / 2 + i / 2, total);
+    }
+    r->rows = rows;
+    r->n = nrows;
+    rows = NULL;
+    {
+        size_t with = r->count[DL_FRAME_OK] + r->count[DL_FRAME_UNSURE];
+        if (r->n > 0 && with == 0 && r->count[DL_FRAME_AMBIGUOUS] == 0) {
+            st = dl_fail(err, DL_EINVAL,
+                         "%s: no droplet: in none of the %zu frames does anything inside the %s "
+                         "differ from the background by more than %.3g grey levels (%.3g noise "
+                         "sd); a droplet that never moves is part of the background",
+                         path, r->n, g->bath == DL_BATH_DISK ? "bath" : "channel", r->threshold,
+                         r->noise_sigma);
+            goto out;
+        }
+        if (2 * r->count[DL_FRAME_AMBIGUOUS] > r->n) {
+            char list[200] = "";
+            int shown = 0;
+            for (size_t i = 0; i < r->n && shown < 8; i++)
+                if (r->rows[i].status == DL_FRAME_AMBIGUOUS) {
+                    dl_appendf(list, sizeof list, "%s%ld", shown ? ", " : "", r->rows[i].frame);
+                    shown++;
+                }
+            st = dl_fail(err, DL_EINVAL,
+                         "%s: two or more droplets: %zu of %zu frames (frames %s%s) have several "
+                         "droplet-like blobs of similar strength; droplab track follows one droplet",
+                         path, r->count[DL_FRAME_AMBIGUOUS], r->n, list,
+                         r->count[DL_FRAME_AMBIGUOUS] > 8 ? ", ..." : "");
+            goto out;
+        }
+    }
+out:
+    for (int k = 0; k < MAX_BG; k++)
+        free(bgf[k]);
+    free(bg);
+    free(rows);
+    free(d.seen);
+    free(d.stack);
+    mask_free(&m);
+    dl_video_close(v);
+    if (st != DL_OK)
+        dl_track_free(r);
+    return st;
+}
+
+/* ---- outputs ------------------------------------------------------------------ */
+
+static void cell(FILE *fp, double v)
+{
+    char b[32];
+    if (!isnan(v))
+        fputs(dl_format_double(b, sizeof b, v), fp);
+}
+
+void dl_track_write_csv(FILE *fp, const dl_track_result *r)
+{
+    int disk = r->geo.bath == DL_BATH_DISK;
+    fprintf(fp, "%s\n", disk ? "t_s,x_mm,y_mm,frame,x_px,y_px,status,candidates,contrast,note"
+                             : "t_s,x_mm,x_lambda,frame,x_px,y_px,status,candidates,contrast,note");
+    char b[32], notes[128];
+    for (size_t i = 0; i < r->n; i++) {
+        const dl_track_row *w = &r->rows[i];
+        cell(fp, w->t_s);
+        fputc(',', fp);
+        if (disk) {
+            cell(fp, w->xd_mm);
+            fputc(',', fp);
+            cell(fp, w->yd_mm);
+        } else {
+            cell(fp, w->s_mm);
+            fputc(',', fp);
+            cell(fp, isnan(w->s_mm) ? (double)NAN : w->s_mm / r->wavelength_mm);
+        }
+        /* positions rounded to 1e-4 px: far below what a centroid resolves */
+        fprintf(fp, ",%ld,", w->frame);
+        cell(fp, isnan(w->x_px) ? (double)NAN : round(w->x_px * 1e4) / 1e4);
+        fputc(',', fp);
+        cell(fp, isnan(w->y_px) ? (double)NAN : round(w->y_px * 1e4) / 1e4);
+        dl_track_notes(w->notes, notes, sizeof notes);
+        fprintf(fp, ",%s,%d,%s,%s\n", dl_frame_status_name(w->status), w->candidates,
+                dl_format_double(b, sizeof b, round(w->contrast * 10) / 10), notes);
+    }
+}
+
+static cairo_surface_t *gray_surface(const unsigned char *g, int W, int H)
+{
+    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
+    if (cairo_surface_status(s) != CAIRO_STATUS_SUCCESS)
+        return s;
+    cairo_surface_flush(s);
+    unsigned char *px = cairo_image_surface_get_data(s);
+    int stride = cairo_image_surface_get_stride(s);
+    for (int y = 0; y < H; y++) {
+        uint32_t *row = (uint32_t *)(void *)(px + (size_t)y * (size_t)stride);
+        for (int x = 0; x < W; x++) {
+            uint32_t v = g[(size_t)y * (size_t)W + (size_t)x];
+            row[x] = 0xff000000u | (v << 16) | (v << 8) | v;
+        }
+    }
+    cairo_surface_mark_dirty(s);
+    return s;
+}
+
+static void draw_ring(cairo_t *cr, const dl_track_geometry *g, double lw)
+{
+    cairo_set_line_width(cr, lw);
+    cairo_set_source_rgb(cr, 0.1, 0.9, 0.2);
+    if (g->r_in > 0) {
+        cairo_new_path(cr);
+        cairo_arc(cr, g->cx, g->cy, g->r_in, 0, 2 * M_PI);
+        cairo_stroke(cr);
+    }
+    cairo_new_path(cr);
+    cairo_arc(cr, g->cx, g->cy, g->r_out, 0, 2 * M_PI);
+    cairo_stroke(cr);
+    if (g->r_centre > 0) {
+        double dash[2] = {6 * lw, 6 * lw};
+        cairo_set_dash(cr, dash, 2, 0);
+        cairo_set_source_rgb(cr, 1.0, 0.85, 0.1);
+        cairo_new_path(cr);
+        cairo_arc(cr, g->cx, g->cy, g->r_centre, 0, 2 * M_PI);
+        cairo_stroke(cr);
+        cairo_set_dash(cr, NULL, 0, 0);
+    }
+    cairo_set_source_rgb(cr, 0.1, 0.9, 0.2);
+    cairo_move_to(cr, g->cx - 8 * lw, g->cy);
+    cairo_line_to(cr, g->cx + 8 * lw, g->cy);
+    cairo_move_to(cr, g->cx, g->cy - 8 * lw);
+    cairo_line_to(cr, g->cx, g->cy + 8 * lw);
+    cairo_stroke(cr);
+}
+
+static cairo_status_t png_write(void *closure, const unsigned char *data, unsigned int len)
+{
+    return fwrite(data, 1, len, closure) == len ? CAIRO_STATUS_SUCCESS : CAIRO_STATUS_WRITE_ERROR;
+}
+
+dl_status dl_track_ring_png(const dl_track_result *r, const char *path, dl_err *err)
+{
+    int W = r->width, H = r->height;
+    cairo_surface_t *s = gray_surface(r->first, W, H);
+    if (cairo_surface_status(s) != CAIRO_STATUS_SUCCESS) {
+        cairo_surface_destroy(s);
+        return dl_fail(err, DL_ENOMEM, "%s: cannot draw a %dx%d image", path, W, H);
+    }
+    cairo_t *cr = cairo_create(s);
+    double lw = (W > H ? W : H) / 600.0;
+    if (lw < 1)
+        lw = 1;
+    draw_ring(cr, &r->geo, lw);
+    const dl_track_geometry *g = &r->geo;
+    char text[256];
+    double fs = 12 * lw;
+    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+    cairo_set_font_size(cr, fs);
+    double x0 = 10 * lw, y0 = H - 12 * lw;
+    if (g->px_per_mm > 0) {
+        double len = 10 * g->px_per_mm;
+        cairo_set_source_rgb(cr, 1, 1, 1);
+        cairo_set_line_width(cr, 3 * lw);
+        cairo_move_to(cr, x0, y0);
+        cairo_line_to(cr, x0 + len, y0);
+        cairo_stroke(cr);
+        snprintf(text, sizeof text, "10 mm = %.1f px (%.3f px/mm)", len, g->px_per_mm);
+    } else
+        snprintf(text, sizeof text, "no scale (pixels only)");
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    cairo_move_to(cr, x0, y0 - 6 * lw);
+    cairo_show_text(cr, text);
+    if (g->bath == DL_BATH_DISK)
+        snprintf(text, sizeof text, "%s bath: centre (%.1f, %.1f) px, radius %.1f px",
+                 g->fitted ? "fitted" : "given", g->cx, g->cy, g->r_out);
+    else
+        snprintf(text, sizeof text, "%s channel: centre (%.1f, %.1f) px, edges %.1f / %.1f px",
+                 g->fitted ? "fitted" : "given", g->cx, g->cy, g->r_in, g->r_out);
+    cairo_move_to(cr, x0, fs + 6 * lw);
+    cairo_show_text(cr, text);
+    cairo_destroy(cr);
+    dl_out out;
+    if (dl_out_open(&out, path, err) != DL_OK) {
+        cairo_surface_destroy(s);
+        return DL_EIO;
+    }
+    cairo_status_t cs = cairo_surface_write_to_png_stream(s, png_write, out.fp);
+    cairo_surface_destroy(s);
+    if (cs != CAIRO_STATUS_SUCCESS) {
+        dl_out_abort(&out);
+        return dl_fail(err, DL_EIO, "%s: %s", path, cairo_status_to_string(cs));
+    }
+    return dl_out_commit(&out, err);
+}
+
+dl_status dl_track_preview(const char *video, double fps, const dl_track_result *r,
+                           const char *out, dl_err *err)
+{
+    dl_video *v;
+    dl_status st = dl_video_open(&v, video, fps, err);
+    if (st != DL_OK)
+        return st;
+    int W = r->width & ~1, H = r->height & ~1;
+    dl_video_write_opts wo;
+    dl_video_write_opts_default(&wo);
+    wo.width = W;
+    wo.height = H;
+    wo.tb_num = 1;
+    wo.tb_den = 90000;
+    wo.fps = dl_video_get_info(v)->fps > 0 ? dl_video_get_info(v)->fps : 30;
+    dl_video_writer *w = NULL;
+    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
+    if (cairo_surface_status(s) != CAIRO_STATUS_SUCCESS) {
+        st = dl_fail(err, DL_ENOMEM, "out of memory for the preview");
+        goto out;
+    }
+    if ((st = dl_video_create(&w, out, &wo, err)) != DL_OK)
+        goto out;
+    double lw = (W > H ? W : H) / 800.0;
+    if (lw < 1)
+        lw = 1;
+    int64_t last = -1;
+    for (size_t i = 0;; i++) {
+        dl_video_frame f;
+        int done;
+        if ((st = dl_video_read(v, &f, &done, err)) != DL_OK)
+            goto out;
+        if (done || i >= r->n)
+            break;
+        cairo_surface_flush(s);
+        unsigned char *px = cairo_image_surface_get_data(s);
+        int stride = cairo_image_surface_get_stride(s);
+        for (int y = 0; y < H; y++) {
+            uint32_t *rowp = (uint32_t *)(void *)(px + (size_t)y * (size_t)stride);
+            for (int x = 0; x < W; x++) {
+                uint32_t g = f.gray[(size_t)y * (size_t)f.width + (size_t)x];
+                rowp[x] = 0xff000000u | (g << 16) | (g << 8) | g;
+            }
+        }
+        cairo_surface_mark_dirty(s);
+        cairo_t *cr = cairo_create(s);
+        draw_ring(cr, &r->geo, lw);
+        /* the trail: the last 30 positions */
+        cairo_set_source_rgba(cr, 0.2, 0.6, 1.0, 0.8);
+        cairo_set_line_width(cr, lw);
+        int pen = 0;
+        for (size_t k = i >= 30 ? i - 30 : 0; k <= i; k++) {
+            const dl_track_row *q = &r->rows[k];
+            if (isnan(q->x_px)) {
+                pen = 0;
+                continue;
+            }
+            if (pen)
+                cairo_line_to(cr, q->x_px, q->y_px);
+            else
+                cairo_move_to(cr, q->x_px, q->y_px);
+            pen = 1;
+        }
+        cairo_stroke(cr);
+        const dl_track_row *q = &r->rows[i];
+        if (!isnan(q->x_px)) {
+            if (q->status == DL_FRAME_OK)
+                cairo_set_source_rgb(cr, 0.1, 1.0, 0.2);
+            else
+                cairo_set_source_rgb(cr, 1.0, 0.8, 0.0);
+            cairo_arc(cr, q->x_px, q->y_px, 6 * lw, 0, 2 * M_PI);
+            cairo_stroke(cr);
+        }
+        char text[96];
+        snprintf(text, sizeof text, "frame %ld  t = %.3f s  %s", q->frame, q->t_s,
+                 dl_frame_status_name(q->status));
+        cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+        cairo_set_font_size(cr, 12 * lw);
+        cairo_set_source_rgb(cr, q->status <= DL_FRAME_UNSURE ? 1.0 : 1.0,
+                             q->status <= DL_FRAME_UNSURE ? 1.0 : 0.3,
+                             q->status <= DL_FRAME_UNSURE ? 1.0 : 0.3);
+        cairo_move_to(cr, 8 * lw, 16 * lw);
+        cairo_show_text(cr, text);
+        cairo_destroy(cr);
+        cairo_surface_flush(s);
+        int64_t pts = llround(q->t_s * 90000.0);
+        if (pts <= last)
+            pts = last + 1;
+        last = pts;
+        if ((st = dl_video_write(w, px, (size_t)stride, DL_PIX_BGRA, pts, err)) != DL_OK)
+            goto out;
+    }
+    st = dl_video_finish(w, err);
+    w = NULL;
+out:
+    dl_video_abort(w);
+    cairo_surface_destroy(s);
+    dl_video_close(v);
+    return st;
+}
