@@ -350,6 +350,8 @@ static dl_status open_sequence(dl_video *v, const char *path, double fps, dl_err
             return dl_fail(err, DL_EINVAL, "%s: '%s' and '%s' have the same frame number %ld",
                            path, v->items[i - 1].path, v->items[i].path, v->items[i].number);
     /* the first image gives the size */
+    v->info.is_sequence = 1;
+    v->info.fps = fps;
     dl_video_frame f;
     if ((st = dl_video_read_image(v, 0, &f, err)) != DL_OK)
         return st;

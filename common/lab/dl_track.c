@@ -48,7 +48,7 @@ const char *dl_frame_status_name(dl_frame_status s)
 void dl_track_notes(unsigned notes, char *buf, size_t size)
 {
     static const char *const names[] = {"reflection", "continuity", "blur", "weak", "edge",
-                                        "no-time-stamp"};
+                                        "no-time-stamp", "fixed-spot"};
     buf[0] = '\0';
     for (size_t k = 0; k < sizeof names / sizeof names[0]; k++)
         if (notes & (1u << k))
@@ -591,13 +591,18 @@ typedef struct detector {
     uint32_t stamp;
     int *stack;
     double T, Tlow;
-    size_t min_area;
+    size_t min_area, max_area; /* droplet-like blobs: area in [min, max] px, elongation <= 4 */
 } detector;
 
+/* By peak contrast: the droplet is the most contrasted compact thing; a
+ * wide faint patch (a moving reflection of the room) sums more but peaks
+ * lower. */
 static int cmp_blob(const void *a, const void *b)
 {
-    double x = ((const blob *)a)->S, y = ((const blob *)b)->S;
-    return (x < y) - (x > y);
+    const blob *p = a, *q = b;
+    if (p->peak != q->peak)
+        return (p->peak < q->peak) - (p->peak > q->peak);
+    return (p->S < q->S) - (p->S > q->S);
 }
 
 /* Offset of the frame against the background (exposure drift): the median
@@ -634,10 +639,14 @@ static size_t detect(detector *d, const unsigned char *f, blob *out, size_t max_
         size_t row = (size_t)s->y * (size_t)W;
         for (int x = s->x0; x <= s->x1; x++) {
             size_t i = row + (size_t)x;
-            int a = abs((int)f[i] - (int)d->bg[i] - off);
+            int sd = (int)f[i] - (int)d->bg[i] - off, a = abs(sd);
             if (a <= d->T || d->seen[i] == d->stamp)
                 continue;
-            /* flood fill over pixels above the low threshold */
+            /* flood fill over pixels of the same sign above the low
+             * threshold: a droplet's bright highlight and its dark shadow
+             * are two blobs (the shadow is then set aside as a reflection),
+             * so the shadow does not pull the centroid */
+            int sign = sd > 0 ? 1 : -1;
             double S = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0, peak = 0;
             size_t area = 0;
             int edge = 0, top = 0;
@@ -646,15 +655,16 @@ static size_t detect(detector *d, const unsigned char *f, blob *out, size_t max_
             while (top > 0) {
                 int j = d->stack[--top];
                 int jx = j % W, jy = j / W;
-                double v = abs((int)f[j] - (int)d->bg[j] - off);
+                double v = sign * ((int)f[j] - (int)d->bg[j] - off);
+                if (v > peak)
+                    peak = v;
+                v -= d->Tlow; /* the threshold-subtracted centroid: the skirt's noise weighs less */
                 S += v;
                 sx += v * jx;
                 sy += v * jy;
                 sxx += v * jx * jx;
                 syy += v * jy * jy;
                 sxy += v * jx * jy;
-                if (v > peak)
-                    peak = v;
                 area++;
                 for (int dy = -1; dy <= 1; dy++)
                     for (int dx = -1; dx <= 1; dx++) {
@@ -667,13 +677,13 @@ static size_t detect(detector *d, const unsigned char *f, blob *out, size_t max_
                         }
                         if (d->seen[q] == d->stamp)
                             continue;
-                        if (abs((int)f[q] - (int)d->bg[q] - off) <= d->Tlow)
+                        if (sign * ((int)f[q] - (int)d->bg[q] - off) <= d->Tlow)
                             continue;
                         d->seen[q] = d->stamp;
                         d->stack[top++] = q;
                     }
             }
-            if (area < d->min_area)
+            if (area < d->min_area || area > d->max_area)
                 continue;
             blob b;
             b.S = S;
@@ -688,6 +698,8 @@ static size_t detect(detector *d, const unsigned char *f, blob *out, size_t max_
             b.peak = peak;
             b.area = area;
             b.edge = edge;
+            if (b.elong > 4)
+                continue; /* a streak or a wall's edge, not a droplet */
             if (nb < MAX_BLOBS)
                 tmp[nb++] = b;
             else {
@@ -898,6 +910,13 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
     d.Tlow = r->threshold / 2;
     double rpx = g->px_per_mm > 0 ? o->droplet_radius_mm * g->px_per_mm : 0;
     d.min_area = rpx > 2 ? (size_t)(0.3 * M_PI * rpx * rpx) : 1;
+    {
+        /* the largest droplet-like blob: four droplet radii (its bright
+         * spot, blur and motion over one exposure), else 5 % of the bath's
+         * radius when there is no scale */
+        double rmax_blob = rpx > 0 ? fmax(4 * rpx, 6) : fmax(0.05 * g->r_out, 6);
+        d.max_area = (size_t)(M_PI * rmax_blob * rmax_blob);
+    }
     d.seen = calloc(npix, sizeof *d.seen);
     d.stack = malloc((m.area + 8) * sizeof *d.stack);
     if (!d.seen || !d.stack) {
@@ -909,41 +928,142 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
         v = NULL;
         goto out;
     }
-    double scale = g->bath == DL_BATH_DISK ? g->r_out : g->r_out;
-    double near_refl = 0.06 * scale; /* a reflection or shadow sits within this of the droplet */
-    double gate0 = 0.04 * scale + 3 * rpx;
-    double last_x = NAN, last_y = NAN, theta_prev = NAN;
-    long last_i = -1;
+    /* pass 2a: the candidates of every frame (a few blobs per frame: memory
+     * grows by ~600 bytes a frame, never by frames) */
+    blob *cands = NULL;
+    unsigned char *ncand = NULL;
+    size_t capc = 0;
     for (long i = 0;; i++) {
         if ((st = dl_video_read(v, &fr, &done, err)) != DL_OK)
-            goto out;
+            goto out_c;
         if (done)
             break;
         if (fr.width != W || fr.height != H) {
             st = dl_fail(err, DL_EINVAL, "%s: frame %ld is %dx%d, the first is %dx%d", path,
                          fr.number, fr.width, fr.height, W, H);
-            goto out;
+            goto out_c;
         }
         if (nrows == caprows) {
             caprows = caprows ? 2 * caprows : 1024;
             dl_track_row *p = realloc(rows, caprows * sizeof *p);
-            if (!p) {
-                st = dl_fail(err, DL_ENOMEM, "out of memory for %zu rows", caprows);
-                goto out;
+            blob *pc = realloc(cands, caprows * MAX_CANDS * sizeof *pc);
+            unsigned char *pn = realloc(ncand, caprows);
+            if (p)
+                rows = p;
+            if (pc)
+                cands = pc;
+            if (pn)
+                ncand = pn;
+            if (!p || !pc || !pn) {
+                st = dl_fail(err, DL_ENOMEM, "out of memory for %zu frames", caprows);
+                goto out_c;
             }
-            rows = p;
+            capc = caprows;
         }
-        dl_track_row *row = &rows[nrows++];
+        dl_track_row *row = &rows[nrows];
         memset(row, 0, sizeof *row);
         row->frame = fr.number;
         row->t_s = fr.t_s;
         row->x_px = row->y_px = row->s_mm = row->xd_mm = row->yd_mm = NAN;
         if (fr.stamp_missing)
             row->notes |= DL_NOTE_NO_STAMP;
-        blob c[MAX_CANDS];
-        size_t nall = detect(&d, fr.gray, c, MAX_CANDS);
-        size_t nc = nall < MAX_CANDS ? nall : MAX_CANDS;
+        size_t nall = detect(&d, fr.gray, cands + nrows * MAX_CANDS, MAX_CANDS);
+        ncand[nrows] = (unsigned char)(nall < MAX_CANDS ? nall : MAX_CANDS);
         row->candidates = (int)nall;
+        nrows++;
+        if (o->progress && (i & 15) == 0)
+            o->progress(o->progress_user, info->is_sequence ? i : total / 2 + i / 2, total);
+    }
+    (void)capc;
+
+    double scale = g->r_out;
+    double near_refl = 0.06 * scale; /* a reflection or shadow sits within this of the droplet */
+    /* fixed spots: a place where a candidate shows in more than a tenth of
+     * the frames (a flickering fixture, a hot pixel).  A droplet that walks
+     * is not in one place that often; one that sits still is ranked after
+     * any other candidate only when there is one. */
+    int cw = (W + 3) / 4, chh = (H + 3) / 4;
+    unsigned short *spot = calloc((size_t)cw * (size_t)chh, sizeof *spot);
+    if (!spot) {
+        st = dl_fail(err, DL_ENOMEM, "out of memory");
+        goto out_c;
+    }
+    for (size_t i = 0; i < nrows; i++)
+        for (size_t k = 0; k < ncand[i]; k++) {
+            const blob *b = &cands[i * MAX_CANDS + k];
+            int gx = (int)(b->x / 4), gy = (int)(b->y / 4);
+            if (gx >= 0 && gy >= 0 && gx < cw && gy < chh && spot[gy * cw + gx] < 65535)
+                spot[gy * cw + gx]++;
+        }
+    size_t spot_min = nrows / 10 > 5 ? nrows / 10 : 5;
+    /* the typical step between frames with one clear candidate sets the
+     * continuity gate (whatever the frame rate or the sequence's spacing) */
+    double gate0;
+    {
+        size_t ns = 0;
+        double *steps = malloc((nrows + 1) * sizeof *steps);
+        for (size_t i = 1; steps && i < nrows; i++)
+            if (ncand[i] == 1 && ncand[i - 1] == 1) {
+                const blob *a = &cands[i * MAX_CANDS], *b = &cands[(i - 1) * MAX_CANDS];
+                steps[ns++] = dist(a->x, a->y, b->x, b->y);
+            }
+        double med = 0;
+        if (ns > 0) {
+            for (size_t a = 1; a < ns; a++) /* insertion sort: ns is frames, once */
+                for (size_t b = a; b > 0 && steps[b] < steps[b - 1]; b--) {
+                    double t = steps[b];
+                    steps[b] = steps[b - 1];
+                    steps[b - 1] = t;
+                }
+            med = steps[ns / 2];
+        }
+        free(steps);
+        gate0 = 3 * med + 3 * rpx + 2;
+        if (ns == 0)
+            gate0 = 0.04 * scale + 3 * rpx;
+    }
+
+    /* pass 2b: the choice in each frame */
+    double last_x = NAN, last_y = NAN, theta_prev = NAN;
+    long last_i = -1;
+    for (size_t ii = 0; ii < nrows; ii++) {
+        long i = (long)ii;
+        dl_track_row *row = &rows[ii];
+        blob *c = cands + ii * MAX_CANDS;
+        size_t nc = ncand[ii];
+        int fixed[MAX_CANDS];
+        for (size_t k = 0; k < nc; k++) {
+            int gx = (int)(c[k].x / 4), gy = (int)(c[k].y / 4), cnt = 0;
+            for (int yy = gy - 1; yy <= gy + 1; yy++)
+                for (int xx = gx - 1; xx <= gx + 1; xx++)
+                    if (xx >= 0 && yy >= 0 && xx < cw && yy < chh && spot[yy * cw + xx] > cnt)
+                        cnt = spot[yy * cw + xx];
+            fixed[k] = (size_t)cnt >= spot_min;
+        }
+        /* fixed spots after the others */
+        {
+            int any_free = 0;
+            for (size_t k = 0; k < nc; k++)
+                any_free |= !fixed[k];
+            if (any_free) {
+                size_t j = 0;
+                blob t2[MAX_CANDS];
+                int nf = 0;
+                for (size_t k = 0; k < nc; k++)
+                    if (!fixed[k])
+                        t2[j++] = c[k];
+                for (size_t k = 0; k < nc; k++)
+                    if (fixed[k]) {
+                        t2[j++] = c[k];
+                        nf++;
+                    }
+                memcpy(c, t2, nc * sizeof *c);
+                for (size_t k = 0; k < nc; k++)
+                    fixed[k] = k >= nc - (size_t)nf;
+                if (nf)
+                    row->notes |= DL_NOTE_FIXED;
+            }
+        }
         int chosen = -1;
         if (nc == 0) {
             row->status = DL_FRAME_LOST;
@@ -960,29 +1080,29 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
             }
         } else {
             chosen = 0;
-            int rivals = 0, rival = -1;
+            int rivals = 0;
             for (size_t k = 1; k < nc; k++) {
+                if (fixed[k] && !fixed[0])
+                    continue;
                 double dk = dist(c[k].x, c[k].y, c[0].x, c[0].y);
-                if (dk < near_refl && c[k].S < 0.6 * c[0].S) {
+                if (dk < near_refl && c[k].peak < 0.7 * c[0].peak) {
                     row->notes |= DL_NOTE_REFLECTION;
                     continue;
                 }
-                if (c[k].S >= 0.5 * c[0].S) {
+                if (c[k].peak >= 0.7 * c[0].peak)
                     rivals++;
-                    if (rival < 0)
-                        rival = (int)k;
-                }
             }
             row->status = DL_FRAME_OK;
             if (rivals > 0) {
                 long gap = last_i >= 0 ? i - last_i : 0;
+                chosen = -1;
                 if (last_i >= 0 && gap <= 10) {
                     double gate = gate0 * (double)gap;
-                    /* the nearest of all droplet-like candidates, and the next nearest */
+                    /* the nearest of the droplet-like candidates, and the next nearest */
                     int best = -1;
                     double bd = INFINITY, second = INFINITY;
                     for (size_t k = 0; k < nc; k++) {
-                        if (k > 0 && c[k].S < 0.5 * c[0].S)
+                        if (k > 0 && (c[k].peak < 0.7 * c[0].peak || (fixed[k] && !fixed[0])))
                             continue;
                         double dk = dist(c[k].x, c[k].y, last_x, last_y);
                         if (dk < bd) {
@@ -996,10 +1116,8 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
                         chosen = best;
                         row->notes |= DL_NOTE_CONTINUITY;
                         row->status = DL_FRAME_UNSURE;
-                    } else
-                        chosen = -1;
-                } else
-                    chosen = -1;
+                    }
+                }
                 if (chosen < 0)
                     row->status = DL_FRAME_AMBIGUOUS;
             }
@@ -1009,7 +1127,7 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
             row->x_px = b->x;
             row->y_px = b->y;
             row->contrast = b->peak / r->noise_sigma;
-            if (b->elong > 3)
+            if (b->elong > 2.5)
                 row->notes |= DL_NOTE_BLUR;
             if (b->edge)
                 row->notes |= DL_NOTE_EDGE;
@@ -1035,9 +1153,17 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
             last_i = i;
         }
         r->count[row->status]++;
-        if (o->progress && (i & 15) == 0)
-            o->progress(o->progress_user, info->is_sequence ? i : total / 2 + i / 2, total);
     }
+    free(spot);
+    free(cands);
+    free(ncand);
+    cands = NULL;
+    ncand = NULL;
+out_c:
+    free(cands);
+    free(ncand);
+    if (st != DL_OK)
+        goto out;
     r->rows = rows;
     r->n = nrows;
     rows = NULL;

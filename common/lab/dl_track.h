@@ -55,7 +55,8 @@ enum {
     DL_NOTE_BLUR = 1u << 2,       /* stretched blob (motion blur): elongation > 3 */
     DL_NOTE_WEAK = 1u << 3,       /* peak contrast under 2x the threshold */
     DL_NOTE_EDGE = 1u << 4,       /* blob touches the mask's border */
-    DL_NOTE_NO_STAMP = 1u << 5    /* the frame had no time stamp */
+    DL_NOTE_NO_STAMP = 1u << 5,   /* the frame had no time stamp */
+    DL_NOTE_FIXED = 1u << 6       /* candidates at a fixed spot (in > 10 % of the frames) ranked last */
 };
 
 typedef struct dl_track_opts {
