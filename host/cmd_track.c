@@ -18,7 +18,8 @@ static void help(void)
 {
     printf("usage: droplab track VIDEO|DIR --out FILE [--lab FILE] [--bath annulus|disk]\n"
            "                     [--centre X,Y --radius PX] [--fps F] [--ring-png FILE]\n"
-           "                     [--preview FILE.mp4] [--disk-diameter MM] [--threshold K]\n\n"
+           "                     [--preview FILE.mp4] [--disk-diameter MM] [--threshold K]\n"
+           "                     [--droplet-px D]\n\n"
            "Finds the droplet in every frame of a video (any container and codec FFmpeg\n"
            "reads: MP4, MOV, MKV, H.264, HEVC, MJPEG...; time stamps and rotation from the\n"
            "container) or of a folder of numbered images (NAME<number>.jpg/.png: the number\n"
@@ -44,6 +45,10 @@ static void help(void)
            "  --ring-png FILE   the first frame with the ring and a 10 mm scale drawn\n"
            "  --preview FILE    the clip again with the track drawn on it (.mp4, .mkv, .avi)\n"
            "  --threshold K     detection threshold in noise sd (default 6; 3 to 50)\n"
+           "  --droplet-px D    the droplet's apparent diameter in pixels (default: the lab\n"
+           "                    file's droplet radius times the scale; none without a scale):\n"
+           "                    among blobs of similar contrast, the one of this size is taken\n"
+           "                    (status unsure, note size)\n"
            "  --help            this text\n");
 }
 
@@ -62,7 +67,8 @@ static int run(int argc, char **argv)
         {"center", required_argument, 0, 'c'},    {"radius", required_argument, 0, 'r'},
         {"fps", required_argument, 0, 'f'},       {"ring-png", required_argument, 0, 'p'},
         {"preview", required_argument, 0, 'v'},   {"disk-diameter", required_argument, 0, 'd'},
-        {"threshold", required_argument, 0, 't'}, {"help", no_argument, 0, 'h'},
+        {"threshold", required_argument, 0, 't'}, {"droplet-px", required_argument, 0, 'D'},
+        {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
     dl_track_opts o;
     dl_track_opts_default(&o);
@@ -106,6 +112,10 @@ static int run(int argc, char **argv)
             break;
         case 't':
             if (cli_double("track", "--threshold", optarg, 3, 50, &o.threshold_sigma))
+                return 2;
+            break;
+        case 'D':
+            if (cli_double("track", "--droplet-px", optarg, 1, 500, &o.droplet_px))
                 return 2;
             break;
         case 'h': help(); return 0;

@@ -48,7 +48,7 @@ const char *dl_frame_status_name(dl_frame_status s)
 void dl_track_notes(unsigned notes, char *buf, size_t size)
 {
     static const char *const names[] = {"reflection", "continuity", "blur", "weak", "edge",
-                                        "no-time-stamp", "fixed-spot"};
+                                        "no-time-stamp", "fixed-spot", "size"};
     buf[0] = '\0';
     for (size_t k = 0; k < sizeof names / sizeof names[0]; k++)
         if (notes & (1u << k))
@@ -908,7 +908,10 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
     d.m = &m;
     d.T = r->threshold;
     d.Tlow = r->threshold / 2;
-    double rpx = g->px_per_mm > 0 ? o->droplet_radius_mm * g->px_per_mm : 0;
+    double rpx = o->droplet_px > 0 ? o->droplet_px / 2
+                 : g->px_per_mm > 0 ? o->droplet_radius_mm * g->px_per_mm : 0;
+    /* the droplet's expected blob area (it shows at least ~1 px wide) */
+    double a_exp = rpx > 0 ? M_PI * fmax(rpx, 1.0) * fmax(rpx, 1.0) : 0;
     d.min_area = rpx > 2 ? (size_t)(0.3 * M_PI * rpx * rpx) : 1;
     {
         /* the largest droplet-like blob: four droplet radii (its bright
@@ -970,6 +973,11 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
         size_t nall = detect(&d, fr.gray, cands + nrows * MAX_CANDS, MAX_CANDS);
         ncand[nrows] = (unsigned char)(nall < MAX_CANDS ? nall : MAX_CANDS);
         row->candidates = (int)nall;
+        if (getenv("DLDBG"))
+            for (size_t k = 0; k < ncand[nrows]; k++) {
+                const blob *cb = &cands[nrows * MAX_CANDS + k];
+                fprintf(stderr, "f%ld c%zu x %.1f y %.1f peak %.0f S %.0f area %zu el %.2f\n", fr.number, k, cb->x, cb->y, cb->peak, cb->S, cb->area, cb->elong);
+            }
         nrows++;
         if (o->progress && (i & 15) == 0)
             o->progress(o->progress_user, info->is_sequence ? i : total / 2 + i / 2, total);
@@ -978,10 +986,11 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
 
     double scale = g->r_out;
     double near_refl = 0.06 * scale; /* a reflection or shadow sits within this of the droplet */
-    /* fixed spots: a place where a candidate shows in more than a tenth of
-     * the frames (a flickering fixture, a hot pixel).  A droplet that walks
-     * is not in one place that often; one that sits still is ranked after
-     * any other candidate only when there is one. */
+    /* fixed spots: a place (12 px across) where a candidate shows in more
+     * than half of the frames (a flickering fixture, a hot pixel).  A
+     * droplet that walks is not in one place that often (one that never
+     * moves is in the background and not seen at all); a fixed spot is
+     * ranked after any other candidate, and chosen when it is alone. */
     int cw = (W + 3) / 4, chh = (H + 3) / 4;
     unsigned short *spot = calloc((size_t)cw * (size_t)chh, sizeof *spot);
     if (!spot) {
@@ -995,7 +1004,7 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
             if (gx >= 0 && gy >= 0 && gx < cw && gy < chh && spot[gy * cw + gx] < 65535)
                 spot[gy * cw + gx]++;
         }
-    size_t spot_min = nrows / 10 > 5 ? nrows / 10 : 5;
+    size_t spot_min = nrows / 2 > 5 ? nrows / 2 : 5;
     /* the typical step between frames with one clear candidate sets the
      * continuity gate (whatever the frame rate or the sequence's spacing) */
     double gate0;
@@ -1096,19 +1105,43 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
             if (rivals > 0) {
                 long gap = last_i >= 0 ? i - last_i : 0;
                 chosen = -1;
-                if (last_i >= 0 && gap <= 10) {
+                /* the comparable candidates: the strongest and its rivals */
+                int comp[MAX_CANDS], ncomp = 0;
+                for (size_t k = 0; k < nc; k++)
+                    if (k == 0 || (c[k].peak >= 0.7 * c[0].peak && !(fixed[k] && !fixed[0]) &&
+                                   !(dist(c[k].x, c[k].y, c[0].x, c[0].y) < near_refl &&
+                                     c[k].peak < 0.7 * c[0].peak)))
+                        comp[ncomp++] = (int)k;
+                row->comparable = ncomp;
+                /* the droplet's size, when known, tells it from larger
+                 * reflections: one candidate within a factor 2 of the
+                 * expected area, every other beyond a factor 3 */
+                if (a_exp > 0) {
+                    int best = -1, others_far = 1;
+                    for (int q = 0; q < ncomp; q++) {
+                        double lq = fabs(log((double)c[comp[q]].area / a_exp));
+                        if (lq < log(2.0) && best < 0)
+                            best = comp[q];
+                        else if (lq < log(3.0))
+                            others_far = 0;
+                    }
+                    if (best >= 0 && others_far) {
+                        chosen = best;
+                        row->notes |= DL_NOTE_SIZE;
+                        row->status = DL_FRAME_UNSURE;
+                    }
+                }
+                if (chosen < 0 && last_i >= 0 && gap <= 10) {
                     double gate = gate0 * (double)gap;
-                    /* the nearest of the droplet-like candidates, and the next nearest */
+                    /* the nearest of the comparable candidates, and the next nearest */
                     int best = -1;
                     double bd = INFINITY, second = INFINITY;
-                    for (size_t k = 0; k < nc; k++) {
-                        if (k > 0 && (c[k].peak < 0.7 * c[0].peak || (fixed[k] && !fixed[0])))
-                            continue;
-                        double dk = dist(c[k].x, c[k].y, last_x, last_y);
+                    for (int q = 0; q < ncomp; q++) {
+                        double dk = dist(c[comp[q]].x, c[comp[q]].y, last_x, last_y);
                         if (dk < bd) {
                             second = bd;
                             bd = dk;
-                            best = (int)k;
+                            best = comp[q];
                         } else if (dk < second)
                             second = dk;
                     }
@@ -1178,7 +1211,12 @@ out_c:
                          r->noise_sigma);
             goto out;
         }
-        if (2 * r->count[DL_FRAME_AMBIGUOUS] > r->n) {
+        /* two droplets: most frames ambiguous between exactly two (many
+         * comparable blobs are reflections on a wavy bath: said per frame) */
+        size_t pairs = 0;
+        for (size_t i = 0; i < r->n; i++)
+            pairs += r->rows[i].status == DL_FRAME_AMBIGUOUS && r->rows[i].comparable == 2;
+        if (2 * pairs > r->n) {
             char list[200] = "";
             int shown = 0;
             for (size_t i = 0; i < r->n && shown < 8; i++)

@@ -56,7 +56,8 @@ enum {
     DL_NOTE_WEAK = 1u << 3,       /* peak contrast under 2x the threshold */
     DL_NOTE_EDGE = 1u << 4,       /* blob touches the mask's border */
     DL_NOTE_NO_STAMP = 1u << 5,   /* the frame had no time stamp */
-    DL_NOTE_FIXED = 1u << 6       /* candidates at a fixed spot (in > 10 % of the frames) ranked last */
+    DL_NOTE_FIXED = 1u << 6,      /* candidates at a fixed spot (in over half the frames) ranked last */
+    DL_NOTE_SIZE = 1u << 7        /* chosen among rivals for having the droplet's size */
 };
 
 typedef struct dl_track_opts {
@@ -70,6 +71,7 @@ typedef struct dl_track_opts {
     double wavelength_mm;
     double droplet_radius_mm;
     double disk_diameter_mm;   /* disk: the bath's diameter for a scale; 0 = pixels only */
+    double droplet_px;         /* the droplet's apparent diameter, px; 0 = droplet radius x scale */
     int background_frames;     /* 31; 5..101 */
     double threshold_sigma;    /* 6 */
     /* progress: called now and then with frames done and the expected total
@@ -88,7 +90,8 @@ typedef struct dl_track_row {
     double xd_mm, yd_mm;       /* disk with a scale: about the centre, y up; else NaN */
     dl_frame_status status;
     unsigned notes;            /* DL_NOTE_* */
-    int candidates;            /* blobs above threshold in the mask */
+    int candidates;            /* droplet-like blobs above threshold in the mask */
+    int comparable;            /* of them, within 70 % of the strongest's peak (0 unless rivals) */
     double contrast;           /* peak |difference| / noise sigma of the chosen blob; 0 */
 } dl_track_row;
 
