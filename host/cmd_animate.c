@@ -23,7 +23,8 @@ static void help(void)
            "                       [--size WxH] [--gamma R] [--lab FILE] [--x0 X] [--skip S]\n"
            "                       [--noise SD] [--blur PX] [--exposure F] [--glare G]\n"
            "                       [--vignette V] [--reflection A] [--tilt DEG] [--crf Q]\n"
-           "                       [--rotate DEG] [--vfr J] [--droplets N] [--seed N]\n\n"
+           "                       [--rotate DEG] [--vfr J] [--droplets N] [--seed N]\n"
+           "                       [--preset P] [--solver NAME]\n\n"
            "Runs the model (the paper's numerics unless --solver) and films it from above:\n"
            "the dish, its channel and the droplet at its position along the centreline,\n"
            "encoded through FFmpeg (H.264 in MP4 by default; the container from the name).\n\n"
@@ -44,6 +45,7 @@ static void help(void)
            "  --reflection A   the droplet's faint second image beside it, 0..1 (default 0)\n"
            "  --tilt DEG       camera tilt (foreshortening), up to 30 (default 0)\n"
            "  --crf Q          compression: 0 lossless .. 51 worst (default 18)\n"
+           "  --preset P       H.264 encoder speed: ultrafast .. slow (default veryfast)\n"
            "  --rotate DEG     store the frames rotated with rotation metadata (0, 90,\n"
            "                   180, 270), as a phone filming upright does\n"
            "  --vfr J          variable frame rate: each frame's time jittered by up to\n"
@@ -112,8 +114,10 @@ static int run(int argc, char **argv)
         {"crf", required_argument, 0, 'q'},        {"rotate", required_argument, 0, 'r'},
         {"vfr", required_argument, 0, 'j'},        {"droplets", required_argument, 0, 'D'},
         {"seed", required_argument, 0, 's'},       {"solver", required_argument, 0, 'v'},
+        {"preset", required_argument, 0, 'P'},
         {"help", no_argument, 0, 'h'},             {0, 0, 0, 0}};
     const char *out = NULL, *truth = NULL, *gamma = NULL, *lab = NULL, *solver_name = NULL;
+    const char *preset = NULL;
     double duration = 5, fps = 30, x0 = 0.37, skip = 2, exposure = 0.5, vfr = 0;
     long crf = 18, rotate = 0, droplets = 1, seed = 1;
     dl_render_opts ro;
@@ -156,6 +160,16 @@ static int run(int argc, char **argv)
         case 'D': bad = cli_long("animate", "--droplets", optarg, 0, 2, &droplets); break;
         case 's': bad = cli_long("animate", "--seed", optarg, 0, 1L << 30, &seed); break;
         case 'v': solver_name = optarg; break;
+        case 'P':
+            if (strcmp(optarg, "ultrafast") && strcmp(optarg, "superfast") && strcmp(optarg, "veryfast") &&
+                strcmp(optarg, "faster") && strcmp(optarg, "fast") && strcmp(optarg, "medium") &&
+                strcmp(optarg, "slow")) {
+                cli_error("animate", "--preset: '%s' (allowed ultrafast, superfast, veryfast, faster, "
+                          "fast, medium, slow)", optarg);
+                return 2;
+            }
+            preset = optarg;
+            break;
         case 'h': help(); return 0;
         default: return cli_usage_error(argv[0]);
         }
@@ -239,6 +253,7 @@ static int run(int argc, char **argv)
     wo.fps = fps;
     wo.crf = (int)crf;
     wo.rotation_deg = (int)rotate;
+    wo.preset = preset;
     if (vfr == 0 && fabs(fps - round(fps)) < 1e-9) {
         wo.tb_num = 1;
         wo.tb_den = (int)lround(fps);

@@ -86,6 +86,7 @@ struct dl_video {
     long read;                /* frames delivered */
     double t_prev, t0;
     int have_t0;
+    int keyframes_only;
     int64_t start_pts;
     /* sequences */
     seq_item *items;
@@ -109,8 +110,8 @@ static dl_status decoder_open(decoder *d, const char *path, const AVInputFormat 
     last_log[0] = '\0';
     int rc = avformat_open_input(&d->fmt, path, ifmt, NULL);
     if (rc < 0)
-        return dl_fail(err, DL_EINVAL, "%s: not a video FFmpeg can read: %s", path,
-                       averr(rc, eb, sizeof eb));
+        return dl_fail(err, DL_EINVAL, "%s: not a video FFmpeg can read (or a truncated one): %s",
+                       path, averr(rc, eb, sizeof eb));
     if ((rc = avformat_find_stream_info(d->fmt, NULL)) < 0) {
         decoder_close(d);
         return dl_fail(err, DL_EINVAL, "%s: not a readable video: %s", path,
@@ -417,6 +418,14 @@ dl_status dl_video_open(dl_video **out, const char *path, double seq_fps, dl_err
 
 const dl_video_info *dl_video_get_info(const dl_video *v) { return &v->info; }
 long dl_video_frames_read(const dl_video *v) { return v->read; }
+
+void dl_video_keyframes_only(dl_video *v)
+{
+    if (v->info.is_sequence || !v->d.dec)
+        return;
+    v->d.dec->skip_frame = AVDISCARD_NONKEY;
+    v->keyframes_only = 1;
+}
 long dl_video_sequence_length(const dl_video *v) { return v->info.is_sequence ? v->n_items : -1; }
 
 dl_status dl_video_read_image(dl_video *v, long k, dl_video_frame *f, dl_err *err)
@@ -470,7 +479,7 @@ dl_status dl_video_read(dl_video *v, dl_video_frame *f, int *done, dl_err *err)
                        v->path, v->read, v->have_t0 ? v->t_prev : 0.0, averr(rc, eb, sizeof eb));
     if (rc == 0) {
         long decl = v->info.frames_declared;
-        if (decl > 0 && v->read < decl)
+        if (decl > 0 && v->read < decl && !v->keyframes_only)
             return dl_fail(err, DL_EINVAL,
                            "%s: truncated: the file ends after frame %ld (%.6g s) but its "
                            "container declares %ld frames",
@@ -498,7 +507,7 @@ dl_status dl_video_read(dl_video *v, dl_video_frame *f, int *done, dl_err *err)
             v->start_pts = pts;
         t = (double)(pts - v->start_pts) * v->info.time_base_s;
     }
-    if (v->have_t0 && !(t > v->t_prev))
+    if (v->have_t0 && !(t > v->t_prev) && !v->keyframes_only)
         return dl_fail(err, DL_EINVAL,
                        "%s: frame %ld: time stamp %.9g s does not increase (frame %ld has %.9g s)",
                        v->path, v->read, t, v->read - 1, v->t_prev);
@@ -659,7 +668,7 @@ dl_status dl_video_create(dl_video_writer **out, const char *path, const dl_vide
         char b[16];
         snprintf(b, sizeof b, "%d", crf);
         av_dict_set(&opts, "crf", b, 0);
-        av_dict_set(&opts, "preset", "veryfast", 0);
+        av_dict_set(&opts, "preset", o->preset ? o->preset : "veryfast", 0);
     } else {
         /* MPEG-4 and MJPEG: a fixed quantiser, from crf's 0..51 onto 1..31 */
         w->enc->flags |= AV_CODEC_FLAG_QSCALE;
@@ -680,9 +689,9 @@ dl_status dl_video_create(dl_video_writer **out, const char *path, const dl_vide
             writer_free(w);
             return dl_fail(err, DL_ENOMEM, "%s: out of memory", path);
         }
-        /* FFmpeg's matrix holds the counter-clockwise angle; players rotate
-         * by its negative (clockwise by rotation_deg) */
-        av_display_rotation_set((int32_t *)(void *)m, -(double)o->rotation_deg);
+        /* read back (dl_video_open, as FFmpeg's players do) as the
+         * clockwise rotation -av_display_rotation_get() = rotation_deg */
+        av_display_rotation_set((int32_t *)(void *)m, (double)o->rotation_deg);
     }
     w->frame->format = w->enc->pix_fmt;
     w->frame->width = w->enc->width;
@@ -704,7 +713,19 @@ dl_status dl_video_create(dl_video_writer **out, const char *path, const dl_vide
         return dl_fail(err, DL_ENOMEM, "%s: out of memory", path);
     }
     w->fmt->pb = w->io;
-    if ((rc = avformat_write_header(w->fmt, NULL)) < 0) {
+    /* avio has its own buffer; stdio's would hide bytes from the muxer's
+     * second look at the file (faststart reads it back by name) */
+    setvbuf(w->out.fp, NULL, _IONBF, 0);
+    av_freep(&w->fmt->url);
+    w->fmt->url = av_strdup(w->out.tmp[0] ? w->out.tmp : path);
+    AVDictionary *mux = NULL;
+    /* MP4/MOV: the index (moov) first, so that a clip cut short still says
+     * how many frames it should have had */
+    if (strstr(w->fmt->oformat->name, "mp4") || strstr(w->fmt->oformat->name, "mov"))
+        av_dict_set(&mux, "movflags", "+faststart", 0);
+    rc = avformat_write_header(w->fmt, &mux);
+    av_dict_free(&mux);
+    if (rc < 0) {
         dl_video_abort(w);
         return dl_fail(err, DL_EIO, "%s: cannot write the header: %s", path,
                        averr(rc, eb, sizeof eb));

@@ -59,6 +59,10 @@ const dl_video_info *dl_video_get_info(const dl_video *v);
  * decode, or a file that ends before the frames its container declares
  * (truncated), is an error naming the frame. */
 dl_status dl_video_read(dl_video *v, dl_video_frame *f, int *done, dl_err *err);
+/* Files: decode only the key frames from now on (a quick look over a long
+ * clip: a phone puts one every second or so); frame numbers and the
+ * truncation check then no longer apply.  No-op for sequences. */
+void dl_video_keyframes_only(dl_video *v);
 /* The frames decoded so far. */
 long dl_video_frames_read(const dl_video *v);
 /* For sequences: how many images the folder has (-1 for files). */
@@ -81,6 +85,7 @@ typedef struct dl_video_write_opts {
     int rotation_deg;         /* display rotation to record (0, 90, 180, 270 clockwise): the
                                  frames passed in are the display image, stored rotated back */
     const char *codec;        /* NULL: libx264, else mpeg4; or "mpeg4", "mjpeg", "libx264" */
+    const char *preset;       /* libx264's speed preset; NULL = "veryfast" */
 } dl_video_write_opts;
 
 void dl_video_write_opts_default(dl_video_write_opts *o);

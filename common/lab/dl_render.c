@@ -105,7 +105,8 @@ dl_status dl_render_init(dl_render *r, const dl_render_opts *o, dl_err *err)
     size_t n = (size_t)W * (size_t)H;
     r->bg = malloc(n * sizeof *r->bg);
     r->shade = malloc(n * sizeof *r->shade);
-    if (!r->bg || !r->shade) {
+    r->work = malloc(n * sizeof *r->work);
+    if (!r->bg || !r->shade || !r->work) {
         dl_render_free(r);
         return dl_fail(err, DL_ENOMEM, "out of memory for a %dx%d frame", W, H);
     }
@@ -175,7 +176,8 @@ void dl_render_free(dl_render *r)
 {
     free(r->bg);
     free(r->shade);
-    r->bg = r->shade = NULL;
+    free(r->work);
+    r->bg = r->shade = r->work = NULL;
 }
 
 static double uniform(unsigned long long *s)
@@ -211,13 +213,13 @@ void dl_render_frame(dl_render *r, const double *s_mm, int n, unsigned char *gra
     const dl_render_opts *o = &r->o;
     int W = o->width, H = o->height;
     size_t np = (size_t)W * (size_t)H;
-    float *img = malloc(np * sizeof *img);
+    float *img = r->work;
     double Rpx = o->droplet_radius_mm * r->k;
     if (Rpx < o->droplet_min_px)
         Rpx = o->droplet_min_px;
     /* edge: anti-aliasing (a pixel's sd, 0.3) with the optical blur */
     double e = sqrt(0.09 + o->blur_px * o->blur_px);
-    double mx = 0, my = 0;
+    double mx = o->droplets ? 0 : NAN, my = o->droplets ? 0 : NAN;
     if (img) {
         memcpy(img, r->bg, np * sizeof *img);
         for (int d = 0; d < o->droplets; d++)
@@ -238,10 +240,9 @@ void dl_render_frame(dl_render *r, const double *s_mm, int n, unsigned char *gra
             if (o->noise_sd > 0) /* Irwin-Hall of 4 uniforms: near-Gaussian, sd 1/sqrt(3) */
                 v += o->noise_sd * 1.7320508075688772 *
                      (uniform(&r->rng) + uniform(&r->rng) + uniform(&r->rng) + uniform(&r->rng) - 2);
-            long q = lround(v);
-            gray[i] = (unsigned char)(q < 0 ? 0 : q > 255 ? 255 : q);
+            v = v < 0 ? 0 : v > 255 ? 255 : v;
+            gray[i] = (unsigned char)(v + 0.5);
         }
-        free(img);
     } else
         memset(gray, 0, np);
     *x_px = mx;

@@ -41,6 +41,7 @@ typedef struct dl_render {
     dl_render_opts o;
     float *bg;                /* static scene, grey levels */
     float *shade;             /* vignetting factor per pixel */
+    float *work;              /* one frame being drawn */
     double k;                 /* px per mm */
     double a11, a12, a21, a22;/* world mm (y up) -> image px offset */
     double cx, cy;

@@ -732,7 +732,9 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
     dl_status st = dl_video_open(&v, path, o->fps, err);
     if (st != DL_OK)
         return st;
-    const dl_video_info *info = dl_video_get_info(v);
+    /* a copy: v is reopened for each pass */
+    dl_video_info vinfo = *dl_video_get_info(v);
+    const dl_video_info *info = &vinfo;
     int W = info->width, H = info->height;
     size_t npix = (size_t)W * (size_t)H;
     r->width = W;
@@ -782,38 +784,58 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
                 memcpy(r->first, fr.gray, npix);
         }
     } else {
-        long stride = total > K ? (total + K - 1) / K : 1, i = 0;
-        for (;; i++) {
-            if ((st = dl_video_read(v, &fr, &done, err)) != DL_OK)
-                goto out;
-            if (done)
-                break;
-            if (fr.width != W || fr.height != H) {
-                st = dl_fail(err, DL_EINVAL, "%s: frame %ld is %dx%d, the first is %dx%d", path,
-                             fr.number, fr.width, fr.height, W, H);
-                goto out;
-            }
-            if (i == 0)
-                memcpy(r->first, fr.gray, npix);
-            if (i % stride == 0) {
-                if (kept == K) {
-                    /* full: keep every other one and take half as many from now on */
-                    for (int k = 0; k < K / 2; k++) {
-                        unsigned char *t = bgf[k];
-                        bgf[k] = bgf[2 * k];
-                        bgf[2 * k] = t;
-                    }
-                    kept = K / 2;
-                    stride *= 2;
-                    if (i % stride != 0)
-                        continue;
+        /* a long clip: its key frames are enough for the median (and
+         * quick); a short one (under K/2 key frames) is decoded in full */
+        int keys = total > 4 * K;
+        for (int attempt = 0; attempt < 2; attempt++) {
+            if (keys)
+                dl_video_keyframes_only(v);
+            kept = 0;
+            /* every frame until K are kept, then every other one of those and
+             * every second frame, and so on: K/2 to K frames spread evenly
+             * over a clip of any length, whatever its container declares */
+            long stride = 1, i = 0;
+            for (;; i++) {
+                if ((st = dl_video_read(v, &fr, &done, err)) != DL_OK)
+                    goto out;
+                if (done)
+                    break;
+                if (fr.width != W || fr.height != H) {
+                    st = dl_fail(err, DL_EINVAL, "%s: frame %ld is %dx%d, the first is %dx%d", path,
+                                 fr.number, fr.width, fr.height, W, H);
+                    goto out;
                 }
-                memcpy(bgf[kept++], fr.gray, npix);
+                if (i == 0)
+                    memcpy(r->first, fr.gray, npix);
+                if (i % stride == 0) {
+                    if (kept == K) {
+                        /* full: keep every other one and take half as many from now on */
+                        for (int k = 0; k < K / 2; k++) {
+                            unsigned char *t = bgf[k];
+                            bgf[k] = bgf[2 * k];
+                            bgf[2 * k] = t;
+                        }
+                        kept = K / 2;
+                        stride *= 2;
+                        if (i % stride != 0)
+                            continue;
+                    }
+                    memcpy(bgf[kept++], fr.gray, npix);
+                }
+                if (o->progress && (i & 31) == 0 && !keys)
+                    o->progress(o->progress_user, i / 2, total);
             }
-            if (o->progress && (i & 31) == 0)
-                o->progress(o->progress_user, i / 2, total);
+            if (!keys || kept >= K / 2)
+                break;
+            /* too few key frames: every frame after all */
+            dl_video_close(v);
+            v = NULL;
+            if ((st = dl_video_open(&v, path, o->fps, err)) != DL_OK)
+                goto out;
+            keys = 0;
         }
-        total = i;
+        if (total <= 0)
+            total = dl_video_frames_read(v);
     }
     if (kept < 3) {
         st = dl_fail(err, DL_EINVAL,
