@@ -235,6 +235,21 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
     c.frame = find_col(tb, pred_base, "frame", 0);
     c.x = find_col(tb, pred_base, "x", 1);
     c.y = find_col(tb, pred_base, "y", 1);
+    /* y pairs with x only in the same unit: droplab track writes x_mm (the
+     * position along the channel) beside the image's x_px, y_px */
+    if (c.x >= 0 && c.y >= 0) {
+        char nx[128], ny[128];
+        norm(nx, sizeof nx, tb->names[c.x]);
+        norm(ny, sizeof ny, tb->names[c.y]);
+        if (strcmp(nx + 1, ny + 1) != 0) {
+            c.y = -1;
+            for (size_t k = 0; k < tb->ncols && c.y < 0; k++) {
+                norm(ny, sizeof ny, tb->names[k]);
+                if (ny[0] == 'y' && strcmp(nx + 1, ny + 1) == 0)
+                    c.y = (long)k;
+            }
+        }
+    }
     c.theta = find_col(tb, pred_theta, NULL, 0);
     c.particle = find_col(tb, pred_base, "particle", 0);
     {

@@ -372,7 +372,9 @@ static int fit_circles(const edges *e, double *cx, double *cy, double *r, int nr
             gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &prm, n, fdf.p);
         if (!w)
             goto out;
-        double p0[4] = {*cx, *cy, r[0], nr > 1 ? r[1] : 0};
+        double p0[6] = {*cx, *cy, 0, 0, 0, 0};
+        for (int j = 0; j < nr && j < 4; j++)
+            p0[2 + j] = r[j];
         gsl_vector_view pv = gsl_vector_view_array(p0, fdf.p);
         gsl_multifit_nlinear_init(&pv.vector, &fdf, w);
         int info;
@@ -401,6 +403,67 @@ out:
     return ok;
 }
 
+/* Mean grey level of the background in rings of RBIN about (cx, cy). */
+static double *radial_profile(const unsigned char *bg, int W, int H, double cx, double cy,
+                              double rmax, size_t *nb)
+{
+    *nb = (size_t)(rmax / RBIN) + 2;
+    double *sum = calloc(*nb, sizeof *sum), *cnt = calloc(*nb, sizeof *cnt);
+    if (!sum || !cnt) {
+        free(sum);
+        free(cnt);
+        return NULL;
+    }
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            double d = hypot(x - cx, y - cy);
+            if (d >= rmax)
+                continue;
+            size_t b = (size_t)(d / RBIN);
+            sum[b] += bg[(size_t)y * (size_t)W + (size_t)x];
+            cnt[b] += 1;
+        }
+    for (size_t b = 0; b < *nb; b++)
+        sum[b] = cnt[b] > 0 ? sum[b] / cnt[b] : (double)NAN;
+    free(cnt);
+    return sum;
+}
+
+/* The profile's mean over radii [a, b] px. */
+static double prof_mean(const double *pr, size_t nb, double a, double b)
+{
+    double s = 0;
+    int n = 0;
+    for (long k = (long)(a / RBIN); k <= (long)(b / RBIN); k++)
+        if (k >= 0 && k < (long)nb && !isnan(pr[k])) {
+            s += pr[k];
+            n++;
+        }
+    return n ? s / n : (double)NAN;
+}
+
+/* A channel between radii a < b: its floor is plain oil, so the grey
+ * level inside is flat compared with the steps at its two walls.  0 = no,
+ * else the flatness (1 = perfectly flat). */
+static double channel_like(const double *pr, size_t nb, double a, double b)
+{
+    double in_lo = INFINITY, in_hi = -INFINITY;
+    for (long k = (long)((a + 2.5) / RBIN); k <= (long)((b - 2.5) / RBIN); k++)
+        if (k >= 0 && k < (long)nb && !isnan(pr[k])) {
+            in_lo = fmin(in_lo, pr[k]);
+            in_hi = fmax(in_hi, pr[k]);
+        }
+    if (!(in_hi >= in_lo))
+        return 0;
+    double inside = prof_mean(pr, nb, a + 2.5, b - 2.5);
+    double step_a = fabs(inside - prof_mean(pr, nb, a - 4, a - 2.5));
+    double step_b = fabs(inside - prof_mean(pr, nb, b + 2.5, b + 4));
+    double step = fmin(step_a, step_b);
+    if (!(step > 0) || in_hi - in_lo > 0.3 * step)
+        return 0;
+    return 1 - (in_hi - in_lo) / step;
+}
+
 static dl_status find_bath(const unsigned char *bg, int W, int H, const dl_track_opts *o,
                            dl_track_geometry *g, dl_err *err)
 {
@@ -413,6 +476,34 @@ static dl_status find_bath(const unsigned char *bg, int W, int H, const dl_track
     double rmax = 0.75 * (W > H ? W : H);
     rpeak pk[MAX_PEAKS];
     size_t np = radial_peaks(&e, cx, cy, rmax, pk);
+    /* the vote's centre is good to a few pixels (blurred or noisy walls);
+     * a concentric fit to the strongest circles moves it onto their common
+     * centre, and the radial profile about that is sharp */
+    for (int round = 0; round < 2 && np > 0; round++) {
+        double rr[4];
+        int nr = 0;
+        for (int want = 0; want < 4; want++) {
+            int best = -1;
+            for (size_t i = 0; i < np; i++) {
+                int taken = 0;
+                for (int q = 0; q < nr; q++)
+                    taken |= fabs(rr[q] - pk[i].r) < 0.01;
+                if (!taken && pk[i].r > 4 && (best < 0 || pk[i].h > pk[best].h))
+                    best = (int)i;
+            }
+            if (best < 0)
+                break;
+            rr[nr++] = pk[best].r;
+        }
+        double fx = cx, fy = cy, rms;
+        size_t used;
+        if (nr == 0 || !fit_circles(&e, &fx, &fy, rr, nr, &rms, &used) ||
+            hypot(fx - cx, fy - cy) > 0.05 * rmax)
+            break;
+        cx = fx;
+        cy = fy;
+        np = radial_peaks(&e, cx, cy, rmax, pk);
+    }
     char found[512] = "";
     for (size_t i = 0; i < np; i++)
         dl_appendf(found, sizeof found, "%s%.1f", i ? ", " : "", pk[i].r);
@@ -442,6 +533,12 @@ static dl_status find_bath(const unsigned char *bg, int W, int H, const dl_track
         double rho = (rc - hw) / (rc + hw);
         int bi = -1, bj = -1;
         double bs = 0;
+        size_t nprof = 0;
+        double *prof = radial_profile(bg, W, H, cx, cy, rmax, &nprof);
+        if (!prof) {
+            free(e.p);
+            return dl_fail(err, DL_ENOMEM, "out of memory");
+        }
         for (size_t i = 0; i < np; i++)
             for (size_t j = 0; j < np; j++) {
                 if (pk[i].r >= pk[j].r || pk[j].r - pk[i].r < 2)
@@ -452,27 +549,30 @@ static dl_status find_bath(const unsigned char *bg, int W, int H, const dl_track
                 if (fabs(dr) > 1)
                     continue;
                 /* the channel's floor is plain oil: no wall between its
-                 * walls (this is what tells the channel from a shelf and
-                 * the dish's rim that happen to be in the same ratio) */
+                 * walls and a flat grey level (this is what tells the
+                 * channel from a shelf and the dish's rim that happen to be
+                 * in the same ratio) */
                 int inside = 0;
                 for (size_t q = 0; q < np; q++)
                     if (pk[q].r > pk[i].r + 1 && pk[q].r < pk[j].r - 1 &&
                         pk[q].h > 0.3 * fmin(pk[i].h, pk[j].h))
                         inside = 1;
-                if (inside)
+                double flat = channel_like(prof, nprof, pk[i].r, pk[j].r);
+                if (inside || flat <= 0)
                     continue;
-                double score = (pk[i].h + pk[j].h) * (1 - 0.5 * dr * dr);
+                double score = (pk[i].h + pk[j].h) * (1 - 0.5 * dr * dr) * flat;
                 if (score > bs) {
                     bs = score;
                     bi = (int)i;
                     bj = (int)j;
                 }
             }
+        free(prof);
         if (bi < 0) {
             free(e.p);
             return dl_fail(err, DL_EINVAL,
                            "ring not found: the background's circles about (%.1f, %.1f) px (radii "
-                           "%s px) have no pair in the channel's width ratio %.4f ((R_c - w/2) / "
+                           "%s px) have no pair in the channel's width ratio with a flat floor between %.4f ((R_c - w/2) / "
                            "(R_c + w/2), R_c = %g mm, w = %g mm); give --centre X,Y --radius PX, "
                            "or --bath disk for a bath without a channel",
                            cx, cy, np ? found : "none", rho, rc, o->channel_width_mm);
@@ -902,17 +1002,22 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
         size_t ah[256] = {0};
         for (int i = 0; i < 511; i++)
             ah[abs(i - med) > 255 ? 255 : abs(i - med)] += hist[i];
+        /* the median of |d - median|, interpolated inside its integer bin
+         * (bin 0 holds [0, 0.5), bin k [k - 0.5, k + 0.5)): integer grey
+         * levels alone would make a sd of 1.6 and one of 2.2 the same */
         acc = 0;
-        int mad = 0;
+        double mad = 0.5;
         for (int i = 0; i < 256; i++) {
-            acc += ah[i];
-            if (2 * acc >= n) {
-                mad = i;
+            if (2 * (acc + ah[i]) >= n && ah[i] > 0) {
+                double lo = i == 0 ? 0 : i - 0.5, width = i == 0 ? 0.5 : 1;
+                mad = lo + width * (0.5 * (double)n - (double)acc) / (double)ah[i];
                 break;
             }
+            acc += ah[i];
         }
-        /* integer differences: a MAD of 0 still means about half a grey level */
-        double sigma = 1.4826 * (mad > 0 ? mad : 0.5);
+        if (mad < 0.3)
+            mad = 0.3;
+        double sigma = 1.4826 * mad;
         r->noise_sigma = sigma;
         r->threshold = o->threshold_sigma * sigma;
         if (r->threshold < 6)
@@ -934,7 +1039,8 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
                  : g->px_per_mm > 0 ? o->droplet_radius_mm * g->px_per_mm : 0;
     /* the droplet's expected blob area (it shows at least ~1 px wide) */
     double a_exp = rpx > 0 ? M_PI * fmax(rpx, 1.0) * fmax(rpx, 1.0) : 0;
-    d.min_area = rpx > 2 ? (size_t)(0.3 * M_PI * rpx * rpx) : 1;
+    /* a lone pixel over the threshold is noise: a droplet covers more */
+    d.min_area = rpx > 2 ? (size_t)(0.3 * M_PI * rpx * rpx) : 2;
     {
         /* the largest droplet-like blob: four droplet radii (its bright
          * spot, blur and motion over one exposure), else 5 % of the bath's
@@ -1227,10 +1333,10 @@ out_c:
         if (r->n > 0 && with == 0 && r->count[DL_FRAME_AMBIGUOUS] == 0) {
             st = dl_fail(err, DL_EINVAL,
                          "%s: no droplet: in none of the %zu frames does anything inside the %s "
-                         "differ from the background by more than %.3g grey levels (%.3g noise "
-                         "sd); a droplet that never moves is part of the background",
+                         "differ from the background by more than %.3g grey levels (%.3g times the "
+                         "noise sd of %.3g); a droplet that never moves is part of the background",
                          path, r->n, g->bath == DL_BATH_DISK ? "bath" : "channel", r->threshold,
-                         r->noise_sigma);
+                         r->threshold / r->noise_sigma, r->noise_sigma);
             goto out;
         }
         /* two droplets: most frames ambiguous between exactly two (many
