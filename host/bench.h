@@ -26,6 +26,7 @@ extern const bench_suite bench_scenes;
 extern const bench_suite bench_solver;
 extern const bench_suite bench_ensemble;
 extern const bench_suite bench_converge;
+extern const bench_suite bench_track;
 
 double bench_now_s(void);
 /* CPU time of the whole process (all threads), s: unlike wall time it does

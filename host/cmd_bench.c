@@ -19,6 +19,7 @@ static const bench_suite *const suites[] = {
     &bench_solver,
     &bench_ensemble,
     &bench_converge,
+    &bench_track,
     NULL,
 };
 

@@ -229,7 +229,9 @@ void dl_render_frame(dl_render *r, const double *s_mm, int n, unsigned char *gra
                 dl_render_map(r, o->channel_radius_mm * cos(th), o->channel_radius_mm * sin(th), &x, &y);
                 splat(img, W, H, x, y, Rpx, e, 120.0 / n);
                 if (o->reflection > 0)
-                    splat(img, W, H, x + 3 * Rpx + 2, y + 2 * Rpx + 1, Rpx, e, o->reflection * 120.0 / n);
+                    /* its image in the lid, displaced off-axis by a few
+                     * droplet sizes */
+                    splat(img, W, H, x + 6 * Rpx + 4, y + 4 * Rpx + 3, Rpx, e, o->reflection * 120.0 / n);
                 if (d == 0) {
                     mx += x / n;
                     my += y / n;

@@ -48,7 +48,7 @@ const char *dl_frame_status_name(dl_frame_status s)
 void dl_track_notes(unsigned notes, char *buf, size_t size)
 {
     static const char *const names[] = {"reflection", "continuity", "blur", "weak", "edge",
-                                        "no-time-stamp", "fixed-spot", "size"};
+                                        "no-time-stamp", "fixed-spot", "size", "glare", "jump"};
     buf[0] = '\0';
     for (size_t k = 0; k < sizeof names / sizeof names[0]; k++)
         if (notes & (1u << k))
@@ -690,6 +690,7 @@ typedef struct detector {
     uint32_t *seen;    /* frame stamp per pixel */
     uint32_t stamp;
     int *stack;
+    int *pix;          /* the pixels of the blob being measured */
     double T, Tlow;
     size_t min_area, max_area; /* droplet-like blobs: area in [min, max] px, elongation <= 4 */
 } detector;
@@ -747,25 +748,18 @@ static size_t detect(detector *d, const unsigned char *f, blob *out, size_t max_
              * are two blobs (the shadow is then set aside as a reflection),
              * so the shadow does not pull the centroid */
             int sign = sd > 0 ? 1 : -1;
-            double S = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0, peak = 0;
+            double S = 0, peak = 0;
             size_t area = 0;
             int edge = 0, top = 0;
             d->stack[top++] = (int)i;
             d->seen[i] = d->stamp;
             while (top > 0) {
                 int j = d->stack[--top];
-                int jx = j % W, jy = j / W;
                 double v = sign * ((int)f[j] - (int)d->bg[j] - off);
                 if (v > peak)
                     peak = v;
-                v -= d->Tlow; /* the threshold-subtracted centroid: the skirt's noise weighs less */
-                S += v;
-                sx += v * jx;
-                sy += v * jy;
-                sxx += v * jx * jx;
-                syy += v * jy * jy;
-                sxy += v * jx * jy;
-                area++;
+                S += v - d->Tlow;
+                d->pix[area++] = j;
                 for (int dy = -1; dy <= 1; dy++)
                     for (int dx = -1; dx <= 1; dx++) {
                         if (!dx && !dy)
@@ -785,12 +779,32 @@ static size_t detect(detector *d, const unsigned char *f, blob *out, size_t max_
             }
             if (area < d->min_area || area > d->max_area)
                 continue;
+            /* the threshold-subtracted centroid: each pixel weighted by its
+             * excess over the low threshold, so that the skirt's noise
+             * weighs little */
+            double cut = d->Tlow;
+            double cs = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+            for (size_t q = 0; q < area; q++) {
+                int j = d->pix[q];
+                double v = sign * ((int)f[j] - (int)d->bg[j] - off) - cut;
+                if (v <= 0)
+                    continue;
+                int jx = j % W, jy = j / W;
+                cs += v;
+                sx += v * jx;
+                sy += v * jy;
+                sxx += v * jx * jx;
+                syy += v * jy * jy;
+                sxy += v * jx * jy;
+            }
+            if (!(cs > 0))
+                continue;
             blob b;
             b.S = S;
-            b.x = sx / S;
-            b.y = sy / S;
-            double vxx = sxx / S - b.x * b.x, vyy = syy / S - b.y * b.y,
-                   vxy = sxy / S - b.x * b.y;
+            b.x = sx / cs;
+            b.y = sy / cs;
+            double vxx = sxx / cs - b.x * b.x, vyy = syy / cs - b.y * b.y,
+                   vxy = sxy / cs - b.x * b.y;
             double tr = vxx + vyy, det = vxx * vyy - vxy * vxy;
             double disc = sqrt(fmax(0, tr * tr / 4 - det));
             double l1 = tr / 2 + disc, l2 = tr / 2 - disc;
@@ -1050,7 +1064,8 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
     }
     d.seen = calloc(npix, sizeof *d.seen);
     d.stack = malloc((m.area + 8) * sizeof *d.stack);
-    if (!d.seen || !d.stack) {
+    d.pix = malloc((m.area + 8) * sizeof *d.pix);
+    if (!d.seen || !d.stack || !d.pix) {
         st = dl_fail(err, DL_ENOMEM, "out of memory");
         goto out;
     }
@@ -1101,11 +1116,6 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
         size_t nall = detect(&d, fr.gray, cands + nrows * MAX_CANDS, MAX_CANDS);
         ncand[nrows] = (unsigned char)(nall < MAX_CANDS ? nall : MAX_CANDS);
         row->candidates = (int)nall;
-        if (getenv("DLDBG"))
-            for (size_t k = 0; k < ncand[nrows]; k++) {
-                const blob *cb = &cands[nrows * MAX_CANDS + k];
-                fprintf(stderr, "f%ld c%zu x %.1f y %.1f peak %.0f S %.0f area %zu el %.2f\n", fr.number, k, cb->x, cb->y, cb->peak, cb->S, cb->area, cb->elong);
-            }
         nrows++;
         if (o->progress && (i & 15) == 0)
             o->progress(o->progress_user, info->is_sequence ? i : total / 2 + i / 2, total);
@@ -1283,6 +1293,19 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
                     row->status = DL_FRAME_AMBIGUOUS;
             }
         }
+        if (chosen >= 0 && fixed[chosen]) {
+            /* only fixed spots in the frame: perhaps the droplet sits on
+             * one, perhaps it is gone and this is the fixture */
+            row->notes |= DL_NOTE_FIXED;
+            row->status = DL_FRAME_UNSURE;
+        }
+        if (chosen >= 0 && last_i >= 0 && i - last_i <= 10 &&
+            dist(c[chosen].x, c[chosen].y, last_x, last_y) > gate0 * (double)(i - last_i)) {
+            /* farther from the last position than the droplet goes: the
+             * droplet, or something else while it is hidden */
+            row->notes |= DL_NOTE_JUMP;
+            row->status = DL_FRAME_UNSURE;
+        }
         if (chosen >= 0) {
             const blob *b = &c[chosen];
             row->x_px = b->x;
@@ -1295,6 +1318,23 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
             if (b->peak < 1.5 * d.T) {
                 row->notes |= DL_NOTE_WEAK;
                 row->status = DL_FRAME_UNSURE;
+            }
+            {
+                /* beside saturated background: part of the droplet may be
+                 * lost in the glare, which pulls the centroid */
+                int gx = (int)lround(b->x), gy = (int)lround(b->y), rad = (int)(3 * rpx + 3);
+                int sat_near = 0;
+                for (int yy = gy - rad; yy <= gy + rad && !sat_near; yy++)
+                    for (int xx = gx - rad; xx <= gx + rad; xx++)
+                        if (xx >= 0 && yy >= 0 && xx < W && yy < H &&
+                            bg[(size_t)yy * (size_t)W + (size_t)xx] >= 250) {
+                            sat_near = 1;
+                            break;
+                        }
+                if (sat_near) {
+                    row->notes |= DL_NOTE_GLARE;
+                    row->status = DL_FRAME_UNSURE;
+                }
             }
             if (g->bath == DL_BATH_ANNULUS) {
                 double th = atan2(-(b->y - g->cy), b->x - g->cx);
@@ -1333,9 +1373,10 @@ out_c:
         if (r->n > 0 && with == 0 && r->count[DL_FRAME_AMBIGUOUS] == 0) {
             st = dl_fail(err, DL_EINVAL,
                          "%s: no droplet: in none of the %zu frames does anything inside the %s "
-                         "differ from the background by more than %.3g grey levels (%.3g times the "
+                         "(centre %.1f, %.1f px, radius %.1f px) differ from the background by more than %.3g grey levels (%.3g times the "
                          "noise sd of %.3g); a droplet that never moves is part of the background",
-                         path, r->n, g->bath == DL_BATH_DISK ? "bath" : "channel", r->threshold,
+                         path, r->n, g->bath == DL_BATH_DISK ? "bath" : "channel", g->cx, g->cy,
+                         g->bath == DL_BATH_DISK ? g->r_out : g->r_centre, r->threshold,
                          r->threshold / r->noise_sigma, r->noise_sigma);
             goto out;
         }
@@ -1367,6 +1408,7 @@ out:
     free(rows);
     free(d.seen);
     free(d.stack);
+    free(d.pix);
     mask_free(&m);
     dl_video_close(v);
     if (st != DL_OK)
@@ -1386,8 +1428,10 @@ static void cell(FILE *fp, double v)
 void dl_track_write_csv(FILE *fp, const dl_track_result *r)
 {
     int disk = r->geo.bath == DL_BATH_DISK;
-    fprintf(fp, "%s\n", disk ? "t_s,x_mm,y_mm,frame,x_px,y_px,status,candidates,contrast,note"
-                             : "t_s,x_mm,x_lambda,frame,x_px,y_px,status,candidates,contrast,note");
+    /* the note (often empty) before two columns that never are: no row
+     * ends in a delimiter */
+    fprintf(fp, "%s\n", disk ? "t_s,x_mm,y_mm,frame,x_px,y_px,status,note,candidates,contrast"
+                             : "t_s,x_mm,x_lambda,frame,x_px,y_px,status,note,candidates,contrast");
     char b[32], notes[128];
     for (size_t i = 0; i < r->n; i++) {
         const dl_track_row *w = &r->rows[i];
@@ -1408,8 +1452,8 @@ void dl_track_write_csv(FILE *fp, const dl_track_result *r)
         fputc(',', fp);
         cell(fp, isnan(w->y_px) ? (double)NAN : round(w->y_px * 1e4) / 1e4);
         dl_track_notes(w->notes, notes, sizeof notes);
-        fprintf(fp, ",%s,%d,%s,%s\n", dl_frame_status_name(w->status), w->candidates,
-                dl_format_double(b, sizeof b, round(w->contrast * 10) / 10), notes);
+        fprintf(fp, ",%s,%s,%d,%s\n", dl_frame_status_name(w->status), notes, w->candidates,
+                dl_format_double(b, sizeof b, round(w->contrast * 10) / 10));
     }
 }
 

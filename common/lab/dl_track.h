@@ -57,7 +57,9 @@ enum {
     DL_NOTE_EDGE = 1u << 4,       /* blob touches the mask's border */
     DL_NOTE_NO_STAMP = 1u << 5,   /* the frame had no time stamp */
     DL_NOTE_FIXED = 1u << 6,      /* candidates at a fixed spot (in over half the frames) ranked last */
-    DL_NOTE_SIZE = 1u << 7        /* chosen among rivals for having the droplet's size */
+    DL_NOTE_SIZE = 1u << 7,       /* chosen among rivals for having the droplet's size */
+    DL_NOTE_GLARE = 1u << 8,      /* beside saturated background: the centroid may be pulled */
+    DL_NOTE_JUMP = 1u << 9        /* farther from the last position than the droplet moves */
 };
 
 typedef struct dl_track_opts {
@@ -134,7 +136,7 @@ const char *dl_frame_status_name(dl_frame_status s);
 void dl_track_notes(unsigned notes, char *buf, size_t size);
 
 /* The track as CSV (after the caller's '#' header lines): annulus
- * t_s,x_mm,x_lambda,frame,x_px,y_px,status,candidates,contrast,note; disk
+ * t_s,x_mm,x_lambda,frame,x_px,y_px,status,note,candidates,contrast; disk
  * t_s,x_mm,y_mm,... (x_mm, y_mm empty without a scale).  Cells are empty
  * for frames without a position. */
 void dl_track_write_csv(FILE *fp, const dl_track_result *r);
