@@ -85,6 +85,7 @@ check "vfr: the container's irregular times" lt "$(fld maxdt "$tmp/vfr.cmp")" 1e
 round_trip rot 640x360 30 1 --noise 2 --rotate 90 --preset ultrafast
 check "rot: rotation applied" grep -q "rotated 90 degrees clockwise" "$tmp/rot.out"
 check "rot: display pixels" lt "$(fld pxrms "$tmp/rot.cmp")" 0.5
+check "rot: preview" bash -c "$D track '$tmp/rot.mp4' --out '$tmp/rot2.csv' --preview '$tmp/rot.preview.mp4' >/dev/null && head -c 12 '$tmp/rot.preview.mp4' | grep -q ftyp"
 
 if [ "$SAN" = 1 ]; then
     echo "skip: 1080p, 240 fps, compare on a 20 s film, glare, tilt and the real frames (heavy under the sanitizers; run in the normal pass)"

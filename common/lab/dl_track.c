@@ -837,6 +837,28 @@ static size_t detect(detector *d, const unsigned char *f, blob *out, size_t max_
 
 static double dist(double ax, double ay, double bx, double by) { return hypot(ax - bx, ay - by); }
 
+/* The next frame, which must have the first one's size. */
+static dl_status read_frame(dl_video *v, const char *path, int W, int H, dl_video_frame *fr,
+                            int *done, dl_err *err)
+{
+    dl_status st = dl_video_read(v, fr, done, err);
+    if (st == DL_OK && !*done && (fr->width != W || fr->height != H))
+        st = dl_fail(err, DL_EINVAL, "%s: frame %ld is %dx%d, the first is %dx%d", path, fr->number,
+                     fr->width, fr->height, W, H);
+    return st;
+}
+
+/* Saturated background (>= 250) within rad px of (x, y). */
+static int saturated_near(const unsigned char *bg, int W, int H, double x, double y, int rad)
+{
+    int gx = (int)lround(x), gy = (int)lround(y);
+    for (int yy = gy - rad; yy <= gy + rad; yy++)
+        for (int xx = gx - rad; xx <= gx + rad; xx++)
+            if (xx >= 0 && yy >= 0 && xx < W && yy < H && bg[(size_t)yy * (size_t)W + (size_t)xx] >= 250)
+                return 1;
+    return 0;
+}
+
 dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result *r, dl_err *err)
 {
     memset(r, 0, sizeof *r);
@@ -910,15 +932,10 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
              * over a clip of any length, whatever its container declares */
             long stride = 1, i = 0;
             for (;; i++) {
-                if ((st = dl_video_read(v, &fr, &done, err)) != DL_OK)
+                if ((st = read_frame(v, path, W, H, &fr, &done, err)) != DL_OK)
                     goto out;
                 if (done)
                     break;
-                if (fr.width != W || fr.height != H) {
-                    st = dl_fail(err, DL_EINVAL, "%s: frame %ld is %dx%d, the first is %dx%d", path,
-                                 fr.number, fr.width, fr.height, W, H);
-                    goto out;
-                }
                 if (i == 0)
                     memcpy(r->first, fr.gray, npix);
                 if (i % stride == 0) {
@@ -1080,15 +1097,10 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
     unsigned char *ncand = NULL;
     size_t capc = 0;
     for (long i = 0;; i++) {
-        if ((st = dl_video_read(v, &fr, &done, err)) != DL_OK)
+        if ((st = read_frame(v, path, W, H, &fr, &done, err)) != DL_OK)
             goto out_c;
         if (done)
             break;
-        if (fr.width != W || fr.height != H) {
-            st = dl_fail(err, DL_EINVAL, "%s: frame %ld is %dx%d, the first is %dx%d", path,
-                         fr.number, fr.width, fr.height, W, H);
-            goto out_c;
-        }
         if (nrows == caprows) {
             caprows = caprows ? 2 * caprows : 1024;
             dl_track_row *p = realloc(rows, caprows * sizeof *p);
@@ -1214,17 +1226,9 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
         int chosen = -1;
         if (nc == 0) {
             row->status = DL_FRAME_LOST;
-            if (!isnan(last_x)) {
-                /* under glare: saturated background near where it was last seen */
-                int gx = (int)lround(last_x), gy = (int)lround(last_y), rad = (int)(gate0 + 2);
-                for (int yy = gy - rad; yy <= gy + rad && row->status == DL_FRAME_LOST; yy++)
-                    for (int xx = gx - rad; xx <= gx + rad; xx++)
-                        if (xx >= 0 && yy >= 0 && xx < W && yy < H &&
-                            bg[(size_t)yy * (size_t)W + (size_t)xx] >= 250) {
-                            row->status = DL_FRAME_GLARE;
-                            break;
-                        }
-            }
+            /* under glare: saturated background near where it was last seen */
+            if (!isnan(last_x) && saturated_near(bg, W, H, last_x, last_y, (int)(gate0 + 2)))
+                row->status = DL_FRAME_GLARE;
         } else {
             chosen = 0;
             int rivals = 0;
@@ -1322,15 +1326,7 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
             {
                 /* beside saturated background: part of the droplet may be
                  * lost in the glare, which pulls the centroid */
-                int gx = (int)lround(b->x), gy = (int)lround(b->y), rad = (int)(3 * rpx + 3);
-                int sat_near = 0;
-                for (int yy = gy - rad; yy <= gy + rad && !sat_near; yy++)
-                    for (int xx = gx - rad; xx <= gx + rad; xx++)
-                        if (xx >= 0 && yy >= 0 && xx < W && yy < H &&
-                            bg[(size_t)yy * (size_t)W + (size_t)xx] >= 250) {
-                            sat_near = 1;
-                            break;
-                        }
+                int sat_near = saturated_near(bg, W, H, b->x, b->y, (int)(3 * rpx + 3));
                 if (sat_near) {
                     row->notes |= DL_NOTE_GLARE;
                     row->status = DL_FRAME_UNSURE;
@@ -1457,22 +1453,27 @@ void dl_track_write_csv(FILE *fp, const dl_track_result *r)
     }
 }
 
-static cairo_surface_t *gray_surface(const unsigned char *g, int W, int H)
+/* Grey pixels (row stride gw) into an RGB24 surface of W x H. */
+static void fill_surface(cairo_surface_t *s, const unsigned char *g, int gw, int W, int H)
 {
-    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
-    if (cairo_surface_status(s) != CAIRO_STATUS_SUCCESS)
-        return s;
     cairo_surface_flush(s);
     unsigned char *px = cairo_image_surface_get_data(s);
     int stride = cairo_image_surface_get_stride(s);
     for (int y = 0; y < H; y++) {
         uint32_t *row = (uint32_t *)(void *)(px + (size_t)y * (size_t)stride);
         for (int x = 0; x < W; x++) {
-            uint32_t v = g[(size_t)y * (size_t)W + (size_t)x];
+            uint32_t v = g[(size_t)y * (size_t)gw + (size_t)x];
             row[x] = 0xff000000u | (v << 16) | (v << 8) | v;
         }
     }
     cairo_surface_mark_dirty(s);
+}
+
+static cairo_surface_t *gray_surface(const unsigned char *g, int W, int H)
+{
+    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
+    if (cairo_surface_status(s) == CAIRO_STATUS_SUCCESS)
+        fill_surface(s, g, W, W, H);
     return s;
 }
 
@@ -1599,17 +1600,9 @@ dl_status dl_track_preview(const char *video, double fps, const dl_track_result 
             goto out;
         if (done || i >= r->n)
             break;
-        cairo_surface_flush(s);
+        fill_surface(s, f.gray, f.width, W, H);
         unsigned char *px = cairo_image_surface_get_data(s);
         int stride = cairo_image_surface_get_stride(s);
-        for (int y = 0; y < H; y++) {
-            uint32_t *rowp = (uint32_t *)(void *)(px + (size_t)y * (size_t)stride);
-            for (int x = 0; x < W; x++) {
-                uint32_t g = f.gray[(size_t)y * (size_t)f.width + (size_t)x];
-                rowp[x] = 0xff000000u | (g << 16) | (g << 8) | g;
-            }
-        }
-        cairo_surface_mark_dirty(s);
         cairo_t *cr = cairo_create(s);
         draw_ring(cr, &r->geo, lw);
         /* the trail: the last 30 positions */

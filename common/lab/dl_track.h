@@ -18,18 +18,22 @@
  *    (GSL's nonlinear least squares) refines it), or given (centre and
  *    centreline radius).  Pixels per mm = centreline radius in px / R_c.
  *    A disk-shaped bath: the strongest circle is its rim.
- * 3. Each frame: |frame - background| inside the mask (the channel, or the
- *    disk), blobs above threshold_sigma times the robust noise (MAD) with
- *    hysteresis at half of it, the |difference|-weighted centroid of each
- *    (sub-pixel; pixel centres at integers, origin top left).  The droplet
- *    is the strongest blob; a weaker one close to it is its reflection
- *    (ignored, noted); two droplet-like blobs far apart are resolved by
- *    continuity with the track when one is near the last position and the
- *    other is not (noted), else the frame is "ambiguous" with no position;
- *    no blob is "lost" (or "glare" when the droplet was last seen next to
- *    saturated background).  A blob of low contrast or stretched by motion
- *    blur keeps its position with status "unsure" and the reason.
- *    No position is ever interpolated.
+ * 3. Each frame: frame - background inside the mask (the channel, or the
+ *    disk), the exposure drift (median difference) removed; blobs of one
+ *    sign above threshold_sigma times the robust noise sd (interpolated
+ *    MAD) grown down to half of it; the threshold-subtracted centroid of
+ *    each (sub-pixel; pixel centres at integers, origin top left).  Blobs
+ *    of one pixel, stretched (elongation > 4) or far larger than a droplet
+ *    are not candidates.  The droplet is the candidate with the highest
+ *    peak; a weaker one close to it is its reflection or shadow (ignored,
+ *    noted); a place where candidates show in over half of the frames is a
+ *    fixed spot, ranked last.  Rivals (within 70 % of the peak) are told
+ *    apart by the droplet's size when it is known, else by continuity with
+ *    the track, else the frame is "ambiguous" with no position; no
+ *    candidate is "lost" (or "glare" when the droplet was last seen beside
+ *    saturated background).  Positions kept but doubtful are "unsure" with
+ *    the reason (weak, glare, jump, continuity, size, fixed spot).  No
+ *    position is ever interpolated.
  * 4. Position along the channel: s = R_c * unwrap(atan2(-(y - cy), x - cx))
  *    (counter-clockwise on the screen, as droplab observe's angle with y up),
  *    assuming less than half a turn between two frames with a position. */
