@@ -13,6 +13,9 @@
 # sets) run in the normal pass only: under the sanitizers they are skipped
 # (said with a skip: line).
 source "$(dirname "$0")/cli_lib.sh"
+# the ring PNG and the preview draw text: fontconfig's caches are kept
+# until exit (the sanitizer build is told so, see tests/lsan-fontconfig.supp)
+export LSAN_OPTIONS="suppressions=$PWD/tests/lsan-fontconfig.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
 REAL=../shared/real-data/walkers
 SAN=${DROPLAB_SANITIZED:-0}
 
