@@ -17,6 +17,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "dl_out.h"
@@ -312,7 +313,8 @@ typedef struct reader {
     int eof;
 } reader;
 
-/* 1: a line in out; 0: none yet (timeout or signal); -1: end of input. */
+/* 1: a line in out; 0: none yet (timeout or signal); -1: end of input;
+ * -2: a read error (errno), never taken for the end of input. */
 static int read_line(reader *rd, char *out, size_t n, int timeout_ms)
 {
     for (;;) {
@@ -349,17 +351,28 @@ static int read_line(reader *rd, char *out, size_t n, int timeout_ms)
         ssize_t k = read(rd->fd, rd->buf + rd->len, sizeof rd->buf - rd->len);
         if (k < 0 && errno == EINTR)
             return 0;
-        if (k <= 0)
+        if (k < 0)
+            return -2;
+        if (k == 0)
             rd->eof = 1;
         else
             rd->len += (size_t)k;
     }
 }
 
+/* 0 stored, 1 an error, 2 refused with nothing stored (a mark at level 0). */
 static int store_threshold(run *r, const char *lab)
 {
     shk_status s;
     shk_ctl_status(&r->ctl, &s);
+    if (!(s.level > 0.0)) {
+        /* level_at_threshold = 0 means "not calibrated": storing it would
+         * erase a good calibration */
+        msg("mark at level 0 (t = %.3f s, the sweep has not risen yet): nothing stored, %s "
+            "unchanged",
+            s.time_s, lab);
+        return 2;
+    }
     char val[64];
     snprintf(val, sizeof val, "%.6g", s.level);
     dl_err err;
@@ -422,6 +435,12 @@ static int console(run *r, const opts *o)
             }
             continue;
         }
+        if (k == -2) {
+            msg("%s: read error after line %d: %s (the rest is not run; ramping down)", where,
+                lineno, strerror(errno));
+            rc = 1;
+            break;
+        }
         if (k < 0)
             break;
         lineno++;
@@ -456,8 +475,13 @@ static int console(run *r, const opts *o)
                     printf("mark: only in --find-threshold mode\n");
                 } else {
                     rc = store_threshold(r, o->lab);
-                    marked = 1;
-                    break;
+                    if (rc == 2 && tty) {
+                        rc = 0; /* at the console: mark again once the level rises */
+                    } else {
+                        rc = rc ? 1 : 0;
+                        marked = 1;
+                        break;
+                    }
                 }
             }
         }
@@ -596,6 +620,26 @@ static int configure(run *r, const opts *o, double *duration)
             "no --duration");
         return 2;
     }
+    if (o->duration && o->script) {
+        msg("give either --duration (a timed run) or --script FILE (console commands), not "
+            "both");
+        return 2;
+    }
+    if (o->script) {
+        /* before any output is opened: a folder or an unreadable file is
+         * refused, not played as an empty script */
+        FILE *fp = fopen(o->script, "r");
+        struct stat sb;
+        if (!fp || fstat(fileno(fp), &sb) != 0 || S_ISDIR(sb.st_mode)) {
+            msg("--script %s: %s", o->script,
+                fp ? (S_ISDIR(sb.st_mode) ? "is a folder, not a script" : strerror(errno))
+                   : strerror(errno));
+            if (fp)
+                fclose(fp);
+            return 2;
+        }
+        fclose(fp);
+    }
     if (o->duration && !o->gamma && !o->level) {
         msg("--duration needs --gamma R or --level L");
         return 2;
@@ -607,6 +651,12 @@ static int configure(run *r, const opts *o, double *duration)
     r->rate = DEFAULT_RATE_HZ;
     if (o->rate && number("--rate", o->rate, SHK_RATE_MIN_HZ, SHK_RATE_MAX_HZ, &r->rate))
         return 2;
+    if (r->rate != floor(r->rate)) {
+        /* a WAV header and a sound card take whole rates: 8000.5 would be
+         * rendered at one rate and labelled with another */
+        msg("--rate: %s is not a whole number of Hz", o->rate);
+        return 2;
+    }
     double ramp = o->find_threshold ? DEFAULT_SWEEP_S : DEFAULT_RAMP_S;
     if (o->ramp && number("--ramp", o->ramp, SHK_RAMP_MIN_S, SHK_RAMP_MAX_S, &ramp))
         return 2;
@@ -704,6 +754,10 @@ int main(int argc, char **argv)
         return rc;
     r.last_state = -1;
 
+    /* the project's one cleanup handler for every terminating signal (its
+     * temporaries removed), then the shaker's own on the three it answers
+     * with a ramp down: the outputs are then committed at the ramped end */
+    dl_out_cleanup_on_signals();
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;

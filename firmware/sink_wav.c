@@ -2,9 +2,13 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 /* WAV back-end: renders on the control thread and writes with libsndfile
  * into a temporary file that close() renames over the target. */
+#include <errno.h>
 #include <sndfile.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "dl_out.h"
 #include "dl_text.h"
@@ -57,13 +61,38 @@ static void wav_set_meta(void *self, const char *title, const char *comment)
     sf_set_string(w->sf, SF_STR_SOFTWARE, "droplab shaker " DROPLAB_VERSION " (" DROPLAB_GIT ")");
 }
 
+/* libsndfile 1.2 writes the strings of a WAV with no audio frames as a
+ * LIST chunk before `data` but leaves it out of the RIFF size (36 for a
+ * 448-byte file: Python's wave module and strict readers refuse it).  The
+ * RIFF size is by definition the file's size less 8: set it so, whatever
+ * the chunks.  Only on a regular file (a FIFO cannot seek back). */
+static int fix_riff_size(int fd)
+{
+    struct stat sb;
+    if (fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode))
+        return 0;
+    if (sb.st_size < 12 || sb.st_size - 8 > (off_t)UINT32_MAX)
+        return -1;
+    unsigned char tag[4], le[4];
+    if (pread(fd, tag, 4, 0) != 4 || memcmp(tag, "RIFF", 4) != 0)
+        return -1;
+    const uint32_t n = (uint32_t)(sb.st_size - 8);
+    for (int i = 0; i < 4; i++)
+        le[i] = (unsigned char)(n >> (8 * i));
+    return pwrite(fd, le, 4, 4) == 4 ? 0 : -1;
+}
+
 static dl_status wav_close(void *self, dl_err *err)
 {
     wav_sink *w = self;
     int rc = sf_close(w->sf);
     w->sf = NULL;
     dl_status s = DL_OK;
-    if (rc != 0) {
+    if (rc == 0 && fix_riff_size(fileno(w->out.fp)) != 0) {
+        s = dl_fail(err, DL_EIO, "%s: cannot complete the WAV header: %s", w->out.path,
+                    strerror(errno));
+        dl_out_abort(&w->out);
+    } else if (rc != 0) {
         s = dl_fail(err, DL_EIO, "%s: %s", w->out.path, sf_error_number(rc));
         dl_out_abort(&w->out);
     } else {

@@ -238,108 +238,24 @@ int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0, d
 
 /* ---- output folder ------------------------------------------------------- */
 
-int st_mkdir_p(const char *path)
-{
-    char buf[1024];
-    snprintf(buf, sizeof buf, "%s", path);
-    for (char *q = buf + 1; *q; q++) {
-        if (*q != '/')
-            continue;
-        *q = '\0';
-        if (mkdir(buf, 0777) != 0 && errno != EEXIST)
-            return -1;
-        *q = '/';
-    }
-    return mkdir(buf, 0777) != 0 && errno != EEXIST ? -1 : 0;
-}
-
-/* SIGINT/SIGTERM while a folder is open: its temporary files and folder
- * are removed (unlink and rmdir are async-signal-safe), then the previous
- * handler (dl_out's, which removes its own temporary files) takes over. */
-static outdir *volatile sig_dir;
-static struct sigaction prev_int, prev_term;
-
-static void on_signal(int sig)
-{
-    outdir *d = sig_dir;
-    if (d) {
-        char p[1200];
-        for (int i = 0; i < d->n; i++) {
-            /* no snprintf in a handler: copy by hand */
-            size_t k = 0;
-            for (const char *c = d->tmp; *c && k < sizeof p - 66; c++)
-                p[k++] = *c;
-            p[k++] = '/';
-            for (const char *c = d->names[i]; *c && k < sizeof p - 1; c++)
-                p[k++] = *c;
-            p[k] = '\0';
-            unlink(p);
-        }
-        rmdir(d->tmp);
-        if (d->created)
-            rmdir(d->final);
-    }
-    sigaction(SIGINT, &prev_int, NULL);
-    sigaction(SIGTERM, &prev_term, NULL);
-    raise(sig);
-}
-
-static void watch_signals(outdir *d)
-{
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    sig_dir = d;
-    sigaction(SIGINT, &sa, &prev_int);
-    sigaction(SIGTERM, &sa, &prev_term);
-}
-
-static void unwatch_signals(void)
-{
-    sigaction(SIGINT, &prev_int, NULL);
-    sigaction(SIGTERM, &prev_term, NULL);
-    sig_dir = NULL;
-}
+int st_mkdir_p(const char *path) { return dl_mkdir_p(path); }
 
 int outdir_open(outdir *d, const char *cmd, const char *path)
 {
-    memset(d, 0, sizeof *d);
-    if (strlen(path) >= sizeof d->final - 32) {
-        cli_error(cmd, "--out: the path is too long");
+    dl_err err;
+    if (dl_stage_open(d, path, &err) != DL_OK) {
+        cli_error(cmd, "--out %s", err.msg);
         return 1;
     }
-    snprintf(d->final, sizeof d->final, "%s", path);
-    struct stat sb;
-    d->created = stat(path, &sb) != 0;
-    if (st_mkdir_p(path) != 0 || stat(path, &sb) != 0 || !S_ISDIR(sb.st_mode)) {
-        cli_error(cmd, "--out %s: cannot create the folder: %s", path,
-                  errno ? strerror(errno) : "not a folder");
-        return 1;
-    }
-    snprintf(d->tmp, sizeof d->tmp, "%s/.droplab-tmp-XXXXXX", path);
-    if (!mkdtemp(d->tmp)) {
-        cli_error(cmd, "--out %s: cannot write into the folder: %s", path, strerror(errno));
-        if (d->created)
-            rmdir(path);
-        return 1;
-    }
-    d->active = 1;
-    watch_signals(d);
     return 0;
 }
 
 const char *outdir_file(outdir *d, const char *name)
 {
-    int known = 0;
-    for (int i = 0; i < d->n; i++)
-        known |= strcmp(d->names[i], name) == 0;
-    if (!known && d->n < (int)(sizeof d->names / sizeof d->names[0])) {
-        snprintf(d->names[d->n], sizeof d->names[0], "%s", name);
-        d->n++; /* after the name: a signal handler sees only whole names */
-    }
-    snprintf(d->path, sizeof d->path, "%s/%s", d->tmp, name);
-    return d->path;
+    /* "" (which no fopen accepts) for a name the stage refuses: the caller
+     * reports the failed open */
+    const char *p = dl_stage_file(d, name);
+    return p ? p : "";
 }
 
 int outdir_commit(outdir *d, const char *cmd)
@@ -347,21 +263,11 @@ int outdir_commit(outdir *d, const char *cmd)
     if (!d->active)
         return 0;
     plot_shutdown(); /* every figure is written by now */
-    char from[1200], to[1200];
-    for (int i = 0; i < d->n; i++) {
-        snprintf(from, sizeof from, "%s/%s", d->tmp, d->names[i]);
-        snprintf(to, sizeof to, "%s/%s", d->final, d->names[i]);
-        if (access(from, F_OK) != 0)
-            continue;
-        if (rename(from, to) != 0) {
-            cli_error(cmd, "%s: cannot move into place: %s", to, strerror(errno));
-            outdir_abort(d);
-            return 1;
-        }
+    dl_err err;
+    if (dl_stage_commit(d, &err) != DL_OK) {
+        cli_error(cmd, "%s", err.msg);
+        return 1;
     }
-    rmdir(d->tmp);
-    d->active = 0;
-    unwatch_signals();
     return 0;
 }
 
@@ -370,16 +276,7 @@ void outdir_abort(outdir *d)
     if (!d->active)
         return;
     plot_shutdown();
-    char from[1200];
-    for (int i = 0; i < d->n; i++) {
-        snprintf(from, sizeof from, "%s/%s", d->tmp, d->names[i]);
-        unlink(from);
-    }
-    rmdir(d->tmp);
-    if (d->created)
-        rmdir(d->final); /* a folder this run made goes too (only if empty) */
-    d->active = 0;
-    unwatch_signals();
+    dl_stage_abort(d);
 }
 
 FILE *st_csv_open(const st_opts *o, outdir *d, const char *name, const char *what,

@@ -12,6 +12,7 @@
 #include <stdio.h>
 
 #include "cli.h"
+#include "dl_out.h"
 #include "dl_ensemble.h"
 
 typedef struct st_opts {
@@ -57,15 +58,8 @@ int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0,
               dl_model **models);
 
 /* ---- output folder ------------------------------------------------------- */
-typedef struct outdir {
-    char final[1024];
-    char tmp[1100];
-    char path[1200];   /* scratch for outdir_file */
-    char names[48][64];
-    volatile int n;    /* names recorded (read by the signal handler) */
-    int active;
-    int created;       /* the folder did not exist before this run */
-} outdir;
+/* The staging folder of common/base/dl_out.h, with the command's messages. */
+typedef dl_stage outdir;
 
 int outdir_open(outdir *d, const char *cmd, const char *path);
 /* The temporary path of `name` (valid until the next call). */

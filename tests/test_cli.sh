@@ -67,7 +67,55 @@ echo keep >"$tmp/keep.csv"
 printf '[numerics]\nmax_flight_TF = 0.01\n' >"$tmp/short.ini"
 expect_error "failing run" "no contact within the flight window" -- $D simulate --lab "$tmp/short.ini" --impacts "$tmp/keep.csv"
 check "old file intact" grep -qx keep "$tmp/keep.csv"
-check "no temporary left" bash -c "! ls '$tmp' | grep -q '\.tmp\.'"
+check "no temporary left" bash -c "! ls -A '$tmp' | grep -q '\.dltmp-'"
 expect_error "unwritable output" "$tmp/nodir/x.csv" "cannot create" -- $D simulate --impacts "$tmp/nodir/x.csv"
+
+# outputs that are not regular files are written where they are (issue 16,
+# fault 1): a device node stays one, a FIFO's reader gets the rows, a
+# symlinked file is updated behind its link
+mkdir -p "$tmp/sp/real"
+if mknod "$tmp/sp/null" c 1 3 2>/dev/null; then
+    check "device output" $D simulate --T-max 5 --impacts "$tmp/sp/null"
+    check "device stays a device" test -c "$tmp/sp/null"
+else
+    echo "skip: device output (mknod needs root)"
+fi
+mkfifo "$tmp/sp/fifo"
+timeout 30 cat "$tmp/sp/fifo" >"$tmp/sp/from_fifo" &
+reader=$!
+check "fifo output" timeout 20 $D simulate --T-max 5 --impacts "$tmp/sp/fifo"
+wait "$reader"
+check "fifo reader got the rows" grep -q '^first,' "$tmp/sp/from_fifo"
+check "fifo stays a fifo" test -p "$tmp/sp/fifo"
+echo old >"$tmp/sp/real/imp.csv"
+ln -s real/imp.csv "$tmp/sp/link.csv"
+check "symlinked output" $D simulate --T-max 5 --impacts "$tmp/sp/link.csv"
+check "the link stays a link" test -L "$tmp/sp/link.csv"
+check "its target is updated" grep -q '^first,' "$tmp/sp/real/imp.csv"
+check "no temporary beside the link or the target" \
+    bash -c "! ls -A '$tmp/sp' '$tmp/sp/real' | grep -q 'dltmp'"
+
+# a legal 250-character file name is written (issue 16, fault 12)
+long=$(printf 'n%.0s' $(seq 246)).csv
+check "250-character output name" $D simulate --T-max 5 --impacts "$tmp/$long"
+check "250-character output written" grep -q '^first,' "$tmp/$long"
+
+# every catchable terminating signal removes the temporaries (fault 10):
+# SIGHUP, SIGUSR1 and SIGPIPE here, the whole list in test_out (not INT or
+# QUIT: a background job of a script starts with them ignored, and an
+# ignored signal stays ignored)
+for sig in HUP USR1; do
+    rm -rf "$tmp/sig"; mkdir "$tmp/sig"
+    $D simulate --T-max 1e6 --impacts "$tmp/sig/imp.csv" &
+    pid=$!
+    for _ in $(seq 400); do compgen -G "$tmp/sig/imp.csv.dltmp-*" >/dev/null && break; sleep 0.05; done
+    kill -$sig "$pid"
+    wait "$pid"
+    check "SIG$sig: the run died of it" test $? -gt 128
+    check "SIG$sig: no temporary left" test -z "$(ls -A "$tmp/sig")"
+done
+rm -rf "$tmp/sig"; mkdir "$tmp/sig"
+$D simulate --T-max 1e6 --impacts "$tmp/sig/imp.csv" --positions - --rate 1000 | head -c 100 >/dev/null
+check "SIGPIPE: no temporary left" test -z "$(ls -A "$tmp/sig")"
 
 finish

@@ -163,7 +163,7 @@ check "threshold: stored" has "$tmp/lab.ini" "^level_at_threshold = 0.15$"
 check "threshold: its frequency stored" has "$tmp/lab.ini" "^threshold_frequency_hz = 80$"
 check "threshold: rest of the file kept" \
     test "$(grep -v 'level_at_threshold\|threshold_frequency_hz' "$tmp/lab.ini")" = "$(cat "$tmp/lab.orig")"
-check "threshold: no temporary file left" test -z "$(ls "$tmp" | grep '\.tmp\.')"
+check "threshold: no temporary file left" test -z "$(ls -A "$tmp" | grep 'dltmp')"
 "$SHAKER" --wav "$tmp/g1.wav" --lab "$tmp/lab.ini" --gamma 1 --duration 2 --ramp 0.5 >"$tmp/out" 2>"$tmp/err"
 check "threshold: drive from the stored calibration" test $? -eq 0
 if [ -x "$DROPLAB" ]; then
@@ -192,6 +192,46 @@ check "threshold: quit ramps down in 2 s (t_end = $end s)" awk -v t="$end" 'BEGI
 cp "$tmp/lab.ini" "$tmp/lab.before"
 printf 'wait 1\nquit\n' | "$SHAKER" --wav "$tmp/th2.wav" --lab "$tmp/lab.ini" --find-threshold --ramp 10 >"$tmp/out" 2>&1
 check "threshold: quit without a mark leaves the file" cmp -s "$tmp/lab.ini" "$tmp/lab.before"
+
+# issue 16. A symlinked lab file is updated where it really is (fault 1).
+mkdir -p "$tmp/labs"
+printf '[shaker]\nmax_level = 0.5\n' >"$tmp/labs/real.ini"
+ln -s labs/real.ini "$tmp/linked.ini"
+printf 'wait 3\nmark\n' |
+    "$SHAKER" --wav "$tmp/th5.wav" --lab "$tmp/linked.ini" --find-threshold --ramp 10 >"$tmp/out" 2>"$tmp/err"
+check "symlinked lab: exit 0" test $? -eq 0
+check "symlinked lab: still a link" test -L "$tmp/linked.ini"
+check "symlinked lab: its target updated" has "$tmp/labs/real.ini" "^level_at_threshold = 0.15$"
+# a mark at level 0 would store "not calibrated" over a good calibration (fault 3)
+cp "$tmp/labs/real.ini" "$tmp/labs/before.ini"
+printf 'mark\n' | "$SHAKER" --wav "$tmp/th6.wav" --lab "$tmp/linked.ini" --find-threshold --ramp 10 >"$tmp/out" 2>"$tmp/err"
+check "mark at level 0: refused" test $? -ne 0
+check "mark at level 0: says why" has "$tmp/err" "level 0"
+check "mark at level 0: calibration kept" cmp -s "$tmp/labs/real.ini" "$tmp/labs/before.ini"
+# a folder given as the script is a read error, not an empty script (fault 6)
+"$SHAKER" --wav "$tmp/dir.wav" --level 0.2 --script "$tmp/labs" >"$tmp/out" 2>"$tmp/err"
+check "script folder: refused" test $? -ne 0
+check "script folder: says so" has "$tmp/err" "--script $tmp/labs"
+check "script folder: no WAV" test ! -e "$tmp/dir.wav"
+# --script with --duration: two ways to run, refused, not one ignored (fault 7)
+"$SHAKER" --wav "$tmp/dur.wav" --level 0.2 --duration 5 --script /nonexistent >"$tmp/out" 2>"$tmp/err"
+check "script with duration: usage error" test $? -eq 2
+check "script with duration: says so" has "$tmp/err" "--script"
+# a WAV with no audio frames has a RIFF size that counts every chunk (fault 8)
+printf 'quit\n' | "$SHAKER" --wav "$tmp/empty.wav" --level 0.2 >"$tmp/out" 2>"$tmp/err"
+check "empty WAV: written" test -s "$tmp/empty.wav"
+riff=$(od -An -tu4 -j4 -N4 "$tmp/empty.wav" | tr -d ' ')
+size=$(stat -c %s "$tmp/empty.wav")
+check "empty WAV: RIFF size $riff = file size $size - 8" test "$riff" -eq $((size - 8))
+"$SHAKER" --wav "$tmp/short.wav" --level 0.2 --duration 0.2 --ramp 0.05 >"$tmp/out" 2>"$tmp/err"
+riff=$(od -An -tu4 -j4 -N4 "$tmp/short.wav" | tr -d ' ')
+size=$(stat -c %s "$tmp/short.wav")
+check "short WAV: RIFF size $riff = file size $size - 8" test "$riff" -eq $((size - 8))
+# a fractional rate cannot be a WAV's or a device's rate (fault 9)
+"$SHAKER" --wav "$tmp/frac.wav" --level 0.2 --duration 1 --ramp 0.2 --rate 8000.5 >"$tmp/out" 2>"$tmp/err"
+check "fractional rate: refused" test $? -eq 2
+check "fractional rate: says so" has "$tmp/err" "whole number"
+check "fractional rate: no WAV" test ! -e "$tmp/frac.wav"
 
 echo "$fails failed"
 [ "$fails" -eq 0 ]

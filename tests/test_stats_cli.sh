@@ -97,7 +97,9 @@ expect_fail "no samples, new folder" "velocity samples" \
     "$DROPLAB" histogram --T-max 0.01 --out "$tmp/e4"
 [ -e "$tmp/e4" ] && fail "a failed run left the folder it created"
 
-# interrupted (SIGINT) mid-run: no files, no temporary folder.  The signal
+# interrupted (SIGTERM) mid-run: no files, no temporary folder (not SIGINT:
+# a script's background job starts with SIGINT ignored, and droplab keeps an
+# ignored signal ignored, as nohup expects).  The signal
 # is sent once the run has opened its folder (its temporary folder exists,
 # the handler is in place), not after a fixed sleep: on a loaded machine a
 # signal before that would test nothing.  The full paper sweep takes
@@ -110,7 +112,7 @@ for _ in $(seq 600); do
     sleep 0.05
 done
 [ "$opened" -eq 1 ] || fail "figures did not open its folder within 30 s"
-kill -INT "$pid"
+kill -TERM "$pid"
 wait "$pid"
 rc=$?
 [ "$rc" -ne 0 ] || fail "interrupted run exited 0 (the signal came after the end?)"

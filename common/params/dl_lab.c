@@ -6,7 +6,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "dl_ini.h"
 #include "dl_out.h"
@@ -293,16 +292,14 @@ dl_status dl_lab_update(const char *path, const char *section, const char *key,
         free(text);
         return s;
     }
-    struct stat st;
-    int have_mode = !missing && stat(path, &st) == 0;
+    /* dl_out keeps the file's permissions and writes a symlinked lab file
+     * where it really is */
     dl_out o;
     s = dl_out_open(&o, path, err);
     if (s != DL_OK) {
         free(text);
         return s;
     }
-    if (have_mode)
-        (void)fchmod(fileno(o.fp), st.st_mode & 07777);
     fwrite(text, 1, text_len, o.fp);
     free(text);
     return dl_out_commit(&o, err);
