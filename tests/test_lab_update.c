@@ -125,6 +125,77 @@ static void test_refused(void **state)
     assert_string_equal(get(), "[shaker]\nnot an ini line\n");
 }
 
+static void put_bytes(const char *bytes, size_t n)
+{
+    FILE *fp = fopen(path, "wb");
+    assert_non_null(fp);
+    assert_int_equal(fwrite(bytes, 1, n, fp), n);
+    fclose(fp);
+}
+
+/* Issue 16, fault 4: a NUL hid the rest of the file from the validation
+ * (dl_lab_load_string stops at it) while the file reader went past it: the
+ * update reported success and wrote a file that does not load.  Now the
+ * updater and the loader both refuse a NUL, naming the line. */
+static void test_nul_refused(void **state)
+{
+    (void)state;
+    static const char bytes[] = "\0\nwobble = 3\n";
+    put_bytes(bytes, sizeof bytes - 1);
+    dl_err err;
+    memset(&err, 0, sizeof err);
+    assert_int_equal(dl_lab_update(path, "shaker", "max_level", "0.3", &err), DL_EINVAL);
+    assert_non_null(strstr(err.msg, "NUL"));
+    assert_non_null(strstr(err.msg, ":1:"));
+    dl_params p;
+    dl_params_default(&p);
+    assert_int_not_equal(dl_lab_load(path, &p, &err), DL_OK);
+    assert_non_null(strstr(err.msg, "NUL"));
+    /* the file is as it was */
+    FILE *fp = fopen(path, "rb");
+    char back[64];
+    size_t n = fread(back, 1, sizeof back, fp);
+    fclose(fp);
+    assert_int_equal(n, sizeof bytes - 1);
+    assert_memory_equal(back, bytes, n);
+}
+
+/* Issue 16, fault 5: the rest of a line after a NUL was dropped
+ * ("gamma_ratio = 1.0<NUL>47" read as 1.0). */
+static void test_nul_in_line(void **state)
+{
+    (void)state;
+    static const char bytes[] = "[bath]\ngamma_ratio = 1.0\0" "47\n";
+    put_bytes(bytes, sizeof bytes - 1);
+    dl_params p;
+    dl_params_default(&p);
+    dl_err err;
+    memset(&err, 0, sizeof err);
+    assert_int_equal(dl_lab_load(path, &p, &err), DL_EINVAL);
+    assert_non_null(strstr(err.msg, ":2:"));
+    assert_non_null(strstr(err.msg, "NUL"));
+}
+
+/* Issue 16, fault 11: the loader and the updater agree on a section name
+ * written with spaces inside its brackets. */
+static void test_section_spaces(void **state)
+{
+    (void)state;
+    put("[ shaker ]\nmax_level = 0.4\n");
+    dl_params p;
+    dl_params_default(&p);
+    dl_err err;
+    if (dl_lab_load(path, &p, &err) != DL_OK) {
+        print_error("%s\n", err.msg);
+        fail();
+    }
+    assert_true(p.max_level == 0.4);
+    expect("[ shaker]\nmax_level = 0.4\n", "shaker", "level_at_threshold", "0.2",
+           "[ shaker]\nmax_level = 0.4\nlevel_at_threshold = 0.2\n");
+    expect("[\tshaker ]\nmax_level = 0.4\n", "shaker", "max_level", "0.3",
+           "[\tshaker ]\nmax_level = 0.3\n");
+}
+
 static int setup(void **state)
 {
     (void)state;
@@ -146,6 +217,9 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_replace_add),
         cmocka_unit_test(test_refused),
+        cmocka_unit_test(test_nul_refused),
+        cmocka_unit_test(test_nul_in_line),
+        cmocka_unit_test(test_section_spaces),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -167,6 +167,42 @@ static void test_lab_file_errors_name_file_line_and_field(void **state)
     }
 }
 
+/* Issue 16, fault 12: an underflow or an overflow is called so, not "not
+ * a number". */
+static void test_number_messages(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *text, *says;
+    } cases[] = {
+        {"1e-320", "underflow"}, {"-1e-400", "underflow"}, {"1e400", "overflow"},
+        {"-1e999", "overflow"},  {"1,5", "not a number"}, {"abc", "not a number"},
+        {"inf", "not a finite number"}, {"nan", "not a finite number"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        double v;
+        dl_err err;
+        assert_int_equal(dl_parse_double_range("--gamma", cases[i].text, 0, 2, &v, &err),
+                         DL_EINVAL);
+        assert_contains(err.msg, cases[i].says);
+        assert_contains(err.msg, cases[i].text);
+        dl_params p;
+        dl_params_default(&p);
+        assert_int_equal(dl_params_set(&p, "bath", "gamma_ratio", cases[i].text, "", &err),
+                         DL_EINVAL);
+        assert_contains(err.msg, cases[i].says);
+        if (strcmp(cases[i].says, "not a number") != 0 && strstr(err.msg, "not a number")) {
+            print_error("'%s': %s\n", cases[i].text, err.msg);
+            fail();
+        }
+    }
+    /* a subnormal is still refused, 0 and the smallest normal are numbers */
+    double v;
+    assert_int_equal(dl_parse_double("0", &v), DL_OK);
+    assert_int_equal(dl_parse_double("2.3e-308", &v), DL_OK);
+    assert_int_not_equal(dl_parse_double("1e-320", &v), DL_OK);
+}
+
 static void test_lab_file_missing(void **state)
 {
     (void)state;
@@ -215,6 +251,7 @@ int main(void)
         cmocka_unit_test(test_lab_file_overrides),
         cmocka_unit_test(test_lab_file_errors_name_file_line_and_field),
         cmocka_unit_test(test_lab_file_missing),
+        cmocka_unit_test(test_number_messages),
         cmocka_unit_test(test_drive_level_from_calibration),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -1,7 +1,9 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 /* Scene files: the built-ins, every key checked, contradictions named. */
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "dl_scene.h"
 #include "test_util.h"
@@ -158,10 +160,32 @@ static void test_missing_scene_file(void **state)
     assert_contains(err.msg, "/nonexistent/scene.ini");
 }
 
+/* Issue 16, fault 5: a NUL in a scene file is refused with its line, not
+ * read as the end of the line ("T_max = 1\0" "00" as 1). */
+static void test_nul_refused(void **state)
+{
+    (void)state;
+    char path[] = "/tmp/droplab-scene-nul-XXXXXX";
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    static const char bytes[] = "[ensemble]\nT_max = 1\0" "00\n";
+    assert_int_equal(write(fd, bytes, sizeof bytes - 1), (ssize_t)(sizeof bytes - 1));
+    close(fd);
+    dl_scene sc;
+    dl_err err;
+    memset(&err, 0, sizeof err);
+    dl_status s = dl_scene_load(path, &sc, &err);
+    unlink(path);
+    assert_int_equal(s, DL_EINVAL);
+    assert_contains(err.msg, ":2:");
+    assert_contains(err.msg, "NUL");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_builtins_parse),
+        cmocka_unit_test(test_nul_refused),
         cmocka_unit_test(test_paper_scenes_match_the_spec),
         cmocka_unit_test(test_lab_sections_inside_a_scene),
         cmocka_unit_test(test_bad_scenes_name_the_line),

@@ -15,6 +15,7 @@ typedef struct ini_ctx {
     int line;     /* inih handles a line right after reading it */
     int indented;
     int too_long; /* the line that did not fit inih's buffer, or 0 */
+    int nul;      /* the line holding a NUL byte, or 0 */
     int limit;    /* that buffer's size less the terminator, characters */
 } ini_ctx;
 
@@ -23,7 +24,20 @@ static char *reader(char *str, int num, void *stream)
     ini_ctx *c = stream;
     char *r;
     if (c->fp) {
-        r = fgets(str, num, c->fp);
+        /* fgets would hide a NUL: the rest of the line after it would be
+         * silently dropped ("1.0\0" "47" read as 1.0) */
+        int i = 0, ch = 0;
+        while (i < num - 1 && (ch = getc(c->fp)) != EOF) {
+            if (ch == '\0') {
+                c->nul = c->line + 1;
+                return NULL;
+            }
+            str[i++] = (char)ch;
+            if (ch == '\n')
+                break;
+        }
+        str[i] = '\0';
+        r = i > 0 ? str : NULL;
     } else {
         if (!c->text || *c->text == '\0')
             return NULL;
@@ -56,13 +70,29 @@ static char *reader(char *str, int num, void *stream)
 static int forward(void *user, const char *section, const char *key, const char *value)
 {
     ini_ctx *c = user;
-    return c->h(c->user, c->line, c->indented, section, key, value);
+    /* inih keeps the spaces inside "[ shaker ]"; the name is "shaker", as
+     * dl_lab_update (and any reader) sees it */
+    char name[128];
+    while (*section == ' ' || *section == '\t')
+        section++;
+    size_t n = strlen(section);
+    while (n > 0 && (section[n - 1] == ' ' || section[n - 1] == '\t'))
+        n--;
+    if (n >= sizeof name)
+        n = sizeof name - 1;
+    memcpy(name, section, n);
+    name[n] = '\0';
+    return c->h(c->user, c->line, c->indented, name, key, value);
 }
 
 static int result(const ini_ctx *c, int rc, dl_ini_status *st)
 {
     st->line = c->too_long;
     st->limit = c->limit;
+    if (c->nul && (rc == 0 || rc > c->nul)) {
+        st->line = c->nul;
+        return DL_INI_NUL;
+    }
     if (c->too_long && (rc == 0 || rc > c->too_long))
         return DL_INI_LONG_LINE;
     return rc;
@@ -70,7 +100,7 @@ static int result(const ini_ctx *c, int rc, dl_ini_status *st)
 
 int dl_ini_parse_file(const char *path, dl_ini_handler h, void *user, dl_ini_status *st)
 {
-    ini_ctx c = {h, user, fopen(path, "r"), NULL, 0, 0, 0, 0};
+    ini_ctx c = {h, user, fopen(path, "r"), NULL, 0, 0, 0, 0, 0};
     memset(st, 0, sizeof *st);
     if (!c.fp) {
         st->errnum = errno;
@@ -88,7 +118,7 @@ int dl_ini_parse_file(const char *path, dl_ini_handler h, void *user, dl_ini_sta
 
 int dl_ini_parse_string(const char *text, dl_ini_handler h, void *user, dl_ini_status *st)
 {
-    ini_ctx c = {h, user, NULL, text, 0, 0, 0, 0};
+    ini_ctx c = {h, user, NULL, text, 0, 0, 0, 0, 0};
     memset(st, 0, sizeof *st);
     return result(&c, ini_parse_stream(reader, &c, forward, &c), st);
 }
@@ -104,6 +134,8 @@ void dl_ini_describe(int rc, const dl_ini_status *st, const char *name, const ch
     else if (rc == DL_INI_LONG_LINE)
         snprintf(buf, size, "%s:%d: line longer than %d characters (the INI reader's limit)",
                  name, st->line, st->limit);
+    else if (rc == DL_INI_NUL)
+        snprintf(buf, size, "%s:%d: a NUL byte in the line (not a text file?)", name, st->line);
     else if (rc == -2)
         snprintf(buf, size, "%s: out of memory while reading", name);
     else

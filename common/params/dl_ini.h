@@ -3,7 +3,8 @@
 #ifndef DROPLAB_DL_INI_H
 #define DROPLAB_DL_INI_H
 
-/* inih with line numbers: the handler is told the line of each key, and
+/* inih with line numbers: the handler is told the line of each key (its
+ * section name without the spaces inside the brackets), and
  * whether that line was indented (inih reads an indented line as the
  * continuation of the previous key's value: the usual cause of a baffling
  * "not a number").  Shared by lab files and scene files. */
@@ -15,7 +16,7 @@ typedef int (*dl_ini_handler)(void *user, int line, int indented, const char *se
 
 /* Where and why a parse stopped, for dl_ini_describe. */
 typedef struct dl_ini_status {
-    int line;   /* DL_INI_LONG_LINE: the line */
+    int line;   /* DL_INI_LONG_LINE, DL_INI_NUL: the line */
     int limit;  /* its limit, characters */
     int errnum; /* -1, DL_INI_READ_ERROR: errno */
 } dl_ini_status;
@@ -24,6 +25,9 @@ typedef struct dl_ini_status {
  * its own), and a read error (a folder given as a file). */
 #define DL_INI_LONG_LINE (-3)
 #define DL_INI_READ_ERROR (-4)
+/* A NUL byte in a line (st->line): refused, as everywhere else in the
+ * project, rather than read as the line's end. */
+#define DL_INI_NUL (-5)
 
 /* inih's return codes: 0 ok, -1 cannot open, -2 out of memory, > 0 the
  * first line whose handler returned 0 or that did not parse; and the two

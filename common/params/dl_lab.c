@@ -164,7 +164,8 @@ static int is_key_line(const char *s, const char *end, const char *key, const ch
     return 1;
 }
 
-static char *read_all(const char *path, size_t *len, int *missing, dl_err *err)
+static char *read_all(const char *path, size_t *len, int *missing, dl_status *why,
+                      dl_err *err)
 {
     *missing = 0;
     FILE *fp = fopen(path, "rb");
@@ -195,6 +196,19 @@ static char *read_all(const char *path, size_t *len, int *missing, dl_err *err)
                 path);
         return NULL;
     }
+    const char *nul = memchr(buf, '\0', n);
+    if (nul) {
+        /* the loader refuses it too: a file the updater kept would not load
+         * (and the validation in memory would stop at the NUL) */
+        dl_ini_status st = {1, 0, 0};
+        for (const char *q = buf; q < nul; q++)
+            st.line += *q == '\n';
+        char msg[1200];
+        dl_ini_describe(DL_INI_NUL, &st, path, "lab file", msg, sizeof msg);
+        free(buf);
+        *why = dl_fail(err, DL_EINVAL, "%s", msg);
+        return NULL;
+    }
     buf[n] = '\0';
     *len = n;
     return buf;
@@ -212,9 +226,10 @@ dl_status dl_lab_update(const char *path, const char *section, const char *key,
         return s;
     size_t len;
     int missing;
-    char *old = read_all(path, &len, &missing, err);
+    dl_status why = DL_EIO;
+    char *old = read_all(path, &len, &missing, &why, err);
     if (!old)
-        return missing ? DL_ENOMEM : DL_EIO;
+        return missing ? DL_ENOMEM : why;
 
     char *text = NULL;
     size_t text_len = 0;

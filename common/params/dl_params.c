@@ -179,14 +179,40 @@ dl_status dl_parse_double(const char *text, double *out)
     return DL_OK;
 }
 
+const char *dl_number_problem(const char *text)
+{
+    double v;
+    if (dl_parse_double(text, &v) == DL_OK)
+        return NULL;
+    if (!text)
+        return "is not a number";
+    while (*text == ' ' || *text == '\t')
+        text++;
+    char *end = NULL;
+    errno = 0;
+    dl_locale old = dl_c_locale_push();
+    v = strtod(text, &end);
+    const int range = errno == ERANGE;
+    dl_c_locale_pop(old);
+    while (end && (*end == ' ' || *end == '\t' || *end == '\r' || *end == '\n'))
+        end++;
+    if (end == text || (end && *end != '\0') || strpbrk(text, "xX"))
+        return "is not a number";
+    if (!isfinite(v) && !range)
+        return "is not a finite number";
+    if (range && fabs(v) < 1.0)
+        return "is too close to 0 to be held (underflow: give 0 or at least 2.3e-308 in "
+               "magnitude)";
+    return "is too large to be held (overflow: at most 1.8e308 in magnitude)";
+}
+
 dl_status dl_parse_double_range(const char *what, const char *text, double lo, double hi,
                                 double *out, dl_err *err)
 {
     double v;
     if (dl_parse_double(text, &v) != DL_OK)
-        return dl_fail(err, DL_EINVAL,
-                       "%s: '%s' is not a number (allowed %g to %g, '.' as decimal point)", what,
-                       text ? text : "", lo, hi);
+        return dl_fail(err, DL_EINVAL, "%s: '%s' %s (allowed %g to %g, '.' as decimal point)",
+                       what, text ? text : "", dl_number_problem(text), lo, hi);
     if (v < lo || v > hi)
         return dl_fail(err, DL_EINVAL, "%s: %g is out of range: allowed %g to %g", what, v, lo,
                        hi);
@@ -219,9 +245,14 @@ dl_status dl_params_set(dl_params *p, const char *section, const char *key,
     }
     double v;
     if (dl_parse_double(value, &v) != DL_OK)
-        return dl_fail(err, DL_EINVAL,
-                       "%s[%s] %s: '%s' is not a number (use a '.' decimal point, e.g. %g)",
-                       where, f->section, f->key, value ? value : "", f->def);
+    {
+        const char *why = dl_number_problem(value);
+        if (strcmp(why, "is not a number") != 0) /* an underflow, an overflow, inf */
+            return dl_fail(err, DL_EINVAL, "%s[%s] %s: '%s' %s", where, f->section, f->key,
+                           value, why);
+        return dl_fail(err, DL_EINVAL, "%s[%s] %s: '%s' %s (use a '.' decimal point, e.g. %g)",
+                       where, f->section, f->key, value ? value : "", why, f->def);
+    }
     dl_status s = check_field(f, v, where, err);
     if (s != DL_OK)
         return s;

@@ -115,6 +115,11 @@ dl_status dl_params_set(dl_params *p, const char *section, const char *key,
  * text, finite only, decimal only (no hexadecimal). */
 dl_status dl_parse_double(const char *text, double *out);
 
+/* Why dl_parse_double refuses text, for messages: "is not a number", "is
+ * not a finite number", "is too close to 0 ... (underflow ...)", "is too
+ * large ... (overflow ...)"; NULL when it is a number. */
+const char *dl_number_problem(const char *text);
+
 /* dl_parse_double and a range check, for command-line values: the message
  * names `what` (an option), the text and the allowed range. */
 dl_status dl_parse_double_range(const char *what, const char *text, double lo, double hi,

@@ -129,7 +129,8 @@ static int number(scene_ctx *c, const char *section, const char *key, const char
     snprintf(where, sizeof where, "[%s] %s", section, key);
     snprintf(range, sizeof range, "%g to %g", lo, hi);
     if (dl_parse_double(value, &v) != DL_OK)
-        return fail_at(c, "%s = '%s' is not a number (allowed %s)", where, value, range);
+        return fail_at(c, "%s = '%s' %s (allowed %s)", where, value, dl_number_problem(value),
+                       range);
     if (v < lo || v > hi)
         return fail_at(c, "%s = %s is out of range: allowed %s", where, value, range);
     *out = v;

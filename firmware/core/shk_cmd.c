@@ -68,8 +68,8 @@ typedef struct cmd_def {
 static dl_status number(const cmd_ctx *x, const char *what, double *v, dl_err *err)
 {
     if (dl_parse_double(x->argv[1], v) != DL_OK)
-        return dl_fail(err, DL_EINVAL, "%s: '%s' is not a number (use a '.' decimal point, e.g. %s)",
-                       x->argv[0], x->argv[1], what);
+        return dl_fail(err, DL_EINVAL, "%s: '%s' %s (use a '.' decimal point, e.g. %s)",
+                       x->argv[0], x->argv[1], dl_number_problem(x->argv[1]), what);
     return DL_OK;
 }
 
