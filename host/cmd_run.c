@@ -122,7 +122,12 @@ static int build_models(const dl_scene *sc, const dl_plan *plan, double **gammas
 }
 
 /* x(t) of the first few starts, every T_F/4, and the impacts of a single
- * start: both need the full path, which only these outputs record. */
+ * start: both need the full path, which only these outputs record.  It is
+ * held in memory (the figure needs all of it), so a scene whose path cannot
+ * be held is refused before it runs (paths_fit). */
+#define PATH_DT 0.25
+#define PATH_SHOWN 5
+#define PATH_MAX_BYTES (1024.0 * 1024.0 * 1024.0)
 typedef struct path_buf {
     double *t, *x;
     size_t n, cap;
@@ -150,10 +155,10 @@ static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, 
                        st_opts *o, outdir *d)
 {
     const dl_solver *solver = dl_solver_find(sc->solver);
-    const size_t shown = n_starts < 5 ? n_starts : 5;
-    const double dT = 0.25;
+    const size_t shown = n_starts < PATH_SHOWN ? n_starts : PATH_SHOWN;
+    const double dT = PATH_DT;
     const size_t cap = (size_t)(sc->T_max / dT) + 2;
-    path_buf b[5];
+    path_buf b[PATH_SHOWN];
     memset(b, 0, sizeof b);
     int rc = 0;
     FILE *imp = NULL;
@@ -175,6 +180,7 @@ static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, 
         b[i].p = &m->params;
         b[i].ring = sc->geometry == DL_GEOMETRY_RING ? sc->ring_wavelengths : 0.0;
         if (!b[i].t || !b[i].x) {
+            cli_error("run", "out of memory for the path of start %zu (%zu samples)", i, cap);
             rc = 1;
             break;
         }
@@ -270,6 +276,25 @@ static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, 
     return rc;
 }
 
+/* 0 when the full paths write_paths records fit in PATH_MAX_BYTES; else
+ * the reason and the largest T_max that fits, printed, and 2. */
+static int paths_fit(const dl_scene *sc)
+{
+    const double shown = sc->starts < PATH_SHOWN ? (double)sc->starts : PATH_SHOWN;
+    const double per_T = shown * 2.0 * sizeof(double) / PATH_DT; /* bytes per T_F */
+    const double bytes = per_T * (sc->T_max + 2.0 * PATH_DT);
+    if (bytes <= PATH_MAX_BYTES)
+        return 0;
+    cli_error("run",
+              "%s: [outputs] trajectories and impacts hold the path of the first %g start%s in "
+              "memory, a sample every %g T_F: [ensemble] T_max = %g T_F needs %.3g GB, more "
+              "than the %g GiB allowed; give T_max at most %.3g T_F for these outputs",
+              sc->source, shown, shown == 1 ? "" : "s", PATH_DT, sc->T_max, bytes / 1e9,
+              PATH_MAX_BYTES / (1024.0 * 1024.0 * 1024.0),
+              floor(PATH_MAX_BYTES / per_T - 2.0 * PATH_DT));
+    return 2;
+}
+
 static int run_scene(dl_scene *sc, const char *out, int json, long threads, int explain)
 {
     dl_plan plan;
@@ -283,6 +308,8 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
         return 0;
     }
     int rc = check_supported(sc);
+    if (!rc && plan.paths)
+        rc = paths_fit(sc);
     if (rc)
         return rc;
     if (!dl_solver_find(sc->solver)) {

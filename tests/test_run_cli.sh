@@ -55,6 +55,11 @@ check "figures = yes: PNG and SVG" bash -c "$D run diffusion --out '$tmp/yf' >/d
 printf '[scene]\nname = x\n[physics]\ngeometry = ring\nring_wavelengths = 87.7\n' >"$tmp/ring.ini"
 expect_error "non-integer ring" "ring.ini:5:" -- $D run "$tmp/ring.ini" --out "$tmp/no1"
 check "nothing written" test ! -e "$tmp/no1"
+# a path that cannot be held is refused before the run, with the reason and
+# the limit (issue 16, fault 2: a 7.5 GB allocation failed with no message)
+printf '[ensemble]\nT_max = 1e9\n[outputs]\nstatistics = trajectories\n' >"$tmp/huge.ini"
+expect_error "path too long to hold" "huge.ini" "T_max = 1e+09" "GiB allowed" "at most" -- $D run "$tmp/huge.ini" --out "$tmp/huge"
+check "path too long: nothing written" test ! -e "$tmp/huge"
 printf '[outputs]\nstatistics = histogram\nvelocity_rate_hz = 0\n' >"$tmp/hist.ini"
 expect_error "histogram without sampling" "hist.ini:3:" -- $D run "$tmp/hist.ini"
 printf '[physics]\nwobble = 1\n' >"$tmp/key.ini"
