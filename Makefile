@@ -9,7 +9,10 @@
 # Debian packages the project needs (build, tests, figures, hardware).
 DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
         portaudio19-dev libcmocka-dev libcairo2-dev libcsv-dev locales openscad \
-        libfontconfig-dev libzip-dev
+        libfontconfig-dev libzip-dev \
+        clang libclang-rt-14-dev libomp-14-dev
+# clang, libclang-rt-14-dev (libFuzzer and the sanitizer runtimes of
+# Debian 12's clang 14) and libomp-14-dev (OpenMP for clang): make fuzz.
 PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip
 
 BUILD ?= build
@@ -58,6 +61,9 @@ HOST_OBJ := $(HOST_SRC:%.c=$(BUILD)/%.o)
 FWCORE_OBJ := $(FWCORE_SRC:%.c=$(BUILD)/%.o)
 FW_OBJ := $(FW_SRC:%.c=$(BUILD)/%.o)
 TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+# Fuzz targets (tests/fuzz/README.md): one line each in tests/fuzz/targets.txt.
+FUZZ_TARGETS := $(shell awk '!/^\#/ && NF { print $$1 }' tests/fuzz/targets.txt 2>/dev/null)
+FUZZ_REPLAY := $(FUZZ_TARGETS:%=$(BUILD)/fuzz/replay_%)
 
 # One small library per layer (build/lib/libdl_LAYER.a), and libdroplab.a,
 # all of them in one archive, for the host tool, the tests and the examples.
@@ -75,10 +81,10 @@ SHAKER := $(if $(FW_SRC),$(BUILD)/shaker)
 SHAKER_BENCH := $(if $(FWBENCH_SRC),$(BUILD)/shaker-bench)
 
 .SECONDEXPANSION:
-.PHONY: all deps test demo bench sanitize clean FORCE stl check examples
+.PHONY: all deps test demo bench sanitize clean FORCE stl check examples fuzz fuzz-bins
 .DEFAULT_GOAL := all
 
-all: $(DROPLAB) $(SHAKER) $(SHAKER_BENCH) $(LAYER_LIBS) $(TEST_BIN) $(EXAMPLE_BIN)
+all: $(DROPLAB) $(SHAKER) $(SHAKER_BENCH) $(LAYER_LIBS) $(TEST_BIN) $(EXAMPLE_BIN) $(FUZZ_REPLAY)
 
 examples: $(EXAMPLE_BIN)
 
@@ -134,6 +140,40 @@ $(BUILD)/tests/%: tests/%.c $(LIB) $(FWLIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -Itests -MMD -MP $< -o $@ $(FWLIB) $(LIB) $(LDLIBS_ALL) -lcmocka
 
+# Fuzz targets.  replay_NAME (every build, the sanitizer's included): the
+# target with a main that replays files, run by tests/test_fuzz_replay.sh
+# on the stored corpus.  fuzz_NAME (make fuzz only): the same target with
+# libFuzzer.
+FUZZ_DEPS := tests/fuzz/fuzz.h tests/fuzz/fuzz_util.c tests/shaker_script.h
+$(BUILD)/fuzz/replay_%: tests/fuzz/fuzz_%.c tests/fuzz/replay.c $(FUZZ_DEPS) $(LIB) $(FWLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -Itests -Itests/fuzz $< tests/fuzz/replay.c tests/fuzz/fuzz_util.c -o $@ \
+	    $(FWLIB) $(LIB) $(LDLIBS_ALL)
+
+$(BUILD)/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_DEPS) $(LIB) $(FWLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -Itests -Itests/fuzz -fsanitize=fuzzer $< tests/fuzz/fuzz_util.c -o $@ \
+	    $(FWLIB) $(LIB) $(LDLIBS_ALL)
+
+fuzz-bins: $(FUZZ_TARGETS:%=$(BUILD)/fuzz/fuzz_%)
+
+# make fuzz [FUZZ_SECONDS=60] [FUZZ_TARGET=lab]: builds the library and the
+# targets with clang, libFuzzer, ASan and UBSan in $(FUZZ_BUILD)/ and runs
+# each target that long from its seeds (tests/fuzz/run.sh).  Warnings are
+# not errors there: clang's set differs from gcc's, which gates them.
+FUZZ_SECONDS ?= 60
+FUZZ_SMOKE_SECONDS ?= 3
+FUZZ_BUILD ?= build-fuzz
+FUZZ_CC ?= clang
+FUZZ_SAN := -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all \
+            -fno-omit-frame-pointer
+fuzz: deps
+	@$(MAKE) --no-print-directory $(DROPLAB)
+	@$(MAKE) --no-print-directory BUILD=$(FUZZ_BUILD) CC=$(FUZZ_CC) OPT='-O1 -g' HOT_OPT= \
+	    WARN='-Wall -Wextra' SAN='$(FUZZ_SAN)' fuzz-bins
+	@FUZZ_BUILD=$(FUZZ_BUILD) FUZZ_SECONDS=$(FUZZ_SECONDS) DROPLAB=$(DROPLAB) \
+	    tests/fuzz/run.sh $(FUZZ_TARGET)
+
 # The examples: programs against the public API alone (built by `all`, so CI builds them).
 $(BUILD)/examples/%: examples/%.c $(LIB)
 	@mkdir -p $(dir $@)
@@ -164,6 +204,7 @@ test: deps
 	@$(MAKE) --no-print-directory check
 	@BUILD=$(BUILD) tests/run.sh
 ifeq ($(CI),true)
+	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=$(FUZZ_SMOKE_SECONDS)
 	@$(MAKE) --no-print-directory sanitize
 endif
 
@@ -197,6 +238,6 @@ sanitize: deps
 	@BUILD=build-san DROPLAB_SANITIZED=1 tests/run.sh
 
 clean:
-	rm -rf build build-san
+	rm -rf build build-san build-fuzz
 
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
