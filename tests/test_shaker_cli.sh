@@ -232,6 +232,23 @@ check "short WAV: RIFF size $riff = file size $size - 8" test "$riff" -eq $((siz
 check "fractional rate: refused" test $? -eq 2
 check "fractional rate: says so" has "$tmp/err" "whole number"
 check "fractional rate: no WAV" test ! -e "$tmp/frac.wav"
+# a terminating signal the shaker does not ramp down on (here SIGUSR1) still
+# removes its temporaries: the project's one handler (fault 10)
+mkdir -p "$tmp/usr1"
+mkfifo "$tmp/usr1.in"
+exec 7<>"$tmp/usr1.in" # held open: the console waits for a line, no end of input
+"$SHAKER" --wav "$tmp/usr1/u.wav" --session "$tmp/usr1/u.csv" --level 0.2 <"$tmp/usr1.in" >/dev/null 2>&1 &
+pid=$!
+for _ in $(seq 200); do
+    [ "$(ls -A "$tmp/usr1" | grep -c dltmp)" -eq 2 ] && break
+    sleep 0.05
+done
+check "SIGUSR1: temporaries were open" test "$(ls -A "$tmp/usr1" | grep -c dltmp)" -eq 2
+kill -USR1 "$pid"
+wait "$pid"
+check "SIGUSR1: the shaker died of it" test $? -gt 128
+check "SIGUSR1: no temporary left" test -z "$(ls -A "$tmp/usr1")"
+exec 7>&-
 
 echo "$fails failed"
 [ "$fails" -eq 0 ]
