@@ -57,7 +57,18 @@ static char *reader(char *str, int num, void *stream)
          * as a line of its own (a key hidden in a long comment, wrong
          * line numbers); stop here instead */
         const size_t n = strlen(r);
-        const int more = c->fp ? !feof(c->fp) : *c->text != '\0';
+        int more;
+        if (c->fp) {
+            /* feof is not set yet after exactly num - 1 characters: look at
+             * the next one (a last line of exactly the buffer's length is
+             * whole, as the string reader sees it) */
+            const int next = getc(c->fp);
+            more = next != EOF;
+            if (more)
+                ungetc(next, c->fp);
+        } else {
+            more = *c->text != '\0';
+        }
         if (n == (size_t)(num - 1) && r[n - 1] != '\n' && more) {
             c->too_long = c->line;
             c->limit = num - 2;
