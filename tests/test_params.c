@@ -177,7 +177,7 @@ static void test_number_messages(void **state)
     } cases[] = {
         {"1e-320", "underflow"}, {"-1e-400", "underflow"}, {"1e400", "overflow"},
         {"-1e999", "overflow"},  {"1,5", "not a number"}, {"abc", "not a number"},
-        {"inf", "not a finite number"}, {"nan", "not a finite number"},
+        {"inf", "not a finite number"}, {"-inf", "not a finite number"}, {"nan", "not a number"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         double v;

@@ -198,6 +198,8 @@ const char *dl_number_problem(const char *text)
         end++;
     if (end == text || (end && *end != '\0') || strpbrk(text, "xX"))
         return "is not a number";
+    if (isnan(v))
+        return "is not a number";
     if (!isfinite(v) && !range)
         return "is not a finite number";
     if (range && fabs(v) < 1.0)

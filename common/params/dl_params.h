@@ -115,8 +115,8 @@ dl_status dl_params_set(dl_params *p, const char *section, const char *key,
  * text, finite only, decimal only (no hexadecimal). */
 dl_status dl_parse_double(const char *text, double *out);
 
-/* Why dl_parse_double refuses text, for messages: "is not a number", "is
- * not a finite number", "is too close to 0 ... (underflow ...)", "is too
+/* Why dl_parse_double refuses text, for messages: "is not a number" (nan
+ * included), "is not a finite number" (inf), "is too close to 0 ... (underflow ...)", "is too
  * large ... (overflow ...)"; NULL when it is a number. */
 const char *dl_number_problem(const char *text);
 
