@@ -165,11 +165,13 @@ FUZZ_SECONDS ?= 60
 FUZZ_SMOKE_SECONDS ?= 2
 FUZZ_BUILD ?= build-fuzz
 FUZZ_CC ?= clang
+# the clang build is most of the smoke run's time: both cores
+FUZZ_JOBS ?= 2
 FUZZ_SAN := -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all \
             -fno-omit-frame-pointer
 fuzz: deps
 	@$(MAKE) --no-print-directory $(DROPLAB)
-	@$(MAKE) --no-print-directory BUILD=$(FUZZ_BUILD) CC=$(FUZZ_CC) OPT='-O1 -g' HOT_OPT= \
+	@$(MAKE) --no-print-directory -j$(FUZZ_JOBS) BUILD=$(FUZZ_BUILD) CC=$(FUZZ_CC) OPT='-O1 -g' HOT_OPT= \
 	    WARN='-Wall -Wextra' SAN='$(FUZZ_SAN)' fuzz-bins
 	@FUZZ_BUILD=$(FUZZ_BUILD) FUZZ_SECONDS=$(FUZZ_SECONDS) DROPLAB=$(DROPLAB) \
 	    tests/fuzz/run.sh $(FUZZ_TARGET)
