@@ -9,8 +9,8 @@
 # Debian packages the project needs (build, tests, figures, hardware).
 DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
         portaudio19-dev libcmocka-dev libcairo2-dev libcsv-dev locales openscad \
-        libfontconfig-dev libzip-dev
-PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip
+        libfontconfig-dev libzip-dev zlib1g-dev libopenmpi-dev openmpi-bin
+PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip zlib
 
 BUILD ?= build
 CC ?= cc
@@ -35,7 +35,7 @@ CFLAGS_ALL = -std=c11 -D_DEFAULT_SOURCE $(OPT) -ffp-contract=off -fno-math-errno
              -fopenmp $(LAYER_INC) -Ifirmware/core -DDROPLAB_VERSION='"$(VERSION)"' \
              -DDROPLAB_GIT='"$(GIT_REV)"' $(SAN) \
              $(shell pkg-config --cflags $(PKGS) 2>/dev/null) $(CFLAGS)
-LDLIBS_ALL = $(SAN) -fopenmp $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lcsv -lm $(LDLIBS)
+LDLIBS_ALL = $(SAN) -fopenmp $(shell pkg-config --libs $(PKGS) 2>/dev/null) $(MPI_LIBS) -lcsv -lm $(LDLIBS)
 
 # The certified contact search runs its Taylor models in small fixed loops
 # that -O3 unrolls: 3-5 % off its cost (bench --suite solver).  IEEE
@@ -44,7 +44,20 @@ LDLIBS_ALL = $(SAN) -fopenmp $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lcs
 HOT_OPT ?= -O3
 $(BUILD)/common/sim/dl_certified.o: CFLAGS_ALL += $(HOT_OPT)
 
-COMMON_SRC := $(foreach l,$(LAYERS),$(wildcard common/$(l)/*.c))
+# Open MPI (optional): the MPI executor common/stats/dl_jobs_mpi.c is built
+# when pkg-config finds ompi-c (make deps installs it); without it droplab is
+# the same serial program and refuses to run as several MPI ranks.
+MPI_SRC := common/stats/dl_jobs_mpi.c
+HAVE_MPI := $(shell pkg-config --exists ompi-c 2>/dev/null && echo yes)
+ifeq ($(HAVE_MPI),yes)
+MPI_LIBS := $(shell pkg-config --libs ompi-c)
+$(BUILD)/$(MPI_SRC:.c=.o): CFLAGS_ALL += $(shell pkg-config --cflags ompi-c)
+$(BUILD)/common/stats/dl_jobs.o: CFLAGS_ALL += -DDL_HAVE_MPI
+else
+MPI_EXCLUDE := $(MPI_SRC)
+endif
+
+COMMON_SRC := $(filter-out $(MPI_EXCLUDE),$(foreach l,$(LAYERS),$(wildcard common/$(l)/*.c)))
 HOST_SRC := $(wildcard host/*.c)
 FWCORE_SRC := $(wildcard firmware/core/*.c)
 FW_SRC := $(wildcard firmware/*.c)
@@ -61,7 +74,7 @@ TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 
 # One small library per layer (build/lib/libdl_LAYER.a), and libdroplab.a,
 # all of them in one archive, for the host tool, the tests and the examples.
-layer_obj = $(patsubst %.c,$(BUILD)/%.o,$(wildcard common/$(1)/*.c))
+layer_obj = $(patsubst %.c,$(BUILD)/%.o,$(filter-out $(MPI_EXCLUDE),$(wildcard common/$(1)/*.c)))
 LAYER_LIBS := $(LAYERS:%=$(BUILD)/lib/libdl_%.a)
 LIB := $(BUILD)/libdroplab.a
 # The shaker's portable core (firmware/core/) is a library of its own so that

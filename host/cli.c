@@ -11,6 +11,7 @@
 
 #include "dl_lab.h"
 #include "dl_sim.h"
+#include "dl_time.h"
 
 void cli_error(const char *cmd, const char *fmt, ...)
 {
@@ -158,23 +159,38 @@ void cli_progress_start(cli_progress *pg, const char *label, double total)
     pg->total = total > 0.0 ? total : 1.0;
     pg->active = isatty(STDERR_FILENO) && getenv("DROPLAB_NO_PROGRESS") == NULL;
     pg->last_permille = -1;
+    pg->base = -1.0;
+    pg->t0 = pg->last_t = dl_clock_s(0);
 }
 
 void cli_progress_update(cli_progress *pg, double done)
 {
     if (!pg->active)
         return;
+    double now = dl_clock_s(0);
+    if (pg->base < 0.0) {
+        pg->base = done;
+        pg->t0 = now;
+    }
     int pm = (int)(1000.0 * done / pg->total);
     if (pm > 1000)
         pm = 1000;
-    if (pm == pg->last_permille)
+    /* a new line per permille, and twice a second for the rate */
+    if (pm == pg->last_permille && now - pg->last_t < 0.5)
         return;
     pg->last_permille = pm;
-    int width = 40, fill = pm * width / 1000;
+    pg->last_t = now;
+    int width = 30, fill = pm * width / 1000;
     fprintf(stderr, "\r%-12s [", pg->label);
     for (int i = 0; i < width; i++)
         fputc(i < fill ? '#' : '.', stderr);
-    fprintf(stderr, "] %5.1f%%", pm / 10.0);
+    fprintf(stderr, "] %5.1f%% %.0f/%.0f", pm / 10.0, done, pg->total);
+    double rate = now > pg->t0 ? (done - pg->base) / (now - pg->t0) : 0.0;
+    if (rate > 0.0) {
+        double left = (pg->total - done) / rate;
+        fprintf(stderr, " %.3g/s %ld:%02ld left  ", rate, (long)(left / 60.0),
+                (long)fmod(left, 60.0));
+    }
     fflush(stderr);
 }
 

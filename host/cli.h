@@ -66,12 +66,16 @@ int cli_shadowing(const char *cmd, const char *name, const struct dl_solver *sol
 /* Lists the -- options shared by the simulating commands, for --help. */
 extern const char cli_help_params[];
 
-/* A progress bar on stderr, shown only when stderr is a terminal. */
+/* A progress bar on stderr, shown only when stderr is a terminal: the bar,
+ * done/total, the rate and the time left (from the rate since the first
+ * update, so that work found done, a resumed checkpoint, does not count). */
 typedef struct cli_progress {
     const char *label;
     double total;
     int active;
     int last_permille;
+    double t0, base;      /* clock and done at the first update (base < 0: none yet) */
+    double last_t;        /* clock of the last line */
 } cli_progress;
 
 void cli_progress_start(cli_progress *pg, const char *label, double total);

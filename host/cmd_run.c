@@ -31,6 +31,7 @@ static void help(void)
            "  --out DIR        write the CSV (and figures, if the scene asks) into DIR\n"
            "  --json           a summary object on standard output\n"
            "  --threads N      OpenMP threads (results do not depend on it)\n"
+           "  --checkpoint DIR keep finished jobs in DIR; the same command resumes there\n"
            "  --help           this text\n",
            DL_SCENE_DEFAULT);
 }
@@ -270,7 +271,8 @@ static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, 
     return rc;
 }
 
-static int run_scene(dl_scene *sc, const char *out, int json, long threads, int explain)
+static int run_scene(dl_scene *sc, const char *out, int json, long threads, int explain,
+                     const char *checkpoint)
 {
     dl_plan plan;
     dl_err err;
@@ -304,6 +306,7 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
     o.out = out;
     o.json = json;
     o.threads = threads;
+    o.checkpoint = checkpoint;
     o.boot = 1000;
     o.seed = sc->seed;
     o.level = 0.95;
@@ -433,10 +436,11 @@ static int run(int argc, char **argv)
                                          {"threads", required_argument, 0, 'p'},
                                          {"lab", required_argument, 0, 'l'},
                                          {"help", no_argument, 0, 'h'},
+                                         {"checkpoint", required_argument, 0, 'K'},
                                          {0, 0, 0, 0}};
     int explain = 0, json = 0, c;
     long threads = 0;
-    const char *out = NULL, *lab = NULL;
+    const char *out = NULL, *lab = NULL, *checkpoint = NULL;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
@@ -444,6 +448,7 @@ static int run(int argc, char **argv)
         case 'o': out = optarg; break;
         case 'j': json = 1; break;
         case 'l': lab = optarg; break;
+        case 'K': checkpoint = optarg; break;
         case 'p':
             if (cli_long("run", "--threads", optarg, 1, 256, &threads))
                 return 2;
@@ -460,7 +465,7 @@ static int run(int argc, char **argv)
     int rc = load_scene(optind < argc ? argv[optind] : DL_SCENE_DEFAULT, lab, &sc);
     if (rc)
         return rc;
-    return run_scene(&sc, out, json, threads, explain);
+    return run_scene(&sc, out, json, threads, explain, checkpoint);
 }
 
 const dl_command cmd_run = {"run", "run a scene (built-in or file); --explain shows the model", run};

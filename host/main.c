@@ -2,10 +2,12 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 /* droplab: the command-line tool over libdroplab. */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cli.h"
 #include "commands.h"
+#include "dl_jobs.h"
 #include "dl_out.h"
 #include "dl_text.h"
 
@@ -43,6 +45,18 @@ int main(int argc, char **argv)
     /* No setlocale(): the C locale stays in force, so every number printed
      * or parsed uses '.' whatever the user's locale. */
     dl_out_cleanup_on_signals();
+    /* Under an MPI launcher rank 0 runs the command and the other ranks
+     * run its ensembles' jobs (docs/cluster.md); a plain run never
+     * initialises MPI. */
+    dl_err err;
+    int rank = dl_cluster_init(&argc, &argv, &err);
+    if (rank < 0) {
+        fprintf(stderr, "droplab: %s\n", err.msg);
+        return 1;
+    }
+    if (rank > 0)
+        return dl_cluster_serve();
+    atexit(dl_cluster_finish);
     if (argc < 2) {
         usage(stderr);
         return 2;

@@ -33,6 +33,8 @@ const char st_help_common[] =
     "  --out DIR        write CSV and figures (PNG, SVG) into DIR (created if missing)\n"
     "  --json           a summary object on standard output (keys carry units)\n"
     "  --threads N      OpenMP threads (default: all cores; results do not depend on it)\n"
+    "  --checkpoint DIR keep finished jobs in DIR; the same command again resumes there\n"
+    "                   (under mpirun too: docs/cluster.md)\n"
     "  --bootstrap B    bootstrap resamples of the starts for the intervals (default 1000)\n"
     "  --seed S         bootstrap seed (default 1)\n"
     "  --level P        confidence level of the intervals (default 0.95)\n"
@@ -56,7 +58,7 @@ int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **ar
         {"dT", required_argument, 0, 'd'},      {"convention", required_argument, 0, 'c'},
         {"tau-c", required_argument, 0, 'u'},   {"help", no_argument, 0, 'h'},
         {"sweep", required_argument, 0, 'W'},   {"sweep-starts", required_argument, 0, 'M'},
-        {"shadowing", required_argument, 0, 'H'},
+        {"shadowing", required_argument, 0, 'H'}, {"checkpoint", required_argument, 0, 'K'},
         {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
     o->cmd = cmd;
@@ -82,6 +84,7 @@ int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **ar
             break;
         case 's': o->solver = optarg; break;
         case 'H': o->shadowing = optarg; break;
+        case 'K': o->checkpoint = optarg; break;
         case 't': o->tol = optarg; break;
         case 'l': o->lab = optarg; break;
         case 'o': o->out = optarg; break;
@@ -431,6 +434,26 @@ int st_figure(const st_opts *o, outdir *d, const plot *pl, const char *stem)
 
 /* ---- ensemble ------------------------------------------------------------ */
 
+/* The first ensemble of a command keeps its jobs in the folder itself, a
+ * second one (figures, converge) in DIR/part-2 and so on: the manifest at
+ * the top names the command, so another command is refused there. */
+static int st_checkpoint_dir(const st_opts *o, char *dir, size_t size, size_t *resumed,
+                             dl_ens_config *c)
+{
+    static int part;
+    part++;
+    int n = part == 1 ? snprintf(dir, size, "%s", o->checkpoint)
+                      : snprintf(dir, size, "%s/part-%d", o->checkpoint, part);
+    if (n < 0 || (size_t)n >= size) {
+        cli_error(o->cmd, "--checkpoint: folder name too long");
+        return 1;
+    }
+    c->checkpoint = dir;
+    c->command = o->cmd;
+    c->ckpt_resumed = resumed;
+    return 0;
+}
+
 static void progress_cb(void *user, size_t done, size_t total)
 {
     (void)total;
@@ -445,9 +468,16 @@ int st_run(const st_opts *o, const char *label, dl_ens_config *c, const dl_model
     c->threads = (int)o->threads;
     c->progress = progress_cb;
     c->progress_user = &pg;
+    char ck[1200];
+    size_t resumed = 0;
+    if (o->checkpoint && st_checkpoint_dir(o, ck, sizeof ck, &resumed, c))
+        return 1;
     dl_err err;
     dl_status st = dl_ensemble_run(c, models, n_models, x0, n_starts, res, &err);
     cli_progress_end(&pg);
+    if (o->checkpoint && st == DL_OK && resumed)
+        fprintf(stderr, "%s: checkpoint %s: %zu of %zu jobs were done, %zu redone\n", o->cmd, ck,
+                resumed, n_models * n_starts, n_models * n_starts - resumed);
     if (st != DL_OK) {
         cli_error(o->cmd, "%s", err.msg);
         return 1;

@@ -31,6 +31,7 @@ typedef struct st_opts {
     const char *sweep;    /* figures: gamma range of D(gamma) */
     long sweep_starts;    /* figures: starts per gamma there */
     int no_figures;       /* write the CSV only (droplab run, [outputs] figures = no) */
+    const char *checkpoint; /* resumable: finished jobs kept in this folder (NULL: none) */
 } st_opts;
 
 /* Parses the shared options (the usage text lists them). Returns 0 to go

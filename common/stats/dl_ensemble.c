@@ -7,10 +7,16 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <stdarg.h>
+#include <stdio.h>
+
 #include <gsl/gsl_histogram.h>
 #include <omp.h>
+#include <zlib.h>
 
+#include "dl_jobs.h"
 #include "dl_sampler.h"
+#include "dl_text.h"
 
 void dl_ens_config_default(dl_ens_config *c, const dl_params *p)
 {
@@ -319,6 +325,432 @@ static void reduce(dl_ens_result *r, const dl_ens_config *c, size_t i, const slo
     }
 }
 
+/* ---- jobs and records ---------------------------------------------------- */
+
+/* An ensemble as a job list (dl_jobs.h): job = model g x start i, numbered
+ * g * n_starts + i.  A record holds what the ordered reduction needs: the
+ * counters, the velocity moments, the fine histogram (sparse: (bin, count)
+ * pairs when shorter than the dense counts), d(T) at every sample time and
+ * the residence summary, all copied bit for bit. */
+typedef struct ens_ctx {
+    const dl_ens_config *c;
+    const dl_model *models;
+    size_t n_models, n_starts;
+    const double *x0;
+    size_t K, bins;
+    dl_ens_result *results;   /* rank 0 / in process: where records are taken */
+    void *take_scratch;       /* one job's dense scratch for unpacking there */
+    /* a worker's own copies (dl_ens_spec_open) */
+    dl_ens_config own_c;
+    dl_model *own_models;
+    double *own_x0;
+} ens_ctx;
+
+enum { HIST_NONE = 0, HIST_SPARSE = 1, HIST_DENSE = 2 };
+
+static size_t rec_max(const ens_ctx *e)
+{
+    return 4 + 4 + sizeof(dl_err) + 5 * 8 + sizeof(dl_moments) + 8 + 4 * e->bins +
+           2 * e->K * sizeof(double) + sizeof(dl_residence);
+}
+
+static size_t scratch_size(const ens_ctx *e)
+{
+    return e->bins * sizeof(uint32_t) + 2 * e->K * sizeof(double);
+}
+
+#define PUT(p, v) (memcpy((p), &(v), sizeof(v)), (p) += sizeof(v))
+#define GET(p, v) (memcpy(&(v), (p), sizeof(v)), (p) += sizeof(v))
+
+static size_t pack(const ens_ctx *e, const slot *s, unsigned char *rec)
+{
+    unsigned char *p = rec;
+    uint32_t st = (uint32_t)s->st, elen = s->st != DL_OK ? (uint32_t)strlen(s->err.msg) : 0;
+    PUT(p, st);
+    PUT(p, elen);
+    memcpy(p, s->err.msg, elen);
+    p += elen;
+    int64_t v[5] = {s->impacts, s->snaps, s->unconverged, s->zeros, s->outside};
+    PUT(p, v);
+    PUT(p, s->vel);
+    if (e->bins) {
+        uint32_t nnz = 0;
+        for (size_t b = 0; b < e->bins; b++)
+            nnz += s->counts[b] != 0;
+        uint32_t mode = 2u * nnz < e->bins ? HIST_SPARSE : HIST_DENSE;
+        PUT(p, mode);
+        PUT(p, nnz);
+        if (mode == HIST_DENSE) {
+            memcpy(p, s->counts, e->bins * sizeof(uint32_t));
+            p += e->bins * sizeof(uint32_t);
+        } else {
+            for (uint32_t b = 0; b < e->bins; b++)
+                if (s->counts[b]) {
+                    PUT(p, b);
+                    PUT(p, s->counts[b]);
+                }
+        }
+    }
+    if (e->K) {
+        memcpy(p, s->disp, e->K * sizeof(double));
+        p += e->K * sizeof(double);
+        memcpy(p, s->disp_code, e->K * sizeof(double));
+        p += e->K * sizeof(double);
+    }
+    if (e->c->residence)
+        PUT(p, s->res);
+    return (size_t)(p - rec);
+}
+
+/* Inverse of pack into s (counts dense, zeroed first).  A record that does
+ * not parse (a checkpoint from another build) is refused. */
+static dl_status unpack(const ens_ctx *e, const unsigned char *rec, size_t len, slot *s,
+                        dl_err *err)
+{
+    const unsigned char *p = rec, *end = rec + len;
+#define NEED(n)                                                                               \
+    do {                                                                                      \
+        if ((size_t)(end - p) < (size_t)(n))                                                  \
+            return dl_fail(err, DL_EINVAL, "ensemble: a job record is %zu bytes short", len); \
+    } while (0)
+    uint32_t st, elen;
+    NEED(8);
+    GET(p, st);
+    GET(p, elen);
+    if (elen >= sizeof s->err.msg)
+        return dl_fail(err, DL_EINVAL, "ensemble: a job record has a bad error length");
+    NEED(elen);
+    s->st = (dl_status)st;
+    memcpy(s->err.msg, p, elen);
+    s->err.msg[elen] = '\0';
+    p += elen;
+    int64_t v[5];
+    NEED(sizeof v + sizeof s->vel);
+    GET(p, v);
+    s->impacts = (long)v[0];
+    s->snaps = (long)v[1];
+    s->unconverged = (long)v[2];
+    s->zeros = (long)v[3];
+    s->outside = (long)v[4];
+    GET(p, s->vel);
+    if (e->bins) {
+        uint32_t mode, nnz;
+        NEED(8);
+        GET(p, mode);
+        GET(p, nnz);
+        memset(s->counts, 0, e->bins * sizeof(uint32_t));
+        if (mode == HIST_DENSE) {
+            NEED(e->bins * sizeof(uint32_t));
+            memcpy(s->counts, p, e->bins * sizeof(uint32_t));
+            p += e->bins * sizeof(uint32_t);
+        } else if (mode == HIST_SPARSE) {
+            NEED((size_t)nnz * 8);
+            for (uint32_t k = 0; k < nnz; k++) {
+                uint32_t b, n;
+                GET(p, b);
+                GET(p, n);
+                if (b >= e->bins)
+                    return dl_fail(err, DL_EINVAL, "ensemble: a job record names bin %u", b);
+                s->counts[b] = n;
+            }
+        } else {
+            return dl_fail(err, DL_EINVAL, "ensemble: a job record has no histogram");
+        }
+    }
+    if (e->K) {
+        NEED(2 * e->K * sizeof(double));
+        memcpy(s->disp, p, e->K * sizeof(double));
+        p += e->K * sizeof(double);
+        memcpy(s->disp_code, p, e->K * sizeof(double));
+        p += e->K * sizeof(double);
+    }
+    if (e->c->residence) {
+        NEED(sizeof s->res);
+        GET(p, s->res);
+    }
+    if (p != end)
+        return dl_fail(err, DL_EINVAL, "ensemble: a job record has %zu bytes too many",
+                       (size_t)(end - p));
+#undef NEED
+    return DL_OK;
+}
+
+static void slot_bind(const ens_ctx *e, slot *s, void *scratch)
+{
+    memset(s, 0, sizeof *s);
+    s->counts = e->bins ? scratch : NULL;
+    double *d = (double *)((unsigned char *)scratch + e->bins * sizeof(uint32_t));
+    s->disp = e->K ? d : NULL;
+    s->disp_code = e->K ? d + e->K : NULL;
+}
+
+static size_t ens_run(void *user, size_t jid, void *scratch, unsigned char *rec)
+{
+    const ens_ctx *e = user;
+    const dl_ens_config *c = e->c;
+    size_t g = jid / e->n_starts, i = jid % e->n_starts;
+    slot s;
+    slot_bind(e, &s, scratch);
+    if (e->bins)
+        memset(s.counts, 0, e->bins * sizeof *s.counts);
+    job j;
+    memset(&j, 0, sizeof j);
+    j.c = c;
+    j.m = &e->models[g];
+    j.x0 = e->x0[i];
+    j.out = &s;
+    j.cm_s_per_lambda =
+        e->models[g].params.wavelength_mm / 10.0 / (c->vel_dT * e->models[g].derived.T_F_s);
+    j.hist_w = (c->hist_hi - c->hist_lo) / (double)(e->bins ? e->bins : 1);
+    run_job(&j, e->K);
+    return pack(e, &s, rec);
+}
+
+static dl_status ens_take_rec(void *user, size_t jid, const unsigned char *rec, size_t len,
+                              dl_err *err)
+{
+    const ens_ctx *e = user;
+    slot s;
+    slot_bind(e, &s, e->take_scratch);
+    dl_status st = unpack(e, rec, len, &s, err);
+    if (st != DL_OK)
+        return st;
+    if (s.st != DL_OK) {
+        if (err)
+            *err = s.err;
+        return s.st;
+    }
+    reduce(&e->results[jid / e->n_starts], e->c, jid % e->n_starts, &s, e->K);
+    return DL_OK;
+}
+
+/* ---- the specification a worker rank rebuilds the jobs from ------------- */
+
+typedef struct spec_buf {
+    unsigned char *p;
+    size_t n, cap;
+    int failed;
+} spec_buf;
+
+static void spec_put(spec_buf *b, const void *v, size_t n)
+{
+    if (b->failed)
+        return;
+    if (b->n + n > b->cap) {
+        size_t cap = b->cap ? b->cap : 4096;
+        while (cap < b->n + n)
+            cap *= 2;
+        unsigned char *q = realloc(b->p, cap);
+        if (!q) {
+            b->failed = 1;
+            return;
+        }
+        b->p = q;
+        b->cap = cap;
+    }
+    memcpy(b->p + b->n, v, n);
+    b->n += n;
+}
+
+static void spec_put_name(spec_buf *b, const char *name)
+{
+    char buf[64] = {0};
+    if (name)
+        snprintf(buf, sizeof buf, "%s", name);
+    spec_put(b, buf, sizeof buf);
+}
+
+#define DL_ENS_SPEC_MAGIC 0x31534e45u /* "ENS1" */
+
+/* Same binary on every rank (one program launched N times): the structs go
+ * as bytes, with the pointers (solver, law, callbacks) sent by name. */
+static int spec_build(const ens_ctx *e, spec_buf *b)
+{
+    memset(b, 0, sizeof *b);
+    uint32_t magic = DL_ENS_SPEC_MAGIC;
+    uint64_t nm = e->n_models, ns = e->n_starts;
+    dl_ens_config c = *e->c;
+    spec_put(b, &magic, sizeof magic);
+    spec_put_name(b, c.solver ? c.solver->name : NULL);
+    c.solver = NULL;
+    c.progress = NULL;
+    c.progress_user = NULL;
+    c.checkpoint = NULL;
+    c.command = NULL;
+    c.ckpt_resumed = NULL;
+    spec_put(b, &c, sizeof c);
+    spec_put(b, &nm, sizeof nm);
+    spec_put(b, &ns, sizeof ns);
+    for (size_t g = 0; g < e->n_models; g++) {
+        dl_model m = e->models[g];
+        spec_put_name(b, m.law ? m.law->name : NULL);
+        m.law = NULL;
+        spec_put(b, &m, sizeof m);
+    }
+    spec_put(b, e->x0, e->n_starts * sizeof *e->x0);
+    return b->failed ? -1 : 0;
+}
+
+struct dl_ens_spec_state {
+    ens_ctx e;
+};
+
+static dl_status spec_name(const unsigned char **p, const unsigned char *end, char *name,
+                           dl_err *err)
+{
+    if (end - *p < 64)
+        return dl_fail(err, DL_EINVAL, "ensemble spec: truncated");
+    memcpy(name, *p, 64);
+    name[63] = '\0';
+    *p += 64;
+    return DL_OK;
+}
+
+dl_status dl_ens_spec_open(const void *spec, size_t len, dl_jobs *js, dl_ens_spec_state **out,
+                           dl_err *err)
+{
+    *out = NULL;
+    const unsigned char *p = spec, *end = p + len;
+    uint32_t magic;
+    char name[64];
+    uint64_t nm, ns;
+    if (len < sizeof magic + 64 + sizeof(dl_ens_config) + 16)
+        return dl_fail(err, DL_EINVAL, "ensemble spec: %zu bytes is too short", len);
+    GET(p, magic);
+    if (magic != DL_ENS_SPEC_MAGIC)
+        return dl_fail(err, DL_EINVAL, "ensemble spec: bad magic (another droplab build?)");
+    dl_ens_spec_state *s = calloc(1, sizeof *s);
+    if (!s)
+        return dl_fail(err, DL_ENOMEM, "ensemble spec: out of memory");
+    ens_ctx *e = &s->e;
+    dl_status st = spec_name(&p, end, name, err);
+    if (st != DL_OK)
+        goto fail;
+    GET(p, e->own_c);
+    e->own_c.solver = name[0] ? dl_solver_find(name) : NULL;
+    if (name[0] && !e->own_c.solver) {
+        st = dl_fail(err, DL_EINVAL, "ensemble spec: unknown solver '%s'", name);
+        goto fail;
+    }
+    GET(p, nm);
+    GET(p, ns);
+    if (nm == 0 || ns == 0 || nm > SIZE_MAX / sizeof(dl_model) ||
+        (size_t)(end - p) != nm * (64 + sizeof(dl_model)) + ns * sizeof(double)) {
+        st = dl_fail(err, DL_EINVAL, "ensemble spec: sizes do not match");
+        goto fail;
+    }
+    e->own_models = malloc(nm * sizeof *e->own_models);
+    e->own_x0 = malloc(ns * sizeof *e->own_x0);
+    if (!e->own_models || !e->own_x0) {
+        st = dl_fail(err, DL_ENOMEM, "ensemble spec: out of memory");
+        goto fail;
+    }
+    for (size_t g = 0; g < nm; g++) {
+        if ((st = spec_name(&p, end, name, err)) != DL_OK)
+            goto fail;
+        GET(p, e->own_models[g]);
+        e->own_models[g].law = name[0] ? dl_law_find(name) : NULL;
+        if (name[0] && !e->own_models[g].law) {
+            st = dl_fail(err, DL_EINVAL, "ensemble spec: unknown law '%s'", name);
+            goto fail;
+        }
+    }
+    memcpy(e->own_x0, p, ns * sizeof *e->own_x0);
+    e->c = &e->own_c;
+    e->models = e->own_models;
+    e->x0 = e->own_x0;
+    e->n_models = nm;
+    e->n_starts = ns;
+    e->K = dl_ens_disp_count(e->c);
+    e->bins = e->c->velocities ? e->c->hist_bins : 0;
+    memset(js, 0, sizeof *js);
+    js->n = nm * ns;
+    js->rec_max = rec_max(e);
+    js->scratch = scratch_size(e);
+    js->run = ens_run;
+    js->user = e;
+    *out = s;
+    return DL_OK;
+fail:
+    dl_ens_spec_close(s);
+    return st;
+}
+
+void dl_ens_spec_close(dl_ens_spec_state *s)
+{
+    if (!s)
+        return;
+    free(s->e.own_models);
+    free(s->e.own_x0);
+    free(s);
+}
+
+/* ---- the checkpoint's manifest ------------------------------------------ */
+
+static void man_line(spec_buf *b, const char *key, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static void man_line(spec_buf *b, const char *key, const char *fmt, ...)
+{
+    char v[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(v, sizeof v, fmt, ap);
+    va_end(ap);
+    char line[640];
+    int n = snprintf(line, sizeof line, "%s = %s\n", key, v);
+    spec_put(b, line, n < (int)sizeof line ? (size_t)n : sizeof line - 1);
+}
+
+static const char *num(char *buf, double v) { return dl_format_double(buf, 32, v); }
+
+/* What the results depend on, one "key = value" line each, so that a
+ * refusal names the field: the command, the configuration, each model's
+ * parameters (those of the first in full, then what differs by gamma) and
+ * the starts.  Threads, output folders and progress are not in it. */
+static int manifest_build(const ens_ctx *e, spec_buf *b, uint32_t spec_crc)
+{
+    const dl_ens_config *c = e->c;
+    char n1[32], n2[32];
+    memset(b, 0, sizeof *b);
+    man_line(b, "format", "droplab checkpoint 1 (%zu-byte records of %s)", sizeof(double),
+             DROPLAB_VERSION);
+    man_line(b, "command", "%s", c->command ? c->command : "?");
+    man_line(b, "solver", "%s", c->solver ? c->solver->name : "paper");
+    man_line(b, "T_max", "%s", num(n1, c->T_max));
+    man_line(b, "velocities", "%d (every %s T_F, paper sampling %d, zeros dropped %d)",
+             c->velocities, num(n1, c->vel_dT), c->paper_sampling, c->drop_zeros);
+    man_line(b, "histogram", "[%s, %s) cm/s in %zu bins", num(n1, c->hist_lo),
+             num(n2, c->hist_hi), c->hist_bins);
+    man_line(b, "dT", "%s (tail %zu, paths %d)", num(n1, c->disp_dT), c->tail, c->keep_paths);
+    man_line(b, "residence", "%d (radius %s)", c->residence, num(n1, c->site_radius));
+    man_line(b, "models", "%zu", e->n_models);
+    man_line(b, "starts", "%zu (first %s, last %s)", e->n_starts, num(n1, e->x0[0]),
+             num(n2, e->x0[e->n_starts - 1]));
+    size_t nf;
+    const dl_field *f = dl_fields(&nf);
+    const dl_model *m0 = &e->models[0];
+    for (size_t k = 0; k < nf; k++) {
+        char key[96];
+        snprintf(key, sizeof key, "%s.%s", f[k].section, f[k].key);
+        if (strcmp(f[k].key, "gamma_ratio") != 0)
+            man_line(b, key, "%s", num(n1, dl_field_get(&m0->params, &f[k])));
+    }
+    man_line(b, "shadowing", "%d", (int)m0->shadowing);
+    man_line(b, "law", "%s", m0->law ? m0->law->name : "paper");
+    man_line(b, "drag", "%s (normal offset %d, e %s/%s)", num(n1, m0->drag), m0->normal_offset,
+             num(n2, m0->e_normal), num(n1, m0->e_tangential));
+    for (size_t g = 0; g < e->n_models; g++) {
+        char key[48];
+        snprintf(key, sizeof key, "model %zu", g);
+        man_line(b, key, "gamma/gamma_F %s", num(n1, e->models[g].params.gamma_ratio));
+    }
+    /* everything else (each model in full, every start) in one checksum */
+    man_line(b, "crc32", "%08x", spec_crc);
+    return b->failed ? -1 : 0;
+}
+
+/* ---- the ensemble -------------------------------------------------------- */
+
 dl_status dl_ensemble_run(const dl_ens_config *c, const dl_model *models, size_t n_models,
                           const double *x0, size_t n_starts, dl_ens_result *results,
                           dl_err *err)
@@ -326,6 +758,8 @@ dl_status dl_ensemble_run(const dl_ens_config *c, const dl_model *models, size_t
     if (results)
         for (size_t g = 0; g < n_models; g++)
             memset(&results[g], 0, sizeof results[g]);
+    if (c->ckpt_resumed)
+        *c->ckpt_resumed = 0;
     dl_status st = check_config(c, n_models, n_starts, err);
     if (st != DL_OK)
         return st;
@@ -334,69 +768,60 @@ dl_status dl_ensemble_run(const dl_ens_config *c, const dl_model *models, size_t
         if ((st = result_alloc(&results[g], c, &models[g], x0, n_starts, K, err)) != DL_OK)
             return st;
 
+    ens_ctx e;
+    memset(&e, 0, sizeof e);
+    e.c = c;
+    e.models = models;
+    e.n_models = n_models;
+    e.n_starts = n_starts;
+    e.x0 = x0;
+    e.K = K;
+    e.bins = c->velocities ? c->hist_bins : 0;
+    e.results = results;
     size_t total = n_models * n_starts;
-    size_t bins = c->velocities ? c->hist_bins : 0;
     int threads = c->threads > 0 ? c->threads : omp_get_max_threads();
-    /* The block's scratch (histogram counts and two displacement rows per
-     * job) is held to about 64 MB, so that a very long run (large K) uses
-     * smaller blocks instead of more memory; at least 4 jobs per thread keep
-     * the threads busy. */
-    size_t per_job = bins * sizeof(uint32_t) + 2 * K * sizeof(double) + 1;
+    /* The block's records (a dense histogram and two displacement rows per
+     * job at most) are held to about 64 MB, so that a very long run (large
+     * K) uses smaller blocks instead of more memory; at least 4 jobs per
+     * thread keep the threads busy. */
+    size_t per_job = rec_max(&e);
     size_t chunk = c->chunk ? c->chunk : 256;
     size_t fit = ((size_t)64 << 20) / per_job, floor_jobs = 4 * (size_t)threads;
     if (!c->chunk && chunk > fit)
         chunk = fit > floor_jobs ? fit : floor_jobs;
     if (chunk > total)
         chunk = total;
-    slot *slots = calloc(chunk, sizeof *slots);
-    uint32_t *counts = bins ? malloc(chunk * bins * sizeof *counts) : NULL;
-    double *disp = K ? malloc(2 * chunk * K * sizeof *disp) : NULL;
-    if (!slots || (bins && !counts) || (K && !disp)) {
-        free(slots);
-        free(counts);
-        free(disp);
-        return dl_fail(err, DL_ENOMEM, "ensemble: out of memory for a block of %zu jobs", chunk);
+
+    e.take_scratch = malloc(scratch_size(&e) ? scratch_size(&e) : 1);
+    spec_buf spec = {0}, man = {0};
+    dl_ckpt *ck = NULL;
+    if (!e.take_scratch || spec_build(&e, &spec) != 0) {
+        st = dl_fail(err, DL_ENOMEM, "ensemble: out of memory");
+        goto done;
     }
-    st = DL_OK;
-    for (size_t first = 0; first < total && st == DL_OK; first += chunk) {
-        size_t n = total - first < chunk ? total - first : chunk;
-        if (bins)
-            memset(counts, 0, n * bins * sizeof *counts);
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-        for (size_t q = 0; q < n; q++) {
-            size_t jid = first + q, g = jid / n_starts, i = jid % n_starts;
-            slot *s = &slots[q];
-            memset(s, 0, sizeof *s);
-            s->counts = bins ? counts + q * bins : NULL;
-            s->disp = K ? disp + 2 * q * K : NULL;
-            s->disp_code = K ? disp + (2 * q + 1) * K : NULL;
-            job j;
-            memset(&j, 0, sizeof j);
-            j.c = c;
-            j.m = &models[g];
-            j.x0 = x0[i];
-            j.out = s;
-            j.cm_s_per_lambda = models[g].params.wavelength_mm / 10.0 /
-                                (c->vel_dT * models[g].derived.T_F_s);
-            j.hist_w = (c->hist_hi - c->hist_lo) / (double)(bins ? bins : 1);
-            run_job(&j, K);
+    if (c->checkpoint) {
+        uint32_t crc = (uint32_t)crc32(crc32(0L, Z_NULL, 0), spec.p, (uInt)spec.n);
+        if (manifest_build(&e, &man, crc) != 0) {
+            st = dl_fail(err, DL_ENOMEM, "ensemble: out of memory");
+            goto done;
         }
-        for (size_t q = 0; q < n && st == DL_OK; q++) {
-            size_t jid = first + q;
-            if (slots[q].st != DL_OK) {
-                st = slots[q].st;
-                if (err)
-                    *err = slots[q].err;
-                break;
-            }
-            reduce(&results[jid / n_starts], c, jid % n_starts, &slots[q], K);
-        }
-        if (c->progress)
-            c->progress(c->progress_user, first + n, total);
+        char nul = '\0';
+        spec_put(&man, &nul, 1);
+        if ((st = dl_ckpt_open(&ck, c->checkpoint, (const char *)man.p, total, per_job, err)) !=
+            DL_OK)
+            goto done;
+        if (c->ckpt_resumed)
+            *c->ckpt_resumed = dl_ckpt_resumed(ck);
     }
-    free(slots);
-    free(counts);
-    free(disp);
+    dl_jobs js = {total,      per_job, scratch_size(&e), ens_run, ens_take_rec,
+                  &e,         spec.p,  spec.n};
+    dl_jobs_opts o = {c->threads, chunk, ck, c->progress, c->progress_user};
+    st = dl_jobs_execute(&js, &o, err);
+done:
+    dl_ckpt_close(ck);
+    free(spec.p);
+    free(man.p);
+    free(e.take_scratch);
     return st;
 }
 

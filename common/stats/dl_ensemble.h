@@ -49,9 +49,18 @@ typedef struct dl_ens_config {
     int threads;              /* OpenMP threads; 0 = its default */
     size_t chunk;             /* jobs per reduction block; 0 = 256, fewer when the
                                  block's scratch would pass ~64 MB */
-    /* Called by the calling thread between blocks (never concurrently). */
+    /* Called as jobs finish (never concurrently); the first call gives the
+     * jobs already done (a resumed checkpoint), then done rises to total. */
     void (*progress)(void *user, size_t done, size_t total);
     void *progress_user;
+
+    /* Resumable runs (dl_ckpt.h): finished jobs are kept in this folder and
+     * a run with the same command and configuration redoes only the others;
+     * a folder from another command or configuration is refused, naming
+     * the first difference.  NULL = none. */
+    const char *checkpoint;
+    const char *command;      /* named in the checkpoint's manifest */
+    size_t *ckpt_resumed;     /* out (may be NULL): jobs found in the checkpoint */
 } dl_ens_config;
 
 /* The paper's settings for the given parameters: paper sampling at 30 Hz,
@@ -100,6 +109,15 @@ dl_status dl_ensemble_run(const dl_ens_config *c, const dl_model *models, size_t
                           dl_err *err);
 
 void dl_ens_result_free(dl_ens_result *r);
+
+/* A worker rank's side (dl_cluster_serve): the jobs of an ensemble rebuilt
+ * from the specification rank 0 sent (dl_jobs.spec); they only run (no
+ * take).  dl_ens_spec_close frees the state; NULL is fine. */
+struct dl_jobs;
+typedef struct dl_ens_spec_state dl_ens_spec_state;
+dl_status dl_ens_spec_open(const void *spec, size_t len, struct dl_jobs *js,
+                           dl_ens_spec_state **state, dl_err *err);
+void dl_ens_spec_close(dl_ens_spec_state *state);
 
 /* Sample times of d(T): K = floor(T_max / disp_dT) (with a 1e-9 relative
  * slack so that 80 / 1 gives 80). */
