@@ -67,7 +67,8 @@ int main(int argc, char **argv)
         return 0;
     }
     if (strcmp(name, "--version") == 0) {
-        printf("droplab %s (%s)\n", DROPLAB_VERSION, DROPLAB_GIT);
+        printf("droplab %s (%s)%s\n", DROPLAB_VERSION, DROPLAB_GIT,
+               dl_cluster_available() ? ", MPI" : "");
         return 0;
     }
     for (int i = 0; dl_commands[i]; i++)

@@ -476,7 +476,7 @@ int st_run(const st_opts *o, const char *label, dl_ens_config *c, const dl_model
     dl_status st = dl_ensemble_run(c, models, n_models, x0, n_starts, res, &err);
     cli_progress_end(&pg);
     if (o->checkpoint && st == DL_OK && resumed)
-        fprintf(stderr, "%s: checkpoint %s: %zu of %zu jobs were done, %zu redone\n", o->cmd, ck,
+        fprintf(stderr, "%s: checkpoint %s: %zu of %zu jobs were there, %zu run now\n", o->cmd, ck,
                 resumed, n_models * n_starts, n_models * n_starts - resumed);
     if (st != DL_OK) {
         cli_error(o->cmd, "%s", err.msg);

@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <cmocka.h>
 
@@ -97,6 +98,58 @@ static void test_threads_bitwise(void **state)
     free_all(r1);
     free_all(r2);
     free_all(r3);
+}
+
+/* A checkpointed run gives the plain run's bits; so does one resumed from a
+ * log cut in the middle of a frame, with another thread count and block. */
+static void test_checkpoint_bitwise(void **state)
+{
+    (void)state;
+    dl_model m[NG];
+    models(m);
+    dl_ens_config c;
+    config(&c, &m[0]);
+    dl_ens_result r1[NG], r2[NG], r3[NG];
+    c.threads = 1;
+    run(&c, m, r1);
+    char dir[] = "/tmp/dl_test_ckpt_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    size_t resumed = 99;
+    c.checkpoint = dir;
+    c.command = "test";
+    c.ckpt_resumed = &resumed;
+    c.threads = 2;
+    run(&c, m, r2);
+    assert_int_equal(resumed, 0);
+    char log[128];
+    snprintf(log, sizeof log, "%s/jobs.log", dir);
+    FILE *fp = fopen(log, "rb");
+    assert_non_null(fp);
+    fseek(fp, 0, SEEK_END);
+    long size = ftell(fp);
+    fclose(fp);
+    assert_int_equal(truncate(log, size / 2 + 3), 0);
+    c.threads = 3;
+    c.chunk = 7;
+    run(&c, m, r3);
+    assert_true(resumed > 0 && resumed < (size_t)(NG * NS));
+    assert_same(r1, r2);
+    assert_same(r1, r3);
+    /* another configuration is refused, naming the field */
+    c.T_max = 2.0 * T_MAX;
+    double x0[NS];
+    dl_starts_diffusion(x0, NS);
+    dl_ens_result r4[NG];
+    dl_err err;
+    assert_int_equal(dl_ensemble_run(&c, m, NG, x0, NS, r4, &err), DL_EINVAL);
+    assert_non_null(strstr(err.msg, "(T_max)"));
+    free_all(r4);
+    free_all(r1);
+    free_all(r2);
+    free_all(r3);
+    char cmd[160];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    assert_int_equal(system(cmd), 0);
 }
 
 /* Counts add up: with exact sampling and zeros kept every start gives
@@ -288,6 +341,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_threads_bitwise),
+        cmocka_unit_test(test_checkpoint_bitwise),
         cmocka_unit_test(test_counts_and_consistency),
         cmocka_unit_test(test_bootstrap_over_starts),
         cmocka_unit_test(test_paper_sampling_oracle),

@@ -578,6 +578,8 @@ static int spec_build(const ens_ctx *e, spec_buf *b)
     c.checkpoint = NULL;
     c.command = NULL;
     c.ckpt_resumed = NULL;
+    c.threads = 0; /* each rank its own (sent with the hand-out) */
+    c.chunk = 0;
     spec_put(b, &c, sizeof c);
     spec_put(b, &nm, sizeof nm);
     spec_put(b, &ns, sizeof ns);
@@ -749,6 +751,36 @@ static int manifest_build(const ens_ctx *e, spec_buf *b, uint32_t spec_crc)
     return b->failed ? -1 : 0;
 }
 
+/* A checksum over every value the results depend on, field by field (never
+ * a struct's bytes: padding is not a value), for what the manifest's lines
+ * do not spell out: every model in full and every start. */
+static uLong crc_d(uLong c, double v) { return crc32(c, (const Bytef *)&v, sizeof v); }
+
+static uint32_t results_crc(const ens_ctx *e)
+{
+    uLong c = crc32(0L, Z_NULL, 0);
+    size_t nf;
+    const dl_field *f = dl_fields(&nf);
+    for (size_t g = 0; g < e->n_models; g++) {
+        const dl_model *m = &e->models[g];
+        for (size_t k = 0; k < nf; k++)
+            c = crc_d(c, dl_field_get(&m->params, &f[k]));
+        const double v[] = {m->A,        m->gamma,         m->R,
+                            m->G,        m->phi,           m->dt,
+                            m->tol,      m->max_flight,    (double)m->max_halvings,
+                            m->stepper_trust, m->solver_tol, (double)m->shadowing,
+                            m->drag,     (double)m->normal_offset, m->e_normal,
+                            m->e_tangential};
+        for (size_t k = 0; k < sizeof v / sizeof v[0]; k++)
+            c = crc_d(c, v[k]);
+        const char *law = m->law ? m->law->name : "paper";
+        c = crc32(c, (const Bytef *)law, (uInt)strlen(law));
+    }
+    for (size_t i = 0; i < e->n_starts; i++)
+        c = crc_d(c, e->x0[i]);
+    return (uint32_t)c;
+}
+
 /* ---- the ensemble -------------------------------------------------------- */
 
 dl_status dl_ensemble_run(const dl_ens_config *c, const dl_model *models, size_t n_models,
@@ -800,8 +832,7 @@ dl_status dl_ensemble_run(const dl_ens_config *c, const dl_model *models, size_t
         goto done;
     }
     if (c->checkpoint) {
-        uint32_t crc = (uint32_t)crc32(crc32(0L, Z_NULL, 0), spec.p, (uInt)spec.n);
-        if (manifest_build(&e, &man, crc) != 0) {
+        if (manifest_build(&e, &man, results_crc(&e)) != 0) {
             st = dl_fail(err, DL_ENOMEM, "ensemble: out of memory");
             goto done;
         }
