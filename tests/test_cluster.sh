@@ -165,9 +165,12 @@ check "resume after the last kill" run_in "$tmp/big_final" "$D" "${big[@]}" --ch
 check "after the kills: the same bytes" same "$tmp/big_ref" "$tmp/big_final"
 
 # ---- a rank that dies: reported, its jobs redone on resume --------------------
+# (a longer ensemble, so that rank 1 surely holds jobs when it dies)
 if [ $have_mpi = 1 ]; then
+    long=(histogram --starts 120 --T-max 240)
+    run_in "$tmp/long_ref" "$D" "${long[@]}"
     rm -rf "$tmp/rd_ck" "$tmp/rd"; mkdir -p "$tmp/rd"
-    (cd "$tmp/rd" && exec "${MPIRUN[@]}" -n 3 "$D" "${big[@]}" --threads 1 \
+    (cd "$tmp/rd" && exec "${MPIRUN[@]}" -n 3 "$D" "${long[@]}" --threads 1 \
         --checkpoint "$tmp/rd_ck" --out o >stdout 2>stderr) &
     mp=$!
     # wait for the first jobs to come back, then kill rank 1 (a child of mpirun)
@@ -186,8 +189,8 @@ if [ $have_mpi = 1 ]; then
     check "the run fails when a rank dies" [ $rc -ne 0 ]
     check "mpirun reports the dead rank" grep -q 'rank 1 .*signal 9' "$tmp/rd/stderr"
     check "no half-written output" [ ! -e "$tmp/rd/o/histogram.csv" ]
-    check "resume under mpirun" run_in "$tmp/rd2" "${MPIRUN[@]}" -n 2 "$D" "${big[@]}" --checkpoint "$tmp/rd_ck"
+    check "resume under mpirun" run_in "$tmp/rd2" "${MPIRUN[@]}" -n 2 "$D" "${long[@]}" --checkpoint "$tmp/rd_ck"
     check "resume redid the lost jobs" grep -q 'jobs were there, [1-9][0-9]* run now' "$tmp/rd2/stderr"
-    check "rank death + resume: the same bytes" same "$tmp/big_ref" "$tmp/rd2"
+    check "rank death + resume: the same bytes" same "$tmp/long_ref" "$tmp/rd2"
 fi
 finish

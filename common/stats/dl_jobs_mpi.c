@@ -7,11 +7,13 @@
  * message that also carries the records of their previous batch, and
  * rank 0 answers with the next batch of job numbers (guided: about a
  * quarter of what is left per worker, between one and eight jobs per
- * worker thread) or with an empty batch when nothing is left.  Rank 0
- * puts every record into the checkpoint as it arrives, keeps the records
- * that came early and takes them in job order.  It never hands out a job
- * more than a window ahead of the next one to take, so what it holds stays
- * bounded whatever the mix of long and short trajectories.
+ * worker thread) or with an empty batch when nothing is left.  Rank 0's
+ * own threads but one run jobs from the same hand-out, one at a time; its
+ * thread 0 receives, answers and takes.  Rank 0 puts every record into the
+ * checkpoint as it arrives, keeps the records that came early and takes
+ * them in job order.  It never hands out a job more than a window ahead of
+ * the next one to take, so what it holds stays bounded whatever the mix of
+ * long and short trajectories.
  *
  * MPI is called by the main thread only (MPI_THREAD_FUNNELED).  Waits poll
  * (MPI_Iprobe / MPI_Test) with a growing sleep, so that an idle rank 0 or a
@@ -111,21 +113,27 @@ static int grow(unsigned char **buf, size_t *cap, size_t need)
 
 /* ---- rank 0 ---------------------------------------------------------------- */
 
+/* Rank 0's state, shared by its threads under `lock`: thread 0 talks MPI
+ * (the funnelled thread) and takes records; the others run jobs from the
+ * same hand-out as the remote workers, so rank 0's node computes too. */
 typedef struct master {
     const dl_jobs *js;
     const dl_jobs_opts *o;
+    omp_lock_t lock;
     size_t *todo, n_todo, next_todo; /* jobs to hand out, in job order */
     unsigned char **early;           /* records that came before their turn */
     size_t *early_len;
     size_t next_take, window, done;
     int *wthreads;                   /* threads of each worker (from its first message) */
     int *waiting;                    /* workers waiting for the window to move */
-    int n_waiting, active;
-    size_t worker_threads;           /* sum over the workers */
+    int n_waiting, active;           /* remote workers not yet told "done" */
+    int local_running;               /* rank 0's computing threads still going */
     dl_status st;
     dl_err err;
     unsigned char *take_buf;
 } master;
+
+static void stop_handing_out(master *m) { m->next_todo = m->n_todo; }
 
 static void take_ready(master *m)
 {
@@ -149,7 +157,28 @@ static void take_ready(master *m)
         m->next_take++;
     }
     if (m->st != DL_OK)
-        m->next_todo = m->n_todo; /* hand out nothing more */
+        stop_handing_out(m);
+}
+
+/* A finished job's record: into the checkpoint, and kept until its turn. */
+static void store(master *m, size_t id, const unsigned char *rec, size_t rl)
+{
+    if (m->o->ckpt && m->st == DL_OK && dl_ckpt_put(m->o->ckpt, id, rec, rl, &m->err) != DL_OK) {
+        m->st = DL_EIO;
+        stop_handing_out(m);
+    }
+    if (id >= m->next_take && !m->early[id]) {
+        m->early[id] = malloc(rl ? rl : 1);
+        if (!m->early[id]) {
+            if (m->st == DL_OK)
+                m->st = dl_fail(&m->err, DL_ENOMEM, "MPI: out of memory for early records");
+            stop_handing_out(m);
+            return;
+        }
+        memcpy(m->early[id], rec, rl);
+        m->early_len[id] = rl;
+    }
+    m->done++;
 }
 
 /* Sends worker w its next batch; 0 when it has to wait for the window. */
@@ -179,22 +208,27 @@ static int send_batch(master *m, int w)
     return 1;
 }
 
+static void serve_waiting(master *m)
+{
+    int still = 0;
+    for (int k = 0; k < m->n_waiting; k++)
+        if (!send_batch(m, m->waiting[k]))
+            m->waiting[still++] = m->waiting[k];
+    m->n_waiting = still;
+}
+
 /* A worker's message: [u64 records][u64 threads] then per record
  * [u64 job][u64 length][bytes]. */
 static void receive(master *m, const unsigned char *msg, size_t len, int w)
 {
     const dl_jobs *js = m->js;
     uint64_t nrec, threads;
-    if (len < 16) {
-        m->st = dl_fail(&m->err, DL_EIO, "MPI: rank %d sent a %zu-byte message", w, len);
-        return;
-    }
+    if (len < 16)
+        goto bad;
     memcpy(&nrec, msg, 8);
     memcpy(&threads, msg + 8, 8);
-    if (m->wthreads[w] == 0) {
+    if (m->wthreads[w] == 0)
         m->wthreads[w] = threads > 0 && threads < 65536 ? (int)threads : 1;
-        m->worker_threads += (size_t)m->wthreads[w];
-    }
     size_t pos = 16;
     for (uint64_t r = 0; r < nrec; r++) {
         uint64_t id, rl;
@@ -205,32 +239,86 @@ static void receive(master *m, const unsigned char *msg, size_t len, int w)
         pos += 16;
         if (id >= js->n || rl > js->rec_max || len - pos < rl)
             goto bad;
-        const unsigned char *rec = msg + pos;
+        store(m, (size_t)id, msg + pos, (size_t)rl);
         pos += rl;
-        if (m->o->ckpt && m->st == DL_OK &&
-            dl_ckpt_put(m->o->ckpt, id, rec, rl, &m->err) != DL_OK) {
-            m->st = DL_EIO;
-            m->next_todo = m->n_todo;
-        }
-        if (id >= m->next_take && !m->early[id]) {
-            m->early[id] = malloc(rl ? rl : 1);
-            if (!m->early[id]) {
-                m->st = dl_fail(&m->err, DL_ENOMEM, "MPI: out of memory for early records");
-                m->next_todo = m->n_todo;
-                continue;
-            }
-            memcpy(m->early[id], rec, rl);
-            m->early_len[id] = rl;
-        }
-        m->done++;
-        if (m->o->progress)
-            m->o->progress(m->o->progress_user, m->done, js->n);
     }
     return;
 bad:
     if (m->st == DL_OK)
-        m->st = dl_fail(&m->err, DL_EIO, "MPI: rank %d sent a malformed record list", w);
-    m->next_todo = m->n_todo;
+        m->st = dl_fail(&m->err, DL_EIO, "MPI: rank %d sent a malformed message", w);
+    stop_handing_out(m);
+}
+
+/* Thread 0 of rank 0: messages, takes, progress. */
+static void master_loop(master *m)
+{
+    unsigned char *msg = NULL;
+    size_t msg_cap = 0, reported = (size_t)-1;
+    unsigned spins = 0;
+    for (;;) {
+        omp_set_lock(&m->lock);
+        take_ready(m);
+        serve_waiting(m); /* local jobs may have moved the window */
+        int finished = m->active == 0 && m->local_running == 0;
+        size_t done = m->done;
+        omp_unset_lock(&m->lock);
+        if (m->o->progress && done != reported) {
+            m->o->progress(m->o->progress_user, done, m->js->n);
+            reported = done;
+        }
+        if (finished)
+            break;
+        int flag = 0;
+        MPI_Status status;
+        if (m->active > 0)
+            MPI_Iprobe(MPI_ANY_SOURCE, TAG_WORK, MPI_COMM_WORLD, &flag, &status);
+        if (!flag) {
+            backoff(&spins);
+            continue;
+        }
+        spins = 0;
+        int len = 0, w = status.MPI_SOURCE;
+        MPI_Get_count(&status, MPI_BYTE, &len);
+        if (grow(&msg, &msg_cap, (size_t)len + 1) != 0) {
+            fprintf(stderr, "droplab: MPI: out of memory for a %d-byte message\n", len);
+            MPI_Abort(MPI_COMM_WORLD, 1);
+        }
+        MPI_Recv(msg, len, MPI_BYTE, w, TAG_WORK, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        omp_set_lock(&m->lock);
+        receive(m, msg, (size_t)len, w);
+        take_ready(m);
+        if (!send_batch(m, w))
+            m->waiting[m->n_waiting++] = w;
+        omp_unset_lock(&m->lock);
+    }
+    free(msg);
+}
+
+/* Threads 1.. of rank 0: one job at a time from the same hand-out. */
+static void local_loop(master *m, unsigned char *rec, void *scratch)
+{
+    const dl_jobs *js = m->js;
+    unsigned spins = 0;
+    for (;;) {
+        omp_set_lock(&m->lock);
+        if (m->next_todo >= m->n_todo) {
+            m->local_running--;
+            omp_unset_lock(&m->lock);
+            return;
+        }
+        if (m->todo[m->next_todo] >= m->next_take + m->window) {
+            omp_unset_lock(&m->lock);
+            backoff(&spins);
+            continue;
+        }
+        size_t id = m->todo[m->next_todo++];
+        omp_unset_lock(&m->lock);
+        spins = 0;
+        size_t len = js->run(js->user, id, scratch, rec);
+        omp_set_lock(&m->lock);
+        store(m, id, rec, len);
+        omp_unset_lock(&m->lock);
+    }
 }
 
 dl_status dl_jobs_execute_mpi(const dl_jobs *js, const dl_jobs_opts *o, dl_err *err)
@@ -239,16 +327,18 @@ dl_status dl_jobs_execute_mpi(const dl_jobs *js, const dl_jobs_opts *o, dl_err *
     memset(&m, 0, sizeof m);
     m.js = js;
     m.o = o;
+    int threads = o->threads > 0 ? o->threads : omp_get_max_threads();
+    size_t rmax = js->rec_max ? js->rec_max : 1, smax = js->scratch ? js->scratch : 1;
     m.todo = malloc(js->n * sizeof *m.todo);
     m.early = calloc(js->n, sizeof *m.early);
     m.early_len = calloc(js->n, sizeof *m.early_len);
     m.wthreads = calloc((size_t)g_size, sizeof *m.wthreads);
     m.waiting = calloc((size_t)g_size, sizeof *m.waiting);
-    m.take_buf = malloc(js->rec_max ? js->rec_max : 1);
-    unsigned char *msg = NULL;
-    size_t msg_cap = 0;
-    if (!m.todo || !m.early || !m.early_len || !m.wthreads || !m.waiting || !m.take_buf) {
-        m.st = dl_fail(err, DL_ENOMEM, "MPI: out of memory for %zu jobs", js->n);
+    m.take_buf = malloc(rmax);
+    unsigned char *lrec = malloc((size_t)threads * rmax), *lscr = malloc((size_t)threads * smax);
+    if (!m.todo || !m.early || !m.early_len || !m.wthreads || !m.waiting || !m.take_buf ||
+        !lrec || !lscr) {
+        m.st = dl_fail(&m.err, DL_ENOMEM, "MPI: out of memory for %zu jobs", js->n);
         goto out;
     }
     for (size_t i = 0; i < js->n; i++)
@@ -256,45 +346,34 @@ dl_status dl_jobs_execute_mpi(const dl_jobs *js, const dl_jobs_opts *o, dl_err *
             m.todo[m.n_todo++] = i;
     m.done = js->n - m.n_todo;
     /* Records held early: about 256 MB of them at most, and never fewer
-     * than 64 jobs per worker so the workers keep going. */
-    m.window = ((size_t)256 << 20) / (js->rec_max ? js->rec_max : 1);
-    if (m.window < 64 * (size_t)(g_size - 1))
-        m.window = 64 * (size_t)(g_size - 1);
-    if (o->progress)
-        o->progress(o->progress_user, m.done, js->n);
+     * than 64 jobs per rank so that every rank keeps going. */
+    m.window = ((size_t)256 << 20) / rmax;
+    if (m.window < 64 * (size_t)g_size)
+        m.window = 64 * (size_t)g_size;
 
     uint64_t hdr[3] = {HDR_ENSEMBLE, js->spec_len, (uint64_t)(o->threads > 0 ? o->threads : 0)};
     bcast(hdr, sizeof hdr);
     bcast((void *)js->spec, js->spec_len);
     m.active = g_size - 1;
-    take_ready(&m);
-    while (m.active > 0) {
-        MPI_Status status;
-        int len = probe(MPI_ANY_SOURCE, TAG_WORK, &status);
-        int w = status.MPI_SOURCE;
-        if (grow(&msg, &msg_cap, (size_t)len + 1) != 0) {
-            /* cannot even receive: the run cannot go on */
-            dl_fail(err, DL_ENOMEM, "MPI: out of memory for a %d-byte message", len);
-            MPI_Abort(MPI_COMM_WORLD, 1);
-        }
-        MPI_Recv(msg, len, MPI_BYTE, w, TAG_WORK, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-        receive(&m, msg, (size_t)len, w);
-        take_ready(&m);
-        if (!send_batch(&m, w))
-            m.waiting[m.n_waiting++] = w;
-        /* the window may have moved: serve those waiting, oldest first */
-        int still = 0;
-        for (int k = 0; k < m.n_waiting; k++)
-            if (!send_batch(&m, m.waiting[k]))
-                m.waiting[still++] = m.waiting[k];
-        m.n_waiting = still;
+    omp_init_lock(&m.lock);
+#pragma omp parallel num_threads(threads)
+    {
+        int t = omp_get_thread_num();
+#pragma omp single
+        m.local_running = omp_get_num_threads() - 1;
+        /* (the single's barrier: every thread sees the count) */
+        if (t == 0)
+            master_loop(&m);
+        else
+            local_loop(&m, lrec + (size_t)t * rmax, lscr + (size_t)t * smax);
     }
+    omp_destroy_lock(&m.lock);
     if (m.st == DL_OK && m.next_take != js->n)
         m.st = dl_fail(&m.err, DL_EIO, "MPI: %zu of %zu jobs were not taken",
                        js->n - m.next_take, js->n);
+out:
     if (m.st != DL_OK && err)
         *err = m.err;
-out:
     if (m.early)
         for (size_t i = 0; i < js->n; i++)
             free(m.early[i]);
@@ -304,7 +383,8 @@ out:
     free(m.wthreads);
     free(m.waiting);
     free(m.take_buf);
-    free(msg);
+    free(lrec);
+    free(lscr);
     return m.st;
 }
 
