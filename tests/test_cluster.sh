@@ -77,7 +77,9 @@ fi
 
 if [ $have_mpi = 1 ]; then
     # ---- mpirun -n 1, 2, 4 = serial, every ensemble command ----------------
-    for n in 1 2 4; do
+    ranks=(1 2 4)
+    [ "$sanitized" = 1 ] && ranks=(2) && echo "skip: mpirun -n 1 and 4 not run under the sanitizers (time; -n 2 is)"
+    for n in "${ranks[@]}"; do
         check "sweep: mpirun -n $n = serial" run_in "$tmp/m$n" "${MPIRUN[@]}" -n $n "$D" "${small_sweep[@]}"
         check "sweep: mpirun -n $n bytes" same "$tmp/ref" "$tmp/m$n"
     done

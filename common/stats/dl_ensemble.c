@@ -66,13 +66,18 @@ void dl_starts_diffusion(double *x0, size_t n)
 
 /* ---- one job ------------------------------------------------------------- */
 
+/* How a record stores the fine histogram (pack below). */
+enum { HIST_NONE = 0, HIST_SPARSE = 1, HIST_DENSE = 2 };
+
 typedef struct slot {
     dl_status st;
     dl_err err;
     long impacts, snaps, unconverged;
     dl_moments vel;
     long zeros, outside;
-    uint32_t *counts;   /* hist_bins */
+    uint32_t *counts;   /* hist_bins (NULL when taken from a record: hist_rec) */
+    const unsigned char *hist_rec; /* the record's histogram block, hist_mode/nnz */
+    uint32_t hist_mode, hist_nnz;
     double *disp;       /* K */
     double *disp_code;  /* K */
     dl_residence res;
@@ -306,8 +311,25 @@ static void reduce(dl_ens_result *r, const dl_ens_config *c, size_t i, const slo
         dl_moments_merge(&r->vel, &s->vel);
         r->vel_zeros += s->zeros;
         r->hist_outside += s->outside;
-        for (size_t b = 0; b < c->hist_bins; b++)
-            r->hist->bin[b] += (double)s->counts[b];
+        /* Only the bins a job filled: adding 0 leaves a bin's bits as they
+         * are (counts are >= +0), so sparse and dense give the same result,
+         * and the taking thread's cost does not grow with the bins. */
+        const unsigned char *h = s->hist_rec;
+        if (s->hist_mode == HIST_SPARSE) {
+            for (uint32_t k = 0; k < s->hist_nnz; k++) {
+                uint32_t b, n;
+                memcpy(&b, h + 8 * (size_t)k, 4);
+                memcpy(&n, h + 8 * (size_t)k + 4, 4);
+                r->hist->bin[b] += (double)n;
+            }
+        } else {
+            for (size_t b = 0; b < c->hist_bins; b++) {
+                uint32_t n;
+                memcpy(&n, h + 4 * b, 4);
+                if (n)
+                    r->hist->bin[b] += (double)n;
+            }
+        }
     }
     if (K) {
         dl_diffusion_add(&r->diff, s->disp, s->disp_code);
@@ -345,8 +367,6 @@ typedef struct ens_ctx {
     dl_model *own_models;
     double *own_x0;
 } ens_ctx;
-
-enum { HIST_NONE = 0, HIST_SPARSE = 1, HIST_DENSE = 2 };
 
 static size_t rec_max(const ens_ctx *e)
 {
@@ -438,24 +458,20 @@ static dl_status unpack(const ens_ctx *e, const unsigned char *rec, size_t len, 
         NEED(8);
         GET(p, mode);
         GET(p, nnz);
-        memset(s->counts, 0, e->bins * sizeof(uint32_t));
-        if (mode == HIST_DENSE) {
-            NEED(e->bins * sizeof(uint32_t));
-            memcpy(s->counts, p, e->bins * sizeof(uint32_t));
-            p += e->bins * sizeof(uint32_t);
-        } else if (mode == HIST_SPARSE) {
-            NEED((size_t)nnz * 8);
-            for (uint32_t k = 0; k < nnz; k++) {
-                uint32_t b, n;
-                GET(p, b);
-                GET(p, n);
-                if (b >= e->bins)
-                    return dl_fail(err, DL_EINVAL, "ensemble: a job record names bin %u", b);
-                s->counts[b] = n;
-            }
-        } else {
+        size_t bytes = mode == HIST_DENSE ? e->bins * sizeof(uint32_t) : (size_t)nnz * 8;
+        if (mode != HIST_DENSE && (mode != HIST_SPARSE || nnz > e->bins))
             return dl_fail(err, DL_EINVAL, "ensemble: a job record has no histogram");
+        NEED(bytes);
+        for (uint32_t k = 0; mode == HIST_SPARSE && k < nnz; k++) {
+            uint32_t b;
+            memcpy(&b, p + 8 * (size_t)k, 4);
+            if (b >= e->bins)
+                return dl_fail(err, DL_EINVAL, "ensemble: a job record names bin %u", b);
         }
+        s->hist_rec = p;
+        s->hist_mode = mode;
+        s->hist_nnz = nnz;
+        p += bytes;
     }
     if (e->K) {
         NEED(2 * e->K * sizeof(double));
@@ -512,6 +528,7 @@ static dl_status ens_take_rec(void *user, size_t jid, const unsigned char *rec, 
     const ens_ctx *e = user;
     slot s;
     slot_bind(e, &s, e->take_scratch);
+    s.counts = NULL; /* the histogram is added from the record itself */
     dl_status st = unpack(e, rec, len, &s, err);
     if (st != DL_OK)
         return st;
