@@ -188,6 +188,7 @@ bench: deps
 	@$(MAKE) --no-print-directory $(DROPLAB) $(SHAKER_BENCH)
 	$(DROPLAB) bench
 	$(SHAKER_BENCH)
+	DROPLAB=$(DROPLAB) examples/cluster/scaling.sh
 
 # The printable parts for a lab file, at print resolution:
 #   make stl [LAB=my-lab.ini] [ADJUST=radius]

@@ -23,30 +23,35 @@ if ! command -v mpirun >/dev/null || ! "$D" --version | grep -q ', MPI'; then
     exit 0
 fi
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,vader
+cores=$(nproc --all)
 export DROPLAB_NO_PROGRESS=1 OMP_NUM_THREADS=1
 job=(sweep --gamma 1.02:1.05:0.01 --starts ${SCALING_STARTS:-60} --T-max ${SCALING_T:-400} --threads 1)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-now() { date +%s.%N; }
-t0=$(now)
-"$D" "${job[@]}" --checkpoint "$tmp/ck" >"$tmp/serial.txt"
-t1=$(now)
-T1=$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')
+# wall and CPU seconds (user + system, the ranks included) of a command
+TIMEFORMAT='%R %U %S'
+timed() { { time "$@" >"$out"; } 2>"$tmp/time"; read -r wall usr sys <"$tmp/time"; cpu=$(awk -v u="$usr" -v s="$sys" 'BEGIN { print u + s }'); }
+out="$tmp/serial.txt"
+timed "$D" "${job[@]}" --checkpoint "$tmp/ck"
+T1=$wall C1=$cpu
 njobs=$((4 * ${SCALING_STARTS:-60}))
 bytes=$(stat -c %s "$tmp/ck/jobs.log")
 echo "ensemble: droplab ${job[*]}  ($njobs jobs)"
-echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), load $(cut -d' ' -f1-3 /proc/loadavg)"
-awk -v t="$T1" -v n=$njobs -v b=$bytes 'BEGIN { printf "per job: %.2f ms of one core, %.0f bytes gathered (record + 24-byte frame)\n", 1000 * t / n, b / n }'
-printf '%-22s %9s %8s %10s %12s %s\n' run wall_s speedup eff/rank eff/worker bytes
-printf '%-22s %9.2f %8s %10s %12s %s\n' "plain process" "$T1" 1.00 - - -
+echo "machine: $cores cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), load $(cut -d' ' -f1-3 /proc/loadavg)"
+awk -v t="$C1" -v n=$njobs -v b=$bytes 'BEGIN { printf "per job: %.2f ms CPU, %.0f bytes gathered (record + 24-byte frame)\n", 1000 * t / n, b / n }'
+# rank 0's share: a resume of the complete checkpoint only reads and takes
+out="$tmp/take.txt"
+timed "$D" "${job[@]}" --checkpoint "$tmp/ck"
+awk -v t="$cpu" -v n=$njobs 'BEGIN { printf "take only (resume of the complete checkpoint): %.1f us CPU per job, start-up and output included\n", 1e6 * t / n }'
+printf '%-16s %8s %8s %8s %9s %11s %s\n' run wall_s cpu_s speedup eff/rank eff/worker output
+printf '%-16s %8.2f %8.2f %8s %9s %11s %s\n' "plain process" "$T1" "$C1" 1.00 - - -
 for n in "${ranks[@]}"; do
-    t0=$(now)
-    mpirun --oversubscribe --bind-to none -n "$n" "$D" "${job[@]}" >"$tmp/m$n.txt"
-    t1=$(now)
+    out="$tmp/m$n.txt"
+    timed mpirun --oversubscribe --bind-to none -n "$n" "$D" "${job[@]}"
     same=identical
     cmp -s "$tmp/serial.txt" "$tmp/m$n.txt" || same=DIFFERENT
-    awk -v a="$t0" -v b="$t1" -v T1="$T1" -v n="$n" -v s="$same" 'BEGIN {
-        t = b - a; w = n > 1 ? n - 1 : 1;
-        printf "%-22s %9.2f %8.2f %10.2f %12.2f %s\n", "mpirun -n " n, t, T1 / t, T1 / (n * t), T1 / (w * t), s }'
+    awk -v t="$wall" -v c="$cpu" -v T1="$T1" -v n="$n" -v s="$same" 'BEGIN {
+        w = n > 1 ? n - 1 : 1;
+        printf "%-16s %8.2f %8.2f %8.2f %9.2f %11.2f %s\n", "mpirun -n " n, t, c, T1 / t, T1 / (n * t), T1 / (w * t), s }'
     [ "$same" = identical ] || exit 1
 done
