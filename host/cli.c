@@ -153,11 +153,30 @@ const char cli_help_params[] =
     "  --lab FILE       lab file (INI) overriding any parameter (droplab params --keys)\n"
     "  --gamma R        forcing gamma/gamma_F (default 1.047; 0 to 2)\n";
 
+/* Under mpirun, rank 0's stderr is a pipe to mpirun, which passes it on to
+ * the launching terminal: show progress when mpirun's own stderr (rank 0's
+ * parent on the launching node) is a terminal, so that it stays quiet when
+ * the launch is piped or in a batch job. */
+static int launcher_on_terminal(void)
+{
+    const char *rank = getenv("OMPI_COMM_WORLD_RANK");
+    if (!rank || strcmp(rank, "0") != 0)
+        return 0;
+    char link[64], target[256];
+    snprintf(link, sizeof link, "/proc/%ld/fd/2", (long)getppid());
+    ssize_t n = readlink(link, target, sizeof target - 1);
+    if (n <= 0)
+        return 0;
+    target[n] = '\0';
+    return strncmp(target, "/dev/pts/", 9) == 0 || strncmp(target, "/dev/tty", 8) == 0;
+}
+
 void cli_progress_start(cli_progress *pg, const char *label, double total)
 {
     pg->label = label;
     pg->total = total > 0.0 ? total : 1.0;
-    pg->active = isatty(STDERR_FILENO) && getenv("DROPLAB_NO_PROGRESS") == NULL;
+    pg->active = (isatty(STDERR_FILENO) || launcher_on_terminal()) &&
+                 getenv("DROPLAB_NO_PROGRESS") == NULL;
     pg->last_permille = -1;
     pg->base = -1.0;
     pg->t0 = pg->last_t = dl_clock_s(0);

@@ -104,6 +104,20 @@ if [ "$sanitized" = 1 ]; then
     finish
 fi
 
+# ---- progress: on the launching terminal, quiet when piped --------------------
+if command -v script >/dev/null; then
+    prog=(histogram --starts 64 --T-max 20 --threads 1 --bootstrap 10)
+    launch=("$D")
+    [ $have_mpi = 1 ] && launch=("${MPIRUN[@]}" -n 2 "$D")
+    env -u DROPLAB_NO_PROGRESS script -qec "${launch[*]} ${prog[*]} >/dev/null" "$tmp/typescript" >/dev/null
+    check "progress on a terminal: done/total and rate" grep -aq 'histogram .*] .*% [0-9]*/64' "$tmp/typescript"
+    check "progress ends at 64/64" grep -aq '100.0% 64/64' "$tmp/typescript"
+    env -u DROPLAB_NO_PROGRESS "${launch[@]}" "${prog[@]}" 2>"$tmp/piped.err" >/dev/null
+    check "no progress when piped" bash -c "! grep -q '%' '$tmp/piped.err'"
+else
+    echo "skip: script(1) missing: progress on a terminal not checked"
+fi
+
 # ---- SIGKILL at random moments, 20 times, then resume: the same bytes -------
 # A longer ensemble (about half a second on two cores) so that kills land
 # while jobs are being written.  Each round resumes from what the rounds

@@ -42,7 +42,7 @@ awk -v t="$C1" -v n=$njobs -v b=$bytes 'BEGIN { printf "per job: %.2f ms CPU, %.
 # rank 0's share: a resume of the complete checkpoint only reads and takes
 out="$tmp/take.txt"
 timed "$D" "${job[@]}" --checkpoint "$tmp/ck"
-awk -v t="$cpu" -v n=$njobs 'BEGIN { printf "take only (resume of the complete checkpoint): %.1f us CPU per job, start-up and output included\n", 1e6 * t / n }'
+awk -v t="$cpu" -v n=$njobs 'BEGIN { if (t < 0.01) t = 0.01; printf "take only (resume of the complete checkpoint): at most %.1f us CPU per job, start-up and output included\n", 1e6 * t / n }'
 printf '%-16s %8s %8s %8s %9s %11s %s\n' run wall_s cpu_s speedup eff/rank eff/worker output
 printf '%-16s %8.2f %8.2f %8s %9s %11s %s\n' "plain process" "$T1" "$C1" 1.00 - - -
 for n in "${ranks[@]}"; do
