@@ -42,7 +42,7 @@ LDLIBS_ALL = $(SAN) -fopenmp $(shell pkg-config --libs $(PKGS) 2>/dev/null) $(MP
 # semantics are kept (no reassociation without fast-math): the events are
 # bit-identical to -O2.  Empty for the sanitizer build.
 HOT_OPT ?= -O3
-$(BUILD)/common/sim/dl_certified.o: CFLAGS_ALL += $(HOT_OPT)
+$(patsubst %.c,$(BUILD)/%.o,$(wildcard common/sim/dl_certified_*.c)): CFLAGS_ALL += $(HOT_OPT)
 
 # Open MPI (optional): the MPI executor common/stats/dl_jobs_mpi.c is built
 # when pkg-config finds ompi-c (make deps installs it); without it droplab is
