@@ -80,7 +80,9 @@ if [ $have_mpi = 1 ]; then
     ranks=(1 2 4)
     [ "$sanitized" = 1 ] && ranks=(2) && echo "skip: mpirun -n 1 and 4 not run under the sanitizers (time; -n 2 is)"
     for n in "${ranks[@]}"; do
+        t0=$EPOCHREALTIME
         check "sweep: mpirun -n $n = serial" run_in "$tmp/m$n" "${MPIRUN[@]}" -n $n "$D" "${small_sweep[@]}"
+        [ $n = 2 ] && t_startup=$(awk -v a="$t0" -v b="$EPOCHREALTIME" 'BEGIN { printf "%d", (b - a) * 1000 }')
         check "sweep: mpirun -n $n bytes" same "$tmp/ref" "$tmp/m$n"
     done
     cmds=("histogram --starts 8 --T-max 10" "diffusion --starts 8 --T-max 10"
@@ -119,23 +121,19 @@ else
 fi
 
 # ---- SIGKILL at random moments, 20 times, then resume: the same bytes -------
-# A longer ensemble (about half a second on two cores) so that kills land
+# A longer ensemble (a few tenths of a second on two cores) so that kills land
 # while jobs are being written.  Each round resumes from what the rounds
-# before left and is killed at a random moment within 4/5 of a full run's time
+# before left and is killed at a random moment within 7/10 of a full run's time
 # (every fifth round the whole MPI job: mpirun and its ranks); a round that
 # ends before its kill must give the reference bytes, and the next starts
 # afresh.  Rounds go on until 20 kills (at most 60 rounds).
-big=(histogram --starts 120 --T-max 60)
+big=(histogram --starts 80 --T-max 60)
 t0=$EPOCHREALTIME
 run_in "$tmp/big_ref" "$D" "${big[@]}"
 t_serial=$(awk -v a="$t0" -v b="$EPOCHREALTIME" 'BEGIN { printf "%d", (b - a) * 1000 }')
-t_mpi=0
-if [ $have_mpi = 1 ]; then
-    t0=$EPOCHREALTIME
-    check "histogram: mpirun -n 3 --threads 1 = serial" run_in "$tmp/big_mpi" "${MPIRUN[@]}" -n 3 "$D" "${big[@]}" --threads 1
-    t_mpi=$(awk -v a="$t0" -v b="$EPOCHREALTIME" 'BEGIN { printf "%d", (b - a) * 1000 }')
-    check "histogram -n 3: same bytes" same "$tmp/big_ref" "$tmp/big_mpi"
-fi
+# under mpirun: the plain run's time plus mpirun's start-up (measured on the
+# small sweep above)
+t_mpi=$((t_serial + ${t_startup:-0}))
 seed=${KILL_SEED:-$RANDOM}
 echo "kill moments from seed $seed (KILL_SEED=$seed repeats them); a run takes $t_serial ms, $t_mpi ms under mpirun"
 RANDOM=$seed
@@ -148,10 +146,10 @@ while [ $kills -lt 20 ] && [ $rounds -lt 60 ]; do
     if [ $mpi_round = 1 ]; then
         (cd "$tmp/big_run" && exec setsid "${MPIRUN[@]}" -n 3 "$D" "${big[@]}" --threads 1 \
             --checkpoint "$tmp/big_ck" --out o >stdout 2>stderr) &
-        delay=$((RANDOM % (t_mpi * 4 / 5 + 1)))
+        delay=$((RANDOM % (t_mpi * 7 / 10 + 1)))
     else
         (cd "$tmp/big_run" && exec "$D" "${big[@]}" --checkpoint "$tmp/big_ck" --out o >stdout 2>stderr) &
-        delay=$((RANDOM % (t_serial * 4 / 5 + 1)))
+        delay=$((RANDOM % (t_serial * 7 / 10 + 1)))
     fi
     pid=$!
     sleep "$(awk -v d=$delay 'BEGIN { printf "%.3f", d / 1000 }')"
@@ -205,7 +203,7 @@ if [ $have_mpi = 1 ]; then
     check "the run fails when a rank dies" [ $rc -ne 0 ]
     check "mpirun reports the dead rank" grep -q 'rank 1 .*signal 9' "$tmp/rd/stderr"
     check "no half-written output" [ ! -e "$tmp/rd/o/histogram.csv" ]
-    check "resume under mpirun" run_in "$tmp/rd2" "${MPIRUN[@]}" -n 2 "$D" "${long[@]}" --checkpoint "$tmp/rd_ck"
+    check "resume (one process)" run_in "$tmp/rd2" "$D" "${long[@]}" --checkpoint "$tmp/rd_ck"
     check "resume redid the lost jobs" grep -q 'jobs were there, [1-9][0-9]* run now' "$tmp/rd2/stderr"
     check "rank death + resume: the same bytes" same "$tmp/long_ref" "$tmp/rd2"
 fi

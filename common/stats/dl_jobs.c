@@ -92,7 +92,7 @@ static dl_status execute_local(const dl_jobs *js, const dl_jobs_opts *o, dl_err 
             unsigned char *rec = recs + q * rmax;
             lens[q] = js->run(js->user, first + q,
                               scratch + (size_t)omp_get_thread_num() * smax, rec);
-#pragma omp critical(dl_jobs_done)
+#pragma omp critical
             {
                 if (ck && !put_failed &&
                     dl_ckpt_put(ck, first + q, rec, lens[q], &put_err) != DL_OK)
