@@ -32,7 +32,7 @@ int dl_cluster_init(int *argc, char ***argv, dl_err *err)
     (void)argv;
     /* Without MPI every rank would run the whole command and write the same
      * files: refuse rather than do the work N times. */
-    long size = env_long("OMPI_COMM_WORLD_SIZE", 1);
+    long size = env_long("OMPI_COMM_WORLD_SIZE", env_long("PMI_SIZE", 1));
     if (size > 1) {
         dl_fail(err, DL_EINVAL,
                 "launched as %ld MPI ranks, but this droplab was built without MPI "

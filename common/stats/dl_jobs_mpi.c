@@ -33,6 +33,11 @@
 
 enum { TAG_WORK = 1, TAG_BATCH = 2 };
 enum { HDR_STOP = 0, HDR_ENSEMBLE = 1 };
+/* A batch holds at most MAX_BATCH jobs, and a worker's reply at most about
+ * 1 GB of records (MPI counts are int). */
+#define MAX_BATCH 4096
+#define MAX_REPLY ((size_t)1 << 30)
+#define WORK_HEAD 24
 
 static int g_init, g_rank, g_size = 1, g_done;
 
@@ -125,6 +130,7 @@ typedef struct master {
     size_t *early_len;
     size_t next_take, window, done;
     int *wthreads;                   /* threads of each worker (from its first message) */
+    size_t *wcap;                    /* the largest batch each worker takes */
     int *waiting;                    /* workers waiting for the window to move */
     int n_waiting, active;           /* remote workers not yet told "done" */
     int local_running;               /* rank 0's computing threads still going */
@@ -184,7 +190,7 @@ static void store(master *m, size_t id, const unsigned char *rec, size_t rl)
 /* Sends worker w its next batch; 0 when it has to wait for the window. */
 static int send_batch(master *m, int w)
 {
-    uint64_t ids[1 + 4096];
+    uint64_t ids[1 + MAX_BATCH];
     size_t n = 0;
     if (m->next_todo < m->n_todo) {
         size_t t = (size_t)m->wthreads[w], left = m->n_todo - m->next_todo;
@@ -193,8 +199,8 @@ static int send_batch(master *m, int w)
             b = t;
         if (b > 8 * t)
             b = 8 * t;
-        if (b > 4096)
-            b = 4096;
+        if (b > m->wcap[w])
+            b = m->wcap[w];
         while (n < b && m->next_todo < m->n_todo &&
                m->todo[m->next_todo] < m->next_take + m->window)
             ids[1 + n++] = m->todo[m->next_todo++];
@@ -217,19 +223,22 @@ static void serve_waiting(master *m)
     m->n_waiting = still;
 }
 
-/* A worker's message: [u64 records][u64 threads] then per record
- * [u64 job][u64 length][bytes]. */
+/* A worker's message: [u64 records][u64 threads][u64 largest batch] then
+ * per record [u64 job][u64 length][bytes]. */
 static void receive(master *m, const unsigned char *msg, size_t len, int w)
 {
     const dl_jobs *js = m->js;
-    uint64_t nrec, threads;
-    if (len < 16)
+    uint64_t nrec, threads, cap;
+    if (len < WORK_HEAD)
         goto bad;
     memcpy(&nrec, msg, 8);
     memcpy(&threads, msg + 8, 8);
-    if (m->wthreads[w] == 0)
+    memcpy(&cap, msg + 16, 8);
+    if (m->wthreads[w] == 0) {
         m->wthreads[w] = threads > 0 && threads < 65536 ? (int)threads : 1;
-    size_t pos = 16;
+        m->wcap[w] = cap > 0 && cap <= MAX_BATCH ? (size_t)cap : 1;
+    }
+    size_t pos = WORK_HEAD;
     for (uint64_t r = 0; r < nrec; r++) {
         uint64_t id, rl;
         if (len - pos < 16)
@@ -333,10 +342,12 @@ dl_status dl_jobs_execute_mpi(const dl_jobs *js, const dl_jobs_opts *o, dl_err *
     m.early = calloc(js->n, sizeof *m.early);
     m.early_len = calloc(js->n, sizeof *m.early_len);
     m.wthreads = calloc((size_t)g_size, sizeof *m.wthreads);
+    m.wcap = calloc((size_t)g_size, sizeof *m.wcap);
     m.waiting = calloc((size_t)g_size, sizeof *m.waiting);
     m.take_buf = malloc(rmax);
     unsigned char *lrec = malloc((size_t)threads * rmax), *lscr = malloc((size_t)threads * smax);
-    if (!m.todo || !m.early || !m.early_len || !m.wthreads || !m.waiting || !m.take_buf ||
+    if (!m.todo || !m.early || !m.early_len || !m.wthreads || !m.wcap || !m.waiting ||
+        !m.take_buf ||
         !lrec || !lscr) {
         m.st = dl_fail(&m.err, DL_ENOMEM, "MPI: out of memory for %zu jobs", js->n);
         goto out;
@@ -381,6 +392,7 @@ out:
     free(m.early_len);
     free(m.todo);
     free(m.wthreads);
+    free(m.wcap);
     free(m.waiting);
     free(m.take_buf);
     free(lrec);
@@ -392,24 +404,27 @@ out:
 
 static int serve_jobs(const dl_jobs *js, int threads)
 {
-    size_t cap = 8 * (size_t)threads;
-    if (cap > 4096)
-        cap = 4096;
     size_t rmax = js->rec_max ? js->rec_max : 1, smax = js->scratch ? js->scratch : 1;
+    size_t cap = 8 * (size_t)threads, fit = MAX_REPLY / (rmax + 16);
+    if (cap > MAX_BATCH)
+        cap = MAX_BATCH;
+    if (cap > fit)
+        cap = fit > 0 ? fit : 1;
     unsigned char *recs = malloc(cap * rmax), *scratch = malloc((size_t)threads * smax);
     size_t *lens = malloc(cap * sizeof *lens);
     uint64_t *ids = malloc((1 + cap) * sizeof *ids);
     unsigned char *out = NULL;
     size_t out_cap = 0;
-    if (!recs || !scratch || !lens || !ids || grow(&out, &out_cap, 16)) {
+    if (!recs || !scratch || !lens || !ids || grow(&out, &out_cap, WORK_HEAD)) {
         fprintf(stderr, "droplab: MPI rank %d: out of memory for %zu jobs\n", g_rank, cap);
         MPI_Abort(MPI_COMM_WORLD, 1);
     }
-    uint64_t nrec = 0, th = (uint64_t)threads;
-    size_t out_len = 16;
+    uint64_t nrec = 0, th = (uint64_t)threads, cp = cap;
+    size_t out_len = WORK_HEAD;
     for (;;) {
         memcpy(out, &nrec, 8);
         memcpy(out + 8, &th, 8);
+        memcpy(out + 16, &cp, 8);
         MPI_Send(out, (int)out_len, MPI_BYTE, 0, TAG_WORK, MPI_COMM_WORLD);
         MPI_Status status;
         int len = probe(0, TAG_BATCH, &status);
@@ -425,7 +440,7 @@ static int serve_jobs(const dl_jobs *js, int threads)
         for (size_t q = 0; q < n; q++)
             lens[q] = js->run(js->user, (size_t)ids[1 + q],
                               scratch + (size_t)omp_get_thread_num() * smax, recs + q * rmax);
-        out_len = 16;
+        out_len = WORK_HEAD;
         for (size_t q = 0; q < n; q++)
             out_len += 16 + lens[q];
         if (grow(&out, &out_cap, out_len)) {
@@ -433,7 +448,7 @@ static int serve_jobs(const dl_jobs *js, int threads)
                     out_len);
             MPI_Abort(MPI_COMM_WORLD, 1);
         }
-        size_t pos = 16;
+        size_t pos = WORK_HEAD;
         for (size_t q = 0; q < n; q++) {
             uint64_t id = ids[1 + q], rl = lens[q];
             memcpy(out + pos, &id, 8);
