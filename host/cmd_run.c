@@ -32,6 +32,7 @@ static void help(void)
            "  --out DIR        write the CSV (and figures, if the scene asks) into DIR\n"
            "  --json           a summary object on standard output\n"
            "  --threads N      OpenMP threads (results do not depend on it)\n"
+           "  --checkpoint DIR keep finished jobs in DIR; the same command resumes there\n"
            "  --help           this text\n",
            DL_SCENE_DEFAULT);
 }
@@ -83,7 +84,12 @@ static int check_supported(const dl_scene *sc)
 
 
 /* x(t) of the first few starts, every T_F/4, and the impacts of a single
- * start: both need the full path, which only these outputs record. */
+ * start: both need the full path, which only these outputs record.  It is
+ * held in memory (the figure needs all of it), so a scene whose path cannot
+ * be held is refused before it runs (paths_fit). */
+#define PATH_DT 0.25
+#define PATH_SHOWN 5
+#define PATH_MAX_BYTES (1024.0 * 1024.0 * 1024.0)
 typedef struct path_buf {
     double *t, *x;
     size_t n, cap;
@@ -111,10 +117,10 @@ static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, 
                        st_opts *o, outdir *d)
 {
     const dl_solver *solver = dl_solver_find(sc->solver);
-    const size_t shown = n_starts < 5 ? n_starts : 5;
-    const double dT = 0.25;
+    const size_t shown = n_starts < PATH_SHOWN ? n_starts : PATH_SHOWN;
+    const double dT = PATH_DT;
     const size_t cap = (size_t)(sc->T_max / dT) + 2;
-    path_buf b[5];
+    path_buf b[PATH_SHOWN];
     memset(b, 0, sizeof b);
     int rc = 0;
     FILE *imp = NULL;
@@ -136,6 +142,7 @@ static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, 
         b[i].p = &m->params;
         b[i].ring = sc->geometry == DL_GEOMETRY_RING ? sc->ring_wavelengths : 0.0;
         if (!b[i].t || !b[i].x) {
+            cli_error("run", "out of memory for the path of start %zu (%zu samples)", i, cap);
             rc = 1;
             break;
         }
@@ -231,7 +238,27 @@ static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, 
     return rc;
 }
 
-static int run_scene(dl_scene *sc, const char *out, int json, long threads, int explain)
+/* 0 when the full paths write_paths records fit in PATH_MAX_BYTES; else
+ * the reason and the largest T_max that fits, printed, and 2. */
+static int paths_fit(const dl_scene *sc)
+{
+    const double shown = sc->starts < PATH_SHOWN ? (double)sc->starts : PATH_SHOWN;
+    const double per_T = shown * 2.0 * sizeof(double) / PATH_DT; /* bytes per T_F */
+    const double bytes = per_T * (sc->T_max + 2.0 * PATH_DT);
+    if (bytes <= PATH_MAX_BYTES)
+        return 0;
+    cli_error("run",
+              "%s: [outputs] trajectories and impacts hold the path of the first %g start%s in "
+              "memory, a sample every %g T_F: [ensemble] T_max = %g T_F needs %.3g GB, more "
+              "than the %g GiB allowed; give T_max at most %.3g T_F for these outputs",
+              sc->source, shown, shown == 1 ? "" : "s", PATH_DT, sc->T_max, bytes / 1e9,
+              PATH_MAX_BYTES / (1024.0 * 1024.0 * 1024.0),
+              floor(PATH_MAX_BYTES / per_T - 2.0 * PATH_DT));
+    return 2;
+}
+
+static int run_scene(dl_scene *sc, const char *out, int json, long threads, int explain,
+                     const char *checkpoint)
 {
     dl_plan plan;
     dl_err err;
@@ -244,6 +271,8 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
         return 0;
     }
     int rc = check_supported(sc);
+    if (!rc && plan.paths)
+        rc = paths_fit(sc);
     if (rc)
         return rc;
     if (!dl_solver_find(sc->solver)) {
@@ -267,6 +296,7 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
     o.out = out;
     o.json = json;
     o.threads = threads;
+    o.checkpoint = checkpoint;
     o.boot = 1000;
     o.seed = sc->seed;
     o.level = 0.95;
@@ -387,10 +417,11 @@ static int run(int argc, char **argv)
                                          {"threads", required_argument, 0, 'p'},
                                          {"lab", required_argument, 0, 'l'},
                                          {"help", no_argument, 0, 'h'},
+                                         {"checkpoint", required_argument, 0, 'K'},
                                          {0, 0, 0, 0}};
     int explain = 0, json = 0, c;
     long threads = 0;
-    const char *out = NULL, *lab = NULL;
+    const char *out = NULL, *lab = NULL, *checkpoint = NULL;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
@@ -398,6 +429,7 @@ static int run(int argc, char **argv)
         case 'o': out = optarg; break;
         case 'j': json = 1; break;
         case 'l': lab = optarg; break;
+        case 'K': checkpoint = optarg; break;
         case 'p':
             if (cli_long("run", "--threads", optarg, 1, 256, &threads))
                 return 2;
@@ -414,7 +446,7 @@ static int run(int argc, char **argv)
     int rc = load_scene(optind < argc ? argv[optind] : DL_SCENE_DEFAULT, lab, &sc);
     if (rc)
         return rc;
-    return run_scene(&sc, out, json, threads, explain);
+    return run_scene(&sc, out, json, threads, explain, checkpoint);
 }
 
 const dl_command cmd_run = {"run", "run a scene (built-in or file); --explain shows the model", run};
