@@ -12,6 +12,7 @@
 #include <stdio.h>
 
 #include "cli.h"
+#include "dl_out.h"
 #include "dl_ensemble.h"
 #include "dl_scene.h"
 
@@ -32,6 +33,7 @@ typedef struct st_opts {
     const char *sweep;    /* figures: gamma range of D(gamma) */
     long sweep_starts;    /* figures: starts per gamma there */
     int no_figures;       /* write the CSV only (droplab run, [outputs] figures = no) */
+    const char *checkpoint; /* resumable: finished jobs kept in this folder (NULL: none) */
 } st_opts;
 
 /* Parses the shared options (the usage text lists them). Returns 0 to go
@@ -63,15 +65,8 @@ int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0,
               dl_model **models);
 
 /* ---- output folder ------------------------------------------------------- */
-typedef struct outdir {
-    char final[1024];
-    char tmp[1100];
-    char path[1200];   /* scratch for outdir_file */
-    char names[48][64];
-    volatile int n;    /* names recorded (read by the signal handler) */
-    int active;
-    int created;       /* the folder did not exist before this run */
-} outdir;
+/* The staging folder of common/base/dl_out.h, with the command's messages. */
+typedef dl_stage outdir;
 
 int outdir_open(outdir *d, const char *cmd, const char *path);
 /* The temporary path of `name` (valid until the next call). */
