@@ -9,8 +9,8 @@
 # Debian packages the project needs (build, tests, figures, hardware).
 DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
         portaudio19-dev libcmocka-dev libcairo2-dev libcsv-dev locales openscad \
-        libfontconfig-dev libzip-dev
-PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip
+        libfontconfig-dev libzip-dev libxml2-dev libfreexl-dev
+PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip libxml-2.0 freexl
 
 BUILD ?= build
 CC ?= cc

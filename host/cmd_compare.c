@@ -116,9 +116,14 @@ static void print_json_d(const dl_compare_result *r, int observed)
 
 /* r: against paper mode (as published); rc: against the converged model,
  * or NULL. */
-static void print_json(const dl_compare_result *r, const dl_compare_result *rc, double dt)
+static void print_json(const dl_compare_result *r, const dl_compare_result *rc, double dt,
+                       const char *how)
 {
-    printf("{");
+    printf("{\"read\": \"");
+    for (const char *c = how; *c; c++)
+        if ((unsigned char)*c >= 0x20)
+            printf(*c == '"' || *c == '\\' ? "\\%c" : "%c", *c);
+    printf("\", \"cautions\": %s, ", strstr(how, "CAUTION") ? "true" : "false");
     json_num(stdout, "gamma_ratio", r->gamma_ratio, 1);
     printf("\"model\": \"paper mode (fixed steps dt: its statistics depend on dt)\", ");
     json_num(stdout, "dt_TF", dt, 1);
@@ -153,10 +158,11 @@ static void print_table(const dl_compare_result *r)
 }
 
 static void print_text(const char *path, const dl_compare_result *r,
-                       const dl_compare_result *rc, double dt)
+                       const dl_compare_result *rc, double dt, const char *how)
 {
     const dl_track_stats *o = &r->obs;
     printf("droplab compare: %s against the model at gamma/gamma_F = %.6g\n", path, r->gamma_ratio);
+    printf("  read: %s\n", how);
     printf("  recording: %zu frames at %.5g Hz (%.4g s), %zu marked, %zu velocities "
            "(correlated over ~%.1f frames)\n",
            o->n_frames, 1 / o->frame_dt_s, (double)o->n_frames * o->frame_dt_s, o->n_marked,
@@ -395,8 +401,16 @@ static int run(int argc, char **argv)
     unsigned char *mk;
     size_t nf;
     double dt;
-    dl_status st = dl_frames_from_times(obs.t_s, obs.x_mm, obs.n, &xg, &mk, &nf, &dt, &err);
+    dl_status st = dl_frames_from_times(obs.t_s, obs.x_mm, obs.n, oo.fps, obs.t_round_s, &xg, &mk,
+                                        &nf, &dt, &err);
+    /* what observe says about the track, its cautions above all: the
+     * comparison is only as good as the reading (on standard error with
+     * --json, where standard output holds the object alone) */
+    char how[sizeof obs.how];
+    snprintf(how, sizeof how, "%s", obs.how);
     dl_obs_free(&obs);
+    if (strstr(how, "CAUTION") && (json || st != DL_OK))
+        fprintf(stderr, "droplab compare: reading %s: %s\n", observed, how);
     if (st != DL_OK) {
         cli_error("compare", "%s: %s", observed, err.msg);
         return 1;
@@ -419,9 +433,9 @@ static int run(int argc, char **argv)
         return 1;
     }
     if (json)
-        print_json(&r, &rconv, p.dt_TF);
+        print_json(&r, &rconv, p.dt_TF, how);
     else
-        print_text(observed, &r, &rconv, p.dt_TF);
+        print_text(observed, &r, &rconv, p.dt_TF, how);
     int rc = prefix ? figures(prefix, &r) : 0;
     dl_compare_free(&r);
     dl_compare_free(&rconv);

@@ -146,7 +146,7 @@ static void test_frame_grid(void **state)
     unsigned char *mk;
     size_t nf;
     dl_err err;
-    assert_ok(dl_frames_from_times(t, x, 5, &xg, &mk, &nf, &dt, &err), err);
+    assert_ok(dl_frames_from_times(t, x, 5, 0, 0, &xg, &mk, &nf, &dt, &err), err);
     assert_int_equal(nf, 6);
     assert_close(dt, 1.0 / 30, 1e-15);
     assert_int_equal(mk[3], 0);
@@ -155,7 +155,7 @@ static void test_frame_grid(void **state)
     free(mk);
     /* half a frame off: not a fixed rate */
     double t2[] = {0.0, 0.1, 0.2, 0.25, 0.4};
-    assert_int_equal(dl_frames_from_times(t2, x, 5, &xg, &mk, &nf, &dt, &err), DL_EINVAL);
+    assert_int_equal(dl_frames_from_times(t2, x, 5, 0, 0, &xg, &mk, &nf, &dt, &err), DL_EINVAL);
     assert_contains(err.msg, "fixed frame rate");
 }
 

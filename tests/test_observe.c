@@ -410,8 +410,28 @@ static void test_malformed_files_get_clear_errors(void **state)
                  "column 2 ('x'): 'abc' is not a number");
     expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66\t2\n0.2\t66\n", NULL, "bad.txt:5:",
                  "truncated");
-    expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66\t2\t7\t8\n", NULL, "bad.txt:4:",
-                 "column 4");
+    {
+        /* cells past the header (Tracker's stray cells): kept, dropped and
+         * cautioned, naming the first such line; empty ones only noted */
+        static const char wide[] = "mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66\t2\t7\t8\n";
+        static const char wide_empty[] = "mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66\t2\t\t\n";
+        dl_observe_opts d;
+        dl_observe_opts_default(&d);
+        d.length = DL_LEN_MM;
+        dl_obs obs;
+        dl_err err;
+        assert_ok(dl_observe_parse(wide, sizeof wide - 1, "bad.txt", &d, &obs, &err), err);
+        assert_int_equal(obs.n, 2);
+        assert_contains(obs.how, "CAUTION: 1 row(s) hold more cells than the header names (first "
+                                 "at line 4)");
+        dl_obs_free(&obs);
+        assert_ok(dl_observe_parse(wide_empty, sizeof wide_empty - 1, "bad.txt", &d, &obs, &err),
+                  err);
+        assert_int_equal(obs.n, 2);
+        assert_null(strstr(obs.how, "CAUTION"));
+        assert_contains(obs.how, "1 row(s) end with an extra empty cell (first at line 4)");
+        dl_obs_free(&obs);
+    }
     expect_error("mass_A\nt\tx\ty\n0\tNaN\tNaN\n0.1\t\t\n0.2\tNaN\tNaN\n", NULL, "bad.txt",
                  "every position cell is empty or NaN");
     expect_error("mass_A\nt\tx\ty\n0\t66\t1\n", NULL, "bad.txt", "1 marked frame (line 3)");
@@ -446,7 +466,8 @@ static void test_malformed_files_get_clear_errors(void **state)
     expect_error(",frame,x,y,mass\n0,0,700,500,1\n1,1,701,500,1\n", &o, "--px-per-mm", NULL);
     o.px_per_mm = 10;
     expect_error(",frame,x,y,mass,particle\n0,0,700,500,1,0\n1,0,300,500,1,4\n", &o,
-                 "bad.txt:3:", "second particle");
+                 "bad.txt:1:", "holds several tracks: 2 particles, longest first: 0 (1 rows), 4 "
+                 "(1 rows); choose one with --particle N");
     dl_observe_opts_default(&o);
     /* an angle within +-pi and no x, y: the unit must be given */
     expect_error("mass_A\nt\t\xCE\xB8_{r}\n0\t0.5\n0.1\t0.6\n", NULL, "bad.txt:2:",

@@ -242,11 +242,23 @@ static dl_status collect_lines(const char *text, size_t len, src_line **out, siz
     return DL_OK;
 }
 
+/* Delimiter d splits the header and a data row alike: the header names at
+ * least 2 columns and the data row has a cell for each, its last ones
+ * possibly empty (Tracker leaves the velocities of the first frames empty
+ * and ends the header with a delimiter). */
+static int splits_alike(size_t width, size_t dwidth, size_t dcells)
+{
+    return width >= 2 && dwidth <= width && dcells >= width && dwidth >= 1;
+}
+
 /* Header index for delimiter d: the last row before the first numeric one
- * among the first few lines; -1 if none.  *width is the header's width,
- * *data_width the first data row's. */
+ * among the first few lines; -1 if none.  *width is the header's width
+ * (trailing empty cells dropped); *data_width and *data_cells those of the
+ * first data row, or of the first of the next two that splits like the
+ * header (one malformed first row, a stray cell, must not hide the
+ * delimiter). */
 static long find_header(const src_line *L, size_t n, char d, const char *name, size_t *width,
-                        size_t *data_width)
+                        size_t *data_width, size_t *data_cells)
 {
     row r = {0};
     long header = -1;
@@ -258,14 +270,23 @@ static long find_header(const src_line *L, size_t n, char d, const char *name, s
             /* A malformed row after a header: let the full parse report
              * it with its line rather than fail the detection. */
             if (header >= 0) {
-                *data_width = *width;
+                *data_width = *data_cells = *width;
                 found = 1;
             }
             break;
         }
         if (row_has_number(&r)) {
             *data_width = row_width(&r);
+            *data_cells = r.n;
             found = 1;
+            for (size_t j = i + 1; j < i + 3 && j < n && header >= 0 &&
+                                   !splits_alike(*width, *data_width, *data_cells);
+                 j++)
+                if (split(&L[j], d, name, &r, &e) == DL_OK && row_has_number(&r) &&
+                    splits_alike(*width, row_width(&r), r.n)) {
+                    *data_width = row_width(&r);
+                    *data_cells = r.n;
+                }
             break;
         }
         header = (long)i;
@@ -279,6 +300,10 @@ static long find_header(const src_line *L, size_t n, char d, const char *name, s
 
 void dl_table_free(dl_table *t)
 {
+    if (t->group)
+        for (size_t i = 0; i < t->ncols; i++)
+            free(t->group[i]);
+    free(t->group);
     if (t->names)
         for (size_t i = 0; i < t->ncols; i++)
             free(t->names[i]);
@@ -291,11 +316,72 @@ void dl_table_free(dl_table *t)
     memset(t, 0, sizeof *t);
 }
 
+dl_file_kind dl_file_sniff(const char *data, size_t len)
+{
+    const unsigned char *u = (const unsigned char *)data;
+    if (len >= 4 && memcmp(u, "PK\x03\x04", 4) == 0)
+        return DL_FILE_ZIP;
+    if (len >= 8 && memcmp(u, "\xD0\xCF\x11\xE0\xA1\xB1\x1A\xE1", 8) == 0)
+        return DL_FILE_OLE2;
+    if (len >= 4 && (memcmp(u, "RIFF", 4) == 0 || memcmp(u, "RIFX", 4) == 0 ||
+                     memcmp(u, "FORM", 4) == 0 || memcmp(u, "fLaC", 4) == 0 ||
+                     memcmp(u, "OggS", 4) == 0))
+        return DL_FILE_SOUND;
+    size_t i = len >= 3 && memcmp(u, "\xEF\xBB\xBF", 3) == 0 ? 3 : 0;
+    while (i < len && isspace(u[i]))
+        i++;
+    if (i + 1 < len && u[i] == '<' && (u[i + 1] == '?' || isalpha(u[i + 1])))
+        return DL_FILE_XML;
+    if (memchr(data, '\0', len < 4096 ? len : 4096))
+        return DL_FILE_BINARY;
+    return DL_FILE_TEXT;
+}
+
+/* What a non-text file is, for the refusal of a text reader. */
+static const char *kind_text(dl_file_kind k)
+{
+    switch (k) {
+    case DL_FILE_ZIP: return "a zip archive (a phyphox zip export or an .xlsx workbook)";
+    case DL_FILE_OLE2: return "an Excel 97-2003 workbook (.xls) or another Office file";
+    case DL_FILE_XML: return "an XML file (a Tracker .trk project?)";
+    case DL_FILE_SOUND: return "a sound file";
+    default: return "a binary file";
+    }
+}
+
+double dl_number_rounding(const char *text, int decimal_comma)
+{
+    double v;
+    if (!text || dl_table_parse_number(text, decimal_comma, &v) != 0)
+        return 0.0;
+    const char point = decimal_comma ? ',' : '.';
+    const char *p = text;
+    long decimals = 0, expo = 0;
+    int in_frac = 0;
+    for (; *p && *p != 'e' && *p != 'E'; p++) {
+        if (*p == point)
+            in_frac = 1;
+        else if (in_frac && isdigit((unsigned char)*p))
+            decimals++;
+    }
+    if (*p == 'e' || *p == 'E')
+        expo = strtol(p + 1, NULL, 10);
+    if (expo > 300 || expo < -300 || decimals > 300)
+        return 0.0;
+    return 0.5 * pow(10.0, (double)(expo - decimals));
+}
+
 dl_status dl_table_parse(const char *text, size_t len, const char *name,
                          const dl_table_opts *o, dl_table *t, dl_err *err)
 {
     memset(t, 0, sizeof *t);
     snprintf(t->name, sizeof t->name, "%s", name);
+    {
+        dl_file_kind k = dl_file_sniff(text, len);
+        /* a NUL byte alone: collect_lines names its line */
+        if (k != DL_FILE_TEXT && k != DL_FILE_BINARY)
+            return dl_fail(err, DL_EINVAL, "%s: %s, not a text table", name, kind_text(k));
+    }
     src_line *L = NULL;
     size_t n = 0;
     dl_status st = collect_lines(text, len, &L, &n, err, name);
@@ -309,16 +395,16 @@ dl_status dl_table_parse(const char *text, size_t len, const char *name,
     static const char candidates[] = {'\t', ';', ',', ' '};
     char delim = o ? o->delim : 0;
     long h = -1;
-    size_t width = 0, dwidth = 0;
+    size_t width = 0, dwidth = 0, dcells = 0;
     if (delim) {
-        h = find_header(L, n, delim, name, &width, &dwidth);
-        if (h < 0 || width < 2 || dwidth != width) {
+        h = find_header(L, n, delim, name, &width, &dwidth, &dcells);
+        if (h < 0 || !splits_alike(width, dwidth, dcells)) {
             char seems = 0;
             long at = h >= 0 ? L[h].no : L[0].no;
             for (size_t c = 0; c < sizeof candidates && !seems; c++) {
-                size_t w2 = 0, d2 = 0;
-                long h2 = find_header(L, n, candidates[c], name, &w2, &d2);
-                if (h2 >= 0 && w2 >= 2 && d2 == w2 && candidates[c] != delim) {
+                size_t w2 = 0, d2 = 0, c2 = 0;
+                long h2 = find_header(L, n, candidates[c], name, &w2, &d2, &c2);
+                if (h2 >= 0 && splits_alike(w2, d2, c2) && candidates[c] != delim) {
                     seems = candidates[c];
                     at = L[h2].no; /* the header line as the file's delimiter finds it */
                 }
@@ -337,9 +423,9 @@ dl_status dl_table_parse(const char *text, size_t len, const char *name,
         }
     } else {
         for (size_t c = 0; c < sizeof candidates; c++) {
-            size_t w2 = 0, d2 = 0;
-            long h2 = find_header(L, n, candidates[c], name, &w2, &d2);
-            if (h2 >= 0 && w2 >= 2 && d2 == w2) {
+            size_t w2 = 0, d2 = 0, c2 = 0;
+            long h2 = find_header(L, n, candidates[c], name, &w2, &d2, &c2);
+            if (h2 >= 0 && splits_alike(w2, d2, c2)) {
                 delim = candidates[c];
                 h = h2;
                 width = w2;
@@ -354,8 +440,24 @@ dl_status dl_table_parse(const char *text, size_t len, const char *name,
             for (size_t i = 0; i < n && i < 64; i++)
                 if (split(&L[i], ',', name, &r, &e) == DL_OK && row_has_number(&r))
                     any_number = 1;
+            int numbers_first = 0;
+            for (size_t c0 = 0; c0 < sizeof candidates && !numbers_first; c0++) {
+                if (split(&L[0], candidates[c0], name, &r, &e) != DL_OK || row_width(&r) < 2)
+                    continue;
+                numbers_first = 1;
+                for (size_t c = 0; c < r.n; c++)
+                    if (r.f[c] && !numberish(r.f[c]))
+                        numbers_first = 0;
+            }
             row_free(&r);
             free(L);
+            if (numbers_first)
+                return dl_fail(err, DL_EINVAL,
+                               "%s:%ld: the file starts with numbers: no header line names the "
+                               "columns, so none can be told from another (t from x); export "
+                               "again with the column names (Tracker: File > Export > Data "
+                               "writes them), or add a header line such as 't x y'",
+                               name, first);
             if (!any_number)
                 return dl_fail(err, DL_EINVAL,
                                "%s:%ld: no row of numbers found: expected a header line naming "
@@ -371,15 +473,40 @@ dl_status dl_table_parse(const char *text, size_t len, const char *name,
     t->delim = delim;
 
     row r = {0};
+    t->ncols = width;
+    t->group = calloc(width, sizeof *t->group);
+    if (!t->group) {
+        st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+        goto fail;
+    }
     if (h > 0) {
-        if ((st = split(&L[0], delim, name, &r, err)) != DL_OK)
+        /* The title line right above the header names the track(s): the
+         * first non-empty cell is the title; each name covers its column
+         * and those to its right up to the next name. */
+        if ((st = split(&L[h - 1], delim, name, &r, err)) != DL_OK)
             goto fail;
-        snprintf(t->title, sizeof t->title, "%s", r.n > 0 && r.f[0] ? r.f[0] : "");
+        const char *cur = NULL;
+        for (size_t c = 0; c < r.n; c++) {
+            if (r.f[c] && !t->title[0])
+                snprintf(t->title, sizeof t->title, "%s", r.f[c]);
+            if (r.f[c]) {
+                cur = r.f[c];
+                t->ngroups++;
+            }
+            if (c < width && cur && !(t->group[c] = strdup(cur))) {
+                st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+                goto fail;
+            }
+        }
+        for (size_t c = r.n; c < width && cur; c++)
+            if (!(t->group[c] = strdup(cur))) {
+                st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+                goto fail;
+            }
     }
     if ((st = split(&L[h], delim, name, &r, err)) != DL_OK)
         goto fail;
     t->header_line = L[h].no;
-    t->ncols = width;
     t->names = calloc(width, sizeof *t->names);
     size_t nrows = n - (size_t)h - 1;
     t->cells = calloc(nrows * width + 1, sizeof *t->cells);
@@ -410,11 +537,13 @@ dl_status dl_table_parse(const char *text, size_t len, const char *name,
                          name, l->no, r.n, t->header_line, width, dl_delim_name(delim));
             goto fail;
         }
-        if (w > width) {
-            st = dl_fail(err, DL_EINVAL,
-                         "%s:%ld: column %zu: %zu cells where the header (line %ld) names %zu",
-                         name, l->no, width + 1, w, t->header_line, width);
-            goto fail;
+        if (r.n > width) {
+            /* Cells past the header: no column to put them in.  Dropped and
+             * counted, so that the reader can say so (a stray delimiter). */
+            if (t->overfull++ == 0)
+                t->overfull_line = l->no;
+            if (w > width)
+                t->overfull_text++;
         }
         for (size_t c = 0; c < width; c++) {
             t->cells[i * width + c] = r.f[c];

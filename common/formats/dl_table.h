@@ -32,17 +32,42 @@ typedef struct dl_table {
     char **cells;       /* nrows * ncols, row-major; NULL for an empty cell */
     long *line;         /* 1-based source line of each row */
     long header_line;   /* 1-based line of the header */
-    char title[256];    /* first title line before the header, "" if none */
+    char title[256];    /* first non-empty cell of the title line before the header
+                           (Tracker's track name), "" if none */
+    char **group;       /* ncols: the title-line name over each column, carried right
+                           until the next name (Tracker's track of a multi-track
+                           export); NULL where none (a shared t column) or no title */
+    size_t ngroups;     /* distinct names in group */
     char delim;         /* the delimiter used */
     int decimal_comma;  /* 1 if numbers use a decimal comma */
+    size_t overfull;    /* rows with more cells than the header names (the cells past
+                           the header dropped: a stray delimiter in the exporter) */
+    size_t overfull_text; /* of those, rows whose dropped cells held text */
+    long overfull_line; /* the first such row's line, 0 if none */
 } dl_table;
 
 /* Parses text[0..len) (need not be NUL-terminated).  `name` stands for the
  * file in messages.  Errors name the line (and column where one applies):
- * an empty file, no header, no data rows, a row with fewer or more cells
- * than the header, a malformed quote. */
+ * an empty file, a binary file, no header, no data rows, a row with fewer
+ * cells than the header, a malformed quote.  Rows with more cells than the
+ * header are kept with the extra cells dropped and counted (overfull):
+ * Tracker writes a stray empty cell now and then; the caller says so.  The
+ * first data row may end early (empty trailing cells without their
+ * delimiters) only when the header ends with a delimiter of its own. */
 dl_status dl_table_parse(const char *text, size_t len, const char *name,
                          const dl_table_opts *o, dl_table *t, dl_err *err);
+
+/* What a file's first bytes say it is: reading a spreadsheet or a project
+ * file as text gives nonsense errors, so readers dispatch on this. */
+typedef enum dl_file_kind {
+    DL_FILE_TEXT = 0,
+    DL_FILE_ZIP,   /* PK\3\4: a phyphox zip, or an .xlsx (holds xl/workbook.xml) */
+    DL_FILE_OLE2,  /* D0 CF 11 E0: Excel 97-2003 .xls (and other Office files) */
+    DL_FILE_XML,   /* <?xml or <: a Tracker .trk project, or other XML */
+    DL_FILE_SOUND, /* RIFF, RIFX, FORM, fLaC, OggS */
+    DL_FILE_BINARY /* a NUL byte in the first 4 KiB: some other binary file */
+} dl_file_kind;
+dl_file_kind dl_file_sniff(const char *data, size_t len);
 
 /* Reads a whole file into memory (at most 256 MiB) for dl_table_parse. */
 dl_status dl_read_file(const char *path, char **text, size_t *len, dl_err *err);
@@ -63,6 +88,11 @@ dl_status dl_table_number(const dl_table *t, size_t row, size_t col, double *v, 
 
 /* Parses one number with the table's decimal point; 0 on success. */
 int dl_table_parse_number(const char *text, int decimal_comma, double *v);
+
+/* Half a unit of the last digit written in a number ("0.033" -> 0.0005,
+ * "1.25E-2" -> 0.005e-2, "3" -> 0.5): how far the exporter's rounding may
+ * have moved it.  0 for text that is not a number. */
+double dl_number_rounding(const char *text, int decimal_comma);
 
 /* A printable name of a delimiter ("tab", "semicolon", ...). */
 const char *dl_delim_name(char d);

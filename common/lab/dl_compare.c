@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_compare.h"
+#include "dl_observe.h"
 
 #include <gsl/gsl_cdf.h>
 
@@ -235,44 +236,36 @@ dl_status dl_track_stats_compute(const double *x_mm, const unsigned char *marked
     return st;
 }
 
-dl_status dl_frames_from_times(const double *t_s, const double *x_mm, size_t n, double **x_grid,
-                               unsigned char **marked, size_t *n_frames, double *dt_s,
-                               dl_err *err)
+dl_status dl_frames_from_times(const double *t_s, const double *x_mm, size_t n, double fps,
+                               double t_round_s, double **x_grid, unsigned char **marked,
+                               size_t *n_frames, double *dt_s, dl_err *err)
 {
     if (n < 2)
         return dl_fail(err, DL_EINVAL, "%zu frames: too few", n);
+    long *fr = malloc(n * sizeof *fr);
+    if (!fr)
+        return dl_fail(err, DL_ENOMEM, "out of memory");
     double dt;
-    dl_status sst = dl_median_step(t_s, n, &dt, err);
-    if (sst != DL_OK)
-        return sst;
-    if (!(dt > 0))
-        return dl_fail(err, DL_EINVAL, "times do not increase");
-    double span = (t_s[n - 1] - t_s[0]) / dt;
-    if (span > 5e7)
-        return dl_fail(err, DL_EINVAL, "%.3g frames: too long a recording", span);
-    size_t nf = (size_t)llround(span) + 1;
+    dl_status st = dl_frame_grid(t_s, n, fps, t_round_s, fr, &dt, err);
+    if (st != DL_OK) {
+        free(fr);
+        dl_err_prefix(err, "the comparison needs a fixed frame rate: ");
+        return st;
+    }
+    size_t nf = (size_t)fr[n - 1] + 1;
     double *x = calloc(nf, sizeof *x);
     unsigned char *m = calloc(nf, 1);
     if (!x || !m) {
         free(x);
         free(m);
+        free(fr);
         return dl_fail(err, DL_ENOMEM, "out of memory");
     }
     for (size_t i = 0; i < n; i++) {
-        double f = (t_s[i] - t_s[0]) / dt;
-        long long k = llround(f);
-        /* a quarter frame off the grid: not a fixed frame rate */
-        if (fabs(f - (double)k) > 0.25 || k < 0 || (size_t)k >= nf || m[k]) {
-            free(x);
-            free(m);
-            return dl_fail(err, DL_EINVAL,
-                           "frame %zu at t = %.9g s is not on the grid of the median step %.6g s "
-                           "(%.6g Hz): the comparison needs a fixed frame rate",
-                           i + 1, t_s[i], dt, 1 / dt);
-        }
-        x[k] = x_mm[i];
-        m[k] = 1;
+        x[fr[i]] = x_mm[i];
+        m[fr[i]] = 1;
     }
+    free(fr);
     *x_grid = x;
     *marked = m;
     *n_frames = nf;

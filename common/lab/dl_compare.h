@@ -73,12 +73,14 @@ double dl_ks_distance(const double *a, size_t na, const double *b, size_t nb);
  * with Stephens' small-sample correction; exact enough for ne >= 4. */
 double dl_ks_pvalue(double D, double ne);
 
-/* Observed times to a frame grid: frame i = round((t - t0) / dt) with dt the
- * median step.  Fails if two times fall on one frame or a step is not close
- * to a whole number of frames (irregular sampling). */
-dl_status dl_frames_from_times(const double *t_s, const double *x_mm, size_t n, double **x_grid,
-                               unsigned char **marked, size_t *n_frames, double *dt_s,
-                               dl_err *err);
+/* Observed times to a frame grid (dl_frame_grid of dl_observe.h: the
+ * period from the whole span and the frame numbers, or 1/fps when fps > 0;
+ * t_round_s is the rounding of the written times).  Fails if a time is off
+ * the grid by more than a quarter frame plus the rounding (irregular
+ * sampling, or a wrong --fps). */
+dl_status dl_frames_from_times(const double *t_s, const double *x_mm, size_t n, double fps,
+                               double t_round_s, double **x_grid, unsigned char **marked,
+                               size_t *n_frames, double *dt_s, dl_err *err);
 
 typedef enum dl_cmp_verdict {
     DL_CMP_CONSISTENT = 0,

@@ -2,8 +2,10 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_observe.h"
 #include "dl_params.h"
+#include "dl_trk.h"
 
 #include <ctype.h>
+#include <gsl/gsl_fit.h>
 #include <gsl/gsl_sort.h>
 #include <gsl/gsl_statistics_double.h>
 #include <math.h>
@@ -114,12 +116,16 @@ typedef struct cols {
     long t, frame, x, y, theta, particle;
 } cols;
 
-static long find_col(const dl_table *tb, int (*pred)(const char *, const char *),
-                     const char *arg, int prefer_length)
+/* The column satisfying pred among those in `use` (the chosen track of a
+ * multi-track export and the shared columns; NULL = all). */
+static long find_col(const dl_table *tb, const unsigned char *use,
+                     int (*pred)(const char *, const char *), const char *arg, int prefer_length)
 {
     char n[128];
     long best = -1;
     for (size_t c = 0; c < tb->ncols; c++) {
+        if (use && !use[c])
+            continue;
         norm(n, sizeof n, tb->names[c]);
         if (!pred(n, arg))
             continue;
@@ -226,21 +232,122 @@ static void raw_free(raw *r)
     free(r->line);
 }
 
-static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *obs,
-                         dl_err *err)
+/* Track names match as Tracker writes them: "mass A" in the table,
+ * "mass_A" in older exports; case does not matter. */
+static int same_track(const char *a, const char *b)
+{
+    for (; *a && *b; a++, b++) {
+        char x = *a == '_' ? ' ' : (char)tolower((unsigned char)*a);
+        char y = *b == '_' ? ' ' : (char)tolower((unsigned char)*b);
+        if (x != y)
+            return 0;
+    }
+    return *a == *b;
+}
+
+/* The columns' names (those in use), for messages saying what a file has. */
+static void list_columns(const dl_table *tb, const unsigned char *use, char *buf, size_t size)
+{
+    buf[0] = '\0';
+    for (size_t c = 0; c < tb->ncols; c++)
+        if ((!use || use[c]) && tb->names[c][0])
+            dl_appendf(buf, size, "%s'%s'", buf[0] ? ", " : "", tb->names[c]);
+}
+
+/* Two columns of the same name among those in use: taking the first would
+ * silently mix or drop a track. */
+static dl_status unique_in(const dl_table *tb, const unsigned char *use, long col, dl_err *err)
+{
+    if (!use)
+        return dl_table_unique(tb, col, err);
+    if (col < 0)
+        return DL_OK;
+    for (size_t c = 0; c < tb->ncols; c++)
+        if (use[c] && c != (size_t)col && strcmp(tb->names[c], tb->names[col]) == 0)
+            return dl_fail(err, DL_EINVAL, "%s:%ld: columns %ld and %zu are both '%s' within "
+                           "one track", tb->name, tb->header_line, col + 1, c + 1,
+                           tb->names[col]);
+    return DL_OK;
+}
+
+typedef struct pcount {
+    double id;
+    size_t n;
+} pcount;
+
+static int by_count_desc(const void *a, const void *b)
+{
+    const pcount *x = a, *y = b;
+    if (x->n != y->n)
+        return x->n < y->n ? 1 : -1;
+    return (x->id > y->id) - (x->id < y->id);
+}
+
+/* trackpy's particles and their rows: sorted longest first. */
+static dl_status count_particles(const dl_table *tb, long col, pcount **out, size_t *count,
+                                 dl_err *err)
+{
+    double *ids = malloc((tb->nrows + 1) * sizeof *ids);
+    pcount *pc = malloc((tb->nrows + 1) * sizeof *pc);
+    if (!ids || !pc) {
+        free(ids);
+        free(pc);
+        return dl_fail(err, DL_ENOMEM, "%s: out of memory", tb->name);
+    }
+    size_t m = 0;
+    for (size_t i = 0; i < tb->nrows; i++) {
+        double v;
+        dl_status st = dl_table_number(tb, i, (size_t)col, &v, err);
+        if (st != DL_OK) {
+            free(ids);
+            free(pc);
+            return st;
+        }
+        if (!isnan(v))
+            ids[m++] = v;
+    }
+    gsl_sort(ids, 1, m);
+    size_t k = 0;
+    for (size_t i = 0; i < m; i++) {
+        if (k > 0 && pc[k - 1].id == ids[i])
+            pc[k - 1].n++;
+        else
+            pc[k++] = (pcount){ids[i], 1};
+    }
+    free(ids);
+    qsort(pc, k, sizeof *pc, by_count_desc);
+    *out = pc;
+    *count = k;
+    return DL_OK;
+}
+
+/* "412 particles: 0 (76 rows), 5 (70 rows), ... and 400 more" */
+static void list_particles(const pcount *pc, size_t k, char *buf, size_t size)
+{
+    buf[0] = '\0';
+    dl_appendf(buf, size, "%zu particle%s, longest first: ", k, k == 1 ? "" : "s");
+    size_t show = k < 12 ? k : 12;
+    for (size_t i = 0; i < show; i++)
+        dl_appendf(buf, size, "%s%.15g (%zu rows)", i ? ", " : "", pc[i].id, pc[i].n);
+    if (k > show)
+        dl_appendf(buf, size, " and %zu more", k - show);
+}
+
+static dl_status convert_cols(const dl_table *tb, const unsigned char *use, const char *title,
+                              const dl_observe_opts *o, dl_obs *obs, dl_err *err)
 {
     const char *name = tb->name;
     cols c;
-    c.t = find_col(tb, pred_time, NULL, 0);
-    c.frame = find_col(tb, pred_base, "frame", 0);
-    c.x = find_col(tb, pred_base, "x", 1);
-    c.y = find_col(tb, pred_base, "y", 1);
-    c.theta = find_col(tb, pred_theta, NULL, 0);
-    c.particle = find_col(tb, pred_base, "particle", 0);
+    c.t = find_col(tb, use, pred_time, NULL, 0);
+    c.frame = find_col(tb, use, pred_base, "frame", 0);
+    c.x = find_col(tb, use, pred_base, "x", 1);
+    c.y = find_col(tb, use, pred_base, "y", 1);
+    c.theta = find_col(tb, use, pred_theta, NULL, 0);
+    c.particle = find_col(tb, use, pred_base, "particle", 0);
     {
         const long used[] = {c.t, c.frame, c.x, c.y, c.theta, c.particle};
         for (size_t k = 0; k < sizeof used / sizeof used[0]; k++) {
-            dl_status su = dl_table_unique(tb, used[k], err);
+            dl_status su = unique_in(tb, use, used[k], err);
             if (su != DL_OK)
                 return su;
         }
@@ -249,22 +356,22 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
     /* the format */
     dl_obs_format fmt = o->format;
     if (fmt == DL_OBS_AUTO) {
-        int trackpy_cols = find_col(tb, pred_base, "mass", 0) >= 0 ||
-                           find_col(tb, pred_base, "size", 0) >= 0 || c.particle >= 0 ||
-                           find_col(tb, pred_base, "ecc", 0) >= 0;
+        int trackpy_cols = find_col(tb, use, pred_base, "mass", 0) >= 0 ||
+                           find_col(tb, use, pred_base, "size", 0) >= 0 || c.particle >= 0 ||
+                           find_col(tb, use, pred_base, "ecc", 0) >= 0;
         if (c.frame >= 0 && c.x >= 0 && c.y >= 0 && c.t < 0 && trackpy_cols)
             fmt = DL_OBS_TRACKPY;
-        else if (tb->title[0])
+        else if (title[0])
             fmt = DL_OBS_TRACKER;
         else
             fmt = DL_OBS_CSV;
     }
     obs->format = fmt;
-    snprintf(obs->title, sizeof obs->title, "%s", tb->title);
+    snprintf(obs->title, sizeof obs->title, "%s", title);
     dl_appendf(obs->how, sizeof obs->how, "%s file (%s delimited%s)", dl_obs_format_name(fmt), dl_delim_name(tb->delim),
         tb->decimal_comma ? ", decimal comma" : "");
-    if (tb->title[0])
-        dl_appendf(obs->how, sizeof obs->how, ", track '%s'", tb->title);
+    if (title[0])
+        dl_appendf(obs->how, sizeof obs->how, ", track '%s'", title);
     dl_appendf(obs->how, sizeof obs->how, ". ");
 
     if (c.t < 0 && c.frame < 0) {
@@ -280,10 +387,13 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
                            "%s:%ld: no time column in seconds: column %ld ('%s') is dimensionless "
                            "(Faraday periods or wavelengths); add a t_s column",
                            name, tb->header_line, dimless + 1, tb->names[dimless]);
+        char have[400];
+        list_columns(tb, use, have, sizeof have);
         return dl_fail(err, DL_EINVAL,
                        "%s:%ld: no time column: expected one named t, time, t_s, 'time (s)', or a "
-                       "frame column with --fps",
-                       name, tb->header_line);
+                       "frame column with --fps; this file has %s (not a track over time? "
+                       "export t with the positions)",
+                       name, tb->header_line, have);
     }
     int use_frames = c.t < 0;
     if (use_frames && !(o->fps > 0))
@@ -297,7 +407,9 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
         norm(n, sizeof n, tb->names[c.t]);
         if (strstr(n, "(ms)") || strstr(n, "[ms]") || strstr(n, "_ms"))
             tfac = 1e-3;
-        dl_appendf(obs->how, sizeof obs->how, "Time from column '%s'%s. ", tb->names[c.t], tfac != 1.0 ? " (ms)" : " (s)");
+        dl_appendf(obs->how, sizeof obs->how, "Time from column '%s'%s%s. ", tb->names[c.t],
+                   tfac != 1.0 ? " (ms)" : " (s)",
+                   o->fps > 0 ? "; --fps is the frame rate compare puts the times on" : "");
     } else {
         tfac = 1.0 / o->fps;
         dl_appendf(obs->how, sizeof obs->how, "Time from column '%s' at %.6g frames/s. ", tb->names[c.frame], o->fps);
@@ -310,11 +422,19 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
         src = FROM_THETA;
     else if (c.x >= 0)
         src = FROM_X;
-    else
+    else {
+        char have[400];
+        list_columns(tb, use, have, sizeof have);
+        int velocities = find_col(tb, use, pred_base, "vx", 0) >= 0 ||
+                         find_col(tb, use, pred_base, "v", 0) >= 0 ||
+                         find_col(tb, use, pred_base, "v_x", 0) >= 0;
         return dl_fail(err, DL_EINVAL,
                        "%s:%ld: no position column: expected x and y, an angle (θ_{r}, theta) or "
-                       "x alone",
-                       name, tb->header_line);
+                       "x alone; this file has %s%s",
+                       name, tb->header_line, have,
+                       velocities ? " (velocities only: in Tracker, show x and y in the data "
+                                    "table and export again)" : "");
+    }
 
     /* particle: only one track per file */
     raw r = {0};
@@ -329,26 +449,54 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
         raw_free(&r);
         return dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
     }
-    double first_particle = NAN;
+    int filter_particle = 0;
+    double want = o->particle;
+    if (c.particle >= 0) {
+        pcount *pc = NULL;
+        size_t np = 0;
+        if ((st = count_particles(tb, c.particle, &pc, &np, err)) != DL_OK) {
+            raw_free(&r);
+            return st;
+        }
+        char list[600];
+        list_particles(pc, np, list, sizeof list);
+        size_t found = np;
+        for (size_t k = 0; k < np; k++)
+            if (o->have_particle && pc[k].id == want)
+                found = k;
+        if (o->have_particle && found == np)
+            st = dl_fail(err, DL_EINVAL, "%s:%ld: column %ld ('%s'): no particle %.15g; %s",
+                         name, tb->header_line, c.particle + 1, tb->names[c.particle], want,
+                         list);
+        else if (!o->have_particle && np > 1)
+            st = dl_fail(err, DL_EINVAL,
+                         "%s:%ld: column %ld ('%s') holds several tracks: %s; choose one with "
+                         "--particle N",
+                         name, tb->header_line, c.particle + 1, tb->names[c.particle], list);
+        else if (np >= 1) {
+            want = pc[o->have_particle ? found : 0].id;
+            filter_particle = 1;
+            dl_appendf(obs->how, sizeof obs->how, "Particle %.15g (column '%s'%s). ", want,
+                       tb->names[c.particle], np > 1 ? ", one of several" : "");
+        }
+        free(pc);
+        if (st != DL_OK) {
+            raw_free(&r);
+            return st;
+        }
+    }
     long tcol = use_frames ? c.frame : c.t;
+    double t_round = 0;
     size_t unmarked = 0;
     for (size_t i = 0; i < tb->nrows; i++) {
         double t, x = NAN, y = NAN, th = NAN, pid = NAN;
         if ((st = dl_table_number(tb, i, (size_t)tcol, &t, err)) != DL_OK)
             goto out;
-        if (c.particle >= 0) {
+        if (filter_particle) {
             if ((st = dl_table_number(tb, i, (size_t)c.particle, &pid, err)) != DL_OK)
                 goto out;
-            if (isnan(first_particle))
-                first_particle = pid;
-            else if (!isnan(pid) && pid != first_particle) {
-                st = dl_fail(err, DL_EINVAL,
-                             "%s:%ld: column %ld ('%s'): a second particle (%g after %g): "
-                             "export one particle's track per file",
-                             name, tb->line[i], c.particle + 1, tb->names[c.particle], pid,
-                             first_particle);
-                goto out;
-            }
+            if (!(pid == want))
+                continue; /* another particle's row */
         }
         if (src == FROM_XY || src == FROM_X) {
             if ((st = dl_table_number(tb, i, (size_t)c.x, &x, err)) != DL_OK)
@@ -364,6 +512,10 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
         if (isnan(t) || missing) {
             unmarked++;
             continue;
+        }
+        if (!use_frames && t != 0) {
+            double q = dl_number_rounding(dl_table_cell(tb, i, (size_t)tcol), tb->decimal_comma);
+            t_round = q > t_round ? q : t_round;
         }
         t *= tfac;
         if (r.n > 0 && !(t > r.t[r.n - 1])) {
@@ -382,6 +534,7 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
         r.n++;
     }
     obs->unmarked = unmarked;
+    obs->t_round_s = t_round * tfac;
     if (r.n < 2) {
         if (r.n == 0)
             st = dl_fail(err, DL_EINVAL,
@@ -609,17 +762,168 @@ static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *o
     }
     if (unmarked)
         dl_appendf(obs->how, sizeof obs->how, "%zu unmarked row(s) skipped. ", unmarked);
+    if (tb->overfull_text)
+        dl_appendf(obs->how, sizeof obs->how,
+                   "CAUTION: %zu row(s) hold more cells than the header names (first at line "
+                   "%ld); the cells past the last column were dropped: check those rows. ",
+                   tb->overfull, tb->overfull_line);
+    else if (tb->overfull)
+        dl_appendf(obs->how, sizeof obs->how,
+                   "%zu row(s) end with an extra empty cell (first at line %ld): ignored. ",
+                   tb->overfull, tb->overfull_line);
     {
-        double step;
-        if ((st = dl_median_step(r.t, r.n, &step, err)) != DL_OK)
+        /* the frame rate from the whole span and the frame numbers; a
+         * track off any fixed rate (observe does not need one) falls back
+         * on the median step */
+        long *fr = malloc(r.n * sizeof *fr);
+        double dt;
+        dl_err ge;
+        if (!fr) {
+            st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
             goto out;
-        obs->frame_rate_hz = 1.0 / step;
+        }
+        if (dl_frame_grid(r.t, r.n, use_frames ? o->fps : 0, obs->t_round_s, fr, &dt, &ge) ==
+            DL_OK) {
+            obs->frame_rate_hz = 1.0 / dt;
+        } else {
+            double step;
+            st = dl_median_step(r.t, r.n, &step, err);
+            obs->frame_rate_hz = 1.0 / step;
+            if (st == DL_OK)
+                dl_appendf(obs->how, sizeof obs->how,
+                           "The times are not on a fixed frame rate (%s). ", ge.msg);
+        }
+        free(fr);
+        if (st != DL_OK)
+            goto out;
     }
     obs->delim = tb->delim;
     obs->decimal_comma = tb->decimal_comma;
 out:
     raw_free(&r);
     return st;
+}
+
+/* Chooses the track of a multi-track Tracker export (its name above its
+ * columns) and converts it. */
+static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *obs,
+                         dl_err *err)
+{
+    const char *names[64];
+    size_t nt = 0;
+    for (size_t c = 0; c < tb->ncols; c++) {
+        const char *g = tb->group[c];
+        int seen = 0;
+        for (size_t k = 0; k < nt && g; k++)
+            seen |= strcmp(names[k], g) == 0;
+        if (g && !seen && nt < 64)
+            names[nt++] = g;
+    }
+    char list[400] = "";
+    for (size_t k = 0; k < nt; k++)
+        dl_appendf(list, sizeof list, "%s'%s'", k ? ", " : "", names[k]);
+    if (nt < 2) {
+        if (o->track[0] && nt == 1 && !same_track(names[0], o->track))
+            return dl_fail(err, DL_EINVAL, "%s:%ld: --track '%s': this export holds one track, "
+                           "'%s'", tb->name, tb->header_line - 1, o->track, names[0]);
+        if (o->track[0] && nt == 0)
+            return dl_fail(err, DL_EINVAL, "%s: --track '%s': this file names no track (Tracker "
+                           "writes the track's name above the column names)", tb->name,
+                           o->track);
+        return convert_cols(tb, NULL, tb->title, o, obs, err);
+    }
+    if (!o->track[0])
+        return dl_fail(err, DL_EINVAL, "%s:%ld: %zu tracks in this Tracker export (%s): choose "
+                       "one with --track NAME", tb->name, tb->header_line - 1, nt, list);
+    const char *pick = NULL;
+    for (size_t k = 0; k < nt && !pick; k++)
+        if (same_track(names[k], o->track))
+            pick = names[k];
+    if (!pick)
+        return dl_fail(err, DL_EINVAL, "%s:%ld: --track '%s': no such track; the tracks are %s",
+                       tb->name, tb->header_line - 1, o->track, list);
+    unsigned char *use = malloc(tb->ncols);
+    if (!use)
+        return dl_fail(err, DL_ENOMEM, "%s: out of memory", tb->name);
+    for (size_t c = 0; c < tb->ncols; c++)
+        use[c] = !tb->group[c] || strcmp(tb->group[c], pick) == 0;
+    dl_status st = convert_cols(tb, use, pick, o, obs, err);
+    free(use);
+    return st;
+}
+
+dl_status dl_frame_grid(const double *t, size_t n, double fps, double t_round_s, long *frame,
+                        double *dt_s, dl_err *err)
+{
+    if (n < 2)
+        return dl_fail(err, DL_EINVAL, "%zu time(s): at least 2 needed for a frame rate", n);
+    double dt;
+    if (fps > 0) {
+        dt = 1.0 / fps;
+    } else {
+        dl_status st = dl_median_step(t, n, &dt, err);
+        if (st != DL_OK)
+            return st;
+    }
+    if (!(dt > 0) || !isfinite(dt))
+        return dl_fail(err, DL_EINVAL, "the times do not increase");
+    if ((t[n - 1] - t[0]) / dt > 5e7)
+        return dl_fail(err, DL_EINVAL, "%.3g frames: too long a recording",
+                       (t[n - 1] - t[0]) / dt);
+    /* Frame numbers step by step from the first estimate (each step is a
+     * few frames at most, so its rounding is safe even where the estimate
+     * is off by a few per cent), then the period from all of them. */
+    frame[0] = 0;
+    for (size_t i = 1; i < n; i++) {
+        double k = round((t[i] - t[i - 1]) / dt);
+        frame[i] = frame[i - 1] + (k < 1 ? 1 : (long)k);
+    }
+    double a = t[0];
+    double *kk = malloc(n * sizeof *kk);
+    if (!kk)
+        return dl_fail(err, DL_ENOMEM, "out of memory for %zu frames", n);
+    for (int pass = 0; pass < 3; pass++) {
+        for (size_t i = 0; i < n; i++)
+            kk[i] = (double)frame[i];
+        if (fps > 0) {
+            double s = 0;
+            for (size_t i = 0; i < n; i++)
+                s += t[i] - kk[i] * dt;
+            a = s / (double)n;
+        } else {
+            double c0, c1, v00, v01, v11, ss;
+            if (frame[n - 1] <= 0 ||
+                gsl_fit_linear(kk, 1, t, 1, n, &c0, &c1, &v00, &v01, &v11, &ss) != 0 ||
+                !(c1 > 0)) {
+                free(kk);
+                return dl_fail(err, DL_EINVAL, "the times give no frame period");
+            }
+            a = c0;
+            dt = c1;
+        }
+        /* renumber on the refined grid (a long gap is counted right) */
+        for (size_t i = 0; i < n; i++)
+            frame[i] = lround((t[i] - a) / dt);
+        long k0 = frame[0];
+        for (size_t i = 0; i < n; i++)
+            frame[i] -= k0;
+        a += (double)k0 * dt;
+    }
+    free(kk);
+    /* a quarter frame (irregular sampling) plus what the written times'
+     * rounding can move them (both the time and the fitted grid) */
+    double tol = 0.25 * dt + 2 * t_round_s;
+    for (size_t i = 0; i < n; i++) {
+        double off = t[i] - (a + (double)frame[i] * dt);
+        if (fabs(off) > tol || (i > 0 && frame[i] <= frame[i - 1]))
+            return dl_fail(err, DL_EINVAL,
+                           "time %zu (%.9g s) is %.2f frames off the grid of %.6g s (%.6g "
+                           "frames/s, %s)",
+                           i + 1, t[i], off / dt, dt, 1 / dt,
+                           fps > 0 ? "from --fps" : "from the whole span");
+    }
+    *dt_s = dt;
+    return DL_OK;
 }
 
 dl_status dl_observe_parse(const char *text, size_t len, const char *name,

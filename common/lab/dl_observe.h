@@ -55,8 +55,15 @@ typedef struct dl_observe_opts {
     int have_centre;          /* centre_x, centre_y given */
     double centre_x, centre_y;/* channel centre, in the file's length unit */
     double radius_mm;         /* R_c, channel centreline radius, mm (> 0) */
-    double fps;               /* frames per second, for files with frames only; 0 = none */
+    double fps;               /* frames per second: for files with frames only, and the
+                                 frame period of a comparison (dl_frame_grid); 0 = none */
     double wavelength_mm;     /* lambda_F, for x_lambda columns, mm */
+    char track[128];          /* the track of a multi-track Tracker export or a .trk
+                                 project ("" = the only one; several are refused with
+                                 their names) */
+    int have_particle;        /* particle given */
+    double particle;          /* trackpy's particle to read (several are refused with
+                                 their lengths unless one is given) */
 } dl_observe_opts;
 
 /* Defaults: auto everything, R_c = 66.3 mm, lambda_F = 4.75 mm. */
@@ -71,15 +78,32 @@ typedef struct dl_obs {
     int decimal_comma;
     char title[256];          /* Tracker's track name, "" if none */
     size_t unmarked;          /* rows without a position (skipped) */
-    double frame_rate_hz;     /* 1 / median time step, Hz */
+    double frame_rate_hz;     /* frames per second: from the whole span and the frame
+                                 numbers (dl_frame_grid), else 1 / median step */
+    double t_round_s;         /* how far the file's rounding of the times may have moved
+                                 them (half a unit of their last digit), s; 0 = exact */
     char how[1024];           /* which columns and units were used, one sentence each,
                                  and the cautions (all of them fit) */
 } dl_obs;
+
+/* Frame numbers of marked times t[0..n) on a fixed frame rate: frame[i]
+ * (frame[0] = 0) and the period *dt_s, from the whole span and the frame
+ * numbers (least squares of t on the frame number), not from the median
+ * step: a 30 fps track written to 3 decimals has steps of 0.033 and 0.034 s,
+ * whose median (0.033 s) drifts by a quarter frame within 25 frames.  With
+ * fps > 0 the period is 1/fps.  Each time must lie on the grid within a
+ * quarter frame plus t_round_s (the rounding of the written times); else
+ * DL_EINVAL naming the first time off the grid (irregular or wrong fps). */
+dl_status dl_frame_grid(const double *t, size_t n, double fps, double t_round_s, long *frame,
+                        double *dt_s, dl_err *err);
 
 /* Reads and converts.  Errors name the file, line and column: a missing
  * column, a cell that is not a number, time that does not increase, no
  * marked frame, pixels without a scale, an ambiguous angle or length unit. */
 dl_status dl_observe_read(const char *path, const dl_observe_opts *o, dl_obs *obs, dl_err *err);
+/* The same for a file's bytes in memory: a text table or a Tracker .trk
+ * project (by content).  `name` stands for the file in messages.  This is
+ * the entry point for fuzzing the track readers. */
 dl_status dl_observe_parse(const char *text, size_t len, const char *name,
                            const dl_observe_opts *o, dl_obs *obs, dl_err *err);
 void dl_obs_free(dl_obs *obs);
