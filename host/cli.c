@@ -187,6 +187,17 @@ void cli_progress_end(cli_progress *pg)
     pg->active = 0;
 }
 
+int cli_text(const char *cmd, const char *opt, const char *arg, char *dst, size_t size)
+{
+    size_t n = strlen(arg);
+    if (n == 0 || n >= size) {
+        cli_error(cmd, "%s: '%s' (allowed 1 to %zu characters)", opt, arg, size - 1);
+        return 1;
+    }
+    memcpy(dst, arg, n + 1);
+    return 0;
+}
+
 int cli_centre(const char *cmd, const char *arg, double *x, double *y)
 {
     const char *comma = strchr(arg, ',');

@@ -40,6 +40,10 @@ int cli_long(const char *cmd, const char *opt, const char *arg, long lo, long hi
  * prints the error and returns 1 on bad input. */
 int cli_centre(const char *cmd, const char *arg, double *x, double *y);
 
+/* A text option (a track's name): non-empty and shorter than size; copied
+ * into dst.  Prints the error and returns 1 on bad input. */
+int cli_text(const char *cmd, const char *opt, const char *arg, char *dst, size_t size);
+
 /* Defaults, then the lab file (if lab != NULL), then --gamma (if gamma !=
  * NULL); validated.  Prints the message and returns nonzero on error. */
 int cli_params(const char *cmd, const char *lab, const char *gamma, dl_params *p);

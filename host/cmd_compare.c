@@ -45,6 +45,9 @@ static void help(void)
            "  --figures PREFIX PREFIX-velocity.png/.svg and PREFIX-diffusion.png/.svg\n"
            "  observe options: --fps F --px-per-mm S --centre X,Y --radius MM\n"
            "                   --length-unit mm|cm|m|px --angle-unit deg|rad\n"
+           "                   --track NAME --particle N (see 'droplab observe --help');\n"
+           "                   --fps F puts a track's times on that frame rate (default:\n"
+           "                   the rate from the whole span and the frame numbers)\n"
            "  --help           this text\n");
 }
 
@@ -288,6 +291,7 @@ static int run(int argc, char **argv)
         {"fps", required_argument, 0, 'f'},      {"px-per-mm", required_argument, 0, 'p'},
         {"centre", required_argument, 0, 'c'},   {"radius", required_argument, 0, 'r'},
         {"length-unit", required_argument, 0, 'u'}, {"angle-unit", required_argument, 0, 'a'},
+        {"track", required_argument, 0, 'K'},    {"particle", required_argument, 0, 'P'},
         {"help", no_argument, 0, 'h'},           {0, 0, 0, 0}};
     const char *observed = NULL, *session = NULL, *gamma = NULL, *lab = NULL, *prefix = NULL;
     dl_compare_config cc;
@@ -356,6 +360,15 @@ static int run(int argc, char **argv)
                 return 2;
             }
             oo.angle = optarg[0] == 'd' ? DL_ANGLE_DEG : DL_ANGLE_RAD;
+            break;
+        case 'K':
+            if (cli_text("compare", "--track", optarg, oo.track, sizeof oo.track))
+                return 2;
+            break;
+        case 'P':
+            if (cli_double("compare", "--particle", optarg, -1e15, 1e15, &oo.particle))
+                return 2;
+            oo.have_particle = 1;
             break;
         case 'h': help(); return 0;
         default: return cli_usage_error(argv[0]);

@@ -17,16 +17,23 @@
 static void help(void)
 {
     printf("usage: droplab observe FILE [--format auto|tracker|trackpy|csv] [--delimiter D]\n"
+           "                       [--track NAME] [--particle N]\n"
            "                       [--angle-unit deg|rad] [--length-unit mm|cm|m|px]\n"
            "                       [--px-per-mm S] [--centre X,Y] [--radius MM] [--fps F]\n"
            "                       [--lab FILE] [--out FILE]\n\n"
            "Reads a droplet track and writes the position along the channel centreline\n"
            "against time: CSV with columns t_s,x_mm,x_lambda after '#' lines holding the\n"
-           "parameters (to standard output unless --out).  Columns are found by name.\n\n"
+           "parameters (to standard output unless --out).  Columns are found by name.\n"
+           "FILE is a Tracker text export (File > Export > Data) or project (.trk, found\n"
+           "by its content), a trackpy CSV, or a CSV with a time column and positions.\n\n"
            "  --format F       tracker (Tracker's text export: track name, column names,\n"
            "                   rows), trackpy (frame,x,y,... in pixels), csv (a time column\n"
            "                   and x, y, an angle or x alone; units in the header); default auto\n"
            "  --delimiter D    tab, comma, semicolon, space or one character (default: detect)\n"
+           "  --track NAME     the track of a Tracker export or project holding several\n"
+           "                   (their names are listed when none is given)\n"
+           "  --particle N     trackpy: the particle to read (listed with their lengths\n"
+           "                   when the file holds several and none is given)\n"
            "  --angle-unit U   the angle column's unit (default: header, else detected)\n"
            "  --length-unit U  x, y unit (default: header, trackpy px, else inferred from the\n"
            "                   track's radius against the channel's)\n"
@@ -34,7 +41,8 @@ static void help(void)
            "  --centre X,Y     the channel's centre in the file's length unit (default: the\n"
            "                   file's origin; required for pixels)\n"
            "  --radius MM      channel centreline radius (default [channel] channel_radius_mm)\n"
-           "  --fps F          frame rate, for files that count frames (trackpy)\n"
+           "  --fps F          frame rate, for files that count frames (trackpy); with a time\n"
+           "                   column, the rate 'compare' puts the times on\n"
            "  --lab FILE       lab file (wavelength, channel radius)\n"
            "  --out FILE       output CSV ('-' = standard output, the default)\n"
            "  --help           this text\n");
@@ -48,6 +56,7 @@ static int run(int argc, char **argv)
         {"px-per-mm", required_argument, 0, 'p'},   {"centre", required_argument, 0, 'c'},
         {"center", required_argument, 0, 'c'},      {"radius", required_argument, 0, 'r'},
         {"fps", required_argument, 0, 'f'},         {"lab", required_argument, 0, 'l'},
+        {"track", required_argument, 0, 'T'},       {"particle", required_argument, 0, 'P'},
         {"out", required_argument, 0, 'o'},         {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
     dl_observe_opts o;
@@ -114,6 +123,15 @@ static int run(int argc, char **argv)
         case 'f':
             if (cli_double("observe", "--fps", optarg, 1e-3, 1e7, &o.fps))
                 return 2;
+            break;
+        case 'T':
+            if (cli_text("observe", "--track", optarg, o.track, sizeof o.track))
+                return 2;
+            break;
+        case 'P':
+            if (cli_double("observe", "--particle", optarg, -1e15, 1e15, &o.particle))
+                return 2;
+            o.have_particle = 1;
             break;
         case 'l': lab = optarg; break;
         case 'o': out = optarg; break;

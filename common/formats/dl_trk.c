@@ -239,8 +239,8 @@ static dl_status read_point_mass(const xmlNode *o, const dl_trk *trk, const key_
         double dx = px - cs->xo, dy = py - cs->yo, ca = cos(cs->angle), sa = sin(cs->angle);
         tr->frame[tr->n] = k;
         tr->t_s[tr->n] = trk->start_time_s + (double)(k - trk->start_frame) * trk->frame_dt_s;
-        tr->x[tr->n] = (dx * ca - dy * sa) / cs->sx;
-        tr->y[tr->n] = -(dx * sa + dy * ca) / cs->sy;
+        tr->x[tr->n] = ca * dx / cs->sx - sa * dy / cs->sy;
+        tr->y[tr->n] = -(sa * dx / cs->sx + ca * dy / cs->sy);
         tr->n++;
     }
     return DL_OK;

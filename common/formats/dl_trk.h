@@ -13,9 +13,11 @@
  * own data table shows them:
  *
  *     dx = x_px - xorigin,  dy = y_px - yorigin,
- *     x  = ( dx cos(angle) - dy sin(angle)) / xscale,
- *     y  = -(dx sin(angle) + dy cos(angle)) / yscale,
+ *     x  =   cos(angle) dx / xscale - sin(angle) dy / yscale,
+ *     y  = -(sin(angle) dx / xscale + cos(angle) dy / yscale),
  *
+ * the inverse of Tracker's image transform (ImageCoordSystem: rotate by
+ * the angle, scale by xscale and -yscale, translate to the origin),
  * with the coordinate system of the frame (the last key frame at or before
  * it).  Model tracks (DynamicParticle, AnalyticParticle...) are computed by
  * Tracker, not measured: they are listed, not read. */

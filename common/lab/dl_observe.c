@@ -38,6 +38,7 @@ const char *dl_obs_format_name(dl_obs_format f)
     case DL_OBS_TRACKER: return "Tracker";
     case DL_OBS_TRACKPY: return "trackpy";
     case DL_OBS_CSV: return "CSV";
+    case DL_OBS_TRK: return "Tracker project";
     default: return "auto";
     }
 }
@@ -926,12 +927,164 @@ dl_status dl_frame_grid(const double *t, size_t n, double fps, double t_round_s,
     return DL_OK;
 }
 
+/* A growing text, for the table a project file is turned into. */
+typedef struct tbuf {
+    char *s;
+    size_t n, cap;
+    int oom;
+} tbuf;
+
+static void tput(tbuf *b, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+static void tput(tbuf *b, const char *fmt, ...)
+{
+    if (b->oom)
+        return;
+    for (;;) {
+        va_list ap;
+        va_start(ap, fmt);
+        size_t room = b->cap - b->n;
+        int k = vsnprintf(b->s ? b->s + b->n : NULL, room, fmt, ap);
+        va_end(ap);
+        if (k < 0) {
+            b->oom = 1;
+            return;
+        }
+        if ((size_t)k < room) {
+            b->n += (size_t)k;
+            return;
+        }
+        size_t cap = b->cap ? 2 * b->cap : 4096;
+        while (cap - b->n <= (size_t)k)
+            cap *= 2;
+        char *ns = realloc(b->s, cap);
+        if (!ns) {
+            b->oom = 1;
+            return;
+        }
+        b->s = ns;
+        b->cap = cap;
+    }
+}
+
+/* A Tracker project: its chosen point-mass track, in world coordinates,
+ * through the same column mapping as a text export (a table "frame, t,
+ * x (unit), y (unit)" titled with the track's name). */
+static dl_status observe_trk(const char *data, size_t len, const char *name,
+                             const dl_observe_opts *o, dl_obs *obs, dl_err *err)
+{
+    dl_trk trk;
+    dl_status st = dl_trk_parse(data, len, name, &trk, err);
+    if (st != DL_OK)
+        return st;
+    char list[400] = "";
+    for (size_t k = 0; k < trk.ntracks; k++)
+        dl_appendf(list, sizeof list, "%s'%s' (%zu frames)", k ? ", " : "", trk.tracks[k].name,
+                   trk.tracks[k].n);
+    const dl_trk_track *tr = NULL;
+    if (trk.ntracks == 0) {
+        char what[300] = "";
+        if (trk.version[0])
+            dl_appendf(what, sizeof what, " (Tracker %s)", trk.version);
+        if (trk.models[0])
+            dl_appendf(what, sizeof what, ": only the model track(s) %s, which Tracker "
+                       "computes, not measurements", trk.models);
+        st = dl_fail(err, DL_EINVAL,
+                     "%s: a Tracker project with no point-mass track%s; nothing was marked on "
+                     "the video: in Tracker add a Point Mass, mark the droplet in each frame "
+                     "and save the project (or export its data: File > Export > Data)",
+                     name, what);
+        goto out;
+    }
+    if (o->track[0]) {
+        for (size_t k = 0; k < trk.ntracks && !tr; k++)
+            if (same_track(trk.tracks[k].name, o->track))
+                tr = &trk.tracks[k];
+        if (!tr) {
+            st = dl_fail(err, DL_EINVAL, "%s: --track '%s': no such point-mass track; the "
+                         "project has %s", name, o->track, list);
+            goto out;
+        }
+    } else if (trk.ntracks > 1) {
+        st = dl_fail(err, DL_EINVAL, "%s: a Tracker project with %zu point-mass tracks, %s: "
+                     "choose one with --track NAME", name, trk.ntracks, list);
+        goto out;
+    } else {
+        tr = &trk.tracks[0];
+    }
+    const char *unit = trk.length_unit;
+    if (strcmp(unit, "m") && strcmp(unit, "cm") && strcmp(unit, "mm") && strcmp(unit, "px")) {
+        st = dl_fail(err, DL_EINVAL, "%s: the project's length unit is '%s': droplab reads mm, "
+                     "cm, m or (uncalibrated) pixels; change it in Tracker (the coordinate "
+                     "system's unit) and save again", name, unit[0] ? unit : "(none)");
+        goto out;
+    }
+    tbuf b = {0};
+    tput(&b, "%s\nframe\tt (s)\tx (%s)\ty (%s)\n", tr->name, unit, unit);
+    for (size_t i = 0; i < tr->n; i++)
+        tput(&b, "%ld\t%.17g\t%.17g\t%.17g\n", tr->frame[i], tr->t_s[i], tr->x[i], tr->y[i]);
+    if (b.oom) {
+        free(b.s);
+        st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+        goto out;
+    }
+    char tname[400];
+    snprintf(tname, sizeof tname, "%s (track '%s', as a table)", name, tr->name);
+    dl_observe_opts oo = *o;
+    oo.track[0] = '\0';
+    oo.format = DL_OBS_TRACKER;
+    oo.delimiter = '\t';
+    dl_table tb;
+    dl_table_opts to = {'\t', 0};
+    st = dl_table_parse(b.s, b.n, tname, &to, &tb, err);
+    free(b.s);
+    if (st != DL_OK)
+        goto out;
+    st = convert(&tb, &oo, obs, err);
+    dl_table_free(&tb);
+    if (st == DL_OK) {
+        char how[sizeof obs->how];
+        snprintf(how, sizeof how,
+                 "Tracker project (.trk%s%s): track '%s', %zu marked frames, %.6g ms a frame "
+                 "(%.6g frames/s) from the clip; positions converted from pixels with the "
+                 "project's coordinate system (origin %.5g, %.5g px, x axis at %.4g deg, "
+                 "%.6g px per %s). ",
+                 trk.version[0] ? ", Tracker " : "", trk.version, tr->name, tr->n,
+                 1e3 * trk.frame_dt_s, 1.0 / trk.frame_dt_s, trk.xorigin, trk.yorigin,
+                 trk.angle_rad * 180 / M_PI, trk.xscale, unit);
+        dl_appendf(how, sizeof how, "%s", obs->how);
+        snprintf(obs->how, sizeof obs->how, "%s", how);
+        obs->format = DL_OBS_TRK;
+    }
+out:
+    dl_trk_free(&trk);
+    return st;
+}
+
 dl_status dl_observe_parse(const char *text, size_t len, const char *name,
                            const dl_observe_opts *o, dl_obs *obs, dl_err *err)
 {
     memset(obs, 0, sizeof *obs);
     if (!(o->radius_mm > 0) || !(o->wavelength_mm > 0))
         return dl_fail(err, DL_EINVAL, "channel radius and wavelength must be positive");
+    dl_file_kind kind = dl_file_sniff(text, len);
+    if (kind == DL_FILE_XML) {
+        dl_status st = observe_trk(text, len, name, o, obs, err);
+        if (st != DL_OK)
+            dl_obs_free(obs);
+        return st;
+    }
+    if (kind == DL_FILE_ZIP || kind == DL_FILE_OLE2 || kind == DL_FILE_SOUND)
+        return dl_fail(err, DL_EINVAL,
+                       "%s: %s, not a track: droplab observe reads Tracker's text export (File "
+                       "> Export > Data) or .trk project, trackpy's CSV, or a CSV of t and x, y",
+                       name,
+                       kind == DL_FILE_ZIP    ? "a zip archive (a phyphox export or a workbook)"
+                       : kind == DL_FILE_OLE2 ? "an Excel 97-2003 workbook (.xls)"
+                                              : "a sound file");
     dl_table tb;
     dl_table_opts to = {o->delimiter, -1};
     dl_status st = dl_table_parse(text, len, name, &to, &tb, err);

@@ -32,7 +32,8 @@ typedef enum dl_obs_format {
     DL_OBS_AUTO = 0,
     DL_OBS_TRACKER,
     DL_OBS_TRACKPY,
-    DL_OBS_CSV
+    DL_OBS_CSV,
+    DL_OBS_TRK /* a Tracker .trk project (by content; not a --format) */
 } dl_obs_format;
 
 typedef enum dl_angle_unit { DL_ANGLE_AUTO = 0, DL_ANGLE_DEG, DL_ANGLE_RAD } dl_angle_unit;
