@@ -23,9 +23,11 @@ static void help(void)
            "Gravity (the constant) is removed; the peak acceleration is reported in g with\n"
            "its standard error, with the harmonics and the horizontal-to-vertical ratio,\n"
            "and every reason the data may not be trusted.\n\n"
-           "  --accel FILE   phyphox CSV or zip export, a CSV with a time column and\n"
-           "                 acceleration column(s) (units from the header: m/s^2, mm/s^2\n"
-           "                 or g; time in s or ms), or a WAV/FLAC sound file (needs --scale)\n"
+           "  --accel FILE   phyphox CSV, zip or Excel (.xls, .xlsx) export, a Sensor Logger\n"
+           "                 CSV, a CSV with a time column and acceleration column(s) (units\n"
+           "                 from the header: m/s^2, cm/s^2, mm/s^2 or g; time in s, ms, us\n"
+           "                 or ns), or a WAV/FLAC sound file (needs --scale); a zip or\n"
+           "                 workbook is read from the part holding acceleration\n"
            "  --level L      the drive level of the recording (fraction of full scale,\n"
            "                 0 < L <= %g): gives the gain in g per unit level\n"
            "  --axis A       the vertical axis: x, y, z or auto (default auto: the axis\n"
@@ -184,8 +186,13 @@ static int calibrate(const cal_opts *o)
         gain = r.peak_g / o->level;
         gain_sd = r.peak_sd_g / o->level;
         fprintf(out, "  gain at level %.4g: %.6g +- %.2g g per unit level", o->level, gain, gain_sd);
-        if (p.threshold_g > 0)
-            fprintf(out, " (Faraday threshold %.4g g at level %.4g)", p.threshold_g, p.threshold_g / gain);
+        double at = p.threshold_g / gain;
+        if (p.threshold_g > 0 && at <= DL_LEVEL_CEILING)
+            fprintf(out, " (the Faraday threshold, %.4g g, at level %.4g)", p.threshold_g, at);
+        else if (p.threshold_g > 0)
+            fprintf(out, "\n  the Faraday threshold (%.4g g) cannot be reached at this gain: it "
+                    "would need level %.3g, above the maximum %g", p.threshold_g, at,
+                    DL_LEVEL_CEILING);
         fprintf(out, "\n");
     }
     fprintf(out, "  note: a phone (or sensor) on the dish adds its mass and loads the shaker; the dish\n"

@@ -222,9 +222,23 @@ static void test_untrustworthy_recordings_are_flagged(void **state)
 
     synth shortp = base;
     shortp.seconds = 0.4;
+    shortp.fs = 1000;
     r = analyse(&shortp);
     assert_true(r.flags & DL_ACCEL_SHORT);
-    assert_contains(r.warnings, "short recording");
+    assert_contains(r.warnings, "too short: 0.399 s, where at least 2 s are needed");
+    assert_null(strstr(r.warnings, "samples"));
+
+    /* D8: 10.1 s is long enough, 197 samples are not: the warning says
+     * which limit is missed (it once read "short recording: 10.1 s, 197
+     * samples (record at least 2 s and 200 samples)") */
+    synth sparse = base;
+    sparse.fs = 19.5;
+    sparse.seconds = 10.1;
+    r = analyse(&sparse);
+    assert_true(r.flags & DL_ACCEL_SHORT);
+    assert_contains(r.warnings, "too few samples: 197 (");
+    assert_contains(r.warnings, "where at least 200 are needed");
+    assert_null(strstr(r.warnings, "too short"));
 
     /* the sensor's range at 3 g: the 40 m/s^2 peaks (plus gravity) pin */
     synth clipped = base;
@@ -415,8 +429,9 @@ static void test_phyphox_zip(void **state)
     assert_true(zip_file_add(z, "Magnetometer.csv", zip_source_buffer(z, gyro, strlen(gyro), 0), 0) >= 0);
     assert_int_equal(zip_close(z), 0);
     assert_int_not_equal(dl_accel_read(path, &ropts, &got, &err), DL_OK);
-    assert_contains(err.msg, "tried 'Gyroscope.csv', 'Magnetometer.csv'");
-    assert_contains(err.msg, "no acceleration column");
+    assert_contains(err.msg, "no entry holds acceleration data: 'Gyroscope.csv' (a gyroscope "
+                             "export (rotation rates): no acceleration columns");
+    assert_contains(err.msg, "'Magnetometer.csv' (");
     unlink(path);
     dl_accel_free(&want);
 }

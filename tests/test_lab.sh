@@ -69,7 +69,7 @@ check "android: irregular note" grep -q "irregular sampling" "$tmp/android.out"
 phyphox 100 1 3 >"$tmp/short.csv"
 phyphox 400 5 4 30 >"$tmp/clipped.csv"
 cp "$tmp/lab.ini" "$tmp/lab.before"
-expect_error "short refused" "short recording" "not updated" -- $D calibrate --accel "$tmp/short.csv" --level 0.3 --lab "$tmp/lab.ini" --update
+expect_error "short refused" "too short and too few samples: 0.99 s and 100 samples" "not updated" -- $D calibrate --accel "$tmp/short.csv" --level 0.3 --lab "$tmp/lab.ini" --update
 expect_error "clipped refused" "clipped" "not updated" -- $D calibrate --accel "$tmp/clipped.csv" --level 0.3 --lab "$tmp/lab.ini" --update
 # a flat recording (an all-zero WAV: a muted phone) is no calibration at
 # all, not a gain of 0 with NaN ratios

@@ -17,6 +17,7 @@
 #include <string.h>
 #include <zip.h>
 
+#include "dl_sheet.h"
 #include "dl_table.h"
 
 void dl_accel_free(dl_accel_series *s)
@@ -58,55 +59,119 @@ static int axis_letter(const char *lname)
 static int is_time_name(const char *l)
 {
     return strstr(l, "time") || strcmp(l, "t") == 0 || strncmp(l, "t_", 2) == 0 ||
-           strncmp(l, "t (", 3) == 0 || strncmp(l, "t[", 2) == 0 || strncmp(l, "t [", 3) == 0;
+           strncmp(l, "t (", 3) == 0 || strncmp(l, "t[", 2) == 0 || strncmp(l, "t [", 3) == 0 ||
+           strcmp(l, "seconds_elapsed") == 0;
 }
 
 /* Unit factor to SI from a header's text; 0 if none found. */
 static double time_unit(const char *l)
 {
+    if (strstr(l, "(ns)") || strstr(l, "[ns]") || strstr(l, "_ns"))
+        return 1e-9;
     if (strstr(l, "(ms)") || strstr(l, "[ms]") || strstr(l, "_ms"))
         return 1e-3;
     if (strstr(l, "(us)") || strstr(l, "[us]") || strstr(l, "_us") || strstr(l, "(µs)"))
         return 1e-6;
     if (strstr(l, "(s)") || strstr(l, "[s]") || strstr(l, "_s") || strcmp(l, "t") == 0 ||
-        strcmp(l, "time") == 0)
+        strcmp(l, "seconds_elapsed") == 0)
         return 1.0;
     return 0.0;
 }
 
-/* u occurs in l as a whole unit: not preceded by a letter or digit
- * ("m/s" in "cm/s^2" is not metres). */
-static int has_unit(const char *l, const char *u)
-{
-    for (const char *p = strstr(l, u); p; p = strstr(p + 1, u))
-        if (p == l || !isalnum((unsigned char)p[-1]))
-            return 1;
-    return 0;
-}
-
-static double accel_unit(const char *l, double g)
+/* A unit of acceleration: its factor to m/s^2 (g for "g"); 0 if u is not
+ * one.  u is the whole unit text, so "m" (altitude), "m/s" (speed) and
+ * "rad/s" never pass. */
+static double accel_unit(const char *u, double g)
 {
     static const struct {
         const char *prefix;
         double factor;
     } pre[] = {{"mm", 1e-3}, {"cm", 1e-2}, {"m", 1.0}};
+    static const char *const forms[] = {"/s^2", "/s\xc2\xb2", "/s2", "/s/s", " s^-2",
+                                        "_per_s2", "_s2", "_per_s^2", "/s**2"};
     for (size_t k = 0; k < sizeof pre / sizeof pre[0]; k++) {
-        char a[16], b[16], c[16];
-        snprintf(a, sizeof a, "%s/s", pre[k].prefix);
-        snprintf(b, sizeof b, "%s_per_s", pre[k].prefix);
-        snprintf(c, sizeof c, "%s_s2", pre[k].prefix);
-        if (has_unit(l, a) || has_unit(l, b) || has_unit(l, c))
-            return pre[k].factor;
+        size_t pl = strlen(pre[k].prefix);
+        if (strncmp(u, pre[k].prefix, pl) != 0)
+            continue;
+        for (size_t f = 0; f < sizeof forms / sizeof forms[0]; f++)
+            if (strcmp(u + pl, forms[f]) == 0)
+                return pre[k].factor;
     }
-    if (strstr(l, "(g)") || strstr(l, "[g]") || strstr(l, " g") ||
-        (strlen(l) >= 2 && strcmp(l + strlen(l) - 2, "_g") == 0))
+    if (strcmp(u, "g") == 0 || strcmp(u, "g0") == 0 || strcmp(u, "gee") == 0)
         return g;
     return 0.0;
 }
 
-static int is_accel_name(const char *l)
+/* Units written as a suffix after '_' that are not accelerations: such a
+ * column is never read as one ("alt_m", "gyro_x_rad_s"). */
+static int other_suffix_unit(const char *u)
 {
-    return (strstr(l, "acc") || l[0] == 'a') && !strstr(l, "abs");
+    static const char *const units[] = {"m", "s", "ms", "us", "ns", "rad_s", "rad_per_s",
+                                        "deg_s", "deg_per_s", "dps", "ut", "hpa", "pa", "lx",
+                                        "deg", "rad", "m_s", "m_per_s", "mps", "km", "km_h"};
+    for (size_t k = 0; k < sizeof units / sizeof units[0]; k++)
+        if (strcmp(u, units[k]) == 0)
+            return 1;
+    return 0;
+}
+
+/* A header split into its name and its unit: the unit is the text in the
+ * last (...) or [...], else a recognised unit after a '_' ("az_m_per_s2",
+ * "a_g", "alt_m"); "" if none.  The name is what comes before. */
+static void split_unit(const char *l, double g, char *base, size_t bsize, char *u, size_t usize)
+{
+    u[0] = '\0';
+    const char *o = strrchr(l, '('), *c = o ? strchr(o, ')') : NULL;
+    if (!o || !c) {
+        o = strrchr(l, '[');
+        c = o ? strchr(o, ']') : NULL;
+    }
+    if (o && c && c > o + 1) {
+        size_t n = (size_t)(c - o - 1);
+        snprintf(u, usize, "%.*s", (int)(n < usize ? n : usize - 1), o + 1);
+        size_t k = (size_t)(o - l);
+        while (k > 0 && l[k - 1] == ' ')
+            k--;
+        snprintf(base, bsize, "%.*s", (int)(k < bsize ? k : bsize - 1), l);
+        return;
+    }
+    for (const char *us = strchr(l, '_'); us; us = strchr(us + 1, '_'))
+        if (accel_unit(us + 1, g) > 0 || other_suffix_unit(us + 1)) {
+            snprintf(u, usize, "%s", us + 1);
+            size_t k = (size_t)(us - l);
+            snprintf(base, bsize, "%.*s", (int)(k < bsize ? k : bsize - 1), l);
+            return;
+        }
+    snprintf(base, bsize, "%s", l);
+}
+
+/* The name says acceleration: "acceleration x", "accel_z", "acc z", "a",
+ * "ax", "a_z", "az_m_per_s2".  Not "altitude" (a word starting with a) or
+ * "accuracy" (GPS). */
+static int is_accel_name(const char *base)
+{
+    if (strstr(base, "accel") || strstr(base, "beschleunigung") || strstr(base, "aceleraç") ||
+        strstr(base, "acelerac"))
+        return 1;
+    for (const char *p = strstr(base, "acc"); p; p = strstr(p + 1, "acc"))
+        if ((p == base || !isalpha((unsigned char)p[-1])) && !isalpha((unsigned char)p[3]))
+            return 1;
+    if (base[0] != 'a')
+        return 0;
+    const char *p = base + 1;
+    if (*p == '_' || *p == ' ')
+        p++;
+    if (*p == 'x' || *p == 'y' || *p == 'z')
+        p++;
+    return *p == '\0' || *p == '_' || *p == ' ';
+}
+
+/* A bare axis name: "x", "z", "X (m/s^2)" (a phyphox export renamed),
+ * Sensor Logger's "z". */
+static int is_bare_axis(const char *base)
+{
+    return (base[0] == 'x' || base[0] == 'y' || base[0] == 'z') &&
+           (base[1] == '\0' || base[1] == '_' || base[1] == ' ');
 }
 
 /* Gravity for g units: the caller's (the lab file's), else the registry's
@@ -120,6 +185,34 @@ static double gravity_m_s2(const dl_accel_read_opts *o)
     return p.gravity_mm_s2 / 1000.0;
 }
 
+/* What a file without acceleration columns is, for the refusal. */
+static void what_it_is(const dl_table *tb, char *buf, size_t size)
+{
+    int gps = 0, gyro = 0, mag = 0, light = 0, pressure = 0;
+    char l[256], cols[300] = "";
+    for (size_t c = 0; c < tb->ncols; c++) {
+        lower(l, sizeof l, tb->names[c]);
+        gps |= strstr(l, "latitude") || strstr(l, "longitude");
+        gyro |= strstr(l, "gyro") || strstr(l, "rad/s") || strstr(l, "deg/s");
+        mag |= strstr(l, "magnetic") || strstr(l, "µt") || strstr(l, "\xc2\xb5t") ||
+               strstr(l, "(ut)");
+        light |= strstr(l, "illuminance") || strstr(l, "(lx)");
+        pressure |= strstr(l, "pressure") || strstr(l, "(hpa)");
+        if (tb->names[c][0])
+            dl_appendf(cols, sizeof cols, "%s'%s'", cols[0] ? ", " : "", tb->names[c]);
+    }
+    const char *kind = gps        ? "a GPS (location) export"
+                       : gyro     ? "a gyroscope export (rotation rates)"
+                       : mag      ? "a magnetometer export"
+                       : light    ? "a light-sensor export"
+                       : pressure ? "a pressure-sensor export"
+                                  : "a table";
+    snprintf(buf, size, "%s: no acceleration columns (it has %s); record 'Acceleration "
+             "(without g)' or 'Acceleration with g' in phyphox, or give a CSV naming a time "
+             "column and e.g. 'Acceleration z (m/s^2)', 'az_m_per_s2' or 'a (g)'",
+             kind, cols);
+}
+
 /* ---- CSV ---------------------------------------------------------------- */
 
 static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
@@ -127,40 +220,67 @@ static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
 {
     double g = gravity_m_s2(o);
     long tcol = -1;
+    int tcol_rank = 0; /* 3: seconds_elapsed, 2: a time with a unit, 1: a time */
     long acol[3] = {-1, -1, -1};
+    double au[3] = {0, 0, 0};
     long plain = -1; /* an acceleration column naming no axis */
-    char l[256];
+    double plain_u = 0;
+    char l[256], base[256], u[64];
     for (size_t c = 0; c < tb->ncols; c++) {
         lower(l, sizeof l, tb->names[c]);
-        if (tcol < 0 && is_time_name(l)) {
-            tcol = (long)c;
+        split_unit(l, g, base, sizeof base, u, sizeof u);
+        if (is_time_name(l)) {
+            /* Sensor Logger writes 'time' (ns since 1970) and
+             * 'seconds_elapsed': the latter is the recording's clock */
+            int rank = strcmp(l, "seconds_elapsed") == 0 ? 3 : time_unit(l) > 0 ? 2 : 1;
+            if (rank > tcol_rank) {
+                tcol = (long)c;
+                tcol_rank = rank;
+            }
             continue;
         }
-        if (strstr(l, "abs"))
+        if (strstr(l, "abs") || strstr(l, "magnitude") || strstr(l, "norm"))
             continue; /* phyphox's |a|: not a component */
-        int ax = axis_letter(l);
-        /* an axis column must name an acceleration ("Acceleration x", "az")
-         * or be the bare axis ("z", "z_g"): not "Gyroscope x (rad/s)" */
-        int accel_like = is_accel_name(l) || (ax >= 0 && l[0] == 'x' + ax && !isalpha((unsigned char)l[1]));
-        if (ax >= 0 && !accel_like)
+        /* an acceleration by its name and its unit: a unit given that is not
+         * one of acceleration (m, m/s, rad/s, µT) is never overridden, and a
+         * bare axis ("x", Sensor Logger's "z") counts only without a unit
+         * or with an acceleration unit */
+        double f = u[0] ? accel_unit(u, g) : 1.0;
+        if (!(f > 0))
             continue;
-        if (ax >= 0 && acol[ax] < 0)
+        int named = is_accel_name(base), bare = is_bare_axis(base);
+        if (!named && !bare)
+            continue;
+        int ax = axis_letter(base);
+        if (ax >= 0 && acol[ax] < 0) {
             acol[ax] = (long)c;
-        else if (ax < 0 && plain < 0 && is_accel_name(l))
+            au[ax] = u[0] ? f : 0.0;
+        } else if (ax < 0 && named && plain < 0) {
             plain = (long)c;
+            plain_u = u[0] ? f : 0.0;
+        }
     }
+    /* a number past the header is refused here (Tracker's stray cells are
+     * not phone exports): "0.01,9,9.1" is a decimal comma in a comma
+     * separated file, where dropping the cell would read 9 for 9.1 */
+    if (tb->overfull_text)
+        return dl_fail(err, DL_EINVAL,
+                       "%s:%ld: column %zu: more cells than the header (line %ld) names (%zu): "
+                       "a decimal comma in a comma-separated file, or a stray delimiter",
+                       tb->name, tb->overfull_line, tb->ncols + 1, tb->header_line, tb->ncols);
     if (tcol < 0)
         return dl_fail(err, DL_EINVAL,
                        "%s:%ld: no time column: expected a header naming it 'Time (s)', 't_s', "
-                       "'time' or 't'",
+                       "'time', 'seconds_elapsed' or 't'",
                        tb->name, tb->header_line);
     if (acol[0] < 0 && acol[1] < 0 && acol[2] < 0) {
-        if (plain < 0)
-            return dl_fail(err, DL_EINVAL,
-                           "%s:%ld: no acceleration column: expected e.g. 'Acceleration z "
-                           "(m/s^2)', 'az_m_per_s2' or 'a (g)'",
-                           tb->name, tb->header_line);
+        if (plain < 0) {
+            char what[600];
+            what_it_is(tb, what, sizeof what);
+            return dl_fail(err, DL_EINVAL, "%s:%ld: %s", tb->name, tb->header_line, what);
+        }
         acol[2] = plain;
+        au[2] = plain_u;
         dl_appendf(s->notes, sizeof s->notes, "column '%s' (names no axis) taken as vertical (z); ",
              tb->names[plain]);
     }
@@ -173,18 +293,34 @@ static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
         }
     }
     lower(l, sizeof l, tb->names[tcol]);
+    if (tcol_rank == 3)
+        dl_appendf(s->notes, sizeof s->notes, "time from column '%s' (Sensor Logger's seconds "
+                   "since the start); ", tb->names[tcol]);
     double tu = time_unit(l);
+    int epoch_guess = 0;
     if (tu == 0.0) {
-        tu = 1.0;
-        dl_appendf(s->notes, sizeof s->notes, "time column '%s' names no unit: seconds assumed; ",
-             tb->names[tcol]);
+        /* No unit: seconds, unless the numbers are far too large for a
+         * recording's seconds (Sensor Logger's 'time' counts nanoseconds
+         * since 1970: 1.7e18). */
+        double first = NAN;
+        for (size_t r = 0; r < tb->nrows && isnan(first); r++)
+            if (dl_table_number(tb, r, (size_t)tcol, &first, NULL) != DL_OK)
+                break;
+        if (first > 1e16) {
+            tu = 1e-9;
+            epoch_guess = 1;
+            dl_appendf(s->notes, sizeof s->notes, "time column '%s' names no unit and holds "
+                       "%.4g: read as nanoseconds since 1970 (as Sensor Logger writes it); ",
+                       tb->names[tcol], first);
+        } else {
+            tu = 1.0;
+            dl_appendf(s->notes, sizeof s->notes, "time column '%s' names no unit: seconds assumed; ",
+                 tb->names[tcol]);
+        }
     }
-    double au[3] = {0, 0, 0};
     for (int k = 0; k < 3; k++) {
         if (acol[k] < 0)
             continue;
-        lower(l, sizeof l, tb->names[acol[k]]);
-        au[k] = accel_unit(l, g);
         if (au[k] == 0.0) {
             au[k] = 1.0;
             dl_appendf(s->notes, sizeof s->notes, "column '%s' names no unit: m/s^2 assumed; ",
@@ -201,6 +337,7 @@ static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
         return dl_fail(err, DL_ENOMEM, "%s: out of memory", tb->name);
     size_t n = 0;
     long prev_line = 0;
+    double t_first = NAN;
     for (size_t r = 0; r < tb->nrows; r++) {
         double t;
         dl_status st = dl_table_number(tb, r, (size_t)tcol, &t, err);
@@ -208,6 +345,12 @@ static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
             return st;
         if (isnan(t))
             continue; /* a row without a timestamp carries nothing usable */
+        if (epoch_guess) {
+            /* from the first sample: 1.7e9 s would leave 2e-7 s of digits */
+            if (isnan(t_first))
+                t_first = t;
+            t -= t_first;
+        }
         t *= tu;
         if (n > 0 && !(t > s->t[n - 1]))
             return dl_fail(err, DL_EINVAL,
@@ -230,6 +373,9 @@ static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
     if (n == 0)
         return dl_fail(err, DL_EINVAL, "%s: no row with a timestamp after the header (line %ld)",
                        tb->name, tb->header_line);
+    if (tb->overfull)
+        dl_appendf(s->notes, sizeof s->notes, "%zu row(s) with cells past the header (first at "
+                   "line %ld) read without them; ", tb->overfull, tb->overfull_line);
     return DL_OK;
 }
 
@@ -256,47 +402,137 @@ dl_status dl_accel_parse_csv(const char *text, size_t len, const char *name,
     return st;
 }
 
-/* ---- phyphox zip -------------------------------------------------------- */
+/* ---- containers: a phyphox zip, a workbook ------------------------------ */
 
-static dl_status read_zip(const char *path, const dl_accel_read_opts *o, dl_accel_series *s,
-                          dl_err *err)
+typedef struct member {
+    char name[200];
+    const char *text; /* not owned */
+    size_t len;
+} member;
+
+static size_t axes_of(const dl_accel_series *s)
 {
-    int zerr = 0;
-    zip_t *z = zip_open(path, ZIP_RDONLY, &zerr);
+    return (s->a[0] != NULL) + (s->a[1] != NULL) + (s->a[2] != NULL);
+}
+
+/* The member with acceleration in it, chosen by content and never by its
+ * place in the container (a zip with Location.csv before Accelerometer.csv
+ * is read from Accelerometer.csv): the most acceleration axes, then the
+ * most samples, then the name.  The notes say which was taken and what the
+ * others were. */
+static dl_status pick_member(const char *path, const char *kind, const char *what,
+                             const member *m, size_t n, const dl_accel_read_opts *o,
+                             dl_accel_series *s, dl_err *err)
+{
+    dl_accel_series best;
+    memset(&best, 0, sizeof best);
+    long bi = -1;
+    char others[700] = "";
+    dl_err first;
+    first.msg[0] = '\0';
+    for (size_t i = 0; i < n; i++) {
+        char name[512];
+        snprintf(name, sizeof name, "%s[%s]", path, m[i].name);
+        dl_accel_series cand;
+        dl_err e;
+        dl_status st = dl_accel_parse_csv(m[i].text, m[i].len, name, o, &cand, &e);
+        if (st == DL_ENOMEM) {
+            if (bi >= 0)
+                dl_accel_free(&best);
+            if (err)
+                *err = e;
+            return st;
+        }
+        if (st != DL_OK) {
+            if (!first.msg[0])
+                first = e;
+            /* the reason without the file and line: "a GPS (location) export" */
+            const char *r = e.msg + strlen(name);
+            while (*r == ':' || (*r >= '0' && *r <= '9') || *r == ' ')
+                r++;
+            dl_appendf(others, sizeof others, "%s'%s' (%.60s%s)", others[0] ? ", " : "",
+                       m[i].name, r, strlen(r) > 60 ? "..." : "");
+            continue;
+        }
+        int better = bi < 0 || axes_of(&cand) > axes_of(&best) ||
+                     (axes_of(&cand) == axes_of(&best) &&
+                      (cand.n > best.n || (cand.n == best.n && strcmp(m[i].name, m[bi].name) < 0)));
+        if (better) {
+            if (bi >= 0) {
+                dl_appendf(others, sizeof others, "%s'%s' (%zu axes, %zu samples)",
+                           others[0] ? ", " : "", m[bi].name, axes_of(&best), best.n);
+                dl_accel_free(&best);
+            }
+            best = cand;
+            bi = (long)i;
+        } else {
+            dl_appendf(others, sizeof others, "%s'%s' (%zu axes, %zu samples)",
+                       others[0] ? ", " : "", m[i].name, axes_of(&cand), cand.n);
+            dl_accel_free(&cand);
+        }
+    }
+    if (bi < 0) {
+        if (n == 1) {
+            if (err)
+                *err = first;
+            return DL_EINVAL;
+        }
+        return dl_fail(err, DL_EINVAL, "%s: no %s holds acceleration data: %s", path, what,
+                       others);
+    }
+    *s = best;
+    char src[64];
+    snprintf(src, sizeof src, "%s", s->source);
+    snprintf(s->source, sizeof s->source, "%s, %s '%.24s'", kind, what, m[bi].name);
+    if (n > 1) {
+        char note[sizeof s->notes];
+        snprintf(note, sizeof note, "%s '%s' taken (%zu acceleration axes, %zu samples; %s); "
+                 "others: %s; ", what, m[bi].name, axes_of(s), s->n, src, others);
+        dl_appendf(note, sizeof note, "%s", s->notes);
+        snprintf(s->notes, sizeof s->notes, "%s", note);
+    }
+    return DL_OK;
+}
+
+/* A phyphox zip in memory: its top-level .csv data sets (meta/ holds the
+ * device and time tables). */
+static dl_status parse_zip(const char *data, size_t len, const char *path,
+                           const dl_accel_read_opts *o, dl_accel_series *s, dl_err *err)
+{
+    zip_error_t ze;
+    zip_error_init(&ze);
+    zip_source_t *src = zip_source_buffer_create(data, len, 0, &ze);
+    zip_t *z = src ? zip_open_from_source(src, ZIP_RDONLY, &ze) : NULL;
     if (!z) {
-        zip_error_t ze;
-        zip_error_init_with_code(&ze, zerr);
         dl_status st = dl_fail(err, DL_EINVAL, "%s: not a readable zip archive: %s", path,
                                zip_error_strerror(&ze));
+        if (src)
+            zip_source_free(src);
         zip_error_fini(&ze);
         return st;
     }
-    /* The data set is a top-level .csv (meta/ holds device and time
-     * tables): with several sensors exported (Gyroscope.csv beside
-     * Accelerometer.csv) the one with acceleration columns is taken. */
+    zip_error_fini(&ze);
     zip_int64_t n = zip_get_num_entries(z, 0);
-    char tried[600] = "";
-    size_t ntried = 0;
-    dl_err last;
-    last.msg[0] = '\0';
-    dl_status st = DL_EINVAL;
-    for (zip_int64_t i = 0; i < n && st != DL_OK; i++) {
+    member *m = calloc((size_t)(n > 0 ? n : 1), sizeof *m);
+    char **bufs = calloc((size_t)(n > 0 ? n : 1), sizeof *bufs);
+    size_t k = 0, total = 0;
+    dl_status st = DL_OK;
+    if (!m || !bufs) {
+        st = dl_fail(err, DL_ENOMEM, "%s: out of memory", path);
+        goto out;
+    }
+    for (zip_int64_t i = 0; i < n; i++) {
         const char *nm = zip_get_name(z, (zip_uint64_t)i, 0);
         size_t l = nm ? strlen(nm) : 0;
         if (!(l > 4 && strcmp(nm + l - 4, ".csv") == 0 && !strchr(nm, '/')))
             continue;
-        char entry[200];
-        snprintf(entry, sizeof entry, "%s", nm);
-        size_t used = strlen(tried);
-        snprintf(tried + used, sizeof tried - used, "%s'%s'", ntried ? ", " : "", entry);
-        ntried++;
         zip_stat_t zs;
         zip_stat_init(&zs);
         if (zip_stat_index(z, (zip_uint64_t)i, 0, &zs) != 0 || !(zs.valid & ZIP_STAT_SIZE) ||
-            zs.size > ((zip_uint64_t)256 << 20)) {
-            st = dl_fail(&last, DL_EINVAL, "%s: entry '%s' has no usable size (at most 256 MiB)",
-                         path, entry);
-            continue;
+            zs.size > ((zip_uint64_t)256 << 20) - total) {
+            st = dl_fail(err, DL_EINVAL, "%s: entry '%s' has no usable size (at most 256 MiB "
+                         "in all)", path, nm);
+            goto out;
         }
         char *buf = malloc(zs.size + 1);
         zip_file_t *zf = buf ? zip_fopen_index(z, (zip_uint64_t)i, 0) : NULL;
@@ -305,34 +541,84 @@ static dl_status read_zip(const char *path, const dl_accel_read_opts *o, dl_acce
             zip_fclose(zf);
         if (got < 0 || (zip_uint64_t)got != zs.size) {
             free(buf);
-            st = dl_fail(&last, buf ? DL_EIO : DL_ENOMEM, "%s: cannot read entry '%s' of the zip",
-                         path, entry);
-            continue;
+            st = dl_fail(err, buf ? DL_EIO : DL_ENOMEM, "%s: cannot read entry '%s' of the zip",
+                         path, nm);
+            goto out;
         }
-        char name[512];
-        snprintf(name, sizeof name, "%s[%s]", path, entry);
-        st = dl_accel_parse_csv(buf, (size_t)got, name, o, s, &last);
-        free(buf);
+        total += (size_t)got;
+        bufs[k] = buf;
+        snprintf(m[k].name, sizeof m[k].name, "%s", nm);
+        m[k].text = buf;
+        m[k].len = (size_t)got;
+        k++;
     }
+    if (k == 0)
+        st = dl_fail(err, DL_EINVAL,
+                     "%s: the zip holds no top-level .csv data set (a phyphox export has e.g. "
+                     "'Raw Data.csv' beside meta/)",
+                     path);
+    else
+        st = pick_member(path, "phyphox zip", "entry", m, k, o, s, err);
+out:
+    for (size_t i = 0; bufs && i < k; i++)
+        free(bufs[i]);
+    free(bufs);
+    free(m);
     zip_close(z);
-    if (ntried == 0)
-        return dl_fail(err, DL_EINVAL,
-                       "%s: the zip holds no top-level .csv data set (a phyphox export has e.g. "
-                       "'Raw Data.csv' beside meta/)",
-                       path);
-    if (st != DL_OK) {
-        if (ntried == 1) {
-            if (err)
-                *err = last;
-            return st;
-        }
-        return dl_fail(err, st, "%s: no entry holds acceleration data (tried %s; the last: %s)",
-                       path, tried, last.msg);
+    return st;
+}
+
+static dl_status from_sheets(const char *path, const char *kind, dl_sheet *sh, size_t n,
+                             const dl_accel_read_opts *o, dl_accel_series *s, dl_err *err)
+{
+    member *m = calloc(n ? n : 1, sizeof *m);
+    if (!m) {
+        dl_sheets_free(sh, n);
+        return dl_fail(err, DL_ENOMEM, "%s: out of memory", path);
     }
-    char src[64];
-    snprintf(src, sizeof src, "%s", s->source);
-    snprintf(s->source, sizeof s->source, "phyphox zip, %.48s", src);
-    return DL_OK;
+    for (size_t i = 0; i < n; i++) {
+        snprintf(m[i].name, sizeof m[i].name, "%s", sh[i].name);
+        m[i].text = sh[i].text;
+        m[i].len = sh[i].len;
+    }
+    dl_status st = pick_member(path, kind, "sheet", m, n, o, s, err);
+    free(m);
+    dl_sheets_free(sh, n);
+    return st;
+}
+
+dl_status dl_accel_parse(const char *data, size_t len, const char *name,
+                         const dl_accel_read_opts *o, dl_accel_series *s, dl_err *err)
+{
+    memset(s, 0, sizeof *s);
+    dl_status st;
+    switch (dl_file_sniff(data, len)) {
+    case DL_FILE_ZIP:
+        if (dl_zip_is_xlsx(data, len)) {
+            dl_sheet *sh;
+            size_t n;
+            if ((st = dl_xlsx_sheets(data, len, name, &sh, &n, err)) != DL_OK)
+                return st;
+            st = from_sheets(name, "Excel workbook (.xlsx)", sh, n, o, s, err);
+        } else {
+            st = parse_zip(data, len, name, o, s, err);
+        }
+        break;
+    case DL_FILE_XML:
+        return dl_fail(err, DL_EINVAL, "%s: an XML file (a Tracker project?), not an "
+                       "acceleration recording", name);
+    case DL_FILE_OLE2:
+        return dl_fail(err, DL_EINVAL, "%s: an Excel 97-2003 workbook (.xls): read it from its "
+                       "file (dl_accel_read), FreeXL opens files by path", name);
+    case DL_FILE_SOUND:
+        return dl_fail(err, DL_EINVAL, "%s: a sound file: read it from its file (dl_accel_read)",
+                       name);
+    default:
+        return dl_accel_parse_csv(data, len, name, o, s, err);
+    }
+    if (st != DL_OK)
+        dl_accel_free(s);
+    return st;
 }
 
 /* ---- WAV ---------------------------------------------------------------- */
@@ -396,35 +682,34 @@ dl_status dl_accel_read(const char *path, const dl_accel_read_opts *o, dl_accel_
     FILE *fp = fopen(path, "rb");
     if (!fp)
         return dl_fail(err, DL_EIO, "%s: cannot open the recording", path);
-    unsigned char magic[4] = {0};
-    size_t m = fread(magic, 1, 4, fp);
+    char magic[8] = {0};
+    size_t m = fread(magic, 1, sizeof magic, fp);
     fclose(fp);
+    dl_file_kind kind = dl_file_sniff(magic, m);
     dl_status st;
-    if (m == 4 && memcmp(magic, "PK\x03\x04", 4) == 0) {
-        st = read_zip(path, o, s, err);
-    } else {
+    if (kind == DL_FILE_OLE2) {
+        dl_sheet *sh;
+        size_t n;
+        if ((st = dl_xls_sheets(path, &sh, &n, err)) != DL_OK)
+            return st;
+        st = from_sheets(path, "Excel workbook (.xls)", sh, n, o, s, err);
+    } else if (kind == DL_FILE_SOUND) {
         SF_INFO info;
         memset(&info, 0, sizeof info);
-        SNDFILE *sf = (m == 4 && (memcmp(magic, "RIFF", 4) == 0 || memcmp(magic, "RIFX", 4) == 0 ||
-                                  memcmp(magic, "FORM", 4) == 0 || memcmp(magic, "fLaC", 4) == 0 ||
-                                  memcmp(magic, "OggS", 4) == 0))
-                          ? sf_open(path, SFM_READ, &info)
-                          : NULL;
-        if (sf) {
-            st = read_wav(sf, &info, path, o, s, err);
-            sf_close(sf);
-        } else if (m == 4 && memcmp(magic, "RIFF", 4) == 0) {
-            st = dl_fail(err, DL_EINVAL, "%s: a RIFF file that libsndfile cannot read: %s", path,
-                         sf_strerror(NULL));
-        } else {
-            char *text;
-            size_t len;
-            if ((st = dl_read_file(path, &text, &len, err)) != DL_OK)
-                return st;
-            st = dl_accel_parse_csv(text, len, path, o, s, err);
-            free(text);
+        SNDFILE *sf = sf_open(path, SFM_READ, &info);
+        if (!sf)
+            return dl_fail(err, DL_EINVAL, "%s: a sound file that libsndfile cannot read: %s",
+                           path, sf_strerror(NULL));
+        st = read_wav(sf, &info, path, o, s, err);
+        sf_close(sf);
+    } else {
+        char *text;
+        size_t len;
+        if ((st = dl_read_file(path, &text, &len, err)) != DL_OK)
             return st;
-        }
+        st = dl_accel_parse(text, len, path, o, s, err);
+        free(text);
+        return st;
     }
     if (st != DL_OK)
         dl_accel_free(s);
@@ -838,11 +1123,21 @@ dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, 
     }
 
     /* Reasons not to trust it. */
-    if (r->duration_s < 2.0 || s->n < 200)
+    /* say which limit is missed: "10.1 s, 197 samples (at least 2 s and
+     * 200 samples)" read as if 10.1 s were too short */
+    if (r->duration_s < 2.0 && s->n < 200)
         warn(r, DL_ACCEL_SHORT,
-             "short recording: %.3g s, %zu samples (record at least 2 s and 200 samples; 10 s is "
-             "better)",
+             "too short and too few samples: %.3g s and %zu samples, where at least 2 s (10 s "
+             "is better) and 200 samples are needed",
              r->duration_s, s->n);
+    else if (r->duration_s < 2.0)
+        warn(r, DL_ACCEL_SHORT,
+             "too short: %.3g s, where at least 2 s are needed (10 s is better)", r->duration_s);
+    else if (s->n < 200)
+        warn(r, DL_ACCEL_SHORT,
+             "too few samples: %zu (at %.3g Hz over %.3g s), where at least 200 are needed: "
+             "record longer or at a higher rate",
+             s->n, r->rate_hz, r->duration_s);
     if (maxd > 3 * step)
         warn(r, DL_ACCEL_GAPS, "gaps in the recording: a step of %.4g s where the median is "
              "%.4g s (dropped samples)", maxd, step);

@@ -47,12 +47,21 @@ typedef struct dl_accel_read_opts {
     double g_m_s2;       /* gravity used for g units, m/s^2 (dl_params gravity / 1000) */
 } dl_accel_read_opts;
 
-/* Reads a phyphox CSV or zip export, a generic time/acceleration CSV, or a
- * WAV (by its content, not its name).  Errors name the file, line and
+/* Reads a phyphox CSV, zip or Excel (.xls, .xlsx) export, a Sensor Logger
+ * CSV, a generic time/acceleration CSV, or a WAV (by its content, not its
+ * name).  A container (zip, workbook) is read from the member with the
+ * most acceleration axes, never by its order.  A column is an acceleration
+ * only when its name says so (or is a bare axis x, y, z) and its unit, if
+ * given, is one of acceleration.  Errors name the file, line and
  * column: a missing time or acceleration column, a cell that is not a
  * number, time that does not increase, an unreadable zip or WAV. */
 dl_status dl_accel_read(const char *path, const dl_accel_read_opts *o, dl_accel_series *s,
                         dl_err *err);
+/* The same for a file's bytes in memory, by content: CSV text, a phyphox
+ * zip or an .xlsx workbook (a sound file and an .xls are read from their
+ * path only).  Entry point for fuzzing the recording readers. */
+dl_status dl_accel_parse(const char *data, size_t len, const char *name,
+                         const dl_accel_read_opts *o, dl_accel_series *s, dl_err *err);
 /* The same for CSV text in memory (`name` stands for the file). */
 dl_status dl_accel_parse_csv(const char *text, size_t len, const char *name,
                              const dl_accel_read_opts *o, dl_accel_series *s, dl_err *err);

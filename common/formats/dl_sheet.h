@@ -1,0 +1,42 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+#ifndef DROPLAB_DL_SHEET_H
+#define DROPLAB_DL_SHEET_H
+
+/* Spreadsheet workbooks (phyphox's "Excel" export: one sheet per sensor)
+ * turned into delimited text, one tab-separated line per spreadsheet row
+ * (text cells quoted, numbers as written), so that every workbook goes
+ * through dl_table_parse like a CSV and its messages name the sheet and
+ * the spreadsheet's row as the line.
+ *
+ *   - .xlsx (Office Open XML): read with libzip and libxml2 (the workbook,
+ *     its relationships, the shared strings, each worksheet's cells).
+ *     Debian 12's FreeXL (1.0.6) reads only .xls; freexl_open_xlsx came
+ *     with FreeXL 2.0.
+ *   - .xls (Excel 97-2003, BIFF in an OLE2 compound file): read with
+ *     FreeXL, which opens files by path only. */
+
+#include <stddef.h>
+
+#include "dl_error.h"
+
+typedef struct dl_sheet {
+    char name[128]; /* the sheet's name */
+    char *text;     /* tab-separated rendering, NUL-terminated */
+    size_t len;
+} dl_sheet;
+
+/* The sheets of an .xlsx workbook in data[0..len) (a zip).  `name` stands
+ * for the file in messages.  Entry point for fuzzing the .xlsx reader. */
+dl_status dl_xlsx_sheets(const char *data, size_t len, const char *name, dl_sheet **sheets,
+                         size_t *n, dl_err *err);
+
+/* The sheets of an .xls workbook at path (through FreeXL). */
+dl_status dl_xls_sheets(const char *path, dl_sheet **sheets, size_t *n, dl_err *err);
+
+/* 1 if the zip in data[0..len) is an .xlsx workbook (holds xl/workbook.xml). */
+int dl_zip_is_xlsx(const char *data, size_t len);
+
+void dl_sheets_free(dl_sheet *sheets, size_t n);
+
+#endif
