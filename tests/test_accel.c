@@ -236,7 +236,7 @@ static void test_untrustworthy_recordings_are_flagged(void **state)
     sparse.seconds = 10.1;
     r = analyse(&sparse);
     assert_true(r.flags & DL_ACCEL_SHORT);
-    assert_contains(r.warnings, "too few samples: 197 (");
+    assert_contains(r.warnings, "too few samples: 196 (at 19.5 Hz over 10 s)");
     assert_contains(r.warnings, "where at least 200 are needed");
     assert_null(strstr(r.warnings, "too short"));
 
