@@ -323,6 +323,11 @@ dl_file_kind dl_file_sniff(const char *data, size_t len)
         return DL_FILE_ZIP;
     if (len >= 8 && memcmp(u, "\xD0\xCF\x11\xE0\xA1\xB1\x1A\xE1", 8) == 0)
         return DL_FILE_OLE2;
+    if ((len >= 3 && memcmp(u, "\xFF\xD8\xFF", 3) == 0) ||
+        (len >= 8 && memcmp(u, "\x89PNG\r\n\x1a\n", 8) == 0) ||
+        (len >= 6 && (memcmp(u, "GIF87a", 6) == 0 || memcmp(u, "GIF89a", 6) == 0)) ||
+        (len >= 4 && (memcmp(u, "II*\0", 4) == 0 || memcmp(u, "MM\0*", 4) == 0)))
+        return DL_FILE_IMAGE;
     if (len >= 4 && (memcmp(u, "RIFF", 4) == 0 || memcmp(u, "RIFX", 4) == 0 ||
                      memcmp(u, "FORM", 4) == 0 || memcmp(u, "fLaC", 4) == 0 ||
                      memcmp(u, "OggS", 4) == 0))
@@ -345,6 +350,7 @@ static const char *kind_text(dl_file_kind k)
     case DL_FILE_OLE2: return "an Excel 97-2003 workbook (.xls) or another Office file";
     case DL_FILE_XML: return "an XML file (a Tracker .trk project?)";
     case DL_FILE_SOUND: return "a sound file";
+    case DL_FILE_IMAGE: return "an image (a video frame?): track it first (Tracker, trackpy)";
     default: return "a binary file";
     }
 }
@@ -449,8 +455,24 @@ dl_status dl_table_parse(const char *text, size_t len, const char *name,
                     if (r.f[c] && !numberish(r.f[c]))
                         numbers_first = 0;
             }
+            /* YOLO annotations: "class xc yc w h", an integer class and
+             * four fractions of the image */
+            int yolo = 0;
+            if (numbers_first && split(&L[0], ' ', name, &r, &e) == DL_OK && r.n == 5) {
+                double v[5];
+                yolo = 1;
+                for (size_t c = 0; c < 5 && yolo; c++)
+                    yolo = r.f[c] && dl_table_parse_number(r.f[c], 0, &v[c]) == 0 &&
+                           (c == 0 ? v[0] == floor(v[0]) && v[0] >= 0 : v[c] >= 0 && v[c] <= 1);
+            }
             row_free(&r);
             free(L);
+            if (yolo)
+                return dl_fail(err, DL_EINVAL,
+                               "%s:%ld: YOLO annotations (class, box centre and size as "
+                               "fractions of the image), one file per video frame: not a track; "
+                               "give droplab a track over time (Tracker's export, trackpy's CSV)",
+                               name, first);
             if (numbers_first)
                 return dl_fail(err, DL_EINVAL,
                                "%s:%ld: the file starts with numbers: no header line names the "

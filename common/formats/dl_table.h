@@ -65,6 +65,7 @@ typedef enum dl_file_kind {
     DL_FILE_OLE2,  /* D0 CF 11 E0: Excel 97-2003 .xls (and other Office files) */
     DL_FILE_XML,   /* <?xml or <: a Tracker .trk project, or other XML */
     DL_FILE_SOUND, /* RIFF, RIFX, FORM, fLaC, OggS */
+    DL_FILE_IMAGE, /* JPEG, PNG, GIF, TIFF: a video frame, not data */
     DL_FILE_BINARY /* a NUL byte in the first 4 KiB: some other binary file */
 } dl_file_kind;
 dl_file_kind dl_file_sniff(const char *data, size_t len);

@@ -613,6 +613,8 @@ dl_status dl_accel_parse(const char *data, size_t len, const char *name,
     case DL_FILE_SOUND:
         return dl_fail(err, DL_EINVAL, "%s: a sound file: read it from its file (dl_accel_read)",
                        name);
+    case DL_FILE_IMAGE:
+        return dl_fail(err, DL_EINVAL, "%s: an image, not an acceleration recording", name);
     default:
         return dl_accel_parse_csv(data, len, name, o, s, err);
     }

@@ -1077,14 +1077,18 @@ dl_status dl_observe_parse(const char *text, size_t len, const char *name,
             dl_obs_free(obs);
         return st;
     }
-    if (kind == DL_FILE_ZIP || kind == DL_FILE_OLE2 || kind == DL_FILE_SOUND)
+    if (kind == DL_FILE_ZIP || kind == DL_FILE_OLE2 || kind == DL_FILE_SOUND ||
+        kind == DL_FILE_IMAGE)
         return dl_fail(err, DL_EINVAL,
                        "%s: %s, not a track: droplab observe reads Tracker's text export (File "
                        "> Export > Data) or .trk project, trackpy's CSV, or a CSV of t and x, y",
                        name,
                        kind == DL_FILE_ZIP    ? "a zip archive (a phyphox export or a workbook)"
                        : kind == DL_FILE_OLE2 ? "an Excel 97-2003 workbook (.xls)"
-                                              : "a sound file");
+                       : kind == DL_FILE_IMAGE
+                           ? "an image (a video frame?): track the droplet first (Tracker, "
+                             "trackpy)"
+                           : "a sound file");
     dl_table tb;
     dl_table_opts to = {o->delimiter, -1};
     dl_status st = dl_table_parse(text, len, name, &to, &tb, err);
