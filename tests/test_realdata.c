@@ -132,20 +132,27 @@ static void test_real_sensor_logger(void **state)
     dl_accel_free(&s);
 }
 
+/* A refusal whose message holds a (and b unless NULL). */
+static void check_refused(dl_status st, const dl_err *err, const char *file, const char *a,
+                          const char *b)
+{
+    if (st == DL_OK)
+        print_error("%s: accepted\n", file);
+    assert_int_not_equal(st, DL_OK);
+    assert_contains(err->msg, a);
+    if (b)
+        assert_contains(err->msg, b);
+}
+
 static void expect_accel_refusal(const char *file, const char *a, const char *b)
 {
     dl_accel_series s;
     dl_err err;
     err.msg[0] = '\0';
     dl_status st = dl_accel_read(file, &ropts, &s, &err);
-    if (st == DL_OK) {
-        print_error("%s: accepted\n", file);
+    if (st == DL_OK)
         dl_accel_free(&s);
-    }
-    assert_int_not_equal(st, DL_OK);
-    assert_contains(err.msg, a);
-    if (b)
-        assert_contains(err.msg, b);
+    check_refused(st, &err, file, a, b);
 }
 
 /* D3, D5: what is not an acceleration recording says what it is. */
@@ -302,14 +309,9 @@ static void expect_track_refusal(const char *file, const dl_observe_opts *o, con
     dl_err err;
     err.msg[0] = '\0';
     dl_status st = dl_observe_read(file, o, &obs, &err);
-    if (st == DL_OK) {
-        print_error("%s: accepted\n", file);
+    if (st == DL_OK)
         dl_obs_free(&obs);
-    }
-    assert_int_not_equal(st, DL_OK);
-    assert_contains(err.msg, a);
-    if (b)
-        assert_contains(err.msg, b);
+    check_refused(st, &err, file, a, b);
 }
 
 static void test_real_track_refusals_say_what_the_file_is(void **state)

@@ -23,49 +23,22 @@ void dl_sheets_free(dl_sheet *sheets, size_t n)
 
 /* ---- the text rendering ------------------------------------------------- */
 
-typedef struct obuf {
-    char *s;
-    size_t n, cap;
-    int oom;
-} obuf;
-
-static void put_mem(obuf *b, const char *p, size_t k)
-{
-    if (b->oom)
-        return;
-    if (b->n + k + 1 > b->cap) {
-        size_t cap = b->cap ? b->cap : 4096;
-        while (cap < b->n + k + 1)
-            cap *= 2;
-        char *ns = realloc(b->s, cap);
-        if (!ns) {
-            b->oom = 1;
-            return;
-        }
-        b->s = ns;
-        b->cap = cap;
-    }
-    memcpy(b->s + b->n, p, k);
-    b->n += k;
-    b->s[b->n] = '\0';
-}
-
-static void put_str(obuf *b, const char *p) { put_mem(b, p, strlen(p)); }
+static void put_str(dl_strbuf *b, const char *p) { dl_strbuf_put(b, p, strlen(p)); }
 
 /* A text cell, quoted for libcsv ("" for a quote); line breaks inside a
  * cell become spaces (one spreadsheet row stays one line). */
-static void put_text(obuf *b, const char *p)
+static void put_text(dl_strbuf *b, const char *p)
 {
-    put_mem(b, "\"", 1);
+    dl_strbuf_put(b, "\"", 1);
     for (; *p; p++) {
         if (*p == '"')
-            put_mem(b, "\"\"", 2);
+            dl_strbuf_put(b, "\"\"", 2);
         else if (*p == '\n' || *p == '\r' || *p == '\t')
-            put_mem(b, " ", 1);
+            dl_strbuf_put(b, " ", 1);
         else
-            put_mem(b, p, 1);
+            dl_strbuf_put(b, p, 1);
     }
-    put_mem(b, "\"", 1);
+    dl_strbuf_put(b, "\"", 1);
 }
 
 /* A grid filled cell by cell (rows and columns from 0), rendered at the end. */
@@ -122,7 +95,7 @@ static int by_position(const void *a, const void *b)
 static int grid_render(grid *g, dl_sheet *sh)
 {
     qsort(g->c, g->n, sizeof *g->c, by_position);
-    obuf b = {0};
+    dl_strbuf b = {0};
     unsigned row = 0, col = 0;
     for (size_t i = 0; i < g->n; i++) {
         const cell *c = &g->c[i];
@@ -237,7 +210,7 @@ static xmlDoc *entry_xml(zip_t *z, const char *ename, int *too_big)
 }
 
 /* All text of <t> elements under n (a shared string may be split in runs). */
-static void text_of(const xmlNode *n, obuf *b)
+static void text_of(const xmlNode *n, dl_strbuf *b)
 {
     for (const xmlNode *c = n ? n->children : NULL; c; c = c->next) {
         if (is_el(c, "t")) {
@@ -275,26 +248,9 @@ static int cell_ref(const char *r, unsigned *row, unsigned *col)
     return 0;
 }
 
-int dl_zip_is_xlsx(const char *data, size_t len)
+dl_status dl_zip_open_memory(const char *data, size_t len, const char *name, struct zip **out,
+                             dl_err *err)
 {
-    zip_error_t ze;
-    zip_error_init(&ze);
-    zip_source_t *src = zip_source_buffer_create(data, len, 0, &ze);
-    zip_t *z = src ? zip_open_from_source(src, ZIP_RDONLY, &ze) : NULL;
-    int yes = z && zip_name_locate(z, "xl/workbook.xml", 0) >= 0;
-    if (z)
-        zip_close(z);
-    else if (src)
-        zip_source_free(src);
-    zip_error_fini(&ze);
-    return yes;
-}
-
-dl_status dl_xlsx_sheets(const char *data, size_t len, const char *name, dl_sheet **sheets,
-                         size_t *count, dl_err *err)
-{
-    *sheets = NULL;
-    *count = 0;
     zip_error_t ze;
     zip_error_init(&ze);
     zip_source_t *src = zip_source_buffer_create(data, len, 0, &ze);
@@ -308,7 +264,29 @@ dl_status dl_xlsx_sheets(const char *data, size_t len, const char *name, dl_shee
         return st;
     }
     zip_error_fini(&ze);
-    dl_status st = DL_OK;
+    *out = z;
+    return DL_OK;
+}
+
+int dl_zip_is_xlsx(const char *data, size_t len)
+{
+    zip_t *z;
+    if (dl_zip_open_memory(data, len, "", &z, NULL) != DL_OK)
+        return 0;
+    int yes = zip_name_locate(z, "xl/workbook.xml", 0) >= 0;
+    zip_close(z);
+    return yes;
+}
+
+dl_status dl_xlsx_sheets(const char *data, size_t len, const char *name, dl_sheet **sheets,
+                         size_t *count, dl_err *err)
+{
+    *sheets = NULL;
+    *count = 0;
+    zip_t *z;
+    dl_status st = dl_zip_open_memory(data, len, name, &z, err);
+    if (st != DL_OK)
+        return st;
     int big = 0;
     xmlDoc *wb = entry_xml(z, "xl/workbook.xml", &big);
     xmlDoc *rels = entry_xml(z, "xl/_rels/workbook.xml.rels", &big);
@@ -326,7 +304,7 @@ dl_status dl_xlsx_sheets(const char *data, size_t len, const char *name, dl_shee
         for (xmlNode *si = root ? root->children : NULL; si; si = si->next) {
             if (!is_el(si, "si"))
                 continue;
-            obuf b = {0};
+            dl_strbuf b = {0};
             put_str(&b, "");
             text_of(si, &b);
             char **ns = realloc(strings, (nstrings + 1) * sizeof *ns);
@@ -419,7 +397,7 @@ dl_status dl_xlsx_sheets(const char *data, size_t len, const char *name, dl_shee
                         if (k >= 0 && (size_t)k < nstrings)
                             grid_add(&g, ri, ci, strings[k], 1);
                     } else if (strcmp(t, "inlineStr") == 0) {
-                        obuf b = {0};
+                        dl_strbuf b = {0};
                         put_str(&b, "");
                         text_of(child(c, "is"), &b);
                         if (b.oom)

@@ -34,6 +34,12 @@ dl_status dl_xlsx_sheets(const char *data, size_t len, const char *name, dl_shee
 /* The sheets of an .xls workbook at path (through FreeXL). */
 dl_status dl_xls_sheets(const char *path, dl_sheet **sheets, size_t *n, dl_err *err);
 
+/* A zip archive in memory data[0..len) opened with libzip (read only; the
+ * bytes must outlive *z, closed with zip_close).  `name` for messages. */
+struct zip;
+dl_status dl_zip_open_memory(const char *data, size_t len, const char *name, struct zip **z,
+                             dl_err *err);
+
 /* 1 if the zip in data[0..len) is an .xlsx workbook (holds xl/workbook.xml). */
 int dl_zip_is_xlsx(const char *data, size_t len);
 

@@ -684,6 +684,59 @@ dl_status dl_median_step(const double *t, size_t n, double *step, dl_err *err)
     return DL_OK;
 }
 
+void dl_strbuf_put(dl_strbuf *b, const char *p, size_t len)
+{
+    if (b->oom)
+        return;
+    if (b->n + len + 1 > b->cap) {
+        size_t cap = b->cap ? b->cap : 4096;
+        while (cap < b->n + len + 1) {
+            if (cap > ((size_t)1 << 40)) {
+                b->oom = 1;
+                return;
+            }
+            cap *= 2;
+        }
+        char *ns = realloc(b->s, cap);
+        if (!ns) {
+            b->oom = 1;
+            return;
+        }
+        b->s = ns;
+        b->cap = cap;
+    }
+    memcpy(b->s + b->n, p, len);
+    b->n += len;
+    b->s[b->n] = '\0';
+}
+
+void dl_strbuf_printf(dl_strbuf *b, const char *fmt, ...)
+{
+    char small[256];
+    va_list ap;
+    va_start(ap, fmt);
+    int k = vsnprintf(small, sizeof small, fmt, ap);
+    va_end(ap);
+    if (k < 0) {
+        b->oom = 1;
+        return;
+    }
+    if ((size_t)k < sizeof small) {
+        dl_strbuf_put(b, small, (size_t)k);
+        return;
+    }
+    char *big = malloc((size_t)k + 1);
+    if (!big) {
+        b->oom = 1;
+        return;
+    }
+    va_start(ap, fmt);
+    vsnprintf(big, (size_t)k + 1, fmt, ap);
+    va_end(ap);
+    dl_strbuf_put(b, big, (size_t)k);
+    free(big);
+}
+
 void dl_vappendf(char *buf, size_t size, const char *fmt, va_list ap)
 {
     size_t used = strlen(buf);

@@ -108,6 +108,21 @@ dl_status dl_table_unique(const dl_table *t, long col, dl_err *err);
  * n < 2 and when out of memory; never returns NaN for finite t. */
 dl_status dl_median_step(const double *t, size_t n, double *step, dl_err *err);
 
+/* A growing NUL-terminated text: the tables other readers (a workbook, a
+ * Tracker project) build for dl_table_parse.  oom is set, and the text
+ * left as it was, when memory runs out. */
+typedef struct dl_strbuf {
+    char *s;
+    size_t n, cap;
+    int oom;
+} dl_strbuf;
+void dl_strbuf_put(dl_strbuf *b, const char *p, size_t len);
+void dl_strbuf_printf(dl_strbuf *b, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
 /* Appends printf-formatted text to the NUL-terminated buf of size bytes,
  * truncating (never overflowing) when full: the notes, "how it was read"
  * and verdict texts of the lab commands. */

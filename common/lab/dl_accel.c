@@ -499,24 +499,15 @@ static dl_status pick_member(const char *path, const char *kind, const char *wha
 static dl_status parse_zip(const char *data, size_t len, const char *path,
                            const dl_accel_read_opts *o, dl_accel_series *s, dl_err *err)
 {
-    zip_error_t ze;
-    zip_error_init(&ze);
-    zip_source_t *src = zip_source_buffer_create(data, len, 0, &ze);
-    zip_t *z = src ? zip_open_from_source(src, ZIP_RDONLY, &ze) : NULL;
-    if (!z) {
-        dl_status st = dl_fail(err, DL_EINVAL, "%s: not a readable zip archive: %s", path,
-                               zip_error_strerror(&ze));
-        if (src)
-            zip_source_free(src);
-        zip_error_fini(&ze);
+    zip_t *z;
+    dl_status st = dl_zip_open_memory(data, len, path, &z, err);
+    if (st != DL_OK)
         return st;
-    }
-    zip_error_fini(&ze);
     zip_int64_t n = zip_get_num_entries(z, 0);
     member *m = calloc((size_t)(n > 0 ? n : 1), sizeof *m);
     char **bufs = calloc((size_t)(n > 0 ? n : 1), sizeof *bufs);
     size_t k = 0, total = 0;
-    dl_status st = DL_OK;
+    st = DL_OK;
     if (!m || !bufs) {
         st = dl_fail(err, DL_ENOMEM, "%s: out of memory", path);
         goto out;

@@ -927,49 +927,6 @@ dl_status dl_frame_grid(const double *t, size_t n, double fps, double t_round_s,
     return DL_OK;
 }
 
-/* A growing text, for the table a project file is turned into. */
-typedef struct tbuf {
-    char *s;
-    size_t n, cap;
-    int oom;
-} tbuf;
-
-static void tput(tbuf *b, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-static void tput(tbuf *b, const char *fmt, ...)
-{
-    if (b->oom)
-        return;
-    for (;;) {
-        va_list ap;
-        va_start(ap, fmt);
-        size_t room = b->cap - b->n;
-        int k = vsnprintf(b->s ? b->s + b->n : NULL, room, fmt, ap);
-        va_end(ap);
-        if (k < 0) {
-            b->oom = 1;
-            return;
-        }
-        if ((size_t)k < room) {
-            b->n += (size_t)k;
-            return;
-        }
-        size_t cap = b->cap ? 2 * b->cap : 4096;
-        while (cap - b->n <= (size_t)k)
-            cap *= 2;
-        char *ns = realloc(b->s, cap);
-        if (!ns) {
-            b->oom = 1;
-            return;
-        }
-        b->s = ns;
-        b->cap = cap;
-    }
-}
-
 /* A Tracker project: its chosen point-mass track, in world coordinates,
  * through the same column mapping as a text export (a table "frame, t,
  * x (unit), y (unit)" titled with the track's name). */
@@ -1022,10 +979,10 @@ static dl_status observe_trk(const char *data, size_t len, const char *name,
                      "system's unit) and save again", name, unit[0] ? unit : "(none)");
         goto out;
     }
-    tbuf b = {0};
-    tput(&b, "%s\nframe\tt (s)\tx (%s)\ty (%s)\n", tr->name, unit, unit);
+    dl_strbuf b = {0};
+    dl_strbuf_printf(&b, "%s\nframe\tt (s)\tx (%s)\ty (%s)\n", tr->name, unit, unit);
     for (size_t i = 0; i < tr->n; i++)
-        tput(&b, "%ld\t%.17g\t%.17g\t%.17g\n", tr->frame[i], tr->t_s[i], tr->x[i], tr->y[i]);
+        dl_strbuf_printf(&b, "%ld\t%.17g\t%.17g\t%.17g\n", tr->frame[i], tr->t_s[i], tr->x[i], tr->y[i]);
     if (b.oom) {
         free(b.s);
         st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);

@@ -83,7 +83,7 @@ typedef struct dl_obs {
                                  numbers (dl_frame_grid), else 1 / median step */
     double t_round_s;         /* how far the file's rounding of the times may have moved
                                  them (half a unit of their last digit), s; 0 = exact */
-    char how[1024];           /* which columns and units were used, one sentence each,
+    char how[2048];           /* which columns and units were used, one sentence each,
                                  and the cautions (all of them fit) */
 } dl_obs;
 
