@@ -533,6 +533,47 @@ static void test_constructed_multi_track_export(void **state)
     assert_contains(err.msg, "--track 'mass C': no such track; the tracks are 'mass A', 'mass B'");
 }
 
+static const char rot_trk[] =
+    "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+    "<object class=\"org.opensourcephysics.cabrillo.tracker.TrackerPanel\">\n"
+    " <property name=\"videoclip\" type=\"object\"><object "
+    "class=\"org.opensourcephysics.media.core.VideoClip\">\n"
+    "  <property name=\"startframe\" type=\"int\">2</property>\n"
+    "  <property name=\"starttime\" type=\"double\">100.0</property>\n"
+    " </object></property>\n"
+    " <property name=\"clipcontrol\" type=\"object\"><object "
+    "class=\"org.opensourcephysics.media.core.StepperClipControl\">\n"
+    "  <property name=\"delta_t\" type=\"double\">20.0</property>\n"
+    " </object></property>\n"
+    " <property name=\"coords\" type=\"object\"><object "
+    "class=\"org.opensourcephysics.media.core.ImageCoordSystem\">\n"
+    "  <property name=\"framedata\" type=\"array\">\n"
+    "   <property name=\"[0]\" type=\"object\"><object class=\"F\">\n"
+    "    <property name=\"xorigin\" type=\"double\">100</property>\n"
+    "    <property name=\"yorigin\" type=\"double\">200</property>\n"
+    "    <property name=\"angle\" type=\"double\">1.5707963267948966</property>\n"
+    "    <property name=\"xscale\" type=\"double\">2</property>\n"
+    "    <property name=\"yscale\" type=\"double\">2</property>\n"
+    "   </object></property>\n"
+    "  </property>\n"
+    " </object></property>\n"
+    " <property name=\"length_unit\" type=\"string\">mm</property>\n"
+    " <property name=\"tracks\" type=\"collection\">\n"
+    "  <property name=\"item\" type=\"object\"><object "
+    "class=\"org.opensourcephysics.cabrillo.tracker.PointMass\">\n"
+    "   <property name=\"name\" type=\"string\">drop</property>\n"
+    "   <property name=\"framedata\" type=\"array\">\n"
+    "    <property name=\"[2]\" type=\"object\"><object class=\"P\">\n"
+    "     <property name=\"x\" type=\"double\">100</property>\n"
+    "     <property name=\"y\" type=\"double\">180</property></object></property>\n"
+    "    <property name=\"[4]\" type=\"object\"><object class=\"P\">\n"
+    "     <property name=\"x\" type=\"double\">120</property>\n"
+    "     <property name=\"y\" type=\"double\">200</property></object></property>\n"
+    "   </property>\n"
+    "  </object></property>\n"
+    " </property>\n"
+    "</object>\n";
+
 /* A .trk whose coordinate system is rotated by 90 degrees, 2 px per mm,
  * origin (100, 200): Tracker's x axis points up the image.  A point 20 px
  * above the origin (image y 180) is x = +10 mm, y = 0; 20 px right of it
@@ -540,49 +581,9 @@ static void test_constructed_multi_track_export(void **state)
 static void test_constructed_trk_coordinates(void **state)
 {
     (void)state;
-    static const char trk[] =
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-        "<object class=\"org.opensourcephysics.cabrillo.tracker.TrackerPanel\">\n"
-        " <property name=\"videoclip\" type=\"object\"><object "
-        "class=\"org.opensourcephysics.media.core.VideoClip\">\n"
-        "  <property name=\"startframe\" type=\"int\">2</property>\n"
-        "  <property name=\"starttime\" type=\"double\">100.0</property>\n"
-        " </object></property>\n"
-        " <property name=\"clipcontrol\" type=\"object\"><object "
-        "class=\"org.opensourcephysics.media.core.StepperClipControl\">\n"
-        "  <property name=\"delta_t\" type=\"double\">20.0</property>\n"
-        " </object></property>\n"
-        " <property name=\"coords\" type=\"object\"><object "
-        "class=\"org.opensourcephysics.media.core.ImageCoordSystem\">\n"
-        "  <property name=\"framedata\" type=\"array\">\n"
-        "   <property name=\"[0]\" type=\"object\"><object class=\"F\">\n"
-        "    <property name=\"xorigin\" type=\"double\">100</property>\n"
-        "    <property name=\"yorigin\" type=\"double\">200</property>\n"
-        "    <property name=\"angle\" type=\"double\">1.5707963267948966</property>\n"
-        "    <property name=\"xscale\" type=\"double\">2</property>\n"
-        "    <property name=\"yscale\" type=\"double\">2</property>\n"
-        "   </object></property>\n"
-        "  </property>\n"
-        " </object></property>\n"
-        " <property name=\"length_unit\" type=\"string\">mm</property>\n"
-        " <property name=\"tracks\" type=\"collection\">\n"
-        "  <property name=\"item\" type=\"object\"><object "
-        "class=\"org.opensourcephysics.cabrillo.tracker.PointMass\">\n"
-        "   <property name=\"name\" type=\"string\">drop</property>\n"
-        "   <property name=\"framedata\" type=\"array\">\n"
-        "    <property name=\"[2]\" type=\"object\"><object class=\"P\">\n"
-        "     <property name=\"x\" type=\"double\">100</property>\n"
-        "     <property name=\"y\" type=\"double\">180</property></object></property>\n"
-        "    <property name=\"[4]\" type=\"object\"><object class=\"P\">\n"
-        "     <property name=\"x\" type=\"double\">120</property>\n"
-        "     <property name=\"y\" type=\"double\">200</property></object></property>\n"
-        "   </property>\n"
-        "  </object></property>\n"
-        " </property>\n"
-        "</object>\n";
     dl_trk t;
     dl_err err;
-    assert_ok(dl_trk_parse(trk, strlen(trk), "rot.trk", &t, &err), err);
+    assert_ok(dl_trk_parse(rot_trk, strlen(rot_trk), "rot.trk", &t, &err), err);
     assert_int_equal(t.ntracks, 1);
     const dl_trk_track *tr = &t.tracks[0];
     assert_int_equal(tr->n, 2);
@@ -790,6 +791,65 @@ static void test_constructed_columns_by_name_and_unit(void **state)
     free(t);
 }
 
+/* Every prefix of a project and of a workbook (a download cut short):
+ * refused or read, never a crash (the sanitizer pass checks the memory). */
+static void test_constructed_truncated_projects_and_workbooks(void **state)
+{
+    (void)state;
+    size_t n = strlen(rot_trk);
+    for (size_t k = 0; k < n; k++) {
+        dl_obs obs;
+        dl_err err;
+        dl_observe_opts o = track_opts();
+        if (dl_observe_parse(rot_trk, k, "cut.trk", &o, &obs, &err) == DL_OK)
+            dl_obs_free(&obs);
+    }
+    /* a small workbook's bytes, cut every 7 bytes and with bytes flipped */
+    char path[] = "/tmp/droplab-constructed-XXXXXX";
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    close(fd);
+    int ze;
+    zip_t *z = zip_open(path, ZIP_TRUNCATE, &ze);
+    assert_non_null(z);
+    zip_put(z, "xl/workbook.xml",
+            "<workbook xmlns:r=\"http://schemas.openxmlformats.org/officeDocument/2006/"
+            "relationships\"><sheets><sheet name=\"A\" r:id=\"r1\"/></sheets></workbook>");
+    zip_put(z, "xl/_rels/workbook.xml.rels",
+            "<Relationships><Relationship Id=\"r1\" Target=\"worksheets/s.xml\"/>"
+            "</Relationships>");
+    zip_put(z, "xl/worksheets/s.xml",
+            "<worksheet><sheetData><row r=\"1\"><c r=\"A1\" t=\"inlineStr\"><is><t>t_s</t>"
+            "</is></c><c r=\"B1\" t=\"inlineStr\"><is><t>az (g)</t></is></c></row>"
+            "<row r=\"2\"><c r=\"A2\"><v>0</v></c><c r=\"B2\"><v>1</v></c></row>"
+            "<row r=\"3\"><c r=\"ZZZZ9\"><v>1</v></c></row></sheetData></worksheet>");
+    assert_int_equal(zip_close(z), 0);
+    char *data;
+    size_t len;
+    dl_err err;
+    assert_ok(dl_read_file(path, &data, &len, &err), err);
+    unlink(path);
+    dl_sheet *sh;
+    size_t ns;
+    assert_ok(dl_xlsx_sheets(data, len, "w.xlsx", &sh, &ns, &err), err);
+    assert_int_equal(ns, 1);
+    assert_string_equal(sh[0].name, "A");
+    /* an impossible cell reference (ZZZZ9) takes the next column of its row */
+    assert_string_equal(sh[0].text, "\"t_s\"\t\"az (g)\"\n0\t1\n1\n");
+    dl_sheets_free(sh, ns);
+    for (size_t k = 0; k < len; k += 7) {
+        dl_accel_series s;
+        if (dl_accel_parse(data, k, "cut.xlsx", &ropts, &s, &err) == DL_OK)
+            dl_accel_free(&s);
+        char c = data[k];
+        data[k] = (char)(c ^ 0x5a);
+        if (dl_accel_parse(data, len, "flip.xlsx", &ropts, &s, &err) == DL_OK)
+            dl_accel_free(&s);
+        data[k] = c;
+    }
+    free(data);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -809,6 +869,7 @@ int main(void)
         cmocka_unit_test(test_constructed_zip_with_gps_first),
         cmocka_unit_test(test_constructed_xlsx_workbook),
         cmocka_unit_test(test_constructed_columns_by_name_and_unit),
+        cmocka_unit_test(test_constructed_truncated_projects_and_workbooks),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
