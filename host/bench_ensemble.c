@@ -7,6 +7,8 @@
 #include <omp.h>
 
 #include "bench.h"
+#include "dl_json.h"
+#include "dl_scene_run.h"
 #include "cli.h"
 #include "dl_ensemble.h"
 #include "dl_out.h"
@@ -41,28 +43,36 @@ static void progress_cb(void *user, size_t done, size_t total)
 /* One timed ensemble: diffusion statistics only, as `droplab sweep`. */
 static int measure(row *r, double g0, double dg, int show)
 {
+    /* the sweep scene at these gammas, as `droplab sweep` runs it */
     dl_model *m = malloc(r->gammas * sizeof *m);
-    double *x0 = malloc(r->starts * sizeof *x0);
+    double *x0 = malloc(r->starts * sizeof *x0), *g = malloc(r->gammas * sizeof *g);
     dl_ens_result *res = calloc(r->gammas, sizeof *res);
     dl_err err;
-    int rc = (!m || !x0 || !res) ? 1 : 0;
-    for (size_t i = 0; !rc && i < r->gammas; i++) {
-        dl_params p;
-        dl_params_default(&p);
-        p.gamma_ratio = g0 + dg * (double)i;
-        if (dl_model_init(&m[i], &p, &err) != DL_OK) {
+    dl_scene sc;
+    dl_plan plan;
+    int rc = (!m || !x0 || !g || !res) ? 1 : 0;
+    for (size_t i = 0; !rc && i < r->gammas; i++)
+        g[i] = g0 + dg * (double)i;
+    if (!rc) {
+        dl_status st = dl_scene_load_string(dl_scene_builtin("sweep")->text, "built-in", &sc, &err);
+        if (st == DL_OK) {
+            snprintf(sc.solver, sizeof sc.solver, "%s", r->solver);
+            sc.starts = (long)r->starts;
+            sc.T_max = r->T;
+            st = dl_plan_compile(&sc, &plan, &err);
+        }
+        if (st == DL_OK)
+            st = dl_scene_models_at(&sc, &plan, g, r->gammas, m, &err);
+        if (st != DL_OK) {
             cli_error("bench", "%s", err.msg);
             rc = 1;
         }
     }
     if (!rc) {
-        dl_starts_diffusion(x0, r->starts);
+        dl_scene_starts(&sc, x0);
         dl_ens_config c;
-        dl_ens_config_default(&c, &m[0].params);
-        c.T_max = r->T;
-        c.disp_dT = 1.0;
+        dl_scene_ens_config(&sc, &plan, &m[0], &c, &err);
         c.threads = r->threads;
-        c.solver = dl_solver_find(r->solver);
         cli_progress pg;
         cli_progress_start(&pg, r->what, (double)(r->gammas * r->starts));
         if (show) {
@@ -88,6 +98,7 @@ static int measure(row *r, double g0, double dg, int show)
         dl_ens_result_free(&res[i]);
     free(res);
     free(x0);
+    free(g);
     free(m);
     return rc;
 }
@@ -135,17 +146,34 @@ static int run(const bench_opts *o)
     size_t t1 = cert ? n - 3 : n - 2, t2 = t1 + 1;
     double speedup_threads = rows[t1].wall / rows[t2].wall;
     if (o->json) {
-        printf("{\"suite\": \"ensemble\", \"solver\": \"paper\", \"cores\": %d, \"rows\": [", cores);
-        for (size_t i = 0; i < n; i++)
-            printf("%s{\"what\": \"%s\", \"gammas\": %zu, \"starts\": %zu, \"T_max_TF\": %g, "
-                   "\"threads\": %d, \"solver\": \"%s\", \"wall_s\": %.4f, \"cpu_s\": %.4f, \"impacts\": %ld, "
-                   "\"cpu_ms_per_start_and_80_TF\": %.4f}",
-                   i ? ", " : "", rows[i].what, rows[i].gammas, rows[i].starts, rows[i].T,
-                   rows[i].threads, rows[i].solver, rows[i].wall, rows[i].cpu, rows[i].impacts,
-                   1e3 * rows[i].cpu * 80.0 / ((double)(rows[i].gammas * rows[i].starts) * rows[i].T));
-        printf("], \"sweep_wall_s\": %.4f, \"sweep_target_s\": 30, \"octave_estimate_s\": %.0f, "
-               "\"thread_speedup\": %.3f}\n",
-               sw->wall, octave, speedup_threads);
+        dl_json j;
+        dl_json_begin(&j, stdout);
+        dl_json_str(&j, "suite", "ensemble");
+        dl_json_str(&j, "solver", "paper");
+        dl_json_int(&j, "cores", cores);
+        dl_json_array_begin(&j, "rows");
+        for (size_t i = 0; i < n; i++) {
+            const row *r = &rows[i];
+            dl_json_object_begin(&j, NULL);
+            dl_json_str(&j, "what", r->what);
+            dl_json_int(&j, "gammas", (long)r->gammas);
+            dl_json_int(&j, "starts", (long)r->starts);
+            dl_json_num(&j, "T_max_TF", r->T);
+            dl_json_int(&j, "threads", r->threads);
+            dl_json_str(&j, "solver", r->solver);
+            dl_json_num(&j, "wall_s", r->wall);
+            dl_json_num(&j, "cpu_s", r->cpu);
+            dl_json_int(&j, "impacts", r->impacts);
+            dl_json_num(&j, "cpu_ms_per_start_and_80_TF",
+                        1e3 * r->cpu * 80.0 / ((double)(r->gammas * r->starts) * r->T));
+            dl_json_object_end(&j);
+        }
+        dl_json_array_end(&j);
+        dl_json_num(&j, "sweep_wall_s", sw->wall);
+        dl_json_num(&j, "sweep_target_s", 30);
+        dl_json_num(&j, "octave_estimate_s", octave);
+        dl_json_num(&j, "thread_speedup", speedup_threads);
+        dl_json_end(&j);
     } else {
         printf("ensemble: paper mode unless named, x0 = k/N, d(T) every T_F, on %d of %d cores%s\n", two, cores,
                q ? " (--quick: reduced sizes)" : "");

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_scene.h"
+#include "dl_sim.h"
 
 #include "dl_hardware.h"
 #include "dl_ini.h"
@@ -28,6 +29,10 @@ static const named geometry_names[] = {
 static const named preset_names[] = {{"none", DL_PRESET_NONE},   {"fast", DL_PRESET_FAST},
                                      {"paper", DL_PRESET_PAPER}, {"exact", DL_PRESET_EXACT},
                                      {0, 0}};
+static const named starts_names[] = {{"grid", DL_STARTS_GRID},
+                                      {"histogram", DL_STARTS_HISTOGRAM},
+                                      {"diffusion", DL_STARTS_DIFFUSION},
+                                      {0, 0}};
 static const named onoff_names[] = {{"off", 0}, {"on", 1}, {"no", 0}, {"yes", 1}, {0, 0}};
 static const named output_names[] = {
     {"trajectories", DL_OUT_TRAJECTORIES}, {"velocity", DL_OUT_VELOCITY},
@@ -234,6 +239,7 @@ static const scene_key scene_keys[] = {
      LINE(line_solver)},
     {"ensemble", "starts", K_LONG, AT(starts), NULL, 1.0, 1e6, 0, LINE(line_starts)},
     {"ensemble", "T_max", K_NUMBER, AT(T_max), NULL, 1e-6, 1e9, 0, NO_LINE},
+    {"ensemble", "starts_rule", K_ENUM, AT(starts_rule), starts_names, 0, 0, 0, NO_LINE},
     {"ensemble", "x0_first", K_NUMBER, AT(x0_first), NULL, -1e6, 1e6, 0, NO_LINE},
     {"ensemble", "x0_step", K_NUMBER, AT(x0_step), NULL, -1e3, 1e3, 0, LINE(line_x0_step)},
     {"ensemble", "seed", K_ULONG, AT(seed), NULL, 0.0, 4294967295.0, 0, NO_LINE},
@@ -398,7 +404,7 @@ static dl_status check_scene(scene_ctx *c)
     if (sc->drag && !(sc->params.air_viscosity_kg_mm_s > 0.0))
         return contradiction(c, c->line_drag,
                              "[physics] drag = on needs [air] air_viscosity_kg_mm_s > 0");
-    if (sc->starts > 1 && sc->x0_step == 0.0) {
+    if (sc->starts > 1 && sc->x0_step == 0.0 && sc->starts_rule == DL_STARTS_GRID) {
         snprintf(msg, sizeof msg,
                  "[ensemble] starts = %ld with x0_step = 0: every start would be the same "
                  "trajectory; set x0_step (e.g. %.10g for x0 = k/%ld)",
@@ -436,36 +442,22 @@ static dl_status check_scene(scene_ctx *c)
         snprintf(msg, sizeof msg, "[numerics] solver = '%s': allowed paper, certified", sc->solver);
         return contradiction(c, c->line_solver, msg);
     }
-    /* The certified solver's bounds assume the parabola and the vertical
-     * offset (dl_certified.c): the variants run on the paper solver only. */
-    if (sc->drag && strcmp(sc->solver, "paper") != 0)
-        return contradiction(c, c->line_drag,
-                             "[physics] drag = on needs the paper solver (the certified solver's "
-                             "bounds assume the drag-free parabola): set [numerics] preset = paper");
-    if (sc->radius_offset == DL_OFFSET_NORMAL && strcmp(sc->solver, "paper") != 0)
-        return contradiction(c, c->line_offset,
-                             "[physics] radius_offset = normal needs the paper solver (the certified "
-                             "solver's bounds assume the vertical offset): set [numerics] preset = "
-                             "paper");
-    /* The solver is numerics, the shadowing physics: never switched behind
-     * the user's back.  The certified solver on the paper's shadowing is the
-     * converged model (dl_limit.h); sticking needs an exact search, the
-     * moving variant the fixed steps. */
-    if (sc->shadowing == DL_SHADOW_STICK && strcmp(sc->solver, "certified") != 0)
-        return contradiction(c, c->line_shadowing,
-                             "[physics] shadowing = stick (analytic sticking) needs the certified "
-                             "solver: set [numerics] preset = exact or fast");
-    if (sc->shadowing == DL_SHADOW_PAPER && sc->law != DL_LAW_PAPER &&
-        strcmp(sc->solver, "paper") != 0)
-        return contradiction(c, c->line_law,
-                             "[physics] the certified solver on shadowing = paper computes the "
-                             "converged paper model, derived for law = paper; with law = classic "
-                             "set shadowing = stick (the dt -> 0 limit of its chatter) or "
-                             "[numerics] preset = paper");
-    if (sc->shadowing == DL_SHADOW_MOVING && strcmp(sc->solver, "paper") != 0)
-        return contradiction(c, c->line_shadowing,
-                             "[physics] shadowing = moving is computed step by step only (its "
-                             "dt -> 0 limit is not implemented): set [numerics] preset = paper");
+    /* The solver is numerics, the contact regime physics: never switched
+     * behind the user's back (the rule set is dl_solver_refusal's). */
+    const dl_refusal r = dl_solver_refusal(
+        dl_solver_find(sc->solver)->caps, (dl_shadow_kind)sc->shadowing, sc->law == DL_LAW_PAPER,
+        (sc->drag ? DL_VARIANT_DRAG : 0u) |
+            (sc->radius_offset == DL_OFFSET_NORMAL ? DL_VARIANT_OFFSET : 0u));
+    if (r != DL_COMPUTES) {
+        snprintf(msg, sizeof msg, "[physics] %s: %s", dl_refusal_reason(r),
+                 r == DL_REFUSE_CONVERGED_LAW ? "set shadowing = stick or [numerics] preset = paper"
+                 : dl_refusal_wants_stepped(r) ? "set [numerics] preset = paper"
+                                               : "set [numerics] preset = exact or fast");
+        int line = r == DL_REFUSE_CONVERGED_LAW ? c->line_law : c->line_shadowing;
+        if (r == DL_REFUSE_DRAG || r == DL_REFUSE_OFFSET)
+            line = r == DL_REFUSE_DRAG ? c->line_drag : c->line_offset;
+        return contradiction(c, line, msg);
+    }
     if ((sc->outputs & (DL_OUT_HISTOGRAM | DL_OUT_VELOCITY)) && !(sc->velocity_rate_hz > 0.0))
         return contradiction(c, c->line_rate ? c->line_rate : c->line_statistics,
                              "[outputs] a velocity histogram or velocity statistics need "
@@ -578,18 +570,17 @@ static const dl_builtin_scene builtins[] = {
     {"histogram", "the paper's velocity histogram: 299 starts x0 = k/300, T = 80",
      "[scene]\nname = histogram\ndescription = velocity histogram with its normal fit\n"
      "[bath]\ngamma_ratio = 1.047\n[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = 299\nx0_first = 0.0033333333333333335\n"
-     "x0_step = 0.0033333333333333335\nT_max = 80\n"
+     "[ensemble]\nstarts = 299\nstarts_rule = histogram\nT_max = 80\n"
      "[outputs]\nstatistics = velocity, histogram\nvelocity_rate_hz = 30\nfigures = yes\n"},
     {"diffusion", "the paper's diffusion run: 300 starts x0 = k/300, d(t) and D",
      "[scene]\nname = diffusion\ndescription = d(t) and D from 300 starts\n"
      "[bath]\ngamma_ratio = 1.047\n[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = 300\nx0_step = 0.0033333333333333335\nT_max = 80\n"
+     "[ensemble]\nstarts = 300\nstarts_rule = diffusion\nT_max = 80\n"
      "[outputs]\nstatistics = diffusion\nfigures = yes\n"},
     {"sweep", "the paper's sweep: D against gamma/gamma_F = 1.000 ... 1.047 (48 values)",
      "[scene]\nname = sweep\ndescription = D against forcing, 48 values x 300 starts\n"
      "[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = 300\nx0_step = 0.0033333333333333335\nT_max = 80\n"
+     "[ensemble]\nstarts = 300\nstarts_rule = diffusion\nT_max = 80\n"
      "sweep = 1.000:1.047:0.001\n[outputs]\nstatistics = sweep\nfigures = yes\n"},
     {"bouncing-ball", "first lesson: a flat bath (no wave), a ball bouncing with constant restitution",
      "[scene]\nname = bouncing-ball\ndescription = flat bath below threshold, classic law, "
