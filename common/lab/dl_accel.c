@@ -485,9 +485,10 @@ static dl_status pick_member(const char *path, const char *kind, const char *wha
     snprintf(src, sizeof src, "%s", s->source);
     snprintf(s->source, sizeof s->source, "%s, %s '%.24s'", kind, what, m[bi].name);
     if (n > 1) {
-        char note[sizeof s->notes];
-        snprintf(note, sizeof note, "%s '%s' taken (%zu acceleration axes, %zu samples; %s); "
-                 "others: %s; ", what, m[bi].name, axes_of(s), s->n, src, others);
+        char note[sizeof s->notes] = "";
+        /* dl_appendf truncates a long list of others rather than overflow */
+        dl_appendf(note, sizeof note, "%s '%s' taken (%zu acceleration axes, %zu samples; %s); "
+                   "others: %s; ", what, m[bi].name, axes_of(s), s->n, src, others);
         dl_appendf(note, sizeof note, "%s", s->notes);
         snprintf(s->notes, sizeof s->notes, "%s", note);
     }
