@@ -91,7 +91,12 @@ static int by_position(const void *a, const void *b)
     return (x->col > y->col) - (x->col < y->col);
 }
 
-/* One line per row (empty rows too: the line number is the sheet's row). */
+/* The rendering's limit: a few bytes of XML can place a cell at row 1e6,
+ * column 16384, which pads to 16 kB of tabs per row. */
+#define SHEET_TEXT_MAX ((size_t)256 << 20)
+
+/* One line per row (empty rows too: the line number is the sheet's row).
+ * 0 on success, 1 out of memory, 2 over SHEET_TEXT_MAX. */
 static int grid_render(grid *g, dl_sheet *sh)
 {
     qsort(g->c, g->n, sizeof *g->c, by_position);
@@ -101,6 +106,10 @@ static int grid_render(grid *g, dl_sheet *sh)
         const cell *c = &g->c[i];
         if (i > 0 && c->row == g->c[i - 1].row && c->col == g->c[i - 1].col)
             continue; /* a repeated cell: the first wins */
+        if (b.n + (c->row - row) + (c->col - (c->row > row ? 0 : col)) > SHEET_TEXT_MAX) {
+            free(b.s);
+            return 2;
+        }
         while (row < c->row) {
             put_str(&b, "\n");
             row++;
@@ -139,7 +148,11 @@ static dl_status add_sheet(dl_sheet **v, size_t *n, size_t *cap, const char *she
     dl_sheet *sh = &(*v)[*n];
     memset(sh, 0, sizeof *sh);
     snprintf(sh->name, sizeof sh->name, "%s", sheet_name);
-    if (grid_render(g, sh))
+    int bad = grid_render(g, sh);
+    if (bad == 2)
+        return dl_fail(err, DL_EINVAL, "%s: sheet '%s' spreads over more than 256 MiB of cells",
+                       name, sheet_name);
+    if (bad)
         return dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
     (*n)++;
     return DL_OK;

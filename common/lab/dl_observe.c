@@ -901,6 +901,11 @@ dl_status dl_frame_grid(const double *t, size_t n, double fps, double t_round_s,
             }
             a = c0;
             dt = c1;
+            /* absurd times (a fit to garbage) must not overflow lround */
+            if ((t[n - 1] - t[0]) / dt > 5e7 || fabs(t[0] - a) / dt > 5e7) {
+                free(kk);
+                return dl_fail(err, DL_EINVAL, "the times give no frame period");
+            }
         }
         /* renumber on the refined grid (a long gap is counted right) */
         for (size_t i = 0; i < n; i++)
