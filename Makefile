@@ -9,8 +9,11 @@
 # Debian packages the project needs (build, tests, figures, hardware).
 DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
         portaudio19-dev libcmocka-dev libcairo2-dev libcsv-dev locales openscad \
-        libfontconfig-dev libzip-dev libxml2-dev libfreexl-dev
-PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip libxml-2.0 freexl
+        libfontconfig-dev libzip-dev zlib1g-dev libopenmpi-dev openmpi-bin \
+        clang libclang-rt-14-dev libomp-14-dev libxml2-dev libfreexl-dev
+# clang, libclang-rt-14-dev (libFuzzer and the sanitizer runtimes of
+# Debian 12's clang 14) and libomp-14-dev (OpenMP for clang): make fuzz.
+PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip zlib libxml-2.0 freexl
 
 BUILD ?= build
 CC ?= cc
@@ -35,7 +38,7 @@ CFLAGS_ALL = -std=c11 -D_DEFAULT_SOURCE $(OPT) -ffp-contract=off -fno-math-errno
              -fopenmp $(LAYER_INC) -Ifirmware/core -DDROPLAB_VERSION='"$(VERSION)"' \
              -DDROPLAB_GIT='"$(GIT_REV)"' $(SAN) \
              $(shell pkg-config --cflags $(PKGS) 2>/dev/null) $(CFLAGS)
-LDLIBS_ALL = $(SAN) -fopenmp $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lcsv -lm $(LDLIBS)
+LDLIBS_ALL = $(SAN) -fopenmp $(shell pkg-config --libs $(PKGS) 2>/dev/null) $(MPI_LIBS) -lcsv -lm $(LDLIBS)
 
 # The certified contact search runs its Taylor models in small fixed loops
 # that -O3 unrolls: 3-5 % off its cost (bench --suite solver).  IEEE
@@ -44,7 +47,20 @@ LDLIBS_ALL = $(SAN) -fopenmp $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lcs
 HOT_OPT ?= -O3
 $(patsubst %.c,$(BUILD)/%.o,$(wildcard common/sim/dl_certified_*.c)): CFLAGS_ALL += $(HOT_OPT)
 
-COMMON_SRC := $(foreach l,$(LAYERS),$(wildcard common/$(l)/*.c))
+# Open MPI (optional): the MPI executor common/stats/dl_jobs_mpi.c is built
+# when pkg-config finds ompi-c (make deps installs it); without it droplab is
+# the same serial program and refuses to run as several MPI ranks.
+MPI_SRC := common/stats/dl_jobs_mpi.c
+HAVE_MPI := $(shell pkg-config --exists ompi-c 2>/dev/null && echo yes)
+ifeq ($(HAVE_MPI),yes)
+MPI_LIBS := $(shell pkg-config --libs ompi-c)
+$(BUILD)/$(MPI_SRC:.c=.o): CFLAGS_ALL += $(shell pkg-config --cflags ompi-c)
+$(BUILD)/common/stats/dl_jobs.o: CFLAGS_ALL += -DDL_HAVE_MPI
+else
+MPI_EXCLUDE := $(MPI_SRC)
+endif
+
+COMMON_SRC := $(filter-out $(MPI_EXCLUDE),$(foreach l,$(LAYERS),$(wildcard common/$(l)/*.c)))
 HOST_SRC := $(wildcard host/*.c)
 FWCORE_SRC := $(wildcard firmware/core/*.c)
 FW_SRC := $(wildcard firmware/*.c)
@@ -58,10 +74,13 @@ HOST_OBJ := $(HOST_SRC:%.c=$(BUILD)/%.o)
 FWCORE_OBJ := $(FWCORE_SRC:%.c=$(BUILD)/%.o)
 FW_OBJ := $(FW_SRC:%.c=$(BUILD)/%.o)
 TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+# Fuzz targets (tests/fuzz/README.md): one line each in tests/fuzz/targets.txt.
+FUZZ_TARGETS := $(shell awk '!/^\#/ && NF { print $$1 }' tests/fuzz/targets.txt 2>/dev/null)
+FUZZ_REPLAY := $(FUZZ_TARGETS:%=$(BUILD)/fuzz/replay_%)
 
 # One small library per layer (build/lib/libdl_LAYER.a), and libdroplab.a,
 # all of them in one archive, for the host tool, the tests and the examples.
-layer_obj = $(patsubst %.c,$(BUILD)/%.o,$(wildcard common/$(1)/*.c))
+layer_obj = $(patsubst %.c,$(BUILD)/%.o,$(filter-out $(MPI_EXCLUDE),$(wildcard common/$(1)/*.c)))
 LAYER_LIBS := $(LAYERS:%=$(BUILD)/lib/libdl_%.a)
 LIB := $(BUILD)/libdroplab.a
 # The shaker's portable core (firmware/core/) is a library of its own so that
@@ -75,10 +94,10 @@ SHAKER := $(if $(FW_SRC),$(BUILD)/shaker)
 SHAKER_BENCH := $(if $(FWBENCH_SRC),$(BUILD)/shaker-bench)
 
 .SECONDEXPANSION:
-.PHONY: all deps test demo bench sanitize clean FORCE stl check examples
+.PHONY: all deps test demo bench sanitize clean FORCE stl check examples fuzz fuzz-bins
 .DEFAULT_GOAL := all
 
-all: $(DROPLAB) $(SHAKER) $(SHAKER_BENCH) $(LAYER_LIBS) $(TEST_BIN) $(EXAMPLE_BIN)
+all: $(DROPLAB) $(SHAKER) $(SHAKER_BENCH) $(LAYER_LIBS) $(TEST_BIN) $(EXAMPLE_BIN) $(FUZZ_REPLAY)
 
 examples: $(EXAMPLE_BIN)
 
@@ -134,6 +153,42 @@ $(BUILD)/tests/%: tests/%.c $(LIB) $(FWLIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -Itests -MMD -MP $< -o $@ $(FWLIB) $(LIB) $(LDLIBS_ALL) -lcmocka
 
+# Fuzz targets.  replay_NAME (every build, the sanitizer's included): the
+# target with a main that replays files, run by tests/test_fuzz_replay.sh
+# on the stored corpus.  fuzz_NAME (make fuzz only): the same target with
+# libFuzzer.
+FUZZ_DEPS := tests/fuzz/fuzz.h tests/fuzz/fuzz_util.c tests/shaker_script.h
+$(BUILD)/fuzz/replay_%: tests/fuzz/fuzz_%.c tests/fuzz/replay.c $(FUZZ_DEPS) $(LIB) $(FWLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -Itests -Itests/fuzz $< tests/fuzz/replay.c tests/fuzz/fuzz_util.c -o $@ \
+	    $(FWLIB) $(LIB) $(LDLIBS_ALL)
+
+$(BUILD)/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_DEPS) $(LIB) $(FWLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -Itests -Itests/fuzz -fsanitize=fuzzer $< tests/fuzz/fuzz_util.c -o $@ \
+	    $(FWLIB) $(LIB) $(LDLIBS_ALL)
+
+fuzz-bins: $(FUZZ_TARGETS:%=$(BUILD)/fuzz/fuzz_%)
+
+# make fuzz [FUZZ_SECONDS=60] [FUZZ_TARGET=lab]: builds the library and the
+# targets with clang, libFuzzer, ASan and UBSan in $(FUZZ_BUILD)/ and runs
+# each target that long from its seeds (tests/fuzz/run.sh).  Warnings are
+# not errors there: clang's set differs from gcc's, which gates them.
+FUZZ_SECONDS ?= 60
+FUZZ_SMOKE_SECONDS ?= 2
+FUZZ_BUILD ?= build-fuzz
+FUZZ_CC ?= clang
+# the clang build is most of the smoke run's time: both cores
+FUZZ_JOBS ?= 2
+FUZZ_SAN := -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all \
+            -fno-omit-frame-pointer
+fuzz: deps
+	@$(MAKE) --no-print-directory $(DROPLAB)
+	@$(MAKE) --no-print-directory -j$(FUZZ_JOBS) BUILD=$(FUZZ_BUILD) CC=$(FUZZ_CC) OPT='-O1 -g' HOT_OPT= \
+	    WARN='-Wall -Wextra' SAN='$(FUZZ_SAN)' fuzz-bins
+	@FUZZ_BUILD=$(FUZZ_BUILD) FUZZ_SECONDS=$(FUZZ_SECONDS) DROPLAB=$(DROPLAB) \
+	    tests/fuzz/run.sh $(FUZZ_TARGET)
+
 # The examples: programs against the public API alone (built by `all`, so CI builds them).
 $(BUILD)/examples/%: examples/%.c $(LIB)
 	@mkdir -p $(dir $@)
@@ -165,6 +220,7 @@ test: deps
 	@$(MAKE) --no-print-directory check
 	@BUILD=$(BUILD) tests/run.sh
 ifeq ($(CI),true)
+	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=$(FUZZ_SMOKE_SECONDS)
 	@$(MAKE) --no-print-directory sanitize
 endif
 
@@ -176,6 +232,7 @@ bench: deps
 	@$(MAKE) --no-print-directory $(DROPLAB) $(SHAKER_BENCH)
 	$(DROPLAB) bench
 	$(SHAKER_BENCH)
+	DROPLAB=$(DROPLAB) examples/cluster/scaling.sh
 
 # The printable parts for a lab file, at print resolution:
 #   make stl [LAB=my-lab.ini] [ADJUST=radius]
@@ -198,6 +255,6 @@ sanitize: deps
 	@BUILD=build-san DROPLAB_SANITIZED=1 tests/run.sh
 
 clean:
-	rm -rf build build-san
+	rm -rf build build-san build-fuzz
 
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

@@ -36,6 +36,8 @@ const char st_help_common[] =
     "  --out DIR        write CSV and figures (PNG, SVG) into DIR (created if missing)\n"
     "  --json           a summary object on standard output (keys carry units)\n"
     "  --threads N      OpenMP threads (default: all cores; results do not depend on it)\n"
+    "  --checkpoint DIR keep finished jobs in DIR; the same command again resumes there\n"
+    "                   (under mpirun too: docs/cluster.md)\n"
     "  --bootstrap B    bootstrap resamples of the starts for the intervals (default 1000)\n"
     "  --seed S         bootstrap seed (default 1)\n"
     "  --level P        confidence level of the intervals (default 0.95)\n"
@@ -59,7 +61,7 @@ int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **ar
         {"dT", required_argument, 0, 'd'},      {"convention", required_argument, 0, 'c'},
         {"tau-c", required_argument, 0, 'u'},   {"help", no_argument, 0, 'h'},
         {"sweep", required_argument, 0, 'W'},   {"sweep-starts", required_argument, 0, 'M'},
-        {"shadowing", required_argument, 0, 'H'},
+        {"shadowing", required_argument, 0, 'H'}, {"checkpoint", required_argument, 0, 'K'},
         {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
     o->cmd = cmd;
@@ -85,6 +87,7 @@ int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **ar
             break;
         case 's': o->solver = optarg; break;
         case 'H': o->shadowing = optarg; break;
+        case 'K': o->checkpoint = optarg; break;
         case 't': o->tol = optarg; break;
         case 'l': o->lab = optarg; break;
         case 'o': o->out = optarg; break;
@@ -268,108 +271,24 @@ int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0, d
 
 /* ---- output folder ------------------------------------------------------- */
 
-int st_mkdir_p(const char *path)
-{
-    char buf[1024];
-    snprintf(buf, sizeof buf, "%s", path);
-    for (char *q = buf + 1; *q; q++) {
-        if (*q != '/')
-            continue;
-        *q = '\0';
-        if (mkdir(buf, 0777) != 0 && errno != EEXIST)
-            return -1;
-        *q = '/';
-    }
-    return mkdir(buf, 0777) != 0 && errno != EEXIST ? -1 : 0;
-}
-
-/* SIGINT/SIGTERM while a folder is open: its temporary files and folder
- * are removed (unlink and rmdir are async-signal-safe), then the previous
- * handler (dl_out's, which removes its own temporary files) takes over. */
-static outdir *volatile sig_dir;
-static struct sigaction prev_int, prev_term;
-
-static void on_signal(int sig)
-{
-    outdir *d = sig_dir;
-    if (d) {
-        char p[1200];
-        for (int i = 0; i < d->n; i++) {
-            /* no snprintf in a handler: copy by hand */
-            size_t k = 0;
-            for (const char *c = d->tmp; *c && k < sizeof p - 66; c++)
-                p[k++] = *c;
-            p[k++] = '/';
-            for (const char *c = d->names[i]; *c && k < sizeof p - 1; c++)
-                p[k++] = *c;
-            p[k] = '\0';
-            unlink(p);
-        }
-        rmdir(d->tmp);
-        if (d->created)
-            rmdir(d->final);
-    }
-    sigaction(SIGINT, &prev_int, NULL);
-    sigaction(SIGTERM, &prev_term, NULL);
-    raise(sig);
-}
-
-static void watch_signals(outdir *d)
-{
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    sig_dir = d;
-    sigaction(SIGINT, &sa, &prev_int);
-    sigaction(SIGTERM, &sa, &prev_term);
-}
-
-static void unwatch_signals(void)
-{
-    sigaction(SIGINT, &prev_int, NULL);
-    sigaction(SIGTERM, &prev_term, NULL);
-    sig_dir = NULL;
-}
+int st_mkdir_p(const char *path) { return dl_mkdir_p(path); }
 
 int outdir_open(outdir *d, const char *cmd, const char *path)
 {
-    memset(d, 0, sizeof *d);
-    if (strlen(path) >= sizeof d->final - 32) {
-        cli_error(cmd, "--out: the path is too long");
+    dl_err err;
+    if (dl_stage_open(d, path, &err) != DL_OK) {
+        cli_error(cmd, "--out %s", err.msg);
         return 1;
     }
-    snprintf(d->final, sizeof d->final, "%s", path);
-    struct stat sb;
-    d->created = stat(path, &sb) != 0;
-    if (st_mkdir_p(path) != 0 || stat(path, &sb) != 0 || !S_ISDIR(sb.st_mode)) {
-        cli_error(cmd, "--out %s: cannot create the folder: %s", path,
-                  errno ? strerror(errno) : "not a folder");
-        return 1;
-    }
-    snprintf(d->tmp, sizeof d->tmp, "%s/.droplab-tmp-XXXXXX", path);
-    if (!mkdtemp(d->tmp)) {
-        cli_error(cmd, "--out %s: cannot write into the folder: %s", path, strerror(errno));
-        if (d->created)
-            rmdir(path);
-        return 1;
-    }
-    d->active = 1;
-    watch_signals(d);
     return 0;
 }
 
 const char *outdir_file(outdir *d, const char *name)
 {
-    int known = 0;
-    for (int i = 0; i < d->n; i++)
-        known |= strcmp(d->names[i], name) == 0;
-    if (!known && d->n < (int)(sizeof d->names / sizeof d->names[0])) {
-        snprintf(d->names[d->n], sizeof d->names[0], "%s", name);
-        d->n++; /* after the name: a signal handler sees only whole names */
-    }
-    snprintf(d->path, sizeof d->path, "%s/%s", d->tmp, name);
-    return d->path;
+    /* "" (which no fopen accepts) for a name the stage refuses: the caller
+     * reports the failed open */
+    const char *p = dl_stage_file(d, name);
+    return p ? p : "";
 }
 
 int outdir_commit(outdir *d, const char *cmd)
@@ -377,21 +296,11 @@ int outdir_commit(outdir *d, const char *cmd)
     if (!d->active)
         return 0;
     plot_shutdown(); /* every figure is written by now */
-    char from[1200], to[1200];
-    for (int i = 0; i < d->n; i++) {
-        snprintf(from, sizeof from, "%s/%s", d->tmp, d->names[i]);
-        snprintf(to, sizeof to, "%s/%s", d->final, d->names[i]);
-        if (access(from, F_OK) != 0)
-            continue;
-        if (rename(from, to) != 0) {
-            cli_error(cmd, "%s: cannot move into place: %s", to, strerror(errno));
-            outdir_abort(d);
-            return 1;
-        }
+    dl_err err;
+    if (dl_stage_commit(d, &err) != DL_OK) {
+        cli_error(cmd, "%s", err.msg);
+        return 1;
     }
-    rmdir(d->tmp);
-    d->active = 0;
-    unwatch_signals();
     return 0;
 }
 
@@ -400,16 +309,7 @@ void outdir_abort(outdir *d)
     if (!d->active)
         return;
     plot_shutdown();
-    char from[1200];
-    for (int i = 0; i < d->n; i++) {
-        snprintf(from, sizeof from, "%s/%s", d->tmp, d->names[i]);
-        unlink(from);
-    }
-    rmdir(d->tmp);
-    if (d->created)
-        rmdir(d->final); /* a folder this run made goes too (only if empty) */
-    d->active = 0;
-    unwatch_signals();
+    dl_stage_abort(d);
 }
 
 FILE *st_csv_open(const st_opts *o, outdir *d, const char *name, const char *what,
@@ -461,6 +361,26 @@ int st_figure(const st_opts *o, outdir *d, const plot *pl, const char *stem)
 
 /* ---- ensemble ------------------------------------------------------------ */
 
+/* The first ensemble of a command keeps its jobs in the folder itself, a
+ * second one (figures, converge) in DIR/part-2 and so on: the manifest at
+ * the top names the command, so another command is refused there. */
+static int st_checkpoint_dir(const st_opts *o, char *dir, size_t size, size_t *resumed,
+                             dl_ens_config *c)
+{
+    static int part;
+    part++;
+    int n = part == 1 ? snprintf(dir, size, "%s", o->checkpoint)
+                      : snprintf(dir, size, "%s/part-%d", o->checkpoint, part);
+    if (n < 0 || (size_t)n >= size) {
+        cli_error(o->cmd, "--checkpoint: folder name too long");
+        return 1;
+    }
+    c->checkpoint = dir;
+    c->command = o->cmd;
+    c->ckpt_resumed = resumed;
+    return 0;
+}
+
 static void progress_cb(void *user, size_t done, size_t total)
 {
     (void)total;
@@ -475,9 +395,16 @@ int st_run(const st_opts *o, const char *label, dl_ens_config *c, const dl_model
     c->threads = (int)o->threads;
     c->progress = progress_cb;
     c->progress_user = &pg;
+    char ck[1200];
+    size_t resumed = 0;
+    if (o->checkpoint && st_checkpoint_dir(o, ck, sizeof ck, &resumed, c))
+        return 1;
     dl_err err;
     dl_status st = dl_ensemble_run(c, models, n_models, x0, n_starts, res, &err);
     cli_progress_end(&pg);
+    if (o->checkpoint && st == DL_OK && resumed)
+        fprintf(stderr, "%s: checkpoint %s: %zu of %zu jobs were there, %zu run now\n", o->cmd, ck,
+                resumed, n_models * n_starts, n_models * n_starts - resumed);
     if (st != DL_OK) {
         cli_error(o->cmd, "%s", err.msg);
         return 1;
