@@ -10,10 +10,12 @@
 DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
         portaudio19-dev libcmocka-dev libcairo2-dev libcsv-dev locales openscad \
         libfontconfig-dev libzip-dev zlib1g-dev libopenmpi-dev openmpi-bin \
-        clang libclang-rt-14-dev libomp-14-dev libxml2-dev libfreexl-dev
+        clang libclang-rt-14-dev libomp-14-dev \
+        libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libxml2-dev libfreexl-dev
 # clang, libclang-rt-14-dev (libFuzzer and the sanitizer runtimes of
 # Debian 12's clang 14) and libomp-14-dev (OpenMP for clang): make fuzz.
-PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip zlib libxml-2.0 freexl
+PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip zlib libavformat libavcodec \
+        libswscale libavutil libxml-2.0 freexl
 
 BUILD ?= build
 CC ?= cc
