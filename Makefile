@@ -11,14 +11,14 @@ DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
         portaudio19-dev libcmocka-dev libcairo2-dev libcsv-dev locales openscad \
         libfontconfig-dev libzip-dev zlib1g-dev libopenmpi-dev openmpi-bin \
         clang libclang-rt-14-dev libomp-14-dev \
-        libavformat-dev libavcodec-dev libswscale-dev libavutil-dev \
+        libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libxml2-dev libfreexl-dev \
         libmicrohttpd-dev libqrencode-dev chromium curl \
         $(if $(shell command -v node 2>/dev/null),,nodejs npm)
 # clang, libclang-rt-14-dev (libFuzzer and the sanitizer runtimes of
 # Debian 12's clang 14) and libomp-14-dev (OpenMP for clang): make fuzz.
 # chromium, curl, nodejs and npm: the tests of droplab live.
 PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip zlib libavformat libavcodec \
-        libswscale libavutil libmicrohttpd libqrencode
+        libswscale libavutil libxml-2.0 freexl libmicrohttpd libqrencode
 
 BUILD ?= build
 CC ?= cc

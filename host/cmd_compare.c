@@ -46,6 +46,9 @@ static void help(void)
            "  --figures PREFIX PREFIX-velocity.png/.svg and PREFIX-diffusion.png/.svg\n"
            "  observe options: --fps F --px-per-mm S --centre X,Y --radius MM\n"
            "                   --length-unit mm|cm|m|px --angle-unit deg|rad\n"
+           "                   --track NAME --particle N (see 'droplab observe --help');\n"
+           "                   --fps F puts a track's times on that frame rate (default:\n"
+           "                   the rate from the whole span and the frame numbers)\n"
            "  --help           this text\n");
 }
 
@@ -117,9 +120,14 @@ static void print_json_d(const dl_compare_result *r, int observed)
 
 /* r: against paper mode (as published); rc: against the converged model,
  * or NULL. */
-static void print_json(const dl_compare_result *r, const dl_compare_result *rc, double dt)
+static void print_json(const dl_compare_result *r, const dl_compare_result *rc, double dt,
+                       const char *how)
 {
-    printf("{");
+    printf("{\"read\": \"");
+    for (const char *c = how; *c; c++)
+        if ((unsigned char)*c >= 0x20)
+            printf(*c == '"' || *c == '\\' ? "\\%c" : "%c", *c);
+    printf("\", \"cautions\": %s, ", strstr(how, "CAUTION") ? "true" : "false");
     json_num(stdout, "gamma_ratio", r->gamma_ratio, 1);
     printf("\"model\": \"paper mode (fixed steps dt: its statistics depend on dt)\", ");
     json_num(stdout, "dt_TF", dt, 1);
@@ -154,10 +162,11 @@ static void print_table(const dl_compare_result *r)
 }
 
 static void print_text(const char *path, const dl_compare_result *r,
-                       const dl_compare_result *rc, double dt)
+                       const dl_compare_result *rc, double dt, const char *how)
 {
     const dl_track_stats *o = &r->obs;
     printf("droplab compare: %s against the model at gamma/gamma_F = %.6g\n", path, r->gamma_ratio);
+    printf("  read: %s\n", how);
     printf("  recording: %zu frames at %.5g Hz (%.4g s), %zu marked, %zu velocities "
            "(correlated over ~%.1f frames)\n",
            o->n_frames, 1 / o->frame_dt_s, (double)o->n_frames * o->frame_dt_s, o->n_marked,
@@ -298,6 +307,7 @@ static int run(int argc, char **argv)
         {"fps", required_argument, 0, 'f'},      {"px-per-mm", required_argument, 0, 'p'},
         {"centre", required_argument, 0, 'c'},   {"radius", required_argument, 0, 'r'},
         {"length-unit", required_argument, 0, 'u'}, {"angle-unit", required_argument, 0, 'a'},
+        {"track", required_argument, 0, 'K'},    {"particle", required_argument, 0, 'P'},
         {"help", no_argument, 0, 'h'},           {0, 0, 0, 0}};
     const char *observed = NULL, *session = NULL, *gamma = NULL, *lab = NULL, *prefix = NULL;
     dl_compare_config cc;
@@ -367,6 +377,15 @@ static int run(int argc, char **argv)
             }
             oo.angle = optarg[0] == 'd' ? DL_ANGLE_DEG : DL_ANGLE_RAD;
             break;
+        case 'K':
+            if (cli_text("compare", "--track", optarg, oo.track, sizeof oo.track))
+                return 2;
+            break;
+        case 'P':
+            if (cli_double("compare", "--particle", optarg, -1e15, 1e15, &oo.particle))
+                return 2;
+            oo.have_particle = 1;
+            break;
         case 'h': help(); return 0;
         default: return cli_usage_error(argv[0]);
         }
@@ -411,8 +430,16 @@ static int run(int argc, char **argv)
     unsigned char *mk;
     size_t nf;
     double dt;
-    dl_status st = dl_frames_from_times(obs.t_s, obs.x_mm, obs.n, &xg, &mk, &nf, &dt, &err);
+    dl_status st = dl_frames_from_times(obs.t_s, obs.x_mm, obs.n, oo.fps, obs.t_round_s, &xg, &mk,
+                                        &nf, &dt, &err);
+    /* what observe says about the track, its cautions above all: the
+     * comparison is only as good as the reading (on standard error with
+     * --json, where standard output holds the object alone) */
+    char how[sizeof obs.how];
+    snprintf(how, sizeof how, "%s", obs.how);
     dl_obs_free(&obs);
+    if (strstr(how, "CAUTION") && (json || st != DL_OK))
+        fprintf(stderr, "droplab compare: reading %s: %s\n", observed, how);
     if (st != DL_OK) {
         cli_error("compare", "%s: %s", observed, err.msg);
         return 1;
@@ -438,9 +465,9 @@ static int run(int argc, char **argv)
         return 1;
     }
     if (json)
-        print_json(&r, &rconv, p.dt_TF);
+        print_json(&r, &rconv, p.dt_TF, how);
     else
-        print_text(observed, &r, &rconv, p.dt_TF);
+        print_text(observed, &r, &rconv, p.dt_TF, how);
     int rc = prefix ? figures(prefix, &r) : 0;
     dl_compare_free(&r);
     dl_compare_free(&rconv);
