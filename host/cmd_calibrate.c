@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "dl_json.h"
 #include "dl_accel.h"
 #include "dl_text.h"
 #include "dl_params.h"
@@ -55,63 +56,49 @@ static const char *fmt_g(char *buf, size_t n, double a_m_s2, double sd_m_s2, dou
     return buf;
 }
 
-static void jnum(const char *key, double v, const char *after)
-{
-    char b[32];
-    printf("\"%s\": %s%s", key, isfinite(v) ? dl_format_double(b, sizeof b, v) : "null", after);
-}
-
-static void jstr(const char *key, const char *v, const char *after)
-{
-    printf("\"%s\": \"", key);
-    for (const char *c = v; *c; c++) {
-        if (*c == '"' || *c == '\\')
-            printf("\\%c", *c);
-        else if (*c == '\n')
-            printf("\\n");
-        else if ((unsigned char)*c >= 0x20)
-            putchar(*c);
-    }
-    printf("\"%s", after);
-}
-
+/* Numbers are written exactly (the shortest text that reads back). */
 static void print_json(const cal_opts *o, const dl_accel_series *s, const dl_accel_report *r,
                        double g, double gain, double gain_sd)
 {
     const dl_accel_fit *v = &r->fit[r->vertical];
-    printf("{");
-    jstr("file", o->accel, ", ");
-    jstr("source", s->source, ", ");
-    printf("\"samples\": %zu, ", s->n);
-    jnum("duration_s", r->duration_s, ", ");
-    jnum("rate_hz", r->rate_hz, ", ");
-    jnum("jitter_s", r->jitter_s, ", ");
-    jnum("timing_sd_s", r->timing_sd_s, ", ");
-    jnum("frequency_hz", r->f_hz, ", ");
-    printf("\"vertical_axis\": \"%c\", ", 'x' + r->vertical);
-    jnum("gravity_offset_m_per_s2", v->offset_m_s2, ", ");
-    jnum("peak_g", r->peak_g, ", ");
-    jnum("peak_sd_g", r->peak_sd_g, ", ");
-    printf("\"harmonics\": [");
+    const char axis[2] = {(char)('x' + r->vertical), '\0'};
+    dl_json j;
+    dl_json_begin(&j, stdout);
+    dl_json_str(&j, "file", o->accel);
+    dl_json_str(&j, "source", s->source);
+    dl_json_int(&j, "samples", (long)s->n);
+    dl_json_exact(&j, "duration_s", r->duration_s);
+    dl_json_exact(&j, "rate_hz", r->rate_hz);
+    dl_json_exact(&j, "jitter_s", r->jitter_s);
+    dl_json_exact(&j, "timing_sd_s", r->timing_sd_s);
+    dl_json_exact(&j, "frequency_hz", r->f_hz);
+    dl_json_str(&j, "vertical_axis", axis);
+    dl_json_exact(&j, "gravity_offset_m_per_s2", v->offset_m_s2);
+    dl_json_exact(&j, "peak_g", r->peak_g);
+    dl_json_exact(&j, "peak_sd_g", r->peak_sd_g);
+    dl_json_array_begin(&j, "harmonics");
     for (int k = 0; k < DL_ACCEL_HARMONICS; k++) {
-        printf("%s{\"k\": %d, \"fitted\": %s, ", k ? ", " : "", k + 1,
-               v->fitted[k] ? "true" : "false");
-        jnum("alias_hz", v->alias_hz[k], ", ");
-        jnum("peak_g", v->amp_m_s2[k] / g, ", ");
-        jnum("peak_sd_g", v->amp_sd_m_s2[k] / g, ", ");
-        jstr("why_not", v->fitted[k] ? "" : v->why[k], "}");
+        dl_json_object_begin(&j, NULL);
+        dl_json_int(&j, "k", k + 1);
+        dl_json_bool(&j, "fitted", v->fitted[k]);
+        dl_json_exact(&j, "alias_hz", v->alias_hz[k]);
+        dl_json_exact(&j, "peak_g", v->amp_m_s2[k] / g);
+        dl_json_exact(&j, "peak_sd_g", v->amp_sd_m_s2[k] / g);
+        dl_json_str(&j, "why_not", v->fitted[k] ? "" : v->why[k]);
+        dl_json_object_end(&j);
     }
-    printf("], ");
-    jnum("horizontal_to_vertical", r->h_to_v, ", ");
-    jnum("horizontal_to_vertical_sd", r->h_to_v_sd, ", ");
-    printf("\"horizontal_detected\": %s, ", r->h_detected ? "true" : "false");
-    jnum("horizontal_to_vertical_upper", r->h_to_v_upper, ", ");
-    jnum("residual_sd_m_per_s2", v->resid_sd_m_s2, ", ");
-    jnum("level", o->level > 0 ? o->level : (double)NAN, ", ");
-    jnum("gain_g_per_level", gain, ", ");
-    jnum("gain_sd_g_per_level", gain_sd, ", ");
-    printf("\"trusted\": %s, ", (r->flags & ~(unsigned)DL_ACCEL_LOW_RATE) ? "false" : "true");
-    jstr("warnings", r->warnings, "}\n");
+    dl_json_array_end(&j);
+    dl_json_exact(&j, "horizontal_to_vertical", r->h_to_v);
+    dl_json_exact(&j, "horizontal_to_vertical_sd", r->h_to_v_sd);
+    dl_json_bool(&j, "horizontal_detected", r->h_detected);
+    dl_json_exact(&j, "horizontal_to_vertical_upper", r->h_to_v_upper);
+    dl_json_exact(&j, "residual_sd_m_per_s2", v->resid_sd_m_s2);
+    dl_json_exact(&j, "level", o->level > 0 ? o->level : (double)NAN);
+    dl_json_exact(&j, "gain_g_per_level", gain);
+    dl_json_exact(&j, "gain_sd_g_per_level", gain_sd);
+    dl_json_bool(&j, "trusted", !(r->flags & ~(unsigned)DL_ACCEL_LOW_RATE));
+    dl_json_str(&j, "warnings", r->warnings);
+    dl_json_end(&j);
 }
 
 static int calibrate(const cal_opts *o)

@@ -12,6 +12,7 @@
 
 #include "commands.h"
 #include "dl_compare.h"
+#include "dl_json.h"
 #include "dl_scene_run.h"
 #include "dl_sim.h"
 #include "dl_text.h"
@@ -65,57 +66,47 @@ static int apply_session(const char *path, dl_params *p)
     return 0;
 }
 
-static void json_num(FILE *fp, const char *key, double v, int comma)
-{
-    char b[32];
-    if (isfinite(v))
-        fprintf(fp, "\"%s\": %s%s", key, dl_format_double(b, sizeof b, v), comma ? ", " : "");
-    else
-        fprintf(fp, "\"%s\": null%s", key, comma ? ", " : "");
-}
-
 static const char *const stat_keys[] = {"velocity_sd_cm_per_s", "velocity_mean_cm_per_s",
                                          "D_lambda2_per_TF", "ks_distance"};
 
-static void print_json_model(const dl_compare_result *r)
+/* Numbers are written exactly (the shortest text that reads back). */
+static void print_json_model(dl_json *j, const dl_compare_result *r)
 {
-    printf("\"verdict\": \"%s\", ", dl_cmp_verdict_name(r->verdict));
-    printf("\"verdict_text\": \"");
-    for (const char *c = r->verdict_text; *c; c++)
-        printf(*c == '"' || *c == '\\' ? "\\%c" : "%c", *c);
-    printf("\", \"simulated_recordings\": %zu, ", r->M);
-    json_num(stdout, "sd_scatter", r->sd_cv, 1);
+    dl_json_str(j, "verdict", dl_cmp_verdict_name(r->verdict));
+    dl_json_str(j, "verdict_text", r->verdict_text);
+    dl_json_int(j, "simulated_recordings", (long)r->M);
+    dl_json_exact(j, "sd_scatter", r->sd_cv);
     for (int k = 0; k < DL_CMP_NSTATS; k++) {
         const dl_cmp_stat *s = &r->stat[k];
-        printf("\"%s\": {", stat_keys[k]);
-        json_num(stdout, "observed", s->obs, 1);
-        json_num(stdout, "observed_lo95", s->obs_lo, 1);
-        json_num(stdout, "observed_hi95", s->obs_hi, 1);
-        json_num(stdout, "model_median", s->sim_median, 1);
-        json_num(stdout, "model_lo95", s->sim_lo, 1);
-        json_num(stdout, "model_hi95", s->sim_hi, 1);
-        json_num(stdout, "z", s->z, 1);
-        json_num(stdout, "p", s->p, 1);
-        json_num(stdout, "p_rank", s->p_emp, 0);
-        printf("}, ");
+        dl_json_object_begin(j, stat_keys[k]);
+        dl_json_exact(j, "observed", s->obs);
+        dl_json_exact(j, "observed_lo95", s->obs_lo);
+        dl_json_exact(j, "observed_hi95", s->obs_hi);
+        dl_json_exact(j, "model_median", s->sim_median);
+        dl_json_exact(j, "model_lo95", s->sim_lo);
+        dl_json_exact(j, "model_hi95", s->sim_hi);
+        dl_json_exact(j, "z", s->z);
+        dl_json_exact(j, "p", s->p);
+        dl_json_exact(j, "p_rank", s->p_emp);
+        dl_json_object_end(j);
     }
 }
 
 /* The d(lag) rows of r, with the observed value when `observed`. */
-static void print_json_d(const dl_compare_result *r, int observed)
+static void print_json_d(dl_json *j, const dl_compare_result *r, int observed)
 {
-    printf("\"d\": [");
+    dl_json_array_begin(j, "d");
     for (size_t k = 0; k < r->obs.K; k++) {
-        printf("%s{", k ? ", " : "");
-        json_num(stdout, "lag_s", r->obs.lag_s[k], 1);
+        dl_json_object_begin(j, NULL);
+        dl_json_exact(j, "lag_s", r->obs.lag_s[k]);
         if (observed)
-            json_num(stdout, "observed", r->obs.d[k], 1);
-        json_num(stdout, "model_median", r->d_sim_median[k], 1);
-        json_num(stdout, "model_lo95", r->d_sim_lo[k], 1);
-        json_num(stdout, "model_hi95", r->d_sim_hi[k], 0);
-        printf("}");
+            dl_json_exact(j, "observed", r->obs.d[k]);
+        dl_json_exact(j, "model_median", r->d_sim_median[k]);
+        dl_json_exact(j, "model_lo95", r->d_sim_lo[k]);
+        dl_json_exact(j, "model_hi95", r->d_sim_hi[k]);
+        dl_json_object_end(j);
     }
-    printf("]");
+    dl_json_array_end(j);
 }
 
 /* r: against paper mode (as published); rc: against the converged model,
@@ -123,26 +114,27 @@ static void print_json_d(const dl_compare_result *r, int observed)
 static void print_json(const dl_compare_result *r, const dl_compare_result *rc, double dt,
                        const char *how)
 {
-    printf("{\"read\": \"");
-    for (const char *c = how; *c; c++)
-        if ((unsigned char)*c >= 0x20)
-            printf(*c == '"' || *c == '\\' ? "\\%c" : "%c", *c);
-    printf("\", \"cautions\": %s, ", strstr(how, "CAUTION") ? "true" : "false");
-    json_num(stdout, "gamma_ratio", r->gamma_ratio, 1);
-    printf("\"model\": \"paper mode (fixed steps dt: its statistics depend on dt)\", ");
-    json_num(stdout, "dt_TF", dt, 1);
-    printf("\"frames\": %zu, \"velocities\": %zu, ", r->obs.n_frames, r->obs.n_v);
-    json_num(stdout, "frame_rate_hz", 1 / r->obs.frame_dt_s, 1);
-    json_num(stdout, "ks_p_asymptotic", r->ks_p_asymptotic, 1);
-    print_json_model(r);
+    dl_json j;
+    dl_json_begin(&j, stdout);
+    dl_json_str(&j, "read", how);
+    dl_json_bool(&j, "cautions", strstr(how, "CAUTION") != NULL);
+    dl_json_exact(&j, "gamma_ratio", r->gamma_ratio);
+    dl_json_str(&j, "model", "paper mode (fixed steps dt: its statistics depend on dt)");
+    dl_json_exact(&j, "dt_TF", dt);
+    dl_json_int(&j, "frames", (long)r->obs.n_frames);
+    dl_json_int(&j, "velocities", (long)r->obs.n_v);
+    dl_json_exact(&j, "frame_rate_hz", 1 / r->obs.frame_dt_s);
+    dl_json_exact(&j, "ks_p_asymptotic", r->ks_p_asymptotic);
+    print_json_model(&j, r);
     if (rc) {
-        printf("\"converged\": {\"model\": \"the converged model (dt -> 0)\", ");
-        print_json_model(rc);
-        print_json_d(rc, 0);
-        printf("}, ");
+        dl_json_object_begin(&j, "converged");
+        dl_json_str(&j, "model", "the converged model (dt -> 0)");
+        print_json_model(&j, rc);
+        print_json_d(&j, rc, 0);
+        dl_json_object_end(&j);
     }
-    print_json_d(r, 1);
-    printf("}\n");
+    print_json_d(&j, r, 1);
+    dl_json_end(&j);
 }
 
 static void print_table(const dl_compare_result *r)
