@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "bench.h"
+#include "dl_json.h"
 #include "commands.h"
 #include "dl_track.h"
 
@@ -112,11 +113,20 @@ static int run(const bench_opts *o)
         goto out;
     }
     if (o->json) {
-        printf("{\"suite\": \"track\", \"size\": \"%s\", \"seconds\": %g, \"frames\": %zu, "
-               "\"ok\": %zu, \"wall_s\": %.3f, \"cpu_s\": %.3f, \"maxrss_mb\": %.1f, "
-               "\"short_seconds\": %g, \"short_wall_s\": %.3f, \"short_maxrss_mb\": %.1f}\n",
-               size, secs, rl.frames, rl.ok, rl.wall_s, rl.cpu_s, rl.maxrss_kb / 1024.0, secs / 4,
-               rs.wall_s, rs.maxrss_kb / 1024.0);
+        dl_json j;
+        dl_json_begin(&j, stdout);
+        dl_json_str(&j, "suite", "track");
+        dl_json_str(&j, "size", size);
+        dl_json_num(&j, "seconds", secs);
+        dl_json_int(&j, "frames", (long)rl.frames);
+        dl_json_int(&j, "ok", (long)rl.ok);
+        dl_json_num(&j, "wall_s", rl.wall_s);
+        dl_json_num(&j, "cpu_s", rl.cpu_s);
+        dl_json_num(&j, "maxrss_mb", rl.maxrss_kb / 1024.0);
+        dl_json_num(&j, "short_seconds", secs / 4);
+        dl_json_num(&j, "short_wall_s", rs.wall_s);
+        dl_json_num(&j, "short_maxrss_mb", rs.maxrss_kb / 1024.0);
+        dl_json_end(&j);
     } else {
         printf("track: droplab track on a film of droplab animate (%s, 30 fps, noise 3, blur 1, "
                "H.264 crf 23)\n",
