@@ -179,15 +179,20 @@ $(BUILD)/tests/%: tests/%.c $(LIB) $(FWLIB)
 # on the stored corpus.  fuzz_NAME (make fuzz only): the same target with
 # libFuzzer.
 FUZZ_DEPS := tests/fuzz/fuzz.h tests/fuzz/fuzz_util.c tests/shaker_script.h
+# A target of host code names its objects in FUZZ_EXTRA (live: the request,
+# control and session-log parsers, without the server).
+$(BUILD)/fuzz/replay_live $(BUILD)/fuzz/fuzz_live: FUZZ_EXTRA = $(filter-out %/live_http.o,$(LIVE_OBJ))
+$(BUILD)/fuzz/replay_live $(BUILD)/fuzz/fuzz_live: CFLAGS_ALL += -Ihost/live
+$(BUILD)/fuzz/replay_live $(BUILD)/fuzz/fuzz_live: $(filter-out %/live_http.o,$(LIVE_OBJ))
 $(BUILD)/fuzz/replay_%: tests/fuzz/fuzz_%.c tests/fuzz/replay.c $(FUZZ_DEPS) $(LIB) $(FWLIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -Itests -Itests/fuzz $< tests/fuzz/replay.c tests/fuzz/fuzz_util.c -o $@ \
-	    $(FWLIB) $(LIB) $(LDLIBS_ALL)
+	    $(FUZZ_EXTRA) $(FWLIB) $(LIB) $(LDLIBS_ALL)
 
 $(BUILD)/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_DEPS) $(LIB) $(FWLIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -Itests -Itests/fuzz -fsanitize=fuzzer $< tests/fuzz/fuzz_util.c -o $@ \
-	    $(FWLIB) $(LIB) $(LDLIBS_ALL)
+	    $(FUZZ_EXTRA) $(FWLIB) $(LIB) $(LDLIBS_ALL)
 
 fuzz-bins: $(FUZZ_TARGETS:%=$(BUILD)/fuzz/fuzz_%)
 
