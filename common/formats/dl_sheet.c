@@ -99,7 +99,8 @@ static int by_position(const void *a, const void *b)
  * 0 on success, 1 out of memory, 2 over SHEET_TEXT_MAX. */
 static int grid_render(grid *g, dl_sheet *sh)
 {
-    qsort(g->c, g->n, sizeof *g->c, by_position);
+    if (g->n) /* an empty sheet has no array at all (qsort wants one) */
+        qsort(g->c, g->n, sizeof *g->c, by_position);
     dl_strbuf b = {0};
     unsigned row = 0, col = 0;
     for (size_t i = 0; i < g->n; i++) {

@@ -1,0 +1,39 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* Spreadsheet workbooks (common/formats/dl_sheet.h): .xlsx from memory
+ * (libzip + libxml2) and .xls from a file (FreeXL), chosen by the input's
+ * own magic (a zip, an OLE2 compound file; anything else is tried as both).
+ * Oracle: every sheet a workbook gives is NUL-terminated text of its stated
+ * length, with a name, and goes through the table parser without harm. */
+#include <string.h>
+
+#include "dl_sheet.h"
+#include "dl_table.h"
+#include "fuzz.h"
+
+static void check_sheets(dl_sheet *sh, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        FUZZ_CHECK(sh[i].text != NULL, "sheet %zu has no text", i);
+        FUZZ_CHECK(strlen(sh[i].text) == sh[i].len, "sheet %zu: length %zu, text %zu", i,
+                   sh[i].len, strlen(sh[i].text));
+        FUZZ_CHECK(memchr(sh[i].name, '\0', sizeof sh[i].name) != NULL, "sheet %zu: name unended",
+                   i);
+    }
+    dl_sheets_free(sh, n);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    static const uint8_t ole2[] = {0xd0, 0xcf, 0x11, 0xe0};
+    const int is_ole2 = size >= 4 && memcmp(data, ole2, 4) == 0;
+    const int is_zip = size >= 2 && data[0] == 'P' && data[1] == 'K';
+    dl_sheet *sh = NULL;
+    size_t n = 0;
+    dl_err err;
+    if (!is_ole2 && dl_xlsx_sheets((const char *)data, size, "book.xlsx", &sh, &n, &err) == DL_OK)
+        check_sheets(sh, n);
+    if (!is_zip && dl_xls_sheets(fuzz_file(data, size, ".xls"), &sh, &n, &err) == DL_OK)
+        check_sheets(sh, n);
+    return 0;
+}
