@@ -9,16 +9,20 @@
 
 #include <cairo.h>
 
+#include "dl_params.h"
+
 void dl_render_opts_default(dl_render_opts *o)
 {
     memset(o, 0, sizeof *o);
+    dl_params p; /* the dish and droplet of the parameter registry, not copies */
+    dl_params_default(&p);
     o->width = 1280;
     o->height = 720;
-    o->channel_radius_mm = 66.3;
-    o->channel_width_mm = 7.5;
-    o->dish_diameter_mm = 158;
-    o->shelf_width_mm = 3;
-    o->droplet_radius_mm = 0.28;
+    o->channel_radius_mm = p.channel_radius_mm;
+    o->channel_width_mm = p.channel_width_mm;
+    o->dish_diameter_mm = p.dish_diameter_mm;
+    o->shelf_width_mm = p.shelf_width_mm;
+    o->droplet_radius_mm = p.radius_mm;
     o->droplet_min_px = 1.5;
     o->droplets = 1;
     o->seed = 1;

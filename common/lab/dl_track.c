@@ -2,6 +2,8 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_track.h"
 
+#include "dl_params.h"
+
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -24,11 +26,13 @@
 void dl_track_opts_default(dl_track_opts *o)
 {
     memset(o, 0, sizeof *o);
+    dl_params p; /* the registry's dish, wavelength and droplet, not copies */
+    dl_params_default(&p);
     o->bath = DL_BATH_ANNULUS;
-    o->channel_radius_mm = 66.3;
-    o->channel_width_mm = 7.5;
-    o->wavelength_mm = 4.75;
-    o->droplet_radius_mm = 0.28;
+    o->channel_radius_mm = p.channel_radius_mm;
+    o->channel_width_mm = p.channel_width_mm;
+    o->wavelength_mm = p.wavelength_mm;
+    o->droplet_radius_mm = p.radius_mm;
     o->background_frames = 31;
     o->threshold_sigma = 6;
 }
