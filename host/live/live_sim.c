@@ -376,6 +376,15 @@ size_t live_sim_frame_json(const live_sim *ls, long seq, char *buf, size_t size)
     dl_json_str(j, "speed", live_speed_name(ls->speed));
     dl_json_num(j, "rate", live_sim_rate(ls));
     dl_json_str(j, "scene", ls->scene->name);
+    /* the statistics on the page are a stepped solver's numerics or the
+     * converged model's: the page says which (docs/findings.md) */
+    char numerics[96];
+    if (ls->solver->caps & DL_SOLVER_STEPPED)
+        snprintf(numerics, sizeof numerics, "paper mode: these statistics depend on dt = %g T_F",
+                 ls->m.dt);
+    else
+        snprintf(numerics, sizeof numerics, "converged model (dt -> 0)");
+    dl_json_str(j, "numerics", numerics);
     dl_json_int(j, "events", ls->events);
     dl_json_str(j, "notice", ls->notice);
     return live_json_close(&lj);

@@ -187,7 +187,8 @@
     }
     ctx.restore();
     $('hist-caption').textContent = 'velocity histogram (' + s.n + ' samples at 30 Hz), normal fit: mean ' +
-      (s.mean == null ? '-' : s.mean.toFixed(2)) + ' cm/s, sd ' + (s.sd == null ? '-' : s.sd.toFixed(2)) + ' cm/s';
+      (s.mean == null ? '-' : s.mean.toFixed(2)) + ' cm/s, sd ' + (s.sd == null ? '-' : s.sd.toFixed(2)) + ' cm/s' +
+      (state.frame && state.frame.numerics ? ' (' + state.frame.numerics + ')' : '');
     // d(t)
     c = $('dt'); ctx = c.getContext('2d');
     const dt = s.dt.length ? s.dt : [[0, 0]];
