@@ -255,6 +255,13 @@ static void die_by(int sig)
     pid_t pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
+        /* The test is of a process that starts with the default action (a
+         * shell's nohup or `make test &` starts us with SIGHUP or SIGINT
+         * ignored, and dl_out rightly keeps an ignored signal ignored). */
+        signal(sig, SIG_DFL);
+        sigset_t none;
+        sigemptyset(&none);
+        sigprocmask(SIG_SETMASK, &none, NULL);
         dl_out_cleanup_on_signals();
         dl_out o;
         dl_stage s;
