@@ -105,7 +105,7 @@ SHAKER := $(if $(FW_SRC),$(BUILD)/shaker)
 SHAKER_BENCH := $(if $(FWBENCH_SRC),$(BUILD)/shaker-bench)
 
 .SECONDEXPANSION:
-.PHONY: all deps test demo bench sanitize clean FORCE stl check examples fuzz fuzz-bins test-deps
+.PHONY: all deps test demo bench sanitize clean FORCE stl check examples fuzz fuzz-bins test-deps real-data
 .DEFAULT_GOAL := all
 
 all: $(DROPLAB) $(SHAKER) $(SHAKER_BENCH) $(LAYER_LIBS) $(TEST_BIN) $(EXAMPLE_BIN) $(FUZZ_REPLAY)
@@ -172,7 +172,7 @@ $(BUILD)/shaker-bench: $(FWBENCH_SRC:%.c=$(BUILD)/%.o) $(FWLIB)
 
 $(BUILD)/tests/%: tests/%.c $(LIB) $(FWLIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_ALL) -Itests -MMD -MP $< -o $@ $(TEST_EXTRA) $(FWLIB) $(LIB) $(LDLIBS_ALL) -lcmocka
+	$(CC) $(CFLAGS_ALL) -Itests -DDL_REAL_DATA='"$(BUILD)/real-data/"' -MMD -MP $< -o $@ $(TEST_EXTRA) $(FWLIB) $(LIB) $(LDLIBS_ALL) -lcmocka
 
 # Fuzz targets.  replay_NAME (every build, the sanitizer's included): the
 # target with a main that replays files, run by tests/test_fuzz_replay.sh
@@ -289,6 +289,11 @@ sanitize: deps
 	@$(MAKE) --no-print-directory BUILD=build-san OPT='-O1 -g' HOT_OPT= \
 	    SAN='-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all -fno-omit-frame-pointer' all
 	@BUILD=build-san DROPLAB_SANITIZED=1 tests/run.sh
+
+# The real classroom files the tests also read (docs/real-data.md): fetched
+# at pinned commits, checked against their sha256, into real-data/.
+real-data: deps
+	tests/fetch-real-data.sh real-data
 
 clean:
 	rm -rf build build-san build-fuzz

@@ -11,6 +11,9 @@ cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build}
 export BUILD DROPLAB="$BUILD/droplab" SHAKER="$BUILD/shaker"
 export LC_ALL=C.UTF-8 DROPLAB_NO_PROGRESS=1 JACK_NO_START_SERVER=1
+source tests/real_data.sh
+real_data_link "$BUILD"
+[ -e "$BUILD/real-data" ] || echo "note: $REAL_DATA_HOWTO; the tests that need them skip"
 passed=0 failed=0 skipped=0 failures=()
 log=$(mktemp -d)
 trap 'rm -rf "$log"' EXIT
@@ -22,8 +25,14 @@ for t in "$BUILD"/tests/test_* tests/test_*.sh; do
     [[ "$t" == *.sh ]] || [ -f "tests/$name.c" ] || continue
     start=$EPOCHREALTIME
     if [[ "$t" == *.sh ]]; then cmd=(bash "$t"); else cmd=("$t"); fi
-    if "${cmd[@]}" >"$log/$name.out" 2>&1; then
+    # exit status 77: the whole test skipped (its "skip:" line says why)
+    "${cmd[@]}" >"$log/$name.out" 2>&1
+    rc=$?
+    if [ "$rc" -eq 0 ]; then
         passed=$((passed + 1)) status=ok
+    elif [ "$rc" -eq 77 ]; then
+        status=skip
+        grep -q '^skip:' "$log/$name.out" || echo "skip: $name (exit 77)" >>"$log/$name.out"
     else
         failed=$((failed + 1)) status=FAIL failures+=("$name")
     fi

@@ -26,7 +26,11 @@
 #include "dl_trk.h"
 #include "test_util.h"
 
-#define REAL "../shared/real-data/"
+/* the link tests/run.sh points at the real files (tests/real_data.sh) */
+#ifndef DL_REAL_DATA
+#define DL_REAL_DATA "build/real-data/"
+#endif
+#define REAL DL_REAL_DATA
 #define G 9.81
 
 static const dl_accel_read_opts ropts = {0, G};
@@ -39,7 +43,7 @@ static int have_real(void)
 #define NEED_REAL()                                                                      \
     do {                                                                                 \
         if (!have_real()) {                                                              \
-            print_message("skip: " REAL " is not there (the shared real files)\n");      \
+            print_message("skip: " REAL " is not there: make real-data fetches the files\n");\
             skip();                                                                      \
         }                                                                                \
     } while (0)

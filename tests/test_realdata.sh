@@ -8,9 +8,10 @@
 # sees: the cautions compare now shows (D6), the threshold that cannot be
 # reached (D8), the refusals that say what a file is (D3, D5, D7).
 source "$(dirname "$0")/cli_lib.sh"
-R=../shared/real-data
+source "$(dirname "$0")/real_data.sh"
+R=$BUILD/real-data
 if [ ! -r "$R/README.md" ]; then
-    echo "skip: $R is not there (the shared real files)"
+    echo "skip: test_realdata.sh: $REAL_DATA_HOWTO"
     exit 77
 fi
 

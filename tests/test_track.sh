@@ -16,7 +16,7 @@ source "$(dirname "$0")/cli_lib.sh"
 # the ring PNG and the preview draw text: fontconfig's caches are kept
 # until exit (the sanitizer build is told so, see tests/lsan-fontconfig.supp)
 export LSAN_OPTIONS="suppressions=$PWD/tests/lsan-fontconfig.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
-REAL=../shared/real-data/walkers
+REAL=${BUILD:-build}/real-data/walkers
 SAN=${DROPLAB_SANITIZED:-0}
 
 # rms and max error along the channel (wavelengths), rows, positions,
@@ -162,7 +162,7 @@ else
             awk '{ exit !($6 > 0 && $2 >= 0.9 * $6) }' "$tmp/faraday.score"
         check "faraday without the size: no guess" bash -c "$D track '$REAL/faraday/frames' --fps 30 --bath disk --out '$tmp/far0.csv' >/dev/null && ! grep -v '^#' '$tmp/far0.csv' | awk -F, 'NR > 1 && \$5 != \"\"' | grep -q ."
     else
-        echo "skip: $REAL not found (the real frames)"
+        echo "skip: the real walker frames: make real-data fetches them"
     fi
 fi
 

@@ -17,6 +17,8 @@ DROPLAB=${DROPLAB:-build/droplab}
 # parsers (the replay reads whole seeds, up to 1 MiB)
 MAX_LEN=65536
 only=${1:-}
+source tests/real_data.sh
+real=$(real_data_dir)
 passed=0 failed=0
 while read -r name seeds; do
     case "$name" in '' | '#'*) continue ;; esac
@@ -27,6 +29,7 @@ while read -r name seeds; do
     mkdir -p "$work" "$art"
     dirs=("tests/fuzz/corpus/$name")
     for s in $seeds; do
+        case "$s" in @real/*) s=${real:-/nonexistent}/${s#@real/} ;; esac
         if [ "$s" = scenes: ]; then
             # the built-in scenes, as droplab shows them
             for sc in $("$DROPLAB" scenes | awk 'NR > 1 { print $1 }'); do
