@@ -250,14 +250,17 @@ test-deps: deps
 	    (cd tests/live && npm ci --no-audit --no-fund --loglevel=error) && touch tests/live/node_modules; \
 	fi
 
-# Under CI the suite runs twice: the normal build, then ASan + UBSan.
+# Under CI the suite runs twice: the normal build, then ASan + UBSan with
+# the real files hidden, as a fresh clone with nothing beside it runs (the
+# tests that need them skip and are counted; the real files' readers are
+# fuzzed under the sanitizers all the same).
 test: deps test-deps
 	@$(MAKE) --no-print-directory all
 	@$(MAKE) --no-print-directory check
 	@BUILD=$(BUILD) tests/run.sh
 ifeq ($(CI),true)
 	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=$(FUZZ_SMOKE_SECONDS)
-	@$(MAKE) --no-print-directory sanitize
+	@DROPLAB_REAL_DATA=none $(MAKE) --no-print-directory sanitize
 endif
 
 demo: deps
