@@ -29,12 +29,23 @@ static void test_routes(void **state)
     assert_int_equal(live_route_find("POST", "/api/control", &a), LIVE_ROUTE_CONTROL);
     /* only exact paths: nothing is looked up on the file system */
     static const char *const bad[] = {"/../index.html", "/./app.js", "//app.js", "/app.js/",
-                                      "/APP.JS", "/page/app.js", "/etc/passwd", "", "app.js",
-                                      "/index.html\\", "/stream/x", "/api/state/../control"};
+                                      "/APP.JS", "/page/app.js", "/etc/passwd",
+                                      "/stream/x", "/api/state/../control"};
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         assert_int_equal(live_route_find("GET", bad[i], &a), LIVE_ROUTE_NOT_FOUND);
         assert_null(a);
     }
+    /* not origin-form at all: a fragment (the fuzzer's "/#.." routed to
+     * index.html before), no leading "/", a space, a backslash, a control
+     * or non-ASCII byte */
+    static const char *const invalid[] = {"/#..", "/#", "/index.html#x", "", "app.js", "*",
+                                          "http://x/", "/a b", "/index.html\\", "/\x01",
+                                          "/\xc3\xa9", "/<script>", "/app.js\"", "/{x}"};
+    for (size_t i = 0; i < sizeof invalid / sizeof invalid[0]; i++) {
+        assert_int_equal(live_route_find("GET", invalid[i], &a), LIVE_ROUTE_BAD_REQUEST);
+        assert_null(a);
+    }
+    assert_int_equal(live_route_find("GET", "/app.js?x=%41&y=a:b@c", &a), LIVE_ROUTE_ASSET);
     char longurl[LIVE_URL_MAX + 10];
     memset(longurl, 'a', sizeof longurl - 1);
     longurl[0] = '/';

@@ -495,6 +495,9 @@ static enum MHD_Result handle(void *cls, struct MHD_Connection *c, const char *u
     case LIVE_ROUTE_STATE: return send_state(s, c);
     case LIVE_ROUTE_BAD_METHOD:
         return refuse(s, c, MHD_HTTP_METHOD_NOT_ALLOWED, method, url, "method not allowed here");
+    case LIVE_ROUTE_BAD_REQUEST:
+        return refuse(s, c, MHD_HTTP_BAD_REQUEST, method, url,
+                      "not a request-target HTTP allows (RFC 9112: \"/\" path [\"?\" query])");
     case LIVE_ROUTE_CONTROL:
     case LIVE_ROUTE_NOT_FOUND: break;
     }

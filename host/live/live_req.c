@@ -23,14 +23,30 @@ const live_asset *live_asset_find(const char *path)
     return NULL;
 }
 
+/* RFC 3986: unreserved, sub-delims, ":", "@", "/", "?" and "%" (of
+ * pct-encoded); "#" starts a fragment, which a client never sends. */
+static int origin_form(const char *url)
+{
+    static const char other[] = "-._~!$&'()*+,;=:@/?%";
+    if (url[0] != '/')
+        return 0;
+    for (const unsigned char *p = (const unsigned char *)url; *p; p++)
+        if (!((*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') ||
+              strchr(other, *p)))
+            return 0;
+    return 1;
+}
+
 live_route live_route_find(const char *method, const char *url, const live_asset **asset)
 {
     *asset = NULL;
     if (!method || !url)
         return LIVE_ROUTE_NOT_FOUND;
+    if (!origin_form(url))
+        return LIVE_ROUTE_BAD_REQUEST;
     /* the path alone: a query string never selects anything */
     char path[LIVE_URL_MAX + 1];
-    size_t n = strcspn(url, "?#");
+    size_t n = strcspn(url, "?");
     if (n > LIVE_URL_MAX)
         return LIVE_ROUTE_NOT_FOUND;
     memcpy(path, url, n);

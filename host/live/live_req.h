@@ -21,7 +21,8 @@ typedef enum live_route {
     LIVE_ROUTE_STATE,    /* GET /api/state: the current state as JSON */
     LIVE_ROUTE_CONTROL,  /* POST /api/control: needs the token */
     LIVE_ROUTE_NOT_FOUND,
-    LIVE_ROUTE_BAD_METHOD
+    LIVE_ROUTE_BAD_METHOD,
+    LIVE_ROUTE_BAD_REQUEST /* not an origin-form request-target (400) */
 } live_route;
 
 /* The page's files (generated at build time from host/live/page/). */
@@ -36,9 +37,12 @@ const live_asset *live_assets(size_t *count);
 /* The asset served at exactly this path ("/" is index.html), or NULL. */
 const live_asset *live_asset_find(const char *path);
 
-/* Routes a request.  Only exact paths are known (a query string is
- * ignored); anything else, ".." included, is NOT_FOUND: no file-system path
- * is ever looked at.  *asset is set for LIVE_ROUTE_ASSET. */
+/* Routes a request.  A request-target that is not HTTP's origin-form
+ * ("/" path ["?" query], RFC 9112 3.2.1, with RFC 3986's characters: no
+ * "#", no space, no control or non-ASCII byte) is BAD_REQUEST.  Only exact
+ * paths are known (a query string is ignored); anything else, ".."
+ * included, is NOT_FOUND: no file-system path is ever looked at.  *asset is
+ * set for LIVE_ROUTE_ASSET. */
 live_route live_route_find(const char *method, const char *url, const live_asset **asset);
 
 /* Decodes %HH in a URL path or argument in place and returns its length,

@@ -44,7 +44,10 @@ while read -r name seeds; do
         fi
     done
     log=$art/log
-    "$bin" -max_total_time="$FUZZ_SECONDS" -timeout=20 -rss_limit_mb=2048 -max_len=$MAX_LEN \
+    # a target's dictionary of tokens, where it has one
+    dict=()
+    [ -f "tests/fuzz/$name.dict" ] && dict=(-dict="tests/fuzz/$name.dict")
+    "$bin" "${dict[@]}" -max_total_time="$FUZZ_SECONDS" -timeout=20 -rss_limit_mb=2048 -max_len=$MAX_LEN \
         -print_final_stats=1 -artifact_prefix="$art/" "$work" "${dirs[@]}" >"$log" 2>&1
     rc=$?
     execs=$(awk '/stat::number_of_executed_units/ { print $NF }' "$log")
