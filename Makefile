@@ -12,11 +12,12 @@ DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
         libfontconfig-dev libzip-dev zlib1g-dev libopenmpi-dev openmpi-bin \
         clang libclang-rt-14-dev libomp-14-dev \
         libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libxml2-dev libfreexl-dev \
-        libmicrohttpd-dev libqrencode-dev chromium curl \
+        libmicrohttpd-dev libqrencode-dev chromium curl help2man \
         $(if $(shell command -v node 2>/dev/null),,nodejs npm)
 # clang, libclang-rt-14-dev (libFuzzer and the sanitizer runtimes of
 # Debian 12's clang 14) and libomp-14-dev (OpenMP for clang): make fuzz.
-# chromium, curl, nodejs and npm: the tests of droplab live.
+# chromium, curl, nodejs and npm: the tests of droplab live.  help2man: the
+# man pages of make install, from --help.
 PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip zlib libavformat libavcodec \
         libswscale libavutil libxml-2.0 freexl libmicrohttpd libqrencode
 
@@ -105,7 +106,7 @@ SHAKER := $(if $(FW_SRC),$(BUILD)/shaker)
 SHAKER_BENCH := $(if $(FWBENCH_SRC),$(BUILD)/shaker-bench)
 
 .SECONDEXPANSION:
-.PHONY: all deps test demo bench sanitize clean FORCE stl check examples fuzz fuzz-bins test-deps real-data
+.PHONY: all deps test demo bench sanitize clean FORCE stl check examples fuzz fuzz-bins test-deps real-data install uninstall man
 .DEFAULT_GOAL := all
 
 all: $(DROPLAB) $(SHAKER) $(SHAKER_BENCH) $(LAYER_LIBS) $(TEST_BIN) $(EXAMPLE_BIN) $(FUZZ_REPLAY)
@@ -264,8 +265,48 @@ ifeq ($(CI),true)
 endif
 
 demo: deps
-	@$(MAKE) --no-print-directory $(DROPLAB)
+	@$(MAKE) --no-print-directory $(DROPLAB) $(SHAKER)
 	$(DROPLAB) demo
+
+# make install [PREFIX=/usr/local] [DESTDIR=]: droplab and shaker in
+# PREFIX/bin, a man page for each (and droplab-COMMAND(1) for each command)
+# made from their --help by help2man, and the built-in scenes as files in
+# PREFIX/share/droplab/scenes/ (to copy and edit; droplab itself needs none
+# of them: its scenes are compiled in).
+PREFIX ?= /usr/local
+BINDIR := $(DESTDIR)$(PREFIX)/bin
+MANDIR := $(DESTDIR)$(PREFIX)/share/man/man1
+SHAREDIR := $(DESTDIR)$(PREFIX)/share/droplab
+DROPLAB_COMMANDS = $(shell $(DROPLAB) --help 2>/dev/null | awk '/^commands:/ { on = 1; next } on && NF { print $$1 }')
+man: $(DROPLAB) $(SHAKER)
+	@rm -rf $(BUILD)/man && mkdir -p $(BUILD)/man
+	help2man --no-info --no-discard-stderr --version-string='$(VERSION)' \
+	    --name='a bouncing droplet on a vibrated bath: model, statistics and classroom lab' \
+	    -o $(BUILD)/man/droplab.1 $(DROPLAB)
+	help2man --no-info --no-discard-stderr --version-string='$(VERSION)' \
+	    --name='the signal generator that drives the loudspeaker shaker' -o $(BUILD)/man/shaker.1 $(SHAKER)
+	@for c in $(DROPLAB_COMMANDS); do \
+	    printf '#!/bin/sh\nexec %s %s "$$@"\n' "$(abspath $(DROPLAB))" "$$c" >$(BUILD)/man/.cmd && chmod +x $(BUILD)/man/.cmd; \
+	    what=$$($(DROPLAB) --help | awk -v c="$$c" '$$1 == c { $$1 = ""; sub(/^ +/, ""); print; exit }'); \
+	    help2man --no-info --no-discard-stderr --version-string='$(VERSION)' --name="$$what" \
+	        -o $(BUILD)/man/droplab-$$c.1 $(BUILD)/man/.cmd || exit 1; \
+	    up=$$(echo "droplab-$$c" | tr a-z A-Z); \
+	    sed -i "s/\\.cmd/droplab-$$c/g; s/\\.CMD/$$up/g; s/DROPLAB-$$c/$$up/g" $(BUILD)/man/droplab-$$c.1; \
+	done; rm -f $(BUILD)/man/.cmd
+	@echo "make man: $$(ls $(BUILD)/man | wc -l) pages in $(BUILD)/man"
+
+install: deps
+	@$(MAKE) --no-print-directory $(DROPLAB) $(SHAKER) man
+	install -d $(BINDIR) $(MANDIR) $(SHAREDIR)/scenes
+	install -m 755 $(DROPLAB) $(SHAKER) $(BINDIR)/
+	install -m 644 $(BUILD)/man/*.1 $(MANDIR)/
+	@for sc in $$($(DROPLAB) scenes | awk 'NR > 1 && NF { print $$1 }'); do \
+	    $(DROPLAB) scenes --show $$sc >$(SHAREDIR)/scenes/$$sc.ini || exit 1; done
+	@echo "make install: droplab and shaker in $(BINDIR), man pages in $(MANDIR), scenes in $(SHAREDIR)/scenes"
+
+uninstall:
+	rm -f $(BINDIR)/droplab $(BINDIR)/shaker $(MANDIR)/droplab.1 $(MANDIR)/droplab-*.1 $(MANDIR)/shaker.1
+	rm -rf $(SHAREDIR)
 
 bench: deps
 	@$(MAKE) --no-print-directory $(DROPLAB) $(SHAKER_BENCH)
