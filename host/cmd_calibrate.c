@@ -56,6 +56,22 @@ static const char *fmt_g(char *buf, size_t n, double a_m_s2, double sd_m_s2, dou
     return buf;
 }
 
+/* A ratio in percent for a reader: no exponent ("1010 %", not
+ * "1.01e+03 %"), and a word when a harmonic outgrows the fundamental (the
+ * fit at f is then weak, or the sensor clips). */
+static const char *fmt_pct(char *buf, size_t n, double ratio)
+{
+    double pc = 100.0 * ratio;
+    if (!isfinite(pc))
+        snprintf(buf, n, "? %%");
+    else if (fabs(pc) >= 100.0)
+        snprintf(buf, n, "%.0f %% (larger than the fundamental: a weak drive or a clipping sensor)",
+                 pc);
+    else
+        snprintf(buf, n, "%.3g %%", pc);
+    return buf;
+}
+
 /* Numbers are written exactly (the shortest text that reads back). */
 static void print_json(const cal_opts *o, const dl_accel_series *s, const dl_accel_report *r,
                        double g, double gain, double gain_sd)
@@ -123,7 +139,7 @@ static int calibrate(const cal_opts *o)
     const dl_accel_fit *v = &r.fit[r.vertical];
     /* with --json the readable report goes to stderr, the object to stdout */
     FILE *out = o->json ? stderr : stdout;
-    char b1[64];
+    char b1[64], b2[96];
     fprintf(out, "droplab calibrate: %s (%s)\n", o->accel, s.source);
     if (s.notes[0])
         fprintf(out, "  read: %s\n", s.notes);
@@ -140,9 +156,9 @@ static int calibrate(const cal_opts *o)
            r.peak_g, r.peak_sd_g, v->amp_m_s2[0], v->amp_sd_m_s2[0]);
     for (int k = 1; k < DL_ACCEL_HARMONICS; k++) {
         if (v->fitted[k])
-            fprintf(out, "  harmonic %d (%.5g Hz): %s, %.3g %% of the fundamental%s\n", k + 1,
+            fprintf(out, "  harmonic %d (%.5g Hz): %s, %s of the fundamental%s\n", k + 1,
                    (k + 1) * r.f_hz, fmt_g(b1, sizeof b1, v->amp_m_s2[k], v->amp_sd_m_s2[k], g),
-                   100 * v->amp_m_s2[k] / v->amp_m_s2[0],
+                   fmt_pct(b2, sizeof b2, v->amp_m_s2[k] / v->amp_m_s2[0]),
                    k == 1 && !v->fitted[2] && fabs(v->alias_hz[2] - v->alias_hz[1]) < 1.0 / r.duration_s
                        ? " (includes any 3rd harmonic, aliased onto it)"
                        : "");
@@ -174,12 +190,13 @@ static int calibrate(const cal_opts *o)
         gain_sd = r.peak_sd_g / o->level;
         fprintf(out, "  gain at level %.4g: %.6g +- %.2g g per unit level", o->level, gain, gain_sd);
         double at = p.threshold_g / gain;
-        if (p.threshold_g > 0 && at <= DL_LEVEL_CEILING)
+        double limit = p.max_level < DL_LEVEL_CEILING ? p.max_level : DL_LEVEL_CEILING;
+        if (p.threshold_g > 0 && at <= limit)
             fprintf(out, " (the Faraday threshold, %.4g g, at level %.4g)", p.threshold_g, at);
         else if (p.threshold_g > 0)
             fprintf(out, "\n  the Faraday threshold (%.4g g) cannot be reached at this gain: it "
-                    "would need level %.3g, above the maximum %g", p.threshold_g, at,
-                    DL_LEVEL_CEILING);
+                    "would need level %.3g, above [shaker] max_level = %g%s", p.threshold_g, at,
+                    limit, limit < DL_LEVEL_CEILING ? "" : " (the ceiling of every drive)");
         fprintf(out, "\n");
     }
     fprintf(out, "  note: a phone (or sensor) on the dish adds its mass and loads the shaker; the dish\n"

@@ -28,6 +28,11 @@ phyphox() { # phyphox RATE SECS SEED [CLIP]
 }
 
 phyphox 100 10 1 >"$tmp/rec100.csv"
+# 4.2 g at level 0.49: gamma_F (4.29 g) needs level 0.5005, just above the
+# lab file's max_level 0.5: the message names that limit, not the ceiling
+phyphox 400 5 3 >"$tmp/near.csv"
+printf '[shaker]\nmax_level = 0.5\n' >"$tmp/max05.ini"
+check "calibrate: the lab file's max_level named" bash -c "$D calibrate --accel '$tmp/near.csv' --level 0.49 --lab '$tmp/max05.ini' 2>&1 | grep -qF 'above [shaker] max_level = 0.5'"
 phyphox 400 5 2 >"$tmp/rec400.csv"
 for f in rec100 rec400; do
     check "calibrate $f" bash -c "$D calibrate --accel '$tmp/$f.csv' --level 0.3 >'$tmp/$f.out'"

@@ -238,6 +238,33 @@ static void test_drive_level_from_calibration(void **state)
     assert_contains(err.msg, "max_level");
     assert_int_equal(dl_drive_level(&p, -1.0, &level, &err), DL_EINVAL);
     assert_int_equal(dl_drive_level(&p, NAN, &level, &err), DL_EINVAL);
+    /* the not-calibrated refusal names the way round it */
+    p.gain_g_per_level = 0.0;
+    assert_int_equal(dl_drive_level(&p, 1.0, &level, &err), DL_EINVAL);
+    assert_contains(err.msg, "--level");
+}
+
+/* Both calibrations: one (the threshold seen in the dish) is used when they
+ * agree within DL_CALIBRATION_AGREE; 4.5x apart, neither wins silently. */
+static void test_two_calibrations(void **state)
+{
+    (void)state;
+    dl_params p;
+    dl_params_default(&p);
+    dl_err err;
+    double level;
+    p.level_at_threshold = 0.2;
+    p.gain_g_per_level = p.threshold_g / 0.2 * 1.05; /* 5 % apart: one calibration */
+    assert_ok(dl_drive_level(&p, 1.03, &level, &err), err);
+    assert_rel_close(level, 0.206, 1e-15);
+    p.gain_g_per_level = p.threshold_g / (0.2 * 4.5); /* puts gamma_F at level 0.9 */
+    assert_int_equal(dl_drive_level(&p, 1.03, &level, &err), DL_EINVAL);
+    assert_contains(err.msg, "disagree by a factor 4.5");
+    assert_contains(err.msg, "level_at_threshold = 0.2");
+    assert_contains(err.msg, "gain_g_per_level");
+    p.gain_g_per_level = p.threshold_g / (0.2 / 4.5); /* the other way */
+    assert_int_equal(dl_drive_level(&p, 1.03, &level, &err), DL_EINVAL);
+    assert_contains(err.msg, "disagree by a factor 4.5");
 }
 
 int main(void)
@@ -248,6 +275,7 @@ int main(void)
         cmocka_unit_test(test_unit_round_trips),
         cmocka_unit_test(test_every_field_is_range_checked),
         cmocka_unit_test(test_set_by_name),
+        cmocka_unit_test(test_two_calibrations),
         cmocka_unit_test(test_lab_file_overrides),
         cmocka_unit_test(test_lab_file_errors_name_file_line_and_field),
         cmocka_unit_test(test_lab_file_missing),

@@ -334,6 +334,22 @@ dl_status dl_drive_level(const dl_params *p, double gamma_ratio, double *level,
         return dl_fail(err, DL_EINVAL, "gamma/gamma_F = %g is out of range: allowed %g to %g",
                        gamma_ratio, gf->min, gf->max);
     double l;
+    if (p->level_at_threshold > 0.0 && p->gain_g_per_level > 0.0) {
+        /* Two calibrations: the threshold seen in the dish wins, but only
+         * when the accelerometer's gain agrees with it; far apart, one of
+         * them is stale (another speaker, a moved phone) and choosing
+         * silently would drive a gamma nobody measured. */
+        double from_gain = p->threshold_g / p->gain_g_per_level;
+        double r = p->level_at_threshold / from_gain;
+        if (r > 1.0 + DL_CALIBRATION_AGREE || r < 1.0 / (1.0 + DL_CALIBRATION_AGREE))
+            return dl_fail(err, DL_EINVAL,
+                           "the lab file's two calibrations disagree by a factor %.3g: [shaker] "
+                           "level_at_threshold = %g (the threshold finder) puts gamma_F at level "
+                           "%.4g, gain_g_per_level = %g (droplab calibrate) at level %.4g; "
+                           "remove the stale one (or measure again)",
+                           r >= 1.0 ? r : 1.0 / r, p->level_at_threshold, p->level_at_threshold,
+                           p->gain_g_per_level, from_gain);
+    }
     if (p->level_at_threshold > 0.0)
         l = gamma_ratio * p->level_at_threshold;
     else if (p->gain_g_per_level > 0.0)
@@ -341,8 +357,9 @@ dl_status dl_drive_level(const dl_params *p, double gamma_ratio, double *level,
     else
         return dl_fail(err, DL_EINVAL,
                        "the shaker is not calibrated: set [shaker] level_at_threshold "
-                       "(from the threshold finder) or gain_g_per_level (from droplab "
-                       "calibrate) in the lab file, or give a drive level directly");
+                       "(from shaker --find-threshold) or gain_g_per_level (from droplab "
+                       "calibrate) in the lab file, or drive by level instead of gamma "
+                       "(shaker --level L, or the console's 'level L')");
     double limit = p->max_level < DL_LEVEL_CEILING ? p->max_level : DL_LEVEL_CEILING;
     if (l > limit)
         return dl_fail(err, DL_EINVAL,

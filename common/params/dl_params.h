@@ -164,10 +164,15 @@ double dl_vy_to_mm_s(const dl_params *p, double vy);
 double dl_mm_s_to_vy(const dl_params *p, double v);
 double dl_mm_to_y(const dl_params *p, double mm);
 
+/* How far the two calibrations (level_at_threshold, gain_g_per_level) may
+ * disagree and still be one: 10 %, a phone's mass loading the dish
+ * (calibrate's note) and a few percent of the threshold finder's step. */
+#define DL_CALIBRATION_AGREE 0.10
 /* The drive level (fraction of full scale) for a forcing gamma/gamma_F, from
  * the calibration: level_at_threshold * ratio, else ratio * gamma_F / gain.
- * Fails, naming the fields, when the lab file holds no calibration or the
- * level would exceed max_level. */
+ * Fails, naming the fields, when the lab file holds no calibration, holds
+ * two that disagree by more than DL_CALIBRATION_AGREE, or the level would
+ * exceed max_level. */
 dl_status dl_drive_level(const dl_params *p, double gamma_ratio, double *level,
                          dl_err *err);
 /* The inverse: gamma/gamma_F driven by a level (NaN if not calibrated). */
