@@ -13,8 +13,8 @@
  * paper's histogram run (299 starts, T = 80) timed side by side at the
  * paper's dt = 1e-3, at dt = 1e-5 (where paper mode agrees with the limit
  * within its intervals) and with the certified solver (the limit itself);
- * then the whole convergence study of `droplab converge`.  Targets (issue
- * "the converged model"): the converged histogram run costs no more than
+ * then the whole convergence study of `droplab converge`.  Targets: the
+ * converged histogram run costs no more than
  * paper mode at dt = 1e-3 and at least 30 times less than at dt = 1e-5.
  * Timings are printed, never asserted. */
 

@@ -75,4 +75,4 @@ static int run(const bench_opts *o)
     return 0;
 }
 
-const bench_suite bench_core = {"core", "one paper-mode trajectory at 1.047 to T = 80 (issue: core)", run};
+const bench_suite bench_core = {"core", "one paper-mode trajectory at 1.047 to T = 80", run};

@@ -112,7 +112,7 @@ int live_speed_parse(const char *name, live_speed *out)
 }
 
 /* The built-in scenes 'erratic' (paper mode) and 'converged', and the
- * variants of the model the issue names, each on paper mode (the variants
+ * variants of the model (docs/model.md), each on paper mode (the variants
  * run on the paper solver only: dl_scene.c). */
 static const live_scene_def scenes[] = {
     {"paper", "paper mode (as published, dt = 1e-3)", "erratic", ""},
