@@ -46,7 +46,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (r == LIVE_ROUTE_ASSET) {
             FUZZ_CHECK(a != NULL, "an asset route without its asset");
             FUZZ_CHECK(live_asset_find(a->path) == a, "asset %s is not the page's own", a->path);
-            FUZZ_CHECK(!strstr(url, ".."), "'%s' routed to an asset", url);
+            /* the path: a query never selects anything, so a ".." there is
+             * harmless (the router ignores it) */
+            size_t plen = strcspn(url, "?");
+            const char *dots = strstr(url, "..");
+            FUZZ_CHECK(!dots || (size_t)(dots - url) >= plen, "'%s' routed to an asset", url);
+            FUZZ_CHECK(!strchr(url, '#'), "'%s' (a fragment) routed to an asset", url);
         }
         char copy[LIVE_URL_MAX + 1];
         size_t n = strlen(url) < LIVE_URL_MAX ? strlen(url) : LIVE_URL_MAX;
