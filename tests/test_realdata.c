@@ -6,7 +6,8 @@
  * like them built here (test names say "constructed"): decimal commas, a
  * byte order mark, CRLF, a zip with the GPS export first, a multi-track
  * Tracker export, a .trk with a rotated and scaled coordinate system, an
- * .xlsx workbook, Sensor Logger without seconds_elapsed.
+ * .xlsx workbook, Sensor Logger without seconds_elapsed (the .xls reader's
+ * constructed workbooks are in test_xls).
  *
  * None of the real accelerometer files was recorded on a shaker: a phone
  * on a table, in a hand, in a lift.  "Right" for them is no 80 Hz shake:
@@ -114,6 +115,62 @@ static void test_real_phyphox_recordings_show_no_shake(void **state)
     }
 }
 
+/* phyphox's own Excel export (BIFF8 in a compound file of 512-byte
+ * sectors), which FreeXL 1.0.6 would not open (an empty shared string: the
+ * device's 'deviceBaseOS').  Its sheets hold another recording than the CSVs
+ * beside it (7375 samples over 72.9 s against 6070 over 60.0 s, other
+ * values: a finding), so what is compared with the CSV is what two
+ * recordings of one phone share: the sampling rate (the same sensor
+ * setting: within 0.1 %, where the two rates differ by 0.01 %) and the
+ * verdict (no 80 Hz shake; the two amplitudes, both noise, within 3
+ * combined standard errors).  The cells themselves are checked against
+ * sums over the NUMBER records decoded by a separate script (struct
+ * unpacking of the stream): equal to the last bits, as the rendering
+ * writes each double so that it reads back exactly. */
+static void test_real_phyphox_xls(void **state)
+{
+    (void)state;
+    NEED_REAL();
+    dl_sheet *sh;
+    size_t n;
+    dl_err err;
+    assert_ok(dl_xls_sheets(REAL "phyphox/adtngrha_experiment.xls", &sh, &n, &err), err);
+    static const char *names[] = {"Accelerometer", "Gyroscope", "Linear Acceleration",
+                                  "Metadata Device", "Metadata Time"};
+    assert_int_equal(n, 5);
+    for (size_t k = 0; k < n; k++)
+        assert_string_equal(sh[k].name, names[k]);
+    static const char head[] = "\"Time (s)\"\t\"Acceleration x (m/s^2)\"\t\"Acceleration y "
+                               "(m/s^2)\"\t\"Acceleration z (m/s^2)\"\n0.062716784\t"
+                               "0.8344969153404236\t9.212666511535645\t2.697608470916748\n";
+    assert_int_equal(strncmp(sh[0].text, head, strlen(head)), 0);
+    assert_contains(sh[3].text, "\"deviceBaseOS\"\t\"\"\n");
+    assert_contains(sh[4].text, "\"PAUSE\"\t73.001748097\t1681645022.959\t");
+    dl_sheets_free(sh, n);
+    dl_accel_series x, c;
+    dl_accel_report rx, rc;
+    accel_case xc = {REAL "phyphox/adtngrha_experiment.xls", 7375, 3, NAN, 101.1,
+                     "Excel workbook (.xls), sheet 'Accelerometer'"};
+    accel_case cc = {REAL "phyphox/adtngrha_Accelerometer.csv", 6070, 3, NAN, 101.1, "CSV"};
+    read_no_shake(&xc, &x, &rx);
+    read_no_shake(&cc, &c, &rc);
+    static const double sums[4] = {269335.75897127885, 6340.23883548507, 67025.35388370603,
+                                   7283.716833589657};
+    double got[4] = {0};
+    for (size_t i = 0; i < x.n; i++) {
+        got[0] += x.t[i];
+        for (int a = 0; a < 3; a++)
+            got[a + 1] += x.a[a][i];
+    }
+    for (int a = 0; a < 4; a++) /* the same sums in the same order: bit for bit */
+        assert_close(got[a], sums[a], 0);
+    assert_close(rx.rate_hz, rc.rate_hz, 1e-3 * rc.rate_hz);
+    double both = sqrt(rx.peak_sd_g * rx.peak_sd_g + rc.peak_sd_g * rc.peak_sd_g);
+    assert_close(rx.peak_g, rc.peak_g, 3 * both);
+    dl_accel_free(&x);
+    dl_accel_free(&c);
+}
+
 /* D4: Sensor Logger's 'time' is ns since 1970; 'seconds_elapsed' is the
  * clock.  Read as seconds, 'time' made "the fit at 80 Hz is singular". */
 static void test_real_sensor_logger(void **state)
@@ -170,11 +227,6 @@ static void test_real_non_acceleration_files_are_named(void **state)
     expect_accel_refusal(REAL "phyphox/adtngrha_Gyroscope.csv", "a gyroscope export", NULL);
     expect_accel_refusal(REAL "phyphox/wld16_Magnetometer_semicolon.csv",
                          "a magnetometer export", NULL);
-    /* Debian 12's FreeXL 1.0.6 finds no workbook in phyphox's .xls (JExcel
-     * BIFF8): refused as what it is, with the way out; it once said "a NUL
-     * byte: this is not a text file" */
-    expect_accel_refusal(REAL "phyphox/adtngrha_experiment.xls",
-                         "an Excel 97-2003 workbook (.xls)", "export the recording as CSV");
     expect_accel_refusal(REAL "tracker/tracker_car.trk", "an XML file (a Tracker project?)",
                          NULL);
     expect_accel_refusal(REAL "walkers/control/frames/0.jpg", "an image", NULL);
@@ -855,6 +907,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_real_phyphox_recordings_show_no_shake),
         cmocka_unit_test(test_real_sensor_logger),
+        cmocka_unit_test(test_real_phyphox_xls),
         cmocka_unit_test(test_real_non_acceleration_files_are_named),
         cmocka_unit_test(test_real_tracker_30fps_tracks_fit_their_grid),
         cmocka_unit_test(test_real_tracker6_exports_with_empty_cells),

@@ -29,9 +29,17 @@ expect_error "calibrate GPS" "a GPS (location) export: no acceleration columns" 
 check "calibrate sensor logger" bash -c "$D calibrate --accel '$R/sensorlogger/sewonm_sensorlogger_Accelerometer.csv' --json >'$tmp/sl.json' 2>'$tmp/sl.err'"
 check "sensor logger: its clock" grep -qF "time from column 'seconds_elapsed'" "$tmp/sl.err"
 check "sensor logger: 6560 samples" grep -qF '"samples": 6560' "$tmp/sl.json"
-# D5: Excel 97-2003 and a Tracker project given to calibrate
-expect_error "calibrate xls" "an Excel 97-2003 workbook (.xls)" "export the recording as CSV" -- \
-    $D calibrate --accel "$R/phyphox/adtngrha_experiment.xls"
+# phyphox's own Excel export (FreeXL 1.0.6 would not open it): its sheet
+# 'Accelerometer' read, at the CSV export's rate (another recording by the
+# same phone: the rates agree to 0.01 %; the numbers are in test_realdata.c)
+check "calibrate xls" bash -c "$D calibrate --accel '$R/phyphox/adtngrha_experiment.xls' --json >'$tmp/xls.json' 2>'$tmp/xls.err'"
+check "xls: the sheet taken" grep -qF "\"source\": \"Excel workbook (.xls), sheet 'Accelerometer'\"" "$tmp/xls.json"
+check "xls: 7375 samples" grep -qF '"samples": 7375,' "$tmp/xls.json"
+check "xls: the others named" grep -qF "others: 'Gyroscope'" "$tmp/xls.err"
+check "xls: no shake, as the CSV" grep -qF "the drive is barely above the noise" "$tmp/xls.err"
+check "csv of the same phone" bash -c "$D calibrate --accel '$R/phyphox/adtngrha_Accelerometer.csv' --json >'$tmp/csv.json' 2>/dev/null"
+check "xls and csv: the same rate within 0.1 %" bash -c "awk -F'\"rate_hz\": ' 'FNR==1 { split(\$2, v, \",\"); r[NR] = v[1] } END { d = r[1] - r[2]; if (d < 0) d = -d; exit !(r[2] > 0 && d < 1e-3 * r[2]) }' '$tmp/xls.json' '$tmp/csv.json'"
+# a Tracker project given to calibrate
 expect_error "calibrate trk" "an XML file (a Tracker project?), not an acceleration recording" -- \
     $D calibrate --accel "$R/tracker/tracker_car.trk"
 check "calibrate help: cm/s^2" bash -c "$D calibrate --help | grep -qF 'm/s^2, cm/s^2, mm/s^2 or g'"

@@ -13,6 +13,7 @@
 #include <zip.h>
 
 #include "dl_table.h"
+#include "dl_xls.h"
 
 void dl_sheets_free(dl_sheet *sheets, size_t n)
 {
@@ -455,9 +456,11 @@ out:
     return st;
 }
 
-/* ---- .xls (FreeXL) ------------------------------------------------------ */
+/* ---- .xls --------------------------------------------------------------- */
 
-dl_status dl_xls_sheets(const char *path, dl_sheet **sheets, size_t *count, dl_err *err)
+/* Excel 5/95 (BIFF5) and older workbooks, through FreeXL (dl_xls reads
+ * BIFF8, the format of Excel 97 on). */
+static dl_status xls_freexl(const char *path, dl_sheet **sheets, size_t *count, dl_err *err)
 {
     *sheets = NULL;
     *count = 0;
@@ -468,11 +471,10 @@ dl_status dl_xls_sheets(const char *path, dl_sheet **sheets, size_t *count, dl_e
         if (h)
             freexl_close(h);
         return dl_fail(err, DL_EINVAL,
-                       "%s: an Excel 97-2003 workbook (.xls) that the Excel reader (FreeXL %s) "
-                       "cannot read (error %d%s); export the recording as CSV instead (phyphox: "
-                       "export 'CSV (Comma, decimal point)'), or save the workbook as .xlsx or "
-                       "CSV from a spreadsheet program",
-                       path, freexl_version(), rc, rc == FREEXL_OK ? ": no workbook found" : "");
+                       "%s: an Excel 5/95 workbook (.xls) that the Excel reader (FreeXL %s) "
+                       "cannot read (error %d%s); save it as .xlsx or CSV from a spreadsheet "
+                       "program", path, freexl_version(), rc,
+                       rc == FREEXL_OK ? ": no workbook found" : "");
     }
     dl_status st = DL_OK;
     size_t cap = 0;
@@ -532,5 +534,82 @@ out:
         *sheets = NULL;
         *count = 0;
     }
+    return st;
+}
+
+/* Cells from dl_xls_read into one grid per worksheet. */
+typedef struct xls_ctx {
+    dl_sheet **v;
+    size_t *n, cap;
+    grid g;
+    char sheet[128];
+    const char *name;
+    dl_status st; /* add_sheet's own verdict (a sheet too large), with msg */
+    dl_err msg;
+} xls_ctx;
+
+static int xls_sheet(void *p, const char *sheet)
+{
+    xls_ctx *x = p;
+    grid_free(&x->g);
+    memset(&x->g, 0, sizeof x->g);
+    snprintf(x->sheet, sizeof x->sheet, "%s", sheet);
+    return 0;
+}
+
+static int xls_cell(void *p, unsigned row, unsigned col, const char *text, int is_text)
+{
+    xls_ctx *x = p;
+    grid_add(&x->g, row, col, text, is_text);
+    return x->g.oom;
+}
+
+static int xls_sheet_end(void *p)
+{
+    xls_ctx *x = p;
+    x->st = x->g.oom ? DL_ENOMEM : add_sheet(x->v, x->n, &x->cap, x->sheet, &x->g, x->name,
+                                             &x->msg);
+    grid_free(&x->g);
+    memset(&x->g, 0, sizeof x->g);
+    return x->st != DL_OK;
+}
+
+dl_status dl_xls_sheets_mem(const char *data, size_t len, const char *name, dl_sheet **sheets,
+                            size_t *count, int *old_biff, dl_err *err)
+{
+    *sheets = NULL;
+    *count = 0;
+    xls_ctx x = {.v = sheets, .n = count, .name = name};
+    dl_xls_sink sink = {&x, xls_sheet, xls_cell, xls_sheet_end};
+    dl_status st = dl_xls_read((const unsigned char *)data, len, name, &sink, old_biff, err);
+    grid_free(&x.g);
+    if (st != DL_OK && x.st != DL_OK && x.st != DL_ENOMEM) {
+        *err = x.msg;
+        st = x.st;
+    }
+    if (st == DL_OK && *count == 0)
+        st = dl_fail(err, DL_EINVAL, "%s: an .xls workbook with no worksheets", name);
+    if (st != DL_OK) {
+        dl_sheets_free(*sheets, *count);
+        *sheets = NULL;
+        *count = 0;
+    }
+    return st;
+}
+
+dl_status dl_xls_sheets(const char *path, dl_sheet **sheets, size_t *count, dl_err *err)
+{
+    *sheets = NULL;
+    *count = 0;
+    char *data;
+    size_t len;
+    dl_status st = dl_read_file(path, &data, &len, err);
+    if (st != DL_OK)
+        return st;
+    int old_biff = 0;
+    st = dl_xls_sheets_mem(data, len, path, sheets, count, &old_biff, err);
+    free(data);
+    if (st != DL_OK && old_biff)
+        st = xls_freexl(path, sheets, count, err);
     return st;
 }

@@ -13,8 +13,10 @@
  *     its relationships, the shared strings, each worksheet's cells).
  *     Debian 12's FreeXL (1.0.6) reads only .xls; freexl_open_xlsx came
  *     with FreeXL 2.0.
- *   - .xls (Excel 97-2003, BIFF in an OLE2 compound file): read with
- *     FreeXL, which opens files by path only. */
+ *   - .xls (Excel 97-2003, BIFF8 in an OLE2 compound file): read from
+ *     memory by dl_xls (FreeXL 1.0.6 refuses phyphox's own .xls, see
+ *     dl_xls.h); older workbooks (Excel 5/95) through FreeXL, which opens
+ *     files by path only. */
 
 #include <stddef.h>
 
@@ -31,8 +33,16 @@ typedef struct dl_sheet {
 dl_status dl_xlsx_sheets(const char *data, size_t len, const char *name, dl_sheet **sheets,
                          size_t *n, dl_err *err);
 
-/* The sheets of an .xls workbook at path (through FreeXL). */
+/* The sheets of an .xls workbook at path (BIFF8 by dl_xls, older through
+ * FreeXL). */
 dl_status dl_xls_sheets(const char *path, dl_sheet **sheets, size_t *n, dl_err *err);
+
+/* The worksheets of a BIFF8 .xls workbook in data[0..len); `name` for
+ * messages.  *old_biff is set (and DL_EINVAL returned) for a workbook older
+ * than BIFF8, which only dl_xls_sheets (through FreeXL) reads.  Entry point
+ * for fuzzing the .xls reader. */
+dl_status dl_xls_sheets_mem(const char *data, size_t len, const char *name, dl_sheet **sheets,
+                            size_t *n, int *old_biff, dl_err *err);
 
 /* A zip archive in memory data[0..len) opened with libzip (read only; the
  * bytes must outlive *z, closed with zip_close).  `name` for messages. */

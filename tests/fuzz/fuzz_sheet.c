@@ -1,8 +1,10 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 /* Spreadsheet workbooks (common/formats/dl_sheet.h): .xlsx from memory
- * (libzip + libxml2) and .xls from a file (FreeXL), chosen by the input's
- * own magic (a zip, an OLE2 compound file; anything else is tried as both).
+ * (libzip + libxml2), .xls from memory (dl_xls: the compound file and the
+ * BIFF8 records) and, when that finds an older BIFF, from a file (FreeXL),
+ * chosen by the input's own magic (a zip, an OLE2 compound file; anything
+ * else is tried as both).
  * Oracle: every sheet a workbook gives is NUL-terminated text of its stated
  * length, with a name, and goes through the table parser without harm. */
 #include <string.h>
@@ -33,7 +35,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     dl_err err;
     if (!is_ole2 && dl_xlsx_sheets((const char *)data, size, "book.xlsx", &sh, &n, &err) == DL_OK)
         check_sheets(sh, n);
-    if (!is_zip && dl_xls_sheets(fuzz_file(data, size, ".xls"), &sh, &n, &err) == DL_OK)
+    int old_biff = 0;
+    if (!is_zip) {
+        dl_status st = dl_xls_sheets_mem((const char *)data, size, "book.xls", &sh, &n,
+                                         &old_biff, &err);
+        FUZZ_CHECK(st != DL_OK || !old_biff, "read, and said to be older than BIFF8");
+        FUZZ_CHECK(st == DL_OK || sh == NULL, "refused with sheets left");
+        if (st == DL_OK)
+            check_sheets(sh, n);
+    }
+    if (old_biff && dl_xls_sheets(fuzz_file(data, size, ".xls"), &sh, &n, &err) == DL_OK)
         check_sheets(sh, n);
     return 0;
 }
