@@ -456,8 +456,21 @@ static void test_malformed_files_get_clear_errors(void **state)
     expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66\t2\n", &o, "bad.txt:2:",
                  "seems to use the tab");
     dl_observe_opts_default(&o);
-    /* frames need a rate; pixels a centre and a scale */
-    expect_error(",frame,x,y,mass\n0,0,700,500,1\n1,1,701,500,1\n", NULL, "bad.txt:1:", "--fps");
+    /* frames need a rate; pixels a centre and a scale: all said at once,
+     * each with its reason; then what is still missing, alone */
+    expect_error(",frame,x,y,mass\n0,0,700,500,1\n1,1,701,500,1\n", NULL,
+                 "bad.txt:1: 3 options are needed for this file: --fps F (column 2 ('frame') "
+                 "counts frames and there is no time column); --centre X,Y (positions in "
+                 "pixels (column 'x') are about the image corner); --px-per-mm S",
+                 "(positions are in pixels)");
+    expect_error(",frame,x,y,mass,particle\n0,0,700,500,1,0\n1,0,300,500,1,4\n", NULL,
+                 "bad.txt:1: 4 options are needed", "--particle N (column 6 ('particle') holds "
+                 "several tracks: 2 particles, longest first: 0 (1 rows), 4 (1 rows));");
+    o.have_centre = 1;
+    o.px_per_mm = 10;
+    expect_error(",frame,x,y,mass\n0,0,700,500,1\n1,1,701,500,1\n", &o, "bad.txt:1:",
+                 "counts frames and there is no time column: give the frame rate with --fps");
+    dl_observe_opts_default(&o);
     o.fps = 30;
     expect_error(",frame,x,y,mass\n0,0,700,500,1\n1,1,701,500,1\n", &o, "--centre", NULL);
     o.have_centre = 1;

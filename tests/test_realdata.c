@@ -454,6 +454,20 @@ static void test_real_trackpy_particles(void **state)
     NEED_REAL();
     dl_observe_opts o = track_opts();
     o.fps = 10;
+    /* every option it needs, in one message */
+    expect_track_refusal(REAL "trackpy/trackpy_reproduce_v0.3.1.csv", &o,
+                         "3 options are needed for this file: --particle N (column 11 "
+                         "('particle') holds several tracks: 412 particles, longest first: 1 (5 "
+                         "rows)", "); --centre X,Y (positions in pixels (column 'x') are about "
+                         "the image corner); --px-per-mm S (positions are in pixels)");
+    o.have_particle = 1;
+    o.particle = 0;
+    o.px_per_mm = 1;
+    o.have_centre = 1;
+    o.centre_x = 512;
+    o.centre_y = 60;
+    o.have_particle = 0;
+    /* one alone: its own message, with the longest tracks listed */
     expect_track_refusal(REAL "trackpy/trackpy_reproduce_v0.3.1.csv", &o,
                          "column 11 ('particle') holds several tracks: 412 particles, longest "
                          "first: 1 (5 rows)", "choose one with --particle N");

@@ -50,8 +50,12 @@ check "observe trk: 53 frames at 240 Hz" grep -qF "53 frames over 0.2167 s (240 
 check "observe trk: 53 rows" bash -c "test \$(grep -c '^[0-9.-]' '$tmp/car.csv') -eq 53"
 expect_error "observe trk without marks" "no point-mass track" "'model A'" -- \
     $D observe "$R/tracker/tracker_asinewave.trk"
+expect_error "observe trackpy: every option missing in one message" "4 options are needed" "--fps F (column 10 ('frame') counts frames" "--particle N (column 11 ('particle') holds several tracks: 412 particles, longest first" "--centre X,Y" "--px-per-mm S" -- \
+    $D observe "$R/trackpy/trackpy_reproduce_v0.3.1.csv"
 expect_error "observe trackpy: the particles listed" "412 particles, longest first" "--particle N" -- \
-    $D observe "$R/trackpy/trackpy_reproduce_v0.3.1.csv" --fps 10
+    $D observe "$R/trackpy/trackpy_reproduce_v0.3.1.csv" --fps 10 --px-per-mm 1 --centre 512,60
+expect_error "observe Tracker export without units: where they are" "names no length unit" "Tracker's text export writes no units" "project file (.trk)" -- \
+    $D observe "$R/tracker/strandlie_bane.txt"
 check "observe trackpy --particle" bash -c "$D observe '$R/trackpy/trackpy_reproduce_v0.3.1.csv' --fps 10 --particle 0 --px-per-mm 1 --centre 512,60 --out '$tmp/p0.csv' >'$tmp/p0.out'"
 check "observe trackpy: 3 frames" grep -qF "3 frames over 0.2 s (10 Hz)" "$tmp/p0.out"
 expect_error "observe velocities only" "velocities only" -- \

@@ -210,6 +210,11 @@ static double len_factor(dl_length_unit u, const dl_observe_opts *o)
     }
 }
 
+/* Said to a Tracker export without units: where they are. */
+#define TRACKER_UNITS                                                                      \
+    " (Tracker's text export writes no units: give the unit of Tracker's calibration, or " \
+    "read the project file (.trk), which has it)"
+
 static const char *len_name(dl_length_unit u)
 {
     static const char *names[] = {"?", "mm", "cm", "m", "px", "wavelengths"};
@@ -322,68 +327,125 @@ static dl_status count_particles(const dl_table *tb, long col, pcount **out, siz
     return DL_OK;
 }
 
-/* "412 particles: 0 (76 rows), 5 (70 rows), ... and 400 more" */
-static void list_particles(const pcount *pc, size_t k, char *buf, size_t size)
+/* "412 particles, longest first: 1 (5 rows), 3 (5 rows), ... and 400 more"
+ * (the first `show`) */
+static void list_particles(const pcount *pc, size_t k, size_t show, char *buf, size_t size)
 {
     buf[0] = '\0';
     dl_appendf(buf, size, "%zu particle%s, longest first: ", k, k == 1 ? "" : "s");
-    size_t show = k < 12 ? k : 12;
+    if (show > k)
+        show = k;
     for (size_t i = 0; i < show; i++)
         dl_appendf(buf, size, "%s%.15g (%zu rows)", i ? ", " : "", pc[i].id, pc[i].n);
     if (k > show)
         dl_appendf(buf, size, " and %zu more", k - show);
 }
 
-static dl_status convert_cols(const dl_table *tb, const unsigned char *use, const char *title,
-                              const dl_observe_opts *o, dl_obs *obs, dl_err *err)
+/* ---- one track's columns to a dl_obs ------------------------------------- */
+
+/* Options a file needs and was not given, gathered so that one message names
+ * them all (trackpy's frames want --fps, --particle, --centre and --px-per-mm
+ * at once).  One alone keeps its own full message. */
+typedef struct missing {
+    int n;
+    dl_err alone; /* the first one's message, as if it were the only one */
+    char list[700];
+} missing;
+
+static void need(missing *m, const char *option, const char *reason, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+
+static void need(missing *m, const char *option, const char *reason, const char *fmt, ...)
 {
-    const char *name = tb->name;
+    if (m->n++ == 0) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(m->alone.msg, sizeof m->alone.msg, fmt, ap);
+        va_end(ap);
+    }
+    dl_appendf(m->list, sizeof m->list, "%s%s (%s)", m->list[0] ? "; " : "", option, reason);
+}
+
+enum { FROM_XY, FROM_THETA, FROM_X };
+
+/* What convert_cols knows of the track as it goes. */
+typedef struct conv {
+    const dl_table *tb;
+    const unsigned char *use;
+    const dl_observe_opts *o;
+    dl_obs *obs;
+    const char *name;
     cols c;
-    c.t = find_col(tb, use, pred_time, NULL, 0);
-    c.frame = find_col(tb, use, pred_base, "frame", 0);
-    c.x = find_col(tb, use, pred_base, "x", 1);
-    c.y = find_col(tb, use, pred_base, "y", 1);
+    int use_frames;
+    double tfac;
+    int src;
+    int filter_particle;
+    double want;
+    raw r;
+    double t_round;
+    size_t unmarked;
+    missing miss;
+} conv;
+
+/* The columns, each found once among those in use. */
+static dl_status find_cols(conv *v, dl_err *err)
+{
+    const dl_table *tb = v->tb;
+    const unsigned char *use = v->use;
+    cols *c = &v->c;
+    c->t = find_col(tb, use, pred_time, NULL, 0);
+    c->frame = find_col(tb, use, pred_base, "frame", 0);
+    c->x = find_col(tb, use, pred_base, "x", 1);
+    c->y = find_col(tb, use, pred_base, "y", 1);
     /* y pairs with x only in the same unit: droplab track writes x_mm (the
      * position along the channel) beside the image's x_px, y_px */
-    if (c.x >= 0 && c.y >= 0) {
+    if (c->x >= 0 && c->y >= 0) {
         char nx[128], ny[128];
-        norm(nx, sizeof nx, tb->names[c.x]);
-        norm(ny, sizeof ny, tb->names[c.y]);
+        norm(nx, sizeof nx, tb->names[c->x]);
+        norm(ny, sizeof ny, tb->names[c->y]);
         if (strcmp(nx + 1, ny + 1) != 0) {
-            c.y = -1;
-            for (size_t k = 0; k < tb->ncols && c.y < 0; k++) {
+            c->y = -1;
+            for (size_t k = 0; k < tb->ncols && c->y < 0; k++) {
                 if (use && !use[k])
                     continue;
                 norm(ny, sizeof ny, tb->names[k]);
                 if (ny[0] == 'y' && strcmp(nx + 1, ny + 1) == 0)
-                    c.y = (long)k;
+                    c->y = (long)k;
             }
         }
     }
-    c.theta = find_col(tb, use, pred_theta, NULL, 0);
-    c.particle = find_col(tb, use, pred_base, "particle", 0);
-    {
-        const long used[] = {c.t, c.frame, c.x, c.y, c.theta, c.particle};
-        for (size_t k = 0; k < sizeof used / sizeof used[0]; k++) {
-            dl_status su = unique_in(tb, use, used[k], err);
-            if (su != DL_OK)
-                return su;
-        }
+    c->theta = find_col(tb, use, pred_theta, NULL, 0);
+    c->particle = find_col(tb, use, pred_base, "particle", 0);
+    const long used[] = {c->t, c->frame, c->x, c->y, c->theta, c->particle};
+    for (size_t k = 0; k < sizeof used / sizeof used[0]; k++) {
+        dl_status su = unique_in(tb, use, used[k], err);
+        if (su != DL_OK)
+            return su;
     }
+    return DL_OK;
+}
 
-    /* the format */
-    dl_obs_format fmt = o->format;
+/* The format (trackpy, Tracker, CSV), said in obs->how. */
+static void pick_format(conv *v, const char *title)
+{
+    const dl_table *tb = v->tb;
+    const cols *c = &v->c;
+    dl_obs_format fmt = v->o->format;
     if (fmt == DL_OBS_AUTO) {
-        int trackpy_cols = find_col(tb, use, pred_base, "mass", 0) >= 0 ||
-                           find_col(tb, use, pred_base, "size", 0) >= 0 || c.particle >= 0 ||
-                           find_col(tb, use, pred_base, "ecc", 0) >= 0;
-        if (c.frame >= 0 && c.x >= 0 && c.y >= 0 && c.t < 0 && trackpy_cols)
+        int trackpy_cols = find_col(tb, v->use, pred_base, "mass", 0) >= 0 ||
+                           find_col(tb, v->use, pred_base, "size", 0) >= 0 || c->particle >= 0 ||
+                           find_col(tb, v->use, pred_base, "ecc", 0) >= 0;
+        if (c->frame >= 0 && c->x >= 0 && c->y >= 0 && c->t < 0 && trackpy_cols)
             fmt = DL_OBS_TRACKPY;
         else if (title[0])
             fmt = DL_OBS_TRACKER;
         else
             fmt = DL_OBS_CSV;
     }
+    dl_obs *obs = v->obs;
     obs->format = fmt;
     snprintf(obs->title, sizeof obs->title, "%s", title);
     dl_appendf(obs->how, sizeof obs->how, "%s file (%s delimited%s)", dl_obs_format_name(fmt), dl_delim_name(tb->delim),
@@ -391,8 +453,15 @@ static dl_status convert_cols(const dl_table *tb, const unsigned char *use, cons
     if (title[0])
         dl_appendf(obs->how, sizeof obs->how, ", track '%s'", title);
     dl_appendf(obs->how, sizeof obs->how, ". ");
+}
 
-    if (c.t < 0 && c.frame < 0) {
+/* The time: a column in s or ms, or frames at --fps (missing: noted). */
+static dl_status time_source(conv *v, dl_err *err)
+{
+    const dl_table *tb = v->tb;
+    const cols *c = &v->c;
+    const char *name = v->name;
+    if (c->t < 0 && c->frame < 0) {
         long dimless = -1;
         char n[128];
         for (size_t k = 0; k < tb->ncols && dimless < 0; k++) {
@@ -406,380 +475,477 @@ static dl_status convert_cols(const dl_table *tb, const unsigned char *use, cons
                            "(Faraday periods or wavelengths); add a t_s column",
                            name, tb->header_line, dimless + 1, tb->names[dimless]);
         char have[400];
-        list_columns(tb, use, have, sizeof have);
+        list_columns(tb, v->use, have, sizeof have);
         return dl_fail(err, DL_EINVAL,
                        "%s:%ld: no time column: expected one named t, time, t_s, 'time (s)', or a "
                        "frame column with --fps; this file has %s (not a track over time? "
                        "export t with the positions)",
                        name, tb->header_line, have);
     }
-    int use_frames = c.t < 0;
-    if (use_frames && !(o->fps > 0))
-        return dl_fail(err, DL_EINVAL,
-                       "%s:%ld: column %ld ('%s') counts frames and there is no time column: give "
-                       "the frame rate with --fps",
-                       name, tb->header_line, c.frame + 1, tb->names[c.frame]);
-    double tfac = 1.0;
-    if (!use_frames) {
+    v->use_frames = c->t < 0;
+    v->tfac = 1.0;
+    dl_obs *obs = v->obs;
+    const dl_observe_opts *o = v->o;
+    if (v->use_frames && !(o->fps > 0)) {
+        char why[200];
+        snprintf(why, sizeof why, "column %ld ('%s') counts frames and there is no time column",
+                 c->frame + 1, tb->names[c->frame]);
+        need(&v->miss, "--fps F", why, "%s:%ld: %s: give the frame rate with --fps", name,
+             tb->header_line, why);
+        return DL_OK; /* frames stand for the times until all is said */
+    }
+    if (!v->use_frames) {
         char n[128];
-        norm(n, sizeof n, tb->names[c.t]);
+        norm(n, sizeof n, tb->names[c->t]);
         if (strstr(n, "(ms)") || strstr(n, "[ms]") || strstr(n, "_ms"))
-            tfac = 1e-3;
-        dl_appendf(obs->how, sizeof obs->how, "Time from column '%s'%s%s. ", tb->names[c.t],
-                   tfac != 1.0 ? " (ms)" : " (s)",
+            v->tfac = 1e-3;
+        dl_appendf(obs->how, sizeof obs->how, "Time from column '%s'%s%s. ", tb->names[c->t],
+                   v->tfac != 1.0 ? " (ms)" : " (s)",
                    o->fps > 0 ? "; --fps is the frame rate compare puts the times on" : "");
     } else {
-        tfac = 1.0 / o->fps;
-        dl_appendf(obs->how, sizeof obs->how, "Time from column '%s' at %.6g frames/s. ", tb->names[c.frame], o->fps);
+        v->tfac = 1.0 / o->fps;
+        dl_appendf(obs->how, sizeof obs->how, "Time from column '%s' at %.6g frames/s. ", tb->names[c->frame], o->fps);
     }
+    return DL_OK;
+}
 
-    enum { FROM_XY, FROM_THETA, FROM_X } src;
-    if (c.x >= 0 && c.y >= 0 && (o->have_centre || c.theta < 0))
-        src = FROM_XY;
-    else if (c.theta >= 0)
-        src = FROM_THETA;
-    else if (c.x >= 0)
-        src = FROM_X;
+/* The position: x and y, an angle, or x alone. */
+static dl_status position_source(conv *v, dl_err *err)
+{
+    const cols *c = &v->c;
+    if (c->x >= 0 && c->y >= 0 && (v->o->have_centre || c->theta < 0))
+        v->src = FROM_XY;
+    else if (c->theta >= 0)
+        v->src = FROM_THETA;
+    else if (c->x >= 0)
+        v->src = FROM_X;
     else {
         char have[400];
-        list_columns(tb, use, have, sizeof have);
-        int velocities = find_col(tb, use, pred_base, "vx", 0) >= 0 ||
-                         find_col(tb, use, pred_base, "v", 0) >= 0 ||
-                         find_col(tb, use, pred_base, "v_x", 0) >= 0;
+        list_columns(v->tb, v->use, have, sizeof have);
+        int velocities = find_col(v->tb, v->use, pred_base, "vx", 0) >= 0 ||
+                         find_col(v->tb, v->use, pred_base, "v", 0) >= 0 ||
+                         find_col(v->tb, v->use, pred_base, "v_x", 0) >= 0;
         return dl_fail(err, DL_EINVAL,
                        "%s:%ld: no position column: expected x and y, an angle (θ_{r}, theta) or "
                        "x alone; this file has %s%s",
-                       name, tb->header_line, have,
+                       v->name, v->tb->header_line, have,
                        velocities ? " (velocities only: in Tracker, show x and y in the data "
                                     "table and export again)" : "");
     }
+    return DL_OK;
+}
 
-    /* particle: only one track per file */
-    raw r = {0};
+/* trackpy's particle: the one given, or the only one (several: noted, the
+ * longest stands in until all is said). */
+static dl_status choose_particle(conv *v, dl_err *err)
+{
+    const dl_table *tb = v->tb;
+    const cols *c = &v->c;
+    const dl_observe_opts *o = v->o;
+    v->want = o->particle;
+    if (c->particle < 0)
+        return DL_OK;
+    pcount *pc = NULL;
+    size_t np = 0;
+    dl_status st = count_particles(tb, c->particle, &pc, &np, err);
+    if (st != DL_OK)
+        return st;
+    char list[600];
+    list_particles(pc, np, 12, list, sizeof list);
+    size_t found = np;
+    for (size_t k = 0; k < np; k++)
+        if (o->have_particle && pc[k].id == v->want)
+            found = k;
+    if (o->have_particle && found == np) {
+        st = dl_fail(err, DL_EINVAL, "%s:%ld: column %ld ('%s'): no particle %.15g; %s",
+                     v->name, tb->header_line, c->particle + 1, tb->names[c->particle], v->want,
+                     list);
+    } else if (!o->have_particle && np > 1) {
+        char why[300], few[200];
+        list_particles(pc, np, 5, few, sizeof few);
+        snprintf(why, sizeof why, "column %ld ('%s') holds several tracks: %s", c->particle + 1,
+                 tb->names[c->particle], few);
+        need(&v->miss, "--particle N", why,
+             "%s:%ld: column %ld ('%s') holds several tracks: %s; choose one with --particle N",
+             v->name, tb->header_line, c->particle + 1, tb->names[c->particle], list);
+        v->want = pc[0].id;
+        v->filter_particle = 1;
+    } else if (np >= 1) {
+        v->want = pc[o->have_particle ? found : 0].id;
+        v->filter_particle = 1;
+        dl_appendf(v->obs->how, sizeof v->obs->how, "Particle %.15g (column '%s'%s). ", v->want,
+                   tb->names[c->particle], np > 1 ? ", one of several" : "");
+    }
+    free(pc);
+    return st;
+}
+
+/* The marked rows (of the particle), in time order. */
+static dl_status read_rows(conv *v, dl_err *err)
+{
+    const dl_table *tb = v->tb;
+    const cols *c = &v->c;
+    raw *r = &v->r;
     size_t cap = tb->nrows + 1;
-    r.t = malloc(cap * sizeof *r.t);
-    r.x = malloc(cap * sizeof *r.x);
-    r.y = malloc(cap * sizeof *r.y);
-    r.th = malloc(cap * sizeof *r.th);
-    r.line = malloc(cap * sizeof *r.line);
-    dl_status st = DL_OK;
-    if (!r.t || !r.x || !r.y || !r.th || !r.line) {
-        raw_free(&r);
-        return dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
-    }
-    int filter_particle = 0;
-    double want = o->particle;
-    if (c.particle >= 0) {
-        pcount *pc = NULL;
-        size_t np = 0;
-        if ((st = count_particles(tb, c.particle, &pc, &np, err)) != DL_OK) {
-            raw_free(&r);
-            return st;
-        }
-        char list[600];
-        list_particles(pc, np, list, sizeof list);
-        size_t found = np;
-        for (size_t k = 0; k < np; k++)
-            if (o->have_particle && pc[k].id == want)
-                found = k;
-        if (o->have_particle && found == np)
-            st = dl_fail(err, DL_EINVAL, "%s:%ld: column %ld ('%s'): no particle %.15g; %s",
-                         name, tb->header_line, c.particle + 1, tb->names[c.particle], want,
-                         list);
-        else if (!o->have_particle && np > 1)
-            st = dl_fail(err, DL_EINVAL,
-                         "%s:%ld: column %ld ('%s') holds several tracks: %s; choose one with "
-                         "--particle N",
-                         name, tb->header_line, c.particle + 1, tb->names[c.particle], list);
-        else if (np >= 1) {
-            want = pc[o->have_particle ? found : 0].id;
-            filter_particle = 1;
-            dl_appendf(obs->how, sizeof obs->how, "Particle %.15g (column '%s'%s). ", want,
-                       tb->names[c.particle], np > 1 ? ", one of several" : "");
-        }
-        free(pc);
-        if (st != DL_OK) {
-            raw_free(&r);
-            return st;
-        }
-    }
-    long tcol = use_frames ? c.frame : c.t;
-    double t_round = 0;
-    size_t unmarked = 0;
+    r->t = malloc(cap * sizeof *r->t);
+    r->x = malloc(cap * sizeof *r->x);
+    r->y = malloc(cap * sizeof *r->y);
+    r->th = malloc(cap * sizeof *r->th);
+    r->line = malloc(cap * sizeof *r->line);
+    if (!r->t || !r->x || !r->y || !r->th || !r->line)
+        return dl_fail(err, DL_ENOMEM, "%s: out of memory", v->name);
+    long tcol = v->use_frames ? c->frame : c->t;
+    dl_status st;
     for (size_t i = 0; i < tb->nrows; i++) {
         double t, x = NAN, y = NAN, th = NAN, pid = NAN;
         if ((st = dl_table_number(tb, i, (size_t)tcol, &t, err)) != DL_OK)
-            goto out;
-        if (filter_particle) {
-            if ((st = dl_table_number(tb, i, (size_t)c.particle, &pid, err)) != DL_OK)
-                goto out;
-            if (!(pid == want))
+            return st;
+        if (v->filter_particle) {
+            if ((st = dl_table_number(tb, i, (size_t)c->particle, &pid, err)) != DL_OK)
+                return st;
+            if (!(pid == v->want))
                 continue; /* another particle's row */
         }
-        if (src == FROM_XY || src == FROM_X) {
-            if ((st = dl_table_number(tb, i, (size_t)c.x, &x, err)) != DL_OK)
-                goto out;
+        if (v->src == FROM_XY || v->src == FROM_X) {
+            if ((st = dl_table_number(tb, i, (size_t)c->x, &x, err)) != DL_OK)
+                return st;
         }
-        if (src == FROM_XY && (st = dl_table_number(tb, i, (size_t)c.y, &y, err)) != DL_OK)
-            goto out;
-        if (src == FROM_THETA && (st = dl_table_number(tb, i, (size_t)c.theta, &th, err)) != DL_OK)
-            goto out;
-        int missing = isnan(x) && isnan(th);
-        if (src == FROM_XY)
-            missing = isnan(x) || isnan(y);
-        if (isnan(t) || missing) {
-            unmarked++;
+        if (v->src == FROM_XY && (st = dl_table_number(tb, i, (size_t)c->y, &y, err)) != DL_OK)
+            return st;
+        if (v->src == FROM_THETA &&
+            (st = dl_table_number(tb, i, (size_t)c->theta, &th, err)) != DL_OK)
+            return st;
+        int miss = isnan(x) && isnan(th);
+        if (v->src == FROM_XY)
+            miss = isnan(x) || isnan(y);
+        if (isnan(t) || miss) {
+            v->unmarked++;
             continue;
         }
-        if (!use_frames && t != 0) {
+        if (!v->use_frames && t != 0) {
             double q = dl_number_rounding(dl_table_cell(tb, i, (size_t)tcol), tb->decimal_comma);
-            t_round = q > t_round ? q : t_round;
+            v->t_round = q > v->t_round ? q : v->t_round;
         }
-        t *= tfac;
-        if (r.n > 0 && !(t > r.t[r.n - 1])) {
-            st = dl_fail(err, DL_EINVAL,
-                         "%s:%ld: column %ld ('%s'): time %.9g s does not increase (line %ld has "
-                         "%.9g s)",
-                         name, tb->line[i], tcol + 1, tb->names[tcol], t, r.line[r.n - 1],
-                         r.t[r.n - 1]);
-            goto out;
-        }
-        r.t[r.n] = t;
-        r.x[r.n] = x;
-        r.y[r.n] = y;
-        r.th[r.n] = th;
-        r.line[r.n] = tb->line[i];
-        r.n++;
+        t *= v->tfac;
+        if (r->n > 0 && !(t > r->t[r->n - 1]))
+            return dl_fail(err, DL_EINVAL,
+                           "%s:%ld: column %ld ('%s'): time %.9g s does not increase (line %ld "
+                           "has %.9g s)",
+                           v->name, tb->line[i], tcol + 1, tb->names[tcol], t, r->line[r->n - 1],
+                           r->t[r->n - 1]);
+        r->t[r->n] = t;
+        r->x[r->n] = x;
+        r->y[r->n] = y;
+        r->th[r->n] = th;
+        r->line[r->n] = tb->line[i];
+        r->n++;
     }
-    obs->unmarked = unmarked;
-    obs->t_round_s = t_round * tfac;
-    if (r.n < 2) {
-        if (r.n == 0)
-            st = dl_fail(err, DL_EINVAL,
-                         "%s: 0 marked frames of %zu rows after the header (line %ld): every "
-                         "position cell is empty or NaN",
-                         name, tb->nrows, tb->header_line);
-        else
-            st = dl_fail(err, DL_EINVAL,
-                         "%s: 1 marked frame (line %ld) of %zu rows after the header (line %ld): "
-                         "at least 2 needed",
-                         name, r.line[0], tb->nrows, tb->header_line);
-        goto out;
-    }
+    v->obs->unmarked = v->unmarked;
+    v->obs->t_round_s = v->t_round * v->tfac;
+    if (r->n == 0)
+        return dl_fail(err, DL_EINVAL,
+                       "%s: 0 marked frames of %zu rows after the header (line %ld): every "
+                       "position cell is empty or NaN",
+                       v->name, tb->nrows, tb->header_line);
+    if (r->n == 1)
+        return dl_fail(err, DL_EINVAL,
+                       "%s: 1 marked frame (line %ld) of %zu rows after the header (line %ld): "
+                       "at least 2 needed",
+                       v->name, r->line[0], tb->nrows, tb->header_line);
+    return DL_OK;
+}
 
-    obs->t_s = malloc(r.n * sizeof *obs->t_s);
-    obs->x_mm = malloc(r.n * sizeof *obs->x_mm);
-    if (!obs->t_s || !obs->x_mm) {
-        st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
-        goto out;
-    }
-    obs->n = r.n;
-    memcpy(obs->t_s, r.t, r.n * sizeof *r.t);
+/* The length unit of x (and y): given, from the header, trackpy's pixels,
+ * or read off the track's radius about the centre (within 10 % of R_c).
+ * DL_LEN_AUTO with DL_OK: missing (noted). */
+static dl_status length_unit(conv *v, double cx, double cy, dl_length_unit *out,
+                             const char **why_out, double *rmed_out, dl_err *err)
+{
+    const dl_table *tb = v->tb;
+    const cols *c = &v->c;
+    const dl_observe_opts *o = v->o;
+    dl_obs *obs = v->obs;
+    const raw *r = &v->r;
     double R = o->radius_mm;
-
-    if (src == FROM_XY || src == FROM_X) {
-        char n[128];
-        norm(n, sizeof n, tb->names[c.x]);
-        dl_length_unit u = o->length;
-        const char *why = "given";
-        if (u == DL_LEN_AUTO) {
-            u = length_unit_of(n);
-            why = "from the header";
-        }
-        if (u == DL_LEN_AUTO && fmt == DL_OBS_TRACKPY) {
-            u = DL_LEN_PX;
-            why = "trackpy works in pixels";
-        }
-        double cx = o->have_centre ? o->centre_x : 0, cy = o->have_centre ? o->centre_y : 0;
-        if (src == FROM_XY && u == DL_LEN_PX && !o->have_centre) {
-            st = dl_fail(err, DL_EINVAL,
-                         "%s: positions in pixels (column '%s') are about the image corner: give "
-                         "the channel's centre with --centre X,Y (pixels)",
-                         name, tb->names[c.x]);
-            goto out;
-        }
-        double *rad = NULL;
-        double rmed = NAN;
-        if (src == FROM_XY) {
-            rad = malloc(r.n * sizeof *rad);
-            if (!rad) {
-                st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
-                goto out;
-            }
-            for (size_t i = 0; i < r.n; i++)
-                rad[i] = hypot(r.x[i] - cx, r.y[i] - cy);
-            rmed = median_of(rad, r.n);
-            free(rad);
-        }
-        if (u == DL_LEN_AUTO && src == FROM_XY && rmed > 0) {
-            /* The track runs along the centreline: its radius in the file's
-             * unit against R_c in mm tells the unit (within a factor 2). */
-            static const dl_length_unit cand[] = {DL_LEN_MM, DL_LEN_CM, DL_LEN_M};
-            double q = NAN;
-            for (size_t k = 0; k < 3 && u == DL_LEN_AUTO; k++) {
-                q = rmed * len_factor(cand[k], o) / R;
-                if (q > 0.5 && q < 2.0)
-                    u = cand[k];
-            }
-            /* Pixels at ~1 px/mm look like mm: a unit read off the radius
-             * is taken only when it fits R_c within 10 % (a centreline
-             * track, a good centre); otherwise it must be given. */
-            if (u != DL_LEN_AUTO && fabs(q - 1) > 0.10) {
-                st = dl_fail(err, DL_EINVAL,
-                             "%s:%ld: column %ld ('%s') names no length unit, and the track's "
-                             "radius (%.4g %s if the unit is %s) is %.0f %% off the channel's "
-                             "%.4g mm: pixels or a wrong centre cannot be ruled out; give "
-                             "--length-unit mm|cm|m|px",
-                             name, tb->header_line, c.x + 1, tb->names[c.x], rmed, len_name(u),
-                             len_name(u), 100 * fabs(q - 1), R);
-                goto out;
-            }
-            if (u != DL_LEN_AUTO)
-                dl_appendf(obs->how, sizeof obs->how, "CAUTION: the length unit was only inferred from the track's radius "
-                    "(%.4g %s against the channel's %.4g mm); pixels cannot be told from mm this "
-                    "way: give --length-unit to be sure. ", rmed, len_name(u), R);
-            why = "inferred from the track's radius against the channel's";
-        }
-        if (u == DL_LEN_AUTO) {
-            st = dl_fail(err, DL_EINVAL,
-                         "%s:%ld: column %ld ('%s') names no length unit%s: give --length-unit "
-                         "mm|cm|m|px",
-                         name, tb->header_line, c.x + 1, tb->names[c.x],
-                         src == FROM_XY ? " and the track's radius does not suggest one" : "");
-            goto out;
-        }
-        if (u == DL_LEN_PX && !(o->px_per_mm > 0)) {
-            st = dl_fail(err, DL_EINVAL,
-                         "%s: positions are in pixels: give the scale with --px-per-mm S "
-                         "(pixels per mm, e.g. from the dish's known diameter)",
-                         name);
-            goto out;
-        }
-        double fac = len_factor(u, o);
-        dl_appendf(obs->how, sizeof obs->how, "Lengths in %s (%s). ", len_name(u), why);
-        if (src == FROM_X) {
-            for (size_t i = 0; i < r.n; i++)
-                obs->x_mm[i] = r.x[i] * fac;
-            dl_appendf(obs->how, sizeof obs->how, "Position = column '%s' (taken as the distance along the channel). ",
-                tb->names[c.x]);
-        } else {
-            for (size_t i = 0; i < r.n; i++)
-                obs->x_mm[i] = atan2(r.y[i] - cy, r.x[i] - cx);
-            size_t first = 0;
-            const size_t big = unwrap(obs->x_mm, r.n, &first);
-            for (size_t i = 0; i < r.n; i++)
-                obs->x_mm[i] *= R;
-            dl_appendf(obs->how, sizeof obs->how, "Position = R_c * angle of (%s, %s) about (%g, %g), unwrapped, R_c = %g mm. ",
-                tb->names[c.x], tb->names[c.y], cx, cy, R);
-            caution_big_steps(obs, big, big ? r.line[first] : 0);
-            double rmm = rmed * fac;
-            if (fabs(rmm / R - 1) > 0.25)
-                dl_appendf(obs->how, sizeof obs->how, "CAUTION: the track's median radius is %.4g mm, the channel's "
-                    "centreline %.4g mm: check the centre and the scale. ", rmm, R);
-        }
-    } else {
-        /* the angle's unit */
-        char n[128];
-        norm(n, sizeof n, tb->names[c.theta]);
-        dl_angle_unit au = o->angle;
-        const char *why = "given";
-        double maxabs = 0;
-        for (size_t i = 0; i < r.n; i++)
-            maxabs = fmax(maxabs, fabs(r.th[i]));
-        if (au == DL_ANGLE_AUTO) {
-            if (strstr(n, "deg") || strstr(n, "\xC2\xB0")) {
-                au = DL_ANGLE_DEG;
-                why = "from the header";
-            } else if (strstr(n, "rad")) {
-                au = DL_ANGLE_RAD;
-                why = "from the header";
-            }
-        }
-        if (au == DL_ANGLE_AUTO) {
-            /* A value above pi alone proves nothing: an unwrapped radian
-             * angle grows without bound.  Only the frame-to-frame steps
-             * tell: a wrap by ~360 means degrees, a wrap by ~2 pi (values
-             * within +-2 pi) radians, and a step above pi that is no wrap is
-             * impossible for a tracked angle in radians (it could not be
-             * unwrapped).  The windows (+-60 degrees, +-1 rad) leave room
-             * for the droplet's own motion between the two frames. */
-            size_t wrap_deg = 0, wrap_rad = 0, big = 0;
-            for (size_t i = 1; i < r.n; i++) {
-                double d = fabs(r.th[i] - r.th[i - 1]);
-                if (fabs(d - 360) < 60)
-                    wrap_deg++;
-                else if (fabs(d - 2 * M_PI) < 1.0)
-                    wrap_rad++;
-                else if (d > M_PI)
-                    big++;
-            }
-            if (wrap_deg > 0 && wrap_rad == 0) {
-                au = DL_ANGLE_DEG;
-                why = "detected: it wraps by 360";
-            } else if (wrap_rad > 0 && wrap_deg == 0 && big == 0 && maxabs <= 2 * M_PI + 1e-6) {
-                au = DL_ANGLE_RAD;
-                why = "detected: it wraps by 2 pi";
-            } else if (big > 0 && wrap_rad == 0) {
-                au = DL_ANGLE_DEG;
-                why = "detected: frame-to-frame steps exceed pi";
-            } else if (c.x >= 0 && c.y >= 0) {
-                /* compare with the angle of (x, y) about the origin */
-                double sdeg = 0, srad = 0;
-                size_t m = 0;
-                for (size_t i = 0; i < tb->nrows && m < 200; i++) {
-                    double x, y, th;
-                    if (dl_table_number(tb, i, (size_t)c.x, &x, err) != DL_OK ||
-                        dl_table_number(tb, i, (size_t)c.y, &y, err) != DL_OK ||
-                        dl_table_number(tb, i, (size_t)c.theta, &th, err) != DL_OK)
-                        continue;
-                    if (isnan(x) || isnan(y) || isnan(th))
-                        continue;
-                    double a = atan2(y, x);
-                    srad += fabs(remainder(th - a, 2 * M_PI));
-                    sdeg += fabs(remainder(th * M_PI / 180 - a, 2 * M_PI));
-                    m++;
-                }
-                if (m > 0 && srad < sdeg) {
-                    au = DL_ANGLE_RAD;
-                    why = "detected: it matches the angle of (x, y) in radians";
-                } else if (m > 0) {
-                    au = DL_ANGLE_DEG;
-                    why = "detected: it matches the angle of (x, y) in degrees";
-                }
-            }
-        }
-        if (au == DL_ANGLE_AUTO) {
-            st = dl_fail(err, DL_EINVAL,
-                         "%s:%ld: column %ld ('%s'): the angles (|angle| up to %.4g) may be "
-                         "radians or degrees: no wrap by 360 or 2 pi and no step above pi "
-                         "tells; give --angle-unit deg|rad",
-                         name, tb->header_line, c.theta + 1, tb->names[c.theta], maxabs);
-            goto out;
-        }
-        double k = au == DL_ANGLE_DEG ? M_PI / 180 : 1.0;
-        for (size_t i = 0; i < r.n; i++) {
-            /* beyond a million turns an angle has lost the digits that place
-             * the droplet (1e308 degrees read as x = 0): a corrupt cell */
-            if (!(fabs(r.th[i] * k) <= 2e6 * M_PI)) {
-                st = dl_fail(err, DL_EINVAL,
-                             "%s:%ld: column %ld ('%s'): angle %g %s: allowed up to a million "
-                             "turns",
-                             name, r.line[i], c.theta + 1, tb->names[c.theta], r.th[i],
-                             au == DL_ANGLE_DEG ? "degrees" : "radians");
-                goto out;
-            }
-            obs->x_mm[i] = r.th[i] * k;
-        }
-        size_t first = 0;
-        const size_t big = unwrap(obs->x_mm, r.n, &first);
-        for (size_t i = 0; i < r.n; i++)
-            obs->x_mm[i] *= R;
-        dl_appendf(obs->how, sizeof obs->how, "Position = R_c * column '%s' in %s (%s), unwrapped, R_c = %g mm. ",
-            tb->names[c.theta], au == DL_ANGLE_DEG ? "degrees" : "radians", why, R);
-        caution_big_steps(obs, big, big ? r.line[first] : 0);
+    char n[128];
+    norm(n, sizeof n, tb->names[c->x]);
+    dl_length_unit u = o->length;
+    const char *why = "given";
+    if (u == DL_LEN_AUTO) {
+        u = length_unit_of(n);
+        why = "from the header";
     }
-    if (unmarked)
-        dl_appendf(obs->how, sizeof obs->how, "%zu unmarked row(s) skipped. ", unmarked);
+    if (u == DL_LEN_AUTO && obs->format == DL_OBS_TRACKPY) {
+        u = DL_LEN_PX;
+        why = "trackpy works in pixels";
+    }
+    double rmed = NAN;
+    if (v->src == FROM_XY) {
+        double *rad = malloc(r->n * sizeof *rad);
+        if (!rad)
+            return dl_fail(err, DL_ENOMEM, "%s: out of memory", v->name);
+        for (size_t i = 0; i < r->n; i++)
+            rad[i] = hypot(r->x[i] - cx, r->y[i] - cy);
+        rmed = median_of(rad, r->n);
+        free(rad);
+    }
+    *rmed_out = rmed;
+    if (u == DL_LEN_AUTO && v->src == FROM_XY && rmed > 0) {
+        /* The track runs along the centreline: its radius in the file's
+         * unit against R_c in mm tells the unit (within a factor 2). */
+        static const dl_length_unit cand[] = {DL_LEN_MM, DL_LEN_CM, DL_LEN_M};
+        double q = NAN;
+        for (size_t k = 0; k < 3 && u == DL_LEN_AUTO; k++) {
+            q = rmed * len_factor(cand[k], o) / R;
+            if (q > 0.5 && q < 2.0)
+                u = cand[k];
+        }
+        /* Pixels at ~1 px/mm look like mm: a unit read off the radius
+         * is taken only when it fits R_c within 10 % (a centreline
+         * track, a good centre); otherwise it must be given. */
+        if (u != DL_LEN_AUTO && fabs(q - 1) > 0.10) {
+            char why2[300];
+            snprintf(why2, sizeof why2, "column %ld ('%s') names no length unit, and the "
+                     "track's radius (%.4g %s if the unit is %s) is %.0f %% off the channel's "
+                     "%.4g mm: pixels or a wrong centre cannot be ruled out",
+                     c->x + 1, tb->names[c->x], rmed, len_name(u), len_name(u),
+                     100 * fabs(q - 1), R);
+            need(&v->miss, "--length-unit mm|cm|m|px", why2, "%s:%ld: %s; give --length-unit "
+                 "mm|cm|m|px%s", v->name, tb->header_line, why2,
+                 obs->format == DL_OBS_TRACKER ? TRACKER_UNITS : "");
+            *out = DL_LEN_AUTO;
+            return DL_OK;
+        }
+        if (u != DL_LEN_AUTO)
+            dl_appendf(obs->how, sizeof obs->how, "CAUTION: the length unit was only inferred from the track's radius "
+                "(%.4g %s against the channel's %.4g mm); pixels cannot be told from mm this "
+                "way: give --length-unit to be sure. ", rmed, len_name(u), R);
+        why = "inferred from the track's radius against the channel's";
+    }
+    if (u == DL_LEN_AUTO) {
+        char why2[300];
+        snprintf(why2, sizeof why2, "column %ld ('%s') names no length unit%s", c->x + 1,
+                 tb->names[c->x],
+                 v->src == FROM_XY ? " and the track's radius does not suggest one" : "");
+        need(&v->miss, "--length-unit mm|cm|m|px", why2, "%s:%ld: %s: give --length-unit "
+             "mm|cm|m|px%s", v->name, tb->header_line, why2,
+             obs->format == DL_OBS_TRACKER ? TRACKER_UNITS : "");
+    }
+    *out = u;
+    *why_out = why;
+    return DL_OK;
+}
+
+/* Pixels (named in the header, given, or trackpy's) need a scale, and x, y
+ * in pixels a centre: known before any row is read. */
+static void pixel_needs(conv *v)
+{
+    const dl_table *tb = v->tb;
+    const dl_observe_opts *o = v->o;
+    if (v->src == FROM_THETA)
+        return;
+    char n[128];
+    norm(n, sizeof n, tb->names[v->c.x]);
+    dl_length_unit given = o->length == DL_LEN_AUTO ? length_unit_of(n) : o->length;
+    if (given == DL_LEN_AUTO && v->obs->format == DL_OBS_TRACKPY)
+        given = DL_LEN_PX;
+    if (given != DL_LEN_PX)
+        return;
+    if (v->src == FROM_XY && !o->have_centre) {
+        char why[200];
+        snprintf(why, sizeof why, "positions in pixels (column '%s') are about the image "
+                 "corner", tb->names[v->c.x]);
+        need(&v->miss, "--centre X,Y", why, "%s: %s: give the channel's centre with --centre "
+             "X,Y (pixels)", v->name, why);
+    }
+    if (!(o->px_per_mm > 0))
+        need(&v->miss, "--px-per-mm S", "positions are in pixels",
+             "%s: positions are in pixels: give the scale with --px-per-mm S (pixels per mm, "
+             "e.g. from the dish's known diameter)", v->name);
+}
+
+/* Positions from x (along the channel) or from x, y (R_c times the angle
+ * about the centre). */
+static dl_status positions_xy(conv *v, dl_err *err)
+{
+    const dl_table *tb = v->tb;
+    const cols *c = &v->c;
+    const dl_observe_opts *o = v->o;
+    dl_obs *obs = v->obs;
+    const raw *r = &v->r;
+    double R = o->radius_mm;
+    double cx = o->have_centre ? o->centre_x : 0, cy = o->have_centre ? o->centre_y : 0;
+    dl_length_unit u = DL_LEN_AUTO;
+    const char *why = "";
+    double rmed = NAN;
+    dl_status st = length_unit(v, cx, cy, &u, &why, &rmed, err);
+    if (st != DL_OK || u == DL_LEN_AUTO)
+        return st;
+    if (v->miss.n)
+        return DL_OK;
+    double fac = len_factor(u, o);
+    dl_appendf(obs->how, sizeof obs->how, "Lengths in %s (%s). ", len_name(u), why);
+    if (v->src == FROM_X) {
+        for (size_t i = 0; i < r->n; i++)
+            obs->x_mm[i] = r->x[i] * fac;
+        dl_appendf(obs->how, sizeof obs->how, "Position = column '%s' (taken as the distance along the channel). ",
+            tb->names[c->x]);
+        return DL_OK;
+    }
+    for (size_t i = 0; i < r->n; i++)
+        obs->x_mm[i] = atan2(r->y[i] - cy, r->x[i] - cx);
+    size_t first = 0;
+    const size_t big = unwrap(obs->x_mm, r->n, &first);
+    for (size_t i = 0; i < r->n; i++)
+        obs->x_mm[i] *= R;
+    dl_appendf(obs->how, sizeof obs->how, "Position = R_c * angle of (%s, %s) about (%g, %g), unwrapped, R_c = %g mm. ",
+        tb->names[c->x], tb->names[c->y], cx, cy, R);
+    caution_big_steps(obs, big, big ? r->line[first] : 0);
+    double rmm = rmed * fac;
+    if (fabs(rmm / R - 1) > 0.25)
+        dl_appendf(obs->how, sizeof obs->how, "CAUTION: the track's median radius is %.4g mm, the channel's "
+            "centreline %.4g mm: check the centre and the scale. ", rmm, R);
+    return DL_OK;
+}
+
+/* The angle's unit: given, from the header, or detected from the steps (a
+ * wrap by 360 or 2 pi, a step above pi) or from the angle of (x, y).
+ * DL_ANGLE_AUTO: it cannot be told. */
+static dl_angle_unit angle_unit(const conv *v, const char **why, double *maxabs_out)
+{
+    const dl_table *tb = v->tb;
+    const cols *c = &v->c;
+    const raw *r = &v->r;
+    char n[128];
+    norm(n, sizeof n, tb->names[c->theta]);
+    dl_angle_unit au = v->o->angle;
+    *why = "given";
+    double maxabs = 0;
+    for (size_t i = 0; i < r->n; i++)
+        maxabs = fmax(maxabs, fabs(r->th[i]));
+    *maxabs_out = maxabs;
+    if (au == DL_ANGLE_AUTO) {
+        if (strstr(n, "deg") || strstr(n, "\xC2\xB0")) {
+            au = DL_ANGLE_DEG;
+            *why = "from the header";
+        } else if (strstr(n, "rad")) {
+            au = DL_ANGLE_RAD;
+            *why = "from the header";
+        }
+    }
+    if (au != DL_ANGLE_AUTO)
+        return au;
+    /* A value above pi alone proves nothing: an unwrapped radian
+     * angle grows without bound.  Only the frame-to-frame steps
+     * tell: a wrap by ~360 means degrees, a wrap by ~2 pi (values
+     * within +-2 pi) radians, and a step above pi that is no wrap is
+     * impossible for a tracked angle in radians (it could not be
+     * unwrapped).  The windows (+-60 degrees, +-1 rad) leave room
+     * for the droplet's own motion between the two frames. */
+    size_t wrap_deg = 0, wrap_rad = 0, big = 0;
+    for (size_t i = 1; i < r->n; i++) {
+        double d = fabs(r->th[i] - r->th[i - 1]);
+        if (fabs(d - 360) < 60)
+            wrap_deg++;
+        else if (fabs(d - 2 * M_PI) < 1.0)
+            wrap_rad++;
+        else if (d > M_PI)
+            big++;
+    }
+    if (wrap_deg > 0 && wrap_rad == 0) {
+        *why = "detected: it wraps by 360";
+        return DL_ANGLE_DEG;
+    }
+    if (wrap_rad > 0 && wrap_deg == 0 && big == 0 && maxabs <= 2 * M_PI + 1e-6) {
+        *why = "detected: it wraps by 2 pi";
+        return DL_ANGLE_RAD;
+    }
+    if (big > 0 && wrap_rad == 0) {
+        *why = "detected: frame-to-frame steps exceed pi";
+        return DL_ANGLE_DEG;
+    }
+    if (c->x >= 0 && c->y >= 0) {
+        /* compare with the angle of (x, y) about the origin */
+        double sdeg = 0, srad = 0;
+        size_t m = 0;
+        dl_err ignored;
+        for (size_t i = 0; i < tb->nrows && m < 200; i++) {
+            double x, y, th;
+            if (dl_table_number(tb, i, (size_t)c->x, &x, &ignored) != DL_OK ||
+                dl_table_number(tb, i, (size_t)c->y, &y, &ignored) != DL_OK ||
+                dl_table_number(tb, i, (size_t)c->theta, &th, &ignored) != DL_OK)
+                continue;
+            if (isnan(x) || isnan(y) || isnan(th))
+                continue;
+            double a = atan2(y, x);
+            srad += fabs(remainder(th - a, 2 * M_PI));
+            sdeg += fabs(remainder(th * M_PI / 180 - a, 2 * M_PI));
+            m++;
+        }
+        if (m > 0 && srad < sdeg) {
+            *why = "detected: it matches the angle of (x, y) in radians";
+            return DL_ANGLE_RAD;
+        }
+        if (m > 0) {
+            *why = "detected: it matches the angle of (x, y) in degrees";
+            return DL_ANGLE_DEG;
+        }
+    }
+    return DL_ANGLE_AUTO;
+}
+
+/* Positions from an angle column: R_c times the unwrapped angle. */
+static dl_status positions_theta(conv *v, dl_err *err)
+{
+    const dl_table *tb = v->tb;
+    const cols *c = &v->c;
+    dl_obs *obs = v->obs;
+    const raw *r = &v->r;
+    double R = v->o->radius_mm;
+    const char *why;
+    double maxabs;
+    dl_angle_unit au = angle_unit(v, &why, &maxabs);
+    if (au == DL_ANGLE_AUTO) {
+        char why2[300];
+        snprintf(why2, sizeof why2, "column %ld ('%s'): the angles (|angle| up to %.4g) may be "
+                 "radians or degrees: no wrap by 360 or 2 pi and no step above pi tells",
+                 c->theta + 1, tb->names[c->theta], maxabs);
+        need(&v->miss, "--angle-unit deg|rad", why2, "%s:%ld: %s; give --angle-unit deg|rad",
+             v->name, tb->header_line, why2);
+        return DL_OK;
+    }
+    if (v->miss.n)
+        return DL_OK;
+    double k = au == DL_ANGLE_DEG ? M_PI / 180 : 1.0;
+    for (size_t i = 0; i < r->n; i++) {
+        /* beyond a million turns an angle has lost the digits that place
+         * the droplet (1e308 degrees read as x = 0): a corrupt cell */
+        if (!(fabs(r->th[i] * k) <= 2e6 * M_PI))
+            return dl_fail(err, DL_EINVAL,
+                           "%s:%ld: column %ld ('%s'): angle %g %s: allowed up to a million "
+                           "turns",
+                           v->name, r->line[i], c->theta + 1, tb->names[c->theta], r->th[i],
+                           au == DL_ANGLE_DEG ? "degrees" : "radians");
+        obs->x_mm[i] = r->th[i] * k;
+    }
+    size_t first = 0;
+    const size_t big = unwrap(obs->x_mm, r->n, &first);
+    for (size_t i = 0; i < r->n; i++)
+        obs->x_mm[i] *= R;
+    dl_appendf(obs->how, sizeof obs->how, "Position = R_c * column '%s' in %s (%s), unwrapped, R_c = %g mm. ",
+        tb->names[c->theta], au == DL_ANGLE_DEG ? "degrees" : "radians", why, R);
+    caution_big_steps(obs, big, big ? r->line[first] : 0);
+    return DL_OK;
+}
+
+/* The notes on skipped rows and cells, and the frame rate. */
+static dl_status finish_obs(conv *v, dl_err *err)
+{
+    const dl_table *tb = v->tb;
+    dl_obs *obs = v->obs;
+    const raw *r = &v->r;
+    if (v->unmarked)
+        dl_appendf(obs->how, sizeof obs->how, "%zu unmarked row(s) skipped. ", v->unmarked);
     if (tb->overfull_text)
         dl_appendf(obs->how, sizeof obs->how,
                    "CAUTION: %zu row(s) hold more cells than the header names (first at line "
@@ -789,36 +955,80 @@ static dl_status convert_cols(const dl_table *tb, const unsigned char *use, cons
         dl_appendf(obs->how, sizeof obs->how,
                    "%zu row(s) end with an extra empty cell (first at line %ld): ignored. ",
                    tb->overfull, tb->overfull_line);
-    {
-        /* the frame rate from the whole span and the frame numbers; a
-         * track off any fixed rate (observe does not need one) falls back
-         * on the median step */
-        long *fr = malloc(r.n * sizeof *fr);
-        double dt;
-        dl_err ge;
-        if (!fr) {
-            st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
-            goto out;
-        }
-        if (dl_frame_grid(r.t, r.n, use_frames ? o->fps : 0, obs->t_round_s, fr, &dt, &ge) ==
-            DL_OK) {
-            obs->frame_rate_hz = 1.0 / dt;
-        } else {
-            double step;
-            st = dl_median_step(r.t, r.n, &step, err);
-            obs->frame_rate_hz = 1.0 / step;
-            if (st == DL_OK)
-                dl_appendf(obs->how, sizeof obs->how,
-                           "The times are not on a fixed frame rate (%s). ", ge.msg);
-        }
-        free(fr);
-        if (st != DL_OK)
-            goto out;
+    /* the frame rate from the whole span and the frame numbers; a track off
+     * any fixed rate (observe does not need one) falls back on the median
+     * step */
+    long *fr = malloc(r->n * sizeof *fr);
+    double dt;
+    dl_err ge;
+    if (!fr)
+        return dl_fail(err, DL_ENOMEM, "%s: out of memory", v->name);
+    dl_status st = DL_OK;
+    if (dl_frame_grid(r->t, r->n, v->use_frames ? v->o->fps : 0, obs->t_round_s, fr, &dt, &ge) ==
+        DL_OK) {
+        obs->frame_rate_hz = 1.0 / dt;
+    } else {
+        double step;
+        st = dl_median_step(r->t, r->n, &step, err);
+        obs->frame_rate_hz = 1.0 / step;
+        if (st == DL_OK)
+            dl_appendf(obs->how, sizeof obs->how,
+                       "The times are not on a fixed frame rate (%s). ", ge.msg);
     }
+    free(fr);
+    if (st != DL_OK)
+        return st;
     obs->delim = tb->delim;
     obs->decimal_comma = tb->decimal_comma;
+    return DL_OK;
+}
+
+/* Every option still missing, in one message (one alone: its own). */
+static dl_status report_missing(const conv *v, dl_err *err)
+{
+    if (v->miss.n == 1) {
+        *err = v->miss.alone;
+        return DL_EINVAL;
+    }
+    return dl_fail(err, DL_EINVAL, "%s:%ld: %d options are needed for this file: %s", v->name,
+                   v->tb->header_line, v->miss.n, v->miss.list);
+}
+
+static dl_status convert_cols(const dl_table *tb, const unsigned char *use, const char *title,
+                              const dl_observe_opts *o, dl_obs *obs, dl_err *err)
+{
+    conv v = {.tb = tb, .use = use, .o = o, .obs = obs, .name = tb->name};
+    dl_status st = find_cols(&v, err);
+    if (st != DL_OK)
+        return st;
+    pick_format(&v, title);
+    if ((st = time_source(&v, err)) != DL_OK || (st = position_source(&v, err)) != DL_OK)
+        return st;
+    if ((st = choose_particle(&v, err)) != DL_OK)
+        goto out;
+    pixel_needs(&v);
+    if ((st = read_rows(&v, err)) != DL_OK) {
+        /* the stand-ins for what is missing (frames for times, the longest
+         * particle) may cause what failed: the missing options first */
+        if (st == DL_EINVAL && v.miss.n)
+            st = report_missing(&v, err);
+        goto out;
+    }
+    obs->t_s = malloc(v.r.n * sizeof *obs->t_s);
+    obs->x_mm = malloc(v.r.n * sizeof *obs->x_mm);
+    if (!obs->t_s || !obs->x_mm) {
+        st = dl_fail(err, DL_ENOMEM, "%s: out of memory", v.name);
+        goto out;
+    }
+    obs->n = v.r.n;
+    memcpy(obs->t_s, v.r.t, v.r.n * sizeof *v.r.t);
+    st = v.src == FROM_THETA ? positions_theta(&v, err) : positions_xy(&v, err);
+    if (st == DL_OK && v.miss.n)
+        st = report_missing(&v, err);
+    if (st == DL_OK)
+        st = finish_obs(&v, err);
 out:
-    raw_free(&r);
+    raw_free(&v.r);
     return st;
 }
 
