@@ -863,127 +863,115 @@ static int saturated_near(const unsigned char *bg, int W, int H, double x, doubl
     return 0;
 }
 
-dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result *r, dl_err *err)
+/* One run's state, shared by its passes. */
+typedef struct run {
+    const char *path;
+    const dl_track_opts *o;
+    dl_track_result *r;
+    dl_video *v;
+    dl_video_info info;        /* a copy: v is reopened for each pass */
+    int W, H;
+    size_t npix;
+    long total;                /* frames expected (0 = unknown) */
+    unsigned char *bgf[MAX_BG];
+    int K, kept;
+    unsigned char *bg;
+    mask m;
+    detector d;
+    double rpx;                /* the droplet's expected radius, px (0 = unknown) */
+    double a_exp;              /* its expected blob area, px */
+    dl_track_row *rows;
+    size_t nrows;
+    blob *cands;               /* MAX_CANDS a frame, strongest first */
+    unsigned char *ncand;
+} run;
+
+/* Pass 1: frames for the background (the file checked to its end), and
+ * their median. */
+static dl_status background_pass(run *u, dl_err *err)
 {
-    memset(r, 0, sizeof *r);
-    r->channel_radius_mm = o->channel_radius_mm;
-    r->wavelength_mm = o->wavelength_mm;
-    dl_video *v = NULL;
-    dl_status st = dl_video_open(&v, path, o->fps, err);
-    if (st != DL_OK)
-        return st;
-    /* a copy: v is reopened for each pass */
-    dl_video_info vinfo = *dl_video_get_info(v);
-    const dl_video_info *info = &vinfo;
-    int W = info->width, H = info->height;
-    size_t npix = (size_t)W * (size_t)H;
-    r->width = W;
-    r->height = H;
-    snprintf(r->source, sizeof r->source, "%s: %s%s%s, %dx%d, %.6g frames/s nominal%s",
-             path, info->container, info->codec[0] ? ", " : "", info->codec, W, H, info->fps,
-             info->is_sequence ? " (--fps)" : "");
-    if (info->rotation_deg)
-        dl_appendf(r->source, sizeof r->source, ", rotated %d degrees clockwise (metadata)",
-                   info->rotation_deg);
-
-    unsigned char *bgf[MAX_BG] = {0};
-    unsigned char *bg = NULL;
-    mask m = {0};
-    detector d = {0};
-    dl_track_row *rows = NULL;
-    size_t nrows = 0, caprows = 0;
-    int K = o->background_frames < 5 ? 5 : o->background_frames > MAX_BG ? MAX_BG : o->background_frames;
-    int kept = 0;
-    long total = info->frames_declared > 0 ? info->frames_declared
-                 : info->duration_s > 0 && info->fps > 0 ? lround(info->duration_s * info->fps)
-                                                          : 0;
-    for (int k = 0; k < K; k++)
-        if (!(bgf[k] = malloc(npix))) {
-            st = dl_fail(err, DL_ENOMEM, "out of memory for %d background frames of %dx%d", K, W, H);
-            goto out;
-        }
-    r->first = malloc(npix);
-    bg = malloc(npix);
-    if (!r->first || !bg) {
-        st = dl_fail(err, DL_ENOMEM, "out of memory");
-        goto out;
-    }
-
-    /* pass 1: frames for the background, and the file checked to its end */
+    const dl_track_opts *o = u->o;
+    const dl_video_info *info = &u->info;
+    dl_track_result *r = u->r;
+    const int K = u->K;
     dl_video_frame fr;
     int done;
+    dl_status st;
     if (info->is_sequence) {
-        long n = dl_video_sequence_length(v);
-        kept = n < K ? (int)n : K;
-        for (int k = 0; k < kept; k++) {
-            long idx = kept > 1 ? lround((double)k * (double)(n - 1) / (kept - 1)) : 0;
-            if ((st = dl_video_read_image(v, idx, &fr, err)) != DL_OK)
-                goto out;
-            memcpy(bgf[k], fr.gray, npix);
+        long n = dl_video_sequence_length(u->v);
+        u->kept = n < K ? (int)n : K;
+        for (int k = 0; k < u->kept; k++) {
+            long idx = u->kept > 1 ? lround((double)k * (double)(n - 1) / (u->kept - 1)) : 0;
+            if ((st = dl_video_read_image(u->v, idx, &fr, err)) != DL_OK)
+                return st;
+            memcpy(u->bgf[k], fr.gray, u->npix);
             if (k == 0)
-                memcpy(r->first, fr.gray, npix);
+                memcpy(r->first, fr.gray, u->npix);
         }
     } else {
         /* a long clip: its key frames are enough for the median (and
          * quick); a short one (under K/2 key frames) is decoded in full */
-        int keys = total > 4 * K;
+        int keys = u->total > 4 * K;
         for (int attempt = 0; attempt < 2; attempt++) {
             if (keys)
-                dl_video_keyframes_only(v);
-            kept = 0;
+                dl_video_keyframes_only(u->v);
+            u->kept = 0;
             /* every frame until K are kept, then every other one of those and
              * every second frame, and so on: K/2 to K frames spread evenly
              * over a clip of any length, whatever its container declares */
             long stride = 1, i = 0;
             for (;; i++) {
-                if ((st = read_frame(v, path, W, H, &fr, &done, err)) != DL_OK)
-                    goto out;
+                if ((st = read_frame(u->v, u->path, u->W, u->H, &fr, &done, err)) != DL_OK)
+                    return st;
                 if (done)
                     break;
                 if (i == 0)
-                    memcpy(r->first, fr.gray, npix);
+                    memcpy(r->first, fr.gray, u->npix);
                 if (i % stride == 0) {
-                    if (kept == K) {
+                    if (u->kept == K) {
                         /* full: keep every other one and take half as many from now on */
                         for (int k = 0; k < K / 2; k++) {
-                            unsigned char *t = bgf[k];
-                            bgf[k] = bgf[2 * k];
-                            bgf[2 * k] = t;
+                            unsigned char *t = u->bgf[k];
+                            u->bgf[k] = u->bgf[2 * k];
+                            u->bgf[2 * k] = t;
                         }
-                        kept = K / 2;
+                        u->kept = K / 2;
                         stride *= 2;
                         if (i % stride != 0)
                             continue;
                     }
-                    memcpy(bgf[kept++], fr.gray, npix);
+                    memcpy(u->bgf[u->kept++], fr.gray, u->npix);
                 }
                 if (o->progress && (i & 31) == 0 && !keys)
-                    o->progress(o->progress_user, i / 2, total);
+                    o->progress(o->progress_user, i / 2, u->total);
             }
-            if (!keys || kept >= K / 2)
+            if (!keys || u->kept >= K / 2)
                 break;
             /* too few key frames: every frame after all */
-            dl_video_close(v);
-            v = NULL;
-            if ((st = dl_video_open(&v, path, o->fps, err)) != DL_OK)
-                goto out;
+            dl_video_close(u->v);
+            u->v = NULL;
+            if ((st = dl_video_open(&u->v, u->path, o->fps, err)) != DL_OK)
+                return st;
             keys = 0;
         }
-        if (total <= 0)
-            total = dl_video_frames_read(v);
+        if (u->total <= 0)
+            u->total = dl_video_frames_read(u->v);
     }
-    if (kept < 3) {
-        st = dl_fail(err, DL_EINVAL,
-                     "%s: %d frame(s): at least 3 are needed for a background (the droplet is "
-                     "found by what changes)",
-                     path, kept);
-        goto out;
-    }
-    median_image(bgf, kept, npix, bg);
-    r->background_used = (size_t)kept;
+    if (u->kept < 3)
+        return dl_fail(err, DL_EINVAL,
+                       "%s: %d frame(s): at least 3 are needed for a background (the droplet is "
+                       "found by what changes)",
+                       u->path, u->kept);
+    median_image(u->bgf, u->kept, u->npix, u->bg);
+    r->background_used = (size_t)u->kept;
+    return DL_OK;
+}
 
-    /* the bath */
-    dl_track_geometry *g = &r->geo;
+/* The bath (given or found on the background), its scale and its mask. */
+static dl_status setup_bath(run *u, dl_err *err)
+{
+    const dl_track_opts *o = u->o;
+    dl_track_geometry *g = &u->r->geo;
     g->bath = o->bath;
     if (o->have_ring) {
         g->cx = o->cx;
@@ -996,421 +984,528 @@ dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result
             g->r_in = o->radius_px * (1 - hw);
             g->r_out = o->radius_px * (1 + hw);
         }
-    } else if ((st = find_bath(bg, W, H, o, g, err)) != DL_OK) {
-        dl_err_prefix(err, "%s: ", path);
-        goto out;
+    } else {
+        dl_status sb = find_bath(u->bg, u->W, u->H, o, g, err);
+        if (sb != DL_OK) {
+            dl_err_prefix(err, "%s: ", u->path);
+            return sb;
+        }
     }
     if (o->bath == DL_BATH_ANNULUS)
         g->px_per_mm = g->r_centre / o->channel_radius_mm;
     else if (o->disk_diameter_mm > 0)
         g->px_per_mm = 2 * g->r_out / o->disk_diameter_mm;
-    if ((st = make_mask(g, W, H, &m, err)) != DL_OK) {
-        dl_err_prefix(err, "%s: ", path);
-        goto out;
+    dl_status st = make_mask(g, u->W, u->H, &u->m, err);
+    if (st != DL_OK) {
+        dl_err_prefix(err, "%s: ", u->path);
+        return st;
     }
     size_t sat = 0;
-    for (size_t k = 0; k < m.ns; k++)
-        for (int x = m.s[k].x0; x <= m.s[k].x1; x++)
-            sat += bg[(size_t)m.s[k].y * (size_t)W + (size_t)x] >= 250;
-    r->glare_fraction = (double)sat / (double)m.area;
+    for (size_t k = 0; k < u->m.ns; k++)
+        for (int x = u->m.s[k].x0; x <= u->m.s[k].x1; x++)
+            sat += u->bg[(size_t)u->m.s[k].y * (size_t)u->W + (size_t)x] >= 250;
+    u->r->glare_fraction = (double)sat / (double)u->m.area;
+    return DL_OK;
+}
 
-    /* noise: MAD of frame - background over the mask, pooled over the frames kept */
-    {
-        size_t hist[511] = {0}, n = 0;
-        for (int k = 0; k < kept; k++)
-            for (size_t q = 0; q < m.ns; q += 2) {
-                size_t row = (size_t)m.s[q].y * (size_t)W;
-                for (int x = m.s[q].x0; x <= m.s[q].x1; x += 3) {
-                    hist[255 + (int)bgf[k][row + (size_t)x] - (int)bg[row + (size_t)x]]++;
-                    n++;
-                }
-            }
-        size_t acc = 0;
-        int med = 0;
-        for (int i = 0; i < 511; i++) {
-            acc += hist[i];
-            if (2 * acc >= n) {
-                med = i;
-                break;
+/* The noise: the MAD of frame - background over the mask, pooled over the
+ * frames kept; the threshold from it. */
+static void estimate_noise(run *u)
+{
+    const mask *m = &u->m;
+    size_t hist[511] = {0}, n = 0;
+    for (int k = 0; k < u->kept; k++)
+        for (size_t q = 0; q < m->ns; q += 2) {
+            size_t row = (size_t)m->s[q].y * (size_t)u->W;
+            for (int x = m->s[q].x0; x <= m->s[q].x1; x += 3) {
+                hist[255 + (int)u->bgf[k][row + (size_t)x] - (int)u->bg[row + (size_t)x]]++;
+                n++;
             }
         }
-        size_t ah[256] = {0};
-        for (int i = 0; i < 511; i++)
-            ah[abs(i - med) > 255 ? 255 : abs(i - med)] += hist[i];
-        /* the median of |d - median|, interpolated inside its integer bin
-         * (bin 0 holds [0, 0.5), bin k [k - 0.5, k + 0.5)): integer grey
-         * levels alone would make a sd of 1.6 and one of 2.2 the same */
-        acc = 0;
-        double mad = 0.5;
-        for (int i = 0; i < 256; i++) {
-            if (2 * (acc + ah[i]) >= n && ah[i] > 0) {
-                double lo = i == 0 ? 0 : i - 0.5, width = i == 0 ? 0.5 : 1;
-                mad = lo + width * (0.5 * (double)n - (double)acc) / (double)ah[i];
-                break;
-            }
-            acc += ah[i];
+    size_t acc = 0;
+    int med = 0;
+    for (int i = 0; i < 511; i++) {
+        acc += hist[i];
+        if (2 * acc >= n) {
+            med = i;
+            break;
         }
-        if (mad < 0.3)
-            mad = 0.3;
-        double sigma = 1.4826 * mad;
-        r->noise_sigma = sigma;
-        r->threshold = o->threshold_sigma * sigma;
-        if (r->threshold < 6)
-            r->threshold = 6; /* under 6 grey levels, compression ringing alone makes blobs */
     }
-    for (int k = 0; k < MAX_BG; k++) {
-        free(bgf[k]);
-        bgf[k] = NULL;
+    size_t ah[256] = {0};
+    for (int i = 0; i < 511; i++)
+        ah[abs(i - med) > 255 ? 255 : abs(i - med)] += hist[i];
+    /* the median of |d - median|, interpolated inside its integer bin
+     * (bin 0 holds [0, 0.5), bin k [k - 0.5, k + 0.5)): integer grey
+     * levels alone would make a sd of 1.6 and one of 2.2 the same */
+    acc = 0;
+    double mad = 0.5;
+    for (int i = 0; i < 256; i++) {
+        if (2 * (acc + ah[i]) >= n && ah[i] > 0) {
+            double lo = i == 0 ? 0 : i - 0.5, width = i == 0 ? 0.5 : 1;
+            mad = lo + width * (0.5 * (double)n - (double)acc) / (double)ah[i];
+            break;
+        }
+        acc += ah[i];
     }
+    if (mad < 0.3)
+        mad = 0.3;
+    double sigma = 1.4826 * mad;
+    u->r->noise_sigma = sigma;
+    u->r->threshold = u->o->threshold_sigma * sigma;
+    if (u->r->threshold < 6)
+        u->r->threshold = 6; /* under 6 grey levels, compression ringing alone makes blobs */
+}
 
-    /* pass 2: every frame */
-    d.W = W;
-    d.H = H;
-    d.bg = bg;
-    d.m = &m;
-    d.T = r->threshold;
-    d.Tlow = r->threshold / 2;
+/* The detector's thresholds and the droplet's expected size. */
+static dl_status setup_detector(run *u, dl_err *err)
+{
+    detector *d = &u->d;
+    const dl_track_geometry *g = &u->r->geo;
+    const dl_track_opts *o = u->o;
+    d->W = u->W;
+    d->H = u->H;
+    d->bg = u->bg;
+    d->m = &u->m;
+    d->T = u->r->threshold;
+    d->Tlow = u->r->threshold / 2;
     double rpx = o->droplet_px > 0 ? o->droplet_px / 2
                  : g->px_per_mm > 0 ? o->droplet_radius_mm * g->px_per_mm : 0;
+    u->rpx = rpx;
     /* the droplet's expected blob area (it shows at least ~1 px wide) */
-    double a_exp = rpx > 0 ? M_PI * fmax(rpx, 1.0) * fmax(rpx, 1.0) : 0;
+    u->a_exp = rpx > 0 ? M_PI * fmax(rpx, 1.0) * fmax(rpx, 1.0) : 0;
     /* a lone pixel over the threshold is noise: a droplet covers more */
-    d.min_area = rpx > 2 ? (size_t)(0.3 * M_PI * rpx * rpx) : 2;
-    {
-        /* the largest droplet-like blob: four droplet radii (its bright
-         * spot, blur and motion over one exposure), else 5 % of the bath's
-         * radius when there is no scale */
-        double rmax_blob = rpx > 0 ? fmax(4 * rpx, 6) : fmax(0.05 * g->r_out, 6);
-        d.max_area = (size_t)(M_PI * rmax_blob * rmax_blob);
-    }
-    d.seen = calloc(npix, sizeof *d.seen);
-    d.stack = malloc((m.area + 8) * sizeof *d.stack);
-    d.pix = malloc((m.area + 8) * sizeof *d.pix);
-    if (!d.seen || !d.stack || !d.pix) {
-        st = dl_fail(err, DL_ENOMEM, "out of memory");
-        goto out;
-    }
-    dl_video_close(v);
-    if ((st = dl_video_open(&v, path, o->fps, err)) != DL_OK) {
-        v = NULL;
-        goto out;
-    }
-    /* pass 2a: the candidates of every frame (a few blobs per frame: memory
-     * grows by ~600 bytes a frame, never by frames) */
-    blob *cands = NULL;
-    unsigned char *ncand = NULL;
-    size_t capc = 0;
+    d->min_area = rpx > 2 ? (size_t)(0.3 * M_PI * rpx * rpx) : 2;
+    /* the largest droplet-like blob: four droplet radii (its bright spot,
+     * blur and motion over one exposure), else 5 % of the bath's radius
+     * when there is no scale */
+    double rmax_blob = rpx > 0 ? fmax(4 * rpx, 6) : fmax(0.05 * g->r_out, 6);
+    d->max_area = (size_t)(M_PI * rmax_blob * rmax_blob);
+    d->seen = calloc(u->npix, sizeof *d->seen);
+    d->stack = malloc((u->m.area + 8) * sizeof *d->stack);
+    d->pix = malloc((u->m.area + 8) * sizeof *d->pix);
+    if (!d->seen || !d->stack || !d->pix)
+        return dl_fail(err, DL_ENOMEM, "out of memory");
+    return DL_OK;
+}
+
+/* Pass 2a: the candidates of every frame (a few blobs per frame: memory
+ * grows by ~600 bytes a frame, never by frames). */
+static dl_status detect_all(run *u, dl_err *err)
+{
+    dl_video_close(u->v);
+    u->v = NULL;
+    dl_status st = dl_video_open(&u->v, u->path, u->o->fps, err);
+    if (st != DL_OK)
+        return st;
+    size_t caprows = 0;
+    dl_video_frame fr;
+    int done;
     for (long i = 0;; i++) {
-        if ((st = read_frame(v, path, W, H, &fr, &done, err)) != DL_OK)
-            goto out_c;
+        if ((st = read_frame(u->v, u->path, u->W, u->H, &fr, &done, err)) != DL_OK)
+            return st;
         if (done)
             break;
-        if (nrows == caprows) {
+        if (u->nrows == caprows) {
             caprows = caprows ? 2 * caprows : 1024;
-            dl_track_row *p = realloc(rows, caprows * sizeof *p);
-            blob *pc = realloc(cands, caprows * MAX_CANDS * sizeof *pc);
-            unsigned char *pn = realloc(ncand, caprows);
+            dl_track_row *p = realloc(u->rows, caprows * sizeof *p);
+            blob *pc = realloc(u->cands, caprows * MAX_CANDS * sizeof *pc);
+            unsigned char *pn = realloc(u->ncand, caprows);
             if (p)
-                rows = p;
+                u->rows = p;
             if (pc)
-                cands = pc;
+                u->cands = pc;
             if (pn)
-                ncand = pn;
-            if (!p || !pc || !pn) {
-                st = dl_fail(err, DL_ENOMEM, "out of memory for %zu frames", caprows);
-                goto out_c;
-            }
-            capc = caprows;
+                u->ncand = pn;
+            if (!p || !pc || !pn)
+                return dl_fail(err, DL_ENOMEM, "out of memory for %zu frames", caprows);
         }
-        dl_track_row *row = &rows[nrows];
+        dl_track_row *row = &u->rows[u->nrows];
         memset(row, 0, sizeof *row);
         row->frame = fr.number;
         row->t_s = fr.t_s;
         row->x_px = row->y_px = row->s_mm = row->xd_mm = row->yd_mm = NAN;
         if (fr.stamp_missing)
             row->notes |= DL_NOTE_NO_STAMP;
-        size_t nall = detect(&d, fr.gray, cands + nrows * MAX_CANDS, MAX_CANDS);
-        ncand[nrows] = (unsigned char)(nall < MAX_CANDS ? nall : MAX_CANDS);
+        size_t nall = detect(&u->d, fr.gray, u->cands + u->nrows * MAX_CANDS, MAX_CANDS);
+        u->ncand[u->nrows] = (unsigned char)(nall < MAX_CANDS ? nall : MAX_CANDS);
         row->candidates = (int)nall;
-        nrows++;
-        if (o->progress && (i & 15) == 0)
-            o->progress(o->progress_user, info->is_sequence ? i : total / 2 + i / 2, total);
+        u->nrows++;
+        if (u->o->progress && (i & 15) == 0)
+            u->o->progress(u->o->progress_user,
+                           u->info.is_sequence ? i : u->total / 2 + i / 2, u->total);
     }
-    (void)capc;
+    return DL_OK;
+}
 
-    double scale = g->r_out;
-    double near_refl = 0.06 * scale; /* a reflection or shadow sits within this of the droplet */
-    /* fixed spots: a place (12 px across) where a candidate shows in more
-     * than half of the frames (a flickering fixture, a hot pixel).  A
-     * droplet that walks is not in one place that often (one that never
-     * moves is in the background and not seen at all); a fixed spot is
-     * ranked after any other candidate, and chosen when it is alone. */
-    int cw = (W + 3) / 4, chh = (H + 3) / 4;
-    unsigned short *spot = calloc((size_t)cw * (size_t)chh, sizeof *spot);
-    if (!spot) {
-        st = dl_fail(err, DL_ENOMEM, "out of memory");
-        goto out_c;
-    }
-    for (size_t i = 0; i < nrows; i++)
-        for (size_t k = 0; k < ncand[i]; k++) {
-            const blob *b = &cands[i * MAX_CANDS + k];
+/* Pass 2b's state: what is known of the clip and of the track so far. */
+typedef struct chooser {
+    run *u;
+    unsigned short *spot;      /* candidates per 4 x 4 px cell over the clip */
+    int cw, chh;
+    size_t spot_min;           /* a fixed spot: in this many frames */
+    double near_refl;          /* a reflection or shadow sits within this of the droplet, px */
+    double gate0;              /* the droplet's largest step between two frames, px */
+    double last_x, last_y, theta_prev;
+    long last_i;
+} chooser;
+
+/* Fixed spots: a place (12 px across) where a candidate shows in more than
+ * half of the frames (a flickering fixture, a hot pixel).  A droplet that
+ * walks is not in one place that often (one that never moves is in the
+ * background and not seen at all); a fixed spot is ranked after any other
+ * candidate, and chosen when it is alone. */
+static dl_status spot_grid(chooser *ch, dl_err *err)
+{
+    const run *u = ch->u;
+    ch->cw = (u->W + 3) / 4;
+    ch->chh = (u->H + 3) / 4;
+    ch->spot = calloc((size_t)ch->cw * (size_t)ch->chh, sizeof *ch->spot);
+    if (!ch->spot)
+        return dl_fail(err, DL_ENOMEM, "out of memory");
+    for (size_t i = 0; i < u->nrows; i++)
+        for (size_t k = 0; k < u->ncand[i]; k++) {
+            const blob *b = &u->cands[i * MAX_CANDS + k];
             int gx = (int)(b->x / 4), gy = (int)(b->y / 4);
-            if (gx >= 0 && gy >= 0 && gx < cw && gy < chh && spot[gy * cw + gx] < 65535)
-                spot[gy * cw + gx]++;
+            if (gx >= 0 && gy >= 0 && gx < ch->cw && gy < ch->chh &&
+                ch->spot[gy * ch->cw + gx] < 65535)
+                ch->spot[gy * ch->cw + gx]++;
         }
-    size_t spot_min = nrows / 2 > 5 ? nrows / 2 : 5;
-    /* the typical step between frames with one clear candidate sets the
-     * continuity gate (whatever the frame rate or the sequence's spacing) */
-    double gate0;
-    {
-        size_t ns = 0;
-        double *steps = malloc((nrows + 1) * sizeof *steps);
-        for (size_t i = 1; steps && i < nrows; i++)
-            if (ncand[i] == 1 && ncand[i - 1] == 1) {
-                const blob *a = &cands[i * MAX_CANDS], *b = &cands[(i - 1) * MAX_CANDS];
-                steps[ns++] = dist(a->x, a->y, b->x, b->y);
-            }
-        double med = 0;
-        if (ns > 0) {
-            for (size_t a = 1; a < ns; a++) /* insertion sort: ns is frames, once */
-                for (size_t b = a; b > 0 && steps[b] < steps[b - 1]; b--) {
-                    double t = steps[b];
-                    steps[b] = steps[b - 1];
-                    steps[b - 1] = t;
-                }
-            med = steps[ns / 2];
-        }
-        free(steps);
-        gate0 = 3 * med + 3 * rpx + 2;
-        if (ns == 0)
-            gate0 = 0.04 * scale + 3 * rpx;
-    }
+    ch->spot_min = u->nrows / 2 > 5 ? u->nrows / 2 : 5;
+    return DL_OK;
+}
 
-    /* pass 2b: the choice in each frame */
-    double last_x = NAN, last_y = NAN, theta_prev = NAN;
-    long last_i = -1;
-    for (size_t ii = 0; ii < nrows; ii++) {
-        long i = (long)ii;
-        dl_track_row *row = &rows[ii];
-        blob *c = cands + ii * MAX_CANDS;
-        size_t nc = ncand[ii];
-        int fixed[MAX_CANDS];
-        for (size_t k = 0; k < nc; k++) {
-            int gx = (int)(c[k].x / 4), gy = (int)(c[k].y / 4), cnt = 0;
-            for (int yy = gy - 1; yy <= gy + 1; yy++)
-                for (int xx = gx - 1; xx <= gx + 1; xx++)
-                    if (xx >= 0 && yy >= 0 && xx < cw && yy < chh && spot[yy * cw + xx] > cnt)
-                        cnt = spot[yy * cw + xx];
-            fixed[k] = (size_t)cnt >= spot_min;
+/* The typical step between frames with one clear candidate sets the
+ * continuity gate (whatever the frame rate or the sequence's spacing). */
+static double step_gate(const run *u, double scale)
+{
+    size_t ns = 0;
+    double *steps = malloc((u->nrows + 1) * sizeof *steps);
+    for (size_t i = 1; steps && i < u->nrows; i++)
+        if (u->ncand[i] == 1 && u->ncand[i - 1] == 1) {
+            const blob *a = &u->cands[i * MAX_CANDS], *b = &u->cands[(i - 1) * MAX_CANDS];
+            steps[ns++] = dist(a->x, a->y, b->x, b->y);
         }
-        /* fixed spots after the others */
-        {
-            int any_free = 0;
-            for (size_t k = 0; k < nc; k++)
-                any_free |= !fixed[k];
-            if (any_free) {
-                size_t j = 0;
-                blob t2[MAX_CANDS];
-                int nf = 0;
-                for (size_t k = 0; k < nc; k++)
-                    if (!fixed[k])
-                        t2[j++] = c[k];
-                for (size_t k = 0; k < nc; k++)
-                    if (fixed[k]) {
-                        t2[j++] = c[k];
-                        nf++;
-                    }
-                memcpy(c, t2, nc * sizeof *c);
-                for (size_t k = 0; k < nc; k++)
-                    fixed[k] = k >= nc - (size_t)nf;
-                if (nf)
-                    row->notes |= DL_NOTE_FIXED;
+    double med = 0;
+    if (ns > 0) {
+        for (size_t a = 1; a < ns; a++) /* insertion sort: ns is frames, once */
+            for (size_t b = a; b > 0 && steps[b] < steps[b - 1]; b--) {
+                double t = steps[b];
+                steps[b] = steps[b - 1];
+                steps[b - 1] = t;
             }
-        }
-        int chosen = -1;
-        if (nc == 0) {
-            row->status = DL_FRAME_LOST;
-            /* under glare: saturated background near where it was last seen */
-            if (!isnan(last_x) && saturated_near(bg, W, H, last_x, last_y, (int)(gate0 + 2)))
-                row->status = DL_FRAME_GLARE;
-        } else {
-            chosen = 0;
-            int rivals = 0;
-            for (size_t k = 1; k < nc; k++) {
-                if (fixed[k] && !fixed[0])
-                    continue;
-                double dk = dist(c[k].x, c[k].y, c[0].x, c[0].y);
-                if (dk < near_refl && c[k].peak < 0.7 * c[0].peak) {
-                    row->notes |= DL_NOTE_REFLECTION;
-                    continue;
-                }
-                if (c[k].peak >= 0.7 * c[0].peak)
-                    rivals++;
-            }
-            row->status = DL_FRAME_OK;
-            if (rivals > 0) {
-                long gap = last_i >= 0 ? i - last_i : 0;
-                chosen = -1;
-                /* the comparable candidates: the strongest and its rivals */
-                int comp[MAX_CANDS], ncomp = 0;
-                for (size_t k = 0; k < nc; k++)
-                    if (k == 0 || (c[k].peak >= 0.7 * c[0].peak && !(fixed[k] && !fixed[0]) &&
-                                   !(dist(c[k].x, c[k].y, c[0].x, c[0].y) < near_refl &&
-                                     c[k].peak < 0.7 * c[0].peak)))
-                        comp[ncomp++] = (int)k;
-                row->comparable = ncomp;
-                /* the droplet's size, when known, tells it from larger
-                 * reflections: one candidate within a factor 2 of the
-                 * expected area, every other beyond a factor 3 */
-                if (a_exp > 0) {
-                    int best = -1, others_far = 1;
-                    for (int q = 0; q < ncomp; q++) {
-                        double lq = fabs(log((double)c[comp[q]].area / a_exp));
-                        if (lq < log(2.0) && best < 0)
-                            best = comp[q];
-                        else if (lq < log(3.0))
-                            others_far = 0;
-                    }
-                    if (best >= 0 && others_far) {
-                        chosen = best;
-                        row->notes |= DL_NOTE_SIZE;
-                        row->status = DL_FRAME_UNSURE;
-                    }
-                }
-                if (chosen < 0 && last_i >= 0 && gap <= 10) {
-                    double gate = gate0 * (double)gap;
-                    /* the nearest of the comparable candidates, and the next nearest */
-                    int best = -1;
-                    double bd = INFINITY, second = INFINITY;
-                    for (int q = 0; q < ncomp; q++) {
-                        double dk = dist(c[comp[q]].x, c[comp[q]].y, last_x, last_y);
-                        if (dk < bd) {
-                            second = bd;
-                            bd = dk;
-                            best = comp[q];
-                        } else if (dk < second)
-                            second = dk;
-                    }
-                    if (bd < gate && second > 3 * bd && second > gate) {
-                        chosen = best;
-                        row->notes |= DL_NOTE_CONTINUITY;
-                        row->status = DL_FRAME_UNSURE;
-                    }
-                }
-                if (chosen < 0)
-                    row->status = DL_FRAME_AMBIGUOUS;
-            }
-        }
-        if (chosen >= 0 && fixed[chosen]) {
-            /* only fixed spots in the frame: perhaps the droplet sits on
-             * one, perhaps it is gone and this is the fixture */
-            row->notes |= DL_NOTE_FIXED;
-            row->status = DL_FRAME_UNSURE;
-        }
-        if (chosen >= 0 && last_i >= 0 && i - last_i <= 10 &&
-            dist(c[chosen].x, c[chosen].y, last_x, last_y) > gate0 * (double)(i - last_i)) {
-            /* farther from the last position than the droplet goes: the
-             * droplet, or something else while it is hidden */
-            row->notes |= DL_NOTE_JUMP;
-            row->status = DL_FRAME_UNSURE;
-        }
-        if (chosen >= 0) {
-            const blob *b = &c[chosen];
-            row->x_px = b->x;
-            row->y_px = b->y;
-            row->contrast = b->peak / r->noise_sigma;
-            if (b->elong > 2.5)
-                row->notes |= DL_NOTE_BLUR;
-            if (b->edge)
-                row->notes |= DL_NOTE_EDGE;
-            if (b->peak < 1.5 * d.T) {
-                row->notes |= DL_NOTE_WEAK;
-                row->status = DL_FRAME_UNSURE;
-            }
-            {
-                /* beside saturated background: part of the droplet may be
-                 * lost in the glare, which pulls the centroid */
-                int sat_near = saturated_near(bg, W, H, b->x, b->y, (int)(3 * rpx + 3));
-                if (sat_near) {
-                    row->notes |= DL_NOTE_GLARE;
-                    row->status = DL_FRAME_UNSURE;
-                }
-            }
-            if (g->bath == DL_BATH_ANNULUS) {
-                double th = atan2(-(b->y - g->cy), b->x - g->cx);
-                if (!isnan(theta_prev)) {
-                    double dth = th - theta_prev;
-                    dth -= 2 * M_PI * floor(dth / (2 * M_PI) + 0.5);
-                    th = theta_prev + dth;
-                }
-                theta_prev = th;
-                row->s_mm = o->channel_radius_mm * th;
-            } else if (g->px_per_mm > 0) {
-                row->xd_mm = (b->x - g->cx) / g->px_per_mm;
-                row->yd_mm = -(b->y - g->cy) / g->px_per_mm;
-            }
-            last_x = b->x;
-            last_y = b->y;
-            last_i = i;
-        }
-        r->count[row->status]++;
+        med = steps[ns / 2];
     }
-    free(spot);
-    free(cands);
-    free(ncand);
-    cands = NULL;
-    ncand = NULL;
-out_c:
-    free(cands);
-    free(ncand);
+    free(steps);
+    if (ns == 0)
+        return 0.04 * scale + 3 * u->rpx;
+    return 3 * med + 3 * u->rpx + 2;
+}
+
+/* Marks the frame's candidates at fixed spots and moves them after the
+ * others (when there are others). */
+static void rank_fixed(const chooser *ch, blob *c, size_t nc, int *fixed, dl_track_row *row)
+{
+    for (size_t k = 0; k < nc; k++) {
+        int gx = (int)(c[k].x / 4), gy = (int)(c[k].y / 4), cnt = 0;
+        for (int yy = gy - 1; yy <= gy + 1; yy++)
+            for (int xx = gx - 1; xx <= gx + 1; xx++)
+                if (xx >= 0 && yy >= 0 && xx < ch->cw && yy < ch->chh &&
+                    ch->spot[yy * ch->cw + xx] > cnt)
+                    cnt = ch->spot[yy * ch->cw + xx];
+        fixed[k] = (size_t)cnt >= ch->spot_min;
+    }
+    int any_free = 0;
+    for (size_t k = 0; k < nc; k++)
+        any_free |= !fixed[k];
+    if (!any_free)
+        return;
+    size_t j = 0;
+    blob t2[MAX_CANDS];
+    int nf = 0;
+    for (size_t k = 0; k < nc; k++)
+        if (!fixed[k])
+            t2[j++] = c[k];
+    for (size_t k = 0; k < nc; k++)
+        if (fixed[k]) {
+            t2[j++] = c[k];
+            nf++;
+        }
+    memcpy(c, t2, nc * sizeof *c);
+    for (size_t k = 0; k < nc; k++)
+        fixed[k] = k >= nc - (size_t)nf;
+    if (nf)
+        row->notes |= DL_NOTE_FIXED;
+}
+
+/* Among rivals (candidates within 70 % of the strongest's peak): the one of
+ * the droplet's size, else the one near the track; -1 = ambiguous. */
+static int pick_rival(const chooser *ch, const blob *c, size_t nc, const int *fixed, long i,
+                      dl_track_row *row)
+{
+    const run *u = ch->u;
+    long gap = ch->last_i >= 0 ? i - ch->last_i : 0;
+    int chosen = -1;
+    /* the comparable candidates: the strongest and its rivals */
+    int comp[MAX_CANDS], ncomp = 0;
+    for (size_t k = 0; k < nc; k++)
+        if (k == 0 || (c[k].peak >= 0.7 * c[0].peak && !(fixed[k] && !fixed[0]) &&
+                       !(dist(c[k].x, c[k].y, c[0].x, c[0].y) < ch->near_refl &&
+                         c[k].peak < 0.7 * c[0].peak)))
+            comp[ncomp++] = (int)k;
+    row->comparable = ncomp;
+    /* the droplet's size, when known, tells it from larger reflections: one
+     * candidate within a factor 2 of the expected area, every other beyond
+     * a factor 3 */
+    if (u->a_exp > 0) {
+        int best = -1, others_far = 1;
+        for (int q = 0; q < ncomp; q++) {
+            double lq = fabs(log((double)c[comp[q]].area / u->a_exp));
+            if (lq < log(2.0) && best < 0)
+                best = comp[q];
+            else if (lq < log(3.0))
+                others_far = 0;
+        }
+        if (best >= 0 && others_far) {
+            row->notes |= DL_NOTE_SIZE;
+            row->status = DL_FRAME_UNSURE;
+            return best;
+        }
+    }
+    if (ch->last_i >= 0 && gap <= 10) {
+        double gate = ch->gate0 * (double)gap;
+        /* the nearest of the comparable candidates, and the next nearest */
+        int best = -1;
+        double bd = INFINITY, second = INFINITY;
+        for (int q = 0; q < ncomp; q++) {
+            double dk = dist(c[comp[q]].x, c[comp[q]].y, ch->last_x, ch->last_y);
+            if (dk < bd) {
+                second = bd;
+                bd = dk;
+                best = comp[q];
+            } else if (dk < second)
+                second = dk;
+        }
+        if (bd < gate && second > 3 * bd && second > gate) {
+            chosen = best;
+            row->notes |= DL_NOTE_CONTINUITY;
+            row->status = DL_FRAME_UNSURE;
+        }
+    }
+    if (chosen < 0)
+        row->status = DL_FRAME_AMBIGUOUS;
+    return chosen;
+}
+
+/* The chosen blob's position, notes and place along the channel. */
+static void place(chooser *ch, const blob *b, dl_track_row *row, long i)
+{
+    const run *u = ch->u;
+    const dl_track_geometry *g = &u->r->geo;
+    row->x_px = b->x;
+    row->y_px = b->y;
+    row->contrast = b->peak / u->r->noise_sigma;
+    if (b->elong > 2.5)
+        row->notes |= DL_NOTE_BLUR;
+    if (b->edge)
+        row->notes |= DL_NOTE_EDGE;
+    if (b->peak < 1.5 * u->d.T) {
+        row->notes |= DL_NOTE_WEAK;
+        row->status = DL_FRAME_UNSURE;
+    }
+    /* beside saturated background: part of the droplet may be lost in the
+     * glare, which pulls the centroid */
+    if (saturated_near(u->bg, u->W, u->H, b->x, b->y, (int)(3 * u->rpx + 3))) {
+        row->notes |= DL_NOTE_GLARE;
+        row->status = DL_FRAME_UNSURE;
+    }
+    if (g->bath == DL_BATH_ANNULUS) {
+        double th = atan2(-(b->y - g->cy), b->x - g->cx);
+        if (!isnan(ch->theta_prev)) {
+            double dth = th - ch->theta_prev;
+            dth -= 2 * M_PI * floor(dth / (2 * M_PI) + 0.5);
+            th = ch->theta_prev + dth;
+        }
+        ch->theta_prev = th;
+        row->s_mm = u->o->channel_radius_mm * th;
+    } else if (g->px_per_mm > 0) {
+        row->xd_mm = (b->x - g->cx) / g->px_per_mm;
+        row->yd_mm = -(b->y - g->cy) / g->px_per_mm;
+    }
+    ch->last_x = b->x;
+    ch->last_y = b->y;
+    ch->last_i = i;
+}
+
+/* The choice in frame ii: its status, notes and position. */
+static void choose_one(chooser *ch, size_t ii)
+{
+    run *u = ch->u;
+    long i = (long)ii;
+    dl_track_row *row = &u->rows[ii];
+    blob *c = u->cands + ii * MAX_CANDS;
+    size_t nc = u->ncand[ii];
+    int fixed[MAX_CANDS];
+    rank_fixed(ch, c, nc, fixed, row);
+    int chosen = -1;
+    if (nc == 0) {
+        row->status = DL_FRAME_LOST;
+        /* under glare: saturated background near where it was last seen */
+        if (!isnan(ch->last_x) &&
+            saturated_near(u->bg, u->W, u->H, ch->last_x, ch->last_y, (int)(ch->gate0 + 2)))
+            row->status = DL_FRAME_GLARE;
+    } else {
+        chosen = 0;
+        int rivals = 0;
+        for (size_t k = 1; k < nc; k++) {
+            if (fixed[k] && !fixed[0])
+                continue;
+            double dk = dist(c[k].x, c[k].y, c[0].x, c[0].y);
+            if (dk < ch->near_refl && c[k].peak < 0.7 * c[0].peak) {
+                row->notes |= DL_NOTE_REFLECTION;
+                continue;
+            }
+            if (c[k].peak >= 0.7 * c[0].peak)
+                rivals++;
+        }
+        row->status = DL_FRAME_OK;
+        if (rivals > 0)
+            chosen = pick_rival(ch, c, nc, fixed, i, row);
+    }
+    if (chosen >= 0 && fixed[chosen]) {
+        /* only fixed spots in the frame: perhaps the droplet sits on one,
+         * perhaps it is gone and this is the fixture */
+        row->notes |= DL_NOTE_FIXED;
+        row->status = DL_FRAME_UNSURE;
+    }
+    if (chosen >= 0 && ch->last_i >= 0 && i - ch->last_i <= 10 &&
+        dist(c[chosen].x, c[chosen].y, ch->last_x, ch->last_y) >
+            ch->gate0 * (double)(i - ch->last_i)) {
+        /* farther from the last position than the droplet goes: the
+         * droplet, or something else while it is hidden */
+        row->notes |= DL_NOTE_JUMP;
+        row->status = DL_FRAME_UNSURE;
+    }
+    if (chosen >= 0)
+        place(ch, &c[chosen], row, i);
+    u->r->count[row->status]++;
+}
+
+/* Pass 2b: the choice in each frame. */
+static dl_status choose_all(run *u, dl_err *err)
+{
+    chooser ch = {.u = u, .last_x = NAN, .last_y = NAN, .theta_prev = NAN, .last_i = -1};
+    double scale = u->r->geo.r_out;
+    ch.near_refl = 0.06 * scale;
+    dl_status st = spot_grid(&ch, err);
     if (st != DL_OK)
-        goto out;
-    r->rows = rows;
-    r->n = nrows;
-    rows = NULL;
-    {
-        size_t with = r->count[DL_FRAME_OK] + r->count[DL_FRAME_UNSURE];
-        if (r->n > 0 && with == 0 && r->count[DL_FRAME_AMBIGUOUS] == 0) {
-            st = dl_fail(err, DL_EINVAL,
-                         "%s: no droplet: in none of the %zu frames does anything inside the %s "
-                         "(centre %.1f, %.1f px, radius %.1f px) differ from the background by more than %.3g grey levels (%.3g times the "
-                         "noise sd of %.3g); a droplet that never moves is part of the background",
-                         path, r->n, g->bath == DL_BATH_DISK ? "bath" : "channel", g->cx, g->cy,
-                         g->bath == DL_BATH_DISK ? g->r_out : g->r_centre, r->threshold,
-                         r->threshold / r->noise_sigma, r->noise_sigma);
-            goto out;
-        }
-        /* two droplets: most frames ambiguous between exactly two (many
-         * comparable blobs are reflections on a wavy bath: said per frame) */
-        size_t pairs = 0;
-        for (size_t i = 0; i < r->n; i++)
-            pairs += r->rows[i].status == DL_FRAME_AMBIGUOUS && r->rows[i].comparable == 2;
-        if (2 * pairs > r->n) {
-            char list[200] = "";
-            int shown = 0;
-            for (size_t i = 0; i < r->n && shown < 8; i++)
-                if (r->rows[i].status == DL_FRAME_AMBIGUOUS) {
-                    dl_appendf(list, sizeof list, "%s%ld", shown ? ", " : "", r->rows[i].frame);
-                    shown++;
-                }
-            st = dl_fail(err, DL_EINVAL,
-                         "%s: two or more droplets: %zu of %zu frames (frames %s%s) have several "
-                         "droplet-like blobs of similar strength; droplab track follows one droplet",
-                         path, r->count[DL_FRAME_AMBIGUOUS], r->n, list,
-                         r->count[DL_FRAME_AMBIGUOUS] > 8 ? ", ..." : "");
-            goto out;
-        }
+        return st;
+    ch.gate0 = step_gate(u, scale);
+    for (size_t ii = 0; ii < u->nrows; ii++)
+        choose_one(&ch, ii);
+    free(ch.spot);
+    return DL_OK;
+}
+
+/* What the whole track says: no droplet at all, or two droplets. */
+static dl_status check_track(const run *u, dl_err *err)
+{
+    const dl_track_result *r = u->r;
+    const dl_track_geometry *g = &r->geo;
+    size_t with = r->count[DL_FRAME_OK] + r->count[DL_FRAME_UNSURE];
+    if (r->n > 0 && with == 0 && r->count[DL_FRAME_AMBIGUOUS] == 0)
+        return dl_fail(err, DL_EINVAL,
+                       "%s: no droplet: in none of the %zu frames does anything inside the %s "
+                       "(centre %.1f, %.1f px, radius %.1f px) differ from the background by more than %.3g grey levels (%.3g times the "
+                       "noise sd of %.3g); a droplet that never moves is part of the background",
+                       u->path, r->n, g->bath == DL_BATH_DISK ? "bath" : "channel", g->cx, g->cy,
+                       g->bath == DL_BATH_DISK ? g->r_out : g->r_centre, r->threshold,
+                       r->threshold / r->noise_sigma, r->noise_sigma);
+    /* two droplets: most frames ambiguous between exactly two (many
+     * comparable blobs are reflections on a wavy bath: said per frame) */
+    size_t pairs = 0;
+    for (size_t i = 0; i < r->n; i++)
+        pairs += r->rows[i].status == DL_FRAME_AMBIGUOUS && r->rows[i].comparable == 2;
+    if (2 * pairs > r->n) {
+        char list[200] = "";
+        int shown = 0;
+        for (size_t i = 0; i < r->n && shown < 8; i++)
+            if (r->rows[i].status == DL_FRAME_AMBIGUOUS) {
+                dl_appendf(list, sizeof list, "%s%ld", shown ? ", " : "", r->rows[i].frame);
+                shown++;
+            }
+        return dl_fail(err, DL_EINVAL,
+                       "%s: two or more droplets: %zu of %zu frames (frames %s%s) have several "
+                       "droplet-like blobs of similar strength; droplab track follows one droplet",
+                       u->path, r->count[DL_FRAME_AMBIGUOUS], r->n, list,
+                       r->count[DL_FRAME_AMBIGUOUS] > 8 ? ", ..." : "");
     }
+    return DL_OK;
+}
+
+dl_status dl_track_run(const char *path, const dl_track_opts *o, dl_track_result *r, dl_err *err)
+{
+    memset(r, 0, sizeof *r);
+    r->channel_radius_mm = o->channel_radius_mm;
+    r->wavelength_mm = o->wavelength_mm;
+    run u = {.path = path, .o = o, .r = r};
+    dl_status st = dl_video_open(&u.v, path, o->fps, err);
+    if (st != DL_OK)
+        return st;
+    u.info = *dl_video_get_info(u.v);
+    const dl_video_info *info = &u.info;
+    u.W = info->width;
+    u.H = info->height;
+    u.npix = (size_t)u.W * (size_t)u.H;
+    r->width = u.W;
+    r->height = u.H;
+    snprintf(r->source, sizeof r->source, "%s: %s%s%s, %dx%d, %.6g frames/s nominal%s",
+             path, info->container, info->codec[0] ? ", " : "", info->codec, u.W, u.H, info->fps,
+             info->is_sequence ? " (--fps)" : "");
+    if (info->rotation_deg)
+        dl_appendf(r->source, sizeof r->source, ", rotated %d degrees clockwise (metadata)",
+                   info->rotation_deg);
+    u.K = o->background_frames < 5 ? 5 : o->background_frames > MAX_BG ? MAX_BG : o->background_frames;
+    u.total = info->frames_declared > 0 ? info->frames_declared
+              : info->duration_s > 0 && info->fps > 0 ? lround(info->duration_s * info->fps)
+                                                       : 0;
+    for (int k = 0; k < u.K; k++)
+        if (!(u.bgf[k] = malloc(u.npix))) {
+            st = dl_fail(err, DL_ENOMEM, "out of memory for %d background frames of %dx%d", u.K,
+                         u.W, u.H);
+            goto out;
+        }
+    r->first = malloc(u.npix);
+    u.bg = malloc(u.npix);
+    if (!r->first || !u.bg) {
+        st = dl_fail(err, DL_ENOMEM, "out of memory");
+        goto out;
+    }
+    if ((st = background_pass(&u, err)) != DL_OK || (st = setup_bath(&u, err)) != DL_OK)
+        goto out;
+    estimate_noise(&u);
+    for (int k = 0; k < MAX_BG; k++) {
+        free(u.bgf[k]);
+        u.bgf[k] = NULL;
+    }
+    if ((st = setup_detector(&u, err)) != DL_OK || (st = detect_all(&u, err)) != DL_OK ||
+        (st = choose_all(&u, err)) != DL_OK)
+        goto out;
+    r->rows = u.rows;
+    r->n = u.nrows;
+    u.rows = NULL;
+    st = check_track(&u, err);
 out:
     for (int k = 0; k < MAX_BG; k++)
-        free(bgf[k]);
-    free(bg);
-    free(rows);
-    free(d.seen);
-    free(d.stack);
-    free(d.pix);
-    mask_free(&m);
-    dl_video_close(v);
+        free(u.bgf[k]);
+    free(u.bg);
+    free(u.rows);
+    free(u.cands);
+    free(u.ncand);
+    free(u.d.seen);
+    free(u.d.stack);
+    free(u.d.pix);
+    mask_free(&u.m);
+    dl_video_close(u.v);
     if (st != DL_OK)
         dl_track_free(r);
     return st;
