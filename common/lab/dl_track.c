@@ -1138,22 +1138,47 @@ static dl_status detect_all(run *u, dl_err *err)
 }
 
 /* Pass 2b's state: what is known of the clip and of the track so far. */
+typedef struct spot_cell {
+    unsigned short n;          /* candidates in this 4 x 4 px cell over the clip */
+    double sx, sy, sxx, syy;   /* their positions' sums, for the spread */
+    size_t first, last;        /* the first and last row they show in */
+} spot_cell;
+
 typedef struct chooser {
     run *u;
-    unsigned short *spot;      /* candidates per 4 x 4 px cell over the clip */
+    spot_cell *spot;
     int cw, chh;
     size_t spot_min;           /* a fixed spot: in this many frames */
+    size_t still_min;          /* or in this many at one place (spread under 1 px) */
+    double spacing;            /* the usual step between frame numbers (44: every 44th) */
     double near_refl;          /* a reflection or shadow sits within this of the droplet, px */
-    double gate0;              /* the droplet's largest step between two frames, px */
+    double gate0;              /* the droplet's largest step over one spacing, px */
     double last_x, last_y, theta_prev;
     long last_i;
+    long last_frame;
 } chooser;
 
+/* Frames between row i and the last position, in spacings (a sequence of
+ * every 44th frame with one file missing: 2). */
+static double gap_of(const chooser *ch, long i)
+{
+    return (double)(ch->u->rows[i].frame - ch->last_frame) / ch->spacing;
+}
+
+/* The step the droplet may make over `gap` spacings: the gate grows with
+ * the gap (linearly: a bound, since a walk spreads slower than that). */
+static double gate_for(const chooser *ch, double gap)
+{
+    return ch->gate0 * (gap < 1 ? 1 : gap);
+}
+
 /* Fixed spots: a place (12 px across) where a candidate shows in more than
- * half of the frames (a flickering fixture, a hot pixel).  A droplet that
- * walks is not in one place that often (one that never moves is in the
- * background and not seen at all); a fixed spot is ranked after any other
- * candidate, and chosen when it is alone. */
+ * half of the frames (a flickering fixture, a hot pixel), or in a tenth of
+ * them at one place (spread under 1 px) over half of the clip (a lamp's
+ * reflection that comes and goes does not move; a walker passing through
+ * is seen at spread-out places, one that lingers only for a while).  A droplet that walks is not in one place that often (one that
+ * never moves is in the background and not seen at all); a fixed spot is
+ * ranked after any other candidate, and chosen when it is alone. */
 static dl_status spot_grid(chooser *ch, dl_err *err)
 {
     const run *u = ch->u;
@@ -1166,25 +1191,87 @@ static dl_status spot_grid(chooser *ch, dl_err *err)
         for (size_t k = 0; k < u->ncand[i]; k++) {
             const blob *b = &u->cands[i * MAX_CANDS + k];
             int gx = (int)(b->x / 4), gy = (int)(b->y / 4);
-            if (gx >= 0 && gy >= 0 && gx < ch->cw && gy < ch->chh &&
-                ch->spot[gy * ch->cw + gx] < 65535)
-                ch->spot[gy * ch->cw + gx]++;
+            if (gx < 0 || gy < 0 || gx >= ch->cw || gy >= ch->chh)
+                continue;
+            spot_cell *sc = &ch->spot[gy * ch->cw + gx];
+            if (sc->n == 65535)
+                continue;
+            if (sc->n == 0)
+                sc->first = i;
+            sc->last = i;
+            sc->n++;
+            sc->sx += b->x;
+            sc->sy += b->y;
+            sc->sxx += b->x * b->x;
+            sc->syy += b->y * b->y;
         }
     ch->spot_min = u->nrows / 2 > 5 ? u->nrows / 2 : 5;
+    ch->still_min = u->nrows / 10 > 4 ? u->nrows / 10 : 4;
     return DL_OK;
 }
 
-/* The typical step between frames with one clear candidate sets the
- * continuity gate (whatever the frame rate or the sequence's spacing). */
-static double step_gate(const run *u, double scale)
+/* 1 if the blob sits at a fixed spot. */
+static int is_fixed(const chooser *ch, const blob *b)
 {
+    int gx = (int)(b->x / 4), gy = (int)(b->y / 4);
+    size_t cnt = 0;
+    int still = 0;
+    for (int yy = gy - 1; yy <= gy + 1; yy++)
+        for (int xx = gx - 1; xx <= gx + 1; xx++) {
+            if (xx < 0 || yy < 0 || xx >= ch->cw || yy >= ch->chh)
+                continue;
+            const spot_cell *sc = &ch->spot[yy * ch->cw + xx];
+            if (sc->n > cnt)
+                cnt = sc->n;
+            /* over half the clip: a droplet that lingers a while is not
+             * a fixture */
+            if (sc->n >= ch->still_min && 2 * (sc->last - sc->first) >= ch->u->nrows) {
+                double mx = sc->sx / sc->n, my = sc->sy / sc->n;
+                double var = sc->sxx / sc->n - mx * mx + sc->syy / sc->n - my * my;
+                /* the blob itself at that place, and the place's candidates
+                 * within a pixel of it */
+                still |= var < 1.0 && dist(b->x, b->y, mx, my) < 1.5;
+            }
+        }
+    return cnt >= ch->spot_min || still;
+}
+
+/* The strongest candidate of row i not at a fixed spot, if no other such
+ * candidate (its reflection aside) comes within 70 % of its peak; else
+ * NULL. */
+static const blob *clear_free(const chooser *ch, size_t i)
+{
+    const run *u = ch->u;
+    const blob *one = NULL;
+    for (size_t k = 0; k < u->ncand[i]; k++) { /* strongest first */
+        const blob *b = &u->cands[i * MAX_CANDS + k];
+        if (is_fixed(ch, b))
+            continue;
+        if (!one)
+            one = b;
+        else if (b->peak >= 0.7 * one->peak)
+            return NULL;
+    }
+    return one;
+}
+
+/* The typical step between frames with one clear candidate (fixed spots
+ * aside), per spacing of the frame numbers, sets the continuity gate
+ * (whatever the frame rate or the sequence's spacing): three times the
+ * median step (for Gaussian steps, exceeded once in 500). */
+static double step_gate(const chooser *ch, double scale)
+{
+    const run *u = ch->u;
     size_t ns = 0;
     double *steps = malloc((u->nrows + 1) * sizeof *steps);
-    for (size_t i = 1; steps && i < u->nrows; i++)
-        if (u->ncand[i] == 1 && u->ncand[i - 1] == 1) {
-            const blob *a = &u->cands[i * MAX_CANDS], *b = &u->cands[(i - 1) * MAX_CANDS];
-            steps[ns++] = dist(a->x, a->y, b->x, b->y);
-        }
+    const blob *prev = u->nrows ? clear_free(ch, 0) : NULL;
+    for (size_t i = 1; steps && i < u->nrows; i++) {
+        const blob *a = clear_free(ch, i);
+        double gap = (double)(u->rows[i].frame - u->rows[i - 1].frame) / ch->spacing;
+        if (a && prev && gap > 0)
+            steps[ns++] = dist(a->x, a->y, prev->x, prev->y) / gap;
+        prev = a;
+    }
     double med = 0;
     if (ns > 0) {
         for (size_t a = 1; a < ns; a++) /* insertion sort: ns is frames, once */
@@ -1201,19 +1288,35 @@ static double step_gate(const run *u, double scale)
     return 3 * med + 3 * u->rpx + 2;
 }
 
+/* The usual step between the frame numbers of consecutive rows: 1 for a
+ * video, 44 for every 44th frame. */
+static double frame_spacing(const run *u)
+{
+    size_t n = 0;
+    long *d = malloc((u->nrows + 1) * sizeof *d);
+    for (size_t i = 1; d && i < u->nrows; i++)
+        if (u->rows[i].frame > u->rows[i - 1].frame)
+            d[n++] = u->rows[i].frame - u->rows[i - 1].frame;
+    long med = 1;
+    if (n > 0) {
+        for (size_t a = 1; a < n; a++)
+            for (size_t b = a; b > 0 && d[b] < d[b - 1]; b--) {
+                long t = d[b];
+                d[b] = d[b - 1];
+                d[b - 1] = t;
+            }
+        med = d[n / 2];
+    }
+    free(d);
+    return (double)med;
+}
+
 /* Marks the frame's candidates at fixed spots and moves them after the
  * others (when there are others). */
 static void rank_fixed(const chooser *ch, blob *c, size_t nc, int *fixed, dl_track_row *row)
 {
-    for (size_t k = 0; k < nc; k++) {
-        int gx = (int)(c[k].x / 4), gy = (int)(c[k].y / 4), cnt = 0;
-        for (int yy = gy - 1; yy <= gy + 1; yy++)
-            for (int xx = gx - 1; xx <= gx + 1; xx++)
-                if (xx >= 0 && yy >= 0 && xx < ch->cw && yy < ch->chh &&
-                    ch->spot[yy * ch->cw + xx] > cnt)
-                    cnt = ch->spot[yy * ch->cw + xx];
-        fixed[k] = (size_t)cnt >= ch->spot_min;
-    }
+    for (size_t k = 0; k < nc; k++)
+        fixed[k] = is_fixed(ch, &c[k]);
     int any_free = 0;
     for (size_t k = 0; k < nc; k++)
         any_free |= !fixed[k];
@@ -1243,7 +1346,7 @@ static int pick_rival(const chooser *ch, const blob *c, size_t nc, const int *fi
                       dl_track_row *row)
 {
     const run *u = ch->u;
-    long gap = ch->last_i >= 0 ? i - ch->last_i : 0;
+    double gap = ch->last_i >= 0 ? gap_of(ch, i) : 0;
     int chosen = -1;
     /* the comparable candidates: the strongest and its rivals */
     int comp[MAX_CANDS], ncomp = 0;
@@ -1272,7 +1375,7 @@ static int pick_rival(const chooser *ch, const blob *c, size_t nc, const int *fi
         }
     }
     if (ch->last_i >= 0 && gap <= 10) {
-        double gate = ch->gate0 * (double)gap;
+        double gate = gate_for(ch, gap);
         /* the nearest of the comparable candidates, and the next nearest */
         int best = -1;
         double bd = INFINITY, second = INFINITY;
@@ -1334,6 +1437,7 @@ static void place(chooser *ch, const blob *b, dl_track_row *row, long i)
     ch->last_x = b->x;
     ch->last_y = b->y;
     ch->last_i = i;
+    ch->last_frame = row->frame;
 }
 
 /* The choice in frame ii: its status, notes and position. */
@@ -1371,15 +1475,21 @@ static void choose_one(chooser *ch, size_t ii)
         if (rivals > 0)
             chosen = pick_rival(ch, c, nc, fixed, i, row);
     }
+    double gap = ch->last_i >= 0 ? gap_of(ch, i) : 0;
     if (chosen >= 0 && fixed[chosen]) {
         /* only fixed spots in the frame: perhaps the droplet sits on one,
-         * perhaps it is gone and this is the fixture */
+         * perhaps it is gone and this is the fixture; farther from where it
+         * was than it goes, it is the fixture: no position */
         row->notes |= DL_NOTE_FIXED;
         row->status = DL_FRAME_UNSURE;
+        if (ch->last_i >= 0 && gap <= 10 &&
+            dist(c[chosen].x, c[chosen].y, ch->last_x, ch->last_y) > gate_for(ch, gap)) {
+            row->status = DL_FRAME_LOST;
+            chosen = -1;
+        }
     }
-    if (chosen >= 0 && ch->last_i >= 0 && i - ch->last_i <= 10 &&
-        dist(c[chosen].x, c[chosen].y, ch->last_x, ch->last_y) >
-            ch->gate0 * (double)(i - ch->last_i)) {
+    if (chosen >= 0 && ch->last_i >= 0 && gap <= 10 &&
+        dist(c[chosen].x, c[chosen].y, ch->last_x, ch->last_y) > gate_for(ch, gap)) {
         /* farther from the last position than the droplet goes: the
          * droplet, or something else while it is hidden */
         row->notes |= DL_NOTE_JUMP;
@@ -1399,7 +1509,8 @@ static dl_status choose_all(run *u, dl_err *err)
     dl_status st = spot_grid(&ch, err);
     if (st != DL_OK)
         return st;
-    ch.gate0 = step_gate(u, scale);
+    ch.spacing = frame_spacing(u);
+    ch.gate0 = step_gate(&ch, scale);
     for (size_t ii = 0; ii < u->nrows; ii++)
         choose_one(&ch, ii);
     free(ch.spot);
