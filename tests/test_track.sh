@@ -137,8 +137,9 @@ else
         awk -F, 'FNR == NR { lx[$1] = $2; ly[$1] = $3; next }
                  /^#/ || $1 == "t_s" { next }
                  ($4 in lx) { n++; if ($5 == "") next; p++
-                              if (($5 - lx[$4])^2 + ($6 - ly[$4])^2 <= 4) ok++ }
-                 END { printf "within %d of %d frames; positions %d\n", ok, n, p }' "$tmp/$1.labels" "$2"
+                              good = ($5 - lx[$4])^2 + ($6 - ly[$4])^2 <= 4; ok += good
+                              if ($7 == "ok") { nok++; okgood += good } }
+                 END { printf "within %d of %d frames; positions %d; ok %d; ok-within %d\n", ok, n, p, nok, okgood }' "$tmp/$1.labels" "$2"
     }
     if [ -d "$REAL/control/frames" ]; then
         check "control: track" bash -c "$D track '$REAL/control/frames' --fps 30 --bath disk --out '$tmp/control.csv' >/dev/null"
@@ -148,6 +149,14 @@ else
         check "control: >= 95 % within 2 px ($(cat "$tmp/control.score"))" \
             awk '{ exit !($2 >= 0.95 * $4) }' "$tmp/control.score"
         check "control: frame numbers and times from the file names" grep -q "^29.333333333333332,,,880," "$tmp/control.csv"
+        # every 44th frame: a step of 44 frame numbers is the usual one, not a
+        # jump (once 155 of the 171 frames were "unsure, jump"); measured 169 ok,
+        # 167 of them within 2 px (the other two 2.25 and 2.30 px off: the
+        # centroids sit 0.7 px below the boxes' centres on median)
+        check "control: >= 90 % of the frames ok ($(cat "$tmp/control.score"))" \
+            awk '{ exit !($9 + 0 >= 0.9 * $4) }' "$tmp/control.score"
+        check "control: >= 98 % of the ok frames within 2 px ($(cat "$tmp/control.score"))" \
+            awk '{ exit !($9 + 0 > 0 && $11 >= 0.98 * $9) }' "$tmp/control.score"
         # faraday: reflections brighter than the droplet; with the droplet's
         # size (7 px, as it looks) the tracker picks it among them (status
         # unsure, note size) or says ambiguous; without it, ambiguous

@@ -1172,11 +1172,9 @@ static double gate_for(const chooser *ch, double gap)
     return ch->gate0 * (gap < 1 ? 1 : gap);
 }
 
-/* Fixed spots: a place (12 px across) where a candidate shows in more than
- * half of the frames (a flickering fixture, a hot pixel), or in a tenth of
- * them at one place (spread under 1 px) over half of the clip (a lamp's
- * reflection that comes and goes does not move; a walker passing through
- * is seen at spread-out places, one that lingers only for a while).  A droplet that walks is not in one place that often (one that
+/* Fixed spots (a flickering fixture, a hot pixel, a lamp's reflection on
+ * the bath): the candidates of the whole clip counted by place (see
+ * is_fixed).  A droplet that walks is not in one place that often (one that
  * never moves is in the background and not seen at all); a fixed spot is
  * ranked after any other candidate, and chosen when it is alone. */
 static dl_status spot_grid(chooser *ch, dl_err *err)
@@ -1210,12 +1208,16 @@ static dl_status spot_grid(chooser *ch, dl_err *err)
     return DL_OK;
 }
 
-/* 1 if the blob sits at a fixed spot. */
+/* 1 if the blob sits at a fixed spot: its 3 x 3 cells (12 px) hold
+ * candidates in over half of the frames, or hold a spot that comes and goes
+ * (missing from a fifth of the frames between its first and its last: a
+ * droplet that lingers is there all along) over half of the clip, at one
+ * place (spread under 1 px) and in a tenth of the frames at least. */
 static int is_fixed(const chooser *ch, const blob *b)
 {
     int gx = (int)(b->x / 4), gy = (int)(b->y / 4);
-    size_t cnt = 0;
-    int still = 0;
+    size_t cnt = 0, n = 0, first = (size_t)-1, last = 0;
+    double sx = 0, sy = 0, sxx = 0, syy = 0;
     for (int yy = gy - 1; yy <= gy + 1; yy++)
         for (int xx = gx - 1; xx <= gx + 1; xx++) {
             if (xx < 0 || yy < 0 || xx >= ch->cw || yy >= ch->chh)
@@ -1223,17 +1225,25 @@ static int is_fixed(const chooser *ch, const blob *b)
             const spot_cell *sc = &ch->spot[yy * ch->cw + xx];
             if (sc->n > cnt)
                 cnt = sc->n;
-            /* over half the clip: a droplet that lingers a while is not
-             * a fixture */
-            if (sc->n >= ch->still_min && 2 * (sc->last - sc->first) >= ch->u->nrows) {
-                double mx = sc->sx / sc->n, my = sc->sy / sc->n;
-                double var = sc->sxx / sc->n - mx * mx + sc->syy / sc->n - my * my;
-                /* the blob itself at that place, and the place's candidates
-                 * within a pixel of it */
-                still |= var < 1.0 && dist(b->x, b->y, mx, my) < 1.5;
-            }
+            if (sc->n == 0)
+                continue;
+            n += sc->n;
+            sx += sc->sx;
+            sy += sc->sy;
+            sxx += sc->sxx;
+            syy += sc->syy;
+            first = sc->first < first ? sc->first : first;
+            last = sc->last > last ? sc->last : last;
         }
-    return cnt >= ch->spot_min || still;
+    if (cnt >= ch->spot_min)
+        return 1;
+    if (n < ch->still_min)
+        return 0;
+    size_t nr = ch->u->nrows, seen_over = last - first + 1;
+    double mx = sx / (double)n, my = sy / (double)n;
+    double var = sxx / (double)n - mx * mx + syy / (double)n - my * my;
+    return 2 * seen_over >= nr && 5 * n <= 4 * seen_over && var < 1.0 &&
+           dist(b->x, b->y, mx, my) < 1.5;
 }
 
 /* The strongest candidate of row i not at a fixed spot, if no other such

@@ -26,14 +26,17 @@
  *    of one pixel, stretched (elongation > 4) or far larger than a droplet
  *    are not candidates.  The droplet is the candidate with the highest
  *    peak; a weaker one close to it is its reflection or shadow (ignored,
- *    noted); a place where candidates show in over half of the frames is a
- *    fixed spot, ranked last.  Rivals (within 70 % of the peak) are told
+ *    noted); a place where candidates show in over half of the frames, or
+ *    in a tenth of them at one place over half of the clip, is a fixed
+ *    spot, ranked last (alone and far from the track: no position).  Rivals (within 70 % of the peak) are told
  *    apart by the droplet's size when it is known, else by continuity with
  *    the track, else the frame is "ambiguous" with no position; no
  *    candidate is "lost" (or "glare" when the droplet was last seen beside
  *    saturated background).  Positions kept but doubtful are "unsure" with
- *    the reason (weak, glare, jump, continuity, size, fixed spot).  No
- *    position is ever interpolated.
+ *    the reason (weak, glare, jump, continuity, size, fixed spot).  The
+ *    largest step allowed grows with the gap in frame numbers (in units of
+ *    the usual spacing: every 44th frame is one).  No position is ever
+ *    interpolated.
  * 4. Position along the channel: s = R_c * unwrap(atan2(-(y - cy), x - cx))
  *    (counter-clockwise on the screen, as droplab observe's angle with y up),
  *    assuming less than half a turn between two frames with a position. */
