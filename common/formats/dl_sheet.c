@@ -293,6 +293,111 @@ int dl_zip_is_xlsx(const char *data, size_t len)
     return yes;
 }
 
+/* The shared strings of xl/sharedStrings.xml (rich runs joined).  0, or 1
+ * out of memory. */
+static int xlsx_strings(xmlDoc *sst, char ***strings, size_t *nstrings)
+{
+    xmlNode *root = xmlDocGetRootElement(sst);
+    for (xmlNode *si = root ? root->children : NULL; si; si = si->next) {
+        if (!is_el(si, "si"))
+            continue;
+        dl_strbuf b = {0};
+        put_str(&b, "");
+        text_of(si, &b);
+        char **ns = realloc(*strings, (*nstrings + 1) * sizeof *ns);
+        if (!ns || b.oom) {
+            if (ns)
+                *strings = ns;
+            free(b.s);
+            return 1;
+        }
+        *strings = ns;
+        (*strings)[(*nstrings)++] = b.s;
+    }
+    return 0;
+}
+
+/* The worksheet part of relationship `rid` ("" if none): "xl/..." or, for
+ * an absolute target, the path without its '/'. */
+static void xlsx_target(xmlNode *rroot, const xmlChar *rid, char *target, size_t size)
+{
+    for (xmlNode *r = rroot ? rroot->children : NULL; r && rid; r = r->next) {
+        if (!is_el(r, "Relationship"))
+            continue;
+        xmlChar *id = xmlGetProp(r, (const xmlChar *)"Id");
+        xmlChar *tg = xmlGetProp(r, (const xmlChar *)"Target");
+        if (id && tg && strcmp((const char *)id, (const char *)rid) == 0) {
+            const char *t = (const char *)tg;
+            if (t[0] == '/')
+                snprintf(target, size, "%s", t + 1);
+            else
+                snprintf(target, size, "xl/%s", t);
+        }
+        xmlFree(id);
+        xmlFree(tg);
+    }
+}
+
+/* A worksheet's cells into g: shared and inline strings, formulas' text,
+ * numbers as written. */
+static void xlsx_cells(xmlDoc *ws, const char *const *strings, size_t nstrings, grid *gp)
+{
+    grid g = *gp;
+    xmlNode *sd = child(xmlDocGetRootElement(ws), "sheetData");
+    unsigned next_row = 0;
+    for (xmlNode *row = sd ? sd->children : NULL; row && !g.oom; row = row->next) {
+        if (!is_el(row, "row"))
+            continue;
+        unsigned rowi = next_row, next_col = 0;
+        xmlChar *rr = xmlGetProp(row, (const xmlChar *)"r");
+        if (rr) {
+            long v = strtol((const char *)rr, NULL, 10);
+            if (v >= 1 && v <= 1048576)
+                rowi = (unsigned)(v - 1);
+        }
+        xmlFree(rr);
+        next_row = rowi + 1;
+        for (xmlNode *c = row->children; c && !g.oom; c = c->next) {
+            if (!is_el(c, "c"))
+                continue;
+            unsigned ri = rowi, ci = next_col;
+            xmlChar *ref = xmlGetProp(c, (const xmlChar *)"r");
+            if (ref && cell_ref((const char *)ref, &ri, &ci) != 0) {
+                ri = rowi;
+                ci = next_col;
+            }
+            xmlFree(ref);
+            next_col = ci + 1;
+            xmlChar *type = xmlGetProp(c, (const xmlChar *)"t");
+            const char *t = type ? (const char *)type : "n";
+            xmlNode *v = child(c, "v");
+            xmlChar *vs = v ? xmlNodeGetContent(v) : NULL;
+            if (strcmp(t, "s") == 0 && vs) {
+                long k = strtol((const char *)vs, NULL, 10);
+                if (k >= 0 && (size_t)k < nstrings)
+                    grid_add(&g, ri, ci, strings[k], 1);
+            } else if (strcmp(t, "inlineStr") == 0) {
+                dl_strbuf b = {0};
+                put_str(&b, "");
+                text_of(child(c, "is"), &b);
+                if (b.oom)
+                    g.oom = 1;
+                else
+                    grid_add(&g, ri, ci, b.s, 1);
+                free(b.s);
+            } else if ((strcmp(t, "str") == 0 || strcmp(t, "e") == 0) && vs) {
+                grid_add(&g, ri, ci, (const char *)vs, 1);
+            } else if (vs && vs[0]) {
+                /* numbers (and booleans) as written: C-locale text */
+                grid_add(&g, ri, ci, (const char *)vs, 0);
+            }
+            xmlFree(vs);
+            xmlFree(type);
+        }
+    }
+    *gp = g;
+}
+
 dl_status dl_xlsx_sheets(const char *data, size_t len, const char *name, dl_sheet **sheets,
                          size_t *count, dl_err *err)
 {
@@ -314,25 +419,9 @@ dl_status dl_xlsx_sheets(const char *data, size_t len, const char *name, dl_shee
                      big ? " (larger than 256 MiB)" : "");
         goto out;
     }
-    if (sst) {
-        xmlNode *root = xmlDocGetRootElement(sst);
-        for (xmlNode *si = root ? root->children : NULL; si; si = si->next) {
-            if (!is_el(si, "si"))
-                continue;
-            dl_strbuf b = {0};
-            put_str(&b, "");
-            text_of(si, &b);
-            char **ns = realloc(strings, (nstrings + 1) * sizeof *ns);
-            if (!ns || b.oom) {
-                if (ns)
-                    strings = ns;
-                free(b.s);
-                st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
-                goto out;
-            }
-            strings = ns;
-            strings[nstrings++] = b.s;
-        }
+    if (sst && xlsx_strings(sst, &strings, &nstrings) != 0) {
+        st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+        goto out;
     }
     {
         xmlNode *sheets_el = child(xmlDocGetRootElement(wb), "sheets");
@@ -346,21 +435,7 @@ dl_status dl_xlsx_sheets(const char *data, size_t len, const char *name, dl_shee
                 sh, (const xmlChar *)"id",
                 (const xmlChar *)"http://schemas.openxmlformats.org/officeDocument/2006/relationships");
             char target[512] = "";
-            for (xmlNode *r = rroot ? rroot->children : NULL; r && rid; r = r->next) {
-                if (!is_el(r, "Relationship"))
-                    continue;
-                xmlChar *id = xmlGetProp(r, (const xmlChar *)"Id");
-                xmlChar *tg = xmlGetProp(r, (const xmlChar *)"Target");
-                if (id && tg && strcmp((const char *)id, (const char *)rid) == 0) {
-                    const char *t = (const char *)tg;
-                    if (t[0] == '/')
-                        snprintf(target, sizeof target, "%s", t + 1);
-                    else
-                        snprintf(target, sizeof target, "xl/%s", t);
-                }
-                xmlFree(id);
-                xmlFree(tg);
-            }
+            xlsx_target(rroot, rid, target, sizeof target);
             char sheet_name[128];
             snprintf(sheet_name, sizeof sheet_name, "%s", sname ? (const char *)sname : "?");
             xmlFree(sname);
@@ -378,58 +453,7 @@ dl_status dl_xlsx_sheets(const char *data, size_t len, const char *name, dl_shee
                 goto out;
             }
             grid g = {0};
-            xmlNode *sd = child(xmlDocGetRootElement(ws), "sheetData");
-            unsigned next_row = 0;
-            for (xmlNode *row = sd ? sd->children : NULL; row && !g.oom; row = row->next) {
-                if (!is_el(row, "row"))
-                    continue;
-                unsigned rowi = next_row, next_col = 0;
-                xmlChar *rr = xmlGetProp(row, (const xmlChar *)"r");
-                if (rr) {
-                    long v = strtol((const char *)rr, NULL, 10);
-                    if (v >= 1 && v <= 1048576)
-                        rowi = (unsigned)(v - 1);
-                }
-                xmlFree(rr);
-                next_row = rowi + 1;
-                for (xmlNode *c = row->children; c && !g.oom; c = c->next) {
-                    if (!is_el(c, "c"))
-                        continue;
-                    unsigned ri = rowi, ci = next_col;
-                    xmlChar *ref = xmlGetProp(c, (const xmlChar *)"r");
-                    if (ref && cell_ref((const char *)ref, &ri, &ci) != 0) {
-                        ri = rowi;
-                        ci = next_col;
-                    }
-                    xmlFree(ref);
-                    next_col = ci + 1;
-                    xmlChar *type = xmlGetProp(c, (const xmlChar *)"t");
-                    const char *t = type ? (const char *)type : "n";
-                    xmlNode *v = child(c, "v");
-                    xmlChar *vs = v ? xmlNodeGetContent(v) : NULL;
-                    if (strcmp(t, "s") == 0 && vs) {
-                        long k = strtol((const char *)vs, NULL, 10);
-                        if (k >= 0 && (size_t)k < nstrings)
-                            grid_add(&g, ri, ci, strings[k], 1);
-                    } else if (strcmp(t, "inlineStr") == 0) {
-                        dl_strbuf b = {0};
-                        put_str(&b, "");
-                        text_of(child(c, "is"), &b);
-                        if (b.oom)
-                            g.oom = 1;
-                        else
-                            grid_add(&g, ri, ci, b.s, 1);
-                        free(b.s);
-                    } else if ((strcmp(t, "str") == 0 || strcmp(t, "e") == 0) && vs) {
-                        grid_add(&g, ri, ci, (const char *)vs, 1);
-                    } else if (vs && vs[0]) {
-                        /* numbers (and booleans) as written: C-locale text */
-                        grid_add(&g, ri, ci, (const char *)vs, 0);
-                    }
-                    xmlFree(vs);
-                    xmlFree(type);
-                }
-            }
+            xlsx_cells(ws, (const char *const *)strings, nstrings, &g);
             xmlFreeDoc(ws);
             st = g.oom ? dl_fail(err, DL_ENOMEM, "%s: out of memory", name)
                        : add_sheet(sheets, count, &cap, sheet_name, &g, name, err);
