@@ -225,22 +225,27 @@ static void test_matching_gamma_consistent_wrong_gamma_not(void **state)
             assert_int_equal(r.obs.n_frames, 900);
             assert_true(r.stat[DL_CMP_SD].sim_lo < r.stat[DL_CMP_SD].sim_median &&
                         r.stat[DL_CMP_SD].sim_median < r.stat[DL_CMP_SD].sim_hi);
-            assert_true(r.n_pool > 50 * 800);
+            assert_true(r.n_pool > 20 * 800); /* the KS pool: 25 recordings of ~840 */
             assert_contains(r.verdict_text, "gamma/gamma_F = 1.047");
         }
         dl_compare_free(&r);
         if (k == 0) {
             dl_compare_result w;
             assert_int_equal(judge(x, m, n, 1.02, 60, 9, &w), DL_CMP_INCONSISTENT);
-            /* 60 simulated recordings: the predictive t_59 p, never the
-             * normal tail (strictly above it for any finite z), below the
-             * Bonferroni level 0.05/4; every simulated value nearer the
-             * median, so the rank p is its floor 1/61 */
+            /* 60 simulated recordings to start: every one nearer the
+             * median, so the rank p is at its floor 1/(M + 1); M is
+             * doubled toward the floor that settles the decision (about
+             * 3.8/M below Holm's 0.05/4 wants M >= 400) and stops at its
+             * maximum, 4 x 60; the parametric p, where shown, is never
+             * below the floor */
             const dl_cmp_stat *sd = &w.stat[DL_CMP_SD];
-            print_message("gamma 1.02: z = %g, p = %g, rank p = %g\n", sd->z, sd->p, sd->p_emp);
-            assert_true(sd->p > erfc(fabs(sd->z) / M_SQRT2));
-            assert_true(sd->p < 0.05 / 4);
-            assert_true(sd->p_emp >= 1.0 / 61 && sd->p_emp < 3.0 / 61);
+            print_message("gamma 1.02: z = %g, p = %g, rank p = %g, M = %zu\n", sd->z, sd->p,
+                          sd->p_emp, w.M);
+            assert_int_equal(sd->beyond, 0);
+            assert_int_equal(w.M, 240); /* 4 x 60: the floor 1/241 is not yet settled */
+            assert_close(sd->p_emp, 1.0 / (double)(sd->M + 1), 1e-15);
+            assert_true(isnan(sd->p) || sd->p >= sd->p_emp);
+            assert_true(sd->reject);
             assert_contains(w.verdict_text, "NOT consistent");
             assert_contains(w.verdict_text, "faster");
             dl_compare_free(&w);

@@ -18,6 +18,7 @@
 
 #include <sndfile.h>
 
+#include "dl_mctest.h"
 #include "dl_model.h"
 #include "dl_table.h"
 #include "dl_sampler.h"
@@ -27,6 +28,8 @@ void dl_compare_config_default(dl_compare_config *c)
 {
     memset(c, 0, sizeof *c);
     c->n_sims = 100;
+    c->pool_sims = 25;
+    c->boot = 999;
     c->transient_s = 2.0;
     c->seed = 1;
     c->alpha = 0.05;
@@ -92,26 +95,6 @@ double dl_ks_pvalue(double D, double ne)
     return q < 0 ? 0 : q > 1 ? 1 : q;
 }
 
-/* D between sample a (sorted) and the pool minus a: the pool (sorted, size
- * N) contains a.  The pool's ECDF without a is (C_pool - C_a) / (N - na). */
-static double ks_leave_one_out(const double *a, size_t na, const double *pool, size_t N)
-{
-    if (N <= na)
-        return NAN;
-    size_t i = 0, j = 0;
-    double d = 0, rest = (double)(N - na);
-    while (j < N) {
-        double x = pool[j];
-        while (j < N && pool[j] <= x)
-            j++;
-        while (i < na && a[i] <= x)
-            i++;
-        double g = fabs((double)i / (double)na - ((double)j - (double)i) / rest);
-        d = g > d ? g : d;
-    }
-    return d;
-}
-
 /* ---- statistics of one recording ---------------------------------------- */
 
 dl_status dl_track_stats_compute(const double *x_mm, const unsigned char *marked,
@@ -150,19 +133,7 @@ dl_status dl_track_stats_compute(const double *x_mm, const unsigned char *marked
     /* Integrated autocorrelation time (frames) of the velocity series,
      * truncated at the first negative autocorrelation: the factor by which
      * correlation shrinks the effective number of velocities. */
-    s->vel_tau = 1.0;
-    if (s->n_v > 10 && s->vel.sd > 0) {
-        double mean = s->vel.mean, var = s->vel.sd * s->vel.sd;
-        for (size_t lag = 1; lag < s->n_v / 4; lag++) {
-            double c = 0;
-            for (size_t i = 0; i + lag < s->n_v; i++)
-                c += (s->v_cm_s[i] - mean) * (s->v_cm_s[i + lag] - mean);
-            double rho = c / ((double)(s->n_v - lag) * var);
-            if (rho <= 0)
-                break;
-            s->vel_tau += 2 * rho;
-        }
-    }
+    s->vel_tau = dl_autocorr_time(s->v_cm_s, s->n_v);
     gsl_sort(s->v_cm_s, 1, s->n_v);
 
     /* positions with holes of up to 3 frames bridged, in wavelengths */
@@ -275,15 +246,6 @@ dl_status dl_frames_from_times(const double *t_s, const double *x_mm, size_t n, 
 
 /* ---- the comparison --------------------------------------------------------- */
 
-typedef struct sim_out {
-    double sd, mean, D, ks;
-    double d[DL_CMP_MAX_LAGS];
-    double *v;   /* sorted velocities (owned until pooled) */
-    size_t n_v;
-    dl_status st;
-    dl_err err;
-} sim_out;
-
 typedef struct sample_ctx {
     double *x;
     size_t n;
@@ -318,294 +280,6 @@ dl_status dl_compare_record(const dl_model *m, const dl_solver *solver, double x
         dl_sampler_event(&smp, &ev.state, on_sample, &ctx);
     }
     return DL_OK;
-}
-
-static void simulate_one(const dl_model *m, const dl_params *p, const unsigned char *marked,
-                         size_t n_frames, double dt_s, const dl_compare_config *c, size_t j,
-                         sim_out *o)
-{
-    memset(o, 0, sizeof *o);
-    double *x = calloc(n_frames, sizeof *x);
-    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
-    if (!x || !r) {
-        free(x);
-        if (r)
-            gsl_rng_free(r);
-        o->st = dl_fail(&o->err, DL_ENOMEM, "out of memory");
-        return;
-    }
-    /* one stream per recording: the same results whatever the threads */
-    gsl_rng_set(r, c->seed * 1000003ul + j);
-    double x0 = gsl_rng_uniform(r);
-    o->st = dl_compare_record(m, c->solver, x0, c->transient_s, dt_s, c->noise_mm, r, x, n_frames,
-                              &o->err);
-    if (o->st != DL_OK)
-        dl_err_prefix(&o->err, "simulated recording %zu (x0 = %.6f): ", j + 1, x0);
-    if (o->st == DL_OK) {
-        dl_track_stats ts;
-        o->st = dl_track_stats_compute(x, marked, n_frames, dt_s, p, &ts, &o->err);
-        if (o->st == DL_OK) {
-            o->sd = ts.vel.sd;
-            o->mean = ts.vel.mean;
-            o->D = ts.D;
-            memcpy(o->d, ts.d, sizeof o->d);
-            o->v = ts.v_cm_s;
-            o->n_v = ts.n_v;
-            ts.v_cm_s = NULL;
-            dl_track_stats_free(&ts);
-        }
-    }
-    free(x);
-    gsl_rng_free(r);
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-/* Fills st from the simulated values v[0..M) (NaNs skipped). */
-static void judge(dl_cmp_stat *st, double obs, const double *v, size_t M, int use_log,
-                  int one_sided)
-{
-    double *w = malloc(M * sizeof *w), *lw = malloc(M * sizeof *lw);
-    size_t n = 0;
-    st->obs = obs;
-    st->sim_median = st->sim_lo = st->sim_hi = st->z = st->p = st->p_emp = NAN;
-    st->obs_lo = st->obs_hi = NAN;
-    st->beyond = 0;
-    if (!w || !lw) {
-        free(w);
-        free(lw);
-        return;
-    }
-    for (size_t j = 0; j < M; j++)
-        if (isfinite(v[j]) && (!use_log || v[j] > 0)) {
-            w[n] = v[j];
-            lw[n] = use_log ? log(v[j]) : v[j];
-            n++;
-        }
-    if (n >= 3 && isfinite(obs) && (!use_log || obs > 0)) {
-        qsort(w, n, sizeof *w, cmp_double);
-        st->sim_median = gsl_stats_median_from_sorted_data(w, 1, n);
-        st->sim_lo = gsl_stats_quantile_from_sorted_data(w, 1, n, 0.025);
-        st->sim_hi = gsl_stats_quantile_from_sorted_data(w, 1, n, 0.975);
-        double mu = gsl_stats_mean(lw, 1, n), sd = gsl_stats_sd(lw, 1, n);
-        double o = use_log ? log(obs) : obs;
-        st->z = sd > 0 ? (o - mu) / sd : (o == mu ? 0 : copysign(INFINITY, o - mu));
-        st->obs_lo = use_log ? obs * exp(-1.96 * sd) : obs - 1.96 * sd;
-        st->obs_hi = use_log ? obs * exp(1.96 * sd) : obs + 1.96 * sd;
-        /* The n simulated values are a sample, not the distribution: a new
-         * value from the same normal falls (o - mu) / (sd sqrt(1 + 1/n))
-         * from their mean with Student's t_{n-1}, whose tail is far
-         * heavier than the normal's at n = 20-100 (no "p = 0"). */
-        double tt = sd > 0 ? (o - mu) / (sd * sqrt(1 + 1.0 / (double)n)) : st->z;
-        double nu = (double)(n - 1);
-        if (isnan(tt))
-            st->p = 1;
-        else if (one_sided)
-            st->p = isinf(tt) ? (tt > 0 ? 0 : 1) : gsl_cdf_tdist_Q(tt, nu);
-        else
-            st->p = isinf(tt) ? 0 : 2 * gsl_cdf_tdist_Q(fabs(tt), nu);
-        for (size_t j = 0; j < n; j++)
-            st->beyond += one_sided ? w[j] >= obs
-                                    : fabs(w[j] - st->sim_median) >= fabs(obs - st->sim_median);
-        /* the rank p: assumes nothing of the shape, never below 1/(n+1) */
-        st->p_emp = (double)(st->beyond + 1) / (double)(n + 1);
-    }
-    free(w);
-    free(lw);
-}
-
-/* Relative scatter of the simulated velocity sd above which a recording is
- * too short: the model then allows a +-20 % (2 sd) range of spreads, and
- * only grossly wrong forcings could be told apart.  At 1.047 and 30 Hz a
- * 3 s recording scatters by 13 %, 10 s by 6 %, 60 s by 3 %. */
-#define CV_TOO_SHORT 0.10
-#define MIN_VELOCITIES 60
-
-static void verdict(dl_compare_result *r, const dl_compare_config *c)
-{
-    int tested = 0;
-    for (int k = 0; k < DL_CMP_NSTATS; k++)
-        tested += isfinite(r->stat[k].p);
-    double a = c->alpha / (tested > 0 ? tested : 1); /* Bonferroni over those tested */
-    int reject[DL_CMP_NSTATS], any = 0;
-    for (int k = 0; k < DL_CMP_NSTATS; k++) {
-        reject[k] = isfinite(r->stat[k].p) && r->stat[k].p < a;
-        any |= reject[k];
-    }
-    double secs = (double)r->obs.n_frames * r->obs.frame_dt_s;
-    int short_rec = r->obs.n_v < MIN_VELOCITIES || !(r->sd_cv <= CV_TOO_SHORT);
-    r->verdict_text[0] = '\0';
-    if (any) {
-        r->verdict = DL_CMP_INCONSISTENT;
-        dl_appendf(r->verdict_text, sizeof r->verdict_text, "NOT consistent with the model at gamma/gamma_F = %.4g:", r->gamma_ratio);
-        const dl_cmp_stat *s;
-        if (reject[DL_CMP_SD]) {
-            s = &r->stat[DL_CMP_SD];
-            dl_appendf(r->verdict_text, sizeof r->verdict_text, " the velocity spread is %.3g cm/s where recordings this long under the model "
-                "give %.3g to %.3g cm/s (p = %.2g): the droplet moves %s than the model predicts;",
-                s->obs, s->sim_lo, s->sim_hi, s->p, s->obs > s->sim_median ? "faster" : "slower");
-        }
-        if (reject[DL_CMP_D]) {
-            s = &r->stat[DL_CMP_D];
-            dl_appendf(r->verdict_text, sizeof r->verdict_text, " it spreads along the channel with D = %.3g lambda_F^2/T_F where the model "
-                "gives %.3g to %.3g (p = %.2g);",
-                s->obs, s->sim_lo, s->sim_hi, s->p);
-        }
-        if (reject[DL_CMP_MEAN]) {
-            s = &r->stat[DL_CMP_MEAN];
-            dl_appendf(r->verdict_text, sizeof r->verdict_text, " it drifts one way (mean velocity %.3g cm/s, model %.3g to %.3g, p = %.2g): "
-                "is the dish level and the channel clean?",
-                s->obs, s->sim_lo, s->sim_hi, s->p);
-        }
-        if (reject[DL_CMP_KS]) {
-            s = &r->stat[DL_CMP_KS];
-            dl_appendf(r->verdict_text, sizeof r->verdict_text, " the shape of the velocity distribution differs (KS distance %.3g, model "
-                "%.3g to %.3g, p = %.2g);",
-                s->obs, s->sim_lo, s->sim_hi, s->p);
-        }
-        dl_appendf(r->verdict_text, sizeof r->verdict_text, " check the forcing (calibration) and the parameters%s.",
-            short_rec ? ", and record longer: the recording is short" : "");
-    } else if (short_rec) {
-        r->verdict = DL_CMP_TOO_LITTLE;
-        double need = isfinite(r->sd_cv) && r->sd_cv > 0
-                          ? secs * (r->sd_cv / CV_TOO_SHORT) * (r->sd_cv / CV_TOO_SHORT)
-                          : (double)NAN;
-        dl_appendf(r->verdict_text, sizeof r->verdict_text, "Too little data to tell: %zu velocities over %.3g s; recordings this short "
-            "under the model scatter by +-%.0f %% in velocity spread, so nothing but a grossly "
-            "wrong forcing would show.",
-            r->obs.n_v, secs, 200 * r->sd_cv);
-        if (isfinite(need) && need > secs)
-            dl_appendf(r->verdict_text, sizeof r->verdict_text, " Record about %.0f s or more.", 1.2 * need);
-    } else {
-        r->verdict = DL_CMP_CONSISTENT;
-        const dl_cmp_stat *s = &r->stat[DL_CMP_SD], *D = &r->stat[DL_CMP_D];
-        dl_appendf(r->verdict_text, sizeof r->verdict_text, "Consistent with the model at gamma/gamma_F = %.4g: velocity spread %.3g cm/s "
-            "(model %.3g to %.3g)",
-            r->gamma_ratio, s->obs, s->sim_lo, s->sim_hi);
-        if (isfinite(D->obs))
-            dl_appendf(r->verdict_text, sizeof r->verdict_text, ", D = %.3g lambda_F^2/T_F (model %.3g to %.3g)", D->obs, D->sim_lo, D->sim_hi);
-        int outside = 0;
-        for (int k = 0; k < DL_CMP_NSTATS; k++)
-            outside += isfinite(r->stat[k].obs) &&
-                       (r->stat[k].obs < r->stat[k].sim_lo || r->stat[k].obs > r->stat[k].sim_hi);
-        dl_appendf(r->verdict_text, sizeof r->verdict_text, "; no test rejects (each at %.3g %%, so that the %d tested together keep a %.0f %% "
-            "false alarm rate)",
-            100 * a, tested, 100 * c->alpha);
-        for (int k = 0, first = 1; k < DL_CMP_NSTATS; k++)
-            if (!isfinite(r->stat[k].p)) {
-                dl_appendf(r->verdict_text, sizeof r->verdict_text, "%s%s", first ? "; not tested (no value): " : ", ", r->stat[k].name);
-                first = 0;
-            }
-        dl_appendf(r->verdict_text, sizeof r->verdict_text, "%s.", outside ? "; a value just outside its 95 % range happens by chance in one "
-                                "recording in five (four statistics at 95 % each)"
-                              : "");
-    }
-}
-
-dl_status dl_compare_run(const double *x_mm, const unsigned char *marked, size_t n_frames,
-                         double frame_dt_s, const dl_model *model, const dl_compare_config *c,
-                         dl_compare_result *r, dl_err *err)
-{
-    const dl_params *p = &model->params;
-    memset(r, 0, sizeof *r);
-    r->gamma_ratio = p->gamma_ratio;
-    if (c->n_sims < 20 || c->n_sims > 100000)
-        return dl_fail(err, DL_EINVAL, "%zu simulated recordings: allowed 20 to 100000",
-                       c->n_sims);
-    dl_status st = dl_track_stats_compute(x_mm, marked, n_frames, frame_dt_s, p, &r->obs, err);
-    if (st != DL_OK)
-        return st;
-    if (r->obs.n_v < 2) {
-        dl_compare_free(r);
-        return dl_fail(err, DL_EINVAL, "fewer than two velocities (consecutive marked frames)");
-    }
-    const dl_model m = *model;
-    size_t M = c->n_sims;
-    sim_out *o = calloc(M, sizeof *o);
-    if (!o) {
-        dl_compare_free(r);
-        return dl_fail(err, DL_ENOMEM, "out of memory");
-    }
-    int threads = c->threads > 0 ? c->threads : omp_get_max_threads();
-    /* each recording has its own slot and seed: the same result for any
-     * number of threads */
-#pragma omp parallel for schedule(dynamic) num_threads(threads)
-    for (size_t j = 0; j < M; j++)
-        simulate_one(&m, p, marked, n_frames, frame_dt_s, c, j, &o[j]);
-    for (size_t j = 0; j < M && st == DL_OK; j++)
-        if (o[j].st != DL_OK) {
-            st = o[j].st;
-            if (err)
-                *err = o[j].err;
-        }
-    /* pool every simulated velocity (in recording order, then sorted) */
-    size_t N = 0;
-    for (size_t j = 0; j < M; j++)
-        N += o[j].n_v;
-    if (st == DL_OK && N > 0) {
-        r->pool_v = malloc(N * sizeof *r->pool_v);
-        if (!r->pool_v)
-            st = dl_fail(err, DL_ENOMEM, "out of memory");
-    }
-    if (st == DL_OK) {
-        size_t at = 0;
-        for (size_t j = 0; j < M; j++) {
-            memcpy(r->pool_v + at, o[j].v, o[j].n_v * sizeof *o[j].v);
-            at += o[j].n_v;
-        }
-        r->n_pool = N;
-        gsl_sort(r->pool_v, 1, N);
-        for (size_t j = 0; j < M; j++)
-            o[j].ks = o[j].n_v > 0 ? ks_leave_one_out(o[j].v, o[j].n_v, r->pool_v, N) : (double)NAN;
-        r->M = M;
-        double *v = malloc(M * sizeof *v);
-        if (!v) {
-            st = dl_fail(err, DL_ENOMEM, "out of memory");
-        } else {
-            static const char *names[] = {"velocity sd", "velocity mean", "D", "KS distance"};
-            static const char *units[] = {"cm/s", "cm/s", "lambda_F^2/T_F", ""};
-            for (int k = 0; k < DL_CMP_NSTATS; k++) {
-                for (size_t j = 0; j < M; j++)
-                    v[j] = k == DL_CMP_SD ? o[j].sd : k == DL_CMP_MEAN ? o[j].mean
-                         : k == DL_CMP_D  ? o[j].D  : o[j].ks;
-                double obs = k == DL_CMP_SD ? r->obs.vel.sd : k == DL_CMP_MEAN ? r->obs.vel.mean
-                           : k == DL_CMP_D  ? r->obs.D
-                                            : dl_ks_distance(r->obs.v_cm_s, r->obs.n_v, r->pool_v, N);
-                judge(&r->stat[k], obs, v, M, k == DL_CMP_D || k == DL_CMP_KS, k == DL_CMP_KS);
-                r->stat[k].name = names[k];
-                r->stat[k].unit = units[k];
-            }
-            for (size_t j = 0; j < M; j++)
-                v[j] = o[j].sd;
-            double mu = gsl_stats_mean(v, 1, M);
-            r->sd_cv = mu > 0 ? gsl_stats_sd(v, 1, M) / mu : (double)NAN;
-            for (size_t k = 0; k < r->obs.K; k++) {
-                size_t n = 0;
-                for (size_t j = 0; j < M; j++)
-                    if (isfinite(o[j].d[k]))
-                        v[n++] = o[j].d[k];
-                qsort(v, n, sizeof *v, cmp_double);
-                r->d_sim_median[k] = n ? gsl_stats_median_from_sorted_data(v, 1, n) : (double)NAN;
-                r->d_sim_lo[k] = n ? gsl_stats_quantile_from_sorted_data(v, 1, n, 0.025) : (double)NAN;
-                r->d_sim_hi[k] = n ? gsl_stats_quantile_from_sorted_data(v, 1, n, 0.975) : (double)NAN;
-            }
-            free(v);
-            double ne_obs = (double)r->obs.n_v / r->obs.vel_tau;
-            double ne = ne_obs * (double)N / (ne_obs + (double)N);
-            r->ks_p_asymptotic = dl_ks_pvalue(r->stat[DL_CMP_KS].obs, ne);
-            verdict(r, c);
-        }
-    }
-    for (size_t j = 0; j < M; j++)
-        free(o[j].v);
-    free(o);
-    if (st != DL_OK)
-        dl_compare_free(r);
-    return st;
 }
 
 /* ---- session parameters ---------------------------------------------------- */

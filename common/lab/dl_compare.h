@@ -4,35 +4,43 @@
 #define DROPLAB_DL_COMPARE_H
 
 /* Observation against model: is a tracked droplet consistent with the
- * model at a given gamma/gamma_F?
+ * model at a given gamma/gamma_F?  (docs/statistics.md says what each
+ * number means.)
  *
- * Method (a parametric bootstrap).  An observation is one droplet over a
+ * Method (a Monte Carlo test).  An observation is one droplet over a
  * limited time, sampled at its own frame rate, with holes where it was not
  * marked.  Its statistics are compared not with the model's infinite-ensemble
  * values but with the same statistics of M simulated recordings made like
  * it: same duration, frame rate, missing frames and (optionally) tracking
- * noise, each from a random start after a transient.  The spread of the
- * simulated values is then exactly the sampling spread a recording of this
- * length has under the model, autocorrelation included, which is what
- * makes the intervals and p-values honest for one short, correlated track.
+ * noise, each from a random start after a transient.  Under the model the
+ * observation is one more such recording, so its rank among them gives an
+ * exact p whatever the statistics' shape and correlation.
  *
  * Statistics, computed by one function (dl_track_stats_compute) on both:
- *   - velocities between consecutive marked frames, cm/s: mean, sd,
- *     skewness, excess kurtosis (dl_moments of dl_stats.h);
- *   - d(tau) = var(x(t + tau) - x(t)) / (2 tau) over all windows of lag tau
- *     (dl_diffusion of dl_stats.h, one "start" per window), lambda_F^2/T_F,
- *     for lags up to a tenth of the recording (>= 10 independent windows),
- *     and D = mean of d over the upper half of the lags;
- *   - the two-sample Kolmogorov-Smirnov distance between the recording's
- *     velocities and the pooled simulated ones.
- * Each is tested against its simulated distribution (Student-t predictive
- * p, on the log for D and the KS distance, which are skewed; the rank p
- * beside it); the KS test's asymptotic p-value with an effective sample
- * size is reported for reference only (it ignores the correlation's
- * shape).  The verdict: inconsistent if any test rejects at alpha/m
- * (Bonferroni over the m statistics tested); too little data to tell if it does not and the recording is too
- * short for the tests to have power (fewer than 60 velocities, or a
- * simulated velocity spread scattering by more than 10 %); else consistent. */
+ *   - velocities between consecutive marked frames, cm/s: mean, sd;
+ *   - d(tau) = var(x(t + tau) - x(t)) / (2 tau) over all windows of lag tau,
+ *     lambda_F^2/T_F, for lags up to a tenth of the recording, and D = mean
+ *     of d over the upper half of the lags;
+ *   - the Kolmogorov-Smirnov distance between the recording's velocities and
+ *     a reference pool of velocities from separate simulated recordings
+ *     (the same pool for the observation and every simulated recording, so
+ *     all of them are exchangeable under the model).
+ * Each is tested by its rank p = (k + 1)/(M + 1) (k simulated recordings at
+ * least as far from their median, on the log for D; at least as large for
+ * the KS distance).  The decision: Holm's rule over the statistics tested
+ * at level alpha, per model.  M grows (doubling, up to max_sims) while
+ * the decision is not settled by the Monte Carlo error of the p-values
+ * (dl_holm_settled of dl_mctest.h).  A parametric p (Student-t predictive
+ * of the simulated values, on the log for D and KS) is shown only where
+ * the simulated values pass a normality check, never below 1/(M + 1), and
+ * is not used in the decision.
+ *
+ * The interval of each observed value is the observation's own: a
+ * circular block bootstrap of its velocity series (block length from the
+ * series' autocorrelation, dl_block_length), each resample's statistics
+ * recomputed by the same code (D from the resample's cumulative
+ * positions), percentile interval; bounded statistics (sd, D >= 0, KS in
+ * [0, 1]) stay inside their bounds because every resample does. */
 
 #include <stddef.h>
 
@@ -92,11 +100,15 @@ typedef enum dl_cmp_verdict {
 } dl_cmp_verdict;
 
 typedef struct dl_compare_config {
-    size_t n_sims;         /* simulated recordings; >= 20; default 100 */
+    size_t n_sims;         /* simulated recordings to start with; >= 20; default 100 */
+    size_t max_sims;       /* at most this many when the decision is close; 0 = 4 n_sims
+                              (at most 100000); n_sims = max_sims fixes M */
+    size_t pool_sims;      /* recordings of the KS reference pool; 0 = 25 */
+    long boot;             /* block-bootstrap resamples of the observation; 0 = 999 */
     double noise_mm;       /* tracking noise added to simulated positions, mm sd; 0 */
     double transient_s;    /* discarded after the start from rest, s; 2 */
     unsigned long seed;    /* starts and noise; 1 */
-    double alpha;          /* family-wise significance; 0.05 */
+    double alpha;          /* family-wise level of Holm's rule over the statistics; 0.05 */
     int threads;           /* OpenMP threads; 0 = default */
     /* the model's contact search: NULL = paper mode at p's dt (as published);
      * the certified solver gives the converged model (dt -> 0) */
@@ -111,31 +123,40 @@ typedef struct dl_cmp_stat {
     const char *unit;      /* "cm/s" ... */
     double obs;
     double sim_median, sim_lo, sim_hi; /* 2.5 / 50 / 97.5 % of the simulated values */
-    double obs_lo, obs_hi; /* 95 % interval of the observed value: obs -+ 1.96 sd of the
-                              simulated values (on the log scale for D, KS), the spread a
-                              recording this long has */
+    double obs_lo, obs_hi; /* 95 % block-bootstrap interval of the observed value, from the
+                              observation alone (inside the statistic's bounds) */
+    double lo_bound, hi_bound; /* the statistic's bounds (-inf, inf when none) */
     double z;              /* (obs - mean) / sd of the simulated (log for D, KS) */
-    double p;              /* two-sided (KS: one-sided) predictive p: Student t_{M-1} with
-                              scale sd sqrt(1 + 1/M) of the M simulated values; NaN = not
+    double p_emp;          /* rank p (beyond + 1) / (M + 1): exact, >= 1/(M + 1); NaN = not
                               tested (no observed or too few simulated values) */
-    double p_emp;          /* rank p (beyond + 1) / (M + 1): shape-free, >= 1/(M + 1) */
     size_t beyond;         /* simulated recordings at least as far out */
+    size_t M;              /* simulated recordings with a value */
+    double normal_p;       /* Jarque-Bera p of the simulated (log) values: >= 0.05 is taken
+                              as "the normal shape holds" */
+    double p;              /* parametric p (Student t_{M-1} predictive) where the normal
+                              shape holds, raised to 1/(M + 1) if below; else NaN */
+    int reject;            /* rejected by Holm's rule at alpha */
 } dl_cmp_stat;
 
 enum { DL_CMP_SD = 0, DL_CMP_MEAN, DL_CMP_D, DL_CMP_KS, DL_CMP_NSTATS };
 
 typedef struct dl_compare_result {
     double gamma_ratio;
+    double dt_TF;               /* the model's step (paper mode's numerics), T_F */
     dl_track_stats obs;
-    size_t M;
+    size_t M;                   /* simulated recordings used (after the sequential rule) */
+    size_t M_start;             /* those the run began with */
+    int settled;                /* 1 when the Monte Carlo error cannot change the decision */
+    double alpha;
+    size_t block_len;           /* block length of the observation's bootstrap, velocities */
     dl_cmp_stat stat[DL_CMP_NSTATS];
     double ks_p_asymptotic;     /* classic KS p with n_eff = n_v / vel_tau (and the pool) */
     double d_sim_median[DL_CMP_MAX_LAGS], d_sim_lo[DL_CMP_MAX_LAGS], d_sim_hi[DL_CMP_MAX_LAGS];
-    double *pool_v;             /* all simulated velocities, cm/s, sorted (owned) */
+    double *pool_v;             /* the KS reference pool's velocities, cm/s, sorted (owned) */
     size_t n_pool;
     double sd_cv;               /* relative scatter of the simulated velocity sd */
     dl_cmp_verdict verdict;
-    char verdict_text[1024];    /* for a student: the verdict and why */
+    char verdict_text[1536];    /* for a student: the verdict and why */
 } dl_compare_result;
 
 /* One simulated recording as the comparison makes them: m from rest above
@@ -156,6 +177,101 @@ dl_status dl_compare_run(const double *x_mm, const unsigned char *marked, size_t
 void dl_compare_free(dl_compare_result *r);
 
 const char *dl_cmp_verdict_name(dl_cmp_verdict v);
+
+/* ---- the pieces of a comparison (also for --plan and the tests) ---------- */
+
+/* The tested statistics of one recording. */
+typedef struct dl_cmp_rec {
+    double val[DL_CMP_NSTATS];  /* sd, mean, D, KS (KS after dl_cmp_rec_ks) */
+    double d[DL_CMP_MAX_LAGS];
+    double *v;                  /* velocities, cm/s, sorted (owned) */
+    size_t n_v;
+} dl_cmp_rec;
+
+/* Simulated recordings j0..j1 of model m like the grid (marked, n_frames,
+ * dt_s) into out[0..j1-j0): recording j from its own random stream (c->seed,
+ * j), so any subset is the same whatever the threads.  Pool recordings
+ * use j >= DL_CMP_POOL_STREAM. */
+#define DL_CMP_POOL_STREAM 500000u
+dl_status dl_cmp_simulate(const dl_model *m, const struct dl_solver *solver,
+                          const unsigned char *marked, size_t n_frames, double dt_s,
+                          const dl_compare_config *c, size_t j0, size_t j1, dl_cmp_rec *out,
+                          dl_err *err);
+/* The KS distance of each recording to the sorted pool. */
+void dl_cmp_rec_ks(dl_cmp_rec *r, size_t n, const double *pool, size_t n_pool);
+/* The recordings' velocities merged and sorted (a pool); NULL when out of memory. */
+double *dl_cmp_pool(const dl_cmp_rec *r, size_t n, size_t *n_pool);
+void dl_cmp_rec_free(dl_cmp_rec *r, size_t n);
+
+/* k[i]: simulated recordings sims[0..M) at least as far out as obs in
+ * statistic i (two-sided about their median, on the log for D; one-sided
+ * for KS), Mi[i] those with a value (0: statistic not tested); the rank
+ * p's into p and Holm's decision at alpha into reject (any may be NULL).
+ * Returns 1 when Holm rejects any. */
+int dl_cmp_test(const dl_cmp_rec *obs, const dl_cmp_rec *sims, size_t M, double alpha,
+                size_t k[DL_CMP_NSTATS], size_t Mi[DL_CMP_NSTATS], double p[DL_CMP_NSTATS],
+                int reject[DL_CMP_NSTATS]);
+
+/* 1 when the recording is too short for the tests to have power (fewer
+ * than 60 velocities, or a simulated velocity spread scattering by more
+ * than 10 %); *need_s (may be NULL): the length that would do, s. */
+int dl_compare_short(const dl_compare_result *r, double *need_s);
+
+/* ---- the conclusion over both answers of the model ------------------------ */
+
+/* What the track says of its own geometry (NaN where unknown: a track of
+ * positions along the channel has no radius). */
+typedef struct dl_cmp_geometry {
+    double radius_median_mm;        /* the track's median radius about the centre */
+    double radius_p05_mm, radius_p95_mm;
+    double channel_radius_mm, channel_width_mm;
+    /* the measured forcing as a band (gamma/gamma_F lo .. hi); NaN = only the
+     * stated gamma is known.  Nothing fills it yet: a shaker log's measured
+     * acceleration would, and the conclusion would then name the band. */
+    double gamma_lo, gamma_hi;
+} dl_cmp_geometry;
+
+void dl_cmp_geometry_unknown(dl_cmp_geometry *g);
+
+typedef enum dl_cmp_cause {
+    DL_CAUSE_NONE = 0,       /* consistent with both answers of the model */
+    DL_CAUSE_GEOMETRY,       /* radius, width or scale wrong: named first */
+    DL_CAUSE_NUMERICS,       /* matches paper mode (the published numerics), not the
+                                converged model */
+    DL_CAUSE_CONVERGED_ONLY, /* matches the converged model, not paper mode */
+    DL_CAUSE_DYNAMICS,       /* inconsistent with both */
+    DL_CAUSE_TOO_LITTLE      /* neither rejects and the recording is too short */
+} dl_cmp_cause;
+
+/* The conclusion from paper (paper mode) and conv (the converged model;
+ * may be NULL) and the geometry g (may be NULL), one paragraph into text. */
+dl_cmp_cause dl_compare_conclude(const dl_compare_result *paper, const dl_compare_result *conv,
+                                 const dl_cmp_geometry *g, char *text, size_t size);
+const char *dl_cmp_cause_name(dl_cmp_cause c);
+
+/* ---- how long to film (compare --plan) ------------------------------------ */
+
+typedef struct dl_plan_case {
+    const char *name;          /* what is told apart */
+    const dl_model *truth;     /* the droplet filmed */
+    const struct dl_solver *truth_solver;
+    const dl_model *hyp;       /* the model it is compared with */
+    const struct dl_solver *hyp_solver;
+} dl_plan_case;
+
+/* Power of the comparison (Holm at c->alpha, rank p's against M = c->n_sims
+ * simulated recordings of the hypothesis) against recordings of `truth`,
+ * n_frames frames at fps, all marked: the share of `reps` truth recordings
+ * rejected, with its binomial standard error.  Deterministic in c->seed. */
+dl_status dl_compare_power(const dl_plan_case *pc, double fps, size_t n_frames, size_t reps,
+                           const dl_compare_config *c, double *power, double *se, dl_err *err);
+
+/* The shortest film (seconds, on a doubling ladder from t_min_s to
+ * t_max_s, then bisected to 10 %) whose power reaches `target`; NaN when
+ * even t_max_s does not.  power_at gets the power found there. */
+dl_status dl_compare_plan(const dl_plan_case *pc, double fps, double t_min_s, double t_max_s,
+                          double target, size_t reps, const dl_compare_config *c,
+                          double *seconds, double *power_at, dl_err *err);
 
 /* The experiment's parameters from what the shaker left behind, applied on
  * top of *p:

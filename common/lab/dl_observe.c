@@ -599,7 +599,7 @@ static dl_status convert_cols(const dl_table *tb, const unsigned char *use, cons
             goto out;
         }
         double *rad = NULL;
-        double rmed = NAN;
+        double rmed = NAN, r05 = NAN, r95 = NAN;
         if (src == FROM_XY) {
             rad = malloc(r.n * sizeof *rad);
             if (!rad) {
@@ -609,6 +609,8 @@ static dl_status convert_cols(const dl_table *tb, const unsigned char *use, cons
             for (size_t i = 0; i < r.n; i++)
                 rad[i] = hypot(r.x[i] - cx, r.y[i] - cy);
             rmed = median_of(rad, r.n);
+            r05 = gsl_stats_quantile_from_sorted_data(rad, 1, r.n, 0.05);
+            r95 = gsl_stats_quantile_from_sorted_data(rad, 1, r.n, 0.95);
             free(rad);
         }
         if (u == DL_LEN_AUTO && src == FROM_XY && rmed > 0) {
@@ -673,6 +675,10 @@ static dl_status convert_cols(const dl_table *tb, const unsigned char *use, cons
                 tb->names[c.x], tb->names[c.y], cx, cy, R);
             caution_big_steps(obs, big, big ? r.line[first] : 0);
             double rmm = rmed * fac;
+            obs->have_radius = 1;
+            obs->radius_median_mm = rmm;
+            obs->radius_p05_mm = r05 * fac;
+            obs->radius_p95_mm = r95 * fac;
             if (fabs(rmm / R - 1) > 0.25)
                 dl_appendf(obs->how, sizeof obs->how, "CAUTION: the track's median radius is %.4g mm, the channel's "
                     "centreline %.4g mm: check the centre and the scale. ", rmm, R);

@@ -83,6 +83,10 @@ typedef struct dl_obs {
                                  numbers (dl_frame_grid), else 1 / median step */
     double t_round_s;         /* how far the file's rounding of the times may have moved
                                  them (half a unit of their last digit), s; 0 = exact */
+    int have_radius;          /* positions from x, y about a centre: their radii below */
+    double radius_median_mm;  /* median distance from the centre, mm */
+    double radius_p05_mm, radius_p95_mm; /* its 5 and 95 % quantiles, mm (the radial
+                                 spread: a track wider than the channel is not in it) */
     char how[2048];           /* which columns and units were used, one sentence each,
                                  and the cautions (all of them fit) */
 } dl_obs;
