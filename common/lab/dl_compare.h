@@ -260,7 +260,8 @@ typedef struct dl_plan_case {
 } dl_plan_case;
 
 /* Power of the comparison (Holm at c->alpha, rank p's against M = c->n_sims
- * simulated recordings of the hypothesis) against recordings of `truth`,
+ * simulated recordings of the hypothesis, each film against its own draw
+ * of M from 2 M made) against recordings of `truth`,
  * n_frames frames at fps, all marked: the share of `reps` truth recordings
  * rejected, with its binomial standard error.  Deterministic in c->seed. */
 dl_status dl_compare_power(const dl_plan_case *pc, double fps, size_t n_frames, size_t reps,

@@ -4,6 +4,7 @@
  * (compare --plan). */
 #include "dl_compare.h"
 
+#include <gsl/gsl_rng.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -12,6 +13,40 @@
  * recordings at j < TRUTH_STREAM (as compare makes them), its pool at
  * DL_CMP_POOL_STREAM, the truth's recordings from TRUTH_STREAM on. */
 #define TRUTH_STREAM 300000u
+
+/* How many of the films tr[0..n) Holm rejects, each against its own M
+ * references drawn without replacement from ref[0..R): one shared set
+ * would make every film's decision hang on where that set's extremes fell
+ * (measured: 0.59 against 0.36 from independent sets at one pair). */
+static size_t rejections(const dl_cmp_rec *tr, size_t n, const dl_cmp_rec *ref, size_t R,
+                         size_t M, double alpha, unsigned long seed, dl_err *err, int *failed)
+{
+    size_t *idx = malloc(R * sizeof *idx);
+    dl_cmp_rec *pick = malloc(M * sizeof *pick);
+    gsl_rng *g = gsl_rng_alloc(gsl_rng_mt19937);
+    size_t rej = 0;
+    *failed = !idx || !pick || !g;
+    if (*failed)
+        dl_fail(err, DL_ENOMEM, "out of memory");
+    for (size_t i = 0; !*failed && i < n; i++) {
+        if (i == 0)
+            gsl_rng_set(g, seed * 7717ul + 3);
+        for (size_t j = 0; j < R; j++)
+            idx[j] = j;
+        for (size_t j = 0; j < M; j++) {
+            size_t s = j + (size_t)gsl_rng_uniform_int(g, R - j), t = idx[j];
+            idx[j] = idx[s];
+            idx[s] = t;
+            pick[j] = ref[idx[j]];
+        }
+        rej += (size_t)dl_cmp_test(&tr[i], pick, M, alpha, NULL, NULL, NULL, NULL);
+    }
+    free(idx);
+    free(pick);
+    if (g)
+        gsl_rng_free(g);
+    return rej;
+}
 
 dl_status dl_compare_power(const dl_plan_case *pc, double fps, size_t n_frames, size_t reps,
                            const dl_compare_config *c, double *power, double *se, dl_err *err)
@@ -22,9 +57,9 @@ dl_status dl_compare_power(const dl_plan_case *pc, double fps, size_t n_frames, 
                        "power: %zu frames at %g fps, %zu recordings, %zu simulations", n_frames,
                        fps, reps, c->n_sims);
     double dt = 1.0 / fps;
-    size_t M = c->n_sims, P = c->pool_sims ? c->pool_sims : 25;
+    size_t M = c->n_sims, P = c->pool_sims ? c->pool_sims : 25, R = 2 * M;
     unsigned char *mk = malloc(n_frames);
-    dl_cmp_rec *hyp = calloc(M, sizeof *hyp), *pool = calloc(P, sizeof *pool);
+    dl_cmp_rec *hyp = calloc(R, sizeof *hyp), *pool = calloc(P, sizeof *pool);
     dl_cmp_rec *tr = calloc(reps, sizeof *tr);
     double *pv = NULL;
     size_t np = 0, got_h = 0, got_p = 0, got_t = 0;
@@ -40,8 +75,8 @@ dl_status dl_compare_power(const dl_plan_case *pc, double fps, size_t n_frames, 
     if (st == DL_OK && !(pv = dl_cmp_pool(pool, P, &np)))
         st = dl_fail(err, DL_ENOMEM, "out of memory");
     if (st == DL_OK) {
-        st = dl_cmp_simulate(pc->hyp, pc->hyp_solver, mk, n_frames, dt, c, 0, M, hyp, err);
-        got_h = st == DL_OK ? M : 0;
+        st = dl_cmp_simulate(pc->hyp, pc->hyp_solver, mk, n_frames, dt, c, 0, R, hyp, err);
+        got_h = st == DL_OK ? R : 0;
     }
     if (st == DL_OK) {
         st = dl_cmp_simulate(pc->truth, pc->truth_solver, mk, n_frames, dt, c, TRUTH_STREAM,
@@ -49,14 +84,17 @@ dl_status dl_compare_power(const dl_plan_case *pc, double fps, size_t n_frames, 
         got_t = st == DL_OK ? reps : 0;
     }
     if (st == DL_OK) {
-        dl_cmp_rec_ks(hyp, M, pv, np);
+        dl_cmp_rec_ks(hyp, R, pv, np);
         dl_cmp_rec_ks(tr, reps, pv, np);
-        size_t rej = 0;
-        for (size_t i = 0; i < reps; i++)
-            rej += (size_t)dl_cmp_test(&tr[i], hyp, M, c->alpha, NULL, NULL, NULL, NULL);
+        int failed;
+        size_t rej = rejections(tr, reps, hyp, R, M, c->alpha, c->seed, err, &failed);
+        if (failed)
+            st = DL_ENOMEM;
         double pw = (double)rej / (double)reps;
         *power = pw;
         *se = sqrt(fmax(pw * (1 - pw), 0.25 / (double)reps) / (double)reps);
+        if (failed)
+            *power = *se = NAN;
     }
     dl_cmp_rec_free(hyp, got_h);
     dl_cmp_rec_free(pool, got_p);

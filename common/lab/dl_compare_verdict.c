@@ -121,8 +121,8 @@ dl_cmp_cause dl_compare_conclude(const dl_compare_result *paper, const dl_compar
         dl_appendf(t, ts, "Matches the published numerics, not the model's converged answer: the "
                           "track is consistent with paper mode (fixed steps dt = %g T_F) at "
                           "gamma/gamma_F = %.4g%s but not with the model's dt -> 0 limit. "
-                          "That is what a film of paper mode shows, and what the paper's own "
-                          "numbers are; nothing needs recalibrating.",
+                          "The paper's own numbers, and a film of paper mode, do the same: this "
+                          "says nothing against the forcing or the parameters.",
                    paper->dt_TF, gm, band);
         if (vp == DL_CMP_TOO_LITTLE)
             too_short_note(paper, t, ts);

@@ -110,7 +110,7 @@ size_t dl_block_length(const double *x, size_t n)
 {
     if (n < 4)
         return 1;
-    double L = fmax(2 * dl_autocorr_time(x, n), cbrt((double)n));
+    double L = fmax(3 * dl_autocorr_time(x, n), cbrt((double)n));
     double cap = (double)n / 4;
     L = fmin(L, cap);
     size_t b = (size_t)ceil(L);
