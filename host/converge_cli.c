@@ -96,8 +96,8 @@ static void print_text(const cv_opts *o, const dl_conv_config *cc, const dl_mode
            "paired bootstrap\n\n",
            m->params.gamma_ratio, cc->vel_starts, cc->diff_starts, cc->T_max, ref,
            100.0 * cc->level);
-    printf("%-22s %9s  %-24s %-26s %-20s %-24s %-26s\n", "setting", "CPU s", "velocity sd (cm/s)",
-           "  error", "excess kurtosis", "D (lambda_F^2/T_F)", "  error");
+    printf("%-22s %11s %9s  %-24s %-26s %-20s %-24s %-26s\n", "setting", "cost", "CPU s",
+           "velocity sd (cm/s)", "  error", "excess kurtosis", "D (lambda_F^2/T_F)", "  error");
     for (size_t i = 0; i < o->n; i++) {
         const dl_conv_row *r = &rows[i];
         char name[64], sd[64], ksd[64], kk[64], dd[64], kd[64];
@@ -117,14 +117,14 @@ static void print_text(const cv_opts *o, const dl_conv_config *cc, const dl_mode
             pct(ksd, sizeof ksd, &r->err[DL_STAT_VEL_SD]);
             pct(kd, sizeof kd, &r->err[DL_STAT_D]);
         }
-        printf("%-22s %9.3f  %-24s %-26s %-20s %-24s %-26s\n", name, r->cpu_s, sd, ksd, kk, dd,
-               kd);
+        printf("%-22s %11.4g %9.3f  %-24s %-26s %-20s %-24s %-26s\n", name, r->cost,
+               r->cpu_s, sd, ksd, kk, dd, kd);
     }
     const long best = dl_converge_fastest(rows, o->n, o->ref);
     long paper_best = -1, pub = -1;
     for (size_t i = 0; i < o->n; i++) {
         if ((rows[i].set.solver->caps & DL_SOLVER_STEPPED) && rows[i].within_1pc &&
-            (paper_best < 0 || rows[i].cpu_s < rows[paper_best].cpu_s))
+            (paper_best < 0 || rows[i].cost < rows[paper_best].cost))
             paper_best = (long)i;
         if (published(&rows[i].set))
             pub = (long)i;
@@ -138,10 +138,12 @@ static void print_text(const cv_opts *o, const dl_conv_config *cc, const dl_mode
     char name[64];
     if (best >= 0) {
         setting_name(&rows[best].set, name, sizeof name);
-        printf("fastest within 1 %% of the converged velocity sd and D: %s, %.3f s CPU", name,
-               rows[best].cpu_s);
-        if (pub >= 0)
-            printf(" (%.1fx cheaper than paper mode at dt = 1e-3)", rows[pub].cpu_s / rows[best].cpu_s);
+        printf("cheapest within 1 %% of the converged velocity sd and D: %s, cost %.4g (%.3f s "
+               "CPU)",
+               name, rows[best].cost, rows[best].cpu_s);
+        if (pub >= 0 && rows[best].cost > 0)
+            printf(" (%.1fx cheaper than paper mode at dt = 1e-3)",
+                   rows[pub].cost / rows[best].cost);
         printf("\n");
     } else {
         printf("no setting cheaper than the reference is within 1 %% of the converged velocity "
@@ -149,14 +151,17 @@ static void print_text(const cv_opts *o, const dl_conv_config *cc, const dl_mode
     }
     if (paper_best >= 0) {
         setting_name(&rows[paper_best].set, name, sizeof name);
-        printf("paper mode first gets there at %s (%.3f s CPU)\n", name, rows[paper_best].cpu_s);
+        printf("paper mode first gets there at %s (cost %.4g, %.3f s CPU)\n", name,
+               rows[paper_best].cost, rows[paper_best].cpu_s);
     } else {
         printf("paper mode gets there at none of the steps tried\n");
     }
-    printf("(\"within 1 %%\": the error interval overlaps +-1 %%; this ensemble resolves the "
+    printf("(\"within 1 %%\": the whole error interval inside +-1 %%; cost: gap evaluations in "
+           "paper-mode steps, a certified one weighing %.0f, a count that does not depend on "
+           "the machine's load; this ensemble resolves the "
            "velocity sd to about +-%.1f %% and D to +-%.0f %%: chaos makes each setting's "
            "trajectories a sample of their own)\n",
-           100.0 * hw[DL_STAT_VEL_SD], 100.0 * hw[DL_STAT_D]);
+           DL_CONV_EXACT_WEIGHT, 100.0 * hw[DL_STAT_VEL_SD], 100.0 * hw[DL_STAT_D]);
 }
 
 static void write_json(const cv_opts *o, const dl_conv_config *cc, const dl_model *m,
@@ -186,6 +191,8 @@ static void write_json(const cv_opts *o, const dl_conv_config *cc, const dl_mode
         json_num("wall_s", r->wall_s);
         json_int("impacts", r->impacts);
         json_int("snaps", r->snaps);
+        json_int("gap_evaluations", r->work);
+        json_num("cost_steps", r->cost);
         json_int("within_1_percent", r->within_1pc);
         static const char *const suffix[6] = {"",           "_lo",           "_hi",
                                               "_rel_error", "_rel_error_lo", "_rel_error_hi"};
@@ -230,7 +237,8 @@ static int write_csv(const st_opts *so, outdir *d, const cv_opts *o, const dl_co
         fprintf(fp, ",%s,%s_lo,%s_hi,%s_rel_error,%s_rel_error_lo,%s_rel_error_hi", n, n, n, n, n,
                 n);
     }
-    fprintf(fp, ",fraction_trapped,fraction_confined,fraction_erratic,within_1_percent\n");
+    fprintf(fp, ",fraction_trapped,fraction_confined,fraction_erratic,within_1_percent,"
+                "gap_evaluations\n");
     for (size_t i = 0; i < o->n; i++) {
         const dl_conv_row *r = &rows[i];
         const int stepped = (r->set.solver->caps & DL_SOLVER_STEPPED) != 0;
@@ -240,8 +248,8 @@ static int write_csv(const st_opts *so, outdir *d, const cv_opts *o, const dl_co
         for (int k = 0; k < DL_STAT_COUNT; k++)
             fprintf(fp, ",%.8g,%.8g,%.8g,%.8g,%.8g,%.8g", r->stat[k].estimate, r->stat[k].lo,
                     r->stat[k].hi, r->err[k].estimate, r->err[k].lo, r->err[k].hi);
-        fprintf(fp, ",%.6f,%.6f,%.6f,%d\n", r->regime_frac[0], r->regime_frac[1],
-                r->regime_frac[2], r->within_1pc);
+        fprintf(fp, ",%.6f,%.6f,%.6f,%d,%ld\n", r->regime_frac[0], r->regime_frac[1],
+                r->regime_frac[2], r->within_1pc, r->work);
     }
     return st_csv_close(so, d, fp, "converge.csv");
 }

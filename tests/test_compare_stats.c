@@ -21,6 +21,7 @@
 #include <string.h>
 
 #include "dl_compare.h"
+#include "dl_converge.h"
 #include "dl_mctest.h"
 #include "dl_model.h"
 #include "dl_params.h"
@@ -432,6 +433,24 @@ static void test_conclusion_names_the_first_cause(void **state)
     assert_contains(t, "Film about 6 s (3 s longer)");
 }
 
+/* converge's choice: by cost, never by CPU time (which varies with load),
+ * among the rows within 1 %; the reference is never chosen. */
+static void test_converge_cheapest_by_cost(void **state)
+{
+    (void)state;
+    dl_conv_row rows[4];
+    memset(rows, 0, sizeof rows);
+    rows[0] = (dl_conv_row){.cost = 5e6, .cpu_s = 0.01, .within_1pc = 1};
+    rows[1] = (dl_conv_row){.cost = 2e6, .cpu_s = 0.50, .within_1pc = 1};
+    rows[2] = (dl_conv_row){.cost = 1e5, .cpu_s = 0.02, .within_1pc = 0};
+    rows[3] = (dl_conv_row){.cost = 1e3, .cpu_s = 0.01, .within_1pc = 1};
+    assert_int_equal(dl_converge_fastest(rows, 4, 3), 1);
+    rows[1].within_1pc = 0;
+    assert_int_equal(dl_converge_fastest(rows, 4, 3), 0);
+    rows[0].within_1pc = 0;
+    assert_int_equal(dl_converge_fastest(rows, 4, 3), -1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -442,6 +461,7 @@ int main(void)
         cmocka_unit_test(test_size_at_the_model_gamma),
         cmocka_unit_test(test_power_as_planned),
         cmocka_unit_test(test_conclusion_names_the_first_cause),
+        cmocka_unit_test(test_converge_cheapest_by_cost),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -15,7 +15,7 @@ small=(--starts 24 --T-max 10 --bootstrap 100 --dts 1e-3,3e-4 --tols 1e-6,1e-10)
 out=$($D converge "${small[@]}" --out "$tmp/cv" 2>"$tmp/err") || fail "converge exited $?: $(cat "$tmp/err")"
 grep -q "reference: certified tol=1e-10" <<<"$out" || fail "no reference line: $out"
 grep -q "paper dt=0.001 (paper)" <<<"$out" || fail "the paper's setting is not marked"
-grep -q "fastest within 1 %\|no setting cheaper" <<<"$out" || fail "no verdict line"
+grep -q "cheapest within 1 %\|no setting cheaper" <<<"$out" || fail "no verdict line"
 for f in converge.csv converge.json fig_converge_sd.png fig_converge_sd.svg fig_converge_D.png \
          fig_converge_D.svg; do
     [ -s "$tmp/cv/$f" ] || fail "--out wrote no $f"

@@ -59,6 +59,9 @@ static dl_status run_setting(const dl_model *m0, const dl_conv_setting *s,
     row->set = *s;
     row->impacts = rv->impacts + rd->impacts;
     row->snaps = rv->snaps + rd->snaps;
+    row->work = rv->work + rd->work;
+    row->cost = (double)row->work * ((s->solver->caps & DL_SOLVER_STEPPED) ? 1.0
+                                                                          : DL_CONV_EXACT_WEIGHT);
     for (int k = 0; k < 3; k++)
         row->regime_frac[k] = (double)rd->regime_count[k] / (double)c->diff_starts;
     for (int k = 0; k < DL_STAT_COUNT; k++) {
@@ -116,12 +119,13 @@ dl_status dl_converge_run(const dl_model *m, const dl_conv_setting *set, size_t 
             const dl_ens_result *b = k == DL_STAT_D ? &rd[ref] : &rv[ref];
             st = dl_ens_boot_reldiff(a, b, (dl_ens_stat_kind)k, c->boot, c->level,
                                      c->seed + 100u + (unsigned)k, e, err);
-            /* "within 1 %" on the headline statistics (sd, D): the error
-             * interval overlaps [-1 %, +1 %], i.e. the ensemble cannot tell
-             * the setting's bias from one below 1 %; the kurtosis's
+            /* "within 1 %" on the headline statistics (sd, D): the whole
+             * error interval inside [-1 %, +1 %], so that the ensemble
+             * shows the setting's bias is below 1 % (an interval that only
+             * overlaps it says the ensemble cannot tell); the kurtosis's
              * interval is too wide to decide anything */
             if (k != DL_STAT_VEL_KURT)
-                ok = ok && e->lo <= 0.01 && e->hi >= -0.01;
+                ok = ok && e->lo >= -0.01 && e->hi <= 0.01;
         }
         rows[i].within_1pc = ok;
     }
@@ -141,7 +145,9 @@ long dl_converge_fastest(const dl_conv_row *rows, size_t n, size_t ref)
 {
     long best = -1;
     for (size_t i = 0; i < n; i++)
-        if (i != ref && rows[i].within_1pc && (best < 0 || rows[i].cpu_s < rows[best].cpu_s))
+        if (i != ref && rows[i].within_1pc &&
+            (best < 0 || rows[i].cost < rows[best].cost ||
+             (rows[i].cost == rows[best].cost && rows[i].cpu_s < rows[best].cpu_s)))
             best = (long)i;
     return best;
 }

@@ -33,17 +33,29 @@ typedef struct dl_conv_config {
 
 void dl_conv_config_default(dl_conv_config *c);
 
+/* What one gap evaluation of the certified solver (a bound over a search
+ * window) costs in steps of paper mode's recurrence: measured 0.7 us
+ * against 14 ns on one core (40 + 39 starts x 80 T_F at 1.047,
+ * docs/benchmarks.md).  A fixed weight: the choice is the same on a
+ * loaded machine. */
+#define DL_CONV_EXACT_WEIGHT 50.0
+
 typedef struct dl_conv_row {
     dl_conv_setting set;
     double wall_s, cpu_s;             /* both ensembles, measured side by side */
     long impacts, snaps;              /* totals over both ensembles */
+    long work;                        /* gap evaluations over both ensembles */
+    double cost;                      /* work in paper-mode steps: an exact solver's
+                                         evaluation weighs DL_CONV_EXACT_WEIGHT steps.  The
+                                         cheapest setting is chosen by it: it does not
+                                         vary with load as times do (shown beside) */
     dl_interval stat[DL_STAT_COUNT];  /* value with its bootstrap interval */
     dl_interval err[DL_STAT_COUNT];   /* (value - converged) / converged, paired bootstrap */
     double regime_frac[3];            /* starts per dl_regime, diffusion ensemble */
-    int within_1pc;                   /* consistent with the converged velocity sd and D
-                                         within 1 %: both error intervals overlap
-                                         [-1 %, +1 %] (an ensemble resolves no finer
-                                         than its intervals: they are printed beside) */
+    int within_1pc;                   /* within 1 % of the converged velocity sd and D:
+                                         both error intervals lie wholly inside
+                                         [-1 %, +1 %] (an interval that only overlaps it
+                                         cannot rule out a larger error) */
 } dl_conv_row;
 
 /* Runs every setting on the model m (its physics: the paper's shadowing;
@@ -52,7 +64,8 @@ typedef struct dl_conv_row {
 dl_status dl_converge_run(const dl_model *m, const dl_conv_setting *set, size_t n, size_t ref,
                           const dl_conv_config *c, dl_conv_row *rows, dl_err *err);
 
-/* The cheapest row other than the reference `ref` with within_1pc set, or -1. */
+/* The cheapest row (the least `cost`; CPU time breaks a tie)
+ * other than the reference `ref` with within_1pc set, or -1. */
 long dl_converge_fastest(const dl_conv_row *rows, size_t n, size_t ref);
 
 #endif

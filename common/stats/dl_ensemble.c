@@ -73,6 +73,7 @@ typedef struct slot {
     dl_status st;
     dl_err err;
     long impacts, snaps, unconverged;
+    long work; /* gap evaluations */
     dl_moments vel;
     long zeros, outside;
     uint32_t *counts;   /* hist_bins (NULL when taken from a record: hist_rec) */
@@ -210,6 +211,12 @@ static void run_job(job *j, size_t K)
     o->impacts = s.impacts;
     o->snaps = s.snaps;
     o->unconverged = s.unconverged;
+    /* the exact solvers count their gap evaluations; a stepped one makes
+     * one per step of its fixed grid over the run (its halvings, a few per
+     * event, are left out) */
+    o->work = s.cert.work + ((s.solver->caps & DL_SOLVER_STEPPED) && j->m->dt > 0
+                                 ? lround(c->T_max / j->m->dt)
+                                 : 0);
 }
 
 /* ---- the ensemble -------------------------------------------------------- */
@@ -305,6 +312,7 @@ static void reduce(dl_ens_result *r, const dl_ens_config *c, size_t i, const slo
 {
     r->impacts += s->impacts;
     r->snaps += s->snaps;
+    r->work += s->work;
     r->unconverged += s->unconverged;
     if (c->velocities) {
         r->vel_start[i] = s->vel;
@@ -390,7 +398,7 @@ static size_t pack(const ens_ctx *e, const slot *s, unsigned char *rec)
     PUT(p, elen);
     memcpy(p, s->err.msg, elen);
     p += elen;
-    int64_t v[5] = {s->impacts, s->snaps, s->unconverged, s->zeros, s->outside};
+    int64_t v[6] = {s->impacts, s->snaps, s->unconverged, s->zeros, s->outside, s->work};
     PUT(p, v);
     PUT(p, s->vel);
     if (e->bins) {
@@ -444,7 +452,7 @@ static dl_status unpack(const ens_ctx *e, const unsigned char *rec, size_t len, 
     memcpy(s->err.msg, p, elen);
     s->err.msg[elen] = '\0';
     p += elen;
-    int64_t v[5];
+    int64_t v[6];
     NEED(sizeof v + sizeof s->vel);
     GET(p, v);
     s->impacts = (long)v[0];
@@ -452,6 +460,7 @@ static dl_status unpack(const ens_ctx *e, const unsigned char *rec, size_t len, 
     s->unconverged = (long)v[2];
     s->zeros = (long)v[3];
     s->outside = (long)v[4];
+    s->work = (long)v[5];
     GET(p, s->vel);
     if (e->bins) {
         uint32_t mode, nnz;
@@ -731,7 +740,7 @@ static int manifest_build(const ens_ctx *e, spec_buf *b, uint32_t spec_crc)
     const dl_ens_config *c = e->c;
     char n1[32], n2[32];
     memset(b, 0, sizeof *b);
-    man_line(b, "format", "droplab checkpoint 1 (%zu-byte records of %s)", sizeof(double),
+    man_line(b, "format", "droplab checkpoint 2 (%zu-byte records of %s)", sizeof(double),
              DROPLAB_VERSION);
     man_line(b, "command", "%s", c->command ? c->command : "?");
     man_line(b, "solver", "%s", c->solver ? c->solver->name : "paper");

@@ -79,6 +79,9 @@ typedef struct dl_ens_result {
     double T_max;             /* run length, T_F */
     double *x0;               /* start positions, lambda_F (n_starts) */
     long impacts, snaps, unconverged; /* totals over the starts */
+    long work;                /* gap evaluations over the starts: the exact solvers' count,
+                                 a stepped one's steps (T_max / dt per start).  A cost
+                                 that does not depend on the machine's load */
 
     /* velocities, cm/s */
     dl_moments vel;           /* all starts merged in start order */
