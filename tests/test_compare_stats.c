@@ -220,6 +220,61 @@ static void test_property_p_floor_and_bounds(void **state)
     gsl_rng_free(r);
 }
 
+/* The block bootstrap on simulated recordings of the model (1.047, 20 s
+ * at 30 frames/s): the interval of each film's velocity sd and mean holds
+ * the long-run value (the sd of all 100 films' velocities pooled, ~59000;
+ * the mean 0 by the channel's symmetry) in about 95 % of 100 films.
+ * Accepted 85 to 100: the binomial 99.9 % band of 100 at 0.95 is +-7 %,
+ * and a 20 s film's sd is biased low by its own correlation (a few %),
+ * which a percentile interval does not correct. */
+static void test_block_bootstrap_coverage_model(void **state)
+{
+    (void)state;
+    if (sanitized())
+        skip();
+    enum { FILMS = 100, NF = 600 };
+    dl_params p = params_at(1.047);
+    dl_model model;
+    dl_err err;
+    assert_ok(dl_model_init(&model, &p, &err), err);
+    double *x = malloc((size_t)FILMS * NF * sizeof *x), lo[FILMS][DL_CMP_NSTATS],
+           hi[FILMS][DL_CMP_NSTATS];
+    unsigned char mk[NF];
+    memset(mk, 1, NF);
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(r, 77);
+    double s2 = 0, s1 = 0;
+    size_t nv = 0;
+    for (int f = 0; f < FILMS; f++) {
+        double *xf = x + (size_t)f * NF;
+        assert_ok(dl_compare_record(&model, NULL, gsl_rng_uniform(r), 2.0, 1.0 / 30, 0.0, NULL, xf,
+                                    NF, &err),
+                  err);
+        for (int i = 0; i + 1 < NF; i++) {
+            double v = (xf[i + 1] - xf[i]) * 30 / 10.0;
+            s1 += v;
+            s2 += v * v;
+            nv++;
+        }
+    }
+    double mean = s1 / (double)nv, sd_long = sqrt(s2 / (double)nv - mean * mean);
+    int cov_sd = 0, cov_mean = 0;
+    for (int f = 0; f < FILMS; f++) {
+        assert_ok(dl_track_boot(x + (size_t)f * NF, mk, NF, 1.0 / 30, &p, NULL, 0, 199,
+                                (unsigned long)f + 1, lo[f], hi[f], NULL, &err),
+                  err);
+        cov_sd += lo[f][DL_CMP_SD] <= sd_long && sd_long <= hi[f][DL_CMP_SD];
+        cov_mean += lo[f][DL_CMP_MEAN] <= 0 && 0 <= hi[f][DL_CMP_MEAN];
+        assert_true(isnan(lo[f][DL_CMP_KS])); /* no pool: no KS interval */
+    }
+    print_message("model films: long-run sd %.3f cm/s (pooled mean %.3f); sd covered %d of %d, "
+                  "mean %d\n", sd_long, mean, cov_sd, FILMS, cov_mean);
+    assert_in_range(cov_sd, 85, 100);
+    assert_in_range(cov_mean, 85, 100);
+    gsl_rng_free(r);
+    free(x);
+}
+
 /* ---- known answers from simulated recordings ------------------------------ */
 
 /* S recordings of `model` (n_frames at 30 frames/s, all marked) from streams
@@ -457,6 +512,7 @@ int main(void)
         cmocka_unit_test(test_rank_p_and_holm),
         cmocka_unit_test(test_sequential_rule),
         cmocka_unit_test(test_block_bootstrap_coverage_ar1),
+        cmocka_unit_test(test_block_bootstrap_coverage_model),
         cmocka_unit_test(test_property_p_floor_and_bounds),
         cmocka_unit_test(test_size_at_the_model_gamma),
         cmocka_unit_test(test_power_as_planned),

@@ -212,6 +212,17 @@ int dl_cmp_test(const dl_cmp_rec *obs, const dl_cmp_rec *sims, size_t M, double 
                 size_t k[DL_CMP_NSTATS], size_t Mi[DL_CMP_NSTATS], double p[DL_CMP_NSTATS],
                 int reject[DL_CMP_NSTATS]);
 
+/* The observation's own 95 % intervals of sd, mean, D and KS (against the
+ * sorted pool; NULL, 0: no KS interval): B circular block resamples of its
+ * velocity series (block length from its autocorrelation, into
+ * *block_len), each a new gapless track (positions the running sum of its
+ * velocities) whose statistics come from dl_track_stats_compute;
+ * percentile intervals, NaN where under 20 resamples have a value. */
+dl_status dl_track_boot(const double *x_mm, const unsigned char *marked, size_t n_frames,
+                        double dt_s, const dl_params *p, const double *pool, size_t n_pool,
+                        long B, unsigned long seed, double lo[DL_CMP_NSTATS],
+                        double hi[DL_CMP_NSTATS], size_t *block_len, dl_err *err);
+
 /* 1 when the recording is too short for the tests to have power (fewer
  * than 60 velocities, or a simulated velocity spread scattering by more
  * than 10 %); *need_s (may be NULL): the length that would do, s. */

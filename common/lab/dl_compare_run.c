@@ -276,18 +276,15 @@ static double *ordered_velocities(const double *x_mm, const unsigned char *marke
     return v;
 }
 
-/* Percentile intervals of the observed statistics from B circular block
- * resamples of its velocity series: each resample is a new gapless track
- * (positions the running sum of its velocities), whose statistics come
- * from the same code as every recording's. */
-static dl_status observation_intervals(dl_compare_result *r, const double *x_mm,
-                                       const unsigned char *marked, size_t n_frames, double dt_s,
-                                       const dl_params *p, const dl_compare_config *c,
-                                       dl_err *err)
+dl_status dl_track_boot(const double *x_mm, const unsigned char *marked, size_t n_frames,
+                        double dt_s, const dl_params *p, const double *pool, size_t n_pool,
+                        long B, unsigned long seed, double lo[DL_CMP_NSTATS],
+                        double hi[DL_CMP_NSTATS], size_t *block_len, dl_err *err)
 {
     size_t n;
     double *v = ordered_velocities(x_mm, marked, n_frames, dt_s, &n);
-    long B = c->boot > 0 ? c->boot : 999;
+    if (B < 1)
+        B = 999;
     double *rs = malloc((n + 1) * sizeof *rs), *xs = malloc((n + 1) * sizeof *xs);
     unsigned char *mk = malloc(n + 1);
     double *vals[DL_CMP_NSTATS];
@@ -298,12 +295,13 @@ static dl_status observation_intervals(dl_compare_result *r, const double *x_mm,
     if (!v || !rs || !xs || !mk || !g || !vals[0] || !vals[1] || !vals[2] || !vals[3])
         st = dl_fail(err, DL_ENOMEM, "out of memory");
     size_t L = n > 0 ? dl_block_length(v, n) : 1;
-    r->block_len = L;
+    if (block_len)
+        *block_len = L;
     size_t got[DL_CMP_NSTATS] = {0};
     if (st == DL_OK) {
-        gsl_rng_set(g, c->seed * 7919ul + 17);
+        gsl_rng_set(g, seed * 7919ul + 17);
         memset(mk, 1, n + 1);
-        for (long b = 0; b < B && st == DL_OK; b++) {
+        for (long b = 0; b < B; b++) {
             dl_block_resample(v, n, L, g, rs);
             xs[0] = 0;
             for (size_t i = 0; i < n; i++)
@@ -315,7 +313,7 @@ static dl_status observation_intervals(dl_compare_result *r, const double *x_mm,
             dl_cmp_rec one;
             rec_from_stats(&one, &ts);
             dl_track_stats_free(&ts);
-            dl_cmp_rec_ks(&one, 1, r->pool_v, r->n_pool);
+            dl_cmp_rec_ks(&one, 1, pool, n_pool);
             for (int k = 0; k < DL_CMP_NSTATS; k++)
                 if (isfinite(one.val[k]))
                     vals[k][got[k]++] = one.val[k];
@@ -323,13 +321,12 @@ static dl_status observation_intervals(dl_compare_result *r, const double *x_mm,
         }
     }
     for (int k = 0; k < DL_CMP_NSTATS; k++) {
-        dl_cmp_stat *s = &r->stat[k];
-        s->obs_lo = s->obs_hi = NAN;
+        lo[k] = hi[k] = NAN;
         /* too few resamples with a value (D of a very short track): none */
-        if (st == DL_OK && got[k] >= 20 && isfinite(s->obs)) {
+        if (st == DL_OK && got[k] >= 20) {
             qsort(vals[k], got[k], sizeof *vals[k], cmp_double);
-            s->obs_lo = gsl_stats_quantile_from_sorted_data(vals[k], 1, got[k], 0.025);
-            s->obs_hi = gsl_stats_quantile_from_sorted_data(vals[k], 1, got[k], 0.975);
+            lo[k] = gsl_stats_quantile_from_sorted_data(vals[k], 1, got[k], 0.025);
+            hi[k] = gsl_stats_quantile_from_sorted_data(vals[k], 1, got[k], 0.975);
         }
         free(vals[k]);
     }
@@ -339,6 +336,22 @@ static dl_status observation_intervals(dl_compare_result *r, const double *x_mm,
     free(mk);
     if (g)
         gsl_rng_free(g);
+    return st;
+}
+
+static dl_status observation_intervals(dl_compare_result *r, const double *x_mm,
+                                       const unsigned char *marked, size_t n_frames, double dt_s,
+                                       const dl_params *p, const dl_compare_config *c,
+                                       dl_err *err)
+{
+    double lo[DL_CMP_NSTATS], hi[DL_CMP_NSTATS];
+    dl_status st = dl_track_boot(x_mm, marked, n_frames, dt_s, p, r->pool_v, r->n_pool, c->boot,
+                                 c->seed, lo, hi, &r->block_len, err);
+    for (int k = 0; k < DL_CMP_NSTATS; k++) {
+        int ok = st == DL_OK && isfinite(r->stat[k].obs);
+        r->stat[k].obs_lo = ok ? lo[k] : (double)NAN;
+        r->stat[k].obs_hi = ok ? hi[k] : (double)NAN;
+    }
     return st;
 }
 
