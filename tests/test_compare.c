@@ -182,8 +182,9 @@ static void observe_model(double gamma, double x0, double seconds, unsigned long
     gsl_rng_free(r);
 }
 
-static dl_cmp_verdict judge(const double *x, const unsigned char *m, size_t n, double gamma,
-                            size_t sims, unsigned long seed, dl_compare_result *out)
+static dl_cmp_verdict judge_max(const double *x, const unsigned char *m, size_t n, double gamma,
+                                size_t sims, size_t max_sims, unsigned long seed,
+                                dl_compare_result *out)
 {
     dl_params p = params_at(gamma);
     dl_model model;
@@ -192,6 +193,7 @@ static dl_cmp_verdict judge(const double *x, const unsigned char *m, size_t n, d
     dl_compare_config c;
     dl_compare_config_default(&c);
     c.n_sims = sims;
+    c.max_sims = max_sims;
     c.noise_mm = 0.05;
     c.seed = seed;
     dl_compare_result r;
@@ -203,6 +205,13 @@ static dl_cmp_verdict judge(const double *x, const unsigned char *m, size_t n, d
     else
         dl_compare_free(&r);
     return v;
+}
+
+/* M fixed at `sims` (the sequential rule is exercised where it matters) */
+static dl_cmp_verdict judge(const double *x, const unsigned char *m, size_t n, double gamma,
+                            size_t sims, unsigned long seed, dl_compare_result *out)
+{
+    return judge_max(x, m, n, gamma, sims, sims, seed, out);
 }
 
 /* At its own gamma a recording is called consistent; at 1.02 (transient
@@ -231,18 +240,19 @@ static void test_matching_gamma_consistent_wrong_gamma_not(void **state)
         dl_compare_free(&r);
         if (k == 0) {
             dl_compare_result w;
-            assert_int_equal(judge(x, m, n, 1.02, 60, 9, &w), DL_CMP_INCONSISTENT);
+            assert_int_equal(judge_max(x, m, n, 1.02, 60, 120, 9, &w), DL_CMP_INCONSISTENT);
             /* 60 simulated recordings to start: every one nearer the
              * median, so the rank p is at its floor 1/(M + 1); M is
              * doubled toward the floor that settles the decision (about
-             * 3.8/M below Holm's 0.05/4 wants M >= 400) and stops at its
-             * maximum, 4 x 60; the parametric p, where shown, is never
+             * 3.8/M below Holm's 0.05/4 wants M >= 400) and stops at the
+             * maximum given, 120; the parametric p, where shown, is never
              * below the floor */
             const dl_cmp_stat *sd = &w.stat[DL_CMP_SD];
             print_message("gamma 1.02: z = %g, p = %g, rank p = %g, M = %zu\n", sd->z, sd->p,
                           sd->p_emp, w.M);
             assert_int_equal(sd->beyond, 0);
-            assert_int_equal(w.M, 240); /* 4 x 60: the floor 1/241 is not yet settled */
+            assert_int_equal(w.M, 120); /* the floor 1/121 is not yet settled */
+            assert_false(w.settled);
             assert_close(sd->p_emp, 1.0 / (double)(sd->M + 1), 1e-15);
             assert_true(isnan(sd->p) || sd->p >= sd->p_emp);
             assert_true(sd->reject);
