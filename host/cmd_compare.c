@@ -429,6 +429,79 @@ static int run_plan(const dl_params *p, double fps, const dl_compare_config *cc,
     return 0;
 }
 
+/* The track read, put on its frame grid and compared with both answers of
+ * the model; the tables, the conclusion and the figures. */
+static int compare_track(const char *observed, const dl_params *p, dl_observe_opts *oo,
+                         double radius, const dl_compare_config *cc, int json,
+                         const char *prefix)
+{
+    dl_err err;
+    oo->radius_mm = radius > 0 ? radius : p->channel_radius_mm;
+    oo->wavelength_mm = p->wavelength_mm;
+    dl_obs obs;
+    if (dl_observe_read(observed, oo, &obs, &err) != DL_OK) {
+        cli_error("compare", "%s", err.msg);
+        return 1;
+    }
+    double *xg;
+    unsigned char *mk;
+    size_t nf;
+    double dt;
+    dl_status st = dl_frames_from_times(obs.t_s, obs.x_mm, obs.n, oo->fps, obs.t_round_s, &xg, &mk,
+                                        &nf, &dt, &err);
+    /* what observe says about the track, its cautions above all: the
+     * comparison is only as good as the reading (on standard error with
+     * --json, where standard output holds the object alone) */
+    char how[sizeof obs.how];
+    snprintf(how, sizeof how, "%s", obs.how);
+    dl_cmp_geometry geo;
+    dl_cmp_geometry_unknown(&geo);
+    geo.channel_radius_mm = oo->radius_mm;
+    geo.channel_width_mm = p->channel_width_mm;
+    if (obs.have_radius) {
+        geo.radius_median_mm = obs.radius_median_mm;
+        geo.radius_p05_mm = obs.radius_p05_mm;
+        geo.radius_p95_mm = obs.radius_p95_mm;
+    }
+    dl_obs_free(&obs);
+    if (strstr(how, "CAUTION") && (json || st != DL_OK))
+        fprintf(stderr, "droplab compare: reading %s: %s\n", observed, how);
+    if (st != DL_OK) {
+        cli_error("compare", "%s: %s", observed, err.msg);
+        return 1;
+    }
+    /* both answers of the model: paper mode as published and the converged
+     * model (the same starts and noise: the same seed) */
+    dl_compare_result r, rconv;
+    dl_model model;
+    st = compare_model(p, &model, &err);
+    if (st == DL_OK)
+        st = dl_compare_run(xg, mk, nf, dt, &model, cc, &r, &err);
+    if (st == DL_OK) {
+        dl_compare_config conv = *cc;
+        conv.solver = &dl_solver_certified;
+        st = dl_compare_run(xg, mk, nf, dt, &model, &conv, &rconv, &err);
+        if (st != DL_OK)
+            dl_compare_free(&r);
+    }
+    free(xg);
+    free(mk);
+    if (st != DL_OK) {
+        cli_error("compare", "%s: %s", observed, err.msg);
+        return 1;
+    }
+    char conclusion[2048];
+    dl_cmp_cause cause = dl_compare_conclude(&r, &rconv, &geo, conclusion, sizeof conclusion);
+    if (json)
+        print_json(&r, &rconv, p->dt_TF, how, cause, conclusion);
+    else
+        print_text(observed, &r, &rconv, p->dt_TF, how, conclusion);
+    int rc = prefix ? figures(prefix, &r, &rconv) : 0;
+    dl_compare_free(&r);
+    dl_compare_free(&rconv);
+    return rc;
+}
+
 static int run(int argc, char **argv)
 {
     static const struct option opts[] = {
@@ -574,70 +647,7 @@ static int run(int argc, char **argv)
     }
     if (plan)
         return run_plan(&p, oo.fps > 0 ? oo.fps : 30.0, &cc, json);
-    oo.radius_mm = radius > 0 ? radius : p.channel_radius_mm;
-    oo.wavelength_mm = p.wavelength_mm;
-    dl_obs obs;
-    if (dl_observe_read(observed, &oo, &obs, &err) != DL_OK) {
-        cli_error("compare", "%s", err.msg);
-        return 1;
-    }
-    double *xg;
-    unsigned char *mk;
-    size_t nf;
-    double dt;
-    dl_status st = dl_frames_from_times(obs.t_s, obs.x_mm, obs.n, oo.fps, obs.t_round_s, &xg, &mk,
-                                        &nf, &dt, &err);
-    /* what observe says about the track, its cautions above all: the
-     * comparison is only as good as the reading (on standard error with
-     * --json, where standard output holds the object alone) */
-    char how[sizeof obs.how];
-    snprintf(how, sizeof how, "%s", obs.how);
-    dl_cmp_geometry geo;
-    dl_cmp_geometry_unknown(&geo);
-    geo.channel_radius_mm = oo.radius_mm;
-    geo.channel_width_mm = p.channel_width_mm;
-    if (obs.have_radius) {
-        geo.radius_median_mm = obs.radius_median_mm;
-        geo.radius_p05_mm = obs.radius_p05_mm;
-        geo.radius_p95_mm = obs.radius_p95_mm;
-    }
-    dl_obs_free(&obs);
-    if (strstr(how, "CAUTION") && (json || st != DL_OK))
-        fprintf(stderr, "droplab compare: reading %s: %s\n", observed, how);
-    if (st != DL_OK) {
-        cli_error("compare", "%s: %s", observed, err.msg);
-        return 1;
-    }
-    /* both answers of the model: paper mode as published and the converged
-     * model (the same starts and noise: the same seed) */
-    dl_compare_result r, rconv;
-    dl_model model;
-    st = compare_model(&p, &model, &err);
-    if (st == DL_OK)
-        st = dl_compare_run(xg, mk, nf, dt, &model, &cc, &r, &err);
-    if (st == DL_OK) {
-        dl_compare_config conv = cc;
-        conv.solver = &dl_solver_certified;
-        st = dl_compare_run(xg, mk, nf, dt, &model, &conv, &rconv, &err);
-        if (st != DL_OK)
-            dl_compare_free(&r);
-    }
-    free(xg);
-    free(mk);
-    if (st != DL_OK) {
-        cli_error("compare", "%s: %s", observed, err.msg);
-        return 1;
-    }
-    char conclusion[2048];
-    dl_cmp_cause cause = dl_compare_conclude(&r, &rconv, &geo, conclusion, sizeof conclusion);
-    if (json)
-        print_json(&r, &rconv, p.dt_TF, how, cause, conclusion);
-    else
-        print_text(observed, &r, &rconv, p.dt_TF, how, conclusion);
-    int rc = prefix ? figures(prefix, &r, &rconv) : 0;
-    dl_compare_free(&r);
-    dl_compare_free(&rconv);
-    return rc;
+    return compare_track(observed, &p, &oo, radius, &cc, json, prefix);
 }
 
 const dl_command cmd_compare = {"compare", "an observed droplet against the model (verdict)", run};
