@@ -659,7 +659,7 @@ static dl_status read_rows(conv *v, dl_err *err)
  * or read off the track's radius about the centre (within 10 % of R_c).
  * DL_LEN_AUTO with DL_OK: missing (noted). */
 static dl_status length_unit(conv *v, double cx, double cy, dl_length_unit *out,
-                             const char **why_out, double *rmed_out, dl_err *err)
+                             const char **why_out, double rq_out[3], dl_err *err)
 {
     const dl_table *tb = v->tb;
     const cols *c = &v->c;
@@ -680,16 +680,19 @@ static dl_status length_unit(conv *v, double cx, double cy, dl_length_unit *out,
         why = "trackpy works in pixels";
     }
     double rmed = NAN;
+    rq_out[0] = rq_out[1] = rq_out[2] = NAN;
     if (v->src == FROM_XY) {
         double *rad = malloc(r->n * sizeof *rad);
         if (!rad)
             return dl_fail(err, DL_ENOMEM, "%s: out of memory", v->name);
         for (size_t i = 0; i < r->n; i++)
             rad[i] = hypot(r->x[i] - cx, r->y[i] - cy);
-        rmed = median_of(rad, r->n);
+        rmed = median_of(rad, r->n); /* sorts rad */
+        rq_out[1] = gsl_stats_quantile_from_sorted_data(rad, 1, r->n, 0.05);
+        rq_out[2] = gsl_stats_quantile_from_sorted_data(rad, 1, r->n, 0.95);
         free(rad);
     }
-    *rmed_out = rmed;
+    rq_out[0] = rmed;
     if (u == DL_LEN_AUTO && v->src == FROM_XY && rmed > 0) {
         /* The track runs along the centreline: its radius in the file's
          * unit against R_c in mm tells the unit (within a factor 2). */
@@ -777,8 +780,9 @@ static dl_status positions_xy(conv *v, dl_err *err)
     double cx = o->have_centre ? o->centre_x : 0, cy = o->have_centre ? o->centre_y : 0;
     dl_length_unit u = DL_LEN_AUTO;
     const char *why = "";
-    double rmed = NAN;
-    dl_status st = length_unit(v, cx, cy, &u, &why, &rmed, err);
+    double rq[3];
+    dl_status st = length_unit(v, cx, cy, &u, &why, rq, err);
+    double rmed = rq[0];
     if (st != DL_OK || u == DL_LEN_AUTO)
         return st;
     if (v->miss.n)
@@ -802,6 +806,10 @@ static dl_status positions_xy(conv *v, dl_err *err)
         tb->names[c->x], tb->names[c->y], cx, cy, R);
     caution_big_steps(obs, big, big ? r->line[first] : 0);
     double rmm = rmed * fac;
+    obs->have_radius = 1;
+    obs->radius_median_mm = rmm;
+    obs->radius_p05_mm = rq[1] * fac;
+    obs->radius_p95_mm = rq[2] * fac;
     if (fabs(rmm / R - 1) > 0.25)
         dl_appendf(obs->how, sizeof obs->how, "CAUTION: the track's median radius is %.4g mm, the channel's "
             "centreline %.4g mm: check the centre and the scale. ", rmm, R);
