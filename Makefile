@@ -39,7 +39,7 @@ OPT ?= -O2 -g
 # (docs/architecture.md; `make check` enforces it on the includes).
 LAYERS := base params model sim stats formats lab scene
 LAYER_INC := $(LAYERS:%=-Icommon/%)
-CFLAGS_ALL = -std=c11 -D_DEFAULT_SOURCE $(OPT) -ffp-contract=off -fno-math-errno $(WARN) \
+CFLAGS_ALL = -std=c11 -D_DEFAULT_SOURCE $(OPT) -ffp-contract=off -fno-math-errno $(filter-out -Wdouble-promotion,$(WARN)) \
              -fopenmp $(LAYER_INC) -Ifirmware/core -DDROPLAB_VERSION='"$(VERSION)"' \
              -DDROPLAB_GIT='"$(GIT_REV)"' $(SAN) \
              $(shell pkg-config --cflags $(PKGS) 2>/dev/null) $(CFLAGS)
@@ -250,10 +250,66 @@ test-deps: deps
 	    (cd tests/live && npm ci --no-audit --no-fund --loglevel=error) && touch tests/live/node_modules; \
 	fi
 
+# ---- WebAssembly: the model for a web page (docs/web.md) --------------------
+# `make web` builds build/web/: droplab-model.wasm + its glue (emscripten),
+# web/droplab.js (the page's wrapper) and a static page.  Only this block
+# uses emscripten; the native build never does.  Layers: base, params
+# (without the INI reader), model, sim, stats (serial: web/shim/omp.h),
+# with the GSL functions they call in web/dl_web_gsl.c.
+EMCC ?= emcc
+WEB := $(BUILD)/web
+WEB_SRC := $(filter-out common/params/dl_ini.c common/params/dl_lab.c $(MPI_SRC) common/stats/dl_converge.c, \
+             $(foreach l,base params model sim stats,$(wildcard common/$(l)/*.c))) \
+           $(wildcard web/*.c) host/live/live_json.c
+WEB_OBJ := $(WEB_SRC:%.c=$(WEB)/obj/%.o)
+# Debian's emscripten ships its system libraries prebuilt in a frozen cache
+# (/usr/share/emscripten/cache, FROZEN_CACHE in its config): used as it is,
+# read only, nothing built.  Another emscripten builds them on first use,
+# into a writable cache under build/ (many minutes on 2 cores, once).
+WEB_SYS_LIBC := /usr/share/emscripten/cache/sysroot/lib/wasm32-emscripten/libc.a
+WEB_EM_CACHE ?= $(if $(wildcard $(WEB_SYS_LIBC)),,$(abspath $(WEB)/em-cache))
+# clang warns on every alignment-raising cast and on musl's float NAN
+# (gcc checks both on the native build, where they mean something).
+# emcc's JavaScript tools need Debian's node-acorn, which a node from
+# outside Debian does not search for.
+WEB_ENV := NODE_PATH=/usr/share/nodejs$(if $(NODE_PATH),:$(NODE_PATH)) \
+           $(if $(WEB_EM_CACHE),EM_CACHE=$(WEB_EM_CACHE) EM_FROZEN_CACHE=)
+WEB_CFLAGS = -std=c11 -D_DEFAULT_SOURCE -O2 -ffp-contract=off -fno-math-errno $(filter-out -Wdouble-promotion -Wcast-align,$(WARN)) \
+             -Wno-unused-command-line-argument $(LAYER_INC) -Ihost/live -Iweb -Iweb/shim -isystem $(WEB)/inc \
+             -DDROPLAB_VERSION='"$(VERSION)"' -DDROPLAB_GIT='"$(GIT_REV)"'
+WEB_EXPORTS := $(shell grep -o '^WEB_API[^=]* [*]*dl_web_[a-z_]*' web/dl_web.c | sed 's/.*dl_web_/_dl_web_/' | tr '\n' ',')_malloc,_free
+WEB_LDFLAGS := -O2 -sMODULARIZE=1 -sEXPORT_NAME=droplabModel -sENVIRONMENT=web,node \
+               -sALLOW_MEMORY_GROWTH=1 -sFILESYSTEM=0 -sEXPORTED_FUNCTIONS=$(WEB_EXPORTS) \
+               -sEXPORTED_RUNTIME_METHODS=cwrap,UTF8ToString
+WEB_OUT := $(WEB)/droplab-model.js $(WEB)/droplab-model.wasm
+.PHONY: web web-if-emcc
+web: $(WEB_OUT) $(WEB)/droplab.js $(WEB)/index.html
+web-if-emcc:
+	@if command -v $(EMCC) >/dev/null; then $(MAKE) --no-print-directory web $(WEB)/native-probe; \
+	 else echo "make web: no $(EMCC) (make deps installs Debian's emscripten): the web tests skip"; fi
+$(WEB)/inc/gsl:
+	@mkdir -p $(dir $@)
+	ln -sfn /usr/include/gsl $@
+$(patsubst %.c,$(WEB)/obj/%.o,$(wildcard common/sim/dl_certified_*.c)): WEB_CFLAGS += -O3
+$(WEB)/obj/%.o: %.c | $(WEB)/inc/gsl
+	@mkdir -p $(dir $@)
+	$(WEB_ENV) $(EMCC) $(WEB_CFLAGS) -MMD -MP -c $< -o $@
+$(WEB_OUT) &: $(WEB_OBJ)
+	$(WEB_ENV) $(EMCC) $(WEB_LDFLAGS) $(WEB_OBJ) -o $(WEB)/droplab-model.js
+# web/dl_web.c built natively, for the node test's bit-identity report
+$(WEB)/native-probe: tests/web/native_probe.c web/dl_web.c host/live/live_json.c $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -Iweb -Ihost/live $(filter %.c,$^) -o $@ $(LIB) $(LDLIBS_ALL)
+$(WEB)/droplab.js $(WEB)/index.html: $(WEB)/%: web/%
+	@mkdir -p $(dir $@)
+	cp $< $@
+
+
 # Under CI the suite runs twice: the normal build, then ASan + UBSan.
 test: deps test-deps
 	@$(MAKE) --no-print-directory all
 	@$(MAKE) --no-print-directory check
+	@$(MAKE) --no-print-directory web-if-emcc
 	@BUILD=$(BUILD) tests/run.sh
 ifeq ($(CI),true)
 	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=$(FUZZ_SMOKE_SECONDS)
