@@ -12,11 +12,12 @@ DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
         libfontconfig-dev libzip-dev zlib1g-dev libopenmpi-dev openmpi-bin \
         clang libclang-rt-14-dev libomp-14-dev \
         libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libxml2-dev libfreexl-dev \
-        libmicrohttpd-dev libqrencode-dev chromium curl \
+        libmicrohttpd-dev libqrencode-dev chromium curl emscripten node-acorn \
         $(if $(shell command -v node 2>/dev/null),,nodejs npm)
 # clang, libclang-rt-14-dev (libFuzzer and the sanitizer runtimes of
 # Debian 12's clang 14) and libomp-14-dev (OpenMP for clang): make fuzz.
 # chromium, curl, nodejs and npm: the tests of droplab live.
+# emscripten (and node-acorn, its JavaScript tools' parser): make web only.
 PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip zlib libavformat libavcodec \
         libswscale libavutil libxml-2.0 freexl libmicrohttpd libqrencode
 
@@ -325,6 +326,9 @@ bench: deps
 	$(DROPLAB) bench
 	$(SHAKER_BENCH)
 	DROPLAB=$(DROPLAB) examples/cluster/scaling.sh
+	@if command -v $(EMCC) >/dev/null && command -v node >/dev/null; then \
+	    $(MAKE) --no-print-directory web $(WEB)/native-probe && node tests/web/bench.mjs $(BUILD); \
+	 else echo "make bench: no emcc or node: the WebAssembly benchmark is skipped"; fi
 
 # The printable parts for a lab file, at print resolution:
 #   make stl [LAB=my-lab.ini] [ADJUST=radius]

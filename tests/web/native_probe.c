@@ -5,11 +5,15 @@
  *   native_probe events MODE X0 GAMMA N     N events: kind and the bits of T x vx vy
  *   native_probe ensemble MODE GAMMA RULE STARTS T_MAX   dl_web_ensemble's JSON
  *   native_probe libm < lines "FN XBITS YBITS"   dl_web_libm's bits, one a line
+ *   native_probe bench MODE RULE STARTS T_MAX REPS   the ensemble REPS times: the
+ *       fastest run's wall and CPU seconds (make bench: tests/web/bench.mjs)
  * Bits as 16 hexadecimal digits of the IEEE double. */
 #include <inttypes.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "dl_web.h"
 
@@ -55,6 +59,34 @@ static int events(dl_web *w, char **argv)
     return 0;
 }
 
+static double wall_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int bench(dl_web *w, char **argv)
+{
+    if (dl_web_start(w, argv[0], 0.0)) {
+        fprintf(stderr, "native_probe: %s\n", dl_web_error(w));
+        return 1;
+    }
+    double best_wall = INFINITY, best_cpu = INFINITY;
+    for (int r = 0; r < atoi(argv[4]); r++) {
+        const double w0 = wall_s();
+        const clock_t c0 = clock();
+        if (!dl_web_ensemble(w, argv[1], atoi(argv[2]), atof(argv[3]))) {
+            fprintf(stderr, "native_probe: %s\n", dl_web_error(w));
+            return 1;
+        }
+        best_cpu = fmin(best_cpu, (double)(clock() - c0) / CLOCKS_PER_SEC);
+        best_wall = fmin(best_wall, wall_s() - w0);
+    }
+    printf("{\"wall_s\": %.6f, \"cpu_s\": %.6f}\n", best_wall, best_cpu);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2)
@@ -73,6 +105,8 @@ int main(int argc, char **argv)
             printf("%s\n", out);
         else
             fprintf(stderr, "native_probe: %s\n", dl_web_error(w)), rc = 1;
+    } else if (strcmp(argv[1], "bench") == 0 && argc == 7) {
+        rc = bench(w, argv + 2);
     } else if (strcmp(argv[1], "libm") == 0 && argc == 2) {
         int fn;
         uint64_t x, y;
