@@ -112,6 +112,55 @@ static void print_qr(const char *text)
     QRcode_free(q);
 }
 
+/* The viewers' URL and its QR code for the page, as JSON members to splice
+ * into the configuration: "viewer":{"url":...,"local":0|1,"qr":["0110..",...]}
+ * (a row of modules a string, '1' dark; no quiet zone: the page draws it).
+ * A loopback URL gets no code: a phone cannot reach it.  Returns the length,
+ * 0 when it does not fit. */
+static size_t viewer_json(const char *url, int local, char *out, size_t size)
+{
+    int n = snprintf(out, size, "\"viewer\":{\"url\":\"%s\",\"local\":%d,\"qr\":[", url, local);
+    if (n < 0 || (size_t)n >= size)
+        return 0;
+    size_t len = (size_t)n;
+    QRcode *q = local ? NULL : QRcode_encodeString(url, 0, QR_ECLEVEL_M, QR_MODE_8, 1);
+    for (int y = 0; q && y < q->width; y++) {
+        if (len + (size_t)q->width + 4 >= size) {
+            QRcode_free(q);
+            return 0;
+        }
+        out[len++] = y ? ',' : '"';
+        if (y)
+            out[len++] = '"';
+        for (int x = 0; x < q->width; x++)
+            out[len++] = (q->data[y * q->width + x] & 1) ? '1' : '0';
+        out[len++] = '"';
+    }
+    if (q)
+        QRcode_free(q);
+    if (len + 3 >= size)
+        return 0;
+    memcpy(out + len, "]}", 3);
+    return len + 2;
+}
+
+/* The configuration for the page: the simulation's, with the viewers' URL
+ * (and its QR code) added before its closing brace. */
+static size_t config_json(const live_sim *ls, const char *mode, const char *viewer, char *buf,
+                          size_t size)
+{
+    size_t len = live_sim_config_json(ls, mode, buf, size);
+    if (!len || !viewer || buf[len - 1] != '}')
+        return len;
+    const size_t vn = strlen(viewer);
+    if (len + vn + 2 >= size)
+        return len; /* the page goes without the code rather than without its configuration */
+    buf[len - 1] = ',';
+    memcpy(buf + len, viewer, vn);
+    memcpy(buf + len + vn, "}", 2);
+    return len + vn + 1;
+}
+
 /* The address students type: the one given, or this machine's first
  * non-loopback IPv4 address when listening on all of them. */
 static void public_host(const char *listen, char *out, size_t size)
@@ -192,9 +241,29 @@ static void follow_log(void *user, const char *msg)
 
 /* ---- controls --------------------------------------------------------------- */
 
-static void apply(live_sim *ls, const live_control *c)
+/* What `reset` goes back to: the settings the server started with. */
+typedef struct start_state {
+    char scene[32];
+    double gamma, x0;
+    live_speed speed;
+} start_state;
+
+static void apply(live_sim *ls, const live_control *c, const start_state *st, double frame_s)
 {
     dl_err err;
+    if (c->set & LIVE_SET_RESET) {
+        /* the start again, whatever else the request says */
+        if (strcmp(ls->scene->name, st->scene) != 0 && live_sim_set_scene(ls, st->scene, &err) != DL_OK)
+            snprintf(ls->notice, sizeof ls->notice, "reset: scene %s: %.200s", st->scene, err.msg);
+        if (ls->gamma != st->gamma && live_sim_set_gamma(ls, st->gamma, &err) != DL_OK)
+            snprintf(ls->notice, sizeof ls->notice, "reset: gamma %g: %.200s", st->gamma, err.msg);
+        live_sim_restart(ls, st->x0, &err);
+        ls->speed = st->speed;
+        ls->paused = 0;
+        ls->driven_gamma = NAN;
+        ls->notice[0] = '\0';
+        return;
+    }
     if (c->set & LIVE_SET_SCENE && live_sim_set_scene(ls, c->scene, &err) != DL_OK)
         snprintf(ls->notice, sizeof ls->notice, "scene %s: %.200s", c->scene, err.msg);
     if (c->set & LIVE_SET_GAMMA) {
@@ -212,6 +281,13 @@ static void apply(live_sim *ls, const live_control *c)
         ls->paused = c->pause;
     if (c->set & LIVE_SET_SPEED)
         ls->speed = c->speed;
+    if (c->set & LIVE_SET_STEP) {
+        /* one frame of the speed in force, then paused: slow10 steps 1/300 s
+         * of the model, a tenth of a bounce at 80 Hz */
+        ls->paused = 0;
+        live_sim_advance(ls, frame_s);
+        ls->paused = 1;
+    }
 }
 
 /* ---- the export --------------------------------------------------------------- */
@@ -347,8 +423,8 @@ static int do_export(live_sim *ls, const char *path, double seconds, long fps)
 
 /* ---- serving ---------------------------------------------------------------- */
 
-static int serve(live_sim *ls, const opts *o, const live_server_opts *so, long fps,
-                 double duration)
+static int serve(live_sim *ls, const opts *o, const live_server_opts *so, const start_state *st,
+                 long fps, double duration)
 {
     static live_hub hub;
     static char buf[LIVE_STATS_MAX];
@@ -362,16 +438,37 @@ static int serve(live_sim *ls, const opts *o, const live_server_opts *so, long f
     }
     const int port = live_server_port(srv);
     const int loopback = strcmp(so->addr, "127.0.0.1") == 0 || strcmp(so->addr, "::1") == 0;
+    /* The viewers' URL (no token) is what the projected page shows with its
+     * QR code.  The presenter's URL carries the token in its fragment; the
+     * page takes it from there and clears it from the address bar at once
+     * (docs/live.md).  The presenter opens it on this machine: through
+     * loopback when listening on every address. */
     char host[INET6_ADDRSTRLEN + 2], url[256], presenter[320];
+    static char viewer[LIVE_CONFIG_MAX / 2];
     public_host(so->addr, host, sizeof host);
     snprintf(url, sizeof url, "http://%s:%d/", host, port);
-    snprintf(presenter, sizeof presenter, "%s#token=%s", url, so->token);
+    if (strcmp(so->addr, "0.0.0.0") == 0)
+        snprintf(presenter, sizeof presenter, "http://127.0.0.1:%d/#token=%s", port, so->token);
+    else if (strcmp(so->addr, "::") == 0)
+        snprintf(presenter, sizeof presenter, "http://[::1]:%d/#token=%s", port, so->token);
+    else
+        snprintf(presenter, sizeof presenter, "%s#token=%s", url, so->token);
+    if (!viewer_json(url, loopback, viewer, sizeof viewer))
+        viewer[0] = '\0';
     printf("droplab live: serving %s on %s port %d\n", ls->scene->label, so->addr, port);
-    printf("  presenter (may change the run): %s\n", presenter);
-    printf("  token: %s\n", so->token);
-    if (!loopback) {
-        printf("  viewers (students' phones on this network): %s\n", url);
+    if (loopback) {
+        printf("  viewers (this machine only; --listen 0.0.0.0 for the room): %s\n", url);
+    } else {
+        printf("  viewers (students' phones on this network; the page shows it too): %s\n", url);
         print_qr(url);
+    }
+    if (o->open) {
+        /* this terminal may be on the projector: the token goes to the browser only */
+        printf("  presenter: opened in the browser (the token is not printed with --open)\n");
+    } else {
+        printf("  presenter (may change the run: open it on this machine, keep this line off the "
+               "projector): %s\n", presenter);
+        printf("  token: %s\n", so->token);
     }
     printf("  Ctrl-C stops.\n");
     fflush(stdout);
@@ -398,7 +495,7 @@ static int serve(live_sim *ls, const opts *o, const live_server_opts *so, long f
         live_control ctl[LIVE_QUEUE_MAX];
         int n = live_hub_take(&hub, ctl, LIVE_QUEUE_MAX);
         for (int i = 0; i < n; i++)
-            apply(ls, &ctl[i]);
+            apply(ls, &ctl[i], st, period);
         if (o->follow && now >= next_follow) {
             live_follow_poll(&fw, &cb);
             next_follow = now + 0.2;
@@ -414,7 +511,8 @@ static int serve(live_sim *ls, const opts *o, const live_server_opts *so, long f
             config_dirty = 1;
         }
         if (config_dirty) {
-            size_t len = live_sim_config_json(ls, loopback ? "local" : "class", buf, sizeof buf);
+            size_t len = config_json(ls, loopback ? "local" : "class", viewer[0] ? viewer : NULL,
+                                     buf, sizeof buf);
             if (len)
                 live_hub_publish(&hub, 'c', buf, len);
             config_dirty = 0;
@@ -563,7 +661,9 @@ static int run(int argc, char **argv)
         sigaction(SIGINT, &sa, NULL);
         sigaction(SIGTERM, &sa, NULL);
         signal(SIGPIPE, SIG_IGN);
-        rc = serve(&ls, &o, &so, fps, duration);
+        start_state st = {"", ls.gamma, ls.x0, ls.speed};
+        snprintf(st.scene, sizeof st.scene, "%s", ls.scene->name);
+        rc = serve(&ls, &o, &so, &st, fps, duration);
     }
     live_sim_free(&ls);
     return rc;

@@ -21,7 +21,7 @@
 
 #define LIVE_FRAME_MAX 4096
 #define LIVE_STATS_MAX 24576
-#define LIVE_CONFIG_MAX 4096
+#define LIVE_CONFIG_MAX 8192
 #define LIVE_QUEUE_MAX 16
 
 typedef struct live_counters {

@@ -168,10 +168,14 @@ int live_control_parse(const char *body, size_t len, live_control *out, char *wh
             bit = LIVE_SET_SCENE;
         else if (strcmp(key, "restart") == 0)
             bit = LIVE_SET_RESTART;
+        else if (strcmp(key, "step") == 0)
+            bit = LIVE_SET_STEP;
+        else if (strcmp(key, "reset") == 0)
+            bit = LIVE_SET_RESET;
         else
             return refuse(why, why_size,
                           "unknown control field '%.40s' (known: gamma, pause, speed, scene, "
-                          "restart)%s",
+                          "restart, step, reset)%s",
                           key, "");
         if (out->set & bit)
             return refuse(why, why_size, "control field '%.40s' given twice%s", key, "");
@@ -196,6 +200,9 @@ int live_control_parse(const char *body, size_t len, live_control *out, char *wh
                               "drag%s",
                               val, "");
             snprintf(out->scene, sizeof out->scene, "%s", val);
+        } else if (bit == LIVE_SET_STEP || bit == LIVE_SET_RESET) {
+            if (strcmp(val, "1") != 0)
+                return refuse(why, why_size, "%s = '%.40s': allowed 1", key, val);
         } else {
             if (strcmp(val, "random") != 0) {
                 dl_err err;

@@ -80,7 +80,9 @@ enum {
     LIVE_SET_PAUSE = 1u << 1,
     LIVE_SET_SPEED = 1u << 2,
     LIVE_SET_SCENE = 1u << 3,
-    LIVE_SET_RESTART = 1u << 4 /* restart at x0 (NaN: a random x0) */
+    LIVE_SET_RESTART = 1u << 4, /* restart at x0 (NaN: a random x0) */
+    LIVE_SET_STEP = 1u << 5,    /* pause, then one frame further at the speed in force */
+    LIVE_SET_RESET = 1u << 6    /* back to the settings the server started with */
 };
 
 typedef struct live_control {
@@ -94,7 +96,8 @@ typedef struct live_control {
 
 /* Parses an application/x-www-form-urlencoded body of at most
  * LIVE_BODY_MAX bytes (need not be NUL-terminated): gamma=1.03, pause=1,
- * speed=slow10, scene=converged, restart=0.25 or restart=random.  gamma is
+ * speed=slow10, scene=converged, restart=0.25 or restart=random, step=1,
+ * reset=1.  gamma is
  * checked against the parameter registry's range for bath.gamma_ratio, x0
  * against [-1000, 1000] wavelengths.  Unknown keys, repeated keys, empty
  * or malformed values and an empty form are refused.  Returns 0, or -1

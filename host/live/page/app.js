@@ -2,16 +2,32 @@
 // droplab live: draws what the server streams (no physics here: the wave
 // profile, the droplet, the bath level and the statistics all come from the
 // C model on the host).  Offline copies (droplab live --export) carry a
-// recording in <script id="recording"> and play it the same way.
+// recording in <script id="recording"> and play it with the same views.
+//
+// The views (window.droplabViews) are functions of a canvas and plain
+// objects (a frame, the statistics, the configuration, as the server's
+// JSON has them): any other source of the same objects can feed them.
 'use strict';
 (function () {
   const COLORS = { wave: '#9ecae1', waveLine: '#08519c', drop: '#d62728', bath: '#888888',
-    axis: '#222222', grid: '#e6e6e6', series: '#1f77b4', fit: '#d62728' };
+    axis: '#111111', grid: '#e6e6e6', series: '#1f77b4', fit: '#d62728' };
+  const FONT = '20px system-ui, sans-serif', SMALL = '14px system-ui, sans-serif';
   const $ = (id) => document.getElementById(id);
-  const state = { config: null, frame: null, stats: null, missed: 0, frames: 0, token: '' };
-  window.droplab = state; // for the tests and the curious: what was drawn last
 
   // ---- drawing helpers ----------------------------------------------------
+  // A canvas sized to its box (CSS pixels; the backing store at the
+  // device's pixel ratio); returns its context drawing in CSS pixels.
+  function fit(c) {
+    const dpr = window.devicePixelRatio || 1;
+    const W = Math.max(1, c.clientWidth), H = Math.max(1, c.clientHeight);
+    if (c.width !== Math.round(W * dpr) || c.height !== Math.round(H * dpr)) {
+      c.width = Math.round(W * dpr);
+      c.height = Math.round(H * dpr);
+    }
+    const ctx = c.getContext('2d');
+    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+    return { ctx, W, H };
+  }
   function niceTicks(lo, hi, n) {
     const span = hi - lo;
     if (!(span > 0)) return [lo];
@@ -24,45 +40,59 @@
   function fmt(v) {
     const a = Math.abs(v);
     if (a !== 0 && (a < 1e-3 || a >= 1e5)) return v.toExponential(1);
-    return String(Math.round(v * 1000) / 1000);
+    return String(Math.round(v * 1000) / 1000).replace('-', '\u2212');
+  }
+  // Text with one-letter subscripts written _X (T_F, lambda_F), centred on x.
+  function label(ctx, text, x, y) {
+    const parts = text.split(/(_\w)/).filter((p) => p);
+    const sub = (p) => p[0] === '_' && p.length === 2;
+    const width = (p) => { ctx.font = sub(p) ? SMALL : FONT; return ctx.measureText(sub(p) ? p[1] : p).width; };
+    let px = x - parts.reduce((a, p) => a + width(p), 0) / 2;
+    ctx.textAlign = 'left';
+    for (const p of parts) {
+      const w = width(p);
+      ctx.fillText(sub(p) ? p[1] : p, px, sub(p) ? y + 5 : y);
+      px += w;
+    }
+    ctx.font = FONT;
   }
   // A plot frame: axes with ticks and labels; returns the data -> pixel maps.
-  function axes(ctx, c, xlo, xhi, ylo, yhi, xlabel, ylabel) {
-    const W = c.width, H = c.height, l = 62, r = 10, t = 10, b = 42;
-    const w = W - l - r, h = H - t - b;
+  function axes(c, g, xlo, xhi, ylo, yhi, xlabel, ylabel) {
+    const { ctx, W, H } = g, l = 76, r = 14, t = 8, b = 52;
+    const w = Math.max(10, W - l - r), h = Math.max(10, H - t - b);
     c.dataset.plot = [l, t, w, h].join(',');
+    c.dataset.range = [xlo, xhi, ylo, yhi].join(',');
     const X = (x) => l + (x - xlo) / (xhi - xlo) * w;
     const Y = (y) => t + h - (y - ylo) / (yhi - ylo) * h;
     ctx.fillStyle = '#ffffff';
     ctx.fillRect(0, 0, W, H);
-    ctx.font = '12px sans-serif';
+    ctx.font = FONT;
     ctx.lineWidth = 1;
     ctx.strokeStyle = COLORS.grid;
     ctx.fillStyle = COLORS.axis;
     ctx.textAlign = 'center';
     ctx.textBaseline = 'top';
-    for (const v of niceTicks(xlo, xhi, 6)) {
+    for (const v of niceTicks(xlo, xhi, Math.max(2, Math.floor(w / 90)))) {
       const px = Math.round(X(v)) + 0.5;
       ctx.beginPath(); ctx.moveTo(px, t); ctx.lineTo(px, t + h); ctx.stroke();
-      ctx.fillText(fmt(v), px, t + h + 4);
+      ctx.fillText(fmt(v), px, t + h + 3);
     }
     ctx.textAlign = 'right';
     ctx.textBaseline = 'middle';
-    for (const v of niceTicks(ylo, yhi, 5)) {
+    for (const v of niceTicks(ylo, yhi, Math.max(2, Math.floor(h / 50)))) {
       const py = Math.round(Y(v)) + 0.5;
       ctx.beginPath(); ctx.moveTo(l, py); ctx.lineTo(l + w, py); ctx.stroke();
       ctx.fillText(fmt(v), l - 4, py);
     }
     ctx.strokeStyle = COLORS.axis;
     ctx.strokeRect(l + 0.5, t + 0.5, w, h);
-    ctx.textAlign = 'center';
-    ctx.textBaseline = 'bottom';
-    ctx.fillText(xlabel, l + w / 2, H - 2);
+    ctx.textBaseline = 'alphabetic';
+    label(ctx, xlabel, l + w / 2, H - 6);
     ctx.save();
-    ctx.translate(12, t + h / 2);
+    ctx.translate(16, t + h / 2);
     ctx.rotate(-Math.PI / 2);
     ctx.textBaseline = 'middle';
-    ctx.fillText(ylabel, 0, 0);
+    label(ctx, ylabel, 0, 0);
     ctx.restore();
     return { X, Y, l, t, w, h };
   }
@@ -72,23 +102,37 @@
     ctx.rect(m.l + 1, m.t + 1, m.w - 1, m.h - 1);
     ctx.clip();
   }
+  function line(ctx, m, pts, color) {
+    ctx.beginPath();
+    pts.forEach((p, i) => (i ? ctx.lineTo(m.X(p[0]), m.Y(p[1])) : ctx.moveTo(m.X(p[0]), m.Y(p[1]))));
+    ctx.strokeStyle = color;
+    ctx.lineWidth = 2.5;
+    ctx.stroke();
+    ctx.lineWidth = 1;
+  }
+  function range(vals, pad) {
+    let lo = Math.min(...vals), hi = Math.max(...vals);
+    if (!isFinite(lo) || !isFinite(hi)) { lo = 0; hi = 1; }
+    if (hi - lo < 1e-12) { lo -= 1; hi += 1; }
+    const p = (hi - lo) * pad;
+    return [lo - p, hi + p];
+  }
 
-  // ---- the side view: wave, bath level, droplet ---------------------------
-  function drawSide(f, cfg) {
-    const c = $('side'), ctx = c.getContext('2d');
+  // ---- the views: a canvas and plain objects ---------------------------------
+  // The side view: the wave Psi(x, t) around the droplet, the bath level,
+  // the droplet to scale.  Returns the vertical exaggeration.
+  function side(c, f, cfg) {
+    const g = fit(c), ctx = g.ctx;
     const n = f.psi.length, span = (n - 1) * f.wdx;
     const lam = cfg.lambda_mm, Ymm = cfg.Y_mm;
-    // axes in mm: x along the channel, heights above the bath's rest level
-    const m = axes(ctx, c, f.wx0 * lam, (f.wx0 + span) * lam, f.ylo * Ymm, f.yhi * Ymm,
+    const m = axes(c, g, f.wx0 * lam, (f.wx0 + span) * lam, f.ylo * Ymm, f.yhi * Ymm,
       'x (mm) along the channel', 'height (mm)');
     const X = (x) => m.X(x * lam), Y = (y) => m.Y(y * Ymm);
     clip(ctx, m);
-    // the bath's own motion: its level, dashed
     ctx.strokeStyle = COLORS.bath;
     ctx.setLineDash([6, 4]);
     ctx.beginPath(); ctx.moveTo(m.l, Y(f.bath)); ctx.lineTo(m.l + m.w, Y(f.bath)); ctx.stroke();
     ctx.setLineDash([]);
-    // the surface Psi(x, t): filled below, its line on top
     ctx.beginPath();
     ctx.moveTo(X(f.wx0), m.t + m.h);
     for (let i = 0; i < n; i++) ctx.lineTo(X(f.wx0 + i * f.wdx), Y(f.psi[i]));
@@ -110,19 +154,17 @@
     ctx.fillStyle = COLORS.drop;
     ctx.fill();
     ctx.restore();
-    const pxPerMmX = m.w / (span * lam), pxPerMmY = m.h / ((f.yhi - f.ylo) * Ymm);
-    $('side-caption').textContent = 'side view: the surface \u03a8(x, t) around the droplet, ' +
-      'the bath\u2019s own level dashed; heights exaggerated \u00d7' +
-      (pxPerMmY / pxPerMmX).toFixed(1) + ' against x; t = ' + f.t_s.toFixed(3) + ' s';
-    return { X, Y, rx, ry };
+    return (m.h / ((f.yhi - f.ylo) * Ymm)) / (m.w / (span * lam));
   }
 
-  function drawTop(f, cfg) {
-    const c = $('top'), ctx = c.getContext('2d'), W = c.width, H = c.height;
+  // The top view: the annular channel, the droplet at its angle.
+  function top(c, f, cfg) {
+    const g = fit(c), ctx = g.ctx, W = g.W, H = g.H;
     ctx.fillStyle = '#ffffff';
     ctx.fillRect(0, 0, W, H);
-    const R = cfg.channel_r_mm, hw = cfg.channel_w_mm / 2, scale = (W / 2 - 24) / (R + hw);
-    const cx = W / 2, cy = H / 2;
+    const R = cfg.channel_r_mm, hw = cfg.channel_w_mm / 2;
+    const scale = (Math.min(W, H) / 2 - 9) / (R + hw), cx = W / 2, cy = H / 2;
+    c.dataset.ring = [cx, cy, scale].join(',');
     ctx.beginPath();
     ctx.arc(cx, cy, (R + hw) * scale, 0, 2 * Math.PI);
     ctx.arc(cx, cy, (R - hw) * scale, 0, 2 * Math.PI, true);
@@ -132,53 +174,43 @@
     ctx.stroke();
     const a = f.angle;
     ctx.beginPath();
-    ctx.arc(cx + R * scale * Math.cos(a), cy - R * scale * Math.sin(a), 5, 0, 2 * Math.PI);
+    ctx.arc(cx + R * scale * Math.cos(a), cy - R * scale * Math.sin(a), 7, 0, 2 * Math.PI);
     ctx.fillStyle = COLORS.drop;
     ctx.fill();
     ctx.fillStyle = COLORS.axis;
-    ctx.font = '12px sans-serif';
+    ctx.font = FONT;
     ctx.textAlign = 'center';
-    ctx.fillText('channel radius ' + R + ' mm, width ' + cfg.channel_w_mm + ' mm', cx, H - 8);
-    ctx.fillText('angle ' + (a * 180 / Math.PI).toFixed(1) + '\u00b0', cx, cy);
+    ctx.textBaseline = 'middle';
+    ctx.fillText((a * 180 / Math.PI).toFixed(1) + '\u00b0', cx, cy);
+    ctx.textAlign = 'left';
+    ctx.textBaseline = 'top';
+    ctx.fillText('top view', 0, 0);
   }
 
-  function line(ctx, m, pts, color) {
-    ctx.beginPath();
-    pts.forEach((p, i) => (i ? ctx.lineTo(m.X(p[0]), m.Y(p[1])) : ctx.moveTo(m.X(p[0]), m.Y(p[1]))));
-    ctx.strokeStyle = color;
-    ctx.lineWidth = 1.5;
-    ctx.stroke();
-    ctx.lineWidth = 1;
-  }
-  function range(vals, pad) {
-    let lo = Math.min(...vals), hi = Math.max(...vals);
-    if (!isFinite(lo) || !isFinite(hi)) { lo = 0; hi = 1; }
-    if (hi - lo < 1e-12) { lo -= 1; hi += 1; }
-    const p = (hi - lo) * pad;
-    return [lo - p, hi + p];
+  function xt(c, s) {
+    const g = fit(c), ctx = g.ctx;
+    const pts = s.xt.length ? s.xt : [[0, 0]];
+    const [t0, t1] = range(pts.map((p) => p[0]), 0);
+    const [x0, x1] = range(pts.map((p) => p[1]), 0.05);
+    const m = axes(c, g, t0, t1, x0, x1, 't (s)', 'x (mm)');
+    clip(ctx, m); line(ctx, m, pts, COLORS.series); ctx.restore();
   }
 
-  function drawStats(s) {
-    // x(t)
-    let c = $('xt'), ctx = c.getContext('2d');
-    const xt = s.xt.length ? s.xt : [[0, 0]];
-    const [t0, t1] = range(xt.map((p) => p[0]), 0);
-    const [x0, x1] = range(xt.map((p) => p[1]), 0.05);
-    let m = axes(ctx, c, t0, t1, x0, x1, 't (s)', 'x (mm)');
-    clip(ctx, m); line(ctx, m, xt, COLORS.series); ctx.restore();
-    // the velocity histogram as a density, with the fitted normal
-    c = $('hist'); ctx = c.getContext('2d');
+  // The velocity histogram as a density, with the normal of the samples'
+  // mean and spread.
+  function hist(c, s) {
+    const g = fit(c), ctx = g.ctx;
     const nb = s.hist.counts.length, w = (s.hist.hi - s.hist.lo) / nb;
     const total = s.hist.counts.reduce((a, b) => a + b, 0);
     const dens = s.hist.counts.map((k) => (total ? k / (total * w) : 0));
     const pdf = (v) => Math.exp(-0.5 * Math.pow((v - s.mean) / s.sd, 2)) / (s.sd * Math.sqrt(2 * Math.PI));
     const peak = Math.max(1e-3, ...dens, s.sd > 0 ? pdf(s.mean) : 0);
-    m = axes(ctx, c, s.hist.lo, s.hist.hi, 0, peak * 1.1, 'v (cm/s)', 'probability density (s/cm)');
+    const m = axes(c, g, s.hist.lo, s.hist.hi, 0, peak * 1.1, 'v (cm/s)', 'density (s/cm)');
     clip(ctx, m);
     ctx.fillStyle = COLORS.wave;
     dens.forEach((d, i) => {
       const a = m.X(s.hist.lo + i * w), b = m.X(s.hist.lo + (i + 1) * w);
-      ctx.fillRect(a, m.Y(d), b - a - 1, m.Y(0) - m.Y(d));
+      ctx.fillRect(a, m.Y(d), Math.max(1, b - a - 1), m.Y(0) - m.Y(d));
     });
     if (s.sd > 0) {
       const pts = [];
@@ -186,50 +218,128 @@
       line(ctx, m, pts, COLORS.fit);
     }
     ctx.restore();
-    $('hist-caption').textContent = 'velocity histogram (' + s.n + ' samples at 30 Hz), normal fit: mean ' +
-      (s.mean == null ? '-' : s.mean.toFixed(2)) + ' cm/s, sd ' + (s.sd == null ? '-' : s.sd.toFixed(2)) + ' cm/s' +
-      (state.frame && state.frame.numerics ? ' (' + state.frame.numerics + ')' : '');
-    // d(t)
-    c = $('dt'); ctx = c.getContext('2d');
-    const dt = s.dt.length ? s.dt : [[0, 0]];
-    const [a0, a1] = range(dt.map((p) => p[0]), 0);
-    const [d0, d1] = range(dt.map((p) => p[1]).concat([0]), 0.05);
-    m = axes(ctx, c, a0, a1, d0, d1, 't (s)', 'd (mm\u00b2/s)');
-    clip(ctx, m); line(ctx, m, dt, COLORS.series); ctx.restore();
-    $('dt-caption').textContent = 'd(t) = \u03c3\u00b2(t)/(2t) over ' + s.windows + ' windows of this run';
   }
 
-  // ---- what arrives ---------------------------------------------------------
+  // d(t) in the units `droplab diffusion` prints: lambda_F^2/T_F against the
+  // lag in T_F (the stream has mm^2/s against s; a change of units only).
+  function diffusionPoints(s, cfg) {
+    const k = cfg.T_F_s / (cfg.lambda_mm * cfg.lambda_mm);
+    return s.dt.map((p) => [p[0] / cfg.T_F_s, p[1] * k]);
+  }
+  function diffusion(c, s, cfg) {
+    const g = fit(c), ctx = g.ctx;
+    const pts = s.dt.length ? diffusionPoints(s, cfg) : [[0, 0]];
+    const [a0, a1] = range(pts.map((p) => p[0]), 0);
+    const [d0, d1] = range(pts.map((p) => p[1]).concat([0]), 0.05);
+    const m = axes(c, g, a0, a1, d0, d1, 'lag (T_F)', 'd (\u03bb_F\u00b2/T_F)');
+    clip(ctx, m); line(ctx, m, pts, COLORS.series); ctx.restore();
+  }
+
+  // The viewers' URL as a QR code: rows of '0'/'1' (the server's
+  // libqrencode) drawn as SVG with the 4-module quiet zone scanners want.
+  function qr(el, rows) {
+    const n = rows.length, q = 4, size = n + 2 * q;
+    let d = '';
+    rows.forEach((r, y) => {
+      for (let x = 0; x < n; x++) if (r[x] === '1') d += 'M' + (x + q) + ' ' + (y + q) + 'h1v1h-1z';
+    });
+    el.innerHTML = '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 ' + size + ' ' + size +
+      '" shape-rendering="crispEdges" preserveAspectRatio="xMidYMid meet" role="img" aria-label="QR code of the viewers\u2019 address">' +
+      '<rect width="' + size + '" height="' + size + '" fill="#fff"/><path fill="#000" d="' + d + '"/></svg>';
+  }
+
+  const views = { side, top, xt, hist, diffusion, diffusionPoints, qr, fit };
+  window.droplabViews = views;
+
+  // ---- the page around the views ----------------------------------------------
+  const SPEED_LABEL = { real: 'real time', slow10: 'slow \u00d710', slow100: 'slow \u00d7100', strobe: 'strobe' };
+  // What the scene names mean, in a sentence each (docs/live.md, docs/model.md).
+  const SCENE_NOTE = {
+    paper: 'the published model as its code runs it, in fixed time steps dt',
+    converged: 'the same physics with exact contact times (dt \u2192 0)',
+    moving: 'paper mode, but the droplet slides on while riding the wave',
+    classic: 'paper mode with the textbook bounce off a moving surface',
+    drag: 'paper mode with air drag in flight (3 % of the speed a period)',
+  };
+  const state = { config: null, frame: null, stats: null, frames: 0, missed: 0, offline: false,
+    presenter: false };
+  window.droplab = state; // for the tests and the curious: what was drawn last
+
   let pending = false;
   function schedule() {
     if (pending) return;
     pending = true;
     requestAnimationFrame(() => {
       pending = false;
-      if (state.frame && state.config) {
+      const cfg = state.config;
+      if (state.frame && cfg) {
         state.drawn = state.frame;
-        state.sideMap = drawSide(state.frame, state.config);
-        drawTop(state.frame, state.config);
+        const ex = side($('side'), state.frame, cfg);
+        top($('top'), state.frame, cfg);
+        $('side-caption').textContent = 'side view: the surface \u03a8(x, t) and the droplet, bath level dashed; ' +
+          'heights \u00d7' + ex.toFixed(1) + '; t = ' + state.frame.t_s.toFixed(2) + ' s';
         showFrameText(state.frame);
       }
-      if (state.stats) { drawStats(state.stats); state.statsDrawn = state.stats; }
+      if (state.stats && cfg) {
+        const s = state.stats;
+        xt($('xt'), s);
+        hist($('hist'), s);
+        diffusion($('dt'), s, cfg);
+        $('hist-caption').textContent = 'velocity histogram, normal fit: n = ' + s.n +
+          (s.sd == null ? '' : ', mean ' + fmt(Math.round(s.mean * 100) / 100) + ', sd ' + s.sd.toFixed(2) + ' cm/s');
+        $('dt-caption').textContent = 'd(t) = \u03c3\u00b2(t)/(2t) of this run, ' + s.windows + ' windows';
+        state.statsDrawn = s;
+      }
     });
   }
+  window.addEventListener('resize', schedule);
+
   function showFrameText(f) {
+    const paused = state.offline ? !player.playing : !!f.paused;
+    const speed = state.offline ? player.speed : f.speed;
     $('driven').hidden = f.driven == null;
     if (f.driven != null) $('driven').textContent = 'driven by shaker: \u03b3/\u03b3F = ' + f.driven.toFixed(3);
-    $('notice').textContent = f.notice || '';
-    const g = $('gamma-value');
-    if (document.activeElement !== g && document.activeElement !== $('gamma-range')) {
-      g.value = f.gamma.toFixed(3);
+    if (!state.offline && !state.localNotice) $('notice').textContent = f.notice || '';
+    const gv = $('gamma-value');
+    if (document.activeElement !== gv && document.activeElement !== $('gamma-range')) {
+      gv.value = f.gamma.toFixed(3);
       $('gamma-range').value = f.gamma;
     }
-    $('pause').textContent = f.paused ? 'run' : 'pause';
-    if (document.activeElement !== $('speed')) $('speed').value = f.speed;
+    $('pause').textContent = paused ? 'run' : 'pause';
+    if (document.activeElement !== $('speed')) $('speed').value = speed;
     if (document.activeElement !== $('scene')) $('scene').value = f.scene;
-    $('status').textContent = (state.offline ? 'recorded run' : 'live') + ': ' + f.scene + ', \u03b3/\u03b3F = ' +
-      f.gamma.toFixed(3) + ', f = ' + f.f_hz + ' Hz, ' + f.speed + (f.paused ? ' (paused)' : '') +
-      ', frames ' + state.frames + (state.missed ? ', missed ' + state.missed : '');
+    $('status').textContent = (state.offline ? 'recorded: ' : 'live: ') + f.scene + ', \u03b3/\u03b3F = ' +
+      f.gamma.toFixed(3) + ', f = ' + f.f_hz + ' Hz, ' + (SPEED_LABEL[speed] || speed) + (paused ? ' (paused)' : '');
+    const note = SCENE_NOTE[f.scene];
+    $('scene-note').textContent = f.scene + ': ' + (note || f.scene);
+    subText($('numerics'), f.numerics || '');
+  }
+  // Text with T_F written as T with a subscript F (no markup from the server).
+  function subText(el, text) {
+    if (el.dataset.text === text) return;
+    el.dataset.text = text;
+    el.textContent = '';
+    for (const p of text.split(/(_\w)/)) {
+      if (p.length === 2 && p[0] === '_') {
+        const s = document.createElement('sub');
+        s.textContent = p[1];
+        el.appendChild(s);
+      } else if (p) el.appendChild(document.createTextNode(p));
+    }
+  }
+  function showJoin(cfg) {
+    const v = cfg.viewer;
+    $('qr').hidden = state.offline || !(v && v.qr && v.qr.length);
+    if (state.offline) {
+      $('viewer-url').textContent = 'a recorded lesson (droplab live --export): plays offline';
+    } else if (!v) {
+      $('viewer-url').textContent = '';
+    } else if (v.local) {
+      $('viewer-url').textContent = 'this machine only: ' + v.url + ' (--listen 0.0.0.0 for phones)';
+    } else {
+      $('viewer-url').textContent = 'phones: ' + v.url;
+      qr($('qr'), v.qr);
+    }
   }
   function onConfig(cfg) {
     state.config = cfg;
@@ -241,11 +351,12 @@
     sel.textContent = '';
     for (const s of cfg.scenes) {
       const o = document.createElement('option');
-      o.value = s.name; o.textContent = s.label;
+      o.value = s.name; o.textContent = s.name; o.title = s.label;
       sel.appendChild(o);
     }
-    $('speed').querySelector('option[value=strobe]').textContent =
-      'strobe-matched (strobe at f/2 \u2212 ' + cfg.strobe_hz + ' Hz)';
+    $('speed').querySelector('option[value=strobe]').title = 'what a strobe at f/2 \u2212 ' + cfg.strobe_hz + ' Hz shows';
+    showJoin(cfg);
+    if (state.offline) player.speeds();
     schedule();
   }
   function onFrame(f) {
@@ -256,59 +367,155 @@
   }
   function onStats(s) { state.stats = s; schedule(); }
 
-  // ---- controls (the presenter's token in the URL's #token=...) -------------
+  // ---- the presenter's token -------------------------------------------------------
+  // It arrives in the URL's fragment (#token=..., never sent to a server),
+  // is kept for this tab only (sessionStorage: a reload keeps control) and
+  // is cleared from the address bar at once: the projected page never shows
+  // it, in the address bar or anywhere in the page.
+  let token = '';
+  const KEY = 'droplab-token ' + location.host;
+  try {
+    const m = /[#&]token=([0-9a-f]{32})/.exec(location.hash);
+    if (m) {
+      sessionStorage.setItem(KEY, m[1]);
+      history.replaceState(null, '', location.pathname + location.search);
+    }
+    token = sessionStorage.getItem(KEY) || '';
+  } catch (e) {
+    const m = /[#&]token=([0-9a-f]{32})/.exec(location.hash);
+    if (m) { token = m[1]; history.replaceState(null, '', location.pathname + location.search); }
+  }
+
   function send(fields) {
-    if (!state.token || state.offline) return Promise.resolve(null);
+    if (state.offline) { player.control(fields); return Promise.resolve(null); }
+    if (!token) return Promise.resolve(null);
     const body = new URLSearchParams(fields).toString();
     return fetch('/api/control', { method: 'POST', body,
-      headers: { 'Content-Type': 'application/x-www-form-urlencoded', 'X-Droplab-Token': state.token } })
-      .then((r) => r.json().then((j) => { if (!r.ok) $('notice').textContent = j.error; return j; }))
-      .catch((e) => { $('notice').textContent = String(e); });
+      headers: { 'Content-Type': 'application/x-www-form-urlencoded', 'X-Droplab-Token': token } })
+      .then((r) => r.json().then((j) => {
+        if (r.status === 403) {
+          // a token of an earlier run of the server: this page is a viewer now
+          token = '';
+          try { sessionStorage.removeItem(KEY); } catch (e) { /* none kept */ }
+          setRole();
+          say('not the presenter: open the presenter\u2019s URL droplab live printed');
+        } else if (!r.ok) say(j.error);
+        return j;
+      }))
+      .catch((e) => say(String(e)));
+  }
+  state.send = send;
+  function say(msg) {
+    state.localNotice = true;
+    $('notice').textContent = msg;
+    clearTimeout(say.t);
+    say.t = setTimeout(() => { state.localNotice = false; }, 8000);
+  }
+
+  function setRole() {
+    state.presenter = !!token && !state.offline;
+    const controls = state.presenter || state.offline;
+    $('controls').hidden = !controls;
+    $('role').textContent = state.offline ? 'recorded lesson' : state.presenter ? 'presenter' : 'viewing the teacher\u2019s run';
+    // a recording cannot change its run: only pause, step, reset and speed play it
+    for (const id of ['gamma-range', 'gamma-value', 'restart', 'x0', 'random', 'scene']) {
+      $(id).disabled = state.offline;
+      if (state.offline) $(id).title = 'a recorded run: fixed';
+    }
   }
   function wireControls() {
-    const canControl = !!state.token && !state.offline;
-    $('controls').classList.toggle('disabled', !canControl);
-    $('viewer-note').hidden = canControl;
-    if (state.offline) $('viewer-note').textContent = 'a recorded run (droplab live --export)';
-    for (const el of $('controls').querySelectorAll('input, select, button')) el.disabled = !canControl && el.id !== 'x0';
     $('gamma-range').addEventListener('input', (e) => { $('gamma-value').value = Number(e.target.value).toFixed(3); });
     $('gamma-range').addEventListener('change', (e) => send({ gamma: e.target.value }));
     $('gamma-value').addEventListener('change', (e) => send({ gamma: e.target.value }));
     $('restart').addEventListener('click', () => send({ restart: $('x0').value }));
     $('random').addEventListener('click', () => send({ restart: 'random' }));
-    $('pause').addEventListener('click', () => send({ pause: state.frame && state.frame.paused ? '0' : '1' }));
+    $('pause').addEventListener('click', () => {
+      const paused = state.offline ? !player.playing : state.frame && state.frame.paused;
+      send({ pause: paused ? '0' : '1' });
+    });
+    $('step').addEventListener('click', () => send({ step: '1' }));
+    $('reset').addEventListener('click', () => send({ reset: '1' }));
     $('speed').addEventListener('change', (e) => send({ speed: e.target.value }));
     $('scene').addEventListener('change', (e) => send({ scene: e.target.value }));
   }
-  state.send = send;
+
+  // ---- the recording's player (an exported lesson) -------------------------------
+  // Frames were recorded at one speed, a frame every 1/fps s of wall clock;
+  // another speed plays them faster (frames skipped) but never slower than
+  // recorded (it would hold frames: slow motion needs a slower recording).
+  const player = {
+    rec: null, pos: 0, playing: true, speed: 'slow10', mult: 1, si: 0, timer: 0,
+    rate(speed) {
+      const c = state.config;
+      return { real: 1 / c.T_F_s, slow10: 0.1 / c.T_F_s, slow100: 0.01 / c.T_F_s, strobe: c.strobe_hz }[speed];
+    },
+    speeds() {
+      const r0 = this.rec.frames[0].rate;
+      for (const o of $('speed').options) {
+        o.disabled = !(this.rate(o.value) >= r0 * (1 - 1e-9));
+        if (o.disabled) o.title = 'slower than the recording (' + SPEED_LABEL[this.speed] + ')';
+      }
+    },
+    start(rec) {
+      this.rec = rec;
+      this.speed = rec.frames[0].speed;
+      this.show();
+      this.timer = setTimeout(() => this.tick(), 1000 / rec.fps);
+    },
+    show() {
+      const i = Math.floor(this.pos), st = this.rec.stats;
+      // the last statistics recorded at or before frame i
+      let lo = 0, hi = st.length - 1;
+      while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (st[mid].frame <= i) lo = mid; else hi = mid - 1; }
+      if (st.length && st[lo].stats !== state.stats) onStats(st[lo].stats);
+      onFrame(this.rec.frames[i]);
+      state.frameIndex = i;
+    },
+    tick() {
+      clearTimeout(this.timer);
+      if (this.playing) {
+        const n = this.rec.frames.length;
+        this.pos += this.mult;
+        if (this.pos >= n) this.pos = 0; // it plays in a loop
+        this.show();
+      }
+      this.timer = setTimeout(() => this.tick(), 1000 / this.rec.fps);
+    },
+    control(fields) {
+      const n = this.rec.frames.length;
+      if (fields.reset) {
+        this.pos = 0;
+        this.playing = true;
+        this.speed = this.rec.frames[0].speed;
+        this.mult = 1;
+      }
+      if (fields.pause) this.playing = fields.pause === '0';
+      if (fields.step) {
+        this.playing = false;
+        this.pos = (Math.floor(this.pos) + Math.max(1, Math.round(this.mult))) % n;
+      }
+      if (fields.speed && this.rate(fields.speed) >= this.rec.frames[0].rate * (1 - 1e-9)) {
+        this.speed = fields.speed;
+        this.mult = this.rate(fields.speed) / this.rec.frames[0].rate;
+      }
+      this.show();
+    },
+  };
+  state.player = player;
 
   // ---- live or recorded -------------------------------------------------------
   const rec = document.getElementById('recording');
-  const m = /[#&]token=([0-9a-f]{32})/.exec(location.hash);
-  if (m) state.token = m[1];
+  wireControls();
   if (rec) {
     state.offline = true;
     const r = JSON.parse(rec.textContent);
-    wireControls();
+    setRole();
+    player.rec = r;
+    player.speed = r.frames[0].speed;
     onConfig(r.config);
-    let i = 0, si = 0;
-    const start = performance.now();
-    const period = 1000 / r.fps;
-    const tick = () => {
-      // the recorded frames at their own rate, looping
-      const k = Math.floor((performance.now() - start) / period) % r.frames.length;
-      if (k !== i || !state.frame) {
-        i = k;
-        while (si + 1 < r.stats.length && r.stats[si + 1].frame <= i) si++;
-        if (r.stats[si] && r.stats[si].frame > i) si = 0;
-        if (r.stats.length) onStats(r.stats[si].stats);
-        onFrame(r.frames[i]);
-      }
-      setTimeout(tick, period / 2);
-    };
-    tick();
+    player.start(r);
   } else {
-    wireControls();
+    setRole();
     const es = new EventSource('/stream');
     es.addEventListener('config', (e) => onConfig(JSON.parse(e.data)));
     es.addEventListener('frame', (e) => onFrame(JSON.parse(e.data)));
