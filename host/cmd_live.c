@@ -236,7 +236,12 @@ static void follow_log(void *user, const char *msg)
 {
     follow_ctx *fc = user;
     fprintf(stderr, "droplab live: follow: %s\n", msg);
-    snprintf(fc->ls->notice, sizeof fc->ls->notice, "shaker log: %.200s", msg);
+    /* the page names the file without its directory: the line stays short */
+    const char *end = strstr(msg, ": "), *base = msg;
+    for (const char *q = msg; end && q < end; q++)
+        if (*q == '/')
+            base = q + 1;
+    snprintf(fc->ls->notice, sizeof fc->ls->notice, "shaker log %.230s", base);
 }
 
 /* ---- controls --------------------------------------------------------------- */
@@ -459,7 +464,7 @@ static int serve(live_sim *ls, const opts *o, const live_server_opts *so, const 
     if (loopback) {
         printf("  viewers (this machine only; --listen 0.0.0.0 for the room): %s\n", url);
     } else {
-        printf("  viewers (students' phones on this network; the page shows it too): %s\n", url);
+        printf("  viewers (students' phones on this network): %s\n", url);
         print_qr(url);
     }
     if (o->open) {

@@ -3,9 +3,12 @@
 /* droplab live's parts that take input, on buffers: routes, the token, the
  * control form, the session log's rows and its tail; and the simulation
  * behind the page (its clock, its drawing invariants). */
+#include <fcntl.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "test_util.h"
@@ -254,6 +257,63 @@ static void test_follow_tail(void **state)
     rmdir(dir);
 }
 
+/* A finished log (the shaker renames its file at its end) read at once:
+ * no replay of its rows down to the bath at rest; one change, the last
+ * driven state; its end said.  A shaker still writing that ramps down is
+ * not followed down either. */
+static void test_follow_ended(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/droplab-follow-XXXXXX", path[256], tmp[300];
+    assert_non_null(mkdtemp(dir));
+    snprintf(path, sizeof path, "%s/session.csv", dir);
+    snprintf(tmp, sizeof tmp, "%s.tmp.Xy12Zq", path);
+    static const char log[] =
+        "# droplab shaker session log\n"
+        "t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,event\n"
+        "0.000000,ramping-up,0,0,0.25,80,\"\"\n"
+        "0.100000,ramping-up,0.5,0.12,0.25,80,\"\"\n"
+        "0.200000,running,1.03,0.25,0.25,80,\"\"\n"
+        "0.300000,running,1.03,0.25,0.25,80,\"\"\n"
+        "0.400000,ramping-down,0.5,0.12,0,80,\"\"\n"
+        "0.500000,stopped,0,0,0,80,\"\"\n";
+    live_follow fw;
+    seen s;
+    memset(&s, 0, sizeof s);
+    const live_follow_cb cb = {&s, on_set, on_log};
+    append(path, log, "w");
+    live_follow_init(&fw, path);
+    live_follow_poll(&fw, &cb);
+    assert_int_equal(s.n, 1);
+    assert_close(s.gamma[0], 1.03, 0.0);
+    assert_close(s.f[0], 80.0, 0.0);
+    assert_non_null(strstr(s.logs, "the shaker is ramping-down (t = 0.4 s)"));
+    assert_non_null(strstr(s.logs, "log ended (t = 0.5 s, stopped): the model keeps the last "
+                                   "driven state, gamma/gamma_F = 1.03, f = 80 Hz"));
+    live_follow_poll(&fw, &cb);
+    assert_int_equal(s.n, 1);
+    assert_null(strstr(strstr(s.logs, "log ended") + 1, "log ended")); /* said once */
+    /* a new run in progress beside it, newer: followed; its ramp down is not */
+    memset(&s, 0, sizeof s);
+    append(tmp, "t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,"
+                "event\n0.0,running,1.04,0.25,0.25,80,\"\"\n", "w");
+    struct timespec ts[2] = {{time(NULL) + 5, 0}, {time(NULL) + 5, 0}};
+    utimensat(AT_FDCWD, tmp, ts, 0);
+    live_follow_poll(&fw, &cb);
+    assert_int_equal(s.n, 1);
+    assert_close(s.gamma[0], 1.04, 0.0);
+    append(tmp, "0.1,ramping-down,0.6,0.1,0,80,\"\"\n0.2,stopped,0,0,0,80,\"\"\n", "a");
+    live_follow_poll(&fw, &cb);
+    assert_int_equal(s.n, 1);
+    assert_null(strstr(s.logs, "log ended")); /* not under its final name yet */
+    assert_int_equal(rename(tmp, path), 0);
+    live_follow_poll(&fw, &cb);
+    assert_int_equal(s.n, 1);
+    assert_non_null(strstr(s.logs, "log ended (t = 0.2 s, stopped)"));
+    unlink(path);
+    rmdir(dir);
+}
+
 static void test_sim_clock(void **state)
 {
     (void)state;
@@ -353,7 +413,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_routes),      cmocka_unit_test(test_token),
         cmocka_unit_test(test_control),     cmocka_unit_test(test_follow_row),
-        cmocka_unit_test(test_follow_tail), cmocka_unit_test(test_sim_clock),
+        cmocka_unit_test(test_follow_tail), cmocka_unit_test(test_follow_ended),
+        cmocka_unit_test(test_sim_clock),
         cmocka_unit_test(test_sim_frames),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

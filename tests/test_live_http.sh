@@ -133,7 +133,8 @@ if [ -x "${SHAKER:-build/shaker}" ]; then
     skips=$(grep -c 'skipped' "$tmp/srv.err")
     cp "$tmp/real.csv" "$log.real" && mv "$log.real" "$log"
     check "the real shaker's gamma drives the model" wait_for 'the shaker set gamma/gamma_F = 1.03,' cat "$tmp/srv.err"
-    check "and its end (stopped: level 0)" wait_for '"driven": 0,' state
+    check "its end said, not followed down to the bath at rest" wait_for "the shaker's log ended" cat "$tmp/srv.err"
+    check "the model keeps the last driven state" wait_for '"driven": 1.03,' state
     check "no row of the real log skipped" [ "$(grep -c 'skipped' "$tmp/srv.err")" = "$skips" ]
 else
     echo "skip: no shaker binary for the real session log"

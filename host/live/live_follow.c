@@ -23,6 +23,13 @@ void live_follow_init(live_follow *fw, const char *path)
     memset(fw, 0, sizeof *fw);
     snprintf(fw->path, sizeof fw->path, "%s", path);
     fw->gamma = fw->f_hz = NAN;
+    fw->pend_gamma = fw->pend_f = NAN;
+}
+
+/* The states in which the shaker drives the bath (shk_state_name). */
+static int driving(const char *state)
+{
+    return strcmp(state, "running") == 0 || strcmp(state, "ramping-up") == 0;
 }
 
 static int number(const char *s, double *out)
@@ -146,16 +153,37 @@ static void use_line(live_follow *fw, const live_follow_cb *cb)
         return;
     }
     fw->rows++;
-    double new_g = NAN, new_f = NAN;
-    if (!isnan(g) && g != fw->gamma)
-        new_g = fw->gamma = g;
-    if (f != fw->f_hz)
-        new_f = fw->f_hz = f;
+    /* the state, the second field (checked by the parse) */
+    const char *st = strchr(fw->line, ',') + 1;
+    size_t sn = strcspn(st, ",");
+    snprintf(fw->last_state, sizeof fw->last_state, "%.*s", (int)(sn < 23 ? sn : 23), st);
+    fw->last_t = strtod(fw->line, NULL);
     if (isnan(g) && fw->rows == 1)
         say(cb, "%s:%ld: gamma_over_gammaF is nan (the shaker's lab file has no calibration): "
                 "following f only", name, fw->lineno);
-    if ((!isnan(new_g) || !isnan(new_f)) && cb->set)
-        cb->set(cb->user, new_g, new_f);
+    if (!driving(fw->last_state)) {
+        /* ramping down, stopped, faulted or idle: the bath is going to rest
+         * or was never driven; the model keeps what the shaker last drove */
+        if (!fw->stopping_said && !isnan(fw->gamma))
+            say(cb, "%s:%ld: the shaker is %s (t = %.1f s): the model keeps the last driven "
+                    "state, gamma/gamma_F = %.4g, f = %.6g Hz",
+                name, fw->lineno, fw->last_state, fw->last_t, fw->gamma, fw->f_hz);
+        fw->stopping_said = 1;
+        return;
+    }
+    fw->stopping_said = 0;
+    if (!isnan(g) && g != fw->gamma)
+        fw->pend_gamma = fw->gamma = g;
+    if (f != fw->f_hz)
+        fw->pend_f = fw->f_hz = f;
+}
+
+/* Reports the change the rows of one poll made, once. */
+static void report(live_follow *fw, const live_follow_cb *cb)
+{
+    if ((!isnan(fw->pend_gamma) || !isnan(fw->pend_f)) && cb->set)
+        cb->set(cb->user, fw->pend_gamma, fw->pend_f);
+    fw->pend_gamma = fw->pend_f = NAN;
 }
 
 /* The file to follow: the log, or the shaker's file in progress beside it
@@ -193,6 +221,8 @@ static int pick(const live_follow *fw, char *out, size_t size, struct stat *st)
     return 0;
 }
 
+static void read_new(live_follow *fw, const live_follow_cb *cb, const char *name);
+
 static void restart_file(live_follow *fw, const live_follow_cb *cb, const char *why)
 {
     if (fw->line_len || fw->overlong) {
@@ -226,6 +256,7 @@ void live_follow_poll(live_follow *fw, const live_follow_cb *cb)
         fw->ino = st.st_ino;
         fw->dev = st.st_dev;
         fw->off = 0;
+        fw->ended_said = 0;
     } else if (strcmp(name, fw->current) != 0) {
         /* the file in progress renamed to the log: the same file goes on */
         snprintf(fw->current, sizeof fw->current, "%s", name);
@@ -235,8 +266,27 @@ void live_follow_poll(live_follow *fw, const live_follow_cb *cb)
         say(cb, "%s: shrank to %lld bytes: reading it again from its start", name,
             (long long)st.st_size);
     }
-    if (st.st_size == fw->off)
-        return;
+    if (st.st_size != fw->off)
+        read_new(fw, cb, name);
+    /* a log read over several polls (LIVE_FOLLOW_READ_MAX) is not replayed:
+     * its change is reported once it is read to its end */
+    if (fw->off >= st.st_size)
+        report(fw, cb);
+    /* under its final name and read to its end: the shaker has stopped */
+    if (!fw->ended_said && fw->rows > 0 && fw->off == st.st_size && !fw->line_len &&
+        strcmp(fw->current, fw->path) == 0) {
+        fw->ended_said = 1;
+        if (isnan(fw->gamma) && isnan(fw->f_hz))
+            say(cb, "%s: the shaker's log ended (t = %.1f s, %s)", name, fw->last_t, fw->last_state);
+        else
+            say(cb, "%s: the shaker's log ended (t = %.1f s, %s): the model keeps the last "
+                    "driven state, gamma/gamma_F = %.4g, f = %.6g Hz",
+                name, fw->last_t, fw->last_state, fw->gamma, fw->f_hz);
+    }
+}
+
+static void read_new(live_follow *fw, const live_follow_cb *cb, const char *name)
+{
     int fd = open(name, O_RDONLY | O_CLOEXEC);
     if (fd < 0) {
         say(cb, "%s: cannot open: %s", name, strerror(errno));

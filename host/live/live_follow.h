@@ -12,7 +12,14 @@
  * both are followed (the newer one), so a running shaker is followed live.
  * A line is used only once its newline has arrived; a file that shrinks or
  * is replaced is read again from its start; every line that cannot be used
- * is a logged skip naming the file, the line and the reason. */
+ * is a logged skip naming the file, the line and the reason.
+ *
+ * Only rows of a shaker that drives (running, ramping-up) are applied: its
+ * ramp down, stop, fault and idle rows are not (the model keeps the last
+ * driven state instead of following the bath to rest), and a log that has
+ * ended (the file under its final name, read to its end: the shaker
+ * renames it when it stops) is said so, once.  The rows read in one poll
+ * give one change, the last. */
 
 #include <stddef.h>
 #include <sys/types.h>
@@ -34,7 +41,12 @@ typedef struct live_follow {
     int header_seen;
     int missing_said;
     double gamma, f_hz;    /* the last values reported (NaN: none yet) */
+    double pend_gamma, pend_f; /* read in this poll, not reported yet (NaN: none) */
     long rows, skipped;
+    double last_t;         /* the last row's t_s and state */
+    char last_state[24];
+    int stopping_said;     /* the shaker's stop said (until it drives again) */
+    int ended_said;        /* this file's end said */
 } live_follow;
 
 typedef struct live_follow_cb {
