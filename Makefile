@@ -156,9 +156,18 @@ $(DROPLAB): $(HOST_OBJ) $(LIVE_OBJ) $(LIB)
 	$(CC) -o $@ $(HOST_OBJ) $(LIVE_OBJ) $(LIB) $(LDLIBS_ALL) -lpthread
 
 $(HOST_OBJ) $(LIVE_OBJ) $(BUILD)/tests/test_live: CFLAGS_ALL += -Ihost/live
-$(LIVE_GEN): host/live/embed.sh $(LIVE_PAGE)
+# Where emcc is installed the model in WebAssembly is served and exported
+# too ("run here", docs/web.md); without it droplab is built the same
+# without them, and the page's "run here" says why it cannot.
+# One web tree for every native build (the sanitizer's too: wasm has none).
+WEB ?= build/web
+# its objects, the GSL headers' link and the test programs, beside the site
+WEB_TMP ?= build/web-build
+LIVE_WEB := $(if $(shell command -v $(or $(EMCC),emcc) 2>/dev/null),$(WEB)/droplab-model.wasm \
+              $(WEB)/droplab-model.js $(WEB)/droplab.js)
+$(LIVE_GEN): host/live/embed.sh $(LIVE_PAGE) $(LIVE_WEB)
 	@mkdir -p $(dir $@)
-	sh host/live/embed.sh $@ $(LIVE_PAGE)
+	sh host/live/embed.sh $@ $(LIVE_PAGE) $(LIVE_WEB)
 $(LIVE_GEN:.c=.o): $(LIVE_GEN)
 	$(CC) $(CFLAGS_ALL) -MMD -MP -c $< -o $@
 # test_live calls the request, control and session-log parsers on buffers
@@ -258,17 +267,16 @@ test-deps: deps
 # (without the INI reader), model, sim, stats (serial: web/shim/omp.h),
 # with the GSL functions they call in web/dl_web_gsl.c.
 EMCC ?= emcc
-WEB := $(BUILD)/web
 WEB_SRC := $(filter-out common/params/dl_ini.c common/params/dl_lab.c $(MPI_SRC) common/stats/dl_converge.c, \
              $(foreach l,base params model sim stats,$(wildcard common/$(l)/*.c))) \
            $(wildcard web/*.c) host/live/live_json.c
-WEB_OBJ := $(WEB_SRC:%.c=$(WEB)/obj/%.o)
+WEB_OBJ := $(WEB_SRC:%.c=$(WEB_TMP)/obj/%.o)
 # Debian's emscripten ships its system libraries prebuilt in a frozen cache
 # (/usr/share/emscripten/cache, FROZEN_CACHE in its config): used as it is,
 # read only, nothing built.  Another emscripten builds them on first use,
 # into a writable cache under build/ (many minutes on 2 cores, once).
 WEB_SYS_LIBC := /usr/share/emscripten/cache/sysroot/lib/wasm32-emscripten/libc.a
-WEB_EM_CACHE ?= $(if $(wildcard $(WEB_SYS_LIBC)),,$(abspath $(WEB)/em-cache))
+WEB_EM_CACHE ?= $(if $(wildcard $(WEB_SYS_LIBC)),,$(abspath $(WEB_TMP)/em-cache))
 # clang warns on every alignment-raising cast and on musl's float NAN
 # (gcc checks both on the native build, where they mean something).
 # emcc's JavaScript tools need Debian's node-acorn, which a node from
@@ -276,34 +284,45 @@ WEB_EM_CACHE ?= $(if $(wildcard $(WEB_SYS_LIBC)),,$(abspath $(WEB)/em-cache))
 WEB_ENV := NODE_PATH=/usr/share/nodejs$(if $(NODE_PATH),:$(NODE_PATH)) \
            $(if $(WEB_EM_CACHE),EM_CACHE=$(WEB_EM_CACHE) EM_FROZEN_CACHE=)
 WEB_CFLAGS = -std=c11 -D_DEFAULT_SOURCE -O2 -ffp-contract=off -fno-math-errno $(filter-out -Wdouble-promotion -Wcast-align,$(WARN)) \
-             -Wno-unused-command-line-argument $(LAYER_INC) -Ihost/live -Iweb -Iweb/shim -isystem $(WEB)/inc \
+             -Wno-unused-command-line-argument $(LAYER_INC) -Ihost/live -Iweb -Iweb/shim -isystem $(WEB_TMP)/inc \
              -DDROPLAB_VERSION='"$(VERSION)"' -DDROPLAB_GIT='"$(GIT_REV)"'
 WEB_EXPORTS := $(shell grep -o '^WEB_API[^=]* [*]*dl_web_[a-z_]*' web/dl_web.c | sed 's/.*dl_web_/_dl_web_/' | tr '\n' ',')_malloc,_free
 WEB_LDFLAGS := -O2 -sMODULARIZE=1 -sEXPORT_NAME=droplabModel -sENVIRONMENT=web,node \
                -sALLOW_MEMORY_GROWTH=1 -sFILESYSTEM=0 -sEXPORTED_FUNCTIONS=$(WEB_EXPORTS) \
                -sEXPORTED_RUNTIME_METHODS=cwrap,UTF8ToString
 WEB_OUT := $(WEB)/droplab-model.js $(WEB)/droplab-model.wasm
+WEB_PAGE := $(addprefix $(WEB)/,app.css app.js run_here.js)
 .PHONY: web web-if-emcc
-web: $(WEB_OUT) $(WEB)/droplab.js $(WEB)/index.html
+web: $(WEB_OUT) $(WEB)/droplab.js $(WEB)/index.html $(WEB_PAGE)
 web-if-emcc:
-	@if command -v $(EMCC) >/dev/null; then $(MAKE) --no-print-directory web $(WEB)/native-probe; \
+	@if command -v $(EMCC) >/dev/null; then $(MAKE) --no-print-directory web $(WEB_TMP)/native-probe; \
 	 else echo "make web: no $(EMCC) (make deps installs Debian's emscripten): the web tests skip"; fi
-$(WEB)/inc/gsl:
+$(WEB_TMP)/inc/gsl:
 	@mkdir -p $(dir $@)
 	ln -sfn /usr/include/gsl $@
-$(patsubst %.c,$(WEB)/obj/%.o,$(wildcard common/sim/dl_certified_*.c)): WEB_CFLAGS += -O3
-$(WEB)/obj/%.o: %.c | $(WEB)/inc/gsl
+$(patsubst %.c,$(WEB_TMP)/obj/%.o,$(wildcard common/sim/dl_certified_*.c)): WEB_CFLAGS += -O3
+$(WEB_TMP)/obj/%.o: %.c | $(WEB_TMP)/inc/gsl
 	@mkdir -p $(dir $@)
 	$(WEB_ENV) $(EMCC) $(WEB_CFLAGS) -MMD -MP -c $< -o $@
 $(WEB_OUT) &: $(WEB_OBJ)
 	$(WEB_ENV) $(EMCC) $(WEB_LDFLAGS) $(WEB_OBJ) -o $(WEB)/droplab-model.js
 # web/dl_web.c built natively, for the node test's bit-identity report
-$(WEB)/native-probe: tests/web/native_probe.c web/dl_web.c host/live/live_json.c $(LIB)
+$(WEB_TMP)/native-probe: tests/web/native_probe.c web/dl_web.c host/live/live_json.c $(LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -Iweb -Ihost/live $(filter %.c,$^) -o $@ $(LIB) $(LDLIBS_ALL)
-$(WEB)/droplab.js $(WEB)/index.html: $(WEB)/%: web/%
+$(WEB)/droplab.js: web/droplab.js
 	@mkdir -p $(dir $@)
 	cp $< $@
+# The static page: the live page's files, relative paths, the model run here.
+$(WEB_PAGE): $(WEB)/%: host/live/page/%
+	@mkdir -p $(dir $@)
+	cp $< $@
+$(WEB)/index.html: host/live/page/index.html
+	@mkdir -p $(dir $@)
+	sed -e 's|href="/app.css"|href="app.css"|' \
+	    -e 's|<link rel="stylesheet"|<meta name="droplab-here" content="static">\n&|' \
+	    -e 's|<script src="/app.js"></script>|<script src="droplab-model.js"></script>\n<script src="droplab.js"></script>\n<script src="app.js"></script>\n<script src="run_here.js"></script>|' \
+	    $< > $@.tmp && mv $@.tmp $@
 
 
 # Under CI the suite runs twice: the normal build, then ASan + UBSan.
@@ -327,7 +346,7 @@ bench: deps
 	$(SHAKER_BENCH)
 	DROPLAB=$(DROPLAB) examples/cluster/scaling.sh
 	@if command -v $(EMCC) >/dev/null && command -v node >/dev/null; then \
-	    $(MAKE) --no-print-directory web $(WEB)/native-probe && node tests/web/bench.mjs $(BUILD); \
+	    $(MAKE) --no-print-directory web $(WEB_TMP)/native-probe && node tests/web/bench.mjs $(BUILD); \
 	 else echo "make bench: no emcc or node: the WebAssembly benchmark is skipped"; fi
 
 # The printable parts for a lab file, at print resolution:

@@ -28,6 +28,7 @@
 #include "live_http.h"
 #include "live_req.h"
 #include "live_sim.h"
+#include "live_web.h"
 
 extern char **environ;
 
@@ -347,16 +348,19 @@ static int write_export(const char *path, const grow *rec)
         cli_error("live", "--export: the page's assets do not have the expected form");
         return 1;
     }
+    int have_model; /* the WebAssembly model, where droplab was built with it */
+    char *model = live_web_scripts(&have_model);
     grow g = {0};
     int bad = put(&g, page, (size_t)(at_link - page)) || puts_g(&g, "<style>\n") ||
               put(&g, (const char *)css->data, css->size) || puts_g(&g, "</style>") ||
               put(&g, at_link + sizeof link - 1, (size_t)(at_script - at_link - (ptrdiff_t)sizeof link + 1)) ||
               puts_g(&g, "<script id=\"recording\" type=\"application/json\">") ||
               put(&g, rec->p, rec->len) || puts_g(&g, "</script>\n<script>\n") ||
-              put(&g, jstext, strlen(jstext)) || puts_g(&g, "</script>") ||
-              puts_g(&g, at_script + sizeof script - 1);
+              put(&g, jstext, strlen(jstext)) || puts_g(&g, "</script>") || !model ||
+              puts_g(&g, model) || puts_g(&g, at_script + sizeof script - 1);
     free(page);
     free(jstext);
+    free(model);
     if (bad) {
         free(g.p);
         cli_error("live", "out of memory for the export");

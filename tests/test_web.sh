@@ -21,9 +21,9 @@ if ! command -v node >/dev/null; then
     echo "skip: the web tests: no node (make deps installs Debian's nodejs)"
     exit 0
 fi
-for f in droplab-model.wasm droplab-model.js droplab.js native-probe; do
-    if [ ! -e "$BUILD/web/$f" ]; then
-        echo "$BUILD/web/$f missing: make test builds it (make web)" >&2
+for f in web/droplab-model.wasm web/droplab-model.js web/droplab.js web-build/native-probe; do
+    if [ ! -e "$BUILD/$f" ]; then
+        echo "$BUILD/$f missing: make test builds it (make web)" >&2
         exit 1
     fi
 done

@@ -28,6 +28,7 @@ tmp="$out.tmp"
         *.css) mime="text/css; charset=utf-8" ;;
         *.svg) mime="image/svg+xml" ;;
         *.png) mime="image/png" ;;
+        *.wasm) mime="application/wasm" ;;
         *) echo "embed.sh: $f: no content type known for it" >&2; exit 1 ;;
         esac
         echo "    {\"/$name\", \"$mime\", asset_$i, sizeof asset_$i},"

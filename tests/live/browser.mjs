@@ -137,6 +137,8 @@ try {
   });
   // the recording keeps playing: freeze it on the frame drawn by stopping timers
   await off.evaluate(() => { const id = setTimeout(() => {}, 0); for (let i = 0; i <= id; i++) clearTimeout(i); });
+  // a lesson that runs the model here (WebAssembly) keeps drawing: pause it
+  await off.evaluate(() => window.droplab.here && window.droplab.send({ pause: '1' }));
   await sleep(100);
   const frameOff = await off.evaluate(() => window.droplab.drawn);
   const cfgOff = await off.evaluate(() => window.droplab.config);

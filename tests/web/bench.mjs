@@ -30,7 +30,7 @@ for (const [mode, rule, starts, T] of cases) {
     wall = Math.min(wall, (performance.now() - w0) / 1e3);
   }
   m.dispose();
-  const nat = JSON.parse(execFileSync(`${BUILD}/web/native-probe`,
+  const nat = JSON.parse(execFileSync(`${BUILD}/web-build/native-probe`,
     ['bench', mode, rule, String(starts), String(T), String(REPS)], { encoding: 'utf8' }));
   console.log(`${mode} ${rule} ${starts} starts x ${T} T_F: native ${nat.wall_s.toFixed(3)} s ` +
     `(cpu ${nat.cpu_s.toFixed(3)}), wasm ${wall.toFixed(3)} s (cpu ${cpu.toFixed(3)}): ` +

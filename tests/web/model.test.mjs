@@ -16,7 +16,7 @@ import { createRequire } from 'node:module';
 
 const BUILD = process.env.BUILD || 'build';
 const DROPLAB = process.env.DROPLAB || `${BUILD}/droplab`;
-const PROBE = `${BUILD}/web/native-probe`;
+const PROBE = `${BUILD}/web-build/native-probe`;
 const require = createRequire(import.meta.url);
 const DroplabWeb = require(`${process.cwd()}/${BUILD}/web/droplab.js`);
 const factory = require(`${process.cwd()}/${BUILD}/web/droplab-model.js`);
@@ -189,7 +189,7 @@ test('bit identity with native: reported, with the libm functions that differ', 
     (wh.sd === nat.sd && wh.impacts === nat.impacts ? ' (identical)' : ` (impacts ${wh.impacts} against ${nat.impacts})`));
   if (report.sd) lines.push(`native bootstrap 95 %: sd ${report.sd.lo} .. ${report.sd.hi}, D ${report.D.lo} .. ${report.D.hi}; wasm D ${report.D.wasm}`);
   const text = lines.join('\n') + '\n';
-  writeFileSync(`${BUILD}/web/bit-identity.txt`, text);
+  writeFileSync(`${BUILD}/web-build/bit-identity.txt`, text);
   console.log(text);
   assert.equal(lines.length, 10 + 2 + (report.sd ? 1 : 0));
 });

@@ -295,8 +295,8 @@
   window.addEventListener('resize', schedule);
 
   function showFrameText(f) {
-    const paused = state.offline ? !player.playing : !!f.paused;
-    const speed = state.offline ? player.speed : f.speed;
+    const paused = state.offline && !state.here ? !player.playing : !!f.paused;
+    const speed = state.offline && !state.here ? player.speed : f.speed;
     $('driven').hidden = f.driven == null;
     if (f.driven != null) $('driven').textContent = 'driven by shaker: \u03b3/\u03b3F = ' + f.driven.toFixed(3);
     if (!state.offline && !state.localNotice) $('notice').textContent = f.notice || '';
@@ -308,7 +308,7 @@
     $('pause').textContent = paused ? 'run' : 'pause';
     if (document.activeElement !== $('speed')) $('speed').value = speed;
     if (document.activeElement !== $('scene')) $('scene').value = f.scene;
-    $('status').textContent = (state.offline ? 'recorded: ' : 'live: ') + f.scene + ', \u03b3/\u03b3F = ' +
+    $('status').textContent = (state.here ? 'here: ' : state.offline ? 'recorded: ' : 'live: ') + f.scene + ', \u03b3/\u03b3F = ' +
       f.gamma.toFixed(3) + ', f = ' + f.f_hz + ' Hz, ' + (SPEED_LABEL[speed] || speed) + (paused ? ' (paused)' : '');
     const note = SCENE_NOTE[f.scene];
     $('scene-note').textContent = f.scene + ': ' + (note || f.scene);
@@ -330,7 +330,9 @@
   function showJoin(cfg) {
     const v = cfg.viewer;
     $('qr').hidden = state.offline || !(v && v.qr && v.qr.length);
-    if (state.offline) {
+    if (state.here) {
+      $('viewer-url').textContent = 'the model runs in this browser (WebAssembly), not on the teacher\u2019s laptop';
+    } else if (state.offline) {
       $('viewer-url').textContent = 'a recorded lesson (droplab live --export): plays offline';
     } else if (!v) {
       $('viewer-url').textContent = '';
@@ -356,7 +358,7 @@
     }
     $('speed').querySelector('option[value=strobe]').title = 'what a strobe at f/2 \u2212 ' + cfg.strobe_hz + ' Hz shows';
     showJoin(cfg);
-    if (state.offline) player.speeds();
+    if (state.offline && !state.here) player.speeds();
     schedule();
   }
   function onFrame(f) {
@@ -387,6 +389,7 @@
   }
 
   function send(fields) {
+    if (state.here) { state.here.control(fields); return Promise.resolve(null); }
     if (state.offline) { player.control(fields); return Promise.resolve(null); }
     if (!token) return Promise.resolve(null);
     const body = new URLSearchParams(fields).toString();
@@ -414,9 +417,18 @@
 
   function setRole() {
     state.presenter = !!token && !state.offline;
-    const controls = state.presenter || state.offline;
+    const controls = state.presenter || state.offline || !!state.here;
     $('controls').hidden = !controls;
-    $('role').textContent = state.offline ? 'recorded lesson' : state.presenter ? 'presenter' : 'viewing the teacher\u2019s run';
+    $('role').textContent = state.here ? 'running here, on this device' : state.offline ? 'recorded lesson' :
+      state.presenter ? 'presenter' : 'viewing the teacher\u2019s run';
+    $('here').hidden = !!state.here;
+    if (state.here) { // this device's own model: every control is its own
+      for (const id of ['gamma-range', 'gamma-value', 'restart', 'x0', 'random', 'scene']) {
+        $(id).disabled = false;
+        $(id).title = '';
+      }
+      return;
+    }
     // a recording cannot change its run: only pause, step, reset and speed play it
     for (const id of ['gamma-range', 'gamma-value', 'restart', 'x0', 'random', 'scene']) {
       $(id).disabled = state.offline;
@@ -430,7 +442,7 @@
     $('restart').addEventListener('click', () => send({ restart: $('x0').value }));
     $('random').addEventListener('click', () => send({ restart: 'random' }));
     $('pause').addEventListener('click', () => {
-      const paused = state.offline ? !player.playing : state.frame && state.frame.paused;
+      const paused = state.offline && !state.here ? !player.playing : state.frame && state.frame.paused;
       send({ pause: paused ? '0' : '1' });
     });
     $('step').addEventListener('click', () => send({ step: '1' }));
@@ -503,6 +515,26 @@
   };
   state.player = player;
 
+  // ---- run here: this device's own model (run_here.js, WebAssembly) --------------
+  let es = null;
+  state.feed = { onConfig, onFrame, onStats, setRole, say,
+    stopOthers() { clearTimeout(player.timer); player.playing = false; if (es) es.close(); } };
+  function loadScript(src) {
+    return new Promise((ok, fail) => {
+      const el = document.createElement('script');
+      el.src = src;
+      el.onload = ok;
+      el.onerror = () => fail(new Error(src + ' did not load'));
+      document.body.appendChild(el);
+    });
+  }
+  $('here').addEventListener('click', () => {
+    const go = () => window.droplabHere.start();
+    (window.droplabHere ? go() : loadScript('droplab-model.js').then(() => loadScript('droplab.js'))
+      .then(() => loadScript('run_here.js')).then(go))
+      .catch((e) => say('run here: ' + e.message + ' (this droplab was built without make web)'));
+  });
+
   // ---- live or recorded -------------------------------------------------------
   const rec = document.getElementById('recording');
   wireControls();
@@ -514,9 +546,11 @@
     player.speed = r.frames[0].speed;
     onConfig(r.config);
     player.start(r);
+  } else if (document.querySelector('meta[name="droplab-here"]')) {
+    setRole(); // a static copy (make web): run_here.js starts the model
   } else {
     setRole();
-    const es = new EventSource('/stream');
+    es = new EventSource('/stream');
     es.addEventListener('config', (e) => onConfig(JSON.parse(e.data)));
     es.addEventListener('frame', (e) => onFrame(JSON.parse(e.data)));
     es.addEventListener('stats', (e) => onStats(JSON.parse(e.data)));

@@ -1,0 +1,132 @@
+// SPDX-License-Identifier: MIT
+// "Run here" in headless Chromium: the exported lesson, offline, runs the
+// WebAssembly model itself; gamma changed on the page reaches the model;
+// the droplet and the wave drawn are where the model's frame puts them and
+// the histogram drawn is the model's (checked in pixels, and the checks
+// shown to fail on a wrong state); the static page of make web runs the
+// same way from a folder.  Usage: node here.mjs LESSON.html WEBDIR
+import puppeteer from 'puppeteer-core';
+import { PNG } from 'pngjs';
+import { pathToFileURL } from 'node:url';
+import { createServer } from 'node:http';
+import { readFileSync } from 'node:fs';
+import { join, extname } from 'node:path';
+import { check, finish, launchChromium, checkSide, rgb, near, sleep, waitFor, WAVE } from './common.mjs';
+
+const [lesson, webdir] = process.argv.slice(2);
+
+// The histogram view's bars from the statistics (a density over the bins,
+// y from 0 to 1.1 times the highest of the bars and the fitted normal's
+// peak): for the tallest bar, a pixel 4 px inside its top is the bar's
+// colour and one 6 px above it is not.  Returns the failures.
+function checkHist(png, s, plot, shiftBins = 0) {
+  const [l, t, w, h] = plot;
+  const nb = s.hist.counts.length, bw = (s.hist.hi - s.hist.lo) / nb;
+  const total = s.hist.counts.reduce((a, b) => a + b, 0);
+  const dens = s.hist.counts.map((k) => (total ? k / (total * bw) : 0));
+  const pdfPeak = s.sd > 0 ? 1 / (s.sd * Math.sqrt(2 * Math.PI)) : 0;
+  const peak = Math.max(1e-3, ...dens, pdfPeak) * 1.1;
+  const i = dens.indexOf(Math.max(...dens)) + shiftBins;
+  const X = (v) => l + (v - s.hist.lo) / (s.hist.hi - s.hist.lo) * w;
+  const Y = (d) => t + h - d / peak * h;
+  const px = (X(s.hist.lo + i * bw) + X(s.hist.lo + (i + 1) * bw)) / 2 - 0.5;
+  const top = Y(dens[dens.indexOf(Math.max(...dens))]);
+  const bad = [];
+  const inside = rgb(png, px, top + 4), above = rgb(png, px, top - 6);
+  if (!near(inside, WAVE, 14)) bad.push(`bar ${i}: 4 px inside its top (${px.toFixed(1)}, ${(top + 4).toFixed(1)}) is ${inside}`);
+  if (near(above, WAVE, 14)) bad.push(`bar ${i}: 6 px above its top is bar-coloured`);
+  return bad;
+}
+
+async function frozen(page) {
+  // the model paused on the page: the frame drawn is the model's frame now
+  await page.evaluate(() => window.droplab.send({ pause: '1' }));
+  await sleep(300);
+  return page.evaluate(() => ({ frame: window.droplab.here.frame(), drawn: window.droplab.drawn,
+    stats: window.droplab.statsDrawn, cfg: window.droplab.config }));
+}
+
+const { browser, close } = await launchChromium(puppeteer);
+let server;
+try {
+  const page = await browser.newPage();
+  await page.setViewport({ width: 1280, height: 800, deviceScaleFactor: 1 });
+  await page.setRequestInterception(true);
+  const requested = [], errors = [];
+  page.on('request', (q) => { if (q.url().startsWith('file:')) q.continue(); else { requested.push(q.url()); q.abort(); } });
+  page.on('pageerror', (e) => errors.push(String(e)));
+  await page.goto(pathToFileURL(lesson).href, { waitUntil: 'load' });
+  await waitFor('the model running in the lesson', () => page.evaluate(() => !!(window.droplab.here && window.droplab.frames > 5)), 15000);
+  check('the lesson runs the model here', (await page.$eval('#role', (e) => e.textContent)).includes('running here'));
+  check('the lesson\'s controls are enabled', !(await page.$eval('#gamma-value', (e) => e.disabled)));
+
+  // gamma typed on the page reaches the model
+  await page.evaluate(() => window.droplab.send({ speed: 'real' }));
+  await page.$eval('#gamma-value', (e) => { e.value = '1.030'; e.dispatchEvent(new Event('change')); });
+  await sleep(200);
+  const g1 = await page.evaluate(() => window.droplab.here.frame().gamma);
+  check('gamma changed on the page is the model\'s', g1 === 1.03, `model gamma ${g1}`);
+  const refused = await page.evaluate(() => { window.droplab.send({ gamma: '2.5' }); return document.getElementById('notice').textContent; });
+  check('a gamma outside the registry\'s range is refused with its reason', /out of range: allowed 0 to 2/.test(refused), refused);
+
+  // the erratic regime for a while: the droplet moves, the histogram spreads
+  await page.$eval('#gamma-value', (e) => { e.value = '1.047'; e.dispatchEvent(new Event('change')); });
+  await sleep(3000);
+  let s = await frozen(page);
+  const plot = (await page.$eval('#side', (c) => c.dataset.plot)).split(',').map(Number);
+  const png = PNG.sync.read(await (await page.$('#side')).screenshot());
+  const bad = checkSide(png, s.frame, s.cfg, plot);
+  check('side view: droplet and wave where the model\'s frame puts them', bad.length === 0, bad.slice(0, 4).join('; '));
+  check('side view check refuses a state 40 px off', checkSide(png, s.frame, s.cfg, plot, 40).length > 0);
+  const hplot = (await page.$eval('#hist', (c) => c.dataset.plot)).split(',').map(Number);
+  let hpng = PNG.sync.read(await (await page.$('#hist')).screenshot());
+  const badH = checkHist(hpng, s.stats, hplot);
+  check('histogram drawn is the model\'s (erratic, gamma 1.047)', badH.length === 0 && s.stats.n > 30, badH.join('; ') + ` n = ${s.stats.n}, sd ${s.stats.sd}`);
+  const sdErratic = s.stats.sd, x1 = s.frame.x;
+  // below the Faraday threshold there is no wave: the droplet bounces in place
+  await page.$eval('#gamma-value', (e) => { e.value = '0.900'; e.dispatchEvent(new Event('change')); });
+  await page.$eval('#x0', (e) => { e.value = '0.25'; });
+  await page.click('#restart'); // from rest on a flat bath: no slope, no horizontal push
+  await page.evaluate(() => window.droplab.send({ pause: '0' }));
+  await sleep(2500);
+  s = await frozen(page);
+  hpng = PNG.sync.read(await (await page.$('#hist')).screenshot());
+  const badH2 = checkHist(hpng, s.stats, hplot);
+  check('histogram drawn is the model\'s (gamma 0.9)', badH2.length === 0 && s.stats.n > 30, badH2.join('; ') + ` n = ${s.stats.n}`);
+  check('the histogram check refuses a bar 8 bins off', checkHist(hpng, s.stats, hplot, 8).length > 0);
+  check('below threshold the velocities collapse to 0 (the model\'s, drawn)', s.stats.sd < 0.2 * sdErratic,
+    `sd ${s.stats.sd} against ${sdErratic} cm/s`);
+  const xa = await page.evaluate(() => window.droplab.here.frame().x);
+  await page.evaluate(() => window.droplab.send({ pause: '0' }));
+  await sleep(1000);
+  const xb = await page.evaluate(() => window.droplab.here.frame().x);
+  check('below threshold the droplet stays where it is', Math.abs(xb - xa) < 1e-9, `x ${xa} then ${xb} (erratic run ended at ${x1})`);
+  check('the lesson asks the network for nothing', requested.length === 0, requested.join(' '));
+  check('no script errors in the lesson', errors.length === 0, errors.join('; '));
+  await page.close();
+
+  // the static page of make web, from a plain file server
+  const types = { '.html': 'text/html', '.js': 'text/javascript', '.css': 'text/css', '.wasm': 'application/wasm' };
+  server = createServer((req, res) => {
+    const name = req.url === '/' ? 'index.html' : req.url.slice(1);
+    if (!/^[\w.-]+$/.test(name)) { res.writeHead(404); res.end(); return; }
+    try {
+      const body = readFileSync(join(webdir, name));
+      res.writeHead(200, { 'Content-Type': types[extname(name)] || 'application/octet-stream' });
+      res.end(body);
+    } catch (e) { res.writeHead(404); res.end(); }
+  });
+  await new Promise((r) => server.listen(0, '127.0.0.1', r));
+  const st = await browser.newPage();
+  const stErrors = [];
+  st.on('pageerror', (e) => stErrors.push(String(e)));
+  await st.goto(`http://127.0.0.1:${server.address().port}/`, { waitUntil: 'load' });
+  await waitFor('the static page running', () => st.evaluate(() => !!(window.droplab.here && window.droplab.frames > 5)), 15000);
+  const f = await st.evaluate(() => window.droplab.here.frame());
+  check('the static page runs the model', f.scene === 'converged' && f.t_s > 0, `scene ${f.scene}, t ${f.t_s} s`);
+  check('no script errors on the static page', stErrors.length === 0, stErrors.join('; '));
+} finally {
+  if (server) server.close();
+  await close();
+}
+finish();
