@@ -421,7 +421,7 @@
     $('controls').hidden = !controls;
     $('role').textContent = state.here ? 'running here, on this device' : state.offline ? 'recorded lesson' :
       state.presenter ? 'presenter' : 'viewing the teacher\u2019s run';
-    $('here').hidden = !!state.here;
+    $('here').hidden = !!state.here || state.presenter || state.offline; // phones: their own run
     if (state.here) { // this device's own model: every control is its own
       for (const id of ['gamma-range', 'gamma-value', 'restart', 'x0', 'random', 'scene']) {
         $(id).disabled = false;
