@@ -24,6 +24,7 @@
 
 #include "commands.h"
 #include "dl_out.h"
+#include "dl_text.h"
 #include "live_follow.h"
 #include "live_http.h"
 #include "live_req.h"
@@ -60,7 +61,10 @@ static void help(void)
            "  --duration S     stop after S seconds (default: at Ctrl-C)\n"
            "  --export FILE    write one self-contained HTML file with a recorded run\n"
            "                   instead of serving (plays offline in any browser)\n"
-           "  --seconds S      length of the recording, wall seconds (default 20)\n"
+           "  --seconds S      length of the recording, seconds of the model (default 60:\n"
+           "                   the velocity histogram fills)\n"
+           "  --slow-seconds S its first S seconds at --speed, the rest at real time\n"
+           "                   (default 2)\n"
            "  --quiet          no log line per refused request\n"
            "  --help           this text\n",
            cli_help_params);
@@ -83,7 +87,7 @@ static double mono_s(void)
 typedef struct opts {
     const char *lab, *gamma, *scene, *x0, *seed, *speed, *strobe, *port, *listen, *follow;
     const char *fps, *max_clients, *max_per_ip, *timeout, *duration, *export_path, *seconds;
-    const char *rate;
+    const char *rate, *slow_seconds;
     int open, quiet;
 } opts;
 
@@ -378,35 +382,114 @@ static int write_export(const char *path, const grow *rec)
     return 0;
 }
 
-static int do_export(live_sim *ls, const char *path, double seconds, long fps)
+/* The recording's JSON made smaller, in place: no blanks outside strings,
+ * and numbers of more than 4 decimals (not in exponent form) rounded to 4.
+ * A frame's values are in wavelengths (x), Y (heights: 0.039 mm at the
+ * defaults), T_F and seconds: 1e-4 of any of them is far under a pixel of
+ * the page, and under the 1/300 s between frames at slow10.  The text
+ * never grows.  Returns the new length. */
+static size_t compact_json(char *s, size_t n)
+{
+    size_t o = 0;
+    for (size_t i = 0; i < n;) {
+        const char c = s[i];
+        if (c == '"') {
+            s[o++] = s[i++];
+            while (i < n && s[i] != '"') {
+                if (s[i] == '\\' && i + 1 < n)
+                    s[o++] = s[i++];
+                s[o++] = s[i++];
+            }
+            if (i < n)
+                s[o++] = s[i++];
+        } else if (c == ' ' || c == '\n') {
+            i++;
+        } else if (c == '-' || (c >= '0' && c <= '9')) {
+            size_t k = i + 1;
+            while (k < n && strchr("0123456789.eE+-", s[k]))
+                k++;
+            const char *dot = memchr(s + i, '.', k - i);
+            int expo = memchr(s + i, 'e', k - i) || memchr(s + i, 'E', k - i);
+            if (dot && !expo && (size_t)(s + k - dot - 1) > 4) {
+                char tok[64], out[64];
+                snprintf(tok, sizeof tok, "%.*s", (int)(k - i < 63 ? k - i : 63), s + i);
+                dl_locale old = dl_c_locale_push();
+                snprintf(out, sizeof out, "%.4f", strtod(tok, NULL));
+                dl_c_locale_pop(old);
+                size_t m = strlen(out);
+                while (m > 1 && out[m - 1] == '0')
+                    m--;
+                if (out[m - 1] == '.')
+                    m--;
+                if (m == 2 && out[0] == '-' && out[1] == '0')
+                    out[0] = '0', m = 1;
+                memcpy(s + o, out, m); /* m <= k - i: four decimals replace more */
+                o += m;
+            } else {
+                memmove(s + o, s + i, k - i);
+                o += k - i;
+            }
+            i = k;
+        } else {
+            s[o++] = s[i++];
+        }
+    }
+    s[o] = '\0';
+    return o;
+}
+
+/* The lesson: `seconds` of the model, its first `slow_s` at the speed
+ * chosen (slow motion: the bounce), the rest at real time (the statistics
+ * grow: the histogram fills, docs/live.md), a frame every 1/fps s of the
+ * wall clock at the speed of its part; statistics every 0.5 s of the
+ * model.  The page plays it at the speed recorded or faster. */
+static int do_export(live_sim *ls, const char *path, double seconds, double slow_s, long fps)
 {
     static char buf[LIVE_STATS_MAX];
-    grow rec = {0};
-    const long frames = (long)(seconds * (double)fps);
-    const long stats_every = fps / 2 > 0 ? fps / 2 : 1;
-    if (live_sim_config_json(ls, "recorded", buf, sizeof buf) == 0) {
+    const live_speed slow = ls->speed;
+    const double T_F_s = ls->m.derived.T_F_s;
+    if (slow_s > seconds)
+        slow_s = seconds;
+    const double slow_rate = live_sim_rate(ls) * T_F_s; /* model s per wall s */
+    const double frames_d = slow_s / slow_rate * (double)fps + (seconds - slow_s) * (double)fps;
+    if (frames_d > 40000.0) {
+        cli_error("live", "--export: %.0f s of the model, %.0f s of it at %s, is %.0f frames (at "
+                          "most 40000): a shorter --seconds or --slow-seconds, or a faster --speed",
+                  seconds, slow_s, live_speed_name(slow), frames_d);
+        return 2;
+    }
+    size_t n = live_sim_config_json(ls, "recorded", buf, sizeof buf);
+    if (n == 0) {
         cli_error("live", "--export: configuration too large");
         return 1;
     }
+    grow rec = {0}, st = {0};
     char head[128];
     snprintf(head, sizeof head, "{\"fps\":%ld,\"config\":", fps);
-    int bad = puts_g(&rec, head) || puts_g(&rec, buf) || puts_g(&rec, ",\"frames\":[");
+    int bad = puts_g(&rec, head) || put(&rec, buf, n) || puts_g(&rec, ",\"frames\":[") ||
+              puts_g(&st, "],\"stats\":[");
     cli_progress pg;
-    cli_progress_start(&pg, "recording", (double)frames);
-    grow st = {0};
-    bad = bad || puts_g(&st, "],\"stats\":[");
-    for (long k = 0; k < frames && !bad; k++) {
-        if (k)
-            live_sim_advance(ls, 1.0 / (double)fps);
-        size_t n = live_sim_frame_json(ls, k + 1, buf, sizeof buf);
-        bad = !n || (k && puts_g(&rec, ",")) || put(&rec, buf, n);
-        if (!bad && k % stats_every == 0) {
+    cli_progress_start(&pg, "recording", seconds);
+    const double t0 = dl_T_to_s(&ls->m.params, dl_time_to_double(ls->T));
+    double t = 0.0, next_stats = 0.0;
+    long k = 0;
+    while (!bad && t <= seconds + 1e-9) {
+        n = live_sim_frame_json(ls, k + 1, buf, sizeof buf);
+        bad = !n || (k && puts_g(&rec, ",")) || put(&rec, buf, compact_json(buf, n));
+        if (!bad && t >= next_stats - 1e-9) {
             n = live_sim_stats_json(ls, buf, sizeof buf);
             char pre[64];
-            snprintf(pre, sizeof pre, "%s{\"frame\":%ld,\"stats\":", k ? "," : "", k);
-            bad = !n || puts_g(&st, pre) || put(&st, buf, n) || puts_g(&st, "}");
+            snprintf(pre, sizeof pre, "%s{\"frame\":%ld,\"stats\":", next_stats > 0.0 ? "," : "", k);
+            bad = !n || puts_g(&st, pre) || put(&st, buf, compact_json(buf, n)) || puts_g(&st, "}");
+            next_stats += 0.5;
         }
-        cli_progress_update(&pg, (double)(k + 1));
+        /* the slow part, then real time; wall seconds of each frame */
+        if (ls->speed != LIVE_SPEED_REAL && t >= slow_s - 1e-9)
+            ls->speed = LIVE_SPEED_REAL;
+        live_sim_advance(ls, 1.0 / (double)fps);
+        t = dl_T_to_s(&ls->m.params, dl_time_to_double(ls->T)) - t0;
+        k++;
+        cli_progress_update(&pg, t < seconds ? t : seconds);
     }
     cli_progress_end(&pg);
     bad = bad || put(&rec, st.p, st.len) || puts_g(&rec, "]}");
@@ -418,10 +501,10 @@ static int do_export(live_sim *ls, const char *path, double seconds, long fps)
     }
     int rc = write_export(path, &rec);
     if (!rc)
-        printf("droplab live: wrote %s (%ld frames at %ld a second, %s, scene %s, "
-               "gamma/gamma_F = %g, %.1f s of the model)\n",
-               path, frames, fps, live_speed_name(ls->speed), ls->scene->name, ls->gamma,
-               dl_T_to_s(&ls->m.params, dl_time_to_double(ls->T)));
+        printf("droplab live: wrote %s (%.1f s of the model, the first %.1f s at %s, the rest at "
+               "real time; %ld frames at %ld a second; scene %s, gamma/gamma_F = %g; %.1f MB)\n",
+               path, seconds, slow_s, live_speed_name(slow), k, fps, ls->scene->name, ls->gamma,
+               (double)rec.len / 1e6);
     free(rec.p);
     return rc;
 }
@@ -574,7 +657,7 @@ static int run(int argc, char **argv)
         {"timeout", required_argument, 0, 't'},    {"duration", required_argument, 0, 'd'},
         {"export", required_argument, 0, 'e'},     {"seconds", required_argument, 0, 'n'},
         {"quiet", no_argument, 0, 'q'},            {"help", no_argument, 0, 'h'},
-        {"rate", required_argument, 0, 'r'},
+        {"rate", required_argument, 0, 'r'},      {"slow-seconds", required_argument, 0, 'w'},
         {0, 0, 0, 0}};
     opts o;
     memset(&o, 0, sizeof o);
@@ -602,6 +685,7 @@ static int run(int argc, char **argv)
         case 'n': o.seconds = optarg; break;
         case 'q': o.quiet = 1; break;
         case 'r': o.rate = optarg; break;
+        case 'w': o.slow_seconds = optarg; break;
         case 'h': help(); return 0;
         default: return cli_usage_error("live");
         }
@@ -613,7 +697,7 @@ static int run(int argc, char **argv)
     dl_params p;
     if (cli_params("live", o.lab, o.gamma, &p))
         return 2;
-    double x0 = NAN, strobe = 1.0, seconds = 20.0, duration = 0.0, rate = 20.0;
+    double x0 = NAN, strobe = 1.0, seconds = 60.0, slow_s = 2.0, duration = 0.0, rate = 20.0;
     long seed = 1, port = 8080, fps = 30, max_clients = 100, max_per_ip = 16, timeout = 10;
     live_speed speed = LIVE_SPEED_SLOW10;
     if ((o.x0 && cli_double("live", "--x0", o.x0, -1000.0, 1000.0, &x0)) ||
@@ -626,6 +710,7 @@ static int run(int argc, char **argv)
         (o.timeout && cli_long("live", "--timeout", o.timeout, 1, 3600, &timeout)) ||
         (o.duration && cli_double("live", "--duration", o.duration, 0.0, 1e7, &duration)) ||
         (o.seconds && cli_double("live", "--seconds", o.seconds, 0.1, 600.0, &seconds)) ||
+        (o.slow_seconds && cli_double("live", "--slow-seconds", o.slow_seconds, 0.0, 60.0, &slow_s)) ||
         (o.rate && cli_double("live", "--rate", o.rate, 0.1, 10000.0, &rate)))
         return 2;
     if (o.speed && live_speed_parse(o.speed, &speed)) {
@@ -648,7 +733,7 @@ static int run(int argc, char **argv)
     ls.speed = speed;
     int rc;
     if (o.export_path) {
-        rc = do_export(&ls, o.export_path, seconds, fps);
+        rc = do_export(&ls, o.export_path, seconds, slow_s, fps);
     } else {
         char token[LIVE_TOKEN_HEX + 1];
         if (make_token(token)) {

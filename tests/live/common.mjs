@@ -12,8 +12,10 @@ export function fail(msg) {
 }
 
 let checks = 0, failures = 0;
+const T0 = Date.now();
 export function check(name, ok, detail = '') {
   checks++;
+  if (process.env.TIMING === '1') name = `[${((Date.now() - T0) / 1000).toFixed(1)} s] ${name}`;
   if (!ok) { failures++; console.log('FAIL: ' + name + (detail ? ': ' + detail : '')); }
   else console.log('ok: ' + name + (detail ? ' (' + detail + ')' : ''));
 }
@@ -22,8 +24,9 @@ export function finish() {
   process.exit(failures ? 1 : 0);
 }
 
-// Starts `droplab live` with args; resolves with its port, token and process
-// once it has printed its URL.
+// Starts `droplab live` with args; resolves with its port, token, base URL
+// (the presenter's, without its fragment), the viewers' URL and the process
+// once it has printed them.
 export function startServer(droplab, args) {
   return new Promise((resolve, reject) => {
     const p = spawn(droplab, ['live', '--port', '0', ...args], { stdio: ['ignore', 'pipe', 'pipe'] });
@@ -31,8 +34,8 @@ export function startServer(droplab, args) {
     p.stderr.on('data', (d) => { if (process.env.VERBOSE === '1') process.stderr.write(d); });
     p.stdout.on('data', (d) => {
       out += d;
-      const m = /port (\d+)[\s\S]*token: ([0-9a-f]{32})/.exec(out);
-      if (m) resolve({ proc: p, port: Number(m[1]), token: m[2], base: `http://127.0.0.1:${m[1]}` });
+      const m = /port (\d+)\n[\s\S]*viewers [^\n]*: (http:\S+)[\s\S]*presenter [^\n]*: (http:\S+)\/#token=([0-9a-f]{32})\n/.exec(out);
+      if (m) resolve({ proc: p, port: Number(m[1]), viewer: m[2], base: m[3], token: m[4], out });
     });
     p.on('exit', (code) => reject(new Error('droplab live exited with ' + code + ': ' + out)));
   });

@@ -265,7 +265,7 @@
     presenter: false };
   window.droplab = state; // for the tests and the curious: what was drawn last
 
-  let pending = false;
+  let pending = false, resized = false;
   function schedule() {
     if (pending) return;
     pending = true;
@@ -280,7 +280,8 @@
           'heights \u00d7' + ex.toFixed(1) + '; t = ' + state.frame.t_s.toFixed(2) + ' s';
         showFrameText(state.frame);
       }
-      if (state.stats && cfg) {
+      // the plots of the statistics only when they changed (or the size did)
+      if (state.stats && cfg && (state.stats !== state.statsDrawn || resized)) {
         const s = state.stats;
         xt($('xt'), s);
         hist($('hist'), s);
@@ -290,9 +291,10 @@
         $('dt-caption').textContent = 'd(t) = \u03c3\u00b2(t)/(2t) of this run, ' + s.windows + ' windows';
         state.statsDrawn = s;
       }
+      resized = false;
     });
   }
-  window.addEventListener('resize', schedule);
+  window.addEventListener('resize', () => { resized = true; schedule(); });
 
   function showFrameText(f) {
     const paused = state.offline ? !player.playing : !!f.paused;
@@ -356,7 +358,6 @@
     }
     $('speed').querySelector('option[value=strobe]').title = 'what a strobe at f/2 \u2212 ' + cfg.strobe_hz + ' Hz shows';
     showJoin(cfg);
-    if (state.offline) player.speeds();
     schedule();
   }
   function onFrame(f) {
@@ -440,65 +441,83 @@
   }
 
   // ---- the recording's player (an exported lesson) -------------------------------
-  // Frames were recorded at one speed, a frame every 1/fps s of wall clock;
-  // another speed plays them faster (frames skipped) but never slower than
-  // recorded (it would hold frames: slow motion needs a slower recording).
+  // A clock in seconds of the model runs at the speed chosen; the frame
+  // shown is the last recorded at or before it.  The lesson was recorded in
+  // slow motion first, then at real time (docs/live.md): where it was
+  // recorded faster than the speed chosen, it plays at its recorded speed
+  // (slower would only hold each frame).
   const player = {
-    rec: null, pos: 0, playing: true, speed: 'slow10', mult: 1, si: 0, timer: 0,
-    rate(speed) {
+    rec: null, clock: 0, i: 0, playing: true, choice: 'slow10', timer: 0, wall: 0,
+    rate(speed) { // seconds of the model a second
       const c = state.config;
-      return { real: 1 / c.T_F_s, slow10: 0.1 / c.T_F_s, slow100: 0.01 / c.T_F_s, strobe: c.strobe_hz }[speed];
+      return { real: 1, slow10: 0.1, slow100: 0.01, strobe: c.strobe_hz * c.T_F_s }[speed];
     },
-    speeds() {
-      const r0 = this.rec.frames[0].rate;
-      for (const o of $('speed').options) {
-        o.disabled = !(this.rate(o.value) >= r0 * (1 - 1e-9));
-        if (o.disabled) o.title = 'slower than the recording (' + SPEED_LABEL[this.speed] + ')';
-      }
+    get speed() {
+      if (!this.rec) return this.choice;
+      const here = this.rec.frames[this.i].speed;
+      return this.rate(this.choice) >= this.rate(here) * (1 - 1e-9) ? this.choice : here;
+    },
+    find(t) {
+      const f = this.rec.frames;
+      let lo = 0, hi = f.length - 1;
+      while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (f[mid].t_s <= t) lo = mid; else hi = mid - 1; }
+      return lo;
     },
     start(rec) {
       this.rec = rec;
-      this.speed = rec.frames[0].speed;
-      this.show();
+      this.choice = rec.frames[0].speed;
+      this.clock = rec.frames[0].t_s;
+      this.show(0);
+      this.wall = performance.now();
       this.timer = setTimeout(() => this.tick(), 1000 / rec.fps);
     },
-    show() {
-      const i = Math.floor(this.pos), st = this.rec.stats;
+    show(i) {
+      const st = this.rec.stats;
+      this.i = i;
       // the last statistics recorded at or before frame i
       let lo = 0, hi = st.length - 1;
       while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (st[mid].frame <= i) lo = mid; else hi = mid - 1; }
       if (st.length && st[lo].stats !== state.stats) onStats(st[lo].stats);
-      onFrame(this.rec.frames[i]);
       state.frameIndex = i;
+      const held = this.speed !== this.choice;
+      $('notice').textContent = held ? 'recorded at ' + SPEED_LABEL[this.speed] + ' from t = ' +
+        this.rec.frames[i].t_s.toFixed(1) + ' s: played at that speed' : '';
+      onFrame(this.rec.frames[i]);
     },
     tick() {
       clearTimeout(this.timer);
+      // the clock follows the wall clock (a late timer shows a later frame)
+      const now = performance.now(), dt = Math.min(0.25, (now - this.wall) / 1000);
+      this.wall = now;
       if (this.playing) {
-        const n = this.rec.frames.length;
-        this.pos += this.mult;
-        if (this.pos >= n) this.pos = 0; // it plays in a loop
-        this.show();
+        const f = this.rec.frames;
+        this.clock += this.rate(this.speed) * dt;
+        if (this.clock > f[f.length - 1].t_s) { // it plays in a loop, from its start
+          this.clock = f[0].t_s;
+          this.choice = f[0].speed;
+        }
+        const i = this.find(this.clock);
+        if (i !== this.i) this.show(i);
       }
       this.timer = setTimeout(() => this.tick(), 1000 / this.rec.fps);
     },
     control(fields) {
-      const n = this.rec.frames.length;
+      const f = this.rec.frames;
       if (fields.reset) {
-        this.pos = 0;
+        this.clock = f[0].t_s;
+        this.choice = f[0].speed;
         this.playing = true;
-        this.speed = this.rec.frames[0].speed;
-        this.mult = 1;
+        this.show(0);
       }
       if (fields.pause) this.playing = fields.pause === '0';
       if (fields.step) {
         this.playing = false;
-        this.pos = (Math.floor(this.pos) + Math.max(1, Math.round(this.mult))) % n;
+        const i = (this.i + 1) % f.length;
+        this.clock = f[i].t_s;
+        this.show(i);
       }
-      if (fields.speed && this.rate(fields.speed) >= this.rec.frames[0].rate * (1 - 1e-9)) {
-        this.speed = fields.speed;
-        this.mult = this.rate(fields.speed) / this.rec.frames[0].rate;
-      }
-      this.show();
+      if (fields.speed && this.rate(fields.speed)) this.choice = fields.speed;
+      if (state.frame) showFrameText(state.frame);
     },
   };
   state.player = player;
@@ -511,7 +530,6 @@
     const r = JSON.parse(rec.textContent);
     setRole();
     player.rec = r;
-    player.speed = r.frames[0].speed;
     onConfig(r.config);
     player.start(r);
   } else {
