@@ -88,6 +88,8 @@ static void test_control(void **state)
     assert_int_equal(c.pause, 1);
     assert_string_equal(c.scene, "drag");
     assert_true(isnan(c.x0));
+    assert_int_equal(parse("step=1&reset=1", &c, why), 0);
+    assert_int_equal(c.set, LIVE_SET_STEP | LIVE_SET_RESET);
     assert_int_equal(parse("restart=%2D0.25", &c, why), 0); /* percent-encoded */
     assert_close(c.x0, -0.25, 0.0);
     /* the registry's range, both ends included */
@@ -103,7 +105,8 @@ static void test_control(void **state)
     static const char *const bad[] = {
         "", "gamma", "gamma=", "gamma=nan", "gamma=inf", "gamma=1e999", "gamma=1,03",
         "gamma=1.0x", "gamma=0x1p0", "gamma=1&gamma=1", "colour=red", "pause=yes",
-        "speed=warp", "scene=/etc/passwd", "restart=2000", "&", "=1", "gamma=1.0%00"};
+        "speed=warp", "scene=/etc/passwd", "restart=2000", "&", "=1", "gamma=1.0%00",
+        "step=0", "step=", "reset=2", "step=1&step=1"};
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         why[0] = '\0';
         if (parse(bad[i], &c, why) != -1)

@@ -83,7 +83,8 @@ is "oversized body, chunked" 413 -H "X-Droplab-Token: $token" -H 'Transfer-Encod
     --data-binary @"$tmp/2k" "$base/api/control"
 is "empty body" 400 -H "X-Droplab-Token: $token" -X POST "$base/api/control"
 for bad in 'gamma=2.5' 'gamma=-0.1' 'gamma=nan' 'gamma=1e999' 'gamma=abc' 'gamma=' 'gamma=1.01&gamma=1.02' \
-           'colour=red' 'speed=fast' 'scene=../../etc' 'pause=2' 'restart=1e9' 'gamma=0x1p0'; do
+           'colour=red' 'speed=fast' 'scene=../../etc' 'pause=2' 'restart=1e9' 'gamma=0x1p0' \
+           'step=0' 'step=2' 'reset=yes' 'step=1&step=1'; do
     check "refused: $bad" [ "$(ctl "$bad")" = 400 ]
 done
 ctl 'gamma=2.5' >/dev/null; body_has "gamma out of range names the range" "allowed 0 to 2"
@@ -92,6 +93,10 @@ check "a good gamma is accepted" [ "$(ctl 'gamma=1.03')" = 202 ]
 check "the model takes it" wait_for '"gamma": 1.03,' state
 check "url-encoded fields" [ "$(ctl 'speed=slow100&scene=converged&restart=random')" = 202 ]
 check "scene and speed in force" wait_for '"speed": "slow100".*"scene": "converged"' state
+check "reset accepted" [ "$(ctl 'reset=1')" = 202 ]
+check "reset: the start's gamma, speed and scene" wait_for '"gamma": 1.047,.*"paused": 0, "speed": "slow10".*"scene": "paper"' state
+check "step accepted" [ "$(ctl 'step=1')" = 202 ]
+check "step: paused" wait_for '"paused": 1,' state
 alive "bad controls"
 
 # the session log: missing, then rows, a cut line, junk, a value out of range, replaced
