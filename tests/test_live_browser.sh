@@ -21,4 +21,6 @@ trap 'rm -rf "$out"' EXIT
 # a short lesson: 1 s of the model in slow motion, 3 s at real time
 "$D" live --export "$out/lesson.html" --seconds 4 --slow-seconds 1 --speed slow10 --x0 0.25 || exit 1
 case "$D" in /*) ;; *) D="../../$D" ;; esac
+# the picture's path as given from the top of the tree (the test runs in tests/live)
+case "${DROPLAB_SCREENSHOT_OUT:-}" in "" | /*) ;; *) export DROPLAB_SCREENSHOT_OUT="$PWD/$DROPLAB_SCREENSHOT_OUT" ;; esac
 cd tests/live && node browser.mjs "$D" "$out" "$out/lesson.html"

@@ -58,7 +58,7 @@
   }
   // A plot frame: axes with ticks and labels; returns the data -> pixel maps.
   function axes(c, g, xlo, xhi, ylo, yhi, xlabel, ylabel) {
-    const { ctx, W, H } = g, l = 76, r = 14, t = 8, b = 52;
+    const { ctx, W, H } = g, l = 86, r = 14, t = 8, b = 52;
     const w = Math.max(10, W - l - r), h = Math.max(10, H - t - b);
     c.dataset.plot = [l, t, w, h].join(',');
     c.dataset.range = [xlo, xhi, ylo, yhi].join(',');
@@ -164,6 +164,7 @@
     ctx.fillRect(0, 0, W, H);
     const R = cfg.channel_r_mm, hw = cfg.channel_w_mm / 2;
     const scale = (Math.min(W, H) / 2 - 9) / (R + hw), cx = W / 2, cy = H / 2;
+    if (!(scale > 0) || hw >= R) return; // a box too small to draw in (not laid out yet)
     c.dataset.ring = [cx, cy, scale].join(',');
     ctx.beginPath();
     ctx.arc(cx, cy, (R + hw) * scale, 0, 2 * Math.PI);
