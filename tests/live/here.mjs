@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// "Run here" in headless Chromium: the exported lesson, offline, runs the
-// WebAssembly model itself; gamma changed on the page reaches the model;
+// "Run here" in headless Chromium: the exported lesson, offline, switches
+// from its recording to the WebAssembly model itself; gamma changed on the page reaches the model;
 // the droplet and the wave drawn are where the model's frame puts them and
 // the histogram drawn is the model's (checked in pixels, and the checks
 // shown to fail on a wrong state); the static page of make web runs the
@@ -56,6 +56,10 @@ try {
   page.on('request', (q) => { if (q.url().startsWith('file:')) q.continue(); else { requested.push(q.url()); q.abort(); } });
   page.on('pageerror', (e) => errors.push(String(e)));
   await page.goto(pathToFileURL(lesson).href, { waitUntil: 'load' });
+  // the lesson plays its recording and offers to run the model here
+  await waitFor('the recording playing', () => page.evaluate(() => window.droplab.frames > 3), 10000);
+  check('the lesson offers "run here"', !(await page.$eval('#here', (e) => e.hidden)));
+  await page.click('#here');
   await waitFor('the model running in the lesson', () => page.evaluate(() => !!(window.droplab.here && window.droplab.frames > 5)), 15000);
   check('the lesson runs the model here', (await page.$eval('#role', (e) => e.textContent)).includes('running here'));
   check('the lesson\'s controls are enabled', !(await page.$eval('#gamma-value', (e) => e.disabled)));

@@ -5,8 +5,9 @@
 // here: frames and statistics come from the model (dl_web_frame,
 // dl_web_stats); this file only keeps the clock of the page and passes the
 // controls on.  Loaded after app.js: by the "run here" button on the live
-// page, inline in an exported lesson (which carries the wasm as base64 in
-// <script id="wasm">), by the static page of make web.
+// page (phones); inline in an exported lesson (which carries the wasm as
+// base64 in <script id="wasm">: its "run here" button switches from the
+// recording to the model); by the static page of make web (at once).
 'use strict';
 (function () {
   const st = window.droplab, feed = st && st.feed;
@@ -119,8 +120,11 @@
     return here;
   }
   window.droplabHere = { start, here };
-  // an exported lesson (the wasm inline) and the static page run here at once
-  if (document.getElementById('wasm') || document.querySelector('meta[name="droplab-here"]')) {
-    start().catch((e) => feed.say('the model did not load: ' + e.message + ' (playing the recording)'));
+  // the static page runs here at once; an exported lesson (the wasm inline)
+  // plays its recording and offers "run here"
+  if (document.querySelector('meta[name="droplab-here"]')) {
+    start().catch((e) => feed.say('the model did not load: ' + e.message));
+  } else if (document.getElementById('wasm') && !st.here) {
+    document.getElementById('here').hidden = false;
   }
 })();
