@@ -24,4 +24,5 @@ trap 'rm -rf "$out"' EXIT
 "$D" live --export "$out/lesson.html" --seconds 4 --speed slow10 --x0 0.25 || exit 1
 grep -q '<script id="wasm"' "$out/lesson.html" || { echo "the lesson carries no WebAssembly model" >&2; exit 1; }
 web=$(cd "$BUILD/web" && pwd)
-cd tests/live && node here.mjs "$out/lesson.html" "$web"
+case "$D" in /*) ;; *) D="../../$D" ;; esac
+cd tests/live && node here.mjs "$out/lesson.html" "$web" "$D"

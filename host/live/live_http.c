@@ -385,9 +385,11 @@ static enum MHD_Result send_asset(struct MHD_Connection *c, const live_asset *a)
     MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, a->mime);
     MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-cache");
     MHD_add_response_header(r, "X-Content-Type-Options", "nosniff");
-    /* the page loads only its own files and its own stream */
+    /* the page loads only its own files and its own stream; it may compile
+     * its own WebAssembly model ("run here"), nothing else is evaluated */
     MHD_add_response_header(r, "Content-Security-Policy",
-                            "default-src 'self'; img-src 'self' data:; object-src 'none'; "
+                            "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; "
+                            "img-src 'self' data:; object-src 'none'; "
                             "base-uri 'none'; frame-ancestors 'none'");
     enum MHD_Result ret = MHD_queue_response(c, MHD_HTTP_OK, r);
     MHD_destroy_response(r);

@@ -4,16 +4,17 @@
 // the droplet and the wave drawn are where the model's frame puts them and
 // the histogram drawn is the model's (checked in pixels, and the checks
 // shown to fail on a wrong state); the static page of make web runs the
-// same way from a folder.  Usage: node here.mjs LESSON.html WEBDIR
+// same way from a folder; a phone on the live page runs its own gamma.
+// Usage: node here.mjs LESSON.html WEBDIR DROPLAB
 import puppeteer from 'puppeteer-core';
 import { PNG } from 'pngjs';
 import { pathToFileURL } from 'node:url';
 import { createServer } from 'node:http';
 import { readFileSync } from 'node:fs';
 import { join, extname } from 'node:path';
-import { check, finish, launchChromium, checkSide, rgb, near, sleep, waitFor, WAVE } from './common.mjs';
+import { check, finish, launchChromium, checkSide, rgb, near, sleep, waitFor, WAVE, startServer, getState } from './common.mjs';
 
-const [lesson, webdir] = process.argv.slice(2);
+const [lesson, webdir, droplab] = process.argv.slice(2);
 
 // The histogram view's bars from the statistics (a density over the bins,
 // y from 0 to 1.1 times the highest of the bars and the fitted normal's
@@ -108,6 +109,29 @@ try {
   check('the lesson asks the network for nothing', requested.length === 0, requested.join(' '));
   check('no script errors in the lesson', errors.length === 0, errors.join('; '));
   await page.close();
+
+  // a phone on the live page: "run here" loads the model from droplab live
+  const srv = await startServer(droplab, ['--speed', 'slow10']);
+  try {
+    const ph = await browser.newPage();
+    const phErrors = [];
+    ph.on('pageerror', (e) => phErrors.push(String(e)));
+    ph.on('console', (m) => { if (m.type() === 'error') phErrors.push(m.text()); });
+    await ph.goto(`${srv.base}/`, { waitUntil: 'load' });
+    await waitFor('the presenter\'s frames', () => ph.evaluate(() => window.droplab.frames >= 3));
+    check('a viewer is offered "run here"', !(await ph.$eval('#here', (e) => e.hidden)));
+    await ph.click('#here');
+    await waitFor('the phone\'s own model', () => ph.evaluate(() => !!(window.droplab.here && window.droplab.frames > 10)), 15000);
+    await ph.$eval('#gamma-value', (e) => { e.value = '1.020'; e.dispatchEvent(new Event('change')); });
+    await sleep(300);
+    const mine = await ph.evaluate(() => window.droplab.here.frame().gamma);
+    const server = (await getState(srv.base)).frame.gamma;
+    check('the phone runs its own gamma, the presenter\'s run is untouched', mine === 1.02 && server === 1.047,
+      `phone ${mine}, presenter ${server}`);
+    check('no script errors on the phone (CSP allows the model)', phErrors.length === 0, phErrors.join('; '));
+  } finally {
+    srv.proc.kill('SIGTERM');
+  }
 
   // the static page of make web, from a plain file server
   const types = { '.html': 'text/html', '.js': 'text/javascript', '.css': 'text/css', '.wasm': 'application/wasm' };
