@@ -17,6 +17,7 @@
 #include <microhttpd.h>
 
 #include "live_json.h"
+#include "live_sweep.h"
 
 /* Each viewer's pending bytes: a config, the stats and a frame at most. */
 #define CLIENT_BUF (LIVE_FRAME_MAX + LIVE_STATS_MAX + LIVE_CONFIG_MAX + 256)
@@ -42,6 +43,8 @@ struct live_server {
     } rate[RATE_SLOTS];
     double log_window;
     int log_count;
+    pthread_mutex_t sweep_mu;
+    live_sweep sweep; /* the class sweep (live_sweep.h) */
 };
 
 static double now_s(void)
@@ -432,6 +435,41 @@ static enum MHD_Result control(live_server *s, struct MHD_Connection *c, upload 
     return send_text(c, MHD_HTTP_ACCEPTED, "application/json", "{\"accepted\": true}");
 }
 
+/* ---- the class sweep (no token: every post checked, live_sweep.c) -------- */
+
+static enum MHD_Result sweep_get(live_server *s, struct MHD_Connection *c, int task)
+{
+    char body[8192];
+    size_t len;
+    pthread_mutex_lock(&s->sweep_mu);
+    if (task)
+        len = (size_t)snprintf(body, sizeof body, "{\"gamma\": %.17g, \"starts\": %d, \"T_max\": %g}",
+                               live_sweep_task(&s->sweep), LIVE_SWEEP_STARTS, LIVE_SWEEP_T_MAX);
+    else
+        len = live_sweep_json(&s->sweep, body, sizeof body);
+    pthread_mutex_unlock(&s->sweep_mu);
+    if (!len || len >= sizeof body)
+        return refuse(s, c, MHD_HTTP_INTERNAL_SERVER_ERROR, "GET", "/api/sweep", "sweep too large");
+    return send_text(c, MHD_HTTP_OK, "application/json", body);
+}
+
+static enum MHD_Result sweep_post(live_server *s, struct MHD_Connection *c, const upload *u)
+{
+    if (u->too_large || u->len > LIVE_SWEEP_BODY_MAX)
+        return refuse(s, c, MHD_HTTP_CONTENT_TOO_LARGE, "POST", "/api/sweep",
+                      "a sweep result is gamma=G&D=V, at most 128 bytes");
+    char addr[INET6_ADDRSTRLEN], why[256];
+    client_addr(c, addr, sizeof addr);
+    pthread_mutex_lock(&s->sweep_mu);
+    const int rc = live_sweep_post(&s->sweep, addr, now_s(), u->body, u->len, why, sizeof why);
+    pthread_mutex_unlock(&s->sweep_mu);
+    if (rc < 0)
+        return refuse(s, c, MHD_HTTP_BAD_REQUEST, "POST", "/api/sweep", why);
+    if (rc > 0)
+        return refuse(s, c, MHD_HTTP_TOO_MANY_REQUESTS, "POST", "/api/sweep", why);
+    return send_text(c, MHD_HTTP_ACCEPTED, "application/json", "{\"accepted\": true}");
+}
+
 static enum MHD_Result handle(void *cls, struct MHD_Connection *c, const char *url,
                               const char *method, const char *version, const char *data,
                               size_t *data_size, void **req)
@@ -447,7 +485,9 @@ static enum MHD_Result handle(void *cls, struct MHD_Connection *c, const char *u
             return refuse(s, c, MHD_HTTP_TOO_MANY_REQUESTS, method, url,
                           "too many requests from this address: slow down");
         }
-        if (route == LIVE_ROUTE_CONTROL) {
+        const int posted = route == LIVE_ROUTE_CONTROL ||
+                           (route == LIVE_ROUTE_SWEEP && strcmp(method, "POST") == 0);
+        if (posted) {
             upload *u = calloc(1, sizeof *u);
             if (!u)
                 return MHD_NO;
@@ -463,11 +503,13 @@ static enum MHD_Result handle(void *cls, struct MHD_Connection *c, const char *u
         }
         *req = (void *)1;
     }
-    if (route == LIVE_ROUTE_CONTROL && *req == (void *)1) {
+    const int posted = route == LIVE_ROUTE_CONTROL ||
+                       (route == LIVE_ROUTE_SWEEP && strcmp(method, "POST") == 0);
+    if (posted && *req == (void *)1) {
         *data_size = 0; /* refused on its headers already */
         return MHD_YES;
     }
-    if (route == LIVE_ROUTE_CONTROL) {
+    if (posted) {
         upload *u = *req;
         if (*data_size) {
             if (!u->refused && !u->too_large) {
@@ -483,7 +525,7 @@ static enum MHD_Result handle(void *cls, struct MHD_Connection *c, const char *u
         }
         if (u->refused)
             return MHD_YES;
-        return control(s, c, u);
+        return route == LIVE_ROUTE_SWEEP ? sweep_post(s, c, u) : control(s, c, u);
     }
     if (*data_size) {
         /* a body where none belongs: discarded (bounded by the library's
@@ -495,6 +537,8 @@ static enum MHD_Result handle(void *cls, struct MHD_Connection *c, const char *u
     case LIVE_ROUTE_ASSET: return send_asset(c, asset);
     case LIVE_ROUTE_STREAM: return start_stream(s, c);
     case LIVE_ROUTE_STATE: return send_state(s, c);
+    case LIVE_ROUTE_SWEEP: return sweep_get(s, c, 0);
+    case LIVE_ROUTE_SWEEP_TASK: return sweep_get(s, c, 1);
     case LIVE_ROUTE_BAD_METHOD:
         return refuse(s, c, MHD_HTTP_METHOD_NOT_ALLOWED, method, url, "method not allowed here");
     case LIVE_ROUTE_CONTROL:
@@ -586,6 +630,15 @@ dl_status live_server_start(live_server **out, live_hub *hub, const live_server_
     s->hub = hub;
     s->o = *o;
     pthread_mutex_init(&s->rate_mu, NULL);
+    pthread_mutex_init(&s->sweep_mu, NULL);
+    char why[160];
+    /* the class sweep: the paper's grid, gamma/gamma_F = 1.000 ... 1.047 */
+    if (live_sweep_init(&s->sweep, 1.0, 1.047, 0.001, why, sizeof why) != 0) {
+        pthread_mutex_destroy(&s->rate_mu);
+        pthread_mutex_destroy(&s->sweep_mu);
+        free(s);
+        return dl_fail(err, DL_EINVAL, "%s", why);
+    }
     s->d = MHD_start_daemon(
         flags, (uint16_t)o->port, NULL, NULL, handle, s, MHD_OPTION_EXTERNAL_LOGGER, mhd_log, s,
         MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&ss, MHD_OPTION_CONNECTION_LIMIT, o->max_clients,
@@ -597,6 +650,7 @@ dl_status live_server_start(live_server **out, live_hub *hub, const live_server_
     if (!s->d) {
         int e = errno;
         pthread_mutex_destroy(&s->rate_mu);
+        pthread_mutex_destroy(&s->sweep_mu);
         free(s);
         return dl_fail(err, DL_EIO, "cannot listen on %s port %d: %s", o->addr, o->port,
                        e ? strerror(e) : "the HTTP library refused");
@@ -619,5 +673,6 @@ void live_server_stop(live_server *s)
     pthread_mutex_unlock(&s->hub->mu);
     MHD_stop_daemon(s->d);
     pthread_mutex_destroy(&s->rate_mu);
+    pthread_mutex_destroy(&s->sweep_mu);
     free(s);
 }

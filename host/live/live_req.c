@@ -48,6 +48,12 @@ live_route live_route_find(const char *method, const char *url, const live_asset
     } else if (strcmp(path, "/api/control") == 0) {
         r = LIVE_ROUTE_CONTROL;
         ok_method = post;
+    } else if (strcmp(path, "/api/sweep") == 0) {
+        r = LIVE_ROUTE_SWEEP;
+        ok_method = get || post;
+    } else if (strcmp(path, "/api/sweep/task") == 0) {
+        r = LIVE_ROUTE_SWEEP_TASK;
+        ok_method = get;
     } else if ((*asset = live_asset_find(path)) != NULL) {
         r = LIVE_ROUTE_ASSET;
         ok_method = get;

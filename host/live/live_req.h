@@ -20,6 +20,8 @@ typedef enum live_route {
     LIVE_ROUTE_STREAM,   /* GET /stream: Server-Sent Events */
     LIVE_ROUTE_STATE,    /* GET /api/state: the current state as JSON */
     LIVE_ROUTE_CONTROL,  /* POST /api/control: needs the token */
+    LIVE_ROUTE_SWEEP,    /* GET /api/sweep: the class sweep's results; POST: a phone's D */
+    LIVE_ROUTE_SWEEP_TASK, /* GET /api/sweep/task: the gamma for this phone */
     LIVE_ROUTE_NOT_FOUND,
     LIVE_ROUTE_BAD_METHOD
 } live_route;
