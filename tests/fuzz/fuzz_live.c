@@ -7,8 +7,10 @@
  * files at exactly that path; nothing with ".." or an encoded NUL routes
  * to an asset; an accepted control holds only values inside the parameter
  * registry's ranges; an accepted log row's gamma (unless the shaker is not calibrated) and f
- * are in range. */
+ * are in range; an accepted sweep result (first byte 3 mod 4) is on the grid
+ * with a D inside its bounds. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -16,6 +18,7 @@
 #include "fuzz.h"
 #include "live_follow.h"
 #include "live_req.h"
+#include "live_sweep.h"
 
 static void in_range(const char *section, const char *key, double v)
 {
@@ -32,7 +35,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (!text)
         return 0;
     char why[256];
-    switch (data[0] % 3) {
+    switch (data[0] % 4) {
     case 0: { /* "METHOD URL" */
         char *sp = strchr(text, ' ');
         const char *method = "GET", *url = text;
@@ -71,6 +74,27 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             if (c.set & LIVE_SET_SPEED)
                 FUZZ_CHECK((unsigned)c.speed < LIVE_SPEED_COUNT, "speed %d", (int)c.speed);
         }
+        break;
+    }
+    case 3: { /* a phone's sweep result: the raw bytes; accepted only on the grid, D in range */
+        static live_sweep sw;
+        if (!sw.n)
+            FUZZ_CHECK(live_sweep_init(&sw, 1.0, 1.047, 0.001, why, sizeof why) == 0, "%s", why);
+        const long before = sw.accepted;
+        /* a new client each time: the rate limit is not what is fuzzed */
+        static double t;
+        t += 10.0;
+        if (live_sweep_post(&sw, "fuzz", t, (const char *)data + 1, size - 1, why, sizeof why) == 0) {
+            FUZZ_CHECK(sw.accepted == before + 1, "accepted without counting");
+            double D = 0.0;
+            for (int i = 0; i < sw.n; i++)
+                FUZZ_CHECK(sw.count[i] <= LIVE_SWEEP_PER_GAMMA, "gamma %g over its bound", sw.gamma[i]);
+            const char *d = memchr(data + 1, '&', size - 1);
+            FUZZ_CHECK(d && sscanf(d + 1, "D=%lf", &D) == 1 && D >= 0.0 && D <= LIVE_SWEEP_D_MAX,
+                       "D out of range accepted");
+        }
+        if (sw.accepted >= 700) /* keep the grid open (48 values x 16) for the next inputs */
+            memset(&sw, 0, sizeof sw);
         break;
     }
     default: { /* a session-log row */
