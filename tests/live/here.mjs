@@ -128,6 +128,33 @@ try {
     const server = (await getState(srv.base)).frame.gamma;
     check('the phone runs its own gamma, the presenter\'s run is untouched', mine === 1.02 && server === 1.047,
       `phone ${mine}, presenter ${server}`);
+    // the phone joins the class sweep; the projected page draws its D
+    await ph.click('#sweep-join');
+    await waitFor('the phone\'s D sent', () => ph.$eval('#notice', (e) => /sent to the teacher/.test(e.textContent)), 20000);
+    const sent = await ph.$eval('#notice', (e) => e.textContent);
+    const pr = await browser.newPage();
+    await pr.setViewport({ width: 1280, height: 800, deviceScaleFactor: 1 });
+    const prErrors = [];
+    pr.on('pageerror', (e) => prErrors.push(String(e)));
+    await pr.goto(`${srv.base}/#token=${srv.token}`, { waitUntil: 'load' });
+    await waitFor('the converged curve on the presenter\'s page', () => pr.evaluate(() =>
+      !!(window.droplab.sweepCurve && window.droplab.sweep && window.droplab.sweepCurve.length === window.droplab.sweep.grid.length)), 60000);
+    await sleep(1200); // the next statistics redraw the panel with the whole curve
+    const sw = await pr.evaluate(() => ({ sw: window.droplab.sweepDrawn, curve: window.droplab.sweepCurve }));
+    const dplot = (await pr.$eval('#dt', (c) => c.dataset.plot)).split(',').map(Number);
+    const dpng = PNG.sync.read(await (await pr.$('#dt')).screenshot());
+    const [l, t, w, h] = dplot, grid = sw.sw.grid, pt = sw.sw.points[0];
+    const ymax = Math.max(1e-3, ...sw.sw.points.map((p) => p[1] + (p[3] || 0)), ...sw.curve.map((p) => p[1]), 0) * 1.1;
+    const X = (x) => l + (x - (Math.min(...grid) - 0.002)) / (Math.max(...grid) - Math.min(...grid) + 0.004) * w;
+    const Y = (y) => t + h - (y + 0.05 * ymax) / (1.05 * ymax) * h;
+    check('the projected page draws the phone\'s D(gamma)', near(rgb(dpng, X(pt[0]), Y(pt[1])), [0xd6, 0x27, 0x28], 14) &&
+      (await pr.$eval('#dt-caption', (e) => e.textContent)).includes('class sweep'),
+      `${sent}; dot at (${X(pt[0]).toFixed(1)}, ${Y(pt[1]).toFixed(1)}) is ${rgb(dpng, X(pt[0]), Y(pt[1]))}`);
+    check('the sweep dot check refuses a wrong D', !near(rgb(dpng, X(pt[0]), Y(pt[1] + 0.3 * ymax)), [0xd6, 0x27, 0x28], 14));
+    check('the converged curve is the model\'s: 0 at threshold, rising', sw.curve[0][1] === 0 && sw.curve[sw.curve.length - 1][1] > 0.02,
+      `D(1.000) = ${sw.curve[0][1]}, D(1.047) = ${sw.curve[sw.curve.length - 1][1]}`);
+    check('no script errors on the presenter\'s page', prErrors.length === 0, prErrors.join('; '));
+    await pr.close();
     check('no script errors on the phone (CSP allows the model)', phErrors.length === 0, phErrors.join('; '));
   } finally {
     srv.proc.kill('SIGTERM');

@@ -236,6 +236,29 @@
     clip(ctx, m); line(ctx, m, pts, COLORS.series); ctx.restore();
   }
 
+  // The class sweep: D(gamma) as the phones post it (dots, with the
+  // standard error where a gamma has several), beside the converged curve
+  // (a line: this device's own runs of the model, run_here.js).
+  function sweep(c, sw, curve) {
+    const g = fit(c), ctx = g.ctx;
+    const pts = sw.points.map((p) => [p[0], p[1], p[3]]);
+    const xs = sw.grid.length ? sw.grid : [1, 1.05];
+    const ys = pts.map((p) => p[1] + (p[2] || 0)).concat(curve.map((p) => p[1]), [0]);
+    const top = Math.max(1e-3, ...ys) * 1.1; // from a little below 0: a D of 0 (at threshold) shows
+    const m = axes(c, g, Math.min(...xs) - 0.002, Math.max(...xs) + 0.002, -0.05 * top, top,
+      'γ/γ_F', 'D (λ_F²/T_F)');
+    clip(ctx, m);
+    if (curve.length > 1) line(ctx, m, curve, COLORS.series);
+    ctx.fillStyle = COLORS.fit;
+    ctx.strokeStyle = COLORS.fit;
+    for (const p of pts) {
+      if (p[2] > 0) { ctx.beginPath(); ctx.moveTo(m.X(p[0]), m.Y(p[1] - p[2])); ctx.lineTo(m.X(p[0]), m.Y(p[1] + p[2])); ctx.stroke(); }
+      ctx.beginPath(); ctx.arc(m.X(p[0]), m.Y(p[1]), 4, 0, 2 * Math.PI); ctx.fill();
+    }
+    ctx.restore();
+    return m;
+  }
+
   // The viewers' URL as a QR code: rows of '0'/'1' (the server's
   // libqrencode) drawn as SVG with the 4-module quiet zone scanners want.
   function qr(el, rows) {
@@ -249,7 +272,7 @@
       '<rect width="' + size + '" height="' + size + '" fill="#fff"/><path fill="#000" d="' + d + '"/></svg>';
   }
 
-  const views = { side, top, xt, hist, diffusion, diffusionPoints, qr, fit };
+  const views = { side, top, xt, hist, diffusion, diffusionPoints, sweep, qr, fit };
   window.droplabViews = views;
 
   // ---- the page around the views ----------------------------------------------
@@ -286,10 +309,15 @@
         const s = state.stats;
         xt($('xt'), s);
         hist($('hist'), s);
-        diffusion($('dt'), s, cfg);
+        if (state.sweep && state.sweep.points.length) { // the class sweep takes the d(t) panel
+          sweep($('dt'), state.sweep, state.sweepCurve || []);
+          state.sweepDrawn = state.sweep;
+        } else diffusion($('dt'), s, cfg);
         $('hist-caption').textContent = 'velocity histogram, normal fit: n = ' + s.n +
           (s.sd == null ? '' : ', mean ' + fmt(Math.round(s.mean * 100) / 100) + ', sd ' + s.sd.toFixed(2) + ' cm/s');
-        $('dt-caption').textContent = 'd(t) = \u03c3\u00b2(t)/(2t) of this run, ' + s.windows + ' windows';
+        $('dt-caption').textContent = state.sweep && state.sweep.points.length
+          ? 'class sweep: D(\u03b3) from ' + state.sweep.accepted + ' phones (dots), the converged model here (line)'
+          : 'd(t) = \u03c3\u00b2(t)/(2t) of this run, ' + s.windows + ' windows';
         state.statsDrawn = s;
       }
       resized = false;
@@ -570,6 +598,10 @@
     setRole(); // a static copy (make web): run_here.js starts the model
   } else {
     setRole();
+    // the presenter follows the class sweep (run_here.js polls it and runs
+    // the converged curve on this device); phones join it from "run here"
+    if (state.presenter) loadScript('droplab-model.js').then(() => loadScript('droplab.js'))
+      .then(() => loadScript('run_here.js')).catch(() => { /* built without make web: no sweep */ });
     es = new EventSource('/stream');
     es.addEventListener('config', (e) => onConfig(JSON.parse(e.data)));
     es.addEventListener('frame', (e) => onFrame(JSON.parse(e.data)));

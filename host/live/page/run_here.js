@@ -115,11 +115,71 @@
     here.m.start(here.mode, here.x0);
     feed.onConfig(here.cfg);
     feed.setRole();
+    sweepButton();
     here.last = performance.now();
     here.tick();
     return here;
   }
-  window.droplabHere = { start, here };
+  // ---- the class sweep --------------------------------------------------------
+  // A phone (running here, on the live page): its gamma from the server, D
+  // from its own converged model, posted back.
+  async function joinSweep() {
+    const t = await (await fetch('api/sweep/task')).json();
+    feed.say('class sweep: running \u03b3/\u03b3F = ' + t.gamma.toFixed(3) + ' here\u2026');
+    await new Promise((r) => setTimeout(r, 50)); // let the notice show before the run
+    const res = here.sweepD(t.gamma, t.starts, t.T_max);
+    const body = new URLSearchParams({ gamma: String(t.gamma), D: String(res.D) }).toString();
+    const r = await fetch('api/sweep', { method: 'POST', body,
+      headers: { 'Content-Type': 'application/x-www-form-urlencoded' } });
+    const j = await r.json();
+    feed.say(r.ok ? 'class sweep: D = ' + res.D.toFixed(4) + ' \u03bbF\u00b2/TF at \u03b3/\u03b3F = ' +
+      t.gamma.toFixed(3) + ' sent to the teacher' : 'class sweep: ' + j.error);
+    return { gamma: t.gamma, D: res.D, status: r.status };
+  }
+  function sweepButton() {
+    if (st.offline || document.querySelector('meta[name="droplab-here"]') || document.getElementById('sweep-join')) return;
+    const b = document.createElement('button');
+    b.id = 'sweep-join';
+    b.type = 'button';
+    b.textContent = 'join the class sweep';
+    b.title = 'the teacher hands this phone a \u03b3; its D goes to the projected page';
+    b.style.font = 'inherit';
+    b.addEventListener('click', () => joinSweep().catch((e) => feed.say('class sweep: ' + e.message)));
+    document.getElementById('here').after(b);
+  }
+  // The presenter: the phones' results as they arrive, and the converged
+  // curve over the same grid run here, one gamma at a time.
+  function followSweep() {
+    let lib = null, busy = false;
+    const curve = [];
+    const poll = async () => {
+      try {
+        st.sweep = await (await fetch('api/sweep')).json();
+        if (st.sweep.points.length && !lib && !busy) {
+          busy = true;
+          lib = await window.DroplabWeb.load(await wasmBytes());
+          const grid = st.sweep.grid;
+          const step = (i) => {
+            if (i >= grid.length) return;
+            const m = new lib.Model();
+            try {
+              m.set('bath', 'gamma_ratio', grid[i]);
+              m.start('converged', 0);
+              curve.push([grid[i], m.ensemble('diffusion', st.sweep.starts, st.sweep.T_max).D]);
+              st.sweepCurve = curve.slice();
+            } finally { m.dispose(); }
+            setTimeout(() => step(i + 1), 0);
+          };
+          step(0);
+        }
+      } catch (e) { /* the next poll tries again */ }
+      setTimeout(poll, 2000);
+    };
+    poll();
+  }
+
+  window.droplabHere = { start, here, joinSweep };
+  if (st.presenter && !st.here) followSweep();
   // the static page runs here at once; an exported lesson (the wasm inline)
   // plays its recording and offers "run here"
   if (document.querySelector('meta[name="droplab-here"]')) {
