@@ -175,6 +175,16 @@ try {
       headers: { 'Content-Type': 'application/x-www-form-urlencoded', ...h } }).then((x) => x.status))));
   check('a viewer\'s change, without or with a wrong token, is refused', codes.every((c) => c === 403), codes.join(', '));
   check('and the run is unchanged', (await getState(srv.base)).frame.gamma === g0);
+  // a token of an earlier server in the tab: refused at the first change, the page a viewer's
+  await viewer.evaluate(() => sessionStorage.setItem('droplab-token ' + location.host, '0'.repeat(32)));
+  await viewer.reload({ waitUntil: 'load' });
+  await waitFor('frames after the reload', () => viewer.evaluate(() => window.droplab.frames >= 3));
+  const stale0 = await viewer.evaluate(() => window.droplab.presenter);
+  await viewer.click('#pause');
+  const stale = await waitFor('the refusal', () => viewer.evaluate(() => !window.droplab.presenter &&
+    document.getElementById('controls').hidden && document.getElementById('notice').textContent), 5000).catch(() => '');
+  check('a stale token: refused, said, the page a viewer\'s', stale0 && /not the presenter/.test(stale) &&
+    (await getState(srv.base)).frame.paused === 0, stale);
   await viewer.close();
 
   if (process.env.DROPLAB_SCREENSHOT_OUT) {
