@@ -119,8 +119,9 @@ try {
   check('side view check refuses a wrong state', checkSide(png, server, cfg, plot, 40).length > 0);
   // top view: the droplet at its angle on the channel's centreline
   const top = PNG.sync.read(await (await page.$('#top')).screenshot());
-  const [cx, cy] = [top.width / 2, top.height / 2];
-  const s = (Math.min(top.width, top.height) / 2 - 9) / (cfg.channel_r_mm + cfg.channel_w_mm / 2);
+  // (the ring centred in the canvas below a 24 px line for its label, 9 px from the edge)
+  const [cx, cy] = [top.width / 2, 12 + top.height / 2];
+  const s = (Math.min(top.width, top.height - 24) / 2 - 9) / (cfg.channel_r_mm + cfg.channel_w_mm / 2);
   const R = cfg.channel_r_mm * s, tx = cx + R * Math.cos(server.angle), ty = cy - R * Math.sin(server.angle);
   check('top view: droplet at its angle', near(rgb(top, tx, ty), DROP, 12), `(${tx.toFixed(1)}, ${ty.toFixed(1)}) ${rgb(top, tx, ty)}`);
   check('top view check refuses the opposite angle', !near(rgb(top, 2 * cx - tx, 2 * cy - ty), DROP, 12));

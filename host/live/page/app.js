@@ -163,7 +163,8 @@
     ctx.fillStyle = '#ffffff';
     ctx.fillRect(0, 0, W, H);
     const R = cfg.channel_r_mm, hw = cfg.channel_w_mm / 2;
-    const scale = (Math.min(W, H) / 2 - 9) / (R + hw), cx = W / 2, cy = H / 2;
+    // the ring below a line for its label
+    const scale = (Math.min(W, H - 24) / 2 - 9) / (R + hw), cx = W / 2, cy = 12 + H / 2;
     if (!(scale > 0) || hw >= R) return; // a box too small to draw in (not laid out yet)
     c.dataset.ring = [cx, cy, scale].join(',');
     ctx.beginPath();
@@ -302,7 +303,7 @@
     const speed = state.offline ? player.speed : f.speed;
     $('driven').hidden = f.driven == null;
     if (f.driven != null) $('driven').textContent = 'driven by shaker: \u03b3/\u03b3F = ' + f.driven.toFixed(3);
-    if (!state.offline && !state.localNotice) $('notice').textContent = f.notice || '';
+    if (!state.offline && !state.localNotice) notice(f.notice || '');
     const gv = $('gamma-value');
     if (document.activeElement !== gv && document.activeElement !== $('gamma-range')) {
       gv.value = f.gamma.toFixed(3);
@@ -407,9 +408,16 @@
       .catch((e) => say(String(e)));
   }
   state.send = send;
+  // The notice line, in the page's notation (the server's messages are the
+  // terminal's, in ASCII); the whole text in its tooltip if it is cut.
+  function notice(text) {
+    const t = text.replace(/gamma\/gamma_F/g, '\u03b3/\u03b3F');
+    const el = $('notice');
+    if (el.textContent !== t) { el.textContent = t; el.title = t; }
+  }
   function say(msg) {
     state.localNotice = true;
-    $('notice').textContent = msg;
+    notice(msg);
     clearTimeout(say.t);
     say.t = setTimeout(() => { state.localNotice = false; }, 8000);
   }
@@ -481,8 +489,8 @@
       if (st.length && st[lo].stats !== state.stats) onStats(st[lo].stats);
       state.frameIndex = i;
       const held = this.speed !== this.choice;
-      $('notice').textContent = held ? 'recorded at ' + SPEED_LABEL[this.speed] + ' from t = ' +
-        this.rec.frames[i].t_s.toFixed(1) + ' s: played at that speed' : '';
+      notice(held ? 'recorded at ' + SPEED_LABEL[this.speed] + ' from t = ' +
+        this.rec.frames[i].t_s.toFixed(1) + ' s: played at that speed' : '');
       onFrame(this.rec.frames[i]);
     },
     tick() {
