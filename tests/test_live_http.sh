@@ -183,6 +183,10 @@ wait $pid3
 expect_error "--listen junk" "not a numeric IPv4 or IPv6 address" -- "$D" live --listen my-laptop --duration 1
 expect_error "--port out of range" "--port" -- "$D" live --port 70000
 expect_error "--follow with --export" "--export writes a file" -- "$D" live --export "$tmp/x.html" --follow "$log"
+expect_error "a lesson too long for its speed" "is 180000 frames (at most 40000)" -- "$D" live --export "$tmp/x.html" \
+    --speed slow100 --seconds 60 --slow-seconds 60
+check "and no file written" [ ! -e "$tmp/x.html" ]
+expect_error "--slow-seconds out of range" "slow-seconds" -- "$D" live --export "$tmp/x.html" --slow-seconds -1
 expect_error "unknown scene" "scene 'nope'" -- "$D" live --scene nope --duration 1
 
 kill -TERM $pid

@@ -227,6 +227,11 @@ try {
   await off.click('#step');
   const p3 = await off.evaluate(() => window.droplab.frameIndex);
   check('the lesson steps one frame', p3 === p2 + 1, `frame ${p2} -> ${p3}`);
+  await off.keyboard.press('ArrowRight'); // the step button still focused: the page's key all the same
+  const p4 = await off.evaluate(() => window.droplab.frameIndex);
+  await off.keyboard.press('ArrowLeft'); // no key of the page's: nothing
+  check('the right arrow steps too', p4 === p3 + 1 && (await off.evaluate(() => window.droplab.frameIndex)) === p4,
+    `frame ${p3} -> ${p4}`);
   // the lesson's drawing is checked like the live one, on the frame it holds
   await sleep(200);
   const frameOff = await off.evaluate(() => window.droplab.drawn);
@@ -234,7 +239,7 @@ try {
   const plotOff = (await off.$eval('#side', (c) => c.dataset.plot)).split(',').map(Number);
   const pngOff = PNG.sync.read(await (await off.$('#side')).screenshot());
   const badOff = checkSide(pngOff, frameOff, cfgOff, plotOff);
-  check('lesson side view: droplet and wave where the recording says', frameOff.seq === p3 + 1 && badOff.length === 0,
+  check('lesson side view: droplet and wave where the recording says', frameOff.seq === p4 + 1 && badOff.length === 0,
     badOff.slice(0, 4).join('; '));
   // speed: real time plays 10 times the model time of slow10 (it was recorded at slow10)
   // (measured between two of the player's ticks: its clock against the

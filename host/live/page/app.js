@@ -447,6 +447,16 @@
     $('reset').addEventListener('click', () => send({ reset: '1' }));
     $('speed').addEventListener('change', (e) => send({ speed: e.target.value }));
     $('scene').addEventListener('change', (e) => send({ scene: e.target.value }));
+    // keys for the presenter at the laptop: space pauses, the right arrow
+    // steps, r resets (not while typing in a field; space on a focused
+    // button is that button's own)
+    document.addEventListener('keydown', (e) => {
+      const t = e.target.closest ? e.target : document.body;
+      if ($('controls').hidden || e.ctrlKey || e.altKey || e.metaKey || t.closest('input, select, textarea') ||
+          (e.key === ' ' && t.closest('button'))) return;
+      const id = { ' ': 'pause', ArrowRight: 'step', r: 'reset' }[e.key];
+      if (id && !$(id).disabled) { e.preventDefault(); $(id).click(); }
+    });
   }
 
   // ---- the recording's player (an exported lesson) -------------------------------
