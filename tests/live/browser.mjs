@@ -119,8 +119,9 @@ try {
   check('side view check refuses a wrong state', checkSide(png, server, cfg, plot, 40).length > 0);
   // top view: the droplet at its angle on the channel's centreline
   const top = PNG.sync.read(await (await page.$('#top')).screenshot());
-  const [cx, cy] = [top.width / 2, top.height / 2];
-  const s = (Math.min(top.width, top.height) / 2 - 9) / (cfg.channel_r_mm + cfg.channel_w_mm / 2);
+  // (the ring centred in the canvas below a 24 px line for its label, 9 px from the edge)
+  const [cx, cy] = [top.width / 2, 12 + top.height / 2];
+  const s = (Math.min(top.width, top.height - 24) / 2 - 9) / (cfg.channel_r_mm + cfg.channel_w_mm / 2);
   const R = cfg.channel_r_mm * s, tx = cx + R * Math.cos(server.angle), ty = cy - R * Math.sin(server.angle);
   check('top view: droplet at its angle', near(rgb(top, tx, ty), DROP, 12), `(${tx.toFixed(1)}, ${ty.toFixed(1)}) ${rgb(top, tx, ty)}`);
   check('top view check refuses the opposite angle', !near(rgb(top, 2 * cx - tx, 2 * cy - ty), DROP, 12));
@@ -175,6 +176,16 @@ try {
       headers: { 'Content-Type': 'application/x-www-form-urlencoded', ...h } }).then((x) => x.status))));
   check('a viewer\'s change, without or with a wrong token, is refused', codes.every((c) => c === 403), codes.join(', '));
   check('and the run is unchanged', (await getState(srv.base)).frame.gamma === g0);
+  // a token of an earlier server in the tab: refused at the first change, the page a viewer's
+  await viewer.evaluate(() => sessionStorage.setItem('droplab-token ' + location.host, '0'.repeat(32)));
+  await viewer.reload({ waitUntil: 'load' });
+  await waitFor('frames after the reload', () => viewer.evaluate(() => window.droplab.frames >= 3));
+  const stale0 = await viewer.evaluate(() => window.droplab.presenter);
+  await viewer.click('#pause');
+  const stale = await waitFor('the refusal', () => viewer.evaluate(() => !window.droplab.presenter &&
+    document.getElementById('controls').hidden && document.getElementById('notice').textContent), 5000).catch(() => '');
+  check('a stale token: refused, said, the page a viewer\'s', stale0 && /not the presenter/.test(stale) &&
+    (await getState(srv.base)).frame.paused === 0, stale);
   await viewer.close();
 
   if (process.env.DROPLAB_SCREENSHOT_OUT) {
@@ -216,6 +227,11 @@ try {
   await off.click('#step');
   const p3 = await off.evaluate(() => window.droplab.frameIndex);
   check('the lesson steps one frame', p3 === p2 + 1, `frame ${p2} -> ${p3}`);
+  await off.keyboard.press('ArrowRight'); // the step button still focused: the page's key all the same
+  const p4 = await off.evaluate(() => window.droplab.frameIndex);
+  await off.keyboard.press('ArrowLeft'); // no key of the page's: nothing
+  check('the right arrow steps too', p4 === p3 + 1 && (await off.evaluate(() => window.droplab.frameIndex)) === p4,
+    `frame ${p3} -> ${p4}`);
   // the lesson's drawing is checked like the live one, on the frame it holds
   await sleep(200);
   const frameOff = await off.evaluate(() => window.droplab.drawn);
@@ -223,7 +239,7 @@ try {
   const plotOff = (await off.$eval('#side', (c) => c.dataset.plot)).split(',').map(Number);
   const pngOff = PNG.sync.read(await (await off.$('#side')).screenshot());
   const badOff = checkSide(pngOff, frameOff, cfgOff, plotOff);
-  check('lesson side view: droplet and wave where the recording says', frameOff.seq === p3 + 1 && badOff.length === 0,
+  check('lesson side view: droplet and wave where the recording says', frameOff.seq === p4 + 1 && badOff.length === 0,
     badOff.slice(0, 4).join('; '));
   // speed: real time plays 10 times the model time of slow10 (it was recorded at slow10)
   // (measured between two of the player's ticks: its clock against the
