@@ -24,10 +24,12 @@
 
 #include "commands.h"
 #include "dl_out.h"
+#include "dl_text.h"
 #include "live_follow.h"
 #include "live_http.h"
 #include "live_req.h"
 #include "live_sim.h"
+#include "live_web.h"
 
 extern char **environ;
 
@@ -37,9 +39,11 @@ static void help(void)
            "                    [--scene NAME] [--gamma R] [--lab FILE] [--export lesson.html]\n\n"
            "Serves a page that shows the model running: the droplet riding the wave (side\n"
            "view), the annular channel (top view), x(t), the velocity histogram with its\n"
-           "normal fit and d(t), with controls for gamma/gamma_F, restart, pause, speed and\n"
+           "normal fit and d(t), and the viewers' URL with its QR code, on one projector\n"
+           "screen, with controls for gamma/gamma_F, pause, step, reset, restart, speed and\n"
            "the scene.  The model runs here; the page only draws what it is sent.\n"
-           "Changing the run needs the token printed with the presenter's URL.\n\n%s"
+           "Project the presenter's page: it clears the token from its address at once\n"
+           "and never shows it; viewers (the URL without the token) cannot change the run.\n\n%s"
            "  --scene NAME     paper, converged, moving, classic or drag (default paper)\n"
            "  --x0 X           start, wavelengths (default: random)\n"
            "  --seed N         of the random starts (default 1)\n"
@@ -48,10 +52,12 @@ static void help(void)
            "                   shows: the bounce at D Hz (default 1)\n"
            "  --port N         TCP port (default 8080; 0: any free port)\n"
            "  --listen ADDR    listen on ADDR instead of 127.0.0.1 (0.0.0.0: every network,\n"
-           "                   for students' phones); prints a QR code of the viewers' URL\n"
-           "  --open           open the presenter's URL in the browser (xdg-open)\n"
+           "                   for students' phones); the QR code of the viewers' URL is\n"
+           "                   printed and shown on the page\n"
+           "  --open           open the presenter's URL in the browser (xdg-open); its\n"
+           "                   token is then not printed\n"
            "  --follow FILE    follow a shaker's session log: its gamma/gamma_F and f drive\n"
-           "                   the model\n"
+           "                   the model (not its ramp down: the last driven state is kept)\n"
            "  --fps N          frames a second (default 30; 1 to 60)\n"
            "  --max-clients N  connections at most (default 100)\n"
            "  --max-per-ip N   connections from one address at most (default 16)\n"
@@ -60,7 +66,10 @@ static void help(void)
            "  --duration S     stop after S seconds (default: at Ctrl-C)\n"
            "  --export FILE    write one self-contained HTML file with a recorded run\n"
            "                   instead of serving (plays offline in any browser)\n"
-           "  --seconds S      length of the recording, wall seconds (default 20)\n"
+           "  --seconds S      length of the recording, seconds of the model (default 60:\n"
+           "                   the velocity histogram fills)\n"
+           "  --slow-seconds S its first S seconds at --speed, the rest at real time\n"
+           "                   (default 2)\n"
            "  --quiet          no log line per refused request\n"
            "  --help           this text\n",
            cli_help_params);
@@ -83,7 +92,7 @@ static double mono_s(void)
 typedef struct opts {
     const char *lab, *gamma, *scene, *x0, *seed, *speed, *strobe, *port, *listen, *follow;
     const char *fps, *max_clients, *max_per_ip, *timeout, *duration, *export_path, *seconds;
-    const char *rate;
+    const char *rate, *slow_seconds;
     int open, quiet;
 } opts;
 
@@ -110,6 +119,55 @@ static void print_qr(const char *text)
         fputc('\n', stdout);
     }
     QRcode_free(q);
+}
+
+/* The viewers' URL and its QR code for the page, as JSON members to splice
+ * into the configuration: "viewer":{"url":...,"local":0|1,"qr":["0110..",...]}
+ * (a row of modules a string, '1' dark; no quiet zone: the page draws it).
+ * A loopback URL gets no code: a phone cannot reach it.  Returns the length,
+ * 0 when it does not fit. */
+static size_t viewer_json(const char *url, int local, char *out, size_t size)
+{
+    int n = snprintf(out, size, "\"viewer\":{\"url\":\"%s\",\"local\":%d,\"qr\":[", url, local);
+    if (n < 0 || (size_t)n >= size)
+        return 0;
+    size_t len = (size_t)n;
+    QRcode *q = local ? NULL : QRcode_encodeString(url, 0, QR_ECLEVEL_M, QR_MODE_8, 1);
+    for (int y = 0; q && y < q->width; y++) {
+        if (len + (size_t)q->width + 4 >= size) {
+            QRcode_free(q);
+            return 0;
+        }
+        out[len++] = y ? ',' : '"';
+        if (y)
+            out[len++] = '"';
+        for (int x = 0; x < q->width; x++)
+            out[len++] = (q->data[y * q->width + x] & 1) ? '1' : '0';
+        out[len++] = '"';
+    }
+    if (q)
+        QRcode_free(q);
+    if (len + 3 >= size)
+        return 0;
+    memcpy(out + len, "]}", 3);
+    return len + 2;
+}
+
+/* The configuration for the page: the simulation's, with the viewers' URL
+ * (and its QR code) added before its closing brace. */
+static size_t config_json(const live_sim *ls, const char *mode, const char *viewer, char *buf,
+                          size_t size)
+{
+    size_t len = live_sim_config_json(ls, mode, buf, size);
+    if (!len || !viewer || buf[len - 1] != '}')
+        return len;
+    const size_t vn = strlen(viewer);
+    if (len + vn + 2 >= size)
+        return len; /* the page goes without the code rather than without its configuration */
+    buf[len - 1] = ',';
+    memcpy(buf + len, viewer, vn);
+    memcpy(buf + len + vn, "}", 2);
+    return len + vn + 1;
 }
 
 /* The address students type: the one given, or this machine's first
@@ -187,14 +245,39 @@ static void follow_log(void *user, const char *msg)
 {
     follow_ctx *fc = user;
     fprintf(stderr, "droplab live: follow: %s\n", msg);
-    snprintf(fc->ls->notice, sizeof fc->ls->notice, "shaker log: %.200s", msg);
+    /* the page names the file without its directory: the line stays short */
+    const char *end = strstr(msg, ": "), *base = msg;
+    for (const char *q = msg; end && q < end; q++)
+        if (*q == '/')
+            base = q + 1;
+    snprintf(fc->ls->notice, sizeof fc->ls->notice, "shaker log %.230s", base);
 }
 
 /* ---- controls --------------------------------------------------------------- */
 
-static void apply(live_sim *ls, const live_control *c)
+/* What `reset` goes back to: the settings the server started with. */
+typedef struct start_state {
+    char scene[32];
+    double gamma, x0;
+    live_speed speed;
+} start_state;
+
+static void apply(live_sim *ls, const live_control *c, const start_state *st, double frame_s)
 {
     dl_err err;
+    if (c->set & LIVE_SET_RESET) {
+        /* the start again, whatever else the request says */
+        if (strcmp(ls->scene->name, st->scene) != 0 && live_sim_set_scene(ls, st->scene, &err) != DL_OK)
+            snprintf(ls->notice, sizeof ls->notice, "reset: scene %s: %.200s", st->scene, err.msg);
+        if (ls->gamma != st->gamma && live_sim_set_gamma(ls, st->gamma, &err) != DL_OK)
+            snprintf(ls->notice, sizeof ls->notice, "reset: gamma %g: %.200s", st->gamma, err.msg);
+        live_sim_restart(ls, st->x0, &err);
+        ls->speed = st->speed;
+        ls->paused = 0;
+        ls->driven_gamma = NAN;
+        ls->notice[0] = '\0';
+        return;
+    }
     if (c->set & LIVE_SET_SCENE && live_sim_set_scene(ls, c->scene, &err) != DL_OK)
         snprintf(ls->notice, sizeof ls->notice, "scene %s: %.200s", c->scene, err.msg);
     if (c->set & LIVE_SET_GAMMA) {
@@ -212,6 +295,13 @@ static void apply(live_sim *ls, const live_control *c)
         ls->paused = c->pause;
     if (c->set & LIVE_SET_SPEED)
         ls->speed = c->speed;
+    if (c->set & LIVE_SET_STEP) {
+        /* one frame of the speed in force, then paused: slow10 steps 1/300 s
+         * of the model, a tenth of a bounce at 80 Hz */
+        ls->paused = 0;
+        live_sim_advance(ls, frame_s);
+        ls->paused = 1;
+    }
 }
 
 /* ---- the export --------------------------------------------------------------- */
@@ -266,16 +356,19 @@ static int write_export(const char *path, const grow *rec)
         cli_error("live", "--export: the page's assets do not have the expected form");
         return 1;
     }
+    int have_model; /* the WebAssembly model, where droplab was built with it */
+    char *model = live_web_scripts(&have_model);
     grow g = {0};
     int bad = put(&g, page, (size_t)(at_link - page)) || puts_g(&g, "<style>\n") ||
               put(&g, (const char *)css->data, css->size) || puts_g(&g, "</style>") ||
               put(&g, at_link + sizeof link - 1, (size_t)(at_script - at_link - (ptrdiff_t)sizeof link + 1)) ||
               puts_g(&g, "<script id=\"recording\" type=\"application/json\">") ||
               put(&g, rec->p, rec->len) || puts_g(&g, "</script>\n<script>\n") ||
-              put(&g, jstext, strlen(jstext)) || puts_g(&g, "</script>") ||
-              puts_g(&g, at_script + sizeof script - 1);
+              put(&g, jstext, strlen(jstext)) || puts_g(&g, "</script>") || !model ||
+              puts_g(&g, model) || puts_g(&g, at_script + sizeof script - 1);
     free(page);
     free(jstext);
+    free(model);
     if (bad) {
         free(g.p);
         cli_error("live", "out of memory for the export");
@@ -297,35 +390,114 @@ static int write_export(const char *path, const grow *rec)
     return 0;
 }
 
-static int do_export(live_sim *ls, const char *path, double seconds, long fps)
+/* The recording's JSON made smaller, in place: no blanks outside strings,
+ * and numbers of more than 4 decimals (not in exponent form) rounded to 4.
+ * A frame's values are in wavelengths (x), Y (heights: 0.039 mm at the
+ * defaults), T_F and seconds: 1e-4 of any of them is far under a pixel of
+ * the page, and under the 1/300 s between frames at slow10.  The text
+ * never grows.  Returns the new length. */
+static size_t compact_json(char *s, size_t n)
+{
+    size_t o = 0;
+    for (size_t i = 0; i < n;) {
+        const char c = s[i];
+        if (c == '"') {
+            s[o++] = s[i++];
+            while (i < n && s[i] != '"') {
+                if (s[i] == '\\' && i + 1 < n)
+                    s[o++] = s[i++];
+                s[o++] = s[i++];
+            }
+            if (i < n)
+                s[o++] = s[i++];
+        } else if (c == ' ' || c == '\n') {
+            i++;
+        } else if (c == '-' || (c >= '0' && c <= '9')) {
+            size_t k = i + 1;
+            while (k < n && strchr("0123456789.eE+-", s[k]))
+                k++;
+            const char *dot = memchr(s + i, '.', k - i);
+            int expo = memchr(s + i, 'e', k - i) || memchr(s + i, 'E', k - i);
+            if (dot && !expo && (size_t)(s + k - dot - 1) > 4) {
+                char tok[64], out[64];
+                snprintf(tok, sizeof tok, "%.*s", (int)(k - i < 63 ? k - i : 63), s + i);
+                dl_locale old = dl_c_locale_push();
+                snprintf(out, sizeof out, "%.4f", strtod(tok, NULL));
+                dl_c_locale_pop(old);
+                size_t m = strlen(out);
+                while (m > 1 && out[m - 1] == '0')
+                    m--;
+                if (out[m - 1] == '.')
+                    m--;
+                if (m == 2 && out[0] == '-' && out[1] == '0')
+                    out[0] = '0', m = 1;
+                memcpy(s + o, out, m); /* m <= k - i: four decimals replace more */
+                o += m;
+            } else {
+                memmove(s + o, s + i, k - i);
+                o += k - i;
+            }
+            i = k;
+        } else {
+            s[o++] = s[i++];
+        }
+    }
+    s[o] = '\0';
+    return o;
+}
+
+/* The lesson: `seconds` of the model, its first `slow_s` at the speed
+ * chosen (slow motion: the bounce), the rest at real time (the statistics
+ * grow: the histogram fills, docs/live.md), a frame every 1/fps s of the
+ * wall clock at the speed of its part; statistics every 0.5 s of the
+ * model.  The page plays it at the speed recorded or faster. */
+static int do_export(live_sim *ls, const char *path, double seconds, double slow_s, long fps)
 {
     static char buf[LIVE_STATS_MAX];
-    grow rec = {0};
-    const long frames = (long)(seconds * (double)fps);
-    const long stats_every = fps / 2 > 0 ? fps / 2 : 1;
-    if (live_sim_config_json(ls, "recorded", buf, sizeof buf) == 0) {
+    const live_speed slow = ls->speed;
+    const double T_F_s = ls->m.derived.T_F_s;
+    if (slow_s > seconds)
+        slow_s = seconds;
+    const double slow_rate = live_sim_rate(ls) * T_F_s; /* model s per wall s */
+    const double frames_d = slow_s / slow_rate * (double)fps + (seconds - slow_s) * (double)fps;
+    if (frames_d > 40000.0) {
+        cli_error("live", "--export: %.0f s of the model, %.0f s of it at %s, is %.0f frames (at "
+                          "most 40000): a shorter --seconds or --slow-seconds, or a faster --speed",
+                  seconds, slow_s, live_speed_name(slow), frames_d);
+        return 2;
+    }
+    size_t n = live_sim_config_json(ls, "recorded", buf, sizeof buf);
+    if (n == 0) {
         cli_error("live", "--export: configuration too large");
         return 1;
     }
+    grow rec = {0}, st = {0};
     char head[128];
     snprintf(head, sizeof head, "{\"fps\":%ld,\"config\":", fps);
-    int bad = puts_g(&rec, head) || puts_g(&rec, buf) || puts_g(&rec, ",\"frames\":[");
+    int bad = puts_g(&rec, head) || put(&rec, buf, n) || puts_g(&rec, ",\"frames\":[") ||
+              puts_g(&st, "],\"stats\":[");
     cli_progress pg;
-    cli_progress_start(&pg, "recording", (double)frames);
-    grow st = {0};
-    bad = bad || puts_g(&st, "],\"stats\":[");
-    for (long k = 0; k < frames && !bad; k++) {
-        if (k)
-            live_sim_advance(ls, 1.0 / (double)fps);
-        size_t n = live_sim_frame_json(ls, k + 1, buf, sizeof buf);
-        bad = !n || (k && puts_g(&rec, ",")) || put(&rec, buf, n);
-        if (!bad && k % stats_every == 0) {
+    cli_progress_start(&pg, "recording", seconds);
+    const double t0 = dl_T_to_s(&ls->m.params, dl_time_to_double(ls->T));
+    double t = 0.0, next_stats = 0.0;
+    long k = 0;
+    while (!bad && t <= seconds + 1e-9) {
+        n = live_sim_frame_json(ls, k + 1, buf, sizeof buf);
+        bad = !n || (k && puts_g(&rec, ",")) || put(&rec, buf, compact_json(buf, n));
+        if (!bad && t >= next_stats - 1e-9) {
             n = live_sim_stats_json(ls, buf, sizeof buf);
             char pre[64];
-            snprintf(pre, sizeof pre, "%s{\"frame\":%ld,\"stats\":", k ? "," : "", k);
-            bad = !n || puts_g(&st, pre) || put(&st, buf, n) || puts_g(&st, "}");
+            snprintf(pre, sizeof pre, "%s{\"frame\":%ld,\"stats\":", next_stats > 0.0 ? "," : "", k);
+            bad = !n || puts_g(&st, pre) || put(&st, buf, compact_json(buf, n)) || puts_g(&st, "}");
+            next_stats += 0.5;
         }
-        cli_progress_update(&pg, (double)(k + 1));
+        /* the slow part, then real time; wall seconds of each frame */
+        if (ls->speed != LIVE_SPEED_REAL && t >= slow_s - 1e-9)
+            ls->speed = LIVE_SPEED_REAL;
+        live_sim_advance(ls, 1.0 / (double)fps);
+        t = dl_T_to_s(&ls->m.params, dl_time_to_double(ls->T)) - t0;
+        k++;
+        cli_progress_update(&pg, t < seconds ? t : seconds);
     }
     cli_progress_end(&pg);
     bad = bad || put(&rec, st.p, st.len) || puts_g(&rec, "]}");
@@ -337,18 +509,18 @@ static int do_export(live_sim *ls, const char *path, double seconds, long fps)
     }
     int rc = write_export(path, &rec);
     if (!rc)
-        printf("droplab live: wrote %s (%ld frames at %ld a second, %s, scene %s, "
-               "gamma/gamma_F = %g, %.1f s of the model)\n",
-               path, frames, fps, live_speed_name(ls->speed), ls->scene->name, ls->gamma,
-               dl_T_to_s(&ls->m.params, dl_time_to_double(ls->T)));
+        printf("droplab live: wrote %s (%.1f s of the model, the first %.1f s at %s, the rest at "
+               "real time; %ld frames at %ld a second; scene %s, gamma/gamma_F = %g; %.1f MB)\n",
+               path, seconds, slow_s, live_speed_name(slow), k, fps, ls->scene->name, ls->gamma,
+               (double)rec.len / 1e6);
     free(rec.p);
     return rc;
 }
 
 /* ---- serving ---------------------------------------------------------------- */
 
-static int serve(live_sim *ls, const opts *o, const live_server_opts *so, long fps,
-                 double duration)
+static int serve(live_sim *ls, const opts *o, const live_server_opts *so, const start_state *st,
+                 long fps, double duration)
 {
     static live_hub hub;
     static char buf[LIVE_STATS_MAX];
@@ -362,16 +534,37 @@ static int serve(live_sim *ls, const opts *o, const live_server_opts *so, long f
     }
     const int port = live_server_port(srv);
     const int loopback = strcmp(so->addr, "127.0.0.1") == 0 || strcmp(so->addr, "::1") == 0;
+    /* The viewers' URL (no token) is what the projected page shows with its
+     * QR code.  The presenter's URL carries the token in its fragment; the
+     * page takes it from there and clears it from the address bar at once
+     * (docs/live.md).  The presenter opens it on this machine: through
+     * loopback when listening on every address. */
     char host[INET6_ADDRSTRLEN + 2], url[256], presenter[320];
+    static char viewer[LIVE_CONFIG_MAX / 2];
     public_host(so->addr, host, sizeof host);
     snprintf(url, sizeof url, "http://%s:%d/", host, port);
-    snprintf(presenter, sizeof presenter, "%s#token=%s", url, so->token);
+    if (strcmp(so->addr, "0.0.0.0") == 0)
+        snprintf(presenter, sizeof presenter, "http://127.0.0.1:%d/#token=%s", port, so->token);
+    else if (strcmp(so->addr, "::") == 0)
+        snprintf(presenter, sizeof presenter, "http://[::1]:%d/#token=%s", port, so->token);
+    else
+        snprintf(presenter, sizeof presenter, "%s#token=%s", url, so->token);
+    if (!viewer_json(url, loopback, viewer, sizeof viewer))
+        viewer[0] = '\0';
     printf("droplab live: serving %s on %s port %d\n", ls->scene->label, so->addr, port);
-    printf("  presenter (may change the run): %s\n", presenter);
-    printf("  token: %s\n", so->token);
-    if (!loopback) {
+    if (loopback) {
+        printf("  viewers (this machine only; --listen 0.0.0.0 for the room): %s\n", url);
+    } else {
         printf("  viewers (students' phones on this network): %s\n", url);
         print_qr(url);
+    }
+    if (o->open) {
+        /* this terminal may be on the projector: the token goes to the browser only */
+        printf("  presenter: opened in the browser (the token is not printed with --open)\n");
+    } else {
+        printf("  presenter (may change the run: open it on this machine, keep this line off the "
+               "projector): %s\n", presenter);
+        printf("  token: %s\n", so->token);
     }
     printf("  Ctrl-C stops.\n");
     fflush(stdout);
@@ -398,7 +591,7 @@ static int serve(live_sim *ls, const opts *o, const live_server_opts *so, long f
         live_control ctl[LIVE_QUEUE_MAX];
         int n = live_hub_take(&hub, ctl, LIVE_QUEUE_MAX);
         for (int i = 0; i < n; i++)
-            apply(ls, &ctl[i]);
+            apply(ls, &ctl[i], st, period);
         if (o->follow && now >= next_follow) {
             live_follow_poll(&fw, &cb);
             next_follow = now + 0.2;
@@ -414,7 +607,8 @@ static int serve(live_sim *ls, const opts *o, const live_server_opts *so, long f
             config_dirty = 1;
         }
         if (config_dirty) {
-            size_t len = live_sim_config_json(ls, loopback ? "local" : "class", buf, sizeof buf);
+            size_t len = config_json(ls, loopback ? "local" : "class", viewer[0] ? viewer : NULL,
+                                     buf, sizeof buf);
             if (len)
                 live_hub_publish(&hub, 'c', buf, len);
             config_dirty = 0;
@@ -471,7 +665,7 @@ static int run(int argc, char **argv)
         {"timeout", required_argument, 0, 't'},    {"duration", required_argument, 0, 'd'},
         {"export", required_argument, 0, 'e'},     {"seconds", required_argument, 0, 'n'},
         {"quiet", no_argument, 0, 'q'},            {"help", no_argument, 0, 'h'},
-        {"rate", required_argument, 0, 'r'},
+        {"rate", required_argument, 0, 'r'},      {"slow-seconds", required_argument, 0, 'w'},
         {0, 0, 0, 0}};
     opts o;
     memset(&o, 0, sizeof o);
@@ -499,6 +693,7 @@ static int run(int argc, char **argv)
         case 'n': o.seconds = optarg; break;
         case 'q': o.quiet = 1; break;
         case 'r': o.rate = optarg; break;
+        case 'w': o.slow_seconds = optarg; break;
         case 'h': help(); return 0;
         default: return cli_usage_error("live");
         }
@@ -510,7 +705,7 @@ static int run(int argc, char **argv)
     dl_params p;
     if (cli_params("live", o.lab, o.gamma, &p))
         return 2;
-    double x0 = NAN, strobe = 1.0, seconds = 20.0, duration = 0.0, rate = 20.0;
+    double x0 = NAN, strobe = 1.0, seconds = 60.0, slow_s = 2.0, duration = 0.0, rate = 20.0;
     long seed = 1, port = 8080, fps = 30, max_clients = 100, max_per_ip = 16, timeout = 10;
     live_speed speed = LIVE_SPEED_SLOW10;
     if ((o.x0 && cli_double("live", "--x0", o.x0, -1000.0, 1000.0, &x0)) ||
@@ -523,6 +718,7 @@ static int run(int argc, char **argv)
         (o.timeout && cli_long("live", "--timeout", o.timeout, 1, 3600, &timeout)) ||
         (o.duration && cli_double("live", "--duration", o.duration, 0.0, 1e7, &duration)) ||
         (o.seconds && cli_double("live", "--seconds", o.seconds, 0.1, 600.0, &seconds)) ||
+        (o.slow_seconds && cli_double("live", "--slow-seconds", o.slow_seconds, 0.0, 60.0, &slow_s)) ||
         (o.rate && cli_double("live", "--rate", o.rate, 0.1, 10000.0, &rate)))
         return 2;
     if (o.speed && live_speed_parse(o.speed, &speed)) {
@@ -545,7 +741,7 @@ static int run(int argc, char **argv)
     ls.speed = speed;
     int rc;
     if (o.export_path) {
-        rc = do_export(&ls, o.export_path, seconds, fps);
+        rc = do_export(&ls, o.export_path, seconds, slow_s, fps);
     } else {
         char token[LIVE_TOKEN_HEX + 1];
         if (make_token(token)) {
@@ -563,7 +759,9 @@ static int run(int argc, char **argv)
         sigaction(SIGINT, &sa, NULL);
         sigaction(SIGTERM, &sa, NULL);
         signal(SIGPIPE, SIG_IGN);
-        rc = serve(&ls, &o, &so, fps, duration);
+        start_state st = {"", ls.gamma, ls.x0, ls.speed};
+        snprintf(st.scene, sizeof st.scene, "%s", ls.scene->name);
+        rc = serve(&ls, &o, &so, &st, fps, duration);
     }
     live_sim_free(&ls);
     return rc;

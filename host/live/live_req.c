@@ -64,6 +64,12 @@ live_route live_route_find(const char *method, const char *url, const live_asset
     } else if (strcmp(path, "/api/control") == 0) {
         r = LIVE_ROUTE_CONTROL;
         ok_method = post;
+    } else if (strcmp(path, "/api/sweep") == 0) {
+        r = LIVE_ROUTE_SWEEP;
+        ok_method = get || post;
+    } else if (strcmp(path, "/api/sweep/task") == 0) {
+        r = LIVE_ROUTE_SWEEP_TASK;
+        ok_method = get;
     } else if ((*asset = live_asset_find(path)) != NULL) {
         r = LIVE_ROUTE_ASSET;
         ok_method = get;
@@ -184,10 +190,14 @@ int live_control_parse(const char *body, size_t len, live_control *out, char *wh
             bit = LIVE_SET_SCENE;
         else if (strcmp(key, "restart") == 0)
             bit = LIVE_SET_RESTART;
+        else if (strcmp(key, "step") == 0)
+            bit = LIVE_SET_STEP;
+        else if (strcmp(key, "reset") == 0)
+            bit = LIVE_SET_RESET;
         else
             return refuse(why, why_size,
                           "unknown control field '%.40s' (known: gamma, pause, speed, scene, "
-                          "restart)%s",
+                          "restart, step, reset)%s",
                           key, "");
         if (out->set & bit)
             return refuse(why, why_size, "control field '%.40s' given twice%s", key, "");
@@ -212,6 +222,9 @@ int live_control_parse(const char *body, size_t len, live_control *out, char *wh
                               "drag%s",
                               val, "");
             snprintf(out->scene, sizeof out->scene, "%s", val);
+        } else if (bit == LIVE_SET_STEP || bit == LIVE_SET_RESET) {
+            if (strcmp(val, "1") != 0)
+                return refuse(why, why_size, "%s = '%.40s': allowed 1", key, val);
         } else {
             if (strcmp(val, "random") != 0) {
                 dl_err err;
