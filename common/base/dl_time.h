@@ -65,6 +65,19 @@ static inline int dl_time_cmp(dl_time a, dl_time b)
     return (a.frac > b.frac) - (a.frac < b.frac);
 }
 
+/* Where a frequency f shows when sampled at fs (both Hz): folded into
+ * [0, fs/2].  An 80 Hz shake sampled at 100 Hz shows at 20 Hz, and the sine
+ * and cosine at f evaluated at the sample times are exactly the alias's, so
+ * a fit at f on the real timestamps works below 2f as long as no two fitted
+ * terms share an alias and none folds onto 0 Hz or fs/2.  NaN for fs <= 0. */
+static inline double dl_alias_hz(double f, double fs)
+{
+    if (!(fs > 0) || !isfinite(f))
+        return NAN;
+    double r = fmod(fabs(f), fs);
+    return r > fs / 2 ? fs - r : r;
+}
+
 /* Seconds on the monotonic clock (cpu = 0) or of the process's CPU time,
  * all threads (cpu = 1): costs of runs, never a test's verdict. */
 double dl_clock_s(int cpu);

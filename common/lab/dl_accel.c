@@ -2,6 +2,7 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_accel.h"
 #include "dl_params.h"
+#include "dl_time.h"
 
 #include <ctype.h>
 #include <gsl/gsl_errno.h>
@@ -712,13 +713,6 @@ dl_status dl_accel_read(const char *path, const dl_accel_read_opts *o, dl_accel_
 
 /* ---- the fit ------------------------------------------------------------ */
 
-/* Where frequency f shows when sampled at fs: folded into [0, fs/2]. */
-static double alias_of(double f, double fs)
-{
-    double r = fmod(f, fs);
-    return r > fs / 2 ? fs - r : r;
-}
-
 static const char *ordinal(int k)
 {
     static const char *names[] = {"fundamental", "2nd harmonic", "3rd harmonic"};
@@ -851,7 +845,7 @@ dl_status dl_accel_fit_axis(const double *t, const double *a, size_t n, double f
     double res = 1.0 / span;
     int use[DL_ACCEL_HARMONICS] = {0};
     for (int k = 0; k < DL_ACCEL_HARMONICS; k++) {
-        double al = alias_of((k + 1) * f_hz, fs);
+        double al = dl_alias_hz((k + 1) * f_hz, fs);
         fit->alias_hz[k] = al;
         if (k >= harmonics) {
             snprintf(fit->why[k], sizeof fit->why[k], "not requested");
