@@ -43,6 +43,9 @@ typedef struct sensor_info {
     int uniform;       /* 1: sample k is at exactly k / rate_hz (a sound card: the drive's
                           own clock, no frequency fit needed) */
     double clip_g;     /* |a| at which the sensor clips, g; 0 = unknown */
+    double latency_s;  /* how long after the drive leaves the shaker a sample of its effect is
+                          read, s (a sound card: output + input latency; a phone: the network's
+                          delay); the loop's delay compensation uses it; 0 = unknown */
 } sensor_info;
 
 typedef struct sensor_ops {

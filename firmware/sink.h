@@ -52,6 +52,16 @@ dl_status sink_wav_open(shaker_sink *s, const char *path, shk_ctl *ctl, int chan
 dl_status sink_pa_open(shaker_sink *s, const char *device, shk_ctl *ctl, int channels,
                        dl_err *err);
 
+/* The same in full duplex: the device's input channel `in_channel`
+ * (1-based) is recorded in the same stream, so input and drive share one
+ * clock, and *sensor reads it (samples in g: times g_per_fs, the lab
+ * file's [sensor] g_per_full_scale; sample j at frame j / rate).  The
+ * sensor is valid until the sink is closed or aborted. */
+struct shaker_sensor;
+dl_status sink_pa_open_duplex(shaker_sink *s, const char *device, shk_ctl *ctl, int channels,
+                              int in_channel, double g_per_fs, struct shaker_sensor *sensor,
+                              dl_err *err);
+
 /* Prints the output devices (name, channels, default rate, host API). */
 dl_status sink_pa_list(FILE *out, dl_err *err);
 

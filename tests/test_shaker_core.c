@@ -800,6 +800,39 @@ static void test_lower_max_mid_run(void **state)
     assert_true(dsp.level > 0.18);
 }
 
+/* The hold's trim ramp: a change while running takes the trim ramp (0.1 s
+ * here), a start and a stop keep the ramp time (2 s), and every step stays
+ * under the bound. */
+static void test_trim_ramp(void **state)
+{
+    (void)state;
+    dl_err err;
+    enum { N = 480 }; /* 10 ms blocks */
+    static float x[N], env[N];
+    setup_run(FS, 80.0, 0.5, 2.0, 0.3);
+    assert_int_equal(shk_ctl_set_trim_ramp(&ctl, 0.01, &err), DL_EINVAL); /* < 50 ms */
+    assert_int_equal(shk_ctl_set_trim_ramp(&ctl, 0.1, &err), DL_OK);
+    for (int i = 0; i < 100; i++) /* 1 s: still ramping up at the ramp time */
+        render(x, N, 1, env);
+    assert_close_msg(dsp.level, 0.15, 0.003, "half way up after 1 s of a 2 s ramp");
+    for (int i = 0; i < 110; i++)
+        render(x, N, 1, env);
+    assert_int_equal(atomic_load(&ctl.state), SHK_RUNNING);
+    float pe = env[N - 1];
+    assert_int_equal(shk_ctl_set_level(&ctl, 0.31, &err), DL_OK);
+    for (int i = 0; i < 10; i++) {
+        render(x, N, 1, env);
+        assert_true(worst_step(env, N, 1, &pe) <= shk_max_step(FS) * (1.0 + 1e-6) + 1e-7);
+    }
+    assert_close_msg(dsp.level, 0.31, 1e-12, "the trim done in 0.1 s");
+    shk_ctl_stop(&ctl);
+    for (int i = 0; i < 100; i++)
+        render(x, N, 1, env);
+    assert_close_msg(dsp.level, 0.155, 0.003, "half way down after 1 s of a 2 s ramp");
+    /* 0 = back to the ramp time */
+    assert_int_equal(shk_ctl_set_trim_ramp(&ctl, 0.0, &err), DL_OK);
+}
+
 /* The f/2 strobe is phase-locked to the drive: switched on at any time, its
  * phase is half the drive's (mod pi), and stays so across a frequency
  * change. */
@@ -853,6 +886,7 @@ int main(void)
         cmocka_unit_test(test_render_nan_inputs),
         cmocka_unit_test(test_limit_in_float),
         cmocka_unit_test(test_lower_max_mid_run),
+        cmocka_unit_test(test_trim_ramp),
         cmocka_unit_test(test_strobe_half_locked),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -48,6 +48,15 @@ static const dl_field fields[] = {
     F("shaker", gain_g_per_level, "g/full scale", 0.0, 0.0, 1000.0, 0,
       "peak acceleration per unit drive level (0 = not calibrated)"),
     F("shaker", max_level, "full scale", 0.5, 0.0, DL_LEVEL_CEILING, 0, "largest drive level ever sent"),
+    /* the closed loop's sensor: its scale (written by calibrate from a
+     * simultaneous phone recording, or by hand from the part's datasheet)
+     * and its reading at the threshold, so that gamma/gamma_F is a ratio
+     * of two readings of one sensor */
+    F("sensor", g_per_full_scale, "g/full scale", 0.0, 0.0, 1000.0, 0,
+      "sound-card input: peak acceleration at a full-scale sample (0 = not calibrated)"),
+    F("sensor", threshold_measured_g, "g", 0.0, 0.0, 100.0, 0,
+      "the sensor's reading at the marked Faraday threshold (0 = not measured)"),
+    F("sensor", window_s, "s", 0.5, 0.05, 10.0, 0, "sliding window of the hold's measurement"),
     F("channel", channel_radius_mm, "mm", 66.3, 5.0, 500.0, 0, "centreline radius of the annular channel"),
     F("channel", channel_width_mm, "mm", 7.5, 0.5, 50.0, 0, "channel width"),
     F("channel", channel_depth_mm, "mm", 4.6, 0.5, 50.0, 0, "channel depth below the shelves"),

@@ -44,6 +44,12 @@ typedef struct dl_params {
     double threshold_frequency_hz; /* f at which level_at_threshold was measured, Hz; 0 = unknown */
     double gain_g_per_level;   /* peak acceleration per unit drive level, g; 0 = not calibrated */
     double max_level;          /* the shaker's configured limit, fraction of full scale; 0.5 */
+    /* [sensor] the accelerometer that holds gamma (shaker --hold) */
+    double g_per_full_scale;   /* sound-card input: peak g at a full-scale sample 1.0; 0 = not
+                                  calibrated */
+    double threshold_measured_g; /* the sensor's reading at the marked Faraday threshold, g;
+                                    0 = not measured (then gamma_F = [bath] threshold_g) */
+    double window_s;           /* the measurement's sliding window, s; 0.5 */
     /* [channel] the printed dish */
     double channel_radius_mm;  /* centreline radius of the annular channel, mm; 66.3 */
     double channel_width_mm;   /* mm; 7.5 */

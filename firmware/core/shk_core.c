@@ -67,6 +67,7 @@ typedef struct blk {
     float max_f;      /* largest float <= max: the limiter's bound */
     double target;    /* 0..max */
     double ramp_s;    /* SHK_RAMP_MIN_S..SHK_RAMP_MAX_S */
+    double trim_s;    /* ramp of a change while running: SHK_RAMP_MIN_S..SHK_RAMP_MAX_S */
     int quick;
 } blk;
 
@@ -143,7 +144,9 @@ static double down_ramp_s(const shk_dsp *d, const blk *b)
 static void track_goal(shk_dsp *d, const blk *b)
 {
     double goal = is_on(d->state) ? b->target : 0.0;
-    double ramp_s = is_on(d->state) ? b->ramp_s : down_ramp_s(d, b);
+    double ramp_s = d->state == SHK_RUNNING ? b->trim_s
+                    : is_on(d->state)       ? b->ramp_s
+                                            : down_ramp_s(d, b);
     if (d->level > b->max) {
         goal = b->max;
         ramp_s = SHK_RAMP_MIN_S;
@@ -243,6 +246,9 @@ void shk_render(shk_dsp *d, const shk_input *in, float *out, size_t frames, int 
         b.ramp_s = SHK_RAMP_MIN_S;
     if (!(b.ramp_s <= SHK_RAMP_MAX_S))
         b.ramp_s = SHK_RAMP_MAX_S;
+    b.trim_s = in->trim_ramp_s >= SHK_RAMP_MIN_S && in->trim_ramp_s <= SHK_RAMP_MAX_S
+                   ? in->trim_ramp_s
+                   : b.ramp_s;
     b.quick = in->quick;
     d->autostopped = 0;
 
@@ -380,6 +386,7 @@ dl_status shk_ctl_init(shk_ctl *c, double rate_hz, double frequency_hz, double m
     atomic_init(&c->target_level, 0.0);
     atomic_init(&c->max_level, max_level);
     atomic_init(&c->ramp_s, ramp_s);
+    atomic_init(&c->trim_ramp_s, 0.0);
     atomic_init(&c->strobe_level, 0.5);
     atomic_init(&c->strobe_delta_hz, 0.0);
     atomic_init(&c->strobe, SHK_STROBE_OFF);
@@ -428,6 +435,14 @@ dl_status shk_ctl_set_ramp(shk_ctl *c, double ramp_s, dl_err *err)
     dl_status s = check_ramp(ramp_s, err);
     if (s == DL_OK)
         atomic_store(&c->ramp_s, ramp_s);
+    return s;
+}
+
+dl_status shk_ctl_set_trim_ramp(shk_ctl *c, double ramp_s, dl_err *err)
+{
+    dl_status s = ramp_s == 0.0 ? DL_OK : check_ramp(ramp_s, err);
+    if (s == DL_OK)
+        atomic_store(&c->trim_ramp_s, ramp_s);
     return s;
 }
 
@@ -529,6 +544,7 @@ void shk_ctl_render(shk_ctl *c, shk_dsp *d, float *out, size_t frames, int chann
     in.target_level = atomic_load_explicit(&c->target_level, memory_order_relaxed);
     in.max_level = atomic_load_explicit(&c->max_level, memory_order_relaxed);
     in.ramp_s = atomic_load_explicit(&c->ramp_s, memory_order_relaxed);
+    in.trim_ramp_s = atomic_load_explicit(&c->trim_ramp_s, memory_order_relaxed);
     in.strobe_level = atomic_load_explicit(&c->strobe_level, memory_order_relaxed);
     in.strobe_delta_hz = atomic_load_explicit(&c->strobe_delta_hz, memory_order_relaxed);
     in.strobe = atomic_load_explicit(&c->strobe, memory_order_relaxed);

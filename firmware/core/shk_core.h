@@ -85,6 +85,9 @@ typedef struct shk_input {
     double target_level;   /* requested level, full scale, 0..max_level */
     double max_level;      /* hard limit, full scale, <= DL_LEVEL_CEILING */
     double ramp_s;         /* duration of every level change, s */
+    double trim_ramp_s;    /* duration of a level change while running (the hold's
+                              corrections, every 0.1 s), s; 0 (or out of range) = ramp_s.
+                              Starts, stops and faults keep their own ramps. */
     double strobe_level;   /* channel-2 amplitude, full scale (clamped to max_level) */
     double strobe_delta_hz;/* delta of SHK_STROBE_DETUNE, Hz */
     int strobe;            /* shk_strobe */
@@ -136,6 +139,7 @@ typedef struct shk_ctl {
     _Atomic double target_level;
     _Atomic double max_level;
     _Atomic double ramp_s;
+    _Atomic double trim_ramp_s;
     _Atomic double strobe_level;
     _Atomic double strobe_delta_hz;
     atomic_int strobe;
@@ -186,6 +190,10 @@ dl_status shk_ctl_set_level(shk_ctl *c, double level, dl_err *err);
  * is refused (the strobe frequency f - delta must stay a frequency). */
 dl_status shk_ctl_set_frequency(shk_ctl *c, double frequency_hz, dl_err *err);
 dl_status shk_ctl_set_ramp(shk_ctl *c, double ramp_s, dl_err *err);
+/* The ramp of level changes while running (0 = the ramp time; else
+ * SHK_RAMP_MIN_S to SHK_RAMP_MAX_S): the closed loop's small corrections
+ * take its update period, while a start or stop keeps the ramp time. */
+dl_status shk_ctl_set_trim_ramp(shk_ctl *c, double ramp_s, dl_err *err);
 /* Lowers (or raises, up to DL_LEVEL_CEILING) the limit; a target above the
  * new limit is lowered to it. */
 dl_status shk_ctl_set_max_level(shk_ctl *c, double max_level, dl_err *err);

@@ -60,6 +60,7 @@ void shk_loop_default(shk_loop_cfg *c)
     c->stall_s = 1.0;
     c->freeze_s = 5.0;
     c->settle_s = 0.5;
+    c->slew_per_s = 0.0;
 }
 
 static dl_status range(dl_err *err, const char *name, double v, double lo, double hi)
@@ -83,7 +84,8 @@ dl_status shk_loop_validate(const shk_loop_cfg *c, dl_err *err)
         (st = range(err, "min_snr", c->min_snr, 0, 1e6)) != DL_OK ||
         (st = range(err, "stall_s", c->stall_s, 1e-3, 3600)) != DL_OK ||
         (st = range(err, "freeze_s", c->freeze_s, 0, 3600)) != DL_OK ||
-        (st = range(err, "settle_s", c->settle_s, 0, 3600)) != DL_OK)
+        (st = range(err, "settle_s", c->settle_s, 0, 3600)) != DL_OK ||
+        (st = range(err, "slew_per_s (full scale/s)", c->slew_per_s, 0, 1e6)) != DL_OK)
         return st;
     if (!(c->gain_g_per_level > 0) || !isfinite(c->gain_g_per_level))
         return dl_fail(err, DL_EINVAL,
@@ -194,6 +196,15 @@ static void control(shk_loop *l, const shk_loop_in *in)
         u = lo;
         integ = lo / ff - 1 - l->cfg.kp * e;
         l->limited = 1;
+    }
+    if (l->cfg.slew_per_s > 0 && l->level > 0) {
+        double room = l->cfg.slew_per_s * (dt > 0.05 ? dt : 0.05);
+        double v = u > l->level + room ? l->level + room : u < l->level - room ? l->level - room : u;
+        if (v != u) {
+            u = v;
+            integ = u / ff - 1 - l->cfg.kp * e;
+            l->limited = 1;
+        }
     }
     l->integ = integ;
     l->level = l->good_level = u;

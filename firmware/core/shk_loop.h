@@ -24,7 +24,7 @@
  * `gain` is the open-loop calibration (g per unit level).  The level is
  * kept within ff (1 +/- trim) and under max_level; when it is clamped the
  * integral is set back so that it stays at the clamp (anti-windup: no
- * stored error to unwind later).  The caller applies every level through
+ * stored error to unwind later); the same for the slew limit.  The caller applies every level through
  * shk_ctl_set_level, so each change is one of the core's ramps and the
  * limiter still bounds every sample.
  *
@@ -79,6 +79,9 @@ typedef struct shk_loop_cfg {
     double freeze_s;     /* frozen this long, then ramp down, s; 5 */
     double settle_s;     /* after the drive reaches its level, wait this long (a window) before
                             trusting a measurement, s; 0.5 */
+    double slew_per_s;   /* the level moves at most this fast, full scale per s (a new
+                            target far away is reached at the user's ramp rate, not in one
+                            correction); 0 = no limit; 0 */
 } shk_loop_cfg;
 
 void shk_loop_default(shk_loop_cfg *c);
