@@ -12,13 +12,14 @@ DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
         libfontconfig-dev libzip-dev zlib1g-dev libopenmpi-dev openmpi-bin \
         clang libclang-rt-14-dev libomp-14-dev \
         libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libxml2-dev libfreexl-dev \
-        libmicrohttpd-dev libqrencode-dev chromium curl \
+        libmicrohttpd-dev libqrencode-dev chromium curl jackd2 libjack-jackd2-dev \
         $(if $(shell command -v node 2>/dev/null),,nodejs npm)
 # clang, libclang-rt-14-dev (libFuzzer and the sanitizer runtimes of
 # Debian 12's clang 14) and libomp-14-dev (OpenMP for clang): make fuzz.
 # chromium, curl, nodejs and npm: the tests of droplab live.
+# jackd2, libjack-jackd2-dev: the hold's bench through PortAudio with no sound card.
 PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip zlib libavformat libavcodec \
-        libswscale libavutil libxml-2.0 freexl libmicrohttpd libqrencode
+        libswscale libavutil libxml-2.0 freexl libmicrohttpd libqrencode jack
 
 BUILD ?= build
 CC ?= cc
@@ -108,7 +109,13 @@ SHAKER_BENCH := $(if $(FWBENCH_SRC),$(BUILD)/shaker-bench)
 .PHONY: all deps test demo bench sanitize clean FORCE stl check examples fuzz fuzz-bins test-deps
 .DEFAULT_GOAL := all
 
-all: $(DROPLAB) $(SHAKER) $(SHAKER_BENCH) $(LAYER_LIBS) $(TEST_BIN) $(EXAMPLE_BIN) $(FUZZ_REPLAY)
+# The hold's bench plant: a JACK client (tests/jack_plant.c) around the
+# loudspeaker model (tests/plant.c), run by tests/test_shaker_hold.sh and
+# make bench; not a test itself.
+JACK_PLANT := $(BUILD)/tests/jack_plant
+
+all: $(DROPLAB) $(SHAKER) $(SHAKER_BENCH) $(LAYER_LIBS) $(TEST_BIN) $(EXAMPLE_BIN) $(FUZZ_REPLAY) \
+     $(JACK_PLANT)
 
 examples: $(EXAMPLE_BIN)
 
@@ -169,6 +176,10 @@ $(BUILD)/shaker: $(FW_OBJ) $(FWLIB)
 
 $(BUILD)/shaker-bench: $(FWBENCH_SRC:%.c=$(BUILD)/%.o) $(FWLIB)
 	$(CC) -o $@ $^ $(LDLIBS_ALL)
+
+$(JACK_PLANT): tests/jack_plant.c tests/plant.c tests/plant.h $(FWLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -Itests -MMD -MP tests/jack_plant.c tests/plant.c -o $@ $(FWLIB) $(LDLIBS_ALL)
 
 $(BUILD)/tests/%: tests/%.c $(LIB) $(FWLIB)
 	@mkdir -p $(dir $@)
@@ -268,6 +279,8 @@ bench: deps
 	@$(MAKE) --no-print-directory $(DROPLAB) $(SHAKER_BENCH)
 	$(DROPLAB) bench
 	$(SHAKER_BENCH)
+	@$(MAKE) --no-print-directory $(SHAKER) $(JACK_PLANT)
+	BUILD=$(BUILD) firmware/bench/hold_bench.sh
 	DROPLAB=$(DROPLAB) examples/cluster/scaling.sh
 
 # The printable parts for a lab file, at print resolution:

@@ -24,6 +24,8 @@
 #include "dl_text.h"
 #include "dl_lab.h"
 #include "dl_params.h"
+#include "hold.h"
+#include "sensor.h"
 #include "shk_cmd.h"
 #include "shk_core.h"
 #include "sink.h"
@@ -82,6 +84,11 @@ static void usage(FILE *fp)
             "  --strobe           channel 2: sync/strobe sine at f/2\n"
             "  --strobe-detune D  channel 2: strobe at f - D Hz (slow motion)\n"
             "  --session FILE     log time, state, gamma/gamma_F and level as CSV\n"
+            "  --hold SOURCE      hold gamma/gamma_F with an accelerometer: input[:CH] (the\n"
+            "                     --device's own input channel CH, default 1; scale from\n"
+            "                     [sensor] g_per_full_scale); the level follows the\n"
+            "                     measurement, never above max_level; a lost sensor freezes\n"
+            "                     the level, then ramps down\n"
             "  --script FILE      read console commands from FILE instead of stdin (not\n"
             "                     with --duration)\n"
             "  --find-threshold   sweep the level from 0 (or from --gamma/--level, reached\n"
@@ -101,7 +108,7 @@ static void usage(FILE *fp)
 
 typedef struct opts {
     const char *device, *wav, *lab, *gamma, *level, *frequency, *duration, *ramp;
-    const char *max_level, *rate, *strobe_detune, *session, *script;
+    const char *max_level, *rate, *strobe_detune, *session, *script, *hold;
     int strobe, find_threshold, list;
 } opts;
 
@@ -138,6 +145,7 @@ typedef struct run {
     int faulted;
     int signals_seen;     /* signals acted on (1: ramp down, 2: fast ramp down) */
     double peak_level;
+    hold hold;            /* --hold: the closed loop */
 } run;
 
 /* Acts on the signal flag: the first signal ramps down (at most
@@ -173,16 +181,29 @@ static void log_row(run *r, const char *event)
     for (; event[k] && k < SHK_LINE_MAX; k++)
         ev[k] = event[k] == '"' ? '\'' : (event[k] == '\r' || event[k] == '\n') ? ' ' : event[k];
     ev[k] = '\0';
-    fprintf(r->log.fp, "%.6f,%s,%.6g,%.6g,%.6g,%.9g,\"%s\"\n", s.time_s, shk_state_name(s.state),
-            dl_drive_gamma_ratio(&r->p, s.level), s.level, s.target_level, s.frequency_hz, ev);
+    char hf[256] = "";
+    if (r->hold.on) {
+        hf[0] = ',';
+        hold_log_fields(&r->hold, hf + 1, sizeof hf - 1);
+    }
+    fprintf(r->log.fp, "%.6f,%s,%.6g,%.6g,%.6g,%.9g%s,\"%s\"\n", s.time_s,
+            shk_state_name(s.state), dl_drive_gamma_ratio(&r->p, s.level), s.level,
+            s.target_level, s.frequency_hz, hf, ev);
     /* each row reaches the file in progress at once: droplab live --follow
      * reads it while the shaker runs */
     fflush(r->log.fp);
 }
 
-/* After every step: the log, the underflow and fault reports. */
+static void say_line(const char *line)
+{
+    msg("%s", line);
+}
+
+/* After every step: the hold's update, the log, the underflow and fault
+ * reports. */
 static void tick(run *r)
 {
+    int hold_row = r->hold.on && hold_step(&r->hold, &r->ctl, say_line);
     shk_status s;
     shk_ctl_status(&r->ctl, &s);
     if (s.level > r->peak_level)
@@ -214,7 +235,9 @@ static void tick(run *r)
         fflush(stdout);
         r->next_report_t = s.time_s + SWEEP_REPORT_S;
     }
-    if (r->logging && ((int)s.state != r->last_state || s.time_s >= r->next_log_t)) {
+    /* with --hold a row at every update (HOLD_UPDATE_S), else every LOG_EVERY_S */
+    if (r->logging && ((int)s.state != r->last_state || hold_row ||
+                       (!r->hold.on && s.time_s >= r->next_log_t))) {
         log_row(r, "");
         r->next_log_t = s.time_s + LOG_EVERY_S;
         r->last_state = (int)s.state;
@@ -403,6 +426,25 @@ static int store_threshold(run *r, const char *lab)
     printf("marked at t = %.3f s: stored [shaker] level_at_threshold = %s "
            "(threshold_frequency_hz = %s) in %s\n",
            s.time_s, val, fval, lab);
+    if (r->hold.on) {
+        /* gamma/gamma_F then becomes a ratio of two readings of one sensor */
+        double g = hold_measured_g(&r->hold);
+        char gv[64];
+        snprintf(gv, sizeof gv, "%.6g", g);
+        if (!(g > 0) || !isfinite(g)) {
+            msg("mark: the sensor had no measurement (%s): [sensor] threshold_measured_g "
+                "not stored",
+                shk_sense_text(r->hold.sensor_status != SHK_SENSE_OK ? r->hold.sensor_status
+                                                                     : SHK_SENSE_WAIT));
+        } else if (dl_lab_update(lab, "sensor", "threshold_measured_g", gv, &err) != DL_OK) {
+            msg("%s", err.msg);
+            return 1;
+        } else {
+            printf("measured at the mark: %s g +/- %.2g: stored [sensor] threshold_measured_g "
+                   "in %s\n",
+                   gv, r->hold.res.amp_se, lab);
+        }
+    }
     return 0;
 }
 
@@ -462,6 +504,15 @@ static int console(run *r, const opts *o)
             }
             msg("%s:%d: %s (nothing changed)", where, lineno, err.msg);
         } else {
+            if (r->hold.on && !r->hold.measure_only) {
+                const char *w = line + strspn(line, " \t");
+                if (strncmp(w, "gamma", 5) == 0 && isfinite(r->con.gamma_ratio))
+                    hold_set_target(&r->hold, r->con.gamma_ratio);
+                else if (strncmp(w, "level", 5) == 0 && !r->hold.paused) {
+                    r->hold.paused = 1;
+                    msg("hold: paused, the level was set by hand ('gamma R' holds again)");
+                }
+            }
             if (rep.text[0])
                 printf("%s\n", rep.text);
             if (rep.help)
@@ -516,6 +567,7 @@ static int parse(int argc, char **argv, opts *o)
         {"strobe", no_argument, 0, 's'},         {"strobe-detune", required_argument, 0, 'D'},
         {"session", required_argument, 0, 'S'},  {"script", required_argument, 0, 'c'},
         {"find-threshold", no_argument, 0, 'T'}, {"list-devices", no_argument, 0, 'i'},
+        {"hold", required_argument, 0, 'H'},
         {"help", no_argument, 0, 'h'},           {"version", no_argument, 0, 'V'},
         {0, 0, 0, 0}};
     int c;
@@ -536,6 +588,7 @@ static int parse(int argc, char **argv, opts *o)
         case 'S': o->session = optarg; break;
         case 'c': o->script = optarg; break;
         case 'T': o->find_threshold = 1; break;
+        case 'H': o->hold = optarg; break;
         case 'i': o->list = 1; break;
         case 'h': usage(stdout); return 0;
         case 'V': printf("shaker %s (%s)\n", DROPLAB_VERSION, DROPLAB_GIT); return 0;
@@ -547,6 +600,70 @@ static int parse(int argc, char **argv, opts *o)
         return 2;
     }
     return -1;
+}
+
+/* --hold SOURCE: 1 for input[:CH] (*channel, 1-based), 2 for phyphox:URL
+ * (*url the address after the colon); -1 with the reason printed. */
+static int hold_source(const char *spec, int *channel, const char **url)
+{
+    if (strcmp(spec, "input") == 0) {
+        *channel = 1;
+        return 1;
+    }
+    if (strncmp(spec, "input:", 6) == 0) {
+        double ch;
+        if (dl_parse_double(spec + 6, &ch) != DL_OK || ch != floor(ch) || ch < 1 || ch > 64) {
+            msg("--hold %s: the input channel must be a whole number from 1 to 64", spec);
+            return -1;
+        }
+        *channel = (int)ch;
+        return 1;
+    }
+    if (strncmp(spec, "phyphox:", 8) == 0) {
+        if (url)
+            *url = spec + 8;
+        return 2;
+    }
+    msg("--hold %s: the source must be input[:CHANNEL] (the sound card's input) or "
+        "phyphox:http://ADDRESS:PORT (a phone running phyphox with remote access)",
+        spec);
+    return -1;
+}
+
+/* Opens the drive's output, and with --hold its sensor and the loop. */
+static dl_status open_output(run *r, const opts *o, dl_err *err)
+{
+    if (o->wav)
+        return sink_wav_open(&r->sink, o->wav, &r->ctl, r->channels, err);
+    if (!o->hold)
+        return sink_pa_open(&r->sink, o->device, &r->ctl, r->channels, err);
+    int ch = 0;
+    const char *url = NULL;
+    int kind = hold_source(o->hold, &ch, &url);
+    shaker_sensor sensor = {0};
+    dl_status st;
+    if (kind == 1) {
+        st = sink_pa_open_duplex(&r->sink, o->device, &r->ctl, r->channels, ch,
+                                 r->p.g_per_full_scale, &sensor, err);
+    } else {
+        /* the phone's client plugs in here (sensor.h) */
+        return dl_fail(err, DL_EINVAL, "--hold %s: this shaker has no phyphox client",
+                       o->hold);
+    }
+    if (st != DL_OK)
+        return st;
+    double target = isfinite(r->con.gamma_ratio) ? r->con.gamma_ratio : r->p.gamma_ratio;
+    st = hold_init(&r->hold, &r->p, target, o->find_threshold, sensor, r->rate, err);
+    if (st == DL_OK)
+        st = shk_ctl_set_trim_ramp(&r->ctl, HOLD_UPDATE_S, err);
+    if (st != DL_OK) {
+        hold_close(&r->hold);
+        r->sink.ops->abort(r->sink.self);
+        return st;
+    }
+    /* a far target (a new 'gamma') is approached at the ramp's own rate */
+    r->hold.loop.cfg.slew_per_s = r->p.max_level / atomic_load(&r->ctl.ramp_s);
+    return DL_OK;
 }
 
 /* Checks the options' combination and fills the run; 0 on success, else
@@ -590,6 +707,20 @@ static int configure(run *r, const opts *o, double *duration)
     if (o->gamma && o->level) {
         msg("give either --gamma or --level, not both");
         return 2;
+    }
+    if (o->hold) {
+        int ch;
+        if (hold_source(o->hold, &ch, NULL) < 0)
+            return 2;
+        if (!o->device) {
+            msg("--hold needs --device: the sensor is read while the drive plays (a WAV "
+                "file has no bath to measure)");
+            return 2;
+        }
+        if (o->level && !o->find_threshold) {
+            msg("--hold holds gamma/gamma_F: give --gamma R, not --level");
+            return 2;
+        }
     }
     if (!o->find_threshold) {
         char warn[256];
@@ -789,8 +920,17 @@ int main(int argc, char **argv)
         fprintf(r.log.fp, "# rate_hz = %.0f, ramp_s = %g, max_level = %g full scale, device = %s\n",
                 r.rate, atomic_load(&r.ctl.ramp_s), atomic_load(&r.ctl.max_level),
                 o.device ? o.device : o.wav);
+        if (o.hold)
+            fprintf(r.log.fp,
+                    "# hold = %s: measured_* from the sensor's lock-in, gamma_F = %g g (%s); "
+                    "hold = open|hold|frozen|down|measure|paused, sensor = its state\n",
+                    o.hold, r.p.threshold_measured_g > 0 ? r.p.threshold_measured_g : r.p.threshold_g,
+                    r.p.threshold_measured_g > 0 ? "[sensor] threshold_measured_g"
+                                                 : "[bath] threshold_g");
         fprintf(r.log.fp,
-                "t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,event\n");
+                "t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,%s"
+                "event\n",
+                o.hold ? HOLD_LOG_COLUMNS "," : "");
     }
     /* a timed run or a sweep starts before the stream opens: no lead-in */
     if (o.duration || o.find_threshold) {
@@ -801,8 +941,7 @@ int main(int argc, char **argv)
             return 2;
         }
     }
-    dl_status st = o.wav ? sink_wav_open(&r.sink, o.wav, &r.ctl, r.channels, &err)
-                         : sink_pa_open(&r.sink, o.device, &r.ctl, r.channels, &err);
+    dl_status st = open_output(&r, &o, &err);
     if (st != DL_OK) {
         msg("%s", err.msg);
         if (r.logging)
@@ -841,6 +980,20 @@ int main(int argc, char **argv)
     if (got_signal && (s.silent || s.state == SHK_IDLE))
         msg("stopped by a signal after %.3f s: ramped down to silence", s.time_s);
     log_row(&r, "end");
+    if (r.hold.on && r.hold.loop.mode == SHK_LOOP_DOWN) {
+        msg("ended: the hold ramped down the drive (sensor %s: %s)",
+            shk_sense_name(r.hold.loop.reason), shk_sense_text(r.hold.loop.reason));
+        if (!rc)
+            rc = 1;
+    }
+    if (r.hold.on) {
+        char sum[256];
+        hold_summary(&r.hold, sum, sizeof sum);
+        msg("%s", sum);
+        if (r.logging)
+            fprintf(r.log.fp, "# %s\n", sum);
+        hold_close(&r.hold);
+    }
     meta(&r, &o);
     /* an unsafe end: abort (a device may not answer a stop; a file would
      * hold a signal that does not end in silence) */

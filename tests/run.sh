@@ -22,18 +22,25 @@ for t in "$BUILD"/tests/test_* tests/test_*.sh; do
     [[ "$t" == *.sh ]] || [ -f "tests/$name.c" ] || continue
     start=$EPOCHREALTIME
     if [[ "$t" == *.sh ]]; then cmd=(bash "$t"); else cmd=("$t"); fi
-    if "${cmd[@]}" >"$log/$name.out" 2>&1; then
+    "${cmd[@]}" >"$log/$name.out" 2>&1
+    rc=$?
+    if [ "$rc" -eq 0 ]; then
         passed=$((passed + 1)) status=ok
+    elif [ "$rc" -eq 77 ]; then
+        # skipped as a whole: the reason is its last line
+        status=skip skipped=$((skipped + 1))
     else
         failed=$((failed + 1)) status=FAIL failures+=("$name")
     fi
     secs=$(awk -v a="$start" -v b="$EPOCHREALTIME" 'BEGIN { printf "%.1f", b - a }')
     # cases a passing program skipped (cmocka's skip(), a script's "skip:"
     # line) are reported and counted, never taken for passes
-    nskip=$(grep -e '^\[  SKIPPED \] test_' -e '^skip:' "$log/$name.out" | sort -u | wc -l)
+    nskip=0
+    [ "$status" != skip ] && nskip=$(grep -e '^\[  SKIPPED \] test_' -e '^skip:' "$log/$name.out" | sort -u | wc -l)
     skipped=$((skipped + nskip))
     note=""
     [ "$nskip" -gt 0 ] && note=" ($nskip skipped: $(grep -h -e '^\[  SKIPPED \] test_' -e '^skip:' "$log/$name.out" | sort -u | sed 's/^\[  SKIPPED \] //; s/^skip: //' | tr '\n' ';' | cut -c1-120))"
+    [ "$status" = skip ] && note=" ($(tail -n 1 "$log/$name.out" | cut -c1-120))"
     printf '%-4s %-36s %6ss%s\n' "$status" "$name" "$secs" "$note"
     if [ "$status" = FAIL ] || [ "${VERBOSE:-0}" = 1 ]; then
         sed 's/^/     | /' "$log/$name.out" | tail -n 60

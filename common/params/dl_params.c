@@ -57,6 +57,8 @@ static const dl_field fields[] = {
     F("sensor", threshold_measured_g, "g", 0.0, 0.0, 100.0, 0,
       "the sensor's reading at the marked Faraday threshold (0 = not measured)"),
     F("sensor", window_s, "s", 0.5, 0.05, 10.0, 0, "sliding window of the hold's measurement"),
+    F("sensor", freeze_s, "s", 5.0, 0.5, 600.0, 0,
+      "a sensor fault freezes the level this long, then the drive ramps down"),
     F("channel", channel_radius_mm, "mm", 66.3, 5.0, 500.0, 0, "centreline radius of the annular channel"),
     F("channel", channel_width_mm, "mm", 7.5, 0.5, 50.0, 0, "channel width"),
     F("channel", channel_depth_mm, "mm", 4.6, 0.5, 50.0, 0, "channel depth below the shelves"),

@@ -50,6 +50,8 @@ typedef struct dl_params {
     double threshold_measured_g; /* the sensor's reading at the marked Faraday threshold, g;
                                     0 = not measured (then gamma_F = [bath] threshold_g) */
     double window_s;           /* the measurement's sliding window, s; 0.5 */
+    double freeze_s;           /* a sensor fault freezes the level this long, then the drive
+                                  ramps down, s; 5 */
     /* [channel] the printed dish */
     double channel_radius_mm;  /* centreline radius of the annular channel, mm; 66.3 */
     double channel_width_mm;   /* mm; 7.5 */

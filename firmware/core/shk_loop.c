@@ -55,7 +55,7 @@ void shk_loop_default(shk_loop_cfg *c)
     c->ki = 4.0;
     c->trim = 0.25;
     c->plausible = 1.5;
-    c->max_rel_se = 0.003;
+    c->max_rel_se = 0.001;
     c->min_snr = 10.0;
     c->stall_s = 1.0;
     c->freeze_s = 5.0;

@@ -73,7 +73,8 @@ typedef struct shk_loop_cfg {
     double ki;           /* integral gain, 1/s; 4 */
     double trim;         /* the level stays within ff (1 +/- trim); 0.25 */
     double plausible;    /* measured / expected gain must be within [1/p, p]; 1.5 */
-    double max_rel_se;   /* relative standard error above this = noisy; 0.003 */
+    double max_rel_se;   /* relative standard error above this = noisy: a measurement that
+                            cannot resolve the 0.1 % the hold is for; 0.001 */
     double min_snr;      /* fundamental under this many standard errors = silent; 10 */
     double stall_s;      /* no new sample for this long = stalled, s; 1 */
     double freeze_s;     /* frozen this long, then ramp down, s; 5 */

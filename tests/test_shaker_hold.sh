@@ -1,0 +1,152 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# SPDX-FileCopyrightText: 2026 droplab contributors
+#
+# shaker --hold input:1 through the real PortAudio path with no sound card:
+# a JACK server of its own (dummy driver, no real-time scheduling) and the
+# plant (tests/jack_plant: a loudspeaker 3 % weaker than its calibration,
+# drifting, distorting, with sensor noise and latency) turning the shaker's
+# output into its input.  Short runs check the behaviour: held near the
+# target where open loop would be 3 % off, never above max_level, and every
+# fault the plant injects freezing the level, then ramping down, the log
+# saying why.  The figures (0.1 % over 60 s, the step response) are the
+# bench's: firmware/bench/hold_bench.sh.
+set -u
+BUILD=${BUILD:-build}
+SHAKER=${SHAKER:-$BUILD/shaker}
+PLANT=$BUILD/tests/jack_plant
+if ! command -v jackd >/dev/null; then
+    echo "skip: jackd is not installed (make deps installs jackd2): the hold through JACK is not run"
+    exit 77
+fi
+if [ ! -x "$PLANT" ]; then
+    echo "skip: $PLANT is not built (libjack-jackd2-dev missing at build time)"
+    exit 77
+fi
+tmp=$(mktemp -d)
+export JACK_DEFAULT_SERVER=droplab-hold-$$ JACK_NO_START_SERVER=1
+# a period of 2048 frames: a dummy server without real-time scheduling
+# misses shorter deadlines on a loaded 2-core machine (an underflow, which
+# the shaker rightly treats as a fault)
+jackd --no-realtime -d dummy -r 48000 -p 2048 >"$tmp/jackd.log" 2>&1 &
+jpid=$!
+cleanup() {
+    [ -n "${ppid:-}" ] && kill "$ppid" 2>/dev/null
+    kill "$jpid" 2>/dev/null
+    wait "$jpid" 2>/dev/null
+    if [ -n "${KEEP:-}" ]; then echo "kept $tmp"; else rm -rf "$tmp"; fi
+}
+trap cleanup EXIT
+for _ in $(seq 100); do
+    jack_lsp >/dev/null 2>&1 && break
+    sleep 0.05
+done
+fails=0
+check() { # check NAME CONDITION...
+    local name=$1
+    shift
+    if "$@"; then echo "ok   $name"; else echo "FAIL $name"; fails=$((fails + 1)); fi
+}
+has() { grep -q -- "$2" "$1"; }
+
+# The calibration says 21.45 g per unit level (4.29 g at 0.2); the plant
+# gives 20.8: open loop would drive gamma 3 % low.
+cat >"$tmp/lab.ini" <<'LAB'
+[shaker]
+level_at_threshold = 0.2
+max_level = 0.5
+[sensor]
+g_per_full_scale = 10
+freeze_s = 1.5
+LAB
+
+# run NAME "PLANT ARGS" SHAKER ARGS...: one shaker run against a fresh plant
+run() {
+    local name=$1 pargs=$2
+    shift 2
+    # shellcheck disable=SC2086
+    "$PLANT" $pargs --truth "$tmp/$name.truth" >"$tmp/$name.plant" 2>&1 &
+    ppid=$!
+    "$SHAKER" --device system --hold input:1 --lab "$tmp/lab.ini" --ramp 0.5 \
+        --session "$tmp/$name.csv" "$@" >"$tmp/$name.out" 2>"$tmp/$name.err"
+    rc=$?
+    # the plant ends once the shaker's ports are gone
+    for _ in $(seq 40); do kill -0 "$ppid" 2>/dev/null || break; sleep 0.05; done
+    kill "$ppid" 2>/dev/null
+    wait "$ppid" 2>/dev/null
+    ppid=
+    grep -v '^#' "$tmp/$name.csv" | tail -n +2 >"$tmp/$name.rows"
+}
+# awk over the rows: $3 gamma set, $4 level, $7 measured gamma, $12 hold, $13 sensor
+rows() { awk -F, "$2" "$tmp/$1.rows"; }
+
+# Held: 1.5 s near the run's end measure gamma within 0.2 % of 1.047 (the
+# measurement's own error is 0.005 %; the loop's lag behind the 5 %/min
+# drift costs 0.05 %: 0.2 % is 4 times that and 15 times below the 3 %
+# of open loop), and so does the dish's true acceleration (the plant's
+# truth, 1.047 x 4.29 g).
+run held "" --gamma 1.047 --duration 6
+check "held: exit 0" test "$rc" -eq 0
+check "held: holding" has "$tmp/held.err" "hold: holding gamma/gamma_F 1.047"
+check "held: the log's hold columns" \
+    has "$tmp/held.csv" "measured_gamma_over_gammaF,measured_se,measured_g,harmonic2_pct,harmonic3_pct,hold,sensor,event"
+n=$(rows held '$1 > 3.5 && $1 < 5.0 && $12 == "hold" && $13 == "ok" { n++ } END { print n + 0 }')
+check "held: ~15 updates held in 1.5 s ($n)" test "$n" -ge 11
+bad=$(rows held '$1 > 3.5 && $1 < 5.0 && ($7 < 1.047 * 0.998 || $7 > 1.047 * 1.002) { n++ } END { print n + 0 }')
+check "held: measured within 0.2 % ($bad outside)" test "$bad" -eq 0
+tbad=$(awk -F, 'NR > 2 && $1 > 3.5 && $1 < 5.0 { n++; if ($2 < 4.29 * 1.047 * 0.998 || $2 > 4.29 * 1.047 * 1.002) b++ } END { print (n ? b + 0 : -1) }' "$tmp/held.truth")
+check "held: the dish's true gamma within 0.2 % ($tbad outside)" test "$tbad" -eq 0
+check "held: never above max_level" test "$(rows held '$4 > 0.5 { n++ } END { print n + 0 }')" -eq 0
+check "held: harmonics measured" test "$(rows held '$12 == "hold" && $11 > 0 && $11 < 5 { n++ } END { print n + 0 }')" -gt 10
+check "held: the run's summary" has "$tmp/held.err" "hold: measured gamma/gamma_F 1.04"
+check "held: silent at the end" has "$tmp/held.rows" '^[0-9.]*,stopped,0,0,'
+
+if [ "${DROPLAB_SANITIZED:-0}" = 1 ]; then
+    echo "skip: the limit and fault runs are not repeated under the sanitizers (time; the normal pass runs them)"
+    [ "$fails" -eq 0 ]
+    exit
+fi
+
+# The limit: max_level 0.21 under the 0.216 the target needs: the level
+# sits at 0.21, never above, and gamma stays below the target.
+run limit "" --gamma 1.04 --max-level 0.21 --duration 3.5
+check "limit: never above 0.21" test "$(rows limit '$4 > 0.21 { n++ } END { print n + 0 }')" -eq 0
+check "limit: pinned at 0.21" test "$(rows limit '$1 > 2.2 && $1 < 2.9 && $4 > 0.2095 { n++ } END { print n + 0 }')" -ge 5
+check "limit: gamma below the target" test "$(rows limit '$1 > 2.2 && $1 < 2.9 && $7 > 1.04 { n++ } END { print n + 0 }')" -eq 0
+
+# Faults from 1.6 s of drive on: frozen at the last good level (never
+# raised), then down after freeze_s = 1.5 s, exit 1, the reason logged.
+fault_case() { # fault_case KIND EXPECTED_SENSOR_STATE
+    local kind=$1 want=$2
+    run "f_$kind" "--fault $kind:1.6" --gamma 1.047 --duration 12
+    check "$kind: exit 1" test "$rc" -eq 1
+    check "$kind: frozen, says why" has "$tmp/f_$kind.err" "($want"
+    check "$kind: ramped down" has "$tmp/f_$kind.err" "ended: the hold ramped down the drive (sensor $want"
+    check "$kind: logged frozen" test "$(rows "f_$kind" '$12 == "frozen" && $13 == "'"$want"'" { n++ } END { print n + 0 }')" -ge 5
+    check "$kind: logged down" test "$(rows "f_$kind" '$12 == "down" && $13 == "'"$want"'" { n++ } END { print n + 0 }')" -ge 1
+    # the level while frozen: never above the last one held
+    local up
+    up=$(rows "f_$kind" '$12 == "hold" { last = $5 } $12 == "frozen" && $5 > last + 1e-9 { n++ } END { print n + 0 }')
+    check "$kind: not raised while frozen" test "$up" -eq 0
+    check "$kind: ended early, silent" has "$tmp/f_$kind.rows" '^[0-6]\.[0-9]*,stopped,0,0,'
+}
+fault_case silent silent
+fault_case stall silent
+fault_case noise noisy
+fault_case gain implausible
+fault_case clip clipping
+
+# Bad sources and setups: refused before anything plays.
+"$SHAKER" --device system --hold input:0 --lab "$tmp/lab.ini" --gamma 1 --duration 2 2>"$tmp/err"
+check "input:0 refused" has "$tmp/err" "from 1 to 64"
+"$SHAKER" --device system --hold input:3 --lab "$tmp/lab.ini" --gamma 1 --duration 2 --ramp 0.5 2>"$tmp/err"
+check "input:3 on a 2-input device refused" has "$tmp/err" "has 2 input channel(s)"
+"$SHAKER" --device system --hold microphone --lab "$tmp/lab.ini" --gamma 1 --duration 2 2>"$tmp/err"
+check "unknown source refused" has "$tmp/err" "must be input\[:CHANNEL\]"
+"$SHAKER" --wav "$tmp/x.wav" --hold input --lab "$tmp/lab.ini" --gamma 1 --duration 2 2>"$tmp/err"
+check "--hold with --wav refused" has "$tmp/err" "needs --device"
+printf '[shaker]\nlevel_at_threshold = 0.2\n' >"$tmp/nosensor.ini"
+"$SHAKER" --device system --hold input --lab "$tmp/nosensor.ini" --gamma 1 --duration 2 --ramp 0.5 2>"$tmp/err"
+check "no sensor scale refused" has "$tmp/err" "g_per_full_scale"
+
+[ "$fails" -eq 0 ]
