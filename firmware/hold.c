@@ -59,11 +59,17 @@ dl_status hold_init(hold *h, const dl_params *p, double target, int measure_only
     return DL_OK;
 }
 
-void hold_set_target(hold *h, double target)
+void hold_set_target(hold *h, shk_ctl *ctl, double target)
 {
     dl_err err;
-    if (shk_loop_set_target(&h->loop, target, &err) == DL_OK)
-        h->paused = 0;
+    if (shk_loop_set_target(&h->loop, target, &err) != DL_OK)
+        return;
+    h->paused = 0;
+    shk_status s;
+    shk_ctl_status(ctl, &s);
+    if (h->loop.mode != SHK_LOOP_OPEN && h->loop.level <= s.max_level &&
+        shk_ctl_set_level(ctl, h->loop.level, &err) == DL_OK)
+        h->level_cmd = h->loop.level;
 }
 
 double hold_measured_g(const hold *h) { return h->res_ok ? h->res.amp : DNAN; }

@@ -74,8 +74,10 @@ dl_status hold_init(hold *h, const dl_params *p, double target, int measure_only
  * (an update happened). */
 int hold_step(hold *h, shk_ctl *ctl, void (*say)(const char *line));
 
-/* A new target gamma/gamma_F (the console's 'gamma'); resumes a pause. */
-void hold_set_target(hold *h, double target);
+/* A new target gamma/gamma_F (the console's 'gamma'); resumes a pause.
+ * The console has just set the open-loop level for it: the loop's own
+ * (the feed-forward times the gain correction learned) replaces it at once. */
+void hold_set_target(hold *h, shk_ctl *ctl, double target);
 
 /* The columns of HOLD_LOG_COLUMNS for the present state, comma-separated,
  * no trailing comma. */

@@ -507,7 +507,7 @@ static int console(run *r, const opts *o)
             if (r->hold.on && !r->hold.measure_only) {
                 const char *w = line + strspn(line, " \t");
                 if (strncmp(w, "gamma", 5) == 0 && isfinite(r->con.gamma_ratio))
-                    hold_set_target(&r->hold, r->con.gamma_ratio);
+                    hold_set_target(&r->hold, &r->ctl, r->con.gamma_ratio);
                 else if (strncmp(w, "level", 5) == 0 && !r->hold.paused) {
                     r->hold.paused = 1;
                     msg("hold: paused, the level was set by hand ('gamma R' holds again)");

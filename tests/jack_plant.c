@@ -8,7 +8,7 @@
  * no sound card (a dummy JACK server).
  *
  *   jack_plant [--client NAME] [--fault KIND:AT_S] [--gain G] [--drift D]
- *              [--noise G] [--seed N] [--truth FILE]
+ *              [--drift-s S] [--noise G] [--seed N] [--truth FILE]
  *
  * --truth FILE writes the dish's true peak acceleration (the fundamental
  * at the drive frequency, before sensor noise and faults) every 0.1 s:
@@ -69,7 +69,7 @@ static void nap_ms(int ms)
 static int usage(void)
 {
     fprintf(stderr, "usage: jack_plant [--client NAME] [--fault KIND:AT_S] [--gain G] "
-                    "[--drift D] [--noise G] [--seed N] [--truth FILE]\n"
+                    "[--drift D] [--drift-s S] [--noise G] [--seed N] [--truth FILE]\n"
                     "  KIND: silent, stall, noise, gain, clip\n");
     return 2;
 }
@@ -98,6 +98,8 @@ static int parse(int argc, char **argv, plant_cfg *c, const char **client, const
             c->gain_g = atof(v);
         } else if (strcmp(a, "--drift") == 0) {
             c->drift = atof(v);
+        } else if (strcmp(a, "--drift-s") == 0) {
+            c->drift_s = atof(v);
         } else if (strcmp(a, "--noise") == 0) {
             c->noise_g = atof(v);
         } else if (strcmp(a, "--seed") == 0) {

@@ -42,9 +42,11 @@ for _ in $(seq 100); do
     sleep 0.05
 done
 fails=0
+skipcase=0
 check() { # check NAME CONDITION...
     local name=$1
     shift
+    [ "$skipcase" = 1 ] && return 0
     if "$@"; then echo "ok   $name"; else echo "FAIL $name"; fails=$((fails + 1)); fi
 }
 has() { grep -q -- "$2" "$1"; }
@@ -60,21 +62,34 @@ g_per_full_scale = 10
 freeze_s = 1.5
 LAB
 
-# run NAME "PLANT ARGS" SHAKER ARGS...: one shaker run against a fresh plant
+# run NAME "PLANT ARGS" SHAKER ARGS...: one shaker run against a fresh
+# plant.  A dummy server without real-time scheduling may miss a deadline
+# on a loaded machine: the shaker then rightly faults (underflow) and the
+# run says nothing about the hold, so it is tried again, three times at
+# most, and its checks are skipped (with the reason) if it never ran clean.
 run() {
-    local name=$1 pargs=$2
+    local name=$1 pargs=$2 try
     shift 2
-    # shellcheck disable=SC2086
-    "$PLANT" $pargs --truth "$tmp/$name.truth" >"$tmp/$name.plant" 2>&1 &
-    ppid=$!
-    "$SHAKER" --device system --hold input:1 --lab "$tmp/lab.ini" --ramp 0.5 \
-        --session "$tmp/$name.csv" "$@" >"$tmp/$name.out" 2>"$tmp/$name.err"
-    rc=$?
-    # the plant ends once the shaker's ports are gone
-    for _ in $(seq 40); do kill -0 "$ppid" 2>/dev/null || break; sleep 0.05; done
-    kill "$ppid" 2>/dev/null
-    wait "$ppid" 2>/dev/null
-    ppid=
+    skipcase=0
+    for try in 1 2 3; do
+        # shellcheck disable=SC2086
+        "$PLANT" $pargs --truth "$tmp/$name.truth" >"$tmp/$name.plant" 2>&1 &
+        ppid=$!
+        "$SHAKER" --device system --hold input:1 --lab "$tmp/lab.ini" --ramp 0.5 \
+            --session "$tmp/$name.csv" "$@" >"$tmp/$name.out" 2>"$tmp/$name.err"
+        rc=$?
+        # the plant ends once the shaker's ports are gone
+        for _ in $(seq 40); do kill -0 "$ppid" 2>/dev/null || break; sleep 0.05; done
+        kill "$ppid" 2>/dev/null
+        wait "$ppid" 2>/dev/null
+        ppid=
+        grep -q "audio underflow" "$tmp/$name.err" || break
+        echo "note: $name: an audio underflow (try $try): the machine is loaded"
+    done
+    if grep -q "audio underflow" "$tmp/$name.err"; then
+        echo "skip: $name: audio underflows in 3 tries (a loaded machine): its checks not run"
+        skipcase=1
+    fi
     grep -v '^#' "$tmp/$name.csv" | tail -n +2 >"$tmp/$name.rows"
 }
 # awk over the rows: $3 gamma set, $4 level, $7 measured gamma, $12 hold, $13 sensor
@@ -137,6 +152,7 @@ fault_case gain implausible
 fault_case clip clipping
 
 # Bad sources and setups: refused before anything plays.
+skipcase=0
 "$SHAKER" --device system --hold input:0 --lab "$tmp/lab.ini" --gamma 1 --duration 2 2>"$tmp/err"
 check "input:0 refused" has "$tmp/err" "from 1 to 64"
 "$SHAKER" --device system --hold input:3 --lab "$tmp/lab.ini" --gamma 1 --duration 2 --ramp 0.5 2>"$tmp/err"

@@ -107,6 +107,7 @@ void shk_loop_restart(shk_loop *l)
     l->reason = SHK_SENSE_WAIT;
     l->level = l->good_level = shk_loop_ff(l);
     l->integ = 0;
+    l->mult = 1;
     l->ratio = l->ratio_se = l->err = NAN;
     l->t_prev = l->t_steady = l->t_fault = NAN;
     l->limited = 0;
@@ -123,14 +124,47 @@ dl_status shk_loop_init(shk_loop *l, const shk_loop_cfg *c, dl_err *err)
     return DL_OK;
 }
 
+/* A correction step is about this long when the caller did not say. */
+#define HOLD_STEP_S 0.1
+
+/* ff x within the trim band, under max_level, and within the slew limit of
+ * the present level over dt. */
+static double clamp_level(shk_loop *l, double ff, double x, double dt)
+{
+    double u = ff * x;
+    double hi = ff * (1 + l->cfg.trim), lo = ff * (1 - l->cfg.trim);
+    if (hi > l->cfg.max_level)
+        hi = l->cfg.max_level;
+    if (lo > hi)
+        lo = hi;
+    l->limited = 0;
+    if (u > hi || u < lo) {
+        u = u > hi ? hi : lo;
+        l->limited = 1;
+    }
+    if (l->cfg.slew_per_s > 0 && l->level > 0) {
+        double room = l->cfg.slew_per_s * (dt > 0.05 ? dt : 0.05);
+        if (u > l->level + room || u < l->level - room) {
+            u = u > l->level + room ? l->level + room : l->level - room;
+            l->limited = 1;
+        }
+    }
+    return u;
+}
+
 dl_status shk_loop_set_target(shk_loop *l, double target, dl_err *err)
 {
     dl_status st = range(err, "target (gamma/gamma_F)", target, 1e-3, 100);
     if (st != DL_OK)
         return st;
     l->cfg.target = target;
-    if (l->mode == SHK_LOOP_OPEN)
+    if (l->mode == SHK_LOOP_OPEN) {
         l->level = l->good_level = shk_loop_ff(l);
+    } else if (l->mode == SHK_LOOP_HOLD) {
+        double u = clamp_level(l, l->cfg.target * l->cfg.threshold_g / l->cfg.gain_g_per_level,
+                               l->mult, HOLD_STEP_S);
+        l->level = l->good_level = u;
+    }
     return DL_OK;
 }
 
@@ -171,42 +205,26 @@ static void control(shk_loop *l, const shk_loop_in *in)
     if (dt > 0.5) /* after a freeze or a slow sensor: one step's worth at most */
         dt = 0.5;
     l->t_prev = in->now_s;
+    if (l->updates == 0) /* from open loop: the factor the level already has */
+        l->mult = l->level / ff;
     l->ratio = in->amp_g / l->cfg.threshold_g;
     l->ratio_se = in->amp_se_g / l->cfg.threshold_g;
+    /* the ratio the last correction factor gives at this target's
+     * feed-forward, from the gain the window saw */
     double m = l->ratio;
-    if (in->level_window > 0 && isfinite(in->level_window) && l->level > 0)
-        m *= l->level / in->level_window;
+    if (in->level_window > 0 && isfinite(in->level_window))
+        m *= ff * l->mult / in->level_window;
     double e = (l->cfg.target - m) / l->cfg.target;
     l->err = e;
     double integ = l->integ + l->cfg.ki * e * dt;
-    double u = ff * (1 + l->cfg.kp * e + integ);
-    double hi = ff * (1 + l->cfg.trim), lo = ff * (1 - l->cfg.trim);
-    if (hi > l->cfg.max_level)
-        hi = l->cfg.max_level;
-    if (lo > hi)
-        lo = hi;
-    l->limited = 0;
-    /* back-calculation: the integral takes the value that puts u at the
-     * clamp, so nothing is stored beyond it */
-    if (u > hi) {
-        u = hi;
-        integ = hi / ff - 1 - l->cfg.kp * e;
-        l->limited = 1;
-    } else if (u < lo) {
-        u = lo;
-        integ = lo / ff - 1 - l->cfg.kp * e;
-        l->limited = 1;
-    }
-    if (l->cfg.slew_per_s > 0 && l->level > 0) {
-        double room = l->cfg.slew_per_s * (dt > 0.05 ? dt : 0.05);
-        double v = u > l->level + room ? l->level + room : u < l->level - room ? l->level - room : u;
-        if (v != u) {
-            u = v;
-            integ = u / ff - 1 - l->cfg.kp * e;
-            l->limited = 1;
-        }
-    }
+    double x = 1 + l->cfg.kp * e + integ;
+    double u = clamp_level(l, ff, x, dt);
+    /* back-calculation: at a clamp the integral takes the value that puts
+     * the level there, so nothing is stored beyond it */
+    if (l->limited)
+        integ = u / ff - 1 - l->cfg.kp * e;
     l->integ = integ;
+    l->mult = u / ff;
     l->level = l->good_level = u;
     l->updates++;
 }

@@ -8,7 +8,7 @@
  *
  * The law, in relative units so that one tuning fits any speaker:
  *
- *     m     = measured * level / level_window       (delay compensated)
+ *     m     = measured * ff x / level_window        (delay compensated)
  *     e     = (target - m) / target                 (gamma/gamma_F)
  *     I    += ki e dt                                (only while holding)
  *     level = ff (1 + kp e + I),   ff = target gamma_F / gain   (feed-forward)
@@ -18,8 +18,10 @@
  * into an overshoot after every change.  Scaling it by the level commanded
  * now over the mean level the window saw (a Smith predictor whose model is
  * the gain alone) removes that lag: what the loop integrates is the error
- * of the speaker's gain, and a new target is met at once by the
- * feed-forward with the gain learned so far.  Without level_window (NaN)
+ * of the speaker's gain.  x = 1 + kp e + I is the last correction factor
+ * and ff the present target's feed-forward, so that a new target gives no
+ * error at all: it is met at once by the feed-forward with the gain
+ * learned so far (no integral kick, no overshoot).  Without level_window (NaN)
  * the raw measurement is used.
  * `gain` is the open-loop calibration (g per unit level).  The level is
  * kept within ff (1 +/- trim) and under max_level; when it is clamped the
@@ -121,6 +123,7 @@ typedef struct shk_loop {
     double level;        /* level commanded, full scale */
     double good_level;   /* last level commanded from a good measurement */
     double integ;        /* integral term, relative */
+    double mult;         /* the last correction factor level / ff (1 before any) */
     double ratio;        /* last measured gamma/gamma_F (NaN = none) */
     double ratio_se;     /* its standard error */
     double err;          /* last relative error (target - ratio) / target */
@@ -136,7 +139,10 @@ dl_status shk_loop_init(shk_loop *l, const shk_loop_cfg *c, dl_err *err);
 /* Feed-forward level for the target: target gamma_F / gain, under max_level. */
 double shk_loop_ff(const shk_loop *l);
 /* A new target (gamma/gamma_F > 0): keeps the integral (the speaker's gain
- * error it learned) so that a step is met at once by the feed-forward. */
+ * error it learned) so that a step is met at once by the feed-forward.
+ * While holding, l->level becomes ff x at once, within the trim and
+ * max_level (and the slew limit, counted as one update): the caller sends
+ * it to the drive right away.  Frozen or down: the level does not move. */
 dl_status shk_loop_set_target(shk_loop *l, double target, dl_err *err);
 /* Back to OPEN at the feed-forward level (after a stop or a reset). */
 void shk_loop_restart(shk_loop *l);
