@@ -186,9 +186,15 @@ static void log_row(run *r, const char *event)
         hf[0] = ',';
         hold_log_fields(&r->hold, hf + 1, sizeof hf - 1);
     }
+    /* holding, gamma/gamma_F is the target the loop holds (what it
+     * measures is in the hold columns); the level's open-loop conversion
+     * would carry the speaker's gain error */
+    double g = dl_drive_gamma_ratio(&r->p, s.level);
+    if (r->hold.on && !r->hold.measure_only && !r->hold.paused && s.state == SHK_RUNNING &&
+        r->hold.loop.mode == SHK_LOOP_HOLD)
+        g = r->hold.loop.cfg.target;
     fprintf(r->log.fp, "%.6f,%s,%.6g,%.6g,%.6g,%.9g%s,\"%s\"\n", s.time_s,
-            shk_state_name(s.state), dl_drive_gamma_ratio(&r->p, s.level), s.level,
-            s.target_level, s.frequency_hz, hf, ev);
+            shk_state_name(s.state), g, s.level, s.target_level, s.frequency_hz, hf, ev);
     /* each row reaches the file in progress at once: droplab live --follow
      * reads it while the shaker runs */
     fflush(r->log.fp);

@@ -185,19 +185,20 @@ int main(int argc, char **argv)
     char src[300], dst[300];
     snprintf(src, sizeof src, "%s:out_0", client);
     snprintf(dst, sizeof dst, "%s:in_0", client);
-    int connected = 0;
+    /* the drive is needed; the sensor's way back only when the shaker
+     * records its input (open loop it has none) */
+    int connected = 0, back = 0;
     while (!stop) {
         jack_port_t *o = jack_port_by_name(jc, src), *i = jack_port_by_name(jc, dst);
-        if (!connected && o && i) {
-            if (jack_connect(jc, src, jack_port_name(in_port)) == 0 &&
-                jack_connect(jc, jack_port_name(out_port), dst) == 0) {
-                connected = 1;
-                printf("plant: connected\n");
-                fflush(stdout);
-            }
-        } else if (connected && (!o || !i)) {
+        if (!connected && o && jack_connect(jc, src, jack_port_name(in_port)) == 0) {
+            connected = 1;
+            printf("plant: connected\n");
+            fflush(stdout);
+        } else if (connected && !o) {
             break; /* the shaker has gone */
         }
+        if (connected && i && !back && jack_connect(jc, jack_port_name(out_port), dst) == 0)
+            back = 1;
         if (tf)
             truth_rows(tf, &win, &read, &next);
         nap_ms(20);

@@ -136,6 +136,22 @@ static void test_follow_row(void **state)
     assert_int_equal(live_follow_parse_row("0.2,ramping-up,0.5,0.1,0.3,80,\"\"", &g, &f, why,
                                            sizeof why),
                      LIVE_ROW_DATA);
+    /* shaker --hold's rows: seven measurement columns before the event */
+    assert_int_equal(live_follow_parse_row("t_s,state,gamma_over_gammaF,level_fullscale,"
+                                           "target_fullscale,frequency_hz,"
+                                           "measured_gamma_over_gammaF,measured_se,measured_g,"
+                                           "harmonic2_pct,harmonic3_pct,hold,sensor,event",
+                                           &g, &f, why, sizeof why),
+                     LIVE_ROW_HEADER);
+    assert_int_equal(live_follow_parse_row("3.2,running,1.047,0.2168,0.2168,80,1.04702,4e-05,"
+                                           "4.4917,0.01,0.07,hold,ok,\"\"",
+                                           &g, &f, why, sizeof why),
+                     LIVE_ROW_DATA);
+    assert_close(g, 1.047, 0.0);
+    assert_int_equal(live_follow_parse_row("3.2,running,1.047,0.2168,0.2168,80,1.04702,4e-05,"
+                                           "4.4917,hold,ok,\"\"",
+                                           &g, &f, why, sizeof why),
+                     LIVE_ROW_BAD); /* two measurement columns missing */
     assert_int_equal(live_follow_parse_row("# droplab", &g, &f, why, sizeof why), LIVE_ROW_COMMENT);
     assert_int_equal(live_follow_parse_row("t_s,state,gamma_over_gammaF,level_fullscale,"
                                            "target_fullscale,frequency_hz,event",

@@ -655,6 +655,42 @@ static dl_status session_sound(const char *path, dl_params *p, dl_err *err)
     return DL_OK;
 }
 
+/* A hold log's measured gamma/gamma_F over the running rows held: the
+ * mean goes into p, the spread and the rows not held into the note.
+ * 0 when no row was held. */
+static int session_measured(const dl_table *tb, size_t cs, size_t cm, size_t ch, dl_params *p,
+                            char *note, size_t note_size)
+{
+    double sum = 0, sum2 = 0;
+    size_t n = 0, not_held = 0;
+    dl_err terr;
+    for (size_t r = 0; r < tb->nrows; r++) {
+        const char *state = dl_table_cell(tb, r, cs), *hold = dl_table_cell(tb, r, ch);
+        double g;
+        if (!state || strcmp(state, "running") != 0)
+            continue;
+        if (!hold || strcmp(hold, "hold") != 0 ||
+            dl_table_number(tb, r, cm, &g, &terr) != DL_OK || !isfinite(g)) {
+            not_held++;
+            continue;
+        }
+        sum += g;
+        sum2 += g * g;
+        n++;
+    }
+    if (n < 2)
+        return 0;
+    double mean = sum / (double)n, var = (sum2 - sum * mean) / (double)(n - 1);
+    p->gamma_ratio = mean;
+    if (note_size)
+        snprintf(note, note_size,
+                 "the drive was held: measured gamma/gamma_F %.6g, spread %.2g (sd over %zu "
+                 "updates); %zu running update(s) not held (open loop, frozen on a sensor "
+                 "fault, paused or down)",
+                 mean, sqrt(var > 0 ? var : 0), n, not_held);
+    return 1;
+}
+
 dl_status dl_compare_session(const char *path, dl_params *p, char *note, size_t note_size,
                              dl_err *err)
 {
@@ -706,12 +742,23 @@ dl_status dl_compare_session(const char *path, dl_params *p, char *note, size_t 
         dl_err terr;
         dl_table_opts to = {0, -1};
         if (dl_table_parse(text, len, path, &to, &tb, &terr) == DL_OK) {
-            long cg = -1, cs = -1;
+            long cg = -1, cs = -1, cm = -1, ch = -1;
             for (size_t c = 0; c < tb.ncols; c++) {
                 if (strcmp(tb.names[c], "gamma_over_gammaF") == 0)
                     cg = (long)c;
                 if (strcmp(tb.names[c], "state") == 0)
                     cs = (long)c;
+                if (strcmp(tb.names[c], "measured_gamma_over_gammaF") == 0)
+                    cm = (long)c;
+                if (strcmp(tb.names[c], "hold") == 0)
+                    ch = (long)c;
+            }
+            /* shaker --hold: the gamma measured while held, not the set one */
+            if (cm >= 0 && ch >= 0 && cs >= 0 &&
+                session_measured(&tb, (size_t)cs, (size_t)cm, (size_t)ch, &work, note,
+                                 note_size)) {
+                applied++;
+                cg = -1;
             }
             double first = NAN, last = NAN;
             for (size_t r = 0; cg >= 0 && cs >= 0 && r < tb.nrows; r++) {

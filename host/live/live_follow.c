@@ -17,6 +17,12 @@
 
 static const char header[] =
     "t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,event";
+/* shaker --hold adds its measurement's seven columns before the event */
+static const char header_hold[] =
+    "t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,"
+    "measured_gamma_over_gammaF,measured_se,measured_g,harmonic2_pct,harmonic3_pct,hold,sensor,"
+    "event";
+#define HOLD_FIELDS 7
 
 void live_follow_init(live_follow *fw, const char *path)
 {
@@ -40,7 +46,7 @@ live_row live_follow_parse_row(const char *line, double *gamma, double *f_hz, ch
     *gamma = *f_hz = NAN;
     if (line[0] == '#')
         return LIVE_ROW_COMMENT;
-    if (strcmp(line, header) == 0)
+    if (strcmp(line, header) == 0 || strcmp(line, header_hold) == 0)
         return LIVE_ROW_HEADER;
     /* the first six fields hold no comma or quote by the format; the
      * seventh, the event, is the quoted rest */
@@ -59,6 +65,20 @@ live_row live_follow_parse_row(const char *line, double *gamma, double *f_hz, ch
         memcpy(f[i], p, n);
         f[i][n] = '\0';
         p += n + 1;
+    }
+    /* a hold log's measurement columns (no comma or quote in them either):
+     * all seven or none, so a shifted row (a decimal comma) is no row */
+    if (p[0] != '"') {
+        for (int i = 0; i < HOLD_FIELDS; i++) {
+            size_t n = strcspn(p, ",\"");
+            int last = i == HOLD_FIELDS - 1;
+            if (p[n] != ',' || n == 0 || last != (p[n + 1] == '"')) {
+                snprintf(why, why_size, "a hold row's measurement columns are not seven (%s)",
+                         header_hold);
+                return LIVE_ROW_BAD;
+            }
+            p += n + 1;
+        }
     }
     size_t rest = strlen(p);
     if (rest < 2 || p[0] != '"' || p[rest - 1] != '"') {
@@ -115,6 +135,31 @@ static void say(const live_follow_cb *cb, const char *fmt, ...)
         cb->log(cb->user, msg);
 }
 
+/* A hold log: says when the drive stops being held (the loop frozen on a
+ * sensor fault, down, paused) and when it is held again. */
+static void say_hold(live_follow *fw, const live_follow_cb *cb, const char *name)
+{
+    char f[14][64];
+    const char *p = fw->line;
+    for (int i = 0; i < 13; i++) {
+        size_t n = strcspn(p, ",");
+        snprintf(f[i], sizeof f[i], "%.*s", (int)(n < 63 ? n : 63), p);
+        if (!p[n])
+            return;
+        p += n + 1;
+    }
+    if (strcmp(f[1], "running") != 0)
+        return;
+    int held = strcmp(f[11], "hold") == 0;
+    if (held && fw->held == 0)
+        say(cb, "%s:%ld: the drive is held again (measured gamma/gamma_F %s)", name,
+            fw->lineno, f[6]);
+    else if (!held && fw->held != 0)
+        say(cb, "%s:%ld: the drive is NOT held: %s (sensor %s); measured gamma/gamma_F %s",
+            name, fw->lineno, f[11], f[12], f[6]);
+    fw->held = held;
+}
+
 static void use_line(live_follow *fw, const live_follow_cb *cb)
 {
     fw->line[fw->line_len] = '\0';
@@ -134,6 +179,8 @@ static void use_line(live_follow *fw, const live_follow_cb *cb)
         return;
     if (r == LIVE_ROW_HEADER) {
         fw->header_seen = 1;
+        fw->hold_log = strcmp(fw->line, header_hold) == 0;
+        fw->held = -1;
         return;
     }
     if (r == LIVE_ROW_DATA && !fw->header_seen) {
@@ -146,6 +193,8 @@ static void use_line(live_follow *fw, const live_follow_cb *cb)
         return;
     }
     fw->rows++;
+    if (fw->hold_log)
+        say_hold(fw, cb, name);
     double new_g = NAN, new_f = NAN;
     if (!isnan(g) && g != fw->gamma)
         new_g = fw->gamma = g;

@@ -6,8 +6,9 @@
 /* `droplab live --follow SESSION.csv`: tails the shaker's session log (the
  * format is the contract, firmware/README.md: '#' lines, the header
  * t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,event,
- * then a row every 0.1 s and at every change of state) and reports each new
- * gamma/gamma_F and f.  The shaker writes the log through dl_out: into
+ * then a row every 0.1 s and at every change of state; shaker --hold adds
+ * seven measurement columns before the event and says when the drive is
+ * not held) and reports each new gamma/gamma_F and f.  The shaker writes the log through dl_out: into
  * SESSION.csv.tmp.XXXXXX while it runs, renamed to SESSION.csv at its end;
  * both are followed (the newer one), so a running shaker is followed live.
  * A line is used only once its newline has arrived; a file that shrinks or
@@ -32,6 +33,8 @@ typedef struct live_follow {
     int overlong;          /* the line in progress exceeded LIVE_FOLLOW_LINE_MAX */
     long lineno;
     int header_seen;
+    int hold_log;          /* the header is shaker --hold's (measurement columns) */
+    int held;              /* the last row's drive was held (1), not held (0), unknown (-1) */
     int missing_said;
     double gamma, f_hz;    /* the last values reported (NaN: none yet) */
     long rows, skipped;
