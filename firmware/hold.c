@@ -52,6 +52,7 @@ dl_status hold_init(hold *h, const dl_params *p, double target, int measure_only
     if ((st = shk_loop_init(&h->loop, &c, err)) != DL_OK)
         return st;
     h->last_sample = DNAN;
+    h->level_window = DNAN;
     h->last_t_end = -(double)INFINITY;
     h->last_mode = h->loop.mode;
     h->last_reason = h->loop.reason;
@@ -74,20 +75,38 @@ void hold_set_target(hold *h, shk_ctl *ctl, double target)
 
 double hold_measured_g(const hold *h) { return h->res_ok ? h->res.amp : DNAN; }
 
-/* Mean drive level over output frames [fa, fb] from the tick history
- * (NaN when it holds none there). */
+double hold_measured_g_at(const hold *h, double level)
+{
+    double g = hold_measured_g(h);
+    if (h->level_window > 0 && isfinite(h->level_window) && level > 0)
+        g *= level / h->level_window;
+    return g;
+}
+
+/* Mean drive level over output frames [fa, fb]: the tick history joined
+ * by straight lines (the core's ramps are linear) and integrated exactly,
+ * so that the mean moves smoothly with the window, not by one tick's
+ * weight at a time.  NaN when the history does not cover [fa, fb]. */
 static double level_between(const hold *h, double fa, double fb)
 {
-    double s = 0;
-    int n = 0;
-    for (int i = 0; i < h->lh_n; i++) {
-        double f = (double)h->lh_frame[i];
-        if (f >= fa && f <= fb) {
-            s += h->lh_level[i];
-            n++;
-        }
+    if (h->lh_n < 2 || !(fb > fa))
+        return DNAN;
+    int first = (h->lh_k - h->lh_n + HOLD_LEVEL_HIST) % HOLD_LEVEL_HIST;
+    double area = 0, covered = 0;
+    for (int i = 0; i + 1 < h->lh_n; i++) {
+        int a = (first + i) % HOLD_LEVEL_HIST, b = (a + 1) % HOLD_LEVEL_HIST;
+        double x0 = (double)h->lh_frame[a], x1 = (double)h->lh_frame[b];
+        if (!(x1 > x0))
+            continue;
+        double lo = x0 > fa ? x0 : fa, hi = x1 < fb ? x1 : fb;
+        if (!(hi > lo))
+            continue;
+        double y0 = h->lh_level[a], slope = (h->lh_level[b] - y0) / (x1 - x0);
+        /* the integral of the line over [lo, hi] */
+        area += (hi - lo) * (y0 + slope * (0.5 * (lo + hi) - x0));
+        covered += hi - lo;
     }
-    return n ? s / n : DNAN;
+    return covered > 0.5 * (fb - fa) ? area / covered : DNAN;
 }
 
 static void read_sensor(hold *h, double now, uint64_t frame)
@@ -182,6 +201,7 @@ int hold_step(hold *h, shk_ctl *ctl, void (*say)(const char *line))
     double fb = h->info.uniform ? h->res.t_end_s * h->rate_hz - lat
                                 : (double)h->newest_frame - lat;
     double lw = h->res_ok ? level_between(h, fb - h->res.span_s * h->rate_hz, fb) : DNAN;
+    h->level_window = lw;
     shk_loop_in in = {
         .now_s = now,
         .sample_s = h->last_sample,

@@ -50,6 +50,7 @@ typedef struct hold {
     shk_lockin_result res;
     int res_ok;           /* res holds a measurement */
     double level_cmd;     /* last level handed to the control block */
+    double level_window;  /* mean drive level over the last measured window (NaN = none) */
     shk_loop_mode last_mode;
     shk_sense last_reason;
     int down_reported;
@@ -85,6 +86,9 @@ void hold_log_fields(const hold *h, char *buf, size_t n);
 
 /* The measured peak acceleration now, g (NaN when none). */
 double hold_measured_g(const hold *h);
+/* The same scaled to the drive level `level` (the window's lag behind a
+ * sweep removed: measured x level / the window's mean level), g. */
+double hold_measured_g_at(const hold *h, double level);
 
 /* The run's summary line (mean and spread of the held gamma). */
 void hold_summary(const hold *h, char *buf, size_t n);

@@ -434,7 +434,8 @@ static int store_threshold(run *r, const char *lab)
            s.time_s, val, fval, lab);
     if (r->hold.on) {
         /* gamma/gamma_F then becomes a ratio of two readings of one sensor */
-        double g = hold_measured_g(&r->hold);
+        /* the window lags the sweep: its reading scaled to the level marked */
+        double g = hold_measured_g_at(&r->hold, s.level);
         char gv[64];
         snprintf(gv, sizeof gv, "%.6g", g);
         if (!(g > 0) || !isfinite(g)) {

@@ -151,6 +151,32 @@ fault_case noise noisy
 fault_case gain implausible
 fault_case clip clipping
 
+# The threshold as a measurement: --find-threshold --hold stores the
+# sensor's reading at the mark, scaled to the level marked (the window
+# lags the sweep): the plant's gain (20.8 g per level, less its drift of
+# 5 % per minute over the 3 s, plus its cubic term's 0.25 % at this level)
+# times the level, within 1 % (the sensor's noise is 0.04 % of it; a
+# window mapped one JACK period off the level history is 1.7 % off).
+cp "$tmp/lab.ini" "$tmp/thr.ini"
+printf 'wait 2.5\nmark\n' >"$tmp/thr.script"
+"$PLANT" >"$tmp/thr.plant" 2>&1 &
+ppid=$!
+"$SHAKER" --device system --hold input:1 --lab "$tmp/thr.ini" --find-threshold --ramp 5 \
+    --script "$tmp/thr.script" >"$tmp/thr.out" 2>"$tmp/thr.err"
+rc=$?
+for _ in $(seq 40); do kill -0 "$ppid" 2>/dev/null || break; sleep 0.05; done
+kill "$ppid" 2>/dev/null; wait "$ppid" 2>/dev/null; ppid=
+skipcase=0
+grep -q "audio underflow" "$tmp/thr.err" && { echo "skip: threshold: an audio underflow (a loaded machine)"; skipcase=1; }
+lvl=$(awk -F' *= *' '$1 == "level_at_threshold" { print $2 }' "$tmp/thr.ini")
+meas=$(awk -F' *= *' '$1 == "threshold_measured_g" { print $2 }' "$tmp/thr.ini")
+check "threshold: exit 0" test "$rc" -eq 0
+check "threshold: the level stored ($lvl)" test -n "$lvl"
+check "threshold: the measurement stored ($meas g)" test -n "$meas"
+check "threshold: says so" has "$tmp/thr.out" "stored \[sensor\] threshold_measured_g"
+check "threshold: the reading is the plant's gain x the level" \
+    awk -v l="${lvl:-0}" -v m="${meas:-0}" 'BEGIN { e = 20.8 * 0.9975 * 1.0025 * l; exit !(m > e * 0.99 && m < e * 1.01) }'
+
 # Bad sources and setups: refused before anything plays.
 skipcase=0
 "$SHAKER" --device system --hold input:0 --lab "$tmp/lab.ini" --gamma 1 --duration 2 2>"$tmp/err"
