@@ -17,7 +17,8 @@
 static void help(void)
 {
     printf("usage: droplab calibrate --accel FILE [--level L] [--axis x|y|z|auto]\n"
-           "                         [--scale S] [--lab FILE [--update [--force]]] [--json]\n\n"
+           "                         [--scale S] [--sensor FILE] [--lab FILE [--update [--force]]]\n"
+           "                         [--json]\n\n"
            "Fits the acceleration of the dish at the drive frequency ([bath] frequency_hz of\n"
            "the lab file, 80 Hz by default) from an accelerometer recording, using the\n"
            "recorded timestamps, so phones sampling below twice the drive frequency work.\n"
@@ -34,8 +35,12 @@ static void help(void)
            "  --axis A       the vertical axis: x, y, z or auto (default auto: the axis\n"
            "                 shaking most at the drive frequency)\n"
            "  --scale S      sound files: acceleration in g at full-scale sample 1.0\n"
+           "  --sensor FILE  the hold's sound-card accelerometer recorded at the same time\n"
+           "                 (a WAV of the input): gives its scale, [sensor]\n"
+           "                 g_per_full_scale = the --accel peak g / its peak in full scale\n"
            "  --lab FILE     lab file: frequency, gravity (and where --update writes)\n"
-           "  --update       store [shaker] gain_g_per_level = g/level in the lab file\n"
+           "  --update       store [shaker] gain_g_per_level = g/level (with --level) and\n"
+           "                 [sensor] g_per_full_scale (with --sensor) in the lab file\n"
            "                 (atomically); refused when the data cannot be trusted\n"
            "  --force        update even so\n"
            "  --json         the result as one JSON object on standard output (the report\n"
@@ -45,7 +50,7 @@ static void help(void)
 }
 
 typedef struct cal_opts {
-    const char *accel, *lab, *scale_text;
+    const char *accel, *lab, *scale_text, *sensor;
     double level, scale;
     int axis, update, force, json;
 } cal_opts;
@@ -99,6 +104,45 @@ static void print_json(const cal_opts *o, const dl_accel_series *s, const dl_acc
     dl_json_bool(&j, "trusted", !(r->flags & ~(unsigned)DL_ACCEL_LOW_RATE));
     dl_json_str(&j, "warnings", r->warnings);
     dl_json_end(&j);
+}
+
+/* --sensor: the sound-card accelerometer's scale from its recording made
+ * with the reference's; *scale NaN when it cannot be had (said). */
+static int sensor_scale(const cal_opts *o, const dl_params *p, const dl_accel_report *ref,
+                        FILE *out, double *scale, int *distrust)
+{
+    *scale = NAN;
+    /* read at 1 g per full scale: its "g" are then fractions of full scale */
+    double g = p->gravity_mm_s2 / 1000.0;
+    dl_accel_read_opts ro = {1.0, g};
+    dl_accel_series s;
+    dl_accel_report r;
+    dl_err err;
+    if (dl_accel_read(o->sensor, &ro, &s, &err) != DL_OK) {
+        cli_error("calibrate", "--sensor %s", err.msg);
+        return 1;
+    }
+    dl_status st = dl_accel_analyse(&s, p->frequency_hz, -1, g, &r, &err);
+    dl_accel_free(&s);
+    if (st != DL_OK) {
+        cli_error("calibrate", "--sensor %s: %s", o->sensor, err.msg);
+        return 1;
+    }
+    if (!(r.peak_g > 0) || r.peak_g < 10 * r.peak_sd_g) {
+        cli_error("calibrate", "--sensor %s: the drive is not in it (%.3g +- %.2g of full "
+                  "scale): is the accelerometer wired to this input?",
+                  o->sensor, r.peak_g, r.peak_sd_g);
+        return 1;
+    }
+    *scale = ref->peak_g / r.peak_g;
+    double rel = hypot(ref->peak_sd_g / ref->peak_g, r.peak_sd_g / r.peak_g);
+    fprintf(out, "  sensor %s: %.5g +- %.2g of full scale at %.5g Hz: %.6g +- %.2g g per full "
+            "scale\n", o->sensor, r.peak_g, r.peak_sd_g, r.f_hz, *scale, *scale * rel);
+    if (r.flags & DL_ACCEL_CLIPPED) {
+        fprintf(out, "  CAUTION: the sensor's recording clips: lower the input gain\n");
+        *distrust = 1;
+    }
+    return 0;
 }
 
 static int calibrate(const cal_opts *o)
@@ -199,6 +243,12 @@ static int calibrate(const cal_opts *o)
     if (o->json)
         print_json(o, &s, &r, g, gain, gain_sd);
     dl_accel_free(&s);
+    double scale = NAN;
+    int sensor_distrust = 0;
+    if (o->sensor && sensor_scale(o, &p, &r, out, &scale, &sensor_distrust))
+        return 1;
+    if (sensor_distrust)
+        distrust |= 1u;
 
     if (o->update) {
         if (distrust && !o->force) {
@@ -207,12 +257,22 @@ static int calibrate(const cal_opts *o)
             return 1;
         }
         char num[32];
-        dl_format_double(num, sizeof num, gain);
-        if (dl_lab_update(o->lab, "shaker", "gain_g_per_level", num, &err) != DL_OK) {
-            cli_error("calibrate", "%s", err.msg);
-            return 1;
+        if (o->level > 0) {
+            dl_format_double(num, sizeof num, gain);
+            if (dl_lab_update(o->lab, "shaker", "gain_g_per_level", num, &err) != DL_OK) {
+                cli_error("calibrate", "%s", err.msg);
+                return 1;
+            }
+            fprintf(out, "  stored [shaker] gain_g_per_level = %s in %s\n", num, o->lab);
         }
-        fprintf(out, "  stored [shaker] gain_g_per_level = %s in %s\n", num, o->lab);
+        if (o->sensor) {
+            dl_format_double(num, sizeof num, scale);
+            if (dl_lab_update(o->lab, "sensor", "g_per_full_scale", num, &err) != DL_OK) {
+                cli_error("calibrate", "%s", err.msg);
+                return 1;
+            }
+            fprintf(out, "  stored [sensor] g_per_full_scale = %s in %s\n", num, o->lab);
+        }
     }
     return 0;
 }
@@ -224,7 +284,7 @@ static int run(int argc, char **argv)
         {"axis", required_argument, 0, 'x'},  {"scale", required_argument, 0, 's'},
         {"lab", required_argument, 0, 'l'},   {"update", no_argument, 0, 'u'},
         {"force", no_argument, 0, 'f'},       {"json", no_argument, 0, 'j'},
-        {"help", no_argument, 0, 'h'},
+        {"help", no_argument, 0, 'h'},        {"sensor", required_argument, 0, 'S'},
         {0, 0, 0, 0}};
     cal_opts o = {.axis = -1};
     int c;
@@ -252,6 +312,7 @@ static int run(int argc, char **argv)
                 return 2;
             break;
         case 'l': o.lab = optarg; break;
+        case 'S': o.sensor = optarg; break;
         case 'u': o.update = 1; break;
         case 'f': o.force = 1; break;
         case 'j': o.json = 1; break;
@@ -267,9 +328,9 @@ static int run(int argc, char **argv)
         cli_error("calibrate", "--accel FILE is required (the accelerometer recording)");
         return 2;
     }
-    if (o.update && (!o.lab || !(o.level > 0))) {
+    if (o.update && (!o.lab || !(o.level > 0 || o.sensor))) {
         cli_error("calibrate", "--update needs --lab FILE (where to store) and --level L (the "
-                  "drive level of the recording)");
+                  "drive level of the recording) or --sensor FILE (the input's recording)");
         return 2;
     }
     return calibrate(&o);
