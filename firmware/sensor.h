@@ -23,6 +23,10 @@
  *    SHK_SENSE_CLIPPING: samples at its full scale) with a sentence in
  *    `why`; stalls are not its job (the loop sees no new samples).
  *
+ * A new source: an opener filling a shaker_sensor (ops + self), called
+ * from shaker.c's open_output() for its --hold prefix (input[:CH] opens the
+ * sound card's duplex stream; phyphox:URL is the phone's place).
+ *
  * All functions: control thread only. */
 
 #include <stddef.h>

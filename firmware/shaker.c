@@ -101,7 +101,8 @@ static void usage(FILE *fp)
             "'wait'; a second one ramps down in %g s.  An estop ramps down in %g s too.\n"
             "Exit status: 0 done (also after a signal or an estop, once silent), 1 device or\n"
             "file error, underflow or bad script line (a script stops at its first bad\n"
-            "line, ramping down; the console goes on), 2 usage.\n\n%s",
+            "line, ramping down; the console goes on), a hold that ramped down on a sensor\n"
+            "fault, 2 usage.\n\n%s",
             DEFAULT_RAMP_S, SHK_RAMP_MIN_S, SHK_RAMP_MAX_S, DEFAULT_RATE_HZ, DEFAULT_SWEEP_S,
             DEFAULT_RAMP_S, SHK_SIGNAL_RAMP_S, SHK_RAMP_MIN_S, SHK_RAMP_MIN_S, shk_cmd_help);
 }
@@ -522,6 +523,13 @@ static int console(run *r, const opts *o)
             }
             if (rep.text[0])
                 printf("%s\n", rep.text);
+            if (r->hold.on && strncmp(line + strspn(line, " \t"), "status", 6) == 0) {
+                char hf[256];
+                hold_log_fields(&r->hold, hf, sizeof hf);
+                printf("hold: target %.6g; measured gamma/gamma_F,se,g,h2 %%,h3 %%,mode,sensor = "
+                       "%s\n",
+                       r->hold.loop.cfg.target, hf);
+            }
             if (rep.help)
                 fputs(rep.help, stdout);
             fflush(stdout); /* before a wait: a watcher sees where the script is */
