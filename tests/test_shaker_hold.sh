@@ -59,7 +59,7 @@ level_at_threshold = 0.2
 max_level = 0.5
 [sensor]
 g_per_full_scale = 10
-freeze_s = 1.5
+freeze_s = 1.0
 LAB
 
 # run NAME "PLANT ARGS" SHAKER ARGS...: one shaker run against a fresh
@@ -93,27 +93,42 @@ run() {
     grep -v '^#' "$tmp/$name.csv" | tail -n +2 >"$tmp/$name.rows"
 }
 # awk over the rows: $3 gamma set, $4 level, $7 measured gamma, $12 hold, $13 sensor
-rows() { awk -F, "$2" "$tmp/$1.rows"; }
+rows() { local f=$1; shift; awk -F, "$@" "$tmp/$f.rows"; }
 
-# Held: 1.5 s near the run's end measure gamma within 0.2 % of 1.047 (the
-# measurement's own error is 0.005 %; the loop's lag behind the 5 %/min
-# drift costs 0.05 %: 0.2 % is 4 times that and 15 times below the 3 %
-# of open loop), and so does the dish's true acceleration (the plant's
-# truth, 1.047 x 4.29 g).
-run held "" --gamma 1.047 --duration 6
+# Held, from a script (the console's commands): 1.5 s before a 1 % step
+# the measured gamma is within 0.2 % of 1.047 (the measurement's own error
+# is 0.005 %; the loop's lag behind the 5 %/min drift costs 0.05 %: 0.2 %
+# is 4 times that and 15 times below the 3 % of open loop), and so is the
+# dish's true acceleration (the plant's truth, 1.047 x 4.29 g); 1 s after
+# the step both are within 0.2 % of 1.05747.
+printf 'gamma 1.047\nstart\nwait 4\ngamma 1.05747\nwait 1.5\nstatus\nquit\n' >"$tmp/held.script"
+run held "" --script "$tmp/held.script"
 check "held: exit 0" test "$rc" -eq 0
 check "held: holding" has "$tmp/held.err" "hold: holding gamma/gamma_F 1.047"
 check "held: the log's hold columns" \
     has "$tmp/held.csv" "measured_gamma_over_gammaF,measured_se,measured_g,harmonic2_pct,harmonic3_pct,hold,sensor,event"
-n=$(rows held '$1 > 3.5 && $1 < 5.0 && $12 == "hold" && $13 == "ok" { n++ } END { print n + 0 }')
+t0=$(awk -F, '$NF ~ /"start"/ { print $1; exit }' "$tmp/held.rows")
+ts=$(awk -F, '$NF ~ /"gamma 1.05747"/ { print $1; exit }' "$tmp/held.rows")
+within() { # within FILE T_COL VALUE_COL FROM TO TARGET: rows in [FROM, TO) off the target by > 0.2 %
+    awk -F, -v tc="$2" -v vc="$3" -v a="$4" -v b="$5" -v g="$6" \
+        '$tc ~ /^[0-9]/ && $tc >= a && $tc < b { n++; if ($vc < g * 0.998 || $vc > g * 1.002) bad++ }
+         END { print (n ? bad + 0 : -1) }' "$1"
+}
+n=$(rows held -v a="$ts" '$1 > a - 1.5 && $1 < a && $12 == "hold" && $13 == "ok" { n++ } END { print n + 0 }')
 check "held: ~15 updates held in 1.5 s ($n)" test "$n" -ge 11
-bad=$(rows held '$1 > 3.5 && $1 < 5.0 && ($7 < 1.047 * 0.998 || $7 > 1.047 * 1.002) { n++ } END { print n + 0 }')
+bad=$(within "$tmp/held.rows" 1 7 "$(awk -v a="$ts" 'BEGIN { print a - 1.5 }')" "$ts" 1.047)
 check "held: measured within 0.2 % ($bad outside)" test "$bad" -eq 0
-tbad=$(awk -F, 'NR > 2 && $1 > 3.5 && $1 < 5.0 { n++; if ($2 < 4.29 * 1.047 * 0.998 || $2 > 4.29 * 1.047 * 1.002) b++ } END { print (n ? b + 0 : -1) }' "$tmp/held.truth")
+# the truth is on the plant's clock: from the drive's start
+tbad=$(within "$tmp/held.truth" 1 2 "$(awk -v a="$ts" -v z="$t0" 'BEGIN { print a - z - 1.5 }')" \
+    "$(awk -v a="$ts" -v z="$t0" 'BEGIN { print a - z }')" "$(awk 'BEGIN { print 1.047 * 4.29 }')")
 check "held: the dish's true gamma within 0.2 % ($tbad outside)" test "$tbad" -eq 0
+bad=$(within "$tmp/held.rows" 1 7 "$(awk -v a="$ts" 'BEGIN { print a + 1.0 }')" \
+    "$(awk -v a="$ts" 'BEGIN { print a + 1.5 }')" 1.05747)
+check "held: 1 s after a 1 % step, at the new target ($bad outside)" test "$bad" -eq 0
+check "held: the console's status shows the hold" has "$tmp/held.out" "hold: target 1.05747"
 check "held: never above max_level" test "$(rows held '$4 > 0.5 { n++ } END { print n + 0 }')" -eq 0
 check "held: harmonics measured" test "$(rows held '$12 == "hold" && $11 > 0 && $11 < 5 { n++ } END { print n + 0 }')" -gt 10
-check "held: the run's summary" has "$tmp/held.err" "hold: measured gamma/gamma_F 1.04"
+check "held: the run's summary" has "$tmp/held.err" "hold: measured gamma/gamma_F 1.0"
 check "held: silent at the end" has "$tmp/held.rows" '^[0-9.]*,stopped,0,0,'
 
 if [ "${DROPLAB_SANITIZED:-0}" = 1 ]; then
@@ -130,7 +145,7 @@ check "limit: pinned at 0.21" test "$(rows limit '$1 > 2.2 && $1 < 2.9 && $4 > 0
 check "limit: gamma below the target" test "$(rows limit '$1 > 2.2 && $1 < 2.9 && $7 > 1.04 { n++ } END { print n + 0 }')" -eq 0
 
 # Faults from 1.6 s of drive on: frozen at the last good level (never
-# raised), then down after freeze_s = 1.5 s, exit 1, the reason logged.
+# raised), then down after freeze_s = 1 s, exit 1, the reason logged.
 fault_case() { # fault_case KIND EXPECTED_SENSOR_STATE
     local kind=$1 want=$2
     run "f_$kind" "--fault $kind:1.6" --gamma 1.047 --duration 12
