@@ -12,13 +12,13 @@ DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
         libfontconfig-dev libzip-dev zlib1g-dev libopenmpi-dev openmpi-bin \
         clang libclang-rt-14-dev libomp-14-dev \
         libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libxml2-dev libfreexl-dev \
-        libmicrohttpd-dev libqrencode-dev chromium curl \
+        libmicrohttpd-dev libqrencode-dev chromium curl libcurl4-openssl-dev libjson-c-dev \
         $(if $(shell command -v node 2>/dev/null),,nodejs npm)
 # clang, libclang-rt-14-dev (libFuzzer and the sanitizer runtimes of
 # Debian 12's clang 14) and libomp-14-dev (OpenMP for clang): make fuzz.
 # chromium, curl, nodejs and npm: the tests of droplab live.
 PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip zlib libavformat libavcodec \
-        libswscale libavutil libxml-2.0 freexl libmicrohttpd libqrencode
+        libswscale libavutil libxml-2.0 freexl libmicrohttpd libqrencode libcurl json-c
 
 BUILD ?= build
 CC ?= cc
@@ -163,6 +163,16 @@ $(LIVE_GEN:.c=.o): $(LIVE_GEN)
 # test_live calls the request, control and session-log parsers on buffers
 $(BUILD)/tests/test_live: $(filter-out %/live_http.o,$(LIVE_OBJ))
 $(BUILD)/tests/test_live: TEST_EXTRA = $(filter-out %/live_http.o,$(LIVE_OBJ))
+
+# test_phyphox: the phone client (firmware/phyphox.c) against the phone
+# emulator (tests/phyphox_emu.c); the fuzz target phyphox: its parsers.
+PHYPHOX_TEST_OBJ := $(BUILD)/firmware/phyphox.o $(BUILD)/tests/phyphox_emu.o
+$(BUILD)/tests/test_phyphox: $(PHYPHOX_TEST_OBJ)
+$(BUILD)/tests/test_phyphox: TEST_EXTRA = $(PHYPHOX_TEST_OBJ) -lpthread
+$(BUILD)/tests/test_phyphox: CFLAGS_ALL += -Ifirmware
+$(BUILD)/fuzz/replay_phyphox $(BUILD)/fuzz/fuzz_phyphox: $(BUILD)/firmware/phyphox.o
+$(BUILD)/fuzz/replay_phyphox $(BUILD)/fuzz/fuzz_phyphox: FUZZ_EXTRA = $(BUILD)/firmware/phyphox.o
+$(BUILD)/fuzz/replay_phyphox $(BUILD)/fuzz/fuzz_phyphox: CFLAGS_ALL += -Ifirmware
 
 $(BUILD)/shaker: $(FW_OBJ) $(FWLIB)
 	$(CC) -o $@ $(FW_OBJ) $(FWLIB) $(LDLIBS_ALL)

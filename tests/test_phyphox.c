@@ -1,0 +1,595 @@
+/* SPDX-License-Identifier: MIT */
+/* SPDX-FileCopyrightText: 2026 droplab contributors */
+/* The phyphox client (firmware/phyphox.c) against the phone emulator
+ * (tests/phyphox_emu.c): every sample once across polls at 100 and 400 Hz
+ * with a clock offset and a 2 % clock error, the drive's amplitude at its
+ * alias, and every fault a status with its message, none of them hanging. */
+#include <math.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include "phyphox.h"
+#include "phyphox_emu.h"
+#include "test_util.h"
+
+#define DRIVE_HZ 80.0
+#define DRIVE_AMP 2.0 /* m/s^2 on z */
+#define PUSH_HZ 8000.0
+#define CAP 8192
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The source: a vertical drive at DRIVE_HZ host Hz on gravity, small
+ * constants on x and y, pushed at PUSH_HZ from *t for dt seconds. */
+static void feed(phyphox_emu *e, double *t, double dt)
+{
+    double end = *t + dt;
+    for (; *t < end; *t += 1.0 / PUSH_HZ)
+        emu_push(e, *t, 0.12, -0.05, 9.81 + DRIVE_AMP * sin(2.0 * M_PI * DRIVE_HZ * *t + 0.3));
+}
+
+typedef struct rig {
+    phyphox_emu *emu;
+    ppx_client *cl;
+    double t;       /* host time fed so far */
+    ppx_sample *got; /* every sample the client delivered */
+    size_t n;
+} rig;
+
+static void rig_open(rig *r, const emu_config *ec)
+{
+    char eb[256], spec[64];
+    memset(r, 0, sizeof *r);
+    r->emu = emu_start(ec, eb, sizeof eb);
+    if (!r->emu)
+        fail_msg("%s", eb);
+    snprintf(spec, sizeof spec, "phyphox:http://127.0.0.1:%u", emu_port(r->emu));
+    dl_err err;
+    r->cl = ppx_open(spec, NULL, &err);
+    if (!r->cl)
+        fail_msg("ppx_open: %s", err.msg);
+    r->got = malloc(200000 * sizeof *r->got);
+    assert_non_null(r->got);
+}
+
+static void rig_close(rig *r)
+{
+    ppx_close(r->cl);
+    emu_stop(r->emu);
+    free(r->got);
+}
+
+/* One poll into r->got; returns the status, the message in err. */
+static ppx_status rig_poll(rig *r, size_t *n, dl_err *err)
+{
+    ppx_sample buf[CAP];
+    size_t k = 0;
+    ppx_status st = ppx_poll(r->cl, buf, CAP, &k, err);
+    assert_true(r->n + k <= 200000);
+    memcpy(r->got + r->n, buf, k * sizeof *buf);
+    r->n += k;
+    if (n)
+        *n = k;
+    return st;
+}
+
+/* Feeds dt, then polls until the client has everything the phone holds. */
+static void rig_step(rig *r, double dt)
+{
+    feed(r->emu, &r->t, dt);
+    dl_err err;
+    ppx_status st = rig_poll(r, NULL, &err);
+    if (st != PPX_OK)
+        fail_msg("poll: %s: %s", ppx_status_name(st), err.msg);
+}
+
+/* Every sample the phone took reached the client once, in order, as the
+ * phone printed it (8 significant digits: relative 5e-8, the time's
+ * absolute resolution at the offset). */
+static void check_all_received(rig *r, size_t from)
+{
+    size_t ne = emu_samples(r->emu);
+    if (ne - from != r->n)
+        fail_msg("the phone took %zu samples, the client delivered %zu", ne - from, r->n);
+    for (size_t i = 0; i < r->n; i++) {
+        double t, a[3];
+        assert_int_equal(emu_sample(r->emu, from + i, &t, a), 0);
+        assert_close_msg(r->got[i].t, t, 5e-8 * fabs(t), "time");
+        for (int k = 0; k < 3; k++)
+            assert_close_msg(r->got[i].a[k], a[k], 5e-8 * fabs(a[k]) + 1e-300, "axis");
+        if (i)
+            assert_true(r->got[i].t > r->got[i - 1].t);
+    }
+}
+
+static void stream_case(double rate, double expect_alias)
+{
+    emu_config ec;
+    emu_config_default(&ec);
+    ec.rate_hz = rate;
+    ec.rate_error = -0.01;
+    ec.clock_error = 0.02;
+    ec.clock_offset_s = 1000.0; /* 8 digits: 0.1 ms resolution, as after 17 min */
+    rig r;
+    rig_open(&r, &ec);
+    assert_int_equal(emu_measuring(r.emu), 1); /* ppx_open started it */
+    ppx_info info;
+    ppx_get_info(r.cl, &info);
+    assert_close(info.rate_hz, rate, 1e-9 * rate);
+    assert_string_equal(info.sensor, "accelerometer");
+    assert_string_equal(info.names.buf[3], "acc_time");
+    /* 2 s in 40 polls; buffers ragged for a second of them (accZ one
+     * short: the rest comes at the next poll) */
+    for (int i = 0; i < 40; i++) {
+        emu_set_fault(r.emu, i >= 10 && i < 30 ? EMU_FAULT_RAGGED : EMU_FAULT_NONE);
+        rig_step(&r, 0.05);
+    }
+    emu_set_fault(r.emu, EMU_FAULT_NONE);
+    rig_step(&r, 0.0);
+    check_all_received(&r, 0);
+    /* about rate x 0.99 x 1.02 x 2 s samples */
+    assert_close((double)r.n, 2.0 * rate * 0.99 * 1.02, 2.0);
+
+    /* the drive in the phone's time: 80 / 1.02 Hz, amplitude 2 m/s^2.
+     * Tolerances: linear interpolation between 8 kHz pushes loses
+     * (2 pi 80 / 8000)^2 / 8 = 5e-4 of the amplitude; the fit's frequency
+     * error is far below the 0.5 Hz resolution of 2 s */
+    ppx_fit fit;
+    dl_err err;
+    assert_ok(ppx_fit_drive(r.got, r.n, 2, DRIVE_HZ, 0.03, &fit, &err), err);
+    assert_close(fit.f_hz, DRIVE_HZ / 1.02, 2e-3);
+    assert_close(fit.amp, DRIVE_AMP, 2e-3 * DRIVE_AMP);
+    assert_close(fit.rate_hz, rate * 0.99, 1e-3 * rate);
+    assert_close(fit.alias_hz, expect_alias, 0.01);
+    /* the residual is the timestamps' rounding to 8 digits: at 1000 s a
+     * step of 1e-4 s, uniform, so A w 1e-4 / sqrt(24) rms in y, and the
+     * amplitude's standard error sqrt(2 / n) times that */
+    double w = 2.0 * M_PI * DRIVE_HZ / 1.02;
+    double se = sqrt(2.0 / (double)r.n) * DRIVE_AMP * w * 1e-4 / sqrt(24.0);
+    print_message("%g Hz: amplitude %.6f +/- %.2g (timestamp rounding predicts %.2g)\n", rate,
+                  fit.amp, fit.amp_se, se);
+    assert_true(fit.amp_se > 0.5 * se && fit.amp_se < 2.0 * se);
+    /* the horizontal axes carry no drive */
+    assert_ok(ppx_fit_drive(r.got, r.n, 0, DRIVE_HZ, 0.03, &fit, &err), err);
+    assert_true(fit.amp < 1e-4);
+    rig_close(&r);
+}
+
+static void test_stream_100hz(void **state)
+{
+    (void)state;
+    /* 80 / 1.02 = 78.43 phone Hz at 99 Hz: seen at 20.57 Hz */
+    stream_case(100.0, 99.0 - DRIVE_HZ / 1.02);
+}
+
+static void test_stream_400hz(void **state)
+{
+    (void)state;
+    stream_case(400.0, DRIVE_HZ / 1.02);
+}
+
+/* A phone already measuring: reading starts after its newest sample. */
+static void test_already_measuring(void **state)
+{
+    (void)state;
+    emu_config ec;
+    emu_config_default(&ec);
+    ec.measuring = 1;
+    char eb[256], spec[64];
+    phyphox_emu *e = emu_start(&ec, eb, sizeof eb);
+    assert_non_null(e);
+    double t = 0.0;
+    feed(e, &t, 1.0);
+    size_t before = emu_samples(e);
+    assert_true(before > 90);
+    snprintf(spec, sizeof spec, "phyphox:http://127.0.0.1:%u/", emu_port(e));
+    dl_err err;
+    ppx_client *c = ppx_open(spec, NULL, &err);
+    if (!c)
+        fail_msg("%s", err.msg);
+    ppx_sample s[CAP];
+    size_t n;
+    assert_int_equal(ppx_poll(c, s, CAP, &n, &err), PPX_OK);
+    assert_int_equal(n, 0);
+    feed(e, &t, 0.1);
+    assert_int_equal(ppx_poll(c, s, CAP, &n, &err), PPX_OK);
+    assert_int_equal(n, emu_samples(e) - before);
+    /* a small cap: the rest comes next time, nothing lost */
+    feed(e, &t, 0.2);
+    size_t have = emu_samples(e), got = 0;
+    for (int i = 0; i < 10 && got < have - before - 10; i++) {
+        assert_int_equal(ppx_poll(c, s, 7, &n, &err), PPX_OK);
+        assert_true(n <= 7);
+        got += n;
+    }
+    ppx_close(c);
+    emu_stop(e);
+}
+
+/* iOS writes "minDelay" as a number. */
+static void test_meta_ios(void **state)
+{
+    (void)state;
+    emu_config ec;
+    emu_config_default(&ec);
+    ec.ios = 1;
+    rig r;
+    rig_open(&r, &ec);
+    ppx_info info;
+    ppx_get_info(r.cl, &info);
+    assert_close(info.rate_hz, 100.0, 1e-9);
+    rig_close(&r);
+}
+
+/* Feeds and polls until status st comes (at most `limit` s of host time),
+ * returning the message; fails if it never comes. */
+static void expect_status(rig *r, ppx_status want, const char *needle, double limit)
+{
+    dl_err err;
+    double start = now_s();
+    for (;;) {
+        feed(r->emu, &r->t, 0.05);
+        double t0 = now_s();
+        ppx_status st = rig_poll(r, NULL, &err);
+        /* nothing hangs: a poll ends within the client's 0.5 s timeout (a
+         * generous bound: a liveness check, not a speed test) */
+        assert_true(now_s() - t0 < 3.0);
+        if (st == want) {
+            assert_contains(err.msg, needle);
+            return;
+        }
+        if (st != PPX_OK)
+            fail_msg("expected %s, got %s: %s", ppx_status_name(want), ppx_status_name(st),
+                     err.msg);
+        if (now_s() - start > limit)
+            fail_msg("no %s after %g s", ppx_status_name(want), limit);
+    }
+}
+
+/* After a fault: the next good poll brings samples again. */
+static void expect_recovery(rig *r)
+{
+    emu_set_fault(r->emu, EMU_FAULT_NONE);
+    size_t n = 0;
+    dl_err err;
+    for (int i = 0; i < 3 && n == 0; i++) {
+        feed(r->emu, &r->t, 0.05);
+        ppx_status st = rig_poll(r, &n, &err);
+        if (st != PPX_OK)
+            fail_msg("after the fault: %s: %s", ppx_status_name(st), err.msg);
+    }
+    assert_true(n > 0);
+}
+
+static void test_faults(void **state)
+{
+    (void)state;
+    emu_config ec;
+    emu_config_default(&ec);
+    ec.rate_hz = 400.0;
+    ec.clock_error = 0.02;
+    rig r;
+    rig_open(&r, &ec);
+    rig_step(&r, 0.1);
+    dl_err err;
+    size_t n;
+
+    /* the answer's own faults: nothing delivered, nothing lost after */
+    static const struct {
+        emu_fault f;
+        const char *needle;
+    } bad[] = {
+        {EMU_FAULT_CUT, "cut short"},
+        {EMU_FAULT_DROP, "closed in the middle of the answer"},
+        {EMU_FAULT_CTYPE, "text/html, not JSON"},
+        {EMU_FAULT_ERROR, "HTTP 500"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
+        emu_set_fault(r.emu, bad[i].f);
+        feed(r.emu, &r.t, 0.05);
+        assert_int_equal(rig_poll(&r, &n, &err), PPX_BAD_ANSWER);
+        assert_int_equal(n, 0);
+        assert_contains(err.msg, bad[i].needle);
+        assert_contains(err.msg, "/get");
+        expect_recovery(&r);
+    }
+    check_all_received(&r, 0);
+
+    /* nulls: the samples that hold one are dropped and counted, the others
+     * delivered, and they are not asked for again */
+    emu_fault nf[] = {EMU_FAULT_NULLS, EMU_FAULT_NULL_TIME};
+    for (int i = 0; i < 2; i++) {
+        size_t before = emu_samples(r.emu), got_before = r.n;
+        emu_set_fault(r.emu, nf[i]);
+        feed(r.emu, &r.t, 0.05);
+        size_t end1 = emu_samples(r.emu), nulls = 0;
+        assert_int_equal(rig_poll(&r, &n, &err), PPX_BAD_ANSWER);
+        assert_contains(err.msg, "null value (non-finite on the phone)");
+        /* the emulator nulls the buffer's indices 2 mod 5 */
+        for (size_t k = before; k < end1; k++)
+            nulls += k % 5 == 2;
+        assert_int_equal(n, end1 - before - nulls);
+        emu_set_fault(r.emu, EMU_FAULT_NONE);
+        rig_step(&r, 0.05);
+        size_t taken = emu_samples(r.emu) - before, got = r.n - got_before;
+        /* every sample without a null came once; a sample whose null time
+         * ended the faulty answer is asked again and then comes whole */
+        assert_true(got + nulls == taken || (i == 1 && got + nulls == taken + 1));
+        for (size_t k = got_before + 1; k < r.n; k++)
+            assert_true(r.got[k].t > r.got[k - 1].t);
+    }
+    ppx_info info;
+    ppx_get_info(r.cl, &info);
+    assert_true(info.nulls > 0);
+
+    /* a huge buffer: refused at the size limit, then the client starts
+     * again from the newest sample */
+    emu_set_fault(r.emu, EMU_FAULT_HUGE);
+    feed(r.emu, &r.t, 0.05);
+    assert_int_equal(rig_poll(&r, &n, &err), PPX_BAD_ANSWER);
+    assert_contains(err.msg, "over 1048576 bytes");
+    assert_contains(err.msg, "starts from the newest sample");
+    emu_set_fault(r.emu, EMU_FAULT_NONE);
+    assert_int_equal(rig_poll(&r, &n, &err), PPX_OK);
+    assert_int_equal(n, 0); /* the resynchronisation */
+    size_t mark = emu_samples(r.emu), got_mark = r.n;
+    rig_step(&r, 0.1);
+    assert_int_equal(r.n - got_mark, emu_samples(r.emu) - mark);
+
+    /* a stalled sensor: stalled after 1 s without a sample, with its reason */
+    emu_set_fault(r.emu, EMU_FAULT_STALL);
+    expect_status(&r, PPX_STALLED, "no new sample for 1", 3.0);
+    expect_recovery(&r);
+
+    /* the measurement stopped on the phone; started again by the client */
+    emu_set_fault(r.emu, EMU_FAULT_STOPPED);
+    expect_status(&r, PPX_STOPPED, "not measuring", 1.0);
+    assert_ok(ppx_control(r.cl, "start", &err), err);
+    expect_recovery(&r);
+
+    /* the network gone: refused at once; back when the phone is */
+    emu_set_fault(r.emu, EMU_FAULT_GONE);
+    expect_status(&r, PPX_GONE, "remote access", 1.0);
+    expect_recovery(&r);
+
+    /* a phone that never answers: gone after the timeout */
+    emu_set_fault(r.emu, EMU_FAULT_HANG);
+    expect_status(&r, PPX_GONE, "no answer within 0.5 s", 2.0);
+    expect_recovery(&r);
+    ppx_get_info(r.cl, &info);
+    assert_true(info.faults >= 8);
+    rig_close(&r);
+}
+
+/* Connecting to nothing fails at once with the reason. */
+static void test_open_refused(void **state)
+{
+    (void)state;
+    emu_config ec;
+    emu_config_default(&ec);
+    char eb[256], spec[64];
+    phyphox_emu *e = emu_start(&ec, eb, sizeof eb);
+    assert_non_null(e);
+    unsigned port = emu_port(e);
+    emu_stop(e); /* the port is now closed */
+    snprintf(spec, sizeof spec, "phyphox:http://127.0.0.1:%u", port);
+    dl_err err;
+    double t0 = now_s();
+    assert_null(ppx_open(spec, NULL, &err));
+    assert_true(now_s() - t0 < 3.0);
+    assert_contains(err.msg, "/config");
+    assert_contains(err.msg, "remote access");
+}
+
+static void test_url(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *in, *out;
+    } good[] = {
+        {"phyphox:http://192.168.1.5:8080", "http://192.168.1.5:8080"},
+        {"phyphox:http://192.168.1.5:8080/", "http://192.168.1.5:8080"},
+        {"phyphox:http://my-phone.local", "http://my-phone.local:80"},
+        {"phyphox:HTTP://10.0.0.2:80", "http://10.0.0.2:80"},
+        {"phyphox:http://[fe80::1]:8080", "http://[fe80::1]:8080"},
+    };
+    static const struct {
+        const char *in, *needle;
+    } bad[] = {
+        {"http://192.168.1.5:8080", "phyphox:http://ADDR:PORT"},
+        {"phyphox:https://192.168.1.5:8080", "only http://"},
+        {"phyphox:ftp://192.168.1.5", "only http://"},
+        {"phyphox:192.168.1.5:8080", "only http://"},
+        {"phyphox:http://192.168.1.5:8080/get?accX", "no path"},
+        {"phyphox:http://192.168.1.5:8080/index.html", "no path"},
+        {"phyphox:http://192.168.1.5:8080#x", "no path"},
+        {"phyphox:http://user:pw@192.168.1.5:8080", "no user or password"},
+        {"phyphox:http://user@192.168.1.5", "no user or password"},
+        {"phyphox:http://:8080", "no address"},
+        {"phyphox:http://192.168.1.5:0", "outside 1 to 65535"},
+        {"phyphox:http://192.168.1.5:70000", "outside 1 to 65535"},
+        {"phyphox:http://192.168.1.5:80a", "a number from 1 to 65535"},
+        {"phyphox:http://192.168.1.5:", "a number from 1 to 65535"},
+        {"phyphox:http://phone_1:80", "not allowed"},
+        {"phyphox:http://192.168.1.5 :80", "space or control"},
+        {"phyphox:http://[fe80::1", "closing ']'"},
+        {"", "phyphox:http://ADDR:PORT"},
+    };
+    char base[128];
+    dl_err err;
+    for (size_t i = 0; i < sizeof good / sizeof *good; i++) {
+        assert_ok(ppx_parse_url(good[i].in, base, sizeof base, &err), err);
+        assert_string_equal(base, good[i].out);
+    }
+    for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
+        if (ppx_parse_url(bad[i].in, base, sizeof base, &err) == DL_OK)
+            fail_msg("'%s' accepted as %s", bad[i].in, base);
+        assert_contains(err.msg, bad[i].needle);
+    }
+    /* ppx_open refuses them before any network */
+    assert_null(ppx_open("phyphox:http://u:p@127.0.0.1:9", NULL, &err));
+    assert_contains(err.msg, "no user or password");
+}
+
+/* The number format of the app (Java DecimalFormat "0.#######E0"). */
+static void test_format(void **state)
+{
+    (void)state;
+    static const struct {
+        double v;
+        const char *s;
+    } t[] = {
+        {0.0, "0E0"},          {80.0, "8E1"},      {-9.81, "-9.81E0"},
+        {1.23456789, "1.2345679E0"}, {0.0125, "1.25E-2"}, {9.999999999, "1E1"},
+        {1000.00012345, "1.0000001E3"}, {NAN, "null"}, {INFINITY, "null"},
+    };
+    char out[40];
+    for (size_t i = 0; i < sizeof t / sizeof *t; i++) {
+        emu_format(t[i].v, out, sizeof out);
+        assert_string_equal(out, t[i].s);
+    }
+}
+
+/* The /get parser on answers written by hand. */
+static void test_parse_get(void **state)
+{
+    (void)state;
+    ppx_names nm = {{"accX", "accY", "accZ", "acc_time"}};
+    ppx_sample s[16];
+    ppx_answer a = {.s = s, .cap = 16};
+    dl_err err;
+    const char *ragged =
+        "{\"buffer\":{\"accX\":{\"size\":0,\"updateMode\":\"partial\",\"buffer\":[1E0,2E0,3E0]},"
+        "\"accY\":{\"size\":0,\"updateMode\":\"partial\",\"buffer\":[4E0,5E0,6E0]},"
+        "\"accZ\":{\"size\":0,\"updateMode\":\"partial\",\"buffer\":[7E0,8E0]},"
+        "\"acc_time\":{\"size\":0,\"updateMode\":\"partial\",\"buffer\":[1E-2,2E-2,3E-2]}},"
+        "\"status\":{\"session\":\"x\",\"measuring\":true,\"timedRun\":false,\"countDown\":0}}";
+    assert_ok(ppx_parse_get(ragged, strlen(ragged), &nm, 0.0, &a, &err), err);
+    assert_int_equal(a.n, 2);
+    assert_int_equal(a.rows, 2);
+    assert_int_equal(a.longest, 3);
+    assert_true(a.measuring);
+    assert_close(s[1].t, 0.02, 0.0);
+    assert_close(s[1].a[2], 8.0, 0.0);
+    /* the sample at `after` is a repeat, dropped silently */
+    assert_ok(ppx_parse_get(ragged, strlen(ragged), &nm, 0.01, &a, &err), err);
+    assert_int_equal(a.n, 1);
+    assert_string_equal(err.msg, "");
+
+    static const struct {
+        const char *body, *needle;
+    } bad[] = {
+        {"{\"buffer\":{\"accX\":{\"buffer\":[1E0,2", "cut short"},
+        {"<html>login</html>", "not JSON at byte 0"},
+        {"{\"buffer\":{}} junk", "not JSON at byte 14 of 18"},
+        {"{\"buffer\":{},\"status\":{\"measuring\":true}}", "no buffer \"accX\""},
+        {"{\"buffer\":{}}", "\"status\""},
+        {"[]", "\"buffer\" object"},
+        {"", "empty answer"},
+        {"{\"buffer\":{\"accX\":{\"buffer\":[\"1\"]},\"accY\":{\"buffer\":[1]},"
+         "\"accZ\":{\"buffer\":[1]},\"acc_time\":{\"buffer\":[1]}},\"status\":{\"measuring\":true}}",
+         "accX[0] is a string"},
+        {"[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]",
+         "not JSON"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
+        if (ppx_parse_get(bad[i].body, strlen(bad[i].body), &nm, 0.0, &a, &err) == DL_OK)
+            fail_msg("accepted: %s", bad[i].body);
+        assert_contains(err.msg, bad[i].needle);
+    }
+    /* nulls and a number json-c reads as infinite: dropped with the count */
+    const char *nulls =
+        "{\"buffer\":{\"accX\":{\"buffer\":[1,null,3,1e999]},\"accY\":{\"buffer\":[1,2,3,4]},"
+        "\"accZ\":{\"buffer\":[1,2,3,4]},\"acc_time\":{\"buffer\":[1,2,3,4]}},"
+        "\"status\":{\"measuring\":false}}";
+    assert_ok(ppx_parse_get(nulls, strlen(nulls), &nm, 0.0, &a, &err), err);
+    assert_int_equal(a.n, 2);
+    assert_int_equal(a.nulls, 2);
+    assert_false(a.measuring);
+    assert_close(a.last_t, 4.0, 0.0); /* the last time passed, kept or not */
+    assert_contains(err.msg, "2 of 4 samples dropped for a null value");
+}
+
+static void test_parse_config_meta(void **state)
+{
+    (void)state;
+    ppx_names nm;
+    char sensor[32];
+    dl_err err;
+    const char *lin = "{\"inputs\":[{\"source\":\"gyroscope\",\"outputs\":[{\"x\":\"gyrX\"}]},"
+                      "{\"source\":\"linear_acceleration\",\"outputs\":[{\"x\":\"ax\"},{\"y\":"
+                      "\"ay\"},{\"z\":\"az\"},{\"t\":\"at\"}]}]}";
+    assert_ok(ppx_parse_config(lin, strlen(lin), &nm, sensor, sizeof sensor, &err), err);
+    assert_string_equal(sensor, "linear_acceleration");
+    assert_string_equal(nm.buf[2], "az");
+    const char *none = "{\"inputs\":[{\"source\":\"magnetometer\",\"outputs\":[]}]}";
+    assert_int_equal(ppx_parse_config(none, strlen(none), &nm, sensor, sizeof sensor, &err),
+                     DL_EINVAL);
+    assert_contains(err.msg, "Acceleration with g");
+    const char *evil = "{\"inputs\":[{\"source\":\"accelerometer\",\"outputs\":[{\"x\":\"a&b=c\"},"
+                       "{\"y\":\"y\"},{\"z\":\"z\"},{\"t\":\"t\"}]}]}";
+    assert_int_equal(ppx_parse_config(evil, strlen(evil), &nm, sensor, sizeof sensor, &err),
+                     DL_EINVAL);
+    assert_contains(err.msg, "not a plain name");
+    double rate;
+    const char *m1 = "{\"sensors\":{\"accelerometer\":{\"MinDelay\":\"2500\"}}}";
+    assert_ok(ppx_parse_meta(m1, strlen(m1), &rate, &err), err);
+    assert_close(rate, 400.0, 1e-9);
+    const char *m2 = "{\"sensors\":{\"accelerometer\":{\"MinDelay\":\"0\"}}}";
+    assert_ok(ppx_parse_meta(m2, strlen(m2), &rate, &err), err);
+    assert_close(rate, 0.0, 0.0);
+    assert_int_equal(ppx_parse_meta("{\"sens", 6, &rate, &err), DL_EINVAL);
+    int res;
+    assert_ok(ppx_parse_control("{\"result\": false}", 17, &res, &err), err);
+    assert_false(res);
+}
+
+/* The fit on exact samples: the alias at 100 Hz, and a drive on 0 Hz or
+ * fs/2 refused. */
+static void test_fit(void **state)
+{
+    (void)state;
+    static ppx_sample s[400];
+    for (int i = 0; i < 400; i++) {
+        s[i].t = 5.0 + i / 100.0;
+        s[i].a[0] = 0.7 * cos(2.0 * M_PI * 79.3 * s[i].t - 1.0) + 3.0;
+        s[i].a[1] = cos(2.0 * M_PI * 100.0 * s[i].t);
+        s[i].a[2] = cos(2.0 * M_PI * 50.0 * s[i].t);
+    }
+    ppx_fit fit;
+    dl_err err;
+    assert_ok(ppx_fit_drive(s, 400, 0, 80.0, 0.03, &fit, &err), err);
+    /* exact data: the fit's error is the refinement's, far below 1e-6 Hz */
+    assert_close(fit.f_hz, 79.3, 1e-6);
+    assert_close(fit.amp, 0.7, 1e-9);
+    assert_close(fit.phase, -1.0, 1e-6);
+    assert_close(fit.alias_hz, 20.7, 1e-6);
+    assert_int_equal(ppx_fit_drive(s, 400, 1, 100.0, 0.0, &fit, &err), DL_EINVAL);
+    assert_contains(err.msg, "aliases onto 0 Hz or half the rate");
+    assert_int_equal(ppx_fit_drive(s, 400, 2, 50.0, 0.0, &fit, &err), DL_EINVAL);
+    assert_int_equal(ppx_fit_drive(s, 10, 0, 80.0, 0.03, &fit, &err), DL_EINVAL);
+    assert_contains(err.msg, "at least 16");
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_format),
+        cmocka_unit_test(test_url),
+        cmocka_unit_test(test_parse_get),
+        cmocka_unit_test(test_parse_config_meta),
+        cmocka_unit_test(test_fit),
+        cmocka_unit_test(test_stream_100hz),
+        cmocka_unit_test(test_stream_400hz),
+        cmocka_unit_test(test_already_measuring),
+        cmocka_unit_test(test_meta_ios),
+        cmocka_unit_test(test_open_refused),
+        cmocka_unit_test(test_faults),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
