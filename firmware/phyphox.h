@@ -17,8 +17,9 @@
  * Times are the phone's own (s since its measurement started, on its clock,
  * which is not the host's): a drive at f host Hz shows at f / (1 + e) phone
  * Hz for a clock running (1 + e) fast, so the drive's frequency is fitted in
- * the phone's timestamps (ppx_fit).  Below 2f the drive shows at its alias;
- * a fit at f over the actual timestamps is the fit at the alias.
+ * the phone's timestamps (shk_lockin_frequency).  Below 2f the drive shows
+ * at its alias; the lock-in's fit at f over the actual timestamps is the fit
+ * at the alias.
  *
  * Not thread-safe: one client per thread. */
 
@@ -122,25 +123,5 @@ dl_status ppx_parse_config(const char *body, size_t len, ppx_names *nm, char *se
 dl_status ppx_parse_meta(const char *body, size_t len, double *rate_hz, dl_err *err);
 /* /control: {"result": true|false}. */
 dl_status ppx_parse_control(const char *body, size_t len, int *result, dl_err *err);
-
-/* ---- the drive in the phone's time -------------------------------------- */
-
-typedef struct ppx_fit {
-    double f_hz;      /* the drive's frequency in the phone's time, Hz */
-    double amp;       /* its amplitude, the samples' unit */
-    double amp_se;    /* the amplitude's standard error */
-    double phase;     /* rad, of cos(2 pi f t + phase) */
-    double alias_hz;  /* where f shows at the samples' mean rate */
-    double rate_hz;   /* the samples' mean rate in phone time */
-    size_t n;
-} ppx_fit;
-
-/* Fits a sine near f_hz (within +/- rel, e.g. 0.03) to axis `axis` of n
- * samples (non-uniform times): the frequency (grid then parabolic
- * refinement of the amplitude), then amplitude, phase and standard error at
- * it.  DL_EINVAL if the samples cannot identify it (too few, the drive
- * aliasing onto 0 Hz or fs/2). */
-dl_status ppx_fit_drive(const ppx_sample *s, size_t n, int axis, double f_hz, double rel,
-                        ppx_fit *out, dl_err *err);
 
 #endif

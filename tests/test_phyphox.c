@@ -10,6 +10,7 @@
 
 #include "phyphox.h"
 #include "phyphox_emu.h"
+#include "shk_lockin.h"
 #include "test_util.h"
 
 #define DRIVE_HZ 80.0
@@ -107,6 +108,43 @@ static void check_all_received(rig *r, size_t from)
     }
 }
 
+typedef struct lockin_fit {
+    double f_hz, f_se;
+    shk_lockin_result r;
+} lockin_fit;
+
+/* The shaker's lock-in on one axis of the phone's samples (nominal rate
+ * `rate`): the drive's frequency fitted near 80 Hz, then measured at it
+ * over the whole record. */
+static void lockin_on(const ppx_sample *s, size_t n, int axis, double rate, lockin_fit *out)
+{
+    static shk_lockin w;
+    double *t = malloc(n * sizeof *t), *a = malloc(n * sizeof *a);
+    assert_non_null(t);
+    assert_non_null(a);
+    for (size_t i = 0; i < n; i++) {
+        t[i] = s[i].t;
+        a[i] = s[i].a[axis];
+    }
+    shk_lockin_cfg c;
+    shk_lockin_cfg_default(&c);
+    c.f_hz = DRIVE_HZ;
+    c.rate_hz = rate;
+    dl_err err;
+    out->f_hz = DRIVE_HZ;
+    out->f_se = 0.0;
+    if (axis == 2)
+        assert_ok(shk_lockin_fit_frequency(&w, &c, t, a, n, &out->f_hz, &out->f_se, &err), err);
+    c.f_hz = out->f_hz;
+    c.window_s = (t[n - 1] - t[0]) * (1.0 + 1.0 / c.chunks) * 1.0001;
+    assert_ok(shk_lockin_init(&w, &c, &err), err);
+    for (size_t i = 0; i < n; i++)
+        shk_lockin_push(&w, t[i], &a[i]);
+    assert_ok(shk_lockin_measure(&w, &out->r, &err), err);
+    free(t);
+    free(a);
+}
+
 static void stream_case(double rate, double expect_alias)
 {
     emu_config ec;
@@ -135,36 +173,44 @@ static void stream_case(double rate, double expect_alias)
     /* about rate x 0.99 x 1.02 x 2 s samples */
     assert_close((double)r.n, 2.0 * rate * 0.99 * 1.02, 2.0);
 
-    /* the drive in the phone's time: 80 / 1.02 Hz, amplitude 2 m/s^2.
-     * Tolerances: linear interpolation between 8 kHz pushes loses
-     * (2 pi 80 / 8000)^2 / 8 = 5e-4 of the amplitude; the fit's frequency
-     * error is far below the 0.5 Hz resolution of 2 s */
-    ppx_fit fit;
-    dl_err err;
-    assert_ok(ppx_fit_drive(r.got, r.n, 2, DRIVE_HZ, 0.03, &fit, &err), err);
+    /* the drive in the phone's time, through the shaker's lock-in: its
+     * frequency fitted in the phone's timestamps (80 / 1.02 Hz), then the
+     * amplitude over the whole record at it.  Tolerances: linear
+     * interpolation between 8 kHz pushes loses (2 pi 80 / 8000)^2 / 8 =
+     * 5e-4 of the amplitude; the frequency's is the fit's standard error */
+    lockin_fit fit;
+    lockin_on(r.got, r.n, 2, rate, &fit);
+    /* the frequency within 2e-3 Hz: over the 2 s window that costs the
+     * amplitude (pi 2e-3 2)^2 / 6 = 3e-5.  Not within 3 of the fit's own
+     * standard errors: at 100 Hz it is 1.7e-4 Hz and the error 7.8e-4 Hz,
+     * since the timestamps' rounding (1e-4 s at 1000 s) and the emulator's
+     * interpolation are periodic errors, not white noise (on exact samples
+     * the fit is within 1e-11 Hz) */
     assert_close(fit.f_hz, DRIVE_HZ / 1.02, 2e-3);
-    assert_close(fit.amp, DRIVE_AMP, 2e-3 * DRIVE_AMP);
-    assert_close(fit.rate_hz, rate * 0.99, 1e-3 * rate);
-    assert_close(fit.alias_hz, expect_alias, 0.01);
+    assert_true(fit.f_se < 2e-3);
+    assert_close(fit.r.amp, DRIVE_AMP, 2e-3 * DRIVE_AMP);
+    assert_close(fit.r.alias_hz[0], expect_alias, 0.01);
     /* the residual is the timestamps' rounding to 8 digits: at 1000 s a
      * step of 1e-4 s, uniform, so A w 1e-4 / sqrt(24) rms in y, and the
      * amplitude's standard error sqrt(2 / n) times that */
     double w = 2.0 * M_PI * DRIVE_HZ / 1.02;
     double se = sqrt(2.0 / (double)r.n) * DRIVE_AMP * w * 1e-4 / sqrt(24.0);
-    print_message("%g Hz: amplitude %.6f +/- %.2g (timestamp rounding predicts %.2g)\n", rate,
-                  fit.amp, fit.amp_se, se);
-    assert_true(fit.amp_se > 0.5 * se && fit.amp_se < 2.0 * se);
+    print_message("%g Hz: %.4f Hz, amplitude %.6f +/- %.2g (timestamp rounding predicts %.2g)\n",
+                  rate, fit.f_hz, fit.r.amp, fit.r.amp_se, se);
+    assert_true(fit.r.amp_se > 0.5 * se && fit.r.amp_se < 2.0 * se);
     /* the horizontal axes carry no drive */
-    assert_ok(ppx_fit_drive(r.got, r.n, 0, DRIVE_HZ, 0.03, &fit, &err), err);
-    assert_true(fit.amp < 1e-4);
+    lockin_on(r.got, r.n, 0, rate, &fit);
+    assert_true(fit.r.amp < 1e-4);
     rig_close(&r);
 }
 
 static void test_stream_100hz(void **state)
 {
     (void)state;
-    /* 80 / 1.02 = 78.43 phone Hz at 99 Hz: seen at 20.57 Hz */
-    stream_case(100.0, 99.0 - DRIVE_HZ / 1.02);
+    /* 80 / 1.02 = 78.43 phone Hz at 100 Hz nominal: the lock-in predicts
+     * it at 21.57 Hz (the true rate, 99 Hz, puts it at 20.57 Hz: the fit
+     * on the timestamps does not depend on the prediction) */
+    stream_case(100.0, 100.0 - DRIVE_HZ / 1.02);
 }
 
 static void test_stream_400hz(void **state)
@@ -549,33 +595,6 @@ static void test_parse_config_meta(void **state)
     assert_false(res);
 }
 
-/* The fit on exact samples: the alias at 100 Hz, and a drive on 0 Hz or
- * fs/2 refused. */
-static void test_fit(void **state)
-{
-    (void)state;
-    static ppx_sample s[400];
-    for (int i = 0; i < 400; i++) {
-        s[i].t = 5.0 + i / 100.0;
-        s[i].a[0] = 0.7 * cos(2.0 * M_PI * 79.3 * s[i].t - 1.0) + 3.0;
-        s[i].a[1] = cos(2.0 * M_PI * 100.0 * s[i].t);
-        s[i].a[2] = cos(2.0 * M_PI * 50.0 * s[i].t);
-    }
-    ppx_fit fit;
-    dl_err err;
-    assert_ok(ppx_fit_drive(s, 400, 0, 80.0, 0.03, &fit, &err), err);
-    /* exact data: the fit's error is the refinement's, far below 1e-6 Hz */
-    assert_close(fit.f_hz, 79.3, 1e-6);
-    assert_close(fit.amp, 0.7, 1e-9);
-    assert_close(fit.phase, -1.0, 1e-6);
-    assert_close(fit.alias_hz, 20.7, 1e-6);
-    assert_int_equal(ppx_fit_drive(s, 400, 1, 100.0, 0.0, &fit, &err), DL_EINVAL);
-    assert_contains(err.msg, "aliases onto 0 Hz or half the rate");
-    assert_int_equal(ppx_fit_drive(s, 400, 2, 50.0, 0.0, &fit, &err), DL_EINVAL);
-    assert_int_equal(ppx_fit_drive(s, 10, 0, 80.0, 0.03, &fit, &err), DL_EINVAL);
-    assert_contains(err.msg, "at least 16");
-}
-
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -583,7 +602,6 @@ int main(void)
         cmocka_unit_test(test_url),
         cmocka_unit_test(test_parse_get),
         cmocka_unit_test(test_parse_config_meta),
-        cmocka_unit_test(test_fit),
         cmocka_unit_test(test_stream_100hz),
         cmocka_unit_test(test_stream_400hz),
         cmocka_unit_test(test_already_measuring),
