@@ -318,9 +318,34 @@ done:
     return st;
 }
 
-dl_status ppx_parse_meta(const char *body, size_t len, double *rate_hz, dl_err *err)
+/* a number or a number in a string (Android writes its metadata as text) */
+static double number_of(json_object *d)
+{
+    if (d && json_object_is_type(d, json_type_string)) {
+        char *end;
+        const char *s = json_object_get_string(d);
+        double v = strtod(s, &end);
+        return end == s || *end ? (double)NAN : v;
+    }
+    if (d && (json_object_is_type(d, json_type_int) || json_object_is_type(d, json_type_double)))
+        return json_object_get_double(d);
+    return NAN;
+}
+
+/* key as Android ("MinDelay") or iOS ("minDelay") writes it */
+static json_object *meta_key(json_object *acc, const char *android, const char *ios)
+{
+    json_object *d = NULL;
+    if (acc && !json_object_object_get_ex(acc, android, &d))
+        json_object_object_get_ex(acc, ios, &d);
+    return d;
+}
+
+dl_status ppx_parse_meta(const char *body, size_t len, double *rate_hz, double *range_m_s2,
+                         dl_err *err)
 {
     *rate_hz = 0.0;
+    *range_m_s2 = 0.0;
     json_object *root = parse_json(body, len, "/meta", err);
     if (!root)
         return DL_EINVAL;
@@ -331,24 +356,13 @@ dl_status ppx_parse_meta(const char *body, size_t len, double *rate_hz, dl_err *
     }
     json_object *acc = member(member(root, "sensors", json_type_object), "accelerometer",
                               json_type_object);
-    json_object *d = NULL;
-    /* Android writes "MinDelay" as a string, iOS "minDelay" */
-    if (acc && !json_object_object_get_ex(acc, "MinDelay", &d))
-        json_object_object_get_ex(acc, "minDelay", &d);
-    double us = NAN;
-    if (d && json_object_is_type(d, json_type_string)) {
-        char *end;
-        const char *s = json_object_get_string(d);
-        us = strtod(s, &end);
-        if (end == s || *end)
-            us = NAN;
-    } else if (d && (json_object_is_type(d, json_type_int) ||
-                     json_object_is_type(d, json_type_double))) {
-        us = json_object_get_double(d);
-    }
+    double us = number_of(meta_key(acc, "MinDelay", "minDelay"));
     /* 0 (a sensor that reports on change) or nonsense: the rate stays unknown */
     if (us >= 100.0 && us <= 1e7)
         *rate_hz = 1e6 / us;
+    double range = number_of(meta_key(acc, "Range", "range"));
+    if (range >= 1.0 && range <= 1e4)
+        *range_m_s2 = range;
 done:
     json_object_put(root);
     return st;
@@ -381,6 +395,7 @@ struct ppx_client {
     double last_t;     /* the newest sample read, phone s (NaN before the first) */
     int have_last;
     int resync;        /* start again from the newest sample (after a huge answer) */
+    int started;       /* ppx_open started the measurement */
     double last_new_s; /* host monotonic time of the last new sample */
     char errbuf[CURL_ERROR_SIZE];
 };
@@ -552,7 +567,7 @@ ppx_client *ppx_open(const char *spec, const ppx_config *cfg, dl_err *err)
      * /meta (older apps) is no error */
     dl_err merr;
     if (request(c, "/meta", &merr) == PPX_OK)
-        ppx_parse_meta(c->body, c->len, &c->info.rate_hz, &merr);
+        ppx_parse_meta(c->body, c->len, &c->info.rate_hz, &c->info.range_m_s2, &merr);
     /* the newest sample the phone holds: reading starts after it */
     char path[URL_MAX];
     snprintf(path, sizeof path, "/get?%s", c->info.names.buf[3]);
@@ -570,8 +585,11 @@ ppx_client *ppx_open(const char *spec, const ppx_config *cfg, dl_err *err)
         c->last_t = one.t;
         c->have_last = 1;
     }
-    if (!a.measuring && c->cfg.start && ppx_control(c, "start", err) != DL_OK)
-        goto fail;
+    if (!a.measuring && c->cfg.start) {
+        if (ppx_control(c, "start", err) != DL_OK)
+            goto fail;
+        c->started = 1;
+    }
     c->last_new_s = mono_s();
     return c;
 fail:
@@ -670,4 +688,85 @@ ppx_status ppx_poll(ppx_client *c, ppx_sample *out, size_t cap, size_t *n, dl_er
         return PPX_STALLED;
     }
     return PPX_OK;
+}
+
+/* ---- as the shaker's sensor ----------------------------------------------- */
+
+#define SENSOR_CAP 8192
+
+typedef struct ppx_sensor {
+    ppx_client *c;
+    double g_m_s2;
+    char name[160];
+    int started; /* the shaker started the measurement: it stops it */
+    ppx_sample s[SENSOR_CAP];
+} ppx_sensor;
+
+static size_t sensor_poll(void *self, sensor_sample *buf, size_t max, shk_sense *status,
+                          char *why, size_t why_cap)
+{
+    ppx_sensor *p = self;
+    size_t n = 0;
+    dl_err msg;
+    ppx_status st = ppx_poll(p->c, p->s, max < SENSOR_CAP ? max : SENSOR_CAP, &n, &msg);
+    for (size_t i = 0; i < n; i++) {
+        buf[i].t_s = p->s[i].t;
+        for (int k = 0; k < 3; k++)
+            buf[i].a_g[k] = p->s[i].a[k] / p->g_m_s2;
+    }
+    static const shk_sense map[PPX_STATUS_COUNT] = {SHK_SENSE_OK, SHK_SENSE_STALLED,
+                                                    SHK_SENSE_STOPPED, SHK_SENSE_GONE,
+                                                    SHK_SENSE_BAD_DATA};
+    *status = map[st];
+    snprintf(why, why_cap, "%s", st == PPX_OK ? "" : msg.msg);
+    return n;
+}
+
+static void sensor_info_of(void *self, sensor_info *info)
+{
+    ppx_sensor *p = self;
+    ppx_info pi;
+    ppx_get_info(p->c, &pi);
+    memset(info, 0, sizeof *info);
+    info->name = p->name;
+    info->axes = 3;
+    info->vertical = 2;
+    /* the phone does not always say; iOS's 100 Hz is the rate that aliases */
+    info->rate_hz = pi.rate_hz > 0.0 ? pi.rate_hz : 100.0;
+    info->uniform = 0;
+    info->clip_g = pi.range_m_s2 / p->g_m_s2;
+}
+
+static void sensor_close(void *self)
+{
+    ppx_sensor *p = self;
+    dl_err err;
+    if (p->started)
+        ppx_control(p->c, "stop", &err);
+    ppx_close(p->c);
+    free(p);
+}
+
+static const sensor_ops ppx_sensor_ops = {sensor_poll, sensor_info_of, sensor_close};
+
+dl_status ppx_sensor_open(const char *spec, double g_m_s2, shaker_sensor *out, dl_err *err)
+{
+    if (!(g_m_s2 > 0.0 && isfinite(g_m_s2)))
+        return dl_fail(err, DL_EINVAL, "phyphox: gravity %g m/s^2 is not positive", g_m_s2);
+    ppx_sensor *p = calloc(1, sizeof *p);
+    if (!p)
+        return dl_fail(err, DL_ENOMEM, "phyphox: out of memory");
+    p->c = ppx_open(spec, NULL, err);
+    if (!p->c) {
+        free(p);
+        return DL_EIO;
+    }
+    ppx_info pi;
+    ppx_get_info(p->c, &pi);
+    p->g_m_s2 = g_m_s2;
+    p->started = p->c->started;
+    snprintf(p->name, sizeof p->name, "phyphox %s", pi.base);
+    out->ops = &ppx_sensor_ops;
+    out->self = p;
+    return DL_OK;
 }

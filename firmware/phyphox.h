@@ -26,6 +26,7 @@
 #include <stddef.h>
 
 #include "dl_error.h"
+#include "sensor.h"
 
 typedef enum ppx_status {
     PPX_OK = 0,     /* the answer was good (it may hold no new sample yet) */
@@ -93,6 +94,7 @@ typedef struct ppx_info {
     ppx_names names;     /* the buffers read */
     char sensor[32];     /* the /config input used ("accelerometer") */
     double rate_hz;      /* the sensor's rate from /meta (1e6 / MinDelay), 0 unknown */
+    double range_m_s2;   /* its full scale from /meta ("Range"), m/s^2; 0 unknown */
     unsigned long polls, samples, nulls, skipped_answers, faults;
 } ppx_info;
 
@@ -119,9 +121,23 @@ dl_status ppx_parse_get(const char *body, size_t len, const ppx_names *nm, doubl
 /* /config: the first accelerometer input's x, y, z, t buffers. */
 dl_status ppx_parse_config(const char *body, size_t len, ppx_names *nm, char *sensor,
                            size_t sensor_n, dl_err *err);
-/* /meta: the accelerometer's rate, Hz (0 when the phone does not say). */
-dl_status ppx_parse_meta(const char *body, size_t len, double *rate_hz, dl_err *err);
+/* /meta: the accelerometer's rate, Hz, and range, m/s^2 (0 when the phone
+ * does not say). */
+dl_status ppx_parse_meta(const char *body, size_t len, double *rate_hz, double *range_m_s2,
+                         dl_err *err);
 /* /control: {"result": true|false}. */
 dl_status ppx_parse_control(const char *body, size_t len, int *result, dl_err *err);
+
+/* ---- as the shaker's sensor (sensor.h) ----------------------------------- */
+
+/* Opens the phone (ppx_open with the defaults) as a source for `shaker
+ * --hold`: samples in g (m/s^2 / g_m_s2, the lab's gravity), three axes, z
+ * vertical (the phone lying on the dish), the phone's own clock, the rate
+ * from /meta (100 Hz, iOS's, when it does not say).  A poll costs at most
+ * the client's timeout (0.5 s); every fault a shk_sense with the client's
+ * message: stalled, stopped, gone, bad data (an answer with null values
+ * also delivers its good samples).  Closing stops the measurement if the
+ * shaker started it. */
+dl_status ppx_sensor_open(const char *spec, double g_m_s2, shaker_sensor *out, dl_err *err);
 
 #endif

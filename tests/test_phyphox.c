@@ -17,6 +17,7 @@
 #define DRIVE_AMP 2.0 /* m/s^2 on z */
 #define PUSH_HZ 8000.0
 #define CAP 8192
+#define HOLD_SAMPLES 8192
 
 static double now_s(void)
 {
@@ -582,17 +583,77 @@ static void test_parse_config_meta(void **state)
     assert_int_equal(ppx_parse_config(evil, strlen(evil), &nm, sensor, sizeof sensor, &err),
                      DL_EINVAL);
     assert_contains(err.msg, "not a plain name");
-    double rate;
-    const char *m1 = "{\"sensors\":{\"accelerometer\":{\"MinDelay\":\"2500\"}}}";
-    assert_ok(ppx_parse_meta(m1, strlen(m1), &rate, &err), err);
+    double rate, range;
+    const char *m1 = "{\"sensors\":{\"accelerometer\":{\"MinDelay\":\"2500\",\"Range\":\"78.4532\"}}}";
+    assert_ok(ppx_parse_meta(m1, strlen(m1), &rate, &range, &err), err);
     assert_close(rate, 400.0, 1e-9);
+    assert_close(range, 78.4532, 1e-9);
     const char *m2 = "{\"sensors\":{\"accelerometer\":{\"MinDelay\":\"0\"}}}";
-    assert_ok(ppx_parse_meta(m2, strlen(m2), &rate, &err), err);
+    assert_ok(ppx_parse_meta(m2, strlen(m2), &rate, &range, &err), err);
     assert_close(rate, 0.0, 0.0);
-    assert_int_equal(ppx_parse_meta("{\"sens", 6, &rate, &err), DL_EINVAL);
+    assert_int_equal(ppx_parse_meta("{\"sens", 6, &rate, &range, &err), DL_EINVAL);
     int res;
     assert_ok(ppx_parse_control("{\"result\": false}", 17, &res, &err), err);
     assert_false(res);
+}
+
+/* The phone as the shaker's sensor (sensor.h): g, three axes, z vertical,
+ * the phone's rate and range, faults as shk_sense with the client's words;
+ * closing stops the measurement the shaker started. */
+static void test_sensor(void **state)
+{
+    (void)state;
+    emu_config ec;
+    emu_config_default(&ec);
+    ec.rate_hz = 400.0;
+    char eb[256], spec[64], name[64];
+    phyphox_emu *e = emu_start(&ec, eb, sizeof eb);
+    assert_non_null(e);
+    snprintf(spec, sizeof spec, "phyphox:http://127.0.0.1:%u", emu_port(e));
+    snprintf(name, sizeof name, "phyphox http://127.0.0.1:%u", emu_port(e));
+    shaker_sensor sn;
+    dl_err err;
+    assert_ok(ppx_sensor_open(spec, 9.81, &sn, &err), err);
+    assert_true(emu_measuring(e));
+    sensor_info info;
+    sn.ops->info(sn.self, &info);
+    assert_string_equal(info.name, name);
+    assert_int_equal(info.axes, 3);
+    assert_int_equal(info.vertical, 2);
+    assert_int_equal(info.uniform, 0);
+    assert_close(info.rate_hz, 400.0, 1e-9);
+    assert_close(info.clip_g, 78.4532 / 9.81, 1e-9); /* the emulator's 8 g range */
+    double t = 0.0;
+    feed(e, &t, 0.1);
+    static sensor_sample buf[HOLD_SAMPLES];
+    shk_sense st;
+    char why[256];
+    size_t n = sn.ops->poll(sn.self, buf, HOLD_SAMPLES, &st, why, sizeof why);
+    assert_int_equal(st, SHK_SENSE_OK);
+    assert_int_equal(n, emu_samples(e));
+    double tt, a[3];
+    emu_sample(e, n - 1, &tt, a);
+    assert_close(buf[n - 1].a_g[2], a[2] / 9.81, 1e-7);
+    assert_close(buf[n - 1].t_s, tt, 1e-7);
+    static const struct {
+        emu_fault f;
+        shk_sense s;
+        const char *needle;
+    } faults[] = {
+        {EMU_FAULT_CUT, SHK_SENSE_BAD_DATA, "cut short"},
+        {EMU_FAULT_GONE, SHK_SENSE_GONE, "remote access"},
+        {EMU_FAULT_STOPPED, SHK_SENSE_STOPPED, "not measuring"},
+    };
+    for (size_t i = 0; i < sizeof faults / sizeof *faults; i++) {
+        emu_set_fault(e, faults[i].f);
+        feed(e, &t, 0.05);
+        sn.ops->poll(sn.self, buf, HOLD_SAMPLES, &st, why, sizeof why);
+        assert_int_equal(st, faults[i].s);
+        assert_contains(why, faults[i].needle);
+    }
+    emu_set_fault(e, EMU_FAULT_NONE);
+    sn.ops->close(sn.self);
+    emu_stop(e);
 }
 
 int main(void)
@@ -608,6 +669,7 @@ int main(void)
         cmocka_unit_test(test_meta_ios),
         cmocka_unit_test(test_open_refused),
         cmocka_unit_test(test_faults),
+        cmocka_unit_test(test_sensor),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

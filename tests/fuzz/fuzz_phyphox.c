@@ -64,9 +64,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         break;
     }
     case 2: { /* /meta */
-        double rate = -1.0;
-        if (ppx_parse_meta(body, len, &rate, &err) == DL_OK)
-            FUZZ_CHECK(rate == 0.0 || (rate >= 0.1 && rate <= 1e4), "rate %g", rate);
+        double rate = -1.0, range = -1.0;
+        if (ppx_parse_meta(body, len, &rate, &range, &err) == DL_OK)
+            FUZZ_CHECK((rate == 0.0 || (rate >= 0.1 && rate <= 1e4)) &&
+                           (range == 0.0 || (range >= 1.0 && range <= 1e4)),
+                       "rate %g, range %g", rate, range);
         break;
     }
     case 3: { /* /control */
