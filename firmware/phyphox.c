@@ -294,9 +294,9 @@ dl_status ppx_parse_config(const char *body, size_t len, ppx_names *nm, char *se
                     const char *s = json_object_get_string(name);
                     if (!valid_name(s)) {
                         st = dl_fail(err, DL_EINVAL,
-                                     "/config: the %s input's buffer name '%.64s' is not a "
-                                     "plain name",
-                                     wanted[w], s);
+                                     "/config: the %s input's %s buffer has a name that is "
+                                     "not a plain name (letters, digits, _; under %d)",
+                                     wanted[w], keys[b], PPX_NAME_MAX);
                         goto done;
                     }
                     snprintf(nm->buf[b], PPX_NAME_MAX, "%s", s);
@@ -472,13 +472,20 @@ static ppx_status request(ppx_client *c, const char *path, dl_err *err)
     curl_easy_getinfo(c->curl, CURLINFO_RESPONSE_CODE, &code);
     curl_easy_getinfo(c->curl, CURLINFO_CONTENT_TYPE, &ctype);
     if (code != 200) {
-        dl_fail(err, DL_EINVAL, "%s %s: HTTP %ld%s%.200s", c->info.base, shown, code,
-                c->len ? ": " : "", c->len ? c->body : "");
+        /* the start of the body (the app's {"error": ...}), printable only:
+         * it goes to a terminal and a log */
+        char text[160];
+        size_t k = 0;
+        for (size_t i = 0; i < c->len && k + 1 < sizeof text; i++)
+            text[k++] = isprint((unsigned char)c->body[i]) ? c->body[i] : ' ';
+        text[k] = '\0';
+        dl_fail(err, DL_EINVAL, "%s %s: HTTP %ld%s%s", c->info.base, shown, code, k ? ": " : "",
+                text);
         return PPX_BAD_ANSWER;
     }
     if (!ctype || strncasecmp(ctype, "application/json", 16) != 0 ||
         (ctype[16] && ctype[16] != ';' && ctype[16] != ' ')) {
-        dl_fail(err, DL_EINVAL, "%s %s: the answer is %s, not JSON: is that address the "
+        dl_fail(err, DL_EINVAL, "%s %s: the answer is %.60s, not JSON: is that address the "
                                 "phone's phyphox, or a Wi-Fi login page?",
                 c->info.base, shown, ctype ? ctype : "of no stated type");
         return PPX_BAD_ANSWER;
