@@ -185,12 +185,12 @@ $(BUILD)/fuzz/replay_phyphox $(BUILD)/fuzz/fuzz_phyphox: CFLAGS_ALL += -Ifirmwar
 # The phone on the dish of the hold's end-to-end test (tests/test_hold_phyphox.sh):
 # a JACK client around the loudspeaker model (tests/plant.c) feeding the
 # phone emulator; not a test itself.
-PHYPHOX_PHONE := $(if $(wildcard tests/plant.c),$(BUILD)/tests/phyphox_phone)
+PHYPHOX_PHONE := $(BUILD)/tests/phyphox_phone
 all: $(PHYPHOX_PHONE)
-$(BUILD)/tests/phyphox_phone: tests/phyphox_phone.c tests/plant.c tests/plant.h $(BUILD)/tests/phyphox_emu.o
+$(PHYPHOX_PHONE): tests/phyphox_phone.c tests/plant.c tests/plant.h $(BUILD)/tests/phyphox_emu.o
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_ALL) -Itests $(shell pkg-config --cflags jack 2>/dev/null) -MMD -MP tests/phyphox_phone.c \
-	    tests/plant.c $(BUILD)/tests/phyphox_emu.o -o $@ $(LDLIBS_ALL) $(shell pkg-config --libs jack 2>/dev/null) -lpthread
+	$(CC) $(CFLAGS_ALL) -Itests -MMD -MP tests/phyphox_phone.c tests/plant.c \
+	    $(BUILD)/tests/phyphox_emu.o -o $@ $(LDLIBS_ALL) -lpthread
 
 $(BUILD)/shaker: $(FW_OBJ) $(FWLIB)
 	$(CC) -o $@ $(FW_OBJ) $(FWLIB) $(LDLIBS_ALL)

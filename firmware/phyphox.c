@@ -396,6 +396,7 @@ struct ppx_client {
     int have_last;
     int resync;        /* start again from the newest sample (after a huge answer) */
     int started;       /* ppx_open started the measurement */
+    unsigned long answered; /* requests answered (for info.request_s) */
     double last_new_s; /* host monotonic time of the last new sample */
     char errbuf[CURL_ERROR_SIZE];
 };
@@ -466,6 +467,11 @@ static ppx_status request(ppx_client *c, const char *path, dl_err *err)
             dl_fail(err, DL_EIO, "%s %s: %s: is phyphox's remote access on at that address?",
                     c->info.base, shown, why);
         return PPX_GONE;
+    }
+    double took = 0.0;
+    if (curl_easy_getinfo(c->curl, CURLINFO_TOTAL_TIME, &took) == CURLE_OK && took >= 0.0) {
+        c->answered++;
+        c->info.request_s += (took - c->info.request_s) / (double)c->answered;
     }
     long code = 0;
     char *ctype = NULL;
@@ -742,6 +748,9 @@ static void sensor_info_of(void *self, sensor_info *info)
     info->rate_hz = pi.rate_hz > 0.0 ? pi.rate_hz : 100.0;
     info->uniform = 0;
     info->clip_g = pi.range_m_s2 / p->g_m_s2;
+    /* a sample is read an answer's time after the phone took it (its own
+     * buffering unknown): the opening's requests measured that */
+    info->latency_s = pi.request_s;
 }
 
 static void sensor_close(void *self)

@@ -95,6 +95,7 @@ typedef struct ppx_info {
     char sensor[32];     /* the /config input used ("accelerometer") */
     double rate_hz;      /* the sensor's rate from /meta (1e6 / MinDelay), 0 unknown */
     double range_m_s2;   /* its full scale from /meta ("Range"), m/s^2; 0 unknown */
+    double request_s;    /* the mean time of the answered requests so far, s */
     unsigned long polls, samples, nulls, skipped_answers, faults;
 } ppx_info;
 
@@ -133,7 +134,8 @@ dl_status ppx_parse_control(const char *body, size_t len, int *result, dl_err *e
 /* Opens the phone (ppx_open with the defaults) as a source for `shaker
  * --hold`: samples in g (m/s^2 / g_m_s2, the lab's gravity), three axes, z
  * vertical (the phone lying on the dish), the phone's own clock, the rate
- * from /meta (100 Hz, iOS's, when it does not say).  A poll costs at most
+ * from /meta (100 Hz, iOS's, when it does not say), the latency its
+ * answers took while opening (ppx_info.request_s).  A poll costs at most
  * the client's timeout (0.5 s); every fault a shk_sense with the client's
  * message: stalled, stopped, gone, bad data (an answer with null values
  * also delivers its good samples).  Closing stops the measurement if the

@@ -25,6 +25,7 @@
 #include "dl_lab.h"
 #include "dl_params.h"
 #include "hold.h"
+#include "phyphox.h"
 #include "sensor.h"
 #include "shk_cmd.h"
 #include "shk_core.h"
@@ -620,6 +621,12 @@ static int hold_source(const char *spec, int *channel, const char **url)
         return 1;
     }
     if (strncmp(spec, "phyphox:", 8) == 0) {
+        char base[128];
+        dl_err err;
+        if (ppx_parse_url(spec, base, sizeof base, &err) != DL_OK) {
+            msg("--hold %s", err.msg);
+            return -1;
+        }
         if (url)
             *url = spec + 8;
         return 2;
@@ -646,9 +653,13 @@ static dl_status open_output(run *r, const opts *o, dl_err *err)
         st = sink_pa_open_duplex(&r->sink, o->device, &r->ctl, r->channels, ch,
                                  r->p.g_per_full_scale, &sensor, err);
     } else {
-        /* the phone's client plugs in here (sensor.h) */
-        return dl_fail(err, DL_EINVAL, "--hold %s: this shaker has no phyphox client",
-                       o->hold);
+        /* the phone first: one that does not answer costs no stream */
+        st = ppx_sensor_open(o->hold, r->p.gravity_mm_s2 / 1000.0, &sensor, err);
+        if (st == DL_OK) {
+            st = sink_pa_open(&r->sink, o->device, &r->ctl, r->channels, err);
+            if (st != DL_OK)
+                sensor.ops->close(sensor.self);
+        }
     }
     if (st != DL_OK)
         return st;
