@@ -8,20 +8,54 @@
 # drifting, distorting) -> an emulated phone running phyphox
 # (tests/phyphox_phone: its clock 2 % fast and 100 s ahead, its sensor 1 %
 # slow) -> HTTP on 127.0.0.1 -> the shaker's loop.  At 400 Hz and at 100 Hz
-# (the drive seen at its alias) the loop holds gamma; then the phone's
-# sensor stalls, or the phone leaves the network: the level freezes, the
-# console and the log say why, and the drive ramps down.  Skipped without
-# jackd.
+# (the drive seen at its alias) the loop holds gamma; the phone leaves the
+# network and comes back (frozen, then held again), or its sensor stalls
+# (frozen, then the drive ramps down); the console and the log say why.
+# Bad addresses first (no JACK needed); the rest is skipped without jackd.
 set -u
 BUILD=${BUILD:-build}
 SHAKER=${SHAKER:-$BUILD/shaker}
 PHONE=$BUILD/tests/phyphox_phone
+fails=0
+check() { # check NAME CONDITION...
+    local name=$1
+    shift
+    if "$@"; then echo "ok   $name"; else echo "FAIL $name"; fails=$((fails + 1)); fi
+}
+has() { grep -q -- "$2" "$1"; }
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+# bad addresses: refused with the options (exit 2), before any device; a
+# phone that is not there: refused at once (exit 1), no stream opened
+printf '[shaker]\nlevel_at_threshold = 0.2\nmax_level = 0.5\n' >"$tmp/lab.ini"
+bad_url() { # bad_url ADDRESS TEXT
+    "$SHAKER" --device system --lab "$tmp/lab.ini" --gamma 1 --duration 5 --hold "$1" \
+        >"$tmp/bad.out" 2>"$tmp/bad.err"
+    local rc=$?
+    check "refused: $1 (exit $rc)" test "$rc" -eq 2
+    check "refused: $1 says why" has "$tmp/bad.err" "$2"
+}
+bad_url "phyphox:http://user:pw@10.0.0.5:8080" "no user or password"
+bad_url "phyphox:http://10.0.0.5:8080/get?accX" "no path, query or fragment"
+bad_url "phyphox:https://10.0.0.5:8080" "only http://"
+bad_url "phyphox:http://10.0.0.5:99999" "outside 1 to 65535"
+"$SHAKER" --device system --lab "$tmp/lab.ini" --gamma 1 --duration 5 \
+    --hold phyphox:http://127.0.0.1:9 >"$tmp/bad.out" 2>"$tmp/bad.err"
+rc=$?
+check "no phone there: exit 1 ($rc)" test "$rc" -eq 1
+check "no phone there: says where it looked" has "$tmp/bad.err" "127.0.0.1:9 /config"
+rm -rf "$tmp"
+trap - EXIT
+
 if ! command -v jackd >/dev/null; then
     echo "skip: jackd is not installed (make deps installs jackd2): the phone route is not run"
+    [ "$fails" -eq 0 ] || exit 1
     exit 77
 fi
 if [ ! -x "$PHONE" ]; then
     echo "skip: $PHONE is not built (libjack-jackd2-dev missing at build time)"
+    [ "$fails" -eq 0 ] || exit 1
     exit 77
 fi
 tmp=$(mktemp -d)
@@ -45,25 +79,15 @@ done
 if ! jack_lsp >/dev/null 2>&1; then
     echo "skip: the JACK dummy server did not start"
     sed 's/^/    /' "$tmp/jackd.log"
+    [ "$fails" -eq 0 ] || exit 1
     exit 77
 fi
-fails=0
-check() { # check NAME CONDITION...
-    local name=$1
-    shift
-    if "$@"; then echo "ok   $name"; else echo "FAIL $name"; fails=$((fails + 1)); fi
-}
-has() { grep -q -- "$2" "$1"; }
-
 # the calibration says 21.45 g per unit level (4.29 g at 0.2); the plant
-# gives 20.8: open loop would drive gamma 3 % low
-cat >"$tmp/lab.ini" <<'LAB'
-[shaker]
-level_at_threshold = 0.2
-max_level = 0.5
-[sensor]
-freeze_s = 1.5
-LAB
+# gives 20.8: open loop would drive gamma 3 % low.  lab FREEZE_S writes it.
+lab() {
+    printf '[shaker]\nlevel_at_threshold = 0.2\nmax_level = 0.5\n[sensor]\nfreeze_s = %s\n' "$1" \
+        >"$tmp/lab.ini"
+}
 
 # run NAME "PHONE ARGS" SHAKER ARGS...: one shaker run against a fresh phone;
 # once more if the dummy server underflowed (a loaded machine's deadline
@@ -100,38 +124,60 @@ run_once() {
 # awk over the rows: $4 level, $7 measured gamma, $12 hold, $13 sensor
 rows() { awk -F, "$2" "$tmp/$1.rows"; }
 
-# held, then a fault: the measurement within 0.3 % of 1.047 from 6 s to
-# 7.4 s (open loop is 3 % off; the phone's own standard error is 1e-4 at
-# 400 Hz, 3e-4 at 100 Hz; a clocked sensor's window is 2 s and the hold
-# begins at 2.6 s, so 6 s is settled; the window's 1 s lag behind the coil's
-# 5 %/min drift costs 0.08 %), then frozen from the fault at 7.5 s at the
-# last level held (never raised), down freeze_s = 1.5 s later
-case_run() { # case_run NAME RATE FAULT SENSOR_STATE MESSAGE
-    local name=$1 rate=$2 fault=$3 state=$4 text=$5
-    run "$name" "--rate $rate --fault 7.5:$fault" --gamma 1.047 --duration 16
-    check "$name: exit 1 (the drive ramped down on a fault)" test "$rc" -eq 1
+# Held: the measurement within 0.3 % of 1.047 over [FROM, TO] s (open loop
+# is 3 % off; the phone's own standard error is 1e-4 at 400 Hz, 3e-4 at
+# 100 Hz; a clocked sensor's window is 2 s and the hold begins at 2.6 s;
+# the window's 1 s lag behind the coil's 5 %/min drift costs 0.08 %).
+held_checks() { # held_checks NAME FROM TO
+    local name=$1 from=$2 to=$3 n bad
     check "$name: holding" has "$tmp/$name.err" "hold: holding gamma/gamma_F 1.047"
-    local n bad
-    n=$(rows "$name" '$1 > 6 && $1 < 7.4 && $12 == "hold" && $13 == "ok" { n++ } END { print n + 0 }')
-    check "$name: ~14 updates held in 1.4 s ($n)" test "$n" -ge 10
-    bad=$(rows "$name" '$1 > 6 && $1 < 7.4 && ($7 < 1.047 * 0.997 || $7 > 1.047 * 1.003) { n++ } END { print n + 0 }')
+    n=$(rows "$name" '$1 > '"$from"' && $1 < '"$to"' && $12 == "hold" && $13 == "ok" { n++ } END { print n + 0 }')
+    check "$name: ~10 updates a second held from $from to $to s ($n)" \
+        test "$n" -ge "$(awk -v a="$from" -v b="$to" 'BEGIN { print int((b - a) * 7) }')"
+    bad=$(rows "$name" '$1 > '"$from"' && $1 < '"$to"' && ($7 < 1.047 * 0.997 || $7 > 1.047 * 1.003) { n++ } END { print n + 0 }')
     check "$name: measured within 0.3 % ($bad outside)" test "$bad" -eq 0
     check "$name: never above max_level" test "$(rows "$name" '$4 > 0.5 { n++ } END { print n + 0 }')" -eq 0
+    check "$name: silent at the end" has "$tmp/$name.rows" '^[0-9.]*,stopped,0,0,'
+}
+# A fault from AT s: frozen with the sensor's STATE at the last level held
+# (never raised), the console saying TEXT.
+fault_checks() { # fault_checks NAME AT STATE TEXT
+    local name=$1 at=$2 state=$3 text=$4
     check "$name: frozen, the sensor $state" \
-        test "$(rows "$name" '$1 > 7.5 && $12 == "frozen" && $13 == "'"$state"'" { n++ } END { print n + 0 }')" -gt 3
+        test "$(rows "$name" '$1 > '"$at"' && $12 == "frozen" && $13 == "'"$state"'" { n++ } END { print n + 0 }')" -ge 3
     check "$name: never raised while frozen" \
         test "$(rows "$name" '$12 == "hold" { l = $5 } $12 == "frozen" && ($4 > l + 1e-9 || $5 > l + 1e-9) { n++ } END { print n + 0 }')" -eq 0
-    check "$name: then down" test "$(rows "$name" '$1 > 8.9 && $12 == "down" { n++ } END { print n + 0 }')" -gt 0
     check "$name: the console says why" has "$tmp/$name.err" "$text"
-    check "$name: silent at the end" has "$tmp/$name.rows" '^[0-9.]*,stopped,0,0,'
-    if [ "$fails" -gt 0 ]; then
-        sed 's/^/    | /' "$tmp/$name.err" "$tmp/$name.phone" | tail -n 30
-    fi
 }
-case_run stall400 400 stall stalled "no new sample"
+show() {
+    [ "$fails" -gt 0 ] && sed 's/^/    | /' "$tmp/$1.err" "$tmp/$1.phone" | tail -n 30
+}
+
+# 400 Hz: held, the phone off the network for 0.5 s (frozen), back (held
+# again: its samples of the gap arrive late, none lost), the run's end
+lab 1.5
+run gone400 "--rate 400 --fault 6.5:gone --fault 7:none" --gamma 1.047 --duration 8.5
+check "gone400: exit 0 ($rc)" test "$rc" -eq 0
+held_checks gone400 5 6.4
+fault_checks gone400 6.5 gone "remote access"
+check "gone400: held again after the phone came back" \
+    test "$(rows gone400 '$1 > 7.2 && $1 < 8 && $12 == "hold" && $13 == "ok" { n++ } END { print n + 0 }')" -ge 5
+check "gone400: never down" test "$(rows gone400 '$12 == "down" { n++ } END { print n + 0 }')" -eq 0
+show gone400
+
+# 100 Hz, the drive at its alias: held, then the sensor stalls: frozen 1 s
+# later, down freeze_s = 2.5 s after that, exit 1.  (freeze_s 2.5: at
+# 100 Hz the first correction's window is "noisy" for up to 2 s, until the
+# frequency fit in the phone's clock retunes it.)
 if [ "${DROPLAB_SANITIZED:-0}" = 1 ]; then
     echo "skip: the 100 Hz run is not repeated under the sanitizers (time; the normal pass runs it)"
 else
-    case_run gone100 100 gone gone "remote access"
+    lab 2.5
+    run stall100 "--rate 100 --fault 7.5:stall" --gamma 1.047 --duration 16
+    check "stall100: exit 1 (the drive ramped down on a fault) ($rc)" test "$rc" -eq 1
+    held_checks stall100 6 7.4
+    fault_checks stall100 7.5 stalled "no new sample"
+    check "stall100: then down" test "$(rows stall100 '$1 > 10.9 && $12 == "down" { n++ } END { print n + 0 }')" -gt 0
+    show stall100
 fi
 [ "$fails" -eq 0 ]

@@ -154,6 +154,7 @@ static void stream_case(double rate, double expect_alias)
     ec.rate_error = -0.01;
     ec.clock_error = 0.02;
     ec.clock_offset_s = 1000.0; /* 8 digits: 0.1 ms resolution, as after 17 min */
+    ec.delay_s = 0.01;          /* slow, a little less than the app: the suite's time */
     rig r;
     rig_open(&r, &ec);
     assert_int_equal(emu_measuring(r.emu), 1); /* ppx_open started it */
@@ -320,6 +321,7 @@ static void test_faults(void **state)
     emu_config_default(&ec);
     ec.rate_hz = 400.0;
     ec.clock_error = 0.02;
+    ec.delay_s = 0.01;
     rig r;
     rig_open(&r, &ec);
     rig_step(&r, 0.1);
