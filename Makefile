@@ -302,6 +302,8 @@ bench: deps
 	$(SHAKER_BENCH)
 	@$(MAKE) --no-print-directory $(SHAKER) $(JACK_PLANT)
 	BUILD=$(BUILD) firmware/bench/hold_bench.sh
+	@$(MAKE) --no-print-directory $(PHYPHOX_PHONE)
+	BUILD=$(BUILD) firmware/bench/hold_phyphox_bench.sh
 	DROPLAB=$(DROPLAB) examples/cluster/scaling.sh
 
 # The printable parts for a lab file, at print resolution:
