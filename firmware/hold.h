@@ -50,6 +50,7 @@ typedef struct hold {
     shk_lockin_result res;
     int res_ok;           /* res holds a measurement */
     double level_cmd;     /* last level handed to the control block */
+    double level_window;  /* mean drive level over the last measured window (NaN = none) */
     shk_loop_mode last_mode;
     shk_sense last_reason;
     int down_reported;
@@ -74,8 +75,10 @@ dl_status hold_init(hold *h, const dl_params *p, double target, int measure_only
  * (an update happened). */
 int hold_step(hold *h, shk_ctl *ctl, void (*say)(const char *line));
 
-/* A new target gamma/gamma_F (the console's 'gamma'); resumes a pause. */
-void hold_set_target(hold *h, double target);
+/* A new target gamma/gamma_F (the console's 'gamma'); resumes a pause.
+ * The console has just set the open-loop level for it: the loop's own
+ * (the feed-forward times the gain correction learned) replaces it at once. */
+void hold_set_target(hold *h, shk_ctl *ctl, double target);
 
 /* The columns of HOLD_LOG_COLUMNS for the present state, comma-separated,
  * no trailing comma. */
@@ -83,6 +86,9 @@ void hold_log_fields(const hold *h, char *buf, size_t n);
 
 /* The measured peak acceleration now, g (NaN when none). */
 double hold_measured_g(const hold *h);
+/* The same scaled to the drive level `level` (the window's lag behind a
+ * sweep removed: measured x level / the window's mean level), g. */
+double hold_measured_g_at(const hold *h, double level);
 
 /* The run's summary line (mean and spread of the held gamma). */
 void hold_summary(const hold *h, char *buf, size_t n);

@@ -187,9 +187,15 @@ static void log_row(run *r, const char *event)
         hf[0] = ',';
         hold_log_fields(&r->hold, hf + 1, sizeof hf - 1);
     }
+    /* holding, gamma/gamma_F is the target the loop holds (what it
+     * measures is in the hold columns); the level's open-loop conversion
+     * would carry the speaker's gain error */
+    double g = dl_drive_gamma_ratio(&r->p, s.level);
+    if (r->hold.on && !r->hold.measure_only && !r->hold.paused && s.state == SHK_RUNNING &&
+        r->hold.loop.mode == SHK_LOOP_HOLD)
+        g = r->hold.loop.cfg.target;
     fprintf(r->log.fp, "%.6f,%s,%.6g,%.6g,%.6g,%.9g%s,\"%s\"\n", s.time_s,
-            shk_state_name(s.state), dl_drive_gamma_ratio(&r->p, s.level), s.level,
-            s.target_level, s.frequency_hz, hf, ev);
+            shk_state_name(s.state), g, s.level, s.target_level, s.frequency_hz, hf, ev);
     /* each row reaches the file in progress at once: droplab live --follow
      * reads it while the shaker runs */
     fflush(r->log.fp);
@@ -429,7 +435,8 @@ static int store_threshold(run *r, const char *lab)
            s.time_s, val, fval, lab);
     if (r->hold.on) {
         /* gamma/gamma_F then becomes a ratio of two readings of one sensor */
-        double g = hold_measured_g(&r->hold);
+        /* the window lags the sweep: its reading scaled to the level marked */
+        double g = hold_measured_g_at(&r->hold, s.level);
         char gv[64];
         snprintf(gv, sizeof gv, "%.6g", g);
         if (!(g > 0) || !isfinite(g)) {
@@ -508,7 +515,7 @@ static int console(run *r, const opts *o)
             if (r->hold.on && !r->hold.measure_only) {
                 const char *w = line + strspn(line, " \t");
                 if (strncmp(w, "gamma", 5) == 0 && isfinite(r->con.gamma_ratio))
-                    hold_set_target(&r->hold, r->con.gamma_ratio);
+                    hold_set_target(&r->hold, &r->ctl, r->con.gamma_ratio);
                 else if (strncmp(w, "level", 5) == 0 && !r->hold.paused) {
                     r->hold.paused = 1;
                     msg("hold: paused, the level was set by hand ('gamma R' holds again)");

@@ -8,7 +8,7 @@
  * no sound card (a dummy JACK server).
  *
  *   jack_plant [--client NAME] [--fault KIND:AT_S] [--gain G] [--drift D]
- *              [--noise G] [--seed N] [--truth FILE]
+ *              [--drift-s S] [--noise G] [--seed N] [--truth FILE]
  *
  * --truth FILE writes the dish's true peak acceleration (the fundamental
  * at the drive frequency, before sensor noise and faults) every 0.1 s:
@@ -69,7 +69,7 @@ static void nap_ms(int ms)
 static int usage(void)
 {
     fprintf(stderr, "usage: jack_plant [--client NAME] [--fault KIND:AT_S] [--gain G] "
-                    "[--drift D] [--noise G] [--seed N] [--truth FILE]\n"
+                    "[--drift D] [--drift-s S] [--noise G] [--seed N] [--truth FILE]\n"
                     "  KIND: silent, stall, noise, gain, clip\n");
     return 2;
 }
@@ -98,6 +98,8 @@ static int parse(int argc, char **argv, plant_cfg *c, const char **client, const
             c->gain_g = atof(v);
         } else if (strcmp(a, "--drift") == 0) {
             c->drift = atof(v);
+        } else if (strcmp(a, "--drift-s") == 0) {
+            c->drift_s = atof(v);
         } else if (strcmp(a, "--noise") == 0) {
             c->noise_g = atof(v);
         } else if (strcmp(a, "--seed") == 0) {
@@ -183,19 +185,20 @@ int main(int argc, char **argv)
     char src[300], dst[300];
     snprintf(src, sizeof src, "%s:out_0", client);
     snprintf(dst, sizeof dst, "%s:in_0", client);
-    int connected = 0;
+    /* the drive is needed; the sensor's way back only when the shaker
+     * records its input (open loop it has none) */
+    int connected = 0, back = 0;
     while (!stop) {
         jack_port_t *o = jack_port_by_name(jc, src), *i = jack_port_by_name(jc, dst);
-        if (!connected && o && i) {
-            if (jack_connect(jc, src, jack_port_name(in_port)) == 0 &&
-                jack_connect(jc, jack_port_name(out_port), dst) == 0) {
-                connected = 1;
-                printf("plant: connected\n");
-                fflush(stdout);
-            }
-        } else if (connected && (!o || !i)) {
+        if (!connected && o && jack_connect(jc, src, jack_port_name(in_port)) == 0) {
+            connected = 1;
+            printf("plant: connected\n");
+            fflush(stdout);
+        } else if (connected && !o) {
             break; /* the shaker has gone */
         }
+        if (connected && i && !back && jack_connect(jc, jack_port_name(out_port), dst) == 0)
+            back = 1;
         if (tf)
             truth_rows(tf, &win, &read, &next);
         nap_ms(20);
