@@ -182,8 +182,8 @@ show stall400
 # 100 Hz, the drive at its alias, on request (PHYPHOX_HOLD_100=1): the
 # lock-in measures it (test_phyphox), but the hold's first corrections
 # freeze "noisy" until the frequency fit retunes the window, and 1 run in 3
-# here then swings to +7 % (docs/findings.md): not yet a test that passes
-# every time.
+# here then swings to +1.3 % and settles only by 8.5 s (docs/findings.md):
+# not yet a test that passes every time.
 if [ "${PHYPHOX_HOLD_100:-0}" = 1 ]; then
     lab 2.5
     run stall100 "--rate 100 --fault 7.5:stall" --gamma 1.047 --duration 16
