@@ -398,6 +398,10 @@ struct ppx_client {
     int started;       /* ppx_open started the measurement */
     unsigned long answered; /* requests answered (for info.request_s) */
     double last_new_s; /* host monotonic time of the last new sample */
+    /* a measurement cleared on the phone restarts its time: the delivered
+     * times go on from the last one delivered, shifted by t_offset */
+    double t_offset, out_last, probe_s;
+    int cleared;
     char errbuf[CURL_ERROR_SIZE];
 };
 
@@ -604,6 +608,7 @@ ppx_client *ppx_open(const char *spec, const ppx_config *cfg, dl_err *err)
         c->started = 1;
     }
     c->last_new_s = mono_s();
+    c->out_last = -(double)INFINITY;
     return c;
 fail:
     ppx_close(c);
@@ -613,6 +618,33 @@ fail:
 void ppx_get_info(const ppx_client *c, ppx_info *out)
 {
     *out = c->info;
+}
+
+/* Nothing new for a while: has the phone's measurement been cleared (its
+ * newest time before the last one read, or no sample at all)?  Then the
+ * next poll reads it all from its new start. */
+static int probe_cleared(ppx_client *c)
+{
+    char path[URL_MAX];
+    dl_err err;
+    c->probe_s = mono_s();
+    snprintf(path, sizeof path, "/get?%s", c->info.names.buf[3]);
+    if (request(c, path, &err) != PPX_OK)
+        return 0;
+    ppx_sample one;
+    ppx_answer a = {.s = &one, .cap = 1};
+    ppx_names tn;
+    for (int b = 0; b < 4; b++)
+        snprintf(tn.buf[b], PPX_NAME_MAX, "%s", c->info.names.buf[3]);
+    if (ppx_parse_get(c->body, c->len, &tn, -(double)INFINITY, &a, &err) != DL_OK)
+        return 0;
+    if ((a.n == 1 && one.t < c->last_t) || (a.n == 0 && a.nulls == 1)) {
+        c->cleared = 1;
+        c->have_last = 0;
+        c->info.clears++;
+        return 1;
+    }
+    return 0;
 }
 
 ppx_status ppx_poll(ppx_client *c, ppx_sample *out, size_t cap, size_t *n, dl_err *msg)
@@ -670,13 +702,30 @@ ppx_status ppx_poll(ppx_client *c, ppx_sample *out, size_t cap, size_t *n, dl_er
         }
         a.n = 0;
     }
-    *n = a.n;
     if (a.n) {
         c->last_t = out[a.n - 1].t;
         c->have_last = 1;
         c->last_new_s = mono_s();
-        c->info.samples += a.n;
     }
+    if (c->cleared && a.n) {
+        /* the first samples after a clear continue the delivered times at
+         * the phone's own spacing (the gap's length is unknown) */
+        double dt = a.n > 1 ? out[1].t - out[0].t : 1e-3;
+        c->t_offset = c->out_last + dt - out[0].t;
+        c->cleared = 0;
+    }
+    size_t k = 0;
+    for (size_t i = 0; i < a.n; i++) {
+        double t = out[i].t + c->t_offset;
+        if (t > c->out_last) {
+            out[k] = out[i];
+            out[k++].t = t;
+            c->out_last = t;
+        }
+    }
+    a.n = k;
+    *n = a.n;
+    c->info.samples += a.n;
     /* past the nulls too (the cap not reached): they are not asked again */
     if (a.nulls && a.n < cap && isfinite(a.last_t) && (!c->have_last || a.last_t > c->last_t)) {
         c->last_t = a.last_t;
@@ -693,7 +742,14 @@ ppx_status ppx_poll(ppx_client *c, ppx_sample *out, size_t cap, size_t *n, dl_er
                              "play button)", c->info.base);
         return PPX_STOPPED;
     }
-    double quiet = mono_s() - c->last_new_s;
+    double now = mono_s(), quiet = now - c->last_new_s;
+    if (a.n == 0 && c->have_last && quiet >= 0.5 * c->cfg.stall_s &&
+        now - c->probe_s >= 0.5 * c->cfg.stall_s && probe_cleared(c)) {
+        c->last_new_s = now;
+        dl_fail(msg, DL_OK, "%s: the phone's measurement was cleared (its time restarted): "
+                            "reading on from its new start", c->info.base);
+        return PPX_OK;
+    }
     if (a.n == 0 && quiet >= c->cfg.stall_s) {
         dl_fail(msg, DL_EIO, "%s: no new sample for %.1f s although the phone says it is "
                              "measuring (sensor stalled: is phyphox in front, the screen on?)",

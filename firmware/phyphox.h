@@ -83,7 +83,12 @@ void ppx_close(ppx_client *c);
  * fault's reason goes in msg (also with PPX_OK when samples were dropped:
  * msg->msg is "" otherwise).  Samples with a null value are dropped and
  * counted, the others kept (PPX_BAD_ANSWER); after an answer over the size
- * limit the next poll starts from the phone's newest sample. */
+ * limit the next poll starts from the phone's newest sample.  A measurement
+ * cleared on the phone (its time restarts) is noticed after stall_s / 2 of
+ * quiet (its new times are under the last read for as long as it had run:
+ * a clear within stall_s / 2 of its start goes unseen, the samples until
+ * its time passes the last read lost); the times delivered then go on from
+ * the last one (PPX_OK with the message), so they always increase. */
 ppx_status ppx_poll(ppx_client *c, ppx_sample *out, size_t cap, size_t *n, dl_err *msg);
 
 /* /control?cmd=start or stop. */
@@ -97,6 +102,7 @@ typedef struct ppx_info {
     double range_m_s2;   /* its full scale from /meta ("Range"), m/s^2; 0 unknown */
     double request_s;    /* the mean time of the answered requests so far, s */
     unsigned long polls, samples, nulls, skipped_answers, faults;
+    unsigned long clears;  /* the phone's measurement cleared under the client */
 } ppx_info;
 
 void ppx_get_info(const ppx_client *c, ppx_info *out);

@@ -599,6 +599,51 @@ static void test_parse_config_meta(void **state)
     assert_false(res);
 }
 
+/* The measurement cleared on the phone (its trash icon) while the shaker
+ * reads: noticed within half the stall time, the times delivered go on
+ * increasing, and every sample taken after the clear arrives once. */
+static void test_cleared(void **state)
+{
+    (void)state;
+    emu_config ec;
+    emu_config_default(&ec);
+    ec.rate_hz = 400.0;
+    ec.delay_s = 0.01;
+    rig r;
+    rig_open(&r, &ec);
+    rig_step(&r, 2.0);
+    check_all_received(&r, 0);
+    dl_err err;
+    assert_ok(ppx_control(r.cl, "clear", &err), err);
+    size_t before = r.n, n;
+    int seen = 0;
+    double t0 = now_s();
+    /* the phone's new times stay under the last read for 2 s of its time:
+     * fed slower than real time meanwhile, the client sees quiet */
+    while (!seen && now_s() - t0 < 3.0) {
+        feed(r.emu, &r.t, 0.01);
+        ppx_status st = rig_poll(&r, &n, &err);
+        if (st != PPX_OK)
+            fail_msg("after the clear: %s: %s", ppx_status_name(st), err.msg);
+        seen = strstr(err.msg, "measurement was cleared") != NULL;
+    }
+    assert_true(seen);
+    for (int i = 0; i < 4; i++)
+        rig_step(&r, 0.05);
+    /* the phone holds only what it took since the clear: all of it came,
+     * later than everything before */
+    assert_int_equal(r.n - before, emu_samples(r.emu));
+    for (size_t k = 1; k < r.n; k++)
+        assert_true(r.got[k].t > r.got[k - 1].t);
+    double t, a[3];
+    emu_sample(r.emu, emu_samples(r.emu) - 1, &t, a);
+    assert_close(r.got[r.n - 1].a[2], a[2], 5e-8 * fabs(a[2]));
+    ppx_info info;
+    ppx_get_info(r.cl, &info);
+    assert_int_equal(info.clears, 1);
+    rig_close(&r);
+}
+
 /* The phone as the shaker's sensor (sensor.h): g, three axes, z vertical,
  * the phone's rate and range, faults as shk_sense with the client's words;
  * closing stops the measurement the shaker started. */
@@ -672,6 +717,7 @@ int main(void)
         cmocka_unit_test(test_open_refused),
         cmocka_unit_test(test_faults),
         cmocka_unit_test(test_sensor),
+        cmocka_unit_test(test_cleared),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
