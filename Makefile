@@ -13,6 +13,7 @@ DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
         clang libclang-rt-14-dev libomp-14-dev \
         libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libxml2-dev libfreexl-dev \
         libmicrohttpd-dev libqrencode-dev chromium curl help2man emscripten node-acorn jackd2 libjack-jackd2-dev \
+        libcurl4-openssl-dev libjson-c-dev \
         $(if $(shell command -v node 2>/dev/null),,nodejs npm)
 # clang, libclang-rt-14-dev (libFuzzer and the sanitizer runtimes of
 # Debian 12's clang 14) and libomp-14-dev (OpenMP for clang): make fuzz.
@@ -20,8 +21,9 @@ DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
 # man pages of make install, from --help.
 # emscripten (and node-acorn, its JavaScript tools' parser): make web only.
 # jackd2, libjack-jackd2-dev: the hold's bench through PortAudio with no sound card.
+# libcurl4-openssl-dev, libjson-c-dev: the shaker's phyphox client (--hold phyphox:).
 PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip zlib libavformat libavcodec \
-        libswscale libavutil libxml-2.0 freexl libmicrohttpd libqrencode jack
+        libswscale libavutil libxml-2.0 freexl libmicrohttpd libqrencode jack libcurl json-c
 
 BUILD ?= build
 CC ?= cc
@@ -181,6 +183,25 @@ $(LIVE_GEN:.c=.o): $(LIVE_GEN)
 # test_live calls the request, control and session-log parsers on buffers
 $(BUILD)/tests/test_live: $(filter-out %/live_http.o,$(LIVE_OBJ))
 $(BUILD)/tests/test_live: TEST_EXTRA = $(filter-out %/live_http.o,$(LIVE_OBJ))
+
+# test_phyphox: the phone client (firmware/phyphox.c) against the phone
+# emulator (tests/phyphox_emu.c); the fuzz target phyphox: its parsers.
+PHYPHOX_TEST_OBJ := $(BUILD)/firmware/phyphox.o $(BUILD)/tests/phyphox_emu.o
+$(BUILD)/tests/test_phyphox: $(PHYPHOX_TEST_OBJ)
+$(BUILD)/tests/test_phyphox: TEST_EXTRA = $(PHYPHOX_TEST_OBJ) -lpthread
+$(BUILD)/tests/test_phyphox: CFLAGS_ALL += -Ifirmware
+$(BUILD)/fuzz/replay_phyphox $(BUILD)/fuzz/fuzz_phyphox: $(BUILD)/firmware/phyphox.o
+$(BUILD)/fuzz/replay_phyphox $(BUILD)/fuzz/fuzz_phyphox: FUZZ_EXTRA = $(BUILD)/firmware/phyphox.o
+$(BUILD)/fuzz/replay_phyphox $(BUILD)/fuzz/fuzz_phyphox: CFLAGS_ALL += -Ifirmware
+# The phone on the dish of the hold's end-to-end test (tests/test_hold_phyphox.sh):
+# a JACK client around the loudspeaker model (tests/plant.c) feeding the
+# phone emulator; not a test itself.
+PHYPHOX_PHONE := $(BUILD)/tests/phyphox_phone
+all: $(PHYPHOX_PHONE)
+$(PHYPHOX_PHONE): tests/phyphox_phone.c tests/plant.c tests/plant.h $(BUILD)/tests/phyphox_emu.o
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -Itests -MMD -MP tests/phyphox_phone.c tests/plant.c \
+	    $(BUILD)/tests/phyphox_emu.o -o $@ $(LDLIBS_ALL) -lpthread
 
 $(BUILD)/shaker: $(FW_OBJ) $(FWLIB)
 	$(CC) -o $@ $(FW_OBJ) $(FWLIB) $(LDLIBS_ALL)
@@ -401,6 +422,8 @@ bench: deps
 	$(SHAKER_BENCH)
 	@$(MAKE) --no-print-directory $(SHAKER) $(JACK_PLANT)
 	BUILD=$(BUILD) firmware/bench/hold_bench.sh
+	@$(MAKE) --no-print-directory $(PHYPHOX_PHONE)
+	BUILD=$(BUILD) firmware/bench/hold_phyphox_bench.sh
 	DROPLAB=$(DROPLAB) examples/cluster/scaling.sh
 	@if command -v $(EMCC) >/dev/null && command -v node >/dev/null; then \
 	    $(MAKE) --no-print-directory web $(WEB_TMP)/native-probe && node tests/web/bench.mjs $(BUILD); \
