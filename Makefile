@@ -294,3 +294,76 @@ clean:
 	rm -rf build build-san build-fuzz
 
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
+
+# ---- the shaker on a microcontroller (firmware/mcu/README.md) -------------
+# `make firmware-mcu`: build/mcu/shaker-BOARD.elf (and .bin to flash) for a
+# Cortex-M4F with Debian's gcc-arm-none-eabi and picolibc, from the same
+# firmware/core and common/{base,params} sources as the host; prints flash
+# and RAM use.  `make test-mcu`: tests/mcu/run.sh under qemu-system-arm
+# (skipped, and said so, where the cross compiler or QEMU is missing).
+MCU_CC ?= arm-none-eabi-gcc
+MCU_BUILD := $(BUILD)/mcu
+MCU_BOARDS := netduinoplus2 blackpill
+MCU_ARCH := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
+MCU_WARN := $(filter-out -Wcast-align,$(WARN))
+MCU_CFLAGS := --specs=picolibc.specs $(MCU_ARCH) -std=c11 -D_DEFAULT_SOURCE -DDL_C_LOCALE_ONLY \
+              -O2 -g -ffp-contract=off -fno-math-errno -ffunction-sections -fdata-sections \
+              $(MCU_WARN) -Ifirmware/mcu -Ifirmware/core -Icommon/base -Icommon/params \
+              -DDROPLAB_VERSION='"$(VERSION)"' -DDROPLAB_GIT='"$(GIT_REV)"'
+MCU_LDFLAGS := --specs=picolibc.specs $(MCU_ARCH) -nostartfiles -Wl,--gc-sections -Lfirmware/mcu
+# shared by the firmware and its on-target tests
+MCU_COMMON := firmware/core/shk_core.c firmware/core/shk_cmd.c common/base/dl_error.c \
+              common/base/dl_text.c common/params/dl_params.c firmware/mcu/link.c \
+              firmware/mcu/atomic.c firmware/mcu/startup.c
+MCU_FW := $(MCU_COMMON) firmware/mcu/app.c firmware/mcu/stm32f4.c
+MCU_TESTS := $(MCU_COMMON) firmware/mcu/tests/harness.c
+MCU_ELF := $(MCU_BOARDS:%=$(MCU_BUILD)/shaker-%.elf)
+MCU_TEST_ELF := $(MCU_BUILD)/test-core.elf $(MCU_BUILD)/test-mustfail-assert.elf \
+                $(MCU_BUILD)/test-mustfail-abort.elf $(MCU_BUILD)/bench-core.elf
+HAVE_MCU_CC := $(shell command -v $(MCU_CC) >/dev/null 2>&1 && echo yes)
+.PHONY: firmware-mcu test-mcu mcu-maybe
+
+$(MCU_BUILD)/obj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(MCU_CC) $(MCU_CFLAGS) -MMD -MP -c $< -o $@
+
+$(MCU_BUILD)/shaker-%.elf: $(MCU_FW:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/board_%.o \
+                           firmware/mcu/%.ld firmware/mcu/stm32f4.ld
+	$(MCU_CC) $(MCU_LDFLAGS) -Tfirmware/mcu/$*.ld -Wl,-Map=$(@:.elf=.map) -o $@ \
+	    $(filter %.o,$^) -lm
+	arm-none-eabi-objcopy -O binary $@ $(@:.elf=.bin)
+
+$(MCU_BUILD)/test-core.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/test_core.o
+$(MCU_BUILD)/test-mustfail-assert.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/mustfail_assert.o
+$(MCU_BUILD)/test-mustfail-abort.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/mustfail_abort.o
+$(MCU_BUILD)/bench-core.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/bench_core.o
+$(MCU_TEST_ELF): firmware/mcu/netduinoplus2.ld firmware/mcu/stm32f4.ld
+	$(MCU_CC) $(MCU_LDFLAGS) -Tfirmware/mcu/netduinoplus2.ld -Wl,--defsym=STACK_SIZE=0x8000 \
+	    -o $@ $(filter %.o,$^) -lm
+# the tests see tests/shaker_script.h and tests/shaker_random.h
+$(MCU_BUILD)/obj/firmware/mcu/tests/%.o: MCU_CFLAGS += -Itests
+
+firmware-mcu: $(MCU_ELF) $(MCU_TEST_ELF)
+	@for e in $(MCU_ELF); do \
+	    arm-none-eabi-size -A $$e | awk -v e=$$(basename $$e) \
+	        '$$1 ~ /^\.(text|ARM.exidx|init_array|data|tdata)$$/ { f += $$2 } \
+	         $$1 ~ /^\.(data|tdata|tbss|bss)$$/ { r += $$2 } $$1 == ".stack" { s = $$2 } \
+	         END { printf "%s: flash %d B (%.1f kB), RAM %d B (%.1f kB) + stack %d B\n", e, f, f / 1024, r, r / 1024, s }'; \
+	done
+
+# builds the images only where the cross compiler is (make test calls it)
+mcu-maybe:
+	@if [ "$(HAVE_MCU_CC)" = yes ]; then $(MAKE) --no-print-directory firmware-mcu; \
+	 else echo "make: $(MCU_CC) not found: the microcontroller build is skipped (make deps)"; fi
+
+test-mcu: $(if $(HAVE_MCU_CC),firmware-mcu) $(SHAKER) $(BUILD)/tests/mcu_tool
+	@BUILD=$(BUILD) bash tests/mcu/run.sh
+
+$(BUILD)/tests/mcu_tool: tests/mcu/mcu_tool.c $(BUILD)/firmware/mcu/link.o $(FWLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -Ifirmware/mcu $< $(BUILD)/firmware/mcu/link.o -o $@ $(FWLIB) $(LDLIBS_ALL)
+$(BUILD)/firmware/mcu/link.o: CFLAGS_ALL += -Ifirmware/mcu
+# shaker --serial speaks the board's link (firmware/serial_link.c)
+FW_OBJ += $(BUILD)/firmware/mcu/link.o
+$(BUILD)/shaker: $(BUILD)/firmware/mcu/link.o
+$(BUILD)/firmware/serial_link.o: CFLAGS_ALL += -Ifirmware/mcu

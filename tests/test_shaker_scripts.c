@@ -15,80 +15,12 @@
 #include <cmocka.h>
 #include <gsl/gsl_rng.h>
 
-#include "shaker_script.h"
+#include "shaker_random.h"
 
 #define SCRIPTS 300
-#define LINES 24
 
-static const char *const verbs[] = {"gamma", "level", "frequency", "ramp",  "strobe", "start",
-                                    "stop",  "estop", "reset",     "wait",  "status", "mark",
-                                    "help",  "level", "start",     "wait",  "gamma",  "bogus",
-                                    "level", "start", "wait",      "strobe"};
-/* values a user (or a cat on the keyboard) could type */
-static const char *const extreme[] = {
-    "nan",  "inf",   "-inf", "1e308", "-1e308", "1e-320", "-0",   "0",      "-0.1",
-    "0,2",  "0x10",  "",     "half",  "off",    "2",      "0.9",  "0.899999", "1e3",
-    "3600", "86401", "5",    "x",     "0.05",   "1e-300", "0.049", "1 2",  "+0.3"};
-
-static const char *pick(gsl_rng *g, const char *const *a, size_t n)
-{
-    return a[gsl_rng_uniform_int(g, n)];
-}
-
-/* A value for the verb, as a user would type it: mostly sensible, some
- * out of range. */
-static double plausible(gsl_rng *g, const char *verb)
-{
-    const double u = gsl_rng_uniform(g);
-    switch (verb[0]) {
-    case 'l': return u * 1.0;                  /* level: above the max now and then */
-    case 'g': return u * 2.2;                  /* gamma/gamma_F */
-    case 'f': return 2.0 + u * 300.0;          /* frequency, Hz */
-    case 'r': return u * 3.0;                  /* ramp, s (below 0.05 refused) */
-    case 's': return u * 90.0;                 /* strobe detuning, Hz */
-    case 'w': return u * 0.3;                  /* wait, s */
-    default: return u * 2.4 - 0.2;
-    }
-}
-
-static int takes_value(const char *verb)
-{
-    static const char *const with[] = {"gamma", "level", "frequency", "ramp", "strobe", "wait"};
-    for (size_t i = 0; i < sizeof with / sizeof with[0]; i++)
-        if (strcmp(verb, with[i]) == 0)
-            return 1;
-    return 0;
-}
-
-static void random_line(gsl_rng *g, char *line, size_t n)
-{
-    const size_t nv = sizeof verbs / sizeof verbs[0], ne = sizeof extreme / sizeof extreme[0];
-    const char *verb = pick(g, verbs, nv);
-    double u = gsl_rng_uniform(g);
-    if (u < 0.05) {
-        /* a bad line: junk bytes, now and then longer than a line may be */
-        size_t len = gsl_rng_uniform(g) < 0.5 ? 8 : n - 1;
-        for (size_t i = 0; i < len; i++) {
-            line[i] = (char)(1 + gsl_rng_uniform_int(g, 126));
-            if (line[i] == '\n')
-                line[i] = ' ';
-        }
-        line[len] = '\0';
-    } else if (u < 0.1) {
-        snprintf(line, n, "  %s   %s  # note", verb, pick(g, extreme, ne));
-    } else if (!takes_value(verb)) {
-        if (gsl_rng_uniform(g) < 0.85)
-            snprintf(line, n, "%s", verb);
-        else
-            snprintf(line, n, "%s %s", verb, pick(g, extreme, ne));
-    } else if (u < 0.7) {
-        snprintf(line, n, "%s %.6g", verb, plausible(g, verb));
-    } else if (u < 0.93) {
-        snprintf(line, n, "%s %s", verb, pick(g, extreme, ne));
-    } else {
-        snprintf(line, n, "%s", verb);
-    }
-}
+static double rng_uniform(void *g) { return gsl_rng_uniform(g); }
+static unsigned long rng_uniform_int(void *g, unsigned long n) { return gsl_rng_uniform_int(g, n); }
 
 static void test_random_scripts(void **state)
 {
@@ -96,29 +28,13 @@ static void test_random_scripts(void **state)
     gsl_rng *g = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(g, 20261218);
     static const double rates[] = {SHK_RATE_MIN_HZ, 22050.0, 44100.0, 48000.0, 96000.0};
-    static char script[LINES * (SHK_LINE_MAX + 2) + 1];
+    static char script[SHK_RANDOM_LINES * (SHK_LINE_MAX + 2) + 64];
     long lines = 0, refused = 0, sounding = 0;
     unsigned long long frames = 0;
+    shk_rng rng = {rng_uniform, rng_uniform_int, g};
     for (int k = 0; k < SCRIPTS; k++) {
         shk_script_setup su;
-        su.rate_hz = rates[gsl_rng_uniform_int(g, sizeof rates / sizeof rates[0])];
-        su.max_level = 0.01 + (DL_LEVEL_CEILING - 0.01) * gsl_rng_uniform(g);
-        su.level_at_threshold = gsl_rng_uniform(g) < 0.3 ? 0.0 : 0.3 * gsl_rng_uniform(g);
-        su.ramp_s = SHK_RAMP_MIN_S + gsl_rng_uniform(g) * 2.0;
-        su.channels = 1 + (int)gsl_rng_uniform_int(g, 2);
-        su.max_wait_s = 0.3;
-        su.end_ramp_s = 2.0;
-        size_t at = 0;
-        /* most scripts start the drive first, so that the random lines act
-         * on a sounding shaker (ramps, changes, estops mid-tone) */
-        if (gsl_rng_uniform(g) < 0.7)
-            at += (size_t)snprintf(script, sizeof script, "level %.6g\nstart\nwait 0.1\n",
-                                   su.max_level * gsl_rng_uniform(g));
-        for (int i = 0; i < LINES; i++) {
-            char line[SHK_LINE_MAX + 1];
-            random_line(g, line, sizeof line);
-            at += (size_t)snprintf(script + at, sizeof script - at, "%s\n", line);
-        }
+        shk_random_script(&rng, rates, sizeof rates / sizeof rates[0], &su, script, sizeof script);
         shk_script_result r;
         if (shk_script_run(&su, script, &r) != 0) {
             print_error("script %d (rate %g, max %g, calibration %g, %d channels): %s\n%s", k,

@@ -2,12 +2,19 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_text.h"
 
-#include <locale.h>
-#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 
 /* ---- the C locale, whatever the program's ---------------------------- */
+
+#ifdef DL_C_LOCALE_ONLY
+/* A microcontroller's libc (picolibc, firmware/mcu) has only the C locale
+ * and no threads: there is nothing to switch. */
+dl_locale dl_c_locale_push(void) { return NULL; }
+void dl_c_locale_pop(dl_locale previous) { (void)previous; }
+#else
+#include <locale.h>
+#include <pthread.h>
 
 static locale_t c_locale;
 static pthread_once_t c_locale_once = PTHREAD_ONCE_INIT;
@@ -28,6 +35,7 @@ void dl_c_locale_pop(dl_locale previous)
     if (previous)
         uselocale((locale_t)previous);
 }
+#endif
 
 const char *dl_format_double(char *buf, size_t size, double v)
 {
