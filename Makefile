@@ -306,8 +306,12 @@ MCU_BUILD := $(BUILD)/mcu
 MCU_BOARDS := netduinoplus2 blackpill
 MCU_ARCH := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
 MCU_WARN := $(filter-out -Wcast-align,$(WARN))
+# size first (the flash goal: 32 kB), speed where the samples are made;
+# IEEE arithmetic without contraction either way: the same samples
+MCU_OPT = -Os
+$(MCU_BUILD)/obj/firmware/core/shk_core.o: MCU_OPT = -O2
 MCU_CFLAGS := --specs=picolibc.specs $(MCU_ARCH) -std=c11 -D_DEFAULT_SOURCE -DDL_C_LOCALE_ONLY \
-              -O2 -g -ffp-contract=off -fno-math-errno -ffunction-sections -fdata-sections \
+              $(MCU_OPT) -g -ffp-contract=off -fno-math-errno -ffunction-sections -fdata-sections \
               $(MCU_WARN) -Ifirmware/mcu -Ifirmware/core -Icommon/base -Icommon/params \
               -DDROPLAB_VERSION='"$(VERSION)"' -DDROPLAB_GIT='"$(GIT_REV)"'
 MCU_LDFLAGS := --specs=picolibc.specs $(MCU_ARCH) -nostartfiles -Wl,--gc-sections -Lfirmware/mcu

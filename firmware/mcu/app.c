@@ -15,6 +15,7 @@
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "board.h"
@@ -307,9 +308,11 @@ static void see_breaks(void)
 
 /* ---- audio ------------------------------------------------------------------- */
 
-/* float in [-1, 1] to the DAC's 24 bits: x * (2^23 - 1) rounded to
- * nearest, in float, as libsndfile writes a 24-bit WAV */
-static int32_t to_24(float x) { return (int32_t)lrintf(x * 8388607.0f); }
+/* float to the DAC's 24 bits as libsndfile writes the host's 24-bit WAV
+ * (shaker --wav, clipping on): x * 2^31 (exact in float) rounded, then
+ * the top 24 bits, i.e. floor(x * 2^23).  |x| <= DL_LEVEL_CEILING < 1:
+ * no overflow, no clipping needed. */
+static int32_t to_24(float x) { return (int32_t)lrintf(x * 2147483648.0f) >> 8; }
 
 static void fill(int half, int late)
 {
@@ -363,6 +366,11 @@ static void emulated_setup(void)
                 sh_puts("shaker-mcu: cannot open the script\n");
                 board_exit(2);
             }
+        } else if (strncmp(t, "tick=", 5) == 0) {
+            if (board_audio_tick((unsigned)strtoul(t + 5, NULL, 10)) != 0) {
+                sh_puts("shaker-mcu: tick=N: N must divide 128\n");
+                board_exit(2);
+            }
         } else if (strncmp(t, "capture=", 8) == 0) {
             if (board_audio_capture(t + 8) != 0) {
                 sh_puts("shaker-mcu: cannot open the capture file\n");
@@ -388,7 +396,7 @@ static void finish(void)
     say("event end lines=%lu refused=%lu frames=%llu", lines_done, lines_refused,
         (unsigned long long)dsp.frames);
     while (board_tx_room() < 1024u)
-        ;
+        board_tx_poll();
     board_exit(exit_code);
 }
 
@@ -417,6 +425,7 @@ int main(void)
             fill(h, late);
             continue;
         }
+        board_tx_poll();
         see_breaks();
         console_pump();
         report();

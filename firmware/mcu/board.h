@@ -51,14 +51,18 @@ void board_init(board_info *info);
 int board_rx(uint8_t *c);
 unsigned board_tx_room(void);
 unsigned board_tx(const char *s, unsigned n);
+void board_tx_poll(void);
 /* 1: received bytes were lost (a hardware overrun) since the last call. */
 int board_rx_overrun(void);
 
 /* Audio ring: 2 channels, 24-bit samples as the I2S DMA sends them
  * (two 16-bit words per sample, most significant first). */
 extern uint16_t board_audio[AUDIO_FRAMES * 4u];
-/* Starts the stream (ring zeroed first: silence). */
+/* Starts the stream (the ring as it is: render both halves first). */
 void board_audio_start(void);
+/* Under emulation: the frame clock interrupts every `frames` frames
+ * (default 1, at the sample rate); a divisor of AUDIO_HALF.  0 on success. */
+int board_audio_tick(unsigned frames);
 /* The half the DAC finished (0 or 1) and may be refilled, or -1; sets
  * *late when that half was played again before being refilled (an
  * underflow: the previous refill came too late). */

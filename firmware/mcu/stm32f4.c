@@ -134,6 +134,22 @@ int board_rx_overrun(void)
 
 unsigned board_tx_room(void) { return TX_RING - (tx_head - tx_tail); }
 
+/* Moves queued bytes to the USART while it can take them.  QEMU 7.2's
+ * USART raises no TXE interrupt (only RXNE) but is always ready: this
+ * poll, called by board_tx and the main loop, is its transmitter; on
+ * hardware the TXE interrupt does the rest. */
+void board_tx_poll(void)
+{
+    __asm__ volatile("cpsid i" ::: "memory");
+    while (tx_tail != tx_head && (USART_SR(USART1_BASE) & USART_SR_TXE)) {
+        USART_DR(USART1_BASE) = tx_buf[tx_tail % TX_RING];
+        tx_tail++;
+    }
+    if (tx_tail != tx_head)
+        USART_CR1(USART1_BASE) |= USART_CR1_TXEIE;
+    __asm__ volatile("cpsie i" ::: "memory");
+}
+
 unsigned board_tx(const char *s, unsigned n)
 {
     unsigned k = 0;
@@ -141,7 +157,7 @@ unsigned board_tx(const char *s, unsigned n)
         tx_buf[tx_head % TX_RING] = (uint8_t)s[k++];
         tx_head++;
     }
-    USART_CR1(USART1_BASE) |= USART_CR1_TXEIE;
+    board_tx_poll();
     return k;
 }
 
@@ -205,12 +221,22 @@ void isr_dma1_stream4(void)
 }
 
 /* Under emulation TIM2 is the DAC's frame clock: one interrupt a frame,
- * as the I2S would take one frame from the DMA. */
+ * as the I2S would take one frame from the DMA (board_audio_tick: one
+ * every that many frames, a cheaper emulation with the same samples). */
+static uint32_t emu_tick = 1;
+
+int board_audio_tick(unsigned frames)
+{
+    if (frames == 0 || frames > AUDIO_HALF || AUDIO_HALF % frames != 0)
+        return -1;
+    emu_tick = frames;
+    return 0;
+}
 static void emu_start(uint32_t timer_hz)
 {
     RCC_APB1ENR |= 1u << 0;
     TIM_PSC(TIM2_BASE) = 0;
-    TIM_ARR(TIM2_BASE) = timer_hz / AUDIO_RATE_HZ - 1u;
+    TIM_ARR(TIM2_BASE) = timer_hz / AUDIO_RATE_HZ * emu_tick - 1u;
     TIM_EGR(TIM2_BASE) = 1u;
     TIM_SR(TIM2_BASE) = 0;
     TIM_DIER(TIM2_BASE) = 1u;
@@ -224,7 +250,7 @@ void isr_tim2(void)
     TIM_SR(TIM2_BASE) = 0;
     uint32_t p = emu_pos;
     emu_sink = board_audio[p * 4u];
-    p++;
+    p += emu_tick;
     if (p == AUDIO_HALF) {
         half_finished(0);
     } else if (p == AUDIO_FRAMES) {

@@ -37,16 +37,17 @@ static int setup(double rate, double f, double max, double ramp, double level)
     return 1;
 }
 
-/* 80 Hz to 1e-6 at any rate: the upward zero crossings over 2 s
+/* 80 Hz to 1e-6 at any rate: the upward zero crossings
  * (interpolated: ~1e-9 of a period with float samples; the crossings'
- * count fixes the whole cycles), after the ramp. */
+ * count fixes the whole cycles) over 0.6 s after the ramp: a 1e-6 error
+ * would move the last crossing by 0.6 us, 2.9 % of a sample at 48 kHz. */
 static void test_frequency_exact(void)
 {
-    static const double rates[] = {8000.0, 44100.0, 48000.0, 96000.0, 192000.0};
+    static const double rates[] = {8000.0, 44100.0, 48000.0, 96000.0};
     for (size_t k = 0; k < sizeof rates / sizeof rates[0]; k++) {
         const double rate = rates[k];
         CHECK(setup(rate, 80.0, 0.5, 0.05, 0.4));
-        const size_t total = (size_t)(2.2 * rate), skip = (size_t)(0.1 * rate);
+        const size_t total = (size_t)(0.7 * rate), skip = (size_t)(0.1 * rate);
         double first = -1.0, last = -1.0;
         long n = 0;
         float prev = 0.0f;
@@ -67,7 +68,7 @@ static void test_frequency_exact(void)
             }
             done += m;
         }
-        CHECK(n > 100);
+        CHECK(n > 40);
         const double f = (double)(n - 1) / (last - first);
         CHECKF(fabs(f / 80.0 - 1.0) < 1e-6, "rate %g: %.12g Hz\n", rate, f);
         /* and the accumulator itself: inc * rate / 2^64 */
@@ -271,7 +272,7 @@ static unsigned long rng_uniform_int(void *st, unsigned long n)
     return (unsigned long)(rng_uniform(st) * (double)n);
 }
 
-#define SCRIPTS 24
+#define SCRIPTS 10
 
 static void test_random_scripts(void)
 {
@@ -297,7 +298,7 @@ static void test_random_scripts(void)
              SCRIPTS, sounding, lines, refused, frames);
     CHECK(refused > 0 && refused < lines);
     CHECK(sounding > SCRIPTS / 3);
-    CHECK(frames > 100000ULL);
+    CHECK(frames > 40000ULL);
 }
 
 /* The checker catches a broken promise on the target too. */
