@@ -28,6 +28,7 @@
 #include "sensor.h"
 #include "shk_cmd.h"
 #include "shk_core.h"
+#include "serial_link.h"
 #include "sink.h"
 
 /* Seconds of signal between two rows of the session log, and the step of
@@ -65,6 +66,7 @@ static void usage(FILE *fp)
 {
     fprintf(fp,
             "usage: shaker --device NAME | --wav FILE  [options]\n"
+            "       shaker --serial PORT  [--lab, --gamma, --level, --ramp, --duration, --script]\n"
             "       shaker --list-devices\n\n"
             "Drives the bath's loudspeaker at f with the level gamma/gamma_F asks for, from\n"
             "the lab file's calibration ([shaker] level_at_threshold or gain_g_per_level).\n"
@@ -72,6 +74,9 @@ static void usage(FILE *fp)
             "  --device NAME      sound card output by exact name (see --list-devices); a\n"
             "                     missing device is an error, never the default speakers\n"
             "  --wav FILE         write the drive (ramps included) to a WAV file instead\n"
+            "  --serial PORT      drive a shaker board (firmware/mcu) through its serial\n"
+            "                     console: the board renders, refuses levels above its own\n"
+            "                     limit; the lab file's calibration is sent with a checksum\n"
             "  --lab FILE         lab file: calibration, max_level, frequency\n"
             "  --gamma R          drive at gamma/gamma_F = R (0 to 2)\n"
             "  --level L          drive level L directly, fraction of full scale\n"
@@ -108,7 +113,7 @@ static void usage(FILE *fp)
 
 typedef struct opts {
     const char *device, *wav, *lab, *gamma, *level, *frequency, *duration, *ramp;
-    const char *max_level, *rate, *strobe_detune, *session, *script, *hold;
+    const char *max_level, *rate, *strobe_detune, *session, *script, *hold, *serial;
     int strobe, find_threshold, list;
 } opts;
 
@@ -567,7 +572,7 @@ static int parse(int argc, char **argv, opts *o)
         {"strobe", no_argument, 0, 's'},         {"strobe-detune", required_argument, 0, 'D'},
         {"session", required_argument, 0, 'S'},  {"script", required_argument, 0, 'c'},
         {"find-threshold", no_argument, 0, 'T'}, {"list-devices", no_argument, 0, 'i'},
-        {"hold", required_argument, 0, 'H'},
+        {"hold", required_argument, 0, 'H'},    {"serial", required_argument, 0, 'P'},
         {"help", no_argument, 0, 'h'},           {"version", no_argument, 0, 'V'},
         {0, 0, 0, 0}};
     int c;
@@ -589,6 +594,7 @@ static int parse(int argc, char **argv, opts *o)
         case 'c': o->script = optarg; break;
         case 'T': o->find_threshold = 1; break;
         case 'H': o->hold = optarg; break;
+        case 'P': o->serial = optarg; break;
         case 'i': o->list = 1; break;
         case 'h': usage(stdout); return 0;
         case 'V': printf("shaker %s (%s)\n", DROPLAB_VERSION, DROPLAB_GIT); return 0;
@@ -867,6 +873,55 @@ static int configure(run *r, const opts *o, double *duration)
     return 0;
 }
 
+/* --serial PORT: the board renders the drive; the host sends the lab
+ * file's calibration and limit, then the commands (serial_link.c). */
+static int serial_main(const opts *o)
+{
+    if (o->device || o->wav || o->rate || o->strobe || o->strobe_detune || o->session ||
+        o->find_threshold || o->hold) {
+        msg("--serial drives a shaker board: --device, --wav, --rate, --strobe, "
+            "--strobe-detune, --session, --find-threshold and --hold are not for it");
+        return 2;
+    }
+    if ((o->gamma && o->level) || (o->duration && o->script) ||
+        (o->duration && !o->gamma && !o->level)) {
+        msg("--serial: give --gamma or --level (not both); --duration needs one of them and "
+            "takes no --script");
+        return 2;
+    }
+    dl_params p;
+    dl_err err;
+    double v;
+    dl_params_default(&p);
+    if (o->lab && dl_lab_load(o->lab, &p, &err) != DL_OK) {
+        msg("%s", err.msg);
+        return 2;
+    }
+    if (o->max_level) {
+        double lab_max = p.max_level;
+        if (dl_params_set(&p, "shaker", "max_level", o->max_level, "--max-level: ", &err)) {
+            msg("%s", err.msg);
+            return 2;
+        }
+        if (p.max_level > lab_max) {
+            msg("--max-level: %g is above the lab file's [shaker] max_level = %g: it may only "
+                "be lowered here",
+                p.max_level, lab_max);
+            return 2;
+        }
+    }
+    if (o->frequency &&
+        dl_params_set(&p, "bath", "frequency_hz", o->frequency, "--frequency: ", &err)) {
+        msg("%s", err.msg);
+        return 2;
+    }
+    if ((o->ramp && number("--ramp", o->ramp, SHK_RAMP_MIN_S, SHK_RAMP_MAX_S, &v)) ||
+        (o->duration && number("--duration", o->duration, 0.1, 86400.0, &v)))
+        return 2;
+    shk_serial_opts so = {o->gamma, o->level, o->ramp, o->duration, o->script};
+    return shk_serial_run(o->serial, &p, &so);
+}
+
 int main(int argc, char **argv)
 {
     /* No setlocale(): '.' decimal points in every number read or written. */
@@ -882,6 +937,8 @@ int main(int argc, char **argv)
         }
         return 0;
     }
+    if (o.serial)
+        return serial_main(&o);
     static run r; /* large (the console's parameter copy): not on the stack */
     double duration;
     rc = configure(&r, &o, &duration);

@@ -265,11 +265,14 @@ static int take_line(void)
     }
 }
 
-/* Runs the lines that may run now: none while a wait holds them or the
- * transmit ring could not take the reply. */
-static void console_pump(void)
+/* Runs up to `max` of the lines that may run now: none while a wait holds
+ * them or the transmit ring could not take the reply.  The main loop runs
+ * one at a time, looking at the audio between two: a flood of lines (a
+ * status costs ~0.1 ms of soft-float formatting) must never starve the
+ * render (it did: an underflow, then the fault ramp). */
+static void console_pump(int max)
 {
-    while (!quitting && dsp.frames >= due && board_tx_room() >= REPLY_MAX) {
+    while (max-- > 0 && !quitting && dsp.frames >= due && board_tx_room() >= REPLY_MAX) {
         if (!take_line())
             break;
         exec_line();
@@ -291,6 +294,8 @@ static void see_breaks(void)
         return;
     int second = breaks_seen > 0 || b - breaks_seen > 1;
     breaks_seen = b;
+    if (line_len > 0 || dsp.frames < due)
+        say("error: break: the line held by a wait was not run");
     due = dsp.frames;
     line_len = 0;
     line_long = line_lost = 0;
@@ -324,8 +329,10 @@ static void fill(int half, int late)
         (void)shk_device_block(&ctl, &dsp, fbuf + 2u * done, n, 2, late, 0);
         late = 0;
         done += n;
+        /* the lines due at this very frame (a script's, all of them; from
+         * the USART a few: a flood waits for the main loop) */
         if (dsp.frames >= due)
-            console_pump(); /* the lines due at this very frame */
+            console_pump(script_fd >= 0 ? 1 << 30 : 4);
     }
     uint16_t *w = board_audio + (size_t)half * AUDIO_HALF * 4u;
     for (size_t i = 0; i < AUDIO_HALF * 2u; i++) {
@@ -415,7 +422,7 @@ int main(void)
         (unsigned long)info.sysclk_hz, info.clock_ok ? "" : "(HSI: no crystal or PLL)",
         info.emulated, info.accel ? "adxl345" : "none");
     /* the lines of frame 0, then both halves rendered before the DAC starts */
-    console_pump();
+    console_pump(1 << 30);
     fill(0, 0);
     fill(1, 0);
     board_audio_start();
@@ -427,7 +434,7 @@ int main(void)
         }
         board_tx_poll();
         see_breaks();
-        console_pump();
+        console_pump(1);
         report();
         if (quitting && dsp.silent && info.emulated)
             finish();

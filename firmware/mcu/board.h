@@ -52,7 +52,8 @@ int board_rx(uint8_t *c);
 unsigned board_tx_room(void);
 unsigned board_tx(const char *s, unsigned n);
 void board_tx_poll(void);
-/* 1: received bytes were lost (a hardware overrun) since the last call. */
+/* 1: bytes were lost (a full ring, a hardware overrun) just before the
+ * byte board_rx returned last. */
 int board_rx_overrun(void);
 
 /* Audio ring: 2 channels, 24-bit samples as the I2S DMA sends them

@@ -75,6 +75,9 @@ static void pin_af(int port, int pin, uint32_t af, int open_drain)
 #define RX_RING 256u
 #define TX_RING 1024u
 static volatile uint8_t rx_buf[RX_RING], tx_buf[TX_RING];
+/* bit i: bytes were lost just before the byte in slot i (a full ring):
+ * the line they belonged to is refused, not run with a hole in it */
+static volatile uint32_t rx_gap[RX_RING / 32];
 static volatile uint32_t rx_head, rx_tail, tx_head, tx_tail;
 static volatile int rx_lost;
 volatile unsigned board_breaks; /* 0x03 bytes received: app.c acts on them */
@@ -94,13 +97,19 @@ void isr_usart1(void)
 {
     uint32_t sr = USART_SR(USART1_BASE);
     if (sr & USART_SR_ORE)
-        rx_lost = 1;
+        rx_lost = 1; /* the hardware lost a byte before this one */
     if (sr & (USART_SR_RXNE | USART_SR_ORE)) {
         uint8_t c = (uint8_t)USART_DR(USART1_BASE);
         if (c == 0x03) {
             board_breaks++; /* a break is seen even behind a full ring */
         } else if (rx_head - rx_tail < RX_RING) {
-            rx_buf[rx_head % RX_RING] = c;
+            uint32_t i = rx_head % RX_RING;
+            rx_buf[i] = c;
+            if (rx_lost)
+                rx_gap[i / 32] |= 1u << (i % 32);
+            else
+                rx_gap[i / 32] &= ~(1u << (i % 32));
+            rx_lost = 0;
             rx_head++;
         } else {
             rx_lost = 1;
@@ -116,19 +125,24 @@ void isr_usart1(void)
     }
 }
 
+static int gap_seen;
+
 int board_rx(uint8_t *c)
 {
     if (rx_tail == rx_head)
         return 0;
-    *c = rx_buf[rx_tail % RX_RING];
+    uint32_t i = rx_tail % RX_RING;
+    *c = rx_buf[i];
+    if (rx_gap[i / 32] & (1u << (i % 32)))
+        gap_seen = 1;
     rx_tail++;
     return 1;
 }
 
 int board_rx_overrun(void)
 {
-    int l = rx_lost;
-    rx_lost = 0;
+    int l = gap_seen;
+    gap_seen = 0;
     return l;
 }
 

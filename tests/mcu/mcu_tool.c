@@ -8,7 +8,11 @@
  *       24-bit values): sample for sample over the common length (at
  *       least MIN_S seconds), the longer one's tail silent.  Prints the
  *       largest difference in LSBs of 24 bits and how many samples differ;
- *       exit 0 when it is at most 1 LSB. */
+ *       exit 0 when it is at most 1 LSB.
+ *   mcu_tool peak BOARD.raw LIMIT
+ *       the largest |sample| the board played, full scale; exit 1 above
+ *       LIMIT (no tolerance: the limiter clamps in float, the DAC's 24
+ *       bits are floor(x 2^23), never above). */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -107,12 +111,33 @@ static int compare(const char *wav, const char *raw, double min_s)
     return maxd <= 1 && tail == 0 ? 0 : 1;
 }
 
+static int peak(const char *raw, double limit)
+{
+    FILE *fp = fopen(raw, "rb");
+    if (!fp) {
+        perror(raw);
+        return 1;
+    }
+    int32_t v[512];
+    size_t k;
+    long n = 0;
+    int32_t mx = 0;
+    while ((k = fread(v, 4, 512, fp)) > 0)
+        for (size_t i = 0; i < k; i++, n++)
+            mx = abs(v[i]) > mx ? abs(v[i]) : mx;
+    fclose(fp);
+    printf("%ld samples, peak %.9g of full scale (limit %g)\n", n, mx / 8388608.0, limit);
+    return n > 0 && mx / 8388608.0 <= limit ? 0 : 1;
+}
+
 int main(int argc, char **argv)
 {
+    if (argc == 4 && strcmp(argv[1], "peak") == 0)
+        return peak(argv[2], atof(argv[3]));
     if (argc == 3 && strcmp(argv[1], "lab-line") == 0)
         return lab_line(argv[2]);
     if (argc == 5 && strcmp(argv[1], "compare") == 0)
         return compare(argv[2], argv[3], atof(argv[4]));
-    fprintf(stderr, "usage: mcu_tool lab-line LAB.ini | compare HOST.wav BOARD.raw MIN_S\n");
+    fprintf(stderr, "usage: mcu_tool lab-line LAB.ini | compare HOST.wav BOARD.raw MIN_S | peak RAW LIMIT\n");
     return 2;
 }

@@ -30,11 +30,14 @@ if [ ! -f "$MCU/shaker-netduinoplus2.elf" ] || [ ! -f "$MCU/test-core.elf" ]; th
     echo "skip: mcu: $MCU/*.elf not built (arm-none-eabi-gcc missing: make deps; make firmware-mcu)"
     exit 0
 fi
-tmp=$(mktemp -d)
+tmp=${MCU_TMP:-$(mktemp -d)}
 qpid=""
-cleanup() { [ -n "$qpid" ] && kill "$qpid" 2>/dev/null; rm -rf "$tmp"; }
+# QEMU blocked on a pty nobody reads ignores SIGTERM: -9
+cleanup() { [ -n "$qpid" ] && kill -9 "$qpid" 2>/dev/null; [ -z "${MCU_TMP:-}" ] && rm -rf "$tmp"; }
 trap cleanup EXIT
 fails=0
+PARTS=${MCU_PARTS:-1 2 3} # a subset while working on one: MCU_PARTS=3
+part() { [[ " $PARTS " == *" $1 "* ]]; }
 ok() { echo "ok   $1"; }
 bad() { echo "FAIL $1"; fails=$((fails + 1)); }
 
@@ -50,6 +53,7 @@ qemu() {
 }
 
 # ---- 1. unit tests on the target -----------------------------------------
+if part 1; then
 qemu "$MCU/test-core.elf" 120 test >"$tmp/unit.out" 2>&1
 rc=$?
 sed 's/^/     | /' "$tmp/unit.out"
@@ -71,9 +75,11 @@ done
 qemu "$MCU/shaker-netduinoplus2.elf" 2 >/dev/null 2>&1
 rc=$?
 if [ $rc -eq 124 ]; then ok "must fail: a hang is killed by the timeout"; else bad "hang: status $rc"; fi
+fi
 
 # ---- 2. 10 s of a script's drive, board against host ----------------------
 printf '[shaker]\nlevel_at_threshold = 0.2\nmax_level = 0.4\nthreshold_frequency_hz = 80\n' >"$tmp/lab.ini"
+if part 2; then
 cat >"$tmp/drive.txt" <<'EOF'
 strobe half
 gamma 1.03
@@ -129,6 +135,103 @@ if [ $rc -eq 1 ] && grep -q '^error: level: level 0.6 is out of range' "$tmp/bl.
     ok "a script's level above the limit: refused, run ends with status 1"
 else
     bad "bad script line (status $rc)"; sed 's/^/     | /' "$tmp/bl.out"
+fi
+fi
+
+# ---- 3. shaker --serial on the emulated board, through a pty ----------------
+# sleep=off: the board's virtual time runs ahead when it idles, so its
+# waits cost little; its DAC is captured to check the limit afterwards.
+if part 3; then
+"$QEMU" -M netduinoplus2 -nographic -monitor none -serial pty \
+    -semihosting-config "enable=on,target=native,arg=shaker,arg=tick=16,arg=capture=$tmp/serial.raw" \
+    -icount shift=3,sleep=off -kernel "$MCU/shaker-netduinoplus2.elf" </dev/null >"$tmp/q.out" 2>&1 &
+qpid=$!
+pty=""
+for _ in $(seq 50); do
+    pty=$(grep -o '/dev/pts/[0-9]*' "$tmp/q.out" | head -1)
+    [ -n "$pty" ] && break
+    sleep 0.1
+done
+export SHAKER_SERIAL_TIMEOUT=20 # an emulated board on a busy machine
+if [ -z "$pty" ]; then
+    bad "no pty from QEMU"; sed 's/^/     | /' "$tmp/q.out"
+else
+    printf 'gamma 1.03\nramp 0.5\nstart\nwait 1\nstatus\nlevel 0.45\nstatus\n' >"$tmp/ser.txt"
+    timeout 60 "$SHAKER" --serial "$pty" --lab "$tmp/lab.ini" --script "$tmp/ser.txt" \
+        >"$tmp/s1.out" 2>"$tmp/s1.err"
+    rc=$?
+    if [ $rc -eq 1 ] && grep -q '^board: lab crc=[0-9a-f]\{8\} max_level=0.4 ' "$tmp/s1.out" &&
+        grep -q '^gamma/gamma_F = 1.03: drive level 0.206' "$tmp/s1.out" &&
+        grep -q '^ramp 0.5 s' "$tmp/s1.out" &&
+        grep -q '^status state=running level=0.206 target=0.206 max=0.4 board_max=0.5 gamma=1.03 ' "$tmp/s1.out" &&
+        grep -q 'ser.txt:6: level: level 0.45 is out of range: allowed 0 to 0.4' "$tmp/s1.err" &&
+        grep -q '^status state=stopped .* silent=1 ' "$tmp/s1.out"; then
+        ok "shaker --serial: lab line, gamma, ramp, status; a level above the limit refused, script ends (1), silent"
+    else
+        bad "shaker --serial session (status $rc)"; sed 's/^/     | /' "$tmp/s1.out" "$tmp/s1.err"
+    fi
+    # a lab file whose max_level is above the board's compiled limit
+    printf '[shaker]\nlevel_at_threshold = 0.2\nmax_level = 0.8\n' >"$tmp/lab8.ini"
+    timeout 60 "$SHAKER" --serial "$pty" --lab "$tmp/lab8.ini" --gamma 1 --duration 5 \
+        >"$tmp/s2.out" 2>"$tmp/s2.err"
+    rc=$?
+    if [ $rc -eq 1 ] && grep -q "max_level 0.8 is above this board's limit 0.5 (compiled in): refused" "$tmp/s2.err"; then
+        ok "a lab max_level above the board's compiled limit: refused"
+    else
+        bad "lab above the board's limit (status $rc)"; sed 's/^/     | /' "$tmp/s2.out" "$tmp/s2.err"
+    fi
+    # bad input straight onto the line: junk, an over-long line, a NUL, a
+    # corrupted lab line, then a flood; every line gets a clear error, the
+    # render is never starved (no underflow), the board still answers
+    stty -F "$pty" raw -echo 2>/dev/null
+    cat "$pty" >"$tmp/junk.out" 2>/dev/null &
+    cpid=$!
+    {
+        printf '\001\002garbage\377\n'
+        head -c 300 /dev/zero | tr '\0' 'x'; printf '\n'
+        printf 'level 0.1\000junk\n'
+        printf 'lab shaker.max_level=0.3 crc=00000000\n'
+        printf 'level 0.3\nstart\n'
+        for _ in $(seq 400); do printf 'status\nlevel 0.35\nbogus line\n'; done
+    } | timeout 30 tee "$pty" >/dev/null
+    # the flood's tail is still being answered: wait until the board is quiet
+    prev=-1
+    for _ in $(seq 60); do
+        size=$(stat -c %s "$tmp/junk.out")
+        [ "$size" = "$prev" ] && break
+        prev=$size
+        sleep 0.5
+    done
+    # a newline first: the flood's last line may have lost its own
+    printf '\n' >"$pty"
+    sleep 0.5
+    printf 'level 0.125\n' >"$pty"
+    for _ in $(seq 100); do grep -q '^ok drive level 0.125' "$tmp/junk.out" && break; sleep 0.2; done
+    printf 'status\n' >"$pty"
+    sleep 0.5
+    last=$(grep -a '^ok status' "$tmp/junk.out" | tail -1)
+    nover=$(grep -ac '^error: input overrun' "$tmp/junk.out")
+    if grep -aq "^error: unknown command '.*garbage" "$tmp/junk.out" && grep -aq '^error: line too long' "$tmp/junk.out" &&
+        grep -aq "^error: level: '0.1?junk' is not a number" "$tmp/junk.out" &&
+        grep -aq '^error: lab: checksum mismatch' "$tmp/junk.out" &&
+        [ "$(grep -ac "^error: unknown command 'bogus'" "$tmp/junk.out")" -gt 100 ] &&
+        [[ "$last" == "ok status state="*" target=0.125 "*" underflows=0 fault=0 "* ]]; then
+        ok "bad input on the serial line: junk, too long, NUL, bad checksum, a flood of 1200 lines ($nover lost to overrun): clear errors, no underflow, still answering"
+    else
+        bad "bad input on the serial line (last status: $last)"; head -c 2000 "$tmp/junk.out" | sed 's/^/     | /'
+    fi
+    printf 'quit\n' >"$pty"
+    for _ in $(seq 100); do kill -0 "$qpid" 2>/dev/null || break; sleep 0.2; done
+    wait "$qpid"
+    rc=$?
+    qpid=""
+    kill "$cpid" 2>/dev/null; wait "$cpid" 2>/dev/null
+    if [ $rc -eq 0 ] && "$TOOL" peak "$tmp/serial.raw" 0.4 >"$tmp/peak.out"; then
+        ok "the board's DAC through it all: $(cat "$tmp/peak.out"); quit ended the emulation (0)"
+    else
+        bad "after the serial tests (status $rc)"; cat "$tmp/peak.out"
+    fi
+fi
 fi
 
 [ "$fails" -eq 0 ] && echo "mcu: all passed" || echo "mcu: $fails failed"
