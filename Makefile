@@ -13,7 +13,10 @@ DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
         clang libclang-rt-14-dev libomp-14-dev \
         libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libxml2-dev libfreexl-dev \
         libmicrohttpd-dev libqrencode-dev chromium curl jackd2 libjack-jackd2-dev \
+        gcc-arm-none-eabi picolibc-arm-none-eabi qemu-system-arm \
         $(if $(shell command -v node 2>/dev/null),,nodejs npm)
+# gcc-arm-none-eabi, picolibc-arm-none-eabi, qemu-system-arm: the shaker on a
+# Cortex-M4 (firmware/mcu), built and tested under QEMU (make test-mcu).
 # clang, libclang-rt-14-dev (libFuzzer and the sanitizer runtimes of
 # Debian 12's clang 14) and libomp-14-dev (OpenMP for clang): make fuzz.
 # chromium, curl, nodejs and npm: the tests of droplab live.
@@ -265,6 +268,7 @@ test-deps: deps
 test: deps test-deps
 	@$(MAKE) --no-print-directory all
 	@$(MAKE) --no-print-directory check
+	@$(MAKE) --no-print-directory mcu-maybe
 	@BUILD=$(BUILD) tests/run.sh
 ifeq ($(CI),true)
 	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=$(FUZZ_SMOKE_SECONDS)
@@ -323,16 +327,23 @@ MCU_WARN := $(filter-out -Wcast-align,$(WARN))
 # IEEE arithmetic without contraction either way: the same samples
 MCU_OPT = -Os
 $(MCU_BUILD)/obj/firmware/core/shk_core.o: MCU_OPT = -O2
+MCU_HOLD_DEFS := -DSHK_LOCKIN_MAX_CHUNKS=10 -DHOLD_LEVEL_HIST=64 -DHOLD_BUF=64 -DPLANT_MAX_DELAY=64
 MCU_CFLAGS := --specs=picolibc.specs $(MCU_ARCH) -std=c11 -D_DEFAULT_SOURCE -DDL_C_LOCALE_ONLY \
               $(MCU_OPT) -g -ffp-contract=off -fno-math-errno -ffunction-sections -fdata-sections \
               $(MCU_WARN) -Ifirmware/mcu -Ifirmware/core -Icommon/base -Icommon/params \
+              -Ifirmware -Itests $(MCU_HOLD_DEFS) \
               -DDROPLAB_VERSION='"$(VERSION)"' -DDROPLAB_GIT='"$(GIT_REV)"'
 MCU_LDFLAGS := --specs=picolibc.specs $(MCU_ARCH) -nostartfiles -Wl,--gc-sections -Lfirmware/mcu
 # shared by the firmware and its on-target tests
 MCU_COMMON := firmware/core/shk_core.c firmware/core/shk_cmd.c common/base/dl_error.c \
               common/base/dl_text.c common/params/dl_params.c firmware/mcu/link.c \
               firmware/mcu/atomic.c firmware/mcu/startup.c
-MCU_FW := $(MCU_COMMON) firmware/mcu/app.c firmware/mcu/stm32f4.c
+# the closed loop: the host's firmware/hold.c on the core's lock-in and
+# controller, smaller buffers; the bench plant is the emulated sensor
+MCU_FW := $(MCU_COMMON) firmware/mcu/app.c firmware/mcu/stm32f4.c firmware/mcu/hold_board.c \
+          firmware/hold.c firmware/core/shk_lockin.c firmware/core/shk_loop.c tests/plant.c
+# picolibc's complex.h has no CMPLX (C11 7.3.9.3): GCC's builtin is it
+$(MCU_BUILD)/obj/tests/plant.o: MCU_CFLAGS += '-DCMPLX(x,y)=__builtin_complex((double)(x),(double)(y))'
 MCU_TESTS := $(MCU_COMMON) firmware/mcu/tests/harness.c
 MCU_ELF := $(MCU_BOARDS:%=$(MCU_BUILD)/shaker-%.elf)
 MCU_TEST_ELF := $(MCU_BUILD)/test-core.elf $(MCU_BUILD)/test-mustfail-assert.elf \
@@ -380,6 +391,9 @@ $(BUILD)/tests/mcu_tool: tests/mcu/mcu_tool.c $(BUILD)/firmware/mcu/link.o $(FWL
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -Ifirmware/mcu $< $(BUILD)/firmware/mcu/link.o -o $@ $(FWLIB) $(LDLIBS_ALL)
 $(BUILD)/firmware/mcu/link.o: CFLAGS_ALL += -Ifirmware/mcu
+# the host half of test-mcu: built with everything else
+all: $(BUILD)/tests/mcu_tool
+
 # shaker --serial speaks the board's link (firmware/serial_link.c)
 FW_OBJ += $(BUILD)/firmware/mcu/link.o
 $(BUILD)/shaker: $(BUILD)/firmware/mcu/link.o

@@ -22,8 +22,10 @@
 #include "shk_loop.h"
 
 #define HOLD_UPDATE_S 0.1   /* the controller's period, s */
+#ifndef HOLD_LEVEL_HIST /* a microcontroller's build sets smaller ones (firmware/mcu) */
 #define HOLD_LEVEL_HIST 256 /* level history (one per tick): 12.8 s at 50 ms */
 #define HOLD_BUF 8192       /* samples read per poll at most */
+#endif
 
 /* The session log's extra columns (before the event). */
 #define HOLD_LOG_COLUMNS                                                                     \

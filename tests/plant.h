@@ -42,7 +42,9 @@ typedef enum plant_fault {
 const char *plant_fault_name(plant_fault f);
 int plant_fault_parse(const char *name);
 
+#ifndef PLANT_MAX_DELAY /* the emulated board sets a small one (firmware/mcu) */
 #define PLANT_MAX_DELAY 4096
+#endif
 
 typedef struct plant_cfg {
     double rate_hz;    /* sample rate, Hz; 48000 */

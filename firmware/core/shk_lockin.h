@@ -39,7 +39,9 @@
 
 #define SHK_LOCKIN_AXES 3
 #define SHK_LOCKIN_TERMS 7          /* offset + sine and cosine of 3 harmonics */
+#ifndef SHK_LOCKIN_MAX_CHUNKS /* a microcontroller's build sets fewer (firmware/mcu: 10) */
 #define SHK_LOCKIN_MAX_CHUNKS 32    /* chunks per window at most */
+#endif
 
 typedef struct shk_lockin_cfg {
     double f_hz;      /* demodulation frequency in the sensor's clock, Hz; 80 */

@@ -20,6 +20,8 @@
 
 #include "board.h"
 #include "dl_params.h"
+#include "hold.h"
+#include "hold_board.h"
 #include "link.h"
 #include "semihost.h"
 #include "shk_cmd.h"
@@ -57,6 +59,11 @@ static size_t s_len, s_pos;
 static int s_eof;
 static int quitting, exit_code;
 static unsigned long lines_done, lines_refused;
+/* the closed loop (firmware/hold.c on the board's accelerometer) */
+static hold hb;
+static int hold_on;
+static uint64_t hold_tick;
+#define HOLD_EVERY 2400u /* frames between two hold steps: 20 Hz */
 
 extern volatile unsigned board_breaks; /* stm32f4.c: 0x03 bytes received */
 
@@ -99,14 +106,16 @@ static void status_line(char *buf, size_t n)
     snprintf(buf, n,
              "status state=%s level=%.9g target=%.9g max=%.9g board_max=%.9g gamma=%.6g "
              "requested=%.6g f=%.9g ramp=%.6g t=%.6f frames=%llu limiter=%llu underflows=%llu "
-             "fault=%d silent=%d strobe=%s accel=%s emulated=%d",
+             "fault=%d silent=%d strobe=%s accel=%s emulated=%d hold=%s measured=%.6g",
              shk_state_name(s.state), s.level, s.target_level, s.max_level,
              SHK_MCU_MAX_LEVEL, dl_drive_gamma_ratio(&con.params, s.level), con.gamma_ratio,
              s.frequency_hz, s.ramp_s, s.time_s, (unsigned long long)s.frames,
              (unsigned long long)s.limit_hits, (unsigned long long)s.underflows, s.fault,
              s.silent,
              s.strobe == SHK_STROBE_HALF ? "half" : s.strobe == SHK_STROBE_DETUNE ? "detune" : "off",
-             info.accel ? "adxl345" : "none", info.emulated);
+             info.accel ? "adxl345" : "none", info.emulated,
+             !hold_on ? "off" : hb.paused ? "paused" : shk_loop_mode_name(hb.loop.mode),
+             hold_on && hb.res_ok ? hb.res.amp / hb.gamma_F_g : (double)NAN);
 }
 
 /* ---- commands ---------------------------------------------------------------- */
@@ -144,6 +153,50 @@ static void lab_line(const char *l)
         (unsigned long)crc, p.max_level, p.level_at_threshold, p.frequency_hz);
 }
 
+/* The board's clock is its sample clock (firmware/hold.c asks for it). */
+double dl_clock_s(int cpu);
+double dl_clock_s(int cpu)
+{
+    (void)cpu;
+    return (double)dsp.frames / RATE;
+}
+
+static void say_event(const char *l) { say("event %s", l); }
+
+static void hold_line(const char *arg)
+{
+    dl_err err;
+    if (strcmp(arg, "off") == 0) {
+        if (hold_on)
+            hold_close(&hb);
+        hold_on = 0;
+        say("ok hold off: open loop");
+        return;
+    }
+    if (strcmp(arg, "on") != 0) {
+        say("error: hold: '%s' is neither on nor off", arg);
+        lines_refused++;
+        return;
+    }
+    shaker_sensor s;
+    if (hold_board_sensor(info.emulated, info.accel, &s) != 0) {
+        say("error: hold: no accelerometer answered on I2C1 (an ADXL345 at 0x53)");
+        lines_refused++;
+        return;
+    }
+    double target = isnan(con.gamma_ratio) ? 1.0 : con.gamma_ratio;
+    if (hold_init(&hb, &con.params, target, 0, s, RATE, &err) != DL_OK) {
+        say("error: hold: %s", err.msg);
+        lines_refused++;
+        return;
+    }
+    hold_on = 1;
+    hold_tick = dsp.frames;
+    sensor_info si;
+    s.ops->info(s.self, &si);
+    say("ok hold on: %s at %g Hz, holding gamma/gamma_F %.6g", si.name, si.rate_hz, target);
+}
+
 static void exec_line(void)
 {
     line[line_len] = '\0';
@@ -160,7 +213,14 @@ static void exec_line(void)
         return;
     }
     if (strncmp(line, "lab ", 4) == 0) {
+        if (hold_on)
+            hold_close(&hb);
+        hold_on = 0; /* a new session: the loop is set up again */
         lab_line(line);
+        return;
+    }
+    if (strncmp(line, "hold ", 5) == 0) {
+        hold_line(line + 5);
         return;
     }
     shk_reply rep;
@@ -179,6 +239,10 @@ static void exec_line(void)
     const char *p = line;
     while (*p == ' ' || *p == '\t')
         p++;
+    if (hold_on && strncmp(p, "gamma", 5) == 0)
+        hold_set_target(&hb, con.gamma_ratio);
+    else if (hold_on && strncmp(p, "level", 5) == 0)
+        hb.paused = 1; /* a level by hand: open loop until the next gamma */
     if (strncmp(p, "status", 6) == 0) {
         char st[REPLY_MAX - 8];
         status_line(st, sizeof st);
@@ -326,8 +390,11 @@ static void fill(int half, int late)
         size_t n = AUDIO_HALF - done;
         if (dsp.frames < due && due - dsp.frames < n)
             n = (size_t)(due - dsp.frames);
+        const uint64_t first = dsp.frames;
         (void)shk_device_block(&ctl, &dsp, fbuf + 2u * done, n, 2, late, 0);
         late = 0;
+        if (hold_on)
+            hold_board_drive(fbuf + 2u * done, n, 2, first);
         done += n;
         /* the lines due at this very frame (a script's, all of them; from
          * the USART a few: a flood waits for the main loop) */
@@ -435,6 +502,10 @@ int main(void)
         board_tx_poll();
         see_breaks();
         console_pump(1);
+        if (hold_on && dsp.frames - hold_tick >= HOLD_EVERY) {
+            hold_tick = dsp.frames;
+            (void)hold_step(&hb, &ctl, say_event);
+        }
         report();
         if (quitting && dsp.silent && info.emulated)
             finish();

@@ -26,7 +26,7 @@ if ! command -v "$QEMU" >/dev/null 2>&1; then
     echo "skip: mcu: $QEMU not installed (make deps)"
     exit 0
 fi
-if [ ! -f "$MCU/shaker-netduinoplus2.elf" ] || [ ! -f "$MCU/test-core.elf" ]; then
+if [ ! -f "$MCU/shaker-netduinoplus2.elf" ] || [ ! -f "$MCU/test-core.elf" ] || [ ! -x "$TOOL" ]; then
     echo "skip: mcu: $MCU/*.elf not built (arm-none-eabi-gcc missing: make deps; make firmware-mcu)"
     exit 0
 fi
@@ -136,6 +136,21 @@ if [ $rc -eq 1 ] && grep -q '^error: level: level 0.6 is out of range' "$tmp/bl.
 else
     bad "bad script line (status $rc)"; sed 's/^/     | /' "$tmp/bl.out"
 fi
+# the closed loop on the board: firmware/hold.c on the emulated
+# accelerometer (the bench's speaker model, whose gain is 3 % below the
+# lab file's calibration): open loop would measure 0.999, held 1.03
+{ "$TOOL" lab-line "$tmp/lab.ini"; printf 'gamma 1.03\nhold on\nramp 0.5\nstart\nwait 4\nstatus\nstop\nwait 0.6\n'; } >"$tmp/hold.txt"
+qemu "$MCU/shaker-netduinoplus2.elf" 120 shaker "script=$tmp/hold.txt" tick=16 >"$tmp/hold.out" 2>&1
+rc=$?
+tr -d '\r' <"$tmp/hold.out" >"$tmp/hold.txt.out"
+m=$(sed -n 's/^ok status state=running .* hold=hold measured=\([0-9.]*\)$/\1/p' "$tmp/hold.txt.out")
+# 0.25 %: the lock-in's standard error is 3e-4 here; the integral is still
+# closing the last 0.1 % at 4 s (1.0287; 1.0294 at 5 s)
+if [ $rc -eq 0 ] && [ -n "$m" ] && awk -v m="$m" 'BEGIN { exit !(m > 1.03 * 0.9975 && m < 1.03 * 1.0025) }'; then
+    ok "closed loop on the board: held gamma/gamma_F 1.03, measured $m after 4 s ($(grep -o 'drive level [0-9.]*' "$tmp/hold.out" | head -1) open loop, $(sed -n 's/^ok status .* level=\([0-9.]*\) target.*/\1/p' "$tmp/hold.txt.out") held)"
+else
+    bad "closed loop (status $rc, measured '$m')"; sed 's/^/     | /' "$tmp/hold.out"
+fi
 fi
 
 # ---- 3. shaker --serial on the emulated board, through a pty ----------------
@@ -206,7 +221,7 @@ else
     printf '\n' >"$pty"
     sleep 0.5
     printf 'level 0.125\n' >"$pty"
-    for _ in $(seq 100); do grep -q '^ok drive level 0.125' "$tmp/junk.out" && break; sleep 0.2; done
+    for _ in $(seq 100); do grep -aq '^ok drive level 0.125' "$tmp/junk.out" && break; sleep 0.2; done
     printf 'status\n' >"$pty"
     sleep 0.5
     last=$(grep -a '^ok status' "$tmp/junk.out" | tail -1)
