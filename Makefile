@@ -285,6 +285,7 @@ bench: deps
 	$(SHAKER_BENCH)
 	@$(MAKE) --no-print-directory $(SHAKER) $(JACK_PLANT)
 	BUILD=$(BUILD) firmware/bench/hold_bench.sh
+	@$(MAKE) --no-print-directory bench-mcu
 	DROPLAB=$(DROPLAB) examples/cluster/scaling.sh
 
 # The printable parts for a lab file, at print resolution:
@@ -349,7 +350,7 @@ MCU_ELF := $(MCU_BOARDS:%=$(MCU_BUILD)/shaker-%.elf)
 MCU_TEST_ELF := $(MCU_BUILD)/test-core.elf $(MCU_BUILD)/test-mustfail-assert.elf \
                 $(MCU_BUILD)/test-mustfail-abort.elf $(MCU_BUILD)/bench-core.elf
 HAVE_MCU_CC := $(shell command -v $(MCU_CC) >/dev/null 2>&1 && echo yes)
-.PHONY: firmware-mcu test-mcu mcu-maybe
+.PHONY: firmware-mcu test-mcu mcu-maybe bench-mcu
 
 $(MCU_BUILD)/obj/%.o: %.c
 	@mkdir -p $(dir $@)
@@ -386,6 +387,16 @@ mcu-maybe:
 
 test-mcu: $(if $(HAVE_MCU_CC),firmware-mcu) $(SHAKER) $(BUILD)/tests/mcu_tool
 	@BUILD=$(BUILD) bash tests/mcu/run.sh
+
+# The core's cost per frame on the M4 by instruction count (QEMU -icount
+# shift=0: one instruction a virtual ns; the image calibrates its timer).
+bench-mcu:
+	@if [ "$(HAVE_MCU_CC)" = yes ] && command -v qemu-system-arm >/dev/null; then \
+	    $(MAKE) --no-print-directory $(MCU_BUILD)/bench-core.elf && \
+	    timeout 300 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial null \
+	        -semihosting-config enable=on,target=native,arg=bench -icount shift=0,sleep=off \
+	        -kernel $(MCU_BUILD)/bench-core.elf </dev/null; \
+	 else echo "bench-mcu: skipped (arm-none-eabi-gcc or qemu-system-arm missing: make deps)"; fi
 
 $(BUILD)/tests/mcu_tool: tests/mcu/mcu_tool.c $(BUILD)/firmware/mcu/link.o $(FWLIB)
 	@mkdir -p $(dir $@)

@@ -8,6 +8,7 @@
  * real M4 soft-float calls, loads and branches take 1-3 cycles each, and
  * flash wait states add more (docs/benchmarks.md gives the margin with
  * that factor). */
+#include <math.h>
 #include <stdint.h>
 
 #include "harness.h"
@@ -67,5 +68,12 @@ int main(void)
         mt_print("bench: %s: %.0f instructions/frame (block %u, 48 kHz)\n", cases[k].what, per,
                  BLOCK);
     }
+    /* what one double sin() costs on its own (soft double, picolibc) */
+    volatile double acc = 0.0;
+    t0 = now();
+    for (unsigned i = 0; i < 10000u; i++)
+        acc += sin(6.283185307179586 * (double)i / 10000.0);
+    mt_print("bench: sin() in double alone: %.0f instructions/call (with the loop's own work)\n",
+             (double)(now() - t0) * scale / 10000.0);
     return mt_main(NULL, 0);
 }
