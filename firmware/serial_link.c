@@ -281,6 +281,8 @@ static int console(slink *l, const shk_serial_opts *o)
         waited = w;
         if (k < 0)
             return 1;
+        if (k > 0 && got_signal)
+            break; /* the line a break cancelled */
         if (k > 0) {
             rc = 1;
             if (!l->tty_in)
@@ -347,8 +349,9 @@ int shk_serial_run(const char *port, const dl_params *p, const shk_serial_opts *
         snprintf(line, sizeof line, "wait %.9g", dur - ramp);
         if (say_line(&l, NULL, 0, "start", reply_s, &w) || say_line(&l, NULL, 0, line, reply_s, &w))
             rc = 1;
-        else if (request(&l, "status", reply_s + dur, rep, sizeof rep) != 0)
-            rc = 1;
+        else if (request(&l, "status", reply_s + dur, rep, sizeof rep) < 0 ||
+                 (!got_signal && strncmp(rep, "status", 6) != 0))
+            rc = 1; /* after a break the held status is refused: that is the stop */
     } else if (!rc) {
         rc = console(&l, o);
     }

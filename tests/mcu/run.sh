@@ -11,8 +11,9 @@
 #     equal the host generator's WAV for the same script, sample for sample
 #     (at most 1 LSB of 24 bits; the largest difference is printed);
 #  3. shaker --serial drives the emulated board through a pty: lab line,
-#     gamma, ramp, status, a level above the board's limit refused, bad
-#     input on the serial line.
+#     gamma, ramp, status, a level above the board's limit refused, Ctrl-C,
+#     bad input on the serial line;
+#  and the closed loop on the board (part 2).
 # Prints "skip: ..." and exits 0 where qemu-system-arm or the images are
 # missing (tests/run.sh counts it as skipped).
 set -u
@@ -194,6 +195,25 @@ else
         ok "a lab max_level above the board's compiled limit: refused"
     else
         bad "lab above the board's limit (status $rc)"; sed 's/^/     | /' "$tmp/s2.out" "$tmp/s2.err"
+    fi
+    # Ctrl-C on the host: a break byte; the board ramps down at once, the
+    # wait it was in is cancelled, shaker exits 0 once the board is silent
+    "$SHAKER" --serial "$pty" --lab "$tmp/lab.ini" --gamma 1 --ramp 0.2 --duration 60 \
+        >"$tmp/s3.out" 2>"$tmp/s3.err" &
+    spid=$!
+    for _ in $(seq 100); do grep -q '^starting' "$tmp/s3.out" && break; sleep 0.1; done
+    sleep 0.5
+    kill -INT "$spid"
+    for _ in $(seq 100); do kill -0 "$spid" 2>/dev/null || break; sleep 0.2; done
+    kill -9 "$spid" 2>/dev/null
+    wait "$spid"
+    rc=$?
+    if [ $rc -eq 0 ] && grep -q 'signal: the board ramps down' "$tmp/s3.err" &&
+        grep -q 'board: break: ramping down' "$tmp/s3.err" &&
+        grep -q '^status state=stopped .* silent=1 ' "$tmp/s3.out"; then
+        ok "Ctrl-C on shaker --serial: a break, the board ramps down, the host exits 0"
+    else
+        bad "Ctrl-C on shaker --serial (status $rc)"; sed 's/^/     | /' "$tmp/s3.out" "$tmp/s3.err"
     fi
     # bad input straight onto the line: junk, an over-long line, a NUL, a
     # corrupted lab line, then a flood; every line gets a clear error, the
