@@ -13,8 +13,10 @@ DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
         clang libclang-rt-14-dev libomp-14-dev \
         libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libxml2-dev libfreexl-dev \
         libmicrohttpd-dev libqrencode-dev chromium curl help2man emscripten node-acorn jackd2 libjack-jackd2-dev \
-        libcurl4-openssl-dev libjson-c-dev \
+        libcurl4-openssl-dev libjson-c-dev gcc-arm-none-eabi picolibc-arm-none-eabi qemu-system-arm \
         $(if $(shell command -v node 2>/dev/null),,nodejs npm)
+# gcc-arm-none-eabi, picolibc-arm-none-eabi, qemu-system-arm: the shaker on a
+# Cortex-M4 (firmware/mcu), built and tested under QEMU (make test-mcu).
 # clang, libclang-rt-14-dev (libFuzzer and the sanitizer runtimes of
 # Debian 12's clang 14) and libomp-14-dev (OpenMP for clang): make fuzz.
 # chromium, curl, nodejs and npm: the tests of droplab live.  help2man: the
@@ -366,6 +368,7 @@ test: deps test-deps
 	@$(MAKE) --no-print-directory all
 	@$(MAKE) --no-print-directory check
 	@$(MAKE) --no-print-directory web-if-emcc
+	@$(MAKE) --no-print-directory mcu-maybe
 	@BUILD=$(BUILD) tests/run.sh
 ifeq ($(CI),true)
 	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=$(FUZZ_SMOKE_SECONDS)
@@ -424,6 +427,7 @@ bench: deps
 	BUILD=$(BUILD) firmware/bench/hold_bench.sh
 	@$(MAKE) --no-print-directory $(PHYPHOX_PHONE)
 	BUILD=$(BUILD) firmware/bench/hold_phyphox_bench.sh
+	@$(MAKE) --no-print-directory bench-mcu
 	DROPLAB=$(DROPLAB) examples/cluster/scaling.sh
 	@if command -v $(EMCC) >/dev/null && command -v node >/dev/null; then \
 	    $(MAKE) --no-print-directory web $(WEB_TMP)/native-probe && node tests/web/bench.mjs $(BUILD); \
@@ -458,3 +462,100 @@ clean:
 	rm -rf build build-san build-fuzz
 
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
+
+# ---- the shaker on a microcontroller (firmware/mcu/README.md) -------------
+# `make firmware-mcu`: build/mcu/shaker-BOARD.elf (and .bin to flash) for a
+# Cortex-M4F with Debian's gcc-arm-none-eabi and picolibc, from the same
+# firmware/core and common/{base,params} sources as the host; prints flash
+# and RAM use.  `make test-mcu`: tests/mcu/run.sh under qemu-system-arm
+# (skipped, and said so, where the cross compiler or QEMU is missing).
+MCU_CC ?= arm-none-eabi-gcc
+MCU_BUILD := $(BUILD)/mcu
+MCU_BOARDS := netduinoplus2 blackpill
+MCU_ARCH := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
+MCU_WARN := $(filter-out -Wcast-align,$(WARN))
+# size first (the flash goal: 32 kB), speed where the samples are made;
+# IEEE arithmetic without contraction either way: the same samples
+MCU_OPT = -Os
+$(MCU_BUILD)/obj/firmware/core/shk_core.o: MCU_OPT = -O2
+MCU_HOLD_DEFS := -DSHK_LOCKIN_MAX_CHUNKS=10 -DHOLD_LEVEL_HIST=64 -DHOLD_BUF=64 -DPLANT_MAX_DELAY=64
+MCU_CFLAGS := --specs=picolibc.specs $(MCU_ARCH) -std=c11 -D_DEFAULT_SOURCE -DDL_C_LOCALE_ONLY \
+              $(MCU_OPT) -g -ffp-contract=off -fno-math-errno -ffunction-sections -fdata-sections \
+              $(MCU_WARN) -Ifirmware/mcu -Ifirmware/core -Icommon/base -Icommon/params \
+              -Ifirmware -Itests $(MCU_HOLD_DEFS) \
+              -DDROPLAB_VERSION='"$(VERSION)"' -DDROPLAB_GIT='"$(GIT_REV)"'
+MCU_LDFLAGS := --specs=picolibc.specs $(MCU_ARCH) -nostartfiles -Wl,--gc-sections -Lfirmware/mcu
+# shared by the firmware and its on-target tests
+MCU_COMMON := firmware/core/shk_core.c firmware/core/shk_cmd.c common/base/dl_error.c \
+              common/base/dl_text.c common/params/dl_params.c firmware/mcu/link.c \
+              firmware/mcu/atomic.c firmware/mcu/startup.c
+# the closed loop: the host's firmware/hold.c on the core's lock-in and
+# controller, smaller buffers; the bench plant is the emulated sensor
+MCU_FW := $(MCU_COMMON) firmware/mcu/app.c firmware/mcu/stm32f4.c firmware/mcu/hold_board.c \
+          firmware/hold.c firmware/core/shk_lockin.c firmware/core/shk_loop.c tests/plant.c
+# picolibc's complex.h has no CMPLX (C11 7.3.9.3): GCC's builtin is it
+$(MCU_BUILD)/obj/tests/plant.o: MCU_CFLAGS += '-DCMPLX(x,y)=__builtin_complex((double)(x),(double)(y))'
+MCU_TESTS := $(MCU_COMMON) firmware/mcu/tests/harness.c
+MCU_ELF := $(MCU_BOARDS:%=$(MCU_BUILD)/shaker-%.elf)
+MCU_TEST_ELF := $(MCU_BUILD)/test-core.elf $(MCU_BUILD)/test-mustfail-assert.elf \
+                $(MCU_BUILD)/test-mustfail-abort.elf $(MCU_BUILD)/bench-core.elf
+HAVE_MCU_CC := $(shell command -v $(MCU_CC) >/dev/null 2>&1 && echo yes)
+.PHONY: firmware-mcu test-mcu mcu-maybe bench-mcu
+
+$(MCU_BUILD)/obj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(MCU_CC) $(MCU_CFLAGS) -MMD -MP -c $< -o $@
+
+$(MCU_BUILD)/shaker-%.elf: $(MCU_FW:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/board_%.o \
+                           firmware/mcu/%.ld firmware/mcu/stm32f4.ld
+	$(MCU_CC) $(MCU_LDFLAGS) -Tfirmware/mcu/$*.ld -Wl,-Map=$(@:.elf=.map) -o $@ \
+	    $(filter %.o,$^) -lm
+	arm-none-eabi-objcopy -O binary $@ $(@:.elf=.bin)
+
+$(MCU_BUILD)/test-core.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/test_core.o
+$(MCU_BUILD)/test-mustfail-assert.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/mustfail_assert.o
+$(MCU_BUILD)/test-mustfail-abort.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/mustfail_abort.o
+$(MCU_BUILD)/bench-core.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/bench_core.o
+$(MCU_TEST_ELF): firmware/mcu/netduinoplus2.ld firmware/mcu/stm32f4.ld
+	$(MCU_CC) $(MCU_LDFLAGS) -Tfirmware/mcu/netduinoplus2.ld -Wl,--defsym=STACK_SIZE=0x8000 \
+	    -o $@ $(filter %.o,$^) -lm
+# the tests see tests/shaker_script.h and tests/shaker_random.h
+$(MCU_BUILD)/obj/firmware/mcu/tests/%.o: MCU_CFLAGS += -Itests
+
+firmware-mcu: $(MCU_ELF) $(MCU_TEST_ELF)
+	@for e in $(MCU_ELF); do \
+	    arm-none-eabi-size -A $$e | awk -v e=$$(basename $$e) \
+	        '$$1 ~ /^\.(text|ARM.exidx|init_array|data|tdata)$$/ { f += $$2 } \
+	         $$1 ~ /^\.(data|tdata|tbss|bss)$$/ { r += $$2 } $$1 == ".stack" { s = $$2 } \
+	         END { printf "%s: flash %d B (%.1f kB), RAM %d B (%.1f kB) + stack %d B\n", e, f, f / 1024, r, r / 1024, s }'; \
+	done
+
+# builds the images only where the cross compiler is (make test calls it)
+mcu-maybe:
+	@if [ "$(HAVE_MCU_CC)" = yes ]; then $(MAKE) --no-print-directory firmware-mcu; \
+	 else echo "make: $(MCU_CC) not found: the microcontroller build is skipped (make deps)"; fi
+
+test-mcu: $(if $(HAVE_MCU_CC),firmware-mcu) $(SHAKER) $(BUILD)/tests/mcu_tool
+	@BUILD=$(BUILD) bash tests/mcu/run.sh
+
+# The core's cost per frame on the M4 by instruction count (QEMU -icount
+# shift=0: one instruction a virtual ns; the image calibrates its timer).
+bench-mcu:
+	@if [ "$(HAVE_MCU_CC)" = yes ] && command -v qemu-system-arm >/dev/null; then \
+	    $(MAKE) --no-print-directory $(MCU_BUILD)/bench-core.elf && \
+	    timeout 300 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial null \
+	        -semihosting-config enable=on,target=native,arg=bench -icount shift=0,sleep=off \
+	        -kernel $(MCU_BUILD)/bench-core.elf </dev/null; \
+	 else echo "bench-mcu: skipped (arm-none-eabi-gcc or qemu-system-arm missing: make deps)"; fi
+
+$(BUILD)/tests/mcu_tool: tests/mcu/mcu_tool.c $(BUILD)/firmware/mcu/link.o $(FWLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -Ifirmware/mcu $< $(BUILD)/firmware/mcu/link.o -o $@ $(FWLIB) $(LDLIBS_ALL)
+$(BUILD)/firmware/mcu/link.o: CFLAGS_ALL += -Ifirmware/mcu
+# the host half of test-mcu: built with everything else
+all: $(BUILD)/tests/mcu_tool
+
+# shaker --serial speaks the board's link (firmware/serial_link.c)
+FW_OBJ += $(BUILD)/firmware/mcu/link.o
+$(BUILD)/shaker: $(BUILD)/firmware/mcu/link.o
+$(BUILD)/firmware/serial_link.o: CFLAGS_ALL += -Ifirmware/mcu
