@@ -18,6 +18,11 @@
 #include "test_util.h"
 #include "xls_writer.h"
 
+/* FreeXL 1.0.6 keeps 201 bytes of a workbook it opened and closed (seen
+ * under the sanitizers' leak check); its leaks are not ours to fix. */
+const char *__lsan_default_suppressions(void);
+const char *__lsan_default_suppressions(void) { return "leak:libfreexl.so\n"; }
+
 /* RK values: an integer (bit 1), a double's high 30 bits, either / 100 (bit 0) */
 static uint32_t rk_int(int32_t v) { return (uint32_t)v << 2 | 2; }
 
@@ -290,12 +295,8 @@ static void test_xls_agrees_with_freexl(void **state)
     assert_ok(dl_xls_sheets(path, &sh, &n, &err), err);
     assert_int_equal(n, 2);
     dl_sheets_free(sh, n);
-    h = NULL;
-    int rc = freexl_open(path, &h);
-    print_message("FreeXL %s on a workbook with an empty shared string and a chart: %d, %s\n",
-                  freexl_version(), rc, h ? "opened" : "no handle");
-    if (h)
-        freexl_close(h);
+    /* (FreeXL 1.0.6 itself opens it with FREEXL_OK and no handle, and leaks
+     * what it allocated: not called here, the sanitizer pass would fail) */
     unlink(path);
     free(wb.p);
     free(f.p);
