@@ -296,7 +296,7 @@ static void apply(live_sim *ls, const live_control *c, const start_state *st, do
         ls->speed = c->speed;
     if (c->set & LIVE_SET_STEP) {
         /* one frame of the speed in force, then paused: slow10 steps 1/300 s
-         * of the model, a tenth of a bounce at 80 Hz */
+         * of the model, 0.13 T_F at 80 Hz */
         ls->paused = 0;
         live_sim_advance(ls, frame_s);
         ls->paused = 1;
@@ -410,7 +410,7 @@ static size_t compact_json(char *s, size_t n)
             i++;
         } else if (c == '-' || (c >= '0' && c <= '9')) {
             size_t k = i + 1;
-            while (k < n && strchr("0123456789.eE+-", s[k]))
+            while (k < n && s[k] && strchr("0123456789.eE+-", s[k]))
                 k++;
             const char *dot = memchr(s + i, '.', k - i);
             int expo = memchr(s + i, 'e', k - i) || memchr(s + i, 'E', k - i);
