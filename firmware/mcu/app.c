@@ -240,7 +240,7 @@ static void exec_line(void)
     while (*p == ' ' || *p == '\t')
         p++;
     if (hold_on && strncmp(p, "gamma", 5) == 0)
-        hold_set_target(&hb, con.gamma_ratio);
+        hold_set_target(&hb, &ctl, con.gamma_ratio);
     else if (hold_on && strncmp(p, "level", 5) == 0)
         hb.paused = 1; /* a level by hand: open loop until the next gamma */
     if (strncmp(p, "status", 6) == 0) {
