@@ -142,8 +142,7 @@ const live_scene_def *live_scene_find(const char *name)
     return NULL;
 }
 
-static int refuse(char *why, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static int refuse(char *why, size_t n, const char *fmt, ...)
+int live_refuse(char *why, size_t n, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
@@ -158,19 +157,19 @@ int live_control_parse(const char *body, size_t len, live_control *out, char *wh
     memset(out, 0, sizeof *out);
     out->x0 = NAN;
     if (len == 0)
-        return refuse(why, why_size, "empty control request%s%s", "", "");
+        return live_refuse(why, why_size, "empty control request%s%s", "", "");
     if (len > LIVE_BODY_MAX)
-        return refuse(why, why_size, "control request larger than %s bytes%s", "1024", "");
+        return live_refuse(why, why_size, "control request larger than %s bytes%s", "1024", "");
     char buf[LIVE_BODY_MAX + 1];
     memcpy(buf, body, len);
     buf[len] = '\0';
     if (strlen(buf) != len)
-        return refuse(why, why_size, "control request holds a NUL byte%s%s", "", "");
+        return live_refuse(why, why_size, "control request holds a NUL byte%s%s", "", "");
     char *save = NULL;
     for (char *item = strtok_r(buf, "&", &save); item; item = strtok_r(NULL, "&", &save)) {
         char *eq = strchr(item, '=');
         if (!eq)
-            return refuse(why, why_size, "control field '%.40s' has no value%s", item, "");
+            return live_refuse(why, why_size, "control field '%.40s' has no value%s", item, "");
         *eq = '\0';
         char *key = item, *val = eq + 1;
         /* percent decoding by the HTTP library (an encoded NUL left as it is,
@@ -178,7 +177,7 @@ int live_control_parse(const char *body, size_t len, live_control *out, char *wh
         live_url_unescape(key);
         live_url_unescape(val);
         if (!*val)
-            return refuse(why, why_size, "control field '%.40s' is empty%s", key, "");
+            return live_refuse(why, why_size, "control field '%.40s' is empty%s", key, "");
         unsigned bit;
         if (strcmp(key, "gamma") == 0)
             bit = LIVE_SET_GAMMA;
@@ -195,45 +194,45 @@ int live_control_parse(const char *body, size_t len, live_control *out, char *wh
         else if (strcmp(key, "reset") == 0)
             bit = LIVE_SET_RESET;
         else
-            return refuse(why, why_size,
+            return live_refuse(why, why_size,
                           "unknown control field '%.40s' (known: gamma, pause, speed, scene, "
                           "restart, step, reset)%s",
                           key, "");
         if (out->set & bit)
-            return refuse(why, why_size, "control field '%.40s' given twice%s", key, "");
+            return live_refuse(why, why_size, "control field '%.40s' given twice%s", key, "");
         out->set |= bit;
         if (bit == LIVE_SET_GAMMA) {
             const dl_field *f = dl_field_find("bath", "gamma_ratio");
             dl_err err;
             if (dl_parse_double_range("gamma", val, f->min, f->max, &out->gamma, &err) != DL_OK)
-                return refuse(why, why_size, "%s%s", err.msg, "");
+                return live_refuse(why, why_size, "%s%s", err.msg, "");
         } else if (bit == LIVE_SET_PAUSE) {
             if (strcmp(val, "1") != 0 && strcmp(val, "0") != 0)
-                return refuse(why, why_size, "pause = '%.40s': allowed 0 or 1%s", val, "");
+                return live_refuse(why, why_size, "pause = '%.40s': allowed 0 or 1%s", val, "");
             out->pause = val[0] == '1';
         } else if (bit == LIVE_SET_SPEED) {
             if (live_speed_parse(val, &out->speed))
-                return refuse(why, why_size,
+                return live_refuse(why, why_size,
                               "speed = '%.40s': allowed real, slow10, slow100, strobe%s", val, "");
         } else if (bit == LIVE_SET_SCENE) {
             if (!live_scene_find(val))
-                return refuse(why, why_size,
+                return live_refuse(why, why_size,
                               "scene = '%.40s': allowed paper, converged, moving, classic, "
                               "drag%s",
                               val, "");
             snprintf(out->scene, sizeof out->scene, "%s", val);
         } else if (bit == LIVE_SET_STEP || bit == LIVE_SET_RESET) {
             if (strcmp(val, "1") != 0)
-                return refuse(why, why_size, "%s = '%.40s': allowed 1", key, val);
+                return live_refuse(why, why_size, "%s = '%.40s': allowed 1", key, val);
         } else {
             if (strcmp(val, "random") != 0) {
                 dl_err err;
                 if (dl_parse_double_range("restart", val, -1000.0, 1000.0, &out->x0, &err) != DL_OK)
-                    return refuse(why, why_size, "%s (or 'random')%s", err.msg, "");
+                    return live_refuse(why, why_size, "%s (or 'random')%s", err.msg, "");
             }
         }
     }
     if (!out->set)
-        return refuse(why, why_size, "control request holds no field%s%s", "", "");
+        return live_refuse(why, why_size, "control request holds no field%s%s", "", "");
     return 0;
 }

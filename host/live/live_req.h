@@ -111,4 +111,8 @@ typedef struct live_control {
 int live_control_parse(const char *body, size_t len, live_control *out, char *why,
                        size_t why_size);
 
+/* Writes a parser's reason for a refusal into why (n bytes) and returns -1,
+ * the parsers' "refused" (the control form's and the class sweep's). */
+int live_refuse(char *why, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+
 #endif

@@ -9,16 +9,9 @@
 
 #include "dl_params.h"
 #include "live_json.h"
+#include "live_req.h"
 
-static int refuse(char *why, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static int refuse(char *why, size_t n, const char *fmt, ...)
-{
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(why, n, fmt, ap);
-    va_end(ap);
-    return -1;
-}
+
 
 int live_sweep_init(live_sweep *s, double from, double to, double step, char *why, size_t n)
 {
@@ -26,10 +19,10 @@ int live_sweep_init(live_sweep *s, double from, double to, double step, char *wh
     const dl_field *g = dl_field_find("bath", "gamma_ratio");
     const size_t k = dl_gamma_count(from, to, step);
     if (k == 0 || k > LIVE_SWEEP_MAX_GAMMA)
-        return refuse(why, n, "sweep %g:%g:%g: 1 to %d values allowed", from, to, step,
+        return live_refuse(why, n, "sweep %g:%g:%g: 1 to %d values allowed", from, to, step,
                       LIVE_SWEEP_MAX_GAMMA);
     if (!(from >= g->min && from + (double)(k - 1) * step <= g->max))
-        return refuse(why, n, "sweep %g:%g:%g: gamma/gamma_F allowed %g to %g", from, to, step,
+        return live_refuse(why, n, "sweep %g:%g:%g: gamma/gamma_F allowed %g to %g", from, to, step,
                       g->min, g->max);
     s->n = (int)k;
     for (int i = 0; i < s->n; i++)
@@ -56,15 +49,15 @@ static int field(const char *p, size_t len, const char *name, double *v, char *w
 {
     const size_t k = strlen(name);
     if (len <= k + 1 || memcmp(p, name, k) != 0 || p[k] != '=')
-        return refuse(why, n, "expected %s=NUMBER", name);
+        return live_refuse(why, n, "expected %s=NUMBER", name);
     char text[64];
     if (len - k - 1 >= sizeof text)
-        return refuse(why, n, "%s: value too long", name);
+        return live_refuse(why, n, "%s: value too long", name);
     memcpy(text, p + k + 1, len - k - 1);
     text[len - k - 1] = '\0';
     if (dl_parse_double(text, v) != DL_OK) {
         const char *pr = dl_number_problem(text);
-        return refuse(why, n, "%s: '%.40s' %s", name, text, pr ? pr : "is not a number");
+        return live_refuse(why, n, "%s: '%.40s' %s", name, text, pr ? pr : "is not a number");
     }
     return 0;
 }
@@ -95,7 +88,7 @@ int live_sweep_post(live_sweep *s, const char *key, double now_s, const char *bo
 {
     if (len == 0 || len > LIVE_SWEEP_BODY_MAX || memchr(body, '\0', len)) {
         s->refused++;
-        return refuse(why, n, "a sweep result is gamma=G&D=V, at most %d bytes",
+        return live_refuse(why, n, "a sweep result is gamma=G&D=V, at most %d bytes",
                       LIVE_SWEEP_BODY_MAX);
     }
     const char *amp = memchr(body, '&', len);
@@ -104,34 +97,34 @@ int live_sweep_post(live_sweep *s, const char *key, double now_s, const char *bo
         field(body, (size_t)(amp - body), "gamma", &g, why, n) ||
         field(amp + 1, len - (size_t)(amp + 1 - body), "D", &D, why, n)) {
         if (!amp || memchr(amp + 1, '&', len - (size_t)(amp + 1 - body)))
-            refuse(why, n, "a sweep result is exactly gamma=G&D=V");
+            live_refuse(why, n, "a sweep result is exactly gamma=G&D=V");
         s->refused++;
         return -1;
     }
     const dl_field *gf = dl_field_find("bath", "gamma_ratio");
     if (!(g >= gf->min && g <= gf->max)) {
         s->refused++;
-        return refuse(why, n, "gamma: %g is out of range: allowed %g to %g", g, gf->min, gf->max);
+        return live_refuse(why, n, "gamma: %g is out of range: allowed %g to %g", g, gf->min, gf->max);
     }
     int i = 0;
     while (i < s->n && fabs(s->gamma[i] - g) > 1e-9)
         i++;
     if (i == s->n) {
         s->refused++;
-        return refuse(why, n, "gamma: %g is not one of the sweep's values", g);
+        return live_refuse(why, n, "gamma: %g is not one of the sweep's values", g);
     }
     if (!(D >= 0.0 && D <= LIVE_SWEEP_D_MAX)) {
         s->refused++;
-        return refuse(why, n, "D: %g is out of range: allowed 0 to %g lambda_F^2/T_F", D,
+        return live_refuse(why, n, "D: %g is out of range: allowed 0 to %g lambda_F^2/T_F", D,
                       LIVE_SWEEP_D_MAX);
     }
     if (s->count[i] >= LIVE_SWEEP_PER_GAMMA) {
         s->refused++;
-        return refuse(why, n, "gamma %g has %d results already", g, LIVE_SWEEP_PER_GAMMA);
+        return live_refuse(why, n, "gamma %g has %d results already", g, LIVE_SWEEP_PER_GAMMA);
     }
     if (!client_ok(s, key, now_s)) {
         s->limited++;
-        refuse(why, n, "one result a second from one phone: retry later");
+        live_refuse(why, n, "one result a second from one phone: retry later");
         return 1;
     }
     s->count[i]++;
