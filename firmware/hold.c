@@ -57,6 +57,7 @@ dl_status hold_init(hold *h, const dl_params *p, double target, int measure_only
     h->last_mode = h->loop.mode;
     h->last_reason = h->loop.reason;
     h->sensor_status = SHK_SENSE_OK;
+    h->freq_locked = h->info.uniform;
     return DL_OK;
 }
 
@@ -129,7 +130,10 @@ static void read_sensor(hold *h, double now, uint64_t frame)
     }
 }
 
-/* A clocked sensor: refit the drive frequency in its clock now and then. */
+/* A clocked sensor: refit the drive frequency in its clock now and then
+ * (a phone's clock runs a few % off the host's: at the nominal f its window
+ * would average the drive away).  Until a fit agrees with the frequency
+ * demodulated at, the loop is not given the measurement. */
 static void track_frequency(hold *h)
 {
     double f, se;
@@ -139,6 +143,8 @@ static void track_frequency(hold *h)
     double d = fabs(f - h->win.cfg.f_hz);
     if (d > 3 * se && d > 1e-5 * h->win.cfg.f_hz)
         shk_lockin_retune(&h->win, f);
+    else
+        h->freq_locked = 1;
 }
 
 static void report(hold *h, shk_ctl *ctl, void (*say)(const char *))
@@ -188,11 +194,19 @@ int hold_step(hold *h, shk_ctl *ctl, void (*say)(const char *line))
         return 0;
     h->next_update = (h->next_update == 0 || now - h->next_update > 1.0 ? now : h->next_update) +
                      HOLD_UPDATE_S;
-    if (!h->info.uniform && (h->n_updates % (unsigned long)(FREQ_FIT_EVERY_S / HOLD_UPDATE_S)) == 0)
+    /* a fit that never agrees (no drive in the signal): after three windows
+     * the measurement at the nominal f goes to the loop, which judges it */
+    if (s.state == SHK_RUNNING)
+        h->n_running++;
+    if (!h->freq_locked && (double)h->n_running * HOLD_UPDATE_S > 3 * h->win.cfg.window_s + 2)
+        h->freq_locked = 1;
+    /* every update until locked, then every FREQ_FIT_EVERY_S */
+    if (!h->info.uniform &&
+        (!h->freq_locked || h->n_updates % (unsigned long)(FREQ_FIT_EVERY_S / HOLD_UPDATE_S) == 0))
         track_frequency(h);
     dl_err err;
     h->res_ok = shk_lockin_measure(&h->win, &h->res, &err) == DL_OK;
-    int fresh = h->res_ok && h->res.t_end_s > h->last_t_end;
+    int fresh = h->res_ok && h->freq_locked && h->res.t_end_s > h->last_t_end;
     if (fresh)
         h->last_t_end = h->res.t_end_s;
     h->n_updates++;

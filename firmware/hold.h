@@ -34,6 +34,8 @@ typedef struct hold {
     int on;               /* --hold given */
     int measure_only;     /* measure, never control (threshold finding) */
     int paused;           /* a level set by hand: open loop until the next 'gamma' */
+    int freq_locked;      /* the drive frequency is known in the sensor's clock (always for a
+                             uniform source; a clocked one after its first frequency fit) */
     shaker_sensor sensor;
     sensor_info info;
     shk_lockin win;
@@ -60,7 +62,7 @@ typedef struct hold {
     int lh_n, lh_k;
     /* the run's held measurements: mean and spread */
     double sum, sum2;
-    unsigned long n_held, n_updates, n_faulted;
+    unsigned long n_held, n_updates, n_faulted, n_running;
     sensor_sample buf[HOLD_BUF];
 } hold;
 
