@@ -15,10 +15,17 @@
 #define MIN_WINDOW_CLOCKED_S 2.0
 #define DNAN ((double)NAN)
 
+static double wall_clock(void *ctx)
+{
+    (void)ctx;
+    return dl_clock_s(0);
+}
+
 dl_status hold_init(hold *h, const dl_params *p, double target, int measure_only,
                     shaker_sensor sensor, double rate_hz, dl_err *err)
 {
     memset(h, 0, sizeof *h);
+    h->clock = wall_clock;
     h->sensor = sensor;
     sensor.ops->info(sensor.self, &h->info);
     h->on = 1;
@@ -49,6 +56,11 @@ dl_status hold_init(hold *h, const dl_params *p, double target, int measure_only
     c.max_level = p->max_level;
     c.settle_s = lc.window_s;
     c.freeze_s = p->freeze_s;
+    /* a phone's window holds a few hundred samples, not tens of
+     * thousands: its standard error is 0.05-0.1 %, and a level ramp inside
+     * the window doubles it; noisy is then 0.5 %, not the sound card's 0.1 % */
+    if (!h->info.uniform)
+        c.max_rel_se = 0.005;
     if ((st = shk_loop_init(&h->loop, &c, err)) != DL_OK)
         return st;
     h->last_sample = DNAN;
@@ -180,7 +192,7 @@ int hold_step(hold *h, shk_ctl *ctl, void (*say)(const char *line))
 {
     shk_status s;
     shk_ctl_status(ctl, &s);
-    double now = dl_clock_s(0);
+    double now = h->clock(h->clock_ctx);
     h->lh_frame[h->lh_k] = s.frames;
     h->lh_level[h->lh_k] = s.level;
     h->lh_k = (h->lh_k + 1) % HOLD_LEVEL_HIST;
@@ -206,7 +218,11 @@ int hold_step(hold *h, shk_ctl *ctl, void (*say)(const char *line))
         track_frequency(h);
     dl_err err;
     h->res_ok = shk_lockin_measure(&h->win, &h->res, &err) == DL_OK;
-    int fresh = h->res_ok && h->freq_locked && h->res.t_end_s > h->last_t_end;
+    /* judged only over a full window: after a retune (a clocked source's
+     * frequency fit, a new drive frequency) the first chunks' few samples
+     * would look noisy */
+    int fresh = h->res_ok && h->freq_locked && h->res.t_end_s > h->last_t_end &&
+                h->res.span_s >= 0.85 * h->win.cfg.window_s;
     if (fresh)
         h->last_t_end = h->res.t_end_s;
     h->n_updates++;

@@ -63,6 +63,10 @@ typedef struct hold {
     /* the run's held measurements: mean and spread */
     double sum, sum2;
     unsigned long n_held, n_updates, n_faulted, n_running;
+    /* the controller's clock, s (monotonic): dl_clock_s by default; a
+     * simulation sets its own */
+    double (*clock)(void *ctx);
+    void *clock_ctx;
     sensor_sample buf[HOLD_BUF];
 } hold;
 
