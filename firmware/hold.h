@@ -36,6 +36,8 @@ typedef struct hold {
     int on;               /* --hold given */
     int measure_only;     /* measure, never control (threshold finding) */
     int paused;           /* a level set by hand: open loop until the next 'gamma' */
+    int freq_locked;      /* the drive frequency is known in the sensor's clock (always for a
+                             uniform source; a clocked one after its first frequency fit) */
     shaker_sensor sensor;
     sensor_info info;
     shk_lockin win;
@@ -62,7 +64,11 @@ typedef struct hold {
     int lh_n, lh_k;
     /* the run's held measurements: mean and spread */
     double sum, sum2;
-    unsigned long n_held, n_updates, n_faulted;
+    unsigned long n_held, n_updates, n_faulted, n_running;
+    /* the controller's clock, s (monotonic): dl_clock_s by default; a
+     * simulation sets its own */
+    double (*clock)(void *ctx);
+    void *clock_ctx;
     sensor_sample buf[HOLD_BUF];
 } hold;
 
