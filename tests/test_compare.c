@@ -194,6 +194,7 @@ static dl_cmp_verdict judge_max(const double *x, const unsigned char *m, size_t 
     dl_compare_config_default(&c);
     c.n_sims = sims;
     c.max_sims = max_sims;
+    c.boot = 199; /* the intervals' precision is not the point here */
     c.noise_mm = 0.05;
     c.seed = seed;
     dl_compare_result r;
