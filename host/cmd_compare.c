@@ -363,6 +363,15 @@ static int run_plan(const dl_params *p, double fps, const dl_compare_config *cc,
     enum { REPS = 100 };
     const double target = 0.8, t_min = 5, t_max = 640;
     dl_err err;
+    /* Holm's first threshold is alpha/4: a rank p can reach it only when
+     * 1/(M + 1) does (compare itself raises M; --plan keeps it fixed) */
+    if (1.0 / (double)(cc->n_sims + 1) > cc->alpha / DL_CMP_NSTATS) {
+        cli_error("compare", "--plan with --sims %zu: no film could be rejected at level %g "
+                             "(1/(M+1) is above %g); give --sims %.0f or more",
+                  cc->n_sims, cc->alpha, cc->alpha / DL_CMP_NSTATS,
+                  ceil(DL_CMP_NSTATS / cc->alpha));
+        return 2;
+    }
     dl_json j;
     if (json) {
         dl_json_begin(&j, stdout);

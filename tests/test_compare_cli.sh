@@ -44,6 +44,7 @@ grep -v '^#' "$tmp/sim.csv" | head -61 >>"$tmp/short.csv"
 check "compare short" bash -c "$D compare --observed '$tmp/short.csv' --gamma 1.047 --sims 20 >'$tmp/short.out' 2>&1"
 check "short: how much longer" grep -qE "conclusion: Too little data to tell: .* Film about [0-9]+ s \([0-9]+ s longer\)" "$tmp/short.out"
 
+expect_error "plan with too few sims" "no film could be rejected at level 0.05" "--sims 80 or more" -- $D compare --plan --sims 20
 expect_error "plan with observed" "--plan is for before filming" -- $D compare --plan --observed "$tmp/sim.csv"
 expect_error "max-sims below sims" "--max-sims 30 is below --sims 40" -- $D compare --observed "$tmp/sim.csv" --sims 40 --max-sims 30
 expect_error "bad level" "--level" -- $D compare --observed "$tmp/sim.csv" --level 0.9
