@@ -297,9 +297,22 @@ static dl_cmp_rec *recordings(const dl_model *model, const struct dl_solver *sol
 /* Trial i: observation obs[i] against M references drawn without
  * replacement from ref[0..R) (a partial Fisher-Yates shuffle per trial):
  * returns how many trials Holm's rule rejects. */
+static int trials_seq(const dl_cmp_rec *obs, size_t n_obs, const dl_cmp_rec *ref, size_t R,
+                      size_t M, size_t M_max, double alpha, unsigned long seed, int *grown);
+
 static int trials(const dl_cmp_rec *obs, size_t n_obs, const dl_cmp_rec *ref, size_t R, size_t M,
                   double alpha, unsigned long seed)
 {
+    return trials_seq(obs, n_obs, ref, R, M, M, alpha, seed, NULL);
+}
+
+/* The same with compare's sequential rule: M doubled (up to M_max) while
+ * dl_holm_settled says the Monte Carlo error could change the decision;
+ * *grown counts the trials that needed more. */
+static int trials_seq(const dl_cmp_rec *obs, size_t n_obs, const dl_cmp_rec *ref, size_t R,
+                      size_t M0, size_t M_max, double alpha, unsigned long seed, int *grown)
+{
+    size_t M = M_max;
     gsl_rng *g = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(g, seed);
     size_t *idx = malloc(R * sizeof *idx);
@@ -314,7 +327,17 @@ static int trials(const dl_cmp_rec *obs, size_t n_obs, const dl_cmp_rec *ref, si
             idx[s] = tmp;
             pick[j] = ref[idx[j]];
         }
-        rej += dl_cmp_test(&obs[i], pick, M, alpha, NULL, NULL, NULL, NULL);
+        size_t m = M0, k[DL_CMP_NSTATS], Mi[DL_CMP_NSTATS];
+        int r;
+        for (;;) {
+            r = dl_cmp_test(&obs[i], pick, m, alpha, k, Mi, NULL, NULL);
+            if (m >= M_max || dl_holm_settled(k, Mi, DL_CMP_NSTATS, alpha))
+                break;
+            m = 2 * m < M_max ? 2 * m : M_max;
+            if (grown && m == 2 * M0)
+                ++*grown;
+        }
+        rej += r;
     }
     free(idx);
     free(pick);
@@ -330,6 +353,9 @@ enum { FRAMES = 90, POOL = 25 };
  * as sd and KS are).  The references of each trial are drawn from 400
  * separate recordings (so that trials share few of them; a single shared
  * set would make the 200 decisions depend on where its extremes fell).
+ * The same films with compare's sequential rule (M = 100 doubled to 200
+ * while the decision is not settled): measured 6 rejections, 27 trials
+ * grown; the same band.
  * Accepted 1 to 21 rejections: the binomial 99.9 % band of 200 at 0.05
  * (mean 10, sd 3.1, +-3.3 sd), open below for Holm's conservatism. */
 static void test_size_at_the_model_gamma(void **state)
@@ -347,9 +373,14 @@ static void test_size_at_the_model_gamma(void **state)
     size_t np;
     double *pv = dl_cmp_pool(pool, POOL, &np);
     dl_cmp_rec *all = recordings(&model, NULL, 600, 0, &c, pv, np, FRAMES);
-    int rej = trials(all, 200, all + 200, 400, 100, 0.05, 7);
-    print_message("size: %d of 200 rejected at 0.05 (Holm over 4)\n", rej);
+    int rej = trials(all, 200, all + 200, 400, 100, 0.05, 7), grown = 0;
+    /* and with the sequential rule (100 doubled to 200 while unsettled):
+     * stopping when clear must not raise the size */
+    int rej_seq = trials_seq(all, 200, all + 200, 400, 100, 200, 0.05, 7, &grown);
+    print_message("size: %d of 200 rejected at 0.05 (Holm over 4); sequential %d (%d trials "
+                  "grew M)\n", rej, rej_seq, grown);
     assert_in_range(rej, 1, 21);
+    assert_in_range(rej_seq, 1, 21);
     dl_cmp_rec_free(all, 600);
     dl_cmp_rec_free(pool, POOL);
     free(all);
