@@ -348,7 +348,8 @@ $(MCU_BUILD)/obj/tests/plant.o: MCU_CFLAGS += '-DCMPLX(x,y)=__builtin_complex((d
 MCU_TESTS := $(MCU_COMMON) firmware/mcu/tests/harness.c
 MCU_ELF := $(MCU_BOARDS:%=$(MCU_BUILD)/shaker-%.elf)
 MCU_TEST_ELF := $(MCU_BUILD)/test-core.elf $(MCU_BUILD)/test-mustfail-assert.elf \
-                $(MCU_BUILD)/test-mustfail-abort.elf $(MCU_BUILD)/bench-core.elf
+                $(MCU_BUILD)/test-mustfail-abort.elf $(MCU_BUILD)/test-mustfail-cassert.elf \
+                $(MCU_BUILD)/bench-core.elf
 HAVE_MCU_CC := $(shell command -v $(MCU_CC) >/dev/null 2>&1 && echo yes)
 .PHONY: firmware-mcu test-mcu mcu-maybe bench-mcu
 
@@ -365,6 +366,7 @@ $(MCU_BUILD)/shaker-%.elf: $(MCU_FW:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/f
 $(MCU_BUILD)/test-core.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/test_core.o
 $(MCU_BUILD)/test-mustfail-assert.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/mustfail_assert.o
 $(MCU_BUILD)/test-mustfail-abort.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/mustfail_abort.o
+$(MCU_BUILD)/test-mustfail-cassert.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/mustfail_cassert.o
 $(MCU_BUILD)/bench-core.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/bench_core.o
 $(MCU_TEST_ELF): firmware/mcu/netduinoplus2.ld firmware/mcu/stm32f4.ld
 	$(MCU_CC) $(MCU_LDFLAGS) -Tfirmware/mcu/netduinoplus2.ld -Wl,--defsym=STACK_SIZE=0x8000 \

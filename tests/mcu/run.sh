@@ -6,7 +6,7 @@
 # STM32F405), run by `make test-mcu` and, once, by `make test`
 # (tests/test_mcu.sh):
 #  1. the core's unit tests on the target; exit status by semihosting, and
-#     the must-fail images (a failing check, abort(), a hang) must fail;
+#     the must-fail images (a failing check, abort(), a failing assert(), a hang) must fail;
 #  2. the board renders 10 s of a script's drive into a host file; it must
 #     equal the host generator's WAV for the same script, sample for sample
 #     (at most 1 LSB of 24 bits; the largest difference is printed);
@@ -63,7 +63,7 @@ if [ $rc -eq 0 ] && grep -q '^0 of [0-9]* cases failed' "$tmp/unit.out"; then
 else
     bad "unit tests on the target (exit status $rc)"
 fi
-for m in assert abort; do
+for m in assert abort cassert; do
     qemu "$MCU/test-mustfail-$m.elf" 30 mustfail >"$tmp/mf.out" 2>&1
     rc=$?
     if [ $rc -ne 0 ] && [ $rc -ne 124 ]; then

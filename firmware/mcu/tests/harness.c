@@ -65,3 +65,17 @@ int kill(int pid, int sig)
     mt_print("killed by signal %d\n", sig);
     sh_exit(128 + sig);
 }
+
+/* picolibc's stdio for the tests (assert() prints to stderr): every
+ * character through semihosting */
+static int sh_putc(char c, FILE *f)
+{
+    (void)f;
+    char s[2] = {c, '\0'};
+    sh_puts(s);
+    return (unsigned char)c;
+}
+
+static FILE sh_stdio = FDEV_SETUP_STREAM(sh_putc, NULL, NULL, _FDEV_SETUP_WRITE);
+FILE *const stdout = &sh_stdio;
+FILE *const stderr = &sh_stdio;
