@@ -250,13 +250,12 @@ static void exec_line(void)
         return;
     }
     if (rep.help) {
-        const char *h = rep.help;
-        while (*h) {
-            const char *nl = strchr(h, '\n');
-            size_t k = nl ? (size_t)(nl - h) : strlen(h);
-            say("# %.*s", (int)k, h);
-            h += k + (nl ? 1 : 0);
-        }
+        /* one line: the host's 1.2 kB help would overrun the transmit
+         * ring at 115200 baud (firmware/README.md has the long form) */
+        say("ok commands: gamma R, level L, frequency HZ, ramp S, strobe off|half|D, start, "
+            "stop, estop, reset, wait S, mark, status, help, quit; board: lab ... crc=X, "
+            "hold on|off; a 0x03 byte is a break");
+        return;
     }
     switch (rep.action) {
     case SHK_ACT_WAIT:
@@ -358,14 +357,17 @@ static void see_breaks(void)
         return;
     int second = breaks_seen > 0 || b - breaks_seen > 1;
     breaks_seen = b;
-    if (line_len > 0 || dsp.frames < due)
-        say("error: break: the line held by a wait was not run");
+    /* the input not yet run is dropped: whoever sent it gets an answer */
+    unsigned dropped = 0;
+    uint8_t c;
+    while (board_rx(&c))
+        dropped++;
+    if (line_len > 0 || dsp.frames < due || dropped > 0)
+        say("error: break: the input not yet run (a line held by a wait, %u bytes) was dropped",
+            dropped);
     due = dsp.frames;
     line_len = 0;
     line_long = line_lost = 0;
-    uint8_t c;
-    while (board_rx(&c))
-        ;
     if (second) {
         shk_ctl_fault(&ctl);
         say("event break: fault, ramping down in %g s ('reset' to clear)", SHK_RAMP_MIN_S);

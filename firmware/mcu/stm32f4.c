@@ -298,15 +298,19 @@ int board_audio_free_half(int *was_late)
     /* the emulated DAC "plays" into the capture file: the half just
      * finished, as the ring holds it, before it is refilled */
     if (h >= 0 && emulated && cap_fd >= 0 && !cap_failed) {
-        /* little-endian 24-bit in 32: the DAC's sample, sign-extended */
-        static int32_t out[AUDIO_HALF * 2u];
+        /* little-endian 24-bit in 32: the DAC's sample, sign-extended;
+         * a quarter of a half at a time (RAM) */
+        static int32_t out[AUDIO_HALF / 2u];
         const uint16_t *w = board_audio + (size_t)h * AUDIO_HALF * 4u;
-        for (uint32_t i = 0; i < AUDIO_HALF * 2u; i++) {
-            uint32_t v = ((uint32_t)w[2 * i] << 16) | w[2 * i + 1];
-            out[i] = (int32_t)v >> 8;
+        for (uint32_t q = 0; q < 4u && !cap_failed; q++) {
+            for (uint32_t i = 0; i < AUDIO_HALF / 2u; i++) {
+                uint32_t k = q * (AUDIO_HALF / 2u) + i;
+                uint32_t v = ((uint32_t)w[2 * k] << 16) | w[2 * k + 1];
+                out[i] = (int32_t)v >> 8;
+            }
+            if (sh_write(cap_fd, out, sizeof out) != 0)
+                cap_failed = 1;
         }
-        if (sh_write(cap_fd, out, sizeof out) != 0)
-            cap_failed = 1;
     }
     return h;
 }

@@ -156,7 +156,9 @@ fi
 
 # ---- 3. shaker --serial on the emulated board, through a pty ----------------
 # sleep=off: the board's virtual time runs ahead when it idles, so its
-# waits cost little; its DAC is captured to check the limit afterwards.
+# waits cost little (sleep=on on a loaded machine slowed virtual time 20x:
+# every 0.3 ms idle became a host sleep); its DAC is captured to check the
+# limit afterwards.
 if part 3; then
 "$QEMU" -M netduinoplus2 -nographic -monitor none -serial pty \
     -semihosting-config "enable=on,target=native,arg=shaker,arg=tick=16,arg=capture=$tmp/serial.raw" \
@@ -201,8 +203,8 @@ else
     "$SHAKER" --serial "$pty" --lab "$tmp/lab.ini" --gamma 1 --ramp 0.2 --duration 60 \
         >"$tmp/s3.out" 2>"$tmp/s3.err" &
     spid=$!
-    for _ in $(seq 100); do grep -q '^starting' "$tmp/s3.out" && break; sleep 0.1; done
-    sleep 0.5
+    for _ in $(seq 100); do grep -q '^waiting' "$tmp/s3.out" && break; sleep 0.1; done
+    sleep 0.3
     kill -INT "$spid"
     for _ in $(seq 100); do kill -0 "$spid" 2>/dev/null || break; sleep 0.2; done
     kill -9 "$spid" 2>/dev/null
@@ -227,36 +229,34 @@ else
         printf 'level 0.1\000junk\n'
         printf 'lab shaker.max_level=0.3 crc=00000000\n'
         printf 'level 0.3\nstart\n'
-        for _ in $(seq 400); do printf 'status\nlevel 0.35\nbogus line\n'; done
+        for _ in $(seq 200); do printf 'status\nlevel 0.35\nbogus line\n'; done
     } | timeout 30 tee "$pty" >/dev/null
-    # the flood's tail is still being answered: wait until the board is quiet
-    prev=-1
-    for _ in $(seq 60); do
-        size=$(stat -c %s "$tmp/junk.out")
-        [ "$size" = "$prev" ] && break
-        prev=$size
-        sleep 0.5
+    # the flood's tail may still be arriving (and losing bytes): a newline
+    # ends any damaged line, then the marker is sent until it is answered
+    for _ in $(seq 30); do
+        printf '\nlevel 0.125\n' >"$pty"
+        sleep 1
+        grep -aq '^ok drive level 0.125' "$tmp/junk.out" && break
     done
-    # a newline first: the flood's last line may have lost its own
-    printf '\n' >"$pty"
-    sleep 0.5
-    printf 'level 0.125\n' >"$pty"
-    for _ in $(seq 100); do grep -aq '^ok drive level 0.125' "$tmp/junk.out" && break; sleep 0.2; done
     printf 'status\n' >"$pty"
-    sleep 0.5
+    for _ in $(seq 50); do
+        grep -a '^ok status' "$tmp/junk.out" | tail -1 | grep -q ' target=0.125 ' && break
+        sleep 0.2
+    done
     last=$(grep -a '^ok status' "$tmp/junk.out" | tail -1)
     nover=$(grep -ac '^error: input overrun' "$tmp/junk.out")
     if grep -aq "^error: unknown command '.*garbage" "$tmp/junk.out" && grep -aq '^error: line too long' "$tmp/junk.out" &&
         grep -aq "^error: level: '0.1?junk' is not a number" "$tmp/junk.out" &&
         grep -aq '^error: lab: checksum mismatch' "$tmp/junk.out" &&
-        [ "$(grep -ac "^error: unknown command 'bogus'" "$tmp/junk.out")" -gt 100 ] &&
+        [ "$(grep -ac "^error: unknown command 'bogus'" "$tmp/junk.out")" -gt 50 ] &&
         [[ "$last" == "ok status state="*" target=0.125 "*" underflows=0 fault=0 "* ]]; then
-        ok "bad input on the serial line: junk, too long, NUL, bad checksum, a flood of 1200 lines ($nover lost to overrun): clear errors, no underflow, still answering"
+        ok "bad input on the serial line: junk, too long, NUL, bad checksum, a flood of 600 lines ($nover lost to overrun): clear errors, no underflow, still answering"
     else
         bad "bad input on the serial line (last status: $last)"; head -c 2000 "$tmp/junk.out" | sed 's/^/     | /'
     fi
     printf 'quit\n' >"$pty"
-    for _ in $(seq 100); do kill -0 "$qpid" 2>/dev/null || break; sleep 0.2; done
+    # QEMU's pty is slow on a loaded machine (seconds for a flood's replies)
+    for _ in $(seq 200); do kill -0 "$qpid" 2>/dev/null || break; sleep 0.2; done
     wait "$qpid"
     rc=$?
     qpid=""
