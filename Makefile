@@ -328,7 +328,7 @@ MCU_WARN := $(filter-out -Wcast-align,$(WARN))
 # IEEE arithmetic without contraction either way: the same samples
 MCU_OPT = -Os
 $(MCU_BUILD)/obj/firmware/core/shk_core.o: MCU_OPT = -O2
-MCU_HOLD_DEFS := -DSHK_LOCKIN_MAX_CHUNKS=10 -DHOLD_LEVEL_HIST=64 -DHOLD_BUF=64 -DPLANT_MAX_DELAY=64
+MCU_HOLD_DEFS := -DSHK_LOCKIN_MAX_CHUNKS=10 -DHOLD_LEVEL_HIST=64 -DHOLD_BUF=16 -DPLANT_MAX_DELAY=64
 MCU_CFLAGS := --specs=picolibc.specs $(MCU_ARCH) -std=c11 -D_DEFAULT_SOURCE -DDL_C_LOCALE_ONLY \
               $(MCU_OPT) -g -ffp-contract=off -fno-math-errno -ffunction-sections -fdata-sections \
               $(MCU_WARN) -Ifirmware/mcu -Ifirmware/core -Icommon/base -Icommon/params \
@@ -353,7 +353,8 @@ MCU_TEST_ELF := $(MCU_BUILD)/test-core.elf $(MCU_BUILD)/test-mustfail-assert.elf
 HAVE_MCU_CC := $(shell command -v $(MCU_CC) >/dev/null 2>&1 && echo yes)
 .PHONY: firmware-mcu test-mcu mcu-maybe bench-mcu
 
-$(MCU_BUILD)/obj/%.o: %.c
+# the flags (buffer sizes among them) live here: a change rebuilds the lot
+$(MCU_BUILD)/obj/%.o: %.c Makefile
 	@mkdir -p $(dir $@)
 	$(MCU_CC) $(MCU_CFLAGS) -MMD -MP -c $< -o $@
 
