@@ -12,17 +12,20 @@ DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
         libfontconfig-dev libzip-dev zlib1g-dev libopenmpi-dev openmpi-bin \
         clang libclang-rt-14-dev libomp-14-dev \
         libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libxml2-dev libfreexl-dev \
-        libmicrohttpd-dev libqrencode-dev chromium curl jackd2 libjack-jackd2-dev \
-        gcc-arm-none-eabi picolibc-arm-none-eabi qemu-system-arm \
+        libmicrohttpd-dev libqrencode-dev chromium curl help2man emscripten node-acorn jackd2 libjack-jackd2-dev \
+        libcurl4-openssl-dev libjson-c-dev gcc-arm-none-eabi picolibc-arm-none-eabi qemu-system-arm \
         $(if $(shell command -v node 2>/dev/null),,nodejs npm)
 # gcc-arm-none-eabi, picolibc-arm-none-eabi, qemu-system-arm: the shaker on a
 # Cortex-M4 (firmware/mcu), built and tested under QEMU (make test-mcu).
 # clang, libclang-rt-14-dev (libFuzzer and the sanitizer runtimes of
 # Debian 12's clang 14) and libomp-14-dev (OpenMP for clang): make fuzz.
-# chromium, curl, nodejs and npm: the tests of droplab live.
+# chromium, curl, nodejs and npm: the tests of droplab live.  help2man: the
+# man pages of make install, from --help.
+# emscripten (and node-acorn, its JavaScript tools' parser): make web only.
 # jackd2, libjack-jackd2-dev: the hold's bench through PortAudio with no sound card.
+# libcurl4-openssl-dev, libjson-c-dev: the shaker's phyphox client (--hold phyphox:).
 PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip zlib libavformat libavcodec \
-        libswscale libavutil libxml-2.0 freexl libmicrohttpd libqrencode jack
+        libswscale libavutil libxml-2.0 freexl libmicrohttpd libqrencode jack libcurl json-c
 
 BUILD ?= build
 CC ?= cc
@@ -43,7 +46,7 @@ OPT ?= -O2 -g
 # (docs/architecture.md; `make check` enforces it on the includes).
 LAYERS := base params model sim stats formats lab scene
 LAYER_INC := $(LAYERS:%=-Icommon/%)
-CFLAGS_ALL = -std=c11 -D_DEFAULT_SOURCE $(OPT) -ffp-contract=off -fno-math-errno $(WARN) \
+CFLAGS_ALL = -std=c11 -D_DEFAULT_SOURCE $(OPT) -ffp-contract=off -fno-math-errno $(filter-out -Wdouble-promotion,$(WARN)) \
              -fopenmp $(LAYER_INC) -Ifirmware/core -DDROPLAB_VERSION='"$(VERSION)"' \
              -DDROPLAB_GIT='"$(GIT_REV)"' $(SAN) \
              $(shell pkg-config --cflags $(PKGS) 2>/dev/null) $(CFLAGS)
@@ -109,7 +112,7 @@ SHAKER := $(if $(FW_SRC),$(BUILD)/shaker)
 SHAKER_BENCH := $(if $(FWBENCH_SRC),$(BUILD)/shaker-bench)
 
 .SECONDEXPANSION:
-.PHONY: all deps test demo bench sanitize clean FORCE stl check examples fuzz fuzz-bins test-deps
+.PHONY: all deps test demo bench sanitize clean FORCE stl check examples fuzz fuzz-bins test-deps real-data install uninstall man
 .DEFAULT_GOAL := all
 
 # The hold's bench plant: a JACK client (tests/jack_plant.c) around the
@@ -165,14 +168,42 @@ $(DROPLAB): $(HOST_OBJ) $(LIVE_OBJ) $(LIB)
 	$(CC) -o $@ $(HOST_OBJ) $(LIVE_OBJ) $(LIB) $(LDLIBS_ALL) -lpthread
 
 $(HOST_OBJ) $(LIVE_OBJ) $(BUILD)/tests/test_live: CFLAGS_ALL += -Ihost/live
-$(LIVE_GEN): host/live/embed.sh $(LIVE_PAGE)
+# Where emcc is installed the model in WebAssembly is served and exported
+# too ("run here", docs/web.md); without it droplab is built the same
+# without them, and the page's "run here" says why it cannot.
+# One web tree for every native build (the sanitizer's too: wasm has none).
+WEB ?= build/web
+# its objects, the GSL headers' link and the test programs, beside the site
+WEB_TMP ?= build/web-build
+LIVE_WEB := $(if $(shell command -v $(or $(EMCC),emcc) 2>/dev/null),$(WEB)/droplab-model.wasm \
+              $(WEB)/droplab-model.js $(WEB)/droplab.js)
+$(LIVE_GEN): host/live/embed.sh $(LIVE_PAGE) $(LIVE_WEB)
 	@mkdir -p $(dir $@)
-	sh host/live/embed.sh $@ $(LIVE_PAGE)
+	sh host/live/embed.sh $@ $(LIVE_PAGE) $(LIVE_WEB)
 $(LIVE_GEN:.c=.o): $(LIVE_GEN)
 	$(CC) $(CFLAGS_ALL) -MMD -MP -c $< -o $@
 # test_live calls the request, control and session-log parsers on buffers
 $(BUILD)/tests/test_live: $(filter-out %/live_http.o,$(LIVE_OBJ))
 $(BUILD)/tests/test_live: TEST_EXTRA = $(filter-out %/live_http.o,$(LIVE_OBJ))
+
+# test_phyphox: the phone client (firmware/phyphox.c) against the phone
+# emulator (tests/phyphox_emu.c); the fuzz target phyphox: its parsers.
+PHYPHOX_TEST_OBJ := $(BUILD)/firmware/phyphox.o $(BUILD)/tests/phyphox_emu.o
+$(BUILD)/tests/test_phyphox: $(PHYPHOX_TEST_OBJ)
+$(BUILD)/tests/test_phyphox: TEST_EXTRA = $(PHYPHOX_TEST_OBJ) -lpthread
+$(BUILD)/tests/test_phyphox: CFLAGS_ALL += -Ifirmware
+$(BUILD)/fuzz/replay_phyphox $(BUILD)/fuzz/fuzz_phyphox: $(BUILD)/firmware/phyphox.o
+$(BUILD)/fuzz/replay_phyphox $(BUILD)/fuzz/fuzz_phyphox: FUZZ_EXTRA = $(BUILD)/firmware/phyphox.o
+$(BUILD)/fuzz/replay_phyphox $(BUILD)/fuzz/fuzz_phyphox: CFLAGS_ALL += -Ifirmware
+# The phone on the dish of the hold's end-to-end test (tests/test_hold_phyphox.sh):
+# a JACK client around the loudspeaker model (tests/plant.c) feeding the
+# phone emulator; not a test itself.
+PHYPHOX_PHONE := $(BUILD)/tests/phyphox_phone
+all: $(PHYPHOX_PHONE)
+$(PHYPHOX_PHONE): tests/phyphox_phone.c tests/plant.c tests/plant.h $(BUILD)/tests/phyphox_emu.o
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -Itests -MMD -MP tests/phyphox_phone.c tests/plant.c \
+	    $(BUILD)/tests/phyphox_emu.o -o $@ $(LDLIBS_ALL) -lpthread
 
 $(BUILD)/shaker: $(FW_OBJ) $(FWLIB)
 	$(CC) -o $@ $(FW_OBJ) $(FWLIB) $(LDLIBS_ALL)
@@ -186,7 +217,7 @@ $(JACK_PLANT): tests/jack_plant.c tests/plant.c tests/plant.h $(FWLIB)
 
 $(BUILD)/tests/%: tests/%.c $(LIB) $(FWLIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_ALL) -Itests -MMD -MP $< -o $@ $(TEST_EXTRA) $(FWLIB) $(LIB) $(LDLIBS_ALL) -lcmocka
+	$(CC) $(CFLAGS_ALL) -Itests -DDL_REAL_DATA='"$(BUILD)/real-data/"' -MMD -MP $< -o $@ $(TEST_EXTRA) $(FWLIB) $(LIB) $(LDLIBS_ALL) -lcmocka
 
 # Fuzz targets.  replay_NAME (every build, the sanitizer's included): the
 # target with a main that replays files, run by tests/test_fuzz_replay.sh
@@ -264,20 +295,129 @@ test-deps: deps
 	    (cd tests/live && npm ci --no-audit --no-fund --loglevel=error) && touch tests/live/node_modules; \
 	fi
 
-# Under CI the suite runs twice: the normal build, then ASan + UBSan.
+# ---- WebAssembly: the model for a web page (docs/web.md) --------------------
+# `make web` builds build/web/: droplab-model.wasm + its glue (emscripten),
+# web/droplab.js (the page's wrapper) and a static page.  Only this block
+# uses emscripten; the native build never does.  Layers: base, params
+# (without the INI reader), model, sim, stats (serial: web/shim/omp.h),
+# with the GSL functions they call in web/dl_web_gsl.c.
+EMCC ?= emcc
+WEB_SRC := $(filter-out common/params/dl_ini.c common/params/dl_lab.c $(MPI_SRC) common/stats/dl_converge.c, \
+             $(foreach l,base params model sim stats,$(wildcard common/$(l)/*.c))) \
+           $(wildcard web/*.c) host/live/live_json.c
+WEB_OBJ := $(WEB_SRC:%.c=$(WEB_TMP)/obj/%.o)
+# Debian's emscripten ships its system libraries prebuilt in a frozen cache
+# (/usr/share/emscripten/cache, FROZEN_CACHE in its config): used as it is,
+# read only, nothing built.  Another emscripten builds them on first use,
+# into a writable cache under build/ (many minutes on 2 cores, once).
+WEB_SYS_LIBC := /usr/share/emscripten/cache/sysroot/lib/wasm32-emscripten/libc.a
+WEB_EM_CACHE ?= $(if $(wildcard $(WEB_SYS_LIBC)),,$(abspath $(WEB_TMP)/em-cache))
+# clang warns on every alignment-raising cast and on musl's float NAN
+# (gcc checks both on the native build, where they mean something).
+# emcc's JavaScript tools need Debian's node-acorn, which a node from
+# outside Debian does not search for.
+WEB_ENV := NODE_PATH=/usr/share/nodejs$(if $(NODE_PATH),:$(NODE_PATH)) \
+           $(if $(WEB_EM_CACHE),EM_CACHE=$(WEB_EM_CACHE) EM_FROZEN_CACHE=)
+WEB_CFLAGS = -std=c11 -D_DEFAULT_SOURCE -O2 -ffp-contract=off -fno-math-errno $(filter-out -Wdouble-promotion -Wcast-align,$(WARN)) \
+             -Wno-unused-command-line-argument $(LAYER_INC) -Ihost/live -Iweb -Iweb/shim -isystem $(WEB_TMP)/inc \
+             -DDROPLAB_VERSION='"$(VERSION)"' -DDROPLAB_GIT='"$(GIT_REV)"'
+WEB_EXPORTS := $(shell grep -o '^WEB_API[^=]* [*]*dl_web_[a-z_]*' web/dl_web.c | sed 's/.*dl_web_/_dl_web_/' | tr '\n' ',')_malloc,_free
+WEB_LDFLAGS := -O2 -sMODULARIZE=1 -sEXPORT_NAME=droplabModel -sENVIRONMENT=web,node \
+               -sALLOW_MEMORY_GROWTH=1 -sFILESYSTEM=0 -sEXPORTED_FUNCTIONS=$(WEB_EXPORTS) \
+               -sEXPORTED_RUNTIME_METHODS=cwrap,UTF8ToString
+WEB_OUT := $(WEB)/droplab-model.js $(WEB)/droplab-model.wasm
+WEB_PAGE := $(addprefix $(WEB)/,app.css app.js run_here.js)
+.PHONY: web web-if-emcc
+web: $(WEB_OUT) $(WEB)/droplab.js $(WEB)/index.html $(WEB_PAGE)
+web-if-emcc:
+	@if command -v $(EMCC) >/dev/null; then $(MAKE) --no-print-directory web $(WEB_TMP)/native-probe; \
+	 else echo "make web: no $(EMCC) (make deps installs Debian's emscripten): the web tests skip"; fi
+$(WEB_TMP)/inc/gsl:
+	@mkdir -p $(dir $@)
+	ln -sfn /usr/include/gsl $@
+$(patsubst %.c,$(WEB_TMP)/obj/%.o,$(wildcard common/sim/dl_certified_*.c)): WEB_CFLAGS += -O3
+$(WEB_TMP)/obj/%.o: %.c | $(WEB_TMP)/inc/gsl
+	@mkdir -p $(dir $@)
+	$(WEB_ENV) $(EMCC) $(WEB_CFLAGS) -MMD -MP -c $< -o $@
+$(WEB_OUT) &: $(WEB_OBJ)
+	$(WEB_ENV) $(EMCC) $(WEB_LDFLAGS) $(WEB_OBJ) -o $(WEB)/droplab-model.js
+# web/dl_web.c built natively, for the node test's bit-identity report
+$(WEB_TMP)/native-probe: tests/web/native_probe.c web/dl_web.c host/live/live_json.c $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -Iweb -Ihost/live $(filter %.c,$^) -o $@ $(LIB) $(LDLIBS_ALL)
+$(WEB)/droplab.js: web/droplab.js
+	@mkdir -p $(dir $@)
+	cp $< $@
+# The static page: the live page's files, relative paths, the model run here.
+$(WEB_PAGE): $(WEB)/%: host/live/page/%
+	@mkdir -p $(dir $@)
+	cp $< $@
+$(WEB)/index.html: host/live/page/index.html
+	@mkdir -p $(dir $@)
+	sed -e 's|href="/app.css"|href="app.css"|' \
+	    -e 's|<link rel="stylesheet"|<meta name="droplab-here" content="static">\n&|' \
+	    -e 's|<script src="/app.js"></script>|<script src="droplab-model.js"></script>\n<script src="droplab.js"></script>\n<script src="app.js"></script>\n<script src="run_here.js"></script>|' \
+	    $< > $@.tmp && mv $@.tmp $@
+
+
+# Under CI the suite runs twice: the normal build, then ASan + UBSan with
+# the real files hidden, as a fresh clone with nothing beside it runs (the
+# tests that need them skip and are counted; the real files' readers are
+# fuzzed under the sanitizers all the same).
 test: deps test-deps
 	@$(MAKE) --no-print-directory all
 	@$(MAKE) --no-print-directory check
+	@$(MAKE) --no-print-directory web-if-emcc
 	@$(MAKE) --no-print-directory mcu-maybe
 	@BUILD=$(BUILD) tests/run.sh
 ifeq ($(CI),true)
 	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=$(FUZZ_SMOKE_SECONDS)
-	@$(MAKE) --no-print-directory sanitize
+	@DROPLAB_REAL_DATA=none $(MAKE) --no-print-directory sanitize
 endif
 
 demo: deps
-	@$(MAKE) --no-print-directory $(DROPLAB)
+	@$(MAKE) --no-print-directory $(DROPLAB) $(SHAKER)
 	$(DROPLAB) demo
+
+# make install [PREFIX=/usr/local] [DESTDIR=]: droplab and shaker in
+# PREFIX/bin, a man page for each (and droplab-COMMAND(1) for each command)
+# made from their --help by help2man, and the built-in scenes as files in
+# PREFIX/share/droplab/scenes/ (to copy and edit; droplab itself needs none
+# of them: its scenes are compiled in).
+PREFIX ?= /usr/local
+BINDIR := $(DESTDIR)$(PREFIX)/bin
+MANDIR := $(DESTDIR)$(PREFIX)/share/man/man1
+SHAREDIR := $(DESTDIR)$(PREFIX)/share/droplab
+DROPLAB_COMMANDS = $(shell $(DROPLAB) --help 2>/dev/null | awk '/^commands:/ { on = 1; next } on && NF { print $$1 }')
+man: $(DROPLAB) $(SHAKER)
+	@rm -rf $(BUILD)/man && mkdir -p $(BUILD)/man
+	help2man --no-info --no-discard-stderr --version-string='$(VERSION)' \
+	    --name='a bouncing droplet on a vibrated bath: model, statistics and classroom lab' \
+	    -o $(BUILD)/man/droplab.1 $(DROPLAB)
+	help2man --no-info --no-discard-stderr --version-string='$(VERSION)' \
+	    --name='the signal generator that drives the loudspeaker shaker' -o $(BUILD)/man/shaker.1 $(SHAKER)
+	@for c in $(DROPLAB_COMMANDS); do \
+	    printf '#!/bin/sh\nexec %s %s "$$@"\n' "$(abspath $(DROPLAB))" "$$c" >$(BUILD)/man/.cmd && chmod +x $(BUILD)/man/.cmd; \
+	    what=$$($(DROPLAB) --help | awk -v c="$$c" '$$1 == c { $$1 = ""; sub(/^ +/, ""); print; exit }'); \
+	    help2man --no-info --no-discard-stderr --version-string='$(VERSION)' --name="$$what" \
+	        -o $(BUILD)/man/droplab-$$c.1 $(BUILD)/man/.cmd || exit 1; \
+	    up=$$(echo "droplab-$$c" | tr a-z A-Z); \
+	    sed -i "s/\\.cmd/droplab-$$c/g; s/\\.CMD/$$up/g; s/DROPLAB-$$c/$$up/g" $(BUILD)/man/droplab-$$c.1; \
+	done; rm -f $(BUILD)/man/.cmd
+	@echo "make man: $$(ls $(BUILD)/man | wc -l) pages in $(BUILD)/man"
+
+install: deps
+	@$(MAKE) --no-print-directory $(DROPLAB) $(SHAKER) man
+	install -d $(BINDIR) $(MANDIR) $(SHAREDIR)/scenes
+	install -m 755 $(DROPLAB) $(SHAKER) $(BINDIR)/
+	install -m 644 $(BUILD)/man/*.1 $(MANDIR)/
+	@for sc in $$($(DROPLAB) scenes | awk 'NR > 1 && NF { print $$1 }'); do \
+	    $(DROPLAB) scenes --show $$sc >$(SHAREDIR)/scenes/$$sc.ini || exit 1; done
+	@echo "make install: droplab and shaker in $(BINDIR), man pages in $(MANDIR), scenes in $(SHAREDIR)/scenes"
+
+uninstall:
+	rm -f $(BINDIR)/droplab $(BINDIR)/shaker $(MANDIR)/droplab.1 $(MANDIR)/droplab-*.1 $(MANDIR)/shaker.1
+	rm -rf $(SHAREDIR)
 
 bench: deps
 	@$(MAKE) --no-print-directory $(DROPLAB) $(SHAKER_BENCH)
@@ -285,8 +425,13 @@ bench: deps
 	$(SHAKER_BENCH)
 	@$(MAKE) --no-print-directory $(SHAKER) $(JACK_PLANT)
 	BUILD=$(BUILD) firmware/bench/hold_bench.sh
+	@$(MAKE) --no-print-directory $(PHYPHOX_PHONE)
+	BUILD=$(BUILD) firmware/bench/hold_phyphox_bench.sh
 	@$(MAKE) --no-print-directory bench-mcu
 	DROPLAB=$(DROPLAB) examples/cluster/scaling.sh
+	@if command -v $(EMCC) >/dev/null && command -v node >/dev/null; then \
+	    $(MAKE) --no-print-directory web $(WEB_TMP)/native-probe && node tests/web/bench.mjs $(BUILD); \
+	 else echo "make bench: no emcc or node: the WebAssembly benchmark is skipped"; fi
 
 # The printable parts for a lab file, at print resolution:
 #   make stl [LAB=my-lab.ini] [ADJUST=radius]
@@ -307,6 +452,11 @@ sanitize: deps
 	@$(MAKE) --no-print-directory BUILD=build-san OPT='-O1 -g' HOT_OPT= \
 	    SAN='-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all -fno-omit-frame-pointer' all
 	@BUILD=build-san DROPLAB_SANITIZED=1 tests/run.sh
+
+# The real classroom files the tests also read (docs/real-data.md): fetched
+# at pinned commits, checked against their sha256, into real-data/.
+real-data: deps
+	tests/fetch-real-data.sh real-data
 
 clean:
 	rm -rf build build-san build-fuzz

@@ -25,6 +25,7 @@
 #include "dl_lab.h"
 #include "dl_params.h"
 #include "hold.h"
+#include "phyphox.h"
 #include "sensor.h"
 #include "shk_cmd.h"
 #include "shk_core.h"
@@ -106,7 +107,8 @@ static void usage(FILE *fp)
             "'wait'; a second one ramps down in %g s.  An estop ramps down in %g s too.\n"
             "Exit status: 0 done (also after a signal or an estop, once silent), 1 device or\n"
             "file error, underflow or bad script line (a script stops at its first bad\n"
-            "line, ramping down; the console goes on), 2 usage.\n\n%s",
+            "line, ramping down; the console goes on), a hold that ramped down on a sensor\n"
+            "fault, 2 usage.\n\n%s",
             DEFAULT_RAMP_S, SHK_RAMP_MIN_S, SHK_RAMP_MAX_S, DEFAULT_RATE_HZ, DEFAULT_SWEEP_S,
             DEFAULT_RAMP_S, SHK_SIGNAL_RAMP_S, SHK_RAMP_MIN_S, SHK_RAMP_MIN_S, shk_cmd_help);
 }
@@ -191,9 +193,15 @@ static void log_row(run *r, const char *event)
         hf[0] = ',';
         hold_log_fields(&r->hold, hf + 1, sizeof hf - 1);
     }
+    /* holding, gamma/gamma_F is the target the loop holds (what it
+     * measures is in the hold columns); the level's open-loop conversion
+     * would carry the speaker's gain error */
+    double g = dl_drive_gamma_ratio(&r->p, s.level);
+    if (r->hold.on && !r->hold.measure_only && !r->hold.paused && s.state == SHK_RUNNING &&
+        r->hold.loop.mode == SHK_LOOP_HOLD)
+        g = r->hold.loop.cfg.target;
     fprintf(r->log.fp, "%.6f,%s,%.6g,%.6g,%.6g,%.9g%s,\"%s\"\n", s.time_s,
-            shk_state_name(s.state), dl_drive_gamma_ratio(&r->p, s.level), s.level,
-            s.target_level, s.frequency_hz, hf, ev);
+            shk_state_name(s.state), g, s.level, s.target_level, s.frequency_hz, hf, ev);
     /* each row reaches the file in progress at once: droplab live --follow
      * reads it while the shaker runs */
     fflush(r->log.fp);
@@ -433,7 +441,8 @@ static int store_threshold(run *r, const char *lab)
            s.time_s, val, fval, lab);
     if (r->hold.on) {
         /* gamma/gamma_F then becomes a ratio of two readings of one sensor */
-        double g = hold_measured_g(&r->hold);
+        /* the window lags the sweep: its reading scaled to the level marked */
+        double g = hold_measured_g_at(&r->hold, s.level);
         char gv[64];
         snprintf(gv, sizeof gv, "%.6g", g);
         if (!(g > 0) || !isfinite(g)) {
@@ -512,7 +521,7 @@ static int console(run *r, const opts *o)
             if (r->hold.on && !r->hold.measure_only) {
                 const char *w = line + strspn(line, " \t");
                 if (strncmp(w, "gamma", 5) == 0 && isfinite(r->con.gamma_ratio))
-                    hold_set_target(&r->hold, r->con.gamma_ratio);
+                    hold_set_target(&r->hold, &r->ctl, r->con.gamma_ratio);
                 else if (strncmp(w, "level", 5) == 0 && !r->hold.paused) {
                     r->hold.paused = 1;
                     msg("hold: paused, the level was set by hand ('gamma R' holds again)");
@@ -520,6 +529,13 @@ static int console(run *r, const opts *o)
             }
             if (rep.text[0])
                 printf("%s\n", rep.text);
+            if (r->hold.on && strncmp(line + strspn(line, " \t"), "status", 6) == 0) {
+                char hf[256];
+                hold_log_fields(&r->hold, hf, sizeof hf);
+                printf("hold: target %.6g; measured gamma/gamma_F,se,g,h2 %%,h3 %%,mode,sensor = "
+                       "%s\n",
+                       r->hold.loop.cfg.target, hf);
+            }
             if (rep.help)
                 fputs(rep.help, stdout);
             fflush(stdout); /* before a wait: a watcher sees where the script is */
@@ -626,6 +642,12 @@ static int hold_source(const char *spec, int *channel, const char **url)
         return 1;
     }
     if (strncmp(spec, "phyphox:", 8) == 0) {
+        char base[128];
+        dl_err err;
+        if (ppx_parse_url(spec, base, sizeof base, &err) != DL_OK) {
+            msg("--hold %s", err.msg);
+            return -1;
+        }
         if (url)
             *url = spec + 8;
         return 2;
@@ -652,9 +674,13 @@ static dl_status open_output(run *r, const opts *o, dl_err *err)
         st = sink_pa_open_duplex(&r->sink, o->device, &r->ctl, r->channels, ch,
                                  r->p.g_per_full_scale, &sensor, err);
     } else {
-        /* the phone's client plugs in here (sensor.h) */
-        return dl_fail(err, DL_EINVAL, "--hold %s: this shaker has no phyphox client",
-                       o->hold);
+        /* the phone first: one that does not answer costs no stream */
+        st = ppx_sensor_open(o->hold, r->p.gravity_mm_s2 / 1000.0, &sensor, err);
+        if (st == DL_OK) {
+            st = sink_pa_open(&r->sink, o->device, &r->ctl, r->channels, err);
+            if (st != DL_OK)
+                sensor.ops->close(sensor.self);
+        }
     }
     if (st != DL_OK)
         return st;

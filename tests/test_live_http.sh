@@ -83,7 +83,8 @@ is "oversized body, chunked" 413 -H "X-Droplab-Token: $token" -H 'Transfer-Encod
     --data-binary @"$tmp/2k" "$base/api/control"
 is "empty body" 400 -H "X-Droplab-Token: $token" -X POST "$base/api/control"
 for bad in 'gamma=2.5' 'gamma=-0.1' 'gamma=nan' 'gamma=1e999' 'gamma=abc' 'gamma=' 'gamma=1.01&gamma=1.02' \
-           'colour=red' 'speed=fast' 'scene=../../etc' 'pause=2' 'restart=1e9' 'gamma=0x1p0'; do
+           'colour=red' 'speed=fast' 'scene=../../etc' 'pause=2' 'restart=1e9' 'gamma=0x1p0' \
+           'step=0' 'step=2' 'reset=yes' 'step=1&step=1'; do
     check "refused: $bad" [ "$(ctl "$bad")" = 400 ]
 done
 ctl 'gamma=2.5' >/dev/null; body_has "gamma out of range names the range" "allowed 0 to 2"
@@ -92,6 +93,10 @@ check "a good gamma is accepted" [ "$(ctl 'gamma=1.03')" = 202 ]
 check "the model takes it" wait_for '"gamma": 1.03,' state
 check "url-encoded fields" [ "$(ctl 'speed=slow100&scene=converged&restart=random')" = 202 ]
 check "scene and speed in force" wait_for '"speed": "slow100".*"scene": "converged"' state
+check "reset accepted" [ "$(ctl 'reset=1')" = 202 ]
+check "reset: the start's gamma, speed and scene" wait_for '"gamma": 1.047,.*"paused": 0, "speed": "slow10".*"scene": "paper"' state
+check "step accepted" [ "$(ctl 'step=1')" = 202 ]
+check "step: paused" wait_for '"paused": 1,' state
 alive "bad controls"
 
 # the session log: missing, then rows, a cut line, junk, a value out of range, replaced
@@ -133,7 +138,8 @@ if [ -x "${SHAKER:-build/shaker}" ]; then
     skips=$(grep -c 'skipped' "$tmp/srv.err")
     cp "$tmp/real.csv" "$log.real" && mv "$log.real" "$log"
     check "the real shaker's gamma drives the model" wait_for 'the shaker set gamma/gamma_F = 1.03,' cat "$tmp/srv.err"
-    check "and its end (stopped: level 0)" wait_for '"driven": 0,' state
+    check "its end said, not followed down to the bath at rest" wait_for "the shaker's log ended" cat "$tmp/srv.err"
+    check "the model keeps the last driven state" wait_for '"driven": 1.03,' state
     check "no row of the real log skipped" [ "$(grep -c 'skipped' "$tmp/srv.err")" = "$skips" ]
 else
     echo "skip: no shaker binary for the real session log"
@@ -177,6 +183,10 @@ wait $pid3
 expect_error "--listen junk" "not a numeric IPv4 or IPv6 address" -- "$D" live --listen my-laptop --duration 1
 expect_error "--port out of range" "--port" -- "$D" live --port 70000
 expect_error "--follow with --export" "--export writes a file" -- "$D" live --export "$tmp/x.html" --follow "$log"
+expect_error "a lesson too long for its speed" "is 180000 frames (at most 40000)" -- "$D" live --export "$tmp/x.html" \
+    --speed slow100 --seconds 60 --slow-seconds 60
+check "and no file written" [ ! -e "$tmp/x.html" ]
+expect_error "--slow-seconds out of range" "slow-seconds" -- "$D" live --export "$tmp/x.html" --slow-seconds -1
 expect_error "unknown scene" "scene 'nope'" -- "$D" live --scene nope --duration 1
 
 kill -TERM $pid

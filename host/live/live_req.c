@@ -23,14 +23,30 @@ const live_asset *live_asset_find(const char *path)
     return NULL;
 }
 
+/* RFC 3986: unreserved, sub-delims, ":", "@", "/", "?" and "%" (of
+ * pct-encoded); "#" starts a fragment, which a client never sends. */
+static int origin_form(const char *url)
+{
+    static const char other[] = "-._~!$&'()*+,;=:@/?%";
+    if (url[0] != '/')
+        return 0;
+    for (const unsigned char *p = (const unsigned char *)url; *p; p++)
+        if (!((*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') ||
+              strchr(other, *p)))
+            return 0;
+    return 1;
+}
+
 live_route live_route_find(const char *method, const char *url, const live_asset **asset)
 {
     *asset = NULL;
     if (!method || !url)
         return LIVE_ROUTE_NOT_FOUND;
+    if (!origin_form(url))
+        return LIVE_ROUTE_BAD_REQUEST;
     /* the path alone: a query string never selects anything */
     char path[LIVE_URL_MAX + 1];
-    size_t n = strcspn(url, "?#");
+    size_t n = strcspn(url, "?");
     if (n > LIVE_URL_MAX)
         return LIVE_ROUTE_NOT_FOUND;
     memcpy(path, url, n);
@@ -48,6 +64,12 @@ live_route live_route_find(const char *method, const char *url, const live_asset
     } else if (strcmp(path, "/api/control") == 0) {
         r = LIVE_ROUTE_CONTROL;
         ok_method = post;
+    } else if (strcmp(path, "/api/sweep") == 0) {
+        r = LIVE_ROUTE_SWEEP;
+        ok_method = get || post;
+    } else if (strcmp(path, "/api/sweep/task") == 0) {
+        r = LIVE_ROUTE_SWEEP_TASK;
+        ok_method = get;
     } else if ((*asset = live_asset_find(path)) != NULL) {
         r = LIVE_ROUTE_ASSET;
         ok_method = get;
@@ -96,7 +118,7 @@ int live_speed_parse(const char *name, live_speed *out)
 }
 
 /* The built-in scenes 'erratic' (paper mode) and 'converged', and the
- * variants of the model the issue names, each on paper mode (the variants
+ * variants of the model (docs/model.md), each on paper mode (the variants
  * run on the paper solver only: dl_scene.c). */
 static const live_scene_def scenes[] = {
     {"paper", "paper mode (as published, dt = 1e-3)", "erratic", ""},
@@ -168,10 +190,14 @@ int live_control_parse(const char *body, size_t len, live_control *out, char *wh
             bit = LIVE_SET_SCENE;
         else if (strcmp(key, "restart") == 0)
             bit = LIVE_SET_RESTART;
+        else if (strcmp(key, "step") == 0)
+            bit = LIVE_SET_STEP;
+        else if (strcmp(key, "reset") == 0)
+            bit = LIVE_SET_RESET;
         else
             return refuse(why, why_size,
                           "unknown control field '%.40s' (known: gamma, pause, speed, scene, "
-                          "restart)%s",
+                          "restart, step, reset)%s",
                           key, "");
         if (out->set & bit)
             return refuse(why, why_size, "control field '%.40s' given twice%s", key, "");
@@ -196,6 +222,9 @@ int live_control_parse(const char *body, size_t len, live_control *out, char *wh
                               "drag%s",
                               val, "");
             snprintf(out->scene, sizeof out->scene, "%s", val);
+        } else if (bit == LIVE_SET_STEP || bit == LIVE_SET_RESET) {
+            if (strcmp(val, "1") != 0)
+                return refuse(why, why_size, "%s = '%.40s': allowed 1", key, val);
         } else {
             if (strcmp(val, "random") != 0) {
                 dl_err err;

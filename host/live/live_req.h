@@ -20,8 +20,11 @@ typedef enum live_route {
     LIVE_ROUTE_STREAM,   /* GET /stream: Server-Sent Events */
     LIVE_ROUTE_STATE,    /* GET /api/state: the current state as JSON */
     LIVE_ROUTE_CONTROL,  /* POST /api/control: needs the token */
+    LIVE_ROUTE_SWEEP,    /* GET /api/sweep: the class sweep's results; POST: a phone's D */
+    LIVE_ROUTE_SWEEP_TASK, /* GET /api/sweep/task: the gamma for this phone */
     LIVE_ROUTE_NOT_FOUND,
-    LIVE_ROUTE_BAD_METHOD
+    LIVE_ROUTE_BAD_METHOD,
+    LIVE_ROUTE_BAD_REQUEST /* not an origin-form request-target (400) */
 } live_route;
 
 /* The page's files (generated at build time from host/live/page/). */
@@ -36,9 +39,12 @@ const live_asset *live_assets(size_t *count);
 /* The asset served at exactly this path ("/" is index.html), or NULL. */
 const live_asset *live_asset_find(const char *path);
 
-/* Routes a request.  Only exact paths are known (a query string is
- * ignored); anything else, ".." included, is NOT_FOUND: no file-system path
- * is ever looked at.  *asset is set for LIVE_ROUTE_ASSET. */
+/* Routes a request.  A request-target that is not HTTP's origin-form
+ * ("/" path ["?" query], RFC 9112 3.2.1, with RFC 3986's characters: no
+ * "#", no space, no control or non-ASCII byte) is BAD_REQUEST.  Only exact
+ * paths are known (a query string is ignored); anything else, ".."
+ * included, is NOT_FOUND: no file-system path is ever looked at.  *asset is
+ * set for LIVE_ROUTE_ASSET. */
 live_route live_route_find(const char *method, const char *url, const live_asset **asset);
 
 /* Decodes %HH in a URL path or argument in place and returns its length,
@@ -80,7 +86,9 @@ enum {
     LIVE_SET_PAUSE = 1u << 1,
     LIVE_SET_SPEED = 1u << 2,
     LIVE_SET_SCENE = 1u << 3,
-    LIVE_SET_RESTART = 1u << 4 /* restart at x0 (NaN: a random x0) */
+    LIVE_SET_RESTART = 1u << 4, /* restart at x0 (NaN: a random x0) */
+    LIVE_SET_STEP = 1u << 5,    /* pause, then one frame further at the speed in force */
+    LIVE_SET_RESET = 1u << 6    /* back to the settings the server started with */
 };
 
 typedef struct live_control {
@@ -94,7 +102,8 @@ typedef struct live_control {
 
 /* Parses an application/x-www-form-urlencoded body of at most
  * LIVE_BODY_MAX bytes (need not be NUL-terminated): gamma=1.03, pause=1,
- * speed=slow10, scene=converged, restart=0.25 or restart=random.  gamma is
+ * speed=slow10, scene=converged, restart=0.25 or restart=random, step=1,
+ * reset=1.  gamma is
  * checked against the parameter registry's range for bath.gamma_ratio, x0
  * against [-1000, 1000] wavelengths.  Unknown keys, repeated keys, empty
  * or malformed values and an empty form are refused.  Returns 0, or -1

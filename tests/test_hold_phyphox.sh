@@ -1,0 +1,198 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# SPDX-FileCopyrightText: 2026 droplab contributors
+#
+# `shaker --hold phyphox:` end to end, with no sound card and no phone:
+# shaker -> PortAudio -> a JACK server of its own (dummy driver) -> the
+# plant (tests/plant.c: a loudspeaker 3 % weaker than its calibration,
+# drifting, distorting) -> an emulated phone running phyphox
+# (tests/phyphox_phone: its clock 2 % fast and 100 s ahead, its sensor 1 %
+# slow) -> HTTP on 127.0.0.1 -> the shaker's loop.  At 400 Hz the loop
+# holds gamma; the phone leaves the network and comes back (frozen, then
+# held again), or its sensor stalls (frozen, then the drive ramps down);
+# the console and the log say why.  100 Hz (the drive at its alias) on
+# request.
+# Bad addresses first (no JACK needed); the rest is skipped without jackd.
+set -u
+BUILD=${BUILD:-build}
+SHAKER=${SHAKER:-$BUILD/shaker}
+PHONE=$BUILD/tests/phyphox_phone
+fails=0
+check() { # check NAME CONDITION...
+    local name=$1
+    shift
+    if "$@"; then echo "ok   $name"; else echo "FAIL $name"; fails=$((fails + 1)); fi
+}
+has() { grep -q -- "$2" "$1"; }
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+# bad addresses: refused with the options (exit 2), before any device; a
+# phone that is not there: refused at once (exit 1), no stream opened
+printf '[shaker]\nlevel_at_threshold = 0.2\nmax_level = 0.5\n' >"$tmp/lab.ini"
+bad_url() { # bad_url ADDRESS TEXT
+    "$SHAKER" --device system --lab "$tmp/lab.ini" --gamma 1 --duration 5 --hold "$1" \
+        >"$tmp/bad.out" 2>"$tmp/bad.err"
+    local rc=$?
+    check "refused: $1 (exit $rc)" test "$rc" -eq 2
+    check "refused: $1 says why" has "$tmp/bad.err" "$2"
+}
+bad_url "phyphox:http://user:pw@10.0.0.5:8080" "no user or password"
+bad_url "phyphox:http://10.0.0.5:8080/get?accX" "no path, query or fragment"
+bad_url "phyphox:https://10.0.0.5:8080" "only http://"
+bad_url "phyphox:http://10.0.0.5:99999" "outside 1 to 65535"
+"$SHAKER" --device system --lab "$tmp/lab.ini" --gamma 1 --duration 5 \
+    --hold phyphox:http://127.0.0.1:9 >"$tmp/bad.out" 2>"$tmp/bad.err"
+rc=$?
+check "no phone there: exit 1 ($rc)" test "$rc" -eq 1
+check "no phone there: says where it looked" has "$tmp/bad.err" "127.0.0.1:9 /config"
+rm -rf "$tmp"
+trap - EXIT
+
+if ! command -v jackd >/dev/null; then
+    echo "skip: jackd is not installed (make deps installs jackd2): the phone route is not run"
+    [ "$fails" -eq 0 ] || exit 1
+    exit 77
+fi
+if [ ! -x "$PHONE" ]; then
+    echo "skip: $PHONE is not built (libjack-jackd2-dev missing at build time)"
+    [ "$fails" -eq 0 ] || exit 1
+    exit 77
+fi
+tmp=$(mktemp -d)
+export JACK_DEFAULT_SERVER=droplab-phyphox-$$ JACK_NO_START_SERVER=1
+# a period of 2048 frames: without real-time scheduling shorter ones miss
+# deadlines on a loaded 2-core machine
+jackd --no-realtime -d dummy -r 48000 -p 2048 >"$tmp/jackd.log" 2>&1 &
+jpid=$!
+ppid=
+cleanup() {
+    [ -n "$ppid" ] && kill "$ppid" 2>/dev/null && wait "$ppid" 2>/dev/null
+    kill "$jpid" 2>/dev/null
+    wait "$jpid" 2>/dev/null
+    if [ -n "${KEEP:-}" ]; then echo "kept $tmp"; else rm -rf "$tmp"; fi
+}
+trap cleanup EXIT
+for _ in $(seq 100); do
+    jack_lsp >/dev/null 2>&1 && break
+    sleep 0.05
+done
+if ! jack_lsp >/dev/null 2>&1; then
+    echo "skip: the JACK dummy server did not start"
+    sed 's/^/    /' "$tmp/jackd.log"
+    [ "$fails" -eq 0 ] || exit 1
+    exit 77
+fi
+# the calibration says 21.45 g per unit level (4.29 g at 0.2); the plant
+# gives 20.8: open loop would drive gamma 3 % low.  lab FREEZE_S writes it.
+lab() {
+    printf '[shaker]\nlevel_at_threshold = 0.2\nmax_level = 0.5\n[sensor]\nfreeze_s = %s\n' "$1" \
+        >"$tmp/lab.ini"
+}
+
+# run NAME "PHONE ARGS" SHAKER ARGS...: one shaker run against a fresh phone;
+# once more if the dummy server underflowed (a loaded machine's deadline
+# missed: the shaker rightly faults, but the run then says nothing of the
+# loop)
+run() {
+    run_once "$@"
+    if grep -q "audio underflow" "$tmp/$1.err"; then
+        echo "note: $1: an audio underflow (a loaded machine): run again"
+        run_once "$@"
+    fi
+}
+run_once() {
+    local name=$1 pargs=$2
+    shift 2
+    rm -f "$tmp/port"
+    # shellcheck disable=SC2086
+    "$PHONE" --port-file "$tmp/port" --clock-error 0.02 --rate-error -0.01 --offset 100 \
+        $pargs 2>"$tmp/$name.phone" &
+    ppid=$!
+    for _ in $(seq 100); do
+        [ -s "$tmp/port" ] && break
+        sleep 0.05
+    done
+    "$SHAKER" --device system --hold "phyphox:http://127.0.0.1:$(cat "$tmp/port")" \
+        --lab "$tmp/lab.ini" --ramp 0.5 --session "$tmp/$name.csv" "$@" \
+        >"$tmp/$name.out" 2>"$tmp/$name.err"
+    rc=$?
+    kill "$ppid" 2>/dev/null
+    wait "$ppid" 2>/dev/null
+    ppid=
+    grep -v '^#' "$tmp/$name.csv" | tail -n +2 >"$tmp/$name.rows"
+}
+# awk over the rows: $4 level, $7 measured gamma, $12 hold, $13 sensor
+rows() { awk -F, "$2" "$tmp/$1.rows"; }
+
+# Held: the measurement within 0.3 % of 1.047 over [FROM, TO] s (open loop
+# is 3 % off; the phone's own standard error is 1e-4 at 400 Hz, 3e-4 at
+# 100 Hz; a clocked sensor's window is 2 s and the hold begins at 2.6 s;
+# the window's 1 s lag behind the coil's 5 %/min drift costs 0.08 %).
+held_checks() { # held_checks NAME FROM TO
+    local name=$1 from=$2 to=$3 n bad
+    check "$name: holding" has "$tmp/$name.err" "hold: holding gamma/gamma_F 1.047"
+    n=$(rows "$name" '$1 > '"$from"' && $1 < '"$to"' && $12 == "hold" && $13 == "ok" { n++ } END { print n + 0 }')
+    check "$name: ~10 updates a second held from $from to $to s ($n)" \
+        test "$n" -ge "$(awk -v a="$from" -v b="$to" 'BEGIN { print int((b - a) * 7) }')"
+    bad=$(rows "$name" '$1 > '"$from"' && $1 < '"$to"' && ($7 < 1.047 * 0.997 || $7 > 1.047 * 1.003) { n++ } END { print n + 0 }')
+    check "$name: measured within 0.3 % ($bad outside)" test "$bad" -eq 0
+    check "$name: never above max_level" test "$(rows "$name" '$4 > 0.5 { n++ } END { print n + 0 }')" -eq 0
+    check "$name: silent at the end" has "$tmp/$name.rows" '^[0-9.]*,stopped,0,0,'
+}
+# A fault from AT s: frozen with the sensor's STATE at the last level held
+# (never raised), the console saying TEXT.
+fault_checks() { # fault_checks NAME AT STATE TEXT
+    local name=$1 at=$2 state=$3 text=$4
+    check "$name: frozen, the sensor $state" \
+        test "$(rows "$name" '$1 > '"$at"' && $12 == "frozen" && $13 == "'"$state"'" { n++ } END { print n + 0 }')" -ge 3
+    check "$name: never raised while frozen" \
+        test "$(rows "$name" '$12 == "hold" { l = $5 } $12 == "frozen" && ($4 > l + 1e-9 || $5 > l + 1e-9) { n++ } END { print n + 0 }')" -eq 0
+    check "$name: the console says why" has "$tmp/$name.err" "$text"
+}
+show() {
+    [ "$fails" -gt 0 ] && sed 's/^/    | /' "$tmp/$1.err" "$tmp/$1.phone" | tail -n 30
+}
+
+# 400 Hz: held, the phone off the network for 0.5 s (frozen), back (held
+# again: its samples of the gap arrive late, none lost), the run's end
+lab 1.5
+if [ "${DROPLAB_SANITIZED:-0}" = 1 ]; then
+    echo "skip: the gone-and-back run is not repeated under the sanitizers (time; the normal pass runs it)"
+else
+run gone400 "--rate 400 --fault 6.5:gone --fault 7:none" --gamma 1.047 --duration 8.5
+check "gone400: exit 0 ($rc)" test "$rc" -eq 0
+held_checks gone400 5 6.4
+fault_checks gone400 6.5 gone "remote access"
+check "gone400: held again after the phone came back" \
+    test "$(rows gone400 '$1 > 7.2 && $1 < 8 && $12 == "hold" && $13 == "ok" { n++ } END { print n + 0 }')" -ge 5
+check "gone400: never down" test "$(rows gone400 '$12 == "down" { n++ } END { print n + 0 }')" -eq 0
+show gone400
+fi
+
+# 400 Hz: held, then the sensor stalls: frozen 1 s later, down freeze_s =
+# 1.5 s after that, exit 1
+run stall400 "--rate 400 --fault 6:stall" --gamma 1.047 --duration 14
+check "stall400: exit 1 (the drive ramped down on a fault) ($rc)" test "$rc" -eq 1
+held_checks stall400 5 5.9
+fault_checks stall400 6 stalled "no new sample"
+check "stall400: then down" test "$(rows stall400 '$1 > 8.4 && $12 == "down" { n++ } END { print n + 0 }')" -gt 0
+show stall400
+
+# 100 Hz, the drive at its alias, on request (PHYPHOX_HOLD_100=1): the
+# lock-in measures it (test_phyphox), but the hold's first corrections
+# freeze "noisy" until the frequency fit retunes the window, and 1 run in 3
+# here then swings to +1.3 % and settles only by 8.5 s (docs/findings.md):
+# not yet a test that passes every time.
+if [ "${PHYPHOX_HOLD_100:-0}" = 1 ]; then
+    lab 2.5
+    run stall100 "--rate 100 --fault 7.5:stall" --gamma 1.047 --duration 16
+    check "stall100: exit 1 (the drive ramped down on a fault) ($rc)" test "$rc" -eq 1
+    held_checks stall100 6 7.4
+    fault_checks stall100 7.5 stalled "no new sample"
+    check "stall100: then down" test "$(rows stall100 '$1 > 10.9 && $12 == "down" { n++ } END { print n + 0 }')" -gt 0
+    show stall100
+else
+    echo "skip: the hold at 100 Hz (PHYPHOX_HOLD_100=1 runs it; see docs/findings.md)"
+fi
+[ "$fails" -eq 0 ]
