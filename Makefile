@@ -478,7 +478,7 @@ MCU_WARN := $(filter-out -Wcast-align,$(WARN))
 # IEEE arithmetic without contraction either way: the same samples
 MCU_OPT = -Os
 $(MCU_BUILD)/obj/firmware/core/shk_core.o: MCU_OPT = -O2
-MCU_HOLD_DEFS := -DSHK_LOCKIN_MAX_CHUNKS=10 -DHOLD_LEVEL_HIST=64 -DHOLD_BUF=64 -DPLANT_MAX_DELAY=64
+MCU_HOLD_DEFS := -DSHK_LOCKIN_MAX_CHUNKS=10 -DHOLD_LEVEL_HIST=64 -DHOLD_BUF=16 -DPLANT_MAX_DELAY=64
 MCU_CFLAGS := --specs=picolibc.specs $(MCU_ARCH) -std=c11 -D_DEFAULT_SOURCE -DDL_C_LOCALE_ONLY \
               $(MCU_OPT) -g -ffp-contract=off -fno-math-errno -ffunction-sections -fdata-sections \
               $(MCU_WARN) -Ifirmware/mcu -Ifirmware/core -Icommon/base -Icommon/params \
@@ -498,11 +498,13 @@ $(MCU_BUILD)/obj/tests/plant.o: MCU_CFLAGS += '-DCMPLX(x,y)=__builtin_complex((d
 MCU_TESTS := $(MCU_COMMON) firmware/mcu/tests/harness.c
 MCU_ELF := $(MCU_BOARDS:%=$(MCU_BUILD)/shaker-%.elf)
 MCU_TEST_ELF := $(MCU_BUILD)/test-core.elf $(MCU_BUILD)/test-mustfail-assert.elf \
-                $(MCU_BUILD)/test-mustfail-abort.elf $(MCU_BUILD)/bench-core.elf
+                $(MCU_BUILD)/test-mustfail-abort.elf $(MCU_BUILD)/test-mustfail-cassert.elf \
+                $(MCU_BUILD)/bench-core.elf
 HAVE_MCU_CC := $(shell command -v $(MCU_CC) >/dev/null 2>&1 && echo yes)
 .PHONY: firmware-mcu test-mcu mcu-maybe bench-mcu
 
-$(MCU_BUILD)/obj/%.o: %.c
+# the flags (buffer sizes among them) live here: a change rebuilds the lot
+$(MCU_BUILD)/obj/%.o: %.c Makefile
 	@mkdir -p $(dir $@)
 	$(MCU_CC) $(MCU_CFLAGS) -MMD -MP -c $< -o $@
 
@@ -515,6 +517,7 @@ $(MCU_BUILD)/shaker-%.elf: $(MCU_FW:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/f
 $(MCU_BUILD)/test-core.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/test_core.o
 $(MCU_BUILD)/test-mustfail-assert.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/mustfail_assert.o
 $(MCU_BUILD)/test-mustfail-abort.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/mustfail_abort.o
+$(MCU_BUILD)/test-mustfail-cassert.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/mustfail_cassert.o
 $(MCU_BUILD)/bench-core.elf: $(MCU_TESTS:%.c=$(MCU_BUILD)/obj/%.o) $(MCU_BUILD)/obj/firmware/mcu/tests/bench_core.o
 $(MCU_TEST_ELF): firmware/mcu/netduinoplus2.ld firmware/mcu/stm32f4.ld
 	$(MCU_CC) $(MCU_LDFLAGS) -Tfirmware/mcu/netduinoplus2.ld -Wl,--defsym=STACK_SIZE=0x8000 \
