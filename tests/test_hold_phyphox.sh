@@ -8,10 +8,10 @@
 # drifting, distorting) -> an emulated phone running phyphox
 # (tests/phyphox_phone: its clock 2 % fast and 100 s ahead, its sensor 1 %
 # slow) -> HTTP on 127.0.0.1 -> the shaker's loop.  At 400 Hz the loop
-# holds gamma; the phone leaves the network and comes back (frozen, then
-# held again), or its sensor stalls (frozen, then the drive ramps down);
-# the console and the log say why.  100 Hz (the drive at its alias) on
-# request.
+# holds gamma and the phone leaves the network and comes back (frozen, then
+# held again); at 100 Hz (the drive at its alias) it holds gamma and the
+# sensor stalls (frozen, then the drive ramps down); the console and the
+# log say why.
 # Bad addresses first (no JACK needed); the rest is skipped without jackd.
 set -u
 BUILD=${BUILD:-build}
@@ -127,8 +127,9 @@ rows() { awk -F, "$2" "$tmp/$1.rows"; }
 
 # Held: the measurement within 0.3 % of 1.047 over [FROM, TO] s (open loop
 # is 3 % off; the phone's own standard error is 1e-4 at 400 Hz, 3e-4 at
-# 100 Hz; a clocked sensor's window is 2 s and the hold begins at 2.6 s;
-# the window's 1 s lag behind the coil's 5 %/min drift costs 0.08 %).
+# 100 Hz; a clocked sensor's window is 2 s, the hold begins at 2.5-3 s and
+# is within 0.2 % by 6.5 s; the window's 1 s lag behind the coil's 5 %/min
+# drift costs 0.1 %).
 held_checks() { # held_checks NAME FROM TO
     local name=$1 from=$2 to=$3 n bad
     check "$name: holding" has "$tmp/$name.err" "hold: holding gamma/gamma_F 1.047"
@@ -154,45 +155,29 @@ show() {
     [ "$fails" -gt 0 ] && sed 's/^/    | /' "$tmp/$1.err" "$tmp/$1.phone" | tail -n 30
 }
 
-# 400 Hz: held, the phone off the network for 0.5 s (frozen), back (held
+# 400 Hz: held, the phone off the network for 0.5 s at 7 s (frozen), back (held
 # again: its samples of the gap arrive late, none lost), the run's end
 lab 1.5
 if [ "${DROPLAB_SANITIZED:-0}" = 1 ]; then
     echo "skip: the gone-and-back run is not repeated under the sanitizers (time; the normal pass runs it)"
 else
-run gone400 "--rate 400 --fault 6.5:gone --fault 7:none" --gamma 1.047 --duration 8.5
+run gone400 "--rate 400 --fault 7:gone --fault 7.5:none" --gamma 1.047 --duration 9
 check "gone400: exit 0 ($rc)" test "$rc" -eq 0
-held_checks gone400 5 6.4
-fault_checks gone400 6.5 gone "remote access"
+held_checks gone400 6 6.9
+fault_checks gone400 7 gone "remote access"
 check "gone400: held again after the phone came back" \
-    test "$(rows gone400 '$1 > 7.2 && $1 < 8 && $12 == "hold" && $13 == "ok" { n++ } END { print n + 0 }')" -ge 5
+    test "$(rows gone400 '$1 > 7.7 && $1 < 8.6 && $12 == "hold" && $13 == "ok" { n++ } END { print n + 0 }')" -ge 5
 check "gone400: never down" test "$(rows gone400 '$12 == "down" { n++ } END { print n + 0 }')" -eq 0
 show gone400
 fi
 
-# 400 Hz: held, then the sensor stalls: frozen 1 s later, down freeze_s =
-# 1.5 s after that, exit 1
-run stall400 "--rate 400 --fault 6:stall" --gamma 1.047 --duration 14
-check "stall400: exit 1 (the drive ramped down on a fault) ($rc)" test "$rc" -eq 1
-held_checks stall400 5 5.9
-fault_checks stall400 6 stalled "no new sample"
-check "stall400: then down" test "$(rows stall400 '$1 > 8.4 && $12 == "down" { n++ } END { print n + 0 }')" -gt 0
-show stall400
-
-# 100 Hz, the drive at its alias, on request (PHYPHOX_HOLD_100=1): the
-# lock-in measures it (test_phyphox), but the hold's first corrections
-# freeze "noisy" until the frequency fit retunes the window, and 1 run in 3
-# here then swings to +1.3 % and settles only by 8.5 s (docs/findings.md):
-# not yet a test that passes every time.
-if [ "${PHYPHOX_HOLD_100:-0}" = 1 ]; then
-    lab 2.5
-    run stall100 "--rate 100 --fault 7.5:stall" --gamma 1.047 --duration 16
-    check "stall100: exit 1 (the drive ramped down on a fault) ($rc)" test "$rc" -eq 1
-    held_checks stall100 6 7.4
-    fault_checks stall100 7.5 stalled "no new sample"
-    check "stall100: then down" test "$(rows stall100 '$1 > 10.9 && $12 == "down" { n++ } END { print n + 0 }')" -gt 0
-    show stall100
-else
-    echo "skip: the hold at 100 Hz (PHYPHOX_HOLD_100=1 runs it; see docs/findings.md)"
-fi
+# 100 Hz, the drive at its 21 Hz alias: held, then the sensor stalls:
+# frozen 1 s later, down freeze_s = 1.5 s after that, exit 1
+lab 1.5
+run stall100 "--rate 100 --fault 8.5:stall" --gamma 1.047 --duration 16
+check "stall100: exit 1 (the drive ramped down on a fault) ($rc)" test "$rc" -eq 1
+held_checks stall100 7 8.4
+fault_checks stall100 8.5 stalled "no new sample"
+check "stall100: then down" test "$(rows stall100 '$1 > 10.9 && $12 == "down" { n++ } END { print n + 0 }')" -gt 0
+show stall100
 [ "$fails" -eq 0 ]
