@@ -9,7 +9,7 @@
 #include "converge_cli.h"
 
 static const char usage[] =
-    "usage: droplab converge [--gamma R | --scene NAME|FILE] [--lab FILE] [--starts N]\n"
+    "usage: droplab converge [--scene NAME|FILE] [--lab FILE] [--gamma R] [--starts N]\n"
     "                        [--T-max T] [--dts LIST] [--tols LIST] [--out DIR] [--json]\n\n"
     "The speed/accuracy trade on the statistics users read.  The paper's ensembles\n"
     "(velocity: N-1 starts x0 = k/N; diffusion: N starts x0 = k/N, k = 0..N-1; default\n"
@@ -19,7 +19,7 @@ static const char usage[] =
     "bootstrap interval, its error against the converged model (the tightest tolerance)\n"
     "from a paired bootstrap over the starts, and each run's cost; the last line names\n"
     "the cheapest setting whose sd and D are within 1 % of the converged values.\n\n"
-    "  --gamma R        gamma/gamma_F (default: the lab file's, or 1.047)\n"
+    "  --gamma R        gamma/gamma_F (default: the lab file's, the scene's, or 1.047)\n"
     "  --scene S        a built-in scene or a scene file: its parameters and T_max (its\n"
     "                   physics must be the paper's: law and shadowing = paper)\n"
     "  --lab FILE       lab file (INI) overriding any parameter\n"
@@ -127,10 +127,6 @@ static int run(int argc, char **argv)
     }
     if (optind < argc) {
         cli_error("converge", "unexpected argument '%s'", argv[optind]);
-        return 2;
-    }
-    if (o.scene && o.gamma) {
-        cli_error("converge", "--scene and --gamma: give one (a scene sets gamma itself)");
         return 2;
     }
     double dv[CV_MAX_SETTINGS], tv[CV_MAX_SETTINGS];

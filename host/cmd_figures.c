@@ -23,21 +23,31 @@ int st_figures(st_opts *o, int demo)
         cli_error(cmd, "--dT %g: allowed up to --T-max %g", o->disp_dT, o->T_max);
         return 2;
     }
-    double *g = NULL, *gs = NULL;
-    size_t ng, ns;
-    int rc = st_gamma_list(cmd, o->gamma, st_lab_gamma(o), &g, &ng);
-    if (!rc && ng != 1) {
+    double *gs = NULL;
+    size_t ns = 0;
+    int rc = 0;
+    if (o->gamma && strchr(o->gamma, ':')) {
         cli_error(cmd, "--gamma: one value expected (the sweep's range is --sweep)");
         rc = 2;
     }
+    /* one scene (--gamma, the lab file, the numerics); the sweep is the same
+     * scene over --sweep's gammas */
+    dl_scene sc, sw;
     if (!rc)
-        rc = st_gamma_list(cmd, o->sweep, 1.047, &gs, &ns);
+        rc = st_scene(o, &sc);
+    sw = sc;
+    if (!rc)
+        rc = st_gamma_option(cmd, "--sweep", o->sweep, &sw);
+    if (!rc && (ns = dl_scene_gammas(&sw, &gs)) == 0) {
+        cli_error(cmd, "out of memory");
+        rc = 1;
+    }
     dl_params p;
     dl_model *m = NULL, *ms = NULL;
     if (!rc)
-        rc = st_models(o, g, 1, &p, &m);
+        rc = st_scene_models(o, &sc, &sc.params.gamma_ratio, 1, &m);
     if (!rc)
-        rc = st_models(o, gs, ns, &p, &ms);
+        rc = st_scene_models(o, &sc, gs, ns, &ms);
     if (!rc)
         p = m[0].params;
     size_t nh = o->starts ? (size_t)o->starts : 299, nd = o->starts ? (size_t)o->starts : 300;
@@ -213,7 +223,6 @@ int st_figures(st_opts *o, int demo)
     free(xs);
     free(m);
     free(ms);
-    free(g);
     free(gs);
     return rc;
 }

@@ -22,12 +22,21 @@
 
 static void help(void)
 {
-    printf("usage: droplab run [SCENE|FILE] [--lab FILE] [--explain] [--out DIR] [--json]\n\n"
+    printf("usage: droplab run [SCENE|FILE] [--lab FILE] [--gamma R] [--starts N] [--explain]\n"
+           "                   [--out DIR] [--json] ...\n\n"
            "Runs a scene: a built-in one by name (droplab scenes lists them; default %s)\n"
            "or a scene file (INI).  The scene states the physics, the numerics, the\n"
            "ensemble and the outputs; the engine models only what those outputs need.\n\n"
-           "  --lab FILE       your lab file first (channel, wavelength, calibration...);\n"
-           "                   the scene's own settings override it\n"
+           "  --lab FILE       your lab file (channel, wavelength, calibration...): it\n"
+           "                   overrides the scene's parameters, and the options below\n"
+           "                   override both (docs/scenes.md)\n"
+           "  --gamma R        forcing gamma/gamma_F (A:B:STEP: the scene's sweep)\n"
+           "  --starts N       number of starts\n"
+           "  --T-max T        length of each run, Faraday periods\n"
+           "  --solver NAME    contact search: paper or certified\n"
+           "  --tol T          impact-time tolerance of the certified solver, T_F\n"
+           "  --dt T           paper-mode search step, T_F\n"
+           "  --shadowing K    contact physics: paper, moving (paper solver), stick (certified)\n"
            "  --explain        print what is modelled, recorded and left out, and stop\n"
            "  --out DIR        write the CSV (and figures, if the scene asks) into DIR\n"
            "  --json           a summary object on standard output\n"
@@ -37,26 +46,23 @@ static void help(void)
            DL_SCENE_DEFAULT);
 }
 
-static int load_scene(const char *arg, const char *lab, dl_scene *sc)
+/* built-in scene < scene file < lab file < the options (docs/scenes.md) */
+static int load_scene(const char *arg, const st_opts *o, dl_scene *sc)
 {
     dl_err err;
-    dl_params base;
-    if (cli_params("run", lab, NULL, &base))
-        return 2;
-    const dl_builtin_scene *b = dl_scene_builtin(arg);
-    dl_status s;
-    if (b && access(arg, F_OK) != 0) {
-        s = dl_scene_load_on(&base, NULL, b->text, b->name, sc, &err);
-        if (s == DL_OK)
-            snprintf(sc->source, sizeof sc->source, "built-in");
-    } else if (access(arg, F_OK) == 0) {
-        s = dl_scene_load_on(&base, arg, NULL, arg, sc, &err);
-    } else {
+    const char *b = dl_scene_pick(arg);
+    if (!b && access(arg, F_OK) != 0) {
         cli_error("run", "'%s' is neither a built-in scene (droplab scenes lists them) nor a "
                          "file", arg);
         return 2;
     }
-    if (s != DL_OK) {
+    if (dl_scene_open(b, b ? NULL : arg, o->lab, sc, &err) != DL_OK) {
+        cli_error("run", "%s", err.msg);
+        return 2;
+    }
+    if (st_overrides(o, sc))
+        return 2;
+    if (dl_scene_check(sc, &err) != DL_OK) {
         cli_error("run", "%s", err.msg);
         return 2;
     }
@@ -418,17 +424,40 @@ static int run(int argc, char **argv)
                                          {"lab", required_argument, 0, 'l'},
                                          {"help", no_argument, 0, 'h'},
                                          {"checkpoint", required_argument, 0, 'K'},
+                                         {"gamma", required_argument, 0, 'g'},
+                                         {"starts", required_argument, 0, 'N'},
+                                         {"T-max", required_argument, 0, 'T'},
+                                         {"solver", required_argument, 0, 's'},
+                                         {"tol", required_argument, 0, 't'},
+                                         {"dt", required_argument, 0, 'D'},
+                                         {"shadowing", required_argument, 0, 'H'},
                                          {0, 0, 0, 0}};
     int explain = 0, json = 0, c;
     long threads = 0;
-    const char *out = NULL, *lab = NULL, *checkpoint = NULL;
+    const char *out = NULL, *checkpoint = NULL;
+    st_opts o; /* the scene's command-line layer */
+    memset(&o, 0, sizeof o);
+    o.cmd = "run";
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
         case 'e': explain = 1; break;
         case 'o': out = optarg; break;
         case 'j': json = 1; break;
-        case 'l': lab = optarg; break;
+        case 'l': o.lab = optarg; break;
+        case 'g': o.gamma = optarg; break;
+        case 's': o.solver = optarg; break;
+        case 't': o.tol = optarg; break;
+        case 'D': o.dt = optarg; break;
+        case 'H': o.shadowing = optarg; break;
+        case 'N':
+            if (cli_long("run", "--starts", optarg, 1, 1000000, &o.starts))
+                return 2;
+            break;
+        case 'T':
+            if (cli_double("run", "--T-max", optarg, 1e-3, 1e8, &o.T_max))
+                return 2;
+            break;
         case 'K': checkpoint = optarg; break;
         case 'p':
             if (cli_long("run", "--threads", optarg, 1, 256, &threads))
@@ -443,7 +472,7 @@ static int run(int argc, char **argv)
         return 2;
     }
     dl_scene sc;
-    int rc = load_scene(optind < argc ? argv[optind] : DL_SCENE_DEFAULT, lab, &sc);
+    int rc = load_scene(optind < argc ? argv[optind] : DL_SCENE_DEFAULT, &o, &sc);
     if (rc)
         return rc;
     return run_scene(&sc, out, json, threads, explain, checkpoint);

@@ -12,6 +12,7 @@
 #include "dl_params.h"
 #include "dl_lab.h"
 #include "dl_scene.h"
+#include "dl_scene_run.h"
 #include "plot.h"
 #include "stats_cli.h"
 
@@ -38,41 +39,45 @@ static void setting_name(const dl_conv_setting *s, char *buf, size_t size)
         snprintf(buf, size, "%s tol=%g", s->solver->name, s->value);
 }
 
-/* The parameters: a scene's (physics checked), else the lab file's with
- * --gamma. */
+/* The model: the scene's (built-in or file; the defaults without --scene) <
+ * the lab file < --gamma, its physics checked. */
 static int build_model(const cv_opts *o, dl_conv_config *cc, dl_model *m)
 {
-    dl_params p;
     dl_err err;
-    if (o->scene) {
-        dl_scene sc;
-        const dl_builtin_scene *b = dl_scene_builtin(o->scene);
-        dl_status st = b ? dl_scene_load_string(b->text, b->name, &sc, &err)
-                         : dl_scene_load(o->scene, &sc, &err);
-        if (st != DL_OK) {
-            cli_error(o->label, "--scene %s", err.msg);
-            return 2;
-        }
-        if (sc.law != DL_LAW_PAPER || sc.shadowing != DL_SHADOW_PAPER || sc.drag ||
-            sc.radius_offset != DL_OFFSET_VERTICAL || !sc.wave) {
-            cli_error(o->label,
-                      "--scene %s: the study compares paper mode with its exact dt -> 0 limit, "
-                      "derived for the paper's physics (law = paper, shadowing = paper, no "
-                      "drag, vertical offset, the wave on); this scene changes it",
-                      o->scene);
-            return 2;
-        }
-        p = sc.params;
-        if (o->lab && dl_lab_load(o->lab, &p, &err) != DL_OK) {
-            cli_error(o->label, "%s", err.msg);
-            return 1;
-        }
-        if (!o->T_given)
-            cc->T_max = sc.T_max;
-    } else if (cli_params(o->label, o->lab, o->gamma, &p)) {
+    dl_scene sc;
+    const char *b = o->scene ? dl_scene_pick(o->scene) : NULL;
+    if (dl_scene_open(b, o->scene && !b ? o->scene : NULL, NULL, &sc, &err) != DL_OK) {
+        cli_error(o->label, "--scene %s", err.msg);
+        return 2;
+    }
+    if (o->lab && dl_scene_lab(&sc, o->lab, &err) != DL_OK) {
+        cli_error(o->label, "%s", err.msg);
         return 1;
     }
-    if (dl_params_validate(&p, &err) != DL_OK || dl_model_init(m, &p, &err) != DL_OK) {
+    if (o->gamma && dl_scene_set(&sc, "bath", "gamma_ratio", o->gamma, "--gamma: ", &err) != DL_OK) {
+        cli_error(o->label, "%s", err.msg);
+        return 1;
+    }
+    if (!sc.outputs) /* the study's own statistics */
+        sc.outputs = DL_OUT_VELOCITY;
+    if (dl_scene_check(&sc, &err) != DL_OK) {
+        cli_error(o->label, "%s%s", o->scene ? "--scene " : "", err.msg);
+        return 2;
+    }
+    if (sc.law != DL_LAW_PAPER || sc.shadowing != DL_SHADOW_PAPER || sc.drag ||
+        sc.radius_offset != DL_OFFSET_VERTICAL || !sc.wave) {
+        cli_error(o->label,
+                  "--scene %s: the study compares paper mode with its exact dt -> 0 limit, "
+                  "derived for the paper's physics (law = paper, shadowing = paper, no "
+                  "drag, vertical offset, the wave on); this scene changes it",
+                  o->scene);
+        return 2;
+    }
+    if (o->scene && !o->T_given)
+        cc->T_max = sc.T_max;
+    dl_plan plan;
+    if (dl_plan_compile(&sc, &plan, &err) != DL_OK ||
+        dl_scene_models_at(&sc, &plan, &sc.params.gamma_ratio, 1, m, &err) != DL_OK) {
         cli_error(o->label, "%s", err.msg);
         return 2;
     }

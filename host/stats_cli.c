@@ -30,6 +30,7 @@ const char st_help_common[] =
     "                   numerics: statistics depend on dt) or certified (exact: on\n"
     "                   the paper's shadowing, the converged model, dt -> 0)\n"
     "  --tol T          impact-time tolerance of non-paper solvers, T_F\n"
+    "  --dt T           paper-mode search step, T_F (default 0.001)\n"
     "  --shadowing K    contact physics: paper (default), moving (paper solver), stick\n"
     "                   (certified solver)\n"
     "  --lab FILE       lab file (INI) overriding any parameter\n"
@@ -62,7 +63,7 @@ int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **ar
         {"tau-c", required_argument, 0, 'u'},   {"help", no_argument, 0, 'h'},
         {"sweep", required_argument, 0, 'W'},   {"sweep-starts", required_argument, 0, 'M'},
         {"shadowing", required_argument, 0, 'H'}, {"checkpoint", required_argument, 0, 'K'},
-        {0, 0, 0, 0}};
+        {"dt", required_argument, 0, 'D'},      {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
     o->cmd = cmd;
     o->solver = "paper";
@@ -89,6 +90,7 @@ int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **ar
         case 'H': o->shadowing = optarg; break;
         case 'K': o->checkpoint = optarg; break;
         case 't': o->tol = optarg; break;
+        case 'D': o->dt = optarg; break;
         case 'l': o->lab = optarg; break;
         case 'o': o->out = optarg; break;
         case 'j': o->json = 1; break;
@@ -146,97 +148,127 @@ int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **ar
     return 0;
 }
 
-int st_gamma_list(const char *cmd, const char *text, double def, double **out, size_t *n)
+/* One command-line value into the scene, the message naming the option. */
+static int st_set(const char *cmd, dl_scene *sc, const char *opt, const char *section,
+                  const char *key, const char *value)
 {
-    *out = NULL;
-    *n = 0;
-    double a = def, b = def, step = 1.0;
-    const dl_field *gf = dl_field_find("bath", "gamma_ratio"); /* the range */
-    if (text) {
-        char buf[128];
-        if (strlen(text) >= sizeof buf) {
-            cli_error(cmd, "--gamma: '%.40s...' is too long", text);
-            return 2;
-        }
-        strcpy(buf, text);
-        char *c1 = strchr(buf, ':');
-        if (!c1) {
-            if (cli_double(cmd, "--gamma", buf, gf->min, gf->max, &a))
-                return 2;
-            b = a;
-        } else {
-            char *c2 = strchr(c1 + 1, ':');
-            if (!c2) {
-                cli_error(cmd, "--gamma: '%s' is not R or A:B:STEP", text);
-                return 2;
-            }
-            *c1 = *c2 = '\0';
-            if (cli_double(cmd, "--gamma (start)", buf, gf->min, gf->max, &a) ||
-                cli_double(cmd, "--gamma (end)", c1 + 1, gf->min, gf->max, &b) ||
-                cli_double(cmd, "--gamma (step)", c2 + 1, 1e-9, 2.0, &step))
-                return 2;
-            if (b < a) {
-                cli_error(cmd, "--gamma: the range %s is empty (end %g below start %g)", text, b, a);
-                return 2;
-            }
-        }
-    }
-    const size_t count = dl_gamma_count(a, b, step);
-    if (count == 0) {
-        cli_error(cmd, "--gamma: %s holds more than %d values", text, DL_GAMMA_MAX_VALUES);
+    char where[64];
+    dl_err err;
+    snprintf(where, sizeof where, "%s: ", opt);
+    if (dl_scene_set(sc, section, key, value, where, &err) != DL_OK) {
+        cli_error(cmd, "%s", err.msg);
         return 2;
     }
-    double *g = malloc(count * sizeof *g);
-    if (!g) {
-        cli_error(cmd, "out of memory");
-        return 1;
-    }
-    for (size_t i = 0; i < count; i++)
-        g[i] = a + (double)i * step;
-    *out = g;
-    *n = count;
     return 0;
 }
 
-double st_lab_gamma(const st_opts *o)
+int st_gamma_option(const char *cmd, const char *opt, const char *text, dl_scene *sc)
 {
-    dl_params p;
-    dl_params_default(&p);
-    if (!o->lab)
-        return p.gamma_ratio;
-    dl_err err;
-    if (dl_lab_load(o->lab, &p, &err) != DL_OK)
-        return p.gamma_ratio; /* st_models reports the lab file's error */
-    return p.gamma_ratio;
+    if (!strchr(text, ':')) {
+        /* one value (checked here for the option's own message) */
+        const dl_field *gf = dl_field_find("bath", "gamma_ratio");
+        double v;
+        char one[160];
+        if (cli_double(cmd, opt, text, gf->min, gf->max, &v))
+            return 2;
+        if (st_set(cmd, sc, opt, "bath", "gamma_ratio", text))
+            return 2;
+        if (!(sc->outputs & DL_OUT_SWEEP))
+            return 0;
+        snprintf(one, sizeof one, "%s:%s:1", text, text); /* a sweep of one value */
+        return st_set(cmd, sc, opt, "ensemble", "sweep", one);
+    }
+    if (st_set(cmd, sc, opt, "ensemble", "sweep", text))
+        return 2;
+    sc->outputs |= DL_OUT_SWEEP;
+    return 0;
+}
+
+int st_overrides(const st_opts *o, dl_scene *sc)
+{
+    char num[64];
+    if (o->gamma && st_gamma_option(o->cmd, "--gamma", o->gamma, sc))
+        return 2;
+    const dl_solver *solver = dl_solver_find(sc->solver);
+    dl_params scratch = sc->params;
+    if (o->solver && (cli_solver(o->cmd, o->solver, NULL, &scratch, &solver) ||
+                      st_set(o->cmd, sc, "--solver", "numerics", "solver", solver->name)))
+        return 2;
+    if ((o->tol && st_set(o->cmd, sc, "--tol", "numerics", "solver_tolerance", o->tol)) ||
+        (o->dt && st_set(o->cmd, sc, "--dt", "numerics", "dt_TF", o->dt)))
+        return 2;
+    /* the contact physics against the solver, with the options' remedy (the
+     * scene's own check below has the file's) */
+    dl_shadow_kind k;
+    const char *shadowing = o->shadowing ? o->shadowing
+                                         : dl_scene_shadow_name((dl_shadow_kind)sc->shadowing);
+    if (solver && (o->solver || o->shadowing) &&
+        (cli_shadowing_kind(o->cmd, shadowing, solver, sc->law == DL_LAW_PAPER,
+                            (sc->drag ? DL_VARIANT_DRAG : 0u) |
+                                (sc->radius_offset == DL_OFFSET_NORMAL ? DL_VARIANT_OFFSET : 0u),
+                            &k) ||
+         st_set(o->cmd, sc, "--shadowing", "physics", "shadowing", dl_shadow_name(k))))
+        return 2;
+    if (o->starts) {
+        snprintf(num, sizeof num, "%ld", o->starts);
+        if (st_set(o->cmd, sc, "--starts", "ensemble", "starts", num))
+            return 2;
+    }
+    if (o->T_max) {
+        snprintf(num, sizeof num, "%.17g", o->T_max);
+        if (st_set(o->cmd, sc, "--T-max", "ensemble", "T_max", num))
+            return 2;
+    }
+    return 0;
 }
 
 int st_scene(const st_opts *o, dl_scene *sc)
 {
     dl_err err;
     const dl_builtin_scene *b = dl_scene_builtin(o->cmd);
-    if (b && dl_scene_load_string(b->text, "built-in", sc, &err) != DL_OK) {
-        cli_error(o->cmd, "%s", err.msg); /* a built-in scene always loads (test_scene) */
+    /* built-in scene (or the defaults) < lab file < command line */
+    if (dl_scene_open(b ? b->name : NULL, NULL, o->lab, sc, &err) != DL_OK) {
+        cli_error(o->cmd, "%s", err.msg);
         return 1;
     }
     if (!b) { /* regimes, figures: their ensembles, on the paper's physics */
-        dl_scene_default(sc);
         sc->outputs = DL_OUT_VELOCITY | DL_OUT_DIFFUSION;
         sc->velocity_rate_hz = 30.0;
+        sc->starts_rule = DL_STARTS_DIFFUSION; /* st_setup picks the command's rule */
+        sc->starts = 300;                       /* the paper's ensemble (--starts) */
     }
-    if (cli_params(o->cmd, o->lab, NULL, &sc->params))
+    if (st_overrides(o, sc))
+        return 2;
+    if (dl_scene_check(sc, &err) != DL_OK) {
+        cli_error(o->cmd, "%s", err.msg);
+        return 2;
+    }
+    return 0;
+}
+
+/* The models of sc at the given gammas; the plan sees the largest of them
+ * and the scene's own gamma (where the wave is). */
+int st_scene_models(const st_opts *o, dl_scene *sc, const double *gammas, size_t n,
+                           dl_model **models)
+{
+    dl_model *m = malloc((n ? n : 1) * sizeof *m);
+    if (!m) {
+        cli_error(o->cmd, "out of memory for %zu models", n);
         return 1;
-    const dl_solver *solver;
-    if (cli_solver(o->cmd, o->solver, o->tol, &sc->params, &solver))
+    }
+    dl_scene top = *sc;
+    for (size_t i = 0; i < n; i++)
+        if (gammas[i] > top.params.gamma_ratio)
+            top.params.gamma_ratio = gammas[i];
+    dl_plan plan;
+    dl_err err;
+    if (dl_plan_compile(&top, &plan, &err) != DL_OK ||
+        dl_scene_models_at(sc, &plan, gammas, n, m, &err) != DL_OK) {
+        cli_error(o->cmd, "--gamma: %s", err.msg);
+        free(m);
         return 2;
-    dl_shadow_kind k;
-    if (cli_shadowing_kind(o->cmd, o->shadowing, solver, 1, 0, &k))
-        return 2;
-    snprintf(sc->solver, sizeof sc->solver, "%s", solver->name);
-    sc->shadowing = (int)k;
-    if (o->starts)
-        sc->starts = o->starts;
-    if (o->T_max)
-        sc->T_max = o->T_max;
+    }
+    *models = m;
     return 0;
 }
 
@@ -244,29 +276,11 @@ int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0, d
 {
     dl_scene sc;
     int rc = st_scene(o, &sc);
-    if (rc)
-        return rc;
-    dl_model *m = malloc(n * sizeof *m);
-    if (!m) {
-        cli_error(o->cmd, "out of memory for %zu models", n);
-        return 1;
-    }
-    /* the plan sees the largest gamma of the run (where the wave is) */
-    for (size_t i = 0; i < n; i++)
-        if (gammas[i] > sc.params.gamma_ratio)
-            sc.params.gamma_ratio = gammas[i];
-    dl_plan plan;
-    dl_err err;
-    if (dl_plan_compile(&sc, &plan, &err) != DL_OK ||
-        dl_scene_models_at(&sc, &plan, gammas, n, m, &err) != DL_OK) {
-        cli_error(o->cmd, "--gamma: %s", err.msg);
-        free(m);
-        return 2;
-    }
-    if (n)
-        *p0 = m[0].params;
-    *models = m;
-    return 0;
+    if (!rc)
+        rc = st_scene_models(o, &sc, gammas, n, models);
+    if (!rc && n)
+        *p0 = (*models)[0].params;
+    return rc;
 }
 
 /* ---- output folder ------------------------------------------------------- */
@@ -1014,32 +1028,32 @@ int st_setup(const st_setup_spec *spec, int argc, char **argv, st_job *j)
         cli_error(o->cmd, "--dT %g: allowed up to --T-max %g", o->disp_dT, o->T_max);
         return 2;
     }
-    const char *text = o->gamma ? o->gamma : spec->gamma_default;
-    double def = spec->gamma_default ? 1.047 : st_lab_gamma(o);
-    if ((rc = st_gamma_list(o->cmd, text, def, &j->g, &j->ng)))
-        return rc;
-    if (spec->single_gamma && j->ng != 1) {
-        st_job_free(j);
+    if (spec->single_gamma && o->gamma && strchr(o->gamma, ':')) {
         cli_error(o->cmd, "--gamma: one value expected (droplab sweep takes ranges)");
         return 2;
     }
-    if ((rc = st_models(o, j->g, j->ng, &j->p, &j->m))) {
+    /* the command's scene: its models, gammas and starts (histogram,
+     * diffusion, sweep: the built-in scenes of the same names; the others
+     * by the spec's rule) */
+    dl_scene sc;
+    if ((rc = st_scene(o, &sc)))
+        return rc;
+    j->ng = dl_scene_gammas(&sc, &j->g);
+    if (!j->ng) {
+        cli_error(o->cmd, "out of memory");
+        return 1;
+    }
+    if ((rc = st_scene_models(o, &sc, j->g, j->ng, &j->m))) {
         st_job_free(j);
         return rc;
     }
+    j->p = j->m[0].params;
     j->x0 = malloc((size_t)o->starts * sizeof *j->x0);
     if (!j->x0 || (o->out && outdir_open(&j->d, o->cmd, o->out))) {
         if (!j->x0)
             cli_error(o->cmd, "out of memory for %ld starts", o->starts);
         st_job_free(j);
         return 1;
-    }
-    /* the starts of the command's scene (histogram, diffusion, sweep: the
-     * built-in scenes of the same names; the others by the spec's rule) */
-    dl_scene sc;
-    if ((rc = st_scene(o, &sc))) {
-        st_job_free(j);
-        return rc;
     }
     if (!dl_scene_builtin(o->cmd))
         sc.starts_rule = spec->histogram_starts ? DL_STARTS_HISTOGRAM : DL_STARTS_DIFFUSION;

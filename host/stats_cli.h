@@ -18,7 +18,7 @@
 
 typedef struct st_opts {
     const char *cmd;
-    const char *lab, *gamma, *solver, *tol, *out;
+    const char *lab, *gamma, *solver, *tol, *dt, *out;
     const char *shadowing; /* contact physics (NULL: paper) */
     long starts;          /* 0 = the command's default */
     double T_max;         /* T_F; 0 = the command's default */
@@ -46,19 +46,24 @@ int st_mkdir_p(const char *path);
 
 extern const char st_help_common[];
 
-/* The gamma list: "R" or "A:B:STEP" (inclusive, STEP > 0).  An empty range
- * is an error naming the option.  *out is malloc'ed. */
-int st_gamma_list(const char *cmd, const char *text, double def, double **out, size_t *n);
+/* --gamma (or --sweep) into the scene: R sets [bath] gamma_ratio (and a
+ * one-value sweep on a sweep scene), A:B:STEP the scene's [ensemble] sweep,
+ * through the scene's own parser.  Prints the message and returns 2 on bad
+ * input. */
+int st_gamma_option(const char *cmd, const char *opt, const char *text, dl_scene *sc);
 
-/* gamma/gamma_F of the lab file (--lab) or the default 1.047: the value
- * used when --gamma is not given.  A lab file that does not load gives the
- * default here; st_models then reports its error. */
-double st_lab_gamma(const st_opts *o);
-
-/* The scene a statistics command runs: its built-in scene (histogram,
- * diffusion, sweep; a plain one for the others) with the command's options
- * applied (lab file, solver, tolerance, shadowing, starts, T-max). */
+/* The scene a statistics command runs, in the one precedence (docs/scenes.md):
+ * its built-in scene (histogram, diffusion, sweep; the defaults for the
+ * others) < the lab file < the command's options (gamma, solver, tolerance,
+ * dt, shadowing, starts, T-max), checked. */
 int st_scene(const st_opts *o, dl_scene *sc);
+/* The command line's layer alone: each option given (gamma, solver, tol,
+ * dt, shadowing, starts, T-max) as a scene override (dl_scene_set). */
+int st_overrides(const st_opts *o, dl_scene *sc);
+/* The models of a scene at the given gammas (the plan sees the largest
+ * gamma); *models is malloc'ed. */
+int st_scene_models(const st_opts *o, dl_scene *sc, const double *gammas, size_t n,
+                    dl_model **models);
 /* The models of that scene at the given gammas (the one scene -> models
  * path of the library, dl_scene_models_at). */
 int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0,

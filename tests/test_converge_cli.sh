@@ -48,7 +48,8 @@ expect_error "bad --dts" "--dts" -- $D converge --dts 1e-3,abc
 expect_error "dt below the range" "--dts" -- $D converge --dts 1e-9
 expect_error "empty --tols" "--tols" -- $D converge --tols ,
 expect_error "scene with another law" "law = paper" -- $D converge --scene bouncing-ball
-expect_error "scene and gamma" "give one" -- $D converge --scene erratic --gamma 1.02
+# --gamma overrides the scene's (the precedence of docs/scenes.md; tests/test_precedence.sh)
+expect_error "scene, bad gamma" "--gamma: " -- $D converge --scene erratic --gamma 3
 expect_error "too few starts" "--starts" -- $D converge --starts 2
 
 # the bench suite at smoke size, JSON

@@ -202,6 +202,77 @@ static void test_nul_refused(void **state)
     assert_contains(err.msg, "NUL");
 }
 
+/* The layers of dl_scene_open and dl_scene_set: each overrides the one
+ * below; the checks wait for the last one (a ring that only the lab file's
+ * channel makes whole), and a later solver or tolerance drops a preset. */
+static char *write_tmp(const char *text)
+{
+    static char path[64];
+    snprintf(path, sizeof path, "/tmp/dl-test-scene-XXXXXX");
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    assert_int_equal(write(fd, text, strlen(text)), (ssize_t)strlen(text));
+    close(fd);
+    return path;
+}
+
+static void test_layers(void **state)
+{
+    (void)state;
+    dl_scene sc;
+    dl_err err;
+    /* a ring scene whose channel is the lab file's */
+    char scene[64], lab[64];
+    snprintf(scene, sizeof scene, "%s",
+             write_tmp("[physics]\ngeometry = ring\n[numerics]\npreset = exact\n"
+                       "[bath]\ngamma_ratio = 1.04\n"));
+    snprintf(lab, sizeof lab, "%s",
+             write_tmp("[channel]\nchannel_radius_mm = 66.52676621\n[bath]\ngamma_ratio = 1.03\n"));
+    assert_int_equal(dl_scene_load(scene, &sc, &err), DL_EINVAL); /* alone: not a whole ring */
+    assert_contains(err.msg, "not a whole number");
+    assert_ok(dl_scene_open(NULL, scene, lab, &sc, &err), err);
+    assert_ok(dl_scene_check(&sc, &err), err);
+    assert_true(sc.ring_wavelengths == 88.0);
+    assert_true(sc.params.gamma_ratio == 1.03);           /* lab file over scene file */
+    assert_string_equal(sc.solver, "certified");          /* the scene's preset */
+    assert_true(sc.params.solver_tolerance == 1e-12);
+    assert_ok(dl_scene_set(&sc, "bath", "gamma_ratio", "1.02", "--gamma: ", &err), err);
+    assert_ok(dl_scene_set(&sc, "numerics", "solver", "paper", "--solver: ", &err), err);
+    assert_ok(dl_scene_set(&sc, "ensemble", "starts", "7", "--starts: ", &err), err);
+    assert_int_equal(dl_scene_check(&sc, &err), DL_EINVAL); /* 7 starts at one x0 */
+    assert_contains(err.msg, "x0_step");
+    assert_ok(dl_scene_set(&sc, "ensemble", "x0_step", "0.1", "--x0-step: ", &err), err);
+    assert_ok(dl_scene_check(&sc, &err), err);
+    assert_true(sc.params.gamma_ratio == 1.02);           /* command line over lab file */
+    assert_string_equal(sc.solver, "paper");              /* ... and over the preset */
+    assert_int_equal(sc.preset, DL_PRESET_NONE);
+    assert_int_equal(sc.starts, 7);
+    /* bad values name the option; unknown keys list the allowed ones */
+    assert_int_equal(dl_scene_set(&sc, "bath", "gamma_ratio", "3", "--gamma: ", &err), DL_EINVAL);
+    assert_contains(err.msg, "--gamma: ");
+    assert_contains(err.msg, "out of range");
+    assert_int_equal(dl_scene_set(&sc, "ensemble", "stars", "3", "--x: ", &err), DL_EINVAL);
+    assert_contains(err.msg, "allowed: starts, T_max");
+    assert_int_equal(dl_scene_set(&sc, "ensemble", "sweep", "1.04:1.0:0.01", "--gamma: ", &err),
+                     DL_EINVAL);
+    assert_contains(err.msg, "empty");
+    assert_true(sc.params.gamma_ratio == 1.02); /* a refused value changes nothing */
+    /* a contradiction made by a later layer is found by the check */
+    assert_ok(dl_scene_set(&sc, "physics", "shadowing", "stick", "--shadowing: ", &err), err);
+    assert_int_equal(dl_scene_check(&sc, &err), DL_EINVAL);
+    /* built-in scene, then the defaults' own layer */
+    assert_ok(dl_scene_open("histogram", NULL, lab, &sc, &err), err);
+    assert_ok(dl_scene_check(&sc, &err), err);
+    assert_int_equal(sc.starts, 299);
+    assert_true(sc.params.gamma_ratio == 1.03);
+    assert_string_equal(sc.source, "built-in");
+    assert_int_equal(dl_scene_open("nonesuch", NULL, NULL, &sc, &err), DL_EINVAL);
+    assert_null(dl_scene_pick("nonesuch"));
+    assert_string_equal(dl_scene_pick("histogram"), "histogram");
+    unlink(scene);
+    unlink(lab);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -213,6 +284,7 @@ int main(void)
         cmocka_unit_test(test_certified_scene_sticks),
         cmocka_unit_test(test_ring_from_adjusted_radius),
         cmocka_unit_test(test_missing_scene_file),
+        cmocka_unit_test(test_layers),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -5,6 +5,7 @@
 
 #include "dl_hardware.h"
 #include "dl_ini.h"
+#include "dl_lab.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -13,6 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <unistd.h>
 
 typedef struct named {
     const char *name;
@@ -51,10 +53,6 @@ static const char *name_of(const named *t, int v)
 const char *dl_scene_law_name(dl_law_kind k) { return name_of(law_names, (int)k); }
 const char *dl_scene_shadow_name(dl_shadow_kind k) { return name_of(shadow_names, (int)k); }
 const char *dl_scene_preset_name(dl_preset_kind k) { return name_of(preset_names, (int)k); }
-const char *dl_scene_output_name(unsigned bit)
-{
-    return bit == DL_OUT_FIGURES ? "figures" : name_of(output_names, (int)bit);
-}
 
 void dl_scene_default(dl_scene *sc)
 {
@@ -81,16 +79,15 @@ void dl_scene_default(dl_scene *sc)
 
 /* ---- parsing ---------------------------------------------------------- */
 
-/* Lines of the keys that contradictions are reported against. */
+/* One layer being applied: a file's lines, or one command-line value. */
 typedef struct scene_ctx {
     dl_scene sc;
     const char *file;
-    int line;          /* line being parsed */
+    const char *where; /* the message prefix of a value not from a file (line 0) */
+    int line;          /* line being parsed; 0 for a value not from a file */
     int failed;
+    int unchecked;     /* dl_scene_open: the checks wait for the last layer */
     dl_err err;
-    int line_starts, line_x0_step, line_tol;
-    int line_law, line_restitution, line_shadowing, line_drag, line_offset, line_geometry, line_ring,
-        line_solver, line_preset, line_statistics, line_rate, line_sweep;
 } scene_ctx;
 
 static int fail_at(scene_ctx *c, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
@@ -103,7 +100,10 @@ static int fail_at(scene_ctx *c, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
-    dl_fail(&c->err, DL_EINVAL, "%s:%d: %s", c->file, c->line, msg);
+    if (c->line > 0)
+        dl_fail(&c->err, DL_EINVAL, "%s:%d: %s", c->file, c->line, msg);
+    else
+        dl_fail(&c->err, DL_EINVAL, "%s%s", c->where ? c->where : "", msg);
     c->failed = 1;
     return 0;
 }
@@ -180,10 +180,15 @@ static int parse_sweep(scene_ctx *c, const char *value)
         }
     }
     const double a = v[0], b = v[1], s = v[2];
+    if (ok && b < a)
+        return fail_at(c, "%s'%s': the range is empty (TO %g below FROM %g); expected "
+                          "FROM:TO:STEP, e.g. 1.000:1.047:0.001",
+                       c->line > 0 ? "[ensemble] sweep = " : "", value, b, a);
     if (!ok || a < g->min || b > g->max || dl_gamma_count(a, b, s) == 0)
-        return fail_at(c, "[ensemble] sweep = '%s': expected FROM:TO:STEP with %g <= FROM <= TO "
+        return fail_at(c, "%s'%s': expected FROM:TO:STEP with %g <= FROM <= TO "
                           "<= %g, STEP > 0 and at most %d values (e.g. 1.000:1.047:0.001)",
-                       value, g->min, g->max, DL_GAMMA_MAX_VALUES);
+                       c->line > 0 ? "[ensemble] sweep = " : "", value, g->min, g->max,
+                       DL_GAMMA_MAX_VALUES);
     c->sc.sweep_from = a;
     c->sc.sweep_to = b;
     c->sc.sweep_step = s;
@@ -205,7 +210,7 @@ typedef enum key_kind {
 
 #define NO_LINE ((size_t)-1)
 #define AT(field) offsetof(dl_scene, field)
-#define LINE(field) offsetof(scene_ctx, field)
+#define LINE(field) offsetof(dl_scene, lines.field)
 
 typedef struct scene_key {
     const char *section;
@@ -215,7 +220,7 @@ typedef struct scene_key {
     const named *names;   /* K_ENUM */
     double lo, hi;        /* K_NUMBER, K_LONG, K_ULONG */
     size_t size;          /* K_TEXT */
-    size_t line;          /* into scene_ctx: where contradictions point, or NO_LINE */
+    size_t line;          /* into dl_scene: where contradictions point, or NO_LINE */
 } scene_key;
 
 static const scene_key scene_keys[] = {
@@ -223,32 +228,32 @@ static const scene_key scene_keys[] = {
     {"scene", "description", K_TEXT, AT(description), NULL, 0, 0,
      sizeof(((dl_scene *)0)->description), NO_LINE},
     {"physics", "wave", K_ENUM, AT(wave), onoff_names, 0, 0, 0, NO_LINE},
-    {"physics", "law", K_ENUM, AT(law), law_names, 0, 0, 0, LINE(line_law)},
+    {"physics", "law", K_ENUM, AT(law), law_names, 0, 0, 0, LINE(law)},
     {"physics", "restitution_normal", K_NUMBER, AT(restitution_normal), NULL, 0.0, 1.0, 0,
-     LINE(line_restitution)},
+     LINE(restitution)},
     {"physics", "restitution_tangential", K_NUMBER, AT(restitution_tangential), NULL, 0.0, 1.0,
-     0, LINE(line_restitution)},
-    {"physics", "shadowing", K_ENUM, AT(shadowing), shadow_names, 0, 0, 0, LINE(line_shadowing)},
-    {"physics", "drag", K_ENUM, AT(drag), onoff_names, 0, 0, 0, LINE(line_drag)},
+     0, LINE(restitution)},
+    {"physics", "shadowing", K_ENUM, AT(shadowing), shadow_names, 0, 0, 0, LINE(shadowing)},
+    {"physics", "drag", K_ENUM, AT(drag), onoff_names, 0, 0, 0, LINE(drag)},
     {"physics", "radius_offset", K_ENUM, AT(radius_offset), offset_names, 0, 0, 0,
-     LINE(line_offset)},
-    {"physics", "geometry", K_ENUM, AT(geometry), geometry_names, 0, 0, 0, LINE(line_geometry)},
+     LINE(offset)},
+    {"physics", "geometry", K_ENUM, AT(geometry), geometry_names, 0, 0, 0, LINE(geometry)},
     {"physics", "ring_wavelengths", K_NUMBER, AT(ring_wavelengths), NULL, 1.0, 1e5, 0,
-     LINE(line_ring)},
-    {"numerics", "preset", K_ENUM, AT(preset), preset_names, 0, 0, 0, LINE(line_preset)},
+     LINE(ring)},
+    {"numerics", "preset", K_ENUM, AT(preset), preset_names, 0, 0, 0, LINE(preset)},
     {"numerics", "solver", K_TEXT, AT(solver), NULL, 0, 0, sizeof(((dl_scene *)0)->solver),
-     LINE(line_solver)},
-    {"ensemble", "starts", K_LONG, AT(starts), NULL, 1.0, 1e6, 0, LINE(line_starts)},
+     LINE(solver)},
+    {"ensemble", "starts", K_LONG, AT(starts), NULL, 1.0, 1e6, 0, LINE(starts)},
     {"ensemble", "T_max", K_NUMBER, AT(T_max), NULL, 1e-6, 1e9, 0, NO_LINE},
     {"ensemble", "starts_rule", K_ENUM, AT(starts_rule), starts_names, 0, 0, 0, NO_LINE},
     {"ensemble", "x0_first", K_NUMBER, AT(x0_first), NULL, -1e6, 1e6, 0, NO_LINE},
-    {"ensemble", "x0_step", K_NUMBER, AT(x0_step), NULL, -1e3, 1e3, 0, LINE(line_x0_step)},
+    {"ensemble", "x0_step", K_NUMBER, AT(x0_step), NULL, -1e3, 1e3, 0, LINE(x0_step)},
     {"ensemble", "seed", K_ULONG, AT(seed), NULL, 0.0, 4294967295.0, 0, NO_LINE},
-    {"ensemble", "sweep", K_SWEEP, 0, NULL, 0, 0, 0, LINE(line_sweep)},
-    {"outputs", "statistics", K_OUTPUTS, 0, NULL, 0, 0, 0, LINE(line_statistics)},
+    {"ensemble", "sweep", K_SWEEP, 0, NULL, 0, 0, 0, LINE(sweep)},
+    {"outputs", "statistics", K_OUTPUTS, 0, NULL, 0, 0, 0, LINE(statistics)},
     {"outputs", "figures", K_FIGURES, 0, onoff_names, 0, 0, 0, NO_LINE},
     {"outputs", "velocity_rate_hz", K_NUMBER, AT(velocity_rate_hz), NULL, 0.0, 1e4, 0,
-     LINE(line_rate)},
+     LINE(rate)},
 };
 
 /* Sections wholly the scene's: an unknown key there is an error here, not
@@ -265,7 +270,7 @@ static int set_key(scene_ctx *c, const scene_key *k, const char *value)
     double v;
     int e;
     if (k->line != NO_LINE)
-        *(int *)(void *)((char *)c + k->line) = c->line;
+        *(int *)(void *)((char *)&c->sc + k->line) = c->line;
     switch (k->kind) {
     case K_TEXT:
         snprintf(base, k->size, "%s", value);
@@ -301,19 +306,10 @@ static int set_key(scene_ctx *c, const scene_key *k, const char *value)
     return 0;
 }
 
-static int on_key(void *user, int line, int indented, const char *section, const char *key,
-                  const char *value)
+/* One key of any layer: the scene's table, else the parameter registry.
+ * Returns 1 when set, 0 (c->err filled) when refused. */
+static int apply_key(scene_ctx *c, const char *section, const char *key, const char *value)
 {
-    scene_ctx *c = user;
-    if (c->failed)
-        return 0;
-    c->line = line;
-    if (indented)
-        return fail_at(c, "the line is indented, so INI reads it as a continuation of [%s] %s: "
-                          "remove the indentation",
-                       section, key);
-    if (section[0] == '\0')
-        return fail_at(c, "key '%s' is outside any [section]", key);
     for (size_t i = 0; i < sizeof scene_keys / sizeof scene_keys[0]; i++)
         if (strcmp(scene_keys[i].section, section) == 0 && strcmp(scene_keys[i].key, key) == 0)
             return set_key(c, &scene_keys[i], value);
@@ -329,14 +325,33 @@ static int on_key(void *user, int line, int indented, const char *section, const
     }
     /* Every other section is a lab-file section: the same registry. */
     if (strcmp(section, "numerics") == 0 && strcmp(key, "solver_tolerance") == 0)
-        c->line_tol = c->line;
+        c->sc.lines.tol = c->line;
     char where[300];
-    snprintf(where, sizeof where, "%s:%d: ", c->file, c->line);
+    if (c->line > 0)
+        snprintf(where, sizeof where, "%s:%d: ", c->file, c->line);
+    else
+        snprintf(where, sizeof where, "%s", c->where ? c->where : "");
     if (dl_params_set(&c->sc.params, section, key, value, where, &c->err) != DL_OK) {
         c->failed = 1;
         return 0;
     }
     return 1;
+}
+
+static int on_key(void *user, int line, int indented, const char *section, const char *key,
+                  const char *value)
+{
+    scene_ctx *c = user;
+    if (c->failed)
+        return 0;
+    c->line = line;
+    if (indented)
+        return fail_at(c, "the line is indented, so INI reads it as a continuation of [%s] %s: "
+                          "remove the indentation",
+                       section, key);
+    if (section[0] == '\0')
+        return fail_at(c, "key '%s' is outside any [section]", key);
+    return apply_key(c, section, key, value);
 }
 
 static dl_status contradiction(scene_ctx *c, int line, const char *msg)
@@ -346,10 +361,50 @@ static dl_status contradiction(scene_ctx *c, int line, const char *msg)
     return dl_fail(&c->err, DL_EINVAL, "%s: %s", c->file, msg);
 }
 
+/* A [numerics] preset's solver and tolerance, checked against the same
+ * file's own solver and tolerance lines.  Applied by the layer that sets it,
+ * so that a later layer (the lab file's tolerance, --solver) overrides it;
+ * idempotent. */
+static dl_status apply_preset(scene_ctx *c)
+{
+    dl_scene *sc = &c->sc;
+    const dl_scene_lines *L = &sc->lines;
+    char msg[512];
+    if (L->tol && (sc->preset == DL_PRESET_FAST || sc->preset == DL_PRESET_EXACT) &&
+        sc->params.solver_tolerance != (sc->preset == DL_PRESET_FAST ? 1e-6 : 1e-12)) {
+        snprintf(msg, sizeof msg,
+                 "[numerics] solver_tolerance = %g contradicts preset = %s (which means %g); "
+                 "drop one of them",
+                 sc->params.solver_tolerance, dl_scene_preset_name((dl_preset_kind)sc->preset),
+                 sc->preset == DL_PRESET_FAST ? 1e-6 : 1e-12);
+        return contradiction(c, L->tol, msg);
+    }
+    switch (sc->preset) {
+    case DL_PRESET_PAPER:
+    case DL_PRESET_FAST:
+    case DL_PRESET_EXACT: {
+        const char *want = sc->preset == DL_PRESET_PAPER ? "paper" : "certified";
+        if (L->solver && strcmp(sc->solver, want) != 0) {
+            snprintf(msg, sizeof msg,
+                     "[numerics] solver = %s contradicts preset = %s (which means solver = %s)",
+                     sc->solver, dl_scene_preset_name(sc->preset), want);
+            return contradiction(c, L->solver, msg);
+        }
+        snprintf(sc->solver, sizeof sc->solver, "%s", want);
+        if (sc->preset != DL_PRESET_PAPER)
+            sc->params.solver_tolerance = sc->preset == DL_PRESET_FAST ? 1e-6 : 1e-12;
+        break;
+    }
+    case DL_PRESET_NONE: break;
+    }
+    return DL_OK;
+}
+
 /* Cross-key checks once the whole file is read. */
 static dl_status check_scene(scene_ctx *c)
 {
     dl_scene *sc = &c->sc;
+    const dl_scene_lines *L = &sc->lines;
     char msg[512];
     if (sc->geometry == DL_GEOMETRY_RING) {
         double N = sc->ring_wavelengths;
@@ -365,7 +420,7 @@ static dl_status check_scene(scene_ctx *c)
                          "(wavelength %.7f mm) or adjust [channel] channel_radius_mm to %.8f mm",
                          sc->params.channel_radius_mm, ring.wavelengths, sc->params.wavelength_mm,
                          ring.n, ring.wavelength_for_n_mm, ring.radius_for_n_mm);
-                return contradiction(c, c->line_geometry, msg);
+                return contradiction(c, L->geometry, msg);
             }
             sc->ring_wavelengths = (double)ring.n;
         } else if (N != floor(N)) {
@@ -373,7 +428,7 @@ static dl_status check_scene(scene_ctx *c)
                      "[physics] ring_wavelengths = %g: a ring must hold a whole number of "
                      "wavelengths",
                      N);
-            return contradiction(c, c->line_ring, msg);
+            return contradiction(c, L->ring, msg);
         } else {
             /* The ring is the printed channel: N wavelengths must go round
              * its centreline (to 0.01 mm, a tenth of a print layer). */
@@ -386,62 +441,38 @@ static dl_status check_scene(scene_ctx *c)
                          N, sc->params.wavelength_mm, N * sc->params.wavelength_mm,
                          sc->params.channel_radius_mm, circ, circ / N,
                          N * sc->params.wavelength_mm / (2.0 * M_PI));
-                return contradiction(c, c->line_ring, msg);
+                return contradiction(c, L->ring, msg);
             }
         }
     } else if (sc->ring_wavelengths != 0.0) {
-        return contradiction(c, c->line_ring,
+        return contradiction(c, L->ring,
                              "[physics] ring_wavelengths needs geometry = ring");
     }
     if ((sc->restitution_normal >= 0.0 || sc->restitution_tangential >= 0.0) &&
         sc->law != DL_LAW_CLASSIC)
-        return contradiction(c, c->line_restitution,
+        return contradiction(c, L->restitution,
                              "[physics] constant restitution coefficients need law = classic "
                              "(the paper law uses the Weber-number fits)");
     if ((sc->restitution_normal >= 0.0) != (sc->restitution_tangential >= 0.0))
-        return contradiction(c, c->line_restitution,
+        return contradiction(c, L->restitution,
                              "[physics] give both restitution_normal and restitution_tangential, "
                              "or neither");
     if (sc->drag && !(sc->params.air_viscosity_kg_mm_s > 0.0))
-        return contradiction(c, c->line_drag,
+        return contradiction(c, L->drag,
                              "[physics] drag = on needs [air] air_viscosity_kg_mm_s > 0");
     if (sc->starts > 1 && sc->x0_step == 0.0 && sc->starts_rule == DL_STARTS_GRID) {
         snprintf(msg, sizeof msg,
                  "[ensemble] starts = %ld with x0_step = 0: every start would be the same "
                  "trajectory; set x0_step (e.g. %.10g for x0 = k/%ld)",
                  sc->starts, 1.0 / (double)sc->starts, sc->starts);
-        return contradiction(c, c->line_x0_step ? c->line_x0_step : c->line_starts, msg);
+        return contradiction(c, L->x0_step ? L->x0_step : L->starts, msg);
     }
-    if (c->line_tol && (sc->preset == DL_PRESET_FAST || sc->preset == DL_PRESET_EXACT) &&
-        sc->params.solver_tolerance != (sc->preset == DL_PRESET_FAST ? 1e-6 : 1e-12)) {
-        snprintf(msg, sizeof msg,
-                 "[numerics] solver_tolerance = %g contradicts preset = %s (which means %g); "
-                 "drop one of them",
-                 sc->params.solver_tolerance, dl_scene_preset_name((dl_preset_kind)sc->preset),
-                 sc->preset == DL_PRESET_FAST ? 1e-6 : 1e-12);
-        return contradiction(c, c->line_tol, msg);
-    }
-    switch (sc->preset) {
-    case DL_PRESET_PAPER:
-    case DL_PRESET_FAST:
-    case DL_PRESET_EXACT: {
-        const char *want = sc->preset == DL_PRESET_PAPER ? "paper" : "certified";
-        if (c->line_solver && strcmp(sc->solver, want) != 0) {
-            snprintf(msg, sizeof msg,
-                     "[numerics] solver = %s contradicts preset = %s (which means solver = %s)",
-                     sc->solver, dl_scene_preset_name(sc->preset), want);
-            return contradiction(c, c->line_solver, msg);
-        }
-        snprintf(sc->solver, sizeof sc->solver, "%s", want);
-        if (sc->preset != DL_PRESET_PAPER)
-            sc->params.solver_tolerance = sc->preset == DL_PRESET_FAST ? 1e-6 : 1e-12;
-        break;
-    }
-    case DL_PRESET_NONE: break;
-    }
+    dl_status ps = apply_preset(c);
+    if (ps != DL_OK)
+        return ps;
     if (strcmp(sc->solver, "paper") != 0 && strcmp(sc->solver, "certified") != 0) {
         snprintf(msg, sizeof msg, "[numerics] solver = '%s': allowed paper, certified", sc->solver);
-        return contradiction(c, c->line_solver, msg);
+        return contradiction(c, L->solver, msg);
     }
     /* The solver is numerics, the contact regime physics: never switched
      * behind the user's back (the rule set is dl_solver_refusal's). */
@@ -454,26 +485,26 @@ static dl_status check_scene(scene_ctx *c)
                  r == DL_REFUSE_CONVERGED_LAW ? "set shadowing = stick or [numerics] preset = paper"
                  : dl_refusal_wants_stepped(r) ? "set [numerics] preset = paper"
                                                : "set [numerics] preset = exact or fast");
-        int line = r == DL_REFUSE_CONVERGED_LAW ? c->line_law : c->line_shadowing;
+        int line = r == DL_REFUSE_CONVERGED_LAW ? L->law : L->shadowing;
         if (r == DL_REFUSE_DRAG || r == DL_REFUSE_OFFSET)
-            line = r == DL_REFUSE_DRAG ? c->line_drag : c->line_offset;
+            line = r == DL_REFUSE_DRAG ? L->drag : L->offset;
         return contradiction(c, line, msg);
     }
     if ((sc->outputs & (DL_OUT_HISTOGRAM | DL_OUT_VELOCITY)) && !(sc->velocity_rate_hz > 0.0))
-        return contradiction(c, c->line_rate ? c->line_rate : c->line_statistics,
+        return contradiction(c, L->rate ? L->rate : L->statistics,
                              "[outputs] a velocity histogram or velocity statistics need "
                              "velocity sampling: velocity_rate_hz must be > 0");
     if ((sc->outputs & DL_OUT_SWEEP) && !(sc->sweep_step > 0.0))
-        return contradiction(c, c->line_statistics,
+        return contradiction(c, L->statistics,
                              "[outputs] statistics = sweep needs [ensemble] sweep = FROM:TO:STEP");
     if (!(sc->outputs & DL_OUT_SWEEP) && sc->sweep_step > 0.0)
-        return contradiction(c, c->line_sweep,
+        return contradiction(c, L->sweep,
                              "[ensemble] sweep is given but [outputs] statistics has no sweep");
     if ((sc->outputs & DL_OUT_DIFFUSION) && sc->starts < 2)
-        return contradiction(c, c->line_statistics,
+        return contradiction(c, L->statistics,
                              "[outputs] diffusion needs an ensemble: [ensemble] starts >= 2");
     if ((sc->outputs & DL_OUT_IMPACTS) && sc->starts != 1)
-        return contradiction(c, c->line_statistics,
+        return contradiction(c, L->statistics,
                              "[outputs] impacts lists one trajectory: [ensemble] starts = 1");
     if (!sc->wave)
         sc->params.wave_coupling_mm = 0.0; /* no Faraday wave whatever the forcing */
@@ -497,7 +528,7 @@ static dl_status finish(scene_ctx *c, int rc, const dl_ini_status *st, dl_scene 
     } else if (rc > 0)
         s = DL_EINVAL;
     else
-        s = check_scene(c);
+        s = c->unchecked ? apply_preset(c) : check_scene(c);
     if (s != DL_OK) {
         if (err)
             *err = c->err;
@@ -507,42 +538,42 @@ static dl_status finish(scene_ctx *c, int rc, const dl_ini_status *st, dl_scene 
     return DL_OK;
 }
 
-static const dl_params *scene_base; /* set only around one load call */
-
-static void ctx_init(scene_ctx *c, const char *file)
+/* One file or text (path NULL) parsed on top of `below` (NULL: the
+ * defaults, with `base` for the parameters when given); checked unless the
+ * caller adds layers after it (dl_scene_open). */
+static dl_status load_layer(const dl_scene *below, const dl_params *base, const char *path,
+                            const char *text, const char *name, int check, dl_scene *sc,
+                            dl_err *err)
 {
+    scene_ctx *c = malloc(sizeof *c);
+    if (!c)
+        return dl_fail(err, DL_ENOMEM, "out of memory");
     memset(c, 0, sizeof *c);
-    dl_scene_default(&c->sc);
-    if (scene_base)
-        c->sc.params = *scene_base;
-    c->file = file;
-    snprintf(c->sc.source, sizeof c->sc.source, "%s", file);
+    if (below) {
+        c->sc = *below;
+    } else {
+        dl_scene_default(&c->sc);
+        if (base)
+            c->sc.params = *base;
+    }
+    c->file = name;
+    c->unchecked = !check;
+    snprintf(c->sc.source, sizeof c->sc.source, "%s", name);
+    dl_ini_status st;
+    int rc = path ? dl_ini_parse_file(path, on_key, c, &st) : dl_ini_parse_string(text, on_key, c, &st);
+    dl_status s = finish(c, rc, &st, sc, err);
+    free(c);
+    return s;
 }
 
 dl_status dl_scene_load(const char *path, dl_scene *sc, dl_err *err)
 {
-    scene_ctx *c = malloc(sizeof *c);
-    if (!c)
-        return dl_fail(err, DL_ENOMEM, "out of memory");
-    ctx_init(c, path);
-    dl_ini_status st;
-    int rc = dl_ini_parse_file(path, on_key, c, &st);
-    dl_status s = finish(c, rc, &st, sc, err);
-    free(c);
-    return s;
+    return load_layer(NULL, NULL, path, NULL, path, 1, sc, err);
 }
 
 dl_status dl_scene_load_string(const char *text, const char *name, dl_scene *sc, dl_err *err)
 {
-    scene_ctx *c = malloc(sizeof *c);
-    if (!c)
-        return dl_fail(err, DL_ENOMEM, "out of memory");
-    ctx_init(c, name);
-    dl_ini_status st;
-    int rc = dl_ini_parse_string(text, on_key, c, &st);
-    dl_status s = finish(c, rc, &st, sc, err);
-    free(c);
-    return s;
+    return load_layer(NULL, NULL, NULL, text, name, 1, sc, err);
 }
 
 /* ---- built-in scenes -------------------------------------------------- */
@@ -615,10 +646,106 @@ const dl_builtin_scene *dl_scene_builtin(const char *name)
 dl_status dl_scene_load_on(const dl_params *base, const char *path, const char *text,
                            const char *name, dl_scene *sc, dl_err *err)
 {
-    /* The base is passed through a file-scope pointer for the length of one
-     * call: scene loading is not meant to run concurrently. */
-    scene_base = base;
-    dl_status s = text ? dl_scene_load_string(text, name, sc, err) : dl_scene_load(path, sc, err);
-    scene_base = NULL;
+    return load_layer(NULL, base, text ? NULL : path, text, name, 1, sc, err);
+}
+
+/* ---- one scene from its layers ------------------------------------------ */
+
+const char *dl_scene_pick(const char *arg)
+{
+    const dl_builtin_scene *b = arg ? dl_scene_builtin(arg) : NULL;
+    return b && access(arg, F_OK) != 0 ? b->name : NULL;
+}
+
+dl_status dl_scene_open(const char *builtin, const char *file, const char *lab, dl_scene *sc,
+                        dl_err *err)
+{
+    dl_status s = DL_OK;
+    dl_scene below;
+    if (builtin) {
+        const dl_builtin_scene *b = dl_scene_builtin(builtin);
+        if (!b)
+            return dl_fail(err, DL_EINVAL, "no built-in scene '%s' (droplab scenes lists them)",
+                           builtin);
+        s = load_layer(NULL, NULL, NULL, b->text, "built-in", 0, &below, err);
+        memset(&below.lines, 0, sizeof below.lines); /* a file's lines are its own */
+    } else {
+        dl_scene_default(&below);
+        snprintf(below.source, sizeof below.source, "built-in");
+    }
+    if (s == DL_OK)
+        *sc = below;
+    if (s == DL_OK && file)
+        s = load_layer(&below, NULL, file, NULL, file, 0, sc, err);
+    if (s == DL_OK && lab)
+        s = dl_scene_lab(sc, lab, err);
     return s;
+}
+
+dl_status dl_scene_lab(dl_scene *sc, const char *lab, dl_err *err)
+{
+    dl_params p = sc->params;
+    dl_status s = dl_lab_load(lab, &p, err);
+    if (s != DL_OK)
+        return s;
+    if (p.solver_tolerance != sc->params.solver_tolerance) {
+        sc->preset = DL_PRESET_NONE; /* the lab file's tolerance outranks the scene's preset */
+        sc->lines.tol = 0;
+    }
+    sc->params = p;
+    return DL_OK;
+}
+
+dl_status dl_scene_set(dl_scene *sc, const char *section, const char *key, const char *value,
+                       const char *where, dl_err *err)
+{
+    scene_ctx *c = malloc(sizeof *c);
+    if (!c)
+        return dl_fail(err, DL_ENOMEM, "out of memory");
+    memset(c, 0, sizeof *c);
+    c->sc = *sc;
+    c->file = sc->source;
+    c->where = where;
+    if (!apply_key(c, section, key, value ? value : "")) {
+        if (err)
+            *err = c->err;
+        free(c);
+        return DL_EINVAL;
+    }
+    if (strcmp(section, "numerics") == 0 &&
+        (strcmp(key, "solver") == 0 || strcmp(key, "solver_tolerance") == 0))
+        c->sc.preset = DL_PRESET_NONE;
+    *sc = c->sc;
+    free(c);
+    return DL_OK;
+}
+
+dl_status dl_scene_check(dl_scene *sc, dl_err *err)
+{
+    scene_ctx *c = malloc(sizeof *c);
+    if (!c)
+        return dl_fail(err, DL_ENOMEM, "out of memory");
+    memset(c, 0, sizeof *c);
+    c->sc = *sc;
+    c->file = sc->source;
+    dl_status s = check_scene(c);
+    if (s == DL_OK)
+        *sc = c->sc;
+    else if (err)
+        *err = c->err;
+    free(c);
+    return s;
+}
+
+size_t dl_scene_gammas(const dl_scene *sc, double **out)
+{
+    const int sweep = sc->sweep_step > 0.0;
+    const size_t n = sweep ? dl_gamma_count(sc->sweep_from, sc->sweep_to, sc->sweep_step) : 1;
+    double *g = n ? malloc(n * sizeof *g) : NULL;
+    *out = g;
+    if (!g)
+        return 0;
+    for (size_t i = 0; i < n; i++)
+        g[i] = sweep ? sc->sweep_from + (double)i * sc->sweep_step : sc->params.gamma_ratio;
+    return n;
 }

@@ -55,6 +55,15 @@ enum {
     DL_OUT_FIGURES = 1u << 7       /* PNG/SVG of the statistics asked for */
 };
 
+/* Where a scene file set the keys that contradictions are reported
+ * against (0: not from the file: a default, the lab file or the command
+ * line). */
+typedef struct dl_scene_lines {
+    int starts, x0_step, tol;
+    int law, restitution, shadowing, drag, offset, geometry, ring, solver, preset, statistics,
+        rate, sweep;
+} dl_scene_lines;
+
 typedef struct dl_scene {
     char name[64];
     char description[256];
@@ -83,6 +92,7 @@ typedef struct dl_scene {
     /* [outputs] */
     unsigned outputs;
     double velocity_rate_hz; /* velocity sampling, 0 = none */
+    dl_scene_lines lines;    /* for the messages of dl_scene_check */
 } dl_scene;
 
 /* Defaults: the paper's physics, paper numerics, one start, no outputs. */
@@ -97,6 +107,45 @@ dl_status dl_scene_load_string(const char *text, const char *name, dl_scene *sc,
 dl_status dl_scene_load_on(const dl_params *base, const char *path, const char *text,
                            const char *name, dl_scene *sc, dl_err *err);
 
+/* ---- one scene from its layers ------------------------------------------
+ * The one precedence every front end takes (docs/scenes.md), each layer
+ * overriding the ones before it:
+ *
+ *     built-in scene (or the defaults) < scene file < lab file < command line
+ *
+ * dl_scene_open reads the first three: `builtin` is a built-in scene's name
+ * or NULL (the defaults), `file` a scene file or NULL, `lab` a lab file or
+ * NULL.  dl_scene_set then applies one command-line value, and
+ * dl_scene_check checks the whole (every key and contradiction, as a scene
+ * file's own checks do, with the file's lines where the file set the key).
+ * Nothing is checked across keys before dl_scene_check: a scene file may
+ * need the lab file's channel to be a whole ring. */
+dl_status dl_scene_open(const char *builtin, const char *file, const char *lab, dl_scene *sc,
+                        dl_err *err);
+
+/* For an argument that is a built-in scene's name or a file (droplab run
+ * NAME|FILE): the built-in's name when it names one and no file of that name
+ * exists, else NULL (a file). */
+const char *dl_scene_pick(const char *arg);
+
+/* One key of the scene's key table ([physics], [numerics] solver and
+ * preset, [ensemble], [outputs]) or of the parameter registry (every lab
+ * section), as the text a file would hold.  `where` starts each message
+ * (e.g. "--gamma: ").  Naming the solver or its tolerance drops a [numerics]
+ * preset: the later layer wins.  Not thread-safe. */
+dl_status dl_scene_set(dl_scene *sc, const char *section, const char *key, const char *value,
+                       const char *where, dl_err *err);
+
+/* The lab file on top of the scene (dl_lab_load's parser and messages). */
+dl_status dl_scene_lab(dl_scene *sc, const char *lab, dl_err *err);
+
+/* The cross-key checks and the preset's settings, once every layer is on. */
+dl_status dl_scene_check(dl_scene *sc, dl_err *err);
+
+/* The scene's gammas: its sweep when one is given, else gamma_ratio alone.
+ * Returns the count (0 when out of memory); *out is malloc'ed. */
+size_t dl_scene_gammas(const dl_scene *sc, double **out);
+
 /* The built-in scenes: count, and the INI text and one-line summary of each. */
 typedef struct dl_builtin_scene {
     const char *name;
@@ -109,7 +158,6 @@ const dl_builtin_scene *dl_scene_builtin(const char *name);
 /* The scene `droplab run` runs without an argument. */
 #define DL_SCENE_DEFAULT "erratic"
 
-const char *dl_scene_output_name(unsigned bit);
 const char *dl_scene_law_name(dl_law_kind k);
 const char *dl_scene_shadow_name(dl_shadow_kind k);
 const char *dl_scene_preset_name(dl_preset_kind k);

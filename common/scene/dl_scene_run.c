@@ -29,17 +29,14 @@ dl_status dl_scene_models_at(const dl_scene *sc, const dl_plan *plan, const doub
 dl_status dl_scene_models(const dl_scene *sc, const dl_plan *plan, dl_model **models,
                           double **gammas, size_t *n, dl_err *err)
 {
-    const int sweep = (sc->outputs & DL_OUT_SWEEP) != 0;
-    const size_t count = sweep ? dl_gamma_count(sc->sweep_from, sc->sweep_to, sc->sweep_step) : 1;
-    double *g = malloc(count * sizeof *g);
-    dl_model *m = malloc(count * sizeof *m);
+    double *g = NULL;
+    const size_t count = dl_scene_gammas(sc, &g);
+    dl_model *m = count ? malloc(count * sizeof *m) : NULL;
     if (!g || !m) {
         free(g);
         free(m);
         return dl_fail(err, DL_ENOMEM, "out of memory for %zu models", count);
     }
-    for (size_t i = 0; i < count; i++)
-        g[i] = sweep ? sc->sweep_from + (double)i * sc->sweep_step : sc->params.gamma_ratio;
     dl_status st = dl_scene_models_at(sc, plan, g, count, m, err);
     if (st != DL_OK) {
         free(g);
