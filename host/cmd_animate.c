@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "scene_cli.h"
 #include "dl_out.h"
 #include "dl_params.h"
 #include "dl_render.h"
@@ -184,18 +185,16 @@ static int run(int argc, char **argv)
         cli_error("animate", "--out FILE is required (the video)");
         return 2;
     }
-    dl_params p;
-    if (cli_params("animate", lab, gamma, &p))
-        return 1;
-    const dl_solver *solver;
-    if (cli_solver("animate", solver_name, NULL, &p, &solver))
-        return 2;
+    /* the one-trajectory model of simulate: defaults < --lab < --gamma, --solver */
+    const cli_physics ph = {.lab = lab, .gamma = gamma, .solver = solver_name};
+    dl_scene sc;
     dl_model m;
+    const dl_solver *solver;
+    int mrc = cli_model("animate", &ph, &sc, &m, &solver);
+    if (mrc)
+        return mrc;
+    const dl_params p = m.params;
     dl_err err;
-    if (dl_model_init(&m, &p, &err) != DL_OK) {
-        cli_error("animate", "%s", err.msg);
-        return 1;
-    }
     ro.channel_radius_mm = p.channel_radius_mm;
     ro.channel_width_mm = p.channel_width_mm;
     ro.dish_diameter_mm = p.dish_diameter_mm;

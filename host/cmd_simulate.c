@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "scene_cli.h"
 #include "dl_out.h"
 #include "dl_params.h"
 #include "dl_csv.h"
@@ -26,6 +27,7 @@ static void help(void)
            "  --shadowing K    contact physics: paper (default: frozen x, the author's),\n"
            "                   moving (paper solver only) or stick (certified only)\n"
            "  --tol T          impact-time tolerance of non-paper solvers, T_F\n"
+           "  --dt T           paper-mode search step, T_F (default 0.001)\n"
            "  --law NAME       collision law: paper (default) or classic\n"
            "  --restitution-normal E, --restitution-tangential E\n"
            "                   constant coefficients of the classic law (0 to 1)\n"
@@ -45,7 +47,7 @@ static void help(void)
 }
 
 typedef struct sim_opts {
-    const char *lab, *gamma, *impacts, *positions, *solver, *tol;
+    const char *lab, *gamma, *impacts, *positions, *solver, *tol, *dt;
     const char *law, *e_n, *e_t, *shadowing;
     double x0, T_max, rate;
     double T0, y0, vx0, vy0;
@@ -67,21 +69,16 @@ static void emit_position(void *user, long k, dl_time T, double x)
 
 static int simulate(const sim_opts *o)
 {
-    dl_params p;
-    if (cli_params("simulate", o->lab, o->gamma, &p))
-        return 1;
-    const dl_solver *solver;
-    if (cli_solver("simulate", o->solver, o->tol, &p, &solver))
-        return 2;
+    const cli_physics ph = {o->lab, o->gamma, o->solver, o->tol, o->dt, o->law, o->e_n, o->e_t,
+                            o->shadowing};
+    dl_scene sc;
     dl_model m;
+    const dl_solver *solver;
+    int rc = cli_model("simulate", &ph, &sc, &m, &solver);
+    if (rc)
+        return rc;
+    const dl_params p = m.params;
     dl_err err;
-    if (dl_model_init(&m, &p, &err) != DL_OK) {
-        cli_error("simulate", "%s", err.msg);
-        return 1;
-    }
-    if (cli_law("simulate", o->law, o->e_n, o->e_t, &m) ||
-        cli_shadowing("simulate", o->shadowing, solver, &m))
-        return 2;
     dl_out imp = {0}, pos = {0};
     if (o->impacts && dl_out_open(&imp, o->impacts, &err) != DL_OK) {
         cli_error("simulate", "--impacts %s", err.msg);
@@ -204,6 +201,7 @@ static int run(int argc, char **argv)
         {"T0", required_argument, 0, '0'},        {"y0", required_argument, 0, 'y'},
         {"vx0", required_argument, 0, 'u'},       {"vy0", required_argument, 0, 'v'},
         {"shadowing", required_argument, 0, 'H'}, {"help", no_argument, 0, 'h'},
+        {"dt", required_argument, 0, 'D'},
         {0, 0, 0, 0}};
     sim_opts o = {.x0 = 0.37, .T_max = 80.0, .rate = 30.0, .solver = "paper"};
     int c, rate_given = 0;
@@ -228,6 +226,7 @@ static int run(int argc, char **argv)
             rate_given = 1;
             break;
         case 's': o.solver = optarg; break;
+        case 'D': o.dt = optarg; break;
         case 't': o.tol = optarg; break;
         case 'S': o.snaps = 1; break;
         case 'L': o.law = optarg; break;

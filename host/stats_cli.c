@@ -18,6 +18,7 @@
 #include "dl_params.h"
 #include "dl_lab.h"
 #include "dl_sampler.h"
+#include "scene_cli.h"
 #include "plot.h"
 
 /* ---- options ------------------------------------------------------------- */
@@ -148,20 +149,6 @@ int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **ar
     return 0;
 }
 
-/* One command-line value into the scene, the message naming the option. */
-static int st_set(const char *cmd, dl_scene *sc, const char *opt, const char *section,
-                  const char *key, const char *value)
-{
-    char where[64];
-    dl_err err;
-    snprintf(where, sizeof where, "%s: ", opt);
-    if (dl_scene_set(sc, section, key, value, where, &err) != DL_OK) {
-        cli_error(cmd, "%s", err.msg);
-        return 2;
-    }
-    return 0;
-}
-
 int st_gamma_option(const char *cmd, const char *opt, const char *text, dl_scene *sc)
 {
     if (!strchr(text, ':')) {
@@ -171,14 +158,14 @@ int st_gamma_option(const char *cmd, const char *opt, const char *text, dl_scene
         char one[160];
         if (cli_double(cmd, opt, text, gf->min, gf->max, &v))
             return 2;
-        if (st_set(cmd, sc, opt, "bath", "gamma_ratio", text))
+        if (cli_scene_set(cmd, sc, opt, "bath", "gamma_ratio", text))
             return 2;
         if (!(sc->outputs & DL_OUT_SWEEP))
             return 0;
         snprintf(one, sizeof one, "%s:%s:1", text, text); /* a sweep of one value */
-        return st_set(cmd, sc, opt, "ensemble", "sweep", one);
+        return cli_scene_set(cmd, sc, opt, "ensemble", "sweep", one);
     }
-    if (st_set(cmd, sc, opt, "ensemble", "sweep", text))
+    if (cli_scene_set(cmd, sc, opt, "ensemble", "sweep", text))
         return 2;
     sc->outputs |= DL_OUT_SWEEP;
     return 0;
@@ -192,10 +179,10 @@ int st_overrides(const st_opts *o, dl_scene *sc)
     const dl_solver *solver = dl_solver_find(sc->solver);
     dl_params scratch = sc->params;
     if (o->solver && (cli_solver(o->cmd, o->solver, NULL, &scratch, &solver) ||
-                      st_set(o->cmd, sc, "--solver", "numerics", "solver", solver->name)))
+                      cli_scene_set(o->cmd, sc, "--solver", "numerics", "solver", solver->name)))
         return 2;
-    if ((o->tol && st_set(o->cmd, sc, "--tol", "numerics", "solver_tolerance", o->tol)) ||
-        (o->dt && st_set(o->cmd, sc, "--dt", "numerics", "dt_TF", o->dt)))
+    if ((o->tol && cli_scene_set(o->cmd, sc, "--tol", "numerics", "solver_tolerance", o->tol)) ||
+        (o->dt && cli_scene_set(o->cmd, sc, "--dt", "numerics", "dt_TF", o->dt)))
         return 2;
     /* the contact physics against the solver, with the options' remedy (the
      * scene's own check below has the file's) */
@@ -207,16 +194,16 @@ int st_overrides(const st_opts *o, dl_scene *sc)
                             (sc->drag ? DL_VARIANT_DRAG : 0u) |
                                 (sc->radius_offset == DL_OFFSET_NORMAL ? DL_VARIANT_OFFSET : 0u),
                             &k) ||
-         st_set(o->cmd, sc, "--shadowing", "physics", "shadowing", dl_shadow_name(k))))
+         cli_scene_set(o->cmd, sc, "--shadowing", "physics", "shadowing", dl_shadow_name(k))))
         return 2;
     if (o->starts) {
         snprintf(num, sizeof num, "%ld", o->starts);
-        if (st_set(o->cmd, sc, "--starts", "ensemble", "starts", num))
+        if (cli_scene_set(o->cmd, sc, "--starts", "ensemble", "starts", num))
             return 2;
     }
     if (o->T_max) {
         snprintf(num, sizeof num, "%.17g", o->T_max);
-        if (st_set(o->cmd, sc, "--T-max", "ensemble", "T_max", num))
+        if (cli_scene_set(o->cmd, sc, "--T-max", "ensemble", "T_max", num))
             return 2;
     }
     return 0;

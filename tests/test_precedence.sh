@@ -127,6 +127,27 @@ json "converge: lab file over the scene file" '"gamma_ratio": 1.03,' \
 json "converge: --gamma over both" '"gamma_ratio": 1.02,' \
     -- "${cv[@]}" --scene "$tmp/scene.ini" --lab "$tmp/lab.ini" --gamma 1.02
 
+# ---- simulate (one trajectory): defaults < lab file < command line ---------
+# header LABEL LINE... -- ARGS: the impacts CSV's parameter lines hold each LINE
+header() {
+    local name=$1; shift
+    local pats=()
+    while [ "$1" != -- ]; do pats+=("$1"); shift; done
+    shift
+    checks=$((checks + 1))
+    $D simulate --T-max 1 --impacts - "$@" 2>"$tmp/se" | grep '^#' >"$tmp/h"
+    for p in "${pats[@]}"; do
+        if ! grep -qxF -- "$p" "$tmp/h"; then
+            echo "FAIL: $name: simulate $* lacks '$p': $(cat "$tmp/se")"; fails=$((fails + 1)); return
+        fi
+    done
+}
+header "simulate: defaults" "# bath.gamma_ratio = 1.047" "# numerics.dt_TF = 0.001 T_F" --
+header "simulate: lab file" "# bath.gamma_ratio = 1.03" "# numerics.dt_TF = 0.0005 T_F" \
+    -- --lab "$tmp/lab.ini"
+header "simulate: command line over the lab file" "# bath.gamma_ratio = 1.02" \
+    "# numerics.dt_TF = 0.0002 T_F" -- --lab "$tmp/lab.ini" --gamma 1.02 --dt 0.0002
+
 # ---- the fixed disagreement: run histogram --lab = histogram --lab ---------
 checks=$((checks + 1))
 a=$($D run histogram --lab "$tmp/lab.ini" --starts 6 --T-max 20 --json --threads 1 |
