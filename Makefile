@@ -39,8 +39,14 @@ OPT ?= -O2 -g
 # (docs/architecture.md; `make check` enforces it on the includes).
 LAYERS := base params model sim stats formats lab scene
 LAYER_INC := $(LAYERS:%=-Icommon/%)
+# Each layer's objects see the headers of their own layer and the layers
+# below only (LAYER_INC_<layer>), so an upward include does not compile; the
+# programs and tests see every layer and the shaker's core.
+inc_acc :=
+$(foreach l,$(LAYERS),$(eval inc_acc += -Icommon/$(l))$(eval LAYER_INC_$(l) := $(inc_acc)))
+INC = $(LAYER_INC) -Ifirmware/core
 CFLAGS_ALL = -std=c11 -D_DEFAULT_SOURCE $(OPT) -ffp-contract=off -fno-math-errno $(WARN) \
-             -fopenmp $(LAYER_INC) -Ifirmware/core -DDROPLAB_VERSION='"$(VERSION)"' \
+             -fopenmp $(INC) -DDROPLAB_VERSION='"$(VERSION)"' \
              -DDROPLAB_GIT='"$(GIT_REV)"' $(SAN) \
              $(shell pkg-config --cflags $(PKGS) 2>/dev/null) $(CFLAGS)
 LDLIBS_ALL = $(SAN) -fopenmp $(shell pkg-config --libs $(PKGS) 2>/dev/null) $(MPI_LIBS) -lcsv -lm $(LDLIBS)
@@ -93,6 +99,7 @@ FUZZ_REPLAY := $(FUZZ_TARGETS:%=$(BUILD)/fuzz/replay_%)
 # all of them in one archive, for the host tool, the tests and the examples.
 layer_obj = $(patsubst %.c,$(BUILD)/%.o,$(filter-out $(MPI_EXCLUDE),$(wildcard common/$(1)/*.c)))
 LAYER_LIBS := $(LAYERS:%=$(BUILD)/lib/libdl_%.a)
+$(foreach l,$(LAYERS),$(eval $(call layer_obj,$(l)): INC = $$(LAYER_INC_$(l))))
 LIB := $(BUILD)/libdroplab.a
 # The shaker's portable core (firmware/core/) is a library of its own so that
 # tests render it to memory with no audio device.  It carries the two layers
@@ -230,15 +237,21 @@ check: all
 	@bad=$$(nm -g --defined-only $(LIB) | awk 'NF == 3 && $$3 !~ /^dl_/ { print $$3 }'); \
 	 bad=$$bad$$(nm -g --defined-only $(BUILD)/libshaker.a | awk 'NF == 3 && $$3 !~ /^(shk|dl)_/ { print " " $$3 }'); \
 	 if [ -n "$$bad" ]; then echo "make check: symbols without their library's prefix:$$bad" >&2; exit 1; fi
-	@for h in common/*/*.h firmware/core/*.h; do \
+	@$(foreach l,$(LAYERS),for h in common/$(l)/*.h; do \
 	    echo "#include \"$$(basename $$h)\"" | $(CC) -std=c11 -Wall -Wextra -Wpedantic $(if $(filter true,$(CI)),-Werror) \
-	        -fsyntax-only $(LAYER_INC) -Ifirmware/core -x c - || { echo "make check: $$h does not compile alone" >&2; exit 1; }; \
+	        -fsyntax-only $(LAYER_INC_$(l)) -x c - || { echo "make check: $$h does not compile alone on its layer's include path" >&2; exit 1; }; \
+	 done &&) for h in firmware/core/*.h; do \
+	    echo "#include \"$$(basename $$h)\"" | $(CC) -std=c11 -Wall -Wextra -Wpedantic $(if $(filter true,$(CI)),-Werror) \
+	        -fsyntax-only $(FW_LAYERS:%=-Icommon/%) -Ifirmware/core -x c - || { echo "make check: $$h does not compile alone" >&2; exit 1; }; \
 	 done
+	@# the compiler keeps the layers: an upward include does not build
+	@printf '#include "dl_params.h"\n' | $(CC) -std=c11 -fsyntax-only $(LAYER_INC_base) -x c - 2>/dev/null \
+	    && { echo "make check: base's include path reaches params" >&2; exit 1; } || true
 	@printf '#include "shk_core.h"\nint main(void) { shk_ctl c; dl_err e;\n  return shk_ctl_init(&c, 48000.0, 80.0, 0.5, 0.5, &e) != DL_OK; }\n' \
 	    | $(CC) -std=c11 -Ifirmware/core $(FW_LAYERS:%=-Icommon/%) -x c - -x none -o $(BUILD)/check-shaker-alone $(BUILD)/libshaker.a -lm \
 	    && $(BUILD)/check-shaker-alone || { echo "make check: a program linked against libshaker.a alone does not build or run" >&2; exit 1; }
 	@$(BUILD)/examples/trajectory 0.37 | grep -q '^first\|^[0-9]' || { echo "make check: the example printed no impact" >&2; exit 1; }
-	@echo "make check: layers, no early returns, symbol prefixes, headers alone, libshaker.a alone, examples: ok"
+	@echo "make check: layers (script and compiler), no early returns, symbol prefixes, headers alone, libshaker.a alone, examples: ok"
 
 # The browser and load tests' own packages (tests/live/package-lock.json),
 # installed by `npm ci` where node is (make deps installs it): never by
@@ -294,3 +307,7 @@ clean:
 	rm -rf build build-san build-fuzz
 
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
+
+# The include path a layer's objects are compiled with (tests/test_checks.sh).
+print-layer-inc-%:
+	@echo $(LAYER_INC_$*)

@@ -1,8 +1,10 @@
 #!/bin/bash
 # SPDX-License-Identifier: MIT
 # The structural checks of `make check` fail where they must: a layer that
-# includes a later one, a program that includes a private header, a test
-# that returns early without skip(); and pass on a clean tree.
+# includes a later one (refused by the script and, through the Makefile's
+# per-layer include paths, by the compiler), a program that includes a
+# private header, a test that returns early without skip(); and pass on a
+# clean tree.
 source tests/cli_lib.sh
 root=$PWD
 mk() { mkdir -p "$(dirname "$1")"; cat > "$1"; }
@@ -50,4 +52,23 @@ static void test_quiet(void **state)
 }
 EOC
 expect_error "tests: an early return is refused" "test_early.c:4 returns early" -- bash -c "cd $tmp/early && $root/tests/check_tests.sh"
+# the compiler keeps the layers: the project's own Makefile on a miniature
+# tree builds a layer's file that includes a lower layer, and refuses one that
+# includes a later layer (its include path does not reach it)
+mini=$tmp/mini
+mkdir -p "$mini" && cp Makefile VERSION "$mini/"
+mk $mini/common/base/dl_a.h <<<'#define DL_A 1'
+mk $mini/common/params/dl_b.h <<<'int dl_b(void);'
+mk $mini/common/params/dl_b.c <<'EOC'
+#include "dl_a.h"
+#include "dl_b.h"
+int dl_b(void) { return DL_A; }
+EOC
+mk $mini/common/base/dl_up.c <<<'#include "dl_b.h"'
+check "compiler: a layer including a lower one builds" \
+    bash -c "cd $mini && make -s BUILD=b b/common/params/dl_b.o >/dev/null 2>&1"
+expect_error "compiler: base including params does not build" "dl_b.h" "No such file" \
+    -- bash -c "cd $mini && make -s BUILD=b b/common/base/dl_up.o"
+check "compiler: base's include path is base alone" \
+    bash -c "test \"\$(make -s -C '$root' print-layer-inc-base)\" = '-Icommon/base'"
 finish
