@@ -184,7 +184,7 @@ int st_figures(st_opts *o, int demo)
                 const int k = o->conv;
                 char head[64];
                 snprintf(head, sizeof head, "%s (dt = %g)",
-                         p.dt_TF == 1e-3 ? "as published" : "paper mode", p.dt_TF);
+                         dl_dt_as_published(p.dt_TF) ? "as published" : "paper mode", p.dt_TF);
                 printf("\nboth answers of the model (the paper's statistics are numerics: they "
                        "move with the search step dt):\n"
                        "  %-18s %-34s %s\n"

@@ -28,7 +28,7 @@ static const char *const stat_label[DL_STAT_COUNT] = {"velocity sd", "kurtosis",
 /* The paper's own setting (dt = 1e-3), marked in tables and figures. */
 static int published(const dl_conv_setting *s)
 {
-    return s->solver == &dl_solver_paper && s->value == 1e-3;
+    return s->solver == &dl_solver_paper && dl_dt_as_published(s->value);
 }
 
 static void setting_name(const dl_conv_setting *s, char *buf, size_t size)

@@ -725,7 +725,7 @@ int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens
                       .width = 1.2};
     char plab[80];
     snprintf(plab, sizeof plab, "D, paper mode (dt = %g%s)", p->dt_TF,
-             p->dt_TF == 1e-3 ? ", as published" : "");
+             dl_dt_as_published(p->dt_TF) ? ", as published" : "");
     plot_series sp = {.style = PLOT_POINTS,
                       .label = dfc ? plab : "D",
                       .x = x, .y = y, .n = n, .rgb = {0.0, 0.3, 0.65}};
@@ -932,11 +932,8 @@ static dl_json jw;
 void json_begin_file(FILE *fp) { dl_json_begin(&jw, fp); }
 void json_begin(void) { json_begin_file(stdout); }
 void json_num(const char *key, double v) { dl_json_num(&jw, key, v); }
-void json_exact(const char *key, double v) { dl_json_exact(&jw, key, v); }
 void json_int(const char *key, long v) { dl_json_int(&jw, key, v); }
-void json_bool(const char *key, int v) { dl_json_bool(&jw, key, v); }
 void json_str(const char *key, const char *v) { dl_json_str(&jw, key, v); }
-void json_raw(const char *key, const char *v) { dl_json_raw(&jw, key, v); }
 void json_array_begin(const char *key) { dl_json_array_begin(&jw, key); }
 void json_array_end(void) { dl_json_array_end(&jw); }
 void json_object_begin(void) { dl_json_object_begin(&jw, NULL); }

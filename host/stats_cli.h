@@ -179,11 +179,8 @@ void json_array_end(void);
 void json_object_begin(void);
 void json_object_end(void);
 void json_num(const char *key, double v);   /* 10 significant digits */
-void json_exact(const char *key, double v); /* the shortest exact text */
-void json_bool(const char *key, int v);
 void json_int(const char *key, long v);
 void json_str(const char *key, const char *v);
-void json_raw(const char *key, const char *v); /* v is already JSON */
 void json_end(void);
 
 /* The velocity and diffusion keys every statistics command prints the same

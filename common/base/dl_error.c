@@ -37,15 +37,3 @@ void dl_err_prefix(dl_err *err, const char *fmt, ...)
     memcpy(err->msg, head, hl);
     err->msg[hl + ol] = '\0';
 }
-
-const char *dl_status_name(dl_status s)
-{
-    switch (s) {
-    case DL_OK: return "ok";
-    case DL_EINVAL: return "invalid input";
-    case DL_EIO: return "input/output error";
-    case DL_ENUMERIC: return "numerical failure";
-    case DL_ENOMEM: return "out of memory";
-    }
-    return "unknown error";
-}

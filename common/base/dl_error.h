@@ -34,6 +34,4 @@ void dl_err_prefix(dl_err *err, const char *fmt, ...)
 #endif
     ;
 
-const char *dl_status_name(dl_status s);
-
 #endif

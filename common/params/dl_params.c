@@ -222,6 +222,11 @@ dl_status dl_parse_double_range(const char *what, const char *text, double lo, d
     return DL_OK;
 }
 
+int dl_dt_as_published(double dt_TF)
+{
+    return dt_TF == dl_field_find("numerics", "dt_TF")->def;
+}
+
 size_t dl_gamma_count(double from, double to, double step)
 {
     if (!isfinite(from) || !isfinite(to) || !isfinite(step) || !(step > 0.0) || to < from)

@@ -132,6 +132,10 @@ dl_status dl_parse_double_range(const char *what, const char *text, double lo, d
  * finite, empty, STEP <= 0, or it would hold more than DL_GAMMA_MAX_VALUES. */
 size_t dl_gamma_count(double from, double to, double step);
 
+/* Whether a paper-mode search step is the author's own (the registry's
+ * default dt_TF, 1e-3 T_F): the one test of "as published". */
+int dl_dt_as_published(double dt_TF);
+
 /* Derived scales and the dimensionless set of model.md. */
 typedef struct dl_derived {
     double T_F_s;        /* Faraday period 2/f, s */
