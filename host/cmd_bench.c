@@ -9,6 +9,7 @@
 #include "dl_time.h"
 #include "dl_params.h"
 #include "commands.h"
+#include "scene_cli.h"
 #include "stats_cli.h"
 
 #include <errno.h>
@@ -29,14 +30,11 @@ double bench_cpu_s(void) { return dl_clock_s(1); }
 
 int bench_default_model(dl_model *m)
 {
-    dl_params p;
-    dl_err err;
-    dl_params_default(&p);
-    if (dl_model_init(m, &p, &err) != DL_OK) {
-        cli_error("bench", "%s", err.msg);
-        return 1;
-    }
-    return 0;
+    /* the defaults' scene, as simulate builds it without options */
+    const cli_physics none = {0};
+    dl_scene sc;
+    const dl_solver *solver;
+    return cli_model("bench", &none, &sc, m, &solver) ? 1 : 0;
 }
 
 static void help(void)

@@ -2,6 +2,8 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "live_sim.h"
 
+#include "dl_scene_run.h"
+
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -127,13 +129,9 @@ static dl_status build_model(live_sim *ls, const live_scene_def *def, dl_err *er
     dl_plan plan;
     if (dl_plan_compile(&sc, &plan, err) != DL_OK)
         return DL_EINVAL;
-    dl_model m;
-    if (dl_model_init(&m, &sc.params, err) != DL_OK)
+    dl_model m; /* the ensembles' own scene -> model path */
+    if (dl_scene_models_at(&sc, &plan, &sc.params.gamma_ratio, 1, &m, err) != DL_OK)
         return DL_EINVAL;
-    m.law = dl_law_find(dl_scene_law_name((dl_law_kind)sc.law));
-    m.e_normal = sc.restitution_normal;
-    m.e_tangential = sc.restitution_tangential;
-    dl_plan_apply(&plan, &m);
     const dl_solver *solver = dl_solver_find(sc.solver);
     if (!solver)
         return dl_fail(err, DL_EINVAL, "scene %s: no solver '%s'", def->name, sc.solver);
