@@ -115,7 +115,7 @@ void st_job_free(st_job *j);
 int st_run(const st_opts *o, const char *label, dl_ens_config *c, const dl_model *models,
            size_t n_models, const double *x0, size_t n_starts, dl_ens_result *res);
 
-/* ---- writers: CSV (via dl_write_header) + PNG + SVG ------------------------ */
+/* ---- writers: CSV (via dl_write_header) + PNG + SVG (host/stats_write.c) -- */
 /* A CSV in the output folder with the parameter lines; st_csv_close reports
  * a write error.  st_figure writes STEM.png and STEM.svg there. */
 struct plot;
@@ -138,6 +138,8 @@ typedef struct st_diff {
     dl_interval ci[2];
 } st_diff;
 
+/* "paper" or "code": the name of a dl_dconv. */
+const char *st_conv_name(int conv);
 int st_diffusion_stats(const st_opts *o, const dl_ens_result *r, st_diff *out);
 int st_write_diffusion(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
                        const st_diff *df);
