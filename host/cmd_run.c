@@ -119,6 +119,31 @@ static void on_sample(void *user, long k, dl_time T, double x)
     }
 }
 
+/* The first start's impacts: the list (impacts.csv) and the summary's
+ * counts. */
+typedef struct first_start {
+    const dl_params *p;
+    FILE *imp;     /* NULL: no list */
+    double ring;
+    long impacts;
+    double vmax;   /* largest launch speed relative to rest, mm/s */
+} first_start;
+
+static void on_first_event(void *user, const dl_sim *s, const dl_event *ev)
+{
+    (void)s;
+    first_start *f = user;
+    if (ev->kind != DL_EV_SNAP) {
+        f->impacts++;
+        f->vmax = fmax(f->vmax, fabs(dl_vy_to_mm_s(f->p, ev->state.vy)));
+    }
+    if (f->imp) {
+        dl_event row = *ev;
+        row.state.x = wrap(ev->state.x, f->ring);
+        dl_write_impact_row(f->imp, f->p, &row);
+    }
+}
+
 static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, size_t n_starts,
                        st_opts *o, outdir *d)
 {
@@ -158,30 +183,17 @@ static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, 
         dl_sampler_init(&smp, dl_time_make(0.0), dT, &s.cur);
         if (m->drag != 0.0)
             smp.m = m;
-        dl_time T_end = dl_time_make(sc->T_max);
-        dl_event ev;
         dl_err err;
-        for (;;) {
-            if (dl_sim_next(&s, &ev, &err) != DL_OK) {
-                cli_error("run", "%s", err.msg);
-                rc = 1;
-                break;
-            }
-            if (dl_time_cmp(ev.state.T, T_end) > 0)
-                break;
-            dl_sampler_event(&smp, &ev.state, on_sample, &b[i]);
-            if (i == 0 && ev.kind != DL_EV_SNAP) {
-                impacts++;
-                vmax = fmax(vmax, fabs(dl_vy_to_mm_s(&m->params, ev.state.vy)));
-            }
-            if (imp && i == 0) {
-                dl_event row = ev;
-                row.state.x = wrap(ev.state.x, b[i].ring);
-                dl_write_impact_row(imp, &m->params, &row);
-            }
+        first_start fs = {&m->params, imp, b[i].ring, 0, 0.0};
+        if (dl_sim_run_sampled(&s, dl_time_make(sc->T_max), &smp, on_sample, &b[i],
+                               i == 0 ? on_first_event : NULL, &fs, &err) != DL_OK) {
+            cli_error("run", "%s", err.msg);
+            rc = 1;
         }
-        if (!rc)
-            dl_sampler_advance(&smp, T_end, 1, on_sample, &b[i]);
+        if (i == 0) {
+            impacts = fs.impacts;
+            vmax = fs.vmax;
+        }
     }
     if (imp && fclose(imp) != 0)
         rc = 1;

@@ -67,6 +67,32 @@ static void emit_position(void *user, long k, dl_time T, double x)
             dl_x_to_mm(c->p, x));
 }
 
+/* What the run keeps of each event: the impacts file, the counts, the
+ * flight in progress, the progress bar. */
+typedef struct sim_run {
+    const sim_opts *o;
+    const dl_params *p;
+    FILE *imp;
+    dl_launch flight; /* the flight in progress at the last event kept */
+    long impacts, snaps, shadow_starts;
+    cli_progress pg;
+} sim_run;
+
+static void on_event(void *user, const dl_sim *s, const dl_event *ev)
+{
+    sim_run *r = user;
+    if (r->imp && (ev->kind != DL_EV_SNAP || r->o->snaps))
+        dl_write_impact_row(r->imp, r->p, ev);
+    r->flight = ev->state;
+    r->shadow_starts += ev->shadow_start;
+    /* the certified loop's stick and lift-off events are counted on their
+     * own line below, not as impacts */
+    r->impacts += ev->kind == DL_EV_IMPACT || ev->kind == DL_EV_FIRST_IMPACT;
+    r->snaps += ev->kind == DL_EV_SNAP;
+    if ((s->impacts & 1023) == 0)
+        cli_progress_update(&r->pg, dl_time_to_double(ev->state.T) - r->o->T0);
+}
+
 static int simulate(const sim_opts *o)
 {
     const cli_physics ph = {o->lab, o->gamma, o->solver, o->tol, o->dt, o->law, o->e_n, o->e_t,
@@ -122,37 +148,19 @@ static int simulate(const sim_opts *o)
     dl_sampler smp;
     dl_sampler_init(&smp, T0, dl_s_to_T(&p, 1.0 / o->rate), &s.cur);
     dl_time T_end = dl_time_make(o->T0 + o->T_max);
-    dl_event ev;
-    dl_launch flight = s.cur; /* the flight in progress at the last event kept */
-    long impacts = 0, snaps = 0, shadow_starts = 0;
-    dl_status st;
-    cli_progress pg;
-    cli_progress_start(&pg, "simulate", o->T_max);
-    while ((st = dl_sim_next(&s, &ev, &err)) == DL_OK) {
-        if (dl_time_cmp(ev.state.T, T_end) > 0)
-            break;
-        if (pos.fp)
-            dl_sampler_event(&smp, &ev.state, emit_position, &pc);
-        if (imp.fp && (ev.kind != DL_EV_SNAP || o->snaps))
-            dl_write_impact_row(imp.fp, &p, &ev);
-        flight = ev.state;
-        shadow_starts += ev.shadow_start;
-        /* the certified loop's stick and lift-off events are counted on
-         * their own line below, not as impacts */
-        impacts += ev.kind == DL_EV_IMPACT || ev.kind == DL_EV_FIRST_IMPACT;
-        snaps += ev.kind == DL_EV_SNAP;
-        if ((s.impacts & 1023) == 0)
-            cli_progress_update(&pg, dl_time_to_double(ev.state.T) - o->T0);
-    }
-    cli_progress_end(&pg);
+    sim_run r = {.o = o, .p = &p, .imp = imp.fp, .flight = s.cur};
+    cli_progress_start(&r.pg, "simulate", o->T_max);
+    dl_status st = dl_sim_run_sampled(&s, T_end, pos.fp ? &smp : NULL, emit_position, &pc,
+                                      on_event, &r, &err);
+    cli_progress_end(&r.pg);
+    const dl_launch flight = r.flight;
+    const long impacts = r.impacts, snaps = r.snaps, shadow_starts = r.shadow_starts;
     if (st != DL_OK) {
         dl_out_abort(&imp);
         dl_out_abort(&pos);
         cli_error("simulate", "%s", err.msg);
         return 1;
     }
-    if (pos.fp)
-        dl_sampler_advance(&smp, T_end, 1, emit_position, &pc);
     double x_end = dl_launch_position(&flight, T_end);
     if ((imp.fp && dl_out_commit(&imp, &err) != DL_OK) ||
         (pos.fp && dl_out_commit(&pos, &err) != DL_OK)) {

@@ -489,18 +489,12 @@ int st_write_trajectories(const st_opts *o, outdir *d, const dl_params *p0, cons
         dl_sim_start(&s, &m, solver, x0, dl_time_make(0.0));
         dl_sampler smp;
         dl_sampler_init(&smp, dl_time_make(0.0), dT, &s.cur);
-        dl_time T_end = dl_time_make(T_max);
-        dl_event ev;
-        while (dl_sim_next(&s, &ev, &err) == DL_OK || (rc = 1, 0)) {
-            if (dl_time_cmp(ev.state.T, T_end) > 0)
-                break;
-            dl_sampler_event(&smp, &ev.state, traj_sample, &b[g]);
-        }
-        if (rc) {
+        if (dl_sim_run_sampled(&s, dl_time_make(T_max), &smp, traj_sample, &b[g], NULL, NULL,
+                               &err) != DL_OK) {
             cli_error(o->cmd, "%s", err.msg);
+            rc = 1;
             break;
         }
-        dl_sampler_advance(&smp, T_end, 1, traj_sample, &b[g]);
     }
     FILE *fp = rc ? NULL : st_csv_open(o, d, "trajectories.csv", "x(t) of one start", p0, 1, T_max);
     if (fp) {

@@ -44,3 +44,23 @@ void dl_sampler_event(dl_sampler *s, const dl_launch *next, dl_sample_fn fn, voi
     dl_sampler_advance(s, next->T, 0, fn, user);
     s->flight = *next;
 }
+
+dl_status dl_sim_run_sampled(dl_sim *sim, dl_time T_end, dl_sampler *smp, dl_sample_fn fn,
+                             void *fn_user, dl_event_fn on_event, void *event_user, dl_err *err)
+{
+    dl_event ev;
+    dl_status st;
+    while ((st = dl_sim_next(sim, &ev, err)) == DL_OK) {
+        if (dl_time_cmp(ev.state.T, T_end) > 0)
+            break;
+        if (smp)
+            dl_sampler_event(smp, &ev.state, fn, fn_user);
+        if (on_event)
+            on_event(event_user, sim, &ev);
+    }
+    if (st != DL_OK)
+        return st;
+    if (smp)
+        dl_sampler_advance(smp, T_end, 1, fn, fn_user);
+    return DL_OK;
+}

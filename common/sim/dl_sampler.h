@@ -33,4 +33,17 @@ void dl_sampler_advance(dl_sampler *s, dl_time until, int inclusive, dl_sample_f
 /* Emits the samples before the event, then follows its launch state. */
 void dl_sampler_event(dl_sampler *s, const dl_launch *next, dl_sample_fn fn, void *user);
 
+/* What a sampled run reports of each event it keeps (after the samples
+ * before it); s is the simulation, for its counters. */
+typedef void (*dl_event_fn)(void *user, const dl_sim *s, const dl_event *ev);
+
+/* Run and sample every dT: advances `sim` to T_end, every event no later
+ * than T_end fed to the sampler (smp may be NULL: events only) and then to
+ * on_event (may be NULL); at the end, the samples up to T_end inclusive.
+ * The one loop of simulate, run, animate and the trajectory figures.  On a
+ * failed event returns its status (err filled; the samples before it were
+ * emitted, those after it not). */
+dl_status dl_sim_run_sampled(dl_sim *sim, dl_time T_end, dl_sampler *smp, dl_sample_fn fn,
+                             void *fn_user, dl_event_fn on_event, void *event_user, dl_err *err);
+
 #endif
