@@ -87,6 +87,18 @@ static double at(const traj *t, double s)
     return t->x[i] * (1 - f) + t->x[i + 1] * f;
 }
 
+typedef struct model_progress {
+    const dl_params *p;
+    cli_progress pg;
+} model_progress;
+
+static void on_event(void *user, const dl_sim *s, const dl_event *ev)
+{
+    model_progress *mp = user;
+    if ((s->impacts & 1023) == 0)
+        cli_progress_update(&mp->pg, dl_T_to_s(mp->p, dl_time_to_double(ev->state.T)));
+}
+
 static int parse_size(const char *s, int *w, int *h)
 {
     char *e;
@@ -101,7 +113,16 @@ static int parse_size(const char *s, int *w, int *h)
     return 0;
 }
 
-static int run(int argc, char **argv)
+/* The options (help() lists them). */
+typedef struct anim_opts {
+    const char *out, *truth, *gamma, *lab, *solver_name, *preset;
+    double duration, fps, x0, skip, exposure, vfr;
+    long crf, rotate, droplets, seed;
+    dl_render_opts ro;
+} anim_opts;
+
+/* Returns -1 to go on, else the exit status (0 after --help). */
+static int parse_opts(int argc, char **argv, anim_opts *a)
 {
     static const struct option opts[] = {
         {"out", required_argument, 0, 'o'},        {"truth", required_argument, 0, 'T'},
@@ -117,50 +138,47 @@ static int run(int argc, char **argv)
         {"seed", required_argument, 0, 's'},       {"solver", required_argument, 0, 'v'},
         {"preset", required_argument, 0, 'P'},
         {"help", no_argument, 0, 'h'},             {0, 0, 0, 0}};
-    const char *out = NULL, *truth = NULL, *gamma = NULL, *lab = NULL, *solver_name = NULL;
-    const char *preset = NULL;
-    double duration = 5, fps = 30, x0 = 0.37, skip = 2, exposure = 0.5, vfr = 0;
-    long crf = 18, rotate = 0, droplets = 1, seed = 1;
-    dl_render_opts ro;
-    dl_render_opts_default(&ro);
+    *a = (anim_opts){.duration = 5, .fps = 30, .x0 = 0.37, .skip = 2, .exposure = 0.5,
+                     .crf = 18, .droplets = 1, .seed = 1};
+    dl_render_opts_default(&a->ro);
     int c;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         int bad = 0;
         switch (c) {
-        case 'o': out = optarg; break;
-        case 'T': truth = optarg; break;
-        case 'd': bad = cli_double("animate", "--duration", optarg, 0.01, 3600, &duration); break;
-        case 'f': bad = cli_double("animate", "--fps", optarg, 1, 1000, &fps); break;
+        case 'o': a->out = optarg; break;
+        case 'T': a->truth = optarg; break;
+        case 'd': bad = cli_double("animate", "--duration", optarg, 0.01, 3600, &a->duration); break;
+        case 'f': bad = cli_double("animate", "--fps", optarg, 1, 1000, &a->fps); break;
         case 'S':
-            if (parse_size(optarg, &ro.width, &ro.height)) {
+            if (parse_size(optarg, &a->ro.width, &a->ro.height)) {
                 cli_error("animate", "--size: '%s' is not WxH with even numbers from 16 to 8192", optarg);
                 return 2;
             }
             break;
-        case 'g': gamma = optarg; break;
-        case 'l': lab = optarg; break;
-        case 'x': bad = cli_double("animate", "--x0", optarg, -1e6, 1e6, &x0); break;
-        case 'k': bad = cli_double("animate", "--skip", optarg, 0, 3600, &skip); break;
-        case 'n': bad = cli_double("animate", "--noise", optarg, 0, 100, &ro.noise_sd); break;
-        case 'b': bad = cli_double("animate", "--blur", optarg, 0, 20, &ro.blur_px); break;
-        case 'e': bad = cli_double("animate", "--exposure", optarg, 0, 1, &exposure); break;
-        case 'G': bad = cli_double("animate", "--glare", optarg, 0, 1, &ro.glare); break;
-        case 'V': bad = cli_double("animate", "--vignette", optarg, 0, 1, &ro.vignette); break;
-        case 'R': bad = cli_double("animate", "--reflection", optarg, 0, 1, &ro.reflection); break;
-        case 't': bad = cli_double("animate", "--tilt", optarg, -30, 30, &ro.tilt_deg); break;
-        case 'q': bad = cli_long("animate", "--crf", optarg, 0, 51, &crf); break;
+        case 'g': a->gamma = optarg; break;
+        case 'l': a->lab = optarg; break;
+        case 'x': bad = cli_double("animate", "--x0", optarg, -1e6, 1e6, &a->x0); break;
+        case 'k': bad = cli_double("animate", "--skip", optarg, 0, 3600, &a->skip); break;
+        case 'n': bad = cli_double("animate", "--noise", optarg, 0, 100, &a->ro.noise_sd); break;
+        case 'b': bad = cli_double("animate", "--blur", optarg, 0, 20, &a->ro.blur_px); break;
+        case 'e': bad = cli_double("animate", "--exposure", optarg, 0, 1, &a->exposure); break;
+        case 'G': bad = cli_double("animate", "--glare", optarg, 0, 1, &a->ro.glare); break;
+        case 'V': bad = cli_double("animate", "--vignette", optarg, 0, 1, &a->ro.vignette); break;
+        case 'R': bad = cli_double("animate", "--reflection", optarg, 0, 1, &a->ro.reflection); break;
+        case 't': bad = cli_double("animate", "--tilt", optarg, -30, 30, &a->ro.tilt_deg); break;
+        case 'q': bad = cli_long("animate", "--crf", optarg, 0, 51, &a->crf); break;
         case 'r':
-            bad = cli_long("animate", "--rotate", optarg, 0, 270, &rotate);
-            if (!bad && rotate % 90) {
-                cli_error("animate", "--rotate %ld: 0, 90, 180 or 270", rotate);
+            bad = cli_long("animate", "--rotate", optarg, 0, 270, &a->rotate);
+            if (!bad && a->rotate % 90) {
+                cli_error("animate", "--rotate %ld: 0, 90, 180 or 270", a->rotate);
                 return 2;
             }
             break;
-        case 'j': bad = cli_double("animate", "--vfr", optarg, 0, 0.9, &vfr); break;
-        case 'D': bad = cli_long("animate", "--droplets", optarg, 0, 2, &droplets); break;
-        case 's': bad = cli_long("animate", "--seed", optarg, 0, 1L << 30, &seed); break;
-        case 'v': solver_name = optarg; break;
+        case 'j': bad = cli_double("animate", "--vfr", optarg, 0, 0.9, &a->vfr); break;
+        case 'D': bad = cli_long("animate", "--droplets", optarg, 0, 2, &a->droplets); break;
+        case 's': bad = cli_long("animate", "--seed", optarg, 0, 1L << 30, &a->seed); break;
+        case 'v': a->solver_name = optarg; break;
         case 'P':
             if (strcmp(optarg, "ultrafast") && strcmp(optarg, "superfast") && strcmp(optarg, "veryfast") &&
                 strcmp(optarg, "faster") && strcmp(optarg, "fast") && strcmp(optarg, "medium") &&
@@ -169,7 +187,7 @@ static int run(int argc, char **argv)
                           "fast, medium, slow)", optarg);
                 return 2;
             }
-            preset = optarg;
+            a->preset = optarg;
             break;
         case 'h': help(); return 0;
         default: return cli_usage_error(argv[0]);
@@ -181,10 +199,80 @@ static int run(int argc, char **argv)
         cli_error("animate", "unexpected '%s'", argv[optind]);
         return 2;
     }
-    if (!out) {
+    if (!a->out) {
         cli_error("animate", "--out FILE is required (the video)");
         return 2;
     }
+    return -1;
+}
+
+/* The encoder's settings: an exact time base 1/fps for a whole, fixed
+ * rate, else 1/90000 s (a variable or fractional rate). */
+static void writer_opts(dl_video_write_opts *wo, const dl_render_opts *ro, const anim_opts *a)
+{
+    dl_video_write_opts_default(wo);
+    wo->width = ro->width;
+    wo->height = ro->height;
+    wo->fps = a->fps;
+    wo->crf = (int)a->crf;
+    wo->rotation_deg = (int)a->rotate;
+    wo->preset = a->preset;
+    if (a->vfr == 0 && fabs(a->fps - round(a->fps)) < 1e-9) {
+        wo->tb_num = 1;
+        wo->tb_den = (int)lround(a->fps);
+    } else {
+        wo->tb_num = 1;
+        wo->tb_den = 90000;
+    }
+}
+
+/* Frame k's time stamp in the time base: k / fps, jittered by up to vfr/2
+ * frames (xorshift64* in *js) for a variable rate; frame 0 at 0. */
+static int64_t frame_pts(long k, double fps, double vfr, unsigned long long *js,
+                         const dl_video_write_opts *wo)
+{
+    double tk = (double)k / fps;
+    if (vfr > 0) {
+        *js ^= *js >> 12;
+        *js ^= *js << 25;
+        *js ^= *js >> 27;
+        double u = (double)((*js * 2685821657736338717ull) >> 11) / 9007199254740992.0 - 0.5;
+        tk += vfr * u / fps;
+    }
+    return k == 0 ? 0 : llround(tk * wo->tb_den / wo->tb_num);
+}
+
+/* The --truth file's header: the command, every parameter, the scale. */
+static void truth_header(FILE *fp, const anim_opts *a, const dl_render_opts *ro,
+                         const char *solver, const dl_params *p, double px_per_mm)
+{
+    char what[1400];
+    snprintf(what, sizeof what,
+             "animate --duration %g --fps %g --size %dx%d --x0 %g --skip %g --noise %g --blur "
+             "%g --exposure %g --glare %g --vignette %g --reflection %g --tilt %g --crf %ld "
+             "--rotate %ld --vfr %g --droplets %ld --seed %ld --solver %s",
+             a->duration, a->fps, ro->width, ro->height, a->x0, a->skip, ro->noise_sd,
+             ro->blur_px, a->exposure, ro->glare, ro->vignette, ro->reflection, ro->tilt_deg,
+             a->crf, a->rotate, a->vfr, a->droplets, a->seed, solver);
+    dl_write_header(fp, what, p);
+    fprintf(fp, "# true droplet centre per frame (mid-exposure centroid); %.6g px per mm; "
+                "time 0 = %g s into the run\n",
+            px_per_mm, a->skip);
+    fprintf(fp, "t_s,x_mm,x_lambda,frame,x_px,y_px\n");
+}
+
+static int run(int argc, char **argv)
+{
+    anim_opts ao;
+    int prc = parse_opts(argc, argv, &ao);
+    if (prc >= 0)
+        return prc;
+    const char *out = ao.out, *truth = ao.truth, *gamma = ao.gamma, *lab = ao.lab;
+    const char *solver_name = ao.solver_name;
+    const double duration = ao.duration, fps = ao.fps, x0 = ao.x0, skip = ao.skip;
+    const double exposure = ao.exposure, vfr = ao.vfr;
+    const long crf = ao.crf, droplets = ao.droplets, seed = ao.seed;
+    dl_render_opts ro = ao.ro;
     /* the one-trajectory model of simulate: defaults < --lab < --gamma, --solver */
     const cli_physics ph = {.lab = lab, .gamma = gamma, .solver = solver_name};
     dl_scene sc;
@@ -220,24 +308,16 @@ static int run(int argc, char **argv)
     dl_sampler smp;
     dl_sampler_init(&smp, dl_time_make(0), dl_s_to_T(&p, tr.dt_s), &s.cur);
     dl_time T_end = dl_time_make(dl_s_to_T(&p, t_end));
-    dl_event ev;
-    dl_status st;
-    cli_progress pg;
-    cli_progress_start(&pg, "animate: model", t_end);
-    while ((st = dl_sim_next(&s, &ev, &err)) == DL_OK) {
-        if (dl_time_cmp(ev.state.T, T_end) > 0)
-            break;
-        dl_sampler_event(&smp, &ev.state, keep, &tr);
-        if ((s.impacts & 1023) == 0)
-            cli_progress_update(&pg, dl_T_to_s(&p, dl_time_to_double(ev.state.T)));
-    }
-    cli_progress_end(&pg);
+    model_progress mp = {&p, {0}};
+    cli_progress_start(&mp.pg, "animate: model", t_end);
+    dl_status st = dl_sim_run_sampled(&s, T_end, &smp, keep, &tr, on_event, &mp, &err);
+    cli_progress_end(&mp.pg);
     if (st != DL_OK) {
         free(tr.x);
         cli_error("animate", "%s", err.msg);
         return 1;
     }
-    dl_sampler_advance(&smp, T_end, 1, keep, &tr);
+    cli_progress pg;
 
     dl_render rd;
     if (dl_render_init(&rd, &ro, &err) != DL_OK) {
@@ -246,20 +326,7 @@ static int run(int argc, char **argv)
         return 1;
     }
     dl_video_write_opts wo;
-    dl_video_write_opts_default(&wo);
-    wo.width = ro.width;
-    wo.height = ro.height;
-    wo.fps = fps;
-    wo.crf = (int)crf;
-    wo.rotation_deg = (int)rotate;
-    wo.preset = preset;
-    if (vfr == 0 && fabs(fps - round(fps)) < 1e-9) {
-        wo.tb_num = 1;
-        wo.tb_den = (int)lround(fps);
-    } else {
-        wo.tb_num = 1;
-        wo.tb_den = 90000;
-    }
+    writer_opts(&wo, &ro, &ao);
     dl_video_writer *w = NULL;
     dl_out tf = {0};
     unsigned char *gray = malloc((size_t)ro.width * (size_t)ro.height);
@@ -277,35 +344,13 @@ static int run(int argc, char **argv)
             cli_error("animate", "--truth %s", err.msg);
             goto out;
         }
-        char what[1400];
-        snprintf(what, sizeof what,
-                 "animate --duration %g --fps %g --size %dx%d --x0 %g --skip %g --noise %g --blur "
-                 "%g --exposure %g --glare %g --vignette %g --reflection %g --tilt %g --crf %ld "
-                 "--rotate %ld --vfr %g --droplets %ld --seed %ld --solver %s",
-                 duration, fps, ro.width, ro.height, x0, skip, ro.noise_sd, ro.blur_px, exposure,
-                 ro.glare, ro.vignette, ro.reflection, ro.tilt_deg, crf, rotate, vfr, droplets,
-                 seed, solver->name);
-        dl_write_header(tf.fp, what, &p);
-        fprintf(tf.fp, "# true droplet centre per frame (mid-exposure centroid); %.6g px per mm; "
-                       "time 0 = %g s into the run\n",
-                rd.k, skip);
-        fprintf(tf.fp, "t_s,x_mm,x_lambda,frame,x_px,y_px\n");
+        truth_header(tf.fp, &ao, &ro, solver->name, &p, rd.k);
     }
     long nframes = (long)floor(duration * fps + 1e-9);
     unsigned long long js = 0x2545F4914F6CDD1Dull ^ (unsigned long long)seed;
     cli_progress_start(&pg, "animate: frames", (double)nframes);
     for (long k = 0; k < nframes; k++) {
-        double tk = (double)k / fps;
-        if (vfr > 0) {
-            js ^= js >> 12;
-            js ^= js << 25;
-            js ^= js >> 27;
-            double u = (double)((js * 2685821657736338717ull) >> 11) / 9007199254740992.0 - 0.5;
-            tk += vfr * u / fps;
-        }
-        int64_t pts = llround(tk * wo.tb_den / wo.tb_num);
-        if (k == 0)
-            pts = 0;
+        const int64_t pts = frame_pts(k, fps, vfr, &js, &wo);
         double t = (double)pts * wo.tb_num / wo.tb_den; /* the time the container will say */
         enum { NSUB = 8 };
         double sub[NSUB];

@@ -6,6 +6,120 @@
 #include "commands.h"
 #include "stats_cli.h"
 
+/* What a figures run computed, for its summary. */
+typedef struct fig_summary {
+    const st_opts *o;
+    const dl_params *p;
+    const dl_model *m0;
+    const dl_ens_result *rh, *rd;
+    const st_velocity *v, *cv; /* paper mode, the converged model (when side) */
+    const st_diff *df, *cdf;
+    int side;                  /* the converged model ran beside paper mode */
+    size_t nh, nd, ns, nsw;    /* starts: histogram, diffusion; sweep values, starts */
+    dl_regime reg;
+    double tw;                 /* time-weighted stay, T_F */
+} fig_summary;
+
+static void print_json(const fig_summary *f)
+{
+    json_begin();
+    json_num("gamma_ratio", f->p->gamma_ratio);
+    json_num("T_max_TF", f->o->T_max);
+    json_str("solver", f->o->solver);
+    json_int("velocity_starts", (long)f->nh);
+    st_json_velocity(f->v);
+    json_int("diffusion_starts", (long)f->nd);
+    json_str("convention", f->o->conv == DL_DCONV_PAPER ? "paper" : "code");
+    st_json_diffusion(f->df, f->o->conv);
+    json_num("D_mm2_per_s", dl_D_to_mm2_s(f->p, f->df->D[f->o->conv]));
+    json_str("regime", dl_regime_name(f->reg));
+    json_num("weighted_stay_TF", f->tw);
+    st_json_numerics(f->o, f->p);
+    if (f->side) {
+        json_num("converged_velocity_sd_cm_per_s", f->cv->s.sd);
+        json_num("converged_velocity_sd_lo_cm_per_s", f->cv->sd_ci.lo);
+        json_num("converged_velocity_sd_hi_cm_per_s", f->cv->sd_ci.hi);
+        json_num("converged_velocity_excess_kurtosis", f->cv->s.kurtosis);
+        json_num("converged_D_lambda2_per_TF", f->cdf->D[f->o->conv]);
+        json_num("converged_D_lo_lambda2_per_TF", f->cdf->ci[f->o->conv].lo);
+        json_num("converged_D_hi_lambda2_per_TF", f->cdf->ci[f->o->conv].hi);
+    }
+    json_int("sweep_points", (long)f->ns);
+    json_int("sweep_starts", (long)f->nsw);
+    json_str("out", f->o->out);
+    json_end();
+}
+
+static void print_text(const fig_summary *f, int demo)
+{
+    if (demo)
+        printf("droplab demo: the erratic regime of Rahman, PRE 108, 035103 (2023), paper mode\n"
+               "  bath f = %g Hz, gamma/gamma_F = %.3f, wave amplitude A = %.3f mm, "
+               "lambda_F = %g mm\n",
+               f->p->frequency_hz, f->p->gamma_ratio, f->m0->derived.A_mm, f->p->wavelength_mm);
+    st_print_velocity(f->rh, f->v, f->o->level);
+    st_print_diffusion(f->o, f->p, f->rd, f->df);
+    if (f->side) {
+        const int k = f->o->conv;
+        char head[64];
+        snprintf(head, sizeof head, "%s (dt = %g)",
+                 dl_dt_as_published(f->p->dt_TF) ? "as published" : "paper mode", f->p->dt_TF);
+        printf("\nboth answers of the model (the paper's statistics are numerics: they "
+               "move with the search step dt):\n"
+               "  %-18s %-34s %s\n"
+               "  %-18s %6.3f cm/s [%.3f, %.3f]%8s %6.3f cm/s [%.3f, %.3f]\n"
+               "  %-18s %6.2f %27s %6.2f\n"
+               "  %-18s %7.4f [%.4f, %.4f] %9s %7.4f [%.4f, %.4f] lambda_F^2/T_F\n"
+               "  (droplab converge shows every dt between; the experiment's spread: "
+               "4.23 cm/s)\n\n",
+               "", head, "converged (dt -> 0)", "velocity spread",
+               f->v->s.sd, f->v->sd_ci.lo, f->v->sd_ci.hi, "", f->cv->s.sd, f->cv->sd_ci.lo,
+               f->cv->sd_ci.hi, "excess kurtosis", f->v->s.kurtosis, "", f->cv->s.kurtosis, "D",
+               f->df->D[k], f->df->ci[k].lo, f->df->ci[k].hi, "", f->cdf->D[k], f->cdf->ci[k].lo,
+               f->cdf->ci[k].hi);
+    }
+    printf("regime: %s (time-weighted stay near a site %.1f T_F; tau_c = %g T_F)\n",
+           dl_regime_name(f->reg), f->tw, f->o->tau_c);
+    printf("figures in %s/: fig_trajectory_g1047, fig_trajectory_g1005,\n"
+           "  fig_velocity_histogram, fig_log_density, fig_dispersion, fig_diffusion,\n"
+           "  fig_D_vs_forcing (%zu values x %zu starts), as PNG and SVG with their CSV\n",
+           f->o->out, f->ns, f->nsw);
+}
+
+/* The three ensembles' starts: histogram, diffusion, sweep. */
+typedef struct fig_starts {
+    const double *xh;
+    size_t nh;
+    const double *xd;
+    size_t nd;
+    const double *xs;
+    size_t nsw;
+} fig_starts;
+
+/* The converged model (the certified solver on the same physics) on the
+ * same starts as paper mode's three ensembles. */
+static int run_converged(const st_opts *o, const dl_ens_config *c, const dl_model *m,
+                         const dl_model *ms, size_t ns, const fig_starts *x, dl_ens_result *ch,
+                         st_velocity *cv, dl_ens_result *cd, st_diff *cdf, dl_ens_result *cs,
+                         st_diff *cdfs)
+{
+    dl_ens_config cc = *c;
+    cc.solver = &dl_solver_certified;
+    dl_ens_config_sampling(&cc, cc.solver, &m[0]);
+    cc.velocities = 1;
+    cc.disp_dT = 0.0;
+    int rc = st_run(o, "converged histogram", &cc, m, 1, x->xh, x->nh, ch) ||
+             st_velocity_stats(o, ch, cv);
+    cc.velocities = 0;
+    cc.disp_dT = o->disp_dT;
+    rc = rc || st_run(o, "converged diffusion", &cc, m, 1, x->xd, x->nd, cd) ||
+         st_diffusion_stats(o, cd, cdf) ||
+         st_run(o, "converged sweep", &cc, ms, ns, x->xs, x->nsw, cs);
+    for (size_t i = 0; !rc && i < ns; i++)
+        rc = st_diffusion_stats(o, &cs[i], &cdfs[i]);
+    return rc;
+}
+
 /* The paper's theoretical figures in one run; the demo is the same with a
  * coarser D(gamma) sweep so that it takes a few seconds. */
 int st_figures(st_opts *o, int demo)
@@ -114,20 +228,8 @@ int st_figures(st_opts *o, int demo)
         rc = 1;
     }
     if (side && !rc) {
-        dl_ens_config cc = c;
-        cc.solver = &dl_solver_certified;
-        dl_ens_config_sampling(&cc, cc.solver, &m[0]);
-        cc.velocities = 1;
-        cc.disp_dT = 0.0;
-        rc = st_run(o, "converged histogram", &cc, m, 1, xh, nh, &ch) ||
-             st_velocity_stats(o, &ch, &cv);
-        cc.velocities = 0;
-        cc.disp_dT = o->disp_dT;
-        rc = rc || st_run(o, "converged diffusion", &cc, m, 1, xd, nd, &cd) ||
-             st_diffusion_stats(o, &cd, &cdf) ||
-             st_run(o, "converged sweep", &cc, ms, ns, xs, nsw, cs);
-        for (size_t i = 0; !rc && i < ns; i++)
-            rc = st_diffusion_stats(o, &cs[i], &cdfs[i]);
+        const fig_starts st = {xh, nh, xd, nd, xs, nsw};
+        rc = run_converged(o, &c, m, ms, ns, &st, &ch, &cv, &cd, &cdf, cs, cdfs);
     }
     const double regimes[2] = {1.047, 1.005};
     if (!rc)
@@ -145,66 +247,12 @@ int st_figures(st_opts *o, int demo)
         rule.tau_c = o->tau_c;
         double tw;
         dl_regime reg = dl_ens_regime(&rd, &rule, &tw);
-        if (o->json) {
-            json_begin();
-            json_num("gamma_ratio", p.gamma_ratio);
-            json_num("T_max_TF", o->T_max);
-            json_str("solver", o->solver);
-            json_int("velocity_starts", (long)nh);
-            st_json_velocity(&v);
-            json_int("diffusion_starts", (long)nd);
-            json_str("convention", o->conv == DL_DCONV_PAPER ? "paper" : "code");
-            st_json_diffusion(&df, o->conv);
-            json_num("D_mm2_per_s", dl_D_to_mm2_s(&p, df.D[o->conv]));
-            json_str("regime", dl_regime_name(reg));
-            json_num("weighted_stay_TF", tw);
-            st_json_numerics(o, &p);
-            if (side) {
-                json_num("converged_velocity_sd_cm_per_s", cv.s.sd);
-                json_num("converged_velocity_sd_lo_cm_per_s", cv.sd_ci.lo);
-                json_num("converged_velocity_sd_hi_cm_per_s", cv.sd_ci.hi);
-                json_num("converged_velocity_excess_kurtosis", cv.s.kurtosis);
-                json_num("converged_D_lambda2_per_TF", cdf.D[o->conv]);
-                json_num("converged_D_lo_lambda2_per_TF", cdf.ci[o->conv].lo);
-                json_num("converged_D_hi_lambda2_per_TF", cdf.ci[o->conv].hi);
-            }
-            json_int("sweep_points", (long)ns);
-            json_int("sweep_starts", (long)nsw);
-            json_str("out", o->out);
-            json_end();
-        } else {
-            if (demo)
-                printf("droplab demo: the erratic regime of Rahman, PRE 108, 035103 (2023), paper mode\n"
-                       "  bath f = %g Hz, gamma/gamma_F = %.3f, wave amplitude A = %.3f mm, "
-                       "lambda_F = %g mm\n",
-                       p.frequency_hz, p.gamma_ratio, m[0].derived.A_mm, p.wavelength_mm);
-            st_print_velocity(&rh, &v, o->level);
-            st_print_diffusion(o, &p, &rd, &df);
-            if (side) {
-                const int k = o->conv;
-                char head[64];
-                snprintf(head, sizeof head, "%s (dt = %g)",
-                         dl_dt_as_published(p.dt_TF) ? "as published" : "paper mode", p.dt_TF);
-                printf("\nboth answers of the model (the paper's statistics are numerics: they "
-                       "move with the search step dt):\n"
-                       "  %-18s %-34s %s\n"
-                       "  %-18s %6.3f cm/s [%.3f, %.3f]%8s %6.3f cm/s [%.3f, %.3f]\n"
-                       "  %-18s %6.2f %27s %6.2f\n"
-                       "  %-18s %7.4f [%.4f, %.4f] %9s %7.4f [%.4f, %.4f] lambda_F^2/T_F\n"
-                       "  (droplab converge shows every dt between; the experiment's spread: "
-                       "4.23 cm/s)\n\n",
-                       "", head, "converged (dt -> 0)", "velocity spread",
-                       v.s.sd, v.sd_ci.lo, v.sd_ci.hi, "", cv.s.sd, cv.sd_ci.lo, cv.sd_ci.hi,
-                       "excess kurtosis", v.s.kurtosis, "", cv.s.kurtosis, "D", df.D[k],
-                       df.ci[k].lo, df.ci[k].hi, "", cdf.D[k], cdf.ci[k].lo, cdf.ci[k].hi);
-            }
-            printf("regime: %s (time-weighted stay near a site %.1f T_F; tau_c = %g T_F)\n",
-                   dl_regime_name(reg), tw, o->tau_c);
-            printf("figures in %s/: fig_trajectory_g1047, fig_trajectory_g1005,\n"
-                   "  fig_velocity_histogram, fig_log_density, fig_dispersion, fig_diffusion,\n"
-                   "  fig_D_vs_forcing (%zu values x %zu starts), as PNG and SVG with their CSV\n",
-                   o->out, ns, nsw);
-        }
+        const fig_summary f = {o,   &p,   &m[0], &rh, &rd, &v,  &cv,  &df, &cdf,
+                               side, nh, nd,    ns,  nsw, reg, tw};
+        if (o->json)
+            print_json(&f);
+        else
+            print_text(&f, demo);
     }
     dl_ens_result_free(&rh);
     dl_ens_result_free(&rd);
