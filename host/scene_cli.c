@@ -40,15 +40,20 @@ static int set_law(const char *cmd, const cli_physics *o, dl_scene *sc)
         return 2;
     }
     double e;
-    if (cli_scene_set(cmd, sc, "--law", "physics", "law", law->name) ||
-        (o->e_normal &&
-         (cli_double(cmd, "--restitution-normal", o->e_normal, 0.0, 1.0, &e) ||
-          cli_scene_set(cmd, sc, "--restitution-normal", "physics", "restitution_normal",
-                        o->e_normal))) ||
+    if ((o->e_normal && cli_double(cmd, "--restitution-normal", o->e_normal, 0.0, 1.0, &e)) ||
         (o->e_tangential &&
-         (cli_double(cmd, "--restitution-tangential", o->e_tangential, 0.0, 1.0, &e) ||
-          cli_scene_set(cmd, sc, "--restitution-tangential", "physics",
-                        "restitution_tangential", o->e_tangential))))
+         cli_double(cmd, "--restitution-tangential", o->e_tangential, 0.0, 1.0, &e)))
+        return 2;
+    if (!o->e_normal != !o->e_tangential) {
+        cli_error(cmd, "--restitution-normal and --restitution-tangential: give both or neither "
+                       "(without them the classic law uses the Weber-number fits)");
+        return 2;
+    }
+    if (cli_scene_set(cmd, sc, "--law", "physics", "law", law->name) ||
+        (o->e_normal && cli_scene_set(cmd, sc, "--restitution-normal", "physics",
+                                      "restitution_normal", o->e_normal)) ||
+        (o->e_tangential && cli_scene_set(cmd, sc, "--restitution-tangential", "physics",
+                                          "restitution_tangential", o->e_tangential)))
         return 2;
     return 0;
 }

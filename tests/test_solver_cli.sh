@@ -24,6 +24,7 @@ must_fail "allowed: paper, certified" --solver bogus
 must_fail "--restitution-normal: 1.5 is out of range: allowed 0 to 1" \
     --law classic --restitution-normal 1.5
 must_fail "need --law classic" --restitution-tangential 0.5
+must_fail "give both or neither" --law classic --restitution-normal 0.5
 must_fail "--vy0: 'fast' is not a number" --vy0 fast
 must_fail "--T0: -1 is out of range" --T0 -1
 
