@@ -570,7 +570,11 @@ static int probe_polish(const double o[4], const crossing *c, double lo, double 
 }
 
 /* The first point after t_from where F <= 0, skipping no dip deeper than
- * c->depth.  hit_o (may be NULL) receives F and F' at the hit, hit_sc (may
+ * c->depth.  Kept whole (about 200 lines): it is one stepping loop whose
+ * every branch updates the same certified state (the step's start a, F and
+ * its derivatives o, the trigonometry cs) and ends at the one `hit:` exit;
+ * the branches read as the search's cases in order, and split apart each
+ * would take and return that state by pointer.  hit_o (may be NULL) receives F and F' at the hit, hit_sc (may
  * be NULL) the hit's trigonometry as trig_at gives it (for the next
  * launch). */
 dl_verdict dl_cert_first_crossing(const cpath *P, const crossing *c, double t_from, double t_end,

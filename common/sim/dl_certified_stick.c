@@ -71,6 +71,71 @@ static void stick_event(dl_sim *s, const cpath *PL, double t, double x, int stop
     s->ex.sticks++;
 }
 
+/* Riding the surface: the lift-off (the contact force per mass reaching
+ * zero), or the ride reported at the end of the search window. */
+static dl_status ride_step(dl_sim *s, dl_event *ev, dl_err *err)
+{
+    const dl_model *m = s->m;
+    const double tol = m->solver_tol, window = m->max_flight;
+    cpath tmp;
+    const cpath *P = dl_cert_cur_path(s, &tmp);
+    /* The lift-off depth is fixed, not tied to tol: a dip of the
+     * contact force per mass below zero shallower than 1e-9 G, which
+     * lasts ~sqrt(1e-9 G / |F''|), would lift the droplet by less than
+     * ~1e-9 G t^2 ~ 1e-12 Y: below any declared contact depth. */
+    const double lift_depth = 1e-9 * m->G;
+    double t_l = 0.0;
+    double lift_sc[4]; /* the lift-off's trigonometry, for its launch */
+    double o0[4], cs0[CS_N];
+    dl_cert_lift_eval(P, 0.0, o0, cs0);
+    dl_verdict v;
+    if (o0[0] <= -lift_depth) {
+        /* the surface decelerates faster than G already (a stick at the
+         * instant of an impact, often): the lift-off is now, as the
+         * search's first test would find, without its set-up */
+        ++s->cert.work;
+        memcpy(lift_sc, cs0 + 6, sizeof lift_sc); /* the launch's own */
+        v = DL_CONTACT_HIT;
+    } else {
+        const crossing c = {.fn = dl_cert_lift_eval,
+                            .beta = {P->amp[0] * P->w[0] * P->w[0],
+                                     P->amp[1] * P->w[1] * P->w[1],
+                                     P->amp[2] * P->w[2] * P->w[2]},
+                            .rho = P->M[TN + 3] * INV_FACT[TN + 1],
+                            .b2 = P->M[4],
+                            .b4 = P->M[6],
+                            .b3 = P->M[5],
+                            .floor2 = -P->M[4],
+                            .depth = lift_depth,
+                            .tol = tol,
+                            .rise = INFINITY};
+        v = dl_cert_first_crossing(P, &c, 0.0, window, &t_l, NULL, lift_sc, &s->cert.work);
+    }
+    if (v == DL_CONTACT_NONE) {
+        /* still on the surface after the window: report the ride */
+        /* (P may be s->cert.path itself: on_surface allows that) */
+        dl_launch n = on_surface(m, &s->cur, P, window, &s->cert.path, NULL);
+        ev->kind = DL_EV_STICK;
+        ev->state = n;
+        ev->t_flight = window;
+        s->cur = n;
+        dl_cert_keep_path(s);
+        return DL_OK;
+    }
+    if (v != DL_CONTACT_HIT)
+        return cert_failed(s, "lift-off search", v, err);
+    dl_launch n = on_surface(m, &s->cur, P, t_l, &s->cert.path, lift_sc);
+    ev->kind = DL_EV_LIFTOFF;
+    ev->state = n;
+    ev->t_flight = t_l;
+    s->cur = n;
+    dl_cert_keep_path(s);
+    s->phase = DL_PHASE_FLIGHT;
+    s->t_from = 0.0;
+    s->ex.liftoffs++;
+    return DL_OK;
+}
+
 static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
 {
     const dl_model *m = s->m;
@@ -83,64 +148,8 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
         stick_event(s, PL, s->t_from, s->ex.settle_x, s->ex.settle_stop, ev);
         return DL_OK;
     }
-    if (s->phase == DL_PHASE_STUCK) {
-        const cpath *P = dl_cert_cur_path(s, &tmp);
-        /* The lift-off depth is fixed, not tied to tol: a dip of the
-         * contact force per mass below zero shallower than 1e-9 G, which
-         * lasts ~sqrt(1e-9 G / |F''|), would lift the droplet by less than
-         * ~1e-9 G t^2 ~ 1e-12 Y: below any declared contact depth. */
-        const double lift_depth = 1e-9 * m->G;
-        double t_l = 0.0;
-        double lift_sc[4]; /* the lift-off's trigonometry, for its launch */
-        double o0[4], cs0[CS_N];
-        dl_cert_lift_eval(P, 0.0, o0, cs0);
-        dl_verdict v;
-        if (o0[0] <= -lift_depth) {
-            /* the surface decelerates faster than G already (a stick at the
-             * instant of an impact, often): the lift-off is now, as the
-             * search's first test would find, without its set-up */
-            ++s->cert.work;
-            memcpy(lift_sc, cs0 + 6, sizeof lift_sc); /* the launch's own */
-            v = DL_CONTACT_HIT;
-        } else {
-            const crossing c = {.fn = dl_cert_lift_eval,
-                                .beta = {P->amp[0] * P->w[0] * P->w[0],
-                                         P->amp[1] * P->w[1] * P->w[1],
-                                         P->amp[2] * P->w[2] * P->w[2]},
-                                .rho = P->M[TN + 3] * INV_FACT[TN + 1],
-                                .b2 = P->M[4],
-                                .b4 = P->M[6],
-                                .b3 = P->M[5],
-                                .floor2 = -P->M[4],
-                                .depth = lift_depth,
-                                .tol = tol,
-                                .rise = INFINITY};
-            v = dl_cert_first_crossing(P, &c, 0.0, window, &t_l, NULL, lift_sc, &s->cert.work);
-        }
-        if (v == DL_CONTACT_NONE) {
-            /* still on the surface after the window: report the ride */
-            /* (P may be s->cert.path itself: on_surface allows that) */
-            dl_launch n = on_surface(m, &s->cur, P, window, &s->cert.path, NULL);
-            ev->kind = DL_EV_STICK;
-            ev->state = n;
-            ev->t_flight = window;
-            s->cur = n;
-            dl_cert_keep_path(s);
-            return DL_OK;
-        }
-        if (v != DL_CONTACT_HIT)
-            return cert_failed(s, "lift-off search", v, err);
-        dl_launch n = on_surface(m, &s->cur, P, t_l, &s->cert.path, lift_sc);
-        ev->kind = DL_EV_LIFTOFF;
-        ev->state = n;
-        ev->t_flight = t_l;
-        s->cur = n;
-        dl_cert_keep_path(s);
-        s->phase = DL_PHASE_FLIGHT;
-        s->t_from = 0.0;
-        s->ex.liftoffs++;
-        return DL_OK;
-    }
+    if (s->phase == DL_PHASE_STUCK)
+        return ride_step(s, ev, err);
     /* Flight (also the fall from rest and a flight after lift-off). */
     const cpath *P = dl_cert_cur_path(s, &tmp);
     const double rounding = dl_cert_path_rounding(P, window), floor_d = dl_cert_depth_floor(m);
