@@ -30,7 +30,7 @@ static int histogram_run(hrow *h, size_t starts, double T_max)
     if (bench_default_model(&m))
         return 1;
     if (h->solver->caps & DL_SOLVER_STEPPED)
-        m.dt = m.params.dt_TF = h->value;
+        m.params.dt_TF = h->value;
     else
         m.solver_tol = m.params.solver_tolerance = h->value;
     double x0[299];

@@ -106,7 +106,7 @@ static int search(const setting *s, dl_model *m, const sample *x, double *t, lon
     if (s->certified)
         v = dl_certified_contact(m, &x->L, 0.0, m->max_flight, depth_of(s), s->tol, t, work);
     else {
-        m->dt = s->dt;
+        m->params.dt_TF = s->dt;
         m->tol = s->ptol;
         v = dl_solver_paper.first_contact(m, &x->L, 0.0, t);
     }
@@ -359,7 +359,7 @@ static void setting_model(const setting *s, dl_model *m)
     if (s->certified)
         m->solver_tol = s->tol;
     else {
-        m->dt = s->dt;
+        m->params.dt_TF = s->dt;
         m->tol = s->ptol;
     }
 }

@@ -281,11 +281,11 @@ static void test_paper_sampling_oracle(void **state)
     double *xs = malloc(J * sizeof *xs);
     for (size_t i = 0; i + 1 < n && j < J; i++) {
         for (long k = 0; j < J; k++) {
-            dl_time g = dl_time_add(L[i].T, (double)k * m.dt);
+            dl_time g = dl_time_add(L[i].T, (double)k * m.params.dt_TF);
             if (dl_time_cmp(g, L[i + 1].T) >= 0)
                 break; /* the next flight's k = 0 takes the remaining boundaries */
-            while (j < J && dl_time_diff(dl_time_make((double)j * c.vel_dT), g) <= 1e-9 * m.dt)
-                xs[j++] = L[i].x + L[i].vx * ((double)k * m.dt);
+            while (j < J && dl_time_diff(dl_time_make((double)j * c.vel_dT), g) <= 1e-9 * m.params.dt_TF)
+                xs[j++] = L[i].x + L[i].vx * ((double)k * m.params.dt_TF);
         }
     }
     assert_int_equal(j, J);

@@ -144,17 +144,17 @@ static void test_shadowing_entry_and_exit(void **state)
         assert_ok(dl_sim_next(&s, &ev, &err), err);
         if (ev.kind == DL_EV_SNAP) {
             assert_true(prev.kind == DL_EV_SNAP || prev.shadow_start);
-            assert_close(dl_time_diff(ev.state.T, prev.state.T), m.dt, 1e-12);
+            assert_close(dl_time_diff(ev.state.T, prev.state.T), m.params.dt_TF, 1e-12);
             assert_true(ev.state.x == prev.state.x); /* the author's frozen x */
             assert_true(ev.state.vx == prev.state.vx);
             dl_surf sf;
-            dl_surface(&m, prev.state.T.frac + m.dt, prev.state.x + prev.state.vx * m.dt, &sf);
+            dl_surface(&m, prev.state.T.frac + m.params.dt_TF, prev.state.x + prev.state.vx * m.params.dt_TF, &sf);
             assert_close(ev.state.y, sf.psi + m.R, 1e-12);
             assert_close(ev.state.vy, sf.psi_T + sf.psi_x * prev.state.vx, 1e-12);
         } else if (prev.kind == DL_EV_SNAP && i > 0) {
             episodes++;
             assert_int_equal(ev.kind, DL_EV_IMPACT);
-            assert_true(dl_time_diff(ev.state.T, prev.state.T) > m.dt);
+            assert_true(dl_time_diff(ev.state.T, prev.state.T) > m.params.dt_TF);
         }
         if (ev.kind == DL_EV_IMPACT) {
             /* shadowing starts exactly when v_y < Psi-dot at the impact */
@@ -163,7 +163,7 @@ static void test_shadowing_entry_and_exit(void **state)
             double psidot = sf.psi_T + sf.psi_x * prev.state.vx;
             assert_int_equal(ev.shadow_start, ev.state.vy < psidot);
             if (prev.kind == DL_EV_SNAP) /* it ended: one step after the snap is above */
-                assert_true(dl_gap(&m, &prev.state, m.dt) > 0.0);
+                assert_true(dl_gap(&m, &prev.state, m.params.dt_TF) > 0.0);
         }
         prev = ev;
     }
@@ -197,8 +197,8 @@ static void test_flight_invariants(void **state)
                     assert_true(fabs(gap) < m.tol);
                     /* and every earlier step of the flight was above:
                      * the first step on or below the surface was taken */
-                    for (long j = 1; (double)j * m.dt < t - 1e-12; j++)
-                        assert_true(dl_gap(&m, &L, (double)j * m.dt) > 0.0);
+                    for (long j = 1; (double)j * m.params.dt_TF < t - 1e-12; j++)
+                        assert_true(dl_gap(&m, &L, (double)j * m.params.dt_TF) > 0.0);
                     checked++;
                 }
                 L = ev.state;
@@ -227,10 +227,10 @@ static void test_stepper_error_within_its_bound(void **state)
         assert_ok(dl_model_init(&m, &p, &err), err);
         dl_launch L = {dl_time_make(12345.678), 3.21, 10.0, -0.37, 60.0};
         dl_stepper st;
-        dl_stepper_init(&st, &m, &L, m.dt, 1);
+        dl_stepper_init(&st, &m, &L, m.params.dt_TF, 1);
         double worst = 0.0;
         for (long k = 1; k <= 4000; k++, dl_stepper_advance(&st))
-            worst = fmax(worst, fabs(dl_stepper_gap(&st) - dl_gap(&m, &L, (double)k * m.dt)));
+            worst = fmax(worst, fabs(dl_stepper_gap(&st) - dl_gap(&m, &L, (double)k * m.params.dt_TF)));
         if (!(worst < m.stepper_trust)) {
             print_error("corner %d: stepper error %g exceeds its trust bound %g\n", corner, worst,
                         m.stepper_trust);
@@ -242,11 +242,11 @@ static void test_stepper_error_within_its_bound(void **state)
 /* The reference: the author's loop with an exact gap at every step. */
 static dl_verdict exact_paper_contact(const dl_model *m, const dl_launch *L, double *t_hit)
 {
-    long k_max = (long)floor(m->max_flight / m->dt + 1e-9);
+    long k_max = (long)floor(m->max_flight / m->params.dt_TF + 1e-9);
     for (long k = 1; k <= k_max; k++) {
-        double t = (double)k * m->dt;
+        double t = (double)k * m->params.dt_TF;
         if (dl_gap(m, L, t) <= 0.0) {
-            double lo = t - m->dt, hi = t;
+            double lo = t - m->params.dt_TF, hi = t;
             for (long i = 0; i < m->max_halvings; i++) {
                 double mid = 0.5 * (lo + hi), h = dl_gap(m, L, mid);
                 if (fabs(h) < m->tol) {

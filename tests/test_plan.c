@@ -72,7 +72,7 @@ static void test_moving_shadow_variant(void **state)
     for (int i = 0; i < 5000; i++) {
         assert_ok(dl_sim_next(&s, &ev, &err), err);
         if (ev.kind == DL_EV_SNAP) {
-            assert_close(ev.state.x, prev.state.x + prev.state.vx * m.dt, 1e-15);
+            assert_close(ev.state.x, prev.state.x + prev.state.vx * m.params.dt_TF, 1e-15);
             snaps += prev.state.vx != 0.0;
         }
         prev = ev;

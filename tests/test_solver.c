@@ -676,7 +676,7 @@ static void test_grazing_set(void **state)
             /* paper mode at dt = 1e-3: its misses are counted (a miss is a
              * contact found far from the dip, later) */
             double tp;
-            m.dt = 1e-3;
+            m.params.dt_TF = 1e-3;
             dl_verdict vp = dl_solver_paper.first_contact(&m, &L, 0.0, &tp);
             if (vp == DL_CONTACT_NONE || fabs(tp - t_ref) > 1e-2)
                 paper_missed++;

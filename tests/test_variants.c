@@ -282,9 +282,9 @@ static void test_stepper_with_variants(void **state)
         m.drag = v != 1 ? dl_drag_rate(&m.params) : 0.0;
         m.normal_offset = v >= 1;
         dl_stepper st;
-        dl_stepper_init(&st, &m, &L, m.dt, 1);
+        dl_stepper_init(&st, &m, &L, m.params.dt_TF, 1);
         for (long k = 1; k <= 4000; k++, dl_stepper_advance(&st)) {
-            double exact = dl_gap(&m, &L, (double)k * m.dt);
+            double exact = dl_gap(&m, &L, (double)k * m.params.dt_TF);
             double e = fabs(dl_stepper_gap(&st) - exact);
             if (!(e <= m.stepper_trust)) {
                 print_error("variant %d step %ld: stepper off by %.3g > trust %.3g\n", v, k, e,

@@ -27,7 +27,6 @@ dl_status dl_model_init(dl_model *m, const dl_params *p, dl_err *err)
     m->vy_unit = d->vy_mm_s;
     m->Y_over_lambda = d->Y_over_lambda;
     m->weber_per_u2 = d->weber_per_u2;
-    m->dt = p->dt_TF;
     m->tol = p->tolerance_Y;
     m->max_flight = p->max_flight_TF;
     m->max_halvings = (long)p->max_halvings;

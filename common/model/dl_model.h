@@ -35,7 +35,6 @@ typedef struct dl_model {
     double Y_over_lambda; /* Y/lambda_F: slopes in physical units, 1 */
     double weber_per_u2;  /* We per (mm/s)^2 of normal speed: rho R / sigma, s^2/mm^2 */
     /* paper-mode numerics */
-    double dt;          /* search step, T_F */
     double tol;         /* bisection stop |gap| < tol, Y */
     double max_flight;  /* longest flight searched, T_F */
     long max_halvings;  /* bisection halvings at most */

@@ -40,19 +40,19 @@ static dl_verdict paper_first_contact(const dl_model *m, const dl_launch *L, dou
                                       double *t_hit)
 {
     /* Steps are k dt (not a running sum), as the author's t = 0:dt:4. */
-    long k = lround(t_from / m->dt) + 1;
-    long k_max = (long)floor(m->max_flight / m->dt + 1e-9);
+    long k = lround(t_from / m->params.dt_TF) + 1;
+    long k_max = (long)floor(m->max_flight / m->params.dt_TF + 1e-9);
     dl_stepper st;
-    dl_stepper_init(&st, m, L, m->dt, k);
+    dl_stepper_init(&st, m, L, m->params.dt_TF, k);
     for (; k <= k_max; k++, dl_stepper_advance(&st)) {
-        double t = (double)k * m->dt;
+        double t = (double)k * m->params.dt_TF;
         double g = dl_stepper_gap(&st);
         if (fabs(g) < m->stepper_trust) /* too close to call by recurrence */
             g = dl_gap(m, L, t);
         if (isnan(g)) /* a non-finite launch: a failure, not "no contact" */
             return DL_CONTACT_FAILED;
         if (g <= 0.0)
-            return paper_bisect(m, L, t - m->dt, t, t_hit);
+            return paper_bisect(m, L, t - m->params.dt_TF, t, t_hit);
     }
     return DL_CONTACT_NONE;
 }
@@ -223,7 +223,7 @@ dl_status dl_sim_next(dl_sim *s, dl_event *ev, dl_err *err)
             /* The author's chattering remedy: one step; on or below the
              * surface, snap onto it with its vertical rate, keeping vx and
              * (a quirk of the code) the horizontal position. */
-            const double t = m->dt;
+            const double t = m->params.dt_TF;
             /* x is frozen along a chain of snaps: its sin/cos are cached. */
             const double xe = dl_xi(m, &s->cur, t);
             if (!s->shadow_x_valid || xe != s->shadow_x) {

@@ -49,7 +49,7 @@ typedef struct dl_solver {
  * physics (shadowing as the paper does it, moving, sticking) is the model's,
  * and a solver either computes it or the run is refused, never replaced. */
 enum {
-    /* fixed steps of m->dt: shadowing is computed step by step, as the
+    /* fixed steps of m->params.dt_TF: shadowing is computed step by step, as the
      * author's code does (the step is part of the answer) */
     DL_SOLVER_STEPPED = 1u << 0,
     /* contacts found with a guarantee (no dip deeper than the declared
@@ -60,7 +60,7 @@ enum {
     DL_SOLVER_VARIANTS = 1u << 2
 };
 
-/* The author's numerics: fixed steps of m->dt; at the first step on or below
+/* The author's numerics: fixed steps of m->params.dt_TF; at the first step on or below
  * the surface, bisection on [t - dt, t] until |gap| < m->tol.  Can miss a
  * contact that dips below and back within one step, by design.  A bisection
  * that exhausts m->max_halvings (both ends below the surface: a start inside

@@ -27,15 +27,14 @@ static dl_status run_setting(const dl_model *m0, const dl_conv_setting *s,
                              dl_err *err)
 {
     dl_model m = *m0;
-    if (s->solver->caps & DL_SOLVER_STEPPED)
-        m.dt = s->value;
-    else
-        m.solver_tol = s->value;
-    /* the parameter lines of outputs carry the setting too */
-    if (s->solver->caps & DL_SOLVER_STEPPED)
+    /* the step is the model's parameter (the outputs' parameter lines
+     * carry it); the tolerance is also the solver's copy */
+    if (s->solver->caps & DL_SOLVER_STEPPED) {
         m.params.dt_TF = s->value;
-    else
+    } else {
+        m.solver_tol = s->value;
         m.params.solver_tolerance = s->value;
+    }
     dl_ens_config e;
     dl_ens_config_default(&e, &m.params);
     e.solver = s->solver;

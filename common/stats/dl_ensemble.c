@@ -109,7 +109,7 @@ static void on_velocity_sample(void *user, long k, dl_time T, double x)
          * despite rounding).  Past the end of the flight that point is the
          * next launch itself. */
         const dl_launch *L = &j->vs.flight;
-        double dt = j->m->dt;
+        double dt = j->m->params.dt_TF;
         double steps = ceil(dl_time_diff(T, L->T) / dt - 1e-9);
         dl_time Ts = dl_time_add(L->T, steps * dt);
         if (dl_time_cmp(Ts, j->next.T) >= 0)
@@ -783,7 +783,7 @@ static uint32_t results_crc(const ens_ctx *e)
         for (size_t k = 0; k < nf; k++)
             c = crc_d(c, dl_field_get(&m->params, &f[k]));
         const double v[] = {m->A,        m->gamma,         m->R,
-                            m->G,        m->phi,           m->dt,
+                            m->G,        m->phi,           m->params.dt_TF,
                             m->tol,      m->max_flight,    (double)m->max_halvings,
                             m->stepper_trust, m->solver_tol, (double)m->shadowing,
                             m->drag,     (double)m->normal_offset, m->e_normal,

@@ -379,7 +379,7 @@ size_t live_sim_frame_json(const live_sim *ls, long seq, char *buf, size_t size)
     char numerics[96];
     if (ls->solver->caps & DL_SOLVER_STEPPED)
         snprintf(numerics, sizeof numerics, "paper mode: these statistics depend on dt = %g T_F",
-                 ls->m.dt);
+                 ls->m.params.dt_TF);
     else
         snprintf(numerics, sizeof numerics, "converged model (dt -> 0)");
     dl_json_str(j, "numerics", numerics);
