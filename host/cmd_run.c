@@ -310,7 +310,7 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
     memset(&o, 0, sizeof o);
     o.cmd = "run";
     o.solver = sc->solver;
-    o.shadowing = dl_scene_shadow_name((dl_shadow_kind)sc->shadowing);
+    o.shadowing = dl_shadow_name((dl_shadow_kind)sc->shadowing);
     o.out = out;
     o.json = json;
     o.threads = threads;
@@ -400,7 +400,7 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
         json_str("scene", sc->name);
         json_str("solver", sc->solver);
         json_str("law", dl_scene_law_name((dl_law_kind)sc->law));
-        json_str("shadowing", dl_scene_shadow_name((dl_shadow_kind)sc->shadowing));
+        json_str("shadowing", dl_shadow_name((dl_shadow_kind)sc->shadowing));
         json_num("gamma_ratio", p->gamma_ratio);
         json_int("starts", (long)n_starts);
         json_num("T_max_TF", sc->T_max);

@@ -188,7 +188,7 @@ int st_overrides(const st_opts *o, dl_scene *sc)
      * scene's own check below has the file's) */
     dl_shadow_kind k;
     const char *shadowing = o->shadowing ? o->shadowing
-                                         : dl_scene_shadow_name((dl_shadow_kind)sc->shadowing);
+                                         : dl_shadow_name((dl_shadow_kind)sc->shadowing);
     if (solver && (o->solver || o->shadowing) &&
         (cli_shadowing_kind(o->cmd, shadowing, solver, sc->law == DL_LAW_PAPER,
                             (sc->drag ? DL_VARIANT_DRAG : 0u) |

@@ -74,7 +74,7 @@ void dl_plan_explain(const dl_scene *sc, const dl_plan *plan, FILE *fp)
     snprintf(buf, sizeof buf, "%s%s", dl_scene_law_name(sc->law),
              sc->restitution_normal >= 0.0 ? " with constant restitution" : " with We fits");
     line(fp, "collision law", buf);
-    line(fp, "shadowing", dl_scene_shadow_name(sc->shadowing));
+    line(fp, "shadowing", dl_shadow_name((dl_shadow_kind)sc->shadowing));
     if (plan->drag) {
         snprintf(buf, sizeof buf,
                  "closed-form Stokes drag, nu* = 9 mu_a T_F / (2 rho R^2) = %.4g "

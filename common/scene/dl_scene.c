@@ -22,8 +22,6 @@ typedef struct named {
 } named;
 
 static const named law_names[] = {{"paper", DL_LAW_PAPER}, {"classic", DL_LAW_CLASSIC}, {0, 0}};
-static const named shadow_names[] = {
-    {"paper", DL_SHADOW_PAPER}, {"moving", DL_SHADOW_MOVING}, {"stick", DL_SHADOW_STICK}, {0, 0}};
 static const named offset_names[] = {
     {"vertical", DL_OFFSET_VERTICAL}, {"normal", DL_OFFSET_NORMAL}, {0, 0}};
 static const named geometry_names[] = {
@@ -51,7 +49,6 @@ static const char *name_of(const named *t, int v)
 }
 
 const char *dl_scene_law_name(dl_law_kind k) { return name_of(law_names, (int)k); }
-const char *dl_scene_shadow_name(dl_shadow_kind k) { return name_of(shadow_names, (int)k); }
 const char *dl_scene_preset_name(dl_preset_kind k) { return name_of(preset_names, (int)k); }
 
 void dl_scene_default(dl_scene *sc)
@@ -205,7 +202,8 @@ typedef enum key_kind {
     K_ULONG,   /* unsigned long, a whole number in [lo, hi] */
     K_OUTPUTS, /* the statistics list */
     K_FIGURES, /* yes/no, the DL_OUT_FIGURES bit */
-    K_SWEEP    /* FROM:TO:STEP */
+    K_SWEEP,   /* FROM:TO:STEP */
+    K_SHADOW   /* int, a dl_shadow_kind by the model's own names (dl_shadow_name) */
 } key_kind;
 
 #define NO_LINE ((size_t)-1)
@@ -233,7 +231,7 @@ static const scene_key scene_keys[] = {
      LINE(restitution)},
     {"physics", "restitution_tangential", K_NUMBER, AT(restitution_tangential), NULL, 0.0, 1.0,
      0, LINE(restitution)},
-    {"physics", "shadowing", K_ENUM, AT(shadowing), shadow_names, 0, 0, 0, LINE(shadowing)},
+    {"physics", "shadowing", K_SHADOW, AT(shadowing), NULL, 0, 0, 0, LINE(shadowing)},
     {"physics", "drag", K_ENUM, AT(drag), onoff_names, 0, 0, 0, LINE(drag)},
     {"physics", "radius_offset", K_ENUM, AT(radius_offset), offset_names, 0, 0, 0,
      LINE(offset)},
@@ -302,6 +300,17 @@ static int set_key(scene_ctx *c, const scene_key *k, const char *value)
         return 1;
     case K_SWEEP:
         return parse_sweep(c, value);
+    case K_SHADOW: {
+        /* the model's table of names, so that no second one can drift */
+        const named kinds[] = {{dl_shadow_name(DL_SHADOW_PAPER), DL_SHADOW_PAPER},
+                               {dl_shadow_name(DL_SHADOW_MOVING), DL_SHADOW_MOVING},
+                               {dl_shadow_name(DL_SHADOW_STICK), DL_SHADOW_STICK},
+                               {0, 0}};
+        if (!pick(c, kinds, k->section, k->key, value, &e))
+            return 0;
+        memcpy(base, &e, sizeof e);
+        return 1;
+    }
     }
     return 0;
 }

@@ -159,7 +159,6 @@ const dl_builtin_scene *dl_scene_builtin(const char *name);
 #define DL_SCENE_DEFAULT "erratic"
 
 const char *dl_scene_law_name(dl_law_kind k);
-const char *dl_scene_shadow_name(dl_shadow_kind k);
 const char *dl_scene_preset_name(dl_preset_kind k);
 
 #endif
