@@ -72,19 +72,19 @@ static int run(const bench_opts *o)
             return 1;
     const double r3 = h[0].cpu / h[2].cpu, r5 = h[1].cpu / h[2].cpu;
     if (o->json) {
-        json_begin();
-        json_str("suite", "converge");
-        json_int("starts", (long)starts);
-        json_num("T_max_TF", T_max);
-        json_num("paper_dt1e-3_cpu_s", h[0].cpu);
-        json_num("paper_dt1e-5_cpu_s", h[1].cpu);
-        json_num("converged_cpu_s", h[2].cpu);
-        json_num("paper_dt1e-3_velocity_sd_cm_per_s", h[0].sd);
-        json_num("paper_dt1e-5_velocity_sd_cm_per_s", h[1].sd);
-        json_num("converged_velocity_sd_cm_per_s", h[2].sd);
-        json_num("cheaper_than_dt1e-3", r3);
-        json_num("cheaper_than_dt1e-5", r5);
-        json_end();
+        st_json_begin();
+        st_json_str("suite", "converge");
+        st_json_int("starts", (long)starts);
+        st_json_num("T_max_TF", T_max);
+        st_json_num("paper_dt1e-3_cpu_s", h[0].cpu);
+        st_json_num("paper_dt1e-5_cpu_s", h[1].cpu);
+        st_json_num("converged_cpu_s", h[2].cpu);
+        st_json_num("paper_dt1e-3_velocity_sd_cm_per_s", h[0].sd);
+        st_json_num("paper_dt1e-5_velocity_sd_cm_per_s", h[1].sd);
+        st_json_num("converged_velocity_sd_cm_per_s", h[2].sd);
+        st_json_num("cheaper_than_dt1e-3", r3);
+        st_json_num("cheaper_than_dt1e-5", r5);
+        st_json_end();
     } else {
         printf("converge: the paper's histogram run (%zu starts, T = %g T_F), side by side\n",
                starts, T_max);

@@ -491,7 +491,7 @@ static double zscore(const dl_interval *a, const dl_interval *b)
 
 /* ---- output ---- */
 
-static void json_error_block(dl_json *j, const char *key, const result *r, int k)
+static void solver_json_errors(dl_json *j, const char *key, const result *r, int k)
 {
     dl_json_object_begin(j, key);
     dl_json_num(j, "median_err_TF", r->med[k]);
@@ -534,9 +534,9 @@ static void json(const result *res, size_t n_rand, size_t n_graz, long ref_fail[
         dl_json_num(&j, "ns_per_impact", r->ns_impact);
         dl_json_num(&j, "ns_per_TF", r->ns_TF);
         dl_json_num(&j, "trajectories_per_s", r->traj_per_s);
-        json_error_block(&j, "random", r, 0);
+        solver_json_errors(&j, "random", r, 0);
         dl_json_object_end(&j);
-        json_error_block(&j, "grazing", r, 1);
+        solver_json_errors(&j, "grazing", r, 1);
         dl_json_int(&j, "missed_dip_gt_1e-6", r->missed_1e6);
         dl_json_int(&j, "missed_deeper_than_threshold", s->certified ? r->missed_deep : -1L);
         dl_json_object_end(&j);

@@ -35,22 +35,22 @@ static int run(int argc, char **argv)
     if (rc) {
         outdir_abort(&j.d);
     } else if (j.o.json) {
-        json_begin();
-        json_num("gamma_ratio", r.gamma_ratio);
-        json_int("starts", (long)r.n_starts);
-        json_num("T_max_TF", j.o.T_max);
-        json_num("dT_TF", j.o.disp_dT);
-        json_str("solver", j.o.solver);
+        st_json_begin();
+        st_json_num("gamma_ratio", r.gamma_ratio);
+        st_json_int("starts", (long)r.n_starts);
+        st_json_num("T_max_TF", j.o.T_max);
+        st_json_num("dT_TF", j.o.disp_dT);
+        st_json_str("solver", j.o.solver);
         st_json_numerics(&j.o, &j.p);
-        json_str("convention", j.o.conv == DL_DCONV_PAPER ? "paper" : "code");
+        st_json_str("convention", j.o.conv == DL_DCONV_PAPER ? "paper" : "code");
         st_json_diffusion(&df, j.o.conv);
-        json_num("D_paper_lambda2_per_TF", df.D[0]);
-        json_num("D_code_lambda2_per_TF", df.D[1]);
-        json_num("D_mm2_per_s", dl_D_to_mm2_s(&j.p, df.D[j.o.conv]));
-        json_num("d_last_lambda2_per_TF", dl_diffusion_d(&r.diff, (dl_dconv)j.o.conv, r.diff.K - 1));
-        json_num("confidence_level", j.o.level);
-        json_int("tail_samples", (long)r.tail);
-        json_end();
+        st_json_num("D_paper_lambda2_per_TF", df.D[0]);
+        st_json_num("D_code_lambda2_per_TF", df.D[1]);
+        st_json_num("D_mm2_per_s", dl_D_to_mm2_s(&j.p, df.D[j.o.conv]));
+        st_json_num("d_last_lambda2_per_TF", dl_diffusion_d(&r.diff, (dl_dconv)j.o.conv, r.diff.K - 1));
+        st_json_num("confidence_level", j.o.level);
+        st_json_int("tail_samples", (long)r.tail);
+        st_json_end();
     } else {
         st_print_diffusion(&j.o, &j.p, &r, &df);
         st_print_dt_note(&j.o, &j.p);

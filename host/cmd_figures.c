@@ -22,32 +22,32 @@ typedef struct fig_summary {
 
 static void print_json(const fig_summary *f)
 {
-    json_begin();
-    json_num("gamma_ratio", f->p->gamma_ratio);
-    json_num("T_max_TF", f->o->T_max);
-    json_str("solver", f->o->solver);
-    json_int("velocity_starts", (long)f->nh);
+    st_json_begin();
+    st_json_num("gamma_ratio", f->p->gamma_ratio);
+    st_json_num("T_max_TF", f->o->T_max);
+    st_json_str("solver", f->o->solver);
+    st_json_int("velocity_starts", (long)f->nh);
     st_json_velocity(f->v);
-    json_int("diffusion_starts", (long)f->nd);
-    json_str("convention", f->o->conv == DL_DCONV_PAPER ? "paper" : "code");
+    st_json_int("diffusion_starts", (long)f->nd);
+    st_json_str("convention", f->o->conv == DL_DCONV_PAPER ? "paper" : "code");
     st_json_diffusion(f->df, f->o->conv);
-    json_num("D_mm2_per_s", dl_D_to_mm2_s(f->p, f->df->D[f->o->conv]));
-    json_str("regime", dl_regime_name(f->reg));
-    json_num("weighted_stay_TF", f->tw);
+    st_json_num("D_mm2_per_s", dl_D_to_mm2_s(f->p, f->df->D[f->o->conv]));
+    st_json_str("regime", dl_regime_name(f->reg));
+    st_json_num("weighted_stay_TF", f->tw);
     st_json_numerics(f->o, f->p);
     if (f->side) {
-        json_num("converged_velocity_sd_cm_per_s", f->cv->s.sd);
-        json_num("converged_velocity_sd_lo_cm_per_s", f->cv->sd_ci.lo);
-        json_num("converged_velocity_sd_hi_cm_per_s", f->cv->sd_ci.hi);
-        json_num("converged_velocity_excess_kurtosis", f->cv->s.kurtosis);
-        json_num("converged_D_lambda2_per_TF", f->cdf->D[f->o->conv]);
-        json_num("converged_D_lo_lambda2_per_TF", f->cdf->ci[f->o->conv].lo);
-        json_num("converged_D_hi_lambda2_per_TF", f->cdf->ci[f->o->conv].hi);
+        st_json_num("converged_velocity_sd_cm_per_s", f->cv->s.sd);
+        st_json_num("converged_velocity_sd_lo_cm_per_s", f->cv->sd_ci.lo);
+        st_json_num("converged_velocity_sd_hi_cm_per_s", f->cv->sd_ci.hi);
+        st_json_num("converged_velocity_excess_kurtosis", f->cv->s.kurtosis);
+        st_json_num("converged_D_lambda2_per_TF", f->cdf->D[f->o->conv]);
+        st_json_num("converged_D_lo_lambda2_per_TF", f->cdf->ci[f->o->conv].lo);
+        st_json_num("converged_D_hi_lambda2_per_TF", f->cdf->ci[f->o->conv].hi);
     }
-    json_int("sweep_points", (long)f->ns);
-    json_int("sweep_starts", (long)f->nsw);
-    json_str("out", f->o->out);
-    json_end();
+    st_json_int("sweep_points", (long)f->ns);
+    st_json_int("sweep_starts", (long)f->nsw);
+    st_json_str("out", f->o->out);
+    st_json_end();
 }
 
 static void print_text(const fig_summary *f, int demo)

@@ -35,18 +35,18 @@ static int run(int argc, char **argv)
     if (rc) {
         outdir_abort(&j.d);
     } else if (j.o.json) {
-        json_begin();
-        json_num("gamma_ratio", r.gamma_ratio);
-        json_int("starts", (long)r.n_starts);
-        json_num("T_max_TF", j.o.T_max);
-        json_str("solver", j.o.solver);
+        st_json_begin();
+        st_json_num("gamma_ratio", r.gamma_ratio);
+        st_json_int("starts", (long)r.n_starts);
+        st_json_num("T_max_TF", j.o.T_max);
+        st_json_str("solver", j.o.solver);
         st_json_numerics(&j.o, &j.p);
-        json_int("velocity_samples", v.s.n);
-        json_int("velocity_zeros_dropped", r.vel_zeros);
+        st_json_int("velocity_samples", v.s.n);
+        st_json_int("velocity_zeros_dropped", r.vel_zeros);
         st_json_velocity(&v);
-        json_num("confidence_level", j.o.level);
-        json_int("impacts", r.impacts);
-        json_end();
+        st_json_num("confidence_level", j.o.level);
+        st_json_int("impacts", r.impacts);
+        st_json_end();
     } else {
         st_print_velocity(&r, &v, j.o.level);
         st_print_dt_note(&j.o, &j.p);

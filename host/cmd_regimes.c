@@ -43,12 +43,12 @@ static int run(int argc, char **argv)
         outdir_abort(&j.d);
     } else {
         if (j.o.json) {
-            json_begin();
-            json_int("starts", j.o.starts);
-            json_num("T_max_TF", j.o.T_max);
-            json_str("solver", j.o.solver);
+            st_json_begin();
+            st_json_int("starts", j.o.starts);
+            st_json_num("T_max_TF", j.o.T_max);
+            st_json_str("solver", j.o.solver);
         st_json_numerics(&j.o, &j.p);
-            json_num("tau_c_TF", j.o.tau_c);
+            st_json_num("tau_c_TF", j.o.tau_c);
             printf(", \"points\": [");
         } else {
             printf("regimes (%ld starts, T = %g T_F; stays near the lambda_F/2 sites; tau_c = %g T_F):\n"
@@ -75,7 +75,7 @@ static int run(int argc, char **argv)
         }
         if (j.o.json) {
             printf("]");
-            json_end();
+            st_json_end();
         } else {
             st_print_dt_note(&j.o, &j.p);
         }

@@ -396,14 +396,14 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
     if (rc) {
         outdir_abort(&d);
     } else if (json) {
-        json_begin();
-        json_str("scene", sc->name);
-        json_str("solver", sc->solver);
-        json_str("law", dl_scene_law_name((dl_law_kind)sc->law));
-        json_str("shadowing", dl_shadow_name((dl_shadow_kind)sc->shadowing));
-        json_num("gamma_ratio", p->gamma_ratio);
-        json_int("starts", (long)n_starts);
-        json_num("T_max_TF", sc->T_max);
+        st_json_begin();
+        st_json_str("scene", sc->name);
+        st_json_str("solver", sc->solver);
+        st_json_str("law", dl_scene_law_name((dl_law_kind)sc->law));
+        st_json_str("shadowing", dl_shadow_name((dl_shadow_kind)sc->shadowing));
+        st_json_num("gamma_ratio", p->gamma_ratio);
+        st_json_int("starts", (long)n_starts);
+        st_json_num("T_max_TF", sc->T_max);
         if (plan.samples) {
             st_json_velocity(&v);
         }
@@ -411,8 +411,8 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
             st_json_diffusion(&df[0], 0);
         }
         if (plan.residence)
-            json_str("regime", dl_regime_name(regime));
-        json_end();
+            st_json_str("regime", dl_regime_name(regime));
+        st_json_end();
     } else if (out) {
         printf("wrote the scene's outputs into %s/\n", out);
     }

@@ -40,20 +40,20 @@ static int run(int argc, char **argv)
     if (rc) {
         outdir_abort(&j.d);
     } else if (j.o.json) {
-        json_begin();
-        json_int("starts", j.o.starts);
-        json_num("T_max_TF", j.o.T_max);
-        json_str("solver", j.o.solver);
+        st_json_begin();
+        st_json_int("starts", j.o.starts);
+        st_json_num("T_max_TF", j.o.T_max);
+        st_json_str("solver", j.o.solver);
         st_json_numerics(&j.o, &j.p);
-        json_str("convention", j.o.conv == DL_DCONV_PAPER ? "paper" : "code");
-        json_num("confidence_level", j.o.level);
+        st_json_str("convention", j.o.conv == DL_DCONV_PAPER ? "paper" : "code");
+        st_json_num("confidence_level", j.o.level);
         printf(", \"points\": [");
         for (size_t i = 0; i < j.ng; i++)
             printf("%s{\"gamma_ratio\": %.6f, \"D_lambda2_per_TF\": %.8g, \"D_lo_lambda2_per_TF\": "
                    "%.8g, \"D_hi_lambda2_per_TF\": %.8g}",
                    i ? ", " : "", j.g[i], df[i].D[j.o.conv], df[i].ci[j.o.conv].lo, df[i].ci[j.o.conv].hi);
         printf("]");
-        json_end();
+        st_json_end();
     } else {
         printf("D against forcing (%ld starts, T = %g T_F, %s convention, lambda_F^2/T_F):\n",
                j.o.starts, j.o.T_max, j.o.conv == DL_DCONV_PAPER ? "paper" : "code");

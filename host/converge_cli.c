@@ -167,31 +167,31 @@ static void print_text(const cv_opts *o, const dl_conv_config *cc, const dl_mode
 static void write_json(const cv_opts *o, const dl_conv_config *cc, const dl_model *m,
                        const dl_conv_row *rows, FILE *fp)
 {
-    json_begin_file(fp);
-    json_num("gamma_ratio", m->params.gamma_ratio);
-    json_int("velocity_starts", (long)cc->vel_starts);
-    json_int("diffusion_starts", (long)cc->diff_starts);
-    json_num("T_max_TF", cc->T_max);
-    json_num("confidence_level", cc->level);
+    st_json_begin_file(fp);
+    st_json_num("gamma_ratio", m->params.gamma_ratio);
+    st_json_int("velocity_starts", (long)cc->vel_starts);
+    st_json_int("diffusion_starts", (long)cc->diff_starts);
+    st_json_num("T_max_TF", cc->T_max);
+    st_json_num("confidence_level", cc->level);
     char name[64];
     setting_name(&rows[o->ref].set, name, sizeof name);
-    json_str("reference", name);
+    st_json_str("reference", name);
     const long best = dl_converge_fastest(rows, o->n, o->ref);
     if (best >= 0)
         setting_name(&rows[best].set, name, sizeof name);
-    json_str("fastest_within_1_percent", best >= 0 ? name : "none");
-    json_array_begin("settings");
+    st_json_str("fastest_within_1_percent", best >= 0 ? name : "none");
+    st_json_array_begin("settings");
     for (size_t i = 0; i < o->n; i++) {
         const dl_conv_row *r = &rows[i];
-        json_object_begin();
-        json_str("solver", r->set.solver->name);
-        json_num((r->set.solver->caps & DL_SOLVER_STEPPED) ? "dt_TF" : "tolerance_TF",
+        st_json_object_begin();
+        st_json_str("solver", r->set.solver->name);
+        st_json_num((r->set.solver->caps & DL_SOLVER_STEPPED) ? "dt_TF" : "tolerance_TF",
                  r->set.value);
-        json_num("cpu_s", r->cpu_s);
-        json_num("wall_s", r->wall_s);
-        json_int("impacts", r->impacts);
-        json_int("snaps", r->snaps);
-        json_int("within_1_percent", r->within_1pc);
+        st_json_num("cpu_s", r->cpu_s);
+        st_json_num("wall_s", r->wall_s);
+        st_json_int("impacts", r->impacts);
+        st_json_int("snaps", r->snaps);
+        st_json_int("within_1_percent", r->within_1pc);
         static const char *const suffix[6] = {"",           "_lo",           "_hi",
                                               "_rel_error", "_rel_error_lo", "_rel_error_hi"};
         for (int k = 0; k < DL_STAT_COUNT; k++)
@@ -200,15 +200,15 @@ static void write_json(const cv_opts *o, const dl_conv_config *cc, const dl_mode
                 char key[96];
                 snprintf(key, sizeof key, "%s%s", dl_ens_stat_name((dl_ens_stat_kind)k),
                          suffix[q]);
-                json_num(key, q % 3 == 0 ? v->estimate : q % 3 == 1 ? v->lo : v->hi);
+                st_json_num(key, q % 3 == 0 ? v->estimate : q % 3 == 1 ? v->lo : v->hi);
             }
-        json_num("fraction_trapped", r->regime_frac[DL_REGIME_TRAPPED]);
-        json_num("fraction_confined", r->regime_frac[DL_REGIME_CONFINED]);
-        json_num("fraction_erratic", r->regime_frac[DL_REGIME_ERRATIC]);
-        json_object_end();
+        st_json_num("fraction_trapped", r->regime_frac[DL_REGIME_TRAPPED]);
+        st_json_num("fraction_confined", r->regime_frac[DL_REGIME_CONFINED]);
+        st_json_num("fraction_erratic", r->regime_frac[DL_REGIME_ERRATIC]);
+        st_json_object_end();
     }
-    json_array_end();
-    json_end();
+    st_json_array_end();
+    st_json_end();
 }
 
 static int write_csv(const st_opts *so, outdir *d, const cv_opts *o, const dl_conv_config *cc,

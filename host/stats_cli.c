@@ -405,16 +405,16 @@ int st_diffusion_stats(const st_opts *o, const dl_ens_result *r, st_diff *out)
 /* The command's one JSON object, through the library's writer (dl_json). */
 static dl_json jw;
 
-void json_begin_file(FILE *fp) { dl_json_begin(&jw, fp); }
-void json_begin(void) { json_begin_file(stdout); }
-void json_num(const char *key, double v) { dl_json_num(&jw, key, v); }
-void json_int(const char *key, long v) { dl_json_int(&jw, key, v); }
-void json_str(const char *key, const char *v) { dl_json_str(&jw, key, v); }
-void json_array_begin(const char *key) { dl_json_array_begin(&jw, key); }
-void json_array_end(void) { dl_json_array_end(&jw); }
-void json_object_begin(void) { dl_json_object_begin(&jw, NULL); }
-void json_object_end(void) { dl_json_object_end(&jw); }
-void json_end(void) { dl_json_end(&jw); }
+void st_json_begin_file(FILE *fp) { dl_json_begin(&jw, fp); }
+void st_json_begin(void) { st_json_begin_file(stdout); }
+void st_json_num(const char *key, double v) { dl_json_num(&jw, key, v); }
+void st_json_int(const char *key, long v) { dl_json_int(&jw, key, v); }
+void st_json_str(const char *key, const char *v) { dl_json_str(&jw, key, v); }
+void st_json_array_begin(const char *key) { dl_json_array_begin(&jw, key); }
+void st_json_array_end(void) { dl_json_array_end(&jw); }
+void st_json_object_begin(void) { dl_json_object_begin(&jw, NULL); }
+void st_json_object_end(void) { dl_json_object_end(&jw); }
+void st_json_end(void) { dl_json_end(&jw); }
 
 void st_print_velocity(const dl_ens_result *r, const st_velocity *v, double level)
 {
@@ -449,11 +449,11 @@ void st_json_numerics(const st_opts *o, const dl_params *p)
 {
     const int paper = o->solver && strcmp(o->solver, "paper") == 0;
     const int variant = o->shadowing && strcmp(o->shadowing, "paper") != 0;
-    json_str("numerics", variant ? "a variant of the paper's shadowing"
+    st_json_str("numerics", variant ? "a variant of the paper's shadowing"
                          : paper ? "paper mode: fixed steps dt, the statistics depend on dt"
                                  : "converged model (the dt -> 0 limit of paper mode)");
     if (paper)
-        json_num("dt_TF", p->dt_TF);
+        st_json_num("dt_TF", p->dt_TF);
 }
 
 void st_print_diffusion(const st_opts *o, const dl_params *p, const dl_ens_result *r,
@@ -536,21 +536,21 @@ void st_job_free(st_job *j)
 
 void st_json_velocity(const st_velocity *v)
 {
-    json_num("velocity_mean_cm_s", v->s.mean);
-    json_num("velocity_mean_lo_cm_s", v->mean_ci.lo);
-    json_num("velocity_mean_hi_cm_s", v->mean_ci.hi);
-    json_num("velocity_std_cm_s", v->s.sd);
-    json_num("velocity_std_lo_cm_s", v->sd_ci.lo);
-    json_num("velocity_std_hi_cm_s", v->sd_ci.hi);
-    json_num("velocity_skewness", v->s.skewness);
-    json_num("velocity_excess_kurtosis", v->s.kurtosis);
-    json_num("jarque_bera", v->s.jb);
-    json_num("jarque_bera_p", v->s.jb_p);
+    st_json_num("velocity_mean_cm_s", v->s.mean);
+    st_json_num("velocity_mean_lo_cm_s", v->mean_ci.lo);
+    st_json_num("velocity_mean_hi_cm_s", v->mean_ci.hi);
+    st_json_num("velocity_std_cm_s", v->s.sd);
+    st_json_num("velocity_std_lo_cm_s", v->sd_ci.lo);
+    st_json_num("velocity_std_hi_cm_s", v->sd_ci.hi);
+    st_json_num("velocity_skewness", v->s.skewness);
+    st_json_num("velocity_excess_kurtosis", v->s.kurtosis);
+    st_json_num("jarque_bera", v->s.jb);
+    st_json_num("jarque_bera_p", v->s.jb_p);
 }
 
 void st_json_diffusion(const st_diff *df, int conv)
 {
-    json_num("D_lambda2_per_TF", df->D[conv]);
-    json_num("D_lo_lambda2_per_TF", df->ci[conv].lo);
-    json_num("D_hi_lambda2_per_TF", df->ci[conv].hi);
+    st_json_num("D_lambda2_per_TF", df->D[conv]);
+    st_json_num("D_lo_lambda2_per_TF", df->ci[conv].lo);
+    st_json_num("D_hi_lambda2_per_TF", df->ci[conv].hi);
 }

@@ -173,17 +173,17 @@ void st_print_diffusion(const st_opts *o, const dl_params *p, const dl_ens_resul
                         const st_diff *df);
 
 /* ---- JSON ---------------------------------------------------------------- */
-void json_begin(void);
-void json_begin_file(FILE *fp); /* the same object written to fp */
+void st_json_begin(void);
+void st_json_begin_file(FILE *fp); /* the same object written to fp */
 /* arrays of values or objects (a NULL key inside an array) */
-void json_array_begin(const char *key);
-void json_array_end(void);
-void json_object_begin(void);
-void json_object_end(void);
-void json_num(const char *key, double v);   /* 10 significant digits */
-void json_int(const char *key, long v);
-void json_str(const char *key, const char *v);
-void json_end(void);
+void st_json_array_begin(const char *key);
+void st_json_array_end(void);
+void st_json_object_begin(void);
+void st_json_object_end(void);
+void st_json_num(const char *key, double v);   /* 10 significant digits */
+void st_json_int(const char *key, long v);
+void st_json_str(const char *key, const char *v);
+void st_json_end(void);
 
 /* The velocity and diffusion keys every statistics command prints the same
  * way (units in the names). */
