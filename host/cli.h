@@ -12,14 +12,14 @@
 #include "dl_params.h"
 #include "dl_sim.h"
 
-typedef struct dl_command {
+typedef struct cli_command {
     const char *name;
     const char *summary;
     int (*run)(int argc, char **argv); /* argv[0] is the command's name */
-} dl_command;
+} cli_command;
 
 /* Every command, in the order `droplab help` lists them. */
-extern const dl_command *const dl_commands[];
+extern const cli_command *const cli_commands[];
 
 /* Prints "droplab CMD: " and the message to stderr. */
 void cli_error(const char *cmd, const char *fmt, ...)

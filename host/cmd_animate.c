@@ -404,4 +404,4 @@ out:
     return rc;
 }
 
-const dl_command cmd_animate = {"animate", "film a model run from above (a test video)", run};
+const cli_command cmd_animate = {"animate", "film a model run from above (a test video)", run};

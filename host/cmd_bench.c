@@ -94,4 +94,4 @@ static int run(int argc, char **argv)
     return rc;
 }
 
-const dl_command cmd_bench = {"bench", "benchmarks: cost and accuracy of the simulation", run};
+const cli_command cmd_bench = {"bench", "benchmarks: cost and accuracy of the simulation", run};

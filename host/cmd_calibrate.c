@@ -275,4 +275,4 @@ static int run(int argc, char **argv)
     return calibrate(&o);
 }
 
-const dl_command cmd_calibrate = {"calibrate", "shaker gain from an accelerometer recording", run};
+const cli_command cmd_calibrate = {"calibrate", "shaker gain from an accelerometer recording", run};

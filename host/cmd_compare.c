@@ -466,4 +466,4 @@ static int run(int argc, char **argv)
     return rc;
 }
 
-const dl_command cmd_compare = {"compare", "an observed droplet against the model (verdict)", run};
+const cli_command cmd_compare = {"compare", "an observed droplet against the model (verdict)", run};

@@ -148,6 +148,6 @@ static int run(int argc, char **argv)
     return cv_main(&o);
 }
 
-const dl_command cmd_converge = {
+const cli_command cmd_converge = {
     "converge", "statistics against dt and tolerance, error against cost, the converged model",
     run};

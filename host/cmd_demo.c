@@ -27,4 +27,4 @@ static int run(int argc, char **argv)
     return st_figures(&o, 1);
 }
 
-const dl_command cmd_demo = {"demo", "the default run: erratic regime, statistics and figures", run};
+const cli_command cmd_demo = {"demo", "the default run: erratic regime, statistics and figures", run};

@@ -63,4 +63,4 @@ static int run(int argc, char **argv)
     return rc;
 }
 
-const dl_command cmd_diffusion = {"diffusion", "d(T) for all T in one pass and D, with intervals", run};
+const cli_command cmd_diffusion = {"diffusion", "d(T) for all T in one pass and D, with intervals", run};

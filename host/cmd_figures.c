@@ -294,4 +294,4 @@ static int run(int argc, char **argv)
     return st_figures(&o, 0);
 }
 
-const dl_command cmd_figures = {"figures", "the paper's theoretical figures (PNG, SVG, CSV)", run};
+const cli_command cmd_figures = {"figures", "the paper's theoretical figures (PNG, SVG, CSV)", run};

@@ -154,5 +154,5 @@ static int run(int argc, char **argv)
     return 0;
 }
 
-const dl_command cmd_hardware = {"hardware", "write the OpenSCAD parameters of the printed kit",
+const cli_command cmd_hardware = {"hardware", "write the OpenSCAD parameters of the printed kit",
                                  run};

@@ -59,4 +59,4 @@ static int run(int argc, char **argv)
     return rc;
 }
 
-const dl_command cmd_histogram = {"histogram", "velocity distribution of many starts, fitted normal", run};
+const cli_command cmd_histogram = {"histogram", "velocity distribution of many starts, fitted normal", run};

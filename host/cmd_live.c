@@ -569,4 +569,4 @@ static int run(int argc, char **argv)
     return rc;
 }
 
-const dl_command cmd_live = {"live", "a browser page of the model running, for a class", run};
+const cli_command cmd_live = {"live", "a browser page of the model running, for a class", run};

@@ -187,4 +187,4 @@ static int run(int argc, char **argv)
     return rc;
 }
 
-const dl_command cmd_observe = {"observe", "import a tracked droplet (Tracker, trackpy, CSV)", run};
+const cli_command cmd_observe = {"observe", "import a tracked droplet (Tracker, trackpy, CSV)", run};

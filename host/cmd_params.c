@@ -80,4 +80,4 @@ static int run(int argc, char **argv)
     return 0;
 }
 
-const dl_command cmd_params = {"params", "print the parameters, scales and dimensionless set", run};
+const cli_command cmd_params = {"params", "print the parameters, scales and dimensionless set", run};

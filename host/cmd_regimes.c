@@ -91,4 +91,4 @@ static int run(int argc, char **argv)
     return rc;
 }
 
-const dl_command cmd_regimes = {"regimes", "residence times near the sites: trapped, confined or erratic", run};
+const cli_command cmd_regimes = {"regimes", "residence times near the sites: trapped, confined or erratic", run};

@@ -490,4 +490,4 @@ static int run(int argc, char **argv)
     return run_scene(&sc, out, json, threads, explain, checkpoint);
 }
 
-const dl_command cmd_run = {"run", "run a scene (built-in or file); --explain shows the model", run};
+const cli_command cmd_run = {"run", "run a scene (built-in or file); --explain shows the model", run};

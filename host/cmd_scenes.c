@@ -48,4 +48,4 @@ static int run(int argc, char **argv)
     return 0;
 }
 
-const dl_command cmd_scenes = {"scenes", "list the built-in scenes (--show NAME prints one)", run};
+const cli_command cmd_scenes = {"scenes", "list the built-in scenes (--show NAME prints one)", run};

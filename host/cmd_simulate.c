@@ -279,4 +279,4 @@ static int run(int argc, char **argv)
     return simulate(&o);
 }
 
-const dl_command cmd_simulate = {"simulate", "one trajectory: impacts and sampled positions", run};
+const cli_command cmd_simulate = {"simulate", "one trajectory: impacts and sampled positions", run};

@@ -73,4 +73,4 @@ static int run(int argc, char **argv)
     return rc;
 }
 
-const dl_command cmd_sweep = {"sweep", "D against gamma/gamma_F over a range, in parallel", run};
+const cli_command cmd_sweep = {"sweep", "D against gamma/gamma_F over a range, in parallel", run};

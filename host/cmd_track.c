@@ -226,4 +226,4 @@ static int run(int argc, char **argv)
     return rc;
 }
 
-const dl_command cmd_track = {"track", "find the droplet in a video or image folder (a track)", run};
+const cli_command cmd_track = {"track", "find the droplet in a video or image folder (a track)", run};

@@ -11,7 +11,7 @@
 #include "dl_out.h"
 #include "dl_text.h"
 
-const dl_command *const dl_commands[] = {
+const cli_command *const cli_commands[] = {
     &cmd_demo,
     &cmd_params,
     &cmd_simulate,
@@ -39,8 +39,8 @@ static void usage(FILE *fp)
     fprintf(fp, "usage: droplab COMMAND [OPTIONS]   (droplab COMMAND --help for its options)\n\n"
                 "A bouncing droplet on a vibrated oil bath: simulation, statistics and the\n"
                 "classroom lab of Rahman, Phys. Rev. E 108, 035103 (2023).\n\ncommands:\n");
-    for (int i = 0; dl_commands[i]; i++)
-        fprintf(fp, "  %-10s %s\n", dl_commands[i]->name, dl_commands[i]->summary);
+    for (int i = 0; cli_commands[i]; i++)
+        fprintf(fp, "  %-10s %s\n", cli_commands[i]->name, cli_commands[i]->summary);
 }
 
 int main(int argc, char **argv)
@@ -74,9 +74,9 @@ int main(int argc, char **argv)
                dl_cluster_available() ? ", MPI" : "");
         return 0;
     }
-    for (int i = 0; dl_commands[i]; i++)
-        if (strcmp(dl_commands[i]->name, name) == 0)
-            return dl_commands[i]->run(argc - 1, argv + 1);
+    for (int i = 0; cli_commands[i]; i++)
+        if (strcmp(cli_commands[i]->name, name) == 0)
+            return cli_commands[i]->run(argc - 1, argv + 1);
     fprintf(stderr, "droplab: unknown command '%s'\n", name);
     usage(stderr);
     return 2;
