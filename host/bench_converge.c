@@ -45,7 +45,7 @@ static int histogram_run(hrow *h, size_t starts, double T_max)
     dl_ens_result r;
     dl_err err;
     const double w0 = bench_now_s(), c0 = bench_cpu_s();
-    dl_status st = dl_ensemble_run(&c, &m, 1, x0, starts, &r, &err);
+    dl_status st = dl_ens_run(&c, &m, 1, x0, starts, &r, &err);
     h->wall = bench_now_s() - w0;
     h->cpu = bench_cpu_s() - c0;
     if (st != DL_OK) {

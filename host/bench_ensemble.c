@@ -80,7 +80,7 @@ static int measure(row *r, double g0, double dg, int show)
             c.progress_user = &pg;
         }
         double t0 = bench_now_s(), c0 = bench_cpu_s();
-        dl_status st = dl_ensemble_run(&c, m, r->gammas, x0, r->starts, res, &err);
+        dl_status st = dl_ens_run(&c, m, r->gammas, x0, r->starts, res, &err);
         r->wall = bench_now_s() - t0;
         r->cpu = bench_cpu_s() - c0;
         cli_progress_end(&pg);

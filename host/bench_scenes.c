@@ -25,7 +25,7 @@ static double time_run(const dl_ens_config *c, const dl_model *m, size_t n_model
         if (!res)
             return NAN;
         double t0 = bench_now_s();
-        dl_status s = dl_ensemble_run(c, m, n_models, x0, n, res, err);
+        dl_status s = dl_ens_run(c, m, n_models, x0, n, res, err);
         double dt = bench_now_s() - t0;
         for (size_t i = 0; i < n_models; i++)
             dl_ens_result_free(&res[i]);

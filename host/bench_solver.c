@@ -19,7 +19,7 @@
  * Cost: time per search (best of the same number of passes for every
  * setting), and whole trajectories (paper law, gamma/gamma_F = 1.047,
  * T = 80): ns per impact, ns per simulated T_F, trajectories per second.
- * (b) Ensemble statistics at gamma/gamma_F = 1.047 (dl_ensemble_run):
+ * (b) Ensemble statistics at gamma/gamma_F = 1.047 (dl_ens_run):
  * velocity spread and D with bootstrap intervals over the starts, each
  * setting against the finest of its own family (paper against paper
  * dt=1e-4, certified against certified 1e-12).  Both compute the paper's
@@ -104,7 +104,7 @@ static int search(const setting *s, dl_model *m, const sample *x, double *t, lon
     m->gamma = x->gamma;
     dl_verdict v;
     if (s->certified)
-        v = dl_certified_contact(m, &x->L, 0.0, m->max_flight, depth_of(s), s->tol, t, work);
+        v = dl_cert_contact(m, &x->L, 0.0, m->max_flight, depth_of(s), s->tol, t, work);
     else {
         m->params.dt_TF = s->dt;
         m->tol = s->ptol;
@@ -469,7 +469,7 @@ static void ensemble(const setting *s, size_t n_starts, double T_max, long boot,
     dl_ens_result r;
     memset(&r, 0, sizeof r);
     const double t0 = bench_now_s();
-    if (dl_ensemble_run(&c, &m, 1, x0, n_starts, &r, &err) == DL_OK &&
+    if (dl_ens_run(&c, &m, 1, x0, n_starts, &r, &err) == DL_OK &&
         dl_ens_boot_velocity_sd(&r, boot, 0.95, 11, &res->vsd, &err) == DL_OK &&
         dl_ens_boot_D(&r, DL_DCONV_PAPER, boot, 0.95, 12, &res->D, &err) == DL_OK)
         res->ens_ok = 1;

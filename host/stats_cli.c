@@ -354,7 +354,7 @@ int st_run(const st_opts *o, const char *label, dl_ens_config *c, const dl_model
     if (o->checkpoint && st_checkpoint_dir(o, ck, sizeof ck, &resumed, c))
         return 1;
     dl_err err;
-    dl_status st = dl_ensemble_run(c, models, n_models, x0, n_starts, res, &err);
+    dl_status st = dl_ens_run(c, models, n_models, x0, n_starts, res, &err);
     cli_progress_end(&pg);
     if (o->checkpoint && st == DL_OK && resumed)
         fprintf(stderr, "%s: checkpoint %s: %zu of %zu jobs were there, %zu run now\n", o->cmd, ck,

@@ -47,7 +47,7 @@ static void run(const dl_ens_config *c, const dl_model *m, dl_ens_result *r)
     double x0[NS];
     dl_starts_diffusion(x0, NS);
     dl_err err;
-    dl_status st = dl_ensemble_run(c, m, NG, x0, NS, r, &err);
+    dl_status st = dl_ens_run(c, m, NG, x0, NS, r, &err);
     if (st != DL_OK)
         fail_msg("%s", err.msg);
 }
@@ -141,7 +141,7 @@ static void test_checkpoint_bitwise(void **state)
     dl_starts_diffusion(x0, NS);
     dl_ens_result r4[NG];
     dl_err err;
-    assert_int_equal(dl_ensemble_run(&c, m, NG, x0, NS, r4, &err), DL_EINVAL);
+    assert_int_equal(dl_ens_run(&c, m, NG, x0, NS, r4, &err), DL_EINVAL);
     assert_non_null(strstr(err.msg, "(T_max)"));
     free_all(r4);
     free_all(r1);
@@ -262,7 +262,7 @@ static void test_paper_sampling_oracle(void **state)
     c.velocities = 1;
     c.disp_dT = 0.0;
     dl_ens_result r;
-    assert_int_equal(dl_ensemble_run(&c, &m, 1, &x0, 1, &r, &err), DL_OK);
+    assert_int_equal(dl_ens_run(&c, &m, 1, &x0, 1, &r, &err), DL_OK);
 
     /* the launches: the start, every event to the first one after T_end */
     size_t cap = 100000, n = 0;
@@ -321,18 +321,18 @@ static void test_bad_input(void **state)
     dl_ens_result r[NG];
     double x0[2] = {0.1, 0.2};
     dl_err err;
-    assert_int_equal(dl_ensemble_run(&c, m, NG, x0, 0, r, &err), DL_EINVAL);
+    assert_int_equal(dl_ens_run(&c, m, NG, x0, 0, r, &err), DL_EINVAL);
     assert_non_null(strstr(err.msg, "starts"));
     free_all(r);
-    assert_int_equal(dl_ensemble_run(&c, m, 0, x0, 2, r, &err), DL_EINVAL);
+    assert_int_equal(dl_ens_run(&c, m, 0, x0, 2, r, &err), DL_EINVAL);
     assert_non_null(strstr(err.msg, "gamma"));
     c.T_max = 0.0;
-    assert_int_equal(dl_ensemble_run(&c, m, NG, x0, 2, r, &err), DL_EINVAL);
+    assert_int_equal(dl_ens_run(&c, m, NG, x0, 2, r, &err), DL_EINVAL);
     assert_non_null(strstr(err.msg, "T_max"));
     free_all(r);
     config(&c, &m[0]);
     c.disp_dT = 2.0 * T_MAX;
-    assert_int_equal(dl_ensemble_run(&c, m, NG, x0, 2, r, &err), DL_EINVAL);
+    assert_int_equal(dl_ens_run(&c, m, NG, x0, 2, r, &err), DL_EINVAL);
     assert_non_null(strstr(err.msg, "diffusion sample interval"));
     free_all(r);
 }

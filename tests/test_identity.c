@@ -170,7 +170,7 @@ static void test_ensemble(void **state)
         c.disp_dT = 1.0;
         dl_ens_config_sampling(&c, c.solver, &m);
         dl_ens_result r;
-        assert_ok(dl_ensemble_run(&c, &m, 1, x0, N, &r, &err), err);
+        assert_ok(dl_ens_run(&c, &m, 1, x0, N, &r, &err), err);
         check(names[k], hash_result(&r), expect[k], (long)r.impacts);
         dl_ens_result_free(&r);
     }

@@ -120,7 +120,7 @@ static void run_checked(dl_sim *s, int n)
     for (int k = 0; k < n; k++) {
         const dl_launch prev = s->cur;
         const dl_phase phase = s->phase;
-        const double depth = dl_certified_depth(m, &prev);
+        const double depth = dl_cert_depth(m, &prev);
         next_ok(s, &ev);
         const dl_launch *L = &ev.state;
         assert_true(isfinite(L->x) && isfinite(L->y) && isfinite(L->vx) && isfinite(L->vy) &&
@@ -527,19 +527,19 @@ static void test_depth_scaling(void **state)
      * bound 2 eps (|y| + |vy| t + G t^2/2 + M0 (1 + 2 pi (1 + f t))) at
      * t = 4 is ~1e-12 for these magnitudes) */
     dl_launch L = {dl_time_make(0.3), 0.2, m.R + 1.0, 0.1, 5.0};
-    const double d0 = dl_certified_depth(&m, &L);
+    const double d0 = dl_cert_depth(&m, &L);
     assert_true(d0 >= 1e-12 && d0 < 1e-11);
     /* a launch 1e6 Y up: its height alone rounds by 1e6 eps = 2.2e-10 Y,
      * and the declared depth must say so */
     L.y = 1e6;
-    const double d1 = dl_certified_depth(&m, &L);
+    const double d1 = dl_cert_depth(&m, &L);
     assert_true(d1 >= 2.0 * DBL_EPSILON * 1e6);
     assert_true(d1 < 1e-8);
     /* |vx| = 1e13: the phases 2 pi (1 + vx) t round by ~1e-2 turns: the
      * launch is refused with a message, not searched */
     L.y = m.R + 1.0;
     L.vx = 1e13;
-    assert_true(dl_certified_depth(&m, &L) > 1e-3);
+    assert_true(dl_cert_depth(&m, &L) > 1e-3);
     dl_sim s;
     dl_event ev;
     dl_err err;
@@ -550,7 +550,7 @@ static void test_depth_scaling(void **state)
     /* a tolerance above the rounding is the declared depth */
     model_ratio(&m, 1.047, 1e-6);
     L.vx = 0.1;
-    assert_true(dl_certified_depth(&m, &L) == 1e-6);
+    assert_true(dl_cert_depth(&m, &L) == 1e-6);
 }
 
 /* ---- the grazing set ---- */
@@ -638,7 +638,7 @@ static void test_grazing_set(void **state)
     gsl_rng_set(r, 2026);
     dl_model m;
     /* the model's own tolerance (1e-4) must not leak into the explicit
-     * depth and tol of dl_certified_contact (it once did: dips below 1e-4
+     * depth and tol of dl_cert_contact (it once did: dips below 1e-4
      * were skipped) */
     model_ratio(&m, 1.047, 1e-4);
     const double tols[] = {1e-6, 1e-9, 1e-12};
@@ -653,10 +653,10 @@ static void test_grazing_set(void **state)
                 /* as declared: the tolerance, 1e-12 or the gap's rounding */
                 dl_model mk = m;
                 mk.solver_tol = tols[k];
-                const double dr = dl_certified_depth(&mk, &L);
+                const double dr = dl_cert_depth(&mk, &L);
                 const double depth = tols[k] > dr ? tols[k] : dr;
                 double t;
-                dl_verdict v = dl_certified_contact(&m, &L, 0.0, 4.0, depth, tols[k], &t, NULL);
+                dl_verdict v = dl_cert_contact(&m, &L, 0.0, 4.0, depth, tols[k], &t, NULL);
                 if (dip <= depth)
                     continue; /* may be skipped by contract */
                 if (v != DL_CONTACT_HIT || fabs(t - t_ref) > 1e-3)
@@ -722,8 +722,8 @@ static void test_fast_path_work(void **state)
     for (int i = 0; i < n; i++) {
         const dl_launch L = surface_launch(r, &m, 1.0, 60.0);
         double t;
-        const double depth = dl_certified_depth(&m, &L);
-        hits += dl_certified_contact(&m, &L, 0.0, 4.0, depth, 1e-10, &t, &work) == DL_CONTACT_HIT;
+        const double depth = dl_cert_depth(&m, &L);
+        hits += dl_cert_contact(&m, &L, 0.0, 4.0, depth, 1e-10, &t, &work) == DL_CONTACT_HIT;
     }
     gsl_rng_free(r);
     if (getenv("VERBOSE_SOLVER"))
@@ -795,9 +795,9 @@ static void test_review_cases(void **state)
             const double h = 5e-8; /* the grid: its step bounds the reference's error */
             const double t_ref = first_sign_change(&m, &L, h, 2e-3);
             assert_true(t_ref > 1e-5);
-            const double dr = dl_certified_depth(&m, &L), depth = dr > 1e-6 ? dr : 1e-6;
+            const double dr = dl_cert_depth(&m, &L), depth = dr > 1e-6 ? dr : 1e-6;
             double t;
-            assert_int_equal(dl_certified_contact(&m, &L, 0.0, 4.0, depth, 1e-6, &t, NULL),
+            assert_int_equal(dl_cert_contact(&m, &L, 0.0, 4.0, depth, 1e-6, &t, NULL),
                              DL_CONTACT_HIT);
             assert_close_msg(t, t_ref, 1e-6 + h,
                              "first root after a launch within rounding of the surface");
@@ -811,14 +811,14 @@ static void test_review_cases(void **state)
         dl_launch L = {dl_time_make(0.25), 0.3, 2.0 + m.R + m.A + m.gamma, 0.1, 5.0};
         double t;
         m.drag = 0.0278;
-        assert_int_equal(dl_certified_contact(&m, &L, 0.0, 4.0, 1e-10, 1e-10, &t, NULL),
+        assert_int_equal(dl_cert_contact(&m, &L, 0.0, 4.0, 1e-10, 1e-10, &t, NULL),
                          DL_CONTACT_FAILED);
         m.drag = 0.0;
         m.normal_offset = 1;
-        assert_int_equal(dl_certified_contact(&m, &L, 0.0, 4.0, 1e-10, 1e-10, &t, NULL),
+        assert_int_equal(dl_cert_contact(&m, &L, 0.0, 4.0, 1e-10, 1e-10, &t, NULL),
                          DL_CONTACT_FAILED);
         m.normal_offset = 0;
-        assert_int_equal(dl_certified_contact(&m, &L, 0.0, 4.0, 1e-10, 1e-10, &t, NULL),
+        assert_int_equal(dl_cert_contact(&m, &L, 0.0, 4.0, 1e-10, 1e-10, &t, NULL),
                          DL_CONTACT_HIT);
         /* paper mode on a non-finite launch: a failure, once "no contact" */
         L.x = NAN;
@@ -850,8 +850,8 @@ static void test_short_hop_work(void **state)
             continue; /* a longer flight: not a short hop */
         double t;
         long w1 = 0;
-        const double depth = dl_certified_depth(&m, &L);
-        assert_int_equal(dl_certified_contact(&m, &L, 0.0, 4.0, depth, 1e-10, &t, &w1),
+        const double depth = dl_cert_depth(&m, &L);
+        assert_int_equal(dl_cert_contact(&m, &L, 0.0, 4.0, depth, 1e-10, &t, &w1),
                          DL_CONTACT_HIT);
         /* in the grid interval before the sign change, to the solver's
          * tolerance 1e-10 and a margin for the grid's own rounding */

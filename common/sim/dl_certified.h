@@ -8,7 +8,7 @@
 #include "dl_sim.h"
 
 /* The certified solver (dl_certified_*.c, declared in dl_sim.h): the first contact after a launch
- * with the guarantee that no dip deeper than dl_certified_depth() is skipped
+ * with the guarantee that no dip deeper than dl_cert_depth() is skipped
  * (max(m->solver_tol, 1e-12) Y, or the gap's rounding over the window when
  * larger: 2 eps (|y - R*| + |vy| t_end + G t_end^2/2 + M0 (1 + 2 pi (1 + |f|
  * t_end))), M0 the sum of the sinusoids' amplitudes, |f| the largest of their
@@ -41,17 +41,17 @@ dl_status dl_stick_next(struct dl_sim *s, struct dl_event *ev, dl_err *err);
 
 /* The certified search with explicit settings: the first t in (t_from,
  * t_from + window] where the gap of L is <= 0, no dip deeper than `depth` (Y,
- * raised to the gap's rounding of dl_certified_depth when that is larger)
+ * raised to the gap's rounding of dl_cert_depth when that is larger)
  * skipped, refined to `tol` (T_F).  *work counts gap evaluations (may be
  * NULL).  A launch already deeper than `depth` below the surface is a hit at
  * t_from.  DL_CONTACT_FAILED for a model with drag or the normal radius
  * offset (its bounds assume neither). */
-dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_from,
+dl_verdict dl_cert_contact(const dl_model *m, const dl_launch *L, double t_from,
                                 double window, double depth, double tol, double *t_hit,
                                 long *work);
 
 /* The declared depth threshold of the certified solver for a flight from L
  * over m->max_flight, Y (see dl_solver_certified). */
-double dl_certified_depth(const dl_model *m, const dl_launch *L);
+double dl_cert_depth(const dl_model *m, const dl_launch *L);
 
 #endif

@@ -810,7 +810,7 @@ static double path_depth(const dl_model *m, const cpath *P, double t_end)
     return r > d ? r : d;
 }
 
-double dl_certified_depth(const dl_model *m, const dl_launch *L)
+double dl_cert_depth(const dl_model *m, const dl_launch *L)
 {
     cpath P;
     dl_cert_path_init(m, L, &P);
@@ -867,7 +867,7 @@ dl_verdict dl_cert_flight_contact(const cpath *P, double t_from, double t_end, d
     return dl_cert_first_crossing(P, &c, t_from, t_end, t_hit, hit_o, hit_sc, work);
 }
 
-dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_from,
+dl_verdict dl_cert_contact(const dl_model *m, const dl_launch *L, double t_from,
                                 double window, double depth, double tol, double *t_hit,
                                 long *work)
 {

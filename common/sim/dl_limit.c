@@ -252,14 +252,14 @@ static dl_status limit_step(dl_sim *s, dl_event *ev, dl_err *err)
     /* the declared depth is max(the solver's floor, the gap's rounding):
      * only a rounding above DL_CERTIFIED_DEPTH_REFUSE refuses the launch, as
      * the certified solver's own loop does */
-    const double depth = dl_certified_depth(m, &s->cur);
+    const double depth = dl_cert_depth(m, &s->cur);
     if (!(depth <= DL_CERTIFIED_DEPTH_REFUSE || depth <= s->solver->depth_threshold(m)))
         return limit_failed(s, "the launch is too fast for a certified search", err);
     double t_from = s->t_from;
     for (int tries = 0;; tries++) {
         double t_hit;
         long work = 0;
-        dl_verdict v = dl_certified_contact(m, &s->cur, t_from, m->max_flight - t_from, depth,
+        dl_verdict v = dl_cert_contact(m, &s->cur, t_from, m->max_flight - t_from, depth,
                                             m->solver_tol, &t_hit, &work);
         s->cert.work += work;
         if (v != DL_CONTACT_HIT)

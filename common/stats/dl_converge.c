@@ -44,12 +44,12 @@ static dl_status run_setting(const dl_model *m0, const dl_conv_setting *s,
     const double w0 = dl_clock_s(0), c0 = dl_clock_s(1);
     e.velocities = 1;
     e.disp_dT = 0.0;
-    dl_status st = dl_ensemble_run(&e, &m, 1, xv, c->vel_starts, rv, err);
+    dl_status st = dl_ens_run(&e, &m, 1, xv, c->vel_starts, rv, err);
     if (st == DL_OK) {
         e.velocities = 0;
         e.disp_dT = 1.0;
         e.residence = 1;
-        st = dl_ensemble_run(&e, &m, 1, xd, c->diff_starts, rd, err);
+        st = dl_ens_run(&e, &m, 1, xd, c->diff_starts, rd, err);
     }
     row->wall_s = dl_clock_s(0) - w0;
     row->cpu_s = dl_clock_s(1) - c0;

@@ -800,7 +800,7 @@ static uint32_t results_crc(const ens_ctx *e)
 
 /* ---- the ensemble -------------------------------------------------------- */
 
-dl_status dl_ensemble_run(const dl_ens_config *c, const dl_model *models, size_t n_models,
+dl_status dl_ens_run(const dl_ens_config *c, const dl_model *models, size_t n_models,
                           const double *x0, size_t n_starts, dl_ens_result *results,
                           dl_err *err)
 {

@@ -104,7 +104,7 @@ typedef struct dl_ens_result {
  * for no models or starts or a bad configuration (naming the field and its
  * range); DL_ENUMERIC from a trajectory (naming gamma and x0: the first
  * failing job in job order, whatever the thread count). */
-dl_status dl_ensemble_run(const dl_ens_config *c, const dl_model *models, size_t n_models,
+dl_status dl_ens_run(const dl_ens_config *c, const dl_model *models, size_t n_models,
                           const double *x0, size_t n_starts, dl_ens_result *results,
                           dl_err *err);
 
