@@ -30,7 +30,7 @@ static int histogram_run(hrow *h, size_t starts, double T_max)
     if (bench_default_model(&m))
         return 1;
     if (h->solver->caps & DL_SOLVER_STEPPED)
-        m.dt = m.params.dt_TF = h->value;
+        m.params.dt_TF = h->value;
     else
         m.solver_tol = m.params.solver_tolerance = h->value;
     double x0[299];
@@ -45,7 +45,7 @@ static int histogram_run(hrow *h, size_t starts, double T_max)
     dl_ens_result r;
     dl_err err;
     const double w0 = bench_now_s(), c0 = bench_cpu_s();
-    dl_status st = dl_ensemble_run(&c, &m, 1, x0, starts, &r, &err);
+    dl_status st = dl_ens_run(&c, &m, 1, x0, starts, &r, &err);
     h->wall = bench_now_s() - w0;
     h->cpu = bench_cpu_s() - c0;
     if (st != DL_OK) {
@@ -72,19 +72,19 @@ static int run(const bench_opts *o)
             return 1;
     const double r3 = h[0].cpu / h[2].cpu, r5 = h[1].cpu / h[2].cpu;
     if (o->json) {
-        json_begin();
-        json_str("suite", "converge");
-        json_int("starts", (long)starts);
-        json_num("T_max_TF", T_max);
-        json_num("paper_dt1e-3_cpu_s", h[0].cpu);
-        json_num("paper_dt1e-5_cpu_s", h[1].cpu);
-        json_num("converged_cpu_s", h[2].cpu);
-        json_num("paper_dt1e-3_velocity_sd_cm_per_s", h[0].sd);
-        json_num("paper_dt1e-5_velocity_sd_cm_per_s", h[1].sd);
-        json_num("converged_velocity_sd_cm_per_s", h[2].sd);
-        json_num("cheaper_than_dt1e-3", r3);
-        json_num("cheaper_than_dt1e-5", r5);
-        json_end();
+        st_json_begin();
+        st_json_str("suite", "converge");
+        st_json_int("starts", (long)starts);
+        st_json_num("T_max_TF", T_max);
+        st_json_num("paper_dt1e-3_cpu_s", h[0].cpu);
+        st_json_num("paper_dt1e-5_cpu_s", h[1].cpu);
+        st_json_num("converged_cpu_s", h[2].cpu);
+        st_json_num("paper_dt1e-3_velocity_sd_cm_per_s", h[0].sd);
+        st_json_num("paper_dt1e-5_velocity_sd_cm_per_s", h[1].sd);
+        st_json_num("converged_velocity_sd_cm_per_s", h[2].sd);
+        st_json_num("cheaper_than_dt1e-3", r3);
+        st_json_num("cheaper_than_dt1e-5", r5);
+        st_json_end();
     } else {
         printf("converge: the paper's histogram run (%zu starts, T = %g T_F), side by side\n",
                starts, T_max);

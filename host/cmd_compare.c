@@ -659,4 +659,4 @@ static int run(int argc, char **argv)
     return compare_track(observed, &p, &oo, radius, &cc, json, prefix);
 }
 
-const dl_command cmd_compare = {"compare", "an observed droplet against the model (verdict)", run};
+const cli_command cmd_compare = {"compare", "an observed droplet against the model (verdict)", run};

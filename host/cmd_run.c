@@ -22,12 +22,21 @@
 
 static void help(void)
 {
-    printf("usage: droplab run [SCENE|FILE] [--lab FILE] [--explain] [--out DIR] [--json]\n\n"
+    printf("usage: droplab run [SCENE|FILE] [--lab FILE] [--gamma R] [--starts N] [--explain]\n"
+           "                   [--out DIR] [--json] ...\n\n"
            "Runs a scene: a built-in one by name (droplab scenes lists them; default %s)\n"
            "or a scene file (INI).  The scene states the physics, the numerics, the\n"
            "ensemble and the outputs; the engine models only what those outputs need.\n\n"
-           "  --lab FILE       your lab file first (channel, wavelength, calibration...);\n"
-           "                   the scene's own settings override it\n"
+           "  --lab FILE       your lab file (channel, wavelength, calibration...): it\n"
+           "                   overrides the scene's parameters, and the options below\n"
+           "                   override both (docs/scenes.md)\n"
+           "  --gamma R        forcing gamma/gamma_F (A:B:STEP: the scene's sweep)\n"
+           "  --starts N       number of starts\n"
+           "  --T-max T        length of each run, Faraday periods\n"
+           "  --solver NAME    contact search: paper or certified\n"
+           "  --tol T          impact-time tolerance of the certified solver, T_F\n"
+           "  --dt T           paper-mode search step, T_F\n"
+           "  --shadowing K    contact physics: paper, moving (paper solver), stick (certified)\n"
            "  --explain        print what is modelled, recorded and left out, and stop\n"
            "  --out DIR        write the CSV (and figures, if the scene asks) into DIR\n"
            "  --json           a summary object on standard output\n"
@@ -37,26 +46,23 @@ static void help(void)
            DL_SCENE_DEFAULT);
 }
 
-static int load_scene(const char *arg, const char *lab, dl_scene *sc)
+/* built-in scene < scene file < lab file < the options (docs/scenes.md) */
+static int load_scene(const char *arg, const st_opts *o, dl_scene *sc)
 {
     dl_err err;
-    dl_params base;
-    if (cli_params("run", lab, NULL, &base))
-        return 2;
-    const dl_builtin_scene *b = dl_scene_builtin(arg);
-    dl_status s;
-    if (b && access(arg, F_OK) != 0) {
-        s = dl_scene_load_on(&base, NULL, b->text, b->name, sc, &err);
-        if (s == DL_OK)
-            snprintf(sc->source, sizeof sc->source, "built-in");
-    } else if (access(arg, F_OK) == 0) {
-        s = dl_scene_load_on(&base, arg, NULL, arg, sc, &err);
-    } else {
+    const char *b = dl_scene_pick(arg);
+    if (!b && access(arg, F_OK) != 0) {
         cli_error("run", "'%s' is neither a built-in scene (droplab scenes lists them) nor a "
                          "file", arg);
         return 2;
     }
-    if (s != DL_OK) {
+    if (dl_scene_open(b, b ? NULL : arg, o->lab, sc, &err) != DL_OK) {
+        cli_error("run", "%s", err.msg);
+        return 2;
+    }
+    if (st_overrides(o, sc))
+        return 2;
+    if (dl_scene_check(sc, &err) != DL_OK) {
         cli_error("run", "%s", err.msg);
         return 2;
     }
@@ -113,6 +119,31 @@ static void on_sample(void *user, long k, dl_time T, double x)
     }
 }
 
+/* The first start's impacts: the list (impacts.csv) and the summary's
+ * counts. */
+typedef struct first_start {
+    const dl_params *p;
+    FILE *imp;     /* NULL: no list */
+    double ring;
+    long impacts;
+    double vmax;   /* largest launch speed relative to rest, mm/s */
+} first_start;
+
+static void on_first_event(void *user, const dl_sim *s, const dl_event *ev)
+{
+    (void)s;
+    first_start *f = user;
+    if (ev->kind != DL_EV_SNAP) {
+        f->impacts++;
+        f->vmax = fmax(f->vmax, fabs(dl_vy_to_mm_s(f->p, ev->state.vy)));
+    }
+    if (f->imp) {
+        dl_event row = *ev;
+        row.state.x = wrap(ev->state.x, f->ring);
+        dl_write_impact_row(f->imp, f->p, &row);
+    }
+}
+
 static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, size_t n_starts,
                        st_opts *o, outdir *d)
 {
@@ -152,30 +183,17 @@ static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, 
         dl_sampler_init(&smp, dl_time_make(0.0), dT, &s.cur);
         if (m->drag != 0.0)
             smp.m = m;
-        dl_time T_end = dl_time_make(sc->T_max);
-        dl_event ev;
         dl_err err;
-        for (;;) {
-            if (dl_sim_next(&s, &ev, &err) != DL_OK) {
-                cli_error("run", "%s", err.msg);
-                rc = 1;
-                break;
-            }
-            if (dl_time_cmp(ev.state.T, T_end) > 0)
-                break;
-            dl_sampler_event(&smp, &ev.state, on_sample, &b[i]);
-            if (i == 0 && ev.kind != DL_EV_SNAP) {
-                impacts++;
-                vmax = fmax(vmax, fabs(dl_vy_to_mm_s(&m->params, ev.state.vy)));
-            }
-            if (imp && i == 0) {
-                dl_event row = ev;
-                row.state.x = wrap(ev.state.x, b[i].ring);
-                dl_write_impact_row(imp, &m->params, &row);
-            }
+        first_start fs = {&m->params, imp, b[i].ring, 0, 0.0};
+        if (dl_sim_run_sampled(&s, dl_time_make(sc->T_max), &smp, on_sample, &b[i],
+                               i == 0 ? on_first_event : NULL, &fs, &err) != DL_OK) {
+            cli_error("run", "%s", err.msg);
+            rc = 1;
         }
-        if (!rc)
-            dl_sampler_advance(&smp, T_end, 1, on_sample, &b[i]);
+        if (i == 0) {
+            impacts = fs.impacts;
+            vmax = fs.vmax;
+        }
     }
     if (imp && fclose(imp) != 0)
         rc = 1;
@@ -292,7 +310,7 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
     memset(&o, 0, sizeof o);
     o.cmd = "run";
     o.solver = sc->solver;
-    o.shadowing = dl_scene_shadow_name((dl_shadow_kind)sc->shadowing);
+    o.shadowing = dl_shadow_name((dl_shadow_kind)sc->shadowing);
     o.out = out;
     o.json = json;
     o.threads = threads;
@@ -378,14 +396,14 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
     if (rc) {
         outdir_abort(&d);
     } else if (json) {
-        json_begin();
-        json_str("scene", sc->name);
-        json_str("solver", sc->solver);
-        json_str("law", dl_scene_law_name((dl_law_kind)sc->law));
-        json_str("shadowing", dl_scene_shadow_name((dl_shadow_kind)sc->shadowing));
-        json_num("gamma_ratio", p->gamma_ratio);
-        json_int("starts", (long)n_starts);
-        json_num("T_max_TF", sc->T_max);
+        st_json_begin();
+        st_json_str("scene", sc->name);
+        st_json_str("solver", sc->solver);
+        st_json_str("law", dl_scene_law_name((dl_law_kind)sc->law));
+        st_json_str("shadowing", dl_shadow_name((dl_shadow_kind)sc->shadowing));
+        st_json_num("gamma_ratio", p->gamma_ratio);
+        st_json_int("starts", (long)n_starts);
+        st_json_num("T_max_TF", sc->T_max);
         if (plan.samples) {
             st_json_velocity(&v);
         }
@@ -393,8 +411,8 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
             st_json_diffusion(&df[0], 0);
         }
         if (plan.residence)
-            json_str("regime", dl_regime_name(regime));
-        json_end();
+            st_json_str("regime", dl_regime_name(regime));
+        st_json_end();
     } else if (out) {
         printf("wrote the scene's outputs into %s/\n", out);
     }
@@ -418,17 +436,40 @@ static int run(int argc, char **argv)
                                          {"lab", required_argument, 0, 'l'},
                                          {"help", no_argument, 0, 'h'},
                                          {"checkpoint", required_argument, 0, 'K'},
+                                         {"gamma", required_argument, 0, 'g'},
+                                         {"starts", required_argument, 0, 'N'},
+                                         {"T-max", required_argument, 0, 'T'},
+                                         {"solver", required_argument, 0, 's'},
+                                         {"tol", required_argument, 0, 't'},
+                                         {"dt", required_argument, 0, 'D'},
+                                         {"shadowing", required_argument, 0, 'H'},
                                          {0, 0, 0, 0}};
     int explain = 0, json = 0, c;
     long threads = 0;
-    const char *out = NULL, *lab = NULL, *checkpoint = NULL;
+    const char *out = NULL, *checkpoint = NULL;
+    st_opts o; /* the scene's command-line layer */
+    memset(&o, 0, sizeof o);
+    o.cmd = "run";
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
         case 'e': explain = 1; break;
         case 'o': out = optarg; break;
         case 'j': json = 1; break;
-        case 'l': lab = optarg; break;
+        case 'l': o.lab = optarg; break;
+        case 'g': o.gamma = optarg; break;
+        case 's': o.solver = optarg; break;
+        case 't': o.tol = optarg; break;
+        case 'D': o.dt = optarg; break;
+        case 'H': o.shadowing = optarg; break;
+        case 'N':
+            if (cli_long("run", "--starts", optarg, 1, 1000000, &o.starts))
+                return 2;
+            break;
+        case 'T':
+            if (cli_double("run", "--T-max", optarg, 1e-3, 1e8, &o.T_max))
+                return 2;
+            break;
         case 'K': checkpoint = optarg; break;
         case 'p':
             if (cli_long("run", "--threads", optarg, 1, 256, &threads))
@@ -443,10 +484,10 @@ static int run(int argc, char **argv)
         return 2;
     }
     dl_scene sc;
-    int rc = load_scene(optind < argc ? argv[optind] : DL_SCENE_DEFAULT, lab, &sc);
+    int rc = load_scene(optind < argc ? argv[optind] : DL_SCENE_DEFAULT, &o, &sc);
     if (rc)
         return rc;
     return run_scene(&sc, out, json, threads, explain, checkpoint);
 }
 
-const dl_command cmd_run = {"run", "run a scene (built-in or file); --explain shows the model", run};
+const cli_command cmd_run = {"run", "run a scene (built-in or file); --explain shows the model", run};

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "scene_cli.h"
 #include "dl_out.h"
 #include "dl_params.h"
 #include "dl_csv.h"
@@ -26,6 +27,7 @@ static void help(void)
            "  --shadowing K    contact physics: paper (default: frozen x, the author's),\n"
            "                   moving (paper solver only) or stick (certified only)\n"
            "  --tol T          impact-time tolerance of non-paper solvers, T_F\n"
+           "  --dt T           paper-mode search step, T_F (default 0.001)\n"
            "  --law NAME       collision law: paper (default) or classic\n"
            "  --restitution-normal E, --restitution-tangential E\n"
            "                   constant coefficients of the classic law (0 to 1)\n"
@@ -45,7 +47,7 @@ static void help(void)
 }
 
 typedef struct sim_opts {
-    const char *lab, *gamma, *impacts, *positions, *solver, *tol;
+    const char *lab, *gamma, *impacts, *positions, *solver, *tol, *dt;
     const char *law, *e_n, *e_t, *shadowing;
     double x0, T_max, rate;
     double T0, y0, vx0, vy0;
@@ -65,23 +67,44 @@ static void emit_position(void *user, long k, dl_time T, double x)
             dl_x_to_mm(c->p, x));
 }
 
+/* What the run keeps of each event: the impacts file, the counts, the
+ * flight in progress, the progress bar. */
+typedef struct sim_run {
+    const sim_opts *o;
+    const dl_params *p;
+    FILE *imp;
+    dl_launch flight; /* the flight in progress at the last event kept */
+    long impacts, snaps, shadow_starts;
+    cli_progress pg;
+} sim_run;
+
+static void on_event(void *user, const dl_sim *s, const dl_event *ev)
+{
+    sim_run *r = user;
+    if (r->imp && (ev->kind != DL_EV_SNAP || r->o->snaps))
+        dl_write_impact_row(r->imp, r->p, ev);
+    r->flight = ev->state;
+    r->shadow_starts += ev->shadow_start;
+    /* the certified loop's stick and lift-off events are counted on their
+     * own line below, not as impacts */
+    r->impacts += ev->kind == DL_EV_IMPACT || ev->kind == DL_EV_FIRST_IMPACT;
+    r->snaps += ev->kind == DL_EV_SNAP;
+    if ((s->impacts & 1023) == 0)
+        cli_progress_update(&r->pg, dl_time_to_double(ev->state.T) - r->o->T0);
+}
+
 static int simulate(const sim_opts *o)
 {
-    dl_params p;
-    if (cli_params("simulate", o->lab, o->gamma, &p))
-        return 1;
-    const dl_solver *solver;
-    if (cli_solver("simulate", o->solver, o->tol, &p, &solver))
-        return 2;
+    const cli_physics ph = {o->lab, o->gamma, o->solver, o->tol, o->dt, o->law, o->e_n, o->e_t,
+                            o->shadowing};
+    dl_scene sc;
     dl_model m;
+    const dl_solver *solver;
+    int rc = cli_model("simulate", &ph, &sc, &m, &solver);
+    if (rc)
+        return rc;
+    const dl_params p = m.params;
     dl_err err;
-    if (dl_model_init(&m, &p, &err) != DL_OK) {
-        cli_error("simulate", "%s", err.msg);
-        return 1;
-    }
-    if (cli_law("simulate", o->law, o->e_n, o->e_t, &m) ||
-        cli_shadowing("simulate", o->shadowing, solver, &m))
-        return 2;
     dl_out imp = {0}, pos = {0};
     if (o->impacts && dl_out_open(&imp, o->impacts, &err) != DL_OK) {
         cli_error("simulate", "--impacts %s", err.msg);
@@ -125,37 +148,19 @@ static int simulate(const sim_opts *o)
     dl_sampler smp;
     dl_sampler_init(&smp, T0, dl_s_to_T(&p, 1.0 / o->rate), &s.cur);
     dl_time T_end = dl_time_make(o->T0 + o->T_max);
-    dl_event ev;
-    dl_launch flight = s.cur; /* the flight in progress at the last event kept */
-    long impacts = 0, snaps = 0, shadow_starts = 0;
-    dl_status st;
-    cli_progress pg;
-    cli_progress_start(&pg, "simulate", o->T_max);
-    while ((st = dl_sim_next(&s, &ev, &err)) == DL_OK) {
-        if (dl_time_cmp(ev.state.T, T_end) > 0)
-            break;
-        if (pos.fp)
-            dl_sampler_event(&smp, &ev.state, emit_position, &pc);
-        if (imp.fp && (ev.kind != DL_EV_SNAP || o->snaps))
-            dl_write_impact_row(imp.fp, &p, &ev);
-        flight = ev.state;
-        shadow_starts += ev.shadow_start;
-        /* the certified loop's stick and lift-off events are counted on
-         * their own line below, not as impacts */
-        impacts += ev.kind == DL_EV_IMPACT || ev.kind == DL_EV_FIRST_IMPACT;
-        snaps += ev.kind == DL_EV_SNAP;
-        if ((s.impacts & 1023) == 0)
-            cli_progress_update(&pg, dl_time_to_double(ev.state.T) - o->T0);
-    }
-    cli_progress_end(&pg);
+    sim_run r = {.o = o, .p = &p, .imp = imp.fp, .flight = s.cur};
+    cli_progress_start(&r.pg, "simulate", o->T_max);
+    dl_status st = dl_sim_run_sampled(&s, T_end, pos.fp ? &smp : NULL, emit_position, &pc,
+                                      on_event, &r, &err);
+    cli_progress_end(&r.pg);
+    const dl_launch flight = r.flight;
+    const long impacts = r.impacts, snaps = r.snaps, shadow_starts = r.shadow_starts;
     if (st != DL_OK) {
         dl_out_abort(&imp);
         dl_out_abort(&pos);
         cli_error("simulate", "%s", err.msg);
         return 1;
     }
-    if (pos.fp)
-        dl_sampler_advance(&smp, T_end, 1, emit_position, &pc);
     double x_end = dl_launch_position(&flight, T_end);
     if ((imp.fp && dl_out_commit(&imp, &err) != DL_OK) ||
         (pos.fp && dl_out_commit(&pos, &err) != DL_OK)) {
@@ -204,6 +209,7 @@ static int run(int argc, char **argv)
         {"T0", required_argument, 0, '0'},        {"y0", required_argument, 0, 'y'},
         {"vx0", required_argument, 0, 'u'},       {"vy0", required_argument, 0, 'v'},
         {"shadowing", required_argument, 0, 'H'}, {"help", no_argument, 0, 'h'},
+        {"dt", required_argument, 0, 'D'},
         {0, 0, 0, 0}};
     sim_opts o = {.x0 = 0.37, .T_max = 80.0, .rate = 30.0, .solver = "paper"};
     int c, rate_given = 0;
@@ -228,6 +234,7 @@ static int run(int argc, char **argv)
             rate_given = 1;
             break;
         case 's': o.solver = optarg; break;
+        case 'D': o.dt = optarg; break;
         case 't': o.tol = optarg; break;
         case 'S': o.snaps = 1; break;
         case 'L': o.law = optarg; break;
@@ -272,4 +279,4 @@ static int run(int argc, char **argv)
     return simulate(&o);
 }
 
-const dl_command cmd_simulate = {"simulate", "one trajectory: impacts and sampled positions", run};
+const cli_command cmd_simulate = {"simulate", "one trajectory: impacts and sampled positions", run};

@@ -12,6 +12,7 @@
 #include "dl_params.h"
 #include "dl_lab.h"
 #include "dl_scene.h"
+#include "dl_scene_run.h"
 #include "plot.h"
 #include "stats_cli.h"
 
@@ -27,7 +28,7 @@ static const char *const stat_label[DL_STAT_COUNT] = {"velocity sd", "kurtosis",
 /* The paper's own setting (dt = 1e-3), marked in tables and figures. */
 static int published(const dl_conv_setting *s)
 {
-    return s->solver == &dl_solver_paper && s->value == 1e-3;
+    return s->solver == &dl_solver_paper && dl_dt_as_published(s->value);
 }
 
 static void setting_name(const dl_conv_setting *s, char *buf, size_t size)
@@ -38,41 +39,45 @@ static void setting_name(const dl_conv_setting *s, char *buf, size_t size)
         snprintf(buf, size, "%s tol=%g", s->solver->name, s->value);
 }
 
-/* The parameters: a scene's (physics checked), else the lab file's with
- * --gamma. */
+/* The model: the scene's (built-in or file; the defaults without --scene) <
+ * the lab file < --gamma, its physics checked. */
 static int build_model(const cv_opts *o, dl_conv_config *cc, dl_model *m)
 {
-    dl_params p;
     dl_err err;
-    if (o->scene) {
-        dl_scene sc;
-        const dl_builtin_scene *b = dl_scene_builtin(o->scene);
-        dl_status st = b ? dl_scene_load_string(b->text, b->name, &sc, &err)
-                         : dl_scene_load(o->scene, &sc, &err);
-        if (st != DL_OK) {
-            cli_error(o->label, "--scene %s", err.msg);
-            return 2;
-        }
-        if (sc.law != DL_LAW_PAPER || sc.shadowing != DL_SHADOW_PAPER || sc.drag ||
-            sc.radius_offset != DL_OFFSET_VERTICAL || !sc.wave) {
-            cli_error(o->label,
-                      "--scene %s: the study compares paper mode with its exact dt -> 0 limit, "
-                      "derived for the paper's physics (law = paper, shadowing = paper, no "
-                      "drag, vertical offset, the wave on); this scene changes it",
-                      o->scene);
-            return 2;
-        }
-        p = sc.params;
-        if (o->lab && dl_lab_load(o->lab, &p, &err) != DL_OK) {
-            cli_error(o->label, "%s", err.msg);
-            return 1;
-        }
-        if (!o->T_given)
-            cc->T_max = sc.T_max;
-    } else if (cli_params(o->label, o->lab, o->gamma, &p)) {
+    dl_scene sc;
+    const char *b = o->scene ? dl_scene_pick(o->scene) : NULL;
+    if (dl_scene_open(b, o->scene && !b ? o->scene : NULL, NULL, &sc, &err) != DL_OK) {
+        cli_error(o->label, "--scene %s", err.msg);
+        return 2;
+    }
+    if (o->lab && dl_scene_lab(&sc, o->lab, &err) != DL_OK) {
+        cli_error(o->label, "%s", err.msg);
         return 1;
     }
-    if (dl_params_validate(&p, &err) != DL_OK || dl_model_init(m, &p, &err) != DL_OK) {
+    if (o->gamma && dl_scene_set(&sc, "bath", "gamma_ratio", o->gamma, "--gamma: ", &err) != DL_OK) {
+        cli_error(o->label, "%s", err.msg);
+        return 1;
+    }
+    if (!sc.outputs) /* the study's own statistics */
+        sc.outputs = DL_OUT_VELOCITY;
+    if (dl_scene_check(&sc, &err) != DL_OK) {
+        cli_error(o->label, "%s%s", o->scene ? "--scene " : "", err.msg);
+        return 2;
+    }
+    if (sc.law != DL_LAW_PAPER || sc.shadowing != DL_SHADOW_PAPER || sc.drag ||
+        sc.radius_offset != DL_OFFSET_VERTICAL || !sc.wave) {
+        cli_error(o->label,
+                  "--scene %s: the study compares paper mode with its exact dt -> 0 limit, "
+                  "derived for the paper's physics (law = paper, shadowing = paper, no "
+                  "drag, vertical offset, the wave on); this scene changes it",
+                  o->scene);
+        return 2;
+    }
+    if (o->scene && !o->T_given)
+        cc->T_max = sc.T_max;
+    dl_plan plan;
+    if (dl_plan_compile(&sc, &plan, &err) != DL_OK ||
+        dl_scene_models_at(&sc, &plan, &sc.params.gamma_ratio, 1, m, &err) != DL_OK) {
         cli_error(o->label, "%s", err.msg);
         return 2;
     }
@@ -167,33 +172,33 @@ static void print_text(const cv_opts *o, const dl_conv_config *cc, const dl_mode
 static void write_json(const cv_opts *o, const dl_conv_config *cc, const dl_model *m,
                        const dl_conv_row *rows, FILE *fp)
 {
-    json_begin_file(fp);
-    json_num("gamma_ratio", m->params.gamma_ratio);
-    json_int("velocity_starts", (long)cc->vel_starts);
-    json_int("diffusion_starts", (long)cc->diff_starts);
-    json_num("T_max_TF", cc->T_max);
-    json_num("confidence_level", cc->level);
+    st_json_begin_file(fp);
+    st_json_num("gamma_ratio", m->params.gamma_ratio);
+    st_json_int("velocity_starts", (long)cc->vel_starts);
+    st_json_int("diffusion_starts", (long)cc->diff_starts);
+    st_json_num("T_max_TF", cc->T_max);
+    st_json_num("confidence_level", cc->level);
     char name[64];
     setting_name(&rows[o->ref].set, name, sizeof name);
-    json_str("reference", name);
+    st_json_str("reference", name);
     const long best = dl_converge_fastest(rows, o->n, o->ref);
     if (best >= 0)
         setting_name(&rows[best].set, name, sizeof name);
-    json_str("fastest_within_1_percent", best >= 0 ? name : "none");
-    json_array_begin("settings");
+    st_json_str("fastest_within_1_percent", best >= 0 ? name : "none");
+    st_json_array_begin("settings");
     for (size_t i = 0; i < o->n; i++) {
         const dl_conv_row *r = &rows[i];
-        json_object_begin();
-        json_str("solver", r->set.solver->name);
-        json_num((r->set.solver->caps & DL_SOLVER_STEPPED) ? "dt_TF" : "tolerance_TF",
+        st_json_object_begin();
+        st_json_str("solver", r->set.solver->name);
+        st_json_num((r->set.solver->caps & DL_SOLVER_STEPPED) ? "dt_TF" : "tolerance_TF",
                  r->set.value);
-        json_num("cpu_s", r->cpu_s);
-        json_num("wall_s", r->wall_s);
-        json_int("impacts", r->impacts);
-        json_int("snaps", r->snaps);
-        json_int("gap_evaluations", r->work);
-        json_num("cost_steps", r->cost);
-        json_int("within_1_percent", r->within_1pc);
+        st_json_num("cpu_s", r->cpu_s);
+        st_json_num("wall_s", r->wall_s);
+        st_json_int("impacts", r->impacts);
+        st_json_int("snaps", r->snaps);
+        st_json_int("gap_evaluations", r->work);
+        st_json_num("cost_steps", r->cost);
+        st_json_int("within_1_percent", r->within_1pc);
         static const char *const suffix[6] = {"",           "_lo",           "_hi",
                                               "_rel_error", "_rel_error_lo", "_rel_error_hi"};
         for (int k = 0; k < DL_STAT_COUNT; k++)
@@ -202,15 +207,15 @@ static void write_json(const cv_opts *o, const dl_conv_config *cc, const dl_mode
                 char key[96];
                 snprintf(key, sizeof key, "%s%s", dl_ens_stat_name((dl_ens_stat_kind)k),
                          suffix[q]);
-                json_num(key, q % 3 == 0 ? v->estimate : q % 3 == 1 ? v->lo : v->hi);
+                st_json_num(key, q % 3 == 0 ? v->estimate : q % 3 == 1 ? v->lo : v->hi);
             }
-        json_num("fraction_trapped", r->regime_frac[DL_REGIME_TRAPPED]);
-        json_num("fraction_confined", r->regime_frac[DL_REGIME_CONFINED]);
-        json_num("fraction_erratic", r->regime_frac[DL_REGIME_ERRATIC]);
-        json_object_end();
+        st_json_num("fraction_trapped", r->regime_frac[DL_REGIME_TRAPPED]);
+        st_json_num("fraction_confined", r->regime_frac[DL_REGIME_CONFINED]);
+        st_json_num("fraction_erratic", r->regime_frac[DL_REGIME_ERRATIC]);
+        st_json_object_end();
     }
-    json_array_end();
-    json_end();
+    st_json_array_end();
+    st_json_end();
 }
 
 static int write_csv(const st_opts *so, outdir *d, const cv_opts *o, const dl_conv_config *cc,

@@ -18,7 +18,7 @@
 
 typedef struct st_opts {
     const char *cmd;
-    const char *lab, *gamma, *solver, *tol, *out;
+    const char *lab, *gamma, *solver, *tol, *dt, *out;
     const char *shadowing; /* contact physics (NULL: paper) */
     long starts;          /* 0 = the command's default */
     double T_max;         /* T_F; 0 = the command's default */
@@ -46,19 +46,24 @@ int st_mkdir_p(const char *path);
 
 extern const char st_help_common[];
 
-/* The gamma list: "R" or "A:B:STEP" (inclusive, STEP > 0).  An empty range
- * is an error naming the option.  *out is malloc'ed. */
-int st_gamma_list(const char *cmd, const char *text, double def, double **out, size_t *n);
+/* --gamma (or --sweep) into the scene: R sets [bath] gamma_ratio (and a
+ * one-value sweep on a sweep scene), A:B:STEP the scene's [ensemble] sweep,
+ * through the scene's own parser.  Prints the message and returns 2 on bad
+ * input. */
+int st_gamma_option(const char *cmd, const char *opt, const char *text, dl_scene *sc);
 
-/* gamma/gamma_F of the lab file (--lab) or the default 1.047: the value
- * used when --gamma is not given.  A lab file that does not load gives the
- * default here; st_models then reports its error. */
-double st_lab_gamma(const st_opts *o);
-
-/* The scene a statistics command runs: its built-in scene (histogram,
- * diffusion, sweep; a plain one for the others) with the command's options
- * applied (lab file, solver, tolerance, shadowing, starts, T-max). */
+/* The scene a statistics command runs, in the one precedence (docs/scenes.md):
+ * its built-in scene (histogram, diffusion, sweep; the defaults for the
+ * others) < the lab file < the command's options (gamma, solver, tolerance,
+ * dt, shadowing, starts, T-max), checked. */
 int st_scene(const st_opts *o, dl_scene *sc);
+/* The command line's layer alone: each option given (gamma, solver, tol,
+ * dt, shadowing, starts, T-max) as a scene override (dl_scene_set). */
+int st_overrides(const st_opts *o, dl_scene *sc);
+/* The models of a scene at the given gammas (the plan sees the largest
+ * gamma); *models is malloc'ed. */
+int st_scene_models(const st_opts *o, dl_scene *sc, const double *gammas, size_t n,
+                    dl_model **models);
 /* The models of that scene at the given gammas (the one scene -> models
  * path of the library, dl_scene_models_at). */
 int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0,
@@ -110,7 +115,7 @@ void st_job_free(st_job *j);
 int st_run(const st_opts *o, const char *label, dl_ens_config *c, const dl_model *models,
            size_t n_models, const double *x0, size_t n_starts, dl_ens_result *res);
 
-/* ---- writers: CSV (via dl_write_header) + PNG + SVG ------------------------ */
+/* ---- writers: CSV (via dl_write_header) + PNG + SVG (host/stats_write.c) -- */
 /* A CSV in the output folder with the parameter lines; st_csv_close reports
  * a write error.  st_figure writes STEM.png and STEM.svg there. */
 struct plot;
@@ -133,6 +138,8 @@ typedef struct st_diff {
     dl_interval ci[2];
 } st_diff;
 
+/* "paper" or "code": the name of a dl_dconv. */
+const char *st_conv_name(int conv);
 int st_diffusion_stats(const st_opts *o, const dl_ens_result *r, st_diff *out);
 int st_write_diffusion(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
                        const st_diff *df);
@@ -166,20 +173,17 @@ void st_print_diffusion(const st_opts *o, const dl_params *p, const dl_ens_resul
                         const st_diff *df);
 
 /* ---- JSON ---------------------------------------------------------------- */
-void json_begin(void);
-void json_begin_file(FILE *fp); /* the same object written to fp */
+void st_json_begin(void);
+void st_json_begin_file(FILE *fp); /* the same object written to fp */
 /* arrays of values or objects (a NULL key inside an array) */
-void json_array_begin(const char *key);
-void json_array_end(void);
-void json_object_begin(void);
-void json_object_end(void);
-void json_num(const char *key, double v);   /* 10 significant digits */
-void json_exact(const char *key, double v); /* the shortest exact text */
-void json_bool(const char *key, int v);
-void json_int(const char *key, long v);
-void json_str(const char *key, const char *v);
-void json_raw(const char *key, const char *v); /* v is already JSON */
-void json_end(void);
+void st_json_array_begin(const char *key);
+void st_json_array_end(void);
+void st_json_object_begin(void);
+void st_json_object_end(void);
+void st_json_num(const char *key, double v);   /* 10 significant digits */
+void st_json_int(const char *key, long v);
+void st_json_str(const char *key, const char *v);
+void st_json_end(void);
 
 /* The velocity and diffusion keys every statistics command prints the same
  * way (units in the names). */

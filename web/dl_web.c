@@ -371,7 +371,7 @@ static void droplet_now(const dl_web *w, double *x, double *y)
 static void numerics_text(const dl_web *w, char *buf, size_t n)
 {
     if (w->solver->caps & DL_SOLVER_STEPPED)
-        snprintf(buf, n, "paper mode: these statistics depend on dt = %g T_F", w->m.dt);
+        snprintf(buf, n, "paper mode: these statistics depend on dt = %g T_F", w->m.params.dt_TF);
     else
         snprintf(buf, n, "converged model (dt -> 0)");
 }
@@ -573,7 +573,7 @@ WEB_API const char *dl_web_ensemble(dl_web *w, const char *rule, int starts, dou
     c.threads = 1;
     dl_ens_result r;
     memset(&r, 0, sizeof r);
-    const dl_status st = dl_ensemble_run(&c, &m, 1, x0, (size_t)starts, &r, &err);
+    const dl_status st = dl_ens_run(&c, &m, 1, x0, (size_t)starts, &r, &err);
     free(x0);
     live_json lj;
     const char *out = NULL;

@@ -68,7 +68,7 @@ const char *dl_web_config(dl_web *w);
 
 /* An ensemble of the model in force: `starts` starts by the paper's rule
  * ("histogram": x0 = k/(N+1); "diffusion": x0 = k/N), each run to T_max,
- * by dl_ensemble_run as `droplab histogram` and `droplab diffusion` run
+ * by dl_ens_run as `droplab histogram` and `droplab diffusion` run
  * them.  JSON: velocity samples, mean, sd, kurtosis (cm/s), D (paper
  * convention, lambda_F^2/T_F and mm^2/s), d(T), the histogram in 60 bins
  * over +-15 cm/s, impacts, the numerics.  starts 2..2000, T_max 1..2000. */

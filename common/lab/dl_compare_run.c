@@ -566,7 +566,7 @@ dl_status dl_compare_run(const double *x_mm, const unsigned char *marked, size_t
     const dl_params *p = &model->params;
     memset(r, 0, sizeof *r);
     r->gamma_ratio = p->gamma_ratio;
-    r->dt_TF = model->dt;
+    r->dt_TF = model->params.dt_TF;
     r->alpha = c->alpha;
     if (c->n_sims < 20 || c->n_sims > 100000)
         return dl_fail(err, DL_EINVAL, "%zu simulated recordings: allowed 20 to 100000",

@@ -570,7 +570,11 @@ static int probe_polish(const double o[4], const crossing *c, double lo, double 
 }
 
 /* The first point after t_from where F <= 0, skipping no dip deeper than
- * c->depth.  hit_o (may be NULL) receives F and F' at the hit, hit_sc (may
+ * c->depth.  Kept whole (about 200 lines): it is one stepping loop whose
+ * every branch updates the same certified state (the step's start a, F and
+ * its derivatives o, the trigonometry cs) and ends at the one `hit:` exit;
+ * the branches read as the search's cases in order, and split apart each
+ * would take and return that state by pointer.  hit_o (may be NULL) receives F and F' at the hit, hit_sc (may
  * be NULL) the hit's trigonometry as trig_at gives it (for the next
  * launch). */
 dl_verdict dl_cert_first_crossing(const cpath *P, const crossing *c, double t_from, double t_end,
@@ -806,7 +810,7 @@ static double path_depth(const dl_model *m, const cpath *P, double t_end)
     return r > d ? r : d;
 }
 
-double dl_certified_depth(const dl_model *m, const dl_launch *L)
+double dl_cert_depth(const dl_model *m, const dl_launch *L)
 {
     cpath P;
     dl_cert_path_init(m, L, &P);
@@ -863,7 +867,7 @@ dl_verdict dl_cert_flight_contact(const cpath *P, double t_from, double t_end, d
     return dl_cert_first_crossing(P, &c, t_from, t_end, t_hit, hit_o, hit_sc, work);
 }
 
-dl_verdict dl_certified_contact(const dl_model *m, const dl_launch *L, double t_from,
+dl_verdict dl_cert_contact(const dl_model *m, const dl_launch *L, double t_from,
                                 double window, double depth, double tol, double *t_hit,
                                 long *work)
 {

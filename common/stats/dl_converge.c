@@ -27,15 +27,14 @@ static dl_status run_setting(const dl_model *m0, const dl_conv_setting *s,
                              dl_err *err)
 {
     dl_model m = *m0;
-    if (s->solver->caps & DL_SOLVER_STEPPED)
-        m.dt = s->value;
-    else
-        m.solver_tol = s->value;
-    /* the parameter lines of outputs carry the setting too */
-    if (s->solver->caps & DL_SOLVER_STEPPED)
+    /* the step is the model's parameter (the outputs' parameter lines
+     * carry it); the tolerance is also the solver's copy */
+    if (s->solver->caps & DL_SOLVER_STEPPED) {
         m.params.dt_TF = s->value;
-    else
+    } else {
+        m.solver_tol = s->value;
         m.params.solver_tolerance = s->value;
+    }
     dl_ens_config e;
     dl_ens_config_default(&e, &m.params);
     e.solver = s->solver;
@@ -45,12 +44,12 @@ static dl_status run_setting(const dl_model *m0, const dl_conv_setting *s,
     const double w0 = dl_clock_s(0), c0 = dl_clock_s(1);
     e.velocities = 1;
     e.disp_dT = 0.0;
-    dl_status st = dl_ensemble_run(&e, &m, 1, xv, c->vel_starts, rv, err);
+    dl_status st = dl_ens_run(&e, &m, 1, xv, c->vel_starts, rv, err);
     if (st == DL_OK) {
         e.velocities = 0;
         e.disp_dT = 1.0;
         e.residence = 1;
-        st = dl_ensemble_run(&e, &m, 1, xd, c->diff_starts, rd, err);
+        st = dl_ens_run(&e, &m, 1, xd, c->diff_starts, rd, err);
     }
     row->wall_s = dl_clock_s(0) - w0;
     row->cpu_s = dl_clock_s(1) - c0;

@@ -110,7 +110,7 @@ static void on_velocity_sample(void *user, long k, dl_time T, double x)
          * despite rounding).  Past the end of the flight that point is the
          * next launch itself. */
         const dl_launch *L = &j->vs.flight;
-        double dt = j->m->dt;
+        double dt = j->m->params.dt_TF;
         double steps = ceil(dl_time_diff(T, L->T) / dt - 1e-9);
         dl_time Ts = dl_time_add(L->T, steps * dt);
         if (dl_time_cmp(Ts, j->next.T) >= 0)
@@ -214,8 +214,8 @@ static void run_job(job *j, size_t K)
     /* the exact solvers count their gap evaluations; a stepped one makes
      * one per step of its fixed grid over the run (its halvings, a few per
      * event, are left out) */
-    o->work = s.cert.work + ((s.solver->caps & DL_SOLVER_STEPPED) && j->m->dt > 0
-                                 ? lround(c->T_max / j->m->dt)
+    o->work = s.cert.work + ((s.solver->caps & DL_SOLVER_STEPPED) && j->m->params.dt_TF > 0
+                                 ? lround(c->T_max / j->m->params.dt_TF)
                                  : 0);
 }
 
@@ -792,7 +792,7 @@ static uint32_t results_crc(const ens_ctx *e)
         for (size_t k = 0; k < nf; k++)
             c = crc_d(c, dl_field_get(&m->params, &f[k]));
         const double v[] = {m->A,        m->gamma,         m->R,
-                            m->G,        m->phi,           m->dt,
+                            m->G,        m->phi,           m->params.dt_TF,
                             m->tol,      m->max_flight,    (double)m->max_halvings,
                             m->stepper_trust, m->solver_tol, (double)m->shadowing,
                             m->drag,     (double)m->normal_offset, m->e_normal,
@@ -809,7 +809,7 @@ static uint32_t results_crc(const ens_ctx *e)
 
 /* ---- the ensemble -------------------------------------------------------- */
 
-dl_status dl_ensemble_run(const dl_ens_config *c, const dl_model *models, size_t n_models,
+dl_status dl_ens_run(const dl_ens_config *c, const dl_model *models, size_t n_models,
                           const double *x0, size_t n_starts, dl_ens_result *results,
                           dl_err *err)
 {

@@ -151,7 +151,7 @@ size_t live_sweep_json(const live_sweep *s, char *buf, size_t size)
         if (!s->count[i])
             continue;
         const double k = s->count[i], mean = s->sum[i] / k;
-        const double var = k > 1 ? fmax(0.0, (s->sum2[i] - k * mean * mean) / (k - 1)) : NAN;
+        const double var = k > 1 ? fmax(0.0, (s->sum2[i] - k * mean * mean) / (k - 1)) : (double)NAN;
         dl_json_array_begin(j, NULL);
         dl_json_num(j, NULL, s->gamma[i]);
         dl_json_num(j, NULL, mean);
