@@ -103,6 +103,18 @@ static int run_converged(const st_opts *o, const dl_ens_config *c, const dl_mode
                          st_velocity *cv, dl_ens_result *cd, st_diff *cdf, dl_ens_result *cs,
                          st_diff *cdfs)
 {
+    /* the converged model at its own tolerance, as the README's table and
+     * the converged scene (not the registry's default 1e-10) */
+    dl_model mc = m[0], *msc = malloc((ns ? ns : 1) * sizeof *msc);
+    if (!msc)
+        return 1;
+    mc.solver_tol = mc.params.solver_tolerance = DL_CONVERGED_TOL;
+    for (size_t i = 0; i < ns; i++) {
+        msc[i] = ms[i];
+        msc[i].solver_tol = msc[i].params.solver_tolerance = DL_CONVERGED_TOL;
+    }
+    m = &mc;
+    ms = msc;
     dl_ens_config cc = *c;
     cc.solver = &dl_solver_certified;
     dl_ens_config_sampling(&cc, cc.solver, &m[0]);
@@ -117,6 +129,7 @@ static int run_converged(const st_opts *o, const dl_ens_config *c, const dl_mode
          st_run(o, "converged sweep", &cc, ms, ns, x->xs, x->nsw, cs);
     for (size_t i = 0; !rc && i < ns; i++)
         rc = st_diffusion_stats(o, &cs[i], &cdfs[i]);
+    free(msc);
     return rc;
 }
 
@@ -279,7 +292,7 @@ static const char usage[] =
     "usage: droplab figures [--gamma R] [--starts N] [--T-max T] [--sweep A:B:STEP]\n"
     "                       [--sweep-starts N] [--out DIR] [--json] ...\n\n"
     "Regenerates the paper's theoretical figures into DIR (default out/figures):\n"
-    "x(t) at gamma/gamma_F = 1.047 (erratic) and 1.005 (transient confinement), the\n"
+    "x(t) at gamma/gamma_F = 1.047 (erratic) and 1.005 (trapped at a site), the\n"
     "velocity histogram with its normal fit, the log density, the dispersion of 300\n"
     "trajectories, d(T) with D and a one-sigma band, and D against sqrt(gamma/gamma_F - 1)\n"
     "(default 1.000:1.047:0.001 with 300 starts each: the paper's sweep).  PNG, SVG and\n"

@@ -14,8 +14,22 @@
 #include "dl_sampler.h"
 #include "plot.h"
 
+static FILE *csv_open(const st_opts *o, outdir *d, const char *name, const char *what,
+                      const dl_params *p, size_t starts, double T_max, const double *gammas,
+                      size_t ngamma);
+
 FILE *st_csv_open(const st_opts *o, outdir *d, const char *name, const char *what,
                       const dl_params *p, size_t starts, double T_max)
+{
+    return csv_open(o, d, name, what, p, starts, T_max, NULL, 0);
+}
+
+/* The header of a file with one row per gamma, numerics said for either
+ * solver: paper mode's dependence on dt, or the converged model's
+ * tolerance. */
+static FILE *csv_open(const st_opts *o, outdir *d, const char *name, const char *what,
+                      const dl_params *p, size_t starts, double T_max, const double *gammas,
+                      size_t ngamma)
 {
     const char *path = outdir_file(d, name);
     FILE *fp = fopen(path, "w");
@@ -26,11 +40,19 @@ FILE *st_csv_open(const st_opts *o, outdir *d, const char *name, const char *wha
     char buf[512];
     snprintf(buf, sizeof buf, "%s: %s (solver %s, %zu starts, T_max %g T_F)", o->cmd, what,
              o->solver, starts, T_max);
-    dl_write_header(fp, buf, p);
+    if (gammas && ngamma)
+        dl_write_header_swept(fp, buf, p, "bath", "gamma_ratio", gammas[0], gammas[ngamma - 1],
+                              ngamma);
+    else
+        dl_write_header(fp, buf, p);
     if (strcmp(o->solver, "paper") == 0)
         fprintf(fp, "# numerics: paper mode, fixed search steps dt = %g T_F: its statistics "
                     "depend on dt (the converged model: --solver certified; droplab converge)\n",
                 p->dt_TF);
+    else
+        fprintf(fp, "# numerics: the converged model (solver %s, tolerance %g T_F): no step, the "
+                    "dt -> 0 limit; statistics move only with the tolerance (droplab converge)\n",
+                o->solver, p->solver_tolerance);
     return fp;
 }
 
@@ -290,7 +312,13 @@ int st_write_dispersion(const st_opts *o, outdir *d, const dl_params *p, const d
 int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
                    const st_diff *df, size_t n, const st_diff *dfc)
 {
-    FILE *fp = st_csv_open(o, d, "sweep.csv", "D against forcing", p, r[0].n_starts, r[0].T_max);
+    double *gs = malloc(n * sizeof *gs);
+    if (!gs)
+        return 1;
+    for (size_t i = 0; i < n; i++)
+        gs[i] = r[i].gamma_ratio;
+    FILE *fp = csv_open(o, d, "sweep.csv", "D against forcing", p, r[0].n_starts, r[0].T_max, gs, n);
+    free(gs);
     if (!fp)
         return 1;
     fprintf(fp, "# D = mean of d(T) over the last %zu sample times; intervals: percentile "

@@ -397,19 +397,41 @@ double dl_drive_gamma_ratio(const dl_params *p, double level)
 
 void dl_write_header(FILE *fp, const char *what, const dl_params *p)
 {
+    dl_write_header_swept(fp, what, p, NULL, NULL, 0.0, 0.0, 0);
+}
+
+void dl_write_header_swept(FILE *fp, const char *what, const dl_params *p, const char *section,
+                           const char *key, double lo, double hi, size_t count)
+{
     dl_locale old = dl_c_locale_push();
     fprintf(fp, "# droplab %s (%s): %s\n", DROPLAB_VERSION, DROPLAB_GIT, what);
     size_t n;
     const dl_field *f = dl_fields(&n);
-    char num[32];
-    for (size_t i = 0; i < n; i++)
+    char num[32], num2[32];
+    int swept_gamma = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (section && key && strcmp(f[i].section, section) == 0 && strcmp(f[i].key, key) == 0) {
+            fprintf(fp, "# %s.%s = swept, %s to %s%s%s (%zu values: each row has its own)\n",
+                    f[i].section, f[i].key, dl_format_double(num, sizeof num, lo),
+                    dl_format_double(num2, sizeof num2, hi), f[i].unit[0] ? " " : "", f[i].unit,
+                    count);
+            swept_gamma = strcmp(section, "bath") == 0 && strcmp(key, "gamma_ratio") == 0;
+            continue;
+        }
         fprintf(fp, "# %s.%s = %s%s%s\n", f[i].section, f[i].key,
                 dl_format_double(num, sizeof num, dl_field_get(p, &f[i])),
                 f[i].unit[0] ? " " : "", f[i].unit);
+    }
     dl_derived d;
     dl_params_derive(p, &d);
-    fprintf(fp, "# derived: A* = %.10g, gamma* = %.10g, R* = %.10g, G = %.10g, frac(phi*) = %.17g, "
-                "T_F = %.10g s, Y = %.10g mm\n",
-            d.A_star, d.gamma_star, d.R_star, d.G, d.phi_star_frac, d.T_F_s, d.Y_mm);
+    if (swept_gamma)
+        /* A* and gamma* follow gamma: a row's own, not the first row's */
+        fprintf(fp, "# derived: A* and gamma* follow the swept gamma (each row's own), R* = %.10g, "
+                    "G = %.10g, frac(phi*) = %.17g, T_F = %.10g s, Y = %.10g mm\n",
+                d.R_star, d.G, d.phi_star_frac, d.T_F_s, d.Y_mm);
+    else
+        fprintf(fp, "# derived: A* = %.10g, gamma* = %.10g, R* = %.10g, G = %.10g, frac(phi*) = %.17g, "
+                    "T_F = %.10g s, Y = %.10g mm\n",
+                d.A_star, d.gamma_star, d.R_star, d.G, d.phi_star_frac, d.T_F_s, d.Y_mm);
     dl_c_locale_pop(old);
 }

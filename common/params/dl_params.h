@@ -81,6 +81,11 @@ typedef struct dl_params {
 /* Absolute ceiling of any drive level: max_level may be set lower, never
  * higher.  Shared so that the firmware and the lab-file check agree. */
 #define DL_LEVEL_CEILING 0.9
+/* The converged model's impact-time tolerance (T_F): the certified solver
+ * at 1e-12 is the model's own answer (docs/solvers.md: statistics agree
+ * with every finer setting); the `exact` preset, the `converged` scene and
+ * every "converged" column use it, so they print the same digits. */
+#define DL_CONVERGED_TOL 1e-12
 
 /* The registry: every field with its lab-file section and key, unit, default
  * and allowed closed range.  Parsing, validation, printing and defaults all
@@ -193,5 +198,11 @@ double dl_drive_gamma_ratio(const dl_params *p, double level);
 /* The '#' lines that open every droplab CSV: program, version, command and
  * every parameter with its unit, then the derived dimensionless set. */
 void dl_write_header(FILE *fp, const char *what, const dl_params *p);
+/* The same for a file whose rows each have their own value of one field (a
+ * sweep): that field's line says so, with its range and count, instead of
+ * the first row's value; for a swept gamma the derived A* and gamma* (which
+ * follow it) are not printed as if they were one. */
+void dl_write_header_swept(FILE *fp, const char *what, const dl_params *p, const char *section,
+                           const char *key, double lo, double hi, size_t count);
 
 #endif

@@ -380,12 +380,12 @@ static dl_status apply_preset(scene_ctx *c)
     const dl_scene_lines *L = &sc->lines;
     char msg[512];
     if (L->tol && (sc->preset == DL_PRESET_FAST || sc->preset == DL_PRESET_EXACT) &&
-        sc->params.solver_tolerance != (sc->preset == DL_PRESET_FAST ? 1e-6 : 1e-12)) {
+        sc->params.solver_tolerance != (sc->preset == DL_PRESET_FAST ? 1e-6 : DL_CONVERGED_TOL)) {
         snprintf(msg, sizeof msg,
                  "[numerics] solver_tolerance = %g contradicts preset = %s (which means %g); "
                  "drop one of them",
                  sc->params.solver_tolerance, dl_scene_preset_name((dl_preset_kind)sc->preset),
-                 sc->preset == DL_PRESET_FAST ? 1e-6 : 1e-12);
+                 sc->preset == DL_PRESET_FAST ? 1e-6 : DL_CONVERGED_TOL);
         return contradiction(c, L->tol, msg);
     }
     switch (sc->preset) {
@@ -401,7 +401,7 @@ static dl_status apply_preset(scene_ctx *c)
         }
         snprintf(sc->solver, sizeof sc->solver, "%s", want);
         if (sc->preset != DL_PRESET_PAPER)
-            sc->params.solver_tolerance = sc->preset == DL_PRESET_FAST ? 1e-6 : 1e-12;
+            sc->params.solver_tolerance = sc->preset == DL_PRESET_FAST ? 1e-6 : DL_CONVERGED_TOL;
         break;
     }
     case DL_PRESET_NONE: break;
