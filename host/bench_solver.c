@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
-/* Contact solvers: cost against accuracy (issue: solver).
+/* Contact solvers: cost against accuracy.
  *
  * (a) Each setting finds the first contact after the same launches:
  *  - random launches from the surface (A* in [0, 13], gamma* in [4.29, 4.5],
@@ -51,7 +51,7 @@ typedef struct setting {
     int ref;    /* index of the finest setting of its family (ensemble statistics) */
 } setting;
 
-/* paper: the issue's dt grid at the author's tolerance 1e-4 Y, and finer
+/* paper: the dt grid at the author's tolerance 1e-4 Y, and finer
  * tolerances, so that "equal accuracy" can be judged; certified 1e-6..1e-12 */
 static const setting settings[] = {
     {"paper dt=1e-2", 0, 1e-2, 1e-4, 0.0, 4},
@@ -66,7 +66,7 @@ static const setting settings[] = {
     {"certified tol=1e-12", 1, 0.0, 0.0, 1e-12, 9},
 };
 #define NSET (sizeof settings / sizeof settings[0])
-#define PAPER_DT3 1 /* the issue's yardstick: paper dt = 1e-3 */
+#define PAPER_DT3 1 /* the yardstick: paper dt = 1e-3 */
 /* every setting: the fastest of this many passes (the machine is shared:
  * the minimum is the least disturbed measurement) */
 #define PASSES 3
@@ -234,7 +234,7 @@ static int reference(dl_model *m, sample *x)
 
 /* ---- launches ---- */
 
-/* The issue's ranges: A* in [0, 13], gamma* in [4.29, 4.5], a phase, a
+/* The ranges: A* in [0, 13], gamma* in [4.29, 4.5], a phase, a
  * position, vx of both signs; the model takes A* and gamma*. */
 static void draw_setting(gsl_rng *r, dl_model *m, sample *x)
 {
@@ -598,7 +598,7 @@ static void table(const result *res, size_t n_rand, size_t n_graz, long ref_fail
                settings[i].label, x_s, x_i, x_T);
         met += x_s >= 10.0 && x_i >= 10.0;
     }
-    printf("  issue target (>= 10x cheaper per impact at equal or better accuracy): %s\n",
+    printf("  target (>= 10x cheaper per impact at equal or better accuracy): %s\n",
            met ? "met by some certified setting" : "NOT met on this machine");
     for (size_t i = 0; i < NSET; i++)
         if (res[i].traj_failures)
@@ -858,5 +858,5 @@ static int run(const bench_opts *o)
 
 const bench_suite bench_solver = {"solver",
                                   "contact solvers: cost vs impact-time error, missed contacts, "
-                                  "ensemble statistics (issue: solver)",
+                                  "ensemble statistics",
                                   run};
