@@ -201,6 +201,13 @@ static void test_number_messages(void **state)
     assert_int_equal(dl_parse_double("0", &v), DL_OK);
     assert_int_equal(dl_parse_double("2.3e-308", &v), DL_OK);
     assert_int_not_equal(dl_parse_double("1e-320", &v), DL_OK);
+    /* blanks alone are no number, whatever blanks: the fuzzer's "\t\r\t"
+     * passed as 0 when the trailing ones were skipped first */
+    static const char *const blank[] = {"", " ", "\t", "\r", "\n", "\t\r\t", " \r\n", "\t\t\t\t\r\t"};
+    for (size_t i = 0; i < sizeof blank / sizeof blank[0]; i++)
+        assert_int_not_equal(dl_parse_double(blank[i], &v), DL_OK);
+    assert_int_equal(dl_parse_double(" 1.5\r\n", &v), DL_OK);
+    assert_true(v == 1.5);
 }
 
 static void test_lab_file_missing(void **state)

@@ -181,9 +181,13 @@ dl_status dl_parse_double(const char *text, double *out)
     dl_locale old = dl_c_locale_push();
     double v = strtod(text, &end);
     dl_c_locale_pop(old);
+    /* nothing read (strtod leaves end at text): refused before the trailing
+     * blanks are skipped, or "\r\t" would pass as 0 */
+    if (end == text)
+        return DL_EINVAL;
     while (end && (*end == ' ' || *end == '\t' || *end == '\r' || *end == '\n'))
         end++;
-    if (end == text || (end && *end != '\0') || errno == ERANGE || !isfinite(v) ||
+    if ((end && *end != '\0') || errno == ERANGE || !isfinite(v) ||
         strpbrk(text, "xX")) /* strtod reads 0x50 as 80: not a lab-file number */
         return DL_EINVAL;
     *out = v;
