@@ -60,26 +60,10 @@ if [ ! -x "$PHONE" ]; then
     exit 77
 fi
 tmp=$(mktemp -d)
-export JACK_DEFAULT_SERVER=droplab-phyphox-$$ JACK_NO_START_SERVER=1
-# a period of 2048 frames: without real-time scheduling shorter ones miss
-# deadlines on a loaded 2-core machine
-jackd --no-realtime -d dummy -r 48000 -p 2048 >"$tmp/jackd.log" 2>&1 &
-jpid=$!
 ppid=
-cleanup() {
-    [ -n "$ppid" ] && kill "$ppid" 2>/dev/null && wait "$ppid" 2>/dev/null
-    kill "$jpid" 2>/dev/null
-    wait "$jpid" 2>/dev/null
-    if [ -n "${KEEP:-}" ]; then echo "kept $tmp"; else rm -rf "$tmp"; fi
-}
-trap cleanup EXIT
-for _ in $(seq 100); do
-    jack_lsp >/dev/null 2>&1 && break
-    sleep 0.05
-done
-if ! jack_lsp >/dev/null 2>&1; then
+source "$(dirname "$0")/jack_lib.sh"
+if ! jack_start phyphox; then
     echo "skip: the JACK dummy server did not start"
-    sed 's/^/    /' "$tmp/jackd.log"
     [ "$fails" -eq 0 ] || exit 1
     exit 77
 fi

@@ -24,23 +24,11 @@ if [ ! -x "$PLANT" ]; then
     exit 77
 fi
 tmp=$(mktemp -d)
-export JACK_DEFAULT_SERVER=droplab-hold-$$ JACK_NO_START_SERVER=1
-# a period of 2048 frames: a dummy server without real-time scheduling
-# misses shorter deadlines on a loaded 2-core machine (an underflow, which
-# the shaker rightly treats as a fault)
-jackd --no-realtime -d dummy -r 48000 -p 2048 >"$tmp/jackd.log" 2>&1 &
-jpid=$!
-cleanup() {
-    [ -n "${ppid:-}" ] && kill "$ppid" 2>/dev/null
-    kill "$jpid" 2>/dev/null
-    wait "$jpid" 2>/dev/null
-    if [ -n "${KEEP:-}" ]; then echo "kept $tmp"; else rm -rf "$tmp"; fi
-}
-trap cleanup EXIT
-for _ in $(seq 100); do
-    jack_lsp >/dev/null 2>&1 && break
-    sleep 0.05
-done
+source "$(dirname "$0")/jack_lib.sh"
+if ! jack_start hold; then
+    echo "skip: the JACK dummy server did not start"
+    exit 77
+fi
 fails=0
 skipcase=0
 check() { # check NAME CONDITION...

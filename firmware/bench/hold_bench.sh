@@ -19,11 +19,8 @@ SHAKER=$BUILD/shaker
 PLANT=$BUILD/tests/jack_plant
 command -v jackd >/dev/null || { echo "hold bench: jackd not installed (make deps)"; exit 1; }
 tmp=$(mktemp -d)
-export JACK_DEFAULT_SERVER=droplab-bench-$$ JACK_NO_START_SERVER=1
-jackd --no-realtime -d dummy -r 48000 -p 2048 >"$tmp/jackd.log" 2>&1 &
-jpid=$!
-trap 'kill $jpid 2>/dev/null; wait $jpid 2>/dev/null; rm -rf "$tmp"' EXIT
-for _ in $(seq 100); do jack_lsp >/dev/null 2>&1 && break; sleep 0.05; done
+source tests/jack_lib.sh
+jack_start bench || exit 1
 cat >"$tmp/lab.ini" <<'LAB'
 [shaker]
 level_at_threshold = 0.2

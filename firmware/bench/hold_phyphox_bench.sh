@@ -19,15 +19,9 @@ if ! command -v jackd >/dev/null || [ ! -x "$PHONE" ]; then
     exit 0
 fi
 tmp=$(mktemp -d)
-export JACK_DEFAULT_SERVER=droplab-phyphox-bench-$$ JACK_NO_START_SERVER=1
-jackd --no-realtime -d dummy -r 48000 -p 2048 >"$tmp/jackd.log" 2>&1 &
-jpid=$!
 ppid=
-trap '[ -n "$ppid" ] && kill "$ppid" 2>/dev/null; kill "$jpid" 2>/dev/null; wait 2>/dev/null; rm -rf "$tmp"' EXIT
-for _ in $(seq 100); do
-    jack_lsp >/dev/null 2>&1 && break
-    sleep 0.05
-done
+source tests/jack_lib.sh
+jack_start phyphox-bench || exit 1
 printf '[shaker]\nlevel_at_threshold = 0.2\nmax_level = 0.5\n' >"$tmp/lab.ini"
 echo "hold through a phone (phyphox emulation), gamma 1.047, $SECONDS_RUN s, after 8 s:"
 for rate in 400 100; do
