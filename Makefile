@@ -119,7 +119,7 @@ SHAKER := $(if $(FW_SRC),$(BUILD)/shaker)
 SHAKER_BENCH := $(if $(FWBENCH_SRC),$(BUILD)/shaker-bench)
 
 .SECONDEXPANSION:
-.PHONY: all deps test demo bench sanitize clean FORCE stl check examples fuzz fuzz-bins test-deps real-data install uninstall man
+.PHONY: all deps test demo bench sanitize sanitize-build sanitize-run clean FORCE stl check examples fuzz fuzz-build fuzz-run fuzz-bins test-deps real-data install uninstall man
 .DEFAULT_GOAL := all
 
 # The hold's bench plant: a JACK client (tests/jack_plant.c) around the
@@ -260,10 +260,13 @@ FUZZ_CC ?= clang
 FUZZ_JOBS ?= 2
 FUZZ_SAN := -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all \
             -fno-omit-frame-pointer
-fuzz: deps
+fuzz: fuzz-build
+	@$(MAKE) --no-print-directory fuzz-run
+fuzz-build: deps
 	@$(MAKE) --no-print-directory $(DROPLAB)
 	@$(MAKE) --no-print-directory -j$(FUZZ_JOBS) BUILD=$(FUZZ_BUILD) CC=$(FUZZ_CC) OPT='-O1 -g' HOT_OPT= \
 	    WARN='-Wall -Wextra' SAN='$(FUZZ_SAN)' fuzz-bins
+fuzz-run:
 	@FUZZ_BUILD=$(FUZZ_BUILD) FUZZ_SECONDS=$(FUZZ_SECONDS) DROPLAB=$(DROPLAB) \
 	    tests/fuzz/run.sh $(FUZZ_TARGET)
 
@@ -373,20 +376,13 @@ $(WEB)/index.html: host/live/page/index.html
 	    $< > $@.tmp && mv $@.tmp $@
 
 
-# Under CI the suite runs twice: the normal build, then ASan + UBSan with
-# the real files hidden, as a fresh clone with nothing beside it runs (the
-# tests that need them skip and are counted; the real files' readers are
-# fuzzed under the sanitizers all the same).
-test: deps test-deps
-	@$(MAKE) --no-print-directory all
-	@$(MAKE) --no-print-directory check
-	@$(MAKE) --no-print-directory web-if-emcc
-	@$(MAKE) --no-print-directory mcu-maybe
-	@BUILD=$(BUILD) tests/run.sh
-ifeq ($(CI),true)
-	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=$(FUZZ_SMOKE_SECONDS)
-	@DROPLAB_REAL_DATA=none $(MAKE) --no-print-directory sanitize
-endif
+# The build, the checks and the suite (tests/suite.sh).  Under CI the suite
+# runs twice: the normal build, then ASan + UBSan with the real files
+# hidden, as a fresh clone with nothing beside it runs (the tests that need
+# them skip and are counted; the real files' readers are fuzzed under the
+# sanitizers all the same), with the fuzz smoke between.
+test: deps
+	@MAKE='$(MAKE)' BUILD=$(BUILD) CI=$(CI) FUZZ_SMOKE_SECONDS=$(FUZZ_SMOKE_SECONDS) tests/suite.sh
 
 demo: deps
 	@$(MAKE) --no-print-directory $(DROPLAB) $(SHAKER)
@@ -461,9 +457,12 @@ stl: deps
 	done
 
 # The suite again, built with AddressSanitizer and UBSan in its own tree.
-sanitize: deps
+sanitize: sanitize-build
+	@$(MAKE) --no-print-directory sanitize-run
+sanitize-build: deps
 	@$(MAKE) --no-print-directory BUILD=build-san OPT='-O1 -g' HOT_OPT= \
 	    SAN='-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all -fno-omit-frame-pointer' all
+sanitize-run:
 	@BUILD=build-san DROPLAB_SANITIZED=1 tests/run.sh
 
 # The real classroom files the tests also read (docs/real-data.md): fetched

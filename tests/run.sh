@@ -18,7 +18,7 @@ source tests/real_data.sh
 real_data_link "$BUILD"
 [ -e "$BUILD/real-data" ] || echo "note: $REAL_DATA_HOWTO; the tests that need them skip"
 JOBS=${TEST_JOBS:-1}
-ALONE=" test_shaker_hold.sh test_hold_phyphox.sh test_mcu.sh test_live_load.sh test_live_browser.sh test_web_browser.sh test_live_http.sh test_live_sweep.sh test_cluster.sh test_shaker_e2e "
+ALONE=" test_shaker_hold.sh test_hold_phyphox.sh test_mcu_serial.sh test_live_load.sh test_live_browser.sh test_web_browser.sh test_live_http.sh test_live_sweep.sh test_cluster.sh test_shaker_e2e "
 passed=0 failed=0 skipped=0 failures=()
 log=$(mktemp -d)
 trap 'rm -rf "$log"' EXIT

@@ -965,6 +965,19 @@ static void render_and_check(const dl_params *p, const char *label)
         fail_msg("%s: %d of %d checks failed\n%s", label, r.failures, r.checks, r.text);
 }
 
+/* Under the sanitizers (DROPLAB_SANITIZED=1) the renders after the first
+ * are skipped: their time is OpenSCAD's, which is not sanitized, and the
+ * project's code they reach (the parameter file, the STL reader, the
+ * measurements) runs on the first render already. */
+static void skip_if_sanitized(void)
+{
+    const char *s = getenv("DROPLAB_SANITIZED");
+    if (s && strcmp(s, "1") == 0) {
+        printf("renders after the first: not repeated under the sanitizers (OpenSCAD's time)\n");
+        skip();
+    }
+}
+
 static void test_render_defaults(void **state)
 {
     (void)state;
@@ -979,6 +992,7 @@ static void test_render_defaults(void **state)
 static void test_render_variant(void **state)
 {
     (void)state;
+    skip_if_sanitized();
     dl_params p;
     dl_params_default(&p);
     dl_err err;
@@ -1008,6 +1022,7 @@ static void test_render_variant(void **state)
 static void test_render_assembly(void **state)
 {
     (void)state;
+    skip_if_sanitized();
     dl_params p;
     dl_params_default(&p);
     stage_models(&p);
@@ -1032,6 +1047,7 @@ static void test_render_assembly(void **state)
 static void test_render_broken_part(void **state)
 {
     (void)state;
+    skip_if_sanitized();
     dl_params p;
     dl_params_default(&p);
     dl_dish g;

@@ -17,7 +17,6 @@ static dl_model paper_model(double ratio, double dt)
 {
     dl_model m = model_at(ratio);
     m.params.dt_TF = dt;
-    m.params.dt_TF = dt;
     return m;
 }
 
