@@ -12,9 +12,8 @@
 #include "scene_cli.h"
 #include "dl_out.h"
 #include "dl_params.h"
+#include "dl_film.h"
 #include "dl_render.h"
-#include "dl_sampler.h"
-#include "dl_sim.h"
 #include "dl_text.h"
 #include "dl_video.h"
 
@@ -56,35 +55,6 @@ static void help(void)
            "%s"
            "  --help           this text\n",
            cli_help_params);
-}
-
-typedef struct traj {
-    double *x;     /* wavelengths at i * dt_s */
-    long n, cap;
-    double dt_s;
-} traj;
-
-static void keep(void *user, long k, dl_time T, double x)
-{
-    (void)T;
-    traj *t = user;
-    if (k < t->cap) {
-        t->x[k] = x;
-        if (k + 1 > t->n)
-            t->n = k + 1;
-    }
-}
-
-static double at(const traj *t, double s)
-{
-    double u = s / t->dt_s;
-    long i = (long)floor(u);
-    if (i < 0)
-        return t->x[0];
-    if (i >= t->n - 1)
-        return t->x[t->n - 1];
-    double f = u - (double)i;
-    return t->x[i] * (1 - f) + t->x[i + 1] * f;
 }
 
 typedef struct model_progress {
@@ -226,22 +196,6 @@ static void writer_opts(dl_video_write_opts *wo, const dl_render_opts *ro, const
     }
 }
 
-/* Frame k's time stamp in the time base: k / fps, jittered by up to vfr/2
- * frames (xorshift64* in *js) for a variable rate; frame 0 at 0. */
-static int64_t frame_pts(long k, double fps, double vfr, unsigned long long *js,
-                         const dl_video_write_opts *wo)
-{
-    double tk = (double)k / fps;
-    if (vfr > 0) {
-        *js ^= *js >> 12;
-        *js ^= *js << 25;
-        *js ^= *js >> 27;
-        double u = (double)((*js * 2685821657736338717ull) >> 11) / 9007199254740992.0 - 0.5;
-        tk += vfr * u / fps;
-    }
-    return k == 0 ? 0 : llround(tk * wo->tb_den / wo->tb_num);
-}
-
 /* The --truth file's header: the command, every parameter, the scale. */
 static void truth_header(FILE *fp, const anim_opts *a, const dl_render_opts *ro,
                          const char *solver, const dl_params *p, double px_per_mm)
@@ -291,29 +245,13 @@ static int run(int argc, char **argv)
     ro.droplets = (int)droplets;
     ro.seed = (unsigned long)seed;
 
-    /* the run, sampled at 4 kHz (about 100 samples per Faraday period: the
-     * droplet flies straight between impacts, so linear interpolation is
-     * exact but at the impacts) */
-    traj tr = {0};
-    tr.dt_s = 1.0 / 4000;
-    double t_end = skip + duration + 2.0 / fps;
-    tr.cap = (long)ceil(t_end / tr.dt_s) + 2;
-    tr.x = malloc((size_t)tr.cap * sizeof *tr.x);
-    if (!tr.x) {
-        cli_error("animate", "out of memory for %.4g s of trajectory", t_end);
-        return 1;
-    }
-    dl_sim s;
-    dl_sim_start(&s, &m, solver, x0, dl_time_make(0));
-    dl_sampler smp;
-    dl_sampler_init(&smp, dl_time_make(0), dl_s_to_T(&p, tr.dt_s), &s.cur);
-    dl_time T_end = dl_time_make(dl_s_to_T(&p, t_end));
+    dl_film film;
     model_progress mp = {&p, {0}};
+    double t_end = skip + duration + 2.0 / fps;
     cli_progress_start(&mp.pg, "animate: model", t_end);
-    dl_status st = dl_sim_run_sampled(&s, T_end, &smp, keep, &tr, on_event, &mp, &err);
+    dl_status st = dl_film_run(&film, &m, solver, x0, t_end, on_event, &mp, &err);
     cli_progress_end(&mp.pg);
     if (st != DL_OK) {
-        free(tr.x);
         cli_error("animate", "%s", err.msg);
         return 1;
     }
@@ -321,7 +259,7 @@ static int run(int argc, char **argv)
 
     dl_render rd;
     if (dl_render_init(&rd, &ro, &err) != DL_OK) {
-        free(tr.x);
+        dl_film_free(&film);
         cli_error("animate", "%s", err.msg);
         return 1;
     }
@@ -350,15 +288,10 @@ static int run(int argc, char **argv)
     unsigned long long js = 0x2545F4914F6CDD1Dull ^ (unsigned long long)seed;
     cli_progress_start(&pg, "animate: frames", (double)nframes);
     for (long k = 0; k < nframes; k++) {
-        const int64_t pts = frame_pts(k, fps, vfr, &js, &wo);
+        const int64_t pts = dl_film_frame_pts(k, fps, vfr, &js, wo.tb_num, wo.tb_den);
         double t = (double)pts * wo.tb_num / wo.tb_den; /* the time the container will say */
-        enum { NSUB = 8 };
-        double sub[NSUB];
-        int ns = exposure > 0 ? NSUB : 1;
-        for (int i = 0; i < ns; i++) {
-            double dt = ns > 1 ? exposure / fps * ((i + 0.5) / ns - 0.5) : 0;
-            sub[i] = at(&tr, skip + t + dt) * p.wavelength_mm;
-        }
+        double sub[DL_FILM_SUBFRAMES];
+        int ns = dl_film_exposure(&film, skip + t, exposure, fps, p.wavelength_mm, sub);
         double xp, yp;
         dl_render_frame(&rd, sub, ns, gray, &xp, &yp);
         if (dl_video_write(w, gray, (size_t)ro.width, DL_PIX_GRAY, pts, &err) != DL_OK) {
@@ -366,7 +299,7 @@ static int run(int argc, char **argv)
             goto out;
         }
         if (tf.fp) {
-            double xm = at(&tr, skip + t) * p.wavelength_mm;
+            double xm = dl_film_at(&film, skip + t) * p.wavelength_mm;
             char a[32], b[32], d[32], e[32], f[32];
             fprintf(tf.fp, "%s,%s,%s,%ld,%s,%s\n", dl_format_double(a, sizeof a, t),
                     dl_format_double(b, sizeof b, xm), dl_format_double(d, sizeof d, xm / p.wavelength_mm), k,
@@ -400,7 +333,7 @@ out:
         dl_out_abort(&tf);
     dl_render_free(&rd);
     free(gray);
-    free(tr.x);
+    dl_film_free(&film);
     return rc;
 }
 
