@@ -245,8 +245,14 @@ int st_figures(st_opts *o, int demo)
         rc = run_converged(o, &c, m, ms, ns, &st, &ch, &cv, &cd, &cdf, cs, cdfs);
     }
     const double regimes[2] = {1.047, 1.005};
+    dl_params pc; /* the converged model's, for its CSV's header */
+    if (!rc) {
+        pc = p;
+        pc.solver_tolerance = DL_CONVERGED_TOL;
+    }
     if (!rc)
-        rc = st_write_velocity(o, &d, &p, &rh, &v) || st_write_diffusion(o, &d, &p, &rd, &df) ||
+        rc = st_write_velocity_pair(o, &d, &p, &rh, &v, &pc, side ? &ch : NULL, &cv) ||
+             st_write_diffusion(o, &d, &p, &rd, &df) ||
              st_write_dispersion(o, &d, &p, &rd) || st_write_regimes(o, &d, &p, &rd, 1) ||
              st_write_residence(o, &d, &p, &rd, 1) ||
              st_write_sweep(o, &d, &p, rs, dfs, ns, side ? cdfs : NULL) ||

@@ -132,6 +132,12 @@ typedef struct st_velocity {
 int st_velocity_stats(const st_opts *o, const dl_ens_result *r, st_velocity *v);
 int st_write_velocity(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
                       const st_velocity *v);
+/* The same with the converged model's histogram beside paper mode's (rc, cv
+ * and its parameters pc; rc NULL: paper mode's alone): its CSV
+ * velocity_histogram_converged.csv, both in one figure. */
+int st_write_velocity_pair(const st_opts *o, outdir *d, const dl_params *p,
+                           const dl_ens_result *r, const st_velocity *v, const dl_params *pc,
+                           const dl_ens_result *rc, const st_velocity *cv);
 
 typedef struct st_diff {
     double D[2];           /* paper, code; lambda_F^2/T_F */

@@ -85,87 +85,188 @@ int st_figure(const st_opts *o, outdir *d, const plot *pl, const char *stem)
 
 /* ---- velocity ------------------------------------------------------------ */
 
-int st_write_velocity(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
-                      const st_velocity *v)
+/* Display bins shared by one or two models: about 60 over mean +- 4.5 sd of
+ * the wider, whole multiples of the fine bin width, edges on fine-bin
+ * edges. */
+typedef struct vel_bins {
+    double lo, w;
+    size_t n;
+} vel_bins;
+
+static vel_bins velocity_bins(const gsl_histogram *f, const st_velocity *v, const st_velocity *cv)
 {
-    /* display bins: about 60 over mean +- 4.5 sd, whole multiples of the
-     * fine bin width, edges on fine-bin edges */
-    const gsl_histogram *f = r->hist;
     double fw = (f->range[f->n] - f->range[0]) / (double)f->n;
-    double w = fmax(1.0, round(9.0 * v->s.sd / 60.0 / fw)) * fw;
-    double lo = f->range[0] + floor((v->s.mean - 4.5 * v->s.sd - f->range[0]) / w) * w;
-    size_t bins = (size_t)ceil(9.0 * v->s.sd / w) + 2;
-    gsl_histogram *h = dl_hist_rebin(f, lo, lo + (double)bins * w, bins);
+    double sd = cv ? fmax(v->s.sd, cv->s.sd) : v->s.sd;
+    double a = v->s.mean - 4.5 * sd, b = v->s.mean + 4.5 * sd;
+    if (cv) {
+        a = fmin(a, cv->s.mean - 4.5 * sd);
+        b = fmax(b, cv->s.mean + 4.5 * sd);
+    }
+    vel_bins vb;
+    vb.w = fmax(1.0, round(9.0 * sd / 60.0 / fw)) * fw;
+    vb.lo = f->range[0] + floor((a - f->range[0]) / vb.w) * vb.w;
+    vb.n = (size_t)ceil((b - vb.lo) / vb.w) + 1;
+    return vb;
+}
+
+/* One model's histogram on the display bins: its CSV, and the bin centres,
+ * densities and log densities for the figures (each vb.n long). */
+static int velocity_csv(const st_opts *o, outdir *d, const char *name, const dl_params *p,
+                        const dl_ens_result *r, const st_velocity *v, int stepped,
+                        const vel_bins *vb, double *xc, double *dens, double *ld)
+{
+    gsl_histogram *h = dl_hist_rebin(r->hist, vb->lo, vb->lo + (double)vb->n * vb->w, vb->n);
     if (!h) {
         cli_error(o->cmd, "cannot rebin the velocity histogram");
         return 1;
     }
-    double total = (double)v->s.n;
-    double *xc = malloc(4 * bins * sizeof *xc), *dens = xc + bins, *ld = xc + 2 * bins,
-           *fit = xc + 3 * bins;
-    FILE *fp = xc ? st_csv_open(o, d, "velocity_histogram.csv", "velocity histogram", p, r->n_starts,
-                             r->T_max)
-                  : NULL;
+    FILE *fp = st_csv_open(o, d, name, "velocity histogram", p, r->n_starts, r->T_max);
     if (!fp) {
-        free(xc);
         gsl_histogram_free(h);
         return 1;
     }
     fprintf(fp, "# %ld velocities from %zu starts at gamma/gamma_F = %.6g, sampled every 1/30 s "
                 "(%s); %ld exact zeros dropped; %ld outside the fine range\n",
             v->s.n, r->n_starts, r->gamma_ratio,
-            "first in-flight step after each boundary in paper mode", r->vel_zeros,
-            r->hist_outside);
-    fprintf(fp, "# normal fit: mean %.6f cm/s, sd %.6f cm/s\n", v->s.mean, v->s.sd);
+            stepped ? "first in-flight step after each boundary, paper mode's grid"
+                    : "exactly at each boundary",
+            r->vel_zeros, r->hist_outside);
+    fprintf(fp, "# normal fit: mean %.6f cm/s, sd %.6f cm/s\n"
+                "# the excess within |v| < 0.05 cm/s is the model's: stalls, a burst of impacts "
+                "damping v_x to almost 0 (docs/findings.md, section 10)\n",
+            v->s.mean, v->s.sd);
     fprintf(fp, "v_lo_cm_per_s,v_hi_cm_per_s,v_mid_cm_per_s,count,density_s_per_cm,"
                 "log_density,fit_density_s_per_cm,fit_log_density\n");
-    for (size_t i = 0; i < bins; i++) {
+    double total = (double)v->s.n;
+    for (size_t i = 0; i < vb->n; i++) {
         double a, b;
         gsl_histogram_get_range(h, i, &a, &b);
         double c = gsl_histogram_get(h, i);
         xc[i] = 0.5 * (a + b);
-        dens[i] = c / (total * w);
+        dens[i] = c / (total * vb->w);
         ld[i] = c > 0.0 ? log(dens[i]) : nan("");
-        fit[i] = dl_normal_pdf(xc[i], v->s.mean, v->s.sd);
+        double fit = dl_normal_pdf(xc[i], v->s.mean, v->s.sd);
         fprintf(fp, "%.6f,%.6f,%.6f,%.0f,%.8g,%.8g,%.8g,%.8g\n", a, b, xc[i], c, dens[i], ld[i],
-                fit[i], log(fit[i]));
+                fit, log(fit));
     }
-    int rc = st_csv_close(o, d, fp, "velocity_histogram.csv");
+    gsl_histogram_free(h);
+    return st_csv_close(o, d, fp, name);
+}
 
-    /* smooth fitted curve */
-    enum { NC = 300 };
-    double cx[NC], cy[NC], cl[NC];
-    for (int i = 0; i < NC; i++) {
-        cx[i] = xc[0] + (xc[bins - 1] - xc[0]) * i / (NC - 1.0);
+static int solver_stepped(const char *name)
+{
+    const dl_solver *s = dl_solver_find(name);
+    return s && (s->caps & DL_SOLVER_STEPPED);
+}
+
+enum { VEL_NC = 300 }; /* points of a smooth fitted curve */
+
+static void normal_curve(double a, double b, const st_velocity *v, double *cx, double *cy,
+                         double *cl)
+{
+    for (int i = 0; i < VEL_NC; i++) {
+        cx[i] = a + (b - a) * i / (VEL_NC - 1.0);
         cy[i] = dl_normal_pdf(cx[i], v->s.mean, v->s.sd);
-        cl[i] = log(cy[i]);
+        if (cl)
+            cl[i] = log(cy[i]);
     }
-    char title[160], lab[160];
-    snprintf(title, sizeof title, "Velocity distribution, gamma/gamma_F = %.3f (%zu starts, T = %g T_F)",
+}
+
+/* The histogram figure: one model, or paper mode with the converged model
+ * beside it (cv != NULL) on the same bins; then the bins holding v = 0 are
+ * marked and their spike explained in the legend (the model's own:
+ * docs/findings.md, section 10). */
+static int velocity_figure(const st_opts *o, outdir *d, const dl_params *p,
+                           const dl_ens_result *r, const st_velocity *v, const st_velocity *cv,
+                           const vel_bins *vb, const double *xc, const double *dens,
+                           const double *cdens)
+{
+    double cx[VEL_NC], cy[VEL_NC], ccy[VEL_NC];
+    normal_curve(xc[0], xc[vb->n - 1], v, cx, cy, NULL);
+    if (cv)
+        normal_curve(xc[0], xc[vb->n - 1], cv, cx, ccy, NULL);
+    char title[160], lab[4][96];
+    snprintf(title, sizeof title, "Velocity distribution, γ/γ_F = %.3f (%zu starts, T = %g T_F)",
              r->gamma_ratio, r->n_starts, r->T_max);
-    snprintf(lab, sizeof lab, "normal fit: mean %.3f, sd %.3f cm/s", v->s.mean, v->s.sd);
+    const int stepped = solver_stepped(o->solver);
+    if (stepped)
+        snprintf(lab[0], sizeof lab[0], "paper mode (dt = %g%s), 30 Hz samples", p->dt_TF,
+                 dl_dt_as_published(p->dt_TF) ? ", as published" : "");
+    else
+        snprintf(lab[0], sizeof lab[0], "solver %s, 30 Hz samples", o->solver);
+    snprintf(lab[1], sizeof lab[1], "%snormal fit: sd %.3f cm/s; excess kurtosis %.2f",
+             cv ? "paper mode's " : "", v->s.sd, v->s.kurtosis);
+    if (cv) {
+        snprintf(lab[2], sizeof lab[2], "converged model (dt → 0), the same starts");
+        snprintf(lab[3], sizeof lab[3], "converged model's normal fit: sd %.3f cm/s; excess kurtosis %.2f",
+                 cv->s.sd, cv->s.kurtosis);
+    }
+    /* the bin holding v = 0, on each histogram */
+    double zx[2], zy[2];
+    size_t nz = 0, k0 = (size_t)floor((0.0 - vb->lo) / vb->w);
+    if (cv && 0.0 >= vb->lo && k0 < vb->n) {
+        zx[nz] = xc[k0];
+        zy[nz++] = dens[k0];
+        if (cv) {
+            zx[nz] = xc[k0];
+            zy[nz++] = cdens[k0];
+        }
+    }
     plot pl;
     plot_init(&pl, title, "v (cm/s)", "probability density (s/cm)");
+    double top = 0.0;
+    for (size_t i = 0; i < vb->n; i++)
+        top = fmax(top, fmax(dens[i], cv ? cdens[i] : 0.0));
+    pl.fixed_y = 1; /* room above the bars for the legend */
+    pl.ymin = 0.0;
+    pl.ymax = (cv ? 1.75 : 1.35) * top;
+    /* bars first, then the fits over both */
+    plot_series s[5] = {
+        {.style = PLOT_BARS, .label = lab[0], .x = xc, .y = dens, .n = vb->n, .bar_width = vb->w,
+         .rgb = {0.45, 0.62, 0.85}, .alpha = cv ? 0.6 : 1.0},
+        {.style = PLOT_BARS, .label = lab[2], .x = xc, .y = cdens, .n = vb->n,
+         .bar_width = vb->w, .rgb = {0.98, 0.65, 0.35}, .alpha = 0.5},
+        {.style = PLOT_LINE, .label = lab[1], .x = cx, .y = cy, .n = VEL_NC,
+         .rgb = {0.0, 0.3, 0.65}, .width = 2.5},
+        {.style = PLOT_LINE, .label = lab[3], .x = cx, .y = ccy, .n = VEL_NC,
+         .rgb = {0.85, 0.35, 0.05}, .width = 2.5},
+        {.style = PLOT_POINTS, .label = "v = 0: its spike is stalls after bursts of impacts",
+         .x = zx, .y = zy, .n = nz, .rgb = {0.1, 0.1, 0.1}, .width = 3.5},
+    };
+    if (!cv) { /* one model: its fit in red */
+        s[2].rgb[0] = 0.8;
+        s[2].rgb[1] = 0.1;
+        s[2].rgb[2] = 0.1;
+    }
     dl_err err;
-    plot_series sb = {.style = PLOT_BARS, .label = "simulation (30 Hz samples)", .x = xc,
-                      .y = dens, .n = bins, .bar_width = w, .rgb = {0.45, 0.62, 0.85}};
-    plot_series sf = {.style = PLOT_LINE, .label = lab, .x = cx, .y = cy, .n = NC,
-                      .rgb = {0.8, 0.1, 0.1}, .width = 2.5};
-    if (!rc && (plot_add(&pl, &sb, &err) || plot_add(&pl, &sf, &err)))
-        rc = 1;
+    int rc = 0;
+    for (size_t i = 0; !rc && i < 5; i++)
+        if ((cv || (i != 1 && i != 3)) && (i != 4 || nz) && plot_add(&pl, &s[i], &err))
+            rc = 1;
     if (!rc)
         rc = st_figure(o, d, &pl, "fig_velocity_histogram");
     plot_free(&pl);
+    return rc;
+}
 
-    snprintf(title, sizeof title, "Log density of velocities, gamma/gamma_F = %.3f", r->gamma_ratio);
+/* The log density (the normal fit is the parabola); paper mode's. */
+static int log_density_figure(const st_opts *o, outdir *d, const dl_ens_result *r,
+                              const st_velocity *v, const vel_bins *vb, const double *xc,
+                              const double *ld)
+{
+    double cx[VEL_NC], cy[VEL_NC], cl[VEL_NC];
+    normal_curve(xc[0], xc[vb->n - 1], v, cx, cy, cl);
+    char title[160];
+    snprintf(title, sizeof title, "Log density of velocities, γ/γ_F = %.3f", r->gamma_ratio);
+    plot pl;
     plot_init(&pl, title, "v (cm/s)", "ln(probability density / (s/cm))");
-    plot_series sp = {.style = PLOT_POINTS, .label = "simulation", .x = xc, .y = ld, .n = bins,
+    plot_series sp = {.style = PLOT_POINTS, .label = "simulation", .x = xc, .y = ld, .n = vb->n,
                       .rgb = {0.0, 0.3, 0.65}};
     plot_series sl = {.style = PLOT_LINE, .label = "normal fit (parabola)", .x = cx, .y = cl,
-                      .n = NC, .rgb = {0.8, 0.1, 0.1}};
+                      .n = VEL_NC, .rgb = {0.8, 0.1, 0.1}};
     /* y limits from the data: the parabola falls without bound */
     double ymin = INFINITY, ymax = -INFINITY;
-    for (size_t i = 0; i < bins; i++)
+    for (size_t i = 0; i < vb->n; i++)
         if (isfinite(ld[i])) {
             ymin = fmin(ymin, ld[i]);
             ymax = fmax(ymax, ld[i]);
@@ -175,14 +276,46 @@ int st_write_velocity(const st_opts *o, outdir *d, const dl_params *p, const dl_
         pl.ymin = ymin - 0.5;
         pl.ymax = ymax + 0.5;
     }
-    if (!rc && (plot_add(&pl, &sp, &err) || plot_add(&pl, &sl, &err)))
-        rc = 1;
+    dl_err err;
+    int rc = plot_add(&pl, &sp, &err) || plot_add(&pl, &sl, &err);
     if (!rc)
         rc = st_figure(o, d, &pl, "fig_log_density");
     plot_free(&pl);
-    free(xc);
-    gsl_histogram_free(h);
     return rc;
+}
+
+int st_write_velocity_pair(const st_opts *o, outdir *d, const dl_params *p,
+                           const dl_ens_result *r, const st_velocity *v, const dl_params *pc,
+                           const dl_ens_result *rc, const st_velocity *cv)
+{
+    if (!rc)
+        cv = NULL;
+    vel_bins vb = velocity_bins(r->hist, v, cv);
+    double *xc = malloc(4 * vb.n * sizeof *xc), *dens = xc + vb.n, *ld = xc + 2 * vb.n,
+           *cdens = xc + 3 * vb.n;
+    if (!xc)
+        return 1;
+    int bad = velocity_csv(o, d, "velocity_histogram.csv", p, r, v, solver_stepped(o->solver),
+                           &vb, xc, dens, ld);
+    if (!bad && cv) {
+        /* the converged model's own CSV, its numerics in its header */
+        st_opts oc = *o;
+        oc.solver = "certified";
+        double *cxc = malloc(2 * vb.n * sizeof *cxc);
+        bad = !cxc || velocity_csv(&oc, d, "velocity_histogram_converged.csv", pc, rc, cv, 0, &vb,
+                                   cxc, cdens, cxc + vb.n);
+        free(cxc);
+    }
+    bad = bad || velocity_figure(o, d, p, r, v, cv, &vb, xc, dens, cdens) ||
+          log_density_figure(o, d, r, v, &vb, xc, ld);
+    free(xc);
+    return bad;
+}
+
+int st_write_velocity(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
+                      const st_velocity *v)
+{
+    return st_write_velocity_pair(o, d, p, r, v, NULL, NULL, NULL);
 }
 
 /* ---- diffusion ----------------------------------------------------------- */

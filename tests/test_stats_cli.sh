@@ -64,7 +64,8 @@ for f in fig_trajectory_g1047 fig_trajectory_g1005 fig_velocity_histogram fig_lo
     head -c 8 "$tmp/fig/$f.png" | od -An -tx1 | grep -q '89 50 4e 47' || fail "$f.png is not a PNG"
     grep -q '<svg' "$tmp/fig/$f.svg" || fail "$f.svg is not SVG"
 done
-for f in velocity_histogram diffusion dispersion sweep regimes residence_times trajectories; do
+for f in velocity_histogram velocity_histogram_converged diffusion dispersion sweep regimes \
+         residence_times trajectories; do
     csv="$tmp/fig/$f.csv"
     [ -s "$csv" ] || { fail "figures: no $f.csv"; continue; }
     head -1 "$csv" | grep -q '^# droplab' || fail "$f.csv lacks the '#' header"
@@ -73,6 +74,13 @@ for f in velocity_histogram diffusion dispersion sweep regimes residence_times t
     grep -v '^#' "$csv" | grep -q ',$' && fail "$f.csv has a trailing delimiter"
 done
 ls -A "$tmp/fig" | grep -q '^\.droplab-tmp' && fail "figures left its temporary folder"
+# the velocity figure's two histograms: paper mode's and the converged model's, each said
+grep -q '^# numerics: paper mode' "$tmp/fig/velocity_histogram.csv" ||
+    fail "velocity_histogram.csv does not say paper mode"
+grep -q '^# numerics: the converged model' "$tmp/fig/velocity_histogram_converged.csv" ||
+    fail "velocity_histogram_converged.csv does not say the converged model"
+grep -q 'exactly at each boundary' "$tmp/fig/velocity_histogram_converged.csv" ||
+    fail "velocity_histogram_converged.csv: wrong sampling rule"
 
 # bad input: clear message, non-zero exit, nothing written
 expect_fail "empty gamma range" "empty" "$DROPLAB" sweep --gamma 1.047:1.0:0.001 --out "$tmp/e1"
