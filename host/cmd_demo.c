@@ -6,7 +6,8 @@
 /* The embedded default run: the erratic regime at gamma/gamma_F = 1.047 in
  * paper mode, with the paper's 299/300 starts to T = 80: velocity mean and
  * spread, D and the regime, and the figures in out/demo/ (the D(gamma)
- * figure from a coarse sweep, 6 values x 60 starts, to stay fast). */
+ * figure from a coarser sweep than the paper's, 24 values x 100 starts, to
+ * stay fast: fine enough for its peak and dip). */
 
 static const char usage[] =
     "usage: droplab demo [--out DIR] [--threads N] [--json]\n\n"

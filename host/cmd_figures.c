@@ -134,7 +134,10 @@ static int run_converged(const st_opts *o, const dl_ens_config *c, const dl_mode
 }
 
 /* The paper's theoretical figures in one run; the demo is the same with a
- * coarser D(gamma) sweep so that it takes a few seconds. */
+ * coarser D(gamma) sweep so that it takes a few seconds: every 0.002 (the
+ * peak at 1.016 and the dip at 1.019-1.024 are each 3-5 thousandths wide:
+ * 0.009 stepped over both) with 100 starts (at 60 the intervals of the dip
+ * and of the peak overlap in paper mode; docs/findings.md, section 10). */
 int st_figures(st_opts *o, int demo)
 {
     const char *cmd = o->cmd;
@@ -143,9 +146,9 @@ int st_figures(st_opts *o, int demo)
     if (!o->out)
         o->out = demo ? "out/demo" : "out/figures";
     if (!o->sweep)
-        o->sweep = demo ? "1.002:1.047:0.009" : "1.000:1.047:0.001";
+        o->sweep = demo ? "1.001:1.047:0.002" : "1.000:1.047:0.001";
     if (!o->sweep_starts)
-        o->sweep_starts = demo ? 60 : 300;
+        o->sweep_starts = demo ? 100 : 300;
     if (o->disp_dT > o->T_max) {
         cli_error(cmd, "--dT %g: allowed up to --T-max %g", o->disp_dT, o->T_max);
         return 2;

@@ -442,6 +442,56 @@ int st_write_dispersion(const st_opts *o, outdir *d, const dl_params *p, const d
     return rc;
 }
 
+/* D against sqrt(gamma/gamma_F - 1), each point with its bootstrap interval
+ * as a band: one model, or paper mode and the converged model (yc != NULL)
+ * on the same starts. */
+static int sweep_figure(const st_opts *o, const dl_params *p, outdir *d, const dl_ens_result *r,
+                        size_t n, const double *x, const double *y, const double *lo,
+                        const double *hi, const double *yc, const double *loc, const double *hic)
+{
+    char title[160], ylab[96], blab[64], plab[96];
+    if (yc)
+        snprintf(title, sizeof title, "D against forcing: paper mode and converged model (%zu "
+                 "starts, T = %g T_F)", r[0].n_starts, r[0].T_max);
+    else
+        snprintf(title, sizeof title, "D against forcing, solver %s (%zu starts, T = %g T_F)",
+                 o->solver, r[0].n_starts, r[0].T_max);
+    snprintf(ylab, sizeof ylab, "D (λ_F²/T_F), d(T) as %s",
+             o->conv == DL_DCONV_PAPER ? "in the paper" : "in the author's code");
+    char cblab[64];
+    snprintf(blab, sizeof blab, "%s%.0f %% bootstrap interval", yc ? "paper mode, " : "",
+             100.0 * o->level);
+    snprintf(cblab, sizeof cblab, "converged model, %.0f %% bootstrap interval",
+             100.0 * o->level);
+    if (solver_stepped(o->solver))
+        snprintf(plab, sizeof plab, "paper mode (dt = %g%s)", p->dt_TF,
+                 dl_dt_as_published(p->dt_TF) ? ", as published" : "");
+    else
+        snprintf(plab, sizeof plab, "solver %s", o->solver);
+    plot pl;
+    plot_init(&pl, title, "√(γ/γ_F − 1)", ylab);
+    pl.legend = 2;
+    plot_series s[6] = {
+        {.style = PLOT_BAND, .label = blab, .x = x, .y = lo, .y2 = hi, .n = n,
+         .rgb = {0.45, 0.62, 0.85}, .alpha = 0.4},
+        {.style = PLOT_LINE, .x = x, .y = y, .n = n, .rgb = {0.0, 0.3, 0.65}, .width = 1.2},
+        {.style = PLOT_POINTS, .label = plab, .x = x, .y = y, .n = n, .rgb = {0.0, 0.3, 0.65}},
+        {.style = PLOT_BAND, .label = cblab, .x = x, .y = loc, .y2 = hic, .n = n,
+         .rgb = {0.95, 0.6, 0.4}, .alpha = 0.35},
+        {.style = PLOT_LINE, .x = x, .y = yc, .n = n, .rgb = {0.8, 0.3, 0.1}, .width = 1.2},
+        {.style = PLOT_POINTS, .label = "converged model (dt → 0)", .x = x, .y = yc, .n = n,
+         .rgb = {0.8, 0.3, 0.1}},
+    };
+    dl_err err;
+    int rc = 0;
+    for (size_t i = 0; !rc && i < (yc ? 6u : 3u); i++)
+        rc = plot_add(&pl, &s[i], &err) != DL_OK;
+    if (!rc)
+        rc = st_figure(o, d, &pl, "fig_D_vs_forcing");
+    plot_free(&pl);
+    return rc;
+}
+
 int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens_result *r,
                    const st_diff *df, size_t n, const st_diff *dfc)
 {
@@ -489,38 +539,7 @@ int st_write_sweep(const st_opts *o, outdir *d, const dl_params *p, const dl_ens
         fputc('\n', fp);
     }
     int rc = st_csv_close(o, d, fp, "sweep.csv");
-    char title[160], blab[64];
-    snprintf(title, sizeof title, "Diffusion coefficient against forcing (%zu starts, T = %g T_F, %s)",
-             r[0].n_starts, r[0].T_max, st_conv_name(o->conv));
-    snprintf(blab, sizeof blab, "%.0f%% bootstrap interval", 100.0 * o->level);
-    plot pl;
-    plot_init(&pl, title, "sqrt(gamma/gamma_F - 1)", "D (lambda_F^2 / T_F)");
-    pl.legend = 2;
-    plot_series sb = {.style = PLOT_BAND, .label = blab, .x = x, .y = lo, .y2 = hi, .n = n,
-                      .rgb = {0.45, 0.62, 0.85}, .alpha = 0.4};
-    plot_series sl = {.style = PLOT_LINE, .x = x, .y = y, .n = n, .rgb = {0.0, 0.3, 0.65},
-                      .width = 1.2};
-    char plab[80];
-    snprintf(plab, sizeof plab, "D, paper mode (dt = %g%s)", p->dt_TF,
-             dl_dt_as_published(p->dt_TF) ? ", as published" : "");
-    plot_series sp = {.style = PLOT_POINTS,
-                      .label = dfc ? plab : "D",
-                      .x = x, .y = y, .n = n, .rgb = {0.0, 0.3, 0.65}};
-    plot_series cb = {.style = PLOT_BAND, .x = x, .y = loc, .y2 = hic, .n = n,
-                      .rgb = {0.95, 0.6, 0.4}, .alpha = 0.35};
-    plot_series cl = {.style = PLOT_LINE, .x = x, .y = yc, .n = n, .rgb = {0.8, 0.3, 0.1},
-                      .width = 1.2};
-    plot_series cp = {.style = PLOT_POINTS, .label = "D, converged (dt -> 0)", .x = x, .y = yc,
-                      .n = n, .rgb = {0.8, 0.3, 0.1}};
-    dl_err err;
-    if (!rc && (plot_add(&pl, &sb, &err) || plot_add(&pl, &sl, &err) || plot_add(&pl, &sp, &err)))
-        rc = 1;
-    if (!rc && dfc &&
-        (plot_add(&pl, &cb, &err) || plot_add(&pl, &cl, &err) || plot_add(&pl, &cp, &err)))
-        rc = 1;
-    if (!rc)
-        rc = st_figure(o, d, &pl, "fig_D_vs_forcing");
-    plot_free(&pl);
+    rc = rc || sweep_figure(o, p, d, r, n, x, y, lo, hi, dfc ? yc : NULL, loc, hic);
     free(x);
     return rc;
 }
