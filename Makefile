@@ -14,6 +14,7 @@ DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
         libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libxml2-dev libfreexl-dev \
         libmicrohttpd-dev libqrencode-dev chromium curl help2man emscripten node-acorn jackd2 libjack-jackd2-dev \
         libcurl4-openssl-dev libjson-c-dev gcc-arm-none-eabi picolibc-arm-none-eabi qemu-system-arm \
+        fonts-dejavu-core \
         $(if $(shell command -v node 2>/dev/null),,nodejs npm)
 # gcc-arm-none-eabi, picolibc-arm-none-eabi, qemu-system-arm: the shaker on a
 # Cortex-M4 (firmware/mcu), built and tested under QEMU (make test-mcu).
@@ -24,6 +25,7 @@ DEBS := build-essential pkg-config libgsl-dev libinih-dev libsndfile1-dev \
 # emscripten (and node-acorn, its JavaScript tools' parser): make web only.
 # jackd2, libjack-jackd2-dev: the hold's bench through PortAudio with no sound card.
 # libcurl4-openssl-dev, libjson-c-dev: the shaker's phyphox client (--hold phyphox:).
+# fonts-dejavu-core: the figures' font, with the glyphs of their text (γ, λ, ², √).
 PKGS := gsl inih sndfile portaudio-2.0 cairo fontconfig libzip zlib libavformat libavcodec \
         libswscale libavutil libxml-2.0 freexl libmicrohttpd libqrencode jack libcurl json-c
 

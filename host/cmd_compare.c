@@ -288,7 +288,7 @@ static int figures(const char *prefix, const dl_compare_result *r, const dl_comp
         return 1;
     }
     plot pl;
-    snprintf(title, sizeof title, "velocities: observed vs model at gamma/gamma_F = %.4g",
+    snprintf(title, sizeof title, "velocities: observed vs model at γ/γ_F = %.4g",
              r->gamma_ratio);
     plot_init(&pl, title, "v (cm/s)", "probability density (s/cm)");
     pl.legend = 1;
@@ -307,7 +307,7 @@ static int figures(const char *prefix, const dl_compare_result *r, const dl_comp
     }
     plot_free(&pl);
     if (!rc_ && r->obs.K >= 2) {
-        plot_init(&pl, "d(tau): observed vs model", "lag tau (s)", "d(tau) (lambda_F^2 / T_F)");
+        plot_init(&pl, "d(τ): observed vs model", "lag τ (s)", "d(τ) (λ_F²/T_F)");
         pl.legend = 1;
         const size_t K = r->obs.K;
         plot_series bp = {.style = PLOT_BAND, .label = "paper mode, 95 % of recordings",

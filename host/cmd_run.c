@@ -228,7 +228,7 @@ static int write_paths(const dl_scene *sc, const dl_model *m, const double *x0, 
         }
         if (!rc && (sc->outputs & DL_OUT_FIGURES)) {
             char title[160];
-            snprintf(title, sizeof title, "%s: x(t), gamma/gamma_F = %g", sc->name,
+            snprintf(title, sizeof title, "%s: x(t), γ/γ_F = %g", sc->name,
                      m->params.gamma_ratio);
             plot pl;
             plot_init(&pl, title, "t (s)", "x (mm)");

@@ -286,8 +286,8 @@ static int write_figure(const st_opts *so, outdir *d, const cv_opts *o, const dl
     snprintf(title, sizeof title, "%s: error against the converged model vs cost",
              stat_label[k]);
     plot pl;
-    plot_init(&pl, title, "log10(CPU time of both ensembles / s)",
-              "log10(|relative error| / %)");
+    plot_init(&pl, title, "log₁₀(CPU time of both ensembles / s)",
+              "log₁₀(|relative error| / %)");
     res[0] = log10(res[0] > 1e-3 ? res[0] : 1e-3);
     pl.legend = 2; /* top left: the cheap, accurate corner is bottom left */
     /* limits with a margin, so that no point sits on the frame */

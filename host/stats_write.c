@@ -352,13 +352,13 @@ int st_write_diffusion(const st_opts *o, outdir *d, const dl_params *p, const dl
     }
     int rc = st_csv_close(o, d, fp, "diffusion.csv");
     char title[160], lab[160], blab[160];
-    snprintf(title, sizeof title, "Diffusivity, gamma/gamma_F = %.3f (%zu starts, %s convention)",
+    snprintf(title, sizeof title, "Diffusivity, γ/γ_F = %.3f (%zu starts, %s convention)",
              r->gamma_ratio, r->n_starts, st_conv_name(o->conv));
     snprintf(lab, sizeof lab, "D = %.4f [%.4f, %.4f] (last %zu T)", df->D[o->conv],
              df->ci[o->conv].lo, df->ci[o->conv].hi, r->tail);
     snprintf(blab, sizeof blab, "one-sigma band");
     plot pl;
-    plot_init(&pl, title, "T (Faraday periods T_F)", "d(T) (lambda_F^2 / T_F)");
+    plot_init(&pl, title, "T (Faraday periods T_F)", "d(T) (λ_F²/T_F)");
     double Dv = df->D[o->conv];
     plot_series sb = {.style = PLOT_BAND, .label = blab, .x = x, .y = lo, .y2 = hi, .n = K,
                       .rgb = {0.45, 0.62, 0.85}, .alpha = 0.4};
@@ -402,9 +402,9 @@ int st_write_dispersion(const st_opts *o, outdir *d, const dl_params *p, const d
     double *ys = malloc(N * (K + 1) * sizeof *ys);
     plot pl;
     char title[160];
-    snprintf(title, sizeof title, "Dispersion of %zu trajectories, gamma/gamma_F = %.3f", N,
+    snprintf(title, sizeof title, "Dispersion of %zu trajectories, γ/γ_F = %.3f", N,
              r->gamma_ratio);
-    plot_init(&pl, title, "t (s)", "x(t) - x0 (mm)");
+    plot_init(&pl, title, "t (s)", "x(t) − x₀ (mm)");
     dl_err err;
     if (!t || !ys)
         rc = 1;
@@ -426,7 +426,7 @@ int st_write_dispersion(const st_opts *o, outdir *d, const dl_params *p, const d
         if (plot_add(&pl, &s, &err))
             rc = 1;
     }
-    plot_series e1 = {.style = PLOT_DASHED, .label = "+-2 sqrt(2 D t)", .x = t, .y = env,
+    plot_series e1 = {.style = PLOT_DASHED, .label = "±2 √(2 D t)", .x = t, .y = env,
                       .n = K + 1, .rgb = {0.8, 0.1, 0.1}, .width = 2.5};
     plot_series e2 = e1;
     e2.label = NULL;
@@ -605,10 +605,10 @@ int st_write_residence(const st_opts *o, outdir *d, const dl_params *p, const dl
     char title[160], labs[6][64];
     snprintf(title, sizeof title, "Stays near a site (%zu starts, T = %g T_F)", r[0].n_starts,
              r[0].T_max);
-    plot_init(&pl, title, "log10(stay / T_F)", "log10(probability density / (1/T_F))");
+    plot_init(&pl, title, "log₁₀(stay / T_F)", "log₁₀(probability density / (1/T_F))");
     dl_err err;
     for (size_t g = 0; !rc && g < n && g < 6; g++) {
-        snprintf(labs[g], sizeof labs[g], "gamma/gamma_F = %.3f", r[g].gamma_ratio);
+        snprintf(labs[g], sizeof labs[g], "γ/γ_F = %.3f", r[g].gamma_ratio);
         plot_series sl = {.style = PLOT_LINE, .label = labs[g], .x = lx + g * B, .y = ly + g * B,
                           .n = B, .width = 1.8};
         plot_series sp = {.style = PLOT_POINTS, .x = lx + g * B, .y = ly + g * B, .n = B,
@@ -691,7 +691,7 @@ int st_write_trajectories(const st_opts *o, outdir *d, const dl_params *p0, cons
     for (size_t g = 0; !rc && g < n; g++) {
         plot pl;
         char title[160], lab[96], stem[64];
-        snprintf(title, sizeof title, "Trajectory at gamma/gamma_F = %.3f from x0 = %g lambda_F", gammas[g], x0);
+        snprintf(title, sizeof title, "Trajectory at γ/γ_F = %.3f from x₀ = %g λ_F", gammas[g], x0);
         snprintf(lab, sizeof lab, "x(t), sampled every %g T_F", dT);
         snprintf(stem, sizeof stem, "fig_trajectory_g%04.0f", 1000.0 * gammas[g]);
         plot_init(&pl, title, "t (s)", "x (mm)");
