@@ -157,6 +157,16 @@ else
             awk '{ exit !($9 + 0 >= 0.9 * $4) }' "$tmp/control.score"
         check "control: >= 98 % of the ok frames within 2 px ($(cat "$tmp/control.score"))" \
             awk '{ exit !($9 + 0 > 0 && $11 >= 0.98 * $9) }' "$tmp/control.score"
+        # and consistent with the 99 % that "ok" promises: k misses of n ok
+        # frames are no evidence against a 1 % miss rate while P(X >= k) >=
+        # 0.05 for X ~ Binomial(n, 0.01).  The misses sit at the hand boxes'
+        # own noise floor (docs/findings.md, section 10): 2 of 169, P = 0.50
+        check "control: ok frames consistent with 99 % within 2 px ($(cat "$tmp/control.score"))" \
+            awk '{ n = $9 + 0; k = n - $11; c = 0
+                   for (i = 0; i < k; i++) {   # P(X < k)
+                       l = 0; for (j = 1; j <= i; j++) l += log(n - j + 1) - log(j)
+                       c += exp(l + i * log(0.01) + (n - i) * log(0.99)) }
+                   exit !(n > 0 && 1 - c >= 0.05) }' "$tmp/control.score"
         # faraday: reflections brighter than the droplet; with the droplet's
         # size (7 px, as it looks) the tracker picks it among them (status
         # unsure, note size) or says ambiguous; without it, ambiguous
