@@ -133,6 +133,34 @@ static int run_converged(const st_opts *o, const dl_ens_config *c, const dl_mode
     return rc;
 }
 
+/* What the figures are drawn from: paper mode's three ensembles and, when
+ * it ran beside them, the converged model's (ch and cdfs NULL otherwise). */
+typedef struct fig_results {
+    const dl_ens_result *rh;
+    const st_velocity *v;
+    const dl_ens_result *ch;
+    const st_velocity *cv;
+    const dl_ens_result *rd;
+    const st_diff *df;
+    const dl_ens_result *rs;
+    const st_diff *dfs, *cdfs;
+    size_t ns;
+} fig_results;
+
+/* Every CSV and figure into d, then the folder committed. */
+static int write_all(const st_opts *o, outdir *d, const dl_params *p, const fig_results *f)
+{
+    const double regimes[2] = {1.047, 1.005};
+    dl_params pc = *p; /* the converged model's, for its CSV's header */
+    pc.solver_tolerance = DL_CONVERGED_TOL;
+    return st_write_velocity_pair(o, d, p, f->rh, f->v, &pc, f->ch, f->cv) ||
+           st_write_diffusion(o, d, p, f->rd, f->df) || st_write_dispersion(o, d, p, f->rd) ||
+           st_write_regimes(o, d, p, f->rd, 1) || st_write_residence(o, d, p, f->rd, 1) ||
+           st_write_sweep(o, d, p, f->rs, f->dfs, f->ns, f->cdfs) ||
+           st_write_trajectories(o, d, p, regimes, 2, 0.37, 8.0 * o->T_max) ||
+           outdir_commit(d, o->cmd);
+}
+
 /* The paper's theoretical figures in one run; the demo is the same with a
  * coarser D(gamma) sweep so that it takes a few seconds: every 0.002 (the
  * peak at 1.016 and the dip at 1.019-1.024 are each 3-5 thousandths wide:
@@ -247,20 +275,11 @@ int st_figures(st_opts *o, int demo)
         const fig_starts st = {xh, nh, xd, nd, xs, nsw};
         rc = run_converged(o, &c, m, ms, ns, &st, &ch, &cv, &cd, &cdf, cs, cdfs);
     }
-    const double regimes[2] = {1.047, 1.005};
-    dl_params pc; /* the converged model's, for its CSV's header */
     if (!rc) {
-        pc = p;
-        pc.solver_tolerance = DL_CONVERGED_TOL;
+        const fig_results fr = {&rh, &v, side ? &ch : NULL, &cv, &rd, &df, rs, dfs,
+                                side ? cdfs : NULL, ns};
+        rc = write_all(o, &d, &p, &fr);
     }
-    if (!rc)
-        rc = st_write_velocity_pair(o, &d, &p, &rh, &v, &pc, side ? &ch : NULL, &cv) ||
-             st_write_diffusion(o, &d, &p, &rd, &df) ||
-             st_write_dispersion(o, &d, &p, &rd) || st_write_regimes(o, &d, &p, &rd, 1) ||
-             st_write_residence(o, &d, &p, &rd, 1) ||
-             st_write_sweep(o, &d, &p, rs, dfs, ns, side ? cdfs : NULL) ||
-             st_write_trajectories(o, &d, &p, regimes, 2, 0.37, 8.0 * o->T_max) ||
-             outdir_commit(&d, cmd);
     if (rc) {
         outdir_abort(&d);
     } else {
