@@ -133,8 +133,39 @@ static int run_converged(const st_opts *o, const dl_ens_config *c, const dl_mode
     return rc;
 }
 
+/* What the figures are drawn from: paper mode's three ensembles and, when
+ * it ran beside them, the converged model's (ch and cdfs NULL otherwise). */
+typedef struct fig_results {
+    const dl_ens_result *rh;
+    const st_velocity *v;
+    const dl_ens_result *ch;
+    const st_velocity *cv;
+    const dl_ens_result *rd;
+    const st_diff *df;
+    const dl_ens_result *rs;
+    const st_diff *dfs, *cdfs;
+    size_t ns;
+} fig_results;
+
+/* Every CSV and figure into d, then the folder committed. */
+static int write_all(const st_opts *o, outdir *d, const dl_params *p, const fig_results *f)
+{
+    const double regimes[2] = {1.047, 1.005};
+    dl_params pc = *p; /* the converged model's, for its CSV's header */
+    pc.solver_tolerance = DL_CONVERGED_TOL;
+    return st_write_velocity_pair(o, d, p, f->rh, f->v, &pc, f->ch, f->cv) ||
+           st_write_diffusion(o, d, p, f->rd, f->df) || st_write_dispersion(o, d, p, f->rd) ||
+           st_write_regimes(o, d, p, f->rd, 1) || st_write_residence(o, d, p, f->rd, 1) ||
+           st_write_sweep(o, d, p, f->rs, f->dfs, f->ns, f->cdfs) ||
+           st_write_trajectories(o, d, p, regimes, 2, 0.37, 8.0 * o->T_max) ||
+           outdir_commit(d, o->cmd);
+}
+
 /* The paper's theoretical figures in one run; the demo is the same with a
- * coarser D(gamma) sweep so that it takes a few seconds. */
+ * coarser D(gamma) sweep so that it takes a few seconds: every 0.002 (the
+ * peak at 1.016 and the dip at 1.019-1.024 are each 3-5 thousandths wide:
+ * 0.009 stepped over both) with 100 starts (at 60 the intervals of the dip
+ * and of the peak overlap in paper mode; docs/findings.md, section 10). */
 int st_figures(st_opts *o, int demo)
 {
     const char *cmd = o->cmd;
@@ -143,9 +174,9 @@ int st_figures(st_opts *o, int demo)
     if (!o->out)
         o->out = demo ? "out/demo" : "out/figures";
     if (!o->sweep)
-        o->sweep = demo ? "1.002:1.047:0.009" : "1.000:1.047:0.001";
+        o->sweep = demo ? "1.001:1.047:0.002" : "1.000:1.047:0.001";
     if (!o->sweep_starts)
-        o->sweep_starts = demo ? 60 : 300;
+        o->sweep_starts = demo ? 100 : 300;
     if (o->disp_dT > o->T_max) {
         cli_error(cmd, "--dT %g: allowed up to --T-max %g", o->disp_dT, o->T_max);
         return 2;
@@ -244,14 +275,11 @@ int st_figures(st_opts *o, int demo)
         const fig_starts st = {xh, nh, xd, nd, xs, nsw};
         rc = run_converged(o, &c, m, ms, ns, &st, &ch, &cv, &cd, &cdf, cs, cdfs);
     }
-    const double regimes[2] = {1.047, 1.005};
-    if (!rc)
-        rc = st_write_velocity(o, &d, &p, &rh, &v) || st_write_diffusion(o, &d, &p, &rd, &df) ||
-             st_write_dispersion(o, &d, &p, &rd) || st_write_regimes(o, &d, &p, &rd, 1) ||
-             st_write_residence(o, &d, &p, &rd, 1) ||
-             st_write_sweep(o, &d, &p, rs, dfs, ns, side ? cdfs : NULL) ||
-             st_write_trajectories(o, &d, &p, regimes, 2, 0.37, 8.0 * o->T_max) ||
-             outdir_commit(&d, cmd);
+    if (!rc) {
+        const fig_results fr = {&rh, &v, side ? &ch : NULL, &cv, &rd, &df, rs, dfs,
+                                side ? cdfs : NULL, ns};
+        rc = write_all(o, &d, &p, &fr);
+    }
     if (rc) {
         outdir_abort(&d);
     } else {
