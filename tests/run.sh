@@ -4,7 +4,8 @@
 #
 # Runs every test program ($BUILD/tests/test_*) and every shell test
 # (tests/test_*.sh), each from the repository root, and ends with the line
-# "N passed, N failed, N skipped".  A test's output is shown only when it
+# "N passed, N failed, N skipped"; each test's line gives its wall and
+# processor seconds (all its processes).  A test's output is shown only when it
 # fails (or with VERBOSE=1).  TEST_JOBS=N (CI: 2) runs N tests at a time,
 # except those whose checks follow the wall clock (real-time audio through
 # JACK, the emulated board's serial line, browsers' timers, load, MPI on
@@ -37,8 +38,14 @@ run_one() { # run_one TEST: its output, exit status and seconds into $log
     local t=$1 name start
     name=$(basename "$t")
     start=$EPOCHREALTIME
-    if [[ "$t" == *.sh ]]; then bash "$t"; else "$t"; fi >"$log/$name.out" 2>&1
-    echo $? >"$log/$name.rc"
+    # in a subshell, whose `times` are then the test's own processor time
+    (
+        if [[ "$t" == *.sh ]]; then bash "$t"; else "$t"; fi >"$log/$name.out" 2>&1
+        echo $? >"$log/$name.rc"
+        times >"$log/$name.times" # not in a pipe: a pipe's side is a child of its own
+        awk 'NR == 2 { split($1, u, /[ms]/); split($2, s, /[ms]/)
+                       printf "%.1f", u[1] * 60 + u[2] + s[1] * 60 + s[2] }' "$log/$name.times" >"$log/$name.cpu"
+    )
     awk -v a="$start" -v b="$EPOCHREALTIME" 'BEGIN { printf "%.1f", b - a }' >"$log/$name.secs"
 }
 
@@ -63,7 +70,7 @@ report() { # report TEST: one line, counted; the output when it failed
     note=""
     [ "$nskip" -gt 0 ] && note=" ($nskip skipped: $(grep -h -e '^\[  SKIPPED \] test_' -e '^skip:' "$log/$name.out" | sort -u | sed 's/^\[  SKIPPED \] //; s/^skip: //' | tr '\n' ';' | cut -c1-120))"
     [ "$status" = skip ] && note=" ($(grep '^skip:' "$log/$name.out" | tail -n 1 | sed 's/^skip: //' | cut -c1-120))"
-    printf '%-4s %-36s %6ss%s\n' "$status" "$name" "$(cat "$log/$name.secs")" "$note"
+    printf '%-4s %-36s %6ss %6ss cpu%s\n' "$status" "$name" "$(cat "$log/$name.secs")" "$(cat "$log/$name.cpu")" "$note"
     if [ "$status" = FAIL ] || [ "${VERBOSE:-0}" = 1 ]; then
         sed 's/^/     | /' "$log/$name.out" | tail -n 60
     fi
