@@ -12,7 +12,9 @@
 
 #include "commands.h"
 #include "dl_compare.h"
+#include "dl_gamma_band.h"
 #include "dl_json.h"
+#include "dl_scene_band.h"
 #include "dl_scene_run.h"
 #include "dl_sim.h"
 #include "dl_text.h"
@@ -21,10 +23,12 @@
 #include "dl_observe.h"
 #include "dl_table.h"
 #include "plot.h"
+#include "scene_cli.h"
 
 static void help(void)
 {
     printf("usage: droplab compare --observed FILE [--session LOG | --gamma R] [--lab FILE]\n"
+           "                       [--scene FILE] [--dt T] [--starts N] [--T-max T] [--solver S]\n"
            "                       [--sims N] [--max-sims N] [--level A] [--noise-mm S]\n"
            "                       [--seed N] [--json] [--figures PREFIX] [observe options]\n"
            "       droplab compare --plan [--fps F] [--level A] [--lab FILE] [--sims N]\n\n"
@@ -40,9 +44,18 @@ static void help(void)
            "  --observed FILE  the track: anything 'droplab observe' reads, or its output\n"
            "  --session LOG    the experiment's parameters: a shaker session log (gamma/gamma_F\n"
            "                   while running), a drive WAV (its comment string), or any\n"
-           "                   droplab file ('# section.key = value' header lines)\n"
+           "                   droplab file ('# section.key = value' header lines).  A\n"
+           "                   shaker --hold log gives the measured gamma/gamma_F: its mean\n"
+           "                   is compared, its 2.5-97.5 %% band runs the model (sd and D\n"
+           "                   over the band), and a track consistent with some gamma of\n"
+           "                   the band is no disagreement; a drive not held is said so\n"
            "  --gamma R        gamma/gamma_F of the experiment\n"
-           "  --lab FILE       lab file (applied before --session and --gamma)\n"
+           "  --lab FILE       lab file (applied over --scene, before --session and --gamma)\n"
+           "  --scene FILE     a scene file under the lab file (docs/scenes.md)\n"
+           "  --dt T           paper mode's step, T_F (default 0.001)\n"
+           "  --starts N, --T-max T, --solver NAME  the ensemble the measured band's model is\n"
+           "                   run with (default the histogram scene's: 299 starts, 80 T_F,\n"
+           "                   paper)\n"
            "  --sims N         simulated recordings to start with (default 100, 20 to 100000)\n"
            "  --max-sims N     at most this many when a decision is close (default 4 x --sims)\n"
            "  --level A        family-wise level of Holm's rule (default 0.05)\n"
@@ -62,7 +75,9 @@ static void help(void)
            "  --help           this text\n");
 }
 
-static int apply_session(const char *path, dl_params *p)
+/* The session's parameters on top of p; a shaker --hold log's measured band
+ * into *band (band->used = 0: none), its mean the gamma compared. */
+static int apply_session(const char *path, dl_params *p, dl_gamma_band *band)
 {
     dl_err err;
     char note[300];
@@ -70,8 +85,24 @@ static int apply_session(const char *path, dl_params *p)
         cli_error("compare", "--session %s", err.msg);
         return 1;
     }
-    if (note[0])
-        fprintf(stderr, "droplab compare: note: %s\n", note);
+    dl_status st = dl_gamma_band_read(path, band, &err);
+    if (st != DL_OK && band->hold_log) {
+        cli_error("compare", "--session %s", err.msg);
+        return 1;
+    }
+    if (st != DL_OK || band->used == 0) {
+        int hold = band->hold_log;
+        band->used = 0;
+        if (note[0])
+            fprintf(stderr, "droplab compare: note: %s\n", note);
+        if (hold) {
+            char t[1024];
+            dl_gamma_band_text(band, t, sizeof t);
+            fprintf(stderr, "droplab compare: note: %s\n", t);
+        }
+        return 0;
+    }
+    p->gamma_ratio = band->mean;
     return 0;
 }
 
@@ -99,6 +130,11 @@ static void print_json_model(dl_json *j, const dl_compare_result *r)
         dl_json_exact(j, "model_median", s->sim_median);
         dl_json_exact(j, "model_lo95", s->sim_lo);
         dl_json_exact(j, "model_hi95", s->sim_hi);
+        if (r->band) {
+            dl_json_exact(j, "model_lo95_over_band", s->band_lo);
+            dl_json_exact(j, "model_hi95_over_band", s->band_hi);
+            dl_json_exact(j, "band_ratio_tested", s->band);
+        }
         dl_json_exact(j, "z", s->z);
         dl_json_int(j, "beyond", (long)s->beyond);
         dl_json_int(j, "M", (long)s->M);
@@ -128,14 +164,63 @@ static void print_json_d(dl_json *j, const dl_compare_result *r, int observed)
     dl_json_array_end(j);
 }
 
+static void print_json_band(dl_json *j, const dl_gamma_band *b, const dl_scene *sc)
+{
+    char t[2048];
+    dl_gamma_band_text(b, t, sizeof t);
+    dl_json_object_begin(j, "measured_band");
+    dl_json_str(j, "text", t);
+    dl_json_bool(j, "held", b->held);
+    dl_json_exact(j, "gamma_mean", b->mean);
+    dl_json_exact(j, "gamma_se", b->se);
+    dl_json_exact(j, "gamma_sd", b->sd);
+    dl_json_exact(j, "gamma_lo", b->lo);
+    dl_json_exact(j, "gamma_hi", b->hi);
+    dl_json_int(j, "readings", (long)b->used);
+    dl_json_exact(j, "held_s", b->held_s);
+    dl_json_exact(j, "running_s", b->run_s);
+    dl_json_int(j, "left_out_open_loop", (long)b->out_open);
+    dl_json_int(j, "left_out_settling", (long)b->out_settling);
+    dl_json_int(j, "left_out_fault", (long)b->out_fault);
+    dl_json_int(j, "left_out_paused", (long)b->out_paused);
+    dl_json_int(j, "left_out_sensor", (long)b->out_sensor);
+    dl_json_int(j, "left_out_earlier_target", (long)b->out_target);
+    dl_json_bool(j, "sensor_scale_cancels", b->scale_cancels);
+    dl_json_str(j, "model_solver", sc->solver);
+    dl_json_int(j, "model_starts", sc->starts);
+    dl_json_exact(j, "model_T_max_TF", sc->T_max);
+    dl_json_array_begin(j, "model");
+    for (size_t i = 0; i < b->n_model; i++) {
+        const dl_band_model *m = &b->model[i];
+        dl_json_object_begin(j, NULL);
+        dl_json_exact(j, "gamma_ratio", m->gamma);
+        dl_json_exact(j, "velocity_sd_cm_per_s", m->sd.estimate);
+        dl_json_exact(j, "velocity_sd_lo95_cm_per_s", m->sd.lo);
+        dl_json_exact(j, "velocity_sd_hi95_cm_per_s", m->sd.hi);
+        dl_json_exact(j, "D_lambda2_per_TF", m->D.estimate);
+        dl_json_exact(j, "D_lo95_lambda2_per_TF", m->D.lo);
+        dl_json_exact(j, "D_hi95_lambda2_per_TF", m->D.hi);
+        dl_json_object_end(j);
+    }
+    dl_json_array_end(j);
+    dl_json_exact(j, "model_sd_min_cm_per_s", b->sd_min);
+    dl_json_exact(j, "model_sd_max_cm_per_s", b->sd_max);
+    dl_json_exact(j, "model_D_min_lambda2_per_TF", b->D_min);
+    dl_json_exact(j, "model_D_max_lambda2_per_TF", b->D_max);
+    dl_json_object_end(j);
+}
+
 /* r: against paper mode (as published); rc: against the converged model,
- * or NULL. */
+ * or NULL; b: the measured band or NULL. */
 static void print_json(const dl_compare_result *r, const dl_compare_result *rc, double dt,
-                       const char *how, dl_cmp_cause cause, const char *conclusion)
+                       const char *how, dl_cmp_cause cause, const char *conclusion,
+                       const dl_gamma_band *b, const dl_scene *sc)
 {
     dl_json j;
     dl_json_begin(&j, stdout);
     dl_json_str(&j, "read", how);
+    if (b)
+        print_json_band(&j, b, sc);
     dl_json_str(&j, "conclusion", conclusion);
     dl_json_str(&j, "cause", dl_cmp_cause_name(cause));
     dl_json_bool(&j, "cautions", strstr(how, "CAUTION") != NULL);
@@ -202,11 +287,22 @@ static void print_table(const dl_compare_result *r)
 
 static void print_text(const char *path, const dl_compare_result *r,
                        const dl_compare_result *rc, double dt, const char *how,
-                       const char *conclusion)
+                       const char *conclusion, const dl_gamma_band *b)
 {
     const dl_track_stats *o = &r->obs;
     printf("droplab compare: %s against the model at gamma/gamma_F = %.6g\n", path, r->gamma_ratio);
     printf("  read: %s\n", how);
+    if (b) {
+        char t[2048];
+        dl_gamma_band_text(b, t, sizeof t);
+        printf("  measured: %s\n", t);
+        for (size_t i = 0; i < b->n_model; i++)
+            printf("    model at %.6g: sd %.4g cm/s (%.4g .. %.4g), D %.4g lambda_F^2/T_F (%.4g .. "
+                   "%.4g)\n",
+                   b->model[i].gamma, b->model[i].sd.estimate, b->model[i].sd.lo,
+                   b->model[i].sd.hi, b->model[i].D.estimate, b->model[i].D.lo,
+                   b->model[i].D.hi);
+    }
     printf("  recording: %zu frames at %.5g Hz (%.4g s), %zu marked, %zu velocities "
            "(correlated over ~%.1f frames)\n\n",
            o->n_frames, 1 / o->frame_dt_s, (double)o->n_frames * o->frame_dt_s, o->n_marked,
@@ -336,24 +432,23 @@ static int figures(const char *prefix, const dl_compare_result *r, const dl_comp
     return rc_;
 }
 
-/* The model a recording is compared with: the paper's physics at the lab
- * file's parameters, built as every scene is (dl_scene_models); the solver
+/* The model a recording is compared with: the scene's physics and
+ * parameters (built-in < scene file < lab file < session < options) at
+ * gamma, built as every scene's models are (dl_scene_models_at); the solver
  * (paper mode, then the converged model) is the comparison's numerics. */
-static dl_status compare_model(const dl_params *p, dl_model *m, dl_err *err)
+static dl_status compare_model(const dl_scene *scene, double gamma, dl_model *m, dl_err *err)
 {
-    dl_scene sc;
-    dl_scene_default(&sc);
-    sc.params = *p;
+    dl_scene sc = *scene;
     sc.outputs = DL_OUT_VELOCITY | DL_OUT_DIFFUSION;
     sc.velocity_rate_hz = 30.0;
     dl_plan plan;
     dl_status st = dl_plan_compile(&sc, &plan, err);
-    return st == DL_OK ? dl_scene_models_at(&sc, &plan, &p->gamma_ratio, 1, m, err) : st;
+    return st == DL_OK ? dl_scene_models_at(&sc, &plan, &gamma, 1, m, err) : st;
 }
 
 /* compare --plan: the three questions a class asks, each the shortest film
  * with 80 % power at the level, from simulated recordings. */
-static int run_plan(const dl_params *p, double fps, const dl_compare_config *cc, int json)
+static int run_plan(const dl_scene *sc, double fps, const dl_compare_config *cc, int json)
 {
     static const struct { const char *name; double truth, hyp; int conv_truth; } q[] = {
         {"gamma/gamma_F 1.005 from 1.047", 1.005, 1.047, 0},
@@ -390,11 +485,9 @@ static int run_plan(const dl_params *p, double fps, const dl_compare_config *cc,
     cli_progress pg;
     cli_progress_start(&pg, "compare --plan", (double)(sizeof q / sizeof q[0]));
     for (size_t i = 0; i < sizeof q / sizeof q[0]; i++) {
-        dl_params pt = *p, ph = *p;
-        pt.gamma_ratio = q[i].truth;
-        ph.gamma_ratio = q[i].hyp;
         dl_model mt, mh;
-        if (compare_model(&pt, &mt, &err) != DL_OK || compare_model(&ph, &mh, &err) != DL_OK) {
+        if (compare_model(sc, q[i].truth, &mt, &err) != DL_OK ||
+            compare_model(sc, q[i].hyp, &mh, &err) != DL_OK) {
             cli_progress_end(&pg);
             cli_error("compare", "%s", err.msg);
             return 1;
@@ -440,11 +533,21 @@ static int run_plan(const dl_params *p, double fps, const dl_compare_config *cc,
 
 /* The track read, put on its frame grid and compared with both answers of
  * the model; the tables, the conclusion and the figures. */
-static int compare_track(const char *observed, const dl_params *p, dl_observe_opts *oo,
-                         double radius, const dl_compare_config *cc, int json,
+static int compare_track(const char *observed, const dl_scene *sc, dl_gamma_band *band,
+                         dl_observe_opts *oo, double radius, dl_compare_config *cc, int json,
                          const char *prefix)
 {
     dl_err err;
+    const dl_params *p = &sc->params;
+    /* the model over the measured band first: the comparison tests against it */
+    if (band) {
+        if (dl_scene_band(sc, band, 1000, cc->threads, &err) != DL_OK) {
+            cli_error("compare", "%s", err.msg);
+            return 1;
+        }
+        dl_gamma_band_ratio(band, 1, &cc->band_sd_lo, &cc->band_sd_hi);
+        dl_gamma_band_ratio(band, 0, &cc->band_D_lo, &cc->band_D_hi);
+    }
     oo->radius_mm = radius > 0 ? radius : p->channel_radius_mm;
     oo->wavelength_mm = p->wavelength_mm;
     dl_obs obs;
@@ -467,6 +570,11 @@ static int compare_track(const char *observed, const dl_params *p, dl_observe_op
     dl_cmp_geometry_unknown(&geo);
     geo.channel_radius_mm = oo->radius_mm;
     geo.channel_width_mm = p->channel_width_mm;
+    if (band) {
+        geo.gamma_lo = band->lo;
+        geo.gamma_hi = band->hi;
+        geo.gamma_held = band->held;
+    }
     if (obs.have_radius) {
         geo.radius_median_mm = obs.radius_median_mm;
         geo.radius_p05_mm = obs.radius_p05_mm;
@@ -483,7 +591,7 @@ static int compare_track(const char *observed, const dl_params *p, dl_observe_op
      * model (the same starts and noise: the same seed) */
     dl_compare_result r, rconv;
     dl_model model;
-    st = compare_model(p, &model, &err);
+    st = compare_model(sc, p->gamma_ratio, &model, &err);
     if (st == DL_OK)
         st = dl_compare_run(xg, mk, nf, dt, &model, cc, &r, &err);
     if (st == DL_OK) {
@@ -502,9 +610,9 @@ static int compare_track(const char *observed, const dl_params *p, dl_observe_op
     char conclusion[2048];
     dl_cmp_cause cause = dl_compare_conclude(&r, &rconv, &geo, conclusion, sizeof conclusion);
     if (json)
-        print_json(&r, &rconv, p->dt_TF, how, cause, conclusion);
+        print_json(&r, &rconv, p->dt_TF, how, cause, conclusion, band, sc);
     else
-        print_text(observed, &r, &rconv, p->dt_TF, how, conclusion);
+        print_text(observed, &r, &rconv, p->dt_TF, how, conclusion, band);
     int rc = prefix ? figures(prefix, &r, &rconv) : 0;
     dl_compare_free(&r);
     dl_compare_free(&rconv);
@@ -524,9 +632,12 @@ static int run(int argc, char **argv)
         {"length-unit", required_argument, 0, 'u'}, {"angle-unit", required_argument, 0, 'a'},
         {"track", required_argument, 0, 'K'},    {"particle", required_argument, 0, 'P'},
         {"max-sims", required_argument, 0, 'X'}, {"level", required_argument, 0, 'L'},
-        {"plan", no_argument, 0, 'Q'},
+        {"plan", no_argument, 0, 'Q'},           {"scene", required_argument, 0, 'C'},
+        {"dt", required_argument, 0, 'd'},       {"starts", required_argument, 0, 'm'},
+        {"T-max", required_argument, 0, 'M'},    {"solver", required_argument, 0, 'v'},
         {"help", no_argument, 0, 'h'},           {0, 0, 0, 0}};
     const char *observed = NULL, *session = NULL, *gamma = NULL, *lab = NULL, *prefix = NULL;
+    const char *scene = NULL, *dt = NULL, *starts = NULL, *T_max = NULL, *solver = NULL;
     dl_compare_config cc;
     dl_compare_config_default(&cc);
     dl_observe_opts oo;
@@ -541,6 +652,11 @@ static int run(int argc, char **argv)
         case 'S': session = optarg; break;
         case 'g': gamma = optarg; break;
         case 'l': lab = optarg; break;
+        case 'C': scene = optarg; break;
+        case 'd': dt = optarg; break;
+        case 'm': starts = optarg; break;
+        case 'M': T_max = optarg; break;
+        case 'v': solver = optarg; break;
         case 'n':
             if (cli_long("compare", "--sims", optarg, 20, 100000, &sims))
                 return 2;
@@ -640,23 +756,31 @@ static int run(int argc, char **argv)
     }
     cc.max_sims = (size_t)max_sims;
 
-    dl_params p;
-    if (cli_params("compare", lab, NULL, &p))
-        return 1;
-    if (session && apply_session(session, &p))
-        return 1;
+    /* the one precedence: built-in scene (histogram: the band's ensemble) <
+     * --scene < --lab < --session < the options */
+    dl_scene sc;
     dl_err err;
-    if (gamma && dl_params_set(&p, "bath", "gamma_ratio", gamma, "--gamma: ", &err) != DL_OK) {
+    if (dl_scene_open("histogram", scene, lab, &sc, &err) != DL_OK) {
         cli_error("compare", "%s", err.msg);
         return 1;
     }
-    if (dl_params_validate(&p, &err) != DL_OK) {
+    static dl_gamma_band band;
+    band.used = 0;
+    if (session && apply_session(session, &sc.params, &band))
+        return 1;
+    if ((gamma && cli_scene_set("compare", &sc, "--gamma", "bath", "gamma_ratio", gamma)) ||
+        (dt && cli_scene_set("compare", &sc, "--dt", "numerics", "dt_TF", dt)) ||
+        (starts && cli_scene_set("compare", &sc, "--starts", "ensemble", "starts", starts)) ||
+        (T_max && cli_scene_set("compare", &sc, "--T-max", "ensemble", "T_max", T_max)) ||
+        (solver && cli_scene_set("compare", &sc, "--solver", "numerics", "solver", solver)))
+        return 1;
+    if (dl_scene_check(&sc, &err) != DL_OK || dl_params_validate(&sc.params, &err) != DL_OK) {
         cli_error("compare", "%s", err.msg);
         return 1;
     }
     if (plan)
-        return run_plan(&p, oo.fps > 0 ? oo.fps : 30.0, &cc, json);
-    return compare_track(observed, &p, &oo, radius, &cc, json, prefix);
+        return run_plan(&sc, oo.fps > 0 ? oo.fps : 30.0, &cc, json);
+    return compare_track(observed, &sc, band.used ? &band : NULL, &oo, radius, &cc, json, prefix);
 }
 
 const cli_command cmd_compare = {"compare", "an observed droplet against the model (verdict)", run};

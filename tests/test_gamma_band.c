@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "dl_compare.h"
 #include "dl_gamma_band.h"
 #include "dl_scene.h"
 #include "dl_scene_band.h"
@@ -306,12 +307,62 @@ static void test_model_over_band(void **state)
     assert_contains(t, "over that band (5 gammas)");
 }
 
+/* compare's test against a band: a model track at 1.047 with positions
+ * doubled (velocities x 2, D x 4) is rejected at 1.047 alone, and is no
+ * disagreement against a band over which the model's sd reaches 2.05 and
+ * its D 4.1 times their values at 1.047 (the observation is tested at the
+ * band's nearest ratio).  3 s at 30 Hz, M = 80 fixed: 1/(M + 1) is below
+ * Holm's first threshold alpha/4, so a far value can be rejected. */
+static void test_compare_band(void **state)
+{
+    (void)state;
+    dl_params p;
+    dl_params_default(&p);
+    dl_model m;
+    dl_err err;
+    assert_ok(dl_model_init(&m, &p, &err), err);
+    enum { N = 90 };
+    double x[N];
+    unsigned char mk[N];
+    assert_ok(dl_compare_record(&m, NULL, 0.37, 2.0, 1.0 / 30, 0.0, NULL, x, N, &err), err);
+    for (int i = 0; i < N; i++) {
+        x[i] *= 2.0;
+        mk[i] = 1;
+    }
+    dl_compare_config c;
+    dl_compare_config_default(&c);
+    c.n_sims = c.max_sims = 80;
+    c.boot = 50;
+    dl_compare_result r;
+    assert_ok(dl_compare_run(x, mk, N, 1.0 / 30, &m, &c, &r, &err), err);
+    assert_int_equal(r.verdict, DL_CMP_INCONSISTENT);
+    assert_true(r.stat[DL_CMP_SD].reject);
+    assert_false(r.band);
+    assert_true(r.stat[DL_CMP_SD].band == 1.0 && r.stat[DL_CMP_SD].band_hi == r.stat[DL_CMP_SD].sim_hi);
+    const double sd_hi = r.stat[DL_CMP_SD].sim_hi;
+    dl_compare_free(&r);
+    c.band_sd_lo = c.band_D_lo = 1.0;
+    c.band_sd_hi = 2.05;
+    c.band_D_hi = 4.1;
+    assert_ok(dl_compare_run(x, mk, N, 1.0 / 30, &m, &c, &r, &err), err);
+    assert_true(r.band);
+    for (int k = 0; k < DL_CMP_NSTATS; k++)
+        assert_false(r.stat[k].reject);
+    assert_int_not_equal(r.verdict, DL_CMP_INCONSISTENT);
+    /* the observed sd is reported as it is; it is tested at ratio obs/median
+     * (about 2, inside the band) */
+    assert_true(r.stat[DL_CMP_SD].band > 1.5 && r.stat[DL_CMP_SD].band <= 2.05);
+    assert_close(r.stat[DL_CMP_SD].band_hi, 2.05 * sd_hi, 1e-12 * sd_hi);
+    dl_compare_free(&r);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_known_series),  cmocka_unit_test(test_target_change),
         cmocka_unit_test(test_flat),          cmocka_unit_test(test_not_held),
         cmocka_unit_test(test_bad_logs),      cmocka_unit_test(test_model_over_band),
+        cmocka_unit_test(test_compare_band),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -113,6 +113,16 @@ typedef struct dl_compare_config {
     /* the model's contact search: NULL = paper mode at p's dt (as published);
      * the certified solver gives the converged model (dt -> 0) */
     const struct dl_solver *solver;
+    /* The measured band of gamma/gamma_F (dl_gamma_band_ratio): the model's
+     * velocity sd and D over the band divided by their values at the gamma
+     * tested, lo <= 1 <= hi; 0 = no band.  A simulated recording's statistic
+     * at a gamma of the band is taken as the tested gamma's times the ratio
+     * (over a band of tenths of a percent the shape of a statistic's
+     * distribution barely changes; its scale does), and the observation is
+     * tested at the ratio nearest to it (obs / median clamped to the band),
+     * its velocities scaled alike for the KS distance: a recording
+     * consistent with some gamma of the band is no disagreement. */
+    double band_sd_lo, band_sd_hi, band_D_lo, band_D_hi;
 } dl_compare_config;
 
 void dl_compare_config_default(dl_compare_config *c);
@@ -136,6 +146,9 @@ typedef struct dl_cmp_stat {
     double p;              /* parametric p (Student t_{M-1} predictive) where the normal
                               shape holds, raised to 1/(M + 1) if below; else NaN */
     int reject;            /* rejected by Holm's rule at alpha */
+    double band;           /* the band's ratio the observation was tested at (1: none) */
+    double band_lo, band_hi; /* 95 % of the recordings over the band: sim_lo, sim_hi times
+                                the band's ratios (= sim_lo, sim_hi without a band) */
 } dl_cmp_stat;
 
 enum { DL_CMP_SD = 0, DL_CMP_MEAN, DL_CMP_D, DL_CMP_KS, DL_CMP_NSTATS };
@@ -155,6 +168,7 @@ typedef struct dl_compare_result {
     double *pool_v;             /* the KS reference pool's velocities, cm/s, sorted (owned) */
     size_t n_pool;
     double sd_cv;               /* relative scatter of the simulated velocity sd */
+    int band;                   /* tested against a measured band of gamma (the config's) */
     dl_cmp_verdict verdict;
     char verdict_text[1536];    /* for a student: the verdict and why */
 } dl_compare_result;
@@ -236,10 +250,11 @@ typedef struct dl_cmp_geometry {
     double radius_median_mm;        /* the track's median radius about the centre */
     double radius_p05_mm, radius_p95_mm;
     double channel_radius_mm, channel_width_mm;
-    /* the measured forcing as a band (gamma/gamma_F lo .. hi); NaN = only the
-     * stated gamma is known.  Nothing fills it yet: a shaker log's measured
-     * acceleration would, and the conclusion would then name the band. */
+    /* the measured forcing as a band (gamma/gamma_F lo .. hi, dl_gamma_band.h
+     * from a shaker --hold session log); NaN = only the stated gamma is known.
+     * The conclusion names it (and says when the drive was not held). */
     double gamma_lo, gamma_hi;
+    int gamma_held;  /* the band is of a held drive (1), the open-loop spread (0), unknown (-1) */
 } dl_cmp_geometry;
 
 void dl_cmp_geometry_unknown(dl_cmp_geometry *g);

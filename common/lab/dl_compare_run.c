@@ -417,8 +417,9 @@ static void model_verdict(dl_compare_result *r)
                 continue;
             char pb[96];
             fmt_p(pb, sizeof pb, s);
-            dl_appendf(t, ts, "%s %s: %.3g%s%s against %.3g to %.3g, %s", first ? "" : ";",
-                       s->name, s->obs, s->unit[0] ? " " : "", s->unit, s->sim_lo, s->sim_hi, pb);
+            dl_appendf(t, ts, "%s %s: %.3g%s%s against %.3g to %.3g%s, %s", first ? "" : ";",
+                       s->name, s->obs, s->unit[0] ? " " : "", s->unit, s->band_lo, s->band_hi,
+                       r->band && s->band_lo != s->sim_lo ? " over the measured band" : "", pb);
             first = 0;
         }
         dl_appendf(t, ts, ")");
@@ -446,12 +447,14 @@ static void model_verdict(dl_compare_result *r)
     } else {
         r->verdict = DL_CMP_CONSISTENT;
         const dl_cmp_stat *s = &r->stat[DL_CMP_SD], *D = &r->stat[DL_CMP_D];
-        dl_appendf(t, ts, "Consistent with the model at gamma/gamma_F = %.4g: velocity spread %.3g "
-                          "cm/s (model %.3g to %.3g)",
-                   r->gamma_ratio, s->obs, s->sim_lo, s->sim_hi);
+        const char *over = r->band ? " over the measured band" : "";
+        dl_appendf(t, ts, "Consistent with the model at gamma/gamma_F = %.4g%s: velocity spread "
+                          "%.3g cm/s (model%s %.3g to %.3g)",
+                   r->gamma_ratio, r->band ? " and the band measured about it" : "", s->obs, over,
+                   s->band_lo, s->band_hi);
         if (isfinite(D->obs))
-            dl_appendf(t, ts, ", D = %.3g lambda_F^2/T_F (model %.3g to %.3g)", D->obs, D->sim_lo,
-                       D->sim_hi);
+            dl_appendf(t, ts, ", D = %.3g lambda_F^2/T_F (model%s %.3g to %.3g)", D->obs, over,
+                       D->band_lo, D->band_hi);
         dl_appendf(t, ts, "; Holm's rule at %.3g over the %zu statistics tested rejects none",
                    r->alpha, tested);
         for (int k = 0, first = 1; k < DL_CMP_NSTATS; k++)
@@ -479,6 +482,49 @@ static dl_status grow(dl_cmp_rec **sims, size_t *cap, size_t want, dl_err *err)
     return DL_OK;
 }
 
+static int has_band(const dl_compare_config *c)
+{
+    return c->band_sd_lo > 0 && c->band_sd_hi > 0 && c->band_D_lo > 0 && c->band_D_hi > 0;
+}
+
+/* The observation as tested against the band (dl_compare_config): its sd
+ * and D divided by the band's ratio nearest to them, its KS distance from
+ * its velocities scaled by the sd's; ratio[] the ratios used (1: none). */
+static void band_obs(const dl_cmp_rec *obs, const dl_compare_result *r, const dl_cmp_rec *sims,
+                     size_t M, const dl_compare_config *c, dl_cmp_rec *t,
+                     double ratio[DL_CMP_NSTATS])
+{
+    *t = *obs;
+    for (int k = 0; k < DL_CMP_NSTATS; k++)
+        ratio[k] = 1.0;
+    if (!has_band(c))
+        return;
+    double *w = malloc((M ? M : 1) * sizeof *w);
+    const int which[2] = {DL_CMP_SD, DL_CMP_D};
+    const double lo[2] = {c->band_sd_lo, c->band_D_lo}, hi[2] = {c->band_sd_hi, c->band_D_hi};
+    for (int i = 0; w && i < 2; i++) {
+        int k = which[i];
+        size_t n = sim_values(sims, M, k, w);
+        double o = obs->val[k];
+        if (n < 3 || !(o > 0))
+            continue;
+        double q = o / gsl_stats_median_from_sorted_data(w, 1, n);
+        ratio[k] = q < lo[i] ? lo[i] : q > hi[i] ? hi[i] : q;
+        t->val[k] = o / ratio[k];
+    }
+    free(w);
+    if (ratio[DL_CMP_SD] != 1.0 && r->obs.n_v > 0 && r->n_pool > 0) {
+        double *v = malloc(r->obs.n_v * sizeof *v);
+        if (v) {
+            for (size_t j = 0; j < r->obs.n_v; j++)
+                v[j] = r->obs.v_cm_s[j] / ratio[DL_CMP_SD]; /* a positive scale keeps the order */
+            t->val[DL_CMP_KS] = dl_ks_distance(v, r->obs.n_v, r->pool_v, r->n_pool);
+            ratio[DL_CMP_KS] = ratio[DL_CMP_SD];
+            free(v);
+        }
+    }
+}
+
 /* Simulates in doubling rounds until Holm's decision is settled or
  * max_sims is reached; *M the recordings made. */
 static dl_status sequential(const unsigned char *marked, size_t n_frames,
@@ -504,7 +550,10 @@ static dl_status sequential(const unsigned char *marked, size_t n_frames,
         dl_cmp_rec_ks(*sims + have, want - have, r->pool_v, r->n_pool);
         have = want;
         size_t k[DL_CMP_NSTATS], Mi[DL_CMP_NSTATS];
-        dl_cmp_test(obs, *sims, have, c->alpha, k, Mi, NULL, NULL);
+        dl_cmp_rec t;
+        double ratio[DL_CMP_NSTATS];
+        band_obs(obs, r, *sims, have, c, &t, ratio);
+        dl_cmp_test(&t, *sims, have, c->alpha, k, Mi, NULL, NULL);
         r->settled = dl_holm_settled(k, Mi, DL_CMP_NSTATS, c->alpha);
         if (r->settled || have >= max)
             break;
@@ -536,12 +585,14 @@ static void sim_bands(dl_compare_result *r, const dl_cmp_rec *sims, size_t M, do
 }
 
 static void fill_stats(dl_compare_result *r, const dl_cmp_rec *obs, const dl_cmp_rec *sims,
-                       size_t M, double alpha)
+                       size_t M, const dl_compare_config *c)
 {
     size_t k[DL_CMP_NSTATS], Mi[DL_CMP_NSTATS];
-    double p[DL_CMP_NSTATS];
+    double p[DL_CMP_NSTATS], ratio[DL_CMP_NSTATS];
     int rej[DL_CMP_NSTATS];
-    dl_cmp_test(obs, sims, M, alpha, k, Mi, p, rej);
+    dl_cmp_rec t;
+    band_obs(obs, r, sims, M, c, &t, ratio);
+    dl_cmp_test(&t, sims, M, c->alpha, k, Mi, p, rej);
     for (int s = 0; s < DL_CMP_NSTATS; s++) {
         dl_cmp_stat *st = &r->stat[s];
         memset(st, 0, sizeof *st);
@@ -556,6 +607,13 @@ static void fill_stats(dl_compare_result *r, const dl_cmp_rec *obs, const dl_cmp
         st->p_emp = p[s];
         st->reject = rej[s];
         describe(st, s, sims, M);
+        st->band = ratio[s];
+        st->band_lo = st->sim_lo;
+        st->band_hi = st->sim_hi;
+        if (has_band(c) && (s == DL_CMP_SD || s == DL_CMP_D)) {
+            st->band_lo *= s == DL_CMP_SD ? c->band_sd_lo : c->band_D_lo;
+            st->band_hi *= s == DL_CMP_SD ? c->band_sd_hi : c->band_D_hi;
+        }
     }
 }
 
@@ -568,6 +626,7 @@ dl_status dl_compare_run(const double *x_mm, const unsigned char *marked, size_t
     r->gamma_ratio = p->gamma_ratio;
     r->dt_TF = model->params.dt_TF;
     r->alpha = c->alpha;
+    r->band = has_band(c);
     if (c->n_sims < 20 || c->n_sims > 100000)
         return dl_fail(err, DL_EINVAL, "%zu simulated recordings: allowed 20 to 100000",
                        c->n_sims);
@@ -609,7 +668,7 @@ dl_status dl_compare_run(const double *x_mm, const unsigned char *marked, size_t
     if (st == DL_OK && !v)
         st = dl_fail(err, DL_ENOMEM, "out of memory");
     if (st == DL_OK) {
-        fill_stats(r, &obs, sims, M, c->alpha);
+        fill_stats(r, &obs, sims, M, c);
         st = observation_intervals(r, x_mm, marked, n_frames, frame_dt_s, p, c, err);
     }
     if (st == DL_OK) {

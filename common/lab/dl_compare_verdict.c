@@ -15,6 +15,7 @@ void dl_cmp_geometry_unknown(dl_cmp_geometry *g)
     g->radius_median_mm = g->radius_p05_mm = g->radius_p95_mm = NAN;
     g->channel_radius_mm = g->channel_width_mm = NAN;
     g->gamma_lo = g->gamma_hi = NAN;
+    g->gamma_held = -1;
 }
 
 const char *dl_cmp_cause_name(dl_cmp_cause c)
@@ -101,7 +102,8 @@ dl_cmp_cause dl_compare_conclude(const dl_compare_result *paper, const dl_compar
     double gm = paper->gamma_ratio;
     char band[160] = "";
     if (g && isfinite(g->gamma_lo) && isfinite(g->gamma_hi))
-        snprintf(band, sizeof band, " (measured %.4g to %.4g)", g->gamma_lo, g->gamma_hi);
+        snprintf(band, sizeof band, " (measured %.5g to %.5g%s)", g->gamma_lo, g->gamma_hi,
+                 g->gamma_held == 0 ? ", the drive NOT held: the open-loop spread" : "");
     if (vp == DL_CMP_INCONSISTENT && vc == DL_CMP_INCONSISTENT) {
         const dl_cmp_stat *sd = &paper->stat[DL_CMP_SD];
         dl_appendf(t, ts, "NOT consistent with the model at gamma/gamma_F = %.4g%s, in paper mode "

@@ -236,6 +236,7 @@ static dl_status from_table(const dl_table *tb, dl_gamma_band *b, dl_err *err)
                            "sensor)",
                            tb->name, tb->header_line, col_names[k]);
     }
+    b->hold_log = 1;
     if (tb->nrows < 2)
         return dl_fail(err, DL_EINVAL, "%s:%ld: %zu data row(s): a session needs at least 2",
                        tb->name, tb->header_line, tb->nrows);

@@ -59,6 +59,7 @@ typedef struct dl_band_model {
 
 typedef struct dl_gamma_band {
     char path[512];
+    int hold_log;         /* the file has the hold columns (set before any row is read) */
     size_t rows;          /* data rows read */
     size_t running;       /* running rows at the last target */
     size_t used;          /* readings the band is made of */
