@@ -49,6 +49,50 @@ expect_error "plan with observed" "--plan is for before filming" -- $D compare -
 expect_error "max-sims below sims" "--max-sims 30 is below --sims 40" -- $D compare --observed "$tmp/sim.csv" --sims 40 --max-sims 30
 expect_error "bad level" "--level" -- $D compare --observed "$tmp/sim.csv" --level 0.9
 
+# a shaker --hold session log: 2 s open loop, then 30 s held at 1.047 +/- 0.0006 (a
+# triangle wave), then a frozen sensor and the ramp down.  The band's model on a
+# tiny ensemble (--starts 6 --T-max 10: the scene's overrides; the numbers are not
+# the point here, the band is)
+hold_log() { # FILE HELD-STATE
+    {
+        echo "# droplab 0.1.0, shaker session log"
+        echo "# sensor.window_s = 0.5 s"
+        echo "t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,measured_gamma_over_gammaF,measured_se,measured_g,harmonic2_pct,harmonic3_pct,hold,sensor,event"
+        awk -v held="$2" 'BEGIN {
+            for (i = 0; i < 20; i++) printf "%.1f,running,1.047,0.2,0.2,80,1.03,4e-05,4.4,0.01,0.07,open,ok,\"\"\n", 0.1 * i
+            for (i = 0; i < 300; i++) { d = (i % 20) / 10 - 1; if (d < 0) d = -d
+                printf "%.1f,running,1.047,0.2,0.2,80,%.6f,4e-05,4.4,0.01,0.07,%s,ok,\"\"\n", 2 + 0.1 * i, 1.0464 + 0.0012 * d, held }
+            printf "32.0,running,1.047,0.2,0.2,80,nan,nan,nan,nan,nan,frozen,silent,\"\"\n"
+            printf "32.1,ramping-down,0.9,0.2,0.2,80,nan,nan,nan,nan,nan,down,silent,\"\"\n" }'
+    } >"$1"
+}
+hold_log "$tmp/hold.csv" hold
+band=(--observed "$tmp/short.csv" --sims 20 --max-sims 20 --starts 6 --T-max 10)
+check "compare --session hold log" bash -c "$D compare ${band[*]} --session '$tmp/hold.csv' --json >'$tmp/hold.json' 2>'$tmp/hold.err'"
+check "hold: held" grep -qF '"held": true' "$tmp/hold.json"
+# 295 readings (5 settling), the triangle 1.0464 .. 1.0476 by 0.00012 steps
+check "hold: the band's ends" grep -qE '"gamma_lo": 1\.04640?[0-9]*, "gamma_hi": 1\.0476' "$tmp/hold.json"
+check "hold: left out" grep -qF '"left_out_open_loop": 20, "left_out_settling": 5, "left_out_fault": 1' "$tmp/hold.json"
+check "hold: the band's model on the scene's ensemble" grep -qF '"model_starts": 6, "model_T_max_TF": 10' "$tmp/hold.json"
+check "hold: the conclusion names the band" grep -qE '"conclusion": "[^"]*\(measured 1\.046[0-9]* to 1\.047[0-9]*\)' "$tmp/hold.json"
+check "hold: the tested range over the band" grep -qF '"model_hi95_over_band"' "$tmp/hold.json"
+check "hold: compared at the mean" grep -qE '"gamma_ratio": 1\.04700?[0-9]*,' "$tmp/hold.json"
+check "hold: measured and the model over the band" grep -qE '"text": "measured gamma/gamma_F 1\.047 \+/- .* model sd .* cm/s .* over that band \(5 gammas\)' "$tmp/hold.json"
+# the same log with the loop never closed: the open-loop spread, said
+hold_log "$tmp/open.csv" open
+check "compare --session open loop" bash -c "$D compare ${band[*]} --session '$tmp/open.csv' >'$tmp/open.out' 2>&1"
+check "open: NOT held" grep -qF "the drive was NOT held (held 0.0 s of 32.1 s running" "$tmp/open.out"
+check "open: the conclusion says so" grep -qF "the drive NOT held: the open-loop spread)" "$tmp/open.out"
+# bad logs: file, line and field
+sed 's/^5\.0,running,1.047,0.2,0.2,80,[0-9.]*,/5.0,running,1.047,0.2,0.2,80,1.04x,/' "$tmp/hold.csv" >"$tmp/bad.csv"
+expect_error "hold log: not a number" "bad.csv:54:" "measured_gamma_over_gammaF" "'1.04x' is not a number" \
+    -- $D compare "${band[@]}" --session "$tmp/bad.csv"
+sed 's/^5\.0,running,1.047,0.2,0.2,80,[0-9.]*,/5.0,running,1.047,0.2,0.2,80,nan,/' "$tmp/hold.csv" >"$tmp/nan.csv"
+expect_error "hold log: NaN held" "nan.csv:54: field measured_gamma_over_gammaF is nan" \
+    -- $D compare "${band[@]}" --session "$tmp/nan.csv"
+head -4 "$tmp/hold.csv" >"$tmp/one.csv"
+expect_error "hold log: one row" "one.csv:3: 1 data row(s)" -- $D compare "${band[@]}" --session "$tmp/one.csv"
+
 if [ -r "$R/README.md" ]; then
     # the car: 634 cm/s, its radius sweeping 57 mm in a 7.5 mm channel
     check "compare car" bash -c "$D compare --observed '$R/tracker/tracker_car.trk' --gamma 1.047 --sims 20 --json >'$tmp/car.json' 2>/dev/null"
