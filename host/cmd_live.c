@@ -25,6 +25,7 @@
 #include "commands.h"
 #include "dl_out.h"
 #include "dl_text.h"
+#include "live_band.h"
 #include "live_follow.h"
 #include "live_http.h"
 #include "live_req.h"
@@ -45,6 +46,11 @@ static void help(void)
            "Project the presenter's page: it clears the token from its address at once\n"
            "and never shows it; viewers (the URL without the token) cannot change the run.\n\n%s"
            "  --scene NAME     paper, converged, moving, classic or drag (default paper)\n"
+           "  --scene-file F   a scene file over the page's scene, under --lab and the\n"
+           "                   options (docs/scenes.md)\n"
+           "  --dt T, --solver NAME, --tol T  the model's numerics (scene keys)\n"
+           "  --starts N, --T-max T  the ensemble the measured band's model is run with\n"
+           "                   (--follow on a shaker --hold log; default the scene's)\n"
            "  --x0 X           start, wavelengths (default: random)\n"
            "  --seed N         of the random starts (default 1)\n"
            "  --speed S        real, slow10, slow100 or strobe (default slow10)\n"
@@ -57,7 +63,9 @@ static void help(void)
            "  --open           open the presenter's URL in the browser (xdg-open); its\n"
            "                   token is then not printed\n"
            "  --follow FILE    follow a shaker's session log: its gamma/gamma_F and f drive\n"
-           "                   the model (not its ramp down: the last driven state is kept)\n"
+           "                   the model (not its ramp down: the last driven state is kept);\n"
+           "                   a --hold log's measured gamma does, with its band and the\n"
+           "                   model's sd and D over it, or the page says it is not held\n"
            "  --fps N          frames a second (default 30; 1 to 60)\n"
            "  --max-clients N  connections at most (default 100)\n"
            "  --max-per-ip N   connections from one address at most (default 16)\n"
@@ -91,6 +99,7 @@ static double mono_s(void)
 
 typedef struct opts {
     const char *lab, *gamma, *scene, *x0, *seed, *speed, *strobe, *port, *listen, *follow;
+    const char *scene_file, *dt, *solver, *tol, *starts, *T_max;
     const char *fps, *max_clients, *max_per_ip, *timeout, *duration, *export_path, *seconds;
     const char *rate, *slow_seconds;
     int open, quiet;
@@ -251,6 +260,41 @@ static void follow_log(void *user, const char *msg)
         if (*q == '/')
             base = q + 1;
     snprintf(fc->ls->notice, sizeof fc->ls->notice, "shaker log %.230s", base);
+}
+
+/* The measured band of a followed hold log: a finished computation shown,
+ * a new one started when the readings have moved enough (live_band.h). */
+static void follow_band(live_sim *ls, live_band *lb, const live_follow *fw, double now)
+{
+    static dl_gamma_band nb;
+    dl_status st;
+    dl_err err;
+    if (live_band_take(lb, &nb, &st, &err)) {
+        ls->band_busy = 0;
+        if (st != DL_OK) {
+            fprintf(stderr, "droplab live: follow: the measured band: %s\n", err.msg);
+            if (ls->band_state == 1)
+                ls->band_state = 0;
+        } else {
+            ls->band = nb;
+            ls->band_state = 2;
+            dl_gamma_band_text(&nb, ls->band_text, sizeof ls->band_text);
+            fprintf(stderr, "droplab live: follow: %s\n", ls->band_text);
+            /* the model at the gamma measured in the dish, not the one set */
+            if (nb.used > 0 && nb.mean != ls->gamma) {
+                if (live_sim_set_gamma(ls, nb.mean, &err) == DL_OK)
+                    ls->driven_gamma = nb.mean;
+                else
+                    fprintf(stderr, "droplab live: follow: measured gamma/gamma_F %g not applied: "
+                                    "%s\n", nb.mean, err.msg);
+            }
+        }
+    }
+    if (live_band_due(lb, fw, now) && live_band_start(lb, fw, &ls->sc, now) == 0) {
+        ls->band_busy = 1;
+        if (ls->band_state == 0)
+            ls->band_state = 1;
+    }
 }
 
 /* ---- controls --------------------------------------------------------------- */
@@ -574,6 +618,8 @@ static int serve(live_sim *ls, const opts *o, const live_server_opts *so, const 
     live_follow fw;
     follow_ctx fc = {ls, 0};
     const live_follow_cb cb = {&fc, follow_set, follow_log};
+    static live_band lb;
+    live_band_init(&lb);
     if (o->follow) {
         live_follow_init(&fw, o->follow);
         live_follow_poll(&fw, &cb);
@@ -594,6 +640,7 @@ static int serve(live_sim *ls, const opts *o, const live_server_opts *so, const 
             apply(ls, &ctl[i], st, period);
         if (o->follow && now >= next_follow) {
             live_follow_poll(&fw, &cb);
+            follow_band(ls, &lb, &fw, now);
             next_follow = now + 0.2;
         }
         /* a stall of the process (suspended, swapped) does not fast-forward
@@ -643,6 +690,7 @@ static int serve(live_sim *ls, const opts *o, const live_server_opts *so, const 
         while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR && !stop_flag) {
         }
     }
+    live_band_finish(&lb);
     printf("droplab live: stopped after %.1f s (%ld frames, %ld late ticks, %ld viewers in all, "
            "%ld dropped for not reading, %ld requests refused)\n",
            mono_s() - t_start, tick, late, hub.n.viewers_total, hub.n.dropped_slow, hub.n.refused);
@@ -666,6 +714,9 @@ static int run(int argc, char **argv)
         {"export", required_argument, 0, 'e'},     {"seconds", required_argument, 0, 'n'},
         {"quiet", no_argument, 0, 'q'},            {"help", no_argument, 0, 'h'},
         {"rate", required_argument, 0, 'r'},      {"slow-seconds", required_argument, 0, 'w'},
+        {"scene-file", required_argument, 0, 'E'}, {"dt", required_argument, 0, 'T'},
+        {"solver", required_argument, 0, 'V'},    {"tol", required_argument, 0, 'O'},
+        {"starts", required_argument, 0, 'N'},    {"T-max", required_argument, 0, 'M'},
         {0, 0, 0, 0}};
     opts o;
     memset(&o, 0, sizeof o);
@@ -694,6 +745,12 @@ static int run(int argc, char **argv)
         case 'q': o.quiet = 1; break;
         case 'r': o.rate = optarg; break;
         case 'w': o.slow_seconds = optarg; break;
+        case 'E': o.scene_file = optarg; break;
+        case 'T': o.dt = optarg; break;
+        case 'V': o.solver = optarg; break;
+        case 'O': o.tol = optarg; break;
+        case 'N': o.starts = optarg; break;
+        case 'M': o.T_max = optarg; break;
         case 'h': help(); return 0;
         default: return cli_usage_error("live");
         }
@@ -702,9 +759,6 @@ static int run(int argc, char **argv)
         cli_error("live", "unexpected argument '%s'", argv[optind]);
         return cli_usage_error("live");
     }
-    dl_params p;
-    if (cli_params("live", o.lab, o.gamma, &p))
-        return 2;
     double x0 = NAN, strobe = 1.0, seconds = 60.0, slow_s = 2.0, duration = 0.0, rate = 20.0;
     long seed = 1, port = 8080, fps = 30, max_clients = 100, max_per_ip = 16, timeout = 10;
     live_speed speed = LIVE_SPEED_SLOW10;
@@ -732,8 +786,9 @@ static int run(int argc, char **argv)
     }
     live_sim ls;
     dl_err err;
-    if (live_sim_init(&ls, &p, o.scene ? o.scene : "paper", p.gamma_ratio, x0,
-                      (unsigned long)seed, strobe, &err) != DL_OK) {
+    const live_layers ly = {o.scene_file, o.lab, o.gamma, o.dt, o.solver, o.tol, o.starts, o.T_max};
+    if (live_sim_init(&ls, &ly, o.scene ? o.scene : "paper", x0, (unsigned long)seed, strobe,
+                      &err) != DL_OK) {
         cli_error("live", "%s", err.msg);
         live_sim_free(&ls);
         return 2;

@@ -351,7 +351,7 @@ static void test_sim_clock(void **state)
     dl_params_default(&p);
     live_sim ls;
     dl_err err;
-    assert_int_equal(live_sim_init(&ls, &p, "paper", 1.047, 0.25, 1, 0.5, &err), DL_OK);
+    assert_int_equal(live_sim_init(&ls, NULL, "paper", 0.25, 1, 0.5, &err), DL_OK);
     /* the rates: real time is 1/T_F periods a second; strobe-matched D */
     assert_close(live_sim_rate(&ls), 40.0, 1e-12);
     ls.speed = LIVE_SPEED_SLOW100;
@@ -393,7 +393,7 @@ static void test_sim_frames(void **state)
     dl_err err;
     static const char *const scenes[] = {"paper", "converged", "moving", "classic", "drag"};
     for (size_t s = 0; s < sizeof scenes / sizeof scenes[0]; s++) {
-        assert_int_equal(live_sim_init(&ls, &p, scenes[s], 1.047, 0.25, 1, 1.0, &err), DL_OK);
+        assert_int_equal(live_sim_init(&ls, NULL, scenes[s], 0.25, 1, 1.0, &err), DL_OK);
         ls.speed = LIVE_SPEED_SLOW10;
         for (int k = 0; k < 600; k++) {
             live_sim_advance(&ls, 1.0 / 30.0);
@@ -424,7 +424,7 @@ static void test_sim_frames(void **state)
         live_sim_free(&ls);
     }
     /* a gamma change goes on from the flight; out of range is refused */
-    assert_int_equal(live_sim_init(&ls, &p, "paper", 1.047, 0.25, 1, 1.0, &err), DL_OK);
+    assert_int_equal(live_sim_init(&ls, NULL, "paper", 0.25, 1, 1.0, &err), DL_OK);
     live_sim_advance(&ls, 0.5);
     assert_int_equal(live_sim_set_gamma(&ls, 1.01, &err), DL_OK);
     assert_close(ls.gamma, 1.01, 0.0);

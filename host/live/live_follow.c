@@ -157,6 +157,14 @@ static void say_hold(live_follow *fw, const live_follow_cb *cb, const char *name
     }
     if (strcmp(f[1], "running") != 0)
         return;
+    double m;
+    if (strcmp(f[12], "ok") == 0 && number(f[6], &m) == 0 && isfinite(m) && m > 0) {
+        /* Welford's update: no cancellation over an hour of 1.047s */
+        double d = m - fw->meas_mean;
+        fw->meas_n++;
+        fw->meas_mean += d / (double)fw->meas_n;
+        fw->meas_m2 += d * (m - fw->meas_mean);
+    }
     int held = strcmp(f[11], "hold") == 0;
     if (held && fw->held == 0)
         say(cb, "%s:%ld: the drive is held again (measured gamma/gamma_F %s)", name,
@@ -284,6 +292,8 @@ static void restart_file(live_follow *fw, const live_follow_cb *cb, const char *
     fw->overlong = 0;
     fw->lineno = 0;
     fw->header_seen = 0;
+    fw->meas_n = 0;
+    fw->meas_mean = fw->meas_m2 = 0.0;
 }
 
 void live_follow_poll(live_follow *fw, const live_follow_cb *cb)

@@ -42,6 +42,10 @@ typedef struct live_follow {
     int header_seen;
     int hold_log;          /* the header is shaker --hold's (measurement columns) */
     int held;              /* the last row's drive was held (1), not held (0), unknown (-1) */
+    /* the running rows' measured gamma/gamma_F with the sensor ok: a
+     * running mean and sum of squared deviations (the cue of live_band.h) */
+    long meas_n;
+    double meas_mean, meas_m2;
     int missing_said;
     double gamma, f_hz;    /* the last values reported (NaN: none yet) */
     double pend_gamma, pend_f; /* read in this poll, not reported yet (NaN: none) */

@@ -110,24 +110,50 @@ static void fetch_next(live_sim *ls)
     }
 }
 
+/* The layers of def's scene (live_layers), every option a scene key. */
+static dl_status open_scene(const live_sim *ls, const live_scene_def *def, dl_scene *sc,
+                            dl_err *err)
+{
+    const live_layers *ly = &ls->ly;
+    if (dl_scene_open(def->builtin, ly->file, ly->lab, sc, err) != DL_OK)
+        return DL_EINVAL;
+    /* the page's variant: "key = value" lines of [physics] */
+    for (const char *p = def->physics; *p;) {
+        size_t n = strcspn(p, "\n");
+        char line[128], key[64], val[64];
+        snprintf(line, sizeof line, "%.*s", (int)(n < 127 ? n : 127), p);
+        p += n + (p[n] == '\n');
+        if (sscanf(line, " %63[a-z_] = %63s", key, val) == 2 &&
+            dl_scene_set(sc, "physics", key, val, def->name, err) != DL_OK)
+            return DL_EINVAL;
+    }
+    const struct { const char *v, *opt, *sec, *key; } o[] = {
+        {ly->gamma, "--gamma: ", "bath", "gamma_ratio"},
+        {ly->dt, "--dt: ", "numerics", "dt_TF"},
+        {ly->solver, "--solver: ", "numerics", "solver"},
+        {ly->tol, "--tol: ", "numerics", "solver_tolerance"},
+        {ly->starts, "--starts: ", "ensemble", "starts"},
+        {ly->T_max, "--T-max: ", "ensemble", "T_max"},
+    };
+    for (size_t i = 0; i < sizeof o / sizeof o[0]; i++)
+        if (o[i].v && dl_scene_set(sc, o[i].sec, o[i].key, o[i].v, o[i].opt, err) != DL_OK)
+            return DL_EINVAL;
+    return DL_OK;
+}
+
+/* The model of the scene's layers at the gamma and f in force. */
 static dl_status build_model(live_sim *ls, const live_scene_def *def, dl_err *err)
 {
-    const dl_builtin_scene *b = dl_scene_builtin(def->builtin);
-    if (!b)
-        return dl_fail(err, DL_EINVAL, "no built-in scene '%s'", def->builtin);
-    char text[4096];
-    snprintf(text, sizeof text, "%s%s%s", b->text, def->physics[0] ? "[physics]\n" : "",
-             def->physics);
-    dl_params base = ls->base;
-    dl_scene sc;
-    if (dl_scene_load_on(&base, NULL, text, def->name, &sc, err) != DL_OK)
+    dl_scene sc = ls->sc_base;
+    if (def != ls->scene && open_scene(ls, def, &sc, err) != DL_OK)
         return DL_EINVAL;
+    const dl_scene base = sc;
     sc.params.gamma_ratio = ls->gamma;
     sc.params.frequency_hz = ls->f_hz;
     if (dl_params_validate(&sc.params, err) != DL_OK)
         return DL_EINVAL;
     dl_plan plan;
-    if (dl_plan_compile(&sc, &plan, err) != DL_OK)
+    if (dl_scene_check(&sc, err) != DL_OK || dl_plan_compile(&sc, &plan, err) != DL_OK)
         return DL_EINVAL;
     dl_model m; /* the ensembles' own scene -> model path */
     if (dl_scene_models_at(&sc, &plan, &sc.params.gamma_ratio, 1, &m, err) != DL_OK)
@@ -135,6 +161,7 @@ static dl_status build_model(live_sim *ls, const live_scene_def *def, dl_err *er
     const dl_solver *solver = dl_solver_find(sc.solver);
     if (!solver)
         return dl_fail(err, DL_EINVAL, "scene %s: no solver '%s'", def->name, sc.solver);
+    ls->sc_base = base;
     ls->sc = sc;
     ls->m = m;
     ls->solver = solver;
@@ -175,13 +202,12 @@ static void start_at(live_sim *ls, double x0)
     fetch_next(ls);
 }
 
-dl_status live_sim_init(live_sim *ls, const dl_params *base, const char *scene, double gamma,
-                        double x0, unsigned long seed, double strobe_hz, dl_err *err)
+dl_status live_sim_init(live_sim *ls, const live_layers *ly, const char *scene, double x0,
+                        unsigned long seed, double strobe_hz, dl_err *err)
 {
     memset(ls, 0, sizeof *ls);
-    ls->base = *base;
-    ls->gamma = gamma;
-    ls->f_hz = base->frequency_hz;
+    if (ly)
+        ls->ly = *ly;
     ls->strobe_hz = strobe_hz;
     ls->rng = seed;
     ls->driven_gamma = NAN;
@@ -190,6 +216,11 @@ dl_status live_sim_init(live_sim *ls, const dl_params *base, const char *scene, 
     if (!def)
         return dl_fail(err, DL_EINVAL,
                        "scene '%s': allowed paper, converged, moving, classic, drag", scene);
+    if (open_scene(ls, def, &ls->sc_base, err) != DL_OK)
+        return DL_EINVAL;
+    ls->gamma = ls->sc_base.params.gamma_ratio;
+    ls->f_hz = ls->sc_base.params.frequency_hz;
+    ls->scene = def;
     if (build_model(ls, def, err) != DL_OK)
         return DL_EINVAL;
     ls->hist = gsl_histogram_alloc(LIVE_HIST_BINS);
@@ -332,6 +363,35 @@ static double bath_level(const live_sim *ls)
     return ls->m.gamma * cos(DL_TWO_PI * u);
 }
 
+/* The measured band, numbers only (the text goes with the statistics);
+ * no key without one (a recording's frames stay as they were). */
+static void band_json(dl_json *j, const live_sim *ls)
+{
+    const dl_gamma_band *b = &ls->band;
+    if (ls->band_state == 0)
+        return;
+    dl_json_object_begin(j, "band");
+    dl_json_int(j, "computing", ls->band_busy);
+    dl_json_int(j, "ready", ls->band_state == 2);
+    if (ls->band_state == 2) {
+        dl_json_int(j, "held", b->held);
+        dl_json_int(j, "readings", (long)b->used);
+        dl_json_num(j, "held_s", b->held_s);
+        dl_json_num(j, "running_s", b->run_s);
+        dl_json_num(j, "gamma_mean", b->mean);
+        dl_json_num(j, "gamma_se", b->se);
+        dl_json_num(j, "gamma_sd", b->sd);
+        dl_json_num(j, "gamma_lo", b->lo);
+        dl_json_num(j, "gamma_hi", b->hi);
+        dl_json_int(j, "gammas", (long)b->n_model);
+        dl_json_num(j, "sd_min_cm_s", b->sd_min);
+        dl_json_num(j, "sd_max_cm_s", b->sd_max);
+        dl_json_num(j, "D_min_lambda2_TF", b->D_min);
+        dl_json_num(j, "D_max_lambda2_TF", b->D_max);
+    }
+    dl_json_object_end(j);
+}
+
 size_t live_sim_frame_json(const live_sim *ls, long seq, char *buf, size_t size)
 {
     live_json lj;
@@ -385,6 +445,7 @@ size_t live_sim_frame_json(const live_sim *ls, long seq, char *buf, size_t size)
     dl_json_str(j, "numerics", numerics);
     dl_json_int(j, "events", ls->events);
     dl_json_str(j, "notice", ls->notice);
+    band_json(j, ls);
     return live_json_close(&lj);
 }
 
@@ -429,6 +490,8 @@ size_t live_sim_stats_json(const live_sim *ls, char *buf, size_t size)
     }
     dl_json_array_end(j);
     dl_json_int(j, "windows", ls->diff.n);
+    if (ls->band_state)
+        dl_json_str(j, "band_text", ls->band_state == 2 ? ls->band_text : "");
     return live_json_close(&lj);
 }
 

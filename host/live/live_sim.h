@@ -15,6 +15,7 @@
 
 #include <gsl/gsl_histogram.h>
 
+#include "dl_gamma_band.h"
 #include "dl_model.h"
 #include "dl_params.h"
 #include "dl_scene.h"
@@ -40,10 +41,19 @@
 /* Velocity sampling rate, Hz: the paper's histogram scene's. */
 #define LIVE_VEL_RATE_HZ 30.0
 
+/* The layers of live's scene (docs/scenes.md): the page's scene (a
+ * built-in scene and its [physics] variant) < --scene FILE < --lab FILE <
+ * the options; NULL = not given.  The strings must outlive the live_sim. */
+typedef struct live_layers {
+    const char *file, *lab;
+    const char *gamma, *dt, *solver, *tol, *starts, *T_max;
+} live_layers;
+
 typedef struct live_sim {
-    dl_params base;          /* the lab file's parameters */
+    live_layers ly;
     const live_scene_def *scene;
-    dl_scene sc;
+    dl_scene sc_base;        /* the scene's layers, before gamma and f (rebuilt on a new scene) */
+    dl_scene sc;             /* the scene in force (gamma, f applied) */
     dl_model m;
     const dl_solver *solver;
     dl_sim s;
@@ -62,6 +72,13 @@ typedef struct live_sim {
     long restarts;           /* runs restarted after a numerical failure */
     char notice[256];        /* the last thing the page should say, or "" */
     double driven_gamma;     /* gamma set by the followed shaker log, NaN if none */
+    /* a followed hold log's measured band and the model over it (live_band.h):
+     * band_state 0 none, 1 the first being computed, 2 shown (and maybe
+     * being computed again) */
+    int band_state;
+    int band_busy;
+    dl_gamma_band band;
+    char band_text[1536];
     /* statistics of this run */
     dl_sampler vs;
     int have_prev;
@@ -76,10 +93,10 @@ typedef struct live_sim {
     dl_diffusion diff;
 } live_sim;
 
-/* The scene (live_scene_find name), gamma/gamma_F and x0 (NaN: random, from
- * seed) on top of the lab file's parameters base. */
-dl_status live_sim_init(live_sim *ls, const dl_params *base, const char *scene, double gamma,
-                        double x0, unsigned long seed, double strobe_hz, dl_err *err);
+/* The scene (live_scene_find name) under the layers ly (may be NULL: none),
+ * x0 (NaN: random, from seed).  gamma/gamma_F and f are the scene's. */
+dl_status live_sim_init(live_sim *ls, const live_layers *ly, const char *scene, double x0,
+                        unsigned long seed, double strobe_hz, dl_err *err);
 void live_sim_free(live_sim *ls);
 
 /* Changes the model; the droplet goes on from its current flight (gamma,
