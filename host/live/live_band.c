@@ -24,12 +24,16 @@ int live_band_due(const live_band *b, const live_follow *fw, double now)
         return 0;
     if (!b->computed)
         return 1;
-    if (now - b->last_start < LIVE_BAND_MIN_S || fw->meas_n == b->last_n)
+    if (fw->meas_n == b->last_n)
+        return 0;
+    if (fw->ended_said)
+        return 1; /* the run's last word, at once */
+    if (now - b->last_start < LIVE_BAND_MIN_S)
         return 0;
     double sd = fw->meas_n > 1 ? sqrt(fw->meas_m2 / (double)(fw->meas_n - 1)) : 0.0;
     return fabs(fw->meas_mean - b->last_mean) > LIVE_BAND_DMEAN ||
            fabs(sd - b->last_sd) > LIVE_BAND_DSD * b->last_sd + 1e-6 ||
-           fw->held != b->last_held || fw->ended_said;
+           fw->held != b->last_held;
 }
 
 /* The log as it is now, up to its last complete line (the shaker may be

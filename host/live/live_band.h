@@ -13,8 +13,9 @@
  * (live_follow.meas_*).  The band is computed again only when that mean
  * has moved by more than LIVE_BAND_DMEAN since the last computation, its
  * sd by more than LIVE_BAND_DSD of itself, the drive went from held to
- * not held or back, or the log ended; never sooner than LIVE_BAND_MIN_S
- * after the last start, and first once LIVE_BAND_FIRST readings are in.
+ * not held or back; never sooner than LIVE_BAND_MIN_S after the last
+ * start; first once LIVE_BAND_FIRST readings are in, and once more at once
+ * when the log has ended (read to its end under its final name).
  * LIVE_BAND_DMEAN = 2e-4: a fifth of the spacing of the band's gammas for a
  * loop held to 0.1 % rms (a band about 0.4 % wide sampled at 5 gammas),
  * and eight times the standard error of a 60 s hold's mean (2.5e-5). */
