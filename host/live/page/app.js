@@ -326,11 +326,27 @@
   }
   window.addEventListener('resize', () => { resized = true; schedule(); });
 
+  // A followed hold log's measured band, short (the full sentence is the
+  // element's title): the model's sd and D over it, or "NOT held".
+  function bandText(b) {
+    if (!b) return '';
+    if (!b.ready) return ' (measuring the band\u2026)';
+    if (b.gamma_lo == null) return ', NOT held, nothing measured';
+    if (b.sd_min_cm_s == null) return (b.held ? ', measured ' : ', NOT held: open-loop ') +
+      b.gamma_lo.toFixed(4) + '\u2013' + b.gamma_hi.toFixed(4);
+    const r = (x) => x.toPrecision(3);
+    return (b.held ? ', measured ' : ', NOT held: open-loop ') + b.gamma_lo.toFixed(4) + '\u2013' +
+      b.gamma_hi.toFixed(4) + ': model sd ' + r(b.sd_min_cm_s) + '\u2013' + r(b.sd_max_cm_s) +
+      ' cm/s, D ' + r(b.D_min_lambda2_TF) + '\u2013' + r(b.D_max_lambda2_TF) + ' \u03bb\u00b2/T' +
+      (b.computing ? ' (updating)' : '');
+  }
+
   function showFrameText(f) {
     const paused = state.offline && !state.here ? !player.playing : !!f.paused;
     const speed = state.offline && !state.here ? player.speed : f.speed;
     $('driven').hidden = f.driven == null;
-    if (f.driven != null) $('driven').textContent = 'driven by shaker: \u03b3/\u03b3F = ' + f.driven.toFixed(3);
+    if (f.driven != null) $('driven').textContent = 'driven by shaker: \u03b3/\u03b3F = ' + f.driven.toFixed(3) + bandText(f.band);
+    $('driven').title = state.stats && state.stats.band_text ? state.stats.band_text : '';
     if (!state.offline && !state.localNotice) notice(f.notice || '');
     const gv = $('gamma-value');
     if (document.activeElement !== gv && document.activeElement !== $('gamma-range')) {
