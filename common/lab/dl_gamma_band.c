@@ -350,8 +350,11 @@ dl_status dl_gamma_band_model(dl_gamma_band *b, const dl_model *models, size_t n
         dl_band_model *bm = &b->model[i];
         bm->gamma = models[i].params.gamma_ratio;
         st = dl_ens_boot_velocity_sd(&res[i], boot, 0.95, 1, &bm->sd, err);
-        if (st == DL_OK)
-            st = dl_ens_boot_D(&res[i], DL_DCONV_PAPER, boot, 0.95, 1, &bm->D, err);
+        dl_err derr;
+        /* runs too short for D's window (its last 20 T_F): sd alone */
+        if (st == DL_OK &&
+            dl_ens_boot_D(&res[i], DL_DCONV_PAPER, boot, 0.95, 1, &bm->D, &derr) != DL_OK)
+            bm->D.estimate = bm->D.lo = bm->D.hi = NAN;
         if (st == DL_OK)
             b->n_model = i + 1;
     }
@@ -365,6 +368,7 @@ dl_status dl_gamma_band_model(dl_gamma_band *b, const dl_model *models, size_t n
     }
     b->sd_min = b->D_min = b->sd_ci_lo = b->D_ci_lo = INFINITY;
     b->sd_max = b->D_max = b->sd_ci_hi = b->D_ci_hi = -INFINITY;
+    /* fmin/fmax skip a NaN (D not computed): all NaN leaves +-inf, put back to NaN */
     for (size_t i = 0; i < n; i++) {
         const dl_band_model *bm = &b->model[i];
         b->sd_min = fmin(b->sd_min, bm->sd.estimate);
@@ -376,6 +380,10 @@ dl_status dl_gamma_band_model(dl_gamma_band *b, const dl_model *models, size_t n
         b->D_ci_lo = fmin(b->D_ci_lo, bm->D.lo);
         b->D_ci_hi = fmax(b->D_ci_hi, bm->D.hi);
     }
+    double *inf[] = {&b->D_min, &b->D_max, &b->D_ci_lo, &b->D_ci_hi};
+    for (int k = 0; k < 4; k++)
+        if (isinf(*inf[k]))
+            *inf[k] = NAN;
     b->at_mean_sd = interp(b, 1, b->mean);
     b->at_mean_D = interp(b, 0, b->mean);
     return DL_OK;
@@ -438,9 +446,13 @@ void dl_gamma_band_text(const dl_gamma_band *b, char *t, size_t ts)
     if (!b->scale_cancels)
         dl_appendf(t, ts, "; gamma_F is the lab file's threshold_g, not this sensor's reading at "
                           "the threshold: the sensor's calibration error is not in the band");
-    if (b->n_model)
+    if (b->n_model && isfinite(b->D_min))
         dl_appendf(t, ts, ": model sd %.3g-%.3g cm/s (95 %% CI %.3g-%.3g), D %.3g-%.3g "
                           "lambda_F^2/T_F (95 %% CI %.3g-%.3g) over that band (%zu gammas)",
                    b->sd_min, b->sd_max, b->sd_ci_lo, b->sd_ci_hi, b->D_min, b->D_max,
                    b->D_ci_lo, b->D_ci_hi, b->n_model);
+    else if (b->n_model)
+        dl_appendf(t, ts, ": model sd %.3g-%.3g cm/s (95 %% CI %.3g-%.3g) over that band (%zu "
+                          "gammas; no D: the runs are shorter than its window)",
+                   b->sd_min, b->sd_max, b->sd_ci_lo, b->sd_ci_hi, b->n_model);
 }

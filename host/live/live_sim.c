@@ -384,6 +384,8 @@ static void band_json(dl_json *j, const live_sim *ls)
         dl_json_num(j, "gamma_lo", b->lo);
         dl_json_num(j, "gamma_hi", b->hi);
         dl_json_int(j, "gammas", (long)b->n_model);
+        dl_json_int(j, "starts", ls->sc.starts);
+        dl_json_str(j, "solver", ls->sc.solver);
         dl_json_num(j, "sd_min_cm_s", b->sd_min);
         dl_json_num(j, "sd_max_cm_s", b->sd_max);
         dl_json_num(j, "D_min_lambda2_TF", b->D_min);
