@@ -112,7 +112,7 @@ static const char *const stat_keys[] = {"velocity_sd_cm_per_s", "velocity_mean_c
 /* Numbers are written exactly (the shortest text that reads back). */
 static void print_json_model(dl_json *j, const dl_compare_result *r)
 {
-    dl_json_str(j, "verdict", dl_cmp_verdict_name(r->verdict));
+    dl_json_str(j, "verdict", dl_compare_verdict_name(r->verdict));
     dl_json_str(j, "verdict_text", r->verdict_text);
     dl_json_str(j, "decision_rule", "Holm over the statistics tested, on their rank p");
     dl_json_exact(j, "level", r->alpha);
@@ -121,8 +121,8 @@ static void print_json_model(dl_json *j, const dl_compare_result *r)
     dl_json_bool(j, "settled", r->settled);
     dl_json_int(j, "bootstrap_block_velocities", (long)r->block_len);
     dl_json_exact(j, "sd_scatter", r->sd_cv);
-    for (int k = 0; k < DL_CMP_NSTATS; k++) {
-        const dl_cmp_stat *s = &r->stat[k];
+    for (int k = 0; k < DL_COMPARE_NSTATS; k++) {
+        const dl_compare_stat *s = &r->stat[k];
         dl_json_object_begin(j, stat_keys[k]);
         dl_json_exact(j, "observed", s->obs);
         dl_json_exact(j, "observed_lo95_block_bootstrap", s->obs_lo);
@@ -213,7 +213,7 @@ static void print_json_band(dl_json *j, const dl_gamma_band *b, const dl_scene *
 /* r: against paper mode (as published); rc: against the converged model,
  * or NULL; b: the measured band or NULL. */
 static void print_json(const dl_compare_result *r, const dl_compare_result *rc, double dt,
-                       const char *how, dl_cmp_cause cause, const char *conclusion,
+                       const char *how, dl_compare_cause cause, const char *conclusion,
                        const dl_gamma_band *b, const dl_scene *sc)
 {
     dl_json j;
@@ -222,7 +222,7 @@ static void print_json(const dl_compare_result *r, const dl_compare_result *rc, 
     if (b)
         print_json_band(&j, b, sc);
     dl_json_str(&j, "conclusion", conclusion);
-    dl_json_str(&j, "cause", dl_cmp_cause_name(cause));
+    dl_json_str(&j, "cause", dl_compare_cause_name(cause));
     dl_json_bool(&j, "cautions", strstr(how, "CAUTION") != NULL);
     dl_json_exact(&j, "gamma_ratio", r->gamma_ratio);
     dl_json_str(&j, "model", "paper mode (fixed steps dt: its statistics depend on dt)");
@@ -244,7 +244,7 @@ static void print_json(const dl_compare_result *r, const dl_compare_result *rc, 
 }
 
 /* "< 1/(M+1)" when no simulated recording is as far out */
-static void fmt_rank_p(char *buf, size_t size, const dl_cmp_stat *s)
+static void fmt_rank_p(char *buf, size_t size, const dl_compare_stat *s)
 {
     if (!isfinite(s->p_emp))
         snprintf(buf, size, "-");
@@ -259,8 +259,8 @@ static void print_table(const dl_compare_result *r)
     printf("  %-24s %10s %22s %10s %22s %9s %9s %6s\n", "statistic", "observed",
            "obs. 95 % (bootstrap)", "model", "95 % of recordings", "p (rank)", "p (normal)",
            "Holm");
-    for (int k = 0; k < DL_CMP_NSTATS; k++) {
-        const dl_cmp_stat *s = &r->stat[k];
+    for (int k = 0; k < DL_COMPARE_NSTATS; k++) {
+        const dl_compare_stat *s = &r->stat[k];
         char name[64], range[64], ci[64], pr[32], pn[32];
         snprintf(name, sizeof name, "%s%s%s%s", s->name, s->unit[0] ? " (" : "", s->unit,
                  s->unit[0] ? ")" : "");
@@ -281,7 +281,8 @@ static void print_table(const dl_compare_result *r)
     }
     printf("  M = %zu simulated recordings (began with %zu%s); Holm's rule at %.3g over the %s\n",
            r->M, r->M_start,
-           r->settled ? ", enough for the decision" : ", at the maximum: a p is close to its threshold",
+           r->settled ? ", enough for the decision"
+                      : ", at the maximum: a p is close to its threshold",
            r->alpha, "statistics tested");
 }
 
@@ -289,7 +290,7 @@ static void print_text(const char *path, const dl_compare_result *r,
                        const dl_compare_result *rc, double dt, const char *how,
                        const char *conclusion, const dl_gamma_band *b)
 {
-    const dl_track_stats *o = &r->obs;
+    const dl_compare_recording *o = &r->obs;
     printf("droplab compare: %s against the model at gamma/gamma_F = %.6g\n", path, r->gamma_ratio);
     printf("  read: %s\n", how);
     if (b) {
@@ -460,11 +461,11 @@ static int run_plan(const dl_scene *sc, double fps, const dl_compare_config *cc,
     dl_err err;
     /* Holm's first threshold is alpha/4: a rank p can reach it only when
      * 1/(M + 1) does (compare itself raises M; --plan keeps it fixed) */
-    if (1.0 / (double)(cc->n_sims + 1) > cc->alpha / DL_CMP_NSTATS) {
+    if (1.0 / (double)(cc->n_sims + 1) > cc->alpha / DL_COMPARE_NSTATS) {
         cli_error("compare", "--plan with --sims %zu: no film could be rejected at level %g "
                              "(1/(M+1) is above %g); give --sims %.0f or more",
-                  cc->n_sims, cc->alpha, cc->alpha / DL_CMP_NSTATS,
-                  ceil(DL_CMP_NSTATS / cc->alpha));
+                  cc->n_sims, cc->alpha, cc->alpha / DL_COMPARE_NSTATS,
+                  ceil(DL_COMPARE_NSTATS / cc->alpha));
         return 2;
     }
     dl_json j;
@@ -494,8 +495,8 @@ static int run_plan(const dl_scene *sc, double fps, const dl_compare_config *cc,
         }
         /* the film: the droplet at the truth (a real droplet is the
          * converged model); the comparison: the model in paper mode */
-        dl_plan_case pc = {q[i].name, &mt, q[i].conv_truth ? &dl_solver_certified : NULL, &mh,
-                           NULL};
+        dl_compare_plan_case pc = {q[i].name, &mt, q[i].conv_truth ? &dl_solver_certified : NULL,
+                                   &mh, NULL};
         cli_progress_update(&pg, (double)i);
         double secs, pw;
         if (dl_compare_plan(&pc, fps, t_min, t_max, target, REPS, cc, &secs, &pw, &err) !=
@@ -559,15 +560,15 @@ static int compare_track(const char *observed, const dl_scene *sc, dl_gamma_band
     unsigned char *mk;
     size_t nf;
     double dt;
-    dl_status st = dl_frames_from_times(obs.t_s, obs.x_mm, obs.n, oo->fps, obs.t_round_s, &xg, &mk,
-                                        &nf, &dt, &err);
+    dl_status st = dl_compare_frames(obs.t_s, obs.x_mm, obs.n, oo->fps, obs.t_round_s, &xg, &mk,
+                                     &nf, &dt, &err);
     /* what observe says about the track, its cautions above all: the
      * comparison is only as good as the reading (on standard error with
      * --json, where standard output holds the object alone) */
     char how[sizeof obs.how];
     snprintf(how, sizeof how, "%s", obs.how);
-    dl_cmp_geometry geo;
-    dl_cmp_geometry_unknown(&geo);
+    dl_compare_geometry geo;
+    dl_compare_geometry_unknown(&geo);
     geo.channel_radius_mm = oo->radius_mm;
     geo.channel_width_mm = p->channel_width_mm;
     if (band) {
@@ -608,7 +609,7 @@ static int compare_track(const char *observed, const dl_scene *sc, dl_gamma_band
         return 1;
     }
     char conclusion[2048];
-    dl_cmp_cause cause = dl_compare_conclude(&r, &rconv, &geo, conclusion, sizeof conclusion);
+    dl_compare_cause cause = dl_compare_conclude(&r, &rconv, &geo, conclusion, sizeof conclusion);
     if (json)
         print_json(&r, &rconv, p->dt_TF, how, cause, conclusion, band, sc);
     else

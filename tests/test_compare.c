@@ -25,18 +25,18 @@ static void test_ks_distance_and_pvalue(void **state)
 {
     (void)state;
     double a[] = {1, 2, 3, 4}, b[] = {5, 6, 7, 8}, c[] = {1, 2, 3, 4};
-    assert_close(dl_ks_distance(a, 4, b, 4), 1.0, 0);
-    assert_close(dl_ks_distance(a, 4, c, 4), 0.0, 0);
+    assert_close(dl_compare_ks_distance(a, 4, b, 4), 1.0, 0);
+    assert_close(dl_compare_ks_distance(a, 4, c, 4), 0.0, 0);
     double d[] = {1.5, 2.5, 3.5, 4.5};
-    assert_close(dl_ks_distance(a, 4, d, 4), 0.25, 1e-15);
+    assert_close(dl_compare_ks_distance(a, 4, d, 4), 0.25, 1e-15);
     /* Kolmogorov's distribution: Q(1.3581) = 0.05, Q(1.6276) = 0.01 (the
      * tabulated critical values, 4 digits); for large ne the correction
      * (0.12 + 0.11/sqrt(ne)) D is below 1e-4 */
     double ne = 1e8;
-    assert_close(dl_ks_pvalue(1.3581 / sqrt(ne), ne), 0.05, 2e-4);
-    assert_close(dl_ks_pvalue(1.6276 / sqrt(ne), ne), 0.01, 1e-4);
-    assert_close(dl_ks_pvalue(0.0, 100), 1.0, 0);
-    assert_true(dl_ks_pvalue(1.0, 100) < 1e-30);
+    assert_close(dl_compare_ks_pvalue(1.3581 / sqrt(ne), ne), 0.05, 2e-4);
+    assert_close(dl_compare_ks_pvalue(1.6276 / sqrt(ne), ne), 0.01, 1e-4);
+    assert_close(dl_compare_ks_pvalue(0.0, 100), 1.0, 0);
+    assert_true(dl_compare_ks_pvalue(1.0, 100) < 1e-30);
 }
 
 /* Two samples from one distribution: p < 0.05 in 5 % of 400 trials
@@ -56,10 +56,12 @@ static void test_ks_false_alarms_and_power(void **state)
             b[i] = gsl_ran_gaussian(r, 1);
         gsl_sort(a, 1, 100);
         gsl_sort(b, 1, 120);
-        alarms += dl_ks_pvalue(dl_ks_distance(a, 100, b, 120), 100.0 * 120 / 220) < 0.05;
+        alarms +=
+            dl_compare_ks_pvalue(dl_compare_ks_distance(a, 100, b, 120), 100.0 * 120 / 220) < 0.05;
         for (int i = 0; i < 120; i++)
             b[i] += 1.0;
-        hits += dl_ks_pvalue(dl_ks_distance(a, 100, b, 120), 100.0 * 120 / 220) < 0.05;
+        hits +=
+            dl_compare_ks_pvalue(dl_compare_ks_distance(a, 100, b, 120), 100.0 * 120 / 220) < 0.05;
     }
     print_message("KS: %d false alarms, %d of 400 shifts found\n", alarms, hits);
     assert_in_range(alarms, 7, 35);
@@ -89,9 +91,9 @@ static void test_stats_of_uniform_motion(void **state)
         x[i] = 3.0 + v * dt * i;
         m[i] = i % 17 != 5;
     }
-    dl_track_stats s;
+    dl_compare_recording s;
     dl_err err;
-    assert_ok(dl_track_stats_compute(x, m, N, dt, &p, &s, &err), err);
+    assert_ok(dl_compare_recording_compute(x, m, N, dt, &p, &s, &err), err);
     assert_int_equal(s.n_v, (size_t)(N - 1) - 2 * 35); /* each hole removes two steps */
     assert_close(s.vel.mean, v / 10, 1e-12);           /* cm/s */
     assert_close(s.vel.sd, 0, 1e-9);
@@ -99,9 +101,9 @@ static void test_stats_of_uniform_motion(void **state)
     assert_close(s.lag_s[19], 60 * dt, 1e-12); /* a tenth of 600 frames */
     for (size_t k = 0; k < s.K; k++)
         assert_close(s.d[k], 0, 1e-18);
-    dl_track_stats_free(&s);
+    dl_compare_recording_free(&s);
     /* too short */
-    assert_int_equal(dl_track_stats_compute(x, m, 5, dt, &p, &s, &err), DL_EINVAL);
+    assert_int_equal(dl_compare_recording_compute(x, m, 5, dt, &p, &s, &err), DL_EINVAL);
     assert_contains(err.msg, "too few");
 }
 
@@ -125,14 +127,14 @@ static void test_stats_of_a_random_walk(void **state)
     for (int i = 1; i < N; i++)
         x[i] = x[i - 1] + gsl_ran_gaussian(r, sqrt(2 * D_mm2_s * dt));
     memset(m, 1, N);
-    dl_track_stats s;
+    dl_compare_recording s;
     dl_err err;
-    assert_ok(dl_track_stats_compute(x, m, N, dt, &p, &s, &err), err);
+    assert_ok(dl_compare_recording_compute(x, m, N, dt, &p, &s, &err), err);
     assert_rel_close(s.d[0], D_dimless, 0.35);
     assert_true(s.D > D_dimless / 2 && s.D < D_dimless * 2);
     /* white increments: the velocity autocorrelation time is ~1 frame */
     assert_true(s.vel_tau < 1.3);
-    dl_track_stats_free(&s);
+    dl_compare_recording_free(&s);
     gsl_rng_free(r);
     free(x);
     free(m);
@@ -146,7 +148,7 @@ static void test_frame_grid(void **state)
     unsigned char *mk;
     size_t nf;
     dl_err err;
-    assert_ok(dl_frames_from_times(t, x, 5, 0, 0, &xg, &mk, &nf, &dt, &err), err);
+    assert_ok(dl_compare_frames(t, x, 5, 0, 0, &xg, &mk, &nf, &dt, &err), err);
     assert_int_equal(nf, 6);
     assert_close(dt, 1.0 / 30, 1e-15);
     assert_int_equal(mk[3], 0);
@@ -155,7 +157,7 @@ static void test_frame_grid(void **state)
     free(mk);
     /* half a frame off: not a fixed rate */
     double t2[] = {0.0, 0.1, 0.2, 0.25, 0.4};
-    assert_int_equal(dl_frames_from_times(t2, x, 5, 0, 0, &xg, &mk, &nf, &dt, &err), DL_EINVAL);
+    assert_int_equal(dl_compare_frames(t2, x, 5, 0, 0, &xg, &mk, &nf, &dt, &err), DL_EINVAL);
     assert_contains(err.msg, "fixed frame rate");
 }
 
@@ -182,9 +184,9 @@ static void observe_model(double gamma, double x0, double seconds, unsigned long
     gsl_rng_free(r);
 }
 
-static dl_cmp_verdict judge_max(const double *x, const unsigned char *m, size_t n, double gamma,
-                                size_t sims, size_t max_sims, unsigned long seed,
-                                dl_compare_result *out)
+static dl_compare_verdict judge_max(const double *x, const unsigned char *m, size_t n, double gamma,
+                                    size_t sims, size_t max_sims, unsigned long seed,
+                                    dl_compare_result *out)
 {
     dl_params p = params_at(gamma);
     dl_model model;
@@ -200,7 +202,7 @@ static dl_cmp_verdict judge_max(const double *x, const unsigned char *m, size_t 
     dl_compare_result r;
     assert_ok(dl_compare_run(x, m, n, 1.0 / 30, &model, &c, &r, &err), err);
     print_message("gamma %.4g, %zu frames: %s\n", gamma, n, r.verdict_text);
-    dl_cmp_verdict v = r.verdict;
+    dl_compare_verdict v = r.verdict;
     if (out)
         *out = r;
     else
@@ -209,8 +211,8 @@ static dl_cmp_verdict judge_max(const double *x, const unsigned char *m, size_t 
 }
 
 /* M fixed at `sims` (the sequential rule is exercised where it matters) */
-static dl_cmp_verdict judge(const double *x, const unsigned char *m, size_t n, double gamma,
-                            size_t sims, unsigned long seed, dl_compare_result *out)
+static dl_compare_verdict judge(const double *x, const unsigned char *m, size_t n, double gamma,
+                                size_t sims, unsigned long seed, dl_compare_result *out)
 {
     return judge_max(x, m, n, gamma, sims, sims, seed, out);
 }
@@ -229,26 +231,26 @@ static void test_matching_gamma_consistent_wrong_gamma_not(void **state)
         size_t n;
         observe_model(1.047, 0.21 + 0.3 * k, 30, 100 + (unsigned long)k, &x, &m, &n);
         dl_compare_result r;
-        dl_cmp_verdict v = judge(x, m, n, 1.047, 60, 7 + (unsigned long)k, &r);
-        consistent += v == DL_CMP_CONSISTENT;
+        dl_compare_verdict v = judge(x, m, n, 1.047, 60, 7 + (unsigned long)k, &r);
+        consistent += v == DL_COMPARE_CONSISTENT;
         if (k == 0) {
             assert_int_equal(r.obs.n_frames, 900);
-            assert_true(r.stat[DL_CMP_SD].sim_lo < r.stat[DL_CMP_SD].sim_median &&
-                        r.stat[DL_CMP_SD].sim_median < r.stat[DL_CMP_SD].sim_hi);
+            assert_true(r.stat[DL_COMPARE_SD].sim_lo < r.stat[DL_COMPARE_SD].sim_median &&
+                        r.stat[DL_COMPARE_SD].sim_median < r.stat[DL_COMPARE_SD].sim_hi);
             assert_true(r.n_pool > 20 * 800); /* the KS pool: 25 recordings of ~840 */
             assert_contains(r.verdict_text, "gamma/gamma_F = 1.047");
         }
         dl_compare_free(&r);
         if (k == 0) {
             dl_compare_result w;
-            assert_int_equal(judge_max(x, m, n, 1.02, 60, 120, 9, &w), DL_CMP_INCONSISTENT);
+            assert_int_equal(judge_max(x, m, n, 1.02, 60, 120, 9, &w), DL_COMPARE_INCONSISTENT);
             /* 60 simulated recordings to start: every one nearer the
              * median, so the rank p is at its floor 1/(M + 1); M is
              * doubled toward the floor that settles the decision (about
              * 3.8/M below Holm's 0.05/4 wants M >= 400) and stops at the
              * maximum given, 120; the parametric p, where shown, is never
              * below the floor */
-            const dl_cmp_stat *sd = &w.stat[DL_CMP_SD];
+            const dl_compare_stat *sd = &w.stat[DL_COMPARE_SD];
             print_message("gamma 1.02: z = %g, p = %g, rank p = %g, M = %zu\n", sd->z, sd->p,
                           sd->p_emp, w.M);
             assert_int_equal(sd->beyond, 0);
@@ -281,7 +283,7 @@ static void test_too_little_data(void **state)
     size_t n;
     observe_model(1.047, 0.4, 2, 5, &x, &m, &n);
     dl_compare_result r;
-    assert_int_equal(judge(x, m, n, 1.047, 40, 3, &r), DL_CMP_TOO_LITTLE);
+    assert_int_equal(judge(x, m, n, 1.047, 40, 3, &r), DL_COMPARE_TOO_LITTLE);
     assert_contains(r.verdict_text, "Too little data");
     assert_contains(r.verdict_text, "Record about");
     dl_compare_free(&r);
@@ -347,7 +349,8 @@ static void test_session_parameters(void **state)
     assert_non_null(sf);
     short z[64] = {0};
     assert_int_equal(sf_writef_short(sf, z, 64), 64);
-    sf_set_string(sf, SF_STR_COMMENT, "frequency_hz=80 gamma_ratio=1.021 level=0.3 threshold_g=4.3");
+    sf_set_string(sf, SF_STR_COMMENT,
+                  "frequency_hz=80 gamma_ratio=1.021 level=0.3 threshold_g=4.3");
     sf_close(sf);
     dl_params_default(&q);
     assert_ok(dl_compare_session(wav, &q, note, sizeof note, &err), err);

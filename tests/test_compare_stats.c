@@ -195,8 +195,8 @@ static void test_property_p_floor_and_bounds(void **state)
             continue;
         }
         assert_ok(st, err);
-        for (int k = 0; k < DL_CMP_NSTATS; k++) {
-            const dl_cmp_stat *s = &res.stat[k];
+        for (int k = 0; k < DL_COMPARE_NSTATS; k++) {
+            const dl_compare_stat *s = &res.stat[k];
             if (isfinite(s->p_emp)) {
                 assert_true(s->M >= 3 && s->M <= res.M);
                 assert_true(s->p_emp >= 1.0 / (double)(s->M + 1) - 1e-15 && s->p_emp <= 1);
@@ -237,8 +237,8 @@ static void test_block_bootstrap_coverage_model(void **state)
     dl_model model;
     dl_err err;
     assert_ok(dl_model_init(&model, &p, &err), err);
-    double *x = malloc((size_t)FILMS * NF * sizeof *x), lo[FILMS][DL_CMP_NSTATS],
-           hi[FILMS][DL_CMP_NSTATS];
+    double *x = malloc((size_t)FILMS * NF * sizeof *x), lo[FILMS][DL_COMPARE_NSTATS],
+           hi[FILMS][DL_COMPARE_NSTATS];
     unsigned char mk[NF];
     memset(mk, 1, NF);
     gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
@@ -260,12 +260,12 @@ static void test_block_bootstrap_coverage_model(void **state)
     double mean = s1 / (double)nv, sd_long = sqrt(s2 / (double)nv - mean * mean);
     int cov_sd = 0, cov_mean = 0;
     for (int f = 0; f < FILMS; f++) {
-        assert_ok(dl_track_boot(x + (size_t)f * NF, mk, NF, 1.0 / 30, &p, NULL, 0, 199,
-                                (unsigned long)f + 1, lo[f], hi[f], NULL, &err),
+        assert_ok(dl_compare_boot(x + (size_t)f * NF, mk, NF, 1.0 / 30, &p, NULL, 0, 199,
+                                  (unsigned long)f + 1, lo[f], hi[f], NULL, &err),
                   err);
-        cov_sd += lo[f][DL_CMP_SD] <= sd_long && sd_long <= hi[f][DL_CMP_SD];
-        cov_mean += lo[f][DL_CMP_MEAN] <= 0 && 0 <= hi[f][DL_CMP_MEAN];
-        assert_true(isnan(lo[f][DL_CMP_KS])); /* no pool: no KS interval */
+        cov_sd += lo[f][DL_COMPARE_SD] <= sd_long && sd_long <= hi[f][DL_COMPARE_SD];
+        cov_mean += lo[f][DL_COMPARE_MEAN] <= 0 && 0 <= hi[f][DL_COMPARE_MEAN];
+        assert_true(isnan(lo[f][DL_COMPARE_KS])); /* no pool: no KS interval */
     }
     print_message("model films: long-run sd %.3f cm/s (pooled mean %.3f); sd covered %d of %d, "
                   "mean %d\n", sd_long, mean, cov_sd, FILMS, cov_mean);
@@ -279,17 +279,18 @@ static void test_block_bootstrap_coverage_model(void **state)
 
 /* S recordings of `model` (n_frames at 30 frames/s, all marked) from streams
  * j0.., with their KS distances to `pool`. */
-static dl_cmp_rec *recordings(const dl_model *model, const struct dl_solver *solver, size_t S,
-                              size_t j0, const dl_compare_config *c, const double *pool,
-                              size_t np, size_t n_frames)
+static dl_compare_rec *recordings(const dl_model *model, const struct dl_solver *solver, size_t S,
+                                  size_t j0, const dl_compare_config *c, const double *pool,
+                                  size_t np, size_t n_frames)
 {
     unsigned char *mk = malloc(n_frames);
     memset(mk, 1, n_frames);
-    dl_cmp_rec *r = calloc(S, sizeof *r);
+    dl_compare_rec *r = calloc(S, sizeof *r);
     dl_err err;
-    assert_ok(dl_cmp_simulate(model, solver, mk, n_frames, 1.0 / 30, c, j0, j0 + S, r, &err), err);
+    assert_ok(dl_compare_simulate(model, solver, mk, n_frames, 1.0 / 30, c, j0, j0 + S, r, &err),
+              err);
     if (pool)
-        dl_cmp_rec_ks(r, S, pool, np);
+        dl_compare_rec_ks(r, S, pool, np);
     free(mk);
     return r;
 }
@@ -297,11 +298,11 @@ static dl_cmp_rec *recordings(const dl_model *model, const struct dl_solver *sol
 /* Trial i: observation obs[i] against M references drawn without
  * replacement from ref[0..R) (a partial Fisher-Yates shuffle per trial):
  * returns how many trials Holm's rule rejects. */
-static int trials_seq(const dl_cmp_rec *obs, size_t n_obs, const dl_cmp_rec *ref, size_t R,
+static int trials_seq(const dl_compare_rec *obs, size_t n_obs, const dl_compare_rec *ref, size_t R,
                       size_t M, size_t M_max, double alpha, unsigned long seed, int *grown);
 
-static int trials(const dl_cmp_rec *obs, size_t n_obs, const dl_cmp_rec *ref, size_t R, size_t M,
-                  double alpha, unsigned long seed)
+static int trials(const dl_compare_rec *obs, size_t n_obs, const dl_compare_rec *ref, size_t R,
+                  size_t M, double alpha, unsigned long seed)
 {
     return trials_seq(obs, n_obs, ref, R, M, M, alpha, seed, NULL);
 }
@@ -309,14 +310,14 @@ static int trials(const dl_cmp_rec *obs, size_t n_obs, const dl_cmp_rec *ref, si
 /* The same with compare's sequential rule: M doubled (up to M_max) while
  * dl_holm_settled says the Monte Carlo error could change the decision;
  * *grown counts the trials that needed more. */
-static int trials_seq(const dl_cmp_rec *obs, size_t n_obs, const dl_cmp_rec *ref, size_t R,
+static int trials_seq(const dl_compare_rec *obs, size_t n_obs, const dl_compare_rec *ref, size_t R,
                       size_t M0, size_t M_max, double alpha, unsigned long seed, int *grown)
 {
     size_t M = M_max;
     gsl_rng *g = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(g, seed);
     size_t *idx = malloc(R * sizeof *idx);
-    dl_cmp_rec *pick = malloc(M * sizeof *pick);
+    dl_compare_rec *pick = malloc(M * sizeof *pick);
     int rej = 0;
     for (size_t i = 0; i < n_obs; i++) {
         for (size_t j = 0; j < R; j++)
@@ -327,11 +328,11 @@ static int trials_seq(const dl_cmp_rec *obs, size_t n_obs, const dl_cmp_rec *ref
             idx[s] = tmp;
             pick[j] = ref[idx[j]];
         }
-        size_t m = M0, k[DL_CMP_NSTATS], Mi[DL_CMP_NSTATS];
+        size_t m = M0, k[DL_COMPARE_NSTATS], Mi[DL_COMPARE_NSTATS];
         int r;
         for (;;) {
-            r = dl_cmp_test(&obs[i], pick, m, alpha, k, Mi, NULL, NULL);
-            if (m >= M_max || dl_holm_settled(k, Mi, DL_CMP_NSTATS, alpha))
+            r = dl_compare_test(&obs[i], pick, m, alpha, k, Mi, NULL, NULL);
+            if (m >= M_max || dl_holm_settled(k, Mi, DL_COMPARE_NSTATS, alpha))
                 break;
             m = 2 * m < M_max ? 2 * m : M_max;
             if (grown && m == 2 * M0)
@@ -369,10 +370,11 @@ static void test_size_at_the_model_gamma(void **state)
     assert_ok(dl_model_init(&model, &p, &err), err);
     dl_compare_config c;
     config(&c, 100, 21);
-    dl_cmp_rec *pool = recordings(&model, NULL, POOL, DL_CMP_POOL_STREAM, &c, NULL, 0, FRAMES);
+    dl_compare_rec *pool =
+        recordings(&model, NULL, POOL, DL_COMPARE_POOL_STREAM, &c, NULL, 0, FRAMES);
     size_t np;
-    double *pv = dl_cmp_pool(pool, POOL, &np);
-    dl_cmp_rec *all = recordings(&model, NULL, 600, 0, &c, pv, np, FRAMES);
+    double *pv = dl_compare_pool(pool, POOL, &np);
+    dl_compare_rec *all = recordings(&model, NULL, 600, 0, &c, pv, np, FRAMES);
     int rej = trials(all, 200, all + 200, 400, 100, 0.05, 7), grown = 0;
     /* and with the sequential rule (100 doubled to 200 while unsettled):
      * stopping when clear must not raise the size */
@@ -381,8 +383,8 @@ static void test_size_at_the_model_gamma(void **state)
                   "grew M)\n", rej, rej_seq, grown);
     assert_in_range(rej, 1, 21);
     assert_in_range(rej_seq, 1, 21);
-    dl_cmp_rec_free(all, 600);
-    dl_cmp_rec_free(pool, POOL);
+    dl_compare_rec_free(all, 600);
+    dl_compare_rec_free(pool, POOL);
     free(all);
     free(pool);
     free(pv);
@@ -416,14 +418,15 @@ static void test_power_as_planned(void **state)
      * still walk (its confinement is transient), a heavy tail in the
      * references that lets 12 of 100 films at 1.047 pass (measured) */
     c.transient_s = 2.0;
-    dl_plan_case pc = {"1.047 against 1.02", &mt, NULL, &mh, NULL};
+    dl_compare_plan_case pc = {"1.047 against 1.02", &mt, NULL, &mh, NULL};
     double pw, se;
     assert_ok(dl_compare_power(&pc, 30, F, 100, &c, &pw, &se, &err), err);
-    dl_cmp_rec *pool = recordings(&mh, NULL, POOL, DL_CMP_POOL_STREAM + 1000, &c, NULL, 0, F);
+    dl_compare_rec *pool =
+        recordings(&mh, NULL, POOL, DL_COMPARE_POOL_STREAM + 1000, &c, NULL, 0, F);
     size_t np;
-    double *pv = dl_cmp_pool(pool, POOL, &np);
-    dl_cmp_rec *ref = recordings(&mh, NULL, 300, 1000, &c, pv, np, F);
-    dl_cmp_rec *obs = recordings(&mt, NULL, 100, 200000, &c, pv, np, F);
+    double *pv = dl_compare_pool(pool, POOL, &np);
+    dl_compare_rec *ref = recordings(&mh, NULL, 300, 1000, &c, pv, np, F);
+    dl_compare_rec *obs = recordings(&mt, NULL, 100, 200000, &c, pv, np, F);
     int rej = trials(obs, 100, ref, 300, 100, 0.05, 9);
     double direct = rej / 100.0, pm = 0.5 * (pw + direct);
     double band = 3.3 * sqrt(fmax(pm * (1 - pm), 0.01) * (1.0 / 100 + 1.0 / 100));
@@ -435,9 +438,9 @@ static void test_power_as_planned(void **state)
     assert_ok(dl_compare_plan(&pc, 30, 2.0, 8.0, 0.8, 100, &c, &secs, &at, &err), err);
     assert_close(secs, 2.0, 0);
     assert_close(at, pw, 0); /* the same seed: the same films */
-    dl_cmp_rec_free(ref, 300);
-    dl_cmp_rec_free(obs, 100);
-    dl_cmp_rec_free(pool, POOL);
+    dl_compare_rec_free(ref, 300);
+    dl_compare_rec_free(obs, 100);
+    dl_compare_rec_free(pool, POOL);
     free(ref);
     free(obs);
     free(pool);
@@ -446,7 +449,7 @@ static void test_power_as_planned(void **state)
 
 /* ---- the conclusion --------------------------------------------------------- */
 
-static void fake_result(dl_compare_result *r, dl_cmp_verdict v, double sd_obs)
+static void fake_result(dl_compare_result *r, dl_compare_verdict v, double sd_obs)
 {
     memset(r, 0, sizeof *r);
     r->gamma_ratio = 1.047;
@@ -457,12 +460,12 @@ static void fake_result(dl_compare_result *r, dl_cmp_verdict v, double sd_obs)
     r->obs.frame_dt_s = 1.0 / 30;
     r->obs.n_v = 1799;
     r->sd_cv = 0.03;
-    dl_cmp_stat *s = &r->stat[DL_CMP_SD];
+    dl_compare_stat *s = &r->stat[DL_COMPARE_SD];
     s->obs = sd_obs;
     s->sim_lo = 3.8;
     s->sim_median = 4.3;
     s->sim_hi = 4.9;
-    s->reject = v == DL_CMP_INCONSISTENT;
+    s->reject = v == DL_COMPARE_INCONSISTENT;
 }
 
 /* Geometry before dynamics: a track at 125.5 mm in a 66.3 mm channel is
@@ -475,47 +478,47 @@ static void test_conclusion_names_the_first_cause(void **state)
 {
     (void)state;
     dl_compare_result a, b;
-    dl_cmp_geometry g;
-    dl_cmp_geometry_unknown(&g);
+    dl_compare_geometry g;
+    dl_compare_geometry_unknown(&g);
     g.channel_radius_mm = 66.3;
     g.channel_width_mm = 7.5;
     g.radius_median_mm = 125.5;
     g.radius_p05_mm = 124;
     g.radius_p95_mm = 127;
     char t[2048];
-    fake_result(&a, DL_CMP_INCONSISTENT, 9.0);
-    fake_result(&b, DL_CMP_INCONSISTENT, 9.0);
-    assert_int_equal(dl_compare_conclude(&a, &b, &g, t, sizeof t), DL_CAUSE_GEOMETRY);
+    fake_result(&a, DL_COMPARE_INCONSISTENT, 9.0);
+    fake_result(&b, DL_COMPARE_INCONSISTENT, 9.0);
+    assert_int_equal(dl_compare_conclude(&a, &b, &g, t, sizeof t), DL_COMPARE_CAUSE_GEOMETRY);
     assert_true(strncmp(t, "Wrong geometry first", 20) == 0);
     assert_contains(t, "125.5 mm");
     assert_true(strstr(t, "forcing") == NULL && strstr(t, "calibrat") == NULL);
     g.radius_median_mm = 66;
     g.radius_p05_mm = 50;
     g.radius_p95_mm = 80;
-    assert_int_equal(dl_compare_conclude(&a, &b, &g, t, sizeof t), DL_CAUSE_GEOMETRY);
+    assert_int_equal(dl_compare_conclude(&a, &b, &g, t, sizeof t), DL_COMPARE_CAUSE_GEOMETRY);
     assert_contains(t, "in a channel 7.5 mm wide");
     g.radius_p05_mm = 63;
     g.radius_p95_mm = 69;
-    fake_result(&a, DL_CMP_INCONSISTENT, 860.0);
-    assert_int_equal(dl_compare_conclude(&a, &b, &g, t, sizeof t), DL_CAUSE_GEOMETRY);
+    fake_result(&a, DL_COMPARE_INCONSISTENT, 860.0);
+    assert_int_equal(dl_compare_conclude(&a, &b, &g, t, sizeof t), DL_COMPARE_CAUSE_GEOMETRY);
     assert_contains(t, "length scale or unit");
-    fake_result(&a, DL_CMP_CONSISTENT, 4.4);
-    assert_int_equal(dl_compare_conclude(&a, &b, &g, t, sizeof t), DL_CAUSE_NUMERICS);
+    fake_result(&a, DL_COMPARE_CONSISTENT, 4.4);
+    assert_int_equal(dl_compare_conclude(&a, &b, &g, t, sizeof t), DL_COMPARE_CAUSE_NUMERICS);
     assert_contains(t, "Matches the published numerics, not the model's converged answer");
     assert_true(strstr(t, "check the forcing") == NULL && strstr(t, "calibrat") == NULL);
-    fake_result(&b, DL_CMP_CONSISTENT, 4.4);
-    assert_int_equal(dl_compare_conclude(&a, &b, &g, t, sizeof t), DL_CAUSE_NONE);
+    fake_result(&b, DL_COMPARE_CONSISTENT, 4.4);
+    assert_int_equal(dl_compare_conclude(&a, &b, &g, t, sizeof t), DL_COMPARE_CAUSE_NONE);
     assert_contains(t, "Consistent");
-    fake_result(&a, DL_CMP_INCONSISTENT, 9.0);
-    fake_result(&b, DL_CMP_INCONSISTENT, 9.0);
-    assert_int_equal(dl_compare_conclude(&a, &b, NULL, t, sizeof t), DL_CAUSE_DYNAMICS);
+    fake_result(&a, DL_COMPARE_INCONSISTENT, 9.0);
+    fake_result(&b, DL_COMPARE_INCONSISTENT, 9.0);
+    assert_int_equal(dl_compare_conclude(&a, &b, NULL, t, sizeof t), DL_COMPARE_CAUSE_DYNAMICS);
     assert_contains(t, "faster");
-    fake_result(&a, DL_CMP_TOO_LITTLE, 4.4);
-    fake_result(&b, DL_CMP_TOO_LITTLE, 4.4);
+    fake_result(&a, DL_COMPARE_TOO_LITTLE, 4.4);
+    fake_result(&b, DL_COMPARE_TOO_LITTLE, 4.4);
     a.obs.n_frames = 90;
     a.obs.n_v = 89;
     a.sd_cv = 0.13; /* 3 s: 13 % scatter, 10 % wants (1.3)^2 x 3 s = 5.1 s */
-    assert_int_equal(dl_compare_conclude(&a, &b, &g, t, sizeof t), DL_CAUSE_TOO_LITTLE);
+    assert_int_equal(dl_compare_conclude(&a, &b, &g, t, sizeof t), DL_COMPARE_CAUSE_TOO_LITTLE);
     assert_contains(t, "Film about 6 s (3 s longer)");
 }
 

@@ -335,24 +335,25 @@ static void test_compare_band(void **state)
     c.boot = 50;
     dl_compare_result r;
     assert_ok(dl_compare_run(x, mk, N, 1.0 / 30, &m, &c, &r, &err), err);
-    assert_int_equal(r.verdict, DL_CMP_INCONSISTENT);
-    assert_true(r.stat[DL_CMP_SD].reject);
+    assert_int_equal(r.verdict, DL_COMPARE_INCONSISTENT);
+    assert_true(r.stat[DL_COMPARE_SD].reject);
     assert_false(r.band);
-    assert_true(r.stat[DL_CMP_SD].band == 1.0 && r.stat[DL_CMP_SD].band_hi == r.stat[DL_CMP_SD].sim_hi);
-    const double sd_hi = r.stat[DL_CMP_SD].sim_hi;
+    assert_true(r.stat[DL_COMPARE_SD].band == 1.0 &&
+                r.stat[DL_COMPARE_SD].band_hi == r.stat[DL_COMPARE_SD].sim_hi);
+    const double sd_hi = r.stat[DL_COMPARE_SD].sim_hi;
     dl_compare_free(&r);
     c.band_sd_lo = c.band_D_lo = 1.0;
     c.band_sd_hi = 2.05;
     c.band_D_hi = 4.1;
     assert_ok(dl_compare_run(x, mk, N, 1.0 / 30, &m, &c, &r, &err), err);
     assert_true(r.band);
-    for (int k = 0; k < DL_CMP_NSTATS; k++)
+    for (int k = 0; k < DL_COMPARE_NSTATS; k++)
         assert_false(r.stat[k].reject);
-    assert_int_not_equal(r.verdict, DL_CMP_INCONSISTENT);
+    assert_int_not_equal(r.verdict, DL_COMPARE_INCONSISTENT);
     /* the observed sd is reported as it is; it is tested at ratio obs/median
      * (about 2, inside the band) */
-    assert_true(r.stat[DL_CMP_SD].band > 1.5 && r.stat[DL_CMP_SD].band <= 2.05);
-    assert_close(r.stat[DL_CMP_SD].band_hi, 2.05 * sd_hi, 1e-12 * sd_hi);
+    assert_true(r.stat[DL_COMPARE_SD].band > 1.5 && r.stat[DL_COMPARE_SD].band <= 2.05);
+    assert_close(r.stat[DL_COMPARE_SD].band_hi, 2.05 * sd_hi, 1e-12 * sd_hi);
     dl_compare_free(&r);
 }
 

@@ -257,8 +257,8 @@ static void grid_of(const dl_obs *obs, double fps, size_t *nf, double *dt)
     double *xg;
     unsigned char *mk;
     dl_err err;
-    assert_ok(dl_frames_from_times(obs->t_s, obs->x_mm, obs->n, fps, obs->t_round_s, &xg, &mk,
-                                   nf, dt, &err),
+    assert_ok(dl_compare_frames(obs->t_s, obs->x_mm, obs->n, fps, obs->t_round_s, &xg, &mk,
+                                nf, dt, &err),
               err);
     free(xg);
     free(mk);
@@ -418,7 +418,8 @@ static void test_real_tracker_project(void **state)
     /* the conversion is a rotation and a uniform scale (xscale = yscale):
      * each step is the pixel step / 5763.38 px per m.  Frames 0 and 1 are
      * (737.667, 539.851) and (666.998, 535.881) px in the file. */
-    double dpx = hypot(737.6674937965261 - 666.9975186104219, 539.8511166253102 - 535.8808933002482);
+    double dpx =
+        hypot(737.6674937965261 - 666.9975186104219, 539.8511166253102 - 535.8808933002482);
     assert_close(hypot(tr->x[1] - tr->x[0], tr->y[1] - tr->y[0]), dpx / 5763.384311147731,
                  1e-15);
     /* the range: a car in a loop of about 0.1 m across */
@@ -520,7 +521,7 @@ static void test_constructed_long_30fps_track_with_rounded_times(void **state)
     double *xg, dt;
     unsigned char *mk;
     size_t nf;
-    assert_ok(dl_frames_from_times(t, x, N, 0, 0.0005, &xg, &mk, &nf, &dt, &err), err);
+    assert_ok(dl_compare_frames(t, x, N, 0, 0.0005, &xg, &mk, &nf, &dt, &err), err);
     assert_int_equal(nf, N);
     /* least squares over 1800 frames with +-0.5 ms rounding: dt to ~1e-8 s */
     assert_close(dt, 1.0 / 30, 1e-7);
@@ -530,7 +531,7 @@ static void test_constructed_long_30fps_track_with_rounded_times(void **state)
     free(xg);
     free(mk);
     /* a wrong --fps is refused, naming the time off the grid */
-    assert_int_equal(dl_frames_from_times(t, x, N, 25, 0.0005, &xg, &mk, &nf, &dt, &err),
+    assert_int_equal(dl_compare_frames(t, x, N, 25, 0.0005, &xg, &mk, &nf, &dt, &err),
                      DL_EINVAL);
     assert_contains(err.msg, "frames off the grid");
     assert_contains(err.msg, "from --fps");
@@ -687,8 +688,10 @@ static char *phyphox_csv(const char *sep, size_t n)
     size_t cap = 64 * (n + 2);
     char *t = malloc(cap);
     assert_non_null(t);
-    size_t k = (size_t)snprintf(t, cap, "\"Time (s)\"%s\"Acceleration x (m/s^2)\"%s\"Acceleration z "
-                                        "(m/s^2)\"\n", sep, sep);
+    size_t k = (size_t)snprintf(t, cap,
+                                "\"Time (s)\"%s\"Acceleration x (m/s^2)\"%s\"Acceleration z "
+                                "(m/s^2)\"\n",
+                                sep, sep);
     for (size_t i = 0; i < n; i++) {
         double tt = (double)i / 400;
         k += (size_t)snprintf(t + k, cap - k, "%.9E%s%.9E%s%.9E\n", tt, sep, 0.0, sep,

@@ -35,16 +35,16 @@ void dl_compare_config_default(dl_compare_config *c)
     c->alpha = 0.05;
 }
 
-const char *dl_cmp_verdict_name(dl_cmp_verdict v)
+const char *dl_compare_verdict_name(dl_compare_verdict v)
 {
     switch (v) {
-    case DL_CMP_CONSISTENT: return "consistent";
-    case DL_CMP_INCONSISTENT: return "inconsistent";
+    case DL_COMPARE_CONSISTENT: return "consistent";
+    case DL_COMPARE_INCONSISTENT: return "inconsistent";
     default: return "too little data";
     }
 }
 
-void dl_track_stats_free(dl_track_stats *s)
+void dl_compare_recording_free(dl_compare_recording *s)
 {
     free(s->v_cm_s);
     memset(s, 0, sizeof *s);
@@ -52,14 +52,14 @@ void dl_track_stats_free(dl_track_stats *s)
 
 void dl_compare_free(dl_compare_result *r)
 {
-    dl_track_stats_free(&r->obs);
+    dl_compare_recording_free(&r->obs);
     free(r->pool_v);
     memset(r, 0, sizeof *r);
 }
 
 /* ---- two-sample KS -------------------------------------------------------- */
 
-double dl_ks_distance(const double *a, size_t na, const double *b, size_t nb)
+double dl_compare_ks_distance(const double *a, size_t na, const double *b, size_t nb)
 {
     size_t i = 0, j = 0;
     double d = 0;
@@ -75,7 +75,7 @@ double dl_ks_distance(const double *a, size_t na, const double *b, size_t nb)
     return d;
 }
 
-double dl_ks_pvalue(double D, double ne)
+double dl_compare_ks_pvalue(double D, double ne)
 {
     double sq = sqrt(ne);
     double lam = (sq + 0.12 + 0.11 / sq) * D;
@@ -97,9 +97,9 @@ double dl_ks_pvalue(double D, double ne)
 
 /* ---- statistics of one recording ---------------------------------------- */
 
-dl_status dl_track_stats_compute(const double *x_mm, const unsigned char *marked,
-                                 size_t n_frames, double frame_dt_s, const dl_params *p,
-                                 dl_track_stats *s, dl_err *err)
+dl_status dl_compare_recording_compute(const double *x_mm, const unsigned char *marked,
+                                       size_t n_frames, double frame_dt_s, const dl_params *p,
+                                       dl_compare_recording *s, dl_err *err)
 {
     memset(s, 0, sizeof *s);
     s->D = NAN;
@@ -118,7 +118,7 @@ dl_status dl_track_stats_compute(const double *x_mm, const unsigned char *marked
     if (!s->v_cm_s || !xf || !ok) {
         free(xf);
         free(ok);
-        dl_track_stats_free(s);
+        dl_compare_recording_free(s);
         return dl_fail(err, DL_ENOMEM, "out of memory");
     }
     dl_moments vm;
@@ -161,9 +161,9 @@ dl_status dl_track_stats_compute(const double *x_mm, const unsigned char *marked
 
     /* lags up to a tenth of the recording: >= 10 independent windows */
     size_t max_lag = n_frames / 10;
-    size_t K = max_lag < DL_CMP_MAX_LAGS ? max_lag : DL_CMP_MAX_LAGS;
-    size_t lag[DL_CMP_MAX_LAGS];
-    double T[DL_CMP_MAX_LAGS];
+    size_t K = max_lag < DL_COMPARE_MAX_LAGS ? max_lag : DL_COMPARE_MAX_LAGS;
+    size_t lag[DL_COMPARE_MAX_LAGS];
+    double T[DL_COMPARE_MAX_LAGS];
     size_t k2 = 0;
     for (size_t k = 0; k < K; k++) {
         size_t l = (size_t)llround((double)(k + 1) * (double)max_lag / (double)K);
@@ -179,7 +179,7 @@ dl_status dl_track_stats_compute(const double *x_mm, const unsigned char *marked
     if (K >= 2) {
         dl_diffusion d;
         if ((st = dl_diffusion_init(&d, K, T, err)) == DL_OK) {
-            double disp[DL_CMP_MAX_LAGS];
+            double disp[DL_COMPARE_MAX_LAGS];
             for (size_t i = 0; i + lag[K - 1] < n_frames; i++) {
                 if (!ok[i])
                     continue;
@@ -203,13 +203,13 @@ dl_status dl_track_stats_compute(const double *x_mm, const unsigned char *marked
     free(xf);
     free(ok);
     if (st != DL_OK)
-        dl_track_stats_free(s);
+        dl_compare_recording_free(s);
     return st;
 }
 
-dl_status dl_frames_from_times(const double *t_s, const double *x_mm, size_t n, double fps,
-                               double t_round_s, double **x_grid, unsigned char **marked,
-                               size_t *n_frames, double *dt_s, dl_err *err)
+dl_status dl_compare_frames(const double *t_s, const double *x_mm, size_t n, double fps,
+                            double t_round_s, double **x_grid, unsigned char **marked,
+                            size_t *n_frames, double *dt_s, dl_err *err)
 {
     if (n < 2)
         return dl_fail(err, DL_EINVAL, "%zu frames: too few", n);

@@ -16,7 +16,7 @@
  * observation is one more such recording, so its rank among them gives an
  * exact p whatever the statistics' shape and correlation.
  *
- * Statistics, computed by one function (dl_track_stats_compute) on both:
+ * Statistics, computed by one function (dl_compare_recording_compute) on both:
  *   - velocities between consecutive marked frames, cm/s: mean, sd;
  *   - d(tau) = var(x(t + tau) - x(t)) / (2 tau) over all windows of lag tau,
  *     lambda_F^2/T_F, for lags up to a tenth of the recording, and D = mean
@@ -51,10 +51,10 @@
 #include "dl_params.h"
 #include "dl_stats.h"
 
-#define DL_CMP_MAX_LAGS 20
+#define DL_COMPARE_MAX_LAGS 20
 
 /* Statistics of one recording on a uniform frame grid. */
-typedef struct dl_track_stats {
+typedef struct dl_compare_recording {
     size_t n_frames;           /* grid length, frames */
     size_t n_marked;           /* frames with a position */
     double frame_dt_s;         /* frame interval, s */
@@ -63,41 +63,41 @@ typedef struct dl_track_stats {
     dl_summary vel;            /* of v_cm_s */
     double vel_tau;            /* integrated autocorrelation time of v, frames (>= 1) */
     size_t K;                  /* lags */
-    double lag_s[DL_CMP_MAX_LAGS]; /* s */
-    double d[DL_CMP_MAX_LAGS];     /* d(lag), lambda_F^2/T_F */
+    double lag_s[DL_COMPARE_MAX_LAGS]; /* s */
+    double d[DL_COMPARE_MAX_LAGS];     /* d(lag), lambda_F^2/T_F */
     double D;                  /* lambda_F^2/T_F; NaN if too few windows */
     size_t windows;            /* windows used for d */
-} dl_track_stats;
+} dl_compare_recording;
 
 /* x_mm[i] at frame i of a grid with step frame_dt_s; marked[i] = 0 where the
  * frame has no position.  Holes of up to 3 frames are bridged linearly for
  * d(tau) (never for velocities).  Lags: K <= 20 whole-frame lags up to
  * n_frames / 10. */
-dl_status dl_track_stats_compute(const double *x_mm, const unsigned char *marked,
-                                 size_t n_frames, double frame_dt_s, const dl_params *p,
-                                 dl_track_stats *s, dl_err *err);
-void dl_track_stats_free(dl_track_stats *s);
+dl_status dl_compare_recording_compute(const double *x_mm, const unsigned char *marked,
+                                       size_t n_frames, double frame_dt_s, const dl_params *p,
+                                       dl_compare_recording *s, dl_err *err);
+void dl_compare_recording_free(dl_compare_recording *s);
 
 /* Two-sample Kolmogorov-Smirnov distance sup |F_a - F_b| of sorted samples. */
-double dl_ks_distance(const double *a, size_t na, const double *b, size_t nb);
+double dl_compare_ks_distance(const double *a, size_t na, const double *b, size_t nb);
 /* Asymptotic p-value of distance D for effective size ne = na nb / (na + nb),
  * with Stephens' small-sample correction; exact enough for ne >= 4. */
-double dl_ks_pvalue(double D, double ne);
+double dl_compare_ks_pvalue(double D, double ne);
 
 /* Observed times to a frame grid (dl_frame_grid of dl_observe.h: the
  * period from the whole span and the frame numbers, or 1/fps when fps > 0;
  * t_round_s is the rounding of the written times).  Fails if a time is off
  * the grid by more than a quarter frame plus the rounding (irregular
  * sampling, or a wrong --fps). */
-dl_status dl_frames_from_times(const double *t_s, const double *x_mm, size_t n, double fps,
-                               double t_round_s, double **x_grid, unsigned char **marked,
-                               size_t *n_frames, double *dt_s, dl_err *err);
+dl_status dl_compare_frames(const double *t_s, const double *x_mm, size_t n, double fps,
+                            double t_round_s, double **x_grid, unsigned char **marked,
+                            size_t *n_frames, double *dt_s, dl_err *err);
 
-typedef enum dl_cmp_verdict {
-    DL_CMP_CONSISTENT = 0,
-    DL_CMP_INCONSISTENT = 1,
-    DL_CMP_TOO_LITTLE = 2
-} dl_cmp_verdict;
+typedef enum dl_compare_verdict {
+    DL_COMPARE_CONSISTENT = 0,
+    DL_COMPARE_INCONSISTENT = 1,
+    DL_COMPARE_TOO_LITTLE = 2
+} dl_compare_verdict;
 
 typedef struct dl_compare_config {
     size_t n_sims;         /* simulated recordings to start with; >= 20; default 100 */
@@ -128,7 +128,7 @@ typedef struct dl_compare_config {
 void dl_compare_config_default(dl_compare_config *c);
 
 /* One statistic: observed, the simulated distribution, the test. */
-typedef struct dl_cmp_stat {
+typedef struct dl_compare_stat {
     const char *name;      /* "velocity sd" ... */
     const char *unit;      /* "cm/s" ... */
     double obs;
@@ -149,27 +149,28 @@ typedef struct dl_cmp_stat {
     double band;           /* the band's ratio the observation was tested at (1: none) */
     double band_lo, band_hi; /* 95 % of the recordings over the band: sim_lo, sim_hi times
                                 the band's ratios (= sim_lo, sim_hi without a band) */
-} dl_cmp_stat;
+} dl_compare_stat;
 
-enum { DL_CMP_SD = 0, DL_CMP_MEAN, DL_CMP_D, DL_CMP_KS, DL_CMP_NSTATS };
+enum { DL_COMPARE_SD = 0, DL_COMPARE_MEAN, DL_COMPARE_D, DL_COMPARE_KS, DL_COMPARE_NSTATS };
 
 typedef struct dl_compare_result {
     double gamma_ratio;
     double dt_TF;               /* the model's step (paper mode's numerics), T_F */
-    dl_track_stats obs;
+    dl_compare_recording obs;
     size_t M;                   /* simulated recordings used (after the sequential rule) */
     size_t M_start;             /* those the run began with */
     int settled;                /* 1 when the Monte Carlo error cannot change the decision */
     double alpha;
     size_t block_len;           /* block length of the observation's bootstrap, velocities */
-    dl_cmp_stat stat[DL_CMP_NSTATS];
+    dl_compare_stat stat[DL_COMPARE_NSTATS];
     double ks_p_asymptotic;     /* classic KS p with n_eff = n_v / vel_tau (and the pool) */
-    double d_sim_median[DL_CMP_MAX_LAGS], d_sim_lo[DL_CMP_MAX_LAGS], d_sim_hi[DL_CMP_MAX_LAGS];
+    double d_sim_median[DL_COMPARE_MAX_LAGS], d_sim_lo[DL_COMPARE_MAX_LAGS],
+        d_sim_hi[DL_COMPARE_MAX_LAGS];
     double *pool_v;             /* the KS reference pool's velocities, cm/s, sorted (owned) */
     size_t n_pool;
     double sd_cv;               /* relative scatter of the simulated velocity sd */
     int band;                   /* tested against a measured band of gamma (the config's) */
-    dl_cmp_verdict verdict;
+    dl_compare_verdict verdict;
     char verdict_text[1536];    /* for a student: the verdict and why */
 } dl_compare_result;
 
@@ -190,52 +191,52 @@ dl_status dl_compare_run(const double *x_mm, const unsigned char *marked, size_t
                          dl_compare_result *r, dl_err *err);
 void dl_compare_free(dl_compare_result *r);
 
-const char *dl_cmp_verdict_name(dl_cmp_verdict v);
+const char *dl_compare_verdict_name(dl_compare_verdict v);
 
 /* ---- the pieces of a comparison (also for --plan and the tests) ---------- */
 
 /* The tested statistics of one recording. */
-typedef struct dl_cmp_rec {
-    double val[DL_CMP_NSTATS];  /* sd, mean, D, KS (KS after dl_cmp_rec_ks) */
-    double d[DL_CMP_MAX_LAGS];
+typedef struct dl_compare_rec {
+    double val[DL_COMPARE_NSTATS];  /* sd, mean, D, KS (KS after dl_compare_rec_ks) */
+    double d[DL_COMPARE_MAX_LAGS];
     double *v;                  /* velocities, cm/s, sorted (owned) */
     size_t n_v;
-} dl_cmp_rec;
+} dl_compare_rec;
 
 /* Simulated recordings j0..j1 of model m like the grid (marked, n_frames,
  * dt_s) into out[0..j1-j0): recording j from its own random stream (c->seed,
  * j), so any subset is the same whatever the threads.  Pool recordings
- * use j >= DL_CMP_POOL_STREAM. */
-#define DL_CMP_POOL_STREAM 500000u
-dl_status dl_cmp_simulate(const dl_model *m, const struct dl_solver *solver,
-                          const unsigned char *marked, size_t n_frames, double dt_s,
-                          const dl_compare_config *c, size_t j0, size_t j1, dl_cmp_rec *out,
-                          dl_err *err);
+ * use j >= DL_COMPARE_POOL_STREAM. */
+#define DL_COMPARE_POOL_STREAM 500000u
+dl_status dl_compare_simulate(const dl_model *m, const struct dl_solver *solver,
+                              const unsigned char *marked, size_t n_frames, double dt_s,
+                              const dl_compare_config *c, size_t j0, size_t j1, dl_compare_rec *out,
+                              dl_err *err);
 /* The KS distance of each recording to the sorted pool. */
-void dl_cmp_rec_ks(dl_cmp_rec *r, size_t n, const double *pool, size_t n_pool);
+void dl_compare_rec_ks(dl_compare_rec *r, size_t n, const double *pool, size_t n_pool);
 /* The recordings' velocities merged and sorted (a pool); NULL when out of memory. */
-double *dl_cmp_pool(const dl_cmp_rec *r, size_t n, size_t *n_pool);
-void dl_cmp_rec_free(dl_cmp_rec *r, size_t n);
+double *dl_compare_pool(const dl_compare_rec *r, size_t n, size_t *n_pool);
+void dl_compare_rec_free(dl_compare_rec *r, size_t n);
 
 /* k[i]: simulated recordings sims[0..M) at least as far out as obs in
  * statistic i (two-sided about their median, on the log for D; one-sided
  * for KS), Mi[i] those with a value (0: statistic not tested); the rank
  * p's into p and Holm's decision at alpha into reject (any may be NULL).
  * Returns 1 when Holm rejects any. */
-int dl_cmp_test(const dl_cmp_rec *obs, const dl_cmp_rec *sims, size_t M, double alpha,
-                size_t k[DL_CMP_NSTATS], size_t Mi[DL_CMP_NSTATS], double p[DL_CMP_NSTATS],
-                int reject[DL_CMP_NSTATS]);
+int dl_compare_test(const dl_compare_rec *obs, const dl_compare_rec *sims, size_t M, double alpha,
+                    size_t k[DL_COMPARE_NSTATS], size_t Mi[DL_COMPARE_NSTATS],
+                    double p[DL_COMPARE_NSTATS], int reject[DL_COMPARE_NSTATS]);
 
 /* The observation's own 95 % intervals of sd, mean, D and KS (against the
  * sorted pool; NULL, 0: no KS interval): B circular block resamples of its
  * velocity series (block length from its autocorrelation, into
  * *block_len), each a new gapless track (positions the running sum of its
- * velocities) whose statistics come from dl_track_stats_compute;
+ * velocities) whose statistics come from dl_compare_recording_compute;
  * percentile intervals, NaN where under 20 resamples have a value. */
-dl_status dl_track_boot(const double *x_mm, const unsigned char *marked, size_t n_frames,
-                        double dt_s, const dl_params *p, const double *pool, size_t n_pool,
-                        long B, unsigned long seed, double lo[DL_CMP_NSTATS],
-                        double hi[DL_CMP_NSTATS], size_t *block_len, dl_err *err);
+dl_status dl_compare_boot(const double *x_mm, const unsigned char *marked, size_t n_frames,
+                          double dt_s, const dl_params *p, const double *pool, size_t n_pool,
+                          long B, unsigned long seed, double lo[DL_COMPARE_NSTATS],
+                          double hi[DL_COMPARE_NSTATS], size_t *block_len, dl_err *err);
 
 /* 1 when the recording is too short for the tests to have power (fewer
  * than 60 velocities, or a simulated velocity spread scattering by more
@@ -246,7 +247,7 @@ int dl_compare_short(const dl_compare_result *r, double *need_s);
 
 /* What the track says of its own geometry (NaN where unknown: a track of
  * positions along the channel has no radius). */
-typedef struct dl_cmp_geometry {
+typedef struct dl_compare_geometry {
     double radius_median_mm;        /* the track's median radius about the centre */
     double radius_p05_mm, radius_p95_mm;
     double channel_radius_mm, channel_width_mm;
@@ -255,49 +256,49 @@ typedef struct dl_cmp_geometry {
      * The conclusion names it (and says when the drive was not held). */
     double gamma_lo, gamma_hi;
     int gamma_held;  /* the band is of a held drive (1), the open-loop spread (0), unknown (-1) */
-} dl_cmp_geometry;
+} dl_compare_geometry;
 
-void dl_cmp_geometry_unknown(dl_cmp_geometry *g);
+void dl_compare_geometry_unknown(dl_compare_geometry *g);
 
-typedef enum dl_cmp_cause {
-    DL_CAUSE_NONE = 0,       /* consistent with both answers of the model */
-    DL_CAUSE_GEOMETRY,       /* radius, width or scale wrong: named first */
-    DL_CAUSE_NUMERICS,       /* matches paper mode (the published numerics), not the
+typedef enum dl_compare_cause {
+    DL_COMPARE_CAUSE_NONE = 0,       /* consistent with both answers of the model */
+    DL_COMPARE_CAUSE_GEOMETRY,       /* radius, width or scale wrong: named first */
+    DL_COMPARE_CAUSE_NUMERICS,       /* matches paper mode (the published numerics), not the
                                 converged model */
-    DL_CAUSE_CONVERGED_ONLY, /* matches the converged model, not paper mode */
-    DL_CAUSE_DYNAMICS,       /* inconsistent with both */
-    DL_CAUSE_TOO_LITTLE      /* neither rejects and the recording is too short */
-} dl_cmp_cause;
+    DL_COMPARE_CAUSE_CONVERGED_ONLY, /* matches the converged model, not paper mode */
+    DL_COMPARE_CAUSE_DYNAMICS,       /* inconsistent with both */
+    DL_COMPARE_CAUSE_TOO_LITTLE      /* neither rejects and the recording is too short */
+} dl_compare_cause;
 
 /* The conclusion from paper (paper mode) and conv (the converged model;
  * may be NULL) and the geometry g (may be NULL), one paragraph into text. */
-dl_cmp_cause dl_compare_conclude(const dl_compare_result *paper, const dl_compare_result *conv,
-                                 const dl_cmp_geometry *g, char *text, size_t size);
-const char *dl_cmp_cause_name(dl_cmp_cause c);
+dl_compare_cause dl_compare_conclude(const dl_compare_result *paper, const dl_compare_result *conv,
+                                     const dl_compare_geometry *g, char *text, size_t size);
+const char *dl_compare_cause_name(dl_compare_cause c);
 
 /* ---- how long to film (compare --plan) ------------------------------------ */
 
-typedef struct dl_plan_case {
+typedef struct dl_compare_plan_case {
     const char *name;          /* what is told apart */
     const dl_model *truth;     /* the droplet filmed */
     const struct dl_solver *truth_solver;
     const dl_model *hyp;       /* the model it is compared with */
     const struct dl_solver *hyp_solver;
-} dl_plan_case;
+} dl_compare_plan_case;
 
 /* Power of the comparison (Holm at c->alpha, rank p's against M = c->n_sims
  * simulated recordings of the hypothesis, each film against its own draw
  * of M from 2 M made) against recordings of `truth`,
  * n_frames frames at fps, all marked: the share of `reps` truth recordings
  * rejected, with its binomial standard error.  Deterministic in c->seed. */
-dl_status dl_compare_power(const dl_plan_case *pc, double fps, size_t n_frames, size_t reps,
+dl_status dl_compare_power(const dl_compare_plan_case *pc, double fps, size_t n_frames, size_t reps,
                            const dl_compare_config *c, double *power, double *se, dl_err *err);
 
 /* The shortest film (seconds, on a doubling ladder from t_min_s to
  * t_max_s, then bisected to 10 %) whose power reaches `target`; NaN when
  * even t_max_s does not.  power_at gets the power found there. */
-dl_status dl_compare_plan(const dl_plan_case *pc, double fps, double t_min_s, double t_max_s,
-                          double target, size_t reps, const dl_compare_config *c,
+dl_status dl_compare_plan(const dl_compare_plan_case *pc, double fps, double t_min_s,
+                          double t_max_s, double target, size_t reps, const dl_compare_config *c,
                           double *seconds, double *power_at, dl_err *err);
 
 /* The experiment's parameters from what the shaker left behind, applied on

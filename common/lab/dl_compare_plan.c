@@ -11,18 +11,18 @@
 
 /* Streams of the recordings a power run makes: the hypothesis's test
  * recordings at j < TRUTH_STREAM (as compare makes them), its pool at
- * DL_CMP_POOL_STREAM, the truth's recordings from TRUTH_STREAM on. */
+ * DL_COMPARE_POOL_STREAM, the truth's recordings from TRUTH_STREAM on. */
 #define TRUTH_STREAM 300000u
 
 /* How many of the films tr[0..n) Holm rejects, each against its own M
  * references drawn without replacement from ref[0..R): one shared set
  * would make every film's decision hang on where that set's extremes fell
  * (measured: 0.59 against 0.36 from independent sets at one pair). */
-static size_t rejections(const dl_cmp_rec *tr, size_t n, const dl_cmp_rec *ref, size_t R,
+static size_t rejections(const dl_compare_rec *tr, size_t n, const dl_compare_rec *ref, size_t R,
                          size_t M, double alpha, unsigned long seed, dl_err *err, int *failed)
 {
     size_t *idx = malloc(R * sizeof *idx);
-    dl_cmp_rec *pick = malloc(M * sizeof *pick);
+    dl_compare_rec *pick = malloc(M * sizeof *pick);
     gsl_rng *g = gsl_rng_alloc(gsl_rng_mt19937);
     size_t rej = 0;
     *failed = !idx || !pick || !g;
@@ -39,7 +39,7 @@ static size_t rejections(const dl_cmp_rec *tr, size_t n, const dl_cmp_rec *ref, 
             idx[s] = t;
             pick[j] = ref[idx[j]];
         }
-        rej += (size_t)dl_cmp_test(&tr[i], pick, M, alpha, NULL, NULL, NULL, NULL);
+        rej += (size_t)dl_compare_test(&tr[i], pick, M, alpha, NULL, NULL, NULL, NULL);
     }
     free(idx);
     free(pick);
@@ -48,7 +48,7 @@ static size_t rejections(const dl_cmp_rec *tr, size_t n, const dl_cmp_rec *ref, 
     return rej;
 }
 
-dl_status dl_compare_power(const dl_plan_case *pc, double fps, size_t n_frames, size_t reps,
+dl_status dl_compare_power(const dl_compare_plan_case *pc, double fps, size_t n_frames, size_t reps,
                            const dl_compare_config *c, double *power, double *se, dl_err *err)
 {
     *power = *se = NAN;
@@ -59,8 +59,8 @@ dl_status dl_compare_power(const dl_plan_case *pc, double fps, size_t n_frames, 
     double dt = 1.0 / fps;
     size_t M = c->n_sims, P = c->pool_sims ? c->pool_sims : 25, R = 2 * M;
     unsigned char *mk = malloc(n_frames);
-    dl_cmp_rec *hyp = calloc(R, sizeof *hyp), *pool = calloc(P, sizeof *pool);
-    dl_cmp_rec *tr = calloc(reps, sizeof *tr);
+    dl_compare_rec *hyp = calloc(R, sizeof *hyp), *pool = calloc(P, sizeof *pool);
+    dl_compare_rec *tr = calloc(reps, sizeof *tr);
     double *pv = NULL;
     size_t np = 0, got_h = 0, got_p = 0, got_t = 0;
     dl_status st = DL_OK;
@@ -68,24 +68,24 @@ dl_status dl_compare_power(const dl_plan_case *pc, double fps, size_t n_frames, 
         st = dl_fail(err, DL_ENOMEM, "out of memory");
     if (st == DL_OK) {
         memset(mk, 1, n_frames);
-        st = dl_cmp_simulate(pc->hyp, pc->hyp_solver, mk, n_frames, dt, c, DL_CMP_POOL_STREAM,
-                             DL_CMP_POOL_STREAM + P, pool, err);
+        st = dl_compare_simulate(pc->hyp, pc->hyp_solver, mk, n_frames, dt, c,
+                                 DL_COMPARE_POOL_STREAM, DL_COMPARE_POOL_STREAM + P, pool, err);
         got_p = st == DL_OK ? P : 0;
     }
-    if (st == DL_OK && !(pv = dl_cmp_pool(pool, P, &np)))
+    if (st == DL_OK && !(pv = dl_compare_pool(pool, P, &np)))
         st = dl_fail(err, DL_ENOMEM, "out of memory");
     if (st == DL_OK) {
-        st = dl_cmp_simulate(pc->hyp, pc->hyp_solver, mk, n_frames, dt, c, 0, R, hyp, err);
+        st = dl_compare_simulate(pc->hyp, pc->hyp_solver, mk, n_frames, dt, c, 0, R, hyp, err);
         got_h = st == DL_OK ? R : 0;
     }
     if (st == DL_OK) {
-        st = dl_cmp_simulate(pc->truth, pc->truth_solver, mk, n_frames, dt, c, TRUTH_STREAM,
-                             TRUTH_STREAM + reps, tr, err);
+        st = dl_compare_simulate(pc->truth, pc->truth_solver, mk, n_frames, dt, c, TRUTH_STREAM,
+                                 TRUTH_STREAM + reps, tr, err);
         got_t = st == DL_OK ? reps : 0;
     }
     if (st == DL_OK) {
-        dl_cmp_rec_ks(hyp, R, pv, np);
-        dl_cmp_rec_ks(tr, reps, pv, np);
+        dl_compare_rec_ks(hyp, R, pv, np);
+        dl_compare_rec_ks(tr, reps, pv, np);
         int failed;
         size_t rej = rejections(tr, reps, hyp, R, M, c->alpha, c->seed, err, &failed);
         if (failed)
@@ -96,9 +96,9 @@ dl_status dl_compare_power(const dl_plan_case *pc, double fps, size_t n_frames, 
         if (failed)
             *power = *se = NAN;
     }
-    dl_cmp_rec_free(hyp, got_h);
-    dl_cmp_rec_free(pool, got_p);
-    dl_cmp_rec_free(tr, got_t);
+    dl_compare_rec_free(hyp, got_h);
+    dl_compare_rec_free(pool, got_p);
+    dl_compare_rec_free(tr, got_t);
     free(hyp);
     free(pool);
     free(tr);
@@ -107,8 +107,8 @@ dl_status dl_compare_power(const dl_plan_case *pc, double fps, size_t n_frames, 
     return st;
 }
 
-dl_status dl_compare_plan(const dl_plan_case *pc, double fps, double t_min_s, double t_max_s,
-                          double target, size_t reps, const dl_compare_config *c,
+dl_status dl_compare_plan(const dl_compare_plan_case *pc, double fps, double t_min_s,
+                          double t_max_s, double target, size_t reps, const dl_compare_config *c,
                           double *seconds, double *power_at, dl_err *err)
 {
     *seconds = *power_at = NAN;

@@ -18,11 +18,11 @@
 #include "dl_sim.h"
 #include "dl_table.h"
 
-static const char *const stat_names[DL_CMP_NSTATS] = {"velocity sd", "velocity mean", "D",
+static const char *const stat_names[DL_COMPARE_NSTATS] = {"velocity sd", "velocity mean", "D",
                                                       "KS distance"};
-static const char *const stat_units[DL_CMP_NSTATS] = {"cm/s", "cm/s", "lambda_F^2/T_F", ""};
+static const char *const stat_units[DL_COMPARE_NSTATS] = {"cm/s", "cm/s", "lambda_F^2/T_F", ""};
 
-void dl_cmp_rec_free(dl_cmp_rec *r, size_t n)
+void dl_compare_rec_free(dl_compare_rec *r, size_t n)
 {
     for (size_t i = 0; r && i < n; i++) {
         free(r[i].v);
@@ -30,14 +30,14 @@ void dl_cmp_rec_free(dl_cmp_rec *r, size_t n)
     }
 }
 
-static void rec_from_stats(dl_cmp_rec *o, dl_track_stats *ts)
+static void rec_from_stats(dl_compare_rec *o, dl_compare_recording *ts)
 {
-    o->val[DL_CMP_SD] = ts->n_v >= 2 ? ts->vel.sd : (double)NAN;
-    o->val[DL_CMP_MEAN] = ts->n_v >= 1 ? ts->vel.mean : (double)NAN;
-    o->val[DL_CMP_D] = ts->D;
-    o->val[DL_CMP_KS] = NAN;
+    o->val[DL_COMPARE_SD] = ts->n_v >= 2 ? ts->vel.sd : (double)NAN;
+    o->val[DL_COMPARE_MEAN] = ts->n_v >= 1 ? ts->vel.mean : (double)NAN;
+    o->val[DL_COMPARE_D] = ts->D;
+    o->val[DL_COMPARE_KS] = NAN;
     memcpy(o->d, ts->d, sizeof o->d);
-    for (size_t k = ts->K; k < DL_CMP_MAX_LAGS; k++)
+    for (size_t k = ts->K; k < DL_COMPARE_MAX_LAGS; k++)
         o->d[k] = NAN;
     o->v = ts->v_cm_s;
     o->n_v = ts->n_v;
@@ -51,7 +51,7 @@ typedef struct sim_slot {
 
 static void simulate_one(const dl_model *m, const struct dl_solver *solver,
                          const unsigned char *marked, size_t n_frames, double dt_s,
-                         const dl_compare_config *c, size_t j, dl_cmp_rec *o, sim_slot *sl)
+                         const dl_compare_config *c, size_t j, dl_compare_rec *o, sim_slot *sl)
 {
     memset(o, 0, sizeof *o);
     sl->st = DL_OK;
@@ -72,21 +72,21 @@ static void simulate_one(const dl_model *m, const struct dl_solver *solver,
     if (sl->st != DL_OK)
         dl_err_prefix(&sl->err, "simulated recording %zu (x0 = %.6f): ", j + 1, x0);
     if (sl->st == DL_OK) {
-        dl_track_stats ts;
-        sl->st = dl_track_stats_compute(x, marked, n_frames, dt_s, &m->params, &ts, &sl->err);
+        dl_compare_recording ts;
+        sl->st = dl_compare_recording_compute(x, marked, n_frames, dt_s, &m->params, &ts, &sl->err);
         if (sl->st == DL_OK) {
             rec_from_stats(o, &ts);
-            dl_track_stats_free(&ts);
+            dl_compare_recording_free(&ts);
         }
     }
     free(x);
     gsl_rng_free(r);
 }
 
-dl_status dl_cmp_simulate(const dl_model *m, const struct dl_solver *solver,
-                          const unsigned char *marked, size_t n_frames, double dt_s,
-                          const dl_compare_config *c, size_t j0, size_t j1, dl_cmp_rec *out,
-                          dl_err *err)
+dl_status dl_compare_simulate(const dl_model *m, const struct dl_solver *solver,
+                              const unsigned char *marked, size_t n_frames, double dt_s,
+                              const dl_compare_config *c, size_t j0, size_t j1, dl_compare_rec *out,
+                              dl_err *err)
 {
     if (j1 <= j0)
         return DL_OK;
@@ -108,19 +108,19 @@ dl_status dl_cmp_simulate(const dl_model *m, const struct dl_solver *solver,
         }
     free(sl);
     if (st != DL_OK)
-        dl_cmp_rec_free(out, n);
+        dl_compare_rec_free(out, n);
     return st;
 }
 
-void dl_cmp_rec_ks(dl_cmp_rec *r, size_t n, const double *pool, size_t n_pool)
+void dl_compare_rec_ks(dl_compare_rec *r, size_t n, const double *pool, size_t n_pool)
 {
     for (size_t i = 0; i < n; i++)
-        r[i].val[DL_CMP_KS] = r[i].n_v > 0 && n_pool > 0
-                                  ? dl_ks_distance(r[i].v, r[i].n_v, pool, n_pool)
+        r[i].val[DL_COMPARE_KS] = r[i].n_v > 0 && n_pool > 0
+                                  ? dl_compare_ks_distance(r[i].v, r[i].n_v, pool, n_pool)
                                   : (double)NAN;
 }
 
-double *dl_cmp_pool(const dl_cmp_rec *r, size_t n, size_t *n_pool)
+double *dl_compare_pool(const dl_compare_rec *r, size_t n, size_t *n_pool)
 {
     size_t N = 0;
     for (size_t i = 0; i < n; i++)
@@ -147,12 +147,12 @@ static int cmp_double(const void *a, const void *b)
 /* the scale a statistic is tested on: the log for the skewed positive ones */
 static int on_log(int k)
 {
-    return k == DL_CMP_D || k == DL_CMP_KS;
+    return k == DL_COMPARE_D || k == DL_COMPARE_KS;
 }
 
 /* The finite simulated values of statistic k (positive on the log scale),
  * sorted, into w; returns their number. */
-static size_t sim_values(const dl_cmp_rec *sims, size_t M, int k, double *w)
+static size_t sim_values(const dl_compare_rec *sims, size_t M, int k, double *w)
 {
     size_t n = 0;
     for (size_t j = 0; j < M; j++) {
@@ -168,7 +168,7 @@ static size_t sim_values(const dl_cmp_rec *sims, size_t M, int k, double *w)
 static size_t beyond_of(int k, double obs, const double *w, size_t n)
 {
     size_t b = 0;
-    if (k == DL_CMP_KS) {
+    if (k == DL_COMPARE_KS) {
         for (size_t j = 0; j < n; j++)
             b += w[j] >= obs;
         return b;
@@ -193,14 +193,14 @@ static int testable(int k, double obs)
     return isfinite(obs) && (!on_log(k) || obs >= 0);
 }
 
-int dl_cmp_test(const dl_cmp_rec *obs, const dl_cmp_rec *sims, size_t M, double alpha,
-                size_t k[DL_CMP_NSTATS], size_t Mi[DL_CMP_NSTATS], double p[DL_CMP_NSTATS],
-                int reject[DL_CMP_NSTATS])
+int dl_compare_test(const dl_compare_rec *obs, const dl_compare_rec *sims, size_t M, double alpha,
+                    size_t k[DL_COMPARE_NSTATS], size_t Mi[DL_COMPARE_NSTATS],
+                    double p[DL_COMPARE_NSTATS], int reject[DL_COMPARE_NSTATS])
 {
     double *w = malloc((M ? M : 1) * sizeof *w);
-    double pp[DL_CMP_NSTATS];
-    int rj[DL_CMP_NSTATS], any = 0;
-    for (int s = 0; s < DL_CMP_NSTATS; s++) {
+    double pp[DL_COMPARE_NSTATS];
+    int rj[DL_COMPARE_NSTATS], any = 0;
+    for (int s = 0; s < DL_COMPARE_NSTATS; s++) {
         size_t n = w ? sim_values(sims, M, s, w) : 0, b = 0;
         double o = obs->val[s];
         int ok = n >= 3 && testable(s, o);
@@ -215,8 +215,8 @@ int dl_cmp_test(const dl_cmp_rec *obs, const dl_cmp_rec *sims, size_t M, double 
             p[s] = pp[s];
     }
     free(w);
-    dl_holm(pp, DL_CMP_NSTATS, alpha, rj);
-    for (int s = 0; s < DL_CMP_NSTATS; s++) {
+    dl_holm(pp, DL_COMPARE_NSTATS, alpha, rj);
+    for (int s = 0; s < DL_COMPARE_NSTATS; s++) {
         any |= rj[s];
         if (reject)
             reject[s] = rj[s];
@@ -226,7 +226,7 @@ int dl_cmp_test(const dl_cmp_rec *obs, const dl_cmp_rec *sims, size_t M, double 
 
 /* The simulated distribution's summary and the parametric p where the
  * simulated values' shape is checked normal. */
-static void describe(dl_cmp_stat *st, int k, const dl_cmp_rec *sims, size_t M)
+static void describe(dl_compare_stat *st, int k, const dl_compare_rec *sims, size_t M)
 {
     st->sim_median = st->sim_lo = st->sim_hi = st->z = st->p = st->normal_p = NAN;
     double *w = malloc((M ? M : 1) * sizeof *w), *lw = malloc((M ? M : 1) * sizeof *lw);
@@ -249,7 +249,7 @@ static void describe(dl_cmp_stat *st, int k, const dl_cmp_rec *sims, size_t M)
             if (st->normal_p >= 0.05 && n >= 30 && sd > 0) {
                 double tt = (o - mu) / (sd * sqrt(1 + 1.0 / (double)n));
                 double nu = (double)(n - 1);
-                double pt = k == DL_CMP_KS ? gsl_cdf_tdist_Q(tt, nu)
+                double pt = k == DL_COMPARE_KS ? gsl_cdf_tdist_Q(tt, nu)
                                            : 2 * gsl_cdf_tdist_Q(fabs(tt), nu);
                 st->p = fmax(pt, 1.0 / (double)(n + 1));
             }
@@ -276,10 +276,10 @@ static double *ordered_velocities(const double *x_mm, const unsigned char *marke
     return v;
 }
 
-dl_status dl_track_boot(const double *x_mm, const unsigned char *marked, size_t n_frames,
-                        double dt_s, const dl_params *p, const double *pool, size_t n_pool,
-                        long B, unsigned long seed, double lo[DL_CMP_NSTATS],
-                        double hi[DL_CMP_NSTATS], size_t *block_len, dl_err *err)
+dl_status dl_compare_boot(const double *x_mm, const unsigned char *marked, size_t n_frames,
+                          double dt_s, const dl_params *p, const double *pool, size_t n_pool,
+                          long B, unsigned long seed, double lo[DL_COMPARE_NSTATS],
+                          double hi[DL_COMPARE_NSTATS], size_t *block_len, dl_err *err)
 {
     size_t n;
     double *v = ordered_velocities(x_mm, marked, n_frames, dt_s, &n);
@@ -287,8 +287,8 @@ dl_status dl_track_boot(const double *x_mm, const unsigned char *marked, size_t 
         B = 999;
     double *rs = malloc((n + 1) * sizeof *rs), *xs = malloc((n + 1) * sizeof *xs);
     unsigned char *mk = malloc(n + 1);
-    double *vals[DL_CMP_NSTATS];
-    for (int k = 0; k < DL_CMP_NSTATS; k++)
+    double *vals[DL_COMPARE_NSTATS];
+    for (int k = 0; k < DL_COMPARE_NSTATS; k++)
         vals[k] = malloc((size_t)B * sizeof *vals[k]);
     gsl_rng *g = gsl_rng_alloc(gsl_rng_mt19937);
     dl_status st = DL_OK;
@@ -297,7 +297,7 @@ dl_status dl_track_boot(const double *x_mm, const unsigned char *marked, size_t 
     size_t L = n > 0 ? dl_block_length(v, n) : 1;
     if (block_len)
         *block_len = L;
-    size_t got[DL_CMP_NSTATS] = {0};
+    size_t got[DL_COMPARE_NSTATS] = {0};
     if (st == DL_OK) {
         gsl_rng_set(g, seed * 7919ul + 17);
         memset(mk, 1, n + 1);
@@ -306,21 +306,21 @@ dl_status dl_track_boot(const double *x_mm, const unsigned char *marked, size_t 
             xs[0] = 0;
             for (size_t i = 0; i < n; i++)
                 xs[i + 1] = xs[i] + rs[i] * dt_s * 10.0;
-            dl_track_stats ts;
+            dl_compare_recording ts;
             dl_err e2;
-            if (dl_track_stats_compute(xs, mk, n + 1, dt_s, p, &ts, &e2) != DL_OK)
+            if (dl_compare_recording_compute(xs, mk, n + 1, dt_s, p, &ts, &e2) != DL_OK)
                 continue; /* too short for any statistic: no interval */
-            dl_cmp_rec one;
+            dl_compare_rec one;
             rec_from_stats(&one, &ts);
-            dl_track_stats_free(&ts);
-            dl_cmp_rec_ks(&one, 1, pool, n_pool);
-            for (int k = 0; k < DL_CMP_NSTATS; k++)
+            dl_compare_recording_free(&ts);
+            dl_compare_rec_ks(&one, 1, pool, n_pool);
+            for (int k = 0; k < DL_COMPARE_NSTATS; k++)
                 if (isfinite(one.val[k]))
                     vals[k][got[k]++] = one.val[k];
-            dl_cmp_rec_free(&one, 1);
+            dl_compare_rec_free(&one, 1);
         }
     }
-    for (int k = 0; k < DL_CMP_NSTATS; k++) {
+    for (int k = 0; k < DL_COMPARE_NSTATS; k++) {
         lo[k] = hi[k] = NAN;
         /* too few resamples with a value (D of a very short track): none */
         if (st == DL_OK && got[k] >= 20) {
@@ -344,10 +344,10 @@ static dl_status observation_intervals(dl_compare_result *r, const double *x_mm,
                                        const dl_params *p, const dl_compare_config *c,
                                        dl_err *err)
 {
-    double lo[DL_CMP_NSTATS], hi[DL_CMP_NSTATS];
-    dl_status st = dl_track_boot(x_mm, marked, n_frames, dt_s, p, r->pool_v, r->n_pool, c->boot,
-                                 c->seed, lo, hi, &r->block_len, err);
-    for (int k = 0; k < DL_CMP_NSTATS; k++) {
+    double lo[DL_COMPARE_NSTATS], hi[DL_COMPARE_NSTATS];
+    dl_status st = dl_compare_boot(x_mm, marked, n_frames, dt_s, p, r->pool_v, r->n_pool, c->boot,
+                                   c->seed, lo, hi, &r->block_len, err);
+    for (int k = 0; k < DL_COMPARE_NSTATS; k++) {
         int ok = st == DL_OK && isfinite(r->stat[k].obs);
         r->stat[k].obs_lo = ok ? lo[k] : (double)NAN;
         r->stat[k].obs_hi = ok ? hi[k] : (double)NAN;
@@ -364,7 +364,7 @@ static dl_status observation_intervals(dl_compare_result *r, const double *x_mm,
 #define CV_TOO_SHORT 0.10
 #define MIN_VELOCITIES 60
 
-static void fmt_p(char *buf, size_t size, const dl_cmp_stat *s)
+static void fmt_p(char *buf, size_t size, const dl_compare_stat *s)
 {
     if (s->beyond == 0)
         snprintf(buf, size, "p < %.2g = 1/(M+1), M = %zu", 1.0 / (double)(s->M + 1), s->M);
@@ -398,7 +398,7 @@ static void model_verdict(dl_compare_result *r)
     char *t = r->verdict_text;
     size_t ts = sizeof r->verdict_text;
     size_t tested = 0, rejected = 0;
-    for (int k = 0; k < DL_CMP_NSTATS; k++) {
+    for (int k = 0; k < DL_COMPARE_NSTATS; k++) {
         tested += isfinite(r->stat[k].p_emp);
         rejected += r->stat[k].reject;
     }
@@ -406,13 +406,13 @@ static void model_verdict(dl_compare_result *r)
     int short_rec = dl_compare_short(r, &need);
     t[0] = '\0';
     if (rejected) {
-        r->verdict = DL_CMP_INCONSISTENT;
+        r->verdict = DL_COMPARE_INCONSISTENT;
         dl_appendf(t, ts, "NOT consistent with the model at gamma/gamma_F = %.4g (Holm's rule at "
                           "%.3g over the %zu statistics tested rejects",
                    r->gamma_ratio, r->alpha, tested);
         int first = 1;
-        for (int k = 0; k < DL_CMP_NSTATS; k++) {
-            const dl_cmp_stat *s = &r->stat[k];
+        for (int k = 0; k < DL_COMPARE_NSTATS; k++) {
+            const dl_compare_stat *s = &r->stat[k];
             if (!s->reject)
                 continue;
             char pb[96];
@@ -423,11 +423,11 @@ static void model_verdict(dl_compare_result *r)
             first = 0;
         }
         dl_appendf(t, ts, ")");
-        const dl_cmp_stat *sd = &r->stat[DL_CMP_SD];
+        const dl_compare_stat *sd = &r->stat[DL_COMPARE_SD];
         if (sd->reject)
             dl_appendf(t, ts, ": the droplet moves %s than the model predicts",
                        sd->obs > sd->sim_median ? "faster" : "slower");
-        if (r->stat[DL_CMP_MEAN].reject)
+        if (r->stat[DL_COMPARE_MEAN].reject)
             dl_appendf(t, ts, "%s it drifts one way (is the dish level and the channel clean?)",
                        sd->reject ? ";" : ":");
         dl_appendf(t, ts, ".");
@@ -436,7 +436,7 @@ static void model_verdict(dl_compare_result *r)
                               "threshold: the decision on the closest one is uncertain.)",
                        r->M);
     } else if (short_rec) {
-        r->verdict = DL_CMP_TOO_LITTLE;
+        r->verdict = DL_COMPARE_TOO_LITTLE;
         dl_appendf(t, ts, "Too little data to tell: %zu velocities over %.3g s; recordings this "
                           "short under the model scatter by +-%.0f %% in velocity spread, so "
                           "nothing but a grossly wrong forcing would show.",
@@ -445,8 +445,8 @@ static void model_verdict(dl_compare_result *r)
             dl_appendf(t, ts, " Record about %.0f s or more (%.0f s longer).", 1.2 * need,
                        1.2 * need - secs);
     } else {
-        r->verdict = DL_CMP_CONSISTENT;
-        const dl_cmp_stat *s = &r->stat[DL_CMP_SD], *D = &r->stat[DL_CMP_D];
+        r->verdict = DL_COMPARE_CONSISTENT;
+        const dl_compare_stat *s = &r->stat[DL_COMPARE_SD], *D = &r->stat[DL_COMPARE_D];
         const char *over = r->band ? " over the measured band" : "";
         dl_appendf(t, ts, "Consistent with the model at gamma/gamma_F = %.4g%s: velocity spread "
                           "%.3g cm/s (model%s %.3g to %.3g)",
@@ -457,7 +457,7 @@ static void model_verdict(dl_compare_result *r)
                        D->band_lo, D->band_hi);
         dl_appendf(t, ts, "; Holm's rule at %.3g over the %zu statistics tested rejects none",
                    r->alpha, tested);
-        for (int k = 0, first = 1; k < DL_CMP_NSTATS; k++)
+        for (int k = 0, first = 1; k < DL_COMPARE_NSTATS; k++)
             if (!isfinite(r->stat[k].p_emp)) {
                 dl_appendf(t, ts, "%s%s", first ? "; not tested (no value): " : ", ",
                            r->stat[k].name);
@@ -469,11 +469,11 @@ static void model_verdict(dl_compare_result *r)
 
 /* ---- the run ------------------------------------------------------------------ */
 
-static dl_status grow(dl_cmp_rec **sims, size_t *cap, size_t want, dl_err *err)
+static dl_status grow(dl_compare_rec **sims, size_t *cap, size_t want, dl_err *err)
 {
     if (want <= *cap)
         return DL_OK;
-    dl_cmp_rec *n = realloc(*sims, want * sizeof *n);
+    dl_compare_rec *n = realloc(*sims, want * sizeof *n);
     if (!n)
         return dl_fail(err, DL_ENOMEM, "out of memory");
     memset(n + *cap, 0, (want - *cap) * sizeof *n);
@@ -490,17 +490,17 @@ static int has_band(const dl_compare_config *c)
 /* The observation as tested against the band (dl_compare_config): its sd
  * and D divided by the band's ratio nearest to them, its KS distance from
  * its velocities scaled by the sd's; ratio[] the ratios used (1: none). */
-static void band_obs(const dl_cmp_rec *obs, const dl_compare_result *r, const dl_cmp_rec *sims,
-                     size_t M, const dl_compare_config *c, dl_cmp_rec *t,
-                     double ratio[DL_CMP_NSTATS])
+static void band_obs(const dl_compare_rec *obs, const dl_compare_result *r,
+                     const dl_compare_rec *sims, size_t M, const dl_compare_config *c,
+                     dl_compare_rec *t, double ratio[DL_COMPARE_NSTATS])
 {
     *t = *obs;
-    for (int k = 0; k < DL_CMP_NSTATS; k++)
+    for (int k = 0; k < DL_COMPARE_NSTATS; k++)
         ratio[k] = 1.0;
     if (!has_band(c))
         return;
     double *w = malloc((M ? M : 1) * sizeof *w);
-    const int which[2] = {DL_CMP_SD, DL_CMP_D};
+    const int which[2] = {DL_COMPARE_SD, DL_COMPARE_D};
     const double lo[2] = {c->band_sd_lo, c->band_D_lo}, hi[2] = {c->band_sd_hi, c->band_D_hi};
     for (int i = 0; w && i < 2; i++) {
         int k = which[i];
@@ -513,13 +513,14 @@ static void band_obs(const dl_cmp_rec *obs, const dl_compare_result *r, const dl
         t->val[k] = o / ratio[k];
     }
     free(w);
-    if (ratio[DL_CMP_SD] != 1.0 && r->obs.n_v > 0 && r->n_pool > 0) {
+    if (ratio[DL_COMPARE_SD] != 1.0 && r->obs.n_v > 0 && r->n_pool > 0) {
         double *v = malloc(r->obs.n_v * sizeof *v);
         if (v) {
             for (size_t j = 0; j < r->obs.n_v; j++)
-                v[j] = r->obs.v_cm_s[j] / ratio[DL_CMP_SD]; /* a positive scale keeps the order */
-            t->val[DL_CMP_KS] = dl_ks_distance(v, r->obs.n_v, r->pool_v, r->n_pool);
-            ratio[DL_CMP_KS] = ratio[DL_CMP_SD];
+                v[j] =
+                    r->obs.v_cm_s[j] / ratio[DL_COMPARE_SD]; /* a positive scale keeps the order */
+            t->val[DL_COMPARE_KS] = dl_compare_ks_distance(v, r->obs.n_v, r->pool_v, r->n_pool);
+            ratio[DL_COMPARE_KS] = ratio[DL_COMPARE_SD];
             free(v);
         }
     }
@@ -529,7 +530,7 @@ static void band_obs(const dl_cmp_rec *obs, const dl_compare_result *r, const dl
  * max_sims is reached; *M the recordings made. */
 static dl_status sequential(const unsigned char *marked, size_t n_frames,
                             double dt_s, const dl_model *m, const dl_compare_config *c,
-                            dl_compare_result *r, dl_cmp_rec *obs, dl_cmp_rec **sims,
+                            dl_compare_result *r, dl_compare_rec *obs, dl_compare_rec **sims,
                             size_t *M, dl_err *err)
 {
     size_t max = c->max_sims ? c->max_sims : 4 * c->n_sims;
@@ -543,18 +544,18 @@ static dl_status sequential(const unsigned char *marked, size_t n_frames,
         *M = have; /* what the caller frees, also after a failure */
         if ((st = grow(sims, &cap, want, err)) != DL_OK)
             return st;
-        st = dl_cmp_simulate(m, c->solver, marked, n_frames, dt_s, c, have, want, *sims + have,
-                             err);
+        st = dl_compare_simulate(m, c->solver, marked, n_frames, dt_s, c, have, want, *sims + have,
+                                 err);
         if (st != DL_OK)
             return st;
-        dl_cmp_rec_ks(*sims + have, want - have, r->pool_v, r->n_pool);
+        dl_compare_rec_ks(*sims + have, want - have, r->pool_v, r->n_pool);
         have = want;
-        size_t k[DL_CMP_NSTATS], Mi[DL_CMP_NSTATS];
-        dl_cmp_rec t;
-        double ratio[DL_CMP_NSTATS];
+        size_t k[DL_COMPARE_NSTATS], Mi[DL_COMPARE_NSTATS];
+        dl_compare_rec t;
+        double ratio[DL_COMPARE_NSTATS];
         band_obs(obs, r, *sims, have, c, &t, ratio);
-        dl_cmp_test(&t, *sims, have, c->alpha, k, Mi, NULL, NULL);
-        r->settled = dl_holm_settled(k, Mi, DL_CMP_NSTATS, c->alpha);
+        dl_compare_test(&t, *sims, have, c->alpha, k, Mi, NULL, NULL);
+        r->settled = dl_holm_settled(k, Mi, DL_COMPARE_NSTATS, c->alpha);
         if (r->settled || have >= max)
             break;
         want = 2 * have < max ? 2 * have : max;
@@ -564,12 +565,12 @@ static dl_status sequential(const unsigned char *marked, size_t n_frames,
 }
 
 /* The simulated d(lag) bands and the velocity spread's scatter. */
-static void sim_bands(dl_compare_result *r, const dl_cmp_rec *sims, size_t M, double *v)
+static void sim_bands(dl_compare_result *r, const dl_compare_rec *sims, size_t M, double *v)
 {
     size_t n = 0;
     for (size_t j = 0; j < M; j++)
-        if (isfinite(sims[j].val[DL_CMP_SD]))
-            v[n++] = sims[j].val[DL_CMP_SD];
+        if (isfinite(sims[j].val[DL_COMPARE_SD]))
+            v[n++] = sims[j].val[DL_COMPARE_SD];
     double mu = n > 1 ? gsl_stats_mean(v, 1, n) : (double)NAN;
     r->sd_cv = mu > 0 ? gsl_stats_sd(v, 1, n) / mu : (double)NAN;
     for (size_t k = 0; k < r->obs.K; k++) {
@@ -584,24 +585,24 @@ static void sim_bands(dl_compare_result *r, const dl_cmp_rec *sims, size_t M, do
     }
 }
 
-static void fill_stats(dl_compare_result *r, const dl_cmp_rec *obs, const dl_cmp_rec *sims,
+static void fill_stats(dl_compare_result *r, const dl_compare_rec *obs, const dl_compare_rec *sims,
                        size_t M, const dl_compare_config *c)
 {
-    size_t k[DL_CMP_NSTATS], Mi[DL_CMP_NSTATS];
-    double p[DL_CMP_NSTATS], ratio[DL_CMP_NSTATS];
-    int rej[DL_CMP_NSTATS];
-    dl_cmp_rec t;
+    size_t k[DL_COMPARE_NSTATS], Mi[DL_COMPARE_NSTATS];
+    double p[DL_COMPARE_NSTATS], ratio[DL_COMPARE_NSTATS];
+    int rej[DL_COMPARE_NSTATS];
+    dl_compare_rec t;
     band_obs(obs, r, sims, M, c, &t, ratio);
-    dl_cmp_test(&t, sims, M, c->alpha, k, Mi, p, rej);
-    for (int s = 0; s < DL_CMP_NSTATS; s++) {
-        dl_cmp_stat *st = &r->stat[s];
+    dl_compare_test(&t, sims, M, c->alpha, k, Mi, p, rej);
+    for (int s = 0; s < DL_COMPARE_NSTATS; s++) {
+        dl_compare_stat *st = &r->stat[s];
         memset(st, 0, sizeof *st);
         st->obs_lo = st->obs_hi = NAN;
         st->name = stat_names[s];
         st->unit = stat_units[s];
         st->obs = obs->val[s];
-        st->lo_bound = s == DL_CMP_MEAN ? -(double)INFINITY : 0.0;
-        st->hi_bound = s == DL_CMP_KS ? 1.0 : (double)INFINITY;
+        st->lo_bound = s == DL_COMPARE_MEAN ? -(double)INFINITY : 0.0;
+        st->hi_bound = s == DL_COMPARE_KS ? 1.0 : (double)INFINITY;
         st->beyond = k[s];
         st->M = Mi[s];
         st->p_emp = p[s];
@@ -610,9 +611,9 @@ static void fill_stats(dl_compare_result *r, const dl_cmp_rec *obs, const dl_cmp
         st->band = ratio[s];
         st->band_lo = st->sim_lo;
         st->band_hi = st->sim_hi;
-        if (has_band(c) && (s == DL_CMP_SD || s == DL_CMP_D)) {
-            st->band_lo *= s == DL_CMP_SD ? c->band_sd_lo : c->band_D_lo;
-            st->band_hi *= s == DL_CMP_SD ? c->band_sd_hi : c->band_D_hi;
+        if (has_band(c) && (s == DL_COMPARE_SD || s == DL_COMPARE_D)) {
+            st->band_lo *= s == DL_COMPARE_SD ? c->band_sd_lo : c->band_D_lo;
+            st->band_hi *= s == DL_COMPARE_SD ? c->band_sd_hi : c->band_D_hi;
         }
     }
 }
@@ -632,7 +633,8 @@ dl_status dl_compare_run(const double *x_mm, const unsigned char *marked, size_t
                        c->n_sims);
     if (!(c->alpha > 0 && c->alpha < 1))
         return dl_fail(err, DL_EINVAL, "level %g: allowed between 0 and 1", c->alpha);
-    dl_status st = dl_track_stats_compute(x_mm, marked, n_frames, frame_dt_s, p, &r->obs, err);
+    dl_status st =
+        dl_compare_recording_compute(x_mm, marked, n_frames, frame_dt_s, p, &r->obs, err);
     if (st != DL_OK)
         return st;
     if (r->obs.n_v < 2) {
@@ -641,26 +643,26 @@ dl_status dl_compare_run(const double *x_mm, const unsigned char *marked, size_t
     }
     /* the KS reference pool: recordings of their own streams */
     size_t P = c->pool_sims ? c->pool_sims : 25;
-    dl_cmp_rec *pool = calloc(P, sizeof *pool), *sims = NULL;
-    dl_cmp_rec obs;
+    dl_compare_rec *pool = calloc(P, sizeof *pool), *sims = NULL;
+    dl_compare_rec obs;
     memset(&obs, 0, sizeof obs);
     size_t M = 0;
     if (!pool)
         st = dl_fail(err, DL_ENOMEM, "out of memory");
     if (st == DL_OK)
-        st = dl_cmp_simulate(model, c->solver, marked, n_frames, frame_dt_s, c,
-                             DL_CMP_POOL_STREAM, DL_CMP_POOL_STREAM + P, pool, err);
-    if (st == DL_OK && !(r->pool_v = dl_cmp_pool(pool, P, &r->n_pool)))
+        st = dl_compare_simulate(model, c->solver, marked, n_frames, frame_dt_s, c,
+                                 DL_COMPARE_POOL_STREAM, DL_COMPARE_POOL_STREAM + P, pool, err);
+    if (st == DL_OK && !(r->pool_v = dl_compare_pool(pool, P, &r->n_pool)))
         st = dl_fail(err, DL_ENOMEM, "out of memory");
-    dl_cmp_rec_free(pool, P);
+    dl_compare_rec_free(pool, P);
     free(pool);
     if (st == DL_OK) {
-        obs.val[DL_CMP_SD] = r->obs.vel.sd;
-        obs.val[DL_CMP_MEAN] = r->obs.vel.mean;
-        obs.val[DL_CMP_D] = r->obs.D;
+        obs.val[DL_COMPARE_SD] = r->obs.vel.sd;
+        obs.val[DL_COMPARE_MEAN] = r->obs.vel.mean;
+        obs.val[DL_COMPARE_D] = r->obs.D;
         obs.v = r->obs.v_cm_s;
         obs.n_v = r->obs.n_v;
-        dl_cmp_rec_ks(&obs, 1, r->pool_v, r->n_pool);
+        dl_compare_rec_ks(&obs, 1, r->pool_v, r->n_pool);
         obs.v = NULL;
         st = sequential(marked, n_frames, frame_dt_s, model, c, r, &obs, &sims, &M, err);
     }
@@ -677,11 +679,11 @@ dl_status dl_compare_run(const double *x_mm, const unsigned char *marked, size_t
         sim_bands(r, sims, M, v);
         double ne_obs = (double)r->obs.n_v / r->obs.vel_tau;
         double ne = ne_obs * (double)r->n_pool / (ne_obs + (double)r->n_pool);
-        r->ks_p_asymptotic = dl_ks_pvalue(r->stat[DL_CMP_KS].obs, ne);
+        r->ks_p_asymptotic = dl_compare_ks_pvalue(r->stat[DL_COMPARE_KS].obs, ne);
         model_verdict(r);
     }
     free(v);
-    dl_cmp_rec_free(sims, M);
+    dl_compare_rec_free(sims, M);
     free(sims);
     if (st != DL_OK)
         dl_compare_free(r);

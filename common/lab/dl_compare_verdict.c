@@ -10,7 +10,7 @@
 
 #include "dl_table.h"
 
-void dl_cmp_geometry_unknown(dl_cmp_geometry *g)
+void dl_compare_geometry_unknown(dl_compare_geometry *g)
 {
     g->radius_median_mm = g->radius_p05_mm = g->radius_p95_mm = NAN;
     g->channel_radius_mm = g->channel_width_mm = NAN;
@@ -18,14 +18,14 @@ void dl_cmp_geometry_unknown(dl_cmp_geometry *g)
     g->gamma_held = -1;
 }
 
-const char *dl_cmp_cause_name(dl_cmp_cause c)
+const char *dl_compare_cause_name(dl_compare_cause c)
 {
     switch (c) {
-    case DL_CAUSE_NONE: return "consistent";
-    case DL_CAUSE_GEOMETRY: return "geometry";
-    case DL_CAUSE_NUMERICS: return "published numerics only";
-    case DL_CAUSE_CONVERGED_ONLY: return "converged model only";
-    case DL_CAUSE_DYNAMICS: return "dynamics";
+    case DL_COMPARE_CAUSE_NONE: return "consistent";
+    case DL_COMPARE_CAUSE_GEOMETRY: return "geometry";
+    case DL_COMPARE_CAUSE_NUMERICS: return "published numerics only";
+    case DL_COMPARE_CAUSE_CONVERGED_ONLY: return "converged model only";
+    case DL_COMPARE_CAUSE_DYNAMICS: return "dynamics";
     default: return "too little data";
     }
 }
@@ -45,7 +45,7 @@ const char *dl_cmp_cause_name(dl_cmp_cause c)
 #define SCALE_FACTOR 30.0
 #define SCALE_MIN_CM_S 50.0
 
-static int geometry_wrong(const dl_compare_result *r, const dl_cmp_geometry *g, char *t,
+static int geometry_wrong(const dl_compare_result *r, const dl_compare_geometry *g, char *t,
                           size_t ts)
 {
     int bad = 0;
@@ -58,15 +58,18 @@ static int geometry_wrong(const dl_compare_result *r, const dl_cmp_geometry *g, 
     }
     if (g && isfinite(g->radius_p05_mm) && isfinite(g->radius_p95_mm) && g->channel_width_mm > 0 &&
         g->radius_p95_mm - g->radius_p05_mm > WIDTH_FACTOR * g->channel_width_mm) {
-        dl_appendf(t, ts, " the track's radius spreads over %.4g mm (5 to 95 %%) in a channel %.4g mm wide;",
-                   g->radius_p95_mm - g->radius_p05_mm, g->channel_width_mm);
+        dl_appendf(
+            t, ts,
+            " the track's radius spreads over %.4g mm (5 to 95 %%) in a channel %.4g mm wide;",
+            g->radius_p95_mm - g->radius_p05_mm, g->channel_width_mm);
         bad = 1;
     }
-    const dl_cmp_stat *sd = &r->stat[DL_CMP_SD];
+    const dl_compare_stat *sd = &r->stat[DL_COMPARE_SD];
     if (isfinite(sd->obs) && sd->sim_hi > 0 && sd->obs > SCALE_FACTOR * sd->sim_hi &&
         sd->obs > SCALE_MIN_CM_S) {
-        dl_appendf(t, ts, " the track's velocity spread, %.4g cm/s, is %.0f times the model's (%.3g to "
-                          "%.3g cm/s): a length scale or unit is wrong, or this is no droplet;",
+        dl_appendf(t, ts,
+                   " the track's velocity spread, %.4g cm/s, is %.0f times the model's (%.3g to "
+                   "%.3g cm/s): a length scale or unit is wrong, or this is no droplet;",
                    sd->obs, sd->obs / sd->sim_median, sd->sim_lo, sd->sim_hi);
         bad = 1;
     }
@@ -82,8 +85,8 @@ static void too_short_note(const dl_compare_result *r, char *t, size_t ts)
                    secs, 1.2 * need, 1.2 * need - secs);
 }
 
-dl_cmp_cause dl_compare_conclude(const dl_compare_result *paper, const dl_compare_result *conv,
-                                 const dl_cmp_geometry *g, char *t, size_t ts)
+dl_compare_cause dl_compare_conclude(const dl_compare_result *paper, const dl_compare_result *conv,
+                                     const dl_compare_geometry *g, char *t, size_t ts)
 {
     t[0] = '\0';
     char geo[768] = "";
@@ -96,16 +99,16 @@ dl_cmp_cause dl_compare_conclude(const dl_compare_result *paper, const dl_compar
                           "motion: the statistics compare a track that is not in the model's "
                           "channel.",
                    geo);
-        return DL_CAUSE_GEOMETRY;
+        return DL_COMPARE_CAUSE_GEOMETRY;
     }
-    dl_cmp_verdict vp = paper->verdict, vc = conv ? conv->verdict : vp;
+    dl_compare_verdict vp = paper->verdict, vc = conv ? conv->verdict : vp;
     double gm = paper->gamma_ratio;
     char band[160] = "";
     if (g && isfinite(g->gamma_lo) && isfinite(g->gamma_hi))
         snprintf(band, sizeof band, " (measured %.5g to %.5g%s)", g->gamma_lo, g->gamma_hi,
                  g->gamma_held == 0 ? ", the drive NOT held: the open-loop spread" : "");
-    if (vp == DL_CMP_INCONSISTENT && vc == DL_CMP_INCONSISTENT) {
-        const dl_cmp_stat *sd = &paper->stat[DL_CMP_SD];
+    if (vp == DL_COMPARE_INCONSISTENT && vc == DL_COMPARE_INCONSISTENT) {
+        const dl_compare_stat *sd = &paper->stat[DL_COMPARE_SD];
         dl_appendf(t, ts, "NOT consistent with the model at gamma/gamma_F = %.4g%s, in paper mode "
                           "or converged: the droplet's motion differs (see the statistics "
                           "rejected above)",
@@ -117,30 +120,30 @@ dl_cmp_cause dl_compare_conclude(const dl_compare_result *paper, const dl_compar
                        sd->obs > sd->sim_median ? "stronger" : "weaker");
         dl_appendf(t, ts, ".");
         too_short_note(paper, t, ts);
-        return DL_CAUSE_DYNAMICS;
+        return DL_COMPARE_CAUSE_DYNAMICS;
     }
-    if (conv && vp != DL_CMP_INCONSISTENT && vc == DL_CMP_INCONSISTENT) {
+    if (conv && vp != DL_COMPARE_INCONSISTENT && vc == DL_COMPARE_INCONSISTENT) {
         dl_appendf(t, ts, "Matches the published numerics, not the model's converged answer: the "
                           "track is consistent with paper mode (fixed steps dt = %g T_F) at "
                           "gamma/gamma_F = %.4g%s but not with the model's dt -> 0 limit. "
                           "The paper's own numbers, and a film of paper mode, do the same: this "
                           "says nothing against the forcing or the parameters.",
                    paper->dt_TF, gm, band);
-        if (vp == DL_CMP_TOO_LITTLE)
+        if (vp == DL_COMPARE_TOO_LITTLE)
             too_short_note(paper, t, ts);
-        return DL_CAUSE_NUMERICS;
+        return DL_COMPARE_CAUSE_NUMERICS;
     }
-    if (conv && vp == DL_CMP_INCONSISTENT && vc != DL_CMP_INCONSISTENT) {
+    if (conv && vp == DL_COMPARE_INCONSISTENT && vc != DL_COMPARE_INCONSISTENT) {
         dl_appendf(t, ts, "Matches the model's converged answer (dt -> 0), not the published "
                           "numerics: consistent with the converged model at gamma/gamma_F = "
                           "%.4g%s, not with paper mode at dt = %g T_F, whose fixed steps move its "
                           "statistics.",
                    gm, band, paper->dt_TF);
-        if (vc == DL_CMP_TOO_LITTLE)
+        if (vc == DL_COMPARE_TOO_LITTLE)
             too_short_note(conv, t, ts);
-        return DL_CAUSE_CONVERGED_ONLY;
+        return DL_COMPARE_CAUSE_CONVERGED_ONLY;
     }
-    if (vp == DL_CMP_TOO_LITTLE || vc == DL_CMP_TOO_LITTLE) {
+    if (vp == DL_COMPARE_TOO_LITTLE || vc == DL_COMPARE_TOO_LITTLE) {
         double need, secs = (double)paper->obs.n_frames * paper->obs.frame_dt_s;
         dl_compare_short(paper, &need);
         dl_appendf(t, ts, "Too little data to tell: nothing rejects, but %.3g s of this droplet "
@@ -149,10 +152,10 @@ dl_cmp_cause dl_compare_conclude(const dl_compare_result *paper, const dl_compar
         if (isfinite(need) && need > secs)
             dl_appendf(t, ts, " Film about %.0f s (%.0f s longer).", 1.2 * need,
                        1.2 * need - secs);
-        return DL_CAUSE_TOO_LITTLE;
+        return DL_COMPARE_CAUSE_TOO_LITTLE;
     }
     dl_appendf(t, ts, "Consistent with the model at gamma/gamma_F = %.4g%s%s: no statistic is "
                       "rejected by Holm's rule at %.3g.",
                gm, band, conv ? ", both in paper mode and converged" : "", paper->alpha);
-    return DL_CAUSE_NONE;
+    return DL_COMPARE_CAUSE_NONE;
 }

@@ -327,7 +327,8 @@ static double interp(const dl_gamma_band *b, int sd, double g)
         const dl_band_model *a = &b->model[i], *c = &b->model[i + 1];
         if (g >= a->gamma && g <= c->gamma) {
             double u = (g - a->gamma) / (c->gamma - a->gamma);
-            double va = sd ? a->sd.estimate : a->D.estimate, vc = sd ? c->sd.estimate : c->D.estimate;
+            double va = sd ? a->sd.estimate : a->D.estimate,
+                   vc = sd ? c->sd.estimate : c->D.estimate;
             return va + u * (vc - va);
         }
     }
