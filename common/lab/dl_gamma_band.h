@@ -4,7 +4,7 @@
 #define DROPLAB_DL_GAMMA_BAND_H
 
 /* The band of gamma/gamma_F a shaker --hold session measured, and the
- * model's velocity sd and D over it (docs/lab.md, "The measured band").
+ * model's velocity sd and D over it (docs/statistics.md, "The measured band").
  *
  * Which readings count.  A row of the session log is a reading of the
  * held drive when its state is "running", its `hold` column is "hold",
