@@ -36,7 +36,7 @@ wait_for() { # REGEX COMMAND...: up to 10 s for COMMAND's output to match
 # 1.0462 .. 1.0470
 check "the band is shown" wait_for '"band": \{"computing": 0, "ready": 1, "held": 1, "readings": 55,' state
 check "its ends" wait_for '"gamma_lo": 1\.0462[0-9]*, "gamma_hi": 1\.047[0,]' state
-check "the model over it, 5 gammas" wait_for '"gammas": 5, "sd_min_cm_s": [0-9.]+, "sd_max_cm_s": [0-9.]+, "D_min_lambda2_TF": [0-9.e-]+, "D_max_lambda2_TF"' state
+check "the model over it, 5 gammas" wait_for '"gammas": 5, "starts": 6, "solver": "paper", "sd_min_cm_s": [0-9.]+, "sd_max_cm_s": [0-9.]+, "D_min_lambda2_TF": [0-9.e-]+, "D_max_lambda2_TF"' state
 check "the model at the measured mean" wait_for '"driven": 1\.0466[0-9]*,' state
 check "the terminal says it as compare does" grep -qF "follow: measured gamma/gamma_F 1.0466 +/- " "$tmp/srv.err"
 # the loop lets go: 60 open-loop rows at 1.040: not held, the open-loop spread of

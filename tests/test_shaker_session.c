@@ -1,9 +1,9 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 /* A shaker --hold session log read back by compare (dl_compare_session):
- * the measured gamma/gamma_F of the rows held is the experiment's (their
- * mean), with its spread and the rows not held in the note; the level's
- * open-loop conversion is never taken for it. */
+ * the measured gamma/gamma_F of the rows held (dl_gamma_band's readings) is
+ * the experiment's (their mean), with its spread and the rows left out in
+ * the note; the level's open-loop conversion is never taken for it. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -34,9 +34,11 @@ static void write_log(const char *path, int held_rows)
     for (int i = 0; i < held_rows; i++)
         fprintf(fp, "%.1f,running,1.047,0.2168,0.2168,80,%.3f,4e-05,4.49,0.01,0.07,hold,ok,\"\"\n",
                 1.1 + 0.1 * i, 1.046 + 0.001 * (i % 3));
-    fprintf(fp, "9.0,running,1.047,0.2168,0.2168,80,0,0,0,nan,nan,frozen,silent,\"\"\n");
-    fprintf(fp, "9.1,running,1.047,0.2168,0.2168,80,0,0,0,nan,nan,frozen,silent,\"\"\n");
-    fprintf(fp, "9.5,ramping-down,0.9,0.1,0.2168,80,0,0,0,nan,nan,down,silent,\"\"\n");
+    /* then a sensor fault: the rows go on every 0.1 s */
+    double t = 1.1 + 0.1 * held_rows;
+    fprintf(fp, "%.1f,running,1.047,0.2168,0.2168,80,0,0,0,nan,nan,frozen,silent,\"\"\n", t);
+    fprintf(fp, "%.1f,running,1.047,0.2168,0.2168,80,0,0,0,nan,nan,frozen,silent,\"\"\n", t + 0.1);
+    fprintf(fp, "%.1f,ramping-down,0.9,0.1,0.2168,80,0,0,0,nan,nan,down,silent,\"\"\n", t + 0.2);
     fclose(fp);
 }
 
@@ -50,14 +52,17 @@ static void test_hold_session(void **state)
     write_log(path, 30);
     dl_params q;
     dl_params_default(&q);
-    char note[400];
+    char note[1024];
     dl_err err;
     assert_ok(dl_compare_session(path, &q, note, sizeof note, &err), err);
-    assert_close(q.gamma_ratio, 1.047, 1e-9);
-    assert_contains(note, "the drive was held: measured gamma/gamma_F 1.047");
-    assert_contains(note, "sd over 30 updates");
-    /* the open-loop row and the two frozen ones */
-    assert_contains(note, "3 running update(s) not held");
+    /* the readings (dl_gamma_band): the held rows but the first 5, within a
+     * 0.5 s window of closing; i = 5..29 gives 8 x 1.046, 8 x 1.047, 9 x 1.048 */
+    assert_close(q.gamma_ratio, (8 * 1.046 + 8 * 1.047 + 9 * 1.048) / 25, 1e-12);
+    assert_contains(note, "measured gamma/gamma_F 1.04704 +/- ");
+    assert_contains(note, "25 readings");
+    /* the settling rows, the two frozen ones and the open-loop row (at 1.08) */
+    assert_contains(note, "left out: 5 settling");
+    assert_contains(note, "2 frozen or down on a sensor fault, 1 at an earlier target");
     /* no row held: the running rows' set gamma, as for an open-loop log */
     write_log(path, 0);
     dl_params_default(&q);

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_compare.h"
+#include "dl_gamma_band.h"
 #include "dl_observe.h"
 
 #include <gsl/gsl_cdf.h>
@@ -329,39 +330,19 @@ static dl_status session_sound(const char *path, dl_params *p, dl_err *err)
     return DL_OK;
 }
 
-/* A hold log's measured gamma/gamma_F over the running rows held: the
- * mean goes into p, the spread and the rows not held into the note.
- * 0 when no row was held. */
-static int session_measured(const dl_table *tb, size_t cs, size_t cm, size_t ch, dl_params *p,
+/* A hold log's measured gamma/gamma_F (dl_gamma_band: the held readings,
+ * or the open-loop spread when not held): the mean into p, what it is into
+ * the note.  0 when nothing was measured (the set gamma is used). */
+static int session_measured(const char *text, size_t len, const char *path, dl_params *p,
                             char *note, size_t note_size)
 {
-    double sum = 0, sum2 = 0;
-    size_t n = 0, not_held = 0;
-    dl_err terr;
-    for (size_t r = 0; r < tb->nrows; r++) {
-        const char *state = dl_table_cell(tb, r, cs), *hold = dl_table_cell(tb, r, ch);
-        double g;
-        if (!state || strcmp(state, "running") != 0)
-            continue;
-        if (!hold || strcmp(hold, "hold") != 0 ||
-            dl_table_number(tb, r, cm, &g, &terr) != DL_OK || !isfinite(g)) {
-            not_held++;
-            continue;
-        }
-        sum += g;
-        sum2 += g * g;
-        n++;
-    }
-    if (n < 2)
+    static dl_gamma_band b; /* 1.5 kB of models: not on the stack */
+    dl_err e;
+    if (dl_gamma_band_parse(text, len, path, &b, &e) != DL_OK || b.used == 0)
         return 0;
-    double mean = sum / (double)n, var = (sum2 - sum * mean) / (double)(n - 1);
-    p->gamma_ratio = mean;
+    p->gamma_ratio = b.mean;
     if (note_size)
-        snprintf(note, note_size,
-                 "the drive was held: measured gamma/gamma_F %.6g, spread %.2g (sd over %zu "
-                 "updates); %zu running update(s) not held (open loop, frozen on a sensor "
-                 "fault, paused or down)",
-                 mean, sqrt(var > 0 ? var : 0), n, not_held);
+        dl_gamma_band_text(&b, note, note_size);
     return 1;
 }
 
@@ -427,10 +408,9 @@ dl_status dl_compare_session(const char *path, dl_params *p, char *note, size_t 
                 if (strcmp(tb.names[c], "hold") == 0)
                     ch = (long)c;
             }
-            /* shaker --hold: the gamma measured while held, not the set one */
+            /* shaker --hold: the gamma measured, not the set one */
             if (cm >= 0 && ch >= 0 && cs >= 0 &&
-                session_measured(&tb, (size_t)cs, (size_t)cm, (size_t)ch, &work, note,
-                                 note_size)) {
+                session_measured(text, len, path, &work, note, note_size)) {
                 applied++;
                 cg = -1;
             }

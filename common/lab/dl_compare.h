@@ -308,7 +308,9 @@ dl_status dl_compare_plan(const dl_compare_plan_case *pc, double fps, double t_m
  *   - a text file with droplab's '# section.key = value unit' header lines
  *     (a session log, or any droplab CSV); when it has the session log's
  *     rows (state, gamma_over_gammaF), gamma/gamma_F is the value while
- *     "running" (the last one if it changed: said in `note`).
+ *     "running" (the last one if it changed: said in `note`); a shaker
+ *     --hold log's measured mean instead (dl_gamma_band.h: the held
+ *     readings, or the open-loop spread when not held, said in `note`).
  * Fails, naming the file (and line), when nothing usable is found. */
 dl_status dl_compare_session(const char *path, dl_params *p, char *note, size_t note_size,
                              dl_err *err);

@@ -433,14 +433,14 @@ void dl_gamma_band_text(const dl_gamma_band *b, char *t, size_t ts)
         return;
     }
     if (b->held)
-        dl_appendf(t, ts, "measured gamma/gamma_F %.5g +/- %.2g (held %.1f s of %.1f s running, "
-                          "%zu readings, sd %.2g, band %.5g to %.5g: 2.5-97.5 %%)",
+        dl_appendf(t, ts, "measured gamma/gamma_F %.6g +/- %.2g (held %.1f s of %.1f s running, "
+                          "%zu readings, sd %.2g, band %.6g to %.6g: 2.5-97.5 %%)",
                    b->mean, isfinite(b->se) ? b->se : 0.0, b->held_s, b->run_s, b->used, b->sd,
                    b->lo, b->hi);
     else
         dl_appendf(t, ts, "the drive was NOT held (held %.1f s of %.1f s running, under %.0f %%): "
-                          "the band is the open-loop spread of the measured gamma/gamma_F, %.5g "
-                          "+/- %.2g (%zu readings, sd %.2g, band %.5g to %.5g: 2.5-97.5 %%)",
+                          "the band is the open-loop spread of the measured gamma/gamma_F, %.6g "
+                          "+/- %.2g (%zu readings, sd %.2g, band %.6g to %.6g: 2.5-97.5 %%)",
                    b->held_s, b->run_s, 100 * DL_BAND_HELD_SHARE, b->mean,
                    isfinite(b->se) ? b->se : 0.0, b->used, b->sd, b->lo, b->hi);
     left_out(b, t, ts);
