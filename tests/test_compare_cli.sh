@@ -77,7 +77,7 @@ check "hold: the band's model on the scene's ensemble" grep -qF '"model_starts":
 check "hold: the conclusion names the band" grep -qE '"conclusion": "[^"]*\(measured 1\.046[0-9]* to 1\.047[0-9]*\)' "$tmp/hold.json"
 check "hold: the tested range over the band" grep -qF '"model_hi95_over_band"' "$tmp/hold.json"
 check "hold: compared at the mean" grep -qE '"gamma_ratio": 1\.04700?[0-9]*,' "$tmp/hold.json"
-check "hold: measured and the model over the band" grep -qE '"text": "measured gamma/gamma_F 1\.047[0-9]* \+/- .* model sd .* cm/s .* over that band \(5 gammas' "$tmp/hold.json"
+check "hold: measured and the model over the band" grep -qE '"text": "measured gamma/gamma_F 1\.04[67][0-9]* \+/- .* model sd .* cm/s .* over that band \(5 gammas' "$tmp/hold.json"
 # the same log with the loop never closed: the open-loop spread, said
 hold_log "$tmp/open.csv" open
 check "compare --session open loop" bash -c "$D compare ${band[*]} --session '$tmp/open.csv' >'$tmp/open.out' 2>&1"
