@@ -76,7 +76,7 @@ check "hold: left out" grep -qF '"left_out_open_loop": 20, "left_out_settling": 
 check "hold: the band's model on the scene's ensemble" grep -qF '"model_starts": 6, "model_T_max_TF": 10' "$tmp/hold.json"
 check "hold: the conclusion names the band" grep -qE '"conclusion": "[^"]*\(measured 1\.046[0-9]* to 1\.047[0-9]*\)' "$tmp/hold.json"
 check "hold: the tested range over the band" grep -qF '"model_hi95_over_band"' "$tmp/hold.json"
-check "hold: compared at the mean" grep -qE '"gamma_ratio": 1\.04700?[0-9]*,' "$tmp/hold.json"
+check "hold: compared at the mean" bash -c "[ \"\$(grep -o '\"gamma_mean\": [^,]*' '$tmp/hold.json' | cut -d' ' -f2)\" = \"\$(grep -o '\"cautions\": [a-z]*, \"gamma_ratio\": [^,]*' '$tmp/hold.json' | sed 's/.* //')\" ]"
 check "hold: measured and the model over the band" grep -qE '"text": "measured gamma/gamma_F 1\.04[67][0-9]* \+/- .* model sd .* cm/s .* over that band \(5 gammas' "$tmp/hold.json"
 # the same log with the loop never closed: the open-loop spread, said
 hold_log "$tmp/open.csv" open
