@@ -121,30 +121,52 @@ static dl_status finish(dl_gamma_band *b, double *g, size_t n, double *se_list, 
     return DL_OK;
 }
 
+/* The settling window: a running row is settling within window_s of the
+ * loop's closing or of a new target (the window still averages the level
+ * before). */
+typedef struct settle {
+    double from, prev_set;
+    int prev_hold;
+} settle;
+
+static void settle_init(settle *s)
+{
+    s->from = -INFINITY;
+    s->prev_set = NAN;
+    s->prev_hold = 0;
+}
+
+/* 1 for a running row (the window moved on by it), 0 for any other */
+static int settle_row(settle *s, const row *w, double window_s)
+{
+    if (strcmp(w->state, "running") != 0) {
+        s->prev_hold = 0;
+        return 0;
+    }
+    int is_hold = strcmp(w->hold, "hold") == 0;
+    if ((is_hold && !s->prev_hold) || (isfinite(s->prev_set) && w->set != s->prev_set))
+        s->from = w->t + window_s;
+    s->prev_hold = is_hold;
+    s->prev_set = w->set;
+    return 1;
+}
+
 /* The readings of the held rows (pass 0) or, when not held, of every
  * running row at the target whose sensor is ok (pass 1). */
 static dl_status collect(const dl_table *tb, const long *col, dl_gamma_band *b, double *g,
                          double *se, int open_loop, size_t *n, size_t *n_se, dl_err *err)
 {
-    double settled_from = -INFINITY, prev_set = NAN;
-    int prev_hold = 0;
+    settle sw;
+    settle_init(&sw);
     *n = *n_se = 0;
     for (size_t r = 0; r < tb->nrows; r++) {
         row w;
         if (read_row(tb, col, r, &w, err) != DL_OK)
             return DL_EINVAL;
-        if (strcmp(w.state, "running") != 0) {
-            prev_hold = 0;
+        if (!settle_row(&sw, &w, b->window_s) || w.set != b->target)
             continue;
-        }
         int is_hold = strcmp(w.hold, "hold") == 0;
-        if ((is_hold && !prev_hold) || (isfinite(prev_set) && w.set != prev_set))
-            settled_from = w.t + b->window_s;
-        prev_hold = is_hold;
-        prev_set = w.set;
-        if (w.set != b->target)
-            continue;
-        int why = classify(&w, settled_from);
+        int why = classify(&w, sw.from);
         int take = open_loop ? strcmp(w.sensor, "ok") == 0 : why == USE;
         if (take && open_loop && !(isfinite(w.meas) && w.meas > 0))
             continue; /* an open loop's row measures what it can */
@@ -165,8 +187,9 @@ static dl_status collect(const dl_table *tb, const long *col, dl_gamma_band *b, 
 /* Counts of the running rows at the target by reason, and the times. */
 static dl_status count(const dl_table *tb, const long *col, dl_gamma_band *b, dl_err *err)
 {
-    double settled_from = -INFINITY, prev_set = NAN, step = NAN;
-    int prev_hold = 0;
+    double step = NAN;
+    settle sw;
+    settle_init(&sw);
     /* a row stands for the time to the next row (the last for the median step) */
     double *steps = malloc(tb->nrows * sizeof *steps);
     if (!steps)
@@ -194,22 +217,15 @@ static dl_status count(const dl_table *tb, const long *col, dl_gamma_band *b, dl
         double dt = step;
         if (r + 1 < tb->nrows && read_row(tb, col, r + 1, &nx, err) == DL_OK && nx.t > w.t)
             dt = fmin(nx.t - w.t, 10 * step); /* a gap in the log is not held time */
-        if (strcmp(w.state, "running") != 0) {
-            prev_hold = 0;
+        if (!settle_row(&sw, &w, b->window_s))
             continue;
-        }
-        int is_hold = strcmp(w.hold, "hold") == 0;
-        if ((is_hold && !prev_hold) || (isfinite(prev_set) && w.set != prev_set))
-            settled_from = w.t + b->window_s;
-        prev_hold = is_hold;
-        prev_set = w.set;
         if (w.set != b->target) {
             b->out_target++;
             continue;
         }
         b->running++;
         b->run_s += dt;
-        switch (classify(&w, settled_from)) {
+        switch (classify(&w, sw.from)) {
         case USE: b->used_s += dt; b->held_s += dt; break;
         case OUT_SETTLING: b->out_settling++; b->held_s += dt; break;
         case OUT_OPEN: b->out_open++; break;
