@@ -333,6 +333,8 @@ static void test_compare_band(void **state)
     dl_compare_config_default(&c);
     c.n_sims = c.max_sims = 80;
     c.boot = 50;
+    c.pool_sims = 10;     /* the KS pool: enough for a distance, cheap */
+    c.transient_s = 0.5;  /* the recordings' start from rest: cheap, the same for both runs */
     dl_compare_result r;
     assert_ok(dl_compare_run(x, mk, N, 1.0 / 30, &m, &c, &r, &err), err);
     assert_int_equal(r.verdict, DL_COMPARE_INCONSISTENT);
