@@ -620,6 +620,37 @@ static int compare_track(const char *observed, const dl_scene *sc, dl_gamma_band
     return rc;
 }
 
+/* The options that make the scene (each NULL when not given). */
+typedef struct scene_opts {
+    const char *scene, *lab, *session, *gamma, *dt, *starts, *T_max, *solver;
+} scene_opts;
+
+/* The one precedence: built-in scene (histogram: the band's ensemble) <
+ * --scene < --lab < --session < the options; a hold log's band into *band
+ * (band->used = 0: none). */
+static int compare_scene(const scene_opts *o, dl_scene *sc, dl_gamma_band *band)
+{
+    dl_err err;
+    if (dl_scene_open("histogram", o->scene, o->lab, sc, &err) != DL_OK) {
+        cli_error("compare", "%s", err.msg);
+        return 1;
+    }
+    band->used = 0;
+    if (o->session && apply_session(o->session, &sc->params, band))
+        return 1;
+    if ((o->gamma && cli_scene_set("compare", sc, "--gamma", "bath", "gamma_ratio", o->gamma)) ||
+        (o->dt && cli_scene_set("compare", sc, "--dt", "numerics", "dt_TF", o->dt)) ||
+        (o->starts && cli_scene_set("compare", sc, "--starts", "ensemble", "starts", o->starts)) ||
+        (o->T_max && cli_scene_set("compare", sc, "--T-max", "ensemble", "T_max", o->T_max)) ||
+        (o->solver && cli_scene_set("compare", sc, "--solver", "numerics", "solver", o->solver)))
+        return 1;
+    if (dl_scene_check(sc, &err) != DL_OK || dl_params_validate(&sc->params, &err) != DL_OK) {
+        cli_error("compare", "%s", err.msg);
+        return 1;
+    }
+    return 0;
+}
+
 static int run(int argc, char **argv)
 {
     static const struct option opts[] = {
@@ -757,28 +788,11 @@ static int run(int argc, char **argv)
     }
     cc.max_sims = (size_t)max_sims;
 
-    /* the one precedence: built-in scene (histogram: the band's ensemble) <
-     * --scene < --lab < --session < the options */
     dl_scene sc;
-    dl_err err;
-    if (dl_scene_open("histogram", scene, lab, &sc, &err) != DL_OK) {
-        cli_error("compare", "%s", err.msg);
-        return 1;
-    }
     static dl_gamma_band band;
-    band.used = 0;
-    if (session && apply_session(session, &sc.params, &band))
+    const scene_opts so = {scene, lab, session, gamma, dt, starts, T_max, solver};
+    if (compare_scene(&so, &sc, &band))
         return 1;
-    if ((gamma && cli_scene_set("compare", &sc, "--gamma", "bath", "gamma_ratio", gamma)) ||
-        (dt && cli_scene_set("compare", &sc, "--dt", "numerics", "dt_TF", dt)) ||
-        (starts && cli_scene_set("compare", &sc, "--starts", "ensemble", "starts", starts)) ||
-        (T_max && cli_scene_set("compare", &sc, "--T-max", "ensemble", "T_max", T_max)) ||
-        (solver && cli_scene_set("compare", &sc, "--solver", "numerics", "solver", solver)))
-        return 1;
-    if (dl_scene_check(&sc, &err) != DL_OK || dl_params_validate(&sc.params, &err) != DL_OK) {
-        cli_error("compare", "%s", err.msg);
-        return 1;
-    }
     if (plan)
         return run_plan(&sc, oo.fps > 0 ? oo.fps : 30.0, &cc, json);
     return compare_track(observed, &sc, band.used ? &band : NULL, &oo, radius, &cc, json, prefix);
