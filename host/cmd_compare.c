@@ -164,7 +164,38 @@ static void print_json_d(dl_json *j, const dl_compare_result *r, int observed)
     dl_json_array_end(j);
 }
 
-static void print_json_band(dl_json *j, const dl_gamma_band *b, const dl_scene *sc)
+/* The model at each gamma of the band and its range over them: key,
+ * key_sd_min_cm_per_s ... */
+static void band_models_json(dl_json *j, const char *key, const dl_gamma_band *b)
+{
+    char k[96];
+    dl_json_array_begin(j, key);
+    for (size_t i = 0; i < b->n_model; i++) {
+        const dl_band_model *m = &b->model[i];
+        dl_json_object_begin(j, NULL);
+        dl_json_exact(j, "gamma_ratio", m->gamma);
+        dl_json_exact(j, "velocity_sd_cm_per_s", m->sd.estimate);
+        dl_json_exact(j, "velocity_sd_lo95_cm_per_s", m->sd.lo);
+        dl_json_exact(j, "velocity_sd_hi95_cm_per_s", m->sd.hi);
+        dl_json_exact(j, "D_lambda2_per_TF", m->D.estimate);
+        dl_json_exact(j, "D_lo95_lambda2_per_TF", m->D.lo);
+        dl_json_exact(j, "D_hi95_lambda2_per_TF", m->D.hi);
+        dl_json_object_end(j);
+    }
+    dl_json_array_end(j);
+    const struct { const char *name; double v; } r[] = {
+        {"sd_min_cm_per_s", b->sd_min}, {"sd_max_cm_per_s", b->sd_max},
+        {"D_min_lambda2_per_TF", b->D_min}, {"D_max_lambda2_per_TF", b->D_max}};
+    for (size_t i = 0; i < sizeof r / sizeof r[0]; i++) {
+        snprintf(k, sizeof k, "%s_%s", key, r[i].name);
+        dl_json_exact(j, k, r[i].v);
+    }
+}
+
+/* b: the band with the scene's model over it, bc: with the converged model
+ * (NULL: the same) */
+static void print_json_band(dl_json *j, const dl_gamma_band *b, const dl_gamma_band *bc,
+                            const dl_scene *sc)
 {
     char t[2048];
     dl_gamma_band_text(b, t, sizeof t);
@@ -189,24 +220,9 @@ static void print_json_band(dl_json *j, const dl_gamma_band *b, const dl_scene *
     dl_json_str(j, "model_solver", sc->solver);
     dl_json_int(j, "model_starts", sc->starts);
     dl_json_exact(j, "model_T_max_TF", sc->T_max);
-    dl_json_array_begin(j, "model");
-    for (size_t i = 0; i < b->n_model; i++) {
-        const dl_band_model *m = &b->model[i];
-        dl_json_object_begin(j, NULL);
-        dl_json_exact(j, "gamma_ratio", m->gamma);
-        dl_json_exact(j, "velocity_sd_cm_per_s", m->sd.estimate);
-        dl_json_exact(j, "velocity_sd_lo95_cm_per_s", m->sd.lo);
-        dl_json_exact(j, "velocity_sd_hi95_cm_per_s", m->sd.hi);
-        dl_json_exact(j, "D_lambda2_per_TF", m->D.estimate);
-        dl_json_exact(j, "D_lo95_lambda2_per_TF", m->D.lo);
-        dl_json_exact(j, "D_hi95_lambda2_per_TF", m->D.hi);
-        dl_json_object_end(j);
-    }
-    dl_json_array_end(j);
-    dl_json_exact(j, "model_sd_min_cm_per_s", b->sd_min);
-    dl_json_exact(j, "model_sd_max_cm_per_s", b->sd_max);
-    dl_json_exact(j, "model_D_min_lambda2_per_TF", b->D_min);
-    dl_json_exact(j, "model_D_max_lambda2_per_TF", b->D_max);
+    band_models_json(j, "model", b);
+    if (bc)
+        band_models_json(j, "model_converged", bc);
     dl_json_object_end(j);
 }
 
@@ -214,13 +230,13 @@ static void print_json_band(dl_json *j, const dl_gamma_band *b, const dl_scene *
  * or NULL; b: the measured band or NULL. */
 static void print_json(const dl_compare_result *r, const dl_compare_result *rc, double dt,
                        const char *how, dl_compare_cause cause, const char *conclusion,
-                       const dl_gamma_band *b, const dl_scene *sc)
+                       const dl_gamma_band *b, const dl_gamma_band *bc, const dl_scene *sc)
 {
     dl_json j;
     dl_json_begin(&j, stdout);
     dl_json_str(&j, "read", how);
     if (b)
-        print_json_band(&j, b, sc);
+        print_json_band(&j, b, bc, sc);
     dl_json_str(&j, "conclusion", conclusion);
     dl_json_str(&j, "cause", dl_compare_cause_name(cause));
     dl_json_bool(&j, "cautions", strstr(how, "CAUTION") != NULL);
@@ -288,7 +304,8 @@ static void print_table(const dl_compare_result *r)
 
 static void print_text(const char *path, const dl_compare_result *r,
                        const dl_compare_result *rc, double dt, const char *how,
-                       const char *conclusion, const dl_gamma_band *b)
+                       const char *conclusion, const dl_gamma_band *b,
+                       const dl_gamma_band *bc)
 {
     const dl_compare_recording *o = &r->obs;
     printf("droplab compare: %s against the model at gamma/gamma_F = %.6g\n", path, r->gamma_ratio);
@@ -297,12 +314,15 @@ static void print_text(const char *path, const dl_compare_result *r,
         char t[2048];
         dl_gamma_band_text(b, t, sizeof t);
         printf("  measured: %s\n", t);
-        for (size_t i = 0; i < b->n_model; i++)
-            printf("    model at %.6g: sd %.4g cm/s (%.4g .. %.4g), D %.4g lambda_F^2/T_F (%.4g .. "
-                   "%.4g)\n",
-                   b->model[i].gamma, b->model[i].sd.estimate, b->model[i].sd.lo,
-                   b->model[i].sd.hi, b->model[i].D.estimate, b->model[i].D.lo,
-                   b->model[i].D.hi);
+        for (int k = 0; k < 2; k++) {
+            const dl_gamma_band *m = k ? bc : b;
+            for (size_t i = 0; m && i < m->n_model; i++)
+                printf("    %s at %.6g: sd %.4g cm/s (%.4g .. %.4g), D %.4g lambda_F^2/T_F (%.4g "
+                       ".. %.4g)\n",
+                       k ? "converged" : "model", m->model[i].gamma, m->model[i].sd.estimate,
+                       m->model[i].sd.lo, m->model[i].sd.hi, m->model[i].D.estimate,
+                       m->model[i].D.lo, m->model[i].D.hi);
+        }
     }
     printf("  recording: %zu frames at %.5g Hz (%.4g s), %zu marked, %zu velocities "
            "(correlated over ~%.1f frames)\n\n",
@@ -532,6 +552,28 @@ static int run_plan(const dl_scene *sc, double fps, const dl_compare_config *cc,
     return 0;
 }
 
+/* The model over the measured band, in the scene's numerics (band) and
+ * converged (bc), and the ratios each comparison is tested against. */
+static int band_models(const dl_scene *sc, dl_gamma_band *band, dl_gamma_band *bc,
+                       dl_compare_config *cc, dl_compare_config *conv)
+{
+    dl_err err;
+    dl_scene sconv = *sc;
+    *bc = *band;
+    if (dl_scene_band(sc, band, 1000, cc->threads, &err) != DL_OK ||
+        dl_scene_set(&sconv, "numerics", "solver", "certified", "compare: ", &err) != DL_OK ||
+        dl_scene_check(&sconv, &err) != DL_OK ||
+        dl_scene_band(&sconv, bc, 1000, cc->threads, &err) != DL_OK) {
+        cli_error("compare", "%s", err.msg);
+        return 1;
+    }
+    dl_gamma_band_ratio(band, 1, &cc->band_sd_lo, &cc->band_sd_hi);
+    dl_gamma_band_ratio(band, 0, &cc->band_D_lo, &cc->band_D_hi);
+    dl_gamma_band_ratio(bc, 1, &conv->band_sd_lo, &conv->band_sd_hi);
+    dl_gamma_band_ratio(bc, 0, &conv->band_D_lo, &conv->band_D_hi);
+    return 0;
+}
+
 /* The track read, put on its frame grid and compared with both answers of
  * the model; the tables, the conclusion and the figures. */
 static int compare_track(const char *observed, const dl_scene *sc, dl_gamma_band *band,
@@ -541,14 +583,11 @@ static int compare_track(const char *observed, const dl_scene *sc, dl_gamma_band
     dl_err err;
     const dl_params *p = &sc->params;
     /* the model over the measured band first: the comparison tests against it */
-    if (band) {
-        if (dl_scene_band(sc, band, 1000, cc->threads, &err) != DL_OK) {
-            cli_error("compare", "%s", err.msg);
-            return 1;
-        }
-        dl_gamma_band_ratio(band, 1, &cc->band_sd_lo, &cc->band_sd_hi);
-        dl_gamma_band_ratio(band, 0, &cc->band_D_lo, &cc->band_D_hi);
-    }
+    static dl_gamma_band bconv; /* the converged model over the same band */
+    dl_compare_config conv = *cc;
+    conv.solver = &dl_solver_certified;
+    if (band && band_models(sc, band, &bconv, cc, &conv))
+        return 1;
     oo->radius_mm = radius > 0 ? radius : p->channel_radius_mm;
     oo->wavelength_mm = p->wavelength_mm;
     dl_obs obs;
@@ -596,8 +635,6 @@ static int compare_track(const char *observed, const dl_scene *sc, dl_gamma_band
     if (st == DL_OK)
         st = dl_compare_run(xg, mk, nf, dt, &model, cc, &r, &err);
     if (st == DL_OK) {
-        dl_compare_config conv = *cc;
-        conv.solver = &dl_solver_certified;
         st = dl_compare_run(xg, mk, nf, dt, &model, &conv, &rconv, &err);
         if (st != DL_OK)
             dl_compare_free(&r);
@@ -611,9 +648,10 @@ static int compare_track(const char *observed, const dl_scene *sc, dl_gamma_band
     char conclusion[2048];
     dl_compare_cause cause = dl_compare_conclude(&r, &rconv, &geo, conclusion, sizeof conclusion);
     if (json)
-        print_json(&r, &rconv, p->dt_TF, how, cause, conclusion, band, sc);
+        print_json(&r, &rconv, p->dt_TF, how, cause, conclusion, band, band ? &bconv : NULL,
+                   sc);
     else
-        print_text(observed, &r, &rconv, p->dt_TF, how, conclusion, band);
+        print_text(observed, &r, &rconv, p->dt_TF, how, conclusion, band, band ? &bconv : NULL);
     int rc = prefix ? figures(prefix, &r, &rconv) : 0;
     dl_compare_free(&r);
     dl_compare_free(&rconv);
