@@ -67,7 +67,7 @@ hold_log() { # FILE HELD-STATE
     } >"$1"
 }
 hold_log "$tmp/hold.csv" hold
-band=(--observed "$tmp/short.csv" --sims 20 --max-sims 20 --starts 6 --T-max 10)
+band=(--observed "$tmp/short.csv" --sims 20 --max-sims 20 --transient 0.5 --starts 6 --T-max 10)
 check "compare --session hold log" bash -c "$D compare ${band[*]} --session '$tmp/hold.csv' --json >'$tmp/hold.json' 2>'$tmp/hold.err'"
 check "hold: held" grep -qF '"held": true' "$tmp/hold.json"
 # 295 readings (5 settling), the triangle 1.0464 .. 1.0476 by 0.00012 steps
