@@ -12,7 +12,9 @@
 
 #include "commands.h"
 #include "dl_compare.h"
+#include "dl_gamma_band.h"
 #include "dl_json.h"
+#include "dl_scene_band.h"
 #include "dl_scene_run.h"
 #include "dl_sim.h"
 #include "dl_text.h"
@@ -21,10 +23,12 @@
 #include "dl_observe.h"
 #include "dl_table.h"
 #include "plot.h"
+#include "scene_cli.h"
 
 static void help(void)
 {
     printf("usage: droplab compare --observed FILE [--session LOG | --gamma R] [--lab FILE]\n"
+           "                       [--scene FILE] [--dt T] [--starts N] [--T-max T] [--solver S]\n"
            "                       [--sims N] [--max-sims N] [--level A] [--noise-mm S]\n"
            "                       [--seed N] [--json] [--figures PREFIX] [observe options]\n"
            "       droplab compare --plan [--fps F] [--level A] [--lab FILE] [--sims N]\n\n"
@@ -40,9 +44,18 @@ static void help(void)
            "  --observed FILE  the track: anything 'droplab observe' reads, or its output\n"
            "  --session LOG    the experiment's parameters: a shaker session log (gamma/gamma_F\n"
            "                   while running), a drive WAV (its comment string), or any\n"
-           "                   droplab file ('# section.key = value' header lines)\n"
+           "                   droplab file ('# section.key = value' header lines).  A\n"
+           "                   shaker --hold log gives the measured gamma/gamma_F: its mean\n"
+           "                   is compared, its 2.5-97.5 %% band runs the model (sd and D\n"
+           "                   over the band), and a track consistent with some gamma of\n"
+           "                   the band is no disagreement; a drive not held is said so\n"
            "  --gamma R        gamma/gamma_F of the experiment\n"
-           "  --lab FILE       lab file (applied before --session and --gamma)\n"
+           "  --lab FILE       lab file (applied over --scene, before --session and --gamma)\n"
+           "  --scene FILE     a scene file under the lab file (docs/scenes.md)\n"
+           "  --dt T           paper mode's step, T_F (default 0.001)\n"
+           "  --starts N, --T-max T, --solver NAME  the ensemble the measured band's model is\n"
+           "                   run with (default the histogram scene's: 299 starts, 80 T_F,\n"
+           "                   paper)\n"
            "  --sims N         simulated recordings to start with (default 100, 20 to 100000)\n"
            "  --max-sims N     at most this many when a decision is close (default 4 x --sims)\n"
            "  --level A        family-wise level of Holm's rule (default 0.05)\n"
@@ -62,7 +75,9 @@ static void help(void)
            "  --help           this text\n");
 }
 
-static int apply_session(const char *path, dl_params *p)
+/* The session's parameters on top of p; a shaker --hold log's measured band
+ * into *band (band->used = 0: none), its mean the gamma compared. */
+static int apply_session(const char *path, dl_params *p, dl_gamma_band *band)
 {
     dl_err err;
     char note[300];
@@ -70,8 +85,24 @@ static int apply_session(const char *path, dl_params *p)
         cli_error("compare", "--session %s", err.msg);
         return 1;
     }
-    if (note[0])
-        fprintf(stderr, "droplab compare: note: %s\n", note);
+    dl_status st = dl_gamma_band_read(path, band, &err);
+    if (st != DL_OK && band->hold_log) {
+        cli_error("compare", "--session %s", err.msg);
+        return 1;
+    }
+    if (st != DL_OK || band->used == 0) {
+        int hold = band->hold_log;
+        band->used = 0;
+        if (note[0])
+            fprintf(stderr, "droplab compare: note: %s\n", note);
+        if (hold) {
+            char t[1024];
+            dl_gamma_band_text(band, t, sizeof t);
+            fprintf(stderr, "droplab compare: note: %s\n", t);
+        }
+        return 0;
+    }
+    p->gamma_ratio = band->mean;
     return 0;
 }
 
@@ -81,7 +112,7 @@ static const char *const stat_keys[] = {"velocity_sd_cm_per_s", "velocity_mean_c
 /* Numbers are written exactly (the shortest text that reads back). */
 static void print_json_model(dl_json *j, const dl_compare_result *r)
 {
-    dl_json_str(j, "verdict", dl_cmp_verdict_name(r->verdict));
+    dl_json_str(j, "verdict", dl_compare_verdict_name(r->verdict));
     dl_json_str(j, "verdict_text", r->verdict_text);
     dl_json_str(j, "decision_rule", "Holm over the statistics tested, on their rank p");
     dl_json_exact(j, "level", r->alpha);
@@ -90,8 +121,8 @@ static void print_json_model(dl_json *j, const dl_compare_result *r)
     dl_json_bool(j, "settled", r->settled);
     dl_json_int(j, "bootstrap_block_velocities", (long)r->block_len);
     dl_json_exact(j, "sd_scatter", r->sd_cv);
-    for (int k = 0; k < DL_CMP_NSTATS; k++) {
-        const dl_cmp_stat *s = &r->stat[k];
+    for (int k = 0; k < DL_COMPARE_NSTATS; k++) {
+        const dl_compare_stat *s = &r->stat[k];
         dl_json_object_begin(j, stat_keys[k]);
         dl_json_exact(j, "observed", s->obs);
         dl_json_exact(j, "observed_lo95_block_bootstrap", s->obs_lo);
@@ -99,6 +130,11 @@ static void print_json_model(dl_json *j, const dl_compare_result *r)
         dl_json_exact(j, "model_median", s->sim_median);
         dl_json_exact(j, "model_lo95", s->sim_lo);
         dl_json_exact(j, "model_hi95", s->sim_hi);
+        if (r->band) {
+            dl_json_exact(j, "model_lo95_over_band", s->band_lo);
+            dl_json_exact(j, "model_hi95_over_band", s->band_hi);
+            dl_json_exact(j, "band_ratio_tested", s->band);
+        }
         dl_json_exact(j, "z", s->z);
         dl_json_int(j, "beyond", (long)s->beyond);
         dl_json_int(j, "M", (long)s->M);
@@ -128,16 +164,81 @@ static void print_json_d(dl_json *j, const dl_compare_result *r, int observed)
     dl_json_array_end(j);
 }
 
+/* The model at each gamma of the band and its range over them: key,
+ * key_sd_min_cm_per_s ... */
+static void band_models_json(dl_json *j, const char *key, const dl_gamma_band *b)
+{
+    char k[96];
+    dl_json_array_begin(j, key);
+    for (size_t i = 0; i < b->n_model; i++) {
+        const dl_band_model *m = &b->model[i];
+        dl_json_object_begin(j, NULL);
+        dl_json_exact(j, "gamma_ratio", m->gamma);
+        dl_json_exact(j, "velocity_sd_cm_per_s", m->sd.estimate);
+        dl_json_exact(j, "velocity_sd_lo95_cm_per_s", m->sd.lo);
+        dl_json_exact(j, "velocity_sd_hi95_cm_per_s", m->sd.hi);
+        dl_json_exact(j, "D_lambda2_per_TF", m->D.estimate);
+        dl_json_exact(j, "D_lo95_lambda2_per_TF", m->D.lo);
+        dl_json_exact(j, "D_hi95_lambda2_per_TF", m->D.hi);
+        dl_json_object_end(j);
+    }
+    dl_json_array_end(j);
+    const struct { const char *name; double v; } r[] = {
+        {"sd_min_cm_per_s", b->sd_min}, {"sd_max_cm_per_s", b->sd_max},
+        {"D_min_lambda2_per_TF", b->D_min}, {"D_max_lambda2_per_TF", b->D_max}};
+    for (size_t i = 0; i < sizeof r / sizeof r[0]; i++) {
+        snprintf(k, sizeof k, "%s_%s", key, r[i].name);
+        dl_json_exact(j, k, r[i].v);
+    }
+}
+
+/* b: the band with the scene's model over it, bc: with the converged model
+ * (NULL: the same) */
+static void print_json_band(dl_json *j, const dl_gamma_band *b, const dl_gamma_band *bc,
+                            const dl_scene *sc)
+{
+    char t[2048];
+    dl_gamma_band_text(b, t, sizeof t);
+    dl_json_object_begin(j, "measured_band");
+    dl_json_str(j, "text", t);
+    dl_json_bool(j, "held", b->held);
+    dl_json_exact(j, "gamma_mean", b->mean);
+    dl_json_exact(j, "gamma_se", b->se);
+    dl_json_exact(j, "gamma_sd", b->sd);
+    dl_json_exact(j, "gamma_lo", b->lo);
+    dl_json_exact(j, "gamma_hi", b->hi);
+    dl_json_int(j, "readings", (long)b->used);
+    dl_json_exact(j, "held_s", b->held_s);
+    dl_json_exact(j, "running_s", b->run_s);
+    dl_json_int(j, "left_out_open_loop", (long)b->out_open);
+    dl_json_int(j, "left_out_settling", (long)b->out_settling);
+    dl_json_int(j, "left_out_fault", (long)b->out_fault);
+    dl_json_int(j, "left_out_paused", (long)b->out_paused);
+    dl_json_int(j, "left_out_sensor", (long)b->out_sensor);
+    dl_json_int(j, "left_out_earlier_target", (long)b->out_target);
+    dl_json_bool(j, "sensor_scale_cancels", b->scale_cancels);
+    dl_json_str(j, "model_solver", sc->solver);
+    dl_json_int(j, "model_starts", sc->starts);
+    dl_json_exact(j, "model_T_max_TF", sc->T_max);
+    band_models_json(j, "model", b);
+    if (bc)
+        band_models_json(j, "model_converged", bc);
+    dl_json_object_end(j);
+}
+
 /* r: against paper mode (as published); rc: against the converged model,
- * or NULL. */
+ * or NULL; b: the measured band or NULL. */
 static void print_json(const dl_compare_result *r, const dl_compare_result *rc, double dt,
-                       const char *how, dl_cmp_cause cause, const char *conclusion)
+                       const char *how, dl_compare_cause cause, const char *conclusion,
+                       const dl_gamma_band *b, const dl_gamma_band *bc, const dl_scene *sc)
 {
     dl_json j;
     dl_json_begin(&j, stdout);
     dl_json_str(&j, "read", how);
+    if (b)
+        print_json_band(&j, b, bc, sc);
     dl_json_str(&j, "conclusion", conclusion);
-    dl_json_str(&j, "cause", dl_cmp_cause_name(cause));
+    dl_json_str(&j, "cause", dl_compare_cause_name(cause));
     dl_json_bool(&j, "cautions", strstr(how, "CAUTION") != NULL);
     dl_json_exact(&j, "gamma_ratio", r->gamma_ratio);
     dl_json_str(&j, "model", "paper mode (fixed steps dt: its statistics depend on dt)");
@@ -159,7 +260,7 @@ static void print_json(const dl_compare_result *r, const dl_compare_result *rc, 
 }
 
 /* "< 1/(M+1)" when no simulated recording is as far out */
-static void fmt_rank_p(char *buf, size_t size, const dl_cmp_stat *s)
+static void fmt_rank_p(char *buf, size_t size, const dl_compare_stat *s)
 {
     if (!isfinite(s->p_emp))
         snprintf(buf, size, "-");
@@ -174,8 +275,8 @@ static void print_table(const dl_compare_result *r)
     printf("  %-24s %10s %22s %10s %22s %9s %9s %6s\n", "statistic", "observed",
            "obs. 95 % (bootstrap)", "model", "95 % of recordings", "p (rank)", "p (normal)",
            "Holm");
-    for (int k = 0; k < DL_CMP_NSTATS; k++) {
-        const dl_cmp_stat *s = &r->stat[k];
+    for (int k = 0; k < DL_COMPARE_NSTATS; k++) {
+        const dl_compare_stat *s = &r->stat[k];
         char name[64], range[64], ci[64], pr[32], pn[32];
         snprintf(name, sizeof name, "%s%s%s%s", s->name, s->unit[0] ? " (" : "", s->unit,
                  s->unit[0] ? ")" : "");
@@ -196,17 +297,33 @@ static void print_table(const dl_compare_result *r)
     }
     printf("  M = %zu simulated recordings (began with %zu%s); Holm's rule at %.3g over the %s\n",
            r->M, r->M_start,
-           r->settled ? ", enough for the decision" : ", at the maximum: a p is close to its threshold",
+           r->settled ? ", enough for the decision"
+                      : ", at the maximum: a p is close to its threshold",
            r->alpha, "statistics tested");
 }
 
 static void print_text(const char *path, const dl_compare_result *r,
                        const dl_compare_result *rc, double dt, const char *how,
-                       const char *conclusion)
+                       const char *conclusion, const dl_gamma_band *b,
+                       const dl_gamma_band *bc)
 {
-    const dl_track_stats *o = &r->obs;
+    const dl_compare_recording *o = &r->obs;
     printf("droplab compare: %s against the model at gamma/gamma_F = %.6g\n", path, r->gamma_ratio);
     printf("  read: %s\n", how);
+    if (b) {
+        char t[2048];
+        dl_gamma_band_text(b, t, sizeof t);
+        printf("  measured: %s\n", t);
+        for (int k = 0; k < 2; k++) {
+            const dl_gamma_band *m = k ? bc : b;
+            for (size_t i = 0; m && i < m->n_model; i++)
+                printf("    %s at %.6g: sd %.4g cm/s (%.4g .. %.4g), D %.4g lambda_F^2/T_F (%.4g "
+                       ".. %.4g)\n",
+                       k ? "converged" : "model", m->model[i].gamma, m->model[i].sd.estimate,
+                       m->model[i].sd.lo, m->model[i].sd.hi, m->model[i].D.estimate,
+                       m->model[i].D.lo, m->model[i].D.hi);
+        }
+    }
     printf("  recording: %zu frames at %.5g Hz (%.4g s), %zu marked, %zu velocities "
            "(correlated over ~%.1f frames)\n\n",
            o->n_frames, 1 / o->frame_dt_s, (double)o->n_frames * o->frame_dt_s, o->n_marked,
@@ -336,24 +453,23 @@ static int figures(const char *prefix, const dl_compare_result *r, const dl_comp
     return rc_;
 }
 
-/* The model a recording is compared with: the paper's physics at the lab
- * file's parameters, built as every scene is (dl_scene_models); the solver
+/* The model a recording is compared with: the scene's physics and
+ * parameters (built-in < scene file < lab file < session < options) at
+ * gamma, built as every scene's models are (dl_scene_models_at); the solver
  * (paper mode, then the converged model) is the comparison's numerics. */
-static dl_status compare_model(const dl_params *p, dl_model *m, dl_err *err)
+static dl_status compare_model(const dl_scene *scene, double gamma, dl_model *m, dl_err *err)
 {
-    dl_scene sc;
-    dl_scene_default(&sc);
-    sc.params = *p;
+    dl_scene sc = *scene;
     sc.outputs = DL_OUT_VELOCITY | DL_OUT_DIFFUSION;
     sc.velocity_rate_hz = 30.0;
     dl_plan plan;
     dl_status st = dl_plan_compile(&sc, &plan, err);
-    return st == DL_OK ? dl_scene_models_at(&sc, &plan, &p->gamma_ratio, 1, m, err) : st;
+    return st == DL_OK ? dl_scene_models_at(&sc, &plan, &gamma, 1, m, err) : st;
 }
 
 /* compare --plan: the three questions a class asks, each the shortest film
  * with 80 % power at the level, from simulated recordings. */
-static int run_plan(const dl_params *p, double fps, const dl_compare_config *cc, int json)
+static int run_plan(const dl_scene *sc, double fps, const dl_compare_config *cc, int json)
 {
     static const struct { const char *name; double truth, hyp; int conv_truth; } q[] = {
         {"gamma/gamma_F 1.005 from 1.047", 1.005, 1.047, 0},
@@ -365,11 +481,11 @@ static int run_plan(const dl_params *p, double fps, const dl_compare_config *cc,
     dl_err err;
     /* Holm's first threshold is alpha/4: a rank p can reach it only when
      * 1/(M + 1) does (compare itself raises M; --plan keeps it fixed) */
-    if (1.0 / (double)(cc->n_sims + 1) > cc->alpha / DL_CMP_NSTATS) {
+    if (1.0 / (double)(cc->n_sims + 1) > cc->alpha / DL_COMPARE_NSTATS) {
         cli_error("compare", "--plan with --sims %zu: no film could be rejected at level %g "
                              "(1/(M+1) is above %g); give --sims %.0f or more",
-                  cc->n_sims, cc->alpha, cc->alpha / DL_CMP_NSTATS,
-                  ceil(DL_CMP_NSTATS / cc->alpha));
+                  cc->n_sims, cc->alpha, cc->alpha / DL_COMPARE_NSTATS,
+                  ceil(DL_COMPARE_NSTATS / cc->alpha));
         return 2;
     }
     dl_json j;
@@ -390,19 +506,17 @@ static int run_plan(const dl_params *p, double fps, const dl_compare_config *cc,
     cli_progress pg;
     cli_progress_start(&pg, "compare --plan", (double)(sizeof q / sizeof q[0]));
     for (size_t i = 0; i < sizeof q / sizeof q[0]; i++) {
-        dl_params pt = *p, ph = *p;
-        pt.gamma_ratio = q[i].truth;
-        ph.gamma_ratio = q[i].hyp;
         dl_model mt, mh;
-        if (compare_model(&pt, &mt, &err) != DL_OK || compare_model(&ph, &mh, &err) != DL_OK) {
+        if (compare_model(sc, q[i].truth, &mt, &err) != DL_OK ||
+            compare_model(sc, q[i].hyp, &mh, &err) != DL_OK) {
             cli_progress_end(&pg);
             cli_error("compare", "%s", err.msg);
             return 1;
         }
         /* the film: the droplet at the truth (a real droplet is the
          * converged model); the comparison: the model in paper mode */
-        dl_plan_case pc = {q[i].name, &mt, q[i].conv_truth ? &dl_solver_certified : NULL, &mh,
-                           NULL};
+        dl_compare_plan_case pc = {q[i].name, &mt, q[i].conv_truth ? &dl_solver_certified : NULL,
+                                   &mh, NULL};
         cli_progress_update(&pg, (double)i);
         double secs, pw;
         if (dl_compare_plan(&pc, fps, t_min, t_max, target, REPS, cc, &secs, &pw, &err) !=
@@ -438,13 +552,42 @@ static int run_plan(const dl_params *p, double fps, const dl_compare_config *cc,
     return 0;
 }
 
+/* The model over the measured band, in the scene's numerics (band) and
+ * converged (bc), and the ratios each comparison is tested against. */
+static int band_models(const dl_scene *sc, dl_gamma_band *band, dl_gamma_band *bc,
+                       dl_compare_config *cc, dl_compare_config *conv)
+{
+    dl_err err;
+    dl_scene sconv = *sc;
+    *bc = *band;
+    if (dl_scene_band(sc, band, 1000, cc->threads, &err) != DL_OK ||
+        dl_scene_set(&sconv, "numerics", "solver", "certified", "compare: ", &err) != DL_OK ||
+        dl_scene_check(&sconv, &err) != DL_OK ||
+        dl_scene_band(&sconv, bc, 1000, cc->threads, &err) != DL_OK) {
+        cli_error("compare", "%s", err.msg);
+        return 1;
+    }
+    dl_gamma_band_ratio(band, 1, &cc->band_sd_lo, &cc->band_sd_hi);
+    dl_gamma_band_ratio(band, 0, &cc->band_D_lo, &cc->band_D_hi);
+    dl_gamma_band_ratio(bc, 1, &conv->band_sd_lo, &conv->band_sd_hi);
+    dl_gamma_band_ratio(bc, 0, &conv->band_D_lo, &conv->band_D_hi);
+    return 0;
+}
+
 /* The track read, put on its frame grid and compared with both answers of
  * the model; the tables, the conclusion and the figures. */
-static int compare_track(const char *observed, const dl_params *p, dl_observe_opts *oo,
-                         double radius, const dl_compare_config *cc, int json,
+static int compare_track(const char *observed, const dl_scene *sc, dl_gamma_band *band,
+                         dl_observe_opts *oo, double radius, dl_compare_config *cc, int json,
                          const char *prefix)
 {
     dl_err err;
+    const dl_params *p = &sc->params;
+    /* the model over the measured band first: the comparison tests against it */
+    static dl_gamma_band bconv; /* the converged model over the same band */
+    dl_compare_config conv = *cc;
+    conv.solver = &dl_solver_certified;
+    if (band && band_models(sc, band, &bconv, cc, &conv))
+        return 1;
     oo->radius_mm = radius > 0 ? radius : p->channel_radius_mm;
     oo->wavelength_mm = p->wavelength_mm;
     dl_obs obs;
@@ -456,17 +599,22 @@ static int compare_track(const char *observed, const dl_params *p, dl_observe_op
     unsigned char *mk;
     size_t nf;
     double dt;
-    dl_status st = dl_frames_from_times(obs.t_s, obs.x_mm, obs.n, oo->fps, obs.t_round_s, &xg, &mk,
-                                        &nf, &dt, &err);
+    dl_status st = dl_compare_frames(obs.t_s, obs.x_mm, obs.n, oo->fps, obs.t_round_s, &xg, &mk,
+                                     &nf, &dt, &err);
     /* what observe says about the track, its cautions above all: the
      * comparison is only as good as the reading (on standard error with
      * --json, where standard output holds the object alone) */
     char how[sizeof obs.how];
     snprintf(how, sizeof how, "%s", obs.how);
-    dl_cmp_geometry geo;
-    dl_cmp_geometry_unknown(&geo);
+    dl_compare_geometry geo;
+    dl_compare_geometry_unknown(&geo);
     geo.channel_radius_mm = oo->radius_mm;
     geo.channel_width_mm = p->channel_width_mm;
+    if (band) {
+        geo.gamma_lo = band->lo;
+        geo.gamma_hi = band->hi;
+        geo.gamma_held = band->held;
+    }
     if (obs.have_radius) {
         geo.radius_median_mm = obs.radius_median_mm;
         geo.radius_p05_mm = obs.radius_p05_mm;
@@ -483,12 +631,10 @@ static int compare_track(const char *observed, const dl_params *p, dl_observe_op
      * model (the same starts and noise: the same seed) */
     dl_compare_result r, rconv;
     dl_model model;
-    st = compare_model(p, &model, &err);
+    st = compare_model(sc, p->gamma_ratio, &model, &err);
     if (st == DL_OK)
         st = dl_compare_run(xg, mk, nf, dt, &model, cc, &r, &err);
     if (st == DL_OK) {
-        dl_compare_config conv = *cc;
-        conv.solver = &dl_solver_certified;
         st = dl_compare_run(xg, mk, nf, dt, &model, &conv, &rconv, &err);
         if (st != DL_OK)
             dl_compare_free(&r);
@@ -500,15 +646,47 @@ static int compare_track(const char *observed, const dl_params *p, dl_observe_op
         return 1;
     }
     char conclusion[2048];
-    dl_cmp_cause cause = dl_compare_conclude(&r, &rconv, &geo, conclusion, sizeof conclusion);
+    dl_compare_cause cause = dl_compare_conclude(&r, &rconv, &geo, conclusion, sizeof conclusion);
     if (json)
-        print_json(&r, &rconv, p->dt_TF, how, cause, conclusion);
+        print_json(&r, &rconv, p->dt_TF, how, cause, conclusion, band, band ? &bconv : NULL,
+                   sc);
     else
-        print_text(observed, &r, &rconv, p->dt_TF, how, conclusion);
+        print_text(observed, &r, &rconv, p->dt_TF, how, conclusion, band, band ? &bconv : NULL);
     int rc = prefix ? figures(prefix, &r, &rconv) : 0;
     dl_compare_free(&r);
     dl_compare_free(&rconv);
     return rc;
+}
+
+/* The options that make the scene (each NULL when not given). */
+typedef struct scene_opts {
+    const char *scene, *lab, *session, *gamma, *dt, *starts, *T_max, *solver;
+} scene_opts;
+
+/* The one precedence: built-in scene (histogram: the band's ensemble) <
+ * --scene < --lab < --session < the options; a hold log's band into *band
+ * (band->used = 0: none). */
+static int compare_scene(const scene_opts *o, dl_scene *sc, dl_gamma_band *band)
+{
+    dl_err err;
+    if (dl_scene_open("histogram", o->scene, o->lab, sc, &err) != DL_OK) {
+        cli_error("compare", "%s", err.msg);
+        return 1;
+    }
+    band->used = 0;
+    if (o->session && apply_session(o->session, &sc->params, band))
+        return 1;
+    if ((o->gamma && cli_scene_set("compare", sc, "--gamma", "bath", "gamma_ratio", o->gamma)) ||
+        (o->dt && cli_scene_set("compare", sc, "--dt", "numerics", "dt_TF", o->dt)) ||
+        (o->starts && cli_scene_set("compare", sc, "--starts", "ensemble", "starts", o->starts)) ||
+        (o->T_max && cli_scene_set("compare", sc, "--T-max", "ensemble", "T_max", o->T_max)) ||
+        (o->solver && cli_scene_set("compare", sc, "--solver", "numerics", "solver", o->solver)))
+        return 1;
+    if (dl_scene_check(sc, &err) != DL_OK || dl_params_validate(&sc->params, &err) != DL_OK) {
+        cli_error("compare", "%s", err.msg);
+        return 1;
+    }
+    return 0;
 }
 
 static int run(int argc, char **argv)
@@ -524,9 +702,12 @@ static int run(int argc, char **argv)
         {"length-unit", required_argument, 0, 'u'}, {"angle-unit", required_argument, 0, 'a'},
         {"track", required_argument, 0, 'K'},    {"particle", required_argument, 0, 'P'},
         {"max-sims", required_argument, 0, 'X'}, {"level", required_argument, 0, 'L'},
-        {"plan", no_argument, 0, 'Q'},
+        {"plan", no_argument, 0, 'Q'},           {"scene", required_argument, 0, 'C'},
+        {"dt", required_argument, 0, 'd'},       {"starts", required_argument, 0, 'm'},
+        {"T-max", required_argument, 0, 'M'},    {"solver", required_argument, 0, 'v'},
         {"help", no_argument, 0, 'h'},           {0, 0, 0, 0}};
     const char *observed = NULL, *session = NULL, *gamma = NULL, *lab = NULL, *prefix = NULL;
+    const char *scene = NULL, *dt = NULL, *starts = NULL, *T_max = NULL, *solver = NULL;
     dl_compare_config cc;
     dl_compare_config_default(&cc);
     dl_observe_opts oo;
@@ -541,6 +722,11 @@ static int run(int argc, char **argv)
         case 'S': session = optarg; break;
         case 'g': gamma = optarg; break;
         case 'l': lab = optarg; break;
+        case 'C': scene = optarg; break;
+        case 'd': dt = optarg; break;
+        case 'm': starts = optarg; break;
+        case 'M': T_max = optarg; break;
+        case 'v': solver = optarg; break;
         case 'n':
             if (cli_long("compare", "--sims", optarg, 20, 100000, &sims))
                 return 2;
@@ -640,23 +826,14 @@ static int run(int argc, char **argv)
     }
     cc.max_sims = (size_t)max_sims;
 
-    dl_params p;
-    if (cli_params("compare", lab, NULL, &p))
+    dl_scene sc;
+    static dl_gamma_band band;
+    const scene_opts so = {scene, lab, session, gamma, dt, starts, T_max, solver};
+    if (compare_scene(&so, &sc, &band))
         return 1;
-    if (session && apply_session(session, &p))
-        return 1;
-    dl_err err;
-    if (gamma && dl_params_set(&p, "bath", "gamma_ratio", gamma, "--gamma: ", &err) != DL_OK) {
-        cli_error("compare", "%s", err.msg);
-        return 1;
-    }
-    if (dl_params_validate(&p, &err) != DL_OK) {
-        cli_error("compare", "%s", err.msg);
-        return 1;
-    }
     if (plan)
-        return run_plan(&p, oo.fps > 0 ? oo.fps : 30.0, &cc, json);
-    return compare_track(observed, &p, &oo, radius, &cc, json, prefix);
+        return run_plan(&sc, oo.fps > 0 ? oo.fps : 30.0, &cc, json);
+    return compare_track(observed, &sc, band.used ? &band : NULL, &oo, radius, &cc, json, prefix);
 }
 
 const cli_command cmd_compare = {"compare", "an observed droplet against the model (verdict)", run};
