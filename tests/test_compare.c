@@ -225,7 +225,10 @@ static void test_matching_gamma_consistent_wrong_gamma_not(void **state)
 {
     (void)state;
     int consistent = 0;
-    for (int k = 0; k < 3; k++) {
+    /* the false-alarm rate is statistics, not code paths: one recording
+     * under the sanitizers */
+    const int nrec = test_sanitized() ? 1 : 3;
+    for (int k = 0; k < nrec; k++) {
         double *x;
         unsigned char *m;
         size_t n;
@@ -271,7 +274,10 @@ static void test_matching_gamma_consistent_wrong_gamma_not(void **state)
         free(x);
         free(m);
     }
-    assert_true(consistent >= 2);
+    if (nrec == 3)
+        assert_true(consistent >= 2);
+    else
+        print_message("2 of 3 recordings consistent: checked in the normal pass\n");
 }
 
 /* 2 s of a droplet cannot pin anything down at gamma = 1.047. */

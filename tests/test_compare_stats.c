@@ -28,12 +28,6 @@
 #include "dl_sim.h"
 #include "test_util.h"
 
-static int sanitized(void)
-{
-    const char *s = getenv("DROPLAB_SANITIZED");
-    return s && strcmp(s, "1") == 0;
-}
-
 static void test_rank_p_and_holm(void **state)
 {
     (void)state;
@@ -161,7 +155,7 @@ static void test_property_p_floor_and_bounds(void **state)
     assert_ok(dl_model_init(&model, &p, &err), err);
     gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(r, 5);
-    const int tracks = sanitized() ? 4 : 10;
+    const int tracks = test_sanitized() ? 4 : 10;
     for (int t = 0; t < tracks; t++) {
         size_t n = 12 + gsl_rng_uniform_int(r, 139);
         double fps = 25 + 215 * gsl_rng_uniform(r);
@@ -230,7 +224,7 @@ static void test_property_p_floor_and_bounds(void **state)
 static void test_block_bootstrap_coverage_model(void **state)
 {
     (void)state;
-    if (sanitized())
+    if (test_sanitized())
         skip();
     enum { FILMS = 100, NF = 600 };
     dl_params p = params_at(1.047);
@@ -362,7 +356,7 @@ enum { FRAMES = 90, POOL = 25 };
 static void test_size_at_the_model_gamma(void **state)
 {
     (void)state;
-    if (sanitized())
+    if (test_sanitized())
         skip();
     dl_params p = params_at(1.047);
     dl_model model;
@@ -404,7 +398,7 @@ static void test_size_at_the_model_gamma(void **state)
 static void test_power_as_planned(void **state)
 {
     (void)state;
-    if (sanitized())
+    if (test_sanitized())
         skip();
     enum { F = 60 };
     dl_params pt = params_at(1.047), ph = params_at(1.02);

@@ -37,6 +37,7 @@
 #include <unistd.h>
 
 #include "dl_hardware.h"
+#include "test_util.h"
 #include "dl_lab.h"
 #include "dl_stl.h"
 
@@ -971,8 +972,7 @@ static void render_and_check(const dl_params *p, const char *label)
  * measurements) runs on the first render already. */
 static void skip_if_sanitized(void)
 {
-    const char *s = getenv("DROPLAB_SANITIZED");
-    if (s && strcmp(s, "1") == 0) {
+    if (test_sanitized()) {
         printf("renders after the first: not repeated under the sanitizers (OpenSCAD's time)\n");
         skip();
     }

@@ -217,24 +217,39 @@ static void test_statistics_converge(void **state)
     c.T_max = 40.0;
     c.boot = 400;
     c.level = 0.99;
+    /* under the sanitizers the same code paths on 8 starts, T = 10: the
+     * intervals below need the 40 starts, so only the construction is checked */
+    const int small = test_sanitized();
+    if (small) {
+        c.vel_starts = c.diff_starts = 8;
+        c.T_max = 10.0;
+        c.boot = 100;
+    }
     dl_conv_row rows[4];
     dl_err err;
     assert_ok(dl_converge_run(&m, set, 4, 3, &c, rows, &err), err);
-    const dl_interval *e3 = &rows[0].err[DL_STAT_VEL_SD], *e5 = &rows[1].err[DL_STAT_VEL_SD];
-    const dl_interval *et = &rows[2].err[DL_STAT_VEL_SD];
-    if (!(e3->lo > 0.05))
-        fail_msg("dt = 1e-3 should be far above the limit: %+.3f [%+.3f, %+.3f]", e3->estimate,
-                 e3->lo, e3->hi);
-    if (!(e5->lo <= 0.0 && e5->hi >= 0.0))
-        fail_msg("dt = 1e-5 should agree with the limit: %+.3f [%+.3f, %+.3f]", e5->estimate,
-                 e5->lo, e5->hi);
-    if (!(et->lo <= 0.0 && et->hi >= 0.0))
-        fail_msg("tol 1e-6 should agree with tol 1e-10: %+.3f [%+.3f, %+.3f]", et->estimate,
-                 et->lo, et->hi);
-    /* the reference row's errors are zero by construction */
-    assert_true(rows[3].err[DL_STAT_VEL_SD].estimate == 0.0);
-    /* 40 starts cannot resolve 1 % for paper mode: never "within 1 %" at 1e-3 */
-    assert_int_equal(rows[0].within_1pc, 0);
+    if (small) {
+        assert_true(rows[3].err[DL_STAT_VEL_SD].estimate == 0.0);
+        for (int r = 0; r < 3; r++)
+            assert_true(isfinite(rows[r].err[DL_STAT_VEL_SD].estimate));
+        print_message("the intervals at 40 starts: checked in the normal pass\n");
+    } else {
+        const dl_interval *e3 = &rows[0].err[DL_STAT_VEL_SD], *e5 = &rows[1].err[DL_STAT_VEL_SD];
+        const dl_interval *et = &rows[2].err[DL_STAT_VEL_SD];
+        if (!(e3->lo > 0.05))
+            fail_msg("dt = 1e-3 should be far above the limit: %+.3f [%+.3f, %+.3f]", e3->estimate,
+                     e3->lo, e3->hi);
+        if (!(e5->lo <= 0.0 && e5->hi >= 0.0))
+            fail_msg("dt = 1e-5 should agree with the limit: %+.3f [%+.3f, %+.3f]", e5->estimate,
+                     e5->lo, e5->hi);
+        if (!(et->lo <= 0.0 && et->hi >= 0.0))
+            fail_msg("tol 1e-6 should agree with tol 1e-10: %+.3f [%+.3f, %+.3f]", et->estimate,
+                     et->lo, et->hi);
+        /* the reference row's errors are zero by construction */
+        assert_true(rows[3].err[DL_STAT_VEL_SD].estimate == 0.0);
+        /* 40 starts cannot resolve 1 % for paper mode: never "within 1 %" at 1e-3 */
+        assert_int_equal(rows[0].within_1pc, 0);
+    }
 }
 
 /* ---- the solver never switches the physics ---- */

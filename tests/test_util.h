@@ -11,8 +11,17 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <cmocka.h>
+
+/* The sanitizer pass (`make sanitize`, CI) sets DROPLAB_SANITIZED=1: tests
+ * whose cost is statistics rather than code paths run smaller there. */
+static inline int test_sanitized(void)
+{
+    const char *s = getenv("DROPLAB_SANITIZED");
+    return s && strcmp(s, "1") == 0;
+}
 
 #define assert_close(actual, expected, tol)                                              \
     do {                                                                                 \
