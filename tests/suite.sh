@@ -6,8 +6,9 @@
 # build runs; the build, `make check`, the WebAssembly and microcontroller
 # builds; the suite (tests/run.sh).  Under CI=true also the fuzz smoke and
 # the suite again under ASan + UBSan with the real files hidden.  Their two
-# trees (clang + libFuzzer, gcc + sanitizers) are built at the lowest
-# priority while the normal pass runs: its last tests follow the wall clock
+# trees (clang + libFuzzer, gcc + sanitizers) are built, and the fuzz smoke
+# run, at the lowest priority while the normal pass runs: its last tests
+# follow the wall clock
 # and leave most of both cores idle, and a nice-19 build takes only what
 # they leave (the kernel gives a nice-0 task ~70x its weight).  Each phase's
 # time is printed, so a slow one is seen.
@@ -47,7 +48,12 @@ cat "$logs/test-deps.log"
 phase "build and checks"
 
 if [ "$CI" = true ]; then
-    run_bg "$logs/trees.log" 19 bash -c "$MAKE --no-print-directory fuzz-build && $MAKE --no-print-directory sanitize-build"
+    # the fuzz smoke too: each target for a few seconds (libFuzzer's clock
+    # is the wall's, and the cores are mostly idle by then)
+    rm -f "$logs/fuzz-run.log" "$logs/fuzz.rc"
+    run_bg "$logs/trees.log" 19 bash -c "$MAKE --no-print-directory fuzz-build &&
+        { $MAKE --no-print-directory fuzz-run FUZZ_SECONDS=${FUZZ_SMOKE_SECONDS:-2} >'$logs/fuzz-run.log' 2>&1; echo \$? >'$logs/fuzz.rc'; } &&
+        $MAKE --no-print-directory sanitize-build"
     trees_pid=${bg[-1]}
 fi
 rc=0
@@ -67,9 +73,9 @@ phase "the suite"
 [ "$CI" = true ] || exit "$rc"
 
 wait_bg "$trees_pid" "$logs/trees.log" "the fuzz and sanitizer builds" || exit 1
-phase "the fuzz and sanitizer trees (built beside the suite)"
-pass fuzz "$MAKE" --no-print-directory fuzz-run FUZZ_SECONDS="${FUZZ_SMOKE_SECONDS:-2}" || rc=1
-phase "the fuzz smoke"
+phase "the fuzz smoke and the sanitizer tree (beside the suite)"
+pass fuzz cat "$logs/fuzz-run.log"
+[ "$(cat "$logs/fuzz.rc")" = 0 ] || rc=1
 pass sanitizers env DROPLAB_REAL_DATA=none "$MAKE" --no-print-directory sanitize-run || rc=1
 phase "the sanitizer pass"
 echo
