@@ -302,6 +302,14 @@ void hold_log_fields(const hold *h, char *buf, size_t n)
     snprintf(buf, n, "%s,%s,%s,%s,%s,%s,%s", g, se, a, h2, h3, mode, shk_sense_name(sense));
 }
 
+void hold_log_tail(const hold *h, char *buf, size_t n)
+{
+    if (h->info.axes != 3)
+        snprintf(buf, n, "-");
+    else
+        num(buf, n, h->res_ok ? 100 * h->res.h_to_v : DNAN, 4);
+}
+
 void hold_summary(const hold *h, char *buf, size_t n)
 {
     if (h->n_held < 2) {

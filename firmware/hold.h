@@ -31,6 +31,10 @@
 #define HOLD_LOG_COLUMNS                                                                     \
     "measured_gamma_over_gammaF,measured_se,measured_g,harmonic2_pct,harmonic3_pct,"      \
     "hold,sensor"
+/* ... and the one after the event (added later: readers of the columns
+ * before it are unchanged): the horizontal/vertical ratio of the
+ * fundamental, %; "-" for a one-axis sensor (it has no horizontal). */
+#define HOLD_LOG_TAIL_COLUMNS "h_over_v_pct"
 
 typedef struct hold {
     int on;               /* --hold given */
@@ -91,6 +95,9 @@ void hold_set_target(hold *h, shk_ctl *ctl, double target);
 /* The columns of HOLD_LOG_COLUMNS for the present state, comma-separated,
  * no trailing comma. */
 void hold_log_fields(const hold *h, char *buf, size_t n);
+/* The column of HOLD_LOG_TAIL_COLUMNS: h/v in % ("%.4g"), "nan" when there
+ * is no measurement, "-" for a one-axis sensor. */
+void hold_log_tail(const hold *h, char *buf, size_t n);
 
 /* The measured peak acceleration now, g (NaN when none). */
 double hold_measured_g(const hold *h);

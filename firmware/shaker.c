@@ -89,19 +89,24 @@ static void usage(FILE *fp)
             "  --rate HZ          sample rate, a whole number of Hz (default %g)\n"
             "  --strobe           channel 2: sync/strobe sine at f/2\n"
             "  --strobe-detune D  channel 2: strobe at f - D Hz (slow motion)\n"
-            "  --session FILE     log time, state, gamma/gamma_F and level as CSV\n"
+            "  --session FILE     log time, state, gamma/gamma_F and level as CSV (with\n"
+            "                     --hold also the measurement, the loop's mode, the\n"
+            "                     sensor's state and, last, h/v in %%: - for one axis)\n"
             "  --hold SOURCE      hold gamma/gamma_F with an accelerometer: input[:CH] (the\n"
             "                     --device's own input channel CH, default 1; scale from\n"
-            "                     [sensor] g_per_full_scale); the level follows the\n"
-            "                     measurement, never above max_level; a lost sensor freezes\n"
-            "                     the level, then ramps down\n"
+            "                     [sensor] g_per_full_scale) or phyphox:http://ADDR:PORT\n"
+            "                     (a phone on the dish, phyphox's remote access on); the\n"
+            "                     level follows the measurement, never above max_level; a\n"
+            "                     lost sensor freezes the level, then ramps down\n"
             "  --script FILE      read console commands from FILE instead of stdin (not\n"
             "                     with --duration)\n"
             "  --find-threshold   sweep the level from 0 (or from --gamma/--level, reached\n"
             "                     first) to max_level over --ramp (default %g s); press\n"
             "                     Enter (or 'mark') when Faraday waves appear: stores\n"
             "                     [shaker] level_at_threshold and threshold_frequency_hz\n"
-            "                     in the --lab file; 'quit' ramps down in %g s\n"
+            "                     in the --lab file; 'quit' ramps down in %g s; with\n"
+            "                     --hold also the sensor's reading there ([sensor]\n"
+            "                     threshold_measured_g)\n"
             "  --list-devices     list the output devices and exit\n\n"
             "Ctrl-C, SIGTERM or SIGHUP ramps down (at most %g s) and exits, even during a\n"
             "'wait'; a second one ramps down in %g s.  An estop ramps down in %g s too.\n"
@@ -188,10 +193,12 @@ static void log_row(run *r, const char *event)
     for (; event[k] && k < SHK_LINE_MAX; k++)
         ev[k] = event[k] == '"' ? '\'' : (event[k] == '\r' || event[k] == '\n') ? ' ' : event[k];
     ev[k] = '\0';
-    char hf[256] = "";
+    char hf[256] = "", tail[40] = "";
     if (r->hold.on) {
         hf[0] = ',';
         hold_log_fields(&r->hold, hf + 1, sizeof hf - 1);
+        tail[0] = ',';
+        hold_log_tail(&r->hold, tail + 1, sizeof tail - 1);
     }
     /* holding, gamma/gamma_F is the target the loop holds (what it
      * measures is in the hold columns); the level's open-loop conversion
@@ -200,8 +207,8 @@ static void log_row(run *r, const char *event)
     if (r->hold.on && !r->hold.measure_only && !r->hold.paused && s.state == SHK_RUNNING &&
         r->hold.loop.mode == SHK_LOOP_HOLD)
         g = r->hold.loop.cfg.target;
-    fprintf(r->log.fp, "%.6f,%s,%.6g,%.6g,%.6g,%.9g%s,\"%s\"\n", s.time_s,
-            shk_state_name(s.state), g, s.level, s.target_level, s.frequency_hz, hf, ev);
+    fprintf(r->log.fp, "%.6f,%s,%.6g,%.6g,%.6g,%.9g%s,\"%s\"%s\n", s.time_s,
+            shk_state_name(s.state), g, s.level, s.target_level, s.frequency_hz, hf, ev, tail);
     /* each row reaches the file in progress at once: droplab live --follow
      * reads it while the shaker runs */
     fflush(r->log.fp);
@@ -454,9 +461,11 @@ static int store_threshold(run *r, const char *lab)
             msg("%s", err.msg);
             return 1;
         } else {
-            printf("measured at the mark: %s g +/- %.2g: stored [sensor] threshold_measured_g "
-                   "in %s\n",
-                   gv, r->hold.res.amp_se, lab);
+            char hv[40];
+            hold_log_tail(&r->hold, hv, sizeof hv);
+            printf("measured at the mark: %s g +/- %.2g (h/v %s %%): stored [sensor] "
+                   "threshold_measured_g in %s\n",
+                   gv, r->hold.res.amp_se, hv, lab);
         }
     }
     return 0;
@@ -530,11 +539,12 @@ static int console(run *r, const opts *o)
             if (rep.text[0])
                 printf("%s\n", rep.text);
             if (r->hold.on && strncmp(line + strspn(line, " \t"), "status", 6) == 0) {
-                char hf[256];
+                char hf[256], hv[40];
                 hold_log_fields(&r->hold, hf, sizeof hf);
+                hold_log_tail(&r->hold, hv, sizeof hv);
                 printf("hold: target %.6g; measured gamma/gamma_F,se,g,h2 %%,h3 %%,mode,sensor = "
-                       "%s\n",
-                       r->hold.loop.cfg.target, hf);
+                       "%s; h/v %s %%\n",
+                       r->hold.loop.cfg.target, hf, hv);
             }
             if (rep.help)
                 fputs(rep.help, stdout);
@@ -1006,14 +1016,16 @@ int main(int argc, char **argv)
         if (o.hold)
             fprintf(r.log.fp,
                     "# hold = %s: measured_* from the sensor's lock-in, gamma_F = %g g (%s); "
-                    "hold = open|hold|frozen|down|measure|paused, sensor = its state\n",
+                    "hold = open|hold|frozen|down|measure|paused, sensor = its state; "
+                    "h_over_v_pct = the horizontal fundamental over the vertical, %% (- for a "
+                    "one-axis sensor)\n",
                     o.hold, r.p.threshold_measured_g > 0 ? r.p.threshold_measured_g : r.p.threshold_g,
                     r.p.threshold_measured_g > 0 ? "[sensor] threshold_measured_g"
                                                  : "[bath] threshold_g");
         fprintf(r.log.fp,
                 "t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,%s"
-                "event\n",
-                o.hold ? HOLD_LOG_COLUMNS "," : "");
+                "event%s\n",
+                o.hold ? HOLD_LOG_COLUMNS "," : "", o.hold ? "," HOLD_LOG_TAIL_COLUMNS : "");
     }
     /* a timed run or a sweep starts before the stream opens: no lead-in */
     if (o.duration || o.find_threshold) {

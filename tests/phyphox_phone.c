@@ -7,11 +7,13 @@
  * which serves it on 127.0.0.1 as the app would, on the phone's clock.
  *
  *   phyphox_phone --port-file F [--rate HZ] [--clock-error E] [--rate-error E]
- *                 [--offset S] [--fault T:NAME]... [--connect PORT]
+ *                 [--offset S] [--hv R] [--fault T:NAME]... [--connect PORT]
  *
  * Writes the emulator's port to F once listening; connects its input to the
  * JACK port named by --connect (default PortAudio:out_0) whenever it
- * appears; sets the emulator's fault NAME (stall, stopped, gone, hang, cut,
+ * appears; --hv R: the phone's x axis sees R x the dish's vertical
+ * acceleration (the dish rocking: h/v = R exactly, the ratio of the
+ * fundamentals, whatever the distortion); sets the emulator's fault NAME (stall, stopped, gone, hang, cut,
  * nulls, huge, ctype, none) when T seconds of drive have passed.  Ends on
  * SIGTERM or SIGINT.  The audio callback only copies into a ring; the
  * plant and the emulator run on the main thread. */
@@ -120,11 +122,13 @@ int main(int argc, char **argv)
     const char *port_file = NULL, *source = "PortAudio:out_0";
     fault_at faults[MAX_FAULTS];
     int nf = 0, c;
+    double hv = 0.0;
     static const struct option lo[] = {
         {"port-file", required_argument, 0, 'p'}, {"rate", required_argument, 0, 'r'},
         {"clock-error", required_argument, 0, 'c'}, {"rate-error", required_argument, 0, 'e'},
         {"offset", required_argument, 0, 'o'},    {"fault", required_argument, 0, 'f'},
-        {"connect", required_argument, 0, 'C'},   {0, 0, 0, 0}};
+        {"connect", required_argument, 0, 'C'},   {"hv", required_argument, 0, 'h'},
+        {0, 0, 0, 0}};
     while ((c = getopt_long(argc, argv, "", lo, NULL)) != -1) {
         switch (c) {
         case 'p': port_file = optarg; break;
@@ -133,6 +137,7 @@ int main(int argc, char **argv)
         case 'e': ec.rate_error = atof(optarg); break;
         case 'o': ec.clock_offset_s = atof(optarg); break;
         case 'C': source = optarg; break;
+        case 'h': hv = atof(optarg); break;
         case 'f':
             if (nf == MAX_FAULTS || parse_fault(optarg, &faults[nf]) != 0) {
                 fprintf(stderr, "phyphox_phone: --fault T:NAME (%d at most), not '%s'\n",
@@ -212,7 +217,7 @@ int main(int argc, char **argv)
                 double n[3];
                 for (int a = 0; a < 3; a++)
                     n[a] = PHONE_NOISE_G * gauss(&rng);
-                emu_push(emu, t, G_M_S2 * n[0], G_M_S2 * n[1],
+                emu_push(emu, t, G_M_S2 * (hv * pl.accel_g + n[0]), G_M_S2 * n[1],
                          G_M_S2 * (1.0 + pl.accel_g + n[2]));
             }
         }

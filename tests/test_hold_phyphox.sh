@@ -91,7 +91,7 @@ run_once() {
     rm -f "$tmp/port"
     # shellcheck disable=SC2086
     "$PHONE" --port-file "$tmp/port" --clock-error 0.02 --rate-error -0.01 --offset 100 \
-        $pargs 2>"$tmp/$name.phone" &
+        --hv 0.03 $pargs 2>"$tmp/$name.phone" &
     ppid=$!
     for _ in $(seq 100); do
         [ -s "$tmp/port" ] && break
@@ -106,7 +106,7 @@ run_once() {
     ppid=
     grep -v '^#' "$tmp/$name.csv" | tail -n +2 >"$tmp/$name.rows"
 }
-# awk over the rows: $4 level, $7 measured gamma, $12 hold, $13 sensor
+# awk over the rows: $4 level, $7 measured gamma, $12 hold, $13 sensor, $15 h/v
 rows() { awk -F, "$2" "$tmp/$1.rows"; }
 
 # Held: the measurement within 0.3 % of 1.047 over [FROM, TO] s (open loop
@@ -123,6 +123,13 @@ held_checks() { # held_checks NAME FROM TO
     bad=$(rows "$name" '$1 > '"$from"' && $1 < '"$to"' && ($7 < 1.047 * 0.997 || $7 > 1.047 * 1.003) { n++ } END { print n + 0 }')
     check "$name: measured within 0.3 % ($bad outside)" test "$bad" -eq 0
     check "$name: never above max_level" test "$(rows "$name" '$4 > 0.5 { n++ } END { print n + 0 }')" -eq 0
+    # the phone's x axis sees 3 % of the vertical (--hv 0.03): the log's h/v
+    # is 3 % within 0.05 points; its standard error is the phone's 0.003 g
+    # noise over a 2 s window against 4.49 g: 0.003 sqrt(2/200) / 4.49 =
+    # 0.007 points at 100 Hz (0.0033 at 400 Hz), so 0.05 is 7 of them
+    check "$name: the log's last column, h/v" has "$tmp/$name.csv" ",event,h_over_v_pct\$"
+    bad=$(rows "$name" '$1 > '"$from"' && $1 < '"$to"' && $12 == "hold" && ($15 < 2.95 || $15 > 3.05) { n++ } END { print n + 0 }')
+    check "$name: h/v 3 % within 0.05 ($bad outside)" test "$bad" -eq 0
     check "$name: silent at the end" has "$tmp/$name.rows" '^[0-9.]*,stopped,0,0,'
 }
 # A fault from AT s: frozen with the sensor's STATE at the last level held

@@ -80,7 +80,8 @@ run() {
     fi
     grep -v '^#' "$tmp/$name.csv" | tail -n +2 >"$tmp/$name.rows"
 }
-# awk over the rows: $3 gamma set, $4 level, $7 measured gamma, $12 hold, $13 sensor
+# awk over the rows: $3 gamma set, $4 level, $7 measured gamma, $12 hold, $13 sensor,
+# $14 the event (the scripts' have no comma), $15 h/v
 rows() { local f=$1; shift; awk -F, "$@" "$tmp/$f.rows"; }
 
 # Held, from a script (the console's commands): 1.5 s before a 1 % step
@@ -94,9 +95,12 @@ run held "" --script "$tmp/held.script"
 check "held: exit 0" test "$rc" -eq 0
 check "held: holding" has "$tmp/held.err" "hold: holding gamma/gamma_F 1.047"
 check "held: the log's hold columns" \
-    has "$tmp/held.csv" "measured_gamma_over_gammaF,measured_se,measured_g,harmonic2_pct,harmonic3_pct,hold,sensor,event"
-t0=$(awk -F, '$NF ~ /"start"/ { print $1; exit }' "$tmp/held.rows")
-ts=$(awk -F, '$NF ~ /"gamma 1.05747"/ { print $1; exit }' "$tmp/held.rows")
+    has "$tmp/held.csv" "measured_gamma_over_gammaF,measured_se,measured_g,harmonic2_pct,harmonic3_pct,hold,sensor,event,h_over_v_pct"
+# one axis: no h/v ("-"), on every row
+check "held: h/v '-' for a one-axis sensor" \
+    test "$(rows held '$15 != "-" { n++ } END { print n + 0 }')" -eq 0
+t0=$(awk -F, '$14 ~ /"start"/ { print $1; exit }' "$tmp/held.rows")
+ts=$(awk -F, '$14 ~ /"gamma 1.05747"/ { print $1; exit }' "$tmp/held.rows")
 within() { # within FILE T_COL VALUE_COL FROM TO TARGET: rows in [FROM, TO) off the target by > 0.2 %
     awk -F, -v tc="$2" -v vc="$3" -v a="$4" -v b="$5" -v g="$6" \
         '$tc ~ /^[0-9]/ && $tc >= a && $tc < b { n++; if ($vc < g * 0.998 || $vc > g * 1.002) bad++ }
@@ -114,6 +118,7 @@ bad=$(within "$tmp/held.rows" 1 7 "$(awk -v a="$ts" 'BEGIN { print a + 1.0 }')" 
     "$(awk -v a="$ts" 'BEGIN { print a + 1.5 }')" 1.05747)
 check "held: 1 s after a 1 % step, at the new target ($bad outside)" test "$bad" -eq 0
 check "held: the console's status shows the hold" has "$tmp/held.out" "hold: target 1.05747"
+check "held: the console's status shows h/v" has "$tmp/held.out" "h/v - %"
 check "held: never above max_level" test "$(rows held '$4 > 0.5 { n++ } END { print n + 0 }')" -eq 0
 check "held: harmonics measured" test "$(rows held '$12 == "hold" && $11 > 0 && $11 < 5 { n++ } END { print n + 0 }')" -gt 10
 check "held: the run's summary" has "$tmp/held.err" "hold: measured gamma/gamma_F 1.0"

@@ -12,6 +12,7 @@
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
+#include <stdlib.h>
 
 #include <cmocka.h>
 
@@ -20,6 +21,8 @@
 #define FS 48000.0
 #define BLOCK 2400 /* 50 ms: the shaker's tick */
 #define QMAX 8192
+#define HV_X 0.03 /* the phone's horizontal axes see these fractions of the vertical */
+#define HV_Y 0.04
 
 typedef struct sim {
     double t;             /* host time, s */
@@ -156,8 +159,10 @@ static void run(double seconds)
                 if (nx != S.head) {
                     sensor_sample *q = &S.q[S.tail];
                     q->t_s = (double)S.k / 100.0;
-                    q->a_g[0] = 0.02 * S.pl.accel_g + S.noise_g * phone_gauss();
-                    q->a_g[1] = S.noise_g * phone_gauss();
+                    /* the dish rocking: a horizontal motion in phase with the
+                     * vertical, h/v = hypot(0.03, 0.04) = 5 % */
+                    q->a_g[0] = HV_X * S.pl.accel_g + S.noise_g * phone_gauss();
+                    q->a_g[1] = HV_Y * S.pl.accel_g + S.noise_g * phone_gauss();
                     q->a_g[2] = 1.0 + S.pl.accel_g + S.noise_g * phone_gauss();
                     S.due[S.tail] = th + S.latency_s;
                     S.tail = nx;
@@ -201,8 +206,21 @@ static void test_phone_held(void **state)
     }
     print_message("true gamma within %.3f %% over 10 s\n", 100 * worst);
     assert_true(worst < 0.003);
-    /* h/v from the phone's three axes: 0.02 */
-    assert_close(H.res.h_to_v, 0.02, 0.005);
+    /* h/v from the phone's three axes, as the session log and the
+     * console show it: 5 % within 0.25 points.  Its standard error is
+     * the phone's noise over the window's ~200 samples against the
+     * vertical's 4.49 g: 0.02 sqrt(2/200) / 4.49 = 0.045 points, so 0.25
+     * is 5 standard errors; the bias of the hypot from that noise is
+     * 0.045^2 / (2 x 5) = 0.0002 points (the plant's distortion is the
+     * same on every axis, the ratio is not moved by it). */
+    char col[40], *end;
+    hold_log_tail(&H, col, sizeof col);
+    double hv = strtod(col, &end);
+    assert_true(end != col && *end == '\0');
+    print_message("h/v logged %s %% (lock-in: %.4f +/- %.4f %%)\n", col, 100 * H.res.h_to_v,
+                  100 * H.res.h_to_v_se);
+    assert_close(hv, 100 * hypot(HV_X, HV_Y), 0.25);
+    assert_true(100 * H.res.h_to_v_se < 0.1);
 }
 
 /* The phone stops measuring: frozen at the last good level, then down. */

@@ -24,19 +24,21 @@ static void write_log(const char *path, int held_rows)
     dl_params p;
     dl_params_default(&p);
     dl_write_header(fp, "shaker session log", &p);
-    /* firmware/hold.h's HOLD_LOG_COLUMNS before the event */
+    /* firmware/hold.h's HOLD_LOG_COLUMNS before the event, its
+     * HOLD_LOG_TAIL_COLUMNS after it (a phone's h/v; "-" for one axis) */
     fprintf(fp, "t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,"
                 "measured_gamma_over_gammaF,measured_se,measured_g,harmonic2_pct,harmonic3_pct,"
-                "hold,sensor,event\n");
-    fprintf(fp, "0.1,ramping-up,0.5,0.1,0.2,80,0,0,0,nan,nan,open,wait,\"\"\n");
-    fprintf(fp, "1.0,running,1.08,0.216,0.216,80,1.03,4e-05,4.42,0.01,0.07,open,wait,\"\"\n");
+                "hold,sensor,event,h_over_v_pct\n");
+    fprintf(fp, "0.1,ramping-up,0.5,0.1,0.2,80,0,0,0,nan,nan,open,wait,\"\",nan\n");
+    fprintf(fp, "1.0,running,1.08,0.216,0.216,80,1.03,4e-05,4.42,0.01,0.07,open,wait,"
+                "\"gamma 1.047, start\",3.1\n");
     /* held: 1.046, 1.047, 1.048 alternating: mean 1.047, sd ~ 0.00082 */
     for (int i = 0; i < held_rows; i++)
-        fprintf(fp, "%.1f,running,1.047,0.2168,0.2168,80,%.3f,4e-05,4.49,0.01,0.07,hold,ok,\"\"\n",
+        fprintf(fp, "%.1f,running,1.047,0.2168,0.2168,80,%.3f,4e-05,4.49,0.01,0.07,hold,ok,\"\",-\n",
                 1.1 + 0.1 * i, 1.046 + 0.001 * (i % 3));
-    fprintf(fp, "9.0,running,1.047,0.2168,0.2168,80,0,0,0,nan,nan,frozen,silent,\"\"\n");
-    fprintf(fp, "9.1,running,1.047,0.2168,0.2168,80,0,0,0,nan,nan,frozen,silent,\"\"\n");
-    fprintf(fp, "9.5,ramping-down,0.9,0.1,0.2168,80,0,0,0,nan,nan,down,silent,\"\"\n");
+    fprintf(fp, "9.0,running,1.047,0.2168,0.2168,80,0,0,0,nan,nan,frozen,silent,\"\",nan\n");
+    fprintf(fp, "9.1,running,1.047,0.2168,0.2168,80,0,0,0,nan,nan,frozen,silent,\"\",nan\n");
+    fprintf(fp, "9.5,ramping-down,0.9,0.1,0.2168,80,0,0,0,nan,nan,down,silent,\"\",nan\n");
     fclose(fp);
 }
 

@@ -49,8 +49,8 @@ rc_open=$?
 end_plant
 
 # the plant's clock starts at the drive's first sample: the 'start' row
-t0=$(awk -F, '!/^#/ && $NF ~ /"start"/ { print $1; exit }' "$tmp/closed.csv")
-ts=$(awk -F, -v s="\"gamma $STEP\"" '!/^#/ && $NF == s { print $1; exit }' "$tmp/closed.csv")
+t0=$(awk -F, '!/^#/ && $14 ~ /"start"/ { print $1; exit }' "$tmp/closed.csv")
+ts=$(awk -F, -v s="\"gamma $STEP\"" '!/^#/ && $14 == s { print $1; exit }' "$tmp/closed.csv")
 maxlev=$(awk -F, '!/^#/ && NR > 1 && $4 + 0 > m { m = $4 + 0 } END { print m + 0 }' "$tmp/closed.csv")
 under=$(grep -c underflow "$tmp/closed.err" "$tmp/open.err" | awk -F: '{ s += $2 } END { print s }')
 awk -F, -v g="$G" -v st="$STEP" -v t0="$t0" -v ts="$ts" -v gf=4.29 -v maxlev="$maxlev" \
