@@ -199,6 +199,10 @@ PHYPHOX_TEST_OBJ := $(BUILD)/firmware/phyphox.o $(BUILD)/tests/phyphox_emu.o
 $(BUILD)/tests/test_phyphox: $(PHYPHOX_TEST_OBJ)
 $(BUILD)/tests/test_phyphox: TEST_EXTRA = $(PHYPHOX_TEST_OBJ) -lpthread
 $(BUILD)/tests/test_phyphox: CFLAGS_ALL += -Ifirmware
+# test_hold_faults: the host loop with the real phone client against the emulator
+$(BUILD)/tests/test_hold_faults: $(PHYPHOX_TEST_OBJ)
+$(BUILD)/tests/test_hold_faults: TEST_EXTRA = $(PHYPHOX_TEST_OBJ) -lpthread
+$(BUILD)/tests/test_hold_faults: CFLAGS_ALL += -Ifirmware
 $(BUILD)/fuzz/replay_phyphox $(BUILD)/fuzz/fuzz_phyphox: $(BUILD)/firmware/phyphox.o
 $(BUILD)/fuzz/replay_phyphox $(BUILD)/fuzz/fuzz_phyphox: FUZZ_EXTRA = $(BUILD)/firmware/phyphox.o
 $(BUILD)/fuzz/replay_phyphox $(BUILD)/fuzz/fuzz_phyphox: CFLAGS_ALL += -Ifirmware

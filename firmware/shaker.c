@@ -187,10 +187,11 @@ static void log_row(run *r, const char *event)
         return;
     shk_status s;
     shk_ctl_status(&r->ctl, &s);
-    /* the event (a console line) quoted, its own quotes made single */
-    char ev[SHK_LINE_MAX + 1];
+    /* the event (a console line of SHK_LINE_MAX at most, or a hold message
+     * with its source's reason) quoted, its own quotes made single */
+    char ev[512];
     size_t k = 0;
-    for (; event[k] && k < SHK_LINE_MAX; k++)
+    for (; event[k] && k < sizeof ev - 1; k++)
         ev[k] = event[k] == '"' ? '\'' : (event[k] == '\r' || event[k] == '\n') ? ' ' : event[k];
     ev[k] = '\0';
     char hf[256] = "", tail[40] = "";
@@ -214,9 +215,16 @@ static void log_row(run *r, const char *event)
     fflush(r->log.fp);
 }
 
+/* The hold's messages (a fault and its reason, a ramp down, holding
+ * again): on the console, and in the session log as the event of a row of
+ * their own, so the log says why as well as the state. */
+static run *say_run;
+
 static void say_line(const char *line)
 {
     msg("%s", line);
+    if (say_run)
+        log_row(say_run, line);
 }
 
 /* After every step: the hold's update, the log, the underflow and fault
@@ -981,6 +989,7 @@ int main(int argc, char **argv)
     if (rc)
         return rc;
     r.last_state = -1;
+    say_run = &r;
 
     /* the project's one cleanup handler for every terminating signal (its
      * temporaries removed), then the shaker's own on the three it answers

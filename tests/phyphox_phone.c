@@ -13,8 +13,10 @@
  * JACK port named by --connect (default PortAudio:out_0) whenever it
  * appears; --hv R: the phone's x axis sees R x the dish's vertical
  * acceleration (the dish rocking: h/v = R exactly, the ratio of the
- * fundamentals, whatever the distortion); sets the emulator's fault NAME (stall, stopped, gone, hang, cut,
- * nulls, huge, ctype, none) when T seconds of drive have passed.  Ends on
+ * fundamentals, whatever the distortion); sets the emulator's fault NAME
+ * (stall, stopped, gone, hang, cut, drop, nulls, nulltime, huge, ctype,
+ * ragged, error: phyphox_emu.h; none ends it) when T seconds of drive have
+ * passed.  Ends on
  * SIGTERM or SIGINT.  The audio callback only copies into a ring; the
  * plant and the emulator run on the main thread. */
 #include <errno.h>
@@ -70,7 +72,9 @@ static const struct {
 } fault_names[] = {
     {"none", EMU_FAULT_NONE},   {"stall", EMU_FAULT_STALL}, {"stopped", EMU_FAULT_STOPPED},
     {"gone", EMU_FAULT_GONE},   {"hang", EMU_FAULT_HANG},   {"cut", EMU_FAULT_CUT},
-    {"nulls", EMU_FAULT_NULLS}, {"huge", EMU_FAULT_HUGE},   {"ctype", EMU_FAULT_CTYPE},
+    {"drop", EMU_FAULT_DROP},   {"nulls", EMU_FAULT_NULLS}, {"nulltime", EMU_FAULT_NULL_TIME},
+    {"huge", EMU_FAULT_HUGE},   {"ctype", EMU_FAULT_CTYPE}, {"ragged", EMU_FAULT_RAGGED},
+    {"error", EMU_FAULT_ERROR},
 };
 
 typedef struct fault_at {

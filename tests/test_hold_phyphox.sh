@@ -8,10 +8,13 @@
 # drifting, distorting) -> an emulated phone running phyphox
 # (tests/phyphox_phone: its clock 2 % fast and 100 s ahead, its sensor 1 %
 # slow) -> HTTP on 127.0.0.1 -> the shaker's loop.  At 400 Hz the loop
-# holds gamma and the phone leaves the network and comes back (frozen, then
-# held again); at 100 Hz (the drive at its alias) it holds gamma and the
-# sensor stalls (frozen, then the drive ramps down); the console and the
-# log say why.
+# holds gamma, the phone leaves the network and comes back, then sends bad
+# answers (cut mid-JSON, null values, a login page, a huge buffer): frozen
+# at each, held again after it, the last one outlasting freeze_s: ramped
+# down; at 100 Hz (the drive at its alias) it holds gamma and the sensor
+# stalls (frozen, then the drive ramps down); the console and the log say
+# why.  Every bad answer, each ramping down, in simulated time with the
+# same client: tests/test_hold_faults.c.
 # Bad addresses first (no JACK needed); the rest is skipped without jackd.
 set -u
 BUILD=${BUILD:-build}
@@ -30,12 +33,14 @@ trap 'rm -rf "$tmp"' EXIT
 # bad addresses: refused with the options (exit 2), before any device; a
 # phone that is not there: refused at once (exit 1), no stream opened
 printf '[shaker]\nlevel_at_threshold = 0.2\nmax_level = 0.5\n' >"$tmp/lab.ini"
-bad_url() { # bad_url ADDRESS TEXT
+bad_url() { # bad_url ADDRESS TEXT: refused with the options, nothing opened or written
     "$SHAKER" --device system --lab "$tmp/lab.ini" --gamma 1 --duration 5 --hold "$1" \
-        >"$tmp/bad.out" 2>"$tmp/bad.err"
+        --session "$tmp/bad.csv" >"$tmp/bad.out" 2>"$tmp/bad.err"
     local rc=$?
     check "refused: $1 (exit $rc)" test "$rc" -eq 2
     check "refused: $1 says why" has "$tmp/bad.err" "$2"
+    check "refused: $1: nothing driven, no log" \
+        test -z "$(ls "$tmp" | grep '^bad\.csv')$(grep -i 'stream\|device\|underflow' "$tmp/bad.err")"
 }
 bad_url "phyphox:http://user:pw@10.0.0.5:8080" "no user or password"
 bad_url "phyphox:http://10.0.0.5:8080/get?accX" "no path, query or fragment"
@@ -128,47 +133,78 @@ held_checks() { # held_checks NAME FROM TO
     # noise over a 2 s window against 4.49 g: 0.003 sqrt(2/200) / 4.49 =
     # 0.007 points at 100 Hz (0.0033 at 400 Hz), so 0.05 is 7 of them
     check "$name: the log's last column, h/v" has "$tmp/$name.csv" ",event,h_over_v_pct\$"
-    bad=$(rows "$name" '$1 > '"$from"' && $1 < '"$to"' && $12 == "hold" && ($15 < 2.95 || $15 > 3.05) { n++ } END { print n + 0 }')
+    # (the rows of the loop's messages have commas in their event: not these)
+    bad=$(rows "$name" '$1 > '"$from"' && $1 < '"$to"' && $12 == "hold" && $14 == "\"\"" && ($15 < 2.95 || $15 > 3.05) { n++ } END { print n + 0 }')
     check "$name: h/v 3 % within 0.05 ($bad outside)" test "$bad" -eq 0
     check "$name: silent at the end" has "$tmp/$name.rows" '^[0-9.]*,stopped,0,0,'
 }
-# A fault from AT s: frozen with the sensor's STATE at the last level held
-# (never raised), the console saying TEXT.
-fault_checks() { # fault_checks NAME AT STATE TEXT
-    local name=$1 at=$2 state=$3 text=$4
-    check "$name: frozen, the sensor $state" \
-        test "$(rows "$name" '$1 > '"$at"' && $12 == "frozen" && $13 == "'"$state"'" { n++ } END { print n + 0 }')" -ge 3
-    check "$name: never raised while frozen" \
-        test "$(rows "$name" '$12 == "hold" { l = $5 } $12 == "frozen" && ($4 > l + 1e-9 || $5 > l + 1e-9) { n++ } END { print n + 0 }')" -eq 0
-    check "$name: the console says why" has "$tmp/$name.err" "$text"
+# A fault from AT to UNTIL s: frozen with the sensor's STATE at the last
+# level held (never raised), the console and the session log saying TEXT.
+fault_checks() { # fault_checks NAME AT UNTIL STATE TEXT
+    local name=$1 at=$2 until=$3 state=$4 text=$5
+    check "$name: frozen from $at s, the sensor $state" \
+        test "$(rows "$name" '$1 > '"$at"' && $1 < '"$until"' + 0.2 && $12 == "frozen" && $13 == "'"$state"'" { n++ } END { print n + 0 }')" -ge 2
+    check "$name: the console says why ($text)" has "$tmp/$name.err" "$text"
+    check "$name: the log says why ($text)" \
+        test "$(rows "$name" '$1 > '"$at"' && $1 < '"$until"' + 0.2 && $12 == "frozen" && index($0, "'"$text"'") { n++ } END { print n + 0 }')" -ge 1
+}
+never_raised() {
+    check "$1: never raised while frozen" \
+        test "$(rows "$1" '$12 == "hold" { l = $5 } $12 == "frozen" && ($4 > l + 1e-9 || $5 > l + 1e-9) { n++ } END { print n + 0 }')" -eq 0
+}
+held_again() { # held_again NAME FROM TO: held (the sensor ok) again in [FROM, TO]
+    check "$1: held again from $2 to $3 s" \
+        test "$(rows "$1" '$1 > '"$2"' && $1 < '"$3"' && $12 == "hold" && $13 == "ok" { n++ } END { print n + 0 }')" -ge 2
 }
 show() {
     [ "$fails" -gt 0 ] && sed 's/^/    | /' "$tmp/$1.err" "$tmp/$1.phone" | tail -n 30
 }
 
-# 400 Hz: held, the phone off the network for 0.5 s at 7 s (frozen), back (held
-# again: its samples of the gap arrive late, none lost), the run's end
-lab 1.5
+# Held from 3.2 s (a 2 s window filled, the frequency fitted in the
+# phone's clock, settled one window), within 0.3 % from 5.3 s: checked
+# from 5.8 s.  A fault's effect is seen at the next poll (0.1 s), a
+# recovery the same: 0.4 s of fault are 3-4 frozen updates, 0.4 s after it
+# 3-4 held ones (2 of each asked).  freeze_s = 1: ten frozen updates
+# before the ramp down.
+lab 1.0
+
+# 400 Hz: held; the phone off the network for 0.5 s (frozen, then held
+# again: its samples of the gap arrive late, none lost); then its bad
+# answers one after another, each frozen and held again after it: an
+# answer cut mid-JSON, null values, a Wi-Fi login page instead of JSON; at
+# last a huge buffer that does not end: down after freeze_s, exit 1.
 if [ "${DROPLAB_SANITIZED:-0}" = 1 ]; then
-    echo "skip: the gone-and-back run is not repeated under the sanitizers (time; the normal pass runs it)"
+    echo "skip: the 400 Hz run is not repeated under the sanitizers (time; the normal pass runs it; test_hold_faults runs every bad answer)"
 else
-run gone400 "--rate 400 --fault 7:gone --fault 7.5:none" --gamma 1.047 --duration 9
-check "gone400: exit 0 ($rc)" test "$rc" -eq 0
-held_checks gone400 6 6.9
-fault_checks gone400 7 gone "remote access"
-check "gone400: held again after the phone came back" \
-    test "$(rows gone400 '$1 > 7.7 && $1 < 8.6 && $12 == "hold" && $13 == "ok" { n++ } END { print n + 0 }')" -ge 5
-check "gone400: never down" test "$(rows gone400 '$12 == "down" { n++ } END { print n + 0 }')" -eq 0
-show gone400
+run bad400 "--rate 400 --fault 6.5:gone --fault 7:none --fault 8:cut --fault 8.4:none --fault 8.8:nulls --fault 9.2:none --fault 9.6:ctype --fault 10:none --fault 10.4:huge" \
+    --gamma 1.047 --duration 14
+check "bad400: exit 1 (ramped down on the last fault) ($rc)" test "$rc" -eq 1
+held_checks bad400 5.8 6.4
+fault_checks bad400 6.5 7.0 gone "remote access"
+held_again bad400 7.2 7.9
+fault_checks bad400 8.0 8.4 bad-data "cut short"
+held_again bad400 8.5 8.8
+fault_checks bad400 8.8 9.2 bad-data "null value"
+held_again bad400 9.3 9.6
+fault_checks bad400 9.6 10.0 bad-data "not JSON"
+held_again bad400 10.1 10.4
+fault_checks bad400 10.4 11.4 bad-data "over 1048576 bytes"
+never_raised bad400
+check "bad400: not down before the last fault" \
+    test "$(rows bad400 '$1 < 11.3 && $12 == "down" { n++ } END { print n + 0 }')" -eq 0
+check "bad400: down freeze_s after it" \
+    test "$(rows bad400 '$1 > 11.3 && $1 < 11.8 && $12 == "down" && $13 == "bad-data" { n++ } END { print n + 0 }')" -ge 1
+check "bad400: says so" has "$tmp/bad400.err" "ended: the hold ramped down the drive (sensor bad-data"
+show bad400
 fi
 
 # 100 Hz, the drive at its 21 Hz alias: held, then the sensor stalls:
-# frozen 1 s later, down freeze_s = 1.5 s after that, exit 1
-lab 1.5
-run stall100 "--rate 100 --fault 8.5:stall" --gamma 1.047 --duration 16
+# frozen 1 s later, down freeze_s after that, exit 1
+run stall100 "--rate 100 --fault 7:stall" --gamma 1.047 --duration 12
 check "stall100: exit 1 (the drive ramped down on a fault) ($rc)" test "$rc" -eq 1
-held_checks stall100 7 8.4
-fault_checks stall100 8.5 stalled "no new sample"
-check "stall100: then down" test "$(rows stall100 '$1 > 10.9 && $12 == "down" { n++ } END { print n + 0 }')" -gt 0
+held_checks stall100 5.8 6.9
+fault_checks stall100 7.9 9.0 stalled "no new sample"
+never_raised stall100
+check "stall100: then down" test "$(rows stall100 '$1 > 8.9 && $12 == "down" { n++ } END { print n + 0 }')" -gt 0
 show stall100
 [ "$fails" -eq 0 ]
