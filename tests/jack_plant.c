@@ -7,8 +7,12 @@
  * --hold input:1` then holds gamma through the real PortAudio path with
  * no sound card (a dummy JACK server).
  *
- *   jack_plant [--client NAME] [--fault KIND:AT_S] [--gain G] [--drift D]
- *              [--drift-s S] [--noise G] [--seed N] [--truth FILE]
+ *   jack_plant [--client NAME] [--fault KIND:AT_S[:UNTIL_S]]... [--gain G]
+ *              [--drift D] [--drift-s S] [--noise G] [--seed N] [--truth FILE]
+ *
+ * --fault: the sensor's fault KIND from AT_S to UNTIL_S (drive time, the
+ * plant's clock; to the end without UNTIL_S); several, one after another,
+ * make the phases of one run (the first that covers a moment counts).
  *
  * --truth FILE writes the dish's true peak acceleration (the fundamental
  * at the drive frequency, before sensor noise and faults) every 0.1 s:
@@ -36,6 +40,28 @@ static _Atomic uint64_t written;
 static _Atomic int64_t start_frame = -1; /* ring index of the first non-zero drive sample */
 static volatile sig_atomic_t stop;
 
+/* the faults' schedule (read by the audio callback, written before it runs) */
+#define MAX_FAULTS 8
+static struct {
+    plant_fault kind;
+    double from, until;
+} faults[MAX_FAULTS];
+static int n_faults;
+
+/* The fault of the moment into the plant's configuration: once a block
+ * (2048 frames, 43 ms at 48 kHz: the phases are seconds long). */
+static void schedule(void)
+{
+    double t = plant_time_s(&pl);
+    pl.cfg.fault = PLANT_OK;
+    for (int k = 0; k < n_faults; k++)
+        if (t >= faults[k].from && t < faults[k].until) {
+            pl.cfg.fault = faults[k].kind;
+            pl.cfg.fault_at_s = faults[k].from;
+            break;
+        }
+}
+
 static void on_signal(int s)
 {
     (void)s;
@@ -48,6 +74,8 @@ static int process(jack_nframes_t n, void *arg)
     const float *drive = jack_port_get_buffer(in_port, n);
     float *sensor = jack_port_get_buffer(out_port, n);
     uint64_t w = atomic_load_explicit(&written, memory_order_relaxed);
+    if (n_faults)
+        schedule();
     /* sample by sample: the truth is the plant's acceleration after each */
     for (jack_nframes_t i = 0; i < n; i++) {
         int was = pl.started;
@@ -68,8 +96,9 @@ static void nap_ms(int ms)
 
 static int usage(void)
 {
-    fprintf(stderr, "usage: jack_plant [--client NAME] [--fault KIND:AT_S] [--gain G] "
-                    "[--drift D] [--drift-s S] [--noise G] [--seed N] [--truth FILE]\n"
+    fprintf(stderr, "usage: jack_plant [--client NAME] [--fault KIND:AT_S[:UNTIL_S]]... "
+                    "[--gain G] [--drift D] [--drift-s S] [--noise G] [--seed N] "
+                    "[--truth FILE]\n"
                     "  KIND: silent, stall, noise, gain, clip\n");
     return 2;
 }
@@ -87,13 +116,18 @@ static int parse(int argc, char **argv, plant_cfg *c, const char **client, const
             *truth = v;
         } else if (strcmp(a, "--fault") == 0) {
             char kind[32];
-            double at;
-            if (sscanf(v, "%31[a-z]:%lf", kind, &at) != 2 || plant_fault_parse(kind) < 0) {
-                fprintf(stderr, "jack_plant: --fault %s: expected KIND:AT_S\n", v);
+            double at, until = INFINITY;
+            int k = sscanf(v, "%31[a-z]:%lf:%lf", kind, &at, &until);
+            if (k < 2 || plant_fault_parse(kind) < 0 || !(until > at) ||
+                n_faults == MAX_FAULTS) {
+                fprintf(stderr, "jack_plant: --fault %s: expected KIND:AT_S[:UNTIL_S] (%d at "
+                                "most)\n", v, MAX_FAULTS);
                 return 2;
             }
-            c->fault = (plant_fault)plant_fault_parse(kind);
-            c->fault_at_s = at;
+            faults[n_faults].kind = (plant_fault)plant_fault_parse(kind);
+            faults[n_faults].from = at;
+            faults[n_faults].until = until;
+            n_faults++;
         } else if (strcmp(a, "--gain") == 0) {
             c->gain_g = atof(v);
         } else if (strcmp(a, "--drift") == 0) {

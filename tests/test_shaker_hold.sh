@@ -7,9 +7,11 @@
 # plant (tests/jack_plant: a loudspeaker 3 % weaker than its calibration,
 # drifting, distorting, with sensor noise and latency) turning the shaker's
 # output into its input.  Short runs check the behaviour: held near the
-# target where open loop would be 3 % off, never above max_level, and every
-# fault the plant injects freezing the level, then ramping down, the log
-# saying why.  The figures (0.1 % over 60 s, the step response) are the
+# target where open loop would be 3 % off, a step, never above max_level
+# (pinned at a lowered one), the input silent and then clipping freezing
+# the level, then ramping down, the log and the console saying why (the
+# faults of the signal alone, stalled, noisy, a gain far off, in simulated
+# time: tests/test_hold_faults.c), the threshold as a measurement.  The figures (0.1 % over 60 s, the step response) are the
 # bench's: firmware/bench/hold_bench.sh.
 set -u
 BUILD=${BUILD:-build}
@@ -84,13 +86,16 @@ run() {
 # $14 the event (the scripts' have no comma), $15 h/v
 rows() { local f=$1; shift; awk -F, "$@" "$tmp/$f.rows"; }
 
-# Held, from a script (the console's commands): 1.5 s before a 1 % step
-# the measured gamma is within 0.2 % of 1.047 (the measurement's own error
+# Held, from a script (the console's commands): over the second before a
+# 1 % step the measured gamma is within 0.2 % of 1.047 (the measurement's own error
 # is 0.005 %; the loop's lag behind the 5 %/min drift costs 0.05 %: 0.2 %
 # is 4 times that and 15 times below the 3 % of open loop), and so is the
 # dish's true acceleration (the plant's truth, 1.047 x 4.29 g); 1 s after
-# the step both are within 0.2 % of 1.05747.
-printf 'gamma 1.047\nstart\nwait 4\ngamma 1.05747\nwait 1.5\nstatus\nquit\n' >"$tmp/held.script"
+# the step both are within 0.2 % of 1.05747.  The step comes 3.5 s after
+# the start: held from 1.1 s (ramp 0.5 s, one window 0.5 s), the 3 %
+# calibration error integrated out to 0.2 % by 2.1 s: the checked second
+# begins 0.4 s after that.
+printf 'gamma 1.047\nstart\nwait 3.5\ngamma 1.05747\nwait 1.5\nstatus\nquit\n' >"$tmp/held.script"
 run held "" --script "$tmp/held.script"
 check "held: exit 0" test "$rc" -eq 0
 check "held: holding" has "$tmp/held.err" "hold: holding gamma/gamma_F 1.047"
@@ -106,12 +111,12 @@ within() { # within FILE T_COL VALUE_COL FROM TO TARGET: rows in [FROM, TO) off 
         '$tc ~ /^[0-9]/ && $tc >= a && $tc < b { n++; if ($vc < g * 0.998 || $vc > g * 1.002) bad++ }
          END { print (n ? bad + 0 : -1) }' "$1"
 }
-n=$(rows held -v a="$ts" '$1 > a - 1.5 && $1 < a && $12 == "hold" && $13 == "ok" { n++ } END { print n + 0 }')
-check "held: ~15 updates held in 1.5 s ($n)" test "$n" -ge 11
-bad=$(within "$tmp/held.rows" 1 7 "$(awk -v a="$ts" 'BEGIN { print a - 1.5 }')" "$ts" 1.047)
+n=$(rows held -v a="$ts" '$1 > a - 1.0 && $1 < a && $12 == "hold" && $13 == "ok" { n++ } END { print n + 0 }')
+check "held: ~10 updates held in 1 s ($n)" test "$n" -ge 7
+bad=$(within "$tmp/held.rows" 1 7 "$(awk -v a="$ts" 'BEGIN { print a - 1.0 }')" "$ts" 1.047)
 check "held: measured within 0.2 % ($bad outside)" test "$bad" -eq 0
 # the truth is on the plant's clock: from the drive's start
-tbad=$(within "$tmp/held.truth" 1 2 "$(awk -v a="$ts" -v z="$t0" 'BEGIN { print a - z - 1.5 }')" \
+tbad=$(within "$tmp/held.truth" 1 2 "$(awk -v a="$ts" -v z="$t0" 'BEGIN { print a - z - 1.0 }')" \
     "$(awk -v a="$ts" -v z="$t0" 'BEGIN { print a - z }')" "$(awk 'BEGIN { print 1.047 * 4.29 }')")
 check "held: the dish's true gamma within 0.2 % ($tbad outside)" test "$tbad" -eq 0
 bad=$(within "$tmp/held.rows" 1 7 "$(awk -v a="$ts" 'BEGIN { print a + 1.0 }')" \
@@ -130,46 +135,52 @@ if [ "${DROPLAB_SANITIZED:-0}" = 1 ]; then
     exit
 fi
 
-# The limit: max_level 0.21 under the 0.216 the target needs: the level
-# sits at 0.21, never above, and gamma stays below the target.
-run limit "" --gamma 1.04 --max-level 0.21 --duration 3.5
-check "limit: never above 0.21" test "$(rows limit '$4 > 0.21 { n++ } END { print n + 0 }')" -eq 0
-check "limit: pinned at 0.21" test "$(rows limit '$1 > 2.2 && $1 < 2.9 && $4 > 0.2095 { n++ } END { print n + 0 }')" -ge 5
-check "limit: gamma below the target" test "$(rows limit '$1 > 2.2 && $1 < 2.9 && $7 > 1.04 { n++ } END { print n + 0 }')" -eq 0
-
-# Faults from 1.6 s of drive on: frozen at the last good level (never
-# raised), then down after freeze_s = 1 s, exit 1, the reason logged.
-fault_case() { # fault_case KIND EXPECTED_SENSOR_STATE
-    local kind=$1 want=$2
-    run "f_$kind" "--fault $kind:1.6" --gamma 1.047 --duration 12
-    check "$kind: exit 1" test "$rc" -eq 1
-    check "$kind: frozen, says why" has "$tmp/f_$kind.err" "($want"
-    check "$kind: ramped down" has "$tmp/f_$kind.err" "ended: the hold ramped down the drive (sensor $want"
-    check "$kind: logged frozen" test "$(rows "f_$kind" '$12 == "frozen" && $13 == "'"$want"'" { n++ } END { print n + 0 }')" -ge 5
-    check "$kind: logged down" test "$(rows "f_$kind" '$12 == "down" && $13 == "'"$want"'" { n++ } END { print n + 0 }')" -ge 1
-    # the level while frozen: never above the last one held
-    local up
-    up=$(rows "f_$kind" '$12 == "hold" { last = $5 } $12 == "frozen" && $5 > last + 1e-9 { n++ } END { print n + 0 }')
-    check "$kind: not raised while frozen" test "$up" -eq 0
-    check "$kind: ended early, silent" has "$tmp/f_$kind.rows" '^[0-6]\.[0-9]*,stopped,0,0,'
+# The limit and the input's faults, as phases of one run (each run costs
+# a server connection and a plant start; the faults that are a property of
+# the signal alone, stalled, noisy and a gain far off, are in simulated
+# time with the same loop: tests/test_hold_faults.c, with these two too).
+# max_level 0.21 under the 0.216 the target needs: the level sits at 0.21,
+# never above, gamma below the target.  Then the sensor silent (a cable
+# off) from 2.3 s to 4.3 s (held from 1.1 s, at the limit from 1.6 s):
+# frozen at the last good level (never raised), down freeze_s = 1 s later,
+# silent; the script starts again at 4.5 s (up 0.5 s, settled one window
+# 0.5 s later: held again from 5.5 s); the input clipping from 6.1 s:
+# frozen, down, exit 1.  The log and the console say why at each.
+printf 'gamma 1.04\nstart\nwait 4.5\nstart\nwait 3.6\nquit\n' >"$tmp/faults.script"
+run faults "--fault silent:2.3:4.3 --fault clip:6.1" --max-level 0.21 --script "$tmp/faults.script"
+check "limit: never above 0.21" test "$(rows faults '$4 > 0.21 { n++ } END { print n + 0 }')" -eq 0
+check "limit: pinned at 0.21" test "$(rows faults '$1 > 1.7 && $1 < 2.3 && $4 > 0.2095 { n++ } END { print n + 0 }')" -ge 5
+check "limit: gamma below the target" test "$(rows faults '$1 > 1.7 && $1 < 2.3 && $7 > 1.04 { n++ } END { print n + 0 }')" -eq 0
+check "faults: exit 1 (the last ramped down)" test "$rc" -eq 1
+phase() { # phase KIND STATE FROM TO: frozen, said why, down and silent in [FROM, TO)
+    local kind=$1 want=$2 from=$3 to=$4
+    check "$kind: frozen, says why" has "$tmp/faults.err" "($want"
+    check "$kind: logged frozen" test "$(rows faults '$1 >= '"$from"' && $1 < '"$to"' && $12 == "frozen" && $13 == "'"$want"'" { n++ } END { print n + 0 }')" -ge 5
+    check "$kind: the log says why" test "$(rows faults '$1 >= '"$from"' && $1 < '"$to"' && $12 == "frozen" && index($0, "level frozen at") { n++ } END { print n + 0 }')" -ge 1
+    check "$kind: logged down" test "$(rows faults '$1 >= '"$from"' && $1 < '"$to"' && $12 == "down" && $13 == "'"$want"'" { n++ } END { print n + 0 }')" -ge 1
+    check "$kind: ramped down, silent" test "$(rows faults '$1 >= '"$from"' && $1 < '"$to"' && $2 == "stopped" && $4 == 0 { n++ } END { print n + 0 }')" -ge 1
 }
-fault_case silent silent
-fault_case stall silent
-fault_case noise noisy
-fault_case gain implausible
-fault_case clip clipping
+phase silent silent 2.3 4.5
+check "silent: the console says it ramps down" has "$tmp/faults.err" "(silent) for 1 s: ramping down"
+check "held again after the restart" test "$(rows faults '$1 > 5.6 && $1 < 6.1 && $12 == "hold" && $13 == "ok" { n++ } END { print n + 0 }')" -ge 3
+phase clip clipping 6.1 8.1
+check "clip: ramped down at the end" has "$tmp/faults.err" "ended: the hold ramped down the drive (sensor clipping"
+up=$(rows faults '$12 == "hold" { last = $5 } $12 == "frozen" && $5 > last + 1e-9 { n++ } END { print n + 0 }')
+check "faults: not raised while frozen" test "$up" -eq 0
 
 # The threshold as a measurement: --find-threshold --hold stores the
 # sensor's reading at the mark, scaled to the level marked (the window
 # lags the sweep): the plant's gain (20.8 g per level, less its drift of
-# 5 % per minute over the 3 s, plus its cubic term's 0.25 % at this level)
+# 5 % per minute over the 2 s, plus its cubic term's 0.25 % at this level)
 # times the level, within 1 % (the sensor's noise is 0.04 % of it; a
-# window mapped one JACK period off the level history is 1.7 % off).
+# window mapped one JACK period off the level history is 2 % off at this
+# sweep's 0.125 per s).  The sweep, 0 to 0.5 over 4 s, is marked at 2 s:
+# level 0.25, where the cubic term and the drift are as written above.
 cp "$tmp/lab.ini" "$tmp/thr.ini"
-printf 'wait 2.5\nmark\n' >"$tmp/thr.script"
+printf 'wait 2\nmark\n' >"$tmp/thr.script"
 "$PLANT" >"$tmp/thr.plant" 2>&1 &
 ppid=$!
-"$SHAKER" --device system --hold input:1 --lab "$tmp/thr.ini" --find-threshold --ramp 5 \
+"$SHAKER" --device system --hold input:1 --lab "$tmp/thr.ini" --find-threshold --ramp 4 \
     --script "$tmp/thr.script" >"$tmp/thr.out" 2>"$tmp/thr.err"
 rc=$?
 for _ in $(seq 40); do kill -0 "$ppid" 2>/dev/null || break; sleep 0.05; done
@@ -183,7 +194,7 @@ check "threshold: the level stored ($lvl)" test -n "$lvl"
 check "threshold: the measurement stored ($meas g)" test -n "$meas"
 check "threshold: says so" has "$tmp/thr.out" "stored \[sensor\] threshold_measured_g"
 check "threshold: the reading is the plant's gain x the level" \
-    awk -v l="${lvl:-0}" -v m="${meas:-0}" 'BEGIN { e = 20.8 * 0.9975 * 1.0025 * l; exit !(m > e * 0.99 && m < e * 1.01) }'
+    awk -v l="${lvl:-0}" -v m="${meas:-0}" 'BEGIN { e = 20.8 * 0.9983 * 1.0025 * l; exit !(m > e * 0.99 && m < e * 1.01) }'
 
 # Bad sources and setups: refused before anything plays.
 skipcase=0
