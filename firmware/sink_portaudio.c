@@ -4,6 +4,7 @@
  * allocation, I/O); a tone ends by frame count (the core's stop_after)
  * and the callback returning paComplete, never by sleeping. */
 #include <fcntl.h>
+#include <pa_jack.h>
 #include <portaudio.h>
 #include <stdatomic.h>
 #include <stdlib.h>
@@ -75,6 +76,13 @@ static dl_status pa_start_lib(dl_err *err)
 {
     /* never start a JACK server as a side effect of listing devices */
     setenv("JACK_NO_START_SERVER", "1", 0);
+    /* the JACK client's name (PortAudio's default: "PortAudio"): JACK 2
+     * names a client's socket after the client, not its server, so
+     * shakers on servers of their own (a test bench running several side
+     * by side) need names of their own */
+    const char *jn = getenv("SHAKER_JACK_CLIENT");
+    if (jn && *jn)
+        PaJack_SetClientName(jn);
     quiet_begin();
     PaError e = Pa_Initialize();
     quiet_end();

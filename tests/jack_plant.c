@@ -27,6 +27,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "plant.h"
 #include "shk_lockin.h"
@@ -175,9 +176,13 @@ int main(int argc, char **argv)
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
     jack_client_t *jc = NULL;
+    /* a name of its own: JACK 2 names a client's socket after the client,
+     * not its server, and a test may run plants on several servers */
+    char name[64];
+    snprintf(name, sizeof name, "plant-%ld", (long)getpid());
     /* the server may still be starting: try for 10 s */
     for (int i = 0; i < 200 && !jc && !stop; i++) {
-        jc = jack_client_open("plant", JackNoStartServer, NULL);
+        jc = jack_client_open(name, JackNoStartServer, NULL);
         if (!jc)
             nap_ms(50);
     }

@@ -31,6 +31,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "phyphox_emu.h"
 #include "plant.h"
@@ -166,7 +167,11 @@ int main(int argc, char **argv)
         return 1;
     }
     jack_status_t js;
-    jack_client_t *jc = jack_client_open("phone", JackNoStartServer, &js);
+    /* a name of its own: JACK 2 names a client's socket after the client,
+     * not its server, and a test may run phones on several servers */
+    char name[64];
+    snprintf(name, sizeof name, "phone-%ld", (long)getpid());
+    jack_client_t *jc = jack_client_open(name, JackNoStartServer, &js);
     if (!jc) {
         fprintf(stderr, "phyphox_phone: no JACK server (status 0x%x)\n", (unsigned)js);
         emu_stop(emu);

@@ -67,11 +67,16 @@ fi
 tmp=$(mktemp -d)
 ppid=
 source "$(dirname "$0")/jack_lib.sh"
-if ! jack_start phyphox; then
-    echo "skip: the JACK dummy server did not start"
-    [ "$fails" -eq 0 ] || exit 1
-    exit 77
-fi
+# one server for each run (below), side by side; the sanitizers run one
+servers="p400 p100"
+[ "${DROPLAB_SANITIZED:-0}" = 1 ] && servers=p100
+for srv in $servers; do
+    if ! jack_start "$srv"; then
+        echo "skip: the JACK dummy server did not start"
+        [ "$fails" -eq 0 ] || exit 1
+        exit 77
+    fi
+done
 # the calibration says 21.45 g per unit level (4.29 g at 0.2); the plant
 # gives 20.8: open loop would drive gamma 3 % low.  lab FREEZE_S writes it.
 lab() {
@@ -93,16 +98,18 @@ run() {
 run_once() {
     local name=$1 pargs=$2
     shift 2
-    rm -f "$tmp/port"
+    local port=$tmp/$name.port
+    rm -f "$port"
     # shellcheck disable=SC2086
-    "$PHONE" --port-file "$tmp/port" --clock-error 0.02 --rate-error -0.01 --offset 100 \
-        --hv 0.03 $pargs 2>"$tmp/$name.phone" &
+    "$PHONE" --port-file "$port" --clock-error 0.02 --rate-error -0.01 --offset 100 \
+        --hv 0.03 --connect "${SHAKER_JACK_CLIENT:-PortAudio}:out_0" $pargs \
+        2>"$tmp/$name.phone" &
     ppid=$!
     for _ in $(seq 100); do
-        [ -s "$tmp/port" ] && break
+        [ -s "$port" ] && break
         sleep 0.05
     done
-    "$SHAKER" --device system --hold "phyphox:http://127.0.0.1:$(cat "$tmp/port")" \
+    "$SHAKER" --device system --hold "phyphox:http://127.0.0.1:$(cat "$port")" \
         --lab "$tmp/lab.ini" --ramp 0.5 --session "$tmp/$name.csv" "$@" \
         >"$tmp/$name.out" 2>"$tmp/$name.err"
     rc=$?
@@ -148,9 +155,9 @@ fault_checks() { # fault_checks NAME AT UNTIL STATE TEXT
     check "$name: the log says why ($text)" \
         test "$(rows "$name" '$1 > '"$at"' && $1 < '"$until"' + 0.2 && $12 == "frozen" && index($0, "'"$text"'") { n++ } END { print n + 0 }')" -ge 1
 }
-never_raised() {
+never_raised() { # (2e-6: the log prints 6 digits, two roundings of a level ~0.2)
     check "$1: never raised while frozen" \
-        test "$(rows "$1" '$12 == "hold" { l = $5 } $12 == "frozen" && ($4 > l + 1e-9 || $5 > l + 1e-9) { n++ } END { print n + 0 }')" -eq 0
+        test "$(rows "$1" '$12 == "hold" { l = $5 } $12 == "frozen" && ($4 > l + 2e-6 || $5 > l + 2e-6) { n++ } END { print n + 0 }')" -eq 0
 }
 held_again() { # held_again NAME FROM TO: held (the sensor ok) again in [FROM, TO]
     check "$1: held again from $2 to $3 s" \
@@ -161,50 +168,75 @@ show() {
 }
 
 # Held from 3.2 s (a 2 s window filled, the frequency fitted in the
-# phone's clock, settled one window), within 0.3 % from 5.3 s: checked
-# from 5.8 s.  A fault's effect is seen at the next poll (0.1 s), a
+# phone's clock, settled one window), or from 3.9 s when the fit retuned
+# once more (the window refilled), within 0.3 % 2-2.4 s later: checked
+# from 6.3 s at 400 Hz, 7 s at 100 Hz (where a retune is likelier).  A fault's effect is seen at the next poll (0.1 s), a
 # recovery the same: 0.4 s of fault are 3-4 frozen updates, 0.4 s after it
 # 3-4 held ones (2 of each asked).  freeze_s = 1: ten frozen updates
 # before the ramp down.
 lab 1.0
+
+# The two runs side by side, each on a server of its own (and a JACK client
+# name of its own: JACK 2 names a client's socket after the client alone):
+# their checks follow the drive's clock, nothing in one waits on the other.
+bgpids=
+bg() { # bg SERVER NAME "PHONE ARGS" SHAKER ARGS...: run in the background; NAME.status
+    local srv=$1
+    shift
+    (
+        trap - EXIT
+        export JACK_DEFAULT_SERVER=$(jack_name "$srv") SHAKER_JACK_CLIENT=shaker-$srv
+        run "$@"
+        echo "$rc" >"$tmp/$1.status"
+    ) &
+    bgpids="$bgpids $!"
+}
+status() { read -r rc <"$tmp/$1.status" || rc=1; }
 
 # 400 Hz: held; the phone off the network for 0.5 s (frozen, then held
 # again: its samples of the gap arrive late, none lost); then its bad
 # answers one after another, each frozen and held again after it: an
 # answer cut mid-JSON, null values, a Wi-Fi login page instead of JSON; at
 # last a huge buffer that does not end: down after freeze_s, exit 1.
+if [ "${DROPLAB_SANITIZED:-0}" != 1 ]; then
+    bg p400 bad400 "--rate 400 --fault 7:gone --fault 7.5:none --fault 8.5:cut --fault 8.9:none --fault 9.3:nulls --fault 9.7:none --fault 10.1:ctype --fault 10.5:none --fault 10.9:huge" \
+        --gamma 1.047 --duration 14
+fi
+# 100 Hz, the drive at its 21 Hz alias: held, then the sensor stalls:
+# frozen 1 s later, down freeze_s after that, exit 1
+bg p100 stall100 "--rate 100 --fault 8.5:stall" --gamma 1.047 --duration 14
+# shellcheck disable=SC2086
+wait $bgpids
+
 if [ "${DROPLAB_SANITIZED:-0}" = 1 ]; then
     echo "skip: the 400 Hz run is not repeated under the sanitizers (time; the normal pass runs it; test_hold_faults runs every bad answer)"
 else
-run bad400 "--rate 400 --fault 6.5:gone --fault 7:none --fault 8:cut --fault 8.4:none --fault 8.8:nulls --fault 9.2:none --fault 9.6:ctype --fault 10:none --fault 10.4:huge" \
-    --gamma 1.047 --duration 14
+status bad400
 check "bad400: exit 1 (ramped down on the last fault) ($rc)" test "$rc" -eq 1
-held_checks bad400 5.8 6.4
-fault_checks bad400 6.5 7.0 gone "remote access"
-held_again bad400 7.2 7.9
-fault_checks bad400 8.0 8.4 bad-data "cut short"
-held_again bad400 8.5 8.8
-fault_checks bad400 8.8 9.2 bad-data "null value"
-held_again bad400 9.3 9.6
-fault_checks bad400 9.6 10.0 bad-data "not JSON"
-held_again bad400 10.1 10.4
-fault_checks bad400 10.4 11.4 bad-data "over 1048576 bytes"
+held_checks bad400 6.3 6.9
+fault_checks bad400 7.0 7.5 gone "remote access"
+held_again bad400 7.7 8.4
+fault_checks bad400 8.5 8.9 bad-data "cut short"
+held_again bad400 9.0 9.3
+fault_checks bad400 9.3 9.7 bad-data "null value"
+held_again bad400 9.8 10.1
+fault_checks bad400 10.1 10.5 bad-data "not JSON"
+held_again bad400 10.6 10.9
+fault_checks bad400 10.9 11.9 bad-data "over 1048576 bytes"
 never_raised bad400
 check "bad400: not down before the last fault" \
-    test "$(rows bad400 '$1 < 11.3 && $12 == "down" { n++ } END { print n + 0 }')" -eq 0
+    test "$(rows bad400 '$1 < 11.8 && $12 == "down" { n++ } END { print n + 0 }')" -eq 0
 check "bad400: down freeze_s after it" \
-    test "$(rows bad400 '$1 > 11.3 && $1 < 11.8 && $12 == "down" && $13 == "bad-data" { n++ } END { print n + 0 }')" -ge 1
+    test "$(rows bad400 '$1 > 11.8 && $1 < 12.3 && $12 == "down" && $13 == "bad-data" { n++ } END { print n + 0 }')" -ge 1
 check "bad400: says so" has "$tmp/bad400.err" "ended: the hold ramped down the drive (sensor bad-data"
 show bad400
 fi
 
-# 100 Hz, the drive at its 21 Hz alias: held, then the sensor stalls:
-# frozen 1 s later, down freeze_s after that, exit 1
-run stall100 "--rate 100 --fault 7:stall" --gamma 1.047 --duration 12
+status stall100
 check "stall100: exit 1 (the drive ramped down on a fault) ($rc)" test "$rc" -eq 1
-held_checks stall100 5.8 6.9
-fault_checks stall100 7.9 9.0 stalled "no new sample"
+held_checks stall100 7.0 8.4
+fault_checks stall100 9.4 10.5 stalled "no new sample"
 never_raised stall100
-check "stall100: then down" test "$(rows stall100 '$1 > 8.9 && $12 == "down" { n++ } END { print n + 0 }')" -gt 0
+check "stall100: then down" test "$(rows stall100 '$1 > 10.4 && $12 == "down" { n++ } END { print n + 0 }')" -gt 0
 show stall100
 [ "$fails" -eq 0 ]

@@ -27,10 +27,15 @@ if [ ! -x "$PLANT" ]; then
 fi
 tmp=$(mktemp -d)
 source "$(dirname "$0")/jack_lib.sh"
-if ! jack_start hold; then
-    echo "skip: the JACK dummy server did not start"
-    exit 77
-fi
+# one server for each run (below); under the sanitizers the first run only
+servers="hold faults thr"
+[ "${DROPLAB_SANITIZED:-0}" = 1 ] && servers=hold
+for srv in $servers; do
+    if ! jack_start "$srv"; then
+        echo "skip: the JACK dummy server did not start"
+        exit 77
+    fi
+done
 fails=0
 skipcase=0
 check() { # check NAME CONDITION...
@@ -63,7 +68,8 @@ run() {
     skipcase=0
     for try in 1 2 3; do
         # shellcheck disable=SC2086
-        "$PLANT" $pargs --truth "$tmp/$name.truth" >"$tmp/$name.plant" 2>&1 &
+        "$PLANT" --client "${SHAKER_JACK_CLIENT:-PortAudio}" $pargs --truth "$tmp/$name.truth" \
+            >"$tmp/$name.plant" 2>&1 &
         ppid=$!
         "$SHAKER" --device system --hold input:1 --lab "$tmp/lab.ini" --ramp 0.5 \
             --session "$tmp/$name.csv" "$@" >"$tmp/$name.out" 2>"$tmp/$name.err"
@@ -86,6 +92,40 @@ run() {
 # $14 the event (the scripts' have no comma), $15 h/v
 rows() { local f=$1; shift; awk -F, "$@" "$tmp/$f.rows"; }
 
+thr_run() { # the threshold run (its own: no retry; skipped on an underflow)
+    cp "$tmp/lab.ini" "$tmp/thr.ini"
+    printf 'wait 2\nmark\n' >"$tmp/thr.script"
+    "$PLANT" --client "${SHAKER_JACK_CLIENT:-PortAudio}" >"$tmp/thr.plant" 2>&1 &
+    ppid=$!
+    "$SHAKER" --device system --hold input:1 --lab "$tmp/thr.ini" --find-threshold --ramp 4 \
+        --script "$tmp/thr.script" >"$tmp/thr.out" 2>"$tmp/thr.err"
+    rc=$?
+    for _ in $(seq 40); do kill -0 "$ppid" 2>/dev/null || break; sleep 0.05; done
+    kill "$ppid" 2>/dev/null; wait "$ppid" 2>/dev/null; ppid=
+    skipcase=0
+    grep -q "audio underflow" "$tmp/thr.err" && { echo "skip: threshold: an audio underflow (a loaded machine)"; skipcase=1; }
+}
+
+# The runs side by side, each on a server of its own: their checks follow
+# the drive's clock (frames), and nothing in one waits on another, so the
+# test takes its longest run's time, not their sum.  Each writes its exit
+# status and whether it was skipped to NAME.status; the checks follow.
+bgpids=
+bg() { # bg SERVER COMMAND NAME ARGS...
+    local srv=$1
+    shift
+    (
+        trap - EXIT
+        # a server and a client name of its own (JACK 2 names a client's
+        # socket after the client alone: two "PortAudio"s would collide)
+        export JACK_DEFAULT_SERVER=$(jack_name "$srv") SHAKER_JACK_CLIENT=shaker-$srv
+        "$@"
+        echo "$rc $skipcase" >"$tmp/$2.status"
+    ) &
+    bgpids="$bgpids $!"
+}
+status() { read -r rc skipcase <"$tmp/$1.status" || { rc=1; skipcase=0; }; }
+
 # Held, from a script (the console's commands): over the second before a
 # 1 % step the measured gamma is within 0.2 % of 1.047 (the measurement's own error
 # is 0.005 %; the loop's lag behind the 5 %/min drift costs 0.05 %: 0.2 %
@@ -96,14 +136,44 @@ rows() { local f=$1; shift; awk -F, "$@" "$tmp/$f.rows"; }
 # calibration error integrated out to 0.2 % by 2.1 s: the checked second
 # begins 0.4 s after that.
 printf 'gamma 1.047\nstart\nwait 3.5\ngamma 1.05747\nwait 1.5\nstatus\nquit\n' >"$tmp/held.script"
-run held "" --script "$tmp/held.script"
+bg hold run held "" --script "$tmp/held.script"
+
+# The limit and the input's faults, as phases of one run (each run costs
+# a server connection and a plant start; the faults that are a property of
+# the signal alone, stalled, noisy and a gain far off, are in simulated
+# time with the same loop: tests/test_hold_faults.c, with these two too).
+# max_level 0.21 under the 0.216 the target needs: the level sits at 0.21,
+# never above, gamma below the target.  Then the sensor silent (a cable
+# off) from 2.3 s to 4.3 s (held from 1.1 s, at the limit from 1.6 s):
+# frozen at the last good level (never raised), down freeze_s = 1 s later,
+# silent; the script starts again at 4.5 s (up 0.5 s, settled one window
+# 0.5 s later: held again from 5.5 s); the input clipping from 6.1 s:
+# frozen, down, exit 1.  The log and the console say why at each.
+if [ "${DROPLAB_SANITIZED:-0}" != 1 ]; then
+    printf 'gamma 1.04\nstart\nwait 4.5\nstart\nwait 3.6\nquit\n' >"$tmp/faults.script"
+    bg faults run faults "--fault silent:2.3:4.3 --fault clip:6.1" --max-level 0.21 --script "$tmp/faults.script"
+
+    # The threshold as a measurement: --find-threshold --hold stores the
+    # sensor's reading at the mark, scaled to the level marked (the window
+    # lags the sweep): the plant's gain (20.8 g per level, less its drift of
+    # 5 % per minute over the 2 s, plus its cubic term's 0.25 % at this level)
+    # times the level, within 1 % (the sensor's noise is 0.04 % of it; a
+    # window mapped one JACK period off the level history is 2 % off at this
+    # sweep's 0.125 per s).  The sweep, 0 to 0.5 over 4 s, is marked at 2 s:
+    # level 0.25, where the cubic term and the drift are as written above.
+    bg thr thr_run thr
+fi
+# shellcheck disable=SC2086
+wait $bgpids
+
+status held
 check "held: exit 0" test "$rc" -eq 0
 check "held: holding" has "$tmp/held.err" "hold: holding gamma/gamma_F 1.047"
 check "held: the log's hold columns" \
     has "$tmp/held.csv" "measured_gamma_over_gammaF,measured_se,measured_g,harmonic2_pct,harmonic3_pct,hold,sensor,event,h_over_v_pct"
-# one axis: no h/v ("-"), on every row
+# one axis: no h/v ("-"), on every row (those with an event of no comma)
 check "held: h/v '-' for a one-axis sensor" \
-    test "$(rows held '$15 != "-" { n++ } END { print n + 0 }')" -eq 0
+    test "$(rows held '$14 !~ /,/ && $15 != "-" { n++ } END { print n + 0 }')" -eq 0
 t0=$(awk -F, '$14 ~ /"start"/ { print $1; exit }' "$tmp/held.rows")
 ts=$(awk -F, '$14 ~ /"gamma 1.05747"/ { print $1; exit }' "$tmp/held.rows")
 within() { # within FILE T_COL VALUE_COL FROM TO TARGET: rows in [FROM, TO) off the target by > 0.2 %
@@ -135,19 +205,7 @@ if [ "${DROPLAB_SANITIZED:-0}" = 1 ]; then
     exit
 fi
 
-# The limit and the input's faults, as phases of one run (each run costs
-# a server connection and a plant start; the faults that are a property of
-# the signal alone, stalled, noisy and a gain far off, are in simulated
-# time with the same loop: tests/test_hold_faults.c, with these two too).
-# max_level 0.21 under the 0.216 the target needs: the level sits at 0.21,
-# never above, gamma below the target.  Then the sensor silent (a cable
-# off) from 2.3 s to 4.3 s (held from 1.1 s, at the limit from 1.6 s):
-# frozen at the last good level (never raised), down freeze_s = 1 s later,
-# silent; the script starts again at 4.5 s (up 0.5 s, settled one window
-# 0.5 s later: held again from 5.5 s); the input clipping from 6.1 s:
-# frozen, down, exit 1.  The log and the console say why at each.
-printf 'gamma 1.04\nstart\nwait 4.5\nstart\nwait 3.6\nquit\n' >"$tmp/faults.script"
-run faults "--fault silent:2.3:4.3 --fault clip:6.1" --max-level 0.21 --script "$tmp/faults.script"
+status faults
 check "limit: never above 0.21" test "$(rows faults '$4 > 0.21 { n++ } END { print n + 0 }')" -eq 0
 check "limit: pinned at 0.21" test "$(rows faults '$1 > 1.7 && $1 < 2.3 && $4 > 0.2095 { n++ } END { print n + 0 }')" -ge 5
 check "limit: gamma below the target" test "$(rows faults '$1 > 1.7 && $1 < 2.3 && $7 > 1.04 { n++ } END { print n + 0 }')" -eq 0
@@ -168,25 +226,7 @@ check "clip: ramped down at the end" has "$tmp/faults.err" "ended: the hold ramp
 up=$(rows faults '$12 == "hold" { last = $5 } $12 == "frozen" && $5 > last + 1e-9 { n++ } END { print n + 0 }')
 check "faults: not raised while frozen" test "$up" -eq 0
 
-# The threshold as a measurement: --find-threshold --hold stores the
-# sensor's reading at the mark, scaled to the level marked (the window
-# lags the sweep): the plant's gain (20.8 g per level, less its drift of
-# 5 % per minute over the 2 s, plus its cubic term's 0.25 % at this level)
-# times the level, within 1 % (the sensor's noise is 0.04 % of it; a
-# window mapped one JACK period off the level history is 2 % off at this
-# sweep's 0.125 per s).  The sweep, 0 to 0.5 over 4 s, is marked at 2 s:
-# level 0.25, where the cubic term and the drift are as written above.
-cp "$tmp/lab.ini" "$tmp/thr.ini"
-printf 'wait 2\nmark\n' >"$tmp/thr.script"
-"$PLANT" >"$tmp/thr.plant" 2>&1 &
-ppid=$!
-"$SHAKER" --device system --hold input:1 --lab "$tmp/thr.ini" --find-threshold --ramp 4 \
-    --script "$tmp/thr.script" >"$tmp/thr.out" 2>"$tmp/thr.err"
-rc=$?
-for _ in $(seq 40); do kill -0 "$ppid" 2>/dev/null || break; sleep 0.05; done
-kill "$ppid" 2>/dev/null; wait "$ppid" 2>/dev/null; ppid=
-skipcase=0
-grep -q "audio underflow" "$tmp/thr.err" && { echo "skip: threshold: an audio underflow (a loaded machine)"; skipcase=1; }
+status thr
 lvl=$(awk -F' *= *' '$1 == "level_at_threshold" { print $2 }' "$tmp/thr.ini")
 meas=$(awk -F' *= *' '$1 == "threshold_measured_g" { print $2 }' "$tmp/thr.ini")
 check "threshold: exit 0" test "$rc" -eq 0
