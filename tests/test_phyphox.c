@@ -43,6 +43,9 @@ typedef struct rig {
     size_t n;
 } rig;
 
+/* The client's limits for the next rig_open (NULL: the defaults). */
+static const ppx_config *rig_cfg;
+
 static void rig_open(rig *r, const emu_config *ec)
 {
     char eb[256], spec[64];
@@ -52,7 +55,7 @@ static void rig_open(rig *r, const emu_config *ec)
         fail_msg("%s", eb);
     snprintf(spec, sizeof spec, "phyphox:http://127.0.0.1:%u", emu_port(r->emu));
     dl_err err;
-    r->cl = ppx_open(spec, NULL, &err);
+    r->cl = ppx_open(spec, rig_cfg, &err);
     if (!r->cl)
         fail_msg("ppx_open: %s", err.msg);
     r->got = malloc(200000 * sizeof *r->got);
@@ -284,7 +287,7 @@ static void expect_status(rig *r, ppx_status want, const char *needle, double li
         feed(r->emu, &r->t, 0.05);
         double t0 = now_s();
         ppx_status st = rig_poll(r, NULL, &err);
-        /* nothing hangs: a poll ends within the client's 0.5 s timeout (a
+        /* nothing hangs: a poll ends within the client's timeout (a
          * generous bound: a liveness check, not a speed test) */
         assert_true(now_s() - t0 < 3.0);
         if (st == want) {
@@ -322,8 +325,18 @@ static void test_faults(void **state)
     ec.rate_hz = 400.0;
     ec.clock_error = 0.02;
     ec.delay_s = 0.01;
+    /* the stall and the timeout shortened (1 s and 0.5 s by default, as
+     * test_sensor runs them): each is waited for in real time, and what is
+     * checked is the status with its own figure, not the defaults' values */
+    ppx_config pc;
+    ppx_config_default(&pc);
+    pc.stall_s = 0.3;
+    pc.timeout_s = 0.2;
+    pc.connect_timeout_s = 0.2;
+    rig_cfg = &pc;
     rig r;
     rig_open(&r, &ec);
+    rig_cfg = NULL;
     rig_step(&r, 0.1);
     dl_err err;
     size_t n;
@@ -390,9 +403,9 @@ static void test_faults(void **state)
     rig_step(&r, 0.1);
     assert_int_equal(r.n - got_mark, emu_samples(r.emu) - mark);
 
-    /* a stalled sensor: stalled after 1 s without a sample, with its reason */
+    /* a stalled sensor: stalled after stall_s without a sample, with its reason */
     emu_set_fault(r.emu, EMU_FAULT_STALL);
-    expect_status(&r, PPX_STALLED, "no new sample for 1", 3.0);
+    expect_status(&r, PPX_STALLED, "no new sample for 0.3", 3.0);
     expect_recovery(&r);
 
     /* the measurement stopped on the phone; started again by the client */
@@ -408,7 +421,7 @@ static void test_faults(void **state)
 
     /* a phone that never answers: gone after the timeout */
     emu_set_fault(r.emu, EMU_FAULT_HANG);
-    expect_status(&r, PPX_GONE, "no answer within 0.5 s", 2.0);
+    expect_status(&r, PPX_GONE, "no answer within 0.2 s", 2.0);
     expect_recovery(&r);
     ppx_get_info(r.cl, &info);
     assert_true(info.faults >= 8);
