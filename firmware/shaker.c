@@ -716,9 +716,10 @@ static dl_status open_output(run *r, const opts *o, dl_err *err)
     return DL_OK;
 }
 
-/* Checks the options' combination and fills the run; 0 on success, else
- * the exit status. */
-static int configure(run *r, const opts *o, double *duration)
+/* The parameters the run drives with: the lab file's (the defaults
+ * without one, or for a threshold finding that will write it), the limit
+ * lowered by --max-level, --frequency.  0, else the exit status. */
+static int load_params(run *r, const opts *o)
 {
     dl_err err;
     dl_params_default(&r->p);
@@ -748,6 +749,16 @@ static int configure(run *r, const opts *o, double *duration)
         msg("%s", err.msg);
         return 2;
     }
+    return 0;
+}
+
+/* The options' combination (one output, one way to give the level, what
+ * --hold needs), then --gamma and --level into the parameters (the session
+ * log's header describes the drive), then what each mode needs.  0, else
+ * the exit status. */
+static int check_options(run *r, const opts *o)
+{
+    dl_err err;
     if (!o->device == !o->wav) {
         msg(o->device ? "give either --device or --wav, not both"
                       : "give --device NAME (shaker --list-devices) or --wav FILE: "
@@ -833,6 +844,15 @@ static int configure(run *r, const opts *o, double *duration)
         msg("give either --strobe (f/2) or --strobe-detune D, not both");
         return 2;
     }
+    return 0;
+}
+
+/* The control block and the console from the checked options: rate, ramp,
+ * limit, strobe, the first level, and the mode (a timed run's end, a
+ * threshold finding's sweep).  0, else the exit status. */
+static int setup_control(run *r, const opts *o, double *duration)
+{
+    dl_err err;
     r->rate = DEFAULT_RATE_HZ;
     if (o->rate && number("--rate", o->rate, SHK_RATE_MIN_HZ, SHK_RATE_MAX_HZ, &r->rate))
         return 2;
@@ -915,6 +935,18 @@ static int configure(run *r, const opts *o, double *duration)
                from, max_level, ramp);
     }
     return 0;
+}
+
+/* Checks the options' combination and fills the run; 0 on success, else
+ * the exit status. */
+static int configure(run *r, const opts *o, double *duration)
+{
+    int rc = load_params(r, o);
+    if (!rc)
+        rc = check_options(r, o);
+    if (!rc)
+        rc = setup_control(r, o, duration);
+    return rc;
 }
 
 /* --serial PORT: the board renders the drive; the host sends the lab
