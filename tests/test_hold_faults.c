@@ -342,11 +342,12 @@ static void phone_fault(emu_fault f, double rate_hz, const char *why)
 {
     setup(1, rate_hz);
     /* a clocked source: a 2 s window, the frequency fitted in the phone's
-     * clock, settle one window after the ramp: held from about 3 s, the
-     * gain error integrated out by 6 s (as tests/test_hold_phyphox.sh) */
-    run(6.0);
+     * clock, settle one window after the ramp: held from 3.2-3.9 s (how
+     * well it converges is tests/test_shaker_holdsim.c's and
+     * tests/test_hold_phyphox.sh's) */
+    run(4.5);
     assert_int_equal(H.loop.mode, SHK_LOOP_HOLD);
-    assert_close(H.loop.ratio, TARGET, 0.003 * TARGET);
+    assert_true(H.loop.updates >= 3);
     /* the phone's h/v (3 %, its x axis) in the log's last column */
     char tail[16];
     hold_log_tail(&H, tail, sizeof tail);
