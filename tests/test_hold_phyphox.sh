@@ -177,7 +177,8 @@ show() {
 lab 1.0
 
 # The two runs side by side, each on a server of its own (and a JACK client
-# name of its own: JACK 2 names a client's socket after the client alone):
+# name of its own, with the pid: JACK 2 names a client's socket after the
+# client alone, whatever the server):
 # their checks follow the drive's clock, nothing in one waits on the other.
 bgpids=
 bg() { # bg SERVER NAME "PHONE ARGS" SHAKER ARGS...: run in the background; NAME.status
@@ -185,7 +186,7 @@ bg() { # bg SERVER NAME "PHONE ARGS" SHAKER ARGS...: run in the background; NAME
     shift
     (
         trap - EXIT
-        export JACK_DEFAULT_SERVER=$(jack_name "$srv") SHAKER_JACK_CLIENT=shaker-$srv
+        export JACK_DEFAULT_SERVER=$(jack_name "$srv") SHAKER_JACK_CLIENT=shaker-$srv-$$
         run "$@"
         echo "$rc" >"$tmp/$1.status"
     ) &

@@ -117,8 +117,9 @@ bg() { # bg SERVER COMMAND NAME ARGS...
     (
         trap - EXIT
         # a server and a client name of its own (JACK 2 names a client's
-        # socket after the client alone: two "PortAudio"s would collide)
-        export JACK_DEFAULT_SERVER=$(jack_name "$srv") SHAKER_JACK_CLIENT=shaker-$srv
+        # socket after the client alone: two "PortAudio"s would collide, on
+        # any of the user's servers: the pid keeps two copies of the test apart)
+        export JACK_DEFAULT_SERVER=$(jack_name "$srv") SHAKER_JACK_CLIENT=shaker-$srv-$$
         "$@"
         echo "$rc $skipcase" >"$tmp/$2.status"
     ) &
