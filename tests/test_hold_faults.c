@@ -32,15 +32,18 @@
 #include "phyphox_emu.h"
 #include "test_util.h"
 
-#define FS 48000.0
-#define BLOCK 2400 /* 50 ms: the shaker's tick */
+/* 16 kHz, not the shaker's 48: a third of the cost (this test runs under
+ * the sanitizers too); the lock-in's standard error on the input is then
+ * 1e-4 of the fundamental, still 10 times under the noisy limit */
+#define FS 16000.0
+#define BLOCK 800 /* 50 ms: the shaker's tick */
 #define MAX_LEVEL 0.5
 #define TARGET 1.047
 #define FREEZE_S 1.0
 #define G_M_S2 9.81
-/* the emulator gets every 4th drive sample: its linear interpolation of
- * the 80 Hz sine between them is 0.02 % low, far under what is checked */
-#define PUSH_EVERY 4
+/* the emulator gets every drive sample: its linear interpolation of the
+ * 80 Hz sine between them is 0.01 % low, far under what is checked */
+#define PUSH_EVERY 1
 
 typedef struct sim {
     double t; /* host time, s */
@@ -113,6 +116,7 @@ static void setup(int phone, double rate_hz)
     shk_dsp_init(&S.dsp);
     plant_cfg pc;
     plant_default(&pc);
+    pc.rate_hz = FS;
     pc.latency_s = 0.0;
     assert_int_equal(plant_init(&S.pl, &pc), 0);
     dl_params p;
