@@ -169,6 +169,35 @@ static void test_follow_row(void **state)
                                            "4.4917,hold,ok,\"\"",
                                            &g, &f, why, sizeof why),
                      LIVE_ROW_BAD); /* two measurement columns missing */
+    /* since the shaker logs h/v: one more column after the event, a
+     * number, nan or '-' (one axis); the event may hold commas and "" */
+    assert_int_equal(live_follow_parse_row("t_s,state,gamma_over_gammaF,level_fullscale,"
+                                           "target_fullscale,frequency_hz,"
+                                           "measured_gamma_over_gammaF,measured_se,measured_g,"
+                                           "harmonic2_pct,harmonic3_pct,hold,sensor,event,"
+                                           "h_over_v_pct",
+                                           &g, &f, why, sizeof why),
+                     LIVE_ROW_HEADER);
+    static const char *const hv[] = {",3.1", ",-", ",nan", ""};
+    for (size_t i = 0; i < sizeof hv / sizeof hv[0]; i++) {
+        char row[256];
+        snprintf(row, sizeof row,
+                 "3.2,running,1.047,0.2168,0.2168,80,1.04702,4e-05,4.4917,0.01,0.07,frozen,"
+                 "stalled,\"sensor: no new samples for 1 s, \"\"phyphox\"\" stalled\"%s",
+                 hv[i]);
+        if (live_follow_parse_row(row, &g, &f, why, sizeof why) != LIVE_ROW_DATA)
+            fail_msg("'%s' refused: %s", row, why);
+    }
+    assert_int_equal(live_follow_parse_row("3.2,running,1.047,0.2168,0.2168,80,1.04702,4e-05,"
+                                           "4.4917,0.01,0.07,hold,ok,\"\",x",
+                                           &g, &f, why, sizeof why),
+                     LIVE_ROW_BAD); /* h/v not a number */
+    assert_int_equal(live_follow_parse_row("0.1,running,1.03,0.2,0.2,80,\"\",3.1", &g, &f, why,
+                                           sizeof why),
+                     LIVE_ROW_BAD); /* no h/v column without the measurement's */
+    assert_int_equal(live_follow_parse_row("0.1,running,1.03,0.2,0.2,80,\"a\"b\"", &g, &f, why,
+                                           sizeof why),
+                     LIVE_ROW_BAD); /* a lone quote inside the event */
     assert_int_equal(live_follow_parse_row("# droplab", &g, &f, why, sizeof why), LIVE_ROW_COMMENT);
     assert_int_equal(live_follow_parse_row("t_s,state,gamma_over_gammaF,level_fullscale,"
                                            "target_fullscale,frequency_hz,event",

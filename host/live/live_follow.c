@@ -22,6 +22,11 @@ static const char header_hold[] =
     "t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,"
     "measured_gamma_over_gammaF,measured_se,measured_g,harmonic2_pct,harmonic3_pct,hold,sensor,"
     "event";
+/* and, since it logs the horizontal/vertical ratio, one column after it */
+static const char header_hold_hv[] =
+    "t_s,state,gamma_over_gammaF,level_fullscale,target_fullscale,frequency_hz,"
+    "measured_gamma_over_gammaF,measured_se,measured_g,harmonic2_pct,harmonic3_pct,hold,sensor,"
+    "event,h_over_v_pct";
 #define HOLD_FIELDS 7
 
 void live_follow_init(live_follow *fw, const char *path)
@@ -53,7 +58,8 @@ live_row live_follow_parse_row(const char *line, double *gamma, double *f_hz, ch
     *gamma = *f_hz = NAN;
     if (line[0] == '#')
         return LIVE_ROW_COMMENT;
-    if (strcmp(line, header) == 0 || strcmp(line, header_hold) == 0)
+    if (strcmp(line, header) == 0 || strcmp(line, header_hold) == 0 ||
+        strcmp(line, header_hold_hv) == 0)
         return LIVE_ROW_HEADER;
     /* the first six fields hold no comma or quote by the format; the
      * seventh, the event, is the quoted rest */
@@ -75,7 +81,8 @@ live_row live_follow_parse_row(const char *line, double *gamma, double *f_hz, ch
     }
     /* a hold log's measurement columns (no comma or quote in them either):
      * all seven or none, so a shifted row (a decimal comma) is no row */
-    if (p[0] != '"') {
+    const int hold_row = p[0] != '"';
+    if (hold_row) {
         for (int i = 0; i < HOLD_FIELDS; i++) {
             size_t n = strcspn(p, ",\"");
             int last = i == HOLD_FIELDS - 1;
@@ -87,9 +94,20 @@ live_row live_follow_parse_row(const char *line, double *gamma, double *f_hz, ch
             p += n + 1;
         }
     }
-    size_t rest = strlen(p);
-    if (rest < 2 || p[0] != '"' || p[rest - 1] != '"') {
+    /* the event: quoted text ("" a quote inside; commas allowed), then on
+     * a hold row optionally the h/v column: a number, nan or '-' */
+    size_t q = 1;
+    while (p[0] == '"' && p[q] && !(p[q] == '"' && p[q + 1] != '"'))
+        q += p[q] == '"' ? 2 : 1;
+    if (p[0] != '"' || p[q] != '"') {
         snprintf(why, why_size, "the event field is not quoted text");
+        return LIVE_ROW_BAD;
+    }
+    const char *tail = p + q + 1;
+    double hv;
+    if (tail[0] != '\0' &&
+        !(hold_row && tail[0] == ',' && (strcmp(tail + 1, "-") == 0 || number(tail + 1, &hv) == 0))) {
+        snprintf(why, why_size, "after the event: '%.40s' (%s)", tail, header_hold_hv);
         return LIVE_ROW_BAD;
     }
     double t, g, level, target, fr;
