@@ -296,7 +296,7 @@ check: all
 	    | $(CC) -std=c11 -Ifirmware/core $(FW_LAYERS:%=-Icommon/%) -x c - -x none -o $(BUILD)/check-shaker-alone $(BUILD)/libshaker.a -lm \
 	    && $(BUILD)/check-shaker-alone || { echo "make check: a program linked against libshaker.a alone does not build or run" >&2; exit 1; }
 	@$(BUILD)/examples/trajectory 0.37 | grep -q '^first\|^[0-9]' || { echo "make check: the example printed no impact" >&2; exit 1; }
-	@echo "make check: layers (script and compiler), no early returns, symbol prefixes, headers alone, libshaker.a alone, examples: ok"
+	@echo "make check: layers (script and compiler), private headers in their layer, no early returns, symbol prefixes, headers alone, libshaker.a alone, examples: ok"
 
 # The browser and load tests' own packages (tests/live/package-lock.json),
 # installed by `npm ci` where node is (make deps installs it): never by

@@ -1,7 +1,8 @@
 #!/bin/sh
 # SPDX-License-Identifier: MIT
-# make check: the library's layers use only those before them, and the
-# firmware only base and params (docs/architecture.md).  Reads the quoted
+# make check: the library's layers use only those before them, the
+# firmware only base and params, and a private header (*_impl.h) only its
+# own layer (docs/architecture.md).  Reads the quoted
 # includes of every file; a header found in no layer (a system or
 # third-party header) is not a layer dependency.
 # usage: tests/check_layers.sh "base params model ..." "base params"
@@ -38,13 +39,29 @@ n=$(echo $fw_layers | wc -w)
 for f in firmware/*.c firmware/*.h firmware/core/*.c firmware/core/*.h firmware/bench/*.c; do
     [ -f "$f" ] && check_file "$f" $((n - 1)) "the firmware may use ($fw_layers)"
 done
-# private headers (*_impl.h) are the library's own: no program includes one
-for f in host/*.c host/*.h firmware/*.c firmware/*.h firmware/core/* firmware/bench/*.c examples/*.c; do
+# private headers (*_impl.h) stay inside their layer: a file of another
+# layer, a program, a test or the web build that includes one is refused
+layer_of_header() { # prints the layer holding common/*/$1, or nothing
+    for l in $layers; do
+        [ -f "common/$l/$1" ] && { echo "$l"; return; }
+    done
+}
+for f in common/*/*.c common/*/*.h host/*.c host/*.h host/live/*.c host/live/*.h \
+         firmware/*.c firmware/*.h firmware/core/* firmware/bench/*.c examples/*.c \
+         tests/*.c tests/*.h tests/fuzz/*.c web/*.c; do
     [ -f "$f" ] || continue
-    if grep -q '^[[:space:]]*#[[:space:]]*include[[:space:]]*"[^"]*_impl\.h"' "$f"; then
-        echo "make check: $f includes a private header of the library (*_impl.h)" >&2
-        bad=1
-    fi
+    own=
+    case "$f" in common/*) own=$(basename "$(dirname "$f")") ;; esac
+    for h in $(sed -n 's/^[[:space:]]*#[[:space:]]*include[[:space:]]*"\([^"]*_impl\.h\)".*/\1/p' "$f"); do
+        hl=$(layer_of_header "$h")
+        if [ -z "$own" ]; then
+            echo "make check: $f includes a private header of the library ($h)" >&2
+            bad=1
+        elif [ -n "$hl" ] && [ "$hl" != "$own" ]; then
+            echo "make check: $f includes $h, a private header of another layer ($hl)" >&2
+            bad=1
+        fi
+    done
 done
 for d in common/*/; do
     case " $layers " in *" $(basename $d) "*) ;; *) echo "make check: $d is not a layer" >&2; bad=1 ;; esac

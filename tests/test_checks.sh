@@ -3,7 +3,8 @@
 # The structural checks of `make check` fail where they must: a layer that
 # includes a later one (refused by the script and, through the Makefile's
 # per-layer include paths, by the compiler), a program that includes a
-# private header, a test that returns early without skip(); and pass on a
+# private header, a layer that includes another layer's private header, a
+# test that returns early without skip(); and pass on a
 # clean tree.
 source tests/cli_lib.sh
 root=$PWD
@@ -37,6 +38,13 @@ cp -r $t $tmp/priv
 mk $tmp/priv/common/model/dl_c_impl.h <<<''
 mk $tmp/priv/host/y.c <<<'#include "dl_c_impl.h"'
 expect_error "layers: a program including a private header is refused" "private header" -- bash -c "cd $tmp/priv && $root/tests/check_layers.sh '$layers' 'base'"
+
+cp -r $t $tmp/privlayer
+mk $tmp/privlayer/common/base/dl_a_impl.h <<<''
+mk $tmp/privlayer/common/base/dl_a2.c <<<'#include "dl_a_impl.h"'
+mk $tmp/privlayer/common/model/dl_d.c <<<'#include "dl_a_impl.h"'
+expect_error "layers: a private header included from another layer is refused" "dl_d.c includes dl_a_impl.h, a private header of another layer (base)" -- bash -c "cd $tmp/privlayer && $root/tests/check_layers.sh '$layers' 'base'"
+check "layers: a private header inside its layer passes" bash -c "cd $tmp/privlayer && rm common/model/dl_d.c && $root/tests/check_layers.sh '$layers' 'base' 2>/dev/null"
 
 cp -r $t $tmp/fw
 mk $tmp/fw/firmware/s.c <<<'#include "dl_b.h"'

@@ -6,7 +6,7 @@
 #include <string.h>
 
 #include "dl_sim.h"
-#include "dl_model_impl.h"
+#include "dl_turns.h"
 #include "solver_util.h"
 #include "test_util.h"
 

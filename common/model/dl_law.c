@@ -3,7 +3,7 @@
 /* Collision laws: the table, and the classic bouncing-ball law in the frame
  * of the moving surface. */
 #include "dl_model.h"
-#include "dl_model_impl.h"
+#include "dl_turns.h"
 
 #include "dl_named.h"
 

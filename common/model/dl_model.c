@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_model.h"
-#include "dl_model_impl.h"
+#include "dl_turns.h"
 
 #include <float.h>
 #include <math.h>

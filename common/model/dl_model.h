@@ -264,6 +264,33 @@ void dl_law_list(char *buf, size_t size);
 dl_status dl_model_impact(const dl_model *m, const dl_launch *L, double t_star, int first,
                           dl_impact *out, dl_err *err);
 
+/* For the contact searches (sim): the surface and the laws taking or giving
+ * the trigonometry a caller already has (dl_turns.h computes it). */
+
+/* dl_surface, also giving sin, cos of 2 pi tau and of 2 pi x (0, 1 when
+ * A* = 0) in sc. */
+void dl_surface_sc(const dl_model *m, double tau, double x, dl_surf *out, double sc[4]);
+/* dl_surface with sin and cos of 2 pi x given (a point visited repeatedly). */
+void dl_surface_at_x(const dl_model *m, double tau, double sx, double cx, dl_surf *out);
+
+/* The contact both laws start from: the incoming state *in at t_star after
+ * L (the drag flight or the parabola), the surface s under it and sc as
+ * dl_surface_sc gives them, or from `known` (may be NULL): sin, cos of 2 pi
+ * tau and of 2 pi x there already (the certified search's, to rounding);
+ * returns tau = L's phase + t_star, turns. */
+double dl_contact_point(const dl_model *m, const dl_launch *L, double t_star,
+                        const double *known, dl_launch *in, dl_surf *s, double sc[4]);
+
+/* The paper law's impact with the contact's trigonometry known (see
+ * dl_contact_point). */
+dl_status dl_impact_paper_sc(const dl_model *m, const dl_launch *L, double t_star, int first,
+                             const double *known, dl_impact *out, dl_err *err);
+
+/* dl_model_impact with the contact's trigonometry known (see
+ * dl_contact_point). */
+dl_status dl_model_impact_sc(const dl_model *m, const dl_launch *L, double t_star, int first,
+                             const double *known, dl_impact *out, dl_err *err);
+
 /* The paper's initial condition: at rest at height 1.1 (A* + 1) above x0. */
 dl_launch dl_initial_launch(const dl_model *m, double x0, dl_time T0);
 

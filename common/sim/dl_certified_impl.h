@@ -13,7 +13,53 @@
 #include <math.h>
 
 #include "dl_certified.h"
-#include "dl_model_impl.h"
+#include "dl_turns.h"
+
+/* The certified solver's data of one launch's path (dl_certified_path.c fills
+ * and reads it).  dl_sim holds one in its opaque room (dl_sim.h:
+ * dl_cpath_room), so that the path an event computes for its new launch (a
+ * rebound, a stick, a lift-off) is the next search's, in place, without a
+ * copy.  Doubles only: the room is an array of doubles of the same size. */
+
+/* Degree of the certified search's Taylor models. */
+#define DL_CPATH_TN 8
+
+typedef struct dl_cpath {
+    double amp[3];      /* amplitudes of the three sinusoids, Y */
+    double w[3];        /* their angular frequencies along the path, 2 pi (1 +- vx), 4 pi,
+                           rad/T_F */
+    double c0[3], s0[3];/* cos, sin of their phases at the launch */
+    double tau, xr, vx; /* launch phase and position (turns, wavelengths), speed */
+    double x0;          /* the launch's x as stored (later events store x0 + vx t, rounded) */
+    double cphi, sphi;  /* cos, sin of 2 pi phi* */
+    double sx0, cx0;    /* sin, cos of 2 pi x at the launch (0, 1 on a flat bath) */
+    double st0, ct0;    /* sin, cos of 2 pi tau at the launch */
+    double psi0, psi1, psi2; /* Psi, dPsi/dt, d2Psi/dt2 along the path at t = 0 */
+    double d0;          /* gap at t = 0, Y (0 for a launch on the surface) */
+    double w0;          /* gap rate at t = 0, Y/T_F */
+    double a0;          /* G + psi2: minus the gap's curvature at t = 0, Y/T_F^2 */
+    double y_R;         /* y - R*, Y */
+    double vy;          /* Y/T_F */
+    double G;           /* 16 pi^2 (the model's, kept here for the evaluators) */
+    double wmax;        /* largest |w_i| with amp_i != 0, rad/T_F */
+    double M[DL_CPATH_TN + 4];   /* M[k] = sum amp_i |w_i|^k (only the k used are set) */
+    double wk[3][DL_CPATH_TN - 3]; /* w_i^k / k!, k = 4..TN at [k - 4], for the Taylor models */
+} dl_cpath;
+
+
+_Static_assert(sizeof(dl_cpath) == sizeof(dl_cpath_room),
+               "dl_cpath must fill dl_sim.h's dl_cpath_room exactly: set DL_CPATH_DOUBLES");
+
+/* The path kept in s (its room, as the solver's type). */
+static inline dl_cpath *dl_cert_room(dl_sim *s)
+{
+    return (dl_cpath *)(void *)s->cert.path.opaque;
+}
+
+static inline const dl_cpath *dl_cert_room_c(const dl_sim *s)
+{
+    return (const dl_cpath *)(const void *)s->cert.path.opaque;
+}
 
 /* The remainder (Taylor-around-launch) form of the gap is used while every
  * phase advance w_i t is below this, radians: beyond, the direct form is as
@@ -71,7 +117,7 @@ const cpath *dl_cert_kept_path(const dl_sim *s);
 /* The path data of s->cur: s's own, kept from the event that made it, or
  * new in *tmp. */
 const cpath *dl_cert_cur_path(const dl_sim *s, cpath *tmp);
-/* s->cert.path, just filled, is the path of s->cur. */
+/* s's kept path (dl_cert_room), just filled, is the path of s->cur. */
 void dl_cert_keep_path(dl_sim *s);
 void dl_cert_gap_eval(const cpath *P, double t, double o[4], double cs[CS_N]);
 void dl_cert_lift_eval(const cpath *P, double t, double o[4], double cs[CS_N]);

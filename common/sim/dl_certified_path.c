@@ -196,7 +196,7 @@ static int launch_same(const dl_launch *a, const dl_launch *b)
 
 const cpath *dl_cert_kept_path(const dl_sim *s)
 {
-    return s->cert.path_ok && launch_same(&s->cert.path_key, &s->cur) ? &s->cert.path : NULL;
+    return s->cert.path_ok && launch_same(&s->cert.path_key, &s->cur) ? dl_cert_room_c(s) : NULL;
 }
 
 const cpath *dl_cert_cur_path(const dl_sim *s, cpath *tmp)
@@ -208,7 +208,7 @@ const cpath *dl_cert_cur_path(const dl_sim *s, cpath *tmp)
     return tmp;
 }
 
-/* s->cert.path, just filled, is the path of s->cur. */
+/* s's kept path (dl_cert_room), just filled, is the path of s->cur. */
 void dl_cert_keep_path(dl_sim *s)
 {
     s->cert.path_key = s->cur;

@@ -60,7 +60,7 @@ static void stick_event(dl_sim *s, const cpath *PL, double t, double x, int stop
     n.x = x;
     if (stop)
         n.vx = 0.0;
-    place_on_surface(m, &n, PL, &s->cert.path, NULL);
+    place_on_surface(m, &n, PL, dl_cert_room(s), NULL);
     ev->kind = DL_EV_STICK;
     ev->state = n;
     ev->t_flight = t;
@@ -113,8 +113,8 @@ static dl_status ride_step(dl_sim *s, dl_event *ev, dl_err *err)
     }
     if (v == DL_CONTACT_NONE) {
         /* still on the surface after the window: report the ride */
-        /* (P may be s->cert.path itself: on_surface allows that) */
-        dl_launch n = on_surface(m, &s->cur, P, window, &s->cert.path, NULL);
+        /* (P may be the kept path itself: on_surface allows that) */
+        dl_launch n = on_surface(m, &s->cur, P, window, dl_cert_room(s), NULL);
         ev->kind = DL_EV_STICK;
         ev->state = n;
         ev->t_flight = window;
@@ -124,7 +124,7 @@ static dl_status ride_step(dl_sim *s, dl_event *ev, dl_err *err)
     }
     if (v != DL_CONTACT_HIT)
         return cert_failed(s, "lift-off search", v, err);
-    dl_launch n = on_surface(m, &s->cur, P, t_l, &s->cert.path, lift_sc);
+    dl_launch n = on_surface(m, &s->cur, P, t_l, dl_cert_room(s), lift_sc);
     ev->kind = DL_EV_LIFTOFF;
     ev->state = n;
     ev->t_flight = t_l;
@@ -212,9 +212,9 @@ static dl_status cert_step(dl_sim *s, dl_event *ev, dl_err *err)
      * sum vx t0 (e e_T)^k = vx t0 / (1 - e e_T).  e_T = 1 keeps v_x. */
     /* the next search's path, if the rebound flies (P is no longer used:
      * it may be this very data) */
-    dl_cert_path_init_x(m, &s->cur, &s->cert.path, NULL, imp.sc); /* the law's phases at this contact */
+    dl_cert_path_init_x(m, &s->cur, dl_cert_room(s), NULL, imp.sc); /* the law's phases at this contact */
     dl_cert_keep_path(s);
-    const double w_out = s->cert.path.w0, a0q = s->cert.path.a0, M3q = s->cert.path.M[3];
+    const double w_out = dl_cert_room(s)->w0, a0q = dl_cert_room(s)->a0, M3q = dl_cert_room(s)->M[3];
     if (!(w_out > 0.0)) {
         /* leaves into the surface: sticks at once (a single impact: v_x
          * as the law left it) */

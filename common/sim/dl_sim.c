@@ -2,7 +2,7 @@
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_sim.h"
 #include "dl_certified.h"
-#include "dl_model_impl.h"
+#include "dl_turns.h"
 
 #include "dl_limit.h"
 #include "dl_named.h"

@@ -14,7 +14,6 @@
  * of the earlier event's launch state (dl_launch_position() gives x at any
  * time of the parabola, dl_launch_position_model() of the model's flight). */
 
-#include "dl_cpath.h"
 #include "dl_model.h"
 
 struct dl_sim;
@@ -150,12 +149,20 @@ typedef struct dl_sim_exact {
  * data of a launch kept from one event to the next (an impact's rebound, a
  * stick, a lift-off are each looked at twice); opaque outside the solver's
  * files, valid while path_key equals the simulation's cur. */
+/* Room for the certified search's path data of one launch (its layout is
+ * the solver's own: dl_certified_impl.h, checked there to fill it): only
+ * the solver's files read or write it. */
+#define DL_CPATH_DOUBLES 59
+typedef struct dl_cpath_room {
+    double opaque[DL_CPATH_DOUBLES];
+} dl_cpath_room;
+
 typedef struct dl_sim_cert {
     long work;        /* gap evaluations so far (bounded work per event) */
     double depth_max; /* the largest depth threshold used so far, Y */
     int path_ok;
     dl_launch path_key;
-    dl_cpath path;
+    dl_cpath_room path;
 } dl_sim_cert;
 
 typedef struct dl_sim {

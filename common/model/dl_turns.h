@@ -1,13 +1,13 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
-#ifndef DROPLAB_DL_MODEL_IMPL_H
-#define DROPLAB_DL_MODEL_IMPL_H
+#ifndef DROPLAB_DL_TURNS_H
+#define DROPLAB_DL_TURNS_H
 
-/* Private to the library (model and sim layers; tests may look): the
- * bit-level trigonometry of the hot paths and the variants of the surface
- * and the laws that take or give the trigonometry a caller already has.
- * Programs use dl_model.h; `make check` refuses an include of this header
- * from host/, firmware/ or examples/. */
+/* Trigonometry in turns (u = 1 is a full turn), exact at quarter turns, and
+ * the exact floor it rests on: inline, because the laws (model) and the
+ * contact searches (sim) call it in their inner loops.  Public to the layers
+ * above the model for that reason; the bit-level steps are explained where
+ * they are taken. */
 
 #include <math.h>
 #include <stdint.h>
@@ -90,27 +90,5 @@ static inline void dl_sincos_turns(double u, double *s, double *c)
     *s = vs;
     *c = vc;
 }
-
-/* The same, also giving sin, cos of 2 pi tau and of 2 pi x (0, 1 when A* =
- * 0) in sc. */
-void dl_surface_sc(const dl_model *m, double tau, double x, dl_surf *out, double sc[4]);
-/* The same with sin and cos of 2 pi x given (a point visited repeatedly). */
-void dl_surface_at_x(const dl_model *m, double tau, double sx, double cx, dl_surf *out);
-
-/* The contact both laws start from: the incoming state *in at t_star after
- * L (the drag flight or the parabola), the surface s under it and sc as
- * dl_surface_sc gives them, or from `known` (may be NULL): sin, cos of 2 pi
- * tau and of 2 pi x there already (the certified search's, to rounding);
- * returns tau = L's phase + t_star, turns. */
-double dl_contact_point(const dl_model *m, const dl_launch *L, double t_star,
-                        const double *known, dl_launch *in, dl_surf *s, double sc[4]);
-
-/* The same with the contact's trigonometry known (see dl_contact_point). */
-dl_status dl_impact_paper_sc(const dl_model *m, const dl_launch *L, double t_star, int first,
-                             const double *known, dl_impact *out, dl_err *err);
-
-/* The same with the contact's trigonometry known (see dl_contact_point). */
-dl_status dl_model_impact_sc(const dl_model *m, const dl_launch *L, double t_star, int first,
-                             const double *known, dl_impact *out, dl_err *err);
 
 #endif
