@@ -3,7 +3,8 @@
 #ifndef DROPLAB_DL_CKPT_H
 #define DROPLAB_DL_CKPT_H
 
-/* A checkpoint of a job list (dl_jobs.h): a folder holding
+/* The checkpoint format.  A checkpoint of a job list (dl_jobs.h) is a folder
+ * holding
  *   manifest  - what the jobs are (command, parameters, starts): text
  *               lines "key = value", written once, atomically (dl_out);
  *   jobs.log  - one frame per finished job, appended as jobs complete.
@@ -41,5 +42,16 @@ dl_status dl_ckpt_put(dl_ckpt *ck, size_t job, const unsigned char *rec, size_t 
                       dl_err *err);
 /* Flushes to disk and closes; NULL is fine. */
 void dl_ckpt_close(dl_ckpt *ck);
+
+/* The manifest of an ensemble (dl_ens_run, dl_ckpt_manifest.c): one "key =
+ * value" line for each thing its results depend on, so that a refusal names
+ * the field (the command, the configuration, the first model's parameters,
+ * each model's gamma, the starts), then a CRC-32 over every model in full
+ * and every start.  Threads, output folders and progress are not in it.
+ * Allocated text (free it); NULL when out of memory. */
+struct dl_ens_config;
+struct dl_model;
+char *dl_ckpt_manifest(const struct dl_ens_config *c, const struct dl_model *models,
+                       size_t n_models, const double *x0, size_t n_starts);
 
 #endif

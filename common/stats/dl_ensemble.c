@@ -7,16 +7,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <stdarg.h>
 #include <stdio.h>
 
 #include <gsl/gsl_histogram.h>
 #include <omp.h>
-#include <zlib.h>
 
+#include "dl_ckpt.h"
 #include "dl_jobs.h"
 #include "dl_sampler.h"
-#include "dl_text.h"
 
 void dl_ens_config_default(dl_ens_config *c, const dl_params *p)
 {
@@ -713,100 +711,6 @@ void dl_ens_spec_close(dl_ens_spec_state *s)
     free(s);
 }
 
-/* ---- the checkpoint's manifest ------------------------------------------ */
-
-static void man_line(spec_buf *b, const char *key, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-static void man_line(spec_buf *b, const char *key, const char *fmt, ...)
-{
-    char v[512];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(v, sizeof v, fmt, ap);
-    va_end(ap);
-    char line[640];
-    int n = snprintf(line, sizeof line, "%s = %s\n", key, v);
-    spec_put(b, line, n < (int)sizeof line ? (size_t)n : sizeof line - 1);
-}
-
-static const char *num(char *buf, double v) { return dl_format_double(buf, 32, v); }
-
-/* What the results depend on, one "key = value" line each, so that a
- * refusal names the field: the command, the configuration, each model's
- * parameters (those of the first in full, then what differs by gamma) and
- * the starts.  Threads, output folders and progress are not in it. */
-static int manifest_build(const ens_ctx *e, spec_buf *b, uint32_t spec_crc)
-{
-    const dl_ens_config *c = e->c;
-    char n1[32], n2[32];
-    memset(b, 0, sizeof *b);
-    man_line(b, "format", "droplab checkpoint 2 (%zu-byte records of %s)", sizeof(double),
-             DROPLAB_VERSION);
-    man_line(b, "command", "%s", c->command ? c->command : "?");
-    man_line(b, "solver", "%s", c->solver ? c->solver->name : "paper");
-    man_line(b, "T_max", "%s", num(n1, c->T_max));
-    man_line(b, "velocities", "%d (every %s T_F, paper sampling %d, zeros dropped %d)",
-             c->velocities, num(n1, c->vel_dT), c->paper_sampling, c->drop_zeros);
-    man_line(b, "histogram", "[%s, %s) cm/s in %zu bins", num(n1, c->hist_lo),
-             num(n2, c->hist_hi), c->hist_bins);
-    man_line(b, "dT", "%s (tail %zu, paths %d)", num(n1, c->disp_dT), c->tail, c->keep_paths);
-    man_line(b, "residence", "%d (radius %s)", c->residence, num(n1, c->site_radius));
-    man_line(b, "models", "%zu", e->n_models);
-    man_line(b, "starts", "%zu (first %s, last %s)", e->n_starts, num(n1, e->x0[0]),
-             num(n2, e->x0[e->n_starts - 1]));
-    size_t nf;
-    const dl_field *f = dl_fields(&nf);
-    const dl_model *m0 = &e->models[0];
-    for (size_t k = 0; k < nf; k++) {
-        char key[96];
-        snprintf(key, sizeof key, "%s.%s", f[k].section, f[k].key);
-        if (strcmp(f[k].key, "gamma_ratio") != 0)
-            man_line(b, key, "%s", num(n1, dl_field_get(&m0->params, &f[k])));
-    }
-    man_line(b, "shadowing", "%d", (int)m0->shadowing);
-    man_line(b, "law", "%s", m0->law ? m0->law->name : "paper");
-    man_line(b, "drag", "%s (normal offset %d, e %s/%s)", num(n1, m0->drag), m0->normal_offset,
-             num(n2, m0->e_normal), num(n1, m0->e_tangential));
-    for (size_t g = 0; g < e->n_models; g++) {
-        char key[48];
-        snprintf(key, sizeof key, "model %zu", g);
-        man_line(b, key, "gamma/gamma_F %s", num(n1, e->models[g].params.gamma_ratio));
-    }
-    /* everything else (each model in full, every start) in one checksum */
-    man_line(b, "crc32", "%08x", spec_crc);
-    return b->failed ? -1 : 0;
-}
-
-/* A checksum over every value the results depend on, field by field (never
- * a struct's bytes: padding is not a value), for what the manifest's lines
- * do not spell out: every model in full and every start. */
-static uLong crc_d(uLong c, double v) { return crc32(c, (const Bytef *)&v, sizeof v); }
-
-static uint32_t results_crc(const ens_ctx *e)
-{
-    uLong c = crc32(0L, Z_NULL, 0);
-    size_t nf;
-    const dl_field *f = dl_fields(&nf);
-    for (size_t g = 0; g < e->n_models; g++) {
-        const dl_model *m = &e->models[g];
-        for (size_t k = 0; k < nf; k++)
-            c = crc_d(c, dl_field_get(&m->params, &f[k]));
-        const double v[] = {m->A,        m->gamma,         m->R,
-                            m->G,        m->phi,           m->params.dt_TF,
-                            m->tol,      m->max_flight,    (double)m->max_halvings,
-                            m->stepper_trust, m->solver_tol, (double)m->shadowing,
-                            m->drag,     (double)m->normal_offset, m->e_normal,
-                            m->e_tangential};
-        for (size_t k = 0; k < sizeof v / sizeof v[0]; k++)
-            c = crc_d(c, v[k]);
-        const char *law = m->law ? m->law->name : "paper";
-        c = crc32(c, (const Bytef *)law, (uInt)strlen(law));
-    }
-    for (size_t i = 0; i < e->n_starts; i++)
-        c = crc_d(c, e->x0[i]);
-    return (uint32_t)c;
-}
-
 /* ---- the ensemble -------------------------------------------------------- */
 
 dl_status dl_ens_run(const dl_ens_config *c, const dl_model *models, size_t n_models,
@@ -851,21 +755,19 @@ dl_status dl_ens_run(const dl_ens_config *c, const dl_model *models, size_t n_mo
         chunk = total;
 
     e.take_scratch = malloc(scratch_size(&e) ? scratch_size(&e) : 1);
-    spec_buf spec = {0}, man = {0};
+    spec_buf spec = {0};
+    char *man = NULL;
     dl_ckpt *ck = NULL;
     if (!e.take_scratch || spec_build(&e, &spec) != 0) {
         st = dl_fail(err, DL_ENOMEM, "ensemble: out of memory");
         goto done;
     }
     if (c->checkpoint) {
-        if (manifest_build(&e, &man, results_crc(&e)) != 0) {
+        if (!(man = dl_ckpt_manifest(c, models, n_models, x0, n_starts))) {
             st = dl_fail(err, DL_ENOMEM, "ensemble: out of memory");
             goto done;
         }
-        char nul = '\0';
-        spec_put(&man, &nul, 1);
-        if ((st = dl_ckpt_open(&ck, c->checkpoint, (const char *)man.p, total, per_job, err)) !=
-            DL_OK)
+        if ((st = dl_ckpt_open(&ck, c->checkpoint, man, total, per_job, err)) != DL_OK)
             goto done;
         if (c->ckpt_resumed)
             *c->ckpt_resumed = dl_ckpt_resumed(ck);
@@ -877,150 +779,7 @@ dl_status dl_ens_run(const dl_ens_config *c, const dl_model *models, size_t n_mo
 done:
     dl_ckpt_close(ck);
     free(spec.p);
-    free(man.p);
+    free(man);
     free(e.take_scratch);
     return st;
-}
-
-/* ---- bootstrap over starts ----------------------------------------------- */
-
-typedef struct vel_boot {
-    const dl_ens_result *r;
-    int want_sd;
-} vel_boot;
-
-static double vel_stat(void *user, const size_t *idx, size_t n)
-{
-    const vel_boot *b = user;
-    dl_moments m;
-    dl_moments_init(&m);
-    for (size_t i = 0; i < n; i++)
-        dl_moments_merge(&m, &b->r->vel_start[idx[i]]);
-    if (!b->want_sd)
-        return m.n > 0.0 ? m.mean : nan("");
-    return m.n > 1.0 ? sqrt(m.M2 / (m.n - 1.0)) : nan("");
-}
-
-dl_status dl_ens_boot_velocity_sd(const dl_ens_result *r, long reps, double level,
-                                  unsigned long seed, dl_interval *out, dl_err *err)
-{
-    if (!r->vel_start)
-        return dl_fail(err, DL_EINVAL, "bootstrap: no velocities were collected");
-    vel_boot b = {r, 1};
-    return dl_bootstrap(r->n_starts, vel_stat, &b, reps, level, seed, out, err);
-}
-
-dl_status dl_ens_boot_velocity_mean(const dl_ens_result *r, long reps, double level,
-                                    unsigned long seed, dl_interval *out, dl_err *err)
-{
-    if (!r->vel_start)
-        return dl_fail(err, DL_EINVAL, "bootstrap: no velocities were collected");
-    vel_boot b = {r, 0};
-    return dl_bootstrap(r->n_starts, vel_stat, &b, reps, level, seed, out, err);
-}
-
-typedef struct D_boot {
-    const dl_ens_result *r;
-    dl_dconv c;
-} D_boot;
-
-static double D_stat(void *user, const size_t *idx, size_t n)
-{
-    const D_boot *b = user;
-    const dl_ens_result *r = b->r;
-    return dl_D_from_tail(b->c == DL_DCONV_PAPER ? r->tail_disp : r->tail_disp_code, r->tail,
-                          idx, n, r->diff.T + (r->diff.K - r->tail), r->tail, b->c);
-}
-
-dl_status dl_ens_boot_D(const dl_ens_result *r, dl_dconv c, long reps, double level,
-                        unsigned long seed, dl_interval *out, dl_err *err)
-{
-    if (!r->tail_disp)
-        return dl_fail(err, DL_EINVAL, "bootstrap: no displacements were collected");
-    D_boot b = {r, c};
-    return dl_bootstrap(r->n_starts, D_stat, &b, reps, level, seed, out, err);
-}
-
-const char *dl_ens_stat_name(dl_ens_stat_kind k)
-{
-    static const char *const names[] = {"velocity_sd_cm_per_s", "velocity_excess_kurtosis",
-                                        "D_lambda2_per_TF"};
-    return (unsigned)k < DL_STAT_COUNT ? names[k] : "?";
-}
-
-double dl_ens_stat(const dl_ens_result *r, dl_ens_stat_kind k, const size_t *idx, size_t n)
-{
-    if (k == DL_STAT_D)
-        return r->tail_disp ? dl_D_from_tail(r->tail_disp, r->tail, idx, n,
-                                             r->diff.T + (r->diff.K - r->tail), r->tail,
-                                             DL_DCONV_PAPER)
-                            : nan("");
-    if (!r->vel_start)
-        return nan("");
-    dl_moments m;
-    dl_moments_init(&m);
-    for (size_t i = 0; i < n; i++)
-        dl_moments_merge(&m, &r->vel_start[idx[i]]);
-    dl_summary s;
-    dl_moments_summary(&m, &s);
-    return k == DL_STAT_VEL_SD ? s.sd : s.kurtosis;
-}
-
-typedef struct stat_boot {
-    const dl_ens_result *a, *b;
-    dl_ens_stat_kind k;
-} stat_boot;
-
-static double one_stat(void *user, const size_t *idx, size_t n)
-{
-    const stat_boot *sb = user;
-    return dl_ens_stat(sb->a, sb->k, idx, n);
-}
-
-static double reldiff_stat(void *user, const size_t *idx, size_t n)
-{
-    const stat_boot *sb = user;
-    const double a = dl_ens_stat(sb->a, sb->k, idx, n), b = dl_ens_stat(sb->b, sb->k, idx, n);
-    return (a - b) / b;
-}
-
-dl_status dl_ens_boot_stat(const dl_ens_result *r, dl_ens_stat_kind k, long reps, double level,
-                           unsigned long seed, dl_interval *out, dl_err *err)
-{
-    stat_boot sb = {r, NULL, k};
-    return dl_bootstrap(r->n_starts, one_stat, &sb, reps, level, seed, out, err);
-}
-
-dl_status dl_ens_boot_reldiff(const dl_ens_result *a, const dl_ens_result *b,
-                              dl_ens_stat_kind k, long reps, double level, unsigned long seed,
-                              dl_interval *out, dl_err *err)
-{
-    if (a->n_starts != b->n_starts)
-        return dl_fail(err, DL_EINVAL,
-                       "paired bootstrap: the ensembles have %zu and %zu starts (the same "
-                       "starts are needed)",
-                       a->n_starts, b->n_starts);
-    for (size_t i = 0; i < a->n_starts; i++)
-        if (a->x0[i] != b->x0[i])
-            return dl_fail(err, DL_EINVAL, "paired bootstrap: start %zu differs (%.17g, %.17g)",
-                           i, a->x0[i], b->x0[i]);
-    stat_boot sb = {a, b, k};
-    return dl_bootstrap(a->n_starts, reldiff_stat, &sb, reps, level, seed, out, err);
-}
-
-dl_regime dl_ens_regime(const dl_ens_result *r, const dl_regime_rule *rule, double *tau_w)
-{
-    double s1 = 0.0, s2 = 0.0;
-    long trapped = 0;
-    for (size_t i = 0; r->res && i < r->n_starts; i++) {
-        s1 += r->res[i].sum_t;
-        s2 += r->res[i].sum_t2;
-        trapped += dl_regime_classify(&r->res[i], r->T_max, rule) == DL_REGIME_TRAPPED;
-    }
-    double w = s1 > 0.0 ? s2 / s1 : nan("");
-    if (tau_w)
-        *tau_w = w;
-    if (2 * trapped > (long)r->n_starts)
-        return DL_REGIME_TRAPPED;
-    return w > rule->tau_c ? DL_REGIME_CONFINED : DL_REGIME_ERRATIC;
 }

@@ -131,7 +131,8 @@ size_t dl_ens_disp_count(const dl_ens_config *c);
 void dl_starts_histogram(double *x0, size_t n);
 void dl_starts_diffusion(double *x0, size_t n);
 
-/* Bootstrap intervals over the starts of one result. */
+/* Bootstrap intervals over the starts of one result (these and the
+ * statistics and regime below: dl_ens_stats.c). */
 dl_status dl_ens_boot_velocity_sd(const dl_ens_result *r, long reps, double level,
                                   unsigned long seed, dl_interval *out, dl_err *err);
 dl_status dl_ens_boot_velocity_mean(const dl_ens_result *r, long reps, double level,
