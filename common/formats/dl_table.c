@@ -377,6 +377,218 @@ double dl_number_rounding(const char *text, int decimal_comma)
     return 0.5 * pow(10.0, (double)(expo - decimals));
 }
 
+static const char delim_candidates[] = {'\t', ';', ',', ' '};
+
+/* The delimiter given: the header row found with it, or the refusal (naming
+ * the delimiter the file seems to use instead, when one splits it). */
+static dl_status header_with_delim(const src_line *L, size_t n, char delim, const char *name,
+                                   long *h_out, size_t *width_out, dl_err *err)
+{
+    size_t width = 0, dwidth = 0, dcells = 0;
+    long h = find_header(L, n, delim, name, &width, &dwidth, &dcells);
+    if (h >= 0 && splits_alike(width, dwidth, dcells)) {
+        *h_out = h;
+        *width_out = width;
+        return DL_OK;
+    }
+    char seems = 0;
+    long at = h >= 0 ? L[h].no : L[0].no;
+    for (size_t c = 0; c < sizeof delim_candidates && !seems; c++) {
+        size_t w2 = 0, d2 = 0, c2 = 0;
+        long h2 = find_header(L, n, delim_candidates[c], name, &w2, &d2, &c2);
+        if (h2 >= 0 && splits_alike(w2, d2, c2) && delim_candidates[c] != delim) {
+            seems = delim_candidates[c];
+            at = L[h2].no; /* the header line as the file's delimiter finds it */
+        }
+    }
+    if (seems && seems != delim)
+        return dl_fail(err, DL_EINVAL,
+                       "%s:%ld: with the %s delimiter the header and the first data row "
+                       "do not split into the same columns (%zu and %zu); the file seems "
+                       "to use the %s delimiter",
+                       name, at, dl_delim_name(delim), width, dwidth, dl_delim_name(seems));
+    return dl_fail(err, DL_EINVAL,
+                   "%s:%ld: with the %s delimiter the header has %zu column(s) and the "
+                   "first data row %zu: need a header naming at least 2 columns",
+                   name, at, dl_delim_name(delim), width, dwidth);
+}
+
+/* No delimiter splits the file: why, as precisely as the first lines tell
+ * (YOLO annotations, numbers with no header, no numbers at all). */
+static dl_status no_delim_refusal(const src_line *L, size_t n, const char *name, dl_err *err)
+{
+    long first = L[0].no;
+    int any_number = 0;
+    row r = {0};
+    dl_err e;
+    for (size_t i = 0; i < n && i < 64; i++)
+        if (split(&L[i], ',', name, &r, &e) == DL_OK && row_has_number(&r))
+            any_number = 1;
+    int numbers_first = 0;
+    for (size_t c0 = 0; c0 < sizeof delim_candidates && !numbers_first; c0++) {
+        if (split(&L[0], delim_candidates[c0], name, &r, &e) != DL_OK || row_width(&r) < 2)
+            continue;
+        numbers_first = 1;
+        for (size_t c = 0; c < r.n; c++)
+            if (r.f[c] && !numberish(r.f[c]))
+                numbers_first = 0;
+    }
+    /* YOLO annotations: "class xc yc w h", an integer class and
+     * four fractions of the image */
+    int yolo = 0;
+    if (numbers_first && split(&L[0], ' ', name, &r, &e) == DL_OK && r.n == 5) {
+        double v[5];
+        yolo = 1;
+        for (size_t c = 0; c < 5 && yolo; c++)
+            yolo = r.f[c] && dl_table_parse_number(r.f[c], 0, &v[c]) == 0 &&
+                   (c == 0 ? v[0] == floor(v[0]) && v[0] >= 0 : v[c] >= 0 && v[c] <= 1);
+    }
+    row_free(&r);
+    if (yolo)
+        return dl_fail(err, DL_EINVAL,
+                       "%s:%ld: YOLO annotations (class, box centre and size as "
+                       "fractions of the image), one file per video frame: not a track; "
+                       "give droplab a track over time (Tracker's export, trackpy's CSV)",
+                       name, first);
+    if (numbers_first)
+        return dl_fail(err, DL_EINVAL,
+                       "%s:%ld: the file starts with numbers: no header line names the "
+                       "columns, so none can be told from another (t from x); export "
+                       "again with the column names (Tracker: File > Export > Data "
+                       "writes them), or add a header line such as 't x y'",
+                       name, first);
+    if (!any_number)
+        return dl_fail(err, DL_EINVAL,
+                       "%s:%ld: no row of numbers found: expected a header line naming "
+                       "the columns, then rows of numbers",
+                       name, first);
+    return dl_fail(err, DL_EINVAL,
+                   "%s:%ld: cannot find the delimiter: no tab, semicolon, comma or space "
+                   "splits the header and the first data row into the same columns "
+                   "(at least 2); give it with --delimiter",
+                   name, first);
+}
+
+/* The delimiter (given in o, else the first candidate that splits the
+ * header and the first data row alike), the header's line and width. */
+static dl_status find_layout(const src_line *L, size_t n, const char *name,
+                             const dl_table_opts *o, char *delim_out, long *h, size_t *width,
+                             dl_err *err)
+{
+    char delim = o ? o->delim : 0;
+    if (delim) {
+        *delim_out = delim;
+        return header_with_delim(L, n, delim, name, h, width, err);
+    }
+    for (size_t c = 0; c < sizeof delim_candidates; c++) {
+        size_t w2 = 0, d2 = 0, c2 = 0;
+        long h2 = find_header(L, n, delim_candidates[c], name, &w2, &d2, &c2);
+        if (h2 >= 0 && splits_alike(w2, d2, c2)) {
+            *delim_out = delim_candidates[c];
+            *h = h2;
+            *width = w2;
+            return DL_OK;
+        }
+    }
+    return no_delim_refusal(L, n, name, err);
+}
+
+/* The title line right above the header (line h - 1) names the track(s):
+ * the first non-empty cell is the title; each name covers its column and
+ * those to its right up to the next name. */
+static dl_status read_groups(dl_table *t, const src_line *title, row *r, const char *name,
+                             dl_err *err)
+{
+    dl_status st = split(title, t->delim, name, r, err);
+    if (st != DL_OK)
+        return st;
+    const char *cur = NULL;
+    for (size_t c = 0; c < r->n; c++) {
+        if (r->f[c] && !t->title[0])
+            snprintf(t->title, sizeof t->title, "%s", r->f[c]);
+        if (r->f[c]) {
+            cur = r->f[c];
+            t->ngroups++;
+        }
+        if (c < t->ncols && cur && !(t->group[c] = strdup(cur)))
+            return dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+    }
+    for (size_t c = r->n; c < t->ncols && cur; c++)
+        if (!(t->group[c] = strdup(cur)))
+            return dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+    return DL_OK;
+}
+
+/* The header's names (L[h]) and the rows after it into t. */
+static dl_status read_cells(dl_table *t, const src_line *L, size_t n, long h, row *r,
+                            const char *name, dl_err *err)
+{
+    const size_t width = t->ncols;
+    const char delim = t->delim;
+    dl_status st = split(&L[h], delim, name, r, err);
+    if (st != DL_OK)
+        return st;
+    t->header_line = L[h].no;
+    t->names = calloc(width, sizeof *t->names);
+    size_t nrows = n - (size_t)h - 1;
+    t->cells = calloc(nrows * width + 1, sizeof *t->cells);
+    t->line = calloc(nrows + 1, sizeof *t->line);
+    if (!t->names || !t->cells || !t->line)
+        return dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+    for (size_t c = 0; c < width; c++) {
+        /* An unnamed column (pandas writes its index under an empty name)
+         * gets "" so that lookups by name skip it. */
+        t->names[c] = r->f[c] ? r->f[c] : calloc(1, 1);
+        r->f[c] = NULL;
+        if (!t->names[c])
+            return dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
+    }
+    for (size_t i = 0; i < nrows; i++) {
+        const src_line *l = &L[(size_t)h + 1 + i];
+        if ((st = split(l, delim, name, r, err)) != DL_OK)
+            return st;
+        size_t w = row_width(r);
+        if (r->n < width)
+            return dl_fail(err, DL_EINVAL,
+                           "%s:%ld: %zu cell(s) where the header (line %ld) names %zu: a "
+                           "truncated line, or not %s delimited",
+                           name, l->no, r->n, t->header_line, width, dl_delim_name(delim));
+        if (r->n > width) {
+            /* Cells past the header: no column to put them in.  Dropped and
+             * counted, so that the reader can say so (a stray delimiter). */
+            if (t->overfull++ == 0)
+                t->overfull_line = l->no;
+            if (w > width)
+                t->overfull_text++;
+        }
+        for (size_t c = 0; c < width; c++) {
+            t->cells[i * width + c] = r->f[c];
+            r->f[c] = NULL;
+        }
+        t->line[i] = l->no;
+        t->nrows = i + 1;
+    }
+    return DL_OK;
+}
+
+/* Decimal comma: as the options say, else when a cell of the first 200
+ * rows reads as a number with one (only possible when the comma is not the
+ * delimiter). */
+static void find_decimal_comma(dl_table *t, const dl_table_opts *o)
+{
+    if (o && o->decimal_comma >= 0) {
+        t->decimal_comma = o->decimal_comma;
+    } else if (t->delim != ',') {
+        size_t lim = t->nrows < 200 ? t->nrows : 200;
+        for (size_t i = 0; i < lim * t->ncols && !t->decimal_comma; i++) {
+            const char *s = t->cells[i];
+            double v;
+            if (s && strchr(s, ',') && dl_table_parse_number(s, 1, &v) == 0)
+                t->decimal_comma = 1;
+        }
+    }
+}
+
 dl_status dl_table_parse(const char *text, size_t len, const char *name,
                          const dl_table_opts *o, dl_table *t, dl_err *err)
 {
@@ -397,204 +609,31 @@ dl_status dl_table_parse(const char *text, size_t len, const char *name,
         free(L);
         return dl_fail(err, DL_EINVAL, "%s: the file is empty (no header, no data)", name);
     }
-
-    static const char candidates[] = {'\t', ';', ',', ' '};
-    char delim = o ? o->delim : 0;
+    char delim = 0;
     long h = -1;
-    size_t width = 0, dwidth = 0, dcells = 0;
-    if (delim) {
-        h = find_header(L, n, delim, name, &width, &dwidth, &dcells);
-        if (h < 0 || !splits_alike(width, dwidth, dcells)) {
-            char seems = 0;
-            long at = h >= 0 ? L[h].no : L[0].no;
-            for (size_t c = 0; c < sizeof candidates && !seems; c++) {
-                size_t w2 = 0, d2 = 0, c2 = 0;
-                long h2 = find_header(L, n, candidates[c], name, &w2, &d2, &c2);
-                if (h2 >= 0 && splits_alike(w2, d2, c2) && candidates[c] != delim) {
-                    seems = candidates[c];
-                    at = L[h2].no; /* the header line as the file's delimiter finds it */
-                }
-            }
-            free(L);
-            if (seems && seems != delim)
-                return dl_fail(err, DL_EINVAL,
-                               "%s:%ld: with the %s delimiter the header and the first data row "
-                               "do not split into the same columns (%zu and %zu); the file seems "
-                               "to use the %s delimiter",
-                               name, at, dl_delim_name(delim), width, dwidth, dl_delim_name(seems));
-            return dl_fail(err, DL_EINVAL,
-                           "%s:%ld: with the %s delimiter the header has %zu column(s) and the "
-                           "first data row %zu: need a header naming at least 2 columns",
-                           name, at, dl_delim_name(delim), width, dwidth);
-        }
-    } else {
-        for (size_t c = 0; c < sizeof candidates; c++) {
-            size_t w2 = 0, d2 = 0, c2 = 0;
-            long h2 = find_header(L, n, candidates[c], name, &w2, &d2, &c2);
-            if (h2 >= 0 && splits_alike(w2, d2, c2)) {
-                delim = candidates[c];
-                h = h2;
-                width = w2;
-                break;
-            }
-        }
-        if (!delim) {
-            long first = L[0].no;
-            int any_number = 0;
-            row r = {0};
-            dl_err e;
-            for (size_t i = 0; i < n && i < 64; i++)
-                if (split(&L[i], ',', name, &r, &e) == DL_OK && row_has_number(&r))
-                    any_number = 1;
-            int numbers_first = 0;
-            for (size_t c0 = 0; c0 < sizeof candidates && !numbers_first; c0++) {
-                if (split(&L[0], candidates[c0], name, &r, &e) != DL_OK || row_width(&r) < 2)
-                    continue;
-                numbers_first = 1;
-                for (size_t c = 0; c < r.n; c++)
-                    if (r.f[c] && !numberish(r.f[c]))
-                        numbers_first = 0;
-            }
-            /* YOLO annotations: "class xc yc w h", an integer class and
-             * four fractions of the image */
-            int yolo = 0;
-            if (numbers_first && split(&L[0], ' ', name, &r, &e) == DL_OK && r.n == 5) {
-                double v[5];
-                yolo = 1;
-                for (size_t c = 0; c < 5 && yolo; c++)
-                    yolo = r.f[c] && dl_table_parse_number(r.f[c], 0, &v[c]) == 0 &&
-                           (c == 0 ? v[0] == floor(v[0]) && v[0] >= 0 : v[c] >= 0 && v[c] <= 1);
-            }
-            row_free(&r);
-            free(L);
-            if (yolo)
-                return dl_fail(err, DL_EINVAL,
-                               "%s:%ld: YOLO annotations (class, box centre and size as "
-                               "fractions of the image), one file per video frame: not a track; "
-                               "give droplab a track over time (Tracker's export, trackpy's CSV)",
-                               name, first);
-            if (numbers_first)
-                return dl_fail(err, DL_EINVAL,
-                               "%s:%ld: the file starts with numbers: no header line names the "
-                               "columns, so none can be told from another (t from x); export "
-                               "again with the column names (Tracker: File > Export > Data "
-                               "writes them), or add a header line such as 't x y'",
-                               name, first);
-            if (!any_number)
-                return dl_fail(err, DL_EINVAL,
-                               "%s:%ld: no row of numbers found: expected a header line naming "
-                               "the columns, then rows of numbers",
-                               name, first);
-            return dl_fail(err, DL_EINVAL,
-                           "%s:%ld: cannot find the delimiter: no tab, semicolon, comma or space "
-                           "splits the header and the first data row into the same columns "
-                           "(at least 2); give it with --delimiter",
-                           name, first);
-        }
+    size_t width = 0;
+    if ((st = find_layout(L, n, name, o, &delim, &h, &width, err)) != DL_OK) {
+        free(L);
+        return st;
     }
     t->delim = delim;
-
-    row r = {0};
     t->ncols = width;
+    row r = {0};
     t->group = calloc(width, sizeof *t->group);
-    if (!t->group) {
+    if (!t->group)
         st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
-        goto fail;
-    }
-    if (h > 0) {
-        /* The title line right above the header names the track(s): the
-         * first non-empty cell is the title; each name covers its column
-         * and those to its right up to the next name. */
-        if ((st = split(&L[h - 1], delim, name, &r, err)) != DL_OK)
-            goto fail;
-        const char *cur = NULL;
-        for (size_t c = 0; c < r.n; c++) {
-            if (r.f[c] && !t->title[0])
-                snprintf(t->title, sizeof t->title, "%s", r.f[c]);
-            if (r.f[c]) {
-                cur = r.f[c];
-                t->ngroups++;
-            }
-            if (c < width && cur && !(t->group[c] = strdup(cur))) {
-                st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
-                goto fail;
-            }
-        }
-        for (size_t c = r.n; c < width && cur; c++)
-            if (!(t->group[c] = strdup(cur))) {
-                st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
-                goto fail;
-            }
-    }
-    if ((st = split(&L[h], delim, name, &r, err)) != DL_OK)
-        goto fail;
-    t->header_line = L[h].no;
-    t->names = calloc(width, sizeof *t->names);
-    size_t nrows = n - (size_t)h - 1;
-    t->cells = calloc(nrows * width + 1, sizeof *t->cells);
-    t->line = calloc(nrows + 1, sizeof *t->line);
-    if (!t->names || !t->cells || !t->line) {
-        st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
-        goto fail;
-    }
-    for (size_t c = 0; c < width; c++) {
-        /* An unnamed column (pandas writes its index under an empty name)
-         * gets "" so that lookups by name skip it. */
-        t->names[c] = r.f[c] ? r.f[c] : calloc(1, 1);
-        r.f[c] = NULL;
-        if (!t->names[c]) {
-            st = dl_fail(err, DL_ENOMEM, "%s: out of memory", name);
-            goto fail;
-        }
-    }
-    for (size_t i = 0; i < nrows; i++) {
-        const src_line *l = &L[(size_t)h + 1 + i];
-        if ((st = split(l, delim, name, &r, err)) != DL_OK)
-            goto fail;
-        size_t w = row_width(&r);
-        if (r.n < width) {
-            st = dl_fail(err, DL_EINVAL,
-                         "%s:%ld: %zu cell(s) where the header (line %ld) names %zu: a truncated "
-                         "line, or not %s delimited",
-                         name, l->no, r.n, t->header_line, width, dl_delim_name(delim));
-            goto fail;
-        }
-        if (r.n > width) {
-            /* Cells past the header: no column to put them in.  Dropped and
-             * counted, so that the reader can say so (a stray delimiter). */
-            if (t->overfull++ == 0)
-                t->overfull_line = l->no;
-            if (w > width)
-                t->overfull_text++;
-        }
-        for (size_t c = 0; c < width; c++) {
-            t->cells[i * width + c] = r.f[c];
-            r.f[c] = NULL;
-        }
-        t->line[i] = l->no;
-        t->nrows = i + 1;
-    }
-
-    /* Decimal comma: only possible when the comma is not the delimiter. */
-    if (o && o->decimal_comma >= 0) {
-        t->decimal_comma = o->decimal_comma;
-    } else if (delim != ',') {
-        size_t lim = t->nrows < 200 ? t->nrows : 200;
-        for (size_t i = 0; i < lim * width && !t->decimal_comma; i++) {
-            const char *s = t->cells[i];
-            double v;
-            if (s && strchr(s, ',') && dl_table_parse_number(s, 1, &v) == 0)
-                t->decimal_comma = 1;
-        }
-    }
+    else if (h > 0)
+        st = read_groups(t, &L[h - 1], &r, name, err);
+    if (st == DL_OK)
+        st = read_cells(t, L, n, h, &r, name, err);
     row_free(&r);
     free(L);
+    if (st != DL_OK) {
+        dl_table_free(t);
+        return st;
+    }
+    find_decimal_comma(t, o);
     return DL_OK;
-fail:
-    row_free(&r);
-    free(L);
-    dl_table_free(t);
-    return st;
 }
 
 dl_status dl_table_number(const dl_table *t, size_t row_i, size_t col, double *v, dl_err *err)
