@@ -216,16 +216,21 @@ static void what_it_is(const dl_table *tb, char *buf, size_t size)
 
 /* ---- CSV ---------------------------------------------------------------- */
 
-static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
-                            dl_accel_series *s, dl_err *err)
+/* The columns a table's header names: time, the three axes and an
+ * acceleration naming no axis, with the factors of their units (0: none
+ * given). */
+typedef struct accel_cols {
+    long tcol;
+    int tcol_rank; /* 3: seconds_elapsed, 2: a time with a unit, 1: a time */
+    long acol[3];
+    double au[3];
+    long plain; /* an acceleration column naming no axis */
+    double plain_u;
+} accel_cols;
+
+static void find_columns(const dl_table *tb, double g, accel_cols *k)
 {
-    double g = gravity_m_s2(o);
-    long tcol = -1;
-    int tcol_rank = 0; /* 3: seconds_elapsed, 2: a time with a unit, 1: a time */
-    long acol[3] = {-1, -1, -1};
-    double au[3] = {0, 0, 0};
-    long plain = -1; /* an acceleration column naming no axis */
-    double plain_u = 0;
+    *k = (accel_cols){-1, 0, {-1, -1, -1}, {0, 0, 0}, -1, 0};
     char l[256], base[256], u[64];
     for (size_t c = 0; c < tb->ncols; c++) {
         lower(l, sizeof l, tb->names[c]);
@@ -234,9 +239,9 @@ static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
             /* Sensor Logger writes 'time' (ns since 1970) and
              * 'seconds_elapsed': the latter is the recording's clock */
             int rank = strcmp(l, "seconds_elapsed") == 0 ? 3 : time_unit(l) > 0 ? 2 : 1;
-            if (rank > tcol_rank) {
-                tcol = (long)c;
-                tcol_rank = rank;
+            if (rank > k->tcol_rank) {
+                k->tcol = (long)c;
+                k->tcol_rank = rank;
             }
             continue;
         }
@@ -253,88 +258,60 @@ static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
         if (!named && !bare)
             continue;
         int ax = axis_letter(base);
-        if (ax >= 0 && acol[ax] < 0) {
-            acol[ax] = (long)c;
-            au[ax] = u[0] ? f : 0.0;
-        } else if (ax < 0 && named && plain < 0) {
-            plain = (long)c;
-            plain_u = u[0] ? f : 0.0;
+        if (ax >= 0 && k->acol[ax] < 0) {
+            k->acol[ax] = (long)c;
+            k->au[ax] = u[0] ? f : 0.0;
+        } else if (ax < 0 && named && k->plain < 0) {
+            k->plain = (long)c;
+            k->plain_u = u[0] ? f : 0.0;
         }
     }
-    /* a number past the header is refused here (Tracker's stray cells are
-     * not phone exports): "0.01,9,9.1" is a decimal comma in a comma
-     * separated file, where dropping the cell would read 9 for 9.1 */
-    if (tb->overfull_text)
-        return dl_fail(err, DL_EINVAL,
-                       "%s:%ld: column %zu: more cells than the header (line %ld) names (%zu): "
-                       "a decimal comma in a comma-separated file, or a stray delimiter",
-                       tb->name, tb->overfull_line, tb->ncols + 1, tb->header_line, tb->ncols);
-    if (tcol < 0)
-        return dl_fail(err, DL_EINVAL,
-                       "%s:%ld: no time column: expected a header naming it 'Time (s)', 't_s', "
-                       "'time', 'seconds_elapsed' or 't'",
-                       tb->name, tb->header_line);
-    if (acol[0] < 0 && acol[1] < 0 && acol[2] < 0) {
-        if (plain < 0) {
-            char what[600];
-            what_it_is(tb, what, sizeof what);
-            return dl_fail(err, DL_EINVAL, "%s:%ld: %s", tb->name, tb->header_line, what);
-        }
-        acol[2] = plain;
-        au[2] = plain_u;
-        dl_appendf(s->notes, sizeof s->notes, "column '%s' (names no axis) taken as vertical (z); ",
-             tb->names[plain]);
-    }
-    {
-        const long used[] = {tcol, acol[0], acol[1], acol[2]};
-        for (size_t k = 0; k < 4; k++) {
-            dl_status su = dl_table_unique(tb, used[k], err);
-            if (su != DL_OK)
-                return su;
-        }
-    }
-    lower(l, sizeof l, tb->names[tcol]);
-    if (tcol_rank == 3)
+}
+
+/* The time column's factor to seconds (*epoch_guess: nanoseconds since
+ * 1970, to be counted from the first sample), noted in s->notes. */
+static double time_factor(const dl_table *tb, const accel_cols *k, dl_accel_series *s,
+                          int *epoch_guess)
+{
+    char l[256];
+    lower(l, sizeof l, tb->names[k->tcol]);
+    if (k->tcol_rank == 3)
         dl_appendf(s->notes, sizeof s->notes, "time from column '%s' (Sensor Logger's seconds "
-                   "since the start); ", tb->names[tcol]);
+                   "since the start); ", tb->names[k->tcol]);
     double tu = time_unit(l);
-    int epoch_guess = 0;
-    if (tu == 0.0) {
-        /* No unit: seconds, unless the numbers are far too large for a
-         * recording's seconds (Sensor Logger's 'time' counts nanoseconds
-         * since 1970: 1.7e18). */
-        double first = NAN;
-        for (size_t r = 0; r < tb->nrows && isnan(first); r++)
-            if (dl_table_number(tb, r, (size_t)tcol, &first, NULL) != DL_OK)
-                break;
-        if (first > 1e16) {
-            tu = 1e-9;
-            epoch_guess = 1;
-            dl_appendf(s->notes, sizeof s->notes, "time column '%s' names no unit and holds "
-                       "%.4g: read as nanoseconds since 1970 (as Sensor Logger writes it); ",
-                       tb->names[tcol], first);
-        } else {
-            tu = 1.0;
-            dl_appendf(s->notes, sizeof s->notes, "time column '%s' names no unit: seconds assumed; ",
-                 tb->names[tcol]);
-        }
+    *epoch_guess = 0;
+    if (tu != 0.0)
+        return tu;
+    /* No unit: seconds, unless the numbers are far too large for a
+     * recording's seconds (Sensor Logger's 'time' counts nanoseconds
+     * since 1970: 1.7e18). */
+    double first = NAN;
+    for (size_t r = 0; r < tb->nrows && isnan(first); r++)
+        if (dl_table_number(tb, r, (size_t)k->tcol, &first, NULL) != DL_OK)
+            break;
+    if (first > 1e16) {
+        *epoch_guess = 1;
+        dl_appendf(s->notes, sizeof s->notes, "time column '%s' names no unit and holds "
+                   "%.4g: read as nanoseconds since 1970 (as Sensor Logger writes it); ",
+                   tb->names[k->tcol], first);
+        return 1e-9;
     }
-    for (int k = 0; k < 3; k++) {
-        if (acol[k] < 0)
-            continue;
-        if (au[k] == 0.0) {
-            au[k] = 1.0;
-            dl_appendf(s->notes, sizeof s->notes, "column '%s' names no unit: m/s^2 assumed; ",
-                 tb->names[acol[k]]);
-        }
-        snprintf(s->axis_name[k], sizeof s->axis_name[k], "%s", tb->names[acol[k]]);
-    }
+    dl_appendf(s->notes, sizeof s->notes, "time column '%s' names no unit: seconds assumed; ",
+         tb->names[k->tcol]);
+    return 1.0;
+}
+
+/* The rows with a timestamp into s (times increasing, in seconds). */
+static dl_status read_samples(const dl_table *tb, const accel_cols *k, double tu,
+                              int epoch_guess, dl_accel_series *s, dl_err *err)
+{
+    const long tcol = k->tcol;
     s->t = malloc((tb->nrows + 1) * sizeof *s->t);
-    for (int k = 0; k < 3; k++)
-        if (acol[k] >= 0)
-            s->a[k] = malloc((tb->nrows + 1) * sizeof *s->a[k]);
-    if (!s->t || (acol[0] >= 0 && !s->a[0]) || (acol[1] >= 0 && !s->a[1]) ||
-        (acol[2] >= 0 && !s->a[2]))
+    for (int a = 0; a < 3; a++)
+        if (k->acol[a] >= 0)
+            s->a[a] = malloc((tb->nrows + 1) * sizeof *s->a[a]);
+    if (!s->t || (k->acol[0] >= 0 && !s->a[0]) || (k->acol[1] >= 0 && !s->a[1]) ||
+        (k->acol[2] >= 0 && !s->a[2]))
         return dl_fail(err, DL_ENOMEM, "%s: out of memory", tb->name);
     size_t n = 0;
     long prev_line = 0;
@@ -359,19 +336,72 @@ static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
                            "has %.9g s)",
                            tb->name, tb->line[r], tcol + 1, tb->names[tcol], t, prev_line,
                            s->t[n - 1]);
-        for (int k = 0; k < 3; k++) {
-            if (acol[k] < 0)
+        for (int a = 0; a < 3; a++) {
+            if (k->acol[a] < 0)
                 continue;
             double v;
-            if ((st = dl_table_number(tb, r, (size_t)acol[k], &v, err)) != DL_OK)
+            if ((st = dl_table_number(tb, r, (size_t)k->acol[a], &v, err)) != DL_OK)
                 return st;
-            s->a[k][n] = v * au[k];
+            s->a[a][n] = v * k->au[a];
         }
         s->t[n++] = t;
         prev_line = tb->line[r];
     }
     s->n = n;
-    if (n == 0)
+    return DL_OK;
+}
+
+static dl_status from_table(const dl_table *tb, const dl_accel_read_opts *o,
+                            dl_accel_series *s, dl_err *err)
+{
+    accel_cols k;
+    find_columns(tb, gravity_m_s2(o), &k);
+    /* a number past the header is refused here (Tracker's stray cells are
+     * not phone exports): "0.01,9,9.1" is a decimal comma in a comma
+     * separated file, where dropping the cell would read 9 for 9.1 */
+    if (tb->overfull_text)
+        return dl_fail(err, DL_EINVAL,
+                       "%s:%ld: column %zu: more cells than the header (line %ld) names (%zu): "
+                       "a decimal comma in a comma-separated file, or a stray delimiter",
+                       tb->name, tb->overfull_line, tb->ncols + 1, tb->header_line, tb->ncols);
+    if (k.tcol < 0)
+        return dl_fail(err, DL_EINVAL,
+                       "%s:%ld: no time column: expected a header naming it 'Time (s)', 't_s', "
+                       "'time', 'seconds_elapsed' or 't'",
+                       tb->name, tb->header_line);
+    if (k.acol[0] < 0 && k.acol[1] < 0 && k.acol[2] < 0) {
+        if (k.plain < 0) {
+            char what[600];
+            what_it_is(tb, what, sizeof what);
+            return dl_fail(err, DL_EINVAL, "%s:%ld: %s", tb->name, tb->header_line, what);
+        }
+        k.acol[2] = k.plain;
+        k.au[2] = k.plain_u;
+        dl_appendf(s->notes, sizeof s->notes, "column '%s' (names no axis) taken as vertical (z); ",
+             tb->names[k.plain]);
+    }
+    const long used[] = {k.tcol, k.acol[0], k.acol[1], k.acol[2]};
+    for (size_t i = 0; i < 4; i++) {
+        dl_status su = dl_table_unique(tb, used[i], err);
+        if (su != DL_OK)
+            return su;
+    }
+    int epoch_guess;
+    const double tu = time_factor(tb, &k, s, &epoch_guess);
+    for (int a = 0; a < 3; a++) {
+        if (k.acol[a] < 0)
+            continue;
+        if (k.au[a] == 0.0) {
+            k.au[a] = 1.0;
+            dl_appendf(s->notes, sizeof s->notes, "column '%s' names no unit: m/s^2 assumed; ",
+                 tb->names[k.acol[a]]);
+        }
+        snprintf(s->axis_name[a], sizeof s->axis_name[a], "%s", tb->names[k.acol[a]]);
+    }
+    dl_status st = read_samples(tb, &k, tu, epoch_guess, s, err);
+    if (st != DL_OK)
+        return st;
+    if (s->n == 0)
         return dl_fail(err, DL_EINVAL, "%s: no row with a timestamp after the header (line %ld)",
                        tb->name, tb->header_line);
     if (tb->overfull)
@@ -1002,20 +1032,9 @@ out:
     return sd;
 }
 
-dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, double g_m_s2,
-                           dl_accel_report *r, dl_err *err)
+/* The recording's clock: duration, mean rate, jitter, largest step. */
+static void sampling(const dl_accel_series *s, dl_accel_report *r)
 {
-    memset(r, 0, sizeof *r);
-    r->f_hz = f_hz;
-    r->h_to_v = r->h_to_v_sd = r->h_to_v_upper = NAN;
-    if (!(f_hz > 0) || !(g_m_s2 > 0))
-        return dl_fail(err, DL_EINVAL, "drive frequency and gravity must be positive");
-    if (s->n < 8)
-        return dl_fail(err, DL_EINVAL, "%zu samples: too few to fit (at least 8)", s->n);
-    double step;
-    dl_status sst = dl_median_step(s->t, s->n, &step, err);
-    if (sst != DL_OK)
-        return sst;
     r->duration_s = s->t[s->n - 1] - s->t[0];
     /* The mean rate, not the median step: aliases are predicted from the
      * long-run clock, which timestamp jitter does not bias. */
@@ -1030,7 +1049,13 @@ dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, 
     double m = (double)(s->n - 1);
     r->jitter_s = sqrt(fmax(0.0, sum2 / m - (sum / m) * (sum / m)));
     r->max_gap_s = maxd;
+}
 
+/* Fits every axis and picks the vertical one (given, or the strongest
+ * fundamental): r->fit, r->have, r->vertical. */
+static dl_status fit_axes(const dl_accel_series *s, double f_hz, int vertical,
+                          dl_accel_report *r, dl_err *err)
+{
     dl_err axis_err[3];
     int failed[3] = {0, 0, 0};
     for (int k = 0; k < 3; k++) {
@@ -1074,17 +1099,15 @@ dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, 
         if (failed[k])
             warn(r, 0, "%s: left out", axis_err[k].msg);
     r->vertical = vertical;
+    return DL_OK;
+}
+
+/* Horizontal over vertical at the drive frequency, its sd and upper bound,
+ * and whether the horizontal motion is detected at all. */
+static void horizontal_ratio(dl_accel_report *r)
+{
+    const int vertical = r->vertical;
     const dl_accel_fit *v = &r->fit[vertical];
-    r->peak_g = v->amp_m_s2[0] / g_m_s2;
-    r->peak_sd_g = v->amp_sd_m_s2[0] / g_m_s2;
-    /* A flat recording (an all-zero WAV: 0 +- 0) has nothing to report: its
-     * ratios and the threshold level would be NaN and infinity.  A weak but
-     * noisy one is reported with a CAUTION (DL_ACCEL_WEAK, below). */
-    if (!(v->amp_m_s2[0] > 0.0) && !(v->amp_sd_m_s2[0] > 0.0))
-        return dl_fail(err, DL_EINVAL,
-                       "the %c axis is flat (no %g Hz signal, no noise): a silent or empty "
-                       "recording? is the tone on and the phone on the dish?",
-                       'x' + vertical, f_hz);
     double h2 = 0, h2var = 0;
     int nh = 0;
     for (int k = 0; k < 3; k++) {
@@ -1109,8 +1132,15 @@ dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, 
         r->h_detected = H >= 3 * sH && H > 0;
         r->h_to_v_upper = (H + 2 * sH) / V;
     }
+}
 
-    /* Reasons not to trust it. */
+/* Reasons not to trust it: length, gaps, timestamps, clipping, a harmonic
+ * aliased onto the fundamental, a weak drive, a low rate. */
+static void trust(const dl_accel_series *s, double step, double f_hz, double g_m_s2,
+                  dl_accel_report *r)
+{
+    const dl_accel_fit *v = &r->fit[r->vertical];
+    const double maxd = r->max_gap_s;
     /* say which limit is missed: "10.1 s, 197 samples (at least 2 s and
      * 200 samples)" read as if 10.1 s were too short */
     if (r->duration_s < 2.0 && s->n < 200)
@@ -1129,7 +1159,7 @@ dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, 
     if (maxd > 3 * step)
         warn(r, DL_ACCEL_GAPS, "gaps in the recording: a step of %.4g s where the median is "
              "%.4g s (dropped samples)", maxd, step);
-    r->timing_sd_s = timing_error(s->t, s->a[vertical], s->n, f_hz, v);
+    r->timing_sd_s = timing_error(s->t, s->a[r->vertical], s->n, f_hz, v);
     {
         /* A timestamp error dt with sd sigma multiplies the fitted amplitude
          * by exp(-(w sigma)^2 / 2): w sigma > 0.15 costs over 1 %. */
@@ -1168,5 +1198,37 @@ dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, 
              v->amp_m_s2[0], v->amp_sd_m_s2[0], f_hz);
     if (r->rate_hz < 2 * f_hz)
         r->flags |= DL_ACCEL_LOW_RATE;
+}
+
+dl_status dl_accel_analyse(const dl_accel_series *s, double f_hz, int vertical, double g_m_s2,
+                           dl_accel_report *r, dl_err *err)
+{
+    memset(r, 0, sizeof *r);
+    r->f_hz = f_hz;
+    r->h_to_v = r->h_to_v_sd = r->h_to_v_upper = NAN;
+    if (!(f_hz > 0) || !(g_m_s2 > 0))
+        return dl_fail(err, DL_EINVAL, "drive frequency and gravity must be positive");
+    if (s->n < 8)
+        return dl_fail(err, DL_EINVAL, "%zu samples: too few to fit (at least 8)", s->n);
+    double step;
+    dl_status st = dl_median_step(s->t, s->n, &step, err);
+    if (st != DL_OK)
+        return st;
+    sampling(s, r);
+    if ((st = fit_axes(s, f_hz, vertical, r, err)) != DL_OK)
+        return st;
+    const dl_accel_fit *v = &r->fit[r->vertical];
+    r->peak_g = v->amp_m_s2[0] / g_m_s2;
+    r->peak_sd_g = v->amp_sd_m_s2[0] / g_m_s2;
+    /* A flat recording (an all-zero WAV: 0 +- 0) has nothing to report: its
+     * ratios and the threshold level would be NaN and infinity.  A weak but
+     * noisy one is reported with a CAUTION (DL_ACCEL_WEAK, below). */
+    if (!(v->amp_m_s2[0] > 0.0) && !(v->amp_sd_m_s2[0] > 0.0))
+        return dl_fail(err, DL_EINVAL,
+                       "the %c axis is flat (no %g Hz signal, no noise): a silent or empty "
+                       "recording? is the tone on and the phone on the dish?",
+                       'x' + r->vertical, f_hz);
+    horizontal_ratio(r);
+    trust(s, step, f_hz, g_m_s2, r);
     return DL_OK;
 }
