@@ -273,12 +273,14 @@ $(BUILD)/examples/%: examples/%.c $(LIB)
 	$(CC) $(CFLAGS_ALL) $< -o $@ $(LIB) $(LDLIBS_ALL)
 
 # Structural checks (run by `make test`): the layers use only those before
-# them, no test returns early without skip(), every exported symbol carries its library's prefix, every public
+# them, no function over 150 lines (tests/check_functions.sh), no test
+# returns early without skip(), every exported symbol carries its library's prefix, every public
 # header compiles alone under plain C11, a program linked against
 # libshaker.a alone builds, and the example runs.
 check: all
 	@tests/check_layers.sh "$(LAYERS)" "$(FW_LAYERS)"
 	@tests/check_tests.sh
+	@tests/check_functions.sh
 	@bad=$$(nm -g --defined-only $(LIB) | awk 'NF == 3 && $$3 !~ /^dl_/ { print $$3 }'); \
 	 bad=$$bad$$(nm -g --defined-only $(BUILD)/libshaker.a | awk 'NF == 3 && $$3 !~ /^(shk|dl)_/ { print " " $$3 }'); \
 	 if [ -n "$$bad" ]; then echo "make check: symbols without their library's prefix:$$bad" >&2; exit 1; fi
@@ -296,7 +298,7 @@ check: all
 	    | $(CC) -std=c11 -Ifirmware/core $(FW_LAYERS:%=-Icommon/%) -x c - -x none -o $(BUILD)/check-shaker-alone $(BUILD)/libshaker.a -lm \
 	    && $(BUILD)/check-shaker-alone || { echo "make check: a program linked against libshaker.a alone does not build or run" >&2; exit 1; }
 	@$(BUILD)/examples/trajectory 0.37 | grep -q '^first\|^[0-9]' || { echo "make check: the example printed no impact" >&2; exit 1; }
-	@echo "make check: layers (script and compiler), private headers in their layer, no early returns, symbol prefixes, headers alone, libshaker.a alone, examples: ok"
+	@echo "make check: layers (script and compiler), private headers in their layer, no function over 150 lines, no early returns, symbol prefixes, headers alone, libshaker.a alone, examples: ok"
 
 # The browser and load tests' own packages (tests/live/package-lock.json),
 # installed by `npm ci` where node is (make deps installs it): never by

@@ -4,7 +4,7 @@
 # includes a later one (refused by the script and, through the Makefile's
 # per-layer include paths, by the compiler), a program that includes a
 # private header, a layer that includes another layer's private header, a
-# test that returns early without skip(); and pass on a
+# function over 150 lines, a test that returns early without skip(); and pass on a
 # clean tree.
 source tests/cli_lib.sh
 root=$PWD
@@ -60,6 +60,22 @@ static void test_quiet(void **state)
 }
 EOC
 expect_error "tests: an early return is refused" "test_early.c:4 returns early" -- bash -c "cd $tmp/early && $root/tests/check_tests.sh"
+# functions over 150 lines (tests/check_functions.sh)
+fn() { # fn FILE NAME BODY_LINES: a function whose body has that many lines
+    mkdir -p "$(dirname "$1")"
+    { printf 'static int %s(int x)\n{\n' "$2"; i=1
+      while [ $i -lt "$3" ]; do echo "    x += $i;"; i=$((i + 1)); done; printf '}\n'; } > "$1"
+}
+fl=$tmp/fl
+fn $fl/common/base/dl_a.c ok_fn 150
+check "functions: 150 lines pass" bash -c "cd $fl && CHECK_FUNCTIONS_ALLOWED= $root/tests/check_functions.sh"
+fn $fl/host/x.c long_fn 151
+expect_error "functions: 151 lines are refused" "host/x.c: long_fn is 151 lines" -- bash -c "cd $fl && CHECK_FUNCTIONS_ALLOWED= $root/tests/check_functions.sh"
+check "functions: an exception passes" bash -c "cd $fl && CHECK_FUNCTIONS_ALLOWED='host/x.c long_fn' $root/tests/check_functions.sh"
+fn $fl/host/x.c long_fn 20
+expect_error "functions: a stale exception is refused" "lists host/x.c: long_fn as an exception" -- bash -c "cd $fl && CHECK_FUNCTIONS_ALLOWED='host/x.c long_fn' $root/tests/check_functions.sh"
+check "functions: the tree passes" tests/check_functions.sh
+
 # the compiler keeps the layers: the project's own Makefile on a miniature
 # tree builds a layer's file that includes a lower layer, and refuses one that
 # includes a later layer (its include path does not reach it)
