@@ -25,7 +25,6 @@
  * dt=1e-4, certified against certified 1e-12).  Both compute the paper's
  * physics (the certified rows its dt -> 0 limit, dl_limit.h), so paper
  * mode's statistics approach the certified ones as dt falls. */
-#include <cairo.h>
 #include <gsl/gsl_rng.h>
 #include <gsl/gsl_sort.h>
 #include <gsl/gsl_statistics_double.h>
@@ -41,6 +40,7 @@
 #include "dl_params.h"
 #include "dl_sim.h"
 #include "dl_certified.h"
+#include "plot.h"
 
 typedef struct setting {
     const char *label;
@@ -674,124 +674,60 @@ static int write_csv(const char *dir, const result *res, const dl_params *p)
     return 0;
 }
 
-static cairo_status_t png_write(void *closure, const unsigned char *data, unsigned int len)
-{
-    return fwrite(data, 1, len, closure) == len ? CAIRO_STATUS_SUCCESS : CAIRO_STATUS_WRITE_ERROR;
-}
-
 /* Cost per search (x) against the p99 impact-time error on random launches
- * (y), both logarithmic. */
+ * (y), both logarithmic, each setting a labelled point (an error of 0 drawn
+ * at 1e-17). */
 static int write_plot(const char *dir, const result *res)
 {
-    const int W = 720, H = 480, L = 90, R = 30, T = 40, B = 70;
-    double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY;
+    double x[NSET], y[NSET], lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
     for (size_t i = 0; i < NSET; i++) {
-        double x = log10(res[i].ns_search), y = log10(fmax(res[i].p99[0], 1e-17));
-        xmin = fmin(xmin, x);
-        xmax = fmax(xmax, x);
-        ymin = fmin(ymin, y);
-        ymax = fmax(ymax, y);
+        x[i] = res[i].ns_search;
+        y[i] = fmax(res[i].p99[0], 1e-17);
+        lo[0] = fmin(lo[0], log10(x[i]));
+        hi[0] = fmax(hi[0], log10(x[i]));
+        lo[1] = fmin(lo[1], log10(y[i]));
+        hi[1] = fmax(hi[1], log10(y[i]));
     }
-    xmin = floor(xmin - 0.2);
-    xmax = ceil(xmax + 0.2);
-    ymin = floor(ymin - 0.5);
-    ymax = ceil(ymax + 0.5);
-    cairo_surface_t *sf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
-    cairo_t *cr = cairo_create(sf);
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_paint(cr);
-    cairo_set_source_rgb(cr, 0, 0, 0);
-    cairo_set_line_width(cr, 1.0);
-    cairo_rectangle(cr, L, T, W - L - R, H - T - B);
-    cairo_stroke(cr);
-    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-    cairo_set_font_size(cr, 12);
-#define PX(v) (L + ((v) - xmin) / (xmax - xmin) * (W - L - R))
-#define PY(v) (H - B - ((v) - ymin) / (ymax - ymin) * (H - T - B))
-    char buf[64];
-    for (double v = xmin; v <= xmax + 1e-9; v += 1.0) {
-        cairo_move_to(cr, PX(v), H - B);
-        cairo_line_to(cr, PX(v), H - B + 5);
-        cairo_stroke(cr);
-        snprintf(buf, sizeof buf, "1e%+.0f", v);
-        cairo_move_to(cr, PX(v) - 14, H - B + 20);
-        cairo_show_text(cr, buf);
-    }
-    for (double v = ymin; v <= ymax + 1e-9; v += 1.0) {
-        cairo_move_to(cr, L - 5, PY(v));
-        cairo_line_to(cr, L, PY(v));
-        cairo_stroke(cr);
-        snprintf(buf, sizeof buf, "1e%+.0f", v);
-        cairo_move_to(cr, L - 50, PY(v) + 4);
-        cairo_show_text(cr, buf);
-    }
-    cairo_move_to(cr, L + 120, H - 20);
-    cairo_show_text(cr, "cost per contact search, ns (log scale)");
-    cairo_save(cr);
-    cairo_move_to(cr, 22, H - B - 20);
-    cairo_rotate(cr, -M_PI / 2);
-    cairo_show_text(cr, "p99 impact-time error, T_F (log scale)");
-    cairo_restore(cr);
-    cairo_move_to(cr, L, T - 12);
-    cairo_show_text(cr, "droplab bench --suite solver: cost against accuracy (random launches)");
-    double box[NSET][4]; /* label boxes drawn so far: x0, y0, x1, y1 (px) */
-    size_t nbox = 0;
+    /* each family its own series, in setting order: certified, paper */
+    double fx[2][NSET], fy[2][NSET];
+    const char *lab[2][NSET];
+    size_t nf[2] = {0, 0};
     for (size_t i = 0; i < NSET; i++) {
-        double x = PX(log10(res[i].ns_search)), y = PY(log10(fmax(res[i].p99[0], 1e-17)));
-        if (settings[i].certified)
-            cairo_set_source_rgb(cr, 0.0, 0.35, 0.8);
-        else
-            cairo_set_source_rgb(cr, 0.85, 0.2, 0.1);
-        cairo_arc(cr, x, y, 5, 0, 2 * M_PI);
-        cairo_fill(cr);
-        cairo_text_extents_t te;
-        cairo_text_extents(cr, settings[i].label, &te);
-        /* the label above right of the point, else above left, below
-         * right, below left: the first spot inside the frame that overlaps
-         * no earlier label */
-        const double cx[4] = {x + 8, x - 8 - te.width, x + 8, x - 8 - te.width};
-        const double cy[4] = {y - 6, y - 6, y + 6 + te.height, y + 6 + te.height};
-        int pick = 0;
-        for (int c = 0; c < 4; c++) {
-            int ok = cx[c] >= L && cx[c] + te.width <= W - R;
-            for (size_t b = 0; ok && b < nbox; b++)
-                ok = cx[c] + te.width < box[b][0] || cx[c] > box[b][2] ||
-                     cy[c] < box[b][1] || cy[c] - te.height > box[b][3];
-            if (ok) {
-                pick = c;
-                break;
-            }
-        }
-        box[nbox][0] = cx[pick];
-        box[nbox][1] = cy[pick] - te.height;
-        box[nbox][2] = cx[pick] + te.width;
-        box[nbox][3] = cy[pick];
-        nbox++;
-        cairo_move_to(cr, cx[pick], cy[pick]);
-        cairo_show_text(cr, settings[i].label);
+        const int k = settings[i].certified ? 0 : 1;
+        fx[k][nf[k]] = x[i];
+        fy[k][nf[k]] = y[i];
+        lab[k][nf[k]++] = settings[i].label;
     }
-#undef PX
-#undef PY
-    cairo_destroy(cr);
+    plot pl;
+    plot_init(&pl, "droplab bench --suite solver: cost against accuracy (random launches)",
+              "cost per contact search, ns (log scale)", "p99 impact-time error, T_F (log scale)");
+    pl.log_x = pl.log_y = 1;
+    pl.fixed_x = pl.fixed_y = 1; /* whole decades around the points */
+    pl.xmin = pow(10.0, floor(lo[0] - 0.2));
+    pl.xmax = pow(10.0, ceil(hi[0] + 0.2));
+    pl.ymin = pow(10.0, floor(lo[1] - 0.5));
+    pl.ymax = pow(10.0, ceil(hi[1] + 0.5));
+    pl.legend = 2;
+    const plot_series fam[2] = {
+        {.style = PLOT_POINTS, .label = "certified", .x = fx[0], .y = fy[0], .n = nf[0],
+         .rgb = {0.0, 0.35, 0.8}, .width = 5.0, .point_labels = lab[0]},
+        {.style = PLOT_POINTS, .label = "paper (stepped)", .x = fx[1], .y = fy[1], .n = nf[1],
+         .rgb = {0.85, 0.2, 0.1}, .width = 5.0, .point_labels = lab[1]},
+    };
+    dl_err err;
     char path[1024];
     snprintf(path, sizeof path, "%s/bench_solver.png", dir);
-    dl_out o = {0};
-    dl_err err;
     int rc = 0;
-    if (dl_out_open(&o, path, &err) != DL_OK) {
-        cli_error("bench", "--out %s", err.msg);
+    for (int k = 0; k < 2 && !rc; k++)
+        if (nf[k] && plot_add(&pl, &fam[k], &err) != DL_OK)
+            rc = 1;
+    if (!rc && plot_write(&pl, path, NULL, &err) != DL_OK)
         rc = 1;
-    } else if (cairo_surface_write_to_png_stream(sf, png_write, o.fp) != CAIRO_STATUS_SUCCESS) {
-        dl_out_abort(&o);
-        cli_error("bench", "%s: could not write the PNG", path);
-        rc = 1;
-    } else if (dl_out_commit(&o, &err) != DL_OK) {
+    if (rc)
         cli_error("bench", "%s", err.msg);
-        rc = 1;
-    }
-    cairo_surface_destroy(sf);
+    plot_free(&pl);
     /* drop cairo's font caches, so that leak checkers see only our memory */
-    cairo_debug_reset_static_data();
+    plot_shutdown();
     return rc;
 }
 

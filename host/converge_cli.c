@@ -310,15 +310,17 @@ static int write_figure(const st_opts *so, outdir *d, const cv_opts *o, const dl
     }
     dl_err err;
     plot_series s0 = {PLOT_LINE, "paper mode, dt from 1e-3 down", x[0], y[0], NULL, n[0],
-                      {0.0, 0.3, 0.7}, 0, 0, 0};
-    plot_series s0p = {PLOT_POINTS, NULL, x[0], y[0], NULL, n[0], {0.0, 0.3, 0.7}, 0, 0, 0};
+                      {0.0, 0.3, 0.7}, 0, 0, 0, NULL};
+    plot_series s0p = {PLOT_POINTS, NULL, x[0], y[0], NULL, n[0], {0.0, 0.3, 0.7},
+                       0, 0, 0, NULL};
     plot_series s1 = {PLOT_POINTS, "converged model (certified), each tolerance", x[1], y[1],
-                      NULL, n[1], {0.8, 0.3, 0.1}, 0, 5.0, 0};
+                      NULL, n[1], {0.8, 0.3, 0.1}, 0, 5.0, 0, NULL};
     plot_series sres = {PLOT_HLINE, "ensemble resolution (mean interval half-width)", res, res,
-                        NULL, 1, {0.6, 0.6, 0.9}, 0, 0, 0};
+                        NULL, 1, {0.6, 0.6, 0.9}, 0, 0, 0, NULL};
     plot_series sp = {PLOT_POINTS, "as published (dt = 1e-3)", px, py, NULL, np,
-                      {0.1, 0.6, 0.2}, 0, 7.0, 0};
-    plot_series s1pc = {PLOT_HLINE, "1 %", one, one, NULL, 1, {0.5, 0.5, 0.5}, 0, 0, 0};
+                      {0.1, 0.6, 0.2}, 0, 7.0, 0, NULL};
+    plot_series s1pc = {PLOT_HLINE, "1 %", one, one, NULL, 1, {0.5, 0.5, 0.5},
+                        0, 0, 0, NULL};
     int rc = 0;
     if (plot_add(&pl, &s0, &err) != DL_OK || plot_add(&pl, &s0p, &err) != DL_OK ||
         (n[1] && plot_add(&pl, &s1, &err) != DL_OK) || plot_add(&pl, &sres, &err) != DL_OK ||

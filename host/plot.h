@@ -3,9 +3,10 @@
 #ifndef DROPLAB_HOST_PLOT_H
 #define DROPLAB_HOST_PLOT_H
 
-/* A small line/points/bars/band plotter over cairo, enough for the paper's
- * figures: one axes box with labelled axes (units in the labels), tick
- * labels at 1-2-5 steps, an optional legend, written as PNG and SVG.  The
+/* The one plotter over cairo (the paper's figures, the benchmarks'): one
+ * axes box with labelled axes (units in the labels), tick labels at 1-2-5
+ * steps or at decades (log axes), labelled points, an optional legend,
+ * written as PNG and SVG.  The
  * plot keeps pointers to the caller's arrays: they must outlive the plot. */
 
 #include <stddef.h>
@@ -30,12 +31,17 @@ typedef struct plot_series {
     double alpha;             /* opacity; 0 means 1 */
     double width;             /* line width (px at 1x) or point radius; 0 = default */
     double bar_width;         /* PLOT_BARS, x units */
+    const char *const *point_labels; /* PLOT_POINTS: a label beside each point (NULL:
+                                        none), in the series' colour, placed where it
+                                        overlaps no earlier label */
 } plot_series;
 
 typedef struct plot {
     const char *title;
     const char *xlabel, *ylabel; /* with units, e.g. "t (s)" */
     int fixed_x, fixed_y;        /* use the given limits instead of the data's */
+    int log_x, log_y;            /* logarithmic axis: ticks at the decades, 1e+N
+                                    (values <= 0 are not drawn) */
     double xmin, xmax, ymin, ymax;
     int legend;                  /* 0 none, 1 top right, 2 top left */
     plot_series *s;
@@ -47,7 +53,8 @@ void plot_init(plot *p, const char *title, const char *xlabel, const char *ylabe
 dl_status plot_add(plot *p, const plot_series *s, dl_err *err);
 void plot_free(plot *p);
 
-/* Writes the figure to `png` (800 x 560 px) and `svg` (either may be NULL). */
+/* Writes the figure to `png` (800 x 560 px) and `svg` (either may be NULL),
+ * each through a temporary renamed when complete (dl_out). */
 dl_status plot_write(const plot *p, const char *png, const char *svg, dl_err *err);
 
 /* Releases cairo's and fontconfig's static caches: call once, after the
