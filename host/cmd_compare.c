@@ -440,7 +440,7 @@ static int run_plan(const dl_params *p, double fps, const dl_compare_config *cc,
 
 /* The track read, put on its frame grid and compared with both answers of
  * the model; the tables, the conclusion and the figures. */
-static int compare_track(const char *observed, const dl_params *p, dl_observe_opts *oo,
+static int compare_track(const char *observed, const dl_params *p, dl_obs_opts *oo,
                          double radius, const dl_compare_config *cc, int json,
                          const char *prefix)
 {
@@ -448,7 +448,7 @@ static int compare_track(const char *observed, const dl_params *p, dl_observe_op
     oo->radius_mm = radius > 0 ? radius : p->channel_radius_mm;
     oo->wavelength_mm = p->wavelength_mm;
     dl_obs obs;
-    if (dl_observe_read(observed, oo, &obs, &err) != DL_OK) {
+    if (dl_obs_read(observed, oo, &obs, &err) != DL_OK) {
         cli_error("compare", "%s", err.msg);
         return 1;
     }
@@ -529,8 +529,8 @@ static int run(int argc, char **argv)
     const char *observed = NULL, *session = NULL, *gamma = NULL, *lab = NULL, *prefix = NULL;
     dl_compare_config cc;
     dl_compare_config_default(&cc);
-    dl_observe_opts oo;
-    dl_observe_opts_default(&oo);
+    dl_obs_opts oo;
+    dl_obs_opts_default(&oo);
     double radius = 0;
     long sims = 100, seed = 1, max_sims = 0;
     int json = 0, plan = 0, c;

@@ -63,8 +63,8 @@ static int run(int argc, char **argv)
         {"track", required_argument, 0, 'T'},       {"particle", required_argument, 0, 'P'},
         {"out", required_argument, 0, 'o'},         {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
-    dl_observe_opts o;
-    dl_observe_opts_default(&o);
+    dl_obs_opts o;
+    dl_obs_opts_default(&o);
     const char *lab = NULL, *out = "-";
     double radius = 0;
     int c;
@@ -157,7 +157,7 @@ static int run(int argc, char **argv)
     o.wavelength_mm = p.wavelength_mm;
     dl_obs obs;
     dl_err err;
-    if (dl_observe_read(path, &o, &obs, &err) != DL_OK) {
+    if (dl_obs_read(path, &o, &obs, &err) != DL_OK) {
         cli_error("observe", "%s", err.msg);
         return 1;
     }

@@ -105,17 +105,17 @@ static void test_readers_ignore_the_process_locale(void **state)
     assert_int_not_equal(dl_table_parse_number("1,25", 0, &v), 0);
 
     static const char tracker[] = "mass_A\nt\tx\n0.0\t1.5\n0.1\t2.5\n0.2\t3.5\n";
-    dl_observe_opts o;
-    dl_observe_opts_default(&o);
+    dl_obs_opts o;
+    dl_obs_opts_default(&o);
     o.length = DL_LEN_MM;
     dl_obs obs;
     dl_err err;
-    assert_ok(dl_observe_parse(tracker, strlen(tracker), "t.txt", &o, &obs, &err), err);
+    assert_ok(dl_obs_parse(tracker, strlen(tracker), "t.txt", &o, &obs, &err), err);
     assert_false(obs.decimal_comma);
     assert_true(obs.x_mm[1] == 2.5 && obs.t_s[2] == 0.2);
     dl_obs_free(&obs);
     static const char comma[] = "mass_A\nt;x\n0,0;1,5\n0,1;2,5\n0,2;3,5\n";
-    assert_ok(dl_observe_parse(comma, strlen(comma), "c.txt", &o, &obs, &err), err);
+    assert_ok(dl_obs_parse(comma, strlen(comma), "c.txt", &o, &obs, &err), err);
     assert_true(obs.decimal_comma);
     assert_true(obs.x_mm[1] == 2.5 && obs.t_s[2] == 0.2);
     dl_obs_free(&obs);

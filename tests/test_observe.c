@@ -210,9 +210,9 @@ static void write_kind(const track *tr, kind k, buf *b)
     }
 }
 
-static void opts_for(kind k, dl_observe_opts *o)
+static void opts_for(kind k, dl_obs_opts *o)
 {
-    dl_observe_opts_default(o);
+    dl_obs_opts_default(o);
     o->radius_mm = RC;
     if (k == TRACKER_COMMA_THETA_RAD)
         o->angle = DL_ANGLE_RAD;
@@ -274,11 +274,11 @@ static void test_every_format_round_trips(void **state)
     buf b = {0};
     for (int k = 0; k < KINDS; k++) {
         write_kind(tr, (kind)k, &b);
-        dl_observe_opts o;
+        dl_obs_opts o;
         opts_for((kind)k, &o);
         dl_obs obs;
         dl_err err;
-        dl_status st = dl_observe_parse(b.s, b.n, kind_name[k], &o, &obs, &err);
+        dl_status st = dl_obs_parse(b.s, b.n, kind_name[k], &o, &obs, &err);
         if (st != DL_OK)
             print_error("%s: %s\n", kind_name[k], err.msg);
         assert_int_equal(st, DL_OK);
@@ -322,7 +322,7 @@ static void test_every_format_round_trips(void **state)
                     put(&w, "\r");
                 put(&w, "%c", b.s[i]);
             }
-            assert_ok(dl_observe_parse(w.s, w.n, "crlf", &o, &obs, &err), err);
+            assert_ok(dl_obs_parse(w.s, w.n, "crlf", &o, &obs, &err), err);
             check_round_trip(tr, &obs, 1, "crlf");
             assert_string_equal(obs.title, "droplet");
             dl_obs_free(&obs);
@@ -346,7 +346,7 @@ static void test_read_from_file_with_given_units(void **state)
     assert_true(fd >= 0);
     assert_int_equal(write(fd, b.s, b.n), (ssize_t)b.n);
     close(fd);
-    dl_observe_opts o;
+    dl_obs_opts o;
     opts_for(TRACKER_SEMI_COMMA_DEG, &o);
     o.angle = DL_ANGLE_DEG;
     o.length = DL_LEN_MM;
@@ -354,12 +354,12 @@ static void test_read_from_file_with_given_units(void **state)
     o.delimiter = ';';
     dl_obs obs;
     dl_err err;
-    assert_ok(dl_observe_read(path, &o, &obs, &err), err);
+    assert_ok(dl_obs_read(path, &o, &obs, &err), err);
     check_round_trip(tr, &obs, 1, "from file");
     dl_obs_free(&obs);
     /* x, y about an explicit centre (the origin here) rather than theta */
     o.have_centre = 1;
-    assert_ok(dl_observe_read(path, &o, &obs, &err), err);
+    assert_ok(dl_obs_read(path, &o, &obs, &err), err);
     assert_contains(obs.how, "about (0, 0)");
     check_round_trip(tr, &obs, 1, "about the centre");
     dl_obs_free(&obs);
@@ -370,17 +370,17 @@ static void test_read_from_file_with_given_units(void **state)
 
 /* ---- malformed input ---------------------------------------------------- */
 
-static void expect_error(const char *text, const dl_observe_opts *o, const char *a, const char *b2)
+static void expect_error(const char *text, const dl_obs_opts *o, const char *a, const char *b2)
 {
-    dl_observe_opts d;
+    dl_obs_opts d;
     if (!o) {
-        dl_observe_opts_default(&d);
+        dl_obs_opts_default(&d);
         o = &d;
     }
     dl_obs obs;
     dl_err err;
     err.msg[0] = '\0';
-    dl_status st = dl_observe_parse(text, strlen(text), "bad.txt", o, &obs, &err);
+    dl_status st = dl_obs_parse(text, strlen(text), "bad.txt", o, &obs, &err);
     if (st == DL_OK) {
         print_error("accepted:\n%s\n", text);
         dl_obs_free(&obs);
@@ -396,8 +396,8 @@ static void expect_error(const char *text, const dl_observe_opts *o, const char 
 static void test_malformed_files_get_clear_errors(void **state)
 {
     (void)state;
-    dl_observe_opts o;
-    dl_observe_opts_default(&o);
+    dl_obs_opts o;
+    dl_obs_opts_default(&o);
     expect_error("", NULL, "bad.txt", "empty");
     /* a two-track Tracker export: refused, not "first track wins" */
     expect_error("mass_A\nt\tx\ty\tx\ty\n0\t66\t1\t-66\t1\n0.1\t66\t2\t-66\t2\n", NULL,
@@ -415,17 +415,17 @@ static void test_malformed_files_get_clear_errors(void **state)
          * cautioned, naming the first such line; empty ones only noted */
         static const char wide[] = "mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66\t2\t7\t8\n";
         static const char wide_empty[] = "mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66\t2\t\t\n";
-        dl_observe_opts d;
-        dl_observe_opts_default(&d);
+        dl_obs_opts d;
+        dl_obs_opts_default(&d);
         d.length = DL_LEN_MM;
         dl_obs obs;
         dl_err err;
-        assert_ok(dl_observe_parse(wide, sizeof wide - 1, "bad.txt", &d, &obs, &err), err);
+        assert_ok(dl_obs_parse(wide, sizeof wide - 1, "bad.txt", &d, &obs, &err), err);
         assert_int_equal(obs.n, 2);
         assert_contains(obs.how, "CAUTION: 1 row(s) hold more cells than the header names (first "
                                  "at line 4)");
         dl_obs_free(&obs);
-        assert_ok(dl_observe_parse(wide_empty, sizeof wide_empty - 1, "bad.txt", &d, &obs, &err),
+        assert_ok(dl_obs_parse(wide_empty, sizeof wide_empty - 1, "bad.txt", &d, &obs, &err),
                   err);
         assert_int_equal(obs.n, 2);
         assert_null(strstr(obs.how, "CAUTION"));
@@ -444,18 +444,18 @@ static void test_malformed_files_get_clear_errors(void **state)
         /* a NUL byte inside the text (a binary file): the length is given,
          * strlen would stop at the NUL and test nothing */
         static const char nul[] = "mass_A\nt\tx\ty\n0\t66\t1\n0.1\t6\0\t2\n0.2\t66\t3\n";
-        dl_observe_opts d;
-        dl_observe_opts_default(&d);
+        dl_obs_opts d;
+        dl_obs_opts_default(&d);
         dl_obs obs;
         dl_err err;
-        assert_int_not_equal(dl_observe_parse(nul, sizeof nul - 1, "bad.txt", &d, &obs, &err), DL_OK);
+        assert_int_not_equal(dl_obs_parse(nul, sizeof nul - 1, "bad.txt", &d, &obs, &err), DL_OK);
         assert_contains(err.msg, "bad.txt:4:");
         assert_contains(err.msg, "NUL");
     }
     o.delimiter = ';';
     expect_error("mass_A\nt\tx\ty\n0\t66\t1\n0.1\t66\t2\n", &o, "bad.txt:2:",
                  "seems to use the tab");
-    dl_observe_opts_default(&o);
+    dl_obs_opts_default(&o);
     /* frames need a rate; pixels a centre and a scale: all said at once,
      * each with its reason; then what is still missing, alone */
     expect_error(",frame,x,y,mass\n0,0,700,500,1\n1,1,701,500,1\n", NULL,
@@ -470,7 +470,7 @@ static void test_malformed_files_get_clear_errors(void **state)
     o.px_per_mm = 10;
     expect_error(",frame,x,y,mass\n0,0,700,500,1\n1,1,701,500,1\n", &o, "bad.txt:1:",
                  "counts frames and there is no time column: give the frame rate with --fps");
-    dl_observe_opts_default(&o);
+    dl_obs_opts_default(&o);
     o.fps = 30;
     expect_error(",frame,x,y,mass\n0,0,700,500,1\n1,1,701,500,1\n", &o, "--centre", NULL);
     o.have_centre = 1;
@@ -481,7 +481,7 @@ static void test_malformed_files_get_clear_errors(void **state)
     expect_error(",frame,x,y,mass,particle\n0,0,700,500,1,0\n1,0,300,500,1,4\n", &o,
                  "bad.txt:1:", "holds several tracks: 2 particles, longest first: 0 (1 rows), 4 "
                  "(1 rows); choose one with --particle N");
-    dl_observe_opts_default(&o);
+    dl_obs_opts_default(&o);
     /* an angle within +-pi and no x, y: the unit must be given */
     expect_error("mass_A\nt\t\xCE\xB8_{r}\n0\t0.5\n0.1\t0.6\n", NULL, "bad.txt:2:",
                  "--angle-unit");
@@ -519,13 +519,13 @@ static void test_angle_unit_from_steps(void **state)
     for (int i = 0; 0.1 * i < 3.3 * 2 * M_PI; i++)
         put(&b, "%.4f\t%.6f\n", i / RATE, 0.1 * i);
     expect_error(b.s, NULL, "bad.txt:2:", "--angle-unit");
-    dl_observe_opts o;
-    dl_observe_opts_default(&o);
+    dl_obs_opts o;
+    dl_obs_opts_default(&o);
     o.radius_mm = RC;
     o.angle = DL_ANGLE_RAD;
     dl_obs obs;
     dl_err err;
-    assert_int_equal(dl_observe_parse(b.s, b.n, "rad.txt", &o, &obs, &err), DL_OK);
+    assert_int_equal(dl_obs_parse(b.s, b.n, "rad.txt", &o, &obs, &err), DL_OK);
     /* 3.3 turns of the centreline, exactly as written (6 decimals) */
     assert_close(obs.x_mm[obs.n - 1] - obs.x_mm[0], RC * 0.1 * (double)(obs.n - 1), 1e-4);
     dl_obs_free(&obs);
@@ -535,7 +535,7 @@ static void test_angle_unit_from_steps(void **state)
     for (int i = 0; i < 200; i++)
         put(&b, "%.4f\t%.6f\n", i / RATE, fmod(5.0 * i, 360));
     o.angle = DL_ANGLE_AUTO;
-    assert_int_equal(dl_observe_parse(b.s, b.n, "deg.txt", &o, &obs, &err), DL_OK);
+    assert_int_equal(dl_obs_parse(b.s, b.n, "deg.txt", &o, &obs, &err), DL_OK);
     assert_contains(obs.how, "degrees (detected");
     assert_close(obs.x_mm[obs.n - 1] - obs.x_mm[0], RC * 199 * 5.0 * M_PI / 180, 1e-4);
     dl_obs_free(&obs);
@@ -544,7 +544,7 @@ static void test_angle_unit_from_steps(void **state)
     put(&b, "mass_A\nt\t\xCE\xB8_{r}\n");
     for (int i = 0; i < 50; i++)
         put(&b, "%.4f\t%.6f\n", i / RATE, 20.0 * i);
-    assert_int_equal(dl_observe_parse(b.s, b.n, "deg2.txt", &o, &obs, &err), DL_OK);
+    assert_int_equal(dl_obs_parse(b.s, b.n, "deg2.txt", &o, &obs, &err), DL_OK);
     assert_contains(obs.how, "degrees (detected");
     dl_obs_free(&obs);
     free(b.s);
@@ -559,12 +559,12 @@ static void test_big_steps_are_cautioned(void **state)
     put(&b, "t_s,theta_rad\n");
     for (int i = 0; i < 40; i++)
         put(&b, "%.4f,%.6f\n", i / RATE, 0.01 * i + (i == 20 ? 2.0 : 0.0));
-    dl_observe_opts o;
-    dl_observe_opts_default(&o);
+    dl_obs_opts o;
+    dl_obs_opts_default(&o);
     o.radius_mm = RC;
     dl_obs obs;
     dl_err err;
-    assert_ok(dl_observe_parse(b.s, b.n, "glitch.csv", &o, &obs, &err), err);
+    assert_ok(dl_obs_parse(b.s, b.n, "glitch.csv", &o, &obs, &err), err);
     /* rows from line 2: the jump into row 20 is on line 22, and back out */
     assert_contains(obs.how, "CAUTION: 2 step(s) over a quarter turn between frames (first at line 22)");
     dl_obs_free(&obs);
@@ -572,7 +572,7 @@ static void test_big_steps_are_cautioned(void **state)
     put(&b, "t_s,theta_rad\n");
     for (int i = 0; i < 40; i++)
         put(&b, "%.4f,%.6f\n", i / RATE, 0.01 * i);
-    assert_ok(dl_observe_parse(b.s, b.n, "smooth.csv", &o, &obs, &err), err);
+    assert_ok(dl_obs_parse(b.s, b.n, "smooth.csv", &o, &obs, &err), err);
     assert_null(strstr(obs.how, "quarter turn"));
     dl_obs_free(&obs);
     /* every note at once (x, y without a unit: the inferred-unit caution,
@@ -588,7 +588,7 @@ static void test_big_steps_are_cautioned(void **state)
     }
     o.have_centre = 1;
     o.centre_x = o.centre_y = 0.0;
-    assert_ok(dl_observe_parse(b.s, b.n, "all.csv", &o, &obs, &err), err);
+    assert_ok(dl_obs_parse(b.s, b.n, "all.csv", &o, &obs, &err), err);
     assert_contains(obs.how, "quarter turn");
     assert_contains(obs.how, "unmarked row(s) skipped. ");
     dl_obs_free(&obs);
@@ -600,11 +600,11 @@ static void test_time_in_seconds_preferred(void **state)
 {
     (void)state;
     const char *text = "T_TF,t_s,x_mm\n0,0,1\n1,0.025,2\n2,0.05,3\n";
-    dl_observe_opts o;
-    dl_observe_opts_default(&o);
+    dl_obs_opts o;
+    dl_obs_opts_default(&o);
     dl_obs obs;
     dl_err err;
-    assert_int_equal(dl_observe_parse(text, strlen(text), "tf.csv", &o, &obs, &err), DL_OK);
+    assert_int_equal(dl_obs_parse(text, strlen(text), "tf.csv", &o, &obs, &err), DL_OK);
     assert_int_equal(obs.n, 3);
     assert_close(obs.t_s[2], 0.05, 1e-12); /* read as written */
     dl_obs_free(&obs);
@@ -649,13 +649,13 @@ static void test_damaged_files_never_crash(void **state)
     tr->n = 40;
     buf b = {0};
     write_kind(tr, TRACKER_SEMI_COMMA_DEG, &b);
-    dl_observe_opts o;
-    dl_observe_opts_default(&o);
+    dl_obs_opts o;
+    dl_obs_opts_default(&o);
     int ok = 0, failed = 0;
     for (size_t cut = 0; cut <= b.n; cut++) {
         dl_obs obs;
         dl_err err;
-        if (dl_observe_parse(b.s, cut, "cut.txt", &o, &obs, &err) == DL_OK) {
+        if (dl_obs_parse(b.s, cut, "cut.txt", &o, &obs, &err) == DL_OK) {
             ok++;
             dl_obs_free(&obs);
         } else {
@@ -675,7 +675,7 @@ static void test_damaged_files_never_crash(void **state)
             copy[gsl_rng_uniform_int(r, b.n)] = junk[gsl_rng_uniform_int(r, sizeof junk - 1)];
         dl_obs obs;
         dl_err err;
-        if (dl_observe_parse(copy, b.n, "junk.txt", &o, &obs, &err) == DL_OK) {
+        if (dl_obs_parse(copy, b.n, "junk.txt", &o, &obs, &err) == DL_OK) {
             for (size_t i = 0; i < obs.n; i++)
                 assert_true(isfinite(obs.x_mm[i]) && isfinite(obs.t_s[i]));
             dl_obs_free(&obs);

@@ -238,17 +238,17 @@ static void test_real_non_acceleration_files_are_named(void **state)
 
 /* ---- tracks --------------------------------------------------------------- */
 
-static dl_observe_opts track_opts(void)
+static dl_obs_opts track_opts(void)
 {
-    dl_observe_opts o;
-    dl_observe_opts_default(&o);
+    dl_obs_opts o;
+    dl_obs_opts_default(&o);
     return o;
 }
 
-static void read_track(const char *file, const dl_observe_opts *o, dl_obs *obs)
+static void read_track(const char *file, const dl_obs_opts *o, dl_obs *obs)
 {
     dl_err err;
-    assert_ok(dl_observe_read(file, o, obs, &err), err);
+    assert_ok(dl_obs_read(file, o, obs, &err), err);
 }
 
 /* A track's grid as compare sees it. */
@@ -270,7 +270,7 @@ static void test_real_tracker_30fps_tracks_fit_their_grid(void **state)
 {
     (void)state;
     NEED_REAL();
-    dl_observe_opts o = track_opts();
+    dl_obs_opts o = track_opts();
     dl_obs obs;
     size_t nf;
     double dt;
@@ -313,7 +313,7 @@ static void test_real_tracker6_exports_with_empty_cells(void **state)
         {REAL "tracker/qiudylan_finaldata2.txt", 91, 0},
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
-        dl_observe_opts o = track_opts();
+        dl_obs_opts o = track_opts();
         o.length = DL_LEN_M;
         o.delimiter = k == 1 ? '\t' : 0; /* "--delimiter tab" failed differently */
         dl_obs obs;
@@ -334,7 +334,7 @@ static void test_real_tracker_old_exports(void **state)
 {
     (void)state;
     NEED_REAL();
-    dl_observe_opts o = track_opts();
+    dl_obs_opts o = track_opts();
     o.length = DL_LEN_M;
     dl_obs obs;
     read_track(REAL "tracker/strandlie_bane.txt", &o, &obs); /* CRLF */
@@ -358,13 +358,13 @@ static void test_real_tracker_old_exports(void **state)
     dl_obs_free(&obs);
 }
 
-static void expect_track_refusal(const char *file, const dl_observe_opts *o, const char *a,
+static void expect_track_refusal(const char *file, const dl_obs_opts *o, const char *a,
                                  const char *b)
 {
     dl_obs obs;
     dl_err err;
     err.msg[0] = '\0';
-    dl_status st = dl_observe_read(file, o, &obs, &err);
+    dl_status st = dl_obs_read(file, o, &obs, &err);
     if (st == DL_OK)
         dl_obs_free(&obs);
     check_refused(st, &err, file, a, b);
@@ -374,7 +374,7 @@ static void test_real_track_refusals_say_what_the_file_is(void **state)
 {
     (void)state;
     NEED_REAL();
-    dl_observe_opts o = track_opts();
+    dl_obs_opts o = track_opts();
     expect_track_refusal(REAL "tracker/qiudylan_final_data_velocity.txt", &o,
                          "no position column", "velocities only");
     expect_track_refusal(REAL "tracker/qiudylan_4bardata.txt", &o,
@@ -433,7 +433,7 @@ static void test_real_tracker_project(void **state)
     assert_true(yhi - ylo > 0.03 && yhi - ylo < 0.3);
     dl_trk_free(&trk);
 
-    dl_observe_opts o = track_opts();
+    dl_obs_opts o = track_opts();
     dl_obs obs;
     read_track(REAL "tracker/tracker_car.trk", &o, &obs);
     assert_int_equal(obs.n, 53);
@@ -456,7 +456,7 @@ static void test_real_trackpy_particles(void **state)
 {
     (void)state;
     NEED_REAL();
-    dl_observe_opts o = track_opts();
+    dl_obs_opts o = track_opts();
     o.fps = 10;
     /* every option it needs, in one message */
     expect_track_refusal(REAL "trackpy/trackpy_reproduce_v0.3.1.csv", &o,
@@ -536,11 +536,11 @@ static void test_constructed_long_30fps_track_with_rounded_times(void **state)
     assert_contains(err.msg, "from --fps");
 }
 
-static dl_obs parse_track(const char *text, const dl_observe_opts *o)
+static dl_obs parse_track(const char *text, const dl_obs_opts *o)
 {
     dl_obs obs;
     dl_err err;
-    assert_ok(dl_observe_parse(text, strlen(text), "constructed.txt", o, &obs, &err), err);
+    assert_ok(dl_obs_parse(text, strlen(text), "constructed.txt", o, &obs, &err), err);
     return obs;
 }
 
@@ -559,7 +559,7 @@ static void test_constructed_tracker_decimal_comma_bom_crlf(void **state)
                 *c = ',';
         strcat(text, row);
     }
-    dl_observe_opts o = track_opts();
+    dl_obs_opts o = track_opts();
     o.length = DL_LEN_MM;
     dl_obs obs = parse_track(text, &o);
     assert_int_equal(obs.n, 60);
@@ -584,11 +584,11 @@ static void test_constructed_multi_track_export(void **state)
                                "0.000\t66.3\t0\t0\t66.3\n"
                                "0.033\t66.2\t1\t-1\t66.2\n"
                                "0.067\t66.1\t2\t-2\t66.1\n";
-    dl_observe_opts o = track_opts();
+    dl_obs_opts o = track_opts();
     o.length = DL_LEN_MM;
     dl_obs obs;
     dl_err err;
-    assert_int_equal(dl_observe_parse(text, strlen(text), "two.txt", &o, &obs, &err), DL_EINVAL);
+    assert_int_equal(dl_obs_parse(text, strlen(text), "two.txt", &o, &obs, &err), DL_EINVAL);
     assert_contains(err.msg, "2 tracks in this Tracker export ('mass A', 'mass B'): choose one "
                              "with --track NAME");
     snprintf(o.track, sizeof o.track, "mass_B");
@@ -599,7 +599,7 @@ static void test_constructed_multi_track_export(void **state)
     assert_close(obs.x_mm[0], 66.3 * M_PI / 2, 1e-9);
     dl_obs_free(&obs);
     snprintf(o.track, sizeof o.track, "mass C");
-    assert_int_equal(dl_observe_parse(text, strlen(text), "two.txt", &o, &obs, &err), DL_EINVAL);
+    assert_int_equal(dl_obs_parse(text, strlen(text), "two.txt", &o, &obs, &err), DL_EINVAL);
     assert_contains(err.msg, "--track 'mass C': no such track; the tracks are 'mass A', 'mass B'");
 }
 
@@ -870,8 +870,8 @@ static void test_constructed_truncated_projects_and_workbooks(void **state)
     for (size_t k = 0; k < n; k++) {
         dl_obs obs;
         dl_err err;
-        dl_observe_opts o = track_opts();
-        if (dl_observe_parse(rot_trk, k, "cut.trk", &o, &obs, &err) == DL_OK)
+        dl_obs_opts o = track_opts();
+        if (dl_obs_parse(rot_trk, k, "cut.trk", &o, &obs, &err) == DL_OK)
             dl_obs_free(&obs);
     }
     /* a small workbook's bytes, cut every 7 bytes and with bytes flipped */

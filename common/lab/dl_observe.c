@@ -14,7 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-void dl_observe_opts_default(dl_observe_opts *o)
+void dl_obs_opts_default(dl_obs_opts *o)
 {
     memset(o, 0, sizeof *o);
     /* the registry's channel and wavelength (callers with a lab file set
@@ -198,7 +198,7 @@ static void caution_big_steps(dl_obs *obs, size_t big, int line)
                    big, line);
 }
 
-static double len_factor(dl_length_unit u, const dl_observe_opts *o)
+static double len_factor(dl_length_unit u, const dl_obs_opts *o)
 {
     switch (u) {
     case DL_LEN_MM: return 1.0;
@@ -375,7 +375,7 @@ enum { FROM_XY, FROM_THETA, FROM_X };
 typedef struct conv {
     const dl_table *tb;
     const unsigned char *use;
-    const dl_observe_opts *o;
+    const dl_obs_opts *o;
     dl_obs *obs;
     const char *name;
     cols c;
@@ -485,7 +485,7 @@ static dl_status time_source(conv *v, dl_err *err)
     v->use_frames = c->t < 0;
     v->tfac = 1.0;
     dl_obs *obs = v->obs;
-    const dl_observe_opts *o = v->o;
+    const dl_obs_opts *o = v->o;
     if (v->use_frames && !(o->fps > 0)) {
         char why[200];
         snprintf(why, sizeof why, "column %ld ('%s') counts frames and there is no time column",
@@ -541,7 +541,7 @@ static dl_status choose_particle(conv *v, dl_err *err)
 {
     const dl_table *tb = v->tb;
     const cols *c = &v->c;
-    const dl_observe_opts *o = v->o;
+    const dl_obs_opts *o = v->o;
     v->want = o->particle;
     if (c->particle < 0)
         return DL_OK;
@@ -663,7 +663,7 @@ static dl_status length_unit(conv *v, double cx, double cy, dl_length_unit *out,
 {
     const dl_table *tb = v->tb;
     const cols *c = &v->c;
-    const dl_observe_opts *o = v->o;
+    const dl_obs_opts *o = v->o;
     dl_obs *obs = v->obs;
     const raw *r = &v->r;
     double R = o->radius_mm;
@@ -744,7 +744,7 @@ static dl_status length_unit(conv *v, double cx, double cy, dl_length_unit *out,
 static void pixel_needs(conv *v)
 {
     const dl_table *tb = v->tb;
-    const dl_observe_opts *o = v->o;
+    const dl_obs_opts *o = v->o;
     if (v->src == FROM_THETA)
         return;
     char n[128];
@@ -773,7 +773,7 @@ static dl_status positions_xy(conv *v, dl_err *err)
 {
     const dl_table *tb = v->tb;
     const cols *c = &v->c;
-    const dl_observe_opts *o = v->o;
+    const dl_obs_opts *o = v->o;
     dl_obs *obs = v->obs;
     const raw *r = &v->r;
     double R = o->radius_mm;
@@ -1003,7 +1003,7 @@ static dl_status report_missing(const conv *v, dl_err *err)
 }
 
 static dl_status convert_cols(const dl_table *tb, const unsigned char *use, const char *title,
-                              const dl_observe_opts *o, dl_obs *obs, dl_err *err)
+                              const dl_obs_opts *o, dl_obs *obs, dl_err *err)
 {
     conv v = {.tb = tb, .use = use, .o = o, .obs = obs, .name = tb->name};
     dl_status st = find_cols(&v, err);
@@ -1042,7 +1042,7 @@ out:
 
 /* Chooses the track of a multi-track Tracker export (its name above its
  * columns) and converts it. */
-static dl_status convert(const dl_table *tb, const dl_observe_opts *o, dl_obs *obs,
+static dl_status convert(const dl_table *tb, const dl_obs_opts *o, dl_obs *obs,
                          dl_err *err)
 {
     const char *names[64];
@@ -1171,7 +1171,7 @@ dl_status dl_frame_grid(const double *t, size_t n, double fps, double t_round_s,
  * through the same column mapping as a text export (a table "frame, t,
  * x (unit), y (unit)" titled with the track's name). */
 static dl_status observe_trk(const char *data, size_t len, const char *name,
-                             const dl_observe_opts *o, dl_obs *obs, dl_err *err)
+                             const dl_obs_opts *o, dl_obs *obs, dl_err *err)
 {
     dl_trk trk;
     dl_status st = dl_trk_parse(data, len, name, &trk, err);
@@ -1230,7 +1230,7 @@ static dl_status observe_trk(const char *data, size_t len, const char *name,
     }
     char tname[400];
     snprintf(tname, sizeof tname, "%s (track '%s', as a table)", name, tr->name);
-    dl_observe_opts oo = *o;
+    dl_obs_opts oo = *o;
     oo.track[0] = '\0';
     oo.format = DL_OBS_TRACKER;
     oo.delimiter = '\t';
@@ -1261,8 +1261,8 @@ out:
     return st;
 }
 
-dl_status dl_observe_parse(const char *text, size_t len, const char *name,
-                           const dl_observe_opts *o, dl_obs *obs, dl_err *err)
+dl_status dl_obs_parse(const char *text, size_t len, const char *name,
+                           const dl_obs_opts *o, dl_obs *obs, dl_err *err)
 {
     memset(obs, 0, sizeof *obs);
     if (!(o->radius_mm > 0) || !(o->wavelength_mm > 0))
@@ -1298,7 +1298,7 @@ dl_status dl_observe_parse(const char *text, size_t len, const char *name,
     return st;
 }
 
-dl_status dl_observe_read(const char *path, const dl_observe_opts *o, dl_obs *obs, dl_err *err)
+dl_status dl_obs_read(const char *path, const dl_obs_opts *o, dl_obs *obs, dl_err *err)
 {
     memset(obs, 0, sizeof *obs);
     char *text;
@@ -1306,7 +1306,7 @@ dl_status dl_observe_read(const char *path, const dl_observe_opts *o, dl_obs *ob
     dl_status st = dl_read_file(path, &text, &len, err);
     if (st != DL_OK)
         return st;
-    st = dl_observe_parse(text, len, path, o, obs, err);
+    st = dl_obs_parse(text, len, path, o, obs, err);
     free(text);
     return st;
 }

@@ -47,7 +47,7 @@ typedef enum dl_length_unit {
     DL_LEN_LAMBDA /* wavelengths: only from a header such as x_lambda */
 } dl_length_unit;
 
-typedef struct dl_observe_opts {
+typedef struct dl_obs_opts {
     dl_obs_format format;     /* DL_OBS_AUTO: from the columns */
     char delimiter;           /* 0 = detect */
     dl_angle_unit angle;      /* DL_ANGLE_AUTO: header, then detection */
@@ -65,10 +65,10 @@ typedef struct dl_observe_opts {
     int have_particle;        /* particle given */
     double particle;          /* trackpy's particle to read (several are refused with
                                  their lengths unless one is given) */
-} dl_observe_opts;
+} dl_obs_opts;
 
 /* Defaults: auto everything, R_c = 66.3 mm, lambda_F = 4.75 mm. */
-void dl_observe_opts_default(dl_observe_opts *o);
+void dl_obs_opts_default(dl_obs_opts *o);
 
 typedef struct dl_obs {
     size_t n;
@@ -105,12 +105,12 @@ dl_status dl_frame_grid(const double *t, size_t n, double fps, double t_round_s,
 /* Reads and converts.  Errors name the file, line and column: a missing
  * column, a cell that is not a number, time that does not increase, no
  * marked frame, pixels without a scale, an ambiguous angle or length unit. */
-dl_status dl_observe_read(const char *path, const dl_observe_opts *o, dl_obs *obs, dl_err *err);
+dl_status dl_obs_read(const char *path, const dl_obs_opts *o, dl_obs *obs, dl_err *err);
 /* The same for a file's bytes in memory: a text table or a Tracker .trk
  * project (by content).  `name` stands for the file in messages.  This is
  * the entry point for fuzzing the track readers. */
-dl_status dl_observe_parse(const char *text, size_t len, const char *name,
-                           const dl_observe_opts *o, dl_obs *obs, dl_err *err);
+dl_status dl_obs_parse(const char *text, size_t len, const char *name,
+                           const dl_obs_opts *o, dl_obs *obs, dl_err *err);
 void dl_obs_free(dl_obs *obs);
 
 const char *dl_obs_format_name(dl_obs_format f);

@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
-/* Observed tracks (dl_observe_parse) in each format: the last byte picks
+/* Observed tracks (dl_obs_parse) in each format: the last byte picks
  * the format (auto, Tracker, trackpy, CSV), the delimiter and the units,
  * the rest is the file (a real file as a seed: its final newline picks).  Oracle: a track that loads has strictly
  * increasing finite times and finite positions. */
@@ -15,8 +15,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (size < 1)
         return 0;
     const unsigned sel = data[size - 1];
-    dl_observe_opts o;
-    dl_observe_opts_default(&o);
+    dl_obs_opts o;
+    dl_obs_opts_default(&o);
     o.format = (dl_obs_format)(sel & 3);
     static const char delims[] = {0, ',', '\t', ';'};
     o.delimiter = delims[(sel >> 2) & 3];
@@ -32,7 +32,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     dl_obs obs;
     dl_err err;
     memset(&obs, 0, sizeof obs);
-    if (dl_observe_parse((const char *)data, size - 1, "track.txt", &o, &obs, &err) ==
+    if (dl_obs_parse((const char *)data, size - 1, "track.txt", &o, &obs, &err) ==
         DL_OK) {
         for (size_t i = 0; i < obs.n; i++) {
             FUZZ_CHECK(isfinite(obs.t_s[i]) && isfinite(obs.x_mm[i]), "row %zu not finite", i);
