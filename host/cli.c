@@ -118,42 +118,6 @@ int cli_shadowing_kind(const char *cmd, const char *name, const dl_solver *solve
     return 0;
 }
 
-int cli_shadowing(const char *cmd, const char *name, const dl_solver *solver, dl_model *m)
-{
-    dl_shadow_kind k;
-    if (cli_shadowing_kind(cmd, name, solver, !m->law || m->law == &dl_law_paper,
-                           (m->drag != 0.0 ? DL_VARIANT_DRAG : 0u) |
-                               (m->normal_offset ? DL_VARIANT_OFFSET : 0u),
-                           &k))
-        return 1;
-    m->shadowing = k;
-    return 0;
-}
-
-int cli_law(const char *cmd, const char *name, const char *e_normal, const char *e_tangential,
-            dl_model *m)
-{
-    const dl_law *law = dl_law_find(name ? name : "paper");
-    if (!law) {
-        char list[256];
-        dl_law_list(list, sizeof list);
-        cli_error(cmd, "--law: unknown collision law '%s' (allowed: %s)", name, list);
-        return 1;
-    }
-    if ((e_normal || e_tangential) && law != &dl_law_classic) {
-        cli_error(cmd, "--restitution-normal/--restitution-tangential need --law classic "
-                       "(the paper law uses the author's Weber-number fits)");
-        return 1;
-    }
-    m->law = law;
-    if (e_normal && cli_double(cmd, "--restitution-normal", e_normal, 0.0, 1.0, &m->e_normal))
-        return 1;
-    if (e_tangential &&
-        cli_double(cmd, "--restitution-tangential", e_tangential, 0.0, 1.0, &m->e_tangential))
-        return 1;
-    return 0;
-}
-
 const char cli_help_params[] =
     "  --lab FILE       lab file (INI) overriding any parameter (droplab params --keys)\n"
     "  --gamma R        forcing gamma/gamma_F (default 1.047; 0 to 2)\n";

@@ -55,22 +55,11 @@ struct dl_solver;
 int cli_solver(const char *cmd, const char *name, const char *tol, dl_params *p,
                const struct dl_solver **out);
 
-/* --law NAME, --restitution-normal E, --restitution-tangential E (each may
- * be NULL): sets the model's collision law and constant coefficients (0 to
- * 1).  Constant coefficients need the classic law.  Call after
- * dl_model_init.  Prints the message and returns nonzero on error. */
-struct dl_model;
-int cli_law(const char *cmd, const char *name, const char *e_normal, const char *e_tangential,
-            struct dl_model *m);
-
-/* --shadowing NAME (NULL: paper) into m, checked against the solver's
- * capabilities so that a run never starts on physics it cannot compute. */
-/* The same for a physics not yet built into a model (the paper law or not,
- * DL_VARIANT_* bits): the kind in *out. */
+/* --shadowing NAME (NULL: paper) for a physics (the paper law or not,
+ * DL_VARIANT_* bits), checked against the solver's capabilities so that a
+ * run never starts on physics it cannot compute: the kind in *out. */
 int cli_shadowing_kind(const char *cmd, const char *name, const dl_solver *solver, int paper_law,
                        unsigned variants, dl_shadow_kind *out);
-int cli_shadowing(const char *cmd, const char *name, const struct dl_solver *solver,
-                  struct dl_model *m);
 
 /* Lists the -- options shared by the simulating commands, for --help. */
 extern const char cli_help_params[];

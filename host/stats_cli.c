@@ -259,17 +259,6 @@ int st_scene_models(const st_opts *o, dl_scene *sc, const double *gammas, size_t
     return 0;
 }
 
-int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0, dl_model **models)
-{
-    dl_scene sc;
-    int rc = st_scene(o, &sc);
-    if (!rc)
-        rc = st_scene_models(o, &sc, gammas, n, models);
-    if (!rc && n)
-        *p0 = (*models)[0].params;
-    return rc;
-}
-
 /* ---- output folder ------------------------------------------------------- */
 
 int st_mkdir_p(const char *path) { return dl_mkdir_p(path); }

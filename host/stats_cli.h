@@ -64,10 +64,6 @@ int st_overrides(const st_opts *o, dl_scene *sc);
  * gamma); *models is malloc'ed. */
 int st_scene_models(const st_opts *o, dl_scene *sc, const double *gammas, size_t n,
                     dl_model **models);
-/* The models of that scene at the given gammas (the one scene -> models
- * path of the library, dl_scene_models_at). */
-int st_models(const st_opts *o, const double *gammas, size_t n, dl_params *p0,
-              dl_model **models);
 
 /* ---- output folder ------------------------------------------------------- */
 /* The staging folder of common/base/dl_out.h, with the command's messages. */
