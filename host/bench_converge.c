@@ -5,6 +5,7 @@
 #include <time.h>
 
 #include "bench.h"
+#include "dl_paper.h"
 #include "cli.h"
 #include "converge_cli.h"
 #include "stats_cli.h"
@@ -33,7 +34,7 @@ static int histogram_run(hrow *h, size_t starts, double T_max)
         m.params.dt_TF = h->value;
     else
         m.solver_tol = m.params.solver_tolerance = h->value;
-    double x0[299];
+    double x0[DL_PAPER_VEL_STARTS];
     dl_starts_histogram(x0, starts);
     dl_ens_config c;
     dl_ens_config_default(&c, &m.params);
@@ -61,8 +62,8 @@ static int histogram_run(hrow *h, size_t starts, double T_max)
 
 static int run(const bench_opts *o)
 {
-    const size_t starts = o->quick ? 60 : 299;
-    const double T_max = o->quick ? 20.0 : 80.0;
+    const size_t starts = o->quick ? 60 : DL_PAPER_VEL_STARTS;
+    const double T_max = o->quick ? 20.0 : DL_PAPER_T_MAX;
     hrow h[] = {{"paper mode, dt = 1e-3 (as published)", &dl_solver_paper, 1e-3, 0, 0, 0},
                 {"paper mode, dt = 1e-5", &dl_solver_paper, 1e-5, 0, 0, 0},
                 {"converged model (certified, tol 1e-10)", &dl_solver_certified, 1e-10, 0, 0, 0}};

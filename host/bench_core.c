@@ -3,6 +3,7 @@
 #include <stdio.h>
 
 #include "bench.h"
+#include "dl_paper.h"
 #include "dl_json.h"
 #include "cli.h"
 #include "dl_sim.h"
@@ -19,8 +20,8 @@ static int run(const bench_opts *o)
     dl_err err;
     if (bench_default_model(&m))
         return 1;
-    const long starts = o->quick ? 20 : 300;
-    const double T_max = 80.0;
+    const long starts = o->quick ? 20 : DL_PAPER_STARTS;
+    const double T_max = DL_PAPER_T_MAX;
     dl_time T_end = dl_time_make(T_max);
     long impacts = 0, snaps = 0;
     cli_progress pg;
@@ -75,4 +76,4 @@ static int run(const bench_opts *o)
     return 0;
 }
 
-const bench_suite bench_core = {"core", "one paper-mode trajectory at 1.047 to T = 80", run};
+const bench_suite bench_core = {"core", "one paper-mode trajectory at " DL_STR(DL_PAPER_GAMMA_RATIO) " to T = " DL_STR(DL_PAPER_T_MAX), run};

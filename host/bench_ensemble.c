@@ -7,6 +7,7 @@
 #include <omp.h>
 
 #include "bench.h"
+#include "dl_paper.h"
 #include "dl_json.h"
 #include "dl_scene_run.h"
 #include "cli.h"
@@ -106,17 +107,17 @@ static int measure(row *r, double g0, double dg, int show)
 static int run(const bench_opts *o)
 {
     const int q = o->quick;
-    const size_t S = q ? 20 : 300;
+    const size_t S = q ? 20 : DL_PAPER_STARTS;
     int cores = omp_get_num_procs(), two = cores < 2 ? cores : 2;
     row rows[16];
     size_t n = 0;
-    rows[n++] = (row){"paper sweep 1.000:1.047:0.001", 48, S, 80.0, two, "paper", 0, 0, 0, 0};
+    rows[n++] = (row){"paper sweep " DL_PAPER_SWEEP, 48, S, DL_PAPER_T_MAX, two, "paper", 0, 0, 0, 0};
     rows[n++] = (row){"d(T) to T = 800, one pass", 1, S, q ? 100.0 : 800.0, two, "paper", 0, 0, 0, 0};
     /* scaling runs: each the best of three (the machine is shared) */
     const size_t sc[3] = {q ? 10 : 150, q ? 20 : 300, q ? 40 : 600};
     for (int i = 0; i < 3; i++)
-        rows[n++] = (row){"scaling: starts", 1, sc[i], 80.0, two, "paper", 0, 0, 0, 0};
-    const double Ts[3] = {80.0, 160.0, 320.0};
+        rows[n++] = (row){"scaling: starts", 1, sc[i], DL_PAPER_T_MAX, two, "paper", 0, 0, 0, 0};
+    const double Ts[3] = {DL_PAPER_T_MAX, 2 * DL_PAPER_T_MAX, 4 * DL_PAPER_T_MAX};
     for (int i = 0; i < 3; i++)
         rows[n++] = (row){"scaling: T", 1, q ? 20 : 300, Ts[i], two, "paper", 0, 0, 0, 0};
     rows[n++] = (row){"scaling: threads", 1, q ? 20 : 300, 160.0, 1, "paper", 0, 0, 0, 0};
@@ -125,15 +126,15 @@ static int run(const bench_opts *o)
     size_t cert = 0;
     if (dl_solver_find("certified")) {
         cert = n;
-        rows[n++] = (row){"certified sweep 1.000:1.047", 48, S, 80.0, two, "certified", 0, 0, 0, 0};
+        rows[n++] = (row){"certified sweep 1.000:" DL_STR(DL_PAPER_GAMMA_RATIO), 48, S, DL_PAPER_T_MAX, two, "certified", 0, 0, 0, 0};
     }
     for (size_t i = 0; i < n; i++) {
         int big = i < 2 || (cert && i == cert);
-        if (measure(&rows[i], big && i != 1 ? 1.0 : 1.047, 0.001, big))
+        if (measure(&rows[i], big && i != 1 ? 1.0 : DL_PAPER_GAMMA_RATIO, 0.001, big))
             return 1;
         for (int rep = 1; !big && rep < 3; rep++) {
             row again = rows[i];
-            if (measure(&again, 1.047, 0.001, 0))
+            if (measure(&again, DL_PAPER_GAMMA_RATIO, 0.001, 0))
                 return 1;
             if (again.wall < rows[i].wall)
                 rows[i] = again;
@@ -165,7 +166,7 @@ static int run(const bench_opts *o)
             dl_json_num(&j, "cpu_s", r->cpu);
             dl_json_int(&j, "impacts", r->impacts);
             dl_json_num(&j, "cpu_ms_per_start_and_80_TF",
-                        1e3 * r->cpu * 80.0 / ((double)(r->gammas * r->starts) * r->T));
+                        1e3 * r->cpu * DL_PAPER_T_MAX / ((double)(r->gammas * r->starts) * r->T));
             dl_json_object_end(&j);
         }
         dl_json_array_end(&j);
@@ -183,7 +184,7 @@ static int run(const bench_opts *o)
             printf("  %-30s %6zu %6zu %6g %7d %9.3f %9.3f %11ld %12.3f\n", rows[i].what,
                    rows[i].gammas, rows[i].starts, rows[i].T, rows[i].threads, rows[i].wall,
                    rows[i].cpu, rows[i].impacts,
-                   1e3 * rows[i].cpu * 80.0 / ((double)(rows[i].gammas * rows[i].starts) * rows[i].T));
+                   1e3 * rows[i].cpu * DL_PAPER_T_MAX / ((double)(rows[i].gammas * rows[i].starts) * rows[i].T));
         printf("  sweep: %.2f s (target < 30 s; %.2f ms per start; the author's code ~%.0f s = "
                "%.1f h under Octave: %.0fx)\n",
                sw->wall, 1e3 * per_start, octave, octave / 3600.0, octave / sw->wall);

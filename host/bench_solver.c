@@ -33,6 +33,7 @@
 #include <string.h>
 
 #include "bench.h"
+#include "dl_paper.h"
 #include "dl_json.h"
 #include "cli.h"
 #include "dl_ensemble.h"
@@ -373,7 +374,7 @@ static void trajectories(const setting *s, long n, result *res)
     const dl_solver *solver = s->certified ? &dl_solver_certified : &dl_solver_paper;
     setting_model(s, &m);
     long impacts = 0, failures = 0;
-    const double T_run = 80.0;
+    const double T_run = DL_PAPER_T_MAX;
     dl_time T_end = dl_time_make(T_run);
     /* per trajectory the fastest of PASSES runs (a shared machine preempts
      * a short run now and then, which would dominate a sum) */
@@ -444,7 +445,7 @@ static void ensemble(const setting *s, size_t n_starts, double T_max, long boot,
 {
     dl_params p;
     dl_params_default(&p);
-    p.gamma_ratio = 1.047;
+    p.gamma_ratio = DL_PAPER_GAMMA_RATIO;
     dl_model m;
     dl_err err;
     res->ens_ok = 0;
@@ -470,8 +471,8 @@ static void ensemble(const setting *s, size_t n_starts, double T_max, long boot,
     memset(&r, 0, sizeof r);
     const double t0 = bench_now_s();
     if (dl_ens_run(&c, &m, 1, x0, n_starts, &r, &err) == DL_OK &&
-        dl_ens_boot_velocity_sd(&r, boot, 0.95, 11, &res->vsd, &err) == DL_OK &&
-        dl_ens_boot_D(&r, DL_DCONV_PAPER, boot, 0.95, 12, &res->D, &err) == DL_OK)
+        dl_ens_boot_velocity_sd(&r, boot, DL_DEFAULT_LEVEL, 11, &res->vsd, &err) == DL_OK &&
+        dl_ens_boot_D(&r, DL_DCONV_PAPER, boot, DL_DEFAULT_LEVEL, 12, &res->D, &err) == DL_OK)
         res->ens_ok = 1;
     else
         fprintf(stderr, "bench solver: ensemble for %s: %s\n", s->label, err.msg);
@@ -515,7 +516,7 @@ static void json(const result *res, size_t n_rand, size_t n_graz, long ref_fail[
     dl_json_int(&j, "grazing", ref_fail[1]);
     dl_json_object_end(&j);
     dl_json_object_begin(&j, "ensemble");
-    dl_json_num(&j, "gamma_ratio", 1.047);
+    dl_json_num(&j, "gamma_ratio", DL_PAPER_GAMMA_RATIO);
     dl_json_int(&j, "starts", (long)n_starts);
     dl_json_num(&j, "T_max_TF", T_ens);
     dl_json_object_end(&j);
@@ -604,10 +605,10 @@ static void table(const result *res, size_t n_rand, size_t n_graz, long ref_fail
         if (res[i].traj_failures)
             printf("  note: %s: %ld trajectories ended on an error before T = 80\n",
                    settings[i].label, res[i].traj_failures);
-    printf("  (trajectories: paper law at gamma/gamma_F = 1.047 to T = 80; certified computes the "
+    printf("  (trajectories: paper law at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) " to T = " DL_STR(DL_PAPER_T_MAX) "; certified computes the "
            "paper's shadowing as its dt -> 0 limit, whose grazing cascades count as impacts: "
            "compare ns/T_F)\n");
-    printf("\n  ensemble statistics at gamma/gamma_F = 1.047: %zu starts to T = %g, 95%% bootstrap "
+    printf("\n  ensemble statistics at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) ": %zu starts to T = %g, 95%% bootstrap "
            "intervals over the starts;\n  z = difference from the family's finest setting over "
            "the combined bootstrap error (|z| < 2: consistent)\n",
            n_starts, T_ens);
@@ -644,7 +645,7 @@ static int write_csv(const char *dir, const result *res, const dl_params *p)
     fprintf(o.fp, "# errors |t - t_ref| over the contacts found; missed = none or > 1e-3 T_F off; "
                   "evals_per_search = -1: not counted (paper); "
                   "graz_missed_deeper_than_threshold = -1: no declared threshold (paper); "
-                  "ensemble at gamma/gamma_F = 1.047, 95%% bootstrap intervals, z against the "
+                  "ensemble at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) ", 95%% bootstrap intervals, z against the "
                   "family's finest setting\n");
     fprintf(o.fp, "setting,solver,dt_TF,tol_TF,ytol_Y,evals_per_search,ns_per_search,ns_per_impact,"
                   "ns_per_TF,trajectories_per_s,"
@@ -741,7 +742,7 @@ static int run(const bench_opts *o)
     const long n_traj = o->quick ? 10 : 60;
     const size_t n_starts = o->quick ? 20 : 200;
     const double T_ens = o->quick ? 40.0 : 400.0;
-    const long boot = o->quick ? 100 : 1000;
+    const long boot = o->quick ? 100 : DL_DEFAULT_BOOTSTRAP;
     gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(r, 20260001);
     sample *rand_s = malloc(n_rand * sizeof *rand_s);

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "cli.h"
+#include "dl_paper.h"
 
 #include <errno.h>
 #include <math.h>
@@ -120,7 +121,7 @@ int cli_shadowing_kind(const char *cmd, const char *name, const dl_solver *solve
 
 const char cli_help_params[] =
     "  --lab FILE       lab file (INI) overriding any parameter (droplab params --keys)\n"
-    "  --gamma R        forcing gamma/gamma_F (default 1.047; 0 to 2)\n";
+    "  --gamma R        forcing gamma/gamma_F (default " DL_STR(DL_PAPER_GAMMA_RATIO) "; 0 to 2)\n";
 
 /* Under mpirun, rank 0's stderr is a pipe to mpirun, which passes it on to
  * the launching terminal: show progress when mpirun's own stderr (rank 0's

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "dl_paper.h"
 #include "converge_cli.h"
 
 static const char usage[] =
@@ -13,13 +14,13 @@ static const char usage[] =
     "                        [--T-max T] [--dts LIST] [--tols LIST] [--out DIR] [--json]\n\n"
     "The speed/accuracy trade on the statistics users read.  The paper's ensembles\n"
     "(velocity: N-1 starts x0 = k/N; diffusion: N starts x0 = k/N, k = 0..N-1; default\n"
-    "N = 300, T = 80 T_F) are run in paper mode at each search step dt and with the\n"
+    "N = " DL_STR(DL_PAPER_STARTS) ", T = " DL_STR(DL_PAPER_T_MAX) " T_F) are run in paper mode at each search step dt and with the\n"
     "certified solver (the converged model: the exact dt -> 0 limit of paper mode) at\n"
     "each tolerance.  Each statistic (velocity sd, excess kurtosis, D) is shown with its\n"
     "bootstrap interval, its error against the converged model (the tightest tolerance)\n"
     "from a paired bootstrap over the starts, and each run's cost; the last line names\n"
     "the cheapest setting whose sd and D are within 1 % of the converged values.\n\n"
-    "  --gamma R        gamma/gamma_F (default: the lab file's, the scene's, or 1.047)\n"
+    "  --gamma R        gamma/gamma_F (default: the lab file's, the scene's, or " DL_STR(DL_PAPER_GAMMA_RATIO) ")\n"
     "  --scene S        a built-in scene or a scene file: its parameters and T_max (its\n"
     "                   physics must be the paper's: law and shadowing = paper)\n"
     "  --lab FILE       lab file (INI) overriding any parameter\n"
@@ -30,9 +31,9 @@ static const char usage[] =
     "  --out DIR        converge.csv, converge.json and fig_converge_{sd,D} (PNG, SVG)\n"
     "  --json           the summary as one JSON object on standard output\n"
     "  --threads N      OpenMP threads (results do not depend on it)\n"
-    "  --bootstrap B    bootstrap resamples (default 1000)\n"
+    "  --bootstrap B    bootstrap resamples (default " DL_STR(DL_DEFAULT_BOOTSTRAP) ")\n"
     "  --seed S         bootstrap seed (default 1)\n"
-    "  --level P        confidence level of the intervals (default 0.95)\n"
+    "  --level P        confidence level of the intervals (default " DL_STR(DL_DEFAULT_LEVEL) ")\n"
     "  --help           this text\n";
 
 /* "a,b,c" of numbers in [lo, hi], at most `cap`. */

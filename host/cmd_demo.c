@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "commands.h"
+#include "dl_paper.h"
 #include "stats_cli.h"
 
 /* The embedded default run: the erratic regime at gamma/gamma_F = 1.047 in
@@ -10,8 +11,8 @@
 
 static const char usage[] =
     "usage: droplab demo [--out DIR] [--threads N] [--json]\n\n"
-    "Runs the default scene (gamma/gamma_F = 1.047, paper mode, 299 starts for the\n"
-    "velocities and 300 for the diffusion, T = 80 T_F), prints the velocity mean and\n"
+    "Runs the default scene (gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) ", paper mode, " DL_STR(DL_PAPER_VEL_STARTS) " starts for the\n"
+    "velocities and " DL_STR(DL_PAPER_STARTS) " for the diffusion, T = " DL_STR(DL_PAPER_T_MAX) " T_F), prints the velocity mean and\n"
     "spread, D and the regime, and writes the figures into DIR (default out/demo).";
 
 static int run(int argc, char **argv)

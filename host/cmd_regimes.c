@@ -3,6 +3,7 @@
 #include <stdlib.h>
 
 #include "commands.h"
+#include "dl_paper.h"
 #include "stats_cli.h"
 
 static const char usage[] =
@@ -16,7 +17,7 @@ static const char usage[] =
 
 static int run(int argc, char **argv)
 {
-    static const st_setup_spec spec = {"regimes", usage, 300, 80.0, 0, NULL, 0, 0};
+    static const st_setup_spec spec = {"regimes", usage, DL_PAPER_STARTS, DL_PAPER_T_MAX, 0, NULL, 0, 0};
     st_job j;
     int rc = st_setup(&spec, argc, argv, &j);
     if (rc >= 0)

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "commands.h"
+#include "dl_paper.h"
 #include "dl_params.h"
 #include "dl_csv.h"
 #include "dl_plan.h"
@@ -315,9 +316,9 @@ static int run_scene(dl_scene *sc, const char *out, int json, long threads, int 
     o.json = json;
     o.threads = threads;
     o.checkpoint = checkpoint;
-    o.boot = 1000;
+    o.boot = DL_DEFAULT_BOOTSTRAP;
     o.seed = sc->seed;
-    o.level = 0.95;
+    o.level = DL_DEFAULT_LEVEL;
     o.conv = DL_DCONV_PAPER;
     o.disp_dT = 1.0;
     o.tau_c = 20.0;

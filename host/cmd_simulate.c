@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "dl_paper.h"
 #include "scene_cli.h"
 #include "dl_out.h"
 #include "dl_params.h"
@@ -20,7 +21,7 @@ static void help(void)
            "One trajectory of the paper's model from rest above x0.  Without an output\n"
            "file it prints a short summary.  FILE may be '-' for standard output.\n\n%s"
            "  --x0 X           start position, wavelengths (default 0.37)\n"
-           "  --T-max T        length of the run, Faraday periods (default 80; > 0)\n"
+           "  --T-max T        length of the run, Faraday periods (default " DL_STR(DL_PAPER_T_MAX) "; > 0)\n"
            "  --solver NAME    contact search: paper (default: fixed steps dt, the author's\n"
            "                   numerics) or certified (exact: with shadowing = paper it\n"
            "                   computes the dt -> 0 limit of the paper's model)\n"
@@ -211,7 +212,7 @@ static int run(int argc, char **argv)
         {"shadowing", required_argument, 0, 'H'}, {"help", no_argument, 0, 'h'},
         {"dt", required_argument, 0, 'D'},
         {0, 0, 0, 0}};
-    sim_opts o = {.x0 = 0.37, .T_max = 80.0, .rate = 30.0, .solver = "paper"};
+    sim_opts o = {.x0 = 0.37, .T_max = DL_PAPER_T_MAX, .rate = 30.0, .solver = "paper"};
     int c, rate_given = 0;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {

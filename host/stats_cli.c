@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "stats_cli.h"
+#include "dl_paper.h"
 
 #include "dl_json.h"
 #include "dl_scene_run.h"
@@ -40,9 +41,9 @@ const char st_help_common[] =
     "  --threads N      OpenMP threads (default: all cores; results do not depend on it)\n"
     "  --checkpoint DIR keep finished jobs in DIR; the same command again resumes there\n"
     "                   (under mpirun too: docs/cluster.md)\n"
-    "  --bootstrap B    bootstrap resamples of the starts for the intervals (default 1000)\n"
+    "  --bootstrap B    bootstrap resamples of the starts for the intervals (default " DL_STR(DL_DEFAULT_BOOTSTRAP) ")\n"
     "  --seed S         bootstrap seed (default 1)\n"
-    "  --level P        confidence level of the intervals (default 0.95)\n"
+    "  --level P        confidence level of the intervals (default " DL_STR(DL_DEFAULT_LEVEL) ")\n"
     "  --dT T           d(T) sample interval, Faraday periods (default 1)\n"
     "  --convention C   D shown: paper (ensemble variance, N - 1, x at T) or code\n"
     "                   (the author's code: mean square over N, x at the last impact)\n"
@@ -68,9 +69,9 @@ int st_parse(st_opts *o, const char *cmd, const char *usage, int argc, char **ar
     memset(o, 0, sizeof *o);
     o->cmd = cmd;
     o->solver = "paper";
-    o->boot = 1000;
+    o->boot = DL_DEFAULT_BOOTSTRAP;
     o->seed = 1;
-    o->level = 0.95;
+    o->level = DL_DEFAULT_LEVEL;
     o->disp_dT = 1.0;
     o->tau_c = 20.0;
     int c;
@@ -222,7 +223,7 @@ int st_scene(const st_opts *o, dl_scene *sc)
         sc->outputs = DL_OUT_VELOCITY | DL_OUT_DIFFUSION;
         sc->velocity_rate_hz = 30.0;
         sc->starts_rule = DL_STARTS_DIFFUSION; /* st_setup picks the command's rule */
-        sc->starts = 300;                       /* the paper's ensemble (--starts) */
+        sc->starts = DL_PAPER_STARTS;           /* the paper's ensemble (--starts) */
     }
     if (st_overrides(o, sc))
         return 2;

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_params.h"
+#include "dl_paper.h"
 
 #include "dl_text.h"
 
@@ -18,7 +19,7 @@
 static const dl_field fields[] = {
     F("bath", frequency_hz, "Hz", 80.0, 1.0, 1000.0, 0, "bath frequency f"),
     F("bath", threshold_g, "g", 4.29, 0.01, 100.0, 0, "Faraday threshold gamma_F"),
-    F("bath", gamma_ratio, "", 1.047, 0.0, 2.0, 0, "forcing gamma/gamma_F"),
+    F("bath", gamma_ratio, "", DL_PAPER_GAMMA_RATIO, 0.0, 2.0, 0, "forcing gamma/gamma_F"),
     /* 0.5 mm / sqrt(0.047): the paper's A = 0.5 mm at gamma/gamma_F = 1.047 */
     F("bath", wave_coupling_mm, "mm", 2.3063280200722125, 0.0, 100.0, 0,
       "wave coupling a: A = a sqrt(gamma/gamma_F - 1)"),

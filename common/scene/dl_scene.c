@@ -6,6 +6,7 @@
 #include "dl_hardware.h"
 #include "dl_ini.h"
 #include "dl_lab.h"
+#include "dl_paper.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -67,7 +68,7 @@ void dl_scene_default(dl_scene *sc)
     sc->preset = DL_PRESET_NONE;
     snprintf(sc->solver, sizeof sc->solver, "paper");
     sc->starts = 1;
-    sc->T_max = 80.0;
+    sc->T_max = DL_PAPER_T_MAX;
     sc->x0_first = 0.0;
     sc->x0_step = 0.0;
     sc->seed = 1;
@@ -179,11 +180,11 @@ static int parse_sweep(scene_ctx *c, const char *value)
     const double a = v[0], b = v[1], s = v[2];
     if (ok && b < a)
         return fail_at(c, "%s'%s': the range is empty (TO %g below FROM %g); expected "
-                          "FROM:TO:STEP, e.g. 1.000:1.047:0.001",
+                          "FROM:TO:STEP, e.g. " DL_PAPER_SWEEP,
                        c->line > 0 ? "[ensemble] sweep = " : "", value, b, a);
     if (!ok || a < g->min || b > g->max || dl_gamma_count(a, b, s) == 0)
         return fail_at(c, "%s'%s': expected FROM:TO:STEP with %g <= FROM <= TO "
-                          "<= %g, STEP > 0 and at most %d values (e.g. 1.000:1.047:0.001)",
+                          "<= %g, STEP > 0 and at most %d values (e.g. " DL_PAPER_SWEEP ")",
                        c->line > 0 ? "[ensemble] sweep = " : "", value, g->min, g->max,
                        DL_GAMMA_MAX_VALUES);
     c->sc.sweep_from = a;
@@ -587,17 +588,19 @@ dl_status dl_scene_load_string(const char *text, const char *name, dl_scene *sc,
 
 /* ---- built-in scenes -------------------------------------------------- */
 
+/* The paper's numbers come from dl_paper.h (x0_step is 1/DL_PAPER_STARTS
+ * to 17 digits). */
 static const dl_builtin_scene builtins[] = {
-    {"erratic", "the paper's erratic regime, gamma/gamma_F = 1.047: Gaussian velocities, diffusion",
-     "[scene]\nname = erratic\ndescription = erratic motion at gamma/gamma_F = 1.047 (paper mode)\n"
-     "[bath]\ngamma_ratio = 1.047\n[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = 300\nx0_step = 0.0033333333333333335\nT_max = 80\n"
+    {"erratic", "the paper's erratic regime, gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) ": Gaussian velocities, diffusion",
+     "[scene]\nname = erratic\ndescription = erratic motion at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) " (paper mode)\n"
+     "[bath]\ngamma_ratio = " DL_STR(DL_PAPER_GAMMA_RATIO) "\n[numerics]\npreset = paper\n"
+     "[ensemble]\nstarts = " DL_STR(DL_PAPER_STARTS) "\nx0_step = 0.0033333333333333335\nT_max = " DL_STR(DL_PAPER_T_MAX) "\n"
      "[outputs]\nstatistics = velocity, histogram, diffusion, regimes\nfigures = yes\n"},
     {"converged", "the erratic regime solved exactly (dt -> 0): the model's own statistics",
-     "[scene]\nname = converged\ndescription = erratic motion at gamma/gamma_F = 1.047, the "
+     "[scene]\nname = converged\ndescription = erratic motion at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) ", the "
      "converged model (the exact dt -> 0 limit of paper mode)\n"
-     "[bath]\ngamma_ratio = 1.047\n[physics]\nshadowing = paper\n[numerics]\npreset = exact\n"
-     "[ensemble]\nstarts = 300\nx0_step = 0.0033333333333333335\nT_max = 80\n"
+     "[bath]\ngamma_ratio = " DL_STR(DL_PAPER_GAMMA_RATIO) "\n[physics]\nshadowing = paper\n[numerics]\npreset = exact\n"
+     "[ensemble]\nstarts = " DL_STR(DL_PAPER_STARTS) "\nx0_step = 0.0033333333333333335\nT_max = " DL_STR(DL_PAPER_T_MAX) "\n"
      "[outputs]\nstatistics = velocity, histogram, diffusion, regimes\nfigures = yes\n"},
     /* The paper quotes 1.005 for this regime; in paper mode the droplet is
      * trapped there (99 % of starts at one site for 80 T_F) and transient
@@ -608,21 +611,21 @@ static const dl_builtin_scene builtins[] = {
      "[bath]\ngamma_ratio = 1.012\n[numerics]\npreset = paper\n"
      "[ensemble]\nstarts = 30\nx0_first = 0.0166666666666666667\nx0_step = 0.0333333333333333333\n"
      "T_max = 400\n[outputs]\nstatistics = trajectories, regimes\nfigures = yes\n"},
-    {"histogram", "the paper's velocity histogram: 299 starts x0 = k/300, T = 80",
+    {"histogram", "the paper's velocity histogram: " DL_STR(DL_PAPER_VEL_STARTS) " starts x0 = k/" DL_STR(DL_PAPER_STARTS) ", T = " DL_STR(DL_PAPER_T_MAX),
      "[scene]\nname = histogram\ndescription = velocity histogram with its normal fit\n"
-     "[bath]\ngamma_ratio = 1.047\n[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = 299\nstarts_rule = histogram\nT_max = 80\n"
+     "[bath]\ngamma_ratio = " DL_STR(DL_PAPER_GAMMA_RATIO) "\n[numerics]\npreset = paper\n"
+     "[ensemble]\nstarts = " DL_STR(DL_PAPER_VEL_STARTS) "\nstarts_rule = histogram\nT_max = " DL_STR(DL_PAPER_T_MAX) "\n"
      "[outputs]\nstatistics = velocity, histogram\nvelocity_rate_hz = 30\nfigures = yes\n"},
-    {"diffusion", "the paper's diffusion run: 300 starts x0 = k/300, d(t) and D",
-     "[scene]\nname = diffusion\ndescription = d(t) and D from 300 starts\n"
-     "[bath]\ngamma_ratio = 1.047\n[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = 300\nstarts_rule = diffusion\nT_max = 80\n"
+    {"diffusion", "the paper's diffusion run: " DL_STR(DL_PAPER_STARTS) " starts x0 = k/" DL_STR(DL_PAPER_STARTS) ", d(t) and D",
+     "[scene]\nname = diffusion\ndescription = d(t) and D from " DL_STR(DL_PAPER_STARTS) " starts\n"
+     "[bath]\ngamma_ratio = " DL_STR(DL_PAPER_GAMMA_RATIO) "\n[numerics]\npreset = paper\n"
+     "[ensemble]\nstarts = " DL_STR(DL_PAPER_STARTS) "\nstarts_rule = diffusion\nT_max = " DL_STR(DL_PAPER_T_MAX) "\n"
      "[outputs]\nstatistics = diffusion\nfigures = yes\n"},
-    {"sweep", "the paper's sweep: D against gamma/gamma_F = 1.000 ... 1.047 (48 values)",
-     "[scene]\nname = sweep\ndescription = D against forcing, 48 values x 300 starts\n"
+    {"sweep", "the paper's sweep: D against gamma/gamma_F = 1.000 ... " DL_STR(DL_PAPER_GAMMA_RATIO) " (48 values)",
+     "[scene]\nname = sweep\ndescription = D against forcing, 48 values x " DL_STR(DL_PAPER_STARTS) " starts\n"
      "[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = 300\nstarts_rule = diffusion\nT_max = 80\n"
-     "sweep = 1.000:1.047:0.001\n[outputs]\nstatistics = sweep\nfigures = yes\n"},
+     "[ensemble]\nstarts = " DL_STR(DL_PAPER_STARTS) "\nstarts_rule = diffusion\nT_max = " DL_STR(DL_PAPER_T_MAX) "\n"
+     "sweep = " DL_PAPER_SWEEP "\n[outputs]\nstatistics = sweep\nfigures = yes\n"},
     {"bouncing-ball", "first lesson: a flat bath (no wave), a ball bouncing with constant restitution",
      "[scene]\nname = bouncing-ball\ndescription = flat bath below threshold, classic law, "
      "constant restitution\n[bath]\ngamma_ratio = 0.9\n"
@@ -632,9 +635,9 @@ static const dl_builtin_scene builtins[] = {
      "[outputs]\nstatistics = impacts, trajectories\nfigures = yes\n"},
     {"ring", "the paper's channel as a ring of 88 wavelengths (lambda = 4.7338 mm)",
      "[scene]\nname = ring\ndescription = the annular channel of radius 66.3 mm as a periodic "
-     "ring\n[bath]\ngamma_ratio = 1.047\nwavelength_mm = 4.7338089"
+     "ring\n[bath]\ngamma_ratio = " DL_STR(DL_PAPER_GAMMA_RATIO) "\nwavelength_mm = 4.7338089"
      "\n[physics]\ngeometry = ring\nring_wavelengths = 88\n[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = 300\nx0_step = 0.0033333333333333335\nT_max = 80\n"
+     "[ensemble]\nstarts = " DL_STR(DL_PAPER_STARTS) "\nx0_step = 0.0033333333333333335\nT_max = " DL_STR(DL_PAPER_T_MAX) "\n"
      "[outputs]\nstatistics = velocity, diffusion, regimes, trajectories\nfigures = yes\n"},
 };
 

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_converge.h"
+#include "dl_paper.h"
 
 #include "dl_time.h"
 
@@ -11,11 +12,11 @@
 void dl_conv_config_default(dl_conv_config *c)
 {
     memset(c, 0, sizeof *c);
-    c->vel_starts = 299;
-    c->diff_starts = 300;
-    c->T_max = 80.0;
-    c->boot = 1000;
-    c->level = 0.95;
+    c->vel_starts = DL_PAPER_VEL_STARTS;
+    c->diff_starts = DL_PAPER_STARTS;
+    c->T_max = DL_PAPER_T_MAX;
+    c->boot = DL_DEFAULT_BOOTSTRAP;
+    c->level = DL_DEFAULT_LEVEL;
     c->seed = 1;
 }
 

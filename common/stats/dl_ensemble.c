@@ -13,6 +13,7 @@
 #include <omp.h>
 
 #include "dl_ckpt.h"
+#include "dl_paper.h"
 #include "dl_jobs.h"
 #include "dl_sampler.h"
 
@@ -20,7 +21,7 @@ void dl_ens_config_default(dl_ens_config *c, const dl_params *p)
 {
     memset(c, 0, sizeof *c);
     c->solver = &dl_solver_paper;
-    c->T_max = 80.0;
+    c->T_max = DL_PAPER_T_MAX;
     c->vel_dT = dl_s_to_T(p, 1.0 / 30.0);
     c->paper_sampling = 1;
     c->drop_zeros = 1;
