@@ -76,4 +76,5 @@ static int run(const bench_opts *o)
     return 0;
 }
 
-const bench_suite bench_core = {"core", "one paper-mode trajectory at " DL_STR(DL_PAPER_GAMMA_RATIO) " to T = " DL_STR(DL_PAPER_T_MAX), run};
+const bench_suite bench_core = {"core", "one paper-mode trajectory at " DL_STR(DL_PAPER_GAMMA_RATIO)
+    " to T = " DL_STR(DL_PAPER_T_MAX), run};

@@ -111,7 +111,8 @@ static int run(const bench_opts *o)
     int cores = omp_get_num_procs(), two = cores < 2 ? cores : 2;
     row rows[16];
     size_t n = 0;
-    rows[n++] = (row){"paper sweep " DL_PAPER_SWEEP, 48, S, DL_PAPER_T_MAX, two, "paper", 0, 0, 0, 0};
+    rows[n++] = (row){"paper sweep " DL_PAPER_SWEEP, 48, S, DL_PAPER_T_MAX, two,
+        "paper", 0, 0, 0, 0};
     rows[n++] = (row){"d(T) to T = 800, one pass", 1, S, q ? 100.0 : 800.0, two, "paper", 0, 0, 0, 0};
     /* scaling runs: each the best of three (the machine is shared) */
     const size_t sc[3] = {q ? 10 : 150, q ? 20 : 300, q ? 40 : 600};
@@ -126,7 +127,8 @@ static int run(const bench_opts *o)
     size_t cert = 0;
     if (dl_solver_find("certified")) {
         cert = n;
-        rows[n++] = (row){"certified sweep 1.000:" DL_STR(DL_PAPER_GAMMA_RATIO), 48, S, DL_PAPER_T_MAX, two, "certified", 0, 0, 0, 0};
+        rows[n++] = (row){"certified sweep 1.000:" DL_STR(DL_PAPER_GAMMA_RATIO), 48, S,
+            DL_PAPER_T_MAX, two, "certified", 0, 0, 0, 0};
     }
     for (size_t i = 0; i < n; i++) {
         int big = i < 2 || (cert && i == cert);
@@ -184,7 +186,8 @@ static int run(const bench_opts *o)
             printf("  %-30s %6zu %6zu %6g %7d %9.3f %9.3f %11ld %12.3f\n", rows[i].what,
                    rows[i].gammas, rows[i].starts, rows[i].T, rows[i].threads, rows[i].wall,
                    rows[i].cpu, rows[i].impacts,
-                   1e3 * rows[i].cpu * DL_PAPER_T_MAX / ((double)(rows[i].gammas * rows[i].starts) * rows[i].T));
+                   1e3 * rows[i].cpu *
+                       DL_PAPER_T_MAX / ((double)(rows[i].gammas * rows[i].starts) * rows[i].T));
         printf("  sweep: %.2f s (target < 30 s; %.2f ms per start; the author's code ~%.0f s = "
                "%.1f h under Octave: %.0fx)\n",
                sw->wall, 1e3 * per_start, octave, octave / 3600.0, octave / sw->wall);

@@ -605,10 +605,12 @@ static void table(const result *res, size_t n_rand, size_t n_graz, long ref_fail
         if (res[i].traj_failures)
             printf("  note: %s: %ld trajectories ended on an error before T = 80\n",
                    settings[i].label, res[i].traj_failures);
-    printf("  (trajectories: paper law at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) " to T = " DL_STR(DL_PAPER_T_MAX) "; certified computes the "
+    printf("  (trajectories: paper law at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) " to T = "
+        DL_STR(DL_PAPER_T_MAX) "; certified computes the "
            "paper's shadowing as its dt -> 0 limit, whose grazing cascades count as impacts: "
            "compare ns/T_F)\n");
-    printf("\n  ensemble statistics at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) ": %zu starts to T = %g, 95%% bootstrap "
+    printf("\n  ensemble statistics at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO)
+        ": %zu starts to T = %g, 95%% bootstrap "
            "intervals over the starts;\n  z = difference from the family's finest setting over "
            "the combined bootstrap error (|z| < 2: consistent)\n",
            n_starts, T_ens);
@@ -645,7 +647,8 @@ static int write_csv(const char *dir, const result *res, const dl_params *p)
     fprintf(o.fp, "# errors |t - t_ref| over the contacts found; missed = none or > 1e-3 T_F off; "
                   "evals_per_search = -1: not counted (paper); "
                   "graz_missed_deeper_than_threshold = -1: no declared threshold (paper); "
-                  "ensemble at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) ", 95%% bootstrap intervals, z against the "
+                  "ensemble at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO)
+                      ", 95%% bootstrap intervals, z against the "
                   "family's finest setting\n");
     fprintf(o.fp, "setting,solver,dt_TF,tol_TF,ytol_Y,evals_per_search,ns_per_search,ns_per_impact,"
                   "ns_per_TF,trajectories_per_s,"

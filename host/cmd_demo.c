@@ -11,8 +11,10 @@
 
 static const char usage[] =
     "usage: droplab demo [--out DIR] [--threads N] [--json]\n\n"
-    "Runs the default scene (gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) ", paper mode, " DL_STR(DL_PAPER_VEL_STARTS) " starts for the\n"
-    "velocities and " DL_STR(DL_PAPER_STARTS) " for the diffusion, T = " DL_STR(DL_PAPER_T_MAX) " T_F), prints the velocity mean and\n"
+    "Runs the default scene (gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) ", paper mode, "
+        DL_STR(DL_PAPER_VEL_STARTS) " starts for the\n"
+    "velocities and " DL_STR(DL_PAPER_STARTS) " for the diffusion, T = " DL_STR(DL_PAPER_T_MAX)
+        " T_F), prints the velocity mean and\n"
     "spread, D and the regime, and writes the figures into DIR (default out/demo).";
 
 static int run(int argc, char **argv)

@@ -9,7 +9,8 @@
 static const char usage[] =
     "usage: droplab diffusion [--gamma R] [--starts N] [--T-max T] [--dT T] [--out DIR] [--json] ...\n\n"
     "The diffusivity d(T) = (T_F/lambda_F^2) sigma^2(T)/(2T) of N starts x0 = k/N,\n"
-    "k = 0..N-1 (default " DL_STR(DL_PAPER_STARTS) "), for every sample time T = dT, 2 dT, ... up to T-max in one\n"
+    "k = 0..N-1 (default " DL_STR(DL_PAPER_STARTS)
+        "), for every sample time T = dT, 2 dT, ... up to T-max in one\n"
     "pass, and D = the mean of d over the last 20 sample times, in the paper's\n"
     "convention (ensemble variance, N - 1) and the author's code's (mean square over N,\n"
     "position at the last impact before T); bootstrap intervals over the starts.\n"
@@ -17,7 +18,8 @@ static const char usage[] =
 
 static int run(int argc, char **argv)
 {
-    static const st_setup_spec spec = {"diffusion", usage, DL_PAPER_STARTS, DL_PAPER_T_MAX, 1, NULL, 1, 0};
+    static const st_setup_spec spec = {"diffusion", usage, DL_PAPER_STARTS,
+        DL_PAPER_T_MAX, 1, NULL, 1, 0};
     st_job j;
     int rc = st_setup(&spec, argc, argv, &j);
     if (rc >= 0)

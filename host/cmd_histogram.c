@@ -10,14 +10,16 @@
 static const char usage[] =
     "usage: droplab histogram [--gamma R] [--starts N] [--T-max T] [--out DIR] [--json] ...\n\n"
     "The velocity distribution of the paper: N starts x0 = k/(N+1), k = 1..N (default\n"
-    DL_STR(DL_PAPER_VEL_STARTS) ", i.e. k/" DL_STR(DL_PAPER_STARTS) "), each run to T (default " DL_STR(DL_PAPER_T_MAX) " T_F); the position sampled every 1/30 s\n"
+    DL_STR(DL_PAPER_VEL_STARTS) ", i.e. k/" DL_STR(DL_PAPER_STARTS) "), each run to T (default "
+        DL_STR(DL_PAPER_T_MAX) " T_F); the position sampled every 1/30 s\n"
     "(paper mode: at the first in-flight step after each boundary, exact zeros dropped),\n"
     "velocities in cm/s; the fitted normal, skewness, excess kurtosis, Jarque-Bera.\n"
     "--out writes velocity_histogram.csv, fig_velocity_histogram and fig_log_density.";
 
 static int run(int argc, char **argv)
 {
-    static const st_setup_spec spec = {"histogram", usage, DL_PAPER_VEL_STARTS, DL_PAPER_T_MAX, 1, NULL, 0, 1};
+    static const st_setup_spec spec = {"histogram", usage, DL_PAPER_VEL_STARTS,
+        DL_PAPER_T_MAX, 1, NULL, 0, 1};
     st_job j;
     int rc = st_setup(&spec, argc, argv, &j);
     if (rc >= 0)

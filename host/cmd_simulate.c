@@ -21,7 +21,8 @@ static void help(void)
            "One trajectory of the paper's model from rest above x0.  Without an output\n"
            "file it prints a short summary.  FILE may be '-' for standard output.\n\n%s"
            "  --x0 X           start position, wavelengths (default 0.37)\n"
-           "  --T-max T        length of the run, Faraday periods (default " DL_STR(DL_PAPER_T_MAX) "; > 0)\n"
+           "  --T-max T        length of the run, Faraday periods (default " DL_STR(DL_PAPER_T_MAX)
+               "; > 0)\n"
            "  --solver NAME    contact search: paper (default: fixed steps dt, the author's\n"
            "                   numerics) or certified (exact: with shadowing = paper it\n"
            "                   computes the dt -> 0 limit of the paper's model)\n"

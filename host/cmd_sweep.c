@@ -10,13 +10,15 @@
 static const char usage[] =
     "usage: droplab sweep [--gamma A:B:STEP] [--starts N] [--T-max T] [--out DIR] [--json] ...\n\n"
     "D against forcing: for every gamma/gamma_F of the range (default the paper's\n"
-    DL_PAPER_SWEEP ", 48 values), N starts x0 = k/N (default " DL_STR(DL_PAPER_STARTS) ") to T (default " DL_STR(DL_PAPER_T_MAX) "),\n"
+    DL_PAPER_SWEEP ", 48 values), N starts x0 = k/N (default " DL_STR(DL_PAPER_STARTS)
+        ") to T (default " DL_STR(DL_PAPER_T_MAX) "),\n"
     "all in parallel; D with its bootstrap interval.  --out writes sweep.csv and\n"
     "fig_D_vs_forcing (D against sqrt(gamma/gamma_F - 1)).";
 
 static int run(int argc, char **argv)
 {
-    static const st_setup_spec spec = {"sweep", usage, DL_PAPER_STARTS, DL_PAPER_T_MAX, 0, DL_PAPER_SWEEP, 1, 0};
+    static const st_setup_spec spec = {"sweep", usage, DL_PAPER_STARTS, DL_PAPER_T_MAX, 0,
+        DL_PAPER_SWEEP, 1, 0};
     st_job j;
     int rc = st_setup(&spec, argc, argv, &j);
     if (rc >= 0)

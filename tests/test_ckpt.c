@@ -16,6 +16,7 @@
 #include <cmocka.h>
 
 #include "dl_ckpt.h"
+#include "dl_ensemble.h"
 
 static const char manifest[] = "command = test\nT_max = 80\nstarts = 10\n";
 
@@ -142,11 +143,61 @@ static void test_manifest_refused(void **state)
     assert_non_null(strstr(err.msg, "cannot create folder"));
 }
 
+/* An ensemble's manifest: the same inputs give the same text; a value its
+ * lines spell out changes that line; one they do not (the second model's
+ * bath frequency, a middle start) changes only the crc32 line. */
+static void test_ensemble_manifest(void **state)
+{
+    (void)state;
+    dl_params p;
+    dl_params_default(&p);
+    dl_model m[2];
+    dl_err err;
+    assert_int_equal(dl_model_init(&m[0], &p, &err), DL_OK);
+    p.gamma_ratio = 1.04;
+    assert_int_equal(dl_model_init(&m[1], &p, &err), DL_OK);
+    dl_ens_config c;
+    dl_ens_config_default(&c, &m[0].params);
+    c.command = "test";
+    double x0[5];
+    dl_starts_diffusion(x0, 5);
+    char *a = dl_ckpt_manifest(&c, m, 2, x0, 5), *b = dl_ckpt_manifest(&c, m, 2, x0, 5);
+    assert_non_null(a);
+    assert_non_null(b);
+    assert_string_equal(a, b);
+    assert_non_null(strstr(a, "\ncommand = test\n"));
+    assert_non_null(strstr(a, "\nmodel 1 = gamma/gamma_F 1.04\n"));
+    free(b);
+    /* only the checksum sees these */
+    const char *crc = strstr(a, "\ncrc32 = ");
+    assert_non_null(crc);
+    m[1].params.frequency_hz = 81.0;
+    b = dl_ckpt_manifest(&c, m, 2, x0, 5);
+    assert_non_null(b);
+    assert_memory_equal(a, b, (size_t)(crc - a));
+    assert_string_not_equal(a, b);
+    free(b);
+    m[1].params.frequency_hz = m[0].params.frequency_hz;
+    x0[2] += 1e-9;
+    b = dl_ckpt_manifest(&c, m, 2, x0, 5);
+    assert_memory_equal(a, b, (size_t)(crc - a));
+    assert_string_not_equal(a, b);
+    free(b);
+    x0[2] -= 1e-9;
+    /* a line that names it */
+    c.T_max = 40.0;
+    b = dl_ckpt_manifest(&c, m, 2, x0, 5);
+    assert_non_null(strstr(b, "\nT_max = 40\n"));
+    free(b);
+    free(a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_roundtrip_resume_torn, setup, teardown),
         cmocka_unit_test_setup_teardown(test_manifest_refused, setup, teardown),
+        cmocka_unit_test(test_ensemble_manifest),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

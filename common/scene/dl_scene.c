@@ -589,18 +589,24 @@ dl_status dl_scene_load_string(const char *text, const char *name, dl_scene *sc,
 /* ---- built-in scenes -------------------------------------------------- */
 
 /* The paper's numbers come from dl_paper.h (x0_step is 1/DL_PAPER_STARTS
- * to 17 digits). */
+ * to 17 digits), as text: */
+#define P_GAMMA DL_STR(DL_PAPER_GAMMA_RATIO)
+#define P_STARTS DL_STR(DL_PAPER_STARTS)
+#define P_VEL_STARTS DL_STR(DL_PAPER_VEL_STARTS)
+#define P_T_MAX DL_STR(DL_PAPER_T_MAX)
 static const dl_builtin_scene builtins[] = {
-    {"erratic", "the paper's erratic regime, gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) ": Gaussian velocities, diffusion",
-     "[scene]\nname = erratic\ndescription = erratic motion at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) " (paper mode)\n"
-     "[bath]\ngamma_ratio = " DL_STR(DL_PAPER_GAMMA_RATIO) "\n[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = " DL_STR(DL_PAPER_STARTS) "\nx0_step = 0.0033333333333333335\nT_max = " DL_STR(DL_PAPER_T_MAX) "\n"
+    {"erratic", "the paper's erratic regime, gamma/gamma_F = " P_GAMMA ": Gaussian velocities, "
+     "diffusion",
+     "[scene]\nname = erratic\ndescription = erratic motion at gamma/gamma_F = " P_GAMMA
+     " (paper mode)\n"
+     "[bath]\ngamma_ratio = " P_GAMMA "\n[numerics]\npreset = paper\n"
+     "[ensemble]\nstarts = " P_STARTS "\nx0_step = 0.0033333333333333335\nT_max = " P_T_MAX "\n"
      "[outputs]\nstatistics = velocity, histogram, diffusion, regimes\nfigures = yes\n"},
     {"converged", "the erratic regime solved exactly (dt -> 0): the model's own statistics",
-     "[scene]\nname = converged\ndescription = erratic motion at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) ", the "
+     "[scene]\nname = converged\ndescription = erratic motion at gamma/gamma_F = " P_GAMMA ", the "
      "converged model (the exact dt -> 0 limit of paper mode)\n"
-     "[bath]\ngamma_ratio = " DL_STR(DL_PAPER_GAMMA_RATIO) "\n[physics]\nshadowing = paper\n[numerics]\npreset = exact\n"
-     "[ensemble]\nstarts = " DL_STR(DL_PAPER_STARTS) "\nx0_step = 0.0033333333333333335\nT_max = " DL_STR(DL_PAPER_T_MAX) "\n"
+     "[bath]\ngamma_ratio = " P_GAMMA "\n[physics]\nshadowing = paper\n[numerics]\npreset = exact\n"
+     "[ensemble]\nstarts = " P_STARTS "\nx0_step = 0.0033333333333333335\nT_max = " P_T_MAX "\n"
      "[outputs]\nstatistics = velocity, histogram, diffusion, regimes\nfigures = yes\n"},
     /* The paper quotes 1.005 for this regime; in paper mode the droplet is
      * trapped there (99 % of starts at one site for 80 T_F) and transient
@@ -611,20 +617,21 @@ static const dl_builtin_scene builtins[] = {
      "[bath]\ngamma_ratio = 1.012\n[numerics]\npreset = paper\n"
      "[ensemble]\nstarts = 30\nx0_first = 0.0166666666666666667\nx0_step = 0.0333333333333333333\n"
      "T_max = 400\n[outputs]\nstatistics = trajectories, regimes\nfigures = yes\n"},
-    {"histogram", "the paper's velocity histogram: " DL_STR(DL_PAPER_VEL_STARTS) " starts x0 = k/" DL_STR(DL_PAPER_STARTS) ", T = " DL_STR(DL_PAPER_T_MAX),
+    {"histogram", "the paper's velocity histogram: " P_VEL_STARTS " starts x0 = k/" P_STARTS
+     ", T = " P_T_MAX,
      "[scene]\nname = histogram\ndescription = velocity histogram with its normal fit\n"
-     "[bath]\ngamma_ratio = " DL_STR(DL_PAPER_GAMMA_RATIO) "\n[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = " DL_STR(DL_PAPER_VEL_STARTS) "\nstarts_rule = histogram\nT_max = " DL_STR(DL_PAPER_T_MAX) "\n"
+     "[bath]\ngamma_ratio = " P_GAMMA "\n[numerics]\npreset = paper\n"
+     "[ensemble]\nstarts = " P_VEL_STARTS "\nstarts_rule = histogram\nT_max = " P_T_MAX "\n"
      "[outputs]\nstatistics = velocity, histogram\nvelocity_rate_hz = 30\nfigures = yes\n"},
-    {"diffusion", "the paper's diffusion run: " DL_STR(DL_PAPER_STARTS) " starts x0 = k/" DL_STR(DL_PAPER_STARTS) ", d(t) and D",
-     "[scene]\nname = diffusion\ndescription = d(t) and D from " DL_STR(DL_PAPER_STARTS) " starts\n"
-     "[bath]\ngamma_ratio = " DL_STR(DL_PAPER_GAMMA_RATIO) "\n[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = " DL_STR(DL_PAPER_STARTS) "\nstarts_rule = diffusion\nT_max = " DL_STR(DL_PAPER_T_MAX) "\n"
+    {"diffusion", "the paper's diffusion run: " P_STARTS " starts x0 = k/" P_STARTS ", d(t) and D",
+     "[scene]\nname = diffusion\ndescription = d(t) and D from " P_STARTS " starts\n"
+     "[bath]\ngamma_ratio = " P_GAMMA "\n[numerics]\npreset = paper\n"
+     "[ensemble]\nstarts = " P_STARTS "\nstarts_rule = diffusion\nT_max = " P_T_MAX "\n"
      "[outputs]\nstatistics = diffusion\nfigures = yes\n"},
-    {"sweep", "the paper's sweep: D against gamma/gamma_F = 1.000 ... " DL_STR(DL_PAPER_GAMMA_RATIO) " (48 values)",
-     "[scene]\nname = sweep\ndescription = D against forcing, 48 values x " DL_STR(DL_PAPER_STARTS) " starts\n"
+    {"sweep", "the paper's sweep: D against gamma/gamma_F = 1.000 ... " P_GAMMA " (48 values)",
+     "[scene]\nname = sweep\ndescription = D against forcing, 48 values x " P_STARTS " starts\n"
      "[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = " DL_STR(DL_PAPER_STARTS) "\nstarts_rule = diffusion\nT_max = " DL_STR(DL_PAPER_T_MAX) "\n"
+     "[ensemble]\nstarts = " P_STARTS "\nstarts_rule = diffusion\nT_max = " P_T_MAX "\n"
      "sweep = " DL_PAPER_SWEEP "\n[outputs]\nstatistics = sweep\nfigures = yes\n"},
     {"bouncing-ball", "first lesson: a flat bath (no wave), a ball bouncing with constant restitution",
      "[scene]\nname = bouncing-ball\ndescription = flat bath below threshold, classic law, "
@@ -635,11 +642,15 @@ static const dl_builtin_scene builtins[] = {
      "[outputs]\nstatistics = impacts, trajectories\nfigures = yes\n"},
     {"ring", "the paper's channel as a ring of 88 wavelengths (lambda = 4.7338 mm)",
      "[scene]\nname = ring\ndescription = the annular channel of radius 66.3 mm as a periodic "
-     "ring\n[bath]\ngamma_ratio = " DL_STR(DL_PAPER_GAMMA_RATIO) "\nwavelength_mm = 4.7338089"
+     "ring\n[bath]\ngamma_ratio = " P_GAMMA "\nwavelength_mm = 4.7338089"
      "\n[physics]\ngeometry = ring\nring_wavelengths = 88\n[numerics]\npreset = paper\n"
-     "[ensemble]\nstarts = " DL_STR(DL_PAPER_STARTS) "\nx0_step = 0.0033333333333333335\nT_max = " DL_STR(DL_PAPER_T_MAX) "\n"
+     "[ensemble]\nstarts = " P_STARTS "\nx0_step = 0.0033333333333333335\nT_max = " P_T_MAX "\n"
      "[outputs]\nstatistics = velocity, diffusion, regimes, trajectories\nfigures = yes\n"},
 };
+#undef P_GAMMA
+#undef P_STARTS
+#undef P_VEL_STARTS
+#undef P_T_MAX
 
 const dl_builtin_scene *dl_scene_builtins(size_t *count)
 {
