@@ -5,7 +5,7 @@
 #include <time.h>
 
 #include "bench.h"
-#include "dl_paper.h"
+#include "dl_params.h"
 #include "cli.h"
 #include "converge_cli.h"
 #include "stats_cli.h"

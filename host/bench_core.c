@@ -3,7 +3,7 @@
 #include <stdio.h>
 
 #include "bench.h"
-#include "dl_paper.h"
+#include "dl_params.h"
 #include "dl_json.h"
 #include "cli.h"
 #include "dl_sim.h"

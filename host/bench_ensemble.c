@@ -7,7 +7,6 @@
 #include <omp.h>
 
 #include "bench.h"
-#include "dl_paper.h"
 #include "dl_json.h"
 #include "dl_scene_run.h"
 #include "cli.h"

@@ -33,7 +33,6 @@
 #include <string.h>
 
 #include "bench.h"
-#include "dl_paper.h"
 #include "dl_json.h"
 #include "cli.h"
 #include "dl_ensemble.h"

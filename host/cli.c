@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "cli.h"
-#include "dl_paper.h"
+#include "dl_params.h"
 
 #include <errno.h>
 #include <math.h>

@@ -6,7 +6,7 @@
 #include <string.h>
 
 #include "commands.h"
-#include "dl_paper.h"
+#include "dl_params.h"
 #include "converge_cli.h"
 
 static const char usage[] =

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "commands.h"
-#include "dl_paper.h"
+#include "dl_params.h"
 #include "stats_cli.h"
 
 /* The embedded default run: the erratic regime at gamma/gamma_F = 1.047 in

@@ -12,7 +12,6 @@
 #include <unistd.h>
 
 #include "commands.h"
-#include "dl_paper.h"
 #include "dl_params.h"
 #include "dl_csv.h"
 #include "dl_plan.h"

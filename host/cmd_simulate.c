@@ -6,7 +6,6 @@
 #include <string.h>
 
 #include "commands.h"
-#include "dl_paper.h"
 #include "scene_cli.h"
 #include "dl_out.h"
 #include "dl_params.h"

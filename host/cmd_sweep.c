@@ -4,7 +4,7 @@
 #include <stdlib.h>
 
 #include "commands.h"
-#include "dl_paper.h"
+#include "dl_params.h"
 #include "stats_cli.h"
 
 static const char usage[] =

@@ -1,7 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "stats_cli.h"
-#include "dl_paper.h"
 
 #include "dl_json.h"
 #include "dl_scene_run.h"

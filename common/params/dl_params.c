@@ -1,7 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_params.h"
-#include "dl_paper.h"
 
 #include "dl_text.h"
 

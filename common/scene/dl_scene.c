@@ -6,7 +6,7 @@
 #include "dl_hardware.h"
 #include "dl_ini.h"
 #include "dl_lab.h"
-#include "dl_paper.h"
+#include "dl_params.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -588,7 +588,7 @@ dl_status dl_scene_load_string(const char *text, const char *name, dl_scene *sc,
 
 /* ---- built-in scenes -------------------------------------------------- */
 
-/* The paper's numbers come from dl_paper.h (x0_step is 1/DL_PAPER_STARTS
+/* The paper's numbers come from dl_params.h, DL_PAPER_* (x0_step is 1/DL_PAPER_STARTS
  * to 17 digits), as text: */
 #define P_GAMMA DL_STR(DL_PAPER_GAMMA_RATIO)
 #define P_STARTS DL_STR(DL_PAPER_STARTS)

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "dl_converge.h"
-#include "dl_paper.h"
+#include "dl_params.h"
 
 #include "dl_time.h"
 

@@ -13,7 +13,7 @@
 #include <omp.h>
 
 #include "dl_ckpt.h"
-#include "dl_paper.h"
+#include "dl_params.h"
 #include "dl_jobs.h"
 #include "dl_sampler.h"
 
