@@ -46,23 +46,30 @@ layer_of_header() { # prints the layer holding common/*/$1, or nothing
         [ -f "common/$l/$1" ] && { echo "$l"; return; }
     done
 }
-for f in common/*/*.c common/*/*.h host/*.c host/*.h host/live/*.c host/live/*.h \
-         firmware/*.c firmware/*.h firmware/core/* firmware/bench/*.c examples/*.c \
-         tests/*.c tests/*.h tests/fuzz/*.c web/*.c; do
-    [ -f "$f" ] || continue
-    own=
-    case "$f" in common/*) own=$(basename "$(dirname "$f")") ;; esac
-    for h in $(sed -n 's/^[[:space:]]*#[[:space:]]*include[[:space:]]*"\([^"]*_impl\.h\)".*/\1/p' "$f"); do
+# (one grep over every file: only the lines that include a *_impl.h)
+priv=$(grep -H '^[[:space:]]*#[[:space:]]*include[[:space:]]*"[^"]*_impl\.h"' \
+    common/*/*.c common/*/*.h host/*.c host/*.h host/live/*.c host/live/*.h \
+    firmware/*.c firmware/*.h firmware/core/* firmware/bench/*.c examples/*.c \
+    tests/*.c tests/*.h tests/fuzz/*.c web/*.c 2>/dev/null |
+    sed 's/^\([^:]*\):.*"\([^"]*\)".*/\1 \2/')
+while read -r f h; do
+    [ -n "$f" ] || continue
+    case "$f" in
+    common/*/*)
+        own=${f#common/}
+        own=${own%%/*}
         hl=$(layer_of_header "$h")
-        if [ -z "$own" ]; then
-            echo "make check: $f includes a private header of the library ($h)" >&2
-            bad=1
-        elif [ -n "$hl" ] && [ "$hl" != "$own" ]; then
+        if [ -n "$hl" ] && [ "$hl" != "$own" ]; then
             echo "make check: $f includes $h, a private header of another layer ($hl)" >&2
             bad=1
-        fi
-    done
-done
+        fi ;;
+    *)
+        echo "make check: $f includes a private header of the library ($h)" >&2
+        bad=1 ;;
+    esac
+done <<EOF
+$priv
+EOF
 for d in common/*/; do
     case " $layers " in *" $(basename $d) "*) ;; *) echo "make check: $d is not a layer" >&2; bad=1 ;; esac
 done
