@@ -46,7 +46,6 @@ typedef struct dl_cpath {
     double wk[3][DL_CPATH_TN - 3]; /* w_i^k / k!, k = 4..TN at [k - 4], for the Taylor models */
 } dl_cpath;
 
-
 _Static_assert(sizeof(dl_cpath) == sizeof(dl_cpath_room),
                "dl_cpath must fill dl_sim.h's dl_cpath_room exactly: set DL_CPATH_DOUBLES");
 

@@ -145,10 +145,6 @@ typedef struct dl_sim_exact {
     int lifted;       /* converged paper model: the flight began at a tangential lift-off */
 } dl_sim_exact;
 
-/* The certified search's state: its cost and threshold so far, and the path
- * data of a launch kept from one event to the next (an impact's rebound, a
- * stick, a lift-off are each looked at twice); opaque outside the solver's
- * files, valid while path_key equals the simulation's cur. */
 /* Room for the certified search's path data of one launch (its layout is
  * the solver's own: dl_certified_impl.h, checked there to fill it): only
  * the solver's files read or write it. */
@@ -157,6 +153,10 @@ typedef struct dl_cpath_room {
     double opaque[DL_CPATH_DOUBLES];
 } dl_cpath_room;
 
+/* The certified search's state: its cost and threshold so far, and the path
+ * data of a launch kept from one event to the next (an impact's rebound, a
+ * stick, a lift-off are each looked at twice); opaque outside the solver's
+ * files, valid while path_key equals the simulation's cur. */
 typedef struct dl_sim_cert {
     long work;        /* gap evaluations so far (bounded work per event) */
     double depth_max; /* the largest depth threshold used so far, Y */
