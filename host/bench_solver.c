@@ -25,7 +25,6 @@
  * dt=1e-4, certified against certified 1e-12).  Both compute the paper's
  * physics (the certified rows its dt -> 0 limit, dl_limit.h), so paper
  * mode's statistics approach the certified ones as dt falls. */
-#include <cairo.h>
 #include <gsl/gsl_rng.h>
 #include <gsl/gsl_sort.h>
 #include <gsl/gsl_statistics_double.h>
@@ -41,6 +40,7 @@
 #include "dl_params.h"
 #include "dl_sim.h"
 #include "dl_certified.h"
+#include "plot.h"
 
 typedef struct setting {
     const char *label;
@@ -373,7 +373,7 @@ static void trajectories(const setting *s, long n, result *res)
     const dl_solver *solver = s->certified ? &dl_solver_certified : &dl_solver_paper;
     setting_model(s, &m);
     long impacts = 0, failures = 0;
-    const double T_run = 80.0;
+    const double T_run = DL_PAPER_T_MAX;
     dl_time T_end = dl_time_make(T_run);
     /* per trajectory the fastest of PASSES runs (a shared machine preempts
      * a short run now and then, which would dominate a sum) */
@@ -444,7 +444,7 @@ static void ensemble(const setting *s, size_t n_starts, double T_max, long boot,
 {
     dl_params p;
     dl_params_default(&p);
-    p.gamma_ratio = 1.047;
+    p.gamma_ratio = DL_PAPER_GAMMA_RATIO;
     dl_model m;
     dl_err err;
     res->ens_ok = 0;
@@ -470,8 +470,8 @@ static void ensemble(const setting *s, size_t n_starts, double T_max, long boot,
     memset(&r, 0, sizeof r);
     const double t0 = bench_now_s();
     if (dl_ens_run(&c, &m, 1, x0, n_starts, &r, &err) == DL_OK &&
-        dl_ens_boot_velocity_sd(&r, boot, 0.95, 11, &res->vsd, &err) == DL_OK &&
-        dl_ens_boot_D(&r, DL_DCONV_PAPER, boot, 0.95, 12, &res->D, &err) == DL_OK)
+        dl_ens_boot_velocity_sd(&r, boot, DL_DEFAULT_LEVEL, 11, &res->vsd, &err) == DL_OK &&
+        dl_ens_boot_D(&r, DL_DCONV_PAPER, boot, DL_DEFAULT_LEVEL, 12, &res->D, &err) == DL_OK)
         res->ens_ok = 1;
     else
         fprintf(stderr, "bench solver: ensemble for %s: %s\n", s->label, err.msg);
@@ -515,7 +515,7 @@ static void json(const result *res, size_t n_rand, size_t n_graz, long ref_fail[
     dl_json_int(&j, "grazing", ref_fail[1]);
     dl_json_object_end(&j);
     dl_json_object_begin(&j, "ensemble");
-    dl_json_num(&j, "gamma_ratio", 1.047);
+    dl_json_num(&j, "gamma_ratio", DL_PAPER_GAMMA_RATIO);
     dl_json_int(&j, "starts", (long)n_starts);
     dl_json_num(&j, "T_max_TF", T_ens);
     dl_json_object_end(&j);
@@ -604,10 +604,12 @@ static void table(const result *res, size_t n_rand, size_t n_graz, long ref_fail
         if (res[i].traj_failures)
             printf("  note: %s: %ld trajectories ended on an error before T = 80\n",
                    settings[i].label, res[i].traj_failures);
-    printf("  (trajectories: paper law at gamma/gamma_F = 1.047 to T = 80; certified computes the "
+    printf("  (trajectories: paper law at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) " to T = "
+        DL_STR(DL_PAPER_T_MAX) "; certified computes the "
            "paper's shadowing as its dt -> 0 limit, whose grazing cascades count as impacts: "
            "compare ns/T_F)\n");
-    printf("\n  ensemble statistics at gamma/gamma_F = 1.047: %zu starts to T = %g, 95%% bootstrap "
+    printf("\n  ensemble statistics at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO)
+        ": %zu starts to T = %g, 95%% bootstrap "
            "intervals over the starts;\n  z = difference from the family's finest setting over "
            "the combined bootstrap error (|z| < 2: consistent)\n",
            n_starts, T_ens);
@@ -644,7 +646,8 @@ static int write_csv(const char *dir, const result *res, const dl_params *p)
     fprintf(o.fp, "# errors |t - t_ref| over the contacts found; missed = none or > 1e-3 T_F off; "
                   "evals_per_search = -1: not counted (paper); "
                   "graz_missed_deeper_than_threshold = -1: no declared threshold (paper); "
-                  "ensemble at gamma/gamma_F = 1.047, 95%% bootstrap intervals, z against the "
+                  "ensemble at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO)
+                      ", 95%% bootstrap intervals, z against the "
                   "family's finest setting\n");
     fprintf(o.fp, "setting,solver,dt_TF,tol_TF,ytol_Y,evals_per_search,ns_per_search,ns_per_impact,"
                   "ns_per_TF,trajectories_per_s,"
@@ -674,124 +677,60 @@ static int write_csv(const char *dir, const result *res, const dl_params *p)
     return 0;
 }
 
-static cairo_status_t png_write(void *closure, const unsigned char *data, unsigned int len)
-{
-    return fwrite(data, 1, len, closure) == len ? CAIRO_STATUS_SUCCESS : CAIRO_STATUS_WRITE_ERROR;
-}
-
 /* Cost per search (x) against the p99 impact-time error on random launches
- * (y), both logarithmic. */
+ * (y), both logarithmic, each setting a labelled point (an error of 0 drawn
+ * at 1e-17). */
 static int write_plot(const char *dir, const result *res)
 {
-    const int W = 720, H = 480, L = 90, R = 30, T = 40, B = 70;
-    double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY;
+    double x[NSET], y[NSET], lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
     for (size_t i = 0; i < NSET; i++) {
-        double x = log10(res[i].ns_search), y = log10(fmax(res[i].p99[0], 1e-17));
-        xmin = fmin(xmin, x);
-        xmax = fmax(xmax, x);
-        ymin = fmin(ymin, y);
-        ymax = fmax(ymax, y);
+        x[i] = res[i].ns_search;
+        y[i] = fmax(res[i].p99[0], 1e-17);
+        lo[0] = fmin(lo[0], log10(x[i]));
+        hi[0] = fmax(hi[0], log10(x[i]));
+        lo[1] = fmin(lo[1], log10(y[i]));
+        hi[1] = fmax(hi[1], log10(y[i]));
     }
-    xmin = floor(xmin - 0.2);
-    xmax = ceil(xmax + 0.2);
-    ymin = floor(ymin - 0.5);
-    ymax = ceil(ymax + 0.5);
-    cairo_surface_t *sf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
-    cairo_t *cr = cairo_create(sf);
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_paint(cr);
-    cairo_set_source_rgb(cr, 0, 0, 0);
-    cairo_set_line_width(cr, 1.0);
-    cairo_rectangle(cr, L, T, W - L - R, H - T - B);
-    cairo_stroke(cr);
-    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-    cairo_set_font_size(cr, 12);
-#define PX(v) (L + ((v) - xmin) / (xmax - xmin) * (W - L - R))
-#define PY(v) (H - B - ((v) - ymin) / (ymax - ymin) * (H - T - B))
-    char buf[64];
-    for (double v = xmin; v <= xmax + 1e-9; v += 1.0) {
-        cairo_move_to(cr, PX(v), H - B);
-        cairo_line_to(cr, PX(v), H - B + 5);
-        cairo_stroke(cr);
-        snprintf(buf, sizeof buf, "1e%+.0f", v);
-        cairo_move_to(cr, PX(v) - 14, H - B + 20);
-        cairo_show_text(cr, buf);
-    }
-    for (double v = ymin; v <= ymax + 1e-9; v += 1.0) {
-        cairo_move_to(cr, L - 5, PY(v));
-        cairo_line_to(cr, L, PY(v));
-        cairo_stroke(cr);
-        snprintf(buf, sizeof buf, "1e%+.0f", v);
-        cairo_move_to(cr, L - 50, PY(v) + 4);
-        cairo_show_text(cr, buf);
-    }
-    cairo_move_to(cr, L + 120, H - 20);
-    cairo_show_text(cr, "cost per contact search, ns (log scale)");
-    cairo_save(cr);
-    cairo_move_to(cr, 22, H - B - 20);
-    cairo_rotate(cr, -M_PI / 2);
-    cairo_show_text(cr, "p99 impact-time error, T_F (log scale)");
-    cairo_restore(cr);
-    cairo_move_to(cr, L, T - 12);
-    cairo_show_text(cr, "droplab bench --suite solver: cost against accuracy (random launches)");
-    double box[NSET][4]; /* label boxes drawn so far: x0, y0, x1, y1 (px) */
-    size_t nbox = 0;
+    /* each family its own series, in setting order: certified, paper */
+    double fx[2][NSET], fy[2][NSET];
+    const char *lab[2][NSET];
+    size_t nf[2] = {0, 0};
     for (size_t i = 0; i < NSET; i++) {
-        double x = PX(log10(res[i].ns_search)), y = PY(log10(fmax(res[i].p99[0], 1e-17)));
-        if (settings[i].certified)
-            cairo_set_source_rgb(cr, 0.0, 0.35, 0.8);
-        else
-            cairo_set_source_rgb(cr, 0.85, 0.2, 0.1);
-        cairo_arc(cr, x, y, 5, 0, 2 * M_PI);
-        cairo_fill(cr);
-        cairo_text_extents_t te;
-        cairo_text_extents(cr, settings[i].label, &te);
-        /* the label above right of the point, else above left, below
-         * right, below left: the first spot inside the frame that overlaps
-         * no earlier label */
-        const double cx[4] = {x + 8, x - 8 - te.width, x + 8, x - 8 - te.width};
-        const double cy[4] = {y - 6, y - 6, y + 6 + te.height, y + 6 + te.height};
-        int pick = 0;
-        for (int c = 0; c < 4; c++) {
-            int ok = cx[c] >= L && cx[c] + te.width <= W - R;
-            for (size_t b = 0; ok && b < nbox; b++)
-                ok = cx[c] + te.width < box[b][0] || cx[c] > box[b][2] ||
-                     cy[c] < box[b][1] || cy[c] - te.height > box[b][3];
-            if (ok) {
-                pick = c;
-                break;
-            }
-        }
-        box[nbox][0] = cx[pick];
-        box[nbox][1] = cy[pick] - te.height;
-        box[nbox][2] = cx[pick] + te.width;
-        box[nbox][3] = cy[pick];
-        nbox++;
-        cairo_move_to(cr, cx[pick], cy[pick]);
-        cairo_show_text(cr, settings[i].label);
+        const int k = settings[i].certified ? 0 : 1;
+        fx[k][nf[k]] = x[i];
+        fy[k][nf[k]] = y[i];
+        lab[k][nf[k]++] = settings[i].label;
     }
-#undef PX
-#undef PY
-    cairo_destroy(cr);
+    plot pl;
+    plot_init(&pl, "droplab bench --suite solver: cost against accuracy (random launches)",
+              "cost per contact search, ns (log scale)", "p99 impact-time error, T_F (log scale)");
+    pl.log_x = pl.log_y = 1;
+    pl.fixed_x = pl.fixed_y = 1; /* whole decades around the points */
+    pl.xmin = pow(10.0, floor(lo[0] - 0.2));
+    pl.xmax = pow(10.0, ceil(hi[0] + 0.2));
+    pl.ymin = pow(10.0, floor(lo[1] - 0.5));
+    pl.ymax = pow(10.0, ceil(hi[1] + 0.5));
+    pl.legend = 2;
+    const plot_series fam[2] = {
+        {.style = PLOT_POINTS, .label = "certified", .x = fx[0], .y = fy[0], .n = nf[0],
+         .rgb = {0.0, 0.35, 0.8}, .width = 5.0, .point_labels = lab[0]},
+        {.style = PLOT_POINTS, .label = "paper (stepped)", .x = fx[1], .y = fy[1], .n = nf[1],
+         .rgb = {0.85, 0.2, 0.1}, .width = 5.0, .point_labels = lab[1]},
+    };
+    dl_err err;
     char path[1024];
     snprintf(path, sizeof path, "%s/bench_solver.png", dir);
-    dl_out o = {0};
-    dl_err err;
     int rc = 0;
-    if (dl_out_open(&o, path, &err) != DL_OK) {
-        cli_error("bench", "--out %s", err.msg);
+    for (int k = 0; k < 2 && !rc; k++)
+        if (nf[k] && plot_add(&pl, &fam[k], &err) != DL_OK)
+            rc = 1;
+    if (!rc && plot_write(&pl, path, NULL, &err) != DL_OK)
         rc = 1;
-    } else if (cairo_surface_write_to_png_stream(sf, png_write, o.fp) != CAIRO_STATUS_SUCCESS) {
-        dl_out_abort(&o);
-        cli_error("bench", "%s: could not write the PNG", path);
-        rc = 1;
-    } else if (dl_out_commit(&o, &err) != DL_OK) {
+    if (rc)
         cli_error("bench", "%s", err.msg);
-        rc = 1;
-    }
-    cairo_surface_destroy(sf);
+    plot_free(&pl);
     /* drop cairo's font caches, so that leak checkers see only our memory */
-    cairo_debug_reset_static_data();
+    plot_shutdown();
     return rc;
 }
 
@@ -805,7 +744,7 @@ static int run(const bench_opts *o)
     const long n_traj = o->quick ? 10 : 60;
     const size_t n_starts = o->quick ? 20 : 200;
     const double T_ens = o->quick ? 40.0 : 400.0;
-    const long boot = o->quick ? 100 : 1000;
+    const long boot = o->quick ? 100 : DL_DEFAULT_BOOTSTRAP;
     gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(r, 20260001);
     sample *rand_s = malloc(n_rand * sizeof *rand_s);

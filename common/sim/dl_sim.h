@@ -14,7 +14,6 @@
  * of the earlier event's launch state (dl_launch_position() gives x at any
  * time of the parabola, dl_launch_position_model() of the model's flight). */
 
-#include "dl_cpath.h"
 #include "dl_model.h"
 
 struct dl_sim;
@@ -146,6 +145,14 @@ typedef struct dl_sim_exact {
     int lifted;       /* converged paper model: the flight began at a tangential lift-off */
 } dl_sim_exact;
 
+/* Room for the certified search's path data of one launch (its layout is
+ * the solver's own: dl_certified_impl.h, checked there to fill it): only
+ * the solver's files read or write it. */
+#define DL_CPATH_DOUBLES 59
+typedef struct dl_cpath_room {
+    double opaque[DL_CPATH_DOUBLES];
+} dl_cpath_room;
+
 /* The certified search's state: its cost and threshold so far, and the path
  * data of a launch kept from one event to the next (an impact's rebound, a
  * stick, a lift-off are each looked at twice); opaque outside the solver's
@@ -155,7 +162,7 @@ typedef struct dl_sim_cert {
     double depth_max; /* the largest depth threshold used so far, Y */
     int path_ok;
     dl_launch path_key;
-    dl_cpath path;
+    dl_cpath_room path;
 } dl_sim_cert;
 
 typedef struct dl_sim {
