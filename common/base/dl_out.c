@@ -12,6 +12,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/types.h>
+#include <time.h>
 #include <unistd.h>
 
 /* Temporary files are "<stem>.dltmp-<pid>-XXXXXX" beside their target,
@@ -51,6 +52,39 @@ static void forget(const char *file, const dl_stage *stage)
         if (table[i].used && ((file && strcmp(table[i].file, file) == 0) ||
                               (stage && table[i].stage == stage)))
             table[i].used = 0;
+}
+
+/* Fills the trailing XXXXXX of tmpl with a name of this process's and
+ * creates it (a file, 0600, or a folder, 0700) with its entry in the table
+ * made first: a signal between the two would otherwise leave it behind
+ * (mkstemp, then remember, lost that race on a loaded machine).  A name
+ * that exists is tried again; the handler may meanwhile unlink the
+ * existing one, which carries our process id and so is a dead process's.
+ * Returns the file's descriptor (0 for a folder) or -1 with errno. */
+static int create_remembered(char *tmpl, int folder, dl_stage *stage)
+{
+    static unsigned long seq;
+    static const char digits[] = "abcdefghijklmnopqrstuvwxyz0123456789";
+    char *x = tmpl + strlen(tmpl) - 6;
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    for (int attempt = 0; attempt < 1000; attempt++) {
+        unsigned long v = (++seq * 2654435761ul) ^ (unsigned long)ts.tv_nsec ^ ((unsigned long)attempt << 20);
+        for (int i = 0; i < 6; i++, v /= 36)
+            x[i] = digits[v % 36];
+        remember(folder ? NULL : tmpl, stage);
+        int fd = folder ? mkdir(tmpl, 0700) : open(tmpl, O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+        if (fd >= 0)
+            return fd;
+        int saved = errno;
+        forget(folder ? NULL : tmpl, stage);
+        if (saved != EEXIST) {
+            errno = saved;
+            return -1;
+        }
+    }
+    errno = EEXIST;
+    return -1;
 }
 
 /* a/b into out without snprintf (async-signal-safe); truncates */
@@ -314,19 +348,18 @@ dl_status dl_out_open(dl_out *o, const char *path, dl_err *err)
     if (snprintf(o->tmp, sizeof o->tmp, "%s/%s%ld-XXXXXX", dir, prefix, (long)getpid()) >=
         (int)sizeof o->tmp)
         return dl_fail(err, DL_EINVAL, "%s: the path is too long", path);
-    int fd = mkstemp(o->tmp);
+    int fd = create_remembered(o->tmp, 0, NULL);
     if (fd < 0)
         return dl_fail(err, DL_EIO, "%s: cannot create a file there: %s", path, strerror(errno));
     if (exists) {
         /* an update keeps the file's permissions */
         (void)fchmod(fd, sb.st_mode & 07777);
     } else {
-        /* mkstemp creates 0600; a new data file follows the umask like any other */
+        /* created 0600; a new data file follows the umask like any other */
         mode_t mask = umask(0);
         umask(mask);
         (void)fchmod(fd, 0666 & ~mask);
     }
-    remember(o->tmp, NULL);
     o->fp = fdopen(fd, "w");
     if (!o->fp) {
         int saved = errno;
@@ -421,7 +454,7 @@ dl_status dl_stage_open(dl_stage *s, const char *folder, dl_err *err)
                        errno ? strerror(errno) : "not a folder");
     remove_dead(folder, STAGE_MARK, 1);
     snprintf(s->tmp, sizeof s->tmp, "%s/" STAGE_MARK "%ld-XXXXXX", folder, (long)getpid());
-    if (!mkdtemp(s->tmp)) {
+    if (create_remembered(s->tmp, 1, s) < 0) {
         int saved = errno;
         if (s->created)
             rmdir(folder);
@@ -429,7 +462,6 @@ dl_status dl_stage_open(dl_stage *s, const char *folder, dl_err *err)
                        strerror(saved));
     }
     s->active = 1;
-    remember(NULL, s);
     return DL_OK;
 }
 
