@@ -560,10 +560,10 @@ static int band_models(const dl_scene *sc, dl_gamma_band *band, dl_gamma_band *b
     dl_err err;
     dl_scene sconv = *sc;
     *bc = *band;
-    if (dl_scene_band(sc, band, 1000, cc->threads, &err) != DL_OK ||
+    if (dl_scene_band(sc, band, DL_DEFAULT_BOOTSTRAP, cc->threads, &err) != DL_OK ||
         dl_scene_set(&sconv, "numerics", "solver", "certified", "compare: ", &err) != DL_OK ||
         dl_scene_check(&sconv, &err) != DL_OK ||
-        dl_scene_band(&sconv, bc, 1000, cc->threads, &err) != DL_OK) {
+        dl_scene_band(&sconv, bc, DL_DEFAULT_BOOTSTRAP, cc->threads, &err) != DL_OK) {
         cli_error("compare", "%s", err.msg);
         return 1;
     }

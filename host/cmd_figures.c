@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "dl_params.h"
 #include "stats_cli.h"
 
 /* What a figures run computed, for its summary. */
@@ -150,7 +151,7 @@ typedef struct fig_results {
 /* Every CSV and figure into d, then the folder committed. */
 static int write_all(const st_opts *o, outdir *d, const dl_params *p, const fig_results *f)
 {
-    const double regimes[2] = {1.047, 1.005};
+    const double regimes[2] = {DL_PAPER_GAMMA_RATIO, 1.005};
     dl_params pc = *p; /* the converged model's, for its CSV's header */
     pc.solver_tolerance = DL_CONVERGED_TOL;
     return st_write_velocity_pair(o, d, p, f->rh, f->v, &pc, f->ch, f->cv) ||
@@ -170,13 +171,13 @@ int st_figures(st_opts *o, int demo)
 {
     const char *cmd = o->cmd;
     if (!o->T_max)
-        o->T_max = 80.0;
+        o->T_max = DL_PAPER_T_MAX;
     if (!o->out)
         o->out = demo ? "out/demo" : "out/figures";
     if (!o->sweep)
-        o->sweep = demo ? "1.001:1.047:0.002" : "1.000:1.047:0.001";
+        o->sweep = demo ? "1.001:1.047:0.002" : DL_PAPER_SWEEP;
     if (!o->sweep_starts)
-        o->sweep_starts = demo ? 100 : 300;
+        o->sweep_starts = demo ? 100 : DL_PAPER_STARTS;
     if (o->disp_dT > o->T_max) {
         cli_error(cmd, "--dT %g: allowed up to --T-max %g", o->disp_dT, o->T_max);
         return 2;
@@ -208,7 +209,8 @@ int st_figures(st_opts *o, int demo)
         rc = st_scene_models(o, &sc, gs, ns, &ms);
     if (!rc)
         p = m[0].params;
-    size_t nh = o->starts ? (size_t)o->starts : 299, nd = o->starts ? (size_t)o->starts : 300;
+    size_t nh = o->starts ? (size_t)o->starts : DL_PAPER_VEL_STARTS,
+           nd = o->starts ? (size_t)o->starts : DL_PAPER_STARTS;
     size_t nsw = (size_t)o->sweep_starts;
     double *xh = rc ? NULL : malloc(nh * sizeof *xh), *xd = rc ? NULL : malloc(nd * sizeof *xd);
     double *xs = rc ? NULL : malloc(nsw * sizeof *xs);
@@ -320,10 +322,10 @@ static const char usage[] =
     "usage: droplab figures [--gamma R] [--starts N] [--T-max T] [--sweep A:B:STEP]\n"
     "                       [--sweep-starts N] [--out DIR] [--json] ...\n\n"
     "Regenerates the paper's theoretical figures into DIR (default out/figures):\n"
-    "x(t) at gamma/gamma_F = 1.047 (erratic) and 1.005 (trapped at a site), the\n"
-    "velocity histogram with its normal fit, the log density, the dispersion of 300\n"
+    "x(t) at gamma/gamma_F = " DL_STR(DL_PAPER_GAMMA_RATIO) " (erratic) and 1.005 (trapped at a site), the\n"
+    "velocity histogram with its normal fit, the log density, the dispersion of " DL_STR(DL_PAPER_STARTS) "\n"
     "trajectories, d(T) with D and a one-sigma band, and D against sqrt(gamma/gamma_F - 1)\n"
-    "(default 1.000:1.047:0.001 with 300 starts each: the paper's sweep).  PNG, SVG and\n"
+    "(default " DL_PAPER_SWEEP " with " DL_STR(DL_PAPER_STARTS) " starts each: the paper's sweep).  PNG, SVG and\n"
     "the CSV behind each.";
 
 static int run(int argc, char **argv)

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* SPDX-FileCopyrightText: 2026 droplab contributors */
 #include "live_http.h"
+#include "dl_params.h"
 
 #include <arpa/inet.h>
 #include <errno.h>
@@ -636,7 +637,7 @@ dl_status live_server_start(live_server **out, live_hub *hub, const live_server_
     pthread_mutex_init(&s->sweep_mu, NULL);
     char why[160];
     /* the class sweep: the paper's grid, gamma/gamma_F = 1.000 ... 1.047 */
-    if (live_sweep_init(&s->sweep, 1.0, 1.047, 0.001, why, sizeof why) != 0) {
+    if (live_sweep_init(&s->sweep, 1.0, DL_PAPER_GAMMA_RATIO, 0.001, why, sizeof why) != 0) {
         pthread_mutex_destroy(&s->rate_mu);
         pthread_mutex_destroy(&s->sweep_mu);
         free(s);

@@ -15,6 +15,8 @@
 
 #include <stddef.h>
 
+#include "dl_params.h"
+
 #define LIVE_SWEEP_MAX_GAMMA 100
 #define LIVE_SWEEP_PER_GAMMA 16
 /* lambda_F^2/T_F: the paper's D is about 0.06; a run cannot spread faster
@@ -25,7 +27,7 @@
 #define LIVE_SWEEP_BODY_MAX 128
 /* what each phone runs: starts x T_max of the converged model (diffusion starts) */
 #define LIVE_SWEEP_STARTS 30
-#define LIVE_SWEEP_T_MAX 80.0
+#define LIVE_SWEEP_T_MAX ((double)DL_PAPER_T_MAX)
 
 typedef struct live_sweep {
     int n;                        /* grid values */
