@@ -23,12 +23,17 @@ start=$EPOCHREALTIME
 phase() { awk -v a="$start" -v b="$EPOCHREALTIME" -v w="$1" 'BEGIN { printf "make test: %s done at %.0f s\n", w, b - a }'; }
 bg=()
 trap 'for p in "${bg[@]}"; do kill -- -"$p" 2>/dev/null; done' EXIT
-# run_bg LOG NICE CMD...: CMD in its own process group (killed with it on exit)
+# run_bg LOG NICE CMD...: CMD in its own process group (killed with it on
+# exit), in this session: setsid would put it in a scheduler autogroup of
+# its own, which the kernel shares the cores with equally whatever its nice
+# (measured: the tests beside a setsid'd nice-19 build got half the cores)
 run_bg() {
     local log=$1 n=$2
     shift 2
-    setsid nice -n "$n" "$@" >"$log" 2>&1 </dev/null &
+    set -m
+    nice -n "$n" "$@" >"$log" 2>&1 </dev/null &
     bg+=($!)
+    set +m
 }
 wait_bg() { # wait_bg PID LOG WHAT: its status; its log's tail when it failed
     local rc

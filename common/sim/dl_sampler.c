@@ -45,22 +45,32 @@ void dl_sampler_event(dl_sampler *s, const dl_launch *next, dl_sample_fn fn, voi
     s->flight = *next;
 }
 
+dl_status dl_sim_follow(dl_sim *sim, dl_event *next, dl_time T_to, int inclusive, long *budget,
+                        dl_sampler *smp, dl_sample_fn fn, void *fn_user, dl_event_fn on_event,
+                        void *event_user, dl_err *err)
+{
+    while (dl_time_cmp(next->state.T, T_to) <= 0 && (!budget || *budget > 0)) {
+        if (budget)
+            --*budget;
+        if (smp)
+            dl_sampler_event(smp, &next->state, fn, fn_user);
+        if (on_event)
+            on_event(event_user, sim, next);
+        dl_status st = dl_sim_next(sim, next, err);
+        if (st != DL_OK)
+            return st;
+    }
+    if (smp)
+        dl_sampler_advance(smp, T_to, inclusive, fn, fn_user);
+    return DL_OK;
+}
+
 dl_status dl_sim_run_sampled(dl_sim *sim, dl_time T_end, dl_sampler *smp, dl_sample_fn fn,
                              void *fn_user, dl_event_fn on_event, void *event_user, dl_err *err)
 {
     dl_event ev;
-    dl_status st;
-    while ((st = dl_sim_next(sim, &ev, err)) == DL_OK) {
-        if (dl_time_cmp(ev.state.T, T_end) > 0)
-            break;
-        if (smp)
-            dl_sampler_event(smp, &ev.state, fn, fn_user);
-        if (on_event)
-            on_event(event_user, sim, &ev);
-    }
+    dl_status st = dl_sim_next(sim, &ev, err);
     if (st != DL_OK)
         return st;
-    if (smp)
-        dl_sampler_advance(smp, T_end, 1, fn, fn_user);
-    return DL_OK;
+    return dl_sim_follow(sim, &ev, T_end, 1, NULL, smp, fn, fn_user, on_event, event_user, err);
 }

@@ -37,12 +37,23 @@ void dl_sampler_event(dl_sampler *s, const dl_launch *next, dl_sample_fn fn, voi
  * before it); s is the simulation, for its counters. */
 typedef void (*dl_event_fn)(void *user, const dl_sim *s, const dl_event *ev);
 
-/* Run and sample every dT: advances `sim` to T_end, every event no later
- * than T_end fed to the sampler (smp may be NULL: events only) and then to
- * on_event (may be NULL); at the end, the samples up to T_end inclusive.
- * The one loop of simulate, run, animate and the trajectory figures.  On a
- * failed event returns its status (err filled; the samples before it were
- * emitted, those after it not). */
+/* Run and sample as time goes on, the one loop of every sampled run:
+ * *next is the event ahead (from dl_sim_next, or a previous call); every
+ * event no later than T_to is fed to the sampler (smp may be NULL: events
+ * only), then to on_event (may be NULL), and the one after it fetched into
+ * *next, so the flight in progress and the event ahead are known between
+ * calls (the live page draws them).  At most *budget events (NULL: no
+ * limit; decremented).  At the end, the samples before T_to (up to it
+ * inclusive if `inclusive`).  On a failed fetch returns its status (err
+ * filled; *next is not an event; the samples after the last event are not
+ * emitted). */
+dl_status dl_sim_follow(dl_sim *sim, dl_event *next, dl_time T_to, int inclusive, long *budget,
+                        dl_sampler *smp, dl_sample_fn fn, void *fn_user, dl_event_fn on_event,
+                        void *event_user, dl_err *err);
+
+/* Run and sample every dT: advances `sim` to T_end through dl_sim_follow,
+ * the samples up to T_end inclusive (simulate, run, animate, the
+ * trajectory figures).  The event after T_end is fetched and dropped. */
 dl_status dl_sim_run_sampled(dl_sim *sim, dl_time T_end, dl_sampler *smp, dl_sample_fn fn,
                              void *fn_user, dl_event_fn on_event, void *event_user, dl_err *err);
 

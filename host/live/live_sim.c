@@ -89,25 +89,31 @@ static void on_sample(void *user, long k, dl_time T, double x)
     }
 }
 
-/* The next event after ls->cur; on failure the droplet starts again from
- * rest where it is (the page says so). */
-static void fetch_next(live_sim *ls)
+/* A failed event: the droplet starts again from rest where it is (the
+ * page says so), its next event fetched. */
+static void restart(live_sim *ls, const dl_err *err)
 {
-    dl_err err;
-    if (dl_sim_next(&ls->s, &ls->next, &err) == DL_OK)
-        return;
     double x = dl_launch_position_model(&ls->m, &ls->cur, ls->T);
     snprintf(ls->notice, sizeof ls->notice, "the model stopped (%.160s): restarted from rest at x = %.3f",
-             err.msg, x);
+             err->msg, x);
     ls->restarts++;
     dl_sim_start(&ls->s, &ls->m, ls->solver, x, ls->T);
     ls->cur = ls->s.cur;
     ls->riding = 0;
-    if (dl_sim_next(&ls->s, &ls->next, &err) != DL_OK) {
+    dl_err again;
+    if (dl_sim_next(&ls->s, &ls->next, &again) != DL_OK) {
         /* from rest a first impact always exists; keep the droplet still */
         ls->next.state = ls->cur;
         ls->next.state.T = dl_time_add(ls->T, 1e9);
     }
+}
+
+/* The next event after ls->cur (restarted on failure). */
+static void fetch_next(live_sim *ls)
+{
+    dl_err err;
+    if (dl_sim_next(&ls->s, &ls->next, &err) != DL_OK)
+        restart(ls, &err);
 }
 
 /* The layers of def's scene (live_layers), every option a scene key. */
@@ -313,22 +319,28 @@ double live_sim_rate(const live_sim *ls)
     return real;
 }
 
+/* An event reached: the droplet's flight from it is the one drawn. */
+static void on_event(void *user, const dl_sim *s, const dl_event *ev)
+{
+    (void)s;
+    live_sim *ls = user;
+    ls->T = ev->state.T;
+    ls->cur = ev->state;
+    ls->riding = ev->kind == DL_EV_STICK;
+    ls->events++;
+}
+
 void live_sim_advance(live_sim *ls, double wall_s)
 {
     if (ls->paused || !(wall_s > 0.0))
         return;
     dl_time target = dl_time_add(ls->T, wall_s * live_sim_rate(ls));
-    long n = 0;
-    while (dl_time_cmp(ls->next.state.T, target) <= 0 && n++ < MAX_EVENTS_PER_ADVANCE) {
-        ls->T = ls->next.state.T;
-        dl_sampler_event(&ls->vs, &ls->next.state, on_sample, ls);
-        ls->cur = ls->next.state;
-        ls->riding = ls->next.kind == DL_EV_STICK;
-        ls->events++;
-        fetch_next(ls);
-    }
+    long budget = MAX_EVENTS_PER_ADVANCE;
+    dl_err err;
+    while (dl_sim_follow(&ls->s, &ls->next, target, 0, &budget, &ls->vs, on_sample, ls, on_event,
+                         ls, &err) != DL_OK)
+        restart(ls, &err);
     ls->T = target;
-    dl_sampler_advance(&ls->vs, target, 0, on_sample, ls);
 }
 
 /* ---- what the page draws ------------------------------------------------ */
