@@ -19,6 +19,8 @@
 #include <libavutil/opt.h>
 #include <libswscale/swscale.h>
 
+#include "dl_ffmpeg_impl.h"
+
 #include "dl_out.h"
 
 /* ---- FFmpeg's messages ------------------------------------------------------ */
@@ -370,6 +372,8 @@ static dl_status open_sequence(dl_video *v, const char *path, double fps, dl_err
 dl_status dl_video_open(dl_video **out, const char *path, double seq_fps, dl_err *err)
 {
     *out = NULL;
+    if (dl_ff_load(err) != DL_OK)
+        return DL_EIO;
     quiet_ffmpeg();
     struct stat sb;
     if (stat(path, &sb) != 0)
@@ -611,6 +615,8 @@ dl_status dl_video_create(dl_video_writer **out, const char *path, const dl_vide
                           dl_err *err)
 {
     *out = NULL;
+    if (dl_ff_load(err) != DL_OK)
+        return DL_EIO;
     quiet_ffmpeg();
     char eb[512];
     if (o->width < 16 || o->height < 16 || (o->width & 1) || (o->height & 1) ||
