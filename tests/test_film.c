@@ -3,7 +3,8 @@
 /* dl_film (animate's run and timing): interpolation exact on straight
  * flights and held at the ends, time stamps on the frame grid or within
  * half the jitter of it and always increasing, the shutter's positions
- * centred on the frame, and the filmed run equal to the sampled model. */
+ * centred on the frame, and the filmed run equal to the sampled model; the
+ * one sampling loop under it (dl_sim_follow) resumed after a budget. */
 #include "solver_util.h"
 
 #include <stdlib.h>
@@ -108,6 +109,59 @@ static void test_run_is_the_sampled_model(void **state)
     assert_int_equal(dl_film_run(&f, &m, solver, 0.37, NAN, NULL, NULL, &err), DL_EINVAL);
 }
 
+typedef struct counted {
+    long events;
+    double T[8192];
+} counted;
+
+static void count_event(void *user, const dl_sim *s, const dl_event *ev)
+{
+    (void)s;
+    counted *c = user;
+    if (c->events < 8192)
+        c->T[c->events] = dl_time_to_double(ev->state.T);
+    c->events++;
+}
+
+/* dl_sim_follow: a budget stops it after that many events, the event
+ * ahead kept, and going on from there meets the same events at the same
+ * times as one call without a budget (the live page's ticks). */
+static void test_follow_budget_resumes(void **state)
+{
+    (void)state;
+    dl_model m = model_at(1.047);
+    const dl_solver *solver = dl_solver_find("paper");
+    dl_err err;
+    const dl_time T_to = dl_time_make(3.0);
+    dl_sim a, b;
+    dl_event na, nb;
+    static counted ca, cb;
+    dl_sim_start(&a, &m, solver, 0.37, dl_time_make(0));
+    assert_int_equal(dl_sim_next(&a, &na, &err), DL_OK);
+    assert_int_equal(dl_sim_follow(&a, &na, T_to, 1, NULL, NULL, NULL, NULL, count_event, &ca, &err),
+                     DL_OK);
+    if (!(ca.events > 4 && ca.events <= 8192))
+        fail_msg("%ld events to T = 3", ca.events);
+    assert_true(dl_time_cmp(na.state.T, T_to) > 0); /* the event ahead is past the end */
+    dl_sim_start(&b, &m, solver, 0.37, dl_time_make(0));
+    assert_int_equal(dl_sim_next(&b, &nb, &err), DL_OK);
+    long budget = 3;
+    assert_int_equal(dl_sim_follow(&b, &nb, T_to, 1, &budget, NULL, NULL, NULL, count_event, &cb, &err),
+                     DL_OK);
+    assert_int_equal(cb.events, 3);
+    assert_int_equal(budget, 0);
+    assert_true(dl_time_to_double(nb.state.T) == ca.T[3]); /* the fourth, kept ahead */
+    while (dl_time_cmp(nb.state.T, T_to) <= 0) {
+        budget = 2;
+        assert_int_equal(dl_sim_follow(&b, &nb, T_to, 1, &budget, NULL, NULL, NULL, count_event,
+                                       &cb, &err),
+                         DL_OK);
+    }
+    assert_int_equal(cb.events, ca.events);
+    for (long k = 0; k < ca.events; k++)
+        assert_true(cb.T[k] == ca.T[k]);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -115,6 +169,7 @@ int main(void)
         cmocka_unit_test(test_frame_pts),
         cmocka_unit_test(test_exposure),
         cmocka_unit_test(test_run_is_the_sampled_model),
+        cmocka_unit_test(test_follow_budget_resumes),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
